@@ -1,0 +1,152 @@
+"""Score finished renders against the reference of the same scene, backend, resolution and
+frames, and write the numbers to the store.
+
+Per frame: RMSPE (luminance and per channel), relative mean error, FLIP, and colour leak where
+the plan asks for it. Per job (frame NULL): the mean of the per-frame values over the steady
+frames (frame 0 left out when there are more: the temporal history is empty there), the
+timings, the temporal delay on animated scenes, and `xref.rmspe` against the embree reference
+for the other backends (cross-backend consistency). Per seed group (on the lowest seed's job):
+the bias/variance split `bv.*`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.metrics.bias_variance import bias_variance
+from pipeline.metrics.colour_leak import colour_leak
+from pipeline.metrics.flip import flip
+from pipeline.metrics.images import read_exr
+from pipeline.metrics.rmspe import relative_mean_error, rmspe, rmspe_channels
+from pipeline.metrics.temporal_delay import temporal_delay
+from pipeline.metrics.timing import timing_summary
+from renderers.base import RenderResult
+
+from .executor import Outcome
+
+CROSS_REFERENCE_BACKEND = "embree"
+
+
+def _frames(outcome: Outcome) -> list[np.ndarray]:
+    return [read_exr(f).rgb for f in RenderResult.load(outcome.planned.job.out).frames]
+
+
+def wants(scene, metric: str) -> bool:
+    # With no plan metrics at all (a plan that does not list them) compute everything.
+    return not scene.metrics or metric in scene.metrics
+
+
+def image_metrics(image: np.ndarray, reference: np.ndarray, leak: bool) -> dict[str, float]:
+    out = {"rmspe": rmspe(image, reference), "rel_mean_error": relative_mean_error(image, reference),
+           "flip": flip(image, reference)}
+    out.update({f"rmspe.{c}": v for c, v in rmspe_channels(image, reference).items()})
+    if leak:
+        for k, v in colour_leak(image, reference).items():
+            name, _, channel = k.rpartition("_") if k[-2:] in ("_R", "_G", "_B") else (k, "", "")
+            out[f"{name}.{channel}" if channel else k] = v
+    return out
+
+
+def _finite_mean(values) -> float:
+    finite = [v for v in values if np.isfinite(v)]
+    return float(np.mean(finite)) if finite else float("nan")
+
+
+def steady(frames: list) -> list:
+    return frames[1:] if len(frames) > 1 else frames
+
+
+class Evaluator:
+    def __init__(self, store, run_id: int):
+        self.store, self.run_id = store, run_id
+        self.references: dict[str, Outcome] = {}       # key -> ok reference outcome
+        self.cross: dict[tuple, Outcome] = {}         # (scene, resolution, frames) -> embree reference
+        self.waiting: list[Outcome] = []               # method jobs whose reference is not done yet
+        self.groups: dict[tuple, list[Outcome]] = {}
+        self.errors: list[str] = []
+
+    def _xkey(self, p):
+        return (p.scene.name, tuple(p.job.resolution or ()), p.job.frames)
+
+    def add(self, outcome: Outcome) -> None:
+        """Take one finished job; score whatever has become scorable."""
+        if outcome.status != "ok":
+            return
+        p = outcome.planned
+        self.store.record_metrics(self.run_id, p.key, timing_summary(outcome.record))
+        if p.is_reference:
+            self.references[p.key] = outcome
+            if p.job.backend == CROSS_REFERENCE_BACKEND:
+                self.cross[self._xkey(p)] = outcome
+        else:
+            self.groups.setdefault(p.group, []).append(outcome)
+        self.waiting.append(outcome)
+        self._drain()
+
+    def _drain(self) -> None:
+        still = []
+        for o in self.waiting:
+            p = o.planned
+            ref = self.references.get(p.reference_key) if not p.is_reference else o
+            xref_needed = p.job.backend != CROSS_REFERENCE_BACKEND and self._xkey(p) in self.cross
+            if ref is None:
+                still.append(o)
+                continue
+            self._guarded(p, self._score, o, ref, self.cross.get(self._xkey(p)) if xref_needed else None)
+        self.waiting = still
+
+    def _guarded(self, p, fn, *args):
+        try:
+            fn(*args)
+        except Exception as e:   # a broken image fails its metrics, not the batch
+            msg = f"metrics of {p.scene.name}/{p.job.backend}/{p.job.method} seed {p.job.seed}: {type(e).__name__}: {e}"
+            self.errors.append(msg)
+            self.store.record_metrics(self.run_id, p.key, {"metrics_failed": 1.0})
+
+    def _score(self, o: Outcome, ref: Outcome, xref: Outcome | None) -> None:
+        p = o.planned
+        ref_frames = _frames(ref)
+        frames = ref_frames if o is ref else _frames(o)
+        whole: dict[str, list[float]] = {}
+        if o is not ref:
+            leak = wants(p.scene, "colour_leak")
+            for f, (img, r) in enumerate(zip(frames, ref_frames)):
+                values = image_metrics(img, r, leak)
+                self.store.record_metrics(self.run_id, p.key, values, frame=f)
+                if f >= 1 or len(frames) == 1:
+                    for k, v in values.items():
+                        whole.setdefault(k, []).append(v)
+            if len(frames) >= 2 and p.scene.animated and wants(p.scene, "temporal_delay"):
+                td = temporal_delay(frames, ref_frames)
+                self.store.record_metrics(self.run_id, p.key, {"temporal_delay": td["delay"],
+                                          **{f"temporal_delay.cost{lag}": c for lag, c in enumerate(td["cost"])}})
+        if xref is not None and xref is not o:
+            x = _frames(xref)
+            whole["xref.rmspe"] = [rmspe(a, b) for a, b in steady(list(zip(frames, x)))]
+        self.store.record_metrics(self.run_id, p.key, {k: _finite_mean(v) for k, v in whole.items()})
+
+    def finish(self) -> None:
+        """Score what waited for a reference that never came (as failed metrics), then the seed groups."""
+        for o in self.waiting:
+            self.errors.append(f"{o.planned.scene.name}/{o.planned.job.backend}/{o.planned.job.method}: "
+                               "no reference (its reference job failed or was skipped)")
+        self.waiting = []
+        for group in self.groups.values():
+            p = min(group, key=lambda o: o.planned.job.seed).planned
+            ref = self.references.get(p.reference_key)
+            if ref is not None:
+                self._guarded(p, self._bias_variance, group, ref)
+
+    def _bias_variance(self, group: list[Outcome], ref: Outcome) -> None:
+        first = min(group, key=lambda o: o.planned.job.seed)
+        ref_last = _frames(ref)[-1]
+        if len(group) >= 2:     # across seeds, at the last (most converged) frame
+            samples, reference = [_frames(o)[-1] for o in group], ref_last
+            source = "seeds"
+        elif not first.planned.scene.animated and first.planned.job.frames and first.planned.job.frames >= 3:
+            samples, reference = steady(_frames(first)), ref_last    # frames of a static scene
+            source = "frames"
+        else:
+            return
+        bv = bias_variance(samples, reference)
+        self.store.record_metrics(self.run_id, first.planned.key,
+                                  {f"bv.{k}": v for k, v in bv.items()} | {"bv.from_seeds": float(source == "seeds")})

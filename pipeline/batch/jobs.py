@@ -1,0 +1,141 @@
+"""Expand a spec into content-addressed jobs.
+
+key = sha256 of the canonical JSON of (scene hash, backend, backend version, method, full
+params, seed, frames, resolution, and spp for references only: a method job ignores spp, so a
+new reference spp must not invalidate every method render). A job's output is
+OUT/jobs/<key[:16]>/; a complete one is reused (see `is_complete`), which is also what makes a
+killed run resume where it stopped.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+from renderers.base import Job, RenderResult
+from renderers.params import parse_sets
+
+from .scenes import SceneInfo, bundled_scenes, load_scene_info
+from .spec import Spec
+
+JOB_MARKER = "job.json"   # written after a successful render: the cache's "status ok"
+
+
+@dataclass
+class PlannedJob:
+    job: Job
+    key: str
+    scene: SceneInfo
+    backend_version: str | None
+    reference_key: str | None = None   # None: this is a reference
+    skip: str | None = None            # why it cannot run, decided before running
+
+    @property
+    def is_reference(self) -> bool:
+        return self.job.method == "reference"
+
+    @property
+    def group(self) -> tuple:
+        """Jobs that differ only in seed: the samples of the bias/variance split."""
+        return (self.scene.name, self.job.backend, self.job.method,
+                json.dumps(self.job.params, sort_keys=True))
+
+
+def job_key(scene_hash: str, job: Job, backend_version: str | None) -> str:
+    content = {"scene_hash": scene_hash, "backend": job.backend, "backend_version": backend_version,
+               "method": job.method, "params": job.params, "seed": job.seed, "frames": job.frames,
+               "resolution": list(job.resolution) if job.resolution else None,
+               "spp": job.spp if job.method == "reference" else None}
+    return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
+
+
+def job_dir(out_root: str | Path, key: str) -> Path:
+    return Path(out_root) / "jobs" / key[:16]
+
+
+def is_complete(out: str | Path, key: str) -> bool:
+    """A finished render of this very job: marker with the key, render.json, every frame file."""
+    out = Path(out)
+    try:
+        marker = json.loads((out / JOB_MARKER).read_text())
+        result = RenderResult.load(out)
+    except (OSError, ValueError, KeyError):
+        return False
+    return (marker.get("key") == key and marker.get("status") == "ok"
+            and all(f.is_file() for f in result.frames)
+            and len(result.record.get("timings", [])) == len(result.frames))
+
+
+def mark_complete(out: str | Path, key: str) -> None:
+    (Path(out) / JOB_MARKER).write_text(json.dumps({"key": key, "status": "ok"}))
+
+
+def clear_partial(out: str | Path) -> None:
+    """Remove what a killed or failed render left, so a rerun starts clean."""
+    out = Path(out)
+    if out.exists():
+        shutil.rmtree(out)
+
+
+def _backends(spec: Spec, get_renderer, all_renderers) -> list[tuple[str, object | None, str | None]]:
+    """(name, renderer or None, reason it cannot run or None)."""
+    if spec.backends == "available":
+        found = [(n, r) for n, r in all_renderers().items()]
+        return [(n, r, None) for n, r in found if r.availability()[0]]
+    out = []
+    for name in spec.backends:
+        try:
+            r = get_renderer(name)
+        except KeyError as e:
+            out.append((name, None, str(e.args[0] if e.args else e)))
+            continue
+        ok, why = r.availability()
+        out.append((name, r, None if ok else f"backend {name} unavailable: {why}"))
+    return out
+
+
+def expand(spec: Spec, out_root: str | Path = "results", *,
+           get_renderer: Callable | None = None, all_renderers: Callable | None = None,
+           scene_info: Callable[[str], SceneInfo] = load_scene_info,
+           scene_names: Callable[[], list[str]] = bundled_scenes) -> tuple[list[PlannedJob], list[str]]:
+    """-> (jobs, references first; problems: scenes that could not be loaded)."""
+    from renderers import registry
+    from .executor import skip_reason
+    get_renderer = get_renderer or registry.get
+    all_renderers = all_renderers or registry.renderers
+    names = scene_names() if spec.scenes == "all" else list(spec.scenes)
+    problems, infos = [], []
+    for name in names:
+        try:
+            infos.append(scene_info(name))
+        except Exception as e:   # one bad scene is reported, the others run
+            problems.append(f"scene {name}: {e}")
+    backends = _backends(spec, get_renderer, all_renderers)
+    refs, methods_jobs = [], []
+    for info in infos:
+        frames = spec.frames or info.frames
+        resolution = tuple(spec.resolution or info.resolution)
+        methods = info.methods if spec.methods == "plan" else list(spec.methods)
+        methods = [m for m in methods if m != "reference"]
+        for backend, renderer, unusable in backends:
+            version = renderer.version() if renderer is not None and unusable is None else None
+
+            def planned(method, params, seed, spp, ref_key=None):
+                job = Job(scene=info.path, backend=backend, method=method, out="", params=params,
+                          seed=seed, frames=frames, spp=spp, resolution=resolution)
+                key = job_key(info.scene_hash, job, version)
+                job.out = str(job_dir(out_root, key))
+                p = PlannedJob(job, key, info, version, ref_key)
+                p.skip = unusable or skip_reason(renderer, p)
+                return p
+
+            ref = planned("reference", parse_sets({}), spec.reference_seed, spec.reference_spp)
+            refs.append(ref)
+            for method in methods:
+                for params in spec.param_sets(method):
+                    for seed in spec.seeds:
+                        methods_jobs.append(planned(method, params, seed, spec.reference_spp, ref.key))
+    return refs + methods_jobs, problems

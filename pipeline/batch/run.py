@@ -1,0 +1,90 @@
+"""One batch, end to end: spec -> jobs -> executor -> store (+ metrics as jobs finish)."""
+from __future__ import annotations
+
+import dataclasses
+import platform
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
+from typing import Callable
+
+from pipeline.store import Store
+
+from .evaluate import Evaluator
+from .executor import Executor, LocalExecutor
+from .jobs import expand
+from .spec import Spec
+
+PACKAGES = ("numpy", "usd-core", "OpenImageIO", "colour-science", "pandas", "flip-evaluator",
+            "mitsuba", "pyvista", "visreuse")
+
+
+def package_versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for name in PACKAGES:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+def git_revision() -> str | None:
+    try:
+        rev = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10,
+                             cwd=Path(__file__).resolve().parents[2])
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
+                               text=True, timeout=10, cwd=Path(__file__).resolve().parents[2])
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if rev.returncode != 0:
+        return None
+    return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+
+
+@dataclasses.dataclass
+class BatchSummary:
+    run_id: int
+    counts: dict[str, int]
+    problems: list[str]
+
+
+def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, workers: int = 1,
+              executor: Executor | None = None, progress: bool = True, **expand_kwargs) -> BatchSummary:
+    """expand_kwargs go to jobs.expand (get_renderer, all_renderers, scene_info, scene_names)."""
+    jobs, problems = expand(spec, out_root, **expand_kwargs)
+    get_renderer = expand_kwargs.get("get_renderer")
+    executor = executor or LocalExecutor(workers, get_renderer=get_renderer, progress=progress)
+    versions = {}
+    for p in jobs:
+        versions.setdefault(p.job.backend, p.backend_version)
+    counts = {"ok": 0, "failed": 0, "skipped": 0, "cached": 0}
+    with Store(store_path) as store:
+        run_id = store.start_run(spec.raw | {"_source": spec.source}, versions, package_versions(),
+                                 git_revision(), platform.node())
+        for info in {p.scene.name: p.scene for p in jobs}.values():
+            store.record_scene(run_id, info.name, info.path, info.scene_hash, info.animated,
+                               info.plan, info.plan_text)
+        evaluator = Evaluator(store, run_id)
+        for o in executor.map(jobs):
+            p = o.planned
+            # Recorded the moment it finishes: a kill after this line loses nothing of it.
+            store.record_job(run_id, p.key, scene=p.scene.name, backend=p.job.backend, method=p.job.method,
+                             params=p.job.params, seed=p.job.seed, frames=p.job.frames, status=o.status,
+                             reason=o.reason, out=p.job.out, scene_hash=p.scene.scene_hash,
+                             backend_version=p.backend_version, cached=o.cached)
+            if o.status == "ok":
+                store.record_timings(run_id, p.key, o.record)
+            counts[o.status] += 1
+            counts["cached"] += int(o.cached)
+            if o.status == "failed":
+                print(f"visreuse: job failed: {p.scene.name}/{p.job.backend}/{p.job.method} "
+                      f"seed {p.job.seed}: {o.reason}", file=sys.stderr)
+            evaluator.add(o)
+        evaluator.finish()
+        problems += evaluator.errors
+        for text in problems:
+            store.record_problem(run_id, text)
+        store.finish_run(run_id)
+    return BatchSummary(run_id, counts, problems)

@@ -1,0 +1,141 @@
+"""The batch spec (TOML): what to run. `load(path or None)`; None is default_spec.toml.
+
+Keys: scenes ("all" | [ids or paths]), backends ("available" | [names]), methods ("plan" |
+[ids]), seeds [ints], frames (int, absent = the scene's), resolution ([w, h], absent = the
+scene's), [reference] spp and seed, [params] key = value for every job, [sweep] key = [values]
+(cartesian product over every method job), [sweeps.NAME] key = [values] plus optional
+methods = [...] (an extra product for those methods only).
+"""
+from __future__ import annotations
+
+import itertools
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from renderers.params import METHODS, ParameterError, parse_sets
+
+DEFAULT_SPEC = Path(__file__).with_name("default_spec.toml")
+
+
+class SpecError(ValueError):
+    pass
+
+
+@dataclass
+class Sweep:
+    name: str
+    values: dict[str, list]              # key -> values
+    methods: tuple[str, ...] | None      # None: every method
+
+    def points(self) -> list[dict]:
+        keys = sorted(self.values)
+        return [dict(zip(keys, combo)) for combo in itertools.product(*(self.values[k] for k in keys))]
+
+
+@dataclass
+class Spec:
+    scenes: str | list[str] = "all"
+    backends: str | list[str] = "available"
+    methods: str | list[str] = "plan"
+    seeds: list[int] = field(default_factory=lambda: [0])
+    frames: int | None = None
+    resolution: tuple[int, int] | None = None
+    reference_spp: int = 256
+    reference_seed: int = 1000
+    params: dict = field(default_factory=dict)
+    sweeps: list[Sweep] = field(default_factory=list)
+    source: str = "<default>"
+    raw: dict = field(default_factory=dict)
+
+    def param_sets(self, method: str) -> list[dict]:
+        """The validated, full parameter dicts a method runs with (duplicates removed)."""
+        sets = []
+        applicable = [s for s in self.sweeps if s.methods is None or method in s.methods]
+        base = [s for s in applicable if s.name == ""] or [Sweep("", {}, None)]
+        extra = [s for s in applicable if s.name != ""]
+        for sweep in base + extra:
+            for point in sweep.points():
+                sets.append(parse_sets({**self.params, **point}))
+        unique = []
+        for s in sets:
+            if s not in unique:
+                unique.append(s)
+        return unique
+
+
+def _list_or_word(raw: dict, key: str, word: str, default):
+    value = raw.get(key, default)
+    if isinstance(value, str):
+        if value != word:
+            raise SpecError(f"{key} = {value!r}: expected {word!r} or a list")
+        return value
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise SpecError(f"{key}: expected {word!r} or a list of strings")
+    return value
+
+
+def parse(raw: dict, source: str = "<string>") -> Spec:
+    known = {"scenes", "backends", "methods", "seeds", "frames", "resolution", "reference",
+             "params", "sweep", "sweeps", "name", "description"}
+    unknown = set(raw) - known
+    if unknown:
+        raise SpecError(f"{source}: unknown keys {', '.join(sorted(unknown))}")
+    methods = _list_or_word(raw, "methods", "plan", "plan")
+    if isinstance(methods, list):
+        bad = [m for m in methods if m not in METHODS]
+        if bad:
+            raise SpecError(f"{source}: unknown methods {bad}; methods: {', '.join(METHODS)}")
+    seeds = raw.get("seeds", [0])
+    if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) for s in seeds):
+        raise SpecError(f"{source}: seeds must be a non-empty list of integers")
+    resolution = raw.get("resolution")
+    if resolution is not None:
+        if len(resolution) != 2 or not all(isinstance(v, int) and v > 0 for v in resolution):
+            raise SpecError(f"{source}: resolution must be [width, height]")
+        resolution = tuple(resolution)
+    frames = raw.get("frames")
+    if frames is not None and (not isinstance(frames, int) or frames < 1):
+        raise SpecError(f"{source}: frames must be an integer >= 1")
+    reference = raw.get("reference", {})
+    sweeps = []
+    if raw.get("sweep"):
+        sweeps.append(_sweep("", raw["sweep"], source))
+    for name, table in raw.get("sweeps", {}).items():
+        sweeps.append(_sweep(name, table, source))
+    spec = Spec(scenes=_list_or_word(raw, "scenes", "all", "all"),
+                backends=_list_or_word(raw, "backends", "available", "available"),
+                methods=methods, seeds=list(seeds), frames=frames, resolution=resolution,
+                reference_spp=int(reference.get("spp", 256)), reference_seed=int(reference.get("seed", 1000)),
+                params=dict(raw.get("params", {})), sweeps=sweeps, source=source, raw=raw)
+    try:   # fail on a bad parameter now, not in the middle of a batch
+        for m in (methods if isinstance(methods, list) else METHODS):
+            spec.param_sets(m)
+    except ParameterError as e:
+        raise SpecError(f"{source}: {e}") from None
+    return spec
+
+
+def _sweep(name: str, table: dict, source: str) -> Sweep:
+    table = dict(table)
+    methods = table.pop("methods", None)
+    for k, v in table.items():
+        if not isinstance(v, list) or not v:
+            raise SpecError(f"{source}: sweep {name or '[sweep]'} key {k}: expected a non-empty list")
+    return Sweep(name, table, tuple(methods) if methods is not None else None)
+
+
+def loads(text: str, source: str = "<string>") -> Spec:
+    try:
+        return parse(tomllib.loads(text), source)
+    except tomllib.TOMLDecodeError as e:
+        raise SpecError(f"{source}: {e}") from None
+
+
+def load(path: str | Path | None = None) -> Spec:
+    path = Path(path) if path else DEFAULT_SPEC
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise SpecError(f"{path}: cannot read ({e.strerror})") from None
+    return loads(text, "<default spec>" if path == DEFAULT_SPEC else str(path))

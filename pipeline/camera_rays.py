@@ -1,0 +1,20 @@
+"""The primary ray of a pixel: the one definition every backend must match.
+
+Pixel (px, py) has its centre at (px + 0.5, py + 0.5); row 0 is the TOP of the image, +X right.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .ir import Scene
+
+
+def primary_ray(scene: Scene, frame: int, px: float, py: float) -> tuple[np.ndarray, np.ndarray]:
+    """(origin, unit direction) in world space."""
+    w, h = scene.resolution
+    t = scene.camera.tan_half_fov_y
+    x = (2.0 * (px + 0.5) / w - 1.0) * t * scene.aspect
+    y = (1.0 - 2.0 * (py + 0.5) / h) * t
+    m = scene.camera.to_world[frame]
+    direction = m[:3, :3] @ np.array([x, y, -1.0])
+    return m[:3, 3].copy(), direction / np.linalg.norm(direction)

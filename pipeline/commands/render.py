@@ -1,0 +1,68 @@
+"""`visreuse render SCENE --backend B --method M --out DIR`: one job, as the batch runs it."""
+from __future__ import annotations
+
+import sys
+
+from renderers.base import Job, RenderError
+from renderers.params import ParameterError, parse_sets, validate_method
+from renderers.registry import get
+
+from ..ir import SceneError
+from ..interchange import InterchangeError
+from ..scenes_index import resolve
+
+
+def parse_resolution(text: str | None) -> tuple[int, int] | None:
+    if text is None:
+        return None
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ParameterError(f"--resolution {text!r}: expected WxH, e.g. 640x360") from None
+    if w < 1 or h < 1 or w > 16384 or h > 16384:
+        raise ParameterError(f"--resolution {text!r}: each side must be in 1..16384")
+    return (w, h)
+
+
+def run(args) -> int:
+    try:
+        scene = resolve(args.scene)
+        validate_method(args.method)
+        params = parse_sets(args.set)
+        if args.spp < 1:
+            raise ParameterError(f"--spp {args.spp}: must be >= 1")
+        if args.frames is not None and args.frames < 1:
+            raise ParameterError(f"--frames {args.frames}: must be >= 1")
+        if args.seed < 0:
+            raise ParameterError(f"--seed {args.seed}: must be >= 0")
+        renderer = get(args.backend)
+        job = Job(scene=str(scene), backend=args.backend, method=args.method, out=args.out, params=params,
+                  seed=args.seed, frames=args.frames, spp=args.spp, resolution=parse_resolution(args.resolution))
+        result = renderer.render(job)
+    except (ParameterError, SceneError, InterchangeError, RenderError, KeyError, FileNotFoundError) as e:
+        msg = e.args[0] if isinstance(e, KeyError) and e.args else e
+        print(f"visreuse render: {msg}", file=sys.stderr)
+        return 1
+    rpp = [t["rays_per_pixel"] for t in result.record["timings"]]
+    ms = [t["ms"]["total"] for t in result.record["timings"]]
+    print(f"{len(result.frames)} frame(s) -> {result.out}  "
+          f"(median {sorted(ms)[len(ms) // 2]:.1f} ms/frame, {sum(rpp) / len(rpp):.2f} rays/pixel)")
+    return 0
+
+
+def register(sub) -> None:
+    p = sub.add_parser("render", help="render one scene with one backend and method",
+                       description="Render one job; writes DIR/frame_NNNN.exr and DIR/render.json.")
+    p.add_argument("scene", help="a bundled scene id (see `visreuse scenes list`) or a .usda path")
+    p.add_argument("--backend", default="embree", help="renderer plugin (see `visreuse backends`)")
+    p.add_argument("--method", required=True, help="method id of METHODS.md, e.g. tokuyoshi2024")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--frames", type=int, default=None, help="frames to render (default: the scene's range)")
+    p.add_argument("--spp", type=int, default=256, help="samples per pixel of `reference` (default 256)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--resolution", default=None, help="WxH, overrides the scene's UsdRender.Settings")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="method parameter (m_init, m_cap, spatial_k, spatial_radius, mis, rays, "
+                        "spatial_fraction, max_age, max_distance, temporal, normal_threshold, "
+                        "depth_threshold, target)")
+    p.set_defaults(handler=run)

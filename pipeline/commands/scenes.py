@@ -1,0 +1,54 @@
+"""`visreuse scenes list | check SCENE...`: the bundled scenes, and validating any scene."""
+from __future__ import annotations
+
+import sys
+
+from ..ir import SceneError
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("scenes", help="list the bundled scenes or check scenes",
+                              description="List the bundled scenes, or check scenes: load, "
+                                          "validate, plan and round-trip through the interchange.")
+    sub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
+    lst = sub.add_parser("list", help="the bundled scenes with purpose, frames, lights, resolution")
+    lst.set_defaults(handler=_list)
+    chk = sub.add_parser("check", help="load + validate + interchange round-trip; exit 1 on failure")
+    chk.add_argument("scenes", nargs="+", metavar="SCENE", help="a bundled scene id or a USD file")
+    chk.set_defaults(handler=_check)
+
+
+def _list(args) -> int:
+    from ..scenes_index import bundled
+    from ..usd_loader import load_scene, resolution_source
+    status = 0
+    print(f"{'scene':16s} {'frames':>6s} {'lights':>6s} {'emissive':>8s} {'resolution':>10s}  purpose")
+    for path in bundled():
+        try:
+            scene = load_scene(path)
+        except SceneError as e:
+            print(f"{path.stem:16s} error: {e}")
+            status = 1
+            continue
+        w, h = scene.resolution
+        res = f"{w}x{h}" + ("*" if resolution_source(path) == "default" else "")
+        print(f"{path.stem:16s} {scene.frames:6d} {len(scene.lights):6d} "
+              f"{len(scene.emissive_meshes):8d} {res:>10s}  {scene.declared.get('purpose', '')}")
+    return status
+
+
+def _check(args) -> int:
+    from ..scene_check import check_scene
+    from ..scenes_index import resolve
+    status = 0
+    for name in args.scenes:
+        try:
+            scene = check_scene(resolve(name))
+        except (SceneError, FileNotFoundError) as e:
+            print(f"FAIL {name}: {e}")
+            status = 1
+            continue
+        print(f"ok   {name}: {scene.frames} frame(s), {len(scene.meshes)} mesh(es), "
+              f"{len(scene.lights)} light(s), {scene.resolution[0]}x{scene.resolution[1]}")
+    sys.stdout.flush()
+    return status

@@ -1,0 +1,121 @@
+"""Flatten the IR's lights and emissive meshes into world-space emitter records, one array per frame.
+
+Every backend samples the same records (the interchange carries them), so light sampling is
+defined once: pick a record in proportion to `power` through an alias table, then a point on it.
+A record is EMITTER_FLOATS float32 values; the layout is docs/interchange.md's "Emitter record".
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .ir import Scene
+
+EMITTER_FLOATS = 20
+TYPE_CODE = {"rect": 0, "disk": 1, "sphere": 2, "distant": 3, "point": 4, "triangle": 5, "vpl": 6}
+# Record fields: name -> slice. The C++ and GLSL readers use the same offsets.
+FIELDS = {
+    "type": 0, "p": slice(1, 4), "a": slice(4, 7), "b": slice(7, 10), "n": slice(10, 13),
+    "radiance": slice(13, 16), "param": 16, "measure": 17, "power": 18, "source": 19,
+}
+REC709 = np.array([0.2126, 0.7152, 0.0722])
+
+
+def luminance(rgb: np.ndarray) -> np.ndarray:
+    return np.asarray(rgb, dtype=np.float64) @ REC709
+
+
+def _xform_point(m: np.ndarray, p) -> np.ndarray:
+    return (m @ np.append(np.asarray(p, dtype=np.float64), 1.0))[:3]
+
+
+def _xform_vector(m: np.ndarray, v) -> np.ndarray:
+    return m[:3, :3] @ np.asarray(v, dtype=np.float64)
+
+
+def scene_bounds(scene: Scene, frame: int) -> tuple[np.ndarray, np.ndarray]:
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for mesh in scene.meshes:
+        m = mesh.to_world[frame]
+        world = mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+        lo, hi = np.minimum(lo, world.min(axis=0)), np.maximum(hi, world.max(axis=0))
+    if not np.all(np.isfinite(lo)):
+        lo = hi = np.zeros(3)
+    return lo, hi
+
+
+def emitter_records(scene: Scene, frame: int) -> np.ndarray:
+    """(L, EMITTER_FLOATS) float32 records of every emitter at `frame` (VPLs are added by backends)."""
+    lo, hi = scene_bounds(scene, frame)
+    scene_radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-3)
+    rows: list[np.ndarray] = []
+
+    def record(kind, p, a=(0, 0, 0), b=(0, 0, 0), n=(0, 0, 0), radiance=(0, 0, 0),
+               param=0.0, measure=0.0, power=0.0, source=0):
+        r = np.zeros(EMITTER_FLOATS, dtype=np.float64)
+        r[0] = TYPE_CODE[kind]
+        r[FIELDS["p"]], r[FIELDS["a"]], r[FIELDS["b"]], r[FIELDS["n"]] = p, a, b, n
+        r[FIELDS["radiance"]] = radiance
+        r[16], r[17], r[18], r[19] = param, measure, power, source
+        rows.append(r)
+
+    for index, light in enumerate(scene.lights):
+        m = light.to_world[frame]
+        L = np.asarray(light.radiance, dtype=np.float64)
+        if light.type == "rect":
+            a = _xform_vector(m, (light.width, 0, 0))
+            b = _xform_vector(m, (0, light.height, 0))
+            corner = _xform_point(m, (-light.width / 2, -light.height / 2, 0))
+            cross = np.cross(a, b)
+            area = float(np.linalg.norm(cross))
+            record("rect", corner, a, b, -cross / area, L, 0.0, area,
+                   luminance(L) * area * np.pi, index)
+        elif light.type == "disk":
+            a = _xform_vector(m, (light.radius, 0, 0))
+            b = _xform_vector(m, (0, light.radius, 0))
+            cross = np.cross(a, b)
+            area = float(np.pi * np.linalg.norm(cross))
+            record("disk", _xform_point(m, (0, 0, 0)), a, b, -cross / np.linalg.norm(cross), L,
+                   0.0, area, luminance(L) * area * np.pi, index)
+        elif light.type == "sphere":
+            scale = float(np.mean(np.linalg.norm(m[:3, :3], axis=0)))
+            r = light.radius * scale
+            area = 4 * np.pi * r * r
+            record("sphere", _xform_point(m, (0, 0, 0)), radiance=L, param=r, measure=area,
+                   power=luminance(L) * area * np.pi, source=index)
+        elif light.type == "point":
+            record("point", _xform_point(m, (0, 0, 0)), radiance=L,
+                   power=luminance(L) * 4 * np.pi, source=index)
+        elif light.type == "distant":
+            to_light = _xform_vector(m, (0, 0, 1))
+            to_light /= np.linalg.norm(to_light)
+            half = np.radians(light.angle_deg) / 2
+            cos_half = float(np.cos(half))
+            solid_angle = float(2 * np.pi * (1 - cos_half))
+            irradiance = L * solid_angle if half > 0 else L
+            record("distant", to_light, radiance=L, param=cos_half, measure=solid_angle,
+                   power=luminance(irradiance) * np.pi * scene_radius ** 2, source=index)
+        else:  # the loader only makes LIGHT_TYPES
+            raise ValueError(f"{light.path}: unknown light type {light.type!r}")
+
+    for mesh_index, mesh in enumerate(scene.meshes):
+        if not np.any(mesh.emission > 0):
+            continue
+        m = mesh.to_world[frame]
+        world = mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+        tri = world[mesh.indices.astype(np.int64)]
+        e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+        cross = np.cross(e1, e2)
+        if mesh.left_handed:
+            cross = -cross
+        double_area = np.linalg.norm(cross, axis=1)
+        keep = double_area > 0      # degenerate triangles emit nothing and are never sampled
+        L = np.asarray(mesh.emission, dtype=np.float64)
+        lum = luminance(L)
+        for t in np.nonzero(keep)[0]:
+            area = 0.5 * double_area[t]
+            record("triangle", tri[t, 0], e1[t], e2[t], cross[t] / double_area[t], L, 0.0, area,
+                   lum * area * np.pi, -1 - mesh_index)
+
+    if not rows:
+        return np.zeros((0, EMITTER_FLOATS), dtype=np.float32)
+    return np.stack(rows).astype(np.float32)

@@ -1,0 +1,148 @@
+"""The versioned interchange between the pipeline and the native backends.
+
+A scene is a folder with `scene.json` (the header, schema: docs/interchange.schema.json) and
+`scene.bin` (raw little-endian buffers the header points into, each 16-byte aligned).
+`write` and `read` round-trip the IR exactly; the C++ reader validates the same header.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .emitters import EMITTER_FLOATS, emitter_records
+from .ir import Camera, Light, Mesh, Scene, VplRequest
+
+FORMAT = "visreuse-scene"
+VERSION = 1
+DTYPES = {"float32": "<f4", "float64": "<f8", "uint32": "<u4"}
+
+
+class InterchangeError(ValueError):
+    pass
+
+
+class _BufferWriter:
+    def __init__(self):
+        self.chunks: list[bytes] = []
+        self.table: dict[str, dict] = {}
+        self.offset = 0
+
+    def add(self, name: str, array: np.ndarray, dtype: str) -> str:
+        data = np.ascontiguousarray(array, dtype=DTYPES[dtype]).tobytes()
+        pad = (-self.offset) % 16
+        self.chunks.append(b"\0" * pad)
+        self.offset += pad
+        self.table[name] = {"dtype": dtype, "shape": list(np.shape(array)),
+                            "offset": self.offset, "nbytes": len(data)}
+        self.chunks.append(data)
+        self.offset += len(data)
+        return name
+
+
+def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
+    buf = _BufferWriter()
+    cam = scene.camera
+    header = {
+        "format": FORMAT,
+        "version": VERSION,
+        "source": str(scene.source),
+        "resolution": list(scene.resolution),
+        "frames": scene.frames,
+        "fps": scene.fps,
+        "camera": {"path": cam.path, "tan_half_fov_y": cam.tan_half_fov_y, "near": cam.near,
+                   "far": cam.far, "to_world": buf.add("camera.to_world", cam.to_world, "float64")},
+        "meshes": [],
+        "lights": [],
+        "vpl": None if scene.vpl is None else {"count": scene.vpl.count, "clamp": scene.vpl.clamp},
+        "declared": scene.declared,
+    }
+    for i, m in enumerate(scene.meshes):
+        header["meshes"].append({
+            "path": m.path,
+            "positions": buf.add(f"mesh{i}.positions", m.positions, "float32"),
+            "indices": buf.add(f"mesh{i}.indices", m.indices, "uint32"),
+            "to_world": buf.add(f"mesh{i}.to_world", m.to_world, "float64"),
+            "albedo": [float(x) for x in m.albedo],
+            "emission": [float(x) for x in m.emission],
+            "left_handed": bool(m.left_handed),
+        })
+    for i, l in enumerate(scene.lights):
+        header["lights"].append({
+            "path": l.path, "type": l.type, "radiance": [float(x) for x in l.radiance],
+            "width": l.width, "height": l.height, "radius": l.radius, "angle_deg": l.angle_deg,
+            "to_world": buf.add(f"light{i}.to_world", l.to_world, "float64"),
+        })
+    records = np.stack([emitter_records(scene, f) for f in range(scene.frames)])
+    header["emitters"] = {"buffer": buf.add("emitters", records.reshape(scene.frames, -1, EMITTER_FLOATS),
+                                            "float32"),
+                          "count": int(records.shape[1]), "record_floats": EMITTER_FLOATS}
+    header["buffers"] = buf.table
+    blob = b"".join(buf.chunks)
+    digest = hashlib.sha256(json.dumps(header, sort_keys=True).encode() + blob).hexdigest()
+    header["scene_hash"] = digest
+    return header, blob
+
+
+def write(scene: Scene, folder: str | Path) -> dict:
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    header, blob = scene_to_header(scene)
+    (folder / "scene.bin").write_bytes(blob)
+    (folder / "scene.json").write_text(json.dumps(header, indent=1))
+    return header
+
+
+def scene_hash(scene: Scene) -> str:
+    return scene_to_header(scene)[0]["scene_hash"]
+
+
+def _array(header: dict, blob: bytes, name: str) -> np.ndarray:
+    try:
+        entry = header["buffers"][name]
+        dtype = DTYPES[entry["dtype"]]
+        count = int(np.prod(entry["shape"], dtype=np.int64))
+    except KeyError as e:
+        raise InterchangeError(f"buffer {name!r}: missing or bad entry ({e})") from None
+    end = entry["offset"] + entry["nbytes"]
+    if entry["nbytes"] != count * np.dtype(dtype).itemsize or end > len(blob):
+        raise InterchangeError(f"buffer {name!r}: {entry['nbytes']} bytes at {entry['offset']} "
+                               f"do not fit shape {entry['shape']} in a {len(blob)}-byte scene.bin")
+    return np.frombuffer(blob, dtype=dtype, count=count, offset=entry["offset"]).reshape(entry["shape"]).copy()
+
+
+def read_header(folder: str | Path) -> dict:
+    path = Path(folder) / "scene.json"
+    try:
+        header = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise InterchangeError(f"{path}: cannot read ({e})") from None
+    if header.get("format") != FORMAT:
+        raise InterchangeError(f"{path}: format is {header.get('format')!r}, expected {FORMAT!r}")
+    if header.get("version") != VERSION:
+        raise InterchangeError(f"{path}: version {header.get('version')!r}, this reader takes {VERSION}")
+    return header
+
+
+def read(folder: str | Path) -> Scene:
+    folder = Path(folder)
+    header = read_header(folder)
+    blob = (folder / "scene.bin").read_bytes()
+    c = header["camera"]
+    camera = Camera(c["path"], _array(header, blob, c["to_world"]), c["tan_half_fov_y"], c["near"], c["far"])
+    meshes = [Mesh(m["path"], _array(header, blob, m["positions"]), _array(header, blob, m["indices"]),
+                   _array(header, blob, m["to_world"]), np.array(m["albedo"]), np.array(m["emission"]),
+                   m["left_handed"]) for m in header["meshes"]]
+    lights = [Light(l["path"], l["type"], _array(header, blob, l["to_world"]), np.array(l["radiance"]),
+                    l["width"], l["height"], l["radius"], l["angle_deg"]) for l in header["lights"]]
+    vpl = None if header["vpl"] is None else VplRequest(**header["vpl"])
+    return Scene(header["source"], tuple(header["resolution"]), header["frames"], header["fps"],
+                 camera, meshes, lights, vpl, header.get("declared", {}))
+
+
+def read_emitters(folder: str | Path) -> np.ndarray:
+    header = read_header(folder)
+    blob = (Path(folder) / "scene.bin").read_bytes()
+    return _array(header, blob, header["emitters"]["buffer"])

@@ -1,0 +1,106 @@
+"""The scene IR: what a USD stage means to visreuse, in plain dataclasses and numpy arrays.
+
+Conventions (docs/conventions.md has the long form):
+- World space is right-handed, +Y up, metres (the loader converts upAxis and metersPerUnit).
+- Transforms are 4x4 float64 matrices in the column-vector convention: p_world = M @ [p, 1].
+  (USD's Gf matrices are row-vector; the loader transposes them.) One matrix per frame.
+- The camera looks along its local -Z with +X right and +Y up (USD's convention).
+- Lights emit along their local -Z (UsdLux). Radiance is the UsdLux product
+  intensity * 2^exposure * color (* blackbody RGB), divided by the area when `normalize` is on.
+- Colours are linear Rec.709 RGB.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+LIGHT_TYPES = ("rect", "disk", "sphere", "distant", "point")
+
+
+@dataclass
+class Camera:
+    path: str
+    to_world: np.ndarray          # (F, 4, 4) camera -> world per frame
+    tan_half_fov_y: float         # from verticalAperture / (2 * focalLength)
+    near: float
+    far: float
+
+
+@dataclass
+class Mesh:
+    path: str
+    positions: np.ndarray         # (N, 3) float32, local space (metres, Y-up applied in to_world)
+    indices: np.ndarray           # (T, 3) uint32, fan-triangulated, winding as authored
+    to_world: np.ndarray          # (F, 4, 4)
+    albedo: np.ndarray            # (3,) diffuseColor, two-sided Lambertian
+    emission: np.ndarray          # (3,) emissiveColor radiance; nonzero -> every triangle is a light
+    left_handed: bool = False     # USD orientation == leftHanded flips the front face
+
+    @property
+    def animated(self) -> bool:
+        return not np.allclose(self.to_world, self.to_world[:1])
+
+
+@dataclass
+class Light:
+    path: str
+    type: str                     # one of LIGHT_TYPES
+    to_world: np.ndarray          # (F, 4, 4)
+    radiance: np.ndarray          # (3,) rect/disk/sphere/distant(angle>0): radiance;
+    #                               point: intensity (W/sr); distant with angle 0: irradiance
+    width: float = 0.0            # rect
+    height: float = 0.0           # rect
+    radius: float = 0.0           # disk, sphere
+    angle_deg: float = 0.0        # distant: full apex angle of the cone
+
+    @property
+    def animated(self) -> bool:
+        return not np.allclose(self.to_world, self.to_world[:1])
+
+
+@dataclass
+class VplRequest:
+    """Instant radiosity (Keller 1997): paths from the lights deposit VPLs at the first bounce."""
+    count: int = 256              # VPLs per frame
+    clamp: float = 10.0           # geometry-term clamp (1/m^2), the usual bias/variance trade
+
+
+@dataclass
+class Scene:
+    source: str                   # file path of the stage
+    resolution: tuple[int, int]   # (width, height)
+    frames: int
+    fps: float
+    camera: Camera
+    meshes: list[Mesh] = field(default_factory=list)
+    lights: list[Light] = field(default_factory=list)
+    vpl: VplRequest | None = None
+    declared: dict[str, Any] = field(default_factory=dict)   # customLayerData["visreuse"]
+
+    @property
+    def aspect(self) -> float:
+        return self.resolution[0] / self.resolution[1]
+
+    @property
+    def animated(self) -> bool:
+        return (self.frames > 1 and (
+            any(m.animated for m in self.meshes) or any(l.animated for l in self.lights)))
+
+    @property
+    def camera_animated(self) -> bool:
+        return self.frames > 1 and not np.allclose(self.camera.to_world, self.camera.to_world[:1])
+
+    @property
+    def emissive_meshes(self) -> list[Mesh]:
+        return [m for m in self.meshes if np.any(m.emission > 0)]
+
+
+class SceneError(ValueError):
+    """A scene the IR cannot honour. The message names the prim path and the attribute."""
+
+    def __init__(self, prim: str, attribute: str | None, message: str):
+        self.prim, self.attribute = prim, attribute
+        where = f"{prim}.{attribute}" if attribute else prim
+        super().__init__(f"{where}: {message}")

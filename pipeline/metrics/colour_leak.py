@@ -1,0 +1,76 @@
+"""Colour leak (METHODS.md "Metrics"): colour of invisible lights showing up in shadow, which
+WIS-averaged scalar visibility allows when the target is luminance.
+
+Mask: for channel c, the pixels where the reference is dark in c *relative to its own
+luminance*, R_c < DARK_FRACTION * Y(R) (and Y(R) > eps, so black pixels are out). A region lit
+only by green and blue lights has R_r ~ 0 there, so any red is leak. DARK_FRACTION = 0.05.
+
+Reported, per channel c in R, G, B:
+- ratio_in_c  = sum I_c / sum R_c over the mask (NaN where the reference has no energy there),
+- ratio_out_c = the same over the other lit pixels (should stay ~1: the control),
+- leak_c      = mean over the mask of (I_c - R_c) / Y(R), a fraction of the local luminance;
+and `leak`, the same pooled over the three masks, beside `luminance_bias` = sum(Y(I) - Y(R)) /
+sum Y(R) so a darkening method (negative luminance bias) is not read as colour leak.
+The colour-difference map is delta E ITP (ITU-R BT.2124) on ICtCp: ICtCp wants absolute
+luminance in BT.2020, so both images go Rec.709 linear -> BT.2020 linear, scaled so the
+reference's mean luminance is 100 cd/m^2 (a typical SDR white), then ICtCp (PQ). 1 unit ~ a
+just-noticeable difference.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ._colour import colour
+from .images import luminance
+from .rmspe import default_eps, relative_mean_error
+
+DARK_FRACTION = 0.05
+MEAN_NITS = 100.0
+
+
+def dark_masks(reference: np.ndarray, dark_fraction: float = DARK_FRACTION) -> np.ndarray:
+    """(H, W, 3) bool: reference dark in that channel relative to its luminance."""
+    y = luminance(reference)
+    lit = y > default_eps(y)
+    return (reference < dark_fraction * y[..., None]) & lit[..., None]
+
+
+def delta_e_itp(image: np.ndarray, reference: np.ndarray, mean_nits: float = MEAN_NITS) -> np.ndarray:
+    """(H, W) delta E ITP between two linear Rec.709 images."""
+    mean_y = float(np.mean(luminance(reference)))
+    scale = mean_nits / mean_y if mean_y > 0 else 1.0
+
+    def ictcp(rgb):
+        bt2020 = colour.RGB_to_RGB(np.clip(np.asarray(rgb, np.float64), 0, None),
+                                   "ITU-R BT.709", "ITU-R BT.2020")
+        return colour.RGB_to_ICtCp(np.clip(bt2020, 0, None) * scale, method="ITU-R BT.2100-2 PQ")
+
+    return np.asarray(colour.difference.delta_E_ITP(ictcp(image), ictcp(reference)))
+
+
+def colour_leak(image: np.ndarray, reference: np.ndarray,
+                dark_fraction: float = DARK_FRACTION) -> dict[str, float]:
+    image, reference = np.asarray(image, np.float64), np.asarray(reference, np.float64)
+    masks = dark_masks(reference, dark_fraction)
+    y = luminance(reference)
+    lit = y > default_eps(y)
+    out: dict[str, float] = {}
+    pooled = []
+    for i, c in enumerate("RGB"):
+        m = masks[..., i]
+        other = lit & ~m
+        ref_in, ref_out = reference[..., i][m].sum(), reference[..., i][other].sum()
+        out[f"ratio_in_{c}"] = float(image[..., i][m].sum() / ref_in) if ref_in > 0 else float("nan")
+        out[f"ratio_out_{c}"] = float(image[..., i][other].sum() / ref_out) if ref_out > 0 else float("nan")
+        leak = (image[..., i][m] - reference[..., i][m]) / y[m]
+        out[f"leak_{c}"] = float(leak.mean()) if leak.size else float("nan")
+        out[f"mask_fraction_{c}"] = float(m.mean())
+        pooled.append(leak)
+    pooled = np.concatenate(pooled)
+    out["leak"] = float(pooled.mean()) if pooled.size else float("nan")
+    out["luminance_bias"] = relative_mean_error(image, reference)
+    de = delta_e_itp(image, reference)
+    out["delta_e_itp"] = float(np.mean(de))
+    any_mask = masks.any(axis=-1)
+    out["delta_e_itp_dark"] = float(np.mean(de[any_mask])) if any_mask.any() else float("nan")
+    return out

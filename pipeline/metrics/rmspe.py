@@ -1,0 +1,55 @@
+"""Relative root-mean-square percentage error, METHODS.md "Metrics":
+
+    RMSPE = sqrt(mean over pixels with R > eps of ((I - R) / R)^2)
+
+eps: a pixel whose reference is (nearly) black has no meaningful relative error, so it is left
+out. The default is 1e-3 * mean(R) over the image (per channel for the per-channel RMSPE), i.e.
+pixels 1000x darker than the average; 0 < eps is always kept so black images give NaN, not inf.
+The result is a fraction (0.596 = 59.6 %).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .images import luminance
+
+EPS_FRACTION = 1e-3
+
+
+def default_eps(reference: np.ndarray) -> float:
+    return max(EPS_FRACTION * float(np.mean(reference)), np.finfo(np.float32).tiny)
+
+
+def relative_error(image: np.ndarray, reference: np.ndarray, eps: float | None = None) -> np.ndarray:
+    """(I - R) / R where R > eps, NaN elsewhere (the false-colour maps use it too)."""
+    image, reference = np.asarray(image, np.float64), np.asarray(reference, np.float64)
+    eps = default_eps(reference) if eps is None else eps
+    out = np.full(reference.shape, np.nan)
+    mask = reference > eps
+    out[mask] = (image[mask] - reference[mask]) / reference[mask]
+    return out
+
+
+def rmspe_plane(image: np.ndarray, reference: np.ndarray, eps: float | None = None) -> float:
+    rel = relative_error(image, reference, eps)
+    valid = ~np.isnan(rel)
+    if not valid.any():
+        return float("nan")
+    return float(np.sqrt(np.mean(rel[valid] ** 2)))
+
+
+def rmspe(image: np.ndarray, reference: np.ndarray, eps: float | None = None) -> float:
+    """RMSPE of the Rec.709 luminance of two (H, W, 3) images."""
+    return rmspe_plane(luminance(image), luminance(reference), eps)
+
+
+def rmspe_channels(image: np.ndarray, reference: np.ndarray) -> dict[str, float]:
+    """{"R": ..., "G": ..., "B": ...}, each with its own default eps."""
+    return {c: rmspe_plane(image[..., i], reference[..., i]) for i, c in enumerate("RGB")}
+
+
+def relative_mean_error(image: np.ndarray, reference: np.ndarray) -> float:
+    """Signed bias of the image's total luminance: sum(I - R) / sum(R) (-0.153 = 15.3 % darker)."""
+    li, lr = luminance(image), luminance(reference)
+    total = float(lr.sum())
+    return float((li.sum() - total) / total) if total > 0 else float("nan")

@@ -1,0 +1,36 @@
+"""Schema migrations of the results store: step i (1-based) takes the schema from version
+i - 1 to i. Append new steps; never edit a released one (old stores replay them in order)."""
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+SCHEMA = Path(__file__).with_name("schema.sql")
+
+MIGRATIONS: list[str] = [
+    SCHEMA.read_text(),                      # 1: the initial schema (schema.sql)
+    # 2: batch-level problems (a scene that would not load, metrics that could not be computed)
+    "CREATE TABLE problems (run_id INTEGER NOT NULL REFERENCES runs(id), message TEXT NOT NULL);",
+    # 3: the scenes of a run with their effect plan, so a report can be rebuilt from the store alone
+    "CREATE TABLE scenes (run_id INTEGER NOT NULL REFERENCES runs(id), name TEXT NOT NULL, path TEXT,"
+    " scene_hash TEXT, animated INTEGER, plan TEXT, plan_text TEXT, PRIMARY KEY (run_id, name));",
+]
+
+
+def current_version(conn: sqlite3.Connection) -> int:
+    conn.execute("CREATE TABLE IF NOT EXISTS schema_version (version INTEGER NOT NULL)")
+    row = conn.execute("SELECT MAX(version) FROM schema_version").fetchone()
+    return row[0] or 0
+
+
+def migrate(conn: sqlite3.Connection, steps: list[str] | None = None) -> int:
+    """Apply the steps after the store's version, each in its own transaction; returns the version."""
+    steps = MIGRATIONS if steps is None else steps
+    version = current_version(conn)
+    if version > len(steps):
+        raise RuntimeError(f"results store has schema version {version}, newer than this "
+                           f"visreuse knows ({len(steps)}); upgrade visreuse")
+    for number, sql in enumerate(steps[version:], start=version + 1):
+        with conn:   # one transaction per step: a failed step leaves the previous version
+            conn.executescript(f"BEGIN; {sql}; INSERT INTO schema_version VALUES ({number}); COMMIT;")
+    return current_version(conn)

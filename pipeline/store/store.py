@@ -1,0 +1,170 @@
+"""Write runs, jobs, metrics and timings as they happen; read them back as pandas frames.
+
+Every write commits at once, so a killed batch keeps everything finished before the kill.
+"""
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+from datetime import datetime, timezone
+from pathlib import Path
+
+import pandas as pd
+
+from .migrations import migrate
+
+DEFAULT_PATH = Path("results/visreuse.sqlite")
+
+
+def now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def _real(value) -> float | None:
+    # SQLite has no NaN (it stores NULL); keep the row so "not computable" stays visible.
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return None
+    return value if math.isfinite(value) else None
+
+
+class Store:
+    def __init__(self, path: str | Path = DEFAULT_PATH):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.conn = sqlite3.connect(str(self.path), timeout=30)
+        self.conn.execute("PRAGMA foreign_keys = ON")
+        self.version = migrate(self.conn)
+
+    def close(self) -> None:
+        self.conn.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- writes --------------------------------------------------------------------------
+    def start_run(self, spec: dict, backend_versions: dict, package_versions: dict,
+                  git_revision: str | None = None, host: str | None = None) -> int:
+        with self.conn:
+            cur = self.conn.execute(
+                "INSERT INTO runs (started, git_revision, host, spec, backend_versions, package_versions)"
+                " VALUES (?, ?, ?, ?, ?, ?)",
+                (now(), git_revision, host, json.dumps(spec, sort_keys=True, default=str),
+                 json.dumps(backend_versions, sort_keys=True), json.dumps(package_versions, sort_keys=True)))
+        return int(cur.lastrowid)
+
+    def finish_run(self, run_id: int) -> None:
+        with self.conn:
+            self.conn.execute("UPDATE runs SET finished = ? WHERE id = ?", (now(), run_id))
+
+    def record_job(self, run_id: int, key: str, *, scene: str, backend: str, method: str,
+                   params: dict, seed: int, frames: int | None, status: str, reason: str = "",
+                   out: str | None = None, scene_hash: str | None = None,
+                   backend_version: str | None = None, cached: bool = False) -> None:
+        with self.conn:
+            self.conn.execute(
+                "INSERT OR REPLACE INTO jobs (key, run_id, scene, scene_hash, backend, backend_version,"
+                " method, params, seed, frames, status, reason, out, cached, created)"
+                " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                (key, run_id, scene, scene_hash, backend, backend_version, method,
+                 json.dumps(params, sort_keys=True), seed, frames, status, reason or None,
+                 out, int(cached), now()))
+
+    def record_metrics(self, run_id: int, job_key: str, values: dict[str, float],
+                       frame: int | None = None) -> None:
+        with self.conn:
+            self.conn.execute("DELETE FROM metrics WHERE run_id = ? AND job_key = ? AND frame IS ? AND name IN (%s)"
+                              % ",".join("?" * len(values)), (run_id, job_key, frame, *values))
+            self.conn.executemany(
+                "INSERT INTO metrics (job_key, run_id, frame, name, value) VALUES (?, ?, ?, ?, ?)",
+                [(job_key, run_id, frame, name, _real(v)) for name, v in values.items()])
+
+    def record_timings(self, run_id: int, job_key: str, record: dict) -> None:
+        """The per-frame, per-pass rows of a render.json's `timings`."""
+        rows = []
+        for t in record.get("timings", []):
+            rays = t.get("rays", {})
+            for p, ms in t.get("ms", {}).items():
+                total = sum(rays.values()) if p == "total" else rays.get(p)
+                rows.append((job_key, run_id, int(t["frame"]), p, _real(ms),
+                             None if total is None else int(total)))
+        with self.conn:
+            self.conn.execute("DELETE FROM timings WHERE run_id = ? AND job_key = ?", (run_id, job_key))
+            self.conn.executemany("INSERT INTO timings VALUES (?, ?, ?, ?, ?, ?)", rows)
+
+    def record_scene(self, run_id: int, name: str, path: str, scene_hash: str, animated: bool,
+                     plan: dict, plan_text: str) -> None:
+        with self.conn:
+            self.conn.execute("INSERT OR REPLACE INTO scenes VALUES (?, ?, ?, ?, ?, ?, ?)",
+                              (run_id, name, path, scene_hash, int(animated),
+                               json.dumps(plan, default=str), plan_text))
+
+    def scenes(self, run_id: int) -> pd.DataFrame:
+        df = self.frame("SELECT * FROM scenes WHERE run_id = ? ORDER BY name", (run_id,))
+        df["plan"] = [json.loads(p) if p else {} for p in df.plan]
+        return df
+
+    def record_problem(self, run_id: int, message: str) -> None:
+        with self.conn:
+            self.conn.execute("INSERT INTO problems VALUES (?, ?)", (run_id, message))
+
+    # -- reads ---------------------------------------------------------------------------
+    def frame(self, sql: str, params: tuple | dict = ()) -> pd.DataFrame:
+        return pd.read_sql_query(sql, self.conn, params=params)
+
+    def runs(self) -> pd.DataFrame:
+        return self.frame("SELECT * FROM runs ORDER BY id")
+
+    def latest_run(self) -> int | None:
+        row = self.conn.execute("SELECT MAX(id) FROM runs").fetchone()
+        return row[0]
+
+    def run(self, run_id: int) -> dict:
+        row = self.frame("SELECT * FROM runs WHERE id = ?", (run_id,))
+        if row.empty:
+            raise KeyError(f"no run {run_id} in {self.path}")
+        out = row.iloc[0].to_dict()
+        for k in ("spec", "backend_versions", "package_versions"):
+            out[k] = json.loads(out[k])
+        return out
+
+    def jobs(self, run_id: int) -> pd.DataFrame:
+        return self.frame("SELECT * FROM jobs WHERE run_id = ? ORDER BY scene, backend, method, seed",
+                          (run_id,))
+
+    def metrics(self, run_id: int, whole_job: bool = True) -> pd.DataFrame:
+        """Long form joined with the job columns; whole_job: only the frame-NULL rows."""
+        where = "AND m.frame IS NULL" if whole_job else ""
+        return self.frame(
+            "SELECT j.scene, j.backend, j.method, j.params, j.seed, m.job_key, m.frame, m.name, m.value"
+            " FROM metrics m JOIN jobs j ON j.key = m.job_key AND j.run_id = m.run_id"
+            f" WHERE m.run_id = ? {where}", (run_id,))
+
+    def metrics_wide(self, run_id: int) -> pd.DataFrame:
+        """One row per job (whole-job metrics as columns)."""
+        long = self.metrics(run_id)
+        if long.empty:
+            return long
+        return long.pivot_table(index=["job_key", "scene", "backend", "method", "params", "seed"],
+                                columns="name", values="value", aggfunc="first").reset_index()
+
+    def problems(self, run_id: int) -> list[str]:
+        return [r[0] for r in self.conn.execute("SELECT message FROM problems WHERE run_id = ?", (run_id,))]
+
+    def timings(self, run_id: int) -> pd.DataFrame:
+        return self.frame("SELECT * FROM timings WHERE run_id = ?", (run_id,))
+
+    def history(self, names: list[str]) -> pd.DataFrame:
+        """Whole-job metrics across every run (trends): run, started, scene, backend, method, name, value."""
+        marks = ",".join("?" * len(names))
+        return self.frame(
+            "SELECT r.id AS run_id, r.started, r.git_revision, j.scene, j.backend, j.method, j.params,"
+            " m.name, AVG(m.value) AS value FROM metrics m"
+            " JOIN jobs j ON j.key = m.job_key AND j.run_id = m.run_id JOIN runs r ON r.id = m.run_id"
+            f" WHERE m.frame IS NULL AND m.name IN ({marks})"
+            " GROUP BY r.id, j.scene, j.backend, j.method, j.params, m.name ORDER BY r.id", tuple(names))

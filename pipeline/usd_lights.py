@@ -1,0 +1,133 @@
+"""UsdLux lights -> ir.Light (docs/conventions.md "Lights" has the definitions and choices).
+
+radiance = intensity * 2^exposure * color (* blackbody RGB when enableColorTemperature),
+divided by the world-space area at frame 0 when `normalize` is on (rect, disk, sphere).
+"""
+from __future__ import annotations
+
+import numpy as np
+from pxr import Usd, UsdLux
+
+from .blackbody import blackbody_rgb
+from .ir import Light, SceneError
+from .usd_stage import StageContext
+
+SUPPORTED = {"RectLight": "rect", "DiskLight": "disk", "SphereLight": "sphere",
+             "DistantLight": "distant"}
+
+
+def is_light(prim: Usd.Prim) -> bool:
+    return prim.HasAPI(UsdLux.LightAPI) or prim.IsA(UsdLux.BoundableLightBase) \
+        or prim.IsA(UsdLux.NonboundableLightBase)
+
+
+def _scalar(ctx: StageContext, prim, attr, name: str, *, positive: bool = False,
+            nonnegative: bool = False) -> float:
+    value = ctx.value(prim, attr, name)
+    path = str(prim.GetPath())
+    if value is None:
+        raise SceneError(path, name, "has no value")
+    value = float(value)
+    if not np.isfinite(value):
+        raise SceneError(path, name, f"{value} is not finite")
+    if positive and value <= 0:
+        raise SceneError(path, name, f"{value} must be > 0 (a light needs a nonzero area)")
+    if nonnegative and value < 0:
+        raise SceneError(path, name, f"{value} must be >= 0")
+    return value
+
+
+def base_radiance(ctx: StageContext, prim) -> np.ndarray:
+    """intensity * 2^exposure * color * (blackbody RGB): before any normalisation."""
+    path = str(prim.GetPath())
+    api = UsdLux.LightAPI(prim)
+    intensity = _scalar(ctx, prim, api.GetIntensityAttr(), "inputs:intensity", nonnegative=True)
+    exposure = _scalar(ctx, prim, api.GetExposureAttr(), "inputs:exposure")
+    colour = np.array(ctx.value(prim, api.GetColorAttr(), "inputs:color"), dtype=np.float64)
+    if colour.shape != (3,) or not np.all(np.isfinite(colour)) or np.any(colour < 0):
+        raise SceneError(path, "inputs:color", f"{colour.tolist()} must be 3 finite values >= 0")
+    radiance = intensity * 2.0 ** exposure * colour
+    if ctx.value(prim, api.GetEnableColorTemperatureAttr(), "inputs:enableColorTemperature"):
+        kelvin = _scalar(ctx, prim, api.GetColorTemperatureAttr(), "inputs:colorTemperature",
+                         positive=True)
+        radiance = radiance * blackbody_rgb(kelvin)
+    if not np.all(np.isfinite(radiance)):
+        raise SceneError(path, "inputs:exposure", "intensity * 2^exposure overflows")
+    return radiance
+
+
+def _check_unsupported(ctx: StageContext, prim) -> str:
+    path, type_name = str(prim.GetPath()), str(prim.GetTypeName())
+    if type_name not in SUPPORTED:
+        shown = type_name or "untyped prim with LightAPI"
+        raise SceneError(path, None, f"unsupported light type {shown!r} "
+                                     "(supported: RectLight, DiskLight, SphereLight, DistantLight)")
+    filters = UsdLux.LightAPI(prim).GetFiltersRel()
+    if filters and filters.GetTargets():
+        raise SceneError(path, "light:filters", "light filters are not supported")
+    if prim.HasAPI(UsdLux.ShapingAPI):
+        raise SceneError(path, "shaping:cone:angle", "UsdLux.ShapingAPI (spot cones, IES) is not supported")
+    for name in ("inputs:texture:file",):
+        attr = prim.GetAttribute(name)
+        if attr and attr.HasAuthoredValue() and str(ctx.value(prim, attr).path):
+            raise SceneError(path, name, "textured lights are not supported")
+    diffuse = _scalar(ctx, prim, UsdLux.LightAPI(prim).GetDiffuseAttr(), "inputs:diffuse")
+    if diffuse != 1.0:
+        raise SceneError(path, "inputs:diffuse", f"{diffuse}: only 1 is supported (diffuse-only BRDF)")
+    return SUPPORTED[type_name]
+
+
+def _area_scale(m: np.ndarray) -> tuple[float, float, float]:
+    """Lengths of the local X, Y, Z axes in world space (the transform's scale)."""
+    sx, sy, sz = np.linalg.norm(m[:3, :3], axis=0)
+    return float(sx), float(sy), float(sz)
+
+
+def load_light(ctx: StageContext, prim) -> Light:
+    path = str(prim.GetPath())
+    kind = _check_unsupported(ctx, prim)
+    radiance = base_radiance(ctx, prim)
+    normalize = bool(ctx.value(prim, UsdLux.LightAPI(prim).GetNormalizeAttr(), "inputs:normalize"))
+    to_world = ctx.to_world(prim)
+    m0 = to_world[0]
+    if kind == "rect":
+        light = UsdLux.RectLight(prim)
+        w = _scalar(ctx, prim, light.GetWidthAttr(), "inputs:width", positive=True)
+        h = _scalar(ctx, prim, light.GetHeightAttr(), "inputs:height", positive=True)
+        area = float(np.linalg.norm(np.cross(m0[:3, :3] @ [w, 0, 0], m0[:3, :3] @ [0, h, 0])))
+        _check_area(path, area)
+        return Light(path, "rect", to_world, radiance / area if normalize else radiance, width=w, height=h)
+    if kind == "disk":
+        r = _scalar(ctx, prim, UsdLux.DiskLight(prim).GetRadiusAttr(), "inputs:radius", positive=True)
+        area = float(np.pi * np.linalg.norm(np.cross(m0[:3, :3] @ [r, 0, 0], m0[:3, :3] @ [0, r, 0])))
+        _check_area(path, area)
+        return Light(path, "disk", to_world, radiance / area if normalize else radiance, radius=r)
+    if kind == "sphere":
+        sphere = UsdLux.SphereLight(prim)
+        r = _scalar(ctx, prim, sphere.GetRadiusAttr(), "inputs:radius", nonnegative=True)
+        as_point = bool(ctx.value(prim, sphere.GetTreatAsPointAttr(), "treatAsPoint"))
+        r_world = r * float(np.mean(_area_scale(m0)))      # as emitters.py measures a sphere
+        if r == 0.0:
+            # No area to emit from: read intensity * 2^exposure * color directly as W/sr.
+            return Light(path, "point", to_world, radiance)
+        area = 4.0 * np.pi * r_world ** 2
+        _check_area(path, area, "inputs:radius")
+        if normalize:
+            radiance = radiance / area
+        if as_point:
+            # The sphere seen from afar: intensity = radiance * projected area (pi r^2).
+            return Light(path, "point", to_world, radiance * np.pi * r_world ** 2)
+        return Light(path, "sphere", to_world, radiance, radius=r)
+    # distant
+    angle = _scalar(ctx, prim, UsdLux.DistantLight(prim).GetAngleAttr(), "inputs:angle", nonnegative=True)
+    if angle >= 180.0:
+        raise SceneError(path, "inputs:angle", f"{angle} degrees: must be < 180")
+    if angle > 0.0 and normalize:
+        solid_angle = 2.0 * np.pi * (1.0 - np.cos(np.radians(angle) / 2.0))
+        radiance = radiance / solid_angle     # so the irradiance at normal incidence is `intensity`
+    return Light(path, "distant", to_world, radiance, angle_deg=angle)
+
+
+def _check_area(path: str, area: float, attribute: str = "xformOp") -> None:
+    if not np.isfinite(area) or area <= 0:
+        raise SceneError(path, attribute, f"world-space area {area} must be > 0 (check the scale)")

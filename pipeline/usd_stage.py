@@ -1,0 +1,128 @@
+"""Opening a stage and the stage-wide conventions: frames, upAxis, metersPerUnit, transforms.
+
+Everything the other usd_* modules need about time and space goes through `StageContext`, so
+every prim's to_world is computed the same way (USD row-vector Gf -> IR column-vector, then
+the stage's axis/unit correction left-multiplied).
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pxr import Sdf, Tf, Usd, UsdGeom
+
+from .ir import SceneError
+
+# Z-up -> Y-up: a rotation of -90 degrees about +X, (x, y, z) -> (x, z, -y); right-handed, det 1.
+Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0, 0.0],
+                         [0.0, 0.0, 1.0, 0.0],
+                         [0.0, -1.0, 0.0, 0.0],
+                         [0.0, 0.0, 0.0, 1.0]])
+
+
+def open_stage(path: str | Path) -> Usd.Stage:
+    """Usd.Stage.Open with every failure mode turned into a SceneError naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(str(path), None, "no such file")
+    try:
+        stage = Usd.Stage.Open(str(path))
+    except Tf.ErrorException as e:
+        raise SceneError(str(path), None, f"cannot open stage: {_first_line(str(e))}") from None
+    if stage is None:
+        raise SceneError(str(path), None, "cannot open stage")
+    return stage
+
+
+def _first_line(text: str) -> str:
+    """USD's parser message without its C++ location prefix (the file and line stay)."""
+    text = re.sub(r"Error in '[^']*' at line \d+ in file \S+ : ", "", text)
+    lines = [l.strip() for l in text.strip().splitlines() if l.strip()]
+    # the parser's line (file:line:col: what) says more than "Failed to open layer"
+    return (lines[0] if lines else "unknown error").strip("'")[:400]
+
+
+def stage_matrix(stage: Usd.Stage) -> np.ndarray:
+    """4x4 (column-vector) taking the stage's world (its upAxis, its units) to Y-up metres."""
+    path = stage.GetRootLayer().identifier
+    up = UsdGeom.GetStageUpAxis(stage)
+    if up == UsdGeom.Tokens.z:
+        rotate = Z_UP_TO_Y_UP
+    elif up == UsdGeom.Tokens.y:
+        rotate = np.eye(4)
+    else:
+        raise SceneError(path, "upAxis", f"{up!r} is neither Y nor Z")
+    mpu = UsdGeom.GetStageMetersPerUnit(stage)
+    if not np.isfinite(mpu) or mpu <= 0:
+        raise SceneError(path, "metersPerUnit", f"{mpu!r} is not a positive number")
+    scale = np.diag([mpu, mpu, mpu, 1.0])
+    return scale @ rotate
+
+
+def frame_times(stage: Usd.Stage) -> tuple[list[Usd.TimeCode], float]:
+    """The time codes of the frames and the frames per second.
+
+    A stage with an authored range gives start..end inclusive, one frame every
+    timeCodesPerSecond / framesPerSecond time codes; without one it is a single frame at Default.
+    """
+    path = stage.GetRootLayer().identifier
+    fps = float(stage.GetFramesPerSecond())
+    tcps = float(stage.GetTimeCodesPerSecond())
+    if not (np.isfinite(fps) and fps > 0):
+        raise SceneError(path, "framesPerSecond", f"{fps!r} is not a positive number")
+    if not (np.isfinite(tcps) and tcps > 0):
+        raise SceneError(path, "timeCodesPerSecond", f"{tcps!r} is not a positive number")
+    if not stage.HasAuthoredTimeCodeRange():
+        return [Usd.TimeCode.Default()], fps
+    start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
+    if end < start:
+        raise SceneError(path, "endTimeCode", f"end {end} is before start {start}")
+    step = tcps / fps
+    count = int(np.floor((end - start) / step + 1e-9)) + 1
+    return [Usd.TimeCode(start + k * step) for k in range(count)], fps
+
+
+def gf_to_column(matrix) -> np.ndarray:
+    """Gf.Matrix4d (row-vector: p @ M, translation in the last row) -> IR column-vector 4x4."""
+    return np.array(matrix, dtype=np.float64).reshape(4, 4).T
+
+
+@dataclass
+class StageContext:
+    stage: Usd.Stage
+    path: str
+    times: list[Usd.TimeCode]
+    fps: float
+    to_ir: np.ndarray                 # stage world -> IR world (Y-up metres)
+    meters_per_unit: float
+    _caches: list[UsdGeom.XformCache] = field(default_factory=list)
+
+    @classmethod
+    def create(cls, stage: Usd.Stage, path: str) -> "StageContext":
+        times, fps = frame_times(stage)
+        return cls(stage, path, times, fps, stage_matrix(stage),
+                   float(UsdGeom.GetStageMetersPerUnit(stage)),
+                   [UsdGeom.XformCache(t) for t in times])
+
+    @property
+    def t0(self) -> Usd.TimeCode:
+        return self.times[0]
+
+    def to_world(self, prim: Usd.Prim) -> np.ndarray:
+        """(F, 4, 4) local -> IR world for every frame."""
+        out = np.empty((len(self.times), 4, 4))
+        for f, cache in enumerate(self._caches):
+            out[f] = self.to_ir @ gf_to_column(cache.GetLocalToWorldTransform(prim))
+        if not np.all(np.isfinite(out)):
+            raise SceneError(str(prim.GetPath()), "xformOpOrder", "transform is not finite")
+        return out
+
+    def value(self, prim: Usd.Prim, attr, name: str | None = None):
+        """An attribute's value at the first frame; time-varying values are not honoured."""
+        name = name or attr.GetName()
+        if attr.ValueMightBeTimeVarying():
+            raise SceneError(str(prim.GetPath()), name,
+                             "animated values are not supported (only xforms may be time-sampled)")
+        return attr.Get(self.t0)

@@ -1,0 +1,1 @@
+"""Renderer plugins (entry-point group `visreuse.renderers`) and the interface they implement."""

@@ -1,0 +1,57 @@
+"""The plugin interface every renderer backend implements (DESIGN.md "Plugin interface")."""
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+
+@dataclass
+class Job:
+    """One render: a pure function of these fields (the batch runner hashes them)."""
+    scene: str                      # path of the .usda
+    backend: str
+    method: str
+    out: str                        # output folder
+    params: dict = field(default_factory=dict)   # validated by renderers.params.parse_sets
+    seed: int = 0
+    frames: int | None = None       # None: the scene's frame range
+    spp: int = 256                  # the reference's samples per pixel
+    resolution: tuple[int, int] | None = None    # None: the scene's UsdRender.Settings
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class RenderResult:
+    out: Path
+    frames: list[Path]              # frame_0000.exr, ...
+    record: dict                    # render.json
+
+    @classmethod
+    def load(cls, out: str | Path) -> "RenderResult":
+        out = Path(out)
+        record = json.loads((out / "render.json").read_text())
+        return cls(out, [out / f for f in record["frame_files"]], record)
+
+
+class RenderError(RuntimeError):
+    """A render that failed; the message says which job and why."""
+
+
+class Renderer:
+    """Base class of a backend plugin. Subclasses set the class attributes and implement render."""
+    name: str = ""
+    methods: tuple[str, ...] = ()
+    features: frozenset[str] = frozenset()   # scene features it can render (see pipeline.plan)
+
+    def version(self) -> str:
+        raise NotImplementedError
+
+    def availability(self) -> tuple[bool, str]:
+        """(True, "") when it can render here, else (False, the reason)."""
+        raise NotImplementedError
+
+    def render(self, job: Job) -> RenderResult:
+        raise NotImplementedError

@@ -1,0 +1,28 @@
+cmake_minimum_required(VERSION 3.20)
+project(visreuse_embree VERSION 0.1.0 LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(embree 3 REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(OpenMP REQUIRED)
+
+add_executable(visreuse-embree
+  src/main.cpp
+  src/restir_params.cpp
+  src/scene_io.cpp
+  src/emitters.cpp
+  src/tracer.cpp
+  src/gbuffer.cpp
+  src/resampling.cpp
+  src/frame_loop.cpp
+  src/reference.cpp
+  src/instant_radiosity.cpp
+  src/exr_output.cpp)
+target_compile_definitions(visreuse-embree PRIVATE VISREUSE_EMBREE_VERSION="${PROJECT_VERSION}")
+target_compile_options(visreuse-embree PRIVATE -Wall -Wextra -O2)
+target_link_libraries(visreuse-embree PRIVATE embree OpenEXR::OpenEXR nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)

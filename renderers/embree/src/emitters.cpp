@@ -1,0 +1,179 @@
+#include "emitters.h"
+
+#include <cmath>
+#include <limits>
+
+namespace vr {
+namespace {
+
+// Shirley-Chiu concentric map of [0,1)^2 to the unit disk: area-preserving, so uniform.
+void concentricDisk(float u, float v, float& dx, float& dy) {
+  float a = 2 * u - 1, b = 2 * v - 1;
+  if (a == 0 && b == 0) { dx = dy = 0; return; }
+  float r, phi;
+  if (std::fabs(a) > std::fabs(b)) { r = a; phi = (kPi / 4) * (b / a); }
+  else { r = b; phi = kPi / 2 - (kPi / 4) * (a / b); }
+  dx = r * std::cos(phi);
+  dy = r * std::sin(phi);
+}
+
+void orthonormalBasis(Vec3 n, Vec3& t, Vec3& b) {
+  float sign = std::copysign(1.0f, n.z);
+  float a = -1.0f / (sign + n.z), c = n.x * n.y * a;
+  t = Vec3(1 + sign * n.x * n.x * a, sign * c, -sign * n.x);
+  b = Vec3(c, sign + n.y * n.y * a, -n.y);
+}
+
+// Uniform direction in the cone of half-angle acos(cosMax) around axis.
+Vec3 sampleCone(Vec3 axis, float cosMax, float u, float v) {
+  float cosT = 1 - u * (1 - cosMax), sinT = std::sqrt(std::max(0.0f, 1 - cosT * cosT));
+  float phi = 2 * kPi * v;
+  Vec3 t, b;
+  orthonormalBasis(axis, t, b);
+  return normalize(t * (sinT * std::cos(phi)) + b * (sinT * std::sin(phi)) + axis * cosT);
+}
+
+}  // namespace
+
+Emitter Emitter::fromRecord(const float* r) {
+  Emitter e;
+  e.type = EmitterType(int(r[0]));
+  e.p = {r[1], r[2], r[3]};
+  e.a = {r[4], r[5], r[6]};
+  e.b = {r[7], r[8], r[9]};
+  e.n = {r[10], r[11], r[12]};
+  e.radiance = {r[13], r[14], r[15]};
+  e.param = r[16];
+  e.measure = r[17];
+  e.power = r[18];
+  e.source = r[19];
+  return e;
+}
+
+void Emitter::toRecord(float* r) const {
+  float v[20] = {float(int(type)), p.x, p.y, p.z, a.x, a.y, a.z, b.x, b.y, b.z, n.x, n.y, n.z,
+                 radiance.x, radiance.y, radiance.z, param, measure, power, source};
+  for (int i = 0; i < 20; ++i) r[i] = v[i];
+}
+
+EmitterSet::EmitterSet(std::vector<Emitter> emitters, float vplClamp)
+    : emitters_(std::move(emitters)), vplClamp_(vplClamp) {
+  // Vose's alias method: O(1) per pick whatever the light count.
+  size_t n = emitters_.size();
+  aliasProb_.assign(n, 0.0f);
+  alias_.assign(n, 0);
+  double total = 0;
+  for (auto& e : emitters_) total += std::max(0.0f, e.power);
+  totalPower_ = float(total);
+  if (n == 0 || total <= 0) return;
+  std::vector<double> scaled(n);
+  std::vector<int> small, large;
+  for (size_t i = 0; i < n; ++i) {
+    scaled[i] = std::max(0.0f, emitters_[i].power) * double(n) / total;
+    (scaled[i] < 1.0 ? small : large).push_back(int(i));
+  }
+  while (!small.empty() && !large.empty()) {
+    int s = small.back(), l = large.back();
+    small.pop_back();
+    aliasProb_[s] = float(scaled[s]);
+    alias_[s] = l;
+    scaled[l] = (scaled[l] + scaled[s]) - 1.0;
+    if (scaled[l] < 1.0) { large.pop_back(); small.push_back(l); }
+  }
+  for (int i : large) { aliasProb_[i] = 1.0f; alias_[i] = i; }
+  for (int i : small) { aliasProb_[i] = 1.0f; alias_[i] = i; }   // float round-off leftovers
+}
+
+LightSample EmitterSet::sample(float u0, float u1, float u2) const {
+  LightSample y;
+  if (emitters_.empty() || totalPower_ <= 0) return y;
+  float scaled = u0 * float(emitters_.size());
+  int i = std::min(int(scaled), int(emitters_.size()) - 1);
+  float frac = scaled - float(i);
+  y.emitter = frac < aliasProb_[i] ? i : alias_[i];
+  y.u = u1;
+  y.v = u2;
+  return y;
+}
+
+float EmitterSet::sourcePdf(const LightSample& y) const {
+  if (y.empty() || totalPower_ <= 0) return 0;
+  const Emitter& e = emitters_[y.emitter];
+  float pick = std::max(0.0f, e.power) / totalPower_;
+  switch (e.type) {
+    case EmitterType::Rect: case EmitterType::Disk: case EmitterType::Sphere: case EmitterType::Triangle:
+      return e.measure > 0 ? pick / e.measure : 0.0f;
+    case EmitterType::Distant:
+      return e.measure > 0 ? pick / e.measure : pick;
+    default:
+      return pick;   // point, VPL: a delta position
+  }
+}
+
+Vec3 EmitterSet::pointOn(const LightSample& y) const {
+  const Emitter& e = emitters_[y.emitter];
+  switch (e.type) {
+    case EmitterType::Rect: return e.p + e.a * y.u + e.b * y.v;
+    case EmitterType::Disk: { float dx, dy; concentricDisk(y.u, y.v, dx, dy); return e.p + e.a * dx + e.b * dy; }
+    case EmitterType::Sphere: {
+      float z = 1 - 2 * y.u, r = std::sqrt(std::max(0.0f, 1 - z * z)), phi = 2 * kPi * y.v;
+      return e.p + Vec3(r * std::cos(phi), r * std::sin(phi), z) * e.param;
+    }
+    case EmitterType::Triangle: {
+      float su = std::sqrt(y.u);
+      return e.p + e.a * (su * (1 - y.v)) + e.b * (su * y.v);
+    }
+    case EmitterType::Distant:
+      return e.measure > 0 ? sampleCone(e.p, e.param, y.u, y.v) : e.p;
+    default: return e.p;
+  }
+}
+
+LightContribution EmitterSet::evaluate(const Surface& s, const LightSample& y) const {
+  LightContribution c;
+  if (y.empty() || !s.valid) return c;
+  const Emitter& e = emitters_[y.emitter];
+  Vec3 brdf = s.albedo * (1.0f / kPi);
+  Vec3 q = pointOn(y);
+  if (e.type == EmitterType::Distant) {
+    float cosX = dot(s.normal, q);
+    if (cosX <= 0) return c;
+    c.toLight = q;
+    c.distance = std::numeric_limits<float>::infinity();
+    c.f = brdf * e.radiance * cosX;   // radiance (solid-angle measure) or irradiance (delta)
+  } else {
+    Vec3 w = q - s.position;
+    float d2 = dot(w, w);
+    if (!(d2 > 0)) return c;
+    float d = std::sqrt(d2);
+    Vec3 dir = w / d;
+    float cosX = dot(s.normal, dir);
+    if (cosX <= 0) return c;
+    float g;
+    switch (e.type) {
+      case EmitterType::Point:
+        g = cosX / d2;
+        break;
+      case EmitterType::Vpl:
+        // Keller's clamp of the geometry term keeps VPL singularities bounded (biased, documented).
+        g = std::min(cosX * std::max(0.0f, dot(e.n, -dir)) / d2, vplClamp_);
+        break;
+      case EmitterType::Sphere: {
+        Vec3 ny = normalize(q - e.p);
+        g = cosX * std::max(0.0f, dot(ny, -dir)) / d2;
+        break;
+      }
+      default:
+        g = cosX * std::max(0.0f, dot(e.n, -dir)) / d2;
+    }
+    if (g <= 0) return c;
+    c.toLight = dir;
+    c.distance = d;
+    c.f = brdf * e.radiance * g;
+  }
+  c.pHat = luminance(c.f);
+  if (!(c.pHat > 0) || !std::isfinite(c.pHat)) { c.pHat = 0; c.f = Vec3(); }
+  return c;
+}
+
+}  // namespace vr

@@ -1,0 +1,62 @@
+// Emitters of one frame: the records of docs/interchange.md, the alias table that picks one in
+// proportion to power, the point-on-emitter sampling, and the unshadowed contribution f_q(y).
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "surface.h"
+#include "vecmath.h"
+
+namespace vr {
+
+enum class EmitterType : int { Rect = 0, Disk = 1, Sphere = 2, Distant = 3, Point = 4, Triangle = 5, Vpl = 6 };
+
+struct Emitter {
+  EmitterType type;
+  Vec3 p, a, b, n, radiance;
+  float param, measure, power;
+  float source;
+  static Emitter fromRecord(const float* r);
+  void toRecord(float* r) const;
+};
+
+// A light sample y: which emitter and where on it. Enough to re-evaluate f at another pixel or
+// frame (the identity shift of METHODS.md).
+struct LightSample {
+  int emitter = -1;
+  float u = 0, v = 0;
+  bool empty() const { return emitter < 0; }
+};
+
+// The unshadowed contribution of y at a surface, and the shadow ray that tests V.
+struct LightContribution {
+  Vec3 f;              // rho/pi * Le * G, RGB
+  float pHat = 0;      // luminance(f): the target function
+  Vec3 toLight;        // unit direction from the surface
+  float distance = 0;  // to the light point; infinity for distant lights
+};
+
+class EmitterSet {
+ public:
+  EmitterSet() = default;
+  EmitterSet(std::vector<Emitter> emitters, float vplClamp);
+  int size() const { return int(emitters_.size()); }
+  const Emitter& operator[](int i) const { return emitters_[i]; }
+  float totalPower() const { return totalPower_; }
+
+  // Source sampling: emitter by the alias table from u0, point from (u1, u2); pdf in the
+  // emitter's measure (area, solid angle, or 1 for delta emitters) times the pick probability.
+  LightSample sample(float u0, float u1, float u2) const;
+  float sourcePdf(const LightSample& y) const;
+  LightContribution evaluate(const Surface& s, const LightSample& y) const;
+  Vec3 pointOn(const LightSample& y) const;   // world position (direction for distant)
+
+ private:
+  std::vector<Emitter> emitters_;
+  std::vector<float> aliasProb_;
+  std::vector<int> alias_;
+  float totalPower_ = 0;
+  float vplClamp_ = 10.0f;
+};
+
+}  // namespace vr

@@ -1,0 +1,42 @@
+#include "exr_output.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfOutputFile.h>
+#include <ImfStringAttribute.h>
+
+namespace vr {
+
+void writeFrameExr(const std::string& path, const FrameImage& img,
+                   const std::vector<std::pair<std::string, std::string>>& attributes) {
+  Imf::Header header(img.width, img.height);
+  header.compression() = Imf::ZIP_COMPRESSION;
+  for (auto& kv : attributes) header.insert(kv.first, Imf::StringAttribute(kv.second));
+  Imf::FrameBuffer fb;
+  const size_t px = sizeof(float), row = sizeof(float) * img.width;
+  const char* names[3] = {"R", "G", "B"};
+  for (int c = 0; c < 3; ++c) {
+    header.channels().insert(names[c], Imf::Channel(Imf::FLOAT));
+    fb.insert(names[c], Imf::Slice(Imf::FLOAT, (char*)(img.rgb.data() + c), 3 * px, 3 * row));
+  }
+  auto single = [&](const char* name, const std::vector<float>& v) {
+    header.channels().insert(name, Imf::Channel(Imf::FLOAT));
+    fb.insert(name, Imf::Slice(Imf::FLOAT, (char*)v.data(), px, row));
+  };
+  single("aux.vbar", img.vbar);
+  single("aux.W", img.weight);
+  single("aux.M", img.confidence);
+  if (!img.variance.empty()) {
+    const char* vnames[3] = {"var.R", "var.G", "var.B"};
+    for (int c = 0; c < 3; ++c) {
+      header.channels().insert(vnames[c], Imf::Channel(Imf::FLOAT));
+      fb.insert(vnames[c], Imf::Slice(Imf::FLOAT, (char*)(img.variance.data() + c), 3 * px, 3 * row));
+    }
+  }
+  Imf::OutputFile file(path.c_str(), header);
+  file.setFrameBuffer(fb);
+  file.writePixels(img.height);
+}
+
+}  // namespace vr

@@ -1,0 +1,43 @@
+// The frame loop of METHODS.md: primary hit -> initial RIS -> [initial ray] -> temporal reuse
+// -> spatial reuse -> [schedule rays] -> shade -> store the reservoir for the next frame.
+// `reference` runs the same G-buffer and emitters with N independent samples a pixel instead.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "restir_params.h"
+#include "scene_io.h"
+
+namespace vr {
+
+struct RenderSettings {
+  RestirParams params;
+  uint32_t seed = 0;
+  int frames = 1;
+  int spp = 256;                 // reference only
+  bool rawRayBaseline = false;   // also time a bare Embree loop over the same number of rays
+};
+
+struct FrameImage {
+  int width = 0, height = 0;
+  std::vector<float> rgb;                    // 3 per pixel, row 0 at the top
+  std::vector<float> vbar, weight, confidence;
+  std::vector<float> variance;               // reference: 3 per pixel, variance of the mean
+};
+
+struct FrameStats {
+  std::vector<std::pair<std::string, double>> ms;        // pass -> milliseconds, in pass order
+  std::vector<std::pair<std::string, uint64_t>> rays;    // pass -> shadow rays traced
+  uint64_t lightPathRays = 0;                            // instant radiosity paths (not shadow rays)
+  double rawRayMs = -1;                                  // bare loop over the same ray count
+  uint64_t totalShadowRays() const;
+};
+
+using FrameSink = std::function<void(int frame, const FrameImage&, const FrameStats&)>;
+
+void renderSequence(const SceneData& scene, const RenderSettings& settings, const FrameSink& sink);
+
+}  // namespace vr

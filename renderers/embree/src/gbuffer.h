@@ -1,0 +1,31 @@
+// The primary-hit pass: one camera ray through each pixel centre (row 0 at the top).
+#pragma once
+#include <vector>
+
+#include "scene_io.h"
+#include "surface.h"
+#include "tracer.h"
+
+namespace vr {
+
+struct Camera {
+  Mat4 toWorld, toCamera;
+  float tanHalfFovY = 0.5f, aspect = 1, nearClip = 0, farClip = 1e30f;
+  int width = 1, height = 1;
+  Vec3 origin() const { return toWorld.point(Vec3()); }
+  Vec3 direction(float px, float py) const;   // px, py in pixels, (0,0) the top-left corner
+  // Screen position (pixels) of a world point; false when behind the camera.
+  bool project(Vec3 world, float& px, float& py, float& viewDepth) const;
+};
+
+Camera cameraAt(const SceneData& scene, int frame);
+
+struct GBuffer {
+  int width = 0, height = 0;
+  std::vector<Surface> surfaces;
+  const Surface& at(int x, int y) const { return surfaces[size_t(y) * width + x]; }
+};
+
+GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera& camera, int frame);
+
+}  // namespace vr

@@ -1,0 +1,49 @@
+// Reader of the interchange (docs/interchange.md). Validates format, version and every buffer
+// against scene.bin before anything renders; errors name the key or buffer.
+#pragma once
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "vecmath.h"
+
+namespace vr {
+
+struct InterchangeError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+constexpr int kInterchangeVersion = 1;
+constexpr int kEmitterFloats = 20;
+
+struct MeshData {
+  std::string path;
+  std::vector<Vec3> positions;            // local
+  std::vector<uint32_t> indices;          // 3 per triangle
+  std::vector<Mat4> toWorld;              // per frame
+  Vec3 albedo, emission;
+  bool leftHanded = false;
+  bool animated() const;
+};
+
+struct CameraData {
+  std::string path;
+  std::vector<Mat4> toWorld;
+  float tanHalfFovY = 0.5f, nearClip = 0.01f, farClip = 1e6f;
+};
+
+struct SceneData {
+  std::string sceneHash, source;
+  int width = 0, height = 0, frames = 1;
+  CameraData camera;
+  std::vector<MeshData> meshes;
+  std::vector<std::vector<float>> emitters;   // per frame: count * kEmitterFloats
+  int emitterCount = 0;
+  int vplCount = 0;                            // 0: no instant radiosity
+  float vplClamp = 10.0f;
+};
+
+SceneData readScene(const std::string& folder);
+
+}  // namespace vr

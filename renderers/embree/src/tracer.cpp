@@ -1,0 +1,86 @@
+#include "tracer.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace vr {
+
+Tracer::Tracer(const SceneData& scene) : scene_(scene) {
+  device_ = rtcNewDevice(nullptr);
+  if (!device_) throw std::runtime_error("Embree: rtcNewDevice failed (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
+  for (const MeshData& m : scene.meshes) animated_ = animated_ || m.animated();
+  world_.resize(scene.meshes.size());
+}
+
+Tracer::~Tracer() {
+  if (rtc_) rtcReleaseScene(rtc_);
+  if (device_) rtcReleaseDevice(device_);
+}
+
+void Tracer::setFrame(int frame) {
+  if (rtc_ && (!animated_ || builtFrame_ == frame)) return;
+  if (rtc_) rtcReleaseScene(rtc_);
+  rtc_ = rtcNewScene(device_);
+  rtcSetSceneBuildQuality(rtc_, RTC_BUILD_QUALITY_HIGH);
+  for (size_t i = 0; i < scene_.meshes.size(); ++i) {
+    const MeshData& m = scene_.meshes[i];
+    const Mat4& xf = m.toWorld[frame];
+    world_[i].resize(m.positions.size());
+    for (size_t v = 0; v < m.positions.size(); ++v) world_[i][v] = xf.point(m.positions[v]);
+    RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                            3 * sizeof(float), m.positions.size()));
+    for (size_t v = 0; v < m.positions.size(); ++v) {
+      vb[3 * v] = world_[i][v].x; vb[3 * v + 1] = world_[i][v].y; vb[3 * v + 2] = world_[i][v].z;
+    }
+    unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                  3 * sizeof(unsigned), m.indices.size() / 3));
+    for (size_t k = 0; k < m.indices.size(); ++k) ib[k] = m.indices[k];
+    rtcCommitGeometry(g);
+    rtcAttachGeometryByID(rtc_, g, unsigned(i));   // geomID == mesh index
+    rtcReleaseGeometry(g);
+  }
+  rtcCommitScene(rtc_);
+  builtFrame_ = frame;
+}
+
+Hit Tracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh{};
+  rh.ray.org_x = o.x; rh.ray.org_y = o.y; rh.ray.org_z = o.z;
+  rh.ray.dir_x = d.x; rh.ray.dir_y = d.y; rh.ray.dir_z = d.z;
+  rh.ray.tnear = tnear; rh.ray.tfar = tfar;
+  rh.ray.mask = 0xFFFFFFFF;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(rtc_, &ctx, &rh);
+  Hit h;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
+  h.valid = true;
+  h.t = rh.ray.tfar;
+  h.mesh = int(rh.hit.geomID);
+  h.prim = rh.hit.primID;
+  h.geometricNormal = Vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+  return h;
+}
+
+bool Tracer::visible(Vec3 x, Vec3 n, Vec3 toLight, float distance) const {
+  float eps = rayEpsilon(x);
+  Vec3 o = x + n * eps;
+  float tfar = std::isinf(distance) ? std::numeric_limits<float>::infinity()
+                                    : distance - eps - rayEpsilon(x + toLight * distance);
+  if (!(tfar > 0)) return true;
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRay r{};
+  r.org_x = o.x; r.org_y = o.y; r.org_z = o.z;
+  r.dir_x = toLight.x; r.dir_y = toLight.y; r.dir_z = toLight.z;
+  r.tnear = 0; r.tfar = tfar;
+  r.mask = 0xFFFFFFFF;
+  rtcOccluded1(rtc_, &ctx, &r);
+  return r.tfar >= 0;   // Embree sets tfar = -inf on a hit
+}
+
+}  // namespace vr

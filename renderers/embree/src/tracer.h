@@ -1,0 +1,49 @@
+// Embree scene of one frame: primary hits and counted shadow rays.
+#pragma once
+#include <embree3/rtcore.h>
+
+#include <atomic>
+#include <cstdint>
+#include <vector>
+
+#include "scene_io.h"
+#include "vecmath.h"
+
+namespace vr {
+
+struct Hit {
+  bool valid = false;
+  float t = 0;
+  int mesh = -1;
+  unsigned prim = 0;
+  Vec3 geometricNormal;   // unnormalized, world space, winding order
+};
+
+class Tracer {
+ public:
+  explicit Tracer(const SceneData& scene);
+  ~Tracer();
+  Tracer(const Tracer&) = delete;
+  Tracer& operator=(const Tracer&) = delete;
+
+  // Rebuilds the BVH for `frame` when a mesh moves (static scenes build once).
+  void setFrame(int frame);
+  Hit intersect(Vec3 origin, Vec3 dir, float tnear, float tfar) const;
+  // V(x, y): true when nothing blocks the segment from x (offset along n) towards the light.
+  bool visible(Vec3 x, Vec3 n, Vec3 toLight, float distance) const;
+  const std::vector<Vec3>& worldPositions(int mesh) const { return world_[mesh]; }
+
+ private:
+  const SceneData& scene_;
+  RTCDevice device_ = nullptr;
+  RTCScene rtc_ = nullptr;
+  int builtFrame_ = -1;
+  bool animated_ = false;
+  std::vector<std::vector<Vec3>> world_;
+};
+
+// Offset of shadow-ray end points: proportional to the coordinates' magnitude (float spacing),
+// not to the scene's size, which would bias penumbrae (METHODS.md gotcha).
+inline float rayEpsilon(Vec3 p) { return 1e-5f * (1.0f + maxAbs(p)); }
+
+}  // namespace vr

@@ -1,0 +1,46 @@
+"""Tone-mapped PNGs and false-colour maps for the report (numpy + matplotlib colormaps)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import OpenImageIO as oiio
+from matplotlib import colormaps
+
+EXPOSURES = (-2, 0, 2)           # stops; the viewer's exposure slider steps through these
+
+
+def srgb(linear: np.ndarray) -> np.ndarray:
+    x = np.clip(linear, 0.0, 1.0)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, 1 / 2.4) - 0.055)
+
+
+def auto_exposure(reference: np.ndarray) -> float:
+    """Scale so the reference's 99th luminance percentile maps to white: one exposure for all."""
+    y = reference @ np.array([0.2126, 0.7152, 0.0722])
+    p = float(np.percentile(y, 99)) if y.size else 1.0
+    return 1.0 / p if p > 0 else 1.0
+
+
+def write_png(path: str | Path, rgb01: np.ndarray) -> None:
+    data = np.ascontiguousarray(np.round(np.clip(rgb01, 0, 1) * 255).astype(np.uint8))
+    h, w, c = data.shape
+    out = oiio.ImageOutput.create(str(path))
+    out.open(str(path), oiio.ImageSpec(w, h, c, oiio.UINT8))
+    out.write_image(data)
+    out.close()
+
+
+def tonemapped(rgb: np.ndarray, scale: float, stops: float = 0.0) -> np.ndarray:
+    return srgb(np.nan_to_num(rgb) * scale * 2.0 ** stops)
+
+
+def relative_error_map(rel: np.ndarray, limit: float = 1.0) -> np.ndarray:
+    """Signed relative error -> RGB: blue too dark, red too bright, white exact, grey undefined."""
+    rgb = colormaps["RdBu_r"](np.clip(np.nan_to_num(rel) / limit * 0.5 + 0.5, 0, 1))[..., :3]
+    rgb[np.isnan(rel)] = 0.5
+    return rgb
+
+
+def magnitude_map(values: np.ndarray, limit: float, cmap: str = "magma") -> np.ndarray:
+    return colormaps[cmap](np.clip(np.nan_to_num(values) / limit, 0, 1))[..., :3]

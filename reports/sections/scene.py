@@ -1,0 +1,84 @@
+"""Per scene: the effect plan, and per backend the reference and each method's image (last
+frame, one exposure for all, several stops for the viewer), relative-error and colour-leak maps."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from pipeline.metrics.colour_leak import delta_e_itp
+from pipeline.metrics.images import luminance, read_exr
+from renderers.base import RenderResult
+from pipeline.metrics.rmspe import relative_error
+
+from .. import images as im
+from ..context import DEFAULT_PARAMS
+
+ERROR_LIMIT = 1.0      # +-100 % relative error saturates the false colour
+DELTA_E_LIMIT = 20.0
+
+
+def _last_frame(out: str) -> np.ndarray:
+    return read_exr(RenderResult.load(out).frames[-1]).rgb
+
+
+def _shown_jobs(ctx, scene: str, backend: str):
+    """The reference and, per method, the default-parameter job of the lowest seed."""
+    j = ctx.jobs[(ctx.jobs.scene == scene) & (ctx.jobs.backend == backend) & (ctx.jobs.status == "ok")]
+    ref = j[j.method == "reference"]
+    methods = j[(j.method != "reference") & (j.params == DEFAULT_PARAMS)].sort_values("seed")
+    return (ref.iloc[0] if len(ref) else None), methods.drop_duplicates("method")
+
+
+def _plan(row) -> dict:
+    plan = row.plan if isinstance(row.plan, dict) else {}
+    return {"text": row.plan_text or "", "skipped": plan.get("skipped", []),
+            "methods": plan.get("methods", []), "metrics": plan.get("metrics", [])}
+
+
+def build_scene(ctx, scene: str, row) -> dict:
+    wants_leak = row is not None and any(
+        (m.get("name") if isinstance(m, dict) else m) == "colour_leak" for m in (row.plan or {}).get("metrics", []))
+    backends = []
+    for backend in sorted(ctx.jobs[ctx.jobs.scene == scene].backend.unique()):
+        ref_row, methods = _shown_jobs(ctx, scene, backend)
+        if ref_row is None:
+            backends.append({"name": backend, "missing": "no reference image (reference job not ok)"})
+            continue
+        ref = _last_frame(ref_row.out)
+        scale = im.auto_exposure(ref)
+        tag = f"{scene}_{backend}".replace("/", "_")
+        entries = []
+        for label, out, key in [("reference", ref_row.out, ref_row.key)] + \
+                [(m.method, m.out, m.key) for m in methods.itertuples()]:
+            img = ref if label == "reference" else _last_frame(out)
+            stops = {}
+            for s in im.EXPOSURES:
+                path, url = ctx.path("images", f"{tag}_{label}_{s:+d}.png")
+                im.write_png(path, im.tonemapped(img, scale, s))
+                stops[str(s)] = url
+            entry = {"label": label, "stops": stops, "image": stops["0"]}
+            if label != "reference":
+                rel = relative_error(luminance(img), luminance(ref))
+                path, entry["error_map"] = ctx.path("images", f"{tag}_{label}_relerr.png")
+                im.write_png(path, im.relative_error_map(rel, ERROR_LIMIT))
+                if wants_leak:
+                    path, entry["leak_map"] = ctx.path("images", f"{tag}_{label}_deltaE.png")
+                    im.write_png(path, im.magnitude_map(delta_e_itp(img, ref), DELTA_E_LIMIT))
+                metrics = ctx.wide[ctx.wide.job_key == key]
+                if len(metrics):
+                    m = metrics.iloc[0]
+                    entry["caption"] = " · ".join(
+                        f"{name} {100 * m[col]:.1f}%" for col, name in
+                        (("rmspe", "RMSPE"), ("rel_mean_error", "mean error"), ("leak", "leak"))
+                        if col in m and np.isfinite(m[col]))
+            entries.append(entry)
+        backends.append({"name": backend, "entries": entries, "leak": wants_leak,
+                         "viewer": json.dumps([{"label": e["label"], "stops": e["stops"]} for e in entries])})
+    return {"name": scene, "plan": _plan(row) if row is not None else None, "backends": backends,
+            "error_limit": int(100 * ERROR_LIMIT), "delta_e_limit": DELTA_E_LIMIT}
+
+
+def build(ctx) -> dict:
+    rows = {r.name: r for r in ctx.scenes.itertuples()} if not ctx.scenes.empty else {}
+    return {"scenes": [build_scene(ctx, s, rows.get(s)) for s in ctx.scene_names()]}

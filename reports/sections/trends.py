@@ -1,0 +1,36 @@
+"""Trends: each headline metric across the runs in the store (one line per scene/backend/method)."""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from ..context import DEFAULT_PARAMS  # noqa: E402
+
+METRICS = [("rmspe", "RMSPE"), ("flip", "FLIP"), ("ms_frame", "ms/frame")]
+
+
+def build(ctx) -> dict:
+    hist = ctx.store.history([m for m, _ in METRICS])
+    hist = hist[(hist.params == DEFAULT_PARAMS) & (hist.run_id <= ctx.run_id)]
+    runs = sorted(hist.run_id.unique())
+    plots = []
+    if len(runs) < 2:
+        return {"runs": len(runs), "plots": plots}
+    for metric, label in METRICS:
+        h = hist[hist.name == metric]
+        if h.empty:
+            continue
+        fig, ax = plt.subplots(figsize=(6, 3.2))
+        for (scene, backend, method), g in h.groupby(["scene", "backend", "method"]):
+            ax.plot(g.run_id, g.value, marker=".", label=f"{scene}/{backend}/{method}")
+        ax.set_xlabel("run")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=5, ncol=2)
+        path, url = ctx.path("plots", f"trend_{metric}.svg")
+        fig.savefig(path, format="svg", bbox_inches="tight")
+        plt.close(fig)
+        plots.append({"title": label, "url": url})
+    return {"runs": len(runs), "plots": plots}

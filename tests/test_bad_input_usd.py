@@ -1,0 +1,204 @@
+"""Broken USD files, authored in tmp_path: each gives a SceneError naming the prim and attribute."""
+import math
+from pathlib import Path
+
+import pytest
+from pxr import Gf, Sdf, UsdGeom, UsdLux, UsdShade
+
+from pipeline.ir import SceneError
+from pipeline.plan import make_plan
+from pipeline.usd_loader import load_scene
+from usd_builders import bind_preview_surface, minimal_stage, save
+
+CORNELL = Path(__file__).resolve().parent.parent / "scenes" / "usd" / "cornell.usda"
+
+
+def _rect(stage):
+    return UsdLux.RectLight(stage.GetPrimAtPath("/World/Light"))
+
+
+def nan_intensity(stage):
+    _rect(stage).GetIntensityAttr().Set(math.nan)
+    return "/World/Light", "inputs:intensity"
+
+
+def negative_intensity(stage):
+    _rect(stage).GetIntensityAttr().Set(-1.0)
+    return "/World/Light", "inputs:intensity"
+
+
+def nan_exposure(stage):
+    _rect(stage).GetExposureAttr().Set(math.nan)
+    return "/World/Light", "inputs:exposure"
+
+
+def negative_colour(stage):
+    _rect(stage).GetColorAttr().Set(Gf.Vec3f(1, -0.5, 1))
+    return "/World/Light", "inputs:color"
+
+
+def zero_area_rect(stage):
+    _rect(stage).GetWidthAttr().Set(0.0)
+    return "/World/Light", "inputs:width"
+
+
+def zero_scale_rect(stage):
+    _rect(stage).AddScaleOp().Set(Gf.Vec3f(1, 0, 1))
+    return "/World/Light", "xformOp"
+
+
+def dome_light(stage):
+    UsdLux.DomeLight.Define(stage, "/World/Sky")
+    return "/World/Sky", "DomeLight"
+
+
+def cylinder_light(stage):
+    UsdLux.CylinderLight.Define(stage, "/World/Tube")
+    return "/World/Tube", "CylinderLight"
+
+
+def light_filter_prim(stage):
+    UsdLux.LightFilter.Define(stage, "/World/Gobo")
+    return "/World/Gobo", "light filter"
+
+
+def light_filter_rel(stage):
+    UsdLux.LightFilter.Define(stage, "/Filters/Gobo")
+    stage.GetPrimAtPath("/Filters").SetActive(True)
+    _rect(stage).GetFiltersRel().AddTarget("/Filters/Gobo")
+    stage.RemovePrim("/Filters")        # the relationship alone is enough
+    return "/World/Light", "light:filters"
+
+
+def non_planar_quad(stage):
+    UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor")).GetPointsAttr().Set(
+        [(-1, 0, 1), (1, 0, 1), (1, 0.5, -1), (-1, 0, -1)])
+    return "/World/Floor", "faceVertexIndices"
+
+
+def nan_points(stage):
+    UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor")).GetPointsAttr().Set(
+        [(-1, 0, 1), (1, 0, math.nan), (1, 0, -1), (-1, 0, -1)])
+    return "/World/Floor", "points"
+
+
+def index_out_of_range(stage):
+    UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor")).GetFaceVertexIndicesAttr().Set([0, 1, 2, 7])
+    return "/World/Floor", "faceVertexIndices"
+
+
+def two_vertex_face(stage):
+    m = UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor"))
+    m.GetFaceVertexCountsAttr().Set([2, 2])
+    return "/World/Floor", "faceVertexCounts"
+
+
+def sphere_gprim(stage):
+    UsdGeom.Sphere.Define(stage, "/World/Ball")
+    return "/World/Ball", "unsupported prim type"
+
+
+def unknown_typed_prim(stage):
+    UsdGeom.PointInstancer.Define(stage, "/World/Scatter")
+    return "/World/Scatter", "PointInstancer"
+
+
+def texture_diffuse(stage):
+    shader = bind_preview_surface(stage, "/World/Floor")
+    tex = UsdShade.Shader.Define(stage, "/World/Looks/M/Tex")
+    tex.CreateIdAttr("UsdUVTexture")
+    out = tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(out)
+    return "/World/Looks/M/Surface", "inputs:diffuseColor"
+
+
+def nan_diffuse(stage):
+    bind_preview_surface(stage, "/World/Floor", diffuse=(0.5, math.nan, 0.5))
+    return "/World/Looks/M/Surface", "inputs:diffuseColor"
+
+
+def orthographic_camera(stage):
+    UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam")).GetProjectionAttr().Set("orthographic")
+    return "/World/Cam", "projection"
+
+
+def bad_vpl(stage):
+    stage.GetRootLayer().customLayerData = {"visreuse": {"vpl": {"count": 0, "clamp": 1.0}}}
+    return stage.GetRootLayer().realPath, "customLayerData.visreuse.vpl"
+
+
+def animated_points(stage):
+    attr = UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor")).GetPointsAttr()
+    attr.Set([(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)], 0)
+    attr.Set([(-2, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)], 1)
+    return "/World/Floor", "points"
+
+
+CASES = [nan_intensity, negative_intensity, nan_exposure, negative_colour, zero_area_rect,
+         zero_scale_rect, dome_light, cylinder_light, light_filter_prim, light_filter_rel,
+         non_planar_quad, nan_points, index_out_of_range, two_vertex_face, sphere_gprim,
+         unknown_typed_prim, texture_diffuse, nan_diffuse, orthographic_camera, bad_vpl,
+         animated_points]
+
+
+@pytest.mark.parametrize("mutate", CASES, ids=lambda f: f.__name__)
+def test_bad_stage_names_prim_and_attribute(tmp_path, mutate):
+    stage = minimal_stage(tmp_path / f"{mutate.__name__}.usda")
+    prim, attribute = mutate(stage)
+    path = save(stage)
+    with pytest.raises(SceneError) as info:
+        load_scene(path)
+    message = str(info.value)
+    assert prim in message and attribute in message, message
+
+
+def test_no_camera(tmp_path):
+    path = save(minimal_stage(tmp_path / "nocam.usda", camera=False))
+    with pytest.raises(SceneError, match="no UsdGeom.Camera") as info:
+        load_scene(path)
+    assert path in str(info.value)
+
+
+def test_missing_camera_path(tmp_path):
+    path = save(minimal_stage(tmp_path / "s.usda"))
+    with pytest.raises(SceneError, match="/World/Nope"):
+        load_scene(path, camera="/World/Nope")
+
+
+def test_malformed_text(tmp_path):
+    path = tmp_path / "malformed.usda"
+    path.write_text('#usda 1.0\n(\n    upAxis = "Y"\ndef Xform "World" {\n')
+    with pytest.raises(SceneError, match="cannot open stage") as info:
+        load_scene(path)
+    assert str(path) in str(info.value)
+
+
+def test_truncated_file(tmp_path):
+    path = tmp_path / "truncated.usda"
+    text = CORNELL.read_text()
+    path.write_text(text[: len(text) // 2])
+    with pytest.raises(SceneError) as info:
+        load_scene(path)
+    assert str(path) in str(info.value)
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(SceneError, match="no such file"):
+        load_scene(tmp_path / "absent.usda")
+
+
+def test_binary_garbage(tmp_path):
+    path = tmp_path / "garbage.usdc"
+    path.write_bytes(b"PXR-USDC" + bytes(range(256)) * 4)
+    with pytest.raises(SceneError) as info:
+        load_scene(path)
+    assert str(path) in str(info.value)
+
+
+def test_unknown_declared_method(tmp_path):
+    stage = minimal_stage(tmp_path / "s.usda")
+    from pxr import Vt
+    stage.GetRootLayer().customLayerData = {"visreuse": {"methods": Vt.StringArray(["restir", "magic"])}}
+    scene = load_scene(save(stage))
+    with pytest.raises(SceneError, match="customLayerData.visreuse.methods.*magic"):
+        make_plan(scene)
