@@ -7,7 +7,7 @@ import importlib
 import sys
 
 # One module per command; the order is the order of `visreuse --help`.
-COMMANDS = ["scenes", "plan", "backends", "render"]
+COMMANDS = ["scenes", "plan", "backends", "render", "run", "report"]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -35,7 +35,6 @@ def new_stage(name: str, purpose: str, resolution=(160, 120), frames: int = 1, e
     settings = UsdRender.Settings.Define(stage, "/Render/Settings")
     settings.GetResolutionAttr().Set(Gf.Vec2i(*resolution))
     stage.SetMetadata("renderSettingsPrimPath", "/Render/Settings")
-    stage.resolution = resolution   # remembered for the camera's aperture (Python attribute only)
     return stage
 
 
@@ -54,7 +53,7 @@ def frame_matrix(position, forward, up=(0, 1, 0)) -> Gf.Matrix4d:
 
 def camera(stage, position, target, fov_y_deg: float, path="/World/Camera", times=None):
     cam = UsdGeom.Camera.Define(stage, path)
-    w, h = stage.resolution
+    w, h = UsdRender.Settings.Get(stage, "/Render/Settings").GetResolutionAttr().Get()
     focal = 20.0
     vertical = 2 * focal * math.tan(math.radians(fov_y_deg) / 2)
     cam.GetFocalLengthAttr().Set(focal)

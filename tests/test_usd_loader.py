@@ -228,3 +228,26 @@ def test_custom_layer_data(tmp_path):
     assert (scene.vpl.count, scene.vpl.clamp) == (64, 2.5)
     stage.GetRootLayer().customLayerData = {"visreuse": {"vpl": True}}
     assert load_scene(save(stage)).vpl.count == 256
+
+
+from hypothesis import given, strategies as st
+
+
+@given(st.lists(st.integers(3, 9), min_size=1, max_size=20))
+def test_fan_triangulation_counts(counts):
+    counts = np.array(counts)
+    indices = np.arange(counts.sum())
+    tris = fan_triangulate(counts, indices)
+    assert len(tris) == int(np.sum(counts - 2))
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    face_of = np.repeat(np.arange(len(counts)), counts)
+    # every triangle uses its own face's first vertex and two consecutive ones of that face
+    assert np.all(face_of[tris[:, 0]] == face_of[tris[:, 2]])
+    assert np.all(np.isin(tris[:, 0], starts))
+    assert np.all(tris[:, 2] - tris[:, 1] == 1)
+
+
+def test_invisible_light_is_skipped(tmp_path):
+    stage = minimal_stage(tmp_path / "s.usda")
+    UsdGeom.Imageable(stage.GetPrimAtPath("/World/Light")).MakeInvisible()
+    assert load_scene(save(stage)).lights == []

@@ -36,7 +36,8 @@ def summary_rows(ctx):
     w = ctx.wide[ctx.wide.status == "ok"].copy()
     if w.empty:
         return w
-    cols = [c for c, _, _ in COLUMNS if c in w]
+    job_columns = {"key", "job_key", "run_id", "seed", "frames", "cached"}
+    cols = [c for c in w.columns if c not in job_columns and w[c].dtype.kind in "fi"]
     if "leak" in w:
         w["abs_leak"] = w["leak"].abs()
         cols.append("abs_leak")

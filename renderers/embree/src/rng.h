@@ -1,25 +1,36 @@
-// Counter-based random numbers: every draw is a pure function of (seed, frame, pixel, pass,
+// Counter-based random numbers: every draw is a pure function of (pixel, frame, seed, pass,
 // index), so images do not depend on thread count or on which rays a method traces. That is
 // what makes `wyman2021` and `restir` comparable sample for sample (METHODS.md).
+//
+// The hash is pcg4d (Jarzynski & Olano, JCGT 2020), a bijection of four 32-bit words: distinct
+// inputs never share an output sequence. (Iterating a 32-bit hash on its own output instead
+// lets streams of different pixels merge, which correlates pixels and fools Z-tests.)
 #pragma once
 #include <cstdint>
 
 namespace vr {
 
-inline uint32_t pcgHash(uint32_t v) {
-  uint32_t state = v * 747796405u + 2891336453u;
-  uint32_t word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
-  return (word >> 22u) ^ word;
-}
-
 // Passes draw from separate streams so adding a draw to one pass never shifts another.
 enum class Stream : uint32_t { Initial = 1, Temporal, Spatial, Schedule, Reference, Vpl, RawBench };
 
+inline void pcg4d(uint32_t v[4]) {
+  for (int i = 0; i < 4; ++i) v[i] = v[i] * 1664525u + 1013904223u;
+  v[0] += v[1] * v[3]; v[1] += v[2] * v[0]; v[2] += v[0] * v[1]; v[3] += v[1] * v[2];
+  for (int i = 0; i < 4; ++i) v[i] ^= v[i] >> 16u;
+  v[0] += v[1] * v[3]; v[1] += v[2] * v[0]; v[2] += v[0] * v[1]; v[3] += v[1] * v[2];
+}
+
+constexpr uint32_t kStreamShift = 24;   // the low 24 bits count draws: 16M per pixel and pass
+
 struct Rng {
-  uint32_t state;
-  Rng(uint32_t seed, uint32_t frame, uint32_t pixel, Stream stream)
-      : state(pcgHash(seed ^ pcgHash(frame ^ pcgHash(pixel ^ pcgHash(uint32_t(stream) * 0x9E3779B9u))))) {}
-  uint32_t nextU32() { state = pcgHash(state); return state; }
+  uint32_t pixel, frame, seed, counter;
+  Rng(uint32_t seed_, uint32_t frame_, uint32_t pixel_, Stream stream)
+      : pixel(pixel_), frame(frame_), seed(seed_), counter(uint32_t(stream) << kStreamShift) {}
+  uint32_t nextU32() {
+    uint32_t v[4] = {pixel, frame, seed, counter++};
+    pcg4d(v);
+    return v[0];
+  }
   // Uniform in [0, 1): 24 mantissa bits, never 1.0.
   float next() { return float(nextU32() >> 8) * (1.0f / 16777216.0f); }
 };

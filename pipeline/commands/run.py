@@ -1,0 +1,39 @@
+"""`visreuse run [SPEC]`: render a batch, score it, write the report; prints the report path last."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("run", help="run a batch evaluation and write its HTML report",
+                              description="Render every job of a batch spec (default: every bundled "
+                                          "scene x available backend x planned method), store "
+                                          "metrics, write the report. Finished jobs are reused.")
+    p.add_argument("spec", nargs="?", help="batch spec (TOML); default: pipeline/batch/default_spec.toml")
+    p.add_argument("--store", default="results/visreuse.sqlite", help="results store (SQLite)")
+    p.add_argument("--out", default="results", help="folder for job outputs (jobs/) and reports (reports/)")
+    p.add_argument("--jobs", type=int, default=1, help="parallel render processes (default 1: "
+                                                       "the native backends are multithreaded)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(handler=handle)
+
+
+def handle(args) -> int:
+    from pipeline.batch import spec as spec_mod
+    from pipeline.batch.run import run_batch
+    from reports.build import build_report
+    try:
+        spec = spec_mod.load(args.spec)
+    except spec_mod.SpecError as e:
+        print(f"visreuse run: {e}", file=sys.stderr)
+        return 2
+    summary = run_batch(spec, args.store, args.out, workers=args.jobs, progress=not args.no_progress)
+    for problem in summary.problems:
+        print(f"visreuse run: {problem}", file=sys.stderr)
+    c = summary.counts
+    print(f"run {summary.run_id}: {c['ok']} ok ({c['cached']} cached), {c['failed']} failed, "
+          f"{c['skipped']} skipped", file=sys.stderr)
+    index = build_report(args.store, summary.run_id, Path(args.out) / "reports" / f"run-{summary.run_id}")
+    print(index)
+    return 1 if c["failed"] else 0

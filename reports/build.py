@@ -1,0 +1,44 @@
+"""Build the report folder for one run from the store: index.html + images/ plots/ assets/."""
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import jinja2
+
+from pipeline.store import Store
+
+from .context import ReportContext
+from .sections import overview, plots, preview, scene, trends
+
+HERE = Path(__file__).resolve().parent
+SECTIONS = {"overview": overview, "scenes": scene, "plots": plots, "trends": trends, "preview": preview}
+
+
+def default_out(store_path: str | Path, run_id: int) -> Path:
+    return Path(store_path).parent / "reports" / f"run-{run_id}"
+
+
+def build_report(store_path: str | Path, run_id: int | None = None, out: str | Path | None = None,
+                 sections: tuple[str, ...] | None = None) -> Path:
+    """-> the path of index.html. `sections` limits which sections are computed (tests)."""
+    with Store(store_path) as store:
+        run_id = run_id or store.latest_run()
+        if run_id is None:
+            raise KeyError(f"{store_path}: no runs in the store")
+        out = Path(out) if out else default_out(store_path, run_id)
+        out.mkdir(parents=True, exist_ok=True)
+        shutil.copytree(HERE / "assets", out / "assets", dirs_exist_ok=True)
+        ctx = ReportContext.open(store, run_id, out)
+        data = {}
+        for name, module in SECTIONS.items():
+            if sections is not None and name not in sections:
+                data[name] = {}
+                continue
+            data[name] = module.build(ctx)
+        env = jinja2.Environment(loader=jinja2.FileSystemLoader(HERE / "templates"),
+                                 autoescape=jinja2.select_autoescape(["html"]), undefined=jinja2.ChainableUndefined)
+        html = env.get_template("report.html").render(run=ctx.run, **data)
+    index = out / "index.html"
+    index.write_text(html)
+    return index
