@@ -126,9 +126,13 @@ class Evaluator:
 
     def finish(self) -> None:
         """Score what waited for a reference that never came (as failed metrics), then the seed groups."""
+        orphans: dict[str, int] = {}
         for o in self.waiting:
-            self.errors.append(f"{o.planned.scene.name}/{o.planned.job.backend}/{o.planned.job.method}: "
-                               "no reference (its reference job failed or was skipped)")
+            name = f"{o.planned.scene.name}/{o.planned.job.backend}/{o.planned.job.method}"
+            orphans[name] = orphans.get(name, 0) + 1
+        for name, n in orphans.items():
+            self.errors.append(f"{name}: {n} job(s) not scored: no reference (its reference job failed "
+                               "or was skipped)")
         self.waiting = []
         for group in self.groups.values():
             p = min(group, key=lambda o: o.planned.job.seed).planned

@@ -15,6 +15,9 @@ The colour-difference map is delta E ITP (ITU-R BT.2124) on ICtCp: ICtCp wants a
 luminance in BT.2020, so both images go Rec.709 linear -> BT.2020 linear, scaled so the
 reference's mean luminance is 100 cd/m^2 (a typical SDR white), then ICtCp (PQ). 1 unit ~ a
 just-noticeable difference.
+Caveat: the mask is chosen on the reference, so a noisy reference selects pixels where its
+noise happened to be low and reads that as leak; give the reference enough spp (the default
+spec's is small for speed).
 """
 from __future__ import annotations
 

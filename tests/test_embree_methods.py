@@ -1,0 +1,174 @@
+"""Every method of METHODS.md on the Embree backend: the facts the spec says are worth a test.
+
+Statistical tests use fixed seeds and tolerances from the measured variance (block Z-tests
+against the reference, with its own variance channels)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.metrics.images import luminance, read_exr
+from pipeline.metrics.ztest import block_ztest
+
+from embree_render import render
+
+SEEDS = range(16)
+FRAMES = 3            # temporal reuse runs; the last frame is tested
+
+
+@pytest.fixture(scope="module")
+def renders(tmp_path_factory):
+    """(scene, method, seed, sets) -> result, each rendered once per module."""
+    cache = {}
+    root = tmp_path_factory.mktemp("methods")
+
+    def get(scene, method, seed=0, frames=FRAMES, spp=64, **sets):
+        key = (scene, method, seed, frames, spp, tuple(sorted(sets.items())))
+        if key not in cache:
+            out = root / f"{scene}-{method}-{seed}-{frames}-{spp}-{len(cache)}"
+            cache[key] = render(out, scene, method, seed=seed, frames=frames, spp=spp, sets=sets)
+        return cache[key]
+    return get
+
+
+def last_frame(result):
+    return read_exr(result.frames[-1])
+
+
+def reference(renders, scene, spp=2048):
+    return read_exr(renders(scene, "reference", seed=1000, frames=1, spp=spp).frames[0])
+
+
+def seed_stack(renders, scene, method, **sets):
+    return np.stack([last_frame(renders(scene, method, seed=s, **sets)).rgb for s in SEEDS]).astype(np.float64)
+
+
+def assert_unbiased(renders, scene, method, channel_fn=luminance):
+    ref = reference(renders, scene)
+    stack = seed_stack(renders, scene, method)
+    samples = np.stack([channel_fn(img) for img in stack])
+    ref_var = ref.var @ (np.array([0.2126, 0.7152, 0.0722]) ** 2)
+    z = block_ztest(samples, channel_fn(ref.rgb), ref_var, block=8, alpha=0.01)
+    # Sidak-corrected: all blocks pass at a 1% family-wise level; allow 1% of blocks for the
+    # heavy tails of ratio estimators measured over 16 seeds.
+    assert z.passed_fraction >= 0.99, f"{method}: {z.passed_fraction:.3f} of {z.blocks} blocks pass, worst |z| {z.worst:.1f} > {z.threshold:.1f}"
+    return stack, ref
+
+
+def relative_bias(stack, ref):
+    """Signed relative error of the seed mean in luminance, and its standard error."""
+    lum = np.stack([luminance(i) for i in stack])
+    per_seed = lum.sum(axis=(1, 2)) / luminance(ref.rgb).sum() - 1
+    return per_seed.mean(), per_seed.std(ddof=1) / np.sqrt(len(per_seed))
+
+
+def test_wyman2021_equals_restir_in_a_static_scene(renders):
+    for seed in (0, 7):
+        a = renders("cornell", "restir", seed=seed, frames=4)
+        b = renders("cornell", "wyman2021", seed=seed, frames=4)
+        for fa, fb in zip(a.frames, b.frames):
+            assert np.array_equal(read_exr(fa).rgb, read_exr(fb).rgb)
+
+
+def test_restir_is_unbiased_on_a_scene_with_shadows(renders):
+    assert_unbiased(renders, "cornell", "restir")
+
+
+def test_tokuyoshi2024_is_unbiased_for_static_shadows_with_monochrome_lights(renders):
+    stack, ref = assert_unbiased(renders, "cornell", "tokuyoshi2024")
+    # ... in colour too: every channel's block means pass on a monochrome-light scene.
+    for c in range(3):
+        z = block_ztest(stack[..., c], ref.rgb[..., c], ref.var[..., c], block=8)
+        assert z.passed_fraction >= 0.99
+
+
+def test_bitterli2020_darkens(renders):
+    ref = reference(renders, "cornell")
+    bias, stderr = relative_bias(seed_stack(renders, "cornell", "bitterli2020"), ref)
+    unbiased, unbiased_err = relative_bias(seed_stack(renders, "cornell", "restir"), ref)
+    assert bias < -5 * stderr, "bitterli2020's mean error must be significantly negative"
+    assert -0.10 < bias < -0.005, f"darkening of {bias:.2%} outside the pinned range"
+    assert abs(unbiased) < 5 * unbiased_err + 0.002
+
+
+def leak_mask(ref):
+    """Pixels the reference lights (green and blue) but where the red light is hidden."""
+    lum = luminance(ref.rgb)
+    return (lum > 0.05 * lum.max()) & (ref.rgb[..., 0] < 0.01 * lum)
+
+
+def test_colour_leak_of_tokuyoshi2024_its_reduction_and_its_removal(renders):
+    ref = reference(renders, "colour_leak")
+    mask = leak_mask(ref)
+    assert mask.sum() > 200, "the colour-leak scene must have a region the red light does not reach"
+    scale = luminance(ref.rgb)[mask].mean()
+    def red_excess(method):
+        """Per seed: red in the mask above the reference's, relative to the luminance there."""
+        stack = seed_stack(renders, "colour_leak", method)
+        per_seed = (stack[:, mask, 0].mean(axis=1) - ref.rgb[mask, 0].mean()) / scale
+        return per_seed.mean(), per_seed.std(ddof=1) / np.sqrt(len(per_seed))
+    leak, leak_err = red_excess("tokuyoshi2024")
+    reduced, _ = red_excess("tokuyoshi2024+bitterli2020")
+    removed, removed_err = red_excess("tokuyoshi2024-rgb")
+    unbiased, unbiased_err = red_excess("restir")
+    assert leak > 0.01 and leak > 5 * leak_err, f"the seed predicts red in the red light's shadow; got {leak:.4f}"
+    assert reduced < 0.7 * leak, f"+bitterli2020 must reduce the leak: {reduced:.4f} vs {leak:.4f}"
+    assert abs(removed) < 5 * removed_err + 1e-3, f"tokuyoshi2024-rgb must not leak: {removed:.5f}"
+    assert abs(unbiased) < 5 * unbiased_err + 1e-3
+
+
+def test_tokuyoshi2024_rgb_keeps_the_luminance_of_tokuyoshi2024(renders):
+    for seed in (0, 3):
+        a = last_frame(renders("colour_leak", "tokuyoshi2024", seed=seed)).rgb
+        b = last_frame(renders("colour_leak", "tokuyoshi2024-rgb", seed=seed)).rgb
+        assert np.allclose(luminance(a), luminance(b), rtol=1e-4, atol=1e-7)
+        assert not np.allclose(a, b)    # ... while the colour differs (no leak)
+
+
+def rmspe(img, ref):
+    r = luminance(ref.rgb)
+    mask = r > 1e-3 * r.mean()
+    return np.sqrt((((luminance(img) - r)[mask] / r[mask]) ** 2).mean())
+
+
+def test_tokuyoshi2024_beats_wyman2021_at_equal_rays_on_the_shadow_noise_scene(renders):
+    ref = reference(renders, "petit_coin", spp=1024)
+    errors = {}
+    for method in ("wyman2021", "tokuyoshi2024"):
+        runs = [renders("petit_coin", method, seed=s, frames=6) for s in range(4)]
+        errors[method] = np.mean([rmspe(read_exr(f).rgb, ref) for r in runs for f in r.frames[2:]])
+        rays = [t["rays"] for r in runs for t in r.record["timings"]]
+        errors[method + ".rays"] = rays
+    assert errors["wyman2021.rays"] == errors["tokuyoshi2024.rays"], "the two trace the same rays"
+    assert errors["tokuyoshi2024"] < 0.9 * errors["wyman2021"], errors
+
+
+def test_ray_counts_follow_each_methods_schedule(renders):
+    def rays(method, **sets):
+        return renders("cornell", method, seed=2, frames=2, **sets).record["timings"][-1]["rays"]
+    restir, bitterli, wyman = rays("restir"), rays("bitterli2020"), rays("wyman2021")
+    assert restir["initial"] == 0 and restir["spatial"] == 0 and restir["final"] > 0
+    assert bitterli["initial"] > 0 and bitterli["spatial"] == 0 and bitterli["final"] > 0
+    assert wyman["initial"] > 0 and wyman["spatial"] > 0 and wyman["final"] == 0
+    assert rays("tokuyoshi2024") == wyman
+    quarter = rays("tokuyoshi2024", rays="fraction", spatial_fraction=0.25)["spatial"]
+    n = wyman["spatial"]
+    # Binomial(n, 1/4): within 5 standard deviations of n/4.
+    assert abs(quarter - n / 4) < 5 * np.sqrt(n * 0.25 * 0.75)
+    assert rays("tokuyoshi2024", rays="fraction", spatial_fraction=0.0)["spatial"] == 0
+
+
+@pytest.mark.parametrize("scene", ["cornell", "colour_leak", "hard_cases", "moving_occluder", "vpl_room"])
+@pytest.mark.parametrize("method", ["restir", "bitterli2020", "wyman2021", "tokuyoshi2024",
+                                    "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb", "reference"])
+def test_outputs_are_finite_and_reservoirs_well_formed(renders, scene, method):
+    result = renders(scene, method, seed=5, frames=4 if method != "reference" else 1, spp=16)
+    for path in result.frames:
+        f = read_exr(path)
+        assert np.isfinite(f.rgb).all() and (f.rgb >= 0).all()
+        assert ((f.aux["vbar"] >= 0) & (f.aux["vbar"] <= 1)).all()
+        assert np.isfinite(f.aux["W"]).all() and (f.aux["W"] >= 0).all()
+        # An empty reservoir stays empty: no weight without a confidence behind it.
+        assert not ((f.aux["M"] == 0) & (f.aux["W"] > 0)).any()
+    for t in result.record["timings"]:
+        assert t["rays_per_pixel"] == pytest.approx(t["shadow_rays"] / np.prod(result.record["resolution"]))
