@@ -52,7 +52,8 @@ class NativeBinaryRenderer(Renderer):
     def extra_arguments(self, job: Job) -> list[str]:
         return []
 
-    def render(self, job: Job) -> RenderResult:
+    def render(self, job: Job, raw_ray_baseline: bool = False) -> RenderResult:
+        """raw_ray_baseline: also time a bare loop over the same shadow rays (benchmarks)."""
         ok, why = self.availability()
         if not ok:
             raise RenderError(f"{self.name}: unavailable: {why}")
@@ -73,6 +74,8 @@ class NativeBinaryRenderer(Renderer):
             for key, value in params.items():
                 cmd += ["--set", f"{key}={value}"]
             cmd += self.extra_arguments(job)
+            if raw_ray_baseline:
+                cmd.append("--raw-ray-baseline")
             p = subprocess.run(cmd, capture_output=True, text=True)
         finally:
             shutil.rmtree(workdir, ignore_errors=True)

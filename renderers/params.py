@@ -15,7 +15,7 @@ _POS_FLOAT = (lambda s: float(s), lambda v: v > 0, "a number > 0")
 PARAMETERS = {
     "m_init": (8, *_POS_INT),               # initial light candidates
     "m_cap": (20, *_POS_INT),               # temporal history cap (in frames of M=1)
-    "spatial_k": (1, *_NONNEG_INT),         # spatial neighbours
+    "spatial_k": (1, int, lambda v: 0 <= v <= 16, "an integer in [0, 16]"),   # spatial neighbours
     "spatial_radius": (32.0, *_POS_FLOAT),  # px
     "mis": ("balance", str, lambda v: v in ("balance", "pairwise", "1/M"), "balance, pairwise or 1/M"),
     "rays": ("spatial", str, lambda v: v in ("spatial", "fraction", "age"), "spatial, fraction or age"),

@@ -180,8 +180,10 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
             t.originX += float(x - qx);
             t.originY += float(y - qy);
             Rng rng(seed, uint32_t(f), uint32_t(i), Stream::Temporal);
-            temporal[i] = combineReservoirs({canonical[i], t}, {{&s, &cur.emitters}, {&ps, &prev.emitters}},
-                                            P.mis, P.visibility.combine, rng);
+            CandidateSet set;
+            set.add(canonical[i], &s, &cur.emitters);
+            set.add(t, &ps, &prev.emitters);
+            temporal[i] = combineReservoirs(set, P.mis, P.visibility.combine, rng);
           }
       }
       {
@@ -196,8 +198,8 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
             if (!s.valid || P.spatial.numSpatialSamples == 0) continue;
             Rng rng(seed, uint32_t(f), uint32_t(i), Stream::Spatial);
             Rng schedule(seed, uint32_t(f), uint32_t(i), Stream::Schedule);
-            std::vector<Reservoir> candidates{temporal[i]};
-            std::vector<ResamplingDomain> domains{{&s, &cur.emitters}};
+            CandidateSet set;
+            set.add(temporal[i], &s, &cur.emitters);
             for (int k = 0; k < P.spatial.numSpatialSamples; ++k) {
               float radius = P.spatial.samplingRadius * std::sqrt(rng.next()), phi = 2 * kPi * rng.next();
               float uSchedule = schedule.next();
@@ -208,11 +210,9 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
               Reservoir r = temporal[size_t(ny) * W + nx];
               if (traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, uSchedule))
                 traceVisibility(r, s, cur.emitters, tracer, x, y, spatialRays);
-              candidates.push_back(r);
-              domains.push_back({&ns, &cur.emitters});
+              set.add(r, &ns, &cur.emitters);
             }
-            if (candidates.size() > 1)
-              spatial[i] = combineReservoirs(candidates, domains, P.mis, P.visibility.combine, rng);
+            if (set.count > 1) spatial[i] = combineReservoirs(set, P.mis, P.visibility.combine, rng);
           }
       }
       {

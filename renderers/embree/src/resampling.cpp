@@ -24,14 +24,14 @@ Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCan
   return r;
 }
 
-void misWeights(const std::vector<Reservoir>& c, const std::vector<std::vector<float>>& p, MisMode mis,
-                std::vector<float>& m) {
-  const size_t n = c.size();
-  m.assign(n, 0.0f);
+void misWeights(const CandidateSet& set, const TargetMatrix& p, MisMode mis, float* m) {
+  const Reservoir* c = set.reservoir;
+  const size_t n = size_t(set.count);
+  for (size_t i = 0; i < n; ++i) m[i] = 0.0f;
   if (n == 1) { m[0] = 1; return; }
   if (mis == MisMode::OneOverM) {
     float total = 0;
-    for (auto& r : c) total += r.M;
+    for (size_t i = 0; i < n; ++i) total += c[i].M;
     for (size_t i = 0; i < n; ++i) m[i] = total > 0 ? c[i].M / total : 0.0f;
     return;
   }
@@ -58,11 +58,14 @@ void misWeights(const std::vector<Reservoir>& c, const std::vector<std::vector<f
   for (size_t j = 1; j < n; ++j) m[j] = b(j, j) / k;
 }
 
-Reservoir combineReservoirs(const std::vector<Reservoir>& c, const std::vector<ResamplingDomain>& d,
-                            MisMode mis, VisibilityCombine combine, Rng& rng) {
-  const size_t n = c.size();
-  // p[i][k] = p_hat_k(y_i); the row of the current surface (k = 0) also gives the shading target.
-  std::vector<std::vector<float>> p(n, std::vector<float>(n, 0.0f));
+Reservoir combineReservoirs(const CandidateSet& set, MisMode mis, VisibilityCombine combine, Rng& rng) {
+  const Reservoir* c = set.reservoir;
+  const ResamplingDomain* d = set.domain;
+  const size_t n = size_t(set.count);
+  // p[i][k] = p_hat_k(y_i); column k = 0 (the current surface) also gives the shading target.
+  TargetMatrix p;
+  for (size_t i = 0; i < n; ++i)
+    for (size_t k = 0; k < n; ++k) p[i][k] = 0.0f;
   const bool needAll = mis != MisMode::OneOverM;
   for (size_t i = 0; i < n; ++i) {
     if (c[i].empty()) continue;
@@ -72,8 +75,8 @@ Reservoir combineReservoirs(const std::vector<Reservoir>& c, const std::vector<R
       p[i][k] = d[k].emitters->evaluate(*d[k].surface, c[i].y).pHat;
     }
   }
-  std::vector<float> m;
-  misWeights(c, p, mis, m);
+  float m[kMaxCandidates];
+  misWeights(set, p, mis, m);
 
   Reservoir out;
   float weightSum = 0, vbarSum = 0;

@@ -3,7 +3,6 @@
 // visibility estimate chained through every step (Tokuyoshi's WIS) or taken from the selected
 // candidate (Wyman & Panteleev).
 #pragma once
-#include <vector>
 
 #include "emitters.h"
 #include "reservoir.h"
@@ -19,17 +18,31 @@ struct ResamplingDomain {
   const EmitterSet* emitters;
 };
 
+// The candidates of one resampling step, on the stack (no allocation per pixel): index 0 is
+// the canonical one at the current surface, the others temporal or spatial neighbours.
+constexpr int kMaxSpatialSamples = 16;
+constexpr int kMaxCandidates = 1 + kMaxSpatialSamples;
+
+struct CandidateSet {
+  Reservoir reservoir[kMaxCandidates];
+  ResamplingDomain domain[kMaxCandidates];
+  int count = 0;
+  void add(const Reservoir& r, const Surface* s, const EmitterSet* e) {
+    reservoir[count] = r;
+    domain[count] = {s, e};
+    ++count;
+  }
+};
+
 // M_init candidates from the source pdf; M = 1 after it (RTXDI's convention, so M_cap counts frames).
 Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCandidates, Rng& rng);
 
-// Combines candidates[0] (the canonical one, at the current surface: domains[0]) with the
-// others. Each candidate's vbar/C are the values this step uses (fresh or stored).
-Reservoir combineReservoirs(const std::vector<Reservoir>& candidates,
-                            const std::vector<ResamplingDomain>& domains, MisMode mis,
-                            VisibilityCombine combine, Rng& rng);
+// Combines candidate 0 (the canonical one) with the others. Each candidate's vbar/C are the
+// values this step uses (fresh or stored).
+Reservoir combineReservoirs(const CandidateSet& candidates, MisMode mis, VisibilityCombine combine, Rng& rng);
 
-// m_i(y) for every candidate i's own sample, given the targets p[i][j] = p_hat_j(y_i).
-void misWeights(const std::vector<Reservoir>& candidates, const std::vector<std::vector<float>>& p,
-                MisMode mis, std::vector<float>& m);
+// m_i(y_i) for every candidate i's own sample, given the targets p[i][j] = p_hat_j(y_i).
+using TargetMatrix = float[kMaxCandidates][kMaxCandidates];
+void misWeights(const CandidateSet& candidates, const TargetMatrix& p, MisMode mis, float* m);
 
 }  // namespace vr

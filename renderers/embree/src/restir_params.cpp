@@ -76,7 +76,10 @@ void configureMethod(RestirParams& p) {
 void applySetting(RestirParams& p, const std::string& key, const std::string& value) {
   if (key == "m_init") p.initial.numInitialSamples = integer(key, value, 1);
   else if (key == "m_cap") p.temporal.maxHistoryLength = float(integer(key, value, 1));
-  else if (key == "spatial_k") p.spatial.numSpatialSamples = integer(key, value, 0);
+  else if (key == "spatial_k") {
+    p.spatial.numSpatialSamples = integer(key, value, 0);
+    if (p.spatial.numSpatialSamples > 16) bad(key, value, "an integer in [0, 16]");
+  }
   else if (key == "spatial_radius") {
     double v = number(key, value);
     if (!(v > 0)) bad(key, value, "a radius > 0 (px)");

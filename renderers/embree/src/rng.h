@@ -20,16 +20,22 @@ inline void pcg4d(uint32_t v[4]) {
   v[0] += v[1] * v[3]; v[1] += v[2] * v[0]; v[2] += v[0] * v[1]; v[3] += v[1] * v[2];
 }
 
-constexpr uint32_t kStreamShift = 24;   // the low 24 bits count draws: 16M per pixel and pass
+constexpr uint32_t kStreamShift = 24;   // the low 24 bits count hash blocks: 64M draws per pixel and pass
 
+// One pcg4d call yields four words; draw i is word i % 4 of the hash of block i / 4.
 struct Rng {
   uint32_t pixel, frame, seed, counter;
+  uint32_t words[4];
+  int used = 4;
   Rng(uint32_t seed_, uint32_t frame_, uint32_t pixel_, Stream stream)
       : pixel(pixel_), frame(frame_), seed(seed_), counter(uint32_t(stream) << kStreamShift) {}
   uint32_t nextU32() {
-    uint32_t v[4] = {pixel, frame, seed, counter++};
-    pcg4d(v);
-    return v[0];
+    if (used == 4) {
+      words[0] = pixel; words[1] = frame; words[2] = seed; words[3] = counter++;
+      pcg4d(words);
+      used = 0;
+    }
+    return words[used++];
   }
   // Uniform in [0, 1): 24 mantissa bits, never 1.0.
   float next() { return float(nextU32() >> 8) * (1.0f / 16777216.0f); }
