@@ -172,3 +172,25 @@ def test_outputs_are_finite_and_reservoirs_well_formed(renders, scene, method):
         assert not ((f.aux["M"] == 0) & (f.aux["W"] > 0)).any()
     for t in result.record["timings"]:
         assert t["rays_per_pixel"] == pytest.approx(t["shadow_rays"] / np.prod(result.record["resolution"]))
+
+
+def test_instant_radiosity_lights_the_room_for_every_method(renders, tmp_path):
+    """vpl_room asks for VPLs: they add the first bounce for the reference and the methods alike."""
+    import subprocess
+
+    from pipeline import interchange
+    from pipeline.scenes_index import resolve
+    from pipeline.usd_loader import load_scene
+    from embree_render import embree
+
+    with_vpl = renders("vpl_room", "reference", seed=1000, frames=1, spp=256)
+    assert with_vpl.record["timings"][0]["light_path_rays"] == load_scene(resolve("vpl_room")).vpl.count
+    scene = load_scene(resolve("vpl_room"))
+    scene.vpl = None
+    interchange.write(scene, tmp_path / "direct_only")
+    subprocess.run([str(embree().binary()), "--scene", str(tmp_path / "direct_only"), "--method", "reference",
+                    "--out", str(tmp_path), "--spp", "256", "--seed", "1000"], check=True, capture_output=True)
+    direct = read_exr(tmp_path / "frame_0000.exr").rgb.mean()
+    indirect = read_exr(with_vpl.frames[0]).rgb.mean()
+    assert indirect > 1.2 * direct, "the VPLs' bounce must light the room beyond the spot's direct light"
+    assert_unbiased(renders, "vpl_room", "restir")
