@@ -13,7 +13,7 @@ _POS_INT = (lambda s: int(s), lambda v: v >= 1, "an integer >= 1")
 _NONNEG_INT = (lambda s: int(s), lambda v: v >= 0, "an integer >= 0")
 _POS_FLOAT = (lambda s: float(s), lambda v: v > 0, "a number > 0")
 PARAMETERS = {
-    "m_init": (8, *_POS_INT),               # initial light candidates
+    "m_init": (8, int, lambda v: 1 <= v <= 256, "an integer in [1, 256]"),   # initial light candidates
     "m_cap": (20, *_POS_INT),               # temporal history cap (in frames of M=1)
     "spatial_k": (1, int, lambda v: 0 <= v <= 16, "an integer in [0, 16]"),   # spatial neighbours
     "spatial_radius": (32.0, *_POS_FLOAT),  # px

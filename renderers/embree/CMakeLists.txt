@@ -10,19 +10,23 @@ find_package(embree 3 REQUIRED)
 find_package(OpenEXR REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(OpenMP REQUIRED)
+include(${CMAKE_CURRENT_SOURCE_DIR}/../native_common/native_common.cmake)
 
 add_executable(visreuse-embree
   src/main.cpp
-  src/restir_params.cpp
-  src/scene_io.cpp
-  src/emitters.cpp
+  ${VISREUSE_NATIVE_COMMON_SOURCES}
   src/tracer.cpp
   src/gbuffer.cpp
   src/resampling.cpp
   src/frame_loop.cpp
   src/reference.cpp
-  src/instant_radiosity.cpp
-  src/exr_output.cpp)
+  src/instant_radiosity.cpp)
+target_include_directories(visreuse-embree PRIVATE ${VISREUSE_NATIVE_COMMON_DIR})
 target_compile_definitions(visreuse-embree PRIVATE VISREUSE_EMBREE_VERSION="${PROJECT_VERSION}")
 target_compile_options(visreuse-embree PRIVATE -Wall -Wextra -O2)
 target_link_libraries(visreuse-embree PRIVATE embree OpenEXR::OpenEXR nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+
+# The shared resampling test vectors (tests/vectors/) run through this backend's algebra.
+add_executable(visreuse-embree-vectors src/vectors_main.cpp src/resampling.cpp src/emitters.cpp)
+target_compile_options(visreuse-embree-vectors PRIVATE -Wall -Wextra -O2)
+target_link_libraries(visreuse-embree-vectors PRIVATE nlohmann_json::nlohmann_json)

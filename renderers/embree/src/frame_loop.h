@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "frame_image.h"
 #include "restir_params.h"
 #include "scene_io.h"
 
@@ -19,13 +20,6 @@ struct RenderSettings {
   int frames = 1;
   int spp = 256;                 // reference only
   bool rawRayBaseline = false;   // also time a bare Embree loop over the same number of rays
-};
-
-struct FrameImage {
-  int width = 0, height = 0;
-  std::vector<float> rgb;                    // 3 per pixel, row 0 at the top
-  std::vector<float> vbar, weight, confidence;
-  std::vector<float> variance;               // reference: 3 per pixel, variance of the mean
 };
 
 struct FrameStats {

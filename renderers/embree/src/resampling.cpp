@@ -4,22 +4,34 @@
 
 namespace vr {
 
-Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCandidates, Rng& rng) {
-  Reservoir r;
-  float weightSum = 0, selectedPHat = 0;
-  for (int j = 0; j < numCandidates; ++j) {
-    float u0 = rng.next(), u1 = rng.next(), u2 = rng.next(), uSelect = rng.next();
-    LightSample y = emitters.sample(u0, u1, u2);
-    if (y.empty()) continue;
-    float pdf = emitters.sourcePdf(y);
-    float pHat = emitters.evaluate(s, y).pHat;
-    float w = pdf > 0 ? pHat / (float(numCandidates) * pdf) : 0.0f;
+RisSelection selectInitial(const float* pHat, const float* pSrc, const float* uSelect, int numCandidates) {
+  RisSelection r;
+  for (int j = 0; j < numCandidates; ++j) {  // w_j = p_hat_j / (M_init p_src_j), streamed
+    float w = pSrc[j] > 0 ? pHat[j] / (float(numCandidates) * pSrc[j]) : 0.0f;
     if (!(w > 0) || !std::isfinite(w)) continue;
-    weightSum += w;
-    if (uSelect * weightSum < w) { r.y = y; selectedPHat = pHat; }
+    r.weightSum += w;
+    if (uSelect[j] * r.weightSum < w) r.selected = j;
   }
+  return r;
+}
+
+Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCandidates, Rng& rng) {
+  // Draw order per candidate: light pick, point (2), selection: fixed whatever the weights.
+  LightSample y[kMaxInitialSamples];
+  float pHat[kMaxInitialSamples], pSrc[kMaxInitialSamples], uSelect[kMaxInitialSamples];
+  for (int j = 0; j < numCandidates; ++j) {
+    float u0 = rng.next(), u1 = rng.next(), u2 = rng.next();
+    uSelect[j] = rng.next();
+    y[j] = emitters.sample(u0, u1, u2);
+    pSrc[j] = y[j].empty() ? 0.0f : emitters.sourcePdf(y[j]);
+    pHat[j] = y[j].empty() ? 0.0f : emitters.evaluate(s, y[j]).pHat;
+  }
+  RisSelection sel = selectInitial(pHat, pSrc, uSelect, numCandidates);
+  Reservoir r;
   r.M = 1;
-  r.W = selectedPHat > 0 ? weightSum / selectedPHat : 0.0f;
+  if (sel.selected < 0) return r;
+  r.y = y[sel.selected];
+  r.W = sel.weightSum / pHat[sel.selected];
   if (!(r.W > 0) || !std::isfinite(r.W)) r.clearSample();
   return r;
 }
@@ -75,6 +87,15 @@ Reservoir combineReservoirs(const CandidateSet& set, MisMode mis, VisibilityComb
       p[i][k] = d[k].emitters->evaluate(*d[k].surface, c[i].y).pHat;
     }
   }
+  float uSelect[kMaxCandidates];
+  for (size_t i = 0; i < n; ++i) uSelect[i] = rng.next();   // one per candidate, whatever the weights
+  return resampleWithTargets(set, p, mis, combine, uSelect);
+}
+
+Reservoir resampleWithTargets(const CandidateSet& set, const TargetMatrix& p, MisMode mis,
+                              VisibilityCombine combine, const float* uSelect) {
+  const Reservoir* c = set.reservoir;
+  const size_t n = size_t(set.count);
   float m[kMaxCandidates];
   misWeights(set, p, mis, m);
 
@@ -84,14 +105,13 @@ Reservoir combineReservoirs(const CandidateSet& set, MisMode mis, VisibilityComb
   int selected = -1;
   for (size_t i = 0; i < n; ++i) {
     out.M += c[i].M;
-    float uSelect = rng.next();   // drawn for every candidate: the stream never depends on weights
     if (c[i].empty()) continue;
     float w = m[i] * p[i][0] * c[i].W;
     if (!(w > 0) || !std::isfinite(w)) continue;
     weightSum += w;
     vbarSum += c[i].vbar * w;
     cSum += c[i].C * w;
-    if (uSelect * weightSum < w) selected = int(i);
+    if (uSelect[i] * weightSum < w) selected = int(i);
   }
   if (selected < 0 || !(weightSum > 0)) return out;   // 0/0: an empty reservoir, never NaN
   const Reservoir& s = c[selected];

@@ -35,14 +35,27 @@ struct CandidateSet {
 };
 
 // M_init candidates from the source pdf; M = 1 after it (RTXDI's convention, so M_cap counts frames).
+constexpr int kMaxInitialSamples = 256;  // m_init's upper bound (candidates live on the stack)
 Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCandidates, Rng& rng);
+
+// The pure algebra of initial RIS, on given targets and random numbers (test vectors):
+// w_j = p_hat_j / (M_init p_src_j), streamed selection with uSelect_j.
+struct RisSelection {
+  int selected = -1;
+  float weightSum = 0;
+};
+RisSelection selectInitial(const float* pHat, const float* pSrc, const float* uSelect, int numCandidates);
 
 // Combines candidate 0 (the canonical one) with the others. Each candidate's vbar/C are the
 // values this step uses (fresh or stored).
 Reservoir combineReservoirs(const CandidateSet& candidates, MisMode mis, VisibilityCombine combine, Rng& rng);
 
-// m_i(y_i) for every candidate i's own sample, given the targets p[i][j] = p_hat_j(y_i).
+// The same on given targets p[i][k] = p_hat_k(y_i) and one selection uniform per candidate.
 using TargetMatrix = float[kMaxCandidates][kMaxCandidates];
+Reservoir resampleWithTargets(const CandidateSet& candidates, const TargetMatrix& p, MisMode mis,
+                              VisibilityCombine combine, const float* uSelect);
+
+// m_i(y_i) for every candidate i's own sample, given the targets p[i][j] = p_hat_j(y_i).
 void misWeights(const CandidateSet& candidates, const TargetMatrix& p, MisMode mis, float* m);
 
 }  // namespace vr

@@ -74,7 +74,10 @@ void configureMethod(RestirParams& p) {
 }
 
 void applySetting(RestirParams& p, const std::string& key, const std::string& value) {
-  if (key == "m_init") p.initial.numInitialSamples = integer(key, value, 1);
+  if (key == "m_init") {
+    p.initial.numInitialSamples = integer(key, value, 1);
+    if (p.initial.numInitialSamples > 256) bad(key, value, "an integer in [1, 256]");
+  }
   else if (key == "m_cap") p.temporal.maxHistoryLength = float(integer(key, value, 1));
   else if (key == "spatial_k") {
     p.spatial.numSpatialSamples = integer(key, value, 0);

@@ -4,7 +4,7 @@
 #include <utility>
 #include <vector>
 
-#include "frame_loop.h"
+#include "frame_image.h"
 
 namespace vr {
 

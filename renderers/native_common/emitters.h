@@ -50,6 +50,9 @@ class EmitterSet {
   float sourcePdf(const LightSample& y) const;
   LightContribution evaluate(const Surface& s, const LightSample& y) const;
   Vec3 pointOn(const LightSample& y) const;   // world position (direction for distant)
+  // The alias table itself, for backends that sample on another device (Vulkan uploads it).
+  const std::vector<float>& aliasProbabilities() const { return aliasProb_; }
+  const std::vector<int>& aliasIndices() const { return alias_; }
 
  private:
   std::vector<Emitter> emitters_;

@@ -1,0 +1,15 @@
+// One rendered frame as every native backend hands it to exr_output: RGB, the stored
+// reservoir's aux channels and, for the reference, the variance of the per-pixel mean.
+#pragma once
+#include <vector>
+
+namespace vr {
+
+struct FrameImage {
+  int width = 0, height = 0;
+  std::vector<float> rgb;                    // 3 per pixel, row 0 at the top
+  std::vector<float> vbar, weight, confidence;
+  std::vector<float> variance;               // reference: 3 per pixel, variance of the mean
+};
+
+}  // namespace vr
