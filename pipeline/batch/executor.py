@@ -3,11 +3,13 @@
 `Executor.map(jobs)` is the whole interface: LocalExecutor (a process pool; workers=1 by
 default since the native backends are multithreaded themselves) is here; a Dask executor is
 another class with the same `map`. Each job runs in a worker process, so a backend that
-crashes the interpreter takes down one job, not the batch.
+crashes the interpreter takes down one job, not the batch. Workers are spawned, not forked:
+a fork of a parent that already runs OpenImageIO's (or any library's) threads can deadlock.
 """
 from __future__ import annotations
 
 import concurrent.futures as cf
+import multiprocessing
 import sys
 import time
 import traceback
@@ -15,6 +17,9 @@ from dataclasses import dataclass, field
 from typing import Callable, Iterable, Iterator, Protocol
 
 from .jobs import PlannedJob, clear_partial, is_complete, mark_complete
+
+
+_CONTEXT = multiprocessing.get_context("spawn")
 
 
 @dataclass
@@ -111,7 +116,7 @@ class LocalExecutor:
         queue = list(jobs)
         while queue:
             suspects: list[PlannedJob] = []
-            with cf.ProcessPoolExecutor(max_workers=self.workers) as pool:
+            with cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=_CONTEXT) as pool:
                 flight: dict[cf.Future, PlannedJob] = {}
                 while (queue or flight) and not suspects:
                     while queue and len(flight) < self.workers:
@@ -132,7 +137,7 @@ class LocalExecutor:
                 yield self._alone(p)
 
     def _alone(self, p: PlannedJob) -> Outcome:
-        with cf.ProcessPoolExecutor(max_workers=1) as pool:
+        with cf.ProcessPoolExecutor(max_workers=1, mp_context=_CONTEXT) as pool:
             try:
                 return pool.submit(run_job, p, self.get_renderer).result()
             except cf.process.BrokenProcessPool:

@@ -1,0 +1,81 @@
+// The resources every pass sees (one descriptor set layout for all pipelines) and the packed
+// layouts of the G-buffer and the reservoirs. Binding 1 is each pass's own parameter block,
+// declared by the pass shader before it includes this file.
+#ifndef VR_COMMON_GLSL
+#define VR_COMMON_GLSL
+
+#define PI 3.14159265358979323846
+#define INF uintBitsToFloat(0x7F800000u)
+
+layout(std140, set = 0, binding = 0) uniform FrameConstants {
+  mat4 cameraToWorld;        // column-vector, as the interchange
+  mat4 cameraToCamera;       // its inverse
+  mat4 prevCameraToCamera;   // the previous frame's camera (reprojection)
+  float tanHalfFovY, aspect, nearClip, farClip;
+  int width, height, frame, seed;
+  int emitterCount, prevEmitterCount, havePrev, meshCount;
+  float totalPower, vplClamp, pad0, pad1;
+} F;
+
+layout(std430, set = 0, binding = 2) readonly buffer BvhNodes { vec4 nodes[]; };       // 2 per node
+layout(std430, set = 0, binding = 3) readonly buffer Triangles { vec4 tris[]; };       // 3 per triangle
+layout(std430, set = 0, binding = 4) readonly buffer Meshes { vec4 meshData[]; };      // 10 per mesh
+layout(std430, set = 0, binding = 5) readonly buffer Emitters { vec4 emitterData[]; }; // 5 per emitter
+layout(std430, set = 0, binding = 6) readonly buffer Alias { vec2 aliasTable[]; };     // (prob, index bits)
+layout(std430, set = 0, binding = 7) readonly buffer PrevEmitters { vec4 prevEmitterData[]; };
+layout(std430, set = 0, binding = 8) buffer GBufferCur { vec4 gbuf[]; };               // 5 per pixel
+layout(std430, set = 0, binding = 9) readonly buffer GBufferPrev { vec4 gbufPrev[]; };
+layout(std430, set = 0, binding = 10) buffer ResCanonical { vec4 resCanonical[]; };    // 3 per pixel
+layout(std430, set = 0, binding = 11) buffer ResTemporal { vec4 resTemporal[]; };
+layout(std430, set = 0, binding = 12) buffer ResSpatial { vec4 resSpatial[]; };
+layout(std430, set = 0, binding = 13) readonly buffer ResStored { vec4 resStored[]; };
+layout(std430, set = 0, binding = 14) writeonly buffer OutColor { vec4 outColor[]; };
+layout(std430, set = 0, binding = 15) writeonly buffer OutAux { vec4 outAux[]; };      // vbar, W, M
+layout(std430, set = 0, binding = 16) writeonly buffer OutVariance { vec4 outVariance[]; };
+layout(std430, set = 0, binding = 17) buffer Counters { uint counters[]; };            // shadow rays per pass
+
+const uint COUNTER_INITIAL = 0u, COUNTER_SPATIAL = 1u, COUNTER_FINAL = 2u, COUNTER_REFERENCE = 3u;
+
+// A shading point of the G-buffer (renderers/native_common/surface.h).
+struct Surface {
+  bool valid;
+  vec3 position;
+  vec3 normal;        // geometric, facing the camera
+  vec3 albedo;
+  vec3 emission;
+  float viewDepth;
+  int mesh;
+  vec3 localPosition;
+};
+
+Surface unpackSurface(vec4 g0, vec4 g1, vec4 g2, vec4 g3, vec4 g4) {
+  Surface s;
+  s.valid = g0.w > 0.5;
+  s.position = g0.xyz;
+  s.normal = g1.xyz;
+  s.viewDepth = g1.w;
+  s.albedo = g2.xyz;
+  s.mesh = floatBitsToInt(g2.w);
+  s.emission = g3.xyz;
+  s.localPosition = g4.xyz;
+  return s;
+}
+#define LOAD_SURFACE(buf, i) unpackSurface(buf[5 * (i)], buf[5 * (i) + 1], buf[5 * (i) + 2], buf[5 * (i) + 3], buf[5 * (i) + 4])
+
+float luminance(vec3 c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
+float maxAbs(vec3 a) { return max(abs(a.x), max(abs(a.y), abs(a.z))); }
+vec3 safeNormalize(vec3 a) { float l = length(a); return l > 0.0 ? a / l : vec3(0.0); }
+
+// Per-workgroup shadow-ray count, one global atomic per workgroup and pass.
+shared uint wgRays;
+void beginRayCount() {
+  if (gl_LocalInvocationIndex == 0u) wgRays = 0u;
+  barrier();
+}
+void endRayCount(uint rays, uint counter) {
+  if (rays > 0u) atomicAdd(wgRays, rays);
+  barrier();
+  if (gl_LocalInvocationIndex == 0u && wgRays > 0u) atomicAdd(counters[counter], wgRays);
+}
+
+#endif

@@ -1,0 +1,159 @@
+"""Hard cases stay numerically stable, on every backend that is available here, every method:
+no NaN or Inf pixel ever, bounded energy, results that change smoothly under tiny moves, and
+1000 frames of temporal reuse without drift."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pxr import Gf, Usd, UsdGeom, UsdRender
+
+from pipeline.metrics.images import luminance, read_exr
+from renderers.base import Job
+from renderers.params import METHODS
+from renderers.registry import renderers
+from scenes import author
+
+RES = (48, 36)
+
+
+def available_backends():
+    out = []
+    for name, r in renderers().items():
+        ok, _ = r.availability()
+        if ok:
+            out.append(name)
+    return out
+
+
+BACKENDS = available_backends()
+
+
+def stage_with_floor(path, resolution=RES):
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    UsdGeom.Xform.Define(stage, "/World")
+    UsdRender.Settings.Define(stage, "/Render/Settings").GetResolutionAttr().Set(Gf.Vec2i(*resolution))
+    author.camera(stage, (0, 2.0, 3.0), (0, 0, 0), 50)
+    grey = author.material(stage, "grey", (0.5, 0.5, 0.5))
+    author.quad(stage, "/World/Floor", (-2, 0, 2), (4, 0, 0), (0, 0, -4), grey)
+    return stage
+
+
+def build(tmp_path, name, add):
+    stage = stage_with_floor(tmp_path / f"{name}.usda")
+    add(stage)
+    stage.GetRootLayer().Save()
+    return str(tmp_path / f"{name}.usda")
+
+
+CASES = {
+    # Every candidate's weight 0: the only light is below the floor, facing away.
+    "light_behind_surface": lambda s: author.rect_light(s, "/World/L", (0, -0.5, 0), (0, -1, 0), 1, 1, 10),
+    # Shading points on a light: a rect light lying in the floor's plane, facing up.
+    "shading_point_on_light": lambda s: author.rect_light(s, "/World/L", (0.3, 0.0, 0.2), (0, 1, 0), 0.8, 0.8, 5),
+    # Grazing: a light standing on the floor, its normal parallel to it.
+    "grazing": lambda s: author.rect_light(s, "/World/L", (0, 0.5, -1), (0, 0, 1), 2, 1, 5),
+    # A 1e-4 m light of intensity 1e8 next to a dim large one.
+    "tiny_bright_beside_dim": lambda s: (author.sphere_light(s, "/World/Tiny", (0.2, 0.3, 0), 1e-4, 1e8),
+                                         author.rect_light(s, "/World/Dim", (0, 2, 0), (0, -1, 0), 3, 3, 0.2)),
+}
+
+
+def render(backend, scene, method, out, seed=0, frames=3, spp=64, sets=None):
+    job = Job(scene=scene, backend=backend, method=method, out=str(out), params=sets or {}, seed=seed,
+              frames=frames if method != "reference" else 1, spp=spp)
+    return renderers()[backend].render(job)
+
+
+def assert_finite(result):
+    for p in result.frames:
+        f = read_exr(p)
+        assert np.isfinite(f.rgb).all(), f"{p}: NaN/Inf pixel"
+        assert (f.rgb >= 0).all()
+        assert ((f.aux["vbar"] >= 0) & (f.aux["vbar"] <= 1)).all()
+        assert np.isfinite(f.aux["W"]).all()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_hard_case_is_finite_and_energy_bounded(tmp_path, backend, case):
+    scene = build(tmp_path, case, CASES[case])
+    ref = render(backend, scene, "reference", tmp_path / "ref", spp=256, seed=99)
+    assert_finite(ref)
+    ref_mean = read_exr(ref.frames[0]).rgb.mean()
+    for method in METHODS:
+        if method == "reference":
+            continue
+        result = render(backend, scene, method, tmp_path / method)
+        assert_finite(result)
+        mean = read_exr(result.frames[-1]).rgb.mean()
+        if ref_mean == 0:
+            assert mean == 0, f"{method}: light where the reference has none"
+        else:
+            # Bounded energy: one frame of a consistent method within a pinned factor of the
+            # reference's mean (the biased ones darken by at most this much here).
+            assert 0.25 * ref_mean < mean < 4 * ref_mean, f"{method}: mean {mean} vs reference {ref_mean}"
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", ["restir", "tokuyoshi2024", "tokuyoshi2024-rgb", "reference"])
+def test_a_tiny_move_changes_the_image_a_little(tmp_path, backend, method):
+    """Same seed, the light moved by 1e-5 m: the same random numbers land on almost the same
+    points, so the image moves by a tiny amount (visibility may flip in a few pixels)."""
+    images = []
+    for i, dx in enumerate((0.0, 1e-5)):
+        scene = build(tmp_path, f"move{i}", lambda s, dx=dx: (
+            author.rect_light(s, "/World/L", (dx, 1.5, 0), (0, -1, 0), 1, 1, 10),
+            author.boxes(s, "/World/Blocker", [((0.2, 0.5, 0.3), (0.4, 0.4, 0.4), 0)], author.material(s, "w"))))
+        images.append(read_exr(render(backend, scene, method, tmp_path / f"m{i}", seed=4).frames[-1]).rgb)
+    a, b = (luminance(x) for x in images)
+    assert np.abs(a - b).mean() < 1e-3 * a.mean()
+    assert (np.abs(a - b) > 0.05 * a.mean()).mean() < 0.01
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_thousand_frames_of_temporal_reuse_do_not_drift(tmp_path, backend):
+    """M_cap holds the history: W stays finite, Vbar in [0, 1], and the mean of the late frames
+    matches the early ones within their frame-to-frame spread."""
+    scene = build(tmp_path, "long", lambda s: (
+        author.rect_light(s, "/World/L", (0, 1.5, 0), (0, -1, 0), 1, 1, 10),
+        author.boxes(s, "/World/Blocker", [((0.2, 0.5, 0.3), (0.4, 0.4, 0.4), 0)], author.material(s, "w"))))
+    job = Job(scene=scene, backend=backend, method="tokuyoshi2024", out=str(tmp_path / "long"), seed=1,
+              frames=1000, resolution=(24, 18))
+    result = renderers()[backend].render(job)
+    means = []
+    for p in result.frames:
+        f = read_exr(p)
+        assert np.isfinite(f.rgb).all() and np.isfinite(f.aux["W"]).all()
+        assert ((f.aux["vbar"] >= 0) & (f.aux["vbar"] <= 1)).all()
+        # temporal: min(M_prev, m_cap) + 1; spatial adds one neighbour of the same bound.
+        assert f.aux["M"].max() <= (20 + 1) * (1 + 1)
+        means.append(f.rgb.mean())
+    means = np.array(means)
+    early, late = means[50:300], means[-250:]
+    spread = np.sqrt(early.var(ddof=1) / len(early) + late.var(ddof=1) / len(late))
+    # Frames are correlated through reuse: allow 6 naive standard errors.
+    assert abs(late.mean() - early.mean()) < 6 * spread + 1e-6
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_hundred_thousand_lights(tmp_path, backend):
+    """100k emissive triangles: light sampling stays O(1) a sample, the image stays finite."""
+    def add(stage):
+        n = 224      # 224 x 224 quads -> 100,352 triangles
+        xs = np.linspace(-1.5, 1.5, n + 1)
+        pts, idx = [], []
+        for j in range(n + 1):
+            for i in range(n + 1):
+                pts.append((xs[i], 1.2, xs[j]))
+        for j in range(n):
+            for i in range(n):
+                a = j * (n + 1) + i
+                idx += [a, a + n + 1, a + n + 2, a + 1]      # normal facing down
+        glow = author.material(stage, "glow", (0, 0, 0), emissive=(2.0, 2.0, 2.0))
+        author.mesh(stage, "/World/Emitters", pts, [4] * (n * n), idx, glow)
+    scene = build(tmp_path, "100k", add)
+    result = render(backend, scene, "tokuyoshi2024", tmp_path / "o", frames=2)
+    assert_finite(result)
+    assert read_exr(result.frames[-1]).rgb.mean() > 0
