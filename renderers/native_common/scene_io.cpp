@@ -11,6 +11,24 @@ namespace {
 
 using json = nlohmann::json;
 
+// Checked conversions: nlohmann's get<int>() of 1e60 is undefined behaviour (the fuzzer found
+// it), so every number is tested for kind and range before it is converted.
+long long integer(const json& j, const std::string& what, long long lo, long long hi) {
+  if (!j.is_number_integer()) throw InterchangeError(what + ": expected an integer");
+  if (j.is_number_unsigned() ? j.get<unsigned long long>() > (unsigned long long)hi
+                             : (j.get<long long>() < lo || j.get<long long>() > hi))
+    throw InterchangeError(what + ": out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return j.get<long long>();
+}
+
+float real(const json& j, const std::string& what) {
+  if (!j.is_number()) throw InterchangeError(what + ": expected a number");
+  double v = j.get<double>();
+  if (!std::isfinite(v) || std::fabs(v) > 3.0e38) throw InterchangeError(what + ": not a finite float");
+  return float(v);
+}
+
+
 struct Blob {
   std::vector<char> bytes;
   const json* table = nullptr;
@@ -24,11 +42,14 @@ struct Blob {
       throw InterchangeError("buffer '" + name + "': dtype " + e.value("dtype", "?") + ", expected " + dtype);
     size_t count = 1;
     for (auto& d : e.at("shape")) {
-      long v = d.get<long>();
-      if (v < 0) throw InterchangeError("buffer '" + name + "': negative shape");
+      long long v = integer(d, "buffer '" + name + "' shape", 0, 1LL << 40);
+      // No buffer holds more elements than scene.bin has bytes: this also stops overflow.
+      if (v > 0 && count > bytes.size() / size_t(v))
+        throw InterchangeError("buffer '" + name + "': shape larger than scene.bin");
       count *= size_t(v);
     }
-    size_t offset = e.at("offset").get<size_t>(), nbytes = e.at("nbytes").get<size_t>();
+    size_t offset = size_t(integer(e.at("offset"), "buffer '" + name + "' offset", 0, 1LL << 40));
+    size_t nbytes = size_t(integer(e.at("nbytes"), "buffer '" + name + "' nbytes", 0, 1LL << 40));
     if (nbytes != count * sizeof(T) || offset > bytes.size() || nbytes > bytes.size() - offset)
       throw InterchangeError("buffer '" + name + "': " + std::to_string(nbytes) + " bytes at " +
                              std::to_string(offset) + " do not fit its shape in a " +
@@ -56,7 +77,7 @@ struct Blob {
 
 Vec3 rgb(const json& j, const std::string& what) {
   if (!j.is_array() || j.size() != 3) throw InterchangeError(what + ": expected 3 numbers");
-  Vec3 v(j[0].get<float>(), j[1].get<float>(), j[2].get<float>());
+  Vec3 v(real(j[0], what), real(j[1], what), real(j[2], what));
   if (!std::isfinite(v.x + v.y + v.z) || v.x < 0 || v.y < 0 || v.z < 0)
     throw InterchangeError(what + ": must be finite and >= 0");
   return v;
@@ -73,39 +94,48 @@ bool MeshData::animated() const {
 SceneData readScene(const std::string& folder) {
   std::ifstream hf(folder + "/scene.json");
   if (!hf) throw InterchangeError(folder + "/scene.json: cannot open");
+  std::string text((std::istreambuf_iterator<char>(hf)), {});
+  std::ifstream bf(folder + "/scene.bin", std::ios::binary);
+  if (!bf) throw InterchangeError(folder + "/scene.bin: cannot open");
+  std::vector<char> blob((std::istreambuf_iterator<char>(bf)), {});
+  return parseScene(text, std::move(blob), folder);
+}
+
+SceneData parseScene(const std::string& headerText, std::vector<char> bytes, const std::string& folder) {
   json h;
   try {
-    h = json::parse(hf);
+    h = json::parse(headerText);
   } catch (const json::exception& e) {
     throw InterchangeError(folder + "/scene.json: not valid JSON (" + std::string(e.what()) + ")");
   }
   try {
+    if (!h.is_object()) throw InterchangeError("scene.json: not a JSON object");
     if (h.value("format", "") != "visreuse-scene")
       throw InterchangeError("scene.json: format is not 'visreuse-scene'");
     if (h.value("version", -1) != kInterchangeVersion)
       throw InterchangeError("scene.json: version " + h.value("version", json(-1)).dump() +
                              ", this reader takes " + std::to_string(kInterchangeVersion));
-    std::ifstream bf(folder + "/scene.bin", std::ios::binary);
-    if (!bf) throw InterchangeError(folder + "/scene.bin: cannot open");
     Blob blob;
-    blob.bytes.assign(std::istreambuf_iterator<char>(bf), {});
+    blob.bytes = std::move(bytes);
     blob.table = &h.at("buffers");
+    if (!blob.table->is_object()) throw InterchangeError("scene.json: 'buffers' is not an object");
 
     SceneData s;
     s.sceneHash = h.value("scene_hash", "");
     s.source = h.value("source", "");
-    s.width = h.at("resolution").at(0).get<int>();
-    s.height = h.at("resolution").at(1).get<int>();
-    s.frames = h.at("frames").get<int>();
-    if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384)
-      throw InterchangeError("scene.json: resolution out of range");
+    s.width = int(integer(h.at("resolution").at(0), "scene.json: resolution", 1, 16384));
+    s.height = int(integer(h.at("resolution").at(1), "scene.json: resolution", 1, 16384));
+    s.frames = int(integer(h.at("frames"), "scene.json: frames", 1, 1000000));
+    if (s.width < 1 || s.height < 1 || s.width > 16384 || s.height > 16384 ||
+        double(s.width) * s.height > 7680.0 * 4320.0)
+      throw InterchangeError("scene.json: resolution out of range (at most 16384 a side and 7680x4320 pixels)");
     if (s.frames < 1) throw InterchangeError("scene.json: frames must be >= 1");
 
     const json& c = h.at("camera");
     s.camera.path = c.value("path", "");
-    s.camera.tanHalfFovY = c.at("tan_half_fov_y").get<float>();
-    s.camera.nearClip = c.at("near").get<float>();
-    s.camera.farClip = c.at("far").get<float>();
+    s.camera.tanHalfFovY = real(c.at("tan_half_fov_y"), "camera.tan_half_fov_y");
+    s.camera.nearClip = real(c.at("near"), "camera.near");
+    s.camera.farClip = real(c.at("far"), "camera.far");
     if (!(s.camera.tanHalfFovY > 0) || !std::isfinite(s.camera.tanHalfFovY))
       throw InterchangeError("camera.tan_half_fov_y must be > 0");
     s.camera.toWorld = blob.matrices(c.at("to_world").get<std::string>(), s.frames);
@@ -130,9 +160,9 @@ SceneData readScene(const std::string& folder) {
     }
 
     const json& e = h.at("emitters");
-    if (e.at("record_floats").get<int>() != kEmitterFloats)
+    if (integer(e.at("record_floats"), "emitters.record_floats", 0, 1 << 20) != kEmitterFloats)
       throw InterchangeError("emitters.record_floats must be " + std::to_string(kEmitterFloats));
-    s.emitterCount = e.at("count").get<int>();
+    s.emitterCount = int(integer(e.at("count"), "emitters.count", 0, 100000000));
     auto all = blob.get<float>(e.at("buffer").get<std::string>(), "float32", kEmitterFloats);
     size_t per = size_t(s.emitterCount) * kEmitterFloats;
     if (all.size() != per * s.frames) throw InterchangeError("emitters: buffer size != frames * count * 20");
@@ -141,9 +171,10 @@ SceneData readScene(const std::string& folder) {
     for (int f = 0; f < s.frames; ++f) s.emitters.emplace_back(all.begin() + f * per, all.begin() + (f + 1) * per);
 
     if (h.contains("vpl") && !h["vpl"].is_null()) {
-      s.vplCount = h["vpl"].at("count").get<int>();
-      s.vplClamp = h["vpl"].at("clamp").get<float>();
-      if (s.vplCount < 1 || !(s.vplClamp > 0)) throw InterchangeError("vpl: count >= 1 and clamp > 0 required");
+      s.vplCount = int(integer(h["vpl"].at("count"), "vpl.count", 1, 1000000));
+      s.vplClamp = real(h["vpl"].at("clamp"), "vpl.clamp");
+      if (s.vplCount < 1 || s.vplCount > 1000000 || !(s.vplClamp > 0))
+        throw InterchangeError("vpl: count in [1, 1e6] and clamp > 0 required");
     }
     return s;
   } catch (const json::exception& e) {

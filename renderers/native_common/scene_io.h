@@ -45,5 +45,7 @@ struct SceneData {
 };
 
 SceneData readScene(const std::string& folder);
+// The same from memory: `where` names the source in messages (the fuzzer enters here).
+SceneData parseScene(const std::string& headerText, std::vector<char> blob, const std::string& where);
 
 }  // namespace vr

@@ -64,7 +64,8 @@ Surface unpackSurface(vec4 g0, vec4 g1, vec4 g2, vec4 g3, vec4 g4) {
 
 float luminance(vec3 c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
 float maxAbs(vec3 a) { return max(abs(a.x), max(abs(a.y), abs(a.z))); }
-vec3 safeNormalize(vec3 a) { float l = length(a); return l > 0.0 ? a / l : vec3(0.0); }
+// As vecmath.h: a / l is a * (1 / l) there.
+vec3 safeNormalize(vec3 a) { float l = length(a); return l > 0.0 ? a * (1.0 / l) : vec3(0.0); }
 
 // Per-workgroup shadow-ray count, one global atomic per workgroup and pass.
 shared uint wgRays;

@@ -1,0 +1,189 @@
+"""The emitter records of pipeline/emitters.py as Dr.Jit arrays: the alias table (Vose, built
+exactly as renderers/native_common/emitters.cpp), point sampling per docs/interchange.md, the
+source pdf, and the unshadowed contribution f_q(y) with its target p_hat = luminance(f)."""
+from __future__ import annotations
+
+import numpy as np
+
+from .env import load
+from .vec import (HALF_PI, INV_PI, QUARTER_PI, TWO_PI, V3, cross, dot, luminance, normalize, scale, select3)
+
+mi, dr, _variant, _ = load()
+
+RECT, DISK, SPHERE, DISTANT, POINT, TRIANGLE, VPL = range(7)
+
+
+def alias_table(power: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """(prob float32, alias int32, total power float32), Vose's method in the C++ order."""
+    n = len(power)
+    prob = np.zeros(n, dtype=np.float32)
+    alias = np.zeros(n, dtype=np.int32)
+    p = np.maximum(power.astype(np.float32), np.float32(0)).astype(np.float64)
+    acc = 0.0                     # the C++ sums doubles in order
+    for x in p.tolist():
+        acc += x
+    total = acc
+    total_f = float(np.float32(acc))
+    if n == 0 or total <= 0:
+        return prob, alias, total_f
+    scaled = (p * float(n) / total).tolist()
+    small = [i for i in range(n) if scaled[i] < 1.0]
+    large = [i for i in range(n) if scaled[i] >= 1.0]
+    while small and large:
+        s, l = small[-1], large[-1]
+        small.pop()
+        prob[s] = np.float32(scaled[s])
+        alias[s] = l
+        scaled[l] = (scaled[l] + scaled[s]) - 1.0
+        if scaled[l] < 1.0:
+            large.pop()
+            small.append(l)
+    for i in large:
+        prob[i], alias[i] = 1.0, i
+    for i in small:
+        prob[i], alias[i] = 1.0, i
+    return prob, alias, total_f
+
+
+def concentric_disk(u, v):
+    a, b = 2.0 * u - 1.0, 2.0 * v - 1.0
+    first = dr.abs(a) > dr.abs(b)
+    r = dr.select(first, a, b)
+    phi = dr.select(first, QUARTER_PI * (b / a), HALF_PI - QUARTER_PI * (a / b))
+    zero = (a == 0) & (b == 0)
+    return dr.select(zero, 0.0, r * dr.cos(phi)), dr.select(zero, 0.0, r * dr.sin(phi))
+
+
+def orthonormal_basis(n):
+    sign = dr.select(n.z >= 0, 1.0, -1.0)   # copysign(1, n.z) (a -0 z is not expected)
+    a = -1.0 / (sign + n.z)
+    c = n.x * n.y * a
+    t = V3(1.0 + sign * n.x * n.x * a, sign * c, -sign * n.x)
+    b = V3(c, sign + n.y * n.y * a, -n.y)
+    return t, b
+
+
+def sample_cone(axis, cos_max, u, v):
+    cos_t = 1.0 - u * (1.0 - cos_max)
+    sin_t = dr.sqrt(dr.maximum(0.0, 1.0 - cos_t * cos_t))
+    phi = TWO_PI * v
+    t, b = orthonormal_basis(axis)
+    x = scale(t, sin_t * dr.cos(phi))
+    y = scale(b, sin_t * dr.sin(phi))
+    return normalize(x + y + scale(axis, cos_t))
+
+
+class Contribution:
+    """f (RGB), p_hat, unit direction to the light and distance (inf for distant lights)."""
+
+    def __init__(self, f, p_hat, to_light, distance):
+        self.f, self.p_hat, self.to_light, self.distance = f, p_hat, to_light, distance
+
+
+class EmitterTable:
+    """One frame's emitters (the (L, 20) float32 records) on the device."""
+
+    def __init__(self, records: np.ndarray, vpl_clamp: float = 10.0):
+        records = np.asarray(records, dtype=np.float32).reshape(-1, 20)
+        self.records = records
+        self.count = len(records)
+        self.vpl_clamp = float(np.float32(vpl_clamp))
+        prob, alias, total = alias_table(records[:, 18]) if self.count else (np.zeros(0), np.zeros(0), 0.0)
+        self.total_power = total
+        self.usable = self.count > 0 and total > 0
+        if not self.count:
+            records = np.zeros((1, 20), dtype=np.float32)
+            prob, alias = np.ones(1, np.float32), np.zeros(1, np.int32)
+        col = lambda j: mi.Float(records[:, j])
+        vec = lambda j: mi.Vector3f(col(j), col(j + 1), col(j + 2))
+        self.type = mi.Int32(records[:, 0].astype(np.int32))
+        self.p, self.a, self.b, self.n, self.radiance = vec(1), vec(4), vec(7), vec(10), vec(13)
+        self.param, self.measure, self.power = col(16), col(17), col(18)
+        self.alias_prob = mi.Float(prob.astype(np.float32))
+        self.alias = mi.Int32(alias.astype(np.int32))
+        # opaque scalars: kernels do not change (and recompile) with the emitter count or power
+        self._count_f = dr.opaque(mi.Float, float(self.count))
+        self._count_m1 = dr.opaque(mi.Int32, self.count - 1)
+        self._total = dr.opaque(mi.Float, float(self.total_power) if self.usable else 1.0)
+
+    # --- gathers -----------------------------------------------------------------------------
+    def _g(self, arr, e, active):
+        idx = mi.UInt32(dr.maximum(e, 0))
+        return dr.gather(type(arr), arr, idx, active)
+
+    def sample(self, u0, u1, u2):
+        """(emitter Int32, -1 when there is nothing to pick; u; v)."""
+        if not self.usable:
+            return dr.full(mi.Int32, -1, dr.width(u0)), u1, u2
+        scaled = u0 * self._count_f
+        i = dr.minimum(mi.Int32(scaled), self._count_m1)
+        frac = scaled - mi.Float(i)
+        prob = dr.gather(mi.Float, self.alias_prob, mi.UInt32(i))
+        alias = dr.gather(mi.Int32, self.alias, mi.UInt32(i))
+        return dr.select(frac < prob, i, alias), u1, u2
+
+    def source_pdf(self, e):
+        if not self.usable:
+            return dr.zeros(mi.Float, dr.width(e))
+        active = e >= 0
+        t = self._g(self.type, e, active)
+        power, measure = self._g(self.power, e, active), self._g(self.measure, e, active)
+        pick = dr.maximum(0.0, power) / self._total
+        area = (t == RECT) | (t == DISK) | (t == SPHERE) | (t == TRIANGLE)
+        pdf = dr.select(area, dr.select(measure > 0, pick / measure, 0.0),
+                        dr.select(t == DISTANT, dr.select(measure > 0, pick / measure, pick), pick))
+        return dr.select(active, pdf, 0.0)
+
+    def point_on(self, e, u, v, active):
+        t = self._g(self.type, e, active)
+        p, a, b = self._g(self.p, e, active), self._g(self.a, e, active), self._g(self.b, e, active)
+        param, measure = self._g(self.param, e, active), self._g(self.measure, e, active)
+        rect = p + scale(a, u) + scale(b, v)
+        dx, dy = concentric_disk(u, v)
+        disk = p + scale(a, dx) + scale(b, dy)
+        z = 1.0 - 2.0 * u
+        r = dr.sqrt(dr.maximum(0.0, 1.0 - z * z))
+        phi = TWO_PI * v
+        sphere = p + scale(V3(r * dr.cos(phi), r * dr.sin(phi), z), param)
+        su = dr.sqrt(u)
+        tri = p + scale(a, su * (1.0 - v)) + scale(b, su * v)
+        distant = select3(measure > 0, sample_cone(p, param, u, v), p)
+        out = p
+        for code, value in ((RECT, rect), (DISK, disk), (SPHERE, sphere), (TRIANGLE, tri), (DISTANT, distant)):
+            out = select3(t == code, value, out)
+        return out, t, p
+
+    def evaluate(self, surface, e, u, v, active=True):
+        """f_q(y) at `surface` (a passes.Surface) for samples (e, u, v); zero where invalid."""
+        active = mi.Bool(active) & (e >= 0) & surface.valid
+        brdf = scale(surface.albedo, INV_PI)
+        q, t, centre = self.point_on(e, u, v, active)
+        n_e = self._g(self.n, e, active)
+        radiance = self._g(self.radiance, e, active)
+        is_distant = t == DISTANT
+        # distant: q is the unit direction to the light
+        cos_d = dot(surface.normal, q)
+        w = q - surface.position
+        d2 = dot(w, w)
+        d = dr.sqrt(d2)
+        inv_d = 1.0 / d
+        dirv = V3(w.x * inv_d, w.y * inv_d, w.z * inv_d)
+        cos_x = dot(surface.normal, dirv)
+        ny = normalize(q - centre)
+        g_area = cos_x * dr.maximum(0.0, dot(n_e, -dirv)) / d2
+        g_sphere = cos_x * dr.maximum(0.0, dot(ny, -dirv)) / d2
+        g_point = cos_x / d2
+        g_vpl = dr.minimum(cos_x * dr.maximum(0.0, dot(n_e, -dirv)) / d2, self.vpl_clamp)
+        g = dr.select(t == POINT, g_point, dr.select(t == VPL, g_vpl, dr.select(t == SPHERE, g_sphere, g_area)))
+        ok_local = (d2 > 0) & (cos_x > 0) & (g > 0)
+        factor = dr.select(is_distant, cos_d, g)
+        ok = active & dr.select(is_distant, cos_d > 0, ok_local)
+        br = V3(brdf.x * radiance.x, brdf.y * radiance.y, brdf.z * radiance.z)
+        f = scale(br, factor)
+        p_hat = luminance(f)
+        ok &= (p_hat > 0) & dr.isfinite(p_hat)
+        f = select3(ok, f, V3(0, 0, 0))
+        p_hat = dr.select(ok, p_hat, 0.0)
+        to_light = select3(is_distant, q, dirv)
+        distance = dr.select(is_distant, dr.inf, d)
+        return Contribution(f, p_hat, to_light, distance)

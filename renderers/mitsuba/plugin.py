@@ -1,0 +1,130 @@
+"""The `mitsuba` backend: the methods of METHODS.md in Dr.Jit on Mitsuba 3 (llvm_ad_rgb), and
+`reference` from Mitsuba's own `direct` integrator: an independent reference (README.md)."""
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.ir import Scene
+
+from ..base import Job, Renderer, RenderError, RenderResult
+from ..params import METHODS, parse_sets, validate_method
+
+# Scene features (pipeline.plan.features) this backend renders. "vpl": instant radiosity is not
+# implemented here (and Mitsuba has no cosine-lobed point emitter for the reference).
+FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "emissive_mesh", "animation",
+                      "camera_motion"})
+UNSUPPORTED = {"vpl": "instant radiosity (VPLs) is not implemented in the Mitsuba backend, and Mitsuba has "
+                      "no emitter with the VPL's cosine-lobed intensity for its reference"}
+VERSION = "0.1.0"
+
+
+def scene_problems(scene: Scene, method: str) -> list[str]:
+    """Why this backend cannot render `scene` with `method` exactly (empty: it can)."""
+    from pipeline.plan import features
+    out = [f"{f}: {UNSUPPORTED.get(f, 'not supported')}" for f in sorted(features(scene) - FEATURES)]
+    if method == "reference":
+        cones = [l.path for l in scene.lights if l.type == "distant" and l.angle_deg > 0]
+        if cones:
+            out.append("distant light with angle > 0 (" + ", ".join(cones) + "): Mitsuba has no emitter "
+                       "uniform in a cone of directions, so its reference cannot express it exactly")
+    return out
+
+
+class MitsubaRenderer(Renderer):
+    name = "mitsuba"
+    methods = METHODS
+    features = FEATURES
+
+    def _env(self):
+        from .env import load
+        return load()
+
+    def variant(self) -> str:
+        try:
+            return self._env()[2]
+        except Exception:  # noqa: BLE001
+            return "unavailable"
+
+    def version(self) -> str:
+        try:
+            mi, dr, variant, _ = self._env()
+        except Exception as e:  # noqa: BLE001
+            return f"unavailable ({e})"
+        return f"{VERSION} (Mitsuba {mi.__version__}, Dr.Jit {dr.__version__}, {variant})"
+
+    def availability(self) -> tuple[bool, str]:
+        try:
+            _, _, variant, why = self._env()
+        except Exception as e:  # noqa: BLE001
+            return False, f"mitsuba does not import: {e}"
+        if variant != "llvm_ad_rgb":
+            return False, f"{why}: the wavefront methods need llvm_ad_rgb"
+        return True, ""
+
+    def render(self, job: Job) -> RenderResult:
+        from pipeline.interchange import scene_hash
+        from pipeline.metrics.images import write_exr
+        from pipeline.provenance import git_revision
+        from pipeline.usd_loader import load_scene
+
+        ok, why = self.availability()
+        if not ok:
+            raise RenderError(f"{self.name}: unavailable: {why}")
+        validate_method(job.method)
+        params = parse_sets(job.params)
+        if job.spp < 1:
+            raise RenderError(f"{self.name}: spp must be >= 1, got {job.spp}")
+        scene = load_scene(job.scene, resolution=job.resolution)
+        problems = scene_problems(scene, job.method)
+        if problems:
+            raise RenderError(f"{self.name} {job.method} on {job.scene}: unsupported: " + "; ".join(problems))
+        out = Path(job.out)
+        out.mkdir(parents=True, exist_ok=True)
+        frames = job.frames if job.frames is not None else scene.frames
+        W, H = scene.resolution
+        mi, dr, variant, _ = self._env()
+        attrs = {"backend": "mitsuba", "method": job.method, "seed": str(job.seed),
+                 "params": json.dumps({k: str(v) for k, v in params.items()})}
+        record = {"backend": "mitsuba", "backend_version": self.version(), "variant": variant,
+                  "method": job.method, "params": params, "seed": job.seed,
+                  "spp": job.spp if job.method == "reference" else 1, "frames": frames,
+                  "resolution": [W, H], "threads": os.cpu_count(), "frame_files": [], "timings": []}
+        try:
+            if job.method == "reference":
+                from .reference import render_reference
+                for f in range(frames):
+                    t0 = time.perf_counter()
+                    rgb, var, samples = render_reference(scene, min(f, scene.frames - 1), job.spp, job.seed, f)
+                    ms = (time.perf_counter() - t0) * 1e3
+                    name = f"frame_{f:04d}.exr"
+                    z = np.zeros((H, W), np.float32)
+                    write_exr(out / name, rgb, var, {"vbar": z, "W": z, "M": z}, dict(attrs, frame=str(f)))
+                    record["frame_files"].append(name)
+                    record["timings"].append({"frame": f, "ms": {"reference": ms, "total": ms},
+                                              "rays": {"reference": samples}, "shadow_rays": samples,
+                                              "rays_per_pixel": samples / (W * H), "light_path_rays": 0})
+            else:
+                from .passes import FrameLoop
+                loop = FrameLoop(scene, job.method, params, job.seed)
+                for f in range(frames):
+                    img, ms, rays = loop.render_frame(f)
+                    ms = dict(ms)
+                    ms["total"] = sum(ms.values())
+                    name = f"frame_{f:04d}.exr"
+                    write_exr(out / name, img["rgb"], None, {"vbar": img["vbar"], "W": img["W"], "M": img["M"]},
+                              dict(attrs, frame=str(f)))
+                    total = int(sum(rays.values()))
+                    record["frame_files"].append(name)
+                    record["timings"].append({"frame": f, "ms": ms, "rays": rays, "shadow_rays": total,
+                                              "rays_per_pixel": total / (W * H), "light_path_rays": 0})
+        except (ValueError, RuntimeError) as e:
+            raise RenderError(f"{self.name} {job.method} on {job.scene}: {e}") from e
+        record.update(job=job.to_json(), scene=str(job.scene), git_revision=git_revision(),
+                      scene_hash=scene_hash(scene))
+        (out / "render.json").write_text(json.dumps(record, indent=1))
+        return RenderResult(out, [out / f for f in record["frame_files"]], record)

@@ -1,0 +1,100 @@
+"""`reference`: Mitsuba's own `direct` integrator (emitter sampling + BSDF sampling with MIS,
+code this project did not write), driven sample by sample through integrator.sample() on rays
+through the pixel centres.
+
+Why not mi.render on the sensor: UsdLux lights are not geometry in visreuse, while a Mitsuba area
+light is a shape that the camera sees and that occludes. Two measures make the integrand exactly
+the methods' one, direct light at the primary hit x_q of the pixel centre:
+1. Camera: the primary hit is found in the geometry scene (meshes only) on the ray that the
+   Mitsuba sensor generates at film position ((px + 0.5) / W, (py + 0.5) / H); the integrator's
+   ray then starts on that ray a hair before x_q (1e-4 of the hit distance), so a light shape
+   between the camera and x_q is never hit, and the integrator shades x_q.
+2. Shadows: with few lights (<= PER_LIGHT_MAX) each UsdLux light is rendered in a scene of its
+   own (all meshes + that light; emissive meshes' emitters in one more scene) and the images
+   summed (direct light is linear in the lights), so no light shape ever occludes another light.
+   With more lights all share one scene: light shapes may then shadow each other (documented; the
+   scene's tests bound the effect).
+Variance of the mean: per-sample first and second moments, var = (E[x^2] - E[x]^2) / (spp - 1),
+summed over the per-light scenes (independent estimates)."""
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.ir import Scene
+
+from .env import load
+from .scene import cone_lights, geometry_scene, lighting_scene
+
+mi, dr, _variant, _ = load()
+
+PER_LIGHT_MAX = 64
+START_BEFORE_HIT = 1e-4      # of the hit distance
+LANES = 1 << 20              # samples per kernel launch
+
+
+def pixel_rays(scene: Scene, geometry):
+    """The sensor's rays through the pixel centres and their primary hits in the geometry scene."""
+    W, H = scene.resolution
+    sensor = geometry.sensors()[0]
+    idx = dr.arange(mi.UInt32, W * H)
+    pos = mi.Point2f((mi.Float(idx % W) + 0.5) / W, (mi.Float(idx // W) + 0.5) / H)
+    ray, _ = sensor.sample_ray(0.0, 0.0, pos, mi.Point2f(0.5, 0.5))
+    si = geometry.ray_intersect(ray)
+    return ray, si
+
+
+def groups(scene: Scene) -> list[tuple[list[int], bool]]:
+    """(UsdLux light indices, emissive meshes on) of each lighting scene."""
+    emissive = bool(scene.emissive_meshes)
+    if len(scene.lights) <= PER_LIGHT_MAX:
+        out = [([j], False) for j in range(len(scene.lights))]
+        if emissive:
+            out.append(([], True))
+        return out
+    return [(list(range(len(scene.lights))), emissive)]
+
+
+def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame: int):
+    if cone_lights(scene):
+        raise ValueError("a distant light with angle > 0 has no exact Mitsuba emitter: "
+                         + ", ".join(l.path for l in cone_lights(scene)))
+    W, H = scene.resolution
+    N = W * H
+    geometry, _ = geometry_scene(scene, frame)
+    ray, si = pixel_rays(scene, geometry)
+    valid = si.is_valid()
+    t = dr.select(valid, si.t, 0.0)
+    start = ray.o + ray.d * (t * (1.0 - START_BEFORE_HIT))
+    dr.eval(start, valid)
+    integrator = mi.load_dict({"type": "direct", "emitter_samples": 1, "bsdf_samples": 1})
+    mean = np.zeros((N, 3))
+    var = np.zeros((N, 3))
+    samples = 0
+    batch = max(1, min(spp, LANES // max(N, 1)))
+    for g, (lights, emissive) in enumerate(groups(scene)):
+        lit = lighting_scene(scene, frame, lights, emissive)
+        s1, s2 = np.zeros((N, 3)), np.zeros((N, 3))
+        done, b = 0, 0
+        while done < spp:
+            n = min(batch, spp - done)
+            lane = dr.arange(mi.UInt32, N * n)
+            pix = lane // n
+            o = dr.gather(mi.Point3f, start, pix)
+            d = dr.gather(mi.Vector3f, ray.d, pix)
+            active = dr.gather(mi.Bool, valid, pix)
+            r = mi.Ray3f(o, d)
+            sampler = mi.load_dict({"type": "independent"})
+            sampler.seed(hash((seed, image_frame, g, b)) & 0x7FFFFFFF, N * n)
+            L, _, _ = integrator.sample(lit, sampler, r, None, active)
+            L = dr.select(active, L, 0.0)
+            x = np.stack([L.x.numpy(), L.y.numpy(), L.z.numpy()], -1).astype(np.float64).reshape(N, n, 3)
+            s1 += x.sum(axis=1)
+            s2 += (x * x).sum(axis=1)
+            done += n
+            b += 1
+            samples += N * n
+        m = s1 / spp
+        mean += m
+        if spp > 1:
+            var += np.maximum(s2 / spp - m * m, 0.0) / (spp - 1)
+    return mean.reshape(H, W, 3), var.reshape(H, W, 3), samples

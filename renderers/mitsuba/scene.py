@@ -1,0 +1,147 @@
+"""The scene IR as Mitsuba 3 scenes (mi.load_dict).
+
+- Meshes: mi.Mesh from the IR's arrays with world-space vertex positions of the frame (rebuilt
+  per frame when a mesh moves), no vertex normals (flat, geometric normals as the IR), winding
+  reversed for `left_handed` meshes so that Mitsuba's normal is the IR's front face; BSDF
+  `twosided` + `diffuse` with the albedo; emissive meshes get an `area` emitter (one-sided, the
+  front face) with the emission as radiance.
+- UsdLux lights (only in the reference's lighting scenes): rect -> `rectangle` shape, disk ->
+  `disk` shape, sphere -> `sphere` shape, each with an `area` emitter (radiance L) and a
+  `null`-free black BSDF; point -> `point` emitter (intensity W/sr); distant with angle 0 ->
+  `directional` (irradiance). A distant light with a cone (angle > 0) has no exact Mitsuba
+  counterpart: the reference refuses it.
+- Sensor: `perspective` with fov_axis y, fov = 2 atan(tan_half_fov_y), a box filter and the
+  scene's pixel grid; to_world = camera_to_world @ diag(-1, 1, -1, 1) (Mitsuba looks along +Z
+  with +X to the left, USD along -Z with +X to the right), so that sampling film position
+  ((px + 0.5) / W, (py + 0.5) / H) gives pipeline/camera_rays.primary_ray(px, py).
+
+UsdLux lights are not geometry in visreuse, so the scene that primary and shadow rays are
+traced against (the "geometry scene") holds the meshes only; light shapes exist only in the
+reference's lighting scenes (reference.py says how the camera and shadow rays avoid them).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from pipeline.ir import Light, Mesh, Scene
+
+from .env import load
+
+mi, dr, _variant, _ = load()
+
+
+def world_positions(mesh: Mesh, frame: int) -> np.ndarray:
+    m = mesh.to_world[frame]
+    return (mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
+
+
+def rgb(value) -> dict:
+    return {"type": "rgb", "value": [float(x) for x in value]}
+
+
+def bsdf(albedo) -> dict:
+    return {"type": "twosided", "material": {"type": "diffuse", "reflectance": rgb(albedo)}}
+
+
+def make_mesh(mesh: Mesh, frame: int, name: str, emitter: bool):
+    props = mi.Properties()
+    props["bsdf"] = mi.load_dict(bsdf(mesh.albedo))
+    if emitter:
+        props["emitter"] = mi.load_dict({"type": "area", "radiance": rgb(mesh.emission)})
+    faces = mesh.indices.astype(np.uint32)
+    if mesh.left_handed:
+        faces = faces[:, [0, 2, 1]]
+    m = mi.Mesh(name, len(mesh.positions), len(faces), has_vertex_normals=False, has_vertex_texcoords=False,
+                props=props)
+    params = mi.traverse(m)
+    params["vertex_positions"] = mi.Float(world_positions(mesh, frame).ravel())
+    params["faces"] = mi.UInt32(faces.ravel())
+    params.update()
+    return m
+
+
+def is_rigid(m: np.ndarray, tol: float = 1e-5) -> bool:
+    r = m[:3, :3]
+    return bool(np.abs(r.T @ r - np.eye(3)).max() <= tol)
+
+
+def rigid(m: np.ndarray) -> np.ndarray:
+    """The nearest rigid transform (polar decomposition of the 3x3): Mitsuba's perspective sensor
+    refuses scale, and interpolated USD camera xforms can carry a little shear."""
+    if is_rigid(m):
+        return m
+    u, _, vt = np.linalg.svd(m[:3, :3])
+    out = m.copy()
+    out[:3, :3] = u @ vt
+    return out
+
+
+def sensor(scene: Scene, frame: int) -> dict:
+    w, h = scene.resolution
+    flip = np.diag([-1.0, 1.0, -1.0, 1.0])
+    to_world = rigid(scene.camera.to_world[frame]) @ flip
+    return {"type": "perspective", "fov_axis": "y",
+            "fov": math.degrees(2 * math.atan(scene.camera.tan_half_fov_y)),
+            "near_clip": float(scene.camera.near), "far_clip": float(scene.camera.far),
+            "to_world": mi.ScalarTransform4f(to_world.tolist()),
+            "sampler": {"type": "independent", "sample_count": 1},
+            "film": {"type": "hdrfilm", "width": int(w), "height": int(h), "rfilter": {"type": "box"},
+                     "pixel_format": "rgb"}}
+
+
+def geometry_scene(scene: Scene, frame: int):
+    """Meshes only (no emitters, no light shapes) and the sensor: what every ray of the methods
+    is traced against. Returns (mi.Scene, [mi.Mesh in IR order])."""
+    d = {"type": "scene", "sensor": sensor(scene, frame)}
+    meshes = []
+    for i, mesh in enumerate(scene.meshes):
+        m = make_mesh(mesh, frame, f"mesh_{i}", emitter=False)
+        d[f"mesh_{i}"] = m
+        meshes.append(m)
+    return mi.load_dict(d), meshes
+
+
+def cone_lights(scene: Scene) -> list[Light]:
+    return [l for l in scene.lights if l.type == "distant" and l.angle_deg > 0]
+
+
+def light_dict(light: Light, frame: int) -> dict:
+    """One UsdLux light as a Mitsuba shape+area emitter or a delta emitter (world space)."""
+    m = light.to_world[frame]
+    black = {"type": "diffuse", "reflectance": rgb((0, 0, 0))}
+    if light.type in ("rect", "disk"):
+        # Mitsuba's rectangle spans [-1, 1]^2 and the disk has radius 1, both in local XY with the
+        # normal +Z; UsdLux emits along local -Z: scale, then flip Z (and X to stay right-handed).
+        sx = light.width / 2 if light.type == "rect" else light.radius
+        sy = light.height / 2 if light.type == "rect" else light.radius
+        local = np.diag([-sx, sy, -1.0, 1.0])
+        return {"type": "rectangle" if light.type == "rect" else "disk",
+                "to_world": mi.ScalarTransform4f((m @ local).tolist()), "bsdf": black,
+                "emitter": {"type": "area", "radiance": rgb(light.radiance)}}
+    if light.type == "sphere":
+        scale = float(np.mean(np.linalg.norm(m[:3, :3], axis=0)))
+        return {"type": "sphere", "center": [float(x) for x in m[:3, 3]], "radius": float(light.radius * scale),
+                "bsdf": black, "emitter": {"type": "area", "radiance": rgb(light.radiance)}}
+    if light.type == "point":
+        return {"type": "point", "position": [float(x) for x in m[:3, 3]], "intensity": rgb(light.radiance)}
+    if light.type == "distant":
+        if light.angle_deg > 0:
+            raise ValueError(f"{light.path}: a distant light with angle > 0 has no exact Mitsuba emitter")
+        to_light = m[:3, :3] @ np.array([0.0, 0.0, 1.0])
+        to_light /= np.linalg.norm(to_light)
+        return {"type": "directional", "direction": [float(-x) for x in to_light],
+                "irradiance": rgb(light.radiance)}
+    raise ValueError(f"{light.path}: unknown light type {light.type!r}")
+
+
+def lighting_scene(scene: Scene, frame: int, lights: list[int], emissive_meshes: bool):
+    """Every mesh (geometry: it occludes), the given UsdLux lights, and area emitters on the
+    emissive meshes when `emissive_meshes` (for the reference's integrator)."""
+    d = {"type": "scene"}
+    for i, mesh in enumerate(scene.meshes):
+        d[f"mesh_{i}"] = make_mesh(mesh, frame, f"mesh_{i}", emitter=emissive_meshes and bool(np.any(mesh.emission > 0)))
+    for j in lights:
+        d[f"light_{j}"] = light_dict(scene.lights[j], frame)
+    return mi.load_dict(d)

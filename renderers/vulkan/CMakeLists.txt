@@ -1,0 +1,52 @@
+cmake_minimum_required(VERSION 3.20)
+project(visreuse_vulkan VERSION 0.1.0 LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(Vulkan REQUIRED)
+find_package(OpenEXR REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
+include(${CMAKE_CURRENT_SOURCE_DIR}/../native_common/native_common.cmake)
+
+# GLSL compute shaders -> SPIR-V (Vulkan 1.2) at build time, embedded in the binary as C arrays
+# (glslangValidator --vn), so the binary needs no shader files next to it.
+set(SHADER_DIR ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
+set(SHADER_PASSES gbuffer initial temporal spatial shade reference)
+file(GLOB SHADER_INCLUDES ${SHADER_DIR}/*.glsl)
+set(SPV_HEADERS)
+foreach(pass ${SHADER_PASSES})
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/spv/${pass}.spv.h)
+  add_custom_command(
+    OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/spv
+    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -I${SHADER_DIR} --vn ${pass}_spv
+            -o ${out} ${SHADER_DIR}/${pass}.comp
+    DEPENDS ${SHADER_DIR}/${pass}.comp ${SHADER_INCLUDES}
+    COMMENT "glslangValidator ${pass}.comp"
+    VERBATIM)
+  list(APPEND SPV_HEADERS ${out})
+endforeach()
+set(SPV_ALL ${CMAKE_CURRENT_BINARY_DIR}/spv/shaders_spv.h)
+set(SPV_INCLUDE_LINES "")
+foreach(pass ${SHADER_PASSES})
+  string(APPEND SPV_INCLUDE_LINES "#include \"${pass}.spv.h\"\n")
+endforeach()
+file(WRITE ${SPV_ALL}.in "#pragma once\n#include <cstdint>\n${SPV_INCLUDE_LINES}")
+configure_file(${SPV_ALL}.in ${SPV_ALL} COPYONLY)
+add_custom_target(visreuse-vulkan-shaders DEPENDS ${SPV_HEADERS})
+
+add_executable(visreuse-vulkan
+  src/main.cpp
+  src/vk_context.cpp
+  src/bvh.cpp
+  src/gpu_frame_loop.cpp
+  ${VISREUSE_NATIVE_COMMON_SOURCES})
+add_dependencies(visreuse-vulkan visreuse-vulkan-shaders)
+target_include_directories(visreuse-vulkan PRIVATE ${VISREUSE_NATIVE_COMMON_DIR} ${CMAKE_CURRENT_BINARY_DIR}/spv)
+target_compile_definitions(visreuse-vulkan PRIVATE VISREUSE_VULKAN_VERSION="${PROJECT_VERSION}")
+target_compile_options(visreuse-vulkan PRIVATE -Wall -Wextra -Wno-missing-field-initializers -O2)
+target_link_libraries(visreuse-vulkan PRIVATE Vulkan::Vulkan OpenEXR::OpenEXR nlohmann_json::nlohmann_json)

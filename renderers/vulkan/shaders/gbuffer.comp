@@ -1,0 +1,37 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Primary hits (renderers/embree/src/gbuffer.cpp): one camera ray through each pixel centre.
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(std140, set = 0, binding = 1) uniform GBufferParams { int meshCount; } P;
+#include "common.glsl"
+#include "restir_common.glsl"
+
+void main() {
+  int x = int(gl_GlobalInvocationID.x), y = int(gl_GlobalInvocationID.y);
+  if (x >= F.width || y >= F.height) return;
+  int i = y * F.width + x;
+  vec4 g0 = vec4(0.0), g1 = vec4(0.0), g2 = vec4(0.0, 0.0, 0.0, intBitsToFloat(-1)), g3 = vec4(0.0), g4 = vec4(0.0);
+  float px = float(x) + 0.5, py = float(y) + 0.5;
+  float cx = (2.0 * px / float(F.width) - 1.0) * F.tanHalfFovY * F.aspect;
+  float cy = (1.0 - 2.0 * py / float(F.height)) * F.tanHalfFovY;
+  vec3 dir = safeNormalize(mat3(F.cameraToWorld) * vec3(cx, cy, -1.0));
+  vec3 origin = F.cameraToWorld[3].xyz;
+  Hit h = traceRay(origin, dir, F.nearClip, F.farClip, false);
+  if (h.valid) {
+    vec3 v0 = tris[3 * h.tri].xyz, v1 = tris[3 * h.tri + 1].xyz, v2 = tris[3 * h.tri + 2].xyz;
+    int m = 10 * h.mesh;
+    vec3 front = safeNormalize(cross(v1 - v0, v2 - v0));
+    if (meshData[m + 8].w > 0.5) front = -front;   // left-handed winding
+    if (length(front) != 0.0) {
+      bool facing = dot(front, dir) < 0.0;
+      vec3 pos = origin + dir * h.t;
+      mat4 toLocal = mat4(meshData[m], meshData[m + 1], meshData[m + 2], meshData[m + 3]);
+      g0 = vec4(pos, 1.0);
+      g1 = vec4(facing ? front : -front, -(F.cameraToCamera * vec4(pos, 1.0)).z);
+      g2 = vec4(meshData[m + 8].xyz, intBitsToFloat(h.mesh));
+      g3 = vec4(facing ? meshData[m + 9].xyz : vec3(0.0), 0.0);
+      g4 = vec4((toLocal * vec4(pos, 1.0)).xyz, 0.0);
+    }
+  }
+  gbuf[5 * i] = g0; gbuf[5 * i + 1] = g1; gbuf[5 * i + 2] = g2; gbuf[5 * i + 3] = g3; gbuf[5 * i + 4] = g4;
+}

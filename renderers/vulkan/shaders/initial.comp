@@ -1,0 +1,32 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Initial RIS and the optional initial visibility ray (frame_loop.cpp "initial").
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(std140, set = 0, binding = 1) uniform InitialSamplingParams {
+  int numInitialSamples;          // m_init
+  int enableInitialVisibility;    // trace V(x_q, y0)
+  int discardInvisibleInitial;    // Bitterli 2020: zero W0 when occluded
+} P;
+#include "common.glsl"
+#include "restir_common.glsl"
+
+void main() {
+  beginRayCount();
+  int x = int(gl_GlobalInvocationID.x), y = int(gl_GlobalInvocationID.y);
+  uint rays = 0u;
+  if (x < F.width && y < F.height) {
+    int i = y * F.width + x;
+    Surface s = LOAD_SURFACE(gbuf, i);
+    Reservoir r = emptyReservoir();
+    if (s.valid) {
+      Rng rng = makeRng(uint(F.seed), uint(F.frame), uint(i), STREAM_INITIAL);
+      r = sampleInitial(s, P.numInitialSamples, rng);
+      if (P.enableInitialVisibility != 0 && !reservoirEmpty(r)) {
+        rays += traceVisibility(r, s, x, y);
+        if (P.discardInvisibleInitial != 0 && r.vbar == 0.0) clearSample(r);
+      }
+    }
+    STORE_RESERVOIR(resCanonical, i, r);
+  }
+  endRayCount(rays, COUNTER_INITIAL);
+}

@@ -1,0 +1,42 @@
+// The per-pixel reservoir of METHODS.md (renderers/embree/src/reservoir.h), packed in 3 vec4:
+// (emitter bits, u, v, W), (M, vbar, age bits, originX), (C.rgb, originY).
+#ifndef VR_RESERVOIR_GLSL
+#define VR_RESERVOIR_GLSL
+
+struct Reservoir {
+  LightSample y;
+  float W, M, vbar;
+  vec3 C;
+  int age;
+  float originX, originY;
+};
+
+Reservoir emptyReservoir() {
+  Reservoir r;
+  r.y = emptySample();
+  r.W = 0.0; r.M = 0.0; r.vbar = 0.0; r.C = vec3(0.0); r.age = 0; r.originX = -1.0; r.originY = -1.0;
+  return r;
+}
+
+bool reservoirEmpty(Reservoir r) { return sampleEmpty(r.y) || !(r.W > 0.0); }
+void clearSample(inout Reservoir r) { r.y = emptySample(); r.W = 0.0; r.vbar = 0.0; r.C = vec3(0.0); }
+bool finiteF(float x) { return !isinf(x) && !isnan(x); }
+// RTXDI drops reservoirs whose weight is NaN/Inf when it loads them.
+bool reservoirFinite(Reservoir r) {
+  return finiteF(r.W) && finiteF(r.M) && finiteF(r.vbar) && finiteF(r.C.x + r.C.y + r.C.z);
+}
+
+Reservoir unpackReservoir(vec4 a, vec4 b, vec4 c) {
+  Reservoir r;
+  r.y.emitter = floatBitsToInt(a.x); r.y.u = a.y; r.y.v = a.z; r.W = a.w;
+  r.M = b.x; r.vbar = b.y; r.age = floatBitsToInt(b.z); r.originX = b.w;
+  r.C = c.xyz; r.originY = c.w;
+  return r;
+}
+#define LOAD_RESERVOIR(buf, i) unpackReservoir(buf[3 * (i)], buf[3 * (i) + 1], buf[3 * (i) + 2])
+#define STORE_RESERVOIR(buf, i, r) \
+  buf[3 * (i)] = vec4(intBitsToFloat((r).y.emitter), (r).y.u, (r).y.v, (r).W); \
+  buf[3 * (i) + 1] = vec4((r).M, (r).vbar, intBitsToFloat((r).age), (r).originX); \
+  buf[3 * (i) + 2] = vec4((r).C, (r).originY)
+
+#endif

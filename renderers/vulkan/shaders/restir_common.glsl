@@ -1,0 +1,173 @@
+// Generalized RIS, written once for every pass (renderers/embree/src/resampling.cpp and the
+// per-pixel helpers of frame_loop.cpp): initial candidates, MIS weights (balance / pairwise /
+// 1/M), combineReservoirs with the visibility chained as WIS Vbar / selected Vbar / RGB C, the
+// fresh visibility of a candidate, the neighbour test and the ray schedule.
+#ifndef VR_RESTIR_COMMON_GLSL
+#define VR_RESTIR_COMMON_GLSL
+
+#include "rng.glsl"
+#include "emitters.glsl"
+#include "reservoir.glsl"
+#include "bvh.glsl"
+
+// restir_params.h enums, as ints in the parameter blocks.
+const int MIS_BALANCE = 0, MIS_PAIRWISE = 1, MIS_ONE_OVER_M = 2;
+const int SCHEDULE_SPATIAL = 0, SCHEDULE_FRACTION = 1, SCHEDULE_AGE = 2;
+const int COMBINE_NONE = 0, COMBINE_SELECTED = 1, COMBINE_WEIGHTED_AVERAGE = 2;
+
+#define MAX_SPATIAL_SAMPLES 16
+#define MAX_CANDIDATES (1 + MAX_SPATIAL_SAMPLES)
+
+// The candidates of one resampling step: index 0 the canonical one at the current surface.
+// A candidate's own target p_hat_i is evaluated at its surface with its frame's emitters.
+Reservoir candRes[MAX_CANDIDATES];
+Surface candSurf[MAX_CANDIDATES];
+bool candPrev[MAX_CANDIDATES];
+int candCount;
+float P_[MAX_CANDIDATES][MAX_CANDIDATES];   // P_[i][k] = p_hat_k(y_i)
+float misW[MAX_CANDIDATES];
+
+void addCandidate(Reservoir r, Surface s, bool prevEmitters) {
+  candRes[candCount] = r;
+  candSurf[candCount] = s;
+  candPrev[candCount] = prevEmitters;
+  candCount += 1;
+}
+
+// M_init candidates from the source pdf; M = 1 after it (RTXDI's convention).
+Reservoir sampleInitial(Surface s, int numCandidates, inout Rng rng) {
+  Reservoir r = emptyReservoir();
+  float weightSum = 0.0, selectedPHat = 0.0;
+  for (int j = 0; j < numCandidates; ++j) {
+    float u0 = rngNext(rng), u1 = rngNext(rng), u2 = rngNext(rng), uSelect = rngNext(rng);
+    LightSample y = sampleEmitters(u0, u1, u2);
+    if (sampleEmpty(y)) continue;
+    float pdf = sourcePdf(y);
+    float pHat = evaluateEmitter(s, y, false).pHat;
+    float w = pdf > 0.0 ? pHat / (float(numCandidates) * pdf) : 0.0;
+    if (!(w > 0.0) || !finiteF(w)) continue;
+    weightSum += w;
+    if (uSelect * weightSum < w) { r.y = y; selectedPHat = pHat; }
+  }
+  r.M = 1.0;
+  r.W = selectedPHat > 0.0 ? weightSum / selectedPHat : 0.0;
+  if (!(r.W > 0.0) || !finiteF(r.W)) clearSample(r);
+  return r;
+}
+
+float pairwiseB(int sampleI, int j) {
+  float a = candRes[j].M * P_[sampleI][j], d = a + candRes[0].M * P_[sampleI][0];
+  return d > 0.0 ? a / d : 0.0;
+}
+
+void misWeights(int mis) {
+  int n = candCount;
+  for (int i = 0; i < n; ++i) misW[i] = 0.0;
+  if (n == 1) { misW[0] = 1.0; return; }
+  if (mis == MIS_ONE_OVER_M) {
+    float total = 0.0;
+    for (int i = 0; i < n; ++i) total += candRes[i].M;
+    for (int i = 0; i < n; ++i) misW[i] = total > 0.0 ? candRes[i].M / total : 0.0;
+    return;
+  }
+  if (mis == MIS_BALANCE) {
+    for (int i = 0; i < n; ++i) {
+      float denom = 0.0;
+      for (int k = 0; k < n; ++k) denom += candRes[k].M * P_[i][k];
+      misW[i] = denom > 0.0 ? candRes[i].M * P_[i][i] / denom : 0.0;
+    }
+    return;
+  }
+  float k = float(n - 1);
+  float m0 = 0.0;
+  for (int j = 1; j < n; ++j) m0 += 1.0 - pairwiseB(0, j);
+  misW[0] = P_[0][0] > 0.0 ? m0 / k : 0.0;
+  for (int j = 1; j < n; ++j) misW[j] = pairwiseB(j, j) / k;
+}
+
+Reservoir combineReservoirs(int mis, int combine, inout Rng rng) {
+  int n = candCount;
+  for (int i = 0; i < n; ++i)
+    for (int k = 0; k < n; ++k) P_[i][k] = 0.0;
+  bool needAll = mis != MIS_ONE_OVER_M;
+  for (int i = 0; i < n; ++i) {
+    if (reservoirEmpty(candRes[i])) continue;
+    for (int k = 0; k < n; ++k) {
+      if (k != 0 && !needAll) continue;
+      if (mis == MIS_PAIRWISE && k != 0 && k != i && i != 0) continue;
+      P_[i][k] = evaluateEmitter(candSurf[k], candRes[i].y, candPrev[k]).pHat;
+    }
+  }
+  misWeights(mis);
+
+  Reservoir outR = emptyReservoir();
+  float weightSum = 0.0, vbarSum = 0.0;
+  vec3 cSum = vec3(0.0);
+  int selected = -1;
+  for (int i = 0; i < n; ++i) {
+    outR.M += candRes[i].M;
+    float uSelect = rngNext(rng);   // drawn for every candidate: the stream never depends on weights
+    if (reservoirEmpty(candRes[i])) continue;
+    float w = misW[i] * P_[i][0] * candRes[i].W;
+    if (!(w > 0.0) || !finiteF(w)) continue;
+    weightSum += w;
+    vbarSum += candRes[i].vbar * w;
+    cSum += candRes[i].C * w;
+    if (uSelect * weightSum < w) selected = i;
+  }
+  if (selected < 0 || !(weightSum > 0.0)) return outR;   // 0/0: an empty reservoir, never NaN
+  Reservoir s = candRes[selected];
+  outR.y = s.y;
+  outR.W = weightSum / P_[selected][0];
+  outR.age = s.age;
+  outR.originX = s.originX;
+  outR.originY = s.originY;
+  if (combine == COMBINE_WEIGHTED_AVERAGE) {
+    outR.vbar = clamp(vbarSum / weightSum, 0.0, 1.0);
+    outR.C = cSum * (1.0 / weightSum);
+  } else {
+    outR.vbar = s.vbar;
+    outR.C = s.C;
+  }
+  if (!reservoirFinite(outR) || !(outR.W > 0.0)) { float M = outR.M; outR = emptyReservoir(); outR.M = M; }
+  return outR;
+}
+
+// A fresh shadow ray from s to r's sample: vbar (and C) become exact at s. Returns rays traced.
+uint traceVisibility(inout Reservoir r, Surface s, int px, int py) {
+  LightContribution c = evaluateEmitter(s, r.y, false);
+  bool v = false;
+  uint rays = 0u;
+  if (c.pHat > 0.0) {
+    rays = 1u;
+    v = visible(s.position, s.normal, c.toLight, c.distance);
+  }
+  r.vbar = v ? 1.0 : 0.0;
+  r.C = v ? c.f * (1.0 / c.pHat) : vec3(0.0);
+  r.age = 0;
+  r.originX = float(px);
+  r.originY = float(py);
+  return rays;
+}
+
+// RTXDI's neighbour test: same surface within a normal and a relative view-depth threshold.
+bool similarSurface(Surface a, Surface b, float normalThreshold, float depthThreshold) {
+  return a.valid && b.valid && dot(a.normal, b.normal) >= normalThreshold &&
+         abs(a.viewDepth - b.viewDepth) <= depthThreshold * a.viewDepth;
+}
+
+bool spatialNeedsRay(int schedule, float spatialFraction, int maxAge, float maxDistance, Reservoir r,
+                     int px, int py, float uSchedule) {
+  if (schedule == SCHEDULE_FRACTION) return uSchedule < spatialFraction;
+  if (schedule == SCHEDULE_AGE) {
+    float dx = r.originX - float(px), dy = r.originY - float(py);
+    bool reusable = r.age > 0 && r.age <= maxAge && sqrt(dx * dx + dy * dy) < maxDistance;
+    return !reusable;
+  }
+  return true;
+}
+
+// std::lround: half away from zero.
+int lroundF(float x) { return x >= 0.0 ? int(floor(x + 0.5)) : -int(floor(-x + 0.5)); }
+
+#endif

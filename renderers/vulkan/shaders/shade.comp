@@ -1,0 +1,39 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Shading (frame_loop.cpp "shade"): the final ray for restir / bitterli2020, else the carried
+// visibility (selected V, WIS Vbar, or the RGB estimate C); the reservoir is stored.
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(std140, set = 0, binding = 1) uniform VisibilityReuseParams {
+  int combine;
+  int carryRgb;               // tokuyoshi2024-rgb
+  int traceFinalVisibility;   // restir, bitterli2020
+} P;
+#include "common.glsl"
+#include "restir_common.glsl"
+
+void main() {
+  beginRayCount();
+  int x = int(gl_GlobalInvocationID.x), y = int(gl_GlobalInvocationID.y);
+  uint rays = 0u;
+  if (x < F.width && y < F.height) {
+    int i = y * F.width + x;
+    Surface s = LOAD_SURFACE(gbuf, i);
+    Reservoir r = LOAD_RESERVOIR(resSpatial, i);
+    vec3 color = s.emission;
+    if (s.valid && !reservoirEmpty(r)) {
+      LightContribution c = evaluateEmitter(s, r.y, false);
+      if (P.traceFinalVisibility != 0) {
+        rays += traceVisibility(r, s, x, y);
+        color += c.f * (r.W * r.vbar);
+      } else if (P.carryRgb != 0) {
+        color += r.C * (c.pHat * r.W);     // p_hat(X) W_X C = sum_i w_i Vbar_i c_i
+      } else {
+        color += c.f * (r.W * r.vbar);     // wyman2021: selected V; tokuyoshi2024: WIS Vbar
+      }
+    }
+    outColor[i] = vec4(color, 1.0);
+    outAux[i] = vec4(r.vbar, r.W, r.M, 0.0);
+    STORE_RESERVOIR(resSpatial, i, r);
+  }
+  endRayCount(rays, COUNTER_FINAL);
+}

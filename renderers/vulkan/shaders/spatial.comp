@@ -1,0 +1,56 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Spatial reuse (frame_loop.cpp "spatial"): k neighbours in a disk, the same-surface test, the
+// schedule's fresh rays from x_q to the neighbours' samples.
+layout(local_size_x = 8, local_size_y = 8) in;
+layout(std140, set = 0, binding = 1) uniform SpatialParams {
+  int numSpatialSamples;    // spatial_k
+  float samplingRadius;     // px
+  float normalThreshold;
+  float depthThreshold;
+  int mis;                  // RestirParams::mis
+  int combine;              // VisibilityReuseParams::combine
+  int schedule;             // VisibilityReuseParams::schedule
+  float spatialFraction;
+  int maxAge;
+  float maxDistance;
+} P;
+#include "common.glsl"
+#include "restir_common.glsl"
+
+void main() {
+  beginRayCount();
+  int x = int(gl_GlobalInvocationID.x), y = int(gl_GlobalInvocationID.y);
+  uint rays = 0u;
+  if (x < F.width && y < F.height) {
+    int i = y * F.width + x;
+    Reservoir t = LOAD_RESERVOIR(resTemporal, i);
+    Reservoir outR = t;
+    Surface s = LOAD_SURFACE(gbuf, i);
+    if (s.valid && P.numSpatialSamples > 0) {
+      Rng rng = makeRng(uint(F.seed), uint(F.frame), uint(i), STREAM_SPATIAL);
+      Rng sched = makeRng(uint(F.seed), uint(F.frame), uint(i), STREAM_SCHEDULE);
+      bool traceSpatial = P.combine != COMBINE_NONE;
+      candCount = 0;
+      addCandidate(t, s, false);
+      for (int k = 0; k < P.numSpatialSamples; ++k) {
+        float radius = P.samplingRadius * sqrt(rngNext(rng));
+        float phi = 2.0 * float(PI) * rngNext(rng);
+        float uSchedule = rngNext(sched);
+        int nx = x + lroundF(radius * cos(phi)), ny = y + lroundF(radius * sin(phi));
+        if ((nx == x && ny == y) || nx < 0 || ny < 0 || nx >= F.width || ny >= F.height) continue;
+        int ni = ny * F.width + nx;
+        Surface ns = LOAD_SURFACE(gbuf, ni);
+        if (!similarSurface(s, ns, P.normalThreshold, P.depthThreshold)) continue;
+        Reservoir r = LOAD_RESERVOIR(resTemporal, ni);
+        if (traceSpatial && !reservoirEmpty(r) &&
+            spatialNeedsRay(P.schedule, P.spatialFraction, P.maxAge, P.maxDistance, r, x, y, uSchedule))
+          rays += traceVisibility(r, s, x, y);
+        addCandidate(r, ns, false);
+      }
+      if (candCount > 1) outR = combineReservoirs(P.mis, P.combine, rng);
+    }
+    STORE_RESERVOIR(resSpatial, i, outR);
+  }
+  endRayCount(rays, COUNTER_SPATIAL);
+}

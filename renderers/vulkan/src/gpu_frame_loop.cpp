@@ -1,0 +1,439 @@
+#include "gpu_frame_loop.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+
+#include "bvh.h"
+#include "emitters.h"
+#include "shaders_spv.h"
+
+namespace vr {
+namespace {
+
+// std140 mirrors of the shaders' parameter blocks (scalars only after the matrices: no padding).
+struct FrameConstants {
+  float cameraToWorld[16], cameraToCamera[16], prevCameraToCamera[16];
+  float tanHalfFovY, aspect, nearClip, farClip;
+  int32_t width, height, frame, seed;
+  int32_t emitterCount, prevEmitterCount, havePrev, meshCount;
+  float totalPower, vplClamp, pad0, pad1;
+};
+struct GBufferParamsBlock { int32_t meshCount; };
+struct InitialSamplingParamsBlock { int32_t numInitialSamples, enableInitialVisibility, discardInvisibleInitial; };
+struct TemporalParamsBlock {
+  int32_t enableTemporal;
+  float maxHistoryLength, normalThreshold, depthThreshold;
+  int32_t mis, combine;
+};
+struct SpatialParamsBlock {
+  int32_t numSpatialSamples;
+  float samplingRadius, normalThreshold, depthThreshold;
+  int32_t mis, combine, schedule;
+  float spatialFraction;
+  int32_t maxAge;
+  float maxDistance;
+};
+struct VisibilityReuseParamsBlock { int32_t combine, carryRgb, traceFinalVisibility; };
+struct ReferenceParamsBlock { int32_t spp; };
+
+enum Pass { kGBuffer, kInitial, kTemporal, kSpatial, kShade, kReference, kPassCount };
+const char* const kPassNames[kPassCount] = {"gbuffer", "initial", "temporal", "spatial", "shade", "reference"};
+struct Spirv { const uint32_t* code; size_t bytes; };
+
+// Bindings of shaders/common.glsl.
+enum Binding {
+  bFrame = 0, bPass, bNodes, bTris, bMeshes, bEmitters, bAlias, bPrevEmitters, bGbuf, bGbufPrev,
+  bResCanonical, bResTemporal, bResSpatial, bResStored, bOutColor, bOutAux, bOutVariance, bCounters, kBindings
+};
+
+void matrixToFloat(const Mat4& m, float out[16]) {   // column-major for GLSL
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) out[4 * c + r] = float(m.m[r][c]);
+}
+
+double hostMs(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+}
+
+struct GpuResources {
+  VulkanContext& vk;
+  Buffer buffers[kBindings];         // device-side (frame/pass UBOs are host-visible)
+  Buffer staging[kBindings];         // uploads (nodes .. prevEmitters)
+  Buffer readColor, readAux, readVariance, readCounters;
+  VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+  VkPipelineLayout pipelineLayout = VK_NULL_HANDLE;
+  VkPipeline pipelines[kPassCount] = {};
+  VkDescriptorPool pool = VK_NULL_HANDLE;
+  VkDescriptorSet sets[kPassCount] = {};
+  VkCommandPool cmdPool = VK_NULL_HANDLE;
+  VkCommandBuffer cmd = VK_NULL_HANDLE;
+  VkFence fence = VK_NULL_HANDLE;
+  VkQueryPool queries = VK_NULL_HANDLE;
+  VkDeviceSize passStride = 256;
+
+  explicit GpuResources(VulkanContext& v) : vk(v) {}
+  ~GpuResources() {
+    VkDevice d = vk.device;
+    vkDeviceWaitIdle(d);
+    for (auto& b : buffers) vk.destroy(b);
+    for (auto& b : staging) vk.destroy(b);
+    for (Buffer* b : {&readColor, &readAux, &readVariance, &readCounters}) vk.destroy(*b);
+    for (auto p : pipelines)
+      if (p) vkDestroyPipeline(d, p, nullptr);
+    if (pipelineLayout) vkDestroyPipelineLayout(d, pipelineLayout, nullptr);
+    if (setLayout) vkDestroyDescriptorSetLayout(d, setLayout, nullptr);
+    if (pool) vkDestroyDescriptorPool(d, pool, nullptr);
+    if (queries) vkDestroyQueryPool(d, queries, nullptr);
+    if (fence) vkDestroyFence(d, fence, nullptr);
+    if (cmdPool) vkDestroyCommandPool(d, cmdPool, nullptr);
+  }
+};
+
+void memoryBarrier(VkCommandBuffer cmd, VkPipelineStageFlags src, VkAccessFlags srcAccess, VkPipelineStageFlags dst,
+                   VkAccessFlags dstAccess) {
+  VkMemoryBarrier b{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  b.srcAccessMask = srcAccess;
+  b.dstAccessMask = dstAccess;
+  vkCmdPipelineBarrier(cmd, src, dst, 0, 1, &b, 0, nullptr, 0, nullptr);
+}
+const VkPipelineStageFlags kCompute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, kTransfer = VK_PIPELINE_STAGE_TRANSFER_BIT;
+const VkAccessFlags kRW = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+
+void copyBuffer(VkCommandBuffer cmd, const Buffer& from, const Buffer& to, VkDeviceSize bytes) {
+  if (bytes == 0) return;
+  VkBufferCopy c{0, 0, bytes};
+  vkCmdCopyBuffer(cmd, from.buffer, to.buffer, 1, &c);
+}
+
+}  // namespace
+
+void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRenderSettings& settings,
+                       const GpuFrameSink& sink) {
+  const RestirParams& P = settings.params;
+  const bool isReference = P.method == Method::Reference;
+  const int W = scene.width, H = scene.height;
+  const size_t N = size_t(W) * H;
+  VkDevice dev = vk.device;
+  GpuResources R(vk);
+
+  size_t triangleCount = 0;
+  bool animated = false;
+  for (const MeshData& m : scene.meshes) {
+    triangleCount += m.indices.size() / 3;
+    animated = animated || m.animated();
+  }
+  const size_t meshCount = scene.meshes.size();
+  const size_t emitterCount = size_t(scene.emitterCount);
+
+  // ---- buffers
+  const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
+                                     VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
+  R.passStride = std::max<VkDeviceSize>(256, vk.properties.limits.minUniformBufferOffsetAlignment);
+  R.buffers[bFrame] = vk.createBuffer(sizeof(FrameConstants), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
+  R.buffers[bPass] = vk.createBuffer(R.passStride * kPassCount, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
+  const VkDeviceSize sizes[kBindings] = {
+      0, 0, std::max<size_t>(1, 2 * triangleCount) * 32, std::max<size_t>(1, triangleCount) * 48,
+      std::max<size_t>(1, meshCount) * 160, std::max<size_t>(1, emitterCount) * 80, std::max<size_t>(1, emitterCount) * 8,
+      std::max<size_t>(1, emitterCount) * 80, N * 80, N * 80, N * 48, N * 48, N * 48, N * 48, N * 16, N * 16,
+      isReference ? N * 16 : 16, 16};
+  for (int b = bNodes; b < kBindings; ++b) R.buffers[b] = vk.createBuffer(sizes[b], storage, false);
+  for (int b = bNodes; b <= bPrevEmitters; ++b) R.staging[b] = vk.createBuffer(sizes[b], VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+  R.readColor = vk.createBuffer(N * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  R.readAux = vk.createBuffer(N * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  if (isReference) R.readVariance = vk.createBuffer(N * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  R.readCounters = vk.createBuffer(16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+
+  // ---- descriptor layout, pipelines (only the passes this method runs)
+  std::vector<VkDescriptorSetLayoutBinding> bindings(kBindings);
+  for (int b = 0; b < kBindings; ++b) {
+    bindings[b].binding = uint32_t(b);
+    bindings[b].descriptorType = b <= bPass ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    bindings[b].descriptorCount = 1;
+    bindings[b].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
+  }
+  VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+  li.bindingCount = kBindings;
+  li.pBindings = bindings.data();
+  check(vkCreateDescriptorSetLayout(dev, &li, nullptr, &R.setLayout), "vkCreateDescriptorSetLayout");
+  VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+  pli.setLayoutCount = 1;
+  pli.pSetLayouts = &R.setLayout;
+  check(vkCreatePipelineLayout(dev, &pli, nullptr, &R.pipelineLayout), "vkCreatePipelineLayout");
+
+  const Spirv spirv[kPassCount] = {{gbuffer_spv, sizeof(gbuffer_spv)}, {initial_spv, sizeof(initial_spv)},
+                                   {temporal_spv, sizeof(temporal_spv)}, {spatial_spv, sizeof(spatial_spv)},
+                                   {shade_spv, sizeof(shade_spv)}, {reference_spv, sizeof(reference_spv)}};
+  std::vector<Pass> passes = isReference ? std::vector<Pass>{kGBuffer, kReference}
+                                         : std::vector<Pass>{kGBuffer, kInitial, kTemporal, kSpatial, kShade};
+  for (Pass p : passes) {
+    VkShaderModule mod = vk.shaderModule(spirv[p].code, spirv[p].bytes);
+    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    ci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+    ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+    ci.stage.module = mod;
+    ci.stage.pName = "main";
+    ci.layout = R.pipelineLayout;
+    VkResult res = vkCreateComputePipelines(dev, VK_NULL_HANDLE, 1, &ci, nullptr, &R.pipelines[p]);
+    vkDestroyShaderModule(dev, mod, nullptr);
+    check(res, (std::string("vkCreateComputePipelines (") + kPassNames[p] + ")").c_str());
+  }
+
+  VkDescriptorPoolSize poolSizes[2] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2 * kPassCount},
+                                       {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, (kBindings - 2) * kPassCount}};
+  VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+  dpi.maxSets = kPassCount;
+  dpi.poolSizeCount = 2;
+  dpi.pPoolSizes = poolSizes;
+  check(vkCreateDescriptorPool(dev, &dpi, nullptr, &R.pool), "vkCreateDescriptorPool");
+  std::vector<VkDescriptorSetLayout> layouts(kPassCount, R.setLayout);
+  VkDescriptorSetAllocateInfo dai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+  dai.descriptorPool = R.pool;
+  dai.descriptorSetCount = kPassCount;
+  dai.pSetLayouts = layouts.data();
+  check(vkAllocateDescriptorSets(dev, &dai, R.sets), "vkAllocateDescriptorSets");
+  const VkDeviceSize passSizes[kPassCount] = {sizeof(GBufferParamsBlock), sizeof(InitialSamplingParamsBlock),
+                                              sizeof(TemporalParamsBlock), sizeof(SpatialParamsBlock),
+                                              sizeof(VisibilityReuseParamsBlock), sizeof(ReferenceParamsBlock)};
+  for (int p = 0; p < kPassCount; ++p) {
+    VkDescriptorBufferInfo infos[kBindings];
+    VkWriteDescriptorSet writes[kBindings];
+    for (int b = 0; b < kBindings; ++b) {
+      infos[b] = {R.buffers[b].buffer, 0, VK_WHOLE_SIZE};
+      if (b == bPass) infos[b] = {R.buffers[b].buffer, R.passStride * p, (passSizes[p] + 15) / 16 * 16};
+      writes[b] = VkWriteDescriptorSet{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+      writes[b].dstSet = R.sets[p];
+      writes[b].dstBinding = uint32_t(b);
+      writes[b].descriptorCount = 1;
+      writes[b].descriptorType = bindings[b].descriptorType;
+      writes[b].pBufferInfo = &infos[b];
+    }
+    vkUpdateDescriptorSets(dev, kBindings, writes, 0, nullptr);
+  }
+
+  // ---- parameter blocks (constant over the sequence)
+  {
+    char* base = static_cast<char*>(R.buffers[bPass].mapped);
+    GBufferParamsBlock g{int32_t(meshCount)};
+    InitialSamplingParamsBlock ini{P.initial.numInitialSamples, P.initial.enableInitialVisibility,
+                                   P.initial.discardInvisibleInitial};
+    TemporalParamsBlock tmp{P.temporal.enableTemporal, P.temporal.maxHistoryLength, P.temporal.normalThreshold,
+                            P.temporal.depthThreshold, int32_t(P.mis), int32_t(P.visibility.combine)};
+    SpatialParamsBlock sp{P.spatial.numSpatialSamples, P.spatial.samplingRadius, P.spatial.normalThreshold,
+                          P.spatial.depthThreshold, int32_t(P.mis), int32_t(P.visibility.combine),
+                          int32_t(P.visibility.schedule), P.visibility.spatialFraction, P.visibility.maxAge,
+                          P.visibility.maxDistance};
+    VisibilityReuseParamsBlock vis{int32_t(P.visibility.combine), P.visibility.carryRgb, P.visibility.traceFinalVisibility};
+    ReferenceParamsBlock ref{settings.spp};
+    std::memcpy(base + R.passStride * kGBuffer, &g, sizeof g);
+    std::memcpy(base + R.passStride * kInitial, &ini, sizeof ini);
+    std::memcpy(base + R.passStride * kTemporal, &tmp, sizeof tmp);
+    std::memcpy(base + R.passStride * kSpatial, &sp, sizeof sp);
+    std::memcpy(base + R.passStride * kShade, &vis, sizeof vis);
+    std::memcpy(base + R.passStride * kReference, &ref, sizeof ref);
+  }
+
+  // ---- command buffer, fence, timestamps
+  VkCommandPoolCreateInfo cpi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+  cpi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+  cpi.queueFamilyIndex = vk.queueFamily;
+  check(vkCreateCommandPool(dev, &cpi, nullptr, &R.cmdPool), "vkCreateCommandPool");
+  VkCommandBufferAllocateInfo cai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+  cai.commandPool = R.cmdPool;
+  cai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  cai.commandBufferCount = 1;
+  check(vkAllocateCommandBuffers(dev, &cai, &R.cmd), "vkAllocateCommandBuffers");
+  VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  check(vkCreateFence(dev, &fci, nullptr, &R.fence), "vkCreateFence");
+  const uint32_t kQueries = 16;
+  const bool timestamps = vk.timestampValidBits > 0;
+  if (timestamps) {
+    VkQueryPoolCreateInfo qpi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+    qpi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+    qpi.queryCount = kQueries;
+    check(vkCreateQueryPool(dev, &qpi, nullptr, &R.queries), "vkCreateQueryPool");
+  }
+
+  // ---- frames
+  std::vector<float> prevRecords;
+  Mat4 prevToCamera;
+  int builtFrame = -1;
+  FlatBvh bvh;
+  const uint32_t gx = uint32_t((W + 7) / 8), gy = uint32_t((H + 7) / 8);
+  for (int f = 0; f < settings.frames; ++f) {
+    const int sf = std::min(f, scene.frames - 1), sfPrev = std::max(0, std::min(f - 1, scene.frames - 1));
+    GpuFrameStats stats;
+    stats.gpuTimestamps = timestamps;
+    bool uploadBvh = false;
+    {
+      auto t0 = std::chrono::steady_clock::now();
+      if (builtFrame < 0 || (animated && builtFrame != sf)) {
+        bvh = buildBvh(scene, worldPositions(scene, sf));
+        builtFrame = sf;
+        uploadBvh = true;
+        std::memcpy(R.staging[bNodes].mapped, bvh.nodes.data(), bvh.nodes.size() * sizeof(float));
+        std::memcpy(R.staging[bTris].mapped, bvh.triangles.data(), bvh.triangles.size() * sizeof(float));
+      }
+      stats.ms.emplace_back("bvh", hostMs(t0));
+    }
+    EmitterSet emitters;
+    const std::vector<float>& records = scene.emitters[sf];
+    {
+      auto t0 = std::chrono::steady_clock::now();
+      std::vector<Emitter> list;
+      for (int i = 0; i < scene.emitterCount; ++i) list.push_back(Emitter::fromRecord(&records[size_t(i) * kEmitterFloats]));
+      emitters = EmitterSet(std::move(list), scene.vplClamp);
+      std::memcpy(R.staging[bEmitters].mapped, records.data(), records.size() * sizeof(float));
+      float* alias = static_cast<float*>(R.staging[bAlias].mapped);
+      for (int i = 0; i < emitters.size(); ++i) {
+        float probability = emitters.aliasProbabilities()[i];
+        int index = emitters.aliasIndices()[i];
+        alias[2 * i] = probability;
+        std::memcpy(&alias[2 * i + 1], &index, 4);
+      }
+      const std::vector<float>& prev = f > 0 ? prevRecords : records;
+      std::memcpy(R.staging[bPrevEmitters].mapped, prev.data(), prev.size() * sizeof(float));
+      stats.ms.emplace_back("emitters", hostMs(t0));
+    }
+    prevRecords = records;
+
+    // Meshes: current world -> local (reprojection), previous local -> world, albedo, emission.
+    float* mesh = static_cast<float*>(R.staging[bMeshes].mapped);
+    for (size_t m = 0; m < meshCount; ++m) {
+      const MeshData& md = scene.meshes[m];
+      float* o = mesh + 40 * m;
+      matrixToFloat(inverseAffine(md.toWorld[sf]), o);
+      matrixToFloat(md.toWorld[sfPrev], o + 16);
+      float extra[8] = {md.albedo.x, md.albedo.y, md.albedo.z, md.leftHanded ? 1.0f : 0.0f,
+                        md.emission.x, md.emission.y, md.emission.z, 0};
+      std::memcpy(o + 32, extra, sizeof extra);
+    }
+    Mat4 camToWorld = scene.camera.toWorld[sf];
+    Mat4 camToCamera = inverseAffine(camToWorld);
+    FrameConstants fc{};
+    matrixToFloat(camToWorld, fc.cameraToWorld);
+    matrixToFloat(camToCamera, fc.cameraToCamera);
+    matrixToFloat(f > 0 ? prevToCamera : camToCamera, fc.prevCameraToCamera);
+    fc.tanHalfFovY = scene.camera.tanHalfFovY;
+    fc.aspect = float(W) / float(H);
+    fc.nearClip = scene.camera.nearClip;
+    fc.farClip = scene.camera.farClip;
+    fc.width = W;
+    fc.height = H;
+    fc.frame = f;
+    fc.seed = int32_t(settings.seed);
+    fc.emitterCount = emitters.size();
+    fc.prevEmitterCount = emitters.size();
+    fc.havePrev = f > 0 ? 1 : 0;
+    fc.meshCount = int32_t(meshCount);
+    fc.totalPower = emitters.totalPower();
+    fc.vplClamp = scene.vplClamp;
+    std::memcpy(R.buffers[bFrame].mapped, &fc, sizeof fc);
+    prevToCamera = camToCamera;
+
+    // ---- record
+    VkCommandBuffer cmd = R.cmd;
+    check(vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer");
+    VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
+    uint32_t q = 0;
+    std::vector<std::string> stamped;   // name of the interval ending at each timestamp after the first
+    if (timestamps) {
+      vkCmdResetQueryPool(cmd, R.queries, 0, kQueries);
+      vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, R.queries, q++);
+    }
+    auto stamp = [&](const char* name) {
+      if (timestamps) {
+        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, R.queries, q++);
+        stamped.emplace_back(name);
+      }
+    };
+    // The previous frame's writes (compute, transfer) before anything of this one.
+    memoryBarrier(cmd, kCompute | kTransfer, VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT,
+                  kCompute | kTransfer, kRW | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
+    if (uploadBvh) {
+      copyBuffer(cmd, R.staging[bNodes], R.buffers[bNodes], bvh.nodes.size() * sizeof(float));
+      copyBuffer(cmd, R.staging[bTris], R.buffers[bTris], bvh.triangles.size() * sizeof(float));
+    }
+    copyBuffer(cmd, R.staging[bMeshes], R.buffers[bMeshes], meshCount * 160);
+    copyBuffer(cmd, R.staging[bEmitters], R.buffers[bEmitters], emitterCount * 80);
+    copyBuffer(cmd, R.staging[bAlias], R.buffers[bAlias], emitterCount * 8);
+    copyBuffer(cmd, R.staging[bPrevEmitters], R.buffers[bPrevEmitters], emitterCount * 80);
+    vkCmdFillBuffer(cmd, R.buffers[bCounters].buffer, 0, VK_WHOLE_SIZE, 0);
+    memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, kCompute, kRW);
+    stamp("upload");
+    for (Pass p : passes) {
+      vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelines[p]);
+      vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelineLayout, 0, 1, &R.sets[p], 0, nullptr);
+      vkCmdDispatch(cmd, gx, gy, 1);
+      memoryBarrier(cmd, kCompute, VK_ACCESS_SHADER_WRITE_BIT, kCompute | kTransfer, kRW | VK_ACCESS_TRANSFER_READ_BIT);
+      stamp(kPassNames[p]);
+    }
+    // Store this frame's reservoirs and G-buffer for the next one; read the outputs back.
+    copyBuffer(cmd, R.buffers[bResSpatial], R.buffers[bResStored], N * 48);
+    copyBuffer(cmd, R.buffers[bGbuf], R.buffers[bGbufPrev], N * 80);
+    copyBuffer(cmd, R.buffers[bOutColor], R.readColor, N * 16);
+    copyBuffer(cmd, R.buffers[bOutAux], R.readAux, N * 16);
+    if (isReference) copyBuffer(cmd, R.buffers[bOutVariance], R.readVariance, N * 16);
+    copyBuffer(cmd, R.buffers[bCounters], R.readCounters, 16);
+    memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+    stamp("store");
+    check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
+
+    auto submitted = std::chrono::steady_clock::now();
+    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+    si.commandBufferCount = 1;
+    si.pCommandBuffers = &cmd;
+    check(vkQueueSubmit(vk.queue, 1, &si, R.fence), "vkQueueSubmit");
+    check(vkWaitForFences(dev, 1, &R.fence, VK_TRUE, UINT64_MAX), "vkWaitForFences");
+    check(vkResetFences(dev, 1, &R.fence), "vkResetFences");
+    double wallMs = hostMs(submitted);
+
+    if (timestamps) {
+      std::vector<uint64_t> ts(q);
+      check(vkGetQueryPoolResults(dev, R.queries, 0, q, ts.size() * 8, ts.data(), 8,
+                                  VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
+            "vkGetQueryPoolResults");
+      const uint64_t mask = vk.timestampValidBits >= 64 ? ~0ull : ((1ull << vk.timestampValidBits) - 1);
+      for (size_t k = 0; k + 1 < ts.size(); ++k)
+        stats.ms.emplace_back(stamped[k], double((ts[k + 1] - ts[k]) & mask) * vk.properties.limits.timestampPeriod * 1e-6);
+    } else {
+      stats.ms.emplace_back("gpu", wallMs);   // no timestamps on this queue: the submission's wall time
+    }
+
+    const uint32_t* counters = static_cast<const uint32_t*>(R.readCounters.mapped);
+    if (isReference) {
+      stats.rays.emplace_back("reference", counters[3]);
+    } else {
+      stats.rays.emplace_back("initial", counters[0]);
+      stats.rays.emplace_back("spatial", counters[1]);
+      stats.rays.emplace_back("final", counters[2]);
+    }
+    FrameImage img;
+    img.width = W;
+    img.height = H;
+    img.rgb.resize(3 * N);
+    img.vbar.resize(N);
+    img.weight.resize(N);
+    img.confidence.resize(N);
+    const float* color = static_cast<const float*>(R.readColor.mapped);
+    const float* aux = static_cast<const float*>(R.readAux.mapped);
+    for (size_t i = 0; i < N; ++i) {
+      for (int c = 0; c < 3; ++c) img.rgb[3 * i + c] = color[4 * i + c];
+      img.vbar[i] = aux[4 * i];
+      img.weight[i] = aux[4 * i + 1];
+      img.confidence[i] = aux[4 * i + 2];
+    }
+    if (isReference) {
+      img.variance.resize(3 * N);
+      const float* var = static_cast<const float*>(R.readVariance.mapped);
+      for (size_t i = 0; i < N; ++i)
+        for (int c = 0; c < 3; ++c) img.variance[3 * i + c] = var[4 * i + c];
+    }
+    sink(f, img, stats);
+  }
+}
+
+}  // namespace vr

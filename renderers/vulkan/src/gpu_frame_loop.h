@@ -1,0 +1,42 @@
+// The frame loop of METHODS.md on a Vulkan device: per frame the host builds the BVH (when a
+// mesh moved) and the emitter set with its alias table, uploads them, and records one command
+// buffer: gbuffer -> initial -> temporal -> spatial -> shade (or reference), each pass a compute
+// shader with its own std140 parameter block and a timestamp after it.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "frame_image.h"
+#include "restir_params.h"
+#include "scene_io.h"
+#include "vk_context.h"
+
+namespace vr {
+
+struct GpuRenderSettings {
+  RestirParams params;
+  uint32_t seed = 0;
+  int frames = 1;
+  int spp = 256;
+};
+
+struct GpuFrameStats {
+  std::vector<std::pair<std::string, double>> ms;        // pass -> milliseconds, in pass order
+  std::vector<std::pair<std::string, uint64_t>> rays;    // pass -> shadow rays traced
+  bool gpuTimestamps = true;                             // false: the queue has none (host times)
+  uint64_t totalShadowRays() const {
+    uint64_t t = 0;
+    for (auto& r : rays) t += r.second;
+    return t;
+  }
+};
+
+using GpuFrameSink = std::function<void(int frame, const FrameImage&, const GpuFrameStats&)>;
+
+void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRenderSettings& settings,
+                       const GpuFrameSink& sink);
+
+}  // namespace vr

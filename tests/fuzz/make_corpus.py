@@ -1,0 +1,39 @@
+"""Seed corpus for the interchange fuzzer: each bundled scene as one fuzzer input
+(4-byte header length, scene.json, scene.bin), as fuzz_interchange.cpp reads it."""
+from __future__ import annotations
+
+import json
+import struct
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+from pipeline import interchange  # noqa: E402
+from pipeline.scenes_index import bundled  # noqa: E402
+from pipeline.usd_loader import load_scene  # noqa: E402
+
+
+def pack(header: dict, blob: bytes) -> bytes:
+    text = json.dumps(header).encode()
+    return struct.pack("<I", len(text)) + text + blob
+
+
+def unpack(data: bytes) -> tuple[bytes, bytes]:
+    (n,) = struct.unpack("<I", data[:4])
+    n = min(n, len(data) - 4)
+    return data[4:4 + n], data[4 + n:]
+
+
+def main(out: str) -> None:
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    for path in bundled():
+        if path.stem == "many_lights":
+            continue          # keep inputs small (the fuzzer's -max_len)
+        header, blob = interchange.scene_to_header(load_scene(path, resolution=(8, 6)))
+        (folder / f"{path.stem}.bin").write_bytes(pack(header, blob))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
