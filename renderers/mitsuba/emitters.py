@@ -91,9 +91,11 @@ class EmitterTable:
         prob, alias, total = alias_table(records[:, 18]) if self.count else (np.zeros(0), np.zeros(0), 0.0)
         self.total_power = total
         self.usable = self.count > 0 and total > 0
-        if not self.count:
-            records = np.zeros((1, 20), dtype=np.float32)
-            prob, alias = np.ones(1, np.float32), np.zeros(1, np.int32)
+        # One padding row: a width-1 array would become a JIT literal baked into the kernels (a
+        # recompile for every new table); padded, the tables are memory and kernels are reused.
+        records = np.concatenate([records, np.zeros((1, 20), dtype=np.float32)])
+        prob = np.concatenate([np.asarray(prob, np.float32), np.ones(1, np.float32)])
+        alias = np.concatenate([np.asarray(alias, np.int32), np.zeros(1, np.int32)])
         col = lambda j: mi.Float(records[:, j])
         vec = lambda j: mi.Vector3f(col(j), col(j + 1), col(j + 2))
         self.type = mi.Int32(records[:, 0].astype(np.int32))

@@ -20,7 +20,7 @@ from .reservoirs import Reservoir, combine
 from .rng import Rng
 from .scene import geometry_scene, world_positions
 from .vec import (TWO_PI, V3, affine_point, affine_point_gathered, cross, dot, inverse_affine, max_abs,
-                  normalize, scale, select3)
+                  normalize, opaque_matrix, scale, select3)
 
 mi, dr, _variant, _ = load()
 
@@ -68,14 +68,14 @@ class Camera:
         self.tan = float(np.float32(scene.camera.tan_half_fov_y))
         self.W, self.H = scene.resolution
         self.aspect = float(np.float32(self.W) / np.float32(self.H))
-        self.origin = V3(*[float(np.float32(x)) for x in self.to_world[:3, 3]])
+        self.origin = V3(*[dr.opaque(mi.Float, float(np.float32(x))) for x in self.to_world[:3, 3]])
 
     def direction(self, px, py):
         x = (2.0 * px / float(self.W) - 1.0) * self.tan * self.aspect
         y = (1.0 - 2.0 * py / float(self.H)) * self.tan
-        m = self.to_world
+        m = opaque_matrix(self.to_world)
         X, Y, Z = mi.Float64(x), mi.Float64(y), mi.Float64(-1.0)
-        v = V3(*[mi.Float(X * float(m[r, 0]) + Y * float(m[r, 1]) + Z * float(m[r, 2])) for r in range(3)])
+        v = V3(*[mi.Float(X * m[r][0] + Y * m[r][1] + Z * m[r][2]) for r in range(3)])
         return normalize(v)
 
     def project(self, world):
@@ -85,6 +85,12 @@ class Camera:
         py = (1.0 - c.y / depth / self.tan) * 0.5 * float(self.H)
         ok = (c.z < 0) & dr.isfinite(px) & dr.isfinite(py)
         return ok, px, py, depth
+
+
+def padded(a: np.ndarray) -> np.ndarray:
+    """Per-mesh tables get one padding row (a width-1 array would be a JIT literal: a recompile
+    per scene or frame instead of a cached kernel)."""
+    return np.concatenate([a, np.zeros((1,) + a.shape[1:], a.dtype)])
 
 
 def lround(v):
@@ -148,21 +154,21 @@ def gbuffer(scene: Scene, fr: Frame) -> Surface:
     vx = mi.Vector3f(mi.Float(verts[:, 0]), mi.Float(verts[:, 1]), mi.Float(verts[:, 2]))
     fidx = mi.UInt32(faces.ravel().astype(np.uint32))
     safe_mesh = mi.UInt32(dr.maximum(mesh, 0))
-    tri = dr.gather(mi.UInt32, mi.UInt32(tri_offsets.astype(np.uint32)), safe_mesh, valid) + prim
+    tri = dr.gather(mi.UInt32, mi.UInt32(padded(tri_offsets.astype(np.uint32))), safe_mesh, valid) + prim
     v = [dr.gather(mi.Vector3f, vx, dr.gather(mi.UInt32, fidx, 3 * tri + k, valid), valid) for k in range(3)]
     front = normalize(cross(v[1] - v[0], v[2] - v[0]))
-    left = mi.Bool(np.array([m.left_handed for m in scene.meshes], dtype=bool))
+    left = mi.Bool(padded(np.array([m.left_handed for m in scene.meshes], dtype=bool)))
     front = select3(dr.gather(mi.Bool, left, safe_mesh, valid), -front, front)
     valid &= dot(front, front) > 0
     facing = dot(front, d) < 0
     position = fr.camera.origin + scale(d, si.t)
     normal = select3(facing, front, -front)
-    albedo = np.array([m.albedo for m in scene.meshes], dtype=np.float32).reshape(-1, 3)
-    emission = np.array([m.emission for m in scene.meshes], dtype=np.float32).reshape(-1, 3)
+    albedo = padded(np.array([m.albedo for m in scene.meshes], dtype=np.float32).reshape(-1, 3))
+    emission = padded(np.array([m.emission for m in scene.meshes], dtype=np.float32).reshape(-1, 3))
     A = dr.gather(mi.Vector3f, mi.Vector3f(*[mi.Float(albedo[:, c]) for c in range(3)]), safe_mesh, valid)
     E = dr.gather(mi.Vector3f, mi.Vector3f(*[mi.Float(emission[:, c]) for c in range(3)]), safe_mesh, valid)
     E = select3(facing, E, V3(0, 0, 0))
-    to_local = np.stack([inverse_affine(m) for m in fr.to_world]) if fr.to_world else np.eye(4)[None]
+    to_local = padded(np.stack([inverse_affine(m) for m in fr.to_world]) if fr.to_world else np.eye(4)[None])
     rows = [[dr.gather(mi.Float64, mi.Float64(to_local[:, r, c]), safe_mesh, valid) for c in range(4)]
             for r in range(3)]
     local = affine_point_gathered(rows, position)
@@ -271,7 +277,7 @@ class FrameLoop:
         if self.prev is not None and int(P["temporal"]):
             pfr, PS, PE = self.prev
             safe_mesh = mi.UInt32(dr.maximum(S.mesh, 0))
-            xf = np.stack([m.to_world[sf_prev] for m in scene.meshes])
+            xf = padded(np.stack([m.to_world[sf_prev] for m in scene.meshes]))
             rows = [[dr.gather(mi.Float64, mi.Float64(xf[:, r, c]), safe_mesh, S.valid) for c in range(4)]
                     for r in range(3)]
             x_prev = affine_point_gathered(rows, S.local_position)

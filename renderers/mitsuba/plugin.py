@@ -99,7 +99,7 @@ class MitsubaRenderer(Renderer):
                 from .reference import render_reference
                 for f in range(frames):
                     t0 = time.perf_counter()
-                    rgb, var, samples = render_reference(scene, min(f, scene.frames - 1), job.spp, job.seed, f)
+                    rgb, var, samples, conflicts = render_reference(scene, min(f, scene.frames - 1), job.spp, job.seed, f)
                     ms = (time.perf_counter() - t0) * 1e3
                     name = f"frame_{f:04d}.exr"
                     z = np.zeros((H, W), np.float32)
@@ -107,7 +107,8 @@ class MitsubaRenderer(Renderer):
                     record["frame_files"].append(name)
                     record["timings"].append({"frame": f, "ms": {"reference": ms, "total": ms},
                                               "rays": {"reference": samples}, "shadow_rays": samples,
-                                              "rays_per_pixel": samples / (W * H), "light_path_rays": 0})
+                                              "rays_per_pixel": samples / (W * H), "light_path_rays": 0,
+                                              "light_conflicts": conflicts})
             else:
                 from .passes import FrameLoop
                 loop = FrameLoop(scene, job.method, params, job.seed)

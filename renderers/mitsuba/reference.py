@@ -5,8 +5,10 @@ through the pixel centres.
 Why not mi.render on the sensor: UsdLux lights are not geometry in visreuse, while a Mitsuba area
 light is a shape that the camera sees and that occludes. Two measures make the integrand exactly
 the methods' one, direct light at the primary hit x_q of the pixel centre:
-1. Camera: the primary hit is found in the geometry scene (meshes only) on the ray that the
-   Mitsuba sensor generates at film position ((px + 0.5) / W, (py + 0.5) / H); the integrator's
+1. Camera: the primary hit is found in the geometry scene (meshes only) on the pixel-centre ray
+   (pipeline/camera_rays.py, which the Mitsuba sensor reproduces at film position
+   ((px + 0.5) / W, (py + 0.5) / H) to ~1e-7, tested; the rays used are computed in the other
+   backends' float order so that edge and crack pixels hit the same surface); the integrator's
    ray then starts on that ray a hair before x_q (1e-4 of the hit distance), so a light shape
    between the camera and x_q is never hit, and the integrator shades x_q.
 2. Shadows: with few lights (<= PER_LIGHT_MAX) each UsdLux light is rendered in a scene of its
@@ -14,6 +16,9 @@ the methods' one, direct light at the primary hit x_q of the pixel centre:
    summed (direct light is linear in the lights), so no light shape ever occludes another light.
    With more lights all share one scene: light shapes may then shadow each other (documented; the
    scene's tests bound the effect).
+3. A light shape at x_q itself (touching or coplanar with the surface): the integrator would hit
+   the light instead of x_q; those pixels get 0 from that light's scene (exact for a coplanar
+   light, whose cos_y is 0 on its plane) and are counted in render.json ("light_conflicts").
 Variance of the mean: per-sample first and second moments, var = (E[x^2] - E[x]^2) / (spp - 1),
 summed over the per-light scenes (independent estimates)."""
 from __future__ import annotations
@@ -23,7 +28,7 @@ import numpy as np
 from pipeline.ir import Scene
 
 from .env import load
-from .scene import cone_lights, geometry_scene, lighting_scene
+from .scene import cone_lights, geometry_scene, is_rigid, lighting_scene
 
 mi, dr, _variant, _ = load()
 
@@ -32,13 +37,24 @@ START_BEFORE_HIT = 1e-4      # of the hit distance
 LANES = 1 << 20              # samples per kernel launch
 
 
-def pixel_rays(scene: Scene, geometry):
+def pixel_rays(scene: Scene, geometry, frame: int, use_sensor: bool = False):
     """The sensor's rays through the pixel centres and their primary hits in the geometry scene."""
     W, H = scene.resolution
-    sensor = geometry.sensors()[0]
     idx = dr.arange(mi.UInt32, W * H)
-    pos = mi.Point2f((mi.Float(idx % W) + 0.5) / W, (mi.Float(idx // W) + 0.5) / H)
-    ray, _ = sensor.sample_ray(0.0, 0.0, pos, mi.Point2f(0.5, 0.5))
+    if use_sensor and is_rigid(scene.camera.to_world[frame]):
+        sensor = geometry.sensors()[0]
+        pos = mi.Point2f((mi.Float(idx % W) + 0.5) / W, (mi.Float(idx // W) + 0.5) / H)
+        ray, _ = sensor.sample_ray(0.0, 0.0, pos, mi.Point2f(0.5, 0.5))
+    else:
+        # The IR's formula (pipeline/camera_rays.py) in the float32 operation order of the other
+        # backends: the same pixel-centre rays to the last bit, so that rays grazing an edge or a
+        # crack between meshes hit the same surface. (The sensor's rays agree to ~1e-7 but a
+        # different last bit can change the hit at an edge; an interpolated camera matrix with
+        # shear cannot be a Mitsuba sensor at all.)
+        from .passes import Camera
+        cam = Camera(scene, frame)
+        d = cam.direction(mi.Float(idx % W) + 0.5, mi.Float(idx // W) + 0.5)
+        ray = mi.Ray3f(mi.Point3f(cam.origin), mi.Vector3f(d))
     si = geometry.ray_intersect(ray)
     return ray, si
 
@@ -61,27 +77,44 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
     W, H = scene.resolution
     N = W * H
     geometry, _ = geometry_scene(scene, frame)
-    ray, si = pixel_rays(scene, geometry)
+    ray, si = pixel_rays(scene, geometry, frame)
     valid = si.is_valid()
     t = dr.select(valid, si.t, 0.0)
-    start = ray.o + ray.d * (t * (1.0 - START_BEFORE_HIT))
-    dr.eval(start, valid)
+    k = t * (1.0 - START_BEFORE_HIT)
+    start = mi.Vector3f(ray.o.x + ray.d.x * k, ray.o.y + ray.d.y * k, ray.o.z + ray.d.z * k)
+    direction = mi.Vector3f(ray.d.x, ray.d.y, ray.d.z)
+    dr.eval(start, direction, valid)
     integrator = mi.load_dict({"type": "direct", "emitter_samples": 1, "bsdf_samples": 1})
     mean = np.zeros((N, 3))
     var = np.zeros((N, 3))
     samples = 0
+    conflicts = 0
     batch = max(1, min(spp, LANES // max(N, 1)))
     for g, (lights, emissive) in enumerate(groups(scene)):
-        lit = lighting_scene(scene, frame, lights, emissive)
+        lit, lit_meshes = lighting_scene(scene, frame, lights, emissive)
+        # A light shape at x_q itself (a light touching or coplanar with the surface) may be hit
+        # by the integrator's ray instead of x_q. A light's contribution to a point in its own
+        # plane is 0 (cos_y = 0), so those pixels get 0 from this scene. The probe is the
+        # integrator's own intersection call (same ray, same flags, coherent), so it sees the hit
+        # the integrator will see, whichever of two coplanar surfaces wins.
+        probe = lit.ray_intersect(mi.Ray3f(mi.Point3f(start), direction), ray_flags=mi.RayFlags.All, coherent=True)
+        on_mesh = mi.Bool(False)
+        for shape in lit_meshes:
+            on_mesh |= probe.shape == mi.ShapePtr(shape)
+        shaded = valid & probe.is_valid() & on_mesh
+        dr.eval(shaded)
+        del probe
+        conflicts += int(dr.count(valid & ~shaded)[0])
+        dr.eval(shaded)
         s1, s2 = np.zeros((N, 3)), np.zeros((N, 3))
         done, b = 0, 0
         while done < spp:
             n = min(batch, spp - done)
             lane = dr.arange(mi.UInt32, N * n)
             pix = lane // n
-            o = dr.gather(mi.Point3f, start, pix)
-            d = dr.gather(mi.Vector3f, ray.d, pix)
-            active = dr.gather(mi.Bool, valid, pix)
+            o = mi.Point3f(dr.gather(mi.Vector3f, start, pix))
+            d = dr.gather(mi.Vector3f, direction, pix)
+            active = dr.gather(mi.Bool, shaded, pix)
             r = mi.Ray3f(o, d)
             sampler = mi.load_dict({"type": "independent"})
             sampler.seed(hash((seed, image_frame, g, b)) & 0x7FFFFFFF, N * n)
@@ -97,4 +130,4 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
         mean += m
         if spp > 1:
             var += np.maximum(s2 / spp - m * m, 0.0) / (spp - 1)
-    return mean.reshape(H, W, 3), var.reshape(H, W, 3), samples
+    return mean.reshape(H, W, 3), var.reshape(H, W, 3), samples, conflicts

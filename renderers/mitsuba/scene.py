@@ -107,7 +107,10 @@ def cone_lights(scene: Scene) -> list[Light]:
     return [l for l in scene.lights if l.type == "distant" and l.angle_deg > 0]
 
 
-def light_dict(light: Light, frame: int) -> dict:
+TINY_SPHERE = 1e-3        # sphere lights smaller than this times the scene radius become points
+
+
+def light_dict(light: Light, frame: int, scene_radius: float = 1.0) -> dict:
     """One UsdLux light as a Mitsuba shape+area emitter or a delta emitter (world space)."""
     m = light.to_world[frame]
     black = {"type": "diffuse", "reflectance": rgb((0, 0, 0))}
@@ -122,6 +125,13 @@ def light_dict(light: Light, frame: int) -> dict:
                 "emitter": {"type": "area", "radiance": rgb(light.radiance)}}
     if light.type == "sphere":
         scale = float(np.mean(np.linalg.norm(m[:3, :3], axis=0)))
+        r = light.radius * scale
+        if r < TINY_SPHERE * scene_radius:
+            # Mitsuba samples a sphere by its cone of directions in float32: for a sphere this
+            # small cos(theta_max) rounds to 1 and the light vanishes. Its far field, a point
+            # emitter of intensity L pi r^2, differs by O((r / d)^2) < 1e-6 at the distances here.
+            return {"type": "point", "position": [float(x) for x in m[:3, 3]],
+                    "intensity": rgb(np.asarray(light.radiance) * np.pi * r * r)}
         return {"type": "sphere", "center": [float(x) for x in m[:3, 3]], "radius": float(light.radius * scale),
                 "bsdf": black, "emitter": {"type": "area", "radiance": rgb(light.radiance)}}
     if light.type == "point":
@@ -140,8 +150,14 @@ def lighting_scene(scene: Scene, frame: int, lights: list[int], emissive_meshes:
     """Every mesh (geometry: it occludes), the given UsdLux lights, and area emitters on the
     emissive meshes when `emissive_meshes` (for the reference's integrator)."""
     d = {"type": "scene"}
+    meshes = []
     for i, mesh in enumerate(scene.meshes):
         d[f"mesh_{i}"] = make_mesh(mesh, frame, f"mesh_{i}", emitter=emissive_meshes and bool(np.any(mesh.emission > 0)))
+        meshes.append(d[f"mesh_{i}"])
+    from pipeline.emitters import scene_bounds
+    lo, hi = scene_bounds(scene, frame)
+    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-3)
     for j in lights:
-        d[f"light_{j}"] = light_dict(scene.lights[j], frame)
-    return mi.load_dict(d)
+        d[f"light_{j}"] = light_dict(scene.lights[j], frame, radius)
+    return mi.load_dict(d), meshes
+

@@ -62,11 +62,18 @@ def select3(m, a, b):
 def affine_point(m, p):
     """Mat4::point: a float64 4x4 (numpy) times a float32 point, accumulated in double, cast to float."""
     x, y, z = mi.Float64(p.x), mi.Float64(p.y), mi.Float64(p.z)
+    o = opaque_matrix(m)
     out = []
     for r in range(3):
-        v = x * float(m[r, 0]) + y * float(m[r, 1]) + z * float(m[r, 2]) + float(m[r, 3])
+        v = x * o[r][0] + y * o[r][1] + z * o[r][2] + o[r][3]
         out.append(mi.Float(v))
     return V3(*out)
+
+
+def opaque_matrix(m):
+    """The 3x4 of a float64 matrix as opaque JIT scalars (kernel parameters, not literals: a
+    moving camera then reuses its compiled kernels)."""
+    return [[dr.opaque(mi.Float64, float(m[r, c])) for c in range(4)] for r in range(3)]
 
 
 def affine_point_gathered(rows, p):

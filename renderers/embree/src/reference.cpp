@@ -18,7 +18,9 @@ void renderReference(const GBuffer& g, const EmitterSet& emitters, const Tracer&
       if (s.valid) {
         Rng rng(seed, uint32_t(frame), uint32_t(i), Stream::Reference);
         for (int k = 0; k < spp; ++k) {
-          LightSample ySample = emitters.sample(rng.next(), rng.next(), rng.next());
+          // Named draws: the order of a call's arguments is unspecified in C++ (GCC goes right to left).
+          float u0 = rng.next(), u1 = rng.next(), u2 = rng.next();
+          LightSample ySample = emitters.sample(u0, u1, u2);
           if (ySample.empty()) continue;
           float pdf = emitters.sourcePdf(ySample);
           LightContribution c = emitters.evaluate(s, ySample);

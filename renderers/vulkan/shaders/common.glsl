@@ -29,9 +29,9 @@ layout(std430, set = 0, binding = 10) buffer ResCanonical { vec4 resCanonical[];
 layout(std430, set = 0, binding = 11) buffer ResTemporal { vec4 resTemporal[]; };
 layout(std430, set = 0, binding = 12) buffer ResSpatial { vec4 resSpatial[]; };
 layout(std430, set = 0, binding = 13) readonly buffer ResStored { vec4 resStored[]; };
-layout(std430, set = 0, binding = 14) writeonly buffer OutColor { vec4 outColor[]; };
+layout(std430, set = 0, binding = 14) buffer OutColor { vec4 outColor[]; };
 layout(std430, set = 0, binding = 15) writeonly buffer OutAux { vec4 outAux[]; };      // vbar, W, M
-layout(std430, set = 0, binding = 16) writeonly buffer OutVariance { vec4 outVariance[]; };
+layout(std430, set = 0, binding = 16) buffer OutVariance { vec4 outVariance[]; };
 layout(std430, set = 0, binding = 17) buffer Counters { uint counters[]; };            // shadow rays per pass
 
 const uint COUNTER_INITIAL = 0u, COUNTER_SPATIAL = 1u, COUNTER_FINAL = 2u, COUNTER_REFERENCE = 3u;

@@ -30,6 +30,18 @@ Rng makeRng(uint seed, uint frame, uint pixel, uint stream) {
   return r;
 }
 
+// The generator as it stands after `draws` draws (to resume a stream in a later dispatch).
+Rng makeRngAt(uint seed, uint frame, uint pixel, uint stream, uint draws) {
+  Rng r = makeRng(seed, frame, pixel, stream);
+  r.counter += draws / 4u;
+  if (draws % 4u != 0u) {
+    r.words = pcg4d(uvec4(r.pixel, r.frame, r.seed, r.counter));
+    r.counter += 1u;
+    r.used = int(draws % 4u);
+  }
+  return r;
+}
+
 uint rngNextU32(inout Rng r) {
   if (r.used == 4) {
     r.words = pcg4d(uvec4(r.pixel, r.frame, r.seed, r.counter));

@@ -41,6 +41,8 @@ struct ReferenceParamsBlock { int32_t spp; };
 enum Pass { kGBuffer, kInitial, kTemporal, kSpatial, kShade, kReference, kPassCount };
 const char* const kPassNames[kPassCount] = {"gbuffer", "initial", "temporal", "spatial", "shade", "reference"};
 struct Spirv { const uint32_t* code; size_t bytes; };
+// Reference samples a pixel per dispatch (see shaders/reference.comp: llvmpipe's loop limiter).
+constexpr int kReferenceChunk = 16;
 
 // Bindings of shaders/common.glsl.
 enum Binding {
@@ -160,6 +162,9 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
   VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
   pli.setLayoutCount = 1;
   pli.pSetLayouts = &R.setLayout;
+  VkPushConstantRange chunkRange{VK_SHADER_STAGE_COMPUTE_BIT, 0, 2 * sizeof(int32_t)};   // reference.comp
+  pli.pushConstantRangeCount = 1;
+  pli.pPushConstantRanges = &chunkRange;
   check(vkCreatePipelineLayout(dev, &pli, nullptr, &R.pipelineLayout), "vkCreatePipelineLayout");
 
   const Spirv spirv[kPassCount] = {{gbuffer_spv, sizeof(gbuffer_spv)}, {initial_spv, sizeof(initial_spv)},
@@ -367,8 +372,17 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
     for (Pass p : passes) {
       vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelines[p]);
       vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelineLayout, 0, 1, &R.sets[p], 0, nullptr);
-      vkCmdDispatch(cmd, gx, gy, 1);
-      memoryBarrier(cmd, kCompute, VK_ACCESS_SHADER_WRITE_BIT, kCompute | kTransfer, kRW | VK_ACCESS_TRANSFER_READ_BIT);
+      if (p == kReference) {
+        for (int begin = 0; begin < settings.spp; begin += kReferenceChunk) {
+          int32_t chunk[2] = {begin, std::min(settings.spp, begin + kReferenceChunk)};
+          vkCmdPushConstants(cmd, R.pipelineLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof chunk, chunk);
+          vkCmdDispatch(cmd, gx, gy, 1);
+          memoryBarrier(cmd, kCompute, VK_ACCESS_SHADER_WRITE_BIT, kCompute | kTransfer, kRW | VK_ACCESS_TRANSFER_READ_BIT);
+        }
+      } else {
+        vkCmdDispatch(cmd, gx, gy, 1);
+        memoryBarrier(cmd, kCompute, VK_ACCESS_SHADER_WRITE_BIT, kCompute | kTransfer, kRW | VK_ACCESS_TRANSFER_READ_BIT);
+      }
       stamp(kPassNames[p]);
     }
     // Store this frame's reservoirs and G-buffer for the next one; read the outputs back.

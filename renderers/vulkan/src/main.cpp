@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -147,6 +148,10 @@ int main(int argc, char** argv) {
     std::cerr << "visreuse-vulkan: the scene asks for instant radiosity (vpl), which this backend does not "
                  "implement yet (feature 'vpl' unsupported)\n";
     return 4;
+  }
+  {
+    std::error_code ec;
+    std::filesystem::create_directories(args.out, ec);   // as the plugin does; a failure shows at the first write
   }
   settings.seed = uint32_t(args.seed);
   settings.frames = args.frames > 0 ? args.frames : scene.frames;

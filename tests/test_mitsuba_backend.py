@@ -1,0 +1,202 @@
+"""The Mitsuba 3 backend (renderers/mitsuba): the same methods as Embree, drawn with the same
+random numbers, and Mitsuba's own `direct` integrator as an independent reference.
+
+Small images (64x48) and few frames keep the file short on 2 cores; the first llvm JIT
+compile of each kernel is cached in $HOME/.drjit."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.metrics.images import luminance, read_exr
+from pipeline.metrics.ztest import block_ztest
+from pipeline.scenes_index import resolve
+from pipeline.usd_loader import load_scene
+from renderers.base import Job, RenderError
+from renderers.registry import get
+
+RES = (64, 48)
+LUMA2 = np.array([0.2126, 0.7152, 0.0722]) ** 2
+METHODS = ("restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb")
+
+
+def mitsuba():
+    r = get("mitsuba")
+    ok, why = r.availability()
+    if not ok:
+        pytest.skip(f"mitsuba backend unavailable: {why}")
+    return r
+
+
+@pytest.fixture(scope="module")
+def render(tmp_path_factory):
+    root = tmp_path_factory.mktemp("mitsuba")
+    cache = {}
+
+    def go(backend, scene, method, seed=0, frames=1, spp=64, **sets):
+        key = (backend, scene, method, seed, frames, spp, tuple(sorted(sets.items())))
+        if key not in cache:
+            out = root / f"{len(cache)}-{backend}-{scene}-{method}-{seed}"
+            job = Job(scene=str(resolve(scene)), backend=backend, method=method, out=str(out), params=sets,
+                      seed=seed, frames=frames, spp=spp, resolution=RES)
+            renderer = mitsuba() if backend == "mitsuba" else get(backend)
+            cache[key] = renderer.render(job)
+        return cache[key]
+    return go
+
+
+def edge_pixels(scene_name: str) -> np.ndarray:
+    """Pixels with a 4-neighbour on another mesh or the background: where two ray-triangle routines
+    (Embree's, Mitsuba's) may disagree on which surface a pixel-centre ray hits (cracks, silhouettes)."""
+    from renderers.mitsuba.passes import Frame, gbuffer
+    scene = load_scene(resolve(scene_name), resolution=RES)
+    s = gbuffer(scene, Frame(scene, 0))
+    mesh = s.mesh.numpy().reshape(RES[1], RES[0])
+    pad = np.pad(mesh, 1, mode="edge")
+    edge = np.zeros_like(mesh, dtype=bool)
+    for dy, dx in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            edge |= pad[1 + dy:1 + dy + RES[1], 1 + dx:1 + dx + RES[0]] != mesh
+    return edge
+
+
+def test_sensor_rays_are_the_pipelines_primary_rays():
+    from pipeline.camera_rays import primary_ray
+    from renderers.mitsuba.env import load
+    from renderers.mitsuba.scene import geometry_scene
+    mi, dr, _, _ = load()
+    mitsuba()
+    scene = load_scene(resolve("petit_coin"), resolution=RES)
+    geometry, _ = geometry_scene(scene, 0)
+    pixels = [(0, 0), (63, 0), (0, 47), (63, 47), (17, 30)]
+    pos = mi.Point2f([(x + 0.5) / RES[0] for x, _ in pixels], [(y + 0.5) / RES[1] for _, y in pixels])
+    ray, _ = geometry.sensors()[0].sample_ray(0.0, 0.0, pos, mi.Point2f(0.5, 0.5))
+    d = np.stack([ray.d.x.numpy(), ray.d.y.numpy(), ray.d.z.numpy()], -1)
+    o = np.stack([ray.o.x.numpy(), ray.o.y.numpy(), ray.o.z.numpy()], -1)
+    for k, (x, y) in enumerate(pixels):
+        origin, direction = primary_ray(scene, 0, x, y)
+        assert np.allclose(d[k], direction, atol=2e-6), (x, y, d[k], direction)
+        # Mitsuba starts camera rays on the near plane: on the same line
+        assert np.allclose(np.cross(o[k] - origin, direction), 0, atol=1e-5)
+
+
+@pytest.mark.parametrize("scene,mitsuba_spp", [("cornell", 256), ("colour_leak", 256), ("hard_cases", 256),
+                                                 ("many_lights", 256), ("petit_coin", 64)])
+def test_mitsuba_reference_agrees_with_the_embree_reference(render, scene, mitsuba_spp):
+    e = read_exr(render("embree", scene, "reference", seed=1000, spp=2048).frames[0])
+    res = render("mitsuba", scene, "reference", seed=1001, spp=mitsuba_spp)
+    assert res.record["variant"] == "llvm_ad_rgb"
+    m = read_exr(res.frames[0])
+    assert m.var is not None and np.isfinite(m.var).all() and (m.var >= 0).all()
+    edge = edge_pixels(scene)
+    assert edge.mean() < 0.3   # 64x48: silhouettes are a large share of the pixels
+    keep = ~edge
+    le, lm = luminance(e.rgb), luminance(m.rgb)
+    rel = lm[keep].sum() / le[keep].sum() - 1
+    assert abs(rel) < 0.01, f"{scene}: Mitsuba's reference mean is {rel:+.2%} off Embree's"
+    # Edge pixels are replaced by Embree's value (and zero variance) so that they do not count.
+    lm_t = np.where(keep, lm, le)
+    var = np.where(keep, e.var @ LUMA2 + m.var @ LUMA2, 0.0)
+    z = block_ztest(lm_t[None], le, var, block=8, alpha=0.01)
+    # Sidak-corrected over all blocks at 1%; allow 5% of blocks for the heavy tails of the
+    # Embree reference's variance estimate with small, bright lights (petit_coin).
+    assert z.passed_fraction >= 0.95, f"{scene}: {z.passed_fraction:.3f} of {z.blocks} blocks, worst |z| {z.worst:.1f}"
+
+
+SEEDS = range(8)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_each_method_matches_embree_seed_for_seed(render, method):
+    """Same seed, same random numbers: the rays traced and the images agree with Embree's."""
+    edge = edge_pixels("cornell")
+    m_stack, e_stack = [], []
+    for seed in SEEDS:
+        e = render("embree", "cornell", method, seed=seed, frames=3)
+        m = render("mitsuba", "cornell", method, seed=seed, frames=3)
+        for te, tm in zip(e.record["timings"], m.record["timings"]):
+            for key in ("initial", "spatial", "final"):
+                # identical but for a rare float-rounding decision (a neighbour offset at a .5 boundary)
+                assert abs(te["rays"][key] - tm["rays"][key]) <= max(2, 0.01 * te["rays"][key]), (seed, key, te, tm)
+            assert tm["rays_per_pixel"] == pytest.approx(tm["shadow_rays"] / np.prod(RES))
+        fm, fe = read_exr(m.frames[-1]), read_exr(e.frames[-1])
+        assert np.isfinite(fm.rgb).all() and (fm.rgb >= 0).all()
+        assert ((fm.aux["vbar"] >= 0) & (fm.aux["vbar"] <= 1)).all()
+        assert not ((fm.aux["M"] == 0) & (fm.aux["W"] > 0)).any()
+        m_stack.append(luminance(fm.rgb))
+        e_stack.append(luminance(fe.rgb))
+        # away from edge pixels the two images are the same up to float rounding
+        diff = np.abs(fm.rgb - fe.rgb) > 1e-3 * (1e-2 + np.abs(fe.rgb))
+        assert (diff.any(-1) & ~edge).mean() < 0.005, f"seed {seed}: {int((diff.any(-1) & ~edge).sum())} pixels differ"
+    m_stack, e_stack = np.stack(m_stack), np.stack(e_stack)
+    keep = ~edge
+    rel = m_stack.mean(0)[keep].sum() / e_stack.mean(0)[keep].sum() - 1
+    assert abs(rel) < 0.005
+    e_var = np.where(keep, e_stack.var(0, ddof=1) / len(SEEDS), 0.0)
+    z = block_ztest(np.where(keep, m_stack, e_stack), e_stack.mean(0), e_var, block=8)
+    assert z.passed_fraction >= 0.99
+
+
+def test_object_and_camera_motion_match_embree(render):
+    e = render("embree", "moving_occluder", "tokuyoshi2024", seed=4, frames=4)
+    m = render("mitsuba", "moving_occluder", "tokuyoshi2024", seed=4, frames=4)
+    assert [t["rays"] for t in e.record["timings"]] == [t["rays"] for t in m.record["timings"]]
+    for fe, fm in zip(e.frames, m.frames):
+        assert np.allclose(read_exr(fe).rgb, read_exr(fm).rgb, rtol=1e-3, atol=1e-5)
+
+
+def test_schedules_and_mis_modes_follow_embree(render):
+    for sets in ({"rays": "fraction", "spatial_fraction": 0.25}, {"rays": "age", "spatial_k": 3},
+                 {"mis": "pairwise", "spatial_k": 2}, {"mis": "1/M"}):
+        e = render("embree", "hard_cases", "tokuyoshi2024", seed=2, frames=3, **sets)
+        m = render("mitsuba", "hard_cases", "tokuyoshi2024", seed=2, frames=3, **sets)
+        for te, tm in zip(e.record["timings"], m.record["timings"]):
+            for key in ("initial", "spatial", "final"):
+                assert abs(te["rays"][key] - tm["rays"][key]) <= max(2, 0.01 * te["rays"][key]), (sets, te, tm)
+        a, b = luminance(read_exr(e.frames[-1]).rgb), luminance(read_exr(m.frames[-1]).rgb)
+        assert abs(b.mean() / a.mean() - 1) < 2e-3, sets
+
+
+def test_tokuyoshi2024_rgb_keeps_the_luminance_of_tokuyoshi2024(render):
+    a = read_exr(render("mitsuba", "colour_leak", "tokuyoshi2024", seed=3, frames=2).frames[-1]).rgb
+    b = read_exr(render("mitsuba", "colour_leak", "tokuyoshi2024-rgb", seed=3, frames=2).frames[-1]).rgb
+    assert np.allclose(luminance(a), luminance(b), rtol=1e-4, atol=1e-7)
+    assert not np.allclose(a, b)
+
+
+def test_unsupported_features_are_declared_and_refused(tmp_path):
+    from pipeline.plan import features
+    r = mitsuba()
+    scene = load_scene(resolve("vpl_room"))
+    missing = features(scene) - r.features
+    assert missing == {"vpl"}
+    with pytest.raises(RenderError, match="vpl"):
+        r.render(Job(scene=str(resolve("vpl_room")), backend="mitsuba", method="restir", out=str(tmp_path),
+                     resolution=RES, frames=1))
+
+
+def test_command_line_and_outputs_follow_the_embree_contract(render, tmp_path):
+    out = tmp_path / "cli"
+    exe = Path(sys.executable).with_name("visreuse")
+    p = subprocess.run([str(exe), "render", "cornell", "--backend", "mitsuba", "--method", "tokuyoshi2024",
+                        "--out", str(out), "--frames", "2", "--resolution", "64x48", "--seed", "5"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    record = json.loads((out / "render.json").read_text())
+    embree = render("embree", "cornell", "tokuyoshi2024", seed=5, frames=2).record
+    assert set(embree) - {"set"} <= set(record), set(embree) - set(record)
+    assert record["backend"] == "mitsuba" and record["variant"] == "llvm_ad_rgb"
+    assert record["frame_files"] == ["frame_0000.exr", "frame_0001.exr"]
+    for t in record["timings"]:
+        assert set(t["rays"]) == {"initial", "spatial", "final"} and "total" in t["ms"]
+    f = read_exr(out / "frame_0001.exr")
+    assert set(f.aux) == {"vbar", "W", "M"}
+    assert f.attributes["backend"] == "mitsuba" and f.attributes["method"] == "tokuyoshi2024"
+    assert str(f.attributes["frame"]) == "1" and str(f.attributes["seed"]) == "5"
+    ref = render("mitsuba", "cornell", "reference", seed=1001, spp=256)
+    assert set(ref.record["timings"][0]["rays"]) == {"reference"}
+    assert read_exr(ref.frames[0]).var is not None

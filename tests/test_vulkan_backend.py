@@ -1,0 +1,219 @@
+"""The Vulkan compute backend (renderers/vulkan) on whatever Vulkan device the machine has
+(lavapipe in CI): its command-line contract, and agreement with the Embree backend.
+
+Both binaries draw the same random numbers for the same seed (pcg4d, same streams), so the
+same seed gives the same decisions wherever the same visibility is found; float differences
+(GLSL vs C++ maths, the BVH's triangle test vs Embree's) only flip ties such as a camera ray
+through the corner where two meshes meet. Statistical agreement is tested with disjoint seeds.
+Small resolution, few seeds: lavapipe runs on the CPU."""
+from __future__ import annotations
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from pipeline import interchange
+from pipeline.cli import main
+from pipeline.metrics.images import luminance, read_exr
+from pipeline.metrics.ztest import block_means, block_ztest
+from pipeline.scenes_index import resolve
+from pipeline.usd_loader import load_scene
+from renderers.registry import get
+
+from embree_render import embree
+
+RES = (64, 48)
+METHODS = ["restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb"]
+LUM = np.array([0.2126, 0.7152, 0.0722])
+
+
+def vulkan():
+    r = get("vulkan")
+    ok, why = r.availability()
+    if not ok:
+        pytest.fail(f"the Vulkan backend must be built and see a Vulkan device (lavapipe) for the test suite: {why}")
+    return r
+
+
+@pytest.fixture(scope="module")
+def scenes(tmp_path_factory):
+    root = tmp_path_factory.mktemp("vk-scenes")
+    cache = {}
+
+    def get_scene(name):
+        if name not in cache:
+            interchange.write(load_scene(resolve(name), resolution=RES), root / name)
+            cache[name] = root / name
+        return cache[name]
+    return get_scene
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory, scenes):
+    """(backend, scene, method, seed, frames, spp, extra) -> (render.json, frames), cached."""
+    root = tmp_path_factory.mktemp("vk-runs")
+    cache = {}
+
+    def go(backend, scene, method, seed=0, frames=3, spp=64, extra=()):
+        key = (backend, scene, method, seed, frames, spp, tuple(extra))
+        if key not in cache:
+            exe = vulkan().binary() if backend == "vulkan" else embree().binary()
+            out = root / f"{len(cache)}"
+            out.mkdir()
+            p = subprocess.run([str(exe), "--scene", str(scenes(scene)), "--method", method, "--out", str(out),
+                                "--seed", str(seed), "--frames", str(frames), "--spp", str(spp), *extra],
+                               capture_output=True, text=True)
+            assert p.returncode == 0, f"{backend} {method}: {p.stderr}"
+            record = json.loads((out / "render.json").read_text())
+            cache[key] = (record, [read_exr(out / f) for f in record["frame_files"]])
+        return cache[key]
+    return go
+
+
+def test_render_through_the_cli_writes_the_contract(tmp_path, capsys):
+    out = tmp_path / "o"
+    code = main(["render", "moving_occluder", "--backend", "vulkan", "--method", "tokuyoshi2024", "--out", str(out),
+                 "--frames", "3", "--seed", "4", "--resolution", "64x48", "--set", "m_init=4", "--set", "spatial_k=2"])
+    assert code == 0, capsys.readouterr().err
+    record = json.loads((out / "render.json").read_text())
+    assert record["backend"] == "vulkan" and record["method"] == "tokuyoshi2024" and record["seed"] == 4
+    assert record["traversal"] in ("bvh-compute", "ray-query")
+    assert record["device"] and record["driver"]["name"] and record["backend_version"]
+    assert record["params"]["m_init"] == 4 and record["resolution"] == [64, 48]
+    assert record["frame_files"] == ["frame_0000.exr", "frame_0001.exr", "frame_0002.exr"]
+    for t in record["timings"]:
+        assert {"gbuffer", "initial", "temporal", "spatial", "shade", "total"} <= set(t["ms"])
+        assert all(v >= 0 for v in t["ms"].values())
+        assert set(t["rays"]) == {"initial", "spatial", "final"}
+        assert t["rays_per_pixel"] == pytest.approx(t["shadow_rays"] / (64 * 48))
+    frame = read_exr(out / "frame_0002.exr")
+    assert frame.rgb.shape == (48, 64, 3) and np.isfinite(frame.rgb).all()
+    assert frame.attributes["backend"] == "vulkan" and frame.attributes["method"] == "tokuyoshi2024"
+    assert {"vbar", "W", "M"} <= set(frame.aux)
+
+
+def test_exit_codes_of_the_binary(tmp_path, scenes):
+    exe = str(vulkan().binary())
+    cornell = str(scenes("cornell"))
+    p = subprocess.run([exe, "--scene", cornell, "--method", "restir", "--out", str(tmp_path), "--set", "max_age=-1"],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "max_age" in p.stderr
+    p = subprocess.run([exe, "--scene", cornell, "--method", "nope", "--out", str(tmp_path)], capture_output=True, text=True)
+    assert p.returncode == 2 and "nope" in p.stderr
+    bad = tmp_path / "bad"
+    interchange.write(load_scene(resolve("cornell"), resolution=RES), bad)
+    header = json.loads((bad / "scene.json").read_text())
+    header["version"] = 99
+    (bad / "scene.json").write_text(json.dumps(header))
+    p = subprocess.run([exe, "--scene", str(bad), "--method", "restir", "--out", str(tmp_path)], capture_output=True, text=True)
+    assert p.returncode == 3 and "version" in p.stderr
+    # Instant radiosity is not implemented here: a clear render failure, and no "vpl" feature.
+    assert "vpl" not in vulkan().features
+    p = subprocess.run([exe, "--scene", str(scenes("vpl_room")), "--method", "restir", "--out", str(tmp_path)],
+                       capture_output=True, text=True)
+    assert p.returncode == 4 and "vpl" in p.stderr
+    p = subprocess.run([exe, "--scene", cornell, "--method", "restir", "--out", str(tmp_path), "--device", "no-such-gpu"],
+                       capture_output=True, text=True)
+    assert p.returncode == 4 and "no-such-gpu" in p.stderr
+
+
+def test_availability_needs_a_vulkan_device(tmp_path, monkeypatch):
+    from renderers.vulkan.plugin import VulkanRenderer
+    fake = tmp_path / "visreuse-vulkan"
+    fake.write_text("#!/bin/sh\n[ \"$1\" = --version ] && { echo 0.0-fake; exit 0; }\necho 'no Vulkan device' >&2; exit 4\n")
+    fake.chmod(0o755)
+    monkeypatch.setenv("VISREUSE_VULKAN_BIN", str(fake))
+    ok, why = VulkanRenderer().availability()
+    assert not ok and "no Vulkan device" in why
+    monkeypatch.setenv("VISREUSE_VULKAN_BIN", str(tmp_path / "missing"))
+    ok, why = VulkanRenderer().availability()
+    assert not ok and "missing" in why
+
+
+@pytest.mark.parametrize("scene", ["petit_coin", "moving_occluder", "colour_leak", "cornell"])
+def test_same_seed_same_rays_and_image_as_embree(run, scene):
+    """Same random numbers + same visibility = same decisions: the ray counts of every pass and
+    frame are equal, the images equal to float precision. Exception (documented in
+    renderers/vulkan/README.md): a camera ray through the corner where two meshes meet may hit
+    the other mesh (cornell: 5 of 3072 pixels); that may change a few rays, so counts there are
+    allowed to differ by 0.5% and images by 0.5% of the pixels."""
+    for method in METHODS:
+        rv, iv = run("vulkan", scene, method, seed=3)
+        re, ie = run("embree", scene, method, seed=3)
+        for tv, te in zip(rv["timings"], re["timings"]):
+            for k in ("initial", "spatial", "final"):
+                assert abs(tv["rays"][k] - te["rays"][k]) <= 0.005 * max(te["rays"][k], 1), (method, tv["rays"], te["rays"])
+            if scene != "cornell":
+                assert tv["rays"] == te["rays"], (method, tv["frame"])
+        for a, b in zip(iv, ie):
+            close = np.isclose(a.rgb, b.rgb, rtol=1e-4, atol=1e-6 * b.rgb.max()).all(axis=2)
+            assert close.mean() >= (1.0 if scene != "cornell" else 0.995), (method, 1 - close.mean())
+
+
+@pytest.mark.parametrize("scene", ["petit_coin", "colour_leak"])
+def test_reference_matches_the_embree_reference(run, scene):
+    """Independent seeds: the means agree to 0.5% and per 8x8 block within both variances.
+    Pixels whose camera ray ties between two meshes (found as the pixels where the same-seed
+    references disagree) are left out, and must be under 0.5% of the image. 1024 spp: past
+    llvmpipe's loop limiter, so the chunked reference dispatches are exercised."""
+    rv, (v,) = run("vulkan", scene, "reference", seed=1000, frames=1, spp=1024)
+    re, (e,) = run("embree", scene, "reference", seed=2000, frames=1, spp=1024)
+    _, (e_same,) = run("embree", scene, "reference", seed=1000, frames=1, spp=1024)
+    assert rv["timings"][0]["rays"].keys() == {"reference"}
+    # Same seed: the same samples, so the same image to float precision but for the ties.
+    same = np.isclose(v.rgb, e_same.rgb, rtol=1e-3, atol=1e-6).all(axis=2)
+    assert same.mean() >= 0.995, 1 - same.mean()
+    lv, le = luminance(v.rgb.astype(np.float64)), luminance(e.rgb.astype(np.float64))
+    var = v.var.astype(np.float64) @ LUM ** 2 + e.var.astype(np.float64) @ LUM ** 2
+    # The means to 0.5%, beyond 4 standard errors of their difference (both references' noise).
+    diff, stderr = lv[same].mean() - le[same].mean(), np.sqrt(var[same].sum()) / same.sum()
+    assert abs(diff) < 4 * stderr and abs(diff) < 0.005 * le[same].mean() + 4 * stderr, (diff, stderr)
+    lv, le = np.where(same, lv, 0.0), np.where(same, le, 0.0)
+    z = block_ztest(lv[None], le, np.where(same, var, 0.0), block=8, alpha=0.01)
+    # Small bright lights make the per-pixel estimates heavy-tailed, so their sample variance
+    # runs low at 1024 spp: 95% of blocks (2 of 48 may fail), as the Mitsuba comparison uses.
+    assert z.passed_fraction >= 0.95, f"{z.passed_fraction:.3f} of {z.blocks} blocks, worst |z| {z.worst:.1f} > {z.threshold:.1f}"
+    # The ray counts of the same seed agree too (to the ties' share).
+    rays_same = run("embree", scene, "reference", seed=1000, frames=1, spp=1024)[0]["timings"][0]["rays"]["reference"]
+    assert abs(rv["timings"][0]["rays"]["reference"] - rays_same) <= 0.005 * rays_same
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_each_method_matches_embree_over_seeds(run, method):
+    """8 seeds each, disjoint between the backends: the image mean (luminance) within 5 standard
+    errors, and a two-sample block test (Sidak, alpha 0.01) on 8x8 blocks of the last frame."""
+    seeds_v, seeds_e = range(8), range(100, 108)
+    sv = np.stack([luminance(run("vulkan", "petit_coin", method, seed=s)[1][-1].rgb.astype(np.float64)) for s in seeds_v])
+    se = np.stack([luminance(run("embree", "petit_coin", method, seed=s)[1][-1].rgb.astype(np.float64)) for s in seeds_e])
+    mv, me = sv.mean(axis=(1, 2)), se.mean(axis=(1, 2))
+    err = np.sqrt(mv.var(ddof=1) / len(mv) + me.var(ddof=1) / len(me))
+    assert abs(mv.mean() - me.mean()) < 5 * err + 1e-6 * me.mean(), (mv.mean(), me.mean(), err)
+    bv, be = block_means(sv, 8), block_means(se, 8)
+    var = bv.var(axis=0, ddof=1) / len(bv) + be.var(axis=0, ddof=1) / len(be)
+    diff = bv.mean(axis=0) - be.mean(axis=0)
+    tested = var > 0
+    z = np.abs(diff[tested]) / np.sqrt(var[tested])
+    per_block = 1 - (1 - 0.01) ** (1 / max(tested.sum(), 1))
+    threshold = stats.t.ppf(1 - per_block / 2, df=len(bv) + len(be) - 2)
+    assert (z <= threshold).mean() >= 0.99, f"{method}: worst block |z| {z.max():.1f} > {threshold:.1f}"
+
+
+def test_wyman2021_equals_restir_in_a_static_scene(run):
+    for seed in (0, 7):
+        _, a = run("vulkan", "cornell", "restir", seed=seed, frames=3)
+        _, b = run("vulkan", "cornell", "wyman2021", seed=seed, frames=3)
+        for fa, fb in zip(a, b):
+            assert np.array_equal(fa.rgb, fb.rgb)
+
+
+@pytest.mark.parametrize("method, scene", [("tokuyoshi2024", "moving_occluder"), ("reference", "cornell")])
+def test_validation_layer_reports_no_error(run, method, scene):
+    """--validate: VK_LAYER_KHRONOS_validation and a debug messenger counting its messages; the
+    binary exits 4 on any error (run() asserts exit 0)."""
+    record, _ = run("vulkan", scene, method, seed=1, frames=2 if method != "reference" else 1, spp=16,
+                    extra=("--validate",))
+    assert record["validation"]["enabled"] is True
+    assert record["validation"]["errors"] == 0, record["validation"]["messages"]
