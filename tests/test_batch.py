@@ -1,42 +1,63 @@
-"""Batch: spec expansion, stable cache keys, skips, failures that do not stop the batch,
-resume after a kill. Uses the in-Python fake backend (tests/fake_backend.py)."""
-import functools
+"""Batch: spec expansion, stable cache keys, skips, failures that do not stop the batch, resume
+after a kill. Real renders on the Embree backend (tiny scenes); failures are real processes
+failing: a wrapper in front of the real binary exits non-zero for one method, or kills the
+batch worker that runs it."""
 import os
 import signal
+import stat
 import subprocess
 import sys
-import textwrap
 import time
 from pathlib import Path
 
 import pytest
 
-import fake_backend
 from pipeline.batch import spec as spec_mod
 from pipeline.batch.jobs import expand, is_complete
 from pipeline.batch.run import run_batch
 from pipeline.store import Store
 
+from embree_render import embree
+
 SPEC = """
-scenes = ["still", "moving"]
-backends = ["fake"]
+scenes = ["cornell", "moving_occluder"]
+backends = ["embree"]
 methods = ["restir", "bitterli2020", "wyman2021"]
 seeds = [0, 1]
 frames = 4
 resolution = [24, 16]
 [reference]
-spp = 16
+spp = 64
 [sweeps.fraction]
 methods = ["wyman2021"]
 rays = ["fraction"]
 spatial_fraction = [0.25, 0.5]
 """
+JOBS = 2 + 2 * 10      # per scene: a reference; restir 2 seeds, bitterli 2, wyman (1 + 2 sweep points) x 2
 
 
-def fakes(**kw):
-    return dict(get_renderer=functools.partial(fake_backend.get_renderer, **kw),
-                all_renderers=functools.partial(fake_backend.all_renderers, **kw),
-                scene_info=fake_backend.scene_info, scene_names=lambda: ["still", "moving"])
+@pytest.fixture
+def wrapped_embree(tmp_path, monkeypatch):
+    """Point the embree plugin at a wrapper of the real binary; `make(fail=..., crash=...)`
+    sets which method exits non-zero and which kills the worker process running it."""
+    real = embree().binary()
+
+    def make(fail: str = "", crash: str = "", sleep: float = 0.0):
+        script = tmp_path / "visreuse-embree-wrapper"
+        script.write_text(f"""#!/usr/bin/env bash
+for a in "$@"; do
+  [ "$prev" = "--method" ] && method="$a"
+  prev="$a"
+done
+if [ -n "{fail}" ] && [ "$method" = "{fail}" ]; then echo "injected failure for $method" >&2; exit 4; fi
+if [ -n "{crash}" ] && [ "$method" = "{crash}" ]; then kill -KILL $PPID; sleep 5; fi
+sleep {sleep}
+exec "{real}" "$@"
+""")
+        script.chmod(script.stat().st_mode | stat.S_IEXEC)
+        monkeypatch.setenv("VISREUSE_EMBREE_BIN", str(script))
+        return script
+    return make
 
 
 def test_default_spec_loads():
@@ -65,63 +86,64 @@ def test_cartesian_sweep():
 
 def test_expansion_and_stable_keys(tmp_path):
     s = spec_mod.loads(SPEC)
-    jobs, problems = expand(s, tmp_path, **fakes())
+    jobs, problems = expand(s, tmp_path)
     assert not problems
     refs = [j for j in jobs if j.is_reference]
     assert len(refs) == 2 and jobs[:2] == refs             # one per scene x backend, first
-    # per scene: restir 2 seeds, bitterli 2, wyman (1 + 2 sweep points) x 2 = 10
-    assert len(jobs) == 2 + 2 * 10
-    assert all(j.reference_key == refs[0].key for j in jobs[2:] if j.scene.name == "still")
+    assert len(jobs) == JOBS
+    assert all(j.reference_key == refs[0].key for j in jobs[2:] if j.scene.name == "cornell")
+    # A static scene's reference is one frame (the same integral every frame); an animated one's is not.
+    assert {r.scene.name: r.job.frames for r in refs} == {"cornell": 1, "moving_occluder": 4}
     keys = [j.key for j in jobs]
     assert len(set(keys)) == len(keys)
-    again, _ = expand(spec_mod.loads(SPEC), tmp_path, **fakes())
+    again, _ = expand(spec_mod.loads(SPEC), tmp_path)
     assert [j.key for j in again] == keys                  # stable
     assert all(Path(j.job.out).name == j.key[:16] for j in jobs)
     # reference spp is part of the reference key only
-    more_spp, _ = expand(spec_mod.loads(SPEC.replace("spp = 16", "spp = 32")), tmp_path, **fakes())
+    more_spp, _ = expand(spec_mod.loads(SPEC.replace("spp = 64", "spp = 128")), tmp_path)
     assert more_spp[0].key != keys[0] and [j.key for j in more_spp[2:]] == keys[2:]
 
 
 def test_skips_are_reasons_not_failures(tmp_path):
-    s = spec_mod.loads(SPEC.replace('["restir", "bitterli2020", "wyman2021"]', '["restir", "tokuyoshi2024-rgb"]')
-                       .replace('backends = ["fake"]', 'backends = ["fake", "nosuch"]'))
-    jobs, _ = expand(s, tmp_path, **fakes())
-    rgb = [j for j in jobs if j.job.method == "tokuyoshi2024-rgb" and j.job.backend == "fake"]
-    assert rgb and all("does not implement" in j.skip for j in rgb)
+    s = spec_mod.loads(SPEC.replace('scenes = ["cornell", "moving_occluder"]', 'scenes = ["vpl_room"]')
+                       .replace('backends = ["embree"]', 'backends = ["embree", "vulkan", "nosuch"]'))
+    jobs, _ = expand(s, tmp_path)
     assert all("unknown backend" in j.skip for j in jobs if j.job.backend == "nosuch")
-    info = fake_backend.scene_info("still")
-    info.features = ["rect", "vpl"]
-    jobs, _ = expand(s, tmp_path, **{**fakes(), "scene_info": lambda n: info})
-    assert all("lacks scene features: vpl" in j.skip for j in jobs
-               if j.job.backend == "fake" and j.job.method != "tokuyoshi2024-rgb")
+    # The Vulkan backend has no instant radiosity: the VPL scene is skipped there, with the reason.
+    assert all("vpl" in j.skip for j in jobs if j.job.backend == "vulkan")
+    assert not any(j.skip for j in jobs if j.job.backend == "embree")
 
 
-def test_failing_job_does_not_stop_the_batch(tmp_path):
+def test_failing_job_does_not_stop_the_batch(tmp_path, wrapped_embree):
+    wrapped_embree(fail="bitterli2020")
     s = spec_mod.loads(SPEC)
-    summary = run_batch(s, tmp_path / "s.sqlite", tmp_path, progress=False, **fakes(fail=("bitterli2020",)))
-    assert summary.counts["failed"] == 4 and summary.counts["ok"] == 18
+    summary = run_batch(s, tmp_path / "s.sqlite", tmp_path, progress=False)
+    assert summary.counts["failed"] == 4 and summary.counts["ok"] == JOBS - 4
     with Store(tmp_path / "s.sqlite") as st:
         jobs = st.jobs(summary.run_id)
         failed = jobs[jobs.status == "failed"]
-        assert len(jobs) == 22 and set(failed.method) == {"bitterli2020"}
-        assert failed.reason.str.contains("simulated failure").all()
+        assert len(jobs) == JOBS and set(failed.method) == {"bitterli2020"}
+        assert failed.reason.str.contains("injected failure").all()
         wide = st.metrics_wide(summary.run_id)
         methods = wide[wide.method != "reference"]
-        assert len(methods) == 16 and methods.rmspe.between(0.05, 0.5).all()
+        assert len(methods) == JOBS - 2 - 4
+        assert (methods.rmspe > 0).all() and methods.rmspe.notna().all()
         assert methods.flip.notna().all() and methods.ms_frame.notna().all()
-        moving = methods[methods.scene == "moving"]
-        assert (moving.temporal_delay == 0).all()               # the fake's methods do not lag
+        moving = methods[methods.scene == "moving_occluder"]
+        assert moving.temporal_delay.notna().all() and (moving.temporal_delay >= 0).all()
         assert methods["bv.bias"].notna().sum() == 2 * 4        # one per seed group
         t = st.timings(summary.run_id)
-        assert t[t["pass"] != "shade"].rays.notna().all() and t[t["pass"] == "shade"].rays.isna().all()
+        assert set(t[t["pass"] == "initial"].job_key) >= set(methods.job_key)
     # the rerun renders only what failed
-    again = run_batch(s, tmp_path / "s.sqlite", tmp_path, progress=False, **fakes())
-    assert again.counts["cached"] == 18 and again.counts["ok"] == 22
+    wrapped_embree()
+    again = run_batch(s, tmp_path / "s.sqlite", tmp_path, progress=False)
+    assert again.counts["cached"] == JOBS - 4 and again.counts["ok"] == JOBS
 
 
-def test_crashing_worker_fails_its_job_only(tmp_path):
-    s = spec_mod.loads(SPEC.replace('scenes = ["still", "moving"]', 'scenes = ["still"]'))
-    summary = run_batch(s, tmp_path / "s.sqlite", tmp_path, progress=False, **fakes(crash=("restir",)))
+def test_crashing_worker_fails_its_job_only(tmp_path, wrapped_embree):
+    wrapped_embree(crash="restir")
+    s = spec_mod.loads(SPEC.replace('scenes = ["cornell", "moving_occluder"]', 'scenes = ["cornell"]'))
+    summary = run_batch(s, tmp_path / "s.sqlite", tmp_path, progress=False)
     with Store(tmp_path / "s.sqlite") as st:
         jobs = st.jobs(summary.run_id)
     assert set(jobs[jobs.status == "failed"].method) == {"restir"}
@@ -130,41 +152,37 @@ def test_crashing_worker_fails_its_job_only(tmp_path):
 
 
 def test_bad_scene_is_a_problem_not_a_crash(tmp_path):
-    s = spec_mod.loads(SPEC.replace('["still", "moving"]', '["still", "broken"]'))
-    summary = run_batch(s, tmp_path / "s.sqlite", tmp_path, progress=False, **fakes())
-    assert summary.counts["ok"] == 11 and any("Broken.points" in p for p in summary.problems)
+    broken = tmp_path / "broken.usda"
+    broken.write_text('#usda 1.0\ndef Mesh "Broken" {\n  point3f[] points = [(0, 0, 0), (1, 0\n')
+    s = spec_mod.loads(SPEC.replace('["cornell", "moving_occluder"]', f'["cornell", "{broken}"]'))
+    summary = run_batch(s, tmp_path / "s.sqlite", tmp_path, progress=False)
+    assert summary.counts["ok"] == JOBS // 2 and any("broken" in p for p in summary.problems)
     with Store(tmp_path / "s.sqlite") as st:
         assert any("broken" in p for p in st.problems(summary.run_id))
 
 
-def test_resume_after_kill(tmp_path):
-    script = textwrap.dedent(f"""
-        import functools, sys
-        sys.path.insert(0, {str(Path(__file__).parent)!r})
-        import fake_backend
-        from pipeline.batch import spec
-        from pipeline.batch.run import run_batch
-        kw = dict(sleep=0.15)
-        run_batch(spec.loads({SPEC!r}), {str(tmp_path / 's.sqlite')!r}, {str(tmp_path)!r}, progress=False,
-                  get_renderer=functools.partial(fake_backend.get_renderer, **kw),
-                  all_renderers=functools.partial(fake_backend.all_renderers, **kw),
-                  scene_info=fake_backend.scene_info)
-    """)
-    proc = subprocess.Popen([sys.executable, "-c", script], cwd=Path(__file__).parents[1],
-                            start_new_session=True)
-    deadline = time.time() + 60
+def test_resume_after_kill(tmp_path, wrapped_embree):
+    wrapped_embree(sleep=0.15)
+    spec_file = tmp_path / "spec.toml"
+    spec_file.write_text(SPEC)
+    cli = Path(sys.executable).with_name("visreuse")
+    proc = subprocess.Popen([str(cli), "run", str(spec_file), "--store", str(tmp_path / "s.sqlite"),
+                             "--out", str(tmp_path), "--no-progress"], start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
     done = lambda: len(list(tmp_path.glob("jobs/*/job.json")))
     while done() < 4 and time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGKILL)                       # the batch and its worker
+    os.killpg(proc.pid, signal.SIGKILL)                       # the batch, its worker and the render
     proc.wait()
     finished = done()
-    assert 4 <= finished < 22
+    assert 4 <= finished < JOBS
     with Store(tmp_path / "s.sqlite") as st:
         killed = st.latest_run()
         assert st.run(killed)["finished"] is None
         assert (st.jobs(killed).status == "ok").sum() >= finished - 1   # recorded as they finished
-    summary = run_batch(spec_mod.loads(SPEC), tmp_path / "s.sqlite", tmp_path, progress=False, **fakes())
-    assert summary.counts["ok"] == 22 and summary.counts["cached"] >= finished
-    jobs, _ = expand(spec_mod.loads(SPEC), tmp_path, **fakes())
+    wrapped_embree()
+    summary = run_batch(spec_mod.loads(SPEC), tmp_path / "s.sqlite", tmp_path, progress=False)
+    assert summary.counts["ok"] == JOBS and summary.counts["cached"] >= finished
+    jobs, _ = expand(spec_mod.loads(SPEC), tmp_path)
     assert all(is_complete(j.job.out, j.key) for j in jobs)

@@ -1,5 +1,5 @@
 """`visreuse run` end to end on real renders with the Embree backend: tiny scenes, a few
-frames. Skipped (with the reason) where the Embree binary is not built."""
+frames. The Embree binary is part of the set-up: without it these tests fail, not skip."""
 import contextlib
 import io
 from pathlib import Path
@@ -9,18 +9,13 @@ import pytest
 from pipeline import cli
 from pipeline.store import Store
 
-
-def _embree():
-    try:
-        from renderers import registry
-        ok, why = registry.get("embree").availability()
-    except Exception as e:   # not installed (no entry point) or the plugin does not import
-        return False, f"embree backend not installed: {e}"
-    return ok, why
+from embree_render import embree
 
 
-OK, WHY = _embree()
-pytestmark = pytest.mark.skipif(not OK, reason=f"embree backend unavailable: {WHY}")
+@pytest.fixture(autouse=True)
+def _embree_built():
+    embree()
+
 
 SPEC = """
 scenes = ["moving_occluder", "colour_leak"]
@@ -28,9 +23,9 @@ backends = ["embree"]
 methods = ["restir", "tokuyoshi2024", "tokuyoshi2024-rgb"]
 seeds = [0, 1]
 frames = 4
-resolution = [32, 18]
+resolution = [48, 27]
 [reference]
-spp = 32
+spp = 512   # the colour-leak mask is chosen on the reference: it must not be noise
 """
 
 

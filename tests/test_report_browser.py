@@ -1,5 +1,5 @@
 """The generated report in real headless Chromium: scripts run without errors, every section
-and image is there. Built from a fake-backend batch (tests/fake_backend.py)."""
+and image is there. Built from two real Embree batches (one with a failing method: trends)."""
 import re
 import shutil
 import subprocess
@@ -9,7 +9,10 @@ import pytest
 from pipeline.batch import spec as spec_mod
 from pipeline.batch.run import run_batch
 from reports.build import build_report
-from test_batch import SPEC, fakes
+from reports.sections.preview import preview
+from test_batch import SPEC
+
+from embree_render import embree
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 
@@ -27,8 +30,16 @@ def dump_dom(url: str, profile) -> str:
 def report(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("report")
     s = spec_mod.loads(SPEC)
-    run_batch(s, tmp / "s.sqlite", tmp, progress=False, **fakes(fail=("bitterli2020",)))   # two runs: trends
-    summary = run_batch(s, tmp / "s.sqlite", tmp, progress=False, **fakes())
+    mp = pytest.MonkeyPatch()
+    # First run: bitterli2020 fails (a wrapper in front of the real binary); second: all ok.
+    wrapper = tmp / "visreuse-embree-wrapper"
+    wrapper.write_text(f'#!/usr/bin/env bash\ncase " $* " in *" bitterli2020 "*) echo injected >&2; exit 4;; esac\n'
+                       f'exec "{embree().binary()}" "$@"\n')
+    wrapper.chmod(0o755)
+    mp.setenv("VISREUSE_EMBREE_BIN", str(wrapper))
+    run_batch(s, tmp / "s.sqlite", tmp, progress=False)
+    mp.undo()
+    summary = run_batch(s, tmp / "s.sqlite", tmp, progress=False)
     return build_report(tmp / "s.sqlite", summary.run_id, tmp / "report"), tmp
 
 
@@ -53,7 +64,12 @@ def test_report_in_headless_chromium(report):
     assert "http://" not in index.read_text() and "https://" not in index.read_text()
 
 
-def test_preview_failure_is_explained(report):
+def test_report_shows_the_scene_previews(report):
     index, _ = report
-    # The fake scenes have no .usda: the preview section says why instead of failing.
-    assert "No preview: scene file" in index.read_text()
+    html = index.read_text()
+    assert "preview_cornell.png" in html and (index.parent / "images" / "preview_cornell.png").is_file()
+
+
+def test_preview_failure_is_explained(tmp_path):
+    # A scene whose file is gone: the preview section says why instead of failing.
+    assert "not found" in preview(str(tmp_path / "gone.usda"), tmp_path / "p.png")

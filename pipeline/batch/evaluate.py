@@ -51,6 +51,11 @@ def _finite_mean(values) -> float:
     return float(np.mean(finite)) if finite else float("nan")
 
 
+def frame_of(frames: list, f: int):
+    """Frame f of a sequence, or its last frame: a static scene's reference has one frame."""
+    return frames[min(f, len(frames) - 1)]
+
+
 def steady(frames: list) -> list:
     return frames[1:] if len(frames) > 1 else frames
 
@@ -59,13 +64,14 @@ class Evaluator:
     def __init__(self, store, run_id: int):
         self.store, self.run_id = store, run_id
         self.references: dict[str, Outcome] = {}       # key -> ok reference outcome
-        self.cross: dict[tuple, Outcome] = {}         # (scene, resolution, frames) -> embree reference
+        self.cross: dict[tuple, Outcome] = {}         # (scene, resolution) -> embree reference
         self.waiting: list[Outcome] = []               # method jobs whose reference is not done yet
         self.groups: dict[tuple, list[Outcome]] = {}
         self.errors: list[str] = []
 
     def _xkey(self, p):
-        return (p.scene.name, tuple(p.job.resolution or ()), p.job.frames)
+        # Not the frame count: a static scene's reference has one frame, its methods several.
+        return (p.scene.name, tuple(p.job.resolution or ()))
 
     def add(self, outcome: Outcome) -> None:
         """Take one finished job; score whatever has become scorable."""
@@ -109,8 +115,8 @@ class Evaluator:
         whole: dict[str, list[float]] = {}
         if o is not ref:
             leak = wants(p.scene, "colour_leak")
-            for f, (img, r) in enumerate(zip(frames, ref_frames)):
-                values = image_metrics(img, r, leak)
+            for f, img in enumerate(frames):
+                values = image_metrics(img, frame_of(ref_frames, f), leak)
                 self.store.record_metrics(self.run_id, p.key, values, frame=f)
                 if f >= 1 or len(frames) == 1:
                     for k, v in values.items():
@@ -121,7 +127,7 @@ class Evaluator:
                                           **{f"temporal_delay.cost{lag}": c for lag, c in enumerate(td["cost"])}})
         if xref is not None and xref is not o:
             x = _frames(xref)
-            whole["xref.rmspe"] = [rmspe(a, b) for a, b in steady(list(zip(frames, x)))]
+            whole["xref.rmspe"] = [rmspe(a, frame_of(x, f)) for f, a in enumerate(frames)][1 if len(frames) > 1 else 0:]
         self.store.record_metrics(self.run_id, p.key, {k: _finite_mean(v) for k, v in whole.items()})
 
     def finish(self) -> None:

@@ -124,8 +124,10 @@ def expand(spec: Spec, out_root: str | Path = "results", *,
             version = renderer.version() if renderer is not None and unusable is None else None
 
             def planned(method, params, seed, spp, ref_key=None):
+                # A static scene's reference is the same integral every frame: render it once.
+                job_frames = 1 if method == "reference" and not info.animated else frames
                 job = Job(scene=info.path, backend=backend, method=method, out="", params=params,
-                          seed=seed, frames=frames, spp=spp, resolution=resolution)
+                          seed=seed, frames=job_frames, spp=spp, resolution=resolution)
                 key = job_key(info.scene_hash, job, version)
                 job.out = str(job_dir(out_root, key))
                 p = PlannedJob(job, key, info, version, ref_key)
