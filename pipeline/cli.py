@@ -7,7 +7,8 @@ import importlib
 import sys
 
 # One module per command; the order is the order of `visreuse --help`.
-COMMANDS = ["scenes", "plan", "backends", "render", "run", "report"]
+COMMANDS = ["scenes", "plan", "backends", "render", "run", "report", "sweep", "bench", "reproduce", "nightly",
+            "serve"]
 
 
 def build_parser() -> argparse.ArgumentParser:

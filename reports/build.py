@@ -9,10 +9,10 @@ import jinja2
 from pipeline.store import Store
 
 from .context import ReportContext
-from .sections import overview, plots, preview, scene, trends
+from .sections import overview, plots, preview, scene, seed_table, sweep, trends
 
 HERE = Path(__file__).resolve().parent
-SECTIONS = {"overview": overview, "scenes": scene, "plots": plots, "trends": trends, "preview": preview}
+SECTIONS = {"overview": overview, "scenes": scene, "plots": plots, "sweep": sweep, "seed_table": seed_table, "trends": trends, "preview": preview}
 
 
 def default_out(store_path: str | Path, run_id: int) -> Path:

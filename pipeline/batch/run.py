@@ -11,6 +11,7 @@ from typing import Callable
 
 from pipeline.store import Store
 
+from . import manifest as manifest_mod
 from .evaluate import Evaluator
 from .executor import Executor, LocalExecutor
 from .jobs import expand
@@ -48,11 +49,19 @@ class BatchSummary:
     run_id: int
     counts: dict[str, int]
     problems: list[str]
+    manifest: Path | None = None
+
+
+def run_folder(out_root: str | Path, run_id: int) -> Path:
+    """Where a run's report and manifest go."""
+    return Path(out_root) / "reports" / f"run-{run_id}"
 
 
 def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, workers: int = 1,
-              executor: Executor | None = None, progress: bool = True, **expand_kwargs) -> BatchSummary:
-    """expand_kwargs go to jobs.expand (get_renderer, all_renderers, scene_info, scene_names)."""
+              executor: Executor | None = None, progress: bool = True, reports_root: str | Path | None = None,
+              **expand_kwargs) -> BatchSummary:
+    """expand_kwargs go to jobs.expand (get_renderer, all_renderers, scene_info, scene_names).
+    The manifest goes to run_folder(reports_root or out_root, run id)."""
     jobs, problems = expand(spec, out_root, **expand_kwargs)
     get_renderer = expand_kwargs.get("get_renderer")
     executor = executor or LocalExecutor(workers, get_renderer=get_renderer, progress=progress)
@@ -67,7 +76,9 @@ def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, worke
             store.record_scene(run_id, info.name, info.path, info.scene_hash, info.animated,
                                info.plan, info.plan_text)
         evaluator = Evaluator(store, run_id)
+        outcomes = []
         for o in executor.map(jobs):
+            outcomes.append(o)
             p = o.planned
             # Recorded the moment it finishes: a kill after this line loses nothing of it.
             store.record_job(run_id, p.key, scene=p.scene.name, backend=p.job.backend, method=p.job.method,
@@ -86,5 +97,13 @@ def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, worke
         problems += evaluator.errors
         for text in problems:
             store.record_problem(run_id, text)
+        try:   # a manifest that cannot be written is a problem of the run, not a lost batch
+            manifest = manifest_mod.write(manifest_mod.build(run_id, spec, outcomes, versions),
+                                          run_folder(reports_root or out_root, run_id))
+            store.set_manifest(run_id, manifest)
+        except Exception as e:
+            manifest = None
+            store.record_problem(run_id, f"manifest not written: {type(e).__name__}: {e}")
+            problems.append(f"manifest not written: {type(e).__name__}: {e}")
         store.finish_run(run_id)
-    return BatchSummary(run_id, counts, problems)
+    return BatchSummary(run_id, counts, problems, manifest)

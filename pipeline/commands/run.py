@@ -16,24 +16,49 @@ def register(subparsers) -> None:
     p.add_argument("--jobs", type=int, default=1, help="parallel render processes (default 1: "
                                                        "the native backends are multithreaded)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_executor_arguments(p)
     p.set_defaults(handler=handle)
+
+
+def add_executor_arguments(p) -> None:
+    """--executor/--scheduler, shared with `visreuse nightly`."""
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="local process pool (default) or a Dask distributed cluster")
+    p.add_argument("--scheduler", help="Dask scheduler address (tcp://HOST:8786) for --executor dask")
+
+
+def make_executor(args, command: str):
+    """-> (executor or None for the local default, out folder) or raises SystemExit(2) on bad use."""
+    if args.executor == "local":
+        if args.scheduler:
+            print(f"visreuse {command}: --scheduler needs --executor dask", file=sys.stderr)
+            raise SystemExit(2)
+        return None, args.out
+    if not args.scheduler:
+        print(f"visreuse {command}: --executor dask needs --scheduler ADDRESS", file=sys.stderr)
+        raise SystemExit(2)
+    from pipeline.batch.dask_executor import DaskExecutor
+    # Workers run in their own working folders: give them absolute output paths.
+    return DaskExecutor(args.scheduler), str(Path(args.out).resolve())
 
 
 def handle(args) -> int:
     from pipeline.batch import spec as spec_mod
-    from pipeline.batch.run import run_batch
+    from pipeline.batch.run import run_batch, run_folder
     from reports.build import build_report
     try:
         spec = spec_mod.load(args.spec)
     except spec_mod.SpecError as e:
         print(f"visreuse run: {e}", file=sys.stderr)
         return 2
-    summary = run_batch(spec, args.store, args.out, workers=args.jobs, progress=not args.no_progress)
+    executor, out = make_executor(args, "run")
+    summary = run_batch(spec, args.store, out, workers=args.jobs, executor=executor,
+                        progress=not args.no_progress)
     for problem in summary.problems:
         print(f"visreuse run: {problem}", file=sys.stderr)
     c = summary.counts
     print(f"run {summary.run_id}: {c['ok']} ok ({c['cached']} cached), {c['failed']} failed, "
           f"{c['skipped']} skipped", file=sys.stderr)
-    index = build_report(args.store, summary.run_id, Path(args.out) / "reports" / f"run-{summary.run_id}")
+    index = build_report(args.store, summary.run_id, run_folder(args.out, summary.run_id))
     print(index)
     return 1 if c["failed"] else 0

@@ -3,8 +3,10 @@
     RMSPE = sqrt(mean over pixels with R > eps of ((I - R) / R)^2)
 
 eps: a pixel whose reference is (nearly) black has no meaningful relative error, so it is left
-out. The default is 1e-3 * mean(R) over the image (per channel for the per-channel RMSPE), i.e.
-pixels 1000x darker than the average; 0 < eps is always kept so black images give NaN, not inf.
+out. The default is 1e-2 * mean(R) over the image (per channel for the per-channel RMSPE), i.e.
+pixels 100x darker than the average: below that, a single firefly's relative error rules a
+small image's RMSPE (measured at 96x54: one pixel moved restir's RMSPE from 0.21 to 2.2).
+0 < eps is always kept so black images give NaN, not inf.
 The result is a fraction (0.596 = 59.6 %).
 """
 from __future__ import annotations
@@ -13,7 +15,7 @@ import numpy as np
 
 from .images import luminance
 
-EPS_FRACTION = 1e-3
+EPS_FRACTION = 1e-2
 
 
 def default_eps(reference: np.ndarray) -> float:

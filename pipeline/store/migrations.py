@@ -14,6 +14,12 @@ MIGRATIONS: list[str] = [
     # 3: the scenes of a run with their effect plan, so a report can be rebuilt from the store alone
     "CREATE TABLE scenes (run_id INTEGER NOT NULL REFERENCES runs(id), name TEXT NOT NULL, path TEXT,"
     " scene_hash TEXT, animated INTEGER, plan TEXT, plan_text TEXT, PRIMARY KEY (run_id, name));",
+    # 4: where the run's reproducibility manifest is (pipeline/batch/manifest.py)
+    "ALTER TABLE runs ADD COLUMN manifest TEXT;",
+    # 5: what a nightly found against its baseline run (pipeline/batch/nightly.py)
+    "CREATE TABLE regressions (run_id INTEGER NOT NULL REFERENCES runs(id), baseline_run_id INTEGER,"
+    " job_key TEXT, scene TEXT, backend TEXT, method TEXT, params TEXT, seed INTEGER,"
+    " kind TEXT NOT NULL, metric TEXT, before REAL, after REAL, message TEXT NOT NULL);",
 ]
 
 

@@ -109,6 +109,27 @@ class Store:
         df["plan"] = [json.loads(p) if p else {} for p in df.plan]
         return df
 
+    def set_manifest(self, run_id: int, path: str | Path) -> None:
+        with self.conn:
+            self.conn.execute("UPDATE runs SET manifest = ? WHERE id = ?", (str(path), run_id))
+
+    def record_regressions(self, run_id: int, baseline_run_id: int | None, rows: list[dict]) -> None:
+        """rows: dicts with kind, message and optionally job_key, scene, backend, method, params,
+        seed, metric, before, after (pipeline.batch.nightly.Regression.to_row)."""
+        cols = ("job_key", "scene", "backend", "method", "params", "seed", "kind", "metric", "before",
+                "after", "message")
+        with self.conn:
+            self.conn.execute("DELETE FROM regressions WHERE run_id = ?", (run_id,))
+            self.conn.executemany(
+                f"INSERT INTO regressions (run_id, baseline_run_id, {', '.join(cols)})"
+                f" VALUES (?, ?, {', '.join('?' * len(cols))})",
+                [(run_id, baseline_run_id, *[_real(r.get(c)) if c in ("before", "after") else r.get(c)
+                                             for c in cols]) for r in rows])
+
+    def regressions(self, run_id: int) -> pd.DataFrame:
+        return self.frame("SELECT * FROM regressions WHERE run_id = ? ORDER BY kind, scene, backend, method, seed",
+                          (run_id,))
+
     def record_problem(self, run_id: int, message: str) -> None:
         with self.conn:
             self.conn.execute("INSERT INTO problems VALUES (?, ?)", (run_id, message))

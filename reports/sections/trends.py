@@ -11,13 +11,20 @@ from ..context import DEFAULT_PARAMS  # noqa: E402
 METRICS = [("rmspe", "RMSPE"), ("flip", "FLIP"), ("ms_frame", "ms/frame")]
 
 
+def regressions(ctx) -> list[dict]:
+    """What `visreuse nightly` found for this run (none for a plain `visreuse run`)."""
+    df = ctx.store.regressions(ctx.run_id)
+    return [{"kind": r.kind, "message": r.message, "baseline": r.baseline_run_id} for r in df.itertuples()]
+
+
 def build(ctx) -> dict:
+    found = regressions(ctx)
     hist = ctx.store.history([m for m, _ in METRICS])
     hist = hist[(hist.params == DEFAULT_PARAMS) & (hist.run_id <= ctx.run_id)]
     runs = sorted(hist.run_id.unique())
     plots = []
     if len(runs) < 2:
-        return {"runs": len(runs), "plots": plots}
+        return {"runs": len(runs), "plots": plots, "regressions": found}
     for metric, label in METRICS:
         h = hist[hist.name == metric]
         if h.empty:
@@ -33,4 +40,4 @@ def build(ctx) -> dict:
         fig.savefig(path, format="svg", bbox_inches="tight")
         plt.close(fig)
         plots.append({"title": label, "url": url})
-    return {"runs": len(runs), "plots": plots}
+    return {"runs": len(runs), "plots": plots, "regressions": found}

@@ -1,0 +1,84 @@
+"""Benchmark (not a test): the seed's table reproduced in ratio on the Embree backend.
+
+petit_coin (shadow noise) with wyman2021 vs tokuyoshi2024 at the default 2 rays/pixel schedule,
+and colour_leak with bitterli2020 vs tokuyoshi2024+bitterli2020, against a high-spp reference,
+run as an ordinary batch (pipeline.batch) so the run's report shows the same table (section
+"seed table", reports/sections/seed_table.py). Prints the markdown table and writes it into
+bench/README.md ("Seed table" section).
+
+    .venv/bin/python bench/seed_table.py [--resolution 640x360] [--frames 8] [--seeds 4] [--spp 1024]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from pipeline.analysis import seed_table as st  # noqa: E402
+from pipeline.batch.run import run_batch  # noqa: E402
+from pipeline.batch.spec import loads  # noqa: E402
+from pipeline.scaling.readme import replace_section  # noqa: E402
+from pipeline.store import Store  # noqa: E402
+from reports.context import DEFAULT_PARAMS, ReportContext  # noqa: E402
+from reports.sections.overview import summary_rows  # noqa: E402
+
+SPEC = """
+name = "seed table"
+scenes = ["{shadow}", "{leak}"]
+backends = ["embree"]
+methods = ["{previous}", "{ours}", "{bitterli}", "{combined}"]
+seeds = {seeds}
+frames = {frames}
+resolution = [{w}, {h}]
+[reference]
+spp = {spp}
+"""
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--resolution", default="640x360")
+    ap.add_argument("--frames", type=int, default=8)
+    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--spp", type=int, default=1024)
+    ap.add_argument("--out", default="results/seed_table")
+    ap.add_argument("--no-readme", action="store_true")
+    args = ap.parse_args()
+    w, h = (int(v) for v in args.resolution.split("x"))
+    spec = loads(SPEC.format(shadow=st.SHADOW_SCENE, leak=st.LEAK_SCENE, previous=st.PREVIOUS, ours=st.OURS,
+                             bitterli=st.BITTERLI, combined=st.COMBINED, seeds=list(range(args.seeds)),
+                             frames=args.frames, w=w, h=h, spp=args.spp), "<seed table>")
+    out = Path(args.out)
+    summary = run_batch(spec, out / "visreuse.sqlite", out, progress=False)
+    if summary.counts["failed"]:
+        print(f"seed_table: {summary.counts['failed']} job(s) failed: {summary.problems}", file=sys.stderr)
+        return 1
+    with Store(out / "visreuse.sqlite") as store:
+        rows = summary_rows(ReportContext.open(store, summary.run_id, out / "report"))
+    rows = rows[(rows.params == DEFAULT_PARAMS) & (rows.backend == "embree")]
+    ours = (f"Embree CPU, {platform.node()} {os.cpu_count()} cores, {w}x{h}, {args.frames} frames "
+            f"(frame 0 left out), {args.seeds} seeds, reference {args.spp} spp")
+    table = st.markdown(st.seed_table(rows), ours)
+    differs = (f"What differs from the seed's setting: CPU (Embree, {os.cpu_count()} cores) not GPU, so absolute ms "
+               f"are not comparable; {w}x{h} not 1920x1080; our scenes ({st.SHADOW_SCENE}: 40 small lights in a "
+               f"cluttered room; {st.LEAK_SCENE}: three coloured lights and blocker walls, direct light only) "
+               "not the seed's (its colour-leak figure is on a VPL scene); RMSPE is the mean over frames "
+               f"1..{args.frames - 1} and {args.seeds} seeds against a {args.spp} spp reference (the seed's "
+               "frame count and reference are not stated). Luminance bias = relative mean error of "
+               "luminance; colour leak = METHODS.md's leak metric (pipeline/metrics/colour_leak.py).")
+    print(table)
+    print()
+    print(differs)
+    if not args.no_readme:
+        replace_section("Seed table (bench/seed_table.py)",
+                        "`.venv/bin/python bench/seed_table.py` (a batch run; its report shows the same table).\n\n"
+                        f"{table}\n\n{differs}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

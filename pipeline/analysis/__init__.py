@@ -1,0 +1,1 @@
+"""Analyses of scored runs: pure functions on pandas DataFrames (no store, no files)."""

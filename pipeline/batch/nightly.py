@@ -1,0 +1,169 @@
+"""Nightly regression check: compare a finished run with its baseline and name what got worse.
+
+Baseline: the latest earlier *finished* run in the store whose spec is the same (the spec's
+TOML content, not its file path: runs.spec without `_source`). A run of another spec is never
+a baseline: its jobs differ, and every missing job would read as a regression. No baseline ->
+nothing to compare, no regression (the first night of a spec).
+
+Jobs are matched by what they are (scene, backend, method, params, seed), not by key: a
+rebuilt backend with a new version string gives new keys for the same jobs.
+
+Regressions (kind: what):
+  job_failed      a job ok in the baseline is failed (or skipped) now
+  metrics_failed  a job's metrics could not be computed (metrics_failed) now
+  nan             a whole-job metric finite in the baseline is NaN or missing now
+  rmspe           RMSPE up by more than `rmspe_rel` (relative)
+  ms_frame        ms per frame up by more than `ms_frame_rel` and by more than `ms_frame_min_ms`
+                  (tiny test renders take a few ms: scheduling noise alone is 25 % there)
+  cross_backend   xref.rmspe (the image against the embree reference, evaluate.py) exceeds the
+                  job's own rmspe (against its backend's reference; 0 for a reference job) by
+                  more than `xref_excess`: the backends disagree beyond the method's own noise.
+                  Checked on every run, baseline or not: a disagreement is never "expected".
+"""
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import pandas as pd
+
+IDENTITY = ["scene", "backend", "method", "params", "seed"]
+
+
+@dataclass
+class Thresholds:
+    rmspe_rel: float = 0.10
+    ms_frame_rel: float = 0.25
+    ms_frame_min_ms: float = 1.0
+    xref_excess: float = 0.25
+
+    @classmethod
+    def load(cls, path: str | Path | None) -> "Thresholds":
+        """A TOML file of these keys (any subset); unknown keys are errors."""
+        if path is None:
+            return cls()
+        raw = tomllib.loads(Path(path).read_text())
+        known = {f.name for f in fields(cls)}
+        unknown = set(raw) - known
+        if unknown:
+            raise ValueError(f"{path}: unknown thresholds {', '.join(sorted(unknown))}; known: "
+                             f"{', '.join(sorted(known))}")
+        return cls(**{k: float(v) for k, v in raw.items()})
+
+
+@dataclass
+class Regression:
+    kind: str
+    message: str
+    job_key: str | None = None
+    scene: str | None = None
+    backend: str | None = None
+    method: str | None = None
+    params: str | None = None
+    seed: int | None = None
+    metric: str | None = None
+    before: float | None = None
+    after: float | None = None
+
+    def to_row(self) -> dict:
+        return asdict(self)
+
+
+def _spec_content(spec_json: str) -> dict:
+    spec = json.loads(spec_json)
+    spec.pop("_source", None)
+    return spec
+
+
+def baseline_run(store, run_id: int) -> int | None:
+    runs = store.runs()
+    this = runs[runs.id == run_id].iloc[0]
+    same = runs[(runs.id < run_id) & runs.finished.notna()]
+    same = same[[_spec_content(s) == _spec_content(this.spec) for s in same.spec]]
+    return int(same.id.max()) if not same.empty else None
+
+
+def _finite(v) -> bool:
+    return v is not None and not (isinstance(v, float) and math.isnan(v))
+
+
+def _jobs_with_metrics(store, run_id: int) -> pd.DataFrame:
+    jobs = store.jobs(run_id)
+    wide = store.metrics_wide(run_id)
+    if wide.empty:
+        return jobs.assign(job_key=jobs.key)
+    return jobs.merge(wide.drop(columns=[c for c in IDENTITY if c in wide]), left_on="key",
+                      right_on="job_key", how="left")
+
+
+def _label(row) -> str:
+    params = json.loads(row["params"]) if isinstance(row["params"], str) else row["params"]
+    from renderers.params import parse_sets
+    default = parse_sets({})
+    changed = {k: v for k, v in params.items() if default.get(k) != v}
+    extra = " " + ",".join(f"{k}={v}" for k, v in sorted(changed.items())) if changed else ""
+    return f"{row['scene']}/{row['backend']}/{row['method']}{extra} seed {row['seed']}"
+
+
+def _get(row, name):
+    v = row.get(name) if hasattr(row, "get") else None
+    return None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v)
+
+
+def compare(store, run_id: int, baseline_id: int | None, t: Thresholds) -> list[Regression]:
+    cur = _jobs_with_metrics(store, run_id)
+    found: list[Regression] = []
+
+    def add(kind, row, message, metric=None, before=None, after=None):
+        found.append(Regression(kind, f"{_label(row)}: {message}", row["key"], row["scene"], row["backend"],
+                                row["method"], row["params"], int(row["seed"]), metric, before, after))
+
+    for _, row in cur.iterrows():       # no baseline needed for these two
+        if row["status"] == "ok" and _finite(_get(row, "metrics_failed")):
+            add("metrics_failed", row, "metrics could not be computed", "metrics_failed")
+        xref = _get(row, "xref.rmspe")
+        if xref is not None:
+            own = _get(row, "rmspe") or 0.0
+            if xref - own > t.xref_excess:
+                add("cross_backend", row, f"xref.rmspe {xref:.3f} exceeds its own rmspe {own:.3f} by more "
+                    f"than {t.xref_excess}", "xref.rmspe", own, xref)
+    if baseline_id is None:
+        return found
+    base = _jobs_with_metrics(store, baseline_id)
+    skip_cols = set(store.jobs(baseline_id).columns) | {"job_key", "metrics_failed"}
+    metric_names = [c for c in base.columns if c not in skip_cols]
+    now_by_id = {tuple(r[c] for c in IDENTITY): r for _, r in cur.iterrows()}
+    for _, b in base.iterrows():
+        if b["status"] != "ok":
+            continue
+        row = now_by_id.get(tuple(b[c] for c in IDENTITY))
+        if row is None:
+            continue            # the spec is the same, so only a lost scene does this: a run problem
+        if row["status"] != "ok":
+            add("job_failed", row, f"was ok in run {baseline_id}, now {row['status']}: {row['reason']}")
+            continue
+        for name in metric_names:
+            before, after = _get(b, name), _get(row, name)
+            if before is not None and after is None:
+                add("nan", row, f"{name} was {before:.4g} in run {baseline_id}, now NaN or missing", name, before)
+        before, after = _get(b, "rmspe"), _get(row, "rmspe")
+        if before and after is not None and (after - before) / before > t.rmspe_rel:
+            add("rmspe", row, f"rmspe {before:.4f} -> {after:.4f} (+{(after - before) / before:.0%}, "
+                f"threshold {t.rmspe_rel:.0%})", "rmspe", before, after)
+        before, after = _get(b, "ms_frame"), _get(row, "ms_frame")
+        if before and after is not None and (after - before) / before > t.ms_frame_rel \
+                and after - before > t.ms_frame_min_ms:
+            add("ms_frame", row, f"ms_frame {before:.2f} -> {after:.2f} (+{(after - before) / before:.0%}, "
+                f"threshold {t.ms_frame_rel:.0%})", "ms_frame", before, after)
+    return found
+
+
+def check(store, run_id: int, t: Thresholds) -> tuple[int | None, list[Regression]]:
+    """Compare run_id with its baseline, store what was found (replacing an earlier check)."""
+    baseline = baseline_run(store, run_id)
+    found = compare(store, run_id, baseline, t)
+    store.record_regressions(run_id, baseline, [r.to_row() for r in found])
+    return baseline, found

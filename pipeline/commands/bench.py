@@ -1,0 +1,57 @@
+"""`visreuse bench`: the scaling benchmarks (pipeline/scaling): cost per frame as emitters,
+triangles and pixels grow, each backend on the same scene, and the Embree backend against raw
+Embree ray throughput. Writes results.json/.csv, SVG plots and bench.md into --out."""
+from __future__ import annotations
+
+import platform
+import sys
+from pathlib import Path
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser("bench", help="scaling benchmarks: lights, triangles, resolution, backends",
+                              description="Benchmarks only (no pass/fail). Light sampling should stay "
+                                          "O(1) a sample: ns per initial candidate should stay flat as "
+                                          "emitters grow.")
+    p.add_argument("--quick", action="store_true", help="tiny sizes (a smoke test of the outputs)")
+    p.add_argument("--out", default="results/bench", help="output folder")
+    p.add_argument("--backends", help="comma-separated backends to compare (default: every available one; "
+                                      "--quick: embree)")
+    p.add_argument("--readme", action="store_true", help="also write the tables into bench/README.md")
+    p.set_defaults(handler=handle)
+
+
+def machine() -> str:
+    import os
+    return f"{platform.node()}, {platform.processor() or platform.machine()}, {os.cpu_count()} CPU cores"
+
+
+def handle(args) -> int:
+    from pipeline.scaling import output, suites
+    from pipeline.scaling.readme import replace_section
+    sizes = suites.QUICK if args.quick else suites.FULL
+    backends = args.backends.split(",") if args.backends else (["embree"] if args.quick else suites.available_backends())
+    out = Path(args.out)
+    rows = []
+    for row in suites.run_suites(sizes, backends):
+        print(f"{row['suite']:>10} {row['scene']:>16} {row['backend']:>8} {row['width']}x{row['height']}: "
+              f"{row['ms_frame']:.2f} ms/frame", file=sys.stderr, flush=True)
+        rows.append(row)
+    df = output.frame(rows)
+    meta = {"machine": machine(), "quick": args.quick, "method": suites.METHOD, "frames": sizes.frames}
+    output.write_data(df, out, meta)
+    output.write_plots(df, out)
+    md = (f"Machine: {meta['machine']}. Method {suites.METHOD}, {sizes.frames} frames, medians over frames "
+          f"1..; lights/triangles scenes at {sizes.scene_resolution[0]}x{sizes.scene_resolution[1]}, "
+          f"backends at {sizes.backend_resolution[0]}x{sizes.backend_resolution[1]}.\n\n" + output.markdown(df))
+    (out / "bench.md").write_text(md)
+    if args.readme:
+        replace_section("Scaling (visreuse bench)", "`visreuse bench [--quick] [--out DIR] [--readme]` "
+                        "(pipeline/scaling/). Generated scenes: N emissive triangles over a floor with box "
+                        "occluders (total power fixed); a tessellated sphere occluder under four sphere "
+                        "lights; resolution on petit_coin. `ns/candidate` = initial-pass ms / (pixels x "
+                        "m_init): flat means O(1) light sampling a candidate. `total/raw` = frame ms over "
+                        "the same binary's bare Embree loop over the frame's shadow rays "
+                        "(--raw-ray-baseline).\n\n" + md)
+    print(out / "results.json")
+    return 0

@@ -1,0 +1,61 @@
+"""`visreuse nightly SPEC`: run the batch, compare it with the last finished run of the same
+spec, store and print each regression, exit 1 when there is any (pipeline/batch/nightly.py)."""
+from __future__ import annotations
+
+import sys
+from datetime import datetime, timezone
+from pathlib import Path
+
+from .run import add_executor_arguments, make_executor
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "nightly", help="run a batch and fail on regressions against the previous run of the spec",
+        description="Run the batch of SPEC, compare it with the latest earlier finished run of the "
+                    "same spec in the store, record the regressions (RMSPE, ms/frame, new NaNs, "
+                    "failed jobs, cross-backend disagreement) and show them in the report's trends. "
+                    "Exit 1 on any regression or failed job.")
+    p.add_argument("spec", help="batch spec (TOML)")
+    p.add_argument("--store", default="results/visreuse.sqlite", help="results store (SQLite)")
+    p.add_argument("--out", default="results", help="folder for job outputs (jobs/) and reports (reports/)")
+    p.add_argument("--thresholds", help="TOML: rmspe_rel, ms_frame_rel, ms_frame_min_ms, xref_excess "
+                                        "(defaults 0.10, 0.25, 1.0, 0.25)")
+    p.add_argument("--fresh", action="store_true",
+                   help="render every job again (into OUT/fresh/<UTC time>/) instead of reusing renders "
+                        "whose inputs and backend version are unchanged: what catches renderer code "
+                        "changes under an unchanged version string, and measures timings anew")
+    p.add_argument("--jobs", type=int, default=1, help="parallel render processes (local executor)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_executor_arguments(p)
+    p.set_defaults(handler=handle)
+
+
+def handle(args) -> int:
+    from pipeline.batch import nightly, spec as spec_mod
+    from pipeline.batch.run import run_batch, run_folder
+    from pipeline.store import Store
+    from reports.build import build_report
+    try:
+        spec = spec_mod.load(args.spec)
+        thresholds = nightly.Thresholds.load(args.thresholds)
+    except (spec_mod.SpecError, ValueError, OSError) as e:
+        print(f"visreuse nightly: {e}", file=sys.stderr)
+        return 2
+    executor, out = make_executor(args, "nightly")
+    jobs_root = Path(out) / "fresh" / datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ") if args.fresh else out
+    summary = run_batch(spec, args.store, jobs_root, workers=args.jobs, executor=executor,
+                        progress=not args.no_progress, reports_root=out)
+    for problem in summary.problems:
+        print(f"visreuse nightly: {problem}", file=sys.stderr)
+    with Store(args.store) as store:
+        baseline, found = nightly.check(store, summary.run_id, thresholds)
+    c = summary.counts
+    print(f"run {summary.run_id}: {c['ok']} ok ({c['cached']} cached), {c['failed']} failed, "
+          f"{c['skipped']} skipped; baseline: " + (f"run {baseline}" if baseline else "none (first run of this spec)"),
+          file=sys.stderr)
+    for r in found:
+        print(f"visreuse nightly: REGRESSION {r.kind}: {r.message}", file=sys.stderr)
+    index = build_report(args.store, summary.run_id, run_folder(out, summary.run_id))
+    print(index)
+    return 1 if found or c["failed"] else 0

@@ -1,0 +1,100 @@
+"""Benchmark outputs: results.json + results.csv, one SVG plot per suite, markdown tables."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+XLABEL = {"lights": "emitters", "triangles": "occluder triangles", "resolution": "pixels"}
+# (column, header, format) of each suite's markdown table
+TABLE = {
+    "lights": [("x", "emitters", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms.emitters", "emitters ms", ".2f"),
+               ("ms.initial", "initial ms", ".2f"), ("ns_per_candidate", "ns/candidate", ".2f"),
+               ("rays_per_pixel", "rays/px", ".2f"), ("wall_s", "wall s", ".1f")],
+    "triangles": [("x", "triangles", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms.gbuffer", "gbuffer ms", ".2f"),
+                  ("raw_ray_ms", "raw-ray ms", ".2f"), ("total_over_raw", "total/raw", ".1f"),
+                  ("wall_s", "wall s", ".1f")],
+    "resolution": [("res", "resolution", "s"), ("ms_frame", "ms/frame", ".2f"), ("ns_per_pixel", "ns/pixel", ".1f"),
+                   ("rays_per_pixel", "rays/px", ".2f"), ("raw_ray_ms", "raw-ray ms", ".2f"),
+                   ("total_over_raw", "total/raw", ".1f")],
+    "backends": [("backend", "backend", "s"), ("res", "resolution", "s"), ("ms_frame", "ms/frame", ".2f"),
+                 ("ms.initial", "initial ms", ".2f"), ("rays_per_pixel", "rays/px", ".2f"), ("wall_s", "wall s", ".1f")],
+}
+
+
+def frame(rows: list[dict]) -> pd.DataFrame:
+    df = pd.DataFrame(rows)
+    if not df.empty:
+        df["res"] = df.width.astype(str) + "x" + df.height.astype(str)
+        df["ns_per_pixel"] = 1e6 * df.ms_frame / (df.width * df.height)
+    return df
+
+
+def write_data(df: pd.DataFrame, out: Path, meta: dict) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    df.to_csv(out / "results.csv", index=False)
+    (out / "results.json").write_text(json.dumps({"meta": meta, "rows": json.loads(df.to_json(orient="records"))},
+                                                 indent=1))
+
+
+def write_plots(df: pd.DataFrame, out: Path) -> list[Path]:
+    paths = []
+    for suite, xlabel in XLABEL.items():
+        g = df[df.suite == suite]
+        if g.empty:
+            continue
+        x = g.x.astype(float)
+        fig, ax = plt.subplots(figsize=(5.5, 3.4))
+        ax.plot(x, g.ms_frame, marker="o", label="ms/frame")
+        ax.plot(x, g["ms.initial"], marker="s", label="initial pass ms")
+        if suite == "lights":
+            ax.plot(x, g.ns_per_candidate, marker="^", label="initial ns/candidate")
+        if g.raw_ray_ms.notna().any():
+            ax.plot(x, g.raw_ray_ms, marker="x", label="raw Embree rays ms")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(xlabel)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+        path = out / f"{suite}.svg"
+        fig.savefig(path, format="svg", bbox_inches="tight")
+        plt.close(fig)
+        paths.append(path)
+    b = df[df.suite == "backends"]
+    if not b.empty:
+        fig, ax = plt.subplots(figsize=(4.5, 3.2))
+        ax.bar(b.backend, b.ms_frame)
+        ax.set_ylabel(f"ms/frame at {b.res.iloc[0]}")
+        path = out / "backends.svg"
+        fig.savefig(path, format="svg", bbox_inches="tight")
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def _cell(value, spec: str) -> str:
+    if spec == "s":
+        return str(value)
+    try:
+        if pd.isna(value):
+            return "–"
+        return format(int(value) if spec == "d" else float(value), spec)
+    except (TypeError, ValueError):
+        return str(value)
+
+
+def markdown(df: pd.DataFrame) -> str:
+    parts = []
+    for suite, cols in TABLE.items():
+        g = df[df.suite == suite]
+        if g.empty:
+            continue
+        parts.append(f"**{suite}**\n\n| " + " | ".join(h for _, h, _ in cols) + " |\n|" + "---|" * len(cols))
+        for r in g.to_dict("records"):
+            parts[-1] += "\n| " + " | ".join(_cell(r.get(c), s) for c, _, s in cols) + " |"
+    return "\n\n".join(parts) + "\n"

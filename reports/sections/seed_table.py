@@ -1,0 +1,26 @@
+"""The seed's table beside this run's numbers (pipeline.analysis.seed_table), per backend, at
+the default 2 rays/pixel schedule. Present only when the run rendered the methods it needs on
+petit_coin and colour_leak."""
+from __future__ import annotations
+
+from pipeline.analysis import seed_table as st
+
+from ..context import DEFAULT_PARAMS
+from .overview import summary_rows
+
+
+def build(ctx) -> dict:
+    rows = summary_rows(ctx)
+    if rows.empty:
+        return {"tables": []}
+    rows = rows[rows.params == DEFAULT_PARAMS]
+    res = (ctx.run.get("spec") or {}).get("resolution")
+    tables = []
+    for backend, g in rows.groupby("backend"):
+        if not st.needed(set(zip(g.scene, g.method))):
+            continue
+        setting = f"{backend}, {res[0]}x{res[1]}" if res else backend
+        tables.append({"backend": backend, "setting": setting, "seed_setting": st.SEED_SETTING,
+                       "rows": [{"row": r["row"], "seed": st.fmt(r["seed"], r["kind"]),
+                                 "ours": st.fmt(r["ours"], r["kind"])} for r in st.seed_table(g)]})
+    return {"tables": tables}

@@ -1,0 +1,118 @@
+"""Sweep: what accuracy costs. Per scene/backend/resolution where a method ran more than one
+setting: RMSPE and FLIP against ms/frame and measured rays/pixel with the Pareto front over all
+methods, the cheapest setting reaching each target error, and equal-time / equal-error
+comparisons against tokuyoshi2024 at its defaults. The numbers come from
+pipeline.analysis.pareto; this module only draws and formats them."""
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from pipeline.analysis import pareto  # noqa: E402
+
+from ..context import DEFAULT_PARAMS  # noqa: E402
+from .overview import fmt, params_label, summary_rows  # noqa: E402
+
+ANCHOR_METHOD = "tokuyoshi2024"
+PLOTS = [("ms_frame", "rmspe"), ("rays_per_pixel", "rmspe"), ("ms_frame", "flip")]
+LABELS = {"ms_frame": "ms per frame (median, steady frames)", "rays_per_pixel": "measured rays / pixel",
+          "rmspe": "RMSPE (%)", "flip": "FLIP"}
+
+
+def run_rows(ctx) -> pd.DataFrame:
+    """summary_rows of the run (mean over seeds) with its resolution as a column."""
+    rows = summary_rows(ctx)
+    if rows.empty:
+        return rows
+    res = (ctx.run.get("spec") or {}).get("resolution")
+    rows = rows[rows.method != "reference"].copy()
+    rows["resolution"] = f"{res[0]}x{res[1]}" if res else "scene"
+    for c in ("rmspe", "flip", "ms_frame", "rays_per_pixel"):
+        if c not in rows:
+            rows[c] = np.nan
+    return rows
+
+
+def has_sweep(rows: pd.DataFrame) -> bool:
+    return not rows.empty and bool((rows.groupby("method").params.nunique() > 1).any())
+
+
+def _plot(rows: pd.DataFrame, cost: str, error: str, path) -> bool:
+    pts = pareto._finite(rows, cost, error)
+    if pts.empty:
+        return False
+    scale = 100.0 if error == "rmspe" else 1.0
+    fig, ax = plt.subplots(figsize=(5.8, 3.8))
+    for method, g in pts.groupby("method"):
+        ax.scatter(g[cost], scale * g[error], s=22, label=method)
+    front = pareto.pareto_front(pts, cost, error)
+    ax.plot(front[cost], scale * front[error], "k--", lw=1)
+    ax.scatter(front[cost], scale * front[error], s=70, facecolors="none", edgecolors="k",
+               label="Pareto front (all methods)")
+    ax.set_xlabel(LABELS[cost])
+    ax.set_ylabel(LABELS[error])
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=6)
+    fig.savefig(path, format="svg", bbox_inches="tight")
+    plt.close(fig)
+    return True
+
+
+def _setting(method, params) -> str:
+    return "–" if method is None else f"{method} ({params_label(params)})"
+
+
+def analyse(rows: pd.DataFrame, write_plot) -> dict:
+    """One scene/backend/resolution group -> the template's dict. write_plot(name) -> (path, url)."""
+    plots = []
+    for cost, error in PLOTS:
+        path, url = write_plot(f"{cost}_{error}.svg")
+        if _plot(rows, cost, error, path):
+            plots.append({"title": f"{error.upper()} vs {cost}", "url": url})
+    targets = pareto.choose_targets(rows["rmspe"])
+    by_ms = pareto.cheapest_for_targets(rows, targets, "ms_frame")
+    by_rays = pareto.cheapest_for_targets(rows, targets, "rays_per_pixel")
+    cheapest = [{"target": fmt(t, "pct"), "by_ms": _setting(a.method, a.params), "ms": fmt(a.ms_frame, "f2"),
+                 "rmspe_ms": fmt(a.rmspe, "pct"), "by_rays": _setting(b.method, b.params),
+                 "rays": fmt(b.rays_per_pixel, "f2"), "rmspe_rays": fmt(b.rmspe, "pct")}
+                for t, a, b in zip(targets, by_ms.itertuples(), by_rays.itertuples())]
+    front = pareto.pareto_front(rows, "ms_frame", "rmspe")
+    out = {"plots": plots, "cheapest": cheapest, "settings": int(len(rows)),
+           "front": [{"setting": _setting(r.method, r.params), "ms": fmt(r.ms_frame, "f2"),
+                      "rays": fmt(r.rays_per_pixel, "f2"), "rmspe": fmt(r.rmspe, "pct")} for r in front.itertuples()],
+           "equal_time": [], "equal_error": [], "anchor": None}
+    anchor = pareto.anchor_row(rows, ANCHOR_METHOD, DEFAULT_PARAMS)
+    if anchor is not None and np.isfinite(anchor.ms_frame) and np.isfinite(anchor.rmspe):
+        out["anchor"] = f"{ANCHOR_METHOD} at defaults: {fmt(anchor.ms_frame, 'f2')} ms, RMSPE {fmt(anchor.rmspe, 'pct')}"
+        out["equal_time"] = [{"method": r.method, "setting": params_label(r.params) if r.params else "–",
+                              "rmspe": fmt(r.rmspe, "pct"), "ms": fmt(r.ms_frame, "f2"),
+                              "ratio": fmt(r.error_ratio, "f2")}
+                             for r in pareto.equal_time(rows, anchor).itertuples()]
+        out["equal_error"] = [{"method": r.method, "setting": params_label(r.params) if r.params else "–",
+                               "rmspe": fmt(r.rmspe, "pct"), "ms": fmt(r.ms_frame, "f2"),
+                               "ratio": fmt(r.cost_ratio, "f2")}
+                              for r in pareto.equal_error(rows, anchor).itertuples()]
+    return out
+
+
+def analyse_all(rows: pd.DataFrame, path_for) -> list[dict]:
+    """Every scene/backend/resolution group that holds a sweep. path_for(name) -> (path, url)."""
+    groups = []
+    for (scene, backend, res), g in rows.groupby(["scene", "backend", "resolution"]):
+        if not has_sweep(g):
+            continue
+        tag = f"sweep_{scene}_{backend}_{res}".replace("/", "_")
+        groups.append({"scene": scene, "backend": backend, "resolution": res,
+                       **analyse(g.reset_index(drop=True), lambda name: path_for(f"{tag}_{name}"))})
+    return groups
+
+
+def build(ctx) -> dict:
+    rows = run_rows(ctx)
+    if rows.empty:
+        return {"groups": []}
+    return {"groups": analyse_all(rows, lambda name: ctx.path("plots", name))}

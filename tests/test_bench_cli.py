@@ -1,0 +1,39 @@
+"""`visreuse bench --quick`: the outputs exist and are well-formed. Never their values: these
+are benchmarks, and a timed assertion on a shared 2-core machine is a flaky test."""
+import json
+import subprocess
+import sys
+
+import pandas as pd
+
+from embree_render import embree
+
+
+def test_bench_quick_outputs(tmp_path):
+    embree()
+    r = subprocess.run([sys.executable, "-m", "pipeline.cli", "bench", "--quick", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    data = json.loads((tmp_path / "results.json").read_text())
+    assert data["meta"]["quick"] is True and "CPU cores" in data["meta"]["machine"]
+    rows = pd.read_csv(tmp_path / "results.csv")
+    assert set(rows.suite) == {"lights", "triangles", "resolution", "backends"}
+    assert len(rows) == len(data["rows"])
+    for col in ("ms_frame", "ms.initial", "ns_per_candidate", "rays_per_pixel", "raw_ray_ms", "total_over_raw"):
+        assert rows[col].notna().all(), col
+    assert list(rows[rows.suite == "lights"].x) == [10, 100]
+    assert set(rows[rows.suite == "backends"].backend) == {"embree"}
+    for name in ("lights", "triangles", "resolution", "backends"):
+        assert (tmp_path / f"{name}.svg").read_text().lstrip().startswith("<?xml")
+    md = (tmp_path / "bench.md").read_text()
+    assert md.count("**") == 8 and "| emitters |" in md
+
+
+def test_readme_section_is_replaced_not_appended(tmp_path):
+    from pipeline.scaling.readme import replace_section
+    readme = tmp_path / "README.md"
+    readme.write_text("# Benchmarks\n\n## Other\n\nkept\n")
+    replace_section("Mine", "one", readme)
+    replace_section("Mine", "two", readme)
+    text = readme.read_text()
+    assert text.count("## Mine") == 1 and "two" in text and "one" not in text and "kept" in text

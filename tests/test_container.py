@@ -1,0 +1,77 @@
+"""The container and the set-up it runs, checked without a Docker engine: the Dockerfile uses
+the README's set-up script and the pinned lock file, and the set-up's apt packages resolve on a
+clean Debian 12 root (apt's own solver, simulated against an empty dpkg status: what a fresh
+`debian:12` image would have to install, without downloading or installing anything)."""
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SETUP = ROOT / "scripts" / "setup.sh"
+
+
+def _instructions() -> list[tuple[str, str]]:
+    text = (ROOT / "Dockerfile").read_text().replace("\\\n", " ")
+    return [(m.group(1).upper(), m.group(2).strip()) for m in
+            (re.match(r"^\s*([A-Za-z]+)\s+(.*)$", line) for line in text.splitlines()
+             if line.strip() and not line.lstrip().startswith("#")) if m]
+
+
+def apt_packages() -> list[str]:
+    body = re.search(r"APT_PACKAGES=\(\s*(.*?)\)", SETUP.read_text(), re.S).group(1)
+    return [w for line in body.splitlines() for w in line.split("#")[0].split()]
+
+
+def test_dockerfile_runs_the_setup_script_on_debian_12():
+    ins = _instructions()
+    assert ins[0] == ("FROM", "debian:12")
+    runs = [arg for op, arg in ins if op == "RUN"]
+    assert any("scripts/setup.sh" in r for r in runs)            # the README's own set-up, not a copy
+    assert any(op == "COPY" for op, _ in ins)
+    assert ("VOLUME", "/visreuse/results") in ins
+    workdir = [arg for op, arg in ins if op == "WORKDIR"][-1]
+    assert workdir == "/visreuse"                                 # results/ (the default --out) is the volume
+    cmd = [arg for op, arg in ins if op == "CMD"][-1]
+    assert "visreuse" in cmd and '"run"' in cmd
+    # the set-up installs from the lock file
+    assert "pip install -q -r requirements.lock" in SETUP.read_text()
+
+
+def test_dockerignore_keeps_host_builds_out_of_the_image():
+    ignored = (ROOT / ".dockerignore").read_text().split()
+    assert {".venv/", "build/", "results/"} <= set(ignored)
+
+
+def test_every_locked_package_is_pinned():
+    lines = [l.split("#")[0].strip() for l in (ROOT / "requirements.lock").read_text().splitlines()]
+    reqs = [l for l in lines if l]
+    assert reqs
+    unpinned = [r for r in reqs if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._\-\[\],]*==[A-Za-z0-9.+!\-]+", r)]
+    assert not unpinned, f"not pinned with ==: {unpinned}"
+    names = {r.split("==")[0].lower().replace("_", "-") for r in reqs}
+    assert {"dask", "distributed", "numpy", "openimageio", "pytest"} <= names
+
+
+def test_setup_script_parses():
+    subprocess.run(["bash", "-n", str(SETUP)], check=True)
+
+
+@pytest.mark.skipif(not shutil.which("apt-get") or "bookworm" not in Path("/etc/os-release").read_text(),
+                    reason="needs Debian 12's apt")
+def test_setup_apt_packages_resolve_on_a_clean_root(tmp_path):
+    packages = apt_packages()
+    assert "python3-venv" in packages and "libembree-dev" in packages
+    # The Dockerfile's own first layer comes before the script: resolve both together.
+    first = next(arg for op, arg in _instructions() if op == "RUN" and "apt-get install" in arg)
+    before = [w for w in first.split("--no-install-recommends", 1)[1].split("&&")[0].split()]
+    empty = tmp_path / "status"
+    empty.write_text("")
+    p = subprocess.run(["apt-get", "-s", "-o", f"Dir::State::status={empty}", "install",
+                        "--no-install-recommends", *before, *packages],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    installs = set(re.findall(r"^Inst (\S+)", p.stdout, re.M))
+    assert set(packages) <= installs, f"not installed from a clean root: {set(packages) - installs}"

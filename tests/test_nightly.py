@@ -1,0 +1,96 @@
+"""`visreuse nightly`: a batch compared with the last finished run of the same spec; each
+regression is named, stored and shown in the report's trends; any exits non-zero. The
+regressions are real: a wrapper process in front of the Embree binary makes one method fail
+and another come out brighter (tests/embree_wrapper.py)."""
+import json
+
+import pytest
+
+from command_line import run_command
+from embree_wrapper import install
+from pipeline.batch import nightly
+from pipeline.store import Store
+
+TINY = """
+scenes = ["cornell"]
+backends = ["embree"]
+methods = ["restir", "bitterli2020"]
+seeds = [0]
+frames = 2
+resolution = [24, 16]
+[reference]
+spp = 16
+"""
+
+
+def _nightly(tmp_path, *extra):
+    return run_command("nightly", tmp_path / "spec.toml", "--store", tmp_path / "s.sqlite",
+                       "--out", tmp_path, "--no-progress", *extra)
+
+
+def test_unchanged_night_passes_and_a_broken_one_names_its_regressions(tmp_path, monkeypatch, capsys):
+    (tmp_path / "spec.toml").write_text(TINY)
+    assert _nightly(tmp_path) == 0                       # first night: no baseline
+    assert "baseline: none" in capsys.readouterr().err
+    assert _nightly(tmp_path) == 0                       # the same again: nothing moved
+    assert "baseline: run 1" in capsys.readouterr().err
+    install(tmp_path, monkeypatch, fail="bitterli2020", scale="restir", factor=1.6)
+    assert _nightly(tmp_path, "--fresh") == 1            # --fresh: the wrapper really renders
+    err = capsys.readouterr().err
+    assert "REGRESSION job_failed: cornell/embree/bitterli2020 seed 0: was ok in run 2, now failed" in err
+    assert "REGRESSION rmspe: cornell/embree/restir seed 0" in err
+    with Store(tmp_path / "s.sqlite") as st:
+        assert st.regressions(1).empty and st.regressions(2).empty
+        found = st.regressions(3)
+        assert set(found.baseline_run_id) == {2}
+        assert {"job_failed", "rmspe"} <= set(found.kind)
+        rm = found[found.kind == "rmspe"].iloc[0]
+        assert rm.method == "restir" and rm.after > rm.before * 1.1
+    report = (tmp_path / "reports" / "run-3" / "index.html").read_text()
+    assert "Regressions against run 2" in report and "was ok in run 2, now failed" in report
+
+
+def _store_with(tmp_path, runs: list[list[dict]], spec=None):
+    """Runs of one spec in a store, each a list of jobs {method, status, metrics}."""
+    st = Store(tmp_path / "s.sqlite")
+    for jobs in runs:
+        run = st.start_run(spec or {"scenes": ["a"], "_source": "x.toml"}, {}, {})
+        for i, j in enumerate(jobs):
+            st.record_job(run, f"k{i}-{run}", scene="a", backend=j.get("backend", "embree"), method=j["method"],
+                          params={}, seed=0, frames=2, status=j.get("status", "ok"), reason=j.get("reason", ""))
+            st.record_metrics(run, f"k{i}-{run}", j.get("metrics", {}))
+        st.finish_run(run)
+    return st
+
+
+def test_nan_timing_and_cross_backend_rules(tmp_path):
+    st = _store_with(tmp_path, [
+        [{"method": "restir", "metrics": {"rmspe": 0.5, "flip": 0.1, "ms_frame": 10.0}},
+         {"method": "reference", "backend": "vulkan", "metrics": {"xref.rmspe": 0.02}}],
+        [{"method": "restir", "metrics": {"rmspe": 0.54, "flip": float("nan"), "ms_frame": 14.0}},
+         {"method": "reference", "backend": "vulkan", "metrics": {"xref.rmspe": 0.4}}],
+    ])
+    with st:
+        assert nightly.baseline_run(st, 2) == 1 and nightly.baseline_run(st, 1) is None
+        found = nightly.compare(st, 2, 1, nightly.Thresholds())
+        kinds = {(r.kind, r.metric) for r in found}
+        # rmspe +8 % is under 10 %; ms_frame +40 % is over 25 % and over 1 ms; flip went NaN
+        assert kinds == {("nan", "flip"), ("ms_frame", "ms_frame"), ("cross_backend", "xref.rmspe")}
+        loose = tmp_path / "t.toml"
+        loose.write_text("ms_frame_rel = 0.5\nxref_excess = 0.5\n")
+        assert {r.kind for r in nightly.compare(st, 2, 1, nightly.Thresholds.load(loose))} == {"nan"}
+        bad = tmp_path / "bad.toml"
+        bad.write_text("rmspe = 0.1\n")
+        with pytest.raises(ValueError, match="unknown thresholds"):
+            nightly.Thresholds.load(bad)
+
+
+def test_baseline_is_the_same_spec_only(tmp_path):
+    st = _store_with(tmp_path, [[{"method": "restir"}]], spec={"scenes": ["a"], "_source": "one.toml"})
+    with st:
+        other = st.start_run({"scenes": ["b"], "_source": "one.toml"}, {}, {})
+        st.finish_run(other)
+        same_elsewhere = st.start_run({"scenes": ["a"], "_source": "/other/path.toml"}, {}, {})
+        st.finish_run(same_elsewhere)
+        assert nightly.baseline_run(st, other) is None
+        assert nightly.baseline_run(st, same_elsewhere) == 1      # same content, other file: same spec
