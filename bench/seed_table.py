@@ -6,7 +6,10 @@ run as an ordinary batch (pipeline.batch) so the run's report shows the same tab
 "seed table", reports/sections/seed_table.py). Prints the markdown table and writes it into
 bench/README.md ("Seed table" section).
 
-    .venv/bin/python bench/seed_table.py [--resolution 640x360] [--frames 8] [--seeds 4] [--spp 1024]
+320x180 by default, not 640x360: on 2 CPU cores the per-frame FLIP (~1.8 s a 640x360 frame)
+and colour-leak metrics of 32 jobs x 8 frames take ~20 minutes; 320x180 x 6 frames takes a few.
+
+    .venv/bin/python bench/seed_table.py [--resolution 320x180] [--frames 6] [--seeds 4] [--spp 1024]
 """
 from __future__ import annotations
 
@@ -41,8 +44,8 @@ spp = {spp}
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--resolution", default="640x360")
-    ap.add_argument("--frames", type=int, default=8)
+    ap.add_argument("--resolution", default="320x180")
+    ap.add_argument("--frames", type=int, default=6)
     ap.add_argument("--seeds", type=int, default=4)
     ap.add_argument("--spp", type=int, default=1024)
     ap.add_argument("--out", default="results/seed_table")
@@ -69,7 +72,10 @@ def main() -> int:
                "not the seed's (its colour-leak figure is on a VPL scene); RMSPE is the mean over frames "
                f"1..{args.frames - 1} and {args.seeds} seeds against a {args.spp} spp reference (the seed's "
                "frame count and reference are not stated). Luminance bias = relative mean error of "
-               "luminance; colour leak = METHODS.md's leak metric (pipeline/metrics/colour_leak.py).")
+               "luminance; colour leak = METHODS.md's leak metric (pipeline/metrics/colour_leak.py). "
+               "Rays/pixel is measured over all pixels, background and rejected spatial neighbours "
+               "(32 px radius on a small image) included, so the default schedule's 2 rays a shaded "
+               "pixel reads lower; both methods of a pair trace the same rays.")
     print(table)
     print()
     print(differs)

@@ -70,7 +70,7 @@ def test_report_sections_from_the_store(tmp_path):
     html = index.read_text()
     assert 'id="sweep"' in html and "Pareto front" in html and "petit_coin / embree / 64x36" in html
     assert 'id="seed-table"' in html and "0.750" in html and "+0.4 pp" in html
-    assert (tmp_path / "report" / "plots" / "sweep_petit_coin_embree_64x36_ms_frame_rmspe.svg").is_file()
+    assert "Equal time and equal error" in html
     # a run without a sweep or without the seed-table scenes has neither section
     with Store(tmp_path / "t.sqlite") as store:
         run_id = store.start_run({}, {}, {})
@@ -94,3 +94,4 @@ def test_sweep_command_end_to_end(tmp_path):
     assert fractions == {0.0, 0.5, 1.0}
     assert set(rows.method) == {"restir", "tokuyoshi2024"}
     assert "Cheapest setting reaching each target RMSPE" in index.read_text()
+    assert (tmp_path / "report" / "plots" / "sweep_cornell_embree_32x18_ms_frame_rmspe.svg").is_file()

@@ -35,9 +35,10 @@ def wants(scene, metric: str) -> bool:
     return not scene.metrics or metric in scene.metrics
 
 
-def image_metrics(image: np.ndarray, reference: np.ndarray, leak: bool) -> dict[str, float]:
-    out = {"rmspe": rmspe(image, reference), "rel_mean_error": relative_mean_error(image, reference),
-           "flip": flip(image, reference)}
+def image_metrics(image: np.ndarray, reference: np.ndarray, leak: bool, with_flip: bool = True) -> dict[str, float]:
+    out = {"rmspe": rmspe(image, reference), "rel_mean_error": relative_mean_error(image, reference)}
+    if with_flip:
+        out["flip"] = flip(image, reference)
     out.update({f"rmspe.{c}": v for c, v in rmspe_channels(image, reference).items()})
     if leak:
         for k, v in colour_leak(image, reference).items():
@@ -116,7 +117,9 @@ class Evaluator:
         if o is not ref:
             leak = wants(p.scene, "colour_leak")
             for f, img in enumerate(frames):
-                values = image_metrics(img, frame_of(ref_frames, f), leak)
+                # FLIP (what a viewer sees) on the last, most converged frame only: it costs
+                # ~50x RMSPE and was most of a batch's evaluation time.
+                values = image_metrics(img, frame_of(ref_frames, f), leak, with_flip=f == len(frames) - 1)
                 self.store.record_metrics(self.run_id, p.key, values, frame=f)
                 if f >= 1 or len(frames) == 1:
                     for k, v in values.items():

@@ -19,6 +19,9 @@ Regressions (kind: what):
                   job's own rmspe (against its backend's reference; 0 for a reference job) by
                   more than `xref_excess`: the backends disagree beyond the method's own noise.
                   Checked on every run, baseline or not: a disagreement is never "expected".
+                  The default 0.25 assumes converged references (the default spec's 1024 spp):
+                  two independent 16-spp references of cornell at 24x16 already differ by
+                  xref.rmspe ~0.3 from noise alone, so a low-spp spec raises xref_excess.
 """
 from __future__ import annotations
 

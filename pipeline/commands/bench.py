@@ -3,6 +3,7 @@ triangles and pixels grow, each backend on the same scene, and the Embree backen
 Embree ray throughput. Writes results.json/.csv, SVG plots and bench.md into --out."""
 from __future__ import annotations
 
+import os
 import platform
 import sys
 from pathlib import Path
@@ -22,7 +23,6 @@ def register(subparsers) -> None:
 
 
 def machine() -> str:
-    import os
     return f"{platform.node()}, {platform.processor() or platform.machine()}, {os.cpu_count()} CPU cores"
 
 
@@ -32,16 +32,20 @@ def handle(args) -> int:
     sizes = suites.QUICK if args.quick else suites.FULL
     backends = args.backends.split(",") if args.backends else (["embree"] if args.quick else suites.available_backends())
     out = Path(args.out)
+    load_before = os.getloadavg()[0]      # the machine may be shared: say how busy it was
     rows = []
     for row in suites.run_suites(sizes, backends):
         print(f"{row['suite']:>10} {row['scene']:>16} {row['backend']:>8} {row['width']}x{row['height']}: "
               f"{row['ms_frame']:.2f} ms/frame", file=sys.stderr, flush=True)
         rows.append(row)
     df = output.frame(rows)
-    meta = {"machine": machine(), "quick": args.quick, "method": suites.METHOD, "frames": sizes.frames}
+    load = (load_before, os.getloadavg()[0])
+    meta = {"machine": machine(), "quick": args.quick, "method": suites.METHOD, "frames": sizes.frames,
+            "load_average_1min": list(load)}
     output.write_data(df, out, meta)
     output.write_plots(df, out)
-    md = (f"Machine: {meta['machine']}. Method {suites.METHOD}, {sizes.frames} frames, medians over frames "
+    md = (f"Machine: {meta['machine']} (1-minute load average {load[0]:.1f} before, {load[1]:.1f} after: "
+          f"other work shares the cores, so single figures are noisy). Method {suites.METHOD}, {sizes.frames} frames, medians over frames "
           f"1..; lights/triangles scenes at {sizes.scene_resolution[0]}x{sizes.scene_resolution[1]}, "
           f"backends at {sizes.backend_resolution[0]}x{sizes.backend_resolution[1]}.\n\n" + output.markdown(df))
     (out / "bench.md").write_text(md)

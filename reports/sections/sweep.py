@@ -67,9 +67,10 @@ def _setting(method, params) -> str:
 
 
 def analyse(rows: pd.DataFrame, write_plot) -> dict:
-    """One scene/backend/resolution group -> the template's dict. write_plot(name) -> (path, url)."""
+    """One scene/backend/resolution group -> the template's dict. write_plot(name) -> (path,
+    url), or None for tables only."""
     plots = []
-    for cost, error in PLOTS:
+    for cost, error in PLOTS if write_plot else ():
         path, url = write_plot(f"{cost}_{error}.svg")
         if _plot(rows, cost, error, path):
             plots.append({"title": f"{error.upper()} vs {cost}", "url": url})
@@ -100,19 +101,24 @@ def analyse(rows: pd.DataFrame, write_plot) -> dict:
 
 
 def analyse_all(rows: pd.DataFrame, path_for) -> list[dict]:
-    """Every scene/backend/resolution group that holds a sweep. path_for(name) -> (path, url)."""
+    """Every scene/backend/resolution group that holds a sweep. path_for(name) -> (path, url),
+    or None for tables only."""
     groups = []
     for (scene, backend, res), g in rows.groupby(["scene", "backend", "resolution"]):
         if not has_sweep(g):
             continue
         tag = f"sweep_{scene}_{backend}_{res}".replace("/", "_")
         groups.append({"scene": scene, "backend": backend, "resolution": res,
-                       **analyse(g.reset_index(drop=True), lambda name: path_for(f"{tag}_{name}"))})
+                       **analyse(g.reset_index(drop=True),
+                                 (lambda name, tag=tag: path_for(f"{tag}_{name}")) if path_for else None)})
     return groups
 
 
 def build(ctx) -> dict:
+    """In a run's report: the tables only. Its plots section already draws accuracy vs time and
+    rays with the front for every scene/backend; drawing them again would only add SVGs to
+    every default run (`visreuse sweep`'s own page draws them, with FLIP)."""
     rows = run_rows(ctx)
     if rows.empty:
         return {"groups": []}
-    return {"groups": analyse_all(rows, lambda name: ctx.path("plots", name))}
+    return {"groups": analyse_all(rows, None)}
