@@ -6,8 +6,9 @@ run as an ordinary batch (pipeline.batch) so the run's report shows the same tab
 "seed table", reports/sections/seed_table.py). Prints the markdown table and writes it into
 bench/README.md ("Seed table" section).
 
-320x180 by default, not 640x360: on 2 CPU cores the per-frame FLIP (~1.8 s a 640x360 frame)
-and colour-leak metrics of 32 jobs x 8 frames take ~20 minutes; 320x180 x 6 frames takes a few.
+320x180 by default, not 640x360: on 2 CPU cores a 640x360 frame renders in ~0.4 s and its
+metrics take about as long again, so 32 jobs x 8 frames run well over 10 minutes; 320x180 x 6
+frames runs in about 4.
 
     .venv/bin/python bench/seed_table.py [--resolution 320x180] [--frames 6] [--seeds 4] [--spp 1024]
 """
@@ -63,7 +64,8 @@ def main() -> int:
     with Store(out / "visreuse.sqlite") as store:
         rows = summary_rows(ReportContext.open(store, summary.run_id, out / "report"))
     rows = rows[(rows.params == DEFAULT_PARAMS) & (rows.backend == "embree")]
-    ours = (f"Embree CPU, {platform.node()} {os.cpu_count()} cores, {w}x{h}, {args.frames} frames "
+    ours = (f"Embree CPU, {platform.node()} {os.cpu_count()} cores, "
+            f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', 'unset')}, {w}x{h}, {args.frames} frames "
             f"(frame 0 left out), {args.seeds} seeds, reference {args.spp} spp")
     table = st.markdown(st.seed_table(rows), ours)
     differs = (f"What differs from the seed's setting: CPU (Embree, {os.cpu_count()} cores) not GPU, so absolute ms "

@@ -76,7 +76,10 @@ class NativeBinaryRenderer(Renderer):
             cmd += self.extra_arguments(job)
             if raw_ray_baseline:
                 cmd.append("--raw-ray-baseline")
-            p = subprocess.run(cmd, capture_output=True, text=True)
+            # OpenMP threads that spin while waiting steal the core the batch's own Python needs
+            # and inflate small frames' times ~5x on 2 cores (measured); sleep instead.
+            env = {**os.environ, "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "passive")}
+            p = subprocess.run(cmd, capture_output=True, text=True, env=env)
         finally:
             shutil.rmtree(workdir, ignore_errors=True)
         if p.returncode != 0:

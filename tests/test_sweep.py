@@ -94,4 +94,5 @@ def test_sweep_command_end_to_end(tmp_path):
     assert fractions == {0.0, 0.5, 1.0}
     assert set(rows.method) == {"restir", "tokuyoshi2024"}
     assert "Cheapest setting reaching each target RMSPE" in index.read_text()
+    assert "| target RMSPE |" in (tmp_path / "report" / "sweep.md").read_text()
     assert (tmp_path / "report" / "plots" / "sweep_cornell_embree_32x18_ms_frame_rmspe.svg").is_file()

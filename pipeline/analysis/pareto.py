@@ -17,7 +17,8 @@ COSTS = ("ms_frame", "rays_per_pixel")
 ERRORS = ("rmspe", "flip")
 
 
-def _finite(df: pd.DataFrame, *cols: str) -> pd.DataFrame:
+def finite_rows(df: pd.DataFrame, *cols: str) -> pd.DataFrame:
+    """The rows with a finite number in every one of cols."""
     ok = np.ones(len(df), bool)
     for c in cols:
         ok &= np.isfinite(pd.to_numeric(df[c], errors="coerce").to_numpy(float))
@@ -29,7 +30,7 @@ def pareto_mask(df: pd.DataFrame, cost: str = "ms_frame", error: str = "rmspe") 
 
     Exact ties are all kept: two settings with the same cost and error are both optimal."""
     mask = pd.Series(False, index=df.index)
-    pts = _finite(df, cost, error)
+    pts = finite_rows(df, cost, error)
     c, e = pts[cost].to_numpy(float), pts[error].to_numpy(float)
     for i, idx in enumerate(pts.index):
         dominated = (c <= c[i]) & (e <= e[i]) & ((c < c[i]) | (e < e[i]))
@@ -43,12 +44,14 @@ def pareto_front(df: pd.DataFrame, cost: str = "ms_frame", error: str = "rmspe")
 
 
 def choose_targets(errors, n: int = 3) -> list[float]:
-    """n error targets spread over the achieved range (its 20%..80% quantiles), rounded to two
-    significant digits, so that each is reached by some settings and missed by others."""
+    """n error targets evenly inside the achieved range (min..max, ends left out), rounded to
+    two significant digits, so that each is reached by some settings and missed by others.
+    Evenly in value, not by quantile: settings cluster (several methods at one error level),
+    and quantiles would put every target inside the cluster."""
     e = np.asarray([v for v in errors if np.isfinite(v)], float)
     if e.size == 0:
         return []
-    qs = np.quantile(e, np.linspace(0.2, 0.8, n)) if n > 1 else [float(np.median(e))]
+    qs = np.linspace(e.min(), e.max(), n + 2)[1:-1]
     out = []
     for q in qs:
         digits = 1 - int(math.floor(math.log10(abs(q)))) if q > 0 else 2
@@ -62,7 +65,7 @@ def cheapest_for_targets(df: pd.DataFrame, targets, cost: str = "ms_frame",
                          error: str = "rmspe") -> pd.DataFrame:
     """Per target error: the cheapest row whose error <= target (ties: the lower error).
     A target no row reaches gets a row with method None and NaN cost."""
-    pts = _finite(df, cost, error)
+    pts = finite_rows(df, cost, error)
     rows = []
     for t in targets:
         ok = pts[pts[error] <= t].sort_values([cost, error])
@@ -85,7 +88,7 @@ def equal_time(df: pd.DataFrame, anchor: pd.Series, cost: str = "ms_frame", erro
                tolerance: float = 0.10) -> pd.DataFrame:
     """Per method: its lowest error among settings whose cost is within +-tolerance of the
     anchor's (the papers' equal-time comparison). Methods with no setting in the window get NaN."""
-    pts = _finite(df, cost, error)
+    pts = finite_rows(df, cost, error)
     lo, hi = anchor[cost] * (1 - tolerance), anchor[cost] * (1 + tolerance)
     rows = []
     for method, g in pts.groupby("method", sort=True):
@@ -104,7 +107,7 @@ def equal_error(df: pd.DataFrame, anchor: pd.Series, cost: str = "ms_frame", err
     """Per method: its cheapest setting whose error is at most the anchor's error x (1 +
     tolerance) (the papers' equal-quality comparison), with the cost ratio to the anchor.
     Methods that never get that low get NaN: no amount of this sweep's budget buys it."""
-    pts = _finite(df, cost, error)
+    pts = finite_rows(df, cost, error)
     limit = anchor[error] * (1 + tolerance)
     rows = []
     for method, g in pts.groupby("method", sort=True):

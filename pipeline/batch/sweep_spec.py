@@ -5,8 +5,11 @@ One axis at a time around RTXDI's defaults (named [sweeps.*], not one cartesian 
 product of these axes is ~100 settings a method, too many for 2 cores):
 - ray budget, for the visibility-reuse methods (wyman2021, tokuyoshi2024 and variants):
   rays=fraction with spatial_fraction 0 / 0.25 / 0.5 / 1 (about 1 / 1.25 / 1.5 / 2 rays per
-  shaded pixel) and rays=spatial with spatial_k 2 / 3 (about 3 / 4); measured rays/pixel is
-  lower where neighbours are rejected or pixels see background;
+  shaded pixel) and rays=spatial with spatial_k 2 / 3 (about 3 / 4). Measured rays/pixel is
+  lower wherever a neighbour is rejected (outside the image, normal/depth test) or a pixel sees
+  background, and RTXDI's 32 px radius rejects many on a small image: on petit_coin the
+  default schedule measures ~1.05 rays/pixel at 96x54, 1.55 at 640x360, 1.75 at 1280x720, so
+  the reported rays axis is the measured one, not the schedule's nominal budget;
 - spatial_k 2 / 3 for restir and bitterli2020 as well: their ray count is fixed (restir 1 final
   ray, bitterli2020 initial + final), so for them this axis moves time and error only;
 - m_init 4 / 16 / 32 (default 8) for every method: candidates cost time, not rays.

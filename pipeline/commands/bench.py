@@ -23,7 +23,10 @@ def register(subparsers) -> None:
 
 
 def machine() -> str:
-    return f"{platform.node()}, {platform.processor() or platform.machine()}, {os.cpu_count()} CPU cores"
+    # OMP_WAIT_POLICY matters on a shared machine: with OpenMP's default spinning, a pass's
+    # barrier waits for a descheduled thread's time slice (a 96x54 frame: ~40 ms, passive ~8 ms).
+    return (f"{platform.node()}, {platform.processor() or platform.machine()}, {os.cpu_count()} CPU cores, "
+            f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', 'unset')}")
 
 
 def handle(args) -> int:

@@ -31,6 +31,7 @@ def register(subparsers) -> None:
                    help="main size WxH (default 96x54; the second size is twice it)")
     p.add_argument("--methods", help="comma-separated methods (default: the scene's effect plan)")
     p.add_argument("--quick", action="store_true", help="tiny sizes and fewer settings (a smoke test)")
+    p.add_argument("--readme", action="store_true", help="also write the tables into bench/README.md")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(handler=handle)
 
@@ -65,5 +66,14 @@ def handle(args) -> int:
         if c["ok"] == 0:
             print(f"visreuse sweep: nothing rendered for {args.scene} on {args.backend}", file=sys.stderr)
             return 2
-    print(build_sweep_page(store, run_ids, out / "report"))
+    index = build_sweep_page(store, run_ids, out / "report")
+    if args.readme:
+        from pipeline.scaling.readme import replace_section
+        from pipeline.commands.bench import machine
+        replace_section(f"Sweep (visreuse sweep {args.scene})",
+                        f"`visreuse sweep {args.scene} --backend {args.backend} --readme`; machine: {machine()}. "
+                        "Each setting is one run of pipeline/batch/sweep_spec.py's grid; times on a shared "
+                        "2-core machine are noisy, so compare ratios, not single ms.\n\n"
+                        + (index.parent / "sweep.md").read_text())
+    print(index)
     return 1 if failed else 0

@@ -88,8 +88,23 @@ def _cell(value, spec: str) -> str:
         return str(value)
 
 
+def growth(df: pd.DataFrame) -> list[str]:
+    """One line per suite: how much its per-unit cost changes from the smallest to the largest
+    size (1.0x = flat: the cost scales only with what the unit counts)."""
+    lines = []
+    for suite, col, unit in (("lights", "ns_per_candidate", "ns per initial candidate"),
+                             ("triangles", "ms_frame", "ms per frame"),
+                             ("resolution", "ns_per_pixel", "ns per pixel")):
+        g = df[df.suite == suite].sort_values("x")
+        if len(g) >= 2:
+            a, b = g.iloc[0], g.iloc[-1]
+            lines.append(f"- {suite}: {unit} {_cell(a[col], '.1f')} at {int(a.x)} -> {_cell(b[col], '.1f')} at "
+                         f"{int(b.x)} ({b[col] / a[col]:.2f}x for {b.x / a.x:.0f}x the {XLABEL[suite]})")
+    return lines
+
+
 def markdown(df: pd.DataFrame) -> str:
-    parts = []
+    parts = ["\n".join(growth(df))] if growth(df) else []
     for suite, cols in TABLE.items():
         g = df[df.suite == suite]
         if g.empty:

@@ -8,18 +8,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from pipeline.analysis import pareto  # noqa: E402
+
 from .overview import params_label, summary_rows  # noqa: E402
-
-
-def pareto_front(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Indices of the points no other point beats in both x and y (lower is better), by x."""
-    order = np.lexsort((y, x))
-    front, best = [], np.inf
-    for i in order:
-        if y[i] < best:
-            front.append(i)
-            best = y[i]
-    return np.array(front, dtype=int)
 
 
 def _save(ctx, fig, name: str) -> str:
@@ -41,9 +32,8 @@ def _scatter(ctx, rows, xcol: str, xlabel: str, tag: str) -> str | None:
             if params_label(r.params) != "defaults":
                 ax.annotate(params_label(r.params).replace("spatial_fraction", "f"), (getattr(r, xcol), 100 * r.rmspe),
                             fontsize=6, alpha=0.7)
-    x, y = pts[xcol].to_numpy(float), 100 * pts["rmspe"].to_numpy(float)
-    front = pareto_front(x, y)
-    ax.plot(x[front], y[front], "k--", lw=1, label="Pareto front")
+    front = pareto.pareto_front(pts, xcol, "rmspe")     # over all methods of the scene/backend
+    ax.plot(front[xcol], 100 * front["rmspe"], "k--", lw=1, label="Pareto front")
     ax.set_xlabel(xlabel)
     ax.set_ylabel("RMSPE (%)")
     ax.grid(alpha=0.3)

@@ -18,7 +18,7 @@ from ..context import DEFAULT_PARAMS  # noqa: E402
 from .overview import fmt, params_label, summary_rows  # noqa: E402
 
 ANCHOR_METHOD = "tokuyoshi2024"
-PLOTS = [("ms_frame", "rmspe"), ("rays_per_pixel", "rmspe"), ("ms_frame", "flip")]
+PLOTS = [("ms_frame", "rmspe"), ("rays_per_pixel", "rmspe"), ("ms_frame", "flip"), ("rays_per_pixel", "flip")]
 LABELS = {"ms_frame": "ms per frame (median, steady frames)", "rays_per_pixel": "measured rays / pixel",
           "rmspe": "RMSPE (%)", "flip": "FLIP"}
 
@@ -42,7 +42,7 @@ def has_sweep(rows: pd.DataFrame) -> bool:
 
 
 def _plot(rows: pd.DataFrame, cost: str, error: str, path) -> bool:
-    pts = pareto._finite(rows, cost, error)
+    pts = pareto.finite_rows(rows, cost, error)
     if pts.empty:
         return False
     scale = 100.0 if error == "rmspe" else 1.0
@@ -122,3 +122,26 @@ def build(ctx) -> dict:
     if rows.empty:
         return {"groups": []}
     return {"groups": analyse_all(rows, None)}
+
+
+def markdown(groups: list[dict]) -> str:
+    """The tables of analyse_all's groups as markdown (for sweep.md and bench/README.md)."""
+    def table(header, rows):
+        return "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+                         + ["| " + " | ".join(r) + " |" for r in rows])
+    parts = []
+    for g in groups:
+        parts.append(f"**{g['scene']} / {g['backend']} / {g['resolution']}** ({g['settings']} settings)")
+        parts.append(table(["target RMSPE", "cheapest by ms/frame", "ms", "RMSPE", "cheapest by rays/pixel",
+                            "rays/px", "RMSPE"],
+                           [[r["target"], r["by_ms"], r["ms"], r["rmspe_ms"], r["by_rays"], r["rays"],
+                             r["rmspe_rays"]] for r in g["cheapest"]]))
+        if g["anchor"]:
+            parts.append(f"Against {g['anchor']}:")
+            et = {r["method"]: r for r in g["equal_time"]}
+            parts.append(table(["method", "best RMSPE within ±10% time (setting)", "RMSPE / anchor's",
+                                "cheapest ms at RMSPE ≤ anchor's +10% (setting)", "time / anchor's"],
+                               [[r["method"], f"{et[r['method']]['rmspe']} ({et[r['method']]['setting']})",
+                                 et[r["method"]]["ratio"], f"{r['ms']} ({r['setting']})", r["ratio"]]
+                                for r in g["equal_error"]]))
+    return "\n\n".join(parts) + "\n"
