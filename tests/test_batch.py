@@ -104,12 +104,17 @@ def test_expansion_and_stable_keys(tmp_path):
     assert more_spp[0].key != keys[0] and [j.key for j in more_spp[2:]] == keys[2:]
 
 
-def test_skips_are_reasons_not_failures(tmp_path):
+def test_skips_are_reasons_not_failures(tmp_path, monkeypatch):
+    from renderers.vulkan.plugin import VulkanRenderer
     s = spec_mod.loads(SPEC.replace('scenes = ["cornell", "moving_occluder"]', 'scenes = ["vpl_room"]')
                        .replace('backends = ["embree"]', 'backends = ["embree", "vulkan", "nosuch"]'))
     jobs, _ = expand(s, tmp_path)
     assert all("unknown backend" in j.skip for j in jobs if j.job.backend == "nosuch")
-    # The Vulkan backend has no instant radiosity: the VPL scene is skipped there, with the reason.
+    # Every backend here renders VPLs (the Vulkan one too, shaders/vpl.comp)...
+    assert not any(j.skip for j in jobs if j.job.backend in ("embree", "vulkan"))
+    # ...a backend without a scene's feature skips it, with the reason.
+    monkeypatch.setattr(VulkanRenderer, "features", VulkanRenderer.features - {"vpl"})
+    jobs, _ = expand(s, tmp_path)
     assert all("vpl" in j.skip for j in jobs if j.job.backend == "vulkan")
     assert not any(j.skip for j in jobs if j.job.backend == "embree")
 

@@ -38,29 +38,29 @@ def render(tmp_path_factory):
     root = tmp_path_factory.mktemp("mitsuba")
     cache = {}
 
-    def go(backend, scene, method, seed=0, frames=1, spp=64, **sets):
-        key = (backend, scene, method, seed, frames, spp, tuple(sorted(sets.items())))
+    def go(backend, scene, method, seed=0, frames=1, spp=64, res=RES, **sets):
+        key = (backend, scene, method, seed, frames, spp, tuple(res), tuple(sorted(sets.items())))
         if key not in cache:
             out = root / f"{len(cache)}-{backend}-{scene}-{method}-{seed}"
             job = Job(scene=str(resolve(scene)), backend=backend, method=method, out=str(out), params=sets,
-                      seed=seed, frames=frames, spp=spp, resolution=RES)
+                      seed=seed, frames=frames, spp=spp, resolution=tuple(res))
             renderer = mitsuba() if backend == "mitsuba" else get(backend)
             cache[key] = renderer.render(job)
         return cache[key]
     return go
 
 
-def edge_pixels(scene_name: str) -> np.ndarray:
+def edge_pixels(scene_name: str, res=RES) -> np.ndarray:
     """Pixels with a 4-neighbour on another mesh or the background: where two ray-triangle routines
     (Embree's, Mitsuba's) may disagree on which surface a pixel-centre ray hits (cracks, silhouettes)."""
     from renderers.mitsuba.passes import Frame, gbuffer
-    scene = load_scene(resolve(scene_name), resolution=RES)
+    scene = load_scene(resolve(scene_name), resolution=res)
     s = gbuffer(scene, Frame(scene, 0))
-    mesh = s.mesh.numpy().reshape(RES[1], RES[0])
+    mesh = s.mesh.numpy().reshape(res[1], res[0])
     pad = np.pad(mesh, 1, mode="edge")
     edge = np.zeros_like(mesh, dtype=bool)
     for dy, dx in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-            edge |= pad[1 + dy:1 + dy + RES[1], 1 + dx:1 + dx + RES[0]] != mesh
+            edge |= pad[1 + dy:1 + dy + res[1], 1 + dx:1 + dx + res[0]] != mesh
     return edge
 
 
@@ -168,15 +168,90 @@ def test_tokuyoshi2024_rgb_keeps_the_luminance_of_tokuyoshi2024(render):
     assert not np.allclose(a, b)
 
 
-def test_unsupported_features_are_declared_and_refused(tmp_path):
+def test_features_are_declared_and_cone_lights_refused_by_the_reference():
+    import dataclasses
     from pipeline.plan import features
+    from renderers.mitsuba.plugin import scene_problems
     r = mitsuba()
+    assert "vpl" in r.features
+    for name in ("vpl_room", "cornell", "petit_coin", "moving_occluder"):
+        scene = load_scene(resolve(name))
+        assert features(scene) <= r.features, name
+        assert not scene_problems(scene, "reference"), name
     scene = load_scene(resolve("vpl_room"))
-    missing = features(scene) - r.features
-    assert missing == {"vpl"}
-    with pytest.raises(RenderError, match="vpl"):
-        r.render(Job(scene=str(resolve("vpl_room")), backend="mitsuba", method="restir", out=str(tmp_path),
-                     resolution=RES, frames=1))
+    scene.lights[0] = dataclasses.replace(scene.lights[0], type="distant", angle_deg=5.0)
+    assert any("angle > 0" in p for p in scene_problems(scene, "reference"))
+    assert not scene_problems(scene, "restir")
+
+
+VPL_RES = (32, 24)
+
+
+def test_vpls_are_the_scenes_emitters_followed_by_the_deposited_lights():
+    from pipeline.emitters import emitter_records
+    from renderers.mitsuba.instant_radiosity import frame_records
+    from renderers.mitsuba.scene import geometry_scene
+    mitsuba()
+    scene = load_scene(resolve("vpl_room"), resolution=VPL_RES)
+    base = emitter_records(scene, 0)
+    records, rays = frame_records(scene, 0, base, geometry_scene(scene, 0))
+    again, _ = frame_records(scene, 0, base, geometry_scene(scene, 0))
+    assert np.array_equal(records, again)               # a fixed seed: part of the scene
+    assert rays == scene.vpl.count                      # one disk light: every path traces its ray
+    assert np.array_equal(records[:len(base)], base)
+    vpl = records[len(base):]
+    assert 0 < len(vpl) <= scene.vpl.count and (vpl[:, 0] == 6).all()
+    assert np.allclose(np.linalg.norm(vpl[:, 10:13], axis=1), 1, atol=1e-6)
+    assert (vpl[:, 18] > 0).all()
+    assert np.allclose(vpl[:, 18], (vpl[:, 13:16] @ [0.2126, 0.7152, 0.0722]) * np.pi, rtol=1e-5)
+    paths = -(vpl[:, 19] + 1e6)
+    assert (np.diff(paths) > 0).all() and (paths == np.round(paths)).all()   # path order
+
+
+@pytest.mark.parametrize("seed", [0, 7])
+def test_instant_radiosity_matches_embree_seed_for_seed(render, seed):
+    """vpl_room, 2 frames: the same light paths (light_path_rays), the same shadow rays per pass and
+    the same images as Embree for every method, to the tolerance of the cornell same-seed test."""
+    edge = edge_pixels("vpl_room", VPL_RES)
+    for method in METHODS:
+        e = render("embree", "vpl_room", method, seed=seed, frames=2, res=VPL_RES)
+        m = render("mitsuba", "vpl_room", method, seed=seed, frames=2, res=VPL_RES)
+        for te, tm in zip(e.record["timings"], m.record["timings"]):
+            assert tm["light_path_rays"] == te["light_path_rays"] > 0, (method, te, tm)
+            for key in ("initial", "spatial", "final"):
+                assert abs(te["rays"][key] - tm["rays"][key]) <= max(2, 0.01 * te["rays"][key]), (method, key, te, tm)
+        for ff_e, ff_m in zip(e.frames, m.frames):
+            fe, fm = read_exr(ff_e), read_exr(ff_m)
+            assert np.isfinite(fm.rgb).all() and (fm.rgb >= 0).all()
+            diff = np.abs(fm.rgb - fe.rgb) > 1e-3 * (1e-2 + np.abs(fe.rgb))
+            assert (diff.any(-1) & ~edge).mean() < 0.005, f"{method}: {int((diff.any(-1) & ~edge).sum())} pixels differ"
+            assert abs(luminance(fm.rgb).mean() / luminance(fe.rgb).mean() - 1) < 2e-3, method
+
+
+def test_vpl_reference_agrees_with_the_embree_reference(render):
+    """The VPL scene's reference: Mitsuba's direct integrator for the disk light plus the exact sum
+    over the VPLs (this project's evaluation, documented in render.json) against Embree's estimator."""
+    from renderers.mitsuba.instant_radiosity import vpl_sum
+    from renderers.mitsuba.scene import geometry_scene
+    e = render("embree", "vpl_room", "reference", seed=1000, spp=8192, res=VPL_RES)
+    res = render("mitsuba", "vpl_room", "reference", seed=1001, spp=256, res=VPL_RES)
+    t = res.record["timings"][0]
+    assert t["light_path_rays"] == e.record["timings"][0]["light_path_rays"] > 0
+    assert "exact sum" in res.record["reference_vpl"]
+    scene = load_scene(resolve("vpl_room"), resolution=VPL_RES)
+    share, _, _, count = vpl_sum(scene, 0, geometry_scene(scene, 0))
+    assert count == t["vpls"] > 0
+    mimg, eimg = read_exr(res.frames[0]), read_exr(e.frames[0])
+    le, lm = luminance(eimg.rgb), luminance(mimg.rgb)
+    assert luminance(share).sum() > 0.2 * le.sum()       # the VPLs carry a real share of the light
+    keep = ~edge_pixels("vpl_room", VPL_RES)
+    rel = lm[keep].sum() / le[keep].sum() - 1
+    assert abs(rel) < 0.005, f"Mitsuba's VPL reference mean is {rel:+.2%} off Embree's"
+    var = np.where(keep, eimg.var @ LUMA2 + mimg.var @ LUMA2, 0.0)
+    z = block_ztest(np.where(keep, lm, le)[None], le, var, block=8, alpha=0.01)
+    # 12 blocks; one may fail: Embree's sampled estimate of the clamped VPL terms has heavy tails
+    # (2 of 5 Embree seeds at 8192 spp put one block at |z| 3.5-4.6, which agrees to 0.1% at 32768 spp).
+    assert z.passed_fraction >= 0.9, f"{z.passed_fraction:.3f} of {z.blocks} blocks, worst |z| {z.worst:.1f}"
 
 
 def test_command_line_and_outputs_follow_the_embree_contract(render, tmp_path):

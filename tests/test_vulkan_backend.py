@@ -43,27 +43,28 @@ def scenes(tmp_path_factory):
     root = tmp_path_factory.mktemp("vk-scenes")
     cache = {}
 
-    def get_scene(name):
-        if name not in cache:
-            interchange.write(load_scene(resolve(name), resolution=RES), root / name)
-            cache[name] = root / name
-        return cache[name]
+    def get_scene(name, res=RES):
+        if (name, res) not in cache:
+            folder = root / f"{name}-{res[0]}x{res[1]}"
+            interchange.write(load_scene(resolve(name), resolution=res), folder)
+            cache[name, res] = folder
+        return cache[name, res]
     return get_scene
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory, scenes):
-    """(backend, scene, method, seed, frames, spp, extra) -> (render.json, frames), cached."""
+    """(backend, scene, method, seed, frames, spp, extra, res) -> (render.json, frames), cached."""
     root = tmp_path_factory.mktemp("vk-runs")
     cache = {}
 
-    def go(backend, scene, method, seed=0, frames=3, spp=64, extra=()):
-        key = (backend, scene, method, seed, frames, spp, tuple(extra))
+    def go(backend, scene, method, seed=0, frames=3, spp=64, extra=(), res=RES):
+        key = (backend, scene, method, seed, frames, spp, tuple(extra), res)
         if key not in cache:
             exe = vulkan().binary() if backend == "vulkan" else embree().binary()
             out = root / f"{len(cache)}"
             out.mkdir()
-            p = subprocess.run([str(exe), "--scene", str(scenes(scene)), "--method", method, "--out", str(out),
+            p = subprocess.run([str(exe), "--scene", str(scenes(scene, res)), "--method", method, "--out", str(out),
                                 "--seed", str(seed), "--frames", str(frames), "--spp", str(spp), *extra],
                                capture_output=True, text=True)
             assert p.returncode == 0, f"{backend} {method}: {p.stderr}"
@@ -110,11 +111,7 @@ def test_exit_codes_of_the_binary(tmp_path, scenes):
     (bad / "scene.json").write_text(json.dumps(header))
     p = subprocess.run([exe, "--scene", str(bad), "--method", "restir", "--out", str(tmp_path)], capture_output=True, text=True)
     assert p.returncode == 3 and "version" in p.stderr
-    # Instant radiosity is not implemented here: a clear render failure, and no "vpl" feature.
-    assert "vpl" not in vulkan().features
-    p = subprocess.run([exe, "--scene", str(scenes("vpl_room")), "--method", "restir", "--out", str(tmp_path)],
-                       capture_output=True, text=True)
-    assert p.returncode == 4 and "vpl" in p.stderr
+    assert "vpl" in vulkan().features   # instant radiosity (vpl.comp)
     p = subprocess.run([exe, "--scene", cornell, "--method", "restir", "--out", str(tmp_path), "--device", "no-such-gpu"],
                        capture_output=True, text=True)
     assert p.returncode == 4 and "no-such-gpu" in p.stderr
@@ -179,6 +176,41 @@ def test_reference_matches_the_embree_reference(run, scene):
     # The ray counts of the same seed agree too (to the ties' share).
     rays_same = run("embree", scene, "reference", seed=1000, frames=1, spp=1024)[0]["timings"][0]["rays"]["reference"]
     assert abs(rv["timings"][0]["rays"]["reference"] - rays_same) <= 0.005 * rays_same
+
+
+VPL_RES = (48, 36)
+
+
+def test_vpl_room_same_seed_same_vpls_rays_and_image_as_embree(run):
+    """Instant radiosity (shaders/vpl.comp): the same light paths (fixed seed, Stream::Vpl), so
+    the same light-path ray count every frame and the same VPL set, hence for the same seed the
+    same rays and images as Embree for every method. The closed room has corners where two
+    meshes meet, so cornell's tolerance applies (ties: 0.5% of rays and pixels)."""
+    for method in METHODS:
+        rv, iv = run("vulkan", "vpl_room", method, seed=3, frames=2, res=VPL_RES)
+        re, ie = run("embree", "vpl_room", method, seed=3, frames=2, res=VPL_RES)
+        assert len(rv["timings"]) == len(re["timings"]) == 2
+        for tv, te in zip(rv["timings"], re["timings"]):
+            assert te["light_path_rays"] > 0 and tv["light_path_rays"] == te["light_path_rays"], (method, tv["frame"])
+            assert "vpl" in tv["ms"]
+            for k in ("initial", "spatial", "final"):
+                assert abs(tv["rays"][k] - te["rays"][k]) <= 0.005 * max(te["rays"][k], 1), (method, tv["rays"], te["rays"])
+        for a, b in zip(iv, ie):
+            close = np.isclose(a.rgb, b.rgb, rtol=1e-4, atol=1e-6 * b.rgb.max()).all(axis=2)
+            assert close.mean() >= 0.995, (method, 1 - close.mean())
+
+
+def test_vpl_room_reference_matches_the_embree_reference_same_seed(run):
+    """The reference sees the same VPLs: the same samples for the same seed, so the same image to
+    float precision but for ties (as test_reference_matches_the_embree_reference; here also
+    shadow rays to VPLs on a wall near the ceiling, grazing it: 1 pixel of 1728 at 16 spp)."""
+    rv, (v,) = run("vulkan", "vpl_room", "reference", seed=3, frames=1, spp=16, res=VPL_RES)
+    re, (e,) = run("embree", "vpl_room", "reference", seed=3, frames=1, spp=16, res=VPL_RES)
+    tv, te = rv["timings"][0], re["timings"][0]
+    assert te["light_path_rays"] > 0 and tv["light_path_rays"] == te["light_path_rays"]
+    assert abs(tv["rays"]["reference"] - te["rays"]["reference"]) <= 0.005 * te["rays"]["reference"]
+    same = np.isclose(v.rgb, e.rgb, rtol=1e-3, atol=1e-6).all(axis=2)
+    assert same.mean() >= 0.995, 1 - same.mean()
 
 
 @pytest.mark.parametrize("method", METHODS)

@@ -200,6 +200,7 @@ class FrameLoop:
         self.animated = any(m.animated for m in scene.meshes)
         vpl = scene.vpl
         self.vpl_clamp = vpl.clamp if vpl else 10.0
+        self.light_path_rays = 0    # instant radiosity paths of the last frame (not shadow rays)
 
     def _geometry(self, sf):
         key = sf if self.animated else 0
@@ -228,7 +229,12 @@ class FrameLoop:
         fr = Frame(scene, sf, self._geometry(sf))
         ms["bvh"] = (time.perf_counter() - t0) * 1e3
         t0 = time.perf_counter()
-        E = EmitterTable(emitter_records(scene, sf), self.vpl_clamp)
+        records = emitter_records(scene, sf)
+        self.light_path_rays = 0
+        if scene.vpl is not None:
+            from .instant_radiosity import frame_records
+            records, self.light_path_rays = frame_records(scene, sf, records, (fr.geometry, fr.shapes))
+        E = EmitterTable(records, self.vpl_clamp)
         ms["emitters"] = (time.perf_counter() - t0) * 1e3
         t0 = time.perf_counter()
         S = gbuffer(scene, fr)

@@ -14,12 +14,15 @@ from pipeline.ir import Scene
 from ..base import Job, Renderer, RenderError, RenderResult
 from ..params import METHODS, parse_sets, validate_method
 
-# Scene features (pipeline.plan.features) this backend renders. "vpl": instant radiosity is not
-# implemented here (and Mitsuba has no cosine-lobed point emitter for the reference).
+# Scene features (pipeline.plan.features) this backend renders. "vpl": instant radiosity as the
+# Embree backend (instant_radiosity.py); the reference adds the VPLs' share as an exact sum over
+# the VPLs in this project's own evaluation (README.md, "Instant radiosity").
 FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "emissive_mesh", "animation",
-                      "camera_motion"})
-UNSUPPORTED = {"vpl": "instant radiosity (VPLs) is not implemented in the Mitsuba backend, and Mitsuba has "
-                      "no emitter with the VPL's cosine-lobed intensity for its reference"}
+                      "camera_motion", "vpl"})
+UNSUPPORTED: dict[str, str] = {}
+REFERENCE_VPL = ("scene lights: Mitsuba's direct integrator; VPLs: this project's exact sum over every VPL "
+                 "(emitters.py's clamped geometry term, Mitsuba ray_test visibility), not Mitsuba's: Mitsuba "
+                 "has no point emitter with a cosine lobe and a clamp on the receiver-dependent geometry term")
 VERSION = "0.1.0"
 
 
@@ -99,16 +102,21 @@ class MitsubaRenderer(Renderer):
                 from .reference import render_reference
                 for f in range(frames):
                     t0 = time.perf_counter()
-                    rgb, var, samples, conflicts = render_reference(scene, min(f, scene.frames - 1), job.spp, job.seed, f)
+                    rgb, var, samples, conflicts, vpl = render_reference(scene, min(f, scene.frames - 1), job.spp,
+                                                                         job.seed, f)
                     ms = (time.perf_counter() - t0) * 1e3
                     name = f"frame_{f:04d}.exr"
                     z = np.zeros((H, W), np.float32)
                     write_exr(out / name, rgb, var, {"vbar": z, "W": z, "M": z}, dict(attrs, frame=str(f)))
                     record["frame_files"].append(name)
                     record["timings"].append({"frame": f, "ms": {"reference": ms, "total": ms},
-                                              "rays": {"reference": samples}, "shadow_rays": samples,
-                                              "rays_per_pixel": samples / (W * H), "light_path_rays": 0,
-                                              "light_conflicts": conflicts})
+                                              "rays": {"reference": samples + vpl["shadow_rays"]},
+                                              "shadow_rays": samples + vpl["shadow_rays"],
+                                              "rays_per_pixel": (samples + vpl["shadow_rays"]) / (W * H),
+                                              "light_path_rays": vpl["light_path_rays"],
+                                              "vpls": vpl["count"], "light_conflicts": conflicts})
+                if scene.vpl is not None:
+                    record["reference_vpl"] = REFERENCE_VPL
             else:
                 from .passes import FrameLoop
                 loop = FrameLoop(scene, job.method, params, job.seed)
@@ -122,7 +130,8 @@ class MitsubaRenderer(Renderer):
                     total = int(sum(rays.values()))
                     record["frame_files"].append(name)
                     record["timings"].append({"frame": f, "ms": ms, "rays": rays, "shadow_rays": total,
-                                              "rays_per_pixel": total / (W * H), "light_path_rays": 0})
+                                              "rays_per_pixel": total / (W * H),
+                                              "light_path_rays": loop.light_path_rays})
         except (ValueError, RuntimeError) as e:
             raise RenderError(f"{self.name} {job.method} on {job.scene}: {e}") from e
         record.update(job=job.to_json(), scene=str(job.scene), git_revision=git_revision(),

@@ -76,7 +76,7 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
                          + ", ".join(l.path for l in cone_lights(scene)))
     W, H = scene.resolution
     N = W * H
-    geometry, _ = geometry_scene(scene, frame)
+    geometry, shapes = geometry_scene(scene, frame)
     ray, si = pixel_rays(scene, geometry, frame)
     valid = si.is_valid()
     t = dr.select(valid, si.t, 0.0)
@@ -130,4 +130,13 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
         mean += m
         if spp > 1:
             var += np.maximum(s2 / spp - m * m, 0.0) / (spp - 1)
-    return mean.reshape(H, W, 3), var.reshape(H, W, 3), samples, conflicts
+    vpl = {"shadow_rays": 0, "light_path_rays": 0, "count": 0}
+    if scene.vpl is not None:
+        # The VPLs' share: no Mitsuba emitter has a VPL's cosine lobe with the clamp on the
+        # receiver-dependent geometry term, so it is this project's exact sum over every VPL
+        # (zero variance), added to Mitsuba's estimate of the scene lights (README.md).
+        from .instant_radiosity import vpl_sum
+        rgb, rays, paths, count = vpl_sum(scene, frame, (geometry, shapes))
+        mean += rgb.reshape(N, 3)
+        vpl = {"shadow_rays": rays, "light_path_rays": paths, "count": count}
+    return mean.reshape(H, W, 3), var.reshape(H, W, 3), samples, conflicts, vpl

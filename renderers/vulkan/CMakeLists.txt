@@ -15,7 +15,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/../native_common/native_common.cmake)
 # GLSL compute shaders -> SPIR-V (Vulkan 1.2) at build time, embedded in the binary as C arrays
 # (glslangValidator --vn), so the binary needs no shader files next to it.
 set(SHADER_DIR ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
-set(SHADER_PASSES gbuffer initial temporal spatial shade reference)
+set(SHADER_PASSES gbuffer initial temporal spatial shade reference vpl)
 file(GLOB SHADER_INCLUDES ${SHADER_DIR}/*.glsl)
 set(SPV_HEADERS)
 foreach(pass ${SHADER_PASSES})

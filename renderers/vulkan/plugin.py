@@ -9,10 +9,10 @@ import subprocess
 from ..base import Job
 from ..native import NativeBinaryRenderer
 
-# Scene features (pipeline.plan.features) the binary renders. No "vpl": instant radiosity is not
-# implemented on this backend yet, so the batch skips scenes that ask for VPLs, with the reason.
+# Scene features (pipeline.plan.features) the binary renders; "vpl": instant radiosity, light
+# paths traced by shaders/vpl.comp, the VPL set appended and the alias table rebuilt on the host.
 FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "emissive_mesh",
-                      "animation", "camera_motion"})
+                      "animation", "camera_motion", "vpl"})
 
 
 class VulkanRenderer(NativeBinaryRenderer):

@@ -4,34 +4,41 @@
 
 namespace vr {
 
+bool RisSelection::stream(int j, float pHat, float pSrc, float uSelect, int numCandidates) {
+  // w_j = p_hat_j / (M_init p_src_j); candidate j replaces the pick when u_j * sum w < w_j.
+  float w = pSrc > 0 ? pHat / (float(numCandidates) * pSrc) : 0.0f;
+  if (!(w > 0) || !std::isfinite(w)) return false;
+  weightSum += w;
+  if (uSelect * weightSum >= w) return false;
+  selected = j;
+  return true;
+}
+
 RisSelection selectInitial(const float* pHat, const float* pSrc, const float* uSelect, int numCandidates) {
   RisSelection r;
-  for (int j = 0; j < numCandidates; ++j) {  // w_j = p_hat_j / (M_init p_src_j), streamed
-    float w = pSrc[j] > 0 ? pHat[j] / (float(numCandidates) * pSrc[j]) : 0.0f;
-    if (!(w > 0) || !std::isfinite(w)) continue;
-    r.weightSum += w;
-    if (uSelect[j] * r.weightSum < w) r.selected = j;
-  }
+  for (int j = 0; j < numCandidates; ++j) r.stream(j, pHat[j], pSrc[j], uSelect[j], numCandidates);
   return r;
 }
 
 Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCandidates, Rng& rng) {
   // Draw order per candidate: light pick, point (2), selection: fixed whatever the weights.
-  LightSample y[kMaxInitialSamples];
-  float pHat[kMaxInitialSamples], pSrc[kMaxInitialSamples], uSelect[kMaxInitialSamples];
-  for (int j = 0; j < numCandidates; ++j) {
-    float u0 = rng.next(), u1 = rng.next(), u2 = rng.next();
-    uSelect[j] = rng.next();
-    y[j] = emitters.sample(u0, u1, u2);
-    pSrc[j] = y[j].empty() ? 0.0f : emitters.sourcePdf(y[j]);
-    pHat[j] = y[j].empty() ? 0.0f : emitters.evaluate(s, y[j]).pHat;
-  }
-  RisSelection sel = selectInitial(pHat, pSrc, uSelect, numCandidates);
+  // Streamed: no per-candidate arrays (zeroing them per pixel cost more than the sampling).
+  RisSelection sel;
   Reservoir r;
   r.M = 1;
+  float selectedPHat = 0;
+  for (int j = 0; j < numCandidates; ++j) {
+    float u0 = rng.next(), u1 = rng.next(), u2 = rng.next(), uSelect = rng.next();
+    LightSample y = emitters.sample(u0, u1, u2);
+    if (y.empty()) continue;
+    float pHat = emitters.evaluate(s, y).pHat;
+    if (sel.stream(j, pHat, emitters.sourcePdf(y), uSelect, numCandidates)) {
+      r.y = y;
+      selectedPHat = pHat;
+    }
+  }
   if (sel.selected < 0) return r;
-  r.y = y[sel.selected];
-  r.W = sel.weightSum / pHat[sel.selected];
+  r.W = sel.weightSum / selectedPHat;
   if (!(r.W > 0) || !std::isfinite(r.W)) r.clearSample();
   return r;
 }

@@ -35,7 +35,7 @@ struct CandidateSet {
 };
 
 // M_init candidates from the source pdf; M = 1 after it (RTXDI's convention, so M_cap counts frames).
-constexpr int kMaxInitialSamples = 256;  // m_init's upper bound (candidates live on the stack)
+constexpr int kMaxInitialSamples = 256;  // m_init's upper bound (renderers/params.py has the same)
 Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCandidates, Rng& rng);
 
 // The pure algebra of initial RIS, on given targets and random numbers (test vectors):
@@ -43,6 +43,8 @@ Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCan
 struct RisSelection {
   int selected = -1;
   float weightSum = 0;
+  // Streams candidate j in; true when it becomes the selected one.
+  bool stream(int j, float pHat, float pSrc, float uSelect, int numCandidates);
 };
 RisSelection selectInitial(const float* pHat, const float* pSrc, const float* uSelect, int numCandidates);
 

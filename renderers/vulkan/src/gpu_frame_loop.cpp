@@ -37,17 +37,22 @@ struct SpatialParamsBlock {
 };
 struct VisibilityReuseParamsBlock { int32_t combine, carryRgb, traceFinalVisibility; };
 struct ReferenceParamsBlock { int32_t spp; };
+struct VplParamsBlock { int32_t paths; uint32_t vplSeed; int32_t sceneFrame; };
 
-enum Pass { kGBuffer, kInitial, kTemporal, kSpatial, kShade, kReference, kPassCount };
-const char* const kPassNames[kPassCount] = {"gbuffer", "initial", "temporal", "spatial", "shade", "reference"};
+enum Pass { kGBuffer, kInitial, kTemporal, kSpatial, kShade, kReference, kVpl, kPassCount };
+const char* const kPassNames[kPassCount] = {"gbuffer", "initial", "temporal", "spatial", "shade", "reference", "vpl"};
 struct Spirv { const uint32_t* code; size_t bytes; };
+// Light paths: 6 vec4 a path (the VPL record, then the valid flag); counters[4] counts them.
+constexpr size_t kVplOutFloats = 24;
+constexpr uint32_t kVplSeed = 0x5eed;   // renderers/embree/src/instant_radiosity.h: VPLs are part of the scene
+constexpr int kCounterVpl = 4, kCounters = 8;
 // Reference samples a pixel per dispatch (see shaders/reference.comp: llvmpipe's loop limiter).
 constexpr int kReferenceChunk = 16;
 
 // Bindings of shaders/common.glsl.
 enum Binding {
   bFrame = 0, bPass, bNodes, bTris, bMeshes, bEmitters, bAlias, bPrevEmitters, bGbuf, bGbufPrev,
-  bResCanonical, bResTemporal, bResSpatial, bResStored, bOutColor, bOutAux, bOutVariance, bCounters, kBindings
+  bResCanonical, bResTemporal, bResSpatial, bResStored, bOutColor, bOutAux, bOutVariance, bCounters, bVplOut, kBindings
 };
 
 void matrixToFloat(const Mat4& m, float out[16]) {   // column-major for GLSL
@@ -63,7 +68,7 @@ struct GpuResources {
   VulkanContext& vk;
   Buffer buffers[kBindings];         // device-side (frame/pass UBOs are host-visible)
   Buffer staging[kBindings];         // uploads (nodes .. prevEmitters)
-  Buffer readColor, readAux, readVariance, readCounters;
+  Buffer readColor, readAux, readVariance, readCounters, readVpl;
   VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
   VkPipelineLayout pipelineLayout = VK_NULL_HANDLE;
   VkPipeline pipelines[kPassCount] = {};
@@ -81,7 +86,7 @@ struct GpuResources {
     vkDeviceWaitIdle(d);
     for (auto& b : buffers) vk.destroy(b);
     for (auto& b : staging) vk.destroy(b);
-    for (Buffer* b : {&readColor, &readAux, &readVariance, &readCounters}) vk.destroy(*b);
+    for (Buffer* b : {&readColor, &readAux, &readVariance, &readCounters, &readVpl}) vk.destroy(*b);
     for (auto p : pipelines)
       if (p) vkDestroyPipeline(d, p, nullptr);
     if (pipelineLayout) vkDestroyPipelineLayout(d, pipelineLayout, nullptr);
@@ -128,6 +133,9 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
   }
   const size_t meshCount = scene.meshes.size();
   const size_t emitterCount = size_t(scene.emitterCount);
+  const int vplPaths = std::max(0, scene.vplCount);
+  // Room for the scene's emitters and every VPL the light paths may deposit.
+  const size_t emitterCapacity = emitterCount + size_t(vplPaths);
 
   // ---- buffers
   const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
@@ -137,15 +145,16 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
   R.buffers[bPass] = vk.createBuffer(R.passStride * kPassCount, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
   const VkDeviceSize sizes[kBindings] = {
       0, 0, std::max<size_t>(1, 2 * triangleCount) * 32, std::max<size_t>(1, triangleCount) * 48,
-      std::max<size_t>(1, meshCount) * 160, std::max<size_t>(1, emitterCount) * 80, std::max<size_t>(1, emitterCount) * 8,
-      std::max<size_t>(1, emitterCount) * 80, N * 80, N * 80, N * 48, N * 48, N * 48, N * 48, N * 16, N * 16,
-      isReference ? N * 16 : 16, 16};
+      std::max<size_t>(1, meshCount) * 160, std::max<size_t>(1, emitterCapacity) * 80, std::max<size_t>(1, emitterCapacity) * 8,
+      std::max<size_t>(1, emitterCapacity) * 80, N * 80, N * 80, N * 48, N * 48, N * 48, N * 48, N * 16, N * 16,
+      isReference ? N * 16 : 16, kCounters * 4, std::max<size_t>(1, size_t(vplPaths)) * kVplOutFloats * 4};
   for (int b = bNodes; b < kBindings; ++b) R.buffers[b] = vk.createBuffer(sizes[b], storage, false);
   for (int b = bNodes; b <= bPrevEmitters; ++b) R.staging[b] = vk.createBuffer(sizes[b], VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
   R.readColor = vk.createBuffer(N * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
   R.readAux = vk.createBuffer(N * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
   if (isReference) R.readVariance = vk.createBuffer(N * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
-  R.readCounters = vk.createBuffer(16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  R.readCounters = vk.createBuffer(kCounters * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  if (vplPaths > 0) R.readVpl = vk.createBuffer(size_t(vplPaths) * kVplOutFloats * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
 
   // ---- descriptor layout, pipelines (only the passes this method runs)
   std::vector<VkDescriptorSetLayoutBinding> bindings(kBindings);
@@ -169,10 +178,13 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
 
   const Spirv spirv[kPassCount] = {{gbuffer_spv, sizeof(gbuffer_spv)}, {initial_spv, sizeof(initial_spv)},
                                    {temporal_spv, sizeof(temporal_spv)}, {spatial_spv, sizeof(spatial_spv)},
-                                   {shade_spv, sizeof(shade_spv)}, {reference_spv, sizeof(reference_spv)}};
+                                   {shade_spv, sizeof(shade_spv)}, {reference_spv, sizeof(reference_spv)},
+                                   {vpl_spv, sizeof(vpl_spv)}};
   std::vector<Pass> passes = isReference ? std::vector<Pass>{kGBuffer, kReference}
                                          : std::vector<Pass>{kGBuffer, kInitial, kTemporal, kSpatial, kShade};
-  for (Pass p : passes) {
+  std::vector<Pass> compiled = passes;
+  if (vplPaths > 0) compiled.push_back(kVpl);   // its own submission before the frame (host readback)
+  for (Pass p : compiled) {
     VkShaderModule mod = vk.shaderModule(spirv[p].code, spirv[p].bytes);
     VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
     ci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
@@ -200,7 +212,8 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
   check(vkAllocateDescriptorSets(dev, &dai, R.sets), "vkAllocateDescriptorSets");
   const VkDeviceSize passSizes[kPassCount] = {sizeof(GBufferParamsBlock), sizeof(InitialSamplingParamsBlock),
                                               sizeof(TemporalParamsBlock), sizeof(SpatialParamsBlock),
-                                              sizeof(VisibilityReuseParamsBlock), sizeof(ReferenceParamsBlock)};
+                                              sizeof(VisibilityReuseParamsBlock), sizeof(ReferenceParamsBlock),
+                                              sizeof(VplParamsBlock)};
   for (int p = 0; p < kPassCount; ++p) {
     VkDescriptorBufferInfo infos[kBindings];
     VkWriteDescriptorSet writes[kBindings];
@@ -237,6 +250,8 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
     std::memcpy(base + R.passStride * kSpatial, &sp, sizeof sp);
     std::memcpy(base + R.passStride * kShade, &vis, sizeof vis);
     std::memcpy(base + R.passStride * kReference, &ref, sizeof ref);
+    VplParamsBlock vpl{int32_t(vplPaths), kVplSeed, 0};
+    std::memcpy(base + R.passStride * kVpl, &vpl, sizeof vpl);
   }
 
   // ---- command buffer, fence, timestamps
@@ -282,27 +297,6 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       }
       stats.ms.emplace_back("bvh", hostMs(t0));
     }
-    EmitterSet emitters;
-    const std::vector<float>& records = scene.emitters[sf];
-    {
-      auto t0 = std::chrono::steady_clock::now();
-      std::vector<Emitter> list;
-      for (int i = 0; i < scene.emitterCount; ++i) list.push_back(Emitter::fromRecord(&records[size_t(i) * kEmitterFloats]));
-      emitters = EmitterSet(std::move(list), scene.vplClamp);
-      std::memcpy(R.staging[bEmitters].mapped, records.data(), records.size() * sizeof(float));
-      float* alias = static_cast<float*>(R.staging[bAlias].mapped);
-      for (int i = 0; i < emitters.size(); ++i) {
-        float probability = emitters.aliasProbabilities()[i];
-        int index = emitters.aliasIndices()[i];
-        alias[2 * i] = probability;
-        std::memcpy(&alias[2 * i + 1], &index, 4);
-      }
-      const std::vector<float>& prev = f > 0 ? prevRecords : records;
-      std::memcpy(R.staging[bPrevEmitters].mapped, prev.data(), prev.size() * sizeof(float));
-      stats.ms.emplace_back("emitters", hostMs(t0));
-    }
-    prevRecords = records;
-
     // Meshes: current world -> local (reprojection), previous local -> world, albedo, emission.
     float* mesh = static_cast<float*>(R.staging[bMeshes].mapped);
     for (size_t m = 0; m < meshCount; ++m) {
@@ -328,12 +322,97 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
     fc.height = H;
     fc.frame = f;
     fc.seed = int32_t(settings.seed);
-    fc.emitterCount = emitters.size();
-    fc.prevEmitterCount = emitters.size();
     fc.havePrev = f > 0 ? 1 : 0;
     fc.meshCount = int32_t(meshCount);
-    fc.totalPower = emitters.totalPower();
     fc.vplClamp = scene.vplClamp;
+
+    // The emitter records of the frame, and their alias table into the staging buffers.
+    auto stageEmitters = [&](const EmitterSet& set, const std::vector<float>& recs) {
+      std::memcpy(R.staging[bEmitters].mapped, recs.data(), recs.size() * sizeof(float));
+      float* alias = static_cast<float*>(R.staging[bAlias].mapped);
+      for (int i = 0; i < set.size(); ++i) {
+        float probability = set.aliasProbabilities()[i];
+        int index = set.aliasIndices()[i];
+        alias[2 * i] = probability;
+        std::memcpy(&alias[2 * i + 1], &index, 4);
+      }
+    };
+    EmitterSet emitters;
+    double emittersMs = 0;   // host: records, alias tables, staging (the light paths are "vpl")
+    std::vector<float> records = scene.emitters[sf];
+    std::vector<Emitter> list;
+    {
+      auto t0 = std::chrono::steady_clock::now();
+      for (int i = 0; i < scene.emitterCount; ++i) list.push_back(Emitter::fromRecord(&records[size_t(i) * kEmitterFloats]));
+      emitters = EmitterSet(list, scene.vplClamp);
+      emittersMs = hostMs(t0);
+    }
+    if (vplPaths > 0) {
+      // Instant radiosity (instant_radiosity.cpp): the light paths sample the scene's own
+      // emitters (this set), in a submission of their own; the host appends the VPLs made, in
+      // path order, and rebuilds the alias table over all.
+      auto t0 = std::chrono::steady_clock::now();
+      stageEmitters(emitters, records);
+      fc.emitterCount = emitters.size();
+      fc.prevEmitterCount = emitters.size();
+      fc.totalPower = emitters.totalPower();
+      std::memcpy(R.buffers[bFrame].mapped, &fc, sizeof fc);
+      VplParamsBlock vpl{int32_t(vplPaths), kVplSeed, int32_t(sf)};
+      std::memcpy(static_cast<char*>(R.buffers[bPass].mapped) + R.passStride * kVpl, &vpl, sizeof vpl);
+      VkCommandBuffer cmd = R.cmd;
+      check(vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer");
+      VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+      bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+      check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
+      memoryBarrier(cmd, kCompute | kTransfer, VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT,
+                    kCompute | kTransfer, kRW | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
+      if (uploadBvh) {
+        copyBuffer(cmd, R.staging[bNodes], R.buffers[bNodes], bvh.nodes.size() * sizeof(float));
+        copyBuffer(cmd, R.staging[bTris], R.buffers[bTris], bvh.triangles.size() * sizeof(float));
+      }
+      copyBuffer(cmd, R.staging[bMeshes], R.buffers[bMeshes], meshCount * 160);
+      copyBuffer(cmd, R.staging[bEmitters], R.buffers[bEmitters], emitterCount * 80);
+      copyBuffer(cmd, R.staging[bAlias], R.buffers[bAlias], emitterCount * 8);
+      vkCmdFillBuffer(cmd, R.buffers[bCounters].buffer, 0, VK_WHOLE_SIZE, 0);
+      memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, kCompute, kRW);
+      vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelines[kVpl]);
+      vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelineLayout, 0, 1, &R.sets[kVpl], 0, nullptr);
+      vkCmdDispatch(cmd, uint32_t((vplPaths + 63) / 64), 1, 1);
+      memoryBarrier(cmd, kCompute, VK_ACCESS_SHADER_WRITE_BIT, kTransfer, VK_ACCESS_TRANSFER_READ_BIT);
+      copyBuffer(cmd, R.buffers[bVplOut], R.readVpl, size_t(vplPaths) * kVplOutFloats * 4);
+      copyBuffer(cmd, R.buffers[bCounters], R.readCounters, kCounters * 4);
+      memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+      check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
+      VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+      si.commandBufferCount = 1;
+      si.pCommandBuffers = &cmd;
+      check(vkQueueSubmit(vk.queue, 1, &si, R.fence), "vkQueueSubmit (vpl)");
+      check(vkWaitForFences(dev, 1, &R.fence, VK_TRUE, UINT64_MAX), "vkWaitForFences (vpl)");
+      check(vkResetFences(dev, 1, &R.fence), "vkResetFences");
+      const float* out = static_cast<const float*>(R.readVpl.mapped);
+      for (int i = 0; i < vplPaths; ++i) {
+        const float* o = out + size_t(i) * kVplOutFloats;
+        if (o[20] > 0.5f) {
+          list.push_back(Emitter::fromRecord(o));
+          records.insert(records.end(), o, o + kEmitterFloats);
+        }
+      }
+      emitters = EmitterSet(std::move(list), scene.vplClamp);
+      stats.lightPathRays = static_cast<const uint32_t*>(R.readCounters.mapped)[kCounterVpl];
+      stats.ms.emplace_back("vpl", hostMs(t0));
+    }
+    {
+      auto t0 = std::chrono::steady_clock::now();
+      stageEmitters(emitters, records);
+      const std::vector<float>& prev = f > 0 ? prevRecords : records;
+      std::memcpy(R.staging[bPrevEmitters].mapped, prev.data(), prev.size() * sizeof(float));
+      fc.prevEmitterCount = int32_t(prev.size() / kEmitterFloats);
+      stats.ms.emplace_back("emitters", emittersMs + hostMs(t0));
+    }
+    const size_t curCount = size_t(emitters.size()), prevCount = size_t(fc.prevEmitterCount);
+    prevRecords = records;
+    fc.emitterCount = emitters.size();
+    fc.totalPower = emitters.totalPower();
     std::memcpy(R.buffers[bFrame].mapped, &fc, sizeof fc);
     prevToCamera = camToCamera;
 
@@ -363,9 +442,9 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       copyBuffer(cmd, R.staging[bTris], R.buffers[bTris], bvh.triangles.size() * sizeof(float));
     }
     copyBuffer(cmd, R.staging[bMeshes], R.buffers[bMeshes], meshCount * 160);
-    copyBuffer(cmd, R.staging[bEmitters], R.buffers[bEmitters], emitterCount * 80);
-    copyBuffer(cmd, R.staging[bAlias], R.buffers[bAlias], emitterCount * 8);
-    copyBuffer(cmd, R.staging[bPrevEmitters], R.buffers[bPrevEmitters], emitterCount * 80);
+    copyBuffer(cmd, R.staging[bEmitters], R.buffers[bEmitters], curCount * 80);
+    copyBuffer(cmd, R.staging[bAlias], R.buffers[bAlias], curCount * 8);
+    copyBuffer(cmd, R.staging[bPrevEmitters], R.buffers[bPrevEmitters], prevCount * 80);
     vkCmdFillBuffer(cmd, R.buffers[bCounters].buffer, 0, VK_WHOLE_SIZE, 0);
     memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, kCompute, kRW);
     stamp("upload");
@@ -391,7 +470,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
     copyBuffer(cmd, R.buffers[bOutColor], R.readColor, N * 16);
     copyBuffer(cmd, R.buffers[bOutAux], R.readAux, N * 16);
     if (isReference) copyBuffer(cmd, R.buffers[bOutVariance], R.readVariance, N * 16);
-    copyBuffer(cmd, R.buffers[bCounters], R.readCounters, 16);
+    copyBuffer(cmd, R.buffers[bCounters], R.readCounters, kCounters * 4);
     memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
     stamp("store");
     check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");

@@ -26,6 +26,7 @@ struct GpuRenderSettings {
 struct GpuFrameStats {
   std::vector<std::pair<std::string, double>> ms;        // pass -> milliseconds, in pass order
   std::vector<std::pair<std::string, uint64_t>> rays;    // pass -> shadow rays traced
+  uint64_t lightPathRays = 0;                            // instant radiosity paths traced (not shadow rays)
   bool gpuTimestamps = true;                             // false: the queue has none (host times)
   uint64_t totalShadowRays() const {
     uint64_t t = 0;

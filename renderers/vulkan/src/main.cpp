@@ -144,11 +144,6 @@ int main(int argc, char** argv) {
     std::cerr << "visreuse-vulkan: " << e.what() << "\n";
     return 3;
   }
-  if (scene.vplCount > 0) {
-    std::cerr << "visreuse-vulkan: the scene asks for instant radiosity (vpl), which this backend does not "
-                 "implement yet (feature 'vpl' unsupported)\n";
-    return 4;
-  }
   {
     std::error_code ec;
     std::filesystem::create_directories(args.out, ec);   // as the plugin does; a failure shows at the first write
@@ -207,7 +202,7 @@ int main(int argc, char** argv) {
       t["rays"] = rays;
       t["shadow_rays"] = stats.totalShadowRays();
       t["rays_per_pixel"] = double(stats.totalShadowRays()) / (double(img.width) * img.height);
-      t["light_path_rays"] = 0;
+      t["light_path_rays"] = stats.lightPathRays;
       record["frame_files"].push_back(name);
       record["timings"].push_back(t);
     });

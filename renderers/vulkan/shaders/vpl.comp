@@ -1,0 +1,89 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Instant radiosity (renderers/embree/src/instant_radiosity.cpp, statement for statement): one
+// invocation per light path. Path i draws u0..u4 from Stream::Vpl with the fixed seed kVplSeed,
+// picks a primary emitter by the alias table (F.emitterCount / F.totalPower are the scene's own
+// emitters during this pass), a point on it and a cosine direction (uniform sphere for points),
+// traces one closest-hit bounce and writes the VPL record (5 vec4, the interchange layout) and a
+// valid flag (vplOut[6i + 5].x) for the host, which appends the valid ones in path order.
+layout(local_size_x = 64) in;
+layout(std140, set = 0, binding = 1) uniform VplParams {
+  int paths;       // vpl count of the scene
+  uint vplSeed;    // kVplSeed (instant_radiosity.h)
+  int sceneFrame;  // the scene frame (frameEmitters gets sf)
+} P;
+#include "common.glsl"
+#include "restir_common.glsl"
+
+layout(std430, set = 0, binding = 18) writeonly buffer VplOut { vec4 vplOut[]; };   // 6 per path
+const uint COUNTER_VPL = 4u;
+
+vec3 cosineDirection(vec3 n, float u, float v) {
+  float r = sqrt(u), phi = 2.0 * float(PI) * v;
+  float x = r * cos(phi), y = r * sin(phi), z = sqrt(max(0.0, 1.0 - u));
+  vec3 t = abs(n.x) > 0.5 ? safeNormalize(cross(n, vec3(0.0, 1.0, 0.0))) : safeNormalize(cross(n, vec3(1.0, 0.0, 0.0)));
+  vec3 b = cross(n, t);
+  return safeNormalize(t * x + b * y + n * z);
+}
+
+vec3 uniformSphere(float u, float v) {
+  float z = 1.0 - 2.0 * u, r = sqrt(max(0.0, 1.0 - z * z)), phi = 2.0 * float(PI) * v;
+  return vec3(r * cos(phi), r * sin(phi), z);
+}
+
+void main() {
+  beginRayCount();
+  int i = int(gl_GlobalInvocationID.x);
+  uint rays = 0u;
+  if (i < P.paths) {
+    bool made = false;
+    vec3 vp = vec3(0.0), vn = vec3(0.0), vr = vec3(0.0);
+    float power = 0.0;
+    Rng rng = makeRng(P.vplSeed, uint(P.sceneFrame), uint(i), STREAM_VPL);
+    float u0 = rngNext(rng), u1 = rngNext(rng), u2 = rngNext(rng), u3 = rngNext(rng), u4 = rngNext(rng);
+    LightSample y = sampleEmitters(u0, u1, u2);
+    if (!sampleEmpty(y)) {
+      Emitter e = loadEmitter(y.emitter, false);
+      float pick = e.power / F.totalPower;
+      vec3 origin, normal, dir, flux;
+      bool ok = true;
+      if (e.type == EMITTER_RECT || e.type == EMITTER_DISK || e.type == EMITTER_TRIANGLE || e.type == EMITTER_SPHERE) {
+        origin = pointOnEmitter(e, y);
+        normal = e.type == EMITTER_SPHERE ? safeNormalize(origin - e.p) : e.n;
+        dir = cosineDirection(normal, u3, u4);
+        flux = e.radiance * (float(PI) * e.measure / (pick * float(P.paths)));
+      } else if (e.type == EMITTER_POINT) {
+        origin = e.p;
+        normal = vec3(0.0);
+        dir = uniformSphere(u3, u4);
+        flux = e.radiance * (4.0 * float(PI) / (pick * float(P.paths)));
+      } else {
+        ok = false;   // distant lights deposit no VPLs
+      }
+      if (ok) {
+        rays = 1u;
+        Hit h = traceRay(origin + normal * rayEpsilon(origin), dir, 0.0, 1e30, false);
+        if (h.valid) {
+          vec3 v0 = tris[3 * h.tri].xyz, v1 = tris[3 * h.tri + 1].xyz, v2 = tris[3 * h.tri + 2].xyz;
+          vec3 n = safeNormalize(cross(v1 - v0, v2 - v0));
+          if (length(n) != 0.0) {
+            if (dot(n, dir) > 0.0) n = -n;   // face the incoming path
+            vp = origin + dir * h.t;
+            vn = n;
+            vr = flux * meshData[10 * h.mesh + 8].xyz * (1.0 / float(PI));   // I(w) = rho Phi / pi * cos
+            power = luminance(vr) * float(PI);
+            made = power > 0.0;
+          }
+        }
+      }
+    }
+    // The record of Emitter::toRecord: type, p, a, b, n, radiance, param, measure, power, source.
+    vplOut[6 * i] = vec4(float(EMITTER_VPL), vp);
+    vplOut[6 * i + 1] = vec4(0.0);
+    vplOut[6 * i + 2] = vec4(0.0, 0.0, vn.x, vn.y);
+    vplOut[6 * i + 3] = vec4(vn.z, vr);
+    vplOut[6 * i + 4] = vec4(0.0, 0.0, power, -1000000.0 - float(i));
+    vplOut[6 * i + 5] = vec4(made ? 1.0 : 0.0, 0.0, 0.0, 0.0);
+  }
+  endRayCount(rays, COUNTER_VPL);
+}
