@@ -24,10 +24,15 @@ class NativeBinaryRenderer(Renderer):
     env_override: str = ""         # an environment variable that may point at the binary
     methods = METHODS
 
+    def built_binary(self) -> Path:
+        """Where the set-up builds it."""
+        return ROOT / "build" / self.build_folder / self.binary_name
+
     def binary(self) -> Path:
+        """The binary a render runs: the environment override, else the built one."""
         if self.env_override and os.environ.get(self.env_override):
             return Path(os.environ[self.env_override])
-        return ROOT / "build" / self.build_folder / self.binary_name
+        return self.built_binary()
 
     @functools.lru_cache(maxsize=1)
     def _probe(self) -> tuple[str, str]:

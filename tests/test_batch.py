@@ -4,7 +4,6 @@ failing: a wrapper in front of the real binary exits non-zero for one method, or
 batch worker that runs it."""
 import os
 import signal
-import stat
 import subprocess
 import sys
 import time
@@ -17,7 +16,7 @@ from pipeline.batch.jobs import expand, is_complete
 from pipeline.batch.run import run_batch
 from pipeline.store import Store
 
-from embree_render import embree
+from embree_wrapper import install
 
 SPEC = """
 scenes = ["cornell", "moving_occluder"]
@@ -38,26 +37,8 @@ JOBS = 2 + 2 * 10      # per scene: a reference; restir 2 seeds, bitterli 2, wym
 
 @pytest.fixture
 def wrapped_embree(tmp_path, monkeypatch):
-    """Point the embree plugin at a wrapper of the real binary; `make(fail=..., crash=...)`
-    sets which method exits non-zero and which kills the worker process running it."""
-    real = embree().binary()
-
-    def make(fail: str = "", crash: str = "", sleep: float = 0.0):
-        script = tmp_path / "visreuse-embree-wrapper"
-        script.write_text(f"""#!/usr/bin/env bash
-for a in "$@"; do
-  [ "$prev" = "--method" ] && method="$a"
-  prev="$a"
-done
-if [ -n "{fail}" ] && [ "$method" = "{fail}" ]; then echo "injected failure for $method" >&2; exit 4; fi
-if [ -n "{crash}" ] && [ "$method" = "{crash}" ]; then kill -KILL $PPID; sleep 5; fi
-sleep {sleep}
-exec "{real}" "$@"
-""")
-        script.chmod(script.stat().st_mode | stat.S_IEXEC)
-        monkeypatch.setenv("VISREUSE_EMBREE_BIN", str(script))
-        return script
-    return make
+    """`make(fail=..., crash=..., sleep=...)`: the embree plugin runs a wrapper of the real binary."""
+    return lambda **kw: install(tmp_path, monkeypatch, **kw)
 
 
 def test_default_spec_loads():

@@ -9,7 +9,7 @@ import pytest
 from pipeline import cli
 from pipeline.store import Store
 
-from embree_render import embree
+from render_helpers import embree
 
 
 @pytest.fixture(autouse=True)

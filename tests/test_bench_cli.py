@@ -6,7 +6,7 @@ import sys
 
 import pandas as pd
 
-from embree_render import embree
+from render_helpers import embree
 
 
 def test_bench_quick_outputs(tmp_path):

@@ -14,7 +14,7 @@ from pipeline.metrics.images import read_exr
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 
-from embree_render import embree, render
+from render_helpers import embree, render
 
 
 def test_render_writes_frames_and_record(tmp_path, capsys):

@@ -10,7 +10,7 @@ import pytest
 from pipeline.metrics.images import luminance, read_exr
 from pipeline.metrics.ztest import block_ztest
 
-from embree_render import render
+from render_helpers import render
 
 SEEDS = range(16)
 FRAMES = 3            # temporal reuse runs; the last frame is tested
@@ -181,7 +181,7 @@ def test_instant_radiosity_lights_the_room_for_every_method(renders, tmp_path):
     from pipeline import interchange
     from pipeline.scenes_index import resolve
     from pipeline.usd_loader import load_scene
-    from embree_render import embree
+    from render_helpers import embree
 
     with_vpl = renders("vpl_room", "reference", seed=1000, frames=1, spp=256)
     assert with_vpl.record["timings"][0]["light_path_rays"] == load_scene(resolve("vpl_room")).vpl.count

@@ -11,7 +11,7 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent / "fuzz"))
 from make_corpus import unpack  # noqa: E402
 
-from embree_render import embree  # noqa: E402
+from render_helpers import embree  # noqa: E402
 
 CRASHES = sorted((Path(__file__).parent / "fuzz" / "crashes").glob("*"))
 

@@ -17,8 +17,10 @@ from pipeline.metrics.images import luminance, read_exr
 from pipeline.metrics.ztest import block_ztest
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
-from renderers.base import Job, RenderError
+from renderers.base import Job
 from renderers.registry import get
+
+from render_helpers import require
 
 RES = (64, 48)
 LUMA2 = np.array([0.2126, 0.7152, 0.0722]) ** 2
@@ -26,11 +28,7 @@ METHODS = ("restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi202
 
 
 def mitsuba():
-    r = get("mitsuba")
-    ok, why = r.availability()
-    if not ok:
-        pytest.skip(f"mitsuba backend unavailable: {why}")
-    return r
+    return require("mitsuba")
 
 
 @pytest.fixture(scope="module")

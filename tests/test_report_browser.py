@@ -12,7 +12,7 @@ from reports.build import build_report
 from reports.sections.preview import preview
 from test_batch import SPEC
 
-from embree_render import embree
+from embree_wrapper import install
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 
@@ -32,11 +32,7 @@ def report(tmp_path_factory):
     s = spec_mod.loads(SPEC)
     mp = pytest.MonkeyPatch()
     # First run: bitterli2020 fails (a wrapper in front of the real binary); second: all ok.
-    wrapper = tmp / "visreuse-embree-wrapper"
-    wrapper.write_text(f'#!/usr/bin/env bash\ncase " $* " in *" bitterli2020 "*) echo injected >&2; exit 4;; esac\n'
-                       f'exec "{embree().binary()}" "$@"\n')
-    wrapper.chmod(0o755)
-    mp.setenv("VISREUSE_EMBREE_BIN", str(wrapper))
+    install(tmp, mp, fail="bitterli2020")
     run_batch(s, tmp / "s.sqlite", tmp, progress=False)
     mp.undo()
     summary = run_batch(s, tmp / "s.sqlite", tmp, progress=False)

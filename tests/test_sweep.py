@@ -13,7 +13,7 @@ from pipeline.store import Store
 from renderers.params import parse_sets
 from reports.build import build_report
 
-from embree_render import embree
+from render_helpers import embree
 
 
 def test_sweep_specs_vary_budget_m_init_spatial_k_and_resolution():

@@ -11,7 +11,7 @@ import pytest
 
 from renderers.resampling import Reservoir, resample, select_initial
 
-from embree_render import embree
+from render_helpers import embree
 
 VECTORS = Path(__file__).parent / "vectors" / "resampling.json"
 

@@ -23,7 +23,7 @@ from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 from renderers.registry import get
 
-from embree_render import embree
+from render_helpers import embree, require
 
 RES = (64, 48)
 METHODS = ["restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb"]
@@ -31,11 +31,7 @@ LUM = np.array([0.2126, 0.7152, 0.0722])
 
 
 def vulkan():
-    r = get("vulkan")
-    ok, why = r.availability()
-    if not ok:
-        pytest.fail(f"the Vulkan backend must be built and see a Vulkan device (lavapipe) for the test suite: {why}")
-    return r
+    return require("vulkan")      # built by the set-up; lavapipe is its device without a GPU
 
 
 @pytest.fixture(scope="module")
@@ -241,7 +237,8 @@ def test_wyman2021_equals_restir_in_a_static_scene(run):
             assert np.array_equal(fa.rgb, fb.rgb)
 
 
-@pytest.mark.parametrize("method, scene", [("tokuyoshi2024", "moving_occluder"), ("reference", "cornell")])
+@pytest.mark.parametrize("method, scene", [("tokuyoshi2024", "moving_occluder"), ("reference", "cornell"),
+                                           ("restir", "vpl_room")])
 def test_validation_layer_reports_no_error(run, method, scene):
     """--validate: VK_LAYER_KHRONOS_validation and a debug messenger counting its messages; the
     binary exits 4 on any error (run() asserts exit 0)."""

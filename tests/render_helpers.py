@@ -1,4 +1,5 @@
-"""Rendering through the real Embree plugin from tests, with the outputs read back as arrays."""
+"""Rendering through the real backend plugins from tests, with the outputs read back as arrays.
+Every backend is part of the set-up: one that is not available fails the tests that need it."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -12,12 +13,16 @@ from renderers.base import Job
 from renderers.registry import get
 
 
-def embree():
-    r = get("embree")
+def require(name: str):
+    r = get(name)
     ok, why = r.availability()
     if not ok:
-        pytest.fail(f"the Embree backend must be built for the test suite: {why}")
+        pytest.fail(f"the {name} backend must be available for the test suite: {why}")
     return r
+
+
+def embree():
+    return require("embree")
 
 
 def render(out: Path, scene: str, method: str, *, seed: int = 0, frames: int | None = 1, spp: int = 64,
