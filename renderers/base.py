@@ -5,6 +5,8 @@ import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from .params import parse_sets, validate_method
+
 
 @dataclass
 class Job:
@@ -55,3 +57,14 @@ class Renderer:
 
     def render(self, job: Job) -> RenderResult:
         raise NotImplementedError
+
+    def checked_params(self, job: Job) -> dict:
+        """The checks every backend makes before it renders; returns the job's full parameters."""
+        ok, why = self.availability()
+        if not ok:
+            raise RenderError(f"{self.name}: unavailable: {why}")
+        validate_method(job.method)
+        params = parse_sets(job.params)
+        if job.spp < 1:
+            raise RenderError(f"{self.name}: spp must be >= 1, got {job.spp}")
+        return params

@@ -15,7 +15,7 @@ from pipeline.provenance import ROOT, git_revision
 from pipeline.usd_loader import load_scene
 
 from .base import Job, Renderer, RenderError, RenderResult
-from .params import METHODS, parse_sets, validate_method
+from .params import METHODS
 
 
 class NativeBinaryRenderer(Renderer):
@@ -59,13 +59,7 @@ class NativeBinaryRenderer(Renderer):
 
     def render(self, job: Job, raw_ray_baseline: bool = False) -> RenderResult:
         """raw_ray_baseline: also time a bare loop over the same shadow rays (benchmarks)."""
-        ok, why = self.availability()
-        if not ok:
-            raise RenderError(f"{self.name}: unavailable: {why}")
-        validate_method(job.method)
-        params = parse_sets(job.params)
-        if job.spp < 1:
-            raise RenderError(f"{self.name}: spp must be >= 1, got {job.spp}")
+        params = self.checked_params(job)
         out = Path(job.out)
         out.mkdir(parents=True, exist_ok=True)
         scene = load_scene(job.scene, resolution=job.resolution)

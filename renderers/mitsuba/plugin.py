@@ -12,7 +12,7 @@ import numpy as np
 from pipeline.ir import Scene
 
 from ..base import Job, Renderer, RenderError, RenderResult
-from ..params import METHODS, parse_sets, validate_method
+from ..params import METHODS
 
 # Scene features (pipeline.plan.features) this backend renders. "vpl": instant radiosity as the
 # Embree backend (instant_radiosity.py); the reference adds the VPLs' share as an exact sum over
@@ -75,13 +75,7 @@ class MitsubaRenderer(Renderer):
         from pipeline.provenance import git_revision
         from pipeline.usd_loader import load_scene
 
-        ok, why = self.availability()
-        if not ok:
-            raise RenderError(f"{self.name}: unavailable: {why}")
-        validate_method(job.method)
-        params = parse_sets(job.params)
-        if job.spp < 1:
-            raise RenderError(f"{self.name}: spp must be >= 1, got {job.spp}")
+        params = self.checked_params(job)
         scene = load_scene(job.scene, resolution=job.resolution)
         problems = scene_problems(scene, job.method)
         if problems:

@@ -1,0 +1,50 @@
+// What every native backend binary shares around its renderer: the job's command line
+// (`--scene DIR --method ID --out DIR [--frames N] [--spp N] [--seed S] [--set k=v]...
+// [--raw-ray-baseline]`, exit code 2 on a bad one), the method parameters it selects, and the
+// render.json record with its per-frame timings and the EXR header attributes.
+#pragma once
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "restir_params.h"
+#include "scene_io.h"
+
+namespace vr {
+
+struct JobArgs {
+  std::string scene, method, out;
+  int frames = -1, spp = 256;
+  long long seed = 0;
+  bool rawRayBaseline = false;
+  std::vector<std::pair<std::string, std::string>> sets;
+};
+
+struct JobProgram {
+  std::string name;    // e.g. "visreuse-embree", the prefix of every message
+  std::string usage;   // the usage text printed after an argument error
+  // A backend's own flags: return true when `flag` is one; `value()` takes its argument.
+  std::function<bool(const std::string& flag, const std::function<std::string()>& value)> extraFlag;
+  [[noreturn]] void fail(const std::string& why) const;   // message + usage, exit 2
+};
+
+JobArgs parseJobArgs(int argc, char** argv, const JobProgram& program);
+// The method and --set parameters (METHODS.md's switches applied); exits 2 on a bad one.
+RestirParams jobParams(const JobArgs& args, const JobProgram& program);
+
+using json = nlohmann::json;
+using Attributes = std::vector<std::pair<std::string, std::string>>;
+
+// render.json's common part; the backend adds its own keys (device, threads, ...).
+json startRecord(const std::string& backend, const std::string& version, const JobArgs& args,
+                 const SceneData& scene, const RestirParams& params, int frames);
+Attributes frameAttributes(const std::string& backend, const JobArgs& args, int frame);
+std::string frameName(int frame);
+// One timings[] entry; ms and rays in pass order.
+json frameTiming(int frame, const std::vector<std::pair<std::string, double>>& ms,
+                 const std::vector<std::pair<std::string, uint64_t>>& rays, int width, int height,
+                 uint64_t lightPathRays);
+
+}  // namespace vr
