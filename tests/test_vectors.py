@@ -1,5 +1,6 @@
-"""The shared resampling test vectors: the readable Python algebra and the C++ backend compute
-the same W, M, Vbar, C and selected candidate for the same targets and random numbers."""
+"""The shared resampling test vectors: the readable Python algebra and the C++ (Embree), GLSL
+(Vulkan) and Dr.Jit (Mitsuba) backends compute the same W, M, Vbar, C and selected candidate for
+the same targets and random numbers."""
 from __future__ import annotations
 
 import json
@@ -11,7 +12,7 @@ import pytest
 
 from renderers.resampling import Reservoir, resample, select_initial
 
-from render_helpers import embree
+from render_helpers import embree, require
 
 VECTORS = Path(__file__).parent / "vectors" / "resampling.json"
 
@@ -47,9 +48,8 @@ def test_python_algebra_reproduces_the_vectors():
         assert close(out.W, c["expected"]["W"]) and close(out.vbar, c["expected"]["vbar"])
 
 
-def test_cpp_backend_computes_the_vectors():
-    exe = embree().binary().with_name("visreuse-embree-vectors")
-    got = json.loads(subprocess.run([str(exe), str(VECTORS)], capture_output=True, text=True, check=True).stdout)
+def assert_computes_the_vectors(got: list) -> None:
+    """A backend's results against the expected ones (float32 arithmetic: the tolerance of close)."""
     cases = load()
     assert len(got) == len(cases)
     for c, g in zip(cases, got):
@@ -61,3 +61,24 @@ def test_cpp_backend_computes_the_vectors():
             assert close(g["vbar"], e["vbar"]), c["why"]
             assert all(close(a, b) for a, b in zip(g["C"], e["C"])), c["why"]
             assert 0.0 <= g["vbar"] <= 1.0
+
+
+def run_json(exe: Path) -> list:
+    return json.loads(subprocess.run([str(exe), str(VECTORS)], capture_output=True, text=True, check=True).stdout)
+
+
+def test_cpp_backend_computes_the_vectors():
+    assert_computes_the_vectors(run_json(embree().binary().with_name("visreuse-embree-vectors")))
+
+
+def test_glsl_backend_computes_the_vectors():
+    """shaders/vectors.comp through restir_common.glsl's risCandidate / combineWithTargets, on the
+    Vulkan backend's device (lavapipe without a GPU)."""
+    assert_computes_the_vectors(run_json(require("vulkan").binary().with_name("visreuse-vulkan-vectors")))
+
+
+def test_drjit_backend_computes_the_vectors():
+    """renderers/mitsuba/reservoirs.py's combine / ris_candidate, one case per lane."""
+    require("mitsuba")
+    from renderers.mitsuba.vectors import run_vectors
+    assert_computes_the_vectors(run_vectors(load()))

@@ -16,7 +16,7 @@ from pipeline.ir import Scene
 
 from .emitters import EmitterTable
 from .env import load
-from .reservoirs import Reservoir, combine
+from .reservoirs import Reservoir, combine, ris_W, ris_candidate
 from .rng import Rng
 from .scene import geometry_scene, world_positions
 from .vec import (TWO_PI, V3, affine_point, affine_point_gathered, cross, dot, inverse_affine, max_abs,
@@ -256,14 +256,11 @@ class FrameLoop:
             e, u, v = E.sample(u0, u1, u2)
             pdf = E.source_pdf(e)
             p_hat = E.evaluate(S, e, u, v).p_hat
-            w = dr.select(pdf > 0, p_hat / (float(m_init) * pdf), 0.0)
-            ok = (e >= 0) & (w > 0) & dr.isfinite(w)
-            w_sum = dr.select(ok, w_sum + w, w_sum)
-            take = ok & (us * w_sum < w)
+            w_sum, take = ris_candidate(w_sum, p_hat, pdf, m_init, us, e >= 0)
             sel_e, sel_u, sel_v, sel_p = (dr.select(take, e, sel_e), dr.select(take, u, sel_u),
                                           dr.select(take, v, sel_v), dr.select(take, p_hat, sel_p))
         z = dr.zeros(mi.Float, N)
-        Wr = dr.select(sel_p > 0, w_sum / sel_p, 0.0)
+        Wr = ris_W(w_sum, sel_p)
         canonical = Reservoir(sel_e, sel_u, sel_v, Wr, dr.full(mi.Float, 1.0, N), z, V3(z, z, z),
                               dr.zeros(mi.Int32, N), dr.full(mi.Float, -1.0, N), dr.full(mi.Float, -1.0, N))
         canonical = canonical.clear_sample(~((Wr > 0) & dr.isfinite(Wr)))

@@ -73,6 +73,20 @@ class Reservoir:
         return self
 
 
+def ris_candidate(w_sum, p_hat, pdf, m_init: int, u_select, valid):
+    """One candidate of initial RIS (resampling.cpp selectInitial), p_hat and the source pdf
+    given: w = p_hat / (M p_src); it replaces the pick when u * sum w < w. Returns (w_sum, take)."""
+    w = dr.select(pdf > 0, p_hat / (float(m_init) * pdf), 0.0)
+    ok = valid & (w > 0) & dr.isfinite(w)
+    w_sum = dr.select(ok, w_sum + w, w_sum)
+    return w_sum, ok & (u_select * w_sum < w)
+
+
+def ris_W(w_sum, selected_p_hat):
+    """W = sum w / p_hat(selected) of initial RIS (0 with no selection)."""
+    return dr.select(selected_p_hat > 0, w_sum / selected_p_hat, 0.0)
+
+
 def mis_weights(cands: list[Reservoir], member: list, p, mis: str):
     """m_i(y_i) per candidate, p[i][k] = p_hat_k(y_i) (zero where i or k is not a member)."""
     n = len(cands)

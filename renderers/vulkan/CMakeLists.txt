@@ -30,6 +30,17 @@ foreach(pass ${SHADER_PASSES})
     VERBATIM)
   list(APPEND SPV_HEADERS ${out})
 endforeach()
+# vectors.comp: the shared resampling test vectors through restir_common.glsl, for
+# visreuse-vulkan-vectors only (not embedded in visreuse-vulkan).
+set(VECTORS_SPV ${CMAKE_CURRENT_BINARY_DIR}/spv/vectors.spv.h)
+add_custom_command(
+  OUTPUT ${VECTORS_SPV}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/spv
+  COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -I${SHADER_DIR} --vn vectors_spv
+          -o ${VECTORS_SPV} ${SHADER_DIR}/vectors.comp
+  DEPENDS ${SHADER_DIR}/vectors.comp ${SHADER_INCLUDES}
+  COMMENT "glslangValidator vectors.comp"
+  VERBATIM)
 set(SPV_ALL ${CMAKE_CURRENT_BINARY_DIR}/spv/shaders_spv.h)
 set(SPV_INCLUDE_LINES "")
 foreach(pass ${SHADER_PASSES})
@@ -50,3 +61,11 @@ target_include_directories(visreuse-vulkan PRIVATE ${VISREUSE_NATIVE_COMMON_DIR}
 target_compile_definitions(visreuse-vulkan PRIVATE VISREUSE_VULKAN_VERSION="${PROJECT_VERSION}")
 target_compile_options(visreuse-vulkan PRIVATE -Wall -Wextra -Wno-missing-field-initializers -O2)
 target_link_libraries(visreuse-vulkan PRIVATE Vulkan::Vulkan OpenEXR::OpenEXR nlohmann_json::nlohmann_json)
+
+# visreuse-vulkan-vectors FILE.json: tests/vectors/ through the GLSL resampling code.
+add_custom_target(visreuse-vulkan-vectors-shader DEPENDS ${VECTORS_SPV})
+add_executable(visreuse-vulkan-vectors src/vectors_main.cpp src/vk_context.cpp)
+add_dependencies(visreuse-vulkan-vectors visreuse-vulkan-vectors-shader)
+target_include_directories(visreuse-vulkan-vectors PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/spv)
+target_compile_options(visreuse-vulkan-vectors PRIVATE -Wall -Wextra -Wno-missing-field-initializers -O2)
+target_link_libraries(visreuse-vulkan-vectors PRIVATE Vulkan::Vulkan nlohmann_json::nlohmann_json)

@@ -34,23 +34,41 @@ void addCandidate(Reservoir r, Surface s, bool prevEmitters) {
   candCount += 1;
 }
 
+// One stream of initial RIS (resampling.cpp selectInitial): w_j = p_hat_j / (M p_src_j);
+// candidate j replaces the pick when u_j * sum_{k<=j} w_k < w_j. sampleInitial evaluates the
+// targets and calls these; vectors.comp calls them with given p_hat / p_src / u.
+struct RisStream {
+  float weightSum;
+  float selectedPHat;
+};
+
+RisStream risBegin() { RisStream s; s.weightSum = 0.0; s.selectedPHat = 0.0; return s; }
+
+// Adds one candidate; returns whether it became the selection.
+bool risCandidate(inout RisStream s, float pHat, float pdf, int numCandidates, float uSelect) {
+  float w = pdf > 0.0 ? pHat / (float(numCandidates) * pdf) : 0.0;
+  if (!(w > 0.0) || !finiteF(w)) return false;
+  s.weightSum += w;
+  if (uSelect * s.weightSum < w) { s.selectedPHat = pHat; return true; }
+  return false;
+}
+
+float risW(RisStream s) { return s.selectedPHat > 0.0 ? s.weightSum / s.selectedPHat : 0.0; }
+
 // M_init candidates from the source pdf; M = 1 after it (RTXDI's convention).
 Reservoir sampleInitial(Surface s, int numCandidates, inout Rng rng) {
   Reservoir r = emptyReservoir();
-  float weightSum = 0.0, selectedPHat = 0.0;
+  RisStream ris = risBegin();
   for (int j = 0; j < numCandidates; ++j) {
     float u0 = rngNext(rng), u1 = rngNext(rng), u2 = rngNext(rng), uSelect = rngNext(rng);
     LightSample y = sampleEmitters(u0, u1, u2);
     if (sampleEmpty(y)) continue;
     float pdf = sourcePdf(y);
     float pHat = evaluateEmitter(s, y, false).pHat;
-    float w = pdf > 0.0 ? pHat / (float(numCandidates) * pdf) : 0.0;
-    if (!(w > 0.0) || !finiteF(w)) continue;
-    weightSum += w;
-    if (uSelect * weightSum < w) { r.y = y; selectedPHat = pHat; }
+    if (risCandidate(ris, pHat, pdf, numCandidates, uSelect)) r.y = y;
   }
   r.M = 1.0;
-  r.W = selectedPHat > 0.0 ? weightSum / selectedPHat : 0.0;
+  r.W = risW(ris);
   if (!(r.W > 0.0) || !finiteF(r.W)) clearSample(r);
   return r;
 }
@@ -85,7 +103,8 @@ void misWeights(int mis) {
   for (int j = 1; j < n; ++j) misW[j] = pairwiseB(j, j) / k;
 }
 
-Reservoir combineReservoirs(int mis, int combine, inout Rng rng) {
+// P_[i][k] = p_hat_k(y_i) of the candidates, the entries the MIS mode needs (zero elsewhere).
+void evaluateTargets(int mis) {
   int n = candCount;
   for (int i = 0; i < n; ++i)
     for (int k = 0; k < n; ++k) P_[i][k] = 0.0;
@@ -98,6 +117,12 @@ Reservoir combineReservoirs(int mis, int combine, inout Rng rng) {
       P_[i][k] = evaluateEmitter(candSurf[k], candRes[i].y, candPrev[k]).pHat;
     }
   }
+}
+
+// resampleWithTargets: combines the candidates with the targets already in P_ and one given
+// selection uniform per candidate (vectors.comp fills P_ and uSelect from the test vectors).
+Reservoir combineWithTargets(int mis, int combine, float uSelect[MAX_CANDIDATES]) {
+  int n = candCount;
   misWeights(mis);
 
   Reservoir outR = emptyReservoir();
@@ -106,14 +131,13 @@ Reservoir combineReservoirs(int mis, int combine, inout Rng rng) {
   int selected = -1;
   for (int i = 0; i < n; ++i) {
     outR.M += candRes[i].M;
-    float uSelect = rngNext(rng);   // drawn for every candidate: the stream never depends on weights
     if (reservoirEmpty(candRes[i])) continue;
     float w = misW[i] * P_[i][0] * candRes[i].W;
     if (!(w > 0.0) || !finiteF(w)) continue;
     weightSum += w;
     vbarSum += candRes[i].vbar * w;
     cSum += candRes[i].C * w;
-    if (uSelect * weightSum < w) selected = i;
+    if (uSelect[i] * weightSum < w) selected = i;
   }
   if (selected < 0 || !(weightSum > 0.0)) return outR;   // 0/0: an empty reservoir, never NaN
   Reservoir s = candRes[selected];
@@ -131,6 +155,14 @@ Reservoir combineReservoirs(int mis, int combine, inout Rng rng) {
   }
   if (!reservoirFinite(outR) || !(outR.W > 0.0)) { float M = outR.M; outR = emptyReservoir(); outR.M = M; }
   return outR;
+}
+
+Reservoir combineReservoirs(int mis, int combine, inout Rng rng) {
+  evaluateTargets(mis);
+  float uSelect[MAX_CANDIDATES];
+  // One per candidate, drawn before any weight: the stream never depends on weights.
+  for (int i = 0; i < candCount; ++i) uSelect[i] = rngNext(rng);
+  return combineWithTargets(mis, combine, uSelect);
 }
 
 // A fresh shadow ray from s to r's sample: vbar (and C) become exact at s. Returns rays traced.
