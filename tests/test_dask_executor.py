@@ -9,17 +9,9 @@ from pipeline.batch import manifest as manifest_mod
 from pipeline.batch import spec as spec_mod
 from pipeline.batch.run import run_batch
 from pipeline.store import Store
+from tiny_specs import tiny_cornell
 
-TINY = """
-scenes = ["cornell"]
-backends = ["embree"]
-methods = ["restir", "bitterli2020"]
-seeds = [0, 1]
-frames = 2
-resolution = [24, 16]
-[reference]
-spp = 16
-"""
+TINY = tiny_cornell(seeds=(0, 1))
 
 
 def _hashes(manifest_path):

@@ -10,17 +10,9 @@ from command_line import run_command
 from embree_wrapper import install
 from pipeline.batch import nightly
 from pipeline.store import Store
+from tiny_specs import tiny_cornell
 
-TINY = """
-scenes = ["cornell"]
-backends = ["embree"]
-methods = ["restir", "bitterli2020"]
-seeds = [0]
-frames = 2
-resolution = [24, 16]
-[reference]
-spp = 16
-"""
+TINY = tiny_cornell(seeds=(0,))
 
 
 def _nightly(tmp_path, *extra):

@@ -17,17 +17,9 @@ from pipeline.batch.reproduce import frames_agree, reproduce
 from pipeline.batch.run import run_batch
 from pipeline.metrics.images import Frame, read_exr
 from pipeline.store import Store
+from tiny_specs import tiny_cornell
 
-TINY = """
-scenes = ["cornell"]
-backends = ["embree"]
-methods = ["restir", "bitterli2020"]
-seeds = [0]
-frames = 2
-resolution = [24, 16]
-[reference]
-spp = 16
-"""
+TINY = tiny_cornell(seeds=(0,))
 
 
 @pytest.fixture(scope="module")

@@ -347,6 +347,22 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       emitters = EmitterSet(list, scene.vplClamp);
       emittersMs = hostMs(t0);
     }
+    // Staged inputs to the device, the ray counters zeroed, after the previous frame's writes
+    // (compute, transfer) and before this submission's passes read them.
+    auto uploadInputs = [&](VkCommandBuffer cmd, size_t emitterCount, size_t prevEmitterCount) {
+      memoryBarrier(cmd, kCompute | kTransfer, VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT,
+                    kCompute | kTransfer, kRW | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
+      if (uploadBvh) {
+        copyBuffer(cmd, R.staging[bNodes], R.buffers[bNodes], bvh.nodes.size() * sizeof(float));
+        copyBuffer(cmd, R.staging[bTris], R.buffers[bTris], bvh.triangles.size() * sizeof(float));
+      }
+      copyBuffer(cmd, R.staging[bMeshes], R.buffers[bMeshes], meshCount * 160);
+      copyBuffer(cmd, R.staging[bEmitters], R.buffers[bEmitters], emitterCount * 80);
+      copyBuffer(cmd, R.staging[bAlias], R.buffers[bAlias], emitterCount * 8);
+      if (prevEmitterCount) copyBuffer(cmd, R.staging[bPrevEmitters], R.buffers[bPrevEmitters], prevEmitterCount * 80);
+      vkCmdFillBuffer(cmd, R.buffers[bCounters].buffer, 0, VK_WHOLE_SIZE, 0);
+      memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, kCompute, kRW);
+    };
     if (vplPaths > 0) {
       // Instant radiosity (instant_radiosity.cpp): the light paths sample the scene's own
       // emitters (this set), in a submission of their own; the host appends the VPLs made, in
@@ -364,17 +380,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
       bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
       check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
-      memoryBarrier(cmd, kCompute | kTransfer, VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT,
-                    kCompute | kTransfer, kRW | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
-      if (uploadBvh) {
-        copyBuffer(cmd, R.staging[bNodes], R.buffers[bNodes], bvh.nodes.size() * sizeof(float));
-        copyBuffer(cmd, R.staging[bTris], R.buffers[bTris], bvh.triangles.size() * sizeof(float));
-      }
-      copyBuffer(cmd, R.staging[bMeshes], R.buffers[bMeshes], meshCount * 160);
-      copyBuffer(cmd, R.staging[bEmitters], R.buffers[bEmitters], emitterCount * 80);
-      copyBuffer(cmd, R.staging[bAlias], R.buffers[bAlias], emitterCount * 8);
-      vkCmdFillBuffer(cmd, R.buffers[bCounters].buffer, 0, VK_WHOLE_SIZE, 0);
-      memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, kCompute, kRW);
+      uploadInputs(cmd, emitterCount, 0);
       vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelines[kVpl]);
       vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelineLayout, 0, 1, &R.sets[kVpl], 0, nullptr);
       vkCmdDispatch(cmd, uint32_t((vplPaths + 63) / 64), 1, 1);
@@ -434,19 +440,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
         stamped.emplace_back(name);
       }
     };
-    // The previous frame's writes (compute, transfer) before anything of this one.
-    memoryBarrier(cmd, kCompute | kTransfer, VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT,
-                  kCompute | kTransfer, kRW | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
-    if (uploadBvh) {
-      copyBuffer(cmd, R.staging[bNodes], R.buffers[bNodes], bvh.nodes.size() * sizeof(float));
-      copyBuffer(cmd, R.staging[bTris], R.buffers[bTris], bvh.triangles.size() * sizeof(float));
-    }
-    copyBuffer(cmd, R.staging[bMeshes], R.buffers[bMeshes], meshCount * 160);
-    copyBuffer(cmd, R.staging[bEmitters], R.buffers[bEmitters], curCount * 80);
-    copyBuffer(cmd, R.staging[bAlias], R.buffers[bAlias], curCount * 8);
-    copyBuffer(cmd, R.staging[bPrevEmitters], R.buffers[bPrevEmitters], prevCount * 80);
-    vkCmdFillBuffer(cmd, R.buffers[bCounters].buffer, 0, VK_WHOLE_SIZE, 0);
-    memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, kCompute, kRW);
+    uploadInputs(cmd, curCount, prevCount);
     stamp("upload");
     for (Pass p : passes) {
       vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelines[p]);
