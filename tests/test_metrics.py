@@ -155,3 +155,33 @@ def test_timing_summary():
     t = timing_summary(record)
     assert t["ms_frame"] == 12.0 and t["ms.trace"] == 7.0 and t["rays_per_pixel"] == 2.0
     assert t["rays_per_s"] == pytest.approx(6000 / 0.036)
+
+
+def soft_shadow(frames, lag=0.0, w=48, speed=2.0):
+    """A soft-edged shadow band whose centre moves `speed` px a frame, `lag` frames late."""
+    xs = np.arange(w)[None, :, None]
+    out = []
+    for f in range(frames):
+        centre = 8 + speed * max(f - lag, 0.0)
+        dark = np.clip(1.0 - np.abs(xs - centre) / 4.0, 0, 1)     # a 8-px triangle profile
+        out.append(np.ones((8, w, 3)) * (1.0 - 0.9 * dark))
+    return out
+
+
+@pytest.mark.parametrize("lag", [0.0, 0.5, 1.25])
+def test_temporal_delay_measures_fractions_of_a_frame(lag):
+    r = temporal_delay(soft_shadow(10, lag=lag), soft_shadow(10), max_lag=4)
+    assert r["delay_subframe"] == pytest.approx(lag, abs=0.1)
+
+
+def test_subframe_delay_under_noise_and_for_a_still_shadow():
+    # 20% pixel noise: one estimate spreads by ~0.15 frames (measured over 20 seeds); the mean of
+    # 8 seeds within 3 of its standard errors.
+    estimates = []
+    for seed in range(8):
+        rng = np.random.default_rng(seed)
+        noisy = [f * (1 + 0.2 * rng.standard_normal(f.shape)) for f in soft_shadow(10, lag=0.5)]
+        estimates.append(temporal_delay(noisy, soft_shadow(10), max_lag=4)["delay_subframe"])
+    assert np.mean(estimates) == pytest.approx(0.5, abs=3 * 0.15 / np.sqrt(8))
+    still = soft_shadow(6, speed=0.0)
+    assert temporal_delay(still, still)["delay_subframe"] == 0.0

@@ -127,6 +127,7 @@ class Evaluator:
             if len(frames) >= 2 and p.scene.animated and wants(p.scene, "temporal_delay"):
                 td = temporal_delay(frames, ref_frames)
                 self.store.record_metrics(self.run_id, p.key, {"temporal_delay": td["delay"],
+                                          "temporal_delay.subframe": td["delay_subframe"],
                                           **{f"temporal_delay.cost{lag}": c for lag, c in enumerate(td["cost"])}})
         if xref is not None and xref is not o:
             x = _frames(xref)
