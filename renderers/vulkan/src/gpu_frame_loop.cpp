@@ -347,6 +347,15 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       emitters = EmitterSet(list, scene.vplClamp);
       emittersMs = hostMs(t0);
     }
+    // Runs a recorded command buffer and waits: each submission's results are read at once.
+    auto submitAndWait = [&](VkCommandBuffer cmd, const char* what) {
+      VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+      si.commandBufferCount = 1;
+      si.pCommandBuffers = &cmd;
+      check(vkQueueSubmit(vk.queue, 1, &si, R.fence), (std::string("vkQueueSubmit (") + what + ")").c_str());
+      check(vkWaitForFences(dev, 1, &R.fence, VK_TRUE, UINT64_MAX), (std::string("vkWaitForFences (") + what + ")").c_str());
+      check(vkResetFences(dev, 1, &R.fence), "vkResetFences");
+    };
     // Staged inputs to the device, the ray counters zeroed, after the previous frame's writes
     // (compute, transfer) and before this submission's passes read them.
     auto uploadInputs = [&](VkCommandBuffer cmd, size_t emitterCount, size_t prevEmitterCount) {
@@ -389,12 +398,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       copyBuffer(cmd, R.buffers[bCounters], R.readCounters, kCounters * 4);
       memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
       check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
-      VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
-      si.commandBufferCount = 1;
-      si.pCommandBuffers = &cmd;
-      check(vkQueueSubmit(vk.queue, 1, &si, R.fence), "vkQueueSubmit (vpl)");
-      check(vkWaitForFences(dev, 1, &R.fence, VK_TRUE, UINT64_MAX), "vkWaitForFences (vpl)");
-      check(vkResetFences(dev, 1, &R.fence), "vkResetFences");
+      submitAndWait(cmd, "vpl");
       const float* out = static_cast<const float*>(R.readVpl.mapped);
       for (int i = 0; i < vplPaths; ++i) {
         const float* o = out + size_t(i) * kVplOutFloats;
@@ -470,12 +474,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
     check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
 
     auto submitted = std::chrono::steady_clock::now();
-    VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
-    si.commandBufferCount = 1;
-    si.pCommandBuffers = &cmd;
-    check(vkQueueSubmit(vk.queue, 1, &si, R.fence), "vkQueueSubmit");
-    check(vkWaitForFences(dev, 1, &R.fence, VK_TRUE, UINT64_MAX), "vkWaitForFences");
-    check(vkResetFences(dev, 1, &R.fence), "vkResetFences");
+    submitAndWait(cmd, "frame");
     double wallMs = hostMs(submitted);
 
     if (timestamps) {
