@@ -28,8 +28,8 @@ def host() -> str:
 
 
 def package_versions(names=("numpy", "usd-core", "OpenImageIO", "colour-science", "pandas", "mitsuba",
-                            "pyvista", "flip-evaluator")) -> dict[str, str]:
-    out = {}
+                            "pyvista", "flip-evaluator", "visreuse")) -> dict[str, str]:
+    out = {"python": platform.python_version()}
     for n in names:
         try:
             out[n] = metadata.version(n)

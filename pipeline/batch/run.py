@@ -3,12 +3,11 @@ from __future__ import annotations
 
 import dataclasses
 import platform
-import subprocess
 import sys
-from importlib import metadata
 from pathlib import Path
 from typing import Callable
 
+from pipeline import provenance
 from pipeline.store import Store
 
 from . import manifest as manifest_mod
@@ -16,33 +15,6 @@ from .evaluate import Evaluator
 from .executor import Executor, LocalExecutor
 from .jobs import expand
 from .spec import Spec
-
-PACKAGES = ("numpy", "usd-core", "OpenImageIO", "colour-science", "pandas", "flip-evaluator",
-            "mitsuba", "pyvista", "visreuse")
-
-
-def package_versions() -> dict[str, str]:
-    out = {"python": platform.python_version()}
-    for name in PACKAGES:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            pass
-    return out
-
-
-def git_revision() -> str | None:
-    try:
-        rev = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10,
-                             cwd=Path(__file__).resolve().parents[2])
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], capture_output=True,
-                               text=True, timeout=10, cwd=Path(__file__).resolve().parents[2])
-    except (OSError, subprocess.SubprocessError):
-        return None
-    if rev.returncode != 0:
-        return None
-    return rev.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
-
 
 @dataclasses.dataclass
 class BatchSummary:
@@ -70,8 +42,8 @@ def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, worke
         versions.setdefault(p.job.backend, p.backend_version)
     counts = {"ok": 0, "failed": 0, "skipped": 0, "cached": 0}
     with Store(store_path) as store:
-        run_id = store.start_run(spec.raw | {"_source": spec.source}, versions, package_versions(),
-                                 git_revision(), platform.node())
+        run_id = store.start_run(spec.raw | {"_source": spec.source}, versions, provenance.package_versions(),
+                                 provenance.git_revision(), platform.node())
         for info in {p.scene.name: p.scene for p in jobs}.values():
             store.record_scene(run_id, info.name, info.path, info.scene_hash, info.animated,
                                info.plan, info.plan_text)
