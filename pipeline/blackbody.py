@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-REC709 = np.array([0.2126, 0.7152, 0.0722])
+from .rec709 import REC709
 
 
 @lru_cache(maxsize=256)

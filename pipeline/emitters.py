@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .ir import Scene
+from .rec709 import luminance
 
 EMITTER_FLOATS = 20
 TYPE_CODE = {"rect": 0, "disk": 1, "sphere": 2, "distant": 3, "point": 4, "triangle": 5, "vpl": 6}
@@ -17,11 +18,6 @@ FIELDS = {
     "type": 0, "p": slice(1, 4), "a": slice(4, 7), "b": slice(7, 10), "n": slice(10, 13),
     "radiance": slice(13, 16), "param": 16, "measure": 17, "power": 18, "source": 19,
 }
-REC709 = np.array([0.2126, 0.7152, 0.0722])
-
-
-def luminance(rgb: np.ndarray) -> np.ndarray:
-    return np.asarray(rgb, dtype=np.float64) @ REC709
 
 
 def _xform_point(m: np.ndarray, p) -> np.ndarray:

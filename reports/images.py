@@ -7,6 +7,8 @@ import numpy as np
 import OpenImageIO as oiio
 from matplotlib import colormaps
 
+from pipeline.rec709 import luminance
+
 EXPOSURES = (-2, 0, 2)           # stops; the viewer's exposure slider steps through these
 
 
@@ -17,7 +19,7 @@ def srgb(linear: np.ndarray) -> np.ndarray:
 
 def auto_exposure(reference: np.ndarray) -> float:
     """Scale so the reference's 99th luminance percentile maps to white: one exposure for all."""
-    y = reference @ np.array([0.2126, 0.7152, 0.0722])
+    y = luminance(reference)
     p = float(np.percentile(y, 99)) if y.size else 1.0
     return 1.0 / p if p > 0 else 1.0
 

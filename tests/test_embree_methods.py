@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from pipeline.metrics.images import luminance, read_exr
+from pipeline.rec709 import REC709
+from pipeline.metrics.rmspe import rmspe as rmspe_metric
 from pipeline.metrics.ztest import block_ztest
 
 from render_helpers import render
@@ -47,7 +49,7 @@ def assert_unbiased(renders, scene, method, channel_fn=luminance):
     ref = reference(renders, scene)
     stack = seed_stack(renders, scene, method)
     samples = np.stack([channel_fn(img) for img in stack])
-    ref_var = ref.var @ (np.array([0.2126, 0.7152, 0.0722]) ** 2)
+    ref_var = ref.var @ (REC709 ** 2)
     z = block_ztest(samples, channel_fn(ref.rgb), ref_var, block=8, alpha=0.01)
     # Sidak-corrected: all blocks pass at a 1% family-wise level; allow 1% of blocks for the
     # heavy tails of ratio estimators measured over 16 seeds.
@@ -126,9 +128,8 @@ def test_tokuyoshi2024_rgb_keeps_the_luminance_of_tokuyoshi2024(renders):
 
 
 def rmspe(img, ref):
-    r = luminance(ref.rgb)
-    mask = r > 1e-3 * r.mean()
-    return np.sqrt((((luminance(img) - r)[mask] / r[mask]) ** 2).mean())
+    # The product's RMSPE, with the eps this test was pinned at (pixels 1000x darker than the mean).
+    return rmspe_metric(img, ref.rgb, eps=1e-3 * luminance(ref.rgb).mean())
 
 
 def test_tokuyoshi2024_beats_wyman2021_at_equal_rays_on_the_shadow_noise_scene(renders):

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from pipeline.metrics.images import luminance, read_exr
+from pipeline.rec709 import REC709
 from pipeline.metrics.ztest import block_ztest
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
@@ -23,7 +24,7 @@ from renderers.registry import get
 from render_helpers import require
 
 RES = (64, 48)
-LUMA2 = np.array([0.2126, 0.7152, 0.0722]) ** 2
+LUMA2 = REC709 ** 2
 METHODS = ("restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb")
 
 

@@ -18,6 +18,7 @@ from scipy import stats
 from pipeline import interchange
 from pipeline.cli import main
 from pipeline.metrics.images import luminance, read_exr
+from pipeline.rec709 import REC709
 from pipeline.metrics.ztest import block_means, block_ztest
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
@@ -27,7 +28,7 @@ from render_helpers import embree, require
 
 RES = (64, 48)
 METHODS = ["restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb"]
-LUM = np.array([0.2126, 0.7152, 0.0722])
+LUM = REC709
 
 
 def vulkan():

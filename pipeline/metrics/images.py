@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
-REC709 = np.array([0.2126, 0.7152, 0.0722], dtype=np.float64)
+from pipeline.rec709 import REC709, luminance  # noqa: F401  (the metrics take luminance from here)
+
 
 
 @dataclass
@@ -21,11 +22,6 @@ class Frame:
 
 class ImageReadError(ValueError):
     pass
-
-
-def luminance(rgb: np.ndarray) -> np.ndarray:
-    """Rec.709 luminance of (..., 3) linear RGB, as float64."""
-    return np.asarray(rgb, dtype=np.float64) @ REC709
 
 
 def read_exr(path: str | Path) -> Frame:
