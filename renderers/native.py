@@ -22,6 +22,7 @@ class NativeBinaryRenderer(Renderer):
     binary_name: str = ""          # e.g. "visreuse-embree", built under build/<name>/
     build_folder: str = ""
     env_override: str = ""         # an environment variable that may point at the binary
+    supports_raw_ray_baseline = True   # render(raw_ray_baseline=True): --raw-ray-baseline
     methods = METHODS
 
     def built_binary(self) -> Path:

@@ -47,4 +47,34 @@ for backend in embree vulkan; do
     cmake --build "build/$backend" --parallel "$(nproc)"
   fi
 done
+# 4. A second lavapipe with VK_KHR_ray_query, for the Vulkan backend's ray-query traversal:
+#    Debian 12's Mesa 22.3 lacks the extension, bookworm-backports' Mesa 25.0 has it. Its ICD is
+#    unpacked under build/ (not installed: the system's driver stays the default) and used by
+#    pointing VK_ICD_FILENAMES at build/lavapipe-ray-query/lvp_icd.json (tests do; see
+#    renderers/vulkan/README.md). The version is pinned; backports keeps only its newest, so
+#    when the pin is gone the newest is taken and named.
+MESA_RQ_VERSION=25.0.7-2~bpo12+1
+RQ=build/lavapipe-ray-query
+if [ "$(cat "$(stamp lavapipe-rq)" 2>/dev/null)" != "$MESA_RQ_VERSION" ]; then
+  echo "setup: fetching Mesa $MESA_RQ_VERSION (lavapipe with ray query) from bookworm-backports"
+  rm -rf "$RQ" && mkdir -p "$RQ/lists/partial" "$RQ/cache/archives/partial" "$RQ/deb"
+  printf 'Types: deb\nURIs: http://deb.debian.org/debian\nSuites: bookworm-backports\nComponents: main\nSigned-By: /usr/share/keyrings/debian-archive-keyring.gpg\n' \
+    > "$RQ/backports.sources"
+  APT_RQ=(-o Dir::Etc::SourceList="$ROOT/$RQ/backports.sources" -o Dir::Etc::SourceParts=/dev/null
+          -o Dir::State::Lists="$ROOT/$RQ/lists" -o Dir::Cache="$ROOT/$RQ/cache" -o Debug::NoLocking=1)
+  apt-get "${APT_RQ[@]}" update -qq
+  (cd "$RQ/deb" && { apt-get "${APT_RQ[@]}" download "mesa-vulkan-drivers=$MESA_RQ_VERSION" 2>/dev/null ||
+     { echo "setup: mesa-vulkan-drivers $MESA_RQ_VERSION is gone from backports; taking the newest"; \
+       apt-get "${APT_RQ[@]}" download mesa-vulkan-drivers/bookworm-backports; }; })
+  dpkg-deb -x "$RQ"/deb/mesa-vulkan-drivers_*.deb "$RQ/root"
+  "$PY" - "$ROOT/$RQ" <<'PYEOF'
+import json, pathlib, sys
+rq = pathlib.Path(sys.argv[1])
+icd = json.loads((rq / "root/usr/share/vulkan/icd.d/lvp_icd.json").read_text())
+icd["ICD"]["library_path"] = str(rq / "root/usr/lib/x86_64-linux-gnu/libvulkan_lvp.so")
+(rq / "lvp_icd.json").write_text(json.dumps(icd, indent=1))
+PYEOF
+  rm -rf "$RQ/lists" "$RQ/cache" "$RQ/deb"
+  echo "$MESA_RQ_VERSION" > "$(stamp lavapipe-rq)"
+fi
 echo "setup: ready"

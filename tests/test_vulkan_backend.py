@@ -238,6 +238,21 @@ def test_wyman2021_equals_restir_in_a_static_scene(run):
             assert np.array_equal(fa.rgb, fb.rgb)
 
 
+@pytest.mark.parametrize("method", ["tokuyoshi2024", "reference"])
+def test_raw_ray_baseline_times_the_frames_rays_and_leaves_the_render_alone(run, method):
+    """--raw-ray-baseline: a submission after each frame traces the frame's shadow-ray count
+    bare (shaders/raw_rays.comp) and times it (raw_ray_ms). It must not disturb the sequence:
+    the frames equal those rendered without it, bit for bit."""
+    frames = 1 if method == "reference" else 3
+    rb, ib = run("vulkan", "moving_occluder", method, seed=5, frames=frames, spp=16, extra=("--raw-ray-baseline",))
+    rp, ip = run("vulkan", "moving_occluder", method, seed=5, frames=frames, spp=16)
+    assert all(t["raw_ray_ms"] > 0 and t["shadow_rays"] > 0 for t in rb["timings"])
+    assert all("raw_ray_ms" not in t for t in rp["timings"])
+    assert [t["rays"] for t in rb["timings"]] == [t["rays"] for t in rp["timings"]]
+    for a, b in zip(ib, ip):
+        assert np.array_equal(a.rgb, b.rgb)
+
+
 @pytest.mark.parametrize("method, scene", [("tokuyoshi2024", "moving_occluder"), ("reference", "cornell"),
                                            ("restir", "vpl_room")])
 def test_validation_layer_reports_no_error(run, method, scene):

@@ -1,6 +1,7 @@
 """One benchmark measurement: render a job and reduce its render.json to medians over the
 steady frames (frame 0 pays for the BVH build and first touches), plus the wall time of the
-whole call (USD load, interchange, process start) and, on Embree, the bare ray-loop time."""
+whole call (USD load, interchange, process start) and, on the native backends (Embree, Vulkan),
+the time of the frame's shadow rays traced bare (`--raw-ray-baseline`)."""
 from __future__ import annotations
 
 import statistics
@@ -21,13 +22,14 @@ def measure(scene: str | Path, backend: str, method: str, resolution: tuple[int,
               frames=frames, resolution=tuple(resolution), seed=1)
     renderer = get(backend)
     start = time.perf_counter()
-    record = (renderer.render(job, raw_ray_baseline=True) if backend == "embree" else renderer.render(job)).record
+    raw_baseline = getattr(renderer, "supports_raw_ray_baseline", False)
+    record = (renderer.render(job, raw_ray_baseline=True) if raw_baseline else renderer.render(job)).record
     wall = time.perf_counter() - start
     steady = record["timings"][1:] or record["timings"]
     med = lambda f: statistics.median(f(t) for t in steady)  # noqa: E731
     w, h = resolution
     row = {"backend": backend, "method": method, "width": w, "height": h, "frames": frames,
-           "m_init": params["m_init"], "wall_s": wall,
+           "m_init": params["m_init"], "wall_s": wall, "traversal": record.get("traversal", backend),
            "ms_frame": med(lambda t: t["ms"]["total"]),
            "rays_per_pixel": med(lambda t: t.get("rays_per_pixel", float("nan")))}
     for p in PASSES:

@@ -22,8 +22,9 @@ TABLE = {
     "resolution": [("res", "resolution", "s"), ("ms_frame", "ms/frame", ".2f"), ("ns_per_pixel", "ns/pixel", ".1f"),
                    ("rays_per_pixel", "rays/px", ".2f"), ("raw_ray_ms", "raw-ray ms", ".2f"),
                    ("total_over_raw", "total/raw", ".1f")],
-    "backends": [("backend", "backend", "s"), ("res", "resolution", "s"), ("ms_frame", "ms/frame", ".2f"),
-                 ("ms.initial", "initial ms", ".2f"), ("rays_per_pixel", "rays/px", ".2f"), ("wall_s", "wall s", ".1f")],
+    "backends": [("backend", "backend", "s"), ("traversal", "traversal", "s"), ("res", "resolution", "s"),
+                 ("ms_frame", "ms/frame", ".2f"), ("ms.initial", "initial ms", ".2f"), ("rays_per_pixel", "rays/px", ".2f"),
+                 ("raw_ray_ms", "raw-ray ms", ".2f"), ("total_over_raw", "total/raw", ".1f"), ("wall_s", "wall s", ".1f")],
 }
 
 

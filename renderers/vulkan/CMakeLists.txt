@@ -15,20 +15,32 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/../native_common/native_common.cmake)
 # GLSL compute shaders -> SPIR-V (Vulkan 1.2) at build time, embedded in the binary as C arrays
 # (glslangValidator --vn), so the binary needs no shader files next to it.
 set(SHADER_DIR ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
-set(SHADER_PASSES gbuffer initial temporal spatial shade reference vpl)
+set(SHADER_PASSES gbuffer initial temporal spatial shade reference vpl raw_rays)
 file(GLOB SHADER_INCLUDES ${SHADER_DIR}/*.glsl)
 set(SPV_HEADERS)
+# Each pass twice: <pass>_spv traverses the host BVH (any device), <pass>_rq_spv uses
+# VK_KHR_ray_query (-DVR_RAY_QUERY, shaders/trace.glsl); the binary picks one at run time.
 foreach(pass ${SHADER_PASSES})
-  set(out ${CMAKE_CURRENT_BINARY_DIR}/spv/${pass}.spv.h)
-  add_custom_command(
-    OUTPUT ${out}
-    COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/spv
-    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -I${SHADER_DIR} --vn ${pass}_spv
-            -o ${out} ${SHADER_DIR}/${pass}.comp
-    DEPENDS ${SHADER_DIR}/${pass}.comp ${SHADER_INCLUDES}
-    COMMENT "glslangValidator ${pass}.comp"
-    VERBATIM)
-  list(APPEND SPV_HEADERS ${out})
+  foreach(traversal bvh rq)
+    if(traversal STREQUAL "rq")
+      set(variant _rq)
+      set(defines -DVR_RAY_QUERY)
+    else()
+      set(variant)
+      set(defines)
+    endif()
+    set(out ${CMAKE_CURRENT_BINARY_DIR}/spv/${pass}${variant}.spv.h)
+    add_custom_command(
+      OUTPUT ${out}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_CURRENT_BINARY_DIR}/spv
+      COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 ${defines} -I${SHADER_DIR} --vn ${pass}${variant}_spv
+              -o ${out} ${SHADER_DIR}/${pass}.comp
+      DEPENDS ${SHADER_DIR}/${pass}.comp ${SHADER_INCLUDES}
+      COMMENT "glslangValidator ${defines} ${pass}.comp"
+      VERBATIM)
+    list(APPEND SPV_HEADERS ${out})
+    string(APPEND SPV_INCLUDE_LINES "#include \"${pass}${variant}.spv.h\"\n")
+  endforeach()
 endforeach()
 # vectors.comp: the shared resampling test vectors through restir_common.glsl, for
 # visreuse-vulkan-vectors only (not embedded in visreuse-vulkan).
@@ -42,10 +54,6 @@ add_custom_command(
   COMMENT "glslangValidator vectors.comp"
   VERBATIM)
 set(SPV_ALL ${CMAKE_CURRENT_BINARY_DIR}/spv/shaders_spv.h)
-set(SPV_INCLUDE_LINES "")
-foreach(pass ${SHADER_PASSES})
-  string(APPEND SPV_INCLUDE_LINES "#include \"${pass}.spv.h\"\n")
-endforeach()
 file(WRITE ${SPV_ALL}.in "#pragma once\n#include <cstdint>\n${SPV_INCLUDE_LINES}")
 configure_file(${SPV_ALL}.in ${SPV_ALL} COPYONLY)
 add_custom_target(visreuse-vulkan-shaders DEPENDS ${SPV_HEADERS})
@@ -54,6 +62,7 @@ add_executable(visreuse-vulkan
   src/main.cpp
   src/vk_context.cpp
   src/bvh.cpp
+  src/accel.cpp
   src/gpu_frame_loop.cpp
   ${VISREUSE_NATIVE_COMMON_SOURCES})
 add_dependencies(visreuse-vulkan visreuse-vulkan-shaders)

@@ -1,14 +1,11 @@
-// Ray tracing portable to every Vulkan device: the host builds a binned-SAH BVH over all
-// world-space triangles of the frame (src/bvh.cpp) and flattens it; this file traverses it.
+// The portable traversal ("bvh-compute"): the host builds a binned-SAH BVH over all world-space
+// triangles of the frame (src/bvh.cpp) and flattens it; this file traverses it in the shader.
 // Node i: nodes[2i] = (bounds min, first child or first triangle), nodes[2i+1] = (bounds max,
-// triangle count; 0 for an inner node whose children are adjacent). Triangle t: tris[3t] =
-// (v0, mesh), tris[3t+1] = (v1, primitive), tris[3t+2] = (v2, -).
+// triangle count; 0 for an inner node whose children are adjacent). Triangles: see trace.glsl.
 #ifndef VR_BVH_GLSL
 #define VR_BVH_GLSL
 
 #define BVH_STACK 64
-
-struct Hit { bool valid; float t; int mesh; int prim; int tri; };
 
 // Moller-Trumbore, both faces (Embree's default: no back-face culling). t in (tmin, tmax).
 bool hitTriangle(vec3 o, vec3 d, int t, float tmin, float tmax, out float tHit) {
@@ -45,7 +42,7 @@ vec3 safeInverse(vec3 d) {
 }
 
 // anyHit: stop at the first hit (shadow rays); else the closest one (primary and light paths).
-Hit traceRay(vec3 o, vec3 d, float tmin, float tmax, bool anyHit) {
+Hit traceBvh(vec3 o, vec3 d, float tmin, float tmax, bool anyHit) {
   Hit h;
   h.valid = false; h.t = tmax; h.mesh = -1; h.prim = 0; h.tri = -1;
   if (nodes.length() == 0) return h;
@@ -89,23 +86,7 @@ Hit traceRay(vec3 o, vec3 d, float tmin, float tmax, bool anyHit) {
     }
     if (!found) break;
   }
-  if (h.valid) {
-    h.mesh = floatBitsToInt(tris[3 * h.tri].w);
-    h.prim = floatBitsToInt(tris[3 * h.tri + 1].w);
-  }
   return h;
-}
-
-// Offsets of tracer.cpp: proportional to the coordinates' magnitude (float spacing).
-float rayEpsilon(vec3 p) { return 1e-5 * (1.0 + maxAbs(p)); }
-
-// V(x, y): nothing blocks the segment from x (offset along n) towards the light (tracer.cpp).
-bool visible(vec3 x, vec3 n, vec3 toLight, float dist) {
-  float eps = rayEpsilon(x);
-  vec3 o = x + n * eps;
-  float tfar = isinf(dist) ? INF : dist - eps - rayEpsilon(x + toLight * dist);
-  if (!(tfar > 0.0)) return true;
-  return !traceRay(o, toLight, 0.0, tfar, true).valid;
 }
 
 #endif

@@ -1,5 +1,8 @@
-#version 450
+#version 460
 #extension GL_GOOGLE_include_directive : require
+#ifdef VR_RAY_QUERY   // the ray-query build of this pass (trace.glsl)
+#extension GL_EXT_ray_query : require
+#endif
 // Primary hits (renderers/embree/src/gbuffer.cpp): one camera ray through each pixel centre.
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(std140, set = 0, binding = 1) uniform GBufferParams { int meshCount; } P;

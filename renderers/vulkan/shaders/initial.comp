@@ -1,5 +1,8 @@
-#version 450
+#version 460
 #extension GL_GOOGLE_include_directive : require
+#ifdef VR_RAY_QUERY   // the ray-query build of this pass (trace.glsl)
+#extension GL_EXT_ray_query : require
+#endif
 // Initial RIS and the optional initial visibility ray (frame_loop.cpp "initial").
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(std140, set = 0, binding = 1) uniform InitialSamplingParams {

@@ -1,5 +1,8 @@
-#version 450
+#version 460
 #extension GL_GOOGLE_include_directive : require
+#ifdef VR_RAY_QUERY   // the ray-query build of this pass (trace.glsl)
+#extension GL_EXT_ray_query : require
+#endif
 // `reference` (renderers/embree/src/reference.cpp): spp independent source samples a pixel,
 // each with its own shadow ray; the mean and the variance of the mean (Welford, in float).
 // The host splits the samples into chunks, one dispatch each (push constants): llvmpipe ends any

@@ -8,7 +8,7 @@
 #include "rng.glsl"
 #include "emitters.glsl"
 #include "reservoir.glsl"
-#include "bvh.glsl"
+#include "trace.glsl"
 
 // restir_params.h enums, as ints in the parameter blocks.
 const int MIS_BALANCE = 0, MIS_PAIRWISE = 1, MIS_ONE_OVER_M = 2;

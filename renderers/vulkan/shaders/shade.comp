@@ -1,5 +1,8 @@
-#version 450
+#version 460
 #extension GL_GOOGLE_include_directive : require
+#ifdef VR_RAY_QUERY   // the ray-query build of this pass (trace.glsl)
+#extension GL_EXT_ray_query : require
+#endif
 // Shading (frame_loop.cpp "shade"): the final ray for restir / bitterli2020, else the carried
 // visibility (selected V, WIS Vbar, or the RGB estimate C); the reservoir is stored.
 layout(local_size_x = 8, local_size_y = 8) in;

@@ -1,5 +1,8 @@
-#version 450
+#version 460
 #extension GL_GOOGLE_include_directive : require
+#ifdef VR_RAY_QUERY   // the ray-query build of this pass (trace.glsl)
+#extension GL_EXT_ray_query : require
+#endif
 // Spatial reuse (frame_loop.cpp "spatial"): k neighbours in a disk, the same-surface test, the
 // schedule's fresh rays from x_q to the neighbours' samples.
 layout(local_size_x = 8, local_size_y = 8) in;

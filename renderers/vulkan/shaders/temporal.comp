@@ -1,5 +1,8 @@
-#version 450
+#version 460
 #extension GL_GOOGLE_include_directive : require
+#ifdef VR_RAY_QUERY   // the ray-query build of this pass (trace.glsl)
+#extension GL_EXT_ray_query : require
+#endif
 // Temporal reuse (frame_loop.cpp "temporal"): reprojection with object and camera motion, the
 // previous reservoir capped at m_cap, combined with the canonical one.
 layout(local_size_x = 8, local_size_y = 8) in;

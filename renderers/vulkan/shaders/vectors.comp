@@ -1,4 +1,4 @@
-#version 450
+#version 460
 #extension GL_GOOGLE_include_directive : require
 // The shared resampling test vectors (tests/vectors/) through the passes' own GLSL: one
 // invocation per case, run by visreuse-vulkan-vectors. Targets and selection uniforms are given,

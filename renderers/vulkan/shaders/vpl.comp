@@ -1,5 +1,8 @@
-#version 450
+#version 460
 #extension GL_GOOGLE_include_directive : require
+#ifdef VR_RAY_QUERY   // the ray-query build of this pass (trace.glsl)
+#extension GL_EXT_ray_query : require
+#endif
 // Instant radiosity (renderers/embree/src/instant_radiosity.cpp, statement for statement): one
 // invocation per light path. Path i draws u0..u4 from Stream::Vpl with the fixed seed kVplSeed,
 // picks a primary emitter by the alias table (F.emitterCount / F.totalPower are the scene's own

@@ -115,7 +115,9 @@ std::vector<std::vector<Vec3>> worldPositions(const SceneData& scene, int frame)
   return world;
 }
 
-FlatBvh buildBvh(const SceneData& scene, const std::vector<std::vector<Vec3>>& world) {
+namespace {
+
+std::vector<Prim> collectPrims(const SceneData& scene, const std::vector<std::vector<Vec3>>& world) {
   std::vector<Prim> prims;
   for (size_t m = 0; m < scene.meshes.size(); ++m) {
     const auto& idx = scene.meshes[m].indices;
@@ -129,8 +131,29 @@ FlatBvh buildBvh(const SceneData& scene, const std::vector<std::vector<Vec3>>& w
       prims.push_back(p);
     }
   }
-  FlatBvh out;
+  return prims;
+}
+
+void packTriangles(const std::vector<Prim>& prims, FlatBvh& out) {
   out.triangleCount = int(prims.size());
+  out.triangles.reserve(12 * prims.size());
+  for (const Prim& p : prims) {
+    float v[12] = {p.v0.x, p.v0.y, p.v0.z, bits(p.mesh), p.v1.x, p.v1.y, p.v1.z, bits(p.prim), p.v2.x, p.v2.y, p.v2.z, 0};
+    out.triangles.insert(out.triangles.end(), v, v + 12);
+  }
+}
+
+}  // namespace
+
+FlatBvh triangleArray(const SceneData& scene, const std::vector<std::vector<Vec3>>& world) {
+  FlatBvh out;
+  packTriangles(collectPrims(scene, world), out);
+  return out;
+}
+
+FlatBvh buildBvh(const SceneData& scene, const std::vector<std::vector<Vec3>>& world) {
+  std::vector<Prim> prims = collectPrims(scene, world);
+  FlatBvh out;
   if (prims.empty()) return out;
   Builder b{prims, {}, 0};
   b.nodes.reserve(2 * prims.size());
@@ -143,11 +166,7 @@ FlatBvh buildBvh(const SceneData& scene, const std::vector<std::vector<Vec3>>& w
     float v[8] = {n.box.lo.x, n.box.lo.y, n.box.lo.z, bits(n.first), n.box.hi.x, n.box.hi.y, n.box.hi.z, bits(n.count)};
     out.nodes.insert(out.nodes.end(), v, v + 8);
   }
-  out.triangles.reserve(12 * prims.size());
-  for (const Prim& p : prims) {
-    float v[12] = {p.v0.x, p.v0.y, p.v0.z, bits(p.mesh), p.v1.x, p.v1.y, p.v1.z, bits(p.prim), p.v2.x, p.v2.y, p.v2.z, 0};
-    out.triangles.insert(out.triangles.end(), v, v + 12);
-  }
+  packTriangles(prims, out);   // in the tree's leaf order
   return out;
 }
 

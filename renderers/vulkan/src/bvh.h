@@ -18,5 +18,8 @@ struct FlatBvh {
 // World positions of every mesh at `frame` (Mat4::point, as tracer.cpp computes them).
 std::vector<std::vector<Vec3>> worldPositions(const SceneData& scene, int frame);
 FlatBvh buildBvh(const SceneData& scene, const std::vector<std::vector<Vec3>>& world);
+// The triangle array alone, in mesh order, no nodes: the ray-query traversal, for which the
+// driver builds its own acceleration structure over it (src/accel.h).
+FlatBvh triangleArray(const SceneData& scene, const std::vector<std::vector<Vec3>>& world);
 
 }  // namespace vr

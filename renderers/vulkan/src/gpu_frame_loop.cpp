@@ -4,7 +4,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <memory>
 
+#include "accel.h"
 #include "bvh.h"
 #include "emitters.h"
 #include "shaders_spv.h"
@@ -39,21 +41,23 @@ struct VisibilityReuseParamsBlock { int32_t combine, carryRgb, traceFinalVisibil
 struct ReferenceParamsBlock { int32_t spp; };
 struct VplParamsBlock { int32_t paths; uint32_t vplSeed; int32_t sceneFrame; };
 
-enum Pass { kGBuffer, kInitial, kTemporal, kSpatial, kShade, kReference, kVpl, kPassCount };
-const char* const kPassNames[kPassCount] = {"gbuffer", "initial", "temporal", "spatial", "shade", "reference", "vpl"};
+enum Pass { kGBuffer, kInitial, kTemporal, kSpatial, kShade, kReference, kVpl, kRawRays, kPassCount };
+const char* const kPassNames[kPassCount] = {"gbuffer", "initial", "temporal", "spatial", "shade", "reference", "vpl", "raw_rays"};
 struct Spirv { const uint32_t* code; size_t bytes; };
 // Light paths: 6 vec4 a path (the VPL record, then the valid flag); counters[4] counts them.
 constexpr size_t kVplOutFloats = 24;
 constexpr uint32_t kVplSeed = 0x5eed;   // renderers/embree/src/instant_radiosity.h: VPLs are part of the scene
-constexpr int kCounterVpl = 4, kCounters = 8;
+constexpr int kCounterVpl = 4, kCounterRawPixels = 5, kCounters = 8;
 // Reference samples a pixel per dispatch (see shaders/reference.comp: llvmpipe's loop limiter).
 constexpr int kReferenceChunk = 16;
 
-// Bindings of shaders/common.glsl.
+// Bindings of shaders/common.glsl; bAccel (shaders/ray_query.glsl) only in the ray-query build.
 enum Binding {
   bFrame = 0, bPass, bNodes, bTris, bMeshes, bEmitters, bAlias, bPrevEmitters, bGbuf, bGbufPrev,
-  bResCanonical, bResTemporal, bResSpatial, bResStored, bOutColor, bOutAux, bOutVariance, bCounters, bVplOut, kBindings
+  bResCanonical, bResTemporal, bResSpatial, bResStored, bOutColor, bOutAux, bOutVariance, bCounters, bVplOut,
+  bRawPixels, kBindings   // bRawPixels: shaders/raw_rays.comp's list of valid pixels
 };
+constexpr uint32_t bAccel = kBindings;
 
 void matrixToFloat(const Mat4& m, float out[16]) {   // column-major for GLSL
   for (int c = 0; c < 4; ++c)
@@ -79,11 +83,13 @@ struct GpuResources {
   VkFence fence = VK_NULL_HANDLE;
   VkQueryPool queries = VK_NULL_HANDLE;
   VkDeviceSize passStride = 256;
+  std::unique_ptr<SceneAccel> accel;   // the ray-query traversal's structures
 
   explicit GpuResources(VulkanContext& v) : vk(v) {}
   ~GpuResources() {
     VkDevice d = vk.device;
     vkDeviceWaitIdle(d);
+    accel.reset();
     for (auto& b : buffers) vk.destroy(b);
     for (auto& b : staging) vk.destroy(b);
     for (Buffer* b : {&readColor, &readAux, &readVariance, &readCounters, &readVpl}) vk.destroy(*b);
@@ -120,6 +126,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
                        const GpuFrameSink& sink) {
   const RestirParams& P = settings.params;
   const bool isReference = P.method == Method::Reference;
+  const bool rayQuery = vk.traversal == Traversal::RayQuery;
   const int W = scene.width, H = scene.height;
   const size_t N = size_t(W) * H;
   VkDevice dev = vk.device;
@@ -147,8 +154,15 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       0, 0, std::max<size_t>(1, 2 * triangleCount) * 32, std::max<size_t>(1, triangleCount) * 48,
       std::max<size_t>(1, meshCount) * 160, std::max<size_t>(1, emitterCapacity) * 80, std::max<size_t>(1, emitterCapacity) * 8,
       std::max<size_t>(1, emitterCapacity) * 80, N * 80, N * 80, N * 48, N * 48, N * 48, N * 48, N * 16, N * 16,
-      isReference ? N * 16 : 16, kCounters * 4, std::max<size_t>(1, size_t(vplPaths)) * kVplOutFloats * 4};
-  for (int b = bNodes; b < kBindings; ++b) R.buffers[b] = vk.createBuffer(sizes[b], storage, false);
+      isReference ? N * 16 : 16, kCounters * 4, std::max<size_t>(1, size_t(vplPaths)) * kVplOutFloats * 4,
+      settings.rawRayBaseline ? N * 4 : 16};
+  for (int b = bNodes; b < kBindings; ++b) {
+    VkBufferUsageFlags usage = storage;
+    if (rayQuery && b == bTris)   // also the vertex input of the acceleration structure build
+      usage |= VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_BIT_KHR | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
+    R.buffers[b] = vk.createBuffer(sizes[b], usage, false);
+  }
+  if (rayQuery) R.accel = std::make_unique<SceneAccel>(vk, R.buffers[bTris], uint32_t(triangleCount));
   for (int b = bNodes; b <= bPrevEmitters; ++b) R.staging[b] = vk.createBuffer(sizes[b], VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
   R.readColor = vk.createBuffer(N * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
   R.readAux = vk.createBuffer(N * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
@@ -157,33 +171,39 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
   if (vplPaths > 0) R.readVpl = vk.createBuffer(size_t(vplPaths) * kVplOutFloats * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
 
   // ---- descriptor layout, pipelines (only the passes this method runs)
-  std::vector<VkDescriptorSetLayoutBinding> bindings(kBindings);
-  for (int b = 0; b < kBindings; ++b) {
-    bindings[b].binding = uint32_t(b);
-    bindings[b].descriptorType = b <= bPass ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+  const uint32_t bindingCount = kBindings + (rayQuery ? 1 : 0);
+  std::vector<VkDescriptorSetLayoutBinding> bindings(bindingCount);
+  for (uint32_t b = 0; b < bindingCount; ++b) {
+    bindings[b].binding = b;
+    bindings[b].descriptorType = b <= bPass ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER
+                                 : b == bAccel ? VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR
+                                               : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     bindings[b].descriptorCount = 1;
     bindings[b].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
   }
   VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-  li.bindingCount = kBindings;
+  li.bindingCount = bindingCount;
   li.pBindings = bindings.data();
   check(vkCreateDescriptorSetLayout(dev, &li, nullptr, &R.setLayout), "vkCreateDescriptorSetLayout");
   VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
   pli.setLayoutCount = 1;
   pli.pSetLayouts = &R.setLayout;
-  VkPushConstantRange chunkRange{VK_SHADER_STAGE_COMPUTE_BIT, 0, 2 * sizeof(int32_t)};   // reference.comp
+  VkPushConstantRange chunkRange{VK_SHADER_STAGE_COMPUTE_BIT, 0, 2 * sizeof(int32_t)};   // reference.comp, raw_rays.comp
   pli.pushConstantRangeCount = 1;
   pli.pPushConstantRanges = &chunkRange;
   check(vkCreatePipelineLayout(dev, &pli, nullptr, &R.pipelineLayout), "vkCreatePipelineLayout");
 
-  const Spirv spirv[kPassCount] = {{gbuffer_spv, sizeof(gbuffer_spv)}, {initial_spv, sizeof(initial_spv)},
-                                   {temporal_spv, sizeof(temporal_spv)}, {spatial_spv, sizeof(spatial_spv)},
-                                   {shade_spv, sizeof(shade_spv)}, {reference_spv, sizeof(reference_spv)},
-                                   {vpl_spv, sizeof(vpl_spv)}};
+  // Each pass is compiled twice (CMakeLists.txt): <pass>_spv walks the host BVH, <pass>_rq_spv
+  // uses ray query (VR_RAY_QUERY, shaders/trace.glsl).
+#define VR_SPIRV(pass) (rayQuery ? Spirv{pass##_rq_spv, sizeof(pass##_rq_spv)} : Spirv{pass##_spv, sizeof(pass##_spv)})
+  const Spirv spirv[kPassCount] = {VR_SPIRV(gbuffer), VR_SPIRV(initial), VR_SPIRV(temporal), VR_SPIRV(spatial),
+                                   VR_SPIRV(shade),   VR_SPIRV(reference), VR_SPIRV(vpl),      VR_SPIRV(raw_rays)};
+#undef VR_SPIRV
   std::vector<Pass> passes = isReference ? std::vector<Pass>{kGBuffer, kReference}
                                          : std::vector<Pass>{kGBuffer, kInitial, kTemporal, kSpatial, kShade};
   std::vector<Pass> compiled = passes;
   if (vplPaths > 0) compiled.push_back(kVpl);   // its own submission before the frame (host readback)
+  if (settings.rawRayBaseline) compiled.push_back(kRawRays);   // a submission after the frame
   for (Pass p : compiled) {
     VkShaderModule mod = vk.shaderModule(spirv[p].code, spirv[p].bytes);
     VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
@@ -197,11 +217,12 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
     check(res, (std::string("vkCreateComputePipelines (") + kPassNames[p] + ")").c_str());
   }
 
-  VkDescriptorPoolSize poolSizes[2] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2 * kPassCount},
-                                       {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, (kBindings - 2) * kPassCount}};
+  VkDescriptorPoolSize poolSizes[3] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2 * kPassCount},
+                                       {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, (kBindings - 2) * kPassCount},
+                                       {VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, kPassCount}};
   VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
   dpi.maxSets = kPassCount;
-  dpi.poolSizeCount = 2;
+  dpi.poolSizeCount = rayQuery ? 3 : 2;
   dpi.pPoolSizes = poolSizes;
   check(vkCreateDescriptorPool(dev, &dpi, nullptr, &R.pool), "vkCreateDescriptorPool");
   std::vector<VkDescriptorSetLayout> layouts(kPassCount, R.setLayout);
@@ -213,7 +234,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
   const VkDeviceSize passSizes[kPassCount] = {sizeof(GBufferParamsBlock), sizeof(InitialSamplingParamsBlock),
                                               sizeof(TemporalParamsBlock), sizeof(SpatialParamsBlock),
                                               sizeof(VisibilityReuseParamsBlock), sizeof(ReferenceParamsBlock),
-                                              sizeof(VplParamsBlock)};
+                                              sizeof(VplParamsBlock), 16};
   for (int p = 0; p < kPassCount; ++p) {
     VkDescriptorBufferInfo infos[kBindings];
     VkWriteDescriptorSet writes[kBindings];
@@ -228,6 +249,19 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       writes[b].pBufferInfo = &infos[b];
     }
     vkUpdateDescriptorSets(dev, kBindings, writes, 0, nullptr);
+    if (rayQuery) {
+      VkAccelerationStructureKHR tlas = R.accel->topLevel();
+      VkWriteDescriptorSetAccelerationStructureKHR as{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET_ACCELERATION_STRUCTURE_KHR};
+      as.accelerationStructureCount = 1;
+      as.pAccelerationStructures = &tlas;
+      VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+      w.pNext = &as;
+      w.dstSet = R.sets[p];
+      w.dstBinding = bAccel;
+      w.descriptorCount = 1;
+      w.descriptorType = VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR;
+      vkUpdateDescriptorSets(dev, 1, &w, 0, nullptr);
+    }
   }
 
   // ---- parameter blocks (constant over the sequence)
@@ -285,11 +319,12 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
     const int sf = std::min(f, scene.frames - 1), sfPrev = std::max(0, std::min(f - 1, scene.frames - 1));
     GpuFrameStats stats;
     stats.gpuTimestamps = timestamps;
-    bool uploadBvh = false;
+    bool uploadBvh = false, accelPending = false;
     {
       auto t0 = std::chrono::steady_clock::now();
       if (builtFrame < 0 || (animated && builtFrame != sf)) {
-        bvh = buildBvh(scene, worldPositions(scene, sf));
+        // Ray query: the driver builds its structure over the triangles (recordBuild below).
+        bvh = rayQuery ? triangleArray(scene, worldPositions(scene, sf)) : buildBvh(scene, worldPositions(scene, sf));
         builtFrame = sf;
         uploadBvh = true;
         std::memcpy(R.staging[bNodes].mapped, bvh.nodes.data(), bvh.nodes.size() * sizeof(float));
@@ -356,14 +391,55 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       check(vkWaitForFences(dev, 1, &R.fence, VK_TRUE, UINT64_MAX), (std::string("vkWaitForFences (") + what + ")").c_str());
       check(vkResetFences(dev, 1, &R.fence), "vkResetFences");
     };
+    // --raw-ray-baseline: the frame's shadow-ray count traced bare (shaders/raw_rays.comp), in a
+    // submission after the frame, on its G-buffer and emitters; the traced dispatch is timed.
+    auto timeRawRays = [&](uint64_t rays) -> double {
+      if (rays == 0) return 0.0;
+      VkCommandBuffer cmd = R.cmd;
+      check(vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer");
+      VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+      bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+      check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
+      memoryBarrier(cmd, kCompute | kTransfer, VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT, kTransfer,
+                    VK_ACCESS_TRANSFER_WRITE_BIT);
+      vkCmdFillBuffer(cmd, R.buffers[bCounters].buffer, 4 * kCounterRawPixels, 8, 0);
+      memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, kCompute, kRW);
+      vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelines[kRawRays]);
+      vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelineLayout, 0, 1, &R.sets[kRawRays], 0, nullptr);
+      int32_t listPixels[2] = {0, 0};
+      vkCmdPushConstants(cmd, R.pipelineLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof listPixels, listPixels);
+      vkCmdDispatch(cmd, uint32_t((N + 63) / 64), 1, 1);
+      memoryBarrier(cmd, kCompute, VK_ACCESS_SHADER_WRITE_BIT, kCompute, kRW);
+      if (timestamps) {
+        vkCmdResetQueryPool(cmd, R.queries, 0, 2);
+        vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, R.queries, 0);
+      }
+      int32_t trace[2] = {1, int32_t(std::min<uint64_t>(rays, uint64_t(INT32_MAX)))};
+      vkCmdPushConstants(cmd, R.pipelineLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof trace, trace);
+      const uint64_t groups = (uint64_t(trace[1]) + 63) / 64;
+      const uint32_t groupsX = uint32_t(std::min<uint64_t>(groups, 65535)), groupsY = uint32_t((groups + groupsX - 1) / groupsX);
+      vkCmdDispatch(cmd, groupsX, groupsY, 1);
+      if (timestamps) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, R.queries, 1);
+      check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
+      auto t0 = std::chrono::steady_clock::now();
+      submitAndWait(cmd, "raw rays");
+      if (!timestamps) return hostMs(t0);
+      uint64_t ts[2];
+      check(vkGetQueryPoolResults(dev, R.queries, 0, 2, sizeof ts, ts, 8, VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
+            "vkGetQueryPoolResults");
+      const uint64_t mask = vk.timestampValidBits >= 64 ? ~0ull : ((1ull << vk.timestampValidBits) - 1);
+      return double((ts[1] - ts[0]) & mask) * vk.properties.limits.timestampPeriod * 1e-6;
+    };
     // Staged inputs to the device, the ray counters zeroed, after the previous frame's writes
     // (compute, transfer) and before this submission's passes read them.
     auto uploadInputs = [&](VkCommandBuffer cmd, size_t emitterCount, size_t prevEmitterCount) {
       memoryBarrier(cmd, kCompute | kTransfer, VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT,
                     kCompute | kTransfer, kRW | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
-      if (uploadBvh) {
+      if (uploadBvh) {   // once a frame: the device buffers keep them for the frame's later submissions
         copyBuffer(cmd, R.staging[bNodes], R.buffers[bNodes], bvh.nodes.size() * sizeof(float));
         copyBuffer(cmd, R.staging[bTris], R.buffers[bTris], bvh.triangles.size() * sizeof(float));
+        uploadBvh = false;
+        accelPending = rayQuery;
       }
       copyBuffer(cmd, R.staging[bMeshes], R.buffers[bMeshes], meshCount * 160);
       copyBuffer(cmd, R.staging[bEmitters], R.buffers[bEmitters], emitterCount * 80);
@@ -371,6 +447,11 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       if (prevEmitterCount) copyBuffer(cmd, R.staging[bPrevEmitters], R.buffers[bPrevEmitters], prevEmitterCount * 80);
       vkCmdFillBuffer(cmd, R.buffers[bCounters].buffer, 0, VK_WHOLE_SIZE, 0);
       memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, kCompute, kRW);
+    };
+    // Ray query: the driver's structures over the triangles just uploaded, before any ray.
+    auto buildAccel = [&](VkCommandBuffer cmd) {
+      if (accelPending) R.accel->recordBuild(cmd);
+      accelPending = false;
     };
     if (vplPaths > 0) {
       // Instant radiosity (instant_radiosity.cpp): the light paths sample the scene's own
@@ -390,6 +471,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
       check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
       uploadInputs(cmd, emitterCount, 0);
+      buildAccel(cmd);
       vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelines[kVpl]);
       vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelineLayout, 0, 1, &R.sets[kVpl], 0, nullptr);
       vkCmdDispatch(cmd, uint32_t((vplPaths + 63) / 64), 1, 1);
@@ -446,6 +528,10 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
     };
     uploadInputs(cmd, curCount, prevCount);
     stamp("upload");
+    if (rayQuery) {
+      buildAccel(cmd);
+      stamp("accel");
+    }
     for (Pass p : passes) {
       vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelines[p]);
       vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelineLayout, 0, 1, &R.sets[p], 0, nullptr);
@@ -497,6 +583,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       stats.rays.emplace_back("spatial", counters[1]);
       stats.rays.emplace_back("final", counters[2]);
     }
+    if (settings.rawRayBaseline) stats.rawRayMs = timeRawRays(stats.totalShadowRays());
     FrameImage img;
     img.width = W;
     img.height = H;

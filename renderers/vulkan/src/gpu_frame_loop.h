@@ -21,6 +21,7 @@ struct GpuRenderSettings {
   uint32_t seed = 0;
   int frames = 1;
   int spp = 256;
+  bool rawRayBaseline = false;   // also time the frame's shadow-ray count traced bare (raw_rays.comp)
 };
 
 struct GpuFrameStats {
@@ -28,6 +29,7 @@ struct GpuFrameStats {
   std::vector<std::pair<std::string, uint64_t>> rays;    // pass -> shadow rays traced
   uint64_t lightPathRays = 0;                            // instant radiosity paths traced (not shadow rays)
   bool gpuTimestamps = true;                             // false: the queue has none (host times)
+  double rawRayMs = -1;                                  // --raw-ray-baseline: the bare rays' GPU time
   uint64_t totalShadowRays() const {
     uint64_t t = 0;
     for (auto& r : rays) t += r.second;

@@ -1,7 +1,8 @@
 // visreuse-vulkan: renders one job of the interchange on a Vulkan device (compute shaders).
 //   visreuse-vulkan --scene DIR --method ID --out DIR [--frames N] [--spp N] [--seed S]
-//                   [--set key=value]... [--device INDEX|NAME] [--validate] [--raw-ray-baseline]
-//   visreuse-vulkan --list-devices | --version
+//                   [--set key=value]... [--device INDEX|NAME] [--traversal auto|bvh-compute|ray-query]
+//                   [--validate] [--raw-ray-baseline]
+//   visreuse-vulkan --list-devices | --version | --selected [--device D] [--traversal T]
 // Exit codes: 0 ok, 2 bad arguments or parameters, 3 bad interchange, 4 render failure
 // (no device, Vulkan error, unsupported scene feature, validation errors).
 #include <cmath>
@@ -25,8 +26,6 @@ using namespace vr;
 
 namespace {
 
-const char* kTraversal = "bvh-compute";
-
 int listDevices() {
   try {
     auto devices = VulkanContext::listDevices();
@@ -37,7 +36,7 @@ int listDevices() {
     for (auto& d : devices)
       std::cout << d.index << ": " << d.name << " (" << d.type << ", Vulkan " << d.apiVersion << ", driver "
                 << d.driverName << " " << d.driverInfo << ", compute " << (d.compute ? "yes" : "no")
-                << ", ray query " << (d.rayQuery ? "yes" : "no") << ")\n";
+                << ", ray query " << (d.rayQuery ? "yes" : "no (lacks " + d.rayQueryMissing + ")") << ")\n";
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "visreuse-vulkan: " << e.what() << "\n";
@@ -56,17 +55,33 @@ std::string driverVersion(const DeviceInfo& d) {
   return buf;
 }
 
+// --selected: the device and traversal a render with these flags would use, in one line (the
+// plugin adds it to the backend version, so results from other devices are other jobs).
+int printSelected(const std::string& device, Traversal traversal) {
+  try {
+    VulkanContext vk(device, false, traversal);
+    std::cout << vk.info.name << "; " << vk.info.driverName << " " << vk.info.driverInfo << "; "
+              << traversalName(vk.traversal) << "\n";
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "visreuse-vulkan: " << e.what() << "\n";
+    return 4;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string version = std::string(VISREUSE_VULKAN_VERSION) + " (Vulkan compute, " + kTraversal + ")";
+  const std::string version = std::string(VISREUSE_VULKAN_VERSION) + " (Vulkan compute; bvh-compute, ray-query)";
   std::string device;
-  bool validate = false;
+  bool validate = false, selected = false;
+  Traversal traversal = Traversal::Auto;
   JobProgram program;
   program.name = "visreuse-vulkan";
   program.usage = "usage: visreuse-vulkan --scene DIR --method ID --out DIR [--frames N] [--spp N] [--seed S]"
-                  " [--set key=value]... [--device INDEX|NAME] [--validate] [--raw-ray-baseline]\n"
-                  "       visreuse-vulkan --list-devices | --version\n";
+                  " [--set key=value]... [--device INDEX|NAME] [--traversal auto|bvh-compute|ray-query]"
+                  " [--validate] [--raw-ray-baseline]\n"
+                  "       visreuse-vulkan --list-devices | --version | --selected [--device D] [--traversal T]\n";
   program.extraFlag = [&](const std::string& flag, const std::function<std::string()>& value) {
     if (flag == "--version") {
       std::cout << version << "\n";
@@ -74,11 +89,27 @@ int main(int argc, char** argv) {
     }
     if (flag == "--list-devices") std::exit(listDevices());
     if (flag == "--device") device = value();
+    else if (flag == "--traversal") {
+      std::string t = value();
+      if (!parseTraversal(t, traversal)) {
+        std::cerr << "visreuse-vulkan: --traversal " << t << ": expected auto, bvh-compute or ray-query\n";
+        std::exit(2);
+      }
+    }
     else if (flag == "--validate") validate = true;
     else if (flag == "--threads") value();   // the Embree flag, accepted and meaningless here
     else return false;
     return true;
   };
+  for (int i = 1; i < argc; ++i) selected = selected || std::string(argv[i]) == "--selected";
+  if (selected) {   // only --device and --traversal matter; no job is given
+    std::vector<char*> rest = {argv[0], const_cast<char*>("--scene"), const_cast<char*>("-"), const_cast<char*>("--method"),
+                               const_cast<char*>("-"), const_cast<char*>("--out"), const_cast<char*>("-")};
+    for (int i = 1; i < argc; ++i)
+      if (std::string(argv[i]) != "--selected") rest.push_back(argv[i]);
+    parseJobArgs(int(rest.size()), rest.data(), program);   // reads --device and --traversal through extraFlag
+    return printSelected(device, traversal);
+  }
   JobArgs args = parseJobArgs(argc, argv, program);
   GpuRenderSettings settings;
   settings.params = jobParams(args, program);
@@ -99,14 +130,14 @@ int main(int argc, char** argv) {
   settings.spp = args.spp;
 
   json record = startRecord("vulkan", version, args, scene, settings.params, settings.frames);
-  record["traversal"] = kTraversal;
-  if (args.rawRayBaseline)
-    record["raw_ray_baseline"] = "not implemented in the Vulkan backend (no raw_ray_ms in timings)";
+  record["traversal_requested"] = traversalName(traversal);
+  settings.rawRayBaseline = args.rawRayBaseline;
 
   int code = 0;
   std::unique_ptr<VulkanContext> vk;
   try {
-    vk = std::make_unique<VulkanContext>(device, validate);
+    vk = std::make_unique<VulkanContext>(device, validate, traversal);
+    record["traversal"] = traversalName(vk->traversal);
     record["device"] = vk->info.name;
     record["device_type"] = vk->info.type;
     record["device_index"] = vk->info.index;
@@ -114,12 +145,14 @@ int main(int argc, char** argv) {
     record["driver"] = {{"name", vk->info.driverName}, {"info", vk->info.driverInfo},
                         {"version", driverVersion(vk->info)}};
     record["ray_query_available"] = vk->info.rayQuery;
+    if (!vk->info.rayQuery) record["ray_query_missing"] = vk->info.rayQueryMissing;
     record["threads"] = 1;
     renderSequenceGpu(*vk, scene, settings, [&](int f, const FrameImage& img, const GpuFrameStats& stats) {
       const std::string name = frameName(f);
       writeFrameExr(args.out + "/" + name, img, frameAttributes("vulkan", args, f));
       json t = frameTiming(f, stats.ms, stats.rays, img.width, img.height, stats.lightPathRays);
       t["gpu_timestamps"] = stats.gpuTimestamps;
+      if (stats.rawRayMs >= 0) t["raw_ray_ms"] = stats.rawRayMs;
       record["frame_files"].push_back(name);
       record["timings"].push_back(t);
     });

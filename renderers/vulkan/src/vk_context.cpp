@@ -4,7 +4,9 @@
 #include <cctype>
 #include <cstdio>
 #include <cstring>
+#include <cstdlib>
 #include <iostream>
+#include <iterator>
 
 namespace vr {
 
@@ -12,7 +14,28 @@ void check(VkResult r, const char* what) {
   if (r != VK_SUCCESS) throw VulkanError(std::string(what) + " failed (VkResult " + std::to_string(int(r)) + ")");
 }
 
+const char* traversalName(Traversal t) {
+  switch (t) {
+    case Traversal::Auto: return "auto";
+    case Traversal::BvhCompute: return "bvh-compute";
+    case Traversal::RayQuery: return "ray-query";
+  }
+  return "?";
+}
+
+bool parseTraversal(const std::string& name, Traversal& out) {
+  for (Traversal t : {Traversal::Auto, Traversal::BvhCompute, Traversal::RayQuery})
+    if (name == traversalName(t)) {
+      out = t;
+      return true;
+    }
+  return false;
+}
+
 namespace {
+
+const char* const kRayQueryExtensions[] = {VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME, VK_KHR_RAY_QUERY_EXTENSION_NAME,
+                                           VK_KHR_DEFERRED_HOST_OPERATIONS_EXTENSION_NAME};
 
 VKAPI_ATTR VkBool32 VKAPI_CALL onMessage(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                          VkDebugUtilsMessageTypeFlagsEXT, const VkDebugUtilsMessengerCallbackDataEXT* data,
@@ -119,7 +142,27 @@ DeviceInfo describe(VkPhysicalDevice pd, int index) {
   vkEnumerateDeviceExtensionProperties(pd, nullptr, &e, nullptr);
   std::vector<VkExtensionProperties> ext(e);
   vkEnumerateDeviceExtensionProperties(pd, nullptr, &e, ext.data());
-  for (auto& x : ext) d.rayQuery = d.rayQuery || std::strcmp(x.extensionName, "VK_KHR_ray_query") == 0;
+  for (const char* want : kRayQueryExtensions) {
+    bool has = false;
+    for (auto& x : ext) has = has || std::strcmp(x.extensionName, want) == 0;
+    if (!has) d.rayQueryMissing += std::string(d.rayQueryMissing.empty() ? "" : ", ") + want;
+  }
+  if (d.rayQueryMissing.empty() && d.vulkan12) {
+    VkPhysicalDeviceRayQueryFeaturesKHR rq{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
+    VkPhysicalDeviceAccelerationStructureFeaturesKHR as{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
+    VkPhysicalDeviceVulkan12Features v12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    as.pNext = &rq;
+    v12.pNext = &as;
+    VkPhysicalDeviceFeatures2 f2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+    f2.pNext = &v12;
+    vkGetPhysicalDeviceFeatures2(pd, &f2);
+    if (!rq.rayQuery) d.rayQueryMissing = "feature rayQuery";
+    else if (!as.accelerationStructure) d.rayQueryMissing = "feature accelerationStructure";
+    else if (!v12.bufferDeviceAddress) d.rayQueryMissing = "feature bufferDeviceAddress";
+  } else if (!d.vulkan12) {
+    d.rayQueryMissing = "Vulkan 1.2";
+  }
+  d.rayQuery = d.rayQueryMissing.empty();
   return d;
 }
 
@@ -147,7 +190,7 @@ std::vector<DeviceInfo> VulkanContext::listDevices() {
   return out;
 }
 
-VulkanContext::VulkanContext(const std::string& want, bool validate) {
+VulkanContext::VulkanContext(const std::string& want, bool validate, Traversal requested) {
   const bool debugUtils = hasInstanceExtension(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
   const char* envLayers = std::getenv("VK_INSTANCE_LAYERS");
   validation.enabled = validate || (envLayers && std::strstr(envLayers, "VK_LAYER_KHRONOS_validation"));
@@ -200,6 +243,19 @@ VulkanContext::VulkanContext(const std::string& want, bool validate) {
   queueFamily = uint32_t(family);
   timestampValidBits = q[family].timestampValidBits;
 
+  if (requested == Traversal::RayQuery && !info.rayQuery)
+    throw VulkanError("--traversal ray-query: device " + std::to_string(info.index) + " (" + info.name + ", " +
+                      info.driverInfo + ") lacks " + info.rayQueryMissing + " (--traversal bvh-compute runs anywhere)");
+  traversal = requested == Traversal::Auto ? (info.rayQuery ? Traversal::RayQuery : Traversal::BvhCompute) : requested;
+  const bool rayQuery = traversal == Traversal::RayQuery;
+  if (rayQuery) {
+    VkPhysicalDeviceAccelerationStructurePropertiesKHR asp{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_PROPERTIES_KHR};
+    VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    p2.pNext = &asp;
+    vkGetPhysicalDeviceProperties2(physical, &p2);
+    scratchAlignment = std::max<uint32_t>(1, asp.minAccelerationStructureScratchOffsetAlignment);
+  }
+
   float priority = 1.0f;
   VkDeviceQueueCreateInfo qi{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
   qi.queueFamilyIndex = queueFamily;
@@ -208,6 +264,19 @@ VulkanContext::VulkanContext(const std::string& want, bool validate) {
   VkDeviceCreateInfo di{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
   di.queueCreateInfoCount = 1;
   di.pQueueCreateInfos = &qi;
+  VkPhysicalDeviceRayQueryFeaturesKHR rqf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
+  VkPhysicalDeviceAccelerationStructureFeaturesKHR asf{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
+  VkPhysicalDeviceVulkan12Features v12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+  if (rayQuery) {
+    rqf.rayQuery = VK_TRUE;
+    asf.accelerationStructure = VK_TRUE;
+    asf.pNext = &rqf;
+    v12.bufferDeviceAddress = VK_TRUE;
+    v12.pNext = &asf;
+    di.pNext = &v12;
+    di.enabledExtensionCount = uint32_t(std::size(kRayQueryExtensions));
+    di.ppEnabledExtensionNames = kRayQueryExtensions;
+  }
   check(vkCreateDevice(physical, &di, nullptr, &device), "vkCreateDevice");
   vkGetDeviceQueue(device, queueFamily, 0, &queue);
 }
@@ -248,10 +317,21 @@ Buffer VulkanContext::createBuffer(VkDeviceSize size, VkBufferUsageFlags usage, 
   const VkMemoryPropertyFlags host = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
   ai.memoryTypeIndex = hostVisible ? memoryType(req.memoryTypeBits, host | VK_MEMORY_PROPERTY_HOST_CACHED_BIT, host)
                                    : memoryType(req.memoryTypeBits, VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, 0);
+  VkMemoryAllocateFlagsInfo flags{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
+  if (usage & VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT) {
+    flags.flags = VK_MEMORY_ALLOCATE_DEVICE_ADDRESS_BIT;
+    ai.pNext = &flags;
+  }
   check(vkAllocateMemory(device, &ai, nullptr, &b.memory), "vkAllocateMemory");
   check(vkBindBufferMemory(device, b.buffer, b.memory, 0), "vkBindBufferMemory");
   if (hostVisible) check(vkMapMemory(device, b.memory, 0, VK_WHOLE_SIZE, 0, &b.mapped), "vkMapMemory");
   return b;
+}
+
+VkDeviceAddress VulkanContext::address(const Buffer& b) const {
+  VkBufferDeviceAddressInfo ai{VK_STRUCTURE_TYPE_BUFFER_DEVICE_ADDRESS_INFO};
+  ai.buffer = b.buffer;
+  return vkGetBufferDeviceAddress(device, &ai);
 }
 
 void VulkanContext::destroy(Buffer& b) {

@@ -1,6 +1,8 @@
 // The Vulkan side of visreuse-vulkan: instance (optionally with the Khronos validation layer
 // and a debug messenger that counts its errors), device selection, buffers, compute pipelines,
-// timestamp queries. Vulkan 1.2 core, compute only; no extension is required.
+// timestamp queries. Vulkan 1.2 core, compute only; no extension is required. Where the device
+// offers VK_KHR_ray_query (with VK_KHR_acceleration_structure and buffer device addresses) and
+// the traversal asks for it, those are enabled too.
 #pragma once
 #include <vulkan/vulkan.h>
 
@@ -15,11 +17,19 @@ struct VulkanError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// How rays are traced (render.json "traversal"): the host BVH walked in the shaders, or the
+// driver's acceleration structure through VK_KHR_ray_query. Auto: ray query where offered.
+enum class Traversal { Auto, BvhCompute, RayQuery };
+const char* traversalName(Traversal t);
+bool parseTraversal(const std::string& name, Traversal& out);
+
 struct DeviceInfo {
   int index = 0;
   std::string name, type, driverName, driverInfo, apiVersion;
   uint32_t driverVersion = 0, vendorId = 0, deviceId = 0;
-  bool compute = false, vulkan12 = false, rayQuery = false;
+  bool compute = false, vulkan12 = false;
+  bool rayQuery = false;          // the extensions and features the ray-query traversal needs
+  std::string rayQueryMissing;    // else what of them is missing
 };
 
 struct Buffer {
@@ -38,7 +48,8 @@ struct ValidationCounts {
 class VulkanContext {
  public:
   // device: "" (the first GPU, else the first device), an index, or a name substring.
-  VulkanContext(const std::string& device, bool validate);
+  // traversal RayQuery on a device without it throws, naming the device and what it lacks.
+  VulkanContext(const std::string& device, bool validate, Traversal traversal = Traversal::BvhCompute);
   ~VulkanContext();
   VulkanContext(const VulkanContext&) = delete;
   VulkanContext& operator=(const VulkanContext&) = delete;
@@ -47,7 +58,9 @@ class VulkanContext {
   // Destroys the device now (its teardown is validated too) while the messenger still counts.
   void releaseDevice();
 
+  // Usage with VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT allocates addressable memory.
   Buffer createBuffer(VkDeviceSize size, VkBufferUsageFlags usage, bool hostVisible);
+  VkDeviceAddress address(const Buffer& b) const;
   void destroy(Buffer& b);
   VkShaderModule shaderModule(const uint32_t* code, size_t bytes);
 
@@ -60,6 +73,8 @@ class VulkanContext {
   DeviceInfo info;
   uint32_t timestampValidBits = 0;
   ValidationCounts validation;
+  Traversal traversal = Traversal::BvhCompute;   // the one chosen (never Auto)
+  uint32_t scratchAlignment = 1;                 // minAccelerationStructureScratchOffsetAlignment
 
  private:
   VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
