@@ -51,7 +51,9 @@ def test_report_in_headless_chromium(report):
     assert int(attrs["viewers"]) == 2                       # one per scene x backend
     for section in ("overview", "scenes", "plots", "trends", "preview"):
         assert f'id="{section}"' in dom
-    assert "bitterli2020 darkens" in dom                   # a verdict
+    verdict_list = re.search(r'<ul class="verdicts">(.*?)</ul>', dom, re.S)   # the verdicts, each tested
+    assert verdict_list and re.search(r'<li class="(ok|bad|unsure)"><b>cornell</b>', verdict_list.group(1))
+    assert "bitterli2020" in verdict_list.group(1) and "seeds, p = " in verdict_list.group(1)
     imgs = re.findall(r'<img[^>]+src="([^"]+)"', dom)
     assert any("relerr" in i for i in imgs) and any(i.endswith(".svg") for i in imgs)
     assert any("trend_rmspe" in i for i in imgs)

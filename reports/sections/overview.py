@@ -4,6 +4,9 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pandas as pd
+
+from pipeline.analysis.significance import one_sample, paired_difference
 
 from ..context import DEFAULT_PARAMS
 
@@ -11,9 +14,11 @@ COLUMNS = [("rmspe", "RMSPE", "pct"), ("bv.bias", "bias (seeds)", "pct"), ("rel_
            ("flip", "FLIP", "f3"), ("leak", "colour leak", "pct"), ("temporal_delay.subframe", "delay (frames)", "f2"),
            ("ms_frame", "ms/frame", "f2"), ("rays_per_pixel", "rays/pixel", "f2"), ("xref.rmspe", "vs embree", "pct")]
 
-# (better, than, metric, what it means): verdicts of METHODS.md's "facts worth a test"
+# (better, than, metric, what it means): verdicts of METHODS.md's "facts worth a test" and of
+# the seed's claim. Not "tokuyoshi2024 below restir": in a static scene restir equals wyman2021
+# (tested below), and in an animated one restir's fresh final ray has no temporal delay, so
+# neither ordering is a claim of the spec.
 COMPARISONS = [("tokuyoshi2024", "wyman2021", "rmspe", "in RMSPE at equal rays"),
-               ("tokuyoshi2024", "restir", "rmspe", "in RMSPE"),
                ("tokuyoshi2024-rgb", "tokuyoshi2024", "abs_leak", "in colour leak"),
                ("tokuyoshi2024+bitterli2020", "tokuyoshi2024", "abs_leak", "in colour leak")]
 
@@ -44,26 +49,66 @@ def summary_rows(ctx):
     return w.groupby(["scene", "backend", "method", "params"], as_index=False)[cols].mean(numeric_only=True)
 
 
-def verdicts(rows) -> list[dict]:
+def per_seed(ctx) -> pd.DataFrame:
+    """One row per ok job (one seed), with abs_leak and the scene's `animated` flag (None where
+    the store does not say) added: what the verdicts test."""
+    w = ctx.wide[ctx.wide.status == "ok"].copy()
+    if "leak" in w:
+        w["abs_leak"] = w["leak"].abs()
+    scenes = ctx.scenes if ctx.scenes is not None else pd.DataFrame()
+    animated = dict(zip(scenes.name, scenes.animated)) if not scenes.empty else {}
+    w["animated"] = [bool(animated[n]) if n in animated and animated[n] is not None else None for n in w.scene]
+    return w
+
+
+def _by_seed(g: pd.DataFrame, method: str, metric: str) -> dict:
+    rows = g[g.method == method]
+    return {int(s): float(v) for s, v in zip(rows.seed, pd.to_numeric(rows[metric], errors="coerce"))}
+
+
+def verdicts(seeds: pd.DataFrame) -> list[dict]:
+    """METHODS.md's expected orderings, each tested on per-seed scores (pipeline.analysis.
+    significance): ok True where the expected direction is significant, False where the opposite
+    is, None where the seeds cannot tell (inconclusive, or a single seed: untested)."""
     out = []
-    if rows.empty:
+    if seeds.empty:
         return out
-    for (scene, backend, params), g in rows.groupby(["scene", "backend", "params"]):
-        by = g.set_index("method")
+    for (scene, backend, params), g in seeds.groupby(["scene", "backend", "params"]):
+        methods = set(g.method)
+        label = params_label(params)
         for better, than, metric, what in COMPARISONS:
-            if better in by.index and than in by.index and metric in by:
-                a, b = by.loc[better, metric], by.loc[than, metric]
-                if np.isfinite(a) and np.isfinite(b):
-                    word = "below" if a < b else "NOT below"
-                    out.append({"scene": scene, "backend": backend, "ok": bool(a < b),
-                                "text": f"{better} {word} {than} {what} ({fmt(a, 'pct')} vs {fmt(b, 'pct')}; "
-                                        f"{params_label(params)})"})
-        if "bitterli2020" in by.index and "rel_mean_error" in by:
-            e = by.loc["bitterli2020", "rel_mean_error"]
-            if np.isfinite(e):
-                out.append({"scene": scene, "backend": backend, "ok": bool(e < 0),
-                            "text": f"bitterli2020 {'darkens' if e < 0 else 'does NOT darken'} "
-                                    f"(mean error {fmt(e, 'pct')}; {params_label(params)})"})
+            if better not in methods or than not in methods or metric not in g:
+                continue
+            d = paired_difference(_by_seed(g, better, metric), _by_seed(g, than, metric))
+            if d is None:
+                continue
+            a, b = (float(np.nanmean(list(_by_seed(g, m, metric).values()))) for m in (better, than))
+            state = d.state()
+            word = {"lower": "below", "higher": "NOT below", "untested": "below" if d.mean < 0 else "NOT below",
+                    "inconclusive": "not distinguishable from"}[state]
+            out.append({"scene": scene, "backend": backend, "ok": {"lower": True, "higher": False}.get(state),
+                        "text": f"{better} {word} {than} {what} ({fmt(a, 'pct')} vs {fmt(b, 'pct')}: "
+                                f"{d.describe()}; {label})"})
+        static = "animated" in g and (g.animated == False).all()  # noqa: E712 (None: unknown)
+        if static and {"wyman2021", "restir"} <= methods and json.loads(params) == json.loads(DEFAULT_PARAMS):
+            # METHODS.md: in a static scene under the default schedule, the same image per seed.
+            a, b = _by_seed(g, "wyman2021", "rmspe"), _by_seed(g, "restir", "rmspe")
+            shared = sorted(set(a) & set(b))
+            differ = [s for s in shared if not a[s] == b[s]]
+            if shared:
+                out.append({"scene": scene, "backend": backend, "ok": not differ,
+                            "text": f"wyman2021 {'equals' if not differ else 'does NOT equal'} restir in a static "
+                                    f"scene (RMSPE {'equal on all' if not differ else f'different on {len(differ)} of'} "
+                                    f"{len(shared)} seeds; {label})"})
+        if "bitterli2020" in methods and "rel_mean_error" in g:
+            d = one_sample(_by_seed(g, "bitterli2020", "rel_mean_error"))
+            if d is None:
+                continue
+            state = d.state()
+            word = {"lower": "darkens", "higher": "does NOT darken", "untested": "darkens" if d.mean < 0 else
+                    "does NOT darken", "inconclusive": "darkening not distinguishable from noise"}[state]
+            out.append({"scene": scene, "backend": backend, "ok": {"lower": True, "higher": False}.get(state),
+                        "text": f"bitterli2020 {word} (mean error {d.describe(suffix='%')}; {label})"})
     return out
 
 
@@ -76,5 +121,5 @@ def build(ctx) -> dict:
                       "cells": [fmt(r.get(c), kind) for c, _, kind in COLUMNS]})
     counts = ctx.jobs.status.value_counts().to_dict()
     not_ok = ctx.jobs[ctx.jobs.status != "ok"][["scene", "backend", "method", "seed", "status", "reason"]]
-    return {"headers": [h for _, h, _ in COLUMNS], "rows": table, "verdicts": verdicts(rows),
+    return {"headers": [h for _, h, _ in COLUMNS], "rows": table, "verdicts": verdicts(per_seed(ctx)),
             "counts": counts, "not_ok": not_ok.to_dict("records"), "problems": ctx.store.problems(ctx.run_id)}

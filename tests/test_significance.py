@@ -1,0 +1,89 @@
+"""The report's verdicts test per-seed differences (pipeline/analysis/significance.py): the
+t-test's arithmetic, its false-positive rate under the null, and how the report words each state."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+from pipeline.analysis.significance import ALPHA, one_sample, paired_difference
+from reports.context import DEFAULT_PARAMS
+from reports.sections.overview import verdicts
+
+
+def test_paired_difference_arithmetic():
+    d = paired_difference({0: 1.0, 1: 2.0, 2: 3.0, 9: 7.0}, {0: 0.5, 1: 1.4, 2: 2.6, 5: 0.0})   # seeds 9, 5 unpaired
+    assert d.seeds == 3 and d.mean == pytest.approx(0.5)
+    assert d.stderr == pytest.approx(0.1 / np.sqrt(3))
+    assert d.p == pytest.approx(2 * stats.t.sf(0.5 / (0.1 / np.sqrt(3)), df=2))
+    assert d.state() == "higher" and "3 seeds" in d.describe()
+
+
+def test_edge_cases():
+    assert paired_difference({0: 1.0}, {1: 1.0}) is None
+    one = paired_difference({0: 1.0}, {0: 0.2})
+    assert one.state() == "untested" and "1 seed, untested" in one.describe()
+    same = paired_difference({0: 1.0, 1: 2.0}, {0: 1.0, 1: 2.0})          # wyman2021 == restir, bit for bit
+    assert same.state() == "inconclusive"
+    shift = paired_difference({0: 1.0, 1: 2.0}, {0: 1.5, 1: 2.5})         # every seed the same nonzero shift
+    assert shift.state() == "lower" and shift.p == 0.0
+    assert paired_difference({0: np.nan, 1: 2.0}, {0: 1.0, 1: 1.0}).seeds == 1
+    assert one_sample({0: -0.05, 1: -0.06, 2: -0.04}).state() == "lower"
+
+
+@pytest.mark.parametrize("seeds", [2, 4, 8])
+def test_false_positive_rate_under_the_null_is_alpha(seeds):
+    """Two methods with the same score distribution (pairs correlated, as with shared seeds):
+    'lower' or 'higher' in ALPHA of the trials, within 4 binomial standard errors. A z-test in
+    place of the t-test would flag ~0.3 of the 2-seed trials."""
+    rng = np.random.default_rng(20261214)
+    trials = 4000
+    hits = 0
+    for _ in range(trials):
+        common = rng.normal(1.0, 0.3, seeds)
+        a = dict(enumerate(common + rng.normal(0, 0.05, seeds)))
+        b = dict(enumerate(common + rng.normal(0, 0.05, seeds)))
+        hits += paired_difference(a, b).state() in ("lower", "higher")
+    rate, se = hits / trials, np.sqrt(ALPHA * (1 - ALPHA) / trials)
+    assert abs(rate - ALPHA) < 4 * se, rate
+
+
+def wide(rows):
+    return pd.DataFrame([{"scene": "s", "backend": "embree", "params": DEFAULT_PARAMS, "status": "ok", **r} for r in rows])
+
+
+def test_verdicts_say_below_not_below_or_cannot_tell():
+    clear = wide([{"method": m, "seed": s, "rmspe": v} for s in range(3)
+                  for m, v in (("tokuyoshi2024", 0.70 + 0.01 * s), ("wyman2021", 0.94 + 0.012 * s))])
+    (v,) = [x for x in verdicts(clear) if "wyman2021" in x["text"]]
+    assert v["ok"] is True and "tokuyoshi2024 below wyman2021" in v["text"] and "3 seeds" in v["text"]
+    noisy = wide([{"method": m, "seed": s, "rmspe": v} for s, (a, b) in enumerate(((0.6, 2.5), (1.2, 0.3)))
+                  for m, v in (("tokuyoshi2024", a), ("wyman2021", b))])
+    (v,) = verdicts(noisy)
+    assert v["ok"] is None and "not distinguishable from" in v["text"]
+    worse = wide([{"method": m, "seed": s, "abs_leak": v} for s in range(3)
+                  for m, v in (("tokuyoshi2024-rgb", 0.3 + 0.01 * s), ("tokuyoshi2024", 0.1 + 0.011 * s))])
+    (v,) = verdicts(worse)
+    assert v["ok"] is False and "tokuyoshi2024-rgb NOT below tokuyoshi2024 in colour leak" in v["text"]
+    dark = wide([{"method": "bitterli2020", "seed": 0, "rel_mean_error": -0.05}])
+    (v,) = verdicts(dark)
+    assert v["ok"] is None and "bitterli2020 darkens" in v["text"] and "untested" in v["text"]
+    assert json.loads(DEFAULT_PARAMS)   # the label "defaults" comes from the same parameters
+
+
+@pytest.mark.parametrize("animated, differ, expect", [(False, False, True), (False, True, False), (True, True, None),
+                                                      (None, False, None)])
+def test_wyman2021_equals_restir_verdict_only_in_static_scenes(animated, differ, expect):
+    """METHODS.md: same image per seed in a static scene under the default schedule. Animated or
+    unknown scenes get no such verdict."""
+    rows = wide([{"method": m, "seed": s, "rmspe": 0.5 + 0.1 * s + (0.01 if differ and m == "wyman2021" else 0),
+                  "animated": animated} for s in range(2) for m in ("wyman2021", "restir")])
+    found = [v for v in verdicts(rows) if "restir in a static scene" in v["text"]]
+    if expect is None:
+        assert not found
+    else:
+        (v,) = found
+        assert v["ok"] is expect and ("equals" if expect else "does NOT equal") in v["text"]
