@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <stdexcept>
 
@@ -119,6 +120,11 @@ json frameTiming(int frame, const std::vector<std::pair<std::string, double>>& m
   t["rays_per_pixel"] = double(shadow) / (double(width) * height);
   t["light_path_rays"] = lightPathRays;
   return t;
+}
+
+void createOutputFolder(const JobArgs& args) {
+  std::error_code ec;
+  std::filesystem::create_directories(args.out, ec);
 }
 
 }  // namespace vr

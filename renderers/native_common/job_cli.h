@@ -38,6 +38,9 @@ using json = nlohmann::json;
 using Attributes = std::vector<std::pair<std::string, std::string>>;
 
 // render.json's common part; the backend adds its own keys (device, threads, ...).
+// Creates --out (and its parents), as the Python plugin does; a failure shows at the first write.
+void createOutputFolder(const JobArgs& args);
+
 json startRecord(const std::string& backend, const std::string& version, const JobArgs& args,
                  const SceneData& scene, const RestirParams& params, int frames);
 Attributes frameAttributes(const std::string& backend, const JobArgs& args, int frame);

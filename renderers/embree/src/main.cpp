@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
     std::cerr << program.name << ": " << e.what() << "\n";
     return 3;
   }
+  createOutputFolder(args);
   settings.seed = uint32_t(args.seed);
   settings.frames = args.frames > 0 ? args.frames : scene.frames;
   settings.spp = args.spp;

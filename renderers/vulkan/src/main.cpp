@@ -121,10 +121,7 @@ int main(int argc, char** argv) {
     std::cerr << program.name << ": " << e.what() << "\n";
     return 3;
   }
-  {
-    std::error_code ec;
-    std::filesystem::create_directories(args.out, ec);   // as the plugin does; a failure shows at the first write
-  }
+  createOutputFolder(args);
   settings.seed = uint32_t(args.seed);
   settings.frames = args.frames > 0 ? args.frames : scene.frames;
   settings.spp = args.spp;
