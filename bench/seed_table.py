@@ -1,7 +1,8 @@
 """Benchmark (not a test): the seed's table reproduced in ratio on the Embree backend.
 
 petit_coin (shadow noise) with wyman2021 vs tokuyoshi2024 at the default 2 rays/pixel schedule,
-and colour_leak with bitterli2020 vs tokuyoshi2024+bitterli2020, against a high-spp reference,
+and vpl_room (the seed's kind: colour leak in VPL light) and colour_leak (coloured lights, direct)
+with bitterli2020 vs tokuyoshi2024+bitterli2020, against a high-spp reference,
 run as an ordinary batch (pipeline.batch) so the run's report shows the same table (section
 "seed table", reports/sections/seed_table.py). Prints the markdown table and writes it into
 bench/README.md ("Seed table" section).
@@ -32,7 +33,7 @@ from reports.sections.overview import summary_rows  # noqa: E402
 
 SPEC = """
 name = "seed table"
-scenes = ["{shadow}", "{leak}"]
+scenes = {scenes}
 backends = ["embree"]
 methods = ["{previous}", "{ours}", "{bitterli}", "{combined}"]
 seeds = {seeds}
@@ -53,7 +54,8 @@ def main() -> int:
     ap.add_argument("--no-readme", action="store_true")
     args = ap.parse_args()
     w, h = (int(v) for v in args.resolution.split("x"))
-    spec = loads(SPEC.format(shadow=st.SHADOW_SCENE, leak=st.LEAK_SCENE, previous=st.PREVIOUS, ours=st.OURS,
+    scenes = [st.SHADOW_SCENE, *st.LEAK_SCENES]
+    spec = loads(SPEC.format(scenes=str(scenes).replace("'", '"'), previous=st.PREVIOUS, ours=st.OURS,
                              bitterli=st.BITTERLI, combined=st.COMBINED, seeds=list(range(args.seeds)),
                              frames=args.frames, w=w, h=h, spp=args.spp), "<seed table>")
     out = Path(args.out)
@@ -70,11 +72,17 @@ def main() -> int:
     table = st.markdown(st.seed_table(rows), ours)
     differs = (f"What differs from the seed's setting: CPU (Embree, {os.cpu_count()} cores) not GPU, so absolute ms "
                f"are not comparable; {w}x{h} not 1920x1080; our scenes ({st.SHADOW_SCENE}: 40 small lights in a "
-               f"cluttered room; {st.LEAK_SCENE}: three coloured lights and blocker walls, direct light only) "
-               "not the seed's (its colour-leak figure is on a VPL scene); RMSPE is the mean over frames "
+               "cluttered room; vpl_room: one white light and red/green walls, 256 VPLs, so the colour leak "
+               "is in the indirect light like the seed's VPL scene; colour_leak: three coloured lights and "
+               "blocker walls, direct light only) not the seed's; RMSPE is the mean over frames "
                f"1..{args.frames - 1} and {args.seeds} seeds against a {args.spp} spp reference (the seed's "
                "frame count and reference are not stated). Luminance bias = relative mean error of "
-               "luminance; colour leak = METHODS.md's leak metric (pipeline/metrics/colour_leak.py). "
+               "luminance; colour leak = METHODS.md's leak metric (pipeline/metrics/colour_leak.py), measured "
+               "where the reference is dark in one channel (none such in vpl_room: every region sees white "
+               "light, hence '–'); colour bias = the part of the bias over the seeds that changes colour, "
+               "not brightness, with the seeds' and the reference's noise taken out "
+               "(pipeline/metrics/colour_bias.py), pooled over 8x8 blocks; an estimate at or under its "
+               "floor is not resolved by the seeds (0.0%: below it). "
                "Rays/pixel is measured over all pixels, background and rejected spatial neighbours "
                "(32 px radius on a small image) included, so the default schedule's 2 rays a shaded "
                "pixel reads lower; both methods of a pair trace the same rays.")

@@ -79,9 +79,18 @@ def features(scene: Scene) -> set[str]:
 
 
 def emitter_chromaticities(scene: Scene) -> list[tuple[str, np.ndarray]]:
-    """rg chromaticity of every emitter with nonzero power (UsdLux lights, emissive meshes)."""
+    """rg chromaticity of every emitter with nonzero power (UsdLux lights, emissive meshes) and,
+    in a scene with instant radiosity, of the VPLs they can deposit: a VPL's flux is its light's
+    colour times the albedo of the surface it lands on, so a white light in a room with a red
+    wall makes red VPLs beside white ones: colour leak (the seed's colour-leak figure is on such
+    a VPL scene). Distant lights deposit no VPLs (docs/methods.md)."""
     out = []
     colours = [(l.path, l.radiance) for l in scene.lights] + [(m.path, m.emission) for m in scene.meshes]
+    if scene.vpl is not None:
+        sources = [(l.path, l.radiance) for l in scene.lights if l.type != "distant"] + \
+                  [(m.path, m.emission) for m in scene.meshes]
+        colours += [(f"{path} via {m.path}", np.asarray(rgb, np.float64) * np.asarray(m.albedo, np.float64))
+                    for path, rgb in sources for m in scene.meshes]
     for path, rgb in colours:
         rgb = np.asarray(rgb, dtype=np.float64)
         total = rgb.sum()

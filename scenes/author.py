@@ -275,10 +275,13 @@ def many_lights():
 
 
 def vpl_room():
-    stage = new_stage("vpl_room", "a closed room lit by one small disk light aimed at a wall: the "
-                      "first bounce (VPLs, instant radiosity) lights the room",
+    stage = new_stage("vpl_room", "a closed room lit by one small disk light aimed at a green wall "
+                      "(a red one behind it): the first bounce (VPLs, instant radiosity) lights the "
+                      "room, and its green, red and white VPLs measure colour leak under indirect "
+                      "light, as the seed's colour-leak figure does",
                       extra={"vpl": {"count": 256, "clamp": 10.0}})
-    room(stage, 2.0, 3.0, 2.0, open_front=False)
+    room(stage, 2.0, 3.0, 2.0, {"left": material(stage, "red", RED), "right": material(stage, "green", GREEN)},
+         open_front=False)
     boxes(stage, "/World/Box", [((0.3, 0.5, -0.5), (0.8, 1.0, 0.8), 25.0)], material(stage, "white"))
     disk = UsdLux.DiskLight.Define(stage, "/World/Lights/spot")
     disk.GetRadiusAttr().Set(0.05)

@@ -119,6 +119,19 @@ def test_colour_leak_of_tokuyoshi2024_its_reduction_and_its_removal(renders):
     assert abs(unbiased) < 5 * unbiased_err + 1e-3
 
 
+def test_colour_bias_sees_the_leak_and_its_removal(renders):
+    """pipeline.metrics.colour_bias on the same 16 seeds: the colour part of tokuyoshi2024's bias
+    stands well above the estimate's noise floor; tokuyoshi2024-rgb's and restir's do not."""
+    from pipeline.metrics.colour_bias import colour_bias
+    ref = reference(renders, "colour_leak")
+    got = {m: colour_bias(seed_stack(renders, "colour_leak", m), ref.rgb, ref.var)
+           for m in ("tokuyoshi2024", "tokuyoshi2024-rgb", "restir")}
+    leak = got["tokuyoshi2024"]
+    assert leak["colour_bias"] > 3 * leak["noise_floor"] and leak["colour_bias"] > 0.05, leak
+    for m in ("tokuyoshi2024-rgb", "restir"):
+        assert got[m]["colour_bias"] < max(got[m]["noise_floor"], 0.2 * leak["colour_bias"]), (m, got[m])
+
+
 def test_tokuyoshi2024_rgb_keeps_the_luminance_of_tokuyoshi2024(renders):
     for seed in (0, 3):
         a = last_frame(renders("colour_leak", "tokuyoshi2024", seed=seed)).rgb

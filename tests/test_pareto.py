@@ -86,3 +86,11 @@ def test_seed_table_ratios():
     assert math.isclose(added["ours"], 0.01) and math.isclose(added["seed"], 0.004)
     md = seed_table.markdown(seed_table.seed_table(rows), "test")
     assert md.count("\n") == len(table) + 1 and "0.750" in md and "80.3%" in md
+    # vpl_room (the seed's kind of leak scene) comes first when the run has it; either one suffices
+    vpl = rows[rows.scene == "colour_leak"].assign(scene="vpl_room")
+    both = pd.concat([rows, vpl])
+    rows_of = [r["row"] for r in seed_table.seed_table(both)]
+    first_leak = next(r for r in rows_of if "added by colour leak" in r)
+    assert first_leak.startswith("vpl_room") and sum("added by colour leak" in r for r in rows_of) == 2
+    only_vpl = pd.concat([rows[rows.scene == "petit_coin"], vpl])
+    assert seed_table.needed(set(zip(only_vpl.scene, only_vpl.method)))

@@ -47,6 +47,20 @@ def test_vpl_request_adds_instant_radiosity():
     assert features(scene) == {"disk", "vpl"}
 
 
+def test_vpls_off_a_coloured_wall_add_colour_leak(tmp_path):
+    """A white light and a red floor: no colour leak in direct light, but with instant radiosity
+    the VPLs on the floor are red beside the white light (the seed's colour-leak case)."""
+    stage = minimal_stage(tmp_path / "s.usda")
+    bind_preview_surface(stage, "/World/Floor", diffuse=(0.7, 0.1, 0.1))
+    assert "colour_leak" not in make_plan(load_scene(save(stage))).names("metrics")
+    stage.GetRootLayer().customLayerData = {"visreuse": {"vpl": {"count": 16, "clamp": 10.0}}}
+    plan = make_plan(load_scene(save(stage)))
+    assert "colour_leak" in plan.names("metrics")
+    (reason,) = [i.reason for i in plan.metrics if i.name == "colour_leak"]
+    assert "via /World/Floor" in reason
+    assert "colour_leak" in make_plan(load_scene(resolve("vpl_room"))).names("metrics")   # red and green walls
+
+
 def test_emissive_mesh_chromaticity_counts(tmp_path):
     stage = minimal_stage(tmp_path / "s.usda")
     bind_preview_surface(stage, "/World/Floor", emissive=(1.0, 0.2, 0.2))

@@ -6,13 +6,16 @@ the plan asks for it. Per job (frame NULL): the mean of the per-frame values ove
 frames (frame 0 left out when there are more: the temporal history is empty there), the
 timings, the temporal delay on animated scenes, and `xref.rmspe` against the embree reference
 for the other backends (cross-backend consistency). Per seed group (on the lowest seed's job):
-the bias/variance split `bv.*`.
+the bias/variance split `bv.*`, and on scenes whose plan measures colour leak the colour part of
+the bias `bv.colour_bias` (pipeline/metrics/colour_bias.py: it sees leak where the leak mask is
+empty, e.g. white light and coloured walls under VPLs).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from pipeline.metrics.bias_variance import bias_variance
+from pipeline.metrics.colour_bias import colour_bias
 from pipeline.metrics.colour_leak import colour_leak
 from pipeline.metrics.flip import flip
 from pipeline.metrics.images import read_exr
@@ -162,5 +165,9 @@ class Evaluator:
         else:
             return
         bv = bias_variance(samples, reference)
-        self.store.record_metrics(self.run_id, first.planned.key,
-                                  {f"bv.{k}": v for k, v in bv.items()} | {"bv.from_seeds": float(source == "seeds")})
+        values = {f"bv.{k}": v for k, v in bv.items()} | {"bv.from_seeds": float(source == "seeds")}
+        if source == "seeds" and wants(first.planned.scene, "colour_leak"):
+            ref_frame = read_exr(RenderResult.load(ref.planned.job.out).frames[-1])
+            cb = colour_bias(samples, reference, ref_frame.var)
+            values |= {"bv.colour_bias": cb["colour_bias"], "bv.colour_bias_floor": cb["noise_floor"]}
+        self.store.record_metrics(self.run_id, first.planned.key, values)

@@ -11,7 +11,8 @@ from pipeline.analysis.significance import one_sample, paired_difference
 from ..context import DEFAULT_PARAMS
 
 COLUMNS = [("rmspe", "RMSPE", "pct"), ("bv.bias", "bias (seeds)", "pct"), ("rel_mean_error", "mean error", "pct"),
-           ("flip", "FLIP", "f3"), ("leak", "colour leak", "pct"), ("temporal_delay.subframe", "delay (frames)", "f2"),
+           ("flip", "FLIP", "f3"), ("leak", "colour leak", "pct"), ("bv.colour_bias", "colour bias (seeds)", "pct"),
+           ("temporal_delay.subframe", "delay (frames)", "f2"),
            ("ms_frame", "ms/frame", "f2"), ("rays_per_pixel", "rays/pixel", "f2"), ("xref.rmspe", "vs embree", "pct")]
 
 # (better, than, metric, what it means): verdicts of METHODS.md's "facts worth a test" and of

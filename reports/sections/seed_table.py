@@ -1,6 +1,6 @@
 """The seed's table beside this run's numbers (pipeline.analysis.seed_table), per backend, at
 the default 2 rays/pixel schedule. Present only when the run rendered the methods it needs on
-petit_coin and colour_leak."""
+petit_coin and on a leak scene (vpl_room, colour_leak)."""
 from __future__ import annotations
 
 from pipeline.analysis import seed_table as st
