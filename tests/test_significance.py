@@ -87,3 +87,18 @@ def test_wyman2021_equals_restir_verdict_only_in_static_scenes(animated, differ,
     else:
         (v,) = found
         assert v["ok"] is expect and ("equals" if expect else "does NOT equal") in v["text"]
+
+
+def test_luminance_verdicts_of_tokuyoshi2024_and_its_rgb_variant():
+    unbiased = wide([{"method": m, "seed": s, "rel_mean_error": e, "animated": False} for s, e in enumerate((0.004, -0.006, 0.001))
+                     for m in ("tokuyoshi2024", "tokuyoshi2024-rgb")])
+    texts = {v["text"].split(" (")[0]: v["ok"] for v in verdicts(unbiased)}
+    assert texts["tokuyoshi2024 shows no luminance bias"] is True
+    assert texts["tokuyoshi2024-rgb keeps the luminance of tokuyoshi2024"] is True
+    biased = wide([{"method": m, "seed": s, "rel_mean_error": e + (0.01 if m == "tokuyoshi2024-rgb" else 0),
+                    "animated": False} for s, e in enumerate((-0.05, -0.06, -0.055)) for m in ("tokuyoshi2024", "tokuyoshi2024-rgb")])
+    texts = {v["text"].split(" (")[0]: v["ok"] for v in verdicts(biased)}
+    assert texts["tokuyoshi2024 is biased in luminance"] is False
+    assert texts["tokuyoshi2024-rgb does NOT keep the luminance of tokuyoshi2024"] is False
+    moving = unbiased.assign(animated=True)    # temporal delay: no unbiasedness claim in an animated scene
+    assert not [v for v in verdicts(moving) if "luminance bias" in v["text"]]

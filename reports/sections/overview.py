@@ -101,6 +101,27 @@ def verdicts(seeds: pd.DataFrame) -> list[dict]:
                             "text": f"wyman2021 {'equals' if not differ else 'does NOT equal'} restir in a static "
                                     f"scene (RMSPE {'equal on all' if not differ else f'different on {len(differ)} of'} "
                                     f"{len(shared)} seeds; {label})"})
+        if static and "tokuyoshi2024" in methods and "rel_mean_error" in g:
+            # METHODS.md: unbiased in luminance (a static scene: no temporal delay). Not rejecting
+            # is what can be shown; the interval says how small a bias the seeds would have seen.
+            d = one_sample(_by_seed(g, "tokuyoshi2024", "rel_mean_error"))
+            if d is not None:
+                state = d.state()
+                ok = None if state == "untested" else state == "inconclusive"
+                word = {"inconclusive": "shows no luminance bias", "untested": "luminance bias untested"}.get(
+                    state, "is biased in luminance")
+                out.append({"scene": scene, "backend": backend, "ok": ok,
+                            "text": f"tokuyoshi2024 {word} (mean error {d.describe(suffix='%')}; {label})"})
+        if {"tokuyoshi2024", "tokuyoshi2024-rgb"} <= methods and "rel_mean_error" in g:
+            # METHODS.md: -rgb keeps tokuyoshi2024's luminance, seed for seed.
+            a, b = _by_seed(g, "tokuyoshi2024-rgb", "rel_mean_error"), _by_seed(g, "tokuyoshi2024", "rel_mean_error")
+            shared = [s for s in sorted(set(a) & set(b)) if np.isfinite(a[s]) and np.isfinite(b[s])]
+            if shared:
+                worst = max(abs(a[s] - b[s]) for s in shared)
+                ok = worst <= 1e-4
+                out.append({"scene": scene, "backend": backend, "ok": ok,
+                            "text": f"tokuyoshi2024-rgb {'keeps' if ok else 'does NOT keep'} the luminance of "
+                                    f"tokuyoshi2024 (mean error equal to {worst:.1e} on {len(shared)} seeds; {label})"})
         if "bitterli2020" in methods and "rel_mean_error" in g:
             d = one_sample(_by_seed(g, "bitterli2020", "rel_mean_error"))
             if d is None:
