@@ -16,7 +16,7 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/../native_common/native_common.cmake)
 # (glslangValidator --vn), so the binary needs no shader files next to it.
 set(SHADER_DIR ${CMAKE_CURRENT_SOURCE_DIR}/shaders)
 set(SHADER_PASSES gbuffer initial temporal spatial shade reference vpl raw_rays)
-file(GLOB SHADER_INCLUDES ${SHADER_DIR}/*.glsl)
+file(GLOB SHADER_INCLUDES ${SHADER_DIR}/*.glsl ${SHADER_DIR}/*.h)
 set(SPV_HEADERS)
 # Each pass twice: <pass>_spv traverses the host BVH (any device), <pass>_rq_spv uses
 # VK_KHR_ray_query (-DVR_RAY_QUERY, shaders/trace.glsl); the binary picks one at run time.
@@ -66,7 +66,7 @@ add_executable(visreuse-vulkan
   src/gpu_frame_loop.cpp
   ${VISREUSE_NATIVE_COMMON_SOURCES})
 add_dependencies(visreuse-vulkan visreuse-vulkan-shaders)
-target_include_directories(visreuse-vulkan PRIVATE ${VISREUSE_NATIVE_COMMON_DIR} ${CMAKE_CURRENT_BINARY_DIR}/spv)
+target_include_directories(visreuse-vulkan PRIVATE ${VISREUSE_NATIVE_COMMON_DIR} ${CMAKE_CURRENT_BINARY_DIR}/spv ${SHADER_DIR})
 target_compile_definitions(visreuse-vulkan PRIVATE VISREUSE_VULKAN_VERSION="${PROJECT_VERSION}")
 target_compile_options(visreuse-vulkan PRIVATE -Wall -Wextra -Wno-missing-field-initializers -O2)
 target_link_libraries(visreuse-vulkan PRIVATE Vulkan::Vulkan OpenEXR::OpenEXR nlohmann_json::nlohmann_json)

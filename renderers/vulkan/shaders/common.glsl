@@ -7,15 +7,8 @@
 #define PI 3.14159265358979323846
 #define INF uintBitsToFloat(0x7F800000u)
 
-layout(std140, set = 0, binding = 0) uniform FrameConstants {
-  mat4 cameraToWorld;        // column-vector, as the interchange
-  mat4 cameraToCamera;       // its inverse
-  mat4 prevCameraToCamera;   // the previous frame's camera (reprojection)
-  float tanHalfFovY, aspect, nearClip, farClip;
-  int width, height, frame, seed;
-  int emitterCount, prevEmitterCount, havePrev, meshCount;
-  float totalPower, vplClamp, pad0, pad1;
-} F;
+#include "gpu_params.h"
+layout(std140, set = 0, binding = 0) uniform FrameBlock { FrameConstants F; };
 
 layout(std430, set = 0, binding = 2) readonly buffer BvhNodes { vec4 nodes[]; };       // 2 per node
 layout(std430, set = 0, binding = 3) readonly buffer Triangles { vec4 tris[]; };       // 3 per triangle

@@ -5,11 +5,8 @@
 #endif
 // Initial RIS and the optional initial visibility ray (frame_loop.cpp "initial").
 layout(local_size_x = 8, local_size_y = 8) in;
-layout(std140, set = 0, binding = 1) uniform InitialSamplingParams {
-  int numInitialSamples;          // m_init
-  int enableInitialVisibility;    // trace V(x_q, y0)
-  int discardInvisibleInitial;    // Bitterli 2020: zero W0 when occluded
-} P;
+#include "gpu_params.h"
+layout(std140, set = 0, binding = 1) uniform InitialSamplingParamsBlock { InitialSamplingParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 

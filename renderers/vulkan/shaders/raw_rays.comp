@@ -9,7 +9,8 @@
 // G-buffer's valid pixels (in atomic order: only the set matters for timing); mode 1, the timed
 // one, traces ray j from valid pixel rawPixels[j % count] to a light drawn with Stream::RawBench.
 layout(local_size_x = 64) in;
-layout(push_constant) uniform RawRays { int mode; int rayCount; } C;
+#include "gpu_params.h"
+layout(push_constant) uniform RawRaysBlock { RawRays C; };
 #include "common.glsl"
 layout(std430, set = 0, binding = 19) buffer RawPixels { int rawPixels[]; };
 #include "restir_common.glsl"

@@ -10,8 +10,9 @@
 // loops pass near 256 spp, and long dispatches trip GPU watchdogs. Between chunks the running
 // mean and M2 live in outColor / outVariance and the RNG resumes at draw 3 * sampleBegin.
 layout(local_size_x = 8, local_size_y = 8) in;
-layout(std140, set = 0, binding = 1) uniform ReferenceParams { int spp; } P;
-layout(push_constant) uniform ReferenceChunk { int sampleBegin; int sampleEnd; } C;
+#include "gpu_params.h"
+layout(std140, set = 0, binding = 1) uniform ReferenceParamsBlock { ReferenceParams P; };
+layout(push_constant) uniform ReferenceChunkBlock { ReferenceChunk C; };
 #include "common.glsl"
 #include "restir_common.glsl"
 

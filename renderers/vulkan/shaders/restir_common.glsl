@@ -10,10 +10,8 @@
 #include "reservoir.glsl"
 #include "trace.glsl"
 
-// restir_params.h enums, as ints in the parameter blocks.
-const int MIS_BALANCE = 0, MIS_PAIRWISE = 1, MIS_ONE_OVER_M = 2;
-const int SCHEDULE_SPATIAL = 0, SCHEDULE_FRACTION = 1, SCHEDULE_AGE = 2;
-const int COMBINE_NONE = 0, COMBINE_SELECTED = 1, COMBINE_WEIGHTED_AVERAGE = 2;
+// restir_params.h enums, as ints in the parameter blocks: MIS_*, SCHEDULE_*, COMBINE_* (gpu_params.h).
+#include "gpu_params.h"
 
 #define MAX_SPATIAL_SAMPLES 16
 #define MAX_CANDIDATES (1 + MAX_SPATIAL_SAMPLES)

@@ -6,11 +6,8 @@
 // Shading (frame_loop.cpp "shade"): the final ray for restir / bitterli2020, else the carried
 // visibility (selected V, WIS Vbar, or the RGB estimate C); the reservoir is stored.
 layout(local_size_x = 8, local_size_y = 8) in;
-layout(std140, set = 0, binding = 1) uniform VisibilityReuseParams {
-  int combine;
-  int carryRgb;               // tokuyoshi2024-rgb
-  int traceFinalVisibility;   // restir, bitterli2020
-} P;
+#include "gpu_params.h"
+layout(std140, set = 0, binding = 1) uniform VisibilityReuseParamsBlock { VisibilityReuseParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 

@@ -6,18 +6,8 @@
 // Spatial reuse (frame_loop.cpp "spatial"): k neighbours in a disk, the same-surface test, the
 // schedule's fresh rays from x_q to the neighbours' samples.
 layout(local_size_x = 8, local_size_y = 8) in;
-layout(std140, set = 0, binding = 1) uniform SpatialParams {
-  int numSpatialSamples;    // spatial_k
-  float samplingRadius;     // px
-  float normalThreshold;
-  float depthThreshold;
-  int mis;                  // RestirParams::mis
-  int combine;              // VisibilityReuseParams::combine
-  int schedule;             // VisibilityReuseParams::schedule
-  float spatialFraction;
-  int maxAge;
-  float maxDistance;
-} P;
+#include "gpu_params.h"
+layout(std140, set = 0, binding = 1) uniform SpatialParamsBlock { SpatialParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 

@@ -6,14 +6,8 @@
 // Temporal reuse (frame_loop.cpp "temporal"): reprojection with object and camera motion, the
 // previous reservoir capped at m_cap, combined with the canonical one.
 layout(local_size_x = 8, local_size_y = 8) in;
-layout(std140, set = 0, binding = 1) uniform TemporalParams {
-  int enableTemporal;
-  float maxHistoryLength;   // m_cap
-  float normalThreshold;
-  float depthThreshold;
-  int mis;                  // RestirParams::mis
-  int combine;              // VisibilityReuseParams::combine
-} P;
+#include "gpu_params.h"
+layout(std140, set = 0, binding = 1) uniform TemporalParamsBlock { TemporalParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 

@@ -10,11 +10,8 @@
 // traces one closest-hit bounce and writes the VPL record (5 vec4, the interchange layout) and a
 // valid flag (vplOut[6i + 5].x) for the host, which appends the valid ones in path order.
 layout(local_size_x = 64) in;
-layout(std140, set = 0, binding = 1) uniform VplParams {
-  int paths;       // vpl count of the scene
-  uint vplSeed;    // kVplSeed (instant_radiosity.h)
-  int sceneFrame;  // the scene frame (frameEmitters gets sf)
-} P;
+#include "gpu_params.h"
+layout(std140, set = 0, binding = 1) uniform VplParamsBlock { VplParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 

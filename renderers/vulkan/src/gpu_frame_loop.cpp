@@ -9,37 +9,24 @@
 #include "accel.h"
 #include "bvh.h"
 #include "emitters.h"
+#include "gpu_params.h"
 #include "shaders_spv.h"
 
 namespace vr {
 namespace {
 
-// std140 mirrors of the shaders' parameter blocks (scalars only after the matrices: no padding).
-struct FrameConstants {
-  float cameraToWorld[16], cameraToCamera[16], prevCameraToCamera[16];
-  float tanHalfFovY, aspect, nearClip, farClip;
-  int32_t width, height, frame, seed;
-  int32_t emitterCount, prevEmitterCount, havePrev, meshCount;
-  float totalPower, vplClamp, pad0, pad1;
-};
-struct GBufferParamsBlock { int32_t meshCount; };
-struct InitialSamplingParamsBlock { int32_t numInitialSamples, enableInitialVisibility, discardInvisibleInitial; };
-struct TemporalParamsBlock {
-  int32_t enableTemporal;
-  float maxHistoryLength, normalThreshold, depthThreshold;
-  int32_t mis, combine;
-};
-struct SpatialParamsBlock {
-  int32_t numSpatialSamples;
-  float samplingRadius, normalThreshold, depthThreshold;
-  int32_t mis, combine, schedule;
-  float spatialFraction;
-  int32_t maxAge;
-  float maxDistance;
-};
-struct VisibilityReuseParamsBlock { int32_t combine, carryRgb, traceFinalVisibility; };
-struct ReferenceParamsBlock { int32_t spp; };
-struct VplParamsBlock { int32_t paths; uint32_t vplSeed; int32_t sceneFrame; };
+// The parameter blocks, one definition with the shaders (shaders/gpu_params.h); std140 is the
+// C++ layout for them (scalars after the matrices), which the sizes below pin.
+using gpu::FrameConstants;
+static_assert(sizeof(FrameConstants) == 3 * 64 + 16 * 4, "FrameConstants: std140 layout");
+static_assert(sizeof(gpu::SpatialParams) == 40 && sizeof(gpu::TemporalParams) == 24, "pass blocks: std140 layout");
+static_assert(MIS_BALANCE == int(MisMode::Balance) && MIS_PAIRWISE == int(MisMode::Pairwise) &&
+              MIS_ONE_OVER_M == int(MisMode::OneOverM), "gpu_params.h MIS_* = restir_params.h MisMode");
+static_assert(SCHEDULE_SPATIAL == int(RaySchedule::Spatial) && SCHEDULE_FRACTION == int(RaySchedule::Fraction) &&
+              SCHEDULE_AGE == int(RaySchedule::Age), "gpu_params.h SCHEDULE_* = restir_params.h RaySchedule");
+static_assert(COMBINE_NONE == int(VisibilityCombine::None) && COMBINE_SELECTED == int(VisibilityCombine::SelectedCandidate) &&
+              COMBINE_WEIGHTED_AVERAGE == int(VisibilityCombine::WeightedAverage),
+              "gpu_params.h COMBINE_* = restir_params.h VisibilityCombine");
 
 enum Pass { kGBuffer, kInitial, kTemporal, kSpatial, kShade, kReference, kVpl, kRawRays, kPassCount };
 const char* const kPassNames[kPassCount] = {"gbuffer", "initial", "temporal", "spatial", "shade", "reference", "vpl", "raw_rays"};
@@ -59,9 +46,9 @@ enum Binding {
 };
 constexpr uint32_t bAccel = kBindings;
 
-void matrixToFloat(const Mat4& m, float out[16]) {   // column-major for GLSL
+void matrixToFloat(const Mat4& m, gpu::mat4& out) {   // column-major for GLSL
   for (int c = 0; c < 4; ++c)
-    for (int r = 0; r < 4; ++r) out[4 * c + r] = float(m.m[r][c]);
+    for (int r = 0; r < 4; ++r) out.m[4 * c + r] = float(m.m[r][c]);
 }
 
 double hostMs(std::chrono::steady_clock::time_point since) {
@@ -188,7 +175,8 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
   VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
   pli.setLayoutCount = 1;
   pli.pSetLayouts = &R.setLayout;
-  VkPushConstantRange chunkRange{VK_SHADER_STAGE_COMPUTE_BIT, 0, 2 * sizeof(int32_t)};   // reference.comp, raw_rays.comp
+  static_assert(sizeof(gpu::ReferenceChunk) == sizeof(gpu::RawRays), "one push-constant range for both");
+  VkPushConstantRange chunkRange{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(gpu::ReferenceChunk)};   // reference.comp, raw_rays.comp
   pli.pushConstantRangeCount = 1;
   pli.pPushConstantRanges = &chunkRange;
   check(vkCreatePipelineLayout(dev, &pli, nullptr, &R.pipelineLayout), "vkCreatePipelineLayout");
@@ -231,10 +219,10 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
   dai.descriptorSetCount = kPassCount;
   dai.pSetLayouts = layouts.data();
   check(vkAllocateDescriptorSets(dev, &dai, R.sets), "vkAllocateDescriptorSets");
-  const VkDeviceSize passSizes[kPassCount] = {sizeof(GBufferParamsBlock), sizeof(InitialSamplingParamsBlock),
-                                              sizeof(TemporalParamsBlock), sizeof(SpatialParamsBlock),
-                                              sizeof(VisibilityReuseParamsBlock), sizeof(ReferenceParamsBlock),
-                                              sizeof(VplParamsBlock), 16};
+  const VkDeviceSize passSizes[kPassCount] = {sizeof(gpu::GBufferParams), sizeof(gpu::InitialSamplingParams),
+                                              sizeof(gpu::TemporalParams), sizeof(gpu::SpatialParams),
+                                              sizeof(gpu::VisibilityReuseParams), sizeof(gpu::ReferenceParams),
+                                              sizeof(gpu::VplParams), 16};
   for (int p = 0; p < kPassCount; ++p) {
     VkDescriptorBufferInfo infos[kBindings];
     VkWriteDescriptorSet writes[kBindings];
@@ -267,24 +255,24 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
   // ---- parameter blocks (constant over the sequence)
   {
     char* base = static_cast<char*>(R.buffers[bPass].mapped);
-    GBufferParamsBlock g{int32_t(meshCount)};
-    InitialSamplingParamsBlock ini{P.initial.numInitialSamples, P.initial.enableInitialVisibility,
+    gpu::GBufferParams g{int(meshCount)};
+    gpu::InitialSamplingParams ini{P.initial.numInitialSamples, P.initial.enableInitialVisibility,
                                    P.initial.discardInvisibleInitial};
-    TemporalParamsBlock tmp{P.temporal.enableTemporal, P.temporal.maxHistoryLength, P.temporal.normalThreshold,
-                            P.temporal.depthThreshold, int32_t(P.mis), int32_t(P.visibility.combine)};
-    SpatialParamsBlock sp{P.spatial.numSpatialSamples, P.spatial.samplingRadius, P.spatial.normalThreshold,
-                          P.spatial.depthThreshold, int32_t(P.mis), int32_t(P.visibility.combine),
-                          int32_t(P.visibility.schedule), P.visibility.spatialFraction, P.visibility.maxAge,
+    gpu::TemporalParams tmp{P.temporal.enableTemporal, P.temporal.maxHistoryLength, P.temporal.normalThreshold,
+                            P.temporal.depthThreshold, int(P.mis), int(P.visibility.combine)};
+    gpu::SpatialParams sp{P.spatial.numSpatialSamples, P.spatial.samplingRadius, P.spatial.normalThreshold,
+                          P.spatial.depthThreshold, int(P.mis), int(P.visibility.combine),
+                          int(P.visibility.schedule), P.visibility.spatialFraction, P.visibility.maxAge,
                           P.visibility.maxDistance};
-    VisibilityReuseParamsBlock vis{int32_t(P.visibility.combine), P.visibility.carryRgb, P.visibility.traceFinalVisibility};
-    ReferenceParamsBlock ref{settings.spp};
+    gpu::VisibilityReuseParams vis{int(P.visibility.combine), P.visibility.carryRgb, P.visibility.traceFinalVisibility};
+    gpu::ReferenceParams ref{settings.spp};
     std::memcpy(base + R.passStride * kGBuffer, &g, sizeof g);
     std::memcpy(base + R.passStride * kInitial, &ini, sizeof ini);
     std::memcpy(base + R.passStride * kTemporal, &tmp, sizeof tmp);
     std::memcpy(base + R.passStride * kSpatial, &sp, sizeof sp);
     std::memcpy(base + R.passStride * kShade, &vis, sizeof vis);
     std::memcpy(base + R.passStride * kReference, &ref, sizeof ref);
-    VplParamsBlock vpl{int32_t(vplPaths), kVplSeed, 0};
+    gpu::VplParams vpl{int(vplPaths), kVplSeed, 0};
     std::memcpy(base + R.passStride * kVpl, &vpl, sizeof vpl);
   }
 
@@ -337,8 +325,11 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
     for (size_t m = 0; m < meshCount; ++m) {
       const MeshData& md = scene.meshes[m];
       float* o = mesh + 40 * m;
-      matrixToFloat(inverseAffine(md.toWorld[sf]), o);
-      matrixToFloat(md.toWorld[sfPrev], o + 16);
+      gpu::mat4 toLocal, prevToWorld;
+      matrixToFloat(inverseAffine(md.toWorld[sf]), toLocal);
+      matrixToFloat(md.toWorld[sfPrev], prevToWorld);
+      std::memcpy(o, toLocal.m, sizeof toLocal.m);
+      std::memcpy(o + 16, prevToWorld.m, sizeof prevToWorld.m);
       float extra[8] = {md.albedo.x, md.albedo.y, md.albedo.z, md.leftHanded ? 1.0f : 0.0f,
                         md.emission.x, md.emission.y, md.emission.z, 0};
       std::memcpy(o + 32, extra, sizeof extra);
@@ -406,17 +397,17 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, kCompute, kRW);
       vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelines[kRawRays]);
       vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelineLayout, 0, 1, &R.sets[kRawRays], 0, nullptr);
-      int32_t listPixels[2] = {0, 0};
-      vkCmdPushConstants(cmd, R.pipelineLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof listPixels, listPixels);
+      gpu::RawRays listPixels{0, 0};
+      vkCmdPushConstants(cmd, R.pipelineLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof listPixels, &listPixels);
       vkCmdDispatch(cmd, uint32_t((N + 63) / 64), 1, 1);
       memoryBarrier(cmd, kCompute, VK_ACCESS_SHADER_WRITE_BIT, kCompute, kRW);
       if (timestamps) {
         vkCmdResetQueryPool(cmd, R.queries, 0, 2);
         vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, R.queries, 0);
       }
-      int32_t trace[2] = {1, int32_t(std::min<uint64_t>(rays, uint64_t(INT32_MAX)))};
-      vkCmdPushConstants(cmd, R.pipelineLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof trace, trace);
-      const uint64_t groups = (uint64_t(trace[1]) + 63) / 64;
+      gpu::RawRays trace{1, int(std::min<uint64_t>(rays, uint64_t(INT32_MAX)))};
+      vkCmdPushConstants(cmd, R.pipelineLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof trace, &trace);
+      const uint64_t groups = (uint64_t(trace.rayCount) + 63) / 64;
       const uint32_t groupsX = uint32_t(std::min<uint64_t>(groups, 65535)), groupsY = uint32_t((groups + groupsX - 1) / groupsX);
       vkCmdDispatch(cmd, groupsX, groupsY, 1);
       if (timestamps) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, R.queries, 1);
@@ -463,7 +454,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       fc.prevEmitterCount = emitters.size();
       fc.totalPower = emitters.totalPower();
       std::memcpy(R.buffers[bFrame].mapped, &fc, sizeof fc);
-      VplParamsBlock vpl{int32_t(vplPaths), kVplSeed, int32_t(sf)};
+      gpu::VplParams vpl{int(vplPaths), kVplSeed, int(sf)};
       std::memcpy(static_cast<char*>(R.buffers[bPass].mapped) + R.passStride * kVpl, &vpl, sizeof vpl);
       VkCommandBuffer cmd = R.cmd;
       check(vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer");
@@ -537,8 +528,8 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, R.pipelineLayout, 0, 1, &R.sets[p], 0, nullptr);
       if (p == kReference) {
         for (int begin = 0; begin < settings.spp; begin += kReferenceChunk) {
-          int32_t chunk[2] = {begin, std::min(settings.spp, begin + kReferenceChunk)};
-          vkCmdPushConstants(cmd, R.pipelineLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof chunk, chunk);
+          gpu::ReferenceChunk chunk{begin, std::min(settings.spp, begin + kReferenceChunk)};
+          vkCmdPushConstants(cmd, R.pipelineLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof chunk, &chunk);
           vkCmdDispatch(cmd, gx, gy, 1);
           memoryBarrier(cmd, kCompute, VK_ACCESS_SHADER_WRITE_BIT, kCompute | kTransfer, kRW | VK_ACCESS_TRANSFER_READ_BIT);
         }
