@@ -102,3 +102,17 @@ def test_luminance_verdicts_of_tokuyoshi2024_and_its_rgb_variant():
     assert texts["tokuyoshi2024-rgb does NOT keep the luminance of tokuyoshi2024"] is False
     moving = unbiased.assign(animated=True)    # temporal delay: no unbiasedness claim in an animated scene
     assert not [v for v in verdicts(moving) if "luminance bias" in v["text"]]
+
+
+def test_verdict_matrix_puts_failures_first_and_keeps_every_backend():
+    from reports.sections.overview import verdict_matrix
+    items = [{"scene": "a", "backend": "embree", "claim": "c1", "params": "defaults", "ok": True, "text": "t1"},
+             {"scene": "b", "backend": "vulkan", "claim": "c1", "params": "defaults", "ok": None, "text": "t2"},
+             {"scene": "a", "backend": "embree", "claim": "c2", "params": "defaults", "ok": False, "text": "t3"},
+             {"scene": "a", "backend": "vulkan", "claim": "c2", "params": "defaults", "ok": True, "text": "t4"}]
+    m = verdict_matrix(items)
+    assert m["scenes"] == ["a", "b"] and m["counts"] == {"✓": 2, "✗": 1, "?": 1}
+    assert [r["claim"] for r in m["rows"]] == ["c2", "c1"]                 # the row with a ✗ first
+    c2_a = m["rows"][0]["cells"][0]
+    assert [(c["short"], c["mark"], c["text"]) for c in c2_a] == [("e", "✗", "t3"), ("v", "✓", "t4")]
+    assert m["rows"][1]["cells"][1][0]["mark"] == "?" and "e embree" in m["legend"]

@@ -87,7 +87,7 @@ def verdicts(seeds: pd.DataFrame) -> list[dict]:
             state = d.state()
             word = {"lower": "below", "higher": "NOT below", "untested": "below" if d.mean < 0 else "NOT below",
                     "inconclusive": "not distinguishable from"}[state]
-            out.append({"scene": scene, "backend": backend, "ok": {"lower": True, "higher": False}.get(state),
+            out.append({"scene": scene, "backend": backend, "claim": f"{better} below {than} {what}", "params": label, "ok": {"lower": True, "higher": False}.get(state),
                         "text": f"{better} {word} {than} {what} ({fmt(a, 'pct')} vs {fmt(b, 'pct')}: "
                                 f"{d.describe()}; {label})"})
         static = "animated" in g and (g.animated == False).all()  # noqa: E712 (None: unknown)
@@ -97,7 +97,7 @@ def verdicts(seeds: pd.DataFrame) -> list[dict]:
             shared = sorted(set(a) & set(b))
             differ = [s for s in shared if not a[s] == b[s]]
             if shared:
-                out.append({"scene": scene, "backend": backend, "ok": not differ,
+                out.append({"scene": scene, "backend": backend, "claim": "wyman2021 equals restir (static scene)", "params": label, "ok": not differ,
                             "text": f"wyman2021 {'equals' if not differ else 'does NOT equal'} restir in a static "
                                     f"scene (RMSPE {'equal on all' if not differ else f'different on {len(differ)} of'} "
                                     f"{len(shared)} seeds; {label})"})
@@ -110,7 +110,7 @@ def verdicts(seeds: pd.DataFrame) -> list[dict]:
                 ok = None if state == "untested" else state == "inconclusive"
                 word = {"inconclusive": "shows no luminance bias", "untested": "luminance bias untested"}.get(
                     state, "is biased in luminance")
-                out.append({"scene": scene, "backend": backend, "ok": ok,
+                out.append({"scene": scene, "backend": backend, "claim": "tokuyoshi2024 shows no luminance bias (static scene)", "params": label, "ok": ok,
                             "text": f"tokuyoshi2024 {word} (mean error {d.describe(suffix='%')}; {label})"})
         if {"tokuyoshi2024", "tokuyoshi2024-rgb"} <= methods and "rel_mean_error" in g:
             # METHODS.md: -rgb keeps tokuyoshi2024's luminance, seed for seed.
@@ -119,7 +119,7 @@ def verdicts(seeds: pd.DataFrame) -> list[dict]:
             if shared:
                 worst = max(abs(a[s] - b[s]) for s in shared)
                 ok = worst <= 1e-4
-                out.append({"scene": scene, "backend": backend, "ok": ok,
+                out.append({"scene": scene, "backend": backend, "claim": "tokuyoshi2024-rgb keeps the luminance of tokuyoshi2024", "params": label, "ok": ok,
                             "text": f"tokuyoshi2024-rgb {'keeps' if ok else 'does NOT keep'} the luminance of "
                                     f"tokuyoshi2024 (mean error equal to {worst:.1e} on {len(shared)} seeds; {label})"})
         if "bitterli2020" in methods and "rel_mean_error" in g:
@@ -129,9 +129,35 @@ def verdicts(seeds: pd.DataFrame) -> list[dict]:
             state = d.state()
             word = {"lower": "darkens", "higher": "does NOT darken", "untested": "darkens" if d.mean < 0 else
                     "does NOT darken", "inconclusive": "darkening not distinguishable from noise"}[state]
-            out.append({"scene": scene, "backend": backend, "ok": {"lower": True, "higher": False}.get(state),
+            out.append({"scene": scene, "backend": backend, "claim": "bitterli2020 darkens", "params": label, "ok": {"lower": True, "higher": False}.get(state),
                         "text": f"bitterli2020 {word} (mean error {d.describe(suffix='%')}; {label})"})
     return out
+
+
+MARK = {True: "✓", False: "✗", None: "?"}
+
+
+def verdict_matrix(items: list[dict]) -> dict:
+    """The verdicts as a table: a row per (claim, parameters), a column per scene, in each cell
+    every backend's mark (✓ holds, ✗ the opposite holds, ? cannot tell) with its full text as
+    the tooltip; rows with a ✗ first, then those with a ?."""
+    scenes = sorted({v["scene"] for v in items})
+    rows: dict[tuple, dict] = {}
+    for v in items:
+        row = rows.setdefault((v["claim"], v["params"]), {"claim": v["claim"], "params": v["params"],
+                                                          "cells": {s: [] for s in scenes}})
+        row["cells"][v["scene"]].append({"backend": v["backend"], "short": v["backend"][:1], "mark": MARK[v["ok"]],
+                                         "text": v["text"],
+                                         "cls": {True: "ok", False: "bad", None: "unsure"}[v["ok"]]})
+    order = lambda r: (-sum(c["mark"] == "✗" for cs in r["cells"].values() for c in cs),  # noqa: E731
+                       -sum(c["mark"] == "?" for cs in r["cells"].values() for c in cs), r["claim"], r["params"])
+    table = sorted(rows.values(), key=order)
+    for r in table:
+        r["cells"] = [r["cells"][s] for s in scenes]
+    counts = {m: sum(MARK[v["ok"]] == m for v in items) for m in MARK.values()}
+    backends = sorted({v["backend"] for v in items})
+    return {"scenes": scenes, "rows": table, "counts": counts,
+            "legend": ", ".join(f"{b[:1]} {b}" for b in backends)}
 
 
 def build(ctx) -> dict:
@@ -143,5 +169,7 @@ def build(ctx) -> dict:
                       "cells": [fmt(r.get(c), kind) for c, _, kind in COLUMNS]})
     counts = ctx.jobs.status.value_counts().to_dict()
     not_ok = ctx.jobs[ctx.jobs.status != "ok"][["scene", "backend", "method", "seed", "status", "reason"]]
-    return {"headers": [h for _, h, _ in COLUMNS], "rows": table, "verdicts": verdicts(per_seed(ctx)),
+    found = verdicts(per_seed(ctx))
+    return {"headers": [h for _, h, _ in COLUMNS], "rows": table, "verdicts": found,
+            "verdict_matrix": verdict_matrix(found),
             "counts": counts, "not_ok": not_ok.to_dict("records"), "problems": ctx.store.problems(ctx.run_id)}
