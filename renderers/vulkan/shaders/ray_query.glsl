@@ -1,7 +1,8 @@
-// The "ray-query" traversal: VK_KHR_ray_query against one top-level acceleration structure
-// (one instance, identity transform) over one bottom-level structure built from tris[] as it
-// is (non-indexed, 16-byte vertex stride), so the primitive index is the triangle index of the
-// host array. Opaque geometry: no candidate needs the shader's decision.
+// The "ray-query" traversal: VK_KHR_ray_query against the scene's top-level acceleration
+// structure (src/accel.h): an instance per mesh with the frame's transform over a bottom level
+// of the mesh's local triangles. The instance's custom index is the mesh's first triangle in
+// tris[], so custom index + primitive index is the triangle index of the host array. Opaque
+// geometry: no candidate needs the shader's decision.
 #ifndef VR_RAY_QUERY_GLSL
 #define VR_RAY_QUERY_GLSL
 
@@ -22,7 +23,7 @@ Hit traceRayQuery(vec3 o, vec3 d, float tmin, float tmax, bool anyHit) {
     if (t < tmax) {
       h.valid = true;
       h.t = t;
-      h.tri = rayQueryGetIntersectionPrimitiveIndexEXT(q, true);
+      h.tri = rayQueryGetIntersectionInstanceCustomIndexEXT(q, true) + rayQueryGetIntersectionPrimitiveIndexEXT(q, true);
     }
   }
   return h;

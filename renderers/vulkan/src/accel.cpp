@@ -1,5 +1,6 @@
 #include "accel.h"
 
+#include <algorithm>
 #include <cstring>
 #include <string>
 
@@ -15,13 +16,27 @@ F deviceFunction(VkDevice d, const char* name) {
 
 VkDeviceSize alignUp(VkDeviceSize v, VkDeviceSize a) { return (v + a - 1) / a * a; }
 
+constexpr uint32_t kMaxCustomIndex = (1u << 24) - 1;   // VkAccelerationStructureInstanceKHR: 24 bits
+constexpr VkDeviceSize kTriangleBytes = 48;            // 3 vertices, 16-byte stride
 const VkBufferUsageFlags kAccelStorage =
     VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_STORAGE_BIT_KHR | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
+const VkBufferUsageFlags kBuildInput =
+    VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_BIT_KHR | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
+
+VkAccelerationStructureBuildGeometryInfoKHR buildInfo(VkAccelerationStructureTypeKHR type,
+                                                      const VkAccelerationStructureGeometryKHR* geometry) {
+  VkAccelerationStructureBuildGeometryInfoKHR info{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_BUILD_GEOMETRY_INFO_KHR};
+  info.type = type;
+  info.flags = VK_BUILD_ACCELERATION_STRUCTURE_PREFER_FAST_TRACE_BIT_KHR;
+  info.mode = VK_BUILD_ACCELERATION_STRUCTURE_MODE_BUILD_KHR;
+  info.geometryCount = 1;
+  info.pGeometries = geometry;
+  return info;
+}
 
 }  // namespace
 
-SceneAccel::SceneAccel(VulkanContext& vk, const Buffer& triangles, uint32_t triangleCount)
-    : vk_(vk), triangles_(triangles), triangleCount_(triangleCount) {
+SceneAccel::SceneAccel(VulkanContext& vk, const SceneData& scene) : vk_(vk) {
   VkDevice d = vk.device;
   create_ = deviceFunction<PFN_vkCreateAccelerationStructureKHR>(d, "vkCreateAccelerationStructureKHR");
   destroy_ = deviceFunction<PFN_vkDestroyAccelerationStructureKHR>(d, "vkDestroyAccelerationStructureKHR");
@@ -29,14 +44,37 @@ SceneAccel::SceneAccel(VulkanContext& vk, const Buffer& triangles, uint32_t tria
   build_ = deviceFunction<PFN_vkCmdBuildAccelerationStructuresKHR>(d, "vkCmdBuildAccelerationStructuresKHR");
   address_ = deviceFunction<PFN_vkGetAccelerationStructureDeviceAddressKHR>(d, "vkGetAccelerationStructureDeviceAddressKHR");
 
+  // Local-space triangles of every mesh, in the order of triangleArray (mesh, then primitive).
+  uint32_t total = 0;
+  for (size_t m = 0; m < scene.meshes.size(); ++m) {
+    uint32_t n = uint32_t(scene.meshes[m].indices.size() / 3);
+    if (n > 0) {
+      Bottom b;
+      b.mesh = int(m);
+      b.firstTriangle = total;
+      b.triangles = n;
+      bottoms_.push_back(std::move(b));
+    }
+    total += n;
+  }
+  if (total > kMaxCustomIndex)
+    throw VulkanError("--traversal ray-query: " + std::to_string(total) + " triangles exceed the 2^24 instance index "
+                      "range (--traversal bvh-compute has no such limit)");
+  localTriangles_ = vk.createBuffer(std::max<VkDeviceSize>(total, 1) * kTriangleBytes, kBuildInput, true);
+  float* out = static_cast<float*>(localTriangles_.mapped);
+  for (const Bottom& b : bottoms_) {
+    const MeshData& m = scene.meshes[b.mesh];
+    for (uint32_t t = 0; t < b.triangles; ++t)
+      for (int k = 0; k < 3; ++k) {
+        const Vec3& p = m.positions[m.indices[3 * t + k]];
+        float* v = out + (size_t(b.firstTriangle + t) * 3 + k) * 4;
+        v[0] = p.x; v[1] = p.y; v[2] = p.z; v[3] = 0.0f;
+      }
+  }
+
   auto makeStructure = [&](VkAccelerationStructureTypeKHR type, const VkAccelerationStructureGeometryKHR& geometry,
                            uint32_t primitives, Buffer& storage, VkAccelerationStructureKHR& handle) {
-    VkAccelerationStructureBuildGeometryInfoKHR info{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_BUILD_GEOMETRY_INFO_KHR};
-    info.type = type;
-    info.flags = VK_BUILD_ACCELERATION_STRUCTURE_PREFER_FAST_TRACE_BIT_KHR;
-    info.mode = VK_BUILD_ACCELERATION_STRUCTURE_MODE_BUILD_KHR;
-    info.geometryCount = 1;
-    info.pGeometries = &geometry;
+    VkAccelerationStructureBuildGeometryInfoKHR info = buildInfo(type, &geometry);
     VkAccelerationStructureBuildSizesInfoKHR size{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_BUILD_SIZES_INFO_KHR};
     sizes_(d, VK_ACCELERATION_STRUCTURE_BUILD_TYPE_DEVICE_KHR, &info, &primitives, &size);
     storage = vk.createBuffer(size.accelerationStructureSize, kAccelStorage, false);
@@ -48,51 +86,64 @@ SceneAccel::SceneAccel(VulkanContext& vk, const Buffer& triangles, uint32_t tria
     return size.buildScratchSize;
   };
 
-  // One instance of the bottom level (none in a scene without triangles: an empty top level
-  // misses every ray).
-  instances_ = vk.createBuffer(sizeof(VkAccelerationStructureInstanceKHR),
-                               VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_BIT_KHR |
-                                   VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT,
-                               true);
-  if (triangleCount_ > 0) {
-    blasScratch_ = makeStructure(VK_ACCELERATION_STRUCTURE_TYPE_BOTTOM_LEVEL_KHR, blasGeometry(), triangleCount_,
-                                 blasBuffer_, blas_);
-    VkAccelerationStructureDeviceAddressInfoKHR ai{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_DEVICE_ADDRESS_INFO_KHR};
-    ai.accelerationStructure = blas_;
-    VkAccelerationStructureInstanceKHR inst{};
-    inst.transform.matrix[0][0] = inst.transform.matrix[1][1] = inst.transform.matrix[2][2] = 1.0f;
-    inst.mask = 0xFF;
-    inst.flags = VK_GEOMETRY_INSTANCE_TRIANGLE_FACING_CULL_DISABLE_BIT_KHR | VK_GEOMETRY_INSTANCE_FORCE_OPAQUE_BIT_KHR;
-    inst.accelerationStructureReference = address_(d, &ai);
-    std::memcpy(instances_.mapped, &inst, sizeof inst);
+  // The bottom levels are built together, each in its own part of the scratch buffer.
+  VkDeviceSize scratch = 0;
+  for (Bottom& b : bottoms_) {
+    b.scratchOffset = scratch;
+    VkDeviceSize need = makeStructure(VK_ACCELERATION_STRUCTURE_TYPE_BOTTOM_LEVEL_KHR, bottomGeometry(b), b.triangles,
+                                      b.storage, b.handle);
+    scratch = alignUp(scratch + need, vk.scratchAlignment);
   }
-  tlasScratch_ = makeStructure(VK_ACCELERATION_STRUCTURE_TYPE_TOP_LEVEL_KHR, tlasGeometry(), triangleCount_ > 0 ? 1 : 0,
-                               tlasBuffer_, tlas_);
-  scratch_ = vk.createBuffer(std::max(blasScratch_, tlasScratch_) + vk.scratchAlignment,
+  instances_ = vk.createBuffer(std::max<size_t>(bottoms_.size(), 1) * sizeof(VkAccelerationStructureInstanceKHR),
+                               kBuildInput, true);
+  VkDeviceSize tlasScratch = makeStructure(VK_ACCELERATION_STRUCTURE_TYPE_TOP_LEVEL_KHR, topGeometry(),
+                                           uint32_t(bottoms_.size()), tlasStorage_, tlas_);
+  scratch_ = vk.createBuffer(std::max(scratch, tlasScratch) + vk.scratchAlignment,
                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT, false);
 }
 
 SceneAccel::~SceneAccel() {
   if (tlas_) destroy_(vk_.device, tlas_, nullptr);
-  if (blas_) destroy_(vk_.device, blas_, nullptr);
-  for (Buffer* b : {&blasBuffer_, &tlasBuffer_, &scratch_, &instances_}) vk_.destroy(*b);
+  for (Bottom& b : bottoms_) {
+    if (b.handle) destroy_(vk_.device, b.handle, nullptr);
+    vk_.destroy(b.storage);
+  }
+  for (Buffer* b : {&localTriangles_, &instances_, &tlasStorage_, &scratch_}) vk_.destroy(*b);
 }
 
-VkAccelerationStructureGeometryKHR SceneAccel::blasGeometry() const {
+void SceneAccel::setFrame(const SceneData& scene, int frame) {
+  auto* inst = static_cast<VkAccelerationStructureInstanceKHR*>(instances_.mapped);
+  for (size_t i = 0; i < bottoms_.size(); ++i) {
+    const Bottom& b = bottoms_[i];
+    const Mat4& xf = scene.meshes[b.mesh].toWorld[frame];
+    VkAccelerationStructureInstanceKHR x{};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) x.transform.matrix[r][c] = float(xf.m[r][c]);   // row-major 3x4, column vectors
+    x.instanceCustomIndex = b.firstTriangle;
+    x.mask = 0xFF;
+    x.flags = VK_GEOMETRY_INSTANCE_TRIANGLE_FACING_CULL_DISABLE_BIT_KHR | VK_GEOMETRY_INSTANCE_FORCE_OPAQUE_BIT_KHR;
+    VkAccelerationStructureDeviceAddressInfoKHR ai{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_DEVICE_ADDRESS_INFO_KHR};
+    ai.accelerationStructure = b.handle;
+    x.accelerationStructureReference = address_(vk_.device, &ai);
+    inst[i] = x;
+  }
+}
+
+VkAccelerationStructureGeometryKHR SceneAccel::bottomGeometry(const Bottom& b) const {
   VkAccelerationStructureGeometryKHR g{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_GEOMETRY_KHR};
   g.geometryType = VK_GEOMETRY_TYPE_TRIANGLES_KHR;
   g.flags = VK_GEOMETRY_OPAQUE_BIT_KHR;
   auto& t = g.geometry.triangles;
   t.sType = VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_GEOMETRY_TRIANGLES_DATA_KHR;
   t.vertexFormat = VK_FORMAT_R32G32B32_SFLOAT;
-  t.vertexData.deviceAddress = triangles_.buffer ? vk_.address(triangles_) : 0;
-  t.vertexStride = 16;   // vec4: xyz, then the mesh / primitive bits the shaders read
-  t.maxVertex = 3 * triangleCount_ - 1;
+  t.vertexData.deviceAddress = vk_.address(localTriangles_) + b.firstTriangle * kTriangleBytes;
+  t.vertexStride = 16;
+  t.maxVertex = 3 * b.triangles - 1;
   t.indexType = VK_INDEX_TYPE_NONE_KHR;
   return g;
 }
 
-VkAccelerationStructureGeometryKHR SceneAccel::tlasGeometry() const {
+VkAccelerationStructureGeometryKHR SceneAccel::topGeometry() const {
   VkAccelerationStructureGeometryKHR g{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_GEOMETRY_KHR};
   g.geometryType = VK_GEOMETRY_TYPE_INSTANCES_KHR;
   g.flags = VK_GEOMETRY_OPAQUE_BIT_KHR;
@@ -102,7 +153,9 @@ VkAccelerationStructureGeometryKHR SceneAccel::tlasGeometry() const {
   return g;
 }
 
-VkDeviceAddress SceneAccel::scratchAddress() const { return alignUp(vk_.address(scratch_), vk_.scratchAlignment); }
+VkDeviceAddress SceneAccel::scratchAddress(VkDeviceSize offset) const {
+  return alignUp(vk_.address(scratch_), vk_.scratchAlignment) + offset;
+}
 
 void SceneAccel::recordBuild(VkCommandBuffer cmd) {
   auto barrier = [&](VkPipelineStageFlags src, VkAccessFlags srcAccess, VkPipelineStageFlags dst, VkAccessFlags dstAccess) {
@@ -113,32 +166,36 @@ void SceneAccel::recordBuild(VkCommandBuffer cmd) {
   };
   const VkPipelineStageFlags kBuild = VK_PIPELINE_STAGE_ACCELERATION_STRUCTURE_BUILD_BIT_KHR;
   const VkAccessFlags kAccelRW = VK_ACCESS_ACCELERATION_STRUCTURE_READ_BIT_KHR | VK_ACCESS_ACCELERATION_STRUCTURE_WRITE_BIT_KHR;
-  // The triangles were just copied in, and the previous frame's shaders may still read the
-  // structures being rebuilt.
-  barrier(VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-          VK_ACCESS_TRANSFER_WRITE_BIT | VK_ACCESS_SHADER_READ_BIT, kBuild, VK_ACCESS_SHADER_READ_BIT | kAccelRW);
-  auto buildOne = [&](VkAccelerationStructureTypeKHR type, const VkAccelerationStructureGeometryKHR& geometry,
-                      VkAccelerationStructureKHR dst, uint32_t primitives) {
-    VkAccelerationStructureBuildGeometryInfoKHR info{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_BUILD_GEOMETRY_INFO_KHR};
-    info.type = type;
-    info.flags = VK_BUILD_ACCELERATION_STRUCTURE_PREFER_FAST_TRACE_BIT_KHR;
-    info.mode = VK_BUILD_ACCELERATION_STRUCTURE_MODE_BUILD_KHR;
-    info.dstAccelerationStructure = dst;
-    info.geometryCount = 1;
-    info.pGeometries = &geometry;
-    info.scratchData.deviceAddress = scratchAddress();
-    VkAccelerationStructureBuildRangeInfoKHR range{primitives, 0, 0, 0};
-    const VkAccelerationStructureBuildRangeInfoKHR* ranges = &range;
-    build_(cmd, 1, &info, &ranges);
-  };
-  if (blas_) {
-    VkAccelerationStructureGeometryKHR g = blasGeometry();
-    buildOne(VK_ACCELERATION_STRUCTURE_TYPE_BOTTOM_LEVEL_KHR, g, blas_, triangleCount_);
-    // The top level reads the bottom one, and reuses its scratch memory.
+  // The previous frame's shaders may still read the top level being rebuilt.
+  barrier(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT, kBuild, kAccelRW);
+  if (!bottomsBuilt_ && !bottoms_.empty()) {
+    std::vector<VkAccelerationStructureGeometryKHR> geometries;
+    geometries.reserve(bottoms_.size());
+    std::vector<VkAccelerationStructureBuildGeometryInfoKHR> infos;
+    std::vector<VkAccelerationStructureBuildRangeInfoKHR> ranges;
+    for (const Bottom& b : bottoms_) geometries.push_back(bottomGeometry(b));
+    for (size_t i = 0; i < bottoms_.size(); ++i) {
+      VkAccelerationStructureBuildGeometryInfoKHR info =
+          buildInfo(VK_ACCELERATION_STRUCTURE_TYPE_BOTTOM_LEVEL_KHR, &geometries[i]);
+      info.dstAccelerationStructure = bottoms_[i].handle;
+      info.scratchData.deviceAddress = scratchAddress(bottoms_[i].scratchOffset);
+      infos.push_back(info);
+      ranges.push_back({bottoms_[i].triangles, 0, 0, 0});
+    }
+    std::vector<const VkAccelerationStructureBuildRangeInfoKHR*> rangePointers;
+    for (auto& r : ranges) rangePointers.push_back(&r);
+    build_(cmd, uint32_t(infos.size()), infos.data(), rangePointers.data());
+    // The top level reads the bottom ones and reuses their scratch memory.
     barrier(kBuild, kAccelRW, kBuild, kAccelRW);
   }
-  VkAccelerationStructureGeometryKHR g = tlasGeometry();
-  buildOne(VK_ACCELERATION_STRUCTURE_TYPE_TOP_LEVEL_KHR, g, tlas_, blas_ ? 1 : 0);
+  bottomsBuilt_ = true;
+  VkAccelerationStructureGeometryKHR g = topGeometry();
+  VkAccelerationStructureBuildGeometryInfoKHR info = buildInfo(VK_ACCELERATION_STRUCTURE_TYPE_TOP_LEVEL_KHR, &g);
+  info.dstAccelerationStructure = tlas_;
+  info.scratchData.deviceAddress = scratchAddress(0);
+  VkAccelerationStructureBuildRangeInfoKHR range{uint32_t(bottoms_.size()), 0, 0, 0};
+  const VkAccelerationStructureBuildRangeInfoKHR* rangePointer = &range;
+  build_(cmd, 1, &info, &rangePointer);
   barrier(kBuild, VK_ACCESS_ACCELERATION_STRUCTURE_WRITE_BIT_KHR, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
           VK_ACCESS_ACCELERATION_STRUCTURE_READ_BIT_KHR);
 }

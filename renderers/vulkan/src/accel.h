@@ -1,43 +1,54 @@
-// The acceleration structures of the ray-query traversal (shaders/ray_query.glsl): one
-// bottom-level structure over the frame's world-space triangle array as uploaded for the
-// shaders (non-indexed, 16-byte vertex stride: the primitive index is the array index), and one
-// top-level structure holding it once with the identity transform. Sized once for the scene's
-// triangle count; rebuilt on the device whenever the host uploads new triangles (a mesh moved).
+// The acceleration structures of the ray-query traversal (shaders/ray_query.glsl): one bottom
+// level per mesh over its local-space triangles, built once, and one top level with an instance
+// per mesh carrying the frame's transform. Motion in the interchange is rigid (a transform per
+// mesh and frame), so a moving mesh only rebuilds the top level. Each instance's custom index is
+// the mesh's first triangle in the frame's world-space triangle array (src/bvh.h
+// triangleArray: mesh order), so custom index + primitive index is the array index the shaders
+// share with the bvh-compute traversal.
 #pragma once
+#include <vector>
+
+#include "scene_io.h"
 #include "vk_context.h"
 
 namespace vr {
 
 class SceneAccel {
  public:
-  // triangles: the device buffer of 12 floats a triangle (with SHADER_DEVICE_ADDRESS and
-  // ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY usage).
-  SceneAccel(VulkanContext& vk, const Buffer& triangles, uint32_t triangleCount);
+  SceneAccel(VulkanContext& vk, const SceneData& scene);
   ~SceneAccel();
   SceneAccel(const SceneAccel&) = delete;
   SceneAccel& operator=(const SceneAccel&) = delete;
 
-  // Records the builds (bottom, then top) after the triangles' upload; leaves the top level
-  // readable by compute shaders.
+  // The instance transforms of scene frame `frame` (host memory: call between submissions).
+  void setFrame(const SceneData& scene, int frame);
+  // Records the builds: the bottom levels the first time, then the top level; leaves the top
+  // level readable by compute shaders.
   void recordBuild(VkCommandBuffer cmd);
   VkAccelerationStructureKHR topLevel() const { return tlas_; }
 
  private:
+  struct Bottom {
+    int mesh = 0;
+    uint32_t firstTriangle = 0, triangles = 0;
+    Buffer storage;
+    VkAccelerationStructureKHR handle = VK_NULL_HANDLE;
+    VkDeviceSize scratchOffset = 0;
+  };
   VulkanContext& vk_;
-  const Buffer& triangles_;
-  uint32_t triangleCount_;
-  Buffer blasBuffer_, tlasBuffer_, scratch_, instances_;
-  VkAccelerationStructureKHR blas_ = VK_NULL_HANDLE, tlas_ = VK_NULL_HANDLE;
-  VkDeviceSize blasScratch_ = 0, tlasScratch_ = 0;
+  std::vector<Bottom> bottoms_;
+  Buffer localTriangles_, instances_, tlasStorage_, scratch_;
+  VkAccelerationStructureKHR tlas_ = VK_NULL_HANDLE;
+  bool bottomsBuilt_ = false;
   PFN_vkCreateAccelerationStructureKHR create_ = nullptr;
   PFN_vkDestroyAccelerationStructureKHR destroy_ = nullptr;
   PFN_vkGetAccelerationStructureBuildSizesKHR sizes_ = nullptr;
   PFN_vkCmdBuildAccelerationStructuresKHR build_ = nullptr;
   PFN_vkGetAccelerationStructureDeviceAddressKHR address_ = nullptr;
 
-  VkAccelerationStructureGeometryKHR blasGeometry() const;
-  VkAccelerationStructureGeometryKHR tlasGeometry() const;
-  VkDeviceAddress scratchAddress() const;
+  VkAccelerationStructureGeometryKHR bottomGeometry(const Bottom& b) const;
+  VkAccelerationStructureGeometryKHR topGeometry() const;
+  VkDeviceAddress scratchAddress(VkDeviceSize offset) const;
 };
 
 }  // namespace vr

@@ -143,13 +143,8 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       std::max<size_t>(1, emitterCapacity) * 80, N * 80, N * 80, N * 48, N * 48, N * 48, N * 48, N * 16, N * 16,
       isReference ? N * 16 : 16, kCounters * 4, std::max<size_t>(1, size_t(vplPaths)) * kVplOutFloats * 4,
       settings.rawRayBaseline ? N * 4 : 16};
-  for (int b = bNodes; b < kBindings; ++b) {
-    VkBufferUsageFlags usage = storage;
-    if (rayQuery && b == bTris)   // also the vertex input of the acceleration structure build
-      usage |= VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_BIT_KHR | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
-    R.buffers[b] = vk.createBuffer(sizes[b], usage, false);
-  }
-  if (rayQuery) R.accel = std::make_unique<SceneAccel>(vk, R.buffers[bTris], uint32_t(triangleCount));
+  for (int b = bNodes; b < kBindings; ++b) R.buffers[b] = vk.createBuffer(sizes[b], storage, false);
+  if (rayQuery) R.accel = std::make_unique<SceneAccel>(vk, scene);
   for (int b = bNodes; b <= bPrevEmitters; ++b) R.staging[b] = vk.createBuffer(sizes[b], VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
   R.readColor = vk.createBuffer(N * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
   R.readAux = vk.createBuffer(N * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
@@ -430,6 +425,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
         copyBuffer(cmd, R.staging[bNodes], R.buffers[bNodes], bvh.nodes.size() * sizeof(float));
         copyBuffer(cmd, R.staging[bTris], R.buffers[bTris], bvh.triangles.size() * sizeof(float));
         uploadBvh = false;
+        if (rayQuery) R.accel->setFrame(scene, builtFrame);   // the instances move; the bottom levels stay
         accelPending = rayQuery;
       }
       copyBuffer(cmd, R.staging[bMeshes], R.buffers[bMeshes], meshCount * 160);
