@@ -104,6 +104,9 @@ def test_plugin_passes_the_traversal_and_keys_jobs_by_device_and_traversal(monke
     monkeypatch.setenv("VISREUSE_VULKAN_TRAVERSAL", "ray-query")
     ok, why = VulkanRenderer().availability()
     assert not ok and "VK_KHR_ray_query" in why
+    monkeypatch.setenv("VISREUSE_VULKAN_TRAVERSAL", "sideways")
+    ok, why = VulkanRenderer().availability()
+    assert not ok and "--traversal sideways" in why
 
 
 def assert_same_decisions(a, b, what, tie_share=0.0):
