@@ -87,16 +87,27 @@ def emitter_chromaticities(scene: Scene) -> list[tuple[str, np.ndarray]]:
     out = []
     colours = [(l.path, l.radiance) for l in scene.lights] + [(m.path, m.emission) for m in scene.meshes]
     if scene.vpl is not None:
-        sources = [(l.path, l.radiance) for l in scene.lights if l.type != "distant"] + \
-                  [(m.path, m.emission) for m in scene.meshes]
-        colours += [(f"{path} via {m.path}", np.asarray(rgb, np.float64) * np.asarray(m.albedo, np.float64))
-                    for path, rgb in sources for m in scene.meshes]
+        # Distinct colours only (many lights share one, many meshes one albedo): the pairs stay few.
+        sources = _distinct([(l.path, l.radiance) for l in scene.lights if l.type != "distant"] +
+                            [(m.path, m.emission) for m in scene.meshes])
+        albedos = _distinct([(m.path, m.albedo) for m in scene.meshes])
+        colours += [(f"{path} via {mesh}", rgb * albedo) for path, rgb in sources for mesh, albedo in albedos]
     for path, rgb in colours:
         rgb = np.asarray(rgb, dtype=np.float64)
         total = rgb.sum()
         if total > 0:
             out.append((path, rgb[:2] / total))
     return out
+
+
+def _distinct(named: list[tuple[str, np.ndarray]]) -> list[tuple[str, np.ndarray]]:
+    """The first (name, rgb) of each distinct nonzero rgb."""
+    seen: dict[tuple, tuple[str, np.ndarray]] = {}
+    for name, rgb in named:
+        rgb = np.asarray(rgb, np.float64)
+        if rgb.sum() > 0:
+            seen.setdefault(tuple(np.round(rgb, 9)), (name, rgb))
+    return list(seen.values())
 
 
 def distinct_chromaticity(scene: Scene) -> tuple[str, str] | None:

@@ -155,7 +155,8 @@ class Evaluator:
 
     def _bias_variance(self, group: list[Outcome], ref: Outcome) -> None:
         first = min(group, key=lambda o: o.planned.job.seed)
-        ref_last = _frames(ref)[-1]
+        ref_frame = read_exr(RenderResult.load(ref.planned.job.out).frames[-1])   # rgb and its variance
+        ref_last = ref_frame.rgb
         if len(group) >= 2:     # across seeds, at the last (most converged) frame
             samples, reference = [_frames(o)[-1] for o in group], ref_last
             source = "seeds"
@@ -167,7 +168,6 @@ class Evaluator:
         bv = bias_variance(samples, reference)
         values = {f"bv.{k}": v for k, v in bv.items()} | {"bv.from_seeds": float(source == "seeds")}
         if source == "seeds" and wants(first.planned.scene, "colour_leak"):
-            ref_frame = read_exr(RenderResult.load(ref.planned.job.out).frames[-1])
             cb = colour_bias(samples, reference, ref_frame.var)
             values |= {"bv.colour_bias": cb["colour_bias"], "bv.colour_bias_floor": cb["noise_floor"]}
         self.store.record_metrics(self.run_id, first.planned.key, values)

@@ -51,6 +51,7 @@ JobArgs parseJobArgs(int argc, char** argv, const JobProgram& program) {
       program.fail("unknown argument " + k);
     }
   }
+  if (program.noJob && program.noJob()) return a;
   if (a.scene.empty() || a.method.empty() || a.out.empty()) program.fail("--scene, --method and --out are required");
   return a;
 }

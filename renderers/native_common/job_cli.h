@@ -27,6 +27,9 @@ struct JobProgram {
   std::string usage;   // the usage text printed after an argument error
   // A backend's own flags: return true when `flag` is one; `value()` takes its argument.
   std::function<bool(const std::string& flag, const std::function<std::string()>& value)> extraFlag;
+  // True (asked after every flag is read) when the command names no job, e.g. a query of the
+  // device: then --scene, --method and --out are not required.
+  std::function<bool()> noJob;
   [[noreturn]] void fail(const std::string& why) const;   // message + usage, exit 2
 };
 

@@ -95,22 +95,15 @@ int main(int argc, char** argv) {
         std::cerr << "visreuse-vulkan: --traversal " << t << ": expected auto, bvh-compute or ray-query\n";
         std::exit(2);
       }
-    }
+    } else if (flag == "--selected") selected = true;
     else if (flag == "--validate") validate = true;
     else if (flag == "--threads") value();   // the Embree flag, accepted and meaningless here
     else return false;
     return true;
   };
-  for (int i = 1; i < argc; ++i) selected = selected || std::string(argv[i]) == "--selected";
-  if (selected) {   // only --device and --traversal matter; no job is given
-    std::vector<char*> rest = {argv[0], const_cast<char*>("--scene"), const_cast<char*>("-"), const_cast<char*>("--method"),
-                               const_cast<char*>("-"), const_cast<char*>("--out"), const_cast<char*>("-")};
-    for (int i = 1; i < argc; ++i)
-      if (std::string(argv[i]) != "--selected") rest.push_back(argv[i]);
-    parseJobArgs(int(rest.size()), rest.data(), program);   // reads --device and --traversal through extraFlag
-    return printSelected(device, traversal);
-  }
+  program.noJob = [&] { return selected; };   // --selected: only --device and --traversal matter
   JobArgs args = parseJobArgs(argc, argv, program);
+  if (selected) return printSelected(device, traversal);
   GpuRenderSettings settings;
   settings.params = jobParams(args, program);
 
