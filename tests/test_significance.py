@@ -10,8 +10,13 @@ import pytest
 from scipy import stats
 
 from pipeline.analysis.significance import ALPHA, one_sample, paired_difference
+from pipeline.analysis import verdicts as verdicts_mod
 from reports.context import DEFAULT_PARAMS
-from reports.sections.overview import verdicts
+from reports.sections.overview import params_label
+
+
+def verdicts(rows):
+    return verdicts_mod.verdicts(rows, DEFAULT_PARAMS, params_label)
 
 
 def test_paired_difference_arithmetic():
@@ -105,7 +110,7 @@ def test_luminance_verdicts_of_tokuyoshi2024_and_its_rgb_variant():
 
 
 def test_verdict_matrix_puts_failures_first_and_keeps_every_backend():
-    from reports.sections.overview import verdict_matrix
+    from pipeline.analysis.verdicts import verdict_matrix
     items = [{"scene": "a", "backend": "embree", "claim": "c1", "params": "defaults", "ok": True, "text": "t1"},
              {"scene": "b", "backend": "vulkan", "claim": "c1", "params": "defaults", "ok": None, "text": "t2"},
              {"scene": "a", "backend": "embree", "claim": "c2", "params": "defaults", "ok": False, "text": "t3"},
