@@ -24,11 +24,11 @@ def renders(tmp_path_factory):
     cache = {}
     root = tmp_path_factory.mktemp("methods")
 
-    def get(scene, method, seed=0, frames=FRAMES, spp=64, **sets):
-        key = (scene, method, seed, frames, spp, tuple(sorted(sets.items())))
+    def get(scene, method, seed=0, frames=FRAMES, spp=64, resolution=None, **sets):
+        key = (scene, method, seed, frames, spp, resolution, tuple(sorted(sets.items())))
         if key not in cache:
             out = root / f"{scene}-{method}-{seed}-{frames}-{spp}-{len(cache)}"
-            cache[key] = render(out, scene, method, seed=seed, frames=frames, spp=spp, sets=sets)
+            cache[key] = render(out, scene, method, seed=seed, frames=frames, spp=spp, sets=sets, resolution=resolution)
         return cache[key]
     return get
 
@@ -130,6 +130,23 @@ def test_colour_bias_sees_the_leak_and_its_removal(renders):
     assert leak["colour_bias"] > 3 * leak["noise_floor"] and leak["colour_bias"] > 0.05, leak
     for m in ("tokuyoshi2024-rgb", "restir"):
         assert got[m]["colour_bias"] < max(got[m]["noise_floor"], 0.2 * leak["colour_bias"]), (m, got[m])
+
+
+def test_wis_visibility_luminance_bias_depends_on_the_mis_weights(renders):
+    """docs/methods.md "Where METHODS.md's claim and its algebra part": chained WIS visibility is
+    unbiased in luminance where the MIS weights are constant (1/M), and biased (measured -1.1%
+    on colour_leak at 96x54, 6 frames) under the balance heuristic with spatial reuse. Paired by
+    seed against restir (unbiased), so the reference's own error cancels."""
+    def difference(**sets):
+        d = np.array([luminance(last_frame(renders("colour_leak", "tokuyoshi2024", seed=s, frames=6, resolution=(96, 54),
+                                                   **sets)).rgb).sum() /
+                      luminance(last_frame(renders("colour_leak", "restir", seed=s, frames=6, resolution=(96, 54),
+                                                   **sets)).rgb).sum() - 1 for s in SEEDS])
+        return d.mean(), d.std(ddof=1) / np.sqrt(len(d))
+    constant, constant_se = difference(mis="1/M")
+    assert abs(constant) < 4 * constant_se, (constant, constant_se)
+    balance, balance_se = difference()
+    assert balance < -3 * balance_se and balance < -0.005, (balance, balance_se)
 
 
 def test_tokuyoshi2024_rgb_keeps_the_luminance_of_tokuyoshi2024(renders):

@@ -95,18 +95,29 @@ def test_wyman2021_equals_restir_verdict_only_in_static_scenes(animated, differ,
 
 
 def test_luminance_verdicts_of_tokuyoshi2024_and_its_rgb_variant():
-    unbiased = wide([{"method": m, "seed": s, "rel_mean_error": e, "animated": False} for s, e in enumerate((0.004, -0.006, 0.001))
-                     for m in ("tokuyoshi2024", "tokuyoshi2024-rgb")])
-    texts = {v["text"].split(" (")[0]: v["ok"] for v in verdicts(unbiased)}
+    """Luminance bias is judged against restir's (unbiased) on the same seeds and reference, so a
+    reference whose own mean is off (here by -0.3%, common to every seed) is no bias of the method."""
+    ref_error = -0.003
+    def rows(shift, rgb_extra):
+        return wide([{"method": m, "seed": s, "animated": False,
+                      "rel_mean_error": ref_error + e + (shift if m != "restir" else 0) + (rgb_extra if m == "tokuyoshi2024-rgb" else 0)}
+                     for s, e in enumerate((0.0004, -0.0006, 0.0001)) for m in ("restir", "tokuyoshi2024", "tokuyoshi2024-rgb")])
+    texts = {v["text"].split(" (")[0]: v["ok"] for v in verdicts(rows(0.0, 0.0))}
     assert texts["tokuyoshi2024 shows no luminance bias"] is True
     assert texts["tokuyoshi2024-rgb keeps the luminance of tokuyoshi2024"] is True
-    biased = wide([{"method": m, "seed": s, "rel_mean_error": e + (0.01 if m == "tokuyoshi2024-rgb" else 0),
-                    "animated": False} for s, e in enumerate((-0.05, -0.06, -0.055)) for m in ("tokuyoshi2024", "tokuyoshi2024-rgb")])
-    texts = {v["text"].split(" (")[0]: v["ok"] for v in verdicts(biased)}
+    texts = {v["text"].split(" (")[0]: v["ok"] for v in verdicts(rows(-0.05, 0.01))}
     assert texts["tokuyoshi2024 is biased in luminance"] is False
     assert texts["tokuyoshi2024-rgb does NOT keep the luminance of tokuyoshi2024"] is False
-    moving = unbiased.assign(animated=True)    # temporal delay: no unbiasedness claim in an animated scene
+    moving = rows(0.0, 0.0).assign(animated=True)    # temporal delay: no unbiasedness claim in an animated scene
     assert not [v for v in verdicts(moving) if "luminance bias" in v["text"]]
+
+
+def test_bitterli_darkening_is_judged_against_restir():
+    common = [0.01, -0.02, 0.005]    # the reference's and the seeds' shared error
+    rows = wide([{"method": m, "seed": s, "rel_mean_error": c + (-0.04 + 0.002 * s if m == "bitterli2020" else 0)}
+                 for s, c in enumerate(common) for m in ("restir", "bitterli2020")])
+    (v,) = [x for x in verdicts(rows) if "bitterli2020" in x["text"]]
+    assert v["ok"] is True and "bitterli2020 darkens" in v["text"] and "vs restir's" in v["text"]
 
 
 def test_verdict_matrix_puts_failures_first_and_keeps_every_backend():

@@ -60,16 +60,31 @@ def _wyman_equals_restir(g) -> tuple[bool, str] | None:
     return True, f"wyman2021 equals restir in a static scene (RMSPE equal on all {len(shared)} seeds"
 
 
+def _against_restir(g, method: str) -> tuple[Difference | None, str]:
+    """method's mean luminance error less restir's, paired by seed: both are measured against the
+    same reference, so the reference's own error (common to every seed, and at 1024 spp as large
+    as a small bias) cancels; restir is unbiased (METHODS.md). Without restir: against 0, the
+    reference's error included."""
+    mine = by_seed(g, method, "rel_mean_error")
+    if "restir" in set(g.method):
+        base = by_seed(g, "restir", "rel_mean_error")
+        a, b = (float(np.nanmean(list(x.values()))) for x in (mine, base))
+        return paired_difference(mine, base), f"mean error {pct(a)} vs restir's {pct(b)}: "
+    return one_sample(mine), "mean error against the reference: "
+
+
 def _no_luminance_bias(g) -> tuple[bool | None, str] | None:
     """tokuyoshi2024 is unbiased in luminance (static: no temporal delay). Not rejecting is what
     can be shown; the interval says how small a bias the seeds would have seen."""
-    d = one_sample(by_seed(g, "tokuyoshi2024", "rel_mean_error"))
+    d, what = _against_restir(g, "tokuyoshi2024")
     if d is None:
         return None
     state = d.state()
     ok = None if state == "untested" else state == "inconclusive"
-    word = {"inconclusive": "shows no luminance bias", "untested": "luminance bias untested"}.get(state, "is biased in luminance")
-    return ok, f"tokuyoshi2024 {word} (mean error {d.describe(suffix='%')}"
+    # Biased is a finding, not a bug: docs/methods.md shows the spec's claim needs constant MIS weights.
+    word = {"inconclusive": "shows no luminance bias", "untested": "luminance bias untested"}.get(
+        state, "is biased in luminance (docs/methods.md: WIS visibility under varying MIS weights)")
+    return ok, f"tokuyoshi2024 {word} ({what}{d.describe()}"
 
 
 def _rgb_keeps_luminance(g) -> tuple[bool, str] | None:
@@ -85,13 +100,13 @@ def _rgb_keeps_luminance(g) -> tuple[bool, str] | None:
 
 
 def _bitterli_darkens(g) -> tuple[bool | None, str] | None:
-    d: Difference | None = one_sample(by_seed(g, "bitterli2020", "rel_mean_error"))
+    d, what = _against_restir(g, "bitterli2020")
     if d is None:
         return None
     state = d.state()
     word = {"lower": "darkens", "higher": "does NOT darken", "untested": "darkens" if d.mean < 0 else "does NOT darken",
             "inconclusive": "darkening not distinguishable from noise"}[state]
-    return SIGNIFICANT.get(state), f"bitterli2020 {word} (mean error {d.describe(suffix='%')}"
+    return SIGNIFICANT.get(state), f"bitterli2020 {word} ({what}{d.describe()}"
 
 
 def verdicts(seeds: pd.DataFrame, default_params: str, label: Callable[[str], str]) -> list[dict]:
