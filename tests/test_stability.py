@@ -96,6 +96,31 @@ def test_hard_case_is_finite_and_energy_bounded(tmp_path, backend, case):
             assert 0.25 * ref_mean < mean < 4 * ref_mean, f"{method}: mean {mean} vs reference {ref_mean}"
 
 
+def empty_scene(tmp_path) -> str:
+    """A camera and lights, nothing to hit."""
+    stage = Usd.Stage.CreateNew(str(tmp_path / "empty.usda"))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    UsdGeom.Xform.Define(stage, "/World")
+    UsdRender.Settings.Define(stage, "/Render/Settings").GetResolutionAttr().Set(Gf.Vec2i(*RES))
+    author.camera(stage, (0, 0, 5.0), (0, 0, 0), 50)     # the centre ray passes the world origin
+    author.sphere_light(stage, "/World/L", (0, 0, 0), 0.5, 10)
+    author.rect_light(stage, "/World/R", (0, 2, 0), (0, -1, 0), 1, 1, 5)
+    stage.GetRootLayer().Save()
+    return str(tmp_path / "empty.usda")
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_scene_without_geometry_renders_black(tmp_path, backend):
+    """No traversal of an empty tree, no empty array: every method gives black and no shadow ray."""
+    scene = empty_scene(tmp_path)
+    for method in METHODS:
+        result = render(backend, scene, method, tmp_path / method, spp=16)
+        assert_finite(result)
+        assert all(read_exr(p).rgb.max() == 0 for p in result.frames), method
+        assert all(t["shadow_rays"] == 0 for t in result.record["timings"]), method
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("method", ["restir", "tokuyoshi2024", "tokuyoshi2024-rgb", "reference"])
 def test_a_tiny_move_changes_the_image_a_little(tmp_path, backend, method):

@@ -151,3 +151,19 @@ def test_validation_layer_reports_no_error_with_ray_query(run, scene, method):
     assert all(t["raw_ray_ms"] > 0 for t in record["timings"])
     assert record["validation"]["enabled"] is True
     assert record["validation"]["errors"] == 0, record["validation"]["messages"]
+
+
+def test_an_empty_top_level_misses_every_ray(tmp_path, exe, rq_env):
+    """A scene without geometry: no bottom level, a top level of no instances; black, no rays."""
+    from test_stability import empty_scene
+    scene = tmp_path / "scene"
+    interchange.write(load_scene(empty_scene(tmp_path), resolution=(32, 18)), scene)
+    for method in ("tokuyoshi2024", "reference"):
+        out = tmp_path / method
+        p = subprocess.run([exe, "--scene", str(scene), "--method", method, "--out", str(out), "--frames", "2",
+                            "--spp", "8", "--traversal", "ray-query", "--validate"], capture_output=True, text=True, env=rq_env)
+        assert p.returncode == 0, p.stderr
+        record = json.loads((out / "render.json").read_text())
+        assert record["validation"]["errors"] == 0
+        assert all(t["shadow_rays"] == 0 for t in record["timings"])
+        assert all(read_exr(out / f).rgb.max() == 0 for f in record["frame_files"])

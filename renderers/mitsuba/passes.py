@@ -150,7 +150,8 @@ def gbuffer(scene: Scene, fr: Frame) -> Surface:
     offsets = np.cumsum([0] + [len(w) for w in fr.world])[:-1]
     tri_offsets = np.cumsum([0] + [len(m.indices) for m in scene.meshes])[:-1]
     verts = np.concatenate(fr.world) if fr.world else np.zeros((1, 3), np.float32)
-    faces = np.concatenate([m.indices.astype(np.int64) + o for m, o in zip(scene.meshes, offsets)])
+    faces = (np.concatenate([m.indices.astype(np.int64) + o for m, o in zip(scene.meshes, offsets)])
+             if scene.meshes else np.zeros(3, np.int64))   # no geometry: every pixel misses
     vx = mi.Vector3f(mi.Float(verts[:, 0]), mi.Float(verts[:, 1]), mi.Float(verts[:, 2]))
     fidx = mi.UInt32(faces.ravel().astype(np.uint32))
     safe_mesh = mi.UInt32(dr.maximum(mesh, 0))
@@ -280,7 +281,7 @@ class FrameLoop:
         if self.prev is not None and int(P["temporal"]):
             pfr, PS, PE = self.prev
             safe_mesh = mi.UInt32(dr.maximum(S.mesh, 0))
-            xf = padded(np.stack([m.to_world[sf_prev] for m in scene.meshes]))
+            xf = padded(np.stack([m.to_world[sf_prev] for m in scene.meshes]) if scene.meshes else np.eye(4)[None])
             rows = [[dr.gather(mi.Float64, mi.Float64(xf[:, r, c]), safe_mesh, S.valid) for c in range(4)]
                     for r in range(3)]
             x_prev = affine_point_gathered(rows, S.local_position)

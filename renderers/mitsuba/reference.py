@@ -106,6 +106,7 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
         del probe
         conflicts += int(dr.count(valid & ~shaded)[0])
         dr.eval(shaded)
+        shaded_pixels = int(dr.count(shaded)[0])
         s1, s2 = np.zeros((N, 3)), np.zeros((N, 3))
         done, b = 0, 0
         while done < spp:
@@ -125,7 +126,7 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
             s2 += (x * x).sum(axis=1)
             done += n
             b += 1
-            samples += N * n
+            samples += shaded_pixels * n   # the integrator runs on shaded pixels only (active lanes)
         m = s1 / spp
         mean += m
         if spp > 1:

@@ -45,7 +45,7 @@ vec3 safeInverse(vec3 d) {
 Hit traceBvh(vec3 o, vec3 d, float tmin, float tmax, bool anyHit) {
   Hit h;
   h.valid = false; h.t = tmax; h.mesh = -1; h.prim = 0; h.tri = -1;
-  if (nodes.length() == 0) return h;
+  if (F.triangleCount == 0) return h;   // no tree: the node buffer holds a placeholder
   vec3 invD = safeInverse(d);
   int stack[BVH_STACK];
   int sp = 0;

@@ -33,7 +33,9 @@ struct FrameConstants {
   float tanHalfFovY, aspect, nearClip, farClip;
   int width, height, frame, seed;
   int emitterCount, prevEmitterCount, havePrev, meshCount;
-  float totalPower, vplClamp, pad0, pad1;
+  float totalPower, vplClamp;
+  int triangleCount;         // of the frame's world-space array (0: every ray misses)
+  int pad1;
 };
 
 // binding 1: each pass's own block.

@@ -345,6 +345,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
     fc.seed = int32_t(settings.seed);
     fc.havePrev = f > 0 ? 1 : 0;
     fc.meshCount = int32_t(meshCount);
+    fc.triangleCount = int(triangleCount);
     fc.vplClamp = scene.vplClamp;
 
     // The emitter records of the frame, and their alias table into the staging buffers.
