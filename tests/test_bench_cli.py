@@ -17,16 +17,16 @@ def test_bench_quick_outputs(tmp_path):
     data = json.loads((tmp_path / "results.json").read_text())
     assert data["meta"]["quick"] is True and "CPU cores" in data["meta"]["machine"]
     rows = pd.read_csv(tmp_path / "results.csv")
-    assert set(rows.suite) == {"lights", "triangles", "resolution", "backends"}
+    assert set(rows.suite) == {"lights", "triangles", "moving", "resolution", "backends"}
     assert len(rows) == len(data["rows"])
     for col in ("ms_frame", "ms.initial", "ns_per_candidate", "rays_per_pixel", "raw_ray_ms", "total_over_raw"):
         assert rows[col].notna().all(), col
     assert list(rows[rows.suite == "lights"].x) == [10, 100]
     assert set(rows[rows.suite == "backends"].backend) == {"embree"}
-    for name in ("lights", "triangles", "resolution", "backends"):
+    for name in ("lights", "triangles", "moving", "resolution", "backends"):
         assert (tmp_path / f"{name}.svg").read_text().lstrip().startswith("<?xml")
     md = (tmp_path / "bench.md").read_text()
-    assert md.count("**") == 8 and "| emitters |" in md
+    assert md.count("**") == 10 and "| emitters |" in md and "| bvh ms |" in md
 
 
 def test_readme_section_is_replaced_not_appended(tmp_path):

@@ -12,7 +12,7 @@ from renderers.base import Job
 from renderers.params import parse_sets
 from renderers.registry import get
 
-PASSES = ("emitters", "gbuffer", "initial", "temporal", "spatial", "shade")
+PASSES = ("bvh", "emitters", "gbuffer", "initial", "temporal", "spatial", "shade")
 
 
 def measure(scene: str | Path, backend: str, method: str, resolution: tuple[int, int], frames: int,

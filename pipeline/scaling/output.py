@@ -10,7 +10,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-XLABEL = {"lights": "emitters", "triangles": "occluder triangles", "resolution": "pixels"}
+XLABEL = {"lights": "emitters", "triangles": "occluder triangles", "moving": "static triangles beside a moving box",
+          "resolution": "pixels"}
 # (column, header, format) of each suite's markdown table
 TABLE = {
     "lights": [("x", "emitters", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms.emitters", "emitters ms", ".2f"),
@@ -19,6 +20,8 @@ TABLE = {
     "triangles": [("x", "triangles", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms.gbuffer", "gbuffer ms", ".2f"),
                   ("raw_ray_ms", "raw-ray ms", ".2f"), ("total_over_raw", "total/raw", ".1f"),
                   ("wall_s", "wall s", ".1f")],
+    "moving": [("x", "static triangles", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms.bvh", "bvh ms", ".2f"),
+               ("ms.gbuffer", "gbuffer ms", ".2f"), ("wall_s", "wall s", ".1f")],
     "resolution": [("res", "resolution", "s"), ("ms_frame", "ms/frame", ".2f"), ("ns_per_pixel", "ns/pixel", ".1f"),
                    ("rays_per_pixel", "rays/px", ".2f"), ("raw_ray_ms", "raw-ray ms", ".2f"),
                    ("total_over_raw", "total/raw", ".1f")],
@@ -95,6 +98,7 @@ def growth(df: pd.DataFrame) -> list[str]:
     lines = []
     for suite, col, unit in (("lights", "ns_per_candidate", "ns per initial candidate"),
                              ("triangles", "ms_frame", "ms per frame"),
+                             ("moving", "ms.bvh", "ms per frame rebuilding for the moving box"),
                              ("resolution", "ns_per_pixel", "ns per pixel")):
         g = df[df.suite == suite].sort_values("x")
         if len(g) >= 2:

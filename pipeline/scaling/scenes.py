@@ -78,11 +78,15 @@ def light_scene(folder: Path, emitters: int, resolution=RESOLUTION, seed: int = 
     return path
 
 
-def triangle_scene(folder: Path, triangles: int, resolution=RESOLUTION) -> Path:
+def triangle_scene(folder: Path, triangles: int, resolution=RESOLUTION, moving: bool = False) -> Path:
     """A tessellated sphere occluder of about `triangles` triangles over a floor, under four
-    sphere lights: the BVH grows, the lighting does not."""
-    path = Path(folder) / f"triangles_{triangles}.usda"
-    stage = _stage(path, f"scaling: an occluder of ~{triangles} triangles", resolution)
+    sphere lights: the BVH grows, the lighting does not. moving: plus a small box that slides
+    across the floor every frame (16 frames), so each frame's ray tracing structure must follow
+    one small mesh while the large one stays put."""
+    from pxr import Usd
+    path = Path(folder) / f"{'moving' if moving else 'triangles'}_{triangles}.usda"
+    stage = _stage(path, f"scaling: an occluder of ~{triangles} triangles" + (" and a moving box" if moving else ""),
+                   resolution)
     _floor(stage)
     n = max(2, int(round(np.sqrt(triangles / 2))))                 # n x n quads, 2 triangles each
     theta, phi = np.meshgrid(np.linspace(0, np.pi, n + 1), np.linspace(0, 2 * np.pi, n + 1), indexing="ij")
@@ -92,6 +96,18 @@ def triangle_scene(folder: Path, triangles: int, resolution=RESOLUTION) -> Path:
     b, c, d = a + 1, a + n + 2, a + n + 1
     faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
     _mesh(stage, "/World/occluder", pts, faces, material(stage, "white", WHITE))
+    if moving:
+        frames = 16
+        stage.SetStartTimeCode(0)
+        stage.SetEndTimeCode(frames - 1)
+        box = UsdGeom.Xform.Define(stage, "/World/mover")
+        op = box.AddTranslateOp()
+        for t in (0, frames - 1):
+            op.Set(Gf.Vec3d(-3.0 + 6.0 * t / (frames - 1), 0.4, 2.0), Usd.TimeCode(t))
+        corners = np.array([(-1, -1, -1), (1, -1, -1), (1, 1, -1), (-1, 1, -1),
+                            (-1, -1, 1), (1, -1, 1), (1, 1, 1), (-1, 1, 1)], float) * 0.4
+        quads = np.array([(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (3, 7, 6, 2), (0, 4, 7, 3), (1, 2, 6, 5)])
+        _mesh(stage, "/World/mover/box", corners, quads, material(stage, "white", WHITE))
     for k, (x, z) in enumerate(((-2, -2), (2, -2), (-2, 2), (2, 2))):
         light = UsdLux.SphereLight.Define(stage, f"/World/Lights/l{k}")
         light.GetRadiusAttr().Set(0.1)

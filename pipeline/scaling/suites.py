@@ -1,4 +1,5 @@
-"""The scaling suites: what grows in each (lights, triangles, pixels, backend) and the sizes.
+"""The scaling suites: what grows in each (lights, triangles, triangles beside a moving mesh,
+pixels, backend) and the sizes.
 `run_suites` yields result rows as they are measured, each tagged with its suite and x value."""
 from __future__ import annotations
 
@@ -47,6 +48,11 @@ def run_suites(sizes: Sizes, backends: list[str], work: Path | None = None) -> I
             yield {"suite": "triangles", "x": n, "scene": f"triangles_{n}",
                    **measure(triangle_scene(tmp, n, sizes.scene_resolution), "embree", METHOD,
                              sizes.scene_resolution, sizes.frames, tmp / f"t{n}")}
+        for n in sizes.triangles:
+            # A moving box beside n static triangles: what each frame pays to follow it.
+            yield {"suite": "moving", "x": n, "scene": f"moving_{n}",
+                   **measure(triangle_scene(tmp, n, sizes.scene_resolution, moving=True), "embree", METHOD,
+                             sizes.scene_resolution, sizes.frames, tmp / f"m{n}")}
         shadow = resolve(SHADOW_SCENE)
         for w, h in sizes.resolutions:
             yield {"suite": "resolution", "x": w * h, "scene": SHADOW_SCENE,

@@ -21,26 +21,44 @@ Tracer::~Tracer() {
 
 void Tracer::setFrame(int frame) {
   if (rtc_ && (!animated_ || builtFrame_ == frame)) return;
-  if (rtc_) rtcReleaseScene(rtc_);
-  rtc_ = rtcNewScene(device_);
-  rtcSetSceneBuildQuality(rtc_, RTC_BUILD_QUALITY_HIGH);
+  const bool first = rtc_ == nullptr;
+  if (first) {
+    rtc_ = rtcNewScene(device_);
+    // A moving mesh gets a geometry BVH of its own, rebuilt alone each frame (low quality: it
+    // is small and short-lived); the static ones are built once (high quality). Without
+    // motion, one high-quality build of everything.
+    if (animated_) rtcSetSceneFlags(rtc_, RTC_SCENE_FLAG_DYNAMIC);
+    rtcSetSceneBuildQuality(rtc_, animated_ ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_HIGH);
+  }
   for (size_t i = 0; i < scene_.meshes.size(); ++i) {
     const MeshData& m = scene_.meshes[i];
+    if (!first && !m.animated()) continue;   // its geometry and world positions stand
     const Mat4& xf = m.toWorld[frame];
     world_[i].resize(m.positions.size());
     for (size_t v = 0; v < m.positions.size(); ++v) world_[i][v] = xf.point(m.positions[v]);
-    RTCGeometry g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-    float* vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                            3 * sizeof(float), m.positions.size()));
+    RTCGeometry g;
+    float* vb;
+    if (first) {
+      g = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+      rtcSetGeometryBuildQuality(g, m.animated() ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_HIGH);
+      vb = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                       3 * sizeof(float), m.positions.size()));
+      unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                    3 * sizeof(unsigned), m.indices.size() / 3));
+      for (size_t k = 0; k < m.indices.size(); ++k) ib[k] = m.indices[k];
+    } else {
+      g = rtcGetGeometry(rtc_, unsigned(i));
+      vb = static_cast<float*>(rtcGetGeometryBufferData(g, RTC_BUFFER_TYPE_VERTEX, 0));
+    }
     for (size_t v = 0; v < m.positions.size(); ++v) {
       vb[3 * v] = world_[i][v].x; vb[3 * v + 1] = world_[i][v].y; vb[3 * v + 2] = world_[i][v].z;
     }
-    unsigned* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                  3 * sizeof(unsigned), m.indices.size() / 3));
-    for (size_t k = 0; k < m.indices.size(); ++k) ib[k] = m.indices[k];
+    if (!first) rtcUpdateGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0);
     rtcCommitGeometry(g);
-    rtcAttachGeometryByID(rtc_, g, unsigned(i));   // geomID == mesh index
-    rtcReleaseGeometry(g);
+    if (first) {
+      rtcAttachGeometryByID(rtc_, g, unsigned(i));   // geomID == mesh index
+      rtcReleaseGeometry(g);
+    }
   }
   rtcCommitScene(rtc_);
   builtFrame_ = frame;

@@ -26,7 +26,9 @@ class Tracer {
   Tracer(const Tracer&) = delete;
   Tracer& operator=(const Tracer&) = delete;
 
-  // Rebuilds the BVH for `frame` when a mesh moves (static scenes build once).
+  // The scene at `frame`: built once; after that only the meshes that move are updated (their
+  // own BVHs rebuilt, the static meshes' kept), so a small mover beside a large static mesh
+  // costs its own size a frame.
   void setFrame(int frame);
   Hit intersect(Vec3 origin, Vec3 dir, float tnear, float tfar) const;
   // V(x, y): true when nothing blocks the segment from x (offset along n) towards the light.
