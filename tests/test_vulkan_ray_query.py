@@ -167,3 +167,30 @@ def test_an_empty_top_level_misses_every_ray(tmp_path, exe, rq_env):
         assert record["validation"]["errors"] == 0
         assert all(t["shadow_rays"] == 0 for t in record["timings"])
         assert all(read_exr(out / f).rgb.max() == 0 for f in record["frame_files"])
+
+
+def test_a_moving_box_beside_a_large_static_mesh(tmp_path, exe, rq_env):
+    """Each frame updates only what moves: bvh-compute rebuilds the moving subtree of its split
+    BVH, ray-query rewrites the moving mesh's triangles and its instance. Both must still agree
+    frame by frame (rays per pass, images), as the full rebuilds did."""
+    from pipeline.scaling.scenes import triangle_scene
+    scene = tmp_path / "scene"
+    interchange.write(load_scene(triangle_scene(tmp_path, 2000, (48, 27), moving=True), resolution=(48, 27)), scene)
+    got = {}
+    for traversal in ("bvh-compute", "ray-query"):
+        out = tmp_path / traversal
+        p = subprocess.run([exe, "--scene", str(scene), "--method", "tokuyoshi2024", "--out", str(out), "--frames", "5",
+                            "--seed", "2", "--traversal", traversal], capture_output=True, text=True, env=rq_env)
+        assert p.returncode == 0, p.stderr
+        record = json.loads((out / "render.json").read_text())
+        got[traversal] = (record, [read_exr(out / f) for f in record["frame_files"]])
+    assert_same_decisions(got["ray-query"], got["bvh-compute"], "moving box")
+    # ... and with Embree's, which updates only the moving mesh's geometry each frame too.
+    out = tmp_path / "embree"
+    subprocess.run([str(require("embree").binary()), "--scene", str(scene), "--method", "tokuyoshi2024", "--out",
+                    str(out), "--frames", "5", "--seed", "2"], check=True, capture_output=True)
+    record = json.loads((out / "render.json").read_text())
+    assert_same_decisions((record, [read_exr(out / f) for f in record["frame_files"]]), got["bvh-compute"],
+                          "moving box, Embree", tie_share=0.005)
+    images = got["bvh-compute"][1]
+    assert not np.array_equal(images[0].rgb, images[-1].rgb)   # the box did move

@@ -145,6 +145,127 @@ void packTriangles(const std::vector<Prim>& prims, FlatBvh& out) {
 
 }  // namespace
 
+namespace {
+
+// The triangles of the static (movingOnes false) or the moving meshes at `frame`.
+std::vector<Prim> collectPrimsOf(const SceneData& scene, int frame, bool movingOnes) {
+  std::vector<Prim> prims;
+  for (size_t m = 0; m < scene.meshes.size(); ++m) {
+    const MeshData& md = scene.meshes[m];
+    if (md.animated() != movingOnes) continue;
+    const Mat4& xf = md.toWorld[frame];
+    for (size_t t = 0; t + 2 < md.indices.size(); t += 3) {
+      Prim p;
+      p.v0 = xf.point(md.positions[md.indices[t]]);
+      p.v1 = xf.point(md.positions[md.indices[t + 1]]);
+      p.v2 = xf.point(md.positions[md.indices[t + 2]]);
+      p.box.grow(p.v0); p.box.grow(p.v1); p.box.grow(p.v2);
+      p.centroid = (p.box.lo + p.box.hi) * 0.5f;
+      p.mesh = int(m);
+      p.prim = int(t / 3);
+      prims.push_back(p);
+    }
+  }
+  return prims;
+}
+
+// One part's tree in the split layout: node k of the part at index(k), leaves' triangles from
+// triangleOffset on. Writes the part's nodes and triangles at their places in out.
+void flattenPart(std::vector<Prim>& prims, size_t rootIndex, size_t base, size_t triangleOffset, FlatBvh& out,
+                 size_t& nodeCount, float box[6]) {
+  Builder b{prims, {}, 0};
+  b.nodes.reserve(2 * prims.size());
+  b.nodes.emplace_back();
+  b.build(0, 0, int(prims.size()), 0);
+  nodeCount = b.nodes.size();
+  out.depth = std::max(out.depth, b.maxDepth + 1);
+  auto index = [&](size_t k) { return k == 0 ? rootIndex : base + k; };
+  size_t need = 8 * (base + nodeCount);
+  if (out.nodes.size() < need) out.nodes.resize(need);
+  for (size_t k = 0; k < b.nodes.size(); ++k) {
+    const Node& n = b.nodes[k];
+    int first = n.count > 0 ? int(triangleOffset) + n.first : int(index(size_t(n.first)));
+    float v[8] = {n.box.lo.x, n.box.lo.y, n.box.lo.z, bits(first), n.box.hi.x, n.box.hi.y, n.box.hi.z, bits(n.count)};
+    std::memcpy(&out.nodes[8 * index(k)], v, sizeof v);
+  }
+  const Box& root = b.nodes[0].box;
+  float r[6] = {root.lo.x, root.lo.y, root.lo.z, root.hi.x, root.hi.y, root.hi.z};
+  std::memcpy(box, r, sizeof r);
+  size_t needTris = 12 * (triangleOffset + prims.size());
+  if (out.triangles.size() < needTris) out.triangles.resize(needTris);
+  for (size_t i = 0; i < prims.size(); ++i) {
+    const Prim& p = prims[i];
+    float v[12] = {p.v0.x, p.v0.y, p.v0.z, bits(p.mesh), p.v1.x, p.v1.y, p.v1.z, bits(p.prim), p.v2.x, p.v2.y, p.v2.z, 0};
+    std::memcpy(&out.triangles[12 * (triangleOffset + i)], v, sizeof v);
+  }
+}
+
+void writeRoot(FlatBvh& out, const float a[6], const float b[6]) {
+  float v[8] = {std::min(a[0], b[0]), std::min(a[1], b[1]), std::min(a[2], b[2]), bits(1),
+                std::max(a[3], b[3]), std::max(a[4], b[4]), std::max(a[5], b[5]), bits(0)};
+  std::memcpy(&out.nodes[0], v, sizeof v);
+}
+
+}  // namespace
+
+SplitBvh::SplitBvh(const SceneData& scene) : scene_(scene) {
+  size_t moving = 0, still = 0;
+  for (const MeshData& m : scene.meshes) (m.animated() ? moving : still) += m.indices.size() / 3;
+  useful_ = moving > 0 && still > 0;
+}
+
+const FlatBvh& SplitBvh::build(int frame) {
+  flat_ = FlatBvh();
+  std::vector<Prim> still = collectPrimsOf(scene_, frame, false);
+  staticTriangles_ = still.size();
+  flat_.nodes.assign(8 * 3, 0.0f);
+  flattenPart(still, 1, 2, 0, flat_, staticNodes_, staticBox_);
+  buildMoving(frame);
+  return flat_;
+}
+
+void SplitBvh::buildMoving(int frame) {
+  std::vector<Prim> moving = collectPrimsOf(scene_, frame, true);
+  size_t movingNodes = 0;
+  float box[6];
+  // Moving nodes after the static ones: node k >= 1 at staticNodes_ + 1 + k.
+  flat_.nodes.resize(8 * (staticNodes_ + 2));
+  flattenPart(moving, 2, staticNodes_ + 1, staticTriangles_, flat_, movingNodes, box);
+  flat_.nodes.resize(8 * (staticNodes_ + 1 + movingNodes));
+  writeRoot(flat_, staticBox_, box);
+  flat_.nodeCount = int(staticNodes_ + 1 + movingNodes);
+  flat_.triangleCount = int(staticTriangles_ + moving.size());
+}
+
+const FlatBvh& SplitBvh::update(int frame, std::vector<std::pair<size_t, size_t>>& nodeFloats,
+                                std::pair<size_t, size_t>& triangleFloats) {
+  buildMoving(frame);
+  nodeFloats = {{0, 8 * 3}, {8 * (staticNodes_ + 2), flat_.nodes.size() - 8 * (staticNodes_ + 2)}};
+  triangleFloats = {12 * staticTriangles_, flat_.triangles.size() - 12 * staticTriangles_};
+  return flat_;
+}
+
+std::vector<uint32_t> firstTriangles(const SceneData& scene) {
+  std::vector<uint32_t> first;
+  uint32_t n = 0;
+  for (const MeshData& m : scene.meshes) {
+    first.push_back(n);
+    n += uint32_t(m.indices.size() / 3);
+  }
+  return first;
+}
+
+void writeMeshTriangles(const SceneData& scene, int mesh, int frame, float* out) {
+  const MeshData& m = scene.meshes[mesh];
+  const Mat4& xf = m.toWorld[frame];
+  for (size_t t = 0; t + 2 < m.indices.size(); t += 3) {
+    Vec3 v0 = xf.point(m.positions[m.indices[t]]), v1 = xf.point(m.positions[m.indices[t + 1]]),
+         v2 = xf.point(m.positions[m.indices[t + 2]]);
+    float v[12] = {v0.x, v0.y, v0.z, bits(mesh), v1.x, v1.y, v1.z, bits(int(t / 3)), v2.x, v2.y, v2.z, 0};
+    std::memcpy(out + 4 * t, v, sizeof v);   // 12 floats a triangle = 4 per index
+  }
+}
+
 FlatBvh triangleArray(const SceneData& scene, const std::vector<std::vector<Vec3>>& world) {
   FlatBvh out;
   packTriangles(collectPrims(scene, world), out);

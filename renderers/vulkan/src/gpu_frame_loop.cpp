@@ -297,6 +297,9 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
   Mat4 prevToCamera;
   int builtFrame = -1;
   FlatBvh bvh;
+  std::vector<VkBufferCopy> nodeRegions, trisRegions;             // what of the node / triangle arrays changed
+  SplitBvh split(scene);
+  const std::vector<uint32_t> firstTriangle = firstTriangles(scene);
   const uint32_t gx = uint32_t((W + 7) / 8), gy = uint32_t((H + 7) / 8);
   for (int f = 0; f < settings.frames; ++f) {
     const int sf = std::min(f, scene.frames - 1), sfPrev = std::max(0, std::min(f - 1, scene.frames - 1));
@@ -306,12 +309,42 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
     {
       auto t0 = std::chrono::steady_clock::now();
       if (builtFrame < 0 || (animated && builtFrame != sf)) {
-        // Ray query: the driver builds its structure over the triangles (recordBuild below).
-        bvh = rayQuery ? triangleArray(scene, worldPositions(scene, sf)) : buildBvh(scene, worldPositions(scene, sf));
+        trisRegions.clear();
+        nodeRegions.clear();
+        if (rayQuery && builtFrame >= 0) {
+          // Ray query: the static meshes' triangles stand; rewrite and upload the moving ones'.
+          float* staged = static_cast<float*>(R.staging[bTris].mapped);
+          for (size_t m = 0; m < meshCount; ++m)
+            if (scene.meshes[m].animated() && !scene.meshes[m].indices.empty()) {
+              writeMeshTriangles(scene, int(m), sf, staged + 12 * size_t(firstTriangle[m]));
+              trisRegions.push_back({48 * VkDeviceSize(firstTriangle[m]), 48 * VkDeviceSize(firstTriangle[m]),
+                                     16 * VkDeviceSize(scene.meshes[m].indices.size())});
+            }
+        } else if (!rayQuery && split.useful() && builtFrame >= 0) {
+          // The static subtree stands; the moving one is rebuilt, and only it is uploaded.
+          std::vector<std::pair<size_t, size_t>> nodeFloats;
+          std::pair<size_t, size_t> triFloats;
+          const FlatBvh& b = split.update(sf, nodeFloats, triFloats);
+          for (auto [first, count] : nodeFloats) {
+            if (count == 0) continue;   // a moving subtree that is one leaf has no nodes past its root
+            std::memcpy(static_cast<float*>(R.staging[bNodes].mapped) + first, b.nodes.data() + first, count * sizeof(float));
+            nodeRegions.push_back({first * sizeof(float), first * sizeof(float), count * sizeof(float)});
+          }
+          std::memcpy(static_cast<float*>(R.staging[bTris].mapped) + triFloats.first, b.triangles.data() + triFloats.first,
+                      triFloats.second * sizeof(float));
+          trisRegions.push_back({triFloats.first * sizeof(float), triFloats.first * sizeof(float), triFloats.second * sizeof(float)});
+        } else {
+          // Ray query: the driver builds its structure over the triangles (recordBuild below).
+          // bvh-compute: the whole tree (split in a static and a moving part where that helps).
+          bvh = rayQuery ? triangleArray(scene, worldPositions(scene, sf))
+                : split.useful() ? split.build(sf) : buildBvh(scene, worldPositions(scene, sf));
+          std::memcpy(R.staging[bNodes].mapped, bvh.nodes.data(), bvh.nodes.size() * sizeof(float));
+          std::memcpy(R.staging[bTris].mapped, bvh.triangles.data(), bvh.triangles.size() * sizeof(float));
+          if (!bvh.nodes.empty()) nodeRegions.push_back({0, 0, bvh.nodes.size() * sizeof(float)});
+          if (!bvh.triangles.empty()) trisRegions.push_back({0, 0, bvh.triangles.size() * sizeof(float)});
+        }
         builtFrame = sf;
         uploadBvh = true;
-        std::memcpy(R.staging[bNodes].mapped, bvh.nodes.data(), bvh.nodes.size() * sizeof(float));
-        std::memcpy(R.staging[bTris].mapped, bvh.triangles.data(), bvh.triangles.size() * sizeof(float));
       }
       stats.ms.emplace_back("bvh", hostMs(t0));
     }
@@ -423,8 +456,10 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRende
       memoryBarrier(cmd, kCompute | kTransfer, VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT,
                     kCompute | kTransfer, kRW | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_TRANSFER_WRITE_BIT);
       if (uploadBvh) {   // once a frame: the device buffers keep them for the frame's later submissions
-        copyBuffer(cmd, R.staging[bNodes], R.buffers[bNodes], bvh.nodes.size() * sizeof(float));
-        copyBuffer(cmd, R.staging[bTris], R.buffers[bTris], bvh.triangles.size() * sizeof(float));
+        if (!nodeRegions.empty())
+          vkCmdCopyBuffer(cmd, R.staging[bNodes].buffer, R.buffers[bNodes].buffer, uint32_t(nodeRegions.size()), nodeRegions.data());
+        if (!trisRegions.empty())
+          vkCmdCopyBuffer(cmd, R.staging[bTris].buffer, R.buffers[bTris].buffer, uint32_t(trisRegions.size()), trisRegions.data());
         uploadBvh = false;
         if (rayQuery) R.accel->setFrame(scene, builtFrame);   // the instances move; the bottom levels stay
         accelPending = rayQuery;
