@@ -102,6 +102,22 @@ struct Builder {
 
 float bits(int v) { float f; std::memcpy(&f, &v, 4); return f; }
 
+Prim makePrim(Vec3 v0, Vec3 v1, Vec3 v2, int mesh, int prim) {
+  Prim p;
+  p.v0 = v0; p.v1 = v1; p.v2 = v2;
+  p.box.grow(v0); p.box.grow(v1); p.box.grow(v2);
+  p.centroid = (p.box.lo + p.box.hi) * 0.5f;
+  p.mesh = mesh;
+  p.prim = prim;
+  return p;
+}
+
+// The 12 floats of a triangle in the array the shaders read (trace.glsl).
+void packTriangle(float* out, Vec3 v0, Vec3 v1, Vec3 v2, int mesh, int prim) {
+  float v[12] = {v0.x, v0.y, v0.z, bits(mesh), v1.x, v1.y, v1.z, bits(prim), v2.x, v2.y, v2.z, 0};
+  std::memcpy(out, v, sizeof v);
+}
+
 }  // namespace
 
 std::vector<std::vector<Vec3>> worldPositions(const SceneData& scene, int frame) {
@@ -121,31 +137,18 @@ std::vector<Prim> collectPrims(const SceneData& scene, const std::vector<std::ve
   std::vector<Prim> prims;
   for (size_t m = 0; m < scene.meshes.size(); ++m) {
     const auto& idx = scene.meshes[m].indices;
-    for (size_t t = 0; t + 2 < idx.size(); t += 3) {
-      Prim p;
-      p.v0 = world[m][idx[t]]; p.v1 = world[m][idx[t + 1]]; p.v2 = world[m][idx[t + 2]];
-      p.box.grow(p.v0); p.box.grow(p.v1); p.box.grow(p.v2);
-      p.centroid = (p.box.lo + p.box.hi) * 0.5f;
-      p.mesh = int(m);
-      p.prim = int(t / 3);
-      prims.push_back(p);
-    }
+    for (size_t t = 0; t + 2 < idx.size(); t += 3)
+      prims.push_back(makePrim(world[m][idx[t]], world[m][idx[t + 1]], world[m][idx[t + 2]], int(m), int(t / 3)));
   }
   return prims;
 }
 
 void packTriangles(const std::vector<Prim>& prims, FlatBvh& out) {
   out.triangleCount = int(prims.size());
-  out.triangles.reserve(12 * prims.size());
-  for (const Prim& p : prims) {
-    float v[12] = {p.v0.x, p.v0.y, p.v0.z, bits(p.mesh), p.v1.x, p.v1.y, p.v1.z, bits(p.prim), p.v2.x, p.v2.y, p.v2.z, 0};
-    out.triangles.insert(out.triangles.end(), v, v + 12);
-  }
+  out.triangles.resize(12 * prims.size());
+  for (size_t i = 0; i < prims.size(); ++i)
+    packTriangle(&out.triangles[12 * i], prims[i].v0, prims[i].v1, prims[i].v2, prims[i].mesh, prims[i].prim);
 }
-
-}  // namespace
-
-namespace {
 
 // The triangles of the static (movingOnes false) or the moving meshes at `frame`.
 std::vector<Prim> collectPrimsOf(const SceneData& scene, int frame, bool movingOnes) {
@@ -154,17 +157,9 @@ std::vector<Prim> collectPrimsOf(const SceneData& scene, int frame, bool movingO
     const MeshData& md = scene.meshes[m];
     if (md.animated() != movingOnes) continue;
     const Mat4& xf = md.toWorld[frame];
-    for (size_t t = 0; t + 2 < md.indices.size(); t += 3) {
-      Prim p;
-      p.v0 = xf.point(md.positions[md.indices[t]]);
-      p.v1 = xf.point(md.positions[md.indices[t + 1]]);
-      p.v2 = xf.point(md.positions[md.indices[t + 2]]);
-      p.box.grow(p.v0); p.box.grow(p.v1); p.box.grow(p.v2);
-      p.centroid = (p.box.lo + p.box.hi) * 0.5f;
-      p.mesh = int(m);
-      p.prim = int(t / 3);
-      prims.push_back(p);
-    }
+    for (size_t t = 0; t + 2 < md.indices.size(); t += 3)
+      prims.push_back(makePrim(xf.point(md.positions[md.indices[t]]), xf.point(md.positions[md.indices[t + 1]]),
+                               xf.point(md.positions[md.indices[t + 2]]), int(m), int(t / 3)));
   }
   return prims;
 }
@@ -193,11 +188,9 @@ void flattenPart(std::vector<Prim>& prims, size_t rootIndex, size_t base, size_t
   std::memcpy(box, r, sizeof r);
   size_t needTris = 12 * (triangleOffset + prims.size());
   if (out.triangles.size() < needTris) out.triangles.resize(needTris);
-  for (size_t i = 0; i < prims.size(); ++i) {
-    const Prim& p = prims[i];
-    float v[12] = {p.v0.x, p.v0.y, p.v0.z, bits(p.mesh), p.v1.x, p.v1.y, p.v1.z, bits(p.prim), p.v2.x, p.v2.y, p.v2.z, 0};
-    std::memcpy(&out.triangles[12 * (triangleOffset + i)], v, sizeof v);
-  }
+  for (size_t i = 0; i < prims.size(); ++i)
+    packTriangle(&out.triangles[12 * (triangleOffset + i)], prims[i].v0, prims[i].v1, prims[i].v2, prims[i].mesh,
+                 prims[i].prim);
 }
 
 void writeRoot(FlatBvh& out, const float a[6], const float b[6]) {
@@ -258,12 +251,9 @@ std::vector<uint32_t> firstTriangles(const SceneData& scene) {
 void writeMeshTriangles(const SceneData& scene, int mesh, int frame, float* out) {
   const MeshData& m = scene.meshes[mesh];
   const Mat4& xf = m.toWorld[frame];
-  for (size_t t = 0; t + 2 < m.indices.size(); t += 3) {
-    Vec3 v0 = xf.point(m.positions[m.indices[t]]), v1 = xf.point(m.positions[m.indices[t + 1]]),
-         v2 = xf.point(m.positions[m.indices[t + 2]]);
-    float v[12] = {v0.x, v0.y, v0.z, bits(mesh), v1.x, v1.y, v1.z, bits(int(t / 3)), v2.x, v2.y, v2.z, 0};
-    std::memcpy(out + 4 * t, v, sizeof v);   // 12 floats a triangle = 4 per index
-  }
+  for (size_t t = 0; t + 2 < m.indices.size(); t += 3)   // 12 floats a triangle = 4 per index
+    packTriangle(out + 4 * t, xf.point(m.positions[m.indices[t]]), xf.point(m.positions[m.indices[t + 1]]),
+                 xf.point(m.positions[m.indices[t + 2]]), mesh, int(t / 3));
 }
 
 FlatBvh triangleArray(const SceneData& scene, const std::vector<std::vector<Vec3>>& world) {
