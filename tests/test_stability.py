@@ -1,4 +1,5 @@
-"""Hard cases stay numerically stable, on every backend that is available here, every method:
+"""Hard cases stay numerically stable, on every backend that is available here (and the Vulkan
+backend's ray-query traversal as one more), every method:
 no NaN or Inf pixel ever, bounded energy, results that change smoothly under tiny moves, and
 1000 frames of temporal reuse without drift."""
 from __future__ import annotations
@@ -25,7 +26,26 @@ def available_backends():
     return out
 
 
-BACKENDS = available_backends()
+# The Vulkan backend's ray-query traversal on the set-up's second lavapipe counts as a backend
+# of its own here: its interval ends and offsets meet the same hard cases.
+RAY_QUERY = "vulkan-ray-query"
+BACKENDS = available_backends() + ([RAY_QUERY] if "vulkan" in available_backends() else [])
+
+
+@pytest.fixture(autouse=True)
+def ray_query_device(request, monkeypatch):
+    """For the vulkan-ray-query variant: the ray-query lavapipe alone, and ray query required."""
+    callspec = getattr(request.node, "callspec", None)
+    if callspec is not None and callspec.params.get("backend") == RAY_QUERY:
+        from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD
+        if not RAY_QUERY_LAVAPIPE_ICD.exists():
+            pytest.fail(f"{RAY_QUERY_LAVAPIPE_ICD} is missing: `make setup` unpacks it")
+        monkeypatch.setenv("VK_ICD_FILENAMES", str(RAY_QUERY_LAVAPIPE_ICD))
+        monkeypatch.setenv("VISREUSE_VULKAN_TRAVERSAL", "ray-query")
+
+
+def plugin(backend: str):
+    return renderers()["vulkan" if backend == RAY_QUERY else backend]
 
 
 def stage_with_floor(path, resolution=RES):
@@ -61,9 +81,12 @@ CASES = {
 
 
 def render(backend, scene, method, out, seed=0, frames=3, spp=64, sets=None):
-    job = Job(scene=scene, backend=backend, method=method, out=str(out), params=sets or {}, seed=seed,
+    job = Job(scene=scene, backend=plugin(backend).name, method=method, out=str(out), params=sets or {}, seed=seed,
               frames=frames if method != "reference" else 1, spp=spp)
-    return renderers()[backend].render(job)
+    result = plugin(backend).render(job)
+    if backend == RAY_QUERY:
+        assert result.record["traversal"] == "ray-query", result.record.get("traversal")
+    return result
 
 
 def assert_finite(result):
@@ -144,9 +167,10 @@ def test_a_thousand_frames_of_temporal_reuse_do_not_drift(tmp_path, backend):
     scene = build(tmp_path, "long", lambda s: (
         author.rect_light(s, "/World/L", (0, 1.5, 0), (0, -1, 0), 1, 1, 10),
         author.boxes(s, "/World/Blocker", [((0.2, 0.5, 0.3), (0.4, 0.4, 0.4), 0)], author.material(s, "w"))))
-    job = Job(scene=scene, backend=backend, method="tokuyoshi2024", out=str(tmp_path / "long"), seed=1,
+    job = Job(scene=scene, backend=plugin(backend).name, method="tokuyoshi2024", out=str(tmp_path / "long"), seed=1,
               frames=1000, resolution=(24, 18))
-    result = renderers()[backend].render(job)
+    result = plugin(backend).render(job)
+    assert backend != RAY_QUERY or result.record["traversal"] == "ray-query"
     means = []
     for p in result.frames:
         f = read_exr(p)
