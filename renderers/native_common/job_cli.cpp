@@ -128,4 +128,20 @@ void createOutputFolder(const JobArgs& args) {
   std::filesystem::create_directories(args.out, ec);
 }
 
+int loadJob(const JobArgs& args, const JobProgram& program, SceneData& scene, RenderSettings& settings) {
+  settings.params = jobParams(args, program);   // bad parameters first (exit 2), before any file is read
+  try {
+    scene = readScene(args.scene);
+  } catch (const std::exception& e) {
+    std::cerr << program.name << ": " << e.what() << "\n";
+    return 3;
+  }
+  createOutputFolder(args);
+  settings.seed = uint32_t(args.seed);
+  settings.frames = args.frames > 0 ? args.frames : scene.frames;
+  settings.spp = args.spp;
+  settings.rawRayBaseline = args.rawRayBaseline;
+  return 0;
+}
+
 }  // namespace vr

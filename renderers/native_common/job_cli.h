@@ -41,6 +41,20 @@ using json = nlohmann::json;
 using Attributes = std::vector<std::pair<std::string, std::string>>;
 
 // render.json's common part; the backend adds its own keys (device, threads, ...).
+// What a render of the job needs besides the scene: the same for every native backend.
+struct RenderSettings {
+  RestirParams params;
+  uint32_t seed = 0;
+  int frames = 1;
+  int spp = 256;                 // reference only
+  bool rawRayBaseline = false;   // also time the frame's shadow rays traced bare
+};
+
+// Checks the parameters (exit 2 on a bad one), reads the job's scene (the interchange), creates
+// --out and fills the settings from the arguments (frames: the scene's range unless --frames).
+// Returns 0, or 3 (bad interchange) with the reason printed.
+int loadJob(const JobArgs& args, const JobProgram& program, SceneData& scene, RenderSettings& settings);
+
 // Creates --out (and its parents), as the Python plugin does; a failure shows at the first write.
 void createOutputFolder(const JobArgs& args);
 

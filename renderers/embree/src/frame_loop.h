@@ -9,18 +9,11 @@
 #include <vector>
 
 #include "frame_image.h"
+#include "job_cli.h"
 #include "restir_params.h"
 #include "scene_io.h"
 
 namespace vr {
-
-struct RenderSettings {
-  RestirParams params;
-  uint32_t seed = 0;
-  int frames = 1;
-  int spp = 256;                 // reference only
-  bool rawRayBaseline = false;   // also time a bare Embree loop over the same number of rays
-};
 
 struct FrameStats {
   std::vector<std::pair<std::string, double>> ms;        // pass -> milliseconds, in pass order

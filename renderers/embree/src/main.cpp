@@ -41,21 +41,10 @@ int main(int argc, char** argv) {
   };
   JobArgs args = parseJobArgs(argc, argv, program);
   RenderSettings settings;
-  settings.params = jobParams(args, program);
   if (threads > 0) omp_set_num_threads(threads);
 
   SceneData scene;
-  try {
-    scene = readScene(args.scene);
-  } catch (const std::exception& e) {
-    std::cerr << program.name << ": " << e.what() << "\n";
-    return 3;
-  }
-  createOutputFolder(args);
-  settings.seed = uint32_t(args.seed);
-  settings.frames = args.frames > 0 ? args.frames : scene.frames;
-  settings.spp = args.spp;
-  settings.rawRayBaseline = args.rawRayBaseline;
+  if (int code = loadJob(args, program, scene, settings)) return code;
 
   json record = startRecord("embree", version, args, scene, settings.params, settings.frames);
   record["threads"] = omp_get_max_threads();

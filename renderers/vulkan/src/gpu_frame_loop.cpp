@@ -109,7 +109,7 @@ void copyBuffer(VkCommandBuffer cmd, const Buffer& from, const Buffer& to, VkDev
 
 }  // namespace
 
-void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRenderSettings& settings,
+void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const RenderSettings& settings,
                        const GpuFrameSink& sink) {
   const RestirParams& P = settings.params;
   const bool isReference = P.method == Method::Reference;

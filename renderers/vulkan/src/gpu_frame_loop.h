@@ -10,19 +10,12 @@
 #include <vector>
 
 #include "frame_image.h"
+#include "job_cli.h"
 #include "restir_params.h"
 #include "scene_io.h"
 #include "vk_context.h"
 
 namespace vr {
-
-struct GpuRenderSettings {
-  RestirParams params;
-  uint32_t seed = 0;
-  int frames = 1;
-  int spp = 256;
-  bool rawRayBaseline = false;   // also time the frame's shadow-ray count traced bare (raw_rays.comp)
-};
 
 struct GpuFrameStats {
   std::vector<std::pair<std::string, double>> ms;        // pass -> milliseconds, in pass order
@@ -39,7 +32,7 @@ struct GpuFrameStats {
 
 using GpuFrameSink = std::function<void(int frame, const FrameImage&, const GpuFrameStats&)>;
 
-void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const GpuRenderSettings& settings,
+void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const RenderSettings& settings,
                        const GpuFrameSink& sink);
 
 }  // namespace vr

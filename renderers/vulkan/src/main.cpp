@@ -104,24 +104,13 @@ int main(int argc, char** argv) {
   program.noJob = [&] { return selected; };   // --selected: only --device and --traversal matter
   JobArgs args = parseJobArgs(argc, argv, program);
   if (selected) return printSelected(device, traversal);
-  GpuRenderSettings settings;
-  settings.params = jobParams(args, program);
+  RenderSettings settings;
 
   SceneData scene;
-  try {
-    scene = readScene(args.scene);
-  } catch (const std::exception& e) {
-    std::cerr << program.name << ": " << e.what() << "\n";
-    return 3;
-  }
-  createOutputFolder(args);
-  settings.seed = uint32_t(args.seed);
-  settings.frames = args.frames > 0 ? args.frames : scene.frames;
-  settings.spp = args.spp;
+  if (int code = loadJob(args, program, scene, settings)) return code;
 
   json record = startRecord("vulkan", version, args, scene, settings.params, settings.frames);
   record["traversal_requested"] = traversalName(traversal);
-  settings.rawRayBaseline = args.rawRayBaseline;
 
   int code = 0;
   std::unique_ptr<VulkanContext> vk;
