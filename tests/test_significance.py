@@ -106,7 +106,8 @@ def test_luminance_verdicts_of_tokuyoshi2024_and_its_rgb_variant():
     assert texts["tokuyoshi2024 shows no luminance bias"] is True
     assert texts["tokuyoshi2024-rgb keeps the luminance of tokuyoshi2024"] is True
     texts = {v["text"].split(" (")[0]: v["ok"] for v in verdicts(rows(-0.05, 0.01))}
-    assert texts["tokuyoshi2024 is biased in luminance"] is False
+    (biased,) = [ok for t, ok in texts.items() if t.startswith("tokuyoshi2024 is biased in luminance")]
+    assert biased is False
     assert texts["tokuyoshi2024-rgb does NOT keep the luminance of tokuyoshi2024"] is False
     moving = rows(0.0, 0.0).assign(animated=True)    # temporal delay: no unbiasedness claim in an animated scene
     assert not [v for v in verdicts(moving) if "luminance bias" in v["text"]]

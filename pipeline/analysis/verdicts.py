@@ -83,7 +83,7 @@ def _no_luminance_bias(g) -> tuple[bool | None, str] | None:
     ok = None if state == "untested" else state == "inconclusive"
     # Biased is a finding, not a bug: docs/methods.md shows the spec's claim needs constant MIS weights.
     word = {"inconclusive": "shows no luminance bias", "untested": "luminance bias untested"}.get(
-        state, "is biased in luminance (docs/methods.md: WIS visibility under varying MIS weights)")
+        state, "is biased in luminance, as chained WIS visibility under varying MIS weights is, docs/methods.md")
     return ok, f"tokuyoshi2024 {word} ({what}{d.describe()}"
 
 
