@@ -296,8 +296,14 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const RenderSe
   std::vector<float> prevRecords;
   Mat4 prevToCamera;
   int builtFrame = -1;
-  FlatBvh bvh;
   std::vector<VkBufferCopy> nodeRegions, trisRegions;             // what of the node / triangle arrays changed
+  // A float range [first, first + count) of an array: into its staging buffer, and onto the
+  // copies the upload records. src null: the range was written into staging in place.
+  auto stage = [&](Binding binding, std::vector<VkBufferCopy>& regions, const float* src, size_t first, size_t count) {
+    if (count == 0) return;
+    if (src) std::memcpy(static_cast<float*>(R.staging[binding].mapped) + first, src + first, count * sizeof(float));
+    regions.push_back({first * sizeof(float), first * sizeof(float), count * sizeof(float)});
+  };
   SplitBvh split(scene);
   const std::vector<uint32_t> firstTriangle = firstTriangles(scene);
   const uint32_t gx = uint32_t((W + 7) / 8), gy = uint32_t((H + 7) / 8);
@@ -317,31 +323,24 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const RenderSe
           for (size_t m = 0; m < meshCount; ++m)
             if (scene.meshes[m].animated() && !scene.meshes[m].indices.empty()) {
               writeMeshTriangles(scene, int(m), sf, staged + 12 * size_t(firstTriangle[m]));
-              trisRegions.push_back({48 * VkDeviceSize(firstTriangle[m]), 48 * VkDeviceSize(firstTriangle[m]),
-                                     16 * VkDeviceSize(scene.meshes[m].indices.size())});
+              stage(bTris, trisRegions, nullptr, 12 * size_t(firstTriangle[m]), 4 * scene.meshes[m].indices.size());
             }
         } else if (!rayQuery && split.useful() && builtFrame >= 0) {
           // The static subtree stands; the moving one is rebuilt, and only it is uploaded.
           std::vector<std::pair<size_t, size_t>> nodeFloats;
           std::pair<size_t, size_t> triFloats;
           const FlatBvh& b = split.update(sf, nodeFloats, triFloats);
-          for (auto [first, count] : nodeFloats) {
-            if (count == 0) continue;   // a moving subtree that is one leaf has no nodes past its root
-            std::memcpy(static_cast<float*>(R.staging[bNodes].mapped) + first, b.nodes.data() + first, count * sizeof(float));
-            nodeRegions.push_back({first * sizeof(float), first * sizeof(float), count * sizeof(float)});
-          }
-          std::memcpy(static_cast<float*>(R.staging[bTris].mapped) + triFloats.first, b.triangles.data() + triFloats.first,
-                      triFloats.second * sizeof(float));
-          trisRegions.push_back({triFloats.first * sizeof(float), triFloats.first * sizeof(float), triFloats.second * sizeof(float)});
+          // (a moving subtree that is one leaf has no nodes past its root: an empty range)
+          for (auto [first, count] : nodeFloats) stage(bNodes, nodeRegions, b.nodes.data(), first, count);
+          stage(bTris, trisRegions, b.triangles.data(), triFloats.first, triFloats.second);
         } else {
           // Ray query: the driver builds its structure over the triangles (recordBuild below).
           // bvh-compute: the whole tree (split in a static and a moving part where that helps).
-          bvh = rayQuery ? triangleArray(scene, worldPositions(scene, sf))
-                : split.useful() ? split.build(sf) : buildBvh(scene, worldPositions(scene, sf));
-          std::memcpy(R.staging[bNodes].mapped, bvh.nodes.data(), bvh.nodes.size() * sizeof(float));
-          std::memcpy(R.staging[bTris].mapped, bvh.triangles.data(), bvh.triangles.size() * sizeof(float));
-          if (!bvh.nodes.empty()) nodeRegions.push_back({0, 0, bvh.nodes.size() * sizeof(float)});
-          if (!bvh.triangles.empty()) trisRegions.push_back({0, 0, bvh.triangles.size() * sizeof(float)});
+          FlatBvh built;   // split.build's tree stays in the SplitBvh: no copy of it
+          const FlatBvh& b = rayQuery ? (built = triangleArray(scene, worldPositions(scene, sf)))
+                             : split.useful() ? split.build(sf) : (built = buildBvh(scene, worldPositions(scene, sf)));
+          stage(bNodes, nodeRegions, b.nodes.data(), 0, b.nodes.size());
+          stage(bTris, trisRegions, b.triangles.data(), 0, b.triangles.size());
         }
         builtFrame = sf;
         uploadBvh = true;
