@@ -28,6 +28,23 @@ class Camera:
     far: float
 
 
+WRAP_MODES = ("repeat", "clamp", "mirror", "black")   # UsdUVTexture wrapS/wrapT (useMetadata -> repeat)
+
+
+@dataclass
+class Texture:
+    """A decoded image a material reads through UVs, bilinearly filtered by every backend.
+
+    The loader bakes what is per-texel arithmetic: sRGB -> linear (sourceColorSpace), then the
+    UsdUVTexture's `scale` and `bias`, so backends only filter and wrap. Row 0 is the image's
+    top row; UV (0, 0) is its bottom-left corner (USD's st convention: t points up).
+    """
+    path: str                     # the asset path as resolved (for records and messages)
+    pixels: np.ndarray            # (H, W, 3) float32, linear RGB, scale and bias applied
+    wrap_s: str = "repeat"        # one of WRAP_MODES
+    wrap_t: str = "repeat"
+
+
 @dataclass
 class Mesh:
     path: str
@@ -37,6 +54,12 @@ class Mesh:
     albedo: np.ndarray            # (3,) diffuseColor, two-sided Lambertian
     emission: np.ndarray          # (3,) emissiveColor radiance; nonzero -> every triangle is a light
     left_handed: bool = False     # USD orientation == leftHanded flips the front face
+    # Spatially varying albedo (None: the constant `albedo` above). The shading albedo is
+    #   corner_albedo interpolated with the hit's barycentrics (or `albedo` when None)
+    #   x texture(uv interpolated the same way) when albedo_texture is set.
+    corner_albedo: np.ndarray | None = None   # (T, 3, 3) float32 linear RGB per triangle corner
+    uvs: np.ndarray | None = None             # (T, 3, 2) float32 per triangle corner
+    albedo_texture: int | None = None         # index into Scene.textures
 
     @property
     def animated(self) -> bool:
@@ -78,6 +101,11 @@ class Scene:
     lights: list[Light] = field(default_factory=list)
     vpl: VplRequest | None = None
     declared: dict[str, Any] = field(default_factory=dict)   # customLayerData["visreuse"]
+    textures: list[Texture] = field(default_factory=list)
+    # What the loader approximated or ignored, one entry per kind:
+    #   {"kind": "...", "prims": [...], "count": N, "what": "human sentence"}.
+    # `--strict` turns each into an error (pipeline.usd_loader raises instead of recording).
+    approximations: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def aspect(self) -> float:
