@@ -58,6 +58,7 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
         "lights": [],
         "vpl": None if scene.vpl is None else {"count": scene.vpl.count, "clamp": scene.vpl.clamp},
         "declared": scene.declared,
+        "approximations": scene.approximations,
     }
     for i, m in enumerate(scene.meshes):
         header["meshes"].append({
@@ -139,7 +140,8 @@ def read(folder: str | Path) -> Scene:
                     l["width"], l["height"], l["radius"], l["angle_deg"]) for l in header["lights"]]
     vpl = None if header["vpl"] is None else VplRequest(**header["vpl"])
     return Scene(header["source"], tuple(header["resolution"]), header["frames"], header["fps"],
-                 camera, meshes, lights, vpl, header.get("declared", {}))
+                 camera, meshes, lights, vpl, header.get("declared", {}),
+                 approximations=header.get("approximations", []))
 
 
 def read_emitters(folder: str | Path) -> np.ndarray:

@@ -26,10 +26,12 @@ _SKIP_SUBTREE = (UsdShade.Material, UsdShade.NodeGraph, UsdShade.Shader,
 
 
 def load_scene(path: str | Path, camera: str | None = None,
-               resolution: tuple[int, int] | None = None) -> Scene:
+               resolution: tuple[int, int] | None = None, strict: bool = False) -> Scene:
+    """strict: refuse (SceneError) what would otherwise be approximated and recorded in
+    Scene.approximations."""
     path = str(path)
     stage = open_stage(path)
-    ctx = StageContext.create(stage, path)
+    ctx = StageContext.create(stage, path, strict=strict)
     declared = _declared(stage, path)
     meshes, lights, cameras = [], [], []
     it = iter(Usd.PrimRange(stage.GetPseudoRoot(), Usd.TraverseInstanceProxies()))
@@ -66,7 +68,8 @@ def load_scene(path: str | Path, camera: str | None = None,
                              f"unsupported prim type {prim.GetTypeName()!r}")
     res, _ = _resolution(stage, path, resolution)
     scene = Scene(path, res, len(ctx.times), ctx.fps, _camera(ctx, cameras, camera),
-                  meshes, lights, _vpl(declared, path), declared)
+                  meshes, lights, _vpl(declared, path), declared,
+                  approximations=list(ctx.approximations.values()))
     return scene
 
 

@@ -98,13 +98,30 @@ class StageContext:
     to_ir: np.ndarray                 # stage world -> IR world (Y-up metres)
     meters_per_unit: float
     _caches: list[UsdGeom.XformCache] = field(default_factory=list)
+    strict: bool = False              # --strict: every approximation is an error instead
+    approximations: dict[str, dict] = field(default_factory=dict)   # kind -> record
 
     @classmethod
-    def create(cls, stage: Usd.Stage, path: str) -> "StageContext":
+    def create(cls, stage: Usd.Stage, path: str, strict: bool = False) -> "StageContext":
         times, fps = frame_times(stage)
         return cls(stage, path, times, fps, stage_matrix(stage),
                    float(UsdGeom.GetStageMetersPerUnit(stage)),
-                   [UsdGeom.XformCache(t) for t in times])
+                   [UsdGeom.XformCache(t) for t in times], strict=strict)
+
+    def approximate(self, kind: str, prim: str, what: str, attribute: str | None = None,
+                    count: int = 1) -> None:
+        """Record that `prim` is not honoured exactly; `what` says how it is rendered instead
+        (one sentence, the same for every prim of this `kind`). Under --strict it is refused.
+
+        As a Hydra render delegate does: render what can be rendered, say what was approximated.
+        """
+        if self.strict:
+            raise SceneError(prim, attribute, f"approximated: {what} (refused by --strict)")
+        entry = self.approximations.setdefault(
+            kind, {"kind": kind, "what": what, "prims": [], "count": 0})
+        if prim not in entry["prims"]:
+            entry["prims"].append(prim)
+        entry["count"] += count
 
     @property
     def t0(self) -> Usd.TimeCode:

@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Iterator
 
 from .params import parse_sets, validate_method
 
@@ -20,6 +21,10 @@ class Job:
     frames: int | None = None       # None: the scene's frame range
     spp: int = 256                  # the reference's samples per pixel
     resolution: tuple[int, int] | None = None    # None: the scene's UsdRender.Settings
+    # The scene's interchange folder (pipeline.interchange), written once per batch and shared by
+    # its jobs; None: the backend loads `scene` itself. Not part of the job's identity (the
+    # interchange is content-addressed by the scene hash the batch key already holds).
+    interchange: str | None = None
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -57,6 +62,16 @@ class Renderer:
 
     def render(self, job: Job) -> RenderResult:
         raise NotImplementedError
+
+    def render_many(self, jobs: list[Job]) -> Iterator[tuple[Job, RenderResult | Exception]]:
+        """Several jobs of one scene in one go, each result (or its exception) yielded as it is
+        done, so one failure fails one job. A backend overrides this to pay its set-up (process
+        start, scene upload, JIT) once for all of them; this default renders them one by one."""
+        for job in jobs:
+            try:
+                yield job, self.render(job)
+            except Exception as e:          # noqa: BLE001 - reported per job by the caller
+                yield job, e
 
     def checked_params(self, job: Job) -> dict:
         """The checks every backend makes before it renders; returns the job's full parameters."""
