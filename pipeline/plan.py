@@ -9,13 +9,15 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from renderers.method_table import methods
 from renderers.params import METHODS
 
 from .ir import Scene, SceneError
 
 CHROMATICITY_THRESHOLD = 0.02        # rg-chromaticity distance that makes two emitters "distinct"
-ALWAYS_METHODS = ("restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "reference")
-COLOUR_METHODS = ("tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb")
+# The method table's `plan` column: every scene, or only where lights differ in colour.
+ALWAYS_METHODS = tuple(m.id for m in methods().values() if m.plan == "always")
+COLOUR_METHODS = tuple(m.id for m in methods().values() if m.plan == "colour")
 ALWAYS_METRICS = ("rmspe", "bias_variance", "flip", "time", "rays_per_pixel")
 METRICS = ALWAYS_METRICS + ("colour_leak", "temporal_delay")
 PASSES = ("primary_hits", "direct_lighting", "motion_vectors", "instant_radiosity")

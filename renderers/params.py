@@ -1,33 +1,15 @@
-"""Method ids and method parameters of METHODS.md, validated once for every backend.
+"""Method ids and method parameters, validated once for every backend.
 
-Each backend receives the validated dict in `--set`-style `key=value` form; defaults are
-RTXDI's (METHODS.md "Defaults worth matching").
+Both come from the method table (renderers/method_table.json). Each backend receives the
+validated dict in `--set`-style `key=value` form; defaults are RTXDI's (docs/spec.md).
 """
 from __future__ import annotations
 
-METHODS = ("restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020",
-           "tokuyoshi2024-rgb", "reference")
+from .method_table import methods, parameters
 
-# key -> (default, parser, check, what a valid value is)
-_POS_INT = (lambda s: int(s), lambda v: v >= 1, "an integer >= 1")
-_NONNEG_INT = (lambda s: int(s), lambda v: v >= 0, "an integer >= 0")
-_POS_FLOAT = (lambda s: float(s), lambda v: v > 0, "a number > 0")
-PARAMETERS = {
-    "m_init": (8, int, lambda v: 1 <= v <= 256, "an integer in [1, 256]"),   # initial light candidates
-    "m_cap": (20, *_POS_INT),               # temporal history cap (in frames of M=1)
-    "spatial_k": (1, int, lambda v: 0 <= v <= 16, "an integer in [0, 16]"),   # spatial neighbours
-    "spatial_radius": (32.0, *_POS_FLOAT),  # px
-    "mis": ("balance", str, lambda v: v in ("balance", "pairwise", "1/M"), "balance, pairwise or 1/M"),
-    "rays": ("spatial", str, lambda v: v in ("spatial", "fraction", "age"), "spatial, fraction or age"),
-    "spatial_fraction": (1.0, float, lambda v: 0.0 <= v <= 1.0, "a number in [0, 1]"),
-    "max_age": (4, *_POS_INT),
-    "max_distance": (16.0, *_POS_FLOAT),    # px
-    "temporal": (1, int, lambda v: v in (0, 1), "0 or 1"),
-    "normal_threshold": (0.5, float, lambda v: -1.0 <= v <= 1.0, "a cosine in [-1, 1]"),
-    "depth_threshold": (0.1, *_POS_FLOAT),  # relative view-depth difference
-    "target": ("luminance", str, lambda v: v == "luminance",
-               "luminance (per-channel targets are not implemented yet)"),
-}
+METHODS = tuple(methods())          # method ids, in the table's order
+# key -> (default, parser, check, what a valid value is): the table's parameters
+PARAMETERS = {key: (p.default, p.parse, p.valid, p.describe()) for key, p in parameters().items()}
 
 
 class ParameterError(ValueError):
@@ -63,7 +45,5 @@ def parse_sets(items: list[str] | dict | None) -> dict:
             value = parse(given[key])
         except ValueError:
             raise ParameterError(f"parameter {key}={given[key]!r}: expected {what}") from None
-        if not check(value):
-            raise ParameterError(f"parameter {key}={given[key]!r}: expected {what}")
         out[key] = value
     return out

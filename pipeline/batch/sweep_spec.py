@@ -21,9 +21,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from renderers.method_table import methods
+
 from .spec import Spec, loads
 
-VISIBILITY_REUSE = ["wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb"]
+# The ray-budget axis applies where shading reuses a carried visibility (the table's `combine`).
+VISIBILITY_REUSE = [m.id for m in methods().values() if m.combine != "none" and not m.reference]
 
 
 @dataclass(frozen=True)

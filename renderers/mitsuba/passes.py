@@ -13,6 +13,7 @@ import numpy as np
 
 from pipeline.emitters import emitter_records
 from pipeline.ir import Scene
+from renderers.method_table import methods
 
 from .emitters import EmitterTable
 from .env import load
@@ -24,15 +25,12 @@ from .vec import (TWO_PI, V3, affine_point, affine_point_gathered, cross, dot, i
 
 mi, dr, _variant, _ = load()
 
-# method -> (initial visibility, discard invisible initial, combine, carry rgb, trace final)
+# method -> (initial visibility, discard invisible initial, combine, carry rgb, trace final),
+# read from the method table (renderers/method_table.json) that the native backends compile in.
 METHOD_SWITCHES = {
-    "restir": (False, False, None, False, True),
-    "bitterli2020": (True, True, None, False, True),
-    "wyman2021": (True, False, "selected", False, False),
-    "tokuyoshi2024": (True, False, "wis", False, False),
-    "tokuyoshi2024+bitterli2020": (True, True, "wis", False, False),
-    "tokuyoshi2024-rgb": (True, False, "wis", True, False),
-}
+    m.id: (m.initial_visibility, m.discard_invisible_initial, None if m.combine == "none" else m.combine,
+           m.carry_rgb, m.trace_final_visibility)
+    for m in methods().values() if not m.reference}
 
 
 @dataclass

@@ -58,8 +58,7 @@ JobArgs parseJobArgs(int argc, char** argv, const JobProgram& program) {
 
 RestirParams jobParams(const JobArgs& args, const JobProgram& program) {
   RestirParams p;
-  if (!parseMethod(args.method, p.method)) program.fail("unknown method '" + args.method + "'");
-  configureMethod(p);
+  if (!configureMethod(args.method, p)) program.fail("unknown method '" + args.method + "'");
   for (auto& kv : args.sets) {
     try {
       applySetting(p, kv.first, kv.second);
@@ -83,11 +82,12 @@ json startRecord(const std::string& backend, const std::string& version, const J
   record["backend_version"] = version;
   record["method"] = args.method;
   record["seed"] = args.seed;
-  record["spp"] = params.method == Method::Reference ? args.spp : 1;
+  record["spp"] = params.reference ? args.spp : 1;
   record["frames"] = frames;
   record["resolution"] = {scene.width, scene.height};
   record["scene_hash"] = scene.sceneHash;
   record["set"] = setsObject(args);
+  record["resolved"] = describeParams(params);
   record["frame_files"] = json::array();
   record["timings"] = json::array();
   return record;

@@ -8,3 +8,13 @@ set(VISREUSE_NATIVE_COMMON_SOURCES
   ${VISREUSE_NATIVE_COMMON_DIR}/emitters.cpp
   ${VISREUSE_NATIVE_COMMON_DIR}/exr_output.cpp
   ${VISREUSE_NATIVE_COMMON_DIR}/job_cli.cpp)
+
+# The method table (renderers/method_table.json) compiled in as a string: every native binary
+# reads the methods' switches and the parameters' defaults and bounds from the same rows as the
+# Python side. Editing the JSON re-runs CMake's configure step.
+set(VISREUSE_METHOD_TABLE ${VISREUSE_NATIVE_COMMON_DIR}/../method_table.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${VISREUSE_METHOD_TABLE})
+file(READ ${VISREUSE_METHOD_TABLE} VISREUSE_METHOD_TABLE_JSON)
+configure_file(${VISREUSE_NATIVE_COMMON_DIR}/method_table.h.in
+               ${CMAKE_BINARY_DIR}/native_common_generated/method_table.h @ONLY)
+include_directories(${CMAKE_BINARY_DIR}/native_common_generated)

@@ -1,125 +1,145 @@
 #include "restir_params.h"
 
 #include <cmath>
+#include <functional>
+#include <map>
 #include <stdexcept>
+
+#include "method_table.h"
 
 namespace vr {
 namespace {
 
-struct MethodName { Method m; const char* id; };
-constexpr MethodName kMethods[] = {
-    {Method::Restir, "restir"}, {Method::Bitterli2020, "bitterli2020"}, {Method::Wyman2021, "wyman2021"},
-    {Method::Tokuyoshi2024, "tokuyoshi2024"}, {Method::Tokuyoshi2024Bitterli, "tokuyoshi2024+bitterli2020"},
-    {Method::Tokuyoshi2024Rgb, "tokuyoshi2024-rgb"}, {Method::Reference, "reference"}};
+using json = nlohmann::json;
 
-[[noreturn]] void bad(const std::string& key, const std::string& value, const char* what) {
-  throw std::invalid_argument("parameter " + key + "=" + value + ": expected " + what);
+const json& table() {
+  static const json t = json::parse(kMethodTableJson);
+  return t;
 }
 
-double number(const std::string& key, const std::string& value) {
+const json* findRow(const char* section, const char* field, const std::string& value) {
+  for (const json& row : table().at(section))
+    if (row.at(field).get<std::string>() == value) return &row;
+  return nullptr;
+}
+
+[[noreturn]] void bad(const std::string& key, const std::string& value, const json& row) {
+  throw std::invalid_argument("parameter " + key + "=" + value + ": expected " +
+                              row.at("what").get<std::string>());
+}
+
+// The value of `text` for parameter `row`, checked against its type and bounds.
+json parseValue(const json& row, const std::string& key, const std::string& text) {
+  const std::string type = row.at("type");
+  if (type == "enum") {
+    for (const json& v : row.at("values"))
+      if (v.get<std::string>() == text) return text;
+    bad(key, text, row);
+  }
+  double v = 0;
   try {
     size_t used = 0;
-    double v = std::stod(value, &used);
-    if (used != value.size() || !std::isfinite(v)) bad(key, value, "a finite number");
-    return v;
+    v = std::stod(text, &used);
+    if (used != text.size()) bad(key, text, row);
   } catch (const std::logic_error&) {
-    bad(key, value, "a number");
+    bad(key, text, row);
   }
+  if (!std::isfinite(v) || (type == "int" && v != std::floor(v))) bad(key, text, row);
+  if (row.contains("min")) {
+    double lo = row.at("min");
+    bool exclusive = row.value("min_exclusive", false);
+    if (exclusive ? !(v > lo) : !(v >= lo)) bad(key, text, row);
+  }
+  if (row.contains("max") && !(v <= row.at("max").get<double>())) bad(key, text, row);
+  return type == "int" ? json(int(v)) : json(v);
 }
 
-int integer(const std::string& key, const std::string& value, int lo) {
-  double v = number(key, value);
-  if (v != std::floor(v) || v < lo || v > 1e6) bad(key, value, lo == 0 ? "an integer >= 0" : "an integer >= 1");
-  return int(v);
+// Where each parameter of the table lands in RestirParams: the one place a key meets a field.
+using Setter = std::function<void(RestirParams&, const json&)>;
+const std::map<std::string, Setter>& setters() {
+  static const std::map<std::string, Setter> s = {
+      {"m_init", [](RestirParams& p, const json& v) { p.initial.numInitialSamples = v; }},
+      {"m_cap", [](RestirParams& p, const json& v) { p.temporal.maxHistoryLength = v.get<float>(); }},
+      {"spatial_k", [](RestirParams& p, const json& v) { p.spatial.numSpatialSamples = v; }},
+      {"spatial_radius", [](RestirParams& p, const json& v) { p.spatial.samplingRadius = v; }},
+      {"mis", [](RestirParams& p, const json& v) {
+         p.mis = v == "balance" ? MisMode::Balance : v == "pairwise" ? MisMode::Pairwise : MisMode::OneOverM;
+       }},
+      {"rays", [](RestirParams& p, const json& v) {
+         p.visibility.schedule = v == "spatial" ? RaySchedule::Spatial
+                                 : v == "fraction" ? RaySchedule::Fraction : RaySchedule::Age;
+       }},
+      {"spatial_fraction", [](RestirParams& p, const json& v) { p.visibility.spatialFraction = v; }},
+      {"max_age", [](RestirParams& p, const json& v) { p.visibility.maxAge = v; }},
+      {"max_distance", [](RestirParams& p, const json& v) { p.visibility.maxDistance = v; }},
+      {"temporal", [](RestirParams& p, const json& v) { p.temporal.enableTemporal = v.get<int>() != 0; }},
+      {"normal_threshold", [](RestirParams& p, const json& v) {
+         p.temporal.normalThreshold = p.spatial.normalThreshold = v;
+       }},
+      {"depth_threshold", [](RestirParams& p, const json& v) {
+         p.temporal.depthThreshold = p.spatial.depthThreshold = v;
+       }},
+      {"target", [](RestirParams&, const json&) {}},   // luminance is the only target
+  };
+  return s;
+}
+
+void applyValue(RestirParams& p, const std::string& key, const json& value) {
+  auto it = setters().find(key);
+  if (it == setters().end())
+    throw std::logic_error("method table parameter '" + key + "' has no field in RestirParams");
+  it->second(p, value);
 }
 
 }  // namespace
 
-bool parseMethod(const std::string& id, Method& out) {
-  for (auto& m : kMethods)
-    if (id == m.id) { out = m.m; return true; }
-  return false;
-}
-
-const char* methodId(Method m) {
-  for (auto& k : kMethods)
-    if (k.m == m) return k.id;
-  return "?";
-}
-
-void configureMethod(RestirParams& p) {
-  InitialSamplingParams& ini = p.initial;
-  VisibilityReuseParams& vis = p.visibility;
-  switch (p.method) {
-    case Method::Restir:
-      ini.enableInitialVisibility = false; vis.combine = VisibilityCombine::None; vis.traceFinalVisibility = true; break;
-    case Method::Bitterli2020:
-      ini.enableInitialVisibility = true; ini.discardInvisibleInitial = true;
-      vis.combine = VisibilityCombine::None; vis.traceFinalVisibility = true; break;
-    case Method::Wyman2021:
-      ini.enableInitialVisibility = true; vis.combine = VisibilityCombine::SelectedCandidate;
-      vis.traceFinalVisibility = false; break;
-    case Method::Tokuyoshi2024:
-      ini.enableInitialVisibility = true; vis.combine = VisibilityCombine::WeightedAverage;
-      vis.traceFinalVisibility = false; break;
-    case Method::Tokuyoshi2024Bitterli:
-      ini.enableInitialVisibility = true; ini.discardInvisibleInitial = true;
-      vis.combine = VisibilityCombine::WeightedAverage; vis.traceFinalVisibility = false; break;
-    case Method::Tokuyoshi2024Rgb:
-      ini.enableInitialVisibility = true; vis.combine = VisibilityCombine::WeightedAverage;
-      vis.carryRgb = true; vis.traceFinalVisibility = false; break;
-    case Method::Reference:
-      break;
-  }
+bool configureMethod(const std::string& id, RestirParams& p) {
+  const json* row = findRow("methods", "id", id);
+  if (!row) return false;
+  p = RestirParams{};
+  p.method = id;
+  p.reference = row->at("reference");
+  p.initial.enableInitialVisibility = row->at("initial_visibility");
+  p.initial.discardInvisibleInitial = row->at("discard_invisible_initial");
+  const std::string combine = row->at("combine");
+  p.visibility.combine = combine == "selected" ? VisibilityCombine::SelectedCandidate
+                         : combine == "wis"    ? VisibilityCombine::WeightedAverage
+                                               : VisibilityCombine::None;
+  p.visibility.carryRgb = row->at("carry_rgb");
+  p.visibility.traceFinalVisibility = row->at("trace_final_visibility");
+  for (const json& param : table().at("parameters")) applyValue(p, param.at("key"), param.at("default"));
+  return true;
 }
 
 void applySetting(RestirParams& p, const std::string& key, const std::string& value) {
-  if (key == "m_init") {
-    p.initial.numInitialSamples = integer(key, value, 1);
-    if (p.initial.numInitialSamples > 256) bad(key, value, "an integer in [1, 256]");
-  }
-  else if (key == "m_cap") p.temporal.maxHistoryLength = float(integer(key, value, 1));
-  else if (key == "spatial_k") {
-    p.spatial.numSpatialSamples = integer(key, value, 0);
-    if (p.spatial.numSpatialSamples > 16) bad(key, value, "an integer in [0, 16]");
-  }
-  else if (key == "spatial_radius") {
-    double v = number(key, value);
-    if (!(v > 0)) bad(key, value, "a radius > 0 (px)");
-    p.spatial.samplingRadius = float(v);
-  } else if (key == "mis") {
-    if (value == "balance") p.mis = MisMode::Balance;
-    else if (value == "pairwise") p.mis = MisMode::Pairwise;
-    else if (value == "1/M") p.mis = MisMode::OneOverM;
-    else bad(key, value, "balance, pairwise or 1/M");
-  } else if (key == "rays") {
-    if (value == "spatial") p.visibility.schedule = RaySchedule::Spatial;
-    else if (value == "fraction") p.visibility.schedule = RaySchedule::Fraction;
-    else if (value == "age") p.visibility.schedule = RaySchedule::Age;
-    else bad(key, value, "spatial, fraction or age");
-  } else if (key == "spatial_fraction") {
-    double v = number(key, value);
-    if (v < 0 || v > 1) bad(key, value, "a number in [0, 1]");
-    p.visibility.spatialFraction = float(v);
-  } else if (key == "max_age") p.visibility.maxAge = integer(key, value, 1);
-  else if (key == "max_distance") {
-    double v = number(key, value);
-    if (!(v > 0)) bad(key, value, "a distance > 0 (px)");
-    p.visibility.maxDistance = float(v);
-  } else if (key == "temporal") p.temporal.enableTemporal = integer(key, value, 0) != 0;
-  else if (key == "normal_threshold") {
-    double v = number(key, value);
-    if (v < -1 || v > 1) bad(key, value, "a cosine in [-1, 1]");
-    p.temporal.normalThreshold = p.spatial.normalThreshold = float(v);
-  } else if (key == "depth_threshold") {
-    double v = number(key, value);
-    if (!(v > 0)) bad(key, value, "a relative depth > 0");
-    p.temporal.depthThreshold = p.spatial.depthThreshold = float(v);
-  } else if (key == "target") {
-    if (value != "luminance") bad(key, value, "luminance (per-channel targets are not implemented yet)");
-  } else {
-    throw std::invalid_argument("unknown parameter '" + key + "'");
-  }
+  const json* row = findRow("parameters", "key", key);
+  if (!row) throw std::invalid_argument("unknown parameter '" + key + "'");
+  applyValue(p, key, parseValue(*row, key, value));
+}
+
+json describeParams(const RestirParams& p) {
+  static const char* kCombine[] = {"none", "selected", "wis"};
+  static const char* kMis[] = {"balance", "pairwise", "1/M"};
+  static const char* kRays[] = {"spatial", "fraction", "age"};
+  return {{"switches", {{"initial_visibility", p.initial.enableInitialVisibility},
+                        {"discard_invisible_initial", p.initial.discardInvisibleInitial},
+                        {"combine", kCombine[int(p.visibility.combine)]},
+                        {"carry_rgb", p.visibility.carryRgb},
+                        {"trace_final_visibility", p.visibility.traceFinalVisibility},
+                        {"reference", p.reference}}},
+          {"parameters", {{"m_init", p.initial.numInitialSamples},
+                          {"m_cap", int(p.temporal.maxHistoryLength)},
+                          {"spatial_k", p.spatial.numSpatialSamples},
+                          {"spatial_radius", p.spatial.samplingRadius},
+                          {"mis", kMis[int(p.mis)]},
+                          {"rays", kRays[int(p.visibility.schedule)]},
+                          {"spatial_fraction", p.visibility.spatialFraction},
+                          {"max_age", p.visibility.maxAge},
+                          {"max_distance", p.visibility.maxDistance},
+                          {"temporal", p.temporal.enableTemporal ? 1 : 0},
+                          {"normal_threshold", p.spatial.normalThreshold},
+                          {"depth_threshold", p.spatial.depthThreshold},
+                          {"target", "luminance"}}}};
 }
 
 }  // namespace vr

@@ -126,7 +126,7 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
     }
     const GBuffer& G = cur.gbuffer;
 
-    if (P.method == Method::Reference) {
+    if (P.reference) {
       uint64_t rays = 0;
       {
         PassTimer t(stats, "reference");

@@ -112,7 +112,7 @@ void copyBuffer(VkCommandBuffer cmd, const Buffer& from, const Buffer& to, VkDev
 void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const RenderSettings& settings,
                        const GpuFrameSink& sink) {
   const RestirParams& P = settings.params;
-  const bool isReference = P.method == Method::Reference;
+  const bool isReference = P.reference;
   const bool rayQuery = vk.traversal == Traversal::RayQuery;
   const int W = scene.width, H = scene.height;
   const size_t N = size_t(W) * H;
