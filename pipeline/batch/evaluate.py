@@ -4,8 +4,9 @@ frames, and write the numbers to the store.
 Per frame: RMSPE (luminance and per channel), relative mean error, FLIP, and colour leak where
 the plan asks for it. Per job (frame NULL): the mean of the per-frame values over the steady
 frames (frame 0 left out when there are more: the temporal history is empty there), the
-timings, the temporal delay on animated scenes, and `xref.rmspe` against the embree reference
-for the other backends (cross-backend consistency). Per seed group (on the lowest seed's job):
+timings, the temporal delay on animated scenes, and `xref.rmspe` against the cross-reference
+backend's reference (the spec's `cross_reference`, embree by default) for the other backends
+(cross-backend consistency). Every metric is computed only where the scene's plan lists it. Per seed group (on the lowest seed's job):
 the bias/variance split `bv.*`, and on scenes whose plan measures colour leak the colour part of
 the bias `bv.colour_bias` (pipeline/metrics/colour_bias.py: it sees leak where the leak mask is
 empty, e.g. white light and coloured walls under VPLs).
@@ -26,7 +27,7 @@ from renderers.base import RenderResult
 
 from .executor import Outcome
 
-CROSS_REFERENCE_BACKEND = "embree"
+CROSS_REFERENCE_BACKEND = "embree"    # the spec's default cross_reference
 
 
 def _frames(outcome: Outcome) -> list[np.ndarray]:
@@ -38,16 +39,24 @@ def wants(scene, metric: str) -> bool:
     return not scene.metrics or metric in scene.metrics
 
 
-def image_metrics(image: np.ndarray, reference: np.ndarray, leak: bool, with_flip: bool = True) -> dict[str, float]:
-    out = {"rmspe": rmspe(image, reference), "rel_mean_error": relative_mean_error(image, reference)}
+def image_metrics(image: np.ndarray, reference: np.ndarray, leak: bool, with_flip: bool = True,
+                  with_rmspe: bool = True) -> dict[str, float]:
+    out = {"rel_mean_error": relative_mean_error(image, reference)}
+    if with_rmspe:
+        out["rmspe"] = rmspe(image, reference)
+        out.update({f"rmspe.{c}": v for c, v in rmspe_channels(image, reference).items()})
     if with_flip:
         out["flip"] = flip(image, reference)
-    out.update({f"rmspe.{c}": v for c, v in rmspe_channels(image, reference).items()})
     if leak:
         for k, v in colour_leak(image, reference).items():
             name, _, channel = k.rpartition("_") if k[-2:] in ("_R", "_G", "_B") else (k, "", "")
             out[f"{name}.{channel}" if channel else k] = v
     return out
+
+
+def _is_ray_count(key: str) -> bool:
+    """rays_per_pixel and its kin are the plan's `rays_per_pixel` metric; ms and rays/s are `time`."""
+    return key.startswith("rays_per_") and key != "rays_per_s"
 
 
 def _finite_mean(values) -> float:
@@ -65,10 +74,11 @@ def steady(frames: list) -> list:
 
 
 class Evaluator:
-    def __init__(self, store, run_id: int):
+    def __init__(self, store, run_id: int, cross_reference: str = CROSS_REFERENCE_BACKEND):
         self.store, self.run_id = store, run_id
+        self.cross_reference = cross_reference
         self.references: dict[str, Outcome] = {}       # key -> ok reference outcome
-        self.cross: dict[tuple, Outcome] = {}         # (scene, resolution) -> embree reference
+        self.cross: dict[tuple, Outcome] = {}         # (scene, resolution) -> cross-reference
         self.waiting: list[Outcome] = []               # method jobs whose reference is not done yet
         self.groups: dict[tuple, list[Outcome]] = {}
         self.errors: list[str] = []
@@ -82,10 +92,12 @@ class Evaluator:
         if outcome.status != "ok":
             return
         p = outcome.planned
-        self.store.record_metrics(self.run_id, p.key, timing_summary(outcome.record))
+        self.store.record_metrics(self.run_id, p.key, {
+            k: v for k, v in timing_summary(outcome.record).items()
+            if wants(p.scene, "rays_per_pixel" if _is_ray_count(k) else "time")})
         if p.is_reference:
             self.references[p.key] = outcome
-            if p.job.backend == CROSS_REFERENCE_BACKEND:
+            if p.job.backend == self.cross_reference:
                 self.cross[self._xkey(p)] = outcome
         else:
             self.groups.setdefault(p.group, []).append(outcome)
@@ -97,7 +109,7 @@ class Evaluator:
         for o in self.waiting:
             p = o.planned
             ref = self.references.get(p.reference_key) if not p.is_reference else o
-            xref_needed = p.job.backend != CROSS_REFERENCE_BACKEND and self._xkey(p) in self.cross
+            xref_needed = p.job.backend != self.cross_reference and self._xkey(p) in self.cross
             if ref is None:
                 still.append(o)
                 continue
@@ -122,7 +134,9 @@ class Evaluator:
             for f, img in enumerate(frames):
                 # FLIP (what a viewer sees) on the last, most converged frame only: it costs
                 # ~50x RMSPE and was most of a batch's evaluation time.
-                values = image_metrics(img, frame_of(ref_frames, f), leak, with_flip=f == len(frames) - 1)
+                values = image_metrics(img, frame_of(ref_frames, f), leak,
+                                       with_flip=f == len(frames) - 1 and wants(p.scene, "flip"),
+                                       with_rmspe=wants(p.scene, "rmspe"))
                 self.store.record_metrics(self.run_id, p.key, values, frame=f)
                 if f >= 1 or len(frames) == 1:
                     for k, v in values.items():
@@ -150,7 +164,7 @@ class Evaluator:
         for group in self.groups.values():
             p = min(group, key=lambda o: o.planned.job.seed).planned
             ref = self.references.get(p.reference_key)
-            if ref is not None:
+            if ref is not None and wants(p.scene, "bias_variance"):
                 self._guarded(p, self._bias_variance, group, ref)
 
     def _bias_variance(self, group: list[Outcome], ref: Outcome) -> None:

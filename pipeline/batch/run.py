@@ -47,7 +47,7 @@ def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, worke
         for info in {p.scene.name: p.scene for p in jobs}.values():
             store.record_scene(run_id, info.name, info.path, info.scene_hash, info.animated,
                                info.plan, info.plan_text)
-        evaluator = Evaluator(store, run_id)
+        evaluator = Evaluator(store, run_id, cross_reference=spec.cross_reference)
         outcomes = []
         for o in executor.map(jobs):
             outcomes.append(o)

@@ -4,7 +4,8 @@ Keys: scenes ("all" | [ids or paths]), backends ("available" | [names]), methods
 [ids]), seeds [ints], frames (int, absent = the scene's), resolution ([w, h], absent = the
 scene's), [reference] spp and seed, [params] key = value for every job, [sweep] key = [values]
 (cartesian product over every method job), [sweeps.NAME] key = [values] plus optional
-methods = [...] (an extra product for those methods only).
+methods = [...] (an extra product for those methods only), cross_reference = backend name (whose
+reference every other backend's images are compared with; default "embree").
 """
 from __future__ import annotations
 
@@ -45,6 +46,7 @@ class Spec:
     reference_seed: int = 1000
     params: dict = field(default_factory=dict)
     sweeps: list[Sweep] = field(default_factory=list)
+    cross_reference: str = "embree"       # the backend whose reference the others are held to
     source: str = "<default>"
     raw: dict = field(default_factory=dict)
 
@@ -77,7 +79,7 @@ def _list_or_word(raw: dict, key: str, word: str, default):
 
 def parse(raw: dict, source: str = "<string>") -> Spec:
     known = {"scenes", "backends", "methods", "seeds", "frames", "resolution", "reference",
-             "params", "sweep", "sweeps", "name", "description"}
+             "params", "sweep", "sweeps", "name", "description", "cross_reference"}
     unknown = set(raw) - known
     if unknown:
         raise SpecError(f"{source}: unknown keys {', '.join(sorted(unknown))}")
@@ -98,6 +100,9 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
     if frames is not None and (not isinstance(frames, int) or frames < 1):
         raise SpecError(f"{source}: frames must be an integer >= 1")
     reference = raw.get("reference", {})
+    cross_reference = raw.get("cross_reference", "embree")
+    if not isinstance(cross_reference, str) or not cross_reference:
+        raise SpecError(f"{source}: cross_reference must be a backend name")
     sweeps = []
     if raw.get("sweep"):
         sweeps.append(_sweep("", raw["sweep"], source))
@@ -107,7 +112,8 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
                 backends=_list_or_word(raw, "backends", "available", "available"),
                 methods=methods, seeds=list(seeds), frames=frames, resolution=resolution,
                 reference_spp=int(reference.get("spp", 256)), reference_seed=int(reference.get("seed", 1000)),
-                params=dict(raw.get("params", {})), sweeps=sweeps, source=source, raw=raw)
+                params=dict(raw.get("params", {})), sweeps=sweeps, cross_reference=cross_reference,
+                source=source, raw=raw)
     try:   # fail on a bad parameter now, not in the middle of a batch
         for m in (methods if isinstance(methods, list) else METHODS):
             spec.param_sets(m)

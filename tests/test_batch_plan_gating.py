@@ -1,0 +1,56 @@
+"""The plan controls what runs: a scene that declares its metrics gets only those (no FLIP, no
+rays/pixel where it did not ask), and the cross-reference backend is the spec's setting."""
+from __future__ import annotations
+
+from pxr import Usd, Vt
+
+from pipeline.batch import spec as spec_mod
+from pipeline.batch.run import run_batch
+from pipeline.scenes_index import resolve
+from pipeline.store import Store
+
+SPEC = """
+scenes = ["{scene}"]
+backends = ["embree", "vulkan"]
+methods = ["restir"]
+seeds = [0]
+frames = 2
+resolution = [16, 12]
+cross_reference = "vulkan"
+[reference]
+spp = 8
+"""
+
+
+def _declaring(tmp_path, metrics: list[str]) -> str:
+    stage = Usd.Stage.Open(str(resolve("cornell")))
+    layer = stage.GetRootLayer()
+    data = dict(layer.customLayerData)
+    data["visreuse"] = {**dict(data.get("visreuse", {})), "metrics": Vt.StringArray(metrics)}
+    layer.customLayerData = data
+    path = tmp_path / "declared.usda"
+    layer.Export(str(path))
+    return str(path)
+
+
+def test_declared_metrics_gate_scoring_and_the_spec_names_the_cross_reference(tmp_path):
+    scene = _declaring(tmp_path, ["rmspe", "time"])
+    spec = spec_mod.loads(SPEC.format(scene=scene))
+    assert spec.cross_reference == "vulkan"
+    summary = run_batch(spec, tmp_path / "s.sqlite", tmp_path / "out", progress=False)
+    assert summary.counts["ok"] == 4, summary
+    with Store(tmp_path / "s.sqlite") as st:
+        wide = st.metrics_wide(summary.run_id)
+    methods = wide[wide.method == "restir"].set_index("backend")
+    assert methods.rmspe.notna().all() and methods.ms_frame.notna().all()
+    for undeclared in ("flip", "rays_per_pixel", "bv.bias"):
+        assert undeclared not in wide.columns, undeclared
+    # cross_reference = vulkan: embree's images are held to vulkan's reference, not the reverse
+    assert methods.loc["embree", "xref.rmspe"] >= 0
+    assert "xref.rmspe" not in methods.columns or methods["xref.rmspe"].isna().get("vulkan", True)
+
+
+def test_cross_reference_must_name_a_backend():
+    import pytest
+    with pytest.raises(spec_mod.SpecError, match="cross_reference"):
+        spec_mod.loads('cross_reference = ""')
