@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from .emitters import EMITTER_FLOATS, emitter_records
-from .ir import Camera, Light, Mesh, Scene, VplRequest
+from .ir import WRAP_MODES, Camera, Light, Mesh, Scene, Texture, VplRequest
 
 FORMAT = "visreuse-scene"
-VERSION = 1
+VERSION = 2   # 2: per-mesh corner albedo, uvs and albedo texture; top-level textures
 DTYPES = {"float32": "<f4", "float64": "<f8", "uint32": "<u4"}
 
 
@@ -40,6 +40,35 @@ class _BufferWriter:
         self.chunks.append(data)
         self.offset += len(data)
         return name
+
+
+def _albedo_fields(buf: _BufferWriter, i: int, m: Mesh, texture_count: int) -> dict:
+    """A mesh's spatially varying albedo: optional buffers (null when the IR has None)."""
+    t = len(m.indices)
+    for name, array, inner in (("corner_albedo", m.corner_albedo, 3), ("uvs", m.uvs, 2)):
+        if array is not None and np.shape(array) != (t, 3, inner):
+            raise InterchangeError(f"mesh {m.path}: {name} has shape {np.shape(array)}, expected ({t}, 3, {inner})")
+    if m.albedo_texture is not None:
+        if not 0 <= m.albedo_texture < texture_count:
+            raise InterchangeError(f"mesh {m.path}: albedo_texture {m.albedo_texture} is not one of the "
+                                   f"scene's {texture_count} textures")
+        if m.uvs is None:
+            raise InterchangeError(f"mesh {m.path}: an albedo texture needs uvs")
+    return {
+        "corner_albedo": None if m.corner_albedo is None else buf.add(f"mesh{i}.corner_albedo", m.corner_albedo, "float32"),
+        "uvs": None if m.uvs is None else buf.add(f"mesh{i}.uvs", m.uvs, "float32"),
+        "albedo_texture": None if m.albedo_texture is None else int(m.albedo_texture),
+    }
+
+
+def _texture_entry(buf: _BufferWriter, k: int, t: Texture) -> dict:
+    if np.ndim(t.pixels) != 3 or np.shape(t.pixels)[2] != 3 or 0 in np.shape(t.pixels):
+        raise InterchangeError(f"texture {t.path}: pixels have shape {np.shape(t.pixels)}, expected (H, W, 3)")
+    for axis, mode in (("wrap_s", t.wrap_s), ("wrap_t", t.wrap_t)):
+        if mode not in WRAP_MODES:
+            raise InterchangeError(f"texture {t.path}: {axis} {mode!r} is not one of {', '.join(WRAP_MODES)}")
+    return {"path": t.path, "wrap_s": t.wrap_s, "wrap_t": t.wrap_t,
+            "pixels": buf.add(f"texture{k}.pixels", t.pixels, "float32")}
 
 
 def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
@@ -69,7 +98,9 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
             "albedo": [float(x) for x in m.albedo],
             "emission": [float(x) for x in m.emission],
             "left_handed": bool(m.left_handed),
+            **_albedo_fields(buf, i, m, len(scene.textures)),
         })
+    header["textures"] = [_texture_entry(buf, k, t) for k, t in enumerate(scene.textures)]
     for i, l in enumerate(scene.lights):
         header["lights"].append({
             "path": l.path, "type": l.type, "radiance": [float(x) for x in l.radiance],
@@ -133,15 +164,19 @@ def read(folder: str | Path) -> Scene:
     blob = (folder / "scene.bin").read_bytes()
     c = header["camera"]
     camera = Camera(c["path"], _array(header, blob, c["to_world"]), c["tan_half_fov_y"], c["near"], c["far"])
+    optional = lambda name: None if name is None else _array(header, blob, name)  # noqa: E731
     meshes = [Mesh(m["path"], _array(header, blob, m["positions"]), _array(header, blob, m["indices"]),
                    _array(header, blob, m["to_world"]), np.array(m["albedo"]), np.array(m["emission"]),
-                   m["left_handed"]) for m in header["meshes"]]
+                   m["left_handed"], optional(m.get("corner_albedo")), optional(m.get("uvs")),
+                   m.get("albedo_texture")) for m in header["meshes"]]
+    textures = [Texture(t["path"], _array(header, blob, t["pixels"]), t["wrap_s"], t["wrap_t"])
+                for t in header.get("textures", [])]
     lights = [Light(l["path"], l["type"], _array(header, blob, l["to_world"]), np.array(l["radiance"]),
                     l["width"], l["height"], l["radius"], l["angle_deg"]) for l in header["lights"]]
     vpl = None if header["vpl"] is None else VplRequest(**header["vpl"])
     return Scene(header["source"], tuple(header["resolution"]), header["frames"], header["fps"],
                  camera, meshes, lights, vpl, header.get("declared", {}),
-                 approximations=header.get("approximations", []))
+                 textures=textures, approximations=header.get("approximations", []))
 
 
 def read_emitters(folder: str | Path) -> np.ndarray:

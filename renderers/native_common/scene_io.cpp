@@ -60,6 +60,14 @@ struct Blob {
     return out;
   }
 
+  // The shape of buffer `name` as listed in 'buffers' (get() checks it against the bytes).
+  std::vector<long long> shape(const std::string& name) const {
+    if (!table->contains(name)) throw InterchangeError("buffer '" + name + "' is missing from 'buffers'");
+    std::vector<long long> out;
+    for (auto& d : (*table)[name].at("shape")) out.push_back(integer(d, "buffer '" + name + "' shape", 0, 1LL << 40));
+    return out;
+  }
+
   std::vector<Mat4> matrices(const std::string& name, int frames) const {
     auto v = get<double>(name, "float64", 16);
     if (v.size() != size_t(frames) * 16)
@@ -81,6 +89,59 @@ Vec3 rgb(const json& j, const std::string& what) {
   if (!std::isfinite(v.x + v.y + v.z) || v.x < 0 || v.y < 0 || v.z < 0)
     throw InterchangeError(what + ": must be finite and >= 0");
   return v;
+}
+
+WrapMode wrapMode(const json& j, const std::string& what) {
+  static const char* const names[] = {"repeat", "clamp", "mirror", "black"};
+  if (j.is_string())
+    for (int k = 0; k < 4; ++k)
+      if (j.get<std::string>() == names[k]) return WrapMode(k);
+  throw InterchangeError(what + ": " + j.dump() + " is not one of repeat, clamp, mirror, black");
+}
+
+TextureData readTexture(const json& t, const Blob& blob, size_t index) {
+  TextureData td;
+  td.path = t.value("path", "");
+  const std::string what = "texture " + std::to_string(index) + " (" + td.path + ")";
+  const std::string name = t.at("pixels").get<std::string>();
+  std::vector<long long> shape = blob.shape(name);
+  if (shape.size() != 3 || shape[2] != 3 || shape[0] < 1 || shape[1] < 1 || shape[0] > 65536 || shape[1] > 65536)
+    throw InterchangeError(what + ": pixels must have shape (H, W, 3) with 1 <= H, W <= 65536");
+  td.height = int(shape[0]);
+  td.width = int(shape[1]);
+  td.pixels = blob.get<float>(name, "float32", 3);
+  for (float x : td.pixels)
+    if (!std::isfinite(x) || x < 0) throw InterchangeError(what + ": pixels must be finite and >= 0");
+  td.wrapS = wrapMode(t.at("wrap_s"), what + " wrap_s");
+  td.wrapT = wrapMode(t.at("wrap_t"), what + " wrap_t");
+  return td;
+}
+
+// Corner albedo, uvs and the texture index of a mesh: shapes against its triangle count.
+void readMeshAlbedo(const json& m, const Blob& blob, size_t textureCount, MeshData& md) {
+  const size_t triangles = md.indices.size() / 3;
+  auto perCorner = [&](const char* key, size_t inner, bool nonNegative) {
+    std::vector<float> v;
+    if (!m.contains(key) || m[key].is_null()) return v;
+    v = blob.get<float>(m[key].get<std::string>(), "float32", inner);
+    std::vector<long long> shape = blob.shape(m[key].get<std::string>());
+    if (shape.size() != 3 || size_t(shape[0]) != triangles || shape[1] != 3 || size_t(shape[2]) != inner)
+      throw InterchangeError("mesh " + md.path + ": " + key + " must have shape (" + std::to_string(triangles) +
+                             ", 3, " + std::to_string(inner) + "), one row per triangle");
+    for (float x : v)
+      if (!std::isfinite(x) || (nonNegative && x < 0))
+        throw InterchangeError("mesh " + md.path + ": " + key + (nonNegative ? " must be finite and >= 0" : " must be finite"));
+    return v;
+  };
+  md.cornerAlbedo = perCorner("corner_albedo", 3, true);
+  md.uvs = perCorner("uvs", 2, false);
+  if (m.contains("albedo_texture") && !m["albedo_texture"].is_null()) {
+    md.albedoTexture = int(integer(m["albedo_texture"], "mesh " + md.path + " albedo_texture", 0, 1 << 30));
+    if (size_t(md.albedoTexture) >= textureCount)
+      throw InterchangeError("mesh " + md.path + ": albedo_texture " + std::to_string(md.albedoTexture) +
+                             " out of range (the scene has " + std::to_string(textureCount) + " textures)");
+    if (md.uvs.empty()) throw InterchangeError("mesh " + md.path + ": albedo_texture set but no uvs");
+  }
 }
 
 }  // namespace
@@ -140,6 +201,8 @@ SceneData parseScene(const std::string& headerText, std::vector<char> bytes, con
       throw InterchangeError("camera.tan_half_fov_y must be > 0");
     s.camera.toWorld = blob.matrices(c.at("to_world").get<std::string>(), s.frames);
 
+    if (h.contains("textures"))
+      for (const json& t : h.at("textures")) s.textures.push_back(readTexture(t, blob, s.textures.size()));
     for (const json& m : h.at("meshes")) {
       MeshData md;
       md.path = m.value("path", "");
@@ -156,6 +219,7 @@ SceneData parseScene(const std::string& headerText, std::vector<char> bytes, con
       md.albedo = rgb(m.at("albedo"), "mesh " + md.path + " albedo");
       md.emission = rgb(m.at("emission"), "mesh " + md.path + " emission");
       md.leftHanded = m.value("left_handed", false);
+      readMeshAlbedo(m, blob, s.textures.size(), md);
       s.meshes.push_back(std::move(md));
     }
 

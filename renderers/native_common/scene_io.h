@@ -14,8 +14,18 @@ struct InterchangeError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-constexpr int kInterchangeVersion = 1;
+constexpr int kInterchangeVersion = 2;
 constexpr int kEmitterFloats = 20;
+
+// Texture wrap modes, in the order of pipeline/ir.py's WRAP_MODES (and shaders/albedo.glsl's).
+enum class WrapMode { Repeat = 0, Clamp = 1, Mirror = 2, Black = 3 };
+
+struct TextureData {
+  std::string path;
+  int width = 0, height = 0;
+  std::vector<float> pixels;    // height x width x RGB, row 0 the image's top row, linear
+  WrapMode wrapS = WrapMode::Repeat, wrapT = WrapMode::Repeat;
+};
 
 struct MeshData {
   std::string path;
@@ -24,6 +34,10 @@ struct MeshData {
   std::vector<Mat4> toWorld;              // per frame
   Vec3 albedo, emission;
   bool leftHanded = false;
+  // Spatially varying albedo (renderers/albedo.py): empty / -1 when the mesh has none.
+  std::vector<float> cornerAlbedo;        // 9 per triangle: RGB of its 3 corners
+  std::vector<float> uvs;                 // 6 per triangle: uv of its 3 corners
+  int albedoTexture = -1;                 // index into SceneData::textures
   bool animated() const;
 };
 
@@ -38,6 +52,7 @@ struct SceneData {
   int width = 0, height = 0, frames = 1;
   CameraData camera;
   std::vector<MeshData> meshes;
+  std::vector<TextureData> textures;
   std::vector<std::vector<float>> emitters;   // per frame: count * kEmitterFloats
   int emitterCount = 0;
   int vplCount = 0;                            // 0: no instant radiosity

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "albedo.h"
+
 namespace vr {
 
 Vec3 Camera::direction(float px, float py) const {
@@ -57,7 +59,9 @@ GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera
       s.valid = true;
       s.position = origin + dir * h.t;
       s.normal = facing ? front : -front;
-      s.albedo = mesh.albedo;
+      float b1, b2;
+      barycentrics(s.position, v0, v1, v2, b1, b2);
+      s.albedo = surfaceAlbedo(scene, h.mesh, h.prim, b1, b2);
       s.emission = facing ? mesh.emission : Vec3();
       s.mesh = h.mesh;
       s.localPosition = toLocal[h.mesh].point(s.position);

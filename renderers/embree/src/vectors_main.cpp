@@ -1,9 +1,11 @@
-// visreuse-embree-vectors FILE: runs the shared resampling test vectors (tests/vectors/) through
-// this backend's resampling code and prints what it computed, one JSON result per case.
+// visreuse-embree-vectors FILE: runs the shared test vectors (tests/vectors/) through this
+// backend's code and prints what it computed, one JSON result per case: resampling.json through
+// the resampling code, albedo.json (a file of "kind": "albedo") through native_common/albedo.cpp.
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "albedo.h"
 #include "resampling.h"
 
 using namespace vr;
@@ -16,6 +18,40 @@ static MisMode misMode(const std::string& s) {
   throw std::invalid_argument("unknown mis " + s);
 }
 
+// Each albedo case as a one-triangle mesh of a scene holding the file's textures.
+static json albedoResults(const json& doc) {
+  SceneData scene;
+  for (const json& t : doc.at("textures")) {
+    TextureData td;
+    td.width = t.at("width").get<int>();
+    td.height = t.at("height").get<int>();
+    td.pixels = t.at("pixels").get<std::vector<float>>();
+    const std::string modes[] = {"repeat", "clamp", "mirror", "black"};
+    for (int k = 0; k < 4; ++k) {
+      if (t.at("wrap_s") == modes[k]) td.wrapS = WrapMode(k);
+      if (t.at("wrap_t") == modes[k]) td.wrapT = WrapMode(k);
+    }
+    scene.textures.push_back(td);
+  }
+  json results = json::array();
+  for (const json& c : doc.at("cases")) {
+    MeshData m;
+    m.indices = {0, 1, 2};
+    m.albedo = Vec3(c.at("albedo")[0].get<float>(), c.at("albedo")[1].get<float>(), c.at("albedo")[2].get<float>());
+    if (!c.at("corner_albedo").is_null())
+      for (const json& corner : c.at("corner_albedo"))
+        for (const json& x : corner) m.cornerAlbedo.push_back(x.get<float>());
+    if (!c.at("uvs").is_null())
+      for (const json& corner : c.at("uvs"))
+        for (const json& x : corner) m.uvs.push_back(x.get<float>());
+    m.albedoTexture = c.at("texture").is_null() ? -1 : c.at("texture").get<int>();
+    scene.meshes = {m};
+    Vec3 a = surfaceAlbedo(scene, 0, 0, c.at("barycentrics")[1].get<float>(), c.at("barycentrics")[2].get<float>());
+    results.push_back({{"rgb", {a.x, a.y, a.z}}});
+  }
+  return results;
+}
+
 int main(int argc, char** argv) {
   if (argc != 2) {
     std::cerr << "usage: visreuse-embree-vectors FILE.json\n";
@@ -23,6 +59,10 @@ int main(int argc, char** argv) {
   }
   std::ifstream in(argv[1]);
   json doc = json::parse(in);
+  if (doc.value("kind", "") == "albedo") {
+    std::cout << albedoResults(doc).dump() << "\n";
+    return 0;
+  }
   json results = json::array();
   for (const json& c : doc.at("cases")) {
     json r;
