@@ -64,6 +64,7 @@ add_executable(visreuse-vulkan
   src/bvh.cpp
   src/accel.cpp
   src/gpu_frame_loop.cpp
+  src/albedo_upload.cpp
   ${VISREUSE_NATIVE_COMMON_SOURCES})
 add_dependencies(visreuse-vulkan visreuse-vulkan-shaders)
 target_include_directories(visreuse-vulkan PRIVATE ${VISREUSE_NATIVE_COMMON_DIR} ${CMAKE_CURRENT_BINARY_DIR}/spv ${SHADER_DIR})
@@ -73,8 +74,8 @@ target_link_libraries(visreuse-vulkan PRIVATE Vulkan::Vulkan OpenEXR::OpenEXR nl
 
 # visreuse-vulkan-vectors FILE.json: tests/vectors/ through the GLSL resampling code.
 add_custom_target(visreuse-vulkan-vectors-shader DEPENDS ${VECTORS_SPV})
-add_executable(visreuse-vulkan-vectors src/vectors_main.cpp src/vk_context.cpp)
+add_executable(visreuse-vulkan-vectors src/vectors_main.cpp src/vk_context.cpp src/albedo_upload.cpp)
 add_dependencies(visreuse-vulkan-vectors visreuse-vulkan-vectors-shader)
-target_include_directories(visreuse-vulkan-vectors PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/spv)
+target_include_directories(visreuse-vulkan-vectors PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/spv ${VISREUSE_NATIVE_COMMON_DIR} ${SHADER_DIR})
 target_compile_options(visreuse-vulkan-vectors PRIVATE -Wall -Wextra -Wno-missing-field-initializers -O2)
 target_link_libraries(visreuse-vulkan-vectors PRIVATE Vulkan::Vulkan nlohmann_json::nlohmann_json)

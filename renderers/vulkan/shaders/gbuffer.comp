@@ -9,6 +9,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(std140, set = 0, binding = 1) uniform GBufferParamsBlock { GBufferParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
+#include "albedo.glsl"
 
 void main() {
   int x = int(gl_GlobalInvocationID.x), y = int(gl_GlobalInvocationID.y);
@@ -32,7 +33,9 @@ void main() {
       mat4 toLocal = mat4(meshData[m], meshData[m + 1], meshData[m + 2], meshData[m + 3]);
       g0 = vec4(pos, 1.0);
       g1 = vec4(facing ? front : -front, -(F.cameraToCamera * vec4(pos, 1.0)).z);
-      g2 = vec4(meshData[m + 8].xyz, intBitsToFloat(h.mesh));
+      vec2 b = barycentricsOf(pos, v0, v1, v2);
+      vec3 albedo = surfaceAlbedo(h.mesh, h.prim, b.x, b.y, meshData[m + 8].xyz, F.meshCount);
+      g2 = vec4(albedo, intBitsToFloat(h.mesh));
       g3 = vec4(facing ? meshData[m + 9].xyz : vec3(0.0), 0.0);
       g4 = vec4((toLocal * vec4(pos, 1.0)).xyz, 0.0);
     }

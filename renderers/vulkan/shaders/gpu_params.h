@@ -25,6 +25,20 @@ struct mat4 { float m[16]; };   // column-major, as GLSL's
 #define COMBINE_SELECTED 1
 #define COMBINE_WEIGHTED_AVERAGE 2
 
+// Spatially varying albedo (shaders/albedo.glsl, src/albedo_upload.cpp): one float array at
+// ALBEDO_BINDING, ints stored as their bits. Mesh m at ALBEDO_MESH_WORDS * m: corner-albedo
+// offset, uv offset, texture index (each -1: none), 0. Texture t after the meshes, at
+// ALBEDO_MESH_WORDS * meshCount + ALBEDO_TEXTURE_WORDS * t: texel offset, width, height,
+// wrap_s + 4 wrap_t (WRAP_*). Then the arrays the offsets point at: 9 floats a triangle (corner
+// RGB), 6 a triangle (corner uv), 3 a texel (rows from the image's top).
+#define ALBEDO_BINDING 20
+#define ALBEDO_MESH_WORDS 4
+#define ALBEDO_TEXTURE_WORDS 4
+#define WRAP_REPEAT 0   // native_common/scene_io.h WrapMode, pipeline/ir.py WRAP_MODES
+#define WRAP_CLAMP 1
+#define WRAP_MIRROR 2
+#define WRAP_BLACK 3
+
 // binding 0, every pass: the frame.
 struct FrameConstants {
   mat4 cameraToWorld;        // column-vector, as the interchange

@@ -1,16 +1,19 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
-// The shared resampling test vectors (tests/vectors/) through the passes' own GLSL: one
-// invocation per case, run by visreuse-vulkan-vectors. Targets and selection uniforms are given,
+// The shared test vectors (tests/vectors/) through the passes' own GLSL: one invocation per
+// case, run by visreuse-vulkan-vectors. Albedo cases (kind 2) call albedo.glsl's surfaceAlbedo
+// on the packed albedo data of a scene with one one-triangle mesh per case. Targets and selection uniforms are given,
 // so the seams of restir_common.glsl are called directly: risBegin/risCandidate/risW (initial RIS,
 // as sampleInitial) and P_ + combineWithTargets (as combineReservoirs, less evaluateTargets).
 layout(local_size_x = 1) in;
 #include "common.glsl"
 #include "restir_common.glsl"
+#include "albedo.glsl"
 
 // vin[0] = number of cases, vin[1 + c] = offset of case c: kind (0 resample, 1 initial), n, mis,
 // combine, then resample: n x (sample, W, M, vbar, C.rgb), n x n targets P[i][k], n uniforms;
-// initial: n p_hat, n p_src, n uniforms.
+// initial: n p_hat, n p_src, n uniforms. albedo (kind 2): mesh, b1, b2 in place of n, mis,
+// combine, then the constant albedo RGB and the mesh count.
 layout(std430, set = 0, binding = 18) readonly buffer VectorsIn { float vin[]; };
 // 8 per case. resample: selected, sample, W, M, vbar, C.rgb; initial: selected, weight_sum, W.
 layout(std430, set = 0, binding = 19) writeonly buffer VectorsOut { float vout[]; };
@@ -22,6 +25,11 @@ void main() {
   int kind = int(vin[o]), n = int(vin[o + 1]), mis = int(vin[o + 2]), combine = int(vin[o + 3]);
   o += 4;
   for (int k = 0; k < 8; ++k) vout[8 * c + k] = 0.0;
+  if (kind == 2) {
+    vec3 a = surfaceAlbedo(n, 0, vin[o - 2], vin[o - 1], vec3(vin[o], vin[o + 1], vin[o + 2]), int(vin[o + 3]));
+    vout[8 * c] = a.x; vout[8 * c + 1] = a.y; vout[8 * c + 2] = a.z;
+    return;
+  }
   if (kind == 1) {
     RisStream ris = risBegin();
     int selected = -1;

@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "accel.h"
+#include "albedo_upload.h"
 #include "bvh.h"
 #include "emitters.h"
 #include "gpu_params.h"
@@ -42,8 +43,9 @@ constexpr int kReferenceChunk = 16;
 enum Binding {
   bFrame = 0, bPass, bNodes, bTris, bMeshes, bEmitters, bAlias, bPrevEmitters, bGbuf, bGbufPrev,
   bResCanonical, bResTemporal, bResSpatial, bResStored, bOutColor, bOutAux, bOutVariance, bCounters, bVplOut,
-  bRawPixels, kBindings   // bRawPixels: shaders/raw_rays.comp's list of valid pixels
+  bRawPixels, bAlbedo, kBindings   // bRawPixels: shaders/raw_rays.comp's list of valid pixels
 };
+static_assert(bAlbedo == ALBEDO_BINDING, "gpu_params.h ALBEDO_BINDING = the host's binding");
 constexpr uint32_t bAccel = kBindings;
 
 void matrixToFloat(const Mat4& m, gpu::mat4& out) {   // column-major for GLSL
@@ -142,8 +144,14 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const RenderSe
       std::max<size_t>(1, meshCount) * 160, std::max<size_t>(1, emitterCapacity) * 80, std::max<size_t>(1, emitterCapacity) * 8,
       std::max<size_t>(1, emitterCapacity) * 80, N * 80, N * 80, N * 48, N * 48, N * 48, N * 48, N * 16, N * 16,
       isReference ? N * 16 : 16, kCounters * 4, std::max<size_t>(1, size_t(vplPaths)) * kVplOutFloats * 4,
-      settings.rawRayBaseline ? N * 4 : 16};
-  for (int b = bNodes; b < kBindings; ++b) R.buffers[b] = vk.createBuffer(sizes[b], storage, false);
+      settings.rawRayBaseline ? N * 4 : 16, 0};
+  for (int b = bNodes; b < bAlbedo; ++b) R.buffers[b] = vk.createBuffer(sizes[b], storage, false);
+  {
+    // Constant over the sequence: written once into a host-visible buffer (no staging copy).
+    const std::vector<float> albedo = packAlbedo(scene);
+    R.buffers[bAlbedo] = vk.createBuffer(albedo.size() * sizeof(float), storage, true);
+    std::memcpy(R.buffers[bAlbedo].mapped, albedo.data(), albedo.size() * sizeof(float));
+  }
   if (rayQuery) R.accel = std::make_unique<SceneAccel>(vk, scene);
   for (int b = bNodes; b <= bPrevEmitters; ++b) R.staging[b] = vk.createBuffer(sizes[b], VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
   R.readColor = vk.createBuffer(N * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);

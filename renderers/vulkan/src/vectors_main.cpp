@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "albedo_upload.h"
 #include "vectors.spv.h"
 #include "vk_context.h"
 
@@ -33,6 +34,36 @@ float combineMode(const std::string& s) {   // COMBINE_* of restir_common.glsl
   throw std::invalid_argument("unknown combine " + s);
 }
 
+// An albedo file (tests/vectors/albedo.json) as a scene: its textures, one one-triangle mesh per
+// case; packed by the frame loop's own packAlbedo.
+SceneData albedoScene(const json& doc) {
+  SceneData scene;
+  const std::string modes[] = {"repeat", "clamp", "mirror", "black"};
+  for (const json& t : doc.at("textures")) {
+    TextureData td;
+    td.width = t.at("width").get<int>();
+    td.height = t.at("height").get<int>();
+    td.pixels = t.at("pixels").get<std::vector<float>>();
+    for (int k = 0; k < 4; ++k) {
+      if (t.at("wrap_s") == modes[k]) td.wrapS = WrapMode(k);
+      if (t.at("wrap_t") == modes[k]) td.wrapT = WrapMode(k);
+    }
+    scene.textures.push_back(td);
+  }
+  for (const json& c : doc.at("cases")) {
+    MeshData m;
+    if (!c.at("corner_albedo").is_null())
+      for (const json& corner : c.at("corner_albedo"))
+        for (const json& x : corner) m.cornerAlbedo.push_back(x.get<float>());
+    if (!c.at("uvs").is_null())
+      for (const json& corner : c.at("uvs"))
+        for (const json& x : corner) m.uvs.push_back(x.get<float>());
+    m.albedoTexture = c.at("texture").is_null() ? -1 : c.at("texture").get<int>();
+    scene.meshes.push_back(m);
+  }
+  return scene;
+}
+
 // The layout vectors.comp reads: count, offsets, then the records.
 std::vector<float> pack(const json& cases) {
   const size_t count = cases.size();
@@ -42,6 +73,12 @@ std::vector<float> pack(const json& cases) {
     const json& k = cases[c];
     v[1 + c] = float(v.size());
     auto push = [&](float x) { v.push_back(x); };
+    if (k.at("kind") == "albedo") {
+      push(2); push(float(c)); push(k.at("barycentrics")[1].get<float>()); push(k.at("barycentrics")[2].get<float>());
+      for (int j = 0; j < 3; ++j) push(k.at("albedo")[j].get<float>());
+      push(float(cases.size()));   // one mesh per case
+      continue;
+    }
     if (k.at("kind") == "initial") {
       const auto pHat = k.at("p_hat").get<std::vector<float>>();
       const auto pSrc = k.at("p_src").get<std::vector<float>>();
@@ -71,22 +108,25 @@ std::vector<float> pack(const json& cases) {
   return v;
 }
 
-std::vector<float> runOnDevice(VulkanContext& vk, const std::vector<float>& in, size_t count) {
+std::vector<float> runOnDevice(VulkanContext& vk, const std::vector<float>& in, const std::vector<float>& albedo,
+                               size_t count) {
   VkDevice dev = vk.device;
   const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
   Buffer bin = vk.createBuffer(in.size() * 4, storage, true);
   Buffer bout = vk.createBuffer(std::max<size_t>(1, count) * kOutFloats * 4, storage, true);
   std::memcpy(bin.mapped, in.data(), in.size() * 4);
+  Buffer balbedo = vk.createBuffer(albedo.size() * 4, storage, true);   // binding ALBEDO_BINDING
+  std::memcpy(balbedo.mapped, albedo.data(), albedo.size() * 4);
 
-  VkDescriptorSetLayoutBinding bindings[2] = {};
-  for (int b = 0; b < 2; ++b) {
+  VkDescriptorSetLayoutBinding bindings[3] = {};
+  for (int b = 0; b < 3; ++b) {
     bindings[b].binding = uint32_t(18 + b);
     bindings[b].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     bindings[b].descriptorCount = 1;
     bindings[b].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
   }
   VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-  li.bindingCount = 2;
+  li.bindingCount = 3;
   li.pBindings = bindings;
   VkDescriptorSetLayout setLayout;
   check(vkCreateDescriptorSetLayout(dev, &li, nullptr, &setLayout), "vkCreateDescriptorSetLayout");
@@ -107,7 +147,7 @@ std::vector<float> runOnDevice(VulkanContext& vk, const std::vector<float>& in, 
   vkDestroyShaderModule(dev, mod, nullptr);
   check(res, "vkCreateComputePipelines (vectors)");
 
-  VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 2};
+  VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3};
   VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
   dpi.maxSets = 1;
   dpi.poolSizeCount = 1;
@@ -120,9 +160,10 @@ std::vector<float> runOnDevice(VulkanContext& vk, const std::vector<float>& in, 
   dai.pSetLayouts = &setLayout;
   VkDescriptorSet set;
   check(vkAllocateDescriptorSets(dev, &dai, &set), "vkAllocateDescriptorSets");
-  VkDescriptorBufferInfo infos[2] = {{bin.buffer, 0, VK_WHOLE_SIZE}, {bout.buffer, 0, VK_WHOLE_SIZE}};
-  VkWriteDescriptorSet writes[2] = {};
-  for (int b = 0; b < 2; ++b) {
+  VkDescriptorBufferInfo infos[3] = {
+      {bin.buffer, 0, VK_WHOLE_SIZE}, {bout.buffer, 0, VK_WHOLE_SIZE}, {balbedo.buffer, 0, VK_WHOLE_SIZE}};
+  VkWriteDescriptorSet writes[3] = {};
+  for (int b = 0; b < 3; ++b) {
     writes[b].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
     writes[b].dstSet = set;
     writes[b].dstBinding = uint32_t(18 + b);
@@ -130,7 +171,7 @@ std::vector<float> runOnDevice(VulkanContext& vk, const std::vector<float>& in, 
     writes[b].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     writes[b].pBufferInfo = &infos[b];
   }
-  vkUpdateDescriptorSets(dev, 2, writes, 0, nullptr);
+  vkUpdateDescriptorSets(dev, 3, writes, 0, nullptr);
 
   VkCommandPoolCreateInfo cpi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
   cpi.queueFamilyIndex = vk.queueFamily;
@@ -169,6 +210,7 @@ std::vector<float> runOnDevice(VulkanContext& vk, const std::vector<float>& in, 
   vkDestroyDescriptorSetLayout(dev, setLayout, nullptr);
   vk.destroy(bin);
   vk.destroy(bout);
+  vk.destroy(balbedo);
   return out;
 }
 
@@ -195,13 +237,19 @@ int main(int argc, char** argv) {
     std::vector<float> out;
     {
       VulkanContext vk(device, false);
-      out = runOnDevice(vk, packed, cases.size());
+      const bool albedo = doc.value("kind", "") == "albedo";
+      out = runOnDevice(vk, packed, albedo ? packAlbedo(albedoScene(doc)) : std::vector<float>{0.0f}, cases.size());
       vk.releaseDevice();
     }
     json results = json::array();
     for (size_t c = 0; c < cases.size(); ++c) {
       const float* o = &out[c * kOutFloats];
       json r;
+      if (cases[c].at("kind") == "albedo") {
+        r["rgb"] = {o[0], o[1], o[2]};
+        results.push_back(r);
+        continue;
+      }
       r["selected"] = int(o[0]);
       if (cases[c].at("kind") == "initial") {
         r["weight_sum"] = o[1];
