@@ -14,6 +14,7 @@ import numpy as np
 from pipeline.emitters import emitter_records
 from pipeline.ir import Scene
 
+from .albedo import shading_albedo
 from .emitters import EmitterTable
 from .env import load
 from .reservoirs import Reservoir, combine, ris_W, ris_candidate
@@ -167,6 +168,7 @@ def gbuffer(scene: Scene, fr: Frame) -> Surface:
     albedo = padded(np.array([m.albedo for m in scene.meshes], dtype=np.float32).reshape(-1, 3))
     emission = padded(np.array([m.emission for m in scene.meshes], dtype=np.float32).reshape(-1, 3))
     A = dr.gather(mi.Vector3f, mi.Vector3f(*[mi.Float(albedo[:, c]) for c in range(3)]), safe_mesh, valid)
+    A = shading_albedo(scene, safe_mesh, prim, position, v, A, valid)   # corner colours x texture (albedo.py)
     E = dr.gather(mi.Vector3f, mi.Vector3f(*[mi.Float(emission[:, c]) for c in range(3)]), safe_mesh, valid)
     E = select3(facing, E, V3(0, 0, 0))
     to_local = padded(np.stack([inverse_affine(m) for m in fr.to_world]) if fr.to_world else np.eye(4)[None])

@@ -5,6 +5,14 @@
   reversed for `left_handed` meshes so that Mitsuba's normal is the IR's front face; BSDF
   `twosided` + `diffuse` with the albedo; emissive meshes get an `area` emitter (one-sided, the
   front face) with the emission as radiance.
+- Spatially varying albedo (reference's lighting scenes only; the passes read it through
+  albedo.py): a mesh with corner albedo or a texture is unwelded (three vertices a triangle,
+  the same positions); corner albedo is the per-vertex attribute `vertex_color` read by a
+  `mesh_attribute` texture; a texture is a `bitmap` (bilinear, raw) on per-vertex uvs whose
+  `to_uv` flips v (Mitsuba's v runs down the image, the IR's up) and, for `black` wraps, maps
+  into a one-texel black border under `clamp` (exact); the mesh's constant albedo is baked into
+  the texels, and corner colours times a texture is a product texture (ProductTexture). Wrap
+  modes that differ per axis (other than black with clamp) have no Mitsuba bitmap: refused.
 - UsdLux lights (only in the reference's lighting scenes): rect -> `rectangle` shape, disk ->
   `disk` shape, sphere -> `sphere` shape, each with an `area` emitter (radiance L) and a
   `null`-free black BSDF; point -> `point` emitter (intensity W/sr); distant with angle 0 ->
@@ -25,7 +33,7 @@ import math
 
 import numpy as np
 
-from pipeline.ir import Light, Mesh, Scene
+from pipeline.ir import Light, Mesh, Scene, Texture
 
 from .env import load
 
@@ -41,24 +49,89 @@ def rgb(value) -> dict:
     return {"type": "rgb", "value": [float(x) for x in value]}
 
 
-def bsdf(albedo) -> dict:
-    return {"type": "twosided", "material": {"type": "diffuse", "reflectance": rgb(albedo)}}
+def bsdf(reflectance: dict) -> dict:
+    """Two-sided Lambertian with a reflectance texture dict (rgb(...) for a constant)."""
+    return {"type": "twosided", "material": {"type": "diffuse", "reflectance": reflectance}}
 
 
-def make_mesh(mesh: Mesh, frame: int, name: str, emitter: bool):
+class ProductTexture(mi.Texture):
+    """The product of two textures (corner colours x bitmap): Mitsuba has no such plugin."""
+
+    def __init__(self, props):
+        mi.Texture.__init__(self, props)
+        self.a, self.b = props["a"], props["b"]
+
+    def eval(self, si, active=True):
+        return self.a.eval(si, active) * self.b.eval(si, active)
+
+    def mean(self):
+        return self.a.mean() * self.b.mean()
+
+
+mi.register_texture("visreuse_product", lambda props: ProductTexture(props))
+
+
+def bitmap_texture(texture: Texture, tint) -> dict:
+    """The IR texture (times the constant `tint`) as a Mitsuba bitmap with the IR's uv convention."""
+    ws, wt = texture.wrap_s, texture.wrap_t
+    if ws == wt and ws != "black":
+        mode, pad_s, pad_t = ws, False, False
+    elif {ws, wt} <= {"black", "clamp"}:
+        mode, pad_s, pad_t = "clamp", ws == "black", wt == "black"
+    else:
+        raise ValueError(f"texture {texture.path}: wrap_s {ws!r} with wrap_t {wt!r} has no Mitsuba bitmap "
+                         "(one wrap mode for both axes)")
+    pixels = np.asarray(texture.pixels, np.float32) * np.asarray(tint, np.float32)
+    h, w = pixels.shape[:2]
+    pixels = np.pad(pixels, ((int(pad_t), int(pad_t)), (int(pad_s), int(pad_s)), (0, 0)))
+    # u' = su u + ou; v' = sv (1 - v) + ov; a padded axis of N texels: x' = (x N + 1) / (N + 2).
+    su, ou = (w / (w + 2), 1 / (w + 2)) if pad_s else (1.0, 0.0)
+    sv, ov = (h / (h + 2), 1 / (h + 2)) if pad_t else (1.0, 0.0)
+    to_uv = mi.ScalarTransform3f(mi.ScalarMatrix3f([[su, 0, ou], [0, -sv, sv + ov], [0, 0, 1]]))
+    return {"type": "bitmap", "bitmap": mi.Bitmap(np.ascontiguousarray(pixels)), "raw": True,
+            "filter_type": "bilinear", "wrap_mode": mode, "to_uv": to_uv}
+
+
+def varying_albedo(mesh: Mesh) -> bool:
+    return mesh.corner_albedo is not None or mesh.albedo_texture is not None
+
+
+def reflectance(mesh: Mesh, textures) -> dict:
+    corners = {"type": "mesh_attribute", "name": "vertex_color"}
+    if mesh.albedo_texture is None:
+        return corners if mesh.corner_albedo is not None else rgb(mesh.albedo)
+    if mesh.corner_albedo is None:
+        return bitmap_texture(textures[mesh.albedo_texture], mesh.albedo)
+    return {"type": "visreuse_product", "a": corners, "b": bitmap_texture(textures[mesh.albedo_texture], (1, 1, 1))}
+
+
+def make_mesh(mesh: Mesh, frame: int, name: str, emitter: bool, textures=None):
+    """textures: the scene's, to give the mesh its spatially varying albedo (None: the constant
+    albedo only, as the geometry scene needs)."""
+    varying = textures is not None and varying_albedo(mesh)
     props = mi.Properties()
-    props["bsdf"] = mi.load_dict(bsdf(mesh.albedo))
+    surface = reflectance(mesh, textures) if varying else rgb(mesh.albedo)
+    props["bsdf"] = mi.load_dict(bsdf(surface))
     if emitter:
         props["emitter"] = mi.load_dict({"type": "area", "radiance": rgb(mesh.emission)})
+    world = world_positions(mesh, frame)
     faces = mesh.indices.astype(np.uint32)
+    if varying:   # unwelded: one vertex per triangle corner, carrying that corner's attributes
+        world = world[faces.ravel()]
+        faces = np.arange(3 * len(faces), dtype=np.uint32).reshape(-1, 3)
     if mesh.left_handed:
         faces = faces[:, [0, 2, 1]]
-    m = mi.Mesh(name, len(mesh.positions), len(faces), has_vertex_normals=False, has_vertex_texcoords=False,
+    textured = varying and mesh.albedo_texture is not None
+    m = mi.Mesh(name, len(world), len(faces), has_vertex_normals=False, has_vertex_texcoords=textured,
                 props=props)
     params = mi.traverse(m)
-    params["vertex_positions"] = mi.Float(world_positions(mesh, frame).ravel())
+    params["vertex_positions"] = mi.Float(world.ravel())
     params["faces"] = mi.UInt32(faces.ravel())
+    if textured:
+        params["vertex_texcoords"] = mi.Float(np.asarray(mesh.uvs, np.float32).ravel())
     params.update()
+    if varying and mesh.corner_albedo is not None:
+        m.add_attribute("vertex_color", 3, mi.Float(np.asarray(mesh.corner_albedo, np.float32).ravel()))
     return m
 
 
@@ -152,7 +225,8 @@ def lighting_scene(scene: Scene, frame: int, lights: list[int], emissive_meshes:
     d = {"type": "scene"}
     meshes = []
     for i, mesh in enumerate(scene.meshes):
-        d[f"mesh_{i}"] = make_mesh(mesh, frame, f"mesh_{i}", emitter=emissive_meshes and bool(np.any(mesh.emission > 0)))
+        d[f"mesh_{i}"] = make_mesh(mesh, frame, f"mesh_{i}", emitter=emissive_meshes and bool(np.any(mesh.emission > 0)),
+                                   textures=scene.textures)
         meshes.append(d[f"mesh_{i}"])
     from pipeline.emitters import scene_bounds
     lo, hi = scene_bounds(scene, frame)
