@@ -1,15 +1,20 @@
 """Seed corpus for the interchange fuzzer: each bundled scene as one fuzzer input
-(4-byte header length, scene.json, scene.bin), as fuzz_interchange.cpp reads it."""
+(4-byte header length, scene.json, scene.bin), as fuzz_interchange.cpp reads it, and one of them
+with spatially varying albedo (corner colours, uvs, a texture) so the fuzzer reaches that reader."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import struct
 import sys
 from pathlib import Path
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 from pipeline import interchange  # noqa: E402
+from pipeline.ir import Texture  # noqa: E402
 from pipeline.scenes_index import bundled  # noqa: E402
 from pipeline.usd_loader import load_scene  # noqa: E402
 
@@ -33,6 +38,14 @@ def main(out: str) -> None:
             continue          # keep inputs small (the fuzzer's -max_len)
         header, blob = interchange.scene_to_header(load_scene(path, resolution=(8, 6)))
         (folder / f"{path.stem}.bin").write_bytes(pack(header, blob))
+    scene = load_scene(bundled()[0], resolution=(8, 6))
+    mesh = scene.meshes[0]
+    t = len(mesh.indices)
+    ramp = np.linspace(0, 1, t * 9, dtype=np.float32).reshape(t, 3, 3)
+    scene.meshes[0] = dataclasses.replace(mesh, corner_albedo=ramp, uvs=ramp[..., :2] * 3 - 1, albedo_texture=0)
+    scene.textures = [Texture("fuzz.png", np.full((2, 3, 3), 0.5, np.float32), "mirror", "black")]
+    header, blob = interchange.scene_to_header(scene)
+    (folder / "textured.bin").write_bytes(pack(header, blob))
 
 
 if __name__ == "__main__":
