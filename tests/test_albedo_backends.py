@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from pipeline import interchange
-from pipeline.ir import Camera, Light, Mesh, Scene, Texture
+from pipeline.ir import Camera, Light, Mesh, Scene, Texture, VplRequest
 from pipeline.metrics.images import read_exr
 from pipeline.metrics.ztest import block_ztest
 from renderers.albedo import surface_albedo, texture_lookup
@@ -302,3 +302,28 @@ def test_vulkan_ray_query_traversal_reads_the_same_albedo(tmp_path):
     assert p.returncode == 0, p.stderr
     assert json.loads((out / "render.json").read_text())["traversal"] == "ray-query"
     np.testing.assert_allclose(read_exr(out / "frame_0000.exr").rgb, expected, rtol=2e-4, atol=2e-5)
+
+
+def vpl_scene(textured: bool) -> Scene:
+    """A wall beside the lit quad reflects light onto it through VPLs: its albedo is 0.3 either
+    as a constant or as constant 1 x a 1 x 1 texture of 0.3."""
+    floor = quad("/quad", -1.5, 1.5, -1, 1, albedo=(0.8, 0.8, 0.8))
+    positions = np.array([[1.5, -1, -2], [1.5, -1, -0.5], [1.5, 1, -0.5], [1.5, 1, -2]], np.float32)
+    indices = np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
+    wall = Mesh("/wall", positions, indices, np.eye(4)[None], np.full(3, 1.0 if textured else 0.3), np.zeros(3),
+                uvs=np.full((2, 3, 2), 0.5, np.float32) if textured else None, albedo_texture=0 if textured else None)
+    tex = [Texture("/grey.png", np.full((1, 1, 3), 0.3, np.float32), "clamp", "clamp")] if textured else []
+    sc = scene((12, 8), [floor, wall], [rect_light()], tex)
+    sc.vpl = VplRequest(count=64, clamp=10.0)
+    return sc
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_vpls_take_the_textured_albedo(tmp_path, backend):
+    """Instant radiosity's first bounce reflects the surface's shading albedo: a wall of texture
+    0.3 deposits the same VPLs as a wall of constant albedo 0.3 (same seed: the same light paths),
+    so the images agree to float rounding; with the constant albedo (1) read instead they would
+    differ by the wall's whole indirect share."""
+    a, _ = render(backend, vpl_scene(True), tmp_path / "a", spp=4, seed=2)
+    b, _ = render(backend, vpl_scene(False), tmp_path / "b", spp=4, seed=2)
+    np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-6)

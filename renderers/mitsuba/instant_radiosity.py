@@ -14,6 +14,7 @@ import numpy as np
 
 from pipeline.ir import Scene
 
+from .albedo import shading_albedo
 from .emitters import DISK, POINT, RECT, SPHERE, TRIANGLE, VPL, EmitterTable
 from .env import load
 from .passes import padded
@@ -96,6 +97,7 @@ def frame_records(scene: Scene, sf: int, records: np.ndarray, geometry) -> tuple
     albedo = padded(np.array([m.albedo for m in scene.meshes], dtype=np.float32).reshape(-1, 3))
     A = dr.gather(mi.Vector3f, mi.Vector3f(*[mi.Float(albedo[:, c]) for c in range(3)]), safe_mesh, hit)
     p = origin + scale(direction, si.t)
+    A = shading_albedo(scene, safe_mesh, mi.UInt32(si.prim_index), p, w, A, hit)   # as the G-buffer's
     intensity = scale(V3(flux.x * A.x, flux.y * A.y, flux.z * A.z), INV_PI)
     vpl_power = luminance(intensity) * PI
     made = hit & (vpl_power > 0)

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "albedo.h"
 #include "rng.h"
 
 namespace vr {
@@ -73,7 +74,9 @@ EmitterSet frameEmitters(const SceneData& scene, int frame, const Tracer& tracer
     vpl.type = EmitterType::Vpl;
     vpl.p = origin + dir * h.t;
     vpl.n = n;
-    vpl.radiance = flux * mesh.albedo * (1.0f / kPi);   // I(w) = rho Phi / pi * cos
+    float b1, b2;
+    barycentrics(vpl.p, v0, v1, v2, b1, b2);
+    vpl.radiance = flux * surfaceAlbedo(scene, h.mesh, h.prim, b1, b2) * (1.0f / kPi);   // I(w) = rho Phi / pi * cos
     vpl.param = vpl.measure = 0;
     vpl.power = luminance(vpl.radiance) * kPi;
     vpl.source = -1000000.0f - float(i);

@@ -14,6 +14,7 @@ layout(local_size_x = 64) in;
 layout(std140, set = 0, binding = 1) uniform VplParamsBlock { VplParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
+#include "albedo.glsl"
 
 layout(std430, set = 0, binding = 18) writeonly buffer VplOut { vec4 vplOut[]; };   // 6 per path
 const uint COUNTER_VPL = 4u;
@@ -70,7 +71,9 @@ void main() {
             if (dot(n, dir) > 0.0) n = -n;   // face the incoming path
             vp = origin + dir * h.t;
             vn = n;
-            vr = flux * meshData[10 * h.mesh + 8].xyz * (1.0 / float(PI));   // I(w) = rho Phi / pi * cos
+            vec2 b = barycentricsOf(vp, v0, v1, v2);
+            vec3 albedo = surfaceAlbedo(h.mesh, h.prim, b.x, b.y, meshData[10 * h.mesh + 8].xyz, F.meshCount);
+            vr = flux * albedo * (1.0 / float(PI));   // I(w) = rho Phi / pi * cos
             power = luminance(vr) * float(PI);
             made = power > 0.0;
           }
