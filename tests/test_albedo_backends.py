@@ -327,3 +327,18 @@ def test_vpls_take_the_textured_albedo(tmp_path, backend):
     a, _ = render(backend, vpl_scene(True), tmp_path / "a", spp=4, seed=2)
     b, _ = render(backend, vpl_scene(False), tmp_path / "b", spp=4, seed=2)
     np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-6)
+
+
+def test_mitsuba_reference_refuses_per_axis_wrap_it_cannot_express():
+    """Mitsuba's bitmap has one wrap mode for both axes: repeat on s with black on t has no
+    exact counterpart, so the reference refuses it naming the texture (README); the passes, which
+    read albedo.py's lookup, render it (checked against the definition on one pixel row)."""
+    sc, _ = wrap_scene()
+    sc.textures[0].wrap_t = "black"
+    with pytest.raises(ValueError, match=r"/tex_repeat_repeat.png: wrap_s 'repeat' with wrap_t 'black'"):
+        mitsuba(sc, "reference", spp=1)
+    rgb, _ = mitsuba(sc, "restir", seed=1)
+    t = sc.textures[0]
+    row = [texture_lookup(t.pixels, t.wrap_s, t.wrap_t, -0.75 + 2.5 * (px + 0.5) / 8, -0.75 + 2.5 * (1 - 0.5 / 8))
+           for px in range(8)]
+    np.testing.assert_allclose(rgb[0, :8], np.array(row) * IRRADIANCE / np.pi, rtol=5e-4, atol=5e-5)
