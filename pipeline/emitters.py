@@ -11,12 +11,20 @@ import numpy as np
 from .ir import Scene
 from .rec709 import luminance
 
-EMITTER_FLOATS = 20
-TYPE_CODE = {"rect": 0, "disk": 1, "sphere": 2, "distant": 3, "point": 4, "triangle": 5, "vpl": 6}
+from .emitter_shaping import shaping_fields, shaped_flux_fraction
+from .environment import dome_offsets, dome_power_weight
+
+EMITTER_FLOATS = 32
+TYPE_CODE = {"rect": 0, "disk": 1, "sphere": 2, "distant": 3, "point": 4, "triangle": 5, "vpl": 6,
+             "dome": 7}
 # Record fields: name -> slice. The C++ and GLSL readers use the same offsets.
 FIELDS = {
     "type": 0, "p": slice(1, 4), "a": slice(4, 7), "b": slice(7, 10), "n": slice(10, 13),
     "radiance": slice(13, 16), "param": 16, "measure": 17, "power": 18, "source": 19,
+    # UsdLux.ShapingAPI (pipeline/emitter_shaping.py): primary axis (unit, world), cone cutoff
+    # and smooth start (radians), focus exponent, focus tint, shaped flag (0: no shaping).
+    "axis": slice(20, 23), "cone_cutoff": 23, "cone_smooth_start": 24, "focus": 25,
+    "focus_tint": slice(26, 29), "shaped": 29,
 }
 
 
@@ -44,6 +52,8 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
     lo, hi = scene_bounds(scene, frame)
     scene_radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-3)
     rows: list[np.ndarray] = []
+    offsets = dome_offsets(scene)
+    shaping = None
 
     def record(kind, p, a=(0, 0, 0), b=(0, 0, 0), n=(0, 0, 0), radiance=(0, 0, 0),
                param=0.0, measure=0.0, power=0.0, source=0):
@@ -52,12 +62,22 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
         r[FIELDS["p"]], r[FIELDS["a"]], r[FIELDS["b"]], r[FIELDS["n"]] = p, a, b, n
         r[FIELDS["radiance"]] = radiance
         r[16], r[17], r[18], r[19] = param, measure, power, source
+        if shaping is not None:
+            r[20:30] = shaping
+            # the pick weight follows the flux the cone and focus let out
+            r[18] = power * shaped_flux_fraction(r, one_sided=kind in ("rect", "disk"))
         rows.append(r)
 
     for index, light in enumerate(scene.lights):
         m = light.to_world[frame]
         L = np.asarray(light.radiance, dtype=np.float64)
-        if light.type == "rect":
+        shaping = None if light.shaping is None else shaping_fields(light.shaping, m)
+        if light.type == "dome":
+            axes = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0)
+            w, h = (0, 0) if light.texture is None else light.texture.shape[1::-1]
+            record("dome", (offsets.get(index, 0), w, h), axes[:, 0], axes[:, 1], axes[:, 2], L,
+                   0.0, 4 * np.pi, dome_power_weight(light) * np.pi * scene_radius ** 2, index)
+        elif light.type == "rect":
             a = _xform_vector(m, (light.width, 0, 0))
             b = _xform_vector(m, (0, light.height, 0))
             corner = _xform_point(m, (-light.width / 2, -light.height / 2, 0))
@@ -93,6 +113,7 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
         else:  # the loader only makes LIGHT_TYPES
             raise ValueError(f"{light.path}: unknown light type {light.type!r}")
 
+    shaping = None
     for mesh_index, mesh in enumerate(scene.meshes):
         if not np.any(mesh.emission > 0):
             continue

@@ -13,10 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from .emitters import EMITTER_FLOATS, emitter_records
-from .ir import Camera, Light, Mesh, Scene, VplRequest
+from .environment import TEXEL_FLOATS, environment_table
+from .ir import Camera, Light, Mesh, Scene, Shaping, VplRequest
 
 FORMAT = "visreuse-scene"
-VERSION = 1
+VERSION = 2
 DTYPES = {"float32": "<f4", "float64": "<f8", "uint32": "<u4"}
 
 
@@ -71,15 +72,25 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
             "left_handed": bool(m.left_handed),
         })
     for i, l in enumerate(scene.lights):
-        header["lights"].append({
+        entry = {
             "path": l.path, "type": l.type, "radiance": [float(x) for x in l.radiance],
             "width": l.width, "height": l.height, "radius": l.radius, "angle_deg": l.angle_deg,
             "to_world": buf.add(f"light{i}.to_world", l.to_world, "float64"),
-        })
+        }
+        if l.shaping is not None:
+            sh = l.shaping
+            entry["shaping"] = {"cone_angle_deg": sh.cone_angle_deg, "cone_softness": sh.cone_softness,
+                                "focus": sh.focus, "focus_tint": [float(x) for x in sh.focus_tint]}
+        if l.texture is not None:
+            entry["texture"] = buf.add(f"light{i}.texture", l.texture, "float32")
+        header["lights"].append(entry)
     records = np.stack([emitter_records(scene, f) for f in range(scene.frames)])
     header["emitters"] = {"buffer": buf.add("emitters", records.reshape(scene.frames, -1, EMITTER_FLOATS),
                                             "float32"),
                           "count": int(records.shape[1]), "record_floats": EMITTER_FLOATS}
+    texels = environment_table(scene)
+    header["environment"] = {"buffer": buf.add("environment", texels, "float32"),
+                             "count": int(len(texels)), "texel_floats": TEXEL_FLOATS}
     header["buffers"] = buf.table
     blob = b"".join(buf.chunks)
     digest = hashlib.sha256(json.dumps(header, sort_keys=True).encode() + blob).hexdigest()
@@ -136,12 +147,21 @@ def read(folder: str | Path) -> Scene:
     meshes = [Mesh(m["path"], _array(header, blob, m["positions"]), _array(header, blob, m["indices"]),
                    _array(header, blob, m["to_world"]), np.array(m["albedo"]), np.array(m["emission"]),
                    m["left_handed"]) for m in header["meshes"]]
-    lights = [Light(l["path"], l["type"], _array(header, blob, l["to_world"]), np.array(l["radiance"]),
-                    l["width"], l["height"], l["radius"], l["angle_deg"]) for l in header["lights"]]
+    lights = [_light(header, blob, l) for l in header["lights"]]
     vpl = None if header["vpl"] is None else VplRequest(**header["vpl"])
     return Scene(header["source"], tuple(header["resolution"]), header["frames"], header["fps"],
                  camera, meshes, lights, vpl, header.get("declared", {}),
                  approximations=header.get("approximations", []))
+
+
+def _light(header: dict, blob: bytes, l: dict) -> Light:
+    shaping = None
+    if "shaping" in l:
+        sh = l["shaping"]
+        shaping = Shaping(sh["cone_angle_deg"], sh["cone_softness"], sh["focus"], np.array(sh["focus_tint"]))
+    texture = _array(header, blob, l["texture"]) if "texture" in l else None
+    return Light(l["path"], l["type"], _array(header, blob, l["to_world"]), np.array(l["radiance"]),
+                 l["width"], l["height"], l["radius"], l["angle_deg"], shaping, texture)
 
 
 def read_emitters(folder: str | Path) -> np.ndarray:

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-LIGHT_TYPES = ("rect", "disk", "sphere", "distant", "point")
+LIGHT_TYPES = ("rect", "disk", "sphere", "distant", "point", "dome")
 
 
 @dataclass
@@ -67,16 +67,34 @@ class Mesh:
 
 
 @dataclass
+class Shaping:
+    """UsdLux.ShapingAPI on a rect, disk, sphere or point light (docs/conventions.md "Lights").
+
+    With theta the angle between the light's primary axis (local -Z) and the emission direction:
+    factor = (1 - smoothstep(theta, smooth_start, cutoff)) [0 beyond cutoff]
+             * lerp(|cos theta|^focus, focus_tint, 1).
+    """
+    cone_angle_deg: float = 90.0      # shaping:cone:angle (USD's fallback is 90)
+    cone_softness: float = 0.0        # shaping:cone:softness, clamped to [0, 1]
+    focus: float = 0.0                # shaping:focus, < 0 read as 0
+    focus_tint: np.ndarray = field(default_factory=lambda: np.zeros(3))   # shaping:focusTint
+
+
+@dataclass
 class Light:
     path: str
     type: str                     # one of LIGHT_TYPES
     to_world: np.ndarray          # (F, 4, 4)
-    radiance: np.ndarray          # (3,) rect/disk/sphere/distant(angle>0): radiance;
+    radiance: np.ndarray          # (3,) rect/disk/sphere/distant(angle>0)/dome: radiance;
     #                               point: intensity (W/sr); distant with angle 0: irradiance
     width: float = 0.0            # rect
     height: float = 0.0           # rect
     radius: float = 0.0           # disk, sphere
     angle_deg: float = 0.0        # distant: full apex angle of the cone
+    shaping: Shaping | None = None  # rect, disk, sphere, point: UsdLux.ShapingAPI
+    # dome: a lat-long texture (H, W, 3) float32 linear RGB, row 0 = latitude +pi/2 (the OpenEXR
+    # lat-long layout); None = constant `radiance`. Emitted radiance = radiance * texel.
+    texture: np.ndarray | None = None
 
     @property
     def animated(self) -> bool:

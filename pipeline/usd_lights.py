@@ -9,11 +9,14 @@ import numpy as np
 from pxr import Usd, UsdLux
 
 from .blackbody import blackbody_rgb
-from .ir import Light, SceneError
+from .ir import Light, SceneError, Shaping
+from .usd_dome import load_dome
 from .usd_stage import StageContext
 
 SUPPORTED = {"RectLight": "rect", "DiskLight": "disk", "SphereLight": "sphere",
-             "DistantLight": "distant"}
+             "DistantLight": "distant", "DomeLight": "dome", "DomeLight_1": "dome"}
+IGNORED = {"PortalLight": "portal lights only guide a dome's sampling in UsdLux: ignored, the "
+                          "dome is sampled by its own texture"}
 
 
 def is_light(prim: Usd.Prim) -> bool:
@@ -58,19 +61,21 @@ def base_radiance(ctx: StageContext, prim) -> np.ndarray:
 
 def _check_unsupported(ctx: StageContext, prim) -> str:
     path, type_name = str(prim.GetPath()), str(prim.GetTypeName())
+    if type_name in IGNORED:
+        ctx.approximate(type_name, path, IGNORED[type_name])
+        return ""
     if type_name not in SUPPORTED:
         shown = type_name or "untyped prim with LightAPI"
-        raise SceneError(path, None, f"unsupported light type {shown!r} "
-                                     "(supported: RectLight, DiskLight, SphereLight, DistantLight)")
+        raise SceneError(path, None, f"unsupported light type {shown!r} (supported: RectLight, "
+                                     "DiskLight, SphereLight, DistantLight, DomeLight)")
     filters = UsdLux.LightAPI(prim).GetFiltersRel()
     if filters and filters.GetTargets():
         raise SceneError(path, "light:filters", "light filters are not supported")
-    if prim.HasAPI(UsdLux.ShapingAPI):
-        raise SceneError(path, "shaping:cone:angle", "UsdLux.ShapingAPI (spot cones, IES) is not supported")
-    for name in ("inputs:texture:file",):
-        attr = prim.GetAttribute(name)
+    if SUPPORTED[type_name] != "dome":
+        attr = prim.GetAttribute("inputs:texture:file")
         if attr and attr.HasAuthoredValue() and str(ctx.value(prim, attr).path):
-            raise SceneError(path, name, "textured lights are not supported")
+            raise SceneError(path, "inputs:texture:file", "textured lights other than a DomeLight "
+                                                          "are not supported")
     diffuse = _scalar(ctx, prim, UsdLux.LightAPI(prim).GetDiffuseAttr(), "inputs:diffuse")
     if diffuse != 1.0:
         raise SceneError(path, "inputs:diffuse", f"{diffuse}: only 1 is supported (diffuse-only BRDF)")
@@ -83,10 +88,23 @@ def _area_scale(m: np.ndarray) -> tuple[float, float, float]:
     return float(sx), float(sy), float(sz)
 
 
-def load_light(ctx: StageContext, prim) -> Light:
-    path = str(prim.GetPath())
+def load_light(ctx: StageContext, prim) -> Light | None:
+    """The IR light of a UsdLux prim, or None for a light that is ignored (and recorded)."""
     kind = _check_unsupported(ctx, prim)
+    if not kind:
+        return None
+    light = _load_shape(ctx, prim, kind)
+    shaping = load_shaping(ctx, prim, light.type)
+    if shaping is not None:
+        light.shaping = shaping
+    return light
+
+
+def _load_shape(ctx: StageContext, prim, kind: str) -> Light:
+    path = str(prim.GetPath())
     radiance = base_radiance(ctx, prim)
+    if kind == "dome":
+        return load_dome(ctx, prim, radiance)
     normalize = bool(ctx.value(prim, UsdLux.LightAPI(prim).GetNormalizeAttr(), "inputs:normalize"))
     to_world = ctx.to_world(prim)
     m0 = to_world[0]
@@ -131,3 +149,34 @@ def load_light(ctx: StageContext, prim) -> Light:
 def _check_area(path: str, area: float, attribute: str = "xformOp") -> None:
     if not np.isfinite(area) or area <= 0:
         raise SceneError(path, attribute, f"world-space area {area} must be > 0 (check the scale)")
+
+
+def load_shaping(ctx: StageContext, prim, light_type: str):
+    """UsdLux.ShapingAPI as the schema defines it (docs/conventions.md "Lights"), or None.
+
+    Meaningless on a distant or dome light: ignored there and recorded. IES profiles: ignored
+    and recorded (the cone and focus still apply)."""
+    if not prim.HasAPI(UsdLux.ShapingAPI):
+        return None
+    path = str(prim.GetPath())
+    if light_type in ("distant", "dome"):
+        ctx.approximate("ShapingAPI on a distant or dome light", path,
+                        "UsdLux.ShapingAPI on a DistantLight or DomeLight has no meaning: ignored")
+        return None
+    api = UsdLux.ShapingAPI(prim)
+    ies = api.GetShapingIesFileAttr()
+    if ies and ies.HasAuthoredValue() and str(ctx.value(prim, ies).path):
+        ctx.approximate("IES profile", path, "shaping:ies:file (IES profiles) ignored: the light "
+                        "keeps its cone and focus shaping only", "inputs:shaping:ies:file")
+    angle = _scalar(ctx, prim, api.GetShapingConeAngleAttr(), "inputs:shaping:cone:angle")
+    softness = _scalar(ctx, prim, api.GetShapingConeSoftnessAttr(), "inputs:shaping:cone:softness")
+    focus = _scalar(ctx, prim, api.GetShapingFocusAttr(), "inputs:shaping:focus")
+    tint = np.array(ctx.value(prim, api.GetShapingFocusTintAttr(), "inputs:shaping:focusTint"),
+                    dtype=np.float64)
+    if tint.shape != (3,) or not np.all(np.isfinite(tint)):
+        raise SceneError(path, "inputs:shaping:focusTint", f"{tint.tolist()} must be 3 finite values")
+    # The schema's own rules: softness outside [0, 1] is clamped, focus < 0 ignored; an angle
+    # below 0 restricts everything (no emission), above 180 restricts nothing.
+    return Shaping(cone_angle_deg=float(np.clip(angle, 0.0, 180.0)),
+                   cone_softness=float(np.clip(softness, 0.0, 1.0)),
+                   focus=max(focus, 0.0), focus_tint=tint)

@@ -53,7 +53,9 @@ def load_scene(path: str | Path, camera: str | None = None,
             if prim.IsA(UsdGeom.Mesh) or prim.HasAPI(UsdLux.MeshLightAPI):
                 raise SceneError(str(prim.GetPath()), None, "mesh lights (MeshLightAPI) are not "
                                  "supported; use an emissiveColor material instead")
-            lights.append(load_light(ctx, prim))
+            light = load_light(ctx, prim)
+            if light is not None:          # None: ignored and recorded (e.g. a PortalLight)
+                lights.append(light)
         elif prim.IsA(UsdGeom.Mesh):
             meshes.append(load_mesh(ctx, prim))
         elif prim.IsA(UsdGeom.Subset):

@@ -35,6 +35,66 @@ Vec3 sampleCone(Vec3 axis, float cosMax, float u, float v) {
 
 }  // namespace
 
+Vec3 shapingFactor(const Emitter& e, Vec3 emitDir) {
+  if (!e.shaped) return Vec3(1, 1, 1);
+  float cosT = std::min(1.0f, std::max(-1.0f, dot(e.axis, emitDir)));
+  float theta = std::acos(cosT);
+  if (theta > e.coneCutoff) return Vec3();
+  float cone = 1;
+  if (e.coneSmoothStart < e.coneCutoff) {
+    float t = std::min(1.0f, std::max(0.0f, (theta - e.coneSmoothStart) / (e.coneCutoff - e.coneSmoothStart)));
+    cone = 1 - t * t * (3 - 2 * t);
+  }
+  float falloff = e.focus > 0 ? std::pow(std::fabs(cosT), e.focus) : 1.0f;
+  return (e.focusTint + (Vec3(1, 1, 1) - e.focusTint) * falloff) * cone;
+}
+
+DomeDirection domeDirection(const Emitter& e, const float* texels, float u, float v) {
+  DomeDirection out;
+  const int off = int(e.p.x), W = int(e.p.y), H = int(e.p.z);
+  Vec3 local;
+  if (W == 0 || texels == nullptr) {   // constant dome: uniform over the sphere
+    float z = 1 - 2 * u, r = std::sqrt(std::max(0.0f, 1 - z * z)), phi = 2 * kPi * v;
+    local = Vec3(r * std::cos(phi), r * std::sin(phi), z);
+    out.pdf = 1.0f / (4 * kPi);
+    out.radiance = e.radiance;
+  } else {
+    const int n = W * H;
+    float scaled = u * float(n);
+    int i = std::min(int(scaled), n - 1);
+    float frac = scaled - float(i);
+    const float* t = texels + size_t(off + i) * 8;
+    int texel = i;
+    float s;   // the pick's leftover uniform, reused across the texel's longitude
+    if (frac < t[4]) s = frac / t[4];
+    else { texel = int(t[5]); s = (frac - t[4]) / (1 - t[4]); }
+    s = std::min(s, 0.99999994f);
+    const float* tx = texels + size_t(off + texel) * 8;
+    int row = texel / W, col = texel - row * W;
+    float x = (float(col) + s) / float(W);
+    float c0 = std::cos(kPi * float(row) / float(H)), c1 = std::cos(kPi * float(row + 1) / float(H));
+    float cosT = c0 + v * (c1 - c0), sinT = std::sqrt(std::max(0.0f, 1 - cosT * cosT));
+    float lon = kPi * (1 - 2 * x);
+    local = Vec3(sinT * std::sin(lon), cosT, sinT * std::cos(lon));
+    out.pdf = tx[3];
+    out.radiance = e.radiance * Vec3(tx[0], tx[1], tx[2]);
+  }
+  out.dir = normalize(e.a * local.x + e.b * local.y + e.n * local.z);
+  return out;
+}
+
+Vec3 domeRadiance(const Emitter& e, const float* texels, Vec3 d) {
+  const int off = int(e.p.x), W = int(e.p.y), H = int(e.p.z);
+  if (W == 0 || texels == nullptr) return e.radiance;
+  Vec3 l(dot(d, e.a), dot(d, e.b), dot(d, e.n));
+  float x = 0.5f - std::atan2(l.x, l.z) / (2 * kPi);
+  int col = std::min(std::max(int(x * float(W)), 0), W - 1);
+  float theta = std::acos(std::min(1.0f, std::max(-1.0f, l.y)));
+  int row = std::min(std::max(int(theta / kPi * float(H)), 0), H - 1);
+  const float* tx = texels + size_t(off + row * W + col) * 8;
+  return e.radiance * Vec3(tx[0], tx[1], tx[2]);
+}
+
 Emitter Emitter::fromRecord(const float* r) {
   Emitter e;
   e.type = EmitterType(int(r[0]));
@@ -47,17 +107,28 @@ Emitter Emitter::fromRecord(const float* r) {
   e.measure = r[17];
   e.power = r[18];
   e.source = r[19];
+  e.axis = {r[20], r[21], r[22]};
+  e.coneCutoff = r[23];
+  e.coneSmoothStart = r[24];
+  e.focus = r[25];
+  e.focusTint = {r[26], r[27], r[28]};
+  e.shaped = r[29] != 0;
   return e;
 }
 
 void Emitter::toRecord(float* r) const {
-  float v[20] = {float(int(type)), p.x, p.y, p.z, a.x, a.y, a.z, b.x, b.y, b.z, n.x, n.y, n.z,
-                 radiance.x, radiance.y, radiance.z, param, measure, power, source};
-  for (int i = 0; i < 20; ++i) r[i] = v[i];
+  float v[32] = {float(int(type)), p.x, p.y, p.z, a.x, a.y, a.z, b.x, b.y, b.z, n.x, n.y, n.z,
+                 radiance.x, radiance.y, radiance.z, param, measure, power, source,
+                 axis.x, axis.y, axis.z, coneCutoff, coneSmoothStart, focus,
+                 focusTint.x, focusTint.y, focusTint.z, shaped ? 1.0f : 0.0f, 0, 0};
+  for (int i = 0; i < 32; ++i) r[i] = v[i];
 }
 
-EmitterSet::EmitterSet(std::vector<Emitter> emitters, float vplClamp)
-    : emitters_(std::move(emitters)), vplClamp_(vplClamp) {
+EmitterSet::EmitterSet(std::vector<Emitter> emitters, float vplClamp, const std::vector<float>* environment)
+    : emitters_(std::move(emitters)), vplClamp_(vplClamp),
+      texels_(environment && !environment->empty() ? environment->data() : nullptr) {
+  for (int i = 0; i < int(emitters_.size()); ++i)
+    if (emitters_[i].type == EmitterType::Dome) domes_.push_back(i);
   // Vose's alias method: O(1) per pick whatever the light count.
   size_t n = emitters_.size();
   aliasProb_.assign(n, 0.0f);
@@ -105,6 +176,8 @@ float EmitterSet::sourcePdf(const LightSample& y) const {
       return e.measure > 0 ? pick / e.measure : 0.0f;
     case EmitterType::Distant:
       return e.measure > 0 ? pick / e.measure : pick;
+    case EmitterType::Dome:
+      return pick * domeDirection(e, texels_, y.u, y.v).pdf;
     default:
       return pick;   // point, VPL: a delta position
   }
@@ -125,8 +198,15 @@ Vec3 EmitterSet::pointOn(const LightSample& y) const {
     }
     case EmitterType::Distant:
       return e.measure > 0 ? sampleCone(e.p, e.param, y.u, y.v) : e.p;
+    case EmitterType::Dome: return domeDirection(e, texels_, y.u, y.v).dir;
     default: return e.p;
   }
+}
+
+Vec3 EmitterSet::background(Vec3 d) const {
+  Vec3 sum;
+  for (int i : domes_) sum += domeRadiance(emitters_[i], texels_, d);
+  return sum;
 }
 
 LightContribution EmitterSet::evaluate(const Surface& s, const LightSample& y) const {
@@ -134,6 +214,17 @@ LightContribution EmitterSet::evaluate(const Surface& s, const LightSample& y) c
   if (y.empty() || !s.valid) return c;
   const Emitter& e = emitters_[y.emitter];
   Vec3 brdf = s.albedo * (1.0f / kPi);
+  if (e.type == EmitterType::Dome) {   // a distant environment: unoccluded beyond the scene
+    DomeDirection dd = domeDirection(e, texels_, y.u, y.v);
+    float cosX = dot(s.normal, dd.dir);
+    if (cosX <= 0) return c;
+    c.toLight = dd.dir;
+    c.distance = std::numeric_limits<float>::infinity();
+    c.f = brdf * dd.radiance * cosX;
+    c.pHat = luminance(c.f);
+    if (!(c.pHat > 0) || !std::isfinite(c.pHat)) { c.pHat = 0; c.f = Vec3(); }
+    return c;
+  }
   Vec3 q = pointOn(y);
   if (e.type == EmitterType::Distant) {
     float cosX = dot(s.normal, q);
@@ -170,6 +261,7 @@ LightContribution EmitterSet::evaluate(const Surface& s, const LightSample& y) c
     c.toLight = dir;
     c.distance = d;
     c.f = brdf * e.radiance * g;
+    if (e.shaped) c.f = c.f * shapingFactor(e, -dir);
   }
   c.pHat = luminance(c.f);
   if (!(c.pHat > 0) || !std::isfinite(c.pHat)) { c.pHat = 0; c.f = Vec3(); }

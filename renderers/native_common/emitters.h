@@ -9,13 +9,18 @@
 
 namespace vr {
 
-enum class EmitterType : int { Rect = 0, Disk = 1, Sphere = 2, Distant = 3, Point = 4, Triangle = 5, Vpl = 6 };
+enum class EmitterType : int { Rect = 0, Disk = 1, Sphere = 2, Distant = 3, Point = 4, Triangle = 5, Vpl = 6, Dome = 7 };
 
 struct Emitter {
   EmitterType type;
   Vec3 p, a, b, n, radiance;
-  float param, measure, power;
-  float source;
+  float param = 0, measure = 0, power = 0;
+  float source = 0;
+  // UsdLux.ShapingAPI (pipeline/emitter_shaping.py): primary axis, cone cutoff and smooth start
+  // (radians), focus exponent and tint; shaped == false leaves the emission as it is.
+  Vec3 axis, focusTint;
+  float coneCutoff = 0, coneSmoothStart = 0, focus = 0;
+  bool shaped = false;
   static Emitter fromRecord(const float* r);
   void toRecord(float* r) const;
 };
@@ -33,13 +38,27 @@ struct LightContribution {
   Vec3 f;              // rho/pi * Le * G, RGB
   float pHat = 0;      // luminance(f): the target function
   Vec3 toLight;        // unit direction from the surface
-  float distance = 0;  // to the light point; infinity for distant lights
+  float distance = 0;  // to the light point; infinity for distant lights and domes
 };
+
+// The ShapingAPI factor (RGB) of emitter e for a unit emission direction (light -> receiver).
+Vec3 shapingFactor(const Emitter& e, Vec3 emitDir);
+
+// A direction of a dome (pipeline/environment.py): from (u, v) through the texel alias table,
+// with the texel's radiance (times the record's) and the solid-angle pdf of the direction.
+struct DomeDirection {
+  Vec3 dir, radiance;
+  float pdf = 0;
+};
+DomeDirection domeDirection(const Emitter& e, const float* texels, float u, float v);
+// Radiance of a dome seen along world direction d (nearest texel).
+Vec3 domeRadiance(const Emitter& e, const float* texels, Vec3 d);
 
 class EmitterSet {
  public:
   EmitterSet() = default;
-  EmitterSet(std::vector<Emitter> emitters, float vplClamp);
+  // environment: the interchange's dome texels (kept alive by the scene), or empty.
+  EmitterSet(std::vector<Emitter> emitters, float vplClamp, const std::vector<float>* environment = nullptr);
   int size() const { return int(emitters_.size()); }
   const Emitter& operator[](int i) const { return emitters_[i]; }
   float totalPower() const { return totalPower_; }
@@ -49,7 +68,9 @@ class EmitterSet {
   LightSample sample(float u0, float u1, float u2) const;
   float sourcePdf(const LightSample& y) const;
   LightContribution evaluate(const Surface& s, const LightSample& y) const;
-  Vec3 pointOn(const LightSample& y) const;   // world position (direction for distant)
+  Vec3 pointOn(const LightSample& y) const;   // world position (direction for distant and dome)
+  // What a camera ray that leaves the scene along d sees: the sum of the domes' radiance.
+  Vec3 background(Vec3 d) const;
   // The alias table itself, for backends that sample on another device (Vulkan uploads it).
   const std::vector<float>& aliasProbabilities() const { return aliasProb_; }
   const std::vector<int>& aliasIndices() const { return alias_; }
@@ -60,6 +81,8 @@ class EmitterSet {
   std::vector<int> alias_;
   float totalPower_ = 0;
   float vplClamp_ = 10.0f;
+  const float* texels_ = nullptr;
+  std::vector<int> domes_;
 };
 
 }  // namespace vr

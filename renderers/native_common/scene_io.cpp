@@ -165,10 +165,27 @@ SceneData parseScene(const std::string& headerText, std::vector<char> bytes, con
     s.emitterCount = int(integer(e.at("count"), "emitters.count", 0, 100000000));
     auto all = blob.get<float>(e.at("buffer").get<std::string>(), "float32", kEmitterFloats);
     size_t per = size_t(s.emitterCount) * kEmitterFloats;
-    if (all.size() != per * s.frames) throw InterchangeError("emitters: buffer size != frames * count * 20");
+    if (all.size() != per * s.frames) throw InterchangeError("emitters: buffer size != frames * count * " + std::to_string(kEmitterFloats));
     for (float x : all)
       if (!std::isfinite(x)) throw InterchangeError("emitters: non-finite value");
     for (int f = 0; f < s.frames; ++f) s.emitters.emplace_back(all.begin() + f * per, all.begin() + (f + 1) * per);
+    const json& env = h.at("environment");
+    if (integer(env.at("texel_floats"), "environment.texel_floats", 0, 1 << 20) != kTexelFloats)
+      throw InterchangeError("environment.texel_floats must be " + std::to_string(kTexelFloats));
+    s.environment = blob.get<float>(env.at("buffer").get<std::string>(), "float32", kTexelFloats);
+    if (s.environment.size() != size_t(integer(env.at("count"), "environment.count", 0, 1 << 28)) * kTexelFloats)
+      throw InterchangeError("environment: buffer size != count * " + std::to_string(kTexelFloats));
+    for (float x : s.environment)
+      if (!std::isfinite(x)) throw InterchangeError("environment: non-finite value");
+    for (const auto& frame : s.emitters)   // a dome's texels must lie in the table (type 7: p = offset, W, H)
+      for (int i = 0; i < s.emitterCount; ++i) {
+        const float* r = &frame[size_t(i) * kEmitterFloats];
+        if (int(r[0]) != 7) continue;
+        double off = r[1], w = r[2], hh = r[3];
+        if (off < 0 || w < 0 || hh < 0 || (w == 0) != (hh == 0) ||
+            off + w * hh > double(s.environment.size() / kTexelFloats))
+          throw InterchangeError("emitters: dome record " + std::to_string(i) + " points outside the environment table");
+      }
 
     if (h.contains("vpl") && !h["vpl"].is_null()) {
       s.vplCount = int(integer(h["vpl"].at("count"), "vpl.count", 1, 1000000));

@@ -14,8 +14,9 @@ struct InterchangeError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-constexpr int kInterchangeVersion = 1;
-constexpr int kEmitterFloats = 20;
+constexpr int kInterchangeVersion = 2;
+constexpr int kEmitterFloats = 32;
+constexpr int kTexelFloats = 8;     // environment texels (pipeline/environment.py)
 
 struct MeshData {
   std::string path;
@@ -40,6 +41,7 @@ struct SceneData {
   std::vector<MeshData> meshes;
   std::vector<std::vector<float>> emitters;   // per frame: count * kEmitterFloats
   int emitterCount = 0;
+  std::vector<float> environment;              // dome texels: count * kTexelFloats
   int vplCount = 0;                            // 0: no instant radiosity
   float vplClamp = 10.0f;
 };

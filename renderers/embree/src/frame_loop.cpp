@@ -123,6 +123,7 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
     {
       PassTimer t(stats, "gbuffer");
       cur.gbuffer = renderGBuffer(scene, tracer, cur.camera, sf);
+      addBackground(cur.gbuffer, cur.camera, cur.emitters);
     }
     const GBuffer& G = cur.gbuffer;
 

@@ -67,4 +67,12 @@ GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera
   return g;
 }
 
+void addBackground(GBuffer& g, const Camera& camera, const EmitterSet& emitters) {
+  for (int y = 0; y < g.height; ++y)
+    for (int x = 0; x < g.width; ++x) {
+      Surface& s = g.surfaces[size_t(y) * g.width + x];
+      if (!s.valid) s.emission = emitters.background(camera.direction(x + 0.5f, y + 0.5f));
+    }
+}
+
 }  // namespace vr

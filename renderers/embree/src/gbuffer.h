@@ -2,6 +2,7 @@
 #pragma once
 #include <vector>
 
+#include "emitters.h"
 #include "scene_io.h"
 #include "surface.h"
 #include "tracer.h"
@@ -27,5 +28,7 @@ struct GBuffer {
 };
 
 GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera& camera, int frame);
+// A camera ray that misses sees the domes (no parallax): the pixel's emission, every method alike.
+void addBackground(GBuffer& g, const Camera& camera, const EmitterSet& emitters);
 
 }  // namespace vr

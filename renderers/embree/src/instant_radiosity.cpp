@@ -26,9 +26,9 @@ EmitterSet frameEmitters(const SceneData& scene, int frame, const Tracer& tracer
   std::vector<Emitter> emitters;
   const std::vector<float>& rec = scene.emitters[frame];
   for (int i = 0; i < scene.emitterCount; ++i) emitters.push_back(Emitter::fromRecord(&rec[size_t(i) * kEmitterFloats]));
-  if (scene.vplCount == 0) return EmitterSet(std::move(emitters), scene.vplClamp);
+  if (scene.vplCount == 0) return EmitterSet(std::move(emitters), scene.vplClamp, &scene.environment);
 
-  EmitterSet primary(emitters, scene.vplClamp);
+  EmitterSet primary(emitters, scene.vplClamp, &scene.environment);
   const int paths = scene.vplCount;
   std::vector<Emitter> vpls(paths);
   std::vector<char> made(paths, 0);
@@ -48,14 +48,14 @@ EmitterSet frameEmitters(const SceneData& scene, int frame, const Tracer& tracer
         normal = e.type == EmitterType::Sphere ? normalize(origin - e.p) : e.n;
         dir = cosineDirection(normal, u3, u4);
         // Le cos / (p_pick p_area p_dir) with p_dir = cos/pi: the cosine cancels.
-        flux = e.radiance * (kPi * e.measure / (pick * paths));
+        flux = e.radiance * (kPi * e.measure / (pick * paths)) * shapingFactor(e, dir);
         break;
       }
       case EmitterType::Point:
         origin = e.p;
         normal = Vec3();
         dir = uniformSphere(u3, u4);
-        flux = e.radiance * (4 * kPi / (pick * paths));
+        flux = e.radiance * (4 * kPi / (pick * paths)) * shapingFactor(e, dir);
         break;
       default:
         continue;   // distant lights deposit no VPLs (docs/methods.md: an infinite source has no finite path density)
@@ -83,7 +83,7 @@ EmitterSet frameEmitters(const SceneData& scene, int frame, const Tracer& tracer
   raysTraced += rays;
   for (int i = 0; i < paths; ++i)
     if (made[i]) emitters.push_back(vpls[i]);
-  return EmitterSet(std::move(emitters), scene.vplClamp);
+  return EmitterSet(std::move(emitters), scene.vplClamp, &scene.environment);
 }
 
 }  // namespace vr
