@@ -13,7 +13,7 @@ layout(std140, set = 0, binding = 0) uniform FrameBlock { FrameConstants F; };
 layout(std430, set = 0, binding = 2) readonly buffer BvhNodes { vec4 nodes[]; };       // 2 per node
 layout(std430, set = 0, binding = 3) readonly buffer Triangles { vec4 tris[]; };       // 3 per triangle
 layout(std430, set = 0, binding = 4) readonly buffer Meshes { vec4 meshData[]; };      // 10 per mesh
-layout(std430, set = 0, binding = 5) readonly buffer Emitters { vec4 emitterData[]; }; // 5 per emitter
+layout(std430, set = 0, binding = 5) readonly buffer Emitters { vec4 emitterData[]; }; // 8 per emitter
 layout(std430, set = 0, binding = 6) readonly buffer Alias { vec2 aliasTable[]; };     // (prob, index bits)
 layout(std430, set = 0, binding = 7) readonly buffer PrevEmitters { vec4 prevEmitterData[]; };
 layout(std430, set = 0, binding = 8) buffer GBufferCur { vec4 gbuf[]; };               // 5 per pixel
@@ -26,6 +26,7 @@ layout(std430, set = 0, binding = 14) buffer OutColor { vec4 outColor[]; };
 layout(std430, set = 0, binding = 15) writeonly buffer OutAux { vec4 outAux[]; };      // vbar, W, M
 layout(std430, set = 0, binding = 16) buffer OutVariance { vec4 outVariance[]; };
 layout(std430, set = 0, binding = 17) buffer Counters { uint counters[]; };            // shadow rays per pass
+layout(std430, set = 0, binding = 20) readonly buffer Environment { vec4 envTexels[]; }; // 2 per dome texel
 
 const uint COUNTER_INITIAL = 0u, COUNTER_SPATIAL = 1u, COUNTER_FINAL = 2u, COUNTER_REFERENCE = 3u;
 

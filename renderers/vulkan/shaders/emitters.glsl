@@ -1,19 +1,22 @@
 // Emitters of one frame, statement for statement renderers/native_common/emitters.cpp: the
-// records of docs/interchange.md (20 floats = 5 vec4), the alias-table pick, the point on the
+// records of docs/interchange.md (32 floats = 8 vec4), the alias-table pick, the point on the
 // emitter, the source pdf and the unshadowed contribution f_q(y) with p_hat = luminance(f).
 #ifndef VR_EMITTERS_GLSL
 #define VR_EMITTERS_GLSL
 
 const int EMITTER_RECT = 0, EMITTER_DISK = 1, EMITTER_SPHERE = 2, EMITTER_DISTANT = 3,
-          EMITTER_POINT = 4, EMITTER_TRIANGLE = 5, EMITTER_VPL = 6;
+          EMITTER_POINT = 4, EMITTER_TRIANGLE = 5, EMITTER_VPL = 6, EMITTER_DOME = 7;
 
 struct Emitter {
   int type;
   vec3 p, a, b, n, radiance;
   float param, measure, power, source;
+  vec3 axis, focusTint;               // UsdLux.ShapingAPI (pipeline/emitter_shaping.py)
+  float coneCutoff, coneSmoothStart, focus;
+  bool shaped;
 };
 
-Emitter unpackEmitter(vec4 r0, vec4 r1, vec4 r2, vec4 r3, vec4 r4) {
+Emitter unpackEmitter(vec4 r0, vec4 r1, vec4 r2, vec4 r3, vec4 r4, vec4 r5, vec4 r6, vec4 r7) {
   Emitter e;
   e.type = int(r0.x);
   e.p = r0.yzw;
@@ -22,14 +25,88 @@ Emitter unpackEmitter(vec4 r0, vec4 r1, vec4 r2, vec4 r3, vec4 r4) {
   e.n = vec3(r2.z, r2.w, r3.x);
   e.radiance = r3.yzw;
   e.param = r4.x; e.measure = r4.y; e.power = r4.z; e.source = r4.w;
+  e.axis = r5.xyz; e.coneCutoff = r5.w; e.coneSmoothStart = r6.x; e.focus = r6.y;
+  e.focusTint = vec3(r6.zw, r7.x); e.shaped = r7.y != 0.0;
   return e;
 }
 
 // prev: the previous frame's records (temporal reuse evaluates p_hat there).
 Emitter loadEmitter(int i, bool prev) {
-  int k = 5 * i;
-  if (prev) return unpackEmitter(prevEmitterData[k], prevEmitterData[k + 1], prevEmitterData[k + 2], prevEmitterData[k + 3], prevEmitterData[k + 4]);
-  return unpackEmitter(emitterData[k], emitterData[k + 1], emitterData[k + 2], emitterData[k + 3], emitterData[k + 4]);
+  int k = 8 * i;
+  if (prev) return unpackEmitter(prevEmitterData[k], prevEmitterData[k + 1], prevEmitterData[k + 2], prevEmitterData[k + 3],
+                                 prevEmitterData[k + 4], prevEmitterData[k + 5], prevEmitterData[k + 6], prevEmitterData[k + 7]);
+  return unpackEmitter(emitterData[k], emitterData[k + 1], emitterData[k + 2], emitterData[k + 3],
+                       emitterData[k + 4], emitterData[k + 5], emitterData[k + 6], emitterData[k + 7]);
+}
+
+// The ShapingAPI factor of e for a unit emission direction (light -> receiver): emitters.cpp's.
+vec3 shapingFactor(Emitter e, vec3 emitDir) {
+  if (!e.shaped) return vec3(1.0);
+  float cosT = clamp(dot(e.axis, emitDir), -1.0, 1.0);
+  float theta = acos(cosT);
+  if (theta > e.coneCutoff) return vec3(0.0);
+  float cone = 1.0;
+  if (e.coneSmoothStart < e.coneCutoff) {
+    float t = clamp((theta - e.coneSmoothStart) / (e.coneCutoff - e.coneSmoothStart), 0.0, 1.0);
+    cone = 1.0 - t * t * (3.0 - 2.0 * t);
+  }
+  float falloff = e.focus > 0.0 ? pow(abs(cosT), e.focus) : 1.0;
+  return (e.focusTint + (vec3(1.0) - e.focusTint) * falloff) * cone;
+}
+
+// A dome's direction from (u, v) through its texel alias table (pipeline/environment.py), the
+// texel's radiance times the record's, and the direction's solid-angle pdf: emitters.cpp's.
+void domeDirection(Emitter e, float u, float v, out vec3 dir, out vec3 radiance, out float pdf) {
+  int off = int(e.p.x), W = int(e.p.y), H = int(e.p.z);
+  vec3 l;
+  if (W == 0) {
+    float z = 1.0 - 2.0 * u, r = sqrt(max(0.0, 1.0 - z * z)), phi = 2.0 * float(PI) * v;
+    l = vec3(r * cos(phi), r * sin(phi), z);
+    pdf = 1.0 / (4.0 * float(PI));
+    radiance = e.radiance;
+  } else {
+    int n = W * H;
+    float scaled = u * float(n);
+    int i = min(int(scaled), n - 1);
+    float frac = scaled - float(i);
+    vec4 t1 = envTexels[2 * (off + i) + 1];
+    int texel = i;
+    float s;
+    if (frac < t1.x) s = frac / t1.x;
+    else { texel = int(t1.y); s = (frac - t1.x) / (1.0 - t1.x); }
+    s = min(s, 0.99999994);
+    vec4 t0 = envTexels[2 * (off + texel)];
+    int row = texel / W, col = texel - row * W;
+    float x = (float(col) + s) / float(W);
+    float c0 = cos(float(PI) * float(row) / float(H)), c1 = cos(float(PI) * float(row + 1) / float(H));
+    float cosT = c0 + v * (c1 - c0), sinT = sqrt(max(0.0, 1.0 - cosT * cosT));
+    float lon = float(PI) * (1.0 - 2.0 * x);
+    l = vec3(sinT * sin(lon), cosT, sinT * cos(lon));
+    pdf = t0.w;
+    radiance = e.radiance * t0.xyz;
+  }
+  dir = safeNormalize(e.a * l.x + e.b * l.y + e.n * l.z);
+}
+
+vec3 domeRadiance(Emitter e, vec3 d) {
+  int off = int(e.p.x), W = int(e.p.y), H = int(e.p.z);
+  if (W == 0) return e.radiance;
+  vec3 l = vec3(dot(d, e.a), dot(d, e.b), dot(d, e.n));
+  float x = 0.5 - atan(l.x, l.z) / (2.0 * float(PI));
+  int col = clamp(int(x * float(W)), 0, W - 1);
+  float theta = acos(clamp(l.y, -1.0, 1.0));
+  int row = clamp(int(theta / float(PI) * float(H)), 0, H - 1);
+  return e.radiance * envTexels[2 * (off + row * W + col)].xyz;
+}
+
+// What a camera ray leaving the scene along d sees: the sum of the domes (EmitterSet::background).
+vec3 background(vec3 d) {
+  vec3 sum = vec3(0.0);
+  for (int i = 0; i < F.emitterCount; ++i) {
+    if (int(emitterData[8 * i].x) != EMITTER_DOME) continue;
+    sum += domeRadiance(loadEmitter(i, false), d);
+  }
+  return sum;
 }
 
 struct LightSample { int emitter; float u, v; };
@@ -89,6 +166,12 @@ float sourcePdf(LightSample y) {
   if (e.type == EMITTER_RECT || e.type == EMITTER_DISK || e.type == EMITTER_SPHERE || e.type == EMITTER_TRIANGLE)
     return e.measure > 0.0 ? pick / e.measure : 0.0;
   if (e.type == EMITTER_DISTANT) return e.measure > 0.0 ? pick / e.measure : pick;
+  if (e.type == EMITTER_DOME) {
+    vec3 dir, radiance;
+    float pdf;
+    domeDirection(e, y.u, y.v, dir, radiance, pdf);
+    return pick * pdf;
+  }
   return pick;   // point, VPL: a delta position
 }
 
@@ -104,6 +187,12 @@ vec3 pointOnEmitter(Emitter e, LightSample y) {
     return e.p + e.a * (su * (1.0 - y.v)) + e.b * (su * y.v);
   }
   if (e.type == EMITTER_DISTANT) return e.measure > 0.0 ? sampleCone(e.p, e.param, y.u, y.v) : e.p;
+  if (e.type == EMITTER_DOME) {
+    vec3 dir, radiance;
+    float pdf;
+    domeDirection(e, y.u, y.v, dir, radiance, pdf);
+    return dir;
+  }
   return e.p;
 }
 
@@ -119,6 +208,19 @@ LightContribution evaluateEmitter(Surface s, LightSample y, bool prev) {
   if (sampleEmpty(y) || !s.valid) return c;
   Emitter e = loadEmitter(y.emitter, prev);
   vec3 brdf = s.albedo * (1.0 / float(PI));
+  if (e.type == EMITTER_DOME) {   // a distant environment: unoccluded beyond the scene
+    vec3 dir, radiance;
+    float pdf;
+    domeDirection(e, y.u, y.v, dir, radiance, pdf);
+    float cosX = dot(s.normal, dir);
+    if (cosX <= 0.0) return c;
+    c.toLight = dir;
+    c.distance = INF;
+    c.f = brdf * radiance * cosX;
+    c.pHat = luminance(c.f);
+    if (!(c.pHat > 0.0) || isinf(c.pHat) || isnan(c.pHat)) { c.pHat = 0.0; c.f = vec3(0.0); }
+    return c;
+  }
   vec3 q = pointOnEmitter(e, y);
   if (e.type == EMITTER_DISTANT) {
     float cosX = dot(s.normal, q);
@@ -145,6 +247,7 @@ LightContribution evaluateEmitter(Surface s, LightSample y, bool prev) {
     c.toLight = dir;
     c.distance = d;
     c.f = brdf * e.radiance * g;
+    if (e.shaped) c.f *= shapingFactor(e, -dir);
   }
   c.pHat = luminance(c.f);
   if (!(c.pHat > 0.0) || isinf(c.pHat) || isnan(c.pHat)) { c.pHat = 0.0; c.f = vec3(0.0); }

@@ -37,5 +37,6 @@ void main() {
       g4 = vec4((toLocal * vec4(pos, 1.0)).xyz, 0.0);
     }
   }
+  if (g0.w == 0.0) g3 = vec4(background(dir), 0.0);   // a miss sees the domes (gbuffer.cpp addBackground)
   gbuf[5 * i] = g0; gbuf[5 * i + 1] = g1; gbuf[5 * i + 2] = g2; gbuf[5 * i + 3] = g3; gbuf[5 * i + 4] = g4;
 }

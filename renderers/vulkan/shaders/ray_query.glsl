@@ -6,7 +6,7 @@
 #ifndef VR_RAY_QUERY_GLSL
 #define VR_RAY_QUERY_GLSL
 
-layout(set = 0, binding = 20) uniform accelerationStructureEXT sceneAccel;   // after raw_rays.comp's 19
+layout(set = 0, binding = 21) uniform accelerationStructureEXT sceneAccel;   // after the environment's 20
 
 Hit traceRayQuery(vec3 o, vec3 d, float tmin, float tmax, bool anyHit) {
   Hit h;

@@ -15,7 +15,7 @@ layout(std140, set = 0, binding = 1) uniform VplParamsBlock { VplParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 
-layout(std430, set = 0, binding = 18) writeonly buffer VplOut { vec4 vplOut[]; };   // 6 per path
+layout(std430, set = 0, binding = 18) writeonly buffer VplOut { vec4 vplOut[]; };   // 9 per path
 const uint COUNTER_VPL = 4u;
 
 vec3 cosineDirection(vec3 n, float u, float v) {
@@ -51,12 +51,12 @@ void main() {
         origin = pointOnEmitter(e, y);
         normal = e.type == EMITTER_SPHERE ? safeNormalize(origin - e.p) : e.n;
         dir = cosineDirection(normal, u3, u4);
-        flux = e.radiance * (float(PI) * e.measure / (pick * float(P.paths)));
+        flux = e.radiance * (float(PI) * e.measure / (pick * float(P.paths))) * shapingFactor(e, dir);
       } else if (e.type == EMITTER_POINT) {
         origin = e.p;
         normal = vec3(0.0);
         dir = uniformSphere(u3, u4);
-        flux = e.radiance * (4.0 * float(PI) / (pick * float(P.paths)));
+        flux = e.radiance * (4.0 * float(PI) / (pick * float(P.paths))) * shapingFactor(e, dir);
       } else {
         ok = false;   // distant lights deposit no VPLs
       }
@@ -78,12 +78,15 @@ void main() {
       }
     }
     // The record of Emitter::toRecord: type, p, a, b, n, radiance, param, measure, power, source.
-    vplOut[6 * i] = vec4(float(EMITTER_VPL), vp);
-    vplOut[6 * i + 1] = vec4(0.0);
-    vplOut[6 * i + 2] = vec4(0.0, 0.0, vn.x, vn.y);
-    vplOut[6 * i + 3] = vec4(vn.z, vr);
-    vplOut[6 * i + 4] = vec4(0.0, 0.0, power, -1000000.0 - float(i));
-    vplOut[6 * i + 5] = vec4(made ? 1.0 : 0.0, 0.0, 0.0, 0.0);
+    vplOut[9 * i] = vec4(float(EMITTER_VPL), vp);
+    vplOut[9 * i + 1] = vec4(0.0);
+    vplOut[9 * i + 2] = vec4(0.0, 0.0, vn.x, vn.y);
+    vplOut[9 * i + 3] = vec4(vn.z, vr);
+    vplOut[9 * i + 4] = vec4(0.0, 0.0, power, -1000000.0 - float(i));
+    vplOut[9 * i + 5] = vec4(0.0);   // not shaped
+    vplOut[9 * i + 6] = vec4(0.0);
+    vplOut[9 * i + 7] = vec4(0.0);
+    vplOut[9 * i + 8] = vec4(made ? 1.0 : 0.0, 0.0, 0.0, 0.0);
   }
   endRayCount(rays, COUNTER_VPL);
 }

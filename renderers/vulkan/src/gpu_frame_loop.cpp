@@ -32,7 +32,7 @@ enum Pass { kGBuffer, kInitial, kTemporal, kSpatial, kShade, kReference, kVpl, k
 const char* const kPassNames[kPassCount] = {"gbuffer", "initial", "temporal", "spatial", "shade", "reference", "vpl", "raw_rays"};
 struct Spirv { const uint32_t* code; size_t bytes; };
 // Light paths: 6 vec4 a path (the VPL record, then the valid flag); counters[4] counts them.
-constexpr size_t kVplOutFloats = 24;
+constexpr size_t kVplOutFloats = 36;   // a record (kEmitterFloats) and a vec4 whose x says 'made'
 constexpr uint32_t kVplSeed = 0x5eed;   // renderers/embree/src/instant_radiosity.h: VPLs are part of the scene
 constexpr int kCounterVpl = 4, kCounterRawPixels = 5, kCounters = 8;
 // Reference samples a pixel per dispatch (see shaders/reference.comp: llvmpipe's loop limiter).
@@ -42,7 +42,7 @@ constexpr int kReferenceChunk = 16;
 enum Binding {
   bFrame = 0, bPass, bNodes, bTris, bMeshes, bEmitters, bAlias, bPrevEmitters, bGbuf, bGbufPrev,
   bResCanonical, bResTemporal, bResSpatial, bResStored, bOutColor, bOutAux, bOutVariance, bCounters, bVplOut,
-  bRawPixels, kBindings   // bRawPixels: shaders/raw_rays.comp's list of valid pixels
+  bRawPixels, bEnvironment, kBindings   // bRawPixels: shaders/raw_rays.comp's list of valid pixels
 };
 constexpr uint32_t bAccel = kBindings;
 
@@ -139,11 +139,14 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const RenderSe
   R.buffers[bPass] = vk.createBuffer(R.passStride * kPassCount, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
   const VkDeviceSize sizes[kBindings] = {
       0, 0, std::max<size_t>(1, 2 * triangleCount) * 32, std::max<size_t>(1, triangleCount) * 48,
-      std::max<size_t>(1, meshCount) * 160, std::max<size_t>(1, emitterCapacity) * 80, std::max<size_t>(1, emitterCapacity) * 8,
-      std::max<size_t>(1, emitterCapacity) * 80, N * 80, N * 80, N * 48, N * 48, N * 48, N * 48, N * 16, N * 16,
+      std::max<size_t>(1, meshCount) * 160, std::max<size_t>(1, emitterCapacity) * kEmitterFloats * 4, std::max<size_t>(1, emitterCapacity) * 8,
+      std::max<size_t>(1, emitterCapacity) * kEmitterFloats * 4, N * 80, N * 80, N * 48, N * 48, N * 48, N * 48, N * 16, N * 16,
       isReference ? N * 16 : 16, kCounters * 4, std::max<size_t>(1, size_t(vplPaths)) * kVplOutFloats * 4,
-      settings.rawRayBaseline ? N * 4 : 16};
-  for (int b = bNodes; b < kBindings; ++b) R.buffers[b] = vk.createBuffer(sizes[b], storage, false);
+      settings.rawRayBaseline ? N * 4 : 16, std::max<size_t>(1, scene.environment.size()) * 4};
+  for (int b = bNodes; b < kBindings; ++b) R.buffers[b] = vk.createBuffer(sizes[b], storage, b == bEnvironment);
+  // The dome texels never change: written once into their host-visible buffer.
+  if (!scene.environment.empty())
+    std::memcpy(R.buffers[bEnvironment].mapped, scene.environment.data(), scene.environment.size() * sizeof(float));
   if (rayQuery) R.accel = std::make_unique<SceneAccel>(vk, scene);
   for (int b = bNodes; b <= bPrevEmitters; ++b) R.staging[b] = vk.createBuffer(sizes[b], VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
   R.readColor = vk.createBuffer(N * 16, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
@@ -398,7 +401,7 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const RenderSe
     {
       auto t0 = std::chrono::steady_clock::now();
       for (int i = 0; i < scene.emitterCount; ++i) list.push_back(Emitter::fromRecord(&records[size_t(i) * kEmitterFloats]));
-      emitters = EmitterSet(list, scene.vplClamp);
+      emitters = EmitterSet(list, scene.vplClamp, &scene.environment);
       emittersMs = hostMs(t0);
     }
     // Runs a recorded command buffer and waits: each submission's results are read at once.
@@ -464,9 +467,9 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const RenderSe
         accelPending = rayQuery;
       }
       copyBuffer(cmd, R.staging[bMeshes], R.buffers[bMeshes], meshCount * 160);
-      copyBuffer(cmd, R.staging[bEmitters], R.buffers[bEmitters], emitterCount * 80);
+      copyBuffer(cmd, R.staging[bEmitters], R.buffers[bEmitters], emitterCount * kEmitterFloats * 4);
       copyBuffer(cmd, R.staging[bAlias], R.buffers[bAlias], emitterCount * 8);
-      if (prevEmitterCount) copyBuffer(cmd, R.staging[bPrevEmitters], R.buffers[bPrevEmitters], prevEmitterCount * 80);
+      if (prevEmitterCount) copyBuffer(cmd, R.staging[bPrevEmitters], R.buffers[bPrevEmitters], prevEmitterCount * kEmitterFloats * 4);
       vkCmdFillBuffer(cmd, R.buffers[bCounters].buffer, 0, VK_WHOLE_SIZE, 0);
       memoryBarrier(cmd, kTransfer, VK_ACCESS_TRANSFER_WRITE_BIT, kCompute, kRW);
     };
@@ -506,12 +509,12 @@ void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const RenderSe
       const float* out = static_cast<const float*>(R.readVpl.mapped);
       for (int i = 0; i < vplPaths; ++i) {
         const float* o = out + size_t(i) * kVplOutFloats;
-        if (o[20] > 0.5f) {
+        if (o[kEmitterFloats] > 0.5f) {
           list.push_back(Emitter::fromRecord(o));
           records.insert(records.end(), o, o + kEmitterFloats);
         }
       }
-      emitters = EmitterSet(std::move(list), scene.vplClamp);
+      emitters = EmitterSet(std::move(list), scene.vplClamp, &scene.environment);
       stats.lightPathRays = static_cast<const uint32_t*>(R.readCounters.mapped)[kCounterVpl];
       stats.ms.emplace_back("vpl", hostMs(t0));
     }
