@@ -18,7 +18,7 @@ ALWAYS_METHODS = ("restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "refer
 COLOUR_METHODS = ("tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb")
 ALWAYS_METRICS = ("rmspe", "bias_variance", "flip", "time", "rays_per_pixel")
 METRICS = ALWAYS_METRICS + ("colour_leak", "temporal_delay")
-PASSES = ("primary_hits", "direct_lighting", "motion_vectors", "instant_radiosity")
+PASSES = ("primary_hits", "direct_lighting", "environment_importance", "motion_vectors", "instant_radiosity")
 
 
 @dataclass
@@ -67,6 +67,8 @@ class Plan:
 def features(scene: Scene) -> set[str]:
     """Scene features a backend must support (compared with Renderer.features)."""
     found = {light.type for light in scene.lights}
+    if any(light.shaping is not None for light in scene.lights):
+        found.add("shaping")           # UsdLux.ShapingAPI spots
     if scene.emissive_meshes:
         found.add("emissive_mesh")
     if scene.vpl is not None:
@@ -78,6 +80,13 @@ def features(scene: Scene) -> set[str]:
     return found
 
 
+def _light_colour(light) -> np.ndarray:
+    """A light's emitted colour: a textured dome's is its radiance times the texture's mean."""
+    if light.texture is None:
+        return np.asarray(light.radiance, dtype=np.float64)
+    return np.asarray(light.radiance) * light.texture.reshape(-1, 3).mean(axis=0)
+
+
 def emitter_chromaticities(scene: Scene) -> list[tuple[str, np.ndarray]]:
     """rg chromaticity of every emitter with nonzero power (UsdLux lights, emissive meshes) and,
     in a scene with instant radiosity, of the VPLs they can deposit: a VPL's flux is its light's
@@ -85,7 +94,7 @@ def emitter_chromaticities(scene: Scene) -> list[tuple[str, np.ndarray]]:
     wall makes red VPLs beside white ones: colour leak (the seed's colour-leak figure is on such
     a VPL scene). Distant lights deposit no VPLs (docs/methods.md)."""
     out = []
-    colours = [(l.path, l.radiance) for l in scene.lights] + [(m.path, m.emission) for m in scene.meshes]
+    colours = [(l.path, _light_colour(l)) for l in scene.lights] + [(m.path, m.emission) for m in scene.meshes]
     if scene.vpl is not None:
         # Distinct colours only (many lights share one, many meshes one albedo): the pairs stay few.
         sources = _distinct([(l.path, l.radiance) for l in scene.lights if l.type != "distant"] +
@@ -152,6 +161,12 @@ def make_plan(scene: Scene) -> Plan:
         reason = "static: no animated mesh, light or camera"
         skip("pass", "motion_vectors", reason)
         skip("metric", "temporal_delay", reason)
+    domes = [l.path for l in scene.lights if l.type == "dome"]
+    if domes:
+        run("pass", "environment_importance", f"dome light(s) {', '.join(domes)}: directions drawn "
+            "from the texel alias table (pipeline/environment.py), the dome seen on camera misses")
+    else:
+        skip("pass", "environment_importance", "no DomeLight")
     if scene.vpl is not None:
         run("pass", "instant_radiosity",
             f"customLayerData.visreuse.vpl: {scene.vpl.count} VPLs, clamp {scene.vpl.clamp}")

@@ -10,7 +10,8 @@ from .vec import (HALF_PI, INV_PI, QUARTER_PI, TWO_PI, V3, cross, dot, luminance
 
 mi, dr, _variant, _ = load()
 
-RECT, DISK, SPHERE, DISTANT, POINT, TRIANGLE, VPL = range(7)
+RECT, DISK, SPHERE, DISTANT, POINT, TRIANGLE, VPL, DOME = range(8)
+FLOATS = 32          # pipeline/emitters.py EMITTER_FLOATS
 
 
 def alias_table(power: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -73,6 +74,24 @@ def sample_cone(axis, cos_max, u, v):
     return normalize(x + y + scale(axis, cos_t))
 
 
+def smoothstep01(t):
+    t = dr.clip(t, 0.0, 1.0)
+    return t * t * (3.0 - 2.0 * t)
+
+
+def shaping_factor(axis, cutoff, start, focus, tint, shaped, emit_dir):
+    """The ShapingAPI factor (RGB) for unit emission directions: emitters.cpp shapingFactor."""
+    cos_t = dr.clip(dot(axis, emit_dir), -1.0, 1.0)
+    theta = dr.acos(cos_t)
+    span = dr.select(start < cutoff, cutoff - start, 1.0)
+    cone = dr.select(start < cutoff, 1.0 - smoothstep01((theta - start) / span), 1.0)
+    cone = dr.select(theta > cutoff, 0.0, cone)
+    falloff = dr.select(focus > 0, dr.power(dr.abs(cos_t), focus), 1.0)
+    k = lambda t: (t + (1.0 - t) * falloff) * cone
+    f = V3(k(tint.x), k(tint.y), k(tint.z))
+    return select3(shaped, f, V3(1.0, 1.0, 1.0))
+
+
 class Contribution:
     """f (RGB), p_hat, unit direction to the light and distance (inf for distant lights)."""
 
@@ -81,10 +100,11 @@ class Contribution:
 
 
 class EmitterTable:
-    """One frame's emitters (the (L, 20) float32 records) on the device."""
+    """One frame's emitters (the (L, 32) float32 records) on the device, with the dome texels
+    (pipeline/environment.py environment_table) when the scene has textured domes."""
 
-    def __init__(self, records: np.ndarray, vpl_clamp: float = 10.0):
-        records = np.asarray(records, dtype=np.float32).reshape(-1, 20)
+    def __init__(self, records: np.ndarray, vpl_clamp: float = 10.0, texels: np.ndarray | None = None):
+        records = np.asarray(records, dtype=np.float32).reshape(-1, FLOATS)
         self.records = records
         self.count = len(records)
         self.vpl_clamp = float(np.float32(vpl_clamp))
@@ -93,7 +113,8 @@ class EmitterTable:
         self.usable = self.count > 0 and total > 0
         # One padding row: a width-1 array would become a JIT literal baked into the kernels (a
         # recompile for every new table); padded, the tables are memory and kernels are reused.
-        records = np.concatenate([records, np.zeros((1, 20), dtype=np.float32)])
+        self.domes = [int(i) for i in np.nonzero(records[:, 0] == DOME)[0]]
+        records = np.concatenate([records, np.zeros((1, FLOATS), dtype=np.float32)])
         prob = np.concatenate([np.asarray(prob, np.float32), np.ones(1, np.float32)])
         alias = np.concatenate([np.asarray(alias, np.int32), np.zeros(1, np.int32)])
         col = lambda j: mi.Float(records[:, j])
@@ -101,6 +122,12 @@ class EmitterTable:
         self.type = mi.Int32(records[:, 0].astype(np.int32))
         self.p, self.a, self.b, self.n, self.radiance = vec(1), vec(4), vec(7), vec(10), vec(13)
         self.param, self.measure, self.power = col(16), col(17), col(18)
+        self.axis, self.cutoff, self.start, self.focus = vec(20), col(23), col(24), col(25)
+        self.tint, self.shaped = vec(26), mi.Bool(records[:, 29] != 0)
+        tex = np.zeros((1, 8), np.float32) if texels is None or len(texels) == 0 else np.asarray(texels, np.float32)
+        tex = np.concatenate([tex, np.zeros((1, 8), np.float32)])   # padding (see above)
+        self.tex_rgb = mi.Vector3f(mi.Float(tex[:, 0]), mi.Float(tex[:, 1]), mi.Float(tex[:, 2]))
+        self.tex_pdf, self.tex_prob, self.tex_alias = mi.Float(tex[:, 3]), mi.Float(tex[:, 4]), mi.Int32(tex[:, 5].astype(np.int32))
         self.alias_prob = mi.Float(prob.astype(np.float32))
         self.alias = mi.Int32(alias.astype(np.int32))
         # opaque scalars: kernels do not change (and recompile) with the emitter count or power
@@ -124,7 +151,7 @@ class EmitterTable:
         alias = dr.gather(mi.Int32, self.alias, mi.UInt32(i))
         return dr.select(frac < prob, i, alias), u1, u2
 
-    def source_pdf(self, e):
+    def source_pdf(self, e, u=None, v=None):
         if not self.usable:
             return dr.zeros(mi.Float, dr.width(e))
         active = e >= 0
@@ -134,7 +161,68 @@ class EmitterTable:
         area = (t == RECT) | (t == DISK) | (t == SPHERE) | (t == TRIANGLE)
         pdf = dr.select(area, dr.select(measure > 0, pick / measure, 0.0),
                         dr.select(t == DISTANT, dr.select(measure > 0, pick / measure, pick), pick))
+        if u is not None and self.domes:
+            _, _, dome_pdf = self.dome_direction(e, u, v, active & (t == DOME))
+            pdf = dr.select(t == DOME, pick * dome_pdf, pdf)
         return dr.select(active, pdf, 0.0)
+
+    def dome_direction(self, e, u, v, active):
+        """(direction, radiance, solid-angle pdf) of dome samples: emitters.cpp domeDirection."""
+        p, rad = self._g(self.p, e, active), self._g(self.radiance, e, active)
+        a, b, n = self._g(self.a, e, active), self._g(self.b, e, active), self._g(self.n, e, active)
+        off, W, H = mi.Int32(p.x), mi.Int32(p.y), mi.Int32(p.z)
+        textured = active & (W > 0)
+        count = dr.maximum(W * H, 1)
+        scaled = u * mi.Float(count)
+        i = dr.minimum(mi.Int32(scaled), count - 1)
+        frac = scaled - mi.Float(i)
+        prob = dr.gather(mi.Float, self.tex_prob, mi.UInt32(dr.maximum(off + i, 0)), textured)
+        take = frac < prob
+        texel = dr.select(take, i, dr.gather(mi.Int32, self.tex_alias, mi.UInt32(dr.maximum(off + i, 0)), textured))
+        s = dr.select(take, frac / dr.select(prob > 0, prob, 1.0), (frac - prob) / dr.select(prob < 1, 1.0 - prob, 1.0))
+        s = dr.minimum(s, 0.99999994)
+        at = mi.UInt32(dr.maximum(off + texel, 0))
+        Wm, Hf = dr.maximum(W, 1), mi.Float(dr.maximum(H, 1))
+        row = texel // Wm
+        col = texel - row * Wm
+        x = (mi.Float(col) + s) / mi.Float(Wm)
+        c0, c1 = dr.cos(dr.pi * mi.Float(row) / Hf), dr.cos(dr.pi * mi.Float(row + 1) / Hf)
+        cos_t = c0 + v * (c1 - c0)
+        sin_t = dr.sqrt(dr.maximum(0.0, 1.0 - cos_t * cos_t))
+        lon = dr.pi * (1.0 - 2.0 * x)
+        tex_local = V3(sin_t * dr.sin(lon), cos_t, sin_t * dr.cos(lon))
+        z = 1.0 - 2.0 * u
+        r = dr.sqrt(dr.maximum(0.0, 1.0 - z * z))
+        phi = TWO_PI * v
+        const_local = V3(r * dr.cos(phi), r * dr.sin(phi), z)
+        local = select3(textured, tex_local, const_local)
+        d = normalize(scale(a, local.x) + scale(b, local.y) + scale(n, local.z))
+        texel_rgb = dr.gather(mi.Vector3f, self.tex_rgb, at, textured)
+        radiance = select3(textured, V3(rad.x * texel_rgb.x, rad.y * texel_rgb.y, rad.z * texel_rgb.z), rad)
+        pdf = dr.select(textured, dr.gather(mi.Float, self.tex_pdf, at, textured), 1.0 / (4.0 * dr.pi))
+        return d, radiance, pdf
+
+    def background(self, d):
+        """Radiance seen along world directions d past the scene: the sum of the domes."""
+        zero = dr.zeros(mi.Float, dr.width(d.x))
+        total = V3(zero, zero, zero)
+        for j in self.domes:
+            rec = self.records[j]
+            a, b, n, L = rec[4:7], rec[7:10], rec[10:13], rec[13:16]
+            off, W, H = int(rec[1]), int(rec[2]), int(rec[3])
+            if W == 0:
+                total = V3(total.x + float(L[0]), total.y + float(L[1]), total.z + float(L[2]))
+                continue
+            lx = d.x * float(a[0]) + d.y * float(a[1]) + d.z * float(a[2])
+            ly = d.x * float(b[0]) + d.y * float(b[1]) + d.z * float(b[2])
+            lz = d.x * float(n[0]) + d.y * float(n[1]) + d.z * float(n[2])
+            x = 0.5 - dr.atan2(lx, lz) / TWO_PI
+            col = dr.clip(mi.Int32(x * float(W)), 0, W - 1)
+            theta = dr.acos(dr.clip(ly, -1.0, 1.0))
+            row = dr.clip(mi.Int32(theta / dr.pi * float(H)), 0, H - 1)
+            rgb = dr.gather(mi.Vector3f, self.tex_rgb, mi.UInt32(off + row * W + col))
+            total = V3(total.x + rgb.x * float(L[0]), total.y + rgb.y * float(L[1]), total.z + rgb.z * float(L[2]))
+        return total
 
     def point_on(self, e, u, v, active):
         t = self._g(self.type, e, active)
@@ -182,6 +270,20 @@ class EmitterTable:
         ok = active & dr.select(is_distant, cos_d > 0, ok_local)
         br = V3(brdf.x * radiance.x, brdf.y * radiance.y, brdf.z * radiance.z)
         f = scale(br, factor)
+        axis, cutoff = self._g(self.axis, e, active), self._g(self.cutoff, e, active)
+        start, focus = self._g(self.start, e, active), self._g(self.focus, e, active)
+        tint, shaped = self._g(self.tint, e, active), self._g(self.shaped, e, active)
+        sh = shaping_factor(axis, cutoff, start, focus, tint, shaped & ~is_distant, -dirv)
+        f = V3(f.x * sh.x, f.y * sh.y, f.z * sh.z)
+        if self.domes:
+            is_dome = t == DOME
+            dd, dl, _ = self.dome_direction(e, u, v, active & is_dome)
+            cos_dome = dot(surface.normal, dd)
+            fd = scale(V3(brdf.x * dl.x, brdf.y * dl.y, brdf.z * dl.z), cos_dome)
+            f = select3(is_dome, fd, f)
+            ok = dr.select(is_dome, active & (cos_dome > 0), ok)
+            q = select3(is_dome, dd, q)
+            is_distant = is_distant | is_dome
         p_hat = luminance(f)
         ok &= (p_hat > 0) & dr.isfinite(p_hat)
         f = select3(ok, f, V3(0, 0, 0))

@@ -14,7 +14,7 @@ import numpy as np
 
 from pipeline.ir import Scene
 
-from .emitters import DISK, POINT, RECT, SPHERE, TRIANGLE, VPL, EmitterTable
+from .emitters import DISK, POINT, RECT, SPHERE, TRIANGLE, VPL, EmitterTable, shaping_factor
 from .env import load
 from .passes import padded
 from .rng import Rng
@@ -43,7 +43,7 @@ def uniform_sphere(u, v):
 def frame_records(scene: Scene, sf: int, records: np.ndarray, geometry) -> tuple[np.ndarray, int]:
     """(the frame's emitter records followed by its VPLs, light-path rays traced). `geometry` is
     (mi.Scene, [mi.Mesh in IR order]) of scene frame sf (passes.Frame / scene.geometry_scene)."""
-    records = np.asarray(records, np.float32).reshape(-1, 20)
+    records = np.asarray(records, np.float32).reshape(-1, 32)
     if scene.vpl is None or not scene.meshes:
         return records, 0
     paths = int(scene.vpl.count)
@@ -68,6 +68,9 @@ def frame_records(scene: Scene, sf: int, records: np.ndarray, geometry) -> tuple
     direction = select3(area, cosine_direction(normal, u3, u4), uniform_sphere(u3, u4))
     k = dr.select(area, (PI * measure) / (pick * float(paths)), (4.0 * PI) / (pick * float(paths)))
     flux = scale(radiance, k)
+    sh = shaping_factor(E._g(E.axis, e, active), E._g(E.cutoff, e, active), E._g(E.start, e, active),
+                        E._g(E.focus, e, active), E._g(E.tint, e, active), E._g(E.shaped, e, active), direction)
+    flux = V3(flux.x * sh.x, flux.y * sh.y, flux.z * sh.z)
     rays = int(dr.count(active)[0])
 
     o = origin + scale(normal, 1e-5 * (1.0 + max_abs(origin)))
@@ -101,7 +104,7 @@ def frame_records(scene: Scene, sf: int, records: np.ndarray, geometry) -> tuple
     made = hit & (vpl_power > 0)
     dr.eval(p, n, intensity, vpl_power, made)
     keep = np.flatnonzero(made.numpy())
-    out = np.zeros((len(keep), 20), np.float32)
+    out = np.zeros((len(keep), 32), np.float32)
     out[:, 0] = VPL
     for col, vec in ((1, p), (10, n), (13, intensity)):
         for c, comp in enumerate((vec.x, vec.y, vec.z)):
@@ -120,7 +123,7 @@ def vpl_sum(scene: Scene, sf: int, geometry, max_lanes: int = 1 << 20):
     from .passes import Frame, Tracer, gbuffer
     W, H = scene.resolution
     N = W * H
-    base = np.asarray(emitter_records(scene, sf), np.float32).reshape(-1, 20)
+    base = np.asarray(emitter_records(scene, sf), np.float32).reshape(-1, 32)
     records, path_rays = frame_records(scene, sf, base, geometry)
     first, count = len(base), len(records) - len(base)
     out = np.zeros((N, 3))

@@ -202,6 +202,8 @@ class FrameLoop:
         vpl = scene.vpl
         self.vpl_clamp = vpl.clamp if vpl else 10.0
         self.light_path_rays = 0    # instant radiosity paths of the last frame (not shadow rays)
+        from pipeline.environment import environment_table
+        self.texels = environment_table(scene)   # dome texels and their alias table, once
 
     def _geometry(self, sf):
         key = sf if self.animated else 0
@@ -235,10 +237,14 @@ class FrameLoop:
         if scene.vpl is not None:
             from .instant_radiosity import frame_records
             records, self.light_path_rays = frame_records(scene, sf, records, (fr.geometry, fr.shapes))
-        E = EmitterTable(records, self.vpl_clamp)
+        E = EmitterTable(records, self.vpl_clamp, self.texels)
         ms["emitters"] = (time.perf_counter() - t0) * 1e3
         t0 = time.perf_counter()
         S = gbuffer(scene, fr)
+        if E.domes:   # a camera ray that misses sees the domes (gbuffer.cpp addBackground)
+            pix = dr.arange(mi.UInt32, N)
+            d = fr.camera.direction(mi.Float(pix % W) + 0.5, mi.Float(pix // W) + 0.5)
+            S.emission = select3(S.valid, S.emission, E.background(d))
         ms["gbuffer"] = (time.perf_counter() - t0) * 1e3
         idx = dr.arange(mi.UInt32, N)
         xi, yi = mi.Int32(idx % W), mi.Int32(idx // W)
@@ -255,7 +261,7 @@ class FrameLoop:
         for j in range(m_init):
             u0, u1, u2, us = rng.next(), rng.next(), rng.next(), rng.next()
             e, u, v = E.sample(u0, u1, u2)
-            pdf = E.source_pdf(e)
+            pdf = E.source_pdf(e, u, v)
             p_hat = E.evaluate(S, e, u, v).p_hat
             w_sum, take = ris_candidate(w_sum, p_hat, pdf, m_init, us, e >= 0)
             sel_e, sel_u, sel_v, sel_p = (dr.select(take, e, sel_e), dr.select(take, u, sel_u),
