@@ -35,6 +35,15 @@ def scene_problems(scene: Scene, method: str) -> list[str]:
         if cones:
             out.append("distant light with angle > 0 (" + ", ".join(cones) + "): Mitsuba has no emitter "
                        "uniform in a cone of directions, so its reference cannot express it exactly")
+        shaped = [l.path for l in scene.lights if l.shaping is not None]
+        if shaped:
+            out.append("UsdLux.ShapingAPI (" + ", ".join(shaped) + "): Mitsuba's spot has another falloff "
+                       "(no smoothstep cone, no focus), so its reference cannot express it exactly")
+        textured = [l.path for l in scene.lights if l.type == "dome" and l.texture is not None]
+        if textured:
+            out.append("textured DomeLight (" + ", ".join(textured) + "): Mitsuba's envmap filters "
+                       "bilinearly with rows centred on the poles, not the piecewise-constant texels "
+                       "the other backends sample, so its reference would not be the same integrand")
     return out
 
 

@@ -131,6 +131,11 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
         mean += m
         if spp > 1:
             var += np.maximum(s2 / spp - m * m, 0.0) / (spp - 1)
+    domes = [l for l in scene.lights if l.type == "dome"]
+    if domes:
+        # A pixel whose camera ray leaves the scene sees the (constant) domes: their radiance.
+        sky = np.sum([np.asarray(l.radiance, dtype=np.float64) for l in domes], axis=0)
+        mean[~valid.numpy().astype(bool)] += sky
     vpl = {"shadow_rays": 0, "light_path_rays": 0, "count": 0}
     if scene.vpl is not None:
         # The VPLs' share: no Mitsuba emitter has a VPL's cosine lobe with the clamp on the
