@@ -39,11 +39,12 @@ def scene_problems(scene: Scene, method: str) -> list[str]:
         if shaped:
             out.append("UsdLux.ShapingAPI (" + ", ".join(shaped) + "): Mitsuba's spot has another falloff "
                        "(no smoothstep cone, no focus), so its reference cannot express it exactly")
-        textured = [l.path for l in scene.lights if l.type == "dome" and l.texture is not None]
-        if textured:
-            out.append("textured DomeLight (" + ", ".join(textured) + "): Mitsuba's envmap filters "
-                       "bilinearly with rows centred on the poles, not the piecewise-constant texels "
-                       "the other backends sample, so its reference would not be the same integrand")
+        domes = [l.path for l in scene.lights if l.type == "dome"]
+        if domes:
+            out.append("DomeLight (" + ", ".join(domes) + "): Mitsuba's envmap filters bilinearly with "
+                       "rows centred on the poles, not the piecewise-constant texels the other backends "
+                       "sample, and its constant emitter disagreed with the closed form here (not yet "
+                       "understood), so the Mitsuba reference refuses domes")
     return out
 
 

@@ -1,0 +1,124 @@
+"""Spot (UsdLux.ShapingAPI) and dome lights (issue 18) against closed forms and across backends.
+
+Tiny stages authored at test time: a 2 x 2 floor (albedo 0.18, y = 0) seen from above."""
+from __future__ import annotations
+
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+from pxr import Gf, Sdf, UsdGeom, UsdLux
+
+from pipeline.emitters import emitter_records
+from pipeline.metrics.images import read_exr
+from pipeline.usd_loader import load_scene
+from renderers.base import Job
+
+from render_helpers import require
+from usd_builders import minimal_stage, save
+
+ALBEDO = 0.18
+RES = (24, 18)
+
+
+def stage_with(tmp_path, name="s.usda"):
+    st = minimal_stage(tmp_path / name, resolution=RES)
+    st.RemovePrim("/World/Light")
+    cam = UsdGeom.Xformable(st.GetPrimAtPath("/World/Cam"))
+    cam.ClearXformOpOrder()
+    cam.AddTranslateOp().Set(Gf.Vec3d(0, 2.2, 0))
+    cam.AddRotateXOp().Set(-90.0)          # straight down at the floor: every pixel sees it
+    return st
+
+
+def render(backend, path, out, method="reference", spp=64, seed=0):
+    job = Job(scene=str(path), backend=backend, method=method, out=str(out), params={}, seed=seed,
+              frames=1, spp=spp)
+    return read_exr(require(backend).render(job).frames[-1])
+
+
+@pytest.mark.parametrize("backend", ["embree", "vulkan"])
+def test_constant_dome_over_a_lambertian_plane_shows_albedo_times_L(tmp_path, backend):
+    """Irradiance pi L from the upper hemisphere: the plane shows albedo * L; a miss shows L.
+    Tolerance: 5 standard errors of the image mean from the reported per-pixel variances."""
+    st = minimal_stage(tmp_path / "d.usda", resolution=RES)
+    st.RemovePrim("/World/Light")
+    UsdLux.DomeLight.Define(st, "/World/Dome").CreateIntensityAttr(2.0)
+    img = render(backend, save(st), tmp_path / backend, spp=128)
+    rgb = img.rgb.astype(np.float64)[..., 0]
+    sky = rgb > 1.999
+    assert sky.any() and np.allclose(rgb[sky], 2.0)
+    floor = ~sky
+    mean = rgb[floor].mean()
+    se = np.sqrt(img.var[..., 0][floor].mean() / floor.sum())
+    assert abs(mean - ALBEDO * 2.0) < 5 * se + 1e-6, (mean, se)
+
+
+def write_sky(path, sun=None):
+    tex = np.full((16, 32, 3), 0.2, np.float32)
+    tex[:8, :, 2] = 0.6                       # a bluer upper half: the map is not constant
+    if sun is not None:
+        tex[:] = 0.0
+        tex[sun] = 1e6
+    oiio.ImageBuf(tex).write(str(path))
+    return tex
+
+
+def textured_dome_stage(tmp_path, sun=None):
+    st = stage_with(tmp_path)
+    write_sky(tmp_path / "sky.exr", sun)
+    dome = UsdLux.DomeLight.Define(st, "/World/Dome")
+    dome.CreateTextureFileAttr().Set(Sdf.AssetPath("sky.exr"))
+    dome.AddRotateYOp().Set(30.0)
+    return save(st)
+
+
+def test_textured_dome_gives_the_same_images_on_every_backend(tmp_path):
+    """One definition of the dome's sampling (pipeline/environment.py) in C++, GLSL and Dr.Jit:
+    the same seeds give the same ReSTIR images to float round-off."""
+    path = textured_dome_stage(tmp_path)
+    imgs = {b: render(b, path, tmp_path / b, method="restir").rgb.astype(np.float64)
+            for b in ("embree", "vulkan", "mitsuba")}
+    assert imgs["embree"].mean() > 0
+    for b in ("vulkan", "mitsuba"):
+        assert np.allclose(imgs[b], imgs["embree"], rtol=1e-3, atol=1e-5), b
+
+
+def test_a_sun_texel_a_million_times_the_rest_is_found_and_unbiased(tmp_path):
+    """A black dome but for one texel: the alias table picks that texel always, so the reference
+    is the texel's irradiance integral (midpoint rule over the texel, numpy), finite everywhere."""
+    row, col = 3, 9
+    path = textured_dome_stage(tmp_path, sun=(row, col))
+    scene = load_scene(path)
+    dome = scene.lights[0]
+    m = dome.to_world[0][:3, :3]
+    k = 64
+    x = (col + (np.arange(k) + 0.5) / k) / 32
+    c0, c1 = np.cos(np.pi * row / 16), np.cos(np.pi * (row + 1) / 16)
+    cos_t = c0 + (np.arange(k) + 0.5) / k * (c1 - c0)
+    from pipeline.environment import latlong_direction
+    X, C = np.meshgrid(x, cos_t)
+    dirs = latlong_direction(X.ravel(), C.ravel()) @ m.T
+    d_omega = (2 * np.pi / 32) * (c0 - c1)
+    irradiance = 1e6 * np.mean(np.maximum(dirs[:, 1], 0)) * d_omega
+    for method in ("reference", "restir"):
+        img = render("embree", path, tmp_path / method, method=method, spp=16).rgb.astype(np.float64)
+        assert np.all(np.isfinite(img))
+        assert img.max() < 10 * ALBEDO / np.pi * irradiance
+    ref = render("embree", path, tmp_path / "r2", spp=16).rgb.astype(np.float64)
+    floor = ref[..., 2] > 0
+    assert np.mean(ref[floor]) == pytest.approx(ALBEDO / np.pi * irradiance, rel=0.02)
+
+
+def test_shaping_on_distant_or_dome_is_ignored_and_recorded_and_strict_refuses(tmp_path):
+    st = stage_with(tmp_path)
+    sun = UsdLux.DistantLight.Define(st, "/World/Sun")
+    UsdLux.ShapingAPI.Apply(sun.GetPrim())
+    UsdLux.PortalLight.Define(st, "/World/Portal")
+    path = save(st)
+    scene = load_scene(path)
+    kinds = {a["kind"] for a in scene.approximations}
+    assert {"ShapingAPI on a distant or dome light", "PortalLight"} <= kinds
+    assert scene.lights[0].shaping is None
+    from pipeline.ir import SceneError
+    with pytest.raises(SceneError, match="refused by --strict"):
+        load_scene(path, strict=True)
