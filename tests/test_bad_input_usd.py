@@ -47,9 +47,9 @@ def zero_scale_rect(stage):
     return "/World/Light", "xformOp"
 
 
-def dome_light(stage):
-    UsdLux.DomeLight.Define(stage, "/World/Sky")
-    return "/World/Sky", "DomeLight"
+def dome_missing_texture(stage):
+    UsdLux.DomeLight.Define(stage, "/World/Sky").CreateTextureFileAttr().Set(Sdf.AssetPath("no_such_sky.exr"))
+    return "/World/Sky", "inputs:texture:file"
 
 
 def cylinder_light(stage):
@@ -135,7 +135,7 @@ def animated_points(stage):
 
 
 CASES = [nan_intensity, negative_intensity, nan_exposure, negative_colour, zero_area_rect,
-         zero_scale_rect, dome_light, cylinder_light, light_filter_prim, light_filter_rel,
+         zero_scale_rect, dome_missing_texture, cylinder_light, light_filter_prim, light_filter_rel,
          non_planar_quad, nan_points, index_out_of_range, two_vertex_face, sphere_gprim,
          unknown_typed_prim, texture_diffuse, nan_diffuse, orthographic_camera, bad_vpl,
          animated_points]

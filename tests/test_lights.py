@@ -8,6 +8,8 @@ import OpenImageIO as oiio
 import pytest
 from pxr import Gf, Sdf, UsdGeom, UsdLux
 
+from pipeline.camera_rays import primary_ray
+from pipeline.emitter_shaping import shaping_factor
 from pipeline.emitters import emitter_records
 from pipeline.metrics.images import read_exr
 from pipeline.usd_loader import load_scene
@@ -36,12 +38,11 @@ def render(backend, path, out, method="reference", spp=64, seed=0):
     return read_exr(require(backend).render(job).frames[-1])
 
 
-@pytest.mark.parametrize("backend", ["embree", "vulkan"])
+@pytest.mark.parametrize("backend", ["embree", "vulkan", "mitsuba"])
 def test_constant_dome_over_a_lambertian_plane_shows_albedo_times_L(tmp_path, backend):
     """Irradiance pi L from the upper hemisphere: the plane shows albedo * L; a miss shows L.
     Tolerance: 5 standard errors of the image mean from the reported per-pixel variances."""
-    st = minimal_stage(tmp_path / "d.usda", resolution=RES)
-    st.RemovePrim("/World/Light")
+    st = stage_with(tmp_path)
     UsdLux.DomeLight.Define(st, "/World/Dome").CreateIntensityAttr(2.0)
     img = render(backend, save(st), tmp_path / backend, spp=128)
     rgb = img.rgb.astype(np.float64)[..., 0]
@@ -51,6 +52,42 @@ def test_constant_dome_over_a_lambertian_plane_shows_albedo_times_L(tmp_path, ba
     mean = rgb[floor].mean()
     se = np.sqrt(img.var[..., 0][floor].mean() / floor.sum())
     assert abs(mean - ALBEDO * 2.0) < 5 * se + 1e-6, (mean, se)
+
+
+def test_spot_falloff_across_a_plane_is_the_usdlux_formula(tmp_path):
+    """A point spot (sphere of radius 0) has no noise: the reference equals albedo/pi * I *
+    shaping(dir) * cos / d^2 at each pixel's floor point, the shaping evaluated in numpy
+    (pipeline/emitter_shaping.py, the schema's formulas), across the hard, soft and tinted parts."""
+    st = stage_with(tmp_path)
+    spot = UsdLux.SphereLight.Define(st, "/World/Spot")
+    spot.CreateRadiusAttr(0.0)
+    spot.CreateIntensityAttr(3.0)
+    spot.AddTranslateOp().Set(Gf.Vec3d(0.3, 1.0, -0.2))
+    spot.AddRotateXOp().Set(-80.0)           # -Z tipped onto the floor: an asymmetric pool
+    api = UsdLux.ShapingAPI.Apply(spot.GetPrim())
+    api.CreateShapingConeAngleAttr(30.0)
+    api.CreateShapingConeSoftnessAttr(0.4)
+    api.CreateShapingFocusAttr(2.0)
+    api.CreateShapingFocusTintAttr(Gf.Vec3f(0.2, 0.0, 0.0))
+    path = save(st)
+    scene = load_scene(path)
+    rec = emitter_records(scene, 0)[0].astype(np.float64)
+    got = render("embree", path, tmp_path / "e").rgb.astype(np.float64)
+    W, H = RES
+    want = np.zeros((H, W, 3))
+    for py in range(H):
+        for px in range(W):
+            o, d = primary_ray(scene, 0, px, py)
+            x = o + (-o[1] / d[1]) * d
+            if abs(x[0]) > 1 or abs(x[2]) > 1:
+                continue
+            w = rec[1:4] - x
+            dist = np.linalg.norm(w)
+            want[py, px] = ALBEDO / np.pi * 3.0 * shaping_factor(rec, -w / dist)[0] * (w[1] / dist) / dist ** 2
+    soft = (want[..., 1] > 0) & (want[..., 1] < 0.9 * want[..., 1].max())
+    assert soft.sum() > 5 and (want[..., 1] == 0).any()     # hard-off, soft and full parts seen
+    assert want[..., 0].min() >= 0 and (want[..., 0] > want[..., 1]).any()   # the red tint
+    assert np.allclose(got, want, rtol=1e-3, atol=1e-6)
 
 
 def write_sky(path, sun=None):

@@ -143,6 +143,9 @@ def light_dict(light: Light, frame: int, scene_radius: float = 1.0) -> dict:
         to_light /= np.linalg.norm(to_light)
         return {"type": "directional", "direction": [float(-x) for x in to_light],
                 "irradiance": rgb(light.radiance)}
+    if light.type == "dome" and light.texture is None:
+        # Mitsuba's `constant` emitter: the same radiance from every direction (exact).
+        return {"type": "constant", "radiance": rgb(light.radiance)}
     raise ValueError(f"{light.path}: no exact Mitsuba emitter for this {light.type} light "
                      "(README.md: textured domes and shaped lights)")
 
