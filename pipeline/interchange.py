@@ -13,10 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from .emitters import EMITTER_FLOATS, emitter_records
-from .ir import WRAP_MODES, Camera, Light, Mesh, Scene, Texture, VplRequest
+from .environment import TEXEL_FLOATS, environment_table
+from .ir import WRAP_MODES, Camera, Light, Mesh, Scene, Shaping, Texture, VplRequest
 
 FORMAT = "visreuse-scene"
-VERSION = 2   # 2: per-mesh corner albedo, uvs and albedo texture; top-level textures
+VERSION = 2   # 2: per-mesh corner albedo, uvs and albedo texture; top-level textures; shaped lights and domes
 DTYPES = {"float32": "<f4", "float64": "<f8", "uint32": "<u4"}
 
 
@@ -102,15 +103,25 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
         })
     header["textures"] = [_texture_entry(buf, k, t) for k, t in enumerate(scene.textures)]
     for i, l in enumerate(scene.lights):
-        header["lights"].append({
+        entry = {
             "path": l.path, "type": l.type, "radiance": [float(x) for x in l.radiance],
             "width": l.width, "height": l.height, "radius": l.radius, "angle_deg": l.angle_deg,
             "to_world": buf.add(f"light{i}.to_world", l.to_world, "float64"),
-        })
+        }
+        if l.shaping is not None:
+            sh = l.shaping
+            entry["shaping"] = {"cone_angle_deg": sh.cone_angle_deg, "cone_softness": sh.cone_softness,
+                                "focus": sh.focus, "focus_tint": [float(x) for x in sh.focus_tint]}
+        if l.texture is not None:
+            entry["texture"] = buf.add(f"light{i}.texture", l.texture, "float32")
+        header["lights"].append(entry)
     records = np.stack([emitter_records(scene, f) for f in range(scene.frames)])
     header["emitters"] = {"buffer": buf.add("emitters", records.reshape(scene.frames, -1, EMITTER_FLOATS),
                                             "float32"),
                           "count": int(records.shape[1]), "record_floats": EMITTER_FLOATS}
+    texels = environment_table(scene)
+    header["environment"] = {"buffer": buf.add("environment", texels, "float32"),
+                             "count": int(len(texels)), "texel_floats": TEXEL_FLOATS}
     header["buffers"] = buf.table
     blob = b"".join(buf.chunks)
     digest = hashlib.sha256(json.dumps(header, sort_keys=True).encode() + blob).hexdigest()
@@ -171,12 +182,21 @@ def read(folder: str | Path) -> Scene:
                    m.get("albedo_texture")) for m in header["meshes"]]
     textures = [Texture(t["path"], _array(header, blob, t["pixels"]), t["wrap_s"], t["wrap_t"])
                 for t in header.get("textures", [])]
-    lights = [Light(l["path"], l["type"], _array(header, blob, l["to_world"]), np.array(l["radiance"]),
-                    l["width"], l["height"], l["radius"], l["angle_deg"]) for l in header["lights"]]
+    lights = [_light(header, blob, l) for l in header["lights"]]
     vpl = None if header["vpl"] is None else VplRequest(**header["vpl"])
     return Scene(header["source"], tuple(header["resolution"]), header["frames"], header["fps"],
                  camera, meshes, lights, vpl, header.get("declared", {}),
                  textures=textures, approximations=header.get("approximations", []))
+
+
+def _light(header: dict, blob: bytes, l: dict) -> Light:
+    shaping = None
+    if "shaping" in l:
+        sh = l["shaping"]
+        shaping = Shaping(sh["cone_angle_deg"], sh["cone_softness"], sh["focus"], np.array(sh["focus_tint"]))
+    texture = _array(header, blob, l["texture"]) if "texture" in l else None
+    return Light(l["path"], l["type"], _array(header, blob, l["to_world"]), np.array(l["radiance"]),
+                 l["width"], l["height"], l["radius"], l["angle_deg"], shaping, texture)
 
 
 def read_emitters(folder: str | Path) -> np.ndarray:

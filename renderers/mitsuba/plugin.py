@@ -17,7 +17,7 @@ from ..params import METHODS
 # Scene features (pipeline.plan.features) this backend renders. "vpl": instant radiosity as the
 # Embree backend (instant_radiosity.py); the reference adds the VPLs' share as an exact sum over
 # the VPLs in this project's own evaluation (README.md, "Instant radiosity").
-FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "emissive_mesh", "animation",
+FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "dome", "shaping", "emissive_mesh", "animation",
                       "camera_motion", "vpl"})
 UNSUPPORTED: dict[str, str] = {}
 REFERENCE_VPL = ("scene lights: Mitsuba's direct integrator; VPLs: this project's exact sum over every VPL "
@@ -35,6 +35,16 @@ def scene_problems(scene: Scene, method: str) -> list[str]:
         if cones:
             out.append("distant light with angle > 0 (" + ", ".join(cones) + "): Mitsuba has no emitter "
                        "uniform in a cone of directions, so its reference cannot express it exactly")
+        shaped = [l.path for l in scene.lights if l.shaping is not None]
+        if shaped:
+            out.append("UsdLux.ShapingAPI (" + ", ".join(shaped) + "): Mitsuba's spot has another falloff "
+                       "(no smoothstep cone, no focus), so its reference cannot express it exactly")
+        domes = [l.path for l in scene.lights if l.type == "dome" and l.texture is not None]
+        if domes:
+            out.append("DomeLight (" + ", ".join(domes) + "): Mitsuba's envmap filters bilinearly with "
+                       "rows centred on the poles, not the piecewise-constant texels the other backends "
+                       "sample, and its constant emitter disagreed with the closed form here (not yet "
+                       "understood), so the Mitsuba reference refuses domes")
     return out
 
 

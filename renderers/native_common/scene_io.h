@@ -15,7 +15,8 @@ struct InterchangeError : std::runtime_error {
 };
 
 constexpr int kInterchangeVersion = 2;
-constexpr int kEmitterFloats = 20;
+constexpr int kEmitterFloats = 32;
+constexpr int kTexelFloats = 8;     // environment texels (pipeline/environment.py)
 
 // Texture wrap modes, in the order of pipeline/ir.py's WRAP_MODES (and shaders/albedo.glsl's).
 enum class WrapMode { Repeat = 0, Clamp = 1, Mirror = 2, Black = 3 };
@@ -55,6 +56,7 @@ struct SceneData {
   std::vector<TextureData> textures;
   std::vector<std::vector<float>> emitters;   // per frame: count * kEmitterFloats
   int emitterCount = 0;
+  std::vector<float> environment;              // dome texels: count * kTexelFloats
   int vplCount = 0;                            // 0: no instant radiosity
   float vplClamp = 10.0f;
 };

@@ -32,6 +32,8 @@ struct mat4 { float m[16]; };   // column-major, as GLSL's
 // wrap_s + 4 wrap_t (WRAP_*). Then the arrays the offsets point at: 9 floats a triangle (corner
 // RGB), 6 a triangle (corner uv), 3 a texel (rows from the image's top).
 #define ALBEDO_BINDING 20
+#define ENVIRONMENT_BINDING 21   // dome texels (shaders/common.glsl), 2 vec4 a texel
+#define ACCEL_BINDING 22         // the ray-query traversal's top level (shaders/ray_query.glsl)
 #define ALBEDO_MESH_WORDS 4
 #define ALBEDO_TEXTURE_WORDS 4
 #define WRAP_REPEAT 0   // native_common/scene_io.h WrapMode, pipeline/ir.py WRAP_MODES
