@@ -52,7 +52,7 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
         r[FIELDS["p"]], r[FIELDS["a"]], r[FIELDS["b"]], r[FIELDS["n"]] = p, a, b, n
         r[FIELDS["radiance"]] = radiance
         r[16], r[17], r[18], r[19] = param, measure, power, source
-        rows.append(r)
+        rows.append(r[None])
 
     for index, light in enumerate(scene.lights):
         m = light.to_world[frame]
@@ -107,11 +107,18 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
         keep = double_area > 0      # degenerate triangles emit nothing and are never sampled
         L = np.asarray(mesh.emission, dtype=np.float64)
         lum = luminance(L)
-        for t in np.nonzero(keep)[0]:
-            area = 0.5 * double_area[t]
-            record("triangle", tri[t, 0], e1[t], e2[t], cross[t] / double_area[t], L, 0.0, area,
-                   lum * area * np.pi, -1 - mesh_index)
+        # one block of records for all of the mesh's triangles (a per-triangle loop took
+        # seconds on thousands of emissive triangles)
+        t = np.nonzero(keep)[0]
+        area = 0.5 * double_area[t]
+        block = np.zeros((len(t), EMITTER_FLOATS), dtype=np.float64)
+        block[:, 0] = TYPE_CODE["triangle"]
+        block[:, FIELDS["p"]], block[:, FIELDS["a"]], block[:, FIELDS["b"]] = tri[t, 0], e1[t], e2[t]
+        block[:, FIELDS["n"]] = cross[t] / double_area[t, None]
+        block[:, FIELDS["radiance"]] = L
+        block[:, 17], block[:, 18], block[:, 19] = area, lum * area * np.pi, -1 - mesh_index
+        rows.append(block)
 
     if not rows:
         return np.zeros((0, EMITTER_FLOATS), dtype=np.float32)
-    return np.stack(rows).astype(np.float32)
+    return np.concatenate(rows).astype(np.float32)

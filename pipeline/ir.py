@@ -132,3 +132,9 @@ class SceneError(ValueError):
         self.prim, self.attribute = prim, attribute
         where = f"{prim}.{attribute}" if attribute else prim
         super().__init__(f"{where}: {message}")
+
+
+class UnsupportedFeature(SceneError):
+    """A valid scene feature the IR cannot honour (a hair curve, an unknown light type): the
+    loader records it in Scene.approximations and renders the rest (Hydra's way), or refuses it
+    under --strict. Broken data stays a plain SceneError."""

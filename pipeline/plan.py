@@ -42,6 +42,7 @@ class Plan:
     metrics: list[Item] = field(default_factory=list)
     skipped: list[Skipped] = field(default_factory=list)
     summary: dict = field(default_factory=dict)
+    approximations: list[dict] = field(default_factory=list)   # Scene.approximations
 
     def names(self, kind: str) -> list[str]:
         return [i.name for i in getattr(self, kind)]
@@ -61,6 +62,10 @@ class Plan:
         if self.skipped:
             lines.append("skipped:")
             lines += [f"  - {k.kind + ' ' + k.name:28s} {k.reason}" for k in self.skipped]
+        if self.approximations:
+            from .approximations import format_all
+            lines.append("approximated (the scene as loaded differs from the stage):")
+            lines += [f"  ~ {line}" for line in format_all(self.approximations)]
         return "\n".join(lines)
 
 
@@ -184,6 +189,7 @@ def make_plan(scene: Scene) -> Plan:
             else:
                 getattr(plan, attr).append(Item(name, reason))
     plan.summary = _summary(scene)
+    plan.approximations = [dict(a) for a in scene.approximations]
     return plan
 
 

@@ -39,9 +39,10 @@ def roundtrip_differences(scene: Scene, back: Scene) -> list[str]:
     return diffs
 
 
-def check_scene(path) -> Scene:
-    """Raises SceneError on anything wrong; returns the loaded scene."""
-    scene = load_scene(path)
+def check_scene(path, strict: bool = False) -> Scene:
+    """Raises SceneError on anything wrong (under strict: on any approximation too); returns the
+    loaded scene."""
+    scene = load_scene(path, strict=strict)
     make_plan(scene)                       # validates the scene's declaration
     with tempfile.TemporaryDirectory(prefix="visreuse-check-") as tmp:
         interchange.write(scene, tmp)

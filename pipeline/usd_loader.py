@@ -2,9 +2,12 @@
 
     scene = load_scene("scenes/usd/cornell.usda")
 
-Anything the IR cannot honour raises SceneError(prim, attribute, message); nothing is skipped
-silently. What is skipped on purpose (USD semantics, not loss): invisible prims, guide/proxy
-purpose prims, the inside of a material (shaders are read through the binding).
+As a Hydra render delegate does, the loader renders what it can and records what it does not
+honour exactly (Scene.approximations, one entry per kind); `strict=True` refuses each instead.
+Broken data (NaN points, indices out of range, a material cycle) is a SceneError naming the
+prim and attribute. What is skipped on purpose (USD semantics, not loss): invisible prims,
+guide/proxy purpose prims, the inside of a material (shaders are read through the binding),
+skeletons (their meshes are skinned), GeomSubsets (their mesh splits by them).
 """
 from __future__ import annotations
 
@@ -12,17 +15,22 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pxr import Usd, UsdGeom, UsdLux, UsdRender, UsdShade
+from pxr import Usd, UsdGeom, UsdLux, UsdRender, UsdShade, UsdSkel
 
-from .ir import Camera, Scene, SceneError, VplRequest
-from .usd_lights import is_light, load_light
+from .ir import Scene, SceneError, UnsupportedFeature, VplRequest
+from .usd_camera import SHOT_HINT, load_camera, render_settings
+from .usd_implicit import is_implicit, load_implicit
+from .usd_instancer import load_point_instancer
+from .usd_lights import SUPPORTED as SUPPORTED_LIGHTS, is_light, load_light
 from .usd_mesh import load_mesh
-from .usd_stage import StageContext, open_stage
+from .usd_skel import skinned_meshes
+from .usd_stage import StageContext, open_stage, usd_diagnostics
 
 DEFAULT_RESOLUTION = (640, 360)
-_ORGANISATIONAL = ("Xform", "Scope", "")          # "" is an untyped `def` or `over`
+_ORGANISATIONAL = ("Xform", "Scope", "SkelRoot", "")          # "" is an untyped `def` or `over`
 _SKIP_SUBTREE = (UsdShade.Material, UsdShade.NodeGraph, UsdShade.Shader,
-                 UsdRender.Settings, UsdRender.Product, UsdRender.Var)
+                 UsdRender.Settings, UsdRender.Product, UsdRender.Var,
+                 UsdSkel.Skeleton, UsdSkel.Animation, UsdSkel.BlendShape, UsdGeom.Subset)
 
 
 def load_scene(path: str | Path, camera: str | None = None,
@@ -30,47 +38,95 @@ def load_scene(path: str | Path, camera: str | None = None,
     """strict: refuse (SceneError) what would otherwise be approximated and recorded in
     Scene.approximations."""
     path = str(path)
-    stage = open_stage(path)
-    ctx = StageContext.create(stage, path, strict=strict)
-    declared = _declared(stage, path)
+    with usd_diagnostics() as diagnostics:
+        stage = open_stage(path)
+        ctx = StageContext.create(stage, path, strict=strict)
+        declared = _declared(stage, path)
+        meshes, lights, cameras = _traverse(ctx)
+    diagnostics.record(ctx)
+    res, _ = _resolution(stage, path, resolution)
+    cam = load_camera(ctx, cameras, camera, res)
+    if not lights and not any(np.any(m.emission > 0) for m in meshes):
+        raise SceneError(path, None, f"the stage has no light and no emissive mesh: {SHOT_HINT}")
+    return Scene(path, res, len(ctx.times), ctx.fps, cam, meshes, lights, _vpl(declared, path),
+                 declared, textures=ctx.textures, approximations=list(ctx.approximations.values()))
+
+
+def _traverse(ctx: StageContext):
     meshes, lights, cameras = [], [], []
-    it = iter(Usd.PrimRange(stage.GetPseudoRoot(), Usd.TraverseInstanceProxies()))
+    skinned = skinned_meshes(ctx)
+    it = iter(Usd.PrimRange(ctx.stage.GetPseudoRoot(), Usd.TraverseInstanceProxies()))
     for prim in it:
         if prim.IsPseudoRoot():
             continue
-        if any(prim.IsA(t) for t in _SKIP_SUBTREE):
+        if any(prim.IsA(t) for t in _SKIP_SUBTREE) or not _rendered(ctx, prim):
             it.PruneChildren()
             continue
-        if not _rendered(ctx, prim):
+        try:
+            if prim.IsA(UsdGeom.Camera):
+                cameras.append(prim)
+            elif prim.IsA(UsdGeom.PointInstancer):
+                it.PruneChildren()        # prototypes render through their instances only
+                meshes += load_point_instancer(ctx, prim, _subtree_meshes)
+            elif is_light(prim) or prim.IsA(UsdLux.LightFilter):
+                _light(ctx, prim, lights, meshes)
+            else:
+                meshes += _geometry(ctx, prim, skinned)
+        except UnsupportedFeature as e:
+            ctx.approximate(f"unsupported: {e.attribute or prim.GetTypeName()}", str(prim.GetPath()),
+                            f"{e.args[0].split(': ', 1)[-1]}; left out", e.attribute)
+    return meshes, lights, cameras
+
+
+def _geometry(ctx: StageContext, prim, skinned) -> list:
+    path, kind = str(prim.GetPath()), str(prim.GetTypeName())
+    if prim.IsA(UsdGeom.Mesh):
+        if path in skinned:
+            return load_mesh(ctx, prim, *skinned[path])
+        return load_mesh(ctx, prim)
+    if is_implicit(prim):
+        return load_implicit(ctx, prim)
+    if prim.IsA(UsdGeom.Gprim):
+        raise UnsupportedFeature(path, None, f"{kind} geometry (curves, points, NURBS) is not "
+                                 "rendered")
+    if kind not in _ORGANISATIONAL and not prim.IsA(UsdGeom.Xform):
+        ctx.approximate("unknown prim type", path, "prims of types visreuse does not know are "
+                        "skipped (their children are still traversed)")
+    return []
+
+
+def _light(ctx: StageContext, prim, lights: list, meshes: list) -> None:
+    path, kind = str(prim.GetPath()), str(prim.GetTypeName())
+    if prim.IsA(UsdLux.LightFilter):
+        raise UnsupportedFeature(path, None, f"light filters ({kind}) are not applied")
+    if prim.IsA(UsdGeom.Mesh) or prim.HasAPI(UsdLux.MeshLightAPI):
+        ctx.approximate("mesh light", path, "MeshLightAPI: the mesh is rendered but does not emit "
+                        "(use an emissiveColor material)", "MeshLightAPI")
+        if prim.IsA(UsdGeom.Mesh):
+            meshes += load_mesh(ctx, prim)
+        return
+    if kind not in SUPPORTED_LIGHTS:
+        raise UnsupportedFeature(path, kind, f"light type {kind or 'LightAPI'!r} is not supported")
+    lights.append(load_light(ctx, prim))
+
+
+def _subtree_meshes(ctx: StageContext, root) -> list:
+    """The meshes of a PointInstancer prototype, with their world transforms."""
+    out = []
+    it = iter(Usd.PrimRange(root, Usd.TraverseInstanceProxies()))
+    for prim in it:
+        if any(prim.IsA(t) for t in _SKIP_SUBTREE) or not _rendered(ctx, prim):
             it.PruneChildren()
-            continue
-        if prim.IsA(UsdGeom.Camera):
-            cameras.append(prim)
-        elif prim.IsA(UsdLux.LightFilter):
-            raise SceneError(str(prim.GetPath()), None,
-                             f"light filters ({prim.GetTypeName()}) are not supported")
-        elif is_light(prim):
-            if prim.IsA(UsdGeom.Mesh) or prim.HasAPI(UsdLux.MeshLightAPI):
-                raise SceneError(str(prim.GetPath()), None, "mesh lights (MeshLightAPI) are not "
-                                 "supported; use an emissiveColor material instead")
-            lights.append(load_light(ctx, prim))
-        elif prim.IsA(UsdGeom.Mesh):
-            meshes.append(load_mesh(ctx, prim))
-        elif prim.IsA(UsdGeom.Subset):
-            raise SceneError(str(prim.GetPath()), "familyName",
-                             "GeomSubsets (per-face materials) are not supported")
-        elif prim.IsA(UsdGeom.Gprim):
-            raise SceneError(str(prim.GetPath()), None,
-                             f"unsupported prim type {prim.GetTypeName()!r}: only Mesh geometry "
-                             "is supported (convert it to a mesh)")
-        elif str(prim.GetTypeName()) not in _ORGANISATIONAL:
-            raise SceneError(str(prim.GetPath()), None,
-                             f"unsupported prim type {prim.GetTypeName()!r}")
-    res, _ = _resolution(stage, path, resolution)
-    scene = Scene(path, res, len(ctx.times), ctx.fps, _camera(ctx, cameras, camera),
-                  meshes, lights, _vpl(declared, path), declared,
-                  approximations=list(ctx.approximations.values()))
-    return scene
+        elif prim.IsA(UsdGeom.PointInstancer):
+            it.PruneChildren()
+            out += load_point_instancer(ctx, prim, _subtree_meshes)
+        elif not (is_light(prim) or prim.IsA(UsdGeom.Camera)):
+            try:
+                out += _geometry(ctx, prim, {})
+            except UnsupportedFeature as e:
+                ctx.approximate(f"unsupported: {e.attribute or prim.GetTypeName()}",
+                                str(prim.GetPath()), f"{e.args[0].split(': ', 1)[-1]}; left out")
+    return out
 
 
 def resolution_source(path: str | Path) -> str:
@@ -92,46 +148,13 @@ def _rendered(ctx: StageContext, prim) -> bool:
     return vis.Get(ctx.t0) != UsdGeom.Tokens.invisible
 
 
-def _camera(ctx: StageContext, cameras: list, wanted: str | None) -> Camera:
-    if wanted is not None:
-        prim = ctx.stage.GetPrimAtPath(wanted)
-        if not prim or not prim.IsA(UsdGeom.Camera):
-            found = ", ".join(str(c.GetPath()) for c in cameras) or "none"
-            raise SceneError(wanted, None, f"no UsdGeom.Camera at this path (cameras: {found})")
-    elif cameras:
-        prim = cameras[0]
-    else:
-        raise SceneError(ctx.path, None, "the stage has no UsdGeom.Camera")
-    path = str(prim.GetPath())
-    cam = UsdGeom.Camera(prim)
-    projection = ctx.value(prim, cam.GetProjectionAttr())
-    if projection != UsdGeom.Tokens.perspective:
-        raise SceneError(path, "projection", f"{projection!r}: only perspective is supported")
-    focal = float(ctx.value(prim, cam.GetFocalLengthAttr()))
-    vaperture = float(ctx.value(prim, cam.GetVerticalApertureAttr()))
-    if not (np.isfinite(focal) and focal > 0):
-        raise SceneError(path, "focalLength", f"{focal} must be > 0")
-    if not (np.isfinite(vaperture) and vaperture > 0):
-        raise SceneError(path, "verticalAperture", f"{vaperture} must be > 0")
-    near, far = (float(x) * ctx.meters_per_unit for x in ctx.value(prim, cam.GetClippingRangeAttr()))
-    if not (np.isfinite(near) and np.isfinite(far) and 0 < near < far):
-        raise SceneError(path, "clippingRange", f"({near}, {far}) m must satisfy 0 < near < far")
-    return Camera(path, ctx.to_world(prim), (vaperture / 2.0) / focal, near, far)
-
-
 def _resolution(stage, path: str, override) -> tuple[tuple[int, int], str]:
     if override is not None:
         w, h = (int(v) for v in override)
         if w < 1 or h < 1:
             raise SceneError(path, "resolution", f"{override} must be positive")
         return (w, h), "argument"
-    settings = None
-    wanted = stage.GetMetadata("renderSettingsPrimPath")
-    if wanted:
-        settings = UsdRender.Settings(stage.GetPrimAtPath(wanted))
-    if not settings:
-        settings = next((UsdRender.Settings(p) for p in stage.Traverse()
-                         if p.IsA(UsdRender.Settings)), None)
+    settings = render_settings(stage)
     if not settings:
         return DEFAULT_RESOLUTION, "default"
     value = settings.GetResolutionAttr().Get()

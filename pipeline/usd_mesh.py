@@ -1,110 +1,77 @@
-"""UsdGeom.Mesh -> ir.Mesh: validated polygons, fan triangulation, UsdPreviewSurface colours."""
+"""UsdGeom.Mesh (or a tessellated implicit gprim) -> ir.Mesh list: validated polygons,
+triangulated (pipeline.usd_triangulate), split into one IR mesh per material where
+GeomSubsets bind materials, with primvar colours and texture coordinates per triangle corner.
+
+What is not honoured exactly is recorded on the StageContext: subdivision surfaces (rendered
+as the control cage, refine level 0, as Hydra Storm does by default), authored normals
+(geometric normals are used), non-planar polygons, time-sampled points.
+"""
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from pxr import UsdGeom, UsdShade
 
 from .ir import Mesh, SceneError
+from .usd_material import Look, check_colour, material_look, no_material_look
 from .usd_stage import StageContext
+from .usd_triangulate import Triangulation, nonplanar_faces, triangulate
 
-DEFAULT_ALBEDO = (0.18, 0.18, 0.18)     # UsdPreviewSurface's diffuseColor fallback
-PLANARITY_TOLERANCE = 1e-4              # relative to the polygon's diameter
+DEFAULT_ALBEDO = (0.18, 0.18, 0.18)
+
+
+@dataclass
+class Polygons:
+    points: np.ndarray            # (N, 3) float64, local space
+    counts: np.ndarray            # (F,) int64
+    indices: np.ndarray           # (I,) int64
+    faces: np.ndarray             # faces to render (holeIndices removed)
+    left_handed: bool = False
 
 
 def fan_triangulate(counts: np.ndarray, indices: np.ndarray) -> np.ndarray:
-    """(T, 3) triangles (v0, vi, vi+1) of each polygon, in face order; winding as authored."""
+    """(T, 3) triangles (v0, vi, vi+1) of each polygon, in face order (kept for callers that
+    author convex polygons; the loader ear-clips)."""
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     tris_per_face = counts.astype(np.int64) - 2
     face = np.repeat(np.arange(len(counts)), tris_per_face)
-    # i-th triangle of its face: 0 .. count-3
     local = np.arange(len(face)) - np.repeat(np.cumsum(tris_per_face) - tris_per_face, tris_per_face)
     base = starts[face]
     tri = np.stack([indices[base], indices[base + local + 1], indices[base + local + 2]], axis=1)
     return tri.astype(np.uint32)
 
 
-def nonplanar_faces(points: np.ndarray, counts: np.ndarray, indices: np.ndarray) -> np.ndarray:
-    """Face numbers of polygons (> 3 vertices) off their plane by > tolerance * diameter."""
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
-    bad = []
-    for k in np.unique(counts[counts > 3]):
-        faces = np.nonzero(counts == k)[0]
-        ring = points[indices[starts[faces][:, None] + np.arange(k)]]          # (P, k, 3)
-        nxt = np.roll(ring, -1, axis=1)
-        # Newell's normal: robust for concave and nearly degenerate polygons
-        normal = np.stack([np.sum((ring[..., 1] - nxt[..., 1]) * (ring[..., 2] + nxt[..., 2]), 1),
-                           np.sum((ring[..., 2] - nxt[..., 2]) * (ring[..., 0] + nxt[..., 0]), 1),
-                           np.sum((ring[..., 0] - nxt[..., 0]) * (ring[..., 1] + nxt[..., 1]), 1)], 1)
-        length = np.linalg.norm(normal, axis=1)
-        diameter = np.max(np.linalg.norm(ring[:, :, None] - ring[:, None], axis=-1), axis=(1, 2))
-        ok = length > 0                       # zero-area polygons are degenerate, not non-planar
-        centre = ring.mean(axis=1, keepdims=True)
-        dist = np.zeros(len(faces))
-        dist[ok] = np.max(np.abs(np.einsum("pkc,pc->pk", ring[ok] - centre[ok],
-                                           normal[ok] / length[ok, None])), axis=1)
-        bad.extend(faces[dist > PLANARITY_TOLERANCE * diameter].tolist())
-    return np.array(sorted(bad), dtype=np.int64)
-
-
-def _colour(prim_path: str, name: str, value, default) -> np.ndarray:
-    rgb = np.array(default if value is None else value, dtype=np.float64).reshape(-1)
-    if rgb.shape != (3,) or not np.all(np.isfinite(rgb)) or np.any(rgb < 0):
-        raise SceneError(prim_path, name, f"colour {rgb.tolist()} must be 3 finite values >= 0")
-    return rgb
-
-
-def _shader_input(ctx: StageContext, shader: UsdShade.Shader, name: str, default) -> np.ndarray:
-    path = str(shader.GetPath())
-    inp = shader.GetInput(name)
-    if not inp:
-        return _colour(path, f"inputs:{name}", None, default)
-    value = None
-    for attr in inp.GetValueProducingAttributes():
-        if UsdShade.Output.IsOutput(attr):     # wired to a texture or other node: not a constant
-            raise SceneError(path, f"inputs:{name}",
-                             f"connected to {attr.GetPath()}: textures and shader networks are "
-                             "not supported, only constant colours")
-        value = ctx.value(attr.GetPrim(), attr)
-    if value is None and not inp.GetValueProducingAttributes():
-        value = ctx.value(shader.GetPrim(), inp.GetAttr())
-    return _colour(path, f"inputs:{name}", value, default)
-
-
-def material_colours(ctx: StageContext, prim) -> tuple[np.ndarray, np.ndarray]:
-    """(albedo, emission) from the bound material's UsdPreviewSurface, else displayColor."""
-    path = str(prim.GetPath())
-    material, _ = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()
-    if not material:
-        display = UsdGeom.Gprim(prim).GetDisplayColorAttr()
-        value = ctx.value(prim, display) if display.HasAuthoredValue() else None
-        if value is not None and len(value) > 1:
-            raise SceneError(path, "primvars:displayColor", "per-face/vertex colours are not supported")
-        albedo = _colour(path, "primvars:displayColor", value[0] if value else None, DEFAULT_ALBEDO)
-        return albedo, np.zeros(3)
-    shader, _, _ = material.ComputeSurfaceSource()
-    mat_path = str(material.GetPath())
-    if not shader:
-        raise SceneError(mat_path, "outputs:surface", "material has no surface shader")
-    shader_id = shader.GetIdAttr().Get()
-    if shader_id != "UsdPreviewSurface":
-        raise SceneError(str(shader.GetPath()), "info:id",
-                         f"shader {shader_id!r} is not supported (only UsdPreviewSurface)")
-    opacity = shader.GetInput("opacity")
-    if opacity and opacity.GetAttr().HasAuthoredValue() and ctx.value(shader.GetPrim(), opacity.GetAttr()) != 1.0:
-        raise SceneError(str(shader.GetPath()), "inputs:opacity", "transparency is not supported")
-    return (_shader_input(ctx, shader, "diffuseColor", DEFAULT_ALBEDO),
-            _shader_input(ctx, shader, "emissiveColor", (0.0, 0.0, 0.0)))
-
-
-def load_mesh(ctx: StageContext, prim) -> Mesh:
+def read_polygons(ctx: StageContext, prim, points=None) -> Polygons | None:
+    """The mesh's validated polygons; `points` overrides the authored ones (skinned points).
+    None when the mesh has nothing to render (recorded)."""
     path = str(prim.GetPath())
     mesh = UsdGeom.Mesh(prim)
-    points = ctx.value(prim, mesh.GetPointsAttr())
-    counts = ctx.value(prim, mesh.GetFaceVertexCountsAttr())
-    indices = ctx.value(prim, mesh.GetFaceVertexIndicesAttr())
+    if points is None:
+        points = ctx.first_frame_value(prim, mesh.GetPointsAttr(), "points")
+    counts = ctx.first_frame_value(prim, mesh.GetFaceVertexCountsAttr(), "faceVertexCounts")
+    indices = ctx.first_frame_value(prim, mesh.GetFaceVertexIndicesAttr(), "faceVertexIndices")
     points = np.array(points if points is not None else [], dtype=np.float64).reshape(-1, 3)
     counts = np.array(counts if counts is not None else [], dtype=np.int64)
     indices = np.array(indices if indices is not None else [], dtype=np.int64)
+    validate_polygons(path, points, counts, indices)
+    faces = np.arange(len(counts))
+    holes = mesh.GetHoleIndicesAttr().Get(ctx.t0)
+    if holes is not None and len(holes):
+        holes = np.asarray(holes, np.int64)
+        if holes.min() < 0 or holes.max() >= len(counts):
+            raise SceneError(path, "holeIndices", f"face index out of range [0, {len(counts)}): "
+                             f"min {holes.min()}, max {holes.max()}")
+        faces = np.setdiff1d(faces, holes)
+    if len(faces) == 0:
+        ctx.approximate("empty mesh", path, "a mesh with no faces (or only holes) is skipped")
+        return None
+    _record_shading(ctx, prim, mesh)
+    handed = ctx.value(prim, mesh.GetOrientationAttr())
+    return Polygons(points, counts, indices, faces, handed == UsdGeom.Tokens.leftHanded)
+
+
+def validate_polygons(path: str, points, counts, indices) -> None:
     if not np.all(np.isfinite(points)):
         raise SceneError(path, "points", "contains NaN or Inf")
     if np.any(counts < 3):
@@ -116,14 +83,137 @@ def load_mesh(ctx: StageContext, prim) -> Mesh:
     if len(indices) and (indices.min() < 0 or indices.max() >= len(points)):
         raise SceneError(path, "faceVertexIndices",
                          f"index out of range [0, {len(points)}): min {indices.min()}, max {indices.max()}")
-    bad = nonplanar_faces(points, counts, indices)
+
+
+def _record_shading(ctx: StageContext, prim, mesh) -> None:
+    path = str(prim.GetPath())
+    scheme = mesh.GetSubdivisionSchemeAttr()
+    # Only an authored scheme is recorded: the fallback (catmullClark) on an exported polygon
+    # mesh is almost never meant, and Hydra Storm draws both at refine level 0 (docs/conventions.md).
+    if scheme.HasAuthoredValue() and scheme.Get() != UsdGeom.Tokens.none:
+        ctx.approximate("subdivision surface", path, f"subdivisionScheme {scheme.Get()!r} rendered "
+                        "at refine level 0 (control cage), triangulated", "subdivisionScheme")
+    normals = UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals")
+    if mesh.GetNormalsAttr().HasAuthoredValue() or (normals and normals.HasAuthoredValue()):
+        ctx.approximate("authored normals", path, "geometric normals used (authored normals "
+                        "are not used for shading)", "normals")
+
+
+def load_mesh(ctx: StageContext, prim, points=None, to_world=None) -> list[Mesh]:
+    """A UsdGeom.Mesh -> one IR mesh per bound material (GeomSubsets), empty if nothing renders.
+    points/to_world: overrides (skinned points and their skeleton's transform)."""
+    poly = read_polygons(ctx, prim, points)
+    return [] if poly is None else build_meshes(ctx, prim, poly, to_world)
+
+
+def build_meshes(ctx: StageContext, prim, poly: Polygons, to_world=None) -> list[Mesh]:
+    path = str(prim.GetPath())
+    bad = nonplanar_faces(poly.points, poly.counts, poly.indices, poly.faces)
     if len(bad):
-        raise SceneError(path, "faceVertexIndices",
-                         f"{len(bad)} non-planar polygon(s), first face {bad[0]}: "
-                         "triangulate it or make it planar")
-    if len(counts) == 0:
-        raise SceneError(path, "faceVertexCounts", "mesh has no faces")
-    handed = ctx.value(prim, mesh.GetOrientationAttr())
-    albedo, emission = material_colours(ctx, prim)
-    return Mesh(path, points.astype(np.float32), fan_triangulate(counts, indices), ctx.to_world(prim),
-                albedo, emission, left_handed=(handed == UsdGeom.Tokens.leftHanded))
+        ctx.approximate("non-planar polygons", path, "non-planar polygons triangulated by ear "
+                        "clipping on their Newell plane", "faceVertexIndices", count=len(bad))
+    tri = triangulate(poly.points, poly.counts, poly.indices, poly.faces)
+    to_world = ctx.to_world(prim) if to_world is None else to_world
+    meshes = []
+    for group_path, group_prim, selected in _material_groups(ctx, prim, poly, tri):
+        look = _look(ctx, group_prim)
+        sub = Triangulation(tri.corners[selected], tri.faces[selected]) if selected is not None else tri
+        if len(sub.faces):
+            meshes.append(_assemble(ctx, prim, group_path, poly, sub, look, to_world))
+    return meshes
+
+
+def _look(ctx: StageContext, prim) -> Look:
+    material, _ = UsdShade.MaterialBindingAPI(prim).ComputeBoundMaterial()
+    return material_look(ctx, material) if material else no_material_look()
+
+
+def _material_groups(ctx: StageContext, prim, poly: Polygons, tri: Triangulation):
+    """(IR mesh path, prim whose binding applies, triangle mask or None for all)."""
+    subsets = UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets()
+    if not subsets:
+        yield str(prim.GetPath()), prim, None
+        return
+    label = np.full(len(poly.counts), -1, np.int64)
+    for g, subset in enumerate(subsets):
+        faces = np.asarray(subset.GetIndicesAttr().Get(ctx.t0) or [], np.int64)
+        if len(faces) and (faces.min() < 0 or faces.max() >= len(poly.counts)):
+            raise SceneError(str(subset.GetPath()), "indices", f"face index out of range "
+                             f"[0, {len(poly.counts)}): min {faces.min()}, max {faces.max()}")
+        free = faces[label[faces] < 0]        # overlapping subsets: the first one binds a face
+        label[free] = g
+    tri_label = label[tri.faces]
+    for g, subset in enumerate(subsets):
+        yield str(subset.GetPath()), subset.GetPrim(), tri_label == g
+    yield str(prim.GetPath()), prim, tri_label < 0
+
+
+def _assemble(ctx: StageContext, prim, path: str, poly: Polygons, tri: Triangulation, look: Look,
+              to_world) -> Mesh:
+    vertices = poly.indices[tri.corners]
+    used, remap = np.unique(vertices, return_inverse=True)
+    if len(used) == len(poly.points):
+        positions, indices = poly.points, vertices
+    else:
+        positions, indices = poly.points[used], remap.reshape(-1, 3)
+    mesh = Mesh(path, positions.astype(np.float32), indices.astype(np.uint32), to_world,
+                look.albedo.copy(), look.emission.copy(), left_handed=poly.left_handed)
+    if look.texture is not None:
+        uvs = corner_values(ctx, prim, look.uv_primvar, poly, tri, 2)
+        if uvs is None or uvs.ndim == 1:
+            ctx.approximate("texture without coordinates", str(prim.GetPath()),
+                            f"no per-corner primvars:{look.uv_primvar}: the texture's mean colour "
+                            "is used", f"primvars:{look.uv_primvar}")
+            mesh.albedo = ctx.textures[look.texture].pixels.reshape(-1, 3).mean(0).astype(np.float64)
+        else:
+            if not look.uv_from_reader:
+                ctx.approximate("texture coordinates assumed", str(prim.GetPath()), "a texture's "
+                                "st not wired to a primvar reader: primvars:st is used", "primvars:st")
+            mesh.uvs, mesh.albedo_texture = uvs.astype(np.float32), look.texture
+    elif look.albedo_primvar:
+        colours = corner_values(ctx, prim, look.albedo_primvar, poly, tri, 3)
+        name = f"primvars:{look.albedo_primvar}"
+        if colours is not None and colours.ndim == 1:
+            mesh.albedo = check_colour(str(prim.GetPath()), name, colours, DEFAULT_ALBEDO)
+        elif colours is not None:
+            if not np.all(np.isfinite(colours)) or np.any(colours < 0):
+                raise SceneError(str(prim.GetPath()), name, "colours must be finite and >= 0")
+            mesh.corner_albedo = colours.astype(np.float32)
+    return mesh
+
+
+def corner_values(ctx: StageContext, prim, name: str, poly: Polygons, tri: Triangulation,
+                  width: int) -> np.ndarray | None:
+    """A primvar per triangle corner (T, 3, width), or (width,) when constant; None if absent.
+    Indexed primvars are flattened; every interpolation maps through the triangulation."""
+    pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar(name)
+    path = str(prim.GetPath())
+    if not pv or not pv.HasAuthoredValue():
+        return None
+    raw = ctx.first_frame_value(prim, pv.GetAttr(), f"primvars:{name}")
+    values = np.asarray(raw if raw is not None else [], np.float64)
+    if values.size == 0:
+        return None
+    values = values.reshape(-1, width) if values.size % width == 0 else None
+    if values is None:
+        raise SceneError(path, f"primvars:{name}", f"expected {width} components per value")
+    if pv.IsIndexed():
+        index = np.asarray(pv.GetIndices(ctx.t0), np.int64)
+        if len(index) and (index.min() < 0 or index.max() >= len(values)):
+            raise SceneError(path, f"primvars:{name}:indices", f"index out of range [0, {len(values)})")
+        values = values[index]
+    interp = pv.GetInterpolation()
+    expected = {"constant": 1, "uniform": len(poly.counts), "vertex": len(poly.points),
+                "varying": len(poly.points), "faceVarying": len(poly.indices)}.get(interp)
+    if expected is None:
+        raise SceneError(path, f"primvars:{name}", f"interpolation {interp!r} is not supported")
+    if len(values) < expected:
+        raise SceneError(path, f"primvars:{name}", f"{len(values)} values for {interp} "
+                         f"interpolation, expected {expected}")
+    if interp == "constant":
+        return values[0]
+    if interp == "uniform":
+        return np.repeat(values[tri.faces][:, None, :], 3, axis=1)
+    if interp == "faceVarying":
+        return values[tri.corners]
+    return values[poly.indices[tri.corners]]

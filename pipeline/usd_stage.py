@@ -6,7 +6,12 @@ the stage's axis/unit correction left-multiplied).
 """
 from __future__ import annotations
 
+import os
 import re
+import sys
+import tempfile
+from collections import Counter
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -42,6 +47,44 @@ def _first_line(text: str) -> str:
     lines = [l.strip() for l in text.strip().splitlines() if l.strip()]
     # the parser's line (file:line:col: what) says more than "Failed to open layer"
     return (lines[0] if lines else "unknown error").strip("'")[:400]
+
+
+class UsdDiagnostics:
+    """USD's own warnings (unresolved assets, missing plugins) captured while a stage loads,
+    summarised once as a note in Scene.approximations instead of printed line by line."""
+
+    def __init__(self):
+        self.lines: list[str] = []
+
+    def record(self, ctx: "StageContext") -> None:
+        lines = [re.sub(r"^Warning: in \S+ at line \d+ of \S+ -- ", "", l.strip())
+                 for l in self.lines if l.strip()]
+        if not lines:
+            return
+        common = Counter(lines).most_common()
+        shown = "; ".join(f"{text[:160]!r} x{n}" for text, n in common[:3])
+        # a note, not an approximation of ours: --strict does not refuse it
+        ctx.approximations["USD warnings"] = {
+            "kind": "USD warnings", "prims": [ctx.path], "count": len(lines), "note": True,
+            "what": f"{len(lines)} line(s) of USD diagnostics, {len(common)} distinct: {shown}"}
+
+
+@contextmanager
+def usd_diagnostics():
+    """Route file descriptor 2 (where USD's C++ diagnostics go) to a temporary file."""
+    diagnostics = UsdDiagnostics()
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield diagnostics
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            diagnostics.lines = tmp.read().decode(errors="replace").splitlines()
 
 
 def stage_matrix(stage: Usd.Stage) -> np.ndarray:
@@ -100,6 +143,8 @@ class StageContext:
     _caches: list[UsdGeom.XformCache] = field(default_factory=list)
     strict: bool = False              # --strict: every approximation is an error instead
     approximations: dict[str, dict] = field(default_factory=dict)   # kind -> record
+    textures: list = field(default_factory=list)      # ir.Texture, indexed by Mesh.albedo_texture
+    cache: dict = field(default_factory=dict)         # per-load memo (looks, textures, prototypes)
 
     @classmethod
     def create(cls, stage: Usd.Stage, path: str, strict: bool = False) -> "StageContext":
@@ -142,4 +187,13 @@ class StageContext:
         if attr.ValueMightBeTimeVarying():
             raise SceneError(str(prim.GetPath()), name,
                              "animated values are not supported (only xforms may be time-sampled)")
+        return attr.Get(self.t0)
+
+    def first_frame_value(self, prim: Usd.Prim, attr, name: str | None = None):
+        """A geometry attribute's value at the first frame; animation of it is recorded (the IR
+        deforms nothing per frame: only transforms move)."""
+        if attr.ValueMightBeTimeVarying():
+            self.approximate("time-sampled geometry", str(prim.GetPath()),
+                             "time-sampled points/primvars: the first frame's value is used for "
+                             "every frame", name or attr.GetName())
         return attr.Get(self.t0)

@@ -88,6 +88,6 @@ class NativeBinaryRenderer(Renderer):
         record_path = out / "render.json"
         record = json.loads(record_path.read_text())
         record.update(params=params, job=job.to_json(), scene=str(job.scene), git_revision=git_revision(),
-                      scene_hash=header["scene_hash"])
+                      scene_hash=header["scene_hash"], approximations=scene.approximations)
         record_path.write_text(json.dumps(record, indent=1))
         return RenderResult(out, [out / f for f in record["frame_files"]], record)

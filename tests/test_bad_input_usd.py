@@ -47,19 +47,14 @@ def zero_scale_rect(stage):
     return "/World/Light", "xformOp"
 
 
-def dome_light(stage):
-    UsdLux.DomeLight.Define(stage, "/World/Sky")
-    return "/World/Sky", "DomeLight"
-
-
 def cylinder_light(stage):
     UsdLux.CylinderLight.Define(stage, "/World/Tube")
-    return "/World/Tube", "CylinderLight"
+    return "/World/Tube", "unsupported: CylinderLight"
 
 
 def light_filter_prim(stage):
     UsdLux.LightFilter.Define(stage, "/World/Gobo")
-    return "/World/Gobo", "light filter"
+    return "/World/Gobo", "unsupported: LightFilter"
 
 
 def light_filter_rel(stage):
@@ -73,7 +68,7 @@ def light_filter_rel(stage):
 def non_planar_quad(stage):
     UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor")).GetPointsAttr().Set(
         [(-1, 0, 1), (1, 0, 1), (1, 0.5, -1), (-1, 0, -1)])
-    return "/World/Floor", "faceVertexIndices"
+    return "/World/Floor", "non-planar polygons"
 
 
 def nan_points(stage):
@@ -95,12 +90,14 @@ def two_vertex_face(stage):
 
 def sphere_gprim(stage):
     UsdGeom.Sphere.Define(stage, "/World/Ball")
-    return "/World/Ball", "unsupported prim type"
+    return "/World/Ball", "implicit surface tessellated"
 
 
-def unknown_typed_prim(stage):
-    UsdGeom.PointInstancer.Define(stage, "/World/Scatter")
-    return "/World/Scatter", "PointInstancer"
+def hair_curves(stage):
+    curves = UsdGeom.BasisCurves.Define(stage, "/World/Hair")
+    curves.GetPointsAttr().Set([(0, 0, 0), (0, 1, 0), (0, 2, 0), (0, 3, 0)])
+    curves.GetCurveVertexCountsAttr().Set([4])
+    return "/World/Hair", "unsupported: BasisCurves"
 
 
 def texture_diffuse(stage):
@@ -109,7 +106,7 @@ def texture_diffuse(stage):
     tex.CreateIdAttr("UsdUVTexture")
     out = tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
     shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(out)
-    return "/World/Looks/M/Surface", "inputs:diffuseColor"
+    return "/World/Looks/M/Tex", "missing texture"
 
 
 def nan_diffuse(stage):
@@ -131,14 +128,34 @@ def animated_points(stage):
     attr = UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor")).GetPointsAttr()
     attr.Set([(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)], 0)
     attr.Set([(-2, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)], 1)
-    return "/World/Floor", "points"
+    return "/World/Floor", "time-sampled geometry"
+
+
+def unlit(stage):
+    stage.RemovePrim("/World/Light")
+    return stage.GetRootLayer().realPath, "visreuse scenes shot"
+
+
+def subset_out_of_range(stage):
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor"))
+    UsdGeom.Subset.CreateGeomSubset(mesh, "Part", "face", [0, 3], "materialBind")
+    return "/World/Floor/Part", "indices"
+
+
+def display_colour_too_short(stage):
+    pv = UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor")).GetDisplayColorPrimvar()
+    pv.Set([(1, 0, 0), (0, 1, 0)])
+    pv.SetInterpolation("vertex")
+    return "/World/Floor", "primvars:displayColor"
 
 
 CASES = [nan_intensity, negative_intensity, nan_exposure, negative_colour, zero_area_rect,
-         zero_scale_rect, dome_light, cylinder_light, light_filter_prim, light_filter_rel,
-         non_planar_quad, nan_points, index_out_of_range, two_vertex_face, sphere_gprim,
-         unknown_typed_prim, texture_diffuse, nan_diffuse, orthographic_camera, bad_vpl,
-         animated_points]
+         zero_scale_rect, light_filter_rel, nan_points, index_out_of_range, two_vertex_face,
+         nan_diffuse, orthographic_camera, bad_vpl, unlit, subset_out_of_range,
+         display_colour_too_short]
+# Valid features rendered approximately: recorded by kind, refused by --strict.
+APPROXIMATED = [cylinder_light, light_filter_prim, non_planar_quad, sphere_gprim, hair_curves,
+                texture_diffuse, animated_points]
 
 
 @pytest.mark.parametrize("mutate", CASES, ids=lambda f: f.__name__)
@@ -150,6 +167,19 @@ def test_bad_stage_names_prim_and_attribute(tmp_path, mutate):
         load_scene(path)
     message = str(info.value)
     assert prim in message and attribute in message, message
+
+
+@pytest.mark.parametrize("mutate", APPROXIMATED, ids=lambda f: f.__name__)
+def test_approximation_recorded_and_refused_by_strict(tmp_path, mutate):
+    stage = minimal_stage(tmp_path / f"{mutate.__name__}.usda")
+    prim, kind = mutate(stage)
+    path = save(stage)
+    records = {a["kind"]: a for a in load_scene(path).approximations}
+    assert kind in records and prim in records[kind]["prims"], records
+    with pytest.raises(SceneError) as info:
+        load_scene(path, strict=True)
+    message = str(info.value)
+    assert message.startswith(prim) and "approximated" in message and "--strict" in message, message
 
 
 def test_no_camera(tmp_path):

@@ -62,6 +62,7 @@ def test_camera_by_path(tmp_path):
     second = UsdGeom.Camera.Define(stage, "/World/Second")
     second.GetFocalLengthAttr().Set(10.0)
     second.GetVerticalApertureAttr().Set(10.0)
+    second.GetHorizontalApertureAttr().Set(10.0 * 160 / 120)     # the image's aspect: no conform
     scene = load_scene(save(stage), camera="/World/Second")
     assert scene.camera.path == "/World/Second" and scene.camera.tan_half_fov_y == pytest.approx(0.5)
 
@@ -249,5 +250,6 @@ def test_fan_triangulation_counts(counts):
 
 def test_invisible_light_is_skipped(tmp_path):
     stage = minimal_stage(tmp_path / "s.usda")
+    UsdLux.SphereLight.Define(stage, "/World/Bulb")
     UsdGeom.Imageable(stage.GetPrimAtPath("/World/Light")).MakeInvisible()
-    assert load_scene(save(stage)).lights == []
+    assert [light.path for light in load_scene(save(stage)).lights] == ["/World/Bulb"]

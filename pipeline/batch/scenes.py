@@ -54,10 +54,11 @@ def resolve_scene(name: str) -> str:
     return str(scenes_index.resolve(name))
 
 
-def load_scene_info(name: str) -> SceneInfo:
+def load_scene_info(name: str, strict: bool = False) -> SceneInfo:
+    """strict: a scene with any approximation is refused (SceneError), as `--strict` asks."""
     from pipeline import interchange, plan as plan_mod, usd_loader
     path = resolve_scene(name)
-    scene = usd_loader.load_scene(path)
+    scene = usd_loader.load_scene(path, strict=strict)
     plan = plan_mod.make_plan(scene)
     d = plan.to_dict()
     feats = sorted(plan_mod.features(scene)) if hasattr(plan_mod, "features") else \

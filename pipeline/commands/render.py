@@ -36,6 +36,9 @@ def run(args) -> int:
         if args.seed < 0:
             raise ParameterError(f"--seed {args.seed}: must be >= 0")
         renderer = get(args.backend)
+        if args.strict:      # the backend loads the scene again; refuse before it renders
+            from ..usd_loader import load_scene
+            load_scene(scene, resolution=parse_resolution(args.resolution), strict=True)
         job = Job(scene=str(scene), backend=args.backend, method=args.method, out=args.out, params=params,
                   seed=args.seed, frames=args.frames, spp=args.spp, resolution=parse_resolution(args.resolution))
         result = renderer.render(job)
@@ -61,6 +64,8 @@ def register(sub) -> None:
     p.add_argument("--spp", type=int, default=256, help="samples per pixel of `reference` (default 256)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--resolution", default=None, help="WxH, overrides the scene's UsdRender.Settings")
+    p.add_argument("--strict", action="store_true",
+                   help="refuse a scene with any approximated feature instead of rendering it")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="method parameter (m_init, m_cap, spatial_k, spatial_radius, mis, rays, "
                         "spatial_fraction, max_age, max_distance, temporal, normal_threshold, "

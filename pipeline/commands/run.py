@@ -16,6 +16,8 @@ def register(subparsers) -> None:
     p.add_argument("--jobs", type=int, default=1, help="parallel render processes (default 1: "
                                                        "the native backends are multithreaded)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--strict", action="store_true",
+                   help="refuse scenes with any approximated feature (exit 1 if one is refused)")
     add_executor_arguments(p)
     p.set_defaults(handler=handle)
 
@@ -52,8 +54,13 @@ def handle(args) -> int:
         print(f"visreuse run: {e}", file=sys.stderr)
         return 2
     executor, out = make_executor(args, "run")
+    extra = {}
+    if args.strict:
+        from functools import partial
+        from pipeline.batch.scenes import load_scene_info
+        extra["scene_info"] = partial(load_scene_info, strict=True)
     summary = run_batch(spec, args.store, out, workers=args.jobs, executor=executor,
-                        progress=not args.no_progress)
+                        progress=not args.no_progress, **extra)
     for problem in summary.problems:
         print(f"visreuse run: {problem}", file=sys.stderr)
     c = summary.counts
@@ -61,4 +68,4 @@ def handle(args) -> int:
           f"{c['skipped']} skipped", file=sys.stderr)
     index = build_report(args.store, summary.run_id, run_folder(args.out, summary.run_id))
     print(index)
-    return 1 if c["failed"] else 0
+    return 1 if c["failed"] or (args.strict and summary.problems) else 0

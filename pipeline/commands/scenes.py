@@ -15,7 +15,11 @@ def register(subparsers) -> None:
     lst.set_defaults(handler=_list)
     chk = sub.add_parser("check", help="load + validate + interchange round-trip; exit 1 on failure")
     chk.add_argument("scenes", nargs="+", metavar="SCENE", help="a bundled scene id or a USD file")
+    chk.add_argument("--strict", action="store_true",
+                     help="refuse any feature that would be approximated (listed otherwise)")
     chk.set_defaults(handler=_check)
+    from .shot import register_shot
+    register_shot(sub)
 
 
 def _list(args) -> int:
@@ -38,17 +42,20 @@ def _list(args) -> int:
 
 
 def _check(args) -> int:
+    from ..approximations import format_all
     from ..scene_check import check_scene
     from ..scenes_index import resolve
     status = 0
     for name in args.scenes:
         try:
-            scene = check_scene(resolve(name))
+            scene = check_scene(resolve(name), strict=args.strict)
         except (SceneError, FileNotFoundError) as e:
             print(f"FAIL {name}: {e}")
             status = 1
             continue
         print(f"ok   {name}: {scene.frames} frame(s), {len(scene.meshes)} mesh(es), "
               f"{len(scene.lights)} light(s), {scene.resolution[0]}x{scene.resolution[1]}")
+        for line in format_all(scene.approximations):
+            print(f"     {line}")
     sys.stdout.flush()
     return status

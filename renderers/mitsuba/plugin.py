@@ -129,6 +129,6 @@ class MitsubaRenderer(Renderer):
         except (ValueError, RuntimeError) as e:
             raise RenderError(f"{self.name} {job.method} on {job.scene}: {e}") from e
         record.update(job=job.to_json(), scene=str(job.scene), git_revision=git_revision(),
-                      scene_hash=scene_hash(scene))
+                      scene_hash=scene_hash(scene), approximations=scene.approximations)
         (out / "render.json").write_text(json.dumps(record, indent=1))
         return RenderResult(out, [out / f for f in record["frame_files"]], record)

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 
+from pipeline.approximations import format_all
 from pipeline.metrics.colour_leak import delta_e_itp
 from pipeline.metrics.images import luminance, read_exr
 from renderers.base import RenderResult
@@ -33,7 +34,8 @@ def _shown_jobs(ctx, scene: str, backend: str):
 def _plan(row) -> dict:
     plan = row.plan if isinstance(row.plan, dict) else {}
     return {"text": row.plan_text or "", "skipped": plan.get("skipped", []),
-            "methods": plan.get("methods", []), "metrics": plan.get("metrics", [])}
+            "methods": plan.get("methods", []), "metrics": plan.get("metrics", []),
+            "approximations": format_all(plan.get("approximations", []))}
 
 
 def build_scene(ctx, scene: str, row) -> dict:

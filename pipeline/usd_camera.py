@@ -1,0 +1,98 @@
+"""The render camera: which one (argument, UsdRender.Settings `camera`, else the first found) and
+its vertical field of view once its aperture is conformed to the image's aspect ratio.
+
+The image's aspect is (width / height) * pixelAspectRatio; the aperture's is horizontalAperture /
+verticalAperture. When they differ, aspectRatioConformPolicy says which aperture gives way
+(USD's CameraUtilConformWindow semantics; the fallback is expandAperture). The IR renders
+square pixels, so a pixelAspectRatio other than 1 and adjustPixelAspectRatio are recorded.
+"""
+from __future__ import annotations
+
+import numpy as np
+from pxr import UsdGeom, UsdRender
+
+from .ir import Camera, SceneError
+from .usd_stage import StageContext
+
+SHOT_HINT = ("put the asset into a lit shot with `visreuse scenes shot ASSET --out shot.usda` "
+             "(a camera framing it and a light rig)")
+
+
+def render_settings(stage) -> UsdRender.Settings | None:
+    wanted = stage.GetMetadata("renderSettingsPrimPath")
+    if wanted:
+        settings = UsdRender.Settings(stage.GetPrimAtPath(wanted))
+        if settings:
+            return settings
+    return next((UsdRender.Settings(p) for p in stage.Traverse() if p.IsA(UsdRender.Settings)), None)
+
+
+def camera_prim(ctx: StageContext, cameras: list, wanted: str | None):
+    if wanted is None:
+        settings = render_settings(ctx.stage)
+        targets = settings.GetCameraRel().GetTargets() if settings else []
+        if targets:
+            wanted = str(targets[0])
+    if wanted is not None:
+        prim = ctx.stage.GetPrimAtPath(wanted)
+        if not prim or not prim.IsA(UsdGeom.Camera):
+            found = ", ".join(str(c.GetPath()) for c in cameras) or "none"
+            raise SceneError(wanted, None, f"no UsdGeom.Camera at this path (cameras: {found})")
+        return prim
+    if cameras:
+        return cameras[0]
+    raise SceneError(ctx.path, None, f"the stage has no UsdGeom.Camera: {SHOT_HINT}")
+
+
+def load_camera(ctx: StageContext, cameras: list, wanted: str | None,
+                resolution: tuple[int, int]) -> Camera:
+    prim = camera_prim(ctx, cameras, wanted)
+    path = str(prim.GetPath())
+    cam = UsdGeom.Camera(prim)
+    projection = ctx.value(prim, cam.GetProjectionAttr())
+    if projection != UsdGeom.Tokens.perspective:
+        raise SceneError(path, "projection", f"{projection!r}: only perspective is supported")
+    focal = float(ctx.value(prim, cam.GetFocalLengthAttr()))
+    vaperture = float(ctx.value(prim, cam.GetVerticalApertureAttr()))
+    haperture = float(ctx.value(prim, cam.GetHorizontalApertureAttr()))
+    if not (np.isfinite(focal) and focal > 0):
+        raise SceneError(path, "focalLength", f"{focal} must be > 0")
+    for name, value in (("verticalAperture", vaperture), ("horizontalAperture", haperture)):
+        if not (np.isfinite(value) and value > 0):
+            raise SceneError(path, name, f"{value} must be > 0")
+    near, far = (float(x) * ctx.meters_per_unit for x in ctx.value(prim, cam.GetClippingRangeAttr()))
+    if not (np.isfinite(near) and np.isfinite(far) and 0 < near < far):
+        raise SceneError(path, "clippingRange", f"({near}, {far}) m must satisfy 0 < near < far")
+    vertical = conformed_vertical_aperture(ctx, haperture, vaperture, resolution)
+    return Camera(path, ctx.to_world(prim), (vertical / 2.0) / focal, near, far)
+
+
+def conformed_vertical_aperture(ctx: StageContext, haperture: float, vaperture: float,
+                                resolution: tuple[int, int]) -> float:
+    settings = render_settings(ctx.stage)
+    policy, pixel_aspect = "expandAperture", 1.0
+    where = ctx.path
+    if settings:
+        where = str(settings.GetPath())
+        policy = str(settings.GetAspectRatioConformPolicyAttr().Get() or policy)
+        pixel_aspect = float(settings.GetPixelAspectRatioAttr().Get() or 1.0)
+    if not (np.isfinite(pixel_aspect) and pixel_aspect > 0):
+        raise SceneError(where, "pixelAspectRatio", f"{pixel_aspect} must be > 0")
+    if pixel_aspect != 1.0:
+        ctx.approximate("pixel aspect ratio", where, "pixelAspectRatio != 1 rendered with square "
+                        "pixels (the field of view is conformed to the non-square image)",
+                        "pixelAspectRatio")
+    image = resolution[0] / resolution[1] * pixel_aspect
+    aperture = haperture / vaperture
+    if abs(image - aperture) <= 1e-6 * aperture:
+        return vaperture
+    if policy == "adjustPixelAspectRatio":
+        ctx.approximate("conform policy", where, "adjustPixelAspectRatio needs non-square pixels: "
+                        "conformed with expandAperture", "aspectRatioConformPolicy")
+        policy = "expandAperture"
+    wider = image > aperture
+    keep_vertical = {"expandAperture": wider, "cropAperture": not wider,
+                     "adjustApertureWidth": True, "adjustApertureHeight": False}.get(policy)
+    if keep_vertical is None:
+        raise SceneError(where, "aspectRatioConformPolicy", f"{policy!r} is not a UsdRender policy")
+    return vaperture if keep_vertical else haperture / image
