@@ -1,0 +1,219 @@
+"""Assets as they arrive: PointInstancers, skinned meshes, references, payloads, variants, .usdz
+packages, and `visreuse scenes shot` / `scenes check --strict` on them."""
+import math
+
+import numpy as np
+import OpenImageIO as oiio
+import pytest
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
+
+from command_line import run_command
+from pipeline.usd_loader import load_scene
+from usd_builders import minimal_stage, save
+
+
+def _world_triangles(meshes) -> np.ndarray:
+    """Every triangle in world space at frame 0, sorted (order-free comparison)."""
+    tris = []
+    for m in meshes:
+        p = m.positions.astype(np.float64) @ m.to_world[0][:3, :3].T + m.to_world[0][:3, 3]
+        tris.append(p[m.indices.astype(np.int64)].reshape(-1, 9))
+    out = np.round(np.concatenate(tris), 5)
+    return out[np.lexsort(out.T[::-1])]
+
+
+def _leaf(stage, path):
+    leaf = UsdGeom.Mesh.Define(stage, path)
+    leaf.GetPointsAttr().Set([(0, 0, 0), (0.2, 0, 0), (0.2, 0.1, 0), (0, 0.1, 0.05)])
+    leaf.GetFaceVertexCountsAttr().Set([4])
+    leaf.GetFaceVertexIndicesAttr().Set([0, 1, 2, 3])
+    leaf.GetSubdivisionSchemeAttr().Set("none")
+    return leaf
+
+
+def test_point_instancer_equals_copies_of_its_prototype(tmp_path):
+    rng = np.random.default_rng(3)
+    n = 6
+    positions = rng.uniform(-1, 1, (n, 3))
+    # unit quaternions exact in half precision (orientations are quath), so both paths agree
+    # to float rounding: 90/120/180-degree turns about axes and diagonals
+    exact = [(1, 0, 0, 0), (0.5, 0.5, 0.5, 0.5), (0, 1, 0, 0), (0.5, -0.5, 0.5, -0.5),
+             (0, 0, 0, 1), (0.5, 0.5, -0.5, 0.5)]
+    quats = [Gf.Quath(*q) for q in exact]
+    scales = rng.uniform(0.5, 2, (n, 3))
+
+    stage = minimal_stage(tmp_path / "pi.usda")
+    pi = UsdGeom.PointInstancer.Define(stage, "/World/Scatter")
+    proto = UsdGeom.Xform.Define(stage, "/World/Scatter/Protos/Leaf")
+    proto.AddTranslateOp().Set(Gf.Vec3d(0.0, 0.3, 0.0))
+    _leaf(stage, "/World/Scatter/Protos/Leaf/Geo")
+    pi.GetPrototypesRel().SetTargets([proto.GetPath()])
+    pi.GetProtoIndicesAttr().Set([0] * n)
+    pi.GetPositionsAttr().Set([Gf.Vec3f(*p) for p in positions])
+    pi.GetOrientationsAttr().Set(quats)
+    pi.GetScalesAttr().Set([Gf.Vec3f(*s) for s in scales])
+    pi.CreateInvisibleIdsAttr().Set([2])
+    scene = load_scene(save(stage))
+    instanced = [m for m in scene.meshes if m.path.startswith("/World/Scatter")]
+    assert len(instanced) == n - 1 and "/World/Scatter/Protos/Leaf/Geo#2" not in {m.path for m in instanced}
+    assert {a["kind"]: a["count"] for a in scene.approximations}["point instancer"] == n - 1
+
+    copies = minimal_stage(tmp_path / "copies.usda")
+    src = UsdGeom.Xform.Define(copies, "/Src")
+    _leaf(copies, "/Src/Geo")
+    copies.GetPrimAtPath("/Src").SetSpecifier(Sdf.SpecifierClass)
+    for i in range(n):
+        if i == 2:
+            continue
+        x = UsdGeom.Xform.Define(copies, f"/World/Copy{i}")
+        x.AddTranslateOp().Set(Gf.Vec3d(*positions[i]))
+        x.AddOrientOp(UsdGeom.XformOp.PrecisionHalf).Set(quats[i])
+        x.AddScaleOp().Set(Gf.Vec3f(*scales[i]))
+        inner = UsdGeom.Xform.Define(copies, f"/World/Copy{i}/Leaf")
+        inner.AddTranslateOp().Set(Gf.Vec3d(0.0, 0.3, 0.0))
+        inner.GetPrim().GetReferences().AddInternalReference(src.GetPath())
+    copied = [m for m in load_scene(save(copies)).meshes if m.path.startswith("/World/Copy")]
+    np.testing.assert_allclose(_world_triangles(instanced), _world_triangles(copied), atol=2e-5)
+
+
+def _skinned_stage(path, offset=(5.0, 0.0, 0.0)):
+    stage = minimal_stage(path)
+    root = UsdSkel.Root.Define(stage, "/World/Char")
+    root.AddTranslateOp().Set(Gf.Vec3d(*offset))
+    skel = UsdSkel.Skeleton.Define(stage, "/World/Char/Skel")
+    skel.GetJointsAttr().Set(["a", "a/b"])
+    identity, up = Gf.Matrix4d(1), Gf.Matrix4d().SetTranslate(Gf.Vec3d(0, 1, 0))
+    skel.GetBindTransformsAttr().Set(Vt.Matrix4dArray([identity, up]))
+    skel.GetRestTransformsAttr().Set(Vt.Matrix4dArray([identity, up]))
+    anim = UsdSkel.Animation.Define(stage, "/World/Char/Skel/Anim")
+    anim.GetJointsAttr().Set(["a", "a/b"])
+    anim.GetTranslationsAttr().Set(Vt.Vec3fArray([Gf.Vec3f(0, 0, 0), Gf.Vec3f(0, 1, 0)]))
+    half = math.sqrt(0.5)
+    anim.GetRotationsAttr().Set(Vt.QuatfArray([Gf.Quatf(1, 0, 0, 0), Gf.Quatf(half, 0, 0, half)]))
+    anim.GetScalesAttr().Set(Vt.Vec3hArray([Gf.Vec3h(1, 1, 1)] * 2))
+    UsdSkel.BindingAPI.Apply(skel.GetPrim()).CreateAnimationSourceRel().SetTargets([anim.GetPath()])
+    mesh = UsdGeom.Mesh.Define(stage, "/World/Char/Arm")
+    mesh.GetPointsAttr().Set([(0, 1, 0), (1, 1, 0), (1, 1, 1)])
+    mesh.GetFaceVertexCountsAttr().Set([3])
+    mesh.GetFaceVertexIndicesAttr().Set([0, 1, 2])
+    binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
+    binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
+    binding.CreateJointIndicesPrimvar(True, 1).Set([1])
+    binding.CreateJointWeightsPrimvar(True, 1).Set([1.0])
+    binding.CreateGeomBindTransformAttr().Set(identity)
+    return stage
+
+
+def test_skinned_mesh_posed_by_usdskel_at_frame_zero(tmp_path):
+    scene = load_scene(save(_skinned_stage(tmp_path / "skin.usda")))
+    (arm,) = [m for m in scene.meshes if m.path == "/World/Char/Arm"]
+    world = arm.positions.astype(np.float64) @ arm.to_world[0][:3, :3].T + arm.to_world[0][:3, 3]
+    # joint b rotates 90 degrees about +z about its origin (0, 1, 0): (x, y, z) -> (1 - y, 1 + x, z)
+    rest = np.array([(0, 1, 0), (1, 1, 0), (1, 1, 1)], float)
+    posed = np.stack([1 - rest[:, 1], 1 + rest[:, 0], rest[:, 2]], 1) + [5, 0, 0]
+    np.testing.assert_allclose(world, posed, atol=1e-5)
+    record = {a["kind"]: a for a in scene.approximations}["skinned mesh"]
+    assert record["prims"] == ["/World/Char/Arm"] and "frame 0" in record["what"]
+
+
+def _asset(path, *, texture=None):
+    """An unlit asset without a camera: a textured quad under /Asset (its defaultPrim)."""
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    root = UsdGeom.Xform.Define(stage, "/Asset")
+    stage.SetDefaultPrim(root.GetPrim())
+    mesh = _leaf(stage, "/Asset/Geo")
+    if texture:
+        mat = UsdShade.Material.Define(stage, "/Asset/Looks/M")
+        surface = UsdShade.Shader.Define(stage, "/Asset/Looks/M/S")
+        surface.CreateIdAttr("UsdPreviewSurface")
+        tex = UsdShade.Shader.Define(stage, "/Asset/Looks/M/T")
+        tex.CreateIdAttr("UsdUVTexture")
+        tex.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(texture)
+        surface.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
+            tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3))
+        mat.CreateSurfaceOutput().ConnectToSource(surface.ConnectableAPI(), "surface")
+        UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(mat)
+        UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray,
+                                                UsdGeom.Tokens.vertex).Set([(0, 0), (1, 0), (1, 1), (0, 1)])
+    stage.GetRootLayer().Save()
+    return str(path)
+
+
+def test_unlit_asset_refused_then_shot_renders_it(tmp_path, capsys):
+    asset = _asset(tmp_path / "asset.usda")
+    assert run_command("scenes", "check", asset) == 1
+    assert "visreuse scenes shot" in capsys.readouterr().out
+    shot = tmp_path / "shots" / "shot.usda"
+    assert run_command("scenes", "shot", asset, "--out", shot, "--lights", "rect,distant",
+                       "--resolution", "64x48") == 0
+    scene = load_scene(shot)
+    assert scene.resolution == (64, 48) and scene.camera.path == "/Shot/Camera"
+    assert sorted(l.type for l in scene.lights) == ["distant", "rect"]
+    (geo,) = scene.meshes
+    assert geo.path == "/Shot/Asset/Geo"
+    # the whole asset is in front of the camera and inside its frustum
+    cam = np.linalg.inv(scene.camera.to_world[0])
+    p = geo.positions.astype(np.float64) @ geo.to_world[0][:3, :3].T + geo.to_world[0][:3, 3]
+    local = p @ cam[:3, :3].T + cam[:3, 3]
+    assert np.all(local[:, 2] < 0)
+    t = scene.camera.tan_half_fov_y
+    assert np.all(np.abs(local[:, 1] / -local[:, 2]) < t)
+    assert np.all(np.abs(local[:, 0] / -local[:, 2]) < t * 64 / 48)
+
+
+def test_usdz_package_with_its_texture(tmp_path):
+    png = str(tmp_path / "wood.png")
+    out = oiio.ImageOutput.create(png)
+    out.open(png, oiio.ImageSpec(2, 1, 3, oiio.UINT8))
+    out.write_image(np.array([[[255, 255, 255], [0, 0, 0]]], np.uint8))
+    out.close()
+    asset = _asset(tmp_path / "asset.usda", texture="wood.png")
+    usdz = str(tmp_path / "asset.usdz")
+    assert UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(asset), usdz)
+    (tmp_path / "wood.png").unlink()            # only the package's copy remains
+    shot = tmp_path / "shot.usda"
+    assert run_command("scenes", "shot", usdz, "--out", shot) == 0
+    scene = load_scene(shot)
+    (tex,) = scene.textures
+    assert "asset.usdz[" in tex.path and tex.pixels.reshape(-1, 3).tolist() == [[1, 1, 1], [0, 0, 0]]
+    assert scene.meshes[0].albedo_texture == 0
+
+
+def test_references_payloads_and_variants_compose(tmp_path):
+    _asset(tmp_path / "part.usda")
+    stage = minimal_stage(tmp_path / "s.usda")
+    ref = stage.DefinePrim("/World/Ref")
+    ref.GetReferences().AddReference("part.usda")
+    pay = UsdGeom.Xform.Define(stage, "/World/Pay")
+    pay.AddTranslateOp().Set(Gf.Vec3d(3, 0, 0))
+    pay.GetPrim().GetPayloads().AddPayload("part.usda")
+    choice = UsdGeom.Xform.Define(stage, "/World/Choice").GetPrim()
+    variants = choice.GetVariantSets().AddVariantSet("shape")
+    for name, maker in (("box", UsdGeom.Cube), ("ball", UsdGeom.Sphere)):
+        variants.AddVariant(name)
+        variants.SetVariantSelection(name)
+        with variants.GetVariantEditContext():
+            maker.Define(stage, "/World/Choice/Geo")
+    variants.SetVariantSelection("box")
+    scene = load_scene(save(stage))
+    paths = {m.path for m in scene.meshes}
+    assert {"/World/Ref/Geo", "/World/Pay/Geo", "/World/Choice/Geo"} <= paths
+    box = next(m for m in scene.meshes if m.path == "/World/Choice/Geo")
+    assert len(box.indices) == 12                       # the cube variant: 6 quads
+    pay_geo = next(m for m in scene.meshes if m.path == "/World/Pay/Geo")
+    assert pay_geo.to_world[0][0, 3] == pytest.approx(3.0)
+
+
+def test_scenes_check_lists_and_strict_refuses(tmp_path, capsys):
+    stage = minimal_stage(tmp_path / "s.usda")
+    for i in range(5):
+        UsdGeom.Sphere.Define(stage, f"/World/Ball{i}").GetRadiusAttr().Set(0.1)
+    path = save(stage)
+    assert run_command("scenes", "check", path) == 0
+    out = capsys.readouterr().out
+    (line,) = [l for l in out.splitlines() if "implicit surface tessellated" in l]
+    assert "approximated" in line and "x5" in line and "/World/Ball0" in line and "2 more prim(s)" in line
+    assert run_command("scenes", "check", "--strict", path) == 1
+    out = capsys.readouterr().out
+    assert "FAIL" in out and "/World/Ball0" in out and "refused by --strict" in out
