@@ -20,8 +20,8 @@ WHITE, GREY, RED, GREEN = (0.8, 0.8, 0.8), (0.5, 0.5, 0.5), (0.63, 0.065, 0.05),
 # ---- building blocks -------------------------------------------------------------------------
 
 def new_stage(name: str, purpose: str, resolution=(160, 120), frames: int = 1, extra=None,
-              folder: Path = OUT) -> Usd.Stage:
-    path = folder / f"{name}.usda"
+              folder: Path | None = None) -> Usd.Stage:
+    path = (folder or OUT) / f"{name}.usda"
     path.parent.mkdir(parents=True, exist_ok=True)
     stage = Usd.Stage.CreateNew(str(path))
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
