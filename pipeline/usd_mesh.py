@@ -151,11 +151,13 @@ def _material_groups(ctx: StageContext, prim, poly: Polygons, tri: Triangulation
 def _assemble(ctx: StageContext, prim, path: str, poly: Polygons, tri: Triangulation, look: Look,
               to_world) -> Mesh:
     vertices = poly.indices[tri.corners]
-    used, remap = np.unique(vertices, return_inverse=True)
-    if len(used) == len(poly.points):
+    used = np.zeros(len(poly.points), bool)
+    used[vertices] = True
+    if used.all():
         positions, indices = poly.points, vertices
-    else:
-        positions, indices = poly.points[used], remap.reshape(-1, 3)
+    else:             # a subset's piece keeps only its own points (O(N), no sort)
+        remap = np.cumsum(used) - 1
+        positions, indices = poly.points[used], remap[vertices]
     mesh = Mesh(path, positions.astype(np.float32), indices.astype(np.uint32), to_world,
                 look.albedo.copy(), look.emission.copy(), left_handed=poly.left_handed)
     if look.texture is not None:
