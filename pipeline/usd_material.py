@@ -57,6 +57,7 @@ def material_look(ctx: StageContext, material: UsdShade.Material) -> Look:
 
 def _read_material(ctx: StageContext, material: UsdShade.Material) -> Look:
     mat_path = str(material.GetPath())
+    check_acyclic(material)
     shader, _, _ = material.ComputeSurfaceSource()
     shader_id = shader.GetIdAttr().Get() if shader else None
     if shader_id not in PREVIEW_IDS:
@@ -74,6 +75,35 @@ def _read_material(ctx: StageContext, material: UsdShade.Material) -> Look:
     _diffuse(ctx, shader, look)
     look.emission = _emission(ctx, shader)
     return look
+
+
+def check_acyclic(material: UsdShade.Material) -> None:
+    """A shader network whose connections loop is broken data: SceneError naming the loop."""
+    state: dict[str, int] = {}              # 1: on the current path, 2: done
+
+    def visit(prim, trail: list[str]) -> None:
+        key = str(prim.GetPath())
+        if state.get(key) == 2:
+            return
+        if state.get(key) == 1:
+            loop = trail[trail.index(key):] + [key]
+            raise SceneError(key, None, f"material connection cycle: {' -> '.join(loop)}")
+        state[key] = 1
+        for inp in UsdShade.ConnectableAPI(prim).GetInputs():
+            for source in inp.GetConnectedSources()[0]:
+                src = source.source.GetPrim()
+                if src == prim and source.sourceType == UsdShade.AttributeType.Input:
+                    if source.sourceName == inp.GetBaseName():
+                        raise SceneError(key, inp.GetFullName(), "connected to itself")
+                    continue            # a node-graph/material interface input: not a loop
+                if src != prim:
+                    visit(src, trail + [key])
+        state[key] = 2
+
+    for output in material.GetOutputs():
+        for source in output.GetConnectedSources()[0]:
+            if source.source.GetPrim() != material.GetPrim():
+                visit(source.source.GetPrim(), [str(material.GetPath())])
 
 
 def _preview_surface_in(material: UsdShade.Material):

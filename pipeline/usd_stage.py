@@ -61,12 +61,20 @@ class UsdDiagnostics:
                  for l in self.lines if l.strip()]
         if not lines:
             return
-        common = Counter(lines).most_common()
+        # the same warning about another prim or asset is the same kind of warning
+        common = Counter(_shape(l) for l in lines).most_common()
         shown = "; ".join(f"{text[:160]!r} x{n}" for text, n in common[:3])
         # a note, not an approximation of ours: --strict does not refuse it
         ctx.approximations["USD warnings"] = {
             "kind": "USD warnings", "prims": [ctx.path], "count": len(lines), "note": True,
             "what": f"{len(lines)} line(s) of USD diagnostics, {len(common)} distinct: {shown}"}
+
+
+def _shape(line: str) -> str:
+    """A diagnostic with its prim paths, asset paths and addresses elided."""
+    line = re.sub(r"<[^<>]*>", "<...>", line)
+    line = re.sub(r"@[^@]*@", "@...@", line)
+    return re.sub(r"0x[0-9a-fA-F]+", "0x...", line)
 
 
 @contextmanager

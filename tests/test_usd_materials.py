@@ -5,6 +5,7 @@ import OpenImageIO as oiio
 import pytest
 from pxr import Gf, Sdf, UsdGeom, UsdShade
 
+from pipeline.ir import SceneError
 from pipeline.usd_loader import load_scene
 from usd_builders import minimal_stage, save
 
@@ -209,3 +210,20 @@ def test_ignored_inputs_and_non_preview_surfaces_recorded(tmp_path):
     albedo = {m.path: m.albedo.tolist() for m in scene.meshes}
     assert albedo["/World/Floor"] == pytest.approx([0.2, 0.4, 0.6])
     assert albedo["/World/Box"] == pytest.approx([0.18] * 3)
+
+
+def test_material_connection_cycle_is_named(tmp_path):
+    stage = minimal_stage(tmp_path / "s.usda")
+    mat, surface = _material(stage, "Loop", (0.5, 0.5, 0.5))
+    UsdShade.MaterialBindingAPI.Apply(stage.GetPrimAtPath("/World/Floor")).Bind(mat)
+    a = UsdShade.Shader.Define(stage, "/World/Looks/Loop/A")
+    b = UsdShade.Shader.Define(stage, "/World/Looks/Loop/B")
+    for node in (a, b):
+        node.CreateIdAttr("UsdPrimvarReader_float3")
+    a_out = a.CreateOutput("result", Sdf.ValueTypeNames.Float3)
+    b_out = b.CreateOutput("result", Sdf.ValueTypeNames.Float3)
+    a.CreateInput("fallback", Sdf.ValueTypeNames.Float3).ConnectToSource(b_out)
+    b.CreateInput("fallback", Sdf.ValueTypeNames.Float3).ConnectToSource(a_out)
+    surface.GetInput("diffuseColor").ConnectToSource(a_out)
+    with pytest.raises(SceneError, match=r"connection cycle: /World/Looks/Loop/A -> /World/Looks/Loop/B -> /World/Looks/Loop/A"):
+        load_scene(save(stage))

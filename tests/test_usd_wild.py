@@ -183,3 +183,17 @@ def test_scene_graph_instances_load_through_instance_proxies(tmp_path):
     boxes = sorted((m for m in scene.meshes if m.path != "/World/Floor"), key=lambda m: m.path)
     assert [m.path for m in boxes] == [f"/World/Box{i}/Geo" for i in range(3)]
     assert [m.to_world[0][0, 3] for m in boxes] == pytest.approx([0, 1, 2])
+
+
+def test_usd_warnings_summarised_once_not_printed(tmp_path, capfd):
+    stage = minimal_stage(tmp_path / "s.usda")
+    for i in range(30):
+        stage.DefinePrim(f"/World/Missing{i}").GetReferences().AddReference("nowhere.usda")
+    path = save(stage)
+    capfd.readouterr()
+    scene = load_scene(path)
+    assert "nowhere.usda" not in capfd.readouterr().err
+    note = {a["kind"]: a for a in scene.approximations}["USD warnings"]
+    assert note["note"] and note["count"] == 30
+    assert "1 distinct" in note["what"] and "Could not open asset" in note["what"]
+    load_scene(path, strict=True)              # a note, not an approximation: strict loads it
