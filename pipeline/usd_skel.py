@@ -1,7 +1,7 @@
 """UsdSkel skinned meshes: points evaluated with usd-core's own UsdSkel at the first frame.
 
-The IR moves meshes by rigid transforms only, so a skinned mesh is posed once (frame 0, linear
-blend skinning as UsdSkel computes it) and recorded; blend shapes are recorded as not applied.
+The IR moves meshes by rigid transforms only, so a skinned mesh is posed once (frame 0: blend
+shapes, then linear blend skinning, as UsdSkel computes them) and recorded.
 """
 from __future__ import annotations
 
@@ -30,14 +30,31 @@ def skinned_meshes(ctx: StageContext) -> dict[str, tuple[np.ndarray, np.ndarray]
                 prim = target.GetPrim()
                 path = str(prim.GetPath())
                 points = prim.GetAttribute("points").Get(ctx.t0)
+                if points is not None and target.HasBlendShapes():
+                    _apply_blend_shapes(ctx, query, target, points)
                 if points is None or not target.ComputeSkinnedPoints(xforms, points, ctx.t0):
                     ctx.approximate("skinning failed", path, "UsdSkel could not skin the mesh: "
                                     "rendered in its rest pose", "skel:skeleton")
                     continue
                 ctx.approximate("skinned mesh", path, "skinning evaluated at frame 0; deformation "
                                 "not animated", "skel:skeleton")
-                if target.HasBlendShapes():
-                    ctx.approximate("blend shapes", path, "blend shapes not applied (rest shape, "
-                                    "then skinning)", "skel:blendShapes")
                 out[path] = (np.array(points, np.float64).reshape(-1, 3), to_world)
     return out
+
+
+def _apply_blend_shapes(ctx: StageContext, query, target, points) -> None:
+    """Blend shape offsets (and inbetweens) at the first frame's weights, in place, before
+    skinning, as UsdSkel orders them."""
+    path = str(target.GetPrim().GetPath())
+    anim = query.GetAnimQuery()
+    weights = anim.ComputeBlendShapeWeights(ctx.t0) if anim else None
+    if weights is None or not len(weights):
+        return                                   # no animation: the rest shape, exactly
+    mapped = target.GetBlendShapeMapper().Remap(weights) if target.GetBlendShapeMapper() else weights
+    shapes = UsdSkel.BlendShapeQuery(UsdSkel.BindingAPI(target.GetPrim()))
+    sub_weights, shape_indices, sub_indices = shapes.ComputeSubShapeWeights(mapped)
+    shapes.ComputeDeformedPoints(sub_weights, shape_indices, sub_indices,
+                                 shapes.ComputeBlendShapePointIndices(),
+                                 shapes.ComputeSubShapePointOffsets(), points)
+    ctx.approximate("blend shapes", path, "blend shapes evaluated at frame 0; deformation not "
+                    "animated", "skel:blendShapes")

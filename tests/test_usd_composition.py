@@ -217,3 +217,22 @@ def test_scenes_check_lists_and_strict_refuses(tmp_path, capsys):
     assert run_command("scenes", "check", "--strict", path) == 1
     out = capsys.readouterr().out
     assert "FAIL" in out and "/World/Ball0" in out and "refused by --strict" in out
+
+
+def test_blend_shape_applied_before_skinning_at_frame_zero(tmp_path):
+    stage = _skinned_stage(tmp_path / "smile.usda")
+    shape = UsdSkel.BlendShape.Define(stage, "/World/Char/Arm/Lift")
+    shape.GetOffsetsAttr().Set(Vt.Vec3fArray([Gf.Vec3f(0, 0, 1)]))
+    shape.GetPointIndicesAttr().Set(Vt.IntArray([1]))
+    binding = UsdSkel.BindingAPI(stage.GetPrimAtPath("/World/Char/Arm"))
+    binding.CreateBlendShapesAttr().Set(["lift"])
+    binding.CreateBlendShapeTargetsRel().SetTargets([shape.GetPath()])
+    anim = UsdSkel.Animation(stage.GetPrimAtPath("/World/Char/Skel/Anim"))
+    anim.GetBlendShapesAttr().Set(["lift"])
+    anim.GetBlendShapeWeightsAttr().Set(Vt.FloatArray([0.5]))
+    scene = load_scene(save(stage))
+    (arm,) = [m for m in scene.meshes if m.path == "/World/Char/Arm"]
+    world = arm.positions.astype(np.float64) @ arm.to_world[0][:3, :3].T + arm.to_world[0][:3, 3]
+    # point 1 (1, 1, 0) + 0.5 * (0, 0, 1), then the 90-degree turn of joint b: (1 - y, 1 + x, z)
+    np.testing.assert_allclose(world[1], [1 - 1 + 5, 1 + 1, 0.5], atol=1e-5)
+    assert "blend shapes" in {a["kind"] for a in scene.approximations}
