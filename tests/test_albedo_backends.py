@@ -342,3 +342,15 @@ def test_mitsuba_reference_refuses_per_axis_wrap_it_cannot_express():
     row = [texture_lookup(t.pixels, t.wrap_s, t.wrap_t, -0.75 + 2.5 * (px + 0.5) / 8, -0.75 + 2.5 * (1 - 0.5 / 8))
            for px in range(8)]
     np.testing.assert_allclose(rgb[0, :8], np.array(row) * IRRADIANCE / np.pi, rtol=5e-4, atol=5e-5)
+
+
+def test_schema_lists_what_the_writer_writes(tmp_path):
+    """docs/interchange.schema.json names the keys the writer emits (header, mesh, texture) and
+    the wrap modes of the IR, so the document cannot drift from the format."""
+    from pipeline.ir import WRAP_MODES
+    schema = json.loads((Path(__file__).parents[1] / "docs" / "interchange.schema.json").read_text())
+    header = interchange.write(textured_scene(), tmp_path)
+    assert set(schema["required"]) == set(header) and schema["properties"]["version"]["const"] == interchange.VERSION
+    assert set(schema["properties"]["meshes"]["items"]["required"]) == set(header["meshes"][0])
+    assert set(schema["properties"]["textures"]["items"]["required"]) == set(header["textures"][0])
+    assert tuple(schema["$defs"]["wrap"]["enum"]) == WRAP_MODES
