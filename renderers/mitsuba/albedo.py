@@ -59,7 +59,6 @@ class AlbedoTables:
     wrap_s: object
     wrap_t: object
     texels: object
-    any_varying: bool
 
     @staticmethod
     def build(meshes: list[tuple], textures: list[tuple]) -> "AlbedoTables":
@@ -68,11 +67,10 @@ class AlbedoTables:
         corners, corner_off = _floats([m[0] for m in meshes])
         uvs, uv_off = _floats([m[1] if m[2] is not None else None for m in meshes])
         texels, tex_off = _floats([t[0] for t in textures])
-        varying = any(m[0] is not None or m[2] is not None for m in meshes)
         return AlbedoTables(_ints(corner_off), _ints(uv_off), _ints([-1 if m[2] is None else m[2] for m in meshes]),
                             corners, uvs, _ints(tex_off), _ints([np.shape(t[0])[1] for t in textures]),
                             _ints([np.shape(t[0])[0] for t in textures]), _ints([WRAP[t[1]] for t in textures]),
-                            _ints([WRAP[t[2]] for t in textures]), texels, varying)
+                            _ints([WRAP[t[2]] for t in textures]), texels)
 
     @staticmethod
     def of_scene(scene: Scene) -> "AlbedoTables":
@@ -157,9 +155,9 @@ def barycentrics(p, v0, v1, v2):
 def shading_albedo(scene: Scene, mesh, prim, position, v, constant, active):
     """What the G-buffer stores: the albedo at `position` on triangle `prim` of mesh `mesh`
     with world vertices v = (v0, v1, v2); the constant albedo where the scene has no varying one."""
+    if not any(m.corner_albedo is not None or m.albedo_texture is not None for m in scene.meshes):
+        return constant   # the common case: no tables built, the kernels unchanged
     tables = AlbedoTables.of_scene(scene)
-    if not tables.any_varying:
-        return constant
     b1, b2 = barycentrics(position, v[0], v[1], v[2])
     return surface_albedo(tables, mesh, prim, b1, b2, constant, active)
 
