@@ -101,3 +101,11 @@ def parameters() -> dict[str, Parameter]:
 def passes() -> tuple[str, ...]:
     """Timing names of the frame's passes, in frame order: every backend times these."""
     return tuple(p["name"] for p in table()["passes"])
+
+
+def resolved_params(method: str, params: dict) -> dict:
+    """render.json's "resolved": the method's switches and every parameter as used (the native
+    binaries write the same object from their compiled-in table)."""
+    row = methods()[method]
+    return {"switches": {name: getattr(row, name) for name in table()["switches"]},
+            "parameters": dict(params)}

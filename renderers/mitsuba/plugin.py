@@ -12,6 +12,7 @@ import numpy as np
 from pipeline.ir import Scene
 
 from ..base import Job, Renderer, RenderError, RenderResult
+from ..method_table import resolved_params
 from ..params import METHODS
 
 # Scene features (pipeline.plan.features) this backend renders. "vpl": instant radiosity as the
@@ -100,7 +101,8 @@ class MitsubaRenderer(Renderer):
         record = {"backend": "mitsuba", "backend_version": self.version(), "variant": variant,
                   "method": job.method, "params": params, "seed": job.seed,
                   "spp": job.spp if job.method == "reference" else 1, "frames": frames,
-                  "resolution": [W, H], "threads": os.cpu_count(), "frame_files": [], "timings": []}
+                  "resolution": [W, H], "threads": os.cpu_count(), "frame_files": [], "timings": [],
+                  "resolved": resolved_params(job.method, params)}
         try:
             if job.method == "reference":
                 from .reference import render_reference
