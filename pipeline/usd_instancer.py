@@ -1,9 +1,11 @@
 """UsdGeom.PointInstancer -> copies of its prototypes' IR meshes, one per visible instance.
 
-Each copy shares its prototype mesh's arrays and gets the transform
+Each copy is placed by
     to_world(instancer) @ instance transform (protoIndices, positions, orientations, scales,
     the prototype root's own xform: USD's ComputeInstanceTransformsAtTime) @ mesh-in-prototype
-per frame. invisibleIds / inactiveIds at the first frame select the instances. Recorded as
+per frame. Copies that do not move relative to the instancer are baked into one IR mesh per
+prototype mesh (path `MESH#instances`); moving ones are one IR mesh each (`MESH#INDEX`),
+sharing the prototype's arrays. invisibleIds / inactiveIds at the first frame select the instances. Recorded as
 "instanced by copying" (the backends build one BVH over the copies).
 """
 from __future__ import annotations
@@ -43,17 +45,36 @@ def load_point_instancer(ctx: StageContext, prim,
         root_inv = np.linalg.inv(ctx.to_world(proto))
         for mesh in load_subtree(ctx, proto):
             relative = root_inv @ mesh.to_world                             # (F, 4, 4)
-            world = np.einsum("fab,fnbc,fcd->fnad", base, instances[:, chosen], relative)
+            local = np.einsum("fnbc,fcd->fnbd", instances[:, chosen], relative)
+            if np.allclose(local, local[:1]):
+                out.append(_baked_copies(mesh, local[0], base))
+                continue
+            world = np.einsum("fab,fnbd->fnad", base, local)
             for k, i in enumerate(chosen):
-                copy = Mesh(f"{mesh.path}#{i}", mesh.positions, mesh.indices, world[:, k],
-                            mesh.albedo, mesh.emission, mesh.left_handed, mesh.corner_albedo,
-                            mesh.uvs, mesh.albedo_texture)
-                out.append(copy)
+                out.append(Mesh(f"{mesh.path}#{i}", mesh.positions, mesh.indices, world[:, k],
+                                mesh.albedo, mesh.emission, mesh.left_handed, mesh.corner_albedo,
+                                mesh.uvs, mesh.albedo_texture))
     visible = int(mask.sum())
     if visible:
         ctx.approximate("point instancer", path, "PointInstancer instances rendered as copies of "
                         "their prototypes (instanced by copying)", "prototypes", count=visible)
     return out
+
+
+def _baked_copies(mesh: Mesh, local: np.ndarray, base: np.ndarray) -> Mesh:
+    """Instances that do not move relative to the instancer: their copies baked into one IR mesh
+    (one buffer, not one mesh per instance: 100k instances stay one interchange entry), moved by
+    the instancer's own transform."""
+    n, v = len(local), len(mesh.positions)
+    p = mesh.positions.astype(np.float64)
+    positions = np.einsum("nab,vb->nva", local[:, :3, :3], p) + local[:, None, :3, 3]
+    indices = (mesh.indices.astype(np.int64)[None] + v * np.arange(n)[:, None, None]).reshape(-1, 3)
+    if len(positions.reshape(-1, 3)) > np.iinfo(np.uint32).max:
+        raise SceneError(mesh.path, "positions", f"{n} instances exceed 2^32 vertices")
+    tile = (lambda a: None if a is None else np.tile(a, (n,) + (1,) * (a.ndim - 1)))  # noqa: E731
+    return Mesh(f"{mesh.path}#instances", positions.reshape(-1, 3).astype(np.float32),
+                indices.astype(np.uint32), base, mesh.albedo, mesh.emission, mesh.left_handed,
+                tile(mesh.corner_albedo), tile(mesh.uvs), mesh.albedo_texture)
 
 
 def _instance_transforms(ctx: StageContext, prim, pi, count: int) -> np.ndarray:

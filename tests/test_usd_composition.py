@@ -55,7 +55,8 @@ def test_point_instancer_equals_copies_of_its_prototype(tmp_path):
     pi.CreateInvisibleIdsAttr().Set([2])
     scene = load_scene(save(stage))
     instanced = [m for m in scene.meshes if m.path.startswith("/World/Scatter")]
-    assert len(instanced) == n - 1 and "/World/Scatter/Protos/Leaf/Geo#2" not in {m.path for m in instanced}
+    assert [m.path for m in instanced] == ["/World/Scatter/Protos/Leaf/Geo#instances"]
+    assert len(instanced[0].indices) == 2 * (n - 1)          # the invisible instance is left out
     assert {a["kind"]: a["count"] for a in scene.approximations}["point instancer"] == n - 1
 
     copies = minimal_stage(tmp_path / "copies.usda")
@@ -236,3 +237,19 @@ def test_blend_shape_applied_before_skinning_at_frame_zero(tmp_path):
     # point 1 (1, 1, 0) + 0.5 * (0, 0, 1), then the 90-degree turn of joint b: (1 - y, 1 + x, z)
     np.testing.assert_allclose(world[1], [1 - 1 + 5, 1 + 1, 0.5], atol=1e-5)
     assert "blend shapes" in {a["kind"] for a in scene.approximations}
+
+
+def test_moving_instances_are_one_mesh_each(tmp_path):
+    stage = minimal_stage(tmp_path / "pi.usda")
+    stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
+    pi = UsdGeom.PointInstancer.Define(stage, "/World/Scatter")
+    _leaf(stage, "/World/Scatter/Protos/Geo")
+    pi.GetPrototypesRel().SetTargets(["/World/Scatter/Protos"])
+    pi.GetProtoIndicesAttr().Set([0, 0])
+    pi.GetPositionsAttr().Set([(0, 0, 0), (1, 0, 0)], 0)
+    pi.GetPositionsAttr().Set([(0, 1, 0), (1, 0, 0)], 1)
+    scene = load_scene(save(stage))
+    moving = {m.path: m for m in scene.meshes if m.path.startswith("/World/Scatter")}
+    assert set(moving) == {"/World/Scatter/Protos/Geo#0", "/World/Scatter/Protos/Geo#1"}
+    assert [moving["/World/Scatter/Protos/Geo#0"].to_world[f][1, 3] for f in (0, 1)] == [0, 1]
+    assert moving["/World/Scatter/Protos/Geo#0"].animated and not moving["/World/Scatter/Protos/Geo#1"].animated
