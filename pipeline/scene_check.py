@@ -28,7 +28,7 @@ def roundtrip_differences(scene: Scene, back: Scene) -> list[str]:
     for f in fields(scene.camera):
         if not same(getattr(scene.camera, f.name), getattr(back.camera, f.name)):
             diffs.append(f"camera.{f.name}")
-    for kind in ("meshes", "lights"):
+    for kind in ("meshes", "lights", "textures"):
         mine, theirs = getattr(scene, kind), getattr(back, kind)
         if len(mine) != len(theirs):
             diffs.append(f"{kind} (count {len(mine)} != {len(theirs)})")
