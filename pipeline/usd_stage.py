@@ -56,18 +56,23 @@ class UsdDiagnostics:
     def __init__(self):
         self.lines: list[str] = []
 
-    def record(self, ctx: "StageContext") -> None:
+    def summary(self) -> list[tuple[str, int]]:
+        """(warning with prim/asset paths elided, how many) most frequent first: the same
+        warning about another prim or asset is the same kind of warning."""
         lines = [re.sub(r"^Warning: in \S+ at line \d+ of \S+ -- ", "", l.strip())
                  for l in self.lines if l.strip()]
-        if not lines:
+        return Counter(_shape(l) for l in lines).most_common()
+
+    def record(self, ctx: "StageContext") -> None:
+        common = self.summary()
+        if not common:
             return
-        # the same warning about another prim or asset is the same kind of warning
-        common = Counter(_shape(l) for l in lines).most_common()
+        total = sum(n for _, n in common)
         shown = "; ".join(f"{text[:160]!r} x{n}" for text, n in common[:3])
         # a note, not an approximation of ours: --strict does not refuse it
         ctx.approximations["USD warnings"] = {
-            "kind": "USD warnings", "prims": [ctx.path], "count": len(lines), "note": True,
-            "what": f"{len(lines)} line(s) of USD diagnostics, {len(common)} distinct: {shown}"}
+            "kind": "USD warnings", "prims": [ctx.path], "count": total, "note": True,
+            "what": f"{total} line(s) of USD diagnostics, {len(common)} distinct: {shown}"}
 
 
 def _shape(line: str) -> str:
@@ -85,14 +90,21 @@ def usd_diagnostics():
     saved = os.dup(2)
     with tempfile.TemporaryFile() as tmp:
         os.dup2(tmp.fileno(), 2)
+        failed = False
         try:
             yield diagnostics
+        except BaseException:
+            failed = True
+            raise
         finally:
             sys.stderr.flush()
             os.dup2(saved, 2)
             os.close(saved)
             tmp.seek(0)
             diagnostics.lines = tmp.read().decode(errors="replace").splitlines()
+            if failed and diagnostics.lines:      # they may explain the error: show them, briefly
+                for shape, n in diagnostics.summary()[:3]:
+                    print(f"USD: {shape[:300]} (x{n})", file=sys.stderr)
 
 
 def stage_matrix(stage: Usd.Stage) -> np.ndarray:

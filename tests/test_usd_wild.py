@@ -197,3 +197,16 @@ def test_usd_warnings_summarised_once_not_printed(tmp_path, capfd):
     assert note["note"] and note["count"] == 30
     assert "1 distinct" in note["what"] and "Could not open asset" in note["what"]
     load_scene(path, strict=True)              # a note, not an approximation: strict loads it
+
+
+def test_usd_warnings_shown_briefly_when_the_load_fails(tmp_path, capfd):
+    stage = minimal_stage(tmp_path / "s.usda")
+    stage.RemovePrim("/World/Light")
+    for i in range(30):
+        stage.DefinePrim(f"/World/Missing{i}").GetReferences().AddReference("lights.usda")
+    path = save(stage)
+    capfd.readouterr()
+    with pytest.raises(SceneError, match="no light"):
+        load_scene(path)
+    err = capfd.readouterr().err.splitlines()
+    assert len(err) == 1 and "Could not open asset" in err[0] and "(x30)" in err[0]
