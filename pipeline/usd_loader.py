@@ -43,11 +43,11 @@ def load_scene(path: str | Path, camera: str | None = None,
         ctx = StageContext.create(stage, path, strict=strict)
         declared = _declared(stage, path)
         meshes, lights, cameras = _traverse(ctx)
+        res, _ = _resolution(stage, path, resolution)
+        cam = load_camera(ctx, cameras, camera, res)
+        if not lights and not any(np.any(m.emission > 0) for m in meshes):
+            raise SceneError(path, None, f"the stage has no light and no emissive mesh: {SHOT_HINT}")
     diagnostics.record(ctx)
-    res, _ = _resolution(stage, path, resolution)
-    cam = load_camera(ctx, cameras, camera, res)
-    if not lights and not any(np.any(m.emission > 0) for m in meshes):
-        raise SceneError(path, None, f"the stage has no light and no emissive mesh: {SHOT_HINT}")
     return Scene(path, res, len(ctx.times), ctx.fps, cam, meshes, lights, _vpl(declared, path),
                  declared, textures=ctx.textures, approximations=list(ctx.approximations.values()))
 
