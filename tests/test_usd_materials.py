@@ -227,3 +227,32 @@ def test_material_connection_cycle_is_named(tmp_path):
     surface.GetInput("diffuseColor").ConnectToSource(a_out)
     with pytest.raises(SceneError, match=r"connection cycle: /World/Looks/Loop/A -> /World/Looks/Loop/B -> /World/Looks/Loop/A"):
         load_scene(save(stage))
+
+
+def test_texture_st_not_from_a_reader_uses_primvars_st(tmp_path):
+    _write_png(tmp_path / "albedo.png", IMAGE)
+    stage = minimal_stage(tmp_path / "s.usda")
+    mesh = _strip(stage, 1)
+    tex = _texture_network(stage, mesh, "albedo.png")
+    tex.GetInput("st").GetAttr().ClearConnections()
+    UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray,
+                                            UsdGeom.Tokens.uniform).Set([(0.25, 0.75)])
+    scene = load_scene(save(stage))
+    assert scene.meshes[0].uvs == pytest.approx(np.full((2, 3, 2), [0.25, 0.75]))
+    record = {a["kind"]: a for a in scene.approximations}["texture coordinates assumed"]
+    assert record["prims"] == ["/World/Floor"]
+
+
+def test_diffuse_from_a_primvar_reader_gives_corner_colours(tmp_path):
+    stage = minimal_stage(tmp_path / "s.usda")
+    mesh = _strip(stage, 2)
+    mat, surface = _material(stage, "Painted", (0.5, 0.5, 0.5))
+    reader = UsdShade.Shader.Define(stage, "/World/Looks/Painted/Paint")
+    reader.CreateIdAttr("UsdPrimvarReader_float3")
+    reader.CreateInput("varname", Sdf.ValueTypeNames.String).Set("paint")
+    surface.GetInput("diffuseColor").ConnectToSource(reader.CreateOutput("result", Sdf.ValueTypeNames.Float3))
+    UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(mat)
+    UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("paint", Sdf.ValueTypeNames.Color3fArray,
+                                            UsdGeom.Tokens.uniform).Set([(1, 0, 0), (0, 0, 1)])
+    (m,) = load_scene(save(stage)).meshes
+    assert m.corner_albedo[:, 0].tolist() == [[1, 0, 0], [1, 0, 0], [0, 0, 1], [0, 0, 1]]
