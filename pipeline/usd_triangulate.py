@@ -12,7 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 PLANARITY_TOLERANCE = 1e-4              # relative to the polygon's diameter
-_EAR_CHUNK = 4096                       # polygons clipped together (bounds the (P, k, k) tests)
+_EAR_CHUNK = 4096                       # polygons per planarity chunk
+_EAR_CELLS = 2_000_000                  # P * k bound of one ear-clipping chunk (memory)
 
 
 @dataclass
@@ -79,8 +80,7 @@ def triangulate(points: np.ndarray, counts: np.ndarray, indices: np.ndarray,
         elif k == 4:
             local = _quads(points[indices[base]])
         else:
-            local = np.concatenate([_ear_clip(points[indices[base[lo:lo + _EAR_CHUNK]]])
-                                    for lo in range(0, len(group), _EAR_CHUNK)])
+            local = _polygons(points[indices[base]])
         parts_c.append(np.take_along_axis(base[:, None, :].repeat(local.shape[1], 1), local, 2)
                        .reshape(-1, 3))
         parts_f.append(np.repeat(group, local.shape[1]))
@@ -91,6 +91,25 @@ def triangulate(points: np.ndarray, counts: np.ndarray, indices: np.ndarray,
         return Triangulation(corners, tri_faces)
     order = np.argsort(tri_faces, kind="stable")             # face order, as authored
     return Triangulation(corners[order], tri_faces[order])
+
+
+def _polygons(ring: np.ndarray) -> np.ndarray:
+    """(P, k, 3), k >= 5 -> (P, k-2, 3): convex polygons fan (exact for them, O(k)), the
+    others are ear-clipped in chunks that bound the (P, k) tests' memory."""
+    P, k = ring.shape[:2]
+    xy = _project(ring)
+    turn = _cross(xy - np.roll(xy, 1, axis=1), np.roll(xy, -1, axis=1) - xy)
+    scale = np.abs(xy).max(axis=(1, 2)) + 1e-300
+    convex = np.all(turn > -1e-12 * scale[:, None] ** 2, axis=1)
+    out = np.empty((P, k - 2, 3), np.int64)
+    j = np.arange(1, k - 1)
+    out[convex] = np.stack([np.zeros_like(j), j, j + 1], 1)
+    concave = np.nonzero(~convex)[0]
+    chunk = max(1, _EAR_CELLS // k)
+    for lo in range(0, len(concave), chunk):
+        rows = concave[lo:lo + chunk]
+        out[rows] = _ear_clip(ring[rows])
+    return out
 
 
 def _quads(ring: np.ndarray) -> np.ndarray:
@@ -123,41 +142,55 @@ def _project(ring: np.ndarray) -> np.ndarray:
 def _ear_clip(ring: np.ndarray) -> np.ndarray:
     """(P, k, 3) -> (P, k-2, 3) local corners by ear clipping in the Newell plane.
 
-    Each step clips, per polygon, its first convex vertex whose triangle holds no other
-    remaining vertex. A polygon with no such ear (self-intersecting, degenerate) clips its
-    first remaining vertex, as a fan would: still k-2 triangles covering the ring.
+    Each polygon walks a cursor round its remaining vertices, all polygons in step: the
+    cursor's vertex is clipped if it is an ear (convex, no other remaining vertex in its
+    triangle), then the cursor steps back to re-test the neighbour; otherwise it moves on.
+    One test is O(k), so a polygon costs O(k^2) rather than O(k^3). A polygon whose cursor
+    goes once round without an ear (self-intersecting, degenerate) clips where it stands, as a
+    fan would: still k-2 triangles covering the ring.
     """
     P, k = ring.shape[:2]
     xy = _project(ring)
     scale = np.abs(xy).max(axis=(1, 2)) + 1e-300
-    eps = 1e-12 * scale[:, None] ** 2
-    rows = np.arange(P)[:, None]
+    eps = 1e-12 * scale ** 2
     nxt = np.tile(np.roll(np.arange(k), -1), (P, 1))
     prv = np.tile(np.roll(np.arange(k), 1), (P, 1))
     alive = np.ones((P, k), bool)
+    remaining = np.full(P, k)
+    cursor = np.zeros(P, np.int64)
+    misses = np.zeros(P, np.int64)
+    emitted = np.zeros(P, np.int64)
     out = np.empty((P, k - 2, 3), np.int64)
-    for step in range(k - 3):
-        a, c = prv, nxt                                         # (P, k) neighbours of each vertex
-        pa, pb, pc = xy[rows, a], xy, xy[rows, c]
-        convex = _cross(pb - pa, pc - pb) > eps
-        # any other live vertex inside (or on) triangle (a, b, c)? (P, k_b, k_j)
-        q = xy[:, None, :, :]
-        d1 = _cross(pb[:, :, None] - pa[:, :, None], q - pa[:, :, None])
-        d2 = _cross(pc[:, :, None] - pb[:, :, None], q - pb[:, :, None])
-        d3 = _cross(pa[:, :, None] - pc[:, :, None], q - pc[:, :, None])
-        inside = (d1 >= -eps[..., None]) & (d2 >= -eps[..., None]) & (d3 >= -eps[..., None])
-        j = np.arange(k)
-        other = alive[:, None, :] & (j[None, None, :] != j[None, :, None]) \
-            & (j[None, None, :] != a[:, :, None]) & (j[None, None, :] != c[:, :, None])
-        ear = alive & convex & ~np.any(inside & other, axis=2)
-        pick = np.where(ear.any(axis=1), np.argmax(ear, axis=1), np.argmax(alive, axis=1))
-        pa_i, pc_i = a[np.arange(P), pick], c[np.arange(P), pick]
-        out[:, step] = np.stack([pa_i, pick, pc_i], 1)
-        alive[np.arange(P), pick] = False
-        nxt[np.arange(P), pa_i] = pc_i
-        prv[np.arange(P), pc_i] = pa_i
+    j = np.arange(k)
+    while True:
+        rows = np.nonzero(remaining > 3)[0]
+        if not len(rows):
+            break
+        b = cursor[rows]
+        a, c = prv[rows, b], nxt[rows, b]
+        pa, pb, pc = xy[rows, a], xy[rows, b], xy[rows, c]
+        e = eps[rows]
+        convex = _cross(pb - pa, pc - pb) > e
+        q = xy[rows]                                                    # (R, k, 2)
+        d1 = _cross((pb - pa)[:, None], q - pa[:, None])
+        d2 = _cross((pc - pb)[:, None], q - pb[:, None])
+        d3 = _cross((pa - pc)[:, None], q - pc[:, None])
+        inside = (d1 >= -e[:, None]) & (d2 >= -e[:, None]) & (d3 >= -e[:, None])
+        other = alive[rows] & (j != a[:, None]) & (j != b[:, None]) & (j != c[:, None])
+        clip = (convex & ~np.any(inside & other, axis=1)) | (misses[rows] >= remaining[rows])
+        r, ca, cb, cc = rows[clip], a[clip], b[clip], c[clip]
+        out[r, emitted[r]] = np.stack([ca, cb, cc], 1)
+        emitted[r] += 1
+        alive[r, cb] = False
+        nxt[r, ca], prv[r, cc] = cc, ca
+        remaining[r] -= 1
+        cursor[r], misses[r] = ca, 0
+        skip = rows[~clip]
+        cursor[skip] = c[~clip]
+        misses[skip] += 1
     first = np.argmax(alive, axis=1)
-    out[:, k - 3] = np.stack([prv[np.arange(P), first], first, nxt[np.arange(P), first]], 1)
+    rows = np.arange(P)
+    out[rows, emitted] = np.stack([prv[rows, first], first, nxt[rows, first]], 1)
     return out
 
 

@@ -34,7 +34,7 @@ def _shoelace(ring):
     return 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
-@pytest.mark.parametrize("k", [3, 5, 12])
+@pytest.mark.parametrize("k", [3, 5, 12, 300])
 def test_concave_ngon_area_preserved_and_winding_kept(k):
     ring = _star(k)
     n = len(ring)
