@@ -130,7 +130,13 @@ def _look(ctx: StageContext, prim) -> Look:
 
 def _material_groups(ctx: StageContext, prim, poly: Polygons, tri: Triangulation):
     """(IR mesh path, prim whose binding applies, triangle mask or None for all)."""
-    subsets = UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets()
+    subsets = []
+    for subset in UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets():
+        if subset.GetElementTypeAttr().Get() == UsdGeom.Tokens.face:
+            subsets.append(subset)
+        else:           # only face subsets can carry a material (the schema's rule)
+            ctx.approximate("non-face material subset", str(subset.GetPath()), "a materialBind "
+                            "subset of non-face elements is ignored", "elementType")
     if not subsets:
         yield str(prim.GetPath()), prim, None
         return
