@@ -10,6 +10,7 @@ import os
 import re
 import sys
 import tempfile
+import threading
 from collections import Counter
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -82,9 +83,19 @@ def _shape(line: str) -> str:
     return re.sub(r"0x[0-9a-fA-F]+", "0x...", line)
 
 
+# fd 2 is per process: loads in several threads of one process (a Dask worker's threads)
+# take turns, or one would restore the other's temporary file as stderr.
+_FD2 = threading.Lock()
+
+
 @contextmanager
 def usd_diagnostics():
     """Route file descriptor 2 (where USD's C++ diagnostics go) to a temporary file."""
+    with _FD2:
+        yield from _redirected_fd2()
+
+
+def _redirected_fd2():
     diagnostics = UsdDiagnostics()
     sys.stderr.flush()
     saved = os.dup(2)
