@@ -93,6 +93,7 @@ def test_spot_falloff_across_a_plane_is_the_usdlux_formula(tmp_path):
 def write_sky(path, sun=None):
     tex = np.full((16, 32, 3), 0.2, np.float32)
     tex[:8, :, 2] = 0.6                       # a bluer upper half: the map is not constant
+    tex[2:6, 4:10, 0] = 3.0                   # and a red patch in the sky: its orientation shows
     if sun is not None:
         tex[:] = 0.0
         tex[sun] = 1e6
@@ -100,19 +101,37 @@ def write_sky(path, sun=None):
     return tex
 
 
-def textured_dome_stage(tmp_path, sun=None):
+def textured_dome_stage(tmp_path, sun=None, wall=True, spot=False):
     st = stage_with(tmp_path)
+    if spot:
+        rect = UsdLux.RectLight.Define(st, "/World/Spot")
+        rect.AddTranslateOp().Set(Gf.Vec3d(-0.3, 1.2, 0.1))
+        rect.AddRotateXOp().Set(-70.0)
+        rect.CreateIntensityAttr(20.0)
+        rect.CreateColorAttr(Gf.Vec3f(1.0, 0.6, 0.2))
+        api = UsdLux.ShapingAPI.Apply(rect.GetPrim())
+        api.CreateShapingConeAngleAttr(25.0)
+        api.CreateShapingConeSoftnessAttr(0.5)
+        api.CreateShapingFocusAttr(1.5)
     write_sky(tmp_path / "sky.exr", sun)
     dome = UsdLux.DomeLight.Define(st, "/World/Dome")
     dome.CreateTextureFileAttr().Set(Sdf.AssetPath("sky.exr"))
     dome.AddRotateYOp().Set(30.0)
+    if not wall:
+        return save(st)
+    # A wall on the floor: what of the sky it hides depends on the map's orientation.
+    wall = UsdGeom.Mesh.Define(st, "/World/Wall")
+    wall.GetPointsAttr().Set([(0.3, 0, 1), (0.3, 0, -1), (0.3, 0.8, -1), (0.3, 0.8, 1)])
+    wall.GetFaceVertexCountsAttr().Set([4])
+    wall.GetFaceVertexIndicesAttr().Set([0, 1, 2, 3])
+    wall.GetSubdivisionSchemeAttr().Set("none")
     return save(st)
 
 
 def test_textured_dome_gives_the_same_images_on_every_backend(tmp_path):
     """One definition of the dome's sampling (pipeline/environment.py) in C++, GLSL and Dr.Jit:
-    the same seeds give the same ReSTIR images to float round-off."""
-    path = textured_dome_stage(tmp_path)
+    the same seeds give the same ReSTIR images to float round-off (with a shaped rect light)."""
+    path = textured_dome_stage(tmp_path, spot=True)
     imgs = {b: render(b, path, tmp_path / b, method="restir").rgb.astype(np.float64)
             for b in ("embree", "vulkan", "mitsuba")}
     assert imgs["embree"].mean() > 0
@@ -120,11 +139,31 @@ def test_textured_dome_gives_the_same_images_on_every_backend(tmp_path):
         assert np.allclose(imgs[b], imgs["embree"], rtol=1e-3, atol=1e-5), b
 
 
+def test_textured_dome_reference_agrees_with_mitsubas_envmap_and_direct_integrator(tmp_path):
+    """Embree's reference (our texel alias table) against Mitsuba's own `envmap` emitter sampled
+    by its own `direct` integrator (emitter + BSDF sampling, MIS) on the same stage. Per-block
+    Z-test (8 x 8 px): the variance of the difference is the sum of both references' reported
+    variances of the mean; Sidak-corrected at 1% over the blocks. The envmap's bilinear seams
+    sit at the map's texel rows (the horizon here, cos = 0 on the floor) and columns (a uniform
+    band), bilinear ramps that keep each seam's mean. A wall on the floor makes the image depend
+    on the map's orientation (a mirrored map fails this test)."""
+    from pipeline.metrics.ztest import block_ztest
+    path = textured_dome_stage(tmp_path)
+    e = render("embree", path, tmp_path / "e", spp=256, seed=1)
+    m = render("mitsuba", path, tmp_path / "m", spp=256, seed=2)
+    for c in range(3):
+        z = block_ztest(m.rgb[None, :, :, c], e.rgb[..., c], e.var[..., c] + m.var[..., c], block=6)
+        assert z.passed_fraction == 1.0, (c, z.worst, z.threshold)
+    floor = e.var[..., 2] > 0
+    assert floor.sum() > 50
+    assert m.rgb[floor].mean() == pytest.approx(e.rgb[floor].mean(), rel=0.01)
+
+
 def test_a_sun_texel_a_million_times_the_rest_is_found_and_unbiased(tmp_path):
     """A black dome but for one texel: the alias table picks that texel always, so the reference
     is the texel's irradiance integral (midpoint rule over the texel, numpy), finite everywhere."""
     row, col = 3, 9
-    path = textured_dome_stage(tmp_path, sun=(row, col))
+    path = textured_dome_stage(tmp_path, sun=(row, col), wall=False)
     scene = load_scene(path)
     dome = scene.lights[0]
     m = dome.to_world[0][:3, :3]

@@ -39,12 +39,6 @@ def scene_problems(scene: Scene, method: str) -> list[str]:
         if shaped:
             out.append("UsdLux.ShapingAPI (" + ", ".join(shaped) + "): Mitsuba's spot has another falloff "
                        "(no smoothstep cone, no focus), so its reference cannot express it exactly")
-        domes = [l.path for l in scene.lights if l.type == "dome" and l.texture is not None]
-        if domes:
-            out.append("DomeLight (" + ", ".join(domes) + "): Mitsuba's envmap filters bilinearly with "
-                       "rows centred on the poles, not the piecewise-constant texels the other backends "
-                       "sample, and its constant emitter disagreed with the closed form here (not yet "
-                       "understood), so the Mitsuba reference refuses domes")
     return out
 
 

@@ -131,11 +131,16 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
         mean += m
         if spp > 1:
             var += np.maximum(s2 / spp - m * m, 0.0) / (spp - 1)
-    domes = [l for l in scene.lights if l.type == "dome"]
-    if domes:
-        # A pixel whose camera ray leaves the scene sees the (constant) domes: their radiance.
-        sky = np.sum([np.asarray(l.radiance, dtype=np.float64) for l in domes], axis=0)
-        mean[~valid.numpy().astype(bool)] += sky
+    if any(l.type == "dome" for l in scene.lights):
+        # A pixel whose camera ray leaves the scene sees the domes (the same lookup as every
+        # backend's G-buffer: camera-visible radiance is not part of the integrand tested here).
+        from pipeline.emitters import emitter_records
+        from pipeline.environment import environment_table
+        from .emitters import EmitterTable
+        sky = EmitterTable(emitter_records(scene, frame), texels=environment_table(scene)).background(direction)
+        sky = np.stack([sky.x.numpy(), sky.y.numpy(), sky.z.numpy()], -1).astype(np.float64)
+        miss = ~valid.numpy().astype(bool)
+        mean[miss] += sky[miss]
     vpl = {"shadow_rays": 0, "light_path_rays": 0, "count": 0}
     if scene.vpl is not None:
         # The VPLs' share: no Mitsuba emitter has a VPL's cosine lobe with the clamp on the

@@ -9,7 +9,9 @@
   `disk` shape, sphere -> `sphere` shape, each with an `area` emitter (radiance L) and a
   `null`-free black BSDF; point -> `point` emitter (intensity W/sr); distant with angle 0 ->
   `directional` (irradiance). A distant light with a cone (angle > 0) has no exact Mitsuba
-  counterpart: the reference refuses it.
+  counterpart: the reference refuses it. A constant DomeLight -> `constant`; a textured one ->
+  `envmap` (envmap_dict: our piecewise-constant lat-long map point-sampled at Mitsuba's own grid,
+  ENVMAP_UPSAMPLE times finer, so its bilinear filter departs from it only in thin seams).
 - Sensor: `perspective` with fov_axis y, fov = 2 atan(tan_half_fov_y), a box filter and the
   scene's pixel grid; to_world = camera_to_world @ diag(-1, 1, -1, 1) (Mitsuba looks along +Z
   with +X to the left, USD along -Z with +X to the right), so that sampling film position
@@ -146,8 +148,36 @@ def light_dict(light: Light, frame: int, scene_radius: float = 1.0) -> dict:
     if light.type == "dome" and light.texture is None:
         # Mitsuba's `constant` emitter: the same radiance from every direction (exact).
         return {"type": "constant", "radiance": rgb(light.radiance)}
+    if light.type == "dome":
+        return envmap_dict(light, frame)
     raise ValueError(f"{light.path}: no exact Mitsuba emitter for this {light.type} light "
                      "(README.md: textured domes and shaped lights)")
+
+
+ENVMAP_UPSAMPLE = 4       # Mitsuba envmap texels per dome texel (each way)
+
+
+def envmap_dict(light: Light, frame: int) -> dict:
+    """A textured dome as Mitsuba's `envmap`, in the dome's own frame. Mitsuba's envmap (its
+    envmap.cpp) reads a W' x H' bitmap bilinearly at u = atan2(x, -z) / 2pi (column c centred at
+    u = (c + 1/2) / W') and v = acos(y) / pi (row j at v = j / (H' - 1), rows on the poles).
+    Each of its pixels gets our texel (pipeline/environment.py) in the direction of that pixel's
+    sample point, times the light's radiance: the two maps agree at Mitsuba's sample points."""
+    from pipeline.environment import latlong_texel
+    tex = light.texture
+    h, w = tex.shape[0] * ENVMAP_UPSAMPLE, tex.shape[1] * ENVMAP_UPSAMPLE
+    u = (np.arange(w) + 0.5) / w
+    theta = np.pi * np.arange(h) / (h - 1)
+    phi = 2 * np.pi * u
+    st, ct = np.sin(theta)[:, None], np.cos(theta)[:, None]
+    d = np.stack([np.sin(phi)[None, :] * st, np.broadcast_to(ct, (h, w)), -np.cos(phi)[None, :] * st], -1)
+    texel = latlong_texel(d.reshape(-1, 3), tex.shape[1], tex.shape[0])
+    pixels = (tex.reshape(-1, 3)[texel] * np.asarray(light.radiance, np.float64)).reshape(h, w, 3)
+    m = light.to_world[frame].copy()
+    m[:3, :3] = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0)   # the dome's axes, as emitters.py
+    m[:3, 3] = 0.0
+    return {"type": "envmap", "bitmap": mi.Bitmap(pixels.astype(np.float32)),
+            "to_world": mi.ScalarTransform4f(m.tolist())}
 
 
 def lighting_scene(scene: Scene, frame: int, lights: list[int], emissive_meshes: bool):
