@@ -112,3 +112,39 @@ def latlong_texel(d: np.ndarray, width: int, height: int) -> np.ndarray:
     theta = np.arccos(np.clip(d[..., 1], -1.0, 1.0))
     row = np.minimum((theta / np.pi * height).astype(np.int64), height - 1)
     return row * width + col
+
+
+def dome_direction(record: np.ndarray, texels: np.ndarray, u: float, v: float):
+    """(world direction, radiance, pdf per sr) of a dome record's sample (u, v): the readable
+    definition the backends' domeDirection follow (tests/vectors/emitters.json)."""
+    off, width, height = (int(x) for x in record[1:4])
+    a, b, n, L = record[4:7], record[7:10], record[10:13], record[13:16]
+    if width == 0:
+        z = 1.0 - 2.0 * u
+        r = np.sqrt(max(0.0, 1.0 - z * z))
+        local = np.array([r * np.cos(2 * np.pi * v), r * np.sin(2 * np.pi * v), z])
+        radiance, pdf = np.asarray(L, dtype=np.float64), 1.0 / (4 * np.pi)
+    else:
+        count = width * height
+        i = min(int(u * count), count - 1)
+        frac = u * count - i
+        prob = texels[off + i, 4]
+        texel, s = (i, frac / prob) if frac < prob else (int(texels[off + i, 5]), (frac - prob) / (1 - prob))
+        s = min(s, 0.99999994)
+        row, col = divmod(texel, width)
+        c0, c1 = np.cos(np.pi * row / height), np.cos(np.pi * (row + 1) / height)
+        local = latlong_direction(np.array((col + s) / width), np.array(c0 + v * (c1 - c0)))
+        radiance = L * texels[off + texel, 0:3]
+        pdf = float(texels[off + texel, 3])
+    d = a * local[0] + b * local[1] + n * local[2]
+    return d / np.linalg.norm(d), radiance, pdf
+
+
+def dome_radiance(record: np.ndarray, texels: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Radiance of a dome record seen along world direction d (nearest texel)."""
+    off, width, height = (int(x) for x in record[1:4])
+    L = np.asarray(record[13:16], dtype=np.float64)
+    if width == 0:
+        return L
+    local = np.array([d @ record[4:7], d @ record[7:10], d @ record[10:13]])
+    return L * texels[off + int(latlong_texel(local, width, height)), 0:3]

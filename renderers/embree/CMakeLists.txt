@@ -27,7 +27,7 @@ target_compile_options(visreuse-embree PRIVATE -Wall -Wextra -O2)
 target_link_libraries(visreuse-embree PRIVATE embree OpenEXR::OpenEXR nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
 # The shared resampling test vectors (tests/vectors/) run through this backend's algebra.
-add_executable(visreuse-embree-vectors src/vectors_main.cpp src/resampling.cpp ${VISREUSE_NATIVE_COMMON_DIR}/emitters.cpp)
+add_executable(visreuse-embree-vectors src/vectors_main.cpp src/emitter_vectors.cpp src/resampling.cpp ${VISREUSE_NATIVE_COMMON_DIR}/emitters.cpp)
 target_include_directories(visreuse-embree-vectors PRIVATE ${VISREUSE_NATIVE_COMMON_DIR})
 target_compile_options(visreuse-embree-vectors PRIVATE -Wall -Wextra -O2)
 target_link_libraries(visreuse-embree-vectors PRIVATE nlohmann_json::nlohmann_json)

@@ -202,26 +202,30 @@ class EmitterTable:
         pdf = dr.select(textured, dr.gather(mi.Float, self.tex_pdf, at, textured), 1.0 / (4.0 * dr.pi))
         return d, radiance, pdf
 
+    def dome_radiance(self, j: int, d):
+        """Radiance of dome record j seen along world directions d (nearest texel)."""
+        rec = self.records[j]
+        a, b, n, L = rec[4:7], rec[7:10], rec[10:13], rec[13:16]
+        off, W, H = int(rec[1]), int(rec[2]), int(rec[3])
+        if W == 0:
+            one = dr.full(mi.Float, 1.0, dr.width(d.x))
+            return V3(one * float(L[0]), one * float(L[1]), one * float(L[2]))
+        lx = d.x * float(a[0]) + d.y * float(a[1]) + d.z * float(a[2])
+        ly = d.x * float(b[0]) + d.y * float(b[1]) + d.z * float(b[2])
+        lz = d.x * float(n[0]) + d.y * float(n[1]) + d.z * float(n[2])
+        x = 0.5 - dr.atan2(lx, lz) / TWO_PI
+        col = dr.clip(mi.Int32(x * float(W)), 0, W - 1)
+        theta = dr.acos(dr.clip(ly, -1.0, 1.0))
+        row = dr.clip(mi.Int32(theta / dr.pi * float(H)), 0, H - 1)
+        rgb = dr.gather(mi.Vector3f, self.tex_rgb, mi.UInt32(off + row * W + col))
+        return V3(rgb.x * float(L[0]), rgb.y * float(L[1]), rgb.z * float(L[2]))
+
     def background(self, d):
         """Radiance seen along world directions d past the scene: the sum of the domes."""
         zero = dr.zeros(mi.Float, dr.width(d.x))
         total = V3(zero, zero, zero)
         for j in self.domes:
-            rec = self.records[j]
-            a, b, n, L = rec[4:7], rec[7:10], rec[10:13], rec[13:16]
-            off, W, H = int(rec[1]), int(rec[2]), int(rec[3])
-            if W == 0:
-                total = V3(total.x + float(L[0]), total.y + float(L[1]), total.z + float(L[2]))
-                continue
-            lx = d.x * float(a[0]) + d.y * float(a[1]) + d.z * float(a[2])
-            ly = d.x * float(b[0]) + d.y * float(b[1]) + d.z * float(b[2])
-            lz = d.x * float(n[0]) + d.y * float(n[1]) + d.z * float(n[2])
-            x = 0.5 - dr.atan2(lx, lz) / TWO_PI
-            col = dr.clip(mi.Int32(x * float(W)), 0, W - 1)
-            theta = dr.acos(dr.clip(ly, -1.0, 1.0))
-            row = dr.clip(mi.Int32(theta / dr.pi * float(H)), 0, H - 1)
-            rgb = dr.gather(mi.Vector3f, self.tex_rgb, mi.UInt32(off + row * W + col))
-            total = V3(total.x + rgb.x * float(L[0]), total.y + rgb.y * float(L[1]), total.z + rgb.z * float(L[2]))
+            total = total + self.dome_radiance(j, d)
         return total
 
     def point_on(self, e, u, v, active):

@@ -4,6 +4,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "emitter_vectors.h"
 #include "resampling.h"
 
 using namespace vr;
@@ -23,6 +24,10 @@ int main(int argc, char** argv) {
   }
   std::ifstream in(argv[1]);
   json doc = json::parse(in);
+  if (doc.value("kind", "") == "emitters") {
+    std::cout << emitterVectorResults(doc).dump() << "\n";
+    return 0;
+  }
   json results = json::array();
   for (const json& c : doc.at("cases")) {
     json r;

@@ -1,0 +1,41 @@
+#include "emitter_vectors.h"
+
+#include <vector>
+
+#include "emitters.h"
+
+namespace vr {
+namespace {
+
+Vec3 vec3(const nlohmann::json& a) { return Vec3(a[0].get<float>(), a[1].get<float>(), a[2].get<float>()); }
+nlohmann::json array(Vec3 v) { return {v.x, v.y, v.z}; }
+
+}  // namespace
+
+nlohmann::json emitterVectorResults(const nlohmann::json& doc) {
+  std::vector<Emitter> emitters;
+  for (const auto& r : doc.at("records")) {
+    std::vector<float> rec = r.get<std::vector<float>>();
+    emitters.push_back(Emitter::fromRecord(rec.data()));
+  }
+  std::vector<float> texels;
+  for (const auto& t : doc.at("texels"))
+    for (const auto& x : t) texels.push_back(x.get<float>());
+  const float* tex = texels.empty() ? nullptr : texels.data();
+  nlohmann::json results = nlohmann::json::array();
+  for (const auto& c : doc.at("cases")) {
+    const Emitter& e = emitters.at(c.at("emitter").get<size_t>());
+    const std::string kind = c.at("kind");
+    if (kind == "shaping") {
+      results.push_back(array(shapingFactor(e, vec3(c.at("dir")))));
+    } else if (kind == "dome") {
+      DomeDirection d = domeDirection(e, tex, c.at("u").get<float>(), c.at("v").get<float>());
+      results.push_back({{"dir", array(d.dir)}, {"radiance", array(d.radiance)}, {"pdf", d.pdf}});
+    } else {
+      results.push_back(array(domeRadiance(e, tex, vec3(c.at("dir")))));
+    }
+  }
+  return results;
+}
+
+}  // namespace vr

@@ -1,0 +1,63 @@
+"""tests/vectors/emitters.json through this backend's Dr.Jit emitters (emitters.py): the shaping
+factor, dome samples and dome lookups, one case per lane, printed as visreuse-embree-vectors does.
+
+    python -m renderers.mitsuba.emitter_vectors FILE.json
+"""
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from .emitters import EmitterTable, shaping_factor
+from .env import load
+from .vec import V3
+
+mi, dr, _variant, _ = load()
+
+
+def _v3(rows) -> object:
+    a = np.asarray(rows, dtype=np.float32).reshape(-1, 3)
+    return V3(mi.Float(a[:, 0]), mi.Float(a[:, 1]), mi.Float(a[:, 2]))
+
+
+def _rows(v) -> list:
+    dr.eval(v)
+    return np.stack([v.x.numpy(), v.y.numpy(), v.z.numpy()], -1).tolist()
+
+
+def run_emitter_vectors(doc: dict) -> list:
+    E = EmitterTable(np.asarray(doc["records"], np.float32), texels=np.asarray(doc["texels"], np.float32))
+    cases = doc["cases"]
+    results: list = [None] * len(cases)
+    by_kind: dict[str, list[int]] = {}
+    for i, c in enumerate(cases):
+        by_kind.setdefault(c["kind"], []).append(i)
+    if "shaping" in by_kind:
+        idx = by_kind["shaping"]
+        e = mi.Int32([cases[i]["emitter"] for i in idx])
+        on = dr.full(mi.Bool, True, len(idx))
+        g = lambda arr: E._g(arr, e, on)
+        f = shaping_factor(g(E.axis), g(E.cutoff), g(E.start), g(E.focus), g(E.tint), g(E.shaped),
+                           _v3([cases[i]["dir"] for i in idx]))
+        for i, r in zip(idx, _rows(f)):
+            results[i] = r
+    if "dome" in by_kind:
+        idx = by_kind["dome"]
+        e = mi.Int32([cases[i]["emitter"] for i in idx])
+        u, v = mi.Float([cases[i]["u"] for i in idx]), mi.Float([cases[i]["v"] for i in idx])
+        d, radiance, pdf = E.dome_direction(e, u, v, dr.full(mi.Bool, True, len(idx)))
+        dr.eval(pdf)
+        for i, dd, rr, p in zip(idx, _rows(d), _rows(radiance), pdf.numpy().tolist()):
+            results[i] = {"dir": dd, "radiance": rr, "pdf": p}
+    for i in by_kind.get("background", []):
+        results[i] = _rows(E.dome_radiance(cases[i]["emitter"], _v3([cases[i]["dir"]])))[0]
+    return results
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        sys.exit("usage: python -m renderers.mitsuba.emitter_vectors FILE.json")
+    with open(sys.argv[1]) as f:
+        print(json.dumps(run_emitter_vectors(json.load(f))))

@@ -1,0 +1,86 @@
+"""Writes tests/vectors/emitters.json: UsdLux shaping factors and dome samples with their
+expected values from pipeline/emitter_shaping.py and pipeline/environment.py (the readable
+definitions), for the C++ (native_common/emitters.cpp), GLSL and Dr.Jit emitters to reproduce.
+The records and the texel table are real ones (pipeline/emitters.py, environment_table) of a
+small scene built here. Run: .venv/bin/python tests/vectors/make_emitter_vectors.py"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+
+from pipeline.emitter_shaping import shaping_factor  # noqa: E402
+from pipeline.emitters import emitter_records  # noqa: E402
+from pipeline.environment import dome_direction, dome_radiance, environment_table  # noqa: E402
+from pipeline.ir import Camera, Light, Scene, Shaping  # noqa: E402
+
+
+def rotation_x(deg: float) -> np.ndarray:
+    c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+    m = np.eye(4)
+    m[1:3, 1:3] = [[c, -s], [s, c]]
+    return m
+
+
+def scene() -> Scene:
+    rng = np.random.default_rng(18)
+    sky = rng.uniform(0.0, 1.0, (6, 12, 3)).astype(np.float32)
+    sky[1, 3] = 500.0                     # a sun: most of the alias table aliases to it
+    sky[4, :] = 0.0                       # a black row: never sampled
+    tilt = rotation_x(25.0)[None]
+    lights = [
+        Light("/Spot", "sphere", tilt, np.array([2.0, 1.0, 0.5]), radius=0.1,
+              shaping=Shaping(30.0, 0.4, 2.0, np.array([0.2, 0.0, 0.5]))),
+        Light("/HardSpot", "rect", np.eye(4)[None], np.ones(3), width=1, height=1,
+              shaping=Shaping(10.0, 0.0, 0.0, np.zeros(3))),
+        Light("/Dome", "dome", rotation_x(-40.0)[None], np.array([1.5, 1.0, 0.8]), texture=sky),
+        Light("/Sky", "dome", np.eye(4)[None], np.array([0.3, 0.4, 0.5])),
+    ]
+    cam = Camera("/Cam", np.eye(4)[None], 0.5, 0.1, 100.0)
+    return Scene("vectors", (4, 4), 1, 24.0, cam, [], lights)
+
+
+def main() -> None:
+    s = scene()
+    records = emitter_records(s, 0).astype(np.float64)
+    texels = environment_table(s).astype(np.float64)
+    rng = np.random.default_rng(5)
+    cases = []
+    for e in (0, 1):
+        axis = records[e, 20:23]
+        dirs = [axis, -axis] + list(rng.normal(size=(30, 3)))
+        cutoff = records[e, 23]
+        perp = np.cross(axis, [1.0, 0.0, 0.0])
+        perp /= np.linalg.norm(perp)
+        start = records[e, 24]
+        # the cone's edges (not on them: float32 rounding decides there), its soft band, the horizon
+        band = [0.5 * (cutoff + start)] if start < 0.99 * cutoff else []
+        for theta in [cutoff * 0.999, cutoff * 1.001, start * 0.999, np.pi / 2] + band:
+            dirs.append(np.cos(theta) * axis + np.sin(theta) * perp)
+        for d in dirs:
+            d = np.asarray(d, dtype=np.float64) / np.linalg.norm(d)
+            cases.append({"kind": "shaping", "emitter": e, "dir": d.tolist(),
+                          "expected": shaping_factor(records[e], d[None])[0].tolist()})
+    uv = [(0.0, 0.0), (0.999999, 0.999999), (0.5, 0.5)] + [tuple(x) for x in rng.uniform(size=(40, 2))]
+    for e in (2, 3):
+        for u, v in uv:
+            d, radiance, pdf = dome_direction(records[e], texels, u, v)
+            cases.append({"kind": "dome", "emitter": e, "u": u, "v": v,
+                          "expected": {"dir": d.tolist(), "radiance": radiance.tolist(), "pdf": pdf}})
+        for d in rng.normal(size=(20, 3)):
+            d = d / np.linalg.norm(d)
+            cases.append({"kind": "background", "emitter": e, "dir": d.tolist(),
+                          "expected": dome_radiance(records[e], texels, d).tolist()})
+    doc = {"kind": "emitters", "records": records.astype(np.float32).tolist(),
+           "texels": texels.astype(np.float32).tolist(), "cases": cases}
+    out = Path(__file__).with_name("emitters.json")
+    out.write_text(json.dumps(doc, indent=0) + "\n")
+    print(f"{out}: {len(cases)} cases")
+
+
+if __name__ == "__main__":
+    main()
