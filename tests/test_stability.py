@@ -4,9 +4,12 @@ no NaN or Inf pixel ever, bounded energy, results that change smoothly under tin
 1000 frames of temporal reuse without drift."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
+import OpenImageIO as oiio
 import pytest
-from pxr import Gf, Usd, UsdGeom, UsdRender
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender
 
 from pipeline.metrics.images import luminance, read_exr
 from renderers.base import Job
@@ -67,6 +70,43 @@ def build(tmp_path, name, add):
     return str(tmp_path / f"{name}.usda")
 
 
+def spot(stage, path, position, facing, cone_deg, radius=0.02, intensity=2000.0, softness=0.0):
+    light = author.sphere_light(stage, path, position, radius, intensity)
+    light.AddTransformOp().Set(author.frame_matrix((0, 0, 0), facing,
+                                                   up=(0, 0, -1) if abs(facing[1]) > 0.9 else (0, 1, 0)))
+    api = UsdLux.ShapingAPI.Apply(light.GetPrim())
+    api.CreateShapingConeAngleAttr(float(cone_deg))
+    api.CreateShapingConeSoftnessAttr(float(softness))
+    return light
+
+
+def sun_dome(stage, path="/World/Sky", sun=(10, 40), size=(32, 64)):
+    """A black lat-long map but for one texel 1e6 times brighter than 1: a sun."""
+    tex = np.zeros((*size, 3), np.float32)
+    tex[sun] = 1e6
+    file = Path(stage.GetRootLayer().realPath).with_suffix(".sky.exr")
+    oiio.ImageBuf(tex).write(str(file))
+    dome = UsdLux.DomeLight.Define(stage, path)
+    dome.CreateTextureFileAttr().Set(Sdf.AssetPath(file.name))
+    return dome
+
+
+def dome_and_10k_triangles(stage):
+    sun_dome(stage)
+    n = 71      # 71 x 71 quads -> 10,082 emissive triangles facing down
+    xs = np.linspace(-1.5, 1.5, n + 1)
+    pts = [(x, 1.5, z) for z in xs for x in xs]
+    idx = []
+    for j in range(n):
+        for i in range(n):
+            a = j * (n + 1) + i
+            idx += [a, a + n + 1, a + n + 2, a + 1]
+    glow = author.material(stage, "glow", (0, 0, 0), emissive=(0.05, 0.05, 0.05))
+    # a sparse emitter sheet: every other quad, so the sun still reaches the floor through it
+    keep = [q for q in range(n * n) if (q // n + q % n) % 2 == 0]
+    author.mesh(stage, "/World/Emitters", pts, [4] * len(keep), [idx[4 * q + k] for q in keep for k in range(4)], glow)
+
+
 CASES = {
     # Every candidate's weight 0: the only light is below the floor, facing away.
     "light_behind_surface": lambda s: author.rect_light(s, "/World/L", (0, -0.5, 0), (0, -1, 0), 1, 1, 10),
@@ -77,7 +117,20 @@ CASES = {
     # A 1e-4 m light of intensity 1e8 next to a dim large one.
     "tiny_bright_beside_dim": lambda s: (author.sphere_light(s, "/World/Tiny", (0.2, 0.3, 0), 1e-4, 1e8),
                                          author.rect_light(s, "/World/Dim", (0, 2, 0), (0, -1, 0), 3, 3, 0.2)),
+    # A black dome but for one texel 1e6 times brighter: the alias table finds it every time.
+    "dome_sun_texel": sun_dome,
+    # A 1-degree spot cone onto the floor beside a dim fill light.
+    "spot_1_degree": lambda s: (spot(s, "/World/Spot", (0.2, 1.5, 0.1), (0, -1, 0), 1.0),
+                                author.rect_light(s, "/World/Dim", (0, 2, 0), (0, -1, 0), 3, 3, 0.2)),
+    # A spot whose cone just misses every shading point: 1 m above the floor's edge, aimed along
+    # it; the nearest floor point to its axis is atan(1/4) = 14.04 degrees off; the cone is 13.9.
+    "spot_cone_just_misses": lambda s: spot(s, "/World/Spot", (-2.0, 1.0, 0.0), (1, 0, 0), 13.9, radius=0.0),
+    # A sun dome and 10k emissive triangles in one many-light set.
+    "dome_plus_10k_lights": dome_and_10k_triangles,
 }
+# The Mitsuba reference cannot express UsdLux shaping (renderers/mitsuba/README.md): these cases'
+# energy bound is Embree's reference.
+REFERENCE_BACKEND = {"spot_1_degree": "embree", "spot_cone_just_misses": "embree"}
 
 
 def render(backend, scene, method, out, seed=0, frames=3, spp=64, sets=None):
@@ -102,7 +155,8 @@ def assert_finite(result):
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_hard_case_is_finite_and_energy_bounded(tmp_path, backend, case):
     scene = build(tmp_path, case, CASES[case])
-    ref = render(backend, scene, "reference", tmp_path / "ref", spp=256, seed=99)
+    ref_backend = REFERENCE_BACKEND.get(case, backend) if backend == "mitsuba" else backend
+    ref = render(ref_backend, scene, "reference", tmp_path / "ref", spp=256, seed=99)
     assert_finite(ref)
     ref_mean = read_exr(ref.frames[0]).rgb.mean()
     for method in METHODS:
@@ -206,3 +260,14 @@ def test_a_hundred_thousand_lights(tmp_path, backend):
     result = render(backend, scene, "tokuyoshi2024", tmp_path / "o", frames=2)
     assert_finite(result)
     assert read_exr(result.frames[-1]).rgb.mean() > 0
+
+
+def test_the_cone_that_just_misses_would_light_the_floor_a_little_wider(tmp_path):
+    """The 'spot_cone_just_misses' case is a near miss, not a light aimed away: 0.3 degrees wider,
+    the same spot lights the floor's far edge (Embree reference, exact for a point spot)."""
+    means = {}
+    for cone in (13.9, 14.2):
+        scene = build(tmp_path, f"cone{cone}", lambda s: spot(s, "/World/Spot", (-2.0, 1.0, 0.0), (1, 0, 0),
+                                                              cone, radius=0.0))
+        means[cone] = read_exr(render("embree", scene, "reference", tmp_path / f"r{cone}", spp=4).frames[0]).rgb.max()
+    assert means[13.9] == 0 and means[14.2] > 0
