@@ -314,7 +314,57 @@ def hard_cases():
     return stage
 
 
-SCENES = [cornell, colour_leak, petit_coin, moving_occluder, many_lights, vpl_room, hard_cases]
+def sky_texture(width: int = 64, height: int = 32) -> np.ndarray:
+    """A small procedural lat-long sky (OpenEXR layout, row 0 = the zenith): blue overhead, paler
+    at the horizon, a warm glow around the sun's direction, dark ground below the horizon."""
+    theta = np.pi * (np.arange(height) + 0.5) / height                  # polar angle from +Y
+    lon = np.pi * (1 - 2 * (np.arange(width) + 0.5) / width)
+    st = np.sin(theta)[:, None]
+    d = np.stack([st * np.sin(lon)[None, :], np.broadcast_to(np.cos(theta)[:, None], (height, width)),
+                  st * np.cos(lon)[None, :]], -1)
+    up = np.clip(d[..., 1], 0, 1)[..., None]
+    sky = (1 - up) * np.array([0.55, 0.65, 0.8]) + up * np.array([0.12, 0.25, 0.6])
+    sun = np.array(SUN_DIRECTION) / np.linalg.norm(SUN_DIRECTION)
+    glow = np.clip(d @ sun, 0, 1)[..., None] ** 8 * np.array([1.2, 0.8, 0.4])
+    ground = np.array([0.08, 0.07, 0.06])
+    return np.where(d[..., 1:2] > 0, sky + glow, ground).astype(np.float32)
+
+
+SUN_DIRECTION = (0.5, 0.6, 0.35)      # towards the sun, in the dome's frame (= world here)
+
+
+def sky_and_sun():
+    """A DistantLight sun and a textured DomeLight sky over boxes on a ground plane."""
+    stage = new_stage("sky_and_sun", "outdoor light: a DistantLight sun and a textured DomeLight "
+                      "sky (lat-long EXR, importance-sampled by texel) over boxes; the sky is seen "
+                      "as the background", resolution=(160, 90))
+    import OpenImageIO as oiio
+    sky_file = OUT / "sky_and_sun.sky.exr"
+    out = oiio.ImageOutput.create(str(sky_file))
+    spec = oiio.ImageSpec(64, 32, 3, oiio.HALF)
+    spec.attribute("compression", "zip")
+    out.open(str(sky_file), spec)
+    out.write_image(sky_texture())
+    out.close()
+    grey = material(stage, "grey", GREY)
+    quad(stage, "/World/ground", (-6, 0, 6), (12, 0, 0), (0, 0, -12), grey)
+    boxes(stage, "/World/Boxes", [((-1.0, 0.5, 0.0), (1.0, 1.0, 1.0), 20.0),
+                                  ((0.9, 0.75, -0.6), (0.8, 1.5, 0.8), -10.0),
+                                  ((0.2, 0.25, 1.2), (0.5, 0.5, 0.5), 45.0)], material(stage, "white", WHITE))
+    dome = UsdLux.DomeLight.Define(stage, "/World/Lights/sky")
+    dome.CreateTextureFileAttr().Set(Sdf.AssetPath(sky_file.name))
+    dome.CreateTextureFormatAttr().Set(UsdLux.Tokens.latlong)
+    dome.CreateIntensityAttr(1.0)
+    sun = UsdLux.DistantLight.Define(stage, "/World/Lights/sun")
+    sun.CreateAngleAttr(0.0)             # a delta direction: Mitsuba's reference has no cone emitter
+    sun.CreateIntensityAttr(3.0)
+    sun.CreateColorAttr(Gf.Vec3f(1.0, 0.92, 0.8))
+    sun.AddTransformOp().Set(frame_matrix((0, 0, 0), tuple(-x for x in SUN_DIRECTION)))
+    camera(stage, (0, 2.2, 5.5), (0, 0.5, 0), 45.0)
+    return stage
+
+
+SCENES = [cornell, colour_leak, petit_coin, moving_occluder, many_lights, vpl_room, hard_cases, sky_and_sun]
 
 
 def main(names: list[str] | None = None) -> None:
