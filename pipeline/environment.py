@@ -76,26 +76,38 @@ def alias_table(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return prob, alias          # leftovers keep probability 1 (float round-off)
 
 
+_ROWS: dict = {}      # (id of the texture, radiance) -> (texture, rows): a big map's table is built once
+
+
 def environment_table(scene: Scene) -> np.ndarray:
     """(T, TEXEL_FLOATS) float32 rows of every textured dome (dome_offsets gives each one's start)."""
-    rows = []
-    for light in scene.lights:
-        if light.type != "dome" or light.texture is None:
-            continue
-        tex = light.texture
-        w = _weights(light)
-        total = w.sum()
-        flat = w.reshape(-1)
-        pdf = np.where(total > 0, flat / max(total, 1e-300), 0.0) / texel_solid_angles(
-            tex.shape[1], tex.shape[0]).reshape(-1)
-        prob, alias = alias_table(flat)
-        r = np.zeros((flat.size, TEXEL_FLOATS), dtype=np.float64)
-        r[:, 0:3] = tex.reshape(-1, 3)
-        r[:, 3], r[:, 4], r[:, 5] = pdf, prob, alias
-        rows.append(r)
+    rows = [_dome_rows(light) for light in scene.lights if light.type == "dome" and light.texture is not None]
     if not rows:
         return np.zeros((0, TEXEL_FLOATS), dtype=np.float32)
-    return np.concatenate(rows).astype(np.float32)
+    return np.concatenate(rows)
+
+
+def _dome_rows(light: Light) -> np.ndarray:
+    key = (id(light.texture), tuple(float(x) for x in light.radiance))
+    hit = _ROWS.get(key)
+    if hit is not None and hit[0] is light.texture:
+        return hit[1]
+    if len(_ROWS) > 8:
+        _ROWS.clear()
+    tex = light.texture
+    w = _weights(light)
+    total = w.sum()
+    flat = w.reshape(-1)
+    pdf = np.where(total > 0, flat / max(total, 1e-300), 0.0) / texel_solid_angles(
+        tex.shape[1], tex.shape[0]).reshape(-1)
+    prob, alias = alias_table(flat)
+    r = np.zeros((flat.size, TEXEL_FLOATS), dtype=np.float64)
+    r[:, 0:3] = tex.reshape(-1, 3)
+    r[:, 3], r[:, 4], r[:, 5] = pdf, prob, alias
+    out = r.astype(np.float32)
+    out.flags.writeable = False
+    _ROWS[key] = (tex, out)     # holding the texture keeps its id from being reused
+    return out
 
 
 def latlong_direction(x: np.ndarray, cos_theta: np.ndarray) -> np.ndarray:
