@@ -76,26 +76,38 @@ def alias_table(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return prob, alias          # leftovers keep probability 1 (float round-off)
 
 
+_ROWS: dict = {}      # (id of the texture, radiance) -> (texture, rows): a big map's table is built once
+
+
 def environment_table(scene: Scene) -> np.ndarray:
     """(T, TEXEL_FLOATS) float32 rows of every textured dome (dome_offsets gives each one's start)."""
-    rows = []
-    for light in scene.lights:
-        if light.type != "dome" or light.texture is None:
-            continue
-        tex = light.texture
-        w = _weights(light)
-        total = w.sum()
-        flat = w.reshape(-1)
-        pdf = np.where(total > 0, flat / max(total, 1e-300), 0.0) / texel_solid_angles(
-            tex.shape[1], tex.shape[0]).reshape(-1)
-        prob, alias = alias_table(flat)
-        r = np.zeros((flat.size, TEXEL_FLOATS), dtype=np.float64)
-        r[:, 0:3] = tex.reshape(-1, 3)
-        r[:, 3], r[:, 4], r[:, 5] = pdf, prob, alias
-        rows.append(r)
+    rows = [_dome_rows(light) for light in scene.lights if light.type == "dome" and light.texture is not None]
     if not rows:
         return np.zeros((0, TEXEL_FLOATS), dtype=np.float32)
-    return np.concatenate(rows).astype(np.float32)
+    return np.concatenate(rows)
+
+
+def _dome_rows(light: Light) -> np.ndarray:
+    key = (id(light.texture), tuple(float(x) for x in light.radiance))
+    hit = _ROWS.get(key)
+    if hit is not None and hit[0] is light.texture:
+        return hit[1]
+    if len(_ROWS) > 8:
+        _ROWS.clear()
+    tex = light.texture
+    w = _weights(light)
+    total = w.sum()
+    flat = w.reshape(-1)
+    pdf = np.where(total > 0, flat / max(total, 1e-300), 0.0) / texel_solid_angles(
+        tex.shape[1], tex.shape[0]).reshape(-1)
+    prob, alias = alias_table(flat)
+    r = np.zeros((flat.size, TEXEL_FLOATS), dtype=np.float64)
+    r[:, 0:3] = tex.reshape(-1, 3)
+    r[:, 3], r[:, 4], r[:, 5] = pdf, prob, alias
+    out = r.astype(np.float32)
+    out.flags.writeable = False
+    _ROWS[key] = (tex, out)     # holding the texture keeps its id from being reused
+    return out
 
 
 def latlong_direction(x: np.ndarray, cos_theta: np.ndarray) -> np.ndarray:
@@ -112,3 +124,39 @@ def latlong_texel(d: np.ndarray, width: int, height: int) -> np.ndarray:
     theta = np.arccos(np.clip(d[..., 1], -1.0, 1.0))
     row = np.minimum((theta / np.pi * height).astype(np.int64), height - 1)
     return row * width + col
+
+
+def dome_direction(record: np.ndarray, texels: np.ndarray, u: float, v: float):
+    """(world direction, radiance, pdf per sr) of a dome record's sample (u, v): the readable
+    definition the backends' domeDirection follow (tests/vectors/emitters.json)."""
+    off, width, height = (int(x) for x in record[1:4])
+    a, b, n, L = record[4:7], record[7:10], record[10:13], record[13:16]
+    if width == 0:
+        z = 1.0 - 2.0 * u
+        r = np.sqrt(max(0.0, 1.0 - z * z))
+        local = np.array([r * np.cos(2 * np.pi * v), r * np.sin(2 * np.pi * v), z])
+        radiance, pdf = np.asarray(L, dtype=np.float64), 1.0 / (4 * np.pi)
+    else:
+        count = width * height
+        i = min(int(u * count), count - 1)
+        frac = u * count - i
+        prob = texels[off + i, 4]
+        texel, s = (i, frac / prob) if frac < prob else (int(texels[off + i, 5]), (frac - prob) / (1 - prob))
+        s = min(s, 0.99999994)
+        row, col = divmod(texel, width)
+        c0, c1 = np.cos(np.pi * row / height), np.cos(np.pi * (row + 1) / height)
+        local = latlong_direction(np.array((col + s) / width), np.array(c0 + v * (c1 - c0)))
+        radiance = L * texels[off + texel, 0:3]
+        pdf = float(texels[off + texel, 3])
+    d = a * local[0] + b * local[1] + n * local[2]
+    return d / np.linalg.norm(d), radiance, pdf
+
+
+def dome_radiance(record: np.ndarray, texels: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Radiance of a dome record seen along world direction d (nearest texel)."""
+    off, width, height = (int(x) for x in record[1:4])
+    L = np.asarray(record[13:16], dtype=np.float64)
+    if width == 0:
+        return L
+    local = np.array([d @ record[4:7], d @ record[7:10], d @ record[10:13]])
+    return L * texels[off + int(latlong_texel(local, width, height)), 0:3]

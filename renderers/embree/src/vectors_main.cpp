@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "albedo.h"
+#include "emitter_vectors.h"
 #include "resampling.h"
 
 using namespace vr;
@@ -61,6 +62,10 @@ int main(int argc, char** argv) {
   json doc = json::parse(in);
   if (doc.value("kind", "") == "albedo") {
     std::cout << albedoResults(doc).dump() << "\n";
+    return 0;
+  }
+  if (doc.value("kind", "") == "emitters") {
+    std::cout << emitterVectorResults(doc).dump() << "\n";
     return 0;
   }
   json results = json::array();
