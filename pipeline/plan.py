@@ -78,6 +78,8 @@ def features(scene: Scene) -> set[str]:
         found.add("shaping")           # UsdLux.ShapingAPI spots
     if scene.emissive_meshes:
         found.add("emissive_mesh")
+    if any(m.corner_albedo is not None or m.albedo_texture is not None for m in scene.meshes):
+        found.add("varying_albedo")    # per-corner colours or a texture (docs/interchange.md)
     if scene.vpl is not None:
         found.add("vpl")
     if scene.animated:

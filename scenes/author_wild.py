@@ -1,4 +1,4 @@
-"""Author the real-world-style scenes: `python -m scenes.author_wild` (re)writes scenes/wild/.
+"""Author the real-world-style scenes: `python -m scenes.author_wild` (re)writes scenes/usd/shader_ball.usda and its texture.
 
 They are built the way DCC exports arrive, not the way scenes/author.py builds the bundled
 ones: quads and n-gons (some non-planar), GeomSubsets with per-face materials, a textured
@@ -17,7 +17,7 @@ from pxr import Gf, Sdf, UsdGeom, UsdShade, Vt
 
 from scenes.author import camera, material, rect_light, new_stage, quad
 
-OUT = Path(__file__).resolve().parent / "wild"
+OUT = Path(__file__).resolve().parent / "usd"   # bundled beside the authored scenes: the default batch runs it
 CHECKER = "textures/checker.png"
 
 

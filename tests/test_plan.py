@@ -122,3 +122,12 @@ def test_plan_serialises_and_formats():
     assert "40 light(s)" in text and "skipped:" in text
     import json
     json.dumps(d)
+
+
+def test_spatially_varying_albedo_is_a_feature_backends_must_declare():
+    """The shader ball's texture and per-face colours: a backend that cannot sample them skips
+    the scene with a reason instead of rendering it in its constant albedo."""
+    from renderers.registry import renderers
+    assert "varying_albedo" in features(load_scene(resolve("shader_ball")))
+    assert "varying_albedo" not in features(load_scene(resolve("cornell")))
+    assert all("varying_albedo" in r.features for r in renderers().values())

@@ -11,7 +11,7 @@ from pipeline.scenes_index import SCENES_DIR, bundled, resolve
 from pipeline.usd_loader import load_scene, resolution_source
 
 EXPECTED = {"cornell", "colour_leak", "petit_coin", "moving_occluder", "many_lights", "vpl_room",
-            "hard_cases", "sky_and_sun"}
+            "hard_cases", "sky_and_sun", "shader_ball"}
 
 
 @pytest.fixture

@@ -1,4 +1,4 @@
-"""The real-world-style scene of scenes/wild/: loads with its approximations listed, plans, and
+"""The real-world-style bundled scene (scenes/usd/shader_ball.usda): loads with its approximations listed, plans, and
 is rewritten identically by its authoring script."""
 import numpy as np
 import pytest
@@ -34,8 +34,6 @@ def test_shader_ball_loads_textured_subsets_and_face_colours():
     assert "non-planar polygons" in plan.format()
 
 
-@pytest.mark.skipif(interchange.VERSION < 2, reason="corner albedo, uvs and textures travel in "
-                    "the interchange from version 2 on")
 def test_shader_ball_round_trips_through_the_interchange():
     check_scene(SHADER_BALL)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 from ..native import NativeBinaryRenderer
 
 # Scene features (pipeline.plan.features) the binary renders.
-FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "dome", "shaping", "emissive_mesh", "vpl",
+FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "dome", "shaping", "varying_albedo", "emissive_mesh", "vpl",
                       "animation", "camera_motion"})
 
 

@@ -18,7 +18,7 @@ from ..params import METHODS
 # Scene features (pipeline.plan.features) this backend renders. "vpl": instant radiosity as the
 # Embree backend (instant_radiosity.py); the reference adds the VPLs' share as an exact sum over
 # the VPLs in this project's own evaluation (README.md, "Instant radiosity").
-FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "dome", "shaping", "emissive_mesh", "animation",
+FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "dome", "shaping", "varying_albedo", "emissive_mesh", "animation",
                       "camera_motion", "vpl"})
 UNSUPPORTED: dict[str, str] = {}
 REFERENCE_VPL = ("scene lights: Mitsuba's direct integrator; VPLs: this project's exact sum over every VPL "

@@ -19,7 +19,7 @@ RAY_QUERY_LAVAPIPE_ICD = ROOT / "build" / "lavapipe-ray-query" / "lvp_icd.json"
 
 # Scene features (pipeline.plan.features) the binary renders; "vpl": instant radiosity, light
 # paths traced by shaders/vpl.comp, the VPL set appended and the alias table rebuilt on the host.
-FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "dome", "shaping", "emissive_mesh",
+FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "dome", "shaping", "varying_albedo", "emissive_mesh",
                       "animation", "camera_motion", "vpl"})
 
 
