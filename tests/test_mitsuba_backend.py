@@ -106,6 +106,39 @@ def test_mitsuba_reference_agrees_with_the_embree_reference(render, scene, mitsu
     assert z.passed_fraction >= 0.95, f"{scene}: {z.passed_fraction:.3f} of {z.blocks} blocks, worst |z| {z.worst:.1f}"
 
 
+def test_reference_samples_are_split_across_the_lighting_scenes_by_power():
+    """The job's spp are the frame's samples a pixel in all: split in proportion to power, at
+    least two a lighting scene (each needs its own variance of the mean)."""
+    from renderers.mitsuba.reference import MIN_SAMPLES, allocate, group_power, groups
+    mitsuba()
+    n = allocate(1024, np.array([1.0, 3.0, 0.0, 4.0]))
+    assert sum(n) == 1024 and min(n) >= MIN_SAMPLES
+    assert n[2] == MIN_SAMPLES and abs(n[3] / n[1] - 4 / 3) < 0.01
+    assert sum(allocate(5, np.ones(4))) == 4 * MIN_SAMPLES     # fewer spp than the minimum needs
+    scene = load_scene(resolve("petit_coin"), resolution=(16, 12))
+    power = group_power(scene, 0, groups(scene))
+    assert len(power) == len(scene.lights) and (power > 0).all()
+    # a shapeless light cannot shadow or be hit: such lights share one scene
+    point = load_scene(resolve("hard_cases"), resolution=(16, 12))
+    shapes = sum(l.type in ("rect", "disk", "sphere") for l in point.lights)
+    assert len(groups(point)) <= shapes + 1 + bool(point.emissive_meshes)
+
+
+def test_reference_variance_is_the_variance_of_its_mean(render):
+    """Two references of different seeds: sum (a - b)^2 estimates sum (var_a + var_b), whatever the
+    allocation. Over the ~800 lit pixels of 40x30 each term is a noisy but unbiased estimate; the
+    ratio of the sums has a relative sd of ~sqrt(2 / pixels) ~ 5 % for Gaussian errors, several
+    times that for the heavy tails of small lights (a few pixels carry the sum, so its typical
+    value sits below its mean: 0.78-0.81 here). [0.6, 1.5] still fails a variance that mixes up
+    the allocation (per-scene samples vs spp: a factor ~20 at 96 spp over 40 scenes)."""
+    a = read_exr(render("mitsuba", "petit_coin", "reference", seed=11, spp=96, res=(40, 30)).frames[0])
+    b = read_exr(render("mitsuba", "petit_coin", "reference", seed=12, spp=96, res=(40, 30)).frames[0])
+    # per channel: var.R/G/B are each channel's variance (the channels of a sample covary, so a
+    # luminance variance would need the covariances too)
+    ratio = ((a.rgb - b.rgb) ** 2).sum(axis=(0, 1)) / (a.var + b.var).sum(axis=(0, 1))
+    assert ((0.6 < ratio) & (ratio < 1.5)).all(), ratio
+
+
 SEEDS = range(8)
 
 

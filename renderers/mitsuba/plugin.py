@@ -96,7 +96,7 @@ class MitsubaRenderer(Renderer):
                 from .reference import render_reference
                 for f in range(frames):
                     t0 = time.perf_counter()
-                    rgb, var, samples, conflicts, vpl = render_reference(scene, min(f, scene.frames - 1), job.spp,
+                    rgb, var, samples, conflicts, vpl, allocation = render_reference(scene, min(f, scene.frames - 1), job.spp,
                                                                          job.seed, f)
                     ms = (time.perf_counter() - t0) * 1e3
                     name = f"frame_{f:04d}.exr"
@@ -108,7 +108,8 @@ class MitsubaRenderer(Renderer):
                                               "shadow_rays": samples + vpl["shadow_rays"],
                                               "rays_per_pixel": (samples + vpl["shadow_rays"]) / (W * H),
                                               "light_path_rays": vpl["light_path_rays"],
-                                              "vpls": vpl["count"], "light_conflicts": conflicts})
+                                              "vpls": vpl["count"], "light_conflicts": conflicts,
+                                              "samples_per_lighting_scene": allocation})
                 if scene.vpl is not None:
                     record["reference_vpl"] = REFERENCE_VPL
             else:

@@ -13,14 +13,20 @@ the methods' one, direct light at the primary hit x_q of the pixel centre:
    between the camera and x_q is never hit, and the integrator shades x_q.
 2. Shadows: with few lights (<= PER_LIGHT_MAX) each UsdLux light is rendered in a scene of its
    own (all meshes + that light; emissive meshes' emitters in one more scene) and the images
-   summed (direct light is linear in the lights), so no light shape ever occludes another light.
+   summed (direct light is linear in the lights), so no light shape ever occludes another light
+   (in one scene with every light, Mitsuba's emitter sampling would be unbiased, but the light
+   shapes would shadow each other and be hit by BSDF samples). Lights without a shape (point,
+   directional) share one scene: they cannot shadow or be hit. The job's spp are split across
+   these lighting scenes in proportion to their power (`allocate`), at least 2 each so that every
+   scene has a variance estimate: the frame costs spp samples a pixel, not spp per light.
    With more lights all share one scene: light shapes may then shadow each other (documented; the
    scene's tests bound the effect).
 3. A light shape at x_q itself (touching or coplanar with the surface): the integrator would hit
    the light instead of x_q; those pixels get 0 from that light's scene (exact for a coplanar
    light, whose cos_y is 0 on its plane) and are counted in render.json ("light_conflicts").
-Variance of the mean: per-sample first and second moments, var = (E[x^2] - E[x]^2) / (spp - 1),
-summed over the per-light scenes (independent estimates)."""
+Variance of the mean: scene g's n_g samples give its mean m_g and the variance of that mean,
+(E[x^2] - E[x]^2) / (n_g - 1); the frame is the sum of the m_g (a stratified estimator: each
+scene's share is estimated independently), so its variance is the sum of theirs."""
 from __future__ import annotations
 
 import numpy as np
@@ -28,13 +34,18 @@ import numpy as np
 from pipeline.ir import Scene
 
 from .env import load
-from .scene import cone_lights, geometry_scene, is_rigid, lighting_scene
+from .scene import cone_lights, geometry_scene, is_rigid, light_dict, lighting_scene
 
 mi, dr, _variant, _ = load()
 
 PER_LIGHT_MAX = 64
 START_BEFORE_HIT = 1e-4      # of the hit distance
 LANES = 1 << 20              # samples per kernel launch
+# Emitter sampling only: in a lighting scene of area lights, Mitsuba's emitter sampling has a
+# nonzero pdf on every visible point of them, so it is unbiased on its own (the MIS weight is 1
+# with no BSDF samples); the BSDF sample's full ray_intersect and emitter lookup cost ~6x the
+# emitter sample here and only lower the variance of large, close lights.
+BSDF_SAMPLES = 0
 
 
 def pixel_rays(scene: Scene, geometry, frame: int, use_sensor: bool = False):
@@ -59,15 +70,107 @@ def pixel_rays(scene: Scene, geometry, frame: int, use_sensor: bool = False):
     return ray, si
 
 
-def groups(scene: Scene) -> list[tuple[list[int], bool]]:
-    """(UsdLux light indices, emissive meshes on) of each lighting scene."""
+def shapeless(scene: Scene, frame: int) -> list[bool]:
+    """Per UsdLux light: is its Mitsuba counterpart an emitter without a shape (point,
+    directional, a tiny sphere as a point)? Such a light neither occludes nor is hit by a ray."""
+    from pipeline.emitters import scene_bounds
+    lo, hi = scene_bounds(scene, frame)
+    radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-3)
+    return ["emitter" not in light_dict(light, frame, radius) for light in scene.lights]
+
+
+def groups(scene: Scene, frame: int = 0) -> list[tuple[list[int], bool]]:
+    """(UsdLux light indices, emissive meshes on) of each lighting scene: one scene per light with
+    a shape, one for all the shapeless lights (they cannot shadow or be hit, so sharing a scene is
+    exact, and Mitsuba's emitter sampling among them is unbiased), one for the emissive meshes."""
     emissive = bool(scene.emissive_meshes)
     if len(scene.lights) <= PER_LIGHT_MAX:
-        out = [([j], False) for j in range(len(scene.lights))]
+        flat = shapeless(scene, frame)
+        out = [([j], False) for j in range(len(scene.lights)) if not flat[j]]
+        if any(flat):
+            out.append(([j for j in range(len(scene.lights)) if flat[j]], False))
         if emissive:
             out.append(([], True))
         return out
     return [(list(range(len(scene.lights))), emissive)]
+
+
+def shape_to_world(d: dict) -> np.ndarray:
+    """The 4x4 to_world of a light shape's dict (light_dict): rect and disk carry it, a sphere
+    its centre and radius."""
+    if "to_world" in d:
+        return np.array(d["to_world"].matrix, dtype=np.float64).reshape(4, 4)
+    m = np.diag([d["radius"]] * 3 + [1.0])
+    m[:3, 3] = d["center"]
+    return m
+
+
+class LightingScenes:
+    """The lighting scenes of one frame. A single-light scene is built once per kind of light
+    shape (rectangle, disk, sphere) and re-targeted to each further light of that kind through
+    mi.traverse (transform and radiance): one scene build instead of one per light, and, since
+    traversed parameters are opaque, one compiled integrator kernel per kind instead of one per
+    light (loaded from a dict, a rectangle's transform is a literal of the kernel)."""
+
+    def __init__(self, scene: Scene, frame: int):
+        from pipeline.emitters import scene_bounds
+        self.scene, self.frame = scene, frame
+        lo, hi = scene_bounds(scene, frame)
+        self.radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-3)
+        self.templates: dict[str, tuple] = {}
+
+    def get(self, lights: list[int], emissive: bool):
+        """(mi.Scene, its meshes in IR order) lit by `lights` (+ the emissive meshes)."""
+        d = light_dict(self.scene.lights[lights[0]], self.frame, self.radius) if len(lights) == 1 else None
+        if emissive or d is None or "emitter" not in d:
+            return lighting_scene(self.scene, self.frame, lights, emissive)
+        kind = d["type"]
+        if kind not in self.templates:
+            lit, meshes = lighting_scene(self.scene, self.frame, lights, False)
+            self.templates[kind] = (lit, meshes, lights[0])
+        lit, meshes, first = self.templates[kind]
+        params = mi.traverse(lit)
+        params[f"light_{first}.to_world"] = mi.AffineTransform4f(shape_to_world(d).tolist())
+        params[f"light_{first}.emitter.radiance.value"] = mi.Color3f(*d["emitter"]["radiance"]["value"])
+        params.update()
+        return lit, meshes
+
+
+def group_power(scene: Scene, frame: int, lighting: list[tuple[list[int], bool]]) -> np.ndarray:
+    """Each lighting scene's emitted power: the sum of its emitters' records' `power` (the same
+    figure the methods' alias table picks by); emissive triangles carry source -1 - mesh."""
+    from pipeline.emitters import FIELDS, emitter_records
+    records = emitter_records(scene, frame)
+    power = np.maximum(records[:, FIELDS["power"]].astype(np.float64), 0.0)
+    source = records[:, FIELDS["source"]].astype(np.int64)
+    out = []
+    for lights, emissive in lighting:
+        keep = np.isin(source, lights) | ((source < 0) if emissive else False)
+        out.append(float(power[keep].sum()))
+    return np.asarray(out)
+
+
+MIN_SAMPLES = 2   # per lighting scene: its variance of the mean needs two samples
+
+
+def allocate(spp: int, power: np.ndarray) -> list[int]:
+    """Samples a pixel of each lighting scene: spp in proportion to `power` (largest remainders),
+    at least MIN_SAMPLES each; the total is spp, or MIN_SAMPLES x scenes when spp is smaller.
+    Any allocation fixed in advance is unbiased (each scene's mean is); power is the proxy the
+    methods also sample by. Scenes without power get an equal share of nothing but the minimum."""
+    G = len(power)
+    if G == 0:
+        return []
+    total = max(int(spp), MIN_SAMPLES * G)
+    weight = power if power.sum() > 0 else np.ones(G)
+    ideal = total * weight / weight.sum()
+    n = np.maximum(MIN_SAMPLES, np.floor(ideal)).astype(np.int64)
+    while n.sum() > total:          # the minimum pushed the sum over: take from the largest surplus
+        over = np.where(n > MIN_SAMPLES, n - ideal, -np.inf)
+        n[int(np.argmax(over))] -= 1
+    while n.sum() < total:          # largest remainders first
+        n[int(np.argmax(ideal - n))] += 1
+    return n.tolist()
 
 
 def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame: int):
@@ -84,14 +187,16 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
     start = mi.Vector3f(ray.o.x + ray.d.x * k, ray.o.y + ray.d.y * k, ray.o.z + ray.d.z * k)
     direction = mi.Vector3f(ray.d.x, ray.d.y, ray.d.z)
     dr.eval(start, direction, valid)
-    integrator = mi.load_dict({"type": "direct", "emitter_samples": 1, "bsdf_samples": 1})
+    integrator = mi.load_dict({"type": "direct", "emitter_samples": 1, "bsdf_samples": BSDF_SAMPLES})
     mean = np.zeros((N, 3))
     var = np.zeros((N, 3))
     samples = 0
     conflicts = 0
-    batch = max(1, min(spp, LANES // max(N, 1)))
-    for g, (lights, emissive) in enumerate(groups(scene)):
-        lit, lit_meshes = lighting_scene(scene, frame, lights, emissive)
+    scenes = groups(scene, frame)
+    allocation = allocate(spp, group_power(scene, frame, scenes))
+    lighting = LightingScenes(scene, frame)
+    for g, ((lights, emissive), n_g) in enumerate(zip(scenes, allocation)):
+        lit, lit_meshes = lighting.get(lights, emissive)
         # A light shape at x_q itself (a light touching or coplanar with the surface) may be hit
         # by the integrator's ray instead of x_q. A light's contribution to a point in its own
         # plane is 0 (cos_y = 0), so those pixels get 0 from this scene. The probe is the
@@ -109,28 +214,35 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
         shaded_pixels = int(dr.count(shaded)[0])
         s1, s2 = np.zeros((N, 3)), np.zeros((N, 3))
         done, b = 0, 0
-        while done < spp:
-            n = min(batch, spp - done)
+        batch = max(1, min(n_g, LANES // max(N, 1)))
+        while done < n_g:
+            n = min(batch, n_g - done)
             lane = dr.arange(mi.UInt32, N * n)
-            pix = lane // n
+            # opaque: the lane count, seed and light scene are kernel inputs, not literals, so
+            # one compiled integrator kernel serves every lighting scene, batch and seed
+            pix = lane // dr.opaque(mi.UInt32, n)
             o = mi.Point3f(dr.gather(mi.Vector3f, start, pix))
             d = dr.gather(mi.Vector3f, direction, pix)
             active = dr.gather(mi.Bool, shaded, pix)
             r = mi.Ray3f(o, d)
             sampler = mi.load_dict({"type": "independent"})
-            sampler.seed(hash((seed, image_frame, g, b)) & 0x7FFFFFFF, N * n)
+            sampler.seed(dr.opaque(mi.UInt32, hash((seed, image_frame, g, b)) & 0x7FFFFFFF), N * n)
             L, _, _ = integrator.sample(lit, sampler, r, None, active)
             L = dr.select(active, L, 0.0)
-            x = np.stack([L.x.numpy(), L.y.numpy(), L.z.numpy()], -1).astype(np.float64).reshape(N, n, 3)
-            s1 += x.sum(axis=1)
-            s2 += (x * x).sum(axis=1)
+            dr.eval(L)   # one kernel for the three channels (each .numpy() would rerun it)
+            # per-pixel moments on the device (lanes are pixel-major), in double: E[x^2] - E[x]^2
+            # cancels too much in float32
+            x = [mi.Float64(L.x), mi.Float64(L.y), mi.Float64(L.z)]
+            sums = [dr.block_sum(c, n) for c in x] + [dr.block_sum(c * c, n) for c in x]
+            dr.eval(*sums)
+            s1 += np.stack([v.numpy() for v in sums[:3]], -1)
+            s2 += np.stack([v.numpy() for v in sums[3:]], -1)
             done += n
             b += 1
             samples += shaded_pixels * n   # the integrator runs on shaded pixels only (active lanes)
-        m = s1 / spp
+        m = s1 / n_g
         mean += m
-        if spp > 1:
-            var += np.maximum(s2 / spp - m * m, 0.0) / (spp - 1)
+        var += np.maximum(s2 / n_g - m * m, 0.0) / (n_g - 1)
     vpl = {"shadow_rays": 0, "light_path_rays": 0, "count": 0}
     if scene.vpl is not None:
         # The VPLs' share: no Mitsuba emitter has a VPL's cosine lobe with the clamp on the
@@ -140,4 +252,4 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
         rgb, rays, paths, count = vpl_sum(scene, frame, (geometry, shapes))
         mean += rgb.reshape(N, 3)
         vpl = {"shadow_rays": rays, "light_path_rays": paths, "count": count}
-    return mean.reshape(H, W, 3), var.reshape(H, W, 3), samples, conflicts, vpl
+    return mean.reshape(H, W, 3), var.reshape(H, W, 3), samples, conflicts, vpl, allocation
