@@ -307,3 +307,33 @@ def test_command_line_and_outputs_follow_the_embree_contract(render, tmp_path):
     ref = render("mitsuba", "cornell", "reference", seed=1001, spp=256)
     assert set(ref.record["timings"][0]["rays"]) == {"reference"}
     assert read_exr(ref.frames[0]).var is not None
+
+
+def test_render_many_shares_the_scene_and_isolates_failures(render, tmp_path):
+    """render_many renders jobs of one scene in one session (the interchange read once, its
+    geometry and emitters built once): the images are render()'s, and a job that fails (here an
+    unknown method) fails alone."""
+    from pipeline import interchange
+    r = mitsuba()
+    scene = load_scene(resolve("moving_occluder"), resolution=RES)
+    folder = tmp_path / "scene"
+    interchange.write(scene, folder)
+    jobs = [Job(scene=str(resolve("moving_occluder")), backend="mitsuba", method=m, out=str(tmp_path / f"{i}-{m}"),
+                seed=s, frames=2, resolution=RES, interchange=str(folder))
+            for i, (m, s) in enumerate([("tokuyoshi2024", 4), ("no-such-method", 4), ("restir", 5)])]
+    results = list(r.render_many(jobs))
+    assert [j.method for j, _ in results] == [j.method for j in jobs]
+    assert isinstance(results[1][1], Exception) and "no-such-method" in str(results[1][1])
+    for (job, res), (method, seed) in zip([results[0], results[2]], [("tokuyoshi2024", 4), ("restir", 5)]):
+        alone = render("mitsuba", "moving_occluder", method, seed=seed, frames=2)
+        for a, b in zip(res.frames, alone.frames):
+            assert np.array_equal(read_exr(a).rgb, read_exr(b).rgb), (method, a)
+
+
+def test_raw_ray_baseline_times_the_frames_shadow_rays(tmp_path):
+    r = mitsuba()
+    job = Job(scene=str(resolve("cornell")), backend="mitsuba", method="tokuyoshi2024", out=str(tmp_path / "raw"),
+              seed=1, frames=2, resolution=(32, 24))
+    timings = r.render(job, raw_ray_baseline=True).record["timings"]
+    assert all(t["raw_ray_ms"] > 0 and t["shadow_rays"] > 0 for t in timings)
+    assert set(timings[0]["ms"]) == {"bvh", "emitters", "gbuffer", "initial", "temporal", "spatial", "shade", "total"}

@@ -83,12 +83,16 @@ class Contribution:
 class EmitterTable:
     """One frame's emitters (the (L, 20) float32 records) on the device."""
 
-    def __init__(self, records: np.ndarray, vpl_clamp: float = 10.0):
+    def __init__(self, records: np.ndarray, vpl_clamp: float = 10.0, alias_arrays=None):
+        """alias_arrays: alias_table() of these records' powers, when the caller has it."""
         records = np.asarray(records, dtype=np.float32).reshape(-1, 20)
         self.records = records
         self.count = len(records)
         self.vpl_clamp = float(np.float32(vpl_clamp))
-        prob, alias, total = alias_table(records[:, 18]) if self.count else (np.zeros(0), np.zeros(0), 0.0)
+        if alias_arrays is None:
+            alias_arrays = alias_table(records[:, 18]) if self.count else (np.zeros(0), np.zeros(0), 0.0)
+        self.alias_arrays = alias_arrays
+        prob, alias, total = alias_arrays
         self.total_power = total
         self.usable = self.count > 0 and total > 0
         # One padding row: a width-1 array would become a JIT literal baked into the kernels (a

@@ -40,14 +40,16 @@ def uniform_sphere(u, v):
     return V3(r * dr.cos(phi), r * dr.sin(phi), z)
 
 
-def frame_records(scene: Scene, sf: int, records: np.ndarray, geometry) -> tuple[np.ndarray, int]:
+def frame_records(scene: Scene, sf: int, records: np.ndarray, geometry, table: EmitterTable | None = None
+                  ) -> tuple[np.ndarray, int]:
     """(the frame's emitter records followed by its VPLs, light-path rays traced). `geometry` is
-    (mi.Scene, [mi.Mesh in IR order]) of scene frame sf (passes.Frame / scene.geometry_scene)."""
+    (mi.Scene, [mi.Mesh in IR order]) of scene frame sf (passes.Frame / scene.geometry_scene);
+    `table`: the EmitterTable of `records`, when the caller has it."""
     records = np.asarray(records, np.float32).reshape(-1, 20)
     if scene.vpl is None or not scene.meshes:
         return records, 0
     paths = int(scene.vpl.count)
-    E = EmitterTable(records)
+    E = table if table is not None else EmitterTable(records)
     if not E.usable:
         return records, 0
     mscene, shapes = geometry

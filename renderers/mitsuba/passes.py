@@ -1,12 +1,14 @@
-"""The frame loop of METHODS.md in Dr.Jit, wavefront style over all pixels, pass by pass as
-renderers/embree/src/frame_loop.cpp: G-buffer (scene.ray_intersect), initial RIS, [initial ray],
-temporal reuse with reprojection, spatial reuse, [schedule rays], shade. Shadow rays are
-scene.ray_test on the geometry scene (meshes only: UsdLux lights are not geometry) and are
-counted as the active lanes of each ray_test call."""
+"""The frame loop of the method spec in Dr.Jit, wavefront style over all pixels, one function per
+pass as renderers/embree/src/frame_loop.cpp and the Vulkan shaders: gbuffer (scene.ray_intersect),
+initial_pass (sampleInitial: risCandidate, [initial ray]), temporal_pass (reprojection, combine),
+spatial_pass (neighbours, [schedule rays], combine), shade_pass. Shadow rays are scene.ray_test on
+the geometry scene (meshes only: UsdLux lights are not geometry) and are counted as the active
+lanes of each ray_test call. State between passes is named: GBuffer, EmitterTable (emitters.py),
+Reservoir (reservoirs.py), FrameState, PreviousFrame."""
 from __future__ import annotations
 
-import math
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -24,19 +26,29 @@ from .vec import (TWO_PI, V3, affine_point, affine_point_gathered, cross, dot, i
 
 mi, dr, _variant, _ = load()
 
-# method -> (initial visibility, discard invisible initial, combine, carry rgb, trace final)
+@dataclass(frozen=True)
+class MethodSwitches:
+    """What a method turns on (renderers/embree/src/restir_params.cpp configureMethod)."""
+    initial_visibility: bool          # trace the initial candidate's shadow ray
+    discard_invisible_initial: bool   # bitterli2020: drop an occluded initial sample
+    combine: str | None               # visibility through resampling: None, "selected" or "wis"
+    carry_rgb: bool                   # tokuyoshi2024-rgb: shade with the carried RGB C
+    trace_final: bool                 # trace the final sample's shadow ray in shade
+
+
 METHOD_SWITCHES = {
-    "restir": (False, False, None, False, True),
-    "bitterli2020": (True, True, None, False, True),
-    "wyman2021": (True, False, "selected", False, False),
-    "tokuyoshi2024": (True, False, "wis", False, False),
-    "tokuyoshi2024+bitterli2020": (True, True, "wis", False, False),
-    "tokuyoshi2024-rgb": (True, False, "wis", True, False),
+    "restir": MethodSwitches(False, False, None, False, True),
+    "bitterli2020": MethodSwitches(True, True, None, False, True),
+    "wyman2021": MethodSwitches(True, False, "selected", False, False),
+    "tokuyoshi2024": MethodSwitches(True, False, "wis", False, False),
+    "tokuyoshi2024+bitterli2020": MethodSwitches(True, True, "wis", False, False),
+    "tokuyoshi2024-rgb": MethodSwitches(True, False, "wis", True, False),
 }
 
 
 @dataclass
-class Surface:
+class GBuffer:
+    """Per-pixel primary hits (gbuffer.cpp Surface), one array per field: what the passes read."""
     valid: object
     position: object
     normal: object
@@ -46,15 +58,15 @@ class Surface:
     mesh: object
     local_position: object
 
-    def gather(self, index, active) -> "Surface":
+    def gather(self, index, active) -> "GBuffer":
         out = {}
         for f in fields(self):
             x = getattr(self, f.name)
             out[f.name] = dr.gather(type(x), x, index, active)
         out["valid"] = out["valid"] & active
-        return Surface(**out)
+        return GBuffer(**out)
 
-    def evaluated(self) -> "Surface":
+    def evaluated(self) -> "GBuffer":
         dr.eval(*[getattr(self, f.name) for f in fields(self)])
         return self
 
@@ -100,6 +112,9 @@ def lround(v):
     return mi.Int32(dr.select(dr.abs(frac) >= 0.5, t + dr.sign(v), t))
 
 
+Surface = GBuffer   # emitters.py's `evaluate(surface, ...)` reads one
+
+
 class Frame:
     """What one frame needs: its geometry scene, camera, emitters and G-buffer."""
 
@@ -129,6 +144,46 @@ class Tracer:
         occluded = geometry.ray_test(ray, trace)
         self.rays += int(dr.count(active)[0])   # measured: the active lanes of this ray_test
         return ~(occluded & trace)
+
+
+# --- emitters: records and alias table once for what holds still ------------------------------
+
+def holds_still(xforms: np.ndarray) -> bool:
+    """Every frame's transform is exactly the first one (then the records cannot change)."""
+    return bool((xforms == xforms[:1]).all())
+
+
+class EmitterCache:
+    """The `emitters` pass: the frame's emitter records (pipeline/emitters.py) and their alias
+    table on the device. Built once when no light and no mesh moves (mesh bounds set a distant
+    light's power); otherwise the records are recomputed each frame, the table is kept when they
+    are unchanged, and the alias table (Vose's loop in Python, the costly part) when the powers
+    are. The frame's VPLs (the `vpl` pass) follow the base records, rebuilt each frame as Embree."""
+
+    def __init__(self, scene: Scene, vpl_clamp: float):
+        self.scene, self.vpl_clamp = scene, vpl_clamp
+        self.static = (all(holds_still(l.to_world) for l in scene.lights)
+                       and all(holds_still(m.to_world) for m in scene.meshes))
+        self.records: np.ndarray | None = None
+        self.base: EmitterTable | None = None
+
+    def table(self, sf: int) -> EmitterTable:
+        if self.base is not None and self.static:
+            return self.base
+        records = emitter_records(self.scene, sf)
+        if self.base is not None and np.array_equal(records, self.records):
+            return self.base
+        alias = None
+        if self.base is not None and np.array_equal(records[:, 18], self.records[:, 18]):
+            alias = self.base.alias_arrays
+        self.records, self.base = records, EmitterTable(records, self.vpl_clamp, alias)
+        return self.base
+
+    def with_vpls(self, sf: int, base: EmitterTable, geometry) -> tuple[EmitterTable, int]:
+        """The frame's table with its VPLs appended, and the light-path rays traced for them."""
+        from .instant_radiosity import frame_records
+        records, rays = frame_records(self.scene, sf, self.records, geometry, base)
+        return EmitterTable(records, self.vpl_clamp), rays
 
 
 def gbuffer(scene: Scene, fr: Frame) -> Surface:
@@ -186,223 +241,355 @@ def similar(a: Surface, b: Surface, normal_threshold, depth_threshold):
             & (dr.abs(a.view_depth - b.view_depth) <= depth_threshold * a.view_depth))
 
 
-class FrameLoop:
-    """renderSequence for the methods (the reference is reference.py)."""
 
-    def __init__(self, scene: Scene, method: str, params: dict, seed: int):
-        self.scene, self.method, self.P, self.seed = scene, method, params, int(seed)
-        (self.initial_visibility, self.discard_invisible, self.combine_mode, self.carry_rgb,
-         self.trace_final) = METHOD_SWITCHES[method]
-        self.W, self.H = scene.resolution
-        self.N = self.W * self.H
-        self.stored = Reservoir.empty_of(self.N)
-        self.prev = None            # (Frame, Surface, EmitterTable, scene frame)
-        self.geometry_cache = {}
+
+# --- the frame's state between passes --------------------------------------------------------
+
+@dataclass
+class Pixels:
+    """The pixel grid: linear index, integer and float coordinates."""
+    index: object
+    x: object
+    y: object
+    px: object
+    py: object
+
+    @classmethod
+    def of(cls, W: int, H: int) -> "Pixels":
+        idx = dr.arange(mi.UInt32, W * H)
+        xi, yi = mi.Int32(idx % W), mi.Int32(idx // W)
+        return cls(idx, xi, yi, mi.Float(xi), mi.Float(yi))
+
+
+@dataclass
+class FrameState:
+    """What the passes of one frame share: its geometry, G-buffer, emitters and pixel grid."""
+    frame: int              # image frame (the random streams count these)
+    scene_frame: int        # the stage's frame (held past its last time code)
+    geometry: Frame
+    gbuffer: GBuffer
+    emitters: EmitterTable
+    pixels: Pixels
+
+
+@dataclass
+class PreviousFrame:
+    """The temporal pass's previous domain: last frame's geometry, G-buffer and emitters."""
+    geometry: Frame
+    gbuffer: GBuffer
+    emitters: EmitterTable
+
+
+@dataclass
+class PassResult:
+    reservoirs: Reservoir
+    rays: int = 0
+
+
+# --- the algebra shared by the passes ---------------------------------------------------------
+
+def trace_visibility(tracer: Tracer, st: FrameState, r: Reservoir, active) -> Reservoir:
+    """traceVisibility: a fresh shadow ray from the pixel's surface to r's sample where active;
+    vbar, C, age and the origin pixel become exact."""
+    s, E, pix = st.gbuffer, st.emitters, st.pixels
+    c = E.evaluate(s, r.e, r.u, r.v, active)
+    ray = active & (c.p_hat > 0)
+    v = tracer.visible(st.geometry.geometry, s.position, s.normal, c.to_light, c.distance, ray) & ray
+    inv = 1.0 / c.p_hat
+    C = select3(v, V3(c.f.x * inv, c.f.y * inv, c.f.z * inv), V3(0, 0, 0))
+    out = r.replace(vbar=dr.select(v, 1.0, 0.0), C=C, age=mi.Int32(0), ox=pix.px, oy=pix.py)
+    return Reservoir.where(active, out, r)
+
+
+def target_matrix(cands: list[Reservoir], member: list, domains: list, mis: str):
+    """TargetMatrix: p[i][k] = p_hat_k(y_i), candidate i's sample at candidate k's surface and
+    emitters (only the entries the MIS mode reads)."""
+    n = len(cands)
+    p = [[mi.Float(0)] * n for _ in range(n)]
+    for i in range(n):
+        live = member[i] & ~cands[i].empty()
+        for k in range(n):
+            if k != 0 and mis == "1/M":
+                continue
+            if mis == "pairwise" and k != 0 and k != i and i != 0:
+                continue
+            s, E = domains[k]
+            ph = E.evaluate(s, cands[i].e, cands[i].u, cands[i].v, live & member[k]).p_hat
+            p[i][k] = dr.select(live & member[k], ph, 0.0)
+    return p
+
+
+def needs_ray(params: dict, r: Reservoir, pix: Pixels, u_schedule):
+    """The spatial pass's ray schedule (`rays`): always, a random fraction, or by age/distance."""
+    rule = params["rays"]
+    if rule == "spatial":
+        return mi.Bool(True)
+    if rule == "fraction":
+        return u_schedule < float(np.float32(params["spatial_fraction"]))
+    dx, dy = r.ox - pix.px, r.oy - pix.py
+    reusable = (r.age > 0) & (r.age <= int(params["max_age"])) & (
+        dr.sqrt(dx * dx + dy * dy) < float(np.float32(params["max_distance"])))
+    return ~reusable
+
+
+# --- one function per pass ----------------------------------------------------------------------
+
+def initial_pass(st: FrameState, params: dict, switches: MethodSwitches, seed: int) -> PassResult:
+    """sampleInitial over all pixels: m_init candidates by the alias table, RIS by p_hat
+    (risCandidate), then the initial shadow ray and bitterli2020's discard."""
+    S, E, N = st.gbuffer, st.emitters, dr.width(st.pixels.index)
+    tracer = Tracer()
+    rng = Rng(seed, st.frame, st.pixels.index, "initial")
+    m_init = int(params["m_init"])
+    w_sum = mi.Float(0)
+    sel_e, sel_u, sel_v, sel_p = dr.full(mi.Int32, -1, N), mi.Float(0), mi.Float(0), mi.Float(0)
+    for _ in range(m_init):
+        u0, u1, u2, us = rng.next(), rng.next(), rng.next(), rng.next()
+        e, u, v = E.sample(u0, u1, u2)
+        pdf = E.source_pdf(e)
+        p_hat = E.evaluate(S, e, u, v).p_hat
+        w_sum, take = ris_candidate(w_sum, p_hat, pdf, m_init, us, e >= 0)
+        sel_e, sel_u, sel_v, sel_p = (dr.select(take, e, sel_e), dr.select(take, u, sel_u),
+                                      dr.select(take, v, sel_v), dr.select(take, p_hat, sel_p))
+    z = dr.zeros(mi.Float, N)
+    Wr = ris_W(w_sum, sel_p)
+    canonical = Reservoir(sel_e, sel_u, sel_v, Wr, dr.full(mi.Float, 1.0, N), z, V3(z, z, z),
+                          dr.zeros(mi.Int32, N), dr.full(mi.Float, -1.0, N), dr.full(mi.Float, -1.0, N))
+    canonical = canonical.clear_sample(~((Wr > 0) & dr.isfinite(Wr)))
+    canonical = Reservoir.where(S.valid, canonical, Reservoir.empty_of(N))
+    if switches.initial_visibility:
+        canonical = trace_visibility(tracer, st, canonical, S.valid & ~canonical.empty())
+        if switches.discard_invisible_initial:
+            canonical = canonical.clear_sample(S.valid & (canonical.vbar == 0))
+    return PassResult(canonical.evaluated(), tracer.rays)
+
+
+def temporal_pass(st: FrameState, prev: PreviousFrame | None, stored: Reservoir, canonical: Reservoir,
+                  scene: Scene, params: dict, switches: MethodSwitches, seed: int) -> PassResult:
+    """Temporal reuse: the stored reservoir at the reprojected pixel (object motion through the
+    previous transform, the previous camera), the same-mesh/normal/depth test, m_cap and age,
+    combined with the canonical one over the previous frame's surface and emitters."""
+    if prev is None or not int(params["temporal"]):
+        return PassResult(canonical.evaluated())
+    S, pix = st.gbuffer, st.pixels
+    W, H = scene.resolution
+    sf_prev = max(0, min(st.frame - 1, scene.frames - 1))
+    safe_mesh = mi.UInt32(dr.maximum(S.mesh, 0))
+    xf = padded(np.stack([m.to_world[sf_prev] for m in scene.meshes]) if scene.meshes else np.eye(4)[None])
+    rows = [[dr.gather(mi.Float64, mi.Float64(xf[:, r, c]), safe_mesh, S.valid) for c in range(4)]
+            for r in range(3)]
+    x_prev = affine_point_gathered(rows, S.local_position)
+    ok, ppx, ppy, depth = prev.geometry.camera.project(x_prev)
+    qx, qy = mi.Int32(dr.floor(ppx)), mi.Int32(dr.floor(ppy))
+    ok &= S.valid & (qx >= 0) & (qy >= 0) & (qx < W) & (qy < H)
+    q = mi.UInt32(dr.select(ok, qy * W + qx, 0))
+    ps = prev.gbuffer.gather(q, ok)
+    nt, dt = float(np.float32(params["normal_threshold"])), float(np.float32(params["depth_threshold"]))
+    ok &= (ps.valid & (ps.mesh == S.mesh) & (dot(ps.normal, S.normal) >= nt)
+           & ~(dr.abs(depth - ps.view_depth) > dt * ps.view_depth))
+    t = stored.gather(q, ok)
+    ok &= t.finite()
+    t = t.replace(M=dr.minimum(t.M, float(params["m_cap"]) * dr.maximum(canonical.M, 1.0)), age=t.age + 1,
+                  ox=t.ox + mi.Float(pix.x - qx), oy=t.oy + mi.Float(pix.y - qy))
+    rng = Rng(seed, st.frame, pix.index, "temporal")
+    u_select = [rng.next(), rng.next()]
+    cands, member = [canonical, t], [mi.Bool(True), ok]
+    p = target_matrix(cands, member, [(S, st.emitters), (ps, prev.emitters)], params["mis"])
+    combined = combine(cands, member, p, u_select, params["mis"], switches.combine == "wis")
+    return PassResult(Reservoir.where(ok, combined, canonical).evaluated())
+
+
+def spatial_pass(st: FrameState, temporal: Reservoir, params: dict, switches: MethodSwitches,
+                 seed: int) -> PassResult:
+    """Spatial reuse: spatial_k neighbours in a disk of spatial_radius (std::lround offsets),
+    the normal/depth test, the schedule's shadow rays, then one combine over the set."""
+    K = int(params["spatial_k"])
+    if K <= 0:
+        return PassResult(temporal.evaluated())
+    S, E, pix = st.gbuffer, st.emitters, st.pixels
+    W, H = st.geometry.camera.W, st.geometry.camera.H
+    tracer = Tracer()
+    rng = Rng(seed, st.frame, pix.index, "spatial")
+    schedule = Rng(seed, st.frame, pix.index, "schedule")
+    radius_px = float(np.float32(params["spatial_radius"]))
+    nt, dt = float(np.float32(params["normal_threshold"])), float(np.float32(params["depth_threshold"]))
+    cands, member, domains = [temporal], [mi.Bool(True)], [(S, E)]
+    for _ in range(K):
+        radius = radius_px * dr.sqrt(rng.next())
+        phi = TWO_PI * rng.next()
+        u_schedule = schedule.next()
+        nx, ny = pix.x + lround(radius * dr.cos(phi)), pix.y + lround(radius * dr.sin(phi))
+        ok = S.valid & ~((nx == pix.x) & (ny == pix.y)) & (nx >= 0) & (ny >= 0) & (nx < W) & (ny < H)
+        nidx = mi.UInt32(dr.select(ok, ny * W + nx, 0))
+        ns = S.gather(nidx, ok)
+        ok &= similar(S, ns, nt, dt)
+        r = temporal.gather(nidx, ok)
+        if switches.combine is not None:
+            need = needs_ray(params, r, pix, u_schedule)
+            r = trace_visibility(tracer, st, r, ok & ~r.empty() & need)
+        cands.append(r.evaluated())
+        member.append(ok)
+        domains.append((ns, E))
+    # uSelect: one draw per member, in set order (per-lane counters past the 2K draws)
+    counter = mi.UInt32(2 * K)
+    u_select = []
+    for i in range(len(cands)):
+        rng.index = counter
+        u_select.append(rng.next())
+        counter = dr.select(member[i], counter + 1, counter)
+    p = target_matrix(cands, member, domains, params["mis"])
+    combined = combine(cands, member, p, u_select, params["mis"], switches.combine == "wis")
+    neighbours = mi.Int32(0)
+    for i in range(1, len(cands)):
+        neighbours += dr.select(member[i], 1, 0)
+    spatial = Reservoir.where(S.valid & (neighbours > 0), combined, temporal)
+    return PassResult(spatial.evaluated(), tracer.rays)
+
+
+def shade_pass(st: FrameState, r: Reservoir, switches: MethodSwitches):
+    """Shade: emission + f(y) W times the visibility of the method (the final shadow ray, the
+    carried vbar, or the carried RGB C). Returns (colour, the stored reservoirs, rays)."""
+    S = st.gbuffer
+    tracer = Tracer()
+    has = S.valid & ~r.empty()
+    c = st.emitters.evaluate(S, r.e, r.u, r.v, has)
+    if switches.trace_final:
+        r = trace_visibility(tracer, st, r, has)
+        add = scale(c.f, r.W * r.vbar)
+    elif switches.carry_rgb:
+        add = scale(r.C, c.p_hat * r.W)
+    else:
+        add = scale(c.f, r.W * r.vbar)
+    color = S.emission + select3(has, add, V3(0, 0, 0))
+    r.evaluated()
+    dr.eval(color)
+    return color, r, tracer.rays
+
+
+# --- the frame loop ------------------------------------------------------------------------------
+
+class PassTimes:
+    """ms per pass in the order they ran (pass_timer.h): `with times("initial"): ...`."""
+
+    def __init__(self):
+        self.ms: dict[str, float] = {}
+
+    @contextmanager
+    def __call__(self, name: str):
+        t0 = time.perf_counter()
+        yield
+        self.ms[name] = self.ms.get(name, 0.0) + (time.perf_counter() - t0) * 1e3
+
+
+class SceneResources:
+    """What the frames of every job of one scene share (render_many): its geometry scenes (an
+    Embree BVH each) and its emitter tables. A static scene keeps one geometry scene; an animated
+    one keeps every frame's while they are small, else the last one."""
+    KEEP_TRIANGLES = 2_000_000   # triangles x frames kept for an animated scene
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
         self.animated = any(m.animated for m in scene.meshes)
-        vpl = scene.vpl
-        self.vpl_clamp = vpl.clamp if vpl else 10.0
-        self.light_path_rays = 0    # instant radiosity paths of the last frame (not shadow rays)
+        triangles = sum(len(m.indices) for m in scene.meshes)
+        self.keep_all = triangles * max(scene.frames, 1) <= self.KEEP_TRIANGLES
+        self.geometry_cache: dict = {}
+        self.emitters = EmitterCache(scene, scene.vpl.clamp if scene.vpl else 10.0)
 
-    def _geometry(self, sf):
+    def geometry(self, sf: int):
         key = sf if self.animated else 0
         if key not in self.geometry_cache:
-            self.geometry_cache.clear() if self.animated else None
+            if self.animated and not self.keep_all:
+                self.geometry_cache.clear()
             self.geometry_cache[key] = geometry_scene(self.scene, sf)
         return self.geometry_cache[key]
 
-    def trace_visibility(self, tracer, fr, s, r: Reservoir, E, active, px, py):
-        """A fresh shadow ray from s to r's sample where active: vbar, C, age and origin become exact."""
-        c = E.evaluate(s, r.e, r.u, r.v, active)
-        ray = active & (c.p_hat > 0)
-        v = tracer.visible(fr.geometry, s.position, s.normal, c.to_light, c.distance, ray) & ray
-        inv = 1.0 / c.p_hat
-        C = select3(v, V3(c.f.x * inv, c.f.y * inv, c.f.z * inv), V3(0, 0, 0))
-        out = r.replace(vbar=dr.select(v, 1.0, 0.0), C=C, age=mi.Int32(0), ox=px, oy=py)
-        return Reservoir.where(active, out, r), c
 
-    def render_frame(self, f: int):
-        scene, P, seed = self.scene, self.P, self.seed
-        W, H, N = self.W, self.H, self.N
+class FrameLoop:
+    """renderSequence for the methods (the reference is reference.py): per frame the passes
+    bvh, emitters, [vpl], gbuffer, initial, temporal, spatial, shade, each timed under that name
+    as the native backends do (Embree times its VPLs inside `emitters`, Vulkan and this backend
+    as `vpl`)."""
+
+    def __init__(self, scene: Scene, method: str, params: dict, seed: int,
+                 resources: SceneResources | None = None):
+        self.scene, self.method, self.params, self.seed = scene, method, params, int(seed)
+        self.switches = METHOD_SWITCHES[method]
+        self.W, self.H = scene.resolution
+        self.stored = Reservoir.empty_of(self.W * self.H)
+        self.prev: PreviousFrame | None = None
+        self.resources = resources if resources is not None else SceneResources(scene)
+        self.light_path_rays = 0    # instant radiosity paths of the last frame (not shadow rays)
+        self.raw_ray_baseline = False
+        self.raw_ray_ms = None      # the last frame's bare shadow rays, with raw_ray_baseline
+
+    def frame_state(self, f: int, times: PassTimes) -> FrameState:
+        """bvh, emitters, vpl and gbuffer: what the resampling passes read."""
+        scene = self.scene
         sf = min(f, scene.frames - 1)
-        sf_prev = max(0, min(f - 1, scene.frames - 1))
-        ms = {}
-        t0 = time.perf_counter()
-        fr = Frame(scene, sf, self._geometry(sf))
-        ms["bvh"] = (time.perf_counter() - t0) * 1e3
-        t0 = time.perf_counter()
-        records = emitter_records(scene, sf)
+        with times("bvh"):
+            fr = Frame(scene, sf, self.resources.geometry(sf))
+        with times("emitters"):
+            E = self.resources.emitters.table(sf)
         self.light_path_rays = 0
         if scene.vpl is not None:
-            from .instant_radiosity import frame_records
-            records, self.light_path_rays = frame_records(scene, sf, records, (fr.geometry, fr.shapes))
-        E = EmitterTable(records, self.vpl_clamp)
-        ms["emitters"] = (time.perf_counter() - t0) * 1e3
-        t0 = time.perf_counter()
-        S = gbuffer(scene, fr)
-        ms["gbuffer"] = (time.perf_counter() - t0) * 1e3
-        idx = dr.arange(mi.UInt32, N)
-        xi, yi = mi.Int32(idx % W), mi.Int32(idx // W)
-        px, py = mi.Float(xi), mi.Float(yi)
-        rays = {}
+            with times("vpl"):
+                E, self.light_path_rays = self.resources.emitters.with_vpls(sf, E, (fr.geometry, fr.shapes))
+        with times("gbuffer"):
+            S = gbuffer(scene, fr)
+        return FrameState(f, sf, fr, S, E, Pixels.of(self.W, self.H))
 
-        # --- initial RIS ---------------------------------------------------------------------
-        t0 = time.perf_counter()
-        tracer = Tracer()
-        rng = Rng(seed, f, idx, "initial")
-        m_init = int(P["m_init"])
-        w_sum = mi.Float(0)
-        sel_e, sel_u, sel_v, sel_p = dr.full(mi.Int32, -1, N), mi.Float(0), mi.Float(0), mi.Float(0)
-        for j in range(m_init):
-            u0, u1, u2, us = rng.next(), rng.next(), rng.next(), rng.next()
-            e, u, v = E.sample(u0, u1, u2)
-            pdf = E.source_pdf(e)
-            p_hat = E.evaluate(S, e, u, v).p_hat
-            w_sum, take = ris_candidate(w_sum, p_hat, pdf, m_init, us, e >= 0)
-            sel_e, sel_u, sel_v, sel_p = (dr.select(take, e, sel_e), dr.select(take, u, sel_u),
-                                          dr.select(take, v, sel_v), dr.select(take, p_hat, sel_p))
-        z = dr.zeros(mi.Float, N)
-        Wr = ris_W(w_sum, sel_p)
-        canonical = Reservoir(sel_e, sel_u, sel_v, Wr, dr.full(mi.Float, 1.0, N), z, V3(z, z, z),
-                              dr.zeros(mi.Int32, N), dr.full(mi.Float, -1.0, N), dr.full(mi.Float, -1.0, N))
-        canonical = canonical.clear_sample(~((Wr > 0) & dr.isfinite(Wr)))
-        canonical = Reservoir.where(S.valid, canonical, Reservoir.empty_of(N))
-        if self.initial_visibility:
-            canonical, _ = self.trace_visibility(tracer, fr, S, canonical, E, S.valid & ~canonical.empty(), px, py)
-            if self.discard_invisible:
-                canonical = canonical.clear_sample(S.valid & (canonical.vbar == 0))
-        canonical.evaluated()
-        rays["initial"] = tracer.rays
-        ms["initial"] = (time.perf_counter() - t0) * 1e3
-
-        # --- temporal ------------------------------------------------------------------------
-        t0 = time.perf_counter()
-        temporal = canonical
-        wis = self.combine_mode == "wis"
-        if self.prev is not None and int(P["temporal"]):
-            pfr, PS, PE = self.prev
-            safe_mesh = mi.UInt32(dr.maximum(S.mesh, 0))
-            xf = padded(np.stack([m.to_world[sf_prev] for m in scene.meshes]) if scene.meshes else np.eye(4)[None])
-            rows = [[dr.gather(mi.Float64, mi.Float64(xf[:, r, c]), safe_mesh, S.valid) for c in range(4)]
-                    for r in range(3)]
-            x_prev = affine_point_gathered(rows, S.local_position)
-            ok, ppx, ppy, depth = pfr.camera.project(x_prev)
-            qx, qy = mi.Int32(dr.floor(ppx)), mi.Int32(dr.floor(ppy))
-            ok &= S.valid & (qx >= 0) & (qy >= 0) & (qx < W) & (qy < H)
-            q = mi.UInt32(dr.select(ok, qy * W + qx, 0))
-            ps = PS.gather(q, ok)
-            nt, dt = float(np.float32(P["normal_threshold"])), float(np.float32(P["depth_threshold"]))
-            ok &= (ps.valid & (ps.mesh == S.mesh) & (dot(ps.normal, S.normal) >= nt)
-                   & ~(dr.abs(depth - ps.view_depth) > dt * ps.view_depth))
-            t = self.stored.gather(q, ok)
-            ok &= t.finite()
-            t = t.replace(M=dr.minimum(t.M, float(P["m_cap"]) * dr.maximum(canonical.M, 1.0)), age=t.age + 1,
-                          ox=t.ox + mi.Float(xi - qx), oy=t.oy + mi.Float(yi - qy))
-            trng = Rng(seed, f, idx, "temporal")
-            u_sel = [trng.next(), trng.next()]
-            cands, member = [canonical, t], [mi.Bool(True), ok]
-            domains = [(S, E), (ps, PE)]
-            p = self.targets(cands, member, domains)
-            combined = combine(cands, member, p, u_sel, P["mis"], wis)
-            temporal = Reservoir.where(ok, combined, canonical)
-        temporal.evaluated()
-        ms["temporal"] = (time.perf_counter() - t0) * 1e3
-
-        # --- spatial -------------------------------------------------------------------------
-        t0 = time.perf_counter()
-        tracer = Tracer()
-        spatial = temporal
-        K = int(P["spatial_k"])
-        if K > 0:
-            srng = Rng(seed, f, idx, "spatial")
-            sched = Rng(seed, f, idx, "schedule")
-            radius_px = float(np.float32(P["spatial_radius"]))
-            nt, dt = float(np.float32(P["normal_threshold"])), float(np.float32(P["depth_threshold"]))
-            cands, member, domains = [temporal], [mi.Bool(True)], [(S, E)]
-            trace_spatial = self.combine_mode is not None
-            for k in range(K):
-                radius = radius_px * dr.sqrt(srng.next())
-                phi = TWO_PI * srng.next()
-                u_sched = sched.next()
-                nx, ny = xi + lround(radius * dr.cos(phi)), yi + lround(radius * dr.sin(phi))
-                ok = S.valid & ~((nx == xi) & (ny == yi)) & (nx >= 0) & (ny >= 0) & (nx < W) & (ny < H)
-                nidx = mi.UInt32(dr.select(ok, ny * W + nx, 0))
-                ns = S.gather(nidx, ok)
-                ok &= similar(S, ns, nt, dt)
-                r = temporal.gather(nidx, ok)
-                if trace_spatial:
-                    need = self.needs_ray(r, px, py, u_sched)
-                    r, _ = self.trace_visibility(tracer, fr, S, r, E, ok & ~r.empty() & need, px, py)
-                r = r.evaluated()
-                cands.append(r)
-                member.append(ok)
-                domains.append((ns, E))
-            # uSelect: one draw per member, in set order (per-lane counters past the 2K draws)
-            base = 2 * K
-            srng_index = mi.UInt32(base)
-            u_sel = []
-            for i in range(len(cands)):
-                srng.index = srng_index
-                u_sel.append(srng.next())
-                srng_index = dr.select(member[i], srng_index + 1, srng_index)
-            p = self.targets(cands, member, domains)
-            combined = combine(cands, member, p, u_sel, P["mis"], wis)
-            count = mi.Int32(0)
-            for i in range(1, len(cands)):
-                count += dr.select(member[i], 1, 0)
-            spatial = Reservoir.where(S.valid & (count > 0), combined, temporal)
-        spatial.evaluated()
-        rays["spatial"] = tracer.rays
-        ms["spatial"] = (time.perf_counter() - t0) * 1e3
-
-        # --- shade ---------------------------------------------------------------------------
-        t0 = time.perf_counter()
-        tracer = Tracer()
-        r = spatial
-        has = S.valid & ~r.empty()
-        c = E.evaluate(S, r.e, r.u, r.v, has)
-        if self.trace_final:
-            r, _ = self.trace_visibility(tracer, fr, S, r, E, has, px, py)
-            add = scale(c.f, r.W * r.vbar)
-        elif self.carry_rgb:
-            add = scale(r.C, c.p_hat * r.W)
-        else:
-            add = scale(c.f, r.W * r.vbar)
-        color = S.emission + select3(has, add, V3(0, 0, 0))
-        r.evaluated()
-        dr.eval(color)
-        rays["final"] = tracer.rays
-        ms["shade"] = (time.perf_counter() - t0) * 1e3
-        self.stored = r
-        self.prev = (fr, S, E)
+    def render_frame(self, f: int):
+        times = PassTimes()
+        st = self.frame_state(f, times)
+        P, sw, seed = self.params, self.switches, self.seed
+        with times("initial"):
+            initial = initial_pass(st, P, sw, seed)
+        with times("temporal"):
+            temporal = temporal_pass(st, self.prev, self.stored, initial.reservoirs, self.scene, P, sw, seed)
+        with times("spatial"):
+            spatial = spatial_pass(st, temporal.reservoirs, P, sw, seed)
+        with times("shade"):
+            color, final, final_rays = shade_pass(st, spatial.reservoirs, sw)
+        rays = {"initial": initial.rays, "spatial": spatial.rays, "final": final_rays}
+        self.raw_ray_ms = (raw_ray_baseline(st, int(sum(rays.values())), seed) if self.raw_ray_baseline
+                           else None)
+        self.stored = final
+        self.prev = PreviousFrame(st.geometry, st.gbuffer, st.emitters)
+        H, W = self.H, self.W
         img = {"rgb": np.stack([color.x.numpy(), color.y.numpy(), color.z.numpy()], -1).reshape(H, W, 3),
-               "vbar": r.vbar.numpy().reshape(H, W), "W": r.W.numpy().reshape(H, W),
-               "M": r.M.numpy().reshape(H, W)}
-        return img, ms, rays
+               "vbar": final.vbar.numpy().reshape(H, W), "W": final.W.numpy().reshape(H, W),
+               "M": final.M.numpy().reshape(H, W)}
+        return img, times.ms, rays
 
-    def needs_ray(self, r: Reservoir, px, py, u_sched):
-        rule = self.P["rays"]
-        if rule == "spatial":
-            return mi.Bool(True)
-        if rule == "fraction":
-            return u_sched < float(np.float32(self.P["spatial_fraction"]))
-        dx, dy = r.ox - px, r.oy - py
-        reusable = (r.age > 0) & (r.age <= int(self.P["max_age"])) & (
-            dr.sqrt(dx * dx + dy * dy) < float(np.float32(self.P["max_distance"])))
-        return ~reusable
 
-    def targets(self, cands, member, domains):
-        """p[i][k] = p_hat_k(y_i): candidate i's sample at candidate k's surface and emitters."""
-        n = len(cands)
-        mis = self.P["mis"]
-        p = [[mi.Float(0)] * n for _ in range(n)]
-        for i in range(n):
-            live = member[i] & ~cands[i].empty()
-            for k in range(n):
-                if k != 0 and mis == "1/M":
-                    continue
-                if mis == "pairwise" and k != 0 and k != i and i != 0:
-                    continue
-                s, E = domains[k]
-                ph = E.evaluate(s, cands[i].e, cands[i].u, cands[i].v, live & member[k]).p_hat
-                p[i][k] = dr.select(live & member[k], ph, 0.0)
-        return p
+def raw_ray_baseline(st: FrameState, count: int, seed: int) -> float:
+    """ms of `count` bare shadow rays on the frame's geometry scene (`--raw-ray-baseline`), as
+    frame_loop.cpp's rawRayBaseline builds them: ray j from valid pixel j mod (valid pixels) to a
+    light point drawn from stream RawBench. Only the ray_test kernel is timed (the rays are built
+    and evaluated first): the ray-tracing limit of the frame's shadow rays."""
+    S, E = st.gbuffer, st.emitters
+    valid = np.flatnonzero(S.valid.numpy())
+    if count <= 0 or len(valid) == 0 or not E.usable:
+        return 0.0
+    j = dr.arange(mi.UInt32, count)
+    pixel = dr.gather(mi.UInt32, mi.UInt32(valid.astype(np.uint32)), j % dr.opaque(mi.UInt32, len(valid)))
+    s = S.gather(pixel, mi.Bool(True))
+    rng = Rng(seed, st.frame, j, "rawbench")
+    u0, u1, u2 = rng.next(), rng.next(), rng.next()
+    e, u, v = E.sample(u0, u1, u2)
+    c = E.evaluate(s, e, u, v)
+    lit = c.p_hat > 0
+    to_light = select3(lit, c.to_light, s.normal)
+    distance = dr.select(lit, c.distance, 1.0)
+    eps = 1e-5 * (1.0 + max_abs(s.position))
+    o = s.position + scale(s.normal, eps)
+    finite = dr.isfinite(distance)
+    end = s.position + scale(to_light, dr.select(finite, distance, 0.0))
+    tfar = dr.select(finite, distance - eps - 1e-5 * (1.0 + max_abs(end)), dr.inf)
+    ray = mi.Ray3f(mi.Point3f(o), mi.Vector3f(to_light))
+    ray.maxt = dr.select(tfar > 0, tfar, 1.0)
+    dr.eval(ray.o, ray.d, ray.maxt)
+    t0 = time.perf_counter()
+    occluded = st.geometry.geometry.ray_test(ray)
+    dr.eval(occluded)
+    return (time.perf_counter() - t0) * 1e3

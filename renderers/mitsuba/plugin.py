@@ -69,14 +69,18 @@ class MitsubaRenderer(Renderer):
             return False, f"{why}: the wavefront methods need llvm_ad_rgb"
         return True, ""
 
-    def render(self, job: Job) -> RenderResult:
-        from pipeline.interchange import scene_hash
-        from pipeline.metrics.images import write_exr
-        from pipeline.provenance import git_revision
-        from pipeline.usd_loader import load_scene
+    supports_raw_ray_baseline = True   # render(raw_ray_baseline=True): scene.ray_test on the frame's shadow-ray count
 
+    def render(self, job: Job, raw_ray_baseline: bool = False, session: "Session | None" = None) -> RenderResult:
+        """raw_ray_baseline: each method frame's timings also get `raw_ray_ms`, the frame's
+        shadow-ray count traced bare on its geometry scene (benchmarks). session: what earlier
+        jobs of render_many already built (the scene, its geometry scenes and emitter tables)."""
+        from pipeline.interchange import scene_hash
+        from pipeline.provenance import git_revision
+
+        session = session if session is not None else Session()
         params = self.checked_params(job)
-        scene = load_scene(job.scene, resolution=job.resolution)
+        scene, resources = session.scene(job)
         problems = scene_problems(scene, job.method)
         if problems:
             raise RenderError(f"{self.name} {job.method} on {job.scene}: unsupported: " + "; ".join(problems))
@@ -84,7 +88,7 @@ class MitsubaRenderer(Renderer):
         out.mkdir(parents=True, exist_ok=True)
         frames = job.frames if job.frames is not None else scene.frames
         W, H = scene.resolution
-        mi, dr, variant, _ = self._env()
+        variant = self._env()[2]
         attrs = {"backend": "mitsuba", "method": job.method, "seed": str(job.seed),
                  "params": json.dumps({k: str(v) for k, v in params.items()})}
         record = {"backend": "mitsuba", "backend_version": self.version(), "variant": variant,
@@ -93,43 +97,100 @@ class MitsubaRenderer(Renderer):
                   "resolution": [W, H], "threads": os.cpu_count(), "frame_files": [], "timings": []}
         try:
             if job.method == "reference":
-                from .reference import render_reference
-                for f in range(frames):
-                    t0 = time.perf_counter()
-                    rgb, var, samples, conflicts, vpl, allocation = render_reference(scene, min(f, scene.frames - 1), job.spp,
-                                                                         job.seed, f)
-                    ms = (time.perf_counter() - t0) * 1e3
-                    name = f"frame_{f:04d}.exr"
-                    z = np.zeros((H, W), np.float32)
-                    write_exr(out / name, rgb, var, {"vbar": z, "W": z, "M": z}, dict(attrs, frame=str(f)))
-                    record["frame_files"].append(name)
-                    record["timings"].append({"frame": f, "ms": {"reference": ms, "total": ms},
-                                              "rays": {"reference": samples + vpl["shadow_rays"]},
-                                              "shadow_rays": samples + vpl["shadow_rays"],
-                                              "rays_per_pixel": (samples + vpl["shadow_rays"]) / (W * H),
-                                              "light_path_rays": vpl["light_path_rays"],
-                                              "vpls": vpl["count"], "light_conflicts": conflicts,
-                                              "samples_per_lighting_scene": allocation})
-                if scene.vpl is not None:
-                    record["reference_vpl"] = REFERENCE_VPL
+                reference_frames(scene, job, frames, out, attrs, record)
             else:
-                from .passes import FrameLoop
-                loop = FrameLoop(scene, job.method, params, job.seed)
-                for f in range(frames):
-                    img, ms, rays = loop.render_frame(f)
-                    ms = dict(ms)
-                    ms["total"] = sum(ms.values())
-                    name = f"frame_{f:04d}.exr"
-                    write_exr(out / name, img["rgb"], None, {"vbar": img["vbar"], "W": img["W"], "M": img["M"]},
-                              dict(attrs, frame=str(f)))
-                    total = int(sum(rays.values()))
-                    record["frame_files"].append(name)
-                    record["timings"].append({"frame": f, "ms": ms, "rays": rays, "shadow_rays": total,
-                                              "rays_per_pixel": total / (W * H),
-                                              "light_path_rays": loop.light_path_rays})
+                method_frames(scene, resources, job, params, frames, out, attrs, record, raw_ray_baseline)
         except (ValueError, RuntimeError) as e:
             raise RenderError(f"{self.name} {job.method} on {job.scene}: {e}") from e
         record.update(job=job.to_json(), scene=str(job.scene), git_revision=git_revision(),
                       scene_hash=scene_hash(scene))
         (out / "render.json").write_text(json.dumps(record, indent=1))
         return RenderResult(out, [out / f for f in record["frame_files"]], record)
+
+    def render_many(self, jobs: list[Job]):
+        """Jobs of one scene (any methods, seeds, params) in this process: Mitsuba and Dr.Jit are
+        set up once, the scene is read once, its geometry scenes (BVHs) and emitter tables are
+        built once, and each kernel is compiled once (frame, seed and counts are opaque). Each
+        job's result or exception is yielded as it is done: one failure fails one job."""
+        session = Session()
+        for job in jobs:
+            try:
+                yield job, self.render(job, session=session)
+            except Exception as e:          # noqa: BLE001 - reported per job by the caller
+                yield job, e
+
+
+class Session:
+    """Scenes and their SceneResources by (scene file or interchange, resolution), kept across
+    the jobs of one render_many call."""
+
+    def __init__(self):
+        self.scenes: dict = {}
+
+    def scene(self, job: Job):
+        key = (job.interchange or job.scene, tuple(job.resolution) if job.resolution else None)
+        if key not in self.scenes:
+            from .passes import SceneResources
+            scene = load_job_scene(job)
+            self.scenes[key] = (scene, SceneResources(scene))
+        return self.scenes[key]
+
+
+def load_job_scene(job: Job) -> Scene:
+    """The job's scene: its shared interchange folder when the batch wrote one, else the USD."""
+    if job.interchange:
+        import dataclasses
+        from pipeline import interchange
+        scene = interchange.read(job.interchange)
+        if job.resolution is not None and tuple(job.resolution) != tuple(scene.resolution):
+            scene = dataclasses.replace(scene, resolution=tuple(job.resolution))
+        return scene
+    from pipeline.usd_loader import load_scene
+    return load_scene(job.scene, resolution=job.resolution)
+
+
+def reference_frames(scene: Scene, job: Job, frames: int, out: Path, attrs: dict, record: dict) -> None:
+    from pipeline.metrics.images import write_exr
+    from .reference import render_reference
+    W, H = scene.resolution
+    for f in range(frames):
+        t0 = time.perf_counter()
+        rgb, var, samples, conflicts, vpl, allocation = render_reference(scene, min(f, scene.frames - 1), job.spp,
+                                                                         job.seed, f)
+        ms = (time.perf_counter() - t0) * 1e3
+        name = f"frame_{f:04d}.exr"
+        z = np.zeros((H, W), np.float32)
+        write_exr(out / name, rgb, var, {"vbar": z, "W": z, "M": z}, dict(attrs, frame=str(f)))
+        record["frame_files"].append(name)
+        record["timings"].append({"frame": f, "ms": {"reference": ms, "total": ms},
+                                  "rays": {"reference": samples + vpl["shadow_rays"]},
+                                  "shadow_rays": samples + vpl["shadow_rays"],
+                                  "rays_per_pixel": (samples + vpl["shadow_rays"]) / (W * H),
+                                  "light_path_rays": vpl["light_path_rays"],
+                                  "vpls": vpl["count"], "light_conflicts": conflicts,
+                                  "samples_per_lighting_scene": allocation})
+    if scene.vpl is not None:
+        record["reference_vpl"] = REFERENCE_VPL
+
+
+def method_frames(scene: Scene, resources, job: Job, params: dict, frames: int, out: Path, attrs: dict,
+                  record: dict, raw_ray_baseline: bool) -> None:
+    from pipeline.metrics.images import write_exr
+    from .passes import FrameLoop
+    W, H = scene.resolution
+    loop = FrameLoop(scene, job.method, params, job.seed, resources)
+    loop.raw_ray_baseline = raw_ray_baseline
+    for f in range(frames):
+        img, ms, rays = loop.render_frame(f)
+        ms = dict(ms)
+        ms["total"] = sum(ms.values())
+        name = f"frame_{f:04d}.exr"
+        write_exr(out / name, img["rgb"], None, {"vbar": img["vbar"], "W": img["W"], "M": img["M"]},
+                  dict(attrs, frame=str(f)))
+        total = int(sum(rays.values()))
+        record["frame_files"].append(name)
+        timing = {"frame": f, "ms": ms, "rays": rays, "shadow_rays": total,
+                  "rays_per_pixel": total / (W * H), "light_path_rays": loop.light_path_rays}
+        if loop.raw_ray_ms is not None:
+            timing["raw_ray_ms"] = loop.raw_ray_ms
+        record["timings"].append(timing)
