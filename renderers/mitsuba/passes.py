@@ -1,9 +1,11 @@
 """The frame loop of the method spec in Dr.Jit, wavefront style over all pixels, one function per
 pass as renderers/embree/src/frame_loop.cpp and the Vulkan shaders: gbuffer (scene.ray_intersect),
-initial_pass (sampleInitial: risCandidate, [initial ray]), temporal_pass (reprojection, combine),
-spatial_pass (neighbours, [schedule rays], combine), shade_pass. Shadow rays are scene.ray_test on
-the geometry scene (meshes only: UsdLux lights are not geometry) and are counted as the active
-lanes of each ray_test call. State between passes is named: GBuffer, EmitterTable (emitters.py),
+initial_pass (sample_initial: risCandidate, risW; [initial ray]), temporal_pass (reprojection,
+evaluate_targets, combine), spatial_pass (neighbours, spatial_needs_ray, combine), shade_pass;
+the names are the C++ and GLSL ones (sampleInitial, traceVisibility, evaluateTargets,
+spatialNeedsRay; reservoirs.combine is resampleWithTargets / combineWithTargets). Shadow rays
+are scene.ray_test on the geometry scene (meshes only: UsdLux lights are not geometry) and are
+counted as the active lanes of each ray_test call. State between passes is named: GBuffer, EmitterTable (emitters.py),
 Reservoir (reservoirs.py), FrameState, PreviousFrame."""
 from __future__ import annotations
 
@@ -301,7 +303,7 @@ def trace_visibility(tracer: Tracer, st: FrameState, r: Reservoir, active) -> Re
     return Reservoir.where(active, out, r)
 
 
-def target_matrix(cands: list[Reservoir], member: list, domains: list, mis: str):
+def evaluate_targets(cands: list[Reservoir], member: list, domains: list, mis: str):
     """TargetMatrix: p[i][k] = p_hat_k(y_i), candidate i's sample at candidate k's surface and
     emitters (only the entries the MIS mode reads)."""
     n = len(cands)
@@ -319,7 +321,7 @@ def target_matrix(cands: list[Reservoir], member: list, domains: list, mis: str)
     return p
 
 
-def needs_ray(params: dict, r: Reservoir, pix: Pixels, u_schedule):
+def spatial_needs_ray(params: dict, r: Reservoir, pix: Pixels, u_schedule):
     """The spatial pass's ray schedule (`rays`): always, a random fraction, or by age/distance."""
     rule = params["rays"]
     if rule == "spatial":
@@ -334,13 +336,10 @@ def needs_ray(params: dict, r: Reservoir, pix: Pixels, u_schedule):
 
 # --- one function per pass ----------------------------------------------------------------------
 
-def initial_pass(st: FrameState, params: dict, switches: MethodSwitches, seed: int) -> PassResult:
-    """sampleInitial over all pixels: m_init candidates by the alias table, RIS by p_hat
-    (risCandidate), then the initial shadow ray and bitterli2020's discard."""
-    S, E, N = st.gbuffer, st.emitters, dr.width(st.pixels.index)
-    tracer = Tracer()
-    rng = Rng(seed, st.frame, st.pixels.index, "initial")
-    m_init = int(params["m_init"])
+def sample_initial(S: GBuffer, E: EmitterTable, m_init: int, rng: Rng) -> Reservoir:
+    """sampleInitial over all pixels: m_init candidates by the alias table, resampled by p_hat
+    (risCandidate, risW); M = 1."""
+    N = dr.width(S.valid)
     w_sum = mi.Float(0)
     sel_e, sel_u, sel_v, sel_p = dr.full(mi.Int32, -1, N), mi.Float(0), mi.Float(0), mi.Float(0)
     for _ in range(m_init):
@@ -356,7 +355,15 @@ def initial_pass(st: FrameState, params: dict, switches: MethodSwitches, seed: i
     canonical = Reservoir(sel_e, sel_u, sel_v, Wr, dr.full(mi.Float, 1.0, N), z, V3(z, z, z),
                           dr.zeros(mi.Int32, N), dr.full(mi.Float, -1.0, N), dr.full(mi.Float, -1.0, N))
     canonical = canonical.clear_sample(~((Wr > 0) & dr.isfinite(Wr)))
-    canonical = Reservoir.where(S.valid, canonical, Reservoir.empty_of(N))
+    return Reservoir.where(S.valid, canonical, Reservoir.empty_of(N))
+
+
+def initial_pass(st: FrameState, params: dict, switches: MethodSwitches, seed: int) -> PassResult:
+    """The initial pass: sample_initial, then the initial shadow ray and bitterli2020's discard."""
+    S = st.gbuffer
+    tracer = Tracer()
+    rng = Rng(seed, st.frame, st.pixels.index, "initial")
+    canonical = sample_initial(S, st.emitters, int(params["m_init"]), rng)
     if switches.initial_visibility:
         canonical = trace_visibility(tracer, st, canonical, S.valid & ~canonical.empty())
         if switches.discard_invisible_initial:
@@ -394,7 +401,7 @@ def temporal_pass(st: FrameState, prev: PreviousFrame | None, stored: Reservoir,
     rng = Rng(seed, st.frame, pix.index, "temporal")
     u_select = [rng.next(), rng.next()]
     cands, member = [canonical, t], [mi.Bool(True), ok]
-    p = target_matrix(cands, member, [(S, st.emitters), (ps, prev.emitters)], params["mis"])
+    p = evaluate_targets(cands, member, [(S, st.emitters), (ps, prev.emitters)], params["mis"])
     combined = combine(cands, member, p, u_select, params["mis"], switches.combine == "wis")
     return PassResult(Reservoir.where(ok, combined, canonical).evaluated())
 
@@ -425,7 +432,7 @@ def spatial_pass(st: FrameState, temporal: Reservoir, params: dict, switches: Me
         ok &= similar(S, ns, nt, dt)
         r = temporal.gather(nidx, ok)
         if switches.combine is not None:
-            need = needs_ray(params, r, pix, u_schedule)
+            need = spatial_needs_ray(params, r, pix, u_schedule)
             r = trace_visibility(tracer, st, r, ok & ~r.empty() & need)
         cands.append(r.evaluated())
         member.append(ok)
@@ -437,7 +444,7 @@ def spatial_pass(st: FrameState, temporal: Reservoir, params: dict, switches: Me
         rng.index = counter
         u_select.append(rng.next())
         counter = dr.select(member[i], counter + 1, counter)
-    p = target_matrix(cands, member, domains, params["mis"])
+    p = evaluate_targets(cands, member, domains, params["mis"])
     combined = combine(cands, member, p, u_select, params["mis"], switches.combine == "wis")
     neighbours = mi.Int32(0)
     for i in range(1, len(cands)):

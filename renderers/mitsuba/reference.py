@@ -173,7 +173,59 @@ def allocate(spp: int, power: np.ndarray) -> list[int]:
     return n.tolist()
 
 
+def shaded_pixels(lit, lit_meshes, start, direction, valid):
+    """The pixels whose integrator ray hits a mesh at x_q in this lighting scene.
+
+    A light shape at x_q itself (a light touching or coplanar with the surface) may be hit by the
+    integrator's ray instead of x_q. A light's contribution to a point in its own plane is 0
+    (cos_y = 0), so those pixels get 0 from this scene. The probe is the integrator's own
+    intersection call (same ray, same flags, coherent), so it sees the hit the integrator will
+    see, whichever of two coplanar surfaces wins."""
+    probe = lit.ray_intersect(mi.Ray3f(mi.Point3f(start), direction), ray_flags=mi.RayFlags.All, coherent=True)
+    on_mesh = mi.Bool(False)
+    for shape in lit_meshes:
+        on_mesh |= probe.shape == mi.ShapePtr(shape)
+    shaded = valid & probe.is_valid() & on_mesh
+    dr.eval(shaded)
+    return shaded
+
+
+def scene_moments(lit, integrator, start, direction, shaded, n_g: int, seed_of_batch):
+    """n_g integrator samples a pixel on `lit`: per pixel (mean, variance of the mean), (N, 3)."""
+    N = dr.width(shaded)
+    s1, s2 = np.zeros((N, 3)), np.zeros((N, 3))
+    done, b = 0, 0
+    batch = max(1, min(n_g, LANES // max(N, 1)))
+    while done < n_g:
+        n = min(batch, n_g - done)
+        lane = dr.arange(mi.UInt32, N * n)
+        # opaque: the lane count, seed and light scene are kernel inputs, not literals, so
+        # one compiled integrator kernel serves every lighting scene, batch and seed
+        pix = lane // dr.opaque(mi.UInt32, n)
+        o = mi.Point3f(dr.gather(mi.Vector3f, start, pix))
+        d = dr.gather(mi.Vector3f, direction, pix)
+        active = dr.gather(mi.Bool, shaded, pix)
+        sampler = mi.load_dict({"type": "independent"})
+        sampler.seed(dr.opaque(mi.UInt32, seed_of_batch(b)), N * n)
+        L, _, _ = integrator.sample(lit, sampler, mi.Ray3f(o, d), None, active)
+        L = dr.select(active, L, 0.0)
+        dr.eval(L)   # one kernel for the three channels (each .numpy() would rerun it)
+        # per-pixel moments on the device (lanes are pixel-major), in double: E[x^2] - E[x]^2
+        # cancels too much in float32
+        x = [mi.Float64(L.x), mi.Float64(L.y), mi.Float64(L.z)]
+        sums = [dr.block_sum(c, n) for c in x] + [dr.block_sum(c * c, n) for c in x]
+        dr.eval(*sums)
+        s1 += np.stack([v.numpy() for v in sums[:3]], -1)
+        s2 += np.stack([v.numpy() for v in sums[3:]], -1)
+        done += n
+        b += 1
+    m = s1 / n_g
+    return m, np.maximum(s2 / n_g - m * m, 0.0) / (n_g - 1)
+
+
 def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame: int):
+    """One reference frame: (rgb, var of the mean, samples, light conflicts, VPL share, samples
+    per lighting scene)."""
     if cone_lights(scene):
         raise ValueError("a distant light with angle > 0 has no exact Mitsuba emitter: "
                          + ", ".join(l.path for l in cone_lights(scene)))
@@ -187,6 +239,7 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
     start = mi.Vector3f(ray.o.x + ray.d.x * k, ray.o.y + ray.d.y * k, ray.o.z + ray.d.z * k)
     direction = mi.Vector3f(ray.d.x, ray.d.y, ray.d.z)
     dr.eval(start, direction, valid)
+    valid_pixels = int(valid.numpy().sum())
     integrator = mi.load_dict({"type": "direct", "emitter_samples": 1, "bsdf_samples": BSDF_SAMPLES})
     mean = np.zeros((N, 3))
     var = np.zeros((N, 3))
@@ -197,52 +250,14 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
     lighting = LightingScenes(scene, frame)
     for g, ((lights, emissive), n_g) in enumerate(zip(scenes, allocation)):
         lit, lit_meshes = lighting.get(lights, emissive)
-        # A light shape at x_q itself (a light touching or coplanar with the surface) may be hit
-        # by the integrator's ray instead of x_q. A light's contribution to a point in its own
-        # plane is 0 (cos_y = 0), so those pixels get 0 from this scene. The probe is the
-        # integrator's own intersection call (same ray, same flags, coherent), so it sees the hit
-        # the integrator will see, whichever of two coplanar surfaces wins.
-        probe = lit.ray_intersect(mi.Ray3f(mi.Point3f(start), direction), ray_flags=mi.RayFlags.All, coherent=True)
-        on_mesh = mi.Bool(False)
-        for shape in lit_meshes:
-            on_mesh |= probe.shape == mi.ShapePtr(shape)
-        shaded = valid & probe.is_valid() & on_mesh
-        dr.eval(shaded)
-        del probe
-        conflicts += int(dr.count(valid & ~shaded)[0])
-        dr.eval(shaded)
-        shaded_pixels = int(dr.count(shaded)[0])
-        s1, s2 = np.zeros((N, 3)), np.zeros((N, 3))
-        done, b = 0, 0
-        batch = max(1, min(n_g, LANES // max(N, 1)))
-        while done < n_g:
-            n = min(batch, n_g - done)
-            lane = dr.arange(mi.UInt32, N * n)
-            # opaque: the lane count, seed and light scene are kernel inputs, not literals, so
-            # one compiled integrator kernel serves every lighting scene, batch and seed
-            pix = lane // dr.opaque(mi.UInt32, n)
-            o = mi.Point3f(dr.gather(mi.Vector3f, start, pix))
-            d = dr.gather(mi.Vector3f, direction, pix)
-            active = dr.gather(mi.Bool, shaded, pix)
-            r = mi.Ray3f(o, d)
-            sampler = mi.load_dict({"type": "independent"})
-            sampler.seed(dr.opaque(mi.UInt32, hash((seed, image_frame, g, b)) & 0x7FFFFFFF), N * n)
-            L, _, _ = integrator.sample(lit, sampler, r, None, active)
-            L = dr.select(active, L, 0.0)
-            dr.eval(L)   # one kernel for the three channels (each .numpy() would rerun it)
-            # per-pixel moments on the device (lanes are pixel-major), in double: E[x^2] - E[x]^2
-            # cancels too much in float32
-            x = [mi.Float64(L.x), mi.Float64(L.y), mi.Float64(L.z)]
-            sums = [dr.block_sum(c, n) for c in x] + [dr.block_sum(c * c, n) for c in x]
-            dr.eval(*sums)
-            s1 += np.stack([v.numpy() for v in sums[:3]], -1)
-            s2 += np.stack([v.numpy() for v in sums[3:]], -1)
-            done += n
-            b += 1
-            samples += shaded_pixels * n   # the integrator runs on shaded pixels only (active lanes)
-        m = s1 / n_g
+        shaded = shaded_pixels(lit, lit_meshes, start, direction, valid)
+        count = int(shaded.numpy().sum())
+        conflicts += valid_pixels - count
+        samples += count * n_g   # the integrator runs on shaded pixels only (active lanes)
+        m, v = scene_moments(lit, integrator, start, direction, shaded, n_g,
+                             lambda b, g=g: hash((seed, image_frame, g, b)) & 0x7FFFFFFF)
         mean += m
-        var += np.maximum(s2 / n_g - m * m, 0.0) / (n_g - 1)
+        var += v
     vpl = {"shadow_rays": 0, "light_path_rays": 0, "count": 0}
     if scene.vpl is not None:
         # The VPLs' share: no Mitsuba emitter has a VPL's cosine lobe with the clamp on the
