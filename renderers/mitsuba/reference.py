@@ -1,6 +1,6 @@
-"""`reference`: Mitsuba's own `direct` integrator (emitter sampling + BSDF sampling with MIS,
-code this project did not write), driven sample by sample through integrator.sample() on rays
-through the pixel centres.
+"""`reference`: Mitsuba's own `direct` integrator (its emitter sampling: code this project did
+not write), driven sample by sample through integrator.sample() on rays through the pixel
+centres.
 
 Why not mi.render on the sensor: UsdLux lights are not geometry in visreuse, while a Mitsuba area
 light is a shape that the camera sees and that occludes. Two measures make the integrand exactly
