@@ -489,24 +489,24 @@ class PassTimes:
 
 
 class SceneResources:
-    """What the frames of every job of one scene share (render_many): its geometry scenes (an
-    Embree BVH each) and its emitter tables. A static scene keeps one geometry scene; an animated
-    one keeps every frame's while they are small, else the last one."""
-    KEEP_TRIANGLES = 2_000_000   # triangles x frames kept for an animated scene
+    """What the frames of every job of one scene share (render_many): its geometry scene (an
+    Embree BVH) and its emitter tables. A static scene keeps its one geometry scene for every
+    job. An animated one keeps only the current frame's: the G-buffer's kernels compare hit
+    shapes with the meshes' pointers, literals of the kernel, so several live frame scenes
+    (distinct pointers) would each compile their own kernels, where rebuilding one scene at a
+    time reuses its freed addresses and the compiled kernels (measured: keeping every frame of
+    moving_occluder cost ~200 ms a frame of compilation)."""
 
     def __init__(self, scene: Scene):
         self.scene = scene
         self.animated = any(m.animated for m in scene.meshes)
-        triangles = sum(len(m.indices) for m in scene.meshes)
-        self.keep_all = triangles * max(scene.frames, 1) <= self.KEEP_TRIANGLES
         self.geometry_cache: dict = {}
         self.emitters = EmitterCache(scene, scene.vpl.clamp if scene.vpl else 10.0)
 
     def geometry(self, sf: int):
         key = sf if self.animated else 0
         if key not in self.geometry_cache:
-            if self.animated and not self.keep_all:
-                self.geometry_cache.clear()
+            self.geometry_cache.clear()
             self.geometry_cache[key] = geometry_scene(self.scene, sf)
         return self.geometry_cache[key]
 
