@@ -19,9 +19,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from pipeline.scenes_index import resolve  # noqa: E402
-from renderers.base import Job  # noqa: E402
-from renderers.registry import get  # noqa: E402
+from pipeline.scenes_index import resolve
+from renderers.base import Job
+from renderers.registry import get
 
 
 def reference_cost(backend: str, scene: str, resolution, spp: int, root: Path) -> dict:

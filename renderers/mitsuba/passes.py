@@ -60,7 +60,7 @@ class GBuffer:
     mesh: object
     local_position: object
 
-    def gather(self, index, active) -> "GBuffer":
+    def gather(self, index, active) -> GBuffer:
         out = {}
         for f in fields(self):
             x = getattr(self, f.name)
@@ -68,7 +68,7 @@ class GBuffer:
         out["valid"] = out["valid"] & active
         return GBuffer(**out)
 
-    def evaluated(self) -> "GBuffer":
+    def evaluated(self) -> GBuffer:
         dr.eval(*[getattr(self, f.name) for f in fields(self)])
         return self
 
@@ -257,7 +257,7 @@ class Pixels:
     py: object
 
     @classmethod
-    def of(cls, W: int, H: int) -> "Pixels":
+    def of(cls, W: int, H: int) -> Pixels:
         idx = dr.arange(mi.UInt32, W * H)
         xi, yi = mi.Int32(idx % W), mi.Int32(idx // W)
         return cls(idx, xi, yi, mi.Float(xi), mi.Float(yi))

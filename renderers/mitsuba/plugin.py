@@ -71,7 +71,7 @@ class MitsubaRenderer(Renderer):
 
     supports_raw_ray_baseline = True   # render(raw_ray_baseline=True): scene.ray_test on the frame's shadow-ray count
 
-    def render(self, job: Job, raw_ray_baseline: bool = False, session: "Session | None" = None) -> RenderResult:
+    def render(self, job: Job, raw_ray_baseline: bool = False, session: Session | None = None) -> RenderResult:
         """raw_ray_baseline: each method frame's timings also get `raw_ray_ms`, the frame's
         shadow-ray count traced bare on its geometry scene (benchmarks). session: what earlier
         jobs of render_many already built (the scene, its geometry scenes and emitter tables)."""
@@ -140,6 +140,7 @@ def load_job_scene(job: Job) -> Scene:
     """The job's scene: its shared interchange folder when the batch wrote one, else the USD."""
     if job.interchange:
         import dataclasses
+
         from pipeline import interchange
         scene = interchange.read(job.interchange)
         if job.resolution is not None and tuple(job.resolution) != tuple(scene.resolution):
@@ -151,6 +152,7 @@ def load_job_scene(job: Job) -> Scene:
 
 def reference_frames(scene: Scene, job: Job, frames: int, out: Path, attrs: dict, record: dict) -> None:
     from pipeline.metrics.images import write_exr
+
     from .reference import render_reference
     W, H = scene.resolution
     for f in range(frames):
@@ -176,6 +178,7 @@ def reference_frames(scene: Scene, job: Job, frames: int, out: Path, attrs: dict
 def method_frames(scene: Scene, resources, job: Job, params: dict, frames: int, out: Path, attrs: dict,
                   record: dict, raw_ray_baseline: bool) -> None:
     from pipeline.metrics.images import write_exr
+
     from .passes import FrameLoop
     W, H = scene.resolution
     loop = FrameLoop(scene, job.method, params, job.seed, resources)
