@@ -118,10 +118,16 @@ def test_reference_samples_are_split_across_the_lighting_scenes_by_power():
     scene = load_scene(resolve("petit_coin"), resolution=(16, 12))
     power = group_power(scene, 0, groups(scene))
     assert len(power) == len(scene.lights) and (power > 0).all()
-    # a shapeless light cannot shadow or be hit: such lights share one scene
-    point = load_scene(resolve("hard_cases"), resolution=(16, 12))
-    shapes = sum(l.type in ("rect", "disk", "sphere") for l in point.lights)
-    assert len(groups(point)) <= shapes + 1 + bool(point.emissive_meshes)
+    # a shapeless light (point, directional, tiny sphere) cannot shadow or be hit: such lights
+    # share one scene; every other light has its own
+    from renderers.mitsuba.reference import shapeless
+    hard = load_scene(resolve("hard_cases"), resolution=(16, 12))
+    flat = shapeless(hard, 0)
+    assert any(flat) and not all(flat)
+    assert all(flat[j] for j, l in enumerate(hard.lights) if l.type in ("point", "distant"))
+    scenes = groups(hard)
+    assert ([j for j in range(len(flat)) if flat[j]], False) in scenes
+    assert len(scenes) == flat.count(False) + 1 + bool(hard.emissive_meshes)
 
 
 def test_reference_variance_is_the_variance_of_its_mean(render):
