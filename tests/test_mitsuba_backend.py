@@ -343,3 +343,26 @@ def test_raw_ray_baseline_times_the_frames_shadow_rays(tmp_path):
     timings = r.render(job, raw_ray_baseline=True).record["timings"]
     assert all(t["raw_ray_ms"] > 0 and t["shadow_rays"] > 0 for t in timings)
     assert set(timings[0]["ms"]) == {"bvh", "emitters", "gbuffer", "initial", "temporal", "spatial", "shade", "total"}
+
+
+def test_emitter_tables_are_built_once_for_what_holds_still():
+    """The frame's emitter table is the same object while nothing emitting moves; a moving light
+    gets a new table with its new records, keeping the alias table while the powers are equal."""
+    import dataclasses
+    from pipeline.emitters import emitter_records
+    from renderers.mitsuba.passes import EmitterCache
+    mitsuba()
+    cornell = load_scene(resolve("cornell"), resolution=(16, 12))
+    cache = EmitterCache(cornell, 10.0)
+    assert cache.static and cache.table(0) is cache.table(3)
+    moving = load_scene(resolve("moving_occluder"), resolution=(16, 12))
+    cache = EmitterCache(moving, 10.0)
+    assert not cache.static and cache.table(0) is cache.table(1)   # only a non-emitting box moves
+    light = moving.lights[0]
+    shifted = light.to_world.copy()
+    shifted[1:, :3, 3] += 0.1 * np.arange(1, len(shifted))[:, None]   # translated: same power
+    scene = dataclasses.replace(moving, lights=[dataclasses.replace(light, to_world=shifted)])
+    cache = EmitterCache(scene, 10.0)
+    first, second = cache.table(0), cache.table(1)
+    assert second is not first and second.alias_arrays is first.alias_arrays
+    assert np.array_equal(second.records, emitter_records(scene, 1))
