@@ -130,19 +130,32 @@ def test_reference_samples_are_split_across_the_lighting_scenes_by_power():
     assert len(scenes) == flat.count(False) + 1 + bool(hard.emissive_meshes)
 
 
-def test_reference_variance_is_the_variance_of_its_mean(render):
-    """Two references of different seeds: sum (a - b)^2 estimates sum (var_a + var_b), whatever the
-    allocation. Over the ~800 lit pixels of 40x30 each term is a noisy but unbiased estimate; the
-    ratio of the sums has a relative sd of ~sqrt(2 / pixels) ~ 5 % for Gaussian errors, several
-    times that for the heavy tails of small lights (a few pixels carry the sum, so its typical
-    value sits below its mean: 0.78-0.81 here). [0.6, 1.5] still fails a variance that mixes up
-    the allocation (per-scene samples vs spp: a factor ~20 at 96 spp over 40 scenes)."""
-    a = read_exr(render("mitsuba", "petit_coin", "reference", seed=11, spp=96, res=(40, 30)).frames[0])
-    b = read_exr(render("mitsuba", "petit_coin", "reference", seed=12, spp=96, res=(40, 30)).frames[0])
+def test_reference_variance_is_the_variance_of_its_mean():
+    """Two references of different seeds: sum (a - b)^2 estimates sum (var_a + var_b) when var is
+    the variance of the mean under the allocation. Cornell with its light split into three (one 4x
+    brighter): 48 spp go 8 / 32 / 8 to the three lighting scenes. Over the ~1000 lit pixels of
+    40x30 the ratio of the sums came out 0.82-1.15 over 5 seed pairs (sd ~0.1); [0.7, 1.4] is ~3 sd,
+    while a variance that mixed up the allocation (spp for n_g) would be off by a factor 1.5-6.
+    (petit_coin's small bright spheres give this ratio tails too heavy to test: 0.6-2.7 over 5
+    pairs, with the old full-spp reference as well.)"""
+    import dataclasses
+    from renderers.mitsuba.reference import allocate, group_power, groups, render_reference
+    mitsuba()
+    scene = load_scene(resolve("cornell"), resolution=(40, 30))
+    light = scene.lights[0]
+
+    def moved(dx, k):
+        m = light.to_world.copy()
+        m[:, 0, 3] += dx
+        return dataclasses.replace(light, to_world=m, radiance=np.asarray(light.radiance) * k)
+    scene = dataclasses.replace(scene, lights=[moved(-0.3, 0.5), moved(0.0, 2.0), moved(0.3, 0.5)])
+    assert allocate(48, group_power(scene, 0, groups(scene))) == [8, 32, 8]
+    a = render_reference(scene, 0, 48, 11, 0)
+    b = render_reference(scene, 0, 48, 12, 0)
     # per channel: var.R/G/B are each channel's variance (the channels of a sample covary, so a
     # luminance variance would need the covariances too)
-    ratio = ((a.rgb - b.rgb) ** 2).sum(axis=(0, 1)) / (a.var + b.var).sum(axis=(0, 1))
-    assert ((0.6 < ratio) & (ratio < 1.5)).all(), ratio
+    ratio = ((a[0] - b[0]) ** 2).sum(axis=(0, 1)) / (a[1] + b[1]).sum(axis=(0, 1))
+    assert ((0.7 < ratio) & (ratio < 1.4)).all(), ratio
 
 
 SEEDS = range(8)
