@@ -139,6 +139,7 @@ def test_reference_variance_is_the_variance_of_its_mean():
     (petit_coin's small bright spheres give this ratio tails too heavy to test: 0.6-2.7 over 5
     pairs, with the old full-spp reference as well.)"""
     import dataclasses
+
     from renderers.mitsuba.reference import allocate, group_power, groups, render_reference
     mitsuba()
     scene = load_scene(resolve("cornell"), resolution=(40, 30))
@@ -362,6 +363,7 @@ def test_emitter_tables_are_built_once_for_what_holds_still():
     """The frame's emitter table is the same object while nothing emitting moves; a moving light
     gets a new table with its new records, keeping the alias table while the powers are equal."""
     import dataclasses
+
     from pipeline.emitters import emitter_records
     from renderers.mitsuba.passes import EmitterCache
     mitsuba()
