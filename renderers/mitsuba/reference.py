@@ -127,9 +127,8 @@ class LightingScenes:
         kind = d["type"]
         if kind not in self.templates:
             lit, meshes = lighting_scene(self.scene, self.frame, lights, False)
-            self.templates[kind] = (lit, meshes, lights[0])
-        lit, meshes, first = self.templates[kind]
-        params = mi.traverse(lit)
+            self.templates[kind] = (lit, meshes, lights[0], mi.traverse(lit))
+        lit, meshes, first, params = self.templates[kind]
         params[f"light_{first}.to_world"] = mi.AffineTransform4f(shape_to_world(d).tolist())
         params[f"light_{first}.emitter.radiance.value"] = mi.Color3f(*d["emitter"]["radiance"]["value"])
         params.update()
