@@ -106,6 +106,59 @@ def test_mitsuba_reference_agrees_with_the_embree_reference(render, scene, mitsu
     assert z.passed_fraction >= 0.95, f"{scene}: {z.passed_fraction:.3f} of {z.blocks} blocks, worst |z| {z.worst:.1f}"
 
 
+def test_reference_samples_are_split_across_the_lighting_scenes_by_power():
+    """The job's spp are the frame's samples a pixel in all: split in proportion to power, at
+    least two a lighting scene (each needs its own variance of the mean)."""
+    from renderers.mitsuba.reference import MIN_SAMPLES, allocate, group_power, groups
+    mitsuba()
+    n = allocate(1024, np.array([1.0, 3.0, 0.0, 4.0]))
+    assert sum(n) == 1024 and min(n) >= MIN_SAMPLES
+    assert n[2] == MIN_SAMPLES and abs(n[3] / n[1] - 4 / 3) < 0.01
+    assert sum(allocate(5, np.ones(4))) == 4 * MIN_SAMPLES     # fewer spp than the minimum needs
+    scene = load_scene(resolve("petit_coin"), resolution=(16, 12))
+    power = group_power(scene, 0, groups(scene))
+    assert len(power) == len(scene.lights) and (power > 0).all()
+    # a shapeless light (point, directional, tiny sphere) cannot shadow or be hit: such lights
+    # share one scene; every other light has its own
+    from renderers.mitsuba.reference import shapeless
+    hard = load_scene(resolve("hard_cases"), resolution=(16, 12))
+    flat = shapeless(hard, 0)
+    assert any(flat) and not all(flat)
+    assert all(flat[j] for j, l in enumerate(hard.lights) if l.type in ("point", "distant"))
+    scenes = groups(hard)
+    assert ([j for j in range(len(flat)) if flat[j]], False) in scenes
+    assert len(scenes) == flat.count(False) + 1 + bool(hard.emissive_meshes)
+
+
+def test_reference_variance_is_the_variance_of_its_mean():
+    """Two references of different seeds: sum (a - b)^2 estimates sum (var_a + var_b) when var is
+    the variance of the mean under the allocation. Cornell with its light split into three (one 4x
+    brighter): 48 spp go 8 / 32 / 8 to the three lighting scenes. Over the ~1000 lit pixels of
+    40x30 the ratio of the sums came out 0.82-1.15 over 5 seed pairs (sd ~0.1); [0.7, 1.4] is ~3 sd,
+    while a variance that mixed up the allocation (spp for n_g) would be off by a factor 1.5-6.
+    (petit_coin's small bright spheres give this ratio tails too heavy to test: 0.6-2.7 over 5
+    pairs, with the old full-spp reference as well.)"""
+    import dataclasses
+
+    from renderers.mitsuba.reference import allocate, group_power, groups, render_reference
+    mitsuba()
+    scene = load_scene(resolve("cornell"), resolution=(40, 30))
+    light = scene.lights[0]
+
+    def moved(dx, k):
+        m = light.to_world.copy()
+        m[:, 0, 3] += dx
+        return dataclasses.replace(light, to_world=m, radiance=np.asarray(light.radiance) * k)
+    scene = dataclasses.replace(scene, lights=[moved(-0.3, 0.5), moved(0.0, 2.0), moved(0.3, 0.5)])
+    assert allocate(48, group_power(scene, 0, groups(scene))) == [8, 32, 8]
+    a = render_reference(scene, 0, 48, 11, 0)
+    b = render_reference(scene, 0, 48, 12, 0)
+    # per channel: var.R/G/B are each channel's variance (the channels of a sample covary, so a
+    # luminance variance would need the covariances too)
+    ratio = ((a[0] - b[0]) ** 2).sum(axis=(0, 1)) / (a[1] + b[1]).sum(axis=(0, 1))
+    assert ((0.7 < ratio) & (ratio < 1.4)).all(), ratio
+
+
 SEEDS = range(8)
 
 
@@ -274,3 +327,57 @@ def test_command_line_and_outputs_follow_the_embree_contract(render, tmp_path):
     ref = render("mitsuba", "cornell", "reference", seed=1001, spp=256)
     assert set(ref.record["timings"][0]["rays"]) == {"reference"}
     assert read_exr(ref.frames[0]).var is not None
+
+
+def test_render_many_shares_the_scene_and_isolates_failures(render, tmp_path):
+    """render_many renders jobs of one scene in one session (the interchange read once, its
+    geometry and emitters built once): the images are render()'s, and a job that fails (here an
+    unknown method) fails alone."""
+    from pipeline import interchange
+    r = mitsuba()
+    scene = load_scene(resolve("moving_occluder"), resolution=RES)
+    folder = tmp_path / "scene"
+    interchange.write(scene, folder)
+    jobs = [Job(scene=str(resolve("moving_occluder")), backend="mitsuba", method=m, out=str(tmp_path / f"{i}-{m}"),
+                seed=s, frames=2, resolution=RES, interchange=str(folder))
+            for i, (m, s) in enumerate([("tokuyoshi2024", 4), ("no-such-method", 4), ("restir", 5)])]
+    results = list(r.render_many(jobs))
+    assert [j.method for j, _ in results] == [j.method for j in jobs]
+    assert isinstance(results[1][1], Exception) and "no-such-method" in str(results[1][1])
+    for (job, res), (method, seed) in zip([results[0], results[2]], [("tokuyoshi2024", 4), ("restir", 5)]):
+        alone = render("mitsuba", "moving_occluder", method, seed=seed, frames=2)
+        for a, b in zip(res.frames, alone.frames):
+            assert np.array_equal(read_exr(a).rgb, read_exr(b).rgb), (method, a)
+
+
+def test_raw_ray_baseline_times_the_frames_shadow_rays(tmp_path):
+    r = mitsuba()
+    job = Job(scene=str(resolve("cornell")), backend="mitsuba", method="tokuyoshi2024", out=str(tmp_path / "raw"),
+              seed=1, frames=2, resolution=(32, 24))
+    timings = r.render(job, raw_ray_baseline=True).record["timings"]
+    assert all(t["raw_ray_ms"] > 0 and t["shadow_rays"] > 0 for t in timings)
+    assert set(timings[0]["ms"]) == {"bvh", "emitters", "gbuffer", "initial", "temporal", "spatial", "shade", "total"}
+
+
+def test_emitter_tables_are_built_once_for_what_holds_still():
+    """The frame's emitter table is the same object while nothing emitting moves; a moving light
+    gets a new table with its new records, keeping the alias table while the powers are equal."""
+    import dataclasses
+
+    from pipeline.emitters import emitter_records
+    from renderers.mitsuba.passes import EmitterCache
+    mitsuba()
+    cornell = load_scene(resolve("cornell"), resolution=(16, 12))
+    cache = EmitterCache(cornell, 10.0)
+    assert cache.static and cache.table(0) is cache.table(3)
+    moving = load_scene(resolve("moving_occluder"), resolution=(16, 12))
+    cache = EmitterCache(moving, 10.0)
+    assert not cache.static and cache.table(0) is cache.table(1)   # only a non-emitting box moves
+    light = moving.lights[0]
+    shifted = light.to_world.copy()
+    shifted[1:, :3, 3] += 0.1 * np.arange(1, len(shifted))[:, None]   # translated: same power
+    scene = dataclasses.replace(moving, lights=[dataclasses.replace(light, to_world=shifted)])
+    cache = EmitterCache(scene, 10.0)
+    first, second = cache.table(0), cache.table(1)
+    assert second is not first and second.alias_arrays is first.alias_arrays
+    assert np.array_equal(second.records, emitter_records(scene, 1))
