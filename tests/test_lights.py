@@ -90,6 +90,25 @@ def test_spot_falloff_across_a_plane_is_the_usdlux_formula(tmp_path):
     assert np.allclose(got, want, rtol=1e-3, atol=1e-6)
 
 
+def test_mitsubas_reference_of_a_spot_beside_a_plain_light_agrees_with_embrees(tmp_path):
+    """Mitsuba's reference: the plain rect light through Mitsuba's own emitter and integrator,
+    the shaped one through this backend's own light sampling (own_reference.py, recorded in
+    render.json). Per-block Z-test against Embree's reference: the variance of the difference is
+    the sum of both references' variances of the mean; Sidak-corrected at 1%."""
+    from pipeline.metrics.ztest import block_ztest
+    path = textured_dome_stage(tmp_path, spot=True, dome=False)
+    e = render("embree", path, tmp_path / "e", spp=256, seed=1)
+    job = Job(scene=str(path), backend="mitsuba", method="reference", out=str(tmp_path / "m"), params={},
+              seed=2, frames=1, spp=256)
+    result = require("mitsuba").render(job)
+    assert result.record["reference_own_sampling"]["lights"] == ["/World/Spot"]
+    m = read_exr(result.frames[-1])
+    assert e.rgb.mean() > 0
+    for c in range(3):
+        z = block_ztest(m.rgb[None, :, :, c], e.rgb[..., c], e.var[..., c] + m.var[..., c], block=6)
+        assert z.passed_fraction == 1.0, (c, z.worst, z.threshold)
+
+
 def write_sky(path, sun=None):
     tex = np.full((16, 32, 3), 0.2, np.float32)
     tex[:8, :, 2] = 0.6                       # a bluer upper half: the map is not constant
@@ -101,8 +120,13 @@ def write_sky(path, sun=None):
     return tex
 
 
-def textured_dome_stage(tmp_path, sun=None, wall=True, spot=False):
+def textured_dome_stage(tmp_path, sun=None, wall=True, spot=False, dome=True):
     st = stage_with(tmp_path)
+    if not dome:
+        fill = UsdLux.RectLight.Define(st, "/World/Fill")
+        fill.AddTranslateOp().Set(Gf.Vec3d(0.4, 1.5, -0.3))
+        fill.AddRotateXOp().Set(-90.0)
+        fill.CreateIntensityAttr(3.0)
     if spot:
         rect = UsdLux.RectLight.Define(st, "/World/Spot")
         rect.AddTranslateOp().Set(Gf.Vec3d(-0.3, 1.2, 0.1))
@@ -113,10 +137,11 @@ def textured_dome_stage(tmp_path, sun=None, wall=True, spot=False):
         api.CreateShapingConeAngleAttr(25.0)
         api.CreateShapingConeSoftnessAttr(0.5)
         api.CreateShapingFocusAttr(1.5)
-    write_sky(tmp_path / "sky.exr", sun)
-    dome = UsdLux.DomeLight.Define(st, "/World/Dome")
-    dome.CreateTextureFileAttr().Set(Sdf.AssetPath("sky.exr"))
-    dome.AddRotateYOp().Set(30.0)
+    if dome:
+        write_sky(tmp_path / "sky.exr", sun)
+        sky = UsdLux.DomeLight.Define(st, "/World/Dome")
+        sky.CreateTextureFileAttr().Set(Sdf.AssetPath("sky.exr"))
+        sky.AddRotateYOp().Set(30.0)
     if not wall:
         return save(st)
     # A wall on the floor: what of the sky it hides depends on the map's orientation.

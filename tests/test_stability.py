@@ -128,9 +128,7 @@ CASES = {
     # A sun dome and 10k emissive triangles in one many-light set.
     "dome_plus_10k_lights": dome_and_10k_triangles,
 }
-# The Mitsuba reference cannot express UsdLux shaping (renderers/mitsuba/README.md): these cases'
-# energy bound is Embree's reference.
-REFERENCE_BACKEND = {"spot_1_degree": "embree", "spot_cone_just_misses": "embree"}
+
 
 
 def render(backend, scene, method, out, seed=0, frames=3, spp=64, sets=None):
@@ -155,8 +153,7 @@ def assert_finite(result):
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_hard_case_is_finite_and_energy_bounded(tmp_path, backend, case):
     scene = build(tmp_path, case, CASES[case])
-    ref_backend = REFERENCE_BACKEND.get(case, backend) if backend == "mitsuba" else backend
-    ref = render(ref_backend, scene, "reference", tmp_path / "ref", spp=256, seed=99)
+    ref = render(backend, scene, "reference", tmp_path / "ref", spp=256, seed=99)
     assert_finite(ref)
     ref_mean = read_exr(ref.frames[0]).rgb.mean()
     for method in METHODS:

@@ -23,6 +23,9 @@ UNSUPPORTED: dict[str, str] = {}
 REFERENCE_VPL = ("scene lights: Mitsuba's direct integrator; VPLs: this project's exact sum over every VPL "
                  "(emitters.py's clamped geometry term, Mitsuba ray_test visibility), not Mitsuba's: Mitsuba "
                  "has no point emitter with a cosine lobe and a clamp on the receiver-dependent geometry term")
+REFERENCE_SHAPED = ("UsdLux.ShapingAPI lights: Mitsuba's spot has another falloff (a linear ramp, "
+                    "no focus or tint), so their share of the reference is this backend's own light "
+                    "sampling with Mitsuba's shadow rays (own_reference.py)")
 VERSION = "0.1.0"
 
 
@@ -35,10 +38,6 @@ def scene_problems(scene: Scene, method: str) -> list[str]:
         if cones:
             out.append("distant light with angle > 0 (" + ", ".join(cones) + "): Mitsuba has no emitter "
                        "uniform in a cone of directions, so its reference cannot express it exactly")
-        shaped = [l.path for l in scene.lights if l.shaping is not None]
-        if shaped:
-            out.append("UsdLux.ShapingAPI (" + ", ".join(shaped) + "): Mitsuba's spot has another falloff "
-                       "(no smoothstep cone, no focus), so its reference cannot express it exactly")
     return out
 
 
@@ -115,6 +114,9 @@ class MitsubaRenderer(Renderer):
                                               "vpls": vpl["count"], "light_conflicts": conflicts})
                 if scene.vpl is not None:
                     record["reference_vpl"] = REFERENCE_VPL
+                shaped = [l.path for l in scene.lights if l.shaping is not None]
+                if shaped:
+                    record["reference_own_sampling"] = {"lights": shaped, "why": REFERENCE_SHAPED}
             else:
                 from .passes import FrameLoop
                 loop = FrameLoop(scene, job.method, params, job.seed)

@@ -28,6 +28,7 @@ import numpy as np
 from pipeline.ir import Scene
 
 from .env import load
+from .own_reference import own_sampling_reference, shaped_lights
 from .scene import cone_lights, geometry_scene, is_rigid, lighting_scene
 
 mi, dr, _variant, _ = load()
@@ -60,14 +61,16 @@ def pixel_rays(scene: Scene, geometry, frame: int, use_sensor: bool = False):
 
 
 def groups(scene: Scene) -> list[tuple[list[int], bool]]:
-    """(UsdLux light indices, emissive meshes on) of each lighting scene."""
+    """(UsdLux light indices, emissive meshes on) of each lighting scene; shaped lights are not
+    in any (own_reference.py estimates them)."""
     emissive = bool(scene.emissive_meshes)
-    if len(scene.lights) <= PER_LIGHT_MAX:
-        out = [([j], False) for j in range(len(scene.lights))]
+    lights = [j for j in range(len(scene.lights)) if j not in set(shaped_lights(scene))]
+    if len(lights) <= PER_LIGHT_MAX:
+        out = [([j], False) for j in lights]
         if emissive:
             out.append(([], True))
         return out
-    return [(list(range(len(scene.lights))), emissive)]
+    return [(lights, emissive)]
 
 
 def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame: int):
@@ -131,6 +134,12 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
         mean += m
         if spp > 1:
             var += np.maximum(s2 / spp - m * m, 0.0) / (spp - 1)
+    if shaped_lights(scene):
+        m, v, rays = own_sampling_reference(scene, frame, shaped_lights(scene), spp, seed, image_frame,
+                                            (geometry, shapes))
+        mean += m
+        var += v
+        samples += rays
     if any(l.type == "dome" for l in scene.lights):
         # A pixel whose camera ray leaves the scene sees the domes (the same lookup as every
         # backend's G-buffer: camera-visible radiance is not part of the integrand tested here).
