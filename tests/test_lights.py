@@ -223,3 +223,33 @@ def test_shaping_on_distant_or_dome_is_ignored_and_recorded_and_strict_refuses(t
     from pipeline.ir import SceneError
     with pytest.raises(SceneError, match="refused by --strict"):
         load_scene(path, strict=True)
+
+
+def test_dome_orientation_follows_the_schema_on_a_z_up_stage(tmp_path):
+    """DomeLight: the top pole is the stage world's +Y whatever its upAxis (on a Z-up stage that
+    is the IR's -Z); DomeLight_1 with poleAxis 'scene' turns the pole onto the stage's up axis
+    (the IR's +Y). The record's b axis is the pole (docs/interchange.md)."""
+    st = minimal_stage(tmp_path / "z.usda", up="Z", resolution=RES)
+    UsdLux.DomeLight.Define(st, "/World/Old")
+    UsdLux.DomeLight_1.Define(st, "/World/New")
+    scene = load_scene(save(st))
+    records = {scene.lights[int(r[19])].path: r for r in emitter_records(scene, 0) if r[0] == 7}
+    assert np.allclose(records["/World/Old"][7:10], [0, 0, -1], atol=1e-6)
+    assert np.allclose(records["/World/New"][7:10], [0, 1, 0], atol=1e-6)
+
+
+def test_a_dome_texture_in_another_format_is_its_mean_recorded_and_strict_refuses(tmp_path):
+    st = stage_with(tmp_path)
+    tex = write_sky(tmp_path / "sky.exr")
+    dome = UsdLux.DomeLight.Define(st, "/World/Dome")
+    dome.CreateTextureFileAttr().Set(Sdf.AssetPath("sky.exr"))
+    dome.CreateTextureFormatAttr().Set("mirroredBall")
+    path = save(st)
+    scene = load_scene(path)
+    light = next(l for l in scene.lights if l.type == "dome")
+    assert light.texture.shape == (1, 1, 3)
+    assert np.allclose(light.texture[0, 0], tex.reshape(-1, 3).mean(axis=0), rtol=1e-5)
+    assert "dome texture format" in {a["kind"] for a in scene.approximations}
+    from pipeline.ir import SceneError
+    with pytest.raises(SceneError, match="inputs:texture:format.*refused by --strict"):
+        load_scene(path, strict=True)
