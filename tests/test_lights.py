@@ -253,3 +253,20 @@ def test_a_dome_texture_in_another_format_is_its_mean_recorded_and_strict_refuse
     from pipeline.ir import SceneError
     with pytest.raises(SceneError, match="inputs:texture:format.*refused by --strict"):
         load_scene(path, strict=True)
+
+
+def test_the_plan_learns_domes_and_coloured_spots(tmp_path):
+    """A dome brings the environment-importance pass; two spots of distinct colours bring the
+    colour-leak metric and the methods it calls for, like any two lights."""
+    from pipeline.plan import make_plan
+    st = stage_with(tmp_path)
+    for name, colour, x in (("Red", (1, 0, 0), -0.5), ("Blue", (0, 0, 1), 0.5)):
+        s = UsdLux.SphereLight.Define(st, f"/World/{name}")
+        s.CreateColorAttr(Gf.Vec3f(*colour))
+        s.AddTranslateOp().Set(Gf.Vec3d(x, 1.0, 0))
+        UsdLux.ShapingAPI.Apply(s.GetPrim()).CreateShapingConeAngleAttr(30.0)
+    plan = make_plan(load_scene(save(st)))
+    assert "colour_leak" in plan.names("metrics") and "environment_importance" not in plan.names("passes")
+    UsdLux.DomeLight.Define(st, "/World/Dome")
+    plan = make_plan(load_scene(save(st)))
+    assert "environment_importance" in plan.names("passes")
