@@ -201,13 +201,18 @@ def test_a_sun_texel_a_million_times_the_rest_is_found_and_unbiased(tmp_path):
     dirs = latlong_direction(X.ravel(), C.ravel()) @ m.T
     d_omega = (2 * np.pi / 32) * (c0 - c1)
     irradiance = 1e6 * np.mean(np.maximum(dirs[:, 1], 0)) * d_omega
-    for method in ("reference", "restir"):
+    for method in ("restir", "tokuyoshi2024"):
         img = render("embree", path, tmp_path / method, method=method, spp=16).rgb.astype(np.float64)
         assert np.all(np.isfinite(img))
         assert img.max() < 10 * ALBEDO / np.pi * irradiance
-    ref = render("embree", path, tmp_path / "r2", spp=16).rgb.astype(np.float64)
-    floor = ref[..., 2] > 0
-    assert np.mean(ref[floor]) == pytest.approx(ALBEDO / np.pi * irradiance, rel=0.02)
+    ref = render("embree", path, tmp_path / "r2", spp=16)
+    rgb = ref.rgb.astype(np.float64)
+    floor = rgb[..., 2] > 0
+    # 5 standard errors of the floor's mean (the reference's own variances of the pixel means)
+    # plus the quadrature's error (64 x 64 midpoints of a smooth cosine: far below 1e-4).
+    se = np.sqrt(ref.var[..., 2][floor].mean() / floor.sum())
+    want = ALBEDO / np.pi * irradiance
+    assert abs(rgb[..., 2][floor].mean() - want) < 5 * se + 1e-4 * want
 
 
 def test_shaping_on_distant_or_dome_is_ignored_and_recorded_and_strict_refuses(tmp_path):
