@@ -90,6 +90,25 @@ def test_spot_falloff_across_a_plane_is_the_usdlux_formula(tmp_path):
     assert np.allclose(got, want, rtol=1e-3, atol=1e-6)
 
 
+def test_mitsubas_reference_of_a_spot_beside_a_plain_light_agrees_with_embrees(tmp_path):
+    """Mitsuba's reference: the plain rect light through Mitsuba's own emitter and integrator,
+    the shaped one through this backend's own light sampling (own_reference.py, recorded in
+    render.json). Per-block Z-test against Embree's reference: the variance of the difference is
+    the sum of both references' variances of the mean; Sidak-corrected at 1%."""
+    from pipeline.metrics.ztest import block_ztest
+    path = textured_dome_stage(tmp_path, spot=True, dome=False)
+    e = render("embree", path, tmp_path / "e", spp=256, seed=1)
+    job = Job(scene=str(path), backend="mitsuba", method="reference", out=str(tmp_path / "m"), params={},
+              seed=2, frames=1, spp=256)
+    result = require("mitsuba").render(job)
+    assert result.record["reference_own_sampling"]["lights"] == ["/World/Spot"]
+    m = read_exr(result.frames[-1])
+    assert e.rgb.mean() > 0
+    for c in range(3):
+        z = block_ztest(m.rgb[None, :, :, c], e.rgb[..., c], e.var[..., c] + m.var[..., c], block=6)
+        assert z.passed_fraction == 1.0, (c, z.worst, z.threshold)
+
+
 def write_sky(path, sun=None):
     tex = np.full((16, 32, 3), 0.2, np.float32)
     tex[:8, :, 2] = 0.6                       # a bluer upper half: the map is not constant
@@ -101,8 +120,13 @@ def write_sky(path, sun=None):
     return tex
 
 
-def textured_dome_stage(tmp_path, sun=None, wall=True, spot=False):
+def textured_dome_stage(tmp_path, sun=None, wall=True, spot=False, dome=True):
     st = stage_with(tmp_path)
+    if not dome:
+        fill = UsdLux.RectLight.Define(st, "/World/Fill")
+        fill.AddTranslateOp().Set(Gf.Vec3d(0.4, 1.5, -0.3))
+        fill.AddRotateXOp().Set(-90.0)
+        fill.CreateIntensityAttr(3.0)
     if spot:
         rect = UsdLux.RectLight.Define(st, "/World/Spot")
         rect.AddTranslateOp().Set(Gf.Vec3d(-0.3, 1.2, 0.1))
@@ -113,10 +137,11 @@ def textured_dome_stage(tmp_path, sun=None, wall=True, spot=False):
         api.CreateShapingConeAngleAttr(25.0)
         api.CreateShapingConeSoftnessAttr(0.5)
         api.CreateShapingFocusAttr(1.5)
-    write_sky(tmp_path / "sky.exr", sun)
-    dome = UsdLux.DomeLight.Define(st, "/World/Dome")
-    dome.CreateTextureFileAttr().Set(Sdf.AssetPath("sky.exr"))
-    dome.AddRotateYOp().Set(30.0)
+    if dome:
+        write_sky(tmp_path / "sky.exr", sun)
+        sky = UsdLux.DomeLight.Define(st, "/World/Dome")
+        sky.CreateTextureFileAttr().Set(Sdf.AssetPath("sky.exr"))
+        sky.AddRotateYOp().Set(30.0)
     if not wall:
         return save(st)
     # A wall on the floor: what of the sky it hides depends on the map's orientation.
@@ -176,13 +201,18 @@ def test_a_sun_texel_a_million_times_the_rest_is_found_and_unbiased(tmp_path):
     dirs = latlong_direction(X.ravel(), C.ravel()) @ m.T
     d_omega = (2 * np.pi / 32) * (c0 - c1)
     irradiance = 1e6 * np.mean(np.maximum(dirs[:, 1], 0)) * d_omega
-    for method in ("reference", "restir"):
+    for method in ("restir", "tokuyoshi2024"):
         img = render("embree", path, tmp_path / method, method=method, spp=16).rgb.astype(np.float64)
         assert np.all(np.isfinite(img))
         assert img.max() < 10 * ALBEDO / np.pi * irradiance
-    ref = render("embree", path, tmp_path / "r2", spp=16).rgb.astype(np.float64)
-    floor = ref[..., 2] > 0
-    assert np.mean(ref[floor]) == pytest.approx(ALBEDO / np.pi * irradiance, rel=0.02)
+    ref = render("embree", path, tmp_path / "r2", spp=16)
+    rgb = ref.rgb.astype(np.float64)
+    floor = rgb[..., 2] > 0
+    # 5 standard errors of the floor's mean (the reference's own variances of the pixel means)
+    # plus the quadrature's error (64 x 64 midpoints of a smooth cosine: far below 1e-4).
+    se = np.sqrt(ref.var[..., 2][floor].mean() / floor.sum())
+    want = ALBEDO / np.pi * irradiance
+    assert abs(rgb[..., 2][floor].mean() - want) < 5 * se + 1e-4 * want
 
 
 def test_shaping_on_distant_or_dome_is_ignored_and_recorded_and_strict_refuses(tmp_path):
@@ -198,3 +228,50 @@ def test_shaping_on_distant_or_dome_is_ignored_and_recorded_and_strict_refuses(t
     from pipeline.ir import SceneError
     with pytest.raises(SceneError, match="refused by --strict"):
         load_scene(path, strict=True)
+
+
+def test_dome_orientation_follows_the_schema_on_a_z_up_stage(tmp_path):
+    """DomeLight: the top pole is the stage world's +Y whatever its upAxis (on a Z-up stage that
+    is the IR's -Z); DomeLight_1 with poleAxis 'scene' turns the pole onto the stage's up axis
+    (the IR's +Y). The record's b axis is the pole (docs/interchange.md)."""
+    st = minimal_stage(tmp_path / "z.usda", up="Z", resolution=RES)
+    UsdLux.DomeLight.Define(st, "/World/Old")
+    UsdLux.DomeLight_1.Define(st, "/World/New")
+    scene = load_scene(save(st))
+    records = {scene.lights[int(r[19])].path: r for r in emitter_records(scene, 0) if r[0] == 7}
+    assert np.allclose(records["/World/Old"][7:10], [0, 0, -1], atol=1e-6)
+    assert np.allclose(records["/World/New"][7:10], [0, 1, 0], atol=1e-6)
+
+
+def test_a_dome_texture_in_another_format_is_its_mean_recorded_and_strict_refuses(tmp_path):
+    st = stage_with(tmp_path)
+    tex = write_sky(tmp_path / "sky.exr")
+    dome = UsdLux.DomeLight.Define(st, "/World/Dome")
+    dome.CreateTextureFileAttr().Set(Sdf.AssetPath("sky.exr"))
+    dome.CreateTextureFormatAttr().Set("mirroredBall")
+    path = save(st)
+    scene = load_scene(path)
+    light = next(l for l in scene.lights if l.type == "dome")
+    assert light.texture.shape == (1, 1, 3)
+    assert np.allclose(light.texture[0, 0], tex.reshape(-1, 3).mean(axis=0), rtol=1e-5)
+    assert "dome texture format" in {a["kind"] for a in scene.approximations}
+    from pipeline.ir import SceneError
+    with pytest.raises(SceneError, match="inputs:texture:format.*refused by --strict"):
+        load_scene(path, strict=True)
+
+
+def test_the_plan_learns_domes_and_coloured_spots(tmp_path):
+    """A dome brings the environment-importance pass; two spots of distinct colours bring the
+    colour-leak metric and the methods it calls for, like any two lights."""
+    from pipeline.plan import make_plan
+    st = stage_with(tmp_path)
+    for name, colour, x in (("Red", (1, 0, 0), -0.5), ("Blue", (0, 0, 1), 0.5)):
+        s = UsdLux.SphereLight.Define(st, f"/World/{name}")
+        s.CreateColorAttr(Gf.Vec3f(*colour))
+        s.AddTranslateOp().Set(Gf.Vec3d(x, 1.0, 0))
+        UsdLux.ShapingAPI.Apply(s.GetPrim()).CreateShapingConeAngleAttr(30.0)
+    plan = make_plan(load_scene(save(st)))
+    assert "colour_leak" in plan.names("metrics") and "environment_importance" not in plan.names("passes")
+    UsdLux.DomeLight.Define(st, "/World/Dome")
+    plan = make_plan(load_scene(save(st)))
+    assert "environment_importance" in plan.names("passes")

@@ -77,7 +77,8 @@ def shapeless(scene: Scene, frame: int) -> list[bool]:
     from pipeline.emitters import scene_bounds
     lo, hi = scene_bounds(scene, frame)
     radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-3)
-    return ["emitter" not in light_dict(light, frame, radius) for light in scene.lights]
+    return [light.shaping is None and "emitter" not in light_dict(light, frame, radius)
+            for light in scene.lights]   # shaped lights: own_reference.py, never a lighting scene
 
 
 def groups(scene: Scene, frame: int = 0) -> list[tuple[list[int], bool]]:
