@@ -73,6 +73,11 @@ def load_scene(path: str | Path, camera: str | None = None,
     return scene
 
 
+def scene_resolution(path: str | Path) -> tuple[int, int]:
+    """The scene's own (width, height), without loading its geometry."""
+    return _resolution(open_stage(path), str(path), None)[0]
+
+
 def resolution_source(path: str | Path) -> str:
     """Where a scene's resolution comes from: the Settings prim's path, or "default"."""
     return _resolution(open_stage(path), str(path), None)[1]

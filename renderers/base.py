@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Iterator
 
-from .params import parse_sets, validate_method
+from .params import parse_sets, pixel_params, validate_method
 
 
 @dataclass
@@ -74,7 +74,8 @@ class Renderer:
                 yield job, e
 
     def checked_params(self, job: Job) -> dict:
-        """The checks every backend makes before it renders; returns the job's full parameters."""
+        """The checks every backend makes before it renders; returns the job's full parameters,
+        screen-space ones in pixels of the job's width (renderers.params.pixel_params)."""
         ok, why = self.availability()
         if not ok:
             raise RenderError(f"{self.name}: unavailable: {why}")
@@ -82,4 +83,15 @@ class Renderer:
         params = parse_sets(job.params)
         if job.spp < 1:
             raise RenderError(f"{self.name}: spp must be >= 1, got {job.spp}")
-        return params
+        return pixel_params(params, render_width(job))
+
+
+def render_width(job: Job) -> int:
+    """The width the job renders at: its own resolution, else its interchange's, else the scene's."""
+    if job.resolution is not None:
+        return int(job.resolution[0])
+    if job.interchange is not None:
+        from pipeline.interchange import read_header
+        return int(read_header(job.interchange)["resolution"][0])
+    from pipeline.usd_loader import scene_resolution
+    return scene_resolution(job.scene)[0]

@@ -136,8 +136,10 @@ def test_wis_visibility_luminance_bias_depends_on_the_mis_weights(renders):
     """docs/methods.md "Where METHODS.md's claim and its algebra part": chained WIS visibility is
     unbiased in luminance where the MIS weights are constant (1/M), and biased (measured -1.1%
     on colour_leak at 96x54, 6 frames) under the balance heuristic with spatial reuse. Paired by
-    seed against restir (unbiased), so the reference's own error cancels."""
+    seed against restir (unbiased), so the reference's own error cancels. At the radius it was
+    measured with: 32 px exactly (a third of the image), not the default scaled to 96 wide."""
     def difference(**sets):
+        sets = {"spatial_radius": "32px", "max_distance": "16px", **sets}
         d = np.array([luminance(last_frame(renders("colour_leak", "tokuyoshi2024", seed=s, frames=6, resolution=(96, 54),
                                                    **sets)).rgb).sum() /
                       luminance(last_frame(renders("colour_leak", "restir", seed=s, frames=6, resolution=(96, 54),

@@ -21,7 +21,7 @@ from pipeline.metrics.flip import flip
 from pipeline.metrics.images import read_exr
 from pipeline.metrics.rmspe import relative_mean_error, rmspe, rmspe_channels
 from pipeline.metrics.temporal_delay import temporal_delay
-from pipeline.metrics.timing import timing_summary
+from pipeline.metrics.timing import rays_per_shaded_pixel, timing_summary
 from renderers.base import RenderResult
 
 from .executor import Outcome
@@ -29,8 +29,12 @@ from .executor import Outcome
 CROSS_REFERENCE_BACKEND = "embree"
 
 
+def _exrs(outcome: Outcome) -> list:
+    return [read_exr(f) for f in RenderResult.load(outcome.planned.job.out).frames]
+
+
 def _frames(outcome: Outcome) -> list[np.ndarray]:
-    return [read_exr(f).rgb for f in RenderResult.load(outcome.planned.job.out).frames]
+    return [f.rgb for f in _exrs(outcome)]
 
 
 def wants(scene, metric: str) -> bool:
@@ -115,9 +119,13 @@ class Evaluator:
     def _score(self, o: Outcome, ref: Outcome, xref: Outcome | None) -> None:
         p = o.planned
         ref_frames = _frames(ref)
-        frames = ref_frames if o is ref else _frames(o)
+        exrs = None if o is ref else _exrs(o)
+        frames = ref_frames if o is ref else [f.rgb for f in exrs]
         whole: dict[str, list[float]] = {}
         if o is not ref:
+            shaded = rays_per_shaded_pixel(o.record, [f.aux.get("M", np.zeros(1)) for f in exrs])
+            if shaded is not None:
+                whole["rays_per_shaded_pixel"] = [shaded]
             leak = wants(p.scene, "colour_leak")
             for f, img in enumerate(frames):
                 # FLIP (what a viewer sees) on the last, most converged frame only: it costs

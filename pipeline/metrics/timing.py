@@ -2,10 +2,17 @@
 
 Frame 0 is left out of the medians when there is more than one frame: it pays for the BVH
 build, first-touch allocations and an empty temporal history, none of which a steady frame has.
+
+Rays per pixel counts over every pixel of the image, background included; rays per shaded pixel
+over the pixels that hold a reservoir (aux.M > 0: initial RIS gives every primary hit M = 1,
+RTXDI's convention, and the background M = 0), so a schedule's "2 rays a shaded pixel" reads 2
+whatever share of the image is sky.
 """
 from __future__ import annotations
 
 import statistics
+
+import numpy as np
 
 
 def steady_timings(record: dict) -> list[dict]:
@@ -27,3 +34,12 @@ def timing_summary(record: dict) -> dict[str, float]:
     total_s = sum(t["ms"]["total"] for t in steady) / 1000.0
     out["rays_per_s"] = total_rays / total_s if total_s > 0 else float("nan")
     return out
+
+
+def rays_per_shaded_pixel(record: dict, confidence: list[np.ndarray]) -> float | None:
+    """Mean over the steady frames of shadow rays / shaded pixels; confidence: each frame's
+    aux.M (frame order). None where no frame has a shaded pixel (a reference has M = 0)."""
+    shaded = {f: int((m > 0).sum()) for f, m in enumerate(confidence)}
+    values = [t["shadow_rays"] / shaded[t["frame"]] for t in steady_timings(record)
+              if shaded.get(t["frame"]) and "shadow_rays" in t]
+    return statistics.fmean(values) if values else None

@@ -14,7 +14,8 @@ from ..context import DEFAULT_PARAMS
 COLUMNS = [("rmspe", "RMSPE", "pct"), ("bv.bias", "bias (seeds)", "pct"), ("rel_mean_error", "mean error", "pct"),
            ("flip", "FLIP", "f3"), ("leak", "colour leak", "pct"), ("bv.colour_bias", "colour bias (seeds)", "pct"),
            ("temporal_delay.subframe", "delay (frames)", "f2"),
-           ("ms_frame", "ms/frame", "f2"), ("rays_per_pixel", "rays/pixel", "f2"), ("xref.rmspe", "vs embree", "pct")]
+           ("ms_frame", "ms/frame", "f2"), ("rays_per_pixel", "rays/pixel", "f2"),
+           ("rays_per_shaded_pixel", "rays/shaded px", "f2"), ("xref.rmspe", "vs embree", "pct")]
 
 def fmt(value, kind: str) -> str:
     if value is None or not np.isfinite(value):
