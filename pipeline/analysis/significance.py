@@ -5,6 +5,16 @@ score), and a two-sided Student t-test on the per-seed differences says whether 
 distinguishable from 0. A one-sample form tests a single method's score against 0 (e.g.
 Bitterli's darkening: the mean error below 0).
 
+Three questions, each with its own error rate:
+- a difference ("below", "darkens"): the two-sided p; many of them are decided together with
+  Benjamini-Hochberg (`bh_adjusted`), which bounds the expected share of false claims among
+  those called significant (the false discovery rate) at ALPHA;
+- an equality ("no bias"): two one-sided tests (TOST) against a stated margin: significant means
+  the mean lies inside +-margin (a 1 - 2 alpha interval inside it), which not rejecting a
+  difference never shows;
+- how large an effect the seeds could have seen: `mde`, the true mean the two-sided test at
+  ALPHA detects with POWER (the non-central t, with the measured standard error).
+
 With one seed there is no spread to test against: the difference is reported, untested. Seeds
 are the independent unit; frames of one sequence are not (temporal reuse correlates them), so
 each seed contributes the mean over its steady frames.
@@ -13,12 +23,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
-from scipy import stats
+from scipy import optimize, stats
 
 ALPHA = 0.05
+POWER = 0.80
 
 
 @dataclass(frozen=True)
@@ -28,6 +39,10 @@ class Difference:
     seeds: int
     p: float         # two-sided p-value of "the mean is 0"; NaN with one seed
 
+    @property
+    def df(self) -> int:
+        return self.seeds - 1
+
     def state(self, alpha: float = ALPHA) -> str:
         """"lower" / "higher" (significant at alpha), "inconclusive", or "untested" (one seed)."""
         if self.seeds < 2 or not math.isfinite(self.p):
@@ -36,12 +51,71 @@ class Difference:
             return "inconclusive"
         return "lower" if self.mean < 0 else "higher"
 
+    def interval(self, level: float = 0.95) -> tuple[float, float]:
+        """The two-sided t interval of the mean; (NaN, NaN) with one seed."""
+        if self.seeds < 2:
+            return (float("nan"), float("nan"))
+        half = float(stats.t.ppf(0.5 + level / 2, self.df)) * self.stderr
+        return (self.mean - half, self.mean + half)
+
+    def tost_p(self, margin: float) -> float:
+        """p of "|true mean| >= margin" (TOST): below alpha, the mean is within +-margin."""
+        if self.seeds < 2:
+            return float("nan")
+        if self.stderr == 0.0:
+            return 0.0 if abs(self.mean) < margin else 1.0
+        above = stats.t.sf((self.mean + margin) / self.stderr, self.df)     # H0: mean <= -margin
+        below = stats.t.cdf((self.mean - margin) / self.stderr, self.df)    # H0: mean >= +margin
+        return float(max(above, below))
+
+    def mde(self, alpha: float = ALPHA, power: float = POWER) -> float:
+        return minimum_detectable_effect(self.stderr, self.df, alpha, power)
+
     def describe(self, unit: float = 100.0, suffix: str = " pp") -> str:
-        """'-24.0 pp ± 1.4 (2 seeds, p = 0.026)'; '... (1 seed, untested)'."""
-        head = f"{self.mean * unit:+.1f}{suffix}"
+        """'-24.0 pp [-30.1, -17.9] (95% CI, 8 seeds, p = 0.0026)'; '... (1 seed, untested)'."""
+        head = f"{self.mean * unit:+.1f}{suffix}" if abs(self.mean * unit) >= 0.05 or self.mean == 0 \
+            else f"{self.mean * unit:+.2g}{suffix}"
         if self.seeds < 2:
             return f"{head} (1 seed, untested)"
-        return f"{head} ± {self.stderr * unit:.1f} ({self.seeds} seeds, p = {self.p:.2g})"
+        lo, hi = self.interval()
+        return f"{head} [{lo * unit:+.2f}, {hi * unit:+.2f}] (95% CI, {self.seeds} seeds, p = {self.p:.2g})"
+
+
+def minimum_detectable_effect(stderr: float, df: int, alpha: float = ALPHA, power: float = POWER) -> float:
+    """The true mean a two-sided t-test at alpha rejects with probability `power`, for a mean
+    whose standard error is `stderr` on df degrees of freedom: solves
+    P(|T| > t_{1-alpha/2}) = power for T ~ non-central t(df, mde / stderr). inf below 1 df."""
+    if df < 1 or not math.isfinite(stderr):
+        return float("inf")
+    if stderr == 0.0:
+        return 0.0
+    crit = stats.t.ppf(1 - alpha / 2, df)
+
+    def shortfall(nc: float) -> float:
+        # scipy's far tail turns NaN at large nc, where it is ~0 anyway
+        upper, lower = (float(np.nan_to_num(v)) for v in (stats.nct.sf(crit, df, nc), stats.nct.cdf(-crit, df, nc)))
+        return upper + lower - power
+
+    hi = crit + 2.0
+    while shortfall(hi) < 0:        # power rises with nc: widen until it brackets
+        hi *= 1.5
+    nc = optimize.brentq(shortfall, 0.0, hi, xtol=1e-10)
+    return float(nc * stderr)
+
+
+def bh_adjusted(p: Sequence[float]) -> list[float]:
+    """Benjamini-Hochberg adjusted p-values (q-values): reject where q <= the chosen FDR. NaN
+    entries (untested) stay NaN and are not counted among the hypotheses."""
+    p = np.asarray(p, float)
+    out = np.full(p.shape, np.nan)
+    finite = np.flatnonzero(np.isfinite(p))
+    m = len(finite)
+    if m == 0:
+        return out.tolist()
+    order = finite[np.argsort(p[finite], kind="stable")]
+    scaled = p[order] * m / np.arange(1, m + 1)
+    out[order] = np.minimum(np.minimum.accumulate(scaled[::-1])[::-1], 1.0)
+    return out.tolist()
 
 
 def _test(d: np.ndarray) -> Difference:

@@ -3,20 +3,30 @@ a run's per-seed scores (significance.py) for every (scene, backend, parameters)
 
 `verdicts` takes one row per ok job with the columns scene, backend, method, params (the JSON of
 the full parameters), seed, animated (True / False / None: unknown) and the scores it tests
-(rmspe, abs_leak, rel_mean_error); a claim whose methods or scores are missing is left out. Each
-verdict is {scene, backend, claim, params (label), ok, text}: ok True where the claim holds
-(significantly, or exactly for the equalities), False where the opposite holds, None where the
-seeds cannot tell (inconclusive, or one seed: untested).
+(rmspe, abs_leak, rel_mean_error); a claim whose methods or scores are missing is left out.
+
+Three kinds of claim, each decided by its own rule:
+- difference ("below", "darkens"): ✓ where the difference in the claimed direction is
+  significant after Benjamini-Hochberg over every p-value of the matrix (FDR ALPHA), ✗ where
+  the opposite direction is, else ? with the minimum detectable effect at 80% power;
+- equivalence ("no luminance bias"): ✓ where TOST puts the mean inside +-EQUIVALENCE_MARGIN
+  (BH-adjusted as well), ✗ where a difference is significant, else ? (not rejecting is never ✓);
+  a ✗ names docs/methods.md's balance-heuristic cause only where its premise holds, else it
+  reads "unexplained";
+- exact ("equals", "keeps"): deterministic, seed for seed.
+Each verdict is {scene, backend, claim, params (label), ok (True / False / None), text, kind,
+seeds, effect, low, high (95% CI), p, q (BH), mde}.
 """
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 import pandas as pd
 
-from .significance import Difference, one_sample, paired_difference
+from .significance import ALPHA, POWER, Difference, bh_adjusted, one_sample, paired_difference
 
 # (better, than, metric, what it means). Not "tokuyoshi2024 below restir": in a static scene
 # restir equals wyman2021 (a claim of its own below), and in an animated one restir's fresh final
@@ -24,8 +34,12 @@ from .significance import Difference, one_sample, paired_difference
 ORDERINGS = [("tokuyoshi2024", "wyman2021", "rmspe", "in RMSPE at equal rays"),
              ("tokuyoshi2024-rgb", "tokuyoshi2024", "abs_leak", "in colour leak"),
              ("tokuyoshi2024+bitterli2020", "tokuyoshi2024", "abs_leak", "in colour leak")]
-SIGNIFICANT = {"lower": True, "higher": False}   # state -> ok, for "lower is the claim"
+# "No bias" holds when the mean luminance error (a fraction of the reference's mean) is shown to
+# lie within +-0.5% of the mean: below what a viewer sees, above the batch's noise floor.
+EQUIVALENCE_MARGIN = 0.005
 MARK = {True: "✓", False: "✗", None: "?"}
+BIAS_CAUSE = ("as chained WIS visibility under the balance heuristic with spatial reuse is "
+              "(docs/methods.md)")
 
 
 def pct(value: float) -> str:
@@ -37,27 +51,46 @@ def by_seed(g: pd.DataFrame, method: str, metric: str) -> dict[int, float]:
     return {int(s): float(v) for s, v in zip(rows.seed, pd.to_numeric(rows[metric], errors="coerce"))}
 
 
-def _ordering(g, better, than, metric, what) -> tuple[bool | None, str] | None:
+@dataclass
+class Pending:
+    """A verdict before the matrix-wide correction: its test(s) and how to word each outcome."""
+    scene: str
+    backend: str
+    claim: str
+    params: str                       # label
+    raw_params: dict
+    kind: str                         # "difference", "equivalence" or "exact"
+    d: Difference | None = None
+    head: str = ""                    # what is compared, e.g. "(70.0% vs 94.0%: "
+    words: dict = field(default_factory=dict)    # outcome -> sentence start
+    ok: bool | None = None            # exact claims: decided already
+    text: str = ""                    # exact claims: worded already
+    p_index: list[int] = field(default_factory=list)   # where its p-values sit in the family
+
+
+def _ordering(g, better, than, metric, what) -> Pending | None:
     d = paired_difference(by_seed(g, better, metric), by_seed(g, than, metric))
     if d is None:
         return None
     a, b = (float(np.nanmean(list(by_seed(g, m, metric).values()))) for m in (better, than))
-    state = d.state()
-    word = {"lower": "below", "higher": "NOT below", "untested": "below" if d.mean < 0 else "NOT below",
-            "inconclusive": "not distinguishable from"}[state]
-    return SIGNIFICANT.get(state), f"{better} {word} {than} {what} ({pct(a)} vs {pct(b)}: {d.describe()}"
+    return Pending("", "", "", "", {}, "difference", d, f"{pct(a)} vs {pct(b)}: ",
+                   {"holds": f"{better} below {than} {what}", "opposite": f"{better} NOT below {than} {what}",
+                    "unsure": f"cannot tell whether {better} is below {than} {what}"})
 
 
-def _wyman_equals_restir(g) -> tuple[bool, str] | None:
+def _wyman_equals_restir(g) -> Pending | None:
     """In a static scene under the default schedule, the same image per seed (RMSPE equal)."""
     a, b = by_seed(g, "wyman2021", "rmspe"), by_seed(g, "restir", "rmspe")
     shared = sorted(set(a) & set(b))
     if not shared:
         return None
     differ = [s for s in shared if not a[s] == b[s]]
-    if differ:
-        return False, f"wyman2021 does NOT equal restir in a static scene (RMSPE different on {len(differ)} of {len(shared)} seeds"
-    return True, f"wyman2021 equals restir in a static scene (RMSPE equal on all {len(shared)} seeds"
+    p = Pending("", "", "", "", {}, "exact")
+    p.ok = not differ
+    p.text = (f"wyman2021 does NOT equal restir in a static scene (RMSPE different on {len(differ)} of {len(shared)} seeds"
+              if differ else f"wyman2021 equals restir in a static scene (RMSPE equal on all {len(shared)} seeds")
+    p.d = Difference(0.0, 0.0, len(shared), float("nan"))
+    return p
 
 
 def _against_restir(g, method: str) -> tuple[Difference | None, str]:
@@ -73,68 +106,133 @@ def _against_restir(g, method: str) -> tuple[Difference | None, str]:
     return one_sample(mine), "mean error against the reference: "
 
 
-def _no_luminance_bias(g) -> tuple[bool | None, str] | None:
-    """tokuyoshi2024 is unbiased in luminance (static: no temporal delay). Not rejecting is what
-    can be shown; the interval says how small a bias the seeds would have seen."""
+def bias_premise_holds(params: dict) -> bool:
+    """docs/methods.md's cause of tokuyoshi2024's luminance bias needs varying MIS weights on a
+    candidate carrying a WIS average: the balance heuristic, spatial reuse of a temporal average,
+    and the default schedule (every spatial candidate traced fresh)."""
+    return (params.get("mis") == "balance" and int(params.get("spatial_k", 0)) >= 1
+            and int(params.get("temporal", 1)) == 1 and params.get("rays") == "spatial")
+
+
+def _no_luminance_bias(g) -> Pending | None:
+    """tokuyoshi2024 is unbiased in luminance (static: no temporal delay), as an equivalence:
+    within +-EQUIVALENCE_MARGIN of restir's mean."""
     d, what = _against_restir(g, "tokuyoshi2024")
     if d is None:
         return None
-    state = d.state()
-    ok = None if state == "untested" else state == "inconclusive"
-    # Biased is a finding, not a bug: docs/methods.md shows the spec's claim needs constant MIS weights.
-    word = {"inconclusive": "shows no luminance bias", "untested": "luminance bias untested"}.get(
-        state, "is biased in luminance, as chained WIS visibility under varying MIS weights is, docs/methods.md")
-    return ok, f"tokuyoshi2024 {word} ({what}{d.describe()}"
+    return Pending("", "", "", "", {}, "equivalence", d, what,
+                   {"holds": f"tokuyoshi2024 shows no luminance bias beyond ±{pct(EQUIVALENCE_MARGIN)}",
+                    "opposite": "tokuyoshi2024 is biased in luminance",
+                    "unsure": "cannot tell whether tokuyoshi2024 is biased in luminance"})
 
 
-def _rgb_keeps_luminance(g) -> tuple[bool, str] | None:
+def _rgb_keeps_luminance(g) -> Pending | None:
     """tokuyoshi2024-rgb keeps tokuyoshi2024's luminance, seed for seed."""
     a, b = by_seed(g, "tokuyoshi2024-rgb", "rel_mean_error"), by_seed(g, "tokuyoshi2024", "rel_mean_error")
     shared = [s for s in sorted(set(a) & set(b)) if np.isfinite(a[s]) and np.isfinite(b[s])]
     if not shared:
         return None
     worst = max(abs(a[s] - b[s]) for s in shared)
-    ok = worst <= 1e-4
-    return ok, (f"tokuyoshi2024-rgb {'keeps' if ok else 'does NOT keep'} the luminance of tokuyoshi2024 "
-                f"(mean error equal to {worst:.1e} on {len(shared)} seeds")
+    p = Pending("", "", "", "", {}, "exact")
+    p.ok = worst <= 1e-4
+    p.text = (f"tokuyoshi2024-rgb {'keeps' if p.ok else 'does NOT keep'} the luminance of tokuyoshi2024 "
+              f"(mean error equal to {worst:.1e} on {len(shared)} seeds")
+    p.d = Difference(worst, 0.0, len(shared), float("nan"))
+    return p
 
 
-def _bitterli_darkens(g) -> tuple[bool | None, str] | None:
+def _bitterli_darkens(g) -> Pending | None:
     d, what = _against_restir(g, "bitterli2020")
     if d is None:
         return None
-    state = d.state()
-    word = {"lower": "darkens", "higher": "does NOT darken", "untested": "darkens" if d.mean < 0 else "does NOT darken",
-            "inconclusive": "darkening not distinguishable from noise"}[state]
-    return SIGNIFICANT.get(state), f"bitterli2020 {word} ({what}{d.describe()}"
+    return Pending("", "", "", "", {}, "difference", d, what,
+                   {"holds": "bitterli2020 darkens", "opposite": "bitterli2020 does NOT darken (it brightens)",
+                    "unsure": "cannot tell whether bitterli2020 darkens"})
 
 
-def verdicts(seeds: pd.DataFrame, default_params: str, label: Callable[[str], str]) -> list[dict]:
-    """label: the parameters' JSON -> what the report calls them (e.g. 'defaults')."""
-    out = []
+def _checks(g, params: str, default: dict, methods: set) -> list[tuple[str, Callable[[], Pending | None]]]:
+    static = "animated" in g and (g.animated == False).all()  # noqa: E712 (None: unknown)
+    checks: list[tuple[str, Callable[[], Pending | None]]] = [
+        (f"{better} below {than} {what}", lambda b=better, t=than, m=metric, w=what: _ordering(g, b, t, m, w))
+        for better, than, metric, what in ORDERINGS if {better, than} <= methods and metric in g]
+    if static and {"wyman2021", "restir"} <= methods and json.loads(params) == default:
+        checks.append(("wyman2021 equals restir (static scene)", lambda: _wyman_equals_restir(g)))
+    if static and "tokuyoshi2024" in methods and "rel_mean_error" in g:
+        checks.append(("tokuyoshi2024 shows no luminance bias (static scene)", lambda: _no_luminance_bias(g)))
+    if {"tokuyoshi2024", "tokuyoshi2024-rgb"} <= methods and "rel_mean_error" in g:
+        checks.append(("tokuyoshi2024-rgb keeps the luminance of tokuyoshi2024", lambda: _rgb_keeps_luminance(g)))
+    if "bitterli2020" in methods and "rel_mean_error" in g:
+        checks.append(("bitterli2020 darkens", lambda: _bitterli_darkens(g)))
+    return checks
+
+
+def pending_verdicts(seeds: pd.DataFrame, default_params: str, label: Callable[[str], str]) -> list[Pending]:
+    """Every claim's test, before the matrix-wide correction."""
+    out: list[Pending] = []
     if seeds.empty:
         return out
     default = json.loads(default_params)
     for (scene, backend, params), g in seeds.groupby(["scene", "backend", "params"]):
-        methods, name = set(g.method), label(params)
-        static = "animated" in g and (g.animated == False).all()  # noqa: E712 (None: unknown)
-        checks: list[tuple[str, Callable[[], tuple | None]]] = [
-            (f"{better} below {than} {what}", lambda b=better, t=than, m=metric, w=what: _ordering(g, b, t, m, w))
-            for better, than, metric, what in ORDERINGS if {better, than} <= methods and metric in g]
-        if static and {"wyman2021", "restir"} <= methods and json.loads(params) == default:
-            checks.append(("wyman2021 equals restir (static scene)", lambda: _wyman_equals_restir(g)))
-        if static and "tokuyoshi2024" in methods and "rel_mean_error" in g:
-            checks.append(("tokuyoshi2024 shows no luminance bias (static scene)", lambda: _no_luminance_bias(g)))
-        if {"tokuyoshi2024", "tokuyoshi2024-rgb"} <= methods and "rel_mean_error" in g:
-            checks.append(("tokuyoshi2024-rgb keeps the luminance of tokuyoshi2024", lambda: _rgb_keeps_luminance(g)))
-        if "bitterli2020" in methods and "rel_mean_error" in g:
-            checks.append(("bitterli2020 darkens", lambda: _bitterli_darkens(g)))
-        for claim, check in checks:
-            found = check()
-            if found is not None:
-                ok, text = found
-                out.append({"scene": scene, "backend": backend, "claim": claim, "params": name, "ok": ok,
-                            "text": f"{text}; {name})"})
+        for claim, check in _checks(g, params, default, set(g.method)):
+            p = check()
+            if p is not None:
+                p.scene, p.backend, p.claim, p.params, p.raw_params = scene, backend, claim, label(params), json.loads(params)
+                out.append(p)
+    return out
+
+
+def _family(pending: list[Pending]) -> list[float]:
+    """The p-values of the whole matrix, one BH family: a difference claim's two-sided p; an
+    equivalence claim's TOST p and its two-sided p (a contradiction is a discovery too)."""
+    ps: list[float] = []
+    for v in pending:
+        if v.kind == "exact" or v.d is None or v.d.seeds < 2:
+            continue
+        tests = [v.d.p] if v.kind == "difference" else [v.d.tost_p(EQUIVALENCE_MARGIN), v.d.p]
+        v.p_index = list(range(len(ps), len(ps) + len(tests)))
+        ps.extend(tests)
+    return ps
+
+
+def _decide(v: Pending, q: list[float]) -> tuple[bool | None, str, float]:
+    """(ok, sentence, the q that decided it) of a difference or equivalence claim."""
+    d = v.d
+    if d.seeds < 2:
+        return None, f"{v.words['unsure']} ({v.head}{d.describe()}", float("nan")
+    mde = f"; detectable with {POWER:.0%} power: ±{pct(d.mde())}"
+    if v.kind == "difference":
+        (qd,) = (q[i] for i in v.p_index)
+        if qd <= ALPHA:
+            ok = d.mean < 0
+            return ok, f"{v.words['holds' if ok else 'opposite']} ({v.head}{d.describe()}, BH q = {qd:.2g}", qd
+        return None, f"{v.words['unsure']} ({v.head}{d.describe()}, BH q = {qd:.2g}{mde}", qd
+    q_equal, q_diff = (q[i] for i in v.p_index)
+    if q_equal <= ALPHA:
+        return True, f"{v.words['holds']} ({v.head}{d.describe()}, TOST BH q = {q_equal:.2g}", q_equal
+    if q_diff <= ALPHA:
+        cause = BIAS_CAUSE if bias_premise_holds(v.raw_params) else \
+            "unexplained: the premise of docs/methods.md's cause (balance heuristic, spatial reuse, default schedule) does not hold"
+        return False, f"{v.words['opposite']}, {cause} ({v.head}{d.describe()}, BH q = {q_diff:.2g}", q_diff
+    return None, (f"{v.words['unsure']} ({v.head}{d.describe()}; neither within ±{pct(EQUIVALENCE_MARGIN)} "
+                  f"(TOST BH q = {q_equal:.2g}) nor different (BH q = {q_diff:.2g}){mde}"), q_diff
+
+
+def verdicts(seeds: pd.DataFrame, default_params: str, label: Callable[[str], str]) -> list[dict]:
+    """label: the parameters' JSON -> what the report calls them (e.g. 'defaults')."""
+    pending = pending_verdicts(seeds, default_params, label)
+    q = bh_adjusted(_family(pending))
+    out = []
+    for v in pending:
+        d = v.d
+        if v.kind == "exact":
+            ok, text, qv = v.ok, v.text, float("nan")
+        else:
+            ok, text, qv = _decide(v, q)
+        lo, hi = d.interval() if v.kind != "exact" else (float("nan"), float("nan"))
+        out.append({"scene": v.scene, "backend": v.backend, "claim": v.claim, "params": v.params, "ok": ok,
+                    "text": f"{text}; {v.params})", "kind": v.kind, "seeds": d.seeds,
+                    "effect": d.mean, "low": lo, "high": hi, "p": d.p, "q": qv,
+                    "mde": d.mde() if v.kind != "exact" else float("nan")})
     return out
 
 
@@ -154,5 +252,7 @@ def verdict_matrix(items: list[dict]) -> dict:
     for r in table:
         r["cells"] = [r["cells"][s] for s in scenes]
     backends = sorted({v["backend"] for v in items})
-    return {"scenes": scenes, "rows": table, "counts": {m: sum(MARK[v["ok"]] == m for v in items) for m in MARK.values()},
+    used = sorted({v["seeds"] for v in items if "seeds" in v})
+    seeds = (f"{used[0]}" if len(used) == 1 else f"{used[0]}-{used[-1]}") if used else "the"
+    return {"scenes": scenes, "seeds": seeds, "rows": table, "counts": {m: sum(MARK[v["ok"]] == m for v in items) for m in MARK.values()},
             "legend": ", ".join(f"{b[:1]} {b}" for b in backends)}

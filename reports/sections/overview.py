@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pandas as pd
 
-from pipeline.analysis.verdicts import verdict_matrix, verdicts
+from pipeline.analysis.verdicts import EQUIVALENCE_MARGIN, verdict_matrix, verdicts
 
 from ..context import DEFAULT_PARAMS
 
@@ -66,5 +66,5 @@ def build(ctx) -> dict:
     not_ok = ctx.jobs[ctx.jobs.status != "ok"][["scene", "backend", "method", "seed", "status", "reason"]]
     found = verdicts(per_seed(ctx), DEFAULT_PARAMS, params_label)
     return {"headers": [h for _, h, _ in COLUMNS], "rows": table, "verdicts": found,
-            "verdict_matrix": verdict_matrix(found),
+            "verdict_matrix": verdict_matrix(found), "verdict_margin": fmt(EQUIVALENCE_MARGIN, "pct"),
             "counts": counts, "not_ok": not_ok.to_dict("records"), "problems": ctx.store.problems(ctx.run_id)}
