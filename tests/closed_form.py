@@ -2,6 +2,10 @@
 from __future__ import annotations
 
 import numpy as np
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender, UsdShade
+
+from pipeline.camera_rays import primary_ray
+from pipeline.emitters import emitter_records
 
 
 def polygon_irradiance(x: np.ndarray, n: np.ndarray, vertices: np.ndarray, radiance: float) -> np.ndarray:
@@ -21,3 +25,63 @@ def polygon_irradiance(x: np.ndarray, n: np.ndarray, vertices: np.ndarray, radia
         g /= np.linalg.norm(g, axis=1, keepdims=True)
         total += theta * (g @ n)
     return radiance / 2 * np.abs(total)
+
+
+# A Lambertian floor under a rect light, no occluder: the reference's closed-form test scene.
+ALBEDO = 0.5
+RES = (64, 64)
+
+
+def floor_under_rect(path, height, offset, size, tilt_deg):
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    cam = UsdGeom.Camera.Define(stage, "/World/Camera")
+    cam.GetFocalLengthAttr().Set(18.0)
+    cam.GetHorizontalApertureAttr().Set(20.0)
+    cam.GetVerticalApertureAttr().Set(20.0)
+    cam.AddTranslateOp().Set(Gf.Vec3d(0, 4, 0))
+    cam.AddRotateXOp().Set(-90.0)            # look straight down at the floor
+    floor = UsdGeom.Mesh.Define(stage, "/World/Floor")
+    floor.GetPointsAttr().Set([(-4, 0, 4), (4, 0, 4), (4, 0, -4), (-4, 0, -4)])
+    floor.GetFaceVertexCountsAttr().Set([4])
+    floor.GetFaceVertexIndicesAttr().Set([0, 1, 2, 3])
+    floor.GetSubdivisionSchemeAttr().Set("none")
+    mat = UsdShade.Material.Define(stage, "/World/Looks/Grey")
+    shader = UsdShade.Shader.Define(stage, "/World/Looks/Grey/Surface")
+    shader.CreateIdAttr("UsdPreviewSurface")
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(ALBEDO, ALBEDO, ALBEDO))
+    mat.CreateSurfaceOutput().ConnectToSource(shader.ConnectableAPI(), "surface")
+    UsdShade.MaterialBindingAPI.Apply(floor.GetPrim()).Bind(mat)
+    light = UsdLux.RectLight.Define(stage, "/World/Light")
+    light.GetWidthAttr().Set(size[0])
+    light.GetHeightAttr().Set(size[1])
+    light.GetIntensityAttr().Set(10.0)
+    light.AddTranslateOp().Set(Gf.Vec3d(offset, height, 0))
+    light.AddRotateXOp().Set(-90.0 + tilt_deg)
+    UsdRender.Settings.Define(stage, "/Render/Settings").GetResolutionAttr().Set(Gf.Vec2i(*RES))
+    stage.GetRootLayer().Save()
+    return path
+
+
+PLACEMENTS = {
+    "centred_high": dict(height=1.5, offset=0.0, size=(1.0, 1.0), tilt_deg=0.0),
+    "offset_low_long": dict(height=0.6, offset=0.8, size=(0.5, 2.0), tilt_deg=0.0),
+    "tilted": dict(height=1.0, offset=-0.5, size=(1.2, 0.8), tilt_deg=25.0),
+}
+
+
+def expected_image(scene) -> np.ndarray:
+    rec = emitter_records(scene, 0)[0].astype(np.float64)
+    p, a, b, n_light, L = rec[1:4], rec[4:7], rec[7:10], rec[10:13], rec[13]
+    quad = np.array([p, p + a, p + a + b, p + b])
+    w, h = scene.resolution
+    xs = []
+    for py in range(h):
+        for px in range(w):
+            o, d = primary_ray(scene, 0, px, py)
+            xs.append(o + d * (-o[1] / d[1]))          # hit on the floor plane y = 0
+    xs = np.array(xs)
+    E = polygon_irradiance(xs, np.array([0.0, 1.0, 0.0]), quad, L)
+    E[(xs - p) @ n_light <= 0] = 0.0        # behind a one-sided emitter's plane: no light
+    return (ALBEDO / np.pi * E).reshape(h, w)

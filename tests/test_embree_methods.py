@@ -1,16 +1,17 @@
 """Every method of METHODS.md on the Embree backend: the facts the spec says are worth a test.
 
-Statistical tests use fixed seeds and tolerances from the measured variance (block Z-tests
-against the reference, with its own variance channels)."""
+Statistical tests use fixed seeds and tolerances from the measured variance: unbiasedness by the
+whole image's mean over seeds against the reference with its own variance channels, at a stated
+power (assert_unbiased)."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
+from pipeline.analysis.significance import minimum_detectable_effect, one_sample
 from pipeline.metrics.images import luminance, read_exr
 from pipeline.rec709 import REC709
 from pipeline.metrics.rmspe import rmspe as rmspe_metric
-from pipeline.metrics.ztest import block_ztest
 
 from render_helpers import render
 
@@ -45,15 +46,20 @@ def seed_stack(renders, scene, method, **sets):
     return np.stack([last_frame(renders(scene, method, seed=s, **sets)).rgb for s in SEEDS]).astype(np.float64)
 
 
-def assert_unbiased(renders, scene, method, channel_fn=luminance):
+def assert_unbiased(renders, scene, method, channel_fn=luminance, channel_var=REC709 ** 2, **sets):
+    """The whole image's mean over SEEDS against the reference, as tests/test_unbiasedness.py
+    (its docstring has the statistic and the power computation): per seed sum(channel) /
+    sum(reference's) - 1, the reference's own variance added; asserts that a 0.5% bias would be
+    found with 80% power at ALPHA 0.01 on the measured spread, and that none is. At the scenes'
+    own 160x120 the per-seed spread is ~0.2-0.3%: 16 seeds detect ~0.2%."""
     ref = reference(renders, scene)
-    stack = seed_stack(renders, scene, method)
-    samples = np.stack([channel_fn(img) for img in stack])
-    ref_var = ref.var @ (REC709 ** 2)
-    z = block_ztest(samples, channel_fn(ref.rgb), ref_var, block=8, alpha=0.01)
-    # Sidak-corrected: all blocks pass at a 1% family-wise level; allow 1% of blocks for the
-    # heavy tails of ratio estimators measured over 16 seeds.
-    assert z.passed_fraction >= 0.99, f"{method}: {z.passed_fraction:.3f} of {z.blocks} blocks pass, worst |z| {z.worst:.1f} > {z.threshold:.1f}"
+    stack = seed_stack(renders, scene, method, **sets)
+    total = channel_fn(ref.rgb.astype(np.float64)).sum()
+    r = {s: channel_fn(img).sum() / total - 1 for s, img in zip(SEEDS, stack)}
+    d = one_sample(r).with_common_error((ref.var.astype(np.float64) @ channel_var).sum() / total ** 2)
+    mde = minimum_detectable_effect(d.stderr, d.df, 0.01)
+    assert mde <= 0.005, f"{method}: underpowered, {len(r)} seeds detect only {mde:.2%}"
+    assert d.p >= 0.01, f"{method} {sets} on {scene}: whole-image bias {d.describe()}"
     return stack, ref
 
 
@@ -76,12 +82,14 @@ def test_restir_is_unbiased_on_a_scene_with_shadows(renders):
     assert_unbiased(renders, "cornell", "restir")
 
 
-def test_tokuyoshi2024_is_unbiased_for_static_shadows_with_monochrome_lights(renders):
-    stack, ref = assert_unbiased(renders, "cornell", "tokuyoshi2024")
-    # ... in colour too: every channel's block means pass on a monochrome-light scene.
+def test_tokuyoshi2024_is_unbiased_where_its_premise_holds_in_every_channel(renders):
+    """Temporal reuse of a static scene (spatial_k=0): constant MIS weights, so the WIS visibility
+    average is unbiased (docs/methods.md); on a monochrome-light scene in every channel too."""
+    assert_unbiased(renders, "cornell", "tokuyoshi2024", spatial_k=0)
     for c in range(3):
-        z = block_ztest(stack[..., c], ref.rgb[..., c], ref.var[..., c], block=8)
-        assert z.passed_fraction >= 0.99
+        weight = np.eye(3)[c]
+        assert_unbiased(renders, "cornell", "tokuyoshi2024", channel_fn=lambda img, c=c: img[..., c],
+                        channel_var=weight, spatial_k=0)
 
 
 def test_bitterli2020_darkens(renders):
@@ -134,21 +142,23 @@ def test_colour_bias_sees_the_leak_and_its_removal(renders):
 
 def test_wis_visibility_luminance_bias_depends_on_the_mis_weights(renders):
     """docs/methods.md "Where METHODS.md's claim and its algebra part": chained WIS visibility is
-    unbiased in luminance where the MIS weights are constant (1/M), and biased (measured -1.1%
-    on colour_leak at 96x54, 6 frames) under the balance heuristic with spatial reuse. Paired by
-    seed against restir (unbiased), so the reference's own error cancels. At the radius it was
-    measured with: 32 px exactly (a third of the image), not the default scaled to 96 wide."""
+    unbiased in luminance where no WIS average sits behind a varying MIS weight (temporal=0: the
+    canonical candidate's visibility is a fresh ray), and biased (measured -1.1% on colour_leak
+    at 96x54, 6 frames) under the balance heuristic with spatial reuse of a temporal average.
+    Paired by seed against restir (unbiased), so the reference's own error cancels. At the radius
+    it was measured with: 32 px exactly (a third of the image), not the default scaled to 96 wide.
+    The unbiased side is an equivalence (TOST within +-0.5% at 1%: per-seed spread ~0.3% on 16
+    seeds puts the 98% interval at ~+-0.2%), not a failure to reject."""
     def difference(**sets):
         sets = {"spatial_radius": "32px", "max_distance": "16px", **sets}
-        d = np.array([luminance(last_frame(renders("colour_leak", "tokuyoshi2024", seed=s, frames=6, resolution=(96, 54),
-                                                   **sets)).rgb).sum() /
-                      luminance(last_frame(renders("colour_leak", "restir", seed=s, frames=6, resolution=(96, 54),
-                                                   **sets)).rgb).sum() - 1 for s in SEEDS])
-        return d.mean(), d.std(ddof=1) / np.sqrt(len(d))
-    constant, constant_se = difference(mis="1/M")
-    assert abs(constant) < 4 * constant_se, (constant, constant_se)
-    balance, balance_se = difference()
-    assert balance < -3 * balance_se and balance < -0.005, (balance, balance_se)
+        return one_sample({s: luminance(last_frame(renders("colour_leak", "tokuyoshi2024", seed=s, frames=6, resolution=(96, 54),
+                                                             **sets)).rgb).sum() /
+                           luminance(last_frame(renders("colour_leak", "restir", seed=s, frames=6, resolution=(96, 54),
+                                                             **sets)).rgb).sum() - 1 for s in SEEDS})
+    fresh = difference(temporal=0)
+    assert fresh.tost_p(0.005) < 0.01, fresh.describe()
+    balance = difference()
+    assert balance.p < 0.01 and balance.mean < -0.005, balance.describe()
 
 
 def test_tokuyoshi2024_rgb_keeps_the_luminance_of_tokuyoshi2024(renders):

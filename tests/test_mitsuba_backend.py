@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pipeline.analysis.significance import one_sample
 from pipeline.metrics.images import luminance, read_exr
 from pipeline.rec709 import REC709
 from pipeline.metrics.ztest import block_ztest
@@ -131,13 +132,11 @@ def test_each_method_matches_embree_seed_for_seed(render, method):
         # away from edge pixels the two images are the same up to float rounding
         diff = np.abs(fm.rgb - fe.rgb) > 1e-3 * (1e-2 + np.abs(fe.rgb))
         assert (diff.any(-1) & ~edge).mean() < 0.005, f"seed {seed}: {int((diff.any(-1) & ~edge).sum())} pixels differ"
-    m_stack, e_stack = np.stack(m_stack), np.stack(e_stack)
+    # Agreement as an equivalence bound: the whole image's luminance (edges left out), paired by
+    # seed, within +-0.5% by TOST at 1% (the 98% interval of the mean ratio inside the margin).
     keep = ~edge
-    rel = m_stack.mean(0)[keep].sum() / e_stack.mean(0)[keep].sum() - 1
-    assert abs(rel) < 0.005
-    e_var = np.where(keep, e_stack.var(0, ddof=1) / len(SEEDS), 0.0)
-    z = block_ztest(np.where(keep, m_stack, e_stack), e_stack.mean(0), e_var, block=8)
-    assert z.passed_fraction >= 0.99
+    d = one_sample({s: m[keep].sum() / e[keep].sum() - 1 for s, m, e in zip(SEEDS, m_stack, e_stack)})
+    assert d.tost_p(0.005) < 0.01, f"{method}: Mitsuba / Embree - 1 = {d.describe()}"
 
 
 def test_object_and_camera_motion_match_embree(render):

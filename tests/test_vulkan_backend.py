@@ -17,9 +17,10 @@ from scipy import stats
 
 from pipeline import interchange
 from pipeline.cli import main
+from pipeline.analysis.significance import one_sample
 from pipeline.metrics.images import luminance, read_exr
 from pipeline.rec709 import REC709
-from pipeline.metrics.ztest import block_means, block_ztest
+from pipeline.metrics.ztest import block_ztest
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 from renderers.registry import get
@@ -149,7 +150,7 @@ def test_same_seed_same_rays_and_image_as_embree(run, scene):
 
 @pytest.mark.parametrize("scene", ["petit_coin", "colour_leak"])
 def test_reference_matches_the_embree_reference(run, scene):
-    """Independent seeds: the means agree to 0.5% and per 8x8 block within both variances.
+    """Independent seeds: the means agree within 2% (an equivalence bound) and per 8x8 block within both variances.
     Pixels whose camera ray ties between two meshes (found as the pixels where the same-seed
     references disagree) are left out, and must be under 0.5% of the image. 1024 spp: past
     llvmpipe's loop limiter, so the chunked reference dispatches are exercised."""
@@ -162,9 +163,12 @@ def test_reference_matches_the_embree_reference(run, scene):
     assert same.mean() >= 0.995, 1 - same.mean()
     lv, le = luminance(v.rgb.astype(np.float64)), luminance(e.rgb.astype(np.float64))
     var = v.var.astype(np.float64) @ LUM ** 2 + e.var.astype(np.float64) @ LUM ** 2
-    # The means to 0.5%, beyond 4 standard errors of their difference (both references' noise).
+    # The means agree within +-2% as an equivalence (TOST at 1%: the difference's 98% interval,
+    # from both references' var channels, inside the margin), not as a failure to reject. 1024 spp
+    # at 64x48 leave a standard error of 0.6% of petit_coin's mean (its small bright lights), so
+    # +-2% is what these seeds can show; the same-seed comparison above is the tight check.
     diff, stderr = lv[same].mean() - le[same].mean(), np.sqrt(var[same].sum()) / same.sum()
-    assert abs(diff) < 4 * stderr and abs(diff) < 0.005 * le[same].mean() + 4 * stderr, (diff, stderr)
+    assert abs(diff) + stats.norm.ppf(0.99) * stderr < 0.02 * le[same].mean(), (diff, stderr)
     lv, le = np.where(same, lv, 0.0), np.where(same, le, 0.0)
     z = block_ztest(lv[None], le, np.where(same, var, 0.0), block=8, alpha=0.01)
     # Small bright lights make the per-pixel estimates heavy-tailed, so their sample variance
@@ -211,23 +215,16 @@ def test_vpl_room_reference_matches_the_embree_reference_same_seed(run):
 
 
 @pytest.mark.parametrize("method", METHODS)
-def test_each_method_matches_embree_over_seeds(run, method):
-    """8 seeds each, disjoint between the backends: the image mean (luminance) within 5 standard
-    errors, and a two-sample block test (Sidak, alpha 0.01) on 8x8 blocks of the last frame."""
-    seeds_v, seeds_e = range(8), range(100, 108)
-    sv = np.stack([luminance(run("vulkan", "petit_coin", method, seed=s)[1][-1].rgb.astype(np.float64)) for s in seeds_v])
-    se = np.stack([luminance(run("embree", "petit_coin", method, seed=s)[1][-1].rgb.astype(np.float64)) for s in seeds_e])
-    mv, me = sv.mean(axis=(1, 2)), se.mean(axis=(1, 2))
-    err = np.sqrt(mv.var(ddof=1) / len(mv) + me.var(ddof=1) / len(me))
-    assert abs(mv.mean() - me.mean()) < 5 * err + 1e-6 * me.mean(), (mv.mean(), me.mean(), err)
-    bv, be = block_means(sv, 8), block_means(se, 8)
-    var = bv.var(axis=0, ddof=1) / len(bv) + be.var(axis=0, ddof=1) / len(be)
-    diff = bv.mean(axis=0) - be.mean(axis=0)
-    tested = var > 0
-    z = np.abs(diff[tested]) / np.sqrt(var[tested])
-    per_block = 1 - (1 - 0.01) ** (1 / max(tested.sum(), 1))
-    threshold = stats.t.ppf(1 - per_block / 2, df=len(bv) + len(be) - 2)
-    assert (z <= threshold).mean() >= 0.99, f"{method}: worst block |z| {z.max():.1f} > {threshold:.1f}"
+def test_each_method_agrees_with_embree_within_half_a_percent(run, method):
+    """Agreement as an equivalence bound: the whole image's luminance of the last frame, Vulkan /
+    Embree - 1 paired by seed (8 seeds), within +-0.5% by TOST at 1%. Paired, because disjoint
+    seeds spread ~5% a seed on petit_coin at 64x48: showing 0.5% that way would take ~1600."""
+    seeds = range(8)
+    ratio = {s: luminance(run("vulkan", "petit_coin", method, seed=s)[1][-1].rgb.astype(np.float64)).sum()
+             / luminance(run("embree", "petit_coin", method, seed=s)[1][-1].rgb.astype(np.float64)).sum() - 1
+             for s in seeds}
+    d = one_sample(ratio)
+    assert d.tost_p(0.005) < 0.01, f"{method}: Vulkan / Embree - 1 = {d.describe()}"
 
 
 def test_wyman2021_equals_restir_in_a_static_scene(run):

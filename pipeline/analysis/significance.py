@@ -51,6 +51,15 @@ class Difference:
             return "inconclusive"
         return "lower" if self.mean < 0 else "higher"
 
+    def with_common_error(self, variance: float) -> "Difference":
+        """The same mean with the variance of an error shared by every seed added (e.g. the
+        reference's own noise, from its var channel, when every seed is scored against it)."""
+        if self.seeds < 2:
+            return self
+        se = math.sqrt(self.stderr ** 2 + variance)
+        p = float(2 * stats.t.sf(abs(self.mean) / se, self.df)) if se > 0 else (0.0 if self.mean else 1.0)
+        return Difference(self.mean, se, self.seeds, p)
+
     def interval(self, level: float = 0.95) -> tuple[float, float]:
         """The two-sided t interval of the mean; (NaN, NaN) with one seed."""
         if self.seeds < 2:
