@@ -55,26 +55,58 @@ def _store_with(tmp_path, runs: list[list[dict]], spec=None):
     return st
 
 
-def test_nan_timing_and_cross_backend_rules(tmp_path):
+def test_nan_and_timing_rules(tmp_path):
     st = _store_with(tmp_path, [
-        [{"method": "restir", "metrics": {"rmspe": 0.5, "flip": 0.1, "ms_frame": 10.0}},
-         {"method": "reference", "backend": "vulkan", "metrics": {"xref.rmspe": 0.02}}],
-        [{"method": "restir", "metrics": {"rmspe": 0.54, "flip": float("nan"), "ms_frame": 14.0}},
-         {"method": "reference", "backend": "vulkan", "metrics": {"xref.rmspe": 0.4}}],
+        [{"method": "restir", "metrics": {"rmspe": 0.5, "flip": 0.1, "ms_frame": 10.0}}],
+        [{"method": "restir", "metrics": {"rmspe": 0.54, "flip": float("nan"), "ms_frame": 14.0}}],
     ])
     with st:
         assert nightly.baseline_run(st, 2) == 1 and nightly.baseline_run(st, 1) is None
         found = nightly.compare(st, 2, 1, nightly.Thresholds())
         kinds = {(r.kind, r.metric) for r in found}
         # rmspe +8 % is under 10 %; ms_frame +40 % is over 25 % and over 1 ms; flip went NaN
-        assert kinds == {("nan", "flip"), ("ms_frame", "ms_frame"), ("cross_backend", "xref.rmspe")}
+        assert kinds == {("nan", "flip"), ("ms_frame", "ms_frame")}
         loose = tmp_path / "t.toml"
-        loose.write_text("ms_frame_rel = 0.5\nxref_excess = 0.5\n")
+        loose.write_text("ms_frame_rel = 0.5\nxref_margin = 0.05\n")
         assert {r.kind for r in nightly.compare(st, 2, 1, nightly.Thresholds.load(loose))} == {"nan"}
         bad = tmp_path / "bad.toml"
         bad.write_text("rmspe = 0.1\n")
         with pytest.raises(ValueError, match="unknown thresholds"):
             nightly.Thresholds.load(bad)
+
+
+TWO_BACKENDS = """
+scenes = ["colour_leak"]
+backends = ["embree", "vulkan"]
+methods = ["restir"]
+seeds = [0, 1, 2, 3]
+frames = 2
+resolution = [48, 27]
+[reference]
+spp = 64
+"""
+
+
+def test_a_two_percent_bias_in_one_backend_is_a_cross_backend_regression(tmp_path, monkeypatch):
+    """The backends share the random numbers, so seed by seed their whole-image means differ
+    only by their disagreement: its spread over 4 seeds is what the 1% margin is tested
+    against. Embree's restir made 2% brighter by the wrapper (a real process in front of the
+    binary) is flagged, on vulkan's restir, and nothing is flagged without it; the former rule
+    (xref.rmspe above its own RMSPE by 0.25) sees nothing here."""
+    from pipeline.batch import spec as spec_mod
+    from pipeline.batch.run import run_batch
+    spec = spec_mod.loads(TWO_BACKENDS, "two.toml")
+    clean = run_batch(spec, tmp_path / "s.sqlite", tmp_path / "clean", progress=False)
+    install(tmp_path, monkeypatch, scale="restir", factor=1.02)
+    biased = run_batch(spec, tmp_path / "s.sqlite", tmp_path / "biased", progress=False)
+    with Store(tmp_path / "s.sqlite") as st:
+        assert not [r for r in nightly.compare(st, clean.run_id, None, nightly.Thresholds()) if r.kind == "cross_backend"]
+        found = [r for r in nightly.compare(st, biased.run_id, None, nightly.Thresholds()) if r.kind == "cross_backend"]
+        assert [(r.backend, r.method) for r in found] == [("vulkan", "restir")], found
+        assert -0.025 < found[0].after < -0.015 and "beyond ±1.0%" in found[0].message
+        wide = nightly._jobs_with_metrics(st, biased.run_id)
+        old_rule = wide[(wide.backend == "vulkan") & (wide.method == "restir")]
+        assert (old_rule["xref.rmspe"] - old_rule["rmspe"] < 0.25).all()
 
 
 def test_baseline_is_the_same_spec_only(tmp_path):

@@ -19,7 +19,8 @@ from pipeline.metrics.images import Frame, read_exr
 from pipeline.store import Store
 from tiny_specs import tiny_cornell
 
-TINY = tiny_cornell(seeds=(0,))
+# A converged reference (1024 spp): its reseeded render is shown within 1% of the manifest's.
+TINY = tiny_cornell(seeds=(0,)).replace("spp = 16", "spp = 1024")
 
 
 @pytest.fixture(scope="module")
@@ -83,9 +84,31 @@ def test_reproduce_tells_statistical_from_differs(batch, tmp_path, monkeypatch, 
     assert "mean rel. diff" in out
 
 
-def test_relative_mean_check_has_a_tolerance():
-    rng = np.random.default_rng(1)
-    a = rng.uniform(0.5, 1.5, (16, 24, 3)).astype(np.float32)
-    assert frames_agree(Frame(a), Frame(a * 1.02))[0]
-    assert not frames_agree(Frame(a), Frame(a * 1.2))[0]
-    assert not frames_agree(Frame(a), Frame(a[:8]))[0]
+def _frames(shape, sigma, shift=0.0, seed=0, var=False):
+    """Two renders of a smooth signal (so blocks differ in signal, not in expectation) with
+    independent noise of sd sigma (relative to the mean) per pixel; the second shifted by `shift`."""
+    rng = np.random.default_rng(seed)
+    h, w = shape
+    signal = (0.5 + np.outer(np.linspace(0, 1, h), np.linspace(0, 1, w)))[..., None].repeat(3, -1)
+    noise = lambda: rng.normal(0, sigma * signal.mean(), signal.shape)   # noqa: E731
+    v = np.full(signal.shape, (sigma * signal.mean()) ** 2, np.float32) if var else None
+    return (Frame((signal + noise()).astype(np.float32), v),
+            Frame(((signal + noise()) * (1 + shift)).astype(np.float32), v))
+
+
+def test_agreement_is_shown_by_the_images_variance_not_a_tolerance():
+    """Closed form: at 96x64 with per-pixel noise sd 2% of the mean the difference of two means
+    has se 2% * sqrt(2 / 6144) ~ 0.036% (from the 96 8x8 blocks of the difference image), so
+    "within +-1%" is shown, and a 4% regression (which a 5% tolerance passed) is a significant
+    difference. At 24x16 with noise sd 100% (se ~ 7%) neither can be shown: undecided, not a
+    pass. References use their var channels."""
+    assert frames_agree(*_frames((64, 96), 0.02))[0] == "statistical"
+    verdict, why = frames_agree(*_frames((64, 96), 0.02, shift=0.04))
+    assert verdict == "differs" and "+4.0 pp" in why
+    verdict, why = frames_agree(*_frames((16, 24), 1.0))
+    assert verdict == "undecided" and "detectable" in why
+    assert frames_agree(*_frames((16, 24), 1.0, shift=0.04))[0] == "undecided"
+    assert frames_agree(*_frames((64, 96), 0.1, var=True))[0] == "statistical"
+    assert frames_agree(*_frames((64, 96), 0.1, shift=0.04, var=True))[0] == "differs"
+    a, b = _frames((16, 24), 0.02)
+    assert frames_agree(a, Frame(b.rgb[:8]))[0] == "differs"

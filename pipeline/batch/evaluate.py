@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.analysis.image_difference import mean_difference
 from pipeline.metrics.bias_variance import bias_variance
 from pipeline.metrics.colour_bias import colour_bias
 from pipeline.metrics.colour_leak import colour_leak
@@ -35,6 +36,17 @@ def _exrs(outcome: Outcome) -> list:
 
 def _frames(outcome: Outcome) -> list[np.ndarray]:
     return [f.rgb for f in _exrs(outcome)]
+
+
+def _against_cross_reference(o: Outcome, exrs: list | None, cross: Outcome) -> dict[str, float]:
+    """The last frame's whole-image mean against the cross-reference backend's reference, with a
+    standard error from the images' variance (pipeline/analysis/image_difference.py): what
+    nightly's cross-backend check compares between backends, seed by seed."""
+    own = RenderResult.load(o.planned.job.out).frames
+    last = exrs[-1] if exrs else read_exr(own[-1])
+    x = read_exr(frame_of(RenderResult.load(cross.planned.job.out).frames, len(own) - 1))
+    d = mean_difference(last.rgb, x.rgb, last.var, x.var)
+    return {"xref.rel_mean_error": d.mean, "xref.rel_mean_error_se": d.stderr, "xref.units": float(d.seeds)}
 
 
 def wants(scene, metric: str) -> bool:
@@ -143,6 +155,9 @@ class Evaluator:
         if xref is not None and xref is not o:
             x = _frames(xref)
             whole["xref.rmspe"] = [rmspe(a, frame_of(x, f)) for f, a in enumerate(frames)][1 if len(frames) > 1 else 0:]
+        cross = xref if xref is not None else (ref if p.job.backend == CROSS_REFERENCE_BACKEND else None)
+        if cross is not None and cross is not o:
+            whole |= {k: [v] for k, v in _against_cross_reference(o, exrs, cross).items()}
         self.store.record_metrics(self.run_id, p.key, {k: _finite_mean(v) for k, v in whole.items()})
 
     def finish(self) -> None:

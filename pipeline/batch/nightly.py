@@ -15,13 +15,18 @@ Regressions (kind: what):
   rmspe           RMSPE up by more than `rmspe_rel` (relative)
   ms_frame        ms per frame up by more than `ms_frame_rel` and by more than `ms_frame_min_ms`
                   (tiny test renders take a few ms: scheduling noise alone is 25 % there)
-  cross_backend   xref.rmspe (the image against the embree reference, evaluate.py) exceeds the
-                  job's own rmspe (against its backend's reference; 0 for a reference job) by
-                  more than `xref_excess`: the backends disagree beyond the method's own noise.
-                  Checked on every run, baseline or not: a disagreement is never "expected".
-                  The default 0.25 assumes converged references (the default spec's 1024 spp):
-                  two independent 16-spp references of cornell at 24x16 already differ by
-                  xref.rmspe ~0.3 from noise alone, so a low-spp spec raises xref_excess.
+  cross_backend   a backend's whole-image mean (last frame) disagrees with the cross-reference
+                  backend's (embree) beyond `xref_margin`, significantly: per (scene, method,
+                  params) and seed, d = xref.rel_mean_error of this backend's job less embree's
+                  (both against embree's reference, evaluate.py); d's standard error is its
+                  spread over the seeds (>= 3 seeds: paired, the backends share the random
+                  numbers), else the images' variance (var channels for references, the spread
+                  of the difference image's blocks otherwise); p of "|d| <= xref_margin"; flagged where it is significant after
+                  Benjamini-Hochberg over every group of the run at `xref_fdr`. Checked on
+                  every run, baseline or not: a disagreement is never "expected". The margin
+                  (1%) leaves room for the camera-ray ties where two meshes meet (~0.5% of a
+                  small cornell's mean); a 2% bias in one backend is caught, where the former
+                  rule (xref.rmspe above the job's own RMSPE by 0.25) missed a 10% one.
 """
 from __future__ import annotations
 
@@ -33,6 +38,9 @@ from pathlib import Path
 
 import pandas as pd
 
+from pipeline.analysis.image_difference import beyond_margin_p
+from pipeline.analysis.significance import Difference, bh_adjusted
+
 IDENTITY = ["scene", "backend", "method", "params", "seed"]
 
 
@@ -41,7 +49,8 @@ class Thresholds:
     rmspe_rel: float = 0.10
     ms_frame_rel: float = 0.25
     ms_frame_min_ms: float = 1.0
-    xref_excess: float = 0.25
+    xref_margin: float = 0.01
+    xref_fdr: float = 0.01
 
     @classmethod
     def load(cls, path: str | Path | None) -> "Thresholds":
@@ -116,6 +125,53 @@ def _get(row, name):
     return None if v is None or (isinstance(v, float) and math.isnan(v)) else float(v)
 
 
+CROSS_BACKEND = "embree"
+
+
+def _seed_differences(rows: pd.DataFrame, base: pd.DataFrame) -> Difference | None:
+    """One backend's xref.rel_mean_error less the cross-reference backend's, seed by seed: the
+    mean over seeds and its standard error from each seed's (the images' variance)."""
+    if "xref.rel_mean_error_se" not in rows:
+        return None
+    base_by_seed = {int(r["seed"]): r for _, r in base.iterrows()}
+    d, var = [], []
+    for _, r in rows.iterrows():
+        mine, se = _get(r, "xref.rel_mean_error"), _get(r, "xref.rel_mean_error_se")
+        other = base_by_seed.get(int(r["seed"]))
+        theirs = 0.0 if r["method"] == "reference" else (_get(other, "xref.rel_mean_error") if other is not None else None)
+        their_se = 0.0 if r["method"] == "reference" else (_get(other, "xref.rel_mean_error_se") if other is not None else None)
+        if None in (mine, se, theirs, their_se):
+            continue
+        d.append(mine - theirs)
+        var.append(se ** 2 + their_se ** 2)
+    if not d:
+        return None
+    n, mean = len(d), sum(d) / len(d)
+    if n >= 3:      # paired by seed: the spread of d over seeds (the backends share the random numbers)
+        se = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1) / n)
+        return Difference(mean, se, n, float("nan"))
+    units = int(min(_get(r, "xref.units") or 2 for _, r in rows.iterrows()))
+    return Difference(mean, math.sqrt(sum(var)) / n, max(units, 2), float("nan"))
+
+
+def cross_backend_disagreements(cur: pd.DataFrame, t: Thresholds) -> list[tuple]:
+    """(a row of the group, its Difference, BH q) for every (scene, backend, method, params)
+    whose mean differs from the cross-reference backend's significantly beyond t.xref_margin."""
+    ok = cur[cur.status == "ok"]
+    if ok.empty or "xref.rel_mean_error" not in ok:
+        return []
+    tests = []
+    for (scene, backend, method, params), g in ok.groupby(["scene", "backend", "method", "params"]):
+        if backend == CROSS_BACKEND:
+            continue
+        base = ok[(ok.scene == scene) & (ok.backend == CROSS_BACKEND) & (ok.method == method) & (ok.params == params)]
+        d = _seed_differences(g, base)
+        if d is not None:
+            tests.append((g.iloc[0], d, beyond_margin_p(d, t.xref_margin)))
+    q = bh_adjusted([p for _, _, p in tests])
+    return [(row, d, qv) for (row, d, _), qv in zip(tests, q) if qv <= t.xref_fdr]
+
+
 def compare(store, run_id: int, baseline_id: int | None, t: Thresholds) -> list[Regression]:
     cur = _jobs_with_metrics(store, run_id)
     found: list[Regression] = []
@@ -127,12 +183,9 @@ def compare(store, run_id: int, baseline_id: int | None, t: Thresholds) -> list[
     for _, row in cur.iterrows():       # no baseline needed for these two
         if row["status"] == "ok" and _finite(_get(row, "metrics_failed")):
             add("metrics_failed", row, "metrics could not be computed", "metrics_failed")
-        xref = _get(row, "xref.rmspe")
-        if xref is not None:
-            own = _get(row, "rmspe") or 0.0
-            if xref - own > t.xref_excess:
-                add("cross_backend", row, f"xref.rmspe {xref:.3f} exceeds its own rmspe {own:.3f} by more "
-                    f"than {t.xref_excess}", "xref.rmspe", own, xref)
+    for row, d, q in cross_backend_disagreements(cur, t):
+        add("cross_backend", row, f"whole-image mean differs from {CROSS_BACKEND}'s by {d.describe()} "
+            f"(beyond ±{t.xref_margin:.1%}, BH q = {q:.2g})", "xref.rel_mean_error", 0.0, d.mean)
     if baseline_id is None:
         return found
     base = _jobs_with_metrics(store, baseline_id)

@@ -2,9 +2,10 @@
 images are the same.
 
 Verdicts: "bitwise" (every frame's pixel hash equal: expected on the same backend build and
-machine; DESIGN.md "Determinism"), "statistical" (the hashes differ but every frame agrees
-within the noise: see `frames_agree`), "differs", "failed" (the render failed now), "not run"
-(the job was not ok in the manifest: there is nothing to compare with).
+machine; DESIGN.md "Determinism"), "statistical" (the hashes differ but every frame is shown to
+agree: see `frames_agree`), "differs", "undecided" (the images are too noisy to show either:
+not a reproduction), "failed" (the render failed now), "not run" (the job was not ok in the
+manifest: there is nothing to compare with).
 """
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ from typing import Callable
 import numpy as np
 
 from pipeline import provenance
+from pipeline.analysis.image_difference import mean_difference
 from pipeline.metrics.images import read_exr
 from pipeline.metrics.ztest import block_ztest
 
@@ -23,11 +25,13 @@ from . import manifest as manifest_mod
 from .jobs import PlannedJob, clear_partial
 from .scenes import SceneInfo
 
-# Relative tolerance on each channel's frame mean for images without a variance channel
-# (method images): two renders with different random numbers of a ReSTIR frame at the batch's
-# resolutions differ by a few percent in mean; a real change (a lost light, a wrong weight)
-# moves it by far more.
-REL_MEAN_TOLERANCE = 0.05
+# Two renders of one job agree ("statistical") when their whole-image means are shown to lie
+# within +-MARGIN of each other (TOST at ALPHA, the standard error from the images' own
+# variance: pipeline/analysis/image_difference.py); they differ when the difference is
+# significant at ALPHA, or a reference's block fails the Z-test; else undecided. A fixed
+# tolerance would pass a real 4% change in a noisy image and fail a converged one by noise.
+MARGIN = 0.01
+ALPHA = 0.01
 # Family-wise false-alarm rate of the block Z-test over one frame's blocks (references).
 ZTEST_ALPHA = 0.01
 ZTEST_BLOCK = 8
@@ -52,7 +56,7 @@ class Reproduction:
 
     @property
     def ok(self) -> bool:
-        return not any(c.verdict in ("differs", "failed") for c in self.checks)
+        return not any(c.verdict in ("differs", "undecided", "failed") for c in self.checks)
 
 
 def planned_job(entry: dict, out_root: Path) -> PlannedJob:
@@ -68,29 +72,32 @@ def planned_job(entry: dict, out_root: Path) -> PlannedJob:
     return PlannedJob(job, entry["key"], info, entry.get("backend_version"), entry.get("reference_key"))
 
 
-def frames_agree(old, new, tolerance: float = REL_MEAN_TOLERANCE) -> tuple[bool, str]:
-    """old, new: read_exr Frames of one frame. With variance channels in both (references) a
-    per-block Z-test of new against old whose variance is the sum of both; else the relative
-    difference of each channel's mean against `tolerance`."""
+def frames_agree(old, new, margin: float = MARGIN) -> tuple[str, str]:
+    """old, new: read_exr Frames of one frame -> ("statistical" | "differs" | "undecided", why).
+    With variance channels in both (references) a per-block Z-test of new against old (variance
+    the sum of both) can also find a local difference."""
     if old.rgb.shape != new.rgb.shape:
-        return False, f"size {old.rgb.shape[1]}x{old.rgb.shape[0]} -> {new.rgb.shape[1]}x{new.rgb.shape[0]}"
+        return "differs", f"size {old.rgb.shape[1]}x{old.rgb.shape[0]} -> {new.rgb.shape[1]}x{new.rgb.shape[0]}"
     if not (np.isfinite(new.rgb).all()):
-        return False, "non-finite pixels"
-    if old.var is not None and new.var is not None:
+        return "differs", "non-finite pixels"
+    with_var = old.var is not None and new.var is not None
+    if with_var:
         block = max(1, min(ZTEST_BLOCK, *old.rgb.shape[:2]))
         for c, name in enumerate("RGB"):
             r = block_ztest(new.rgb[None, ..., c], old.rgb[..., c], old.var[..., c] + new.var[..., c],
                             block=block, alpha=ZTEST_ALPHA)
             if r.passed_fraction < 1.0:
-                return False, f"block Z-test {name}: |z| {r.worst:.2f} > {r.threshold:.2f}"
-        return True, "block Z-test"
-    old_mean, new_mean = old.rgb.reshape(-1, 3).mean(0), new.rgb.reshape(-1, 3).mean(0)
-    rel = np.abs(new_mean - old_mean) / np.maximum(np.abs(old_mean), 1e-6)
-    worst = float(rel.max())
-    return worst <= tolerance, f"mean rel. diff {worst:.3f} (tolerance {tolerance})"
+                return "differs", f"block Z-test {name}: |z| {r.worst:.2f} > {r.threshold:.2f}"
+    d = mean_difference(new.rgb, old.rgb, new.var if with_var else None, old.var if with_var else None)
+    what = f"mean rel. diff {d.describe()}"
+    if d.seeds >= 2 and d.tost_p(margin) < ALPHA:
+        return "statistical", f"{what}, within ±{margin:.0%}"
+    if d.seeds >= 2 and d.p < ALPHA:
+        return "differs", what
+    return "undecided", f"{what}: neither within ±{margin:.0%} nor different (detectable: ±{d.mde(ALPHA):.1%})"
 
 
-def compare(entry: dict, new_files: list[Path], tolerance: float) -> tuple[str, str]:
+def compare(entry: dict, new_files: list[Path], margin: float = MARGIN) -> tuple[str, str]:
     new_hashes = manifest_mod.frame_hashes(new_files)
     if new_hashes == entry["pixel_sha256"]:
         return "bitwise", ""
@@ -99,13 +106,14 @@ def compare(entry: dict, new_files: list[Path], tolerance: float) -> tuple[str, 
     old_files = [Path(entry["out"]) / f for f in entry["frame_files"]]
     if not all(f.is_file() for f in old_files):
         return "differs", f"pixel hashes differ and the manifest's images are gone ({entry['out']})"
-    details = []
+    verdicts = []
     for f, (old_f, new_f) in enumerate(zip(old_files, new_files)):
-        agree, detail = frames_agree(read_exr(old_f), read_exr(new_f), tolerance)
-        if not agree:
+        verdict, detail = frames_agree(read_exr(old_f), read_exr(new_f), margin)
+        if verdict == "differs":
             return "differs", f"frame {f}: {detail}"
-        details.append(detail)
-    return "statistical", details[-1]
+        verdicts.append((verdict, f"frame {f}: {detail}"))
+    undecided = [d for v, d in verdicts if v == "undecided"]
+    return ("undecided", undecided[0]) if undecided else ("statistical", verdicts[-1][1])
 
 
 def environment_warnings(m: dict, get_renderer: Callable) -> list[str]:
@@ -141,7 +149,7 @@ def environment_warnings(m: dict, get_renderer: Callable) -> list[str]:
 
 
 def reproduce(manifest_path: str | Path, out_root: str | Path, *, executor=None,
-              get_renderer: Callable | None = None, tolerance: float = REL_MEAN_TOLERANCE) -> Reproduction:
+              get_renderer: Callable | None = None, margin: float = MARGIN) -> Reproduction:
     from renderers import registry
     from renderers.base import RenderResult
     from .executor import LocalExecutor
@@ -166,7 +174,7 @@ def reproduce(manifest_path: str | Path, out_root: str | Path, *, executor=None,
             verdict, detail = "failed", o.reason
         else:
             try:
-                verdict, detail = compare(e, RenderResult.load(o.planned.job.out).frames, tolerance)
+                verdict, detail = compare(e, RenderResult.load(o.planned.job.out).frames, margin)
             except Exception as ex:    # an unreadable image is this job's failure, not the command's
                 verdict, detail = "failed", f"{type(ex).__name__}: {ex}"
         checks.append(JobCheck(e["key"], e["scene"], e["backend"], e["method"], e["seed"], verdict, detail))

@@ -19,8 +19,8 @@ def register(subparsers) -> None:
     p.add_argument("spec", help="batch spec (TOML)")
     p.add_argument("--store", default="results/visreuse.sqlite", help="results store (SQLite)")
     p.add_argument("--out", default="results", help="folder for job outputs (jobs/) and reports (reports/)")
-    p.add_argument("--thresholds", help="TOML: rmspe_rel, ms_frame_rel, ms_frame_min_ms, xref_excess "
-                                        "(defaults 0.10, 0.25, 1.0, 0.25)")
+    p.add_argument("--thresholds", help="TOML: rmspe_rel, ms_frame_rel, ms_frame_min_ms, xref_margin, "
+                                        "xref_fdr (defaults 0.10, 0.25, 1.0, 0.01, 0.01)")
     p.add_argument("--fresh", action="store_true",
                    help="render every job again (into OUT/fresh/<UTC time>/) instead of reusing renders "
                         "whose inputs and backend version are unchanged: what catches renderer code "

@@ -11,12 +11,13 @@ def register(subparsers) -> None:
         "reproduce", help="re-render every job of a run manifest and compare the images",
         description="Re-render every job of MANIFEST (a run's manifest.json) into a fresh folder, "
                     "never the cache, and print per job: bitwise (equal pixel hashes), "
-                    "statistical (within the noise), differs, or failed. Exit 1 when any job "
-                    "differs or fails.")
+                    "statistical (shown within --margin of each other by the images' variance), differs, "
+                    "undecided (too noisy to tell), or failed. Exit 1 when any job differs, is "
+                    "undecided or fails.")
     p.add_argument("manifest", help="manifest.json of a run (OUT/reports/run-<id>/manifest.json)")
     p.add_argument("--out", help="folder for the new renders (default: results/reproduce/<UTC time>)")
-    p.add_argument("--tolerance", type=float, default=None,
-                   help="relative tolerance on frame means for images without variance (default 0.05)")
+    p.add_argument("--margin", type=float, default=None,
+                   help="equivalence margin of the whole-image means, relative (default 0.01)")
     p.set_defaults(handler=handle)
 
 
@@ -28,8 +29,7 @@ def handle(args) -> int:
     out = Path(args.out) if args.out else \
         Path("results/reproduce") / datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
     try:
-        result = rep.reproduce(args.manifest, out, tolerance=args.tolerance if args.tolerance is not None
-                               else rep.REL_MEAN_TOLERANCE)
+        result = rep.reproduce(args.manifest, out, margin=args.margin if args.margin is not None else rep.MARGIN)
     except (ValueError, KeyError) as e:
         print(f"visreuse reproduce: {args.manifest}: {e}", file=sys.stderr)
         return 2
