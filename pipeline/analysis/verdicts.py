@@ -194,22 +194,22 @@ def _family(pending: list[Pending]) -> list[float]:
     return ps
 
 
-def _decide(v: Pending, q: list[float]) -> tuple[bool | None, str, float]:
+def _decide(v: Pending, q: list[float], alpha: float = ALPHA) -> tuple[bool | None, str, float]:
     """(ok, sentence, the q that decided it) of a difference or equivalence claim."""
     d = v.d
     if d.seeds < 2:
         return None, f"{v.words['unsure']} ({v.head}{d.describe()}", float("nan")
-    mde = f"; detectable with {POWER:.0%} power: ±{pct(d.mde())}"
+    mde = f"; detectable with {POWER:.0%} power: ±{pct(d.mde(alpha))}"
     if v.kind == "difference":
         (qd,) = (q[i] for i in v.p_index)
-        if qd <= ALPHA:
+        if qd <= alpha:
             ok = d.mean < 0
             return ok, f"{v.words['holds' if ok else 'opposite']} ({v.head}{d.describe()}, BH q = {qd:.2g}", qd
         return None, f"{v.words['unsure']} ({v.head}{d.describe()}, BH q = {qd:.2g}{mde}", qd
     q_equal, q_diff = (q[i] for i in v.p_index)
-    if q_equal <= ALPHA:
+    if q_equal <= alpha:
         return True, f"{v.words['holds']} ({v.head}{d.describe()}, TOST BH q = {q_equal:.2g}", q_equal
-    if q_diff <= ALPHA:
+    if q_diff <= alpha:
         cause = BIAS_CAUSE if bias_premise_holds(v.raw_params) else \
             "unexplained: the premise of docs/methods.md's cause (balance heuristic, spatial reuse, default schedule) does not hold"
         return False, f"{v.words['opposite']}, {cause} ({v.head}{d.describe()}, BH q = {q_diff:.2g}", q_diff
@@ -217,8 +217,21 @@ def _decide(v: Pending, q: list[float]) -> tuple[bool | None, str, float]:
                   f"(TOST BH q = {q_equal:.2g}) nor different (BH q = {q_diff:.2g}){mde}"), q_diff
 
 
-def verdicts(seeds: pd.DataFrame, default_params: str, label: Callable[[str], str]) -> list[dict]:
-    """label: the parameters' JSON -> what the report calls them (e.g. 'defaults')."""
+def per_seed_rows(wide: pd.DataFrame, scenes: pd.DataFrame | None) -> pd.DataFrame:
+    """One row per ok job (one seed) of a run's jobs-with-metrics table, with abs_leak and the
+    scene's `animated` flag (None where the store does not say) added: what the verdicts test."""
+    w = wide[wide.status == "ok"].copy()
+    if "leak" in w:
+        w["abs_leak"] = w["leak"].abs()
+    scenes = scenes if scenes is not None else pd.DataFrame()
+    animated = dict(zip(scenes.name, scenes.animated)) if not scenes.empty else {}
+    w["animated"] = [bool(animated[n]) if n in animated and animated[n] is not None else None for n in w.scene]
+    return w
+
+
+def verdicts(seeds: pd.DataFrame, default_params: str, label: Callable[[str], str], alpha: float = ALPHA) -> list[dict]:
+    """label: the parameters' JSON -> what the report calls them (e.g. 'defaults'); alpha: the
+    level (BH's FDR) of every decision, ALPHA / 2 per look in a two-stage run (sequential.py)."""
     pending = pending_verdicts(seeds, default_params, label)
     q = bh_adjusted(_family(pending))
     out = []
@@ -227,12 +240,12 @@ def verdicts(seeds: pd.DataFrame, default_params: str, label: Callable[[str], st
         if v.kind == "exact":
             ok, text, qv = v.ok, v.text, float("nan")
         else:
-            ok, text, qv = _decide(v, q)
+            ok, text, qv = _decide(v, q, alpha)
         lo, hi = d.interval() if v.kind != "exact" else (float("nan"), float("nan"))
         out.append({"scene": v.scene, "backend": v.backend, "claim": v.claim, "params": v.params, "ok": ok,
                     "text": f"{text}; {v.params})", "kind": v.kind, "seeds": d.seeds,
                     "effect": d.mean, "low": lo, "high": hi, "p": d.p, "q": qv,
-                    "mde": d.mde() if v.kind != "exact" else float("nan")})
+                    "mde": d.mde(alpha) if v.kind != "exact" else float("nan")})
     return out
 
 

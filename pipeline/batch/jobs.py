@@ -138,6 +138,6 @@ def expand(spec: Spec, out_root: str | Path = "results", *,
             refs.append(ref)
             for method in methods:
                 for params in spec.param_sets(method):
-                    for seed in spec.seeds:
+                    for seed in spec.seeds_for(backend):
                         methods_jobs.append(planned(method, params, seed, spec.reference_spp, ref.key))
     return refs + methods_jobs, problems

@@ -14,6 +14,7 @@ from . import manifest as manifest_mod
 from .evaluate import Evaluator
 from .executor import Executor, LocalExecutor
 from .jobs import expand
+from .sequential import stage_two
 from .spec import Spec
 
 @dataclasses.dataclass
@@ -49,8 +50,8 @@ def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, worke
                                info.plan, info.plan_text)
         evaluator = Evaluator(store, run_id)
         outcomes = []
-        for o in executor.map(jobs):
-            outcomes.append(o)
+
+        def record(o):
             p = o.planned
             # Recorded the moment it finishes: a kill after this line loses nothing of it.
             store.record_job(run_id, p.key, scene=p.scene.name, backend=p.job.backend, method=p.job.method,
@@ -59,12 +60,20 @@ def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, worke
                              backend_version=p.backend_version, cached=o.cached)
             if o.status == "ok":
                 store.record_timings(run_id, p.key, o.record)
+            outcomes.append(o)
             counts[o.status] += 1
             counts["cached"] += int(o.cached)
             if o.status == "failed":
                 print(f"visreuse: job failed: {p.scene.name}/{p.job.backend}/{p.job.method} "
                       f"seed {p.job.seed}: {o.reason}", file=sys.stderr)
             evaluator.add(o)
+        for o in executor.map(jobs):
+            record(o)
+        if spec.sequential_seeds:     # a second stage for the verdicts the first left undecided
+            more = stage_two(spec, jobs, store, run_id, lambda seeds: expand(
+                dataclasses.replace(spec, seeds=seeds, seeds_by_backend={}), out_root, **expand_kwargs)[0])
+            for o in executor.map(more):
+                record(o)
         evaluator.finish()
         problems += evaluator.errors
         for text in problems:

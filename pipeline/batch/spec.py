@@ -4,7 +4,10 @@ Keys: scenes ("all" | [ids or paths]), backends ("available" | [names]), methods
 [ids]), seeds [ints], frames (int, absent = the scene's), resolution ([w, h], absent = the
 scene's), [reference] spp and seed, [params] key = value for every job, [sweep] key = [values]
 (cartesian product over every method job), [sweeps.NAME] key = [values] plus optional
-methods = [...] (an extra product for those methods only).
+methods = [...] (an extra product for those methods only), [seeds_by_backend] name = [ints]
+(that backend's seeds in place of `seeds`), [sequential] seeds = [ints] plus optional
+backends = [...] (a second stage: those seeds for the verdict groups the first stage left
+undecided; pipeline/batch/sequential.py).
 """
 from __future__ import annotations
 
@@ -45,8 +48,14 @@ class Spec:
     reference_seed: int = 1000
     params: dict = field(default_factory=dict)
     sweeps: list[Sweep] = field(default_factory=list)
+    seeds_by_backend: dict[str, list[int]] = field(default_factory=dict)
+    sequential_seeds: list[int] = field(default_factory=list)      # empty: one stage
+    sequential_backends: list[str] | None = None                     # None: every backend
     source: str = "<default>"
     raw: dict = field(default_factory=dict)
+
+    def seeds_for(self, backend: str) -> list[int]:
+        return self.seeds_by_backend.get(backend, self.seeds)
 
     def param_sets(self, method: str) -> list[dict]:
         """The validated, full parameter dicts a method runs with (duplicates removed)."""
@@ -77,7 +86,7 @@ def _list_or_word(raw: dict, key: str, word: str, default):
 
 def parse(raw: dict, source: str = "<string>") -> Spec:
     known = {"scenes", "backends", "methods", "seeds", "frames", "resolution", "reference",
-             "params", "sweep", "sweeps", "name", "description"}
+             "params", "sweep", "sweeps", "name", "description", "seeds_by_backend", "sequential"}
     unknown = set(raw) - known
     if unknown:
         raise SpecError(f"{source}: unknown keys {', '.join(sorted(unknown))}")
@@ -89,6 +98,17 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
     seeds = raw.get("seeds", [0])
     if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) for s in seeds):
         raise SpecError(f"{source}: seeds must be a non-empty list of integers")
+    by_backend = raw.get("seeds_by_backend", {})
+    if not isinstance(by_backend, dict) or not all(
+            isinstance(v, list) and v and all(isinstance(s, int) for s in v) for v in by_backend.values()):
+        raise SpecError(f"{source}: seeds_by_backend: expected backend = [seeds] (non-empty lists of integers)")
+    sequential = raw.get("sequential", {})
+    stage_two = sequential.get("seeds", [])
+    if not isinstance(stage_two, list) or not all(isinstance(s, int) for s in stage_two):
+        raise SpecError(f"{source}: sequential.seeds must be a list of integers")
+    unknown_seq = set(sequential) - {"seeds", "backends"}
+    if unknown_seq:
+        raise SpecError(f"{source}: sequential: unknown keys {', '.join(sorted(unknown_seq))}")
     resolution = raw.get("resolution")
     if resolution is not None:
         if len(resolution) != 2 or not all(isinstance(v, int) and v > 0 for v in resolution):
@@ -107,7 +127,9 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
                 backends=_list_or_word(raw, "backends", "available", "available"),
                 methods=methods, seeds=list(seeds), frames=frames, resolution=resolution,
                 reference_spp=int(reference.get("spp", 256)), reference_seed=int(reference.get("seed", 1000)),
-                params=dict(raw.get("params", {})), sweeps=sweeps, source=source, raw=raw)
+                params=dict(raw.get("params", {})), sweeps=sweeps, seeds_by_backend=dict(by_backend),
+                sequential_seeds=list(stage_two), sequential_backends=sequential.get("backends"),
+                source=source, raw=raw)
     try:   # fail on a bad parameter now, not in the middle of a batch
         for m in (methods if isinstance(methods, list) else METHODS):
             spec.param_sets(m)

@@ -7,7 +7,8 @@ import json
 import numpy as np
 import pandas as pd
 
-from pipeline.analysis.verdicts import EQUIVALENCE_MARGIN, verdict_matrix, verdicts
+from pipeline.analysis.verdicts import EQUIVALENCE_MARGIN, per_seed_rows, verdict_matrix, verdicts
+from pipeline.batch.sequential import design_note, verdict_alpha
 
 from ..context import DEFAULT_PARAMS
 
@@ -44,15 +45,8 @@ def summary_rows(ctx):
 
 
 def per_seed(ctx) -> pd.DataFrame:
-    """One row per ok job (one seed), with abs_leak and the scene's `animated` flag (None where
-    the store does not say) added: what the verdicts test."""
-    w = ctx.wide[ctx.wide.status == "ok"].copy()
-    if "leak" in w:
-        w["abs_leak"] = w["leak"].abs()
-    scenes = ctx.scenes if ctx.scenes is not None else pd.DataFrame()
-    animated = dict(zip(scenes.name, scenes.animated)) if not scenes.empty else {}
-    w["animated"] = [bool(animated[n]) if n in animated and animated[n] is not None else None for n in w.scene]
-    return w
+    """One row per ok job (one seed): what the verdicts test (verdicts.per_seed_rows)."""
+    return per_seed_rows(ctx.wide, ctx.scenes)
 
 
 def build(ctx) -> dict:
@@ -64,7 +58,9 @@ def build(ctx) -> dict:
                       "cells": [fmt(r.get(c), kind) for c, _, kind in COLUMNS]})
     counts = ctx.jobs.status.value_counts().to_dict()
     not_ok = ctx.jobs[ctx.jobs.status != "ok"][["scene", "backend", "method", "seed", "status", "reason"]]
-    found = verdicts(per_seed(ctx), DEFAULT_PARAMS, params_label)
+    spec = (ctx.run or {}).get("spec") or {}
+    found = verdicts(per_seed(ctx), DEFAULT_PARAMS, params_label, alpha=verdict_alpha(spec))
     return {"headers": [h for _, h, _ in COLUMNS], "rows": table, "verdicts": found,
             "verdict_matrix": verdict_matrix(found), "verdict_margin": fmt(EQUIVALENCE_MARGIN, "pct"),
+            "verdict_design": design_note(spec),
             "counts": counts, "not_ok": not_ok.to_dict("records"), "problems": ctx.store.problems(ctx.run_id)}

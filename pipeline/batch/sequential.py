@@ -1,0 +1,69 @@
+"""A two-stage design for the verdicts: the spec's seeds first; then, for every (scene, backend,
+params) group with a verdict the first stage left undecided (?), the spec's `[sequential] seeds`
+as well (on `[sequential] backends`, default every backend), up to that budget; the report
+decides every verdict on all the seeds its group has.
+
+Error rate: each verdict is looked at twice (after stage 1, which fixes the decided ones, and
+after stage 2 on all seeds), each look at ALPHA / 2 (Benjamini-Hochberg's FDR q / 2 over the
+matrix), so by the union bound a claim's chance of a wrong ✓ or ✗ over both looks is at most
+ALPHA, and the matrix's false discovery rate at most q. One-stage runs decide at ALPHA.
+"""
+from __future__ import annotations
+
+import json
+
+from pipeline.analysis.significance import ALPHA
+from pipeline.analysis.verdicts import per_seed_rows, verdicts
+
+
+def is_two_stage(spec_raw: dict) -> bool:
+    return bool((spec_raw or {}).get("sequential", {}).get("seeds"))
+
+
+def verdict_alpha(spec_raw: dict) -> float:
+    """The level of each look: ALPHA / 2 in a two-stage run, else ALPHA."""
+    return ALPHA / 2 if is_two_stage(spec_raw) else ALPHA
+
+
+def design_note(spec_raw: dict) -> str:
+    if not is_two_stage(spec_raw):
+        return f"One stage: every verdict decided once at {ALPHA:.0%}."
+    extra = len(spec_raw["sequential"]["seeds"])
+    return (f"Two stages: verdicts the first seeds left undecided got up to {extra} more; each look at "
+            f"{ALPHA / 2:.1%} (BH FDR {ALPHA / 2:.1%}), so a verdict's error over both is at most {ALPHA:.0%}.")
+
+
+def undecided_groups(store, run_id: int, default_params: str) -> set[tuple[str, str, str]]:
+    """(scene, backend, params JSON) of every group with a '?' verdict at the first look."""
+    jobs = store.jobs(run_id).rename(columns={"key": "job_key"})
+    wide = store.metrics_wide(run_id)
+    if not wide.empty:
+        jobs = jobs.merge(wide.drop(columns=[c for c in ("scene", "backend", "method", "params", "seed") if c in wide]),
+                          on="job_key", how="left")
+    rows = per_seed_rows(jobs, store.scenes(run_id))
+    found = verdicts(rows, default_params, lambda p: p, alpha=ALPHA / 2)
+    return {(v["scene"], v["backend"], v["params"]) for v in found if v["ok"] is None}
+
+
+def stage_two(spec, planned: list, store, run_id: int, expand_stage) -> list:
+    """The second stage's jobs: `expand_stage(seeds)` expands the spec with other seeds (the
+    caller's jobs.expand); kept are the method jobs of undecided groups on the stage's backends.
+    Their references are the first stage's (same key), so none is rendered again."""
+    if not spec.sequential_seeds:
+        return []
+    from renderers.params import parse_sets
+    default = json.dumps(parse_sets({}), sort_keys=True)
+    wanted = undecided_groups(store, run_id, default)
+    if not wanted:
+        return []
+    done = {p.key for p in planned}
+    backends = spec.sequential_backends
+    out = []
+    for p in expand_stage(spec.sequential_seeds):
+        group = (p.scene.name, p.job.backend, json.dumps(p.job.params, sort_keys=True))
+        if p.is_reference or p.key in done or group not in wanted:
+            continue
+        if backends is not None and p.job.backend not in backends:
+            continue
+        out.append(p)
+    return out
