@@ -31,7 +31,7 @@ class Method:
 @dataclass(frozen=True)
 class Parameter:
     key: str
-    type: str                          # int | float | enum
+    type: str                          # int | float | enum | screen (a length on the image)
     default: object
     pass_: str
     doc: str
@@ -49,7 +49,7 @@ class Parameter:
         """The value of `text`, or ValueError saying what a valid value is."""
         text = str(text).strip()
         try:
-            value = {"int": int, "float": float, "enum": str}[self.type](text)
+            value = {"int": int, "float": float, "enum": str, "screen": _screen_length}[self.type](text)
         except ValueError:
             raise ValueError(self.describe()) from None
         if not self.valid(value):
@@ -59,11 +59,21 @@ class Parameter:
     def valid(self, value) -> bool:
         if self.type == "enum":
             return value in self.values
+        if self.type == "screen" and isinstance(value, str):
+            value = float(value[:-2])
         if value != value or value in (float("inf"), float("-inf")):
             return False
         if self.min is not None and (value <= self.min if self.min_exclusive else value < self.min):
             return False
         return self.max is None or value <= self.max
+
+
+def _screen_length(text: str) -> float | str:
+    """A screen-space length: '32' -> 32.0 (pixels at the table's reference_width, scaled with
+    the render's width); '12px' -> '12.0px' (exact pixels at any width)."""
+    if text.endswith("px"):
+        return f"{float(text[:-2])}px"
+    return float(text)
 
 
 @functools.lru_cache(maxsize=1)
