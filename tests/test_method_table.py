@@ -5,6 +5,7 @@ resolves every method's switches and every parameter's default and bounds to the
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 
 import pytest
@@ -41,7 +42,7 @@ def test_the_words_of_each_bound_match_the_bound():
             assert f"[{int(p.min)}, {int(p.max)}]" in p.what, key
         if p.min_exclusive:
             assert f"> {p.min:g}" in p.what, key
-            with pytest.raises(ParameterError, match="expected " + p.what.replace("[", r"\[")):
+            with pytest.raises(ParameterError, match="expected " + re.escape(p.what)):
                 parse_sets({key: str(p.min)})
 
 

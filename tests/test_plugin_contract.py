@@ -32,4 +32,4 @@ def test_the_minimal_example_is_a_plugin_the_batch_can_ask():
     with pytest.raises(ParameterError, match="unknown method"):
         plugin.checked_params(Job(scene="x.usda", backend="minimal", method="nope", out="/tmp/x"))
     with pytest.raises(RenderError, match="renders nothing"):
-        plugin.render(Job(scene="x.usda", backend="minimal", method="restir", out="/tmp/x"))
+        plugin.render(Job(scene="x.usda", backend="minimal", method="restir", out="/tmp/x", resolution=(8, 8)))
