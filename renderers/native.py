@@ -1,5 +1,10 @@
 """A backend that is a native binary reading the interchange (Embree, Vulkan): the shared
-Python side of running it, so each such plugin only says where its binary is."""
+Python side of running it, so each such plugin only says where its binary is.
+
+Jobs go to the binary as a job list (`--scene DIR --jobs FILE`, job_cli.h): one process, one
+scene read and one device set-up for many jobs of a scene, each job's outcome read from the
+binary's status line as it finishes. A job that carries its interchange (Job.interchange) is
+rendered from that folder; only a job without one has its USD stage loaded here."""
 from __future__ import annotations
 
 import functools
@@ -9,13 +14,15 @@ import shutil
 import subprocess
 import tempfile
 from pathlib import Path
+from typing import Iterator
 
 from pipeline import interchange
 from pipeline.provenance import ROOT, git_revision
-from pipeline.usd_loader import load_scene
 
 from .base import Job, Renderer, RenderError, RenderResult
 from .params import METHODS
+
+STATUS_PREFIX = "visreuse-job "
 
 
 class NativeBinaryRenderer(Renderer):
@@ -60,33 +67,109 @@ class NativeBinaryRenderer(Renderer):
 
     def render(self, job: Job, raw_ray_baseline: bool = False) -> RenderResult:
         """raw_ray_baseline: also time a bare loop over the same shadow rays (benchmarks)."""
-        params = self.checked_params(job)
-        out = Path(job.out)
-        out.mkdir(parents=True, exist_ok=True)
-        scene = load_scene(job.scene, resolution=job.resolution)
-        workdir = Path(tempfile.mkdtemp(prefix="visreuse-scene-"))
+        for _, result in self.render_many([job], raw_ray_baseline=raw_ray_baseline):
+            if isinstance(result, Exception):
+                raise result
+            return result
+        raise RenderError(f"{self.name} {job.method} on {job.scene}: no result")
+
+    def render_many(self, jobs: list[Job], raw_ray_baseline: bool = False
+                    ) -> Iterator[tuple[Job, RenderResult | Exception]]:
+        """Jobs of any scenes; those of one scene (and resolution) go to one binary process."""
+        groups: dict[tuple, list[Job]] = {}
+        for job in jobs:
+            where = job.interchange or (job.scene, tuple(job.resolution) if job.resolution else None)
+            groups.setdefault((where, tuple(self.extra_arguments(job))), []).append(job)
+        for group in groups.values():
+            yield from self._render_scene(group, raw_ray_baseline)
+
+    def _render_scene(self, jobs: list[Job], raw_ray_baseline: bool) -> Iterator[tuple[Job, RenderResult | Exception]]:
+        checked = {}
+        for i, job in enumerate(jobs):
+            try:
+                checked[str(i)] = (job, self.checked_params(job))
+            except Exception as e:      # noqa: BLE001 - this job's failure, reported as such
+                yield job, e
+        if not checked:
+            return
+        workdir = Path(tempfile.mkdtemp(prefix="visreuse-jobs-"))
         try:
-            header = interchange.write(scene, workdir)
-            cmd = [str(self.binary()), "--scene", str(workdir), "--method", job.method, "--out", str(out),
-                   "--spp", str(job.spp), "--seed", str(job.seed)]
-            if job.frames is not None:
-                cmd += ["--frames", str(job.frames)]
-            for key, value in params.items():
-                cmd += ["--set", f"{key}={value}"]
-            cmd += self.extra_arguments(job)
-            if raw_ray_baseline:
-                cmd.append("--raw-ray-baseline")
-            # OpenMP threads that spin while waiting steal the core the batch's own Python needs
-            # and inflate small frames' times ~5x on 2 cores (measured); sleep instead.
-            env = {**os.environ, "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "passive")}
-            p = subprocess.run(cmd, capture_output=True, text=True, env=env)
+            first = next(iter(checked.values()))[0]
+            try:
+                scene_dir = Path(first.interchange) if first.interchange else self._write_interchange(first, workdir)
+                header = interchange.read_header(scene_dir)
+            except Exception as e:      # noqa: BLE001 - the scene fails every job of it
+                for job, _ in checked.values():
+                    yield job, RenderError(f"{self.name} {job.method} on {job.scene}: {e}")
+                return
+            pending = dict(checked)
+            while pending:   # a crash ends one job; the rest go to a fresh process
+                yield from self._run_list(pending, scene_dir, header, workdir, raw_ray_baseline)
         finally:
             shutil.rmtree(workdir, ignore_errors=True)
-        if p.returncode != 0:
-            msg = (p.stderr or p.stdout).strip() or f"exit code {p.returncode}"
-            raise RenderError(f"{self.name} {job.method} on {job.scene}: {msg}")
+
+    @staticmethod
+    def _write_interchange(job: Job, workdir: Path) -> Path:
+        from pipeline.usd_loader import load_scene     # a job without its interchange only
+        folder = workdir / "scene"
+        interchange.write(load_scene(job.scene, resolution=job.resolution), folder)
+        return folder
+
+    def _run_list(self, pending: dict, scene_dir: Path, header: dict, workdir: Path,
+                  raw_ray_baseline: bool) -> Iterator[tuple[Job, RenderResult | Exception]]:
+        """One binary process over the pending jobs; removes each from `pending` as it ends."""
+        entries = [{"id": i, "method": job.method, "out": str(Path(job.out)), "seed": job.seed, "spp": job.spp,
+                    "frames": job.frames, "params": params, "raw_ray_baseline": raw_ray_baseline}
+                   for i, (job, params) in pending.items()]
+        for job, _ in pending.values():
+            Path(job.out).mkdir(parents=True, exist_ok=True)
+        list_file = workdir / "jobs.json"
+        list_file.write_text(json.dumps(entries))
+        first = next(iter(pending.values()))[0]
+        cmd = [str(self.binary()), "--scene", str(scene_dir), "--jobs", str(list_file), *self.extra_arguments(first)]
+        # OpenMP threads that spin while waiting steal the core the batch's own Python needs
+        # and inflate small frames' times ~5x on 2 cores (measured); sleep instead.
+        env = {**os.environ, "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "passive")}
+        running = None
+        with open(workdir / "stderr.txt", "w+") as err:
+            p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True, env=env)
+            for line in p.stdout:
+                if not line.startswith(STATUS_PREFIX):
+                    continue
+                status = json.loads(line[len(STATUS_PREFIX):])
+                key = str(status.get("id"))
+                if key not in pending:
+                    continue
+                if status["status"] == "started":
+                    running = key
+                    continue
+                job, params = pending.pop(key)
+                running = None
+                if status["status"] == "ok":
+                    yield job, self._finish(job, params, header)
+                else:
+                    yield job, RenderError(f"{self.name} {job.method} on {job.scene}: {status.get('reason', 'failed')}")
+            rc = p.wait()
+            err.seek(0)
+            message = err.read().strip()
+        if not pending:
+            return
+        ended = f"exit code {rc}" if rc >= 0 else f"killed by signal {-rc}"
+        why = f"{message} ({ended})" if message else ended
+        # The job that was running when the process ended is the one that ended it; without
+        # one (a bad list or scene, or a wrapper that failed), every pending job fails with it.
+        victims = [running] if running is not None else list(pending)
+        for key in victims:
+            job, _ = pending.pop(key)
+            yield job, RenderError(f"{self.name} {job.method} on {job.scene}: {why}")
+
+    def _finish(self, job: Job, params: dict, header: dict) -> RenderResult:
+        out = Path(job.out)
         record_path = out / "render.json"
-        record = json.loads(record_path.read_text())
+        try:
+            record = json.loads(record_path.read_text())
+        except (OSError, ValueError) as e:
+            return RenderError(f"{self.name} {job.method} on {job.scene}: render.json unreadable: {e}")
         record.update(params=params, job=job.to_json(), scene=str(job.scene), git_revision=git_revision(),
                       scene_hash=header["scene_hash"])
         record_path.write_text(json.dumps(record, indent=1))

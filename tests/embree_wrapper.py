@@ -1,6 +1,7 @@
 """A wrapper script in front of the real Embree binary that changes what one method gives, for
 tests of failures and regression checks: a real process that really fails, crashes its batch
-worker or gives other output, not a mock."""
+worker or gives other output, not a mock. It takes the binary's job list (`--jobs FILE`) and
+hands the real binary its jobs one at a time, so each can be failed, delayed or altered alone."""
 from __future__ import annotations
 
 import stat
@@ -9,44 +10,60 @@ from pathlib import Path
 
 from render_helpers import embree
 
-# Run after the real binary: multiply every frame's RGB in the output folder by a factor.
-_SCALE = """
-import sys
+_WRAPPER = '''#!{python}
+import json, os, signal, subprocess, sys, tempfile, time
 from pathlib import Path
-from pipeline.metrics.images import read_exr, write_exr
-for f in sorted(Path(sys.argv[1]).glob("frame_*.exr")):
-    fr = read_exr(f)
-    write_exr(f, fr.rgb * float(sys.argv[2]), fr.var, fr.aux, fr.attributes)
-"""
+REAL, FAIL, CRASH, RESEED, SCALE, FACTOR, SLEEP = {real!r}, {fail!r}, {crash!r}, {reseed!r}, {scale!r}, {factor!r}, {sleep!r}
+args = sys.argv[1:]
+if "--jobs" not in args:
+    os.execv(REAL, [REAL, *args])
+at = args.index("--jobs")
+jobs = json.loads(Path(args[at + 1]).read_text())
+if CRASH and any(j["method"] == CRASH for j in jobs):
+    os.kill(os.getppid(), signal.SIGKILL)   # the batch worker that runs this render
+    time.sleep(5)
+failed = 0
+for job in jobs:
+    if FAIL and job["method"] == FAIL:
+        print("visreuse-job " + json.dumps({{"id": job["id"], "status": "started"}}), flush=True)
+        print("visreuse-job " + json.dumps({{"id": job["id"], "status": "failed",
+                                            "reason": "injected failure for " + FAIL}}), flush=True)
+        failed += 1
+        continue
+    time.sleep(SLEEP)
+    if RESEED and job["method"] == RESEED:
+        job = dict(job, seed=job.get("seed", 0) + 7919)
+    with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as one:
+        json.dump([job], one)
+    rc = subprocess.run([REAL, *args[:at], "--jobs", one.name, *args[at + 2:]]).returncode
+    os.unlink(one.name)
+    if rc < 0:
+        sys.exit(128 - rc)
+    failed += rc != 0
+    if SCALE and job["method"] == SCALE and rc == 0:
+        sys.path.insert(0, {root!r})
+        from pipeline.metrics.images import read_exr, write_exr
+        for f in sorted(Path(job["out"]).glob("frame_*.exr")):
+            fr = read_exr(f)
+            write_exr(f, fr.rgb * FACTOR, fr.var, fr.aux, fr.attributes)
+sys.exit(4 if failed else 0)
+'''
 
 
 def install(folder: Path, monkeypatch, *, fail: str = "", scale: str = "", factor: float = 1.5,
             reseed: str = "", crash: str = "", sleep: float = 0.0) -> Path:
-    """fail: this method exits non-zero; scale: this method's frames come out `factor` times
+    """fail: this method's jobs fail; scale: this method's frames come out `factor` times
     brighter; reseed: this method renders with another seed (same expectation, other noise);
     crash: rendering this method kills the batch worker process that runs it; sleep: seconds
-    every render waits first (to kill a batch in the middle)."""
+    every job waits first (to kill a batch in the middle)."""
     # The built binary, not binary(): that may already be an earlier wrapper (which would then
     # call itself).
     real = embree().built_binary()
-    helper = folder / "scale_frames.py"
-    helper.write_text(_SCALE)
+    root = str(Path(__file__).resolve().parent.parent)
     script = folder / "visreuse-embree-wrapper"
-    script.write_text(f"""#!/usr/bin/env bash
-args=("$@")
-for i in "${{!args[@]}}"; do
-  [ "${{args[$i]}}" = "--method" ] && method="${{args[$((i + 1))]}}"
-  [ "${{args[$i]}}" = "--out" ] && out="${{args[$((i + 1))]}}"
-done
-if [ -n "{fail}" ] && [ "$method" = "{fail}" ]; then echo "injected failure for $method" >&2; exit 4; fi
-if [ -n "{crash}" ] && [ "$method" = "{crash}" ]; then kill -KILL $PPID; sleep 5; fi
-sleep {sleep}
-if [ -n "{reseed}" ] && [ "$method" = "{reseed}" ]; then
-  for i in "${{!args[@]}}"; do [ "${{args[$i]}}" = "--seed" ] && args[$((i + 1))]=$((args[$((i + 1))] + 7919)); done
-fi
-"{real}" "${{args[@]}}" || exit $?
-if [ -n "{scale}" ] && [ "$method" = "{scale}" ]; then "{sys.executable}" "{helper}" "$out" {factor}; fi
-""")
+    script.write_text(_WRAPPER.format(python=sys.executable, real=str(real), fail=fail, crash=crash,
+                                      reseed=reseed, scale=scale, factor=float(factor), sleep=float(sleep),
+                                      root=root))
     script.chmod(script.stat().st_mode | stat.S_IEXEC)
     monkeypatch.setenv("VISREUSE_EMBREE_BIN", str(script))
     return script

@@ -1,6 +1,7 @@
 """Run the batch's jobs on a Dask distributed cluster: the same `map(jobs)` as LocalExecutor,
-the same per-job function (executor.run_job), outcomes yielded as they finish so run_batch
-records each at once, exactly as it does for local jobs.
+the same chunks of one scene and backend and the same per-chunk function (executor.run_chunk),
+each chunk's outcomes yielded as it finishes so run_batch records them at once, as it does for
+local jobs.
 
 Workers render into job.out and the client (run_batch) reads the EXRs back to score them, so
 the output folder must be one shared filesystem path on every worker and on the client, and
@@ -10,7 +11,7 @@ from __future__ import annotations
 
 from typing import Callable, Iterable, Iterator
 
-from .executor import Outcome, run_job
+from .executor import CHUNK_JOBS, Outcome, chunks, run_chunk
 from .jobs import PlannedJob
 
 
@@ -21,8 +22,10 @@ def _default_renderer(name: str):
 
 
 class DaskExecutor:
-    def __init__(self, scheduler: str, get_renderer: Callable | None = None, client=None):
+    def __init__(self, scheduler: str, get_renderer: Callable | None = None, client=None,
+                 chunk_jobs: int = CHUNK_JOBS):
         self.scheduler = scheduler
+        self.chunk_jobs = max(1, chunk_jobs)
         self.get_renderer = get_renderer or _default_renderer
         self.client = client          # an existing Client (tests); else one is opened per map
 
@@ -38,14 +41,15 @@ class DaskExecutor:
             # References first in priority: their method jobs can only be scored after them.
             # pure=False: the same job key run twice on a long-lived cluster must render twice,
             # never return a result Dask still holds from an earlier batch.
-            futures = {client.submit(run_job, p, self.get_renderer, pure=False,
-                                     priority=1 if p.is_reference else 0): p for p in runnable}
+            futures = {client.submit(run_chunk, chunk, self.get_renderer, pure=False,
+                                     priority=1 if chunk[0].is_reference else 0): chunk
+                       for chunk in chunks(runnable, self.chunk_jobs)}
             for fut in as_completed(futures):
-                p = futures[fut]
                 try:
-                    yield fut.result()
-                except Exception as e:   # KilledWorker (the job crashed its workers), lost scheduler
-                    yield Outcome(p, "failed", reason=f"on the Dask cluster: {type(e).__name__}: {e}")
+                    yield from fut.result()
+                except Exception as e:   # KilledWorker (the chunk crashed its workers), lost scheduler
+                    for p in futures[fut]:
+                        yield Outcome(p, "failed", reason=f"on the Dask cluster: {type(e).__name__}: {e}")
         finally:
             if self.client is None:
                 client.close()

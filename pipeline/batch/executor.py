@@ -2,24 +2,34 @@
 
 `Executor.map(jobs)` is the whole interface: LocalExecutor (a process pool; workers=1 by
 default since the native backends are multithreaded themselves) is here; a Dask executor is
-another class with the same `map`. Each job runs in a worker process, so a backend that
-crashes the interpreter takes down one job, not the batch. Workers are spawned, not forked:
-a fork of a parent that already runs OpenImageIO's (or any library's) threads can deadlock.
+another class with the same `map`. Jobs go to workers in chunks of one scene, backend and
+resolution (`chunks`), so a backend pays its set-up (binary start, scene read, device) once for
+many jobs (Renderer.render_many); each outcome still comes back the moment its job ends. A
+worker is a process of its own, so a backend that crashes the interpreter takes down one chunk,
+whose unfinished jobs are then rerun each alone: only the job that kills its worker fails.
+Workers are spawned, not forked: a fork of a parent that already runs OpenImageIO's (or any
+library's) threads can deadlock.
 """
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
+import json
 import multiprocessing
+import queue as queue_mod
+import shutil
 import sys
 import time
 import traceback
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Callable, Iterable, Iterator, Protocol
 
-from .jobs import PlannedJob, clear_partial, is_complete, mark_complete
-
+from . import interchanges, job_files
+from .jobs import PlannedJob
 
 _CONTEXT = multiprocessing.get_context("spawn")
+CHUNK_JOBS = 24     # a scene's method jobs on one backend in the default batch: one chunk
 
 
 @dataclass
@@ -48,29 +58,98 @@ def skip_reason(renderer, planned: PlannedJob) -> str | None:
     return None
 
 
-def run_job(planned: PlannedJob, get_renderer: Callable) -> Outcome:
-    """Render one job (in a worker). Any exception becomes a failed outcome with its message."""
-    start = time.perf_counter()
-    job = planned.job
-    if is_complete(job.out, planned.key):
-        from renderers.base import RenderResult
-        return Outcome(planned, "ok", record=RenderResult.load(job.out).record, cached=True)
-    clear_partial(job.out)
+def chunks(jobs: list[PlannedJob], size: int = CHUNK_JOBS) -> list[list[PlannedJob]]:
+    """Jobs grouped by (scene, backend, resolution) in their first appearance's order, each
+    group cut into chunks of at most `size`. References form chunks of their own, so with the
+    order expand gives (references first) every reference is done before its method jobs."""
+    groups: dict[tuple, list[PlannedJob]] = {}
+    for p in jobs:
+        j = p.job
+        groups.setdefault((p.is_reference, j.scene, j.backend, tuple(j.resolution or ())), []).append(p)
+    return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)]
+
+
+def _failure(e: BaseException) -> str:
+    reason = f"{type(e).__name__}: {e}".strip()
+    last = traceback.extract_tb(e.__traceback__)[-1:] if e.__traceback__ else []
+    if last:
+        reason += f" (at {last[0].filename}:{last[0].lineno})"
+    return reason
+
+
+def _scenes_root(job) -> Path:
+    return Path(job.out).parent.parent / "scenes"      # job.out is OUT/jobs/<key16>
+
+
+def _installed(p: PlannedJob, result, staged: Path, start: float) -> Outcome:
+    """Record a staged render's files and move it into place: only then is it a finished job."""
+    final = Path(p.job.out)
+    if isinstance(result, Exception):
+        shutil.rmtree(staged, ignore_errors=True)
+        return Outcome(p, "failed", reason=_failure(result), seconds=time.perf_counter() - start)
     try:
-        renderer = get_renderer(job.backend)
-        result = renderer.render(job)
         record = result.record
-        missing = [str(f) for f in result.frames if not f.is_file()]
-        if missing:
-            raise RuntimeError(f"render reported frames it did not write: {', '.join(missing)}")
-        mark_complete(job.out, planned.key)
-        return Outcome(planned, "ok", record=record, seconds=time.perf_counter() - start)
-    except Exception as e:
-        reason = f"{type(e).__name__}: {e}".strip()
-        last = traceback.extract_tb(e.__traceback__)[-1:] if e.__traceback__ else []
-        if last:
-            reason += f" (at {last[0].filename}:{last[0].lineno})"
-        return Outcome(planned, "failed", reason=reason, seconds=time.perf_counter() - start)
+        record["job"] = p.job.to_json()          # where it lives, not where it was rendered
+        (staged / "render.json").write_text(json.dumps(record, indent=1))
+        job_files.record(staged, p.key)
+        job_files.install(staged, final)
+    except Exception as e:           # noqa: BLE001 - a full disk, a missing frame: this job fails
+        shutil.rmtree(staged, ignore_errors=True)
+        return Outcome(p, "failed", reason=_failure(e), seconds=time.perf_counter() - start)
+    return Outcome(p, "ok", record=record, seconds=time.perf_counter() - start)
+
+
+def run_chunk(chunk: list[PlannedJob], get_renderer: Callable,
+              report: Callable[[Outcome], None] | None = None) -> list[Outcome]:
+    """Render the jobs of one scene and backend (in a worker): a verified finished job is reused,
+    the others go to the backend's render_many together, each into a staging folder moved into
+    place when it is recorded. Any exception becomes that job's failed outcome."""
+    outcomes: list[Outcome] = []
+
+    def emit(o: Outcome) -> None:
+        outcomes.append(o)
+        if report:
+            report(o)
+
+    from renderers.base import RenderResult
+    todo = []
+    for p in chunk:
+        if job_files.verify(p.job.out, p.key) is None:
+            emit(Outcome(p, "ok", record=RenderResult.load(p.job.out).record, cached=True))
+        else:
+            todo.append(p)
+    if not todo:
+        return outcomes
+    start = time.perf_counter()
+    try:
+        renderer = get_renderer(todo[0].job.backend)
+        first = todo[0]
+        folder = interchanges.ensure(_scenes_root(first.job), first.job.scene, first.job.resolution,
+                                     first.scene.scene_hash)
+    except Exception as e:           # noqa: BLE001 - no backend or no scene: every job of it fails
+        for p in todo:
+            emit(Outcome(p, "failed", reason=_failure(e)))
+        return outcomes
+    by_out: dict[str, PlannedJob] = {}
+    jobs = []
+    for p in todo:
+        job = dataclasses.replace(p.job, out=str(job_files.staging_folder(p.job.out)), interchange=str(folder))
+        by_out[job.out] = p
+        jobs.append(job)
+    try:
+        for job, result in renderer.render_many(jobs):
+            emit(_installed(by_out.pop(job.out), result, Path(job.out), start))
+            start = time.perf_counter()
+    except Exception as e:           # noqa: BLE001 - a backend that broke off: the rest fail
+        for where, p in by_out.items():
+            shutil.rmtree(where, ignore_errors=True)
+            emit(Outcome(p, "failed", reason=_failure(e)))
+    return outcomes
+
+
+def run_job(planned: PlannedJob, get_renderer: Callable) -> Outcome:
+    """Render one job (in a worker): run_chunk of one."""
+    return run_chunk([planned], get_renderer)[0]
 
 
 def _progress(total: int, enabled: bool):
@@ -81,12 +160,27 @@ def _progress(total: int, enabled: bool):
                 bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}] {postfix}")
 
 
+_REPORTS = None   # the worker's end of the queue its outcomes travel back on (set by _worker_init)
+
+
+def _worker_init(reports) -> None:
+    global _REPORTS
+    _REPORTS = reports
+
+
+def _run_reported(chunk: list[PlannedJob], get_renderer: Callable) -> list[str]:
+    """In a worker: run a chunk, each outcome sent back as it ends; returns the jobs' keys."""
+    return [o.planned.key for o in run_chunk(chunk, get_renderer, _REPORTS.put)]
+
+
 class LocalExecutor:
-    def __init__(self, workers: int = 1, get_renderer: Callable | None = None, progress: bool = True):
+    def __init__(self, workers: int = 1, get_renderer: Callable | None = None, progress: bool = True,
+                 chunk_jobs: int = CHUNK_JOBS):
         from renderers import registry
         self.workers = max(1, workers)
         self.get_renderer = get_renderer or registry.get
         self.progress = progress
+        self.chunk_jobs = max(1, chunk_jobs)
 
     def map(self, jobs: Iterable[PlannedJob]) -> Iterator[Outcome]:
         jobs = list(jobs)
@@ -109,32 +203,60 @@ class LocalExecutor:
             bar and bar.close()
 
     def _run(self, jobs: list[PlannedJob]) -> Iterator[Outcome]:
-        # References come first (expand orders them so) and at most `workers` jobs are in
+        # References come first (expand orders them so) and at most `workers` chunks are in
         # flight: with one worker each method job finds its reference done and is scored at
-        # once, and when a worker dies (segfault, OOM kill) the suspects are few: they are
-        # rerun each alone, so only the job that kills its worker is failed.
-        queue = list(jobs)
+        # once. When a worker dies (segfault, OOM kill) the suspects are its chunk's jobs not yet
+        # reported: they are rerun each alone, so only the job that kills its worker is failed.
+        queue = chunks(jobs, self.chunk_jobs)
         while queue:
             suspects: list[PlannedJob] = []
-            with cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=_CONTEXT) as pool:
-                flight: dict[cf.Future, PlannedJob] = {}
+            reports = _CONTEXT.Queue()
+            with cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=_CONTEXT,
+                                        initializer=_worker_init, initargs=(reports,)) as pool:
+                flight: dict[cf.Future, dict[str, PlannedJob]] = {}
                 while (queue or flight) and not suspects:
                     while queue and len(flight) < self.workers:
-                        p = queue.pop(0)
-                        flight[pool.submit(run_job, p, self.get_renderer)] = p
-                    done, _ = cf.wait(flight, return_when=cf.FIRST_COMPLETED)
-                    for fut in done:
-                        p = flight.pop(fut)
-                        try:
-                            yield fut.result()
-                        except cf.process.BrokenProcessPool:
-                            suspects.append(p)
-                        except Exception as e:
-                            yield Outcome(p, "failed", reason=f"{type(e).__name__}: {e}")
-                    if suspects:   # the pool is unusable: every job still in flight is a suspect
-                        suspects += flight.values()
+                        chunk = queue.pop(0)
+                        flight[pool.submit(_run_reported, chunk, self.get_renderer)] = {p.key: p for p in chunk}
+                    yield from self._reported(reports, flight, block=True)
+                    for fut in [f for f in flight if f.done()]:
+                        yield from self._ended(fut, reports, flight, suspects)
+                    if suspects:   # the pool is unusable: every chunk still in flight is suspect
+                        yield from self._reported(reports, flight, block=False)
+                        for left in flight.values():
+                            suspects += left.values()
+            reports.close()
             for p in suspects:
                 yield self._alone(p)
+
+    @staticmethod
+    def _reported(reports, flight: dict, block: bool) -> Iterator[Outcome]:
+        """Outcomes the workers have sent: at least one (or a moment's wait) when block."""
+        try:
+            item = reports.get(timeout=0.2) if block else reports.get_nowait()
+            while True:
+                for left in flight.values():
+                    left.pop(item.planned.key, None)
+                yield item
+                item = reports.get_nowait()
+        except queue_mod.Empty:
+            return
+
+    def _ended(self, fut, reports, flight: dict, suspects: list) -> Iterator[Outcome]:
+        left = flight[fut]
+        try:
+            keys = fut.result()
+        except cf.process.BrokenProcessPool:
+            yield from self._reported(reports, flight, block=False)
+            suspects += flight.pop(fut).values()
+            return
+        except Exception as e:
+            for p in flight.pop(fut).values():
+                yield Outcome(p, "failed", reason=f"{type(e).__name__}: {e}")
+            return
+        while any(k in left for k in keys):   # its last outcomes may still be on their way
+            yield from self._reported(reports, flight, block=True)
+        del flight[fut]
 
     def _alone(self, p: PlannedJob) -> Outcome:
         with cf.ProcessPoolExecutor(max_workers=1, mp_context=_CONTEXT) as pool:

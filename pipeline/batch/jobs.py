@@ -3,8 +3,8 @@
 key = sha256 of the canonical JSON of (scene hash, backend, backend version, method, full
 params, seed, frames, resolution, and spp for references only: a method job ignores spp, so a
 new reference spp must not invalidate every method render). A job's output is
-OUT/jobs/<key[:16]>/; a complete one is reused (see `is_complete`), which is also what makes a
-killed run resume where it stopped.
+OUT/jobs/<key[:16]>/; a complete one is reused (see `is_complete`, job_files.verify), which is
+also what makes a killed run resume where it stopped.
 """
 from __future__ import annotations
 
@@ -21,7 +21,6 @@ from renderers.params import parse_sets
 from .scenes import SceneInfo, bundled_scenes, load_scene_info
 from .spec import Spec
 
-JOB_MARKER = "job.json"   # written after a successful render: the cache's "status ok"
 
 
 @dataclass
@@ -57,24 +56,13 @@ def job_dir(out_root: str | Path, key: str) -> Path:
 
 
 def is_complete(out: str | Path, key: str) -> bool:
-    """A finished render of this very job: marker with the key, render.json, every frame file."""
-    out = Path(out)
-    try:
-        marker = json.loads((out / JOB_MARKER).read_text())
-        result = RenderResult.load(out)
-    except (OSError, ValueError, KeyError):
-        return False
-    return (marker.get("key") == key and marker.get("status") == "ok"
-            and all(f.is_file() for f in result.frames)
-            and len(result.record.get("timings", [])) == len(result.frames))
-
-
-def mark_complete(out: str | Path, key: str) -> None:
-    (Path(out) / JOB_MARKER).write_text(json.dumps({"key": key, "status": "ok"}))
+    """A finished render of this very job whose files match what was rendered (job_files.verify)."""
+    from .job_files import verify
+    return verify(out, key) is None
 
 
 def clear_partial(out: str | Path) -> None:
-    """Remove what a killed or failed render left, so a rerun starts clean."""
+    """Remove a job's folder, so the next render of it starts clean."""
     out = Path(out)
     if out.exists():
         shutil.rmtree(out)

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <fstream>
 #include <stdexcept>
 
 namespace vr {
@@ -41,6 +42,7 @@ JobArgs parseJobArgs(int argc, char** argv, const JobProgram& program) {
     else if (k == "--frames") a.frames = integerFlag(program, k, value(), 1);
     else if (k == "--spp") a.spp = integerFlag(program, k, value(), 1);
     else if (k == "--seed") a.seed = integerFlag(program, k, value(), 0);
+    else if (k == "--jobs") a.jobs = value();
     else if (k == "--raw-ray-baseline") a.rawRayBaseline = true;
     else if (k == "--set") {
       std::string kv = value();
@@ -52,22 +54,108 @@ JobArgs parseJobArgs(int argc, char** argv, const JobProgram& program) {
     }
   }
   if (program.noJob && program.noJob()) return a;
+  if (!a.jobs.empty()) {
+    if (a.scene.empty()) program.fail("--jobs needs --scene");
+    if (!a.method.empty() || !a.out.empty()) program.fail("--jobs takes the methods and outputs from its list, not --method/--out");
+    return a;
+  }
   if (a.scene.empty() || a.method.empty() || a.out.empty()) program.fail("--scene, --method and --out are required");
   return a;
 }
 
-RestirParams jobParams(const JobArgs& args, const JobProgram& program) {
+namespace {
+
+// The method and its --set parameters; throws std::invalid_argument naming the bad one.
+RestirParams checkedParams(const JobArgs& args) {
   RestirParams p;
-  if (!parseMethod(args.method, p.method)) program.fail("unknown method '" + args.method + "'");
+  if (!parseMethod(args.method, p.method)) throw std::invalid_argument("unknown method '" + args.method + "'");
   configureMethod(p);
-  for (auto& kv : args.sets) {
+  for (auto& kv : args.sets) applySetting(p, kv.first, kv.second);
+  return p;
+}
+
+std::string settingText(const json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+  return v.dump();
+}
+
+// One entry of a job list on top of the command line's common flags; throws on a bad entry.
+JobArgs listedJob(const json& entry, const JobArgs& common) {
+  if (!entry.is_object()) throw std::invalid_argument("a job must be an object");
+  JobArgs a = common;
+  a.jobs.clear();
+  a.id = entry.contains("id") ? settingText(entry["id"]) : "";
+  a.method = entry.at("method").get<std::string>();
+  a.out = entry.at("out").get<std::string>();
+  if (a.out.empty()) throw std::invalid_argument("job " + a.id + ": empty out");
+  a.seed = entry.value("seed", 0LL);
+  a.spp = entry.value("spp", 256);
+  a.frames = entry.contains("frames") && !entry["frames"].is_null() ? entry["frames"].get<int>() : -1;
+  if (a.seed < 0 || a.spp < 1 || (a.frames != -1 && a.frames < 1))
+    throw std::invalid_argument("job " + a.id + ": seed >= 0, spp >= 1 and frames >= 1 expected");
+  a.rawRayBaseline = entry.value("raw_ray_baseline", common.rawRayBaseline);
+  a.sets.clear();
+  if (entry.contains("params"))
+    for (auto& kv : entry["params"].items()) a.sets.emplace_back(kv.key(), settingText(kv.value()));
+  return a;
+}
+
+void statusLine(const std::string& id, const std::string& status, const std::string& reason = "") {
+  json line = {{"id", id}, {"status", status}};
+  if (!reason.empty()) line["reason"] = reason;
+  std::cout << "visreuse-job " << line.dump() << std::endl;   // endl: flushed, a crash loses nothing
+}
+
+}  // namespace
+
+RestirParams jobParams(const JobArgs& args, const JobProgram& program) {
+  try {
+    return checkedParams(args);
+  } catch (const std::invalid_argument& e) {
+    program.fail(e.what());
+  }
+}
+
+int runJobList(const JobArgs& common, const JobProgram& program, const JobRender& render) {
+  json list;
+  try {
+    std::ifstream in(common.jobs);
+    if (!in) throw std::runtime_error("cannot open");
+    list = json::parse(in);
+    if (!list.is_array()) throw std::runtime_error("expected a JSON array of jobs");
+  } catch (const std::exception& e) {
+    std::cerr << program.name << ": --jobs " << common.jobs << ": " << e.what() << "\n";
+    return 2;
+  }
+  SceneData scene;
+  try {
+    scene = readScene(common.scene);
+  } catch (const std::exception& e) {
+    std::cerr << program.name << ": " << e.what() << "\n";
+    return 3;
+  }
+  int failed = 0;
+  for (size_t i = 0; i < list.size(); ++i) {
+    std::string id = list[i].is_object() && list[i].contains("id") ? settingText(list[i]["id"]) : std::to_string(i);
+    statusLine(id, "started");
     try {
-      applySetting(p, kv.first, kv.second);
-    } catch (const std::invalid_argument& e) {
-      program.fail(e.what());
+      JobArgs job = listedJob(list[i], common);
+      RenderSettings settings;
+      settings.params = checkedParams(job);
+      createOutputFolder(job);
+      settings.seed = uint32_t(job.seed);
+      settings.frames = job.frames > 0 ? job.frames : scene.frames;
+      settings.spp = job.spp;
+      settings.rawRayBaseline = job.rawRayBaseline;
+      render(job, scene, settings);
+      statusLine(id, "ok");
+    } catch (const std::exception& e) {
+      ++failed;
+      statusLine(id, "failed", e.what());
     }
   }
-  return p;
+  return failed ? 4 : 0;
 }
 
 static json setsObject(const JobArgs& args) {

@@ -1,6 +1,7 @@
 // What every native backend binary shares around its renderer: the job's command line
 // (`--scene DIR --method ID --out DIR [--frames N] [--spp N] [--seed S] [--set k=v]...
-// [--raw-ray-baseline]`, exit code 2 on a bad one), the method parameters it selects, and the
+// [--raw-ray-baseline]`, exit code 2 on a bad one), the job list (`--scene DIR --jobs FILE`:
+// many jobs of one scene in one process), the method parameters it selects, and the
 // render.json record with its per-frame timings and the EXR header attributes.
 #pragma once
 #include <functional>
@@ -16,6 +17,8 @@ namespace vr {
 
 struct JobArgs {
   std::string scene, method, out;
+  std::string jobs;    // --jobs FILE: a job list instead of --method/--out (see runJobList)
+  std::string id;      // a listed job's id, echoed in its status line
   int frames = -1, spp = 256;
   long long seed = 0;
   bool rawRayBaseline = false;
@@ -54,6 +57,17 @@ struct RenderSettings {
 // --out and fills the settings from the arguments (frames: the scene's range unless --frames).
 // Returns 0, or 3 (bad interchange) with the reason printed.
 int loadJob(const JobArgs& args, const JobProgram& program, SceneData& scene, RenderSettings& settings);
+
+// The job list mode: FILE is a JSON array of {"id", "method", "out", "seed", "spp", "frames",
+// "params": {key: value}, "raw_ray_baseline"} (all but method and out optional; frames null or
+// absent: the scene's range). The scene is read once; each job is checked and rendered by
+// `render` (which throws on failure) into its own out folder. Around each job one line goes to
+// stdout, flushed: `visreuse-job {"id": ID, "status": "started"}`, then `... "status": "ok"}` or
+// `... "status": "failed", "reason": TEXT}`, so a caller can tell which job a crash hit. A failed
+// job does not stop the others. Returns 0 (all ok), 4 (some failed), 3 (bad interchange) or 2
+// (unreadable job list).
+using JobRender = std::function<void(const JobArgs& job, const SceneData& scene, const RenderSettings& settings)>;
+int runJobList(const JobArgs& common, const JobProgram& program, const JobRender& render);
 
 // Creates --out (and its parents), as the Python plugin does; a failure shows at the first write.
 void createOutputFolder(const JobArgs& args);

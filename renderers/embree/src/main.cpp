@@ -1,7 +1,9 @@
-// visreuse-embree: renders one job of the interchange on Embree.
+// visreuse-embree: renders one job of the interchange on Embree, or a list of jobs of one scene.
 //   visreuse-embree --scene DIR --method ID --out DIR [--frames N] [--spp N] [--seed S]
 //                   [--set key=value]... [--threads N] [--raw-ray-baseline] [--version]
-// Exit codes: 0 ok, 2 bad arguments or parameters, 3 bad interchange, 4 render failure.
+//   visreuse-embree --scene DIR --jobs FILE [--threads N]   (job_cli.h: runJobList)
+// Exit codes: 0 ok, 2 bad arguments or parameters, 3 bad interchange, 4 render failure (in a
+// job list: of one or more jobs, each named by its status line).
 #include <embree3/rtcore.h>
 #include <omp.h>
 
@@ -40,27 +42,34 @@ int main(int argc, char** argv) {
     return true;
   };
   JobArgs args = parseJobArgs(argc, argv, program);
-  RenderSettings settings;
   if (threads > 0) omp_set_num_threads(threads);
-
-  SceneData scene;
-  if (int code = loadJob(args, program, scene, settings)) return code;
-
-  json record = startRecord("embree", version, args, scene, settings.params, settings.frames);
-  record["threads"] = omp_get_max_threads();
-  try {
+  // One job: its frames as EXRs and its render.json in its out folder; throws on a failure.
+  auto renderJob = [&](const JobArgs& job, const SceneData& scene, const RenderSettings& settings) {
+    json record = startRecord("embree", version, job, scene, settings.params, settings.frames);
+    record["threads"] = omp_get_max_threads();
     renderSequence(scene, settings, [&](int f, const FrameImage& img, const FrameStats& stats) {
       const std::string name = frameName(f);
-      writeFrameExr(args.out + "/" + name, img, frameAttributes("embree", args, f));
+      writeFrameExr(job.out + "/" + name, img, frameAttributes("embree", job, f));
       json t = frameTiming(f, stats.ms, stats.rays, img.width, img.height, stats.lightPathRays);
       if (stats.rawRayMs >= 0) t["raw_ray_ms"] = stats.rawRayMs;
       record["frame_files"].push_back(name);
       record["timings"].push_back(t);
     });
+    std::ofstream file(job.out + "/render.json");
+    file << record.dump(1) << "\n";
+    file.close();
+    if (!file) throw std::runtime_error("cannot write " + job.out + "/render.json");
+  };
+  if (!args.jobs.empty()) return runJobList(args, program, renderJob);
+
+  RenderSettings settings;
+  SceneData scene;
+  if (int code = loadJob(args, program, scene, settings)) return code;
+  try {
+    renderJob(args, scene, settings);
   } catch (const std::exception& e) {
     std::cerr << program.name << ": render failed: " << e.what() << "\n";
     return 4;
   }
-  std::ofstream(args.out + "/render.json") << record.dump(1) << "\n";
   return 0;
 }

@@ -1,4 +1,5 @@
-// visreuse-vulkan: renders one job of the interchange on a Vulkan device (compute shaders).
+// visreuse-vulkan: renders one job of the interchange on a Vulkan device (compute shaders), or a
+// list of jobs of one scene on one device (`--scene DIR --jobs FILE`, job_cli.h: runJobList).
 //   visreuse-vulkan --scene DIR --method ID --out DIR [--frames N] [--spp N] [--seed S]
 //                   [--set key=value]... [--device INDEX|NAME] [--traversal auto|bvh-compute|ray-query]
 //                   [--validate] [--raw-ray-baseline]
@@ -69,6 +70,32 @@ int printSelected(const std::string& device, Traversal traversal) {
   }
 }
 
+void deviceRecord(const VulkanContext& vk, json& record) {
+  record["traversal"] = traversalName(vk.traversal);
+  record["device"] = vk.info.name;
+  record["device_type"] = vk.info.type;
+  record["device_index"] = vk.info.index;
+  record["vulkan_api"] = vk.info.apiVersion;
+  record["driver"] = {{"name", vk.info.driverName}, {"info", vk.info.driverInfo},
+                      {"version", driverVersion(vk.info)}};
+  record["ray_query_available"] = vk.info.rayQuery;
+  if (!vk.info.rayQuery) record["ray_query_missing"] = vk.info.rayQueryMissing;
+  record["threads"] = 1;
+}
+
+void validationRecord(const VulkanContext& vk, json& record) {
+  const ValidationCounts& v = vk.validation;
+  record["validation"] = {{"enabled", v.enabled}, {"errors", v.errors}, {"warnings", v.warnings},
+                          {"messages", v.firstErrors}};
+}
+
+void writeRecord(const JobArgs& job, const json& record) {
+  std::ofstream file(job.out + "/render.json");
+  file << record.dump(1) << "\n";
+  file.close();
+  if (!file) throw std::runtime_error("cannot write " + job.out + "/render.json");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -104,28 +131,42 @@ int main(int argc, char** argv) {
   program.noJob = [&] { return selected; };   // --selected: only --device and --traversal matter
   JobArgs args = parseJobArgs(argc, argv, program);
   if (selected) return printSelected(device, traversal);
-  RenderSettings settings;
 
+  // The device is made once and shared by every job of a list (lavapipe's start-up is paid once).
+  std::unique_ptr<VulkanContext> vk;
+  auto renderJob = [&](const JobArgs& job, const SceneData& scene, const RenderSettings& settings) {
+    if (!vk) vk = std::make_unique<VulkanContext>(device, validate, traversal);
+    const uint64_t errorsBefore = vk->validation.errors;
+    json record = startRecord("vulkan", version, job, scene, settings.params, settings.frames);
+    record["traversal_requested"] = traversalName(traversal);
+    deviceRecord(*vk, record);
+    renderSequenceGpu(*vk, scene, settings, [&](int f, const FrameImage& img, const GpuFrameStats& stats) {
+      const std::string name = frameName(f);
+      writeFrameExr(job.out + "/" + name, img, frameAttributes("vulkan", job, f));
+      json t = frameTiming(f, stats.ms, stats.rays, img.width, img.height, stats.lightPathRays);
+      t["gpu_timestamps"] = stats.gpuTimestamps;
+      if (stats.rawRayMs >= 0) t["raw_ray_ms"] = stats.rawRayMs;
+      record["frame_files"].push_back(name);
+      record["timings"].push_back(t);
+    });
+    validationRecord(*vk, record);   // the list's running counts: the device outlives the job
+    if (vk->validation.errors > errorsBefore)
+      throw std::runtime_error(std::to_string(vk->validation.errors - errorsBefore) + " validation errors");
+    writeRecord(job, record);
+  };
+  if (!args.jobs.empty()) return runJobList(args, program, renderJob);
+
+  RenderSettings settings;
   SceneData scene;
   if (int code = loadJob(args, program, scene, settings)) return code;
-
-  json record = startRecord("vulkan", version, args, scene, settings.params, settings.frames);
-  record["traversal_requested"] = traversalName(traversal);
-
   int code = 0;
-  std::unique_ptr<VulkanContext> vk;
+  json record;
   try {
+    // The single job's render.json is written after the teardown, whose messages count too.
     vk = std::make_unique<VulkanContext>(device, validate, traversal);
-    record["traversal"] = traversalName(vk->traversal);
-    record["device"] = vk->info.name;
-    record["device_type"] = vk->info.type;
-    record["device_index"] = vk->info.index;
-    record["vulkan_api"] = vk->info.apiVersion;
-    record["driver"] = {{"name", vk->info.driverName}, {"info", vk->info.driverInfo},
-                        {"version", driverVersion(vk->info)}};
-    record["ray_query_available"] = vk->info.rayQuery;
-    if (!vk->info.rayQuery) record["ray_query_missing"] = vk->info.rayQueryMissing;
-    record["threads"] = 1;
+    record = startRecord("vulkan", version, args, scene, settings.params, settings.frames);
+    record["traversal_requested"] = traversalName(traversal);
+    deviceRecord(*vk, record);
     renderSequenceGpu(*vk, scene, settings, [&](int f, const FrameImage& img, const GpuFrameStats& stats) {
       const std::string name = frameName(f);
       writeFrameExr(args.out + "/" + name, img, frameAttributes("vulkan", args, f));
@@ -141,13 +182,16 @@ int main(int argc, char** argv) {
   }
   if (vk) {
     vk->releaseDevice();   // messages of the teardown count too
-    const ValidationCounts& v = vk->validation;
-    record["validation"] = {{"enabled", v.enabled}, {"errors", v.errors}, {"warnings", v.warnings},
-                            {"messages", v.firstErrors}};
+    validationRecord(*vk, record);
   }
   if (code == 0) {
-    std::ofstream(args.out + "/render.json") << record.dump(1) << "\n";
-    if (record.contains("validation") && record["validation"]["errors"].get<uint64_t>() > 0) {
+    try {
+      writeRecord(args, record);
+    } catch (const std::exception& e) {
+      std::cerr << "visreuse-vulkan: " << e.what() << "\n";
+      return 4;
+    }
+    if (record["validation"]["errors"].get<uint64_t>() > 0) {
       std::cerr << "visreuse-vulkan: " << record["validation"]["errors"] << " validation errors\n";
       code = 4;
     }

@@ -1,0 +1,101 @@
+"""A job's output folder on disk: rendered into a private temporary folder beside its final one,
+checked, recorded (every file's size, every frame's pixel hash) and moved into place whole, so
+no reader (a rerun, a second run on the same folder, the scorer) ever sees half a job; and
+verified against that record before it is reused, so a damaged cache is rendered again instead
+of trusted.
+
+The record is the job's marker, OUT/jobs/<key>/job.json: {"key", "status": "ok", "files":
+{name: {"bytes": size}}, "pixel_sha256": [one per frame, manifest.pixel_hash]}."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import uuid
+from pathlib import Path
+
+from renderers.base import RenderResult
+
+from .manifest import frame_hashes
+
+MARKER = "job.json"
+STAGING = ".staging-"        # OUT/jobs/.staging-<key16>-<pid>-<random>: a job being rendered
+RETIRED = ".retired-"        # a damaged folder on its way out
+
+
+def staging_folder(final: str | Path) -> Path:
+    final = Path(final)
+    return final.parent / f"{STAGING}{final.name}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+
+
+def record(folder: str | Path, key: str) -> dict:
+    """Write the marker of a finished render in `folder`; returns it. Raises when a frame the
+    render lists is missing or unreadable."""
+    folder = Path(folder)
+    result = RenderResult.load(folder)
+    missing = [f.name for f in result.frames if not f.is_file()]
+    if missing:
+        raise RuntimeError(f"render reported frames it did not write: {', '.join(missing)}")
+    files = {p.name: {"bytes": p.stat().st_size} for p in sorted(folder.iterdir())
+             if p.is_file() and p.name != MARKER}
+    marker = {"key": key, "status": "ok", "files": files, "pixel_sha256": frame_hashes(result.frames)}
+    (folder / MARKER).write_text(json.dumps(marker, indent=1))
+    return marker
+
+
+def install(staged: str | Path, final: str | Path) -> None:
+    """Move a recorded job folder into its final place (whatever was there goes)."""
+    staged, final = Path(staged), Path(final)
+    if final.exists():
+        retired = final.parent / f"{RETIRED}{final.name}-{uuid.uuid4().hex[:8]}"
+        os.replace(final, retired)
+        shutil.rmtree(retired, ignore_errors=True)
+    os.replace(staged, final)
+
+
+def verify(folder: str | Path, key: str, pixels: bool = True) -> str | None:
+    """None when `folder` holds a finished render of job `key` whose files match their record,
+    else what is wrong (missing, damaged, another job's). pixels=False checks sizes only."""
+    folder = Path(folder)
+    try:
+        marker = json.loads((folder / MARKER).read_text())
+        result = RenderResult.load(folder)
+    except (OSError, ValueError, KeyError) as e:
+        return f"no finished render ({type(e).__name__})"
+    if marker.get("key") != key or marker.get("status") != "ok":
+        return "marker of another job"
+    if len(result.record.get("timings", [])) != len(result.frames):
+        return "render.json lists frames without timings"
+    files = marker.get("files")
+    if not isinstance(files, dict):
+        return "marker without file sizes (written by an older visreuse)"
+    for name in [f.name for f in result.frames] + ["render.json"]:
+        if name not in files:
+            return f"{name} not in the marker"
+    for name, entry in files.items():
+        try:
+            size = (folder / name).stat().st_size
+        except OSError:
+            return f"{name} missing"
+        if size != entry.get("bytes"):
+            return f"{name} is {size} bytes, {entry.get('bytes')} when rendered"
+    if pixels:
+        try:
+            hashes = frame_hashes(result.frames)
+        except Exception as e:       # noqa: BLE001 - an unreadable frame is a damaged one
+            return f"a frame does not read back ({type(e).__name__}: {e})"
+        if hashes != marker.get("pixel_sha256"):
+            return "pixels differ from those rendered"
+    return None
+
+
+def clean_stale(jobs_root: str | Path) -> int:
+    """Remove staging and retired folders a killed run left; call only while holding the results
+    folder's lock (no other run's staging folder can be live then). Returns how many."""
+    root = Path(jobs_root)
+    if not root.is_dir():
+        return 0
+    stale = [p for p in root.iterdir() if p.name.startswith((STAGING, RETIRED))]
+    for p in stale:
+        shutil.rmtree(p, ignore_errors=True)
+    return len(stale)
