@@ -35,9 +35,12 @@ for job in jobs:
         job = dict(job, seed=job.get("seed", 0) + 7919)
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as one:
         json.dump([job], one)
-    rc = subprocess.run([REAL, *args[:at], "--jobs", one.name, *args[at + 2:]]).returncode
+    # Its status lines pass on after the scaling: the batch takes "ok" to mean the files are final.
+    real = subprocess.run([REAL, *args[:at], "--jobs", one.name, *args[at + 2:]], stdout=subprocess.PIPE, text=True)
+    rc = real.returncode
     os.unlink(one.name)
     if rc < 0:
+        print(real.stdout, end="", flush=True)
         sys.exit(128 - rc)
     failed += rc != 0
     if SCALE and job["method"] == SCALE and rc == 0:
@@ -46,6 +49,7 @@ for job in jobs:
         for f in sorted(Path(job["out"]).glob("frame_*.exr")):
             fr = read_exr(f)
             write_exr(f, fr.rgb * FACTOR, fr.var, fr.aux, fr.attributes)
+    print(real.stdout, end="", flush=True)
 sys.exit(4 if failed else 0)
 '''
 
