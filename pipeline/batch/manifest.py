@@ -63,8 +63,18 @@ def job_entry(planned, outcome) -> dict:
     if outcome.status == "ok":
         result = RenderResult.load(job.out)
         entry["frame_files"] = [f.name for f in result.frames]
-        entry["pixel_sha256"] = frame_hashes(result.frames)
+        entry["pixel_sha256"] = _recorded_hashes(job.out, len(result.frames)) or frame_hashes(result.frames)
     return entry
+
+
+def _recorded_hashes(out, frames: int) -> list[str] | None:
+    """The pixel hashes the job's marker recorded when it was rendered (and that its reuse
+    verified), so the manifest does not read every frame again."""
+    try:
+        hashes = json.loads((Path(out) / "job.json").read_text()).get("pixel_sha256")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return hashes if isinstance(hashes, list) and len(hashes) == frames else None
 
 
 def build(run_id: int, spec, outcomes: list, backend_versions: dict) -> dict:

@@ -10,10 +10,11 @@ from typing import Callable
 from pipeline import provenance
 from pipeline.store import Store
 
-from . import manifest as manifest_mod
+from . import job_files, manifest as manifest_mod
 from .evaluate import Evaluator
 from .executor import Executor, LocalExecutor
 from .jobs import expand
+from .lock import results_lock
 from .spec import Spec
 
 @dataclasses.dataclass
@@ -22,6 +23,9 @@ class BatchSummary:
     counts: dict[str, int]
     problems: list[str]
     manifest: Path | None = None
+    # What the run could not write or score (the manifest, a job's metrics): a failed run even
+    # when every job rendered; each is also among `problems` and in the store's problems.
+    write_failures: list[str] = dataclasses.field(default_factory=list)
 
 
 def run_folder(out_root: str | Path, run_id: int) -> Path:
@@ -31,9 +35,17 @@ def run_folder(out_root: str | Path, run_id: int) -> Path:
 
 def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, workers: int = 1,
               executor: Executor | None = None, progress: bool = True, reports_root: str | Path | None = None,
-              **expand_kwargs) -> BatchSummary:
+              wait: bool = True, **expand_kwargs) -> BatchSummary:
     """expand_kwargs go to jobs.expand (get_renderer, all_renderers, scene_info, scene_names).
-    The manifest goes to run_folder(reports_root or out_root, run id)."""
+    The manifest goes to run_folder(reports_root or out_root, run id). The run holds the results
+    folder's lock (lock.results_lock) throughout: a second run on it waits, or with wait=False
+    raises lock.ResultsFolderBusy."""
+    with results_lock(out_root, wait=wait):
+        job_files.clean_stale(Path(out_root) / "jobs")   # what a killed run left half-rendered
+        return _run_locked(spec, store_path, out_root, workers, executor, progress, reports_root, expand_kwargs)
+
+
+def _run_locked(spec, store_path, out_root, workers, executor, progress, reports_root, expand_kwargs) -> BatchSummary:
     jobs, problems = expand(spec, out_root, **expand_kwargs)
     get_renderer = expand_kwargs.get("get_renderer")
     executor = executor or LocalExecutor(workers, get_renderer=get_renderer, progress=progress)
@@ -67,6 +79,7 @@ def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, worke
             evaluator.add(o)
         evaluator.finish()
         problems += evaluator.errors
+        write_failures = list(evaluator.errors)
         for text in problems:
             store.record_problem(run_id, text)
         try:   # a manifest that cannot be written is a problem of the run, not a lost batch
@@ -77,5 +90,6 @@ def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, worke
             manifest = None
             store.record_problem(run_id, f"manifest not written: {type(e).__name__}: {e}")
             problems.append(f"manifest not written: {type(e).__name__}: {e}")
+            write_failures.append(problems[-1])
         store.finish_run(run_id)
-    return BatchSummary(run_id, counts, problems, manifest)
+    return BatchSummary(run_id, counts, problems, manifest, write_failures)

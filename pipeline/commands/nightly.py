@@ -58,4 +58,4 @@ def handle(args) -> int:
         print(f"visreuse nightly: REGRESSION {r.kind}: {r.message}", file=sys.stderr)
     index = build_report(args.store, summary.run_id, run_folder(out, summary.run_id))
     print(index)
-    return 1 if found or c["failed"] else 0
+    return 1 if found or c["failed"] or summary.write_failures else 0

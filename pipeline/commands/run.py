@@ -1,8 +1,11 @@
 """`visreuse run [SPEC]`: render a batch, score it, write the report; prints the report path last."""
 from __future__ import annotations
 
+import sqlite3
 import sys
 from pathlib import Path
+
+from pipeline.batch.lock import ResultsFolderBusy
 
 
 def register(subparsers) -> None:
@@ -16,6 +19,8 @@ def register(subparsers) -> None:
     p.add_argument("--jobs", type=int, default=1, help="parallel render processes (default 1: "
                                                        "the native backends are multithreaded)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-wait", action="store_true", help="refuse (exit 1) instead of waiting when another "
+                                                         "run holds the --out folder")
     add_executor_arguments(p)
     p.set_defaults(handler=handle)
 
@@ -45,20 +50,47 @@ def make_executor(args, command: str):
 def handle(args) -> int:
     from pipeline.batch import spec as spec_mod
     from pipeline.batch.run import run_batch, run_folder
-    from reports.build import build_report
     try:
         spec = spec_mod.load(args.spec)
     except spec_mod.SpecError as e:
         print(f"visreuse run: {e}", file=sys.stderr)
         return 2
     executor, out = make_executor(args, "run")
-    summary = run_batch(spec, args.store, out, workers=args.jobs, executor=executor,
-                        progress=not args.no_progress)
+    try:
+        summary = run_batch(spec, args.store, out, workers=args.jobs, executor=executor,
+                            progress=not args.no_progress, wait=not args.no_wait)
+    except ResultsFolderBusy as e:
+        print(f"visreuse run: {e}", file=sys.stderr)
+        return 1
+    except sqlite3.Error as e:      # the store could not be written: the run is not recorded
+        print(f"visreuse run: store {args.store} not written: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
     for problem in summary.problems:
         print(f"visreuse run: {problem}", file=sys.stderr)
     c = summary.counts
     print(f"run {summary.run_id}: {c['ok']} ok ({c['cached']} cached), {c['failed']} failed, "
-          f"{c['skipped']} skipped", file=sys.stderr)
-    index = build_report(args.store, summary.run_id, run_folder(args.out, summary.run_id))
+          f"{c['skipped']} skipped" + (f", {len(summary.write_failures)} not written or not scored"
+                                       if summary.write_failures else ""), file=sys.stderr)
+    index = report_or_problem(args.store, summary.run_id, run_folder(args.out, summary.run_id), "run")
+    if index is None:
+        return 1
     print(index)
-    return 1 if c["failed"] else 0
+    return 1 if c["failed"] or summary.write_failures else 0
+
+
+def report_or_problem(store_path, run_id: int, folder, command: str):
+    """The report's index path, or None after recording why it could not be written (stderr and
+    the store's problems)."""
+    from pipeline.store import Store
+    from reports.build import build_report
+    try:
+        return build_report(store_path, run_id, folder)
+    except Exception as e:          # noqa: BLE001 - named, recorded, and a non-zero exit
+        problem = f"report not written: {type(e).__name__}: {e}"
+        print(f"visreuse {command}: {problem}", file=sys.stderr)
+        try:
+            with Store(store_path) as store:
+                store.record_problem(run_id, problem)
+        except Exception:           # noqa: BLE001 - the store itself is the trouble: said above
+            pass
+        return None
