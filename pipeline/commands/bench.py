@@ -19,6 +19,9 @@ def register(subparsers) -> None:
     p.add_argument("--backends", help="comma-separated backends to compare (default: every available one; "
                                       "--quick: embree)")
     p.add_argument("--readme", action="store_true", help="also write the tables into bench/README.md")
+    p.add_argument("--repeats", type=int, default=None,
+                   help="interleaved repeats of every measurement (A B A B ...; default 3, --quick 1): "
+                        "figures are medians with a 95%% interval, marked noisy when it is wider than 10%%")
     p.set_defaults(handler=handle)
 
 
@@ -36,20 +39,27 @@ def handle(args) -> int:
     backends = args.backends.split(",") if args.backends else (["embree"] if args.quick else suites.available_backends())
     out = Path(args.out)
     load_before = os.getloadavg()[0]      # the machine may be shared: say how busy it was
+    repeats = args.repeats or (1 if args.quick else 3)
+    if repeats < 1:
+        print("visreuse bench: --repeats must be >= 1", file=sys.stderr)
+        return 2
     rows = []
-    for row in suites.run_suites(sizes, backends):
-        print(f"{row['suite']:>10} {row['scene']:>16} {row['backend']:>8} {row['width']}x{row['height']}: "
-              f"{row['ms_frame']:.2f} ms/frame", file=sys.stderr, flush=True)
+    for row in suites.run_suites(sizes, backends, repeats=repeats):
+        print(f"{row['suite']:>10} {row['scene']:>16} {row['backend']:>8} {row['width']}x{row['height']} "
+              f"(repeat {row['repeat'] + 1}/{repeats}): {row['ms_frame']:.2f} ms/frame", file=sys.stderr, flush=True)
         rows.append(row)
-    df = output.frame(rows)
+    df = output.frame(suites.aggregate(rows))
     load = (load_before, os.getloadavg()[0])
     meta = {"machine": machine(), "quick": args.quick, "method": suites.METHOD, "frames": sizes.frames,
-            "load_average_1min": list(load)}
+            "load_average_1min": list(load), "repeats": repeats,
+            "interval": "order-statistic 95% interval of the median over every steady frame of the "
+                        "interleaved repeats; noisy: wider than 10% of the median"}
     output.write_data(df, out, meta)
     output.write_plots(df, out)
     md = (f"Machine: {meta['machine']} (1-minute load average {load[0]:.1f} before, {load[1]:.1f} after: "
-          f"other work shares the cores, so single figures are noisy). Method {suites.METHOD}, {sizes.frames} frames, medians over frames "
-          f"1..; lights/triangles scenes at {sizes.scene_resolution[0]}x{sizes.scene_resolution[1]}, "
+          f"other work shares the cores). Method {suites.METHOD}, {sizes.frames} frames, {repeats} interleaved repeats; "
+          f"ms/frame is the median over frames 1.. of every repeat with its 95% order-statistic interval "
+          f"[lo, hi], marked noisy when wider than 10% of the median; lights/triangles scenes at {sizes.scene_resolution[0]}x{sizes.scene_resolution[1]}, "
           f"backends at {sizes.backend_resolution[0]}x{sizes.backend_resolution[1]}.\n\n" + output.markdown(df))
     (out / "bench.md").write_text(md)
     if args.readme:

@@ -30,7 +30,7 @@ def measure(scene: str | Path, backend: str, method: str, resolution: tuple[int,
     w, h = resolution
     row = {"backend": backend, "method": method, "width": w, "height": h, "frames": frames,
            "m_init": params["m_init"], "wall_s": wall, "traversal": record.get("traversal", backend),
-           "ms_frame": med(lambda t: t["ms"]["total"]),
+           "ms_frame": med(lambda t: t["ms"]["total"]), "frame_ms": [t["ms"]["total"] for t in steady],
            "rays_per_pixel": med(lambda t: t.get("rays_per_pixel", float("nan")))}
     for p in PASSES:
         row[f"ms.{p}"] = med(lambda t: t["ms"].get(p, float("nan")))

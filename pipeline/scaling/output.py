@@ -14,19 +14,19 @@ XLABEL = {"lights": "emitters", "triangles": "occluder triangles", "moving": "st
           "resolution": "pixels"}
 # (column, header, format) of each suite's markdown table
 TABLE = {
-    "lights": [("x", "emitters", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms.emitters", "emitters ms", ".2f"),
+    "lights": [("x", "emitters", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms_frame_ci", "95% interval", "s"), ("ms.emitters", "emitters ms", ".2f"),
                ("ms.initial", "initial ms", ".2f"), ("ns_per_candidate", "ns/candidate", ".2f"),
                ("rays_per_pixel", "rays/px", ".2f"), ("wall_s", "wall s", ".1f")],
-    "triangles": [("x", "triangles", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms.gbuffer", "gbuffer ms", ".2f"),
+    "triangles": [("x", "triangles", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms_frame_ci", "95% interval", "s"), ("ms.gbuffer", "gbuffer ms", ".2f"),
                   ("raw_ray_ms", "raw-ray ms", ".2f"), ("total_over_raw", "total/raw", ".1f"),
                   ("wall_s", "wall s", ".1f")],
-    "moving": [("x", "static triangles", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms.bvh", "bvh ms", ".2f"),
+    "moving": [("x", "static triangles", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms_frame_ci", "95% interval", "s"), ("ms.bvh", "bvh ms", ".2f"),
                ("ms.gbuffer", "gbuffer ms", ".2f"), ("wall_s", "wall s", ".1f")],
-    "resolution": [("res", "resolution", "s"), ("ms_frame", "ms/frame", ".2f"), ("ns_per_pixel", "ns/pixel", ".1f"),
+    "resolution": [("res", "resolution", "s"), ("ms_frame", "ms/frame", ".2f"), ("ms_frame_ci", "95% interval", "s"), ("ns_per_pixel", "ns/pixel", ".1f"),
                    ("rays_per_pixel", "rays/px", ".2f"), ("raw_ray_ms", "raw-ray ms", ".2f"),
                    ("total_over_raw", "total/raw", ".1f")],
     "backends": [("backend", "backend", "s"), ("traversal", "traversal", "s"), ("res", "resolution", "s"),
-                 ("ms_frame", "ms/frame", ".2f"), ("ms.initial", "initial ms", ".2f"), ("rays_per_pixel", "rays/px", ".2f"),
+                 ("ms_frame", "ms/frame", ".2f"), ("ms_frame_ci", "95% interval", "s"), ("ms.initial", "initial ms", ".2f"), ("rays_per_pixel", "rays/px", ".2f"),
                  ("raw_ray_ms", "raw-ray ms", ".2f"), ("total_over_raw", "total/raw", ".1f"), ("wall_s", "wall s", ".1f")],
 }
 
@@ -36,6 +36,9 @@ def frame(rows: list[dict]) -> pd.DataFrame:
     if not df.empty:
         df["res"] = df.width.astype(str) + "x" + df.height.astype(str)
         df["ns_per_pixel"] = 1e6 * df.ms_frame / (df.width * df.height)
+        if "ms_frame_lo" in df:
+            df["ms_frame_ci"] = [f"{lo:.2f}–{hi:.2f}" + (" noisy" if noisy else "")
+                                 for lo, hi, noisy in zip(df.ms_frame_lo, df.ms_frame_hi, df.noisy)]
     return df
 
 
@@ -46,6 +49,13 @@ def write_data(df: pd.DataFrame, out: Path, meta: dict) -> None:
                                                  indent=1))
 
 
+def _yerr(g: pd.DataFrame):
+    """Error bars from the median's interval (none for rows measured without one)."""
+    if "ms_frame_lo" not in g:
+        return None
+    return [(g.ms_frame - g.ms_frame_lo).clip(lower=0), (g.ms_frame_hi - g.ms_frame).clip(lower=0)]
+
+
 def write_plots(df: pd.DataFrame, out: Path) -> list[Path]:
     paths = []
     for suite, xlabel in XLABEL.items():
@@ -54,7 +64,7 @@ def write_plots(df: pd.DataFrame, out: Path) -> list[Path]:
             continue
         x = g.x.astype(float)
         fig, ax = plt.subplots(figsize=(5.5, 3.4))
-        ax.plot(x, g.ms_frame, marker="o", label="ms/frame")
+        ax.errorbar(x, g.ms_frame, yerr=_yerr(g), marker="o", capsize=3, label="ms/frame (95% interval)")
         ax.plot(x, g["ms.initial"], marker="s", label="initial pass ms")
         if suite == "lights":
             ax.plot(x, g.ns_per_candidate, marker="^", label="initial ns/candidate")
@@ -72,7 +82,7 @@ def write_plots(df: pd.DataFrame, out: Path) -> list[Path]:
     b = df[df.suite == "backends"]
     if not b.empty:
         fig, ax = plt.subplots(figsize=(4.5, 3.2))
-        ax.bar(b.backend, b.ms_frame)
+        ax.bar(b.backend, b.ms_frame, yerr=_yerr(b), capsize=4)
         ax.set_ylabel(f"ms/frame at {b.res.iloc[0]}")
         path = out / "backends.svg"
         fig.savefig(path, format="svg", bbox_inches="tight")

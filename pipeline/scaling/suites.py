@@ -1,12 +1,17 @@
 """The scaling suites: what grows in each (lights, triangles, triangles beside a moving mesh,
 pixels, backend) and the sizes.
-`run_suites` yields result rows as they are measured, each tagged with its suite and x value."""
+`run_suites` yields result rows as they are measured (repeats interleaved), each tagged with its
+suite, x value and repeat; `aggregate` reduces them to medians with intervals."""
 from __future__ import annotations
 
+import shutil
+import statistics
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
+from typing import Callable, Iterator
+
+from pipeline.analysis.timing import interleaved, median_interval
 
 from renderers.registry import renderers
 
@@ -36,27 +41,61 @@ def available_backends() -> list[str]:
     return [n for n, r in renderers().items() if r.availability()[0]]
 
 
-def run_suites(sizes: Sizes, backends: list[str], work: Path | None = None) -> Iterator[dict]:
+def cases(sizes: Sizes, backends: list[str], tmp: Path) -> list[tuple[dict, Callable[[Path], dict]]]:
+    """(tag, measure(out folder) -> row) of every measurement, in suite order."""
     from pipeline.scenes_index import resolve
+    out = []
+    for n in sizes.lights:
+        scene = light_scene(tmp, n, sizes.scene_resolution)
+        out.append(({"suite": "lights", "x": n, "scene": f"lights_{n}"},
+                    lambda o, s=scene: measure(s, "embree", METHOD, sizes.scene_resolution, sizes.frames, o)))
+    for suite, moving in (("triangles", False), ("moving", True)):
+        # moving: a box beside n static triangles, what each frame pays to follow it.
+        for n in sizes.triangles:
+            scene = triangle_scene(tmp, n, sizes.scene_resolution, moving=moving)
+            out.append(({"suite": suite, "x": n, "scene": f"{suite}_{n}"},
+                        lambda o, s=scene: measure(s, "embree", METHOD, sizes.scene_resolution, sizes.frames, o)))
+    shadow = resolve(SHADOW_SCENE)
+    for w, h in sizes.resolutions:
+        out.append(({"suite": "resolution", "x": w * h, "scene": SHADOW_SCENE},
+                    lambda o, r=(w, h): measure(shadow, "embree", METHOD, r, sizes.frames, o)))
+    bw, bh = sizes.backend_resolution
+    for b in backends:
+        out.append(({"suite": "backends", "x": bw * bh, "scene": SHADOW_SCENE},
+                    lambda o, b=b: measure(shadow, b, METHOD, sizes.backend_resolution, sizes.frames, o)))
+    return out
+
+
+def run_suites(sizes: Sizes, backends: list[str], work: Path | None = None, repeats: int = 1) -> Iterator[dict]:
+    """Every measurement `repeats` times, interleaved (A B C A B C ...), each row tagged with its
+    suite, x and repeat as it is measured; `aggregate` turns them into one row a case."""
     with tempfile.TemporaryDirectory(dir=work) as tmp:
         tmp = Path(tmp)
-        for n in sizes.lights:
-            yield {"suite": "lights", "x": n, "scene": f"lights_{n}",
-                   **measure(light_scene(tmp, n, sizes.scene_resolution), "embree", METHOD,
-                             sizes.scene_resolution, sizes.frames, tmp / f"l{n}")}
-        for n in sizes.triangles:
-            yield {"suite": "triangles", "x": n, "scene": f"triangles_{n}",
-                   **measure(triangle_scene(tmp, n, sizes.scene_resolution), "embree", METHOD,
-                             sizes.scene_resolution, sizes.frames, tmp / f"t{n}")}
-        for n in sizes.triangles:
-            # A moving box beside n static triangles: what each frame pays to follow it.
-            yield {"suite": "moving", "x": n, "scene": f"moving_{n}",
-                   **measure(triangle_scene(tmp, n, sizes.scene_resolution, moving=True), "embree", METHOD,
-                             sizes.scene_resolution, sizes.frames, tmp / f"m{n}")}
-        shadow = resolve(SHADOW_SCENE)
-        for w, h in sizes.resolutions:
-            yield {"suite": "resolution", "x": w * h, "scene": SHADOW_SCENE,
-                   **measure(shadow, "embree", METHOD, (w, h), sizes.frames, tmp / f"r{w}")}
-        for b in backends:
-            yield {"suite": "backends", "x": sizes.backend_resolution[0] * sizes.backend_resolution[1], "scene": SHADOW_SCENE,
-                   **measure(shadow, b, METHOD, sizes.backend_resolution, sizes.frames, tmp / f"b{b}")}
+        measurements = cases(sizes, backends, tmp)
+        for r, (i, (tag, run)) in interleaved(list(enumerate(measurements)), repeats):
+            out = tmp / f"m{i}-r{r}"
+            yield {**tag, "repeat": r, **run(out)}
+            shutil.rmtree(out, ignore_errors=True)
+
+
+def aggregate(rows: list[dict]) -> list[dict]:
+    """One row per case: the median over its repeats of every figure; ms_frame the median of
+    every steady frame of every repeat, with its 95% interval (ms_frame_lo / _hi) and `noisy`
+    when that is wider than 10% of it (pipeline.analysis.timing)."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault((row["suite"], row["x"], row["scene"], row["backend"]), []).append(row)
+    out = []
+    for group in groups.values():
+        first = group[0]
+        row = {k: v for k, v in first.items() if k not in ("repeat", "frame_ms")}
+        for k, v in first.items():
+            if isinstance(v, float) and k not in ("ms_frame",):
+                row[k] = statistics.median(g[k] for g in group)
+        iv = median_interval([ms for g in group for ms in g["frame_ms"]])
+        row.update(ms_frame=iv.median, ms_frame_lo=iv.lo, ms_frame_hi=iv.hi, noisy=iv.noisy,
+                   repeats=len(group), samples=iv.n)
+        if row.get("raw_ray_ms", 0) and row["raw_ray_ms"] > 0:
+            row["total_over_raw"] = row["ms_frame"] / row["raw_ray_ms"]
+        out.append(row)
+    return out
