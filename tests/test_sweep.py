@@ -82,7 +82,7 @@ def test_report_sections_from_the_store(tmp_path):
 def test_sweep_command_end_to_end(tmp_path):
     embree()   # skips when the backend is not built
     r = subprocess.run([sys.executable, "-m", "pipeline.cli", "sweep", "cornell", "--quick", "--frames", "2",
-                        "--methods", "restir,tokuyoshi2024",
+                        "--methods", "restir,tokuyoshi2024", "--repeats", "2",
                         "--out", str(tmp_path), "--no-progress"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     index = tmp_path / "report" / "index.html"
@@ -96,3 +96,9 @@ def test_sweep_command_end_to_end(tmp_path):
     assert "Cheapest setting reaching each target RMSPE" in index.read_text()
     assert "| target RMSPE |" in (tmp_path / "report" / "sweep.md").read_text()
     assert (tmp_path / "report" / "plots" / "sweep_cornell_embree_32x18_ms_frame_rmspe.svg").is_file()
+    # Two interleaved repeats of 2 frames: the median of frame 1 of each, with its interval.
+    assert (rows.ms_samples == 2).all()
+    assert (rows.ms_frame_lo <= rows.ms_frame).all() and (rows.ms_frame <= rows.ms_frame_hi).all()
+    assert rows.ms_noisy.dtype == bool
+    assert " [" in (tmp_path / "report" / "sweep.md").read_text().split("| target RMSPE |")[1]   # ms [lo–hi]
+    assert len(list((tmp_path / "repeats" / "r1" / "jobs").glob("*/job.json"))) == len(rows) + 2   # + 2 references

@@ -31,6 +31,10 @@ def register(subparsers) -> None:
                    help="main size WxH (default 96x54; the second size is twice it)")
     p.add_argument("--methods", help="comma-separated methods (default: the scene's effect plan)")
     p.add_argument("--quick", action="store_true", help="tiny sizes and fewer settings (a smoke test)")
+    p.add_argument("--repeats", type=int, default=3,
+                   help="timing repeats, interleaved (every setting once per repeat: A B A B ...; "
+                        "default 3): ms/frame is the median with its 95%% interval, noisy when wider "
+                        "than 10%%. Repeats after the first render into OUT/repeats/rN (same images)")
     p.add_argument("--readme", action="store_true", help="also write the tables into bench/README.md")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(handler=handle)
@@ -41,8 +45,8 @@ def handle(args) -> int:
     from pipeline.batch.spec import SpecError
     from pipeline.batch.sweep_spec import sweep_specs
     from reports.sweep_page import build_sweep_page
-    if args.seeds < 1:
-        print("visreuse sweep: --seeds must be >= 1", file=sys.stderr)
+    if args.seeds < 1 or args.repeats < 1:
+        print("visreuse sweep: --seeds and --repeats must be >= 1", file=sys.stderr)
         return 2
     try:
         specs = sweep_specs(args.scene, args.backend, seeds=args.seeds, frames=args.frames,
@@ -53,27 +57,33 @@ def handle(args) -> int:
         return 2
     out = Path(args.out)
     store = args.store or str(out / "visreuse.sqlite")
-    run_ids, failed = [], 0
-    for spec in specs:
-        summary = run_batch(spec, store, out, progress=not args.no_progress)
-        for problem in summary.problems:
-            print(f"visreuse sweep: {problem}", file=sys.stderr)
-        c = summary.counts
-        print(f"run {summary.run_id} ({spec.resolution[0]}x{spec.resolution[1]}): {c['ok']} ok "
-              f"({c['cached']} cached), {c['failed']} failed, {c['skipped']} skipped", file=sys.stderr)
-        run_ids.append(summary.run_id)
-        failed += c["failed"]
-        if c["ok"] == 0:
-            print(f"visreuse sweep: nothing rendered for {args.scene} on {args.backend}", file=sys.stderr)
-            return 2
-    index = build_sweep_page(store, run_ids, out / "report")
+    runs: list[list[int]] = [[] for _ in specs]     # per spec: its run of every repeat
+    failed = 0
+    for repeat in range(args.repeats):
+        # A repeat is a results folder of its own, so its jobs render again (the cache is per folder).
+        folder = out if repeat == 0 else out / "repeats" / f"r{repeat}"
+        for i, spec in enumerate(specs):
+            summary = run_batch(spec, store, folder, progress=not args.no_progress)
+            for problem in summary.problems:
+                print(f"visreuse sweep: {problem}", file=sys.stderr)
+            c = summary.counts
+            print(f"run {summary.run_id} ({spec.resolution[0]}x{spec.resolution[1]}, repeat {repeat + 1}/"
+                  f"{args.repeats}): {c['ok']} ok ({c['cached']} cached), {c['failed']} failed, "
+                  f"{c['skipped']} skipped", file=sys.stderr)
+            runs[i].append(summary.run_id)
+            failed += c["failed"]
+            if c["ok"] == 0:
+                print(f"visreuse sweep: nothing rendered for {args.scene} on {args.backend}", file=sys.stderr)
+                return 2
+    index = build_sweep_page(store, [r[0] for r in runs], out / "report", timing_runs=runs)
     if args.readme:
         from pipeline.scaling.readme import replace_section
         from pipeline.commands.bench import machine
         replace_section(f"Sweep (visreuse sweep {args.scene})",
                         f"`visreuse sweep {args.scene} --backend {args.backend} --readme`; machine: {machine()}. "
-                        "Each setting is one run of pipeline/batch/sweep_spec.py's grid; times on a shared "
-                        "2-core machine are noisy, so compare ratios, not single ms.\n\n"
+                        f"Each setting of pipeline/batch/sweep_spec.py's grid ran {args.repeats} times, interleaved; "
+                        "ms is the median over every steady frame of the repeats with its 95% order-statistic "
+                        "interval [lo–hi], `noisy` when wider than 10% of the median.\n\n"
                         + (index.parent / "sweep.md").read_text())
     print(index)
     return 1 if failed else 0

@@ -2,7 +2,10 @@
 setting: RMSPE and FLIP against ms/frame and measured rays/pixel with the Pareto front over all
 methods, the cheapest setting reaching each target error, and equal-time / equal-error
 comparisons against tokuyoshi2024 at its defaults. The numbers come from
-pipeline.analysis.pareto; this module only draws and formats them."""
+pipeline.analysis.pareto; this module only draws and formats them. Where the sweep ran
+interleaved timing repeats (`with_intervals`), ms/frame is the median over every steady frame of
+every repeat and seed, drawn with its 95% interval as an error bar and marked noisy in the tables
+when that interval is wider than 10% of it (pipeline.analysis.timing)."""
 from __future__ import annotations
 
 import matplotlib
@@ -13,6 +16,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from pipeline.analysis import pareto  # noqa: E402
+from pipeline.analysis.timing import median_interval  # noqa: E402
 
 from ..context import DEFAULT_PARAMS  # noqa: E402
 from .overview import fmt, params_label, summary_rows  # noqa: E402
@@ -37,6 +41,40 @@ def run_rows(ctx) -> pd.DataFrame:
     return rows
 
 
+def with_intervals(rows: pd.DataFrame, timings: pd.DataFrame, jobs: pd.DataFrame) -> pd.DataFrame:
+    """rows with ms_frame replaced by the median of every steady frame's total ms of the same
+    setting in `timings` (the store's timings of every repeat's run; `jobs` their jobs), and
+    ms_frame_lo / ms_frame_hi / ms_noisy / ms_samples from its 95% interval."""
+    if rows.empty or timings.empty:
+        return rows
+    t = timings[timings["pass"] == "total"].merge(
+        jobs.rename(columns={"key": "job_key"})[["job_key", "run_id", "scene", "backend", "method", "params", "frames"]],
+        on=["job_key", "run_id"])
+    t = t[(t.frame >= 1) | (t.frames <= 1)]                # frame 0 pays the first touches
+    stats = {}
+    for key, g in t.groupby(["scene", "backend", "method", "params"]):
+        stats[key] = median_interval(g.ms)
+    rows = rows.copy()
+    ivs = [stats.get((r.scene, r.backend, r.method, r.params)) for r in rows.itertuples()]
+    rows["ms_frame"] = [iv.median if iv else ms for iv, ms in zip(ivs, rows.ms_frame)]
+    rows["ms_frame_lo"] = [iv.lo if iv else np.nan for iv in ivs]
+    rows["ms_frame_hi"] = [iv.hi if iv else np.nan for iv in ivs]
+    rows["ms_noisy"] = [bool(iv.noisy) if iv else True for iv in ivs]
+    rows["ms_samples"] = [iv.n if iv else 0 for iv in ivs]
+    return rows
+
+
+def _ms_text(rows: pd.DataFrame, method, params, ms) -> str:
+    """ms/frame as the tables show it: the median, with its interval and `noisy` when known."""
+    if method is None or "ms_frame_lo" not in rows:
+        return fmt(ms, "f2")
+    hit = rows[(rows.method == method) & (rows.params == params)]
+    if hit.empty or not np.isfinite(hit.ms_frame_lo.iloc[0]):
+        return fmt(ms, "f2")
+    r = hit.iloc[0]
+    return f"{fmt(ms, 'f2')} [{fmt(r.ms_frame_lo, 'f2')}–{fmt(r.ms_frame_hi, 'f2')}]" + (" noisy" if r.ms_noisy else "")
+
+
 def has_sweep(rows: pd.DataFrame) -> bool:
     return not rows.empty and bool((rows.groupby("method").params.nunique() > 1).any())
 
@@ -47,13 +85,18 @@ def _plot(rows: pd.DataFrame, cost: str, error: str, path) -> bool:
         return False
     scale = 100.0 if error == "rmspe" else 1.0
     fig, ax = plt.subplots(figsize=(5.8, 3.8))
+    bars = cost == "ms_frame" and "ms_frame_lo" in pts
     for method, g in pts.groupby("method"):
-        ax.scatter(g[cost], scale * g[error], s=22, label=method)
+        if bars:   # the median's 95% interval over the interleaved repeats
+            xerr = [(g.ms_frame - g.ms_frame_lo).clip(lower=0).fillna(0), (g.ms_frame_hi - g.ms_frame).clip(lower=0).fillna(0)]
+            ax.errorbar(g[cost], scale * g[error], xerr=xerr, fmt="o", ms=4, capsize=2, lw=0.8, label=method)
+        else:
+            ax.scatter(g[cost], scale * g[error], s=22, label=method)
     front = pareto.pareto_front(pts, cost, error)
     ax.plot(front[cost], scale * front[error], "k--", lw=1)
     ax.scatter(front[cost], scale * front[error], s=70, facecolors="none", edgecolors="k",
                label="Pareto front (all methods)")
-    ax.set_xlabel(LABELS[cost])
+    ax.set_xlabel(LABELS[cost] + (" with its 95% interval" if bars else ""))
     ax.set_ylabel(LABELS[error])
     ax.grid(alpha=0.3)
     ax.legend(fontsize=6)
@@ -77,24 +120,25 @@ def analyse(rows: pd.DataFrame, write_plot) -> dict:
     targets = pareto.choose_targets(rows["rmspe"])
     by_ms = pareto.cheapest_for_targets(rows, targets, "ms_frame")
     by_rays = pareto.cheapest_for_targets(rows, targets, "rays_per_pixel")
-    cheapest = [{"target": fmt(t, "pct"), "by_ms": _setting(a.method, a.params), "ms": fmt(a.ms_frame, "f2"),
+    cheapest = [{"target": fmt(t, "pct"), "by_ms": _setting(a.method, a.params),
+                 "ms": _ms_text(rows, a.method, a.params, a.ms_frame),
                  "rmspe_ms": fmt(a.rmspe, "pct"), "by_rays": _setting(b.method, b.params),
                  "rays": fmt(b.rays_per_pixel, "f2"), "rmspe_rays": fmt(b.rmspe, "pct")}
                 for t, a, b in zip(targets, by_ms.itertuples(), by_rays.itertuples())]
     front = pareto.pareto_front(rows, "ms_frame", "rmspe")
     out = {"plots": plots, "cheapest": cheapest, "settings": int(len(rows)),
-           "front": [{"setting": _setting(r.method, r.params), "ms": fmt(r.ms_frame, "f2"),
+           "front": [{"setting": _setting(r.method, r.params), "ms": _ms_text(rows, r.method, r.params, r.ms_frame),
                       "rays": fmt(r.rays_per_pixel, "f2"), "rmspe": fmt(r.rmspe, "pct")} for r in front.itertuples()],
            "equal_time": [], "equal_error": [], "anchor": None}
     anchor = pareto.anchor_row(rows, ANCHOR_METHOD, DEFAULT_PARAMS)
     if anchor is not None and np.isfinite(anchor.ms_frame) and np.isfinite(anchor.rmspe):
         out["anchor"] = f"{ANCHOR_METHOD} at defaults: {fmt(anchor.ms_frame, 'f2')} ms, RMSPE {fmt(anchor.rmspe, 'pct')}"
         out["equal_time"] = [{"method": r.method, "setting": params_label(r.params) if r.params else "–",
-                              "rmspe": fmt(r.rmspe, "pct"), "ms": fmt(r.ms_frame, "f2"),
+                              "rmspe": fmt(r.rmspe, "pct"), "ms": _ms_text(rows, r.method, r.params, r.ms_frame),
                               "ratio": fmt(r.error_ratio, "f2")}
                              for r in pareto.equal_time(rows, anchor).itertuples()]
         out["equal_error"] = [{"method": r.method, "setting": params_label(r.params) if r.params else "–",
-                               "rmspe": fmt(r.rmspe, "pct"), "ms": fmt(r.ms_frame, "f2"),
+                               "rmspe": fmt(r.rmspe, "pct"), "ms": _ms_text(rows, r.method, r.params, r.ms_frame),
                                "ratio": fmt(r.cost_ratio, "f2")}
                               for r in pareto.equal_error(rows, anchor).itertuples()]
     return out
