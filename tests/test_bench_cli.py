@@ -37,3 +37,23 @@ def test_readme_section_is_replaced_not_appended(tmp_path):
     replace_section("Mine", "two", readme)
     text = readme.read_text()
     assert text.count("## Mine") == 1 and "two" in text and "one" not in text and "kept" in text
+
+
+def test_bench_batch_suite_outputs(tmp_path):
+    """The batch suite on a tiny spec: one row per backend with jobs a minute and the overhead
+    share and their intervals over the interleaved repeats (values unchecked: a benchmark)."""
+    from tiny_specs import tiny_cornell
+    embree()
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(tiny_cornell(seeds=(0, 1)))
+    r = subprocess.run([sys.executable, "-m", "pipeline.cli", "bench", "--suite", "batch", "--batch-spec", str(spec),
+                        "--backends", "embree", "--repeats", "2", "--out", str(tmp_path / "b")],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    rows = pd.read_csv(tmp_path / "b" / "results.csv")
+    assert list(rows.suite) == ["batch"] and list(rows.backend) == ["embree"]
+    row = rows.iloc[0]
+    assert row.jobs == 5 and row.repeats == 2 and row.failed == 0       # a reference, 2 methods x 2 seeds
+    assert row.wall_s_lo <= row.wall_s <= row.wall_s_hi and row.render_s > 0
+    assert 0 < row.overhead_share < 1 and row.jobs_per_minute > 0
+    assert "| jobs/minute |" in (tmp_path / "b" / "bench.md").read_text()

@@ -19,6 +19,11 @@ def register(subparsers) -> None:
     p.add_argument("--backends", help="comma-separated backends to compare (default: every available one; "
                                       "--quick: embree)")
     p.add_argument("--readme", action="store_true", help="also write the tables into bench/README.md")
+    p.add_argument("--suite", choices=("scaling", "batch", "all"), default="scaling",
+                   help="scaling: lights, triangles, moving, resolution, backends (default); batch: the batch "
+                        "runner's jobs a minute and overhead share per backend on --batch-spec (minutes); all: both")
+    p.add_argument("--batch-spec", help="spec of the batch suite (default: bench/batch_spec.toml, a fixed "
+                                        "subset of the default batch)")
     p.add_argument("--repeats", type=int, default=None,
                    help="interleaved repeats of every measurement (A B A B ...; default 3, --quick 1): "
                         "figures are medians with a 95%% interval, marked noisy when it is wider than 10%%")
@@ -43,12 +48,22 @@ def handle(args) -> int:
     if repeats < 1:
         print("visreuse bench: --repeats must be >= 1", file=sys.stderr)
         return 2
-    rows = []
-    for row in suites.run_suites(sizes, backends, repeats=repeats):
-        print(f"{row['suite']:>10} {row['scene']:>16} {row['backend']:>8} {row['width']}x{row['height']} "
-              f"(repeat {row['repeat'] + 1}/{repeats}): {row['ms_frame']:.2f} ms/frame", file=sys.stderr, flush=True)
-        rows.append(row)
-    df = output.frame(suites.aggregate(rows))
+    rows, batch_rows = [], []
+    if args.suite in ("scaling", "all"):
+        for row in suites.run_suites(sizes, backends, repeats=repeats):
+            print(f"{row['suite']:>10} {row['scene']:>16} {row['backend']:>8} {row['width']}x{row['height']} "
+                  f"(repeat {row['repeat'] + 1}/{repeats}): {row['ms_frame']:.2f} ms/frame", file=sys.stderr, flush=True)
+            rows.append(row)
+    if args.suite in ("batch", "all"):
+        from pipeline.scaling import batch
+        batch_backends = args.backends.split(",") if args.backends else suites.available_backends()
+        for row in batch.run_batch_suite(args.batch_spec or batch.DEFAULT_SPEC, batch_backends, repeats):
+            print(f"     batch {row['backend']:>8} (repeat {row['repeat'] + 1}/{repeats}): {row['jobs']} jobs in "
+                  f"{row['wall_s']:.1f} s, render {row['render_s']:.1f} s, overhead {row['overhead_share']:.0%}",
+                  file=sys.stderr, flush=True)
+            batch_rows.append(row)
+        batch_rows = batch.aggregate(batch_rows)
+    df = output.frame(suites.aggregate(rows) + batch_rows)
     load = (load_before, os.getloadavg()[0])
     meta = {"machine": machine(), "quick": args.quick, "method": suites.METHOD, "frames": sizes.frames,
             "load_average_1min": list(load), "repeats": repeats,
@@ -62,7 +77,13 @@ def handle(args) -> int:
           f"[lo, hi], marked noisy when wider than 10% of the median; lights/triangles scenes at {sizes.scene_resolution[0]}x{sizes.scene_resolution[1]}, "
           f"backends at {sizes.backend_resolution[0]}x{sizes.backend_resolution[1]}.\n\n" + output.markdown(df))
     (out / "bench.md").write_text(md)
-    if args.readme:
+    if args.readme and args.suite == "batch":
+        replace_section("Batch throughput (visreuse bench --suite batch)",
+                        "`visreuse bench --suite batch [--batch-spec FILE] [--repeats N] --readme` "
+                        "(pipeline/scaling/batch.py): each backend's part of the spec from an empty results "
+                        "folder, backends interleaved over the repeats; overhead share = 1 - render time "
+                        "(sum of render.json frame timings) / run_batch wall time.\n\n" + md)
+    elif args.readme:
         replace_section("Scaling (visreuse bench)", "`visreuse bench [--quick] [--out DIR] [--readme]` "
                         "(pipeline/scaling/). Generated scenes: N emissive triangles over a floor with box "
                         "occluders (total power fixed); a tessellated sphere occluder under four sphere "

@@ -28,6 +28,9 @@ TABLE = {
     "backends": [("backend", "backend", "s"), ("traversal", "traversal", "s"), ("res", "resolution", "s"),
                  ("ms_frame", "ms/frame", ".2f"), ("ms_frame_ci", "95% interval", "s"), ("ms.initial", "initial ms", ".2f"), ("rays_per_pixel", "rays/px", ".2f"),
                  ("raw_ray_ms", "raw-ray ms", ".2f"), ("total_over_raw", "total/raw", ".1f"), ("wall_s", "wall s", ".1f")],
+    "batch": [("backend", "backend", "s"), ("jobs", "jobs", "d"), ("repeats", "repeats", "d"),
+              ("wall_ci", "wall s [95% interval]", "s"), ("render_s", "render s", ".1f"),
+              ("jobs_per_minute", "jobs/minute", ".0f"), ("overhead_ci", "overhead share [95% interval]", "s")],
 }
 
 
@@ -36,8 +39,14 @@ def frame(rows: list[dict]) -> pd.DataFrame:
     if not df.empty:
         df["res"] = df.width.astype(str) + "x" + df.height.astype(str)
         df["ns_per_pixel"] = 1e6 * df.ms_frame / (df.width * df.height)
+        if "overhead_share_lo" in df:
+            ok = df.suite == "batch"
+            df.loc[ok, "wall_ci"] = [f"{m:.1f} [{lo:.1f}–{hi:.1f}]" + (" noisy" if n else "") for m, lo, hi, n in
+                                     zip(df.wall_s[ok], df.wall_s_lo[ok], df.wall_s_hi[ok], df.noisy[ok])]
+            df.loc[ok, "overhead_ci"] = [f"{m:.0%} [{lo:.0%}–{hi:.0%}]" for m, lo, hi in
+                                         zip(df.overhead_share[ok], df.overhead_share_lo[ok], df.overhead_share_hi[ok])]
         if "ms_frame_lo" in df:
-            df["ms_frame_ci"] = [f"{lo:.2f}–{hi:.2f}" + (" noisy" if noisy else "")
+            df["ms_frame_ci"] = [f"{lo:.2f}–{hi:.2f}" + (" noisy" if noisy else "") if lo == lo else "–"
                                  for lo, hi, noisy in zip(df.ms_frame_lo, df.ms_frame_hi, df.noisy)]
     return df
 
