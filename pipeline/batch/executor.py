@@ -16,6 +16,7 @@ import concurrent.futures as cf
 import dataclasses
 import json
 import multiprocessing
+import os
 import queue as queue_mod
 import shutil
 import sys
@@ -77,6 +78,19 @@ def _failure(e: BaseException) -> str:
     return reason
 
 
+_RENDERERS: dict[tuple, object] = {}
+
+
+def _renderer(get_renderer: Callable, name: str):
+    """One plugin instance per backend in a worker process, so its probes (binary --version,
+    Vulkan device listing: ~1 s each on lavapipe) are paid once per worker, not once per chunk.
+    Keyed by the VISREUSE_* environment too, which can point a plugin at another binary."""
+    key = (name, get_renderer, tuple(sorted((k, v) for k, v in os.environ.items() if k.startswith("VISREUSE_"))))
+    if key not in _RENDERERS:
+        _RENDERERS[key] = get_renderer(name)
+    return _RENDERERS[key]
+
+
 def _scenes_root(job) -> Path:
     return Path(job.out).parent.parent / "scenes"      # job.out is OUT/jobs/<key16>
 
@@ -122,7 +136,7 @@ def run_chunk(chunk: list[PlannedJob], get_renderer: Callable,
         return outcomes
     start = time.perf_counter()
     try:
-        renderer = get_renderer(todo[0].job.backend)
+        renderer = _renderer(get_renderer, todo[0].job.backend)
         first = todo[0]
         folder = interchanges.ensure(_scenes_root(first.job), first.job.scene, first.job.resolution,
                                      first.scene.scene_hash)
@@ -254,7 +268,11 @@ class LocalExecutor:
             for p in flight.pop(fut).values():
                 yield Outcome(p, "failed", reason=f"{type(e).__name__}: {e}")
             return
+        deadline = time.monotonic() + 60
         while any(k in left for k in keys):   # its last outcomes may still be on their way
+            if time.monotonic() > deadline:   # lost with their worker: rerun (a finished one is reused)
+                suspects += left.values()
+                break
             yield from self._reported(reports, flight, block=True)
         del flight[fut]
 
