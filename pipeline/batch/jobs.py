@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from renderers.base import Job, RenderResult
+from renderers.base import Job
 from renderers.params import parse_sets
 
 from .scenes import SceneInfo, bundled_scenes, load_scene_info
