@@ -81,3 +81,36 @@ def test_a_crash_fails_its_job_and_the_rest_still_render(tmp_path, monkeypatch):
     assert kinds["tokuyoshi2024"][0] == "RenderError" and "signal 11" in kinds["tokuyoshi2024"][1]
     assert kinds["bitterli2020"][0] == "RenderResult"    # after the crash, in a fresh process
     assert kinds["restir"][0] == "RenderResult"
+
+
+_ENSURE = """
+import sys
+sys.path.insert(0, {root!r})
+from pipeline.batch import interchanges
+print(interchanges.ensure({out!r}, "scenes/usd/cornell.usda", (24, 16), "source-hash-of-cornell"))
+print(any(m.startswith("pxr") for m in sys.modules))
+"""
+
+
+def test_interchange_is_written_once_per_results_folder(tmp_path):
+    """Content-addressed by its scene hash, found again by the scene's source hash without
+    parsing USD, and written again when damaged."""
+    from pipeline import interchange
+
+    def ensure() -> tuple[Path, bool]:
+        code = _ENSURE.format(root=str(Path(__file__).resolve().parent.parent), out=str(tmp_path / "scenes"))
+        p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+        assert p.returncode == 0, p.stderr
+        folder, usd = p.stdout.split()
+        return Path(folder), usd == "True"
+
+    folder, usd = ensure()
+    assert usd and folder.name == interchange.read_header(folder)["scene_hash"]
+    assert interchange.read(folder).resolution == (24, 16)
+    again, usd = ensure()
+    assert again == folder and not usd                    # reused: the stage was not parsed again
+    blob = folder / "scene.bin"
+    blob.write_bytes(blob.read_bytes()[:100])             # damaged: written again, whole
+    again, usd = ensure()
+    assert again == folder and usd and interchange.read(folder).resolution == (24, 16)
+    assert [p.name for p in (tmp_path / "scenes").iterdir() if p.name.startswith(".")] == []
