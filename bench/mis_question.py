@@ -20,12 +20,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pipeline.analysis.significance import one_sample  # noqa: E402
-from pipeline.metrics.images import luminance, read_exr  # noqa: E402
-from pipeline.metrics.rmspe import rmspe  # noqa: E402
-from pipeline.scenes_index import resolve  # noqa: E402
-from renderers.base import Job  # noqa: E402
-from renderers.registry import get  # noqa: E402
+from pipeline.analysis.significance import one_sample
+from pipeline.metrics.images import luminance, read_exr
+from pipeline.metrics.rmspe import rmspe
+from pipeline.scenes_index import resolve
+from renderers.base import Job
+from renderers.registry import get
 
 SCHEDULES = {"spatial": {}, "fraction": {"rays": "fraction", "spatial_fraction": 0.25}, "age": {"rays": "age"}}
 MIS = ("balance", "pairwise", "1/M")
