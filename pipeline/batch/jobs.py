@@ -43,8 +43,13 @@ class PlannedJob:
                 json.dumps(self.job.params, sort_keys=True))
 
 
+# What a job's parameters mean. 2: screen-space lengths are pixels at 1920 wide, scaled with the
+# render's width (renderers/params.py), so a result rendered under 1's plain pixels is not reused.
+KEY_SEMANTICS = 2
+
+
 def job_key(scene_hash: str, job: Job, backend_version: str | None) -> str:
-    content = {"scene_hash": scene_hash, "backend": job.backend, "backend_version": backend_version,
+    content = {"semantics": KEY_SEMANTICS, "scene_hash": scene_hash, "backend": job.backend, "backend_version": backend_version,
                "method": job.method, "params": job.params, "seed": job.seed, "frames": job.frames,
                "resolution": list(job.resolution) if job.resolution else None,
                "spp": job.spp if job.method == "reference" else None}
