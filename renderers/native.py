@@ -171,6 +171,6 @@ class NativeBinaryRenderer(Renderer):
         except (OSError, ValueError) as e:
             return RenderError(f"{self.name} {job.method} on {job.scene}: render.json unreadable: {e}")
         record.update(params=params, job=job.to_json(), scene=str(job.scene), git_revision=git_revision(),
-                      scene_hash=header["scene_hash"], approximations=scene.approximations)
+                      scene_hash=header["scene_hash"], approximations=header.get("approximations", []))
         record_path.write_text(json.dumps(record, indent=1))
         return RenderResult(out, [out / f for f in record["frame_files"]], record)
