@@ -68,7 +68,9 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
             r[18] = power * shaped_flux_fraction(r, one_sided=kind in ("rect", "disk"))
         rows.append(r)
 
-    for index, light in enumerate(scene.lights):
+    # Domes first: a camera ray that misses looks up the domes alone, and a shader finds them
+    # without walking every record (docs/interchange.md).
+    for index, light in sorted(enumerate(scene.lights), key=lambda il: il[1].type != "dome"):
         m = light.to_world[frame]
         L = np.asarray(light.radiance, dtype=np.float64)
         shaping = None if light.shaping is None else shaping_fields(light.shaping, m)

@@ -45,7 +45,9 @@ def test_the_vectors_cover_the_cases_they_claim():
     assert any(np.allclose(s, 0) for s in shaping) and any(np.allclose(s, 1) for s in shaping)
     assert any(0.05 < s[1] < 0.95 for s in shaping)            # the smoothstep band
     texels = np.asarray(doc["texels"])
-    picked = [c for c in doc["cases"] if c["kind"] == "dome" and c["emitter"] == 2]
+    textured = next(i for i, r in enumerate(doc["records"]) if r[0] == 7 and r[2] > 0)
+    picked = [c for c in doc["cases"] if c["kind"] == "dome" and c["emitter"] == textured]
+    assert picked
     assert all(np.any(np.asarray(c["expected"]["radiance"]) > 0) for c in picked)   # never a black texel
     assert texels[:, 3].max() > 100 * np.median(texels[:, 3][texels[:, 3] > 0])      # the sun's pdf
 

@@ -50,7 +50,9 @@ def main() -> None:
     texels = environment_table(s).astype(np.float64)
     rng = np.random.default_rng(5)
     cases = []
-    for e in (0, 1):
+    shaped = [int(i) for i in np.nonzero(records[:, 29] != 0)[0]]
+    domes = [int(i) for i in np.nonzero(records[:, 0] == 7)[0]]
+    for e in shaped:
         axis = records[e, 20:23]
         dirs = [axis, -axis] + list(rng.normal(size=(30, 3)))
         cutoff = records[e, 23]
@@ -66,7 +68,7 @@ def main() -> None:
             cases.append({"kind": "shaping", "emitter": e, "dir": d.tolist(),
                           "expected": shaping_factor(records[e], d[None])[0].tolist()})
     uv = [(0.0, 0.0), (0.999999, 0.999999), (0.5, 0.5)] + [tuple(x) for x in rng.uniform(size=(40, 2))]
-    for e in (2, 3):
+    for e in domes:
         for u, v in uv:
             d, radiance, pdf = dome_direction(records[e], texels, u, v)
             cases.append({"kind": "dome", "emitter": e, "u": u, "v": v,

@@ -102,8 +102,8 @@ vec3 domeRadiance(Emitter e, vec3 d) {
 // What a camera ray leaving the scene along d sees: the sum of the domes (EmitterSet::background).
 vec3 background(vec3 d) {
   vec3 sum = vec3(0.0);
-  for (int i = 0; i < F.emitterCount; ++i) {
-    if (int(emitterData[8 * i].x) != EMITTER_DOME) continue;
+  for (int i = 0; i < F.emitterCount; ++i) {   // dome records come first (pipeline/emitters.py)
+    if (int(emitterData[8 * i].x) != EMITTER_DOME) break;
     sum += domeRadiance(loadEmitter(i, false), d);
   }
   return sum;
