@@ -1,8 +1,9 @@
 """The shared emitter vectors (tests/vectors/emitters.json, written by make_emitter_vectors.py
 from pipeline/emitter_shaping.py and pipeline/environment.py): UsdLux shaping factors at the
 cone's edges and beyond, dome samples through the texel alias table (a sun texel, a black row,
-u at 0 and near 1) and dome lookups; the C++ (Embree) and Dr.Jit (Mitsuba) emitters compute the
-same values. float32 arithmetic against float64 expectations: rel 2e-4, abs 2e-5."""
+u at 0 and near 1) and dome lookups; the C++ (Embree), GLSL (Vulkan, through vectors.comp) and
+Dr.Jit (Mitsuba) emitters compute the same values. float32 arithmetic against float64
+expectations: rel 2e-4, abs 2e-5."""
 from __future__ import annotations
 
 import json
@@ -78,3 +79,11 @@ def test_drjit_emitters_compute_the_vectors():
     require("mitsuba")
     from renderers.mitsuba.emitter_vectors import run_emitter_vectors
     assert_computes(run_emitter_vectors(load()))
+
+
+def test_glsl_emitters_compute_the_vectors():
+    """emitters.glsl's shapingFactor / domeDirection / domeRadiance through shaders/vectors.comp
+    (the texel table read from the input buffer instead of the Environment binding)."""
+    exe = require("vulkan").binary().with_name("visreuse-vulkan-vectors")
+    out = subprocess.run([str(exe), str(VECTORS)], capture_output=True, text=True, check=True).stdout
+    assert_computes(json.loads(out))

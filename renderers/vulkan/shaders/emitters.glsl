@@ -4,6 +4,12 @@
 #ifndef VR_EMITTERS_GLSL
 #define VR_EMITTERS_GLSL
 
+// A dome texel's vec4 k (2 per texel): the Environment buffer; tests/vectors/emitters.json runs
+// through vectors.comp with the table in its input buffer instead.
+#ifndef ENV_TEXEL
+#define ENV_TEXEL(k) envTexels[k]
+#endif
+
 const int EMITTER_RECT = 0, EMITTER_DISK = 1, EMITTER_SPHERE = 2, EMITTER_DISTANT = 3,
           EMITTER_POINT = 4, EMITTER_TRIANGLE = 5, EMITTER_VPL = 6, EMITTER_DOME = 7;
 
@@ -69,13 +75,13 @@ void domeDirection(Emitter e, float u, float v, out vec3 dir, out vec3 radiance,
     float scaled = u * float(n);
     int i = min(int(scaled), n - 1);
     float frac = scaled - float(i);
-    vec4 t1 = envTexels[2 * (off + i) + 1];
+    vec4 t1 = ENV_TEXEL(2 * (off + i) + 1);
     int texel = i;
     float s;
     if (frac < t1.x) s = frac / t1.x;
     else { texel = int(t1.y); s = (frac - t1.x) / (1.0 - t1.x); }
     s = min(s, 0.99999994);
-    vec4 t0 = envTexels[2 * (off + texel)];
+    vec4 t0 = ENV_TEXEL(2 * (off + texel));
     int row = texel / W, col = texel - row * W;
     float x = (float(col) + s) / float(W);
     float c0 = cos(float(PI) * float(row) / float(H)), c1 = cos(float(PI) * float(row + 1) / float(H));
@@ -96,7 +102,7 @@ vec3 domeRadiance(Emitter e, vec3 d) {
   int col = clamp(int(x * float(W)), 0, W - 1);
   float theta = acos(clamp(l.y, -1.0, 1.0));
   int row = clamp(int(theta / float(PI) * float(H)), 0, H - 1);
-  return e.radiance * envTexels[2 * (off + row * W + col)].xyz;
+  return e.radiance * ENV_TEXEL(2 * (off + row * W + col)).xyz;
 }
 
 // What a camera ray leaving the scene along d sees: the sum of the domes (EmitterSet::background).

@@ -5,13 +5,17 @@
 // so the seams of restir_common.glsl are called directly: risBegin/risCandidate/risW (initial RIS,
 // as sampleInitial) and P_ + combineWithTargets (as combineReservoirs, less evaluateTargets).
 layout(local_size_x = 1) in;
+layout(std430, set = 0, binding = 18) readonly buffer VectorsIn { float vin[]; };
+// tests/vectors/emitters.json: the dome texel table sits in vin from envBase on (8 floats a texel).
+int envBase = 0;
+#define ENV_TEXEL(k) vec4(vin[envBase + 4 * (k)], vin[envBase + 4 * (k) + 1], vin[envBase + 4 * (k) + 2], vin[envBase + 4 * (k) + 3])
 #include "common.glsl"
 #include "restir_common.glsl"
 
 // vin[0] = number of cases, vin[1 + c] = offset of case c: kind (0 resample, 1 initial), n, mis,
 // combine, then resample: n x (sample, W, M, vbar, C.rgb), n x n targets P[i][k], n uniforms;
-// initial: n p_hat, n p_src, n uniforms.
-layout(std430, set = 0, binding = 18) readonly buffer VectorsIn { float vin[]; };
+// initial: n p_hat, n p_src, n uniforms. Emitter cases (kind 10 shaping, 11 dome, 12 background):
+// kind, envBase, the 32-float record, then dir.xyz (10, 12) or u, v (11).
 // 8 per case. resample: selected, sample, W, M, vbar, C.rgb; initial: selected, weight_sum, W.
 layout(std430, set = 0, binding = 19) writeonly buffer VectorsOut { float vout[]; };
 
@@ -20,8 +24,31 @@ void main() {
   if (c >= int(vin[0])) return;
   int o = int(vin[1 + c]);
   int kind = int(vin[o]), n = int(vin[o + 1]), mis = int(vin[o + 2]), combine = int(vin[o + 3]);
-  o += 4;
   for (int k = 0; k < 8; ++k) vout[8 * c + k] = 0.0;
+  if (kind >= 10) {   // emitters.glsl: shapingFactor, domeDirection, domeRadiance
+    envBase = int(vin[o + 1]);
+    int r = o + 2;
+    Emitter e = unpackEmitter(vec4(vin[r], vin[r + 1], vin[r + 2], vin[r + 3]), vec4(vin[r + 4], vin[r + 5], vin[r + 6], vin[r + 7]),
+                              vec4(vin[r + 8], vin[r + 9], vin[r + 10], vin[r + 11]), vec4(vin[r + 12], vin[r + 13], vin[r + 14], vin[r + 15]),
+                              vec4(vin[r + 16], vin[r + 17], vin[r + 18], vin[r + 19]), vec4(vin[r + 20], vin[r + 21], vin[r + 22], vin[r + 23]),
+                              vec4(vin[r + 24], vin[r + 25], vin[r + 26], vin[r + 27]), vec4(vin[r + 28], vin[r + 29], vin[r + 30], vin[r + 31]));
+    int a = r + 32;
+    vec3 out3 = vec3(0.0);
+    if (kind == 11) {
+      vec3 dir, radiance;
+      float pdf;
+      domeDirection(e, vin[a], vin[a + 1], dir, radiance, pdf);
+      vout[8 * c] = dir.x; vout[8 * c + 1] = dir.y; vout[8 * c + 2] = dir.z;
+      vout[8 * c + 3] = radiance.x; vout[8 * c + 4] = radiance.y; vout[8 * c + 5] = radiance.z;
+      vout[8 * c + 6] = pdf;
+      return;
+    }
+    vec3 d = vec3(vin[a], vin[a + 1], vin[a + 2]);
+    out3 = kind == 10 ? shapingFactor(e, d) : domeRadiance(e, d);
+    vout[8 * c] = out3.x; vout[8 * c + 1] = out3.y; vout[8 * c + 2] = out3.z;
+    return;
+  }
+  o += 4;
   if (kind == 1) {
     RisStream ris = risBegin();
     int selected = -1;

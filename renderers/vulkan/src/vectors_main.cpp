@@ -71,6 +71,37 @@ std::vector<float> pack(const json& cases) {
   return v;
 }
 
+// tests/vectors/emitters.json in the same layout (vectors.comp's emitter cases): each case's kind,
+// the texel table's offset, its emitter record and its direction or (u, v); the table at the end.
+std::vector<float> packEmitters(const json& doc) {
+  const json& cases = doc.at("cases");
+  const size_t count = cases.size();
+  std::vector<float> v(1 + count, 0.0f);
+  v[0] = float(count);
+  std::vector<size_t> baseSlots;
+  for (size_t c = 0; c < count; ++c) {
+    const json& k = cases[c];
+    v[1 + c] = float(v.size());
+    const std::string kind = k.at("kind");
+    v.push_back(kind == "shaping" ? 10.0f : kind == "dome" ? 11.0f : 12.0f);
+    baseSlots.push_back(v.size());
+    v.push_back(0.0f);
+    for (const json& x : doc.at("records").at(k.at("emitter").get<size_t>())) v.push_back(x.get<float>());
+    if (kind == "dome") {
+      v.push_back(k.at("u").get<float>());
+      v.push_back(k.at("v").get<float>());
+    } else {
+      for (int j = 0; j < 3; ++j) v.push_back(k.at("dir")[j].get<float>());
+    }
+  }
+  const float base = float(v.size());
+  for (size_t slot : baseSlots) v[slot] = base;
+  for (const json& t : doc.at("texels"))
+    for (const json& x : t) v.push_back(x.get<float>());
+  if (v.size() >= (1u << 24)) throw std::invalid_argument("too many vectors for float offsets");
+  return v;
+}
+
 std::vector<float> runOnDevice(VulkanContext& vk, const std::vector<float>& in, size_t count) {
   VkDevice dev = vk.device;
   const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
@@ -191,7 +222,8 @@ int main(int argc, char** argv) {
     std::ifstream in(file);
     const json doc = json::parse(in);
     const json& cases = doc.at("cases");
-    const std::vector<float> packed = pack(cases);
+    const bool emitterFile = doc.value("kind", "") == "emitters";
+    const std::vector<float> packed = emitterFile ? packEmitters(doc) : pack(cases);
     std::vector<float> out;
     {
       VulkanContext vk(device, false);
@@ -202,6 +234,13 @@ int main(int argc, char** argv) {
     for (size_t c = 0; c < cases.size(); ++c) {
       const float* o = &out[c * kOutFloats];
       json r;
+      if (emitterFile) {
+        if (cases[c].at("kind") == "dome")
+          results.push_back({{"dir", {o[0], o[1], o[2]}}, {"radiance", {o[3], o[4], o[5]}}, {"pdf", o[6]}});
+        else
+          results.push_back({o[0], o[1], o[2]});
+        continue;
+      }
       r["selected"] = int(o[0]);
       if (cases[c].at("kind") == "initial") {
         r["weight_sum"] = o[1];
