@@ -2,6 +2,8 @@
 
 radiance = intensity * 2^exposure * color (* blackbody RGB when enableColorTemperature),
 divided by the world-space area at frame 0 when `normalize` is on (rect, disk, sphere).
+UsdLux.ShapingAPI on rect, disk, sphere and point lights becomes ir.Shaping (load_shaping);
+DomeLight / DomeLight_1 are read by usd_dome.py; PortalLight is ignored and recorded.
 """
 from __future__ import annotations
 
