@@ -19,11 +19,20 @@ add_executable(visreuse-embree
   src/gbuffer.cpp
   src/resampling.cpp
   src/frame_loop.cpp
+  src/initial_pass.cpp
+  src/candidate_targets.cpp
+  src/temporal_pass.cpp
+  src/spatial_pass.cpp
+  src/shade_pass.cpp
   src/reference.cpp
   src/instant_radiosity.cpp)
 target_include_directories(visreuse-embree PRIVATE ${VISREUSE_NATIVE_COMMON_DIR})
 target_compile_definitions(visreuse-embree PRIVATE VISREUSE_EMBREE_VERSION="${PROJECT_VERSION}")
-target_compile_options(visreuse-embree PRIVATE -Wall -Wextra -O2)
+# No errno from sqrt: lets the SIMD loops use the lane instructions (results are the same IEEE values).
+target_compile_options(visreuse-embree PRIVATE -Wall -Wextra -O2 -fno-math-errno)
+# The lane loops select after computing (no branch); FP traps are off anyway, so let the
+# compiler run both sides of a select on SIMD lanes. Value-safe: no reassociation, same roundings.
+set_source_files_properties(src/candidate_targets.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 target_link_libraries(visreuse-embree PRIVATE embree OpenEXR::OpenEXR nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
 # The shared resampling test vectors (tests/vectors/) run through this backend's algebra.

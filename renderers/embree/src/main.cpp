@@ -13,6 +13,7 @@
 #include "exr_output.h"
 #include "frame_loop.h"
 #include "job_cli.h"
+#include "passes.h"
 #include "scene_io.h"
 
 using namespace vr;
@@ -48,6 +49,7 @@ int main(int argc, char** argv) {
 
   json record = startRecord("embree", version, args, scene, settings.params, settings.frames);
   record["threads"] = omp_get_max_threads();
+  record["passes_loops"] = scalarPasses() ? "scalar" : "batched";   // VISREUSE_EMBREE_SCALAR_PASSES
   try {
     renderSequence(scene, settings, [&](int f, const FrameImage& img, const FrameStats& stats) {
       const std::string name = frameName(f);

@@ -4,7 +4,7 @@
 
 namespace vr {
 
-bool RisSelection::stream(int j, float pHat, float pSrc, float uSelect, int numCandidates) {
+bool RisStream::risCandidate(int j, float pHat, float pSrc, float uSelect, int numCandidates) {
   // w_j = p_hat_j / (M_init p_src_j); candidate j replaces the pick when u_j * sum w < w_j.
   float w = pSrc > 0 ? pHat / (float(numCandidates) * pSrc) : 0.0f;
   if (!(w > 0) || !std::isfinite(w)) return false;
@@ -14,16 +14,16 @@ bool RisSelection::stream(int j, float pHat, float pSrc, float uSelect, int numC
   return true;
 }
 
-RisSelection selectInitial(const float* pHat, const float* pSrc, const float* uSelect, int numCandidates) {
-  RisSelection r;
-  for (int j = 0; j < numCandidates; ++j) r.stream(j, pHat[j], pSrc[j], uSelect[j], numCandidates);
+RisStream selectInitial(const float* pHat, const float* pSrc, const float* uSelect, int numCandidates) {
+  RisStream r;
+  for (int j = 0; j < numCandidates; ++j) r.risCandidate(j, pHat[j], pSrc[j], uSelect[j], numCandidates);
   return r;
 }
 
 Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCandidates, Rng& rng) {
   // Draw order per candidate: light pick, point (2), selection: fixed whatever the weights.
   // Streamed: no per-candidate arrays (zeroing them per pixel cost more than the sampling).
-  RisSelection sel;
+  RisStream sel;
   Reservoir r;
   r.M = 1;
   float selectedPHat = 0;
@@ -32,7 +32,7 @@ Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCan
     LightSample y = emitters.sample(u0, u1, u2);
     if (y.empty()) continue;
     float pHat = emitters.evaluate(s, y).pHat;
-    if (sel.stream(j, pHat, emitters.sourcePdf(y), uSelect, numCandidates)) {
+    if (sel.risCandidate(j, pHat, emitters.sourcePdf(y), uSelect, numCandidates)) {
       r.y = y;
       selectedPHat = pHat;
     }

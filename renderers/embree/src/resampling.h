@@ -39,14 +39,15 @@ constexpr int kMaxInitialSamples = 256;  // m_init's upper bound (renderers/para
 Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCandidates, Rng& rng);
 
 // The pure algebra of initial RIS, on given targets and random numbers (test vectors):
-// w_j = p_hat_j / (M_init p_src_j), streamed selection with uSelect_j.
-struct RisSelection {
+// w_j = p_hat_j / (M_init p_src_j), streamed selection with uSelect_j (the Vulkan shaders'
+// RisStream / risCandidate).
+struct RisStream {
   int selected = -1;
   float weightSum = 0;
   // Streams candidate j in; true when it becomes the selected one.
-  bool stream(int j, float pHat, float pSrc, float uSelect, int numCandidates);
+  bool risCandidate(int j, float pHat, float pSrc, float uSelect, int numCandidates);
 };
-RisSelection selectInitial(const float* pHat, const float* pSrc, const float* uSelect, int numCandidates);
+RisStream selectInitial(const float* pHat, const float* pSrc, const float* uSelect, int numCandidates);
 
 // Combines candidate 0 (the canonical one) with the others. Each candidate's vbar/C are the
 // values this step uses (fresh or stored).

@@ -41,4 +41,38 @@ struct Rng {
   float next() { return float(nextU32() >> 8) * (1.0f / 16777216.0f); }
 };
 
+inline float unitFloat(uint32_t w) { return float(w >> 8) * (1.0f / 16777216.0f); }
+
+// The first `n` blocks of a stream at once, one array per word: out0[j]..out3[j] are draws
+// 4j..4j+3 of Rng(seed, frame, pixel, stream). Written as element-wise loops over j (pcg4d's
+// steps on arrays) so that the compiler runs them on SIMD lanes.
+inline void randomBlocks(uint32_t seed, uint32_t frame, uint32_t pixel, Stream stream, int n, float* out0,
+                         float* out1, float* out2, float* out3) {
+  constexpr int kLanes = 8;
+  const uint32_t counter0 = uint32_t(stream) << kStreamShift;
+  for (int base = 0; base < n; base += kLanes) {
+    uint32_t a[kLanes], b[kLanes], c[kLanes], d[kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+      a[l] = pixel * 1664525u + 1013904223u;
+      b[l] = frame * 1664525u + 1013904223u;
+      c[l] = seed * 1664525u + 1013904223u;
+      d[l] = (counter0 + uint32_t(base + l)) * 1664525u + 1013904223u;
+    }
+    for (int round = 0; round < 2; ++round) {
+      for (int l = 0; l < kLanes; ++l) {
+        a[l] += b[l] * d[l]; b[l] += c[l] * a[l]; c[l] += a[l] * b[l]; d[l] += b[l] * c[l];
+      }
+      if (round == 0)
+        for (int l = 0; l < kLanes; ++l) { a[l] ^= a[l] >> 16u; b[l] ^= b[l] >> 16u; c[l] ^= c[l] >> 16u; d[l] ^= d[l] >> 16u; }
+    }
+    const int m = n - base < kLanes ? n - base : kLanes;
+    for (int l = 0; l < m; ++l) {
+      out0[base + l] = unitFloat(a[l]);
+      out1[base + l] = unitFloat(b[l]);
+      out2[base + l] = unitFloat(c[l]);
+      out3[base + l] = unitFloat(d[l]);
+    }
+  }
+}
+
 }  // namespace vr

@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
       std::vector<float> pHat = c.at("p_hat").get<std::vector<float>>();
       std::vector<float> pSrc = c.at("p_src").get<std::vector<float>>();
       std::vector<float> u = c.at("random").get<std::vector<float>>();
-      RisSelection s = selectInitial(pHat.data(), pSrc.data(), u.data(), int(pHat.size()));
+      RisStream s = selectInitial(pHat.data(), pSrc.data(), u.data(), int(pHat.size()));
       r["selected"] = s.selected;
       r["weight_sum"] = s.weightSum;
       r["W"] = s.selected >= 0 ? s.weightSum / pHat[s.selected] : 0.0f;

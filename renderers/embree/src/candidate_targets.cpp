@@ -1,0 +1,119 @@
+#include "candidate_targets.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "resampling.h"
+
+namespace vr {
+namespace {
+
+constexpr int kMax = kMaxInitialSamples;
+
+// One type's samples as arrays: the light point q, the emitter's normal (rect, triangle) or
+// centre (sphere), and brdf * Le.
+struct TargetLanes {
+  float qx[kMax], qy[kMax], qz[kMax], nx[kMax], ny[kMax], nz[kMax], fr[kMax], fg[kMax], fb[kMax];
+};
+
+// EmitterSet::pointOn for the batched types, the same expressions.
+Vec3 pointOnBatched(EmitterType t, const Emitter& e, const LightSample& y) {
+  if (t == EmitterType::Rect) return e.p + e.a * y.u + e.b * y.v;
+  if (t == EmitterType::Triangle) {
+    float su = std::sqrt(y.u);
+    return e.p + e.a * (su * (1 - y.v)) + e.b * (su * y.v);
+  }
+  float z = 1 - 2 * y.u, r = std::sqrt(std::max(0.0f, 1 - z * z)), phi = 2 * kPi * y.v;
+  return e.p + Vec3(r * std::cos(phi), r * std::sin(phi), z) * e.param;
+}
+
+// The element-wise part of EmitterSet::evaluate: the geometry term and luminance, lane by lane.
+template <bool kSphere>
+void targetLanes(const Surface& s, const TargetLanes& L, int n, float* out) {
+  const float px = s.position.x, py = s.position.y, pz = s.position.z;
+  const float sx = s.normal.x, sy = s.normal.y, sz = s.normal.z;
+#pragma omp simd
+  for (int k = 0; k < n; ++k) {
+    float wx = L.qx[k] - px, wy = L.qy[k] - py, wz = L.qz[k] - pz;
+    float d2 = wx * wx + wy * wy + wz * wz;
+    float inv = 1.0f / std::sqrt(d2);
+    float dx = wx * inv, dy = wy * inv, dz = wz * inv;
+    float cosX = sx * dx + sy * dy + sz * dz;
+    float ex = L.nx[k], ey = L.ny[k], ez = L.nz[k];
+    if (kSphere) {   // normalize(q - centre)
+      float ax = L.qx[k] - ex, ay = L.qy[k] - ey, az = L.qz[k] - ez;
+      // l = 0 only when every a^2 is 0; a * 0 then gives the same cosY (0) as normalize's 0 vector.
+      float l = std::sqrt(ax * ax + ay * ay + az * az), linv = 1.0f / l;
+      float il = l > 0 ? linv : 0.0f;
+      ex = ax * il;
+      ey = ay * il;
+      ez = az * il;
+    }
+    float cosY = ex * -dx + ey * -dy + ez * -dz;
+    cosY = 0.0f < cosY ? cosY : 0.0f;   // std::max(0.0f, cosY), NaN included
+    float g = cosX * cosY / d2;
+    float pHat = 0.2126f * (L.fr[k] * g) + 0.7152f * (L.fg[k] * g) + 0.0722f * (L.fb[k] * g);
+    // & not &&: no branch in the lane loop; pHat - pHat == 0 is isfinite
+    bool ok = (d2 > 0) & !(cosX <= 0) & !(g <= 0) & (pHat > 0) & (pHat - pHat == 0);
+    out[k] = ok ? pHat : 0.0f;
+  }
+}
+
+}  // namespace
+
+EmitterTable::EmitterTable(const EmitterSet& emitters) : sourcePdf(size_t(emitters.size())) {
+  for (int i = 0; i < emitters.size(); ++i) sourcePdf[size_t(i)] = emitters.sourcePdf(LightSample{i, 0, 0});
+}
+
+bool batchedType(EmitterType t) {
+  return t == EmitterType::Rect || t == EmitterType::Triangle || t == EmitterType::Sphere;
+}
+
+void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, const float* u1, const float* u2,
+                    LightSample* ys) {
+  const int count = emitters.size();
+  if (count == 0 || emitters.totalPower() <= 0) {
+    for (int j = 0; j < n; ++j) ys[j] = LightSample();
+    return;
+  }
+  const float* prob = emitters.aliasProbabilities().data();
+  const int* alias = emitters.aliasIndices().data();
+  for (int j = 0; j < n; ++j) {   // Vose's alias pick, as EmitterSet::sample
+    float scaled = u0[j] * float(count);
+    int i = std::min(int(scaled), count - 1);
+    float frac = scaled - float(i);
+    ys[j].emitter = frac < prob[i] ? i : alias[i];
+    ys[j].u = u1[j];
+    ys[j].v = u2[j];
+  }
+}
+
+void evaluateTargetsOfType(EmitterType t, const Surface& s, const EmitterSet& emitters, const EmitterTable& table,
+                           const LightSample* ys, const int* idx, int n, float* pHat, float* pSrc) {
+  if (!batchedType(t)) {
+    for (int k = 0; k < n; ++k) {
+      pHat[idx[k]] = emitters.evaluate(s, ys[idx[k]]).pHat;
+      pSrc[idx[k]] = emitters.sourcePdf(ys[idx[k]]);
+    }
+    return;
+  }
+  TargetLanes L;
+  float lanePHat[kMax];
+  const Vec3 brdf = s.albedo * (1.0f / kPi);
+  for (int k = 0; k < n; ++k) {
+    const LightSample& y = ys[idx[k]];
+    const Emitter& e = emitters[y.emitter];
+    Vec3 q = pointOnBatched(t, e, y), f = brdf * e.radiance, axis = t == EmitterType::Sphere ? e.p : e.n;
+    L.qx[k] = q.x; L.qy[k] = q.y; L.qz[k] = q.z;
+    L.nx[k] = axis.x; L.ny[k] = axis.y; L.nz[k] = axis.z;
+    L.fr[k] = f.x; L.fg[k] = f.y; L.fb[k] = f.z;
+  }
+  if (t == EmitterType::Sphere) targetLanes<true>(s, L, n, lanePHat);
+  else targetLanes<false>(s, L, n, lanePHat);
+  for (int k = 0; k < n; ++k) {
+    pHat[idx[k]] = lanePHat[k];
+    pSrc[idx[k]] = table.sourcePdf[size_t(ys[idx[k]].emitter)];
+  }
+}
+
+}  // namespace vr

@@ -1,0 +1,34 @@
+// The targets p_hat(y_j) of many light samples at one surface, lanes at a time: the SIMD
+// evaluation of initial RIS. Area lights whose contribution is pure arithmetic (rect, triangle,
+// sphere) run as element-wise loops over arrays of the candidates (SSE/AVX lanes); every other
+// emitter type goes through EmitterSet::evaluate one by one. The lanes compute each value with
+// the expression and operation order of EmitterSet::evaluate (IEEE sqrt and division are
+// correctly rounded in every lane), so p_hat is bit-identical to it: tests/test_embree_fast_passes.py
+// renders both ways. A change to how emitters.cpp evaluates these types must be made here too
+// (or the type dropped from batchedType), and that test says so.
+#pragma once
+#include <vector>
+
+#include "emitters.h"
+#include "surface.h"
+
+namespace vr {
+
+// The per-frame constants of each emitter that the lanes read: its source pdf (pick
+// probability / measure, which for these types does not depend on the point).
+struct EmitterTable {
+  std::vector<float> sourcePdf;
+  explicit EmitterTable(const EmitterSet& emitters);
+};
+
+bool batchedType(EmitterType t);
+
+// Light picks from the alias table for n draws (EmitterSet::sample on arrays).
+void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, const float* u1, const float* u2,
+                    LightSample* ys);
+
+// pHat[j] and pSrc[j] of the samples ys[j], j = idx[k] for k < n, all of emitter type t.
+void evaluateTargetsOfType(EmitterType t, const Surface& s, const EmitterSet& emitters, const EmitterTable& table,
+                           const LightSample* ys, const int* idx, int n, float* pHat, float* pSrc);
+
+}  // namespace vr

@@ -1,0 +1,81 @@
+// shadePass: the pixel's colour from its final reservoir (shade.comp), and the shadow-ray
+// helpers the passes share: traceVisibility and the raw-ray baseline.
+#include <chrono>
+
+#include "passes.h"
+#include "rng.h"
+
+namespace vr {
+
+void traceVisibility(Reservoir& r, const Surface& s, const EmitterSet& emitters, const Tracer& tracer,
+                     int px, int py, uint64_t& rays) {
+  LightContribution c = emitters.evaluate(s, r.y);
+  bool v = false;
+  if (c.pHat > 0) {
+    ++rays;
+    v = tracer.visible(s.position, s.normal, c.toLight, c.distance);
+  }
+  r.vbar = v ? 1.0f : 0.0f;
+  r.C = v ? c.f / c.pHat : Vec3();
+  r.age = 0;
+  r.originX = float(px);
+  r.originY = float(py);
+}
+
+uint64_t shadePass(const PassContext& ctx, std::vector<Reservoir>& final, FrameImage& img) {
+  const GBuffer& G = ctx.cur.gbuffer;
+  const VisibilityReuseParams& P = ctx.params.visibility;
+  const int W = G.width, H = G.height;
+  uint64_t rays = 0;
+#pragma omp parallel for schedule(dynamic, 4) reduction(+ : rays)
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      size_t i = size_t(y) * W + x;
+      const Surface& s = G.surfaces[i];
+      Reservoir& r = final[i];
+      Vec3 color = s.emission;
+      if (s.valid && !r.empty()) {
+        LightContribution c = ctx.cur.emitters.evaluate(s, r.y);
+        if (P.traceFinalVisibility) {
+          traceVisibility(r, s, ctx.cur.emitters, ctx.tracer, x, y, rays);
+          color += c.f * (r.W * r.vbar);
+        } else if (P.carryRgb) {
+          color += r.C * (c.pHat * r.W);    // p_hat(X) W_X C = sum_i w_i Vbar_i c_i
+        } else {
+          color += c.f * (r.W * r.vbar);    // wyman2021: selected V; tokuyoshi2024: WIS Vbar
+        }
+      }
+      img.rgb[3 * i] = color.x;
+      img.rgb[3 * i + 1] = color.y;
+      img.rgb[3 * i + 2] = color.z;
+      img.vbar[i] = r.vbar;
+      img.weight[i] = r.W;
+      img.confidence[i] = r.M;
+    }
+  return rays;
+}
+
+double timeRawRays(const GBuffer& g, const EmitterSet& emitters, const Tracer& tracer, uint64_t count,
+                   uint32_t seed, int frame) {
+  std::vector<int> valid;
+  for (size_t i = 0; i < g.surfaces.size(); ++i)
+    if (g.surfaces[i].valid) valid.push_back(int(i));
+  if (valid.empty() || count == 0 || emitters.size() == 0) return 0;
+  auto start = std::chrono::steady_clock::now();
+  long long n = (long long)count, hits = 0;
+#pragma omp parallel for reduction(+ : hits) schedule(static)
+  for (long long j = 0; j < n; ++j) {
+    const Surface& s = g.surfaces[valid[j % valid.size()]];
+    Rng rng(seed, uint32_t(frame), uint32_t(j), Stream::RawBench);
+    float u0 = rng.next(), u1 = rng.next(), u2 = rng.next();   // sequenced, unlike call arguments
+    LightSample y = emitters.sample(u0, u1, u2);
+    LightContribution c = emitters.evaluate(s, y);
+    Vec3 dir = c.pHat > 0 ? c.toLight : s.normal;
+    float dist = c.pHat > 0 ? c.distance : 1.0f;
+    hits += tracer.visible(s.position, s.normal, dir, dist) ? 1 : 0;
+  }
+  (void)hits;
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace vr
