@@ -1,6 +1,9 @@
 #include "gbuffer.h"
 
+#include <algorithm>
 #include <cmath>
+
+#include "passes.h"
 
 namespace vr {
 
@@ -32,6 +35,33 @@ Camera cameraAt(const SceneData& scene, int frame) {
   return c;
 }
 
+namespace {
+
+// The G-buffer sample of a camera ray's hit (invalid on a degenerate triangle).
+Surface surfaceAt(const SceneData& scene, const Tracer& tracer, const Camera& camera, const std::vector<Mat4>& toLocal,
+                  Vec3 dir, const Hit& h) {
+  Surface s;
+  const MeshData& mesh = scene.meshes[h.mesh];
+  const auto& w = tracer.worldPositions(h.mesh);
+  Vec3 v0 = w[mesh.indices[3 * h.prim]], v1 = w[mesh.indices[3 * h.prim + 1]], v2 = w[mesh.indices[3 * h.prim + 2]];
+  Vec3 front = normalize(cross(v1 - v0, v2 - v0));
+  if (mesh.leftHanded) front = -front;
+  if (length(front) == 0) return s;   // degenerate triangle: no defined normal, not shaded
+  bool facing = dot(front, dir) < 0;
+  Vec3 origin = camera.origin();
+  s.valid = true;
+  s.position = origin + dir * h.t;
+  s.normal = facing ? front : -front;
+  s.albedo = mesh.albedo;
+  s.emission = facing ? mesh.emission : Vec3();
+  s.mesh = h.mesh;
+  s.localPosition = toLocal[h.mesh].point(s.position);
+  s.viewDepth = -camera.toCamera.point(s.position).z;
+  return s;
+}
+
+}  // namespace
+
 GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera& camera, int frame) {
   GBuffer g;
   g.width = camera.width;
@@ -40,28 +70,20 @@ GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera
   Vec3 origin = camera.origin();
   std::vector<Mat4> toLocal;
   for (const MeshData& m : scene.meshes) toLocal.push_back(inverseAffine(m.toWorld[frame]));
+  const bool packets = !scalarPasses();
 #pragma omp parallel for schedule(dynamic, 4)
   for (int y = 0; y < g.height; ++y) {
-    for (int x = 0; x < g.width; ++x) {
-      Vec3 dir = camera.direction(x + 0.5f, y + 0.5f);
-      Hit h = tracer.intersect(origin, dir, camera.nearClip, camera.farClip);
-      if (!h.valid) continue;
-      Surface& s = g.surfaces[size_t(y) * g.width + x];
-      const MeshData& mesh = scene.meshes[h.mesh];
-      const auto& w = tracer.worldPositions(h.mesh);
-      Vec3 v0 = w[mesh.indices[3 * h.prim]], v1 = w[mesh.indices[3 * h.prim + 1]], v2 = w[mesh.indices[3 * h.prim + 2]];
-      Vec3 front = normalize(cross(v1 - v0, v2 - v0));
-      if (mesh.leftHanded) front = -front;
-      if (length(front) == 0) continue;   // degenerate triangle: no defined normal, not shaded
-      bool facing = dot(front, dir) < 0;
-      s.valid = true;
-      s.position = origin + dir * h.t;
-      s.normal = facing ? front : -front;
-      s.albedo = mesh.albedo;
-      s.emission = facing ? mesh.emission : Vec3();
-      s.mesh = h.mesh;
-      s.localPosition = toLocal[h.mesh].point(s.position);
-      s.viewDepth = -camera.toCamera.point(s.position).z;
+    for (int x0 = 0; x0 < g.width; x0 += Tracer::kPacket) {
+      // Camera rays of kPacket neighbouring pixels: one coherent packet.
+      const int n = std::min(Tracer::kPacket, g.width - x0);
+      Vec3 dirs[Tracer::kPacket];
+      Hit hits[Tracer::kPacket];
+      for (int k = 0; k < n; ++k) dirs[k] = camera.direction(x0 + k + 0.5f, y + 0.5f);
+      if (packets) tracer.intersectPacket(origin, dirs, n, camera.nearClip, camera.farClip, hits);
+      else
+        for (int k = 0; k < n; ++k) hits[k] = tracer.intersect(origin, dirs[k], camera.nearClip, camera.farClip);
+      for (int k = 0; k < n; ++k)
+        if (hits[k].valid) g.surfaces[size_t(y) * g.width + x0 + k] = surfaceAt(scene, tracer, camera, toLocal, dirs[k], hits[k]);
     }
   }
   return g;

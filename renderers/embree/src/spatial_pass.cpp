@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "passes.h"
+#include "pixel_tiles.h"
 #include "resampling.h"
 #include "rng.h"
 
@@ -29,40 +30,45 @@ bool spatialNeedsRay(const VisibilityReuseParams& vis, const Reservoir& r, int p
   return true;
 }
 
-}  // namespace
-
-uint64_t spatialPass(const PassContext& ctx, const std::vector<Reservoir>& temporal, std::vector<Reservoir>& spatial) {
+// The pixel's temporal reservoir combined with its accepted neighbours'; returns the rays traced.
+uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y,
+                      Reservoir& out) {
   const GBuffer& G = ctx.cur.gbuffer;
   const RestirParams& P = ctx.params;
   const int W = G.width, H = G.height;
+  const size_t i = size_t(y) * W + x;
+  out = temporal[i];
+  const Surface& s = G.surfaces[i];
+  if (!s.valid || P.spatial.numSpatialSamples == 0) return 0;
   const bool traceSpatial = P.visibility.combine != VisibilityCombine::None;
   uint64_t rays = 0;
-#pragma omp parallel for schedule(dynamic, 4) reduction(+ : rays)
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      size_t i = size_t(y) * W + x;
-      spatial[i] = temporal[i];
-      const Surface& s = G.surfaces[i];
-      if (!s.valid || P.spatial.numSpatialSamples == 0) continue;
-      Rng rng(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Spatial);
-      Rng schedule(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Schedule);
-      CandidateSet set;
-      set.add(temporal[i], &s, &ctx.cur.emitters);
-      for (int k = 0; k < P.spatial.numSpatialSamples; ++k) {
-        float radius = P.spatial.samplingRadius * std::sqrt(rng.next()), phi = 2 * kPi * rng.next();
-        float uSchedule = schedule.next();
-        int nx = x + int(std::lround(radius * std::cos(phi))), ny = y + int(std::lround(radius * std::sin(phi)));
-        if ((nx == x && ny == y) || nx < 0 || ny < 0 || nx >= W || ny >= H) continue;
-        const Surface& ns = G.at(nx, ny);
-        if (!similarSurface(s, ns, P.spatial.normalThreshold, P.spatial.depthThreshold)) continue;
-        Reservoir r = temporal[size_t(ny) * W + nx];
-        if (traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, uSchedule))
-          traceVisibility(r, s, ctx.cur.emitters, ctx.tracer, x, y, rays);
-        set.add(r, &ns, &ctx.cur.emitters);
-      }
-      if (set.count > 1) spatial[i] = combineReservoirs(set, P.mis, P.visibility.combine, rng);
-    }
+  Rng rng(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Spatial);
+  Rng schedule(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Schedule);
+  CandidateSet set;
+  set.add(temporal[i], &s, &ctx.cur.emitters);
+  for (int k = 0; k < P.spatial.numSpatialSamples; ++k) {
+    float radius = P.spatial.samplingRadius * std::sqrt(rng.next()), phi = 2 * kPi * rng.next();
+    float uSchedule = schedule.next();
+    int nx = x + int(std::lround(radius * std::cos(phi))), ny = y + int(std::lround(radius * std::sin(phi)));
+    if ((nx == x && ny == y) || nx < 0 || ny < 0 || nx >= W || ny >= H) continue;
+    const Surface& ns = G.at(nx, ny);
+    if (!similarSurface(s, ns, P.spatial.normalThreshold, P.spatial.depthThreshold)) continue;
+    Reservoir r = temporal[size_t(ny) * W + nx];
+    if (traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, uSchedule))
+      traceVisibility(r, s, ctx.cur.emitters, ctx.tracer, x, y, rays);
+    set.add(r, &ns, &ctx.cur.emitters);
+  }
+  if (set.count > 1) out = combineReservoirs(set, P.mis, P.visibility.combine, rng);
   return rays;
+}
+
+}  // namespace
+
+uint64_t spatialPass(const PassContext& ctx, const std::vector<Reservoir>& temporal, std::vector<Reservoir>& spatial) {
+  const int W = ctx.cur.gbuffer.width;
+  return forEachPixelTiled(W, ctx.cur.gbuffer.height, [&](int x, int y) {
+    return spatialPixel(ctx, temporal, x, y, spatial[size_t(y) * W + x]);
+  });
 }
 
 }  // namespace vr

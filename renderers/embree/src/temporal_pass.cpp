@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "passes.h"
+#include "pixel_tiles.h"
 #include "resampling.h"
 #include "rng.h"
 
@@ -26,34 +27,38 @@ bool reproject(const PassContext& ctx, const PreviousFrame& prev, const Surface&
          std::fabs(depth - ps.viewDepth) <= P.depthThreshold * ps.viewDepth;
 }
 
+// The pixel's canonical reservoir combined with its reprojected history.
+void temporalPixel(const PassContext& ctx, const PreviousFrame& prev, const std::vector<Reservoir>& canonical,
+                   int x, int y, Reservoir& out) {
+  const GBuffer& G = ctx.cur.gbuffer;
+  const RestirParams& P = ctx.params;
+  const size_t i = size_t(y) * G.width + x;
+  out = canonical[i];
+  const Surface& s = G.surfaces[i];
+  int qx, qy;
+  if (!s.valid || prev.context == nullptr || !P.temporal.enableTemporal || !reproject(ctx, prev, s, qx, qy)) return;
+  Reservoir t = (*prev.stored)[size_t(qy) * G.width + qx];
+  if (!t.finite()) return;
+  t.M = std::min(t.M, P.temporal.maxHistoryLength * std::max(canonical[i].M, 1.0f));
+  t.age += 1;
+  t.originX += float(x - qx);
+  t.originY += float(y - qy);
+  Rng rng(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Temporal);
+  CandidateSet set;
+  set.add(canonical[i], &s, &ctx.cur.emitters);
+  set.add(t, &prev.context->gbuffer.at(qx, qy), &prev.context->emitters);
+  out = combineReservoirs(set, P.mis, P.visibility.combine, rng);
+}
+
 }  // namespace
 
 void temporalPass(const PassContext& ctx, const PreviousFrame& prev, const std::vector<Reservoir>& canonical,
                   std::vector<Reservoir>& temporal) {
-  const GBuffer& G = ctx.cur.gbuffer;
-  const RestirParams& P = ctx.params;
-  const int W = G.width, H = G.height;
-  const bool useTemporal = prev.context != nullptr && P.temporal.enableTemporal;
-#pragma omp parallel for schedule(dynamic, 4)
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      size_t i = size_t(y) * W + x;
-      temporal[i] = canonical[i];
-      const Surface& s = G.surfaces[i];
-      int qx, qy;
-      if (!s.valid || !useTemporal || !reproject(ctx, prev, s, qx, qy)) continue;
-      Reservoir t = (*prev.stored)[size_t(qy) * W + qx];
-      if (!t.finite()) continue;
-      t.M = std::min(t.M, P.temporal.maxHistoryLength * std::max(canonical[i].M, 1.0f));
-      t.age += 1;
-      t.originX += float(x - qx);
-      t.originY += float(y - qy);
-      Rng rng(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Temporal);
-      CandidateSet set;
-      set.add(canonical[i], &s, &ctx.cur.emitters);
-      set.add(t, &prev.context->gbuffer.at(qx, qy), &prev.context->emitters);
-      temporal[i] = combineReservoirs(set, P.mis, P.visibility.combine, rng);
-    }
+  const int W = ctx.cur.gbuffer.width;
+  forEachPixelTiled(W, ctx.cur.gbuffer.height, [&](int x, int y) {
+    temporalPixel(ctx, prev, canonical, x, y, temporal[size_t(y) * W + x]);
+    return uint64_t(0);
+  });
 }
 
 }  // namespace vr

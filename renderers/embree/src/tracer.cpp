@@ -84,6 +84,38 @@ Hit Tracer::intersect(Vec3 o, Vec3 d, float tnear, float tfar) const {
   return h;
 }
 
+void Tracer::intersectPacket(Vec3 o, const Vec3* dirs, int n, float tnear, float tfar, Hit* hits) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(32) RTCRayHit8 rh;
+  alignas(32) int valid[kPacket];
+  for (int k = 0; k < kPacket; ++k) {
+    valid[k] = k < n ? -1 : 0;
+    Vec3 d = dirs[k < n ? k : 0];
+    rh.ray.org_x[k] = o.x; rh.ray.org_y[k] = o.y; rh.ray.org_z[k] = o.z;
+    rh.ray.dir_x[k] = d.x; rh.ray.dir_y[k] = d.y; rh.ray.dir_z[k] = d.z;
+    rh.ray.tnear[k] = tnear; rh.ray.tfar[k] = tfar;
+    rh.ray.time[k] = 0;
+    rh.ray.mask[k] = 0xFFFFFFFF;
+    rh.ray.id[k] = unsigned(k);
+    rh.ray.flags[k] = 0;
+    rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][k] = RTC_INVALID_GEOMETRY_ID;
+  }
+  rtcIntersect8(valid, rtc_, &ctx, &rh);
+  for (int k = 0; k < n; ++k) {
+    Hit& h = hits[k];
+    h = Hit();
+    if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+    h.valid = true;
+    h.t = rh.ray.tfar[k];
+    h.mesh = int(rh.hit.geomID[k]);
+    h.prim = rh.hit.primID[k];
+    h.geometricNormal = Vec3(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]);
+  }
+}
+
 bool Tracer::visible(Vec3 x, Vec3 n, Vec3 toLight, float distance) const {
   float eps = rayEpsilon(x);
   Vec3 o = x + n * eps;

@@ -31,6 +31,10 @@ class Tracer {
   // costs its own size a frame.
   void setFrame(int frame);
   Hit intersect(Vec3 origin, Vec3 dir, float tnear, float tfar) const;
+  // Up to kPacket rays from one origin (camera rays of neighbouring pixels) as one coherent
+  // Embree packet; hits[k] as intersect(origin, dirs[k], tnear, tfar) would return.
+  static constexpr int kPacket = 8;
+  void intersectPacket(Vec3 origin, const Vec3* dirs, int n, float tnear, float tfar, Hit* hits) const;
   // V(x, y): true when nothing blocks the segment from x (offset along n) towards the light.
   bool visible(Vec3 x, Vec3 n, Vec3 toLight, float distance) const;
   const std::vector<Vec3>& worldPositions(int mesh) const { return world_[mesh]; }
