@@ -61,39 +61,56 @@ void targetLanes(const Surface& s, const TargetLanes& L, int n, float* out) {
 
 }  // namespace
 
-EmitterTable::EmitterTable(const EmitterSet& emitters) : sourcePdf(size_t(emitters.size())) {
-  for (int i = 0; i < emitters.size(); ++i) sourcePdf[size_t(i)] = emitters.sourcePdf(LightSample{i, 0, 0});
+EmitterTable::EmitterTable(const EmitterSet& emitters)
+    : sourcePdf(size_t(emitters.size())), type(size_t(emitters.size())) {
+  for (int i = 0; i < emitters.size(); ++i) {
+    sourcePdf[size_t(i)] = emitters.sourcePdf(LightSample{i, 0, 0});
+    type[size_t(i)] = int(emitters[i].type);
+  }
 }
 
 bool batchedType(EmitterType t) {
   return t == EmitterType::Rect || t == EmitterType::Triangle || t == EmitterType::Sphere;
 }
 
-void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, const float* u1, const float* u2,
-                    LightSample* ys) {
+void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, int* emitter) {
   const int count = emitters.size();
   if (count == 0 || emitters.totalPower() <= 0) {
-    for (int j = 0; j < n; ++j) ys[j] = LightSample();
+    for (int j = 0; j < n; ++j) emitter[j] = -1;
     return;
+  }
+  // Vose's alias pick, as EmitterSet::sample: the slot and its fraction on lanes, then the table.
+  float frac[kMax];
+  int slot[kMax];
+#pragma omp simd
+  for (int j = 0; j < n; ++j) {
+    float scaled = u0[j] * float(count);
+    int i = std::min(int(scaled), count - 1);
+    slot[j] = i;
+    frac[j] = scaled - float(i);
   }
   const float* prob = emitters.aliasProbabilities().data();
   const int* alias = emitters.aliasIndices().data();
-  for (int j = 0; j < n; ++j) {   // Vose's alias pick, as EmitterSet::sample
-    float scaled = u0[j] * float(count);
-    int i = std::min(int(scaled), count - 1);
-    float frac = scaled - float(i);
-    ys[j].emitter = frac < prob[i] ? i : alias[i];
-    ys[j].u = u1[j];
-    ys[j].v = u2[j];
+  for (int j = 0; j < n; ++j) emitter[j] = frac[j] < prob[slot[j]] ? slot[j] : alias[slot[j]];
+}
+
+void risWeights(int n, const int* emitter, const float* pHat, const float* pSrc, float* w) {
+#pragma omp simd
+  for (int j = 0; j < n; ++j) {
+    float wj = RisStream::risWeight(pHat[j], pSrc[j], n);
+    w[j] = emitter[j] >= 0 ? wj : 0.0f;
   }
 }
 
 void evaluateTargetsOfType(EmitterType t, const Surface& s, const EmitterSet& emitters, const EmitterTable& table,
-                           const LightSample* ys, const int* idx, int n, float* pHat, float* pSrc) {
+                           const int* emitter, const float* u, const float* v, const int* idx, int n, float* pHat,
+                           float* pSrc) {
   if (!batchedType(t)) {
     for (int k = 0; k < n; ++k) {
-      pHat[idx[k]] = emitters.evaluate(s, ys[idx[k]]).pHat;
-      pSrc[idx[k]] = emitters.sourcePdf(ys[idx[k]]);
+      const int j = idx[k];
+      LightSample y{emitter[j], u[j], v[j]};
+      pHat[j] = emitters.evaluate(s, y).pHat;
+      pSrc[j] = emitters.sourcePdf(y);
     }
     return;
   }
@@ -101,9 +118,10 @@ void evaluateTargetsOfType(EmitterType t, const Surface& s, const EmitterSet& em
   float lanePHat[kMax];
   const Vec3 brdf = s.albedo * (1.0f / kPi);
   for (int k = 0; k < n; ++k) {
-    const LightSample& y = ys[idx[k]];
-    const Emitter& e = emitters[y.emitter];
-    Vec3 q = pointOnBatched(t, e, y), f = brdf * e.radiance, axis = t == EmitterType::Sphere ? e.p : e.n;
+    const int j = idx[k];
+    const Emitter& e = emitters[emitter[j]];
+    Vec3 q = pointOnBatched(t, e, LightSample{emitter[j], u[j], v[j]}), f = brdf * e.radiance;
+    Vec3 axis = t == EmitterType::Sphere ? e.p : e.n;
     L.qx[k] = q.x; L.qy[k] = q.y; L.qz[k] = q.z;
     L.nx[k] = axis.x; L.ny[k] = axis.y; L.nz[k] = axis.z;
     L.fr[k] = f.x; L.fg[k] = f.y; L.fb[k] = f.z;
@@ -112,7 +130,7 @@ void evaluateTargetsOfType(EmitterType t, const Surface& s, const EmitterSet& em
   else targetLanes<false>(s, L, n, lanePHat);
   for (int k = 0; k < n; ++k) {
     pHat[idx[k]] = lanePHat[k];
-    pSrc[idx[k]] = table.sourcePdf[size_t(ys[idx[k]].emitter)];
+    pSrc[idx[k]] = table.sourcePdf[size_t(emitter[idx[k]])];
   }
 }
 

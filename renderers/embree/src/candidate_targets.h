@@ -18,17 +18,22 @@ namespace vr {
 // probability / measure, which for these types does not depend on the point).
 struct EmitterTable {
   std::vector<float> sourcePdf;
+  std::vector<int> type;   // int(EmitterType), read once a candidate to group them
   explicit EmitterTable(const EmitterSet& emitters);
 };
 
 bool batchedType(EmitterType t);
 
-// Light picks from the alias table for n draws (EmitterSet::sample on arrays).
-void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, const float* u1, const float* u2,
-                    LightSample* ys);
+// Light picks from the alias table for n draws u0 (EmitterSet::sample on arrays; -1 = none).
+void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, int* emitter);
 
-// pHat[j] and pSrc[j] of the samples ys[j], j = idx[k] for k < n, all of emitter type t.
+// pHat[j] and pSrc[j] of the samples (emitter[j], u[j], v[j]), j = idx[k] for k < n, all of
+// emitter type t.
 void evaluateTargetsOfType(EmitterType t, const Surface& s, const EmitterSet& emitters, const EmitterTable& table,
-                           const LightSample* ys, const int* idx, int n, float* pHat, float* pSrc);
+                           const int* emitter, const float* u, const float* v, const int* idx, int n, float* pHat,
+                           float* pSrc);
+
+// RisStream::risWeight of n candidates on lanes (0 where emitter[j] < 0).
+void risWeights(int n, const int* emitter, const float* pHat, const float* pSrc, float* w);
 
 }  // namespace vr

@@ -21,40 +21,34 @@ namespace {
 // One pixel's candidates, structure of arrays (one per thread: no allocation per pixel).
 struct InitialCandidates {
   float u0[kMaxInitialSamples], u1[kMaxInitialSamples], u2[kMaxInitialSamples], uSelect[kMaxInitialSamples];
-  LightSample y[kMaxInitialSamples];
-  float pHat[kMaxInitialSamples], pSrc[kMaxInitialSamples];
-  int order[kMaxInitialSamples];   // candidate indices grouped by emitter type
+  int emitter[kMaxInitialSamples];   // the light pick; the sample is (emitter, u1, u2)
+  float pHat[kMaxInitialSamples], pSrc[kMaxInitialSamples], w[kMaxInitialSamples];
+  int order[kMaxInitialSamples];     // candidate indices grouped by emitter type
 };
 
 constexpr int kEmitterTypes = 16;   // EmitterType values are small ints; the rest share a bucket
 
-int typeBucket(const EmitterSet& emitters, const LightSample& y) {
-  int t = int(emitters[y.emitter].type);
-  return t >= 0 && t < kEmitterTypes - 1 ? t : kEmitterTypes - 1;
-}
-
-// The targets and source pdfs of the non-empty candidates, one emitter type at a time.
+// The targets and source pdfs of the candidates, one emitter type at a time.
 void evaluateTargets(const Surface& s, const EmitterSet& emitters, const EmitterTable& table, int n,
                      InitialCandidates& c) {
-  int count[kEmitterTypes] = {0};
+  int count[kEmitterTypes] = {0}, bucket[kMaxInitialSamples];
+  for (int j = 0; j < n; ++j) {
+    c.pHat[j] = c.pSrc[j] = 0;
+    int t = c.emitter[j] < 0 ? -1 : table.type[size_t(c.emitter[j])];
+    bucket[j] = t < 0 ? -1 : (t < kEmitterTypes - 1 ? t : kEmitterTypes - 1);
+    if (bucket[j] >= 0) ++count[bucket[j]];
+  }
+  int start[kEmitterTypes], fill[kEmitterTypes], total = 0;
+  for (int t = 0; t < kEmitterTypes; ++t) { start[t] = fill[t] = total; total += count[t]; }
   for (int j = 0; j < n; ++j)
-    if (!c.y[j].empty()) ++count[typeBucket(emitters, c.y[j])];
-  int start[kEmitterTypes], total = 0;
-  for (int t = 0; t < kEmitterTypes; ++t) { start[t] = total; total += count[t]; }
-  int fill[kEmitterTypes];
-  std::copy(start, start + kEmitterTypes, fill);
-  for (int j = 0; j < n; ++j)
-    if (!c.y[j].empty()) c.order[fill[typeBucket(emitters, c.y[j])]++] = j;
+    if (bucket[j] >= 0) c.order[fill[bucket[j]]++] = j;
   for (int t = 0; t < kEmitterTypes; ++t) {
     if (count[t] == 0) continue;
-    EmitterType type = emitters[c.y[c.order[start[t]]].emitter].type;   // the bucket's own type
-    if (t == kEmitterTypes - 1) {   // the unknown-types bucket: one by one
-      for (int k = start[t]; k < start[t] + count[t]; ++k)
-        evaluateTargetsOfType(emitters[c.y[c.order[k]].emitter].type, s, emitters, table, c.y, c.order + k, 1,
-                              c.pHat, c.pSrc);
-      continue;
-    }
-    evaluateTargetsOfType(type, s, emitters, table, c.y, c.order + start[t], count[t], c.pHat, c.pSrc);
+    // The last bucket gathers unknown types: one candidate at a time, each with its own type.
+    const int step = t == kEmitterTypes - 1 ? 1 : count[t];
+    for (int k = start[t]; k < start[t] + count[t]; k += step)
+      evaluateTargetsOfType(EmitterType(table.type[size_t(c.emitter[c.order[k]])]), s, emitters, table, c.emitter,
+                            c.u1, c.u2, c.order + k, step, c.pHat, c.pSrc);
   }
 }
 
@@ -64,21 +58,17 @@ Reservoir sampleInitialBatched(const Surface& s, const EmitterSet& emitters, con
   // candidate j's block is the stream's j-th, as in the scalar Rng.
   const int n = numCandidates;
   randomBlocks(seed, uint32_t(frame), pixel, Stream::Initial, n, c.u0, c.u1, c.u2, c.uSelect);
-  sampleEmitters(emitters, n, c.u0, c.u1, c.u2, c.y);
+  sampleEmitters(emitters, n, c.u0, c.emitter);
   evaluateTargets(s, emitters, table, n, c);
+  risWeights(n, c.emitter, c.pHat, c.pSrc, c.w);
   RisStream ris;
+  for (int j = 0; j < n; ++j) ris.risAdd(j, c.w[j], c.uSelect[j]);
   Reservoir r;
   r.M = 1;
-  float selectedPHat = 0;
-  for (int j = 0; j < n; ++j) {
-    if (c.y[j].empty()) continue;
-    if (ris.risCandidate(j, c.pHat[j], c.pSrc[j], c.uSelect[j], n)) {
-      r.y = c.y[j];
-      selectedPHat = c.pHat[j];
-    }
-  }
   if (ris.selected < 0) return r;
-  r.W = ris.weightSum / selectedPHat;
+  const int j = ris.selected;
+  r.y = LightSample{c.emitter[j], c.u1[j], c.u2[j]};
+  r.W = ris.weightSum / c.pHat[j];
   if (!(r.W > 0) || !std::isfinite(r.W)) r.clearSample();
   return r;
 }

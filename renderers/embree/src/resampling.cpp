@@ -4,16 +4,6 @@
 
 namespace vr {
 
-bool RisStream::risCandidate(int j, float pHat, float pSrc, float uSelect, int numCandidates) {
-  // w_j = p_hat_j / (M_init p_src_j); candidate j replaces the pick when u_j * sum w < w_j.
-  float w = pSrc > 0 ? pHat / (float(numCandidates) * pSrc) : 0.0f;
-  if (!(w > 0) || !std::isfinite(w)) return false;
-  weightSum += w;
-  if (uSelect * weightSum >= w) return false;
-  selected = j;
-  return true;
-}
-
 RisStream selectInitial(const float* pHat, const float* pSrc, const float* uSelect, int numCandidates) {
   RisStream r;
   for (int j = 0; j < numCandidates; ++j) r.risCandidate(j, pHat[j], pSrc[j], uSelect[j], numCandidates);

@@ -3,6 +3,9 @@
 // visibility estimate chained through every step (Tokuyoshi's WIS) or taken from the selected
 // candidate (Wyman & Panteleev).
 #pragma once
+#include <cmath>
+#include <new>
+
 
 #include "emitters.h"
 #include "reservoir.h"
@@ -24,11 +27,16 @@ constexpr int kMaxSpatialSamples = 16;
 constexpr int kMaxCandidates = 1 + kMaxSpatialSamples;
 
 struct CandidateSet {
-  Reservoir reservoir[kMaxCandidates];
+  // Unconstructed storage: default-initializing 17 reservoirs a pixel cost more than combining
+  // two of them. add() constructs entry `count`; only entries below count are ever read.
+  union {
+    Reservoir reservoir[kMaxCandidates];
+  };
   ResamplingDomain domain[kMaxCandidates];
   int count = 0;
+  CandidateSet() {}
   void add(const Reservoir& r, const Surface* s, const EmitterSet* e) {
-    reservoir[count] = r;
+    new (&reservoir[count]) Reservoir(r);
     domain[count] = {s, e};
     ++count;
   }
@@ -44,8 +52,22 @@ Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCan
 struct RisStream {
   int selected = -1;
   float weightSum = 0;
-  // Streams candidate j in; true when it becomes the selected one.
-  bool risCandidate(int j, float pHat, float pSrc, float uSelect, int numCandidates);
+  // w_j = p_hat_j / (M_init p_src_j)
+  static float risWeight(float pHat, float pSrc, int numCandidates) {
+    return pSrc > 0 ? pHat / (float(numCandidates) * pSrc) : 0.0f;
+  }
+  // Streams candidate j in with its weight; true when it becomes the selected one: candidate j
+  // replaces the pick when u_j * sum w < w_j.
+  bool risAdd(int j, float w, float uSelect) {
+    if (!(w > 0) || !std::isfinite(w)) return false;
+    weightSum += w;
+    if (uSelect * weightSum >= w) return false;
+    selected = j;
+    return true;
+  }
+  bool risCandidate(int j, float pHat, float pSrc, float uSelect, int numCandidates) {
+    return risAdd(j, risWeight(pHat, pSrc, numCandidates), uSelect);
+  }
 };
 RisStream selectInitial(const float* pHat, const float* pSrc, const float* uSelect, int numCandidates);
 
