@@ -124,3 +124,23 @@ def test_different_seeds_give_different_images(tmp_path):
     a = render(tmp_path / "a", "cornell", "restir", seed=1).frames[0]
     b = render(tmp_path / "b", "cornell", "restir", seed=2).frames[0]
     assert not np.array_equal(read_exr(a).rgb, read_exr(b).rgb)
+
+
+def test_render_raw_ray_baseline_times_every_frame(tmp_path, capsys):
+    """`visreuse render --raw-ray-baseline`: each frame's timings carry the bare-ray ms of its
+    own shadow-ray count, and the summary line reads the frame as a multiple of it."""
+    out = tmp_path / "o"
+    code = main(["render", "petit_coin", "--method", "tokuyoshi2024", "--out", str(out), "--frames", "2",
+                 "--resolution", "32x18", "--raw-ray-baseline"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    timings = json.loads((out / "render.json").read_text())["timings"]
+    assert len(timings) == 2
+    for t in timings:
+        assert t["shadow_rays"] > 0 and t["raw_ray_ms"] > 0
+    assert "the same rays bare" in captured.out
+    plain = tmp_path / "plain"
+    assert main(["render", "petit_coin", "--method", "tokuyoshi2024", "--out", str(plain), "--frames", "1",
+                 "--resolution", "32x18"]) == 0
+    assert all("raw_ray_ms" not in t for t in json.loads((plain / "render.json").read_text())["timings"])
+

@@ -38,15 +38,24 @@ def run(args) -> int:
         renderer = get(args.backend)
         job = Job(scene=str(scene), backend=args.backend, method=args.method, out=args.out, params=params,
                   seed=args.seed, frames=args.frames, spp=args.spp, resolution=parse_resolution(args.resolution))
-        result = renderer.render(job)
+        if args.raw_ray_baseline and not getattr(renderer, "supports_raw_ray_baseline", False):
+            raise ParameterError(f"--raw-ray-baseline: the {args.backend} backend cannot time bare rays")
+        result = renderer.render(job, raw_ray_baseline=True) if args.raw_ray_baseline else renderer.render(job)
     except (ParameterError, SceneError, InterchangeError, RenderError, KeyError, FileNotFoundError) as e:
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
         print(f"visreuse render: {msg}", file=sys.stderr)
         return 1
     rpp = [t["rays_per_pixel"] for t in result.record["timings"]]
     ms = [t["ms"]["total"] for t in result.record["timings"]]
+    median_ms = sorted(ms)[len(ms) // 2]
+    raw = sorted(t["raw_ray_ms"] for t in result.record["timings"] if "raw_ray_ms" in t)
+    raw_note = ""
+    if raw:
+        median_raw = raw[len(raw) // 2]
+        ratio = f", {median_ms / median_raw:.1f}x" if median_raw > 0 else ""
+        raw_note = f", the same rays bare {median_raw:.1f} ms{ratio}"
     print(f"{len(result.frames)} frame(s) -> {result.out}  "
-          f"(median {sorted(ms)[len(ms) // 2]:.1f} ms/frame, {sum(rpp) / len(rpp):.2f} rays/pixel)")
+          f"(median {median_ms:.1f} ms/frame, {sum(rpp) / len(rpp):.2f} rays/pixel{raw_note})")
     return 0
 
 
@@ -61,6 +70,9 @@ def register(sub) -> None:
     p.add_argument("--spp", type=int, default=256, help="samples per pixel of `reference` (default 256)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--resolution", default=None, help="WxH, overrides the scene's UsdRender.Settings")
+    p.add_argument("--raw-ray-baseline", action="store_true",
+                   help="also time each frame's shadow-ray count traced bare from the frame's G-buffer to "
+                        "light points (render.json timings: raw_ray_ms), to read the frame as a multiple of it")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="method parameter (m_init, m_cap, spatial_k, spatial_radius, mis, rays, "
                         "spatial_fraction, max_age, max_distance, temporal, normal_threshold, "
