@@ -31,8 +31,15 @@ struct Rng {
       : pixel(pixel_), frame(frame_), seed(seed_), counter(uint32_t(stream) << kStreamShift) {}
   uint32_t nextU32() {
     if (used == 4) {
-      words[0] = pixel; words[1] = frame; words[2] = seed; words[3] = counter++;
-      pcg4d(words);
+      // pcg4d on four scalars, stored once: building the block in `words` (or packing the
+      // just-stored fields into one vector) stalled on store forwarding, a fifth of the
+      // spatial pass (measured).
+      uint32_t a = pixel * 1664525u + 1013904223u, b = frame * 1664525u + 1013904223u;
+      uint32_t c = seed * 1664525u + 1013904223u, d = counter++ * 1664525u + 1013904223u;
+      a += b * d; b += c * a; c += a * b; d += b * c;
+      a ^= a >> 16u; b ^= b >> 16u; c ^= c >> 16u; d ^= d >> 16u;
+      a += b * d; b += c * a; c += a * b; d += b * c;
+      words[0] = a; words[1] = b; words[2] = c; words[3] = d;
       used = 0;
     }
     return words[used++];
