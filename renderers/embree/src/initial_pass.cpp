@@ -69,6 +69,7 @@ Reservoir sampleInitialBatched(const Surface& s, const EmitterSet& emitters, con
   const int j = ris.selected;
   r.y = LightSample{c.emitter[j], c.u1[j], c.u2[j]};
   r.W = ris.weightSum / c.pHat[j];
+  r.pHatHere = c.pHat[j];
   if (!(r.W > 0) || !std::isfinite(r.W)) r.clearSample();
   return r;
 }

@@ -59,6 +59,9 @@ uint64_t shadePass(const PassContext& ctx, std::vector<Reservoir>& final, FrameI
 // A fresh shadow ray from s to r's sample: the candidate's vbar (and RGB C) become exact at s.
 void traceVisibility(Reservoir& r, const Surface& s, const EmitterSet& emitters, const Tracer& tracer,
                      int px, int py, uint64_t& rays);
+// The same with r.y's contribution at s already evaluated.
+void traceVisibility(Reservoir& r, const Surface& s, const LightContribution& c, const Tracer& tracer, int px,
+                     int py, uint64_t& rays);
 
 // The bare Embree loop over `count` shadow rays from the frame's G-buffer points to sampled
 // light points: the ray-tracing limit the frame is compared with (--raw-ray-baseline).

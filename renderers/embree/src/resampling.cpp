@@ -29,6 +29,7 @@ Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCan
   }
   if (sel.selected < 0) return r;
   r.W = sel.weightSum / selectedPHat;
+  r.pHatHere = selectedPHat;
   if (!(r.W > 0) || !std::isfinite(r.W)) r.clearSample();
   return r;
 }
@@ -81,7 +82,9 @@ Reservoir combineReservoirs(const CandidateSet& set, MisMode mis, VisibilityComb
     for (size_t k = 0; k < n; ++k) {
       if (k != 0 && !needAll) continue;
       if (mis == MisMode::Pairwise && k != 0 && k != i && i != 0) continue;
-      p[i][k] = d[k].emitters->evaluate(*d[k].surface, c[i].y).pHat;
+      // Domain 0 is the pass's own pixel: a target already evaluated there is reused.
+      const bool known = k == 0 && set.reuseTargets && c[i].pHatHere >= 0;
+      p[i][k] = known ? c[i].pHatHere : d[k].emitters->evaluate(*d[k].surface, c[i].y).pHat;
     }
   }
   float uSelect[kMaxCandidates];
@@ -114,6 +117,7 @@ Reservoir resampleWithTargets(const CandidateSet& set, const TargetMatrix& p, Mi
   const Reservoir& s = c[selected];
   out.y = s.y;
   out.W = weightSum / p[selected][0];
+  out.pHatHere = p[selected][0];
   out.age = s.age;
   out.originX = s.originX;
   out.originY = s.originY;

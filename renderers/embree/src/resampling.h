@@ -34,6 +34,7 @@ struct CandidateSet {
   };
   ResamplingDomain domain[kMaxCandidates];
   int count = 0;
+  bool reuseTargets = false;   // take p_hat_0(y_i) from reservoir[i].pHatHere where known
   CandidateSet() {}
   void add(const Reservoir& r, const Surface* s, const EmitterSet* e) {
     new (&reservoir[count]) Reservoir(r);

@@ -14,9 +14,14 @@ struct Reservoir {
   Vec3 C;               // tokuyoshi2024-rgb: the RGB estimate carried instead of vbar
   int age = 0;          // frames since vbar was traced
   float originX = -1, originY = -1;   // pixel (current frame's screen) where vbar was traced
+  // p_hat(y) at the surface of the pass's own pixel, where a pass already evaluated it (initial
+  // RIS, a combination, a fresh shadow ray); -1 = not known there. A cache only: the value
+  // is the one EmitterSet::evaluate gives, so using it changes no bit. Reset whenever the
+  // reservoir moves to another pixel or frame.
+  float pHatHere = -1;
 
   bool empty() const { return y.empty() || !(W > 0); }
-  void clearSample() { y = LightSample(); W = 0; vbar = 0; C = Vec3(); }
+  void clearSample() { y = LightSample(); W = 0; vbar = 0; C = Vec3(); pHatHere = -1; }
   // RTXDI drops reservoirs whose weight is NaN/Inf when it loads them.
   bool finite() const {
     return std::isfinite(W) && std::isfinite(M) && std::isfinite(vbar) &&

@@ -9,7 +9,11 @@ namespace vr {
 
 void traceVisibility(Reservoir& r, const Surface& s, const EmitterSet& emitters, const Tracer& tracer,
                      int px, int py, uint64_t& rays) {
-  LightContribution c = emitters.evaluate(s, r.y);
+  traceVisibility(r, s, emitters.evaluate(s, r.y), tracer, px, py, rays);
+}
+
+void traceVisibility(Reservoir& r, const Surface& s, const LightContribution& c, const Tracer& tracer, int px,
+                     int py, uint64_t& rays) {
   bool v = false;
   if (c.pHat > 0) {
     ++rays;
@@ -20,6 +24,7 @@ void traceVisibility(Reservoir& r, const Surface& s, const EmitterSet& emitters,
   r.age = 0;
   r.originX = float(px);
   r.originY = float(py);
+  r.pHatHere = c.pHat;
 }
 
 uint64_t shadePass(const PassContext& ctx, std::vector<Reservoir>& final, FrameImage& img) {
@@ -37,7 +42,8 @@ uint64_t shadePass(const PassContext& ctx, std::vector<Reservoir>& final, FrameI
       if (s.valid && !r.empty()) {
         LightContribution c = ctx.cur.emitters.evaluate(s, r.y);
         if (P.traceFinalVisibility) {
-          traceVisibility(r, s, ctx.cur.emitters, ctx.tracer, x, y, rays);
+          if (scalarPasses()) traceVisibility(r, s, ctx.cur.emitters, ctx.tracer, x, y, rays);
+          else traceVisibility(r, s, c, ctx.tracer, x, y, rays);
           color += c.f * (r.W * r.vbar);
         } else if (P.carryRgb) {
           color += r.C * (c.pHat * r.W);    // p_hat(X) W_X C = sum_i w_i Vbar_i c_i

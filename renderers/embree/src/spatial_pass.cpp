@@ -45,6 +45,7 @@ uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temp
   Rng rng(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Spatial);
   Rng schedule(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Schedule);
   CandidateSet set;
+  set.reuseTargets = !scalarPasses();
   set.add(temporal[i], &s, &ctx.cur.emitters);
   for (int k = 0; k < P.spatial.numSpatialSamples; ++k) {
     float radius = P.spatial.samplingRadius * std::sqrt(rng.next()), phi = 2 * kPi * rng.next();
@@ -54,6 +55,7 @@ uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temp
     const Surface& ns = G.at(nx, ny);
     if (!similarSurface(s, ns, P.spatial.normalThreshold, P.spatial.depthThreshold)) continue;
     Reservoir r = temporal[size_t(ny) * W + nx];
+    r.pHatHere = -1;   // the neighbour's own pixel; a fresh ray below evaluates it here
     if (traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, uSchedule))
       traceVisibility(r, s, ctx.cur.emitters, ctx.tracer, x, y, rays);
     set.add(r, &ns, &ctx.cur.emitters);

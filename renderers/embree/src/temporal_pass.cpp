@@ -39,12 +39,14 @@ void temporalPixel(const PassContext& ctx, const PreviousFrame& prev, const std:
   if (!s.valid || prev.context == nullptr || !P.temporal.enableTemporal || !reproject(ctx, prev, s, qx, qy)) return;
   Reservoir t = (*prev.stored)[size_t(qy) * G.width + qx];
   if (!t.finite()) return;
+  t.pHatHere = -1;   // evaluated at last frame's pixel, not here
   t.M = std::min(t.M, P.temporal.maxHistoryLength * std::max(canonical[i].M, 1.0f));
   t.age += 1;
   t.originX += float(x - qx);
   t.originY += float(y - qy);
   Rng rng(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Temporal);
   CandidateSet set;
+  set.reuseTargets = !scalarPasses();
   set.add(canonical[i], &s, &ctx.cur.emitters);
   set.add(t, &prev.context->gbuffer.at(qx, qy), &prev.context->emitters);
   out = combineReservoirs(set, P.mis, P.visibility.combine, rng);
