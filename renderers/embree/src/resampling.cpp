@@ -68,6 +68,15 @@ void misWeights(const CandidateSet& set, const TargetMatrix& p, MisMode mis, flo
   for (size_t j = 1; j < n; ++j) m[j] = b(j, j) / k;
 }
 
+// p_hat_k(y_i) where a pass already evaluated it (-1 otherwise): a candidate's target in its
+// own domain, or a neighbour's at the canonical pixel from its fresh shadow ray.
+static float knownTarget(const CandidateSet& set, size_t i, size_t k) {
+  if (!set.reuseTargets) return -1;
+  if (k == i && set.reservoir[i].pHatHere >= 0) return set.reservoir[i].pHatHere;
+  if (k == 0) return set.pHatAtCanonical[i];
+  return -1;
+}
+
 Reservoir combineReservoirs(const CandidateSet& set, MisMode mis, VisibilityCombine combine, Rng& rng) {
   const Reservoir* c = set.reservoir;
   const ResamplingDomain* d = set.domain;
@@ -82,9 +91,8 @@ Reservoir combineReservoirs(const CandidateSet& set, MisMode mis, VisibilityComb
     for (size_t k = 0; k < n; ++k) {
       if (k != 0 && !needAll) continue;
       if (mis == MisMode::Pairwise && k != 0 && k != i && i != 0) continue;
-      // Domain 0 is the pass's own pixel: a target already evaluated there is reused.
-      const bool known = k == 0 && set.reuseTargets && c[i].pHatHere >= 0;
-      p[i][k] = known ? c[i].pHatHere : d[k].emitters->evaluate(*d[k].surface, c[i].y).pHat;
+      p[i][k] = knownTarget(set, i, k);
+      if (p[i][k] < 0) p[i][k] = d[k].emitters->evaluate(*d[k].surface, c[i].y).pHat;
     }
   }
   float uSelect[kMaxCandidates];

@@ -33,12 +33,15 @@ struct CandidateSet {
     Reservoir reservoir[kMaxCandidates];
   };
   ResamplingDomain domain[kMaxCandidates];
+  float pHatAtCanonical[kMaxCandidates];   // p_hat_0(y_i) where already evaluated (a fresh ray), else -1
   int count = 0;
-  bool reuseTargets = false;   // take p_hat_0(y_i) from reservoir[i].pHatHere where known
+  // Take p_hat_i(y_i) from reservoir[i].pHatHere and p_hat_0(y_i) from pHatAtCanonical where known.
+  bool reuseTargets = false;
   CandidateSet() {}
-  void add(const Reservoir& r, const Surface* s, const EmitterSet* e) {
+  void add(const Reservoir& r, const Surface* s, const EmitterSet* e, float pHatAtCanonical_ = -1) {
     new (&reservoir[count]) Reservoir(r);
     domain[count] = {s, e};
+    pHatAtCanonical[count] = pHatAtCanonical_;
     ++count;
   }
 };

@@ -14,10 +14,10 @@ struct Reservoir {
   Vec3 C;               // tokuyoshi2024-rgb: the RGB estimate carried instead of vbar
   int age = 0;          // frames since vbar was traced
   float originX = -1, originY = -1;   // pixel (current frame's screen) where vbar was traced
-  // p_hat(y) at the surface of the pass's own pixel, where a pass already evaluated it (initial
-  // RIS, a combination, a fresh shadow ray); -1 = not known there. A cache only: the value
-  // is the one EmitterSet::evaluate gives, so using it changes no bit. Reset whenever the
-  // reservoir moves to another pixel or frame.
+  // p_hat(y) at the pixel and frame whose pass produced this reservoir (its resampling domain),
+  // where that pass evaluated it (initial RIS, a combination); -1 = not known. A cache only:
+  // the value is the one EmitterSet::evaluate gives there, so using it changes no bit. It stays
+  // true when the reservoir is reused elsewhere, as a candidate of its own domain.
   float pHatHere = -1;
 
   bool empty() const { return y.empty() || !(W > 0); }

@@ -24,7 +24,6 @@ void traceVisibility(Reservoir& r, const Surface& s, const LightContribution& c,
   r.age = 0;
   r.originX = float(px);
   r.originY = float(py);
-  r.pHatHere = c.pHat;
 }
 
 uint64_t shadePass(const PassContext& ctx, std::vector<Reservoir>& final, FrameImage& img) {

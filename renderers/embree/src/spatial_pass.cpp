@@ -55,10 +55,13 @@ uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temp
     const Surface& ns = G.at(nx, ny);
     if (!similarSurface(s, ns, P.spatial.normalThreshold, P.spatial.depthThreshold)) continue;
     Reservoir r = temporal[size_t(ny) * W + nx];
-    r.pHatHere = -1;   // the neighbour's own pixel; a fresh ray below evaluates it here
-    if (traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, uSchedule))
-      traceVisibility(r, s, ctx.cur.emitters, ctx.tracer, x, y, rays);
-    set.add(r, &ns, &ctx.cur.emitters);
+    float pHatHere = -1;   // the neighbour's sample at this pixel, once a fresh ray evaluated it
+    if (traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, uSchedule)) {
+      LightContribution c = ctx.cur.emitters.evaluate(s, r.y);
+      traceVisibility(r, s, c, ctx.tracer, x, y, rays);
+      pHatHere = c.pHat;
+    }
+    set.add(r, &ns, &ctx.cur.emitters, pHatHere);
   }
   if (set.count > 1) out = combineReservoirs(set, P.mis, P.visibility.combine, rng);
   return rays;

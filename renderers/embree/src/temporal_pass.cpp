@@ -39,7 +39,6 @@ void temporalPixel(const PassContext& ctx, const PreviousFrame& prev, const std:
   if (!s.valid || prev.context == nullptr || !P.temporal.enableTemporal || !reproject(ctx, prev, s, qx, qy)) return;
   Reservoir t = (*prev.stored)[size_t(qy) * G.width + qx];
   if (!t.finite()) return;
-  t.pHatHere = -1;   // evaluated at last frame's pixel, not here
   t.M = std::min(t.M, P.temporal.maxHistoryLength * std::max(canonical[i].M, 1.0f));
   t.age += 1;
   t.originX += float(x - qx);
