@@ -3,6 +3,9 @@ interleaved A B A B ... so that the load of a shared machine falls on both alike
 medians over repeats (and frames after the first) of the per-pass ms, the frame's ratio to the
 raw-ray baseline of the same frame (--raw-ray-baseline), and ns per initial candidate
 (initial ms / (pixels x m_init)). The ratios of the two are taken per repeat, then the median.
+Wall ms and, where the binary records it (timings[].cpu_ms), CPU ms of all threads: on a
+machine shared by other work the CPU figures are the ones the load does not inflate; a binary
+without cpu_ms (an older one) is timed by wall clock only.
 
     .venv/bin/python bench/embree_before_after.py --before OLD_BINARY [--after build/embree/visreuse-embree]
         [--scene petit_coin] [--resolution 1280x720] [--methods tokuyoshi2024,restir] [--frames 4]
@@ -42,6 +45,11 @@ def run_once(binary: str, scene_dir: Path, method: str, frames: int, out: Path, 
     med = {p: statistics.median(t["ms"].get(p, 0.0) for t in timings) for p in PASSES}
     med["raw_ray_ms"] = statistics.median(t["raw_ray_ms"] for t in timings)
     med["total_over_raw"] = statistics.median(t["ms"]["total"] / t["raw_ray_ms"] for t in timings)
+    if all("cpu_ms" in t for t in timings):
+        for p in PASSES:
+            med["cpu_" + p] = statistics.median(t["cpu_ms"].get(p, 0.0) for t in timings)
+        med["cpu_raw"] = statistics.median(t["cpu_ms"]["raw_rays"] for t in timings)
+        med["cpu_total_over_raw"] = statistics.median(t["cpu_ms"]["total"] / t["cpu_ms"]["raw_rays"] for t in timings)
     return med
 
 
@@ -72,10 +80,16 @@ def main() -> int:
                     out = Path(tmp) / f"{method}-{label}-{r}"
                     runs[label].append(run_once(binary, scene_dir, method, args.frames, out, args.threads))
             for label, rs in runs.items():
-                med = {k: statistics.median(x[k] for x in rs) for k in PASSES + ("raw_ray_ms", "total_over_raw")}
+                med = {k: statistics.median(x[k] for x in rs) for k in rs[0]}
                 ns = med["initial"] * 1e6 / (pixels * M_INIT)
                 cells = " | ".join(f"{med[p]:.1f}" for p in PASSES)
-                print(f"| {method} | {label} | {cells} | {med['raw_ray_ms']:.1f} | {med['total_over_raw']:.2f} | {ns:.1f} |")
+                print(f"| {method} | {label} (wall) | {cells} | {med['raw_ray_ms']:.1f} | {med['total_over_raw']:.2f} | "
+                      f"{ns:.1f} |")
+                if "cpu_total" in med:
+                    ns = med["cpu_initial"] * 1e6 / (pixels * M_INIT)
+                    cells = " | ".join(f"{med['cpu_' + p]:.1f}" for p in PASSES)
+                    print(f"| {method} | {label} (CPU) | {cells} | {med['cpu_raw']:.1f} | "
+                          f"{med['cpu_total_over_raw']:.2f} | {ns:.1f} |")
             speed = statistics.median(b["total"] / a["total"] for b, a in zip(runs["before"], runs["after"]))
             init = statistics.median(b["initial"] / a["initial"] for b, a in zip(runs["before"], runs["after"]))
             print(f"| {method} | before / after | frame {speed:.2f}x, initial {init:.2f}x | | | | | | | | |", flush=True)

@@ -64,6 +64,15 @@ uint64_t FrameStats::totalShadowRays() const {
   return total;
 }
 
+json cpuTimings(const FrameStats& stats) {
+  json cpu = json::object();
+  double total = 0;
+  for (auto& p : stats.cpuMs) { cpu[p.first] = p.second; total += p.second; }
+  cpu["total"] = total;
+  if (stats.rawRayCpuMs >= 0) cpu["raw_rays"] = stats.rawRayCpuMs;
+  return cpu;
+}
+
 void renderSequence(const SceneData& scene, const RenderSettings& settings, const FrameSink& sink) {
   Tracer tracer(scene);
   const RestirParams& P = settings.params;
@@ -104,8 +113,11 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
       PreviousFrame previous{havePrev ? &prev : nullptr, &reservoirs.stored, sfPrev};
       restirPasses(ctx, previous, reservoirs, img, stats);
     }
-    if (settings.rawRayBaseline)
+    if (settings.rawRayBaseline) {
+      const double cpuStart = PassTimer::processCpuMs();
       stats.rawRayMs = timeRawRays(cur.gbuffer, cur.emitters, tracer, stats.totalShadowRays(), settings.seed, f);
+      stats.rawRayCpuMs = PassTimer::processCpuMs() - cpuStart;
+    }
     stats.lightPathRays = vplPathRays;
     sink(f, img, stats);
     prev = std::move(cur);

@@ -20,8 +20,13 @@ struct FrameStats {
   std::vector<std::pair<std::string, uint64_t>> rays;    // pass -> shadow rays traced
   uint64_t lightPathRays = 0;                            // instant radiosity paths (not shadow rays)
   double rawRayMs = -1;                                  // bare loop over the same ray count
+  std::vector<std::pair<std::string, double>> cpuMs;     // pass -> CPU ms of all threads
+  double rawRayCpuMs = -1;
   uint64_t totalShadowRays() const;
 };
+
+// The frame's CPU times for render.json (timings[].cpu_ms: pass -> ms, total, raw_rays).
+json cpuTimings(const FrameStats& stats);
 
 using FrameSink = std::function<void(int frame, const FrameImage&, const FrameStats&)>;
 

@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
       writeFrameExr(args.out + "/" + name, img, frameAttributes("embree", args, f));
       json t = frameTiming(f, stats.ms, stats.rays, img.width, img.height, stats.lightPathRays);
       if (stats.rawRayMs >= 0) t["raw_ray_ms"] = stats.rawRayMs;
+      t["cpu_ms"] = cpuTimings(stats);
       record["frame_files"].push_back(name);
       record["timings"].push_back(t);
     });
