@@ -8,12 +8,13 @@
 namespace vr {
 namespace {
 
-constexpr int kMax = kMaxInitialSamples;
+constexpr int kMax = kMaxLanes;
 
 // One type's samples as arrays: the light point q, the emitter's normal (rect, triangle) or
-// centre (sphere), and brdf * Le.
+// centre (sphere), brdf * Le, and the shading point's position p and normal s.
 struct TargetLanes {
   float qx[kMax], qy[kMax], qz[kMax], nx[kMax], ny[kMax], nz[kMax], fr[kMax], fg[kMax], fb[kMax];
+  float px[kMax], py[kMax], pz[kMax], sx[kMax], sy[kMax], sz[kMax];
 };
 
 // EmitterSet::pointOn for the batched types, the same expressions.
@@ -29,12 +30,11 @@ Vec3 pointOnBatched(EmitterType t, const Emitter& e, const LightSample& y) {
 
 // The element-wise part of EmitterSet::evaluate: the geometry term and luminance, lane by lane.
 template <bool kSphere>
-void targetLanes(const Surface& s, const TargetLanes& L, int n, float* out) {
-  const float px = s.position.x, py = s.position.y, pz = s.position.z;
-  const float sx = s.normal.x, sy = s.normal.y, sz = s.normal.z;
+void targetLanes(const TargetLanes& L, int n, float* out) {
 #pragma omp simd
   for (int k = 0; k < n; ++k) {
-    float wx = L.qx[k] - px, wy = L.qy[k] - py, wz = L.qz[k] - pz;
+    const float sx = L.sx[k], sy = L.sy[k], sz = L.sz[k];
+    float wx = L.qx[k] - L.px[k], wy = L.qy[k] - L.py[k], wz = L.qz[k] - L.pz[k];
     float d2 = wx * wx + wy * wy + wz * wz;
     float inv = 1.0f / std::sqrt(d2);
     float dx = wx * inv, dy = wy * inv, dz = wz * inv;
@@ -94,40 +94,43 @@ void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, int* emi
   for (int j = 0; j < n; ++j) emitter[j] = frac[j] < prob[slot[j]] ? slot[j] : alias[slot[j]];
 }
 
-void risWeights(int n, const int* emitter, const float* pHat, const float* pSrc, float* w) {
+void risWeights(int count, int numCandidates, const int* emitter, const float* pHat, const float* pSrc, float* w) {
 #pragma omp simd
-  for (int j = 0; j < n; ++j) {
-    float wj = RisStream::risWeight(pHat[j], pSrc[j], n);
+  for (int j = 0; j < count; ++j) {
+    float wj = RisStream::risWeight(pHat[j], pSrc[j], numCandidates);
     w[j] = emitter[j] >= 0 ? wj : 0.0f;
   }
 }
 
-void evaluateTargetsOfType(EmitterType t, const Surface& s, const EmitterSet& emitters, const EmitterTable& table,
-                           const int* emitter, const float* u, const float* v, const int* idx, int n, float* pHat,
-                           float* pSrc) {
+void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const EmitterSet& emitters,
+                           const EmitterTable& table, const int* emitter, const float* u, const float* v,
+                           const int* idx, int n, float* pHat, float* pSrc) {
   if (!batchedType(t)) {
     for (int k = 0; k < n; ++k) {
       const int j = idx[k];
       LightSample y{emitter[j], u[j], v[j]};
-      pHat[j] = emitters.evaluate(s, y).pHat;
+      pHat[j] = emitters.evaluate(*surface[j], y).pHat;
       pSrc[j] = emitters.sourcePdf(y);
     }
     return;
   }
   TargetLanes L;
   float lanePHat[kMax];
-  const Vec3 brdf = s.albedo * (1.0f / kPi);
   for (int k = 0; k < n; ++k) {
     const int j = idx[k];
     const Emitter& e = emitters[emitter[j]];
+    const Surface& s = *surface[j];
+    const Vec3 brdf = s.albedo * (1.0f / kPi);
     Vec3 q = pointOnBatched(t, e, LightSample{emitter[j], u[j], v[j]}), f = brdf * e.radiance;
     Vec3 axis = t == EmitterType::Sphere ? e.p : e.n;
     L.qx[k] = q.x; L.qy[k] = q.y; L.qz[k] = q.z;
     L.nx[k] = axis.x; L.ny[k] = axis.y; L.nz[k] = axis.z;
     L.fr[k] = f.x; L.fg[k] = f.y; L.fb[k] = f.z;
+    L.px[k] = s.position.x; L.py[k] = s.position.y; L.pz[k] = s.position.z;
+    L.sx[k] = s.normal.x; L.sy[k] = s.normal.y; L.sz[k] = s.normal.z;
   }
-  if (t == EmitterType::Sphere) targetLanes<true>(s, L, n, lanePHat);
-  else targetLanes<false>(s, L, n, lanePHat);
+  if (t == EmitterType::Sphere) targetLanes<true>(L, n, lanePHat);
+  else targetLanes<false>(L, n, lanePHat);
   for (int k = 0; k < n; ++k) {
     pHat[idx[k]] = lanePHat[k];
     pSrc[idx[k]] = table.sourcePdf[size_t(emitter[idx[k]])];

@@ -24,16 +24,21 @@ struct EmitterTable {
 
 bool batchedType(EmitterType t);
 
-// Light picks from the alias table for n draws u0 (EmitterSet::sample on arrays; -1 = none).
+// The most candidates one call takes: a batch of pixels' candidates (a row segment).
+constexpr int kMaxLanes = 512;
+
+// Light picks from the alias table for n <= kMaxLanes draws u0 (EmitterSet::sample on arrays;
+// -1 = none).
 void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, int* emitter);
 
-// pHat[j] and pSrc[j] of the samples (emitter[j], u[j], v[j]), j = idx[k] for k < n, all of
-// emitter type t.
-void evaluateTargetsOfType(EmitterType t, const Surface& s, const EmitterSet& emitters, const EmitterTable& table,
-                           const int* emitter, const float* u, const float* v, const int* idx, int n, float* pHat,
-                           float* pSrc);
+// pHat[j] and pSrc[j] of the samples (emitter[j], u[j], v[j]) at surface[j], j = idx[k] for
+// k < n <= kMaxLanes, all of emitter type t.
+void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const EmitterSet& emitters,
+                           const EmitterTable& table, const int* emitter, const float* u, const float* v,
+                           const int* idx, int n, float* pHat, float* pSrc);
 
-// RisStream::risWeight of n candidates on lanes (0 where emitter[j] < 0).
-void risWeights(int n, const int* emitter, const float* pHat, const float* pSrc, float* w);
+// RisStream::risWeight of `count` candidates on lanes, of initial RIS with numCandidates a
+// pixel (0 where emitter[j] < 0).
+void risWeights(int count, int numCandidates, const int* emitter, const float* pHat, const float* pSrc, float* w);
 
 }  // namespace vr

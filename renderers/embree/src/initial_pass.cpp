@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <memory>
 #include <string>
 
 #include "candidate_targets.h"
@@ -18,60 +19,102 @@
 namespace vr {
 namespace {
 
-// One pixel's candidates, structure of arrays (one per thread: no allocation per pixel).
+// The candidates of a batch of pixels (a row segment), structure of arrays: candidate j of the
+// batch is candidate j % n of pixel j / n. One per thread: no allocation per pixel.
 struct InitialCandidates {
-  float u0[kMaxInitialSamples], u1[kMaxInitialSamples], u2[kMaxInitialSamples], uSelect[kMaxInitialSamples];
-  int emitter[kMaxInitialSamples];   // the light pick; the sample is (emitter, u1, u2)
-  float pHat[kMaxInitialSamples], pSrc[kMaxInitialSamples], w[kMaxInitialSamples];
-  int order[kMaxInitialSamples];     // candidate indices grouped by emitter type
+  float u0[kMaxLanes], u1[kMaxLanes], u2[kMaxLanes], uSelect[kMaxLanes];
+  int emitter[kMaxLanes];   // the light pick; the sample is (emitter, u1, u2)
+  float pHat[kMaxLanes], pSrc[kMaxLanes], w[kMaxLanes];
+  const Surface* surface[kMaxLanes];
+  int order[kMaxLanes];     // candidate indices grouped by emitter type
 };
 
 constexpr int kEmitterTypes = 16;   // EmitterType values are small ints; the rest share a bucket
 
-// The targets and source pdfs of the candidates, one emitter type at a time.
-void evaluateTargets(const Surface& s, const EmitterSet& emitters, const EmitterTable& table, int n,
-                     InitialCandidates& c) {
-  int count[kEmitterTypes] = {0}, bucket[kMaxInitialSamples];
-  for (int j = 0; j < n; ++j) {
+// The targets and source pdfs of `count` candidates, one emitter type at a time.
+void evaluateTargets(const EmitterSet& emitters, const EmitterTable& table, int count, InitialCandidates& c) {
+  int perType[kEmitterTypes] = {0}, bucket[kMaxLanes];
+  for (int j = 0; j < count; ++j) {
     c.pHat[j] = c.pSrc[j] = 0;
     int t = c.emitter[j] < 0 ? -1 : table.type[size_t(c.emitter[j])];
     bucket[j] = t < 0 ? -1 : (t < kEmitterTypes - 1 ? t : kEmitterTypes - 1);
-    if (bucket[j] >= 0) ++count[bucket[j]];
+    if (bucket[j] >= 0) ++perType[bucket[j]];
   }
   int start[kEmitterTypes], fill[kEmitterTypes], total = 0;
-  for (int t = 0; t < kEmitterTypes; ++t) { start[t] = fill[t] = total; total += count[t]; }
-  for (int j = 0; j < n; ++j)
+  for (int t = 0; t < kEmitterTypes; ++t) { start[t] = fill[t] = total; total += perType[t]; }
+  for (int j = 0; j < count; ++j)
     if (bucket[j] >= 0) c.order[fill[bucket[j]]++] = j;
   for (int t = 0; t < kEmitterTypes; ++t) {
-    if (count[t] == 0) continue;
+    if (perType[t] == 0) continue;
     // The last bucket gathers unknown types: one candidate at a time, each with its own type.
-    const int step = t == kEmitterTypes - 1 ? 1 : count[t];
-    for (int k = start[t]; k < start[t] + count[t]; k += step)
-      evaluateTargetsOfType(EmitterType(table.type[size_t(c.emitter[c.order[k]])]), s, emitters, table, c.emitter,
-                            c.u1, c.u2, c.order + k, step, c.pHat, c.pSrc);
+    const int step = t == kEmitterTypes - 1 ? 1 : perType[t];
+    for (int k = start[t]; k < start[t] + perType[t]; k += step)
+      evaluateTargetsOfType(EmitterType(table.type[size_t(c.emitter[c.order[k]])]), c.surface, emitters, table,
+                            c.emitter, c.u1, c.u2, c.order + k, step, c.pHat, c.pSrc);
   }
 }
 
-Reservoir sampleInitialBatched(const Surface& s, const EmitterSet& emitters, const EmitterTable& table,
-                               int numCandidates, uint32_t seed, int frame, uint32_t pixel, InitialCandidates& c) {
+// Initial RIS of the valid pixels `pixels[0..count)`, n candidates each, into out[0..count).
+void sampleInitialBatched(const GBuffer& G, const EmitterSet& emitters, const EmitterTable& table, int n,
+                          uint32_t seed, int frame, const int* pixels, int count, InitialCandidates& c,
+                          Reservoir* out) {
   // Draw order per candidate (light pick, point (2), selection): four draws, one pcg4d block;
-  // candidate j's block is the stream's j-th, as in the scalar Rng.
-  const int n = numCandidates;
-  randomBlocks(seed, uint32_t(frame), pixel, Stream::Initial, n, c.u0, c.u1, c.u2, c.uSelect);
-  sampleEmitters(emitters, n, c.u0, c.emitter);
-  evaluateTargets(s, emitters, table, n, c);
-  risWeights(n, c.emitter, c.pHat, c.pSrc, c.w);
-  RisStream ris;
-  for (int j = 0; j < n; ++j) ris.risAdd(j, c.w[j], c.uSelect[j]);
-  Reservoir r;
-  r.M = 1;
-  if (ris.selected < 0) return r;
-  const int j = ris.selected;
-  r.y = LightSample{c.emitter[j], c.u1[j], c.u2[j]};
-  r.W = ris.weightSum / c.pHat[j];
-  r.pHatHere = c.pHat[j];
-  if (!(r.W > 0) || !std::isfinite(r.W)) r.clearSample();
-  return r;
+  // candidate j's block is its pixel stream's j-th, as in the scalar Rng.
+  for (int p = 0; p < count; ++p) {
+    const int o = p * n;
+    randomBlocks(seed, uint32_t(frame), uint32_t(pixels[p]), Stream::Initial, n, c.u0 + o, c.u1 + o, c.u2 + o,
+                 c.uSelect + o);
+    for (int j = 0; j < n; ++j) c.surface[o + j] = &G.surfaces[size_t(pixels[p])];
+  }
+  const int lanes = count * n;
+  sampleEmitters(emitters, lanes, c.u0, c.emitter);
+  evaluateTargets(emitters, table, lanes, c);
+  risWeights(lanes, n, c.emitter, c.pHat, c.pSrc, c.w);
+  for (int p = 0; p < count; ++p) {
+    const int o = p * n;
+    RisStream ris;
+    for (int j = 0; j < n; ++j) ris.risAdd(j, c.w[o + j], c.uSelect[o + j]);
+    Reservoir& r = out[p];
+    r = Reservoir();
+    r.M = 1;
+    if (ris.selected < 0) continue;
+    const int j = o + ris.selected;
+    r.y = LightSample{c.emitter[j], c.u1[j], c.u2[j]};
+    r.W = ris.weightSum / c.pHat[j];
+    r.pHatHere = c.pHat[j];
+    if (!(r.W > 0) || !std::isfinite(r.W)) r.clearSample();
+  }
+}
+
+// The pixels [x0, x1) of row y: initial RIS in batches of the row's valid pixels.
+uint64_t initialRow(const PassContext& ctx, const EmitterTable& table, int y, InitialCandidates& c,
+                    std::vector<Reservoir>& canonical) {
+  const GBuffer& G = ctx.cur.gbuffer;
+  const InitialSamplingParams& P = ctx.params.initial;
+  const int W = G.width, n = P.numInitialSamples, batch = std::max(1, kMaxLanes / std::max(1, n));
+  uint64_t rays = 0;
+  int pixels[kMaxLanes];
+  Reservoir results[kMaxLanes];
+  for (int x0 = 0; x0 < W; x0 += batch) {
+    const int x1 = std::min(W, x0 + batch);
+    int count = 0;
+    for (int x = x0; x < x1; ++x) {
+      const size_t i = size_t(y) * W + x;
+      if (G.surfaces[i].valid) pixels[count++] = int(i);
+      else canonical[i] = Reservoir();
+    }
+    sampleInitialBatched(G, ctx.cur.emitters, table, n, ctx.seed, ctx.frame, pixels, count, c, results);
+    for (int p = 0; p < count; ++p) {
+      Reservoir& r = results[p];
+      const int i = pixels[p], x = i % W;
+      if (P.enableInitialVisibility && !r.empty()) {
+        traceVisibility(r, G.surfaces[size_t(i)], ctx.cur.emitters, ctx.tracer, x, y, rays);
+        if (P.discardInvisibleInitial && r.vbar == 0) r.clearSample();   // Bitterli 2020
+      }
+      canonical[size_t(i)] = r;
+    }
+  }
+  return rays;
 }
 
 }  // namespace
@@ -88,33 +131,31 @@ uint64_t initialPass(const PassContext& ctx, std::vector<Reservoir>& canonical) 
   const GBuffer& G = ctx.cur.gbuffer;
   const InitialSamplingParams& P = ctx.params.initial;
   const int W = G.width, H = G.height;
-  const bool scalar = scalarPasses();
   const EmitterTable table(ctx.cur.emitters);
   uint64_t rays = 0;
+  if (!scalarPasses()) {
 #pragma omp parallel reduction(+ : rays)
-  {
-    InitialCandidates candidates;   // one per thread
-#pragma omp for schedule(dynamic, 4)
-    for (int y = 0; y < H; ++y)
-      for (int x = 0; x < W; ++x) {
-        size_t i = size_t(y) * W + x;
-        const Surface& s = G.surfaces[i];
-        if (!s.valid) { canonical[i] = Reservoir(); continue; }
-        Reservoir r;
-        if (scalar) {
-          Rng rng(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Initial);
-          r = sampleInitial(s, ctx.cur.emitters, P.numInitialSamples, rng);
-        } else {
-          r = sampleInitialBatched(s, ctx.cur.emitters, table, P.numInitialSamples, ctx.seed, ctx.frame, uint32_t(i),
-                                   candidates);
-        }
-        if (P.enableInitialVisibility && !r.empty()) {
-          traceVisibility(r, s, ctx.cur.emitters, ctx.tracer, x, y, rays);
-          if (P.discardInvisibleInitial && r.vbar == 0) r.clearSample();   // Bitterli 2020
-        }
-        canonical[i] = r;
-      }
+    {
+      std::unique_ptr<InitialCandidates> candidates(new InitialCandidates);   // one per thread
+#pragma omp for schedule(dynamic, 2)
+      for (int y = 0; y < H; ++y) rays += initialRow(ctx, table, y, *candidates, canonical);
+    }
+    return rays;
   }
+#pragma omp parallel for schedule(dynamic, 4) reduction(+ : rays)
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {   // the per-candidate loops: sampleInitial as resampling.h states it
+      size_t i = size_t(y) * W + x;
+      const Surface& s = G.surfaces[i];
+      if (!s.valid) { canonical[i] = Reservoir(); continue; }
+      Rng rng(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Initial);
+      Reservoir r = sampleInitial(s, ctx.cur.emitters, P.numInitialSamples, rng);
+      if (P.enableInitialVisibility && !r.empty()) {
+        traceVisibility(r, s, ctx.cur.emitters, ctx.tracer, x, y, rays);
+        if (P.discardInvisibleInitial && r.vbar == 0) r.clearSample();   // Bitterli 2020
+      }
+      canonical[i] = r;
+    }
   return rays;
 }
 
