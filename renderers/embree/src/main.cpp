@@ -15,6 +15,7 @@
 #include "exr_output.h"
 #include "frame_loop.h"
 #include "job_cli.h"
+#include "passes.h"
 #include "scene_io.h"
 
 using namespace vr;
@@ -47,11 +48,13 @@ int main(int argc, char** argv) {
   auto renderJob = [&](const JobArgs& job, const SceneData& scene, const RenderSettings& settings) {
     json record = startRecord("embree", version, job, scene, settings.params, settings.frames);
     record["threads"] = omp_get_max_threads();
+    record["passes_loops"] = scalarPasses() ? "scalar" : "batched";   // VISREUSE_EMBREE_SCALAR_PASSES
     renderSequence(scene, settings, [&](int f, const FrameImage& img, const FrameStats& stats) {
       const std::string name = frameName(f);
       writeFrameExr(job.out + "/" + name, img, frameAttributes("embree", job, f));
       json t = frameTiming(f, stats.ms, stats.rays, img.width, img.height, stats.lightPathRays);
       if (stats.rawRayMs >= 0) t["raw_ray_ms"] = stats.rawRayMs;
+      t["cpu_ms"] = cpuTimings(stats);
       record["frame_files"].push_back(name);
       record["timings"].push_back(t);
     });

@@ -4,26 +4,16 @@
 
 namespace vr {
 
-bool RisSelection::stream(int j, float pHat, float pSrc, float uSelect, int numCandidates) {
-  // w_j = p_hat_j / (M_init p_src_j); candidate j replaces the pick when u_j * sum w < w_j.
-  float w = pSrc > 0 ? pHat / (float(numCandidates) * pSrc) : 0.0f;
-  if (!(w > 0) || !std::isfinite(w)) return false;
-  weightSum += w;
-  if (uSelect * weightSum >= w) return false;
-  selected = j;
-  return true;
-}
-
-RisSelection selectInitial(const float* pHat, const float* pSrc, const float* uSelect, int numCandidates) {
-  RisSelection r;
-  for (int j = 0; j < numCandidates; ++j) r.stream(j, pHat[j], pSrc[j], uSelect[j], numCandidates);
+RisStream selectInitial(const float* pHat, const float* pSrc, const float* uSelect, int numCandidates) {
+  RisStream r;
+  for (int j = 0; j < numCandidates; ++j) r.risCandidate(j, pHat[j], pSrc[j], uSelect[j], numCandidates);
   return r;
 }
 
 Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCandidates, Rng& rng) {
   // Draw order per candidate: light pick, point (2), selection: fixed whatever the weights.
   // Streamed: no per-candidate arrays (zeroing them per pixel cost more than the sampling).
-  RisSelection sel;
+  RisStream sel;
   Reservoir r;
   r.M = 1;
   float selectedPHat = 0;
@@ -32,13 +22,14 @@ Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCan
     LightSample y = emitters.sample(u0, u1, u2);
     if (y.empty()) continue;
     float pHat = emitters.evaluate(s, y).pHat;
-    if (sel.stream(j, pHat, emitters.sourcePdf(y), uSelect, numCandidates)) {
+    if (sel.risCandidate(j, pHat, emitters.sourcePdf(y), uSelect, numCandidates)) {
       r.y = y;
       selectedPHat = pHat;
     }
   }
   if (sel.selected < 0) return r;
   r.W = sel.weightSum / selectedPHat;
+  r.pHatHere = selectedPHat;
   if (!(r.W > 0) || !std::isfinite(r.W)) r.clearSample();
   return r;
 }
@@ -77,6 +68,15 @@ void misWeights(const CandidateSet& set, const TargetMatrix& p, MisMode mis, flo
   for (size_t j = 1; j < n; ++j) m[j] = b(j, j) / k;
 }
 
+// p_hat_k(y_i) where a pass already evaluated it (-1 otherwise): a candidate's target in its
+// own domain, or a neighbour's at the canonical pixel from its fresh shadow ray.
+static float knownTarget(const CandidateSet& set, size_t i, size_t k) {
+  if (!set.reuseTargets) return -1;
+  if (k == i && set.reservoir[i].pHatHere >= 0) return set.reservoir[i].pHatHere;
+  if (k == 0) return set.pHatAtCanonical[i];
+  return -1;
+}
+
 Reservoir combineReservoirs(const CandidateSet& set, MisMode mis, VisibilityCombine combine, Rng& rng) {
   const Reservoir* c = set.reservoir;
   const ResamplingDomain* d = set.domain;
@@ -91,7 +91,8 @@ Reservoir combineReservoirs(const CandidateSet& set, MisMode mis, VisibilityComb
     for (size_t k = 0; k < n; ++k) {
       if (k != 0 && !needAll) continue;
       if (mis == MisMode::Pairwise && k != 0 && k != i && i != 0) continue;
-      p[i][k] = d[k].emitters->evaluate(*d[k].surface, c[i].y).pHat;
+      p[i][k] = knownTarget(set, i, k);
+      if (p[i][k] < 0) p[i][k] = d[k].emitters->evaluate(*d[k].surface, c[i].y).pHat;
     }
   }
   float uSelect[kMaxCandidates];
@@ -124,6 +125,7 @@ Reservoir resampleWithTargets(const CandidateSet& set, const TargetMatrix& p, Mi
   const Reservoir& s = c[selected];
   out.y = s.y;
   out.W = weightSum / p[selected][0];
+  out.pHatHere = p[selected][0];
   out.age = s.age;
   out.originX = s.originX;
   out.originY = s.originY;

@@ -1,0 +1,44 @@
+// The targets p_hat(y_j) of many light samples at one surface, lanes at a time: the SIMD
+// evaluation of initial RIS. Area lights whose contribution is pure arithmetic (rect, triangle,
+// sphere) run as element-wise loops over arrays of the candidates (SSE/AVX lanes); every other
+// emitter type goes through EmitterSet::evaluate one by one. The lanes compute each value with
+// the expression and operation order of EmitterSet::evaluate (IEEE sqrt and division are
+// correctly rounded in every lane), so p_hat is bit-identical to it: tests/test_embree_fast_passes.py
+// renders both ways. A change to how emitters.cpp evaluates these types must be made here too
+// (or the type dropped from batchedType), and that test says so.
+#pragma once
+#include <vector>
+
+#include "emitters.h"
+#include "surface.h"
+
+namespace vr {
+
+// The per-frame constants of each emitter that the lanes read: its source pdf (pick
+// probability / measure, which for these types does not depend on the point).
+struct EmitterTable {
+  std::vector<float> sourcePdf;
+  std::vector<int> type;   // int(EmitterType), read once a candidate to group them
+  explicit EmitterTable(const EmitterSet& emitters);
+};
+
+bool batchedType(EmitterType t);
+
+// The most candidates one call takes: a batch of pixels' candidates (a row segment).
+constexpr int kMaxLanes = 512;
+
+// Light picks from the alias table for n <= kMaxLanes draws u0 (EmitterSet::sample on arrays;
+// -1 = none).
+void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, int* emitter);
+
+// pHat[j] and pSrc[j] of the samples (emitter[j], u[j], v[j]) at surface[j], j = idx[k] for
+// k < n <= kMaxLanes, all of emitter type t.
+void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const EmitterSet& emitters,
+                           const EmitterTable& table, const int* emitter, const float* u, const float* v,
+                           const int* idx, int n, float* pHat, float* pSrc);
+
+// RisStream::risWeight of `count` candidates on lanes, of initial RIS with numCandidates a
+// pixel (0 where emitter[j] < 0).
+void risWeights(int count, int numCandidates, const int* emitter, const float* pHat, const float* pSrc, float* w);
+
+}  // namespace vr
