@@ -65,7 +65,7 @@ EmitterTable::EmitterTable(const EmitterSet& emitters)
     : sourcePdf(size_t(emitters.size())), type(size_t(emitters.size())) {
   for (int i = 0; i < emitters.size(); ++i) {
     sourcePdf[size_t(i)] = emitters.sourcePdf(LightSample{i, 0, 0});
-    type[size_t(i)] = int(emitters[i].type);
+    type[size_t(i)] = int(emitters[i].type) + (emitters[i].shaped ? kUnbatchedGroup : 0);
   }
 }
 

@@ -16,9 +16,13 @@ namespace vr {
 
 // The per-frame constants of each emitter that the lanes read: its source pdf (pick
 // probability / measure, which for these types does not depend on the point).
+// Shaped emitters (UsdLux.ShapingAPI) form groups of their own, kUnbatchedGroup + their type,
+// which batchedType refuses: the batched lanes have no shaping factor, EmitterSet::evaluate has.
+constexpr int kUnbatchedGroup = 1000;
+
 struct EmitterTable {
   std::vector<float> sourcePdf;
-  std::vector<int> type;   // int(EmitterType), read once a candidate to group them
+  std::vector<int> type;   // int(EmitterType) (+ kUnbatchedGroup if shaped), read once a candidate to group them
   explicit EmitterTable(const EmitterSet& emitters);
 };
 
