@@ -314,7 +314,8 @@ def test_command_line_and_outputs_follow_the_embree_contract(render, tmp_path):
     assert p.returncode == 0, p.stderr
     record = json.loads((out / "render.json").read_text())
     embree = render("embree", "cornell", "tokuyoshi2024", seed=5, frames=2).record
-    assert set(embree) - {"set"} <= set(record), set(embree) - set(record)
+    # "passes_loops" is Embree's own: which of its two loop implementations ran
+    assert set(embree) - {"set", "passes_loops"} <= set(record), set(embree) - set(record)
     assert record["backend"] == "mitsuba" and record["variant"] == "llvm_ad_rgb"
     assert record["frame_files"] == ["frame_0000.exr", "frame_0001.exr"]
     for t in record["timings"]:

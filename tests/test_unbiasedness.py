@@ -89,7 +89,9 @@ def test_the_whole_image_mean_is_unbiased_with_power(tmp_path, cornell_reference
     assert d.p >= ALPHA, f"{backend} {method} {sets}: whole-image bias {d.describe()}"
 
 
-@pytest.mark.parametrize("backend, spp", [("vulkan", 1024), ("mitsuba", 256)])
+# Mitsuba's reference samples emitters only (no BSDF sample): 256 spp left se 0.17% on the long
+# offset placement (MDE 0.59%), so it takes 512 (se ~0.12%, MDE ~0.41%).
+@pytest.mark.parametrize("backend, spp", [("vulkan", 1024), ("mitsuba", 512)])
 def test_the_reference_matches_the_closed_form_with_power(tmp_path, backend, spp):
     """The polygon form factor of a floor under a rect light (tests/closed_form.py; Embree's in
     test_embree_reference.py): the whole image's mean against the exact one, z from the
