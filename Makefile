@@ -1,5 +1,5 @@
 # The README's two commands. Both run the whole set-up first (idempotent, fast when nothing changed).
-.PHONY: setup run test bench
+.PHONY: setup run test bench lint format
 
 setup:
 	@bash scripts/setup.sh
@@ -12,3 +12,14 @@ test: setup
 
 bench: setup
 	.venv/bin/visreuse bench
+
+# Static checks: ruff (lint, then formatting) and mypy on pipeline/ and reports/ (pyproject.toml).
+lint: setup
+	.venv/bin/ruff check .
+	.venv/bin/ruff format --check .
+	.venv/bin/mypy
+
+# Rewrites files: import order and formatting, what `lint` asks for.
+format: setup
+	.venv/bin/ruff check --select I --fix .
+	.venv/bin/ruff format .

@@ -28,7 +28,9 @@ def measure(scene: str, method: str, resolution, frames: int, root: Path) -> dic
               frames=frames if method != "reference" else 2, spp=16, resolution=resolution, seed=1)
     record = get("embree").render(job, raw_ray_baseline=True).record
     timings = record["timings"][1:] or record["timings"]
-    med = lambda key: statistics.median(t["ms"].get(key, 0.0) for t in timings)
+    def med(key):
+        return statistics.median(t["ms"].get(key, 0.0) for t in timings)
+
     out = {p: med(p) for p in PASSES + ("reference", "total")}
     out["rays_per_pixel"] = statistics.median(t["rays_per_pixel"] for t in timings)
     out["raw_ray_ms"] = statistics.median(t.get("raw_ray_ms", float("nan")) for t in timings)

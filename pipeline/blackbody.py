@@ -27,7 +27,8 @@ def _blackbody_rgb(kelvin: float) -> tuple[float, float, float]:
         rgb = colour.RGB_COLOURSPACES["sRGB"].matrix_XYZ_to_RGB @ colour.xy_to_XYZ(xy)
     rgb = np.clip(rgb, 0.0, None)
     rgb = rgb / float(rgb @ REC709)
-    return tuple(float(c) for c in rgb)
+    r, g, b = (float(c) for c in rgb)
+    return r, g, b
 
 
 def blackbody_rgb(kelvin: float) -> np.ndarray:

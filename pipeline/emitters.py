@@ -18,7 +18,7 @@ EMITTER_FLOATS = 32
 TYPE_CODE = {"rect": 0, "disk": 1, "sphere": 2, "distant": 3, "point": 4, "triangle": 5, "vpl": 6,
              "dome": 7}
 # Record fields: name -> slice. The C++ and GLSL readers use the same offsets.
-FIELDS = {
+FIELDS: dict[str, int | slice] = {
     "type": 0, "p": slice(1, 4), "a": slice(4, 7), "b": slice(7, 10), "n": slice(10, 13),
     "radiance": slice(13, 16), "param": 16, "measure": 17, "power": 18, "source": 19,
     # UsdLux.ShapingAPI (pipeline/emitter_shaping.py): primary axis (unit, world), cone cutoff

@@ -32,6 +32,8 @@ def texel_solid_angles(width: int, height: int) -> np.ndarray:
 
 def _weights(light: Light) -> np.ndarray:
     tex = light.texture
+    if tex is None:
+        raise ValueError(f"{light.path}: an untextured dome has no texel weights")
     lum = luminance(tex * np.asarray(light.radiance, dtype=np.float64))
     return lum * texel_solid_angles(tex.shape[1], tex.shape[0])
 

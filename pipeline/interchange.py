@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -75,7 +76,7 @@ def _texture_entry(buf: _BufferWriter, k: int, t: Texture) -> dict:
 def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
     buf = _BufferWriter()
     cam = scene.camera
-    header = {
+    header: dict[str, Any] = {
         "format": FORMAT,
         "version": VERSION,
         "source": str(scene.source),

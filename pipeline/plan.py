@@ -165,7 +165,7 @@ def make_plan(scene: Scene) -> Plan:
         run("pass", "motion_vectors", f"animated {what}: temporal reuse reprojects")
         run("metric", "temporal_delay", f"animated {what}: shadows can lag behind the reference")
     else:
-        reason = "static: no animated mesh, light or camera"
+        reason: str | None = "static: no animated mesh, light or camera"
         skip("pass", "motion_vectors", reason)
         skip("metric", "temporal_delay", reason)
     domes = [l.path for l in scene.lights if l.type == "dome"]

@@ -25,7 +25,7 @@ def is_implicit(prim) -> bool:
 
 
 def load_implicit(ctx: StageContext, prim) -> list:
-    path, kind = str(prim.GetPath()), str(prim.GetTypeName())
+    path = str(prim.GetPath())
     points, counts, indices = tessellate(ctx, prim)
     if not np.all(np.isfinite(points)):
         raise SceneError(path, None, "size/radius/height give non-finite points")
@@ -100,7 +100,8 @@ def _cube(s: float):
 def _revolve(profile: np.ndarray):
     """profile (K, 2) of (radius, z), bottom to top -> polygons of the surface of revolution."""
     phi = np.linspace(0, 2 * np.pi, SEGMENTS, endpoint=False)
-    points, rings = [], []
+    points: list[np.ndarray] = []
+    rings: list[np.ndarray] = []
     for r, z in profile:
         start = sum(len(p) for p in points)
         if r == 0:
@@ -110,18 +111,24 @@ def _revolve(profile: np.ndarray):
             points.append(np.stack([r * np.cos(phi), r * np.sin(phi), np.full(SEGMENTS, z)], 1))
             rings.append(start + np.arange(SEGMENTS))
     j, j1 = np.arange(SEGMENTS), (np.arange(SEGMENTS) + 1) % SEGMENTS
-    counts, indices = [], []
+    counts: list[np.ndarray] = []
+    indices: list[np.ndarray] = []
     for a, b in zip(rings[:-1], rings[1:]):
         quad = np.stack([a[j], a[j1], b[j1], b[j]], 1)       # east then north: outward
         if a[0] == a[1]:                                     # bottom pole
-            counts.append(np.full(SEGMENTS, 3)), indices.append(quad[:, [0, 2, 3]].reshape(-1))
+            counts.append(np.full(SEGMENTS, 3))
+            indices.append(quad[:, [0, 2, 3]].reshape(-1))
         elif b[0] == b[1]:                                   # top pole
-            counts.append(np.full(SEGMENTS, 3)), indices.append(quad[:, [0, 1, 2]].reshape(-1))
+            counts.append(np.full(SEGMENTS, 3))
+            indices.append(quad[:, [0, 1, 2]].reshape(-1))
         else:
-            counts.append(np.full(SEGMENTS, 4)), indices.append(quad.reshape(-1))
+            counts.append(np.full(SEGMENTS, 4))
+            indices.append(quad.reshape(-1))
     if profile[0, 0] > 0:                                    # bottom cap faces -Z
-        counts.append([SEGMENTS]), indices.append(rings[0][::-1])
+        counts.append(np.full(1, SEGMENTS))
+        indices.append(rings[0][::-1])
     if profile[-1, 0] > 0:
-        counts.append([SEGMENTS]), indices.append(rings[-1])
+        counts.append(np.full(1, SEGMENTS))
+        indices.append(rings[-1])
     return (np.concatenate(points), np.concatenate(counts).astype(np.int64),
             np.concatenate(indices).astype(np.int64))

@@ -8,7 +8,7 @@ per frame. invisibleIds / inactiveIds at the first frame select the instances. R
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 from pxr import Usd, UsdGeom

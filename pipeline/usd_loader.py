@@ -53,7 +53,9 @@ def load_scene(path: str | Path, camera: str | None = None,
 
 
 def _traverse(ctx: StageContext):
-    meshes, lights, cameras = [], [], []
+    meshes: list = []
+    lights: list = []
+    cameras: list = []
     skinned = skinned_meshes(ctx)
     it = iter(Usd.PrimRange(ctx.stage.GetPseudoRoot(), Usd.TraverseInstanceProxies()))
     for prim in it:

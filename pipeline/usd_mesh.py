@@ -196,9 +196,9 @@ def corner_values(ctx: StageContext, prim, name: str, poly: Polygons, tri: Trian
     values = np.asarray(raw if raw is not None else [], np.float64)
     if values.size == 0:
         return None
-    values = values.reshape(-1, width) if values.size % width == 0 else None
-    if values is None:
+    if values.size % width != 0:
         raise SceneError(path, f"primvars:{name}", f"expected {width} components per value")
+    values = values.reshape(-1, width)
     if pv.IsIndexed():
         index = np.asarray(pv.GetIndices(ctx.t0), np.int64)
         if len(index) and (index.min() < 0 or index.max() >= len(values)):

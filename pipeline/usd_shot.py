@@ -13,7 +13,7 @@ import math
 import os
 from pathlib import Path
 
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender
+from pxr import Gf, Usd, UsdGeom, UsdLux, UsdRender
 
 from .ir import SceneError
 

@@ -56,7 +56,7 @@ class UsdDiagnostics:
     def __init__(self):
         self.lines: list[str] = []
 
-    def record(self, ctx: "StageContext") -> None:
+    def record(self, ctx: StageContext) -> None:
         lines = [re.sub(r"^Warning: in \S+ at line \d+ of \S+ -- ", "", l.strip())
                  for l in self.lines if l.strip()]
         if not lines:
@@ -155,7 +155,7 @@ class StageContext:
     cache: dict = field(default_factory=dict)         # per-load memo (looks, textures, prototypes)
 
     @classmethod
-    def create(cls, stage: Usd.Stage, path: str, strict: bool = False) -> "StageContext":
+    def create(cls, stage: Usd.Stage, path: str, strict: bool = False) -> StageContext:
         times, fps = frame_times(stage)
         return cls(stage, path, times, fps, stage_matrix(stage),
                    float(UsdGeom.GetStageMetersPerUnit(stage)),

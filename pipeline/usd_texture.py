@@ -35,15 +35,15 @@ def texture_look(ctx: StageContext, node: UsdShade.Shader, output: str) -> tuple
     cache = ctx.cache.setdefault("textures", {})
     if key not in cache:
         pixels = read_image(file_path) if file_path else None
+        shown = file_path or "(none)"
         if pixels is None:
             fallback = _vec4(ctx, node, "fallback", _FALLBACK)
             ctx.approximate("missing texture", path, "texture file missing or unreadable: the "
                             "shader's fallback colour is used", "inputs:file")
             pixels = np.array(fallback[:3], np.float32).reshape(1, 1, 3)
-            shown = file_path or "(none)"
         else:
-            pixels, shown = _linear(pixels, colour_space, path), file_path
-            pixels = pixels * np.float32(scale[:3]) + np.float32(bias[:3])
+            pixels = _linear(pixels, colour_space, path)
+            pixels = pixels * np.asarray(scale[:3], np.float32) + np.asarray(bias[:3], np.float32)
         if not np.all(np.isfinite(pixels)):
             raise SceneError(path, "inputs:file", f"{file_path}: texels are not finite")
         ctx.textures.append(Texture(shown, np.ascontiguousarray(pixels, np.float32), *wraps))
@@ -95,6 +95,8 @@ def read_image(path: str) -> np.ndarray | None:
 
 class _Image(np.ndarray):
     """Texels that remember whether the file stored integers (sourceColorSpace auto)."""
+
+    integer: bool
 
     def __new__(cls, array, integer: bool):
         obj = np.asarray(array).view(cls)

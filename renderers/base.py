@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Iterator
+from collections.abc import Iterator
 
 from .params import parse_sets, validate_method
 
@@ -37,7 +37,7 @@ class RenderResult:
     record: dict                    # render.json
 
     @classmethod
-    def load(cls, out: str | Path) -> "RenderResult":
+    def load(cls, out: str | Path) -> RenderResult:
         out = Path(out)
         record = json.loads((out / "render.json").read_text())
         return cls(out, [out / f for f in record["frame_files"]], record)

@@ -35,7 +35,7 @@ class NativeBinaryRenderer(Renderer):
             return Path(os.environ[self.env_override])
         return self.built_binary()
 
-    @functools.lru_cache(maxsize=1)
+    @functools.lru_cache(maxsize=8)  # noqa: B019 (renderers are the registry's process-wide instances)
     def _probe(self) -> tuple[str, str]:
         exe = self.binary()
         if not exe.exists():

@@ -37,7 +37,7 @@ def parse_sets(items: list[str] | dict | None) -> dict:
     for key in given:
         if key not in PARAMETERS:
             raise ParameterError(f"unknown parameter {key!r}; parameters: {', '.join(PARAMETERS)}")
-    for key, (default, parse, check, what) in PARAMETERS.items():
+    for key, (default, parse, _check, what) in PARAMETERS.items():
         if key not in given:
             out[key] = default
             continue

@@ -21,7 +21,7 @@ def get(name: str) -> Renderer:
     return all_[name]
 
 
-def load_all() -> dict[str, "Renderer | Exception"]:
+def load_all() -> dict[str, Renderer | Exception]:
     """Every plugin, or the exception its loading raised (for listings that must not crash)."""
     found: dict = {}
     for ep in entry_points(group="visreuse.renderers"):

@@ -9,7 +9,7 @@ candidate. Float32 rounding is not modelled; the vectors' tolerances allow for i
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 
 @dataclass

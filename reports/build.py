@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import shutil
 from pathlib import Path
+from typing import Any
 
 import jinja2
 
@@ -30,7 +31,7 @@ def build_report(store_path: str | Path, run_id: int | None = None, out: str | P
         out.mkdir(parents=True, exist_ok=True)
         shutil.copytree(HERE / "assets", out / "assets", dirs_exist_ok=True)
         ctx = ReportContext.open(store, run_id, out)
-        data = {}
+        data: dict[str, Any] = {}
         for name, module in SECTIONS.items():
             if sections is not None and name not in sections:
                 data[name] = {}

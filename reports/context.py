@@ -24,7 +24,7 @@ class ReportContext:
     scenes: pd.DataFrame = None
 
     @classmethod
-    def open(cls, store: Store, run_id: int, out: Path) -> "ReportContext":
+    def open(cls, store: Store, run_id: int, out: Path) -> ReportContext:
         ctx = cls(store, run_id, out)
         ctx.run = store.run(run_id)
         ctx.jobs = store.jobs(run_id)

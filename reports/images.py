@@ -28,6 +28,8 @@ def write_png(path: str | Path, rgb01: np.ndarray) -> None:
     data = np.ascontiguousarray(np.round(np.clip(rgb01, 0, 1) * 255).astype(np.uint8))
     h, w, c = data.shape
     out = oiio.ImageOutput.create(str(path))
+    if out is None:
+        raise OSError(f"{path}: cannot write a PNG: {oiio.geterror()}")
     out.open(str(path), oiio.ImageSpec(w, h, c, oiio.UINT8))
     out.write_image(data)
     out.close()

@@ -156,7 +156,9 @@ def test_resume_after_kill(tmp_path, wrapped_embree):
                              "--out", str(tmp_path), "--no-progress"], start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 120
-    done = lambda: len(list(tmp_path.glob("jobs/*/job.json")))
+    def done():
+        return len(list(tmp_path.glob("jobs/*/job.json")))
+
     while done() < 4 and time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)                       # the batch, its worker and the render

@@ -12,7 +12,7 @@ from pipeline.metrics.ztest import block_ztest
 from pipeline.usd_loader import load_scene
 
 from closed_form import polygon_irradiance
-from render_helpers import last_rgb, render
+from render_helpers import render
 from pipeline.metrics.images import read_exr
 
 ALBEDO = 0.5

@@ -2,7 +2,6 @@
 regression is named, stored and shown in the report's trends; any exits non-zero. The
 regressions are real: a wrapper process in front of the Embree binary makes one method fail
 and another come out brighter (tests/embree_wrapper.py)."""
-import json
 
 import pytest
 

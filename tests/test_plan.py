@@ -1,7 +1,6 @@
 """The effect plan's rules, on bundled scenes and small stages."""
-import numpy as np
 import pytest
-from pxr import Gf, UsdGeom, UsdLux, Vt
+from pxr import Gf, UsdLux, Vt
 
 from pipeline.ir import SceneError
 from pipeline.plan import features, make_plan

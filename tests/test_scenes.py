@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from pipeline import cli
-from pipeline.ir import SceneError
 from pipeline.scenes_index import SCENES_DIR, bundled, resolve
 from pipeline.usd_loader import load_scene, resolution_source
 

@@ -5,7 +5,6 @@ import subprocess
 import sys
 
 import pandas as pd
-import pytest
 
 from pipeline.batch.jobs import expand
 from pipeline.batch.sweep_spec import QUICK, VISIBILITY_REUSE, sweep_specs

@@ -3,7 +3,8 @@ import math
 
 import numpy as np
 import pytest
-from pxr import Gf, Usd, UsdGeom, UsdLux
+from hypothesis import given, strategies as st
+from pxr import Gf, UsdGeom, UsdLux
 
 from pipeline.blackbody import blackbody_rgb
 from pipeline.camera_rays import primary_ray
@@ -229,9 +230,6 @@ def test_custom_layer_data(tmp_path):
     assert (scene.vpl.count, scene.vpl.clamp) == (64, 2.5)
     stage.GetRootLayer().customLayerData = {"visreuse": {"vpl": True}}
     assert load_scene(save(stage)).vpl.count == 256
-
-
-from hypothesis import given, strategies as st
 
 
 @given(st.lists(st.integers(3, 9), min_size=1, max_size=20))

@@ -131,7 +131,7 @@ IMAGE = np.array([[[255, 0, 0], [0, 255, 0]],          # top row: red, green
 
 @pytest.mark.parametrize("token_file", [False, True])
 def test_uv_texture_decoded_scaled_and_coordinates_per_corner(tmp_path, token_file):
-    image = _write_png(tmp_path / "albedo.png", IMAGE)
+    _write_png(tmp_path / "albedo.png", IMAGE)
     stage = minimal_stage(tmp_path / "s.usda")
     mesh = _strip(stage, 1)
     _texture_network(stage, mesh, "albedo.png", scale=(0.5, 0.5, 0.5, 1), bias=(0.1, 0, 0, 0),

@@ -22,7 +22,6 @@ from pipeline.rec709 import REC709
 from pipeline.metrics.ztest import block_means, block_ztest
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
-from renderers.registry import get
 
 from render_helpers import embree, require
 

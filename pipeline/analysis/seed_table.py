@@ -49,7 +49,7 @@ def seed_table(rows: pd.DataFrame) -> list[dict]:
     v = lambda s, m, c: _value(rows, s, m, c)  # noqa: E731
     ms_p, ms_o = v(SHADOW_SCENE, PREVIOUS, "ms_frame"), v(SHADOW_SCENE, OURS, "ms_frame")
     e_p, e_o = v(SHADOW_SCENE, PREVIOUS, "rmspe"), v(SHADOW_SCENE, OURS, "rmspe")
-    table = [
+    table: list[dict] = [
         {"row": f"{SHADOW_SCENE}: rays/pixel {PREVIOUS} / {OURS}", "kind": "pair",
          "seed": (2.0, 2.0), "ours": (v(SHADOW_SCENE, PREVIOUS, "rays_per_pixel"), v(SHADOW_SCENE, OURS, "rays_per_pixel"))},
         {"row": f"{SHADOW_SCENE}: ms/frame {PREVIOUS} / {OURS}", "kind": "pair",

@@ -11,7 +11,8 @@ seeds cannot tell (inconclusive, or one seed: untested).
 from __future__ import annotations
 
 import json
-from typing import Callable
+from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 import pandas as pd
@@ -111,7 +112,7 @@ def _bitterli_darkens(g) -> tuple[bool | None, str] | None:
 
 def verdicts(seeds: pd.DataFrame, default_params: str, label: Callable[[str], str]) -> list[dict]:
     """label: the parameters' JSON -> what the report calls them (e.g. 'defaults')."""
-    out = []
+    out: list[dict] = []
     if seeds.empty:
         return out
     default = json.loads(default_params)
@@ -119,16 +120,16 @@ def verdicts(seeds: pd.DataFrame, default_params: str, label: Callable[[str], st
         methods, name = set(g.method), label(params)
         static = "animated" in g and (g.animated == False).all()  # noqa: E712 (None: unknown)
         checks: list[tuple[str, Callable[[], tuple | None]]] = [
-            (f"{better} below {than} {what}", lambda b=better, t=than, m=metric, w=what: _ordering(g, b, t, m, w))
+            (f"{better} below {than} {what}", partial(_ordering, g, better, than, metric, what))
             for better, than, metric, what in ORDERINGS if {better, than} <= methods and metric in g]
         if static and {"wyman2021", "restir"} <= methods and json.loads(params) == default:
-            checks.append(("wyman2021 equals restir (static scene)", lambda: _wyman_equals_restir(g)))
+            checks.append(("wyman2021 equals restir (static scene)", partial(_wyman_equals_restir, g)))
         if static and "tokuyoshi2024" in methods and "rel_mean_error" in g:
-            checks.append(("tokuyoshi2024 shows no luminance bias (static scene)", lambda: _no_luminance_bias(g)))
+            checks.append(("tokuyoshi2024 shows no luminance bias (static scene)", partial(_no_luminance_bias, g)))
         if {"tokuyoshi2024", "tokuyoshi2024-rgb"} <= methods and "rel_mean_error" in g:
-            checks.append(("tokuyoshi2024-rgb keeps the luminance of tokuyoshi2024", lambda: _rgb_keeps_luminance(g)))
+            checks.append(("tokuyoshi2024-rgb keeps the luminance of tokuyoshi2024", partial(_rgb_keeps_luminance, g)))
         if "bitterli2020" in methods and "rel_mean_error" in g:
-            checks.append(("bitterli2020 darkens", lambda: _bitterli_darkens(g)))
+            checks.append(("bitterli2020 darkens", partial(_bitterli_darkens, g)))
         for claim, check in checks:
             found = check()
             if found is not None:

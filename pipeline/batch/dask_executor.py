@@ -8,7 +8,7 @@ every worker needs the same checkout and set-up (README "Scale-out on Dask").
 """
 from __future__ import annotations
 
-from typing import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 
 from .executor import Outcome, run_job
 from .jobs import PlannedJob

@@ -77,7 +77,7 @@ class Evaluator:
     def __init__(self, store, run_id: int, cross_reference: str = CROSS_REFERENCE_BACKEND):
         self.store, self.run_id = store, run_id
         self.cross_reference = cross_reference
-        self.references: dict[str, Outcome] = {}       # key -> ok reference outcome
+        self.references: dict[str | None, Outcome] = {}       # key -> ok reference outcome
         self.cross: dict[tuple, Outcome] = {}         # (scene, resolution) -> cross-reference
         self.waiting: list[Outcome] = []               # method jobs whose reference is not done yet
         self.groups: dict[tuple, list[Outcome]] = {}

@@ -14,7 +14,8 @@ import sys
 import time
 import traceback
 from dataclasses import dataclass, field
-from typing import Callable, Iterable, Iterator, Protocol
+from typing import Protocol
+from collections.abc import Callable, Iterable, Iterator
 
 from .jobs import PlannedJob, clear_partial, is_complete, mark_complete
 

@@ -13,9 +13,9 @@ import json
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
+from collections.abc import Callable
 
-from renderers.base import Job, RenderResult
+from renderers.base import Job, Renderer, RenderResult
 from renderers.params import parse_sets
 
 from .scenes import SceneInfo, bundled_scenes, load_scene_info
@@ -80,12 +80,12 @@ def clear_partial(out: str | Path) -> None:
         shutil.rmtree(out)
 
 
-def _backends(spec: Spec, get_renderer, all_renderers) -> list[tuple[str, object | None, str | None]]:
+def _backends(spec: Spec, get_renderer, all_renderers) -> list[tuple[str, Renderer | None, str | None]]:
     """(name, renderer or None, reason it cannot run or None)."""
     if spec.backends == "available":
         found = [(n, r) for n, r in all_renderers().items()]
         return [(n, r, None) for n, r in found if r.availability()[0]]
-    out = []
+    out: list[tuple[str, Renderer | None, str | None]] = []
     for name in spec.backends:
         try:
             r = get_renderer(name)
@@ -117,7 +117,8 @@ def expand(spec: Spec, out_root: str | Path = "results", *,
     refs, methods_jobs = [], []
     for info in infos:
         frames = spec.frames or info.frames
-        resolution = tuple(spec.resolution or info.resolution)
+        w, h = spec.resolution or info.resolution
+        resolution = (w, h)
         methods = info.methods if spec.methods == "plan" else list(spec.methods)
         methods = [m for m in methods if m != "reference"]
         for backend, renderer, unusable in backends:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-from datetime import datetime, timezone
+from datetime import datetime, UTC
 from pathlib import Path
 
 import numpy as np
@@ -68,13 +68,13 @@ def job_entry(planned, outcome) -> dict:
 
 
 def build(run_id: int, spec, outcomes: list, backend_versions: dict) -> dict:
-    scenes = {}
+    scenes: dict[str, dict] = {}
     for o in outcomes:
         info = o.planned.scene
         scenes.setdefault(info.name, {"path": info.path, "usda_sha256": file_sha256(info.path),
                                       "scene_hash": info.scene_hash})
     return {"format": FORMAT, "run_id": run_id,
-            "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "created": datetime.now(UTC).isoformat(timespec="seconds"),
             "git_revision": provenance.git_revision(), "host": provenance.host(),
             "package_versions": provenance.package_versions(), "backend_versions": backend_versions,
             "spec": {"source": spec.source, "raw": spec.raw, "resolved": _resolved_spec(spec)},

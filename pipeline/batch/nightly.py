@@ -44,7 +44,7 @@ class Thresholds:
     xref_excess: float = 0.25
 
     @classmethod
-    def load(cls, path: str | Path | None) -> "Thresholds":
+    def load(cls, path: str | Path | None) -> Thresholds:
         """A TOML file of these keys (any subset); unknown keys are errors."""
         if path is None:
             return cls()

@@ -5,7 +5,6 @@ import dataclasses
 import platform
 import sys
 from pathlib import Path
-from typing import Callable
 
 from pipeline import provenance
 from pipeline.store import Store
@@ -37,7 +36,7 @@ def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, worke
     jobs, problems = expand(spec, out_root, **expand_kwargs)
     get_renderer = expand_kwargs.get("get_renderer")
     executor = executor or LocalExecutor(workers, get_renderer=get_renderer, progress=progress)
-    versions = {}
+    versions: dict[str, str | None] = {}
     for p in jobs:
         versions.setdefault(p.job.backend, p.backend_version)
     counts = {"ok": 0, "failed": 0, "skipped": 0, "cached": 0}

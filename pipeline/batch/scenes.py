@@ -65,6 +65,6 @@ def load_scene_info(name: str, strict: bool = False) -> SceneInfo:
         _ids(d.get("features") or d.get("summary", {}).get("features"))
     return SceneInfo(name=Path(path).stem, path=path,
                      scene_hash=interchange.scene_hash(scene), frames=int(scene.frames),
-                     resolution=tuple(scene.resolution), animated=bool(scene.animated or scene.camera_animated),
+                     resolution=(scene.resolution[0], scene.resolution[1]), animated=bool(scene.animated or scene.camera_animated),
                      methods=_ids(d.get("methods")), metrics=_ids(d.get("metrics")),
                      features=feats, plan=d, plan_text=plan.format())

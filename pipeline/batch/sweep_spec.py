@@ -70,7 +70,7 @@ def sweep_specs(scene: str, backend: str = "embree", *, seeds: int = 1, frames: 
     second size is then twice it in each dimension. `methods` (default: the scene's effect
     plan) restricts which methods run."""
     size = QUICK if quick else FULL
-    main = tuple(resolution) if resolution else size.resolutions[0]
+    main = (resolution[0], resolution[1]) if resolution else size.resolutions[0]
     big = (2 * main[0], 2 * main[1]) if resolution else size.resolutions[1]
     return [loads(sweep_toml(scene, backend, res, size, seeds=seeds, frames=frames, full_grid=full,
                              methods=methods),

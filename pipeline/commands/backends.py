@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+from typing import Any
 
 
 def register(subparsers) -> None:
@@ -15,7 +16,7 @@ def register(subparsers) -> None:
 
 def describe(name: str, plugin) -> dict:
     """One backend's row; a plugin that fails to load or answer is listed with the error."""
-    row = {"name": name, "version": None, "methods": [], "features": [], "available": False,
+    row: dict[str, Any] = {"name": name, "version": None, "methods": [], "features": [], "available": False,
            "reason": ""}
     if isinstance(plugin, Exception):
         row["reason"] = f"plugin failed to load: {type(plugin).__name__}: {plugin}"

@@ -3,7 +3,7 @@ spec, store and print each regression, exit 1 when there is any (pipeline/batch/
 from __future__ import annotations
 
 import sys
-from datetime import datetime, timezone
+from datetime import datetime, UTC
 from pathlib import Path
 
 from .run import add_executor_arguments, make_executor
@@ -43,7 +43,7 @@ def handle(args) -> int:
         print(f"visreuse nightly: {e}", file=sys.stderr)
         return 2
     executor, out = make_executor(args, "nightly")
-    jobs_root = Path(out) / "fresh" / datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ") if args.fresh else out
+    jobs_root = Path(out) / "fresh" / datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ") if args.fresh else out
     summary = run_batch(spec, args.store, jobs_root, workers=args.jobs, executor=executor,
                         progress=not args.no_progress, reports_root=out)
     for problem in summary.problems:

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import sys
-from datetime import datetime, timezone
+from datetime import datetime, UTC
 from pathlib import Path
 
 
@@ -26,7 +26,7 @@ def handle(args) -> int:
         print(f"visreuse reproduce: no manifest at {args.manifest}", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else \
-        Path("results/reproduce") / datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+        Path("results/reproduce") / datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
     try:
         result = rep.reproduce(args.manifest, out, tolerance=args.tolerance if args.tolerance is not None
                                else rep.REL_MEAN_TOLERANCE)

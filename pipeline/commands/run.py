@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Any
 
 
 def register(subparsers) -> None:
@@ -54,7 +55,7 @@ def handle(args) -> int:
         print(f"visreuse run: {e}", file=sys.stderr)
         return 2
     executor, out = make_executor(args, "run")
-    extra = {}
+    extra: dict[str, Any] = {}
     if args.strict:
         from functools import partial
         from pipeline.batch.scenes import load_scene_info

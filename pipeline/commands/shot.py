@@ -25,8 +25,9 @@ def _shot(args) -> int:
     from .render import parse_resolution
     try:
         resolution = parse_resolution(args.resolution)
+        sized = {} if resolution is None else {"resolution": resolution}   # absent: make_shot's default
         out = make_shot(args.asset, args.out, tuple(k.strip() for k in args.lights.split(",") if k.strip()),
-                        resolution)
+                        **sized)
     except (SceneError, ParameterError) as e:
         print(f"visreuse scenes shot: {e}", file=sys.stderr)
         return 1

@@ -59,6 +59,7 @@ def handle(args) -> int:
         for problem in summary.problems:
             print(f"visreuse sweep: {problem}", file=sys.stderr)
         c = summary.counts
+        assert spec.resolution is not None  # a sweep spec names its resolution
         print(f"run {summary.run_id} ({spec.resolution[0]}x{spec.resolution[1]}): {c['ok']} ok "
               f"({c['cached']} cached), {c['failed']} failed, {c['skipped']} skipped", file=sys.stderr)
         run_ids.append(summary.run_id)

@@ -58,7 +58,7 @@ def colour_leak(image: np.ndarray, reference: np.ndarray,
     y = luminance(reference)
     lit = y > default_eps(y)
     out: dict[str, float] = {}
-    pooled = []
+    pooled: list[np.ndarray] = []
     for i, c in enumerate("RGB"):
         m = masks[..., i]
         other = lit & ~m
@@ -69,8 +69,8 @@ def colour_leak(image: np.ndarray, reference: np.ndarray,
         out[f"leak_{c}"] = float(leak.mean()) if leak.size else float("nan")
         out[f"mask_fraction_{c}"] = float(m.mean())
         pooled.append(leak)
-    pooled = np.concatenate(pooled)
-    out["leak"] = float(pooled.mean()) if pooled.size else float("nan")
+    leaks = np.concatenate(pooled)
+    out["leak"] = float(leaks.mean()) if leaks.size else float("nan")
     out["luminance_bias"] = relative_mean_error(image, reference)
     de = delta_e_itp(image, reference)
     out["delta_e_itp"] = float(np.mean(de))

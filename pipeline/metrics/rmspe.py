@@ -19,7 +19,7 @@ EPS_FRACTION = 1e-2
 
 
 def default_eps(reference: np.ndarray) -> float:
-    return max(EPS_FRACTION * float(np.mean(reference)), np.finfo(np.float32).tiny)
+    return max(EPS_FRACTION * float(np.mean(reference)), float(np.finfo(np.float32).tiny))
 
 
 def relative_error(image: np.ndarray, reference: np.ndarray, eps: float | None = None) -> np.ndarray:

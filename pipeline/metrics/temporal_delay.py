@@ -33,7 +33,7 @@ TAU_STEP = 0.05
 def _box3(y: np.ndarray) -> np.ndarray:
     p = np.pad(y, 1, mode="edge")
     h, w = y.shape
-    return sum(p[i:i + h, j:j + w] for i in range(3) for j in range(3)) / 9.0
+    return np.asarray(sum(p[i:i + h, j:j + w] for i in range(3) for j in range(3))) / 9.0
 
 
 def shadow_masks(frames: list[np.ndarray], unshadowed: np.ndarray,

@@ -19,11 +19,12 @@ def measure(scene: str | Path, backend: str, method: str, resolution: tuple[int,
             out: Path, **params) -> dict:
     params = parse_sets(params)
     job = Job(scene=str(scene), backend=backend, method=method, out=str(out), params=params,
-              frames=frames, resolution=tuple(resolution), seed=1)
+              frames=frames, resolution=(resolution[0], resolution[1]), seed=1)
     renderer = get(backend)
     start = time.perf_counter()
-    raw_baseline = getattr(renderer, "supports_raw_ray_baseline", False)
-    record = (renderer.render(job, raw_ray_baseline=True) if raw_baseline else renderer.render(job)).record
+    # Only some renderers take raw_ray_baseline (Renderer.render's contract does not).
+    baseline = {"raw_ray_baseline": True} if getattr(renderer, "supports_raw_ray_baseline", False) else {}
+    record = renderer.render(job, **baseline).record
     wall = time.perf_counter() - start
     steady = record["timings"][1:] or record["timings"]
     med = lambda f: statistics.median(f(t) for t in steady)  # noqa: E731
@@ -33,7 +34,7 @@ def measure(scene: str | Path, backend: str, method: str, resolution: tuple[int,
            "ms_frame": med(lambda t: t["ms"]["total"]),
            "rays_per_pixel": med(lambda t: t.get("rays_per_pixel", float("nan")))}
     for p in PASSES:
-        row[f"ms.{p}"] = med(lambda t: t["ms"].get(p, float("nan")))
+        row[f"ms.{p}"] = med(lambda t, p=p: t["ms"].get(p, float("nan")))
     # Light sampling must stay O(1) a sample: this is the number that should not grow with lights.
     row["ns_per_candidate"] = 1e6 * row["ms.initial"] / (w * h * params["m_init"])
     raw = [t["raw_ray_ms"] for t in steady if "raw_ray_ms" in t]

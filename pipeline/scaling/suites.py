@@ -6,7 +6,7 @@ from __future__ import annotations
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
+from collections.abc import Iterator
 
 from renderers.registry import renderers
 
@@ -38,8 +38,8 @@ def available_backends() -> list[str]:
 
 def run_suites(sizes: Sizes, backends: list[str], work: Path | None = None) -> Iterator[dict]:
     from pipeline.scenes_index import resolve
-    with tempfile.TemporaryDirectory(dir=work) as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(dir=work) as tmp_name:
+        tmp = Path(tmp_name)
         for n in sizes.lights:
             yield {"suite": "lights", "x": n, "scene": f"lights_{n}",
                    **measure(light_scene(tmp, n, sizes.scene_resolution), "embree", METHOD,

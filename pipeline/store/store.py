@@ -7,7 +7,7 @@ from __future__ import annotations
 import json
 import math
 import sqlite3
-from datetime import datetime, timezone
+from datetime import datetime, UTC
 from pathlib import Path
 
 import pandas as pd
@@ -18,7 +18,7 @@ DEFAULT_PATH = Path("results/visreuse.sqlite")
 
 
 def now() -> str:
-    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+    return datetime.now(UTC).isoformat(timespec="seconds")
 
 
 def _real(value) -> float | None:
@@ -56,7 +56,8 @@ class Store:
                 " VALUES (?, ?, ?, ?, ?, ?)",
                 (now(), git_revision, host, json.dumps(spec, sort_keys=True, default=str),
                  json.dumps(backend_versions, sort_keys=True), json.dumps(package_versions, sort_keys=True)))
-        return int(cur.lastrowid)
+        assert cur.lastrowid is not None  # an INSERT sets it
+        return cur.lastrowid
 
     def finish_run(self, run_id: int) -> None:
         with self.conn:
@@ -78,8 +79,8 @@ class Store:
     def record_metrics(self, run_id: int, job_key: str, values: dict[str, float],
                        frame: int | None = None) -> None:
         with self.conn:
-            self.conn.execute("DELETE FROM metrics WHERE run_id = ? AND job_key = ? AND frame IS ? AND name IN (%s)"
-                              % ",".join("?" * len(values)), (run_id, job_key, frame, *values))
+            self.conn.execute("DELETE FROM metrics WHERE run_id = ? AND job_key = ? AND frame IS ? AND name IN ({})"
+                              .format(",".join("?" * len(values))), (run_id, job_key, frame, *values))
             self.conn.executemany(
                 "INSERT INTO metrics (job_key, run_id, frame, name, value) VALUES (?, ?, ?, ?, ?)",
                 [(job_key, run_id, frame, name, _real(v)) for name, v in values.items()])

@@ -61,7 +61,7 @@ class AlbedoTables:
     texels: object
 
     @staticmethod
-    def build(meshes: list[tuple], textures: list[tuple]) -> "AlbedoTables":
+    def build(meshes: list[tuple], textures: list[tuple]) -> AlbedoTables:
         """meshes: (corner_albedo | None, uvs | None, texture index | None) each; textures:
         (pixels (H, W, 3), wrap_s, wrap_t) each."""
         corners, corner_off = _floats([m[0] for m in meshes])
@@ -73,7 +73,7 @@ class AlbedoTables:
                             _ints([WRAP[t[2]] for t in textures]), texels)
 
     @staticmethod
-    def of_scene(scene: Scene) -> "AlbedoTables":
+    def of_scene(scene: Scene) -> AlbedoTables:
         return AlbedoTables.build([(m.corner_albedo, m.uvs, m.albedo_texture) for m in scene.meshes],
                                   [(t.pixels, t.wrap_s, t.wrap_t) for t in scene.textures])
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from .env import load
-from .vec import (HALF_PI, INV_PI, QUARTER_PI, TWO_PI, V3, cross, dot, luminance, normalize, scale, select3)
+from .vec import (HALF_PI, INV_PI, QUARTER_PI, TWO_PI, V3, dot, luminance, normalize, scale, select3)
 
 mi, dr, _variant, _ = load()
 
@@ -87,7 +87,9 @@ def shaping_factor(axis, cutoff, start, focus, tint, shaped, emit_dir):
     cone = dr.select(start < cutoff, 1.0 - smoothstep01((theta - start) / span), 1.0)
     cone = dr.select(theta > cutoff, 0.0, cone)
     falloff = dr.select(focus > 0, dr.power(dr.abs(cos_t), focus), 1.0)
-    k = lambda t: (t + (1.0 - t) * falloff) * cone
+    def k(t):
+        return (t + (1.0 - t) * falloff) * cone
+
     f = V3(k(tint.x), k(tint.y), k(tint.z))
     return select3(shaped, f, V3(1.0, 1.0, 1.0))
 
@@ -117,8 +119,12 @@ class EmitterTable:
         records = np.concatenate([records, np.zeros((1, FLOATS), dtype=np.float32)])
         prob = np.concatenate([np.asarray(prob, np.float32), np.ones(1, np.float32)])
         alias = np.concatenate([np.asarray(alias, np.int32), np.zeros(1, np.int32)])
-        col = lambda j: mi.Float(records[:, j])
-        vec = lambda j: mi.Vector3f(col(j), col(j + 1), col(j + 2))
+        def col(j):
+            return mi.Float(records[:, j])
+
+        def vec(j):
+            return mi.Vector3f(col(j), col(j + 1), col(j + 2))
+
         self.type = mi.Int32(records[:, 0].astype(np.int32))
         self.p, self.a, self.b, self.n, self.radiance = vec(1), vec(4), vec(7), vec(10), vec(13)
         self.param, self.measure, self.power = col(16), col(17), col(18)

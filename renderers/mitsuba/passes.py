@@ -5,7 +5,6 @@ scene.ray_test on the geometry scene (meshes only: UsdLux lights are not geometr
 counted as the active lanes of each ray_test call."""
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, fields
 
@@ -45,7 +44,7 @@ class Surface:
     mesh: object
     local_position: object
 
-    def gather(self, index, active) -> "Surface":
+    def gather(self, index, active) -> Surface:
         out = {}
         for f in fields(self):
             x = getattr(self, f.name)
@@ -53,7 +52,7 @@ class Surface:
         out["valid"] = out["valid"] & active
         return Surface(**out)
 
-    def evaluated(self) -> "Surface":
+    def evaluated(self) -> Surface:
         dr.eval(*[getattr(self, f.name) for f in fields(self)])
         return self
 
@@ -258,7 +257,7 @@ class FrameLoop:
         m_init = int(P["m_init"])
         w_sum = mi.Float(0)
         sel_e, sel_u, sel_v, sel_p = dr.full(mi.Int32, -1, N), mi.Float(0), mi.Float(0), mi.Float(0)
-        for j in range(m_init):
+        for _j in range(m_init):
             u0, u1, u2, us = rng.next(), rng.next(), rng.next(), rng.next()
             e, u, v = E.sample(u0, u1, u2)
             pdf = E.source_pdf(e, u, v)
@@ -325,7 +324,7 @@ class FrameLoop:
             nt, dt = float(np.float32(P["normal_threshold"])), float(np.float32(P["depth_threshold"]))
             cands, member, domains = [temporal], [mi.Bool(True)], [(S, E)]
             trace_spatial = self.combine_mode is not None
-            for k in range(K):
+            for _k in range(K):
                 radius = radius_px * dr.sqrt(srng.next())
                 phi = TWO_PI * srng.next()
                 u_sched = sched.next()

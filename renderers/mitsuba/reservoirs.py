@@ -29,7 +29,7 @@ class Reservoir:
     oy: object
 
     @classmethod
-    def empty_of(cls, n: int) -> "Reservoir":
+    def empty_of(cls, n: int) -> Reservoir:
         z = dr.zeros(mi.Float, n)
         return cls(dr.full(mi.Int32, -1, n), z, z, z, z, z, V3(z, z, z), dr.zeros(mi.Int32, n),
                    dr.full(mi.Float, -1.0, n), dr.full(mi.Float, -1.0, n))
@@ -41,26 +41,26 @@ class Reservoir:
         return (dr.isfinite(self.W) & dr.isfinite(self.M) & dr.isfinite(self.vbar)
                 & dr.isfinite(self.C.x + self.C.y + self.C.z))
 
-    def replace(self, **kw) -> "Reservoir":
+    def replace(self, **kw) -> Reservoir:
         d = {f.name: getattr(self, f.name) for f in fields(self)}
         d.update(kw)
         return Reservoir(**d)
 
-    def clear_sample(self, mask) -> "Reservoir":
+    def clear_sample(self, mask) -> Reservoir:
         """reservoir.h clearSample where mask: no sample, W = vbar = C = 0; M, age, origin kept."""
         z = mi.Float(0)
         return self.replace(e=dr.select(mask, -1, self.e), W=dr.select(mask, z, self.W),
                             vbar=dr.select(mask, z, self.vbar), C=select3(mask, V3(0, 0, 0), self.C))
 
     @staticmethod
-    def where(mask, a: "Reservoir", b: "Reservoir") -> "Reservoir":
+    def where(mask, a: Reservoir, b: Reservoir) -> Reservoir:
         out = {}
         for f in fields(Reservoir):
             x, y = getattr(a, f.name), getattr(b, f.name)
             out[f.name] = select3(mask, x, y) if f.name == "C" else dr.select(mask, x, y)
         return Reservoir(**out)
 
-    def gather(self, index, active) -> "Reservoir":
+    def gather(self, index, active) -> Reservoir:
         out = {}
         for f in fields(Reservoir):
             x = getattr(self, f.name)
@@ -68,7 +68,7 @@ class Reservoir:
         r = Reservoir(**out)
         return Reservoir.where(active, r, Reservoir.empty_of(dr.width(index)))
 
-    def evaluated(self) -> "Reservoir":
+    def evaluated(self) -> Reservoir:
         dr.eval(*[getattr(self, f.name) for f in fields(self)])
         return self
 

@@ -42,7 +42,7 @@ class VulkanRenderer(NativeBinaryRenderer):
             args += ["--traversal", os.environ[self.traversal_env]]
         return args
 
-    @functools.lru_cache(maxsize=8)
+    @functools.lru_cache(maxsize=8)  # noqa: B019 (renderers are the registry's process-wide instances)
     def _selected(self, selection: tuple[str, ...]) -> tuple[str, str]:
         """(device; driver; traversal) a render would use, or why it can't render."""
         exe = self.binary()
@@ -61,7 +61,7 @@ class VulkanRenderer(NativeBinaryRenderer):
         selected, _ = self._selected(tuple(self.selection_arguments()))
         return f"{base}; {selected}" if selected else base
 
-    @functools.lru_cache(maxsize=1)
+    @functools.lru_cache(maxsize=8)  # noqa: B019 (renderers are the registry's process-wide instances)
     def devices(self) -> tuple[tuple[str, ...], str]:
         """(lines of `--list-devices`, why there are none)."""
         exe = self.binary()

@@ -77,7 +77,7 @@ def _temporal(ctx, scene: str, backend: str, tag: str) -> str | None:
 
 def build(ctx) -> dict:
     rows = summary_rows(ctx)
-    out = []
+    out: list[dict] = []
     if rows.empty:
         return {"plots": out}
     for (scene, backend), g in rows.groupby(["scene", "backend"]):

@@ -22,7 +22,7 @@ def build(ctx) -> dict:
     hist = ctx.store.history([m for m, _ in METRICS])
     hist = hist[(hist.params == DEFAULT_PARAMS) & (hist.run_id <= ctx.run_id)]
     runs = sorted(hist.run_id.unique())
-    plots = []
+    plots: list[dict] = []
     if len(runs) < 2:
         return {"runs": len(runs), "plots": plots, "regressions": found}
     for metric, label in METRICS:
