@@ -19,17 +19,12 @@ FRAMES = 3            # temporal reuse runs; the last frame is tested
 
 
 @pytest.fixture(scope="module")
-def renders(tmp_path_factory):
-    """(scene, method, seed, sets) -> result, each rendered once per module."""
-    cache = {}
-    root = tmp_path_factory.mktemp("methods")
-
+def renders(render_cache):
+    """(scene, method, seed, sets) -> result, each rendered once per session (conftest.py)."""
     def get(scene, method, seed=0, frames=FRAMES, spp=64, resolution=None, **sets):
-        key = (scene, method, seed, frames, spp, resolution, tuple(sorted(sets.items())))
-        if key not in cache:
-            out = root / f"{scene}-{method}-{seed}-{frames}-{spp}-{len(cache)}"
-            cache[key] = render(out, scene, method, seed=seed, frames=frames, spp=spp, sets=sets, resolution=resolution)
-        return cache[key]
+        key = ("plugin", "embree", scene, method, seed, frames, spp, resolution, tuple(sorted(sets.items())))
+        return render_cache.get(key, lambda out: render(out, scene, method, seed=seed, frames=frames, spp=spp,
+                                                        sets=sets, resolution=resolution))
     return get
 
 

@@ -33,19 +33,15 @@ def mitsuba():
 
 
 @pytest.fixture(scope="module")
-def render(tmp_path_factory):
-    root = tmp_path_factory.mktemp("mitsuba")
-    cache = {}
-
+def render(render_cache):
     def go(backend, scene, method, seed=0, frames=1, spp=64, res=RES, **sets):
-        key = (backend, scene, method, seed, frames, spp, tuple(res), tuple(sorted(sets.items())))
-        if key not in cache:
-            out = root / f"{len(cache)}-{backend}-{scene}-{method}-{seed}"
+        def make(out):
             job = Job(scene=str(resolve(scene)), backend=backend, method=method, out=str(out), params=sets,
                       seed=seed, frames=frames, spp=spp, resolution=tuple(res))
             renderer = mitsuba() if backend == "mitsuba" else get(backend)
-            cache[key] = renderer.render(job)
-        return cache[key]
+            return renderer.render(job)
+        key = ("plugin", backend, scene, method, seed, frames, spp, tuple(res), tuple(sorted(sets.items())))
+        return render_cache.get(key, make)
     return go
 
 

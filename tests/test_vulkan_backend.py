@@ -35,38 +35,27 @@ def vulkan():
 
 
 @pytest.fixture(scope="module")
-def scenes(tmp_path_factory):
-    root = tmp_path_factory.mktemp("vk-scenes")
-    cache = {}
-
+def scenes(interchange_folder):
     def get_scene(name, res=RES):
-        if (name, res) not in cache:
-            folder = root / f"{name}-{res[0]}x{res[1]}"
-            interchange.write(load_scene(resolve(name), resolution=res), folder)
-            cache[name, res] = folder
-        return cache[name, res]
+        return interchange_folder(name, res)
     return get_scene
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory, scenes):
+def run(render_cache, scenes):
     """(backend, scene, method, seed, frames, spp, extra, res) -> (render.json, frames), cached."""
-    root = tmp_path_factory.mktemp("vk-runs")
-    cache = {}
-
     def go(backend, scene, method, seed=0, frames=3, spp=64, extra=(), res=RES):
-        key = (backend, scene, method, seed, frames, spp, tuple(extra), res)
-        if key not in cache:
+        def make(out):
             exe = vulkan().binary() if backend == "vulkan" else embree().binary()
-            out = root / f"{len(cache)}"
             out.mkdir()
             p = subprocess.run([str(exe), "--scene", str(scenes(scene, res)), "--method", method, "--out", str(out),
                                 "--seed", str(seed), "--frames", str(frames), "--spp", str(spp), *extra],
                                capture_output=True, text=True)
             assert p.returncode == 0, f"{backend} {method}: {p.stderr}"
             record = json.loads((out / "render.json").read_text())
-            cache[key] = (record, [read_exr(out / f) for f in record["frame_files"]])
-        return cache[key]
+            return (record, [read_exr(out / f) for f in record["frame_files"]])
+        key = ("binary", backend, scene, method, seed, frames, spp, tuple(extra), res)
+        return render_cache.get(key, make)
     return go
 
 

@@ -39,26 +39,19 @@ def exe():
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory, exe, rq_env):
+def run(render_cache, interchange_folder, exe, rq_env):
     """(traversal, scene, method, seed, frames, spp, extra, res) on the ray-query lavapipe -> (record, frames)."""
-    root = tmp_path_factory.mktemp("rq")
-    scenes, cache = {}, {}
-
     def go(traversal, scene, method, seed=3, frames=3, spp=16, extra=(), res=RES):
-        if (scene, res) not in scenes:
-            scenes[scene, res] = root / f"scene-{scene}-{res[0]}x{res[1]}"
-            interchange.write(load_scene(resolve(scene), resolution=res), scenes[scene, res])
-        key = (traversal, scene, method, seed, frames, spp, tuple(extra), res)
-        if key not in cache:
-            out = root / f"run{len(cache)}"
-            p = subprocess.run([exe, "--scene", str(scenes[scene, res]), "--method", method, "--out", str(out),
-                                "--seed", str(seed), "--frames", str(frames), "--spp", str(spp),
+        def make(out):
+            p = subprocess.run([exe, "--scene", str(interchange_folder(scene, res)), "--method", method,
+                                "--out", str(out), "--seed", str(seed), "--frames", str(frames), "--spp", str(spp),
                                 "--traversal", traversal, *extra], capture_output=True, text=True, env=rq_env)
             assert p.returncode == 0, f"{traversal} {scene} {method}: {p.stderr}"
             record = json.loads((out / "render.json").read_text())
             assert record["traversal"] == traversal and record["traversal_requested"] == traversal
-            cache[key] = (record, [read_exr(out / f) for f in record["frame_files"]])
-        return cache[key]
+            return (record, [read_exr(out / f) for f in record["frame_files"]])
+        key = ("binary-ray-query-lavapipe", traversal, scene, method, seed, frames, spp, tuple(extra), res)
+        return render_cache.get(key, make)
     return go
 
 
