@@ -40,13 +40,10 @@ if [ "$(cat "$(stamp venv)" 2>/dev/null)" != "$want" ]; then
   echo "$want" > "$(stamp venv)"
 fi
 
-# 3. Native backends (CMake knows what changed).
-for backend in embree vulkan; do
-  if [ -f "renderers/$backend/CMakeLists.txt" ]; then
-    cmake -S "renderers/$backend" -B "build/$backend" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-    cmake --build "build/$backend" --parallel "$(nproc)"
-  fi
-done
+# 3. Native backends, one CMake project (renderers/CMakeLists.txt; CMake knows what changed):
+#    the binaries land in build/embree and build/vulkan.
+cmake -S renderers -B build -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build --parallel "$(nproc)"
 # 4. A second lavapipe with VK_KHR_ray_query, for the Vulkan backend's ray-query traversal:
 #    Debian 12's Mesa 22.3 lacks the extension, bookworm-backports' Mesa 25.0 has it. Its ICD is
 #    unpacked under build/ (not installed: the system's driver stays the default) and used by

@@ -14,7 +14,6 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/../native_common/native_common.cmake)
 
 add_executable(visreuse-embree
   src/main.cpp
-  ${VISREUSE_NATIVE_COMMON_SOURCES}
   src/tracer.cpp
   src/gbuffer.cpp
   src/resampling.cpp
@@ -24,11 +23,10 @@ add_executable(visreuse-embree
 target_include_directories(visreuse-embree PRIVATE ${VISREUSE_NATIVE_COMMON_DIR})
 target_compile_definitions(visreuse-embree PRIVATE VISREUSE_EMBREE_VERSION="${PROJECT_VERSION}")
 target_compile_options(visreuse-embree PRIVATE -Wall -Wextra -O2)
-target_link_libraries(visreuse-embree PRIVATE embree OpenEXR::OpenEXR nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+target_link_libraries(visreuse-embree PRIVATE native_common embree OpenEXR::OpenEXR nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
 # The shared resampling test vectors (tests/vectors/) run through this backend's algebra.
-add_executable(visreuse-embree-vectors src/vectors_main.cpp src/resampling.cpp ${VISREUSE_NATIVE_COMMON_DIR}/emitters.cpp
-               ${VISREUSE_NATIVE_COMMON_DIR}/albedo.cpp)
+add_executable(visreuse-embree-vectors src/vectors_main.cpp src/resampling.cpp)
 target_include_directories(visreuse-embree-vectors PRIVATE ${VISREUSE_NATIVE_COMMON_DIR})
 target_compile_options(visreuse-embree-vectors PRIVATE -Wall -Wextra -O2)
-target_link_libraries(visreuse-embree-vectors PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(visreuse-embree-vectors PRIVATE native_common nlohmann_json::nlohmann_json)

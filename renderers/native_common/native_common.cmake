@@ -1,6 +1,7 @@
 # Sources shared by the native backends (Embree, Vulkan): the interchange reader, the albedo lookup, the method
-# parameters, the emitter records and alias table, the EXR writer, and the job command line and record. Include this file from a
-# backend's CMakeLists.txt and add ${VISREUSE_NATIVE_COMMON_SOURCES} to its executable.
+# parameters, the emitter records and alias table, the EXR writer, and the job command line and record, built once
+# as the static library `native_common`. Include this file (after finding OpenEXR and nlohmann_json) from
+# renderers/CMakeLists.txt or a backend's own, and link native_common.
 set(VISREUSE_NATIVE_COMMON_DIR ${CMAKE_CURRENT_LIST_DIR})
 set(VISREUSE_NATIVE_COMMON_SOURCES
   ${VISREUSE_NATIVE_COMMON_DIR}/scene_io.cpp
@@ -19,3 +20,11 @@ file(READ ${VISREUSE_METHOD_TABLE} VISREUSE_METHOD_TABLE_JSON)
 configure_file(${VISREUSE_NATIVE_COMMON_DIR}/method_table.h.in
                ${CMAKE_BINARY_DIR}/native_common_generated/method_table.h @ONLY)
 include_directories(${CMAKE_BINARY_DIR}/native_common_generated)
+
+if(NOT TARGET native_common)
+  add_library(native_common STATIC ${VISREUSE_NATIVE_COMMON_SOURCES})
+  target_include_directories(native_common PUBLIC ${VISREUSE_NATIVE_COMMON_DIR}
+                             ${CMAKE_BINARY_DIR}/native_common_generated)
+  target_compile_options(native_common PRIVATE -Wall -Wextra -O2)
+  target_link_libraries(native_common PUBLIC OpenEXR::OpenEXR nlohmann_json::nlohmann_json)
+endif()

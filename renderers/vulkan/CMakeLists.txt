@@ -64,13 +64,12 @@ add_executable(visreuse-vulkan
   src/bvh.cpp
   src/accel.cpp
   src/gpu_frame_loop.cpp
-  src/albedo_upload.cpp
-  ${VISREUSE_NATIVE_COMMON_SOURCES})
+  src/albedo_upload.cpp)
 add_dependencies(visreuse-vulkan visreuse-vulkan-shaders)
 target_include_directories(visreuse-vulkan PRIVATE ${VISREUSE_NATIVE_COMMON_DIR} ${CMAKE_CURRENT_BINARY_DIR}/spv ${SHADER_DIR})
 target_compile_definitions(visreuse-vulkan PRIVATE VISREUSE_VULKAN_VERSION="${PROJECT_VERSION}")
 target_compile_options(visreuse-vulkan PRIVATE -Wall -Wextra -Wno-missing-field-initializers -O2)
-target_link_libraries(visreuse-vulkan PRIVATE Vulkan::Vulkan OpenEXR::OpenEXR nlohmann_json::nlohmann_json)
+target_link_libraries(visreuse-vulkan PRIVATE native_common Vulkan::Vulkan OpenEXR::OpenEXR nlohmann_json::nlohmann_json)
 
 # visreuse-vulkan-vectors FILE.json: tests/vectors/ through the GLSL resampling code.
 add_custom_target(visreuse-vulkan-vectors-shader DEPENDS ${VECTORS_SPV})
