@@ -178,7 +178,7 @@ class StageContext:
     cache: dict = field(default_factory=dict)         # per-load memo (looks, textures, prototypes)
 
     @classmethod
-    def create(cls, stage: Usd.Stage, path: str, strict: bool = False) -> "StageContext":
+    def create(cls, stage: Usd.Stage, path: str, strict: bool = False) -> StageContext:
         times, fps = frame_times(stage)
         return cls(stage, path, times, fps, stage_matrix(stage),
                    float(UsdGeom.GetStageMetersPerUnit(stage)),

@@ -9,7 +9,7 @@ every worker needs the same checkout and set-up (README "Scale-out on Dask").
 """
 from __future__ import annotations
 
-from typing import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 
 from .executor import CHUNK_JOBS, Outcome, chunks, run_chunk
 from .jobs import PlannedJob

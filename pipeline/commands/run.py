@@ -4,6 +4,7 @@ from __future__ import annotations
 import sqlite3
 import sys
 from pathlib import Path
+from typing import Any
 
 from pipeline.batch.lock import ResultsFolderBusy
 
@@ -58,7 +59,7 @@ def handle(args) -> int:
         print(f"visreuse run: {e}", file=sys.stderr)
         return 2
     executor, out = make_executor(args, "run")
-    extra = {}
+    extra: dict[str, Any] = {}
     if args.strict:
         from functools import partial
         from pipeline.batch.scenes import load_scene_info
