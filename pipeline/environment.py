@@ -97,6 +97,7 @@ def _dome_rows(light: Light) -> np.ndarray:
     if len(_ROWS) > 8:
         _ROWS.clear()
     tex = light.texture
+    assert tex is not None    # _dome_rows is only called for textured domes
     w = _weights(light)
     total = w.sum()
     flat = w.reshape(-1)

@@ -25,9 +25,9 @@ def roundtrip_differences(scene: Scene, back: Scene) -> list[str]:
         if not same(getattr(scene, f) if f != "resolution" else tuple(scene.resolution),
                     getattr(back, f) if f != "resolution" else tuple(back.resolution)):
             diffs.append(f)
-    for f in fields(scene.camera):
-        if not same(getattr(scene.camera, f.name), getattr(back.camera, f.name)):
-            diffs.append(f"camera.{f.name}")
+    for cam_field in fields(scene.camera):
+        if not same(getattr(scene.camera, cam_field.name), getattr(back.camera, cam_field.name)):
+            diffs.append(f"camera.{cam_field.name}")
     for kind in ("meshes", "lights", "textures"):
         mine, theirs = getattr(scene, kind), getattr(back, kind)
         if len(mine) != len(theirs):

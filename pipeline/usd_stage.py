@@ -64,7 +64,7 @@ class UsdDiagnostics:
                  for l in self.lines if l.strip()]
         return Counter(_shape(l) for l in lines).most_common()
 
-    def record(self, ctx: "StageContext") -> None:
+    def record(self, ctx: StageContext) -> None:
         common = self.summary()
         if not common:
             return

@@ -339,7 +339,7 @@ def test_render_many_shares_the_scene_and_isolates_failures(render, tmp_path):
     results = list(r.render_many(jobs))
     assert [j.method for j, _ in results] == [j.method for j in jobs]
     assert isinstance(results[1][1], Exception) and "no-such-method" in str(results[1][1])
-    for (job, res), (method, seed) in zip([results[0], results[2]], [("tokuyoshi2024", 4), ("restir", 5)]):
+    for (_, res), (method, seed) in zip([results[0], results[2]], [("tokuyoshi2024", 4), ("restir", 5)]):
         alone = render("mitsuba", "moving_occluder", method, seed=seed, frames=2)
         for a, b in zip(res.frames, alone.frames):
             assert np.array_equal(read_exr(a).rgb, read_exr(b).rgb), (method, a)

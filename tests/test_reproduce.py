@@ -90,7 +90,10 @@ def _frames(shape, sigma, shift=0.0, seed=0, var=False):
     rng = np.random.default_rng(seed)
     h, w = shape
     signal = (0.5 + np.outer(np.linspace(0, 1, h), np.linspace(0, 1, w)))[..., None].repeat(3, -1)
-    noise = lambda: rng.normal(0, sigma * signal.mean(), signal.shape)
+
+    def noise():
+        return rng.normal(0, sigma * signal.mean(), signal.shape)
+
     v = np.full(signal.shape, (sigma * signal.mean()) ** 2, np.float32) if var else None
     return (Frame((signal + noise()).astype(np.float32), v),
             Frame(((signal + noise()) * (1 + shift)).astype(np.float32), v))

@@ -264,7 +264,7 @@ def test_the_cone_that_just_misses_would_light_the_floor_a_little_wider(tmp_path
     the same spot lights the floor's far edge (Embree reference, exact for a point spot)."""
     means = {}
     for cone in (13.9, 14.2):
-        scene = build(tmp_path, f"cone{cone}", lambda s: spot(s, "/World/Spot", (-2.0, 1.0, 0.0), (1, 0, 0),
+        scene = build(tmp_path, f"cone{cone}", lambda s, cone=cone: spot(s, "/World/Spot", (-2.0, 1.0, 0.0), (1, 0, 0),
                                                               cone, radius=0.0))
         means[cone] = read_exr(render("embree", scene, "reference", tmp_path / f"r{cone}", spp=4).frames[0]).rgb.max()
     assert means[13.9] == 0 and means[14.2] > 0

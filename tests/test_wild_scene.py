@@ -3,7 +3,6 @@ is rewritten identically by its authoring script."""
 import numpy as np
 import pytest
 
-from pipeline import interchange
 from pipeline.plan import make_plan
 from pipeline.scene_check import check_scene
 from pipeline.usd_loader import load_scene

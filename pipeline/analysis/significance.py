@@ -51,7 +51,7 @@ class Difference:
             return "inconclusive"
         return "lower" if self.mean < 0 else "higher"
 
-    def with_common_error(self, variance: float) -> "Difference":
+    def with_common_error(self, variance: float) -> Difference:
         """The same mean with the variance of an error shared by every seed added (e.g. the
         reference's own noise, from its var channel, when every seed is scored against it)."""
         if self.seeds < 2:
@@ -115,14 +115,14 @@ def minimum_detectable_effect(stderr: float, df: int, alpha: float = ALPHA, powe
 def bh_adjusted(p: Sequence[float]) -> list[float]:
     """Benjamini-Hochberg adjusted p-values (q-values): reject where q <= the chosen FDR. NaN
     entries (untested) stay NaN and are not counted among the hypotheses."""
-    p = np.asarray(p, float)
-    out = np.full(p.shape, np.nan)
-    finite = np.flatnonzero(np.isfinite(p))
+    pv = np.asarray(p, float)
+    out = np.full(pv.shape, np.nan)
+    finite = np.flatnonzero(np.isfinite(pv))
     m = len(finite)
     if m == 0:
         return out.tolist()
-    order = finite[np.argsort(p[finite], kind="stable")]
-    scaled = p[order] * m / np.arange(1, m + 1)
+    order = finite[np.argsort(pv[finite], kind="stable")]
+    scaled = pv[order] * m / np.arange(1, m + 1)
     out[order] = np.minimum(np.minimum.accumulate(scaled[::-1])[::-1], 1.0)
     return out.tolist()
 

@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterable
+from collections.abc import Iterable, Iterator
+from typing import TypeVar
 
 import numpy as np
+
+T = TypeVar("T")
 
 CONFIDENCE = 0.95
 NOISY = 0.10        # an interval wider than this share of the median marks the figure noisy
@@ -59,7 +62,7 @@ def median_interval(samples: Iterable[float], confidence: float = CONFIDENCE) ->
     return Interval(float(np.median(x)), float(x[k - 1]), float(x[n - k]), n, _coverage(n, k) if n > 1 else 0.0)
 
 
-def interleaved(cases: list, repeats: int) -> Iterable[tuple[int, object]]:
+def interleaved(cases: list[T], repeats: int) -> Iterator[tuple[int, T]]:
     """(repeat, case) in the order A B C A B C ...: every case once per repeat."""
     for r in range(repeats):
         for case in cases:

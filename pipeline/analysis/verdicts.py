@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from functools import partial
 from collections.abc import Callable
 
 import numpy as np
@@ -153,7 +154,7 @@ def _bitterli_darkens(g) -> Pending | None:
 def _checks(g, params: str, default: dict, methods: set) -> list[tuple[str, Callable[[], Pending | None]]]:
     static = "animated" in g and (g.animated == False).all()  # noqa: E712 (None: unknown)
     checks: list[tuple[str, Callable[[], Pending | None]]] = [
-        (f"{better} below {than} {what}", lambda b=better, t=than, m=metric, w=what: _ordering(g, b, t, m, w))
+        (f"{better} below {than} {what}", partial(_ordering, g, better, than, metric, what))
         for better, than, metric, what in ORDERINGS if {better, than} <= methods and metric in g]
     if static and {"wyman2021", "restir"} <= methods and json.loads(params) == default:
         checks.append(("wyman2021 equals restir (static scene)", lambda: _wyman_equals_restir(g)))
@@ -197,6 +198,7 @@ def _family(pending: list[Pending]) -> list[float]:
 def _decide(v: Pending, q: list[float], alpha: float = ALPHA) -> tuple[bool | None, str, float]:
     """(ok, sentence, the q that decided it) of a difference or equivalence claim."""
     d = v.d
+    assert d is not None    # every claim's check sets its Difference
     if d.seeds < 2:
         return None, f"{v.words['unsure']} ({v.head}{d.describe()}", float("nan")
     mde = f"; detectable with {POWER:.0%} power: ±{pct(d.mde(alpha))}"
@@ -237,6 +239,7 @@ def verdicts(seeds: pd.DataFrame, default_params: str, label: Callable[[str], st
     out = []
     for v in pending:
         d = v.d
+        assert d is not None    # every claim's check sets its Difference
         if v.kind == "exact":
             ok, text, qv = v.ok, v.text, float("nan")
         else:

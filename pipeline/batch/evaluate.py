@@ -144,9 +144,10 @@ class Evaluator:
         p = o.planned
         ref_frames = _frames(ref)
         exrs = None if o is ref else _exrs(o)
-        frames = ref_frames if o is ref else [f.rgb for f in exrs]
+        frames = ref_frames if exrs is None else [f.rgb for f in exrs]
         whole: dict[str, list[float]] = {}
         if o is not ref:
+            assert exrs is not None
             shaded = rays_per_shaded_pixel(o.record, [f.aux.get("M", np.zeros(1)) for f in exrs])
             if shaded is not None:
                 whole["rays_per_shaded_pixel"] = [shaded]

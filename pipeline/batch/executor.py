@@ -24,7 +24,8 @@ import time
 import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable, Iterator, Protocol
+from typing import Protocol
+from collections.abc import Callable, Iterable, Iterator
 
 from . import interchanges, job_files
 from .jobs import PlannedJob
@@ -184,6 +185,7 @@ def _worker_init(reports) -> None:
 
 def _run_reported(chunk: list[PlannedJob], get_renderer: Callable) -> list[str]:
     """In a worker: run a chunk, each outcome sent back as it ends; returns the jobs' keys."""
+    assert _REPORTS is not None    # the pool's initializer (_worker_init) set it
     return [o.planned.key for o in run_chunk(chunk, get_renderer, _REPORTS.put)]
 
 

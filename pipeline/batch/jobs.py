@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from collections.abc import Callable
 
-from renderers.base import Job
+from renderers.base import Job, Renderer
 from renderers.params import parse_sets
 
 from .scenes import SceneInfo, bundled_scenes, load_scene_info

@@ -11,9 +11,9 @@ import os
 import platform
 import sys
 from contextlib import contextmanager
-from datetime import datetime, timezone
+from datetime import datetime, UTC
 from pathlib import Path
-from typing import Iterator
+from collections.abc import Iterator
 
 NAME = ".visreuse-run.lock"
 
@@ -55,7 +55,7 @@ def results_lock(out_root: str | Path, wait: bool = True, say=None) -> Iterator[
                 f"visreuse: waiting for results folder {out_root}: in use by {holder}")
             fcntl.flock(fd, fcntl.LOCK_EX)
         info = {"pid": os.getpid(), "host": platform.node(),
-                "started": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                "started": datetime.now(UTC).isoformat(timespec="seconds"),
                 "command": " ".join(sys.argv[:3])}
         os.ftruncate(fd, 0)
         os.lseek(fd, 0, os.SEEK_SET)

@@ -140,7 +140,7 @@ def _seed_differences(rows: pd.DataFrame, base: pd.DataFrame) -> Difference | No
         other = base_by_seed.get(int(r["seed"]))
         theirs = 0.0 if r["method"] == "reference" else (_get(other, "xref.rel_mean_error") if other is not None else None)
         their_se = 0.0 if r["method"] == "reference" else (_get(other, "xref.rel_mean_error_se") if other is not None else None)
-        if None in (mine, se, theirs, their_se):
+        if mine is None or se is None or theirs is None or their_se is None:
             continue
         d.append(mine - theirs)
         var.append(se ** 2 + their_se ** 2)

@@ -2,8 +2,9 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 
-from renderers.base import Job, RenderError
+from renderers.base import Job, RenderError, RenderResult
 from renderers.params import ParameterError, parse_sets, validate_method
 from renderers.registry import get
 
@@ -43,7 +44,12 @@ def run(args) -> int:
                   seed=args.seed, frames=args.frames, spp=args.spp, resolution=parse_resolution(args.resolution))
         if args.raw_ray_baseline and not getattr(renderer, "supports_raw_ray_baseline", False):
             raise ParameterError(f"--raw-ray-baseline: the {args.backend} backend cannot time bare rays")
-        result = renderer.render(job, raw_ray_baseline=True) if args.raw_ray_baseline else renderer.render(job)
+        if args.raw_ray_baseline:
+            # supports_raw_ray_baseline (checked above): this backend's render takes raw_ray_baseline
+            render_bare: Callable[..., RenderResult] = renderer.render
+            result = render_bare(job, raw_ray_baseline=True)
+        else:
+            result = renderer.render(job)
     except (ParameterError, SceneError, InterchangeError, RenderError, KeyError, FileNotFoundError) as e:
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
         print(f"visreuse render: {msg}", file=sys.stderr)

@@ -67,6 +67,7 @@ def handle(args) -> int:
             for problem in summary.problems:
                 print(f"visreuse sweep: {problem}", file=sys.stderr)
             c = summary.counts
+            assert spec.resolution is not None    # sweep_specs gives every spec its resolution
             print(f"run {summary.run_id} ({spec.resolution[0]}x{spec.resolution[1]}, repeat {repeat + 1}/"
                   f"{args.repeats}): {c['ok']} ok ({c['cached']} cached), {c['failed']} failed, "
                   f"{c['skipped']} skipped", file=sys.stderr)

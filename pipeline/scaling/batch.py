@@ -12,7 +12,7 @@ import shutil
 import tempfile
 import time
 from pathlib import Path
-from typing import Iterator
+from collections.abc import Iterator
 
 from pipeline.analysis.timing import interleaved, median_interval
 from pipeline.provenance import ROOT
@@ -59,7 +59,7 @@ def aggregate(rows: list[dict]) -> list[dict]:
     for row in rows:
         by_backend.setdefault(row["backend"], []).append(row)
     out = []
-    for backend, group in by_backend.items():
+    for group in by_backend.values():
         row = {k: v for k, v in group[0].items() if k not in ("repeat",)}
         for name in ("wall_s", "render_s", "jobs_per_minute", "overhead_share"):
             iv = median_interval(g[name] for g in group)

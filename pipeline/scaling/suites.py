@@ -8,8 +8,9 @@ import shutil
 import statistics
 import tempfile
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
-from typing import Callable, Iterator
+from collections.abc import Callable, Iterator
 
 from pipeline.analysis.timing import interleaved, median_interval
 
@@ -44,33 +45,33 @@ def available_backends() -> list[str]:
 def cases(sizes: Sizes, backends: list[str], tmp: Path) -> list[tuple[dict, Callable[[Path], dict]]]:
     """(tag, measure(out folder) -> row) of every measurement, in suite order."""
     from pipeline.scenes_index import resolve
-    out = []
+    out: list[tuple[dict, Callable[[Path], dict]]] = []
     for n in sizes.lights:
         scene = light_scene(tmp, n, sizes.scene_resolution)
         out.append(({"suite": "lights", "x": n, "scene": f"lights_{n}"},
-                    lambda o, s=scene: measure(s, "embree", METHOD, sizes.scene_resolution, sizes.frames, o)))
+                    partial(measure, scene, "embree", METHOD, sizes.scene_resolution, sizes.frames)))
     for suite, moving in (("triangles", False), ("moving", True)):
         # moving: a box beside n static triangles, what each frame pays to follow it.
         for n in sizes.triangles:
             scene = triangle_scene(tmp, n, sizes.scene_resolution, moving=moving)
             out.append(({"suite": suite, "x": n, "scene": f"{suite}_{n}"},
-                        lambda o, s=scene: measure(s, "embree", METHOD, sizes.scene_resolution, sizes.frames, o)))
+                        partial(measure, scene, "embree", METHOD, sizes.scene_resolution, sizes.frames)))
     shadow = resolve(SHADOW_SCENE)
     for w, h in sizes.resolutions:
         out.append(({"suite": "resolution", "x": w * h, "scene": SHADOW_SCENE},
-                    lambda o, r=(w, h): measure(shadow, "embree", METHOD, r, sizes.frames, o)))
+                    partial(measure, shadow, "embree", METHOD, (w, h), sizes.frames)))
     bw, bh = sizes.backend_resolution
     for b in backends:
         out.append(({"suite": "backends", "x": bw * bh, "scene": SHADOW_SCENE},
-                    lambda o, b=b: measure(shadow, b, METHOD, sizes.backend_resolution, sizes.frames, o)))
+                    partial(measure, shadow, b, METHOD, sizes.backend_resolution, sizes.frames)))
     return out
 
 
 def run_suites(sizes: Sizes, backends: list[str], work: Path | None = None, repeats: int = 1) -> Iterator[dict]:
     """Every measurement `repeats` times, interleaved (A B C A B C ...), each row tagged with its
     suite, x and repeat as it is measured; `aggregate` turns them into one row a case."""
-    with tempfile.TemporaryDirectory(dir=work) as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(dir=work) as tmp_name:
+        tmp = Path(tmp_name)
         measurements = cases(sizes, backends, tmp)
         for r, (i, (tag, run)) in interleaved(list(enumerate(measurements)), repeats):
             out = tmp / f"m{i}-r{r}"

@@ -38,7 +38,9 @@ def run_emitter_vectors(doc: dict) -> list:
         idx = by_kind["shaping"]
         e = mi.Int32([cases[i]["emitter"] for i in idx])
         on = dr.full(mi.Bool, True, len(idx))
-        g = lambda arr: E._g(arr, e, on)
+        def g(arr):
+            return E._g(arr, e, on)
+
         f = shaping_factor(g(E.axis), g(E.cutoff), g(E.start), g(E.focus), g(E.tint), g(E.shaped),
                            _v3([cases[i]["dir"] for i in idx]))
         for i, r in zip(idx, _rows(f)):
