@@ -32,6 +32,8 @@ def texel_solid_angles(width: int, height: int) -> np.ndarray:
 
 def _weights(light: Light) -> np.ndarray:
     tex = light.texture
+    if tex is None:
+        raise ValueError(f"{light.path}: an untextured dome has no texel weights")
     lum = luminance(tex * np.asarray(light.radiance, dtype=np.float64))
     return lum * texel_solid_angles(tex.shape[1], tex.shape[0])
 
@@ -95,6 +97,7 @@ def _dome_rows(light: Light) -> np.ndarray:
     if len(_ROWS) > 8:
         _ROWS.clear()
     tex = light.texture
+    assert tex is not None    # _dome_rows is only called for textured domes
     w = _weights(light)
     total = w.sum()
     flat = w.reshape(-1)

@@ -10,7 +10,7 @@ sharing the prototype's arrays. invisibleIds / inactiveIds at the first frame se
 """
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 from pxr import Usd, UsdGeom

@@ -64,7 +64,7 @@ class UsdDiagnostics:
                  for l in self.lines if l.strip()]
         return Counter(_shape(l) for l in lines).most_common()
 
-    def record(self, ctx: "StageContext") -> None:
+    def record(self, ctx: StageContext) -> None:
         common = self.summary()
         if not common:
             return
@@ -178,7 +178,7 @@ class StageContext:
     cache: dict = field(default_factory=dict)         # per-load memo (looks, textures, prototypes)
 
     @classmethod
-    def create(cls, stage: Usd.Stage, path: str, strict: bool = False) -> "StageContext":
+    def create(cls, stage: Usd.Stage, path: str, strict: bool = False) -> StageContext:
         times, fps = frame_times(stage)
         return cls(stage, path, times, fps, stage_matrix(stage),
                    float(UsdGeom.GetStageMetersPerUnit(stage)),

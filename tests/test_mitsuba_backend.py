@@ -34,19 +34,15 @@ def mitsuba():
 
 
 @pytest.fixture(scope="module")
-def render(tmp_path_factory):
-    root = tmp_path_factory.mktemp("mitsuba")
-    cache = {}
-
+def render(render_cache):
     def go(backend, scene, method, seed=0, frames=1, spp=64, res=RES, **sets):
-        key = (backend, scene, method, seed, frames, spp, tuple(res), tuple(sorted(sets.items())))
-        if key not in cache:
-            out = root / f"{len(cache)}-{backend}-{scene}-{method}-{seed}"
+        def make(out):
             job = Job(scene=str(resolve(scene)), backend=backend, method=method, out=str(out), params=sets,
                       seed=seed, frames=frames, spp=spp, resolution=tuple(res))
             renderer = mitsuba() if backend == "mitsuba" else get(backend)
-            cache[key] = renderer.render(job)
-        return cache[key]
+            return renderer.render(job)
+        key = ("plugin", backend, scene, method, seed, frames, spp, tuple(res), tuple(sorted(sets.items())))
+        return render_cache.get(key, make)
     return go
 
 
@@ -344,7 +340,7 @@ def test_render_many_shares_the_scene_and_isolates_failures(render, tmp_path):
     results = list(r.render_many(jobs))
     assert [j.method for j, _ in results] == [j.method for j in jobs]
     assert isinstance(results[1][1], Exception) and "no-such-method" in str(results[1][1])
-    for (job, res), (method, seed) in zip([results[0], results[2]], [("tokuyoshi2024", 4), ("restir", 5)]):
+    for (_, res), (method, seed) in zip([results[0], results[2]], [("tokuyoshi2024", 4), ("restir", 5)]):
         alone = render("mitsuba", "moving_occluder", method, seed=seed, frames=2)
         for a, b in zip(res.frames, alone.frames):
             assert np.array_equal(read_exr(a).rgb, read_exr(b).rgb), (method, a)

@@ -93,7 +93,7 @@ class Evaluator:
     def __init__(self, store, run_id: int, cross_reference: str = CROSS_REFERENCE_BACKEND):
         self.store, self.run_id = store, run_id
         self.cross_reference = cross_reference
-        self.references: dict[str, Outcome] = {}       # key -> ok reference outcome
+        self.references: dict[str | None, Outcome] = {}       # key -> ok reference outcome
         self.cross: dict[tuple, Outcome] = {}         # (scene, resolution) -> cross-reference
         self.waiting: list[Outcome] = []               # method jobs whose reference is not done yet
         self.groups: dict[tuple, list[Outcome]] = {}
@@ -144,9 +144,10 @@ class Evaluator:
         p = o.planned
         ref_frames = _frames(ref)
         exrs = None if o is ref else _exrs(o)
-        frames = ref_frames if o is ref else [f.rgb for f in exrs]
+        frames = ref_frames if exrs is None else [f.rgb for f in exrs]
         whole: dict[str, list[float]] = {}
         if o is not ref:
+            assert exrs is not None
             shaded = rays_per_shaded_pixel(o.record, [f.aux.get("M", np.zeros(1)) for f in exrs])
             if shaded is not None:
                 whole["rays_per_shaded_pixel"] = [shaded]

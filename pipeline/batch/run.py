@@ -5,7 +5,6 @@ import dataclasses
 import platform
 import sys
 from pathlib import Path
-from typing import Callable
 
 from pipeline import provenance
 from pipeline.store import Store
@@ -50,7 +49,7 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
     jobs, problems = expand(spec, out_root, **expand_kwargs)
     get_renderer = expand_kwargs.get("get_renderer")
     executor = executor or LocalExecutor(workers, get_renderer=get_renderer, progress=progress)
-    versions = {}
+    versions: dict[str, str | None] = {}
     for p in jobs:
         versions.setdefault(p.job.backend, p.backend_version)
     counts = {"ok": 0, "failed": 0, "skipped": 0, "cached": 0}

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import sys
-from datetime import datetime, timezone
+from datetime import datetime, UTC
 from pathlib import Path
 
 
@@ -27,7 +27,7 @@ def handle(args) -> int:
         print(f"visreuse reproduce: no manifest at {args.manifest}", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else \
-        Path("results/reproduce") / datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+        Path("results/reproduce") / datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
     try:
         result = rep.reproduce(args.manifest, out, margin=args.margin if args.margin is not None else rep.MARGIN)
     except (ValueError, KeyError) as e:
