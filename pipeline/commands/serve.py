@@ -3,12 +3,14 @@
 
     GET /runs.json       every run: id, started, finished, git revision, host, manifest, job
                          counts by status, regression count
-    GET /<anything else> a file under OUT/reports/ (e.g. /run-3/index.html)
+    GET /<anything else> a file under OUT/reports/ (e.g. /run-3/index.html); nothing outside
+                         it ('..', percent-encoded or not, absolute paths, symlinks out: 403/404)
 """
 from __future__ import annotations
 
 import functools
 import json
+import os
 import sqlite3
 import sys
 from http.server import SimpleHTTPRequestHandler, ThreadingHTTPServer
@@ -59,6 +61,16 @@ class Handler(SimpleHTTPRequestHandler):
             self.wfile.write(body)
             return
         super().do_GET()
+
+    def send_head(self):
+        # SimpleHTTPRequestHandler drops '..' (also percent-encoded) and absolute parts, but it
+        # follows symlinks: whatever a path resolves to must stay inside the reports folder.
+        real = os.path.realpath(self.translate_path(self.path))
+        root = os.path.realpath(self.directory)
+        if real != root and not real.startswith(root + os.sep):
+            self.send_error(403, "outside the reports folder")
+            return None
+        return super().send_head()
 
     def do_PUT(self):     # read-only: SimpleHTTPRequestHandler answers 501 for POST etc. already
         self.send_error(405)

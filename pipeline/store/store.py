@@ -35,6 +35,9 @@ class Store:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.conn = sqlite3.connect(str(self.path), timeout=30)
+        # WAL: readers (`visreuse serve`, a report) never wait for a batch that is writing, and
+        # the batch never waits for them. The mode is stored in the file, so old stores convert.
+        self.conn.execute("PRAGMA journal_mode = WAL")
         self.conn.execute("PRAGMA foreign_keys = ON")
         self.version = migrate(self.conn)
 
