@@ -6,6 +6,7 @@ from pathlib import Path
 
 import jinja2
 
+from pipeline.console import progress
 from pipeline.store import Store
 
 from .context import ReportContext
@@ -31,11 +32,15 @@ def build_report(store_path: str | Path, run_id: int | None = None, out: str | P
         shutil.copytree(HERE / "assets", out / "assets", dirs_exist_ok=True)
         ctx = ReportContext.open(store, run_id, out)
         data = {}
+        bar = progress(len(SECTIONS), "report", "section")
         for name, module in SECTIONS.items():
+            bar and bar.set_postfix_str(name)
             if sections is not None and name not in sections:
                 data[name] = {}
-                continue
-            data[name] = module.build(ctx)
+            else:
+                data[name] = module.build(ctx)
+            bar and bar.update()
+        bar and bar.close()
         env = jinja2.Environment(loader=jinja2.FileSystemLoader(HERE / "templates"),
                                  autoescape=jinja2.select_autoescape(["html"]), undefined=jinja2.ChainableUndefined)
         html = env.get_template("report.html").render(run=ctx.run, **data)

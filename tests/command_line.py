@@ -7,6 +7,8 @@ import importlib
 
 
 def run_command(name: str, *argv: str) -> int:
+    from pipeline import console
+    console.configure(0)          # as `visreuse` does: diagnostics and progress on stderr
     parser = argparse.ArgumentParser(prog="visreuse")
     sub = parser.add_subparsers(dest="command", required=True)
     importlib.import_module(f"pipeline.commands.{name}").register(sub)

@@ -47,15 +47,17 @@ def test_render_writes_frames_and_record(tmp_path, capsys):
 ])
 def test_impossible_parameters_are_named(tmp_path, capsys, argv, message):
     code = main(["render", "cornell", "--method", "restir", "--out", str(tmp_path / "o")] + argv)
-    assert code == 1
+    assert code == 2                       # bad input: the README's exit code for usage errors
     assert message in capsys.readouterr().err
 
 
-def test_unknown_method_and_backend_are_named(tmp_path, capsys):
-    assert main(["render", "cornell", "--method", "restir2", "--out", str(tmp_path)]) == 1
+def test_unknown_scene_method_and_backend_are_named(tmp_path, capsys):
+    assert main(["render", "cornell", "--method", "restir2", "--out", str(tmp_path)]) == 2
     assert "restir2" in capsys.readouterr().err
-    assert main(["render", "cornell", "--backend", "optix", "--method", "restir", "--out", str(tmp_path)]) == 1
+    assert main(["render", "cornell", "--backend", "optix", "--method", "restir", "--out", str(tmp_path)]) == 2
     assert "optix" in capsys.readouterr().err
+    assert main(["render", "no_such_scene", "--method", "restir", "--out", str(tmp_path)]) == 2
+    assert "no_such_scene" in capsys.readouterr().err
 
 
 def test_missing_binary_is_a_clear_error(tmp_path, monkeypatch, capsys):

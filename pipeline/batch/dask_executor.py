@@ -27,8 +27,18 @@ class DaskExecutor:
         self.client = client          # an existing Client (tests); else one is opened per map
 
     def map(self, jobs: Iterable[PlannedJob]) -> Iterator[Outcome]:
-        from distributed import Client, as_completed
+        from pipeline.console import progress
         jobs = list(jobs)
+        bar = progress(len(jobs), f"render on {self.scheduler}", "job")
+        try:
+            for outcome in self._map(jobs):
+                bar and bar.update()
+                yield outcome
+        finally:
+            bar and bar.close()
+
+    def _map(self, jobs: list[PlannedJob]) -> Iterator[Outcome]:
+        from distributed import Client, as_completed
         for p in jobs:
             if p.skip:
                 yield Outcome(p, "skipped", reason=p.skip)

@@ -147,11 +147,15 @@ class Evaluator:
             self.errors.append(f"{name}: {n} job(s) not scored: no reference (its reference job failed "
                                "or was skipped)")
         self.waiting = []
+        from pipeline.console import progress
+        bar = progress(len(self.groups), "scoring seed groups", "group")
         for group in self.groups.values():
             p = min(group, key=lambda o: o.planned.job.seed).planned
             ref = self.references.get(p.reference_key)
             if ref is not None:
                 self._guarded(p, self._bias_variance, group, ref)
+            bar and bar.update()
+        bar and bar.close()
 
     def _bias_variance(self, group: list[Outcome], ref: Outcome) -> None:
         first = min(group, key=lambda o: o.planned.job.seed)

@@ -74,11 +74,9 @@ def run_job(planned: PlannedJob, get_renderer: Callable) -> Outcome:
 
 
 def _progress(total: int, enabled: bool):
-    if not enabled:
-        return None
-    from tqdm import tqdm
-    return tqdm(total=total, unit="job", file=sys.stderr, dynamic_ncols=True,
-                bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}] {postfix}")
+    # A tqdm bar on a terminal, plain log lines elsewhere (pipeline/console.py).
+    from pipeline.console import progress
+    return progress(total, "render", "job", enabled)
 
 
 class LocalExecutor:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import logging
 import platform
 import sys
 from pathlib import Path
@@ -15,6 +16,8 @@ from .evaluate import Evaluator
 from .executor import Executor, LocalExecutor
 from .jobs import expand
 from .spec import Spec
+
+log = logging.getLogger(__name__)
 
 @dataclasses.dataclass
 class BatchSummary:
@@ -62,8 +65,8 @@ def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, worke
             counts[o.status] += 1
             counts["cached"] += int(o.cached)
             if o.status == "failed":
-                print(f"visreuse: job failed: {p.scene.name}/{p.job.backend}/{p.job.method} "
-                      f"seed {p.job.seed}: {o.reason}", file=sys.stderr)
+                log.warning("job failed: %s/%s/%s seed %s: %s", p.scene.name, p.job.backend, p.job.method,
+                            p.job.seed, o.reason)
             evaluator.add(o)
         evaluator.finish()
         problems += evaluator.errors

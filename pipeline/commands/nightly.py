@@ -2,11 +2,15 @@
 spec, store and print each regression, exit 1 when there is any (pipeline/batch/nightly.py)."""
 from __future__ import annotations
 
+import json
+import logging
 import sys
 from datetime import datetime, timezone
 from pathlib import Path
 
-from .run import add_executor_arguments, make_executor
+from .run import add_executor_arguments, add_json_argument, make_executor, summary_dict
+
+log = logging.getLogger(__name__)
 
 
 def register(subparsers) -> None:
@@ -27,12 +31,16 @@ def register(subparsers) -> None:
                         "changes under an unchanged version string, and measures timings anew")
     p.add_argument("--jobs", type=int, default=1, help="parallel render processes (local executor)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--junit", metavar="FILE",
+                   help="also write JUnit XML: one test case per (scene, backend, method), each "
+                        "regression and failed job a failure (for Jenkins, GitLab, GitHub)")
+    add_json_argument(p)
     add_executor_arguments(p)
     p.set_defaults(handler=handle)
 
 
 def handle(args) -> int:
-    from pipeline.batch import nightly, spec as spec_mod
+    from pipeline.batch import junit, nightly, spec as spec_mod
     from pipeline.batch.run import run_batch, run_folder
     from pipeline.store import Store
     from reports.build import build_report
@@ -47,15 +55,21 @@ def handle(args) -> int:
     summary = run_batch(spec, args.store, jobs_root, workers=args.jobs, executor=executor,
                         progress=not args.no_progress, reports_root=out)
     for problem in summary.problems:
-        print(f"visreuse nightly: {problem}", file=sys.stderr)
+        log.error("%s", problem)
     with Store(args.store) as store:
         baseline, found = nightly.check(store, summary.run_id, thresholds)
+        if args.junit:
+            junit.write(args.junit, store, summary.run_id, baseline, found)
     c = summary.counts
-    print(f"run {summary.run_id}: {c['ok']} ok ({c['cached']} cached), {c['failed']} failed, "
-          f"{c['skipped']} skipped; baseline: " + (f"run {baseline}" if baseline else "none (first run of this spec)"),
-          file=sys.stderr)
+    log.info("run %s: %s ok (%s cached), %s failed, %s skipped; baseline: %s", summary.run_id, c["ok"],
+             c["cached"], c["failed"], c["skipped"], f"run {baseline}" if baseline else "none (first run of this spec)")
     for r in found:
-        print(f"visreuse nightly: REGRESSION {r.kind}: {r.message}", file=sys.stderr)
+        log.error("REGRESSION %s: %s", r.kind, r.message)
     index = build_report(args.store, summary.run_id, run_folder(out, summary.run_id))
-    print(index)
+    if args.json:
+        print(json.dumps(summary_dict(summary, index) | {
+            "baseline_run_id": baseline, "junit": args.junit,
+            "regressions": [{"kind": r.kind, "message": r.message} for r in found]}, indent=1))
+    else:
+        print(index)
     return 1 if found or c["failed"] else 0

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 from ..ir import SceneError
 
@@ -22,7 +23,7 @@ def _plan(args) -> int:
     try:
         plan = make_plan(load_scene(resolve(args.scene)))
     except (SceneError, FileNotFoundError) as e:
-        print(f"visreuse plan: {e}")
-        return 1
+        print(f"visreuse plan: {e}", file=sys.stderr)
+        return 2
     print(json.dumps(plan.to_dict(), indent=1) if args.json else plan.format())
     return 0

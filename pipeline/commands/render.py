@@ -38,10 +38,17 @@ def run(args) -> int:
         renderer = get(args.backend)
         job = Job(scene=str(scene), backend=args.backend, method=args.method, out=args.out, params=params,
                   seed=args.seed, frames=args.frames, spp=args.spp, resolution=parse_resolution(args.resolution))
-        result = renderer.render(job)
-    except (ParameterError, SceneError, InterchangeError, RenderError, KeyError, FileNotFoundError) as e:
+    except (ParameterError, SceneError, InterchangeError, KeyError, FileNotFoundError) as e:
         msg = e.args[0] if isinstance(e, KeyError) and e.args else e
         print(f"visreuse render: {msg}", file=sys.stderr)
+        return 2          # bad input (an unknown scene, backend, method or value): nothing rendered
+    try:
+        result = renderer.render(job)
+    except (SceneError, InterchangeError) as e:   # found while loading the scene
+        print(f"visreuse render: {e}", file=sys.stderr)
+        return 2
+    except RenderError as e:
+        print(f"visreuse render: {e}", file=sys.stderr)
         return 1
     rpp = [t["rays_per_pixel"] for t in result.record["timings"]]
     ms = [t["ms"]["total"] for t in result.record["timings"]]

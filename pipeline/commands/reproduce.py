@@ -1,9 +1,14 @@
 """`visreuse reproduce MANIFEST`: render a run's jobs again and say whether the images match."""
 from __future__ import annotations
 
+import dataclasses
+import json
+import logging
 import sys
 from datetime import datetime, timezone
 from pathlib import Path
+
+log = logging.getLogger(__name__)
 
 
 def register(subparsers) -> None:
@@ -17,6 +22,7 @@ def register(subparsers) -> None:
     p.add_argument("--out", help="folder for the new renders (default: results/reproduce/<UTC time>)")
     p.add_argument("--tolerance", type=float, default=None,
                    help="relative tolerance on frame means for images without variance (default 0.05)")
+    p.add_argument("--json", action="store_true", help="print the checks as one JSON object instead of the table")
     p.set_defaults(handler=handle)
 
 
@@ -34,10 +40,18 @@ def handle(args) -> int:
         print(f"visreuse reproduce: {args.manifest}: {e}", file=sys.stderr)
         return 2
     for w in result.warnings:
-        print(f"visreuse reproduce: warning: {w}", file=sys.stderr)
-    print(rep.format_table(result.checks))
+        log.warning("%s", w)
     counts: dict[str, int] = {}
     for c in result.checks:
         counts[c.verdict] = counts.get(c.verdict, 0) + 1
-    print(", ".join(f"{n} {v}" for v, n in sorted(counts.items())) + f"; renders in {out}", file=sys.stderr)
+    if args.json:
+        print(json.dumps({"ok": result.ok, "counts": counts, "out": str(out), "warnings": result.warnings,
+                          "checks": [_check_dict(c) for c in result.checks]}, indent=1, default=str))
+    else:
+        print(rep.format_table(result.checks))
+    log.info("%s; renders in %s", ", ".join(f"{n} {v}" for v, n in sorted(counts.items())), out)
     return 0 if result.ok else 1
+
+
+def _check_dict(check) -> dict:
+    return dataclasses.asdict(check) if dataclasses.is_dataclass(check) else dict(vars(check))

@@ -1,8 +1,12 @@
 """`visreuse run [SPEC]`: render a batch, score it, write the report; prints the report path last."""
 from __future__ import annotations
 
+import json
+import logging
 import sys
 from pathlib import Path
+
+log = logging.getLogger(__name__)
 
 
 def register(subparsers) -> None:
@@ -16,8 +20,20 @@ def register(subparsers) -> None:
     p.add_argument("--jobs", type=int, default=1, help="parallel render processes (default 1: "
                                                        "the native backends are multithreaded)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_json_argument(p)
     add_executor_arguments(p)
     p.set_defaults(handler=handle)
+
+
+def add_json_argument(p) -> None:
+    p.add_argument("--json", action="store_true",
+                   help="print the outcome as one JSON object on stdout instead of the report path")
+
+
+def summary_dict(summary, index) -> dict:
+    """What --json prints for a batch (run and nightly)."""
+    return {"run_id": summary.run_id, "counts": summary.counts, "problems": summary.problems,
+            "manifest": str(summary.manifest) if summary.manifest else None, "report": str(index)}
 
 
 def add_executor_arguments(p) -> None:
@@ -37,6 +53,10 @@ def make_executor(args, command: str):
     if not args.scheduler:
         print(f"visreuse {command}: --executor dask needs --scheduler ADDRESS", file=sys.stderr)
         raise SystemExit(2)
+    from pipeline.extras import missing
+    if missing("distributed"):
+        print(f"visreuse {command}: --executor dask: {missing('distributed')}", file=sys.stderr)
+        raise SystemExit(2)
     from pipeline.batch.dask_executor import DaskExecutor
     # Workers run in their own working folders: give them absolute output paths.
     return DaskExecutor(args.scheduler), str(Path(args.out).resolve())
@@ -55,10 +75,10 @@ def handle(args) -> int:
     summary = run_batch(spec, args.store, out, workers=args.jobs, executor=executor,
                         progress=not args.no_progress)
     for problem in summary.problems:
-        print(f"visreuse run: {problem}", file=sys.stderr)
+        log.error("%s", problem)
     c = summary.counts
-    print(f"run {summary.run_id}: {c['ok']} ok ({c['cached']} cached), {c['failed']} failed, "
-          f"{c['skipped']} skipped", file=sys.stderr)
+    log.info("run %s: %s ok (%s cached), %s failed, %s skipped", summary.run_id, c["ok"], c["cached"],
+             c["failed"], c["skipped"])
     index = build_report(args.store, summary.run_id, run_folder(args.out, summary.run_id))
-    print(index)
+    print(json.dumps(summary_dict(summary, index), indent=1) if args.json else index)
     return 1 if c["failed"] else 0

@@ -1,6 +1,7 @@
 """`visreuse scenes list | check SCENE...`: the bundled scenes, and validating any scene."""
 from __future__ import annotations
 
+import json
 import sys
 
 from ..ir import SceneError
@@ -15,6 +16,7 @@ def register(subparsers) -> None:
     lst.set_defaults(handler=_list)
     chk = sub.add_parser("check", help="load + validate + interchange round-trip; exit 1 on failure")
     chk.add_argument("scenes", nargs="+", metavar="SCENE", help="a bundled scene id or a USD file")
+    chk.add_argument("--json", action="store_true", help="print one JSON object per scene as a list")
     chk.set_defaults(handler=_check)
 
 
@@ -41,14 +43,21 @@ def _check(args) -> int:
     from ..scene_check import check_scene
     from ..scenes_index import resolve
     status = 0
+    rows = []
     for name in args.scenes:
         try:
             scene = check_scene(resolve(name))
         except (SceneError, FileNotFoundError) as e:
-            print(f"FAIL {name}: {e}")
+            rows.append({"scene": name, "ok": False, "error": str(e)})
+            args.json or print(f"FAIL {name}: {e}")
             status = 1
             continue
-        print(f"ok   {name}: {scene.frames} frame(s), {len(scene.meshes)} mesh(es), "
-              f"{len(scene.lights)} light(s), {scene.resolution[0]}x{scene.resolution[1]}")
+        rows.append({"scene": name, "ok": True, "frames": scene.frames, "meshes": len(scene.meshes),
+                     "lights": len(scene.lights), "resolution": list(scene.resolution),
+                     "approximations": len(getattr(scene, "approximations", []) or [])})
+        args.json or print(f"ok   {name}: {scene.frames} frame(s), {len(scene.meshes)} mesh(es), "
+                           f"{len(scene.lights)} light(s), {scene.resolution[0]}x{scene.resolution[1]}")
+    if args.json:
+        print(json.dumps(rows, indent=1))
     sys.stdout.flush()
     return status
