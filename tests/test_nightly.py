@@ -3,6 +3,8 @@ regression is named, stored and shown in the report's trends; any exits non-zero
 regressions are real: a wrapper process in front of the Embree binary makes one method fail
 and another come out brighter (tests/embree_wrapper.py)."""
 import json
+import re
+import xml.etree.ElementTree as ET
 
 import pytest
 
@@ -24,10 +26,14 @@ def test_unchanged_night_passes_and_a_broken_one_names_its_regressions(tmp_path,
     (tmp_path / "spec.toml").write_text(TINY)
     assert _nightly(tmp_path) == 0                       # first night: no baseline
     assert "baseline: none" in capsys.readouterr().err
-    assert _nightly(tmp_path) == 0                       # the same again: nothing moved
-    assert "baseline: run 1" in capsys.readouterr().err
+    assert _nightly(tmp_path, "--json") == 0             # the same again: nothing moved
+    out, err = capsys.readouterr()
+    assert "baseline: run 1" in err
+    summary = json.loads(out)                            # --json: stdout is one JSON object
+    assert summary["run_id"] == 2 and summary["baseline_run_id"] == 1 and summary["regressions"] == []
+    assert summary["counts"]["failed"] == 0 and summary["report"].endswith("run-2/index.html")
     install(tmp_path, monkeypatch, fail="bitterli2020", scale="restir", factor=1.6)
-    assert _nightly(tmp_path, "--fresh") == 1            # --fresh: the wrapper really renders
+    assert _nightly(tmp_path, "--fresh", "--junit", tmp_path / "junit.xml") == 1   # --fresh: the wrapper renders
     err = capsys.readouterr().err
     assert "REGRESSION job_failed: cornell/embree/bitterli2020 seed 0: was ok in run 2, now failed" in err
     assert "REGRESSION rmspe: cornell/embree/restir seed 0" in err
@@ -40,6 +46,15 @@ def test_unchanged_night_passes_and_a_broken_one_names_its_regressions(tmp_path,
         assert rm.method == "restir" and rm.after > rm.before * 1.1
     report = (tmp_path / "reports" / "run-3" / "index.html").read_text()
     assert "Regressions against run 2" in report and "was ok in run 2, now failed" in report
+    # Trends link each run to its predecessor, and the links lead to real reports.
+    links = dict(re.findall(r'<a class="run-link" href="([^"]+)">run \d+</a></td><td>[^<]*</td><td>[^<]*</td>'
+                            r'<td>(?:<a class="previous-link" href="([^"]+)")?', report))
+    assert links == {"../run-3/index.html": "../run-2/index.html", "../run-2/index.html": "../run-1/index.html",
+                     "../run-1/index.html": ""}
+    for target in links:
+        assert (tmp_path / "reports" / "run-3" / target).resolve().is_file()
+    failures = ET.parse(tmp_path / "junit.xml").getroot().iter("failure")
+    assert {"job_failed", "rmspe"} <= {f.get("type") for f in failures}
 
 
 def _store_with(tmp_path, runs: list[list[dict]], spec=None):
@@ -86,3 +101,43 @@ def test_baseline_is_the_same_spec_only(tmp_path):
         st.finish_run(same_elsewhere)
         assert nightly.baseline_run(st, other) is None
         assert nightly.baseline_run(st, same_elsewhere) == 1      # same content, other file: same spec
+
+
+def test_junit_has_a_case_per_combination_and_a_failure_per_regression(tmp_path):
+    from pipeline.batch import junit
+    st = _store_with(tmp_path, [
+        [{"method": "restir", "metrics": {"rmspe": 0.5}}, {"method": "wyman2021", "metrics": {"rmspe": 0.4}},
+         {"method": "bitterli2020", "metrics": {"rmspe": 0.3}},
+         {"method": "reference", "backend": "vulkan", "status": "skipped", "reason": "no Vulkan device"}],
+        [{"method": "restir", "metrics": {"rmspe": 0.9}},                     # rmspe up 80 %
+         {"method": "wyman2021", "status": "failed", "reason": "binary crashed"},
+         {"method": "bitterli2020", "metrics": {"rmspe": 0.3}},
+         {"method": "reference", "backend": "vulkan", "status": "skipped", "reason": "no Vulkan device"}]])
+    baseline, found = nightly.check(st, 2, nightly.Thresholds())
+    path = junit.write(tmp_path / "junit" / "nightly.xml", st, 2, baseline, found)
+    st.close()
+    root = ET.parse(path).getroot()
+    # The shape Jenkins' / GitLab's JUnit readers expect: testsuites > testsuite > testcase.
+    assert root.tag == "testsuites" and [c.tag for c in root] == ["testsuite"]
+    suite = root[0]
+    assert [c.tag for c in suite] == ["properties"] + ["testcase"] * 4     # skipped both nights: no regression
+    cases = {(c.get("classname"), c.get("name")): c for c in suite.findall("testcase")}
+    assert set(cases) == {("visreuse.a.embree", "restir"), ("visreuse.a.embree", "wyman2021"),
+                          ("visreuse.a.embree", "bitterli2020"), ("visreuse.a.vulkan", "reference")}
+    for c in cases.values():
+        float(c.get("time"))
+        for f in c.findall("failure"):
+            assert f.get("type") and f.get("message") and f.text
+    rmspe = cases[("visreuse.a.embree", "restir")].findall("failure")
+    assert [f.get("type") for f in rmspe] == ["rmspe"] and "restir" in rmspe[0].get("message")
+    failed = cases[("visreuse.a.embree", "wyman2021")].findall("failure")
+    assert {f.get("type") for f in failed} == {"job_failed"}
+    assert not cases[("visreuse.a.embree", "bitterli2020")].findall("failure")
+    assert cases[("visreuse.a.vulkan", "reference")].find("skipped").get("message") == "no Vulkan device"
+    n_failures = sum(len(c.findall("failure")) for c in cases.values())
+    assert n_failures == len([r for r in found if r.scene]) >= 2
+    assert suite.get("tests") == root.get("tests") == "4"
+    assert suite.get("failures") == root.get("failures") == str(n_failures)
+    assert suite.get("skipped") == "1" and suite.get("errors") == "0"
+    props = {p.get("name"): p.get("value") for p in suite.find("properties")}
+    assert props["run_id"] == "2" and props["baseline_run_id"] == "1"
