@@ -1,5 +1,5 @@
 # The README's two commands. Both run the whole set-up first (idempotent, fast when nothing changed).
-.PHONY: setup run test bench
+.PHONY: setup run test bench container
 
 setup:
 	@bash scripts/setup.sh
@@ -12,3 +12,7 @@ test: setup
 
 bench: setup
 	.venv/bin/visreuse bench
+
+# Build the image and run the batch and a short test selection in it (podman where no Docker engine runs).
+container:
+	@bash scripts/container_check.sh $(SPEC)

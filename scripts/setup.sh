@@ -2,7 +2,17 @@
 # The one set-up of visreuse on a fresh Debian 12 machine (root): apt packages, the .venv,
 # the native builds. `make run`, `make test` and the Dockerfile all call this script, so the
 # set-up is written once. Idempotent: each step is skipped when its inputs did not change.
+#   scripts/setup.sh               everything
+#   scripts/setup.sh --deps-only   apt packages, the .venv's locked packages and the ray-query
+#                                  lavapipe: what needs only requirements.lock, pyproject.toml and
+#                                  this script (the Dockerfile's cached dependency layer)
 set -euo pipefail
+DEPS_ONLY=0
+case "${1:-}" in
+  --deps-only) DEPS_ONLY=1 ;;
+  "") ;;
+  *) echo "setup: unknown argument '$1' (usage: scripts/setup.sh [--deps-only])" >&2; exit 2 ;;
+esac
 cd "$(dirname "$0")/.."
 ROOT=$PWD
 APT_PACKAGES=(
@@ -10,6 +20,9 @@ APT_PACKAGES=(
   libembree-dev libtbb-dev libopenexr-dev nlohmann-json3-dev
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools glslc
   libllvm19 chromium python3-venv
+  libegl1 libegl-mesa0   # pyvista's off-screen preview renders through EGL (dlopen'd, so no wheel pulls it)
+  systemd podman runc     # the deploy/ units run the image with podman (runc: hybrid cgroups);
+                         # the tests check them with systemd-analyze
 )
 stamp() { echo "$ROOT/build/.stamp-$1"; }
 mkdir -p build
@@ -35,14 +48,20 @@ want=$(cat requirements.lock pyproject.toml | sha256sum | cut -d' ' -f1)
 if [ "$(cat "$(stamp venv)" 2>/dev/null)" != "$want" ]; then
   echo "setup: installing Python packages"
   .venv/bin/pip install -q --upgrade pip
-  .venv/bin/pip install -q -r requirements.lock
-  .venv/bin/pip install -q --no-deps -e .
+  .venv/bin/pip install -q -r requirements.lock   # the lock has hashes: pip checks every one
+  .venv/bin/pip check
   echo "$want" > "$(stamp venv)"
+fi
+# The project itself (editable), once per pyproject and checkout path.
+want=$(cat pyproject.toml <(echo "$ROOT") | sha256sum | cut -d' ' -f1)
+if [ "$DEPS_ONLY" = 0 ] && [ "$(cat "$(stamp editable)" 2>/dev/null)" != "$want" ]; then
+  .venv/bin/pip install -q --no-deps -e .
+  echo "$want" > "$(stamp editable)"
 fi
 
 # 3. Native backends (CMake knows what changed).
 for backend in embree vulkan; do
-  if [ -f "renderers/$backend/CMakeLists.txt" ]; then
+  if [ "$DEPS_ONLY" = 0 ] && [ -f "renderers/$backend/CMakeLists.txt" ]; then
     cmake -S "renderers/$backend" -B "build/$backend" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
     cmake --build "build/$backend" --parallel "$(nproc)"
   fi

@@ -61,6 +61,10 @@ class MitsubaRenderer(Renderer):
         return f"{VERSION} (Mitsuba {mi.__version__}, Dr.Jit {dr.__version__}, {variant})"
 
     def availability(self) -> tuple[bool, str]:
+        from pipeline.extras import missing
+        absent = missing("mitsuba") or missing("drjit")
+        if absent:
+            return False, absent
         try:
             _, _, variant, why = self._env()
         except Exception as e:  # noqa: BLE001

@@ -23,8 +23,9 @@ def preview(scene_path: str, out: Path) -> str | None:
     except subprocess.TimeoutExpired:
         return f"pyvista did not finish within {TIMEOUT_S} s"
     if r.returncode != 0 or not out.is_file():
-        tail = (r.stderr or r.stdout).strip().splitlines()[-1:] or [f"exit status {r.returncode}"]
-        return f"pyvista rendering failed: {tail[0]}"
+        lines = (r.stderr or r.stdout).strip().splitlines()
+        ours = [line.removeprefix("preview: ") for line in lines if line.startswith("preview: ")]
+        return f"pyvista rendering failed: {(ours or lines[-1:] or [f'exit status {r.returncode}'])[-1]}"
     return None
 
 
