@@ -71,3 +71,37 @@ def test_report_shows_the_scene_previews(report):
 def test_preview_failure_is_explained(tmp_path):
     # A scene whose file is gone: the preview section says why instead of failing.
     assert "not found" in preview(str(tmp_path / "gone.usda"), tmp_path / "p.png")
+
+
+@pytest.mark.skipif(not shutil.which(CHROMIUM), reason="chromium is not installed")
+def test_overview_matrix_pass_bars_and_the_sortable_table(report):
+    index, tmp = report
+    html = index.read_text()
+    # A scene x method matrix per metric, one winner per scene row, intervals on hover.
+    matrices = re.findall(r'<table class="win-matrix" data-metric="([\w.]+)">(.*?)</table>', html, re.S)
+    assert {"rmspe", "ms_frame"} <= {m for m, _ in matrices}
+    for _, body in matrices:
+        rows = re.findall(r"<tr><th>[^<]+</th>(.*?)</tr>", body.split("<tbody>", 1)[1], re.S)
+        assert rows
+        for row in rows:
+            assert row.count(" winner") == row.count("★") >= 1      # several only on an exact tie
+    assert "95 % interval" in html
+    # Per-pass stacked bars: the segments of a bar add up to its share of the longest bar.
+    bars = re.findall(r'<div class="stack">(.*?)</div>', html, re.S)
+    assert bars
+    widths = [sum(float(w) for w in re.findall(r"width: ([\d.]+)%", b)) for b in bars]
+    assert max(widths) == pytest.approx(100, abs=0.01) and all(0 < w <= 100.01 for w in widths)
+    # Sorting and filtering, run by the report's own script in Chromium (preset from the URL).
+    dom = dump_dom(index.as_uri() + "?sort=RMSPE&dir=desc", tmp / "profile-sort")
+    table = re.search(r'<table class="metrics sortable" id="metrics-table"([^>]*)>(.*?)</table>', dom, re.S)
+    assert 'data-sorted="RMSPE desc"' in table.group(1)
+    rmspe_col = 4
+    values = [float(v) for v in re.findall(r"<tr>" + r"(?:<td[^>]*>[^<]*</td>\s*)" * rmspe_col +
+                                           r'<td class="num" data-value="([^"]+)"', table.group(2))]
+    assert len(values) >= 2 and values == sorted(values, reverse=True)
+    dom = dump_dom(index.as_uri() + "?filter=bitterli2020", tmp / "profile-filter")
+    table = re.search(r'<table class="metrics sortable" id="metrics-table"([^>]*)>', dom)
+    shown = int(re.search(r'data-shown="(\d+)"', table.group(1)).group(1))
+    assert 0 < shown < html.count('<tr><td>cornell</td>')
+    status = re.search(r'<div id="report-status"([^>]*)>', dom).group(1)
+    assert 'data-errors="0"' in status

@@ -10,6 +10,7 @@ import pandas as pd
 from pipeline.analysis.verdicts import verdict_matrix, verdicts
 
 from ..context import DEFAULT_PARAMS
+from .overview_matrix import matrices, pass_bars
 
 COLUMNS = [("rmspe", "RMSPE", "pct"), ("bv.bias", "bias (seeds)", "pct"), ("rel_mean_error", "mean error", "pct"),
            ("flip", "FLIP", "f3"), ("leak", "colour leak", "pct"), ("bv.colour_bias", "colour bias (seeds)", "pct"),
@@ -20,6 +21,14 @@ def fmt(value, kind: str) -> str:
     if value is None or not np.isfinite(value):
         return "–"
     return {"pct": f"{100 * value:.1f}%", "f3": f"{value:.3f}", "f2": f"{value:.2f}", "f1": f"{value:.0f}"}[kind]
+
+
+def _raw(value) -> str:
+    """The number a sortable cell sorts by ('' where there is none)."""
+    try:
+        return repr(float(value)) if np.isfinite(value) else ""
+    except (TypeError, ValueError):
+        return ""
 
 
 def params_label(params: str) -> str:
@@ -60,10 +69,12 @@ def build(ctx) -> dict:
     for r in rows.to_dict("records") if not rows.empty else []:
         table.append({"scene": r["scene"], "backend": r["backend"], "method": r["method"],
                       "params": params_label(r["params"]),
-                      "cells": [fmt(r.get(c), kind) for c, _, kind in COLUMNS]})
+                      "cells": [fmt(r.get(c), kind) for c, _, kind in COLUMNS],
+                      "values": [_raw(r.get(c)) for c, _, _ in COLUMNS]})
     counts = ctx.jobs.status.value_counts().to_dict()
     not_ok = ctx.jobs[ctx.jobs.status != "ok"][["scene", "backend", "method", "seed", "status", "reason"]]
     found = verdicts(per_seed(ctx), DEFAULT_PARAMS, params_label)
     return {"headers": [h for _, h, _ in COLUMNS], "rows": table, "verdicts": found,
+            "matrices": matrices(ctx), "pass_bars": pass_bars(ctx),
             "verdict_matrix": verdict_matrix(found),
             "counts": counts, "not_ok": not_ok.to_dict("records"), "problems": ctx.store.problems(ctx.run_id)}

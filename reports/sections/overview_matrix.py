@@ -1,0 +1,89 @@
+"""The overview's at-a-glance parts: per metric a scene x method matrix (lower is better for
+every metric shown; the row's winner marked, a colour scale by ratio to the winner, the seed
+interval per backend on hover), and per backend x method the time per frame split by pass
+(stacked bars). Default parameters only: a sweep point is not "the method"."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..context import DEFAULT_PARAMS
+
+METRICS = [("rmspe", "RMSPE", "pct"), ("flip", "FLIP", "f3"), ("ms_frame", "ms/frame", "f2")]
+PASS_COLOURS = ["#4e79a7", "#f28e2b", "#59a14f", "#e15759", "#76b7b2", "#edc948", "#b07aa1", "#9c755f",
+                "#ff9da7", "#bab0ac"]
+T95 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26}   # two-sided 95 %
+
+
+def fmt(value, kind: str) -> str:
+    if value is None or not np.isfinite(value):
+        return "–"
+    return {"pct": f"{100 * value:.1f}%", "f3": f"{value:.3f}", "f2": f"{value:.2f}"}[kind]
+
+
+def interval(values) -> tuple[float, float]:
+    """Mean and the half-width of its 95 % t interval over seeds (nan with one seed)."""
+    v = np.asarray([x for x in values if x is not None and np.isfinite(x)], dtype=float)
+    if len(v) == 0:
+        return math.nan, math.nan
+    if len(v) < 2:
+        return float(v.mean()), math.nan
+    return float(v.mean()), T95.get(len(v) - 1, 1.96) * float(v.std(ddof=1)) / math.sqrt(len(v))
+
+
+def shade(ratio: float) -> str:
+    """Background for a value `ratio` times the row's best: green at 1, red from 4x (log scale)."""
+    if not np.isfinite(ratio):
+        return "transparent"
+    t = min(1.0, math.log(max(ratio, 1.0)) / math.log(4.0))
+    return f"hsl({120 * (1 - t):.0f}, 60%, 85%)"
+
+
+def matrices(ctx) -> list[dict]:
+    w = ctx.wide[(ctx.wide.status == "ok") & (ctx.wide.params == DEFAULT_PARAMS) & (ctx.wide.method != "reference")]
+    out = []
+    for metric, label, kind in METRICS:
+        if metric not in w or w[metric].notna().sum() == 0:
+            continue
+        scenes, methods = sorted(w.scene.unique()), sorted(w.method.unique())
+        rows = []
+        for scene in scenes:
+            cells = []
+            for method in methods:
+                g = w[(w.scene == scene) & (w.method == method)]
+                per_backend = {b: interval(gb[metric]) for b, gb in g.groupby("backend")}
+                means = [m for m, _ in per_backend.values() if np.isfinite(m)]
+                value = float(np.mean(means)) if means else math.nan
+                hover = "; ".join(f"{b}: {fmt(m, kind)}" + (f" ± {fmt(h, kind)}" if np.isfinite(h) else "")
+                                  for b, (m, h) in sorted(per_backend.items()))
+                cells.append({"method": method, "value": value, "text": fmt(value, kind),
+                              "title": hover + " (mean over seeds ± 95 % interval)" if hover else "not run"})
+            finite = [c["value"] for c in cells if np.isfinite(c["value"])]
+            best = min(finite) if finite else math.nan
+            for c in cells:
+                c["winner"] = bool(finite) and c["value"] == best
+                c["style"] = f"background: {shade(c['value'] / best if best > 0 else (1.0 if c['value'] == best else math.inf))}"
+            rows.append({"scene": scene, "cells": cells})
+        out.append({"metric": metric, "label": label, "methods": methods, "rows": rows})
+    return out
+
+
+def pass_bars(ctx) -> dict:
+    """Per backend x method (default parameters, every scene and seed): the mean of each job's
+    steady-frame median ms per pass (the store's ms.<pass> metrics, as ms/frame is the median
+    of the totals: frame 0's BVH build is left out of both)."""
+    w = ctx.wide[(ctx.wide.status == "ok") & (ctx.wide.params == DEFAULT_PARAMS)]
+    passes = sorted(c[3:] for c in w.columns if c.startswith("ms.") and w[c].notna().any())
+    if w.empty or not passes:
+        return {"passes": [], "bars": []}
+    mean = w.groupby(["backend", "method"])[[f"ms.{p}" for p in passes]].mean()
+    colours = {p: PASS_COLOURS[i % len(PASS_COLOURS)] for i, p in enumerate(passes)}
+    totals = mean.sum(axis=1, skipna=True)
+    longest = float(totals.max()) or 1.0
+    bars = []
+    for (backend, method), row in mean.iterrows():
+        parts = [{"pass": p, "ms": float(row[f"ms.{p}"]), "colour": colours[p],
+                  "width": 100.0 * float(row[f"ms.{p}"]) / longest} for p in passes if np.isfinite(row[f"ms.{p}"])]
+        bars.append({"backend": backend, "method": method, "total": float(totals[(backend, method)]), "parts": parts})
+    return {"passes": [{"name": p, "colour": colours[p]} for p in passes], "bars": bars}
