@@ -20,7 +20,9 @@ ROOT=$PWD
 IMAGE=${VISREUSE_IMAGE:-visreuse:check}
 SPEC=${1:-pipeline/batch/default_spec.toml}
 RESULTS=${CONTAINER_RESULTS:-$ROOT/build/container-results}
-TESTS=${CONTAINER_TESTS:-test_container or test_scenes or test_interchange or test_embree_contract}
+# The image's own set-up (container, deploy units), the CLI, the scenes, one backend's contract and
+# the scene preview (which needs the image's EGL).
+TESTS=${CONTAINER_TESTS:-test_container or test_deploy or test_cli or test_scenes or test_embree_contract or scene_previews}
 MIRROR=${DEBIAN_MIRROR:-http://deb.debian.org/debian}
 log() { echo "container_check: $*" >&2; }
 elapsed() { echo $(( $(date +%s) - $1 )); }

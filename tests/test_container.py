@@ -108,6 +108,8 @@ def test_setup_script_parses():
 
 @pytest.mark.skipif(not shutil.which("apt-get") or "bookworm" not in Path("/etc/os-release").read_text(),
                     reason="needs Debian 12's apt")
+@pytest.mark.skipif(not list(Path("/var/lib/apt/lists").glob("*_Packages*")),
+                    reason="apt has no package lists (apt-get update never ran, as in the image)")
 def test_setup_apt_packages_resolve_on_a_clean_root(tmp_path):
     packages = apt_packages()
     assert "python3-venv" in packages and "libembree-dev" in packages
