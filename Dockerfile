@@ -33,6 +33,6 @@ COPY --from=pruned /visreuse /visreuse
 WORKDIR /visreuse
 # results/ writable by any --user (an unmounted volume starts as this folder); git may read a
 # checkout another user owns, for provenance's revision.
-RUN mkdir -p results && chmod 1777 results && git config --system --add safe.directory /visreuse
+RUN mkdir -p results && chmod 1777 results && printf '[safe]\n\tdirectory = /visreuse\n' >> /etc/gitconfig
 VOLUME /visreuse/results
 CMD [".venv/bin/visreuse", "run"]
