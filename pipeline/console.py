@@ -55,7 +55,7 @@ class PlainProgress:
 
     def __init__(self, total: int, desc: str, unit: str):
         self.total, self.desc, self.unit = total, desc, unit
-        self.n, self.postfix, self.last = 0, "", time.monotonic()
+        self.n, self.postfix, self.last, self.logged = 0, "", time.monotonic(), -1
 
     def update(self, n: int = 1) -> None:
         self.n += n
@@ -66,11 +66,12 @@ class PlainProgress:
         self.postfix = text
 
     def _line(self) -> None:
-        self.last = time.monotonic()
+        self.last, self.logged = time.monotonic(), self.n
         log.info("%s: %d/%d %s%s", self.desc, self.n, self.total, self.unit, f" ({self.postfix})" if self.postfix else "")
 
     def close(self) -> None:
-        self._line()
+        if self.n != self.logged:       # the last count, unless update() just logged it
+            self._line()
 
 
 def progress(total: int, desc: str, unit: str = "job", enabled: bool = True):

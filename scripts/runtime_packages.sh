@@ -9,7 +9,9 @@ DLOPENED=(
   python3 ca-certificates git   # the venv's interpreter; provenance's git revision
   mesa-vulkan-drivers           # lavapipe, the Vulkan backend's driver without a GPU
   libllvm19                     # Dr.Jit's LLVM back end (renderers/mitsuba/env.py)
-  libegl1 libegl-mesa0          # pyvista's off-screen preview
+  libegl1 libegl-mesa0          # pyvista's off-screen preview: EGL, and Mesa's software
+  libgl1-mesa-dri               # OpenGL driver behind it (without it VTK crashes); the build
+                                # stage has it only through chromium's dependencies
 )
 owner() {   # dpkg knows a library by the path it shipped (/lib or /usr/lib: usrmerge)
   dpkg -S "$1" 2>/dev/null || dpkg -S "$(readlink -f "$1")" 2>/dev/null || dpkg -S "/usr$1" 2>/dev/null || true

@@ -65,8 +65,8 @@ def test_progress_is_plain_lines_when_stderr_is_not_a_terminal(capsys, monkeypat
         bar.update()
     bar.close()
     lines = capsys.readouterr().err.splitlines()
-    assert lines[:3] == ["visreuse: render: 1/3 job (a)", "visreuse: render: 2/3 job (b)",
-                         "visreuse: render: 3/3 job (c)"]
+    assert lines == ["visreuse: render: 1/3 job (a)", "visreuse: render: 2/3 job (b)",
+                     "visreuse: render: 3/3 job (c)"]                  # close() repeats nothing
     assert all("\r" not in line for line in lines)
 
 

@@ -78,7 +78,7 @@ def test_runtime_stage_has_no_build_tools_or_test_packages():
 
 def test_runtime_packages_cover_what_is_loaded_by_name():
     script = (ROOT / "scripts" / "runtime_packages.sh").read_text()
-    for package in ("python3", "mesa-vulkan-drivers", "libllvm19", "libegl1", "libegl-mesa0"):
+    for package in ("python3", "mesa-vulkan-drivers", "libllvm19", "libegl1", "libegl-mesa0", "libgl1-mesa-dri"):
         assert package in script
     assert {"libegl1", "libegl-mesa0"} <= set(apt_packages())    # the preview's EGL, in the set-up too
 

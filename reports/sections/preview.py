@@ -25,7 +25,10 @@ def preview(scene_path: str, out: Path) -> str | None:
     if r.returncode != 0 or not out.is_file():
         lines = (r.stderr or r.stdout).strip().splitlines()
         ours = [line.removeprefix("preview: ") for line in lines if line.startswith("preview: ")]
-        return f"pyvista rendering failed: {(ours or lines[-1:] or [f'exit status {r.returncode}'])[-1]}"
+        # VTK's first complaint about its window is the cause; what follows is the fallout.
+        window = [line for line in lines if "Failed to create" in line or "EGL" in line]
+        how = f" (killed by signal {-r.returncode})" if r.returncode < 0 else ""
+        return f"pyvista rendering failed{how}: {(ours or window[:1] or lines[-1:] or [f'exit status {r.returncode}'])[-1]}"
     return None
 
 
