@@ -96,16 +96,24 @@ build_s=$(elapsed "$t0")
 size=$("${ENGINE[@]}" image inspect --format '{{.Size}}' "$IMAGE")
 log "built in $build_s s; runtime image $((size / 1000000)) MB"
 
-# What README says a user runs: the batch, results/ bind-mounted, as the invoking user.
+# What README says a user runs: the batch, results/ bind-mounted, as the invoking user (--user).
+# Invoked as root, it runs as an unprivileged user instead: what --user must work for.
+if [ "$(id -u)" -eq 0 ]; then RUN_AS=${CONTAINER_USER:-1000:1000}; else RUN_AS="$(id -u):$(id -g)"; fi
 mkdir -p "$RESULTS"
+[ "$(id -u)" -eq 0 ] && chown -R "$RUN_AS" "$RESULTS"
 t0=$(date +%s)
-"${ENGINE[@]}" run --rm "${RUN_OPTS[@]}" --user "$(id -u):$(id -g)" \
+"${ENGINE[@]}" run --rm "${RUN_OPTS[@]}" --user "$RUN_AS" \
   -v "$RESULTS:/visreuse/results" "$IMAGE" .venv/bin/visreuse run "$SPEC"
 run_s=$(elapsed "$t0")
-report=$(ls -d "$RESULTS"/reports/run-*/index.html 2>/dev/null | tail -1)
+report=$(ls -d "$RESULTS"/reports/run-*/index.html 2>/dev/null | sort -V | tail -1)
 [ -n "$report" ] || { log "no report under $RESULTS/reports after the run"; exit 1; }
-not_mine=$(find "$RESULTS" ! -user "$(id -u)" | head -3)
-[ -z "$not_mine" ] || { log "results not owned by $(id -un): $not_mine"; exit 1; }
+not_mine=$(find "$RESULTS" ! -user "${RUN_AS%%:*}" | head -3)
+[ -z "$not_mine" ] || { log "results not owned by uid ${RUN_AS%%:*}: $not_mine"; exit 1; }
+# The runtime image's own OpenGL (EGL + Mesa): the preview is the one part that needs it.
+if grep -q "pyvista rendering failed" "$report"; then
+  log "the scene preview failed in the runtime image: $(grep -o 'pyvista rendering failed[^<]*' "$report" | head -1)"
+  exit 1
+fi
 log "batch ($SPEC) in $run_s s: $report"
 
 # A short test selection in the build stage's image (the runtime image has no pytest).
