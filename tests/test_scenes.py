@@ -103,7 +103,7 @@ def test_cli_plan(run_cli):
     code, out = run_cli("plan", "cornell", "--json")
     assert code == 0 and json.loads(out)["summary"]["lights"] == 1
     code, out = run_cli("plan", "nope")
-    assert code == 1
+    assert code == 2 and "nope" in out          # bad input: README's exit code 2, the name said
 
 
 def test_cli_backends(run_cli, monkeypatch):
