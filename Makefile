@@ -1,5 +1,5 @@
 # The README's two commands. Both run the whole set-up first (idempotent, fast when nothing changed).
-.PHONY: setup run test bench lint format
+.PHONY: setup run test bench lint format container
 
 setup:
 	@bash scripts/setup.sh
@@ -23,3 +23,7 @@ lint: setup
 format: setup
 	.venv/bin/ruff check --select I --fix .
 	.venv/bin/ruff format .
+
+# Build the image and run the batch and a short test selection in it (podman where no Docker engine runs).
+container:
+	@bash scripts/container_check.sh $(SPEC)

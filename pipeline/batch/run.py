@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import dataclasses
+import logging
 import platform
 import sys
 from pathlib import Path
@@ -16,6 +17,8 @@ from .jobs import expand
 from .lock import results_lock
 from .sequential import stage_two
 from .spec import Spec
+
+log = logging.getLogger(__name__)
 
 @dataclasses.dataclass
 class BatchSummary:
@@ -75,8 +78,8 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
             counts[o.status] += 1
             counts["cached"] += int(o.cached)
             if o.status == "failed":
-                print(f"visreuse: job failed: {p.scene.name}/{p.job.backend}/{p.job.method} "
-                      f"seed {p.job.seed}: {o.reason}", file=sys.stderr)
+                log.warning("job failed: %s/%s/%s seed %s: %s", p.scene.name, p.job.backend, p.job.method,
+                            p.job.seed, o.reason)
             evaluator.add(o)
         for o in executor.map(jobs):
             record(o)

@@ -44,15 +44,22 @@ def run(args) -> int:
                   seed=args.seed, frames=args.frames, spp=args.spp, resolution=parse_resolution(args.resolution))
         if args.raw_ray_baseline and not getattr(renderer, "supports_raw_ray_baseline", False):
             raise ParameterError(f"--raw-ray-baseline: the {args.backend} backend cannot time bare rays")
+    except (ParameterError, SceneError, InterchangeError, KeyError, FileNotFoundError) as e:
+        msg = e.args[0] if isinstance(e, KeyError) and e.args else e
+        print(f"visreuse render: {msg}", file=sys.stderr)
+        return 2          # bad input (an unknown scene, backend, method or value): nothing rendered
+    try:
         if args.raw_ray_baseline:
             # supports_raw_ray_baseline (checked above): this backend's render takes raw_ray_baseline
             render_bare: Callable[..., RenderResult] = renderer.render
             result = render_bare(job, raw_ray_baseline=True)
         else:
             result = renderer.render(job)
-    except (ParameterError, SceneError, InterchangeError, RenderError, KeyError, FileNotFoundError) as e:
-        msg = e.args[0] if isinstance(e, KeyError) and e.args else e
-        print(f"visreuse render: {msg}", file=sys.stderr)
+    except (SceneError, InterchangeError) as e:   # found while loading the scene
+        print(f"visreuse render: {e}", file=sys.stderr)
+        return 2
+    except RenderError as e:
+        print(f"visreuse render: {e}", file=sys.stderr)
         return 1
     rpp = [t["rays_per_pixel"] for t in result.record["timings"]]
     ms = [t["ms"]["total"] for t in result.record["timings"]]

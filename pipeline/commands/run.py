@@ -1,12 +1,16 @@
 """`visreuse run [SPEC]`: render a batch, score it, write the report; prints the report path last."""
 from __future__ import annotations
 
+import json
+import logging
 import sqlite3
 import sys
 from pathlib import Path
 from typing import Any
 
 from pipeline.batch.lock import ResultsFolderBusy
+
+log = logging.getLogger(__name__)
 
 
 def register(subparsers) -> None:
@@ -24,8 +28,20 @@ def register(subparsers) -> None:
                    help="refuse scenes with any approximated feature (exit 1 if one is refused)")
     p.add_argument("--no-wait", action="store_true", help="refuse (exit 1) instead of waiting when another "
                                                          "run holds the --out folder")
+    add_json_argument(p)
     add_executor_arguments(p)
     p.set_defaults(handler=handle)
+
+
+def add_json_argument(p) -> None:
+    p.add_argument("--json", action="store_true",
+                   help="print the outcome as one JSON object on stdout instead of the report path")
+
+
+def summary_dict(summary, index) -> dict:
+    """What --json prints for a batch (run and nightly)."""
+    return {"run_id": summary.run_id, "counts": summary.counts, "problems": summary.problems,
+            "manifest": str(summary.manifest) if summary.manifest else None, "report": str(index)}
 
 
 def add_executor_arguments(p) -> None:
@@ -44,6 +60,10 @@ def make_executor(args, command: str):
         return None, args.out
     if not args.scheduler:
         print(f"visreuse {command}: --executor dask needs --scheduler ADDRESS", file=sys.stderr)
+        raise SystemExit(2)
+    from pipeline.extras import missing
+    if missing("distributed"):
+        print(f"visreuse {command}: --executor dask: {missing('distributed')}", file=sys.stderr)
         raise SystemExit(2)
     from pipeline.batch.dask_executor import DaskExecutor
     # Workers run in their own working folders: give them absolute output paths.
@@ -74,15 +94,15 @@ def handle(args) -> int:
         print(f"visreuse run: store {args.store} not written: {type(e).__name__}: {e}", file=sys.stderr)
         return 1
     for problem in summary.problems:
-        print(f"visreuse run: {problem}", file=sys.stderr)
+        log.error("%s", problem)
     c = summary.counts
-    print(f"run {summary.run_id}: {c['ok']} ok ({c['cached']} cached), {c['failed']} failed, "
-          f"{c['skipped']} skipped" + (f", {len(summary.write_failures)} not written or not scored"
-                                       if summary.write_failures else ""), file=sys.stderr)
+    log.info("run %s: %s ok (%s cached), %s failed, %s skipped%s", summary.run_id, c["ok"], c["cached"],
+             c["failed"], c["skipped"],
+             f", {len(summary.write_failures)} not written or not scored" if summary.write_failures else "")
     index = report_or_problem(args.store, summary.run_id, run_folder(args.out, summary.run_id), "run")
     if index is None:
         return 1
-    print(index)
+    print(json.dumps(summary_dict(summary, index), indent=1) if args.json else index)
     return 1 if c["failed"] or summary.write_failures or (args.strict and summary.problems) else 0
 
 

@@ -1,6 +1,7 @@
 """`visreuse scenes list | check SCENE...`: the bundled scenes, and validating any scene."""
 from __future__ import annotations
 
+import json
 import sys
 
 from ..ir import SceneError
@@ -17,6 +18,7 @@ def register(subparsers) -> None:
     chk.add_argument("scenes", nargs="+", metavar="SCENE", help="a bundled scene id or a USD file")
     chk.add_argument("--strict", action="store_true",
                      help="refuse any feature that would be approximated (listed otherwise)")
+    chk.add_argument("--json", action="store_true", help="print one JSON object per scene as a list")
     chk.set_defaults(handler=_check)
     from .shot import register_shot
     register_shot(sub)
@@ -46,16 +48,24 @@ def _check(args) -> int:
     from ..scene_check import check_scene
     from ..scenes_index import resolve
     status = 0
+    rows = []
     for name in args.scenes:
         try:
             scene = check_scene(resolve(name), strict=args.strict)
         except (SceneError, FileNotFoundError) as e:
-            print(f"FAIL {name}: {e}")
+            rows.append({"scene": name, "ok": False, "error": str(e)})
+            args.json or print(f"FAIL {name}: {e}")
             status = 1
             continue
-        print(f"ok   {name}: {scene.frames} frame(s), {len(scene.meshes)} mesh(es), "
-              f"{len(scene.lights)} light(s), {scene.resolution[0]}x{scene.resolution[1]}")
-        for line in format_all(scene.approximations):
-            print(f"     {line}")
+        rows.append({"scene": name, "ok": True, "frames": scene.frames, "meshes": len(scene.meshes),
+                     "lights": len(scene.lights), "resolution": list(scene.resolution),
+                     "approximations": scene.approximations})
+        if not args.json:
+            print(f"ok   {name}: {scene.frames} frame(s), {len(scene.meshes)} mesh(es), "
+                  f"{len(scene.lights)} light(s), {scene.resolution[0]}x{scene.resolution[1]}")
+            for line in format_all(scene.approximations):
+                print(f"     {line}")
+    if args.json:
+        print(json.dumps(rows, indent=1))
     sys.stdout.flush()
     return status

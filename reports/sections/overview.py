@@ -11,6 +11,7 @@ from pipeline.analysis.verdicts import EQUIVALENCE_MARGIN, per_seed_rows, verdic
 from pipeline.batch.sequential import design_note, verdict_alpha
 
 from ..context import DEFAULT_PARAMS
+from .overview_matrix import matrices, pass_bars
 
 COLUMNS = [("rmspe", "RMSPE", "pct"), ("bv.bias", "bias (seeds)", "pct"), ("rel_mean_error", "mean error", "pct"),
            ("flip", "FLIP", "f3"), ("leak", "colour leak", "pct"), ("bv.colour_bias", "colour bias (seeds)", "pct"),
@@ -22,6 +23,14 @@ def fmt(value, kind: str) -> str:
     if value is None or not np.isfinite(value):
         return "–"
     return {"pct": f"{100 * value:.1f}%", "f3": f"{value:.3f}", "f2": f"{value:.2f}", "f1": f"{value:.0f}"}[kind]
+
+
+def _raw(value) -> str:
+    """The number a sortable cell sorts by ('' where there is none)."""
+    try:
+        return repr(float(value)) if np.isfinite(value) else ""
+    except (TypeError, ValueError):
+        return ""
 
 
 def params_label(params: str) -> str:
@@ -55,7 +64,8 @@ def build(ctx) -> dict:
     for r in rows.to_dict("records") if not rows.empty else []:
         table.append({"scene": r["scene"], "backend": r["backend"], "method": r["method"],
                       "params": params_label(r["params"]),
-                      "cells": [fmt(r.get(c), kind) for c, _, kind in COLUMNS]})
+                      "cells": [fmt(r.get(c), kind) for c, _, kind in COLUMNS],
+                      "values": [_raw(r.get(c)) for c, _, _ in COLUMNS]})
     counts = ctx.jobs.status.value_counts().to_dict()
     not_ok = ctx.jobs[ctx.jobs.status != "ok"][["scene", "backend", "method", "seed", "status", "reason"]]
     spec = (ctx.run or {}).get("spec") or {}
@@ -63,4 +73,5 @@ def build(ctx) -> dict:
     return {"headers": [h for _, h, _ in COLUMNS], "rows": table, "verdicts": found,
             "verdict_matrix": verdict_matrix(found), "verdict_margin": fmt(EQUIVALENCE_MARGIN, "pct"),
             "verdict_design": design_note(spec),
+            "matrices": matrices(ctx), "pass_bars": pass_bars(ctx),
             "counts": counts, "not_ok": not_ok.to_dict("records"), "problems": ctx.store.problems(ctx.run_id)}

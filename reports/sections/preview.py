@@ -23,8 +23,12 @@ def preview(scene_path: str, out: Path) -> str | None:
     except subprocess.TimeoutExpired:
         return f"pyvista did not finish within {TIMEOUT_S} s"
     if r.returncode != 0 or not out.is_file():
-        tail = (r.stderr or r.stdout).strip().splitlines()[-1:] or [f"exit status {r.returncode}"]
-        return f"pyvista rendering failed: {tail[0]}"
+        lines = (r.stderr or r.stdout).strip().splitlines()
+        ours = [line.removeprefix("preview: ") for line in lines if line.startswith("preview: ")]
+        # VTK's first complaint about its window is the cause; what follows is the fallout.
+        window = [line for line in lines if "Failed to create" in line or "EGL" in line]
+        how = f" (killed by signal {-r.returncode})" if r.returncode < 0 else ""
+        return f"pyvista rendering failed{how}: {(ours or window[:1] or lines[-1:] or [f'exit status {r.returncode}'])[-1]}"
     return None
 
 
