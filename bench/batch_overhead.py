@@ -6,6 +6,7 @@ every job's render.json frame timings) and overhead, per backend.
 --tree runs another checkout's pipeline (e.g. an export of the commit before a change) on the
 same spec, so before/after figures come from the same machine; with several trees the rounds
 interleave (A B A B ...). Prints one JSON line per run."""
+
 from __future__ import annotations
 
 import argparse
@@ -37,13 +38,29 @@ def run_once(tree: Path, spec: Path) -> dict:
     with tempfile.TemporaryDirectory(prefix="visreuse-batch-bench-") as tmp:
         out = Path(tmp)
         env = {**os.environ, "PYTHONPATH": str(tree)}
-        cmd = [sys.executable, "-m", "pipeline.cli", "run", str(spec), "--store", str(out / "s.sqlite"),
-               "--out", str(out), "--no-progress"]
+        cmd = [
+            sys.executable,
+            "-m",
+            "pipeline.cli",
+            "run",
+            str(spec),
+            "--store",
+            str(out / "s.sqlite"),
+            "--out",
+            str(out),
+            "--no-progress",
+        ]
         start = time.perf_counter()
         p = subprocess.run(cmd, cwd=tree, env=env, capture_output=True, text=True)
         wall = time.perf_counter() - start
-        row = {"tree": str(tree), "rc": p.returncode, "wall_s": wall, "load": os.getloadavg()[0],
-               "summary": (p.stderr.strip().splitlines() or [""])[-1], **render_seconds(out)}
+        row = {
+            "tree": str(tree),
+            "rc": p.returncode,
+            "wall_s": wall,
+            "load": os.getloadavg()[0],
+            "summary": (p.stderr.strip().splitlines() or [""])[-1],
+            **render_seconds(out),
+        }
         total = sum(row["render_s"].values())
         row["render_total_s"] = total
         row["overhead_share"] = 1 - total / wall

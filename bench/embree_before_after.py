@@ -11,6 +11,7 @@ without cpu_ms (an older one) is timed by wall clock only.
         [--scene petit_coin] [--resolution 1280x720] [--methods tokuyoshi2024,restir] [--frames 4]
         [--repeats 3] [--threads N]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -30,12 +31,24 @@ from pipeline.scenes_index import resolve  # noqa: E402
 from pipeline.usd_loader import load_scene  # noqa: E402
 
 PASSES = ("gbuffer", "initial", "temporal", "spatial", "shade", "total")
-M_INIT = 8   # the methods' default m_init (renderers/params.py)
+M_INIT = 8  # the methods' default m_init (renderers/params.py)
 
 
 def run_once(binary: str, scene_dir: Path, method: str, frames: int, out: Path, threads: int | None) -> dict:
-    cmd = [binary, "--scene", str(scene_dir), "--method", method, "--out", str(out), "--frames", str(frames),
-           "--seed", "1", "--raw-ray-baseline"]
+    cmd = [
+        binary,
+        "--scene",
+        str(scene_dir),
+        "--method",
+        method,
+        "--out",
+        str(out),
+        "--frames",
+        str(frames),
+        "--seed",
+        "1",
+        "--raw-ray-baseline",
+    ]
     if threads:
         cmd += ["--threads", str(threads)]
     env = {**os.environ, "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "passive")}
@@ -69,8 +82,10 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         scene_dir = Path(tmp) / "scene"
         interchange.write(load_scene(str(resolve(args.scene)), resolution=(width, height)), scene_dir)
-        print(f"{args.scene} {args.resolution}, {args.frames} frames, {args.repeats} interleaved repeats, "
-              f"medians; ms per pass; ns/cand = initial ms / (pixels x {M_INIT})")
+        print(
+            f"{args.scene} {args.resolution}, {args.frames} frames, {args.repeats} interleaved repeats, "
+            f"medians; ms per pass; ns/cand = initial ms / (pixels x {M_INIT})"
+        )
         print("| method | binary | " + " | ".join(PASSES) + " | raw-ray ms | total / raw | ns/cand |")
         print("|---|---|" + "---|" * (len(PASSES) + 3))
         for method in args.methods.split(","):
@@ -83,16 +98,22 @@ def main() -> int:
                 med = {k: statistics.median(x[k] for x in rs) for k in rs[0]}
                 ns = med["initial"] * 1e6 / (pixels * M_INIT)
                 cells = " | ".join(f"{med[p]:.1f}" for p in PASSES)
-                print(f"| {method} | {label} (wall) | {cells} | {med['raw_ray_ms']:.1f} | {med['total_over_raw']:.2f} | "
-                      f"{ns:.1f} |")
+                print(
+                    f"| {method} | {label} (wall) | {cells} | {med['raw_ray_ms']:.1f} | {med['total_over_raw']:.2f} | "
+                    f"{ns:.1f} |"
+                )
                 if "cpu_total" in med:
                     ns = med["cpu_initial"] * 1e6 / (pixels * M_INIT)
                     cells = " | ".join(f"{med['cpu_' + p]:.1f}" for p in PASSES)
-                    print(f"| {method} | {label} (CPU) | {cells} | {med['cpu_raw']:.1f} | "
-                          f"{med['cpu_total_over_raw']:.2f} | {ns:.1f} |")
+                    print(
+                        f"| {method} | {label} (CPU) | {cells} | {med['cpu_raw']:.1f} | "
+                        f"{med['cpu_total_over_raw']:.2f} | {ns:.1f} |"
+                    )
             speed = statistics.median(b["total"] / a["total"] for b, a in zip(runs["before"], runs["after"]))
             init = statistics.median(b["initial"] / a["initial"] for b, a in zip(runs["before"], runs["after"]))
-            print(f"| {method} | before / after | frame {speed:.2f}x, initial {init:.2f}x | | | | | | | | |", flush=True)
+            print(
+                f"| {method} | before / after | frame {speed:.2f}x, initial {init:.2f}x | | | | | | | | |", flush=True
+            )
     return 0
 
 

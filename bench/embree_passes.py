@@ -5,6 +5,7 @@ tracing limit). Figures are medians over frames after the first, in one run.
 
     .venv/bin/python bench/embree_passes.py [--scene petit_coin] [--frames 6] [--markdown]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -15,19 +16,28 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from pipeline.scenes_index import resolve  # noqa: E402
 from renderers.base import Job  # noqa: E402
 from renderers.params import METHODS  # noqa: E402
 from renderers.registry import get  # noqa: E402
-from pipeline.scenes_index import resolve  # noqa: E402
 
 PASSES = ("gbuffer", "initial", "temporal", "spatial", "shade")
 
 
 def measure(scene: str, method: str, resolution, frames: int, root: Path) -> dict:
-    job = Job(scene=str(resolve(scene)), backend="embree", method=method, out=str(root / f"{method}-{resolution[0]}"),
-              frames=frames if method != "reference" else 2, spp=16, resolution=resolution, seed=1)
+    job = Job(
+        scene=str(resolve(scene)),
+        backend="embree",
+        method=method,
+        out=str(root / f"{method}-{resolution[0]}"),
+        frames=frames if method != "reference" else 2,
+        spp=16,
+        resolution=resolution,
+        seed=1,
+    )
     record = get("embree").render(job, raw_ray_baseline=True).record
     timings = record["timings"][1:] or record["timings"]
+
     def med(key):
         return statistics.median(t["ms"].get(key, 0.0) for t in timings)
 
@@ -46,7 +56,11 @@ def main() -> int:
     args = ap.parse_args()
     resolutions = [tuple(int(v) for v in r.split("x")) for r in args.resolutions.split(",")]
     print(f"scene {args.scene}, {args.frames} frames, medians over frames 1..; ms per pass")
-    header = "| resolution | method | " + " | ".join(PASSES) + " | reference | total ms | rays/px | raw-ray ms | total / raw |"
+    header = (
+        "| resolution | method | "
+        + " | ".join(PASSES)
+        + " | reference | total ms | rays/px | raw-ray ms | total / raw |"
+    )
     print(header)
     print("|" + "---|" * (header.count("|") - 1))
     with tempfile.TemporaryDirectory() as tmp:
@@ -55,8 +69,11 @@ def main() -> int:
                 m = measure(args.scene, method, res, args.frames, Path(tmp))
                 ratio = m["total"] / m["raw_ray_ms"] if m["raw_ray_ms"] > 0 else float("nan")
                 cells = " | ".join(f"{m[p]:.1f}" for p in PASSES + ("reference",))
-                print(f"| {res[0]}x{res[1]} | {method} | {cells} | {m['total']:.1f} | {m['rays_per_pixel']:.2f} | "
-                      f"{m['raw_ray_ms']:.1f} | {ratio:.1f} |", flush=True)
+                print(
+                    f"| {res[0]}x{res[1]} | {method} | {cells} | {m['total']:.1f} | {m['rays_per_pixel']:.2f} | "
+                    f"{m['raw_ray_ms']:.1f} | {ratio:.1f} |",
+                    flush=True,
+                )
     return 0
 
 

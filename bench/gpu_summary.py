@@ -6,14 +6,22 @@ shadow rays traced bare (raw-ray ms) and total / raw.
 
     python3 bench/gpu_summary.py RENDERS.json [--markdown]
 """
+
 from __future__ import annotations
 
 import argparse
 import json
 import sys
 
-METHODS = ["restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb",
-           "reference"]
+METHODS = [
+    "restir",
+    "bitterli2020",
+    "wyman2021",
+    "tokuyoshi2024",
+    "tokuyoshi2024+bitterli2020",
+    "tokuyoshi2024-rgb",
+    "reference",
+]
 PASSES = ["upload", "accel", "gbuffer", "initial", "temporal", "spatial", "shade", "reference", "store", "total"]
 
 
@@ -32,11 +40,16 @@ def rows(records: list[dict]) -> list[dict]:
     order = lambda r: (r.get("traversal", ""), METHODS.index(r["method"]) if r["method"] in METHODS else 99)  # noqa: E731
     for r in sorted(records, key=order):
         t = steady(r)
-        row = {"traversal": r.get("traversal", "?"), "method": r["method"],
-               **{p: mean(x["ms"].get(p, 0.0) for x in t) for p in PASSES},
-               "rays_per_pixel": mean(x["rays_per_pixel"] for x in t),
-               "raw_ray_ms": mean(x.get("raw_ray_ms", float("nan")) for x in t)}
-        row["mrays_per_s"] = mean(x["shadow_rays"] for x in t) / row["raw_ray_ms"] / 1e3 if row["raw_ray_ms"] > 0 else float("nan")
+        row = {
+            "traversal": r.get("traversal", "?"),
+            "method": r["method"],
+            **{p: mean(x["ms"].get(p, 0.0) for x in t) for p in PASSES},
+            "rays_per_pixel": mean(x["rays_per_pixel"] for x in t),
+            "raw_ray_ms": mean(x.get("raw_ray_ms", float("nan")) for x in t),
+        }
+        row["mrays_per_s"] = (
+            mean(x["shadow_rays"] for x in t) / row["raw_ray_ms"] / 1e3 if row["raw_ray_ms"] > 0 else float("nan")
+        )
         row["total_over_raw"] = row["total"] / row["raw_ray_ms"] if row["raw_ray_ms"] > 0 else float("nan")
         out.append(row)
     return out
@@ -44,8 +57,10 @@ def rows(records: list[dict]) -> list[dict]:
 
 def header(records: list[dict]) -> str:
     r = records[0]
-    return (f"device: {r['device']} ({r['driver']['name']} {r['driver']['info']}, Vulkan {r['vulkan_api']}), "
-            f"{r['resolution'][0]}x{r['resolution'][1]}, {len(r['timings'])} frames (means over frames 2..)")
+    return (
+        f"device: {r['device']} ({r['driver']['name']} {r['driver']['info']}, Vulkan {r['vulkan_api']}), "
+        f"{r['resolution'][0]}x{r['resolution'][1]}, {len(r['timings'])} frames (means over frames 2..)"
+    )
 
 
 def markdown(records: list[dict]) -> str:

@@ -9,6 +9,7 @@ reference, mean over seeds. Prints a markdown table.
 
     OMP_WAIT_POLICY=passive .venv/bin/python bench/mis_question.py [--res 160x90] [--seeds 16]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,8 +44,17 @@ def main() -> int:
 
     def last(method, seed, sets, frames=args.frames, spp=64):
         out = root / f"{method}-{seed}-{len(list(root.iterdir()))}"
-        job = Job(scene=str(resolve(args.scene)), backend="embree", method=method, out=str(out), params=sets,
-                  seed=seed, frames=frames, spp=spp, resolution=res)
+        job = Job(
+            scene=str(resolve(args.scene)),
+            backend="embree",
+            method=method,
+            out=str(out),
+            params=sets,
+            seed=seed,
+            frames=frames,
+            spp=spp,
+            resolution=res,
+        )
         return read_exr(embree.render(job).frames[-1]).rgb.astype(np.float64)
 
     ref = last("reference", 1000, {}, frames=1, spp=1024)
@@ -60,8 +70,11 @@ def main() -> int:
             d = one_sample({s: luminance(img).sum() / base[s] - 1 for s, img in images.items()})
             lo, hi = d.interval()
             err = np.mean([rmspe(img, ref) for img in images.values()])
-            print(f"| {mis} | {name} | {100 * d.mean:+.2f}% | [{100 * lo:+.2f}, {100 * hi:+.2f}] | "
-                  f"±{100 * d.mde():.2f}% | {100 * err:.1f}% |", flush=True)
+            print(
+                f"| {mis} | {name} | {100 * d.mean:+.2f}% | [{100 * lo:+.2f}, {100 * hi:+.2f}] | "
+                f"±{100 * d.mde():.2f}% | {100 * err:.1f}% |",
+                flush=True,
+            )
     return 0
 
 

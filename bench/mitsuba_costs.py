@@ -8,6 +8,7 @@
     .venv/bin/python bench/mitsuba_costs.py [--scene petit_coin] [--resolution 96x54] [--spp 128]
         [--method tokuyoshi2024] [--frames 6]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,8 +26,16 @@ from renderers.registry import get
 
 
 def reference_cost(backend: str, scene: str, resolution, spp: int, root: Path) -> dict:
-    job = Job(scene=str(resolve(scene)), backend=backend, method="reference", out=str(root / f"ref-{backend}"),
-              frames=1, spp=spp, resolution=resolution, seed=1)
+    job = Job(
+        scene=str(resolve(scene)),
+        backend=backend,
+        method="reference",
+        out=str(root / f"ref-{backend}"),
+        frames=1,
+        spp=spp,
+        resolution=resolution,
+        seed=1,
+    )
     t0 = time.perf_counter()
     record = get(backend).render(job).record
     wall = time.perf_counter() - t0
@@ -37,8 +46,15 @@ def reference_cost(backend: str, scene: str, resolution, spp: int, root: Path) -
 
 
 def frame_passes(scene: str, method: str, resolution, frames: int, root: Path) -> dict:
-    job = Job(scene=str(resolve(scene)), backend="mitsuba", method=method, out=str(root / f"frames-{method}"),
-              frames=frames, resolution=resolution, seed=1)
+    job = Job(
+        scene=str(resolve(scene)),
+        backend="mitsuba",
+        method=method,
+        out=str(root / f"frames-{method}"),
+        frames=frames,
+        resolution=resolution,
+        seed=1,
+    )
     timings = get("mitsuba").render(job).record["timings"]
     steady = timings[1:] or timings
     keys = list(steady[0]["ms"])

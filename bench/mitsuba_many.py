@@ -5,6 +5,7 @@ start-up, the scene load, the BVH and the kernels) against one render_many call 
 
     .venv/bin/python bench/mitsuba_many.py [--scene cornell] [--resolution 64x48] [--frames 3]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -40,13 +41,43 @@ def main() -> int:
         root = Path(tmp)
         t0 = time.perf_counter()
         for m in methods:
-            subprocess.run([sys.executable, "-m", "pipeline.cli", "render", args.scene, "--backend", "mitsuba",
-                            "--method", m, "--out", str(root / f"one-{m}"), "--frames", str(args.frames),
-                            "--resolution", args.resolution, "--seed", "1"], check=True, capture_output=True)
+            subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "pipeline.cli",
+                    "render",
+                    args.scene,
+                    "--backend",
+                    "mitsuba",
+                    "--method",
+                    m,
+                    "--out",
+                    str(root / f"one-{m}"),
+                    "--frames",
+                    str(args.frames),
+                    "--resolution",
+                    args.resolution,
+                    "--seed",
+                    "1",
+                ],
+                check=True,
+                capture_output=True,
+            )
         separate = time.perf_counter() - t0
         separate_ms = sum(frame_ms(root / f"one-{m}") for m in methods)
-        jobs = [Job(scene=str(resolve(args.scene)), backend="mitsuba", method=m, out=str(root / f"many-{m}"),
-                    seed=1, frames=args.frames, resolution=res) for m in methods]
+        jobs = [
+            Job(
+                scene=str(resolve(args.scene)),
+                backend="mitsuba",
+                method=m,
+                out=str(root / f"many-{m}"),
+                seed=1,
+                frames=args.frames,
+                resolution=res,
+            )
+            for m in methods
+        ]
         t0 = time.perf_counter()
         failed = [j.method for j, r in get("mitsuba").render_many(jobs) if isinstance(r, Exception)]
         many = time.perf_counter() - t0

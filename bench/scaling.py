@@ -3,6 +3,7 @@ bench/README.md ("Scaling" section). See pipeline/scaling/ and pipeline/commands
 
     .venv/bin/python bench/scaling.py [--quick] [--out DIR] [--backends embree,vulkan,mitsuba]
 """
+
 import sys
 from pathlib import Path
 

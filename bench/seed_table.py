@@ -13,6 +13,7 @@ frames runs in about 4.
 
     .venv/bin/python bench/seed_table.py [--resolution 320x180] [--frames 6] [--seeds 4] [--spp 1024]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -55,9 +56,21 @@ def main() -> int:
     args = ap.parse_args()
     w, h = (int(v) for v in args.resolution.split("x"))
     scenes = [st.SHADOW_SCENE, *st.LEAK_SCENES]
-    spec = loads(SPEC.format(scenes=str(scenes).replace("'", '"'), previous=st.PREVIOUS, ours=st.OURS,
-                             bitterli=st.BITTERLI, combined=st.COMBINED, seeds=list(range(args.seeds)),
-                             frames=args.frames, w=w, h=h, spp=args.spp), "<seed table>")
+    spec = loads(
+        SPEC.format(
+            scenes=str(scenes).replace("'", '"'),
+            previous=st.PREVIOUS,
+            ours=st.OURS,
+            bitterli=st.BITTERLI,
+            combined=st.COMBINED,
+            seeds=list(range(args.seeds)),
+            frames=args.frames,
+            w=w,
+            h=h,
+            spp=args.spp,
+        ),
+        "<seed table>",
+    )
     out = Path(args.out)
     summary = run_batch(spec, out / "visreuse.sqlite", out, progress=False)
     if summary.counts["failed"]:
@@ -66,33 +79,39 @@ def main() -> int:
     with Store(out / "visreuse.sqlite") as store:
         rows = summary_rows(ReportContext.open(store, summary.run_id, out / "report"))
     rows = rows[(rows.params == DEFAULT_PARAMS) & (rows.backend == "embree")]
-    ours = (f"Embree CPU, {platform.node()} {os.cpu_count()} cores, "
-            f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', 'unset')}, {w}x{h}, {args.frames} frames "
-            f"(frame 0 left out), {args.seeds} seeds, reference {args.spp} spp")
+    ours = (
+        f"Embree CPU, {platform.node()} {os.cpu_count()} cores, "
+        f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', 'unset')}, {w}x{h}, {args.frames} frames "
+        f"(frame 0 left out), {args.seeds} seeds, reference {args.spp} spp"
+    )
     table = st.markdown(st.seed_table(rows), ours)
-    differs = (f"What differs from the seed's setting: CPU (Embree, {os.cpu_count()} cores) not GPU, so absolute ms "
-               f"are not comparable; {w}x{h} not 1920x1080; our scenes ({st.SHADOW_SCENE}: 40 small lights in a "
-               "cluttered room; vpl_room: one white light and red/green walls, 256 VPLs, so the colour leak "
-               "is in the indirect light like the seed's VPL scene; colour_leak: three coloured lights and "
-               "blocker walls, direct light only) not the seed's; RMSPE is the mean over frames "
-               f"1..{args.frames - 1} and {args.seeds} seeds against a {args.spp} spp reference (the seed's "
-               "frame count and reference are not stated). Luminance bias = relative mean error of "
-               "luminance; colour leak = METHODS.md's leak metric (pipeline/metrics/colour_leak.py), measured "
-               "where the reference is dark in one channel (none such in vpl_room: every region sees white "
-               "light, hence '–'); colour bias = the part of the bias over the seeds that changes colour, "
-               "not brightness, with the seeds' and the reference's noise taken out "
-               "(pipeline/metrics/colour_bias.py), pooled over 8x8 blocks; an estimate at or under its "
-               "floor is not resolved by the seeds (0.0%: below it). "
-               "Rays/pixel is measured over all pixels, background and rejected spatial neighbours "
-               "(32 px radius on a small image) included, so the default schedule's 2 rays a shaded "
-               "pixel reads lower; both methods of a pair trace the same rays.")
+    differs = (
+        f"What differs from the seed's setting: CPU (Embree, {os.cpu_count()} cores) not GPU, so absolute ms "
+        f"are not comparable; {w}x{h} not 1920x1080; our scenes ({st.SHADOW_SCENE}: 40 small lights in a "
+        "cluttered room; vpl_room: one white light and red/green walls, 256 VPLs, so the colour leak "
+        "is in the indirect light like the seed's VPL scene; colour_leak: three coloured lights and "
+        "blocker walls, direct light only) not the seed's; RMSPE is the mean over frames "
+        f"1..{args.frames - 1} and {args.seeds} seeds against a {args.spp} spp reference (the seed's "
+        "frame count and reference are not stated). Luminance bias = relative mean error of "
+        "luminance; colour leak = docs/spec.md's leak metric (pipeline/metrics/colour_leak.py), measured "
+        "where the reference is dark in one channel (none such in vpl_room: every region sees white "
+        "light, hence '–'); colour bias = the part of the bias over the seeds that changes colour, "
+        "not brightness, with the seeds' and the reference's noise taken out "
+        "(pipeline/metrics/colour_bias.py), pooled over 8x8 blocks; an estimate at or under its "
+        "floor is not resolved by the seeds (0.0%: below it). "
+        "Rays/pixel is measured over all pixels, background and rejected spatial neighbours "
+        "(32 px radius on a small image) included, so the default schedule's 2 rays a shaded "
+        "pixel reads lower; both methods of a pair trace the same rays."
+    )
     print(table)
     print()
     print(differs)
     if not args.no_readme:
-        replace_section("Seed table (bench/seed_table.py)",
-                        "`.venv/bin/python bench/seed_table.py` (a batch run; its report shows the same table).\n\n"
-                        f"{table}\n\n{differs}")
+        replace_section(
+            "Seed table (bench/seed_table.py)",
+            "`.venv/bin/python bench/seed_table.py` (a batch run; its report shows the same table).\n\n"
+            f"{table}\n\n{differs}",
+        )
     return 0
 
 

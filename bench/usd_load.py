@@ -5,6 +5,7 @@ Generates (once, in a temporary folder) a binary .usdc stage of a quad grid of T
 times pipeline.usd_loader.load_scene and the emitter records (pipeline.emitters), medians of
 three runs each. Prints one Markdown table row.
 """
+
 from __future__ import annotations
 
 import statistics
@@ -20,7 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from pipeline.emitters import emitter_records  # noqa: E402
-from pipeline.usd_loader import load_scene     # noqa: E402
+from pipeline.usd_loader import load_scene  # noqa: E402
 
 
 def _mesh(stage, path, points, counts, indices):
@@ -34,7 +35,7 @@ def _mesh(stage, path, points, counts, indices):
 def make_stage(path: Path, triangles: int) -> None:
     stage = Usd.Stage.CreateNew(str(path))
     side = int(np.sqrt(triangles / 2))
-    y, x = np.mgrid[:side + 1, :side + 1]
+    y, x = np.mgrid[: side + 1, : side + 1]
     points = np.stack([x.ravel() / side, np.zeros(x.size), -y.ravel() / side], 1)
     i = (y[:-1, :-1] * (side + 1) + x[:-1, :-1]).ravel()
     quads = np.stack([i, i + 1, i + side + 2, i + side + 1], 1).ravel()

@@ -11,6 +11,7 @@ The device is the first one the loader lists; without a GPU, point VK_ICD_FILENA
 set-up's ray-query lavapipe (renderers.vulkan.plugin.RAY_QUERY_LAVAPIPE_ICD, the default here
 when no ICD is set): Debian's own lavapipe has no ray query.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -35,8 +36,24 @@ PASSES = ("gbuffer", "initial", "temporal", "spatial", "shade", "reference", "ac
 
 
 def render(exe: str, scene: Path, method: str, traversal: str, frames: int, out: Path, env: dict) -> list[dict]:
-    cmd = [exe, "--scene", str(scene), "--method", method, "--out", str(out), "--seed", "1", "--traversal", traversal,
-           "--raw-ray-baseline", "--frames", str(frames if method != "reference" else 3), "--spp", "16"]
+    cmd = [
+        exe,
+        "--scene",
+        str(scene),
+        "--method",
+        method,
+        "--out",
+        str(out),
+        "--seed",
+        "1",
+        "--traversal",
+        traversal,
+        "--raw-ray-baseline",
+        "--frames",
+        str(frames if method != "reference" else 3),
+        "--spp",
+        "16",
+    ]
     p = subprocess.run(cmd, capture_output=True, text=True, env=env)
     if p.returncode != 0:
         raise SystemExit(f"{' '.join(cmd)}: {p.stderr.strip()}")
@@ -64,16 +81,19 @@ def main() -> int:
         rows = {}
         for method in args.method:
             per = {t: [] for t in TRAVERSALS}
-            for r in range(args.rounds):   # A B A B: drift on a shared machine hits both alike
+            for r in range(args.rounds):  # A B A B: drift on a shared machine hits both alike
                 for t in TRAVERSALS:
                     record, steady = render(exe, scene, method, t, args.frames, Path(tmp) / f"{method}-{t}-{r}", env)
                     device = device or f"{record['device']} ({record['driver']['info']})"
                     per[t] += steady
             rows[method] = per
-        print(f"device: {device}; {args.scene} {w}x{h}, {args.frames} frames x {args.rounds} rounds, "
-              f"medians over frames 2..; GPU ms per pass")
-        header = ("| method | traversal | " + " | ".join(PASSES) + " | rays/px | raw-ray ms | Mrays/s (raw) |"
-                  " total / raw |")
+        print(
+            f"device: {device}; {args.scene} {w}x{h}, {args.frames} frames x {args.rounds} rounds, "
+            f"medians over frames 2..; GPU ms per pass"
+        )
+        header = (
+            "| method | traversal | " + " | ".join(PASSES) + " | rays/px | raw-ray ms | Mrays/s (raw) | total / raw |"
+        )
         print(header)
         print("|" + "---|" * (header.count("|") - 1))
         for method, per in rows.items():
@@ -83,12 +103,17 @@ def main() -> int:
                 rays = statistics.median(x["shadow_rays"] for x in per[t])
                 rpp = statistics.median(x["rays_per_pixel"] for x in per[t])
                 cells = " | ".join(f"{med[t][p]:.2f}" for p in PASSES)
-                print(f"| {method} | {t} | {cells} | {rpp:.2f} | {raw:.2f} | {rays / raw / 1e3:.2f} | "
-                      f"{med[t]['total'] / raw:.1f} |")
-            ratio = " | ".join(f"{med['ray-query'][p] / med['bvh-compute'][p]:.2f}" if med["bvh-compute"][p] > 0 else "–"
-                               for p in PASSES)
-            raw_ratio = (statistics.median(x["raw_ray_ms"] for x in per["ray-query"]) /
-                         statistics.median(x["raw_ray_ms"] for x in per["bvh-compute"]))
+                print(
+                    f"| {method} | {t} | {cells} | {rpp:.2f} | {raw:.2f} | {rays / raw / 1e3:.2f} | "
+                    f"{med[t]['total'] / raw:.1f} |"
+                )
+            ratio = " | ".join(
+                f"{med['ray-query'][p] / med['bvh-compute'][p]:.2f}" if med["bvh-compute"][p] > 0 else "–"
+                for p in PASSES
+            )
+            raw_ratio = statistics.median(x["raw_ray_ms"] for x in per["ray-query"]) / statistics.median(
+                x["raw_ray_ms"] for x in per["bvh-compute"]
+            )
             print(f"| {method} | ray-query / bvh-compute | {ratio} | | {raw_ratio:.2f} | | |")
     return 0
 

@@ -8,6 +8,7 @@ Embree per repeat, then its median.
     .venv/bin/python bench/vulkan_vs_embree.py [--scene petit_coin] [--resolution 320x180]
         [--method tokuyoshi2024] [--frames 4] [--repeats 3]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -34,16 +35,34 @@ PASSES = ("gbuffer", "initial", "temporal", "spatial", "shade", "total")
 def variants() -> list[tuple[str, list[str], dict]]:
     embree = os.environ.get("VISREUSE_EMBREE_BIN", str(ROOT / "build/embree/visreuse-embree"))
     vulkan = os.environ.get("VISREUSE_VULKAN_BIN", str(ROOT / "build/vulkan/visreuse-vulkan"))
-    out = [("embree", [embree], {"OMP_WAIT_POLICY": "passive"}),
-           ("vulkan bvh-compute", [vulkan, "--traversal", "bvh-compute"], {})]
+    out = [
+        ("embree", [embree], {"OMP_WAIT_POLICY": "passive"}),
+        ("vulkan bvh-compute", [vulkan, "--traversal", "bvh-compute"], {}),
+    ]
     if RAY_QUERY_LAVAPIPE_ICD.exists():
-        out.append(("vulkan ray-query", [vulkan, "--traversal", "ray-query"],
-                    {"VK_ICD_FILENAMES": str(RAY_QUERY_LAVAPIPE_ICD)}))
+        out.append(
+            (
+                "vulkan ray-query",
+                [vulkan, "--traversal", "ray-query"],
+                {"VK_ICD_FILENAMES": str(RAY_QUERY_LAVAPIPE_ICD)},
+            )
+        )
     return out
 
 
 def run_once(cmd: list[str], env: dict, scene_dir: Path, method: str, frames: int, out: Path) -> dict:
-    full = cmd + ["--scene", str(scene_dir), "--method", method, "--out", str(out), "--frames", str(frames), "--seed", "1"]
+    full = cmd + [
+        "--scene",
+        str(scene_dir),
+        "--method",
+        method,
+        "--out",
+        str(out),
+        "--frames",
+        str(frames),
+        "--seed",
+        "1",
+    ]
     start = time.perf_counter()
     subprocess.run(full, check=True, capture_output=True, env={**os.environ, **env})
     wall_ms = (time.perf_counter() - start) * 1e3 / frames
@@ -72,8 +91,10 @@ def main() -> int:
             for label, cmd, env in variants():
                 out = Path(tmp) / f"{label.replace(' ', '-')}-{r}"
                 runs.setdefault(label, []).append(run_once(cmd, env, scene_dir, args.method, args.frames, out))
-    print(f"{args.scene} {args.resolution} {args.method}, {args.frames} frames, {args.repeats} interleaved repeats, "
-          "medians; ms (frame timings: frames 1..; wall and host: the process's wall time / frames)")
+    print(
+        f"{args.scene} {args.resolution} {args.method}, {args.frames} frames, {args.repeats} interleaved repeats, "
+        "medians; ms (frame timings: frames 1..; wall and host: the process's wall time / frames)"
+    )
     print("| backend | " + " | ".join(PASSES) + " | wall / frame | host / frame | frame / Embree's | wall / Embree's |")
     print("|---|" + "---|" * (len(PASSES) + 4))
     base = runs["embree"]
@@ -82,8 +103,11 @@ def main() -> int:
         ratio = statistics.median(x["total"] / b["total"] for x, b in zip(rs, base))
         wall_ratio = statistics.median(x["wall_per_frame"] / b["wall_per_frame"] for x, b in zip(rs, base))
         cells = " | ".join(f"{med[p]:.1f}" for p in PASSES)
-        print(f"| {label} | {cells} | {med['wall_per_frame']:.1f} | {med['host_per_frame']:.1f} | {ratio:.2f} | "
-              f"{wall_ratio:.2f} |", flush=True)
+        print(
+            f"| {label} | {cells} | {med['wall_per_frame']:.1f} | {med['host_per_frame']:.1f} | {ratio:.2f} | "
+            f"{wall_ratio:.2f} |",
+            flush=True,
+        )
     return 0
 
 

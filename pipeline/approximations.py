@@ -1,5 +1,6 @@
 """One line per recorded approximation (Scene.approximations), shared by `scenes check`, the
 effect plan and the report, so the three say the same thing."""
+
 from __future__ import annotations
 
 SHOWN_PRIMS = 3

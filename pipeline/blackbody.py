@@ -6,6 +6,7 @@ primaries, D65 white, no chromatic adaptation), negative channels clipped to 0, 
 luminance 1 (Rec.709 weights) so the temperature tints a light without changing its brightness.
 This agrees with pxr.UsdLux.BlackbodyTemperatureAsRgb to ~1e-3 over 1667-10000 K.
 """
+
 from __future__ import annotations
 
 import warnings
@@ -18,9 +19,10 @@ from .rec709 import REC709
 
 @lru_cache(maxsize=256)
 def _blackbody_rgb(kelvin: float) -> tuple[float, float, float]:
-    with warnings.catch_warnings():   # colour warns about optional SciPy on import; not needed here
+    with warnings.catch_warnings():  # colour warns about optional SciPy on import; not needed here
         warnings.simplefilter("ignore")
         import colour
+
         sd = colour.sd_blackbody(kelvin, colour.SpectralShape(360, 830, 5))
         xyz = colour.sd_to_XYZ(sd, colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"])
         xy = colour.XYZ_to_xy(xyz)

@@ -2,6 +2,7 @@
 
 Pixel (px, py) has its centre at (px + 0.5, py + 0.5); row 0 is the TOP of the image, +X right.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -3,6 +3,7 @@ exposes `register(subparsers)`; the handler it sets returns the exit code.
 
 Conventions (README "Command-line conventions"): the command's output on stdout, diagnostics and
 progress on stderr (pipeline/console.py); exit codes below, the same for every command."""
+
 from __future__ import annotations
 
 import argparse
@@ -12,20 +13,20 @@ import sys
 from . import console
 
 # Exit codes of every command.
-OK = 0            # done, nothing failed
-FAILED = 1        # ran, but jobs failed, checks failed or regressions were found
-USAGE = 2         # bad usage or bad input (argparse's own code too): nothing was run
+OK = 0  # done, nothing failed
+FAILED = 1  # ran, but jobs failed, checks failed or regressions were found
+USAGE = 2  # bad usage or bad input (argparse's own code too): nothing was run
 
 # One module per command; the order is the order of `visreuse --help`.
-COMMANDS = ["scenes", "plan", "backends", "render", "run", "report", "sweep", "bench", "reproduce", "nightly",
-            "serve"]
+COMMANDS = ["scenes", "plan", "backends", "render", "run", "report", "sweep", "bench", "reproduce", "nightly", "serve"]
 
 
 def version() -> str:
     from importlib import metadata
+
     try:
         return metadata.version("visreuse")
-    except metadata.PackageNotFoundError:   # a checkout on PYTHONPATH, not installed
+    except metadata.PackageNotFoundError:  # a checkout on PYTHONPATH, not installed
         return "unknown (not installed)"
 
 
@@ -33,14 +34,23 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="visreuse",
         description="Evaluate visibility reuse for ReSTIR: USD scenes in; EXR images, timings, "
-                    "metrics and an HTML report out.",
-        epilog="Exit status: 0 ok, 1 failures or regressions, 2 bad usage or input.")
+        "metrics and an HTML report out.",
+        epilog="Exit status: 0 ok, 1 failures or regressions, 2 bad usage or input.",
+    )
     parser.add_argument("--version", action="version", version=f"visreuse {version()}")
     loud = parser.add_mutually_exclusive_group()
-    loud.add_argument("-q", "--quiet", action="store_const", const=-1, dest="verbosity", default=0,
-                      help="only warnings and errors on stderr (no progress)")
-    loud.add_argument("-v", "--verbose", action="store_const", const=1, dest="verbosity",
-                      help="also debug detail on stderr")
+    loud.add_argument(
+        "-q",
+        "--quiet",
+        action="store_const",
+        const=-1,
+        dest="verbosity",
+        default=0,
+        help="only warnings and errors on stderr (no progress)",
+    )
+    loud.add_argument(
+        "-v", "--verbose", action="store_const", const=1, dest="verbosity", help="also debug detail on stderr"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMANDS:
         importlib.import_module(f"pipeline.commands.{name}").register(sub)
@@ -50,9 +60,11 @@ def build_parser() -> argparse.ArgumentParser:
 def bad_input_errors() -> tuple[type[BaseException], ...]:
     """Exceptions that mean the user's input is wrong (exit 2) when a command lets one escape."""
     from renderers.params import ParameterError
+
     from .batch.spec import SpecError
     from .interchange import InterchangeError
     from .ir import SceneError
+
     return (SceneError, SpecError, ParameterError, InterchangeError, FileNotFoundError)
 
 

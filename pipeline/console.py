@@ -6,6 +6,7 @@ written through `tqdm.write` so a line never garbles a progress bar. `configure(
 the level from -q / -v. Progress is tqdm's bar on a terminal and plain log lines elsewhere (a CI
 log, a systemd journal), at most one every PLAIN_EVERY_S seconds plus the last.
 """
+
 from __future__ import annotations
 
 import logging
@@ -23,8 +24,9 @@ class _TqdmHandler(logging.Handler):
     def emit(self, record: logging.LogRecord) -> None:
         try:
             from tqdm import tqdm
+
             tqdm.write(self.format(record), file=sys.stderr)
-        except Exception:   # logging must never take the command down
+        except Exception:  # logging must never take the command down
             self.handleError(record)
 
 
@@ -67,10 +69,12 @@ class PlainProgress:
 
     def _line(self) -> None:
         self.last, self.logged = time.monotonic(), self.n
-        log.info("%s: %d/%d %s%s", self.desc, self.n, self.total, self.unit, f" ({self.postfix})" if self.postfix else "")
+        log.info(
+            "%s: %d/%d %s%s", self.desc, self.n, self.total, self.unit, f" ({self.postfix})" if self.postfix else ""
+        )
 
     def close(self) -> None:
-        if self.n != self.logged:       # the last count, unless update() just logged it
+        if self.n != self.logged:  # the last count, unless update() just logged it
             self._line()
 
 
@@ -81,5 +85,12 @@ def progress(total: int, desc: str, unit: str = "job", enabled: bool = True):
     if not sys.stderr.isatty():
         return PlainProgress(total, desc, unit)
     from tqdm import tqdm
-    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, dynamic_ncols=True,
-                bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}] {postfix}")
+
+    return tqdm(
+        total=total,
+        desc=desc,
+        unit=unit,
+        file=sys.stderr,
+        dynamic_ncols=True,
+        bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}<{remaining}] {postfix}",
+    )

@@ -9,6 +9,7 @@ light's primary axis (local -Z) and the emission direction,
     focus = lerp(|cos theta|^focus, focusTint, 1) = tint + (1 - tint) |cos theta|^focus
     factor (RGB) = cone * focus
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -4,27 +4,38 @@ Every backend samples the same records (the interchange carries them), so light 
 defined once: pick a record in proportion to `power` through an alias table, then a point on it.
 A record is EMITTER_FLOATS float32 values; the layout is docs/interchange.md's "Emitter record".
 """
+
 from __future__ import annotations
 
 import numpy as np
 
+from .emitter_shaping import shaped_flux_fraction, shaping_fields
+from .environment import dome_offsets, dome_power_weight
 from .ir import Scene
 from .rec709 import luminance
 
-from .emitter_shaping import shaping_fields, shaped_flux_fraction
-from .environment import dome_offsets, dome_power_weight
-
 EMITTER_FLOATS = 32
-TYPE_CODE = {"rect": 0, "disk": 1, "sphere": 2, "distant": 3, "point": 4, "triangle": 5, "vpl": 6,
-             "dome": 7}
+TYPE_CODE = {"rect": 0, "disk": 1, "sphere": 2, "distant": 3, "point": 4, "triangle": 5, "vpl": 6, "dome": 7}
 # Record fields: name -> slice. The C++ and GLSL readers use the same offsets.
 FIELDS: dict[str, int | slice] = {
-    "type": 0, "p": slice(1, 4), "a": slice(4, 7), "b": slice(7, 10), "n": slice(10, 13),
-    "radiance": slice(13, 16), "param": 16, "measure": 17, "power": 18, "source": 19,
+    "type": 0,
+    "p": slice(1, 4),
+    "a": slice(4, 7),
+    "b": slice(7, 10),
+    "n": slice(10, 13),
+    "radiance": slice(13, 16),
+    "param": 16,
+    "measure": 17,
+    "power": 18,
+    "source": 19,
     # UsdLux.ShapingAPI (pipeline/emitter_shaping.py): primary axis (unit, world), cone cutoff
     # and smooth start (radians), focus exponent, focus tint, shaped flag (0: no shaping).
-    "axis": slice(20, 23), "cone_cutoff": 23, "cone_smooth_start": 24, "focus": 25,
-    "focus_tint": slice(26, 29), "shaped": 29,
+    "axis": slice(20, 23),
+    "cone_cutoff": 23,
+    "cone_smooth_start": 24,
+    "focus": 25,
+    "focus_tint": slice(26, 29),
+    "shaped": 29,
 }
 
 
@@ -55,8 +66,9 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
     offsets = dome_offsets(scene)
     shaping = None
 
-    def record(kind, p, a=(0, 0, 0), b=(0, 0, 0), n=(0, 0, 0), radiance=(0, 0, 0),
-               param=0.0, measure=0.0, power=0.0, source=0):
+    def record(
+        kind, p, a=(0, 0, 0), b=(0, 0, 0), n=(0, 0, 0), radiance=(0, 0, 0), param=0.0, measure=0.0, power=0.0, source=0
+    ):
         r = np.zeros(EMITTER_FLOATS, dtype=np.float64)
         r[0] = TYPE_CODE[kind]
         r[FIELDS["p"]], r[FIELDS["a"]], r[FIELDS["b"]], r[FIELDS["n"]] = p, a, b, n
@@ -77,32 +89,57 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
         if light.type == "dome":
             axes = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0)
             w, h = (0, 0) if light.texture is None else light.texture.shape[1::-1]
-            record("dome", (offsets.get(index, 0), w, h), axes[:, 0], axes[:, 1], axes[:, 2], L,
-                   0.0, 4 * np.pi, dome_power_weight(light) * np.pi * scene_radius ** 2, index)
+            record(
+                "dome",
+                (offsets.get(index, 0), w, h),
+                axes[:, 0],
+                axes[:, 1],
+                axes[:, 2],
+                L,
+                0.0,
+                4 * np.pi,
+                dome_power_weight(light) * np.pi * scene_radius**2,
+                index,
+            )
         elif light.type == "rect":
             a = _xform_vector(m, (light.width, 0, 0))
             b = _xform_vector(m, (0, light.height, 0))
             corner = _xform_point(m, (-light.width / 2, -light.height / 2, 0))
             cross = np.cross(a, b)
             area = float(np.linalg.norm(cross))
-            record("rect", corner, a, b, -cross / area, L, 0.0, area,
-                   luminance(L) * area * np.pi, index)
+            record("rect", corner, a, b, -cross / area, L, 0.0, area, luminance(L) * area * np.pi, index)
         elif light.type == "disk":
             a = _xform_vector(m, (light.radius, 0, 0))
             b = _xform_vector(m, (0, light.radius, 0))
             cross = np.cross(a, b)
             area = float(np.pi * np.linalg.norm(cross))
-            record("disk", _xform_point(m, (0, 0, 0)), a, b, -cross / np.linalg.norm(cross), L,
-                   0.0, area, luminance(L) * area * np.pi, index)
+            record(
+                "disk",
+                _xform_point(m, (0, 0, 0)),
+                a,
+                b,
+                -cross / np.linalg.norm(cross),
+                L,
+                0.0,
+                area,
+                luminance(L) * area * np.pi,
+                index,
+            )
         elif light.type == "sphere":
             scale = float(np.mean(np.linalg.norm(m[:3, :3], axis=0)))
             r = light.radius * scale
             area = 4 * np.pi * r * r
-            record("sphere", _xform_point(m, (0, 0, 0)), radiance=L, param=r, measure=area,
-                   power=luminance(L) * area * np.pi, source=index)
+            record(
+                "sphere",
+                _xform_point(m, (0, 0, 0)),
+                radiance=L,
+                param=r,
+                measure=area,
+                power=luminance(L) * area * np.pi,
+                source=index,
+            )
         elif light.type == "point":
-            record("point", _xform_point(m, (0, 0, 0)), radiance=L,
-                   power=luminance(L) * 4 * np.pi, source=index)
+            record("point", _xform_point(m, (0, 0, 0)), radiance=L, power=luminance(L) * 4 * np.pi, source=index)
         elif light.type == "distant":
             to_light = _xform_vector(m, (0, 0, 1))
             to_light /= np.linalg.norm(to_light)
@@ -110,8 +147,15 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
             cos_half = float(np.cos(half))
             solid_angle = float(2 * np.pi * (1 - cos_half))
             irradiance = L * solid_angle if half > 0 else L
-            record("distant", to_light, radiance=L, param=cos_half, measure=solid_angle,
-                   power=luminance(irradiance) * np.pi * scene_radius ** 2, source=index)
+            record(
+                "distant",
+                to_light,
+                radiance=L,
+                param=cos_half,
+                measure=solid_angle,
+                power=luminance(irradiance) * np.pi * scene_radius**2,
+                source=index,
+            )
         else:  # the loader only makes LIGHT_TYPES
             raise ValueError(f"{light.path}: unknown light type {light.type!r}")
 
@@ -127,7 +171,7 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
         if mesh.left_handed:
             cross = -cross
         double_area = np.linalg.norm(cross, axis=1)
-        keep = double_area > 0      # degenerate triangles emit nothing and are never sampled
+        keep = double_area > 0  # degenerate triangles emit nothing and are never sampled
         L = np.asarray(mesh.emission, dtype=np.float64)
         lum = luminance(L)
         # one block of records for all of the mesh's triangles (a per-triangle loop took

@@ -13,6 +13,7 @@ a lone bright one ("a sun") is found exactly.
 Row layout (8 float32): R, G, B, pdf (1/sr), alias probability, alias index (within the dome),
 0, 0.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -75,10 +76,10 @@ def alias_table(weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if scaled[l] < 1.0:
             large.pop()
             small.append(l)
-    return prob, alias          # leftovers keep probability 1 (float round-off)
+    return prob, alias  # leftovers keep probability 1 (float round-off)
 
 
-_ROWS: dict = {}      # (id of the texture, radiance) -> (texture, rows): a big map's table is built once
+_ROWS: dict = {}  # (id of the texture, radiance) -> (texture, rows): a big map's table is built once
 
 
 def environment_table(scene: Scene) -> np.ndarray:
@@ -97,26 +98,27 @@ def _dome_rows(light: Light) -> np.ndarray:
     if len(_ROWS) > 8:
         _ROWS.clear()
     tex = light.texture
-    assert tex is not None    # _dome_rows is only called for textured domes
+    assert tex is not None  # _dome_rows is only called for textured domes
     w = _weights(light)
     total = w.sum()
     flat = w.reshape(-1)
-    pdf = np.where(total > 0, flat / max(total, 1e-300), 0.0) / texel_solid_angles(
-        tex.shape[1], tex.shape[0]).reshape(-1)
+    pdf = np.where(total > 0, flat / max(total, 1e-300), 0.0) / texel_solid_angles(tex.shape[1], tex.shape[0]).reshape(
+        -1
+    )
     prob, alias = alias_table(flat)
     r = np.zeros((flat.size, TEXEL_FLOATS), dtype=np.float64)
     r[:, 0:3] = tex.reshape(-1, 3)
     r[:, 3], r[:, 4], r[:, 5] = pdf, prob, alias
     out = r.astype(np.float32)
     out.flags.writeable = False
-    _ROWS[key] = (tex, out)     # holding the texture keeps its id from being reused
+    _ROWS[key] = (tex, out)  # holding the texture keeps its id from being reused
     return out
 
 
 def latlong_direction(x: np.ndarray, cos_theta: np.ndarray) -> np.ndarray:
     """Dome-local unit directions at image coordinate x in [0, 1) and cos(polar angle)."""
     lon = np.pi * (1.0 - 2.0 * x)
-    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_theta ** 2))
+    sin_t = np.sqrt(np.maximum(0.0, 1.0 - cos_theta**2))
     return np.stack([sin_t * np.sin(lon), cos_theta, sin_t * np.cos(lon)], axis=-1)
 
 

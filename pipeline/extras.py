@@ -1,5 +1,6 @@
 """The optional parts of visreuse and the pip extra that installs each (pyproject.toml's
 [project.optional-dependencies]), so a missing one says how to get it."""
+
 from __future__ import annotations
 
 import importlib.util
@@ -16,6 +17,6 @@ def missing(module: str) -> str | None:
     """None when `module` can be imported, else the sentence saying which extra installs it."""
     try:
         found = importlib.util.find_spec(module) is not None
-    except (ImportError, ValueError):   # a None in sys.modules, a broken parent package
+    except (ImportError, ValueError):  # a None in sys.modules, a broken parent package
         found = False
     return None if found else not_installed(module)

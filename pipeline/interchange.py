@@ -4,6 +4,7 @@ A scene is a folder with `scene.json` (the header, schema: docs/interchange.sche
 `scene.bin` (raw little-endian buffers the header points into, each 16-byte aligned).
 `write` and `read` round-trip the IR exactly; the C++ reader validates the same header.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -18,7 +19,7 @@ from .environment import TEXEL_FLOATS, environment_table
 from .ir import WRAP_MODES, Camera, Light, Mesh, Scene, Shaping, Texture, VplRequest
 
 FORMAT = "visreuse-scene"
-VERSION = 2   # 2: per-mesh corner albedo, uvs and albedo texture; top-level textures; shaped lights and domes
+VERSION = 2  # 2: per-mesh corner albedo, uvs and albedo texture; top-level textures; shaped lights and domes
 DTYPES = {"float32": "<f4", "float64": "<f8", "uint32": "<u4"}
 
 
@@ -37,8 +38,7 @@ class _BufferWriter:
         pad = (-self.offset) % 16
         self.chunks.append(b"\0" * pad)
         self.offset += pad
-        self.table[name] = {"dtype": dtype, "shape": list(np.shape(array)),
-                            "offset": self.offset, "nbytes": len(data)}
+        self.table[name] = {"dtype": dtype, "shape": list(np.shape(array)), "offset": self.offset, "nbytes": len(data)}
         self.chunks.append(data)
         self.offset += len(data)
         return name
@@ -52,12 +52,15 @@ def _albedo_fields(buf: _BufferWriter, i: int, m: Mesh, texture_count: int) -> d
             raise InterchangeError(f"mesh {m.path}: {name} has shape {np.shape(array)}, expected ({t}, 3, {inner})")
     if m.albedo_texture is not None:
         if not 0 <= m.albedo_texture < texture_count:
-            raise InterchangeError(f"mesh {m.path}: albedo_texture {m.albedo_texture} is not one of the "
-                                   f"scene's {texture_count} textures")
+            raise InterchangeError(
+                f"mesh {m.path}: albedo_texture {m.albedo_texture} is not one of the scene's {texture_count} textures"
+            )
         if m.uvs is None:
             raise InterchangeError(f"mesh {m.path}: an albedo texture needs uvs")
     return {
-        "corner_albedo": None if m.corner_albedo is None else buf.add(f"mesh{i}.corner_albedo", m.corner_albedo, "float32"),
+        "corner_albedo": None
+        if m.corner_albedo is None
+        else buf.add(f"mesh{i}.corner_albedo", m.corner_albedo, "float32"),
         "uvs": None if m.uvs is None else buf.add(f"mesh{i}.uvs", m.uvs, "float32"),
         "albedo_texture": None if m.albedo_texture is None else int(m.albedo_texture),
     }
@@ -69,8 +72,12 @@ def _texture_entry(buf: _BufferWriter, k: int, t: Texture) -> dict:
     for axis, mode in (("wrap_s", t.wrap_s), ("wrap_t", t.wrap_t)):
         if mode not in WRAP_MODES:
             raise InterchangeError(f"texture {t.path}: {axis} {mode!r} is not one of {', '.join(WRAP_MODES)}")
-    return {"path": t.path, "wrap_s": t.wrap_s, "wrap_t": t.wrap_t,
-            "pixels": buf.add(f"texture{k}.pixels", t.pixels, "float32")}
+    return {
+        "path": t.path,
+        "wrap_s": t.wrap_s,
+        "wrap_t": t.wrap_t,
+        "pixels": buf.add(f"texture{k}.pixels", t.pixels, "float32"),
+    }
 
 
 def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
@@ -83,8 +90,13 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
         "resolution": list(scene.resolution),
         "frames": scene.frames,
         "fps": scene.fps,
-        "camera": {"path": cam.path, "tan_half_fov_y": cam.tan_half_fov_y, "near": cam.near,
-                   "far": cam.far, "to_world": buf.add("camera.to_world", cam.to_world, "float64")},
+        "camera": {
+            "path": cam.path,
+            "tan_half_fov_y": cam.tan_half_fov_y,
+            "near": cam.near,
+            "far": cam.far,
+            "to_world": buf.add("camera.to_world", cam.to_world, "float64"),
+        },
         "meshes": [],
         "lights": [],
         "vpl": None if scene.vpl is None else {"count": scene.vpl.count, "clamp": scene.vpl.clamp},
@@ -92,37 +104,53 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
         "approximations": scene.approximations,
     }
     for i, m in enumerate(scene.meshes):
-        header["meshes"].append({
-            "path": m.path,
-            "positions": buf.add(f"mesh{i}.positions", m.positions, "float32"),
-            "indices": buf.add(f"mesh{i}.indices", m.indices, "uint32"),
-            "to_world": buf.add(f"mesh{i}.to_world", m.to_world, "float64"),
-            "albedo": [float(x) for x in m.albedo],
-            "emission": [float(x) for x in m.emission],
-            "left_handed": bool(m.left_handed),
-            **_albedo_fields(buf, i, m, len(scene.textures)),
-        })
+        header["meshes"].append(
+            {
+                "path": m.path,
+                "positions": buf.add(f"mesh{i}.positions", m.positions, "float32"),
+                "indices": buf.add(f"mesh{i}.indices", m.indices, "uint32"),
+                "to_world": buf.add(f"mesh{i}.to_world", m.to_world, "float64"),
+                "albedo": [float(x) for x in m.albedo],
+                "emission": [float(x) for x in m.emission],
+                "left_handed": bool(m.left_handed),
+                **_albedo_fields(buf, i, m, len(scene.textures)),
+            }
+        )
     header["textures"] = [_texture_entry(buf, k, t) for k, t in enumerate(scene.textures)]
     for i, l in enumerate(scene.lights):
         entry = {
-            "path": l.path, "type": l.type, "radiance": [float(x) for x in l.radiance],
-            "width": l.width, "height": l.height, "radius": l.radius, "angle_deg": l.angle_deg,
+            "path": l.path,
+            "type": l.type,
+            "radiance": [float(x) for x in l.radiance],
+            "width": l.width,
+            "height": l.height,
+            "radius": l.radius,
+            "angle_deg": l.angle_deg,
             "to_world": buf.add(f"light{i}.to_world", l.to_world, "float64"),
         }
         if l.shaping is not None:
             sh = l.shaping
-            entry["shaping"] = {"cone_angle_deg": sh.cone_angle_deg, "cone_softness": sh.cone_softness,
-                                "focus": sh.focus, "focus_tint": [float(x) for x in sh.focus_tint]}
+            entry["shaping"] = {
+                "cone_angle_deg": sh.cone_angle_deg,
+                "cone_softness": sh.cone_softness,
+                "focus": sh.focus,
+                "focus_tint": [float(x) for x in sh.focus_tint],
+            }
         if l.texture is not None:
             entry["texture"] = buf.add(f"light{i}.texture", l.texture, "float32")
         header["lights"].append(entry)
     records = np.stack([emitter_records(scene, f) for f in range(scene.frames)])
-    header["emitters"] = {"buffer": buf.add("emitters", records.reshape(scene.frames, -1, EMITTER_FLOATS),
-                                            "float32"),
-                          "count": int(records.shape[1]), "record_floats": EMITTER_FLOATS}
+    header["emitters"] = {
+        "buffer": buf.add("emitters", records.reshape(scene.frames, -1, EMITTER_FLOATS), "float32"),
+        "count": int(records.shape[1]),
+        "record_floats": EMITTER_FLOATS,
+    }
     texels = environment_table(scene)
-    header["environment"] = {"buffer": buf.add("environment", texels, "float32"),
-                             "count": int(len(texels)), "texel_floats": TEXEL_FLOATS}
+    header["environment"] = {
+        "buffer": buf.add("environment", texels, "float32"),
+        "count": int(len(texels)),
+        "texel_floats": TEXEL_FLOATS,
+    }
     header["buffers"] = buf.table
     blob = b"".join(buf.chunks)
     digest = hashlib.sha256(json.dumps(header, sort_keys=True).encode() + blob).hexdigest()
@@ -152,8 +180,10 @@ def _array(header: dict, blob: bytes, name: str) -> np.ndarray:
         raise InterchangeError(f"buffer {name!r}: missing or bad entry ({e})") from None
     end = entry["offset"] + entry["nbytes"]
     if entry["nbytes"] != count * np.dtype(dtype).itemsize or end > len(blob):
-        raise InterchangeError(f"buffer {name!r}: {entry['nbytes']} bytes at {entry['offset']} "
-                               f"do not fit shape {entry['shape']} in a {len(blob)}-byte scene.bin")
+        raise InterchangeError(
+            f"buffer {name!r}: {entry['nbytes']} bytes at {entry['offset']} "
+            f"do not fit shape {entry['shape']} in a {len(blob)}-byte scene.bin"
+        )
     return np.frombuffer(blob, dtype=dtype, count=count, offset=entry["offset"]).reshape(entry["shape"]).copy()
 
 
@@ -177,17 +207,40 @@ def read(folder: str | Path) -> Scene:
     c = header["camera"]
     camera = Camera(c["path"], _array(header, blob, c["to_world"]), c["tan_half_fov_y"], c["near"], c["far"])
     optional = lambda name: None if name is None else _array(header, blob, name)  # noqa: E731
-    meshes = [Mesh(m["path"], _array(header, blob, m["positions"]), _array(header, blob, m["indices"]),
-                   _array(header, blob, m["to_world"]), np.array(m["albedo"]), np.array(m["emission"]),
-                   m["left_handed"], optional(m.get("corner_albedo")), optional(m.get("uvs")),
-                   m.get("albedo_texture")) for m in header["meshes"]]
-    textures = [Texture(t["path"], _array(header, blob, t["pixels"]), t["wrap_s"], t["wrap_t"])
-                for t in header.get("textures", [])]
+    meshes = [
+        Mesh(
+            m["path"],
+            _array(header, blob, m["positions"]),
+            _array(header, blob, m["indices"]),
+            _array(header, blob, m["to_world"]),
+            np.array(m["albedo"]),
+            np.array(m["emission"]),
+            m["left_handed"],
+            optional(m.get("corner_albedo")),
+            optional(m.get("uvs")),
+            m.get("albedo_texture"),
+        )
+        for m in header["meshes"]
+    ]
+    textures = [
+        Texture(t["path"], _array(header, blob, t["pixels"]), t["wrap_s"], t["wrap_t"])
+        for t in header.get("textures", [])
+    ]
     lights = [_light(header, blob, l) for l in header["lights"]]
     vpl = None if header["vpl"] is None else VplRequest(**header["vpl"])
-    return Scene(header["source"], tuple(header["resolution"]), header["frames"], header["fps"],
-                 camera, meshes, lights, vpl, header.get("declared", {}),
-                 textures=textures, approximations=header.get("approximations", []))
+    return Scene(
+        header["source"],
+        tuple(header["resolution"]),
+        header["frames"],
+        header["fps"],
+        camera,
+        meshes,
+        lights,
+        vpl,
+        header.get("declared", {}),
+        textures=textures,
+        approximations=header.get("approximations", []),
+    )
 
 
 def _light(header: dict, blob: bytes, l: dict) -> Light:
@@ -196,8 +249,18 @@ def _light(header: dict, blob: bytes, l: dict) -> Light:
         sh = l["shaping"]
         shaping = Shaping(sh["cone_angle_deg"], sh["cone_softness"], sh["focus"], np.array(sh["focus_tint"]))
     texture = _array(header, blob, l["texture"]) if "texture" in l else None
-    return Light(l["path"], l["type"], _array(header, blob, l["to_world"]), np.array(l["radiance"]),
-                 l["width"], l["height"], l["radius"], l["angle_deg"], shaping, texture)
+    return Light(
+        l["path"],
+        l["type"],
+        _array(header, blob, l["to_world"]),
+        np.array(l["radiance"]),
+        l["width"],
+        l["height"],
+        l["radius"],
+        l["angle_deg"],
+        shaping,
+        texture,
+    )
 
 
 def read_emitters(folder: str | Path) -> np.ndarray:

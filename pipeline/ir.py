@@ -9,6 +9,7 @@ Conventions (docs/conventions.md has the long form):
   intensity * 2^exposure * color (* blackbody RGB), divided by the area when `normalize` is on.
 - Colours are linear Rec.709 RGB.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -22,13 +23,13 @@ LIGHT_TYPES = ("rect", "disk", "sphere", "distant", "point", "dome")
 @dataclass
 class Camera:
     path: str
-    to_world: np.ndarray          # (F, 4, 4) camera -> world per frame
-    tan_half_fov_y: float         # from verticalAperture / (2 * focalLength)
+    to_world: np.ndarray  # (F, 4, 4) camera -> world per frame
+    tan_half_fov_y: float  # from verticalAperture / (2 * focalLength)
     near: float
     far: float
 
 
-WRAP_MODES = ("repeat", "clamp", "mirror", "black")   # UsdUVTexture wrapS/wrapT (useMetadata -> repeat)
+WRAP_MODES = ("repeat", "clamp", "mirror", "black")  # UsdUVTexture wrapS/wrapT (useMetadata -> repeat)
 
 
 @dataclass
@@ -39,27 +40,28 @@ class Texture:
     UsdUVTexture's `scale` and `bias`, so backends only filter and wrap. Row 0 is the image's
     top row; UV (0, 0) is its bottom-left corner (USD's st convention: t points up).
     """
-    path: str                     # the asset path as resolved (for records and messages)
-    pixels: np.ndarray            # (H, W, 3) float32, linear RGB, scale and bias applied
-    wrap_s: str = "repeat"        # one of WRAP_MODES
+
+    path: str  # the asset path as resolved (for records and messages)
+    pixels: np.ndarray  # (H, W, 3) float32, linear RGB, scale and bias applied
+    wrap_s: str = "repeat"  # one of WRAP_MODES
     wrap_t: str = "repeat"
 
 
 @dataclass
 class Mesh:
     path: str
-    positions: np.ndarray         # (N, 3) float32, local space (metres, Y-up applied in to_world)
-    indices: np.ndarray           # (T, 3) uint32, fan-triangulated, winding as authored
-    to_world: np.ndarray          # (F, 4, 4)
-    albedo: np.ndarray            # (3,) diffuseColor, two-sided Lambertian
-    emission: np.ndarray          # (3,) emissiveColor radiance; nonzero -> every triangle is a light
-    left_handed: bool = False     # USD orientation == leftHanded flips the front face
+    positions: np.ndarray  # (N, 3) float32, local space (metres, Y-up applied in to_world)
+    indices: np.ndarray  # (T, 3) uint32, fan-triangulated, winding as authored
+    to_world: np.ndarray  # (F, 4, 4)
+    albedo: np.ndarray  # (3,) diffuseColor, two-sided Lambertian
+    emission: np.ndarray  # (3,) emissiveColor radiance; nonzero -> every triangle is a light
+    left_handed: bool = False  # USD orientation == leftHanded flips the front face
     # Spatially varying albedo (None: the constant `albedo` above). The shading albedo is
     #   corner_albedo interpolated with the hit's barycentrics (or `albedo` when None)
     #   x texture(uv interpolated the same way) when albedo_texture is set.
-    corner_albedo: np.ndarray | None = None   # (T, 3, 3) float32 linear RGB per triangle corner
-    uvs: np.ndarray | None = None             # (T, 3, 2) float32 per triangle corner
-    albedo_texture: int | None = None         # index into Scene.textures
+    corner_albedo: np.ndarray | None = None  # (T, 3, 3) float32 linear RGB per triangle corner
+    uvs: np.ndarray | None = None  # (T, 3, 2) float32 per triangle corner
+    albedo_texture: int | None = None  # index into Scene.textures
 
     @property
     def animated(self) -> bool:
@@ -74,23 +76,24 @@ class Shaping:
     factor = (1 - smoothstep(theta, smooth_start, cutoff)) [0 beyond cutoff]
              * lerp(|cos theta|^focus, focus_tint, 1).
     """
-    cone_angle_deg: float = 90.0      # shaping:cone:angle (USD's fallback is 90)
-    cone_softness: float = 0.0        # shaping:cone:softness, clamped to [0, 1]
-    focus: float = 0.0                # shaping:focus, < 0 read as 0
-    focus_tint: np.ndarray = field(default_factory=lambda: np.zeros(3))   # shaping:focusTint
+
+    cone_angle_deg: float = 90.0  # shaping:cone:angle (USD's fallback is 90)
+    cone_softness: float = 0.0  # shaping:cone:softness, clamped to [0, 1]
+    focus: float = 0.0  # shaping:focus, < 0 read as 0
+    focus_tint: np.ndarray = field(default_factory=lambda: np.zeros(3))  # shaping:focusTint
 
 
 @dataclass
 class Light:
     path: str
-    type: str                     # one of LIGHT_TYPES
-    to_world: np.ndarray          # (F, 4, 4)
-    radiance: np.ndarray          # (3,) rect/disk/sphere/distant(angle>0)/dome: radiance;
+    type: str  # one of LIGHT_TYPES
+    to_world: np.ndarray  # (F, 4, 4)
+    radiance: np.ndarray  # (3,) rect/disk/sphere/distant(angle>0)/dome: radiance;
     #                               point: intensity (W/sr); distant with angle 0: irradiance
-    width: float = 0.0            # rect
-    height: float = 0.0           # rect
-    radius: float = 0.0           # disk, sphere
-    angle_deg: float = 0.0        # distant: full apex angle of the cone
+    width: float = 0.0  # rect
+    height: float = 0.0  # rect
+    radius: float = 0.0  # disk, sphere
+    angle_deg: float = 0.0  # distant: full apex angle of the cone
     shaping: Shaping | None = None  # rect, disk, sphere, point: UsdLux.ShapingAPI
     # dome: a lat-long texture (H, W, 3) float32 linear RGB, row 0 = latitude +pi/2 (the OpenEXR
     # lat-long layout); None = constant `radiance`. Emitted radiance = radiance * texel.
@@ -104,21 +107,22 @@ class Light:
 @dataclass
 class VplRequest:
     """Instant radiosity (Keller 1997): paths from the lights deposit VPLs at the first bounce."""
-    count: int = 256              # VPLs per frame
-    clamp: float = 10.0           # geometry-term clamp (1/m^2), the usual bias/variance trade
+
+    count: int = 256  # VPLs per frame
+    clamp: float = 10.0  # geometry-term clamp (1/m^2), the usual bias/variance trade
 
 
 @dataclass
 class Scene:
-    source: str                   # file path of the stage
-    resolution: tuple[int, int]   # (width, height)
+    source: str  # file path of the stage
+    resolution: tuple[int, int]  # (width, height)
     frames: int
     fps: float
     camera: Camera
     meshes: list[Mesh] = field(default_factory=list)
     lights: list[Light] = field(default_factory=list)
     vpl: VplRequest | None = None
-    declared: dict[str, Any] = field(default_factory=dict)   # customLayerData["visreuse"]
+    declared: dict[str, Any] = field(default_factory=dict)  # customLayerData["visreuse"]
     textures: list[Texture] = field(default_factory=list)
     # What the loader approximated or ignored, one entry per kind:
     #   {"kind": "...", "prims": [...], "count": N, "what": "human sentence"}.
@@ -131,8 +135,7 @@ class Scene:
 
     @property
     def animated(self) -> bool:
-        return (self.frames > 1 and (
-            any(m.animated for m in self.meshes) or any(l.animated for l in self.lights)))
+        return self.frames > 1 and (any(m.animated for m in self.meshes) or any(l.animated for l in self.lights))
 
     @property
     def camera_animated(self) -> bool:

@@ -1,8 +1,9 @@
 """The effect plan: which passes, methods and metrics a scene calls for, and why not the others.
 
-Content rules (DESIGN.md "Data flow" 2), then the scene's own declaration in
+Content rules (docs/architecture.md "Data flow" 2), then the scene's own declaration in
 customLayerData["visreuse"] ("methods", "metrics": restrict to these; "skip": {name: reason}).
 """
+
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
@@ -14,7 +15,7 @@ from renderers.params import METHODS
 
 from .ir import Scene, SceneError
 
-CHROMATICITY_THRESHOLD = 0.02        # rg-chromaticity distance that makes two emitters "distinct"
+CHROMATICITY_THRESHOLD = 0.02  # rg-chromaticity distance that makes two emitters "distinct"
 # The method table's `plan` column: every scene, or only where lights differ in colour.
 ALWAYS_METHODS = tuple(m.id for m in methods().values() if m.plan == "always")
 COLOUR_METHODS = tuple(m.id for m in methods().values() if m.plan == "colour")
@@ -31,7 +32,7 @@ class Item:
 
 @dataclass
 class Skipped:
-    kind: str            # "pass", "method" or "metric"
+    kind: str  # "pass", "method" or "metric"
     name: str
     reason: str
 
@@ -44,7 +45,7 @@ class Plan:
     metrics: list[Item] = field(default_factory=list)
     skipped: list[Skipped] = field(default_factory=list)
     summary: dict = field(default_factory=dict)
-    approximations: list[dict] = field(default_factory=list)   # Scene.approximations
+    approximations: list[dict] = field(default_factory=list)  # Scene.approximations
 
     def names(self, kind: str) -> list[str]:
         return [i.name for i in getattr(self, kind)]
@@ -54,10 +55,12 @@ class Plan:
 
     def format(self) -> str:
         s = self.summary
-        lines = [f"effect plan for {self.scene}",
-                 f"  {s['frames']} frame(s) at {s['resolution'][0]}x{s['resolution'][1]}, "
-                 f"{s['lights']} light(s) {s['light_types']}, {s['emissive_meshes']} emissive mesh(es) "
-                 f"({s['emissive_triangles']} triangles), features: {', '.join(s['features']) or 'none'}"]
+        lines = [
+            f"effect plan for {self.scene}",
+            f"  {s['frames']} frame(s) at {s['resolution'][0]}x{s['resolution'][1]}, "
+            f"{s['lights']} light(s) {s['light_types']}, {s['emissive_meshes']} emissive mesh(es) "
+            f"({s['emissive_triangles']} triangles), features: {', '.join(s['features']) or 'none'}",
+        ]
         for kind in ("passes", "methods", "metrics"):
             lines.append(f"{kind}:")
             lines += [f"  + {i.name:28s} {i.reason}" for i in getattr(self, kind)]
@@ -66,6 +69,7 @@ class Plan:
             lines += [f"  - {k.kind + ' ' + k.name:28s} {k.reason}" for k in self.skipped]
         if self.approximations:
             from .approximations import format_all
+
             lines.append("approximated (the scene as loaded differs from the stage):")
             lines += [f"  ~ {line}" for line in format_all(self.approximations)]
         return "\n".join(lines)
@@ -75,11 +79,11 @@ def features(scene: Scene) -> set[str]:
     """Scene features a backend must support (compared with Renderer.features)."""
     found = {light.type for light in scene.lights}
     if any(light.shaping is not None for light in scene.lights):
-        found.add("shaping")           # UsdLux.ShapingAPI spots
+        found.add("shaping")  # UsdLux.ShapingAPI spots
     if scene.emissive_meshes:
         found.add("emissive_mesh")
     if any(m.corner_albedo is not None or m.albedo_texture is not None for m in scene.meshes):
-        found.add("varying_albedo")    # per-corner colours or a texture (docs/interchange.md)
+        found.add("varying_albedo")  # per-corner colours or a texture (docs/interchange.md)
     if scene.vpl is not None:
         found.add("vpl")
     if scene.animated:
@@ -106,8 +110,10 @@ def emitter_chromaticities(scene: Scene) -> list[tuple[str, np.ndarray]]:
     colours = [(l.path, _light_colour(l)) for l in scene.lights] + [(m.path, m.emission) for m in scene.meshes]
     if scene.vpl is not None:
         # Distinct colours only (many lights share one, many meshes one albedo): the pairs stay few.
-        sources = _distinct([(l.path, l.radiance) for l in scene.lights if l.type != "distant"] +
-                            [(m.path, m.emission) for m in scene.meshes])
+        sources = _distinct(
+            [(l.path, l.radiance) for l in scene.lights if l.type != "distant"]
+            + [(m.path, m.emission) for m in scene.meshes]
+        )
         albedos = _distinct([(m.path, m.albedo) for m in scene.meshes])
         colours += [(f"{path} via {mesh}", rgb * albedo) for path, rgb in sources for mesh, albedo in albedos]
     for path, rgb in colours:
@@ -172,13 +178,20 @@ def make_plan(scene: Scene) -> Plan:
         skip("metric", "temporal_delay", reason)
     domes = [l.path for l in scene.lights if l.type == "dome"]
     if domes:
-        run("pass", "environment_importance", f"dome light(s) {', '.join(domes)}: directions drawn "
-            "from the texel alias table (pipeline/environment.py), the dome seen on camera misses")
+        run(
+            "pass",
+            "environment_importance",
+            f"dome light(s) {', '.join(domes)}: directions drawn "
+            "from the texel alias table (pipeline/environment.py), the dome seen on camera misses",
+        )
     else:
         skip("pass", "environment_importance", "no DomeLight")
     if scene.vpl is not None:
-        run("pass", "instant_radiosity",
-            f"customLayerData.visreuse.vpl: {scene.vpl.count} VPLs, clamp {scene.vpl.clamp}")
+        run(
+            "pass",
+            "instant_radiosity",
+            f"customLayerData.visreuse.vpl: {scene.vpl.count} VPLs, clamp {scene.vpl.clamp}",
+        )
     else:
         skip("pass", "instant_radiosity", "no VPL request in customLayerData.visreuse.vpl")
 
@@ -222,8 +235,11 @@ def _apply_declaration(scene: Scene, declared: dict, want: dict, why: dict) -> N
             raise SceneError(scene.source, f"customLayerData.visreuse.{key}", "must be a list of names")
         unknown = [n for n in listed if n not in known[kind]]
         if unknown:
-            raise SceneError(scene.source, f"customLayerData.visreuse.{key}",
-                             f"unknown {kind}(s) {unknown}; known: {', '.join(known[kind])}")
+            raise SceneError(
+                scene.source,
+                f"customLayerData.visreuse.{key}",
+                f"unknown {kind}(s) {unknown}; known: {', '.join(known[kind])}",
+            )
         for name in list(want[kind]):
             if name not in listed and want[kind][name] is not None:
                 want[kind][name] = None
@@ -234,8 +250,7 @@ def _apply_declaration(scene: Scene, declared: dict, want: dict, why: dict) -> N
     for name, reason in skips.items():
         kinds = [k for k in known if name in known[k]]
         if not kinds:
-            raise SceneError(scene.source, "customLayerData.visreuse.skip",
-                             f"unknown pass, method or metric {name!r}")
+            raise SceneError(scene.source, "customLayerData.visreuse.skip", f"unknown pass, method or metric {name!r}")
         for kind in kinds:
             if want[kind].get(name) is not None:
                 want[kind][name] = None
@@ -247,10 +262,17 @@ def _summary(scene: Scene) -> dict:
     for light in scene.lights:
         types[light.type] = types.get(light.type, 0) + 1
     emissive = scene.emissive_meshes
-    return {"frames": scene.frames, "fps": scene.fps, "resolution": list(scene.resolution),
-            "lights": len(scene.lights), "light_types": dict(sorted(types.items())),
-            "emissive_meshes": len(emissive),
-            "emissive_triangles": int(sum(len(m.indices) for m in emissive)),
-            "animated": scene.animated, "camera_animated": scene.camera_animated,
-            "vpl": None if scene.vpl is None else asdict(scene.vpl),
-            "features": sorted(features(scene)), "purpose": scene.declared.get("purpose", "")}
+    return {
+        "frames": scene.frames,
+        "fps": scene.fps,
+        "resolution": list(scene.resolution),
+        "lights": len(scene.lights),
+        "light_types": dict(sorted(types.items())),
+        "emissive_meshes": len(emissive),
+        "emissive_triangles": int(sum(len(m.indices) for m in emissive)),
+        "animated": scene.animated,
+        "camera_animated": scene.camera_animated,
+        "vpl": None if scene.vpl is None else asdict(scene.vpl),
+        "features": sorted(features(scene)),
+        "purpose": scene.declared.get("purpose", ""),
+    }

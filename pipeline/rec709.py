@@ -1,4 +1,5 @@
-"""Rec.709 luminance: the target function p_hat of METHODS.md and every metric's luminance."""
+"""Rec.709 luminance: the target function p_hat of docs/spec.md and every metric's luminance."""
+
 from __future__ import annotations
 
 import numpy as np

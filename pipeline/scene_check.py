@@ -1,4 +1,5 @@
 """`scenes check`: load, validate, plan, and round-trip a scene through the interchange."""
+
 from __future__ import annotations
 
 import tempfile
@@ -22,8 +23,10 @@ def roundtrip_differences(scene: Scene, back: Scene) -> list[str]:
         return a == b
 
     for f in ("source", "resolution", "frames", "fps", "vpl", "declared"):
-        if not same(getattr(scene, f) if f != "resolution" else tuple(scene.resolution),
-                    getattr(back, f) if f != "resolution" else tuple(back.resolution)):
+        if not same(
+            getattr(scene, f) if f != "resolution" else tuple(scene.resolution),
+            getattr(back, f) if f != "resolution" else tuple(back.resolution),
+        ):
             diffs.append(f)
     for cam_field in fields(scene.camera):
         if not same(getattr(scene.camera, cam_field.name), getattr(back.camera, cam_field.name)):
@@ -34,8 +37,7 @@ def roundtrip_differences(scene: Scene, back: Scene) -> list[str]:
             diffs.append(f"{kind} (count {len(mine)} != {len(theirs)})")
             continue
         for a, b in zip(mine, theirs):
-            diffs += [f"{a.path}.{f.name}" for f in fields(a)
-                      if not same(getattr(a, f.name), getattr(b, f.name))]
+            diffs += [f"{a.path}.{f.name}" for f in fields(a) if not same(getattr(a, f.name), getattr(b, f.name))]
     return diffs
 
 
@@ -43,7 +45,7 @@ def check_scene(path, strict: bool = False) -> Scene:
     """Raises SceneError on anything wrong (under strict: on any approximation too); returns the
     loaded scene."""
     scene = load_scene(path, strict=strict)
-    make_plan(scene)                       # validates the scene's declaration
+    make_plan(scene)  # validates the scene's declaration
     with tempfile.TemporaryDirectory(prefix="visreuse-check-") as tmp:
         interchange.write(scene, tmp)
         diffs = roundtrip_differences(scene, interchange.read(tmp))

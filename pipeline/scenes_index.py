@@ -1,4 +1,5 @@
 """The bundled scenes (scenes/usd/*.usda) and resolving a scene id or path to a file."""
+
 from __future__ import annotations
 
 from pathlib import Path

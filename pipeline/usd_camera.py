@@ -6,6 +6,7 @@ verticalAperture. When they differ, aspectRatioConformPolicy says which aperture
 (USD's CameraUtilConformWindow semantics; the fallback is expandAperture). The IR renders
 square pixels, so a pixelAspectRatio other than 1 and adjustPixelAspectRatio are recorded.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -14,8 +15,10 @@ from pxr import UsdGeom, UsdRender
 from .ir import Camera, SceneError
 from .usd_stage import StageContext
 
-SHOT_HINT = ("put the asset into a lit shot with `visreuse scenes shot ASSET --out shot.usda` "
-             "(a camera framing it and a light rig)")
+SHOT_HINT = (
+    "put the asset into a lit shot with `visreuse scenes shot ASSET --out shot.usda` "
+    "(a camera framing it and a light rig)"
+)
 
 
 def render_settings(stage) -> UsdRender.Settings | None:
@@ -44,8 +47,7 @@ def camera_prim(ctx: StageContext, cameras: list, wanted: str | None):
     raise SceneError(ctx.path, None, f"the stage has no UsdGeom.Camera: {SHOT_HINT}")
 
 
-def load_camera(ctx: StageContext, cameras: list, wanted: str | None,
-                resolution: tuple[int, int]) -> Camera:
+def load_camera(ctx: StageContext, cameras: list, wanted: str | None, resolution: tuple[int, int]) -> Camera:
     prim = camera_prim(ctx, cameras, wanted)
     path = str(prim.GetPath())
     cam = UsdGeom.Camera(prim)
@@ -67,8 +69,9 @@ def load_camera(ctx: StageContext, cameras: list, wanted: str | None,
     return Camera(path, ctx.to_world(prim), (vertical / 2.0) / focal, near, far)
 
 
-def conformed_vertical_aperture(ctx: StageContext, haperture: float, vaperture: float,
-                                resolution: tuple[int, int]) -> float:
+def conformed_vertical_aperture(
+    ctx: StageContext, haperture: float, vaperture: float, resolution: tuple[int, int]
+) -> float:
     settings = render_settings(ctx.stage)
     policy, pixel_aspect = "expandAperture", 1.0
     where = ctx.path
@@ -79,20 +82,32 @@ def conformed_vertical_aperture(ctx: StageContext, haperture: float, vaperture: 
     if not (np.isfinite(pixel_aspect) and pixel_aspect > 0):
         raise SceneError(where, "pixelAspectRatio", f"{pixel_aspect} must be > 0")
     if pixel_aspect != 1.0:
-        ctx.approximate("pixel aspect ratio", where, "pixelAspectRatio != 1 rendered with square "
-                        "pixels (the field of view is conformed to the non-square image)",
-                        "pixelAspectRatio")
+        ctx.approximate(
+            "pixel aspect ratio",
+            where,
+            "pixelAspectRatio != 1 rendered with square "
+            "pixels (the field of view is conformed to the non-square image)",
+            "pixelAspectRatio",
+        )
     image = resolution[0] / resolution[1] * pixel_aspect
     aperture = haperture / vaperture
     if abs(image - aperture) <= 1e-6 * aperture:
         return vaperture
     if policy == "adjustPixelAspectRatio":
-        ctx.approximate("conform policy", where, "adjustPixelAspectRatio needs non-square pixels: "
-                        "conformed with expandAperture", "aspectRatioConformPolicy")
+        ctx.approximate(
+            "conform policy",
+            where,
+            "adjustPixelAspectRatio needs non-square pixels: conformed with expandAperture",
+            "aspectRatioConformPolicy",
+        )
         policy = "expandAperture"
     wider = image > aperture
-    keep_vertical = {"expandAperture": wider, "cropAperture": not wider,
-                     "adjustApertureWidth": True, "adjustApertureHeight": False}.get(policy)
+    keep_vertical = {
+        "expandAperture": wider,
+        "cropAperture": not wider,
+        "adjustApertureWidth": True,
+        "adjustApertureHeight": False,
+    }.get(policy)
     if keep_vertical is None:
         raise SceneError(where, "aspectRatioConformPolicy", f"{policy!r} is not a UsdRender policy")
     return vaperture if keep_vertical else haperture / image

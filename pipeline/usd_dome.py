@@ -5,6 +5,7 @@ looked up in a lat-long map in the dome's local space (the OpenEXR lat-long layo
 schema names: +Y is the top pole, longitude 0 looks along +Z, longitude +pi/2 along +X, the
 image's left edge is longitude +pi, its top row latitude +pi/2). No texture: constant radiance.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -15,7 +16,7 @@ from pxr import UsdGeom, UsdLux
 from .ir import Light, SceneError
 from .usd_stage import StageContext
 
-MAX_WIDTH = 1024        # larger maps are filtered down (recorded): the sampling tables stay small
+MAX_WIDTH = 1024  # larger maps are filtered down (recorded): the sampling tables stay small
 # DomeLight_1 poleAxis Z (or "scene" on a Z-up stage): the dome's +Y pole turned onto local +Z.
 Y_POLE_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
 
@@ -44,25 +45,33 @@ def _pole_rotation(ctx: StageContext, prim) -> np.ndarray:
 def _check_rotation(ctx: StageContext, path: str, m: np.ndarray) -> None:
     axes = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0)
     if not np.allclose(axes.T @ axes, np.eye(3), atol=1e-4):
-        ctx.approximate("dome shear", path, "a DomeLight's sheared or non-uniformly scaled "
-                        "transform: only the normalised axes orient the dome", "xformOp")
+        ctx.approximate(
+            "dome shear",
+            path,
+            "a DomeLight's sheared or non-uniformly scaled transform: only the normalised axes orient the dome",
+            "xformOp",
+        )
 
 
 def read_latlong(ctx: StageContext, prim, file: str) -> np.ndarray:
     """(H, W, 3) float32 linear texels, filtered to at most MAX_WIDTH wide (recorded)."""
     import OpenImageIO as oiio
+
     path = str(prim.GetPath())
     buf = oiio.ImageBuf(file)
     if buf.has_error or not Path(file).is_file():
         raise SceneError(path, "inputs:texture:file", f"cannot read {file}: {buf.geterror() or 'no such file'}")
     spec = buf.spec()
-    fmt = str(ctx.value(prim, prim.GetAttribute("inputs:texture:format"), "inputs:texture:format")
-              or "automatic")
+    fmt = str(ctx.value(prim, prim.GetAttribute("inputs:texture:format"), "inputs:texture:format") or "automatic")
     if spec.width > MAX_WIDTH:
         h = max(1, round(spec.height * MAX_WIDTH / spec.width))
         buf = oiio.ImageBufAlgo.resize(buf, roi=oiio.ROI(0, MAX_WIDTH, 0, h, 0, 1, 0, spec.nchannels))
-        ctx.approximate("dome texture filtered", path, f"dome textures wider than {MAX_WIDTH} "
-                        "texels are filtered down to that width", "inputs:texture:file")
+        ctx.approximate(
+            "dome texture filtered",
+            path,
+            f"dome textures wider than {MAX_WIDTH} texels are filtered down to that width",
+            "inputs:texture:file",
+        )
     pixels = np.asarray(buf.get_pixels(oiio.FLOAT), dtype=np.float32)
     if pixels.ndim == 2:
         pixels = pixels[:, :, None]
@@ -73,10 +82,18 @@ def read_latlong(ctx: StageContext, prim, file: str) -> np.ndarray:
         raise SceneError(path, "inputs:texture:file", f"{file}: texels must be finite and >= 0")
     if fmt not in ("automatic", "latlong"):
         # mirroredBall, angular, cubeMapVerticalCross: not mapped; the dome keeps the map's mean.
-        ctx.approximate("dome texture format", path, f"dome texture format {fmt!r} is not mapped: "
-                        "the dome is a constant of the texture's mean", "inputs:texture:format")
+        ctx.approximate(
+            "dome texture format",
+            path,
+            f"dome texture format {fmt!r} is not mapped: the dome is a constant of the texture's mean",
+            "inputs:texture:format",
+        )
         return pixels.reshape(-1, 3).mean(axis=0).reshape(1, 1, 3).astype(np.float32)
     if fmt == "automatic" and pixels.shape[1] != 2 * pixels.shape[0]:
-        ctx.approximate("dome texture not 2:1", path, "a dome texture with format 'automatic' that "
-                        "is not 2:1 is read as lat-long", "inputs:texture:format")
+        ctx.approximate(
+            "dome texture not 2:1",
+            path,
+            "a dome texture with format 'automatic' that is not 2:1 is read as lat-long",
+            "inputs:texture:format",
+        )
     return np.ascontiguousarray(pixels, dtype=np.float32)

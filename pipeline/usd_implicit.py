@@ -5,6 +5,7 @@ Surfaces of revolution share one builder: a profile of (radius, z) points revolv
 (poles where the radius is 0, flat caps where an end radius is not), then the prim's `axis`
 applied by a cyclic permutation of coordinates (a rotation, so the winding stays outward).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -14,10 +15,9 @@ from .ir import SceneError
 from .usd_mesh import Polygons, build_meshes
 from .usd_stage import StageContext
 
-SEGMENTS = 32                     # around the axis
-RINGS = 16                        # pole to pole on a sphere (half on each capsule cap)
-IMPLICIT = (UsdGeom.Cube, UsdGeom.Sphere, UsdGeom.Cylinder, UsdGeom.Cone, UsdGeom.Capsule,
-            UsdGeom.Plane)
+SEGMENTS = 32  # around the axis
+RINGS = 16  # pole to pole on a sphere (half on each capsule cap)
+IMPLICIT = (UsdGeom.Cube, UsdGeom.Sphere, UsdGeom.Cylinder, UsdGeom.Cone, UsdGeom.Capsule, UsdGeom.Plane)
 
 
 def is_implicit(prim) -> bool:
@@ -29,9 +29,13 @@ def load_implicit(ctx: StageContext, prim) -> list:
     points, counts, indices = tessellate(ctx, prim)
     if not np.all(np.isfinite(points)):
         raise SceneError(path, None, "size/radius/height give non-finite points")
-    ctx.approximate("implicit surface tessellated", path, "implicit gprims (Cube, Sphere, "
-                    "Cylinder, Cone, Capsule, Plane) "
-                    f"tessellated into polygons ({SEGMENTS} segments around the axis)")
+    ctx.approximate(
+        "implicit surface tessellated",
+        path,
+        "implicit gprims (Cube, Sphere, "
+        "Cylinder, Cone, Capsule, Plane) "
+        f"tessellated into polygons ({SEGMENTS} segments around the axis)",
+    )
     return build_meshes(ctx, prim, Polygons(points, counts, indices, np.arange(len(counts))))
 
 
@@ -59,8 +63,7 @@ def tessellate(ctx: StageContext, prim):
         l = _number(ctx, prim, g.GetLengthAttr(), "length") / 2
         points = np.array([[-w, -l, 0], [w, -l, 0], [w, l, 0], [-w, l, 0]], float)
         return _axis(ctx, prim, g.GetAxisAttr(), points), np.array([4]), np.arange(4)
-    g = {UsdGeom.Cylinder: UsdGeom.Cylinder, UsdGeom.Cone: UsdGeom.Cone,
-         UsdGeom.Capsule: UsdGeom.Capsule}
+    g = {UsdGeom.Cylinder: UsdGeom.Cylinder, UsdGeom.Cone: UsdGeom.Cone, UsdGeom.Capsule: UsdGeom.Capsule}
     cls = next(c for c in g if prim.IsA(c))
     shape = cls(prim)
     r = _number(ctx, prim, shape.GetRadiusAttr(), "radius")
@@ -69,9 +72,9 @@ def tessellate(ctx: StageContext, prim):
         profile = np.array([[r, -h], [r, h]])
     elif cls is UsdGeom.Cone:
         profile = np.array([[r, -h], [0.0, h]])
-    else:        # capsule: height is the cylinder between the two hemispheres
+    else:  # capsule: height is the cylinder between the two hemispheres
         a = np.linspace(0, np.pi / 2, RINGS // 2 + 1)
-        bottom = np.stack([r * np.cos(a[::-1]) , -h - r * np.sin(a[::-1])], 1)
+        bottom = np.stack([r * np.cos(a[::-1]), -h - r * np.sin(a[::-1])], 1)
         top = np.stack([r * np.cos(a), h + r * np.sin(a)], 1)
         profile = np.concatenate([bottom, top])
         profile[[0, -1], 0] = 0.0
@@ -114,21 +117,20 @@ def _revolve(profile: np.ndarray):
     counts: list[np.ndarray] = []
     indices: list[np.ndarray] = []
     for a, b in zip(rings[:-1], rings[1:]):
-        quad = np.stack([a[j], a[j1], b[j1], b[j]], 1)       # east then north: outward
-        if a[0] == a[1]:                                     # bottom pole
+        quad = np.stack([a[j], a[j1], b[j1], b[j]], 1)  # east then north: outward
+        if a[0] == a[1]:  # bottom pole
             counts.append(np.full(SEGMENTS, 3))
             indices.append(quad[:, [0, 2, 3]].reshape(-1))
-        elif b[0] == b[1]:                                   # top pole
+        elif b[0] == b[1]:  # top pole
             counts.append(np.full(SEGMENTS, 3))
             indices.append(quad[:, [0, 1, 2]].reshape(-1))
         else:
             counts.append(np.full(SEGMENTS, 4))
             indices.append(quad.reshape(-1))
-    if profile[0, 0] > 0:                                    # bottom cap faces -Z
+    if profile[0, 0] > 0:  # bottom cap faces -Z
         counts.append(np.full(1, SEGMENTS))
         indices.append(rings[0][::-1])
     if profile[-1, 0] > 0:
         counts.append(np.full(1, SEGMENTS))
         indices.append(rings[-1])
-    return (np.concatenate(points), np.concatenate(counts).astype(np.int64),
-            np.concatenate(indices).astype(np.int64))
+    return (np.concatenate(points), np.concatenate(counts).astype(np.int64), np.concatenate(indices).astype(np.int64))

@@ -9,6 +9,7 @@ prim and attribute. What is skipped on purpose (USD semantics, not loss): invisi
 guide/proxy purpose prims, the inside of a material (shaders are read through the binding),
 skeletons (their meshes are skinned), GeomSubsets (their mesh splits by them).
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -21,20 +22,32 @@ from .ir import Scene, SceneError, UnsupportedFeature, VplRequest
 from .usd_camera import SHOT_HINT, load_camera, render_settings
 from .usd_implicit import is_implicit, load_implicit
 from .usd_instancer import load_point_instancer
-from .usd_lights import IGNORED as IGNORED_LIGHTS, SUPPORTED as SUPPORTED_LIGHTS, is_light, load_light
+from .usd_lights import IGNORED as IGNORED_LIGHTS
+from .usd_lights import SUPPORTED as SUPPORTED_LIGHTS
+from .usd_lights import is_light, load_light
 from .usd_mesh import load_mesh
 from .usd_skel import skinned_meshes
 from .usd_stage import StageContext, open_stage, usd_diagnostics
 
 DEFAULT_RESOLUTION = (640, 360)
-_ORGANISATIONAL = ("Xform", "Scope", "SkelRoot", "")          # "" is an untyped `def` or `over`
-_SKIP_SUBTREE = (UsdShade.Material, UsdShade.NodeGraph, UsdShade.Shader,
-                 UsdRender.Settings, UsdRender.Product, UsdRender.Var,
-                 UsdSkel.Skeleton, UsdSkel.Animation, UsdSkel.BlendShape, UsdGeom.Subset)
+_ORGANISATIONAL = ("Xform", "Scope", "SkelRoot", "")  # "" is an untyped `def` or `over`
+_SKIP_SUBTREE = (
+    UsdShade.Material,
+    UsdShade.NodeGraph,
+    UsdShade.Shader,
+    UsdRender.Settings,
+    UsdRender.Product,
+    UsdRender.Var,
+    UsdSkel.Skeleton,
+    UsdSkel.Animation,
+    UsdSkel.BlendShape,
+    UsdGeom.Subset,
+)
 
 
-def load_scene(path: str | Path, camera: str | None = None,
-               resolution: tuple[int, int] | None = None, strict: bool = False) -> Scene:
+def load_scene(
+    path: str | Path, camera: str | None = None, resolution: tuple[int, int] | None = None, strict: bool = False
+) -> Scene:
     """strict: refuse (SceneError) what would otherwise be approximated and recorded in
     Scene.approximations."""
     path = str(path)
@@ -48,8 +61,19 @@ def load_scene(path: str | Path, camera: str | None = None,
         if not lights and not any(np.any(m.emission > 0) for m in meshes):
             raise SceneError(path, None, f"the stage has no light and no emissive mesh: {SHOT_HINT}")
     diagnostics.record(ctx)
-    return Scene(path, res, len(ctx.times), ctx.fps, cam, meshes, lights, _vpl(declared, path),
-                 declared, textures=ctx.textures, approximations=list(ctx.approximations.values()))
+    return Scene(
+        path,
+        res,
+        len(ctx.times),
+        ctx.fps,
+        cam,
+        meshes,
+        lights,
+        _vpl(declared, path),
+        declared,
+        textures=ctx.textures,
+        approximations=list(ctx.approximations.values()),
+    )
 
 
 def _traverse(ctx: StageContext):
@@ -68,15 +92,19 @@ def _traverse(ctx: StageContext):
             if prim.IsA(UsdGeom.Camera):
                 cameras.append(prim)
             elif prim.IsA(UsdGeom.PointInstancer):
-                it.PruneChildren()        # prototypes render through their instances only
+                it.PruneChildren()  # prototypes render through their instances only
                 meshes += load_point_instancer(ctx, prim, _subtree_meshes)
             elif is_light(prim) or prim.IsA(UsdLux.LightFilter):
                 _light(ctx, prim, lights, meshes)
             else:
                 meshes += _geometry(ctx, prim, skinned)
         except UnsupportedFeature as e:
-            ctx.approximate(f"unsupported: {e.attribute or prim.GetTypeName()}", str(prim.GetPath()),
-                            f"{e.args[0].split(': ', 1)[-1]}; left out", e.attribute)
+            ctx.approximate(
+                f"unsupported: {e.attribute or prim.GetTypeName()}",
+                str(prim.GetPath()),
+                f"{e.args[0].split(': ', 1)[-1]}; left out",
+                e.attribute,
+            )
     return meshes, lights, cameras
 
 
@@ -89,11 +117,13 @@ def _geometry(ctx: StageContext, prim, skinned) -> list:
     if is_implicit(prim):
         return load_implicit(ctx, prim)
     if prim.IsA(UsdGeom.Gprim):
-        raise UnsupportedFeature(path, None, f"{kind} geometry (curves, points, NURBS) is not "
-                                 "rendered")
+        raise UnsupportedFeature(path, None, f"{kind} geometry (curves, points, NURBS) is not rendered")
     if kind not in _ORGANISATIONAL and not prim.IsA(UsdGeom.Xform):
-        ctx.approximate("unknown prim type", path, "prims of types visreuse does not know are "
-                        "skipped (their children are still traversed)")
+        ctx.approximate(
+            "unknown prim type",
+            path,
+            "prims of types visreuse does not know are skipped (their children are still traversed)",
+        )
     return []
 
 
@@ -102,15 +132,19 @@ def _light(ctx: StageContext, prim, lights: list, meshes: list) -> None:
     if prim.IsA(UsdLux.LightFilter):
         raise UnsupportedFeature(path, None, f"light filters ({kind}) are not applied")
     if prim.IsA(UsdGeom.Mesh) or prim.HasAPI(UsdLux.MeshLightAPI):
-        ctx.approximate("mesh light", path, "MeshLightAPI: the mesh is rendered but does not emit "
-                        "(use an emissiveColor material)", "MeshLightAPI")
+        ctx.approximate(
+            "mesh light",
+            path,
+            "MeshLightAPI: the mesh is rendered but does not emit (use an emissiveColor material)",
+            "MeshLightAPI",
+        )
         if prim.IsA(UsdGeom.Mesh):
             meshes += load_mesh(ctx, prim)
         return
     if kind not in SUPPORTED_LIGHTS and kind not in IGNORED_LIGHTS:
         raise UnsupportedFeature(path, kind, f"light type {kind or 'LightAPI'!r} is not supported")
     light = load_light(ctx, prim)
-    if light is not None:          # None: ignored and recorded (e.g. a PortalLight)
+    if light is not None:  # None: ignored and recorded (e.g. a PortalLight)
         lights.append(light)
 
 
@@ -128,8 +162,11 @@ def _subtree_meshes(ctx: StageContext, root) -> list:
             try:
                 out += _geometry(ctx, prim, {})
             except UnsupportedFeature as e:
-                ctx.approximate(f"unsupported: {e.attribute or prim.GetTypeName()}",
-                                str(prim.GetPath()), f"{e.args[0].split(': ', 1)[-1]}; left out")
+                ctx.approximate(
+                    f"unsupported: {e.attribute or prim.GetTypeName()}",
+                    str(prim.GetPath()),
+                    f"{e.args[0].split(': ', 1)[-1]}; left out",
+                )
     return out
 
 
@@ -149,7 +186,9 @@ def _rendered(ctx: StageContext, prim) -> bool:
         return True
     img = UsdGeom.Imageable(prim)
     if img.GetPurposeAttr().HasAuthoredValue() and img.GetPurposeAttr().Get() in (
-            UsdGeom.Tokens.guide, UsdGeom.Tokens.proxy):
+        UsdGeom.Tokens.guide,
+        UsdGeom.Tokens.proxy,
+    ):
         return False
     vis = img.GetVisibilityAttr()
     if vis.ValueMightBeTimeVarying():

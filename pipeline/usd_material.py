@@ -6,6 +6,7 @@ constants, from a primvar (displayColor or a UsdPrimvarReader_float3), or from a
 workflow, normal maps, displacement) is ignored and recorded; a material with no
 UsdPreviewSurface reachable renders default grey, recorded per material.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -17,21 +18,27 @@ from .ir import SceneError
 from .usd_stage import StageContext
 from .usd_texture import texture_look
 
-DEFAULT_ALBEDO = (0.18, 0.18, 0.18)     # UsdPreviewSurface's diffuseColor fallback
+DEFAULT_ALBEDO = (0.18, 0.18, 0.18)  # UsdPreviewSurface's diffuseColor fallback
 PREVIEW_IDS = ("UsdPreviewSurface", "ND_UsdPreviewSurface_surfaceshader")
 # Inputs the Lambertian BRDF ignores when authored away from UsdPreviewSurface's default.
-_IGNORED_INPUTS = {"opacity": 1.0, "metallic": 0.0, "clearcoat": 0.0, "useSpecularWorkflow": 0,
-                   "displacement": 0.0, "occlusion": 1.0}
+_IGNORED_INPUTS = {
+    "opacity": 1.0,
+    "metallic": 0.0,
+    "clearcoat": 0.0,
+    "useSpecularWorkflow": 0,
+    "displacement": 0.0,
+    "occlusion": 1.0,
+}
 
 
 @dataclass
 class Look:
-    albedo: np.ndarray                  # (3,) constant albedo (x texture when textured)
-    emission: np.ndarray                # (3,)
-    albedo_primvar: str | None = None   # spatially varying albedo from this colour primvar
-    texture: int | None = None          # index into StageContext.textures
-    uv_primvar: str = "st"              # the texture's coordinates
-    uv_from_reader: bool = True         # False: st was not wired to a primvar reader
+    albedo: np.ndarray  # (3,) constant albedo (x texture when textured)
+    emission: np.ndarray  # (3,)
+    albedo_primvar: str | None = None  # spatially varying albedo from this colour primvar
+    texture: int | None = None  # index into StageContext.textures
+    uv_primvar: str = "st"  # the texture's coordinates
+    uv_from_reader: bool = True  # False: st was not wired to a primvar reader
 
 
 def check_colour(prim_path: str, name: str, value, default) -> np.ndarray:
@@ -63,14 +70,14 @@ def _read_material(ctx: StageContext, material: UsdShade.Material) -> Look:
     if shader_id not in PREVIEW_IDS:
         shader = _preview_surface_in(material)
     if not shader:
-        what = (f"no UsdPreviewSurface reachable (surface {shader_id!r}): rendered as the default "
-                f"grey {DEFAULT_ALBEDO[0]}")
+        what = (
+            f"no UsdPreviewSurface reachable (surface {shader_id!r}): rendered as the default grey {DEFAULT_ALBEDO[0]}"
+        )
         ctx.approximate("material without UsdPreviewSurface", mat_path, what, "outputs:surface")
         return Look(np.array(DEFAULT_ALBEDO), np.zeros(3))
     _record_ignored(ctx, shader)
     if material.GetDisplacementOutput() and material.GetDisplacementOutput().HasConnectedSource():
-        ctx.approximate("displacement ignored", mat_path, "displacement is not rendered",
-                        "outputs:displacement")
+        ctx.approximate("displacement ignored", mat_path, "displacement is not rendered", "outputs:displacement")
     look = Look(np.array(DEFAULT_ALBEDO), np.zeros(3))
     _diffuse(ctx, shader, look)
     look.emission = _emission(ctx, shader)
@@ -79,14 +86,14 @@ def _read_material(ctx: StageContext, material: UsdShade.Material) -> Look:
 
 def check_acyclic(material: UsdShade.Material) -> None:
     """A shader network whose connections loop is broken data: SceneError naming the loop."""
-    state: dict[str, int] = {}              # 1: on the current path, 2: done
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
 
     def visit(prim, trail: list[str]) -> None:
         key = str(prim.GetPath())
         if state.get(key) == 2:
             return
         if state.get(key) == 1:
-            loop = trail[trail.index(key):] + [key]
+            loop = trail[trail.index(key) :] + [key]
             raise SceneError(key, None, f"material connection cycle: {' -> '.join(loop)}")
         state[key] = 1
         for inp in UsdShade.ConnectableAPI(prim).GetInputs():
@@ -95,7 +102,7 @@ def check_acyclic(material: UsdShade.Material) -> None:
                 if src == prim and source.sourceType == UsdShade.AttributeType.Input:
                     if source.sourceName == inp.GetBaseName():
                         raise SceneError(key, inp.GetFullName(), "connected to itself")
-                    continue            # a node-graph/material interface input: not a loop
+                    continue  # a node-graph/material interface input: not a loop
                 if src != prim:
                     visit(src, trail + [key])
         state[key] = 2
@@ -110,6 +117,7 @@ def _preview_surface_in(material: UsdShade.Material):
     """A UsdPreviewSurface inside the material's network when its universal surface is not one
     (e.g. a MaterialX or renderer-specific surface beside a preview one)."""
     from pxr import Usd
+
     for prim in Usd.PrimRange(material.GetPrim()):
         shader = UsdShade.Shader(prim)
         if shader and shader.GetIdAttr().Get() in PREVIEW_IDS:
@@ -153,8 +161,12 @@ def _diffuse(ctx: StageContext, shader, look: Look) -> None:
         look.albedo_primvar = str(varname.Get()) if varname and varname.Get() else "displayColor"
         look.albedo = _constant(ctx, node, "fallback", DEFAULT_ALBEDO)
         return
-    ctx.approximate("shader network", path, "diffuseColor wired to an unsupported node: rendered "
-                    "with the node's fallback / UsdPreviewSurface's default", "inputs:diffuseColor")
+    ctx.approximate(
+        "shader network",
+        path,
+        "diffuseColor wired to an unsupported node: rendered with the node's fallback / UsdPreviewSurface's default",
+        "inputs:diffuseColor",
+    )
     look.albedo = np.array(DEFAULT_ALBEDO)
 
 
@@ -168,11 +180,16 @@ def _emission(ctx: StageContext, shader) -> np.ndarray:
     if node.GetIdAttr().Get() == "UsdUVTexture":
         index, _, _ = texture_look(ctx, node, output)
         mean = ctx.textures[index].pixels.reshape(-1, 3).mean(axis=0).astype(np.float64)
-        ctx.approximate("emissive texture", path, "emissiveColor from a texture: emits the "
-                        "texture's mean colour uniformly", "inputs:emissiveColor")
+        ctx.approximate(
+            "emissive texture",
+            path,
+            "emissiveColor from a texture: emits the texture's mean colour uniformly",
+            "inputs:emissiveColor",
+        )
         return check_colour(path, "inputs:emissiveColor", mean, None)
-    ctx.approximate("shader network", path, "emissiveColor wired to an unsupported node: "
-                    "not emissive", "inputs:emissiveColor")
+    ctx.approximate(
+        "shader network", path, "emissiveColor wired to an unsupported node: not emissive", "inputs:emissiveColor"
+    )
     return np.zeros(3)
 
 
@@ -190,9 +207,7 @@ def _record_ignored(ctx: StageContext, shader) -> None:
             differs = value is not None and float(value) != float(default)
         if differs:
             kind = "opacity ignored" if name == "opacity" else f"{name} ignored"
-            ctx.approximate(kind, path, f"inputs:{name} is not rendered (two-sided Lambertian BRDF)",
-                            f"inputs:{name}")
+            ctx.approximate(kind, path, f"inputs:{name} is not rendered (two-sided Lambertian BRDF)", f"inputs:{name}")
     normal = shader.GetInput("normal")
     if normal and _source(normal) is not None:
-        ctx.approximate("normal map ignored", path, "normal maps are not rendered "
-                        "(geometric normals)", "inputs:normal")
+        ctx.approximate("normal map ignored", path, "normal maps are not rendered (geometric normals)", "inputs:normal")

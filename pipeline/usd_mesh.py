@@ -6,6 +6,7 @@ What is not honoured exactly is recorded on the StageContext: subdivision surfac
 as the control cage, refine level 0, as Hydra Storm does by default), authored normals
 (geometric normals are used), non-planar polygons, time-sampled points.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -23,10 +24,10 @@ DEFAULT_ALBEDO = (0.18, 0.18, 0.18)
 
 @dataclass
 class Polygons:
-    points: np.ndarray            # (N, 3) float64, local space
-    counts: np.ndarray            # (F,) int64
-    indices: np.ndarray           # (I,) int64
-    faces: np.ndarray             # faces to render (holeIndices removed)
+    points: np.ndarray  # (N, 3) float64, local space
+    counts: np.ndarray  # (F,) int64
+    indices: np.ndarray  # (I,) int64
+    faces: np.ndarray  # faces to render (holeIndices removed)
     left_handed: bool = False
 
 
@@ -60,8 +61,9 @@ def read_polygons(ctx: StageContext, prim, points=None) -> Polygons | None:
     if holes is not None and len(holes):
         holes = np.asarray(holes, np.int64)
         if holes.min() < 0 or holes.max() >= len(counts):
-            raise SceneError(path, "holeIndices", f"face index out of range [0, {len(counts)}): "
-                             f"min {holes.min()}, max {holes.max()}")
+            raise SceneError(
+                path, "holeIndices", f"face index out of range [0, {len(counts)}): min {holes.min()}, max {holes.max()}"
+            )
         faces = np.setdiff1d(faces, holes)
     if len(faces) == 0:
         ctx.approximate("empty mesh", path, "a mesh with no faces (or only holes) is skipped")
@@ -78,11 +80,15 @@ def validate_polygons(path: str, points, counts, indices) -> None:
         face = int(np.nonzero(counts < 3)[0][0])
         raise SceneError(path, "faceVertexCounts", f"face {face} has {counts[face]} vertices (< 3)")
     if counts.sum() != len(indices):
-        raise SceneError(path, "faceVertexCounts",
-                         f"counts sum to {counts.sum()} but faceVertexIndices has {len(indices)}")
+        raise SceneError(
+            path, "faceVertexCounts", f"counts sum to {counts.sum()} but faceVertexIndices has {len(indices)}"
+        )
     if len(indices) and (indices.min() < 0 or indices.max() >= len(points)):
-        raise SceneError(path, "faceVertexIndices",
-                         f"index out of range [0, {len(points)}): min {indices.min()}, max {indices.max()}")
+        raise SceneError(
+            path,
+            "faceVertexIndices",
+            f"index out of range [0, {len(points)}): min {indices.min()}, max {indices.max()}",
+        )
 
 
 def _record_shading(ctx: StageContext, prim, mesh) -> None:
@@ -91,12 +97,17 @@ def _record_shading(ctx: StageContext, prim, mesh) -> None:
     # Only an authored scheme is recorded: the fallback (catmullClark) on an exported polygon
     # mesh is almost never meant, and Hydra Storm draws both at refine level 0 (docs/conventions.md).
     if scheme.HasAuthoredValue() and scheme.Get() != UsdGeom.Tokens.none:
-        ctx.approximate("subdivision surface", path, f"subdivisionScheme {scheme.Get()!r} rendered "
-                        "at refine level 0 (control cage), triangulated", "subdivisionScheme")
+        ctx.approximate(
+            "subdivision surface",
+            path,
+            f"subdivisionScheme {scheme.Get()!r} rendered at refine level 0 (control cage), triangulated",
+            "subdivisionScheme",
+        )
     normals = UsdGeom.PrimvarsAPI(prim).GetPrimvar("normals")
     if mesh.GetNormalsAttr().HasAuthoredValue() or (normals and normals.HasAuthoredValue()):
-        ctx.approximate("authored normals", path, "geometric normals used (authored normals "
-                        "are not used for shading)", "normals")
+        ctx.approximate(
+            "authored normals", path, "geometric normals used (authored normals are not used for shading)", "normals"
+        )
 
 
 def load_mesh(ctx: StageContext, prim, points=None, to_world=None) -> list[Mesh]:
@@ -110,8 +121,13 @@ def build_meshes(ctx: StageContext, prim, poly: Polygons, to_world=None) -> list
     path = str(prim.GetPath())
     bad = nonplanar_faces(poly.points, poly.counts, poly.indices, poly.faces)
     if len(bad):
-        ctx.approximate("non-planar polygons", path, "non-planar polygons triangulated by ear "
-                        "clipping on their Newell plane", "faceVertexIndices", count=len(bad))
+        ctx.approximate(
+            "non-planar polygons",
+            path,
+            "non-planar polygons triangulated by ear clipping on their Newell plane",
+            "faceVertexIndices",
+            count=len(bad),
+        )
     tri = triangulate(poly.points, poly.counts, poly.indices, poly.faces)
     to_world = ctx.to_world(prim) if to_world is None else to_world
     meshes = []
@@ -134,9 +150,13 @@ def _material_groups(ctx: StageContext, prim, poly: Polygons, tri: Triangulation
     for subset in UsdShade.MaterialBindingAPI(prim).GetMaterialBindSubsets():
         if subset.GetElementTypeAttr().Get() == UsdGeom.Tokens.face:
             subsets.append(subset)
-        else:           # only face subsets can carry a material (the schema's rule)
-            ctx.approximate("non-face material subset", str(subset.GetPath()), "a materialBind "
-                            "subset of non-face elements is ignored", "elementType")
+        else:  # only face subsets can carry a material (the schema's rule)
+            ctx.approximate(
+                "non-face material subset",
+                str(subset.GetPath()),
+                "a materialBind subset of non-face elements is ignored",
+                "elementType",
+            )
     if not subsets:
         yield str(prim.GetPath()), prim, None
         return
@@ -144,9 +164,12 @@ def _material_groups(ctx: StageContext, prim, poly: Polygons, tri: Triangulation
     for g, subset in enumerate(subsets):
         faces = np.asarray(subset.GetIndicesAttr().Get(ctx.t0) or [], np.int64)
         if len(faces) and (faces.min() < 0 or faces.max() >= len(poly.counts)):
-            raise SceneError(str(subset.GetPath()), "indices", f"face index out of range "
-                             f"[0, {len(poly.counts)}): min {faces.min()}, max {faces.max()}")
-        free = faces[label[faces] < 0]        # overlapping subsets: the first one binds a face
+            raise SceneError(
+                str(subset.GetPath()),
+                "indices",
+                f"face index out of range [0, {len(poly.counts)}): min {faces.min()}, max {faces.max()}",
+            )
+        free = faces[label[faces] < 0]  # overlapping subsets: the first one binds a face
         label[free] = g
     tri_label = label[tri.faces]
     for g, subset in enumerate(subsets):
@@ -154,29 +177,42 @@ def _material_groups(ctx: StageContext, prim, poly: Polygons, tri: Triangulation
     yield str(prim.GetPath()), prim, tri_label < 0
 
 
-def _assemble(ctx: StageContext, prim, path: str, poly: Polygons, tri: Triangulation, look: Look,
-              to_world) -> Mesh:
+def _assemble(ctx: StageContext, prim, path: str, poly: Polygons, tri: Triangulation, look: Look, to_world) -> Mesh:
     vertices = poly.indices[tri.corners]
     used = np.zeros(len(poly.points), bool)
     used[vertices] = True
     if used.all():
         positions, indices = poly.points, vertices
-    else:             # a subset's piece keeps only its own points (O(N), no sort)
+    else:  # a subset's piece keeps only its own points (O(N), no sort)
         remap = np.cumsum(used) - 1
         positions, indices = poly.points[used], remap[vertices]
-    mesh = Mesh(path, positions.astype(np.float32), indices.astype(np.uint32), to_world,
-                look.albedo.copy(), look.emission.copy(), left_handed=poly.left_handed)
+    mesh = Mesh(
+        path,
+        positions.astype(np.float32),
+        indices.astype(np.uint32),
+        to_world,
+        look.albedo.copy(),
+        look.emission.copy(),
+        left_handed=poly.left_handed,
+    )
     if look.texture is not None:
         uvs = corner_values(ctx, prim, look.uv_primvar, poly, tri, 2)
         if uvs is None or uvs.ndim == 1:
-            ctx.approximate("texture without coordinates", str(prim.GetPath()),
-                            f"no per-corner primvars:{look.uv_primvar}: the texture's mean colour "
-                            "is used", f"primvars:{look.uv_primvar}")
+            ctx.approximate(
+                "texture without coordinates",
+                str(prim.GetPath()),
+                f"no per-corner primvars:{look.uv_primvar}: the texture's mean colour is used",
+                f"primvars:{look.uv_primvar}",
+            )
             mesh.albedo = ctx.textures[look.texture].pixels.reshape(-1, 3).mean(0).astype(np.float64)
         else:
             if not look.uv_from_reader:
-                ctx.approximate("texture coordinates assumed", str(prim.GetPath()), "a texture's "
-                                "st not wired to a primvar reader: primvars:st is used", "primvars:st")
+                ctx.approximate(
+                    "texture coordinates assumed",
+                    str(prim.GetPath()),
+                    "a texture's st not wired to a primvar reader: primvars:st is used",
+                    "primvars:st",
+                )
             mesh.uvs, mesh.albedo_texture = uvs.astype(np.float32), look.texture
     elif look.albedo_primvar:
         colours = corner_values(ctx, prim, look.albedo_primvar, poly, tri, 3)
@@ -190,8 +226,9 @@ def _assemble(ctx: StageContext, prim, path: str, poly: Polygons, tri: Triangula
     return mesh
 
 
-def corner_values(ctx: StageContext, prim, name: str, poly: Polygons, tri: Triangulation,
-                  width: int) -> np.ndarray | None:
+def corner_values(
+    ctx: StageContext, prim, name: str, poly: Polygons, tri: Triangulation, width: int
+) -> np.ndarray | None:
     """A primvar per triangle corner (T, 3, width), or (width,) when constant; None if absent.
     Indexed primvars are flattened; every interpolation maps through the triangulation."""
     pv = UsdGeom.PrimvarsAPI(prim).GetPrimvar(name)
@@ -211,13 +248,19 @@ def corner_values(ctx: StageContext, prim, name: str, poly: Polygons, tri: Trian
             raise SceneError(path, f"primvars:{name}:indices", f"index out of range [0, {len(values)})")
         values = values[index]
     interp = pv.GetInterpolation()
-    expected = {"constant": 1, "uniform": len(poly.counts), "vertex": len(poly.points),
-                "varying": len(poly.points), "faceVarying": len(poly.indices)}.get(interp)
+    expected = {
+        "constant": 1,
+        "uniform": len(poly.counts),
+        "vertex": len(poly.points),
+        "varying": len(poly.points),
+        "faceVarying": len(poly.indices),
+    }.get(interp)
     if expected is None:
         raise SceneError(path, f"primvars:{name}", f"interpolation {interp!r} is not supported")
     if len(values) < expected:
-        raise SceneError(path, f"primvars:{name}", f"{len(values)} values for {interp} "
-                         f"interpolation, expected {expected}")
+        raise SceneError(
+            path, f"primvars:{name}", f"{len(values)} values for {interp} interpolation, expected {expected}"
+        )
     if interp == "constant":
         return values[0]
     if interp == "uniform":

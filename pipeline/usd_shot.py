@@ -7,6 +7,7 @@ sized and placed from the bounds, and a UsdRender.Settings prim naming camera an
 The lights' intensities give an irradiance of about pi at the asset's centre (a white surface
 facing the light shows radiance about 1).
 """
+
 from __future__ import annotations
 
 import math
@@ -21,8 +22,9 @@ LIGHT_KINDS = ("rect", "distant", "sphere", "disk")
 FOCAL_MM, VERTICAL_APERTURE_MM = 35.0, 20.25
 
 
-def make_shot(asset: str | Path, out: str | Path, lights: tuple[str, ...] = ("rect",),
-              resolution: tuple[int, int] = (640, 360)) -> str:
+def make_shot(
+    asset: str | Path, out: str | Path, lights: tuple[str, ...] = ("rect",), resolution: tuple[int, int] = (640, 360)
+) -> str:
     asset, out = Path(asset), Path(out)
     unknown = [k for k in lights if k not in LIGHT_KINDS]
     if unknown or not lights:
@@ -58,8 +60,7 @@ def make_shot(asset: str | Path, out: str | Path, lights: tuple[str, ...] = ("re
 
 
 def _bounds(stage, prim, asset) -> tuple[Gf.Vec3d, float]:
-    cache = UsdGeom.BBoxCache(Usd.TimeCode.EarliestTime(), [UsdGeom.Tokens.default_,
-                                                             UsdGeom.Tokens.render])
+    cache = UsdGeom.BBoxCache(Usd.TimeCode.EarliestTime(), [UsdGeom.Tokens.default_, UsdGeom.Tokens.render])
     box = cache.ComputeWorldBound(prim).ComputeAlignedRange()
     if box.IsEmpty():
         raise SceneError(str(asset), None, "the asset has no geometry with bounds to frame")
@@ -68,7 +69,7 @@ def _bounds(stage, prim, asset) -> tuple[Gf.Vec3d, float]:
 
 
 def _look_at(prim, eye, centre, up) -> None:
-    matrix = Gf.Matrix4d().SetLookAt(eye, centre, up).GetInverse()    # camera/light -> world
+    matrix = Gf.Matrix4d().SetLookAt(eye, centre, up).GetInverse()  # camera/light -> world
     UsdGeom.Xformable(prim).AddTransformOp().Set(matrix)
 
 
@@ -78,17 +79,20 @@ def _camera(stage, centre, radius, up, front, aspect) -> None:
     cam.GetVerticalApertureAttr().Set(VERTICAL_APERTURE_MM)
     cam.GetHorizontalApertureAttr().Set(VERTICAL_APERTURE_MM * aspect)
     half = math.atan(0.5 * VERTICAL_APERTURE_MM * min(aspect, 1.0) / FOCAL_MM)
-    distance = 1.1 * radius / math.sin(half)             # the bounding sphere fits the frame
+    distance = 1.1 * radius / math.sin(half)  # the bounding sphere fits the frame
     direction = (front + 0.35 * up).GetNormalized()
-    cam.GetClippingRangeAttr().Set(Gf.Vec2f(max(distance - 2 * radius, 0.01 * distance),
-                                            distance + 2 * radius))
+    cam.GetClippingRangeAttr().Set(Gf.Vec2f(max(distance - 2 * radius, 0.01 * distance), distance + 2 * radius))
     _look_at(cam.GetPrim(), centre + direction * distance, centre, up)
 
 
 def _light(stage, kind: str, centre, radius, up, front) -> None:
     side = Gf.Cross(up, front)
-    place = {"rect": front + up + 0.5 * side, "disk": front + up - 0.5 * side,
-             "sphere": up - front + side, "distant": front + 2 * up - side}[kind]
+    place = {
+        "rect": front + up + 0.5 * side,
+        "disk": front + up - 0.5 * side,
+        "sphere": up - front + side,
+        "distant": front + 2 * up - side,
+    }[kind]
     distance = 3 * radius
     path = f"/Shot/Lights/{kind.capitalize()}"
     if kind == "distant":
@@ -98,13 +102,13 @@ def _light(stage, kind: str, centre, radius, up, front) -> None:
     elif kind == "rect":
         light = UsdLux.RectLight.Define(stage, path)
         light.GetWidthAttr().Set(float(radius)), light.GetHeightAttr().Set(float(radius))
-        light.GetIntensityAttr().Set(math.pi * distance ** 2 / radius ** 2)
+        light.GetIntensityAttr().Set(math.pi * distance**2 / radius**2)
     elif kind == "disk":
         light = UsdLux.DiskLight.Define(stage, path)
         light.GetRadiusAttr().Set(float(0.5 * radius))
-        light.GetIntensityAttr().Set(distance ** 2 / (0.5 * radius) ** 2)
+        light.GetIntensityAttr().Set(distance**2 / (0.5 * radius) ** 2)
     else:
         light = UsdLux.SphereLight.Define(stage, path)
         light.GetRadiusAttr().Set(float(0.2 * radius))
-        light.GetIntensityAttr().Set(distance ** 2 / (0.2 * radius) ** 2)
+        light.GetIntensityAttr().Set(distance**2 / (0.2 * radius) ** 2)
     _look_at(light.GetPrim(), centre + place.GetNormalized() * distance, centre, up)

@@ -3,6 +3,7 @@
 The IR moves meshes by rigid transforms only, so a skinned mesh is posed once (frame 0: blend
 shapes, then linear blend skinning, as UsdSkel computes them) and recorded.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -33,11 +34,16 @@ def skinned_meshes(ctx: StageContext) -> dict[str, tuple[np.ndarray, np.ndarray]
                 if points is not None and target.HasBlendShapes():
                     _apply_blend_shapes(ctx, query, target, points)
                 if points is None or not target.ComputeSkinnedPoints(xforms, points, ctx.t0):
-                    ctx.approximate("skinning failed", path, "UsdSkel could not skin the mesh: "
-                                    "rendered in its rest pose", "skel:skeleton")
+                    ctx.approximate(
+                        "skinning failed",
+                        path,
+                        "UsdSkel could not skin the mesh: rendered in its rest pose",
+                        "skel:skeleton",
+                    )
                     continue
-                ctx.approximate("skinned mesh", path, "skinning evaluated at frame 0; deformation "
-                                "not animated", "skel:skeleton")
+                ctx.approximate(
+                    "skinned mesh", path, "skinning evaluated at frame 0; deformation not animated", "skel:skeleton"
+                )
                 out[path] = (np.array(points, np.float64).reshape(-1, 3), to_world)
     return out
 
@@ -49,12 +55,18 @@ def _apply_blend_shapes(ctx: StageContext, query, target, points) -> None:
     anim = query.GetAnimQuery()
     weights = anim.ComputeBlendShapeWeights(ctx.t0) if anim else None
     if weights is None or not len(weights):
-        return                                   # no animation: the rest shape, exactly
+        return  # no animation: the rest shape, exactly
     mapped = target.GetBlendShapeMapper().Remap(weights) if target.GetBlendShapeMapper() else weights
     shapes = UsdSkel.BlendShapeQuery(UsdSkel.BindingAPI(target.GetPrim()))
     sub_weights, shape_indices, sub_indices = shapes.ComputeSubShapeWeights(mapped)
-    shapes.ComputeDeformedPoints(sub_weights, shape_indices, sub_indices,
-                                 shapes.ComputeBlendShapePointIndices(),
-                                 shapes.ComputeSubShapePointOffsets(), points)
-    ctx.approximate("blend shapes", path, "blend shapes evaluated at frame 0; deformation not "
-                    "animated", "skel:blendShapes")
+    shapes.ComputeDeformedPoints(
+        sub_weights,
+        shape_indices,
+        sub_indices,
+        shapes.ComputeBlendShapePointIndices(),
+        shapes.ComputeSubShapePointOffsets(),
+        points,
+    )
+    ctx.approximate(
+        "blend shapes", path, "blend shapes evaluated at frame 0; deformation not animated", "skel:blendShapes"
+    )

@@ -4,6 +4,7 @@ Everything the other usd_* modules need about time and space goes through `Stage
 every prim's to_world is computed the same way (USD row-vector Gf -> IR column-vector, then
 the stage's axis/unit correction left-multiplied).
 """
+
 from __future__ import annotations
 
 import os
@@ -22,10 +23,7 @@ from pxr import Tf, Usd, UsdGeom
 from .ir import SceneError
 
 # Z-up -> Y-up: a rotation of -90 degrees about +X, (x, y, z) -> (x, z, -y); right-handed, det 1.
-Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0, 0.0],
-                         [0.0, 0.0, 1.0, 0.0],
-                         [0.0, -1.0, 0.0, 0.0],
-                         [0.0, 0.0, 0.0, 1.0]])
+Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
 
 
 def open_stage(path: str | Path) -> Usd.Stage:
@@ -60,8 +58,7 @@ class UsdDiagnostics:
     def summary(self) -> list[tuple[str, int]]:
         """(warning with prim/asset paths elided, how many) most frequent first: the same
         warning about another prim or asset is the same kind of warning."""
-        lines = [re.sub(r"^Warning: in \S+ at line \d+ of \S+ -- ", "", l.strip())
-                 for l in self.lines if l.strip()]
+        lines = [re.sub(r"^Warning: in \S+ at line \d+ of \S+ -- ", "", l.strip()) for l in self.lines if l.strip()]
         return Counter(_shape(l) for l in lines).most_common()
 
     def record(self, ctx: StageContext) -> None:
@@ -72,8 +69,12 @@ class UsdDiagnostics:
         shown = "; ".join(f"{text[:160]!r} x{n}" for text, n in common[:3])
         # a note, not an approximation of ours: --strict does not refuse it
         ctx.approximations["USD warnings"] = {
-            "kind": "USD warnings", "prims": [ctx.path], "count": total, "note": True,
-            "what": f"{total} line(s) of USD diagnostics, {len(common)} distinct: {shown}"}
+            "kind": "USD warnings",
+            "prims": [ctx.path],
+            "count": total,
+            "note": True,
+            "what": f"{total} line(s) of USD diagnostics, {len(common)} distinct: {shown}",
+        }
 
 
 def _shape(line: str) -> str:
@@ -113,7 +114,7 @@ def _redirected_fd2():
             os.close(saved)
             tmp.seek(0)
             diagnostics.lines = tmp.read().decode(errors="replace").splitlines()
-            if failed and diagnostics.lines:      # they may explain the error: show them, briefly
+            if failed and diagnostics.lines:  # they may explain the error: show them, briefly
                 for shape, n in diagnostics.summary()[:3]:
                     print(f"USD: {shape[:300]} (x{n})", file=sys.stderr)
 
@@ -169,23 +170,29 @@ class StageContext:
     path: str
     times: list[Usd.TimeCode]
     fps: float
-    to_ir: np.ndarray                 # stage world -> IR world (Y-up metres)
+    to_ir: np.ndarray  # stage world -> IR world (Y-up metres)
     meters_per_unit: float
     _caches: list[UsdGeom.XformCache] = field(default_factory=list)
-    strict: bool = False              # --strict: every approximation is an error instead
-    approximations: dict[str, dict] = field(default_factory=dict)   # kind -> record
-    textures: list = field(default_factory=list)      # ir.Texture, indexed by Mesh.albedo_texture
-    cache: dict = field(default_factory=dict)         # per-load memo (looks, textures, prototypes)
+    strict: bool = False  # --strict: every approximation is an error instead
+    approximations: dict[str, dict] = field(default_factory=dict)  # kind -> record
+    textures: list = field(default_factory=list)  # ir.Texture, indexed by Mesh.albedo_texture
+    cache: dict = field(default_factory=dict)  # per-load memo (looks, textures, prototypes)
 
     @classmethod
     def create(cls, stage: Usd.Stage, path: str, strict: bool = False) -> StageContext:
         times, fps = frame_times(stage)
-        return cls(stage, path, times, fps, stage_matrix(stage),
-                   float(UsdGeom.GetStageMetersPerUnit(stage)),
-                   [UsdGeom.XformCache(t) for t in times], strict=strict)
+        return cls(
+            stage,
+            path,
+            times,
+            fps,
+            stage_matrix(stage),
+            float(UsdGeom.GetStageMetersPerUnit(stage)),
+            [UsdGeom.XformCache(t) for t in times],
+            strict=strict,
+        )
 
-    def approximate(self, kind: str, prim: str, what: str, attribute: str | None = None,
-                    count: int = 1) -> None:
+    def approximate(self, kind: str, prim: str, what: str, attribute: str | None = None, count: int = 1) -> None:
         """Record that `prim` is not honoured exactly; `what` says how it is rendered instead
         (one sentence, the same for every prim of this `kind`). Under --strict it is refused.
 
@@ -193,8 +200,7 @@ class StageContext:
         """
         if self.strict:
             raise SceneError(prim, attribute, f"approximated: {what} (refused by --strict)")
-        entry = self.approximations.setdefault(
-            kind, {"kind": kind, "what": what, "prims": [], "count": 0})
+        entry = self.approximations.setdefault(kind, {"kind": kind, "what": what, "prims": [], "count": 0})
         if prim not in entry["prims"]:
             entry["prims"].append(prim)
         entry["count"] += count
@@ -216,15 +222,19 @@ class StageContext:
         """An attribute's value at the first frame; time-varying values are not honoured."""
         name = name or attr.GetName()
         if attr.ValueMightBeTimeVarying():
-            raise SceneError(str(prim.GetPath()), name,
-                             "animated values are not supported (only xforms may be time-sampled)")
+            raise SceneError(
+                str(prim.GetPath()), name, "animated values are not supported (only xforms may be time-sampled)"
+            )
         return attr.Get(self.t0)
 
     def first_frame_value(self, prim: Usd.Prim, attr, name: str | None = None):
         """A geometry attribute's value at the first frame; animation of it is recorded (the IR
         deforms nothing per frame: only transforms move)."""
         if attr.ValueMightBeTimeVarying():
-            self.approximate("time-sampled geometry", str(prim.GetPath()),
-                             "time-sampled points/primvars: the first frame's value is used for "
-                             "every frame", name or attr.GetName())
+            self.approximate(
+                "time-sampled geometry",
+                str(prim.GetPath()),
+                "time-sampled points/primvars: the first frame's value is used for every frame",
+                name or attr.GetName(),
+            )
         return attr.Get(self.t0)

@@ -5,6 +5,7 @@ Asset paths resolve through the layer that authored them (string/token-valued on
 a texture inside a .usdz package is read out of the (uncompressed) zip. A missing file
 renders the shader's `fallback` colour, recorded.
 """
+
 from __future__ import annotations
 
 import os
@@ -15,10 +16,10 @@ from pathlib import Path
 import numpy as np
 from pxr import Sdf, UsdShade
 
-from .ir import SceneError, Texture, WRAP_MODES
+from .ir import WRAP_MODES, SceneError, Texture
 from .usd_stage import StageContext
 
-_FALLBACK = (0.0, 0.0, 0.0, 1.0)        # UsdUVTexture's fallback default
+_FALLBACK = (0.0, 0.0, 0.0, 1.0)  # UsdUVTexture's fallback default
 
 
 def texture_look(ctx: StageContext, node: UsdShade.Shader, output: str) -> tuple[int, str, bool]:
@@ -38,8 +39,12 @@ def texture_look(ctx: StageContext, node: UsdShade.Shader, output: str) -> tuple
         shown = file_path or "(none)"
         if pixels is None:
             fallback = _vec4(ctx, node, "fallback", _FALLBACK)
-            ctx.approximate("missing texture", path, "texture file missing or unreadable: the "
-                            "shader's fallback colour is used", "inputs:file")
+            ctx.approximate(
+                "missing texture",
+                path,
+                "texture file missing or unreadable: the shader's fallback colour is used",
+                "inputs:file",
+            )
             pixels = np.array(fallback[:3], np.float32).reshape(1, 1, 3)
         else:
             pixels = _linear(pixels, colour_space, path)
@@ -81,7 +86,8 @@ def read_image(path: str) -> np.ndarray | None:
     """(H, W, C) float32 texels and whether they were integer-coded, or None if unreadable.
     Row 0 is the top row (OpenImageIO's order, as ir.Texture wants)."""
     import OpenImageIO as oiio
-    if path.endswith("]") and "[" in path:           # package-relative: pkg.usdz[inner/tex.png]
+
+    if path.endswith("]") and "[" in path:  # package-relative: pkg.usdz[inner/tex.png]
         return _read_packaged(path)
     buf = oiio.ImageBuf(path)
     if buf.has_error:
@@ -159,8 +165,9 @@ def _wrap(ctx, node, name: str) -> str:
     if mode == "useMetadata":
         return "repeat"
     if mode not in WRAP_MODES:
-        raise SceneError(str(node.GetPath()), f"inputs:{name}",
-                         f"{mode!r}: expected one of {', '.join(WRAP_MODES)}, useMetadata")
+        raise SceneError(
+            str(node.GetPath()), f"inputs:{name}", f"{mode!r}: expected one of {', '.join(WRAP_MODES)}, useMetadata"
+        )
     return mode
 
 

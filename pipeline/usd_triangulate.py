@@ -5,21 +5,22 @@ their Newell normal, all polygons of one size at once (one clipped ear per polyg
 Every triangle keeps the authored winding and says which face and which face-vertex (corner,
 the faceVarying index) each of its corners came from, so primvars of any interpolation follow.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 
-PLANARITY_TOLERANCE = 1e-4              # relative to the polygon's diameter
-_EAR_CHUNK = 4096                       # polygons per planarity chunk
-_EAR_CELLS = 2_000_000                  # P * k bound of one ear-clipping chunk (memory)
+PLANARITY_TOLERANCE = 1e-4  # relative to the polygon's diameter
+_EAR_CHUNK = 4096  # polygons per planarity chunk
+_EAR_CELLS = 2_000_000  # P * k bound of one ear-clipping chunk (memory)
 
 
 @dataclass
 class Triangulation:
-    corners: np.ndarray                 # (T, 3) int64 face-vertex positions (faceVarying index)
-    faces: np.ndarray                   # (T,) int64 source face of each triangle
+    corners: np.ndarray  # (T, 3) int64 face-vertex positions (faceVarying index)
+    faces: np.ndarray  # (T,) int64 source face of each triangle
 
     def vertices(self, indices: np.ndarray) -> np.ndarray:
         """(T, 3) point indices, given faceVertexIndices."""
@@ -33,13 +34,19 @@ def face_starts(counts: np.ndarray) -> np.ndarray:
 def newell_normals(ring: np.ndarray) -> np.ndarray:
     """(P, k, 3) polygon rings -> (P, 3) Newell normals (length = twice the area if planar)."""
     nxt = np.roll(ring, -1, axis=1)
-    return np.stack([np.sum((ring[..., 1] - nxt[..., 1]) * (ring[..., 2] + nxt[..., 2]), 1),
-                     np.sum((ring[..., 2] - nxt[..., 2]) * (ring[..., 0] + nxt[..., 0]), 1),
-                     np.sum((ring[..., 0] - nxt[..., 0]) * (ring[..., 1] + nxt[..., 1]), 1)], 1)
+    return np.stack(
+        [
+            np.sum((ring[..., 1] - nxt[..., 1]) * (ring[..., 2] + nxt[..., 2]), 1),
+            np.sum((ring[..., 2] - nxt[..., 2]) * (ring[..., 0] + nxt[..., 0]), 1),
+            np.sum((ring[..., 0] - nxt[..., 0]) * (ring[..., 1] + nxt[..., 1]), 1),
+        ],
+        1,
+    )
 
 
-def nonplanar_faces(points: np.ndarray, counts: np.ndarray, indices: np.ndarray,
-                    faces: np.ndarray | None = None) -> np.ndarray:
+def nonplanar_faces(
+    points: np.ndarray, counts: np.ndarray, indices: np.ndarray, faces: np.ndarray | None = None
+) -> np.ndarray:
     """Face numbers (of `faces`, default all) of polygons (> 3 vertices) off their Newell plane
     by more than PLANARITY_TOLERANCE times their diameter."""
     starts = face_starts(counts)
@@ -50,23 +57,25 @@ def nonplanar_faces(points: np.ndarray, counts: np.ndarray, indices: np.ndarray,
             continue
         group = faces[counts[faces] == k]
         for lo in range(0, len(group), _EAR_CHUNK):
-            chunk = group[lo:lo + _EAR_CHUNK]
-            ring = points[indices[starts[chunk][:, None] + np.arange(k)]]       # (P, k, 3)
+            chunk = group[lo : lo + _EAR_CHUNK]
+            ring = points[indices[starts[chunk][:, None] + np.arange(k)]]  # (P, k, 3)
             normal = newell_normals(ring)
             length = np.linalg.norm(normal, axis=1)
             lo_b, hi_b = ring.min(axis=1), ring.max(axis=1)
-            diameter = np.linalg.norm(hi_b - lo_b, axis=1)    # bounding-box diagonal
-            ok = length > 0                   # zero-area polygons are degenerate, not non-planar
+            diameter = np.linalg.norm(hi_b - lo_b, axis=1)  # bounding-box diagonal
+            ok = length > 0  # zero-area polygons are degenerate, not non-planar
             centre = ring.mean(axis=1, keepdims=True)
             dist = np.zeros(len(chunk))
-            dist[ok] = np.max(np.abs(np.einsum("pkc,pc->pk", ring[ok] - centre[ok],
-                                               normal[ok] / length[ok, None])), axis=1)
+            dist[ok] = np.max(
+                np.abs(np.einsum("pkc,pc->pk", ring[ok] - centre[ok], normal[ok] / length[ok, None])), axis=1
+            )
             bad.append(chunk[dist > PLANARITY_TOLERANCE * diameter])
     return np.sort(np.concatenate(bad)) if bad else np.zeros(0, np.int64)
 
 
-def triangulate(points: np.ndarray, counts: np.ndarray, indices: np.ndarray,
-                faces: np.ndarray | None = None) -> Triangulation:
+def triangulate(
+    points: np.ndarray, counts: np.ndarray, indices: np.ndarray, faces: np.ndarray | None = None
+) -> Triangulation:
     """Triangles of the polygons `faces` (default: all), in face order."""
     points = np.asarray(points, dtype=np.float64)
     starts = face_starts(counts)
@@ -74,22 +83,21 @@ def triangulate(points: np.ndarray, counts: np.ndarray, indices: np.ndarray,
     parts_c, parts_f = [], []
     for k in np.unique(counts[faces]):
         group = faces[counts[faces] == k]
-        base = starts[group][:, None] + np.arange(k)                              # (P, k)
+        base = starts[group][:, None] + np.arange(k)  # (P, k)
         if k == 3:
             local = np.zeros((len(group), 1, 3), np.int64) + np.arange(3)
         elif k == 4:
             local = _quads(points[indices[base]])
         else:
             local = _polygons(points[indices[base]])
-        parts_c.append(np.take_along_axis(base[:, None, :].repeat(local.shape[1], 1), local, 2)
-                       .reshape(-1, 3))
+        parts_c.append(np.take_along_axis(base[:, None, :].repeat(local.shape[1], 1), local, 2).reshape(-1, 3))
         parts_f.append(np.repeat(group, local.shape[1]))
     if not parts_c:
         return Triangulation(np.zeros((0, 3), np.int64), np.zeros(0, np.int64))
     corners, tri_faces = np.concatenate(parts_c), np.concatenate(parts_f)
     if len(parts_c) == 1 and np.all(np.diff(faces) >= 0):
         return Triangulation(corners, tri_faces)
-    order = np.argsort(tri_faces, kind="stable")             # face order, as authored
+    order = np.argsort(tri_faces, kind="stable")  # face order, as authored
     return Triangulation(corners[order], tri_faces[order])
 
 
@@ -107,7 +115,7 @@ def _polygons(ring: np.ndarray) -> np.ndarray:
     concave = np.nonzero(~convex)[0]
     chunk = max(1, _EAR_CELLS // k)
     for lo in range(0, len(concave), chunk):
-        rows = concave[lo:lo + chunk]
+        rows = concave[lo : lo + chunk]
         out[rows] = _ear_clip(ring[rows])
     return out
 
@@ -116,7 +124,7 @@ def _quads(ring: np.ndarray) -> np.ndarray:
     """(P, 4, 3) -> (P, 2, 3) local corners: split along the diagonal through a reflex vertex
     (a concave quad has at most one), else 0-2."""
     r0, r1, r2, r3 = (ring[:, i] for i in range(4))
-    normal = _cross3(r2 - r0, r3 - r1)            # a quad's Newell normal: its diagonals' cross
+    normal = _cross3(r2 - r0, r3 - r1)  # a quad's Newell normal: its diagonals' cross
     turn1 = np.einsum("pc,pc->p", _cross3(r1 - r0, r2 - r1), normal)
     turn3 = np.einsum("pc,pc->p", _cross3(r3 - r2, r0 - r3), normal)
     use_13 = (turn1 < 0) | (turn3 < 0)
@@ -152,7 +160,7 @@ def _ear_clip(ring: np.ndarray) -> np.ndarray:
     P, k = ring.shape[:2]
     xy = _project(ring)
     scale = np.abs(xy).max(axis=(1, 2)) + 1e-300
-    eps = 1e-12 * scale ** 2
+    eps = 1e-12 * scale**2
     nxt = np.tile(np.roll(np.arange(k), -1), (P, 1))
     prv = np.tile(np.roll(np.arange(k), 1), (P, 1))
     alive = np.ones((P, k), bool)
@@ -171,7 +179,7 @@ def _ear_clip(ring: np.ndarray) -> np.ndarray:
         pa, pb, pc = xy[rows, a], xy[rows, b], xy[rows, c]
         e = eps[rows]
         convex = _cross(pb - pa, pc - pb) > e
-        q = xy[rows]                                                    # (R, k, 2)
+        q = xy[rows]  # (R, k, 2)
         d1 = _cross((pb - pa)[:, None], q - pa[:, None])
         d2 = _cross((pc - pb)[:, None], q - pb[:, None])
         d3 = _cross((pa - pc)[:, None], q - pc[:, None])
@@ -199,5 +207,11 @@ def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def _cross3(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return np.stack([u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1], u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2],
-                     u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]], 1)
+    return np.stack(
+        [
+            u[:, 1] * v[:, 2] - u[:, 2] * v[:, 1],
+            u[:, 2] * v[:, 0] - u[:, 0] * v[:, 2],
+            u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0],
+        ],
+        1,
+    )

@@ -13,13 +13,14 @@ index wrapped per axis: repeat (modulo), clamp (to the edge texel), mirror (peri
 texel repeated at each reflection, as CUDA's and Dr.Jit's mirror), black (a texel index outside
 [0, N) contributes 0). Float32 rounding is not modelled; the vectors' tolerances allow for it.
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-WRAP_MODES = ("repeat", "clamp", "mirror", "black")   # pipeline/ir.py's, in this order in every backend
+WRAP_MODES = ("repeat", "clamp", "mirror", "black")  # pipeline/ir.py's, in this order in every backend
 
 
 def wrap_index(i: int, n: int, mode: str) -> int | None:
@@ -39,7 +40,7 @@ def wrap_index(i: int, n: int, mode: str) -> int | None:
 def texture_lookup(pixels: np.ndarray, wrap_s: str, wrap_t: str, u: float, v: float) -> np.ndarray:
     """Bilinear RGB of an (H, W, 3) image (row 0 on top) at uv (u, v), (0, 0) bottom-left."""
     h, w = pixels.shape[:2]
-    x, y = u * w - 0.5, v * h - 0.5          # y: continuous texel row counted from the bottom
+    x, y = u * w - 0.5, v * h - 0.5  # y: continuous texel row counted from the bottom
     i0, j0 = math.floor(x), math.floor(y)
     fx, fy = x - i0, y - j0
     out = np.zeros(3)
@@ -56,8 +57,7 @@ def surface_albedo(albedo, corner_albedo, uvs, texture, barycentrics) -> np.ndar
     """albedo (3,) constant; corner_albedo (3, 3) or None; uvs (3, 2) or None; texture
     (pixels, wrap_s, wrap_t) or None (needs uvs); barycentrics (b0, b1, b2) of the hit."""
     b = np.asarray(barycentrics, np.float64)
-    base = (b @ np.asarray(corner_albedo, np.float64) if corner_albedo is not None
-            else np.asarray(albedo, np.float64))
+    base = b @ np.asarray(corner_albedo, np.float64) if corner_albedo is not None else np.asarray(albedo, np.float64)
     if texture is None:
         return base
     u, v = b @ np.asarray(uvs, np.float64)

@@ -1,10 +1,11 @@
-"""The plugin interface every renderer backend implements (DESIGN.md "Plugin interface")."""
+"""The plugin interface every renderer backend implements (docs/architecture.md "Plugin interface")."""
+
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from collections.abc import Iterator
 
 from .params import parse_sets, pixel_params, validate_method
 
@@ -12,15 +13,16 @@ from .params import parse_sets, pixel_params, validate_method
 @dataclass
 class Job:
     """One render: a pure function of these fields (the batch runner hashes them)."""
-    scene: str                      # path of the .usda
+
+    scene: str  # path of the .usda
     backend: str
     method: str
-    out: str                        # output folder
-    params: dict = field(default_factory=dict)   # validated by renderers.params.parse_sets
+    out: str  # output folder
+    params: dict = field(default_factory=dict)  # validated by renderers.params.parse_sets
     seed: int = 0
-    frames: int | None = None       # None: the scene's frame range
-    spp: int = 256                  # the reference's samples per pixel
-    resolution: tuple[int, int] | None = None    # None: the scene's UsdRender.Settings
+    frames: int | None = None  # None: the scene's frame range
+    spp: int = 256  # the reference's samples per pixel
+    resolution: tuple[int, int] | None = None  # None: the scene's UsdRender.Settings
     # The scene's interchange folder (pipeline.interchange), written once per batch and shared by
     # its jobs; None: the backend loads `scene` itself. Not part of the job's identity (the
     # interchange is content-addressed by the scene hash the batch key already holds).
@@ -33,8 +35,8 @@ class Job:
 @dataclass
 class RenderResult:
     out: Path
-    frames: list[Path]              # frame_0000.exr, ...
-    record: dict                    # render.json
+    frames: list[Path]  # frame_0000.exr, ...
+    record: dict  # render.json
 
     @classmethod
     def load(cls, out: str | Path) -> RenderResult:
@@ -49,9 +51,10 @@ class RenderError(RuntimeError):
 
 class Renderer:
     """Base class of a backend plugin. Subclasses set the class attributes and implement render."""
+
     name: str = ""
     methods: tuple[str, ...] = ()
-    features: frozenset[str] = frozenset()   # scene features it can render (see pipeline.plan)
+    features: frozenset[str] = frozenset()  # scene features it can render (see pipeline.plan)
 
     def version(self) -> str:
         raise NotImplementedError
@@ -70,7 +73,7 @@ class Renderer:
         for job in jobs:
             try:
                 yield job, self.render(job)
-            except Exception as e:          # noqa: BLE001 - reported per job by the caller
+            except Exception as e:  # noqa: BLE001 - reported per job by the caller
                 yield job, e
 
     def checked_params(self, job: Job) -> dict:
@@ -92,6 +95,8 @@ def render_width(job: Job) -> int:
         return int(job.resolution[0])
     if job.interchange is not None:
         from pipeline.interchange import read_header
+
         return int(read_header(job.interchange)["resolution"][0])
     from pipeline.usd_loader import scene_resolution
+
     return scene_resolution(job.scene)[0]

@@ -5,6 +5,7 @@ It is the one definition every backend reads: Python and Mitsuba through this mo
 native binaries through the same JSON compiled into them (native_common/method_table.h.in).
 A method that uses existing switches is one row of the JSON.
 """
+
 from __future__ import annotations
 
 import functools
@@ -18,10 +19,10 @@ TABLE_PATH = Path(__file__).with_name("method_table.json")
 @dataclass(frozen=True)
 class Method:
     id: str
-    plan: str                          # "always", or "colour": only where lights differ in colour
+    plan: str  # "always", or "colour": only where lights differ in colour
     initial_visibility: bool
     discard_invisible_initial: bool
-    combine: str                       # none | selected | wis
+    combine: str  # none | selected | wis
     carry_rgb: bool
     trace_final_visibility: bool
     reference: bool
@@ -31,11 +32,11 @@ class Method:
 @dataclass(frozen=True)
 class Parameter:
     key: str
-    type: str                          # int | float | enum | screen (a length on the image)
+    type: str  # int | float | enum | screen (a length on the image)
     default: object
     pass_: str
     doc: str
-    what: str                          # a valid value, as error messages say it
+    what: str  # a valid value, as error messages say it
     min: float | None = None
     max: float | None = None
     min_exclusive: bool = False
@@ -85,8 +86,10 @@ def table() -> dict:
     for row in data["methods"]:
         for name, spec in switches.items():
             if row.get(name) not in spec["values"]:
-                raise ValueError(f"{TABLE_PATH}: method {row.get('id')!r}: switch {name}="
-                                 f"{row.get(name)!r} is not one of {spec['values']}")
+                raise ValueError(
+                    f"{TABLE_PATH}: method {row.get('id')!r}: switch {name}="
+                    f"{row.get(name)!r} is not one of {spec['values']}"
+                )
         if row["carry_rgb"] and row["combine"] != "wis":
             raise ValueError(f"{TABLE_PATH}: method {row['id']!r}: carry_rgb needs combine = wis")
     return data
@@ -117,5 +120,4 @@ def resolved_params(method: str, params: dict) -> dict:
     """render.json's "resolved": the method's switches and every parameter as used (the native
     binaries write the same object from their compiled-in table)."""
     row = methods()[method]
-    return {"switches": {name: getattr(row, name) for name in table()["switches"]},
-            "parameters": dict(params)}
+    return {"switches": {name: getattr(row, name) for name in table()["switches"]}, "parameters": dict(params)}

@@ -5,6 +5,7 @@ Jobs go to the binary as a job list (`--scene DIR --jobs FILE`, job_cli.h): one 
 scene read and one device set-up for many jobs of a scene, each job's outcome read from the
 binary's status line as it finishes. A job that carries its interchange (Job.interchange) is
 rendered from that folder; only a job without one has its USD stage loaded here."""
+
 from __future__ import annotations
 
 import functools
@@ -13,8 +14,8 @@ import os
 import shutil
 import subprocess
 import tempfile
-from pathlib import Path
 from collections.abc import Iterator
+from pathlib import Path
 
 from pipeline import interchange
 from pipeline.provenance import ROOT, git_revision
@@ -26,10 +27,10 @@ STATUS_PREFIX = "visreuse-job "
 
 
 class NativeBinaryRenderer(Renderer):
-    binary_name: str = ""          # e.g. "visreuse-embree", built under build/<name>/
+    binary_name: str = ""  # e.g. "visreuse-embree", built under build/<name>/
     build_folder: str = ""
-    env_override: str = ""         # an environment variable that may point at the binary
-    supports_raw_ray_baseline = True   # render(raw_ray_baseline=True): --raw-ray-baseline
+    env_override: str = ""  # an environment variable that may point at the binary
+    supports_raw_ray_baseline = True  # render(raw_ray_baseline=True): --raw-ray-baseline
     methods = METHODS
 
     def built_binary(self) -> Path:
@@ -73,8 +74,9 @@ class NativeBinaryRenderer(Renderer):
             return result
         raise RenderError(f"{self.name} {job.method} on {job.scene}: no result")
 
-    def render_many(self, jobs: list[Job], raw_ray_baseline: bool = False
-                    ) -> Iterator[tuple[Job, RenderResult | Exception]]:
+    def render_many(
+        self, jobs: list[Job], raw_ray_baseline: bool = False
+    ) -> Iterator[tuple[Job, RenderResult | Exception]]:
         """Jobs of any scenes; those of one scene (and resolution) go to one binary process."""
         groups: dict[tuple, list[Job]] = {}
         for job in jobs:
@@ -88,7 +90,7 @@ class NativeBinaryRenderer(Renderer):
         for i, job in enumerate(jobs):
             try:
                 checked[str(i)] = (job, self.checked_params(job))
-            except Exception as e:      # noqa: BLE001 - this job's failure, reported as such
+            except Exception as e:  # noqa: BLE001 - this job's failure, reported as such
                 yield job, e
         if not checked:
             return
@@ -98,29 +100,41 @@ class NativeBinaryRenderer(Renderer):
             try:
                 scene_dir = Path(first.interchange) if first.interchange else self._write_interchange(first, workdir)
                 header = interchange.read_header(scene_dir)
-            except Exception as e:      # noqa: BLE001 - the scene fails every job of it
+            except Exception as e:  # noqa: BLE001 - the scene fails every job of it
                 for job, _ in checked.values():
                     yield job, RenderError(f"{self.name} {job.method} on {job.scene}: {e}")
                 return
             pending = dict(checked)
-            while pending:   # a crash ends one job; the rest go to a fresh process
+            while pending:  # a crash ends one job; the rest go to a fresh process
                 yield from self._run_list(pending, scene_dir, header, workdir, raw_ray_baseline)
         finally:
             shutil.rmtree(workdir, ignore_errors=True)
 
     @staticmethod
     def _write_interchange(job: Job, workdir: Path) -> Path:
-        from pipeline.usd_loader import load_scene     # a job without its interchange only
+        from pipeline.usd_loader import load_scene  # a job without its interchange only
+
         folder = workdir / "scene"
         interchange.write(load_scene(job.scene, resolution=job.resolution), folder)
         return folder
 
-    def _run_list(self, pending: dict, scene_dir: Path, header: dict, workdir: Path,
-                  raw_ray_baseline: bool) -> Iterator[tuple[Job, RenderResult | Exception]]:
+    def _run_list(
+        self, pending: dict, scene_dir: Path, header: dict, workdir: Path, raw_ray_baseline: bool
+    ) -> Iterator[tuple[Job, RenderResult | Exception]]:
         """One binary process over the pending jobs; removes each from `pending` as it ends."""
-        entries = [{"id": i, "method": job.method, "out": str(Path(job.out)), "seed": job.seed, "spp": job.spp,
-                    "frames": job.frames, "params": params, "raw_ray_baseline": raw_ray_baseline}
-                   for i, (job, params) in pending.items()]
+        entries = [
+            {
+                "id": i,
+                "method": job.method,
+                "out": str(Path(job.out)),
+                "seed": job.seed,
+                "spp": job.spp,
+                "frames": job.frames,
+                "params": params,
+                "raw_ray_baseline": raw_ray_baseline,
+            }
+            for i, (job, params) in pending.items()
+        ]
         for job, _ in pending.values():
             Path(job.out).mkdir(parents=True, exist_ok=True)
         list_file = workdir / "jobs.json"
@@ -136,7 +150,7 @@ class NativeBinaryRenderer(Renderer):
             for line in p.stdout:
                 if not line.startswith(STATUS_PREFIX):
                     continue
-                status = json.loads(line[len(STATUS_PREFIX):])
+                status = json.loads(line[len(STATUS_PREFIX) :])
                 key = str(status.get("id"))
                 if key not in pending:
                     continue
@@ -170,7 +184,13 @@ class NativeBinaryRenderer(Renderer):
             record = json.loads(record_path.read_text())
         except (OSError, ValueError) as e:
             return RenderError(f"{self.name} {job.method} on {job.scene}: render.json unreadable: {e}")
-        record.update(params=params, job=job.to_json(), scene=str(job.scene), git_revision=git_revision(),
-                      scene_hash=header["scene_hash"], approximations=header.get("approximations", []))
+        record.update(
+            params=params,
+            job=job.to_json(),
+            scene=str(job.scene),
+            git_revision=git_revision(),
+            scene_hash=header["scene_hash"],
+            approximations=header.get("approximations", []),
+        )
         record_path.write_text(json.dumps(record, indent=1))
         return RenderResult(out, [out / f for f in record["frame_files"]], record)

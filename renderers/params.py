@@ -9,11 +9,12 @@ a 320x180 run reuses the same share of the image as RTXDI's defaults do at 1080p
 "12px") is an exact pixel length at any resolution. `pixel_params` turns both into the pixels a
 backend takes, once, in Python: the backends only ever see pixels.
 """
+
 from __future__ import annotations
 
 from .method_table import methods, parameters, table
 
-METHODS = tuple(methods())          # method ids, in the table's order
+METHODS = tuple(methods())  # method ids, in the table's order
 # key -> (default, parser, check, what a valid value is): the table's parameters
 PARAMETERS = {key: (p.default, p.parse, p.valid, p.describe()) for key, p in parameters().items()}
 REFERENCE_WIDTH = int(table()["reference_width"])

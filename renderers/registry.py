@@ -1,4 +1,5 @@
 """Find renderer plugins through the `visreuse.renderers` entry-point group."""
+
 from __future__ import annotations
 
 from importlib.metadata import entry_points

@@ -1,4 +1,4 @@
-"""The reservoir algebra of METHODS.md in plain scalar Python: the readable statement of what
+"""The reservoir algebra of docs/spec.md in plain scalar Python: the readable statement of what
 renderers/embree/src/resampling.cpp (and each other backend) computes. It generates and checks
 the shared test vectors (tests/vectors/), and the property tests run on it.
 
@@ -6,6 +6,7 @@ Targets are given, not evaluated: p[i][k] = p_hat_k(y_i), candidate i's sample u
 k's target (k = 0 is the current pixel's). Random numbers are given: one selection uniform per
 candidate. Float32 rounding is not modelled; the vectors' tolerances allow for it.
 """
+
 from __future__ import annotations
 
 import math
@@ -14,7 +15,7 @@ from dataclasses import dataclass, replace
 
 @dataclass
 class Reservoir:
-    sample: int = -1              # an opaque sample id (the light sample); -1: empty
+    sample: int = -1  # an opaque sample id (the light sample); -1: empty
     W: float = 0.0
     M: float = 0.0
     vbar: float = 0.0
@@ -69,13 +70,15 @@ def mis_weights(c: list[Reservoir], p: list[list[float]], mis: str) -> list[floa
             a = c[j].M * p[sample][j]
             d = a + c[0].M * p[sample][0]
             return a / d if d > 0 else 0.0
+
         m0 = sum(1 - b(0, j) for j in range(1, n)) / k if p[0][0] > 0 else 0.0
         return [m0] + [b(j, j) / k for j in range(1, n)]
     raise ValueError(f"unknown MIS mode {mis!r}")
 
 
-def resample(c: list[Reservoir], p: list[list[float]], mis: str, combine: str,
-             u_select: list[float]) -> tuple[int, Reservoir]:
+def resample(
+    c: list[Reservoir], p: list[list[float]], mis: str, combine: str, u_select: list[float]
+) -> tuple[int, Reservoir]:
     """Combine candidates (0 canonical). combine: 'wis' (Tokuyoshi's weighted average of
     visibility) or 'selected' (the selected candidate's value). Returns (selected, reservoir)."""
     m = mis_weights(c, p, mis)
@@ -93,7 +96,7 @@ def resample(c: list[Reservoir], p: list[list[float]], mis: str, combine: str,
         if u_select[i] * w_sum < w:
             selected = i
     if selected < 0:
-        return -1, Reservoir(M=total_M)      # 0/0: an empty reservoir, never NaN
+        return -1, Reservoir(M=total_M)  # 0/0: an empty reservoir, never NaN
     s = c[selected]
     out = replace(s, W=w_sum / p[selected][0], M=total_M)
     if combine == "wis":

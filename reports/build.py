@@ -1,4 +1,5 @@
 """Build the report folder for one run from the store: index.html + images/ plots/ assets/."""
+
 from __future__ import annotations
 
 import shutil
@@ -14,15 +15,27 @@ from .context import ReportContext
 from .sections import overview, plots, preview, scene, seed_table, sweep, trends
 
 HERE = Path(__file__).resolve().parent
-SECTIONS = {"overview": overview, "scenes": scene, "plots": plots, "sweep": sweep, "seed_table": seed_table, "trends": trends, "preview": preview}
+SECTIONS = {
+    "overview": overview,
+    "scenes": scene,
+    "plots": plots,
+    "sweep": sweep,
+    "seed_table": seed_table,
+    "trends": trends,
+    "preview": preview,
+}
 
 
 def default_out(store_path: str | Path, run_id: int) -> Path:
     return Path(store_path).parent / "reports" / f"run-{run_id}"
 
 
-def build_report(store_path: str | Path, run_id: int | None = None, out: str | Path | None = None,
-                 sections: tuple[str, ...] | None = None) -> Path:
+def build_report(
+    store_path: str | Path,
+    run_id: int | None = None,
+    out: str | Path | None = None,
+    sections: tuple[str, ...] | None = None,
+) -> Path:
     """-> the path of index.html. `sections` limits which sections are computed (tests)."""
     with Store(store_path) as store:
         run_id = run_id or store.latest_run()
@@ -42,8 +55,11 @@ def build_report(store_path: str | Path, run_id: int | None = None, out: str | P
                 data[name] = module.build(ctx)
             bar and bar.update()
         bar and bar.close()
-        env = jinja2.Environment(loader=jinja2.FileSystemLoader(HERE / "templates"),
-                                 autoescape=jinja2.select_autoescape(["html"]), undefined=jinja2.ChainableUndefined)
+        env = jinja2.Environment(
+            loader=jinja2.FileSystemLoader(HERE / "templates"),
+            autoescape=jinja2.select_autoescape(["html"]),
+            undefined=jinja2.ChainableUndefined,
+        )
         html = env.get_template("report.html").render(run=ctx.run, **data)
     index = out / "index.html"
     index.write_text(html)

@@ -1,4 +1,5 @@
 """What every section reads: the run's rows from the store and where to write files."""
+
 from __future__ import annotations
 
 import json
@@ -20,7 +21,7 @@ class ReportContext:
     out: Path
     run: dict = field(default_factory=dict)
     jobs: pd.DataFrame = None
-    wide: pd.DataFrame = None        # one row per job, whole-job metrics as columns (+ job columns)
+    wide: pd.DataFrame = None  # one row per job, whole-job metrics as columns (+ job columns)
     scenes: pd.DataFrame = None
 
     @classmethod
@@ -30,9 +31,15 @@ class ReportContext:
         ctx.jobs = store.jobs(run_id)
         wide = store.metrics_wide(run_id)
         jobs = ctx.jobs.rename(columns={"key": "job_key"})
-        ctx.wide = jobs.merge(wide.drop(columns=[c for c in ("scene", "backend", "method", "params", "seed")
-                                                 if c in wide]), on="job_key", how="left") \
-            if not wide.empty else jobs
+        ctx.wide = (
+            jobs.merge(
+                wide.drop(columns=[c for c in ("scene", "backend", "method", "params", "seed") if c in wide]),
+                on="job_key",
+                how="left",
+            )
+            if not wide.empty
+            else jobs
+        )
         ctx.scenes = store.scenes(run_id)
         for sub in ("images", "plots"):
             (out / sub).mkdir(parents=True, exist_ok=True)
@@ -47,5 +54,6 @@ class ReportContext:
         return names + sorted(set(self.jobs.scene) - set(names))
 
     def column(self, name: str) -> pd.Series:
-        return self.wide[name] if name in self.wide else pd.Series([float("nan")] * len(self.wide),
-                                                                    index=self.wide.index)
+        return (
+            self.wide[name] if name in self.wide else pd.Series([float("nan")] * len(self.wide), index=self.wide.index)
+        )

@@ -1,4 +1,5 @@
 """Tone-mapped PNGs and false-colour maps for the report (numpy + matplotlib colormaps)."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -9,7 +10,7 @@ from matplotlib import colormaps
 
 from pipeline.rec709 import luminance
 
-EXPOSURES = (-2, 0, 2)           # stops; the viewer's exposure slider steps through these
+EXPOSURES = (-2, 0, 2)  # stops; the viewer's exposure slider steps through these
 
 
 def srgb(linear: np.ndarray) -> np.ndarray:
@@ -36,7 +37,7 @@ def write_png(path: str | Path, rgb01: np.ndarray) -> None:
 
 
 def tonemapped(rgb: np.ndarray, scale: float, stops: float = 0.0) -> np.ndarray:
-    return srgb(np.nan_to_num(rgb) * scale * 2.0 ** stops)
+    return srgb(np.nan_to_num(rgb) * scale * 2.0**stops)
 
 
 def relative_error_map(rel: np.ndarray, limit: float = 1.0) -> np.ndarray:

@@ -1,5 +1,6 @@
 """The sweep report of `visreuse sweep`: one page over several runs of the store (one run per
 resolution), the sweep section only, plus sweep.csv with one row per setting and sweep.md with the tables."""
+
 from __future__ import annotations
 
 import shutil
@@ -16,8 +17,9 @@ from .sections import sweep
 HERE = Path(__file__).resolve().parent
 
 
-def build_sweep_page(store_path: str | Path, run_ids: list[int], out: str | Path,
-                     timing_runs: list[list[int]] | None = None) -> Path:
+def build_sweep_page(
+    store_path: str | Path, run_ids: list[int], out: str | Path, timing_runs: list[list[int]] | None = None
+) -> Path:
     """timing_runs[i]: every run whose timings count for run_ids[i] (its interleaved repeats,
     itself included); default: each run alone."""
     out = Path(out)
@@ -35,8 +37,11 @@ def build_sweep_page(store_path: str | Path, run_ids: list[int], out: str | Path
     rows.to_csv(out / "sweep.csv", index=False)
     groups = sweep.analyse_all(rows, lambda name: ctxs[0].path("plots", name)) if not rows.empty else []
     (out / "sweep.md").write_text(sweep.markdown(groups))
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(HERE / "templates"),
-                             autoescape=jinja2.select_autoescape(["html"]), undefined=jinja2.ChainableUndefined)
+    env = jinja2.Environment(
+        loader=jinja2.FileSystemLoader(HERE / "templates"),
+        autoescape=jinja2.select_autoescape(["html"]),
+        undefined=jinja2.ChainableUndefined,
+    )
     html = env.get_template("sweep_page.html").render(runs=run_ids, sweep={"groups": groups})
     index = out / "index.html"
     index.write_text(html)

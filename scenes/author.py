@@ -4,6 +4,7 @@ One function per scene; the file name is the scene id. Conventions of every scen
 Y-up, metersPerUnit 1, a camera whose apertures match the resolution's aspect, a
 UsdRender.Settings prim at /Render/Settings, meshes with subdivisionScheme "none".
 """
+
 from __future__ import annotations
 
 import math
@@ -19,8 +20,10 @@ WHITE, GREY, RED, GREEN = (0.8, 0.8, 0.8), (0.5, 0.5, 0.5), (0.63, 0.065, 0.05),
 
 # ---- building blocks -------------------------------------------------------------------------
 
-def new_stage(name: str, purpose: str, resolution=(160, 120), frames: int = 1, extra=None,
-              folder: Path | None = None) -> Usd.Stage:
+
+def new_stage(
+    name: str, purpose: str, resolution=(160, 120), frames: int = 1, extra=None, folder: Path | None = None
+) -> Usd.Stage:
     path = (folder or OUT) / f"{name}.usda"
     path.parent.mkdir(parents=True, exist_ok=True)
     stage = Usd.Stage.CreateNew(str(path))
@@ -106,8 +109,7 @@ def box_geometry(centre, size, yaw_deg: float = 0.0):
     sx, sy, sz = (s / 2 for s in size)
     c, s = math.cos(math.radians(yaw_deg)), math.sin(math.radians(yaw_deg))
     pts = []
-    for x, y, z in [(-1, -1, -1), (1, -1, -1), (1, 1, -1), (-1, 1, -1),
-                    (-1, -1, 1), (1, -1, 1), (1, 1, 1), (-1, 1, 1)]:
+    for x, y, z in [(-1, -1, -1), (1, -1, -1), (1, 1, -1), (-1, 1, -1), (-1, -1, 1), (1, -1, 1), (1, 1, 1), (-1, 1, 1)]:
         lx, ly, lz = x * sx, y * sy, z * sz
         pts.append((centre[0] + c * lx + s * lz, centre[1] + ly, centre[2] - s * lx + c * lz))
     quads = [(0, 3, 2, 1), (4, 5, 6, 7), (0, 1, 5, 4), (3, 7, 6, 2), (0, 4, 7, 3), (1, 2, 6, 5)]
@@ -134,8 +136,15 @@ def quad(stage, path, corner, edge_u, edge_v, mat):
 def room(stage, half_x, height, half_z, wall_mats=None, open_front=True):
     """Floor, ceiling and walls of a box room [-hx,hx] x [0,h] x [-hz,hz], normals inward."""
     white = material(stage, "white", WHITE)
-    mats = {"floor": white, "ceiling": white, "back": white, "left": white, "right": white,
-            "front": white, **(wall_mats or {})}
+    mats = {
+        "floor": white,
+        "ceiling": white,
+        "back": white,
+        "left": white,
+        "right": white,
+        "front": white,
+        **(wall_mats or {}),
+    }
     hx, h, hz = half_x, height, half_z
     quad(stage, "/World/Room/floor", (-hx, 0, hz), (2 * hx, 0, 0), (0, 0, -2 * hz), mats["floor"])
     quad(stage, "/World/Room/ceiling", (-hx, h, -hz), (2 * hx, 0, 0), (0, 0, 2 * hz), mats["ceiling"])
@@ -179,25 +188,36 @@ def _light_extras(light, extra):
 
 # ---- the scenes ------------------------------------------------------------------------------
 
+
 def cornell():
-    stage = new_stage("cornell", "Cornell-like box, one white ceiling rect light: the basic, "
-                      "monochrome, static case")
+    stage = new_stage("cornell", "Cornell-like box, one white ceiling rect light: the basic, monochrome, static case")
     room(stage, 1.0, 2.0, 1.0, {"left": material(stage, "red", RED), "right": material(stage, "green", GREEN)})
-    boxes(stage, "/World/Boxes", [((-0.35, 0.6, -0.3), (0.55, 1.2, 0.55), 18.0),
-                                  ((0.4, 0.3, 0.3), (0.55, 0.6, 0.55), -17.0)], material(stage, "white"))
+    boxes(
+        stage,
+        "/World/Boxes",
+        [((-0.35, 0.6, -0.3), (0.55, 1.2, 0.55), 18.0), ((0.4, 0.3, 0.3), (0.55, 0.6, 0.55), -17.0)],
+        material(stage, "white"),
+    )
     rect_light(stage, "/World/Lights/ceiling", (0, 1.98, 0), (0, -1, 0), 0.5, 0.4, 20.0)
     camera(stage, (0, 1, 3.9), (0, 1, 0), 45.0)
     return stage
 
 
 def colour_leak():
-    stage = new_stage("colour_leak", "three coloured small lights and blocker walls: regions lit "
-                      "by a subset of colours (e.g. green and blue only) measure colour leak",
-                      resolution=(192, 108))
+    stage = new_stage(
+        "colour_leak",
+        "three coloured small lights and blocker walls: regions lit "
+        "by a subset of colours (e.g. green and blue only) measure colour leak",
+        resolution=(192, 108),
+    )
     grey = material(stage, "grey", GREY)
     quad(stage, "/World/floor", (-4, 0, 4), (8, 0, 0), (0, 0, -8), grey)
-    boxes(stage, "/World/Blockers", [((-1.0, 0.75, 0), (0.1, 1.5, 3.0), 0.0),
-                                     ((1.0, 0.75, 0), (0.1, 1.5, 3.0), 0.0)], material(stage, "white"))
+    boxes(
+        stage,
+        "/World/Blockers",
+        [((-1.0, 0.75, 0), (0.1, 1.5, 3.0), 0.0), ((1.0, 0.75, 0), (0.1, 1.5, 3.0), 0.0)],
+        material(stage, "white"),
+    )
     for name, x, colour in (("red", -2.0, (1, 0, 0)), ("green", 0.0, (0, 1, 0)), ("blue", 2.0, (0, 0, 1))):
         rect_light(stage, f"/World/Lights/{name}", (x, 2.5, 0), (0, -1, 0), 0.3, 0.3, 60.0, colour)
     camera(stage, (0, 5.5, 6.5), (0, 0, 0), 45.0)
@@ -205,8 +225,9 @@ def colour_leak():
 
 
 def petit_coin():
-    stage = new_stage("petit_coin", "a small cluttered room lit by 40 small warm/white lights: "
-                      "shadow noise from many occluders")
+    stage = new_stage(
+        "petit_coin", "a small cluttered room lit by 40 small warm/white lights: shadow noise from many occluders"
+    )
     rng = np.random.default_rng(7)
     room(stage, 2.0, 2.5, 2.0)
     specs = []
@@ -214,53 +235,87 @@ def petit_coin():
         w, h, d = rng.uniform(0.15, 0.5), rng.uniform(0.2, 1.4), rng.uniform(0.15, 0.5)
         x, z = rng.uniform(-1.7, 1.7), rng.uniform(-1.8, 0.8)
         specs.append(((x, h / 2, z), (w, h, d), float(rng.uniform(0, 90))))
-    for x, z in ((-1.2, -1.2), (1.2, -1.2), (0.0, -0.4)):     # pillars
+    for x, z in ((-1.2, -1.2), (1.2, -1.2), (0.0, -0.4)):  # pillars
         specs.append(((x, 1.25, z), (0.12, 2.5, 0.12), 0.0))
     boxes(stage, "/World/Clutter", specs, material(stage, "clutter", (0.6, 0.55, 0.5)))
     for i in range(40):
         kelvin = float(rng.choice([2700.0, 3000.0, 4000.0, 6500.0]))
         if i % 2:
-            sphere_light(stage, f"/World/Lights/bulb{i:02d}",
-                         (rng.uniform(-1.8, 1.8), rng.uniform(0.3, 2.2), rng.uniform(-1.8, 1.5)),
-                         0.04, 150.0, kelvin=kelvin)
+            sphere_light(
+                stage,
+                f"/World/Lights/bulb{i:02d}",
+                (rng.uniform(-1.8, 1.8), rng.uniform(0.3, 2.2), rng.uniform(-1.8, 1.5)),
+                0.04,
+                150.0,
+                kelvin=kelvin,
+            )
         else:
-            rect_light(stage, f"/World/Lights/panel{i:02d}",
-                       (rng.uniform(-1.8, 1.8), 2.49, rng.uniform(-1.8, 1.5)), (0, -1, 0),
-                       0.12, 0.12, 80.0, kelvin=kelvin)
+            rect_light(
+                stage,
+                f"/World/Lights/panel{i:02d}",
+                (rng.uniform(-1.8, 1.8), 2.49, rng.uniform(-1.8, 1.5)),
+                (0, -1, 0),
+                0.12,
+                0.12,
+                80.0,
+                kelvin=kelvin,
+            )
     camera(stage, (0, 1.4, 1.9), (0, 0.6, -1.0), 60.0)
     return stage
 
 
 def moving_occluder():
     frames = 16
-    stage = new_stage("moving_occluder", "an occluder moves across a floor under a rect light while "
-                      "the camera pans: temporal delay and reprojection", frames=frames)
+    stage = new_stage(
+        "moving_occluder",
+        "an occluder moves across a floor under a rect light while the camera pans: temporal delay and reprojection",
+        frames=frames,
+    )
     quad(stage, "/World/floor", (-3, 0, 3), (6, 0, 0), (0, 0, -6), material(stage, "grey", GREY))
     occluder = UsdGeom.Xform.Define(stage, "/World/Occluder")
     op = occluder.AddTranslateOp()
-    for t in (0, frames - 1):       # two keys: USD interpolates linearly in between
+    for t in (0, frames - 1):  # two keys: USD interpolates linearly in between
         op.Set(Gf.Vec3d(-1.5 + 3.0 * t / (frames - 1), 1.0, 0.0), Usd.TimeCode(t))
     boxes(stage, "/World/Occluder/box", [((0, 0, 0), (0.6, 0.1, 0.6), 0.0)], material(stage, "white", WHITE))
     rect_light(stage, "/World/Lights/key", (0, 3.0, 0), (0, -1, 0), 0.8, 0.8, 40.0)
-    keys = {t: ((-0.6 + 1.2 * t / (frames - 1), 3.5, 5.0), (0.3 * (t / (frames - 1) - 0.5), 0.3, 0.0))
-            for t in (0, frames - 1)}
+    keys = {
+        t: ((-0.6 + 1.2 * t / (frames - 1), 3.5, 5.0), (0.3 * (t / (frames - 1) - 0.5), 0.3, 0.0))
+        for t in (0, frames - 1)
+    }
     camera(stage, None, None, 40.0, times=keys)
     return stage
 
 
 def many_lights():
-    stage = new_stage("many_lights", "about 4000 small emitters (sphere lights and emissive "
-                      "triangles) over a floor with occluders: light sampling at scale")
+    stage = new_stage(
+        "many_lights",
+        "about 4000 small emitters (sphere lights and emissive "
+        "triangles) over a floor with occluders: light sampling at scale",
+    )
     rng = np.random.default_rng(11)
     quad(stage, "/World/floor", (-10, 0, 10), (20, 0, 0), (0, 0, -20), material(stage, "grey", GREY))
-    boxes(stage, "/World/Occluders", [((rng.uniform(-8, 8), 0.5, rng.uniform(-8, 8)),
-                                       (rng.uniform(0.3, 1.0), 1.0, rng.uniform(0.3, 1.0)),
-                                       float(rng.uniform(0, 90))) for _ in range(30)],
-          material(stage, "white", WHITE))
+    boxes(
+        stage,
+        "/World/Occluders",
+        [
+            (
+                (rng.uniform(-8, 8), 0.5, rng.uniform(-8, 8)),
+                (rng.uniform(0.3, 1.0), 1.0, rng.uniform(0.3, 1.0)),
+                float(rng.uniform(0, 90)),
+            )
+            for _ in range(30)
+        ],
+        material(stage, "white", WHITE),
+    )
     for i in range(1000):
-        sphere_light(stage, f"/World/Bulbs/b{i:04d}",
-                     (round(rng.uniform(-9, 9), 3), round(rng.uniform(0.4, 2.0), 3), round(rng.uniform(-9, 9), 3)),
-                     0.02, 400.0, color=((1.0, 0.85, 0.7) if i % 2 else (0.8, 0.9, 1.0)))
+        sphere_light(
+            stage,
+            f"/World/Bulbs/b{i:04d}",
+            (round(rng.uniform(-9, 9), 3), round(rng.uniform(0.4, 2.0), 3), round(rng.uniform(-9, 9), 3)),
+            0.02,
+            400.0,
+            color=((1.0, 0.85, 0.7) if i % 2 else (0.8, 0.9, 1.0)),
+        )
     for k, colour in enumerate(((6.0, 5.0, 4.0), (4.0, 5.0, 6.0), (5.0, 5.0, 5.0))):
         points, indices = [], []
         for _ in range(1000):
@@ -269,20 +324,35 @@ def many_lights():
             # a small downward-facing triangle (x, z winding gives normal -Y)
             points += [c, c + (0.06, 0, 0), c + (0, 0, 0.06)]
             indices += [base, base + 1, base + 2]
-        mesh(stage, f"/World/Panels/p{k}", np.round(points, 3), [3] * 1000, indices,
-             material(stage, f"emit{k}", (0.0, 0.0, 0.0), colour))
+        mesh(
+            stage,
+            f"/World/Panels/p{k}",
+            np.round(points, 3),
+            [3] * 1000,
+            indices,
+            material(stage, f"emit{k}", (0.0, 0.0, 0.0), colour),
+        )
     camera(stage, (0, 6, 12), (0, 0, 0), 50.0)
     return stage
 
 
 def vpl_room():
-    stage = new_stage("vpl_room", "a closed room lit by one small disk light aimed at a green wall "
-                      "(a red one behind it): the first bounce (VPLs, instant radiosity) lights the "
-                      "room, and its green, red and white VPLs measure colour leak under indirect "
-                      "light, as the seed's colour-leak figure does",
-                      extra={"vpl": {"count": 256, "clamp": 10.0}})
-    room(stage, 2.0, 3.0, 2.0, {"left": material(stage, "red", RED), "right": material(stage, "green", GREEN)},
-         open_front=False)
+    stage = new_stage(
+        "vpl_room",
+        "a closed room lit by one small disk light aimed at a green wall "
+        "(a red one behind it): the first bounce (VPLs, instant radiosity) lights the "
+        "room, and its green, red and white VPLs measure colour leak under indirect "
+        "light, as the seed's colour-leak figure does",
+        extra={"vpl": {"count": 256, "clamp": 10.0}},
+    )
+    room(
+        stage,
+        2.0,
+        3.0,
+        2.0,
+        {"left": material(stage, "red", RED), "right": material(stage, "green", GREEN)},
+        open_front=False,
+    )
     boxes(stage, "/World/Box", [((0.3, 0.5, -0.5), (0.8, 1.0, 0.8), 25.0)], material(stage, "white"))
     disk = UsdLux.DiskLight.Define(stage, "/World/Lights/spot")
     disk.GetRadiusAttr().Set(0.05)
@@ -293,21 +363,36 @@ def vpl_room():
 
 
 def hard_cases():
-    stage = new_stage("hard_cases", "numerical stability: a tiny very bright light beside a dim "
-                      "large one, grazing and touching lights, a degenerate triangle, a "
-                      "zero-intensity light")
+    stage = new_stage(
+        "hard_cases",
+        "numerical stability: a tiny very bright light beside a dim "
+        "large one, grazing and touching lights, a degenerate triangle, a "
+        "zero-intensity light",
+    )
     grey = material(stage, "grey", GREY)
     quad(stage, "/World/floor", (-3, 0, 3), (6, 0, 0), (0, 0, -6), grey)
     boxes(stage, "/World/Box", [((1.0, 0.25, -0.5), (0.5, 0.5, 0.5), 0.0)], material(stage, "white"))
     # a mesh whose second triangle is degenerate (collinear vertices): kept, emits nothing
-    mesh(stage, "/World/Degenerate", [(-1.5, 0.0, -1.0), (-0.5, 0.0, -1.0), (-1.0, 0.8, -1.0),
-                                      (0.0, 0.2, -1.0), (0.5, 0.2, -1.0), (1.0, 0.2, -1.0)],
-         [3, 3], [0, 1, 2, 3, 4, 5], grey)
+    mesh(
+        stage,
+        "/World/Degenerate",
+        [(-1.5, 0.0, -1.0), (-0.5, 0.0, -1.0), (-1.0, 0.8, -1.0), (0.0, 0.2, -1.0), (0.5, 0.2, -1.0), (1.0, 0.2, -1.0)],
+        [3, 3],
+        [0, 1, 2, 3, 4, 5],
+        grey,
+    )
     sphere_light(stage, "/World/Lights/tiny_bright", (-1.0, 0.5, 0.0), 1e-4, 1e8)
     rect_light(stage, "/World/Lights/dim_large", (0.0, 2.5, 0.0), (0, -1, 0), 3.0, 3.0, 0.5)
     # grazing: facing almost along the floor, 2 degrees below the horizon
-    rect_light(stage, "/World/Lights/grazing", (-2.5, 0.1, 1.0),
-               (math.cos(math.radians(2)), -math.sin(math.radians(2)), 0.0), 0.4, 0.1, 30.0)
+    rect_light(
+        stage,
+        "/World/Lights/grazing",
+        (-2.5, 0.1, 1.0),
+        (math.cos(math.radians(2)), -math.sin(math.radians(2)), 0.0),
+        0.4,
+        0.1,
+        30.0,
+    )
     # touching: lying on the box's top face, emitting upward
     rect_light(stage, "/World/Lights/touching", (1.0, 0.5, -0.5), (0, 1, 0), 0.3, 0.3, 10.0)
     sphere_light(stage, "/World/Lights/off", (0.5, 1.0, 1.0), 0.1, 0.0)
@@ -318,11 +403,17 @@ def hard_cases():
 def sky_texture(width: int = 64, height: int = 32) -> np.ndarray:
     """A small procedural lat-long sky (OpenEXR layout, row 0 = the zenith): blue overhead, paler
     at the horizon, a warm glow around the sun's direction, dark ground below the horizon."""
-    theta = np.pi * (np.arange(height) + 0.5) / height                  # polar angle from +Y
+    theta = np.pi * (np.arange(height) + 0.5) / height  # polar angle from +Y
     lon = np.pi * (1 - 2 * (np.arange(width) + 0.5) / width)
     st = np.sin(theta)[:, None]
-    d = np.stack([st * np.sin(lon)[None, :], np.broadcast_to(np.cos(theta)[:, None], (height, width)),
-                  st * np.cos(lon)[None, :]], -1)
+    d = np.stack(
+        [
+            st * np.sin(lon)[None, :],
+            np.broadcast_to(np.cos(theta)[:, None], (height, width)),
+            st * np.cos(lon)[None, :],
+        ],
+        -1,
+    )
     up = np.clip(d[..., 1], 0, 1)[..., None]
     sky = (1 - up) * np.array([0.55, 0.65, 0.8]) + up * np.array([0.12, 0.25, 0.6])
     sun = np.array(SUN_DIRECTION) / np.linalg.norm(SUN_DIRECTION)
@@ -331,15 +422,20 @@ def sky_texture(width: int = 64, height: int = 32) -> np.ndarray:
     return np.where(d[..., 1:2] > 0, sky + glow, ground).astype(np.float32)
 
 
-SUN_DIRECTION = (0.5, 0.6, 0.35)      # towards the sun, in the dome's frame (= world here)
+SUN_DIRECTION = (0.5, 0.6, 0.35)  # towards the sun, in the dome's frame (= world here)
 
 
 def sky_and_sun():
     """A DistantLight sun and a textured DomeLight sky over boxes on a ground plane."""
-    stage = new_stage("sky_and_sun", "outdoor light: a DistantLight sun and a textured DomeLight "
-                      "sky (lat-long EXR, importance-sampled by texel) over boxes; the sky is seen "
-                      "as the background", resolution=(160, 90))
+    stage = new_stage(
+        "sky_and_sun",
+        "outdoor light: a DistantLight sun and a textured DomeLight "
+        "sky (lat-long EXR, importance-sampled by texel) over boxes; the sky is seen "
+        "as the background",
+        resolution=(160, 90),
+    )
     import OpenImageIO as oiio
+
     sky_file = OUT / "sky_and_sun.sky.exr"
     out = oiio.ImageOutput.create(str(sky_file))
     spec = oiio.ImageSpec(64, 32, 3, oiio.HALF)
@@ -349,15 +445,22 @@ def sky_and_sun():
     out.close()
     grey = material(stage, "grey", GREY)
     quad(stage, "/World/ground", (-6, 0, 6), (12, 0, 0), (0, 0, -12), grey)
-    boxes(stage, "/World/Boxes", [((-1.0, 0.5, 0.0), (1.0, 1.0, 1.0), 20.0),
-                                  ((0.9, 0.75, -0.6), (0.8, 1.5, 0.8), -10.0),
-                                  ((0.2, 0.25, 1.2), (0.5, 0.5, 0.5), 45.0)], material(stage, "white", WHITE))
+    boxes(
+        stage,
+        "/World/Boxes",
+        [
+            ((-1.0, 0.5, 0.0), (1.0, 1.0, 1.0), 20.0),
+            ((0.9, 0.75, -0.6), (0.8, 1.5, 0.8), -10.0),
+            ((0.2, 0.25, 1.2), (0.5, 0.5, 0.5), 45.0),
+        ],
+        material(stage, "white", WHITE),
+    )
     dome = UsdLux.DomeLight.Define(stage, "/World/Lights/sky")
     dome.CreateTextureFileAttr().Set(Sdf.AssetPath(sky_file.name))
     dome.CreateTextureFormatAttr().Set(UsdLux.Tokens.latlong)
     dome.CreateIntensityAttr(1.0)
     sun = UsdLux.DistantLight.Define(stage, "/World/Lights/sun")
-    sun.CreateAngleAttr(0.0)             # a delta direction: Mitsuba's reference has no cone emitter
+    sun.CreateAngleAttr(0.0)  # a delta direction: Mitsuba's reference has no cone emitter
     sun.CreateIntensityAttr(3.0)
     sun.CreateColorAttr(Gf.Vec3f(1.0, 0.92, 0.8))
     sun.AddTransformOp().Set(frame_matrix((0, 0, 0), tuple(-x for x in SUN_DIRECTION)))

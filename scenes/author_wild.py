@@ -6,6 +6,7 @@ UsdPreviewSurface read through a UsdPrimvarReader_float2, per-face displayColor,
 subdivision scheme left at USD's fallback. Not part of the default batch (scenes/usd/) until
 every backend samples textures and corner colours.
 """
+
 from __future__ import annotations
 
 import math
@@ -15,15 +16,16 @@ from pathlib import Path
 import numpy as np
 from pxr import Gf, Sdf, UsdGeom, UsdShade, Vt
 
-from scenes.author import camera, material, rect_light, new_stage, quad
+from scenes.author import camera, material, new_stage, quad, rect_light
 
-OUT = Path(__file__).resolve().parent / "usd"   # bundled beside the authored scenes: the default batch runs it
+OUT = Path(__file__).resolve().parent / "usd"  # bundled beside the authored scenes: the default batch runs it
 CHECKER = "textures/checker.png"
 
 
 def write_checker(path: Path, size: int = 16, cells: int = 4) -> None:
     """An sRGB 8-bit checker: warm orange and off-white cells."""
     import OpenImageIO as oiio
+
     y, x = np.mgrid[:size, :size] // (size // cells)
     rgb = np.where(((x + y) % 2 == 0)[..., None], [230, 120, 40], [235, 235, 225]).astype(np.uint8)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -42,10 +44,15 @@ def ball_geometry(radius: float, segments: int = 24, rings: int = 12):
         twist = 0.5 * math.pi / segments if i == rings // 2 else 0.0
         for j in range(segments):
             phi = 2 * math.pi * j / segments + twist
-            points.append((radius * math.cos(theta) * math.cos(phi), radius * math.sin(theta),
-                           -radius * math.cos(theta) * math.sin(phi)))
+            points.append(
+                (
+                    radius * math.cos(theta) * math.cos(phi),
+                    radius * math.sin(theta),
+                    -radius * math.cos(theta) * math.sin(phi),
+                )
+            )
     points.append((0.0, radius, 0.0))
-    ring = lambda i, j: 1 + (i - 1) * segments + j % segments          # noqa: E731
+    ring = lambda i, j: 1 + (i - 1) * segments + j % segments  # noqa: E731
     counts, indices, st = [], [], []
     for i in range(rings):
         for j in range(segments):
@@ -87,26 +94,32 @@ def textured_material(stage, name: str) -> UsdShade.Material:
     reader.CreateIdAttr("UsdPrimvarReader_float2")
     reader.CreateInput("varname", Sdf.ValueTypeNames.Token).Set("st")
     tex.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(
-        reader.CreateOutput("result", Sdf.ValueTypeNames.Float2))
+        reader.CreateOutput("result", Sdf.ValueTypeNames.Float2)
+    )
     surface.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
-        tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3))
+        tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+    )
     mat.CreateSurfaceOutput().ConnectToSource(surface.ConnectableAPI(), "surface")
     return mat
 
 
 def shader_ball():
-    stage = new_stage("shader_ball", "a shader-ball-like asset as DCCs export it: n-gon and "
-                      "non-planar quads, GeomSubsets (textured upper half, red lower half), "
-                      "per-face displayColor on the pedestal, three coloured rect lights",
-                      folder=OUT)
+    stage = new_stage(
+        "shader_ball",
+        "a shader-ball-like asset as DCCs export it: n-gon and "
+        "non-planar quads, GeomSubsets (textured upper half, red lower half), "
+        "per-face displayColor on the pedestal, three coloured rect lights",
+        folder=OUT,
+    )
     points, counts, indices, st = ball_geometry(0.5)
-    ball = UsdGeom.Mesh.Define(stage, "/World/Ball")      # subdivisionScheme: USD's fallback
+    ball = UsdGeom.Mesh.Define(stage, "/World/Ball")  # subdivisionScheme: USD's fallback
     ball.GetPointsAttr().Set(Vt.Vec3fArray([Gf.Vec3f(*p) for p in points]))
     ball.GetFaceVertexCountsAttr().Set(counts)
     ball.GetFaceVertexIndicesAttr().Set(indices)
     ball.AddTranslateOp().Set(Gf.Vec3d(0, 0.9, 0))
-    UsdGeom.PrimvarsAPI(ball).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray,
-                                            UsdGeom.Tokens.faceVarying).Set(st)
+    UsdGeom.PrimvarsAPI(ball).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.faceVarying).Set(
+        st
+    )
     faces = len(counts)
     upper = list(range(faces // 2, faces))
     binding = UsdShade.MaterialBindingAPI.Apply(ball.GetPrim())

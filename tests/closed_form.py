@@ -1,4 +1,5 @@
 """Closed forms for render tests (pbrt-v4's analytic-scene idea)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -41,7 +42,7 @@ def floor_under_rect(path, height, offset, size, tilt_deg):
     cam.GetHorizontalApertureAttr().Set(20.0)
     cam.GetVerticalApertureAttr().Set(20.0)
     cam.AddTranslateOp().Set(Gf.Vec3d(0, 4, 0))
-    cam.AddRotateXOp().Set(-90.0)            # look straight down at the floor
+    cam.AddRotateXOp().Set(-90.0)  # look straight down at the floor
     floor = UsdGeom.Mesh.Define(stage, "/World/Floor")
     floor.GetPointsAttr().Set([(-4, 0, 4), (4, 0, 4), (4, 0, -4), (-4, 0, -4)])
     floor.GetFaceVertexCountsAttr().Set([4])
@@ -80,8 +81,8 @@ def expected_image(scene) -> np.ndarray:
     for py in range(h):
         for px in range(w):
             o, d = primary_ray(scene, 0, px, py)
-            xs.append(o + d * (-o[1] / d[1]))          # hit on the floor plane y = 0
+            xs.append(o + d * (-o[1] / d[1]))  # hit on the floor plane y = 0
     xs = np.array(xs)
     E = polygon_irradiance(xs, np.array([0.0, 1.0, 0.0]), quad, L)
-    E[(xs - p) @ n_light <= 0] = 0.0        # behind a one-sided emitter's plane: no light
+    E[(xs - p) @ n_light <= 0] = 0.0  # behind a one-sided emitter's plane: no light
     return (ALBEDO / np.pi * E).reshape(h, w)

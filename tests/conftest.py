@@ -1,5 +1,6 @@
 """Fixtures shared by the test files: one session-wide cache of renders (and of the interchange
 folders the native binaries read), so a render several tests need is made once per session."""
+
 from __future__ import annotations
 
 from collections.abc import Callable, Hashable
@@ -35,9 +36,12 @@ def render_cache(tmp_path_factory) -> RenderCache:
 @pytest.fixture(scope="session")
 def interchange_folder(render_cache) -> Callable[..., Path]:
     """(bundled scene name, (width, height)) -> a folder with its interchange, written once."""
+
     def get(name: str, res: tuple[int, int]) -> Path:
         def write(folder: Path) -> Path:
             interchange.write(load_scene(resolve(name), resolution=res), folder)
             return folder
+
         return render_cache.get(("interchange", name, tuple(res)), write)
+
     return get

@@ -2,6 +2,7 @@
 tests of failures and regression checks: a real process that really fails, crashes its batch
 worker or gives other output, not a mock. It takes the binary's job list (`--jobs FILE`) and
 hands the real binary its jobs one at a time, so each can be failed, delayed or altered alone."""
+
 from __future__ import annotations
 
 import stat
@@ -10,7 +11,7 @@ from pathlib import Path
 
 from render_helpers import embree
 
-_WRAPPER = '''#!{python}
+_WRAPPER = """#!{python}
 import json, os, signal, subprocess, sys, tempfile, time
 from pathlib import Path
 REAL, FAIL, CRASH, RESEED, SCALE, FACTOR, SLEEP = {real!r}, {fail!r}, {crash!r}, {reseed!r}, {scale!r}, {factor!r}, {sleep!r}
@@ -51,11 +52,20 @@ for job in jobs:
             write_exr(f, fr.rgb * FACTOR, fr.var, fr.aux, fr.attributes)
     print(real.stdout, end="", flush=True)
 sys.exit(4 if failed else 0)
-'''
+"""
 
 
-def install(folder: Path, monkeypatch, *, fail: str = "", scale: str = "", factor: float = 1.5,
-            reseed: str = "", crash: str = "", sleep: float = 0.0) -> Path:
+def install(
+    folder: Path,
+    monkeypatch,
+    *,
+    fail: str = "",
+    scale: str = "",
+    factor: float = 1.5,
+    reseed: str = "",
+    crash: str = "",
+    sleep: float = 0.0,
+) -> Path:
     """fail: this method's jobs fail; scale: this method's frames come out `factor` times
     brighter; reseed: this method renders with another seed (same expectation, other noise);
     crash: rendering this method kills the batch worker process that runs it; sleep: seconds
@@ -65,9 +75,19 @@ def install(folder: Path, monkeypatch, *, fail: str = "", scale: str = "", facto
     real = embree().built_binary()
     root = str(Path(__file__).resolve().parent.parent)
     script = folder / "visreuse-embree-wrapper"
-    script.write_text(_WRAPPER.format(python=sys.executable, real=str(real), fail=fail, crash=crash,
-                                      reseed=reseed, scale=scale, factor=float(factor), sleep=float(sleep),
-                                      root=root))
+    script.write_text(
+        _WRAPPER.format(
+            python=sys.executable,
+            real=str(real),
+            fail=fail,
+            crash=crash,
+            reseed=reseed,
+            scale=scale,
+            factor=float(factor),
+            sleep=float(sleep),
+            root=root,
+        )
+    )
     script.chmod(script.stat().st_mode | stat.S_IEXEC)
     monkeypatch.setenv("VISREUSE_EMBREE_BIN", str(script))
     return script

@@ -1,5 +1,6 @@
 """Rendering through the real backend plugins from tests, with the outputs read back as arrays.
 Every backend is part of the set-up: one that is not available fails the tests that need it."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -25,10 +26,28 @@ def embree():
     return require("embree")
 
 
-def render(out: Path, scene: str, method: str, *, seed: int = 0, frames: int | None = 1, spp: int = 64,
-           sets: dict | None = None, resolution=None):
-    job = Job(scene=str(resolve(scene)), backend="embree", method=method, out=str(out), params=sets or {},
-              seed=seed, frames=frames, spp=spp, resolution=resolution)
+def render(
+    out: Path,
+    scene: str,
+    method: str,
+    *,
+    seed: int = 0,
+    frames: int | None = 1,
+    spp: int = 64,
+    sets: dict | None = None,
+    resolution=None,
+):
+    job = Job(
+        scene=str(resolve(scene)),
+        backend="embree",
+        method=method,
+        out=str(out),
+        params=sets or {},
+        seed=seed,
+        frames=frames,
+        spp=spp,
+        resolution=resolution,
+    )
     return embree().render(job)
 
 

@@ -6,6 +6,7 @@ Scenes: quads at z = -2 in front of a camera at the origin looking down -Z (tan_
 placed so that pixel (px, py) sees the point X = 2 x_cam, Y = 2 y_cam of its centre ray; so the
 uv and barycentrics of every pixel's hit are known in closed form here.
 """
+
 from __future__ import annotations
 
 import json
@@ -14,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from closed_form import polygon_irradiance
+from render_helpers import require
 
 from pipeline import interchange
 from pipeline.ir import Camera, Light, Mesh, Scene, Texture, VplRequest
@@ -23,12 +26,9 @@ from renderers.albedo import surface_albedo, texture_lookup
 from renderers.params import parse_sets
 from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD
 
-from closed_form import polygon_irradiance
-from render_helpers import require
-
 Z = -2.0
 TAN = 0.5
-IRRADIANCE = 2.0          # of the distant light (angle 0): exact, noise-free shading
+IRRADIANCE = 2.0  # of the distant light (angle 0): exact, noise-free shading
 WRAPS = ("repeat", "clamp", "mirror", "black")
 
 
@@ -47,12 +47,21 @@ def quad(path, x0, x1, y0, y1, *, albedo=(1, 1, 1), uv0=None, uv1=None, texture=
         corner_uv = np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]], np.float32)
         uvs = corner_uv[indices]
     corner_albedo = None if corners is None else np.asarray(corners, np.float32)[indices]
-    return Mesh(path, positions, indices, np.eye(4)[None], np.array(albedo, float), np.zeros(3),
-                corner_albedo=corner_albedo, uvs=uvs, albedo_texture=texture)
+    return Mesh(
+        path,
+        positions,
+        indices,
+        np.eye(4)[None],
+        np.array(albedo, float),
+        np.zeros(3),
+        corner_albedo=corner_albedo,
+        uvs=uvs,
+        albedo_texture=texture,
+    )
 
 
 def distant() -> Light:
-    return Light("/sun", "distant", np.eye(4)[None], np.full(3, IRRADIANCE))   # straight down -Z
+    return Light("/sun", "distant", np.eye(4)[None], np.full(3, IRRADIANCE))  # straight down -Z
 
 
 RECT = dict(width=6.0, height=4.0, z=1.0, radiance=3.0)
@@ -60,7 +69,7 @@ RECT = dict(width=6.0, height=4.0, z=1.0, radiance=3.0)
 
 def rect_light() -> Light:
     m = np.eye(4)
-    m[2, 3] = RECT["z"]   # behind the camera (lights are not geometry), emitting along -Z
+    m[2, 3] = RECT["z"]  # behind the camera (lights are not geometry), emitting along -Z
     return Light("/rect", "rect", m[None], np.full(3, RECT["radiance"]), width=RECT["width"], height=RECT["height"])
 
 
@@ -81,11 +90,25 @@ def texture_image(rng, w, h, wrap_s="repeat", wrap_t="repeat") -> Texture:
 
 # ---- renders
 
+
 def native(backend: str, sc: Scene, tmp: Path, method="reference", spp=16, seed=1, env=None):
     folder, out = tmp / f"{backend}-scene", tmp / f"{backend}-{method}-out"
     interchange.write(sc, folder)
-    cmd = [str(require(backend).binary()), "--scene", str(folder), "--method", method, "--out", str(out),
-           "--spp", str(spp), "--seed", str(seed), "--frames", "1"]
+    cmd = [
+        str(require(backend).binary()),
+        "--scene",
+        str(folder),
+        "--method",
+        method,
+        "--out",
+        str(out),
+        "--spp",
+        str(spp),
+        "--seed",
+        str(seed),
+        "--frames",
+        "1",
+    ]
     p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
     assert p.returncode == 0, p.stderr
     return read_exr(out / "frame_0000.exr")
@@ -95,9 +118,11 @@ def mitsuba(sc: Scene, method="reference", spp=16, seed=1) -> tuple[np.ndarray, 
     require("mitsuba")
     if method == "reference":
         from renderers.mitsuba.reference import render_reference
+
         rgb, var, *_ = render_reference(sc, 0, spp, seed, 0)
         return rgb, var
     from renderers.mitsuba.passes import FrameLoop
+
     img, _, _ = FrameLoop(sc, method, parse_sets({}), seed).render_frame(0)
     return img["rgb"], None
 
@@ -114,6 +139,7 @@ BACKENDS = ("embree", "vulkan", "mitsuba")
 
 # ---- the interchange
 
+
 def textured_scene(resolution=(24, 16), seed=5) -> Scene:
     """A quad filling the image with a 12 x 8 repeat texture on uv [0, 1]^2 (two pixels a texel,
     so the pixel-centre albedos average to the texture mean exactly), under the rect light."""
@@ -121,8 +147,12 @@ def textured_scene(resolution=(24, 16), seed=5) -> Scene:
     w, h = resolution
     half_w, half_h = -Z * TAN * w / h, -Z * TAN
     tex = texture_image(rng, w // 2, h // 2)
-    return scene(resolution, [quad("/quad", -half_w, half_w, -half_h, half_h, albedo=(0.9, 0.8, 0.7),
-                                   uv0=(0, 0), uv1=(1, 1), texture=0)], [rect_light()], [tex])
+    return scene(
+        resolution,
+        [quad("/quad", -half_w, half_w, -half_h, half_h, albedo=(0.9, 0.8, 0.7), uv0=(0, 0), uv1=(1, 1), texture=0)],
+        [rect_light()],
+        [tex],
+    )
 
 
 def test_interchange_round_trips_albedo_fields_exactly(tmp_path):
@@ -144,7 +174,7 @@ def test_interchange_round_trips_albedo_fields_exactly(tmp_path):
     assert interchange.scene_hash(back) == header["scene_hash"]
     changed = interchange.read(tmp_path)
     changed.textures[0].pixels[0, 0, 0] += 0.25
-    assert interchange.scene_hash(changed) != header["scene_hash"]   # the hash covers the texels
+    assert interchange.scene_hash(changed) != header["scene_hash"]  # the hash covers the texels
 
 
 def test_python_writer_refuses_inconsistent_albedo(tmp_path):
@@ -158,24 +188,46 @@ def test_python_writer_refuses_inconsistent_albedo(tmp_path):
         interchange.write(sc, tmp_path)
 
 
-@pytest.mark.parametrize("edit, message", [
-    (lambda h: h["meshes"][0].update(albedo_texture=4), "mesh /quad: albedo_texture 4 out of range"),
-    (lambda h: h["meshes"][0].update(corner_albedo=h["meshes"][0]["uvs"]), "mesh /quad: corner_albedo must have shape"),
-    (lambda h: h["meshes"][0].update(uvs=None), "mesh /quad: albedo_texture set but no uvs"),
-    (lambda h: h["textures"][0].update(wrap_t="wobble"), "wrap_t: \"wobble\" is not one of repeat"),
-], ids=["texture-index", "corner-shape", "no-uvs", "wrap-name"])
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda h: h["meshes"][0].update(albedo_texture=4), "mesh /quad: albedo_texture 4 out of range"),
+        (
+            lambda h: h["meshes"][0].update(corner_albedo=h["meshes"][0]["uvs"]),
+            "mesh /quad: corner_albedo must have shape",
+        ),
+        (lambda h: h["meshes"][0].update(uvs=None), "mesh /quad: albedo_texture set but no uvs"),
+        (lambda h: h["textures"][0].update(wrap_t="wobble"), 'wrap_t: "wobble" is not one of repeat'),
+    ],
+    ids=["texture-index", "corner-shape", "no-uvs", "wrap-name"],
+)
 def test_native_reader_refuses_bad_albedo_naming_it(tmp_path, edit, message):
     folder = tmp_path / "scene"
     interchange.write(textured_scene(), folder)
     header = json.loads((folder / "scene.json").read_text())
     edit(header)
     (folder / "scene.json").write_text(json.dumps(header))
-    p = subprocess.run([str(require("embree").binary()), "--scene", str(folder), "--method", "reference",
-                        "--out", str(tmp_path / "out"), "--spp", "1"], capture_output=True, text=True, timeout=60)
+    p = subprocess.run(
+        [
+            str(require("embree").binary()),
+            "--scene",
+            str(folder),
+            "--method",
+            "reference",
+            "--out",
+            str(tmp_path / "out"),
+            "--spp",
+            "1",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert p.returncode != 0 and message in p.stderr, p.stderr
 
 
 # ---- closed forms
+
 
 def expected_textured(sc: Scene) -> tuple[np.ndarray, np.ndarray]:
     """Per pixel: the albedo by the definition, and the exact irradiance of the rect light / pi."""
@@ -184,8 +236,12 @@ def expected_textured(sc: Scene) -> tuple[np.ndarray, np.ndarray]:
     m, t = sc.meshes[0], sc.textures[0]
     half_w, half_h = -Z * TAN * w / h, -Z * TAN
     u, v = (X + half_w) / (2 * half_w), (Y + half_h) / (2 * half_h)
-    albedo = np.array([[m.albedo * texture_lookup(t.pixels, t.wrap_s, t.wrap_t, u[j, i], v[j, i])
-                        for i in range(w)] for j in range(h)])
+    albedo = np.array(
+        [
+            [m.albedo * texture_lookup(t.pixels, t.wrap_s, t.wrap_t, u[j, i], v[j, i]) for i in range(w)]
+            for j in range(h)
+        ]
+    )
     a, b, z = RECT["width"] / 2, RECT["height"] / 2, RECT["z"]
     corners = np.array([[-a, -b, z], [a, -b, z], [a, b, z], [-a, b, z]])
     x = np.stack([X.ravel(), Y.ravel(), np.full(X.size, Z)], -1)
@@ -202,13 +258,19 @@ def test_textured_image_mean_is_texture_mean_times_irradiance(tmp_path, backend)
     rounding (1e-4 relative)."""
     sc = textured_scene()
     albedo, e_over_pi = expected_textured(sc)
-    np.testing.assert_allclose(albedo.mean((0, 1)), sc.textures[0].pixels.astype(np.float64).mean((0, 1)) * sc.meshes[0].albedo, rtol=1e-6)
+    np.testing.assert_allclose(
+        albedo.mean((0, 1)), sc.textures[0].pixels.astype(np.float64).mean((0, 1)) * sc.meshes[0].albedo, rtol=1e-6
+    )
     rgb, var = render(backend, sc, tmp_path, spp=32, seed=3)
     n = rgb.shape[0] * rgb.shape[1]
     expected = (albedo * e_over_pi[..., None]).mean((0, 1))
     sigma = np.sqrt(var.sum((0, 1))) / n
     assert np.all(sigma > 0)
-    assert np.all(np.abs(rgb.mean((0, 1)) - expected) <= 4.5 * sigma + 1e-4 * expected), (rgb.mean((0, 1)), expected, sigma)
+    assert np.all(np.abs(rgb.mean((0, 1)) - expected) <= 4.5 * sigma + 1e-4 * expected), (
+        rgb.mean((0, 1)),
+        expected,
+        sigma,
+    )
     # And not merely on average: each 4 x 4 block against the exact image (Sidak-corrected, 1%).
     z = block_ztest(rgb[..., 1][None], (albedo * e_over_pi[..., None])[..., 1], var[..., 1], block=4, alpha=0.01)
     assert z.passed_fraction >= 0.95, (z.passed_fraction, z.worst)
@@ -221,8 +283,10 @@ def wrap_scene(seed=7) -> tuple[Scene, np.ndarray]:
     rng = np.random.default_rng(seed)
     res = (32, 8)
     textures = [texture_image(rng, 3, 2, mode, mode) for mode in WRAPS]
-    meshes = [quad(f"/quad_{mode}", -4 + 2 * k, -2 + 2 * k, -1, 1, uv0=(-0.75, -0.75), uv1=(1.75, 1.75), texture=k)
-              for k, mode in enumerate(WRAPS)]
+    meshes = [
+        quad(f"/quad_{mode}", -4 + 2 * k, -2 + 2 * k, -1, 1, uv0=(-0.75, -0.75), uv1=(1.75, 1.75), texture=k)
+        for k, mode in enumerate(WRAPS)
+    ]
     w, h = res
     expected = np.zeros((h, w, 3))
     for py in range(h):
@@ -250,15 +314,16 @@ def corner_scene() -> tuple[Scene, np.ndarray]:
     tex = texture_image(rng, 4, 4, "clamp", "clamp")
     m = quad("/corners", -1, 1, -1, 1, uv0=(0, 0), uv1=(1, 1), texture=0, corners=corners)
     X, Y = hit_points(res)
-    s, t = (X + 1) / 2, (Y + 1) / 2     # local coordinates in the quad, (0, 0) at BL
+    s, t = (X + 1) / 2, (Y + 1) / 2  # local coordinates in the quad, (0, 0) at BL
     expected = np.zeros((res[1], res[0], 3))
     for j in range(res[1]):
         for i in range(res[0]):
             a, b = s[j, i], t[j, i]
             # (BL, BR, TR) below the diagonal s = t, (BL, TR, TL) above it.
             tri, bary = (0, (1 - a, a - b, b)) if b <= a else (1, (1 - b, a, b - a))
-            expected[j, i] = surface_albedo(m.albedo, m.corner_albedo[tri], m.uvs[tri],
-                                            (tex.pixels, tex.wrap_s, tex.wrap_t), bary)
+            expected[j, i] = surface_albedo(
+                m.albedo, m.corner_albedo[tri], m.uvs[tri], (tex.pixels, tex.wrap_s, tex.wrap_t), bary
+            )
     return scene(res, [m], [distant()], [tex]), expected * IRRADIANCE / np.pi
 
 
@@ -274,6 +339,7 @@ def test_corner_colours_times_texture(tmp_path, backend, method):
 
 
 # ---- the backends against each other
+
 
 def test_three_backends_agree_on_the_textured_scene(tmp_path):
     """Per-block Z-test (8 x 8 blocks... here 4 x 4 of a 24 x 16 image) of each backend's
@@ -292,13 +358,30 @@ def test_vulkan_ray_query_traversal_reads_the_same_albedo(tmp_path):
     if not RAY_QUERY_LAVAPIPE_ICD.exists():
         pytest.fail(f"{RAY_QUERY_LAVAPIPE_ICD} is missing: `make setup` unpacks it")
     import os
+
     sc, expected = wrap_scene()
     env = {**os.environ, "VK_ICD_FILENAMES": str(RAY_QUERY_LAVAPIPE_ICD)}
     folder, out = tmp_path / "scene", tmp_path / "out"
     interchange.write(sc, folder)
-    p = subprocess.run([str(require("vulkan").binary()), "--scene", str(folder), "--method", "reference",
-                        "--out", str(out), "--spp", "1", "--traversal", "ray-query"],
-                       capture_output=True, text=True, env=env, timeout=300)
+    p = subprocess.run(
+        [
+            str(require("vulkan").binary()),
+            "--scene",
+            str(folder),
+            "--method",
+            "reference",
+            "--out",
+            str(out),
+            "--spp",
+            "1",
+            "--traversal",
+            "ray-query",
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=300,
+    )
     assert p.returncode == 0, p.stderr
     assert json.loads((out / "render.json").read_text())["traversal"] == "ray-query"
     np.testing.assert_allclose(read_exr(out / "frame_0000.exr").rgb, expected, rtol=2e-4, atol=2e-5)
@@ -310,8 +393,16 @@ def vpl_scene(textured: bool) -> Scene:
     floor = quad("/quad", -1.5, 1.5, -1, 1, albedo=(0.8, 0.8, 0.8))
     positions = np.array([[1.5, -1, -2], [1.5, -1, -0.5], [1.5, 1, -0.5], [1.5, 1, -2]], np.float32)
     indices = np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
-    wall = Mesh("/wall", positions, indices, np.eye(4)[None], np.full(3, 1.0 if textured else 0.3), np.zeros(3),
-                uvs=np.full((2, 3, 2), 0.5, np.float32) if textured else None, albedo_texture=0 if textured else None)
+    wall = Mesh(
+        "/wall",
+        positions,
+        indices,
+        np.eye(4)[None],
+        np.full(3, 1.0 if textured else 0.3),
+        np.zeros(3),
+        uvs=np.full((2, 3, 2), 0.5, np.float32) if textured else None,
+        albedo_texture=0 if textured else None,
+    )
     tex = [Texture("/grey.png", np.full((1, 1, 3), 0.3, np.float32), "clamp", "clamp")] if textured else []
     sc = scene((12, 8), [floor, wall], [rect_light()], tex)
     sc.vpl = VplRequest(count=64, clamp=10.0)
@@ -339,8 +430,10 @@ def test_mitsuba_reference_refuses_per_axis_wrap_it_cannot_express():
         mitsuba(sc, "reference", spp=1)
     rgb, _ = mitsuba(sc, "restir", seed=1)
     t = sc.textures[0]
-    row = [texture_lookup(t.pixels, t.wrap_s, t.wrap_t, -0.75 + 2.5 * (px + 0.5) / 8, -0.75 + 2.5 * (1 - 0.5 / 8))
-           for px in range(8)]
+    row = [
+        texture_lookup(t.pixels, t.wrap_s, t.wrap_t, -0.75 + 2.5 * (px + 0.5) / 8, -0.75 + 2.5 * (1 - 0.5 / 8))
+        for px in range(8)
+    ]
     np.testing.assert_allclose(rgb[0, :8], np.array(row) * IRRADIANCE / np.pi, rtol=5e-4, atol=5e-5)
 
 
@@ -348,6 +441,7 @@ def test_schema_lists_what_the_writer_writes(tmp_path):
     """docs/interchange.schema.json names the keys the writer emits (header, mesh, texture) and
     the wrap modes of the IR, so the document cannot drift from the format."""
     from pipeline.ir import WRAP_MODES
+
     schema = json.loads((Path(__file__).parents[1] / "docs" / "interchange.schema.json").read_text())
     header = interchange.write(textured_scene(), tmp_path)
     assert set(schema["required"]) == set(header) and schema["properties"]["version"]["const"] == interchange.VERSION

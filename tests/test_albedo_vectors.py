@@ -2,6 +2,7 @@
 definition that wrote them), the C++ lookup (native_common/albedo.cpp, Embree), the GLSL one
 (shaders/albedo.glsl, Vulkan) and the Dr.Jit one (renderers/mitsuba/albedo.py) compute the same
 RGB for the same corner colours, uvs, barycentrics and texture."""
+
 from __future__ import annotations
 
 import json
@@ -9,10 +10,9 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
+from render_helpers import embree, require
 
 from renderers.albedo import surface_albedo, texture_lookup
-
-from render_helpers import embree, require
 
 VECTORS = Path(__file__).parent / "vectors" / "albedo.json"
 # Float32 arithmetic on values <= 1 with uvs up to |2.7| x 4 texels: the bilinear fractions carry
@@ -30,15 +30,15 @@ def pixels(t: dict) -> np.ndarray:
 
 def test_definition_pins_orientation_and_wrap_modes():
     img = np.zeros((2, 2, 3))
-    img[0, 0] = (1, 0, 0)      # top-left
-    img[1, 1] = (0, 0, 1)      # bottom-right
+    img[0, 0] = (1, 0, 0)  # top-left
+    img[1, 1] = (0, 0, 1)  # bottom-right
     assert np.allclose(texture_lookup(img, "clamp", "clamp", 0.25, 0.75), (1, 0, 0))
     assert np.allclose(texture_lookup(img, "clamp", "clamp", 0.75, 0.25), (0, 0, 1))
     # Halfway between the two left texels: half of the red one.
     assert np.allclose(texture_lookup(img, "clamp", "clamp", 0.25, 0.5), (0.5, 0, 0))
     assert np.allclose(texture_lookup(img, "repeat", "repeat", 1.25, -0.25), (1, 0, 0))
-    assert np.allclose(texture_lookup(img, "mirror", "mirror", -0.25, 1.25), (1, 0, 0))   # reflected at 0 and 1
-    assert np.allclose(texture_lookup(img, "black", "black", 0.25, 1.0), (0.5, 0, 0))    # edge: half black
+    assert np.allclose(texture_lookup(img, "mirror", "mirror", -0.25, 1.25), (1, 0, 0))  # reflected at 0 and 1
+    assert np.allclose(texture_lookup(img, "black", "black", 0.25, 1.0), (0.5, 0, 0))  # edge: half black
     assert np.allclose(texture_lookup(img, "black", "black", 0.25, 1.25), (0, 0, 0))
 
 
@@ -74,4 +74,5 @@ def test_glsl_lookup_computes_the_vectors():
 def test_drjit_lookup_computes_the_vectors():
     require("mitsuba")
     from renderers.mitsuba.albedo import run_albedo_vectors
+
     assert_computes_the_vectors(run_albedo_vectors(load()))

@@ -1,14 +1,15 @@
 """Broken USD files, authored in tmp_path: each gives a SceneError naming the prim and attribute."""
+
 import math
 from pathlib import Path
 
 import pytest
 from pxr import Gf, Sdf, UsdGeom, UsdLux, UsdShade
+from usd_builders import bind_preview_surface, minimal_stage, save
 
 from pipeline.ir import SceneError
 from pipeline.plan import make_plan
 from pipeline.usd_loader import load_scene
-from usd_builders import bind_preview_surface, minimal_stage, save
 
 CORNELL = Path(__file__).resolve().parent.parent / "scenes" / "usd" / "cornell.usda"
 
@@ -66,19 +67,21 @@ def light_filter_rel(stage):
     UsdLux.LightFilter.Define(stage, "/Filters/Gobo")
     stage.GetPrimAtPath("/Filters").SetActive(True)
     _rect(stage).GetFiltersRel().AddTarget("/Filters/Gobo")
-    stage.RemovePrim("/Filters")        # the relationship alone is enough
+    stage.RemovePrim("/Filters")  # the relationship alone is enough
     return "/World/Light", "light:filters"
 
 
 def non_planar_quad(stage):
     UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor")).GetPointsAttr().Set(
-        [(-1, 0, 1), (1, 0, 1), (1, 0.5, -1), (-1, 0, -1)])
+        [(-1, 0, 1), (1, 0, 1), (1, 0.5, -1), (-1, 0, -1)]
+    )
     return "/World/Floor", "non-planar polygons"
 
 
 def nan_points(stage):
     UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor")).GetPointsAttr().Set(
-        [(-1, 0, 1), (1, 0, math.nan), (1, 0, -1), (-1, 0, -1)])
+        [(-1, 0, 1), (1, 0, math.nan), (1, 0, -1), (-1, 0, -1)]
+    )
     return "/World/Floor", "points"
 
 
@@ -154,13 +157,35 @@ def display_colour_too_short(stage):
     return "/World/Floor", "primvars:displayColor"
 
 
-CASES = [nan_intensity, negative_intensity, nan_exposure, negative_colour, zero_area_rect,
-         zero_scale_rect, dome_missing_texture, light_filter_rel, nan_points, index_out_of_range, two_vertex_face,
-         nan_diffuse, orthographic_camera, bad_vpl, unlit, subset_out_of_range,
-         display_colour_too_short]
+CASES = [
+    nan_intensity,
+    negative_intensity,
+    nan_exposure,
+    negative_colour,
+    zero_area_rect,
+    zero_scale_rect,
+    dome_missing_texture,
+    light_filter_rel,
+    nan_points,
+    index_out_of_range,
+    two_vertex_face,
+    nan_diffuse,
+    orthographic_camera,
+    bad_vpl,
+    unlit,
+    subset_out_of_range,
+    display_colour_too_short,
+]
 # Valid features rendered approximately: recorded by kind, refused by --strict.
-APPROXIMATED = [cylinder_light, light_filter_prim, non_planar_quad, sphere_gprim, hair_curves,
-                texture_diffuse, animated_points]
+APPROXIMATED = [
+    cylinder_light,
+    light_filter_prim,
+    non_planar_quad,
+    sphere_gprim,
+    hair_curves,
+    texture_diffuse,
+    animated_points,
+]
 
 
 @pytest.mark.parametrize("mutate", CASES, ids=lambda f: f.__name__)
@@ -233,6 +258,7 @@ def test_binary_garbage(tmp_path):
 def test_unknown_declared_method(tmp_path):
     stage = minimal_stage(tmp_path / "s.usda")
     from pxr import Vt
+
     stage.GetRootLayer().customLayerData = {"visreuse": {"methods": Vt.StringArray(["restir", "magic"])}}
     scene = load_scene(save(stage))
     with pytest.raises(SceneError, match="customLayerData.visreuse.methods.*magic"):

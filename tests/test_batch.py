@@ -2,6 +2,7 @@
 after a kill. Real renders on the Embree backend (tiny scenes); failures are real processes
 failing: a wrapper in front of the real binary exits non-zero for one method, or kills the
 batch worker that runs it."""
+
 import os
 import signal
 import subprocess
@@ -10,13 +11,12 @@ import time
 from pathlib import Path
 
 import pytest
+from embree_wrapper import install
 
 from pipeline.batch import spec as spec_mod
 from pipeline.batch.jobs import expand, is_complete
 from pipeline.batch.run import run_batch
 from pipeline.store import Store
-
-from embree_wrapper import install
 
 SPEC = """
 scenes = ["cornell", "moving_occluder"]
@@ -32,7 +32,7 @@ methods = ["wyman2021"]
 rays = ["fraction"]
 spatial_fraction = [0.25, 0.5]
 """
-JOBS = 2 + 2 * 10      # per scene: a reference; restir 2 seeds, bitterli 2, wyman (1 + 2 sweep points) x 2
+JOBS = 2 + 2 * 10  # per scene: a reference; restir 2 seeds, bitterli 2, wyman (1 + 2 sweep points) x 2
 
 
 @pytest.fixture
@@ -62,7 +62,9 @@ def test_spec_errors():
 def test_cartesian_sweep():
     s = spec_mod.loads("[sweep]\nm_init = [4, 8]\nspatial_k = [1, 2, 3]")
     sets = s.param_sets("restir")
-    assert len(sets) == 6 and {(p["m_init"], p["spatial_k"]) for p in sets} == {(a, b) for a in (4, 8) for b in (1, 2, 3)}
+    assert len(sets) == 6 and {(p["m_init"], p["spatial_k"]) for p in sets} == {
+        (a, b) for a in (4, 8) for b in (1, 2, 3)
+    }
 
 
 def test_expansion_and_stable_keys(tmp_path):
@@ -70,7 +72,7 @@ def test_expansion_and_stable_keys(tmp_path):
     jobs, problems = expand(s, tmp_path)
     assert not problems
     refs = [j for j in jobs if j.is_reference]
-    assert len(refs) == 2 and jobs[:2] == refs             # one per scene x backend, first
+    assert len(refs) == 2 and jobs[:2] == refs  # one per scene x backend, first
     assert len(jobs) == JOBS
     assert all(j.reference_key == refs[0].key for j in jobs[2:] if j.scene.name == "cornell")
     # A static scene's reference is one frame (the same integral every frame); an animated one's is not.
@@ -78,7 +80,7 @@ def test_expansion_and_stable_keys(tmp_path):
     keys = [j.key for j in jobs]
     assert len(set(keys)) == len(keys)
     again, _ = expand(spec_mod.loads(SPEC), tmp_path)
-    assert [j.key for j in again] == keys                  # stable
+    assert [j.key for j in again] == keys  # stable
     assert all(Path(j.job.out).name == j.key[:16] for j in jobs)
     # reference spp is part of the reference key only
     more_spp, _ = expand(spec_mod.loads(SPEC.replace("spp = 64", "spp = 128")), tmp_path)
@@ -87,8 +89,12 @@ def test_expansion_and_stable_keys(tmp_path):
 
 def test_skips_are_reasons_not_failures(tmp_path, monkeypatch):
     from renderers.vulkan.plugin import VulkanRenderer
-    s = spec_mod.loads(SPEC.replace('scenes = ["cornell", "moving_occluder"]', 'scenes = ["vpl_room"]')
-                       .replace('backends = ["embree"]', 'backends = ["embree", "vulkan", "nosuch"]'))
+
+    s = spec_mod.loads(
+        SPEC.replace('scenes = ["cornell", "moving_occluder"]', 'scenes = ["vpl_room"]').replace(
+            'backends = ["embree"]', 'backends = ["embree", "vulkan", "nosuch"]'
+        )
+    )
     jobs, _ = expand(s, tmp_path)
     assert all("unknown backend" in j.skip for j in jobs if j.job.backend == "nosuch")
     # Every backend here renders VPLs (the Vulkan one too, shaders/vpl.comp)...
@@ -117,7 +123,7 @@ def test_failing_job_does_not_stop_the_batch(tmp_path, wrapped_embree):
         assert methods.flip.notna().all() and methods.ms_frame.notna().all()
         moving = methods[methods.scene == "moving_occluder"]
         assert moving.temporal_delay.notna().all() and (moving.temporal_delay >= 0).all()
-        assert methods["bv.bias"].notna().sum() == 2 * 4        # one per seed group
+        assert methods["bv.bias"].notna().sum() == 2 * 4  # one per seed group
         t = st.timings(summary.run_id)
         assert set(t[t["pass"] == "initial"].job_key) >= set(methods.job_key)
     # the rerun renders only what failed
@@ -152,23 +158,36 @@ def test_resume_after_kill(tmp_path, wrapped_embree):
     spec_file = tmp_path / "spec.toml"
     spec_file.write_text(SPEC)
     cli = Path(sys.executable).with_name("visreuse")
-    proc = subprocess.Popen([str(cli), "run", str(spec_file), "--store", str(tmp_path / "s.sqlite"),
-                             "--out", str(tmp_path), "--no-progress"], start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [
+            str(cli),
+            "run",
+            str(spec_file),
+            "--store",
+            str(tmp_path / "s.sqlite"),
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+        ],
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.time() + 120
+
     def done():
         return len(list(tmp_path.glob("jobs/*/job.json")))
 
     while done() < 4 and time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
-    os.killpg(proc.pid, signal.SIGKILL)                       # the batch, its worker and the render
+    os.killpg(proc.pid, signal.SIGKILL)  # the batch, its worker and the render
     proc.wait()
     finished = done()
     assert 4 <= finished < JOBS
     with Store(tmp_path / "s.sqlite") as st:
         killed = st.latest_run()
         assert st.run(killed)["finished"] is None
-        assert (st.jobs(killed).status == "ok").sum() >= finished - 1   # recorded as they finished
+        assert (st.jobs(killed).status == "ok").sum() >= finished - 1  # recorded as they finished
     wrapped_embree()
     summary = run_batch(spec_mod.loads(SPEC), tmp_path / "s.sqlite", tmp_path, progress=False)
     assert summary.counts["ok"] == JOBS and summary.counts["cached"] >= finished

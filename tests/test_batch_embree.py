@@ -1,15 +1,15 @@
 """`visreuse run` end to end on real renders with the Embree backend: tiny scenes, a few
 frames. The Embree binary is part of the set-up: without it these tests fail, not skip."""
+
 import contextlib
 import io
 from pathlib import Path
 
 import pytest
+from render_helpers import embree
 
 from pipeline import cli
 from pipeline.store import Store
-
-from render_helpers import embree
 
 
 @pytest.fixture(autouse=True)
@@ -42,7 +42,7 @@ def test_run_report_and_cache(tmp_path):
     store = tmp_path / "s.sqlite"
     rc, out = visreuse("run", str(spec), "--store", str(store), "--out", str(tmp_path), "--no-progress")
     assert rc == 0
-    index = Path(out.strip().splitlines()[-1])             # the report path is printed last
+    index = Path(out.strip().splitlines()[-1])  # the report path is printed last
     assert index.name == "index.html" and index.is_file()
     with Store(store) as st:
         run = st.latest_run()
@@ -55,7 +55,7 @@ def test_run_report_and_cache(tmp_path):
         assert m[m.scene == "moving_occluder"].temporal_delay.notna().all()
         leak = m[m.scene == "colour_leak"]
         assert leak.leak.notna().all() and leak["bv.check"].dropna().lt(1e-9).all()
-        # METHODS.md: tokuyoshi2024-rgb keeps tokuyoshi2024's luminance and reduces the colour leak
+        # docs/spec.md: tokuyoshi2024-rgb keeps tokuyoshi2024's luminance and reduces the colour leak
         by = leak.groupby("method")[["leak", "rel_mean_error"]].mean()
         assert by.loc["tokuyoshi2024-rgb", "leak"] < by.loc["tokuyoshi2024", "leak"]
         assert st.scenes(run).plan_text.str.contains("effect plan").all()
@@ -63,6 +63,6 @@ def test_run_report_and_cache(tmp_path):
     assert "moving_occluder" in html and "colour_leak" in html
     rc, out = visreuse("run", str(spec), "--store", str(store), "--out", str(tmp_path), "--no-progress")
     with Store(store) as st:
-        assert st.jobs(st.latest_run()).cached.all()       # nothing re-rendered
+        assert st.jobs(st.latest_run()).cached.all()  # nothing re-rendered
     rc, out = visreuse("report", "1", "--store", str(store), "--out", str(tmp_path / "again"))
     assert rc == 0 and Path(out.strip()).is_file()

@@ -3,6 +3,7 @@ frame is rendered again (not trusted), two runs on one folder do not clear each 
 (the second waits for the first's lock, or refuses with --no-wait naming the holder), and a
 render that cannot write its files (RLIMIT_FSIZE on the real binary: a full disk) leaves no job
 counted done, while a rerun completes it."""
+
 import json
 import os
 import signal
@@ -12,6 +13,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from embree_wrapper import install
+from render_helpers import embree
+from tiny_specs import tiny_cornell
 
 from pipeline.batch import spec as spec_mod
 from pipeline.batch.jobs import expand, is_complete
@@ -19,18 +23,18 @@ from pipeline.batch.lock import results_lock
 from pipeline.batch.run import run_batch
 from pipeline.store import Store
 
-from embree_wrapper import install
-from render_helpers import embree
-from tiny_specs import tiny_cornell
-
 SPEC = tiny_cornell(seeds=(0,))
-JOBS = 3     # a reference, restir, bitterli2020
+JOBS = 3  # a reference, restir, bitterli2020
 
 
 def visreuse_run(spec_file: Path, out: Path, *extra) -> subprocess.Popen:
     cli = Path(sys.executable).with_name("visreuse")
-    return subprocess.Popen([str(cli), "run", str(spec_file), "--store", str(out / "s.sqlite"), "--out", str(out),
-                             "--no-progress", *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [str(cli), "run", str(spec_file), "--store", str(out / "s.sqlite"), "--out", str(out), "--no-progress", *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def test_damaged_cached_frame_is_rendered_again(tmp_path):
@@ -40,7 +44,7 @@ def test_damaged_cached_frame_is_rendered_again(tmp_path):
     jobs, _ = expand(spec, tmp_path)
     damaged = next(p for p in jobs if p.job.method == "restir")
     frame = Path(damaged.job.out) / "frame_0001.exr"
-    frame.write_bytes(frame.read_bytes()[: frame.stat().st_size // 2])      # a torn write
+    frame.write_bytes(frame.read_bytes()[: frame.stat().st_size // 2])  # a torn write
     assert not is_complete(damaged.job.out, damaged.key)
     again = run_batch(spec, tmp_path / "s.sqlite", tmp_path, progress=False)
     assert again.counts == {"ok": JOBS, "failed": 0, "skipped": 0, "cached": JOBS - 1}
@@ -58,7 +62,7 @@ def test_damaged_cached_frame_is_rendered_again(tmp_path):
 
 
 def test_two_runs_at_once_on_one_folder(tmp_path, monkeypatch):
-    install(tmp_path, monkeypatch, sleep=0.3)      # long enough that the two runs overlap
+    install(tmp_path, monkeypatch, sleep=0.3)  # long enough that the two runs overlap
     spec_file = tmp_path / "spec.toml"
     spec_file.write_text(SPEC)
     out = tmp_path / "results"
@@ -70,7 +74,7 @@ def test_two_runs_at_once_on_one_folder(tmp_path, monkeypatch):
     with Store(out / "s.sqlite") as st:
         runs_ok = [st.jobs(r) for r in (1, 2)]
     assert all(len(j) == JOBS and (j.status == "ok").all() for j in runs_ok)
-    assert runs_ok[1].cached.all()                  # the second found the first's jobs whole
+    assert runs_ok[1].cached.all()  # the second found the first's jobs whole
 
 
 def test_no_wait_refuses_naming_the_holder(tmp_path):
@@ -98,8 +102,9 @@ os.execv({real!r}, [{real!r}, *sys.argv[1:]])
 def test_files_that_cannot_be_written_leave_no_job_done(tmp_path, monkeypatch, ignore_signal):
     limited = tmp_path / "visreuse-embree-limited"
     # 1 KiB a file: below every frame EXR and render.json of the tiny spec (~2-4 KiB each).
-    limited.write_text(_LIMITED.format(python=sys.executable, ignore=ignore_signal, limit=1024,
-                                       real=str(embree().built_binary())))
+    limited.write_text(
+        _LIMITED.format(python=sys.executable, ignore=ignore_signal, limit=1024, real=str(embree().built_binary()))
+    )
     limited.chmod(limited.stat().st_mode | stat.S_IEXEC)
     monkeypatch.setenv("VISREUSE_EMBREE_BIN", str(limited))
     spec = spec_mod.loads(SPEC)
@@ -111,8 +116,8 @@ def test_files_that_cannot_be_written_leave_no_job_done(tmp_path, monkeypatch, i
     if not ignore_signal:
         assert jobs.reason.str.contains(f"signal {int(signal.SIGXFSZ)}").all()
     planned, _ = expand(spec, tmp_path)
-    assert not any(Path(p.job.out).exists() for p in planned)     # nothing half-written in place
-    assert not [p for p in (tmp_path / "jobs").iterdir()]         # nor left staged
+    assert not any(Path(p.job.out).exists() for p in planned)  # nothing half-written in place
+    assert not [p for p in (tmp_path / "jobs").iterdir()]  # nor left staged
     monkeypatch.delenv("VISREUSE_EMBREE_BIN")
     again = run_batch(spec, tmp_path / "s.sqlite", tmp_path, progress=False)
     assert again.counts["ok"] == JOBS and again.counts["cached"] == 0
@@ -128,7 +133,7 @@ def test_manifest_and_report_not_written_is_a_failed_run(tmp_path):
     out, err = p.communicate(timeout=300)
     assert p.returncode == 1
     assert "manifest not written" in err and "report not written" in err
-    assert "3 ok" in err and not out.strip()        # every job rendered; no report path printed
+    assert "3 ok" in err and not out.strip()  # every job rendered; no report path printed
     with Store(tmp_path / "s.sqlite") as st:
         problems = st.problems(st.latest_run())
     assert any("manifest not written" in t for t in problems) and any("report not written" in t for t in problems)

@@ -1,5 +1,6 @@
 """The plan controls what runs: a scene that declares its metrics gets only those (no FLIP, no
 rays/pixel where it did not ask), and the cross-reference backend is the spec's setting."""
+
 from __future__ import annotations
 
 from pxr import Usd, Vt
@@ -52,5 +53,6 @@ def test_declared_metrics_gate_scoring_and_the_spec_names_the_cross_reference(tm
 
 def test_cross_reference_must_name_a_backend():
     import pytest
+
     with pytest.raises(spec_mod.SpecError, match="cross_reference"):
         spec_mod.loads('cross_reference = ""')

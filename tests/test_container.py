@@ -2,6 +2,7 @@
 the README's set-up script and the pinned lock file, and the set-up's apt packages resolve on a
 clean Debian 12 root (apt's own solver, simulated against an empty dpkg status: what a fresh
 `debian:12` image would have to install, without downloading or installing anything)."""
+
 import re
 import shutil
 import subprocess
@@ -15,9 +16,15 @@ SETUP = ROOT / "scripts" / "setup.sh"
 
 def _instructions() -> list[tuple[str, str]]:
     text = (ROOT / "Dockerfile").read_text().replace("\\\n", " ")
-    return [(m.group(1).upper(), m.group(2).strip()) for m in
-            (re.match(r"^\s*([A-Za-z]+)\s+(.*)$", line) for line in text.splitlines()
-             if line.strip() and not line.lstrip().startswith("#")) if m]
+    return [
+        (m.group(1).upper(), m.group(2).strip())
+        for m in (
+            re.match(r"^\s*([A-Za-z]+)\s+(.*)$", line)
+            for line in text.splitlines()
+            if line.strip() and not line.lstrip().startswith("#")
+        )
+        if m
+    ]
 
 
 def apt_packages() -> list[str]:
@@ -38,11 +45,11 @@ def test_dockerfile_runs_the_setup_script_on_debian_12():
     ins = _instructions()
     assert ins[0] == ("FROM", "debian:12 AS build")
     runs = [arg for op, arg in ins if op == "RUN"]
-    assert any("scripts/setup.sh" in r for r in runs)            # the README's own set-up, not a copy
+    assert any("scripts/setup.sh" in r for r in runs)  # the README's own set-up, not a copy
     assert any(op == "COPY" for op, _ in ins)
     assert ("VOLUME", "/visreuse/results") in ins
     workdir = [arg for op, arg in ins if op == "WORKDIR"][-1]
-    assert workdir == "/visreuse"                                 # results/ (the default --out) is the volume
+    assert workdir == "/visreuse"  # results/ (the default --out) is the volume
     cmd = [arg for op, arg in ins if op == "CMD"][-1]
     assert "visreuse" in cmd and '"run"' in cmd
     # the set-up installs from the lock file
@@ -64,7 +71,7 @@ def test_dependency_layers_come_before_the_source():
 def test_runtime_stage_has_no_build_tools_or_test_packages():
     stages = _stages(_instructions())
     runtime = stages[-1]
-    assert runtime[0] == ("FROM", "debian:12")                   # a fresh base, not the build stage
+    assert runtime[0] == ("FROM", "debian:12")  # a fresh base, not the build stage
     text = " ".join(arg for _, arg in runtime)
     assert "setup.sh" not in text and "build-essential" not in text
     copies = [arg for op, arg in runtime if op == "COPY" and "/visreuse /visreuse" in arg]
@@ -80,7 +87,7 @@ def test_runtime_packages_cover_what_is_loaded_by_name():
     script = (ROOT / "scripts" / "runtime_packages.sh").read_text()
     for package in ("python3", "mesa-vulkan-drivers", "libllvm19", "libegl1", "libegl-mesa0", "libgl1-mesa-dri"):
         assert package in script
-    assert {"libegl1", "libegl-mesa0"} <= set(apt_packages())    # the preview's EGL, in the set-up too
+    assert {"libegl1", "libegl-mesa0"} <= set(apt_packages())  # the preview's EGL, in the set-up too
 
 
 def test_dockerignore_keeps_host_builds_out_of_the_image():
@@ -106,10 +113,13 @@ def test_setup_script_parses():
     subprocess.run(["bash", "-n", str(SETUP)], check=True)
 
 
-@pytest.mark.skipif(not shutil.which("apt-get") or "bookworm" not in Path("/etc/os-release").read_text(),
-                    reason="needs Debian 12's apt")
-@pytest.mark.skipif(not list(Path("/var/lib/apt/lists").glob("*_Packages*")),
-                    reason="apt has no package lists (apt-get update never ran, as in the image)")
+@pytest.mark.skipif(
+    not shutil.which("apt-get") or "bookworm" not in Path("/etc/os-release").read_text(), reason="needs Debian 12's apt"
+)
+@pytest.mark.skipif(
+    not list(Path("/var/lib/apt/lists").glob("*_Packages*")),
+    reason="apt has no package lists (apt-get update never ran, as in the image)",
+)
 def test_setup_apt_packages_resolve_on_a_clean_root(tmp_path):
     packages = apt_packages()
     assert "python3-venv" in packages and "libembree-dev" in packages
@@ -118,9 +128,21 @@ def test_setup_apt_packages_resolve_on_a_clean_root(tmp_path):
     before = [w for w in first.split("--no-install-recommends", 1)[1].split("&&")[0].split()]
     empty = tmp_path / "status"
     empty.write_text("")
-    p = subprocess.run(["apt-get", "-s", "-o", f"Dir::State::status={empty}", "install",
-                        "--no-install-recommends", *before, *packages],
-                       capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        [
+            "apt-get",
+            "-s",
+            "-o",
+            f"Dir::State::status={empty}",
+            "install",
+            "--no-install-recommends",
+            *before,
+            *packages,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     installs = set(re.findall(r"^Inst (\S+)", p.stdout, re.M))
     assert set(packages) <= installs, f"not installed from a clean root: {set(packages) - installs}"

@@ -1,15 +1,16 @@
 """Scale-out: `visreuse run --executor dask --scheduler ADDRESS` runs the same jobs on a real
 Dask cluster (two worker processes on loopback) and gets the same job keys and the same pixels
 as the local process pool, recorded in the store the same way."""
-import pytest
-from distributed import LocalCluster
 
+import pytest
 from command_line import run_command
+from distributed import LocalCluster
+from tiny_specs import tiny_cornell
+
 from pipeline.batch import manifest as manifest_mod
 from pipeline.batch import spec as spec_mod
 from pipeline.batch.run import run_batch
 from pipeline.store import Store
-from tiny_specs import tiny_cornell
 
 TINY = tiny_cornell(seeds=(0, 1))
 
@@ -22,11 +23,22 @@ def test_dask_cluster_gives_the_local_results(tmp_path, capsys):
     local = run_batch(spec_mod.loads(TINY), tmp_path / "local.sqlite", tmp_path / "local", progress=False)
     assert local.counts["ok"] == 5
     (tmp_path / "spec.toml").write_text(TINY)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as cluster:
-        code = run_command("run", tmp_path / "spec.toml", "--store", tmp_path / "dask.sqlite",
-                           "--out", tmp_path / "dask", "--no-progress",
-                           "--executor", "dask", "--scheduler", cluster.scheduler_address)
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        code = run_command(
+            "run",
+            tmp_path / "spec.toml",
+            "--store",
+            tmp_path / "dask.sqlite",
+            "--out",
+            tmp_path / "dask",
+            "--no-progress",
+            "--executor",
+            "dask",
+            "--scheduler",
+            cluster.scheduler_address,
+        )
     assert code == 0
     with Store(tmp_path / "dask.sqlite") as st, Store(tmp_path / "local.sqlite") as sl:
         run = st.latest_run()

@@ -8,15 +8,15 @@ Why exact equality and not a tolerance: the batched code computes every float wi
 expression in the same order (SIMD lanes round sqrt and division as the scalar instructions
 do), so any difference is a bug, not reassociation; a selection that flips on one ulp would move
 a whole pixel, which no per-pixel tolerance would describe."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from render_helpers import render
 
 from pipeline.metrics.images import read_exr
 from pipeline.scenes_index import bundled
-
-from render_helpers import render
 
 METHODS = ("bitterli2020", "tokuyoshi2024", "tokuyoshi2024-rgb", "reference")
 SCENES = [p.stem for p in bundled()]
@@ -33,8 +33,9 @@ def test_batched_passes_match_scalar_loops(tmp_path, monkeypatch, scene):
         results = {}
         for mode in ("0", "1"):
             monkeypatch.setenv("VISREUSE_EMBREE_SCALAR_PASSES", mode)
-            results[mode] = render(tmp_path / f"{method}-{mode}", scene, method, seed=3, frames=frames, spp=4,
-                                   resolution=(48, 27))
+            results[mode] = render(
+                tmp_path / f"{method}-{mode}", scene, method, seed=3, frames=frames, spp=4, resolution=(48, 27)
+            )
         fast, scalar = _frames(results["0"]), _frames(results["1"])
         assert len(fast) == len(scalar) == frames
         for f, (a, b) in enumerate(zip(fast, scalar)):

@@ -1,31 +1,35 @@
-"""Every method of METHODS.md on the Embree backend: the facts the spec says are worth a test.
+"""Every method of docs/spec.md on the Embree backend: the facts the spec says are worth a test.
 
 Statistical tests use fixed seeds and tolerances from the measured variance: unbiasedness by the
 whole image's mean over seeds against the reference with its own variance channels, at a stated
 power (assert_unbiased)."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from render_helpers import render
 
 from pipeline.analysis.significance import minimum_detectable_effect, one_sample
 from pipeline.metrics.images import luminance, read_exr
-from pipeline.rec709 import REC709
 from pipeline.metrics.rmspe import rmspe as rmspe_metric
-
-from render_helpers import render
+from pipeline.rec709 import REC709
 
 SEEDS = range(16)
-FRAMES = 3            # temporal reuse runs; the last frame is tested
+FRAMES = 3  # temporal reuse runs; the last frame is tested
 
 
 @pytest.fixture(scope="module")
 def renders(render_cache):
     """(scene, method, seed, sets) -> result, each rendered once per session (conftest.py)."""
+
     def get(scene, method, seed=0, frames=FRAMES, spp=64, resolution=None, **sets):
         key = ("plugin", "embree", scene, method, seed, frames, spp, resolution, tuple(sorted(sets.items())))
-        return render_cache.get(key, lambda out: render(out, scene, method, seed=seed, frames=frames, spp=spp,
-                                                        sets=sets, resolution=resolution))
+        return render_cache.get(
+            key,
+            lambda out: render(out, scene, method, seed=seed, frames=frames, spp=spp, sets=sets, resolution=resolution),
+        )
+
     return get
 
 
@@ -41,7 +45,7 @@ def seed_stack(renders, scene, method, **sets):
     return np.stack([last_frame(renders(scene, method, seed=s, **sets)).rgb for s in SEEDS]).astype(np.float64)
 
 
-def assert_unbiased(renders, scene, method, channel_fn=luminance, channel_var=REC709 ** 2, **sets):
+def assert_unbiased(renders, scene, method, channel_fn=luminance, channel_var=REC709**2, **sets):
     """The whole image's mean over SEEDS against the reference, as tests/test_unbiasedness.py
     (its docstring has the statistic and the power computation): per seed sum(channel) /
     sum(reference's) - 1, the reference's own variance added; asserts that a 0.5% bias would be
@@ -51,7 +55,7 @@ def assert_unbiased(renders, scene, method, channel_fn=luminance, channel_var=RE
     stack = seed_stack(renders, scene, method, **sets)
     total = channel_fn(ref.rgb.astype(np.float64)).sum()
     r = {s: channel_fn(img).sum() / total - 1 for s, img in zip(SEEDS, stack)}
-    d = one_sample(r).with_common_error((ref.var.astype(np.float64) @ channel_var).sum() / total ** 2)
+    d = one_sample(r).with_common_error((ref.var.astype(np.float64) @ channel_var).sum() / total**2)
     mde = minimum_detectable_effect(d.stderr, d.df, 0.01)
     assert mde <= 0.005, f"{method}: underpowered, {len(r)} seeds detect only {mde:.2%}"
     assert d.p >= 0.01, f"{method} {sets} on {scene}: whole-image bias {d.describe()}"
@@ -83,8 +87,14 @@ def test_tokuyoshi2024_is_unbiased_where_its_premise_holds_in_every_channel(rend
     assert_unbiased(renders, "cornell", "tokuyoshi2024", spatial_k=0)
     for c in range(3):
         weight = np.eye(3)[c]
-        assert_unbiased(renders, "cornell", "tokuyoshi2024", channel_fn=lambda img, c=c: img[..., c],
-                        channel_var=weight, spatial_k=0)
+        assert_unbiased(
+            renders,
+            "cornell",
+            "tokuyoshi2024",
+            channel_fn=lambda img, c=c: img[..., c],
+            channel_var=weight,
+            spatial_k=0,
+        )
 
 
 def test_bitterli2020_darkens(renders):
@@ -107,11 +117,13 @@ def test_colour_leak_of_tokuyoshi2024_its_reduction_and_its_removal(renders):
     mask = leak_mask(ref)
     assert mask.sum() > 200, "the colour-leak scene must have a region the red light does not reach"
     scale = luminance(ref.rgb)[mask].mean()
+
     def red_excess(method):
         """Per seed: red in the mask above the reference's, relative to the luminance there."""
         stack = seed_stack(renders, "colour_leak", method)
         per_seed = (stack[:, mask, 0].mean(axis=1) - ref.rgb[mask, 0].mean()) / scale
         return per_seed.mean(), per_seed.std(ddof=1) / np.sqrt(len(per_seed))
+
     leak, leak_err = red_excess("tokuyoshi2024")
     reduced, _ = red_excess("tokuyoshi2024+bitterli2020")
     removed, removed_err = red_excess("tokuyoshi2024-rgb")
@@ -126,9 +138,12 @@ def test_colour_bias_sees_the_leak_and_its_removal(renders):
     """pipeline.metrics.colour_bias on the same 16 seeds: the colour part of tokuyoshi2024's bias
     stands well above the estimate's noise floor; tokuyoshi2024-rgb's and restir's do not."""
     from pipeline.metrics.colour_bias import colour_bias
+
     ref = reference(renders, "colour_leak")
-    got = {m: colour_bias(seed_stack(renders, "colour_leak", m), ref.rgb, ref.var)
-           for m in ("tokuyoshi2024", "tokuyoshi2024-rgb", "restir")}
+    got = {
+        m: colour_bias(seed_stack(renders, "colour_leak", m), ref.rgb, ref.var)
+        for m in ("tokuyoshi2024", "tokuyoshi2024-rgb", "restir")
+    }
     leak = got["tokuyoshi2024"]
     assert leak["colour_bias"] > 3 * leak["noise_floor"] and leak["colour_bias"] > 0.05, leak
     for m in ("tokuyoshi2024-rgb", "restir"):
@@ -136,7 +151,7 @@ def test_colour_bias_sees_the_leak_and_its_removal(renders):
 
 
 def test_wis_visibility_luminance_bias_depends_on_the_mis_weights(renders):
-    """docs/methods.md "Where METHODS.md's claim and its algebra part": chained WIS visibility is
+    """docs/methods.md "Where docs/spec.md's claim and its algebra part": chained WIS visibility is
     unbiased in luminance where no WIS average sits behind a varying MIS weight (temporal=0: the
     canonical candidate's visibility is a fresh ray), and biased (measured -1.1% on colour_leak
     at 96x54, 6 frames) under the balance heuristic with spatial reuse of a temporal average.
@@ -144,12 +159,24 @@ def test_wis_visibility_luminance_bias_depends_on_the_mis_weights(renders):
     it was measured with: 32 px exactly (a third of the image), not the default scaled to 96 wide.
     The unbiased side is an equivalence (TOST within +-0.5% at 1%: per-seed spread ~0.3% on 16
     seeds puts the 98% interval at ~+-0.2%), not a failure to reject."""
+
     def difference(**sets):
         sets = {"spatial_radius": "32px", "max_distance": "16px", **sets}
-        return one_sample({s: luminance(last_frame(renders("colour_leak", "tokuyoshi2024", seed=s, frames=6, resolution=(96, 54),
-                                                             **sets)).rgb).sum() /
-                           luminance(last_frame(renders("colour_leak", "restir", seed=s, frames=6, resolution=(96, 54),
-                                                             **sets)).rgb).sum() - 1 for s in SEEDS})
+        return one_sample(
+            {
+                s: luminance(
+                    last_frame(
+                        renders("colour_leak", "tokuyoshi2024", seed=s, frames=6, resolution=(96, 54), **sets)
+                    ).rgb
+                ).sum()
+                / luminance(
+                    last_frame(renders("colour_leak", "restir", seed=s, frames=6, resolution=(96, 54), **sets)).rgb
+                ).sum()
+                - 1
+                for s in SEEDS
+            }
+        )
+
     fresh = difference(temporal=0)
     assert fresh.tost_p(0.005) < 0.01, fresh.describe()
     balance = difference()
@@ -161,7 +188,7 @@ def test_tokuyoshi2024_rgb_keeps_the_luminance_of_tokuyoshi2024(renders):
         a = last_frame(renders("colour_leak", "tokuyoshi2024", seed=seed)).rgb
         b = last_frame(renders("colour_leak", "tokuyoshi2024-rgb", seed=seed)).rgb
         assert np.allclose(luminance(a), luminance(b), rtol=1e-4, atol=1e-7)
-        assert not np.allclose(a, b)    # ... while the colour differs (no leak)
+        assert not np.allclose(a, b)  # ... while the colour differs (no leak)
 
 
 def rmspe(img, ref):
@@ -184,6 +211,7 @@ def test_tokuyoshi2024_beats_wyman2021_at_equal_rays_on_the_shadow_noise_scene(r
 def test_ray_counts_follow_each_methods_schedule(renders):
     def rays(method, **sets):
         return renders("cornell", method, seed=2, frames=2, **sets).record["timings"][-1]["rays"]
+
     restir, bitterli, wyman = rays("restir"), rays("bitterli2020"), rays("wyman2021")
     assert restir["initial"] == 0 and restir["spatial"] == 0 and restir["final"] > 0
     assert bitterli["initial"] > 0 and bitterli["spatial"] == 0 and bitterli["final"] > 0
@@ -197,8 +225,18 @@ def test_ray_counts_follow_each_methods_schedule(renders):
 
 
 @pytest.mark.parametrize("scene", ["cornell", "colour_leak", "hard_cases", "moving_occluder", "vpl_room"])
-@pytest.mark.parametrize("method", ["restir", "bitterli2020", "wyman2021", "tokuyoshi2024",
-                                    "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb", "reference"])
+@pytest.mark.parametrize(
+    "method",
+    [
+        "restir",
+        "bitterli2020",
+        "wyman2021",
+        "tokuyoshi2024",
+        "tokuyoshi2024+bitterli2020",
+        "tokuyoshi2024-rgb",
+        "reference",
+    ],
+)
 def test_outputs_are_finite_and_reservoirs_well_formed(renders, scene, method):
     result = renders(scene, method, seed=5, frames=4 if method != "reference" else 1, spp=16)
     for path in result.frames:
@@ -216,18 +254,34 @@ def test_instant_radiosity_lights_the_room_for_every_method(renders, tmp_path):
     """vpl_room asks for VPLs: they add the first bounce for the reference and the methods alike."""
     import subprocess
 
+    from render_helpers import embree
+
     from pipeline import interchange
     from pipeline.scenes_index import resolve
     from pipeline.usd_loader import load_scene
-    from render_helpers import embree
 
     with_vpl = renders("vpl_room", "reference", seed=1000, frames=1, spp=256)
     assert with_vpl.record["timings"][0]["light_path_rays"] == load_scene(resolve("vpl_room")).vpl.count
     scene = load_scene(resolve("vpl_room"))
     scene.vpl = None
     interchange.write(scene, tmp_path / "direct_only")
-    subprocess.run([str(embree().binary()), "--scene", str(tmp_path / "direct_only"), "--method", "reference",
-                    "--out", str(tmp_path), "--spp", "256", "--seed", "1000"], check=True, capture_output=True)
+    subprocess.run(
+        [
+            str(embree().binary()),
+            "--scene",
+            str(tmp_path / "direct_only"),
+            "--method",
+            "reference",
+            "--out",
+            str(tmp_path),
+            "--spp",
+            "256",
+            "--seed",
+            "1000",
+        ],
+        check=True,
+        capture_output=True,
+    )
     direct = read_exr(tmp_path / "frame_0000.exr").rgb.mean()
     indirect = read_exr(with_vpl.frames[0]).rgb.mean()
     assert indirect > 1.2 * direct, "the VPLs' bounce must light the room beyond the spot's direct light"

@@ -1,15 +1,17 @@
 """The Embree reference against a closed form: a Lambertian floor under a rect light, no
 occluder, several placements (the polygon form factor), to 0.5% in the mean and per block."""
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from closed_form import PLACEMENTS, expected_image, floor_under_rect
+from render_helpers import render
+
+from pipeline.metrics.images import read_exr
 from pipeline.metrics.ztest import block_ztest
 from pipeline.usd_loader import load_scene
 
-from closed_form import PLACEMENTS, expected_image, floor_under_rect
-from render_helpers import render
-from pipeline.metrics.images import read_exr
 
 @pytest.mark.parametrize("name", sorted(PLACEMENTS))
 def test_reference_matches_polygon_form_factor(tmp_path, name):

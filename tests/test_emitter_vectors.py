@@ -4,6 +4,7 @@ cone's edges and beyond, dome samples through the texel alias table (a sun texel
 u at 0 and near 1) and dome lookups; the C++ (Embree), GLSL (Vulkan, through vectors.comp) and
 Dr.Jit (Mitsuba) emitters compute the same values. float32 arithmetic against float64
 expectations: rel 2e-4, abs 2e-5."""
+
 from __future__ import annotations
 
 import json
@@ -11,11 +12,10 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
+from render_helpers import embree, require
 
 from pipeline.emitter_shaping import shaping_factor
 from pipeline.environment import dome_direction, dome_radiance
-
-from render_helpers import embree, require
 
 VECTORS = Path(__file__).parent / "vectors" / "emitters.json"
 
@@ -44,13 +44,13 @@ def test_the_vectors_cover_the_cases_they_claim():
     doc = load()
     shaping = [c["expected"] for c in doc["cases"] if c["kind"] == "shaping"]
     assert any(np.allclose(s, 0) for s in shaping) and any(np.allclose(s, 1) for s in shaping)
-    assert any(0.05 < s[1] < 0.95 for s in shaping)            # the smoothstep band
+    assert any(0.05 < s[1] < 0.95 for s in shaping)  # the smoothstep band
     texels = np.asarray(doc["texels"])
     textured = next(i for i, r in enumerate(doc["records"]) if r[0] == 7 and r[2] > 0)
     picked = [c for c in doc["cases"] if c["kind"] == "dome" and c["emitter"] == textured]
     assert picked
-    assert all(np.any(np.asarray(c["expected"]["radiance"]) > 0) for c in picked)   # never a black texel
-    assert texels[:, 3].max() > 100 * np.median(texels[:, 3][texels[:, 3] > 0])      # the sun's pdf
+    assert all(np.any(np.asarray(c["expected"]["radiance"]) > 0) for c in picked)  # never a black texel
+    assert texels[:, 3].max() > 100 * np.median(texels[:, 3][texels[:, 3] > 0])  # the sun's pdf
 
 
 def test_python_definitions_reproduce_the_vectors_from_the_float32_records():
@@ -78,6 +78,7 @@ def test_cpp_emitters_compute_the_vectors():
 def test_drjit_emitters_compute_the_vectors():
     require("mitsuba")
     from renderers.mitsuba.emitter_vectors import run_emitter_vectors
+
     assert_computes(run_emitter_vectors(load()))
 
 

@@ -1,4 +1,5 @@
 """Every bundled scene round-trips through the interchange exactly."""
+
 import numpy as np
 import pytest
 

@@ -1,12 +1,15 @@
 """Spot (UsdLux.ShapingAPI) and dome lights (issue 18) against closed forms and across backends.
 
 Tiny stages authored at test time: a 2 x 2 floor (albedo 0.18, y = 0) seen from above."""
+
 from __future__ import annotations
 
 import numpy as np
 import OpenImageIO as oiio
 import pytest
 from pxr import Gf, Sdf, UsdGeom, UsdLux
+from render_helpers import require
+from usd_builders import minimal_stage, save
 
 from pipeline.camera_rays import primary_ray
 from pipeline.emitter_shaping import shaping_factor
@@ -14,9 +17,6 @@ from pipeline.emitters import emitter_records
 from pipeline.metrics.images import read_exr
 from pipeline.usd_loader import load_scene
 from renderers.base import Job
-
-from render_helpers import require
-from usd_builders import minimal_stage, save
 
 ALBEDO = 0.18
 RES = (24, 18)
@@ -28,13 +28,12 @@ def stage_with(tmp_path, name="s.usda"):
     cam = UsdGeom.Xformable(st.GetPrimAtPath("/World/Cam"))
     cam.ClearXformOpOrder()
     cam.AddTranslateOp().Set(Gf.Vec3d(0, 2.2, 0))
-    cam.AddRotateXOp().Set(-90.0)          # straight down at the floor: every pixel sees it
+    cam.AddRotateXOp().Set(-90.0)  # straight down at the floor: every pixel sees it
     return st
 
 
 def render(backend, path, out, method="reference", spp=64, seed=0):
-    job = Job(scene=str(path), backend=backend, method=method, out=str(out), params={}, seed=seed,
-              frames=1, spp=spp)
+    job = Job(scene=str(path), backend=backend, method=method, out=str(out), params={}, seed=seed, frames=1, spp=spp)
     return read_exr(require(backend).render(job).frames[-1])
 
 
@@ -63,7 +62,7 @@ def test_spot_falloff_across_a_plane_is_the_usdlux_formula(tmp_path):
     spot.CreateRadiusAttr(0.0)
     spot.CreateIntensityAttr(3.0)
     spot.AddTranslateOp().Set(Gf.Vec3d(0.3, 1.0, -0.2))
-    spot.AddRotateXOp().Set(-80.0)           # -Z tipped onto the floor: an asymmetric pool
+    spot.AddRotateXOp().Set(-80.0)  # -Z tipped onto the floor: an asymmetric pool
     api = UsdLux.ShapingAPI.Apply(spot.GetPrim())
     api.CreateShapingConeAngleAttr(30.0)
     api.CreateShapingConeSoftnessAttr(0.4)
@@ -83,10 +82,10 @@ def test_spot_falloff_across_a_plane_is_the_usdlux_formula(tmp_path):
                 continue
             w = rec[1:4] - x
             dist = np.linalg.norm(w)
-            want[py, px] = ALBEDO / np.pi * 3.0 * shaping_factor(rec, -w / dist)[0] * (w[1] / dist) / dist ** 2
+            want[py, px] = ALBEDO / np.pi * 3.0 * shaping_factor(rec, -w / dist)[0] * (w[1] / dist) / dist**2
     soft = (want[..., 1] > 0) & (want[..., 1] < 0.9 * want[..., 1].max())
-    assert soft.sum() > 5 and (want[..., 1] == 0).any()     # hard-off, soft and full parts seen
-    assert want[..., 0].min() >= 0 and (want[..., 0] > want[..., 1]).any()   # the red tint
+    assert soft.sum() > 5 and (want[..., 1] == 0).any()  # hard-off, soft and full parts seen
+    assert want[..., 0].min() >= 0 and (want[..., 0] > want[..., 1]).any()  # the red tint
     assert np.allclose(got, want, rtol=1e-3, atol=1e-6)
 
 
@@ -96,10 +95,19 @@ def test_mitsubas_reference_of_a_spot_beside_a_plain_light_agrees_with_embrees(t
     render.json). Per-block Z-test against Embree's reference: the variance of the difference is
     the sum of both references' variances of the mean; Sidak-corrected at 1%."""
     from pipeline.metrics.ztest import block_ztest
+
     path = textured_dome_stage(tmp_path, spot=True, dome=False)
     e = render("embree", path, tmp_path / "e", spp=256, seed=1)
-    job = Job(scene=str(path), backend="mitsuba", method="reference", out=str(tmp_path / "m"), params={},
-              seed=2, frames=1, spp=256)
+    job = Job(
+        scene=str(path),
+        backend="mitsuba",
+        method="reference",
+        out=str(tmp_path / "m"),
+        params={},
+        seed=2,
+        frames=1,
+        spp=256,
+    )
     result = require("mitsuba").render(job)
     assert result.record["reference_own_sampling"]["lights"] == ["/World/Spot"]
     m = read_exr(result.frames[-1])
@@ -111,8 +119,8 @@ def test_mitsubas_reference_of_a_spot_beside_a_plain_light_agrees_with_embrees(t
 
 def write_sky(path, sun=None):
     tex = np.full((16, 32, 3), 0.2, np.float32)
-    tex[:8, :, 2] = 0.6                       # a bluer upper half: the map is not constant
-    tex[2:6, 4:10, 0] = 3.0                   # and a red patch in the sky: its orientation shows
+    tex[:8, :, 2] = 0.6  # a bluer upper half: the map is not constant
+    tex[2:6, 4:10, 0] = 3.0  # and a red patch in the sky: its orientation shows
     if sun is not None:
         tex[:] = 0.0
         tex[sun] = 1e6
@@ -157,8 +165,10 @@ def test_textured_dome_gives_the_same_images_on_every_backend(tmp_path):
     """One definition of the dome's sampling (pipeline/environment.py) in C++, GLSL and Dr.Jit:
     the same seeds give the same ReSTIR images to float round-off (with a shaped rect light)."""
     path = textured_dome_stage(tmp_path, spot=True)
-    imgs = {b: render(b, path, tmp_path / b, method="restir").rgb.astype(np.float64)
-            for b in ("embree", "vulkan", "mitsuba")}
+    imgs = {
+        b: render(b, path, tmp_path / b, method="restir").rgb.astype(np.float64)
+        for b in ("embree", "vulkan", "mitsuba")
+    }
     assert imgs["embree"].mean() > 0
     for b in ("vulkan", "mitsuba"):
         assert np.allclose(imgs[b], imgs["embree"], rtol=1e-3, atol=1e-5), b
@@ -173,6 +183,7 @@ def test_textured_dome_reference_agrees_with_mitsubas_envmap_and_direct_integrat
     band), bilinear ramps that keep each seam's mean. A wall on the floor makes the image depend
     on the map's orientation (a mirrored map fails this test)."""
     from pipeline.metrics.ztest import block_ztest
+
     path = textured_dome_stage(tmp_path)
     e = render("embree", path, tmp_path / "e", spp=256, seed=1)
     m = render("mitsuba", path, tmp_path / "m", spp=256, seed=2)
@@ -197,6 +208,7 @@ def test_a_sun_texel_a_million_times_the_rest_is_found_and_unbiased(tmp_path):
     c0, c1 = np.cos(np.pi * row / 16), np.cos(np.pi * (row + 1) / 16)
     cos_t = c0 + (np.arange(k) + 0.5) / k * (c1 - c0)
     from pipeline.environment import latlong_direction
+
     X, C = np.meshgrid(x, cos_t)
     dirs = latlong_direction(X.ravel(), C.ravel()) @ m.T
     d_omega = (2 * np.pi / 32) * (c0 - c1)
@@ -226,6 +238,7 @@ def test_shaping_on_distant_or_dome_is_ignored_and_recorded_and_strict_refuses(t
     assert {"ShapingAPI on a distant or dome light", "PortalLight"} <= kinds
     assert scene.lights[0].shaping is None
     from pipeline.ir import SceneError
+
     with pytest.raises(SceneError, match="refused by --strict"):
         load_scene(path, strict=True)
 
@@ -256,6 +269,7 @@ def test_a_dome_texture_in_another_format_is_its_mean_recorded_and_strict_refuse
     assert np.allclose(light.texture[0, 0], tex.reshape(-1, 3).mean(axis=0), rtol=1e-5)
     assert "dome texture format" in {a["kind"] for a in scene.approximations}
     from pipeline.ir import SceneError
+
     with pytest.raises(SceneError, match="inputs:texture:format.*refused by --strict"):
         load_scene(path, strict=True)
 
@@ -264,6 +278,7 @@ def test_the_plan_learns_domes_and_coloured_spots(tmp_path):
     """A dome brings the environment-importance pass; two spots of distinct colours bring the
     colour-leak metric and the methods it calls for, like any two lights."""
     from pipeline.plan import make_plan
+
     st = stage_with(tmp_path)
     for name, colour, x in (("Red", (1, 0, 0), -0.5), ("Blue", (0, 0, 1), 0.5)):
         s = UsdLux.SphereLight.Define(st, f"/World/{name}")

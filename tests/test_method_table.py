@@ -2,6 +2,7 @@
 their parameters: Python validates with it, and each native binary, which compiles it in,
 resolves every method's switches and every parameter's default and bounds to the same values
 (render.json's "resolved"), and refuses a bad value with the same message."""
+
 from __future__ import annotations
 
 import json
@@ -9,6 +10,7 @@ import re
 import subprocess
 
 import pytest
+from render_helpers import require
 
 from pipeline import interchange
 from pipeline.scenes_index import resolve
@@ -16,13 +18,23 @@ from pipeline.usd_loader import load_scene
 from renderers.method_table import methods, parameters, table
 from renderers.params import ParameterError, parse_sets
 
-from render_helpers import require
-
 NATIVE = ("embree", "vulkan")
 # A non-default value of every parameter, to see each one reach its field.
-OTHER_VALUES = {"m_init": "5", "m_cap": "7", "spatial_k": "3", "spatial_radius": "9.5", "mis": "pairwise",
-                "rays": "age", "spatial_fraction": "0.25", "max_age": "2", "max_distance": "3.5",
-                "temporal": "0", "normal_threshold": "0.75", "depth_threshold": "0.25", "target": "luminance"}
+OTHER_VALUES = {
+    "m_init": "5",
+    "m_cap": "7",
+    "spatial_k": "3",
+    "spatial_radius": "9.5",
+    "mis": "pairwise",
+    "rays": "age",
+    "spatial_fraction": "0.25",
+    "max_age": "2",
+    "max_distance": "3.5",
+    "temporal": "0",
+    "normal_threshold": "0.75",
+    "depth_threshold": "0.25",
+    "target": "luminance",
+}
 
 
 def test_every_parameter_has_a_valid_default_and_a_value_above():
@@ -48,6 +60,7 @@ def test_the_words_of_each_bound_match_the_bound():
 
 def test_a_method_row_with_an_impossible_switch_is_refused(tmp_path, monkeypatch):
     from renderers import method_table
+
     bad = table() | {"methods": [dict(table()["methods"][0], id="broken", carry_rgb=True)]}
     path = tmp_path / "t.json"
     path.write_text(json.dumps(bad))
@@ -68,8 +81,19 @@ def tiny_scene(tmp_path_factory):
 
 
 def _run(backend: str, scene, out, method: str, sets: dict) -> subprocess.CompletedProcess:
-    cmd = [str(require(backend).binary()), "--scene", str(scene), "--method", method, "--out", str(out),
-           "--spp", "1", "--frames", "1"]
+    cmd = [
+        str(require(backend).binary()),
+        "--scene",
+        str(scene),
+        "--method",
+        method,
+        "--out",
+        str(out),
+        "--spp",
+        "1",
+        "--frames",
+        "1",
+    ]
     for k, v in sets.items():
         cmd += ["--set", f"{k}={v}"]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=120)
@@ -95,9 +119,20 @@ def test_native_binaries_resolve_every_method_as_the_table_says(backend, tiny_sc
 
 
 @pytest.mark.parametrize("backend", NATIVE)
-@pytest.mark.parametrize("key, value", [("m_init", "0"), ("m_init", "257"), ("spatial_radius", "0"),
-                                        ("mis", "heuristic"), ("temporal", "2"), ("spatial_fraction", "1.5"),
-                                        ("normal_threshold", "nan"), ("max_age", "2.5"), ("target", "rgb")])
+@pytest.mark.parametrize(
+    "key, value",
+    [
+        ("m_init", "0"),
+        ("m_init", "257"),
+        ("spatial_radius", "0"),
+        ("mis", "heuristic"),
+        ("temporal", "2"),
+        ("spatial_fraction", "1.5"),
+        ("normal_threshold", "nan"),
+        ("max_age", "2.5"),
+        ("target", "rgb"),
+    ],
+)
 def test_native_binaries_refuse_a_bad_value_in_the_words_python_uses(backend, key, value, tiny_scene, tmp_path):
     with pytest.raises(ParameterError) as python:
         parse_sets({key: value})

@@ -1,4 +1,5 @@
 """Metrics on synthetic arrays whose answers are worked out by hand."""
+
 import math
 
 import numpy as np
@@ -26,8 +27,9 @@ def test_luminance_weights():
 def test_exr_round_trip(tmp_path):
     rgb = np.random.default_rng(0).random((5, 7, 3)).astype(np.float32)
     var = rgb * 0.1
-    write_exr(tmp_path / "f.exr", rgb, var, {"vbar": rgb[..., 0]},
-              {"method": "restir", "seed": 3, "params": {"m_init": 8}})
+    write_exr(
+        tmp_path / "f.exr", rgb, var, {"vbar": rgb[..., 0]}, {"method": "restir", "seed": 3, "params": {"m_init": 8}}
+    )
     f = read_exr(tmp_path / "f.exr")
     np.testing.assert_array_equal(f.rgb, rgb)
     np.testing.assert_array_equal(f.var, var)
@@ -38,8 +40,8 @@ def test_exr_round_trip(tmp_path):
 def test_rmspe_hand_computed():
     ref = grey(2, 2, 1.0)
     img = ref.copy()
-    img[0, 0] = 1.5          # +50 % on one of four pixels
-    img[1, 1] = 0.5          # -50 % on another
+    img[0, 0] = 1.5  # +50 % on one of four pixels
+    img[1, 1] = 0.5  # -50 % on another
     # sqrt((0.25 + 0.25) / 4)
     assert rmspe(img, ref) == pytest.approx(math.sqrt(0.125))
     assert rmspe(ref, ref) == 0.0
@@ -49,7 +51,7 @@ def test_rmspe_hand_computed():
 
 def test_rmspe_skips_black_reference_pixels():
     ref = grey(1, 2, 1.0)
-    ref[0, 1] = 0.0          # below eps: left out, however wrong the image is there
+    ref[0, 1] = 0.0  # below eps: left out, however wrong the image is there
     img = grey(1, 2, 1.1)
     assert rmspe(img, ref) == pytest.approx(0.1)
     assert math.isnan(rmspe(img, grey(1, 2, 0.0)))
@@ -87,15 +89,15 @@ def test_colour_leak_red_in_green_blue_shadow():
     ref[:, :2] = [0.0, 1.0, 1.0]
     ref[:, 2:] = [1.0, 1.0, 1.0]
     img = ref.copy()
-    img[:, :2, 0] = 0.1            # red leaks in where there is none
+    img[:, :2, 0] = 0.1  # red leaks in where there is none
     masks = dark_masks(ref)
     assert masks[:, :2, 0].all() and not masks[:, 2:, 0].any() and not masks[..., 1].any()
     out = colour_leak(img, ref)
     y_left = 0.7152 + 0.0722
     assert out["leak_R"] == pytest.approx(0.1 / y_left)
-    assert out["leak"] == pytest.approx(0.1 / y_left)          # only the red mask is non-empty
+    assert out["leak"] == pytest.approx(0.1 / y_left)  # only the red mask is non-empty
     assert out["ratio_out_R"] == pytest.approx(1.0)
-    assert math.isnan(out["ratio_in_R"])                        # the reference has no red there
+    assert math.isnan(out["ratio_in_R"])  # the reference has no red there
     assert out["luminance_bias"] == pytest.approx(4 * 0.2126 * 0.1 / (4 * y_left + 4))
     assert out["delta_e_itp_dark"] > 1.0 and out["delta_e_itp"] > 0
 
@@ -119,7 +121,7 @@ def moving_shadow(frames, lag=0, w=24):
     for f in range(frames):
         img = np.ones((8, w, 3))
         x = 2 * max(f - lag, 0)
-        img[:, x:x + 4] = 0.05
+        img[:, x : x + 4] = 0.05
         out.append(img)
     return out
 
@@ -146,12 +148,14 @@ def test_flip_zero_for_identical_and_grows():
 
 
 def test_timing_summary():
-    record = {"timings": [
-        {"frame": 0, "ms": {"trace": 90.0, "total": 100.0}, "rays": {"trace": 1000}, "rays_per_pixel": 1.0},
-        {"frame": 1, "ms": {"trace": 8.0, "total": 10.0}, "rays": {"trace": 2000}, "rays_per_pixel": 2.0},
-        {"frame": 2, "ms": {"trace": 6.0, "total": 12.0}, "rays": {"trace": 2000}, "rays_per_pixel": 2.0},
-        {"frame": 3, "ms": {"trace": 7.0, "total": 14.0}, "rays": {"trace": 2000}, "rays_per_pixel": 2.0},
-    ]}
+    record = {
+        "timings": [
+            {"frame": 0, "ms": {"trace": 90.0, "total": 100.0}, "rays": {"trace": 1000}, "rays_per_pixel": 1.0},
+            {"frame": 1, "ms": {"trace": 8.0, "total": 10.0}, "rays": {"trace": 2000}, "rays_per_pixel": 2.0},
+            {"frame": 2, "ms": {"trace": 6.0, "total": 12.0}, "rays": {"trace": 2000}, "rays_per_pixel": 2.0},
+            {"frame": 3, "ms": {"trace": 7.0, "total": 14.0}, "rays": {"trace": 2000}, "rays_per_pixel": 2.0},
+        ]
+    }
     t = timing_summary(record)
     assert t["ms_frame"] == 12.0 and t["ms.trace"] == 7.0 and t["rays_per_pixel"] == 2.0
     assert t["rays_per_s"] == pytest.approx(6000 / 0.036)
@@ -163,7 +167,7 @@ def soft_shadow(frames, lag=0.0, w=48, speed=2.0):
     out = []
     for f in range(frames):
         centre = 8 + speed * max(f - lag, 0.0)
-        dark = np.clip(1.0 - np.abs(xs - centre) / 4.0, 0, 1)     # a 8-px triangle profile
+        dark = np.clip(1.0 - np.abs(xs - centre) / 4.0, 0, 1)  # a 8-px triangle profile
         out.append(np.ones((8, w, 3)) * (1.0 - 0.9 * dark))
     return out
 

@@ -3,6 +3,7 @@ random numbers, and Mitsuba's own `direct` integrator as an independent referenc
 
 Small images (64x48) and few frames keep the file short on 2 cores; the first llvm JIT
 compile of each kernel is cached in $HOME/.drjit."""
+
 from __future__ import annotations
 
 import json
@@ -12,20 +13,19 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from render_helpers import require
 
 from pipeline.analysis.significance import one_sample
 from pipeline.metrics.images import luminance, read_exr
-from pipeline.rec709 import REC709
 from pipeline.metrics.ztest import block_ztest
+from pipeline.rec709 import REC709
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 from renderers.base import Job
 from renderers.registry import get
 
-from render_helpers import require
-
 RES = (64, 48)
-LUMA2 = REC709 ** 2
+LUMA2 = REC709**2
 METHODS = ("restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb")
 
 
@@ -37,12 +37,23 @@ def mitsuba():
 def render(render_cache):
     def go(backend, scene, method, seed=0, frames=1, spp=64, res=RES, **sets):
         def make(out):
-            job = Job(scene=str(resolve(scene)), backend=backend, method=method, out=str(out), params=sets,
-                      seed=seed, frames=frames, spp=spp, resolution=tuple(res))
+            job = Job(
+                scene=str(resolve(scene)),
+                backend=backend,
+                method=method,
+                out=str(out),
+                params=sets,
+                seed=seed,
+                frames=frames,
+                spp=spp,
+                resolution=tuple(res),
+            )
             renderer = mitsuba() if backend == "mitsuba" else get(backend)
             return renderer.render(job)
+
         key = ("plugin", backend, scene, method, seed, frames, spp, tuple(res), tuple(sorted(sets.items())))
         return render_cache.get(key, make)
+
     return go
 
 
@@ -50,13 +61,14 @@ def edge_pixels(scene_name: str, res=RES) -> np.ndarray:
     """Pixels with a 4-neighbour on another mesh or the background: where two ray-triangle routines
     (Embree's, Mitsuba's) may disagree on which surface a pixel-centre ray hits (cracks, silhouettes)."""
     from renderers.mitsuba.passes import Frame, gbuffer
+
     scene = load_scene(resolve(scene_name), resolution=res)
     s = gbuffer(scene, Frame(scene, 0))
     mesh = s.mesh.numpy().reshape(res[1], res[0])
     pad = np.pad(mesh, 1, mode="edge")
     edge = np.zeros_like(mesh, dtype=bool)
     for dy, dx in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-            edge |= pad[1 + dy:1 + dy + res[1], 1 + dx:1 + dx + res[0]] != mesh
+        edge |= pad[1 + dy : 1 + dy + res[1], 1 + dx : 1 + dx + res[0]] != mesh
     return edge
 
 
@@ -64,6 +76,7 @@ def test_sensor_rays_are_the_pipelines_primary_rays():
     from pipeline.camera_rays import primary_ray
     from renderers.mitsuba.env import load
     from renderers.mitsuba.scene import geometry_scene
+
     mi, dr, _, _ = load()
     mitsuba()
     scene = load_scene(resolve("petit_coin"), resolution=RES)
@@ -80,8 +93,10 @@ def test_sensor_rays_are_the_pipelines_primary_rays():
         assert np.allclose(np.cross(o[k] - origin, direction), 0, atol=1e-5)
 
 
-@pytest.mark.parametrize("scene,mitsuba_spp", [("cornell", 256), ("colour_leak", 256), ("hard_cases", 256),
-                                                 ("many_lights", 256), ("petit_coin", 64)])
+@pytest.mark.parametrize(
+    "scene,mitsuba_spp",
+    [("cornell", 256), ("colour_leak", 256), ("hard_cases", 256), ("many_lights", 256), ("petit_coin", 64)],
+)
 def test_mitsuba_reference_agrees_with_the_embree_reference(render, scene, mitsuba_spp):
     e = read_exr(render("embree", scene, "reference", seed=1000, spp=2048).frames[0])
     res = render("mitsuba", scene, "reference", seed=1001, spp=mitsuba_spp)
@@ -89,7 +104,7 @@ def test_mitsuba_reference_agrees_with_the_embree_reference(render, scene, mitsu
     m = read_exr(res.frames[0])
     assert m.var is not None and np.isfinite(m.var).all() and (m.var >= 0).all()
     edge = edge_pixels(scene)
-    assert edge.mean() < 0.3   # 64x48: silhouettes are a large share of the pixels
+    assert edge.mean() < 0.3  # 64x48: silhouettes are a large share of the pixels
     keep = ~edge
     le, lm = luminance(e.rgb), luminance(m.rgb)
     rel = lm[keep].sum() / le[keep].sum() - 1
@@ -107,17 +122,19 @@ def test_reference_samples_are_split_across_the_lighting_scenes_by_power():
     """The job's spp are the frame's samples a pixel in all: split in proportion to power, at
     least two a lighting scene (each needs its own variance of the mean)."""
     from renderers.mitsuba.reference import MIN_SAMPLES, allocate, group_power, groups
+
     mitsuba()
     n = allocate(1024, np.array([1.0, 3.0, 0.0, 4.0]))
     assert sum(n) == 1024 and min(n) >= MIN_SAMPLES
     assert n[2] == MIN_SAMPLES and abs(n[3] / n[1] - 4 / 3) < 0.01
-    assert sum(allocate(5, np.ones(4))) == 4 * MIN_SAMPLES     # fewer spp than the minimum needs
+    assert sum(allocate(5, np.ones(4))) == 4 * MIN_SAMPLES  # fewer spp than the minimum needs
     scene = load_scene(resolve("petit_coin"), resolution=(16, 12))
     power = group_power(scene, 0, groups(scene))
     assert len(power) == len(scene.lights) and (power > 0).all()
     # a shapeless light (point, directional, tiny sphere) cannot shadow or be hit: such lights
     # share one scene; every other light has its own
     from renderers.mitsuba.reference import shapeless
+
     hard = load_scene(resolve("hard_cases"), resolution=(16, 12))
     flat = shapeless(hard, 0)
     assert any(flat) and not all(flat)
@@ -138,6 +155,7 @@ def test_reference_variance_is_the_variance_of_its_mean():
     import dataclasses
 
     from renderers.mitsuba.reference import allocate, group_power, groups, render_reference
+
     mitsuba()
     scene = load_scene(resolve("cornell"), resolution=(40, 30))
     light = scene.lights[0]
@@ -146,6 +164,7 @@ def test_reference_variance_is_the_variance_of_its_mean():
         m = light.to_world.copy()
         m[:, 0, 3] += dx
         return dataclasses.replace(light, to_world=m, radiance=np.asarray(light.radiance) * k)
+
     scene = dataclasses.replace(scene, lights=[moved(-0.3, 0.5), moved(0.0, 2.0), moved(0.3, 0.5)])
     assert allocate(48, group_power(scene, 0, groups(scene))) == [8, 32, 8]
     a = render_reference(scene, 0, 48, 11, 0)
@@ -197,8 +216,12 @@ def test_object_and_camera_motion_match_embree(render):
 
 
 def test_schedules_and_mis_modes_follow_embree(render):
-    for sets in ({"rays": "fraction", "spatial_fraction": 0.25}, {"rays": "age", "spatial_k": 3},
-                 {"mis": "pairwise", "spatial_k": 2}, {"mis": "1/M"}):
+    for sets in (
+        {"rays": "fraction", "spatial_fraction": 0.25},
+        {"rays": "age", "spatial_k": 3},
+        {"mis": "pairwise", "spatial_k": 2},
+        {"mis": "1/M"},
+    ):
         e = render("embree", "hard_cases", "tokuyoshi2024", seed=2, frames=3, **sets)
         m = render("mitsuba", "hard_cases", "tokuyoshi2024", seed=2, frames=3, **sets)
         for te, tm in zip(e.record["timings"], m.record["timings"]):
@@ -217,8 +240,10 @@ def test_tokuyoshi2024_rgb_keeps_the_luminance_of_tokuyoshi2024(render):
 
 def test_features_are_declared_and_cone_lights_refused_by_the_reference():
     import dataclasses
+
     from pipeline.plan import features
     from renderers.mitsuba.plugin import scene_problems
+
     r = mitsuba()
     assert "vpl" in r.features
     for name in ("vpl_room", "cornell", "petit_coin", "moving_occluder"):
@@ -238,21 +263,22 @@ def test_vpls_are_the_scenes_emitters_followed_by_the_deposited_lights():
     from pipeline.emitters import emitter_records
     from renderers.mitsuba.instant_radiosity import frame_records
     from renderers.mitsuba.scene import geometry_scene
+
     mitsuba()
     scene = load_scene(resolve("vpl_room"), resolution=VPL_RES)
     base = emitter_records(scene, 0)
     records, rays = frame_records(scene, 0, base, geometry_scene(scene, 0))
     again, _ = frame_records(scene, 0, base, geometry_scene(scene, 0))
-    assert np.array_equal(records, again)               # a fixed seed: part of the scene
-    assert rays == scene.vpl.count                      # one disk light: every path traces its ray
-    assert np.array_equal(records[:len(base)], base)
-    vpl = records[len(base):]
+    assert np.array_equal(records, again)  # a fixed seed: part of the scene
+    assert rays == scene.vpl.count  # one disk light: every path traces its ray
+    assert np.array_equal(records[: len(base)], base)
+    vpl = records[len(base) :]
     assert 0 < len(vpl) <= scene.vpl.count and (vpl[:, 0] == 6).all()
     assert np.allclose(np.linalg.norm(vpl[:, 10:13], axis=1), 1, atol=1e-6)
     assert (vpl[:, 18] > 0).all()
     assert np.allclose(vpl[:, 18], (vpl[:, 13:16] @ [0.2126, 0.7152, 0.0722]) * np.pi, rtol=1e-5)
     paths = -(vpl[:, 19] + 1e6)
-    assert (np.diff(paths) > 0).all() and (paths == np.round(paths)).all()   # path order
+    assert (np.diff(paths) > 0).all() and (paths == np.round(paths)).all()  # path order
 
 
 @pytest.mark.parametrize("seed", [0, 7])
@@ -280,6 +306,7 @@ def test_vpl_reference_agrees_with_the_embree_reference(render):
     over the VPLs (this project's evaluation, documented in render.json) against Embree's estimator."""
     from renderers.mitsuba.instant_radiosity import vpl_sum
     from renderers.mitsuba.scene import geometry_scene
+
     e = render("embree", "vpl_room", "reference", seed=1000, spp=8192, res=VPL_RES)
     res = render("mitsuba", "vpl_room", "reference", seed=1001, spp=256, res=VPL_RES)
     t = res.record["timings"][0]
@@ -290,7 +317,7 @@ def test_vpl_reference_agrees_with_the_embree_reference(render):
     assert count == t["vpls"] > 0
     mimg, eimg = read_exr(res.frames[0]), read_exr(e.frames[0])
     le, lm = luminance(eimg.rgb), luminance(mimg.rgb)
-    assert luminance(share).sum() > 0.2 * le.sum()       # the VPLs carry a real share of the light
+    assert luminance(share).sum() > 0.2 * le.sum()  # the VPLs carry a real share of the light
     keep = ~edge_pixels("vpl_room", VPL_RES)
     rel = lm[keep].sum() / le[keep].sum() - 1
     assert abs(rel) < 0.005, f"Mitsuba's VPL reference mean is {rel:+.2%} off Embree's"
@@ -304,9 +331,28 @@ def test_vpl_reference_agrees_with_the_embree_reference(render):
 def test_command_line_and_outputs_follow_the_embree_contract(render, tmp_path):
     out = tmp_path / "cli"
     exe = Path(sys.executable).with_name("visreuse")
-    p = subprocess.run([str(exe), "render", "cornell", "--backend", "mitsuba", "--method", "tokuyoshi2024",
-                        "--out", str(out), "--frames", "2", "--resolution", "64x48", "--seed", "5"],
-                       capture_output=True, text=True, timeout=300)
+    p = subprocess.run(
+        [
+            str(exe),
+            "render",
+            "cornell",
+            "--backend",
+            "mitsuba",
+            "--method",
+            "tokuyoshi2024",
+            "--out",
+            str(out),
+            "--frames",
+            "2",
+            "--resolution",
+            "64x48",
+            "--seed",
+            "5",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert p.returncode == 0, p.stderr
     record = json.loads((out / "render.json").read_text())
     embree = render("embree", "cornell", "tokuyoshi2024", seed=5, frames=2).record
@@ -330,13 +376,24 @@ def test_render_many_shares_the_scene_and_isolates_failures(render, tmp_path):
     geometry and emitters built once): the images are render()'s, and a job that fails (here an
     unknown method) fails alone."""
     from pipeline import interchange
+
     r = mitsuba()
     scene = load_scene(resolve("moving_occluder"), resolution=RES)
     folder = tmp_path / "scene"
     interchange.write(scene, folder)
-    jobs = [Job(scene=str(resolve("moving_occluder")), backend="mitsuba", method=m, out=str(tmp_path / f"{i}-{m}"),
-                seed=s, frames=2, resolution=RES, interchange=str(folder))
-            for i, (m, s) in enumerate([("tokuyoshi2024", 4), ("no-such-method", 4), ("restir", 5)])]
+    jobs = [
+        Job(
+            scene=str(resolve("moving_occluder")),
+            backend="mitsuba",
+            method=m,
+            out=str(tmp_path / f"{i}-{m}"),
+            seed=s,
+            frames=2,
+            resolution=RES,
+            interchange=str(folder),
+        )
+        for i, (m, s) in enumerate([("tokuyoshi2024", 4), ("no-such-method", 4), ("restir", 5)])
+    ]
     results = list(r.render_many(jobs))
     assert [j.method for j, _ in results] == [j.method for j in jobs]
     assert isinstance(results[1][1], Exception) and "no-such-method" in str(results[1][1])
@@ -348,8 +405,15 @@ def test_render_many_shares_the_scene_and_isolates_failures(render, tmp_path):
 
 def test_raw_ray_baseline_times_the_frames_shadow_rays(tmp_path):
     r = mitsuba()
-    job = Job(scene=str(resolve("cornell")), backend="mitsuba", method="tokuyoshi2024", out=str(tmp_path / "raw"),
-              seed=1, frames=2, resolution=(32, 24))
+    job = Job(
+        scene=str(resolve("cornell")),
+        backend="mitsuba",
+        method="tokuyoshi2024",
+        out=str(tmp_path / "raw"),
+        seed=1,
+        frames=2,
+        resolution=(32, 24),
+    )
     timings = r.render(job, raw_ray_baseline=True).record["timings"]
     assert all(t["raw_ray_ms"] > 0 and t["shadow_rays"] > 0 for t in timings)
     assert set(timings[0]["ms"]) == {"bvh", "emitters", "gbuffer", "initial", "temporal", "spatial", "shade", "total"}
@@ -362,16 +426,17 @@ def test_emitter_tables_are_built_once_for_what_holds_still():
 
     from pipeline.emitters import emitter_records
     from renderers.mitsuba.passes import EmitterCache
+
     mitsuba()
     cornell = load_scene(resolve("cornell"), resolution=(16, 12))
     cache = EmitterCache(cornell, 10.0)
     assert cache.static and cache.table(0) is cache.table(3)
     moving = load_scene(resolve("moving_occluder"), resolution=(16, 12))
     cache = EmitterCache(moving, 10.0)
-    assert not cache.static and cache.table(0) is cache.table(1)   # only a non-emitting box moves
+    assert not cache.static and cache.table(0) is cache.table(1)  # only a non-emitting box moves
     light = moving.lights[0]
     shifted = light.to_world.copy()
-    shifted[1:, :3, 3] += 0.1 * np.arange(1, len(shifted))[:, None]   # translated: same power
+    shifted[1:, :3, 3] += 0.1 * np.arange(1, len(shifted))[:, None]  # translated: same power
     scene = dataclasses.replace(moving, lights=[dataclasses.replace(light, to_world=shifted)])
     cache = EmitterCache(scene, 10.0)
     first, second = cache.table(0), cache.table(1)

@@ -2,6 +2,7 @@
 drives it, on the real Embree binary: one process renders many jobs of a scene from the job's
 interchange folder, without the USD layer; a bad job fails alone; a job that crashes the binary
 fails alone and the jobs after it are rendered by a fresh process."""
+
 import json
 import stat
 import subprocess
@@ -46,14 +47,16 @@ for job in json.load(open(args[at + 1])):
 def _scene(tmp_path) -> str:
     from pipeline import interchange
     from pipeline.usd_loader import load_scene
+
     folder = tmp_path / "scene"
     interchange.write(load_scene("scenes/usd/cornell.usda", resolution=(24, 16)), folder)
     return str(folder)
 
 
 def _render_many(tmp_path, env=None) -> dict:
-    code = _CHECK.format(root=str(Path(__file__).resolve().parent.parent), tmp=str(tmp_path / "out"),
-                         scene=_scene(tmp_path))
+    code = _CHECK.format(
+        root=str(Path(__file__).resolve().parent.parent), tmp=str(tmp_path / "out"), scene=_scene(tmp_path)
+    )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, env=env)
     assert p.returncode == 0, p.stderr
     return json.loads(p.stdout.strip().splitlines()[-1])
@@ -62,24 +65,28 @@ def _render_many(tmp_path, env=None) -> dict:
 def test_one_process_many_jobs_without_usd(tmp_path):
     embree()
     got = _render_many(tmp_path)
-    assert not got["usd_loaded"]                          # the job's interchange, not the stage
+    assert not got["usd_loaded"]  # the job's interchange, not the stage
     results = {seed: (kind, why) for seed, _, kind, why in got["results"]}
     assert sorted(results) == [0, 1, 2, 3]
-    assert results[1][0] == "ParameterError" and "m_init" in results[1][1]   # the bad job's own reason
-    assert {s: r for s, r in results.items() if s != 1} == {0: ("RenderResult", 0), 2: ("RenderResult", 2),
-                                                            3: ("RenderResult", 3)}
+    assert results[1][0] == "ParameterError" and "m_init" in results[1][1]  # the bad job's own reason
+    assert {s: r for s, r in results.items() if s != 1} == {
+        0: ("RenderResult", 0),
+        2: ("RenderResult", 2),
+        3: ("RenderResult", 3),
+    }
     assert len(list((tmp_path / "out").glob("*/frame_0001.exr"))) == 3
 
 
 def test_a_crash_fails_its_job_and_the_rest_still_render(tmp_path, monkeypatch):
     import os
+
     crashing = tmp_path / "visreuse-embree-crashing"
     crashing.write_text(_CRASHING.format(python=sys.executable, real=str(embree().built_binary())))
     crashing.chmod(crashing.stat().st_mode | stat.S_IEXEC)
     results = _render_many(tmp_path, env={**os.environ, "VISREUSE_EMBREE_BIN": str(crashing)})["results"]
     kinds = {m: (kind, why) for _, m, kind, why in results if kind != "ParameterError"}
     assert kinds["tokuyoshi2024"][0] == "RenderError" and "signal 11" in kinds["tokuyoshi2024"][1]
-    assert kinds["bitterli2020"][0] == "RenderResult"    # after the crash, in a fresh process
+    assert kinds["bitterli2020"][0] == "RenderResult"  # after the crash, in a fresh process
     assert kinds["restir"][0] == "RenderResult"
 
 
@@ -108,9 +115,9 @@ def test_interchange_is_written_once_per_results_folder(tmp_path):
     assert usd and folder.name == interchange.read_header(folder)["scene_hash"]
     assert interchange.read(folder).resolution == (24, 16)
     again, usd = ensure()
-    assert again == folder and not usd                    # reused: the stage was not parsed again
+    assert again == folder and not usd  # reused: the stage was not parsed again
     blob = folder / "scene.bin"
-    blob.write_bytes(blob.read_bytes()[:100])             # damaged: written again, whole
+    blob.write_bytes(blob.read_bytes()[:100])  # damaged: written again, whole
     again, usd = ensure()
     assert again == folder and usd and interchange.read(folder).resolution == (24, 16)
     assert [p.name for p in (tmp_path / "scenes").iterdir() if p.name.startswith(".")] == []

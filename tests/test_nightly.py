@@ -2,38 +2,40 @@
 regression is named, stored and shown in the report's trends; any exits non-zero. The
 regressions are real: a wrapper process in front of the Embree binary makes one method fail
 and another come out brighter (tests/embree_wrapper.py)."""
+
 import json
 import re
 import xml.etree.ElementTree as ET
 
 import pytest
-
 from command_line import run_command
 from embree_wrapper import install
+from tiny_specs import tiny_cornell
+
 from pipeline.batch import nightly
 from pipeline.store import Store
-from tiny_specs import tiny_cornell
 
 TINY = tiny_cornell(seeds=(0,))
 
 
 def _nightly(tmp_path, *extra):
-    return run_command("nightly", tmp_path / "spec.toml", "--store", tmp_path / "s.sqlite",
-                       "--out", tmp_path, "--no-progress", *extra)
+    return run_command(
+        "nightly", tmp_path / "spec.toml", "--store", tmp_path / "s.sqlite", "--out", tmp_path, "--no-progress", *extra
+    )
 
 
 def test_unchanged_night_passes_and_a_broken_one_names_its_regressions(tmp_path, monkeypatch, capsys):
     (tmp_path / "spec.toml").write_text(TINY)
-    assert _nightly(tmp_path) == 0                       # first night: no baseline
+    assert _nightly(tmp_path) == 0  # first night: no baseline
     assert "baseline: none" in capsys.readouterr().err
-    assert _nightly(tmp_path, "--json") == 0             # the same again: nothing moved
+    assert _nightly(tmp_path, "--json") == 0  # the same again: nothing moved
     out, err = capsys.readouterr()
     assert "baseline: run 1" in err
-    summary = json.loads(out)                            # --json: stdout is one JSON object
+    summary = json.loads(out)  # --json: stdout is one JSON object
     assert summary["run_id"] == 2 and summary["baseline_run_id"] == 1 and summary["regressions"] == []
     assert summary["counts"]["failed"] == 0 and summary["report"].endswith("run-2/index.html")
     install(tmp_path, monkeypatch, fail="bitterli2020", scale="restir", factor=1.6)
-    assert _nightly(tmp_path, "--fresh", "--junit", tmp_path / "junit.xml") == 1   # --fresh: the wrapper renders
+    assert _nightly(tmp_path, "--fresh", "--junit", tmp_path / "junit.xml") == 1  # --fresh: the wrapper renders
     err = capsys.readouterr().err
     assert "REGRESSION job_failed: cornell/embree/bitterli2020 seed 0: was ok in run 2, now failed" in err
     assert "REGRESSION rmspe: cornell/embree/restir seed 0" in err
@@ -47,10 +49,18 @@ def test_unchanged_night_passes_and_a_broken_one_names_its_regressions(tmp_path,
     report = (tmp_path / "reports" / "run-3" / "index.html").read_text()
     assert "Regressions against run 2" in report and "was ok in run 2, now failed" in report
     # Trends link each run to its predecessor, and the links lead to real reports.
-    links = dict(re.findall(r'<a class="run-link" href="([^"]+)">run \d+</a></td><td>[^<]*</td><td>[^<]*</td>'
-                            r'<td>(?:<a class="previous-link" href="([^"]+)")?', report))
-    assert links == {"../run-3/index.html": "../run-2/index.html", "../run-2/index.html": "../run-1/index.html",
-                     "../run-1/index.html": ""}
+    links = dict(
+        re.findall(
+            r'<a class="run-link" href="([^"]+)">run \d+</a></td><td>[^<]*</td><td>[^<]*</td>'
+            r'<td>(?:<a class="previous-link" href="([^"]+)")?',
+            report,
+        )
+    )
+    assert links == {
+        "../run-3/index.html": "../run-2/index.html",
+        "../run-2/index.html": "../run-1/index.html",
+        "../run-1/index.html": "",
+    }
     for target in links:
         assert (tmp_path / "reports" / "run-3" / target).resolve().is_file()
     failures = ET.parse(tmp_path / "junit.xml").getroot().iter("failure")
@@ -63,18 +73,31 @@ def _store_with(tmp_path, runs: list[list[dict]], spec=None):
     for jobs in runs:
         run = st.start_run(spec or {"scenes": ["a"], "_source": "x.toml"}, {}, {})
         for i, j in enumerate(jobs):
-            st.record_job(run, f"k{i}-{run}", scene="a", backend=j.get("backend", "embree"), method=j["method"],
-                          params={}, seed=0, frames=2, status=j.get("status", "ok"), reason=j.get("reason", ""))
+            st.record_job(
+                run,
+                f"k{i}-{run}",
+                scene="a",
+                backend=j.get("backend", "embree"),
+                method=j["method"],
+                params={},
+                seed=0,
+                frames=2,
+                status=j.get("status", "ok"),
+                reason=j.get("reason", ""),
+            )
             st.record_metrics(run, f"k{i}-{run}", j.get("metrics", {}))
         st.finish_run(run)
     return st
 
 
 def test_nan_and_timing_rules(tmp_path):
-    st = _store_with(tmp_path, [
-        [{"method": "restir", "metrics": {"rmspe": 0.5, "flip": 0.1, "ms_frame": 10.0}}],
-        [{"method": "restir", "metrics": {"rmspe": 0.54, "flip": float("nan"), "ms_frame": 14.0}}],
-    ])
+    st = _store_with(
+        tmp_path,
+        [
+            [{"method": "restir", "metrics": {"rmspe": 0.5, "flip": 0.1, "ms_frame": 10.0}}],
+            [{"method": "restir", "metrics": {"rmspe": 0.54, "flip": float("nan"), "ms_frame": 14.0}}],
+        ],
+    )
     with st:
         assert nightly.baseline_run(st, 2) == 1 and nightly.baseline_run(st, 1) is None
         found = nightly.compare(st, 2, 1, nightly.Thresholds())
@@ -110,12 +133,15 @@ def test_a_two_percent_bias_in_one_backend_is_a_cross_backend_regression(tmp_pat
     (xref.rmspe above its own RMSPE by 0.25) sees nothing here."""
     from pipeline.batch import spec as spec_mod
     from pipeline.batch.run import run_batch
+
     spec = spec_mod.loads(TWO_BACKENDS, "two.toml")
     clean = run_batch(spec, tmp_path / "s.sqlite", tmp_path / "clean", progress=False)
     install(tmp_path, monkeypatch, scale="restir", factor=1.02)
     biased = run_batch(spec, tmp_path / "s.sqlite", tmp_path / "biased", progress=False)
     with Store(tmp_path / "s.sqlite") as st:
-        assert not [r for r in nightly.compare(st, clean.run_id, None, nightly.Thresholds()) if r.kind == "cross_backend"]
+        assert not [
+            r for r in nightly.compare(st, clean.run_id, None, nightly.Thresholds()) if r.kind == "cross_backend"
+        ]
         found = [r for r in nightly.compare(st, biased.run_id, None, nightly.Thresholds()) if r.kind == "cross_backend"]
         assert [(r.backend, r.method) for r in found] == [("vulkan", "restir")], found
         assert -0.025 < found[0].after < -0.015 and "beyond ±1.0%" in found[0].message
@@ -132,19 +158,29 @@ def test_baseline_is_the_same_spec_only(tmp_path):
         same_elsewhere = st.start_run({"scenes": ["a"], "_source": "/other/path.toml"}, {}, {})
         st.finish_run(same_elsewhere)
         assert nightly.baseline_run(st, other) is None
-        assert nightly.baseline_run(st, same_elsewhere) == 1      # same content, other file: same spec
+        assert nightly.baseline_run(st, same_elsewhere) == 1  # same content, other file: same spec
 
 
 def test_junit_has_a_case_per_combination_and_a_failure_per_regression(tmp_path):
     from pipeline.batch import junit
-    st = _store_with(tmp_path, [
-        [{"method": "restir", "metrics": {"rmspe": 0.5}}, {"method": "wyman2021", "metrics": {"rmspe": 0.4}},
-         {"method": "bitterli2020", "metrics": {"rmspe": 0.3}},
-         {"method": "reference", "backend": "vulkan", "status": "skipped", "reason": "no Vulkan device"}],
-        [{"method": "restir", "metrics": {"rmspe": 0.9}},                     # rmspe up 80 %
-         {"method": "wyman2021", "status": "failed", "reason": "binary crashed"},
-         {"method": "bitterli2020", "metrics": {"rmspe": 0.3}},
-         {"method": "reference", "backend": "vulkan", "status": "skipped", "reason": "no Vulkan device"}]])
+
+    st = _store_with(
+        tmp_path,
+        [
+            [
+                {"method": "restir", "metrics": {"rmspe": 0.5}},
+                {"method": "wyman2021", "metrics": {"rmspe": 0.4}},
+                {"method": "bitterli2020", "metrics": {"rmspe": 0.3}},
+                {"method": "reference", "backend": "vulkan", "status": "skipped", "reason": "no Vulkan device"},
+            ],
+            [
+                {"method": "restir", "metrics": {"rmspe": 0.9}},  # rmspe up 80 %
+                {"method": "wyman2021", "status": "failed", "reason": "binary crashed"},
+                {"method": "bitterli2020", "metrics": {"rmspe": 0.3}},
+                {"method": "reference", "backend": "vulkan", "status": "skipped", "reason": "no Vulkan device"},
+            ],
+        ],
+    )
     baseline, found = nightly.check(st, 2, nightly.Thresholds())
     path = junit.write(tmp_path / "junit" / "nightly.xml", st, 2, baseline, found)
     st.close()
@@ -152,10 +188,14 @@ def test_junit_has_a_case_per_combination_and_a_failure_per_regression(tmp_path)
     # The shape Jenkins' / GitLab's JUnit readers expect: testsuites > testsuite > testcase.
     assert root.tag == "testsuites" and [c.tag for c in root] == ["testsuite"]
     suite = root[0]
-    assert [c.tag for c in suite] == ["properties"] + ["testcase"] * 4     # skipped both nights: no regression
+    assert [c.tag for c in suite] == ["properties"] + ["testcase"] * 4  # skipped both nights: no regression
     cases = {(c.get("classname"), c.get("name")): c for c in suite.findall("testcase")}
-    assert set(cases) == {("visreuse.a.embree", "restir"), ("visreuse.a.embree", "wyman2021"),
-                          ("visreuse.a.embree", "bitterli2020"), ("visreuse.a.vulkan", "reference")}
+    assert set(cases) == {
+        ("visreuse.a.embree", "restir"),
+        ("visreuse.a.embree", "wyman2021"),
+        ("visreuse.a.embree", "bitterli2020"),
+        ("visreuse.a.vulkan", "reference"),
+    }
     for c in cases.values():
         float(c.get("time"))
         for f in c.findall("failure"):

@@ -1,4 +1,5 @@
 """pipeline.analysis.pareto and seed_table on hand-made frames (no renders)."""
+
 import math
 
 import numpy as np
@@ -12,20 +13,22 @@ def frame(rows):
 
 
 # a: cheap and bad, b: dearer and better, c: dominated by b, d: the most accurate, e: NaN time
-SETTINGS = frame([
-    ("restir", "p0", 0.90, 0.30, 1.0, 1.0),
-    ("wyman2021", "p0", 0.60, 0.20, 2.0, 2.0),
-    ("wyman2021", "p1", 0.70, 0.25, 2.5, 1.5),
-    ("tokuyoshi2024", "p0", 0.40, 0.15, 3.0, 2.0),
-    ("tokuyoshi2024", "p1", 0.10, 0.05, float("nan"), 4.0),
-])
+SETTINGS = frame(
+    [
+        ("restir", "p0", 0.90, 0.30, 1.0, 1.0),
+        ("wyman2021", "p0", 0.60, 0.20, 2.0, 2.0),
+        ("wyman2021", "p1", 0.70, 0.25, 2.5, 1.5),
+        ("tokuyoshi2024", "p0", 0.40, 0.15, 3.0, 2.0),
+        ("tokuyoshi2024", "p1", 0.10, 0.05, float("nan"), 4.0),
+    ]
+)
 
 
 def test_pareto_front_over_time():
     mask = pareto.pareto_mask(SETTINGS, "ms_frame", "rmspe")
-    assert list(mask) == [True, True, False, True, False]      # NaN cost: never on the front
+    assert list(mask) == [True, True, False, True, False]  # NaN cost: never on the front
     front = pareto.pareto_front(SETTINGS, "ms_frame", "rmspe")
-    assert list(front.ms_frame) == [1.0, 2.0, 3.0]              # cheapest first
+    assert list(front.ms_frame) == [1.0, 2.0, 3.0]  # cheapest first
 
 
 def test_pareto_front_over_rays_differs():
@@ -43,10 +46,10 @@ def test_cheapest_for_targets():
     table = pareto.cheapest_for_targets(SETTINGS, [0.95, 0.65, 0.5, 0.05], "ms_frame")
     assert list(table.method[:3]) == ["restir", "wyman2021", "tokuyoshi2024"]
     assert list(table.ms_frame[:3]) == [1.0, 2.0, 3.0]
-    assert table.method[3] is None and math.isnan(table.ms_frame[3])   # nothing reaches 5%
+    assert table.method[3] is None and math.isnan(table.ms_frame[3])  # nothing reaches 5%
     by_rays = pareto.cheapest_for_targets(SETTINGS, [0.75, 0.2], "rays_per_pixel")
     assert list(by_rays.method) == ["wyman2021", "tokuyoshi2024"]
-    assert list(by_rays.params) == ["p1", "p1"]                 # NaN time does not matter by rays
+    assert list(by_rays.params) == ["p1", "p1"]  # NaN time does not matter by rays
 
 
 def test_choose_targets_inside_the_range():
@@ -57,24 +60,27 @@ def test_choose_targets_inside_the_range():
 
 
 def test_equal_time_and_equal_error():
-    anchor = pareto.anchor_row(SETTINGS, "wyman2021", "p0")     # 2.0 ms, 60%
+    anchor = pareto.anchor_row(SETTINGS, "wyman2021", "p0")  # 2.0 ms, 60%
     et = pareto.equal_time(SETTINGS, anchor, tolerance=0.3).set_index("method")
     assert et.loc["wyman2021", "params"] == "p0" and et.loc["wyman2021", "error_ratio"] == 1.0
-    assert np.isnan(et.loc["restir", "rmspe"])                  # 1.0 ms is outside 2.0 +- 30%
-    assert np.isnan(et.loc["tokuyoshi2024", "rmspe"])           # 3.0 ms: outside too
+    assert np.isnan(et.loc["restir", "rmspe"])  # 1.0 ms is outside 2.0 +- 30%
+    assert np.isnan(et.loc["tokuyoshi2024", "rmspe"])  # 3.0 ms: outside too
     ee = pareto.equal_error(SETTINGS, anchor, tolerance=0.1).set_index("method")
     assert ee.loc["tokuyoshi2024", "ms_frame"] == 3.0 and ee.loc["tokuyoshi2024", "cost_ratio"] == 1.5
-    assert np.isnan(ee.loc["restir", "ms_frame"])               # restir never gets to 66%
+    assert np.isnan(ee.loc["restir", "ms_frame"])  # restir never gets to 66%
     assert pareto.anchor_row(SETTINGS, "nosuch", "p0") is None
 
 
 def test_seed_table_ratios():
-    rows = pd.DataFrame([
-        ("petit_coin", "wyman2021", 0.80, 10.0, 2.0, -0.01, np.nan),
-        ("petit_coin", "tokuyoshi2024", 0.60, 11.0, 2.0, 0.0, np.nan),
-        ("colour_leak", "bitterli2020", 0.15, 5.0, 2.0, -0.12, 0.0),
-        ("colour_leak", "tokuyoshi2024+bitterli2020", 0.16, 5.0, 2.0, -0.10, 0.02),
-    ], columns=["scene", "method", "rmspe", "ms_frame", "rays_per_pixel", "rel_mean_error", "leak"])
+    rows = pd.DataFrame(
+        [
+            ("petit_coin", "wyman2021", 0.80, 10.0, 2.0, -0.01, np.nan),
+            ("petit_coin", "tokuyoshi2024", 0.60, 11.0, 2.0, 0.0, np.nan),
+            ("colour_leak", "bitterli2020", 0.15, 5.0, 2.0, -0.12, 0.0),
+            ("colour_leak", "tokuyoshi2024+bitterli2020", 0.16, 5.0, 2.0, -0.10, 0.02),
+        ],
+        columns=["scene", "method", "rmspe", "ms_frame", "rays_per_pixel", "rel_mean_error", "leak"],
+    )
     assert seed_table.needed(set(zip(rows.scene, rows.method)))
     assert not seed_table.needed({("petit_coin", "wyman2021")})
     table = {r["row"]: r for r in seed_table.seed_table(rows)}

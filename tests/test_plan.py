@@ -1,12 +1,13 @@
 """The effect plan's rules, on bundled scenes and small stages."""
+
 import pytest
 from pxr import Gf, UsdLux, Vt
+from usd_builders import bind_preview_surface, minimal_stage, save
 
 from pipeline.ir import SceneError
 from pipeline.plan import features, make_plan
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
-from usd_builders import bind_preview_surface, minimal_stage, save
 
 
 def skipped(plan):
@@ -57,7 +58,7 @@ def test_vpls_off_a_coloured_wall_add_colour_leak(tmp_path):
     assert "colour_leak" in plan.names("metrics")
     (reason,) = [i.reason for i in plan.metrics if i.name == "colour_leak"]
     assert "via /World/Floor" in reason
-    assert "colour_leak" in make_plan(load_scene(resolve("vpl_room"))).names("metrics")   # red and green walls
+    assert "colour_leak" in make_plan(load_scene(resolve("vpl_room"))).names("metrics")  # red and green walls
 
 
 def test_emissive_mesh_chromaticity_counts(tmp_path):
@@ -81,18 +82,21 @@ def test_zero_power_light_has_no_chromaticity(tmp_path):
 def test_chromaticity_threshold(tmp_path):
     stage = minimal_stage(tmp_path / "s.usda")
     near = UsdLux.SphereLight.Define(stage, "/World/Near")
-    near.GetColorAttr().Set(Gf.Vec3f(1.03, 1.0, 1.0))      # rg distance ~0.01
+    near.GetColorAttr().Set(Gf.Vec3f(1.03, 1.0, 1.0))  # rg distance ~0.01
     assert "colour_leak" not in make_plan(load_scene(save(stage))).names("metrics")
-    near.GetColorAttr().Set(Gf.Vec3f(1.2, 1.0, 1.0))       # ~0.05
+    near.GetColorAttr().Set(Gf.Vec3f(1.2, 1.0, 1.0))  # ~0.05
     assert "colour_leak" in make_plan(load_scene(save(stage))).names("metrics")
 
 
 def test_declaration_restricts(tmp_path):
     stage = minimal_stage(tmp_path / "s.usda")
-    stage.GetRootLayer().customLayerData = {"visreuse": {
-        "methods": Vt.StringArray(["restir", "reference"]),
-        "metrics": Vt.StringArray(["rmspe", "time"]),
-        "skip": {"time": "timed elsewhere"}}}
+    stage.GetRootLayer().customLayerData = {
+        "visreuse": {
+            "methods": Vt.StringArray(["restir", "reference"]),
+            "metrics": Vt.StringArray(["rmspe", "time"]),
+            "skip": {"time": "timed elsewhere"},
+        }
+    }
     plan = make_plan(load_scene(save(stage)))
     assert plan.names("methods") == ["restir", "reference"]
     assert plan.names("metrics") == ["rmspe"]
@@ -101,11 +105,14 @@ def test_declaration_restricts(tmp_path):
     assert why["metric", "time"] == "skipped by the scene: timed elsewhere"
 
 
-@pytest.mark.parametrize("declared, attribute", [
-    ({"methods": Vt.StringArray(["nope"])}, "customLayerData.visreuse.methods"),
-    ({"metrics": Vt.StringArray(["nope"])}, "customLayerData.visreuse.metrics"),
-    ({"skip": {"nope": "x"}}, "customLayerData.visreuse.skip"),
-])
+@pytest.mark.parametrize(
+    "declared, attribute",
+    [
+        ({"methods": Vt.StringArray(["nope"])}, "customLayerData.visreuse.methods"),
+        ({"metrics": Vt.StringArray(["nope"])}, "customLayerData.visreuse.metrics"),
+        ({"skip": {"nope": "x"}}, "customLayerData.visreuse.skip"),
+    ],
+)
 def test_bad_declaration(tmp_path, declared, attribute):
     stage = minimal_stage(tmp_path / "s.usda")
     stage.GetRootLayer().customLayerData = {"visreuse": declared}
@@ -120,6 +127,7 @@ def test_plan_serialises_and_formats():
     text = plan.format()
     assert "40 light(s)" in text and "skipped:" in text
     import json
+
     json.dumps(d)
 
 
@@ -127,6 +135,7 @@ def test_spatially_varying_albedo_is_a_feature_backends_must_declare():
     """The shader ball's texture and per-face colours: a backend that cannot sample them skips
     the scene with a reason instead of rendering it in its constant albedo."""
     from renderers.registry import renderers
+
     assert "varying_albedo" in features(load_scene(resolve("shader_ball")))
     assert "varying_albedo" not in features(load_scene(resolve("cornell")))
     assert all("varying_albedo" in r.features for r in renderers().values())

@@ -1,5 +1,6 @@
 """docs/plugins.md's minimal example is run as written: it is a valid plugin (the interface's
 checks refuse a bad job before rendering) and it passes the shared resampling vectors."""
+
 from __future__ import annotations
 
 import re
@@ -17,7 +18,7 @@ def _example() -> dict:
     text = (ROOT / "docs" / "plugins.md").read_text()
     block = re.search(r"```python\n(.*?)```", text, re.S).group(1)
     namespace: dict = {}
-    exec(compile(block, "docs/plugins.md", "exec"), namespace)   # noqa: S102 - the doc's own code
+    exec(compile(block, "docs/plugins.md", "exec"), namespace)  # noqa: S102 - the doc's own code
     return namespace
 
 

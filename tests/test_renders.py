@@ -5,6 +5,7 @@ emitters, and each backend's reference agreeing with Embree's per block.
 Kept cheap (16x12 pixels, 2 frames, low spp): every scene's reference on every backend, and
 every method on one animated scene. The native binaries read one interchange folder a scene
 (conftest.py); Mitsuba renders through its plugin."""
+
 from __future__ import annotations
 
 import functools
@@ -30,17 +31,22 @@ from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD
 
 RES = (16, 12)
 FRAMES = 2
-SPP = 16                  # the reference's samples a pixel (the methods take one a frame)
+SPP = 16  # the reference's samples a pixel (the methods take one a frame)
 SCENES = [p.stem for p in bundled()]
-METHOD_SCENE = "moving_occluder"     # animated: the temporal pass reuses across the two frames
+METHOD_SCENE = "moving_occluder"  # animated: the temporal pass reuses across the two frames
 # (backend plugin, traversal): the Vulkan backend's two ray paths on the ray-query lavapipe.
-BACKENDS = {"embree": ("embree", None), "vulkan-bvh-compute": ("vulkan", "bvh-compute"),
-            "vulkan-ray-query": ("vulkan", "ray-query"), "mitsuba": ("mitsuba", None)}
+BACKENDS = {
+    "embree": ("embree", None),
+    "vulkan-bvh-compute": ("vulkan", "bvh-compute"),
+    "vulkan-ray-query": ("vulkan", "ray-query"),
+    "mitsuba": ("mitsuba", None),
+}
 # Mitsuba's first render of a scene compiles its kernels (seconds to minutes here): two scenes.
 MITSUBA_SCENES = ("cornell", METHOD_SCENE)
-CELLS = ([(s, b, "reference") for s in SCENES for b in BACKENDS if b != "mitsuba" or s in MITSUBA_SCENES]
-         + [(METHOD_SCENE, b, m) for b in BACKENDS for m in METHODS if m != "reference"])
-LUMA2 = REC709 ** 2
+CELLS = [(s, b, "reference") for s in SCENES for b in BACKENDS if b != "mitsuba" or s in MITSUBA_SCENES] + [
+    (METHOD_SCENE, b, m) for b in BACKENDS for m in METHODS if m != "reference"
+]
+LUMA2 = REC709**2
 
 
 @functools.cache
@@ -58,21 +64,49 @@ def render_frames(render_cache, interchange_folder, backend: str, scene: str, me
 
     def make(out):
         if plugin == "mitsuba":
-            job = Job(scene=str(resolve(scene)), backend=plugin, method=method, out=str(out), params={},
-                      seed=7, frames=frames, spp=SPP, resolution=RES)
+            job = Job(
+                scene=str(resolve(scene)),
+                backend=plugin,
+                method=method,
+                out=str(out),
+                params={},
+                seed=7,
+                frames=frames,
+                spp=SPP,
+                resolution=RES,
+            )
             return [read_exr(f) for f in renderer.render(job).frames]
         env, extra = None, []
         if traversal is not None:
             env = {**os.environ, "VK_ICD_FILENAMES": str(RAY_QUERY_LAVAPIPE_ICD)}
             extra = ["--traversal", traversal]
-        p = subprocess.run([str(renderer.binary()), "--scene", str(interchange_folder(scene, RES)),
-                            "--method", method, "--out", str(out), "--seed", "7", "--frames", str(frames),
-                            "--spp", str(SPP), *extra], capture_output=True, text=True, env=env)
+        p = subprocess.run(
+            [
+                str(renderer.binary()),
+                "--scene",
+                str(interchange_folder(scene, RES)),
+                "--method",
+                method,
+                "--out",
+                str(out),
+                "--seed",
+                "7",
+                "--frames",
+                str(frames),
+                "--spp",
+                str(SPP),
+                *extra,
+            ],
+            capture_output=True,
+            text=True,
+            env=env,
+        )
         assert p.returncode == 0, f"{backend} {scene} {method}: {p.stderr}"
         record = json.loads((out / "render.json").read_text())
         if traversal is not None:
             assert record["traversal"] == traversal
         return [read_exr(out / f) for f in record["frame_files"]]
+
     return render_cache.get(("test_renders", backend, scene, method), make)
 
 
@@ -137,7 +171,7 @@ def silhouette_pixels(scene_name: str) -> np.ndarray:
     for k, m in enumerate(scene.meshes):
         world = m.positions.astype(np.float64) @ m.to_world[0][:3, :3].T + m.to_world[0][:3, 3]
         tri = world[m.indices.astype(np.int64)]
-        e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]             # Moller-Trumbore, rays x triangles
+        e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]  # Moller-Trumbore, rays x triangles
         pv = np.cross(d[:, None], e2[None])
         det = np.einsum("rtk,tk->rt", pv, e1)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -155,12 +189,14 @@ def silhouette_pixels(scene_name: str) -> np.ndarray:
     pad = np.pad(ids, 1, mode="edge")
     edge = np.zeros_like(ids, dtype=bool)
     for dy, dx in ((-1, 0), (1, 0), (0, -1), (0, 1)):
-        edge |= pad[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] != ids
+        edge |= pad[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w] != ids
     return edge
 
 
-@pytest.mark.parametrize("scene,backend", [(s, b) for s in SCENES for b in BACKENDS
-                                           if b != "embree" and (b != "mitsuba" or s in MITSUBA_SCENES)])
+@pytest.mark.parametrize(
+    "scene,backend",
+    [(s, b) for s in SCENES for b in BACKENDS if b != "embree" and (b != "mitsuba" or s in MITSUBA_SCENES)],
+)
 def test_reference_agrees_with_embree_per_block(render_cache, interchange_folder, scene, backend):
     """4x4-pixel blocks of the two references' luminance differ by no more than their variances
     allow: Sidak over the blocks at a family-wise 1e-4 a cell, so the ~20 cells together stay

@@ -1,26 +1,38 @@
 """The generated report in real headless Chromium: scripts run without errors, every section
 and image is there. Built from two real Embree batches (one with a failing method: trends)."""
+
 import re
 import shutil
 import subprocess
 
 import pytest
+from embree_wrapper import install
+from test_batch import SPEC
 
 from pipeline.batch import spec as spec_mod
 from pipeline.batch.run import run_batch
 from reports.build import build_report
 from reports.sections.preview import preview
-from test_batch import SPEC
-
-from embree_wrapper import install
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 
 
 def dump_dom(url: str, profile) -> str:
-    cmd = [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-           "--disable-background-networking", "--disable-component-update", "--disable-sync",
-           f"--user-data-dir={profile}", "--virtual-time-budget=5000", "--dump-dom", url]
+    cmd = [
+        CHROMIUM,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={profile}",
+        "--virtual-time-budget=5000",
+        "--dump-dom",
+        url,
+    ]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=90)
     assert r.returncode == 0, r.stderr[-2000:]
     return r.stdout
@@ -46,18 +58,18 @@ def test_report_in_headless_chromium(report):
     status = re.search(r'<div id="report-status"([^>]*)>', dom)
     assert status, "the report's script never wrote its status marker"
     attrs = dict(re.findall(r'data-([\w-]+)="([^"]*)"', status.group(1)))
-    assert attrs["status"] == "ok" and attrs["errors"] == "0", dom[status.start():status.start() + 500]
+    assert attrs["status"] == "ok" and attrs["errors"] == "0", dom[status.start() : status.start() + 500]
     assert attrs["broken-images"] == "0"
-    assert int(attrs["viewers"]) == 2                       # one per scene x backend
+    assert int(attrs["viewers"]) == 2  # one per scene x backend
     for section in ("overview", "scenes", "plots", "trends", "preview"):
         assert f'id="{section}"' in dom
-    verdict_list = re.search(r'<ul class="verdicts">(.*?)</ul>', dom, re.S)   # the verdicts, each tested
+    verdict_list = re.search(r'<ul class="verdicts">(.*?)</ul>', dom, re.S)  # the verdicts, each tested
     assert verdict_list and re.search(r'<li class="(ok|bad|unsure)"><b>cornell</b>', verdict_list.group(1))
     assert "bitterli2020" in verdict_list.group(1) and "seeds, p = " in verdict_list.group(1)
     imgs = re.findall(r'<img[^>]+src="([^"]+)"', dom)
     assert any("relerr" in i for i in imgs) and any(i.endswith(".svg") for i in imgs)
     assert any("trend_rmspe" in i for i in imgs)
-    for src in imgs:                                        # offline: every asset is local
+    for src in imgs:  # offline: every asset is local
         assert not src.startswith("http") and (index.parent / src).is_file()
     assert "http://" not in index.read_text() and "https://" not in index.read_text()
 
@@ -84,7 +96,7 @@ def test_overview_matrix_pass_bars_and_the_sortable_table(report):
         rows = re.findall(r"<tr><th>[^<]+</th>(.*?)</tr>", body.split("<tbody>", 1)[1], re.S)
         assert rows
         for row in rows:
-            assert row.count(" winner") == row.count("★") >= 1      # several only on an exact tie
+            assert row.count(" winner") == row.count("★") >= 1  # several only on an exact tie
     assert "95 % interval" in html
     # Per-pass stacked bars: the segments of a bar add up to its share of the longest bar.
     bars = re.findall(r'<div class="stack">(.*?)</div>', html, re.S)
@@ -96,12 +108,17 @@ def test_overview_matrix_pass_bars_and_the_sortable_table(report):
     table = re.search(r'<table class="metrics sortable" id="metrics-table"([^>]*)>(.*?)</table>', dom, re.S)
     assert 'data-sorted="RMSPE desc"' in table.group(1)
     rmspe_col = 4
-    values = [float(v) for v in re.findall(r"<tr>" + r"(?:<td[^>]*>[^<]*</td>\s*)" * rmspe_col +
-                                           r'<td class="num" data-value="([^"]+)"', table.group(2))]
+    values = [
+        float(v)
+        for v in re.findall(
+            r"<tr>" + r"(?:<td[^>]*>[^<]*</td>\s*)" * rmspe_col + r'<td class="num" data-value="([^"]+)"',
+            table.group(2),
+        )
+    ]
     assert len(values) >= 2 and values == sorted(values, reverse=True)
     dom = dump_dom(index.as_uri() + "?filter=bitterli2020", tmp / "profile-filter")
     table = re.search(r'<table class="metrics sortable" id="metrics-table"([^>]*)>', dom)
     shown = int(re.search(r'data-shown="(\d+)"', table.group(1)).group(1))
-    assert 0 < shown < html.count('<tr><td>cornell</td>')
+    assert 0 < shown < html.count("<tr><td>cornell</td>")
     status = re.search(r'<div id="report-status"([^>]*)>', dom).group(1)
     assert 'data-errors="0"' in status

@@ -2,22 +2,23 @@
 `visreuse reproduce` renders its jobs again into a fresh folder and says per job whether the
 images match. Real Embree renders of a tiny spec; the changed renders come from a real wrapper
 process in front of the binary (tests/embree_wrapper.py)."""
+
 import hashlib
 import json
 from pathlib import Path
 
 import numpy as np
 import pytest
-
 from command_line import run_command
 from embree_wrapper import install
+from tiny_specs import tiny_cornell
+
 from pipeline.batch import manifest as manifest_mod
 from pipeline.batch import spec as spec_mod
 from pipeline.batch.reproduce import frames_agree, reproduce
 from pipeline.batch.run import run_batch
 from pipeline.metrics.images import Frame, read_exr
 from pipeline.store import Store
-from tiny_specs import tiny_cornell
 
 # A converged reference (1024 spp): its reseeded render is shown within 1% of the manifest's.
 TINY = tiny_cornell(seeds=(0,)).replace("spp = 16", "spp = 1024")
@@ -95,8 +96,10 @@ def _frames(shape, sigma, shift=0.0, seed=0, var=False):
         return rng.normal(0, sigma * signal.mean(), signal.shape)
 
     v = np.full(signal.shape, (sigma * signal.mean()) ** 2, np.float32) if var else None
-    return (Frame((signal + noise()).astype(np.float32), v),
-            Frame(((signal + noise()) * (1 + shift)).astype(np.float32), v))
+    return (
+        Frame((signal + noise()).astype(np.float32), v),
+        Frame(((signal + noise()) * (1 + shift)).astype(np.float32), v),
+    )
 
 
 def test_agreement_is_shown_by_the_images_variance_not_a_tolerance():

@@ -1,9 +1,11 @@
-"""Property-based tests (hypothesis) of the reservoir algebra of METHODS.md."""
+"""Property-based tests (hypothesis) of the reservoir algebra of docs/spec.md."""
+
 from __future__ import annotations
 
 import math
 
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from renderers.resampling import Reservoir, mis_weights, resample, wis_shading_factor
 
@@ -14,8 +16,16 @@ unit = st.floats(0.0, 1.0, allow_nan=False, exclude_max=True)
 @st.composite
 def candidate_sets(draw, min_n=1, max_n=6):
     n = draw(st.integers(min_n, max_n))
-    c = [Reservoir(i, draw(positive), float(draw(st.integers(1, 20))), draw(st.floats(0, 1)),
-                   (draw(st.floats(0, 2)), draw(st.floats(0, 2)), draw(st.floats(0, 2)))) for i in range(n)]
+    c = [
+        Reservoir(
+            i,
+            draw(positive),
+            float(draw(st.integers(1, 20))),
+            draw(st.floats(0, 1)),
+            (draw(st.floats(0, 2)), draw(st.floats(0, 2)), draw(st.floats(0, 2))),
+        )
+        for i in range(n)
+    ]
     p = [[draw(positive) for _ in range(n)] for _ in range(n)]
     return c, p
 
@@ -56,9 +66,11 @@ def test_mis_weights_form_a_partition_of_unity_for_balance_and_pairwise(cp, mis)
             total += c[owner].M * row[owner] / denom
         else:
             k = n - 1
+
             def b(j):
                 a = c[j].M * row[j]
                 return a / (a + c[0].M * row[0])
+
             total += (sum(1 - b(j) for j in range(1, n)) / k) if owner == 0 else b(owner) / k
     assert math.isclose(total, 1.0, rel_tol=1e-9)
 

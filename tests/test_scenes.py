@@ -1,4 +1,5 @@
 """The bundled scenes, their authoring script, and the scenes / plan / backends commands."""
+
 import importlib.util
 import json
 
@@ -9,8 +10,17 @@ from pipeline import cli
 from pipeline.scenes_index import SCENES_DIR, bundled, resolve
 from pipeline.usd_loader import load_scene, resolution_source
 
-EXPECTED = {"cornell", "colour_leak", "petit_coin", "moving_occluder", "many_lights", "vpl_room",
-            "hard_cases", "sky_and_sun", "shader_ball"}
+EXPECTED = {
+    "cornell",
+    "colour_leak",
+    "petit_coin",
+    "moving_occluder",
+    "many_lights",
+    "vpl_room",
+    "hard_cases",
+    "sky_and_sun",
+    "shader_ball",
+}
 
 
 @pytest.fixture
@@ -23,6 +33,7 @@ def run_cli(monkeypatch, capsys):
         code = cli.main(list(argv))
         out = capsys.readouterr()
         return code, out.out + out.err
+
     return run
 
 
@@ -42,10 +53,10 @@ def test_bundled_scene_loads(path):
     assert scene.lights or scene.emissive_meshes
     # apertures authored to match the image aspect
     from pxr import Usd, UsdGeom
-    stage = Usd.Stage.Open(str(path))       # keep the stage alive while its prims are used
+
+    stage = Usd.Stage.Open(str(path))  # keep the stage alive while its prims are used
     cam = UsdGeom.Camera(stage.GetPrimAtPath(scene.camera.path))
-    assert cam.GetHorizontalApertureAttr().Get() / cam.GetVerticalApertureAttr().Get() == \
-        pytest.approx(w / h, rel=1e-5)
+    assert cam.GetHorizontalApertureAttr().Get() / cam.GetVerticalApertureAttr().Get() == pytest.approx(w / h, rel=1e-5)
 
 
 def test_scene_contents():
@@ -62,6 +73,7 @@ def test_scene_contents():
 
 def test_author_rewrites_the_same_scenes(tmp_path, monkeypatch):
     import scenes.author as author
+
     monkeypatch.setattr(author, "OUT", tmp_path)
     author.main(["cornell", "hard_cases"])
     for name in ("cornell", "hard_cases"):
@@ -102,7 +114,7 @@ def test_cli_plan(run_cli):
     code, out = run_cli("plan", "cornell", "--json")
     assert code == 0 and json.loads(out)["summary"]["lights"] == 1
     code, out = run_cli("plan", "nope")
-    assert code == 2 and "nope" in out          # bad input: README's exit code 2, the name said
+    assert code == 2 and "nope" in out  # bad input: README's exit code 2, the name said
 
 
 def test_cli_backends(run_cli, monkeypatch):
@@ -118,8 +130,7 @@ def test_cli_backends(run_cli, monkeypatch):
         def availability(self):
             return True, ""
 
-    monkeypatch.setattr(registry, "load_all",
-                        lambda: {"broken": ImportError("no module named x"), "good": Good()})
+    monkeypatch.setattr(registry, "load_all", lambda: {"broken": ImportError("no module named x"), "good": Good()})
     code, out = run_cli("backends", "--json")
     rows = {r["name"]: r for r in json.loads(out)}
     assert code == 0
@@ -129,8 +140,9 @@ def test_cli_backends(run_cli, monkeypatch):
     assert "broken" in out and "unavailable" in out
 
 
-@pytest.mark.parametrize("argv", [["scenes", "--help"], ["scenes", "check", "--help"],
-                                  ["plan", "--help"], ["backends", "--help"]])
+@pytest.mark.parametrize(
+    "argv", [["scenes", "--help"], ["scenes", "check", "--help"], ["plan", "--help"], ["backends", "--help"]]
+)
 def test_help(run_cli, argv):
     with pytest.raises(SystemExit) as info:
         run_cli(*argv)

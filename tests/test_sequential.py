@@ -1,27 +1,33 @@
 """The two-stage verdict design (pipeline/batch/sequential.py) and per-backend seeds: real
 Embree renders of a tiny cornell; the second stage renders more seeds only for the groups whose
 verdicts the first left undecided, and the report's verdicts use every seed a group has."""
+
 from __future__ import annotations
 
 import pytest
+from tiny_specs import tiny_cornell
 
 from pipeline.analysis.verdicts import per_seed_rows, verdicts
-from pipeline.batch import sequential, spec as spec_mod
+from pipeline.batch import sequential
+from pipeline.batch import spec as spec_mod
 from pipeline.batch.run import run_batch
 from pipeline.store import Store
 from reports.context import DEFAULT_PARAMS
-from tiny_specs import tiny_cornell
 
 
 def test_spec_takes_seeds_per_backend_and_a_second_stage():
-    spec = spec_mod.loads(tiny_cornell(seeds=(0, 1)) + '[seeds_by_backend]\nvulkan = [0]\n'
-                          '[sequential]\nseeds = [2, 3]\nbackends = ["embree"]\n')
+    spec = spec_mod.loads(
+        tiny_cornell(seeds=(0, 1)) + "[seeds_by_backend]\nvulkan = [0]\n"
+        '[sequential]\nseeds = [2, 3]\nbackends = ["embree"]\n'
+    )
     assert spec.seeds_for("embree") == [0, 1] and spec.seeds_for("vulkan") == [0]
     assert spec.sequential_seeds == [2, 3] and spec.sequential_backends == ["embree"]
     assert sequential.verdict_alpha(spec.raw) == 0.025 and sequential.verdict_alpha({}) == 0.05
-    for bad, what in (('[seeds_by_backend]\nvulkan = []\n', "seeds_by_backend"),
-                      ('[sequential]\nseeds = ["a"]\n', "sequential.seeds"),
-                      ('[sequential]\nrounds = 2\n', "rounds")):
+    for bad, what in (
+        ("[seeds_by_backend]\nvulkan = []\n", "seeds_by_backend"),
+        ('[sequential]\nseeds = ["a"]\n', "sequential.seeds"),
+        ("[sequential]\nrounds = 2\n", "rounds"),
+    ):
         with pytest.raises(spec_mod.SpecError, match=what):
             spec_mod.loads(tiny_cornell() + bad)
 
@@ -37,8 +43,10 @@ def test_undecided_verdicts_get_the_second_stage_seeds(tmp_path):
         first = sorted(jobs[jobs.method == "reference"].seed)
         wide = jobs.rename(columns={"key": "job_key"}).merge(
             st.metrics_wide(summary.run_id).drop(columns=["scene", "backend", "method", "params", "seed"]),
-            on="job_key", how="left")
+            on="job_key",
+            how="left",
+        )
         found = verdicts(per_seed_rows(wide, st.scenes(summary.run_id)), DEFAULT_PARAMS, lambda p: p, alpha=0.025)
-    assert first == [1000]                          # the references are the first stage's
+    assert first == [1000]  # the references are the first stage's
     (dark,) = [v for v in found if v["claim"] == "bitterli2020 darkens"]
     assert seeds == [0, 1, 2, 3, 4] and dark["seeds"] == 5, dark["text"]

@@ -1,4 +1,5 @@
 """`visreuse serve`: the reports folder and the store's run history over HTTP on loopback, read-only."""
+
 import http.client
 import json
 import threading
@@ -14,8 +15,7 @@ from pipeline.store import Store
 def test_serves_run_history_and_reports_read_only(tmp_path):
     with Store(tmp_path / "s.sqlite") as st:
         run = st.start_run({"scenes": ["a"]}, {"embree": "1"}, {}, "abc123", "host")
-        st.record_job(run, "k", scene="a", backend="embree", method="restir", params={}, seed=0,
-                      frames=2, status="ok")
+        st.record_job(run, "k", scene="a", backend="embree", method="restir", params={}, seed=0, frames=2, status="ok")
         st.record_regressions(run, None, [{"kind": "nan", "message": "a: flip went NaN"}])
         st.finish_run(run)
     (tmp_path / "reports" / f"run-{run}").mkdir(parents=True)
@@ -60,14 +60,28 @@ def served(tmp_path):
     server.server_close()
 
 
-@pytest.mark.parametrize("path", [
-    "/../secret.txt", "/run-1/../../secret.txt", "/%2e%2e/secret.txt", "/%2E%2E%2Fsecret.txt",
-    "/run-1/%2e%2e/%2e%2e/secret.txt", "/..%2f..%2fsecret.txt", "//etc/passwd", "/etc/passwd",
-    "/%2Fetc%2Fpasswd", "/leak.txt", "/up/secret.txt", "/up/s.sqlite", "/up/"])
+@pytest.mark.parametrize(
+    "path",
+    [
+        "/../secret.txt",
+        "/run-1/../../secret.txt",
+        "/%2e%2e/secret.txt",
+        "/%2E%2E%2Fsecret.txt",
+        "/run-1/%2e%2e/%2e%2e/secret.txt",
+        "/..%2f..%2fsecret.txt",
+        "//etc/passwd",
+        "/etc/passwd",
+        "/%2Fetc%2Fpasswd",
+        "/leak.txt",
+        "/up/secret.txt",
+        "/up/s.sqlite",
+        "/up/",
+    ],
+)
 def test_serve_refuses_paths_out_of_the_reports_folder(served, path):
     port, tmp = served
     conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
-    conn.request("GET", path)          # sent as written: no client-side normalisation
+    conn.request("GET", path)  # sent as written: no client-side normalisation
     response = conn.getresponse()
     body = response.read()
     conn.close()
@@ -99,8 +113,9 @@ def test_serve_reads_while_a_batch_writes(tmp_path):
     def batch():
         with Store(path) as st:
             for i in range(300):
-                st.record_job(run, f"k{i}", scene="a", backend="embree", method="restir", params={},
-                              seed=i, frames=2, status="ok")
+                st.record_job(
+                    run, f"k{i}", scene="a", backend="embree", method="restir", params={}, seed=i, frames=2, status="ok"
+                )
                 st.record_metrics(run, f"k{i}", {"rmspe": 0.1 * i})
         done.set()
 
@@ -111,10 +126,10 @@ def test_serve_reads_while_a_batch_writes(tmp_path):
         while not done.is_set():
             seen.append(json.loads(urllib.request.urlopen(url, timeout=10).read())[0]["jobs"].get("ok", 0))
         writer.join()
-        assert len(seen) >= 2 and seen == sorted(seen)             # every read answered, never backwards
+        assert len(seen) >= 2 and seen == sorted(seen)  # every read answered, never backwards
         with Store(path) as st:
             st.conn.execute("BEGIN EXCLUSIVE")
-            st.conn.execute("DELETE FROM jobs")                     # uncommitted: readers see the old state
+            st.conn.execute("DELETE FROM jobs")  # uncommitted: readers see the old state
             runs = json.loads(urllib.request.urlopen(url, timeout=10).read())
             st.conn.rollback()
         assert runs[0]["jobs"] == {"ok": 300}

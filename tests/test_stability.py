@@ -2,6 +2,7 @@
 backend's ray-query traversal as one more), every method:
 no NaN or Inf pixel ever, bounded energy, results that change smoothly under tiny moves, and
 1000 frames of temporal reuse without drift."""
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -41,6 +42,7 @@ def ray_query_device(request, monkeypatch):
     callspec = getattr(request.node, "callspec", None)
     if callspec is not None and callspec.params.get("backend") == RAY_QUERY:
         from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD
+
         if not RAY_QUERY_LAVAPIPE_ICD.exists():
             pytest.fail(f"{RAY_QUERY_LAVAPIPE_ICD} is missing: `make setup` unpacks it")
         monkeypatch.setenv("VK_ICD_FILENAMES", str(RAY_QUERY_LAVAPIPE_ICD))
@@ -72,8 +74,9 @@ def build(tmp_path, name, add):
 
 def spot(stage, path, position, facing, cone_deg, radius=0.02, intensity=2000.0, softness=0.0):
     light = author.sphere_light(stage, path, position, radius, intensity)
-    light.AddTransformOp().Set(author.frame_matrix((0, 0, 0), facing,
-                                                   up=(0, 0, -1) if abs(facing[1]) > 0.9 else (0, 1, 0)))
+    light.AddTransformOp().Set(
+        author.frame_matrix((0, 0, 0), facing, up=(0, 0, -1) if abs(facing[1]) > 0.9 else (0, 1, 0))
+    )
     api = UsdLux.ShapingAPI.Apply(light.GetPrim())
     api.CreateShapingConeAngleAttr(float(cone_deg))
     api.CreateShapingConeSoftnessAttr(float(softness))
@@ -93,7 +96,7 @@ def sun_dome(stage, path="/World/Sky", sun=(10, 40), size=(32, 64)):
 
 def dome_and_10k_triangles(stage):
     sun_dome(stage)
-    n = 71      # 71 x 71 quads -> 10,082 emissive triangles facing down
+    n = 71  # 71 x 71 quads -> 10,082 emissive triangles facing down
     xs = np.linspace(-1.5, 1.5, n + 1)
     pts = [(x, 1.5, z) for z in xs for x in xs]
     idx = []
@@ -115,13 +118,17 @@ CASES = {
     # Grazing: a light standing on the floor, its normal parallel to it.
     "grazing": lambda s: author.rect_light(s, "/World/L", (0, 0.5, -1), (0, 0, 1), 2, 1, 5),
     # A 1e-4 m light of intensity 1e8 next to a dim large one.
-    "tiny_bright_beside_dim": lambda s: (author.sphere_light(s, "/World/Tiny", (0.2, 0.3, 0), 1e-4, 1e8),
-                                         author.rect_light(s, "/World/Dim", (0, 2, 0), (0, -1, 0), 3, 3, 0.2)),
+    "tiny_bright_beside_dim": lambda s: (
+        author.sphere_light(s, "/World/Tiny", (0.2, 0.3, 0), 1e-4, 1e8),
+        author.rect_light(s, "/World/Dim", (0, 2, 0), (0, -1, 0), 3, 3, 0.2),
+    ),
     # A black dome but for one texel 1e6 times brighter: the alias table finds it every time.
     "dome_sun_texel": sun_dome,
     # A 1-degree spot cone onto the floor beside a dim fill light.
-    "spot_1_degree": lambda s: (spot(s, "/World/Spot", (0.2, 1.5, 0.1), (0, -1, 0), 1.0),
-                                author.rect_light(s, "/World/Dim", (0, 2, 0), (0, -1, 0), 3, 3, 0.2)),
+    "spot_1_degree": lambda s: (
+        spot(s, "/World/Spot", (0.2, 1.5, 0.1), (0, -1, 0), 1.0),
+        author.rect_light(s, "/World/Dim", (0, 2, 0), (0, -1, 0), 3, 3, 0.2),
+    ),
     # A spot whose cone just misses every shading point: 1 m above the floor's edge, aimed along
     # it; the nearest floor point to its axis is atan(1/4) = 14.04 degrees off; the cone is 13.9.
     "spot_cone_just_misses": lambda s: spot(s, "/World/Spot", (-2.0, 1.0, 0.0), (1, 0, 0), 13.9, radius=0.0),
@@ -130,10 +137,17 @@ CASES = {
 }
 
 
-
 def render(backend, scene, method, out, seed=0, frames=3, spp=64, sets=None):
-    job = Job(scene=scene, backend=plugin(backend).name, method=method, out=str(out), params=sets or {}, seed=seed,
-              frames=frames if method != "reference" else 1, spp=spp)
+    job = Job(
+        scene=scene,
+        backend=plugin(backend).name,
+        method=method,
+        out=str(out),
+        params=sets or {},
+        seed=seed,
+        frames=frames if method != "reference" else 1,
+        spp=spp,
+    )
     result = plugin(backend).render(job)
     if backend == RAY_QUERY:
         assert result.record["traversal"] == "ray-query", result.record.get("traversal")
@@ -177,7 +191,7 @@ def empty_scene(tmp_path) -> str:
     UsdGeom.SetStageMetersPerUnit(stage, 1.0)
     UsdGeom.Xform.Define(stage, "/World")
     UsdRender.Settings.Define(stage, "/Render/Settings").GetResolutionAttr().Set(Gf.Vec2i(*RES))
-    author.camera(stage, (0, 0, 5.0), (0, 0, 0), 50)     # the centre ray passes the world origin
+    author.camera(stage, (0, 0, 5.0), (0, 0, 0), 50)  # the centre ray passes the world origin
     author.sphere_light(stage, "/World/L", (0, 0, 0), 0.5, 10)
     author.rect_light(stage, "/World/R", (0, 2, 0), (0, -1, 0), 1, 1, 5)
     stage.GetRootLayer().Save()
@@ -202,9 +216,14 @@ def test_a_tiny_move_changes_the_image_a_little(tmp_path, backend, method):
     points, so the image moves by a tiny amount (visibility may flip in a few pixels)."""
     images = []
     for i, dx in enumerate((0.0, 1e-5)):
-        scene = build(tmp_path, f"move{i}", lambda s, dx=dx: (
-            author.rect_light(s, "/World/L", (dx, 1.5, 0), (0, -1, 0), 1, 1, 10),
-            author.boxes(s, "/World/Blocker", [((0.2, 0.5, 0.3), (0.4, 0.4, 0.4), 0)], author.material(s, "w"))))
+        scene = build(
+            tmp_path,
+            f"move{i}",
+            lambda s, dx=dx: (
+                author.rect_light(s, "/World/L", (dx, 1.5, 0), (0, -1, 0), 1, 1, 10),
+                author.boxes(s, "/World/Blocker", [((0.2, 0.5, 0.3), (0.4, 0.4, 0.4), 0)], author.material(s, "w")),
+            ),
+        )
         images.append(read_exr(render(backend, scene, method, tmp_path / f"m{i}", seed=4).frames[-1]).rgb)
     a, b = (luminance(x) for x in images)
     assert np.abs(a - b).mean() < 1e-3 * a.mean()
@@ -215,11 +234,23 @@ def test_a_tiny_move_changes_the_image_a_little(tmp_path, backend, method):
 def test_a_thousand_frames_of_temporal_reuse_do_not_drift(tmp_path, backend):
     """M_cap holds the history: W stays finite, Vbar in [0, 1], and the mean of the late frames
     matches the early ones within their frame-to-frame spread."""
-    scene = build(tmp_path, "long", lambda s: (
-        author.rect_light(s, "/World/L", (0, 1.5, 0), (0, -1, 0), 1, 1, 10),
-        author.boxes(s, "/World/Blocker", [((0.2, 0.5, 0.3), (0.4, 0.4, 0.4), 0)], author.material(s, "w"))))
-    job = Job(scene=scene, backend=plugin(backend).name, method="tokuyoshi2024", out=str(tmp_path / "long"), seed=1,
-              frames=1000, resolution=(24, 18))
+    scene = build(
+        tmp_path,
+        "long",
+        lambda s: (
+            author.rect_light(s, "/World/L", (0, 1.5, 0), (0, -1, 0), 1, 1, 10),
+            author.boxes(s, "/World/Blocker", [((0.2, 0.5, 0.3), (0.4, 0.4, 0.4), 0)], author.material(s, "w")),
+        ),
+    )
+    job = Job(
+        scene=scene,
+        backend=plugin(backend).name,
+        method="tokuyoshi2024",
+        out=str(tmp_path / "long"),
+        seed=1,
+        frames=1000,
+        resolution=(24, 18),
+    )
     result = plugin(backend).render(job)
     assert backend != RAY_QUERY or result.record["traversal"] == "ray-query"
     means = []
@@ -240,8 +271,9 @@ def test_a_thousand_frames_of_temporal_reuse_do_not_drift(tmp_path, backend):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_a_hundred_thousand_lights(tmp_path, backend):
     """100k emissive triangles: light sampling stays O(1) a sample, the image stays finite."""
+
     def add(stage):
-        n = 224      # 224 x 224 quads -> 100,352 triangles
+        n = 224  # 224 x 224 quads -> 100,352 triangles
         xs = np.linspace(-1.5, 1.5, n + 1)
         pts, idx = [], []
         for j in range(n + 1):
@@ -250,9 +282,10 @@ def test_a_hundred_thousand_lights(tmp_path, backend):
         for j in range(n):
             for i in range(n):
                 a = j * (n + 1) + i
-                idx += [a, a + n + 1, a + n + 2, a + 1]      # normal facing down
+                idx += [a, a + n + 1, a + n + 2, a + 1]  # normal facing down
         glow = author.material(stage, "glow", (0, 0, 0), emissive=(2.0, 2.0, 2.0))
         author.mesh(stage, "/World/Emitters", pts, [4] * (n * n), idx, glow)
+
     scene = build(tmp_path, "100k", add)
     result = render(backend, scene, "tokuyoshi2024", tmp_path / "o", frames=2)
     assert_finite(result)
@@ -264,7 +297,10 @@ def test_the_cone_that_just_misses_would_light_the_floor_a_little_wider(tmp_path
     the same spot lights the floor's far edge (Embree reference, exact for a point spot)."""
     means = {}
     for cone in (13.9, 14.2):
-        scene = build(tmp_path, f"cone{cone}", lambda s, cone=cone: spot(s, "/World/Spot", (-2.0, 1.0, 0.0), (1, 0, 0),
-                                                              cone, radius=0.0))
+        scene = build(
+            tmp_path,
+            f"cone{cone}",
+            lambda s, cone=cone: spot(s, "/World/Spot", (-2.0, 1.0, 0.0), (1, 0, 0), cone, radius=0.0),
+        )
         means[cone] = read_exr(render("embree", scene, "reference", tmp_path / f"r{cone}", spp=4).frames[0]).rgb.max()
     assert means[13.9] == 0 and means[14.2] > 0

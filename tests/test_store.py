@@ -1,4 +1,5 @@
 """The SQLite results store: migrations and round trips."""
+
 import sqlite3
 
 import pytest
@@ -16,12 +17,12 @@ def test_fresh_store_is_at_latest_version(tmp_path):
 
 def test_migrations_apply_in_order_and_only_once(tmp_path):
     conn = sqlite3.connect(tmp_path / "m.sqlite")
-    assert migrate(conn, MIGRATIONS[:1]) == 1          # an old store
+    assert migrate(conn, MIGRATIONS[:1]) == 1  # an old store
     conn.execute("INSERT INTO runs (started, spec, backend_versions, package_versions) VALUES ('t', '{}', '{}', '{}')")
     conn.commit()
     extra = MIGRATIONS + ["ALTER TABLE runs ADD COLUMN note TEXT;"]
-    assert migrate(conn, extra) == len(extra)           # upgraded, data kept
-    assert migrate(conn, extra) == len(extra)           # idempotent
+    assert migrate(conn, extra) == len(extra)  # upgraded, data kept
+    assert migrate(conn, extra) == len(extra)  # idempotent
     assert conn.execute("SELECT COUNT(*), MAX(note) FROM runs").fetchone() == (1, None)
     assert [r[0] for r in conn.execute("SELECT version FROM schema_version")] == list(range(1, len(extra) + 1))
 
@@ -45,15 +46,38 @@ def test_round_trip(tmp_path):
     path = tmp_path / "r.sqlite"
     with Store(path) as s:
         run = s.start_run({"seeds": [0]}, {"embree": "1.0"}, {"numpy": "2"}, "abc", "host")
-        s.record_job(run, "k1", scene="box", backend="embree", method="restir", params={"m_init": 8},
-                     seed=0, frames=2, status="ok", out="/o", scene_hash="h", backend_version="1.0")
-        s.record_job(run, "k2", scene="box", backend="embree", method="wyman2021", params={}, seed=0,
-                     frames=2, status="failed", reason="boom")
+        s.record_job(
+            run,
+            "k1",
+            scene="box",
+            backend="embree",
+            method="restir",
+            params={"m_init": 8},
+            seed=0,
+            frames=2,
+            status="ok",
+            out="/o",
+            scene_hash="h",
+            backend_version="1.0",
+        )
+        s.record_job(
+            run,
+            "k2",
+            scene="box",
+            backend="embree",
+            method="wyman2021",
+            params={},
+            seed=0,
+            frames=2,
+            status="failed",
+            reason="boom",
+        )
         s.record_metrics(run, "k1", {"rmspe": 0.5, "flip": float("nan")})
         s.record_metrics(run, "k1", {"rmspe": 0.25}, frame=1)
-        s.record_metrics(run, "k1", {"rmspe": 0.4})          # a rewrite replaces, not duplicates
-        s.record_timings(run, "k1", {"timings": [{"frame": 0, "ms": {"trace": 1.5, "total": 2.0},
-                                                  "rays": {"trace": 100}}]})
+        s.record_metrics(run, "k1", {"rmspe": 0.4})  # a rewrite replaces, not duplicates
+        s.record_timings(
+            run, "k1", {"timings": [{"frame": 0, "ms": {"trace": 1.5, "total": 2.0}, "rays": {"trace": 100}}]}
+        )
         s.record_problem(run, "scene x: bad")
         s.finish_run(run)
     with Store(path) as s:

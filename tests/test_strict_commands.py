@@ -1,12 +1,13 @@
 """--strict on `visreuse render` and `visreuse run`, and the approximation record in render.json
 and the batch's scene information (what the plan and the report show)."""
+
 import json
 
-from pxr import UsdGeom
-
 from command_line import run_command
-from pipeline.batch.scenes import load_scene_info
+from pxr import UsdGeom
 from usd_builders import minimal_stage, save
+
+from pipeline.batch.scenes import load_scene_info
 
 
 def _approximated_stage(tmp_path) -> str:
@@ -18,8 +19,12 @@ def _approximated_stage(tmp_path) -> str:
 def test_render_strict_refuses_before_rendering(tmp_path, capsys):
     path = _approximated_stage(tmp_path)
     out = tmp_path / "out"
-    assert run_command("render", path, "--backend", "mitsuba", "--method", "restir", "--out", out,
-                       "--frames", "1", "--strict") == 1
+    assert (
+        run_command(
+            "render", path, "--backend", "mitsuba", "--method", "restir", "--out", out, "--frames", "1", "--strict"
+        )
+        == 1
+    )
     err = capsys.readouterr().err
     assert "/World/Ball" in err and "refused by --strict" in err
     assert not (out / "render.json").exists()
@@ -28,8 +33,7 @@ def test_render_strict_refuses_before_rendering(tmp_path, capsys):
 def test_render_records_approximations_in_render_json(tmp_path):
     path = _approximated_stage(tmp_path)
     out = tmp_path / "out"
-    assert run_command("render", path, "--backend", "mitsuba", "--method", "restir", "--out", out,
-                       "--frames", "1") == 0
+    assert run_command("render", path, "--backend", "mitsuba", "--method", "restir", "--out", out, "--frames", "1") == 0
     record = json.loads((out / "render.json").read_text())
     (entry,) = record["approximations"]
     assert entry["kind"] == "implicit surface tessellated" and entry["prims"] == ["/World/Ball"]
@@ -44,17 +48,22 @@ def test_batch_scene_info_carries_the_plan_with_approximations(tmp_path):
 def test_run_strict_refuses_the_scene(tmp_path, capsys):
     path = _approximated_stage(tmp_path)
     spec = tmp_path / "spec.toml"
-    spec.write_text(f'scenes = ["{path}"]\nbackends = ["mitsuba"]\nmethods = ["restir"]\n'
-                    'seeds = [0]\nframes = 1\nresolution = [8, 6]\n[reference]\nspp = 4\nseed = 1\n')
-    code = run_command("run", spec, "--store", tmp_path / "s.sqlite", "--out", tmp_path / "res",
-                       "--no-progress", "--strict")
+    spec.write_text(
+        f'scenes = ["{path}"]\nbackends = ["mitsuba"]\nmethods = ["restir"]\n'
+        "seeds = [0]\nframes = 1\nresolution = [8, 6]\n[reference]\nspp = 4\nseed = 1\n"
+    )
+    code = run_command(
+        "run", spec, "--store", tmp_path / "s.sqlite", "--out", tmp_path / "res", "--no-progress", "--strict"
+    )
     err = capsys.readouterr().err
     assert code == 1 and "refused by --strict" in err and "/World/Ball" in err
 
 
 def test_report_scene_section_lists_the_approximations(tmp_path):
     from types import SimpleNamespace
+
     from reports.sections.scene import _plan
+
     info = load_scene_info(_approximated_stage(tmp_path))
     shown = _plan(SimpleNamespace(plan=info.plan, plan_text=info.plan_text))
     (line,) = shown["approximations"]

@@ -1,6 +1,7 @@
 """The timing statistics of bench and sweep (pipeline/analysis/timing.py): the order-statistic
 interval of the median covers the true median as often as it says, whatever the distribution;
 repeats interleave; a wide interval is marked noisy."""
+
 import numpy as np
 
 from pipeline.analysis.timing import interleaved, median_interval
@@ -25,10 +26,10 @@ def test_interval_covers_the_median_as_often_as_it_says():
 def test_small_samples_say_their_coverage_and_noise():
     iv = median_interval([10.0, 10.2, 10.1])
     assert (iv.lo, iv.hi, iv.median) == (10.0, 10.2, 10.1) and iv.coverage == 0.75
-    assert not iv.noisy                                   # 2% of the median wide
+    assert not iv.noisy  # 2% of the median wide
     wide = median_interval([10.0, 12.0, 11.0, 10.5, 11.5, 10.2])
     assert wide.noisy and wide.text().endswith("noisy")
-    assert median_interval([5.0]).noisy                  # one sample says nothing of its spread
+    assert median_interval([5.0]).noisy  # one sample says nothing of its spread
     assert median_interval([float("nan"), 2.0, 2.0]).n == 2
 
 

@@ -21,10 +21,13 @@ spatial_k=0 keeps temporal reuse of a static scene only, where the balance heuri
 are M_i / sum M (same surface, same target), so the WIS visibility chains over frames and the
 claim must hold exactly.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from closed_form import PLACEMENTS, expected_image, floor_under_rect
+from render_helpers import require
 
 from pipeline.analysis.significance import minimum_detectable_effect, one_sample
 from pipeline.metrics.images import luminance, read_exr
@@ -33,23 +36,31 @@ from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 from renderers.base import Job
 
-from closed_form import PLACEMENTS, expected_image, floor_under_rect
-from render_helpers import require
-
 ALPHA = 0.01
-BIAS = 0.005           # the bias each test must detect with 80% power
+BIAS = 0.005  # the bias each test must detect with 80% power
 RES = (64, 48)
 FRAMES = 3
 BACKENDS = ("embree", "vulkan", "mitsuba")
-CASES = {"restir": ({}, 24), "tokuyoshi2024": ({"spatial_k": 0}, 16)}   # method -> (premise, seeds)
+CASES = {"restir": ({}, 24), "tokuyoshi2024": ({"spatial_k": 0}, 16)}  # method -> (premise, seeds)
 
 
 def rendered(tmp, backend, scene, method, seeds, sets=None, frames=FRAMES, spp=64, res=RES):
     """The last frame of each seed, rendered through the backend's plugin (render_many: one set-up)."""
     renderer = require(backend)
-    jobs = [Job(scene=str(resolve(scene)) if not str(scene).endswith(".usda") else str(scene), backend=backend,
-                method=method, out=str(tmp / f"{backend}-{method}-{s}"), params=dict(sets or {}), seed=s,
-                frames=frames, spp=spp, resolution=res) for s in seeds]
+    jobs = [
+        Job(
+            scene=str(resolve(scene)) if not str(scene).endswith(".usda") else str(scene),
+            backend=backend,
+            method=method,
+            out=str(tmp / f"{backend}-{method}-{s}"),
+            params=dict(sets or {}),
+            seed=s,
+            frames=frames,
+            spp=spp,
+            resolution=res,
+        )
+        for s in seeds
+    ]
     out = {}
     for job, result in renderer.render_many(jobs):
         if isinstance(result, Exception):
@@ -58,7 +69,7 @@ def rendered(tmp, backend, scene, method, seeds, sets=None, frames=FRAMES, spp=6
     return [out[s] for s in seeds]
 
 
-REFERENCE_SPP = {"embree": 2048, "vulkan": 2048, "mitsuba": 512}   # Mitsuba's reference costs ~8x
+REFERENCE_SPP = {"embree": 2048, "vulkan": 2048, "mitsuba": 512}  # Mitsuba's reference costs ~8x
 
 
 @pytest.fixture(scope="module")
@@ -68,11 +79,19 @@ def cornell_reference(tmp_path_factory):
 
     def get(backend):
         if backend not in cache:
-            (ref,) = rendered(tmp_path_factory.mktemp("ref"), backend, "cornell", "reference", [1000], frames=1,
-                              spp=REFERENCE_SPP[backend])
+            (ref,) = rendered(
+                tmp_path_factory.mktemp("ref"),
+                backend,
+                "cornell",
+                "reference",
+                [1000],
+                frames=1,
+                spp=REFERENCE_SPP[backend],
+            )
             total = luminance(ref.rgb.astype(np.float64)).sum()
-            cache[backend] = total, (ref.var.astype(np.float64) @ REC709 ** 2).sum() / total ** 2
+            cache[backend] = total, (ref.var.astype(np.float64) @ REC709**2).sum() / total**2
         return cache[backend]
+
     return get
 
 
@@ -103,6 +122,6 @@ def test_the_reference_matches_the_closed_form_with_power(tmp_path, backend, spp
         (frame,) = rendered(tmp_path / name, backend, path, "reference", [1000], frames=1, spp=spp, res=None)
         got, var = frame.rgb[..., 0].astype(np.float64), frame.var[..., 0].astype(np.float64)
         rel, se = got.mean() / expected.mean() - 1, np.sqrt(var.sum()) / got.size / expected.mean()
-        mde = minimum_detectable_effect(se, 10 ** 6, ALPHA)     # one render of ~10^6 samples: normal
+        mde = minimum_detectable_effect(se, 10**6, ALPHA)  # one render of ~10^6 samples: normal
         assert mde <= BIAS, f"{name}: underpowered, se {se:.3%}"
         assert abs(rel) / se < 2.576, f"{backend} reference on {name}: {rel:+.3%} (se {se:.3%})"

@@ -1,10 +1,11 @@
 """The render camera: UsdRender.Settings `camera`, aspectRatioConformPolicy, pixelAspectRatio."""
+
 import pytest
 from pxr import Gf, UsdGeom, UsdRender
+from usd_builders import minimal_stage, save
 
 from pipeline.ir import SceneError
 from pipeline.usd_loader import load_scene
-from usd_builders import minimal_stage, save
 
 FOCAL = 20.0
 
@@ -23,13 +24,16 @@ def _stage(tmp_path, policy=None, horizontal=40.0, vertical=20.0, pixel_aspect=N
     return stage
 
 
-@pytest.mark.parametrize("policy, vertical", [
-    ("expandAperture", 40.0 * 3 / 4),       # narrower image: the vertical aperture grows
-    (None, 40.0 * 3 / 4),                   # expandAperture is the fallback
-    ("cropAperture", 20.0),                 # narrower image: the horizontal is cropped
-    ("adjustApertureWidth", 20.0),
-    ("adjustApertureHeight", 40.0 * 3 / 4),
-])
+@pytest.mark.parametrize(
+    "policy, vertical",
+    [
+        ("expandAperture", 40.0 * 3 / 4),  # narrower image: the vertical aperture grows
+        (None, 40.0 * 3 / 4),  # expandAperture is the fallback
+        ("cropAperture", 20.0),  # narrower image: the horizontal is cropped
+        ("adjustApertureWidth", 20.0),
+        ("adjustApertureHeight", 40.0 * 3 / 4),
+    ],
+)
 def test_conform_policy_sets_the_vertical_field_of_view(tmp_path, policy, vertical):
     scene = load_scene(save(_stage(tmp_path, policy)))
     assert scene.camera.tan_half_fov_y == pytest.approx(vertical / 2 / FOCAL)

@@ -1,15 +1,16 @@
 """Assets as they arrive: PointInstancers, skinned meshes, references, payloads, variants, .usdz
 packages, and `visreuse scenes shot` / `scenes check --strict` on them."""
+
 import math
 
 import numpy as np
 import OpenImageIO as oiio
 import pytest
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
-
 from command_line import run_command
-from pipeline.usd_loader import load_scene
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
 from usd_builders import minimal_stage, save
+
+from pipeline.usd_loader import load_scene
 
 
 def _world_triangles(meshes) -> np.ndarray:
@@ -37,8 +38,14 @@ def test_point_instancer_equals_copies_of_its_prototype(tmp_path):
     positions = rng.uniform(-1, 1, (n, 3))
     # unit quaternions exact in half precision (orientations are quath), so both paths agree
     # to float rounding: 90/120/180-degree turns about axes and diagonals
-    exact = [(1, 0, 0, 0), (0.5, 0.5, 0.5, 0.5), (0, 1, 0, 0), (0.5, -0.5, 0.5, -0.5),
-             (0, 0, 0, 1), (0.5, 0.5, -0.5, 0.5)]
+    exact = [
+        (1, 0, 0, 0),
+        (0.5, 0.5, 0.5, 0.5),
+        (0, 1, 0, 0),
+        (0.5, -0.5, 0.5, -0.5),
+        (0, 0, 0, 1),
+        (0.5, 0.5, -0.5, 0.5),
+    ]
     quats = [Gf.Quath(*q) for q in exact]
     scales = rng.uniform(0.5, 2, (n, 3))
 
@@ -56,7 +63,7 @@ def test_point_instancer_equals_copies_of_its_prototype(tmp_path):
     scene = load_scene(save(stage))
     instanced = [m for m in scene.meshes if m.path.startswith("/World/Scatter")]
     assert [m.path for m in instanced] == ["/World/Scatter/Protos/Leaf/Geo#instances"]
-    assert len(instanced[0].indices) == 2 * (n - 1)          # the invisible instance is left out
+    assert len(instanced[0].indices) == 2 * (n - 1)  # the invisible instance is left out
     assert {a["kind"]: a["count"] for a in scene.approximations}["point instancer"] == n - 1
 
     copies = minimal_stage(tmp_path / "copies.usda")
@@ -132,11 +139,13 @@ def _asset(path, *, texture=None):
         tex.CreateIdAttr("UsdUVTexture")
         tex.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(texture)
         surface.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
-            tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3))
+            tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+        )
         mat.CreateSurfaceOutput().ConnectToSource(surface.ConnectableAPI(), "surface")
         UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(mat)
-        UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray,
-                                                UsdGeom.Tokens.vertex).Set([(0, 0), (1, 0), (1, 1), (0, 1)])
+        UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.vertex).Set(
+            [(0, 0), (1, 0), (1, 1), (0, 1)]
+        )
     stage.GetRootLayer().Save()
     return str(path)
 
@@ -146,8 +155,7 @@ def test_unlit_asset_refused_then_shot_renders_it(tmp_path, capsys):
     assert run_command("scenes", "check", asset) == 1
     assert "visreuse scenes shot" in capsys.readouterr().out
     shot = tmp_path / "shots" / "shot.usda"
-    assert run_command("scenes", "shot", asset, "--out", shot, "--lights", "rect,distant",
-                       "--resolution", "64x48") == 0
+    assert run_command("scenes", "shot", asset, "--out", shot, "--lights", "rect,distant", "--resolution", "64x48") == 0
     scene = load_scene(shot)
     assert scene.resolution == (64, 48) and scene.camera.path == "/Shot/Camera"
     assert sorted(l.type for l in scene.lights) == ["distant", "rect"]
@@ -172,7 +180,7 @@ def test_usdz_package_with_its_texture(tmp_path):
     asset = _asset(tmp_path / "asset.usda", texture="wood.png")
     usdz = str(tmp_path / "asset.usdz")
     assert UsdUtils.CreateNewUsdzPackage(Sdf.AssetPath(asset), usdz)
-    (tmp_path / "wood.png").unlink()            # only the package's copy remains
+    (tmp_path / "wood.png").unlink()  # only the package's copy remains
     shot = tmp_path / "shot.usda"
     assert run_command("scenes", "shot", usdz, "--out", shot) == 0
     scene = load_scene(shot)
@@ -201,7 +209,7 @@ def test_references_payloads_and_variants_compose(tmp_path):
     paths = {m.path for m in scene.meshes}
     assert {"/World/Ref/Geo", "/World/Pay/Geo", "/World/Choice/Geo"} <= paths
     box = next(m for m in scene.meshes if m.path == "/World/Choice/Geo")
-    assert len(box.indices) == 12                       # the cube variant: 6 quads
+    assert len(box.indices) == 12  # the cube variant: 6 quads
     pay_geo = next(m for m in scene.meshes if m.path == "/World/Pay/Geo")
     assert pay_geo.to_world[0][0, 3] == pytest.approx(3.0)
 

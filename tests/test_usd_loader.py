@@ -1,17 +1,19 @@
 """The USD loader against hand-computed expectations."""
+
 import math
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 from pxr import Gf, UsdGeom, UsdLux
+from usd_builders import bind_preview_surface, minimal_stage, save
 
 from pipeline.blackbody import blackbody_rgb
 from pipeline.camera_rays import primary_ray
 from pipeline.emitters import FIELDS, emitter_records
 from pipeline.usd_loader import DEFAULT_RESOLUTION, load_scene, resolution_source
 from pipeline.usd_mesh import fan_triangulate
-from usd_builders import bind_preview_surface, minimal_stage, save
 
 
 def test_minimal_scene(tmp_path):
@@ -35,17 +37,17 @@ def test_gf_row_vector_is_transposed(tmp_path):
 def test_primary_ray_through_known_camera(tmp_path):
     stage = minimal_stage(tmp_path / "s.usda", resolution=(4, 2))
     cam = UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam"))
-    cam.AddRotateYOp().Set(90.0)      # looks along -X (local -Z rotated +90 deg about Y)
+    cam.AddRotateYOp().Set(90.0)  # looks along -X (local -Z rotated +90 deg about Y)
     scene = load_scene(save(stage))
-    t = 0.5                            # tan_half_fov_y = (20 / 2) / 20
+    t = 0.5  # tan_half_fov_y = (20 / 2) / 20
     o, d = primary_ray(scene, 0, 0, 0)  # top-left pixel: centre (0.5, 0.5) of 4x2
-    x = (2 * 0.5 / 4 - 1) * t * 2.0     # aspect 2
+    x = (2 * 0.5 / 4 - 1) * t * 2.0  # aspect 2
     y = (1 - 2 * 0.5 / 2) * t
     # camera -> world rotation: R_y(90) maps local (x, y, z) to (z, y, -x)
     expected = np.array([-1.0, y, -x]) / math.sqrt(x * x + y * y + 1)
     np.testing.assert_allclose(o, [0, 1, 5])
     np.testing.assert_allclose(d, expected, atol=1e-12)
-    _, centre = primary_ray(scene, 0, 1.5, 0.5)   # between the 4 middle pixels: straight ahead
+    _, centre = primary_ray(scene, 0, 1.5, 0.5)  # between the 4 middle pixels: straight ahead
     np.testing.assert_allclose(centre, [-1, 0, 0], atol=1e-12)
 
 
@@ -63,7 +65,7 @@ def test_camera_by_path(tmp_path):
     second = UsdGeom.Camera.Define(stage, "/World/Second")
     second.GetFocalLengthAttr().Set(10.0)
     second.GetVerticalApertureAttr().Set(10.0)
-    second.GetHorizontalApertureAttr().Set(10.0 * 160 / 120)     # the image's aspect: no conform
+    second.GetHorizontalApertureAttr().Set(10.0 * 160 / 120)  # the image's aspect: no conform
     scene = load_scene(save(stage), camera="/World/Second")
     assert scene.camera.path == "/World/Second" and scene.camera.tan_half_fov_y == pytest.approx(0.5)
 
@@ -86,7 +88,7 @@ def test_normalize_divides_by_world_area(tmp_path):
     rect = UsdLux.RectLight(stage.GetPrimAtPath("/World/Light"))
     rect.GetWidthAttr().Set(2.0)
     rect.GetHeightAttr().Set(0.5)
-    rect.AddScaleOp().Set(Gf.Vec3f(3.0, 1.0, 1.0))      # world area = 6 * 0.5 = 3
+    rect.AddScaleOp().Set(Gf.Vec3f(3.0, 1.0, 1.0))  # world area = 6 * 0.5 = 3
     _light(stage, Intensity=12.0, Normalize=True)
     light = load_scene(save(stage)).lights[0]
     np.testing.assert_allclose(light.radiance, [4.0, 4.0, 4.0], rtol=1e-6)
@@ -106,7 +108,7 @@ def test_colour_temperature_6500_is_white_ish(tmp_path):
 
 
 def test_rect_emitter_record_frame(tmp_path):
-    stage = minimal_stage(tmp_path / "s.usda")      # at (0, 2, 0), rotateX -90: faces down
+    stage = minimal_stage(tmp_path / "s.usda")  # at (0, 2, 0), rotateX -90: faces down
     rect = UsdLux.RectLight(stage.GetPrimAtPath("/World/Light"))
     rect.GetWidthAttr().Set(2.0)
     rect.GetHeightAttr().Set(1.0)
@@ -209,7 +211,7 @@ def test_degenerate_triangle_is_kept_and_not_emitting(tmp_path):
     m = UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor"))
     m.GetPointsAttr().Set([(0, 0, 0), (1, 0, 0), (0, 0, -1), (2, 0, 0)])
     m.GetFaceVertexCountsAttr().Set([3, 3])
-    m.GetFaceVertexIndicesAttr().Set([0, 1, 2, 0, 1, 3])    # second is collinear
+    m.GetFaceVertexIndicesAttr().Set([0, 1, 2, 0, 1, 3])  # second is collinear
     bind_preview_surface(stage, "/World/Floor", emissive=(1, 1, 1))
     scene = load_scene(save(stage))
     assert len(scene.meshes[0].indices) == 2

@@ -1,13 +1,14 @@
 """Materials of real-world assets: GeomSubsets, displayColor at every interpolation, UsdUVTexture
 (colour space, scale/bias, wrap, st primvar), ignored inputs and non-preview surfaces recorded."""
+
 import numpy as np
 import OpenImageIO as oiio
 import pytest
 from pxr import Gf, Sdf, UsdGeom, UsdShade
+from usd_builders import minimal_stage, save
 
 from pipeline.ir import SceneError
 from pipeline.usd_loader import load_scene
-from usd_builders import minimal_stage, save
 
 
 def _strip(stage, n=4):
@@ -60,7 +61,7 @@ def test_display_colour_at_each_interpolation(tmp_path, interpolation, indexed):
     colours = np.random.default_rng(1).uniform(0, 1, (count, 3))
     pv = mesh.GetDisplayColorPrimvar()
     pv.SetInterpolation(interpolation)
-    if indexed:       # author the values reversed and index them back into order
+    if indexed:  # author the values reversed and index them back into order
         pv.Set([Gf.Vec3f(*c) for c in colours[::-1]])
         pv.SetIndices(list(range(count))[::-1])
     else:
@@ -79,15 +80,15 @@ def test_display_colour_at_each_interpolation(tmp_path, interpolation, indexed):
             point = m.positions[vertex]
             # which face-vertex of face face_of_tri[t] has this point?
             f = face_of_tri[t]
-            corner = next(4 * f + k for k in range(4)
-                          if np.allclose(points[indices[4 * f + k]], point))
+            corner = next(4 * f + k for k in range(4) if np.allclose(points[indices[4 * f + k]], point))
             key = {"uniform": f, "vertex": indices[corner], "faceVarying": corner}[interpolation]
             expected = colours[key]
             assert m.corner_albedo[t, c] == pytest.approx(expected, abs=1e-6)
 
 
-def _texture_network(stage, mesh, image, *, colour_space=None, scale=None, bias=None, wrap=None,
-                     varname="st", token_file=False):
+def _texture_network(
+    stage, mesh, image, *, colour_space=None, scale=None, bias=None, wrap=None, varname="st", token_file=False
+):
     mat, surface = _material(stage, "Tex", (0.5, 0.5, 0.5))
     tex = UsdShade.Shader.Define(stage, "/World/Looks/Tex/Image")
     tex.CreateIdAttr("UsdUVTexture")
@@ -107,7 +108,8 @@ def _texture_network(stage, mesh, image, *, colour_space=None, scale=None, bias=
     reader.CreateIdAttr("UsdPrimvarReader_float2")
     reader.CreateInput("varname", Sdf.ValueTypeNames.Token).Set(varname)
     tex.CreateInput("st", Sdf.ValueTypeNames.Float2).ConnectToSource(
-        reader.CreateOutput("result", Sdf.ValueTypeNames.Float2))
+        reader.CreateOutput("result", Sdf.ValueTypeNames.Float2)
+    )
     surface.GetInput("diffuseColor").ConnectToSource(tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3))
     UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(mat)
     return tex
@@ -125,8 +127,13 @@ def _srgb_to_linear(c):
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
-IMAGE = np.array([[[255, 0, 0], [0, 255, 0]],          # top row: red, green
-                  [[0, 0, 255], [128, 128, 128]]], np.uint8)
+IMAGE = np.array(
+    [
+        [[255, 0, 0], [0, 255, 0]],  # top row: red, green
+        [[0, 0, 255], [128, 128, 128]],
+    ],
+    np.uint8,
+)
 
 
 @pytest.mark.parametrize("token_file", [False, True])
@@ -134,17 +141,26 @@ def test_uv_texture_decoded_scaled_and_coordinates_per_corner(tmp_path, token_fi
     _write_png(tmp_path / "albedo.png", IMAGE)
     stage = minimal_stage(tmp_path / "s.usda")
     mesh = _strip(stage, 1)
-    _texture_network(stage, mesh, "albedo.png", scale=(0.5, 0.5, 0.5, 1), bias=(0.1, 0, 0, 0),
-                     wrap="clamp", varname="uvMap", token_file=token_file)
-    st = UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("uvMap", Sdf.ValueTypeNames.TexCoord2fArray,
-                                                 UsdGeom.Tokens.faceVarying)
+    _texture_network(
+        stage,
+        mesh,
+        "albedo.png",
+        scale=(0.5, 0.5, 0.5, 1),
+        bias=(0.1, 0, 0, 0),
+        wrap="clamp",
+        varname="uvMap",
+        token_file=token_file,
+    )
+    st = UsdGeom.PrimvarsAPI(mesh).CreatePrimvar(
+        "uvMap", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.faceVarying
+    )
     st.Set([(0, 0), (1, 0), (1, 1), (0, 1)])
     st.SetIndices([0, 1, 2, 3])
     scene = load_scene(save(stage))
     (m,) = scene.meshes
     (tex,) = scene.textures
     assert tex.path.endswith("albedo.png") and tex.wrap_s == "clamp" and tex.wrap_t == "repeat"
-    expected = _srgb_to_linear(IMAGE / 255.0) * 0.5 + np.array([0.1, 0, 0])     # 8-bit: auto = sRGB
+    expected = _srgb_to_linear(IMAGE / 255.0) * 0.5 + np.array([0.1, 0, 0])  # 8-bit: auto = sRGB
     assert tex.pixels == pytest.approx(expected.astype(np.float32), abs=1e-5)
     assert m.albedo_texture == 0 and m.albedo.tolist() == [1, 1, 1] and m.corner_albedo is None
     assert m.uvs.shape == (2, 3, 2)
@@ -163,8 +179,9 @@ def test_float_texture_is_raw_and_missing_file_uses_fallback(tmp_path):
     stage = minimal_stage(tmp_path / "s.usda")
     mesh = _strip(stage, 1)
     _texture_network(stage, mesh, "lin.exr")
-    UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray,
-                                            UsdGeom.Tokens.vertex).Set([(0, 0)] * 4)
+    UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.vertex).Set(
+        [(0, 0)] * 4
+    )
     path = save(stage)
     assert load_scene(path).textures[0].pixels == pytest.approx(data)
     tex = UsdShade.Shader(stage.GetPrimAtPath("/World/Looks/Tex/Image"))
@@ -225,7 +242,9 @@ def test_material_connection_cycle_is_named(tmp_path):
     a.CreateInput("fallback", Sdf.ValueTypeNames.Float3).ConnectToSource(b_out)
     b.CreateInput("fallback", Sdf.ValueTypeNames.Float3).ConnectToSource(a_out)
     surface.GetInput("diffuseColor").ConnectToSource(a_out)
-    with pytest.raises(SceneError, match=r"connection cycle: /World/Looks/Loop/A -> /World/Looks/Loop/B -> /World/Looks/Loop/A"):
+    with pytest.raises(
+        SceneError, match=r"connection cycle: /World/Looks/Loop/A -> /World/Looks/Loop/B -> /World/Looks/Loop/A"
+    ):
         load_scene(save(stage))
 
 
@@ -235,8 +254,9 @@ def test_texture_st_not_from_a_reader_uses_primvars_st(tmp_path):
     mesh = _strip(stage, 1)
     tex = _texture_network(stage, mesh, "albedo.png")
     tex.GetInput("st").GetAttr().ClearConnections()
-    UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray,
-                                            UsdGeom.Tokens.uniform).Set([(0.25, 0.75)])
+    UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.uniform).Set(
+        [(0.25, 0.75)]
+    )
     scene = load_scene(save(stage))
     assert scene.meshes[0].uvs == pytest.approx(np.full((2, 3, 2), [0.25, 0.75]))
     record = {a["kind"]: a for a in scene.approximations}["texture coordinates assumed"]
@@ -252,7 +272,8 @@ def test_diffuse_from_a_primvar_reader_gives_corner_colours(tmp_path):
     reader.CreateInput("varname", Sdf.ValueTypeNames.String).Set("paint")
     surface.GetInput("diffuseColor").ConnectToSource(reader.CreateOutput("result", Sdf.ValueTypeNames.Float3))
     UsdShade.MaterialBindingAPI.Apply(mesh.GetPrim()).Bind(mat)
-    UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("paint", Sdf.ValueTypeNames.Color3fArray,
-                                            UsdGeom.Tokens.uniform).Set([(1, 0, 0), (0, 0, 1)])
+    UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("paint", Sdf.ValueTypeNames.Color3fArray, UsdGeom.Tokens.uniform).Set(
+        [(1, 0, 0), (0, 0, 1)]
+    )
     (m,) = load_scene(save(stage)).meshes
     assert m.corner_albedo[:, 0].tolist() == [[1, 0, 0], [1, 0, 0], [0, 0, 1], [0, 0, 1]]

@@ -1,15 +1,16 @@
 """Real-world USD geometry: n-gons (planar and not), holes, subdivision cages, authored normals,
 implicit gprims, unsupported prims skipped and recorded; each against a closed form."""
+
 import math
 
 import numpy as np
 import pytest
 from pxr import Gf, Sdf, UsdGeom
+from usd_builders import minimal_stage, save
 
 from pipeline.ir import SceneError
 from pipeline.usd_loader import load_scene
 from pipeline.usd_triangulate import nonplanar_faces, triangulate
-from usd_builders import minimal_stage, save
 
 
 def _areas(points, tris):
@@ -47,7 +48,7 @@ def test_concave_ngon_area_preserved_and_winding_kept(k):
 
 
 def test_groups_of_sizes_keep_face_order():
-    ring5, quad = _star(3)[:5], np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0.]])
+    ring5, quad = _star(3)[:5], np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0.0]])
     points = np.concatenate([quad, ring5 + [3, 0, 0], quad[:3] + [0, 3, 0]])
     counts = np.array([4, 5, 3, 4])
     indices = np.concatenate([np.arange(4), 4 + np.arange(5), 9 + np.arange(3), np.arange(4)])
@@ -101,7 +102,7 @@ def test_authored_subdivision_and_normals_recorded_fallback_scheme_not(tmp_path)
     floor = UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor"))
     floor.GetSubdivisionSchemeAttr().Set("catmullClark")
     floor.GetNormalsAttr().Set([(0, 1, 0)] * 4)
-    plain = UsdGeom.Mesh.Define(stage, "/World/Plain")       # scheme left at its fallback
+    plain = UsdGeom.Mesh.Define(stage, "/World/Plain")  # scheme left at its fallback
     plain.GetPointsAttr().Set([(0, 1, 0), (1, 1, 0), (1, 2, 0)])
     plain.GetFaceVertexCountsAttr().Set([3])
     plain.GetFaceVertexIndicesAttr().Set([0, 1, 2])
@@ -123,8 +124,7 @@ def test_implicit_gprims_tessellated_to_their_closed_form_areas(tmp_path):
     cap = UsdGeom.Capsule.Define(stage, "/World/Capsule")
     cap.GetRadiusAttr().Set(0.5), cap.GetHeightAttr().Set(1.0), cap.GetAxisAttr().Set("X")
     scene = load_scene(save(stage))
-    area = {m.path: _areas(m.positions.astype(np.float64), m.indices.astype(np.int64)).sum()
-            for m in scene.meshes}
+    area = {m.path: _areas(m.positions.astype(np.float64), m.indices.astype(np.int64)).sum() for m in scene.meshes}
     # a 32-gon's perimeter/area are below the circle's by at most 1 - cos(pi/32) ~ 0.5 %
     assert area["/World/Cube"] == pytest.approx(24.0)
     assert area["/World/Sphere"] == pytest.approx(4 * math.pi, rel=0.02)
@@ -132,7 +132,7 @@ def test_implicit_gprims_tessellated_to_their_closed_form_areas(tmp_path):
     assert area["/World/Cone"] == pytest.approx(math.pi * (1 + math.sqrt(2)), rel=0.01)
     assert area["/World/Capsule"] == pytest.approx(2 * math.pi * 0.5 * 1 + 4 * math.pi * 0.25, rel=0.02)
     cyl_mesh = next(m for m in scene.meshes if m.path == "/World/Cylinder")
-    assert np.ptp(cyl_mesh.positions[:, 1]) == pytest.approx(2.0)    # axis Y honoured
+    assert np.ptp(cyl_mesh.positions[:, 1]) == pytest.approx(2.0)  # axis Y honoured
     # outward winding: each face's normal points away from the centre
     for m in scene.meshes:
         if m.path == "/World/Floor":
@@ -196,7 +196,7 @@ def test_usd_warnings_summarised_once_not_printed(tmp_path, capfd):
     note = {a["kind"]: a for a in scene.approximations}["USD warnings"]
     assert note["note"] and note["count"] == 30
     assert "1 distinct" in note["what"] and "Could not open asset" in note["what"]
-    load_scene(path, strict=True)              # a note, not an approximation: strict loads it
+    load_scene(path, strict=True)  # a note, not an approximation: strict loads it
 
 
 def test_usd_warnings_shown_briefly_when_the_load_fails(tmp_path, capfd):

@@ -1,6 +1,7 @@
 """The shared resampling test vectors: the readable Python algebra and the C++ (Embree), GLSL
 (Vulkan) and Dr.Jit (Mitsuba) backends compute the same W, M, Vbar, C and selected candidate for
 the same targets and random numbers."""
+
 from __future__ import annotations
 
 import json
@@ -9,10 +10,9 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from render_helpers import embree, require
 
 from renderers.resampling import Reservoir, resample, select_initial
-
-from render_helpers import embree, require
 
 VECTORS = Path(__file__).parent / "vectors" / "resampling.json"
 
@@ -81,4 +81,5 @@ def test_drjit_backend_computes_the_vectors():
     """renderers/mitsuba/reservoirs.py's combine / ris_candidate, one case per lane."""
     require("mitsuba")
     from renderers.mitsuba.vectors import run_vectors
+
     assert_computes_the_vectors(run_vectors(load()))

@@ -6,6 +6,7 @@ same seed gives the same decisions wherever the same visibility is found; float 
 (GLSL vs C++ maths, the BVH's triangle test vs Embree's) only flip ties such as a camera ray
 through the corner where two meshes meet. Statistical agreement is tested with disjoint seeds.
 Small resolution, few seeds: lavapipe runs on the CPU."""
+
 from __future__ import annotations
 
 import json
@@ -13,18 +14,17 @@ import subprocess
 
 import numpy as np
 import pytest
+from render_helpers import embree, require
 from scipy import stats
 
 from pipeline import interchange
-from pipeline.cli import main
 from pipeline.analysis.significance import one_sample
+from pipeline.cli import main
 from pipeline.metrics.images import luminance, read_exr
-from pipeline.rec709 import REC709
 from pipeline.metrics.ztest import block_ztest
+from pipeline.rec709 import REC709
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
-
-from render_helpers import embree, require
 
 RES = (64, 48)
 METHODS = ["restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb"]
@@ -32,38 +32,79 @@ LUM = REC709
 
 
 def vulkan():
-    return require("vulkan")      # built by the set-up; lavapipe is its device without a GPU
+    return require("vulkan")  # built by the set-up; lavapipe is its device without a GPU
 
 
 @pytest.fixture(scope="module")
 def scenes(interchange_folder):
     def get_scene(name, res=RES):
         return interchange_folder(name, res)
+
     return get_scene
 
 
 @pytest.fixture(scope="module")
 def run(render_cache, scenes):
     """(backend, scene, method, seed, frames, spp, extra, res) -> (render.json, frames), cached."""
+
     def go(backend, scene, method, seed=0, frames=3, spp=64, extra=(), res=RES):
         def make(out):
             exe = vulkan().binary() if backend == "vulkan" else embree().binary()
             out.mkdir()
-            p = subprocess.run([str(exe), "--scene", str(scenes(scene, res)), "--method", method, "--out", str(out),
-                                "--seed", str(seed), "--frames", str(frames), "--spp", str(spp), *extra],
-                               capture_output=True, text=True)
+            p = subprocess.run(
+                [
+                    str(exe),
+                    "--scene",
+                    str(scenes(scene, res)),
+                    "--method",
+                    method,
+                    "--out",
+                    str(out),
+                    "--seed",
+                    str(seed),
+                    "--frames",
+                    str(frames),
+                    "--spp",
+                    str(spp),
+                    *extra,
+                ],
+                capture_output=True,
+                text=True,
+            )
             assert p.returncode == 0, f"{backend} {method}: {p.stderr}"
             record = json.loads((out / "render.json").read_text())
             return (record, [read_exr(out / f) for f in record["frame_files"]])
+
         key = ("binary", backend, scene, method, seed, frames, spp, tuple(extra), res)
         return render_cache.get(key, make)
+
     return go
 
 
 def test_render_through_the_cli_writes_the_contract(tmp_path, capsys):
     out = tmp_path / "o"
-    code = main(["render", "moving_occluder", "--backend", "vulkan", "--method", "tokuyoshi2024", "--out", str(out),
-                 "--frames", "3", "--seed", "4", "--resolution", "64x48", "--set", "m_init=4", "--set", "spatial_k=2"])
+    code = main(
+        [
+            "render",
+            "moving_occluder",
+            "--backend",
+            "vulkan",
+            "--method",
+            "tokuyoshi2024",
+            "--out",
+            str(out),
+            "--frames",
+            "3",
+            "--seed",
+            "4",
+            "--resolution",
+            "64x48",
+            "--set",
+            "m_init=4",
+            "--set",
+            "spatial_k=2",
+        ]
+    )
     assert code == 0, capsys.readouterr().err
     record = json.loads((out / "render.json").read_text())
     assert record["backend"] == "vulkan" and record["method"] == "tokuyoshi2024" and record["seed"] == 4
@@ -85,28 +126,41 @@ def test_render_through_the_cli_writes_the_contract(tmp_path, capsys):
 def test_exit_codes_of_the_binary(tmp_path, scenes):
     exe = str(vulkan().binary())
     cornell = str(scenes("cornell"))
-    p = subprocess.run([exe, "--scene", cornell, "--method", "restir", "--out", str(tmp_path), "--set", "max_age=-1"],
-                       capture_output=True, text=True)
+    p = subprocess.run(
+        [exe, "--scene", cornell, "--method", "restir", "--out", str(tmp_path), "--set", "max_age=-1"],
+        capture_output=True,
+        text=True,
+    )
     assert p.returncode == 2 and "max_age" in p.stderr
-    p = subprocess.run([exe, "--scene", cornell, "--method", "nope", "--out", str(tmp_path)], capture_output=True, text=True)
+    p = subprocess.run(
+        [exe, "--scene", cornell, "--method", "nope", "--out", str(tmp_path)], capture_output=True, text=True
+    )
     assert p.returncode == 2 and "nope" in p.stderr
     bad = tmp_path / "bad"
     interchange.write(load_scene(resolve("cornell"), resolution=RES), bad)
     header = json.loads((bad / "scene.json").read_text())
     header["version"] = 99
     (bad / "scene.json").write_text(json.dumps(header))
-    p = subprocess.run([exe, "--scene", str(bad), "--method", "restir", "--out", str(tmp_path)], capture_output=True, text=True)
+    p = subprocess.run(
+        [exe, "--scene", str(bad), "--method", "restir", "--out", str(tmp_path)], capture_output=True, text=True
+    )
     assert p.returncode == 3 and "version" in p.stderr
-    assert "vpl" in vulkan().features   # instant radiosity (vpl.comp)
-    p = subprocess.run([exe, "--scene", cornell, "--method", "restir", "--out", str(tmp_path), "--device", "no-such-gpu"],
-                       capture_output=True, text=True)
+    assert "vpl" in vulkan().features  # instant radiosity (vpl.comp)
+    p = subprocess.run(
+        [exe, "--scene", cornell, "--method", "restir", "--out", str(tmp_path), "--device", "no-such-gpu"],
+        capture_output=True,
+        text=True,
+    )
     assert p.returncode == 4 and "no-such-gpu" in p.stderr
 
 
 def test_availability_needs_a_vulkan_device(tmp_path, monkeypatch):
     from renderers.vulkan.plugin import VulkanRenderer
+
     fake = tmp_path / "visreuse-vulkan"
-    fake.write_text("#!/bin/sh\n[ \"$1\" = --version ] && { echo 0.0-fake; exit 0; }\necho 'no Vulkan device' >&2; exit 4\n")
+    fake.write_text(
+        "#!/bin/sh\n[ \"$1\" = --version ] && { echo 0.0-fake; exit 0; }\necho 'no Vulkan device' >&2; exit 4\n"
+    )
     fake.chmod(0o755)
     monkeypatch.setenv("VISREUSE_VULKAN_BIN", str(fake))
     ok, why = VulkanRenderer().availability()
@@ -128,7 +182,11 @@ def test_same_seed_same_rays_and_image_as_embree(run, scene):
         re, ie = run("embree", scene, method, seed=3)
         for tv, te in zip(rv["timings"], re["timings"]):
             for k in ("initial", "spatial", "final"):
-                assert abs(tv["rays"][k] - te["rays"][k]) <= 0.005 * max(te["rays"][k], 1), (method, tv["rays"], te["rays"])
+                assert abs(tv["rays"][k] - te["rays"][k]) <= 0.005 * max(te["rays"][k], 1), (
+                    method,
+                    tv["rays"],
+                    te["rays"],
+                )
             if scene != "cornell":
                 assert tv["rays"] == te["rays"], (method, tv["frame"])
         for a, b in zip(iv, ie):
@@ -150,7 +208,7 @@ def test_reference_matches_the_embree_reference(run, scene):
     same = np.isclose(v.rgb, e_same.rgb, rtol=1e-3, atol=1e-6).all(axis=2)
     assert same.mean() >= 0.995, 1 - same.mean()
     lv, le = luminance(v.rgb.astype(np.float64)), luminance(e.rgb.astype(np.float64))
-    var = v.var.astype(np.float64) @ LUM ** 2 + e.var.astype(np.float64) @ LUM ** 2
+    var = v.var.astype(np.float64) @ LUM**2 + e.var.astype(np.float64) @ LUM**2
     # The means agree within +-2% as an equivalence (TOST at 1%: the difference's 98% interval,
     # from both references' var channels, inside the margin), not as a failure to reject. 1024 spp
     # at 64x48 leave a standard error of 0.6% of petit_coin's mean (its small bright lights), so
@@ -161,7 +219,9 @@ def test_reference_matches_the_embree_reference(run, scene):
     z = block_ztest(lv[None], le, np.where(same, var, 0.0), block=8, alpha=0.01)
     # Small bright lights make the per-pixel estimates heavy-tailed, so their sample variance
     # runs low at 1024 spp: 95% of blocks (2 of 48 may fail), as the Mitsuba comparison uses.
-    assert z.passed_fraction >= 0.95, f"{z.passed_fraction:.3f} of {z.blocks} blocks, worst |z| {z.worst:.1f} > {z.threshold:.1f}"
+    assert z.passed_fraction >= 0.95, (
+        f"{z.passed_fraction:.3f} of {z.blocks} blocks, worst |z| {z.worst:.1f} > {z.threshold:.1f}"
+    )
     # The ray counts of the same seed agree too (to the ties' share).
     rays_same = run("embree", scene, "reference", seed=1000, frames=1, spp=1024)[0]["timings"][0]["rays"]["reference"]
     assert abs(rv["timings"][0]["rays"]["reference"] - rays_same) <= 0.005 * rays_same
@@ -183,7 +243,11 @@ def test_vpl_room_same_seed_same_vpls_rays_and_image_as_embree(run):
             assert te["light_path_rays"] > 0 and tv["light_path_rays"] == te["light_path_rays"], (method, tv["frame"])
             assert "vpl" in tv["ms"]
             for k in ("initial", "spatial", "final"):
-                assert abs(tv["rays"][k] - te["rays"][k]) <= 0.005 * max(te["rays"][k], 1), (method, tv["rays"], te["rays"])
+                assert abs(tv["rays"][k] - te["rays"][k]) <= 0.005 * max(te["rays"][k], 1), (
+                    method,
+                    tv["rays"],
+                    te["rays"],
+                )
         for a, b in zip(iv, ie):
             close = np.isclose(a.rgb, b.rgb, rtol=1e-4, atol=1e-6 * b.rgb.max()).all(axis=2)
             assert close.mean() >= 0.995, (method, 1 - close.mean())
@@ -208,9 +272,12 @@ def test_each_method_agrees_with_embree_within_half_a_percent(run, method):
     Embree - 1 paired by seed (8 seeds), within +-0.5% by TOST at 1%. Paired, because disjoint
     seeds spread ~5% a seed on petit_coin at 64x48: showing 0.5% that way would take ~1600."""
     seeds = range(8)
-    ratio = {s: luminance(run("vulkan", "petit_coin", method, seed=s)[1][-1].rgb.astype(np.float64)).sum()
-             / luminance(run("embree", "petit_coin", method, seed=s)[1][-1].rgb.astype(np.float64)).sum() - 1
-             for s in seeds}
+    ratio = {
+        s: luminance(run("vulkan", "petit_coin", method, seed=s)[1][-1].rgb.astype(np.float64)).sum()
+        / luminance(run("embree", "petit_coin", method, seed=s)[1][-1].rgb.astype(np.float64)).sum()
+        - 1
+        for s in seeds
+    }
     d = one_sample(ratio)
     assert d.tost_p(0.005) < 0.01, f"{method}: Vulkan / Embree - 1 = {d.describe()}"
 
@@ -238,12 +305,14 @@ def test_raw_ray_baseline_times_the_frames_rays_and_leaves_the_render_alone(run,
         assert np.array_equal(a.rgb, b.rgb)
 
 
-@pytest.mark.parametrize("method, scene", [("tokuyoshi2024", "moving_occluder"), ("reference", "cornell"),
-                                           ("restir", "vpl_room")])
+@pytest.mark.parametrize(
+    "method, scene", [("tokuyoshi2024", "moving_occluder"), ("reference", "cornell"), ("restir", "vpl_room")]
+)
 def test_validation_layer_reports_no_error(run, method, scene):
     """--validate: VK_LAYER_KHRONOS_validation and a debug messenger counting its messages; the
     binary exits 4 on any error (run() asserts exit 0)."""
-    record, _ = run("vulkan", scene, method, seed=1, frames=2 if method != "reference" else 1, spp=16,
-                    extra=("--validate",))
+    record, _ = run(
+        "vulkan", scene, method, seed=1, frames=2 if method != "reference" else 1, spp=16, extra=("--validate",)
+    )
     assert record["validation"]["enabled"] is True
     assert record["validation"]["errors"] == 0, record["validation"]["messages"]

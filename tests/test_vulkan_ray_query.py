@@ -5,6 +5,7 @@ run on the set-up's second lavapipe, Mesa 25 from bookworm-backports (RAY_QUERY_
 which offers it. On one device and seed the two traversals find the same hits but for ties
 (their triangle tests round differently), so they make the same decisions: the same rays per
 pass and frame, the same images to float precision."""
+
 from __future__ import annotations
 
 import json
@@ -13,14 +14,13 @@ import subprocess
 
 import numpy as np
 import pytest
+from render_helpers import require
 
 from pipeline import interchange
 from pipeline.metrics.images import read_exr
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD, VulkanRenderer
-
-from render_helpers import require
 
 METHODS = ["restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb"]
 RES = (64, 48)
@@ -41,17 +41,40 @@ def exe():
 @pytest.fixture(scope="module")
 def run(render_cache, interchange_folder, exe, rq_env):
     """(traversal, scene, method, seed, frames, spp, extra, res) on the ray-query lavapipe -> (record, frames)."""
+
     def go(traversal, scene, method, seed=3, frames=3, spp=16, extra=(), res=RES):
         def make(out):
-            p = subprocess.run([exe, "--scene", str(interchange_folder(scene, res)), "--method", method,
-                                "--out", str(out), "--seed", str(seed), "--frames", str(frames), "--spp", str(spp),
-                                "--traversal", traversal, *extra], capture_output=True, text=True, env=rq_env)
+            p = subprocess.run(
+                [
+                    exe,
+                    "--scene",
+                    str(interchange_folder(scene, res)),
+                    "--method",
+                    method,
+                    "--out",
+                    str(out),
+                    "--seed",
+                    str(seed),
+                    "--frames",
+                    str(frames),
+                    "--spp",
+                    str(spp),
+                    "--traversal",
+                    traversal,
+                    *extra,
+                ],
+                capture_output=True,
+                text=True,
+                env=rq_env,
+            )
             assert p.returncode == 0, f"{traversal} {scene} {method}: {p.stderr}"
             record = json.loads((out / "render.json").read_text())
             assert record["traversal"] == traversal and record["traversal_requested"] == traversal
             return (record, [read_exr(out / f) for f in record["frame_files"]])
+
         key = ("binary-ray-query-lavapipe", traversal, scene, method, seed, frames, spp, tuple(extra), res)
         return render_cache.get(key, make)
+
     return go
 
 
@@ -78,8 +101,12 @@ def test_asking_for_ray_query_where_the_device_lacks_it_names_the_device(exe, tm
     assert p.returncode == 0 and p.stdout.strip().endswith("; bvh-compute")
     scene = tmp_path / "scene"
     interchange.write(load_scene(resolve("cornell"), resolution=RES), scene)
-    p = subprocess.run([exe, "--scene", str(scene), "--method", "restir", "--out", str(tmp_path / "o"),
-                        "--traversal", "ray-query"], capture_output=True, text=True, env=env)
+    p = subprocess.run(
+        [exe, "--scene", str(scene), "--method", "restir", "--out", str(tmp_path / "o"), "--traversal", "ray-query"],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert p.returncode == 4 and "VK_KHR_ray_query" in p.stderr and "device 0" in p.stderr, p.stderr
     assert not (tmp_path / "o" / "render.json").exists()
 
@@ -124,8 +151,10 @@ def test_every_method_same_seed_same_rays_and_image_in_an_animated_scene(run):
         assert_same_decisions(rq, run("bvh-compute", "moving_occluder", method), method)
 
 
-@pytest.mark.parametrize("scene, method, tie_share", [("petit_coin", "reference", 0.0), ("cornell", "tokuyoshi2024", 0.005),
-                                                      ("vpl_room", "tokuyoshi2024", 0.005)])
+@pytest.mark.parametrize(
+    "scene, method, tie_share",
+    [("petit_coin", "reference", 0.0), ("cornell", "tokuyoshi2024", 0.005), ("vpl_room", "tokuyoshi2024", 0.005)],
+)
 def test_same_seed_same_rays_and_image_elsewhere(run, scene, method, tie_share):
     """The reference's camera and shadow rays; cornell's corners (ties); vpl_room's light paths,
     which trace closest hits through the structures in a submission of their own."""
@@ -149,12 +178,32 @@ def test_validation_layer_reports_no_error_with_ray_query(run, scene, method):
 def test_an_empty_top_level_misses_every_ray(tmp_path, exe, rq_env):
     """A scene without geometry: no bottom level, a top level of no instances; black, no rays."""
     from test_stability import empty_scene
+
     scene = tmp_path / "scene"
     interchange.write(load_scene(empty_scene(tmp_path), resolution=(32, 18)), scene)
     for method in ("tokuyoshi2024", "reference"):
         out = tmp_path / method
-        p = subprocess.run([exe, "--scene", str(scene), "--method", method, "--out", str(out), "--frames", "2",
-                            "--spp", "8", "--traversal", "ray-query", "--validate"], capture_output=True, text=True, env=rq_env)
+        p = subprocess.run(
+            [
+                exe,
+                "--scene",
+                str(scene),
+                "--method",
+                method,
+                "--out",
+                str(out),
+                "--frames",
+                "2",
+                "--spp",
+                "8",
+                "--traversal",
+                "ray-query",
+                "--validate",
+            ],
+            capture_output=True,
+            text=True,
+            env=rq_env,
+        )
         assert p.returncode == 0, p.stderr
         record = json.loads((out / "render.json").read_text())
         assert record["validation"]["errors"] == 0
@@ -167,23 +216,61 @@ def test_a_moving_box_beside_a_large_static_mesh(tmp_path, exe, rq_env):
     BVH, ray-query rewrites the moving mesh's triangles and its instance. Both must still agree
     frame by frame (rays per pass, images), as the full rebuilds did."""
     from pipeline.scaling.scenes import triangle_scene
+
     scene = tmp_path / "scene"
     interchange.write(load_scene(triangle_scene(tmp_path, 2000, (48, 27), moving=True), resolution=(48, 27)), scene)
     got = {}
     for traversal in ("bvh-compute", "ray-query"):
         out = tmp_path / traversal
-        p = subprocess.run([exe, "--scene", str(scene), "--method", "tokuyoshi2024", "--out", str(out), "--frames", "5",
-                            "--seed", "2", "--traversal", traversal], capture_output=True, text=True, env=rq_env)
+        p = subprocess.run(
+            [
+                exe,
+                "--scene",
+                str(scene),
+                "--method",
+                "tokuyoshi2024",
+                "--out",
+                str(out),
+                "--frames",
+                "5",
+                "--seed",
+                "2",
+                "--traversal",
+                traversal,
+            ],
+            capture_output=True,
+            text=True,
+            env=rq_env,
+        )
         assert p.returncode == 0, p.stderr
         record = json.loads((out / "render.json").read_text())
         got[traversal] = (record, [read_exr(out / f) for f in record["frame_files"]])
     assert_same_decisions(got["ray-query"], got["bvh-compute"], "moving box")
     # ... and with Embree's, which updates only the moving mesh's geometry each frame too.
     out = tmp_path / "embree"
-    subprocess.run([str(require("embree").binary()), "--scene", str(scene), "--method", "tokuyoshi2024", "--out",
-                    str(out), "--frames", "5", "--seed", "2"], check=True, capture_output=True)
+    subprocess.run(
+        [
+            str(require("embree").binary()),
+            "--scene",
+            str(scene),
+            "--method",
+            "tokuyoshi2024",
+            "--out",
+            str(out),
+            "--frames",
+            "5",
+            "--seed",
+            "2",
+        ],
+        check=True,
+        capture_output=True,
+    )
     record = json.loads((out / "render.json").read_text())
-    assert_same_decisions((record, [read_exr(out / f) for f in record["frame_files"]]), got["bvh-compute"],
-                          "moving box, Embree", tie_share=0.005)
+    assert_same_decisions(
+        (record, [read_exr(out / f) for f in record["frame_files"]]),
+        got["bvh-compute"],
+        "moving box, Embree",
+        tie_share=0.005,
+    )
     images = got["bvh-compute"][1]
-    assert not np.array_equal(images[0].rgb, images[-1].rgb)   # the box did move
+    assert not np.array_equal(images[0].rgb, images[-1].rgb)  # the box did move

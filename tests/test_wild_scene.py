@@ -1,5 +1,6 @@
 """The real-world-style bundled scene (scenes/usd/shader_ball.usda): loads with its approximations listed, plans, and
 is rewritten identically by its authoring script."""
+
 import numpy as np
 import pytest
 

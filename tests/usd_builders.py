@@ -1,4 +1,5 @@
 """Small stages authored at test time (tmp_path): a valid minimal scene and mutations of it."""
+
 from __future__ import annotations
 
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender, UsdShade

@@ -12,6 +12,7 @@ The difference is relative to `old`'s luminance mean. Its standard error comes f
   Blocks of BLOCK px are wider than any correlation a method puts between pixels (the spatial
   radius at the batch's sizes), so they count as independent.
 """
+
 from __future__ import annotations
 
 import math
@@ -31,8 +32,13 @@ def _block_means(img: np.ndarray, block: int) -> np.ndarray:
     return img[:h, :w].reshape(h // block, block, w // block, block).mean(axis=(1, 3)).ravel()
 
 
-def mean_difference(new_rgb: np.ndarray, old_rgb: np.ndarray, new_var: np.ndarray | None = None,
-                    old_var: np.ndarray | None = None, block: int = BLOCK) -> Difference:
+def mean_difference(
+    new_rgb: np.ndarray,
+    old_rgb: np.ndarray,
+    new_var: np.ndarray | None = None,
+    old_var: np.ndarray | None = None,
+    block: int = BLOCK,
+) -> Difference:
     """(mean lum(new) - mean lum(old)) / mean lum(old), as a Difference whose `seeds` counts
     the independent units behind its standard error (pixels' var channels: many; else blocks)."""
     lum_new = np.asarray(new_rgb, np.float64) @ REC709
@@ -42,7 +48,7 @@ def mean_difference(new_rgb: np.ndarray, old_rgb: np.ndarray, new_var: np.ndarra
         return Difference(float("nan"), float("nan"), 0, float("nan"))
     mean = float(lum_new.mean() - lum_old.mean()) / scale
     if new_var is not None and old_var is not None:
-        var = (np.asarray(new_var, np.float64) @ REC709 ** 2).sum() + (np.asarray(old_var, np.float64) @ REC709 ** 2).sum()
+        var = (np.asarray(new_var, np.float64) @ REC709**2).sum() + (np.asarray(old_var, np.float64) @ REC709**2).sum()
         se, units = math.sqrt(var) / lum_old.size / scale, lum_old.size
     else:
         b = max(1, min(block, *lum_old.shape))
@@ -52,7 +58,7 @@ def mean_difference(new_rgb: np.ndarray, old_rgb: np.ndarray, new_var: np.ndarra
         # the ratio estimator's residuals: a change by a factor leaves only the noise in them
         ratio = new_b.sum() / old_b.sum()
         residual = new_b - ratio * old_b
-        se = float(math.sqrt((residual ** 2).sum() / (len(old_b) - 1) / len(old_b))) / float(old_b.mean())
+        se = float(math.sqrt((residual**2).sum() / (len(old_b) - 1) / len(old_b))) / float(old_b.mean())
         units = len(old_b)
     if se == 0.0:
         return Difference(mean, 0.0, units, 0.0 if mean != 0 else 1.0)

@@ -6,6 +6,7 @@ method, params, rmspe, flip, ms_frame, rays_per_pixel (extra columns ride along)
 better for every error and every cost. Rows with a NaN in the columns a function compares are
 left out of it, never counted as a win.
 """
+
 from __future__ import annotations
 
 import math
@@ -58,11 +59,10 @@ def choose_targets(errors, n: int = 3) -> list[float]:
         r = round(float(q), digits)
         if r not in out:
             out.append(r)
-    return sorted(out, reverse=True)       # easiest target first
+    return sorted(out, reverse=True)  # easiest target first
 
 
-def cheapest_for_targets(df: pd.DataFrame, targets, cost: str = "ms_frame",
-                         error: str = "rmspe") -> pd.DataFrame:
+def cheapest_for_targets(df: pd.DataFrame, targets, cost: str = "ms_frame", error: str = "rmspe") -> pd.DataFrame:
     """Per target error: the cheapest row whose error <= target (ties: the lower error).
     A target no row reaches gets a row with method None and NaN cost."""
     pts = finite_rows(df, cost, error)
@@ -73,8 +73,15 @@ def cheapest_for_targets(df: pd.DataFrame, targets, cost: str = "ms_frame",
             rows.append({"target": t, "method": None, "params": None, error: np.nan, cost: np.nan})
         else:
             r = ok.iloc[0]
-            rows.append({"target": t, "method": r["method"], "params": r["params"],
-                         error: float(r[error]), cost: float(r[cost])})
+            rows.append(
+                {
+                    "target": t,
+                    "method": r["method"],
+                    "params": r["params"],
+                    error: float(r[error]),
+                    cost: float(r[cost]),
+                }
+            )
     return pd.DataFrame(rows, columns=["target", "method", "params", error, cost])
 
 
@@ -84,8 +91,9 @@ def anchor_row(df: pd.DataFrame, method: str, params) -> pd.Series | None:
     return hit.iloc[0] if len(hit) else None
 
 
-def equal_time(df: pd.DataFrame, anchor: pd.Series, cost: str = "ms_frame", error: str = "rmspe",
-               tolerance: float = 0.10) -> pd.DataFrame:
+def equal_time(
+    df: pd.DataFrame, anchor: pd.Series, cost: str = "ms_frame", error: str = "rmspe", tolerance: float = 0.10
+) -> pd.DataFrame:
     """Per method: its lowest error among settings whose cost is within +-tolerance of the
     anchor's (the papers' equal-time comparison). Methods with no setting in the window get NaN."""
     pts = finite_rows(df, cost, error)
@@ -97,13 +105,21 @@ def equal_time(df: pd.DataFrame, anchor: pd.Series, cost: str = "ms_frame", erro
             rows.append({"method": method, "params": None, error: np.nan, cost: np.nan, "error_ratio": np.nan})
         else:
             r = w.iloc[0]
-            rows.append({"method": method, "params": r["params"], error: float(r[error]), cost: float(r[cost]),
-                         "error_ratio": float(r[error] / anchor[error]) if anchor[error] > 0 else np.nan})
+            rows.append(
+                {
+                    "method": method,
+                    "params": r["params"],
+                    error: float(r[error]),
+                    cost: float(r[cost]),
+                    "error_ratio": float(r[error] / anchor[error]) if anchor[error] > 0 else np.nan,
+                }
+            )
     return pd.DataFrame(rows, columns=["method", "params", error, cost, "error_ratio"])
 
 
-def equal_error(df: pd.DataFrame, anchor: pd.Series, cost: str = "ms_frame", error: str = "rmspe",
-                tolerance: float = 0.10) -> pd.DataFrame:
+def equal_error(
+    df: pd.DataFrame, anchor: pd.Series, cost: str = "ms_frame", error: str = "rmspe", tolerance: float = 0.10
+) -> pd.DataFrame:
     """Per method: its cheapest setting whose error is at most the anchor's error x (1 +
     tolerance) (the papers' equal-quality comparison), with the cost ratio to the anchor.
     Methods that never get that low get NaN: no amount of this sweep's budget buys it."""
@@ -116,6 +132,13 @@ def equal_error(df: pd.DataFrame, anchor: pd.Series, cost: str = "ms_frame", err
             rows.append({"method": method, "params": None, error: np.nan, cost: np.nan, "cost_ratio": np.nan})
         else:
             r = w.iloc[0]
-            rows.append({"method": method, "params": r["params"], error: float(r[error]), cost: float(r[cost]),
-                         "cost_ratio": float(r[cost] / anchor[cost]) if anchor[cost] > 0 else np.nan})
+            rows.append(
+                {
+                    "method": method,
+                    "params": r["params"],
+                    error: float(r[error]),
+                    cost: float(r[cost]),
+                    "cost_ratio": float(r[cost] / anchor[cost]) if anchor[cost] > 0 else np.nan,
+                }
+            )
     return pd.DataFrame(rows, columns=["method", "params", error, cost, "cost_ratio"])

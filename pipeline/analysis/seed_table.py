@@ -1,4 +1,4 @@
-"""The seed's headline figures (../shared/seed, METHODS.md "Metrics") beside ours, in ratio.
+"""The seed's headline figures (the seed talk (docs/spec.md), docs/spec.md "Metrics") beside ours, in ratio.
 
 Seed: "Biased visibility-reuse ReSTIR, 2 rays/pixel": previous method (wyman2021) 7.85 ms,
 RMSPE 80.3%; ours (tokuyoshi2024) 7.86 ms, RMSPE 59.6% (1920x1080, RX 7900 XTX). Colour-leak
@@ -12,17 +12,24 @@ The colour-leak rows come for each leak scene the run has: vpl_room first, the l
 case (the seed's figure is on a VPL scene: white light, coloured walls, so the leak is in the
 indirect light), then colour_leak (coloured lights, direct light only: ours beyond the seed).
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
 
 SHADOW_SCENE = "petit_coin"
-LEAK_SCENES = ("vpl_room", "colour_leak")   # the seed's kind of scene first (VPLs), then direct light
+LEAK_SCENES = ("vpl_room", "colour_leak")  # the seed's kind of scene first (VPLs), then direct light
 PREVIOUS, OURS = "wyman2021", "tokuyoshi2024"
 BITTERLI, COMBINED = "bitterli2020", "tokuyoshi2024+bitterli2020"
-SEED = {"ms_previous": 7.85, "ms_ours": 7.86, "rmspe_previous": 0.803, "rmspe_ours": 0.596,
-        "rmspe_bitterli": 0.153, "rmspe_combined": 0.157}
+SEED = {
+    "ms_previous": 7.85,
+    "ms_ours": 7.86,
+    "rmspe_previous": 0.803,
+    "rmspe_ours": 0.596,
+    "rmspe_bitterli": 0.153,
+    "rmspe_combined": 0.157,
+}
 SEED_SETTING = "1920x1080, AMD RX 7900 XTX (GPU), the seed's own scenes (colour leak: a VPL scene)"
 
 
@@ -50,16 +57,32 @@ def seed_table(rows: pd.DataFrame) -> list[dict]:
     ms_p, ms_o = v(SHADOW_SCENE, PREVIOUS, "ms_frame"), v(SHADOW_SCENE, OURS, "ms_frame")
     e_p, e_o = v(SHADOW_SCENE, PREVIOUS, "rmspe"), v(SHADOW_SCENE, OURS, "rmspe")
     table: list[dict] = [
-        {"row": f"{SHADOW_SCENE}: rays/pixel {PREVIOUS} / {OURS}", "kind": "pair",
-         "seed": (2.0, 2.0), "ours": (v(SHADOW_SCENE, PREVIOUS, "rays_per_pixel"), v(SHADOW_SCENE, OURS, "rays_per_pixel"))},
-        {"row": f"{SHADOW_SCENE}: ms/frame {PREVIOUS} / {OURS}", "kind": "pair",
-         "seed": (SEED["ms_previous"], SEED["ms_ours"]), "ours": (ms_p, ms_o)},
-        {"row": f"{SHADOW_SCENE}: time ratio {OURS} / {PREVIOUS}", "kind": "ratio",
-         "seed": SEED["ms_ours"] / SEED["ms_previous"], "ours": _ratio(ms_o, ms_p)},
+        {
+            "row": f"{SHADOW_SCENE}: rays/pixel {PREVIOUS} / {OURS}",
+            "kind": "pair",
+            "seed": (2.0, 2.0),
+            "ours": (v(SHADOW_SCENE, PREVIOUS, "rays_per_pixel"), v(SHADOW_SCENE, OURS, "rays_per_pixel")),
+        },
+        {
+            "row": f"{SHADOW_SCENE}: ms/frame {PREVIOUS} / {OURS}",
+            "kind": "pair",
+            "seed": (SEED["ms_previous"], SEED["ms_ours"]),
+            "ours": (ms_p, ms_o),
+        },
+        {
+            "row": f"{SHADOW_SCENE}: time ratio {OURS} / {PREVIOUS}",
+            "kind": "ratio",
+            "seed": SEED["ms_ours"] / SEED["ms_previous"],
+            "ours": _ratio(ms_o, ms_p),
+        },
         {"row": f"{SHADOW_SCENE}: RMSPE {PREVIOUS}", "kind": "pct", "seed": SEED["rmspe_previous"], "ours": e_p},
         {"row": f"{SHADOW_SCENE}: RMSPE {OURS}", "kind": "pct", "seed": SEED["rmspe_ours"], "ours": e_o},
-        {"row": f"{SHADOW_SCENE}: RMSPE ratio {OURS} / {PREVIOUS}", "kind": "ratio",
-         "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"], "ours": _ratio(e_o, e_p)},
+        {
+            "row": f"{SHADOW_SCENE}: RMSPE ratio {OURS} / {PREVIOUS}",
+            "kind": "ratio",
+            "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"],
+            "ours": _ratio(e_o, e_p),
+        },
     ]
     for scene in LEAK_SCENES:
         if hit(rows, scene, BITTERLI) and hit(rows, scene, COMBINED):
@@ -78,34 +101,62 @@ def leak_rows(v, scene: str) -> list[dict]:
     nan = float("nan")
     return [
         {"row": f"{scene}: RMSPE {BITTERLI} (darkening)", "kind": "pct", "seed": SEED["rmspe_bitterli"], "ours": e_b},
-        {"row": f"{scene}: RMSPE {COMBINED} (darkening + colour leak)", "kind": "pct",
-         "seed": SEED["rmspe_combined"], "ours": e_c},
-        {"row": f"{scene}: RMSPE added by colour leak ({COMBINED} - {BITTERLI})", "kind": "pp",
-         "seed": SEED["rmspe_combined"] - SEED["rmspe_bitterli"], "ours": e_c - e_b},
-        {"row": f"{scene}: luminance bias {BITTERLI}", "kind": "pct", "seed": nan,
-         "ours": v(scene, BITTERLI, "rel_mean_error")},
-        {"row": f"{scene}: luminance bias {COMBINED}", "kind": "pct", "seed": nan,
-         "ours": v(scene, COMBINED, "rel_mean_error")},
+        {
+            "row": f"{scene}: RMSPE {COMBINED} (darkening + colour leak)",
+            "kind": "pct",
+            "seed": SEED["rmspe_combined"],
+            "ours": e_c,
+        },
+        {
+            "row": f"{scene}: RMSPE added by colour leak ({COMBINED} - {BITTERLI})",
+            "kind": "pp",
+            "seed": SEED["rmspe_combined"] - SEED["rmspe_bitterli"],
+            "ours": e_c - e_b,
+        },
+        {
+            "row": f"{scene}: luminance bias {BITTERLI}",
+            "kind": "pct",
+            "seed": nan,
+            "ours": v(scene, BITTERLI, "rel_mean_error"),
+        },
+        {
+            "row": f"{scene}: luminance bias {COMBINED}",
+            "kind": "pct",
+            "seed": nan,
+            "ours": v(scene, COMBINED, "rel_mean_error"),
+        },
         {"row": f"{scene}: colour leak {BITTERLI}", "kind": "pct", "seed": nan, "ours": v(scene, BITTERLI, "leak")},
         {"row": f"{scene}: colour leak {COMBINED}", "kind": "pct", "seed": nan, "ours": v(scene, COMBINED, "leak")},
-        {"row": f"{scene}: colour bias {BITTERLI}", "kind": "floor", "seed": nan,
-         "ours": (v(scene, BITTERLI, "bv.colour_bias"), v(scene, BITTERLI, "bv.colour_bias_floor"))},
-        {"row": f"{scene}: colour bias {COMBINED}", "kind": "floor", "seed": nan,
-         "ours": (v(scene, COMBINED, "bv.colour_bias"), v(scene, COMBINED, "bv.colour_bias_floor"))},
+        {
+            "row": f"{scene}: colour bias {BITTERLI}",
+            "kind": "floor",
+            "seed": nan,
+            "ours": (v(scene, BITTERLI, "bv.colour_bias"), v(scene, BITTERLI, "bv.colour_bias_floor")),
+        },
+        {
+            "row": f"{scene}: colour bias {COMBINED}",
+            "kind": "floor",
+            "seed": nan,
+            "ours": (v(scene, COMBINED, "bv.colour_bias"), v(scene, COMBINED, "bv.colour_bias_floor")),
+        },
     ]
 
 
 def fmt(value, kind: str) -> str:
     if kind == "pair":
         return " / ".join(fmt(x, "f2") for x in value)
-    if kind == "floor":   # (estimate, the noise floor it can resolve)
+    if kind == "floor":  # (estimate, the noise floor it can resolve)
         if isinstance(value, tuple):
             return f"{fmt(value[0], 'pct')} (floor {fmt(value[1], 'pct')})" if np.isfinite(value[0]) else "–"
         value, kind = value, "pct"
     if value is None or not np.isfinite(value):
         return "–"
-    return {"pct": f"{100 * value:.1f}%", "ratio": f"{value:.3f}", "f2": f"{value:.2f}",
-            "pp": f"{100 * value:+.1f} pp"}[kind]
+    return {
+        "pct": f"{100 * value:.1f}%",
+        "ratio": f"{value:.3f}",
+        "f2": f"{value:.2f}",
+        "pp": f"{100 * value:+.1f} pp",
+    }[kind]
 
 
 def markdown(table: list[dict], our_setting: str) -> str:

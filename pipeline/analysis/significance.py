@@ -19,11 +19,12 @@ With one seed there is no spread to test against: the difference is reported, un
 are the independent unit; frames of one sequence are not (temporal reuse correlates them), so
 each seed contributes the mean over its steady frames.
 """
+
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize, stats
@@ -34,17 +35,17 @@ POWER = 0.80
 
 @dataclass(frozen=True)
 class Difference:
-    mean: float      # mean over seeds of a - b (or of a)
-    stderr: float    # its standard error; NaN with one seed
+    mean: float  # mean over seeds of a - b (or of a)
+    stderr: float  # its standard error; NaN with one seed
     seeds: int
-    p: float         # two-sided p-value of "the mean is 0"; NaN with one seed
+    p: float  # two-sided p-value of "the mean is 0"; NaN with one seed
 
     @property
     def df(self) -> int:
         return self.seeds - 1
 
     def state(self, alpha: float = ALPHA) -> str:
-        """"lower" / "higher" (significant at alpha), "inconclusive", or "untested" (one seed)."""
+        """ "lower" / "higher" (significant at alpha), "inconclusive", or "untested" (one seed)."""
         if self.seeds < 2 or not math.isfinite(self.p):
             return "untested" if self.mean != 0 else "inconclusive"
         if self.p >= alpha:
@@ -56,7 +57,7 @@ class Difference:
         reference's own noise, from its var channel, when every seed is scored against it)."""
         if self.seeds < 2:
             return self
-        se = math.sqrt(self.stderr ** 2 + variance)
+        se = math.sqrt(self.stderr**2 + variance)
         p = float(2 * stats.t.sf(abs(self.mean) / se, self.df)) if se > 0 else (0.0 if self.mean else 1.0)
         return Difference(self.mean, se, self.seeds, p)
 
@@ -73,8 +74,8 @@ class Difference:
             return float("nan")
         if self.stderr == 0.0:
             return 0.0 if abs(self.mean) < margin else 1.0
-        above = stats.t.sf((self.mean + margin) / self.stderr, self.df)     # H0: mean <= -margin
-        below = stats.t.cdf((self.mean - margin) / self.stderr, self.df)    # H0: mean >= +margin
+        above = stats.t.sf((self.mean + margin) / self.stderr, self.df)  # H0: mean <= -margin
+        below = stats.t.cdf((self.mean - margin) / self.stderr, self.df)  # H0: mean >= +margin
         return float(max(above, below))
 
     def mde(self, alpha: float = ALPHA, power: float = POWER) -> float:
@@ -82,8 +83,11 @@ class Difference:
 
     def describe(self, unit: float = 100.0, suffix: str = " pp") -> str:
         """'-24.0 pp [-30.1, -17.9] (95% CI, 8 seeds, p = 0.0026)'; '... (1 seed, untested)'."""
-        head = f"{self.mean * unit:+.1f}{suffix}" if abs(self.mean * unit) >= 0.05 or self.mean == 0 \
+        head = (
+            f"{self.mean * unit:+.1f}{suffix}"
+            if abs(self.mean * unit) >= 0.05 or self.mean == 0
             else f"{self.mean * unit:+.2g}{suffix}"
+        )
         if self.seeds < 2:
             return f"{head} (1 seed, untested)"
         lo, hi = self.interval()
@@ -106,7 +110,7 @@ def minimum_detectable_effect(stderr: float, df: int, alpha: float = ALPHA, powe
         return upper + lower - power
 
     hi = crit + 2.0
-    while shortfall(hi) < 0:        # power rises with nc: widen until it brackets
+    while shortfall(hi) < 0:  # power rises with nc: widen until it brackets
         hi *= 1.5
     nc = optimize.brentq(shortfall, 0.0, hi, xtol=1e-10)
     return float(nc * stderr)
@@ -133,7 +137,7 @@ def _test(d: np.ndarray) -> Difference:
     if n < 2:
         return Difference(mean, float("nan"), n, float("nan"))
     se = float(d.std(ddof=1) / math.sqrt(n))
-    if se == 0.0:   # every seed the same difference: certain, unless it is 0
+    if se == 0.0:  # every seed the same difference: certain, unless it is 0
         return Difference(mean, 0.0, n, 0.0 if mean != 0 else 1.0)
     p = float(2 * stats.t.sf(abs(mean) / se, df=n - 1))
     return Difference(mean, se, n, p)

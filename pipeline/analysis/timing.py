@@ -9,11 +9,12 @@ P(k <= B <= n-k), B ~ Binomial(n, 1/2), whatever the distribution; k is the larg
 that probability >= 95%. With fewer than 6 samples no k reaches 95%; the interval is then
 [min, max] and its true coverage (1 - 2^(1-n)) is reported with it.
 """
+
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
 from typing import TypeVar
 
 import numpy as np
@@ -21,7 +22,7 @@ import numpy as np
 T = TypeVar("T")
 
 CONFIDENCE = 0.95
-NOISY = 0.10        # an interval wider than this share of the median marks the figure noisy
+NOISY = 0.10  # an interval wider than this share of the median marks the figure noisy
 
 
 @dataclass(frozen=True)
@@ -30,7 +31,7 @@ class Interval:
     lo: float
     hi: float
     n: int
-    coverage: float     # the interval's actual coverage of the median (>= CONFIDENCE when n >= 6)
+    coverage: float  # the interval's actual coverage of the median (>= CONFIDENCE when n >= 6)
 
     @property
     def width_share(self) -> float:
@@ -48,7 +49,7 @@ class Interval:
 
 def _coverage(n: int, k: int) -> float:
     """P(k <= B <= n - k) for B ~ Binomial(n, 1/2)."""
-    return sum(math.comb(n, i) for i in range(k, n - k + 1)) / 2.0 ** n
+    return sum(math.comb(n, i) for i in range(k, n - k + 1)) / 2.0**n
 
 
 def median_interval(samples: Iterable[float], confidence: float = CONFIDENCE) -> Interval:

@@ -1,4 +1,4 @@
-"""The report's verdicts: METHODS.md's "facts worth a test" and the seed's claim, each checked on
+"""The report's verdicts: docs/spec.md's "facts worth a test" and the seed's claim, each checked on
 a run's per-seed scores (significance.py) for every (scene, backend, parameters).
 
 `verdicts` takes one row per ok job with the columns scene, backend, method, params (the JSON of
@@ -17,12 +17,13 @@ Three kinds of claim, each decided by its own rule:
 Each verdict is {scene, backend, claim, params (label), ok (True / False / None), text, kind,
 seeds, effect, low, high (95% CI), p, q (BH), mde}.
 """
+
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
-from collections.abc import Callable
 
 import numpy as np
 import pandas as pd
@@ -32,15 +33,16 @@ from .significance import ALPHA, POWER, Difference, bh_adjusted, one_sample, pai
 # (better, than, metric, what it means). Not "tokuyoshi2024 below restir": in a static scene
 # restir equals wyman2021 (a claim of its own below), and in an animated one restir's fresh final
 # ray has no temporal delay, so neither ordering is a claim of the spec.
-ORDERINGS = [("tokuyoshi2024", "wyman2021", "rmspe", "in RMSPE at equal rays"),
-             ("tokuyoshi2024-rgb", "tokuyoshi2024", "abs_leak", "in colour leak"),
-             ("tokuyoshi2024+bitterli2020", "tokuyoshi2024", "abs_leak", "in colour leak")]
+ORDERINGS = [
+    ("tokuyoshi2024", "wyman2021", "rmspe", "in RMSPE at equal rays"),
+    ("tokuyoshi2024-rgb", "tokuyoshi2024", "abs_leak", "in colour leak"),
+    ("tokuyoshi2024+bitterli2020", "tokuyoshi2024", "abs_leak", "in colour leak"),
+]
 # "No bias" holds when the mean luminance error (a fraction of the reference's mean) is shown to
 # lie within +-0.5% of the mean: below what a viewer sees, above the batch's noise floor.
 EQUIVALENCE_MARGIN = 0.005
 MARK = {True: "✓", False: "✗", None: "?"}
-BIAS_CAUSE = ("as chained WIS visibility under the balance heuristic with spatial reuse is "
-              "(docs/methods.md)")
+BIAS_CAUSE = "as chained WIS visibility under the balance heuristic with spatial reuse is (docs/methods.md)"
 
 
 def pct(value: float) -> str:
@@ -55,18 +57,19 @@ def by_seed(g: pd.DataFrame, method: str, metric: str) -> dict[int, float]:
 @dataclass
 class Pending:
     """A verdict before the matrix-wide correction: its test(s) and how to word each outcome."""
+
     scene: str
     backend: str
     claim: str
-    params: str                       # label
+    params: str  # label
     raw_params: dict
-    kind: str                         # "difference", "equivalence" or "exact"
+    kind: str  # "difference", "equivalence" or "exact"
     d: Difference | None = None
-    head: str = ""                    # what is compared, e.g. "(70.0% vs 94.0%: "
-    words: dict = field(default_factory=dict)    # outcome -> sentence start
-    ok: bool | None = None            # exact claims: decided already
-    text: str = ""                    # exact claims: worded already
-    p_index: list[int] = field(default_factory=list)   # where its p-values sit in the family
+    head: str = ""  # what is compared, e.g. "(70.0% vs 94.0%: "
+    words: dict = field(default_factory=dict)  # outcome -> sentence start
+    ok: bool | None = None  # exact claims: decided already
+    text: str = ""  # exact claims: worded already
+    p_index: list[int] = field(default_factory=list)  # where its p-values sit in the family
 
 
 def _ordering(g, better, than, metric, what) -> Pending | None:
@@ -74,9 +77,21 @@ def _ordering(g, better, than, metric, what) -> Pending | None:
     if d is None:
         return None
     a, b = (float(np.nanmean(list(by_seed(g, m, metric).values()))) for m in (better, than))
-    return Pending("", "", "", "", {}, "difference", d, f"{pct(a)} vs {pct(b)}: ",
-                   {"holds": f"{better} below {than} {what}", "opposite": f"{better} NOT below {than} {what}",
-                    "unsure": f"cannot tell whether {better} is below {than} {what}"})
+    return Pending(
+        "",
+        "",
+        "",
+        "",
+        {},
+        "difference",
+        d,
+        f"{pct(a)} vs {pct(b)}: ",
+        {
+            "holds": f"{better} below {than} {what}",
+            "opposite": f"{better} NOT below {than} {what}",
+            "unsure": f"cannot tell whether {better} is below {than} {what}",
+        },
+    )
 
 
 def _wyman_equals_restir(g) -> Pending | None:
@@ -88,8 +103,11 @@ def _wyman_equals_restir(g) -> Pending | None:
     differ = [s for s in shared if not a[s] == b[s]]
     p = Pending("", "", "", "", {}, "exact")
     p.ok = not differ
-    p.text = (f"wyman2021 does NOT equal restir in a static scene (RMSPE different on {len(differ)} of {len(shared)} seeds"
-              if differ else f"wyman2021 equals restir in a static scene (RMSPE equal on all {len(shared)} seeds")
+    p.text = (
+        f"wyman2021 does NOT equal restir in a static scene (RMSPE different on {len(differ)} of {len(shared)} seeds"
+        if differ
+        else f"wyman2021 equals restir in a static scene (RMSPE equal on all {len(shared)} seeds"
+    )
     p.d = Difference(0.0, 0.0, len(shared), float("nan"))
     return p
 
@@ -97,7 +115,7 @@ def _wyman_equals_restir(g) -> Pending | None:
 def _against_restir(g, method: str) -> tuple[Difference | None, str]:
     """method's mean luminance error less restir's, paired by seed: both are measured against the
     same reference, so the reference's own error (common to every seed, and at 1024 spp as large
-    as a small bias) cancels; restir is unbiased (METHODS.md). Without restir: against 0, the
+    as a small bias) cancels; restir is unbiased (docs/spec.md). Without restir: against 0, the
     reference's error included."""
     mine = by_seed(g, method, "rel_mean_error")
     if "restir" in set(g.method):
@@ -111,8 +129,12 @@ def bias_premise_holds(params: dict) -> bool:
     """docs/methods.md's cause of tokuyoshi2024's luminance bias needs varying MIS weights on a
     candidate carrying a WIS average: the balance heuristic, spatial reuse of a temporal average,
     and the default schedule (every spatial candidate traced fresh)."""
-    return (params.get("mis") == "balance" and int(params.get("spatial_k", 0)) >= 1
-            and int(params.get("temporal", 1)) == 1 and params.get("rays") == "spatial")
+    return (
+        params.get("mis") == "balance"
+        and int(params.get("spatial_k", 0)) >= 1
+        and int(params.get("temporal", 1)) == 1
+        and params.get("rays") == "spatial"
+    )
 
 
 def _no_luminance_bias(g) -> Pending | None:
@@ -121,10 +143,21 @@ def _no_luminance_bias(g) -> Pending | None:
     d, what = _against_restir(g, "tokuyoshi2024")
     if d is None:
         return None
-    return Pending("", "", "", "", {}, "equivalence", d, what,
-                   {"holds": f"tokuyoshi2024 shows no luminance bias beyond ±{pct(EQUIVALENCE_MARGIN)}",
-                    "opposite": "tokuyoshi2024 is biased in luminance",
-                    "unsure": "cannot tell whether tokuyoshi2024 is biased in luminance"})
+    return Pending(
+        "",
+        "",
+        "",
+        "",
+        {},
+        "equivalence",
+        d,
+        what,
+        {
+            "holds": f"tokuyoshi2024 shows no luminance bias beyond ±{pct(EQUIVALENCE_MARGIN)}",
+            "opposite": "tokuyoshi2024 is biased in luminance",
+            "unsure": "cannot tell whether tokuyoshi2024 is biased in luminance",
+        },
+    )
 
 
 def _rgb_keeps_luminance(g) -> Pending | None:
@@ -136,8 +169,10 @@ def _rgb_keeps_luminance(g) -> Pending | None:
     worst = max(abs(a[s] - b[s]) for s in shared)
     p = Pending("", "", "", "", {}, "exact")
     p.ok = worst <= 1e-4
-    p.text = (f"tokuyoshi2024-rgb {'keeps' if p.ok else 'does NOT keep'} the luminance of tokuyoshi2024 "
-              f"(mean error equal to {worst:.1e} on {len(shared)} seeds")
+    p.text = (
+        f"tokuyoshi2024-rgb {'keeps' if p.ok else 'does NOT keep'} the luminance of tokuyoshi2024 "
+        f"(mean error equal to {worst:.1e} on {len(shared)} seeds"
+    )
     p.d = Difference(worst, 0.0, len(shared), float("nan"))
     return p
 
@@ -146,16 +181,30 @@ def _bitterli_darkens(g) -> Pending | None:
     d, what = _against_restir(g, "bitterli2020")
     if d is None:
         return None
-    return Pending("", "", "", "", {}, "difference", d, what,
-                   {"holds": "bitterli2020 darkens", "opposite": "bitterli2020 does NOT darken (it brightens)",
-                    "unsure": "cannot tell whether bitterli2020 darkens"})
+    return Pending(
+        "",
+        "",
+        "",
+        "",
+        {},
+        "difference",
+        d,
+        what,
+        {
+            "holds": "bitterli2020 darkens",
+            "opposite": "bitterli2020 does NOT darken (it brightens)",
+            "unsure": "cannot tell whether bitterli2020 darkens",
+        },
+    )
 
 
 def _checks(g, params: str, default: dict, methods: set) -> list[tuple[str, Callable[[], Pending | None]]]:
     static = "animated" in g and (g.animated == False).all()  # noqa: E712 (None: unknown)
     checks: list[tuple[str, Callable[[], Pending | None]]] = [
         (f"{better} below {than} {what}", partial(_ordering, g, better, than, metric, what))
-        for better, than, metric, what in ORDERINGS if {better, than} <= methods and metric in g]
+        for better, than, metric, what in ORDERINGS
+        if {better, than} <= methods and metric in g
+    ]
     if static and {"wyman2021", "restir"} <= methods and json.loads(params) == default:
         checks.append(("wyman2021 equals restir (static scene)", lambda: _wyman_equals_restir(g)))
     if static and "tokuyoshi2024" in methods and "rel_mean_error" in g:
@@ -177,7 +226,13 @@ def pending_verdicts(seeds: pd.DataFrame, default_params: str, label: Callable[[
         for claim, check in _checks(g, params, default, set(g.method)):
             p = check()
             if p is not None:
-                p.scene, p.backend, p.claim, p.params, p.raw_params = scene, backend, claim, label(params), json.loads(params)
+                p.scene, p.backend, p.claim, p.params, p.raw_params = (
+                    scene,
+                    backend,
+                    claim,
+                    label(params),
+                    json.loads(params),
+                )
                 out.append(p)
     return out
 
@@ -198,7 +253,7 @@ def _family(pending: list[Pending]) -> list[float]:
 def _decide(v: Pending, q: list[float], alpha: float = ALPHA) -> tuple[bool | None, str, float]:
     """(ok, sentence, the q that decided it) of a difference or equivalence claim."""
     d = v.d
-    assert d is not None    # every claim's check sets its Difference
+    assert d is not None  # every claim's check sets its Difference
     if d.seeds < 2:
         return None, f"{v.words['unsure']} ({v.head}{d.describe()}", float("nan")
     mde = f"; detectable with {POWER:.0%} power: ±{pct(d.mde(alpha))}"
@@ -212,11 +267,20 @@ def _decide(v: Pending, q: list[float], alpha: float = ALPHA) -> tuple[bool | No
     if q_equal <= alpha:
         return True, f"{v.words['holds']} ({v.head}{d.describe()}, TOST BH q = {q_equal:.2g}", q_equal
     if q_diff <= alpha:
-        cause = BIAS_CAUSE if bias_premise_holds(v.raw_params) else \
-            "unexplained: the premise of docs/methods.md's cause (balance heuristic, spatial reuse, default schedule) does not hold"
+        cause = (
+            BIAS_CAUSE
+            if bias_premise_holds(v.raw_params)
+            else "unexplained: the premise of docs/methods.md's cause (balance heuristic, spatial reuse, default schedule) does not hold"
+        )
         return False, f"{v.words['opposite']}, {cause} ({v.head}{d.describe()}, BH q = {q_diff:.2g}", q_diff
-    return None, (f"{v.words['unsure']} ({v.head}{d.describe()}; neither within ±{pct(EQUIVALENCE_MARGIN)} "
-                  f"(TOST BH q = {q_equal:.2g}) nor different (BH q = {q_diff:.2g}){mde}"), q_diff
+    return (
+        None,
+        (
+            f"{v.words['unsure']} ({v.head}{d.describe()}; neither within ±{pct(EQUIVALENCE_MARGIN)} "
+            f"(TOST BH q = {q_equal:.2g}) nor different (BH q = {q_diff:.2g}){mde}"
+        ),
+        q_diff,
+    )
 
 
 def per_seed_rows(wide: pd.DataFrame, scenes: pd.DataFrame | None) -> pd.DataFrame:
@@ -239,16 +303,30 @@ def verdicts(seeds: pd.DataFrame, default_params: str, label: Callable[[str], st
     out = []
     for v in pending:
         d = v.d
-        assert d is not None    # every claim's check sets its Difference
+        assert d is not None  # every claim's check sets its Difference
         if v.kind == "exact":
             ok, text, qv = v.ok, v.text, float("nan")
         else:
             ok, text, qv = _decide(v, q, alpha)
         lo, hi = d.interval() if v.kind != "exact" else (float("nan"), float("nan"))
-        out.append({"scene": v.scene, "backend": v.backend, "claim": v.claim, "params": v.params, "ok": ok,
-                    "text": f"{text}; {v.params})", "kind": v.kind, "seeds": d.seeds,
-                    "effect": d.mean, "low": lo, "high": hi, "p": d.p, "q": qv,
-                    "mde": d.mde(alpha) if v.kind != "exact" else float("nan")})
+        out.append(
+            {
+                "scene": v.scene,
+                "backend": v.backend,
+                "claim": v.claim,
+                "params": v.params,
+                "ok": ok,
+                "text": f"{text}; {v.params})",
+                "kind": v.kind,
+                "seeds": d.seeds,
+                "effect": d.mean,
+                "low": lo,
+                "high": hi,
+                "p": d.p,
+                "q": qv,
+                "mde": d.mde(alpha) if v.kind != "exact" else float("nan"),
+            }
+        )
     return out
 
 
@@ -259,10 +337,18 @@ def verdict_matrix(items: list[dict]) -> dict:
     scenes = sorted({v["scene"] for v in items})
     rows: dict[tuple, dict] = {}
     for v in items:
-        row = rows.setdefault((v["claim"], v["params"]), {"claim": v["claim"], "params": v["params"],
-                                                          "cells": {s: [] for s in scenes}})
-        row["cells"][v["scene"]].append({"backend": v["backend"], "short": v["backend"][:1], "mark": MARK[v["ok"]],
-                                         "text": v["text"], "cls": {True: "ok", False: "bad", None: "unsure"}[v["ok"]]})
+        row = rows.setdefault(
+            (v["claim"], v["params"]), {"claim": v["claim"], "params": v["params"], "cells": {s: [] for s in scenes}}
+        )
+        row["cells"][v["scene"]].append(
+            {
+                "backend": v["backend"],
+                "short": v["backend"][:1],
+                "mark": MARK[v["ok"]],
+                "text": v["text"],
+                "cls": {True: "ok", False: "bad", None: "unsure"}[v["ok"]],
+            }
+        )
     marks = lambda r, m: sum(c["mark"] == m for cs in r["cells"].values() for c in cs)  # noqa: E731
     table = sorted(rows.values(), key=lambda r: (-marks(r, "✗"), -marks(r, "?"), r["claim"], r["params"]))
     for r in table:
@@ -270,5 +356,10 @@ def verdict_matrix(items: list[dict]) -> dict:
     backends = sorted({v["backend"] for v in items})
     used = sorted({v["seeds"] for v in items if "seeds" in v})
     seeds = (f"{used[0]}" if len(used) == 1 else f"{used[0]}-{used[-1]}") if used else "the"
-    return {"scenes": scenes, "seeds": seeds, "rows": table, "counts": {m: sum(MARK[v["ok"]] == m for v in items) for m in MARK.values()},
-            "legend": ", ".join(f"{b[:1]} {b}" for b in backends)}
+    return {
+        "scenes": scenes,
+        "seeds": seeds,
+        "rows": table,
+        "counts": {m: sum(MARK[v["ok"]] == m for v in items) for m in MARK.values()},
+        "legend": ", ".join(f"{b[:1]} {b}" for b in backends),
+    }

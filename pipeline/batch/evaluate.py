@@ -11,6 +11,7 @@ the bias/variance split `bv.*`, and on scenes whose plan measures colour leak th
 the bias `bv.colour_bias` (pipeline/metrics/colour_bias.py: it sees leak where the leak mask is
 empty, e.g. white light and coloured walls under VPLs).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -28,7 +29,7 @@ from renderers.base import RenderResult
 
 from .executor import Outcome
 
-CROSS_REFERENCE_BACKEND = "embree"    # the spec's default cross_reference
+CROSS_REFERENCE_BACKEND = "embree"  # the spec's default cross_reference
 
 
 def _exrs(outcome: Outcome) -> list:
@@ -55,8 +56,9 @@ def wants(scene, metric: str) -> bool:
     return not scene.metrics or metric in scene.metrics
 
 
-def image_metrics(image: np.ndarray, reference: np.ndarray, leak: bool, with_flip: bool = True,
-                  with_rmspe: bool = True) -> dict[str, float]:
+def image_metrics(
+    image: np.ndarray, reference: np.ndarray, leak: bool, with_flip: bool = True, with_rmspe: bool = True
+) -> dict[str, float]:
     out = {"rel_mean_error": relative_mean_error(image, reference)}
     if with_rmspe:
         out["rmspe"] = rmspe(image, reference)
@@ -93,9 +95,9 @@ class Evaluator:
     def __init__(self, store, run_id: int, cross_reference: str = CROSS_REFERENCE_BACKEND):
         self.store, self.run_id = store, run_id
         self.cross_reference = cross_reference
-        self.references: dict[str | None, Outcome] = {}       # key -> ok reference outcome
-        self.cross: dict[tuple, Outcome] = {}         # (scene, resolution) -> cross-reference
-        self.waiting: list[Outcome] = []               # method jobs whose reference is not done yet
+        self.references: dict[str | None, Outcome] = {}  # key -> ok reference outcome
+        self.cross: dict[tuple, Outcome] = {}  # (scene, resolution) -> cross-reference
+        self.waiting: list[Outcome] = []  # method jobs whose reference is not done yet
         self.groups: dict[tuple, list[Outcome]] = {}
         self.errors: list[str] = []
 
@@ -108,9 +110,15 @@ class Evaluator:
         if outcome.status != "ok":
             return
         p = outcome.planned
-        self.store.record_metrics(self.run_id, p.key, {
-            k: v for k, v in timing_summary(outcome.record).items()
-            if wants(p.scene, "rays_per_pixel" if _is_ray_count(k) else "time")})
+        self.store.record_metrics(
+            self.run_id,
+            p.key,
+            {
+                k: v
+                for k, v in timing_summary(outcome.record).items()
+                if wants(p.scene, "rays_per_pixel" if _is_ray_count(k) else "time")
+            },
+        )
         if p.is_reference:
             self.references[p.key] = outcome
             if p.job.backend == self.cross_reference:
@@ -135,7 +143,7 @@ class Evaluator:
     def _guarded(self, p, fn, *args):
         try:
             fn(*args)
-        except Exception as e:   # a broken image fails its metrics, not the batch
+        except Exception as e:  # a broken image fails its metrics, not the batch
             msg = f"metrics of {p.scene.name}/{p.job.backend}/{p.job.method} seed {p.job.seed}: {type(e).__name__}: {e}"
             self.errors.append(msg)
             self.store.record_metrics(self.run_id, p.key, {"metrics_failed": 1.0})
@@ -155,21 +163,33 @@ class Evaluator:
             for f, img in enumerate(frames):
                 # FLIP (what a viewer sees) on the last, most converged frame only: it costs
                 # ~50x RMSPE and was most of a batch's evaluation time.
-                values = image_metrics(img, frame_of(ref_frames, f), leak,
-                                       with_flip=f == len(frames) - 1 and wants(p.scene, "flip"),
-                                       with_rmspe=wants(p.scene, "rmspe"))
+                values = image_metrics(
+                    img,
+                    frame_of(ref_frames, f),
+                    leak,
+                    with_flip=f == len(frames) - 1 and wants(p.scene, "flip"),
+                    with_rmspe=wants(p.scene, "rmspe"),
+                )
                 self.store.record_metrics(self.run_id, p.key, values, frame=f)
                 if f >= 1 or len(frames) == 1:
                     for k, v in values.items():
                         whole.setdefault(k, []).append(v)
             if len(frames) >= 2 and p.scene.animated and wants(p.scene, "temporal_delay"):
                 td = temporal_delay(frames, ref_frames)
-                self.store.record_metrics(self.run_id, p.key, {"temporal_delay": td["delay"],
-                                          "temporal_delay.subframe": td["delay_subframe"],
-                                          **{f"temporal_delay.cost{lag}": c for lag, c in enumerate(td["cost"])}})
+                self.store.record_metrics(
+                    self.run_id,
+                    p.key,
+                    {
+                        "temporal_delay": td["delay"],
+                        "temporal_delay.subframe": td["delay_subframe"],
+                        **{f"temporal_delay.cost{lag}": c for lag, c in enumerate(td["cost"])},
+                    },
+                )
         if xref is not None and xref is not o:
             x = _frames(xref)
-            whole["xref.rmspe"] = [rmspe(a, frame_of(x, f)) for f, a in enumerate(frames)][1 if len(frames) > 1 else 0:]
+            whole["xref.rmspe"] = [rmspe(a, frame_of(x, f)) for f, a in enumerate(frames)][
+                1 if len(frames) > 1 else 0 :
+            ]
         cross = xref if xref is not None else (ref if p.job.backend == CROSS_REFERENCE_BACKEND else None)
         if cross is not None and cross is not o:
             whole |= {k: [v] for k, v in _against_cross_reference(o, exrs, cross).items()}
@@ -182,10 +202,10 @@ class Evaluator:
             name = f"{o.planned.scene.name}/{o.planned.job.backend}/{o.planned.job.method}"
             orphans[name] = orphans.get(name, 0) + 1
         for name, n in orphans.items():
-            self.errors.append(f"{name}: {n} job(s) not scored: no reference (its reference job failed "
-                               "or was skipped)")
+            self.errors.append(f"{name}: {n} job(s) not scored: no reference (its reference job failed or was skipped)")
         self.waiting = []
         from pipeline.console import progress
+
         bar = progress(len(self.groups), "scoring seed groups", "group")
         for group in self.groups.values():
             p = min(group, key=lambda o: o.planned.job.seed).planned
@@ -197,13 +217,13 @@ class Evaluator:
 
     def _bias_variance(self, group: list[Outcome], ref: Outcome) -> None:
         first = min(group, key=lambda o: o.planned.job.seed)
-        ref_frame = read_exr(RenderResult.load(ref.planned.job.out).frames[-1])   # rgb and its variance
+        ref_frame = read_exr(RenderResult.load(ref.planned.job.out).frames[-1])  # rgb and its variance
         ref_last = ref_frame.rgb
-        if len(group) >= 2:     # across seeds, at the last (most converged) frame
+        if len(group) >= 2:  # across seeds, at the last (most converged) frame
             samples, reference = [_frames(o)[-1] for o in group], ref_last
             source = "seeds"
         elif not first.planned.scene.animated and first.planned.job.frames and first.planned.job.frames >= 3:
-            samples, reference = steady(_frames(first)), ref_last    # frames of a static scene
+            samples, reference = steady(_frames(first)), ref_last  # frames of a static scene
             source = "frames"
         else:
             return

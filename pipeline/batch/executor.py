@@ -10,6 +10,7 @@ whose unfinished jobs are then rerun each alone: only the job that kills its wor
 Workers are spawned, not forked: a fork of a parent that already runs OpenImageIO's (or any
 library's) threads can deadlock.
 """
+
 from __future__ import annotations
 
 import concurrent.futures as cf
@@ -19,27 +20,26 @@ import multiprocessing
 import os
 import queue as queue_mod
 import shutil
-import sys
 import time
 import traceback
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
-from collections.abc import Callable, Iterable, Iterator
 
 from . import interchanges, job_files
 from .jobs import PlannedJob
 
 _CONTEXT = multiprocessing.get_context("spawn")
-CHUNK_JOBS = 24     # a scene's method jobs on one backend in the default batch: one chunk
+CHUNK_JOBS = 24  # a scene's method jobs on one backend in the default batch: one chunk
 
 
 @dataclass
 class Outcome:
     planned: PlannedJob
-    status: str                      # ok | failed | skipped
+    status: str  # ok | failed | skipped
     reason: str = ""
-    record: dict = field(default_factory=dict)   # render.json
+    record: dict = field(default_factory=dict)  # render.json
     cached: bool = False
     seconds: float = 0.0
 
@@ -68,7 +68,7 @@ def chunks(jobs: list[PlannedJob], size: int = CHUNK_JOBS) -> list[list[PlannedJ
     for p in jobs:
         j = p.job
         groups.setdefault((p.is_reference, j.scene, j.backend, tuple(j.resolution or ())), []).append(p)
-    return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)]
+    return [g[i : i + size] for g in groups.values() for i in range(0, len(g), size)]
 
 
 def _failure(e: BaseException) -> str:
@@ -93,7 +93,7 @@ def _renderer(get_renderer: Callable, name: str):
 
 
 def _scenes_root(job) -> Path:
-    return Path(job.out).parent.parent / "scenes"      # job.out is OUT/jobs/<key16>
+    return Path(job.out).parent.parent / "scenes"  # job.out is OUT/jobs/<key16>
 
 
 def _installed(p: PlannedJob, result, staged: Path, start: float) -> Outcome:
@@ -104,18 +104,19 @@ def _installed(p: PlannedJob, result, staged: Path, start: float) -> Outcome:
         return Outcome(p, "failed", reason=_failure(result), seconds=time.perf_counter() - start)
     try:
         record = result.record
-        record["job"] = p.job.to_json()          # where it lives, not where it was rendered
+        record["job"] = p.job.to_json()  # where it lives, not where it was rendered
         (staged / "render.json").write_text(json.dumps(record, indent=1))
         job_files.record(staged, p.key)
         job_files.install(staged, final)
-    except Exception as e:           # noqa: BLE001 - a full disk, a missing frame: this job fails
+    except Exception as e:  # noqa: BLE001 - a full disk, a missing frame: this job fails
         shutil.rmtree(staged, ignore_errors=True)
         return Outcome(p, "failed", reason=_failure(e), seconds=time.perf_counter() - start)
     return Outcome(p, "ok", record=record, seconds=time.perf_counter() - start)
 
 
-def run_chunk(chunk: list[PlannedJob], get_renderer: Callable,
-              report: Callable[[Outcome], None] | None = None) -> list[Outcome]:
+def run_chunk(
+    chunk: list[PlannedJob], get_renderer: Callable, report: Callable[[Outcome], None] | None = None
+) -> list[Outcome]:
     """Render the jobs of one scene and backend (in a worker): a verified finished job is reused,
     the others go to the backend's render_many together, each into a staging folder moved into
     place when it is recorded. Any exception becomes that job's failed outcome."""
@@ -127,6 +128,7 @@ def run_chunk(chunk: list[PlannedJob], get_renderer: Callable,
             report(o)
 
     from renderers.base import RenderResult
+
     todo = []
     for p in chunk:
         if job_files.verify(p.job.out, p.key) is None:
@@ -139,9 +141,10 @@ def run_chunk(chunk: list[PlannedJob], get_renderer: Callable,
     try:
         renderer = _renderer(get_renderer, todo[0].job.backend)
         first = todo[0]
-        folder = interchanges.ensure(_scenes_root(first.job), first.job.scene, first.job.resolution,
-                                     first.scene.scene_hash)
-    except Exception as e:           # noqa: BLE001 - no backend or no scene: every job of it fails
+        folder = interchanges.ensure(
+            _scenes_root(first.job), first.job.scene, first.job.resolution, first.scene.scene_hash
+        )
+    except Exception as e:  # noqa: BLE001 - no backend or no scene: every job of it fails
         for p in todo:
             emit(Outcome(p, "failed", reason=_failure(e)))
         return outcomes
@@ -155,7 +158,7 @@ def run_chunk(chunk: list[PlannedJob], get_renderer: Callable,
         for job, result in renderer.render_many(jobs):
             emit(_installed(by_out.pop(job.out), result, Path(job.out), start))
             start = time.perf_counter()
-    except Exception as e:           # noqa: BLE001 - a backend that broke off: the rest fail
+    except Exception as e:  # noqa: BLE001 - a backend that broke off: the rest fail
         for where, p in by_out.items():
             shutil.rmtree(where, ignore_errors=True)
             emit(Outcome(p, "failed", reason=_failure(e)))
@@ -170,10 +173,11 @@ def run_job(planned: PlannedJob, get_renderer: Callable) -> Outcome:
 def _progress(total: int, enabled: bool):
     # A tqdm bar on a terminal, plain log lines elsewhere (pipeline/console.py).
     from pipeline.console import progress
+
     return progress(total, "render", "job", enabled)
 
 
-_REPORTS = None   # the worker's end of the queue its outcomes travel back on (set by _worker_init)
+_REPORTS = None  # the worker's end of the queue its outcomes travel back on (set by _worker_init)
 
 
 def _worker_init(reports) -> None:
@@ -183,14 +187,20 @@ def _worker_init(reports) -> None:
 
 def _run_reported(chunk: list[PlannedJob], get_renderer: Callable) -> list[str]:
     """In a worker: run a chunk, each outcome sent back as it ends; returns the jobs' keys."""
-    assert _REPORTS is not None    # the pool's initializer (_worker_init) set it
+    assert _REPORTS is not None  # the pool's initializer (_worker_init) set it
     return [o.planned.key for o in run_chunk(chunk, get_renderer, _REPORTS.put)]
 
 
 class LocalExecutor:
-    def __init__(self, workers: int = 1, get_renderer: Callable | None = None, progress: bool = True,
-                 chunk_jobs: int = CHUNK_JOBS):
+    def __init__(
+        self,
+        workers: int = 1,
+        get_renderer: Callable | None = None,
+        progress: bool = True,
+        chunk_jobs: int = CHUNK_JOBS,
+    ):
         from renderers import registry
+
         self.workers = max(1, workers)
         self.get_renderer = get_renderer or registry.get
         self.progress = progress
@@ -209,8 +219,9 @@ class LocalExecutor:
                     runnable.append(p)
             for outcome in self._run(runnable):
                 if bar:
-                    bar.set_postfix_str(f"{outcome.planned.scene.name}/{outcome.planned.job.method} "
-                                        f"{outcome.status}", refresh=False)
+                    bar.set_postfix_str(
+                        f"{outcome.planned.scene.name}/{outcome.planned.job.method} {outcome.status}", refresh=False
+                    )
                     bar.update()
                 yield outcome
         finally:
@@ -225,8 +236,9 @@ class LocalExecutor:
         while queue:
             suspects: list[PlannedJob] = []
             reports = _CONTEXT.Queue()
-            with cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=_CONTEXT,
-                                        initializer=_worker_init, initargs=(reports,)) as pool:
+            with cf.ProcessPoolExecutor(
+                max_workers=self.workers, mp_context=_CONTEXT, initializer=_worker_init, initargs=(reports,)
+            ) as pool:
                 flight: dict[cf.Future, dict[str, PlannedJob]] = {}
                 while (queue or flight) and not suspects:
                     while queue and len(flight) < self.workers:
@@ -235,7 +247,7 @@ class LocalExecutor:
                     yield from self._reported(reports, flight, block=True)
                     for fut in [f for f in flight if f.done()]:
                         yield from self._ended(fut, reports, flight, suspects)
-                    if suspects:   # the pool is unusable: every chunk still in flight is suspect
+                    if suspects:  # the pool is unusable: every chunk still in flight is suspect
                         yield from self._reported(reports, flight, block=False)
                         for left in flight.values():
                             suspects += left.values()
@@ -269,8 +281,8 @@ class LocalExecutor:
                 yield Outcome(p, "failed", reason=f"{type(e).__name__}: {e}")
             return
         deadline = time.monotonic() + 60
-        while any(k in left for k in keys):   # its last outcomes may still be on their way
-            if time.monotonic() > deadline:   # lost with their worker: rerun (a finished one is reused)
+        while any(k in left for k in keys):  # its last outcomes may still be on their way
+            if time.monotonic() > deadline:  # lost with their worker: rerun (a finished one is reused)
                 suspects += left.values()
                 break
             yield from self._reported(reports, flight, block=True)
@@ -281,5 +293,6 @@ class LocalExecutor:
             try:
                 return pool.submit(run_job, p, self.get_renderer).result()
             except cf.process.BrokenProcessPool:
-                return Outcome(p, "failed", reason="the worker process died while rendering it "
-                                                   "(crash or out of memory)")
+                return Outcome(
+                    p, "failed", reason="the worker process died while rendering it (crash or out of memory)"
+                )

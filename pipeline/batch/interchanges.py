@@ -4,6 +4,7 @@ folder moved into place whole, so a reader never sees half of one), and shared b
 that scene through Job.interchange. OUT/scenes/by-source/<source hash>-<W>x<H> names the folder a
 scene gives at a resolution, so a later batch finds it without parsing the USD stage again (the
 source hash is the scene's IR hash: it changes with any layer the stage composes)."""
+
 from __future__ import annotations
 
 import json
@@ -51,7 +52,8 @@ def ensure(root: str | Path, scene_path: str, resolution, source_hash: str | Non
                 return known
         except OSError:
             pass
-    from pipeline.usd_loader import load_scene     # only when the folder is not there yet
+    from pipeline.usd_loader import load_scene  # only when the folder is not there yet
+
     scene = load_scene(scene_path, resolution=tuple(resolution) if resolution else None)
     header, blob = interchange.scene_to_header(scene)
     final = root / header["scene_hash"]
@@ -62,11 +64,11 @@ def ensure(root: str | Path, scene_path: str, resolution, source_hash: str | Non
         try:
             (tmp / "scene.bin").write_bytes(blob)
             (tmp / "scene.json").write_text(json.dumps(header, indent=1))
-            if final.exists():           # a damaged one: set it aside, then move the new one in
+            if final.exists():  # a damaged one: set it aside, then move the new one in
                 shutil.rmtree(final, ignore_errors=True)
             try:
                 os.replace(tmp, final)
-            except OSError:              # another writer put the same content there first
+            except OSError:  # another writer put the same content there first
                 if not _valid(final):
                     raise
         finally:

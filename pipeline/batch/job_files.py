@@ -6,6 +6,7 @@ of trusted.
 
 The record is the job's marker, OUT/jobs/<key>/job.json: {"key", "status": "ok", "files":
 {name: {"bytes": size}}, "pixel_sha256": [one per frame, manifest.pixel_hash]}."""
+
 from __future__ import annotations
 
 import json
@@ -19,8 +20,8 @@ from renderers.base import RenderResult
 from .manifest import frame_hashes
 
 MARKER = "job.json"
-STAGING = ".staging-"        # OUT/jobs/.staging-<key16>-<pid>-<random>: a job being rendered
-RETIRED = ".retired-"        # a damaged folder on its way out
+STAGING = ".staging-"  # OUT/jobs/.staging-<key16>-<pid>-<random>: a job being rendered
+RETIRED = ".retired-"  # a damaged folder on its way out
 
 
 def staging_folder(final: str | Path) -> Path:
@@ -36,8 +37,7 @@ def record(folder: str | Path, key: str) -> dict:
     missing = [f.name for f in result.frames if not f.is_file()]
     if missing:
         raise RuntimeError(f"render reported frames it did not write: {', '.join(missing)}")
-    files = {p.name: {"bytes": p.stat().st_size} for p in sorted(folder.iterdir())
-             if p.is_file() and p.name != MARKER}
+    files = {p.name: {"bytes": p.stat().st_size} for p in sorted(folder.iterdir()) if p.is_file() and p.name != MARKER}
     marker = {"key": key, "status": "ok", "files": files, "pixel_sha256": frame_hashes(result.frames)}
     (folder / MARKER).write_text(json.dumps(marker, indent=1))
     return marker
@@ -82,7 +82,7 @@ def verify(folder: str | Path, key: str, pixels: bool = True) -> str | None:
     if pixels:
         try:
             hashes = frame_hashes(result.frames)
-        except Exception as e:       # noqa: BLE001 - an unreadable frame is a damaged one
+        except Exception as e:  # noqa: BLE001 - an unreadable frame is a damaged one
             return f"a frame does not read back ({type(e).__name__}: {e})"
         if hashes != marker.get("pixel_sha256"):
             return "pixels differ from those rendered"

@@ -6,14 +6,15 @@ new reference spp must not invalidate every method render). A job's output is
 OUT/jobs/<key[:16]>/; a complete one is reused (see `is_complete`, job_files.verify), which is
 also what makes a killed run resume where it stopped.
 """
+
 from __future__ import annotations
 
 import hashlib
 import json
 import shutil
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from collections.abc import Callable
 
 from renderers.base import Job, Renderer
 from renderers.params import parse_sets
@@ -22,15 +23,14 @@ from .scenes import SceneInfo, bundled_scenes, load_scene_info
 from .spec import Spec
 
 
-
 @dataclass
 class PlannedJob:
     job: Job
     key: str
     scene: SceneInfo
     backend_version: str | None
-    reference_key: str | None = None   # None: this is a reference
-    skip: str | None = None            # why it cannot run, decided before running
+    reference_key: str | None = None  # None: this is a reference
+    skip: str | None = None  # why it cannot run, decided before running
 
     @property
     def is_reference(self) -> bool:
@@ -39,8 +39,7 @@ class PlannedJob:
     @property
     def group(self) -> tuple:
         """Jobs that differ only in seed: the samples of the bias/variance split."""
-        return (self.scene.name, self.job.backend, self.job.method,
-                json.dumps(self.job.params, sort_keys=True))
+        return (self.scene.name, self.job.backend, self.job.method, json.dumps(self.job.params, sort_keys=True))
 
 
 # What a job's parameters mean. 2: screen-space lengths are pixels at 1920 wide, scaled with the
@@ -49,10 +48,18 @@ KEY_SEMANTICS = 2
 
 
 def job_key(scene_hash: str, job: Job, backend_version: str | None) -> str:
-    content = {"semantics": KEY_SEMANTICS, "scene_hash": scene_hash, "backend": job.backend, "backend_version": backend_version,
-               "method": job.method, "params": job.params, "seed": job.seed, "frames": job.frames,
-               "resolution": list(job.resolution) if job.resolution else None,
-               "spp": job.spp if job.method == "reference" else None}
+    content = {
+        "semantics": KEY_SEMANTICS,
+        "scene_hash": scene_hash,
+        "backend": job.backend,
+        "backend_version": backend_version,
+        "method": job.method,
+        "params": job.params,
+        "seed": job.seed,
+        "frames": job.frames,
+        "resolution": list(job.resolution) if job.resolution else None,
+        "spp": job.spp if job.method == "reference" else None,
+    }
     return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
 
 
@@ -63,6 +70,7 @@ def job_dir(out_root: str | Path, key: str) -> Path:
 def is_complete(out: str | Path, key: str) -> bool:
     """A finished render of this very job whose files match what was rendered (job_files.verify)."""
     from .job_files import verify
+
     return verify(out, key) is None
 
 
@@ -90,13 +98,20 @@ def _backends(spec: Spec, get_renderer, all_renderers) -> list[tuple[str, Render
     return out
 
 
-def expand(spec: Spec, out_root: str | Path = "results", *,
-           get_renderer: Callable | None = None, all_renderers: Callable | None = None,
-           scene_info: Callable[[str], SceneInfo] = load_scene_info,
-           scene_names: Callable[[], list[str]] = bundled_scenes) -> tuple[list[PlannedJob], list[str]]:
+def expand(
+    spec: Spec,
+    out_root: str | Path = "results",
+    *,
+    get_renderer: Callable | None = None,
+    all_renderers: Callable | None = None,
+    scene_info: Callable[[str], SceneInfo] = load_scene_info,
+    scene_names: Callable[[], list[str]] = bundled_scenes,
+) -> tuple[list[PlannedJob], list[str]]:
     """-> (jobs, references first; problems: scenes that could not be loaded)."""
     from renderers import registry
+
     from .executor import skip_reason
+
     get_renderer = get_renderer or registry.get
     all_renderers = all_renderers or registry.renderers
     names = scene_names() if spec.scenes == "all" else list(spec.scenes)
@@ -104,7 +119,7 @@ def expand(spec: Spec, out_root: str | Path = "results", *,
     for name in names:
         try:
             infos.append(scene_info(name))
-        except Exception as e:   # one bad scene is reported, the others run
+        except Exception as e:  # one bad scene is reported, the others run
             problems.append(f"scene {name}: {e}")
     backends = _backends(spec, get_renderer, all_renderers)
     refs, methods_jobs = [], []
@@ -120,8 +135,17 @@ def expand(spec: Spec, out_root: str | Path = "results", *,
             def planned(method, params, seed, spp, ref_key=None):
                 # A static scene's reference is the same integral every frame: render it once.
                 job_frames = 1 if method == "reference" and not info.animated else frames
-                job = Job(scene=info.path, backend=backend, method=method, out="", params=params,
-                          seed=seed, frames=job_frames, spp=spp, resolution=resolution)
+                job = Job(
+                    scene=info.path,
+                    backend=backend,
+                    method=method,
+                    out="",
+                    params=params,
+                    seed=seed,
+                    frames=job_frames,
+                    spp=spp,
+                    resolution=resolution,
+                )
                 key = job_key(info.scene_hash, job, version)
                 job.out = str(job_dir(out_root, key))
                 p = PlannedJob(job, key, info, version, ref_key)

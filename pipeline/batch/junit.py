@@ -7,6 +7,7 @@ a job_failed regression (no baseline, or failed both nights) is a failure too; a
 whose every job was skipped is <skipped>. Regressions and run problems that belong to no
 combination go to one more case, `visreuse.run` / `problems`.
 """
+
 from __future__ import annotations
 
 import platform
@@ -29,24 +30,37 @@ def build(store, run_id: int, baseline: int | None, regressions: list[Regression
     jobs = store.jobs(run_id)
     timings = store.timings(run_id)
     if not timings.empty and (timings["pass"] == "total").any():
-        timings = timings[timings["pass"] == "total"]           # passes add up to it: count once
+        timings = timings[timings["pass"] == "total"]  # passes add up to it: count once
     seconds = timings.groupby("job_key")["ms"].sum() / 1000.0 if not timings.empty else {}
     by_combo = defaultdict(list)
     for r in regressions:
         by_combo[(r.scene, r.backend, r.method)].append(r)
     run = store.run(run_id)
-    suite = ET.Element("testsuite", name=f"visreuse nightly run {run_id}", timestamp=str(run["started"]),
-                       hostname=str(run.get("host") or platform.node()))
+    suite = ET.Element(
+        "testsuite",
+        name=f"visreuse nightly run {run_id}",
+        timestamp=str(run["started"]),
+        hostname=str(run.get("host") or platform.node()),
+    )
     props = ET.SubElement(suite, "properties")
-    for key, value in (("run_id", run_id), ("baseline_run_id", baseline if baseline else "none"),
-                       ("git_revision", run.get("git_revision") or "unknown")):
+    for key, value in (
+        ("run_id", run_id),
+        ("baseline_run_id", baseline if baseline else "none"),
+        ("git_revision", run.get("git_revision") or "unknown"),
+    ):
         ET.SubElement(props, "property", name=key, value=str(value))
     for (scene, backend, method), group in jobs.groupby(["scene", "backend", "method"], sort=True):
-        case = _case(suite, f"visreuse.{scene}.{backend}", method,
-                     sum(float(seconds.get(k, 0.0)) for k in group.key) if len(seconds) else 0.0)
+        case = _case(
+            suite,
+            f"visreuse.{scene}.{backend}",
+            method,
+            sum(float(seconds.get(k, 0.0)) for k in group.key) if len(seconds) else 0.0,
+        )
         found = by_combo.pop((scene, backend, method), [])
         for r in found:
-            _fail(case, r.kind, r.message, f"seed {r.seed}, params {r.params}: {r.message}" if r.seed is not None else "")
+            _fail(
+                case, r.kind, r.message, f"seed {r.seed}, params {r.params}: {r.message}" if r.seed is not None else ""
+            )
         regressed = {(r.seed, r.params) for r in found if r.kind == "job_failed"}
         for job in group.itertuples():
             if job.status == "failed" and (job.seed, job.params) not in regressed:
@@ -62,13 +76,15 @@ def build(store, run_id: int, baseline: int | None, regressions: list[Regression
         for text in problems:
             _fail(case, "problem", text)
     cases = suite.findall("testcase")
-    suite.set("tests", str(len(cases)))
-    suite.set("failures", str(sum(len(c.findall("failure")) for c in cases)))
+    tests = str(len(cases))
+    failures = str(sum(len(c.findall("failure")) for c in cases))
+    seconds = f"{sum(float(c.get('time') or 0.0) for c in cases):.3f}"
+    suite.set("tests", tests)
+    suite.set("failures", failures)
     suite.set("errors", "0")
     suite.set("skipped", str(sum(len(c.findall("skipped")) for c in cases)))
-    suite.set("time", f"{sum(float(c.get('time')) for c in cases):.3f}")
-    root = ET.Element("testsuites", name="visreuse nightly", tests=suite.get("tests"),
-                      failures=suite.get("failures"), errors="0", time=suite.get("time"))
+    suite.set("time", seconds)
+    root = ET.Element("testsuites", name="visreuse nightly", tests=tests, failures=failures, errors="0", time=seconds)
     root.append(suite)
     ET.indent(root)
     return ET.ElementTree(root)

@@ -3,6 +3,7 @@ OUT/.visreuse-run.lock for as long as it writes jobs, interchanges, the store an
 The lock file says who holds it (pid, host, start time), so a second run can say whom it waits
 for, or, with wait=False, refuse naming them. The kernel drops the lock when its holder dies
 (SIGKILL included): a killed run never leaves the folder locked."""
+
 from __future__ import annotations
 
 import fcntl
@@ -10,10 +11,10 @@ import json
 import os
 import platform
 import sys
-from contextlib import contextmanager
-from datetime import datetime, UTC
-from pathlib import Path
 from collections.abc import Iterator
+from contextlib import contextmanager
+from datetime import UTC, datetime
+from pathlib import Path
 
 NAME = ".visreuse-run.lock"
 
@@ -30,8 +31,9 @@ def _holder(fd: int) -> str:
         info = {}
     if not info:
         return "another run (no details)"
-    return (f"pid {info.get('pid')} on {info.get('host')}, started {info.get('started')}"
-            + (f" ({info['command']})" if info.get("command") else ""))
+    return f"pid {info.get('pid')} on {info.get('host')}, started {info.get('started')}" + (
+        f" ({info['command']})" if info.get("command") else ""
+    )
 
 
 @contextmanager
@@ -48,18 +50,24 @@ def results_lock(out_root: str | Path, wait: bool = True, say=None) -> Iterator[
         except BlockingIOError:
             holder = _holder(fd)
             if not wait:
-                raise ResultsFolderBusy(f"results folder {out_root} is in use by {holder} "
-                                        f"(lock {path}); run again when it ends, or without --no-wait "
-                                        f"to wait for it") from None
+                raise ResultsFolderBusy(
+                    f"results folder {out_root} is in use by {holder} "
+                    f"(lock {path}); run again when it ends, or without --no-wait "
+                    f"to wait for it"
+                ) from None
             (say or (lambda t: print(t, file=sys.stderr, flush=True)))(
-                f"visreuse: waiting for results folder {out_root}: in use by {holder}")
+                f"visreuse: waiting for results folder {out_root}: in use by {holder}"
+            )
             fcntl.flock(fd, fcntl.LOCK_EX)
-        info = {"pid": os.getpid(), "host": platform.node(),
-                "started": datetime.now(UTC).isoformat(timespec="seconds"),
-                "command": " ".join(sys.argv[:3])}
+        info = {
+            "pid": os.getpid(),
+            "host": platform.node(),
+            "started": datetime.now(UTC).isoformat(timespec="seconds"),
+            "command": " ".join(sys.argv[:3]),
+        }
         os.ftruncate(fd, 0)
         os.lseek(fd, 0, os.SEEK_SET)
         os.write(fd, json.dumps(info).encode())
         yield path
     finally:
-        os.close(fd)      # releases the lock
+        os.close(fd)  # releases the lock

@@ -6,12 +6,13 @@ the store's runs.manifest). Pixel hashes are of the float32 RGB arrays read back
 read_exr, not of the EXR files: the header carries metadata (the job, its output folder,
 the git revision) that changes while the pixels do not.
 """
+
 from __future__ import annotations
 
 import dataclasses
 import hashlib
 import json
-from datetime import datetime, UTC
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -52,14 +53,29 @@ def _resolved_spec(spec) -> dict:
 def job_entry(planned, outcome) -> dict:
     """One job: what it is (enough to render it again) and what it gave."""
     from renderers.base import RenderResult
+
     job = planned.job
-    entry = {"key": planned.key, "scene": planned.scene.name, "scene_path": str(job.scene),
-             "scene_hash": planned.scene.scene_hash, "backend": job.backend,
-             "backend_version": planned.backend_version, "method": job.method, "params": job.params,
-             "seed": job.seed, "frames": job.frames, "spp": job.spp,
-             "resolution": list(job.resolution) if job.resolution else None,
-             "reference_key": planned.reference_key, "status": outcome.status, "reason": outcome.reason,
-             "cached": outcome.cached, "out": str(job.out), "frame_files": [], "pixel_sha256": []}
+    entry = {
+        "key": planned.key,
+        "scene": planned.scene.name,
+        "scene_path": str(job.scene),
+        "scene_hash": planned.scene.scene_hash,
+        "backend": job.backend,
+        "backend_version": planned.backend_version,
+        "method": job.method,
+        "params": job.params,
+        "seed": job.seed,
+        "frames": job.frames,
+        "spp": job.spp,
+        "resolution": list(job.resolution) if job.resolution else None,
+        "reference_key": planned.reference_key,
+        "status": outcome.status,
+        "reason": outcome.reason,
+        "cached": outcome.cached,
+        "out": str(job.out),
+        "frame_files": [],
+        "pixel_sha256": [],
+    }
     if outcome.status == "ok":
         result = RenderResult.load(job.out)
         entry["frame_files"] = [f.name for f in result.frames]
@@ -81,15 +97,22 @@ def build(run_id: int, spec, outcomes: list, backend_versions: dict) -> dict:
     scenes: dict[str, dict] = {}
     for o in outcomes:
         info = o.planned.scene
-        scenes.setdefault(info.name, {"path": info.path, "usda_sha256": file_sha256(info.path),
-                                      "scene_hash": info.scene_hash})
-    return {"format": FORMAT, "run_id": run_id,
-            "created": datetime.now(UTC).isoformat(timespec="seconds"),
-            "git_revision": provenance.git_revision(), "host": provenance.host(),
-            "package_versions": provenance.package_versions(), "backend_versions": backend_versions,
-            "spec": {"source": spec.source, "raw": spec.raw, "resolved": _resolved_spec(spec)},
-            "seeds": {"methods": list(spec.seeds), "reference": spec.reference_seed},
-            "scenes": scenes, "jobs": [job_entry(o.planned, o) for o in outcomes]}
+        scenes.setdefault(
+            info.name, {"path": info.path, "usda_sha256": file_sha256(info.path), "scene_hash": info.scene_hash}
+        )
+    return {
+        "format": FORMAT,
+        "run_id": run_id,
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
+        "git_revision": provenance.git_revision(),
+        "host": provenance.host(),
+        "package_versions": provenance.package_versions(),
+        "backend_versions": backend_versions,
+        "spec": {"source": spec.source, "raw": spec.raw, "resolved": _resolved_spec(spec)},
+        "seeds": {"methods": list(spec.seeds), "reference": spec.reference_seed},
+        "scenes": scenes,
+        "jobs": [job_entry(o.planned, o) for o in outcomes],
+    }
 
 
 def write(manifest: dict, folder: str | Path) -> Path:

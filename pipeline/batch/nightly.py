@@ -28,6 +28,7 @@ Regressions (kind: what):
                   small cornell's mean); a 2% bias in one backend is caught, where the former
                   rule (xref.rmspe above the job's own RMSPE by 0.25) missed a 10% one.
 """
+
 from __future__ import annotations
 
 import json
@@ -61,8 +62,9 @@ class Thresholds:
         known = {f.name for f in fields(cls)}
         unknown = set(raw) - known
         if unknown:
-            raise ValueError(f"{path}: unknown thresholds {', '.join(sorted(unknown))}; known: "
-                             f"{', '.join(sorted(known))}")
+            raise ValueError(
+                f"{path}: unknown thresholds {', '.join(sorted(unknown))}; known: {', '.join(sorted(known))}"
+            )
         return cls(**{k: float(v) for k, v in raw.items()})
 
 
@@ -107,13 +109,15 @@ def _jobs_with_metrics(store, run_id: int) -> pd.DataFrame:
     wide = store.metrics_wide(run_id)
     if wide.empty:
         return jobs.assign(job_key=jobs.key)
-    return jobs.merge(wide.drop(columns=[c for c in IDENTITY if c in wide]), left_on="key",
-                      right_on="job_key", how="left")
+    return jobs.merge(
+        wide.drop(columns=[c for c in IDENTITY if c in wide]), left_on="key", right_on="job_key", how="left"
+    )
 
 
 def _label(row) -> str:
     params = json.loads(row["params"]) if isinstance(row["params"], str) else row["params"]
     from renderers.params import parse_sets
+
     default = parse_sets({})
     changed = {k: v for k, v in params.items() if default.get(k) != v}
     extra = " " + ",".join(f"{k}={v}" for k, v in sorted(changed.items())) if changed else ""
@@ -138,16 +142,22 @@ def _seed_differences(rows: pd.DataFrame, base: pd.DataFrame) -> Difference | No
     for _, r in rows.iterrows():
         mine, se = _get(r, "xref.rel_mean_error"), _get(r, "xref.rel_mean_error_se")
         other = base_by_seed.get(int(r["seed"]))
-        theirs = 0.0 if r["method"] == "reference" else (_get(other, "xref.rel_mean_error") if other is not None else None)
-        their_se = 0.0 if r["method"] == "reference" else (_get(other, "xref.rel_mean_error_se") if other is not None else None)
+        theirs = (
+            0.0 if r["method"] == "reference" else (_get(other, "xref.rel_mean_error") if other is not None else None)
+        )
+        their_se = (
+            0.0
+            if r["method"] == "reference"
+            else (_get(other, "xref.rel_mean_error_se") if other is not None else None)
+        )
         if mine is None or se is None or theirs is None or their_se is None:
             continue
         d.append(mine - theirs)
-        var.append(se ** 2 + their_se ** 2)
+        var.append(se**2 + their_se**2)
     if not d:
         return None
     n, mean = len(d), sum(d) / len(d)
-    if n >= 3:      # paired by seed: the spread of d over seeds (the backends share the random numbers)
+    if n >= 3:  # paired by seed: the spread of d over seeds (the backends share the random numbers)
         se = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1) / n)
         return Difference(mean, se, n, float("nan"))
     units = int(min(_get(r, "xref.units") or 2 for _, r in rows.iterrows()))
@@ -177,15 +187,35 @@ def compare(store, run_id: int, baseline_id: int | None, t: Thresholds) -> list[
     found: list[Regression] = []
 
     def add(kind, row, message, metric=None, before=None, after=None):
-        found.append(Regression(kind, f"{_label(row)}: {message}", row["key"], row["scene"], row["backend"],
-                                row["method"], row["params"], int(row["seed"]), metric, before, after))
+        found.append(
+            Regression(
+                kind,
+                f"{_label(row)}: {message}",
+                row["key"],
+                row["scene"],
+                row["backend"],
+                row["method"],
+                row["params"],
+                int(row["seed"]),
+                metric,
+                before,
+                after,
+            )
+        )
 
-    for _, row in cur.iterrows():       # no baseline needed for these two
+    for _, row in cur.iterrows():  # no baseline needed for these two
         if row["status"] == "ok" and _finite(_get(row, "metrics_failed")):
             add("metrics_failed", row, "metrics could not be computed", "metrics_failed")
     for row, d, q in cross_backend_disagreements(cur, t):
-        add("cross_backend", row, f"whole-image mean differs from {CROSS_BACKEND}'s by {d.describe()} "
-            f"(beyond ±{t.xref_margin:.1%}, BH q = {q:.2g})", "xref.rel_mean_error", 0.0, d.mean)
+        add(
+            "cross_backend",
+            row,
+            f"whole-image mean differs from {CROSS_BACKEND}'s by {d.describe()} "
+            f"(beyond ±{t.xref_margin:.1%}, BH q = {q:.2g})",
+            "xref.rel_mean_error",
+            0.0,
+            d.mean,
+        )
     if baseline_id is None:
         return found
     base = _jobs_with_metrics(store, baseline_id)
@@ -197,7 +227,7 @@ def compare(store, run_id: int, baseline_id: int | None, t: Thresholds) -> list[
             continue
         row = now_by_id.get(tuple(b[c] for c in IDENTITY))
         if row is None:
-            continue            # the spec is the same, so only a lost scene does this: a run problem
+            continue  # the spec is the same, so only a lost scene does this: a run problem
         if row["status"] != "ok":
             add("job_failed", row, f"was ok in run {baseline_id}, now {row['status']}: {row['reason']}")
             continue
@@ -207,13 +237,30 @@ def compare(store, run_id: int, baseline_id: int | None, t: Thresholds) -> list[
                 add("nan", row, f"{name} was {before:.4g} in run {baseline_id}, now NaN or missing", name, before)
         before, after = _get(b, "rmspe"), _get(row, "rmspe")
         if before and after is not None and (after - before) / before > t.rmspe_rel:
-            add("rmspe", row, f"rmspe {before:.4f} -> {after:.4f} (+{(after - before) / before:.0%}, "
-                f"threshold {t.rmspe_rel:.0%})", "rmspe", before, after)
+            add(
+                "rmspe",
+                row,
+                f"rmspe {before:.4f} -> {after:.4f} (+{(after - before) / before:.0%}, threshold {t.rmspe_rel:.0%})",
+                "rmspe",
+                before,
+                after,
+            )
         before, after = _get(b, "ms_frame"), _get(row, "ms_frame")
-        if before and after is not None and (after - before) / before > t.ms_frame_rel \
-                and after - before > t.ms_frame_min_ms:
-            add("ms_frame", row, f"ms_frame {before:.2f} -> {after:.2f} (+{(after - before) / before:.0%}, "
-                f"threshold {t.ms_frame_rel:.0%})", "ms_frame", before, after)
+        if (
+            before
+            and after is not None
+            and (after - before) / before > t.ms_frame_rel
+            and after - before > t.ms_frame_min_ms
+        ):
+            add(
+                "ms_frame",
+                row,
+                f"ms_frame {before:.2f} -> {after:.2f} (+{(after - before) / before:.0%}, "
+                f"threshold {t.ms_frame_rel:.0%})",
+                "ms_frame",
+                before,
+                after,
+            )
     return found
 
 

@@ -2,17 +2,18 @@
 images are the same.
 
 Verdicts: "bitwise" (every frame's pixel hash equal: expected on the same backend build and
-machine; DESIGN.md "Determinism"), "statistical" (the hashes differ but every frame is shown to
+machine; docs/architecture.md "Determinism"), "statistical" (the hashes differ but every frame is shown to
 agree: see `frames_agree`), "differs", "undecided" (the images are too noisy to show either:
 not a reproduction), "failed" (the render failed now), "not run" (the job was not ok in the
 manifest: there is nothing to compare with).
 """
+
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from collections.abc import Callable
 
 import numpy as np
 
@@ -62,13 +63,28 @@ class Reproduction:
 def planned_job(entry: dict, out_root: Path) -> PlannedJob:
     """A manifest job as the executors take it; the key and folder are the manifest's."""
     from renderers.base import Job
+
     from .jobs import job_dir
+
     resolution = tuple(entry["resolution"]) if entry.get("resolution") else None
-    job = Job(scene=entry["scene_path"], backend=entry["backend"], method=entry["method"],
-              out=str(job_dir(out_root, entry["key"])), params=entry["params"], seed=entry["seed"],
-              frames=entry["frames"], spp=entry["spp"], resolution=resolution)
-    info = SceneInfo(name=entry["scene"], path=entry["scene_path"], scene_hash=entry["scene_hash"],
-                     frames=entry["frames"] or 1, resolution=resolution or (0, 0))
+    job = Job(
+        scene=entry["scene_path"],
+        backend=entry["backend"],
+        method=entry["method"],
+        out=str(job_dir(out_root, entry["key"])),
+        params=entry["params"],
+        seed=entry["seed"],
+        frames=entry["frames"],
+        spp=entry["spp"],
+        resolution=resolution,
+    )
+    info = SceneInfo(
+        name=entry["scene"],
+        path=entry["scene_path"],
+        scene_hash=entry["scene_hash"],
+        frames=entry["frames"] or 1,
+        resolution=resolution or (0, 0),
+    )
     return PlannedJob(job, entry["key"], info, entry.get("backend_version"), entry.get("reference_key"))
 
 
@@ -84,8 +100,13 @@ def frames_agree(old, new, margin: float = MARGIN) -> tuple[str, str]:
     if with_var:
         block = max(1, min(ZTEST_BLOCK, *old.rgb.shape[:2]))
         for c, name in enumerate("RGB"):
-            r = block_ztest(new.rgb[None, ..., c], old.rgb[..., c], old.var[..., c] + new.var[..., c],
-                            block=block, alpha=ZTEST_ALPHA)
+            r = block_ztest(
+                new.rgb[None, ..., c],
+                old.rgb[..., c],
+                old.var[..., c] + new.var[..., c],
+                block=block,
+                alpha=ZTEST_ALPHA,
+            )
             if r.passed_fraction < 1.0:
                 return "differs", f"block Z-test {name}: |z| {r.worst:.2f} > {r.threshold:.2f}"
     d = mean_difference(new.rgb, old.rgb, new.var if with_var else None, old.var if with_var else None)
@@ -119,6 +140,7 @@ def compare(entry: dict, new_files: list[Path], margin: float = MARGIN) -> tuple
 def environment_warnings(m: dict, get_renderer: Callable) -> list[str]:
     """What differs from where the manifest was made (each can explain a non-bitwise result)."""
     from .scenes import load_scene_info
+
     out = []
     here = {"git revision": provenance.git_revision(), "host": provenance.host()}
     for what, now in here.items():
@@ -128,13 +150,16 @@ def environment_warnings(m: dict, get_renderer: Callable) -> list[str]:
     for backend, was in sorted((m.get("backend_versions") or {}).items()):
         try:
             now = get_renderer(backend).version()
-        except Exception as e:     # a missing backend fails its jobs; say why here once
+        except Exception as e:  # a missing backend fails its jobs; say why here once
             now = f"unavailable ({e})"
         if was != now:
             out.append(f"backend {backend} version differs: manifest {was}, here {now}")
     pkgs_now = provenance.package_versions()
-    changed = [f"{k} {v} -> {pkgs_now.get(k)}" for k, v in sorted(m.get("package_versions", {}).items())
-               if pkgs_now.get(k) != v]
+    changed = [
+        f"{k} {v} -> {pkgs_now.get(k)}"
+        for k, v in sorted(m.get("package_versions", {}).items())
+        if pkgs_now.get(k) != v
+    ]
     if changed:
         out.append("package versions differ: " + ", ".join(changed))
     for name, s in sorted(m.get("scenes", {}).items()):
@@ -148,11 +173,19 @@ def environment_warnings(m: dict, get_renderer: Callable) -> list[str]:
     return out
 
 
-def reproduce(manifest_path: str | Path, out_root: str | Path, *, executor=None,
-              get_renderer: Callable | None = None, margin: float = MARGIN) -> Reproduction:
+def reproduce(
+    manifest_path: str | Path,
+    out_root: str | Path,
+    *,
+    executor=None,
+    get_renderer: Callable | None = None,
+    margin: float = MARGIN,
+) -> Reproduction:
     from renderers import registry
     from renderers.base import RenderResult
+
     from .executor import LocalExecutor
+
     get_renderer = get_renderer or registry.get
     m = manifest_mod.load(manifest_path)
     out_root = Path(out_root)
@@ -161,11 +194,20 @@ def reproduce(manifest_path: str | Path, out_root: str | Path, *, executor=None,
     checks, runnable = [], []
     for e in m["jobs"]:
         if e["status"] != "ok":
-            checks.append(JobCheck(e["key"], e["scene"], e["backend"], e["method"], e["seed"], "not run",
-                                   f"{e['status']} in the manifest"))
+            checks.append(
+                JobCheck(
+                    e["key"],
+                    e["scene"],
+                    e["backend"],
+                    e["method"],
+                    e["seed"],
+                    "not run",
+                    f"{e['status']} in the manifest",
+                )
+            )
             continue
         p = planned_job(e, out_root)
-        clear_partial(p.job.out)     # a fresh render, never a cached one from an earlier reproduce
+        clear_partial(p.job.out)  # a fresh render, never a cached one from an earlier reproduce
         runnable.append(p)
     executor = executor or LocalExecutor(1, get_renderer=get_renderer, progress=False)
     for o in executor.map(runnable):
@@ -175,16 +217,24 @@ def reproduce(manifest_path: str | Path, out_root: str | Path, *, executor=None,
         else:
             try:
                 verdict, detail = compare(e, RenderResult.load(o.planned.job.out).frames, margin)
-            except Exception as ex:    # an unreadable image is this job's failure, not the command's
+            except Exception as ex:  # an unreadable image is this job's failure, not the command's
                 verdict, detail = "failed", f"{type(ex).__name__}: {ex}"
         checks.append(JobCheck(e["key"], e["scene"], e["backend"], e["method"], e["seed"], verdict, detail))
     order = {k: i for i, k in enumerate(entries)}
     checks.sort(key=lambda c: order[c.key])
     result = Reproduction(checks, warnings, out_root)
     out_root.mkdir(parents=True, exist_ok=True)
-    (out_root / "reproduce.json").write_text(json.dumps(
-        {"manifest": str(manifest_path), "warnings": warnings, "ok": result.ok,
-         "jobs": [asdict(c) for c in checks]}, indent=1))
+    (out_root / "reproduce.json").write_text(
+        json.dumps(
+            {
+                "manifest": str(manifest_path),
+                "warnings": warnings,
+                "ok": result.ok,
+                "jobs": [asdict(c) for c in checks],
+            },
+            indent=1,
+        )
+    )
     return result
 
 

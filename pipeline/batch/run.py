@@ -1,16 +1,17 @@
 """One batch, end to end: spec -> jobs -> executor -> store (+ metrics as jobs finish)."""
+
 from __future__ import annotations
 
 import dataclasses
 import logging
 import platform
-import sys
 from pathlib import Path
 
 from pipeline import provenance
 from pipeline.store import Store
 
-from . import job_files, manifest as manifest_mod
+from . import job_files
+from . import manifest as manifest_mod
 from .evaluate import Evaluator
 from .executor import Executor, LocalExecutor
 from .jobs import expand
@@ -19,6 +20,7 @@ from .sequential import stage_two
 from .spec import Spec
 
 log = logging.getLogger(__name__)
+
 
 @dataclasses.dataclass
 class BatchSummary:
@@ -36,15 +38,24 @@ def run_folder(out_root: str | Path, run_id: int) -> Path:
     return Path(out_root) / "reports" / f"run-{run_id}"
 
 
-def run_batch(spec: Spec, store_path: str | Path, out_root: str | Path, *, workers: int = 1,
-              executor: Executor | None = None, progress: bool = True, reports_root: str | Path | None = None,
-              wait: bool = True, **expand_kwargs) -> BatchSummary:
+def run_batch(
+    spec: Spec,
+    store_path: str | Path,
+    out_root: str | Path,
+    *,
+    workers: int = 1,
+    executor: Executor | None = None,
+    progress: bool = True,
+    reports_root: str | Path | None = None,
+    wait: bool = True,
+    **expand_kwargs,
+) -> BatchSummary:
     """expand_kwargs go to jobs.expand (get_renderer, all_renderers, scene_info, scene_names).
     The manifest goes to run_folder(reports_root or out_root, run id). The run holds the results
     folder's lock (lock.results_lock) throughout: a second run on it waits, or with wait=False
     raises lock.ResultsFolderBusy."""
     with results_lock(out_root, wait=wait):
-        job_files.clean_stale(Path(out_root) / "jobs")   # what a killed run left half-rendered
+        job_files.clean_stale(Path(out_root) / "jobs")  # what a killed run left half-rendered
         return _run_locked(spec, store_path, out_root, workers, executor, progress, reports_root, expand_kwargs)
 
 
@@ -57,35 +68,60 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
         versions.setdefault(p.job.backend, p.backend_version)
     counts = {"ok": 0, "failed": 0, "skipped": 0, "cached": 0}
     with Store(store_path) as store:
-        run_id = store.start_run(spec.raw | {"_source": spec.source}, versions, provenance.package_versions(),
-                                 provenance.git_revision(), platform.node())
+        run_id = store.start_run(
+            spec.raw | {"_source": spec.source},
+            versions,
+            provenance.package_versions(),
+            provenance.git_revision(),
+            platform.node(),
+        )
         for info in {p.scene.name: p.scene for p in jobs}.values():
-            store.record_scene(run_id, info.name, info.path, info.scene_hash, info.animated,
-                               info.plan, info.plan_text)
+            store.record_scene(run_id, info.name, info.path, info.scene_hash, info.animated, info.plan, info.plan_text)
         evaluator = Evaluator(store, run_id, cross_reference=spec.cross_reference)
         outcomes = []
 
         def record(o):
             p = o.planned
             # Recorded the moment it finishes: a kill after this line loses nothing of it.
-            store.record_job(run_id, p.key, scene=p.scene.name, backend=p.job.backend, method=p.job.method,
-                             params=p.job.params, seed=p.job.seed, frames=p.job.frames, status=o.status,
-                             reason=o.reason, out=p.job.out, scene_hash=p.scene.scene_hash,
-                             backend_version=p.backend_version, cached=o.cached)
+            store.record_job(
+                run_id,
+                p.key,
+                scene=p.scene.name,
+                backend=p.job.backend,
+                method=p.job.method,
+                params=p.job.params,
+                seed=p.job.seed,
+                frames=p.job.frames,
+                status=o.status,
+                reason=o.reason,
+                out=p.job.out,
+                scene_hash=p.scene.scene_hash,
+                backend_version=p.backend_version,
+                cached=o.cached,
+            )
             if o.status == "ok":
                 store.record_timings(run_id, p.key, o.record)
             outcomes.append(o)
             counts[o.status] += 1
             counts["cached"] += int(o.cached)
             if o.status == "failed":
-                log.warning("job failed: %s/%s/%s seed %s: %s", p.scene.name, p.job.backend, p.job.method,
-                            p.job.seed, o.reason)
+                log.warning(
+                    "job failed: %s/%s/%s seed %s: %s", p.scene.name, p.job.backend, p.job.method, p.job.seed, o.reason
+                )
             evaluator.add(o)
+
         for o in executor.map(jobs):
             record(o)
-        if spec.sequential_seeds:     # a second stage for the verdicts the first left undecided
-            more = stage_two(spec, jobs, store, run_id, lambda seeds: expand(
-                dataclasses.replace(spec, seeds=seeds, seeds_by_backend={}), out_root, **expand_kwargs)[0])
+        if spec.sequential_seeds:  # a second stage for the verdicts the first left undecided
+            more = stage_two(
+                spec,
+                jobs,
+                store,
+                run_id,
+                lambda seeds: expand(
+                    dataclasses.replace(spec, seeds=seeds, seeds_by_backend={}), out_root, **expand_kwargs
+                )[0],
+            )
             for o in executor.map(more):
                 record(o)
         evaluator.finish()
@@ -93,9 +129,10 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
         write_failures = list(evaluator.errors)
         for text in problems:
             store.record_problem(run_id, text)
-        try:   # a manifest that cannot be written is a problem of the run, not a lost batch
-            manifest = manifest_mod.write(manifest_mod.build(run_id, spec, outcomes, versions),
-                                          run_folder(reports_root or out_root, run_id))
+        try:  # a manifest that cannot be written is a problem of the run, not a lost batch
+            manifest = manifest_mod.write(
+                manifest_mod.build(run_id, spec, outcomes, versions), run_folder(reports_root or out_root, run_id)
+            )
             store.set_manifest(run_id, manifest)
         except Exception as e:
             manifest = None

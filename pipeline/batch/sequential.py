@@ -8,6 +8,7 @@ after stage 2 on all seeds), each look at ALPHA / 2 (Benjamini-Hochberg's FDR q 
 matrix), so by the union bound a claim's chance of a wrong ✓ or ✗ over both looks is at most
 ALPHA, and the matrix's false discovery rate at most q. One-stage runs decide at ALPHA.
 """
+
 from __future__ import annotations
 
 import json
@@ -29,8 +30,10 @@ def design_note(spec_raw: dict) -> str:
     if not is_two_stage(spec_raw):
         return f"One stage: every verdict decided once at {ALPHA:.0%}."
     extra = len(spec_raw["sequential"]["seeds"])
-    return (f"Two stages: verdicts the first seeds left undecided got up to {extra} more; each look at "
-            f"{ALPHA / 2:.1%} (BH FDR {ALPHA / 2:.1%}), so a verdict's error over both is at most {ALPHA:.0%}.")
+    return (
+        f"Two stages: verdicts the first seeds left undecided got up to {extra} more; each look at "
+        f"{ALPHA / 2:.1%} (BH FDR {ALPHA / 2:.1%}), so a verdict's error over both is at most {ALPHA:.0%}."
+    )
 
 
 def undecided_groups(store, run_id: int, default_params: str) -> set[tuple[str, str, str]]:
@@ -38,8 +41,11 @@ def undecided_groups(store, run_id: int, default_params: str) -> set[tuple[str, 
     jobs = store.jobs(run_id).rename(columns={"key": "job_key"})
     wide = store.metrics_wide(run_id)
     if not wide.empty:
-        jobs = jobs.merge(wide.drop(columns=[c for c in ("scene", "backend", "method", "params", "seed") if c in wide]),
-                          on="job_key", how="left")
+        jobs = jobs.merge(
+            wide.drop(columns=[c for c in ("scene", "backend", "method", "params", "seed") if c in wide]),
+            on="job_key",
+            how="left",
+        )
     rows = per_seed_rows(jobs, store.scenes(run_id))
     found = verdicts(rows, default_params, lambda p: p, alpha=ALPHA / 2)
     return {(v["scene"], v["backend"], v["params"]) for v in found if v["ok"] is None}
@@ -52,6 +58,7 @@ def stage_two(spec, planned: list, store, run_id: int, expand_stage) -> list:
     if not spec.sequential_seeds:
         return []
     from renderers.params import parse_sets
+
     default = json.dumps(parse_sets({}), sort_keys=True)
     wanted = undecided_groups(store, run_id, default)
     if not wanted:

@@ -10,6 +10,7 @@ backends = [...] (a second stage: those seeds for the verdict groups the first s
 undecided; pipeline/batch/sequential.py), cross_reference = backend name (whose reference
 every other backend's images are compared with; default "embree").
 """
+
 from __future__ import annotations
 
 import itertools
@@ -29,8 +30,8 @@ class SpecError(ValueError):
 @dataclass
 class Sweep:
     name: str
-    values: dict[str, list]              # key -> values
-    methods: tuple[str, ...] | None      # None: every method
+    values: dict[str, list]  # key -> values
+    methods: tuple[str, ...] | None  # None: every method
 
     def points(self) -> list[dict]:
         keys = sorted(self.values)
@@ -49,10 +50,10 @@ class Spec:
     reference_seed: int = 1000
     params: dict = field(default_factory=dict)
     sweeps: list[Sweep] = field(default_factory=list)
-    cross_reference: str = "embree"       # the backend whose reference the others are held to
+    cross_reference: str = "embree"  # the backend whose reference the others are held to
     seeds_by_backend: dict[str, list[int]] = field(default_factory=dict)
-    sequential_seeds: list[int] = field(default_factory=list)      # empty: one stage
-    sequential_backends: list[str] | None = None                     # None: every backend
+    sequential_seeds: list[int] = field(default_factory=list)  # empty: one stage
+    sequential_backends: list[str] | None = None  # None: every backend
     source: str = "<default>"
     raw: dict = field(default_factory=dict)
 
@@ -87,9 +88,23 @@ def _list_or_word(raw: dict, key: str, word: str, default):
 
 
 def parse(raw: dict, source: str = "<string>") -> Spec:
-    known = {"scenes", "backends", "methods", "seeds", "frames", "resolution", "reference",
-             "params", "sweep", "sweeps", "name", "description", "seeds_by_backend", "sequential",
-             "cross_reference"}
+    known = {
+        "scenes",
+        "backends",
+        "methods",
+        "seeds",
+        "frames",
+        "resolution",
+        "reference",
+        "params",
+        "sweep",
+        "sweeps",
+        "name",
+        "description",
+        "seeds_by_backend",
+        "sequential",
+        "cross_reference",
+    }
     unknown = set(raw) - known
     if unknown:
         raise SpecError(f"{source}: unknown keys {', '.join(sorted(unknown))}")
@@ -103,7 +118,8 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
         raise SpecError(f"{source}: seeds must be a non-empty list of integers")
     by_backend = raw.get("seeds_by_backend", {})
     if not isinstance(by_backend, dict) or not all(
-            isinstance(v, list) and v and all(isinstance(s, int) for s in v) for v in by_backend.values()):
+        isinstance(v, list) and v and all(isinstance(s, int) for s in v) for v in by_backend.values()
+    ):
         raise SpecError(f"{source}: seeds_by_backend: expected backend = [seeds] (non-empty lists of integers)")
     sequential = raw.get("sequential", {})
     stage_two = sequential.get("seeds", [])
@@ -129,16 +145,26 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
         sweeps.append(_sweep("", raw["sweep"], source))
     for name, table in raw.get("sweeps", {}).items():
         sweeps.append(_sweep(name, table, source))
-    spec = Spec(scenes=_list_or_word(raw, "scenes", "all", "all"),
-                backends=_list_or_word(raw, "backends", "available", "available"),
-                methods=methods, seeds=list(seeds), frames=frames, resolution=resolution,
-                reference_spp=int(reference.get("spp", 256)), reference_seed=int(reference.get("seed", 1000)),
-                params=dict(raw.get("params", {})), sweeps=sweeps, seeds_by_backend=dict(by_backend),
-                sequential_seeds=list(stage_two), sequential_backends=sequential.get("backends"),
-                cross_reference=cross_reference,
-                source=source, raw=raw)
-    try:   # fail on a bad parameter now, not in the middle of a batch
-        for m in (methods if isinstance(methods, list) else METHODS):
+    spec = Spec(
+        scenes=_list_or_word(raw, "scenes", "all", "all"),
+        backends=_list_or_word(raw, "backends", "available", "available"),
+        methods=methods,
+        seeds=list(seeds),
+        frames=frames,
+        resolution=resolution,
+        reference_spp=int(reference.get("spp", 256)),
+        reference_seed=int(reference.get("seed", 1000)),
+        params=dict(raw.get("params", {})),
+        sweeps=sweeps,
+        seeds_by_backend=dict(by_backend),
+        sequential_seeds=list(stage_two),
+        sequential_backends=sequential.get("backends"),
+        cross_reference=cross_reference,
+        source=source,
+        raw=raw,
+    )
+    try:  # fail on a bad parameter now, not in the middle of a batch
+        for m in methods if isinstance(methods, list) else METHODS:
             spec.param_sets(m)
     except ParameterError as e:
         raise SpecError(f"{source}: {e}") from None

@@ -17,6 +17,7 @@ The second, larger resolution runs the defaults and the ray-budget axis only: it
 cost grows with pixels without doubling the whole grid. Each resolution is its own Spec (a
 spec has one resolution), hence its own run in the store.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -47,32 +48,62 @@ def _toml_list(values) -> str:
     return "[" + ", ".join(repr(v) if not isinstance(v, str) else f'"{v}"' for v in values) + "]"
 
 
-def sweep_toml(scene: str, backend: str, resolution: tuple[int, int], size: SweepSize, *,
-               seeds: int, frames: int | None, full_grid: bool, methods: list[str] | None = None) -> str:
-    lines = [f'name = "sweep {scene} {resolution[0]}x{resolution[1]}"',
-             f"scenes = {_toml_list([scene])}", f"backends = {_toml_list([backend])}",
-             f"methods = {_toml_list(methods)}" if methods else 'methods = "plan"',
-             f"seeds = {_toml_list(list(range(seeds)))}", f"frames = {frames or size.frames}",
-             f"resolution = {_toml_list(list(resolution))}",
-             "[reference]", f"spp = {size.reference_spp}",
-             "[sweeps.rays_fraction]", f"methods = {_toml_list(VISIBILITY_REUSE)}", 'rays = ["fraction"]',
-             f"spatial_fraction = {_toml_list(list(size.fractions))}"]
+def sweep_toml(
+    scene: str,
+    backend: str,
+    resolution: tuple[int, int],
+    size: SweepSize,
+    *,
+    seeds: int,
+    frames: int | None,
+    full_grid: bool,
+    methods: list[str] | None = None,
+) -> str:
+    lines = [
+        f'name = "sweep {scene} {resolution[0]}x{resolution[1]}"',
+        f"scenes = {_toml_list([scene])}",
+        f"backends = {_toml_list([backend])}",
+        f"methods = {_toml_list(methods)}" if methods else 'methods = "plan"',
+        f"seeds = {_toml_list(list(range(seeds)))}",
+        f"frames = {frames or size.frames}",
+        f"resolution = {_toml_list(list(resolution))}",
+        "[reference]",
+        f"spp = {size.reference_spp}",
+        "[sweeps.rays_fraction]",
+        f"methods = {_toml_list(VISIBILITY_REUSE)}",
+        'rays = ["fraction"]',
+        f"spatial_fraction = {_toml_list(list(size.fractions))}",
+    ]
     if full_grid:
-        lines += ["[sweeps.spatial_k]", f"spatial_k = {_toml_list(list(size.spatial_k))}",
-                  "[sweeps.m_init]", f"m_init = {_toml_list(list(size.m_init))}"]
+        lines += [
+            "[sweeps.spatial_k]",
+            f"spatial_k = {_toml_list(list(size.spatial_k))}",
+            "[sweeps.m_init]",
+            f"m_init = {_toml_list(list(size.m_init))}",
+        ]
     return "\n".join(lines) + "\n"
 
 
-def sweep_specs(scene: str, backend: str = "embree", *, seeds: int = 1, frames: int | None = None,
-                resolution: tuple[int, int] | None = None, quick: bool = False,
-                methods: list[str] | None = None) -> list[Spec]:
+def sweep_specs(
+    scene: str,
+    backend: str = "embree",
+    *,
+    seeds: int = 1,
+    frames: int | None = None,
+    resolution: tuple[int, int] | None = None,
+    quick: bool = False,
+    methods: list[str] | None = None,
+) -> list[Spec]:
     """[main grid spec, larger-resolution spec]. `resolution` replaces the main size; the
     second size is then twice it in each dimension. `methods` (default: the scene's effect
     plan) restricts which methods run."""
     size = QUICK if quick else FULL
     main = (resolution[0], resolution[1]) if resolution else size.resolutions[0]
     big = (2 * main[0], 2 * main[1]) if resolution else size.resolutions[1]
-    return [loads(sweep_toml(scene, backend, res, size, seeds=seeds, frames=frames, full_grid=full,
-                             methods=methods),
-                  f"<sweep {scene} {res[0]}x{res[1]}>")
-            for res, full in ((main, True), (big, False))]
+    return [
+        loads(
+            sweep_toml(scene, backend, res, size, seeds=seeds, frames=frames, full_grid=full, methods=methods),
+            f"<sweep {scene} {res[0]}x{res[1]}>",
+        )
+        for res, full in ((main, True), (big, False))
+    ]

@@ -1,4 +1,5 @@
 """`visreuse report [RUN_ID]`: rebuild a run's HTML report from the results store."""
+
 from __future__ import annotations
 
 import sys
@@ -14,7 +15,9 @@ def register(subparsers) -> None:
 
 def handle(args) -> int:
     from pathlib import Path
+
     from reports.build import build_report
+
     if not Path(args.store).is_file():
         print(f"visreuse report: no results store at {args.store}", file=sys.stderr)
         return 2

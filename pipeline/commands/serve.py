@@ -6,6 +6,7 @@
     GET /<anything else> a file under OUT/reports/ (e.g. /run-3/index.html); nothing outside
                          it ('..', percent-encoded or not, absolute paths, symlinks out: 403/404)
 """
+
 from __future__ import annotations
 
 import functools
@@ -35,10 +36,17 @@ def run_history(store_path: str | Path) -> list[dict]:
         for r in runs:
             for k in ("spec", "backend_versions", "package_versions"):
                 r[k] = json.loads(r[k]) if r.get(k) else None
-            r["jobs"] = {s: n for s, n in conn.execute(
-                "SELECT status, COUNT(*) FROM jobs WHERE run_id = ? GROUP BY status", (r["id"],))}
-            r["regressions"] = conn.execute("SELECT COUNT(*) FROM regressions WHERE run_id = ?",
-                                            (r["id"],)).fetchone()[0] if "regressions" in tables else 0
+            r["jobs"] = {
+                s: n
+                for s, n in conn.execute(
+                    "SELECT status, COUNT(*) FROM jobs WHERE run_id = ? GROUP BY status", (r["id"],)
+                )
+            }
+            r["regressions"] = (
+                conn.execute("SELECT COUNT(*) FROM regressions WHERE run_id = ?", (r["id"],)).fetchone()[0]
+                if "regressions" in tables
+                else 0
+            )
         return runs
     finally:
         conn.close()
@@ -72,7 +80,7 @@ class Handler(SimpleHTTPRequestHandler):
             return None
         return super().send_head()
 
-    def do_PUT(self):     # read-only: SimpleHTTPRequestHandler answers 501 for POST etc. already
+    def do_PUT(self):  # read-only: SimpleHTTPRequestHandler answers 501 for POST etc. already
         self.send_error(405)
 
 

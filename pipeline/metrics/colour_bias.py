@@ -23,6 +23,7 @@ bias; its square root is clamped at 0. `noise_floor` (the square root of what wa
 says how small a bias the number can resolve. A fraction: 0.05 = colour off by 5% of the
 luminance (root mean square over blocks, weighted by pixels).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -43,10 +44,14 @@ def _block_sums(a: np.ndarray, mask: np.ndarray, block: int) -> np.ndarray:
     return a.sum(axis=(-4, -2))
 
 
-def colour_bias(samples: list[np.ndarray] | np.ndarray, reference: np.ndarray,
-                reference_variance: np.ndarray | None = None, eps: float | None = None,
-                block: int = BLOCK) -> dict[str, float]:
-    stack = np.stack([np.asarray(s, np.float64) for s in samples])   # (S, H, W, 3)
+def colour_bias(
+    samples: list[np.ndarray] | np.ndarray,
+    reference: np.ndarray,
+    reference_variance: np.ndarray | None = None,
+    eps: float | None = None,
+    block: int = BLOCK,
+) -> dict[str, float]:
+    stack = np.stack([np.asarray(s, np.float64) for s in samples])  # (S, H, W, 3)
     ref = np.asarray(reference, np.float64)
     y = luminance(ref)
     eps = default_eps(y) if eps is None else eps
@@ -55,11 +60,11 @@ def colour_bias(samples: list[np.ndarray] | np.ndarray, reference: np.ndarray,
     nan = float("nan")
     if n_s < 2 or not mask.any():
         return {"colour_bias": nan, "noise_floor": nan, "samples": n_s}
-    count = _block_sums(np.ones(mask.shape + (1,)), mask, block)[..., 0]      # (KH, KW)
+    count = _block_sums(np.ones(mask.shape + (1,)), mask, block)[..., 0]  # (KH, KW)
     keep = count > 0
-    n = count[keep]                                                            # (K,)
-    r = (_block_sums(ref, mask, block)[keep]) / n[:, None]                     # (K, 3)
-    ibar = _block_sums(stack, mask, block)[:, keep] / n[None, :, None]         # (S, K, 3)
+    n = count[keep]  # (K,)
+    r = (_block_sums(ref, mask, block)[keep]) / n[:, None]  # (K, 3)
+    ibar = _block_sums(stack, mask, block)[:, keep] / n[None, :, None]  # (S, K, 3)
     rhat = r / np.maximum(np.linalg.norm(r, axis=1, keepdims=True), 1e-30)
 
     def perp(v):
@@ -71,9 +76,8 @@ def colour_bias(samples: list[np.ndarray] | np.ndarray, reference: np.ndarray,
     ref_floor = np.zeros_like(n)
     if reference_variance is not None:
         d = _block_sums(np.asarray(reference_variance, np.float64), mask, block)[keep] / n[:, None] ** 2
-        ref_floor = np.sum(d * (1.0 - rhat ** 2), axis=1)                      # tr(P D P), D diagonal
+        ref_floor = np.sum(d * (1.0 - rhat**2), axis=1)  # tr(P D P), D diagonal
     yk2 = np.sum(n * luminance(r) ** 2)
     value = float(np.sum(n * (b_perp2 - sample_floor - ref_floor))) / yk2
     floor = float(np.sum(n * (sample_floor + ref_floor))) / yk2
-    return {"colour_bias": float(np.sqrt(max(value, 0.0))), "noise_floor": float(np.sqrt(floor)),
-            "samples": n_s}
+    return {"colour_bias": float(np.sqrt(max(value, 0.0))), "noise_floor": float(np.sqrt(floor)), "samples": n_s}

@@ -1,4 +1,4 @@
-"""Colour leak (METHODS.md "Metrics"): colour of invisible lights showing up in shadow, which
+"""Colour leak (docs/spec.md "Metrics"): colour of invisible lights showing up in shadow, which
 WIS-averaged scalar visibility allows when the target is luminance.
 
 Mask: for channel c, the pixels where the reference is dark in c *relative to its own
@@ -19,6 +19,7 @@ Caveat: the mask is chosen on the reference, so a noisy reference selects pixels
 noise happened to be low and reads that as leak; give the reference enough spp (the default
 spec's is small for speed).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -44,15 +45,13 @@ def delta_e_itp(image: np.ndarray, reference: np.ndarray, mean_nits: float = MEA
     scale = mean_nits / mean_y if mean_y > 0 else 1.0
 
     def ictcp(rgb):
-        bt2020 = colour.RGB_to_RGB(np.clip(np.asarray(rgb, np.float64), 0, None),
-                                   "ITU-R BT.709", "ITU-R BT.2020")
+        bt2020 = colour.RGB_to_RGB(np.clip(np.asarray(rgb, np.float64), 0, None), "ITU-R BT.709", "ITU-R BT.2020")
         return colour.RGB_to_ICtCp(np.clip(bt2020, 0, None) * scale, method="ITU-R BT.2100-2 PQ")
 
     return np.asarray(colour.difference.delta_E_ITP(ictcp(image), ictcp(reference)))
 
 
-def colour_leak(image: np.ndarray, reference: np.ndarray,
-                dark_fraction: float = DARK_FRACTION) -> dict[str, float]:
+def colour_leak(image: np.ndarray, reference: np.ndarray, dark_fraction: float = DARK_FRACTION) -> dict[str, float]:
     image, reference = np.asarray(image, np.float64), np.asarray(reference, np.float64)
     masks = dark_masks(reference, dark_fraction)
     y = luminance(reference)

@@ -1,10 +1,11 @@
 """HDR-FLIP (NVIDIA's perceptual difference, package flip-evaluator) on linear Rec.709 images.
 flip_evaluator.evaluate(reference, test, "HDR") returns (error map (H, W, 1), mean, parameters);
 HDR mode tone-maps over a range of exposures it picks from the reference, at 67 pixels/degree."""
+
 from __future__ import annotations
 
-import numpy as np
 import flip_evaluator
+import numpy as np
 
 
 def _prepare(x: np.ndarray) -> np.ndarray:
@@ -14,8 +15,7 @@ def _prepare(x: np.ndarray) -> np.ndarray:
 
 
 def flip_map(image: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, float]:
-    error, mean, _ = flip_evaluator.evaluate(_prepare(reference), _prepare(image), "HDR",
-                                             applyMagma=False)
+    error, mean, _ = flip_evaluator.evaluate(_prepare(reference), _prepare(image), "HDR", applyMagma=False)
     return np.asarray(error)[..., 0], float(mean)
 
 

@@ -1,4 +1,5 @@
 """Read a render's EXR (docs/interchange.md "Render output") into numpy arrays."""
+
 from __future__ import annotations
 
 import json
@@ -11,13 +12,12 @@ import OpenImageIO as oiio
 from pipeline.rec709 import REC709, luminance  # noqa: F401  (the metrics take luminance from here)
 
 
-
 @dataclass
 class Frame:
-    rgb: np.ndarray                                   # (H, W, 3) float32, linear Rec.709
-    var: np.ndarray | None = None                     # (H, W, 3) variance of the mean (reference)
-    aux: dict[str, np.ndarray] = field(default_factory=dict)   # "vbar", "W", "M": (H, W)
-    attributes: dict = field(default_factory=dict)    # visreuse:* header attributes
+    rgb: np.ndarray  # (H, W, 3) float32, linear Rec.709
+    var: np.ndarray | None = None  # (H, W, 3) variance of the mean (reference)
+    aux: dict[str, np.ndarray] = field(default_factory=dict)  # "vbar", "W", "M": (H, W)
+    attributes: dict = field(default_factory=dict)  # visreuse:* header attributes
 
 
 class ImageReadError(ValueError):
@@ -62,8 +62,13 @@ def read_exr(path: str | Path) -> Frame:
     return Frame(rgb, stack(["var.R", "var.G", "var.B"]), aux, attributes)
 
 
-def write_exr(path: str | Path, rgb: np.ndarray, var: np.ndarray | None = None,
-              aux: dict[str, np.ndarray] | None = None, attributes: dict | None = None) -> None:
+def write_exr(
+    path: str | Path,
+    rgb: np.ndarray,
+    var: np.ndarray | None = None,
+    aux: dict[str, np.ndarray] | None = None,
+    attributes: dict | None = None,
+) -> None:
     """Write a frame in the render-output layout (used by tests and test backends)."""
     planes, names = [rgb[..., c] for c in range(3)], ["R", "G", "B"]
     if var is not None:

@@ -1,4 +1,4 @@
-"""Relative root-mean-square percentage error, METHODS.md "Metrics":
+"""Relative root-mean-square percentage error, docs/spec.md "Metrics":
 
     RMSPE = sqrt(mean over pixels with R > eps of ((I - R) / R)^2)
 
@@ -9,6 +9,7 @@ small image's RMSPE (measured at 96x54: one pixel moved restir's RMSPE from 0.21
 0 < eps is always kept so black images give NaN, not inf.
 The result is a fraction (0.596 = 59.6 %).
 """
+
 from __future__ import annotations
 
 import numpy as np

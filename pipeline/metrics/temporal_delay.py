@@ -1,4 +1,4 @@
-"""Temporal delay of animated shadows (METHODS.md "Metrics"): how many frames the method's
+"""Temporal delay of animated shadows (docs/spec.md "Metrics"): how many frames the method's
 shadows trail the reference's.
 
 Shadow masks: per frame, a pixel is in shadow when its (3x3 box-filtered, to calm the noise of
@@ -19,6 +19,7 @@ reference varies by > SWEPT_FRACTION of the lit level over the frames); `delay_s
 shift tau in [0, L] (steps of TAU_STEP) that best fits the method's centroids to the
 reference's centroid track, linearly interpolated at f - tau, in least squares.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -33,17 +34,17 @@ TAU_STEP = 0.05
 def _box3(y: np.ndarray) -> np.ndarray:
     p = np.pad(y, 1, mode="edge")
     h, w = y.shape
-    return np.asarray(sum(p[i:i + h, j:j + w] for i in range(3) for j in range(3))) / 9.0
+    return np.asarray(sum(p[i : i + h, j : j + w] for i in range(3) for j in range(3))) / 9.0
 
 
-def shadow_masks(frames: list[np.ndarray], unshadowed: np.ndarray,
-                 fraction: float = SHADOW_FRACTION) -> np.ndarray:
+def shadow_masks(frames: list[np.ndarray], unshadowed: np.ndarray, fraction: float = SHADOW_FRACTION) -> np.ndarray:
     """(F, H, W) bool; `unshadowed` is the (H, W) luminance of the lit level."""
     return np.stack([_box3(luminance(f)) < fraction * unshadowed for f in frames])
 
 
-def temporal_delay(method: list[np.ndarray], reference: list[np.ndarray], max_lag: int = 4,
-                   fraction: float = SHADOW_FRACTION) -> dict:
+def temporal_delay(
+    method: list[np.ndarray], reference: list[np.ndarray], max_lag: int = 4, fraction: float = SHADOW_FRACTION
+) -> dict:
     """{"delay": frames, "cost": [per lag], "edge_error": [per frame, lag 0]}."""
     if len(method) != len(reference) or len(method) < 2:
         raise ValueError("temporal delay needs the same number (>= 2) of method and reference frames")
@@ -52,11 +53,13 @@ def temporal_delay(method: list[np.ndarray], reference: list[np.ndarray], max_la
     sr = shadow_masks(reference, lit, fraction)
     frames = len(method)
     lags = min(max_lag, frames // 2)
-    cost = [float(np.mean([np.mean(sm[f] != sr[f - lag]) for f in range(lags, frames)]))
-            for lag in range(lags + 1)]
-    return {"delay": int(np.argmin(cost)), "cost": cost,
-            "delay_subframe": subframe_delay(method, reference, lit, lags),
-            "edge_error": [float(np.mean(sm[f] != sr[f])) for f in range(frames)]}
+    cost = [float(np.mean([np.mean(sm[f] != sr[f - lag]) for f in range(lags, frames)])) for lag in range(lags + 1)]
+    return {
+        "delay": int(np.argmin(cost)),
+        "cost": cost,
+        "delay_subframe": subframe_delay(method, reference, lit, lags),
+        "edge_error": [float(np.mean(sm[f] != sr[f])) for f in range(frames)],
+    }
 
 
 def darkness_centroids(frames: list[np.ndarray], lit: np.ndarray, swept: np.ndarray) -> np.ndarray:

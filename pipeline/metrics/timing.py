@@ -8,6 +8,7 @@ over the pixels that hold a reservoir (aux.M > 0: initial RIS gives every primar
 RTXDI's convention, and the background M = 0), so a schedule's "2 rays a shaded pixel" reads 2
 whatever share of the image is sky.
 """
+
 from __future__ import annotations
 
 import statistics
@@ -40,6 +41,9 @@ def rays_per_shaded_pixel(record: dict, confidence: list[np.ndarray]) -> float |
     """Mean over the steady frames of shadow rays / shaded pixels; confidence: each frame's
     aux.M (frame order). None where no frame has a shaded pixel (a reference has M = 0)."""
     shaded = {f: int((m > 0).sum()) for f, m in enumerate(confidence)}
-    values = [t["shadow_rays"] / shaded[t["frame"]] for t in steady_timings(record)
-              if shaded.get(t["frame"]) and "shadow_rays" in t]
+    values = [
+        t["shadow_rays"] / shaded[t["frame"]]
+        for t in steady_timings(record)
+        if shaded.get(t["frame"]) and "shadow_rays" in t
+    ]
     return statistics.fmean(values) if values else None

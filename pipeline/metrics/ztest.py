@@ -6,6 +6,7 @@ means / S plus the reference's own variance of the block mean (from its var chan
 Sidak-corrected two-sided level over all blocks keeps the family-wise false-alarm rate at
 `alpha`; with S small the t distribution (S - 1 degrees of freedom) replaces the normal one.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -16,8 +17,8 @@ from scipy import stats
 
 @dataclass
 class ZTestResult:
-    z: np.ndarray              # (by, bx) z scores (nan where the block has no signal)
-    threshold: float           # |z| above this fails
+    z: np.ndarray  # (by, bx) z scores (nan where the block has no signal)
+    threshold: float  # |z| above this fails
     passed_fraction: float
     blocks: int
 
@@ -33,11 +34,12 @@ def block_means(img: np.ndarray, block: int) -> np.ndarray:
     return x.reshape(*x.shape[:-2], h // block, block, w // block, block).mean(axis=(-3, -1))
 
 
-def block_ztest(samples: np.ndarray, reference: np.ndarray, reference_var: np.ndarray | None,
-                block: int = 8, alpha: float = 0.01) -> ZTestResult:
+def block_ztest(
+    samples: np.ndarray, reference: np.ndarray, reference_var: np.ndarray | None, block: int = 8, alpha: float = 0.01
+) -> ZTestResult:
     """samples: (S, H, W) one channel of S independent renders; reference/var: (H, W)."""
     s = samples.shape[0]
-    means = block_means(samples.astype(np.float64), block)          # (S, by, bx)
+    means = block_means(samples.astype(np.float64), block)  # (S, by, bx)
     ref = block_means(reference.astype(np.float64), block)
     # One render has no spread to measure: its variance is then the reference's alone.
     var = means.var(axis=0, ddof=1) / s if s > 1 else np.zeros_like(means[0])

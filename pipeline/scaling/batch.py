@@ -4,6 +4,7 @@ batch) runs from an empty results folder, the backends interleaved over the repe
 Per run: jobs a minute of wall time, and the overhead share 1 - render time / wall time, where
 render time is the sum of every job's frame timings (render.json) and wall time is run_batch's
 (planning, rendering, scoring and the manifest; not the HTML report)."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -11,8 +12,8 @@ import json
 import shutil
 import tempfile
 import time
-from pathlib import Path
 from collections.abc import Iterator
+from pathlib import Path
 
 from pipeline.analysis.timing import interleaved, median_interval
 from pipeline.provenance import ROOT
@@ -29,11 +30,13 @@ def render_seconds(out: Path) -> float:
     return total
 
 
-def run_batch_suite(spec_path: str | Path, backends: list[str], repeats: int,
-                    work: Path | None = None) -> Iterator[dict]:
+def run_batch_suite(
+    spec_path: str | Path, backends: list[str], repeats: int, work: Path | None = None
+) -> Iterator[dict]:
     """One row per (repeat, backend), as measured."""
     from pipeline.batch import spec as spec_mod
     from pipeline.batch.run import run_batch
+
     spec = spec_mod.load(str(spec_path))
     for r, backend in interleaved(backends, repeats):
         one = dataclasses.replace(spec, backends=[backend])
@@ -47,10 +50,21 @@ def run_batch_suite(spec_path: str | Path, backends: list[str], repeats: int,
             shutil.rmtree(out, ignore_errors=True)
         jobs = summary.counts["ok"] - summary.counts["cached"]
         w, h = spec.resolution or (0, 0)
-        yield {"suite": "batch", "x": jobs, "scene": Path(str(spec_path)).name, "backend": backend,
-               "repeat": r, "width": w, "height": h, "jobs": jobs, "failed": summary.counts["failed"],
-               "wall_s": wall, "render_s": render, "jobs_per_minute": 60 * jobs / wall,
-               "overhead_share": 1 - render / wall}
+        yield {
+            "suite": "batch",
+            "x": jobs,
+            "scene": Path(str(spec_path)).name,
+            "backend": backend,
+            "repeat": r,
+            "width": w,
+            "height": h,
+            "jobs": jobs,
+            "failed": summary.counts["failed"],
+            "wall_s": wall,
+            "render_s": render,
+            "jobs_per_minute": 60 * jobs / wall,
+            "overhead_share": 1 - render / wall,
+        }
 
 
 def aggregate(rows: list[dict]) -> list[dict]:

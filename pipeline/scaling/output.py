@@ -1,4 +1,5 @@
 """Benchmark outputs: results.json + results.csv, one SVG plot per suite, markdown tables."""
+
 from __future__ import annotations
 
 import json
@@ -10,27 +11,71 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
-XLABEL = {"lights": "emitters", "triangles": "occluder triangles", "moving": "static triangles beside a moving box",
-          "resolution": "pixels"}
+XLABEL = {
+    "lights": "emitters",
+    "triangles": "occluder triangles",
+    "moving": "static triangles beside a moving box",
+    "resolution": "pixels",
+}
 # (column, header, format) of each suite's markdown table
 TABLE = {
-    "lights": [("x", "emitters", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms_frame_ci", "95% interval", "s"), ("ms.emitters", "emitters ms", ".2f"),
-               ("ms.initial", "initial ms", ".2f"), ("ns_per_candidate", "ns/candidate", ".2f"),
-               ("rays_per_pixel", "rays/px", ".2f"), ("wall_s", "wall s", ".1f")],
-    "triangles": [("x", "triangles", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms_frame_ci", "95% interval", "s"), ("ms.gbuffer", "gbuffer ms", ".2f"),
-                  ("raw_ray_ms", "raw-ray ms", ".2f"), ("total_over_raw", "total/raw", ".1f"),
-                  ("wall_s", "wall s", ".1f")],
-    "moving": [("x", "static triangles", "d"), ("ms_frame", "ms/frame", ".2f"), ("ms_frame_ci", "95% interval", "s"), ("ms.bvh", "bvh ms", ".2f"),
-               ("ms.gbuffer", "gbuffer ms", ".2f"), ("wall_s", "wall s", ".1f")],
-    "resolution": [("res", "resolution", "s"), ("ms_frame", "ms/frame", ".2f"), ("ms_frame_ci", "95% interval", "s"), ("ns_per_pixel", "ns/pixel", ".1f"),
-                   ("rays_per_pixel", "rays/px", ".2f"), ("raw_ray_ms", "raw-ray ms", ".2f"),
-                   ("total_over_raw", "total/raw", ".1f")],
-    "backends": [("backend", "backend", "s"), ("traversal", "traversal", "s"), ("res", "resolution", "s"),
-                 ("ms_frame", "ms/frame", ".2f"), ("ms_frame_ci", "95% interval", "s"), ("ms.initial", "initial ms", ".2f"), ("rays_per_pixel", "rays/px", ".2f"),
-                 ("raw_ray_ms", "raw-ray ms", ".2f"), ("total_over_raw", "total/raw", ".1f"), ("wall_s", "wall s", ".1f")],
-    "batch": [("backend", "backend", "s"), ("jobs", "jobs", "d"), ("repeats", "repeats", "d"),
-              ("wall_ci", "wall s [95% interval]", "s"), ("render_s", "render s", ".1f"),
-              ("jobs_per_minute", "jobs/minute", ".0f"), ("overhead_ci", "overhead share [95% interval]", "s")],
+    "lights": [
+        ("x", "emitters", "d"),
+        ("ms_frame", "ms/frame", ".2f"),
+        ("ms_frame_ci", "95% interval", "s"),
+        ("ms.emitters", "emitters ms", ".2f"),
+        ("ms.initial", "initial ms", ".2f"),
+        ("ns_per_candidate", "ns/candidate", ".2f"),
+        ("rays_per_pixel", "rays/px", ".2f"),
+        ("wall_s", "wall s", ".1f"),
+    ],
+    "triangles": [
+        ("x", "triangles", "d"),
+        ("ms_frame", "ms/frame", ".2f"),
+        ("ms_frame_ci", "95% interval", "s"),
+        ("ms.gbuffer", "gbuffer ms", ".2f"),
+        ("raw_ray_ms", "raw-ray ms", ".2f"),
+        ("total_over_raw", "total/raw", ".1f"),
+        ("wall_s", "wall s", ".1f"),
+    ],
+    "moving": [
+        ("x", "static triangles", "d"),
+        ("ms_frame", "ms/frame", ".2f"),
+        ("ms_frame_ci", "95% interval", "s"),
+        ("ms.bvh", "bvh ms", ".2f"),
+        ("ms.gbuffer", "gbuffer ms", ".2f"),
+        ("wall_s", "wall s", ".1f"),
+    ],
+    "resolution": [
+        ("res", "resolution", "s"),
+        ("ms_frame", "ms/frame", ".2f"),
+        ("ms_frame_ci", "95% interval", "s"),
+        ("ns_per_pixel", "ns/pixel", ".1f"),
+        ("rays_per_pixel", "rays/px", ".2f"),
+        ("raw_ray_ms", "raw-ray ms", ".2f"),
+        ("total_over_raw", "total/raw", ".1f"),
+    ],
+    "backends": [
+        ("backend", "backend", "s"),
+        ("traversal", "traversal", "s"),
+        ("res", "resolution", "s"),
+        ("ms_frame", "ms/frame", ".2f"),
+        ("ms_frame_ci", "95% interval", "s"),
+        ("ms.initial", "initial ms", ".2f"),
+        ("rays_per_pixel", "rays/px", ".2f"),
+        ("raw_ray_ms", "raw-ray ms", ".2f"),
+        ("total_over_raw", "total/raw", ".1f"),
+        ("wall_s", "wall s", ".1f"),
+    ],
+    "batch": [
+        ("backend", "backend", "s"),
+        ("jobs", "jobs", "d"),
+        ("repeats", "repeats", "d"),
+        ("wall_ci", "wall s [95% interval]", "s"),
+        ("render_s", "render s", ".1f"),
+        ("jobs_per_minute", "jobs/minute", ".0f"),
+        ("overhead_ci", "overhead share [95% interval]", "s"),
+    ],
 }
 
 
@@ -41,21 +86,28 @@ def frame(rows: list[dict]) -> pd.DataFrame:
         df["ns_per_pixel"] = 1e6 * df.ms_frame / (df.width * df.height)
         if "overhead_share_lo" in df:
             ok = df.suite == "batch"
-            df.loc[ok, "wall_ci"] = [f"{m:.1f} [{lo:.1f}–{hi:.1f}]" + (" noisy" if n else "") for m, lo, hi, n in
-                                     zip(df.wall_s[ok], df.wall_s_lo[ok], df.wall_s_hi[ok], df.noisy[ok])]
-            df.loc[ok, "overhead_ci"] = [f"{m:.0%} [{lo:.0%}–{hi:.0%}]" for m, lo, hi in
-                                         zip(df.overhead_share[ok], df.overhead_share_lo[ok], df.overhead_share_hi[ok])]
+            df.loc[ok, "wall_ci"] = [
+                f"{m:.1f} [{lo:.1f}–{hi:.1f}]" + (" noisy" if n else "")
+                for m, lo, hi, n in zip(df.wall_s[ok], df.wall_s_lo[ok], df.wall_s_hi[ok], df.noisy[ok])
+            ]
+            df.loc[ok, "overhead_ci"] = [
+                f"{m:.0%} [{lo:.0%}–{hi:.0%}]"
+                for m, lo, hi in zip(df.overhead_share[ok], df.overhead_share_lo[ok], df.overhead_share_hi[ok])
+            ]
         if "ms_frame_lo" in df:
-            df["ms_frame_ci"] = [f"{lo:.2f}–{hi:.2f}" + (" noisy" if noisy else "") if lo == lo else "–"
-                                 for lo, hi, noisy in zip(df.ms_frame_lo, df.ms_frame_hi, df.noisy)]
+            df["ms_frame_ci"] = [
+                f"{lo:.2f}–{hi:.2f}" + (" noisy" if noisy else "") if lo == lo else "–"
+                for lo, hi, noisy in zip(df.ms_frame_lo, df.ms_frame_hi, df.noisy)
+            ]
     return df
 
 
 def write_data(df: pd.DataFrame, out: Path, meta: dict) -> None:
     out.mkdir(parents=True, exist_ok=True)
     df.to_csv(out / "results.csv", index=False)
-    (out / "results.json").write_text(json.dumps({"meta": meta, "rows": json.loads(df.to_json(orient="records"))},
-                                                 indent=1))
+    (out / "results.json").write_text(
+        json.dumps({"meta": meta, "rows": json.loads(df.to_json(orient="records"))}, indent=1)
+    )
 
 
 def _yerr(g: pd.DataFrame):
@@ -115,15 +167,19 @@ def growth(df: pd.DataFrame) -> list[str]:
     """One line per suite: how much its per-unit cost changes from the smallest to the largest
     size (1.0x = flat: the cost scales only with what the unit counts)."""
     lines = []
-    for suite, col, unit in (("lights", "ns_per_candidate", "ns per initial candidate"),
-                             ("triangles", "ms_frame", "ms per frame"),
-                             ("moving", "ms.bvh", "ms per frame rebuilding for the moving box"),
-                             ("resolution", "ns_per_pixel", "ns per pixel")):
+    for suite, col, unit in (
+        ("lights", "ns_per_candidate", "ns per initial candidate"),
+        ("triangles", "ms_frame", "ms per frame"),
+        ("moving", "ms.bvh", "ms per frame rebuilding for the moving box"),
+        ("resolution", "ns_per_pixel", "ns per pixel"),
+    ):
         g = df[df.suite == suite].sort_values("x")
         if len(g) >= 2:
             a, b = g.iloc[0], g.iloc[-1]
-            lines.append(f"- {suite}: {unit} {_cell(a[col], '.1f')} at {int(a.x)} -> {_cell(b[col], '.1f')} at "
-                         f"{int(b.x)} ({b[col] / a[col]:.2f}x for {b.x / a.x:.0f}x the {XLABEL[suite]})")
+            lines.append(
+                f"- {suite}: {unit} {_cell(a[col], '.1f')} at {int(a.x)} -> {_cell(b[col], '.1f')} at "
+                f"{int(b.x)} ({b[col] / a[col]:.2f}x for {b.x / a.x:.0f}x the {XLABEL[suite]})"
+            )
     return lines
 
 

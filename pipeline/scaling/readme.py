@@ -1,5 +1,6 @@
 """Write a benchmark's figures into bench/README.md as its own `## TITLE` section: a rerun
 replaces that section only, and sections written by others are left as they are."""
+
 from __future__ import annotations
 
 from pathlib import Path

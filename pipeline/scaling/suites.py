@@ -2,18 +2,18 @@
 pixels, backend) and the sizes.
 `run_suites` yields result rows as they are measured (repeats interleaved), each tagged with its
 suite, x value and repeat; `aggregate` reduces them to medians with intervals."""
+
 from __future__ import annotations
 
 import shutil
 import statistics
 import tempfile
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from collections.abc import Callable, Iterator
 
 from pipeline.analysis.timing import interleaved, median_interval
-
 from renderers.registry import renderers
 
 from .measure import measure
@@ -28,13 +28,19 @@ class Sizes:
     lights: tuple[int, ...]
     triangles: tuple[int, ...]
     resolutions: tuple[tuple[int, int], ...]
-    scene_resolution: tuple[int, int]     # for the lights and triangles suites
-    backend_resolution: tuple[int, int]   # small: lavapipe renders on the CPU
+    scene_resolution: tuple[int, int]  # for the lights and triangles suites
+    backend_resolution: tuple[int, int]  # small: lavapipe renders on the CPU
     frames: int
 
 
-FULL = Sizes((10, 100, 1000, 10000, 100000), (1000, 10000, 100000, 1000000),
-             ((160, 90), (320, 180), (640, 360), (1280, 720)), (320, 180), (96, 54), 6)
+FULL = Sizes(
+    (10, 100, 1000, 10000, 100000),
+    (1000, 10000, 100000, 1000000),
+    ((160, 90), (320, 180), (640, 360), (1280, 720)),
+    (320, 180),
+    (96, 54),
+    6,
+)
 QUICK = Sizes((10, 100), (1000,), ((24, 16), (48, 27)), (32, 18), (24, 16), 3)
 
 
@@ -45,25 +51,42 @@ def available_backends() -> list[str]:
 def cases(sizes: Sizes, backends: list[str], tmp: Path) -> list[tuple[dict, Callable[[Path], dict]]]:
     """(tag, measure(out folder) -> row) of every measurement, in suite order."""
     from pipeline.scenes_index import resolve
+
     out: list[tuple[dict, Callable[[Path], dict]]] = []
     for n in sizes.lights:
         scene = light_scene(tmp, n, sizes.scene_resolution)
-        out.append(({"suite": "lights", "x": n, "scene": f"lights_{n}"},
-                    partial(measure, scene, "embree", METHOD, sizes.scene_resolution, sizes.frames)))
+        out.append(
+            (
+                {"suite": "lights", "x": n, "scene": f"lights_{n}"},
+                partial(measure, scene, "embree", METHOD, sizes.scene_resolution, sizes.frames),
+            )
+        )
     for suite, moving in (("triangles", False), ("moving", True)):
         # moving: a box beside n static triangles, what each frame pays to follow it.
         for n in sizes.triangles:
             scene = triangle_scene(tmp, n, sizes.scene_resolution, moving=moving)
-            out.append(({"suite": suite, "x": n, "scene": f"{suite}_{n}"},
-                        partial(measure, scene, "embree", METHOD, sizes.scene_resolution, sizes.frames)))
+            out.append(
+                (
+                    {"suite": suite, "x": n, "scene": f"{suite}_{n}"},
+                    partial(measure, scene, "embree", METHOD, sizes.scene_resolution, sizes.frames),
+                )
+            )
     shadow = resolve(SHADOW_SCENE)
     for w, h in sizes.resolutions:
-        out.append(({"suite": "resolution", "x": w * h, "scene": SHADOW_SCENE},
-                    partial(measure, shadow, "embree", METHOD, (w, h), sizes.frames)))
+        out.append(
+            (
+                {"suite": "resolution", "x": w * h, "scene": SHADOW_SCENE},
+                partial(measure, shadow, "embree", METHOD, (w, h), sizes.frames),
+            )
+        )
     bw, bh = sizes.backend_resolution
     for b in backends:
-        out.append(({"suite": "backends", "x": bw * bh, "scene": SHADOW_SCENE},
-                    partial(measure, shadow, b, METHOD, sizes.backend_resolution, sizes.frames)))
+        out.append(
+            (
+                {"suite": "backends", "x": bw * bh, "scene": SHADOW_SCENE},
+                partial(measure, shadow, b, METHOD, sizes.backend_resolution, sizes.frames),
+            )
+        )
     return out
 
 
@@ -94,8 +117,9 @@ def aggregate(rows: list[dict]) -> list[dict]:
             if isinstance(v, float) and k not in ("ms_frame",):
                 row[k] = statistics.median(g[k] for g in group)
         iv = median_interval([ms for g in group for ms in g["frame_ms"]])
-        row.update(ms_frame=iv.median, ms_frame_lo=iv.lo, ms_frame_hi=iv.hi, noisy=iv.noisy,
-                   repeats=len(group), samples=iv.n)
+        row.update(
+            ms_frame=iv.median, ms_frame_lo=iv.lo, ms_frame_hi=iv.hi, noisy=iv.noisy, repeats=len(group), samples=iv.n
+        )
         if row.get("raw_ray_ms", 0) and row["raw_ray_ms"] > 0:
             row["total_over_raw"] = row["ms_frame"] / row["raw_ray_ms"]
         out.append(row)

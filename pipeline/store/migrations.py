@@ -1,5 +1,6 @@
 """Schema migrations of the results store: step i (1-based) takes the schema from version
 i - 1 to i. Append new steps; never edit a released one (old stores replay them in order)."""
+
 from __future__ import annotations
 
 import sqlite3
@@ -8,7 +9,7 @@ from pathlib import Path
 SCHEMA = Path(__file__).with_name("schema.sql")
 
 MIGRATIONS: list[str] = [
-    SCHEMA.read_text(),                      # 1: the initial schema (schema.sql)
+    SCHEMA.read_text(),  # 1: the initial schema (schema.sql)
     # 2: batch-level problems (a scene that would not load, metrics that could not be computed)
     "CREATE TABLE problems (run_id INTEGER NOT NULL REFERENCES runs(id), message TEXT NOT NULL);",
     # 3: the scenes of a run with their effect plan, so a report can be rebuilt from the store alone
@@ -34,9 +35,11 @@ def migrate(conn: sqlite3.Connection, steps: list[str] | None = None) -> int:
     steps = MIGRATIONS if steps is None else steps
     version = current_version(conn)
     if version > len(steps):
-        raise RuntimeError(f"results store has schema version {version}, newer than this "
-                           f"visreuse knows ({len(steps)}); upgrade visreuse")
+        raise RuntimeError(
+            f"results store has schema version {version}, newer than this "
+            f"visreuse knows ({len(steps)}); upgrade visreuse"
+        )
     for number, sql in enumerate(steps[version:], start=version + 1):
-        with conn:   # one transaction per step: a failed step leaves the previous version
+        with conn:  # one transaction per step: a failed step leaves the previous version
             conn.executescript(f"BEGIN; {sql}; INSERT INTO schema_version VALUES ({number}); COMMIT;")
     return current_version(conn)

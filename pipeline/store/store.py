@@ -2,12 +2,13 @@
 
 Every write commits at once, so a killed batch keeps everything finished before the kill.
 """
+
 from __future__ import annotations
 
 import json
 import math
 import sqlite3
-from datetime import datetime, UTC
+from datetime import UTC, datetime
 from pathlib import Path
 
 import pandas as pd
@@ -51,14 +52,27 @@ class Store:
         self.close()
 
     # -- writes --------------------------------------------------------------------------
-    def start_run(self, spec: dict, backend_versions: dict, package_versions: dict,
-                  git_revision: str | None = None, host: str | None = None) -> int:
+    def start_run(
+        self,
+        spec: dict,
+        backend_versions: dict,
+        package_versions: dict,
+        git_revision: str | None = None,
+        host: str | None = None,
+    ) -> int:
         with self.conn:
             cur = self.conn.execute(
                 "INSERT INTO runs (started, git_revision, host, spec, backend_versions, package_versions)"
                 " VALUES (?, ?, ?, ?, ?, ?)",
-                (now(), git_revision, host, json.dumps(spec, sort_keys=True, default=str),
-                 json.dumps(backend_versions, sort_keys=True), json.dumps(package_versions, sort_keys=True)))
+                (
+                    now(),
+                    git_revision,
+                    host,
+                    json.dumps(spec, sort_keys=True, default=str),
+                    json.dumps(backend_versions, sort_keys=True),
+                    json.dumps(package_versions, sort_keys=True),
+                ),
+            )
         assert cur.lastrowid is not None  # an INSERT sets it
         return cur.lastrowid
 
@@ -66,27 +80,60 @@ class Store:
         with self.conn:
             self.conn.execute("UPDATE runs SET finished = ? WHERE id = ?", (now(), run_id))
 
-    def record_job(self, run_id: int, key: str, *, scene: str, backend: str, method: str,
-                   params: dict, seed: int, frames: int | None, status: str, reason: str = "",
-                   out: str | None = None, scene_hash: str | None = None,
-                   backend_version: str | None = None, cached: bool = False) -> None:
+    def record_job(
+        self,
+        run_id: int,
+        key: str,
+        *,
+        scene: str,
+        backend: str,
+        method: str,
+        params: dict,
+        seed: int,
+        frames: int | None,
+        status: str,
+        reason: str = "",
+        out: str | None = None,
+        scene_hash: str | None = None,
+        backend_version: str | None = None,
+        cached: bool = False,
+    ) -> None:
         with self.conn:
             self.conn.execute(
                 "INSERT OR REPLACE INTO jobs (key, run_id, scene, scene_hash, backend, backend_version,"
                 " method, params, seed, frames, status, reason, out, cached, created)"
                 " VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (key, run_id, scene, scene_hash, backend, backend_version, method,
-                 json.dumps(params, sort_keys=True), seed, frames, status, reason or None,
-                 out, int(cached), now()))
+                (
+                    key,
+                    run_id,
+                    scene,
+                    scene_hash,
+                    backend,
+                    backend_version,
+                    method,
+                    json.dumps(params, sort_keys=True),
+                    seed,
+                    frames,
+                    status,
+                    reason or None,
+                    out,
+                    int(cached),
+                    now(),
+                ),
+            )
 
-    def record_metrics(self, run_id: int, job_key: str, values: dict[str, float],
-                       frame: int | None = None) -> None:
+    def record_metrics(self, run_id: int, job_key: str, values: dict[str, float], frame: int | None = None) -> None:
         with self.conn:
-            self.conn.execute("DELETE FROM metrics WHERE run_id = ? AND job_key = ? AND frame IS ? AND name IN ({})"
-                              .format(",".join("?" * len(values))), (run_id, job_key, frame, *values))
+            self.conn.execute(
+                "DELETE FROM metrics WHERE run_id = ? AND job_key = ? AND frame IS ? AND name IN ({})".format(
+                    ",".join("?" * len(values))
+                ),
+                (run_id, job_key, frame, *values),
+            )
             self.conn.executemany(
                 "INSERT INTO metrics (job_key, run_id, frame, name, value) VALUES (?, ?, ?, ?, ?)",
-                [(job_key, run_id, frame, name, _real(v)) for name, v in values.items()])
+                [(job_key, run_id, frame, name, _real(v)) for name, v in values.items()],
+            )
 
     def record_timings(self, run_id: int, job_key: str, record: dict) -> None:
         """The per-frame, per-pass rows of a render.json's `timings`."""
@@ -95,18 +142,19 @@ class Store:
             rays = t.get("rays", {})
             for p, ms in t.get("ms", {}).items():
                 total = sum(rays.values()) if p == "total" else rays.get(p)
-                rows.append((job_key, run_id, int(t["frame"]), p, _real(ms),
-                             None if total is None else int(total)))
+                rows.append((job_key, run_id, int(t["frame"]), p, _real(ms), None if total is None else int(total)))
         with self.conn:
             self.conn.execute("DELETE FROM timings WHERE run_id = ? AND job_key = ?", (run_id, job_key))
             self.conn.executemany("INSERT INTO timings VALUES (?, ?, ?, ?, ?, ?)", rows)
 
-    def record_scene(self, run_id: int, name: str, path: str, scene_hash: str, animated: bool,
-                     plan: dict, plan_text: str) -> None:
+    def record_scene(
+        self, run_id: int, name: str, path: str, scene_hash: str, animated: bool, plan: dict, plan_text: str
+    ) -> None:
         with self.conn:
-            self.conn.execute("INSERT OR REPLACE INTO scenes VALUES (?, ?, ?, ?, ?, ?, ?)",
-                              (run_id, name, path, scene_hash, int(animated),
-                               json.dumps(plan, default=str), plan_text))
+            self.conn.execute(
+                "INSERT OR REPLACE INTO scenes VALUES (?, ?, ?, ?, ?, ?, ?)",
+                (run_id, name, path, scene_hash, int(animated), json.dumps(plan, default=str), plan_text),
+            )
 
     def scenes(self, run_id: int) -> pd.DataFrame:
         df = self.frame("SELECT * FROM scenes WHERE run_id = ? ORDER BY name", (run_id,))
@@ -120,19 +168,38 @@ class Store:
     def record_regressions(self, run_id: int, baseline_run_id: int | None, rows: list[dict]) -> None:
         """rows: dicts with kind, message and optionally job_key, scene, backend, method, params,
         seed, metric, before, after (pipeline.batch.nightly.Regression.to_row)."""
-        cols = ("job_key", "scene", "backend", "method", "params", "seed", "kind", "metric", "before",
-                "after", "message")
+        cols = (
+            "job_key",
+            "scene",
+            "backend",
+            "method",
+            "params",
+            "seed",
+            "kind",
+            "metric",
+            "before",
+            "after",
+            "message",
+        )
         with self.conn:
             self.conn.execute("DELETE FROM regressions WHERE run_id = ?", (run_id,))
             self.conn.executemany(
                 f"INSERT INTO regressions (run_id, baseline_run_id, {', '.join(cols)})"
                 f" VALUES (?, ?, {', '.join('?' * len(cols))})",
-                [(run_id, baseline_run_id, *[_real(r.get(c)) if c in ("before", "after") else r.get(c)
-                                             for c in cols]) for r in rows])
+                [
+                    (
+                        run_id,
+                        baseline_run_id,
+                        *[_real(r.get(c)) if c in ("before", "after") else r.get(c) for c in cols],
+                    )
+                    for r in rows
+                ],
+            )
 
     def regressions(self, run_id: int) -> pd.DataFrame:
-        return self.frame("SELECT * FROM regressions WHERE run_id = ? ORDER BY kind, scene, backend, method, seed",
-                          (run_id,))
+        return self.frame(
+            "SELECT * FROM regressions WHERE run_id = ? ORDER BY kind, scene, backend, method, seed", (run_id,)
+        )
 
     def record_problem(self, run_id: int, message: str) -> None:
         with self.conn:
@@ -159,8 +226,7 @@ class Store:
         return out
 
     def jobs(self, run_id: int) -> pd.DataFrame:
-        return self.frame("SELECT * FROM jobs WHERE run_id = ? ORDER BY scene, backend, method, seed",
-                          (run_id,))
+        return self.frame("SELECT * FROM jobs WHERE run_id = ? ORDER BY scene, backend, method, seed", (run_id,))
 
     def metrics(self, run_id: int, whole_job: bool = True) -> pd.DataFrame:
         """Long form joined with the job columns; whole_job: only the frame-NULL rows."""
@@ -168,15 +234,21 @@ class Store:
         return self.frame(
             "SELECT j.scene, j.backend, j.method, j.params, j.seed, m.job_key, m.frame, m.name, m.value"
             " FROM metrics m JOIN jobs j ON j.key = m.job_key AND j.run_id = m.run_id"
-            f" WHERE m.run_id = ? {where}", (run_id,))
+            f" WHERE m.run_id = ? {where}",
+            (run_id,),
+        )
 
     def metrics_wide(self, run_id: int) -> pd.DataFrame:
         """One row per job (whole-job metrics as columns)."""
         long = self.metrics(run_id)
         if long.empty:
             return long
-        return long.pivot_table(index=["job_key", "scene", "backend", "method", "params", "seed"],
-                                columns="name", values="value", aggfunc="first").reset_index()
+        return long.pivot_table(
+            index=["job_key", "scene", "backend", "method", "params", "seed"],
+            columns="name",
+            values="value",
+            aggfunc="first",
+        ).reset_index()
 
     def problems(self, run_id: int) -> list[str]:
         return [r[0] for r in self.conn.execute("SELECT message FROM problems WHERE run_id = ?", (run_id,))]
@@ -192,4 +264,6 @@ class Store:
             " m.name, AVG(m.value) AS value FROM metrics m"
             " JOIN jobs j ON j.key = m.job_key AND j.run_id = m.run_id JOIN runs r ON r.id = m.run_id"
             f" WHERE m.frame IS NULL AND m.name IN ({marks})"
-            " GROUP BY r.id, j.scene, j.backend, j.method, j.params, m.name ORDER BY r.id", tuple(names))
+            " GROUP BY r.id, j.scene, j.backend, j.method, j.params, m.name ORDER BY r.id",
+            tuple(names),
+        )

@@ -1,1 +1,1 @@
-"""The `mitsuba` backend: the methods of METHODS.md in Dr.Jit on Mitsuba 3 scenes (README.md)."""
+"""The `mitsuba` backend: the methods of docs/spec.md in Dr.Jit on Mitsuba 3 scenes (README.md)."""

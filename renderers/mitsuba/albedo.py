@@ -6,6 +6,7 @@ Mitsuba's own integrator reads the albedo through its own textures (scene.py).
 
     python -m renderers.mitsuba.albedo FILE.json   # prints the JSON of visreuse-embree-vectors
 """
+
 from __future__ import annotations
 
 import json
@@ -21,12 +22,12 @@ from .vec import V3, dot
 
 mi, dr, _variant, _ = load()
 
-WRAP = {"repeat": 0, "clamp": 1, "mirror": 2, "black": 3}   # pipeline/ir.py WRAP_MODES order
-FAR = 1048576.0   # 2^20: beyond it x is brought near the image first (native_common/albedo.cpp)
+WRAP = {"repeat": 0, "clamp": 1, "mirror": 2, "black": 3}  # pipeline/ir.py WRAP_MODES order
+FAR = 1048576.0  # 2^20: beyond it x is brought near the image first (native_common/albedo.cpp)
 
 
 def _ints(values) -> object:
-    return mi.Int32(np.concatenate([np.asarray(values, np.int32).ravel(), [0]]))   # padded: never a literal
+    return mi.Int32(np.concatenate([np.asarray(values, np.int32).ravel(), [0]]))  # padded: never a literal
 
 
 def _floats(arrays: list) -> tuple[object, list[int]]:
@@ -48,6 +49,7 @@ def _floats(arrays: list) -> tuple[object, list[int]]:
 class AlbedoTables:
     """Per mesh: corner-albedo and uv offsets and texture index (-1: none); per texture: texel
     offset, width, height, wrap modes; the flat arrays they point into."""
+
     corner_off: object
     uv_off: object
     texture: object
@@ -67,15 +69,26 @@ class AlbedoTables:
         corners, corner_off = _floats([m[0] for m in meshes])
         uvs, uv_off = _floats([m[1] if m[2] is not None else None for m in meshes])
         texels, tex_off = _floats([t[0] for t in textures])
-        return AlbedoTables(_ints(corner_off), _ints(uv_off), _ints([-1 if m[2] is None else m[2] for m in meshes]),
-                            corners, uvs, _ints(tex_off), _ints([np.shape(t[0])[1] for t in textures]),
-                            _ints([np.shape(t[0])[0] for t in textures]), _ints([WRAP[t[1]] for t in textures]),
-                            _ints([WRAP[t[2]] for t in textures]), texels)
+        return AlbedoTables(
+            _ints(corner_off),
+            _ints(uv_off),
+            _ints([-1 if m[2] is None else m[2] for m in meshes]),
+            corners,
+            uvs,
+            _ints(tex_off),
+            _ints([np.shape(t[0])[1] for t in textures]),
+            _ints([np.shape(t[0])[0] for t in textures]),
+            _ints([WRAP[t[1]] for t in textures]),
+            _ints([WRAP[t[2]] for t in textures]),
+            texels,
+        )
 
     @staticmethod
     def of_scene(scene: Scene) -> AlbedoTables:
-        return AlbedoTables.build([(m.corner_albedo, m.uvs, m.albedo_texture) for m in scene.meshes],
-                                  [(t.pixels, t.wrap_s, t.wrap_t) for t in scene.textures])
+        return AlbedoTables.build(
+            [(m.corner_albedo, m.uvs, m.albedo_texture) for m in scene.meshes],
+            [(t.pixels, t.wrap_s, t.wrap_t) for t in scene.textures],
+        )
 
 
 def _wrap(i, n, mode):
@@ -86,7 +99,9 @@ def _wrap(i, n, mode):
     m = k % period
     mirrored = dr.select(m < n, m, period - 1 - m)
     black = dr.select((i >= 0) & (i < n), i, -1)
-    return dr.select(mode == 0, k % n, dr.select(mode == 1, dr.clip(i, 0, n - 1), dr.select(mode == 2, mirrored, black)))
+    return dr.select(
+        mode == 0, k % n, dr.select(mode == 1, dr.clip(i, 0, n - 1), dr.select(mode == 2, mirrored, black))
+    )
 
 
 def _floor(x, n, mode):
@@ -107,7 +122,7 @@ def texture_lookup(t: AlbedoTables, texture, u, v, active):
     base = dr.gather(mi.Int32, t.tex_off, texture, active)
     w, h = dr.maximum(w, 1), dr.maximum(h, 1)
     i0, fx = _floor(u * mi.Float(w) - 0.5, w, ws)
-    j0, fy = _floor(v * mi.Float(h) - 0.5, h, wt)   # rows counted from the bottom
+    j0, fy = _floor(v * mi.Float(h) - 0.5, h, wt)  # rows counted from the bottom
     out = V3(0.0, 0.0, 0.0)
     for dj, wy in ((0, 1.0 - fy), (1, fy)):
         j = _wrap(j0 + dj, h, wt)
@@ -156,7 +171,7 @@ def shading_albedo(scene: Scene, mesh, prim, position, v, constant, active):
     """What the G-buffer stores: the albedo at `position` on triangle `prim` of mesh `mesh`
     with world vertices v = (v0, v1, v2); the constant albedo where the scene has no varying one."""
     if not any(m.corner_albedo is not None or m.albedo_texture is not None for m in scene.meshes):
-        return constant   # the common case: no tables built, the kernels unchanged
+        return constant  # the common case: no tables built, the kernels unchanged
     tables = AlbedoTables.of_scene(scene)
     b1, b2 = barycentrics(position, v[0], v[1], v[2])
     return surface_albedo(tables, mesh, prim, b1, b2, constant, active)
@@ -165,15 +180,24 @@ def shading_albedo(scene: Scene, mesh, prim, position, v, constant, active):
 def run_albedo_vectors(doc: dict) -> list[dict]:
     """One {"rgb"} per case of tests/vectors/albedo.json, one case per lane."""
     cases = doc["cases"]
-    textures = [(np.array(t["pixels"], np.float32).reshape(t["height"], t["width"], 3), t["wrap_s"], t["wrap_t"])
-                for t in doc["textures"]]
+    textures = [
+        (np.array(t["pixels"], np.float32).reshape(t["height"], t["width"], 3), t["wrap_s"], t["wrap_t"])
+        for t in doc["textures"]
+    ]
     tables = AlbedoTables.build([(c["corner_albedo"], c["uvs"], c["texture"]) for c in cases], textures)
     n = len(cases)
     col = lambda f: mi.Float(np.array([f(c) for c in cases] + [0.0], np.float32))  # noqa: E731
     lane = dr.arange(mi.UInt32, n + 1)
     constant = V3(*[col(lambda c, k=k: c["albedo"][k]) for k in range(3)])
-    out = surface_albedo(tables, lane, mi.UInt32(0), col(lambda c: c["barycentrics"][1]),
-                         col(lambda c: c["barycentrics"][2]), constant, lane < n)
+    out = surface_albedo(
+        tables,
+        lane,
+        mi.UInt32(0),
+        col(lambda c: c["barycentrics"][1]),
+        col(lambda c: c["barycentrics"][2]),
+        constant,
+        lane < n,
+    )
     dr.eval(out)
     rgb = np.stack([out.x.numpy(), out.y.numpy(), out.z.numpy()], -1)[:n]
     return [{"rgb": [float(x) for x in r]} for r in rgb]

@@ -3,6 +3,7 @@ factor, dome samples and dome lookups, one case per lane, printed as visreuse-em
 
     python -m renderers.mitsuba.emitter_vectors FILE.json
 """
+
 from __future__ import annotations
 
 import json
@@ -38,11 +39,13 @@ def run_emitter_vectors(doc: dict) -> list:
         idx = by_kind["shaping"]
         e = mi.Int32([cases[i]["emitter"] for i in idx])
         on = dr.full(mi.Bool, True, len(idx))
+
         def g(arr):
             return E._g(arr, e, on)
 
-        f = shaping_factor(g(E.axis), g(E.cutoff), g(E.start), g(E.focus), g(E.tint), g(E.shaped),
-                           _v3([cases[i]["dir"] for i in idx]))
+        f = shaping_factor(
+            g(E.axis), g(E.cutoff), g(E.start), g(E.focus), g(E.tint), g(E.shaped), _v3([cases[i]["dir"] for i in idx])
+        )
         for i, r in zip(idx, _rows(f)):
             results[i] = r
     if "dome" in by_kind:

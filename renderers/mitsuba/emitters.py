@@ -1,17 +1,18 @@
 """The emitter records of pipeline/emitters.py as Dr.Jit arrays: the alias table (Vose, built
 exactly as renderers/native_common/emitters.cpp), point sampling per docs/interchange.md, the
 source pdf, and the unshadowed contribution f_q(y) with its target p_hat = luminance(f)."""
+
 from __future__ import annotations
 
 import numpy as np
 
 from .env import load
-from .vec import (HALF_PI, INV_PI, QUARTER_PI, TWO_PI, V3, dot, luminance, normalize, scale, select3)
+from .vec import HALF_PI, INV_PI, QUARTER_PI, TWO_PI, V3, dot, luminance, normalize, scale, select3
 
 mi, dr, _variant, _ = load()
 
 RECT, DISK, SPHERE, DISTANT, POINT, TRIANGLE, VPL, DOME = range(8)
-FLOATS = 32          # pipeline/emitters.py EMITTER_FLOATS
+FLOATS = 32  # pipeline/emitters.py EMITTER_FLOATS
 
 
 def alias_table(power: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -20,7 +21,7 @@ def alias_table(power: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     prob = np.zeros(n, dtype=np.float32)
     alias = np.zeros(n, dtype=np.int32)
     p = np.maximum(power.astype(np.float32), np.float32(0)).astype(np.float64)
-    acc = 0.0                     # the C++ sums doubles in order
+    acc = 0.0  # the C++ sums doubles in order
     for x in p.tolist():
         acc += x
     total = acc
@@ -56,7 +57,7 @@ def concentric_disk(u, v):
 
 
 def orthonormal_basis(n):
-    sign = dr.select(n.z >= 0, 1.0, -1.0)   # copysign(1, n.z) (a -0 z is not expected)
+    sign = dr.select(n.z >= 0, 1.0, -1.0)  # copysign(1, n.z) (a -0 z is not expected)
     a = -1.0 / (sign + n.z)
     c = n.x * n.y * a
     t = V3(1.0 + sign * n.x * n.x * a, sign * c, -sign * n.x)
@@ -87,6 +88,7 @@ def shaping_factor(axis, cutoff, start, focus, tint, shaped, emit_dir):
     cone = dr.select(start < cutoff, 1.0 - smoothstep01((theta - start) / span), 1.0)
     cone = dr.select(theta > cutoff, 0.0, cone)
     falloff = dr.select(focus > 0, dr.power(dr.abs(cos_t), focus), 1.0)
+
     def k(t):
         return (t + (1.0 - t) * falloff) * cone
 
@@ -105,8 +107,9 @@ class EmitterTable:
     """One frame's emitters (the (L, 32) float32 records) on the device, with the dome texels
     (pipeline/environment.py environment_table) when the scene has textured domes."""
 
-    def __init__(self, records: np.ndarray, vpl_clamp: float = 10.0, texels: np.ndarray | None = None,
-                 alias_arrays=None):
+    def __init__(
+        self, records: np.ndarray, vpl_clamp: float = 10.0, texels: np.ndarray | None = None, alias_arrays=None
+    ):
         """alias_arrays: alias_table() of these records' powers, when the caller has it."""
         records = np.asarray(records, dtype=np.float32).reshape(-1, FLOATS)
         self.records = records
@@ -124,6 +127,7 @@ class EmitterTable:
         records = np.concatenate([records, np.zeros((1, FLOATS), dtype=np.float32)])
         prob = np.concatenate([np.asarray(prob, np.float32), np.ones(1, np.float32)])
         alias = np.concatenate([np.asarray(alias, np.int32), np.zeros(1, np.int32)])
+
         def col(j):
             return mi.Float(records[:, j])
 
@@ -136,9 +140,13 @@ class EmitterTable:
         self.axis, self.cutoff, self.start, self.focus = vec(20), col(23), col(24), col(25)
         self.tint, self.shaped = vec(26), mi.Bool(records[:, 29] != 0)
         tex = np.zeros((1, 8), np.float32) if texels is None or len(texels) == 0 else np.asarray(texels, np.float32)
-        tex = np.concatenate([tex, np.zeros((1, 8), np.float32)])   # padding (see above)
+        tex = np.concatenate([tex, np.zeros((1, 8), np.float32)])  # padding (see above)
         self.tex_rgb = mi.Vector3f(mi.Float(tex[:, 0]), mi.Float(tex[:, 1]), mi.Float(tex[:, 2]))
-        self.tex_pdf, self.tex_prob, self.tex_alias = mi.Float(tex[:, 3]), mi.Float(tex[:, 4]), mi.Int32(tex[:, 5].astype(np.int32))
+        self.tex_pdf, self.tex_prob, self.tex_alias = (
+            mi.Float(tex[:, 3]),
+            mi.Float(tex[:, 4]),
+            mi.Int32(tex[:, 5].astype(np.int32)),
+        )
         self.alias_prob = mi.Float(prob.astype(np.float32))
         self.alias = mi.Int32(alias.astype(np.int32))
         # opaque scalars: kernels do not change (and recompile) with the emitter count or power
@@ -170,8 +178,11 @@ class EmitterTable:
         power, measure = self._g(self.power, e, active), self._g(self.measure, e, active)
         pick = dr.maximum(0.0, power) / self._total
         area = (t == RECT) | (t == DISK) | (t == SPHERE) | (t == TRIANGLE)
-        pdf = dr.select(area, dr.select(measure > 0, pick / measure, 0.0),
-                        dr.select(t == DISTANT, dr.select(measure > 0, pick / measure, pick), pick))
+        pdf = dr.select(
+            area,
+            dr.select(measure > 0, pick / measure, 0.0),
+            dr.select(t == DISTANT, dr.select(measure > 0, pick / measure, pick), pick),
+        )
         if u is not None and self.domes:
             _, _, dome_pdf = self.dome_direction(e, u, v, active & (t == DOME))
             pdf = dr.select(t == DOME, pick * dome_pdf, pdf)

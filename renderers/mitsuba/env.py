@@ -6,6 +6,7 @@ variable is not set already. The variant is `llvm_ad_rgb` (vectorized over all c
 tiny kernel compiles and runs; otherwise `scalar_rgb`, the fallback that version(),
 availability() and render.json report (the wavefront methods need a JIT variant and refuse).
 """
+
 from __future__ import annotations
 
 import functools
@@ -14,8 +15,12 @@ import os
 
 PREFERRED = "llvm_ad_rgb"
 FALLBACK = "scalar_rgb"
-LLVM_CANDIDATES = ("/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1", "/usr/lib/x86_64-linux-gnu/libLLVM-19.so",
-                   "/usr/lib/llvm-19/lib/libLLVM.so.1", "/usr/lib/llvm-19/lib/libLLVM-19.so")
+LLVM_CANDIDATES = (
+    "/usr/lib/x86_64-linux-gnu/libLLVM.so.19.1",
+    "/usr/lib/x86_64-linux-gnu/libLLVM-19.so",
+    "/usr/lib/llvm-19/lib/libLLVM.so.1",
+    "/usr/lib/llvm-19/lib/libLLVM-19.so",
+)
 
 
 def _point_at_llvm() -> None:
@@ -33,6 +38,7 @@ def load() -> tuple[object, object, str, str]:
     _point_at_llvm()
     import drjit as dr
     import mitsuba as mi
+
     why = ""
     if PREFERRED in mi.variants():
         try:

@@ -8,6 +8,7 @@ bounce against the meshes; at the hit a VPL (type 6) with the normal facing the 
 intensity flux * albedo / pi, flux = Le pi A / (pick count) (area) or I 4 pi / (pick count) (point),
 power = luminance(intensity) * pi. VPLs with power > 0 follow the scene's emitters in path order.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -24,7 +25,7 @@ from .vec import INV_PI, PI, TWO_PI, V3, cross, dot, length, luminance, max_abs,
 
 mi, dr, _variant, _ = load()
 
-VPL_SEED = 0x5EED          # instant_radiosity.h kVplSeed: VPLs are part of the scene, not of a seed
+VPL_SEED = 0x5EED  # instant_radiosity.h kVplSeed: VPLs are part of the scene, not of a seed
 
 
 def cosine_direction(n, u, v):
@@ -41,8 +42,9 @@ def uniform_sphere(u, v):
     return V3(r * dr.cos(phi), r * dr.sin(phi), z)
 
 
-def frame_records(scene: Scene, sf: int, records: np.ndarray, geometry, table: EmitterTable | None = None
-                  ) -> tuple[np.ndarray, int]:
+def frame_records(
+    scene: Scene, sf: int, records: np.ndarray, geometry, table: EmitterTable | None = None
+) -> tuple[np.ndarray, int]:
     """(the frame's emitter records followed by its VPLs, light-path rays traced). `geometry` is
     (mi.Scene, [mi.Mesh in IR order]) of scene frame sf (passes.Frame / scene.geometry_scene);
     `table`: the EmitterTable of `records`, when the caller has it."""
@@ -71,8 +73,15 @@ def frame_records(scene: Scene, sf: int, records: np.ndarray, geometry, table: E
     direction = select3(area, cosine_direction(normal, u3, u4), uniform_sphere(u3, u4))
     k = dr.select(area, (PI * measure) / (pick * float(paths)), (4.0 * PI) / (pick * float(paths)))
     flux = scale(radiance, k)
-    sh = shaping_factor(E._g(E.axis, e, active), E._g(E.cutoff, e, active), E._g(E.start, e, active),
-                        E._g(E.focus, e, active), E._g(E.tint, e, active), E._g(E.shaped, e, active), direction)
+    sh = shaping_factor(
+        E._g(E.axis, e, active),
+        E._g(E.cutoff, e, active),
+        E._g(E.start, e, active),
+        E._g(E.focus, e, active),
+        E._g(E.tint, e, active),
+        E._g(E.shaped, e, active),
+        direction,
+    )
     flux = V3(flux.x * sh.x, flux.y * sh.y, flux.z * sh.z)
     rays = int(dr.count(active)[0])
 
@@ -94,7 +103,9 @@ def frame_records(scene: Scene, sf: int, records: np.ndarray, geometry, table: E
     faces = np.concatenate([m.indices.astype(np.int64) + o for m, o in zip(scene.meshes, offsets)])
     vx = mi.Vector3f(mi.Float(verts[:, 0]), mi.Float(verts[:, 1]), mi.Float(verts[:, 2]))
     fidx = mi.UInt32(faces.ravel().astype(np.uint32))
-    tri = dr.gather(mi.UInt32, mi.UInt32(padded(tri_offsets.astype(np.uint32))), safe_mesh, hit) + mi.UInt32(si.prim_index)
+    tri = dr.gather(mi.UInt32, mi.UInt32(padded(tri_offsets.astype(np.uint32))), safe_mesh, hit) + mi.UInt32(
+        si.prim_index
+    )
     w = [dr.gather(mi.Vector3f, vx, dr.gather(mi.UInt32, fidx, 3 * tri + j, hit), hit) for j in range(3)]
     n = normalize(cross(w[1] - w[0], w[2] - w[0]))
     hit &= length(n) != 0
@@ -102,7 +113,7 @@ def frame_records(scene: Scene, sf: int, records: np.ndarray, geometry, table: E
     albedo = padded(np.array([m.albedo for m in scene.meshes], dtype=np.float32).reshape(-1, 3))
     A = dr.gather(mi.Vector3f, mi.Vector3f(*[mi.Float(albedo[:, c]) for c in range(3)]), safe_mesh, hit)
     p = origin + scale(direction, si.t)
-    A = shading_albedo(scene, safe_mesh, mi.UInt32(si.prim_index), p, w, A, hit)   # as the G-buffer's
+    A = shading_albedo(scene, safe_mesh, mi.UInt32(si.prim_index), p, w, A, hit)  # as the G-buffer's
     intensity = scale(V3(flux.x * A.x, flux.y * A.y, flux.z * A.z), INV_PI)
     vpl_power = luminance(intensity) * PI
     made = hit & (vpl_power > 0)
@@ -124,7 +135,9 @@ def vpl_sum(scene: Scene, sf: int, geometry, max_lanes: int = 1 << 20):
     (emitters.py, the clamped geometry term); V is Mitsuba's ray_test on the geometry scene.
     Returns (rgb (H, W, 3) float64, shadow rays traced, light-path rays, VPL count)."""
     from pipeline.emitters import emitter_records
+
     from .passes import Frame, Tracer, gbuffer
+
     W, H = scene.resolution
     N = W * H
     base = np.asarray(emitter_records(scene, sf), np.float32).reshape(-1, 32)

@@ -6,6 +6,7 @@ emitters.py, the spec's source pdf), f / pdf times Mitsuba's own shadow-ray visi
 independent samples a pixel. Unbiased, and the same integrand as the methods; what it does not
 give is an independent implementation of the shaping (the shared vectors and the closed-form
 test against the schema's formula cover that). renderers/mitsuba/README.md says so."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -24,10 +25,12 @@ def shaped_lights(scene: Scene) -> list[int]:
     return [j for j, light in enumerate(scene.lights) if light.shaping is not None]
 
 
-def own_sampling_reference(scene: Scene, frame: int, lights: list[int], spp: int, seed: int,
-                           image_frame: int, geometry) -> tuple[np.ndarray, np.ndarray, int]:
+def own_sampling_reference(
+    scene: Scene, frame: int, lights: list[int], spp: int, seed: int, image_frame: int, geometry
+) -> tuple[np.ndarray, np.ndarray, int]:
     """(mean (N, 3), variance of the mean (N, 3), shadow rays) of `lights`' direct light."""
     from .passes import Frame, Tracer, gbuffer
+
     W, H = scene.resolution
     N = W * H
     records = emitter_records(scene, frame)

@@ -7,6 +7,7 @@ spatialNeedsRay; reservoirs.combine is resampleWithTargets / combineWithTargets)
 are scene.ray_test on the geometry scene (meshes only: UsdLux lights are not geometry) and are
 counted as the active lanes of each ray_test call. State between passes is named: GBuffer, EmitterTable (emitters.py),
 Reservoir (reservoirs.py), FrameState, PreviousFrame."""
+
 from __future__ import annotations
 
 import time
@@ -22,34 +23,56 @@ from renderers.method_table import methods
 from .albedo import shading_albedo
 from .emitters import EmitterTable
 from .env import load
-from .reservoirs import Reservoir, combine, ris_W, ris_candidate
+from .reservoirs import Reservoir, combine, ris_candidate, ris_W
 from .rng import Rng
 from .scene import geometry_scene, world_positions
-from .vec import (TWO_PI, V3, affine_point, affine_point_gathered, cross, dot, inverse_affine, max_abs,
-                  normalize, opaque_matrix, scale, select3)
+from .vec import (
+    TWO_PI,
+    V3,
+    affine_point,
+    affine_point_gathered,
+    cross,
+    dot,
+    inverse_affine,
+    max_abs,
+    normalize,
+    opaque_matrix,
+    scale,
+    select3,
+)
 
 mi, dr, _variant, _ = load()
+
 
 @dataclass(frozen=True)
 class MethodSwitches:
     """What a method turns on: its row of the method table."""
-    initial_visibility: bool          # trace the initial candidate's shadow ray
-    discard_invisible_initial: bool   # bitterli2020: drop an occluded initial sample
-    combine: str | None               # visibility through resampling: None, "selected" or "wis"
-    carry_rgb: bool                   # tokuyoshi2024-rgb: shade with the carried RGB C
-    trace_final: bool                 # trace the final sample's shadow ray in shade
+
+    initial_visibility: bool  # trace the initial candidate's shadow ray
+    discard_invisible_initial: bool  # bitterli2020: drop an occluded initial sample
+    combine: str | None  # visibility through resampling: None, "selected" or "wis"
+    carry_rgb: bool  # tokuyoshi2024-rgb: shade with the carried RGB C
+    trace_final: bool  # trace the final sample's shadow ray in shade
 
 
 # From the method table (renderers/method_table.json), which the native backends compile in.
 METHOD_SWITCHES = {
-    m.id: MethodSwitches(m.initial_visibility, m.discard_invisible_initial,
-                         None if m.combine == "none" else m.combine, m.carry_rgb, m.trace_final_visibility)
-    for m in methods().values() if not m.reference}
+    m.id: MethodSwitches(
+        m.initial_visibility,
+        m.discard_invisible_initial,
+        None if m.combine == "none" else m.combine,
+        m.carry_rgb,
+        m.trace_final_visibility,
+    )
+    for m in methods().values()
+    if not m.reference
+}
 
 
 @dataclass
 class GBuffer:
     """Per-pixel primary hits (gbuffer.cpp Surface), one array per field: what the passes read."""
+
     valid: object
     position: object
     normal: object
@@ -113,7 +136,7 @@ def lround(v):
     return mi.Int32(dr.select(dr.abs(frac) >= 0.5, t + dr.sign(v), t))
 
 
-Surface = GBuffer   # emitters.py's `evaluate(surface, ...)` reads one
+Surface = GBuffer  # emitters.py's `evaluate(surface, ...)` reads one
 
 
 class Frame:
@@ -143,11 +166,12 @@ class Tracer:
         ray = mi.Ray3f(mi.Point3f(o), mi.Vector3f(to_light))
         ray.maxt = dr.select(trace, tfar, 1.0)
         occluded = geometry.ray_test(ray, trace)
-        self.rays += int(dr.count(active)[0])   # measured: the active lanes of this ray_test
+        self.rays += int(dr.count(active)[0])  # measured: the active lanes of this ray_test
         return ~(occluded & trace)
 
 
 # --- emitters: records and alias table once for what holds still ------------------------------
+
 
 def holds_still(xforms: np.ndarray) -> bool:
     """Every frame's transform is exactly the first one (then the records cannot change)."""
@@ -163,12 +187,14 @@ class EmitterCache:
 
     def __init__(self, scene: Scene, vpl_clamp: float):
         self.scene, self.vpl_clamp = scene, vpl_clamp
-        self.static = (all(holds_still(l.to_world) for l in scene.lights)
-                       and all(holds_still(m.to_world) for m in scene.meshes))
+        self.static = all(holds_still(l.to_world) for l in scene.lights) and all(
+            holds_still(m.to_world) for m in scene.meshes
+        )
         self.records: np.ndarray | None = None
         self.base: EmitterTable | None = None
         from pipeline.environment import environment_table
-        self.texels = environment_table(scene)   # dome texels and their alias table, once
+
+        self.texels = environment_table(scene)  # dome texels and their alias table, once
 
     def table(self, sf: int) -> EmitterTable:
         if self.base is not None and self.static:
@@ -185,6 +211,7 @@ class EmitterCache:
     def with_vpls(self, sf: int, base: EmitterTable, geometry) -> tuple[EmitterTable, int]:
         """The frame's table with its VPLs appended, and the light-path rays traced for them."""
         from .instant_radiosity import frame_records
+
         records, rays = frame_records(self.scene, sf, self.records, geometry, base)
         return EmitterTable(records, self.vpl_clamp, self.texels), rays
 
@@ -208,8 +235,11 @@ def gbuffer(scene: Scene, fr: Frame) -> Surface:
     offsets = np.cumsum([0] + [len(w) for w in fr.world])[:-1]
     tri_offsets = np.cumsum([0] + [len(m.indices) for m in scene.meshes])[:-1]
     verts = np.concatenate(fr.world) if fr.world else np.zeros((1, 3), np.float32)
-    faces = (np.concatenate([m.indices.astype(np.int64) + o for m, o in zip(scene.meshes, offsets)])
-             if scene.meshes else np.zeros(3, np.int64))   # no geometry: every pixel misses
+    faces = (
+        np.concatenate([m.indices.astype(np.int64) + o for m, o in zip(scene.meshes, offsets)])
+        if scene.meshes
+        else np.zeros(3, np.int64)
+    )  # no geometry: every pixel misses
     vx = mi.Vector3f(mi.Float(verts[:, 0]), mi.Float(verts[:, 1]), mi.Float(verts[:, 2]))
     fidx = mi.UInt32(faces.ravel().astype(np.uint32))
     safe_mesh = mi.UInt32(dr.maximum(mesh, 0))
@@ -225,33 +255,45 @@ def gbuffer(scene: Scene, fr: Frame) -> Surface:
     albedo = padded(np.array([m.albedo for m in scene.meshes], dtype=np.float32).reshape(-1, 3))
     emission = padded(np.array([m.emission for m in scene.meshes], dtype=np.float32).reshape(-1, 3))
     A = dr.gather(mi.Vector3f, mi.Vector3f(*[mi.Float(albedo[:, c]) for c in range(3)]), safe_mesh, valid)
-    A = shading_albedo(scene, safe_mesh, prim, position, v, A, valid)   # corner colours x texture (albedo.py)
+    A = shading_albedo(scene, safe_mesh, prim, position, v, A, valid)  # corner colours x texture (albedo.py)
     E = dr.gather(mi.Vector3f, mi.Vector3f(*[mi.Float(emission[:, c]) for c in range(3)]), safe_mesh, valid)
     E = select3(facing, E, V3(0, 0, 0))
     to_local = padded(np.stack([inverse_affine(m) for m in fr.to_world]) if fr.to_world else np.eye(4)[None])
-    rows = [[dr.gather(mi.Float64, mi.Float64(to_local[:, r, c]), safe_mesh, valid) for c in range(4)]
-            for r in range(3)]
+    rows = [
+        [dr.gather(mi.Float64, mi.Float64(to_local[:, r, c]), safe_mesh, valid) for c in range(4)] for r in range(3)
+    ]
     local = affine_point_gathered(rows, position)
     view_depth = -affine_point(fr.camera.to_camera, position).z
     z3 = V3(0, 0, 0)
-    s = Surface(valid, select3(valid, position, z3), select3(valid, normal, z3), select3(valid, A, z3),
-                select3(valid, E, z3), dr.select(valid, view_depth, 0.0), dr.select(valid, mesh, -1),
-                select3(valid, local, z3))
+    s = Surface(
+        valid,
+        select3(valid, position, z3),
+        select3(valid, normal, z3),
+        select3(valid, A, z3),
+        select3(valid, E, z3),
+        dr.select(valid, view_depth, 0.0),
+        dr.select(valid, mesh, -1),
+        select3(valid, local, z3),
+    )
     return s.evaluated()
 
 
 def similar(a: Surface, b: Surface, normal_threshold, depth_threshold):
-    return (a.valid & b.valid & (dot(a.normal, b.normal) >= normal_threshold)
-            & (dr.abs(a.view_depth - b.view_depth) <= depth_threshold * a.view_depth))
-
-
+    return (
+        a.valid
+        & b.valid
+        & (dot(a.normal, b.normal) >= normal_threshold)
+        & (dr.abs(a.view_depth - b.view_depth) <= depth_threshold * a.view_depth)
+    )
 
 
 # --- the frame's state between passes --------------------------------------------------------
 
+
 @dataclass
 class Pixels:
     """The pixel grid: linear index, integer and float coordinates."""
+
     index: object
     x: object
     y: object
@@ -268,8 +310,9 @@ class Pixels:
 @dataclass
 class FrameState:
     """What the passes of one frame share: its geometry, G-buffer, emitters and pixel grid."""
-    frame: int              # image frame (the random streams count these)
-    scene_frame: int        # the stage's frame (held past its last time code)
+
+    frame: int  # image frame (the random streams count these)
+    scene_frame: int  # the stage's frame (held past its last time code)
     geometry: Frame
     gbuffer: GBuffer
     emitters: EmitterTable
@@ -279,6 +322,7 @@ class FrameState:
 @dataclass
 class PreviousFrame:
     """The temporal pass's previous domain: last frame's geometry, G-buffer and emitters."""
+
     geometry: Frame
     gbuffer: GBuffer
     emitters: EmitterTable
@@ -291,6 +335,7 @@ class PassResult:
 
 
 # --- the algebra shared by the passes ---------------------------------------------------------
+
 
 def trace_visibility(tracer: Tracer, st: FrameState, r: Reservoir, active) -> Reservoir:
     """traceVisibility: a fresh shadow ray from the pixel's surface to r's sample where active;
@@ -331,12 +376,16 @@ def spatial_needs_ray(params: dict, r: Reservoir, pix: Pixels, u_schedule):
     if rule == "fraction":
         return u_schedule < float(np.float32(params["spatial_fraction"]))
     dx, dy = r.ox - pix.px, r.oy - pix.py
-    reusable = (r.age > 0) & (r.age <= int(params["max_age"])) & (
-        dr.sqrt(dx * dx + dy * dy) < float(np.float32(params["max_distance"])))
+    reusable = (
+        (r.age > 0)
+        & (r.age <= int(params["max_age"]))
+        & (dr.sqrt(dx * dx + dy * dy) < float(np.float32(params["max_distance"])))
+    )
     return ~reusable
 
 
 # --- one function per pass ----------------------------------------------------------------------
+
 
 def sample_initial(S: GBuffer, E: EmitterTable, m_init: int, rng: Rng) -> Reservoir:
     """sampleInitial over all pixels: m_init candidates by the alias table, resampled by p_hat
@@ -350,12 +399,26 @@ def sample_initial(S: GBuffer, E: EmitterTable, m_init: int, rng: Rng) -> Reserv
         pdf = E.source_pdf(e, u, v)
         p_hat = E.evaluate(S, e, u, v).p_hat
         w_sum, take = ris_candidate(w_sum, p_hat, pdf, m_init, us, e >= 0)
-        sel_e, sel_u, sel_v, sel_p = (dr.select(take, e, sel_e), dr.select(take, u, sel_u),
-                                      dr.select(take, v, sel_v), dr.select(take, p_hat, sel_p))
+        sel_e, sel_u, sel_v, sel_p = (
+            dr.select(take, e, sel_e),
+            dr.select(take, u, sel_u),
+            dr.select(take, v, sel_v),
+            dr.select(take, p_hat, sel_p),
+        )
     z = dr.zeros(mi.Float, N)
     Wr = ris_W(w_sum, sel_p)
-    canonical = Reservoir(sel_e, sel_u, sel_v, Wr, dr.full(mi.Float, 1.0, N), z, V3(z, z, z),
-                          dr.zeros(mi.Int32, N), dr.full(mi.Float, -1.0, N), dr.full(mi.Float, -1.0, N))
+    canonical = Reservoir(
+        sel_e,
+        sel_u,
+        sel_v,
+        Wr,
+        dr.full(mi.Float, 1.0, N),
+        z,
+        V3(z, z, z),
+        dr.zeros(mi.Int32, N),
+        dr.full(mi.Float, -1.0, N),
+        dr.full(mi.Float, -1.0, N),
+    )
     canonical = canonical.clear_sample(~((Wr > 0) & dr.isfinite(Wr)))
     return Reservoir.where(S.valid, canonical, Reservoir.empty_of(N))
 
@@ -373,8 +436,16 @@ def initial_pass(st: FrameState, params: dict, switches: MethodSwitches, seed: i
     return PassResult(canonical.evaluated(), tracer.rays)
 
 
-def temporal_pass(st: FrameState, prev: PreviousFrame | None, stored: Reservoir, canonical: Reservoir,
-                  scene: Scene, params: dict, switches: MethodSwitches, seed: int) -> PassResult:
+def temporal_pass(
+    st: FrameState,
+    prev: PreviousFrame | None,
+    stored: Reservoir,
+    canonical: Reservoir,
+    scene: Scene,
+    params: dict,
+    switches: MethodSwitches,
+    seed: int,
+) -> PassResult:
     """Temporal reuse: the stored reservoir at the reprojected pixel (object motion through the
     previous transform, the previous camera), the same-mesh/normal/depth test, m_cap and age,
     combined with the canonical one over the previous frame's surface and emitters."""
@@ -385,8 +456,7 @@ def temporal_pass(st: FrameState, prev: PreviousFrame | None, stored: Reservoir,
     sf_prev = max(0, min(st.frame - 1, scene.frames - 1))
     safe_mesh = mi.UInt32(dr.maximum(S.mesh, 0))
     xf = padded(np.stack([m.to_world[sf_prev] for m in scene.meshes]) if scene.meshes else np.eye(4)[None])
-    rows = [[dr.gather(mi.Float64, mi.Float64(xf[:, r, c]), safe_mesh, S.valid) for c in range(4)]
-            for r in range(3)]
+    rows = [[dr.gather(mi.Float64, mi.Float64(xf[:, r, c]), safe_mesh, S.valid) for c in range(4)] for r in range(3)]
     x_prev = affine_point_gathered(rows, S.local_position)
     ok, ppx, ppy, depth = prev.geometry.camera.project(x_prev)
     qx, qy = mi.Int32(dr.floor(ppx)), mi.Int32(dr.floor(ppy))
@@ -394,12 +464,20 @@ def temporal_pass(st: FrameState, prev: PreviousFrame | None, stored: Reservoir,
     q = mi.UInt32(dr.select(ok, qy * W + qx, 0))
     ps = prev.gbuffer.gather(q, ok)
     nt, dt = float(np.float32(params["normal_threshold"])), float(np.float32(params["depth_threshold"]))
-    ok &= (ps.valid & (ps.mesh == S.mesh) & (dot(ps.normal, S.normal) >= nt)
-           & ~(dr.abs(depth - ps.view_depth) > dt * ps.view_depth))
+    ok &= (
+        ps.valid
+        & (ps.mesh == S.mesh)
+        & (dot(ps.normal, S.normal) >= nt)
+        & ~(dr.abs(depth - ps.view_depth) > dt * ps.view_depth)
+    )
     t = stored.gather(q, ok)
     ok &= t.finite()
-    t = t.replace(M=dr.minimum(t.M, float(params["m_cap"]) * dr.maximum(canonical.M, 1.0)), age=t.age + 1,
-                  ox=t.ox + mi.Float(pix.x - qx), oy=t.oy + mi.Float(pix.y - qy))
+    t = t.replace(
+        M=dr.minimum(t.M, float(params["m_cap"]) * dr.maximum(canonical.M, 1.0)),
+        age=t.age + 1,
+        ox=t.ox + mi.Float(pix.x - qx),
+        oy=t.oy + mi.Float(pix.y - qy),
+    )
     rng = Rng(seed, st.frame, pix.index, "temporal")
     u_select = [rng.next(), rng.next()]
     cands, member = [canonical, t], [mi.Bool(True), ok]
@@ -408,8 +486,7 @@ def temporal_pass(st: FrameState, prev: PreviousFrame | None, stored: Reservoir,
     return PassResult(Reservoir.where(ok, combined, canonical).evaluated())
 
 
-def spatial_pass(st: FrameState, temporal: Reservoir, params: dict, switches: MethodSwitches,
-                 seed: int) -> PassResult:
+def spatial_pass(st: FrameState, temporal: Reservoir, params: dict, switches: MethodSwitches, seed: int) -> PassResult:
     """Spatial reuse: spatial_k neighbours in a disk of spatial_radius (std::lround offsets),
     the normal/depth test, the schedule's shadow rays, then one combine over the set."""
     K = int(params["spatial_k"])
@@ -477,6 +554,7 @@ def shade_pass(st: FrameState, r: Reservoir, switches: MethodSwitches):
 
 # --- the frame loop ------------------------------------------------------------------------------
 
+
 class PassTimes:
     """ms per pass in the order they ran (pass_timer.h): `with times("initial"): ...`."""
 
@@ -519,17 +597,16 @@ class FrameLoop:
     as the native backends do (Embree times its VPLs inside `emitters`, Vulkan and this backend
     as `vpl`)."""
 
-    def __init__(self, scene: Scene, method: str, params: dict, seed: int,
-                 resources: SceneResources | None = None):
+    def __init__(self, scene: Scene, method: str, params: dict, seed: int, resources: SceneResources | None = None):
         self.scene, self.method, self.params, self.seed = scene, method, params, int(seed)
         self.switches = METHOD_SWITCHES[method]
         self.W, self.H = scene.resolution
         self.stored = Reservoir.empty_of(self.W * self.H)
         self.prev: PreviousFrame | None = None
         self.resources = resources if resources is not None else SceneResources(scene)
-        self.light_path_rays = 0    # instant radiosity paths of the last frame (not shadow rays)
+        self.light_path_rays = 0  # instant radiosity paths of the last frame (not shadow rays)
         self.raw_ray_baseline = False
-        self.raw_ray_ms = None      # the last frame's bare shadow rays, with raw_ray_baseline
+        self.raw_ray_ms = None  # the last frame's bare shadow rays, with raw_ray_baseline
 
     def frame_state(self, f: int, times: PassTimes) -> FrameState:
         """bvh, emitters, vpl and gbuffer: what the resampling passes read."""
@@ -546,7 +623,7 @@ class FrameLoop:
         pixels = Pixels.of(self.W, self.H)
         with times("gbuffer"):
             S = gbuffer(scene, fr)
-            if E.domes:   # a camera ray that misses sees the domes (gbuffer.cpp addBackground)
+            if E.domes:  # a camera ray that misses sees the domes (gbuffer.cpp addBackground)
                 d = fr.camera.direction(pixels.px + 0.5, pixels.py + 0.5)
                 S.emission = select3(S.valid, S.emission, E.background(d))
         return FrameState(f, sf, fr, S, E, pixels)
@@ -564,14 +641,16 @@ class FrameLoop:
         with times("shade"):
             color, final, final_rays = shade_pass(st, spatial.reservoirs, sw)
         rays = {"initial": initial.rays, "spatial": spatial.rays, "final": final_rays}
-        self.raw_ray_ms = (raw_ray_baseline(st, int(sum(rays.values())), seed) if self.raw_ray_baseline
-                           else None)
+        self.raw_ray_ms = raw_ray_baseline(st, int(sum(rays.values())), seed) if self.raw_ray_baseline else None
         self.stored = final
         self.prev = PreviousFrame(st.geometry, st.gbuffer, st.emitters)
         H, W = self.H, self.W
-        img = {"rgb": np.stack([color.x.numpy(), color.y.numpy(), color.z.numpy()], -1).reshape(H, W, 3),
-               "vbar": final.vbar.numpy().reshape(H, W), "W": final.W.numpy().reshape(H, W),
-               "M": final.M.numpy().reshape(H, W)}
+        img = {
+            "rgb": np.stack([color.x.numpy(), color.y.numpy(), color.z.numpy()], -1).reshape(H, W, 3),
+            "vbar": final.vbar.numpy().reshape(H, W),
+            "W": final.W.numpy().reshape(H, W),
+            "M": final.M.numpy().reshape(H, W),
+        }
         return img, times.ms, rays
 
 

@@ -1,5 +1,6 @@
-"""The `mitsuba` backend: the methods of METHODS.md in Dr.Jit on Mitsuba 3 (llvm_ad_rgb), and
+"""The `mitsuba` backend: the methods of docs/spec.md in Dr.Jit on Mitsuba 3 (llvm_ad_rgb), and
 `reference` from Mitsuba's own `direct` integrator: an independent reference (README.md)."""
+
 from __future__ import annotations
 
 import json
@@ -18,27 +19,48 @@ from ..params import METHODS
 # Scene features (pipeline.plan.features) this backend renders. "vpl": instant radiosity as the
 # Embree backend (instant_radiosity.py); the reference adds the VPLs' share as an exact sum over
 # the VPLs in this project's own evaluation (README.md, "Instant radiosity").
-FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "dome", "shaping", "varying_albedo", "emissive_mesh", "animation",
-                      "camera_motion", "vpl"})
+FEATURES = frozenset(
+    {
+        "rect",
+        "disk",
+        "sphere",
+        "distant",
+        "point",
+        "dome",
+        "shaping",
+        "varying_albedo",
+        "emissive_mesh",
+        "animation",
+        "camera_motion",
+        "vpl",
+    }
+)
 UNSUPPORTED: dict[str, str] = {}
-REFERENCE_VPL = ("scene lights: Mitsuba's direct integrator; VPLs: this project's exact sum over every VPL "
-                 "(emitters.py's clamped geometry term, Mitsuba ray_test visibility), not Mitsuba's: Mitsuba "
-                 "has no point emitter with a cosine lobe and a clamp on the receiver-dependent geometry term")
-REFERENCE_SHAPED = ("UsdLux.ShapingAPI lights: Mitsuba's spot has another falloff (a linear ramp, "
-                    "no focus or tint), so their share of the reference is this backend's own light "
-                    "sampling with Mitsuba's shadow rays (own_reference.py)")
+REFERENCE_VPL = (
+    "scene lights: Mitsuba's direct integrator; VPLs: this project's exact sum over every VPL "
+    "(emitters.py's clamped geometry term, Mitsuba ray_test visibility), not Mitsuba's: Mitsuba "
+    "has no point emitter with a cosine lobe and a clamp on the receiver-dependent geometry term"
+)
+REFERENCE_SHAPED = (
+    "UsdLux.ShapingAPI lights: Mitsuba's spot has another falloff (a linear ramp, "
+    "no focus or tint), so their share of the reference is this backend's own light "
+    "sampling with Mitsuba's shadow rays (own_reference.py)"
+)
 VERSION = "0.1.0"
 
 
 def scene_problems(scene: Scene, method: str) -> list[str]:
     """Why this backend cannot render `scene` with `method` exactly (empty: it can)."""
     from pipeline.plan import features
+
     out = [f"{f}: {UNSUPPORTED.get(f, 'not supported')}" for f in sorted(features(scene) - FEATURES)]
     if method == "reference":
         cones = [l.path for l in scene.lights if l.type == "distant" and l.angle_deg > 0]
         if cones:
-            out.append("distant light with angle > 0 (" + ", ".join(cones) + "): Mitsuba has no emitter "
-                       "uniform in a cone of directions, so its reference cannot express it exactly")
+            out.append(
+                "distant light with angle > 0 (" + ", ".join(cones) + "): Mitsuba has no emitter "
+                "uniform in a cone of directions, so its reference cannot express it exactly"
+            )
     return out
 
 
@@ -49,6 +71,7 @@ class MitsubaRenderer(Renderer):
 
     def _env(self):
         from .env import load
+
         return load()
 
     def variant(self) -> str:
@@ -66,6 +89,7 @@ class MitsubaRenderer(Renderer):
 
     def availability(self) -> tuple[bool, str]:
         from pipeline.extras import missing
+
         absent = missing("mitsuba") or missing("drjit")
         if absent:
             return False, absent
@@ -77,7 +101,7 @@ class MitsubaRenderer(Renderer):
             return False, f"{why}: the wavefront methods need llvm_ad_rgb"
         return True, ""
 
-    supports_raw_ray_baseline = True   # render(raw_ray_baseline=True): scene.ray_test on the frame's shadow-ray count
+    supports_raw_ray_baseline = True  # render(raw_ray_baseline=True): scene.ray_test on the frame's shadow-ray count
 
     def render(self, job: Job, raw_ray_baseline: bool = False, session: Session | None = None) -> RenderResult:
         """raw_ray_baseline: each method frame's timings also get `raw_ray_ms`, the frame's
@@ -97,13 +121,27 @@ class MitsubaRenderer(Renderer):
         frames = job.frames if job.frames is not None else scene.frames
         W, H = scene.resolution
         variant = self._env()[2]
-        attrs = {"backend": "mitsuba", "method": job.method, "seed": str(job.seed),
-                 "params": json.dumps({k: str(v) for k, v in params.items()})}
-        record = {"backend": "mitsuba", "backend_version": self.version(), "variant": variant,
-                  "method": job.method, "params": params, "seed": job.seed,
-                  "spp": job.spp if job.method == "reference" else 1, "frames": frames,
-                  "resolution": [W, H], "threads": os.cpu_count(), "frame_files": [], "timings": [],
-                  "resolved": resolved_params(job.method, params)}
+        attrs = {
+            "backend": "mitsuba",
+            "method": job.method,
+            "seed": str(job.seed),
+            "params": json.dumps({k: str(v) for k, v in params.items()}),
+        }
+        record = {
+            "backend": "mitsuba",
+            "backend_version": self.version(),
+            "variant": variant,
+            "method": job.method,
+            "params": params,
+            "seed": job.seed,
+            "spp": job.spp if job.method == "reference" else 1,
+            "frames": frames,
+            "resolution": [W, H],
+            "threads": os.cpu_count(),
+            "frame_files": [],
+            "timings": [],
+            "resolved": resolved_params(job.method, params),
+        }
         try:
             if job.method == "reference":
                 reference_frames(scene, job, frames, out, attrs, record)
@@ -111,8 +149,13 @@ class MitsubaRenderer(Renderer):
                 method_frames(scene, resources, job, params, frames, out, attrs, record, raw_ray_baseline)
         except (ValueError, RuntimeError) as e:
             raise RenderError(f"{self.name} {job.method} on {job.scene}: {e}") from e
-        record.update(job=job.to_json(), scene=str(job.scene), git_revision=git_revision(),
-                      scene_hash=scene_hash(scene), approximations=scene.approximations)
+        record.update(
+            job=job.to_json(),
+            scene=str(job.scene),
+            git_revision=git_revision(),
+            scene_hash=scene_hash(scene),
+            approximations=scene.approximations,
+        )
         (out / "render.json").write_text(json.dumps(record, indent=1))
         return RenderResult(out, [out / f for f in record["frame_files"]], record)
 
@@ -125,7 +168,7 @@ class MitsubaRenderer(Renderer):
         for job in jobs:
             try:
                 yield job, self.render(job, session=session)
-            except Exception as e:          # noqa: BLE001 - reported per job by the caller
+            except Exception as e:  # noqa: BLE001 - reported per job by the caller
                 yield job, e
 
 
@@ -140,6 +183,7 @@ class Session:
         key = (job.interchange or job.scene, tuple(job.resolution) if job.resolution else None)
         if key not in self.scenes:
             from .passes import SceneResources
+
             scene = load_job_scene(job)
             self.scenes[key] = (scene, SceneResources(scene))
         return self.scenes[key]
@@ -151,11 +195,13 @@ def load_job_scene(job: Job) -> Scene:
         import dataclasses
 
         from pipeline import interchange
+
         scene = interchange.read(job.interchange)
         if job.resolution is not None and tuple(job.resolution) != tuple(scene.resolution):
             scene = dataclasses.replace(scene, resolution=tuple(job.resolution))
         return scene
     from pipeline.usd_loader import load_scene
+
     return load_scene(job.scene, resolution=job.resolution)
 
 
@@ -163,23 +209,31 @@ def reference_frames(scene: Scene, job: Job, frames: int, out: Path, attrs: dict
     from pipeline.metrics.images import write_exr
 
     from .reference import render_reference
+
     W, H = scene.resolution
     for f in range(frames):
         t0 = time.perf_counter()
-        rgb, var, samples, conflicts, vpl, allocation = render_reference(scene, min(f, scene.frames - 1), job.spp,
-                                                                         job.seed, f)
+        rgb, var, samples, conflicts, vpl, allocation = render_reference(
+            scene, min(f, scene.frames - 1), job.spp, job.seed, f
+        )
         ms = (time.perf_counter() - t0) * 1e3
         name = f"frame_{f:04d}.exr"
         z = np.zeros((H, W), np.float32)
         write_exr(out / name, rgb, var, {"vbar": z, "W": z, "M": z}, dict(attrs, frame=str(f)))
         record["frame_files"].append(name)
-        record["timings"].append({"frame": f, "ms": {"reference": ms, "total": ms},
-                                  "rays": {"reference": samples + vpl["shadow_rays"]},
-                                  "shadow_rays": samples + vpl["shadow_rays"],
-                                  "rays_per_pixel": (samples + vpl["shadow_rays"]) / (W * H),
-                                  "light_path_rays": vpl["light_path_rays"],
-                                  "vpls": vpl["count"], "light_conflicts": conflicts,
-                                  "samples_per_lighting_scene": allocation})
+        record["timings"].append(
+            {
+                "frame": f,
+                "ms": {"reference": ms, "total": ms},
+                "rays": {"reference": samples + vpl["shadow_rays"]},
+                "shadow_rays": samples + vpl["shadow_rays"],
+                "rays_per_pixel": (samples + vpl["shadow_rays"]) / (W * H),
+                "light_path_rays": vpl["light_path_rays"],
+                "vpls": vpl["count"],
+                "light_conflicts": conflicts,
+                "samples_per_lighting_scene": allocation,
+            }
+        )
     if scene.vpl is not None:
         record["reference_vpl"] = REFERENCE_VPL
     shaped = [l.path for l in scene.lights if l.shaping is not None]
@@ -187,11 +241,21 @@ def reference_frames(scene: Scene, job: Job, frames: int, out: Path, attrs: dict
         record["reference_own_sampling"] = {"lights": shaped, "why": REFERENCE_SHAPED}
 
 
-def method_frames(scene: Scene, resources, job: Job, params: dict, frames: int, out: Path, attrs: dict,
-                  record: dict, raw_ray_baseline: bool) -> None:
+def method_frames(
+    scene: Scene,
+    resources,
+    job: Job,
+    params: dict,
+    frames: int,
+    out: Path,
+    attrs: dict,
+    record: dict,
+    raw_ray_baseline: bool,
+) -> None:
     from pipeline.metrics.images import write_exr
 
     from .passes import FrameLoop
+
     W, H = scene.resolution
     loop = FrameLoop(scene, job.method, params, job.seed, resources)
     loop.raw_ray_baseline = raw_ray_baseline
@@ -200,12 +264,19 @@ def method_frames(scene: Scene, resources, job: Job, params: dict, frames: int, 
         ms = dict(ms)
         ms["total"] = sum(ms.values())
         name = f"frame_{f:04d}.exr"
-        write_exr(out / name, img["rgb"], None, {"vbar": img["vbar"], "W": img["W"], "M": img["M"]},
-                  dict(attrs, frame=str(f)))
+        write_exr(
+            out / name, img["rgb"], None, {"vbar": img["vbar"], "W": img["W"], "M": img["M"]}, dict(attrs, frame=str(f))
+        )
         total = int(sum(rays.values()))
         record["frame_files"].append(name)
-        timing = {"frame": f, "ms": ms, "rays": rays, "shadow_rays": total,
-                  "rays_per_pixel": total / (W * H), "light_path_rays": loop.light_path_rays}
+        timing = {
+            "frame": f,
+            "ms": ms,
+            "rays": rays,
+            "shadow_rays": total,
+            "rays_per_pixel": total / (W * H),
+            "light_path_rays": loop.light_path_rays,
+        }
         if loop.raw_ray_ms is not None:
             timing["raw_ray_ms"] = loop.raw_ray_ms
         record["timings"].append(timing)

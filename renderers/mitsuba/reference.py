@@ -27,6 +27,7 @@ the methods' one, direct light at the primary hit x_q of the pixel centre:
 Variance of the mean: scene g's n_g samples give its mean m_g and the variance of that mean,
 (E[x^2] - E[x]^2) / (n_g - 1); the frame is the sum of the m_g (a stratified estimator: each
 scene's share is estimated independently), so its variance is the sum of theirs."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -40,8 +41,8 @@ from .scene import cone_lights, geometry_scene, is_rigid, light_dict, lighting_s
 mi, dr, _variant, _ = load()
 
 PER_LIGHT_MAX = 64
-START_BEFORE_HIT = 1e-4      # of the hit distance
-LANES = 1 << 20              # samples per kernel launch
+START_BEFORE_HIT = 1e-4  # of the hit distance
+LANES = 1 << 20  # samples per kernel launch
 # Emitter sampling only: in a lighting scene of area lights, Mitsuba's emitter sampling has a
 # nonzero pdf on every visible point of them, so it is unbiased on its own (the MIS weight is 1
 # with no BSDF samples); the BSDF sample's full ray_intersect and emitter lookup cost ~6x the
@@ -64,6 +65,7 @@ def pixel_rays(scene: Scene, geometry, frame: int, use_sensor: bool = False):
         # different last bit can change the hit at an edge; an interpolated camera matrix with
         # shear cannot be a Mitsuba sensor at all.)
         from .passes import Camera
+
         cam = Camera(scene, frame)
         d = cam.direction(mi.Float(idx % W) + 0.5, mi.Float(idx // W) + 0.5)
         ray = mi.Ray3f(mi.Point3f(cam.origin), mi.Vector3f(d))
@@ -75,10 +77,12 @@ def shapeless(scene: Scene, frame: int) -> list[bool]:
     """Per UsdLux light: is its Mitsuba counterpart an emitter without a shape (point,
     directional, a tiny sphere as a point)? Such a light neither occludes nor is hit by a ray."""
     from pipeline.emitters import scene_bounds
+
     lo, hi = scene_bounds(scene, frame)
     radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-3)
-    return [light.shaping is None and "emitter" not in light_dict(light, frame, radius)
-            for light in scene.lights]   # shaped lights: own_reference.py, never a lighting scene
+    return [
+        light.shaping is None and "emitter" not in light_dict(light, frame, radius) for light in scene.lights
+    ]  # shaped lights: own_reference.py, never a lighting scene
 
 
 def groups(scene: Scene, frame: int = 0) -> list[tuple[list[int], bool]]:
@@ -86,7 +90,7 @@ def groups(scene: Scene, frame: int = 0) -> list[tuple[list[int], bool]]:
     a shape, one for all the shapeless lights (they cannot shadow or be hit, so sharing a scene is
     exact, and Mitsuba's emitter sampling among them is unbiased), one for the emissive meshes."""
     emissive = bool(scene.emissive_meshes)
-    shaped = set(shaped_lights(scene))     # own_reference.py estimates these
+    shaped = set(shaped_lights(scene))  # own_reference.py estimates these
     lights = [j for j in range(len(scene.lights)) if j not in shaped]
     if len(lights) <= PER_LIGHT_MAX:
         flat = shapeless(scene, frame)
@@ -118,6 +122,7 @@ class LightingScenes:
 
     def __init__(self, scene: Scene, frame: int):
         from pipeline.emitters import scene_bounds
+
         self.scene, self.frame = scene, frame
         lo, hi = scene_bounds(scene, frame)
         self.radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-3)
@@ -143,6 +148,7 @@ def group_power(scene: Scene, frame: int, lighting: list[tuple[list[int], bool]]
     """Each lighting scene's emitted power: the sum of its emitters' records' `power` (the same
     figure the methods' alias table picks by); emissive triangles carry source -1 - mesh."""
     from pipeline.emitters import FIELDS, emitter_records
+
     records = emitter_records(scene, frame)
     power = np.maximum(records[:, FIELDS["power"]].astype(np.float64), 0.0)
     source = records[:, FIELDS["source"]].astype(np.int64)
@@ -153,7 +159,7 @@ def group_power(scene: Scene, frame: int, lighting: list[tuple[list[int], bool]]
     return np.asarray(out)
 
 
-MIN_SAMPLES = 2   # per lighting scene: its variance of the mean needs two samples
+MIN_SAMPLES = 2  # per lighting scene: its variance of the mean needs two samples
 
 
 def allocate(spp: int, power: np.ndarray) -> list[int]:
@@ -168,10 +174,10 @@ def allocate(spp: int, power: np.ndarray) -> list[int]:
     weight = power if power.sum() > 0 else np.ones(G)
     ideal = total * weight / weight.sum()
     n = np.maximum(MIN_SAMPLES, np.floor(ideal)).astype(np.int64)
-    while n.sum() > total:          # the minimum pushed the sum over: take from the largest surplus
+    while n.sum() > total:  # the minimum pushed the sum over: take from the largest surplus
         over = np.where(n > MIN_SAMPLES, n - ideal, -np.inf)
         n[int(np.argmax(over))] -= 1
-    while n.sum() < total:          # largest remainders first
+    while n.sum() < total:  # largest remainders first
         n[int(np.argmax(ideal - n))] += 1
     return n.tolist()
 
@@ -212,7 +218,7 @@ def scene_moments(lit, integrator, start, direction, shaded, n_g: int, seed_of_b
         sampler.seed(dr.opaque(mi.UInt32, seed_of_batch(b)), N * n)
         L, _, _ = integrator.sample(lit, sampler, mi.Ray3f(o, d), None, active)
         L = dr.select(active, L, 0.0)
-        dr.eval(L)   # one kernel for the three channels (each .numpy() would rerun it)
+        dr.eval(L)  # one kernel for the three channels (each .numpy() would rerun it)
         # per-pixel moments on the device (lanes are pixel-major), in double: E[x^2] - E[x]^2
         # cancels too much in float32
         x = [mi.Float64(L.x), mi.Float64(L.y), mi.Float64(L.z)]
@@ -230,8 +236,10 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
     """One reference frame: (rgb, var of the mean, samples, light conflicts, VPL share, samples
     per lighting scene)."""
     if cone_lights(scene):
-        raise ValueError("a distant light with angle > 0 has no exact Mitsuba emitter: "
-                         + ", ".join(l.path for l in cone_lights(scene)))
+        raise ValueError(
+            "a distant light with angle > 0 has no exact Mitsuba emitter: "
+            + ", ".join(l.path for l in cone_lights(scene))
+        )
     W, H = scene.resolution
     N = W * H
     geometry, shapes = geometry_scene(scene, frame)
@@ -256,14 +264,16 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
         shaded = shaded_pixels(lit, lit_meshes, start, direction, valid)
         count = int(shaded.numpy().sum())
         conflicts += valid_pixels - count
-        samples += count * n_g   # the integrator runs on shaded pixels only (active lanes)
-        m, v = scene_moments(lit, integrator, start, direction, shaded, n_g,
-                             lambda b, g=g: hash((seed, image_frame, g, b)) & 0x7FFFFFFF)
+        samples += count * n_g  # the integrator runs on shaded pixels only (active lanes)
+        m, v = scene_moments(
+            lit, integrator, start, direction, shaded, n_g, lambda b, g=g: hash((seed, image_frame, g, b)) & 0x7FFFFFFF
+        )
         mean += m
         var += v
     if shaped_lights(scene):
-        m, v, rays = own_sampling_reference(scene, frame, shaped_lights(scene), spp, seed, image_frame,
-                                            (geometry, shapes))
+        m, v, rays = own_sampling_reference(
+            scene, frame, shaped_lights(scene), spp, seed, image_frame, (geometry, shapes)
+        )
         mean += m
         var += v
         samples += rays
@@ -272,7 +282,9 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
         # backend's G-buffer: camera-visible radiance is not part of the integrand tested here).
         from pipeline.emitters import emitter_records
         from pipeline.environment import environment_table
+
         from .emitters import EmitterTable
+
         sky = EmitterTable(emitter_records(scene, frame), texels=environment_table(scene)).background(direction)
         sky = np.stack([sky.x.numpy(), sky.y.numpy(), sky.z.numpy()], -1).astype(np.float64)
         miss = ~valid.numpy().astype(bool)
@@ -283,6 +295,7 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
         # receiver-dependent geometry term, so it is this project's exact sum over every VPL
         # (zero variance), added to Mitsuba's estimate of the scene lights (README.md).
         from .instant_radiosity import vpl_sum
+
         rgb, rays, paths, count = vpl_sum(scene, frame, (geometry, shapes))
         mean += rgb.reshape(N, 3)
         vpl = {"shadow_rays": rays, "light_path_rays": paths, "count": count}

@@ -5,6 +5,7 @@ as the WIS average (tokuyoshi2024) or taken from the selected candidate (wyman20
 
 A candidate set is a Python list: index 0 the canonical reservoir (always a member), then
 neighbours with a per-lane `member` mask (a skipped neighbour is not in that pixel's set)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
@@ -17,29 +18,43 @@ mi, dr, _variant, _ = load()
 
 @dataclass
 class Reservoir:
-    e: object          # Int32 emitter of the light sample, -1: none
+    e: object  # Int32 emitter of the light sample, -1: none
     u: object
     v: object
     W: object
     M: object
     vbar: object
-    C: object          # Vector3f
-    age: object        # Int32
-    ox: object         # origin pixel (float, as reservoir.h)
+    C: object  # Vector3f
+    age: object  # Int32
+    ox: object  # origin pixel (float, as reservoir.h)
     oy: object
 
     @classmethod
     def empty_of(cls, n: int) -> Reservoir:
         z = dr.zeros(mi.Float, n)
-        return cls(dr.full(mi.Int32, -1, n), z, z, z, z, z, V3(z, z, z), dr.zeros(mi.Int32, n),
-                   dr.full(mi.Float, -1.0, n), dr.full(mi.Float, -1.0, n))
+        return cls(
+            dr.full(mi.Int32, -1, n),
+            z,
+            z,
+            z,
+            z,
+            z,
+            V3(z, z, z),
+            dr.zeros(mi.Int32, n),
+            dr.full(mi.Float, -1.0, n),
+            dr.full(mi.Float, -1.0, n),
+        )
 
     def empty(self):
         return (self.e < 0) | ~(self.W > 0)
 
     def finite(self):
-        return (dr.isfinite(self.W) & dr.isfinite(self.M) & dr.isfinite(self.vbar)
-                & dr.isfinite(self.C.x + self.C.y + self.C.z))
+        return (
+            dr.isfinite(self.W)
+            & dr.isfinite(self.M)
+            & dr.isfinite(self.vbar)
+            & dr.isfinite(self.C.x + self.C.y + self.C.z)
+        )
 
     def replace(self, **kw) -> Reservoir:
         d = {f.name: getattr(self, f.name) for f in fields(self)}
@@ -49,8 +64,12 @@ class Reservoir:
     def clear_sample(self, mask) -> Reservoir:
         """reservoir.h clearSample where mask: no sample, W = vbar = C = 0; M, age, origin kept."""
         z = mi.Float(0)
-        return self.replace(e=dr.select(mask, -1, self.e), W=dr.select(mask, z, self.W),
-                            vbar=dr.select(mask, z, self.vbar), C=select3(mask, V3(0, 0, 0), self.C))
+        return self.replace(
+            e=dr.select(mask, -1, self.e),
+            W=dr.select(mask, z, self.W),
+            vbar=dr.select(mask, z, self.vbar),
+            C=select3(mask, V3(0, 0, 0), self.C),
+        )
 
     @staticmethod
     def where(mask, a: Reservoir, b: Reservoir) -> Reservoir:
@@ -114,6 +133,7 @@ def mis_weights(cands: list[Reservoir], member: list, p, mis: str):
             a = Ms[j] * p[sample][j]
             d = a + Ms[0] * p[sample][0]
             return dr.select(d > 0, a / d, 0.0)
+
         m0 = mi.Float(0)
         for j in range(1, n):
             m0 += dr.select(member[j], 1.0 - b(0, j), 0.0)

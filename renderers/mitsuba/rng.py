@@ -2,6 +2,7 @@
 renderers/embree/src/rng.h: draw i of (pixel, frame, seed, stream) is word i % 4 of
 pcg4d(pixel, frame, seed, stream << 24 | i // 4). The same seed gives the same numbers as the
 Embree backend (and every other backend that follows rng.h)."""
+
 from __future__ import annotations
 
 from .env import load

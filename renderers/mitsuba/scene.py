@@ -29,6 +29,7 @@ UsdLux lights are not geometry in visreuse, so the scene that primary and shadow
 traced against (the "geometry scene") holds the meshes only; light shapes exist only in the
 reference's lighting scenes (reference.py says how the camera and shadow rays avoid them).
 """
+
 from __future__ import annotations
 
 import math
@@ -81,8 +82,10 @@ def bitmap_texture(texture: Texture, tint) -> dict:
     elif {ws, wt} <= {"black", "clamp"}:
         mode, pad_s, pad_t = "clamp", ws == "black", wt == "black"
     else:
-        raise ValueError(f"texture {texture.path}: wrap_s {ws!r} with wrap_t {wt!r} has no Mitsuba bitmap "
-                         "(one wrap mode for both axes)")
+        raise ValueError(
+            f"texture {texture.path}: wrap_s {ws!r} with wrap_t {wt!r} has no Mitsuba bitmap "
+            "(one wrap mode for both axes)"
+        )
     pixels = np.asarray(texture.pixels, np.float32) * np.asarray(tint, np.float32)
     h, w = pixels.shape[:2]
     pixels = np.pad(pixels, ((int(pad_t), int(pad_t)), (int(pad_s), int(pad_s)), (0, 0)))
@@ -90,8 +93,14 @@ def bitmap_texture(texture: Texture, tint) -> dict:
     su, ou = (w / (w + 2), 1 / (w + 2)) if pad_s else (1.0, 0.0)
     sv, ov = (h / (h + 2), 1 / (h + 2)) if pad_t else (1.0, 0.0)
     to_uv = mi.ScalarTransform3f(mi.ScalarMatrix3f([[su, 0, ou], [0, -sv, sv + ov], [0, 0, 1]]))
-    return {"type": "bitmap", "bitmap": mi.Bitmap(np.ascontiguousarray(pixels)), "raw": True,
-            "filter_type": "bilinear", "wrap_mode": mode, "to_uv": to_uv}
+    return {
+        "type": "bitmap",
+        "bitmap": mi.Bitmap(np.ascontiguousarray(pixels)),
+        "raw": True,
+        "filter_type": "bilinear",
+        "wrap_mode": mode,
+        "to_uv": to_uv,
+    }
 
 
 def varying_albedo(mesh: Mesh) -> bool:
@@ -118,14 +127,13 @@ def make_mesh(mesh: Mesh, frame: int, name: str, emitter: bool, textures=None):
         props["emitter"] = mi.load_dict({"type": "area", "radiance": rgb(mesh.emission)})
     world = world_positions(mesh, frame)
     faces = mesh.indices.astype(np.uint32)
-    if varying:   # unwelded: one vertex per triangle corner, carrying that corner's attributes
+    if varying:  # unwelded: one vertex per triangle corner, carrying that corner's attributes
         world = world[faces.ravel()]
         faces = np.arange(3 * len(faces), dtype=np.uint32).reshape(-1, 3)
     if mesh.left_handed:
         faces = faces[:, [0, 2, 1]]
     textured = varying and mesh.albedo_texture is not None
-    m = mi.Mesh(name, len(world), len(faces), has_vertex_normals=False, has_vertex_texcoords=textured,
-                props=props)
+    m = mi.Mesh(name, len(world), len(faces), has_vertex_normals=False, has_vertex_texcoords=textured, props=props)
     params = mi.traverse(m)
     params["vertex_positions"] = mi.Float(world.ravel())
     params["faces"] = mi.UInt32(faces.ravel())
@@ -157,13 +165,22 @@ def sensor(scene: Scene, frame: int) -> dict:
     w, h = scene.resolution
     flip = np.diag([-1.0, 1.0, -1.0, 1.0])
     to_world = rigid(scene.camera.to_world[frame]) @ flip
-    return {"type": "perspective", "fov_axis": "y",
-            "fov": math.degrees(2 * math.atan(scene.camera.tan_half_fov_y)),
-            "near_clip": float(scene.camera.near), "far_clip": float(scene.camera.far),
-            "to_world": mi.ScalarTransform4f(to_world.tolist()),
-            "sampler": {"type": "independent", "sample_count": 1},
-            "film": {"type": "hdrfilm", "width": int(w), "height": int(h), "rfilter": {"type": "box"},
-                     "pixel_format": "rgb"}}
+    return {
+        "type": "perspective",
+        "fov_axis": "y",
+        "fov": math.degrees(2 * math.atan(scene.camera.tan_half_fov_y)),
+        "near_clip": float(scene.camera.near),
+        "far_clip": float(scene.camera.far),
+        "to_world": mi.ScalarTransform4f(to_world.tolist()),
+        "sampler": {"type": "independent", "sample_count": 1},
+        "film": {
+            "type": "hdrfilm",
+            "width": int(w),
+            "height": int(h),
+            "rfilter": {"type": "box"},
+            "pixel_format": "rgb",
+        },
+    }
 
 
 def geometry_scene(scene: Scene, frame: int):
@@ -182,7 +199,7 @@ def cone_lights(scene: Scene) -> list[Light]:
     return [l for l in scene.lights if l.type == "distant" and l.angle_deg > 0]
 
 
-TINY_SPHERE = 1e-3        # sphere lights smaller than this times the scene radius become points
+TINY_SPHERE = 1e-3  # sphere lights smaller than this times the scene radius become points
 
 
 def light_dict(light: Light, frame: int, scene_radius: float = 1.0) -> dict:
@@ -195,9 +212,12 @@ def light_dict(light: Light, frame: int, scene_radius: float = 1.0) -> dict:
         sx = light.width / 2 if light.type == "rect" else light.radius
         sy = light.height / 2 if light.type == "rect" else light.radius
         local = np.diag([-sx, sy, -1.0, 1.0])
-        return {"type": "rectangle" if light.type == "rect" else "disk",
-                "to_world": mi.ScalarTransform4f((m @ local).tolist()), "bsdf": black,
-                "emitter": {"type": "area", "radiance": rgb(light.radiance)}}
+        return {
+            "type": "rectangle" if light.type == "rect" else "disk",
+            "to_world": mi.ScalarTransform4f((m @ local).tolist()),
+            "bsdf": black,
+            "emitter": {"type": "area", "radiance": rgb(light.radiance)},
+        }
     if light.type == "sphere":
         scale = float(np.mean(np.linalg.norm(m[:3, :3], axis=0)))
         r = light.radius * scale
@@ -205,10 +225,18 @@ def light_dict(light: Light, frame: int, scene_radius: float = 1.0) -> dict:
             # Mitsuba samples a sphere by its cone of directions in float32: for a sphere this
             # small cos(theta_max) rounds to 1 and the light vanishes. Its far field, a point
             # emitter of intensity L pi r^2, differs by O((r / d)^2) < 1e-6 at the distances here.
-            return {"type": "point", "position": [float(x) for x in m[:3, 3]],
-                    "intensity": rgb(np.asarray(light.radiance) * np.pi * r * r)}
-        return {"type": "sphere", "center": [float(x) for x in m[:3, 3]], "radius": float(light.radius * scale),
-                "bsdf": black, "emitter": {"type": "area", "radiance": rgb(light.radiance)}}
+            return {
+                "type": "point",
+                "position": [float(x) for x in m[:3, 3]],
+                "intensity": rgb(np.asarray(light.radiance) * np.pi * r * r),
+            }
+        return {
+            "type": "sphere",
+            "center": [float(x) for x in m[:3, 3]],
+            "radius": float(light.radius * scale),
+            "bsdf": black,
+            "emitter": {"type": "area", "radiance": rgb(light.radiance)},
+        }
     if light.type == "point":
         return {"type": "point", "position": [float(x) for x in m[:3, 3]], "intensity": rgb(light.radiance)}
     if light.type == "distant":
@@ -216,18 +244,19 @@ def light_dict(light: Light, frame: int, scene_radius: float = 1.0) -> dict:
             raise ValueError(f"{light.path}: a distant light with angle > 0 has no exact Mitsuba emitter")
         to_light = m[:3, :3] @ np.array([0.0, 0.0, 1.0])
         to_light /= np.linalg.norm(to_light)
-        return {"type": "directional", "direction": [float(-x) for x in to_light],
-                "irradiance": rgb(light.radiance)}
+        return {"type": "directional", "direction": [float(-x) for x in to_light], "irradiance": rgb(light.radiance)}
     if light.type == "dome" and light.texture is None:
         # Mitsuba's `constant` emitter: the same radiance from every direction (exact).
         return {"type": "constant", "radiance": rgb(light.radiance)}
     if light.type == "dome":
         return envmap_dict(light, frame)
-    raise ValueError(f"{light.path}: no exact Mitsuba emitter for this {light.type} light "
-                     "(README.md: textured domes and shaped lights)")
+    raise ValueError(
+        f"{light.path}: no exact Mitsuba emitter for this {light.type} light "
+        "(README.md: textured domes and shaped lights)"
+    )
 
 
-ENVMAP_UPSAMPLE = 4       # Mitsuba envmap texels per dome texel (each way)
+ENVMAP_UPSAMPLE = 4  # Mitsuba envmap texels per dome texel (each way)
 
 
 def envmap_dict(light: Light, frame: int) -> dict:
@@ -237,6 +266,7 @@ def envmap_dict(light: Light, frame: int) -> dict:
     Each of its pixels gets our texel (pipeline/environment.py) in the direction of that pixel's
     sample point, times the light's radiance: the two maps agree at Mitsuba's sample points."""
     from pipeline.environment import latlong_texel
+
     tex = light.texture
     h, w = tex.shape[0] * ENVMAP_UPSAMPLE, tex.shape[1] * ENVMAP_UPSAMPLE
     u = (np.arange(w) + 0.5) / w
@@ -247,10 +277,13 @@ def envmap_dict(light: Light, frame: int) -> dict:
     texel = latlong_texel(d.reshape(-1, 3), tex.shape[1], tex.shape[0])
     pixels = (tex.reshape(-1, 3)[texel] * np.asarray(light.radiance, np.float64)).reshape(h, w, 3)
     m = light.to_world[frame].copy()
-    m[:3, :3] = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0)   # the dome's axes, as emitters.py
+    m[:3, :3] = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0)  # the dome's axes, as emitters.py
     m[:3, 3] = 0.0
-    return {"type": "envmap", "bitmap": mi.Bitmap(pixels.astype(np.float32)),
-            "to_world": mi.ScalarTransform4f(m.tolist())}
+    return {
+        "type": "envmap",
+        "bitmap": mi.Bitmap(pixels.astype(np.float32)),
+        "to_world": mi.ScalarTransform4f(m.tolist()),
+    }
 
 
 def lighting_scene(scene: Scene, frame: int, lights: list[int], emissive_meshes: bool):
@@ -259,13 +292,18 @@ def lighting_scene(scene: Scene, frame: int, lights: list[int], emissive_meshes:
     d = {"type": "scene"}
     meshes = []
     for i, mesh in enumerate(scene.meshes):
-        d[f"mesh_{i}"] = make_mesh(mesh, frame, f"mesh_{i}", emitter=emissive_meshes and bool(np.any(mesh.emission > 0)),
-                                   textures=scene.textures)
+        d[f"mesh_{i}"] = make_mesh(
+            mesh,
+            frame,
+            f"mesh_{i}",
+            emitter=emissive_meshes and bool(np.any(mesh.emission > 0)),
+            textures=scene.textures,
+        )
         meshes.append(d[f"mesh_{i}"])
     from pipeline.emitters import scene_bounds
+
     lo, hi = scene_bounds(scene, frame)
     radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-3)
     for j in lights:
         d[f"light_{j}"] = light_dict(scene.lights[j], frame, radius)
     return mi.load_dict(d), meshes
-

@@ -1,6 +1,7 @@
 """Float32 vector helpers written out operation by operation as renderers/native_common/vecmath.h
 (no fused multiply-add, division as multiplication by the reciprocal where vecmath.h does it),
 so that the Dr.Jit passes round like the C++ backend and make the same discrete decisions."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -9,7 +10,7 @@ from .env import load
 
 mi, dr, _variant, _ = load()
 
-PI = float(np.float32(np.pi))                        # kPi
+PI = float(np.float32(np.pi))  # kPi
 INV_PI = float(np.float32(1.0) / np.float32(np.pi))  # 1.0f / kPi
 TWO_PI = float(np.float32(2.0) * np.float32(np.pi))  # 2 * kPi
 HALF_PI = float(np.float32(np.pi) / np.float32(2.0))
@@ -85,8 +86,11 @@ def affine_point_gathered(rows, p):
 def inverse_affine(a: np.ndarray) -> np.ndarray:
     """vecmath.h inverseAffine (cofactors in double)."""
     m = a
-    det = (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-           + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))
+    det = (
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    )
     r = np.eye(4)
     i = 1.0 / det if det != 0 else 0.0
     r[0][0] = (m[1][1] * m[2][2] - m[1][2] * m[2][1]) * i

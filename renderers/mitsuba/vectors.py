@@ -5,6 +5,7 @@ shape (kind, candidate count, MIS, combine) run together, one case per lane.
 
     python -m renderers.mitsuba.vectors FILE.json   # prints the JSON of visreuse-embree-vectors
 """
+
 from __future__ import annotations
 
 import json
@@ -12,7 +13,7 @@ import sys
 from collections import defaultdict
 
 from .env import load
-from .reservoirs import Reservoir, combine, ris_W, ris_candidate
+from .reservoirs import Reservoir, combine, ris_candidate, ris_W
 from .vec import V3
 
 mi, dr, _variant, _ = load()
@@ -48,23 +49,40 @@ def _resample(cases: list[dict]) -> list[dict]:
     for i in range(n):
         k = [c["candidates"][i] for c in cases]
         z = dr.zeros(mi.Float, width)
-        cands.append(Reservoir(mi.Int32([r["sample"] for r in k]), z, z, _floats(r["W"] for r in k),
-                               _floats(r["M"] for r in k), _floats(r["vbar"] for r in k),
-                               V3(*(_floats(r["C"][j] for r in k) for j in range(3))),
-                               dr.zeros(mi.Int32, width), dr.full(mi.Float, -1.0, width),
-                               dr.full(mi.Float, -1.0, width)))
+        cands.append(
+            Reservoir(
+                mi.Int32([r["sample"] for r in k]),
+                z,
+                z,
+                _floats(r["W"] for r in k),
+                _floats(r["M"] for r in k),
+                _floats(r["vbar"] for r in k),
+                V3(*(_floats(r["C"][j] for r in k) for j in range(3))),
+                dr.zeros(mi.Int32, width),
+                dr.full(mi.Float, -1.0, width),
+                dr.full(mi.Float, -1.0, width),
+            )
+        )
     member = [dr.full(mi.Bool, True, width) for _ in range(n)]
     p = [[_floats(c["targets"][i][k] for c in cases) for k in range(n)] for i in range(n)]
     u = [_floats(c["random"][i] for c in cases) for i in range(n)]
     out = combine(cands, member, p, u, cases[0]["mis"], cases[0]["combine"] == "wis")
     selected = dr.full(mi.Int32, -1, width)
-    for i in range(n):   # as visreuse-embree-vectors: the candidate whose sample was taken
+    for i in range(n):  # as visreuse-embree-vectors: the candidate whose sample was taken
         selected = dr.select((out.e >= 0) & (cands[i].e == out.e), i, selected)
     dr.eval(selected, out.e, out.W, out.M, out.vbar, out.C.x, out.C.y, out.C.z)
     a = [x.numpy() for x in (selected, out.e, out.W, out.M, out.vbar, out.C.x, out.C.y, out.C.z)]
-    return [{"selected": int(a[0][i]), "sample": int(a[1][i]), "W": float(a[2][i]), "M": float(a[3][i]),
-             "vbar": float(a[4][i]), "C": [float(a[5][i]), float(a[6][i]), float(a[7][i])]}
-            for i in range(width)]
+    return [
+        {
+            "selected": int(a[0][i]),
+            "sample": int(a[1][i]),
+            "W": float(a[2][i]),
+            "M": float(a[3][i]),
+            "vbar": float(a[4][i]),
+            "C": [float(a[5][i]), float(a[6][i]), float(a[7][i])],
+        }
+        for i in range(width)
+    ]
 
 
 def run_vectors(cases: list[dict]) -> list[dict]:

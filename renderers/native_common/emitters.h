@@ -26,7 +26,7 @@ struct Emitter {
 };
 
 // A light sample y: which emitter and where on it. Enough to re-evaluate f at another pixel or
-// frame (the identity shift of METHODS.md).
+// frame (the identity shift of docs/spec.md).
 struct LightSample {
   int emitter = -1;
   float u = 0, v = 0;

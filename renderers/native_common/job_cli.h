@@ -37,7 +37,7 @@ struct JobProgram {
 };
 
 JobArgs parseJobArgs(int argc, char** argv, const JobProgram& program);
-// The method and --set parameters (METHODS.md's switches applied); exits 2 on a bad one.
+// The method and --set parameters (docs/spec.md's switches applied); exits 2 on a bad one.
 RestirParams jobParams(const JobArgs& args, const JobProgram& program);
 
 using json = nlohmann::json;

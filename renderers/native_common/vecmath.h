@@ -28,7 +28,7 @@ inline float length(Vec3 a) { return std::sqrt(dot(a, a)); }
 inline Vec3 normalize(Vec3 a) { float l = length(a); return l > 0 ? a / l : Vec3(0, 0, 0); }
 inline float maxAbs(Vec3 a) { return std::max(std::fabs(a.x), std::max(std::fabs(a.y), std::fabs(a.z))); }
 
-// Rec.709 luminance: the target function p_hat of METHODS.md.
+// Rec.709 luminance: the target function p_hat of docs/spec.md.
 inline float luminance(Vec3 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
 
 struct Mat4 {

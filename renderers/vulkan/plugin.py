@@ -1,6 +1,7 @@
 """The `vulkan` backend: renderers/vulkan, a C++17 host on Vulkan 1.2 compute with GLSL passes;
 rays go through VK_KHR_ray_query where the device offers it, else through a host-built BVH
 traversed in the shaders (any Vulkan device; lavapipe in CI)."""
+
 from __future__ import annotations
 
 import functools
@@ -19,8 +20,22 @@ RAY_QUERY_LAVAPIPE_ICD = ROOT / "build" / "lavapipe-ray-query" / "lvp_icd.json"
 
 # Scene features (pipeline.plan.features) the binary renders; "vpl": instant radiosity, light
 # paths traced by shaders/vpl.comp, the VPL set appended and the alias table rebuilt on the host.
-FEATURES = frozenset({"rect", "disk", "sphere", "distant", "point", "dome", "shaping", "varying_albedo", "emissive_mesh",
-                      "animation", "camera_motion", "vpl"})
+FEATURES = frozenset(
+    {
+        "rect",
+        "disk",
+        "sphere",
+        "distant",
+        "point",
+        "dome",
+        "shaping",
+        "varying_albedo",
+        "emissive_mesh",
+        "animation",
+        "camera_motion",
+        "vpl",
+    }
+)
 
 
 class VulkanRenderer(NativeBinaryRenderer):
@@ -29,7 +44,7 @@ class VulkanRenderer(NativeBinaryRenderer):
     build_folder = "vulkan"
     env_override = "VISREUSE_VULKAN_BIN"
     features = FEATURES
-    device_env = "VISREUSE_VULKAN_DEVICE"    # optional: --device INDEX|NAME-substring
+    device_env = "VISREUSE_VULKAN_DEVICE"  # optional: --device INDEX|NAME-substring
     validate_env = "VISREUSE_VULKAN_VALIDATE"  # "1": run with the Khronos validation layer
     traversal_env = "VISREUSE_VULKAN_TRAVERSAL"  # optional: auto (default), bvh-compute, ray-query
 

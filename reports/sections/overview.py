@@ -1,5 +1,6 @@
 """Overview: scene x method x backend table (RMSPE, bias, FLIP, ms, rays/pixel) and the verdicts
 (pipeline/analysis/verdicts.py) as a claim x scene table."""
+
 from __future__ import annotations
 
 import json
@@ -13,11 +14,20 @@ from pipeline.batch.sequential import design_note, verdict_alpha
 from ..context import DEFAULT_PARAMS
 from .overview_matrix import matrices, pass_bars
 
-COLUMNS = [("rmspe", "RMSPE", "pct"), ("bv.bias", "bias (seeds)", "pct"), ("rel_mean_error", "mean error", "pct"),
-           ("flip", "FLIP", "f3"), ("leak", "colour leak", "pct"), ("bv.colour_bias", "colour bias (seeds)", "pct"),
-           ("temporal_delay.subframe", "delay (frames)", "f2"),
-           ("ms_frame", "ms/frame", "f2"), ("rays_per_pixel", "rays/pixel", "f2"),
-           ("rays_per_shaded_pixel", "rays/shaded px", "f2"), ("xref.rmspe", "vs cross-ref", "pct")]
+COLUMNS = [
+    ("rmspe", "RMSPE", "pct"),
+    ("bv.bias", "bias (seeds)", "pct"),
+    ("rel_mean_error", "mean error", "pct"),
+    ("flip", "FLIP", "f3"),
+    ("leak", "colour leak", "pct"),
+    ("bv.colour_bias", "colour bias (seeds)", "pct"),
+    ("temporal_delay.subframe", "delay (frames)", "f2"),
+    ("ms_frame", "ms/frame", "f2"),
+    ("rays_per_pixel", "rays/pixel", "f2"),
+    ("rays_per_shaded_pixel", "rays/shaded px", "f2"),
+    ("xref.rmspe", "vs cross-ref", "pct"),
+]
+
 
 def fmt(value, kind: str) -> str:
     if value is None or not np.isfinite(value):
@@ -62,16 +72,30 @@ def build(ctx) -> dict:
     rows = summary_rows(ctx)
     table = []
     for r in rows.to_dict("records") if not rows.empty else []:
-        table.append({"scene": r["scene"], "backend": r["backend"], "method": r["method"],
-                      "params": params_label(r["params"]),
-                      "cells": [fmt(r.get(c), kind) for c, _, kind in COLUMNS],
-                      "values": [_raw(r.get(c)) for c, _, _ in COLUMNS]})
+        table.append(
+            {
+                "scene": r["scene"],
+                "backend": r["backend"],
+                "method": r["method"],
+                "params": params_label(r["params"]),
+                "cells": [fmt(r.get(c), kind) for c, _, kind in COLUMNS],
+                "values": [_raw(r.get(c)) for c, _, _ in COLUMNS],
+            }
+        )
     counts = ctx.jobs.status.value_counts().to_dict()
     not_ok = ctx.jobs[ctx.jobs.status != "ok"][["scene", "backend", "method", "seed", "status", "reason"]]
     spec = (ctx.run or {}).get("spec") or {}
     found = verdicts(per_seed(ctx), DEFAULT_PARAMS, params_label, alpha=verdict_alpha(spec))
-    return {"headers": [h for _, h, _ in COLUMNS], "rows": table, "verdicts": found,
-            "verdict_matrix": verdict_matrix(found), "verdict_margin": fmt(EQUIVALENCE_MARGIN, "pct"),
-            "verdict_design": design_note(spec),
-            "matrices": matrices(ctx), "pass_bars": pass_bars(ctx),
-            "counts": counts, "not_ok": not_ok.to_dict("records"), "problems": ctx.store.problems(ctx.run_id)}
+    return {
+        "headers": [h for _, h, _ in COLUMNS],
+        "rows": table,
+        "verdicts": found,
+        "verdict_matrix": verdict_matrix(found),
+        "verdict_margin": fmt(EQUIVALENCE_MARGIN, "pct"),
+        "verdict_design": design_note(spec),
+        "matrices": matrices(ctx),
+        "pass_bars": pass_bars(ctx),
+        "counts": counts,
+        "not_ok": not_ok.to_dict("records"),
+        "problems": ctx.store.problems(ctx.run_id),
+    }

@@ -2,6 +2,7 @@
 every metric shown; the row's winner marked, a colour scale by ratio to the winner, the seed
 interval per backend on hover), and per backend x method the time per frame split by pass
 (stacked bars). Default parameters only: a sweep point is not "the method"."""
+
 from __future__ import annotations
 
 import math
@@ -11,9 +12,19 @@ import numpy as np
 from ..context import DEFAULT_PARAMS
 
 METRICS = [("rmspe", "RMSPE", "pct"), ("flip", "FLIP", "f3"), ("ms_frame", "ms/frame", "f2")]
-PASS_COLOURS = ["#4e79a7", "#f28e2b", "#59a14f", "#e15759", "#76b7b2", "#edc948", "#b07aa1", "#9c755f",
-                "#ff9da7", "#bab0ac"]
-T95 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26}   # two-sided 95 %
+PASS_COLOURS = [
+    "#4e79a7",
+    "#f28e2b",
+    "#59a14f",
+    "#e15759",
+    "#76b7b2",
+    "#edc948",
+    "#b07aa1",
+    "#9c755f",
+    "#ff9da7",
+    "#bab0ac",
+]
+T95 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26}  # two-sided 95 %
 
 
 def fmt(value, kind: str) -> str:
@@ -55,15 +66,25 @@ def matrices(ctx) -> list[dict]:
                 per_backend = {b: interval(gb[metric]) for b, gb in g.groupby("backend")}
                 means = [m for m, _ in per_backend.values() if np.isfinite(m)]
                 value = float(np.mean(means)) if means else math.nan
-                hover = "; ".join(f"{b}: {fmt(m, kind)}" + (f" ± {fmt(h, kind)}" if np.isfinite(h) else "")
-                                  for b, (m, h) in sorted(per_backend.items()))
-                cells.append({"method": method, "value": value, "text": fmt(value, kind),
-                              "title": hover + " (mean over seeds ± 95 % interval)" if hover else "not run"})
+                hover = "; ".join(
+                    f"{b}: {fmt(m, kind)}" + (f" ± {fmt(h, kind)}" if np.isfinite(h) else "")
+                    for b, (m, h) in sorted(per_backend.items())
+                )
+                cells.append(
+                    {
+                        "method": method,
+                        "value": value,
+                        "text": fmt(value, kind),
+                        "title": hover + " (mean over seeds ± 95 % interval)" if hover else "not run",
+                    }
+                )
             finite = [c["value"] for c in cells if np.isfinite(c["value"])]
             best = min(finite) if finite else math.nan
             for c in cells:
                 c["winner"] = bool(finite) and c["value"] == best
-                c["style"] = f"background: {shade(c['value'] / best if best > 0 else (1.0 if c['value'] == best else math.inf))}"
+                c["style"] = (
+                    f"background: {shade(c['value'] / best if best > 0 else (1.0 if c['value'] == best else math.inf))}"
+                )
             rows.append({"scene": scene, "cells": cells})
         out.append({"metric": metric, "label": label, "methods": methods, "rows": rows})
     return out
@@ -83,7 +104,15 @@ def pass_bars(ctx) -> dict:
     longest = float(totals.max()) or 1.0
     bars = []
     for (backend, method), row in mean.iterrows():
-        parts = [{"pass": p, "ms": float(row[f"ms.{p}"]), "colour": colours[p],
-                  "width": 100.0 * float(row[f"ms.{p}"]) / longest} for p in passes if np.isfinite(row[f"ms.{p}"])]
+        parts = [
+            {
+                "pass": p,
+                "ms": float(row[f"ms.{p}"]),
+                "colour": colours[p],
+                "width": 100.0 * float(row[f"ms.{p}"]) / longest,
+            }
+            for p in passes
+            if np.isfinite(row[f"ms.{p}"])
+        ]
         bars.append({"backend": backend, "method": method, "total": float(totals[(backend, method)]), "parts": parts})
     return {"passes": [{"name": p, "colour": colours[p]} for p in passes], "bars": bars}

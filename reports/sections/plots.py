@@ -1,5 +1,6 @@
 """Plots (matplotlib SVG): accuracy vs time and vs rays with the Pareto front, bias/variance
 bars, temporal delay per lag for animated scenes."""
+
 from __future__ import annotations
 
 import matplotlib
@@ -21,8 +22,11 @@ def _save(ctx, fig, name: str) -> str:
 
 
 def _scatter(ctx, rows, xcol: str, xlabel: str, tag: str) -> str | None:
-    pts = rows[np.isfinite(rows.get(xcol, np.nan)) & np.isfinite(rows.get("rmspe", np.nan))] \
-        if xcol in rows and "rmspe" in rows else rows.iloc[0:0]
+    pts = (
+        rows[np.isfinite(rows.get(xcol, np.nan)) & np.isfinite(rows.get("rmspe", np.nan))]
+        if xcol in rows and "rmspe" in rows
+        else rows.iloc[0:0]
+    )
     if pts.empty:
         return None
     fig, ax = plt.subplots(figsize=(5.5, 3.6))
@@ -30,9 +34,13 @@ def _scatter(ctx, rows, xcol: str, xlabel: str, tag: str) -> str | None:
         ax.scatter(g[xcol], 100 * g["rmspe"], label=method, s=28)
         for r in g.itertuples():
             if params_label(r.params) != "defaults":
-                ax.annotate(params_label(r.params).replace("spatial_fraction", "f"), (getattr(r, xcol), 100 * r.rmspe),
-                            fontsize=6, alpha=0.7)
-    front = pareto.pareto_front(pts, xcol, "rmspe")     # over all methods of the scene/backend
+                ax.annotate(
+                    params_label(r.params).replace("spatial_fraction", "f"),
+                    (getattr(r, xcol), 100 * r.rmspe),
+                    fontsize=6,
+                    alpha=0.7,
+                )
+    front = pareto.pareto_front(pts, xcol, "rmspe")  # over all methods of the scene/backend
     ax.plot(front[xcol], 100 * front["rmspe"], "k--", lw=1, label="Pareto front")
     ax.set_xlabel(xlabel)
     ax.set_ylabel("RMSPE (%)")
@@ -83,10 +91,11 @@ def build(ctx) -> dict:
     for (scene, backend), g in rows.groupby(["scene", "backend"]):
         g = g[g.method != "reference"]
         tag = f"{scene}_{backend}".replace("/", "_")
-        plots = [("accuracy vs time", _scatter(ctx, g, "ms_frame", "ms per frame (median, steady frames)", tag)),
-                 ("accuracy vs rays", _scatter(ctx, g, "rays_per_pixel", "measured rays / pixel", tag)),
-                 ("bias / variance (relative MSE split)", _bias_variance(ctx, g, tag)),
-                 ("temporal delay", _temporal(ctx, scene, backend, tag))]
-        out.append({"scene": scene, "backend": backend,
-                    "plots": [{"title": t, "url": u} for t, u in plots if u]})
+        plots = [
+            ("accuracy vs time", _scatter(ctx, g, "ms_frame", "ms per frame (median, steady frames)", tag)),
+            ("accuracy vs rays", _scatter(ctx, g, "rays_per_pixel", "measured rays / pixel", tag)),
+            ("bias / variance (relative MSE split)", _bias_variance(ctx, g, tag)),
+            ("temporal delay", _temporal(ctx, scene, backend, tag)),
+        ]
+        out.append({"scene": scene, "backend": backend, "plots": [{"title": t, "url": u} for t, u in plots if u]})
     return {"plots": out}

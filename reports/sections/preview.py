@@ -1,5 +1,6 @@
 """pyvista previews of each scene's geometry, camera and lights. A failed preview is a line
 saying why, never a failed report."""
+
 from __future__ import annotations
 
 import os
@@ -15,11 +16,20 @@ def preview(scene_path: str, out: Path) -> str | None:
     """None on success, else the reason."""
     if not scene_path or not Path(scene_path).is_file():
         return f"scene file {scene_path!r} not found"
-    env = dict(os.environ, VTK_DEFAULT_OPENGL_WINDOW=os.environ.get("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow"),
-               PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    env = dict(
+        os.environ,
+        VTK_DEFAULT_OPENGL_WINDOW=os.environ.get("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow"),
+        PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+    )
     try:
-        r = subprocess.run([sys.executable, "-m", "reports.sections.preview_render", scene_path, str(out)],
-                           capture_output=True, text=True, timeout=TIMEOUT_S, env=env, cwd=ROOT)
+        r = subprocess.run(
+            [sys.executable, "-m", "reports.sections.preview_render", scene_path, str(out)],
+            capture_output=True,
+            text=True,
+            timeout=TIMEOUT_S,
+            env=env,
+            cwd=ROOT,
+        )
     except subprocess.TimeoutExpired:
         return f"pyvista did not finish within {TIMEOUT_S} s"
     if r.returncode != 0 or not out.is_file():

@@ -2,6 +2,7 @@
 SCENE.usda OUT.png`. Run in a subprocess by preview.py so a GL driver crash cannot take the
 report down. Meshes in their albedo, lights as yellow markers with their -Z emission direction,
 the view from the scene camera (frame 0)."""
+
 from __future__ import annotations
 
 import ctypes.util
@@ -31,8 +32,10 @@ def render(scene_path: str, out: str, size=(480, 270)) -> None:
         import pyvista as pv
     except ImportError:
         from pipeline.extras import not_installed
+
         fail(not_installed("pyvista"))
     from pipeline.usd_loader import load_scene
+
     pv.OFF_SCREEN = True
     scene = load_scene(scene_path)
     plotter = pv.Plotter(off_screen=True, window_size=list(size))
@@ -41,14 +44,18 @@ def render(scene_path: str, out: str, size=(480, 270)) -> None:
         pts = world(mesh.to_world[0], mesh.positions.astype(np.float64))
         faces = np.hstack([np.full((len(mesh.indices), 1), 3), mesh.indices.astype(np.int64)]).ravel()
         emissive = bool(np.any(mesh.emission > 0))
-        colour = np.clip(mesh.emission / max(mesh.emission.max(), 1e-9), 0, 1) if emissive else np.clip(mesh.albedo, 0, 1)
+        colour = (
+            np.clip(mesh.emission / max(mesh.emission.max(), 1e-9), 0, 1) if emissive else np.clip(mesh.albedo, 0, 1)
+        )
         plotter.add_mesh(pv.PolyData(pts, faces), color=tuple(colour), smooth_shading=False)
     for light in scene.lights:
         m = light.to_world[0]
         pos, direction = m[:3, 3], -m[:3, 2]
         plotter.add_mesh(pv.Sphere(radius=0.05, center=pos), color="yellow")
         if light.type != "distant":
-            plotter.add_mesh(pv.Arrow(start=pos, direction=direction / (np.linalg.norm(direction) or 1), scale=0.4), color="orange")
+            plotter.add_mesh(
+                pv.Arrow(start=pos, direction=direction / (np.linalg.norm(direction) or 1), scale=0.4), color="orange"
+            )
     cam = scene.camera.to_world[0]
     eye, forward, up = cam[:3, 3], -cam[:3, 2], cam[:3, 1]
     plotter.camera.position = tuple(eye)

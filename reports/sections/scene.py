@@ -1,5 +1,6 @@
 """Per scene: the effect plan, and per backend the reference and each method's image (last
 frame, one exposure for all, several stops for the viewer), relative-error and colour-leak maps."""
+
 from __future__ import annotations
 
 import json
@@ -9,13 +10,13 @@ import numpy as np
 from pipeline.approximations import format_all
 from pipeline.metrics.colour_leak import delta_e_itp
 from pipeline.metrics.images import luminance, read_exr
-from renderers.base import RenderResult
 from pipeline.metrics.rmspe import relative_error
+from renderers.base import RenderResult
 
 from .. import images as im
 from ..context import DEFAULT_PARAMS
 
-ERROR_LIMIT = 1.0      # +-100 % relative error saturates the false colour
+ERROR_LIMIT = 1.0  # +-100 % relative error saturates the false colour
 DELTA_E_LIMIT = 20.0
 
 
@@ -33,14 +34,19 @@ def _shown_jobs(ctx, scene: str, backend: str):
 
 def _plan(row) -> dict:
     plan = row.plan if isinstance(row.plan, dict) else {}
-    return {"text": row.plan_text or "", "skipped": plan.get("skipped", []),
-            "methods": plan.get("methods", []), "metrics": plan.get("metrics", []),
-            "approximations": format_all(plan.get("approximations", []))}
+    return {
+        "text": row.plan_text or "",
+        "skipped": plan.get("skipped", []),
+        "methods": plan.get("methods", []),
+        "metrics": plan.get("metrics", []),
+        "approximations": format_all(plan.get("approximations", [])),
+    }
 
 
 def build_scene(ctx, scene: str, row) -> dict:
     wants_leak = row is not None and any(
-        (m.get("name") if isinstance(m, dict) else m) == "colour_leak" for m in (row.plan or {}).get("metrics", []))
+        (m.get("name") if isinstance(m, dict) else m) == "colour_leak" for m in (row.plan or {}).get("metrics", [])
+    )
     backends = []
     for backend in sorted(ctx.jobs[ctx.jobs.scene == scene].backend.unique()):
         ref_row, methods = _shown_jobs(ctx, scene, backend)
@@ -51,8 +57,9 @@ def build_scene(ctx, scene: str, row) -> dict:
         scale = im.auto_exposure(ref)
         tag = f"{scene}_{backend}".replace("/", "_")
         entries = []
-        for label, out, key in [("reference", ref_row.out, ref_row.key)] + \
-                [(m.method, m.out, m.key) for m in methods.itertuples()]:
+        for label, out, key in [("reference", ref_row.out, ref_row.key)] + [
+            (m.method, m.out, m.key) for m in methods.itertuples()
+        ]:
             img = ref if label == "reference" else _last_frame(out)
             stops = {}
             for s in im.EXPOSURES:
@@ -71,14 +78,26 @@ def build_scene(ctx, scene: str, row) -> dict:
                 if len(metrics):
                     m = metrics.iloc[0]
                     entry["caption"] = " · ".join(
-                        f"{name} {100 * m[col]:.1f}%" for col, name in
-                        (("rmspe", "RMSPE"), ("rel_mean_error", "mean error"), ("leak", "leak"))
-                        if col in m and np.isfinite(m[col]))
+                        f"{name} {100 * m[col]:.1f}%"
+                        for col, name in (("rmspe", "RMSPE"), ("rel_mean_error", "mean error"), ("leak", "leak"))
+                        if col in m and np.isfinite(m[col])
+                    )
             entries.append(entry)
-        backends.append({"name": backend, "entries": entries, "leak": wants_leak,
-                         "viewer": json.dumps([{"label": e["label"], "stops": e["stops"]} for e in entries])})
-    return {"name": scene, "plan": _plan(row) if row is not None else None, "backends": backends,
-            "error_limit": int(100 * ERROR_LIMIT), "delta_e_limit": DELTA_E_LIMIT}
+        backends.append(
+            {
+                "name": backend,
+                "entries": entries,
+                "leak": wants_leak,
+                "viewer": json.dumps([{"label": e["label"], "stops": e["stops"]} for e in entries]),
+            }
+        )
+    return {
+        "name": scene,
+        "plan": _plan(row) if row is not None else None,
+        "backends": backends,
+        "error_limit": int(100 * ERROR_LIMIT),
+        "delta_e_limit": DELTA_E_LIMIT,
+    }
 
 
 def build(ctx) -> dict:

@@ -1,6 +1,7 @@
 """The seed's table beside this run's numbers (pipeline.analysis.seed_table), per backend, at
 the default 2 rays/pixel schedule. Present only when the run rendered the methods it needs on
 petit_coin and on a leak scene (vpl_room, colour_leak)."""
+
 from __future__ import annotations
 
 from pipeline.analysis import seed_table as st
@@ -20,7 +21,15 @@ def build(ctx) -> dict:
         if not st.needed(set(zip(g.scene, g.method))):
             continue
         setting = f"{backend}, {res[0]}x{res[1]}" if res else backend
-        tables.append({"backend": backend, "setting": setting, "seed_setting": st.SEED_SETTING,
-                       "rows": [{"row": r["row"], "seed": st.fmt(r["seed"], r["kind"]),
-                                 "ours": st.fmt(r["ours"], r["kind"])} for r in st.seed_table(g)]})
+        tables.append(
+            {
+                "backend": backend,
+                "setting": setting,
+                "seed_setting": st.SEED_SETTING,
+                "rows": [
+                    {"row": r["row"], "seed": st.fmt(r["seed"], r["kind"]), "ours": st.fmt(r["ours"], r["kind"])}
+                    for r in st.seed_table(g)
+                ],
+            }
+        )
     return {"tables": tables}

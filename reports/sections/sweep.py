@@ -6,6 +6,7 @@ pipeline.analysis.pareto; this module only draws and formats them. Where the swe
 interleaved timing repeats (`with_intervals`), ms/frame is the median over every steady frame of
 every repeat and seed, drawn with its 95% interval as an error bar and marked noisy in the tables
 when that interval is wider than 10% of it (pipeline.analysis.timing)."""
+
 from __future__ import annotations
 
 import matplotlib
@@ -23,8 +24,12 @@ from .overview import fmt, params_label, summary_rows  # noqa: E402
 
 ANCHOR_METHOD = "tokuyoshi2024"
 PLOTS = [("ms_frame", "rmspe"), ("rays_per_pixel", "rmspe"), ("ms_frame", "flip"), ("rays_per_pixel", "flip")]
-LABELS = {"ms_frame": "ms per frame (median, steady frames)", "rays_per_pixel": "measured rays / pixel",
-          "rmspe": "RMSPE (%)", "flip": "FLIP"}
+LABELS = {
+    "ms_frame": "ms per frame (median, steady frames)",
+    "rays_per_pixel": "measured rays / pixel",
+    "rmspe": "RMSPE (%)",
+    "flip": "FLIP",
+}
 
 
 def run_rows(ctx) -> pd.DataFrame:
@@ -48,9 +53,12 @@ def with_intervals(rows: pd.DataFrame, timings: pd.DataFrame, jobs: pd.DataFrame
     if rows.empty or timings.empty:
         return rows
     t = timings[timings["pass"] == "total"].merge(
-        jobs.rename(columns={"key": "job_key"})[["job_key", "run_id", "scene", "backend", "method", "params", "frames"]],
-        on=["job_key", "run_id"])
-    t = t[(t.frame >= 1) | (t.frames <= 1)]                # frame 0 pays the first touches
+        jobs.rename(columns={"key": "job_key"})[
+            ["job_key", "run_id", "scene", "backend", "method", "params", "frames"]
+        ],
+        on=["job_key", "run_id"],
+    )
+    t = t[(t.frame >= 1) | (t.frames <= 1)]  # frame 0 pays the first touches
     stats = {}
     for key, g in t.groupby(["scene", "backend", "method", "params"]):
         stats[key] = median_interval(g.ms)
@@ -87,15 +95,19 @@ def _plot(rows: pd.DataFrame, cost: str, error: str, path) -> bool:
     fig, ax = plt.subplots(figsize=(5.8, 3.8))
     bars = cost == "ms_frame" and "ms_frame_lo" in pts
     for method, g in pts.groupby("method"):
-        if bars:   # the median's 95% interval over the interleaved repeats
-            xerr = [(g.ms_frame - g.ms_frame_lo).clip(lower=0).fillna(0), (g.ms_frame_hi - g.ms_frame).clip(lower=0).fillna(0)]
+        if bars:  # the median's 95% interval over the interleaved repeats
+            xerr = [
+                (g.ms_frame - g.ms_frame_lo).clip(lower=0).fillna(0),
+                (g.ms_frame_hi - g.ms_frame).clip(lower=0).fillna(0),
+            ]
             ax.errorbar(g[cost], scale * g[error], xerr=xerr, fmt="o", ms=4, capsize=2, lw=0.8, label=method)
         else:
             ax.scatter(g[cost], scale * g[error], s=22, label=method)
     front = pareto.pareto_front(pts, cost, error)
     ax.plot(front[cost], scale * front[error], "k--", lw=1)
-    ax.scatter(front[cost], scale * front[error], s=70, facecolors="none", edgecolors="k",
-               label="Pareto front (all methods)")
+    ax.scatter(
+        front[cost], scale * front[error], s=70, facecolors="none", edgecolors="k", label="Pareto front (all methods)"
+    )
     ax.set_xlabel(LABELS[cost] + (" with its 95% interval" if bars else ""))
     ax.set_ylabel(LABELS[error])
     ax.grid(alpha=0.3)
@@ -120,27 +132,61 @@ def analyse(rows: pd.DataFrame, write_plot) -> dict:
     targets = pareto.choose_targets(rows["rmspe"])
     by_ms = pareto.cheapest_for_targets(rows, targets, "ms_frame")
     by_rays = pareto.cheapest_for_targets(rows, targets, "rays_per_pixel")
-    cheapest = [{"target": fmt(t, "pct"), "by_ms": _setting(a.method, a.params),
-                 "ms": _ms_text(rows, a.method, a.params, a.ms_frame),
-                 "rmspe_ms": fmt(a.rmspe, "pct"), "by_rays": _setting(b.method, b.params),
-                 "rays": fmt(b.rays_per_pixel, "f2"), "rmspe_rays": fmt(b.rmspe, "pct")}
-                for t, a, b in zip(targets, by_ms.itertuples(), by_rays.itertuples())]
+    cheapest = [
+        {
+            "target": fmt(t, "pct"),
+            "by_ms": _setting(a.method, a.params),
+            "ms": _ms_text(rows, a.method, a.params, a.ms_frame),
+            "rmspe_ms": fmt(a.rmspe, "pct"),
+            "by_rays": _setting(b.method, b.params),
+            "rays": fmt(b.rays_per_pixel, "f2"),
+            "rmspe_rays": fmt(b.rmspe, "pct"),
+        }
+        for t, a, b in zip(targets, by_ms.itertuples(), by_rays.itertuples())
+    ]
     front = pareto.pareto_front(rows, "ms_frame", "rmspe")
-    out = {"plots": plots, "cheapest": cheapest, "settings": int(len(rows)),
-           "front": [{"setting": _setting(r.method, r.params), "ms": _ms_text(rows, r.method, r.params, r.ms_frame),
-                      "rays": fmt(r.rays_per_pixel, "f2"), "rmspe": fmt(r.rmspe, "pct")} for r in front.itertuples()],
-           "equal_time": [], "equal_error": [], "anchor": None}
+    out = {
+        "plots": plots,
+        "cheapest": cheapest,
+        "settings": int(len(rows)),
+        "front": [
+            {
+                "setting": _setting(r.method, r.params),
+                "ms": _ms_text(rows, r.method, r.params, r.ms_frame),
+                "rays": fmt(r.rays_per_pixel, "f2"),
+                "rmspe": fmt(r.rmspe, "pct"),
+            }
+            for r in front.itertuples()
+        ],
+        "equal_time": [],
+        "equal_error": [],
+        "anchor": None,
+    }
     anchor = pareto.anchor_row(rows, ANCHOR_METHOD, DEFAULT_PARAMS)
     if anchor is not None and np.isfinite(anchor.ms_frame) and np.isfinite(anchor.rmspe):
-        out["anchor"] = f"{ANCHOR_METHOD} at defaults: {fmt(anchor.ms_frame, 'f2')} ms, RMSPE {fmt(anchor.rmspe, 'pct')}"
-        out["equal_time"] = [{"method": r.method, "setting": params_label(r.params) if r.params else "–",
-                              "rmspe": fmt(r.rmspe, "pct"), "ms": _ms_text(rows, r.method, r.params, r.ms_frame),
-                              "ratio": fmt(r.error_ratio, "f2")}
-                             for r in pareto.equal_time(rows, anchor).itertuples()]
-        out["equal_error"] = [{"method": r.method, "setting": params_label(r.params) if r.params else "–",
-                               "rmspe": fmt(r.rmspe, "pct"), "ms": _ms_text(rows, r.method, r.params, r.ms_frame),
-                               "ratio": fmt(r.cost_ratio, "f2")}
-                              for r in pareto.equal_error(rows, anchor).itertuples()]
+        out["anchor"] = (
+            f"{ANCHOR_METHOD} at defaults: {fmt(anchor.ms_frame, 'f2')} ms, RMSPE {fmt(anchor.rmspe, 'pct')}"
+        )
+        out["equal_time"] = [
+            {
+                "method": r.method,
+                "setting": params_label(r.params) if r.params else "–",
+                "rmspe": fmt(r.rmspe, "pct"),
+                "ms": _ms_text(rows, r.method, r.params, r.ms_frame),
+                "ratio": fmt(r.error_ratio, "f2"),
+            }
+            for r in pareto.equal_time(rows, anchor).itertuples()
+        ]
+        out["equal_error"] = [
+            {
+                "method": r.method,
+                "setting": params_label(r.params) if r.params else "–",
+                "rmspe": fmt(r.rmspe, "pct"),
+                "ms": _ms_text(rows, r.method, r.params, r.ms_frame),
+                "ratio": fmt(r.cost_ratio, "f2"),
+            }
+            for r in pareto.equal_error(rows, anchor).itertuples()
+        ]
     return out
 
 
@@ -152,9 +198,16 @@ def analyse_all(rows: pd.DataFrame, path_for) -> list[dict]:
         if not has_sweep(g):
             continue
         tag = f"sweep_{scene}_{backend}_{res}".replace("/", "_")
-        groups.append({"scene": scene, "backend": backend, "resolution": res,
-                       **analyse(g.reset_index(drop=True),
-                                 (lambda name, tag=tag: path_for(f"{tag}_{name}")) if path_for else None)})
+        groups.append(
+            {
+                "scene": scene,
+                "backend": backend,
+                "resolution": res,
+                **analyse(
+                    g.reset_index(drop=True), (lambda name, tag=tag: path_for(f"{tag}_{name}")) if path_for else None
+                ),
+            }
+        )
     return groups
 
 
@@ -170,22 +223,46 @@ def build(ctx) -> dict:
 
 def markdown(groups: list[dict]) -> str:
     """The tables of analyse_all's groups as markdown (for sweep.md and bench/README.md)."""
+
     def table(header, rows):
-        return "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-                         + ["| " + " | ".join(r) + " |" for r in rows])
+        return "\n".join(
+            ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + ["| " + " | ".join(r) + " |" for r in rows]
+        )
+
     parts = []
     for g in groups:
         parts.append(f"**{g['scene']} / {g['backend']} / {g['resolution']}** ({g['settings']} settings)")
-        parts.append(table(["target RMSPE", "cheapest by ms/frame", "ms", "RMSPE", "cheapest by rays/pixel",
-                            "rays/px", "RMSPE"],
-                           [[r["target"], r["by_ms"], r["ms"], r["rmspe_ms"], r["by_rays"], r["rays"],
-                             r["rmspe_rays"]] for r in g["cheapest"]]))
+        parts.append(
+            table(
+                ["target RMSPE", "cheapest by ms/frame", "ms", "RMSPE", "cheapest by rays/pixel", "rays/px", "RMSPE"],
+                [
+                    [r["target"], r["by_ms"], r["ms"], r["rmspe_ms"], r["by_rays"], r["rays"], r["rmspe_rays"]]
+                    for r in g["cheapest"]
+                ],
+            )
+        )
         if g["anchor"]:
             parts.append(f"Against {g['anchor']}:")
             et = {r["method"]: r for r in g["equal_time"]}
-            parts.append(table(["method", "best RMSPE within ±10% time (setting)", "RMSPE / anchor's",
-                                "cheapest ms at RMSPE ≤ anchor's +10% (setting)", "time / anchor's"],
-                               [[r["method"], f"{et[r['method']]['rmspe']} ({et[r['method']]['setting']})",
-                                 et[r["method"]]["ratio"], f"{r['ms']} ({r['setting']})", r["ratio"]]
-                                for r in g["equal_error"]]))
+            parts.append(
+                table(
+                    [
+                        "method",
+                        "best RMSPE within ±10% time (setting)",
+                        "RMSPE / anchor's",
+                        "cheapest ms at RMSPE ≤ anchor's +10% (setting)",
+                        "time / anchor's",
+                    ],
+                    [
+                        [
+                            r["method"],
+                            f"{et[r['method']]['rmspe']} ({et[r['method']]['setting']})",
+                            et[r["method"]]["ratio"],
+                            f"{r['ms']} ({r['setting']})",
+                            r["ratio"],
+                        ]
+                        for r in g["equal_error"]
+                    ],
+                )
+            )
     return "\n\n".join(parts) + "\n"

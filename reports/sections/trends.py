@@ -1,4 +1,5 @@
 """Trends: each headline metric across the runs in the store (one line per scene/backend/method)."""
+
 from __future__ import annotations
 
 import matplotlib
@@ -22,6 +23,7 @@ def run_chain(ctx, limit: int = 30) -> list[dict]:
     predecessor (the run `visreuse nightly` compares it with: the latest earlier finished run of
     the same spec). Reports are sibling folders (OUT/reports/run-N/)."""
     from pipeline.batch.nightly import baseline_run
+
     runs = ctx.store.runs()
     runs = runs[runs.id <= ctx.run_id].sort_values("id", ascending=False).head(limit)
     counts = ctx.store.frame("SELECT run_id, COUNT(*) AS n FROM regressions GROUP BY run_id")
@@ -29,10 +31,18 @@ def run_chain(ctx, limit: int = 30) -> list[dict]:
     chain = []
     for r in runs.itertuples():
         before = baseline_run(ctx.store, int(r.id))
-        chain.append({"id": int(r.id), "url": f"../run-{int(r.id)}/index.html", "started": r.started,
-                      "git": (r.git_revision or "")[:12], "current": int(r.id) == ctx.run_id,
-                      "regressions": int(found.get(r.id, 0)), "previous": before,
-                      "previous_url": f"../run-{before}/index.html" if before else None})
+        chain.append(
+            {
+                "id": int(r.id),
+                "url": f"../run-{int(r.id)}/index.html",
+                "started": r.started,
+                "git": (r.git_revision or "")[:12],
+                "current": int(r.id) == ctx.run_id,
+                "regressions": int(found.get(r.id, 0)),
+                "previous": before,
+                "previous_url": f"../run-{before}/index.html" if before else None,
+            }
+        )
     return chain
 
 

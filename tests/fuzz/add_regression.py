@@ -1,5 +1,6 @@
 """Write the hand-minimised inputs of bugs the fuzzer found into tests/fuzz/crashes/ (each one
 a fuzzer input: 4-byte header length, scene.json, scene.bin)."""
+
 from __future__ import annotations
 
 import sys
@@ -9,6 +10,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from make_corpus import pack  # noqa: E402
+
 from pipeline import interchange  # noqa: E402
 from pipeline.scenes_index import resolve  # noqa: E402
 from pipeline.usd_loader import load_scene  # noqa: E402

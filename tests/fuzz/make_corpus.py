@@ -1,6 +1,7 @@
 """Seed corpus for the interchange fuzzer: each bundled scene as one fuzzer input
 (4-byte header length, scene.json, scene.bin), as fuzz_interchange.cpp reads it, and one of them
 with spatially varying albedo (corner colours, uvs, a texture) so the fuzzer reaches that reader."""
+
 from __future__ import annotations
 
 import dataclasses
@@ -27,7 +28,7 @@ def pack(header: dict, blob: bytes) -> bytes:
 def unpack(data: bytes) -> tuple[bytes, bytes]:
     (n,) = struct.unpack("<I", data[:4])
     n = min(n, len(data) - 4)
-    return data[4:4 + n], data[4 + n:]
+    return data[4 : 4 + n], data[4 + n :]
 
 
 def main(out: str) -> None:
@@ -35,7 +36,7 @@ def main(out: str) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     for path in bundled():
         if path.stem == "many_lights":
-            continue          # keep inputs small (the fuzzer's -max_len)
+            continue  # keep inputs small (the fuzzer's -max_len)
         header, blob = interchange.scene_to_header(load_scene(path, resolution=(8, 6)))
         (folder / f"{path.stem}.bin").write_bytes(pack(header, blob))
     scene = load_scene(bundled()[0], resolution=(8, 6))

@@ -3,6 +3,7 @@ expected values from pipeline/emitter_shaping.py and pipeline/environment.py (th
 definitions), for the C++ (native_common/emitters.cpp), GLSL and Dr.Jit emitters to reproduce.
 The records and the texel table are real ones (pipeline/emitters.py, environment_table) of a
 small scene built here. Run: .venv/bin/python tests/vectors/make_emitter_vectors.py"""
+
 from __future__ import annotations
 
 import json
@@ -29,14 +30,27 @@ def rotation_x(deg: float) -> np.ndarray:
 def scene() -> Scene:
     rng = np.random.default_rng(18)
     sky = rng.uniform(0.0, 1.0, (6, 12, 3)).astype(np.float32)
-    sky[1, 3] = 500.0                     # a sun: most of the alias table aliases to it
-    sky[4, :] = 0.0                       # a black row: never sampled
+    sky[1, 3] = 500.0  # a sun: most of the alias table aliases to it
+    sky[4, :] = 0.0  # a black row: never sampled
     tilt = rotation_x(25.0)[None]
     lights = [
-        Light("/Spot", "sphere", tilt, np.array([2.0, 1.0, 0.5]), radius=0.1,
-              shaping=Shaping(30.0, 0.4, 2.0, np.array([0.2, 0.0, 0.5]))),
-        Light("/HardSpot", "rect", np.eye(4)[None], np.ones(3), width=1, height=1,
-              shaping=Shaping(10.0, 0.0, 0.0, np.zeros(3))),
+        Light(
+            "/Spot",
+            "sphere",
+            tilt,
+            np.array([2.0, 1.0, 0.5]),
+            radius=0.1,
+            shaping=Shaping(30.0, 0.4, 2.0, np.array([0.2, 0.0, 0.5])),
+        ),
+        Light(
+            "/HardSpot",
+            "rect",
+            np.eye(4)[None],
+            np.ones(3),
+            width=1,
+            height=1,
+            shaping=Shaping(10.0, 0.0, 0.0, np.zeros(3)),
+        ),
         Light("/Dome", "dome", rotation_x(-40.0)[None], np.array([1.5, 1.0, 0.8]), texture=sky),
         Light("/Sky", "dome", np.eye(4)[None], np.array([0.3, 0.4, 0.5])),
     ]
@@ -65,20 +79,43 @@ def main() -> None:
             dirs.append(np.cos(theta) * axis + np.sin(theta) * perp)
         for d in dirs:
             d = np.asarray(d, dtype=np.float64) / np.linalg.norm(d)
-            cases.append({"kind": "shaping", "emitter": e, "dir": d.tolist(),
-                          "expected": shaping_factor(records[e], d[None])[0].tolist()})
+            cases.append(
+                {
+                    "kind": "shaping",
+                    "emitter": e,
+                    "dir": d.tolist(),
+                    "expected": shaping_factor(records[e], d[None])[0].tolist(),
+                }
+            )
     uv = [(0.0, 0.0), (0.999999, 0.999999), (0.5, 0.5)] + [tuple(x) for x in rng.uniform(size=(40, 2))]
     for e in domes:
         for u, v in uv:
             d, radiance, pdf = dome_direction(records[e], texels, u, v)
-            cases.append({"kind": "dome", "emitter": e, "u": u, "v": v,
-                          "expected": {"dir": d.tolist(), "radiance": radiance.tolist(), "pdf": pdf}})
+            cases.append(
+                {
+                    "kind": "dome",
+                    "emitter": e,
+                    "u": u,
+                    "v": v,
+                    "expected": {"dir": d.tolist(), "radiance": radiance.tolist(), "pdf": pdf},
+                }
+            )
         for d in rng.normal(size=(20, 3)):
             d = d / np.linalg.norm(d)
-            cases.append({"kind": "background", "emitter": e, "dir": d.tolist(),
-                          "expected": dome_radiance(records[e], texels, d).tolist()})
-    doc = {"kind": "emitters", "records": records.astype(np.float32).tolist(),
-           "texels": texels.astype(np.float32).tolist(), "cases": cases}
+            cases.append(
+                {
+                    "kind": "background",
+                    "emitter": e,
+                    "dir": d.tolist(),
+                    "expected": dome_radiance(records[e], texels, d).tolist(),
+                }
+            )
+    doc = {
+        "kind": "emitters",
+        "records": records.astype(np.float32).tolist(),
+        "texels": texels.astype(np.float32).tolist(),
+        "cases": cases,
+    }
     out = Path(__file__).with_name("emitters.json")
     out.write_text(json.dumps(doc, indent=0) + "\n")
     print(f"{out}: {len(cases)} cases")

@@ -1,4 +1,4 @@
-// The frame loop of METHODS.md: primary hit -> initial RIS -> [initial ray] -> temporal reuse
+// The frame loop of docs/spec.md: primary hit -> initial RIS -> [initial ray] -> temporal reuse
 // -> spatial reuse -> [schedule rays] -> shade -> store the reservoir for the next frame.
 // `reference` runs the same G-buffer and emitters with N independent samples a pixel instead.
 #pragma once

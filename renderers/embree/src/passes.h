@@ -1,4 +1,4 @@
-// The passes of one ReSTIR frame (METHODS.md's frame loop), one function each, as the Vulkan
+// The passes of one ReSTIR frame (docs/spec.md's frame loop), one function each, as the Vulkan
 // backend has one shader each (initial.comp, temporal.comp, spatial.comp, shade.comp):
 // initial RIS -> [initial ray] -> temporal reuse -> spatial reuse -> [schedule rays] -> shade.
 // `reference` (reference.h) and the VPLs (instant_radiosity.h) are the other two.

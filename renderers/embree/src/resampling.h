@@ -1,4 +1,4 @@
-// Generalized RIS (METHODS.md "Resampling"): initial candidates and the combination of
+// Generalized RIS (docs/spec.md "Resampling"): initial candidates and the combination of
 // reservoirs under the balance heuristic with confidence, pairwise MIS or 1/M, with the
 // visibility estimate chained through every step (Tokuyoshi's WIS) or taken from the selected
 // candidate (Wyman & Panteleev).

@@ -1,4 +1,4 @@
-// The per-pixel reservoir of METHODS.md, kept across frames.
+// The per-pixel reservoir of docs/spec.md, kept across frames.
 #pragma once
 #include <cmath>
 

@@ -1,6 +1,6 @@
 // Counter-based random numbers: every draw is a pure function of (pixel, frame, seed, pass,
 // index), so images do not depend on thread count or on which rays a method traces. That is
-// what makes `wyman2021` and `restir` comparable sample for sample (METHODS.md).
+// what makes `wyman2021` and `restir` comparable sample for sample (docs/spec.md).
 //
 // The hash is pcg4d (Jarzynski & Olano, JCGT 2020), a bijection of four 32-bit words: distinct
 // inputs never share an output sequence. (Iterating a 32-bit hash on its own output instead

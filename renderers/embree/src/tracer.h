@@ -49,7 +49,7 @@ class Tracer {
 };
 
 // Offset of shadow-ray end points: proportional to the coordinates' magnitude (float spacing),
-// not to the scene's size, which would bias penumbrae (METHODS.md gotcha).
+// not to the scene's size, which would bias penumbrae (docs/spec.md gotcha).
 inline float rayEpsilon(Vec3 p) { return 1e-5f * (1.0f + maxAbs(p)); }
 
 }  // namespace vr

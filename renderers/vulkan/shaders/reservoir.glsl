@@ -1,4 +1,4 @@
-// The per-pixel reservoir of METHODS.md (renderers/embree/src/reservoir.h), packed in 3 vec4:
+// The per-pixel reservoir of docs/spec.md (renderers/embree/src/reservoir.h), packed in 3 vec4:
 // (emitter bits, u, v, W), (M, vbar, age bits, originX), (C.rgb, originY).
 #ifndef VR_RESERVOIR_GLSL
 #define VR_RESERVOIR_GLSL

@@ -1,4 +1,4 @@
-// The frame loop of METHODS.md on a Vulkan device: per frame the host builds the BVH (when a
+// The frame loop of docs/spec.md on a Vulkan device: per frame the host builds the BVH (when a
 // mesh moved) and the emitter set with its alias table, uploads them, and records one command
 // buffer: gbuffer -> initial -> temporal -> spatial -> shade (or reference), each pass a compute
 // shader with its own std140 parameter block and a timestamp after it.
