@@ -191,6 +191,9 @@ class LocalExecutor:
     def __init__(self, workers: int = 1, get_renderer: Callable | None = None, progress: bool = True,
                  chunk_jobs: int = CHUNK_JOBS):
         from renderers import registry
+        # Called whenever no chunk is rendering (before the next starts): run_batch scores there,
+        # so its scoring never shares the cores with a render whose timings it reports.
+        self.on_idle: Callable[[], None] | None = None
         self.workers = max(1, workers)
         self.get_renderer = get_renderer or registry.get
         self.progress = progress
@@ -230,6 +233,8 @@ class LocalExecutor:
                 flight: dict[cf.Future, dict[str, PlannedJob]] = {}
                 while (queue or flight) and not suspects:
                     while queue and len(flight) < self.workers:
+                        if not flight and self.on_idle:
+                            self.on_idle()
                         chunk = queue.pop(0)
                         flight[pool.submit(_run_reported, chunk, self.get_renderer)] = {p.key: p for p in chunk}
                     yield from self._reported(reports, flight, block=True)

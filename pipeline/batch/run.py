@@ -60,7 +60,15 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
             store.record_scene(run_id, info.name, info.path, info.scene_hash, info.animated,
                                info.plan, info.plan_text)
         evaluator = Evaluator(store, run_id)
-        outcomes = []
+        outcomes, unscored = [], []
+
+        def score_waiting() -> None:
+            while unscored:
+                evaluator.add(unscored.pop(0))
+        # An executor that says when it is idle gets its outcomes scored then, not beside a render.
+        defer = hasattr(executor, "on_idle")
+        if defer:
+            executor.on_idle = score_waiting
         for o in executor.map(jobs):
             outcomes.append(o)
             p = o.planned
@@ -76,7 +84,11 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
             if o.status == "failed":
                 print(f"visreuse: job failed: {p.scene.name}/{p.job.backend}/{p.job.method} "
                       f"seed {p.job.seed}: {o.reason}", file=sys.stderr)
-            evaluator.add(o)
+            if defer:
+                unscored.append(o)
+            else:
+                evaluator.add(o)
+        score_waiting()
         evaluator.finish()
         problems += evaluator.errors
         write_failures = list(evaluator.errors)
