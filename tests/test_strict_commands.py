@@ -23,7 +23,7 @@ def test_render_strict_refuses_before_rendering(tmp_path, capsys):
         run_command(
             "render", path, "--backend", "mitsuba", "--method", "restir", "--out", out, "--frames", "1", "--strict"
         )
-        == 1
+        == 2  # bad input: the scene is refused, nothing is rendered
     )
     err = capsys.readouterr().err
     assert "/World/Ball" in err and "refused by --strict" in err

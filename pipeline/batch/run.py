@@ -78,7 +78,17 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
         for info in {p.scene.name: p.scene for p in jobs}.values():
             store.record_scene(run_id, info.name, info.path, info.scene_hash, info.animated, info.plan, info.plan_text)
         evaluator = Evaluator(store, run_id, cross_reference=spec.cross_reference)
-        outcomes = []
+        outcomes: list = []
+        unscored: list = []
+
+        def score_waiting() -> None:
+            while unscored:
+                evaluator.add(unscored.pop(0))
+
+        # An executor that says when it is idle gets its outcomes scored then, not beside a render.
+        defer = hasattr(executor, "on_idle")
+        if defer:
+            executor.on_idle = score_waiting
 
         def record(o):
             p = o.planned
@@ -108,10 +118,14 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
                 log.warning(
                     "job failed: %s/%s/%s seed %s: %s", p.scene.name, p.job.backend, p.job.method, p.job.seed, o.reason
                 )
-            evaluator.add(o)
+            if defer:
+                unscored.append(o)
+            else:
+                evaluator.add(o)
 
         for o in executor.map(jobs):
             record(o)
+        score_waiting()
         if spec.sequential_seeds:  # a second stage for the verdicts the first left undecided
             more = stage_two(
                 spec,
@@ -124,6 +138,7 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
             )
             for o in executor.map(more):
                 record(o)
+            score_waiting()
         evaluator.finish()
         problems += evaluator.errors
         write_failures = list(evaluator.errors)
