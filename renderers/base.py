@@ -45,6 +45,27 @@ class RenderResult:
         return cls(out, [out / f for f in record["frame_files"]], record)
 
 
+# Every scene feature pipeline.plan.features can name: light types, UsdLux shaping, spatially
+# varying albedo, emissive meshes, instant radiosity, motion. A backend that renders all of them
+# declares this set; one that lacks some declares less, and the batch skips those scenes for it.
+SCENE_FEATURES = frozenset(
+    {
+        "rect",
+        "disk",
+        "sphere",
+        "distant",
+        "point",
+        "dome",
+        "shaping",
+        "varying_albedo",
+        "emissive_mesh",
+        "vpl",
+        "animation",
+        "camera_motion",
+    }
+)
+
+
 class RenderError(RuntimeError):
     """A render that failed; the message says which job and why."""
 

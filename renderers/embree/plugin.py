@@ -2,25 +2,11 @@
 
 from __future__ import annotations
 
+from ..base import SCENE_FEATURES
 from ..native import NativeBinaryRenderer
 
 # Scene features (pipeline.plan.features) the binary renders.
-FEATURES = frozenset(
-    {
-        "rect",
-        "disk",
-        "sphere",
-        "distant",
-        "point",
-        "dome",
-        "shaping",
-        "varying_albedo",
-        "emissive_mesh",
-        "vpl",
-        "animation",
-        "camera_motion",
-    }
-)
+FEATURES = SCENE_FEATURES
 
 
 class EmbreeRenderer(NativeBinaryRenderer):

@@ -12,29 +12,14 @@ import numpy as np
 
 from pipeline.ir import Scene
 
-from ..base import Job, Renderer, RenderError, RenderResult
+from ..base import SCENE_FEATURES, Job, Renderer, RenderError, RenderResult
 from ..method_table import resolved_params
 from ..params import METHODS
 
 # Scene features (pipeline.plan.features) this backend renders. "vpl": instant radiosity as the
 # Embree backend (instant_radiosity.py); the reference adds the VPLs' share as an exact sum over
 # the VPLs in this project's own evaluation (README.md, "Instant radiosity").
-FEATURES = frozenset(
-    {
-        "rect",
-        "disk",
-        "sphere",
-        "distant",
-        "point",
-        "dome",
-        "shaping",
-        "varying_albedo",
-        "emissive_mesh",
-        "animation",
-        "camera_motion",
-        "vpl",
-    }
-)
+FEATURES = SCENE_FEATURES
 UNSUPPORTED: dict[str, str] = {}
 REFERENCE_VPL = (
     "scene lights: Mitsuba's direct integrator; VPLs: this project's exact sum over every VPL "

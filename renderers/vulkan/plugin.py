@@ -10,7 +10,7 @@ import subprocess
 
 from pipeline.provenance import ROOT
 
-from ..base import Job
+from ..base import SCENE_FEATURES, Job
 from ..native import NativeBinaryRenderer
 
 # The set-up's second lavapipe (Mesa 25 from bookworm-backports, unpacked, not installed): it
@@ -20,22 +20,7 @@ RAY_QUERY_LAVAPIPE_ICD = ROOT / "build" / "lavapipe-ray-query" / "lvp_icd.json"
 
 # Scene features (pipeline.plan.features) the binary renders; "vpl": instant radiosity, light
 # paths traced by shaders/vpl.comp, the VPL set appended and the alias table rebuilt on the host.
-FEATURES = frozenset(
-    {
-        "rect",
-        "disk",
-        "sphere",
-        "distant",
-        "point",
-        "dome",
-        "shaping",
-        "varying_albedo",
-        "emissive_mesh",
-        "animation",
-        "camera_motion",
-        "vpl",
-    }
-)
+FEATURES = SCENE_FEATURES
 
 
 class VulkanRenderer(NativeBinaryRenderer):
