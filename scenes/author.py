@@ -471,14 +471,19 @@ def sky_and_sun():
 SCENES = [cornell, colour_leak, petit_coin, moving_occluder, many_lights, vpl_room, hard_cases, sky_and_sun]
 
 
-def main(names: list[str] | None = None) -> None:
-    for author in SCENES:
+def write_scenes(authors, names: list[str] | None = None) -> None:
+    """Author and save each scene (only those named, when names are given)."""
+    for author in authors:
         if names and author.__name__ not in names:
             continue
         stage = author()
         stage.GetRootLayer().Save()
         path = Path(stage.GetRootLayer().realPath)
-        print(f"wrote {path.relative_to(OUT.parent.parent)} ({path.stat().st_size / 1024:.0f} KiB)")
+        print(f"wrote {path.name} in {path.parent} ({path.stat().st_size / 1024:.0f} KiB)")
+
+
+def main(names: list[str] | None = None) -> None:
+    write_scenes(SCENES, names)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from pxr import Gf, Sdf, UsdGeom, UsdShade, Vt
 
-from scenes.author import camera, material, new_stage, quad, rect_light
+from scenes.author import camera, material, new_stage, quad, rect_light, write_scenes
 
 OUT = Path(__file__).resolve().parent / "usd"  # bundled beside the authored scenes: the default batch runs it
 CHECKER = "textures/checker.png"
@@ -149,13 +149,7 @@ SCENES = [shader_ball]
 
 
 def main(names: list[str] | None = None) -> None:
-    for author in SCENES:
-        if names and author.__name__ not in names:
-            continue
-        stage = author()
-        stage.GetRootLayer().Save()
-        path = Path(stage.GetRootLayer().realPath)
-        print(f"wrote {path.relative_to(OUT.parent.parent)} ({path.stat().st_size / 1024:.0f} KiB)")
+    write_scenes(SCENES, names)
 
 
 if __name__ == "__main__":

@@ -134,10 +134,9 @@ int main(int argc, char** argv) {
 
   // The device is made once and shared by every job of a list (lavapipe's start-up is paid once).
   std::unique_ptr<VulkanContext> vk;
-  auto renderJob = [&](const JobArgs& job, const SceneData& scene, const RenderSettings& settings) {
-    if (!vk) vk = std::make_unique<VulkanContext>(device, validate, traversal);
-    const uint64_t errorsBefore = vk->validation.errors;
-    json record = startRecord("vulkan", version, job, scene, settings.params, settings.frames);
+  // One job's frames and its record on the device vk (made by the caller).
+  auto renderFrames = [&](const JobArgs& job, const SceneData& scene, const RenderSettings& settings, json& record) {
+    record = startRecord("vulkan", version, job, scene, settings.params, settings.frames);
     record["traversal_requested"] = traversalName(traversal);
     deviceRecord(*vk, record);
     renderSequenceGpu(*vk, scene, settings, [&](int f, const FrameImage& img, const GpuFrameStats& stats) {
@@ -149,6 +148,12 @@ int main(int argc, char** argv) {
       record["frame_files"].push_back(name);
       record["timings"].push_back(t);
     });
+  };
+  auto renderJob = [&](const JobArgs& job, const SceneData& scene, const RenderSettings& settings) {
+    if (!vk) vk = std::make_unique<VulkanContext>(device, validate, traversal);
+    const uint64_t errorsBefore = vk->validation.errors;
+    json record;
+    renderFrames(job, scene, settings, record);
     validationRecord(*vk, record);   // the list's running counts: the device outlives the job
     if (vk->validation.errors > errorsBefore)
       throw std::runtime_error(std::to_string(vk->validation.errors - errorsBefore) + " validation errors");
@@ -164,18 +169,7 @@ int main(int argc, char** argv) {
   try {
     // The single job's render.json is written after the teardown, whose messages count too.
     vk = std::make_unique<VulkanContext>(device, validate, traversal);
-    record = startRecord("vulkan", version, args, scene, settings.params, settings.frames);
-    record["traversal_requested"] = traversalName(traversal);
-    deviceRecord(*vk, record);
-    renderSequenceGpu(*vk, scene, settings, [&](int f, const FrameImage& img, const GpuFrameStats& stats) {
-      const std::string name = frameName(f);
-      writeFrameExr(args.out + "/" + name, img, frameAttributes("vulkan", args, f));
-      json t = frameTiming(f, stats.ms, stats.rays, img.width, img.height, stats.lightPathRays);
-      t["gpu_timestamps"] = stats.gpuTimestamps;
-      if (stats.rawRayMs >= 0) t["raw_ray_ms"] = stats.rawRayMs;
-      record["frame_files"].push_back(name);
-      record["timings"].push_back(t);
-    });
+    renderFrames(args, scene, settings, record);
   } catch (const std::exception& e) {
     std::cerr << "visreuse-vulkan: render failed: " << e.what() << "\n";
     code = 4;
