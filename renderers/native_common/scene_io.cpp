@@ -56,7 +56,7 @@ struct Blob {
                              std::to_string(bytes.size()) + "-byte scene.bin (truncated?)");
     if (inner && count % inner) throw InterchangeError("buffer '" + name + "': size not a multiple of " + std::to_string(inner));
     std::vector<T> out(count);
-    std::memcpy(out.data(), bytes.data() + offset, nbytes);
+    if (nbytes > 0) std::memcpy(out.data(), bytes.data() + offset, nbytes);   // an empty vector's data() may be null
     return out;
   }
 
@@ -244,7 +244,7 @@ SceneData parseScene(const std::string& headerText, std::vector<char> bytes, con
     for (const auto& frame : s.emitters)   // a dome's texels must lie in the table (type 7: p = offset, W, H)
       for (int i = 0; i < s.emitterCount; ++i) {
         const float* r = &frame[size_t(i) * kEmitterFloats];
-        if (int(r[0]) != 7) continue;
+        if (r[0] != 7.0f) continue;   // compared as a float: a huge value must not be cast to int
         double off = r[1], w = r[2], hh = r[3];
         if (off < 0 || w < 0 || hh < 0 || (w == 0) != (hh == 0) ||
             off + w * hh > double(s.environment.size() / kTexelFloats))
