@@ -26,12 +26,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from pipeline import interchange  # noqa: E402
+from core import interchange  # noqa: E402
 from pipeline.scenes_index import resolve  # noqa: E402
 from pipeline.usd_loader import load_scene  # noqa: E402
 
 PASSES = ("gbuffer", "initial", "temporal", "spatial", "shade", "total")
-M_INIT = 8  # the methods' default m_init (renderers/params.py)
+M_INIT = 8  # the methods' default m_init (core/params.py)
 
 
 def run_once(binary: str, scene_dir: Path, method: str, frames: int, out: Path, threads: int | None) -> dict:

@@ -16,24 +16,27 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from core.params import METHODS  # noqa: E402
+from pipeline.job_scene import attach_interchange
 from pipeline.scenes_index import resolve  # noqa: E402
 from renderers.base import Job  # noqa: E402
-from renderers.params import METHODS  # noqa: E402
 from renderers.registry import get  # noqa: E402
 
 PASSES = ("gbuffer", "initial", "temporal", "spatial", "shade")
 
 
 def measure(scene: str, method: str, resolution, frames: int, root: Path) -> dict:
-    job = Job(
-        scene=str(resolve(scene)),
-        backend="embree",
-        method=method,
-        out=str(root / f"{method}-{resolution[0]}"),
-        frames=frames if method != "reference" else 2,
-        spp=16,
-        resolution=resolution,
-        seed=1,
+    job = attach_interchange(
+        Job(
+            scene=str(resolve(scene)),
+            backend="embree",
+            method=method,
+            out=str(root / f"{method}-{resolution[0]}"),
+            frames=frames if method != "reference" else 2,
+            spp=16,
+            resolution=resolution,
+            seed=1,
+        )
     )
     record = get("embree").render(job, raw_ray_baseline=True).record
     timings = record["timings"][1:] or record["timings"]

@@ -1,6 +1,6 @@
 """The MIS question (issue 14 item 5): tokuyoshi2024's luminance bias and RMSPE for each MIS
 mode (balance, pairwise, 1/M) and schedule (spatial, fraction, age) at the 1080p-equivalent
-spatial radius (the default, scaled with the width: renderers/params.py), on colour_leak.
+spatial radius (the default, scaled with the width: core/params.py), on colour_leak.
 
 Bias: tokuyoshi2024's whole-image luminance of the last frame over restir's (defaults, unbiased)
 for the same seed, less 1, mean over seeds with its 95% interval and the effect 80% power finds
@@ -21,8 +21,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from core.exr import read_exr
+from core.rec709 import luminance
 from pipeline.analysis.significance import one_sample
-from pipeline.metrics.images import luminance, read_exr
+from pipeline.job_scene import attach_interchange
 from pipeline.metrics.rmspe import rmspe
 from pipeline.scenes_index import resolve
 from renderers.base import Job
@@ -44,16 +46,18 @@ def main() -> int:
 
     def last(method, seed, sets, frames=args.frames, spp=64):
         out = root / f"{method}-{seed}-{len(list(root.iterdir()))}"
-        job = Job(
-            scene=str(resolve(args.scene)),
-            backend="embree",
-            method=method,
-            out=str(out),
-            params=sets,
-            seed=seed,
-            frames=frames,
-            spp=spp,
-            resolution=res,
+        job = attach_interchange(
+            Job(
+                scene=str(resolve(args.scene)),
+                backend="embree",
+                method=method,
+                out=str(out),
+                params=sets,
+                seed=seed,
+                frames=frames,
+                spp=spp,
+                resolution=res,
+            )
         )
         return read_exr(embree.render(job).frames[-1]).rgb.astype(np.float64)
 

@@ -20,21 +20,24 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from pipeline.job_scene import attach_interchange
 from pipeline.scenes_index import resolve
 from renderers.base import Job
 from renderers.registry import get
 
 
 def reference_cost(backend: str, scene: str, resolution, spp: int, root: Path) -> dict:
-    job = Job(
-        scene=str(resolve(scene)),
-        backend=backend,
-        method="reference",
-        out=str(root / f"ref-{backend}"),
-        frames=1,
-        spp=spp,
-        resolution=resolution,
-        seed=1,
+    job = attach_interchange(
+        Job(
+            scene=str(resolve(scene)),
+            backend=backend,
+            method="reference",
+            out=str(root / f"ref-{backend}"),
+            frames=1,
+            spp=spp,
+            resolution=resolution,
+            seed=1,
+        )
     )
     t0 = time.perf_counter()
     record = get(backend).render(job).record
@@ -46,14 +49,16 @@ def reference_cost(backend: str, scene: str, resolution, spp: int, root: Path) -
 
 
 def frame_passes(scene: str, method: str, resolution, frames: int, root: Path) -> dict:
-    job = Job(
-        scene=str(resolve(scene)),
-        backend="mitsuba",
-        method=method,
-        out=str(root / f"frames-{method}"),
-        frames=frames,
-        resolution=resolution,
-        seed=1,
+    job = attach_interchange(
+        Job(
+            scene=str(resolve(scene)),
+            backend="mitsuba",
+            method=method,
+            out=str(root / f"frames-{method}"),
+            frames=frames,
+            resolution=resolution,
+            seed=1,
+        )
     )
     timings = get("mitsuba").render(job).record["timings"]
     steady = timings[1:] or timings

@@ -18,9 +18,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from core.params import METHODS
+from pipeline.job_scene import attach_interchange
 from pipeline.scenes_index import resolve
 from renderers.base import Job
-from renderers.params import METHODS
 from renderers.registry import get
 
 
@@ -67,14 +68,16 @@ def main() -> int:
         separate = time.perf_counter() - t0
         separate_ms = sum(frame_ms(root / f"one-{m}") for m in methods)
         jobs = [
-            Job(
-                scene=str(resolve(args.scene)),
-                backend="mitsuba",
-                method=m,
-                out=str(root / f"many-{m}"),
-                seed=1,
-                frames=args.frames,
-                resolution=res,
+            attach_interchange(
+                Job(
+                    scene=str(resolve(args.scene)),
+                    backend="mitsuba",
+                    method=m,
+                    out=str(root / f"many-{m}"),
+                    seed=1,
+                    frames=args.frames,
+                    resolution=res,
+                )
             )
             for m in methods
         ]

@@ -20,7 +20,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, Vt
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from pipeline.emitters import emitter_records  # noqa: E402
+from core.emitters import emitter_records  # noqa: E402
 from pipeline.usd_loader import load_scene  # noqa: E402
 
 

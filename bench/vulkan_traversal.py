@@ -25,7 +25,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from pipeline import interchange  # noqa: E402
+from core import interchange  # noqa: E402
 from pipeline.scenes_index import resolve  # noqa: E402
 from pipeline.usd_loader import load_scene  # noqa: E402
 from renderers.registry import get  # noqa: E402

@@ -24,7 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from pipeline import interchange  # noqa: E402
+from core import interchange  # noqa: E402
 from pipeline.scenes_index import resolve  # noqa: E402
 from pipeline.usd_loader import load_scene  # noqa: E402
 from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD  # noqa: E402

@@ -14,7 +14,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .rec709 import REC709
+from core.rec709 import REC709
 
 
 @lru_cache(maxsize=256)

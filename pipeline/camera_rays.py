@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .ir import Scene
+from core.ir import Scene
 
 
 def primary_ray(scene: Scene, frame: int, px: float, py: float) -> tuple[np.ndarray, np.ndarray]:

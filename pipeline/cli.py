@@ -59,11 +59,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def bad_input_errors() -> tuple[type[BaseException], ...]:
     """Exceptions that mean the user's input is wrong (exit 2) when a command lets one escape."""
-    from renderers.params import ParameterError
+    from core.interchange import InterchangeError
+    from core.ir import SceneError
+    from core.params import ParameterError
 
     from .batch.spec import SpecError
-    from .interchange import InterchangeError
-    from .ir import SceneError
 
     return (SceneError, SpecError, ParameterError, InterchangeError, FileNotFoundError)
 

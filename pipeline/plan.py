@@ -10,10 +10,10 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from renderers.method_table import methods
-from renderers.params import METHODS
-
-from .ir import Scene, SceneError
+from core.features import features
+from core.ir import Scene, SceneError
+from core.method_table import methods
+from core.params import METHODS
 
 CHROMATICITY_THRESHOLD = 0.02  # rg-chromaticity distance that makes two emitters "distinct"
 # The method table's `plan` column: every scene, or only where lights differ in colour.
@@ -73,24 +73,6 @@ class Plan:
             lines.append("approximated (the scene as loaded differs from the stage):")
             lines += [f"  ~ {line}" for line in format_all(self.approximations)]
         return "\n".join(lines)
-
-
-def features(scene: Scene) -> set[str]:
-    """Scene features a backend must support (compared with Renderer.features)."""
-    found = {light.type for light in scene.lights}
-    if any(light.shaping is not None for light in scene.lights):
-        found.add("shaping")  # UsdLux.ShapingAPI spots
-    if scene.emissive_meshes:
-        found.add("emissive_mesh")
-    if any(m.corner_albedo is not None or m.albedo_texture is not None for m in scene.meshes):
-        found.add("varying_albedo")  # per-corner colours or a texture (docs/interchange.md)
-    if scene.vpl is not None:
-        found.add("vpl")
-    if scene.animated:
-        found.add("animation")
-    if scene.camera_animated:
-        found.add("camera_motion")
-    return found
 
 
 def _light_colour(light) -> np.ndarray:
@@ -182,7 +164,7 @@ def make_plan(scene: Scene) -> Plan:
             "pass",
             "environment_importance",
             f"dome light(s) {', '.join(domes)}: directions drawn "
-            "from the texel alias table (pipeline/environment.py), the dome seen on camera misses",
+            "from the texel alias table (core/environment.py), the dome seen on camera misses",
         )
     else:
         skip("pass", "environment_importance", "no DomeLight")

@@ -7,8 +7,9 @@ from dataclasses import fields
 
 import numpy as np
 
-from . import interchange
-from .ir import Scene, SceneError
+from core import interchange
+from core.ir import Scene, SceneError
+
 from .plan import make_plan
 from .usd_loader import load_scene
 

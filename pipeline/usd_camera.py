@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 from pxr import UsdGeom, UsdRender
 
-from .ir import Camera, SceneError
+from core.ir import Camera, SceneError
+
 from .usd_stage import StageContext
 
 SHOT_HINT = (

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 from pxr import UsdGeom, UsdLux
 
-from .ir import Light, SceneError
+from core.ir import Light, SceneError
+
 from .usd_stage import StageContext
 
 MAX_WIDTH = 1024  # larger maps are filtered down (recorded): the sampling tables stay small

@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 from pxr import UsdGeom
 
-from .ir import SceneError
+from core.ir import SceneError
+
 from .usd_mesh import Polygons, build_meshes
 from .usd_stage import StageContext
 

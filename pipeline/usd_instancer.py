@@ -16,7 +16,8 @@ from collections.abc import Callable
 import numpy as np
 from pxr import Usd, UsdGeom
 
-from .ir import Mesh, SceneError
+from core.ir import Mesh, SceneError
+
 from .usd_stage import StageContext
 
 

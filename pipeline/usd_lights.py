@@ -11,8 +11,9 @@ from __future__ import annotations
 import numpy as np
 from pxr import Usd, UsdLux
 
+from core.ir import Light, SceneError, Shaping
+
 from .blackbody import blackbody_rgb
-from .ir import Light, SceneError, Shaping
 from .usd_dome import load_dome
 from .usd_stage import StageContext
 

@@ -18,7 +18,8 @@ from typing import Any
 import numpy as np
 from pxr import Usd, UsdGeom, UsdLux, UsdRender, UsdShade, UsdSkel
 
-from .ir import Scene, SceneError, UnsupportedFeature, VplRequest
+from core.ir import Scene, SceneError, UnsupportedFeature, VplRequest
+
 from .usd_camera import SHOT_HINT, load_camera, render_settings
 from .usd_implicit import is_implicit, load_implicit
 from .usd_instancer import load_point_instancer

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from pxr import UsdShade
 
-from .ir import SceneError
+from core.ir import SceneError
+
 from .usd_stage import StageContext
 from .usd_texture import texture_look
 

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from pxr import UsdGeom, UsdShade
 
-from .ir import Mesh, SceneError
+from core.ir import Mesh, SceneError
+
 from .usd_material import Look, check_colour, material_look, no_material_look
 from .usd_stage import StageContext
 from .usd_triangulate import Triangulation, nonplanar_faces, triangulate

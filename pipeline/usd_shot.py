@@ -16,7 +16,7 @@ from pathlib import Path
 
 from pxr import Gf, Usd, UsdGeom, UsdLux, UsdRender
 
-from .ir import SceneError
+from core.ir import SceneError
 
 LIGHT_KINDS = ("rect", "distant", "sphere", "disk")
 FOCAL_MM, VERTICAL_APERTURE_MM = 35.0, 20.25

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from pxr import Tf, Usd, UsdGeom
 
-from .ir import SceneError
+from core.ir import SceneError
 
 # Z-up -> Y-up: a rotation of -90 degrees about +X, (x, y, z) -> (x, z, -y); right-handed, det 1.
 Z_UP_TO_Y_UP = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])

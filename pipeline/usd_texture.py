@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 from pxr import Sdf, UsdShade
 
-from .ir import WRAP_MODES, SceneError, Texture
+from core.ir import WRAP_MODES, SceneError, Texture
+
 from .usd_stage import StageContext
 
 _FALLBACK = (0.0, 0.0, 0.0, 1.0)  # UsdUVTexture's fallback default

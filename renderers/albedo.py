@@ -6,7 +6,7 @@ the shared test vectors (tests/vectors/albedo.json) that each backend's vector c
 albedo = (corner albedo interpolated with the hit's barycentrics, or the mesh's constant albedo)
          x (bilinear texture lookup at the uv interpolated the same way, when the mesh has one).
 
-Texture convention (pipeline/ir.py's Texture): row 0 is the image's top row; uv (0, 0) is the
+Texture convention (core/ir.py's Texture): row 0 is the image's top row; uv (0, 0) is the
 bottom-left corner; texel (i, j), j counted from the bottom, has its centre at
 ((i + 0.5) / W, (j + 0.5) / H). Bilinear filtering blends the 4 nearest texel centres, each
 index wrapped per axis: repeat (modulo), clamp (to the edge texel), mirror (period 2N, the edge
@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-WRAP_MODES = ("repeat", "clamp", "mirror", "black")  # pipeline/ir.py's, in this order in every backend
+WRAP_MODES = ("repeat", "clamp", "mirror", "black")  # core/ir.py's, in this order in every backend
 
 
 def wrap_index(i: int, n: int, mode: str) -> int | None:

@@ -7,7 +7,7 @@ from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from .params import parse_sets, pixel_params, validate_method
+from core.params import parse_sets, pixel_params, validate_method
 
 
 @dataclass
@@ -18,14 +18,15 @@ class Job:
     backend: str
     method: str
     out: str  # output folder
-    params: dict = field(default_factory=dict)  # validated by renderers.params.parse_sets
+    params: dict = field(default_factory=dict)  # validated by core.params.parse_sets
     seed: int = 0
     frames: int | None = None  # None: the scene's frame range
     spp: int = 256  # the reference's samples per pixel
     resolution: tuple[int, int] | None = None  # None: the scene's UsdRender.Settings
-    # The scene's interchange folder (pipeline.interchange), written once per batch and shared by
-    # its jobs; None: the backend loads `scene` itself. Not part of the job's identity (the
-    # interchange is content-addressed by the scene hash the batch key already holds).
+    # The scene's interchange folder (core.interchange), written once per batch and shared by its
+    # jobs: what a backend renders (`scene` only names it). None only until the pipeline attaches
+    # one (pipeline/job_scene.py); a backend refuses a job without it. Not part of the job's
+    # identity (the interchange is content-addressed by the scene hash the batch key holds).
     interchange: str | None = None
 
     def to_json(self) -> dict:
@@ -45,7 +46,7 @@ class RenderResult:
         return cls(out, [out / f for f in record["frame_files"]], record)
 
 
-# Every scene feature pipeline.plan.features can name: light types, UsdLux shaping, spatially
+# Every scene feature core.features can name: light types, UsdLux shaping, spatially
 # varying albedo, emissive meshes, instant radiosity, motion. A backend that renders all of them
 # declares this set; one that lacks some declares less, and the batch skips those scenes for it.
 SCENE_FEATURES = frozenset(
@@ -99,7 +100,7 @@ class Renderer:
 
     def checked_params(self, job: Job) -> dict:
         """The checks every backend makes before it renders; returns the job's full parameters,
-        screen-space ones in pixels of the job's width (renderers.params.pixel_params)."""
+        screen-space ones in pixels of the job's width (core.params.pixel_params)."""
         ok, why = self.availability()
         if not ok:
             raise RenderError(f"{self.name}: unavailable: {why}")
@@ -110,14 +111,21 @@ class Renderer:
         return pixel_params(params, render_width(job))
 
 
+def scene_folder(job: Job) -> Path:
+    """The job's interchange folder; a job without one is refused by name (backends never read
+    USD: the pipeline loads a scene once and attaches its interchange, pipeline/job_scene.py)."""
+    if not job.interchange:
+        raise RenderError(
+            f"{job.backend} {job.method} on {job.scene}: the job carries no scene interchange "
+            "(attach one with pipeline.job_scene.attach_interchange(job))"
+        )
+    return Path(job.interchange)
+
+
 def render_width(job: Job) -> int:
-    """The width the job renders at: its own resolution, else its interchange's, else the scene's."""
+    """The width the job renders at: its own resolution, else its interchange's."""
     if job.resolution is not None:
         return int(job.resolution[0])
-    if job.interchange is not None:
-        from pipeline.interchange import read_header
+    from core.interchange import read_header
 
-        return int(read_header(job.interchange)["resolution"][0])
-    from pipeline.usd_loader import scene_resolution
-
-    return scene_resolution(job.scene)[0]
+    return int(read_header(scene_folder(job))["resolution"][0])

@@ -17,11 +17,11 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from pipeline import interchange
-from pipeline.provenance import ROOT, git_revision
+from core import interchange
+from core.params import METHODS
+from core.provenance import ROOT, git_revision
 
-from .base import Job, Renderer, RenderError, RenderResult
-from .params import METHODS
+from .base import Job, Renderer, RenderError, RenderResult, scene_folder
 
 STATUS_PREFIX = "visreuse-job "
 
@@ -98,7 +98,7 @@ class NativeBinaryRenderer(Renderer):
         try:
             first = next(iter(checked.values()))[0]
             try:
-                scene_dir = Path(first.interchange) if first.interchange else self._write_interchange(first, workdir)
+                scene_dir = scene_folder(first)
                 header = interchange.read_header(scene_dir)
             except Exception as e:  # noqa: BLE001 - the scene fails every job of it
                 for job, _ in checked.values():
@@ -109,14 +109,6 @@ class NativeBinaryRenderer(Renderer):
                 yield from self._run_list(pending, scene_dir, header, workdir, raw_ray_baseline)
         finally:
             shutil.rmtree(workdir, ignore_errors=True)
-
-    @staticmethod
-    def _write_interchange(job: Job, workdir: Path) -> Path:
-        from pipeline.usd_loader import load_scene  # a job without its interchange only
-
-        folder = workdir / "scene"
-        interchange.write(load_scene(job.scene, resolution=job.resolution), folder)
-        return folder
 
     def _run_list(
         self, pending: dict, scene_dir: Path, header: dict, workdir: Path, raw_ray_baseline: bool

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from core.params import parse_sets
 from pipeline.store import Store
-from renderers.params import parse_sets
 
 DEFAULT_PARAMS = json.dumps(parse_sets({}), sort_keys=True)
 

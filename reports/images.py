@@ -8,7 +8,7 @@ import numpy as np
 import OpenImageIO as oiio
 from matplotlib import colormaps
 
-from pipeline.rec709 import luminance
+from core.rec709 import luminance
 
 EXPOSURES = (-2, 0, 2)  # stops; the viewer's exposure slider steps through these
 

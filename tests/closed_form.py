@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender, UsdShade
 
+from core.emitters import emitter_records
 from pipeline.camera_rays import primary_ray
-from pipeline.emitters import emitter_records
 
 
 def polygon_irradiance(x: np.ndarray, n: np.ndarray, vertices: np.ndarray, radiance: float) -> np.ndarray:

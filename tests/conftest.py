@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from pipeline import interchange
+from core import interchange
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 

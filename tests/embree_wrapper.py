@@ -46,7 +46,7 @@ for job in jobs:
     failed += rc != 0
     if SCALE and job["method"] == SCALE and rc == 0:
         sys.path.insert(0, {root!r})
-        from pipeline.metrics.images import read_exr, write_exr
+        from core.exr import read_exr, write_exr
         for f in sorted(Path(job["out"]).glob("frame_*.exr")):
             fr = read_exr(f)
             write_exr(f, fr.rgb * FACTOR, fr.var, fr.aux, fr.attributes)

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.metrics.images import read_exr
+from core.exr import read_exr
+from pipeline.job_scene import attach_interchange
 from pipeline.scenes_index import resolve
 from renderers.base import Job
 from renderers.registry import get
@@ -37,16 +38,18 @@ def render(
     sets: dict | None = None,
     resolution=None,
 ):
-    job = Job(
-        scene=str(resolve(scene)),
-        backend="embree",
-        method=method,
-        out=str(out),
-        params=sets or {},
-        seed=seed,
-        frames=frames,
-        spp=spp,
-        resolution=resolution,
+    job = attach_interchange(
+        Job(
+            scene=str(resolve(scene)),
+            backend="embree",
+            method=method,
+            out=str(out),
+            params=sets or {},
+            seed=seed,
+            frames=frames,
+            spp=spp,
+            resolution=resolution,
+        )
     )
     return embree().render(job)
 

@@ -18,12 +18,12 @@ import pytest
 from closed_form import polygon_irradiance
 from render_helpers import require
 
-from pipeline import interchange
-from pipeline.ir import Camera, Light, Mesh, Scene, Texture, VplRequest
-from pipeline.metrics.images import read_exr
+from core import interchange
+from core.exr import read_exr
+from core.ir import Camera, Light, Mesh, Scene, Texture, VplRequest
+from core.params import parse_sets
 from pipeline.metrics.ztest import block_ztest
 from renderers.albedo import surface_albedo, texture_lookup
-from renderers.params import parse_sets
 from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD
 
 Z = -2.0
@@ -440,7 +440,7 @@ def test_mitsuba_reference_refuses_per_axis_wrap_it_cannot_express():
 def test_schema_lists_what_the_writer_writes(tmp_path):
     """docs/interchange.schema.json names the keys the writer emits (header, mesh, texture) and
     the wrap modes of the IR, so the document cannot drift from the format."""
-    from pipeline.ir import WRAP_MODES
+    from core.ir import WRAP_MODES
 
     schema = json.loads((Path(__file__).parents[1] / "docs" / "interchange.schema.json").read_text())
     header = interchange.write(textured_scene(), tmp_path)

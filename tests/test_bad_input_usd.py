@@ -7,7 +7,7 @@ import pytest
 from pxr import Gf, Sdf, UsdGeom, UsdLux, UsdShade
 from usd_builders import bind_preview_surface, minimal_stage, save
 
-from pipeline.ir import SceneError
+from core.ir import SceneError
 from pipeline.plan import make_plan
 from pipeline.usd_loader import load_scene
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
+from core.rec709 import luminance
 from pipeline.metrics.colour_bias import BLOCK, colour_bias
-from pipeline.metrics.images import luminance
 
 H, W = 48, 64
 

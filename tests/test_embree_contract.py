@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from render_helpers import embree, render
 
-from pipeline import interchange
+from core import interchange
+from core.exr import read_exr
 from pipeline.cli import main
-from pipeline.metrics.images import read_exr
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 

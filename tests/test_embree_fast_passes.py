@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from render_helpers import render
 
-from pipeline.metrics.images import read_exr
+from core.exr import read_exr
 from pipeline.scenes_index import bundled
 
 METHODS = ("bitterli2020", "tokuyoshi2024", "tokuyoshi2024-rgb", "reference")

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from render_helpers import render
 
+from core.exr import read_exr
+from core.rec709 import REC709, luminance
 from pipeline.analysis.significance import minimum_detectable_effect, one_sample
-from pipeline.metrics.images import luminance, read_exr
 from pipeline.metrics.rmspe import rmspe as rmspe_metric
-from pipeline.rec709 import REC709
 
 SEEDS = range(16)
 FRAMES = 3  # temporal reuse runs; the last frame is tested
@@ -256,7 +256,7 @@ def test_instant_radiosity_lights_the_room_for_every_method(renders, tmp_path):
 
     from render_helpers import embree
 
-    from pipeline import interchange
+    from core import interchange
     from pipeline.scenes_index import resolve
     from pipeline.usd_loader import load_scene
 

@@ -8,7 +8,7 @@ import pytest
 from closed_form import PLACEMENTS, expected_image, floor_under_rect
 from render_helpers import render
 
-from pipeline.metrics.images import read_exr
+from core.exr import read_exr
 from pipeline.metrics.ztest import block_ztest
 from pipeline.usd_loader import load_scene
 

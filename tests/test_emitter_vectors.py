@@ -1,5 +1,5 @@
 """The shared emitter vectors (tests/vectors/emitters.json, written by make_emitter_vectors.py
-from pipeline/emitter_shaping.py and pipeline/environment.py): UsdLux shaping factors at the
+from core/emitter_shaping.py and core/environment.py): UsdLux shaping factors at the
 cone's edges and beyond, dome samples through the texel alias table (a sun texel, a black row,
 u at 0 and near 1) and dome lookups; the C++ (Embree), GLSL (Vulkan, through vectors.comp) and
 Dr.Jit (Mitsuba) emitters compute the same values. float32 arithmetic against float64
@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 from render_helpers import embree, require
 
-from pipeline.emitter_shaping import shaping_factor
-from pipeline.environment import dome_direction, dome_radiance
+from core.emitter_shaping import shaping_factor
+from core.environment import dome_direction, dome_radiance
 
 VECTORS = Path(__file__).parent / "vectors" / "emitters.json"
 

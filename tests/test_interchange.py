@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from pipeline import interchange
-from pipeline.emitters import emitter_records
+from core import interchange
+from core.emitters import emitter_records
 from pipeline.scene_check import roundtrip_differences
 from pipeline.scenes_index import bundled
 from pipeline.usd_loader import load_scene

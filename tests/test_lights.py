@@ -11,10 +11,11 @@ from pxr import Gf, Sdf, UsdGeom, UsdLux
 from render_helpers import require
 from usd_builders import minimal_stage, save
 
+from core.emitter_shaping import shaping_factor
+from core.emitters import emitter_records
+from core.exr import read_exr
 from pipeline.camera_rays import primary_ray
-from pipeline.emitter_shaping import shaping_factor
-from pipeline.emitters import emitter_records
-from pipeline.metrics.images import read_exr
+from pipeline.job_scene import attach_interchange
 from pipeline.usd_loader import load_scene
 from renderers.base import Job
 
@@ -33,7 +34,9 @@ def stage_with(tmp_path, name="s.usda"):
 
 
 def render(backend, path, out, method="reference", spp=64, seed=0):
-    job = Job(scene=str(path), backend=backend, method=method, out=str(out), params={}, seed=seed, frames=1, spp=spp)
+    job = attach_interchange(
+        Job(scene=str(path), backend=backend, method=method, out=str(out), params={}, seed=seed, frames=1, spp=spp)
+    )
     return read_exr(require(backend).render(job).frames[-1])
 
 
@@ -56,7 +59,7 @@ def test_constant_dome_over_a_lambertian_plane_shows_albedo_times_L(tmp_path, ba
 def test_spot_falloff_across_a_plane_is_the_usdlux_formula(tmp_path):
     """A point spot (sphere of radius 0) has no noise: the reference equals albedo/pi * I *
     shaping(dir) * cos / d^2 at each pixel's floor point, the shaping evaluated in numpy
-    (pipeline/emitter_shaping.py, the schema's formulas), across the hard, soft and tinted parts."""
+    (core/emitter_shaping.py, the schema's formulas), across the hard, soft and tinted parts."""
     st = stage_with(tmp_path)
     spot = UsdLux.SphereLight.Define(st, "/World/Spot")
     spot.CreateRadiusAttr(0.0)
@@ -98,15 +101,17 @@ def test_mitsubas_reference_of_a_spot_beside_a_plain_light_agrees_with_embrees(t
 
     path = textured_dome_stage(tmp_path, spot=True, dome=False)
     e = render("embree", path, tmp_path / "e", spp=256, seed=1)
-    job = Job(
-        scene=str(path),
-        backend="mitsuba",
-        method="reference",
-        out=str(tmp_path / "m"),
-        params={},
-        seed=2,
-        frames=1,
-        spp=256,
+    job = attach_interchange(
+        Job(
+            scene=str(path),
+            backend="mitsuba",
+            method="reference",
+            out=str(tmp_path / "m"),
+            params={},
+            seed=2,
+            frames=1,
+            spp=256,
+        )
     )
     result = require("mitsuba").render(job)
     assert result.record["reference_own_sampling"]["lights"] == ["/World/Spot"]
@@ -162,7 +167,7 @@ def textured_dome_stage(tmp_path, sun=None, wall=True, spot=False, dome=True):
 
 
 def test_textured_dome_gives_the_same_images_on_every_backend(tmp_path):
-    """One definition of the dome's sampling (pipeline/environment.py) in C++, GLSL and Dr.Jit:
+    """One definition of the dome's sampling (core/environment.py) in C++, GLSL and Dr.Jit:
     the same seeds give the same ReSTIR images to float round-off (with a shaped rect light)."""
     path = textured_dome_stage(tmp_path, spot=True)
     imgs = {
@@ -207,7 +212,7 @@ def test_a_sun_texel_a_million_times_the_rest_is_found_and_unbiased(tmp_path):
     x = (col + (np.arange(k) + 0.5) / k) / 32
     c0, c1 = np.cos(np.pi * row / 16), np.cos(np.pi * (row + 1) / 16)
     cos_t = c0 + (np.arange(k) + 0.5) / k * (c1 - c0)
-    from pipeline.environment import latlong_direction
+    from core.environment import latlong_direction
 
     X, C = np.meshgrid(x, cos_t)
     dirs = latlong_direction(X.ravel(), C.ravel()) @ m.T
@@ -237,7 +242,7 @@ def test_shaping_on_distant_or_dome_is_ignored_and_recorded_and_strict_refuses(t
     kinds = {a["kind"] for a in scene.approximations}
     assert {"ShapingAPI on a distant or dome light", "PortalLight"} <= kinds
     assert scene.lights[0].shaping is None
-    from pipeline.ir import SceneError
+    from core.ir import SceneError
 
     with pytest.raises(SceneError, match="refused by --strict"):
         load_scene(path, strict=True)
@@ -268,7 +273,7 @@ def test_a_dome_texture_in_another_format_is_its_mean_recorded_and_strict_refuse
     assert light.texture.shape == (1, 1, 3)
     assert np.allclose(light.texture[0, 0], tex.reshape(-1, 3).mean(axis=0), rtol=1e-5)
     assert "dome texture format" in {a["kind"] for a in scene.approximations}
-    from pipeline.ir import SceneError
+    from core.ir import SceneError
 
     with pytest.raises(SceneError, match="inputs:texture:format.*refused by --strict"):
         load_scene(path, strict=True)

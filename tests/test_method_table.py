@@ -1,4 +1,4 @@
-"""The method table (renderers/method_table.json) is the one definition of the methods and
+"""The method table (core/method_table.json) is the one definition of the methods and
 their parameters: Python validates with it, and each native binary, which compiles it in,
 resolves every method's switches and every parameter's default and bounds to the same values
 (render.json's "resolved"), and refuses a bad value with the same message."""
@@ -12,11 +12,11 @@ import subprocess
 import pytest
 from render_helpers import require
 
-from pipeline import interchange
+from core import interchange
+from core.method_table import methods, parameters, table
+from core.params import ParameterError, parse_sets
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
-from renderers.method_table import methods, parameters, table
-from renderers.params import ParameterError, parse_sets
 
 NATIVE = ("embree", "vulkan")
 # A non-default value of every parameter, to see each one reach its field.
@@ -59,7 +59,7 @@ def test_the_words_of_each_bound_match_the_bound():
 
 
 def test_a_method_row_with_an_impossible_switch_is_refused(tmp_path, monkeypatch):
-    from renderers import method_table
+    from core import method_table
 
     bad = table() | {"methods": [dict(table()["methods"][0], id="broken", carry_rgb=True)]}
     path = tmp_path / "t.json"

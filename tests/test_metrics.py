@@ -5,10 +5,11 @@ import math
 import numpy as np
 import pytest
 
+from core.exr import read_exr, write_exr
+from core.rec709 import luminance
 from pipeline.metrics.bias_variance import bias_variance
 from pipeline.metrics.colour_leak import colour_leak, dark_masks, delta_e_itp
 from pipeline.metrics.flip import flip
-from pipeline.metrics.images import luminance, read_exr, write_exr
 from pipeline.metrics.rmspe import relative_mean_error, rmspe, rmspe_channels
 from pipeline.metrics.temporal_delay import temporal_delay
 from pipeline.metrics.timing import timing_summary

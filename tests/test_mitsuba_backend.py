@@ -15,10 +15,11 @@ import numpy as np
 import pytest
 from render_helpers import require
 
+from core.exr import read_exr
+from core.rec709 import REC709, luminance
 from pipeline.analysis.significance import one_sample
-from pipeline.metrics.images import luminance, read_exr
+from pipeline.job_scene import attach_interchange
 from pipeline.metrics.ztest import block_ztest
-from pipeline.rec709 import REC709
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 from renderers.base import Job
@@ -37,16 +38,18 @@ def mitsuba():
 def render(render_cache):
     def go(backend, scene, method, seed=0, frames=1, spp=64, res=RES, **sets):
         def make(out):
-            job = Job(
-                scene=str(resolve(scene)),
-                backend=backend,
-                method=method,
-                out=str(out),
-                params=sets,
-                seed=seed,
-                frames=frames,
-                spp=spp,
-                resolution=tuple(res),
+            job = attach_interchange(
+                Job(
+                    scene=str(resolve(scene)),
+                    backend=backend,
+                    method=method,
+                    out=str(out),
+                    params=sets,
+                    seed=seed,
+                    frames=frames,
+                    spp=spp,
+                    resolution=tuple(res),
+                )
             )
             renderer = mitsuba() if backend == "mitsuba" else get(backend)
             return renderer.render(job)
@@ -241,7 +244,7 @@ def test_tokuyoshi2024_rgb_keeps_the_luminance_of_tokuyoshi2024(render):
 def test_features_are_declared_and_cone_lights_refused_by_the_reference():
     import dataclasses
 
-    from pipeline.plan import features
+    from core.features import features
     from renderers.mitsuba.plugin import scene_problems
 
     r = mitsuba()
@@ -260,7 +263,7 @@ VPL_RES = (32, 24)
 
 
 def test_vpls_are_the_scenes_emitters_followed_by_the_deposited_lights():
-    from pipeline.emitters import emitter_records
+    from core.emitters import emitter_records
     from renderers.mitsuba.instant_radiosity import frame_records
     from renderers.mitsuba.scene import geometry_scene
 
@@ -375,22 +378,24 @@ def test_render_many_shares_the_scene_and_isolates_failures(render, tmp_path):
     """render_many renders jobs of one scene in one session (the interchange read once, its
     geometry and emitters built once): the images are render()'s, and a job that fails (here an
     unknown method) fails alone."""
-    from pipeline import interchange
+    from core import interchange
 
     r = mitsuba()
     scene = load_scene(resolve("moving_occluder"), resolution=RES)
     folder = tmp_path / "scene"
     interchange.write(scene, folder)
     jobs = [
-        Job(
-            scene=str(resolve("moving_occluder")),
-            backend="mitsuba",
-            method=m,
-            out=str(tmp_path / f"{i}-{m}"),
-            seed=s,
-            frames=2,
-            resolution=RES,
-            interchange=str(folder),
+        attach_interchange(
+            Job(
+                scene=str(resolve("moving_occluder")),
+                backend="mitsuba",
+                method=m,
+                out=str(tmp_path / f"{i}-{m}"),
+                seed=s,
+                frames=2,
+                resolution=RES,
+                interchange=str(folder),
+            )
         )
         for i, (m, s) in enumerate([("tokuyoshi2024", 4), ("no-such-method", 4), ("restir", 5)])
     ]
@@ -405,14 +410,16 @@ def test_render_many_shares_the_scene_and_isolates_failures(render, tmp_path):
 
 def test_raw_ray_baseline_times_the_frames_shadow_rays(tmp_path):
     r = mitsuba()
-    job = Job(
-        scene=str(resolve("cornell")),
-        backend="mitsuba",
-        method="tokuyoshi2024",
-        out=str(tmp_path / "raw"),
-        seed=1,
-        frames=2,
-        resolution=(32, 24),
+    job = attach_interchange(
+        Job(
+            scene=str(resolve("cornell")),
+            backend="mitsuba",
+            method="tokuyoshi2024",
+            out=str(tmp_path / "raw"),
+            seed=1,
+            frames=2,
+            resolution=(32, 24),
+        )
     )
     timings = r.render(job, raw_ray_baseline=True).record["timings"]
     assert all(t["raw_ray_ms"] > 0 and t["shadow_rays"] > 0 for t in timings)
@@ -424,7 +431,7 @@ def test_emitter_tables_are_built_once_for_what_holds_still():
     gets a new table with its new records, keeping the alias table while the powers are equal."""
     import dataclasses
 
-    from pipeline.emitters import emitter_records
+    from core.emitters import emitter_records
     from renderers.mitsuba.passes import EmitterCache
 
     mitsuba()

@@ -45,7 +45,7 @@ for job in json.load(open(args[at + 1])):
 
 
 def _scene(tmp_path) -> str:
-    from pipeline import interchange
+    from core import interchange
     from pipeline.usd_loader import load_scene
 
     folder = tmp_path / "scene"
@@ -102,7 +102,7 @@ print(any(m.startswith("pxr") for m in sys.modules))
 def test_interchange_is_written_once_per_results_folder(tmp_path):
     """Content-addressed by its scene hash, found again by the scene's source hash without
     parsing USD, and written again when damaged."""
-    from pipeline import interchange
+    from core import interchange
 
     def ensure() -> tuple[Path, bool]:
         code = _ENSURE.format(root=str(Path(__file__).resolve().parent.parent), out=str(tmp_path / "scenes"))

@@ -4,8 +4,9 @@ import pytest
 from pxr import Gf, UsdLux, Vt
 from usd_builders import bind_preview_surface, minimal_stage, save
 
-from pipeline.ir import SceneError
-from pipeline.plan import features, make_plan
+from core.features import features
+from core.ir import SceneError
+from pipeline.plan import make_plan
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from core.params import ParameterError
 from renderers.base import Job, Renderer, RenderError
-from renderers.params import ParameterError
 
 ROOT = Path(__file__).resolve().parents[1]
 

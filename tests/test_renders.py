@@ -17,16 +17,17 @@ import numpy as np
 import pytest
 from render_helpers import require
 
+from core.emitters import FIELDS, TYPE_CODE, emitter_records
+from core.exr import read_exr
+from core.features import features
+from core.params import METHODS
+from core.rec709 import REC709, luminance
 from pipeline.camera_rays import primary_ray
-from pipeline.emitters import FIELDS, TYPE_CODE, emitter_records
-from pipeline.metrics.images import luminance, read_exr
+from pipeline.job_scene import attach_interchange
 from pipeline.metrics.ztest import block_ztest
-from pipeline.plan import features
-from pipeline.rec709 import REC709
 from pipeline.scenes_index import bundled, resolve
 from pipeline.usd_loader import load_scene
 from renderers.base import Job
-from renderers.params import METHODS
 from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD
 
 RES = (16, 12)
@@ -55,7 +56,7 @@ def scene_at(name: str):
 
 
 def render_frames(render_cache, interchange_folder, backend: str, scene: str, method: str) -> list:
-    """The frames (pipeline.metrics.images.Frame) of one cell, rendered once a session."""
+    """The frames (core.exr.Frame) of one cell, rendered once a session."""
     plugin, traversal = BACKENDS[backend]
     renderer = require(plugin)
     if not features(scene_at(scene)) <= renderer.features:
@@ -64,16 +65,18 @@ def render_frames(render_cache, interchange_folder, backend: str, scene: str, me
 
     def make(out):
         if plugin == "mitsuba":
-            job = Job(
-                scene=str(resolve(scene)),
-                backend=plugin,
-                method=method,
-                out=str(out),
-                params={},
-                seed=7,
-                frames=frames,
-                spp=SPP,
-                resolution=RES,
+            job = attach_interchange(
+                Job(
+                    scene=str(resolve(scene)),
+                    backend=plugin,
+                    method=method,
+                    out=str(out),
+                    params={},
+                    seed=7,
+                    frames=frames,
+                    spp=SPP,
+                    resolution=RES,
+                )
             )
             return [read_exr(f) for f in renderer.render(job).frames]
         env, extra = None, []

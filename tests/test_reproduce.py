@@ -13,11 +13,11 @@ from command_line import run_command
 from embree_wrapper import install
 from tiny_specs import tiny_cornell
 
+from core.exr import Frame, read_exr
 from pipeline.batch import manifest as manifest_mod
 from pipeline.batch import spec as spec_mod
 from pipeline.batch.reproduce import frames_agree, reproduce
 from pipeline.batch.run import run_batch
-from pipeline.metrics.images import Frame, read_exr
 from pipeline.store import Store
 
 # A converged reference (1024 spp): its reseeded render is shown within 1% of the manifest's.

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from render_helpers import render
 
-from pipeline.metrics.images import read_exr
+from core.exr import read_exr
+from core.params import ParameterError, parse_sets, pixel_params
 from pipeline.metrics.timing import rays_per_shaded_pixel
-from renderers.params import ParameterError, parse_sets, pixel_params
 
 
 def test_a_plain_length_scales_with_the_width_and_a_px_length_does_not():

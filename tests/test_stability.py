@@ -12,9 +12,11 @@ import OpenImageIO as oiio
 import pytest
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender
 
-from pipeline.metrics.images import luminance, read_exr
+from core.exr import read_exr
+from core.params import METHODS
+from core.rec709 import luminance
+from pipeline.job_scene import attach_interchange
 from renderers.base import Job
-from renderers.params import METHODS
 from renderers.registry import renderers
 from scenes import author
 
@@ -138,15 +140,17 @@ CASES = {
 
 
 def render(backend, scene, method, out, seed=0, frames=3, spp=64, sets=None):
-    job = Job(
-        scene=scene,
-        backend=plugin(backend).name,
-        method=method,
-        out=str(out),
-        params=sets or {},
-        seed=seed,
-        frames=frames if method != "reference" else 1,
-        spp=spp,
+    job = attach_interchange(
+        Job(
+            scene=scene,
+            backend=plugin(backend).name,
+            method=method,
+            out=str(out),
+            params=sets or {},
+            seed=seed,
+            frames=frames if method != "reference" else 1,
+            spp=spp,
+        )
     )
     result = plugin(backend).render(job)
     if backend == RAY_QUERY:
@@ -242,14 +246,16 @@ def test_a_thousand_frames_of_temporal_reuse_do_not_drift(tmp_path, backend):
             author.boxes(s, "/World/Blocker", [((0.2, 0.5, 0.3), (0.4, 0.4, 0.4), 0)], author.material(s, "w")),
         ),
     )
-    job = Job(
-        scene=scene,
-        backend=plugin(backend).name,
-        method="tokuyoshi2024",
-        out=str(tmp_path / "long"),
-        seed=1,
-        frames=1000,
-        resolution=(24, 18),
+    job = attach_interchange(
+        Job(
+            scene=scene,
+            backend=plugin(backend).name,
+            method="tokuyoshi2024",
+            out=str(tmp_path / "long"),
+            seed=1,
+            frames=1000,
+            resolution=(24, 18),
+        )
     )
     result = plugin(backend).render(job)
     assert backend != RAY_QUERY or result.record["traversal"] == "ray-query"

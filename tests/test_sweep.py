@@ -8,10 +8,10 @@ import sys
 import pandas as pd
 from render_helpers import embree
 
+from core.params import parse_sets
 from pipeline.batch.jobs import expand
 from pipeline.batch.sweep_spec import QUICK, VISIBILITY_REUSE, sweep_specs
 from pipeline.store import Store
-from renderers.params import parse_sets
 from reports.build import build_report
 
 

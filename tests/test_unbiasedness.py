@@ -29,9 +29,10 @@ import pytest
 from closed_form import PLACEMENTS, expected_image, floor_under_rect
 from render_helpers import require
 
+from core.exr import read_exr
+from core.rec709 import REC709, luminance
 from pipeline.analysis.significance import minimum_detectable_effect, one_sample
-from pipeline.metrics.images import luminance, read_exr
-from pipeline.rec709 import REC709
+from pipeline.job_scene import attach_interchange
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 from renderers.base import Job
@@ -48,16 +49,18 @@ def rendered(tmp, backend, scene, method, seeds, sets=None, frames=FRAMES, spp=6
     """The last frame of each seed, rendered through the backend's plugin (render_many: one set-up)."""
     renderer = require(backend)
     jobs = [
-        Job(
-            scene=str(resolve(scene)) if not str(scene).endswith(".usda") else str(scene),
-            backend=backend,
-            method=method,
-            out=str(tmp / f"{backend}-{method}-{s}"),
-            params=dict(sets or {}),
-            seed=s,
-            frames=frames,
-            spp=spp,
-            resolution=res,
+        attach_interchange(
+            Job(
+                scene=str(resolve(scene)) if not str(scene).endswith(".usda") else str(scene),
+                backend=backend,
+                method=method,
+                out=str(tmp / f"{backend}-{method}-{s}"),
+                params=dict(sets or {}),
+                seed=s,
+                frames=frames,
+                spp=spp,
+                resolution=res,
+            )
         )
         for s in seeds
     ]

@@ -4,7 +4,7 @@ import pytest
 from pxr import Gf, UsdGeom, UsdRender
 from usd_builders import minimal_stage, save
 
-from pipeline.ir import SceneError
+from core.ir import SceneError
 from pipeline.usd_loader import load_scene
 
 FOCAL = 20.0

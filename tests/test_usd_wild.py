@@ -8,7 +8,7 @@ import pytest
 from pxr import Gf, Sdf, UsdGeom
 from usd_builders import minimal_stage, save
 
-from pipeline.ir import SceneError
+from core.ir import SceneError
 from pipeline.usd_loader import load_scene
 from pipeline.usd_triangulate import nonplanar_faces, triangulate
 

@@ -17,12 +17,12 @@ import pytest
 from render_helpers import embree, require
 from scipy import stats
 
-from pipeline import interchange
+from core import interchange
+from core.exr import read_exr
+from core.rec709 import REC709, luminance
 from pipeline.analysis.significance import one_sample
 from pipeline.cli import main
-from pipeline.metrics.images import luminance, read_exr
 from pipeline.metrics.ztest import block_ztest
-from pipeline.rec709 import REC709
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 

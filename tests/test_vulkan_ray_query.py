@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 from render_helpers import require
 
-from pipeline import interchange
-from pipeline.metrics.images import read_exr
+from core import interchange
+from core.exr import read_exr
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD, VulkanRenderer

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from scipy import stats
 
-from pipeline.rec709 import REC709
+from core.rec709 import REC709
 
 from .significance import Difference
 

@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from core.exr import read_exr
 from pipeline.analysis.image_difference import mean_difference
 from pipeline.metrics.bias_variance import bias_variance
 from pipeline.metrics.colour_bias import colour_bias
 from pipeline.metrics.colour_leak import colour_leak
 from pipeline.metrics.flip import flip
-from pipeline.metrics.images import read_exr
 from pipeline.metrics.rmspe import relative_mean_error, rmspe, rmspe_channels
 from pipeline.metrics.temporal_delay import temporal_delay
 from pipeline.metrics.timing import rays_per_shaded_pixel, timing_summary

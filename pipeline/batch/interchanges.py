@@ -13,7 +13,7 @@ import shutil
 import uuid
 from pathlib import Path
 
-from pipeline import interchange
+from core import interchange
 
 ALIASES = "by-source"
 

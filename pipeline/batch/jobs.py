@@ -16,8 +16,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from core.params import parse_sets
 from renderers.base import Job, Renderer
-from renderers.params import parse_sets
 
 from .scenes import SceneInfo, bundled_scenes, load_scene_info
 from .spec import Spec
@@ -43,7 +43,7 @@ class PlannedJob:
 
 
 # What a job's parameters mean. 2: screen-space lengths are pixels at 1920 wide, scaled with the
-# render's width (renderers/params.py), so a result rendered under 1's plain pixels is not reused.
+# render's width (core/params.py), so a result rendered under 1's plain pixels is not reused.
 KEY_SEMANTICS = 2
 
 

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline import provenance
-from pipeline.metrics.images import read_exr
+from core import provenance
+from core.exr import read_exr
 
 FORMAT = 1
 NAME = "manifest.json"

@@ -116,7 +116,7 @@ def _jobs_with_metrics(store, run_id: int) -> pd.DataFrame:
 
 def _label(row) -> str:
     params = json.loads(row["params"]) if isinstance(row["params"], str) else row["params"]
-    from renderers.params import parse_sets
+    from core.params import parse_sets
 
     default = parse_sets({})
     changed = {k: v for k, v in params.items() if default.get(k) != v}

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline import provenance
+from core import provenance
+from core.exr import read_exr
 from pipeline.analysis.image_difference import mean_difference
-from pipeline.metrics.images import read_exr
 from pipeline.metrics.ztest import block_ztest
 
 from . import manifest as manifest_mod

@@ -7,7 +7,7 @@ import logging
 import platform
 from pathlib import Path
 
-from pipeline import provenance
+from core import provenance
 from pipeline.store import Store
 
 from . import job_files

@@ -59,8 +59,9 @@ def resolve_scene(name: str) -> str:
 
 def load_scene_info(name: str, strict: bool = False) -> SceneInfo:
     """strict: a scene with any approximation is refused (SceneError), as `--strict` asks."""
-    from pipeline import interchange, usd_loader
+    from core import interchange
     from pipeline import plan as plan_mod
+    from pipeline import usd_loader
 
     path = resolve_scene(name)
     scene = usd_loader.load_scene(path, strict=strict)

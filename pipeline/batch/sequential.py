@@ -57,7 +57,7 @@ def stage_two(spec, planned: list, store, run_id: int, expand_stage) -> list:
     Their references are the first stage's (same key), so none is rendered again."""
     if not spec.sequential_seeds:
         return []
-    from renderers.params import parse_sets
+    from core.params import parse_sets
 
     default = json.dumps(parse_sets({}), sort_keys=True)
     wanted = undecided_groups(store, run_id, default)

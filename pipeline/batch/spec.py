@@ -18,7 +18,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from renderers.params import METHODS, ParameterError, parse_sets
+from core.params import METHODS, ParameterError, parse_sets
 
 DEFAULT_SPEC = Path(__file__).with_name("default_spec.toml")
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from renderers.method_table import methods
+from core.method_table import methods
 
 from .spec import Spec, loads
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 
-from ..ir import SceneError
+from core.ir import SceneError
 
 
 def register(subparsers) -> None:

@@ -5,12 +5,13 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 
+from core.interchange import InterchangeError
+from core.ir import SceneError
+from core.params import ParameterError, parse_sets, validate_method
+from pipeline.job_scene import attach_interchange
 from renderers.base import Job, RenderError, RenderResult
-from renderers.params import ParameterError, parse_sets, validate_method
 from renderers.registry import get
 
-from ..interchange import InterchangeError
-from ..ir import SceneError
 from ..scenes_index import resolve
 
 
@@ -42,16 +43,18 @@ def run(args) -> int:
             from ..usd_loader import load_scene
 
             load_scene(scene, resolution=parse_resolution(args.resolution), strict=True)
-        job = Job(
-            scene=str(scene),
-            backend=args.backend,
-            method=args.method,
-            out=args.out,
-            params=params,
-            seed=args.seed,
-            frames=args.frames,
-            spp=args.spp,
-            resolution=parse_resolution(args.resolution),
+        job = attach_interchange(
+            Job(
+                scene=str(scene),
+                backend=args.backend,
+                method=args.method,
+                out=args.out,
+                params=params,
+                seed=args.seed,
+                frames=args.frames,
+                spp=args.spp,
+                resolution=parse_resolution(args.resolution),
+            )
         )
         if args.raw_ray_baseline and not getattr(renderer, "supports_raw_ray_baseline", False):
             raise ParameterError(f"--raw-ray-baseline: the {args.backend} backend cannot time bare rays")

@@ -83,7 +83,7 @@ def make_executor(args, command: str):
     if not args.scheduler:
         print(f"visreuse {command}: --executor dask needs --scheduler ADDRESS", file=sys.stderr)
         raise SystemExit(2)
-    from pipeline.extras import missing
+    from core.extras import missing
 
     if missing("distributed"):
         print(f"visreuse {command}: --executor dask: {missing('distributed')}", file=sys.stderr)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ..ir import SceneError
+from core.ir import SceneError
 
 
 def register_shot(sub) -> None:
@@ -25,7 +25,7 @@ def register_shot(sub) -> None:
 
 
 def _shot(args) -> int:
-    from renderers.params import ParameterError
+    from core.params import ParameterError
 
     from ..usd_shot import make_shot
     from .render import parse_resolution

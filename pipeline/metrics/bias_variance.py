@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .images import luminance
+from core.rec709 import luminance
+
 from .rmspe import default_eps, relative_mean_error
 
 

@@ -28,7 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .images import luminance
+from core.rec709 import luminance
+
 from .rmspe import default_eps
 
 BLOCK = 8

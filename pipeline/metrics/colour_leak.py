@@ -24,8 +24,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from core.rec709 import luminance
+
 from ._colour import colour
-from .images import luminance
 from .rmspe import default_eps, relative_mean_error
 
 DARK_FRACTION = 0.05

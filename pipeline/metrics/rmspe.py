@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .images import luminance
+from core.rec709 import luminance
 
 EPS_FRACTION = 1e-2
 

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .images import luminance
+from core.rec709 import luminance
 
 SHADOW_FRACTION = 0.5
 SWEPT_FRACTION = 0.3

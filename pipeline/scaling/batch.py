@@ -15,8 +15,8 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
+from core.provenance import ROOT
 from pipeline.analysis.timing import interleaved, median_interval
-from pipeline.provenance import ROOT
 
 DEFAULT_SPEC = ROOT / "bench" / "batch_spec.toml"
 

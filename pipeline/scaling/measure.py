@@ -9,8 +9,9 @@ import statistics
 import time
 from pathlib import Path
 
+from core.params import parse_sets
+from pipeline.job_scene import attach_interchange
 from renderers.base import Job
-from renderers.params import parse_sets
 from renderers.registry import get
 
 PASSES = ("bvh", "emitters", "gbuffer", "initial", "temporal", "spatial", "shade")
@@ -20,15 +21,17 @@ def measure(
     scene: str | Path, backend: str, method: str, resolution: tuple[int, int], frames: int, out: Path, **params
 ) -> dict:
     params = parse_sets(params)
-    job = Job(
-        scene=str(scene),
-        backend=backend,
-        method=method,
-        out=str(out),
-        params=params,
-        frames=frames,
-        resolution=(resolution[0], resolution[1]),
-        seed=1,
+    job = attach_interchange(
+        Job(
+            scene=str(scene),
+            backend=backend,
+            method=method,
+            out=str(out),
+            params=params,
+            frames=frames,
+            resolution=(resolution[0], resolution[1]),
+            seed=1,
+        )
     )
     renderer = get(backend)
     start = time.perf_counter()

@@ -5,7 +5,7 @@ from __future__ import annotations
 from ..base import SCENE_FEATURES
 from ..native import NativeBinaryRenderer
 
-# Scene features (pipeline.plan.features) the binary renders.
+# Scene features (core.features) the binary renders.
 FEATURES = SCENE_FEATURES
 
 

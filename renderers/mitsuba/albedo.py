@@ -15,14 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pipeline.ir import Scene
+from core.ir import Scene
 
 from .env import load
 from .vec import V3, dot
 
 mi, dr, _variant, _ = load()
 
-WRAP = {"repeat": 0, "clamp": 1, "mirror": 2, "black": 3}  # pipeline/ir.py WRAP_MODES order
+WRAP = {"repeat": 0, "clamp": 1, "mirror": 2, "black": 3}  # core/ir.py WRAP_MODES order
 FAR = 1048576.0  # 2^20: beyond it x is brought near the image first (native_common/albedo.cpp)
 
 

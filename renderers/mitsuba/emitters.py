@@ -1,4 +1,4 @@
-"""The emitter records of pipeline/emitters.py as Dr.Jit arrays: the alias table (Vose, built
+"""The emitter records of core/emitters.py as Dr.Jit arrays: the alias table (Vose, built
 exactly as renderers/native_common/emitters.cpp), point sampling per docs/interchange.md, the
 source pdf, and the unshadowed contribution f_q(y) with its target p_hat = luminance(f)."""
 
@@ -12,7 +12,7 @@ from .vec import HALF_PI, INV_PI, QUARTER_PI, TWO_PI, V3, dot, luminance, normal
 mi, dr, _variant, _ = load()
 
 RECT, DISK, SPHERE, DISTANT, POINT, TRIANGLE, VPL, DOME = range(8)
-FLOATS = 32  # pipeline/emitters.py EMITTER_FLOATS
+FLOATS = 32  # core/emitters.py EMITTER_FLOATS
 
 
 def alias_table(power: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -105,7 +105,7 @@ class Contribution:
 
 class EmitterTable:
     """One frame's emitters (the (L, 32) float32 records) on the device, with the dome texels
-    (pipeline/environment.py environment_table) when the scene has textured domes."""
+    (core/environment.py environment_table) when the scene has textured domes."""
 
     def __init__(
         self, records: np.ndarray, vpl_clamp: float = 10.0, texels: np.ndarray | None = None, alias_arrays=None

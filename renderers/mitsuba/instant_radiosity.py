@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.ir import Scene
+from core.ir import Scene
 
 from .albedo import shading_albedo
 from .emitters import DISK, POINT, RECT, SPHERE, TRIANGLE, VPL, EmitterTable, shaping_factor
@@ -134,7 +134,7 @@ def vpl_sum(scene: Scene, sf: int, geometry, max_lanes: int = 1 << 20):
     value of the VPLs' share of the direct light, no sampling. f is this project's evaluation
     (emitters.py, the clamped geometry term); V is Mitsuba's ray_test on the geometry scene.
     Returns (rgb (H, W, 3) float64, shadow rays traced, light-path rays, VPL count)."""
-    from pipeline.emitters import emitter_records
+    from core.emitters import emitter_records
 
     from .passes import Frame, Tracer, gbuffer
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.emitters import emitter_records
-from pipeline.ir import Scene
+from core.emitters import emitter_records
+from core.ir import Scene
 
 from .emitters import EmitterTable
 from .env import load

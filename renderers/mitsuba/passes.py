@@ -16,9 +16,9 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from pipeline.emitters import emitter_records
-from pipeline.ir import Scene
-from renderers.method_table import methods
+from core.emitters import emitter_records
+from core.ir import Scene
+from core.method_table import methods
 
 from .albedo import shading_albedo
 from .emitters import EmitterTable
@@ -55,7 +55,7 @@ class MethodSwitches:
     trace_final: bool  # trace the final sample's shadow ray in shade
 
 
-# From the method table (renderers/method_table.json), which the native backends compile in.
+# From the method table (core/method_table.json), which the native backends compile in.
 METHOD_SWITCHES = {
     m.id: MethodSwitches(
         m.initial_visibility,
@@ -179,7 +179,7 @@ def holds_still(xforms: np.ndarray) -> bool:
 
 
 class EmitterCache:
-    """The `emitters` pass: the frame's emitter records (pipeline/emitters.py) and their alias
+    """The `emitters` pass: the frame's emitter records (core/emitters.py) and their alias
     table on the device. Built once when no light and no mesh moves (mesh bounds set a distant
     light's power); otherwise the records are recomputed each frame, the table is kept when they
     are unchanged, and the alias table (Vose's loop in Python, the costly part) when the powers
@@ -192,7 +192,7 @@ class EmitterCache:
         )
         self.records: np.ndarray | None = None
         self.base: EmitterTable | None = None
-        from pipeline.environment import environment_table
+        from core.environment import environment_table
 
         self.texels = environment_table(scene)  # dome texels and their alias table, once
 

@@ -10,13 +10,13 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.ir import Scene
+from core.ir import Scene
+from core.method_table import resolved_params
+from core.params import METHODS
 
-from ..base import SCENE_FEATURES, Job, Renderer, RenderError, RenderResult
-from ..method_table import resolved_params
-from ..params import METHODS
+from ..base import SCENE_FEATURES, Job, Renderer, RenderError, RenderResult, scene_folder
 
-# Scene features (pipeline.plan.features) this backend renders. "vpl": instant radiosity as the
+# Scene features (core.features) this backend renders. "vpl": instant radiosity as the
 # Embree backend (instant_radiosity.py); the reference adds the VPLs' share as an exact sum over
 # the VPLs in this project's own evaluation (README.md, "Instant radiosity").
 FEATURES = SCENE_FEATURES
@@ -36,7 +36,7 @@ VERSION = "0.1.0"
 
 def scene_problems(scene: Scene, method: str) -> list[str]:
     """Why this backend cannot render `scene` with `method` exactly (empty: it can)."""
-    from pipeline.plan import features
+    from core.features import features
 
     out = [f"{f}: {UNSUPPORTED.get(f, 'not supported')}" for f in sorted(features(scene) - FEATURES)]
     if method == "reference":
@@ -73,7 +73,7 @@ class MitsubaRenderer(Renderer):
         return f"{VERSION} (Mitsuba {mi.__version__}, Dr.Jit {dr.__version__}, {variant})"
 
     def availability(self) -> tuple[bool, str]:
-        from pipeline.extras import missing
+        from core.extras import missing
 
         absent = missing("mitsuba") or missing("drjit")
         if absent:
@@ -92,8 +92,8 @@ class MitsubaRenderer(Renderer):
         """raw_ray_baseline: each method frame's timings also get `raw_ray_ms`, the frame's
         shadow-ray count traced bare on its geometry scene (benchmarks). session: what earlier
         jobs of render_many already built (the scene, its geometry scenes and emitter tables)."""
-        from pipeline.interchange import scene_hash
-        from pipeline.provenance import git_revision
+        from core.interchange import scene_hash
+        from core.provenance import git_revision
 
         session = session if session is not None else Session()
         params = self.checked_params(job)
@@ -175,23 +175,19 @@ class Session:
 
 
 def load_job_scene(job: Job) -> Scene:
-    """The job's scene: its shared interchange folder when the batch wrote one, else the USD."""
-    if job.interchange:
-        import dataclasses
+    """The job's scene, read from the interchange folder the pipeline attached to it."""
+    import dataclasses
 
-        from pipeline import interchange
+    from core import interchange
 
-        scene = interchange.read(job.interchange)
-        if job.resolution is not None and tuple(job.resolution) != tuple(scene.resolution):
-            scene = dataclasses.replace(scene, resolution=tuple(job.resolution))
-        return scene
-    from pipeline.usd_loader import load_scene
-
-    return load_scene(job.scene, resolution=job.resolution)
+    scene = interchange.read(scene_folder(job))
+    if job.resolution is not None and tuple(job.resolution) != tuple(scene.resolution):
+        scene = dataclasses.replace(scene, resolution=tuple(job.resolution))
+    return scene
 
 
 def reference_frames(scene: Scene, job: Job, frames: int, out: Path, attrs: dict, record: dict) -> None:
-    from pipeline.metrics.images import write_exr
+    from core.exr import write_exr
 
     from .reference import render_reference
 
@@ -237,7 +233,7 @@ def method_frames(
     record: dict,
     raw_ray_baseline: bool,
 ) -> None:
-    from pipeline.metrics.images import write_exr
+    from core.exr import write_exr
 
     from .passes import FrameLoop
 

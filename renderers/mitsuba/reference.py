@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pipeline.ir import Scene
+from core.ir import Scene
 
 from .env import load
 from .own_reference import own_sampling_reference, shaped_lights
@@ -76,7 +76,7 @@ def pixel_rays(scene: Scene, geometry, frame: int, use_sensor: bool = False):
 def shapeless(scene: Scene, frame: int) -> list[bool]:
     """Per UsdLux light: is its Mitsuba counterpart an emitter without a shape (point,
     directional, a tiny sphere as a point)? Such a light neither occludes nor is hit by a ray."""
-    from pipeline.emitters import scene_bounds
+    from core.emitters import scene_bounds
 
     lo, hi = scene_bounds(scene, frame)
     radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-3)
@@ -121,7 +121,7 @@ class LightingScenes:
     light (loaded from a dict, a rectangle's transform is a literal of the kernel)."""
 
     def __init__(self, scene: Scene, frame: int):
-        from pipeline.emitters import scene_bounds
+        from core.emitters import scene_bounds
 
         self.scene, self.frame = scene, frame
         lo, hi = scene_bounds(scene, frame)
@@ -147,7 +147,7 @@ class LightingScenes:
 def group_power(scene: Scene, frame: int, lighting: list[tuple[list[int], bool]]) -> np.ndarray:
     """Each lighting scene's emitted power: the sum of its emitters' records' `power` (the same
     figure the methods' alias table picks by); emissive triangles carry source -1 - mesh."""
-    from pipeline.emitters import FIELDS, emitter_records
+    from core.emitters import FIELDS, emitter_records
 
     records = emitter_records(scene, frame)
     power = np.maximum(records[:, FIELDS["power"]].astype(np.float64), 0.0)
@@ -280,8 +280,8 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
     if any(l.type == "dome" for l in scene.lights):
         # A pixel whose camera ray leaves the scene sees the domes (the same lookup as every
         # backend's G-buffer: camera-visible radiance is not part of the integrand tested here).
-        from pipeline.emitters import emitter_records
-        from pipeline.environment import environment_table
+        from core.emitters import emitter_records
+        from core.environment import environment_table
 
         from .emitters import EmitterTable
 

@@ -36,7 +36,7 @@ import math
 
 import numpy as np
 
-from pipeline.ir import Light, Mesh, Scene, Texture
+from core.ir import Light, Mesh, Scene, Texture
 
 from .env import load
 
@@ -263,9 +263,9 @@ def envmap_dict(light: Light, frame: int) -> dict:
     """A textured dome as Mitsuba's `envmap`, in the dome's own frame. Mitsuba's envmap (its
     envmap.cpp) reads a W' x H' bitmap bilinearly at u = atan2(x, -z) / 2pi (column c centred at
     u = (c + 1/2) / W') and v = acos(y) / pi (row j at v = j / (H' - 1), rows on the poles).
-    Each of its pixels gets our texel (pipeline/environment.py) in the direction of that pixel's
+    Each of its pixels gets our texel (core/environment.py) in the direction of that pixel's
     sample point, times the light's radiance: the two maps agree at Mitsuba's sample points."""
-    from pipeline.environment import latlong_texel
+    from core.environment import latlong_texel
 
     tex = light.texture
     h, w = tex.shape[0] * ENVMAP_UPSAMPLE, tex.shape[1] * ENVMAP_UPSAMPLE
@@ -300,7 +300,7 @@ def lighting_scene(scene: Scene, frame: int, lights: list[int], emissive_meshes:
             textures=scene.textures,
         )
         meshes.append(d[f"mesh_{i}"])
-    from pipeline.emitters import scene_bounds
+    from core.emitters import scene_bounds
 
     lo, hi = scene_bounds(scene, frame)
     radius = max(0.5 * float(np.linalg.norm(hi - lo)), 1e-3)

@@ -16,7 +16,7 @@ struct Emitter {
   Vec3 p, a, b, n, radiance;
   float param = 0, measure = 0, power = 0;
   float source = 0;
-  // UsdLux.ShapingAPI (pipeline/emitter_shaping.py): primary axis, cone cutoff and smooth start
+  // UsdLux.ShapingAPI (core/emitter_shaping.py): primary axis, cone cutoff and smooth start
   // (radians), focus exponent and tint; shaped == false leaves the emission as it is.
   Vec3 axis, focusTint;
   float coneCutoff = 0, coneSmoothStart = 0, focus = 0;
@@ -44,7 +44,7 @@ struct LightContribution {
 // The ShapingAPI factor (RGB) of emitter e for a unit emission direction (light -> receiver).
 Vec3 shapingFactor(const Emitter& e, Vec3 emitDir);
 
-// A direction of a dome (pipeline/environment.py): from (u, v) through the texel alias table,
+// A direction of a dome (core/environment.py): from (u, v) through the texel alias table,
 // with the texel's radiance (times the record's) and the solid-angle pdf of the direction.
 struct DomeDirection {
   Vec3 dir, radiance;

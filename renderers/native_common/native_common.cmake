@@ -11,10 +11,10 @@ set(VISREUSE_NATIVE_COMMON_SOURCES
   ${VISREUSE_NATIVE_COMMON_DIR}/exr_output.cpp
   ${VISREUSE_NATIVE_COMMON_DIR}/job_cli.cpp)
 
-# The method table (renderers/method_table.json) compiled in as a string: every native binary
+# The method table (core/method_table.json) compiled in as a string: every native binary
 # reads the methods' switches and the parameters' defaults and bounds from the same rows as the
 # Python side. Editing the JSON re-runs CMake's configure step.
-set(VISREUSE_METHOD_TABLE ${VISREUSE_NATIVE_COMMON_DIR}/../method_table.json)
+set(VISREUSE_METHOD_TABLE ${VISREUSE_NATIVE_COMMON_DIR}/../../core/method_table.json)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${VISREUSE_METHOD_TABLE})
 file(READ ${VISREUSE_METHOD_TABLE} VISREUSE_METHOD_TABLE_JSON)
 configure_file(${VISREUSE_NATIVE_COMMON_DIR}/method_table.h.in

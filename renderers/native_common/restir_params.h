@@ -1,6 +1,6 @@
 // The method and its parameters, one struct per concern, named for what each field switches
 // (RTXDI's style). Which method sets which switch, and every parameter's default and bounds,
-// come from the method table (renderers/method_table.json, compiled in): no method is named
+// come from the method table (core/method_table.json, compiled in): no method is named
 // in C++ code.
 #pragma once
 #include <string>

@@ -16,9 +16,9 @@ struct InterchangeError : std::runtime_error {
 
 constexpr int kInterchangeVersion = 2;
 constexpr int kEmitterFloats = 32;
-constexpr int kTexelFloats = 8;     // environment texels (pipeline/environment.py)
+constexpr int kTexelFloats = 8;     // environment texels (core/environment.py)
 
-// Texture wrap modes, in the order of pipeline/ir.py's WRAP_MODES (and shaders/albedo.glsl's).
+// Texture wrap modes, in the order of core/ir.py's WRAP_MODES (and shaders/albedo.glsl's).
 enum class WrapMode { Repeat = 0, Clamp = 1, Mirror = 2, Black = 3 };
 
 struct TextureData {

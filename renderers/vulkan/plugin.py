@@ -8,7 +8,7 @@ import functools
 import os
 import subprocess
 
-from pipeline.provenance import ROOT
+from core.provenance import ROOT
 
 from ..base import SCENE_FEATURES, Job
 from ..native import NativeBinaryRenderer
@@ -18,7 +18,7 @@ from ..native import NativeBinaryRenderer
 # VK_ICD_FILENAMES=<this> (alone) or VK_ADD_DRIVER_FILES=<this> (beside the system's drivers).
 RAY_QUERY_LAVAPIPE_ICD = ROOT / "build" / "lavapipe-ray-query" / "lvp_icd.json"
 
-# Scene features (pipeline.plan.features) the binary renders; "vpl": instant radiosity, light
+# Scene features (core.features) the binary renders; "vpl": instant radiosity, light
 # paths traced by shaders/vpl.comp, the VPL set appended and the alias table rebuilt on the host.
 FEATURES = SCENE_FEATURES
 

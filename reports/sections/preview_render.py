@@ -31,7 +31,7 @@ def render(scene_path: str, out: str, size=(480, 270)) -> None:
     try:
         import pyvista as pv
     except ImportError:
-        from pipeline.extras import not_installed
+        from core.extras import not_installed
 
         fail(not_installed("pyvista"))
     from pipeline.usd_loader import load_scene

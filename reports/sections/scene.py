@@ -7,9 +7,10 @@ import json
 
 import numpy as np
 
+from core.exr import read_exr
+from core.rec709 import luminance
 from pipeline.approximations import format_all
 from pipeline.metrics.colour_leak import delta_e_itp
-from pipeline.metrics.images import luminance, read_exr
 from pipeline.metrics.rmspe import relative_error
 from renderers.base import RenderResult
 

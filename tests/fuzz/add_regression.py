@@ -11,7 +11,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from make_corpus import pack  # noqa: E402
 
-from pipeline import interchange  # noqa: E402
+from core import interchange  # noqa: E402
 from pipeline.scenes_index import resolve  # noqa: E402
 from pipeline.usd_loader import load_scene  # noqa: E402
 

@@ -14,8 +14,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from pipeline import interchange  # noqa: E402
-from pipeline.ir import Texture  # noqa: E402
+from core import interchange  # noqa: E402
+from core.ir import Texture  # noqa: E402
 from pipeline.scenes_index import bundled  # noqa: E402
 from pipeline.usd_loader import load_scene  # noqa: E402
 

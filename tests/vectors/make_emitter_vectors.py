@@ -1,7 +1,7 @@
 """Writes tests/vectors/emitters.json: UsdLux shaping factors and dome samples with their
-expected values from pipeline/emitter_shaping.py and pipeline/environment.py (the readable
+expected values from core/emitter_shaping.py and core/environment.py (the readable
 definitions), for the C++ (native_common/emitters.cpp), GLSL and Dr.Jit emitters to reproduce.
-The records and the texel table are real ones (pipeline/emitters.py, environment_table) of a
+The records and the texel table are real ones (core/emitters.py, environment_table) of a
 small scene built here. Run: .venv/bin/python tests/vectors/make_emitter_vectors.py"""
 
 from __future__ import annotations
@@ -14,10 +14,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from pipeline.emitter_shaping import shaping_factor  # noqa: E402
-from pipeline.emitters import emitter_records  # noqa: E402
-from pipeline.environment import dome_direction, dome_radiance, environment_table  # noqa: E402
-from pipeline.ir import Camera, Light, Scene, Shaping  # noqa: E402
+from core.emitter_shaping import shaping_factor  # noqa: E402
+from core.emitters import emitter_records  # noqa: E402
+from core.environment import dome_direction, dome_radiance, environment_table  # noqa: E402
+from core.ir import Camera, Light, Scene, Shaping  # noqa: E402
 
 
 def rotation_x(deg: float) -> np.ndarray:

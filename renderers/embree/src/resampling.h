@@ -47,7 +47,7 @@ struct CandidateSet {
 };
 
 // M_init candidates from the source pdf; M = 1 after it (RTXDI's convention, so M_cap counts frames).
-constexpr int kMaxInitialSamples = 256;  // m_init's upper bound (renderers/params.py has the same)
+constexpr int kMaxInitialSamples = 256;  // m_init's upper bound (core/params.py has the same)
 Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCandidates, Rng& rng);
 
 // The pure algebra of initial RIS, on given targets and random numbers (test vectors):

@@ -17,7 +17,7 @@ struct Emitter {
   int type;
   vec3 p, a, b, n, radiance;
   float param, measure, power, source;
-  vec3 axis, focusTint;               // UsdLux.ShapingAPI (pipeline/emitter_shaping.py)
+  vec3 axis, focusTint;               // UsdLux.ShapingAPI (core/emitter_shaping.py)
   float coneCutoff, coneSmoothStart, focus;
   bool shaped;
 };
@@ -60,7 +60,7 @@ vec3 shapingFactor(Emitter e, vec3 emitDir) {
   return (e.focusTint + (vec3(1.0) - e.focusTint) * falloff) * cone;
 }
 
-// A dome's direction from (u, v) through its texel alias table (pipeline/environment.py), the
+// A dome's direction from (u, v) through its texel alias table (core/environment.py), the
 // texel's radiance times the record's, and the direction's solid-angle pdf: emitters.cpp's.
 void domeDirection(Emitter e, float u, float v, out vec3 dir, out vec3 radiance, out float pdf) {
   int off = int(e.p.x), W = int(e.p.y), H = int(e.p.z);
@@ -108,7 +108,7 @@ vec3 domeRadiance(Emitter e, vec3 d) {
 // What a camera ray leaving the scene along d sees: the sum of the domes (EmitterSet::background).
 vec3 background(vec3 d) {
   vec3 sum = vec3(0.0);
-  for (int i = 0; i < F.emitterCount; ++i) {   // dome records come first (pipeline/emitters.py)
+  for (int i = 0; i < F.emitterCount; ++i) {   // dome records come first (core/emitters.py)
     if (int(emitterData[8 * i].x) != EMITTER_DOME) break;
     sum += domeRadiance(loadEmitter(i, false), d);
   }

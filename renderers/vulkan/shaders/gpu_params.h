@@ -36,7 +36,7 @@ struct mat4 { float m[16]; };   // column-major, as GLSL's
 #define ACCEL_BINDING 22         // the ray-query traversal's top level (shaders/ray_query.glsl)
 #define ALBEDO_MESH_WORDS 4
 #define ALBEDO_TEXTURE_WORDS 4
-#define WRAP_REPEAT 0   // native_common/scene_io.h WrapMode, pipeline/ir.py WRAP_MODES
+#define WRAP_REPEAT 0   // native_common/scene_io.h WrapMode, core/ir.py WRAP_MODES
 #define WRAP_CLAMP 1
 #define WRAP_MIRROR 2
 #define WRAP_BLACK 3

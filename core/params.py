@@ -1,6 +1,6 @@
 """Method ids and method parameters, validated once for every backend.
 
-Both come from the method table (renderers/method_table.json). Each backend receives the
+Both come from the method table (core/method_table.json). Each backend receives the
 validated dict in `--set`-style `key=value` form; defaults are RTXDI's (docs/spec.md).
 
 Screen-space parameters (the table's type "screen") are lengths on the image. A plain number is

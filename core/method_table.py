@@ -1,4 +1,4 @@
-"""The method table (renderers/method_table.json): methods as rows of named switches, the
+"""The method table (core/method_table.json): methods as rows of named switches, the
 method parameters with their defaults and bounds, and the frame's passes.
 
 It is the one definition every backend reads: Python and Mitsuba through this module, the
@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import functools
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 TABLE_PATH = Path(__file__).with_name("method_table.json")
 
@@ -50,7 +52,13 @@ class Parameter:
         """The value of `text`, or ValueError saying what a valid value is."""
         text = str(text).strip()
         try:
-            value = {"int": int, "float": float, "enum": str, "screen": _screen_length}[self.type](text)
+            parsers: dict[str, Callable[[str], Any]] = {
+                "int": int,
+                "float": float,
+                "enum": str,
+                "screen": _screen_length,
+            }
+            value = parsers[self.type](text)
         except ValueError:
             raise ValueError(self.describe()) from None
         if not self.valid(value):

@@ -9,8 +9,6 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 
-from pipeline.rec709 import REC709, luminance  # noqa: F401  (the metrics take luminance from here)
-
 
 @dataclass
 class Frame:
