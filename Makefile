@@ -13,11 +13,13 @@ test: setup
 bench: setup
 	.venv/bin/visreuse bench
 
-# Static checks: ruff (lint, then formatting) and mypy on pipeline/ and reports/ (pyproject.toml).
+# Static checks: ruff (lint, then formatting) and mypy on pipeline/ and reports/ (pyproject.toml),
+# then no function over 120 lines in pipeline/, renderers/, reports/ (Python, C++, GLSL).
 lint: setup
 	.venv/bin/ruff check .
 	.venv/bin/ruff format --check .
 	.venv/bin/mypy
+	.venv/bin/python scripts/check_function_length.py
 
 # Rewrites files: import order and formatting, what `lint` asks for.
 format: setup
