@@ -64,6 +64,11 @@ add_executable(visreuse-vulkan
   src/bvh.cpp
   src/accel.cpp
   src/gpu_frame_loop.cpp
+  src/gpu_resources.cpp
+  src/gpu_upload.cpp
+  src/pass_recorder.cpp
+  src/gpu_submit.cpp
+  src/gpu_readback.cpp
   src/albedo_upload.cpp)
 add_dependencies(visreuse-vulkan visreuse-vulkan-shaders)
 target_include_directories(visreuse-vulkan PRIVATE ${VISREUSE_NATIVE_COMMON_DIR} ${CMAKE_CURRENT_BINARY_DIR}/spv ${SHADER_DIR})

@@ -9,7 +9,7 @@
 
 // Moller-Trumbore, both faces (Embree's default: no back-face culling). t in (tmin, tmax).
 bool hitTriangle(vec3 o, vec3 d, int t, float tmin, float tmax, out float tHit) {
-  vec3 v0 = tris[3 * t].xyz, v1 = tris[3 * t + 1].xyz, v2 = tris[3 * t + 2].xyz;
+  vec3 v0 = tris[TRIANGLE_VEC4S * t].xyz, v1 = tris[TRIANGLE_VEC4S * t + 1].xyz, v2 = tris[TRIANGLE_VEC4S * t + 2].xyz;
   vec3 e1 = v1 - v0, e2 = v2 - v0;
   vec3 pv = cross(d, e2);
   float det = dot(e1, pv);
@@ -53,7 +53,7 @@ Hit traceBvh(vec3 o, vec3 d, float tmin, float tmax, bool anyHit) {
   float tEnter;
   if (!hitBox(o, invD, nodes[0].xyz, nodes[1].xyz, tmin, tmax, tEnter)) return h;
   while (true) {
-    vec4 a = nodes[2 * node], b = nodes[2 * node + 1];
+    vec4 a = nodes[BVH_NODE_VEC4S * node], b = nodes[BVH_NODE_VEC4S * node + 1];
     int first = floatBitsToInt(a.w), count = floatBitsToInt(b.w);
     if (count > 0) {
       for (int t = first; t < first + count; ++t) {
@@ -66,8 +66,8 @@ Hit traceBvh(vec3 o, vec3 d, float tmin, float tmax, bool anyHit) {
     } else {
       int l = first, r = first + 1;
       float tl, tr;
-      bool hl = hitBox(o, invD, nodes[2 * l].xyz, nodes[2 * l + 1].xyz, tmin, h.t, tl);
-      bool hr = hitBox(o, invD, nodes[2 * r].xyz, nodes[2 * r + 1].xyz, tmin, h.t, tr);
+      bool hl = hitBox(o, invD, nodes[BVH_NODE_VEC4S * l].xyz, nodes[BVH_NODE_VEC4S * l + 1].xyz, tmin, h.t, tl);
+      bool hr = hitBox(o, invD, nodes[BVH_NODE_VEC4S * r].xyz, nodes[BVH_NODE_VEC4S * r + 1].xyz, tmin, h.t, tr);
       if (hl && hr) {
         int nearN = tl <= tr ? l : r, farN = tl <= tr ? r : l;
         if (sp < BVH_STACK) stack[sp++] = farN;
@@ -82,7 +82,7 @@ Hit traceBvh(vec3 o, vec3 d, float tmin, float tmax, bool anyHit) {
     while (sp > 0) {
       int n = stack[--sp];
       float tn;
-      if (hitBox(o, invD, nodes[2 * n].xyz, nodes[2 * n + 1].xyz, tmin, h.t, tn)) { node = n; found = true; break; }
+      if (hitBox(o, invD, nodes[BVH_NODE_VEC4S * n].xyz, nodes[BVH_NODE_VEC4S * n + 1].xyz, tmin, h.t, tn)) { node = n; found = true; break; }
     }
     if (!found) break;
   }

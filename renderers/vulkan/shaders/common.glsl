@@ -10,25 +10,23 @@
 #include "gpu_params.h"
 layout(std140, set = 0, binding = 0) uniform FrameBlock { FrameConstants F; };
 
-layout(std430, set = 0, binding = 2) readonly buffer BvhNodes { vec4 nodes[]; };       // 2 per node
-layout(std430, set = 0, binding = 3) readonly buffer Triangles { vec4 tris[]; };       // 3 per triangle
-layout(std430, set = 0, binding = 4) readonly buffer Meshes { vec4 meshData[]; };      // 10 per mesh
-layout(std430, set = 0, binding = 5) readonly buffer Emitters { vec4 emitterData[]; }; // 8 per emitter
+layout(std430, set = 0, binding = 2) readonly buffer BvhNodes { vec4 nodes[]; };       // BVH_NODE_VEC4S a node
+layout(std430, set = 0, binding = 3) readonly buffer Triangles { vec4 tris[]; };       // TRIANGLE_VEC4S a triangle
+layout(std430, set = 0, binding = 4) readonly buffer Meshes { vec4 meshData[]; };      // MESH_VEC4S a mesh
+layout(std430, set = 0, binding = 5) readonly buffer Emitters { vec4 emitterData[]; }; // EMITTER_VEC4S an emitter
 layout(std430, set = 0, binding = 6) readonly buffer Alias { vec2 aliasTable[]; };     // (prob, index bits)
 layout(std430, set = 0, binding = 7) readonly buffer PrevEmitters { vec4 prevEmitterData[]; };
-layout(std430, set = 0, binding = 8) buffer GBufferCur { vec4 gbuf[]; };               // 5 per pixel
+layout(std430, set = 0, binding = 8) buffer GBufferCur { vec4 gbuf[]; };               // GBUFFER_TEXEL_VEC4S a pixel
 layout(std430, set = 0, binding = 9) readonly buffer GBufferPrev { vec4 gbufPrev[]; };
-layout(std430, set = 0, binding = 10) buffer ResCanonical { vec4 resCanonical[]; };    // 3 per pixel
+layout(std430, set = 0, binding = 10) buffer ResCanonical { vec4 resCanonical[]; };    // RESERVOIR_VEC4S a pixel
 layout(std430, set = 0, binding = 11) buffer ResTemporal { vec4 resTemporal[]; };
 layout(std430, set = 0, binding = 12) buffer ResSpatial { vec4 resSpatial[]; };
 layout(std430, set = 0, binding = 13) readonly buffer ResStored { vec4 resStored[]; };
 layout(std430, set = 0, binding = 14) buffer OutColor { vec4 outColor[]; };
 layout(std430, set = 0, binding = 15) writeonly buffer OutAux { vec4 outAux[]; };      // vbar, W, M
 layout(std430, set = 0, binding = 16) buffer OutVariance { vec4 outVariance[]; };
-layout(std430, set = 0, binding = 17) buffer Counters { uint counters[]; };            // shadow rays per pass
-layout(std430, set = 0, binding = ENVIRONMENT_BINDING) readonly buffer Environment { vec4 envTexels[]; }; // 2 per dome texel
-
-const uint COUNTER_INITIAL = 0u, COUNTER_SPATIAL = 1u, COUNTER_FINAL = 2u, COUNTER_REFERENCE = 3u;
+layout(std430, set = 0, binding = 17) buffer Counters { uint counters[]; };            // COUNTER_* (gpu_params.h)
+layout(std430, set = 0, binding = ENVIRONMENT_BINDING) readonly buffer Environment { vec4 envTexels[]; }; // ENV_TEXEL_VEC4S a dome texel
 
 // A shading point of the G-buffer (renderers/native_common/surface.h).
 struct Surface {
@@ -54,7 +52,8 @@ Surface unpackSurface(vec4 g0, vec4 g1, vec4 g2, vec4 g3, vec4 g4) {
   s.localPosition = g4.xyz;
   return s;
 }
-#define LOAD_SURFACE(buf, i) unpackSurface(buf[5 * (i)], buf[5 * (i) + 1], buf[5 * (i) + 2], buf[5 * (i) + 3], buf[5 * (i) + 4])
+#define LOAD_SURFACE(buf, i) unpackSurface(buf[GBUFFER_TEXEL_VEC4S * (i)], buf[GBUFFER_TEXEL_VEC4S * (i) + 1], \
+  buf[GBUFFER_TEXEL_VEC4S * (i) + 2], buf[GBUFFER_TEXEL_VEC4S * (i) + 3], buf[GBUFFER_TEXEL_VEC4S * (i) + 4])
 
 float luminance(vec3 c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
 float maxAbs(vec3 a) { return max(abs(a.x), max(abs(a.y), abs(a.z))); }

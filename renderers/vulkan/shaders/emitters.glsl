@@ -38,7 +38,7 @@ Emitter unpackEmitter(vec4 r0, vec4 r1, vec4 r2, vec4 r3, vec4 r4, vec4 r5, vec4
 
 // prev: the previous frame's records (temporal reuse evaluates p_hat there).
 Emitter loadEmitter(int i, bool prev) {
-  int k = 8 * i;
+  int k = EMITTER_VEC4S * i;
   if (prev) return unpackEmitter(prevEmitterData[k], prevEmitterData[k + 1], prevEmitterData[k + 2], prevEmitterData[k + 3],
                                  prevEmitterData[k + 4], prevEmitterData[k + 5], prevEmitterData[k + 6], prevEmitterData[k + 7]);
   return unpackEmitter(emitterData[k], emitterData[k + 1], emitterData[k + 2], emitterData[k + 3],
@@ -75,13 +75,13 @@ void domeDirection(Emitter e, float u, float v, out vec3 dir, out vec3 radiance,
     float scaled = u * float(n);
     int i = min(int(scaled), n - 1);
     float frac = scaled - float(i);
-    vec4 t1 = ENV_TEXEL(2 * (off + i) + 1);
+    vec4 t1 = ENV_TEXEL(ENV_TEXEL_VEC4S * (off + i) + 1);
     int texel = i;
     float s;
     if (frac < t1.x) s = frac / t1.x;
     else { texel = int(t1.y); s = (frac - t1.x) / (1.0 - t1.x); }
     s = min(s, 0.99999994);
-    vec4 t0 = ENV_TEXEL(2 * (off + texel));
+    vec4 t0 = ENV_TEXEL(ENV_TEXEL_VEC4S * (off + texel));
     int row = texel / W, col = texel - row * W;
     float x = (float(col) + s) / float(W);
     float c0 = cos(float(PI) * float(row) / float(H)), c1 = cos(float(PI) * float(row + 1) / float(H));
@@ -102,14 +102,14 @@ vec3 domeRadiance(Emitter e, vec3 d) {
   int col = clamp(int(x * float(W)), 0, W - 1);
   float theta = acos(clamp(l.y, -1.0, 1.0));
   int row = clamp(int(theta / float(PI) * float(H)), 0, H - 1);
-  return e.radiance * ENV_TEXEL(2 * (off + row * W + col)).xyz;
+  return e.radiance * ENV_TEXEL(ENV_TEXEL_VEC4S * (off + row * W + col)).xyz;
 }
 
 // What a camera ray leaving the scene along d sees: the sum of the domes (EmitterSet::background).
 vec3 background(vec3 d) {
   vec3 sum = vec3(0.0);
   for (int i = 0; i < F.emitterCount; ++i) {   // dome records come first (pipeline/emitters.py)
-    if (int(emitterData[8 * i].x) != EMITTER_DOME) break;
+    if (int(emitterData[EMITTER_VEC4S * i].x) != EMITTER_DOME) break;
     sum += domeRadiance(loadEmitter(i, false), d);
   }
   return sum;

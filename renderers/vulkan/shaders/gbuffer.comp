@@ -23,8 +23,8 @@ void main() {
   vec3 origin = F.cameraToWorld[3].xyz;
   Hit h = traceRay(origin, dir, F.nearClip, F.farClip, false);
   if (h.valid) {
-    vec3 v0 = tris[3 * h.tri].xyz, v1 = tris[3 * h.tri + 1].xyz, v2 = tris[3 * h.tri + 2].xyz;
-    int m = 10 * h.mesh;
+    vec3 v0 = tris[TRIANGLE_VEC4S * h.tri].xyz, v1 = tris[TRIANGLE_VEC4S * h.tri + 1].xyz, v2 = tris[TRIANGLE_VEC4S * h.tri + 2].xyz;
+    int m = MESH_VEC4S * h.mesh;
     vec3 front = safeNormalize(cross(v1 - v0, v2 - v0));
     if (meshData[m + 8].w > 0.5) front = -front;   // left-handed winding
     if (length(front) != 0.0) {
@@ -41,5 +41,9 @@ void main() {
     }
   }
   if (g0.w == 0.0) g3 = vec4(background(dir), 0.0);   // a miss sees the domes (gbuffer.cpp addBackground)
-  gbuf[5 * i] = g0; gbuf[5 * i + 1] = g1; gbuf[5 * i + 2] = g2; gbuf[5 * i + 3] = g3; gbuf[5 * i + 4] = g4;
+  gbuf[GBUFFER_TEXEL_VEC4S * i] = g0;
+  gbuf[GBUFFER_TEXEL_VEC4S * i + 1] = g1;
+  gbuf[GBUFFER_TEXEL_VEC4S * i + 2] = g2;
+  gbuf[GBUFFER_TEXEL_VEC4S * i + 3] = g3;
+  gbuf[GBUFFER_TEXEL_VEC4S * i + 4] = g4;
 }

@@ -1,7 +1,8 @@
-// The Vulkan passes' parameter blocks, one definition read by the C++ host and by every GLSL
-// pass alike (as RTXDI's parameter header): src/gpu_frame_loop.cpp fills these structs, each
-// pass declares `layout(std140, binding = 1) uniform <Name>Block { <Name> P; };`, so the two
-// sides cannot drift apart. A struct per pass, fields named for what they switch. Scalars only
+// The Vulkan passes' parameter blocks and buffer layouts, one definition read by the C++ host
+// and by every GLSL pass alike (as RTXDI's parameter header): src/gpu_resources.cpp and
+// src/gpu_upload.cpp fill these structs and size the buffers by the layouts below; each pass
+// declares `layout(std140, binding = 1) uniform <Name>Block { <Name> P; };`, so the two sides
+// cannot drift apart. A struct per pass, fields named for what they switch. Scalars only
 // after the matrices, so the C++ layout is std140's (the host static_asserts the sizes).
 // The enum values are restir_params.h's (the host static_asserts them too).
 #ifndef VR_GPU_PARAMS_H
@@ -40,6 +41,31 @@ struct mat4 { float m[16]; };   // column-major, as GLSL's
 #define WRAP_CLAMP 1
 #define WRAP_MIRROR 2
 #define WRAP_BLACK 3
+
+// Buffer layouts: the size of one element of each storage buffer of shaders/common.glsl, in
+// vec4s (the shaders index the buffers as vec4 arrays; the host sizes, packs and copies them in
+// bytes = count * VEC4S * 16). One definition for both sides, so a stride cannot drift.
+#define BVH_NODE_VEC4S 2        // min.xyz, first (int bits) | max.xyz, count (int bits): src/bvh.h
+#define TRIANGLE_VEC4S 3        // v0.xyz, mesh (bits) | v1.xyz, prim (bits) | v2.xyz, 0
+#define MESH_VEC4S 10           // world -> local (mat4), previous local -> world (mat4),
+                                // (albedo, left-handed), (emission, 0): src/gpu_upload.cpp
+#define EMITTER_VEC4S 8         // an emitter record: native_common/scene_io.h kEmitterFloats / 4
+#define ALIAS_FLOATS 2          // an alias table entry: (probability, index as int bits)
+#define ENV_TEXEL_VEC4S 2       // a dome texel
+#define GBUFFER_TEXEL_VEC4S 5   // a Surface (shaders/common.glsl unpackSurface)
+#define RESERVOIR_VEC4S 3       // a reservoir (shaders/reservoir.glsl)
+#define OUTPUT_TEXEL_VEC4S 1    // outColor (rgb), outAux (vbar, W, M), outVariance (rgb)
+#define VPL_OUT_VEC4S (EMITTER_VEC4S + 1)   // a light path's VPL record, then (made, 0, 0, 0)
+
+// The ray counters (uint slots of the counters buffer, binding 17).
+#define COUNTER_INITIAL 0u       // shadow rays of each pass
+#define COUNTER_SPATIAL 1u
+#define COUNTER_FINAL 2u
+#define COUNTER_REFERENCE 3u
+#define COUNTER_VPL 4u           // light path rays (vpl.comp)
+#define COUNTER_RAW_PIXELS 5u    // raw_rays.comp: valid pixels listed, visible rays
+#define COUNTER_RAW_VISIBLE 6u
+#define COUNTER_SLOTS 8u
 
 // binding 0, every pass: the frame.
 struct FrameConstants {

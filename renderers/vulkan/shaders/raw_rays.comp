@@ -15,13 +15,12 @@ layout(push_constant) uniform RawRaysBlock { RawRays C; };
 layout(std430, set = 0, binding = 19) buffer RawPixels { int rawPixels[]; };
 #include "restir_common.glsl"
 
-const uint COUNTER_RAW_PIXELS = 5u, COUNTER_RAW_VISIBLE = 6u;
 
 void main() {
   // 2D dispatch: a frame's rays can pass 65535 workgroups in x.
   uint j = gl_GlobalInvocationID.y * gl_NumWorkGroups.x * 64u + gl_GlobalInvocationID.x;
   if (C.mode == 0) {
-    if (j < uint(F.width * F.height) && gbuf[5 * j].w > 0.5) rawPixels[atomicAdd(counters[COUNTER_RAW_PIXELS], 1u)] = int(j);
+    if (j < uint(F.width * F.height) && gbuf[GBUFFER_TEXEL_VEC4S * j].w > 0.5) rawPixels[atomicAdd(counters[COUNTER_RAW_PIXELS], 1u)] = int(j);
     return;
   }
   uint count = counters[COUNTER_RAW_PIXELS];

@@ -33,10 +33,11 @@ Reservoir unpackReservoir(vec4 a, vec4 b, vec4 c) {
   r.C = c.xyz; r.originY = c.w;
   return r;
 }
-#define LOAD_RESERVOIR(buf, i) unpackReservoir(buf[3 * (i)], buf[3 * (i) + 1], buf[3 * (i) + 2])
+#define LOAD_RESERVOIR(buf, i) \
+  unpackReservoir(buf[RESERVOIR_VEC4S * (i)], buf[RESERVOIR_VEC4S * (i) + 1], buf[RESERVOIR_VEC4S * (i) + 2])
 #define STORE_RESERVOIR(buf, i, r) \
-  buf[3 * (i)] = vec4(intBitsToFloat((r).y.emitter), (r).y.u, (r).y.v, (r).W); \
-  buf[3 * (i) + 1] = vec4((r).M, (r).vbar, intBitsToFloat((r).age), (r).originX); \
-  buf[3 * (i) + 2] = vec4((r).C, (r).originY)
+  buf[RESERVOIR_VEC4S * (i)] = vec4(intBitsToFloat((r).y.emitter), (r).y.u, (r).y.v, (r).W); \
+  buf[RESERVOIR_VEC4S * (i) + 1] = vec4((r).M, (r).vbar, intBitsToFloat((r).age), (r).originX); \
+  buf[RESERVOIR_VEC4S * (i) + 2] = vec4((r).C, (r).originY)
 
 #endif

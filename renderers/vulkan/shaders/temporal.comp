@@ -19,7 +19,7 @@ void main() {
   Reservoir outR = c;
   Surface s = LOAD_SURFACE(gbuf, i);
   if (s.valid && F.havePrev != 0 && P.enableTemporal != 0) {
-    int m = 10 * s.mesh;
+    int m = MESH_VEC4S * s.mesh;
     mat4 prevToWorld = mat4(meshData[m + 4], meshData[m + 5], meshData[m + 6], meshData[m + 7]);
     vec3 xPrev = (prevToWorld * vec4(s.localPosition, 1.0)).xyz;
     vec3 cc = (F.prevCameraToCamera * vec4(xPrev, 1.0)).xyz;

@@ -23,8 +23,8 @@ struct Hit { bool valid; float t; int mesh; int prim; int tri; };
 Hit traceRay(vec3 o, vec3 d, float tmin, float tmax, bool anyHit) {
   Hit h = TRAVERSE(o, d, tmin, tmax, anyHit);
   if (h.valid) {
-    h.mesh = floatBitsToInt(tris[3 * h.tri].w);
-    h.prim = floatBitsToInt(tris[3 * h.tri + 1].w);
+    h.mesh = floatBitsToInt(tris[TRIANGLE_VEC4S * h.tri].w);
+    h.prim = floatBitsToInt(tris[TRIANGLE_VEC4S * h.tri + 1].w);
   }
   return h;
 }

@@ -7,8 +7,9 @@
 // invocation per light path. Path i draws u0..u4 from Stream::Vpl with the fixed seed kVplSeed,
 // picks a primary emitter by the alias table (F.emitterCount / F.totalPower are the scene's own
 // emitters during this pass), a point on it and a cosine direction (uniform sphere for points),
-// traces one closest-hit bounce and writes the VPL record (5 vec4, the interchange layout) and a
-// valid flag (vplOut[6i + 5].x) for the host, which appends the valid ones in path order.
+// traces one closest-hit bounce and writes the VPL record (EMITTER_VEC4S vec4, the interchange
+// layout) and a valid flag (its last vec4's x, gpu_params.h VPL_OUT_VEC4S) for the host, which
+// appends the valid ones in path order.
 layout(local_size_x = 64) in;
 #include "gpu_params.h"
 layout(std140, set = 0, binding = 1) uniform VplParamsBlock { VplParams P; };
@@ -16,8 +17,7 @@ layout(std140, set = 0, binding = 1) uniform VplParamsBlock { VplParams P; };
 #include "restir_common.glsl"
 #include "albedo.glsl"
 
-layout(std430, set = 0, binding = 18) writeonly buffer VplOut { vec4 vplOut[]; };   // 9 per path
-const uint COUNTER_VPL = 4u;
+layout(std430, set = 0, binding = 18) writeonly buffer VplOut { vec4 vplOut[]; };   // VPL_OUT_VEC4S a path
 
 vec3 cosineDirection(vec3 n, float u, float v) {
   float r = sqrt(u), phi = 2.0 * float(PI) * v;
@@ -65,14 +65,14 @@ void main() {
         rays = 1u;
         Hit h = traceRay(origin + normal * rayEpsilon(origin), dir, 0.0, 1e30, false);
         if (h.valid) {
-          vec3 v0 = tris[3 * h.tri].xyz, v1 = tris[3 * h.tri + 1].xyz, v2 = tris[3 * h.tri + 2].xyz;
+          vec3 v0 = tris[TRIANGLE_VEC4S * h.tri].xyz, v1 = tris[TRIANGLE_VEC4S * h.tri + 1].xyz, v2 = tris[TRIANGLE_VEC4S * h.tri + 2].xyz;
           vec3 n = safeNormalize(cross(v1 - v0, v2 - v0));
           if (length(n) != 0.0) {
             if (dot(n, dir) > 0.0) n = -n;   // face the incoming path
             vp = origin + dir * h.t;
             vn = n;
             vec2 b = barycentricsOf(vp, v0, v1, v2);
-            vec3 albedo = surfaceAlbedo(h.mesh, h.prim, b.x, b.y, meshData[10 * h.mesh + 8].xyz, F.meshCount);
+            vec3 albedo = surfaceAlbedo(h.mesh, h.prim, b.x, b.y, meshData[MESH_VEC4S * h.mesh + 8].xyz, F.meshCount);
             vr = flux * albedo * (1.0 / float(PI));   // I(w) = rho Phi / pi * cos
             power = luminance(vr) * float(PI);
             made = power > 0.0;
@@ -81,15 +81,15 @@ void main() {
       }
     }
     // The record of Emitter::toRecord: type, p, a, b, n, radiance, param, measure, power, source.
-    vplOut[9 * i] = vec4(float(EMITTER_VPL), vp);
-    vplOut[9 * i + 1] = vec4(0.0);
-    vplOut[9 * i + 2] = vec4(0.0, 0.0, vn.x, vn.y);
-    vplOut[9 * i + 3] = vec4(vn.z, vr);
-    vplOut[9 * i + 4] = vec4(0.0, 0.0, power, -1000000.0 - float(i));
-    vplOut[9 * i + 5] = vec4(0.0);   // not shaped
-    vplOut[9 * i + 6] = vec4(0.0);
-    vplOut[9 * i + 7] = vec4(0.0);
-    vplOut[9 * i + 8] = vec4(made ? 1.0 : 0.0, 0.0, 0.0, 0.0);
+    vplOut[VPL_OUT_VEC4S * i] = vec4(float(EMITTER_VPL), vp);
+    vplOut[VPL_OUT_VEC4S * i + 1] = vec4(0.0);
+    vplOut[VPL_OUT_VEC4S * i + 2] = vec4(0.0, 0.0, vn.x, vn.y);
+    vplOut[VPL_OUT_VEC4S * i + 3] = vec4(vn.z, vr);
+    vplOut[VPL_OUT_VEC4S * i + 4] = vec4(0.0, 0.0, power, -1000000.0 - float(i));
+    vplOut[VPL_OUT_VEC4S * i + 5] = vec4(0.0);   // not shaped
+    vplOut[VPL_OUT_VEC4S * i + 6] = vec4(0.0);
+    vplOut[VPL_OUT_VEC4S * i + 7] = vec4(0.0);
+    vplOut[VPL_OUT_VEC4S * i + 8] = vec4(made ? 1.0 : 0.0, 0.0, 0.0, 0.0);
   }
   endRayCount(rays, COUNTER_VPL);
 }

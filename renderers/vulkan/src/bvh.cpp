@@ -112,9 +112,9 @@ Prim makePrim(Vec3 v0, Vec3 v1, Vec3 v2, int mesh, int prim) {
   return p;
 }
 
-// The 12 floats of a triangle in the array the shaders read (trace.glsl).
+// The kTriangleFloats of a triangle in the array the shaders read (trace.glsl).
 void packTriangle(float* out, Vec3 v0, Vec3 v1, Vec3 v2, int mesh, int prim) {
-  float v[12] = {v0.x, v0.y, v0.z, bits(mesh), v1.x, v1.y, v1.z, bits(prim), v2.x, v2.y, v2.z, 0};
+  float v[kTriangleFloats] = {v0.x, v0.y, v0.z, bits(mesh), v1.x, v1.y, v1.z, bits(prim), v2.x, v2.y, v2.z, 0};
   std::memcpy(out, v, sizeof v);
 }
 
@@ -145,9 +145,9 @@ std::vector<Prim> collectPrims(const SceneData& scene, const std::vector<std::ve
 
 void packTriangles(const std::vector<Prim>& prims, FlatBvh& out) {
   out.triangleCount = int(prims.size());
-  out.triangles.resize(12 * prims.size());
+  out.triangles.resize(kTriangleFloats * prims.size());
   for (size_t i = 0; i < prims.size(); ++i)
-    packTriangle(&out.triangles[12 * i], prims[i].v0, prims[i].v1, prims[i].v2, prims[i].mesh, prims[i].prim);
+    packTriangle(&out.triangles[kTriangleFloats * i], prims[i].v0, prims[i].v1, prims[i].v2, prims[i].mesh, prims[i].prim);
 }
 
 // The triangles of the static (movingOnes false) or the moving meshes at `frame`.
@@ -175,26 +175,26 @@ void flattenPart(std::vector<Prim>& prims, size_t rootIndex, size_t base, size_t
   nodeCount = b.nodes.size();
   out.depth = std::max(out.depth, b.maxDepth + 1);
   auto index = [&](size_t k) { return k == 0 ? rootIndex : base + k; };
-  size_t need = 8 * (base + nodeCount);
+  size_t need = kNodeFloats * (base + nodeCount);
   if (out.nodes.size() < need) out.nodes.resize(need);
   for (size_t k = 0; k < b.nodes.size(); ++k) {
     const Node& n = b.nodes[k];
     int first = n.count > 0 ? int(triangleOffset) + n.first : int(index(size_t(n.first)));
-    float v[8] = {n.box.lo.x, n.box.lo.y, n.box.lo.z, bits(first), n.box.hi.x, n.box.hi.y, n.box.hi.z, bits(n.count)};
-    std::memcpy(&out.nodes[8 * index(k)], v, sizeof v);
+    float v[kNodeFloats] = {n.box.lo.x, n.box.lo.y, n.box.lo.z, bits(first), n.box.hi.x, n.box.hi.y, n.box.hi.z, bits(n.count)};
+    std::memcpy(&out.nodes[kNodeFloats * index(k)], v, sizeof v);
   }
   const Box& root = b.nodes[0].box;
   float r[6] = {root.lo.x, root.lo.y, root.lo.z, root.hi.x, root.hi.y, root.hi.z};
   std::memcpy(box, r, sizeof r);
-  size_t needTris = 12 * (triangleOffset + prims.size());
+  size_t needTris = kTriangleFloats * (triangleOffset + prims.size());
   if (out.triangles.size() < needTris) out.triangles.resize(needTris);
   for (size_t i = 0; i < prims.size(); ++i)
-    packTriangle(&out.triangles[12 * (triangleOffset + i)], prims[i].v0, prims[i].v1, prims[i].v2, prims[i].mesh,
+    packTriangle(&out.triangles[kTriangleFloats * (triangleOffset + i)], prims[i].v0, prims[i].v1, prims[i].v2, prims[i].mesh,
                  prims[i].prim);
 }
 
 void writeRoot(FlatBvh& out, const float a[6], const float b[6]) {
-  float v[8] = {std::min(a[0], b[0]), std::min(a[1], b[1]), std::min(a[2], b[2]), bits(1),
+  float v[kNodeFloats] = {std::min(a[0], b[0]), std::min(a[1], b[1]), std::min(a[2], b[2]), bits(1),
                 std::max(a[3], b[3]), std::max(a[4], b[4]), std::max(a[5], b[5]), bits(0)};
   std::memcpy(&out.nodes[0], v, sizeof v);
 }
@@ -211,7 +211,7 @@ const FlatBvh& SplitBvh::build(int frame) {
   flat_ = FlatBvh();
   std::vector<Prim> still = collectPrimsOf(scene_, frame, false);
   staticTriangles_ = still.size();
-  flat_.nodes.assign(8 * 3, 0.0f);
+  flat_.nodes.assign(kNodeFloats * 3, 0.0f);
   flattenPart(still, 1, 2, 0, flat_, staticNodes_, staticBox_);
   buildMoving(frame);
   return flat_;
@@ -222,9 +222,9 @@ void SplitBvh::buildMoving(int frame) {
   size_t movingNodes = 0;
   float box[6];
   // Moving nodes after the static ones: node k >= 1 at staticNodes_ + 1 + k.
-  flat_.nodes.resize(8 * (staticNodes_ + 2));
+  flat_.nodes.resize(kNodeFloats * (staticNodes_ + 2));
   flattenPart(moving, 2, staticNodes_ + 1, staticTriangles_, flat_, movingNodes, box);
-  flat_.nodes.resize(8 * (staticNodes_ + 1 + movingNodes));
+  flat_.nodes.resize(kNodeFloats * (staticNodes_ + 1 + movingNodes));
   writeRoot(flat_, staticBox_, box);
   flat_.nodeCount = int(staticNodes_ + 1 + movingNodes);
   flat_.triangleCount = int(staticTriangles_ + moving.size());
@@ -233,8 +233,9 @@ void SplitBvh::buildMoving(int frame) {
 const FlatBvh& SplitBvh::update(int frame, std::vector<std::pair<size_t, size_t>>& nodeFloats,
                                 std::pair<size_t, size_t>& triangleFloats) {
   buildMoving(frame);
-  nodeFloats = {{0, 8 * 3}, {8 * (staticNodes_ + 2), flat_.nodes.size() - 8 * (staticNodes_ + 2)}};
-  triangleFloats = {12 * staticTriangles_, flat_.triangles.size() - 12 * staticTriangles_};
+  nodeFloats = {{0, kNodeFloats * 3},
+                {kNodeFloats * (staticNodes_ + 2), flat_.nodes.size() - kNodeFloats * (staticNodes_ + 2)}};
+  triangleFloats = {kTriangleFloats * staticTriangles_, flat_.triangles.size() - kTriangleFloats * staticTriangles_};
   return flat_;
 }
 
@@ -251,8 +252,8 @@ std::vector<uint32_t> firstTriangles(const SceneData& scene) {
 void writeMeshTriangles(const SceneData& scene, int mesh, int frame, float* out) {
   const MeshData& m = scene.meshes[mesh];
   const Mat4& xf = m.toWorld[frame];
-  for (size_t t = 0; t + 2 < m.indices.size(); t += 3)   // 12 floats a triangle = 4 per index
-    packTriangle(out + 4 * t, xf.point(m.positions[m.indices[t]]), xf.point(m.positions[m.indices[t + 1]]),
+  for (size_t t = 0; t + 2 < m.indices.size(); t += 3)
+    packTriangle(out + kTriangleFloats * (t / 3), xf.point(m.positions[m.indices[t]]), xf.point(m.positions[m.indices[t + 1]]),
                  xf.point(m.positions[m.indices[t + 2]]), mesh, int(t / 3));
 }
 
@@ -272,10 +273,10 @@ FlatBvh buildBvh(const SceneData& scene, const std::vector<std::vector<Vec3>>& w
   b.build(0, 0, int(prims.size()), 0);
   out.nodeCount = int(b.nodes.size());
   out.depth = b.maxDepth;
-  out.nodes.reserve(8 * b.nodes.size());
+  out.nodes.reserve(kNodeFloats * b.nodes.size());
   for (const Node& n : b.nodes) {
-    float v[8] = {n.box.lo.x, n.box.lo.y, n.box.lo.z, bits(n.first), n.box.hi.x, n.box.hi.y, n.box.hi.z, bits(n.count)};
-    out.nodes.insert(out.nodes.end(), v, v + 8);
+    float v[kNodeFloats] = {n.box.lo.x, n.box.lo.y, n.box.lo.z, bits(n.first), n.box.hi.x, n.box.hi.y, n.box.hi.z, bits(n.count)};
+    out.nodes.insert(out.nodes.end(), v, v + kNodeFloats);
   }
   packTriangles(prims, out);   // in the tree's leaf order
   return out;

@@ -2,16 +2,22 @@
 // world-space triangles of a frame, flattened depth-first into a node array whose inner nodes
 // have adjacent children. Portable to every Vulkan device (no ray-tracing extension needed).
 #pragma once
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
+#include "gpu_params.h"
 #include "scene_io.h"
 
 namespace vr {
 
+// The layouts of shaders/gpu_params.h (BVH_NODE_VEC4S, TRIANGLE_VEC4S) in floats.
+inline constexpr size_t kNodeFloats = 4 * BVH_NODE_VEC4S;
+inline constexpr size_t kTriangleFloats = 4 * TRIANGLE_VEC4S;
+
 struct FlatBvh {
-  std::vector<float> nodes;       // 8 floats a node: min.xyz, first (int bits), max.xyz, count (int bits)
-  std::vector<float> triangles;   // 12 floats a triangle: v0.xyz, mesh (bits), v1.xyz, prim (bits), v2.xyz, 0
+  std::vector<float> nodes;       // kNodeFloats a node: min.xyz, first (int bits), max.xyz, count (int bits)
+  std::vector<float> triangles;   // kTriangleFloats a triangle: v0.xyz, mesh (bits), v1.xyz, prim (bits), v2.xyz, 0
   int nodeCount = 0, triangleCount = 0, depth = 0;
 };
 
@@ -47,7 +53,7 @@ class SplitBvh {
 
 // triangleArray's slots of one mesh: its first triangle, in mesh order.
 std::vector<uint32_t> firstTriangles(const SceneData& scene);
-// The world-space triangles of one mesh at `frame`, in triangleArray's layout (12 floats a
+// The world-space triangles of one mesh at `frame`, in triangleArray's layout (kTriangleFloats a
 // triangle), from its first slot on: a moving mesh's part of the array, rewritten alone.
 void writeMeshTriangles(const SceneData& scene, int mesh, int frame, float* out);
 

@@ -1,7 +1,9 @@
 // The frame loop of docs/spec.md on a Vulkan device: per frame the host builds the BVH (when a
 // mesh moved) and the emitter set with its alias table, uploads them, and records one command
 // buffer: gbuffer -> initial -> temporal -> spatial -> shade (or reference), each pass a compute
-// shader with its own std140 parameter block and a timestamp after it.
+// shader with its own std140 parameter block and a timestamp after it. The pieces: resources
+// made once (gpu_resources.h), uploads (gpu_upload.h), one recording function per pass
+// (pass_recorder.h), submission and timestamps (gpu_submit.h), read-back (gpu_readback.h).
 #pragma once
 #include <cstdint>
 #include <functional>

@@ -1,0 +1,292 @@
+#include "gpu_resources.h"
+
+#include <algorithm>
+#include <cstring>
+#include <string>
+
+#include "albedo_upload.h"
+#include "shaders_spv.h"
+
+namespace vr {
+namespace {
+
+struct Spirv {
+  const uint32_t* code;
+  size_t bytes;
+};
+
+// Each pass is compiled twice (CMakeLists.txt): <pass>_spv walks the host BVH, <pass>_rq_spv
+// uses ray query (VR_RAY_QUERY, shaders/trace.glsl).
+Spirv passSpirv(Pass p, bool rayQuery) {
+#define VR_SPIRV(pass) (rayQuery ? Spirv{pass##_rq_spv, sizeof(pass##_rq_spv)} : Spirv{pass##_spv, sizeof(pass##_spv)})
+  const Spirv spirv[kPassCount] = {VR_SPIRV(gbuffer), VR_SPIRV(initial), VR_SPIRV(temporal), VR_SPIRV(spatial),
+                                   VR_SPIRV(shade),   VR_SPIRV(reference), VR_SPIRV(vpl),      VR_SPIRV(raw_rays)};
+#undef VR_SPIRV
+  return spirv[p];
+}
+
+VkDescriptorType descriptorType(uint32_t binding) {
+  return binding <= bPass ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER
+         : binding == bAccel ? VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR
+                             : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+}
+
+// The bytes of a storage binding: its element count times gpu_params.h's layout (at least one
+// element, Vulkan has no empty buffers).
+VkDeviceSize bindingBytes(Binding b, const SequenceShape& s) {
+  const size_t N = s.pixels, emitters = std::max<size_t>(1, s.emitterCapacity);
+  switch (b) {
+    case bNodes: return std::max<size_t>(1, 2 * s.triangleCount) * BVH_NODE_VEC4S * kVec4Bytes;   // < 2 nodes a triangle
+    case bTris: return std::max<size_t>(1, s.triangleCount) * TRIANGLE_VEC4S * kVec4Bytes;
+    case bMeshes: return std::max<size_t>(1, s.meshCount) * MESH_VEC4S * kVec4Bytes;
+    case bEmitters:
+    case bPrevEmitters: return emitters * EMITTER_VEC4S * kVec4Bytes;
+    case bAlias: return emitters * ALIAS_FLOATS * sizeof(float);
+    case bGbuf:
+    case bGbufPrev: return N * GBUFFER_TEXEL_VEC4S * kVec4Bytes;
+    case bResCanonical:
+    case bResTemporal:
+    case bResSpatial:
+    case bResStored: return N * RESERVOIR_VEC4S * kVec4Bytes;
+    case bOutColor:
+    case bOutAux: return N * OUTPUT_TEXEL_VEC4S * kVec4Bytes;
+    case bOutVariance: return s.reference ? N * OUTPUT_TEXEL_VEC4S * kVec4Bytes : 16;
+    case bCounters: return kCounterBytes;
+    case bVplOut: return std::max<size_t>(1, size_t(s.vplPaths)) * VPL_OUT_VEC4S * kVec4Bytes;
+    case bRawPixels: return s.rawRays ? N * sizeof(int32_t) : 16;
+    case bEnvironment: return std::max<size_t>(1, s.environmentFloats) * sizeof(float);
+    default: return 0;   // the uniform blocks and the albedo: sized where they are made
+  }
+}
+
+VkDeviceSize passBlockBytes(Pass p) {
+  const VkDeviceSize sizes[kPassCount] = {sizeof(gpu::GBufferParams),        sizeof(gpu::InitialSamplingParams),
+                                          sizeof(gpu::TemporalParams),       sizeof(gpu::SpatialParams),
+                                          sizeof(gpu::VisibilityReuseParams), sizeof(gpu::ReferenceParams),
+                                          sizeof(gpu::VplParams),            16};
+  return (sizes[p] + 15) / 16 * 16;
+}
+
+}  // namespace
+
+SequenceShape SequenceShape::of(const VulkanContext& vk, const SceneData& scene, const RenderSettings& settings) {
+  SequenceShape s;
+  s.width = scene.width;
+  s.height = scene.height;
+  s.pixels = size_t(scene.width) * scene.height;
+  for (const MeshData& m : scene.meshes) {
+    s.triangleCount += m.indices.size() / 3;
+    s.animated = s.animated || m.animated();
+  }
+  s.meshCount = scene.meshes.size();
+  s.emitterCount = size_t(scene.emitterCount);
+  s.vplPaths = std::max(0, scene.vplCount);
+  s.emitterCapacity = s.emitterCount + size_t(s.vplPaths);
+  s.environmentFloats = scene.environment.size();
+  s.reference = settings.params.reference;
+  s.rayQuery = vk.traversal == Traversal::RayQuery;
+  s.rawRays = settings.rawRayBaseline;
+  s.timestamps = vk.timestampValidBits > 0;
+  s.spp = settings.spp;
+  s.groupsX = uint32_t((scene.width + 7) / 8);
+  s.groupsY = uint32_t((scene.height + 7) / 8);
+  return s;
+}
+
+std::vector<Pass> SequenceShape::framePasses() const {
+  return reference ? std::vector<Pass>{kGBuffer, kReference}
+                   : std::vector<Pass>{kGBuffer, kInitial, kTemporal, kSpatial, kShade};
+}
+
+GpuObjects::~GpuObjects() {
+  VkDevice d = vk.device;
+  vkDeviceWaitIdle(d);
+  accel.reset();
+  for (auto& b : buffers) vk.destroy(b);
+  for (auto& b : staging) vk.destroy(b);
+  for (Buffer* b : {&readColor, &readAux, &readVariance, &readCounters, &readVpl}) vk.destroy(*b);
+  for (auto p : pipelines)
+    if (p) vkDestroyPipeline(d, p, nullptr);
+  if (pipelineLayout) vkDestroyPipelineLayout(d, pipelineLayout, nullptr);
+  if (setLayout) vkDestroyDescriptorSetLayout(d, setLayout, nullptr);
+  if (pool) vkDestroyDescriptorPool(d, pool, nullptr);
+  if (queries) vkDestroyQueryPool(d, queries, nullptr);
+  if (fence) vkDestroyFence(d, fence, nullptr);
+  if (cmdPool) vkDestroyCommandPool(d, cmdPool, nullptr);
+}
+
+GpuResources::GpuResources(VulkanContext& v, const SceneData& scene, const RenderSettings& settings,
+                           const SequenceShape& shape)
+    : GpuObjects(v) {
+  createBuffers(scene, shape);
+  createPipelines(shape);
+  createDescriptorSets(shape);
+  writePassParams(settings, shape);
+  createCommands(shape);
+}
+
+void GpuResources::createBuffers(const SceneData& scene, const SequenceShape& shape) {
+  const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
+                                     VK_BUFFER_USAGE_TRANSFER_SRC_BIT;
+  passStride = std::max<VkDeviceSize>(256, vk.properties.limits.minUniformBufferOffsetAlignment);
+  buffers[bFrame] = vk.createBuffer(sizeof(gpu::FrameConstants), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
+  buffers[bPass] = vk.createBuffer(passStride * kPassCount, VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, true);
+  for (int b = bNodes; b < bAlbedo; ++b) buffers[b] = vk.createBuffer(bindingBytes(Binding(b), shape), storage, false);
+  {
+    // Constant over the sequence: written once into a host-visible buffer (no staging copy).
+    const std::vector<float> albedo = packAlbedo(scene);
+    buffers[bAlbedo] = vk.createBuffer(albedo.size() * sizeof(float), storage, true);
+    std::memcpy(buffers[bAlbedo].mapped, albedo.data(), albedo.size() * sizeof(float));
+  }
+  // The dome texels never change: written once into their host-visible buffer.
+  buffers[bEnvironment] = vk.createBuffer(bindingBytes(bEnvironment, shape), storage, true);
+  if (!scene.environment.empty())
+    std::memcpy(buffers[bEnvironment].mapped, scene.environment.data(), scene.environment.size() * sizeof(float));
+  if (shape.rayQuery) accel = std::make_unique<SceneAccel>(vk, scene);
+  for (int b = bNodes; b <= bPrevEmitters; ++b)
+    staging[b] = vk.createBuffer(bindingBytes(Binding(b), shape), VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+  const VkDeviceSize outputBytes = bindingBytes(bOutColor, shape);
+  readColor = vk.createBuffer(outputBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  readAux = vk.createBuffer(outputBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  if (shape.reference) readVariance = vk.createBuffer(outputBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  readCounters = vk.createBuffer(kCounterBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  if (shape.vplPaths > 0)
+    readVpl = vk.createBuffer(size_t(shape.vplPaths) * VPL_OUT_VEC4S * kVec4Bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+}
+
+// One descriptor set layout and push-constant range for all passes; a pipeline for each pass the
+// method runs (the VPL pass in its own submission before the frame, raw rays in one after it).
+void GpuResources::createPipelines(const SequenceShape& shape) {
+  VkDevice dev = vk.device;
+  const uint32_t bindingCount = kBindings + (shape.rayQuery ? 1 : 0);
+  std::vector<VkDescriptorSetLayoutBinding> bindings(bindingCount);
+  for (uint32_t b = 0; b < bindingCount; ++b) {
+    bindings[b].binding = b;
+    bindings[b].descriptorType = descriptorType(b);
+    bindings[b].descriptorCount = 1;
+    bindings[b].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
+  }
+  VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+  li.bindingCount = bindingCount;
+  li.pBindings = bindings.data();
+  check(vkCreateDescriptorSetLayout(dev, &li, nullptr, &setLayout), "vkCreateDescriptorSetLayout");
+  VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+  pli.setLayoutCount = 1;
+  pli.pSetLayouts = &setLayout;
+  VkPushConstantRange chunkRange{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(gpu::ReferenceChunk)};   // reference.comp, raw_rays.comp
+  pli.pushConstantRangeCount = 1;
+  pli.pPushConstantRanges = &chunkRange;
+  check(vkCreatePipelineLayout(dev, &pli, nullptr, &pipelineLayout), "vkCreatePipelineLayout");
+
+  std::vector<Pass> compiled = shape.framePasses();
+  if (shape.vplPaths > 0) compiled.push_back(kVpl);
+  if (shape.rawRays) compiled.push_back(kRawRays);
+  for (Pass p : compiled) {
+    const Spirv spirv = passSpirv(p, shape.rayQuery);
+    VkShaderModule mod = vk.shaderModule(spirv.code, spirv.bytes);
+    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+    ci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
+    ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
+    ci.stage.module = mod;
+    ci.stage.pName = "main";
+    ci.layout = pipelineLayout;
+    VkResult res = vkCreateComputePipelines(dev, VK_NULL_HANDLE, 1, &ci, nullptr, &pipelines[p]);
+    vkDestroyShaderModule(dev, mod, nullptr);
+    check(res, (std::string("vkCreateComputePipelines (") + kPassNames[p] + ")").c_str());
+  }
+}
+
+// A set per pass: every buffer whole, binding 1 the pass's own parameter block.
+void GpuResources::createDescriptorSets(const SequenceShape& shape) {
+  VkDevice dev = vk.device;
+  VkDescriptorPoolSize poolSizes[3] = {{VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, 2 * kPassCount},
+                                       {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, (kBindings - 2) * kPassCount},
+                                       {VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, kPassCount}};
+  VkDescriptorPoolCreateInfo dpi{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+  dpi.maxSets = kPassCount;
+  dpi.poolSizeCount = shape.rayQuery ? 3 : 2;
+  dpi.pPoolSizes = poolSizes;
+  check(vkCreateDescriptorPool(dev, &dpi, nullptr, &pool), "vkCreateDescriptorPool");
+  std::vector<VkDescriptorSetLayout> layouts(kPassCount, setLayout);
+  VkDescriptorSetAllocateInfo dai{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+  dai.descriptorPool = pool;
+  dai.descriptorSetCount = kPassCount;
+  dai.pSetLayouts = layouts.data();
+  check(vkAllocateDescriptorSets(dev, &dai, sets), "vkAllocateDescriptorSets");
+  for (int p = 0; p < kPassCount; ++p) {
+    VkDescriptorBufferInfo infos[kBindings];
+    VkWriteDescriptorSet writes[kBindings];
+    for (int b = 0; b < kBindings; ++b) {
+      infos[b] = {buffers[b].buffer, 0, VK_WHOLE_SIZE};
+      if (b == bPass) infos[b] = {buffers[b].buffer, passStride * p, passBlockBytes(Pass(p))};
+      writes[b] = VkWriteDescriptorSet{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+      writes[b].dstSet = sets[p];
+      writes[b].dstBinding = uint32_t(b);
+      writes[b].descriptorCount = 1;
+      writes[b].descriptorType = descriptorType(uint32_t(b));
+      writes[b].pBufferInfo = &infos[b];
+    }
+    vkUpdateDescriptorSets(dev, kBindings, writes, 0, nullptr);
+    if (shape.rayQuery) {
+      VkAccelerationStructureKHR tlas = accel->topLevel();
+      VkWriteDescriptorSetAccelerationStructureKHR as{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET_ACCELERATION_STRUCTURE_KHR};
+      as.accelerationStructureCount = 1;
+      as.pAccelerationStructures = &tlas;
+      VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+      w.pNext = &as;
+      w.dstSet = sets[p];
+      w.dstBinding = bAccel;
+      w.descriptorCount = 1;
+      w.descriptorType = VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR;
+      vkUpdateDescriptorSets(dev, 1, &w, 0, nullptr);
+    }
+  }
+}
+
+// The passes' parameter blocks, constant over the sequence (the VPL pass's scene frame is set
+// each frame: src/gpu_instant_radiosity.cpp).
+void GpuResources::writePassParams(const RenderSettings& settings, const SequenceShape& shape) {
+  const RestirParams& P = settings.params;
+  gpu::GBufferParams g{int(shape.meshCount)};
+  gpu::InitialSamplingParams ini{P.initial.numInitialSamples, P.initial.enableInitialVisibility,
+                                 P.initial.discardInvisibleInitial};
+  gpu::TemporalParams tmp{P.temporal.enableTemporal, P.temporal.maxHistoryLength, P.temporal.normalThreshold,
+                          P.temporal.depthThreshold, int(P.mis), int(P.visibility.combine)};
+  gpu::SpatialParams sp{P.spatial.numSpatialSamples, P.spatial.samplingRadius, P.spatial.normalThreshold,
+                        P.spatial.depthThreshold, int(P.mis), int(P.visibility.combine),
+                        int(P.visibility.schedule), P.visibility.spatialFraction, P.visibility.maxAge,
+                        P.visibility.maxDistance};
+  gpu::VisibilityReuseParams vis{int(P.visibility.combine), P.visibility.carryRgb, P.visibility.traceFinalVisibility};
+  gpu::ReferenceParams ref{settings.spp};
+  gpu::VplParams vpl{int(shape.vplPaths), kVplSeed, 0};
+  std::memcpy(passBlock(kGBuffer), &g, sizeof g);
+  std::memcpy(passBlock(kInitial), &ini, sizeof ini);
+  std::memcpy(passBlock(kTemporal), &tmp, sizeof tmp);
+  std::memcpy(passBlock(kSpatial), &sp, sizeof sp);
+  std::memcpy(passBlock(kShade), &vis, sizeof vis);
+  std::memcpy(passBlock(kReference), &ref, sizeof ref);
+  std::memcpy(passBlock(kVpl), &vpl, sizeof vpl);
+}
+
+void GpuResources::createCommands(const SequenceShape& shape) {
+  VkDevice dev = vk.device;
+  VkCommandPoolCreateInfo cpi{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+  cpi.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+  cpi.queueFamilyIndex = vk.queueFamily;
+  check(vkCreateCommandPool(dev, &cpi, nullptr, &cmdPool), "vkCreateCommandPool");
+  VkCommandBufferAllocateInfo cai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+  cai.commandPool = cmdPool;
+  cai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  cai.commandBufferCount = 1;
+  check(vkAllocateCommandBuffers(dev, &cai, &cmd), "vkAllocateCommandBuffers");
+  VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  check(vkCreateFence(dev, &fci, nullptr, &fence), "vkCreateFence");
+  if (shape.timestamps) {
+    VkQueryPoolCreateInfo qpi{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+    qpi.queryType = VK_QUERY_TYPE_TIMESTAMP;
+    qpi.queryCount = kFrameQueries;
+    check(vkCreateQueryPool(dev, &qpi, nullptr, &queries), "vkCreateQueryPool");
+  }
+}
+
+}  // namespace vr
