@@ -1,5 +1,5 @@
 """Fails, naming file:line, the function and its length, for any function longer than the limit
-(120 lines: the project's standard) in pipeline/, renderers/ and reports/.
+(120 lines: the project's standard) in pipeline/, renderers/, reports/ (and core/).
 
 Python through `ast` (a `def` from its line to its last). C++ and GLSL (.cpp .h .comp .glsl)
 through a small brace scanner: comments, string and character literals and preprocessor lines
@@ -23,7 +23,8 @@ from pathlib import Path
 
 LIMIT = 120
 ROOT = Path(__file__).resolve().parent.parent
-DEFAULT_FOLDERS = ("pipeline", "renderers", "reports")
+# core/: the modules both pipeline/ and renderers/ import (checked where it exists).
+DEFAULT_FOLDERS = ("core", "pipeline", "renderers", "reports")
 C_SUFFIXES = {".cpp", ".h", ".comp", ".glsl"}
 SKIPPED_DIRS = {"build", "__pycache__", ".venv", "node_modules"}
 
@@ -249,7 +250,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--limit", type=int, default=LIMIT)
     ap.add_argument("paths", nargs="*", type=Path)
     args = ap.parse_args(argv)
-    paths = args.paths or [ROOT / d for d in DEFAULT_FOLDERS]
+    paths = args.paths or [ROOT / d for d in DEFAULT_FOLDERS if (ROOT / d).exists()]
     missing = [str(p) for p in paths if not p.exists()]
     if missing:
         print(f"check_function_length: no such path: {', '.join(missing)}", file=sys.stderr)

@@ -111,5 +111,5 @@ def test_command_line_names_file_line_and_length(tmp_path):
 
 
 def test_the_tree_has_no_function_over_the_limit():
-    offenders = check.too_long([ROOT / d for d in check.DEFAULT_FOLDERS])
+    offenders = check.too_long([ROOT / d for d in check.DEFAULT_FOLDERS if (ROOT / d).exists()])
     assert not offenders, "\n".join(f"{f.relative_to(ROOT)}:{fn.line}: {fn.name} {fn.length}" for f, fn in offenders)
