@@ -8,25 +8,25 @@
 #define INF uintBitsToFloat(0x7F800000u)
 
 #include "gpu_params.h"
-layout(std140, set = 0, binding = 0) uniform FrameBlock { FrameConstants F; };
+layout(std140, set = 0, binding = BINDING_FRAME) uniform FrameBlock { FrameConstants F; };
 
-layout(std430, set = 0, binding = 2) readonly buffer BvhNodes { vec4 nodes[]; };       // BVH_NODE_VEC4S a node
-layout(std430, set = 0, binding = 3) readonly buffer Triangles { vec4 tris[]; };       // TRIANGLE_VEC4S a triangle
-layout(std430, set = 0, binding = 4) readonly buffer Meshes { vec4 meshData[]; };      // MESH_VEC4S a mesh
-layout(std430, set = 0, binding = 5) readonly buffer Emitters { vec4 emitterData[]; }; // EMITTER_VEC4S an emitter
-layout(std430, set = 0, binding = 6) readonly buffer Alias { vec2 aliasTable[]; };     // (prob, index bits)
-layout(std430, set = 0, binding = 7) readonly buffer PrevEmitters { vec4 prevEmitterData[]; };
-layout(std430, set = 0, binding = 8) buffer GBufferCur { vec4 gbuf[]; };               // GBUFFER_TEXEL_VEC4S a pixel
-layout(std430, set = 0, binding = 9) readonly buffer GBufferPrev { vec4 gbufPrev[]; };
-layout(std430, set = 0, binding = 10) buffer ResCanonical { vec4 resCanonical[]; };    // RESERVOIR_VEC4S a pixel
-layout(std430, set = 0, binding = 11) buffer ResTemporal { vec4 resTemporal[]; };
-layout(std430, set = 0, binding = 12) buffer ResSpatial { vec4 resSpatial[]; };
-layout(std430, set = 0, binding = 13) readonly buffer ResStored { vec4 resStored[]; };
-layout(std430, set = 0, binding = 14) buffer OutColor { vec4 outColor[]; };
-layout(std430, set = 0, binding = 15) writeonly buffer OutAux { vec4 outAux[]; };      // vbar, W, M
-layout(std430, set = 0, binding = 16) buffer OutVariance { vec4 outVariance[]; };
-layout(std430, set = 0, binding = 17) buffer Counters { uint counters[]; };            // COUNTER_* (gpu_params.h)
-layout(std430, set = 0, binding = ENVIRONMENT_BINDING) readonly buffer Environment { vec4 envTexels[]; }; // ENV_TEXEL_VEC4S a dome texel
+layout(std430, set = 0, binding = BINDING_NODES) readonly buffer BvhNodes { vec4 nodes[]; };                   // BVH_NODE_VEC4S a node
+layout(std430, set = 0, binding = BINDING_TRIANGLES) readonly buffer Triangles { vec4 tris[]; };               // TRIANGLE_VEC4S a triangle
+layout(std430, set = 0, binding = BINDING_MESHES) readonly buffer Meshes { vec4 meshData[]; };                 // MESH_VEC4S a mesh
+layout(std430, set = 0, binding = BINDING_EMITTERS) readonly buffer Emitters { vec4 emitterData[]; };          // EMITTER_VEC4S an emitter
+layout(std430, set = 0, binding = BINDING_ALIAS) readonly buffer Alias { vec2 aliasTable[]; };                 // (prob, index bits)
+layout(std430, set = 0, binding = BINDING_PREV_EMITTERS) readonly buffer PrevEmitters { vec4 prevEmitterData[]; };
+layout(std430, set = 0, binding = BINDING_GBUFFER) buffer GBufferCur { vec4 gbuf[]; };                         // GBUFFER_TEXEL_VEC4S a pixel
+layout(std430, set = 0, binding = BINDING_GBUFFER_PREV) readonly buffer GBufferPrev { vec4 gbufPrev[]; };
+layout(std430, set = 0, binding = BINDING_RES_CANONICAL) buffer ResCanonical { vec4 resCanonical[]; };         // RESERVOIR_VEC4S a pixel
+layout(std430, set = 0, binding = BINDING_RES_TEMPORAL) buffer ResTemporal { vec4 resTemporal[]; };
+layout(std430, set = 0, binding = BINDING_RES_SPATIAL) buffer ResSpatial { vec4 resSpatial[]; };
+layout(std430, set = 0, binding = BINDING_RES_STORED) readonly buffer ResStored { vec4 resStored[]; };
+layout(std430, set = 0, binding = BINDING_OUT_COLOR) buffer OutColor { vec4 outColor[]; };
+layout(std430, set = 0, binding = BINDING_OUT_AUX) writeonly buffer OutAux { vec4 outAux[]; };                 // vbar, W, M
+layout(std430, set = 0, binding = BINDING_OUT_VARIANCE) buffer OutVariance { vec4 outVariance[]; };
+layout(std430, set = 0, binding = BINDING_COUNTERS) buffer Counters { uint counters[]; };                      // COUNTER_* (gpu_params.h)
+layout(std430, set = 0, binding = ENVIRONMENT_BINDING) readonly buffer Environment { vec4 envTexels[]; };      // ENV_TEXEL_VEC4S a dome texel
 
 // A shading point of the G-buffer (renderers/native_common/surface.h).
 struct Surface {

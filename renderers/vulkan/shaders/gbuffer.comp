@@ -6,7 +6,7 @@
 // Primary hits (renderers/embree/src/gbuffer.cpp): one camera ray through each pixel centre.
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "gpu_params.h"
-layout(std140, set = 0, binding = 1) uniform GBufferParamsBlock { GBufferParams P; };
+layout(std140, set = 0, binding = BINDING_PASS) uniform GBufferParamsBlock { GBufferParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 #include "albedo.glsl"

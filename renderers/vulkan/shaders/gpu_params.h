@@ -1,8 +1,8 @@
 // The Vulkan passes' parameter blocks and buffer layouts, one definition read by the C++ host
 // and by every GLSL pass alike (as RTXDI's parameter header): src/gpu_resources.cpp and
 // src/gpu_upload.cpp fill these structs and size the buffers by the layouts below; each pass
-// declares `layout(std140, binding = 1) uniform <Name>Block { <Name> P; };`, so the two sides
-// cannot drift apart. A struct per pass, fields named for what they switch. Scalars only
+// declares `layout(std140, binding = BINDING_PASS) uniform <Name>Block { <Name> P; };`, so the
+// two sides cannot drift apart. A struct per pass, fields named for what they switch. Scalars only
 // after the matrices, so the C++ layout is std140's (the host static_asserts the sizes).
 // The enum values are restir_params.h's (the host static_asserts them too).
 #ifndef VR_GPU_PARAMS_H
@@ -33,7 +33,7 @@ struct mat4 { float m[16]; };   // column-major, as GLSL's
 // wrap_s + 4 wrap_t (WRAP_*). Then the arrays the offsets point at: 9 floats a triangle (corner
 // RGB), 6 a triangle (corner uv), 3 a texel (rows from the image's top).
 #define ALBEDO_BINDING 20
-#define ENVIRONMENT_BINDING 21   // dome texels (shaders/common.glsl), 2 vec4 a texel
+#define ENVIRONMENT_BINDING 21   // dome texels (shaders/common.glsl), ENV_TEXEL_VEC4S a texel
 #define ACCEL_BINDING 22         // the ray-query traversal's top level (shaders/ray_query.glsl)
 #define ALBEDO_MESH_WORDS 4
 #define ALBEDO_TEXTURE_WORDS 4
@@ -41,6 +41,29 @@ struct mat4 { float m[16]; };   // column-major, as GLSL's
 #define WRAP_CLAMP 1
 #define WRAP_MIRROR 2
 #define WRAP_BLACK 3
+
+// The bindings of set 0 before ALBEDO_BINDING (shaders/common.glsl declares the buffers, the
+// host's enum is src/gpu_bindings.h's Binding).
+#define BINDING_FRAME 0           // FrameConstants
+#define BINDING_PASS 1            // each pass's own parameter block
+#define BINDING_NODES 2
+#define BINDING_TRIANGLES 3
+#define BINDING_MESHES 4
+#define BINDING_EMITTERS 5
+#define BINDING_ALIAS 6
+#define BINDING_PREV_EMITTERS 7
+#define BINDING_GBUFFER 8
+#define BINDING_GBUFFER_PREV 9
+#define BINDING_RES_CANONICAL 10
+#define BINDING_RES_TEMPORAL 11
+#define BINDING_RES_SPATIAL 12
+#define BINDING_RES_STORED 13
+#define BINDING_OUT_COLOR 14
+#define BINDING_OUT_AUX 15
+#define BINDING_OUT_VARIANCE 16
+#define BINDING_COUNTERS 17
+#define BINDING_VPL_OUT 18        // vpl.comp
+#define BINDING_RAW_PIXELS 19     // raw_rays.comp
 
 // Buffer layouts: the size of one element of each storage buffer of shaders/common.glsl, in
 // vec4s (the shaders index the buffers as vec4 arrays; the host sizes, packs and copies them in

@@ -6,7 +6,7 @@
 // Initial RIS and the optional initial visibility ray (frame_loop.cpp "initial").
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "gpu_params.h"
-layout(std140, set = 0, binding = 1) uniform InitialSamplingParamsBlock { InitialSamplingParams P; };
+layout(std140, set = 0, binding = BINDING_PASS) uniform InitialSamplingParamsBlock { InitialSamplingParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 

@@ -12,7 +12,7 @@ layout(local_size_x = 64) in;
 #include "gpu_params.h"
 layout(push_constant) uniform RawRaysBlock { RawRays C; };
 #include "common.glsl"
-layout(std430, set = 0, binding = 19) buffer RawPixels { int rawPixels[]; };
+layout(std430, set = 0, binding = BINDING_RAW_PIXELS) buffer RawPixels { int rawPixels[]; };
 #include "restir_common.glsl"
 
 

@@ -11,7 +11,7 @@
 // mean and M2 live in outColor / outVariance and the RNG resumes at draw 3 * sampleBegin.
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "gpu_params.h"
-layout(std140, set = 0, binding = 1) uniform ReferenceParamsBlock { ReferenceParams P; };
+layout(std140, set = 0, binding = BINDING_PASS) uniform ReferenceParamsBlock { ReferenceParams P; };
 layout(push_constant) uniform ReferenceChunkBlock { ReferenceChunk C; };
 #include "common.glsl"
 #include "restir_common.glsl"

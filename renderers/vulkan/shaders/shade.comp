@@ -7,7 +7,7 @@
 // visibility (selected V, WIS Vbar, or the RGB estimate C); the reservoir is stored.
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "gpu_params.h"
-layout(std140, set = 0, binding = 1) uniform VisibilityReuseParamsBlock { VisibilityReuseParams P; };
+layout(std140, set = 0, binding = BINDING_PASS) uniform VisibilityReuseParamsBlock { VisibilityReuseParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 

@@ -7,7 +7,7 @@
 // schedule's fresh rays from x_q to the neighbours' samples.
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "gpu_params.h"
-layout(std140, set = 0, binding = 1) uniform SpatialParamsBlock { SpatialParams P; };
+layout(std140, set = 0, binding = BINDING_PASS) uniform SpatialParamsBlock { SpatialParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 

@@ -7,7 +7,7 @@
 // previous reservoir capped at m_cap, combined with the canonical one.
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "gpu_params.h"
-layout(std140, set = 0, binding = 1) uniform TemporalParamsBlock { TemporalParams P; };
+layout(std140, set = 0, binding = BINDING_PASS) uniform TemporalParamsBlock { TemporalParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 

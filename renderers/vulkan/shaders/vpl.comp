@@ -12,12 +12,12 @@
 // appends the valid ones in path order.
 layout(local_size_x = 64) in;
 #include "gpu_params.h"
-layout(std140, set = 0, binding = 1) uniform VplParamsBlock { VplParams P; };
+layout(std140, set = 0, binding = BINDING_PASS) uniform VplParamsBlock { VplParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 #include "albedo.glsl"
 
-layout(std430, set = 0, binding = 18) writeonly buffer VplOut { vec4 vplOut[]; };   // VPL_OUT_VEC4S a path
+layout(std430, set = 0, binding = BINDING_VPL_OUT) writeonly buffer VplOut { vec4 vplOut[]; };   // VPL_OUT_VEC4S a path
 
 vec3 cosineDirection(vec3 n, float u, float v) {
   float r = sqrt(u), phi = 2.0 * float(PI) * v;

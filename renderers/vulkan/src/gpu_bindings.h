@@ -27,6 +27,14 @@ enum Binding {
   bRawPixels, bAlbedo, bEnvironment, kBindings
 };
 inline constexpr uint32_t bAccel = kBindings;
+static_assert(bFrame == BINDING_FRAME && bPass == BINDING_PASS && bNodes == BINDING_NODES && bTris == BINDING_TRIANGLES &&
+                  bMeshes == BINDING_MESHES && bEmitters == BINDING_EMITTERS && bAlias == BINDING_ALIAS &&
+                  bPrevEmitters == BINDING_PREV_EMITTERS && bGbuf == BINDING_GBUFFER && bGbufPrev == BINDING_GBUFFER_PREV &&
+                  bResCanonical == BINDING_RES_CANONICAL && bResTemporal == BINDING_RES_TEMPORAL &&
+                  bResSpatial == BINDING_RES_SPATIAL && bResStored == BINDING_RES_STORED && bOutColor == BINDING_OUT_COLOR &&
+                  bOutAux == BINDING_OUT_AUX && bOutVariance == BINDING_OUT_VARIANCE && bCounters == BINDING_COUNTERS &&
+                  bVplOut == BINDING_VPL_OUT && bRawPixels == BINDING_RAW_PIXELS,
+              "gpu_params.h BINDING_* = the host's bindings");
 static_assert(bAlbedo == ALBEDO_BINDING, "gpu_params.h ALBEDO_BINDING = the host's binding");
 static_assert(bEnvironment == ENVIRONMENT_BINDING, "gpu_params.h ENVIRONMENT_BINDING = the host's binding");
 static_assert(bAccel == ACCEL_BINDING, "gpu_params.h ACCEL_BINDING = the host's binding");
