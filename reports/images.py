@@ -49,3 +49,22 @@ def relative_error_map(rel: np.ndarray, limit: float = 1.0) -> np.ndarray:
 
 def magnitude_map(values: np.ndarray, limit: float, cmap: str = "magma") -> np.ndarray:
     return colormaps[cmap](np.clip(np.nan_to_num(values) / limit, 0, 1))[..., :3]
+
+
+def colour_bar(path: str | Path, cmap: str, lo: float, hi: float, label: str) -> None:
+    """A small horizontal colour bar PNG (the legend of a false-colour map)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(3.2, 0.5), dpi=110)
+    fig.colorbar(
+        matplotlib.cm.ScalarMappable(matplotlib.colors.Normalize(lo, hi), colormaps[cmap]),
+        cax=ax,
+        orientation="horizontal",
+    )
+    ax.tick_params(labelsize=7)
+    ax.set_xlabel(label, fontsize=7)
+    fig.savefig(path, format="png", bbox_inches="tight")
+    plt.close(fig)

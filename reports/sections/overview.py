@@ -12,6 +12,7 @@ from pipeline.analysis.verdicts import EQUIVALENCE_MARGIN, per_seed_rows, verdic
 from pipeline.batch.sequential import design_note, verdict_alpha
 
 from ..context import DEFAULT_PARAMS
+from . import seed_intervals
 from .overview_matrix import matrices, pass_bars
 
 COLUMNS = [
@@ -50,9 +51,17 @@ def params_label(params: str) -> str:
     return ", ".join(f"{k}={v}" for k, v in sorted(diff.items())) or "defaults"
 
 
+SUMMARY_KEYS = ["scene", "backend", "method", "params"]
+
+
 def summary_rows(ctx):
-    """Mean over seeds of each (scene, backend, method, params) of ok jobs."""
-    w = ctx.wide[ctx.wide.status == "ok"].copy()
+    return summary_frame(ctx.wide)
+
+
+def summary_frame(wide: pd.DataFrame) -> pd.DataFrame:
+    """Mean over seeds of each (scene, backend, method, params) of ok jobs, with the accuracy
+    metrics' seed intervals (`<metric>_ci95`, seed_intervals) and the number of `seeds`."""
+    w = wide[wide.status == "ok"].copy()
     if w.empty:
         return w
     job_columns = {"key", "job_key", "run_id", "seed", "frames", "cached"}
@@ -60,7 +69,8 @@ def summary_rows(ctx):
     if "leak" in w:
         w["abs_leak"] = w["leak"].abs()
         cols.append("abs_leak")
-    return w.groupby(["scene", "backend", "method", "params"], as_index=False)[cols].mean(numeric_only=True)
+    means = w.groupby(SUMMARY_KEYS, as_index=False)[cols].mean(numeric_only=True)
+    return means.merge(seed_intervals.half_widths(w, SUMMARY_KEYS), on=SUMMARY_KEYS, how="left")
 
 
 def per_seed(ctx) -> pd.DataFrame:

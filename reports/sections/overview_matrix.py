@@ -10,6 +10,7 @@ import math
 import numpy as np
 
 from ..context import DEFAULT_PARAMS
+from .seed_intervals import interval
 
 METRICS = [("rmspe", "RMSPE", "pct"), ("flip", "FLIP", "f3"), ("ms_frame", "ms/frame", "f2")]
 PASS_COLOURS = [
@@ -24,23 +25,12 @@ PASS_COLOURS = [
     "#ff9da7",
     "#bab0ac",
 ]
-T95 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26}  # two-sided 95 %
 
 
 def fmt(value, kind: str) -> str:
     if value is None or not np.isfinite(value):
         return "–"
     return {"pct": f"{100 * value:.1f}%", "f3": f"{value:.3f}", "f2": f"{value:.2f}"}[kind]
-
-
-def interval(values) -> tuple[float, float]:
-    """Mean and the half-width of its 95 % t interval over seeds (nan with one seed)."""
-    v = np.asarray([x for x in values if x is not None and np.isfinite(x)], dtype=float)
-    if len(v) == 0:
-        return math.nan, math.nan
-    if len(v) < 2:
-        return float(v.mean()), math.nan
-    return float(v.mean()), T95.get(len(v) - 1, 1.96) * float(v.std(ddof=1)) / math.sqrt(len(v))
 
 
 def shade(ratio: float) -> str:

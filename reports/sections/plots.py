@@ -11,6 +11,8 @@ import numpy as np  # noqa: E402
 
 from pipeline.analysis import pareto  # noqa: E402
 
+from ..context import DEFAULT_PARAMS  # noqa: E402
+from . import seed_intervals  # noqa: E402
 from .overview import params_label, summary_rows  # noqa: E402
 
 
@@ -21,7 +23,22 @@ def _save(ctx, fig, name: str) -> str:
     return url
 
 
-def _scatter(ctx, rows, xcol: str, xlabel: str, tag: str) -> str | None:
+def draw_accuracy(ax, pts, xcol: str, metric: str, scale: float, **style) -> list:
+    """One marker per row of `pts` per method, with its seed interval as a y error bar (none
+    for a point with one seed). -> the errorbar containers drawn (their bar lines carry the SVG
+    id `seed-ci-<method>`)."""
+    drawn = []
+    for method, g in pts.groupby("method"):
+        yerr = seed_intervals.errors(g, metric, scale)
+        c = ax.errorbar(g[xcol], scale * g[metric], yerr=yerr, fmt="o", ms=4, capsize=3, lw=0.9, label=method, **style)
+        if yerr is not None:
+            for bars in c.lines[2]:
+                bars.set_gid(f"seed-ci-{method}")
+        drawn.append(c)
+    return drawn
+
+
+def _scatter(ctx, rows, xcol: str, xlabel: str, tag: str) -> tuple[str, str] | None:
     pts = (
         rows[np.isfinite(rows.get(xcol, np.nan)) & np.isfinite(rows.get("rmspe", np.nan))]
         if xcol in rows and "rmspe" in rows
@@ -30,26 +47,25 @@ def _scatter(ctx, rows, xcol: str, xlabel: str, tag: str) -> str | None:
     if pts.empty:
         return None
     fig, ax = plt.subplots(figsize=(5.5, 3.6))
-    for method, g in pts.groupby("method"):
-        ax.scatter(g[xcol], 100 * g["rmspe"], label=method, s=28)
-        for r in g.itertuples():
-            if params_label(r.params) != "defaults":
-                ax.annotate(
-                    params_label(r.params).replace("spatial_fraction", "f"),
-                    (getattr(r, xcol), 100 * r.rmspe),
-                    fontsize=6,
-                    alpha=0.7,
-                )
+    draw_accuracy(ax, pts, xcol, "rmspe", 100.0)
+    for r in pts.itertuples():
+        if params_label(r.params) != "defaults":
+            ax.annotate(
+                params_label(r.params).replace("spatial_fraction", "f"),
+                (getattr(r, xcol), 100 * r.rmspe),
+                fontsize=6,
+                alpha=0.7,
+            )
     front = pareto.pareto_front(pts, xcol, "rmspe")  # over all methods of the scene/backend
     ax.plot(front[xcol], 100 * front["rmspe"], "k--", lw=1, label="Pareto front")
     ax.set_xlabel(xlabel)
     ax.set_ylabel("RMSPE (%)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    return _save(ctx, fig, f"{tag}_{xcol}.svg")
+    return _save(ctx, fig, f"{tag}_{xcol}.svg"), seed_intervals.caption(pts, "rmspe")
 
 
-def _bias_variance(ctx, rows, tag: str) -> str | None:
+def _bias_variance(ctx, rows, tag: str) -> tuple[str, str] | None:
     if "bv.bias" not in rows or "bv.variance" not in rows:
         return None
     g = rows[np.isfinite(rows["bv.bias"])]
@@ -63,24 +79,46 @@ def _bias_variance(ctx, rows, tag: str) -> str | None:
     ax.set_ylabel("relative MSE")
     ax.tick_params(axis="x", labelrotation=30, labelsize=7)
     ax.legend(fontsize=7)
-    return _save(ctx, fig, f"{tag}_biasvar.svg")
+    # The split is one estimate from all seeds together: there is no per-seed value to put an
+    # interval on, so the caption says so instead of drawing a bar.
+    return _save(ctx, fig, f"{tag}_biasvar.svg"), "one estimate from all seeds together: no seed interval"
 
 
-def _temporal(ctx, scene: str, backend: str, tag: str) -> str | None:
-    w = ctx.wide[(ctx.wide.scene == scene) & (ctx.wide.backend == backend) & (ctx.wide.status == "ok")]
+def _temporal(ctx, scene: str, backend: str, tag: str) -> tuple[str, str] | None:
+    w = ctx.wide[
+        (ctx.wide.scene == scene)
+        & (ctx.wide.backend == backend)
+        & (ctx.wide.status == "ok")
+        & (ctx.wide.params == DEFAULT_PARAMS)
+    ]
     cost_cols = sorted([c for c in w.columns if c.startswith("temporal_delay.cost")], key=lambda c: int(c[19:]))
     if not cost_cols or w[cost_cols].isna().all().all():
         return None
     fig, ax = plt.subplots(figsize=(5.5, 3.2))
+    seeds, with_bar = [], []
     for method, g in w.groupby("method"):
-        cost = g[cost_cols].mean().to_numpy(float)
+        stats = [seed_intervals.interval(g[c]) for c in cost_cols]
+        cost = np.array([m for m, _ in stats])
+        half = np.array([h for _, h in stats])
         if np.isfinite(cost).any():
-            ax.plot(range(len(cost)), cost, marker="o", label=f"{method} (delay {int(np.nanargmin(cost))})")
+            seeds.append(int(np.isfinite(g[cost_cols].to_numpy(float)).any(axis=1).sum()))
+            with_bar.append(bool(np.isfinite(half).any()))
+            c = ax.errorbar(
+                range(len(cost)),
+                cost,
+                yerr=half if np.isfinite(half).any() else None,
+                marker="o",
+                ms=4,
+                capsize=3,
+                label=f"{method} (delay {int(np.nanargmin(cost))})",
+            )
+            for bars in c.lines[2]:
+                bars.set_gid(f"seed-ci-{method}")
     ax.set_xlabel("lag (frames)")
     ax.set_ylabel("shadow mismatch (fraction of pixels)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    return _save(ctx, fig, f"{tag}_delay.svg")
+    return _save(ctx, fig, f"{tag}_delay.svg"), seed_intervals.note(seeds, with_bar)
 
 
 def build(ctx) -> dict:
@@ -97,5 +135,11 @@ def build(ctx) -> dict:
             ("bias / variance (relative MSE split)", _bias_variance(ctx, g, tag)),
             ("temporal delay", _temporal(ctx, scene, backend, tag)),
         ]
-        out.append({"scene": scene, "backend": backend, "plots": [{"title": t, "url": u} for t, u in plots if u]})
+        out.append(
+            {
+                "scene": scene,
+                "backend": backend,
+                "plots": [{"title": t, "url": p[0], "note": p[1]} for t, p in plots if p],
+            }
+        )
     return {"plots": out}

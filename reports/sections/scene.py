@@ -1,5 +1,7 @@
 """Per scene: the effect plan, and per backend the reference and each method's image (last
-frame, one exposure for all, several stops for the viewer), relative-error and colour-leak maps."""
+frame, one exposure for all, several stops for the viewer), its relative-error map and beside it
+its HDR-FLIP map (pipeline.metrics.flip: the per-pixel value the FLIP metric averages), and the
+colour-leak map where the plan measures leak. Each map has a colour bar."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ import numpy as np
 
 from pipeline.approximations import format_all
 from pipeline.metrics.colour_leak import delta_e_itp
+from pipeline.metrics.flip import flip_map
 from pipeline.metrics.images import luminance, read_exr
 from pipeline.metrics.rmspe import relative_error
 from renderers.base import RenderResult
@@ -18,6 +21,21 @@ from ..context import DEFAULT_PARAMS
 
 ERROR_LIMIT = 1.0  # +-100 % relative error saturates the false colour
 DELTA_E_LIMIT = 20.0
+FLIP_LIMIT = 1.0  # FLIP is in [0, 1]: the colour bar spans all of it
+
+
+def colour_bars(ctx) -> dict[str, str]:
+    """One colour-bar PNG per map kind, written once per report: kind -> URL."""
+    bars = {
+        "relerr": ("RdBu_r", -100 * ERROR_LIMIT, 100 * ERROR_LIMIT, "relative error of luminance (%)"),
+        "flip": ("magma", 0.0, FLIP_LIMIT, "HDR-FLIP (0 = identical)"),
+        "deltaE": ("magma", 0.0, DELTA_E_LIMIT, "ΔE ITP"),
+    }
+    urls = {}
+    for kind, (cmap, lo, hi, label) in bars.items():
+        path, urls[kind] = ctx.path("images", f"colourbar_{kind}.png")
+        im.colour_bar(path, cmap, lo, hi, label)
+    return urls
 
 
 def _last_frame(out: str) -> np.ndarray:
@@ -71,6 +89,10 @@ def build_scene(ctx, scene: str, row) -> dict:
                 rel = relative_error(luminance(img), luminance(ref))
                 path, entry["error_map"] = ctx.path("images", f"{tag}_{label}_relerr.png")
                 im.write_png(path, im.relative_error_map(rel, ERROR_LIMIT))
+                flip_values, flip_mean = flip_map(img, ref)
+                path, entry["flip_map"] = ctx.path("images", f"{tag}_{label}_flip.png")
+                im.write_png(path, im.magnitude_map(flip_values, FLIP_LIMIT))
+                entry["flip_mean"] = f"{flip_mean:.3f}"
                 if wants_leak:
                     path, entry["leak_map"] = ctx.path("images", f"{tag}_{label}_deltaE.png")
                     im.write_png(path, im.magnitude_map(delta_e_itp(img, ref), DELTA_E_LIMIT))
@@ -102,4 +124,5 @@ def build_scene(ctx, scene: str, row) -> dict:
 
 def build(ctx) -> dict:
     rows = {r.name: r for r in ctx.scenes.itertuples()} if not ctx.scenes.empty else {}
-    return {"scenes": [build_scene(ctx, s, rows.get(s)) for s in ctx.scene_names()]}
+    scenes = [build_scene(ctx, s, rows.get(s)) for s in ctx.scene_names()]
+    return {"scenes": scenes, "colour_bars": colour_bars(ctx) if scenes else {}}

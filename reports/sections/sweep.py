@@ -5,7 +5,8 @@ comparisons against tokuyoshi2024 at its defaults. The numbers come from
 pipeline.analysis.pareto; this module only draws and formats them. Where the sweep ran
 interleaved timing repeats (`with_intervals`), ms/frame is the median over every steady frame of
 every repeat and seed, drawn with its 95% interval as an error bar and marked noisy in the tables
-when that interval is wider than 10% of it (pipeline.analysis.timing)."""
+when that interval is wider than 10% of it (pipeline.analysis.timing). Each point's error (y)
+carries its seed interval (seed_intervals)."""
 
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from pipeline.analysis import pareto  # noqa: E402
 from pipeline.analysis.timing import median_interval  # noqa: E402
 
 from ..context import DEFAULT_PARAMS  # noqa: E402
+from . import seed_intervals  # noqa: E402
 from .overview import fmt, params_label, summary_rows  # noqa: E402
 
 ANCHOR_METHOD = "tokuyoshi2024"
@@ -87,22 +89,25 @@ def has_sweep(rows: pd.DataFrame) -> bool:
     return not rows.empty and bool((rows.groupby("method").params.nunique() > 1).any())
 
 
-def _plot(rows: pd.DataFrame, cost: str, error: str, path) -> bool:
+def _plot(rows: pd.DataFrame, cost: str, error: str, path) -> str | None:
+    """-> the caption's note on the error bars, None when nothing was drawn."""
     pts = pareto.finite_rows(rows, cost, error)
     if pts.empty:
-        return False
+        return None
     scale = 100.0 if error == "rmspe" else 1.0
     fig, ax = plt.subplots(figsize=(5.8, 3.8))
     bars = cost == "ms_frame" and "ms_frame_lo" in pts
     for method, g in pts.groupby("method"):
-        if bars:  # the median's 95% interval over the interleaved repeats
-            xerr = [
-                (g.ms_frame - g.ms_frame_lo).clip(lower=0).fillna(0),
-                (g.ms_frame_hi - g.ms_frame).clip(lower=0).fillna(0),
-            ]
-            ax.errorbar(g[cost], scale * g[error], xerr=xerr, fmt="o", ms=4, capsize=2, lw=0.8, label=method)
-        else:
-            ax.scatter(g[cost], scale * g[error], s=22, label=method)
+        # y: the seed interval of the error; x: the median's 95% interval over the repeats
+        yerr = seed_intervals.errors(g, error, scale)
+        xerr = (
+            [(g.ms_frame - g.ms_frame_lo).clip(lower=0).fillna(0), (g.ms_frame_hi - g.ms_frame).clip(lower=0).fillna(0)]
+            if bars
+            else None
+        )
+        c = ax.errorbar(g[cost], scale * g[error], xerr=xerr, yerr=yerr, fmt="o", ms=4, capsize=2, lw=0.8, label=method)
+        if yerr is not None:
+            c.lines[2][-1].set_gid(f"seed-ci-{method}")  # the y bars come last
     front = pareto.pareto_front(pts, cost, error)
     ax.plot(front[cost], scale * front[error], "k--", lw=1)
     ax.scatter(
@@ -114,7 +119,7 @@ def _plot(rows: pd.DataFrame, cost: str, error: str, path) -> bool:
     ax.legend(fontsize=6)
     fig.savefig(path, format="svg", bbox_inches="tight")
     plt.close(fig)
-    return True
+    return seed_intervals.caption(pts, error)
 
 
 def _setting(method, params) -> str:
@@ -127,8 +132,9 @@ def analyse(rows: pd.DataFrame, write_plot) -> dict:
     plots = []
     for cost, error in PLOTS if write_plot else ():
         path, url = write_plot(f"{cost}_{error}.svg")
-        if _plot(rows, cost, error, path):
-            plots.append({"title": f"{error.upper()} vs {cost}", "url": url})
+        note = _plot(rows, cost, error, path)
+        if note is not None:
+            plots.append({"title": f"{error.upper()} vs {cost}", "url": url, "note": note})
     targets = pareto.choose_targets(rows["rmspe"])
     by_ms = pareto.cheapest_for_targets(rows, targets, "ms_frame")
     by_rays = pareto.cheapest_for_targets(rows, targets, "rays_per_pixel")

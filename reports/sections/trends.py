@@ -1,4 +1,6 @@
-"""Trends: each headline metric across the runs in the store (one line per scene/backend/method)."""
+"""Trends: each headline metric across the runs in the store, as small multiples: per metric one
+figure with one small axes per scene (the y axis shared within the metric, so heights compare
+across scenes) and in each one line per backend/method, one legend for the figure."""
 
 from __future__ import annotations
 
@@ -6,6 +8,8 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from ..context import DEFAULT_PARAMS  # noqa: E402
 
@@ -46,6 +50,47 @@ def run_chain(ctx, limit: int = 30) -> list[dict]:
     return chain
 
 
+def small_multiples(h, label: str, path) -> int:
+    """One axes per scene of the history rows `h` of one metric; -> the number of axes drawn."""
+    scenes = sorted(h.scene.unique())
+    cols = min(4, len(scenes))
+    rows = -(-len(scenes) // cols)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(2.6 * cols, 1.9 * rows + 0.6), sharey=True, sharex=True, squeeze=False
+    )
+    series = sorted({(b, m) for b, m in zip(h.backend, h.method)})
+    palette = plt.cm.tab10 if len(series) <= 10 else plt.cm.tab20
+    colours = {s: palette(i % palette.N) for i, s in enumerate(series)}
+    for ax, scene in zip(axes.flat, scenes):
+        for (backend, method), g in h[h.scene == scene].groupby(["backend", "method"]):
+            g = g.sort_values("run_id")
+            ax.plot(g.run_id, g.value, marker=".", lw=1, color=colours[(backend, method)])
+        ax.set_title(scene, fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    for ax in axes.flat[len(scenes) :]:
+        ax.set_visible(False)
+    for ax in axes[:, 0]:
+        ax.set_ylabel(label, fontsize=8)
+    for ax in axes[-1, :]:
+        ax.set_xlabel("run", fontsize=8)
+    handles = [plt.Line2D([], [], color=colours[s], marker=".", lw=1) for s in series]
+    fig.legend(
+        handles,
+        [f"{b}/{m}" for b, m in series],
+        loc="lower center",
+        ncol=min(4, len(series)),
+        fontsize=7,
+        bbox_to_anchor=(0.5, 1.0),
+        frameon=False,
+    )
+    fig.tight_layout()
+    fig.savefig(path, format="svg", bbox_inches="tight")
+    plt.close(fig)
+    return int(np.count_nonzero([ax.get_visible() for ax in axes.flat]))
+
+
 def build(ctx) -> dict:
     found = regressions(ctx)
     chain = run_chain(ctx)
@@ -59,15 +104,7 @@ def build(ctx) -> dict:
         h = hist[hist.name == metric]
         if h.empty:
             continue
-        fig, ax = plt.subplots(figsize=(6, 3.2))
-        for (scene, backend, method), g in h.groupby(["scene", "backend", "method"]):
-            ax.plot(g.run_id, g.value, marker=".", label=f"{scene}/{backend}/{method}")
-        ax.set_xlabel("run")
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=5, ncol=2)
         path, url = ctx.path("plots", f"trend_{metric}.svg")
-        fig.savefig(path, format="svg", bbox_inches="tight")
-        plt.close(fig)
-        plots.append({"title": label, "url": url})
+        panels = small_multiples(h, label, path)
+        plots.append({"title": label, "url": url, "panels": panels})
     return {"runs": len(runs), "plots": plots, "regressions": found, "chain": chain}
