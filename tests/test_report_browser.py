@@ -5,13 +5,21 @@ import re
 import shutil
 import subprocess
 
+import numpy as np
+import OpenImageIO as oiio
 import pytest
 from embree_wrapper import install
 from test_batch import SPEC
 
 from pipeline.batch import spec as spec_mod
 from pipeline.batch.run import run_batch
+from pipeline.metrics.flip import flip_map
+from pipeline.metrics.images import read_exr
+from pipeline.store import Store
+from renderers.base import RenderResult
 from reports.build import build_report
+from reports.context import DEFAULT_PARAMS
+from reports.images import magnitude_map
 from reports.sections.preview import preview
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
@@ -60,6 +68,7 @@ def test_report_in_headless_chromium(report):
     attrs = dict(re.findall(r'data-([\w-]+)="([^"]*)"', status.group(1)))
     assert attrs["status"] == "ok" and attrs["errors"] == "0", dom[status.start() : status.start() + 500]
     assert attrs["broken-images"] == "0"
+    assert int(attrs["images"]) > 0 and attrs["loaded-images"] == attrs["images"]  # every <img> decoded
     assert int(attrs["viewers"]) == 2  # one per scene x backend
     for section in ("overview", "scenes", "plots", "trends", "preview"):
         assert f'id="{section}"' in dom
@@ -69,6 +78,12 @@ def test_report_in_headless_chromium(report):
     imgs = re.findall(r'<img[^>]+src="([^"]+)"', dom)
     assert any("relerr" in i for i in imgs) and any(i.endswith(".svg") for i in imgs)
     assert any("trend_rmspe" in i for i in imgs)
+    # Beside each method's relative-error map its FLIP map (2 scenes x 3 methods), with colour bars.
+    flips = [i for i in imgs if i.endswith("_flip.png") and "colourbar" not in i]
+    assert len(flips) == 6 and all(i.replace("_flip", "_relerr") in imgs for i in flips)
+    assert "images/colourbar_flip.png" in imgs and "images/colourbar_relerr.png" in imgs
+    # Trends as small multiples: one panel per scene.
+    assert re.search(r'<img src="plots/trend_rmspe.svg"[^>]*data-panels="2"', dom)
     for src in imgs:  # offline: every asset is local
         assert not src.startswith("http") and (index.parent / src).is_file()
     assert "http://" not in index.read_text() and "https://" not in index.read_text()
@@ -77,7 +92,39 @@ def test_report_in_headless_chromium(report):
 def test_report_shows_the_scene_previews(report):
     index, _ = report
     html = index.read_text()
-    assert "preview_cornell.png" in html and (index.parent / "images" / "preview_cornell.png").is_file()
+    for scene in ("cornell", "moving_occluder"):
+        assert f"preview_{scene}.png" in html and (index.parent / "images" / f"preview_{scene}.png").is_file()
+    assert "No preview" not in html
+
+
+def last_frame(out: str) -> np.ndarray:
+    return read_exr(RenderResult.load(out).frames[-1]).rgb
+
+
+def test_flip_maps_are_the_per_pixel_flip_of_the_shown_frames(report):
+    index, tmp = report
+    with Store(tmp / "s.sqlite") as store:
+        jobs = store.jobs(store.latest_run())
+    j = jobs[(jobs.scene == "cornell") & (jobs.status == "ok")]
+    ref = j[j.method == "reference"].iloc[0]
+    restir = j[(j.method == "restir") & (j.params == DEFAULT_PARAMS)].sort_values("seed").iloc[0]
+    values, _ = flip_map(last_frame(restir.out), last_frame(ref.out))
+    expected = np.round(magnitude_map(values, 1.0) * 255)
+    shown = oiio.ImageBuf(str(index.parent / "images" / "cornell_embree_restir_flip.png")).get_pixels(oiio.UINT8)
+    assert shown.shape == expected.shape and values.max() > 0
+    assert np.abs(shown.astype(float) - expected).max() <= 1  # rounding only
+
+
+def test_accuracy_plots_carry_seed_interval_bars(report):
+    index, _ = report
+    html = index.read_text()
+    assert "bars: 95 % t interval of the mean over 2 seeds" in html
+    for scene in ("cornell", "moving_occluder"):
+        for plot in ("ms_frame", "rays_per_pixel"):
+            svg = (index.parent / "plots" / f"{scene}_embree_{plot}.svg").read_text()
+            assert all(f'id="seed-ci-{m}"' in svg for m in ("restir", "bitterli2020", "wyman2021"))
+    delay = (index.parent / "plots" / "moving_occluder_embree_delay.svg").read_text()
+    assert 'id="seed-ci-restir"' in delay
 
 
 def test_preview_failure_is_explained(tmp_path):

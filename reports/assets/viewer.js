@@ -63,10 +63,15 @@
     var broken = Array.prototype.filter.call(document.images, function (img) {
       return img.complete && img.naturalWidth === 0;
     }).length;
+    var loaded = Array.prototype.filter.call(document.images, function (img) {
+      return img.complete && img.naturalWidth > 0;
+    }).length;
     status.setAttribute("data-status", window.__reportErrors.length ? "errors" : "ok");
     status.setAttribute("data-errors", String(window.__reportErrors.length));
     status.setAttribute("data-viewers", String(document.querySelectorAll(".viewer .frame").length));
     status.setAttribute("data-broken-images", String(broken));
+    status.setAttribute("data-images", String(document.images.length));
+    status.setAttribute("data-loaded-images", String(loaded));
     status.textContent = window.__reportErrors.length ? "script errors: " + window.__reportErrors.join("; ") : "ok";
   }
   if (document.readyState === "complete") mark(); else window.addEventListener("load", mark);
