@@ -88,14 +88,15 @@ def test_missing_optional_parts_name_their_extra(monkeypatch, tmp_path, capsys):
         make_executor(args, "run")
     assert e.value.code == 2 and "pip install visreuse[dask]" in capsys.readouterr().err
     # The preview renders in a subprocess: hide pyvista there the same way.
+    jobs = tmp_path / "preview.json"
+    jobs.write_text(json.dumps([{"scene": str(ROOT / "scenes/usd/cornell.usda"), "out": str(tmp_path / "p.png")}]))
     p = subprocess.run(
         [
             sys.executable,
             "-c",
             "import sys; sys.modules['pyvista'] = None; "
-            "from reports.sections.preview_render import render; render(sys.argv[1], sys.argv[2])",
-            str(ROOT / "scenes/usd/cornell.usda"),
-            str(tmp_path / "p.png"),
+            "from reports.sections.preview_render import main; main(sys.argv[1])",
+            str(jobs),
         ],
         capture_output=True,
         text=True,
