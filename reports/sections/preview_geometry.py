@@ -62,7 +62,8 @@ def unit_disc() -> pv.PolyData:
 
 
 def display(linear) -> tuple[float, float, float]:
-    return tuple(float(c) for c in srgb(np.clip(np.asarray(linear, float), 0.0, 1.0)))
+    r, g, b = (float(c) for c in srgb(np.clip(np.asarray(linear, float), 0.0, 1.0)))
+    return r, g, b
 
 
 def mesh_colour(scene, mesh) -> tuple[float, float, float]:
