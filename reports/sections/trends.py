@@ -95,7 +95,8 @@ def build(ctx) -> dict:
     found = regressions(ctx)
     chain = run_chain(ctx)
     hist = ctx.store.history([m for m, _ in METRICS])
-    hist = hist[(hist.params == DEFAULT_PARAMS) & (hist.run_id <= ctx.run_id)]
+    # the reference is no method: it has no error, and its time would flatten every panel's y
+    hist = hist[(hist.params == DEFAULT_PARAMS) & (hist.run_id <= ctx.run_id) & (hist.method != "reference")]
     runs = sorted(hist.run_id.unique())
     plots: list[dict] = []
     if len(runs) < 2:
