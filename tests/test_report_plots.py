@@ -2,6 +2,7 @@
 size (none with one seed, and the caption says so), trends as one panel per scene."""
 
 import io
+import json
 import math
 
 import matplotlib
@@ -17,6 +18,7 @@ from reports.context import DEFAULT_PARAMS
 from reports.sections import seed_intervals
 from reports.sections.overview import summary_frame
 from reports.sections.plots import draw_accuracy
+from reports.sections.sweep import analyse_all
 from reports.sections.trends import small_multiples
 
 RMSPE = {"restir": [0.31, 0.27, 0.35], "bitterli2020": [0.22]}  # three seeds, and one
@@ -87,3 +89,21 @@ def test_trends_draw_one_panel_per_scene(tmp_path):
     assert small_multiples(h, "RMSPE", path) == 5
     svg = path.read_text()  # matplotlib writes each text's string as a comment beside its glyphs
     assert all(f"<!-- {s} -->" in svg for s in h.scene.unique())
+
+
+def test_sweep_plots_draw_the_seed_interval_of_each_setting(tmp_path):
+    wide = wide_frame()
+    other = wide[wide.method == "restir"].assign(
+        params=json.dumps({**json.loads(DEFAULT_PARAMS), "spatial_k": 3}, sort_keys=True),
+        rmspe=lambda d: d.rmspe * 0.8,
+        ms_frame=lambda d: d.ms_frame * 1.5,
+    )
+    wide = pd.concat([wide, other], ignore_index=True).assign(flip=0.05, rays_per_pixel=lambda d: d.ms_frame)
+    rows = summary_frame(wide).assign(resolution="24x16")
+    (group,) = analyse_all(rows, lambda name: (tmp_path / name, name))
+    by_title = {p["title"]: p for p in group["plots"]}
+    assert by_title["RMSPE vs ms_frame"]["note"] == (
+        "bars: 95 % t interval of the mean over 1–3 seeds; points with one seed have none"
+    )
+    svg = (tmp_path / by_title["RMSPE vs ms_frame"]["url"]).read_text()
+    assert 'id="seed-ci-restir"' in svg and "seed-ci-bitterli2020" not in svg

@@ -30,7 +30,8 @@ def draw_accuracy(ax, pts, xcol: str, metric: str, scale: float, **style) -> lis
     drawn = []
     for method, g in pts.groupby("method"):
         yerr = seed_intervals.errors(g, metric, scale)
-        c = ax.errorbar(g[xcol], scale * g[metric], yerr=yerr, fmt="o", ms=4, capsize=3, lw=0.9, label=method, **style)
+        x, y = g[xcol].to_numpy(float), scale * g[metric].to_numpy(float)
+        c = ax.errorbar(x, y, yerr=yerr, fmt="o", ms=4, capsize=3, lw=0.9, label=method, **style)
         if yerr is not None:
             for bars in c.lines[2]:
                 bars.set_gid(f"seed-ci-{method}")

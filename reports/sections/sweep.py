@@ -101,11 +101,17 @@ def _plot(rows: pd.DataFrame, cost: str, error: str, path) -> str | None:
         # y: the seed interval of the error; x: the median's 95% interval over the repeats
         yerr = seed_intervals.errors(g, error, scale)
         xerr = (
-            [(g.ms_frame - g.ms_frame_lo).clip(lower=0).fillna(0), (g.ms_frame_hi - g.ms_frame).clip(lower=0).fillna(0)]
+            np.array(
+                [
+                    (g.ms_frame - g.ms_frame_lo).clip(lower=0).fillna(0).to_numpy(float),
+                    (g.ms_frame_hi - g.ms_frame).clip(lower=0).fillna(0).to_numpy(float),
+                ]
+            )
             if bars
             else None
         )
-        c = ax.errorbar(g[cost], scale * g[error], xerr=xerr, yerr=yerr, fmt="o", ms=4, capsize=2, lw=0.8, label=method)
+        x, y = g[cost].to_numpy(float), scale * g[error].to_numpy(float)
+        c = ax.errorbar(x, y, xerr=xerr, yerr=yerr, fmt="o", ms=4, capsize=2, lw=0.8, label=method)
         if yerr is not None:
             c.lines[2][-1].set_gid(f"seed-ci-{method}")  # the y bars come last
     front = pareto.pareto_front(pts, cost, error)
