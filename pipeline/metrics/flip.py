@@ -4,8 +4,20 @@ HDR mode tone-maps over a range of exposures it picks from the reference, at 67 
 
 from __future__ import annotations
 
-import flip_evaluator
+import os
+
 import numpy as np
+
+# flip-evaluator's own libgomp spins its threads at every barrier by default; on a machine whose
+# cores are busy (a batch renders beside the scoring) that spinning made a 96x54 map 3-7x slower
+# (bench/README.md). Its libgomp reads the policy once, when it loads: set it for the import only,
+# so the renderers this process starts later keep their own environment.
+_given = os.environ.get("OMP_WAIT_POLICY")
+os.environ["OMP_WAIT_POLICY"] = _given or "PASSIVE"
+import flip_evaluator  # noqa: E402
+
+if _given is None:
+    del os.environ["OMP_WAIT_POLICY"]
 
 
 def _prepare(x: np.ndarray) -> np.ndarray:
