@@ -77,12 +77,18 @@ def _bias_variance(ctx, rows, tag: str) -> tuple[str, str] | None:
     labels = list(g.method)
     ax.bar(labels, g["bv.bias"] ** 2, label="bias²")
     ax.bar(labels, g["bv.variance"], bottom=g["bv.bias"] ** 2, label="variance")
+    # The split is one estimate from all seeds together: no per-seed value to put an interval
+    # on. What the samples (seeds, or a static scene's frames) do say: the bias² estimate
+    # includes variance / samples from their noise alone.
+    note = "one estimate from all seeds together: no seed interval"
+    if "bv.samples" in g and (g["bv.samples"] > 1).any():
+        floor = (g["bv.variance"] / g["bv.samples"]).to_numpy(float)
+        ax.scatter(labels, floor, marker="_", s=400, color="k", zorder=3, label="variance / samples")
+        note += "; the tick is variance / samples, the bias² their noise alone gives"
     ax.set_ylabel("relative MSE")
     ax.tick_params(axis="x", labelrotation=30, labelsize=7)
     ax.legend(fontsize=7)
-    # The split is one estimate from all seeds together: there is no per-seed value to put an
-    # interval on, so the caption says so instead of drawing a bar.
-    return _save(ctx, fig, f"{tag}_biasvar.svg"), "one estimate from all seeds together: no seed interval"
+    return _save(ctx, fig, f"{tag}_biasvar.svg"), note
 
 
 def _temporal(ctx, scene: str, backend: str, tag: str) -> tuple[str, str] | None:
