@@ -76,9 +76,15 @@ def mesh_colour(scene, mesh) -> tuple[float, float, float]:
     return display(mesh.albedo)
 
 
+def local_points(mesh) -> np.ndarray:
+    """Frame 0's local positions (a deforming mesh may carry them per frame: (F, N, 3))."""
+    p = np.asarray(mesh.positions, np.float64)
+    return p[0] if p.ndim == 3 else p
+
+
 def _mesh(scene, mesh) -> Shape:
     faces = np.hstack([np.full((len(mesh.indices), 1), 3), mesh.indices.astype(np.int64)]).ravel()
-    poly = placed(pv.PolyData(mesh.positions.astype(np.float64), faces), mesh.to_world[0])
+    poly = placed(pv.PolyData(local_points(mesh), faces), mesh.to_world[0])
     return Shape("mesh", mesh.path, poly, mesh_colour(scene, mesh), cutaway=True)
 
 
@@ -163,7 +169,7 @@ _CORNERS = ((-1, -1), (1, -1), (1, 1), (-1, 1))
 
 def bounds(scene) -> tuple[np.ndarray, float]:
     """(centre, diagonal) of the meshes, the positioned lights and the camera at frame 0."""
-    pts = [m.positions.astype(np.float64) @ m.to_world[0][:3, :3].T + m.to_world[0][:3, 3] for m in scene.meshes]
+    pts = [local_points(m) @ m.to_world[0][:3, :3].T + m.to_world[0][:3, 3] for m in scene.meshes]
     pts += [lt.to_world[0][:3, 3][None] for lt in scene.lights if lt.type not in ("dome", "distant")]
     pts.append(scene.camera.to_world[0][:3, 3][None])
     p = np.concatenate(pts)
