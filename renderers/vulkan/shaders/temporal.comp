@@ -7,7 +7,7 @@
 // previous reservoir capped at m_cap, combined with the canonical one.
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "gpu_params.h"
-layout(std140, set = 0, binding = 1) uniform TemporalParamsBlock { TemporalParams P; };
+layout(std140, set = 0, binding = BINDING_PASS) uniform TemporalParamsBlock { TemporalParams P; };
 #include "common.glsl"
 #include "restir_common.glsl"
 
@@ -19,7 +19,7 @@ void main() {
   Reservoir outR = c;
   Surface s = LOAD_SURFACE(gbuf, i);
   if (s.valid && F.havePrev != 0 && P.enableTemporal != 0) {
-    int m = 10 * s.mesh;
+    int m = MESH_VEC4S * s.mesh;
     mat4 prevToWorld = mat4(meshData[m + 4], meshData[m + 5], meshData[m + 6], meshData[m + 7]);
     vec3 xPrev = (prevToWorld * vec4(s.localPosition, 1.0)).xyz;
     vec3 cc = (F.prevCameraToCamera * vec4(xPrev, 1.0)).xyz;
