@@ -193,3 +193,21 @@ def test_resume_after_kill(tmp_path, wrapped_embree):
     assert summary.counts["ok"] == JOBS and summary.counts["cached"] >= finished
     jobs, _ = expand(spec_mod.loads(SPEC), tmp_path)
     assert all(is_complete(j.job.out, j.key) for j in jobs)
+
+
+def test_seed_offset_moves_every_method_seed_and_keeps_the_reference(tmp_path):
+    """`visreuse run --seed-offset N`: the replicate batch of README's verdicts section."""
+    s = spec_mod.load().with_seed_offset(100)
+    d = spec_mod.load()
+    assert s.seeds == [x + 100 for x in d.seeds] and s.sequential_seeds == [x + 100 for x in d.sequential_seeds]
+    assert all(s.seeds_for(b) == [x + 100 for x in d.seeds_for(b)] for b in ("embree", "vulkan", "mitsuba"))
+    assert s.reference_seed == d.reference_seed and s.with_seed_offset(0) is s
+    spec = tmp_path / "one.toml"
+    spec.write_text('scenes = ["cornell"]\nbackends = ["embree"]\nmethods = ["restir"]\nseeds = [0, 1]\n')
+    p = subprocess.run(
+        [sys.executable, "-m", "pipeline.cli", "run", str(spec), "--seed-offset", "-1", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 2 and "--seed-offset -1" in p.stderr and "negative" in p.stderr

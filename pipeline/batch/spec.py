@@ -13,6 +13,7 @@ every other backend's images are compared with; default "embree").
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import tomllib
 from dataclasses import dataclass, field
@@ -59,6 +60,20 @@ class Spec:
 
     def seeds_for(self, backend: str) -> list[int]:
         return self.seeds_by_backend.get(backend, self.seeds)
+
+    def with_seed_offset(self, offset: int) -> Spec:
+        """The same batch with every method seed moved by `offset` (both stages, every backend):
+        a replicate whose verdicts should carry the same marks. The reference seed stays, so
+        the references (and their cache) are shared with the first run."""
+        if offset == 0:
+            return self
+        move = lambda seeds: [s + offset for s in seeds]  # noqa: E731
+        return dataclasses.replace(
+            self,
+            seeds=move(self.seeds),
+            seeds_by_backend={b: move(v) for b, v in self.seeds_by_backend.items()},
+            sequential_seeds=move(self.sequential_seeds),
+        )
 
     def param_sets(self, method: str) -> list[dict]:
         """The validated, full parameter dicts a method runs with (duplicates removed)."""

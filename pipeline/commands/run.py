@@ -40,6 +40,14 @@ def register(subparsers) -> None:
         action="store_true",
         help="refuse (exit 1) instead of waiting when another run holds the --out folder",
     )
+    p.add_argument(
+        "--seed-offset",
+        type=int,
+        default=0,
+        metavar="N",
+        help="add N to every method seed of the spec: a replicate run whose verdicts should read the same "
+        "(references keep their seed and are reused)",
+    )
     add_json_argument(p)
     add_executor_arguments(p)
     p.set_defaults(handler=handle)
@@ -99,9 +107,12 @@ def handle(args) -> int:
     from pipeline.batch.run import run_batch, run_folder
 
     try:
-        spec = spec_mod.load(args.spec)
+        spec = spec_mod.load(args.spec).with_seed_offset(args.seed_offset)
     except spec_mod.SpecError as e:
         print(f"visreuse run: {e}", file=sys.stderr)
+        return 2
+    if any(s < 0 for s in spec.seeds + spec.sequential_seeds + sum(spec.seeds_by_backend.values(), [])):
+        print(f"visreuse run: --seed-offset {args.seed_offset}: a seed would be negative", file=sys.stderr)
         return 2
     executor, out = make_executor(args, "run")
     extra: dict[str, Any] = {}
