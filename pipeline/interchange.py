@@ -16,10 +16,11 @@ import numpy as np
 
 from .emitters import EMITTER_FLOATS, emitter_records
 from .environment import TEXEL_FLOATS, environment_table
-from .ir import WRAP_MODES, Camera, Light, Mesh, Scene, Shaping, Texture, VplRequest
+from .ir import WRAP_MODES, Camera, Instances, Light, Mesh, Scene, Shaping, Texture, VplRequest
 
 FORMAT = "visreuse-scene"
-VERSION = 2  # 2: per-mesh corner albedo, uvs and albedo texture; top-level textures; shaped lights and domes
+VERSION = 3  # 2: per-mesh corner albedo, uvs and albedo texture; top-level textures; shaped lights and domes
+#              3: optional `prototypes` (mesh entries) and `instances` (instance tables)
 DTYPES = {"float32": "<f4", "float64": "<f8", "uint32": "<u4"}
 
 
@@ -44,7 +45,7 @@ class _BufferWriter:
         return name
 
 
-def _albedo_fields(buf: _BufferWriter, i: int, m: Mesh, texture_count: int) -> dict:
+def _albedo_fields(buf: _BufferWriter, i: int, m: Mesh, texture_count: int, prefix: str = "mesh") -> dict:
     """A mesh's spatially varying albedo: optional buffers (null when the IR has None)."""
     t = len(m.indices)
     for name, array, inner in (("corner_albedo", m.corner_albedo, 3), ("uvs", m.uvs, 2)):
@@ -60,8 +61,8 @@ def _albedo_fields(buf: _BufferWriter, i: int, m: Mesh, texture_count: int) -> d
     return {
         "corner_albedo": None
         if m.corner_albedo is None
-        else buf.add(f"mesh{i}.corner_albedo", m.corner_albedo, "float32"),
-        "uvs": None if m.uvs is None else buf.add(f"mesh{i}.uvs", m.uvs, "float32"),
+        else buf.add(f"{prefix}{i}.corner_albedo", m.corner_albedo, "float32"),
+        "uvs": None if m.uvs is None else buf.add(f"{prefix}{i}.uvs", m.uvs, "float32"),
         "albedo_texture": None if m.albedo_texture is None else int(m.albedo_texture),
     }
 
@@ -77,6 +78,25 @@ def _texture_entry(buf: _BufferWriter, k: int, t: Texture) -> dict:
         "wrap_s": t.wrap_s,
         "wrap_t": t.wrap_t,
         "pixels": buf.add(f"texture{k}.pixels", t.pixels, "float32"),
+    }
+
+
+def _instance_table(buf: _BufferWriter, k: int, t: Instances, scene: Scene) -> dict:
+    """An instance table: row r places prototypes[prototype[r]] by to_world[f, r] (one static
+    frame, or one per scene frame)."""
+    n = len(t.prototype)
+    if np.ndim(t.prototype) != 1 or (n and (np.min(t.prototype) < 0 or np.max(t.prototype) >= len(scene.prototypes))):
+        raise InterchangeError(f"instances {t.path}: prototype indices must lie in [0, {len(scene.prototypes)})")
+    if np.shape(t.to_world) not in ((1, n, 4, 4), (scene.frames, n, 4, 4)):
+        raise InterchangeError(
+            f"instances {t.path}: to_world has shape {np.shape(t.to_world)}, expected (1 or {scene.frames}, {n}, 4, 4)"
+        )
+    if any(np.any(scene.prototypes[p].emission > 0) for p in set(np.asarray(t.prototype).tolist())):
+        raise InterchangeError(f"instances {t.path}: an emissive prototype cannot be instanced (copy it)")
+    return {
+        "path": t.path,
+        "prototype": buf.add(f"instances{k}.prototype", t.prototype, "uint32"),
+        "to_world": buf.add(f"instances{k}.to_world", t.to_world, "float64"),
     }
 
 
@@ -103,19 +123,25 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
         "declared": scene.declared,
         "approximations": scene.approximations,
     }
-    for i, m in enumerate(scene.meshes):
-        header["meshes"].append(
-            {
-                "path": m.path,
-                "positions": buf.add(f"mesh{i}.positions", m.positions, "float32"),
-                "indices": buf.add(f"mesh{i}.indices", m.indices, "uint32"),
-                "to_world": buf.add(f"mesh{i}.to_world", m.to_world, "float64"),
-                "albedo": [float(x) for x in m.albedo],
-                "emission": [float(x) for x in m.emission],
-                "left_handed": bool(m.left_handed),
-                **_albedo_fields(buf, i, m, len(scene.textures)),
-            }
-        )
+    for prefix, key, meshes in (("mesh", "meshes", scene.meshes), ("prototype", "prototypes", scene.prototypes)):
+        if key == "prototypes" and not scene.instances:
+            break  # optional (version 3): absent without instances
+        header[key] = []
+        for i, m in enumerate(meshes):
+            header[key].append(
+                {
+                    "path": m.path,
+                    "positions": buf.add(f"{prefix}{i}.positions", m.positions, "float32"),
+                    "indices": buf.add(f"{prefix}{i}.indices", m.indices, "uint32"),
+                    "to_world": buf.add(f"{prefix}{i}.to_world", m.to_world, "float64"),
+                    "albedo": [float(x) for x in m.albedo],
+                    "emission": [float(x) for x in m.emission],
+                    "left_handed": bool(m.left_handed),
+                    **_albedo_fields(buf, i, m, len(scene.textures), prefix),
+                }
+            )
+    if scene.instances:
+        header["instances"] = [_instance_table(buf, k, t, scene) for k, t in enumerate(scene.instances)]
     header["textures"] = [_texture_entry(buf, k, t) for k, t in enumerate(scene.textures)]
     for i, l in enumerate(scene.lights):
         entry = {
@@ -207,20 +233,23 @@ def read(folder: str | Path) -> Scene:
     c = header["camera"]
     camera = Camera(c["path"], _array(header, blob, c["to_world"]), c["tan_half_fov_y"], c["near"], c["far"])
     optional = lambda name: None if name is None else _array(header, blob, name)  # noqa: E731
-    meshes = [
-        Mesh(
-            m["path"],
-            _array(header, blob, m["positions"]),
-            _array(header, blob, m["indices"]),
-            _array(header, blob, m["to_world"]),
-            np.array(m["albedo"]),
-            np.array(m["emission"]),
-            m["left_handed"],
-            optional(m.get("corner_albedo")),
-            optional(m.get("uvs")),
-            m.get("albedo_texture"),
-        )
-        for m in header["meshes"]
+    mesh = lambda m: Mesh(  # noqa: E731
+        m["path"],
+        _array(header, blob, m["positions"]),
+        _array(header, blob, m["indices"]),
+        _array(header, blob, m["to_world"]),
+        np.array(m["albedo"]),
+        np.array(m["emission"]),
+        m["left_handed"],
+        optional(m.get("corner_albedo")),
+        optional(m.get("uvs")),
+        m.get("albedo_texture"),
+    )
+    meshes = [mesh(m) for m in header["meshes"]]
+    prototypes = [mesh(m) for m in header.get("prototypes", [])]
+    instances = [
+        Instances(t["path"], _array(header, blob, t["prototype"]).astype(np.int64), _array(header, blob, t["to_world"]))
+        for t in header.get("instances", [])
     ]
     textures = [
         Texture(t["path"], _array(header, blob, t["pixels"]), t["wrap_s"], t["wrap_t"])
@@ -240,6 +269,8 @@ def read(folder: str | Path) -> Scene:
         header.get("declared", {}),
         textures=textures,
         approximations=header.get("approximations", []),
+        prototypes=prototypes,
+        instances=instances,
     )
 
 

@@ -69,6 +69,26 @@ class Mesh:
 
 
 @dataclass
+class Instances:
+    """One instance table of a PointInstancer: each row places a prototype mesh in the world.
+
+    Row k renders Scene.prototypes[prototype[k]] moved by to_world[f, k] (the instancer's
+    to_world times the instance's transform times the mesh's transform inside its prototype),
+    exactly as a copy of the prototype with that to_world would render: one object per row
+    (its own mesh identity in the temporal and spatial similarity tests). A prototype's own
+    to_world is the identity; only its instances place it.
+    """
+
+    path: str  # the PointInstancer prim
+    prototype: np.ndarray  # (N,) int64, index into Scene.prototypes
+    to_world: np.ndarray  # (F, N, 4, 4) per frame, or (1, N, 4, 4): the same at every frame
+
+    @property
+    def animated(self) -> bool:
+        return len(self.to_world) > 1 and not np.allclose(self.to_world, self.to_world[:1])
+
+
+@dataclass
 class Shaping:
     """UsdLux.ShapingAPI on a rect, disk, sphere or point light (docs/conventions.md "Lights").
 
@@ -124,6 +144,12 @@ class Scene:
     vpl: VplRequest | None = None
     declared: dict[str, Any] = field(default_factory=dict)  # customLayerData["visreuse"]
     textures: list[Texture] = field(default_factory=list)
+    # PointInstancer prototypes stored once (non-emissive ones; emissive prototypes stay copies
+    # in `meshes`, since every emissive world triangle is its own emitter record) and the
+    # instance tables that place them. Backends that cannot instance expand them to copies
+    # (pipeline.instances.expand_instances), the same image.
+    prototypes: list[Mesh] = field(default_factory=list)
+    instances: list[Instances] = field(default_factory=list)
     # What the loader approximated or ignored, one entry per kind:
     #   {"kind": "...", "prims": [...], "count": N, "what": "human sentence"}.
     # `--strict` turns each into an error (pipeline.usd_loader raises instead of recording).
@@ -135,11 +161,24 @@ class Scene:
 
     @property
     def animated(self) -> bool:
-        return self.frames > 1 and (any(m.animated for m in self.meshes) or any(l.animated for l in self.lights))
+        return self.frames > 1 and (
+            any(m.animated for m in self.meshes)
+            or any(l.animated for l in self.lights)
+            or any(t.animated for t in self.instances)
+        )
 
     @property
     def camera_animated(self) -> bool:
         return self.frames > 1 and not np.allclose(self.camera.to_world, self.camera.to_world[:1])
+
+    @property
+    def shaded_meshes(self) -> list[Mesh]:
+        """Every mesh whose albedo a backend shades: the placed meshes and the prototypes."""
+        return self.meshes + self.prototypes
+
+    @property
+    def instance_count(self) -> int:
+        return sum(len(t.prototype) for t in self.instances)
 
     @property
     def emissive_meshes(self) -> list[Mesh]:

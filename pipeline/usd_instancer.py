@@ -1,28 +1,49 @@
-"""UsdGeom.PointInstancer -> copies of its prototypes' IR meshes, one per visible instance.
+"""UsdGeom.PointInstancer -> prototypes stored once plus instance tables (Scene.prototypes,
+Scene.instances), or copies of the prototypes' IR meshes where instancing is not possible.
 
-Each copy is placed by
+Each instance of a prototype mesh is placed by
     to_world(instancer) @ instance transform (protoIndices, positions, orientations, scales,
     the prototype root's own xform: USD's ComputeInstanceTransformsAtTime) @ mesh-in-prototype
-per frame. Copies that do not move relative to the instancer are baked into one IR mesh per
-prototype mesh (path `MESH#instances`); moving ones are one IR mesh each (`MESH#INDEX`),
-sharing the prototype's arrays. invisibleIds / inactiveIds at the first frame select the instances. Recorded as
-"instanced by copying" (the backends build one BVH over the copies).
+per frame, all of it numpy over the instances (100k instances load in about a second).
+invisibleIds / inactiveIds at the first frame select the instances.
+
+Instanced (exact, a note in Scene.approximations): non-emissive prototype meshes of a top-level
+PointInstancer. Its rows go into at most two tables: one static ((1, N) transforms), one with a
+transform per frame for the instances that move.
+Copied (exact, a note): emissive prototype meshes (every emissive world triangle is its own
+emitter record, built per world triangle by pipeline.emitters) and everything under a nested
+PointInstancer (the outer one instances the inner one's copies). Copies that do not move relative
+to the instancer are baked into one IR mesh per prototype mesh (path `MESH#instances`); moving
+ones are one IR mesh each (`MESH#INDEX`), sharing the prototype's arrays.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 from pxr import Usd, UsdGeom
 
-from .ir import Mesh, SceneError
+from .ir import Instances, Mesh, SceneError
 from .usd_stage import StageContext
+
+_OUTPUT = "point instancer output"  # StageContext.cache key: (prototypes, instance tables)
+
+
+def instanced_output(ctx: StageContext) -> tuple[list[Mesh], list[Instances]]:
+    """The prototypes and instance tables the load's top-level PointInstancers made."""
+    return ctx.cache.setdefault(_OUTPUT, ([], []))
 
 
 def load_point_instancer(
-    ctx: StageContext, prim, load_subtree: Callable[[StageContext, Usd.Prim], list[Mesh]]
+    ctx: StageContext,
+    prim,
+    load_subtree: Callable[[StageContext, Usd.Prim], list[Mesh]],
+    instance: bool = True,
 ) -> list[Mesh]:
+    """The instancer's copied meshes; with `instance`, its non-emissive prototype meshes go to
+    instanced_output(ctx) instead of being copied."""
     path = str(prim.GetPath())
     pi = UsdGeom.PointInstancer(prim)
     targets = pi.GetPrototypesRel().GetTargets()
@@ -39,6 +60,8 @@ def load_point_instancer(
         raise SceneError(path, "positions", "instance transforms are not finite")
     base = ctx.to_world(prim)  # (F, 4, 4)
     out: list[Mesh] = []
+    rows: list[tuple[Mesh, np.ndarray]] = []  # (prototype mesh, its instances' (F, n, 4, 4) to_world)
+    copied = 0
     for p, target in enumerate(targets):
         proto = ctx.stage.GetPrimAtPath(target)
         if not proto:
@@ -50,35 +73,57 @@ def load_point_instancer(
         for mesh in load_subtree(ctx, proto):
             relative = root_inv @ mesh.to_world  # (F, 4, 4)
             local = np.einsum("fnbc,fcd->fnbd", instances[:, chosen], relative)
-            if np.allclose(local, local[:1]):
-                out.append(_baked_copies(mesh, local[0], base))
+            if instance and not np.any(mesh.emission > 0):
+                rows.append((mesh, np.einsum("fab,fnbd->fnad", base, local)))
                 continue
-            world = np.einsum("fab,fnbd->fnad", base, local)
-            for k, i in enumerate(chosen):
-                out.append(
-                    Mesh(
-                        f"{mesh.path}#{i}",
-                        mesh.positions,
-                        mesh.indices,
-                        world[:, k],
-                        mesh.albedo,
-                        mesh.emission,
-                        mesh.left_handed,
-                        mesh.corner_albedo,
-                        mesh.uvs,
-                        mesh.albedo_texture,
-                    )
-                )
-    visible = int(mask.sum())
-    if visible:
-        ctx.approximate(
-            "point instancer",
-            path,
-            "PointInstancer instances rendered as copies of their prototypes (instanced by copying)",
-            "prototypes",
-            count=visible,
-        )
+            copied += len(chosen)
+            out += _copies(mesh, local, base, chosen)
+    if rows:
+        _add_tables(ctx, path, rows)
+    instanced = sum(r.shape[1] for _, r in rows)
+    if instanced:
+        _note(ctx, "point instancer (instanced)", path, instanced,
+              "non-emissive prototype meshes stored once, placed by an instance table (exact; "
+              "backends that cannot instance expand the table to copies, the same image)")
+    if copied:
+        _note(ctx, "point instancer (copied)", path, copied,
+              "emissive or nested-instancer prototype meshes copied per instance (exact: every "
+              "emissive world triangle is its own emitter record)")
     return out
+
+
+def _copies(mesh: Mesh, local: np.ndarray, base: np.ndarray, chosen: np.ndarray) -> list[Mesh]:
+    if np.allclose(local, local[:1]):
+        return [_baked_copies(mesh, local[0], base)]
+    world = np.einsum("fab,fnbd->fnad", base, local)
+    return [replace(mesh, path=f"{mesh.path}#{i}", to_world=world[:, k]) for k, i in enumerate(chosen)]
+
+
+def _add_tables(ctx: StageContext, path: str, rows: list[tuple[Mesh, np.ndarray]]) -> None:
+    """One static table (instances whose world transform is the same at every frame) and one
+    per-frame table (the others), each row naming its prototype mesh."""
+    prototypes, tables = instanced_output(ctx)
+    frames = len(ctx.times)
+    identity = np.broadcast_to(np.eye(4), (frames, 4, 4)).copy()
+    index, world = [], []
+    for mesh, xf in rows:
+        index.append(np.full(xf.shape[1], len(prototypes), np.int64))
+        world.append(xf)
+        prototypes.append(replace(mesh, to_world=identity))
+    index, world = np.concatenate(index), np.concatenate(world, axis=1)  # (N,), (F, N, 4, 4)
+    still = np.all(np.isclose(world, world[:1]).reshape(frames, len(index), 16), axis=(0, 2))
+    if still.any():
+        tables.append(Instances(path, index[still], world[:1, still]))
+    if not still.all():
+        tables.append(Instances(path, index[~still], world[:, ~still]))
+
+
+def _note(ctx: StageContext, kind: str, prim: str, count: int, what: str) -> None:
+    """Exact, so a note (listed, not refused by --strict), counted per instance."""
+    entry = ctx.approximations.setdefault(kind, {"kind": kind, "what": what, "prims": [], "count": 0, "note": True})
+    if prim not in entry["prims"]:
+        entry["prims"].append(prim)
+    entry["count"] += count
 
 
 def _baked_copies(mesh: Mesh, local: np.ndarray, base: np.ndarray) -> Mesh:

@@ -21,7 +21,7 @@ from pxr import Usd, UsdGeom, UsdLux, UsdRender, UsdShade, UsdSkel
 from .ir import Scene, SceneError, UnsupportedFeature, VplRequest
 from .usd_camera import SHOT_HINT, load_camera, render_settings
 from .usd_implicit import is_implicit, load_implicit
-from .usd_instancer import load_point_instancer
+from .usd_instancer import instanced_output, load_point_instancer
 from .usd_lights import IGNORED as IGNORED_LIGHTS
 from .usd_lights import SUPPORTED as SUPPORTED_LIGHTS
 from .usd_lights import is_light, load_light
@@ -73,6 +73,8 @@ def load_scene(
         declared,
         textures=ctx.textures,
         approximations=list(ctx.approximations.values()),
+        prototypes=instanced_output(ctx)[0],
+        instances=instanced_output(ctx)[1],
     )
 
 
@@ -156,8 +158,8 @@ def _subtree_meshes(ctx: StageContext, root) -> list:
         if any(prim.IsA(t) for t in _SKIP_SUBTREE) or not _rendered(ctx, prim):
             it.PruneChildren()
         elif prim.IsA(UsdGeom.PointInstancer):
-            it.PruneChildren()
-            out += load_point_instancer(ctx, prim, _subtree_meshes)
+            it.PruneChildren()  # nested: copied (the outer instancer instances these copies)
+            out += load_point_instancer(ctx, prim, _subtree_meshes, instance=False)
         elif not (is_light(prim) or prim.IsA(UsdGeom.Camera)):
             try:
                 out += _geometry(ctx, prim, {})

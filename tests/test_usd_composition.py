@@ -8,8 +8,9 @@ import OpenImageIO as oiio
 import pytest
 from command_line import run_command
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
-from usd_builders import minimal_stage, save
+from usd_builders import bind_preview_surface, minimal_stage, save
 
+from pipeline.instances import instance_meshes
 from pipeline.usd_loader import load_scene
 
 
@@ -61,10 +62,13 @@ def test_point_instancer_equals_copies_of_its_prototype(tmp_path):
     pi.GetScalesAttr().Set([Gf.Vec3f(*s) for s in scales])
     pi.CreateInvisibleIdsAttr().Set([2])
     scene = load_scene(save(stage))
-    instanced = [m for m in scene.meshes if m.path.startswith("/World/Scatter")]
-    assert [m.path for m in instanced] == ["/World/Scatter/Protos/Leaf/Geo#instances"]
-    assert len(instanced[0].indices) == 2 * (n - 1)  # the invisible instance is left out
-    assert {a["kind"]: a["count"] for a in scene.approximations}["point instancer"] == n - 1
+    assert not [m for m in scene.meshes if m.path.startswith("/World/Scatter")]  # instanced, not copied
+    assert [m.path for m in scene.prototypes] == ["/World/Scatter/Protos/Leaf/Geo"]
+    (table,) = scene.instances
+    assert table.to_world.shape == (1, n - 1, 4, 4)  # static; the invisible instance is left out
+    notes = {a["kind"]: a for a in scene.approximations}
+    assert notes["point instancer (instanced)"]["count"] == n - 1 and notes["point instancer (instanced)"]["note"]
+    instanced = instance_meshes(scene)
 
     copies = minimal_stage(tmp_path / "copies.usda")
     src = UsdGeom.Xform.Define(copies, "/Src")
@@ -247,7 +251,7 @@ def test_blend_shape_applied_before_skinning_at_frame_zero(tmp_path):
     assert "blend shapes" in {a["kind"] for a in scene.approximations}
 
 
-def test_moving_instances_are_one_mesh_each(tmp_path):
+def test_moving_instances_get_a_table_per_frame(tmp_path):
     stage = minimal_stage(tmp_path / "pi.usda")
     stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
     pi = UsdGeom.PointInstancer.Define(stage, "/World/Scatter")
@@ -257,7 +261,26 @@ def test_moving_instances_are_one_mesh_each(tmp_path):
     pi.GetPositionsAttr().Set([(0, 0, 0), (1, 0, 0)], 0)
     pi.GetPositionsAttr().Set([(0, 1, 0), (1, 0, 0)], 1)
     scene = load_scene(save(stage))
-    moving = {m.path: m for m in scene.meshes if m.path.startswith("/World/Scatter")}
-    assert set(moving) == {"/World/Scatter/Protos/Geo#0", "/World/Scatter/Protos/Geo#1"}
-    assert [moving["/World/Scatter/Protos/Geo#0"].to_world[f][1, 3] for f in (0, 1)] == [0, 1]
-    assert moving["/World/Scatter/Protos/Geo#0"].animated and not moving["/World/Scatter/Protos/Geo#1"].animated
+    still, moving = scene.instances  # instance 1 holds still: a one-frame table; 0 moves
+    assert still.to_world.shape == (1, 1, 4, 4) and still.to_world[0, 0, 0, 3] == 1 and not still.animated
+    assert moving.to_world.shape == (2, 1, 4, 4) and moving.animated and scene.animated
+    assert [moving.to_world[f, 0, 1, 3] for f in (0, 1)] == [0, 1]
+
+
+def test_emissive_prototypes_stay_copies(tmp_path):
+    """Every emissive world triangle is its own emitter record: emissive prototypes are copied."""
+    stage = minimal_stage(tmp_path / "pi.usda")
+    pi = UsdGeom.PointInstancer.Define(stage, "/World/Scatter")
+    _leaf(stage, "/World/Scatter/Protos/Lamp/Geo")
+    _leaf(stage, "/World/Scatter/Protos/Leaf/Geo")
+    bind_preview_surface(stage, "/World/Scatter/Protos/Lamp/Geo", emissive=(2, 2, 2))
+    pi.GetPrototypesRel().SetTargets(["/World/Scatter/Protos/Lamp", "/World/Scatter/Protos/Leaf"])
+    pi.GetProtoIndicesAttr().Set([0, 1, 1, 0])
+    pi.GetPositionsAttr().Set([(0, 0, 0), (1, 0, 0), (2, 0, 0), (3, 0, 0)])
+    scene = load_scene(save(stage))
+    (lamps,) = [m for m in scene.meshes if m.path.startswith("/World/Scatter")]
+    assert lamps.path == "/World/Scatter/Protos/Lamp/Geo#instances" and len(lamps.indices) == 2 * 2
+    assert [m.path for m in scene.prototypes] == ["/World/Scatter/Protos/Leaf/Geo"]
+    assert scene.instance_count == 2
+    notes = {a["kind"]: a["count"] for a in scene.approximations}
+    assert notes["point instancer (copied)"] == 2 and notes["point instancer (instanced)"] == 2

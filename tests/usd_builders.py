@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender, UsdShade
+import numpy as np
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender, UsdShade, Vt
 
 
 def minimal_stage(path, *, camera=True, up="Y", mpu=1.0, resolution=(160, 120)) -> Usd.Stage:
@@ -46,3 +47,59 @@ def bind_preview_surface(stage, prim_path, diffuse=None, emissive=None) -> UsdSh
 def save(stage) -> str:
     stage.GetRootLayer().Save()
     return stage.GetRootLayer().realPath
+
+
+BOX_POINTS = [(x, y, z) for z in (-1, 1) for y in (0, 2) for x in (-1, 1)]  # unit box on y = 0
+BOX_FACES = [0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5]  # 6 quads, outward
+
+
+def _box(stage, path, half: float):
+    """A box of half-width `half` standing on y = 0, a colour per vertex (corner albedo)."""
+    box = UsdGeom.Mesh.Define(stage, path)
+    box.GetPointsAttr().Set([(half * x, half * y, half * z) for x, y, z in BOX_POINTS])
+    box.GetFaceVertexCountsAttr().Set([4] * 6)
+    box.GetFaceVertexIndicesAttr().Set(BOX_FACES)
+    box.GetSubdivisionSchemeAttr().Set("none")
+    colours = [(0.2 + 0.6 * (i & 1), 0.2 + 0.3 * ((i >> 1) & 1), 0.9 - 0.5 * (i >> 2)) for i in range(8)]
+    box.CreateDisplayColorPrimvar(UsdGeom.Tokens.vertex).Set([Gf.Vec3f(*c) for c in colours])
+    return box
+
+
+def scattered_boxes(path, positions, *, instanced: bool, half=0.1, moved=None, yaw_deg=None, resolution=(48, 36)):
+    """The minimal stage plus boxes at `positions` ((N, 3) numpy): one PointInstancer of one box
+    prototype (instanced) or the same boxes as separate meshes with the same transforms (not
+    instanced), the reference an instancer must match. moved: positions at time code 1 (the
+    stage then has frames 0 and 1); yaw_deg: (N,) turns about +Y, exact in half precision
+    (multiples of 90 degrees), so both forms place the boxes to float rounding."""
+    stage = minimal_stage(path, resolution=resolution)
+    n = len(positions)
+    if moved is not None:
+        stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
+    quats = None
+    if yaw_deg is not None:
+        half_turn = np.radians(np.asarray(yaw_deg, float)) / 2
+        quats = [Gf.Quath(float(c), 0.0, float(s), 0.0) for c, s in zip(np.cos(half_turn), np.sin(half_turn))]
+    if instanced:
+        pi = UsdGeom.PointInstancer.Define(stage, "/World/Scatter")
+        _box(stage, "/World/Scatter/Protos/Box", half)
+        pi.GetPrototypesRel().SetTargets(["/World/Scatter/Protos/Box"])
+        pi.GetProtoIndicesAttr().Set(Vt.IntArray.FromNumpy(np.zeros(n, np.int32)))
+        if moved is None:
+            pi.GetPositionsAttr().Set(Vt.Vec3fArray.FromNumpy(np.asarray(positions, np.float32)))
+        else:
+            for t, p in ((0, positions), (1, moved)):
+                pi.GetPositionsAttr().Set(Vt.Vec3fArray.FromNumpy(np.asarray(p, np.float32)), t)
+        if quats is not None:
+            pi.GetOrientationsAttr().Set(quats)
+        return save(stage)
+    for i in range(n):
+        box = _box(stage, f"/World/Box{i}", half)
+        op = box.AddTranslateOp()
+        if moved is None:
+            op.Set(Gf.Vec3d(*map(float, np.float32(positions[i]))))
+        else:
+            for t, p in ((0, positions), (1, moved)):
+                op.Set(Gf.Vec3d(*map(float, np.float32(p[i]))), t)
+        if quats is not None:
+            box.AddOrientOp(UsdGeom.XformOp.PrecisionHalf).Set(quats[i])
+    return save(stage)

@@ -70,7 +70,7 @@ void barycentrics(Vec3 p, Vec3 v0, Vec3 v1, Vec3 v2, float& b1, float& b2) {
 }
 
 Vec3 surfaceAlbedo(const SceneData& scene, int mesh, unsigned prim, float b1, float b2) {
-  const MeshData& m = scene.meshes[mesh];
+  const MeshData& m = scene.objectMesh(size_t(mesh));
   float b0 = 1 - b1 - b2;
   Vec3 base = m.albedo;
   if (!m.cornerAlbedo.empty()) {

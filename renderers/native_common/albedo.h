@@ -16,7 +16,8 @@ Vec3 textureLookup(const TextureData& texture, float u, float v);
 // a hit a rounding error outside does not extrapolate the uvs.
 void barycentrics(Vec3 p, Vec3 v0, Vec3 v1, Vec3 v2, float& b1, float& b2);
 
-// The albedo of triangle `prim` of mesh `mesh` at barycentrics (1 - b1 - b2, b1, b2).
+// The albedo of triangle `prim` of object `mesh` (SceneData::objectMesh: a mesh or an instance
+// of a prototype) at barycentrics (1 - b1 - b2, b1, b2).
 Vec3 surfaceAlbedo(const SceneData& scene, int mesh, unsigned prim, float b1, float b2);
 
 }  // namespace vr

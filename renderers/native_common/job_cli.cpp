@@ -1,5 +1,7 @@
 #include "job_cli.h"
 
+#include "instances.h"
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -130,6 +132,7 @@ int runJobList(const JobArgs& common, const JobProgram& program, const JobRender
   SceneData scene;
   try {
     scene = readScene(common.scene);
+    if (program.instancesAsCopies) expandInstances(scene);
   } catch (const std::exception& e) {
     std::cerr << program.name << ": " << e.what() << "\n";
     return 3;
@@ -220,6 +223,7 @@ int loadJob(const JobArgs& args, const JobProgram& program, SceneData& scene, Re
   settings.params = jobParams(args, program);   // bad parameters first (exit 2), before any file is read
   try {
     scene = readScene(args.scene);
+    if (program.instancesAsCopies) expandInstances(scene);
   } catch (const std::exception& e) {
     std::cerr << program.name << ": " << e.what() << "\n";
     return 3;

@@ -33,6 +33,8 @@ struct JobProgram {
   // True (asked after every flag is read) when the command names no job, e.g. a query of the
   // device: then --scene, --method and --out are not required.
   std::function<bool()> noJob;
+  // The backend does not instance: the scene's instance tables are expanded to copies on load.
+  bool instancesAsCopies = false;
   [[noreturn]] void fail(const std::string& why) const;   // message + usage, exit 2
 };
 

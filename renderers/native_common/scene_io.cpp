@@ -144,7 +144,54 @@ void readMeshAlbedo(const json& m, const Blob& blob, size_t textureCount, MeshDa
   }
 }
 
+// Instance tables: prototype indices in range, one or `frames` matrices per row, no emitters.
+void readInstances(const json& tables, const Blob& blob, SceneData& s) {
+  for (const json& t : tables) {
+    InstanceTable it;
+    it.path = t.value("path", "");
+    const std::string what = "instances " + it.path;
+    it.prototype = blob.get<uint32_t>(t.at("prototype").get<std::string>(), "uint32", 0);
+    for (uint32_t p : it.prototype) {
+      if (p >= s.prototypes.size())
+        throw InterchangeError(what + ": prototype " + std::to_string(p) + " out of range (" +
+                               std::to_string(s.prototypes.size()) + " prototypes)");
+      const Vec3& e = s.prototypes[p].emission;
+      if (e.x > 0 || e.y > 0 || e.z > 0) throw InterchangeError(what + ": an emissive prototype cannot be instanced");
+    }
+    const std::string name = t.at("to_world").get<std::string>();
+    std::vector<long long> shape = blob.shape(name);
+    if (shape.size() != 4 || (shape[0] != 1 && shape[0] != s.frames) || size_t(shape[1]) != it.prototype.size() ||
+        shape[2] != 4 || shape[3] != 4)
+      throw InterchangeError(what + ": to_world must have shape (1 or frames, rows, 4, 4)");
+    it.frames = int(shape[0]);
+    it.toWorld = blob.matrices(name, int(it.frames * it.prototype.size()));
+    if (s.objectCount() + it.prototype.size() > (1u << 31))
+      throw InterchangeError(what + ": more than 2^31 objects");
+    for (uint32_t r = 0; r < it.prototype.size(); ++r) s.instanceRows.emplace_back(uint32_t(s.instances.size()), r);
+    s.instances.push_back(std::move(it));
+  }
+}
+
 }  // namespace
+
+bool InstanceTable::animated() const {
+  const size_t rows = prototype.size();
+  for (size_t i = rows; i < toWorld.size(); ++i)   // frame f's row r against frame 0's
+    if (std::memcmp(&toWorld[i], &toWorld[i % rows], sizeof(Mat4)) != 0) return true;
+  return false;
+}
+
+const MeshData& SceneData::objectMesh(size_t object) const {
+  if (object < meshes.size()) return meshes[object];
+  const auto& [table, row] = instanceRows[object - meshes.size()];
+  return prototypes[instances[table].prototype[row]];
+}
+
+const Mat4& SceneData::objectToWorld(size_t object, int frame) const {
+  if (object < meshes.size()) return meshes[object].toWorld[frame];
+  const auto& [table, row] = instanceRows[object - meshes.size()];
+  return instances[table].at(row, frame);
+}
 
 bool MeshData::animated() const {
   for (const Mat4& m : toWorld)
@@ -203,7 +250,9 @@ SceneData parseScene(const std::string& headerText, std::vector<char> bytes, con
 
     if (h.contains("textures"))
       for (const json& t : h.at("textures")) s.textures.push_back(readTexture(t, blob, s.textures.size()));
-    for (const json& m : h.at("meshes")) {
+    for (const char* list : {"meshes", "prototypes"}) {   // prototypes: optional, the same entries
+    if (!h.contains(list)) continue;
+    for (const json& m : h.at(list)) {
       MeshData md;
       md.path = m.value("path", "");
       auto p = blob.get<float>(m.at("positions").get<std::string>(), "float32", 3);
@@ -220,8 +269,10 @@ SceneData parseScene(const std::string& headerText, std::vector<char> bytes, con
       md.emission = rgb(m.at("emission"), "mesh " + md.path + " emission");
       md.leftHanded = m.value("left_handed", false);
       readMeshAlbedo(m, blob, s.textures.size(), md);
-      s.meshes.push_back(std::move(md));
+      (std::string(list) == "meshes" ? s.meshes : s.prototypes).push_back(std::move(md));
     }
+    }
+    if (h.contains("instances")) readInstances(h.at("instances"), blob, s);
 
     const json& e = h.at("emitters");
     if (integer(e.at("record_floats"), "emitters.record_floats", 0, 1 << 20) != kEmitterFloats)

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "vecmath.h"
@@ -14,7 +15,7 @@ struct InterchangeError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-constexpr int kInterchangeVersion = 2;
+constexpr int kInterchangeVersion = 3;
 constexpr int kEmitterFloats = 32;
 constexpr int kTexelFloats = 8;     // environment texels (pipeline/environment.py)
 
@@ -42,6 +43,19 @@ struct MeshData {
   bool animated() const;
 };
 
+// One instance table (interchange version 3): row r renders prototypes[prototype[r]] placed by
+// toWorld[f * count + r], f the stage frame, or f = 0 at every frame when frames == 1.
+struct InstanceTable {
+  std::string path;                       // the PointInstancer prim
+  int frames = 1;                         // 1 (static) or the scene's frame count
+  std::vector<uint32_t> prototype;        // per row
+  std::vector<Mat4> toWorld;              // frames x rows
+  bool animated() const;
+  const Mat4& at(uint32_t row, int frame) const {
+    return toWorld[size_t(frames == 1 ? 0 : frame) * prototype.size() + row];
+  }
+};
+
 struct CameraData {
   std::string path;
   std::vector<Mat4> toWorld;
@@ -53,6 +67,15 @@ struct SceneData {
   int width = 0, height = 0, frames = 1;
   CameraData camera;
   std::vector<MeshData> meshes;
+  // Instancing (optional): prototypes are placed only by instance rows (their toWorld is the
+  // identity). Objects are numbered meshes first, then the rows of every table in order: a hit
+  // or a shading point names its object (objectMesh, objectToWorld below).
+  std::vector<MeshData> prototypes;
+  std::vector<InstanceTable> instances;
+  std::vector<std::pair<uint32_t, uint32_t>> instanceRows;   // object - meshes.size() -> (table, row)
+  size_t objectCount() const { return meshes.size() + instanceRows.size(); }
+  const MeshData& objectMesh(size_t object) const;
+  const Mat4& objectToWorld(size_t object, int frame) const;
   std::vector<TextureData> textures;
   std::vector<std::vector<float>> emitters;   // per frame: count * kEmitterFloats
   int emitterCount = 0;

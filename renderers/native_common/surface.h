@@ -12,8 +12,8 @@ struct Surface {
   Vec3 albedo;
   Vec3 emission;      // radiance seen by the camera (front face of an emissive mesh)
   float viewDepth = 0;
-  int mesh = -1;
-  Vec3 localPosition; // in the mesh's local space, for object-motion reprojection
+  int mesh = -1;      // the object (SceneData::objectMesh): a mesh, or an instance row after them
+  Vec3 localPosition; // in the object's local space, for object-motion reprojection
 };
 
 }  // namespace vr

@@ -42,9 +42,9 @@ namespace {
 Surface surfaceAt(const SceneData& scene, const Tracer& tracer, const Camera& camera, const std::vector<Mat4>& toLocal,
                   Vec3 dir, const Hit& h) {
   Surface s;
-  const MeshData& mesh = scene.meshes[h.mesh];
-  const auto& w = tracer.worldPositions(h.mesh);
-  Vec3 v0 = w[mesh.indices[3 * h.prim]], v1 = w[mesh.indices[3 * h.prim + 1]], v2 = w[mesh.indices[3 * h.prim + 2]];
+  const MeshData& mesh = scene.objectMesh(size_t(h.mesh));
+  Vec3 v0, v1, v2;
+  tracer.triangle(h, v0, v1, v2);
   Vec3 front = normalize(cross(v1 - v0, v2 - v0));
   if (mesh.leftHanded) front = -front;
   if (length(front) == 0) return s;   // degenerate triangle: no defined normal, not shaded
@@ -72,7 +72,7 @@ GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera
   g.surfaces.assign(size_t(g.width) * g.height, Surface());
   Vec3 origin = camera.origin();
   std::vector<Mat4> toLocal;
-  for (const MeshData& m : scene.meshes) toLocal.push_back(inverseAffine(m.toWorld[frame]));
+  for (size_t o = 0; o < scene.objectCount(); ++o) toLocal.push_back(inverseAffine(scene.objectToWorld(o, frame)));
   const bool packets = !scalarPasses();
 #pragma omp parallel for schedule(dynamic, 4)
   for (int y = 0; y < g.height; ++y) {

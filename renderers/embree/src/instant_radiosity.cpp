@@ -64,9 +64,8 @@ EmitterSet frameEmitters(const SceneData& scene, int frame, const Tracer& tracer
     ++rays;
     Hit h = tracer.intersect(origin + normal * rayEpsilon(origin), dir, 0.0f, 1e30f);
     if (!h.valid) continue;
-    const MeshData& mesh = scene.meshes[h.mesh];
-    const auto& w = tracer.worldPositions(h.mesh);
-    Vec3 v0 = w[mesh.indices[3 * h.prim]], v1 = w[mesh.indices[3 * h.prim + 1]], v2 = w[mesh.indices[3 * h.prim + 2]];
+    Vec3 v0, v1, v2;
+    tracer.triangle(h, v0, v1, v2);
     Vec3 n = normalize(cross(v1 - v0, v2 - v0));
     if (length(n) == 0) continue;
     if (dot(n, dir) > 0) n = -n;   // face the incoming path

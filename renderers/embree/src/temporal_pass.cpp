@@ -16,7 +16,7 @@ namespace {
 bool reproject(const PassContext& ctx, const PreviousFrame& prev, const Surface& s, int& qx, int& qy) {
   const TemporalParams& P = ctx.params.temporal;
   const FrameContext& pf = *prev.context;
-  Vec3 xPrev = ctx.scene.meshes[s.mesh].toWorld[prev.stageFrame].point(s.localPosition);
+  Vec3 xPrev = ctx.scene.objectToWorld(size_t(s.mesh), prev.stageFrame).point(s.localPosition);
   float ppx, ppy, depth;
   if (!pf.camera.project(xPrev, ppx, ppy, depth)) return false;
   qx = int(std::floor(ppx));
