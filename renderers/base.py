@@ -76,6 +76,9 @@ class Renderer:
     name: str = ""
     methods: tuple[str, ...] = ()
     features: frozenset[str] = frozenset()  # scene features it can render (see pipeline.plan)
+    # PointInstancer tables (Scene.instances): "instanced" (one acceleration structure per
+    # prototype, placed per instance) or "copies" (expanded on load; the same image, recorded).
+    instancing: str = "copies"
 
     def version(self) -> str:
         raise NotImplementedError

@@ -177,6 +177,12 @@ class NativeBinaryRenderer(Renderer):
             job, _ = pending.pop(key)
             yield job, RenderError(f"{self.name} {job.method} on {job.scene}: {why}")
 
+    def _instancing_notes(self, header: dict) -> list[dict]:
+        from pipeline.instances import copies_note, header_tables
+
+        note = None if self.instancing == "instanced" else copies_note(self.name, header_tables(header))
+        return [note] if note else []
+
     def _finish(self, job: Job, params: dict, header: dict) -> RenderResult:
         out = Path(job.out)
         record_path = out / "render.json"
@@ -190,7 +196,7 @@ class NativeBinaryRenderer(Renderer):
             scene=str(job.scene),
             git_revision=git_revision(),
             scene_hash=header["scene_hash"],
-            approximations=header.get("approximations", []),
+            approximations=header.get("approximations", []) + self._instancing_notes(header),
         )
         record_path.write_text(json.dumps(record, indent=1))
         return RenderResult(out, [out / f for f in record["frame_files"]], record)

@@ -52,8 +52,16 @@ def _list(args) -> int:
     return status
 
 
+def _backend_instancing() -> dict[str, str]:
+    """Each installed backend's Renderer.instancing ("instanced" or "copies")."""
+    from renderers.registry import load_all
+
+    return {name: r.instancing for name, r in load_all().items() if not isinstance(r, Exception)}
+
+
 def _check(args) -> int:
     from ..approximations import format_all
+    from ..instances import instancing_summary
     from ..scene_check import check_scene
     from ..scenes_index import resolve
 
@@ -76,6 +84,9 @@ def _check(args) -> int:
                 "lights": len(scene.lights),
                 "resolution": list(scene.resolution),
                 "approximations": scene.approximations,
+                "instances": scene.instance_count,
+                "prototypes": len(scene.prototypes),
+                "instancing": _backend_instancing() if scene.instances else {},
             }
         )
         if not args.json:
@@ -85,6 +96,8 @@ def _check(args) -> int:
             )
             for line in format_all(scene.approximations):
                 print(f"     {line}")
+            if scene.instances:
+                print(f"     {instancing_summary(scene, _backend_instancing())}")
     if args.json:
         print(json.dumps(rows, indent=1))
     sys.stdout.flush()

@@ -15,3 +15,4 @@ class EmbreeRenderer(NativeBinaryRenderer):
     build_folder = "embree"
     env_override = "VISREUSE_EMBREE_BIN"
     features = FEATURES
+    instancing = "instanced"  # one RTCScene per prototype, an instance geometry per row

@@ -53,6 +53,7 @@ class MitsubaRenderer(Renderer):
     name = "mitsuba"
     methods = METHODS
     features = FEATURES
+    instancing = "copies"  # expanded in Python on load (pipeline.instances.expand_instances)
 
     def _env(self):
         from .env import load
@@ -138,8 +139,8 @@ class MitsubaRenderer(Renderer):
             job=job.to_json(),
             scene=str(job.scene),
             git_revision=git_revision(),
-            scene_hash=scene_hash(scene),
-            approximations=scene.approximations,
+            scene_hash=scene_hash(session.loaded_scene(job)),
+            approximations=scene.approximations + _instancing_notes(session.loaded_scene(job)),
         )
         (out / "render.json").write_text(json.dumps(record, indent=1))
         return RenderResult(out, [out / f for f in record["frame_files"]], record)
@@ -157,21 +158,38 @@ class MitsubaRenderer(Renderer):
                 yield job, e
 
 
+def _instancing_notes(scene: Scene) -> list[dict]:
+    from pipeline.instances import copies_note, scene_tables
+
+    note = copies_note("mitsuba", scene_tables(scene))
+    return [note] if note else []
+
+
 class Session:
     """Scenes and their SceneResources by (scene file or interchange, resolution), kept across
     the jobs of one render_many call."""
 
     def __init__(self):
         self.scenes: dict = {}
+        self.loaded: dict = {}
 
     def scene(self, job: Job):
         key = (job.interchange or job.scene, tuple(job.resolution) if job.resolution else None)
         if key not in self.scenes:
+            from pipeline.instances import expand_instances
+
             from .passes import SceneResources
 
-            scene = load_job_scene(job)
+            loaded = load_job_scene(job)
+            # Mitsuba renders instance tables as copies (recorded in render.json): the same image.
+            scene = expand_instances(loaded)
             self.scenes[key] = (scene, SceneResources(scene))
+            self.loaded[key] = loaded
         return self.scenes[key]
+
+    def loaded_scene(self, job: Job) -> Scene:
+        """The job's scene as loaded (instance tables not expanded): what its hash and notes name."""
+        return self.loaded[(job.interchange or job.scene, tuple(job.resolution) if job.resolution else None)]
 
 
 def load_job_scene(job: Job) -> Scene:

@@ -29,6 +29,7 @@ class VulkanRenderer(NativeBinaryRenderer):
     build_folder = "vulkan"
     env_override = "VISREUSE_VULKAN_BIN"
     features = FEATURES
+    instancing = "copies"  # both traversals (bvh-compute, ray-query) expand instance tables on load
     device_env = "VISREUSE_VULKAN_DEVICE"  # optional: --device INDEX|NAME-substring
     validate_env = "VISREUSE_VULKAN_VALIDATE"  # "1": run with the Khronos validation layer
     traversal_env = "VISREUSE_VULKAN_TRAVERSAL"  # optional: auto (default), bvh-compute, ray-query
