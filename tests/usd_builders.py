@@ -70,7 +70,7 @@ def scattered_boxes(path, positions, *, instanced: bool, half=0.1, moved=None, y
     prototype (instanced) or the same boxes as separate meshes with the same transforms (not
     instanced), the reference an instancer must match. moved: positions at time code 1 (the
     stage then has frames 0 and 1); yaw_deg: (N,) turns about +Y, exact in half precision
-    (multiples of 90 degrees), so both forms place the boxes to float rounding."""
+    (multiples of 180 degrees), so both forms place the boxes to float rounding."""
     stage = minimal_stage(path, resolution=resolution)
     UsdLux.RectLight(stage.GetPrimAtPath("/World/Light")).GetIntensityAttr().Set(40.0)
     n = len(positions)

@@ -1,0 +1,153 @@
+"""PointInstancer prototypes instanced, not copied (Scene.prototypes + Scene.instances, the
+interchange's `prototypes` and `instances`): Embree instances them (an RTCScene per prototype),
+Vulkan and Mitsuba expand them to copies on load; every backend renders the image the same boxes
+give as separate meshes, moving instances included, and 100k instances load and render."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+from command_line import run_command
+from render_helpers import require
+from usd_builders import scattered_boxes
+
+from pipeline import interchange
+from pipeline.instances import expand_instances
+from pipeline.metrics.images import read_exr
+from pipeline.usd_loader import load_scene
+from renderers.base import Job
+from renderers.registry import get
+
+RAY_QUERY = "vulkan-ray-query"
+BACKENDS = ["embree", "vulkan", RAY_QUERY, "mitsuba"]
+
+
+@pytest.fixture
+def backend_env(monkeypatch):
+    def use(backend: str) -> str:
+        if backend == RAY_QUERY:
+            from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD
+
+            monkeypatch.setenv("VK_ICD_FILENAMES", str(RAY_QUERY_LAVAPIPE_ICD))
+            monkeypatch.setenv("VISREUSE_VULKAN_TRAVERSAL", "ray-query")
+            return "vulkan"
+        return backend
+
+    return use
+
+
+def _boxes(tmp_path, n=12, seed=1, moving=True):
+    """The same boxes as a PointInstancer and as separate meshes (half of them turned by 180
+    degrees, exact in half precision), moving up by 5 cm between the two frames."""
+    rng = np.random.default_rng(seed)
+    positions = np.c_[rng.uniform(-0.8, 0.8, n), np.zeros(n), rng.uniform(-0.8, 0.8, n)]
+    moved = positions + [0, 0.05, 0] if moving else None
+    yaw = 180 * rng.integers(0, 2, n)
+    return tuple(
+        scattered_boxes(tmp_path / f"{kind}.usda", positions, instanced=kind == "instanced", moved=moved, yaw_deg=yaw)
+        for kind in ("instanced", "copies")
+    )
+
+
+def _render(name: str, scene: str, method: str, out, frames=2, spp=16, seed=3):
+    frames = 1 if method == "reference" else frames
+    job = Job(scene=scene, backend=name, method=method, out=str(out), frames=frames, spp=spp, seed=seed)
+    return get(name).render(job)
+
+
+def test_the_loader_stores_each_prototype_once(tmp_path):
+    instanced, copies = _boxes(tmp_path)
+    scene = load_scene(instanced)
+    assert [m.path for m in scene.meshes] == ["/World/Floor"]
+    assert [m.path for m in scene.prototypes] == ["/World/Scatter/Protos/Box"]
+    assert scene.prototypes[0].corner_albedo is not None  # displayColor per vertex, kept
+    (table,) = scene.instances
+    assert table.to_world.shape == (2, 12, 4, 4) and table.animated and scene.animated
+    # expanded, it is the scene of separate meshes: the same world triangles, frame by frame
+    separate = sorted(load_scene(copies).meshes[1:], key=lambda m: tuple(m.to_world[0, :3, 3]))
+    expanded = sorted(expand_instances(scene).meshes[1:], key=lambda m: tuple(m.to_world[0, :3, 3]))
+    for a, b in zip(separate, expanded, strict=True):
+        np.testing.assert_allclose(a.to_world, b.to_world, atol=1e-6)
+        np.testing.assert_array_equal(a.positions, b.positions)
+        np.testing.assert_array_equal(a.corner_albedo, b.corner_albedo)
+
+
+def test_interchange_round_trips_prototypes_and_instances(tmp_path):
+    scene = load_scene(_boxes(tmp_path)[0])
+    header = interchange.write(scene, tmp_path / "ic")
+    assert header["version"] == 3 and len(header["prototypes"]) == 1
+    assert header["buffers"][header["instances"][0]["to_world"]]["shape"] == [2, 12, 4, 4]
+    back = interchange.read(tmp_path / "ic")
+    np.testing.assert_array_equal(back.instances[0].prototype, scene.instances[0].prototype)
+    np.testing.assert_array_equal(back.instances[0].to_world, scene.instances[0].to_world)
+    np.testing.assert_array_equal(back.prototypes[0].corner_albedo, scene.prototypes[0].corner_albedo)
+    assert interchange.scene_hash(back) == header["scene_hash"]
+
+
+def test_the_native_reader_names_a_bad_instance_table(tmp_path):
+    scene = load_scene(_boxes(tmp_path)[0])
+    folder = tmp_path / "ic"
+    header = interchange.write(scene, folder)
+    header["instances"][0]["to_world"] = header["prototypes"][0]["to_world"]  # (2, 4, 4): no rows axis
+    (folder / "scene.json").write_text(json.dumps(header))
+    p = subprocess.run(
+        [str(require("embree").binary()), "--scene", str(folder), "--method", "reference", "--out", str(tmp_path / "o")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert p.returncode == 3 and "instances /World/Scatter: to_world must have shape" in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("method", ["restir", "reference"])
+def test_instanced_and_copied_boxes_give_the_same_image(tmp_path, backend, backend_env, method):
+    """The same seed on the same geometry gives the same random numbers: the images agree to
+    float rounding. The instance transform (USD's PointInstancer maths) and the copies' xform ops
+    (XformCache) differ in the last bits, and Embree traverses an instance in its object space, so
+    a hit point moves by ~1e-7 relative; that changes a pixel only where a shadow ray grazes an
+    edge (observed: 1-2 of 1728 pixels, by < 3e-4). Pinned: the image means agree to 1e-4
+    relative, and at most 1% of the pixels differ by more than 1e-4 (a lit pixel is ~0.01-0.1)."""
+    name = backend_env(backend)
+    instanced, copies = _boxes(tmp_path)
+    a = _render(name, instanced, method, tmp_path / "a")
+    b = _render(name, copies, method, tmp_path / "b")
+    assert backend != RAY_QUERY or a.record["traversal"] == "ray-query"
+    for fa, fb in zip(a.frames, b.frames, strict=True):
+        x, y = read_exr(fa).rgb.astype(np.float64), read_exr(fb).rgb.astype(np.float64)
+        assert x.mean() > 1e-3  # the boxes are lit
+        assert abs(x.mean() - y.mean()) <= 1e-4 * y.mean()
+        assert (np.abs(x - y) > 1e-4).mean() <= 0.01
+    kinds = {r["kind"] for r in a.record["approximations"]}
+    assert "point instancer (instanced)" in kinds
+    assert (f"{name}: instances expanded to copies" in kinds) == (get(name).instancing == "copies")
+
+
+def test_scenes_check_lists_what_each_backend_instances(tmp_path, capsys):
+    instanced, _ = _boxes(tmp_path, moving=False)
+    assert run_command("scenes", "check", instanced) == 0
+    out = capsys.readouterr().out
+    assert "note: point instancer (instanced) x12 (/World/Scatter)" in out
+    assert (
+        "instancing: 12 instance(s) of 1 prototype mesh(es) in 1 table(s): embree instanced; mitsuba, vulkan copies"
+        in out
+    )
+
+
+def test_a_hundred_thousand_instances_load_as_one_prototype(tmp_path):
+    """No per-instance Python: 100k rows are one (1, 100000, 4, 4) table and one prototype, and
+    the interchange holds the prototype once (its scene.bin is the table plus a few KB)."""
+    n = 100_000
+    rng = np.random.default_rng(5)
+    path = scattered_boxes(tmp_path / "many.usda", np.c_[rng.uniform(-1, 1, n), np.zeros(n), rng.uniform(-1, 1, n)],
+                           instanced=True, half=0.002)
+    scene = load_scene(path)
+    assert len(scene.prototypes) == 1 and len(scene.meshes) == 1
+    (table,) = scene.instances
+    assert table.to_world.shape == (1, n, 4, 4)
+    interchange.write(scene, tmp_path / "ic")
+    table_bytes = n * 16 * 8 + n * 4
+    assert (tmp_path / "ic" / "scene.bin").stat().st_size < table_bytes + 100_000
