@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 import pytest
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender, Vt
 
 from pipeline.metrics.images import luminance, read_exr
 from renderers.base import Job
@@ -304,3 +304,53 @@ def test_the_cone_that_just_misses_would_light_the_floor_a_little_wider(tmp_path
         )
         means[cone] = read_exr(render("embree", scene, "reference", tmp_path / f"r{cone}", spp=4).frames[0]).rgb.max()
     assert means[13.9] == 0 and means[14.2] > 0
+
+
+# Mitsuba expands instance tables to copies in Python (100k shapes), out of this suite's time;
+# the native backends load the table as it is (Embree instances it, Vulkan copies in C++).
+NATIVE = [b for b in BACKENDS if b != "mitsuba"]
+
+
+@pytest.mark.parametrize("backend", NATIVE)
+def test_a_hundred_thousand_instances(tmp_path, backend):
+    """A PointInstancer of 100k small boxes on the floor (sub-pixel: 4 mm boxes 6 mm apart),
+    every method: finite, bounded by the reference as the hard cases are, and restir (unbiased)
+    unbiased: r_s = sum lum(seed s) / sum lum(reference) - 1 over 6 seeds against 0, with
+    se^2 = var(r) / n + var(e), var(e) the reference's own (its var channel), at ALPHA 0.01."""
+    from pipeline.analysis.significance import one_sample
+    from pipeline.rec709 import REC709
+
+    def add(stage):
+        n = 100_000
+        rng = np.random.default_rng(7)
+        pi = UsdGeom.PointInstancer.Define(stage, "/World/Scatter")
+        grey = author.material(stage, "w", (0.8, 0.8, 0.8))
+        author.boxes(stage, "/World/Scatter/Protos/Box", [((0, 0.002, 0), (0.004, 0.004, 0.004), 0)], grey)
+        pi.GetPrototypesRel().SetTargets(["/World/Scatter/Protos/Box"])
+        pi.GetProtoIndicesAttr().Set(Vt.IntArray.FromNumpy(np.zeros(n, np.int32)))
+        pts = np.c_[rng.uniform(-1.9, 1.9, n), np.zeros(n), rng.uniform(-1.9, 1.9, n)].astype(np.float32)
+        pi.GetPositionsAttr().Set(Vt.Vec3fArray.FromNumpy(pts))
+        author.rect_light(stage, "/World/L", (0, 1.5, 0), (0, -1, 0), 1, 1, 10)
+
+    scene = build(tmp_path, "instances", add)
+    jobs = [
+        Job(scene=scene, backend=plugin(backend).name, method=m, out=str(tmp_path / f"{m}-{s}"), seed=s,
+            frames=1 if m == "reference" else 2, spp=256)
+        for m, s in [("reference", 99)] + [(m, 0) for m in METHODS if m != "reference"]
+        + [("restir", s) for s in range(1, 6)]
+    ]
+    results = {(j.method, j.seed): r for j, r in plugin(backend).render_many(jobs)}
+    for key, result in results.items():
+        assert not isinstance(result, Exception), f"{key}: {result}"
+        assert backend != RAY_QUERY or result.record["traversal"] == "ray-query"
+        assert_finite(result)
+    ref = read_exr(results["reference", 99].frames[0])
+    total = float(luminance(ref.rgb.astype(np.float64)).sum())
+    assert total > 0
+    for (method, seed), result in results.items():
+        mean = read_exr(result.frames[-1]).rgb.mean()
+        assert 0.25 * ref.rgb.mean() < mean < 4 * ref.rgb.mean(), f"{method}: mean {mean} vs reference {ref.rgb.mean()}"
+    r = {s: float(luminance(read_exr(results["restir", s].frames[-1]).rgb.astype(np.float64)).sum()) / total - 1
+         for s in range(6)}
+    d = one_sample(r).with_common_error((ref.var.astype(np.float64) @ REC709**2).sum() / total**2)
+    assert d.p >= 0.01, f"restir biased on 100k instances: mean r {d.mean:+.4f} +- {d.stderr:.4f} (p {d.p:.2g})"

@@ -6,7 +6,8 @@
 namespace vr {
 
 // Appends one mesh per instance row (its prototype's arrays copied, its row's transform per
-// frame) after scene.meshes, table by table, and empties prototypes, instances, instanceRows.
+// frame, MeshData::prototype naming its prototype so that a traversal can share its geometry)
+// after scene.meshes, table by table, and empties prototypes, instances, instanceRows.
 void expandInstances(SceneData& scene);
 
 }  // namespace vr

@@ -40,6 +40,7 @@ struct MeshData {
   std::vector<float> cornerAlbedo;        // 9 per triangle: RGB of its 3 corners
   std::vector<float> uvs;                 // 6 per triangle: uv of its 3 corners
   int albedoTexture = -1;                 // index into SceneData::textures
+  int prototype = -1;                     // a copy made by expandInstances: its prototype (shared geometry)
   bool animated() const;
 };
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 #include <string>
+#include <unordered_map>
 
 namespace vr {
 namespace {
@@ -45,29 +46,39 @@ SceneAccel::SceneAccel(VulkanContext& vk, const SceneData& scene) : vk_(vk) {
   address_ = deviceFunction<PFN_vkGetAccelerationStructureDeviceAddressKHR>(d, "vkGetAccelerationStructureDeviceAddressKHR");
 
   // Local-space triangles of every mesh, in the order of triangleArray (mesh, then primitive).
-  uint32_t total = 0;
+  // Copies of one prototype share the bottom level of the first of them.
+  uint32_t total = 0, local = 0;
+  std::unordered_map<int, size_t> bottomOfPrototype;
   for (size_t m = 0; m < scene.meshes.size(); ++m) {
     uint32_t n = uint32_t(scene.meshes[m].indices.size() / 3);
     if (n > 0) {
-      Bottom b;
-      b.mesh = int(m);
-      b.firstTriangle = total;
-      b.triangles = n;
-      bottoms_.push_back(std::move(b));
+      const int proto = scene.meshes[m].prototype;
+      auto shared = proto >= 0 ? bottomOfPrototype.find(proto) : bottomOfPrototype.end();
+      size_t bottom = shared != bottomOfPrototype.end() ? shared->second : bottoms_.size();
+      if (bottom == bottoms_.size()) {
+        Bottom b;
+        b.mesh = int(m);
+        b.localFirst = local;
+        b.triangles = n;
+        local += n;
+        bottoms_.push_back(std::move(b));
+        if (proto >= 0) bottomOfPrototype[proto] = bottom;
+      }
+      tops_.push_back({int(m), total, bottom});
     }
     total += n;
   }
   if (total > kMaxCustomIndex)
     throw VulkanError("--traversal ray-query: " + std::to_string(total) + " triangles exceed the 2^24 instance index "
                       "range (--traversal bvh-compute has no such limit)");
-  localTriangles_ = vk.createBuffer(std::max<VkDeviceSize>(total, 1) * kTriangleBytes, kBuildInput, true);
+  localTriangles_ = vk.createBuffer(std::max<VkDeviceSize>(local, 1) * kTriangleBytes, kBuildInput, true);
   float* out = static_cast<float*>(localTriangles_.mapped);
   for (const Bottom& b : bottoms_) {
     const MeshData& m = scene.meshes[b.mesh];
     for (uint32_t t = 0; t < b.triangles; ++t)
       for (int k = 0; k < 3; ++k) {
         const Vec3& p = m.positions[m.indices[3 * t + k]];
-        float* v = out + (size_t(b.firstTriangle + t) * 3 + k) * 4;
+        float* v = out + (size_t(b.localFirst + t) * 3 + k) * 4;
         v[0] = p.x; v[1] = p.y; v[2] = p.z; v[3] = 0.0f;
       }
   }
@@ -94,10 +105,10 @@ SceneAccel::SceneAccel(VulkanContext& vk, const SceneData& scene) : vk_(vk) {
                                       b.storage, b.handle);
     scratch = alignUp(scratch + need, vk.scratchAlignment);
   }
-  instances_ = vk.createBuffer(std::max<size_t>(bottoms_.size(), 1) * sizeof(VkAccelerationStructureInstanceKHR),
+  instances_ = vk.createBuffer(std::max<size_t>(tops_.size(), 1) * sizeof(VkAccelerationStructureInstanceKHR),
                                kBuildInput, true);
   VkDeviceSize tlasScratch = makeStructure(VK_ACCELERATION_STRUCTURE_TYPE_TOP_LEVEL_KHR, topGeometry(),
-                                           uint32_t(bottoms_.size()), tlasStorage_, tlas_);
+                                           uint32_t(tops_.size()), tlasStorage_, tlas_);
   scratch_ = vk.createBuffer(std::max(scratch, tlasScratch) + vk.scratchAlignment,
                              VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT, false);
 }
@@ -113,17 +124,17 @@ SceneAccel::~SceneAccel() {
 
 void SceneAccel::setFrame(const SceneData& scene, int frame) {
   auto* inst = static_cast<VkAccelerationStructureInstanceKHR*>(instances_.mapped);
-  for (size_t i = 0; i < bottoms_.size(); ++i) {
-    const Bottom& b = bottoms_[i];
-    const Mat4& xf = scene.meshes[b.mesh].toWorld[frame];
+  for (size_t i = 0; i < tops_.size(); ++i) {
+    const Top& top = tops_[i];
+    const Mat4& xf = scene.meshes[top.mesh].toWorld[frame];
     VkAccelerationStructureInstanceKHR x{};
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 4; ++c) x.transform.matrix[r][c] = float(xf.m[r][c]);   // row-major 3x4, column vectors
-    x.instanceCustomIndex = b.firstTriangle;
+    x.instanceCustomIndex = top.firstTriangle;
     x.mask = 0xFF;
     x.flags = VK_GEOMETRY_INSTANCE_TRIANGLE_FACING_CULL_DISABLE_BIT_KHR | VK_GEOMETRY_INSTANCE_FORCE_OPAQUE_BIT_KHR;
     VkAccelerationStructureDeviceAddressInfoKHR ai{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_DEVICE_ADDRESS_INFO_KHR};
-    ai.accelerationStructure = b.handle;
+    ai.accelerationStructure = bottoms_[top.bottom].handle;
     x.accelerationStructureReference = address_(vk_.device, &ai);
     inst[i] = x;
   }
@@ -136,7 +147,7 @@ VkAccelerationStructureGeometryKHR SceneAccel::bottomGeometry(const Bottom& b) c
   auto& t = g.geometry.triangles;
   t.sType = VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_GEOMETRY_TRIANGLES_DATA_KHR;
   t.vertexFormat = VK_FORMAT_R32G32B32_SFLOAT;
-  t.vertexData.deviceAddress = vk_.address(localTriangles_) + b.firstTriangle * kTriangleBytes;
+  t.vertexData.deviceAddress = vk_.address(localTriangles_) + b.localFirst * kTriangleBytes;
   t.vertexStride = 16;
   t.maxVertex = 3 * b.triangles - 1;
   t.indexType = VK_INDEX_TYPE_NONE_KHR;
@@ -193,7 +204,7 @@ void SceneAccel::recordBuild(VkCommandBuffer cmd) {
   VkAccelerationStructureBuildGeometryInfoKHR info = buildInfo(VK_ACCELERATION_STRUCTURE_TYPE_TOP_LEVEL_KHR, &g);
   info.dstAccelerationStructure = tlas_;
   info.scratchData.deviceAddress = scratchAddress(0);
-  VkAccelerationStructureBuildRangeInfoKHR range{uint32_t(bottoms_.size()), 0, 0, 0};
+  VkAccelerationStructureBuildRangeInfoKHR range{uint32_t(tops_.size()), 0, 0, 0};
   const VkAccelerationStructureBuildRangeInfoKHR* rangePointer = &range;
   build_(cmd, 1, &info, &rangePointer);
   barrier(kBuild, VK_ACCESS_ACCELERATION_STRUCTURE_WRITE_BIT_KHR, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,

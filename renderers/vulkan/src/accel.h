@@ -5,6 +5,8 @@
 // the mesh's first triangle in the frame's world-space triangle array (src/bvh.h
 // triangleArray: mesh order), so custom index + primitive index is the array index the shaders
 // share with the bvh-compute traversal.
+// Copies of one PointInstancer prototype (MeshData::prototype, src/main.cpp expands instance
+// tables) share one bottom level: a bottom level per prototype, a top-level instance per copy.
 #pragma once
 #include <vector>
 
@@ -29,14 +31,20 @@ class SceneAccel {
 
  private:
   struct Bottom {
-    int mesh = 0;
-    uint32_t firstTriangle = 0, triangles = 0;
+    int mesh = 0;                     // the first mesh of this geometry
+    uint32_t localFirst = 0, triangles = 0;   // its triangles in localTriangles_
     Buffer storage;
     VkAccelerationStructureKHR handle = VK_NULL_HANDLE;
     VkDeviceSize scratchOffset = 0;
   };
   VulkanContext& vk_;
+  struct Top {                        // a top-level instance: one per mesh with triangles
+    int mesh = 0;
+    uint32_t firstTriangle = 0;       // the custom index: the mesh's first world-array triangle
+    size_t bottom = 0;
+  };
   std::vector<Bottom> bottoms_;
+  std::vector<Top> tops_;
   Buffer localTriangles_, instances_, tlasStorage_, scratch_;
   VkAccelerationStructureKHR tlas_ = VK_NULL_HANDLE;
   bool bottomsBuilt_ = false;
