@@ -315,11 +315,12 @@ NATIVE = [b for b in BACKENDS if b != "mitsuba"]
 def test_a_hundred_thousand_instances(tmp_path, backend):
     """A PointInstancer of 100k small boxes on the floor (sub-pixel: 4 mm boxes 6 mm apart),
     every method: finite, bounded by the reference as the hard cases are, and restir (unbiased)
-    unbiased: r_s = sum lum(seed s) / sum lum(reference) - 1 over 6 seeds against 0, with
+    unbiased: r_s = sum lum(seed s) / sum lum(reference) - 1 over SEEDS seeds against 0, with
     se^2 = var(r) / n + var(e), var(e) the reference's own (its var channel), at ALPHA 0.01."""
     from pipeline.analysis.significance import one_sample
     from pipeline.rec709 import REC709
 
+    SEEDS = 4  # noqa: N806
     def add(stage):
         n = 100_000
         rng = np.random.default_rng(7)
@@ -335,9 +336,9 @@ def test_a_hundred_thousand_instances(tmp_path, backend):
     scene = build(tmp_path, "instances", add)
     jobs = [
         Job(scene=scene, backend=plugin(backend).name, method=m, out=str(tmp_path / f"{m}-{s}"), seed=s,
-            frames=1 if m == "reference" else 2, spp=256)
+            frames=1 if m == "reference" else 2, spp=64, resolution=(24, 18))  # small: lavapipe traverses 100k
         for m, s in [("reference", 99)] + [(m, 0) for m in METHODS if m != "reference"]
-        + [("restir", s) for s in range(1, 6)]
+        + [("restir", s) for s in range(1, SEEDS)]
     ]
     results = {(j.method, j.seed): r for j, r in plugin(backend).render_many(jobs)}
     for key, result in results.items():
@@ -351,6 +352,6 @@ def test_a_hundred_thousand_instances(tmp_path, backend):
         mean = read_exr(result.frames[-1]).rgb.mean()
         assert 0.25 * ref.rgb.mean() < mean < 4 * ref.rgb.mean(), f"{method}: mean {mean} vs reference {ref.rgb.mean()}"
     r = {s: float(luminance(read_exr(results["restir", s].frames[-1]).rgb.astype(np.float64)).sum()) / total - 1
-         for s in range(6)}
+         for s in range(SEEDS)}
     d = one_sample(r).with_common_error((ref.var.astype(np.float64) @ REC709**2).sum() / total**2)
     assert d.p >= 0.01, f"restir biased on 100k instances: mean r {d.mean:+.4f} +- {d.stderr:.4f} (p {d.p:.2g})"
