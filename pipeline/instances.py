@@ -29,10 +29,10 @@ def expand_instances(scene: Scene) -> Scene:
     return replace(scene, meshes=scene.meshes + instance_meshes(scene), prototypes=[], instances=[])
 
 
-def copies_note(backend: str, tables: list[tuple[str, int]]) -> dict | None:
+def copies_note(backend: str, tables: list[tuple[str, int]], what: str | None = None) -> dict | None:
     """The record a backend that expands instance tables adds to its render.json's
     approximations: a note (the image is the one instancing gives), per instancer prim.
-    tables: (instancer path, rows) per table."""
+    tables: (instancer path, rows) per table; backend: its name (and traversal)."""
     if not tables:
         return None
     prims = list(dict.fromkeys(path for path, _ in tables))
@@ -41,7 +41,7 @@ def copies_note(backend: str, tables: list[tuple[str, int]]) -> dict | None:
         "prims": prims,
         "count": int(sum(rows for _, rows in tables)),
         "note": True,
-        "what": f"{backend} does not instance: each PointInstancer row is a copy of its prototype (the same image)",
+        "what": what or f"{backend} does not instance: each PointInstancer row is a copy of its prototype (the same image)",
     }
 
 

@@ -177,7 +177,8 @@ class NativeBinaryRenderer(Renderer):
             job, _ = pending.pop(key)
             yield job, RenderError(f"{self.name} {job.method} on {job.scene}: {why}")
 
-    def _instancing_notes(self, header: dict) -> list[dict]:
+    def _instancing_notes(self, header: dict, record: dict) -> list[dict]:
+        """render.json's note when this backend expands the scene's instance tables."""
         from pipeline.instances import copies_note, header_tables
 
         note = None if self.instancing == "instanced" else copies_note(self.name, header_tables(header))
@@ -196,7 +197,7 @@ class NativeBinaryRenderer(Renderer):
             scene=str(job.scene),
             git_revision=git_revision(),
             scene_hash=header["scene_hash"],
-            approximations=header.get("approximations", []) + self._instancing_notes(header),
+            approximations=header.get("approximations", []) + self._instancing_notes(header, record),
         )
         record_path.write_text(json.dumps(record, indent=1))
         return RenderResult(out, [out / f for f in record["frame_files"]], record)

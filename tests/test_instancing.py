@@ -123,7 +123,10 @@ def test_instanced_and_copied_boxes_give_the_same_image(tmp_path, backend, backe
         assert (np.abs(x - y) > 1e-4).mean() <= 0.01
     kinds = {r["kind"] for r in a.record["approximations"]}
     assert "point instancer (instanced)" in kinds
-    assert (f"{name}: instances expanded to copies" in kinds) == (get(name).instancing == "copies")
+    copied = {"embree": None, "mitsuba": "mitsuba", "vulkan": "vulkan bvh-compute", RAY_QUERY: "vulkan ray-query"}
+    assert {k for k in kinds if k.endswith("instances expanded to copies")} == (
+        {f"{copied[backend]}: instances expanded to copies"} if copied[backend] else set()
+    )
 
 
 def test_scenes_check_lists_what_each_backend_instances(tmp_path, capsys):

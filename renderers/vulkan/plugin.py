@@ -30,6 +30,18 @@ class VulkanRenderer(NativeBinaryRenderer):
     env_override = "VISREUSE_VULKAN_BIN"
     features = FEATURES
     instancing = "copies"  # both traversals (bvh-compute, ray-query) expand instance tables on load
+
+    def _instancing_notes(self, header: dict, record: dict) -> list[dict]:
+        from pipeline.instances import copies_note, header_tables
+
+        traversal = record.get("traversal", "")
+        what = {
+            "bvh-compute": "the host BVH holds a copy of every instance's triangles (the same image)",
+            "ray-query": "a bottom level per prototype, a top-level instance per copy; the shaders' world-space "
+            "triangle array holds every copy (the same image)",
+        }.get(traversal)
+        note = copies_note(f"vulkan {traversal}".strip(), header_tables(header), what)
+        return [note] if note else []
     device_env = "VISREUSE_VULKAN_DEVICE"  # optional: --device INDEX|NAME-substring
     validate_env = "VISREUSE_VULKAN_VALIDATE"  # "1": run with the Khronos validation layer
     traversal_env = "VISREUSE_VULKAN_TRAVERSAL"  # optional: auto (default), bvh-compute, ray-query

@@ -105,7 +105,8 @@ int main(int argc, char** argv) {
   Traversal traversal = Traversal::Auto;
   JobProgram program;
   program.name = "visreuse-vulkan";
-  // Both traversals render instance tables as copies (recorded by the plugin): the same image.
+  // Instance tables become copies on load (recorded by the plugin; the same image); the ray-query
+  // traversal still builds one bottom level per prototype (MeshData::prototype).
   program.instancesAsCopies = true;
   program.usage = "usage: visreuse-vulkan --scene DIR --method ID --out DIR [--frames N] [--spp N] [--seed S]"
                   " [--set key=value]... [--device INDEX|NAME] [--traversal auto|bvh-compute|ray-query]"
