@@ -82,7 +82,7 @@ def features(scene: Scene) -> set[str]:
         found.add("shaping")  # UsdLux.ShapingAPI spots
     if scene.emissive_meshes:
         found.add("emissive_mesh")
-    if any(m.corner_albedo is not None or m.albedo_texture is not None for m in scene.meshes):
+    if any(m.corner_albedo is not None or m.albedo_texture is not None for m in scene.shaded_meshes):
         found.add("varying_albedo")  # per-corner colours or a texture (docs/interchange.md)
     if scene.vpl is not None:
         found.add("vpl")
@@ -114,7 +114,7 @@ def emitter_chromaticities(scene: Scene) -> list[tuple[str, np.ndarray]]:
             [(l.path, l.radiance) for l in scene.lights if l.type != "distant"]
             + [(m.path, m.emission) for m in scene.meshes]
         )
-        albedos = _distinct([(m.path, m.albedo) for m in scene.meshes])
+        albedos = _distinct([(m.path, m.albedo) for m in scene.shaded_meshes])  # prototypes too
         colours += [(f"{path} via {mesh}", rgb * albedo) for path, rgb in sources for mesh, albedo in albedos]
     for path, rgb in colours:
         rgb = np.asarray(rgb, dtype=np.float64)
