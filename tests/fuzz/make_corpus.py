@@ -1,6 +1,7 @@
 """Seed corpus for the interchange fuzzer: each bundled scene as one fuzzer input
 (4-byte header length, scene.json, scene.bin), as fuzz_interchange.cpp reads it, and one of them
-with spatially varying albedo (corner colours, uvs, a texture) so the fuzzer reaches that reader."""
+with spatially varying albedo (corner colours, uvs, a texture) and one with instance tables (a
+static and a per-frame one), so the fuzzer reaches those readers."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
 from pipeline import interchange  # noqa: E402
-from pipeline.ir import Texture  # noqa: E402
+from pipeline.ir import Instances, Texture  # noqa: E402
 from pipeline.scenes_index import bundled  # noqa: E402
 from pipeline.usd_loader import load_scene  # noqa: E402
 
@@ -47,6 +48,17 @@ def main(out: str) -> None:
     scene.textures = [Texture("fuzz.png", np.full((2, 3, 3), 0.5, np.float32), "mirror", "black")]
     header, blob = interchange.scene_to_header(scene)
     (folder / "textured.bin").write_bytes(pack(header, blob))
+    scene = load_scene(bundled()[0], resolution=(8, 6))
+    proto = dataclasses.replace(scene.meshes[0], to_world=np.broadcast_to(np.eye(4), scene.meshes[0].to_world.shape).copy())
+    shifted = np.broadcast_to(np.eye(4), (scene.frames, 2, 4, 4)).copy()
+    shifted[:, :, 0, 3] = np.arange(scene.frames)[:, None] * 0.1 + [0.0, 0.5]
+    scene.prototypes = [proto]
+    scene.instances = [
+        Instances("/Fuzz/Still", np.zeros(3, np.int64), np.broadcast_to(np.eye(4), (1, 3, 4, 4)).copy()),
+        Instances("/Fuzz/Moving", np.zeros(2, np.int64), shifted),
+    ]
+    header, blob = interchange.scene_to_header(scene)
+    (folder / "instanced.bin").write_bytes(pack(header, blob))
 
 
 if __name__ == "__main__":
