@@ -154,3 +154,50 @@ def test_a_hundred_thousand_instances_load_as_one_prototype(tmp_path):
     interchange.write(scene, tmp_path / "ic")
     table_bytes = n * 16 * 8 + n * 4
     assert (tmp_path / "ic" / "scene.bin").stat().st_size < table_bytes + 100_000
+
+
+def _textured_instances():
+    """IR level: a textured quad prototype (uvs, a mirror/black-wrapped texture) placed three
+    times facing a camera at the origin, under a distant light of irradiance 2 along -Z: each
+    pixel is albedo(uv) * 2 / pi, noise-free (one unoccluded light sample)."""
+    from pipeline.ir import Camera, Instances, Light, Mesh, Scene, Texture
+
+    rng = np.random.default_rng(2)
+    positions = np.array([[-0.5, -0.4, 0], [0.5, -0.4, 0], [0.5, 0.4, 0], [-0.5, 0.4, 0]], np.float32)
+    indices = np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
+    uvs = np.array([[-0.5, -0.2], [1.5, -0.2], [1.5, 1.3], [-0.5, 1.3]], np.float32)[indices]
+    proto = Mesh("/Protos/Card", positions, indices, np.eye(4)[None], np.ones(3), np.zeros(3), uvs=uvs, albedo_texture=0)
+    xf = np.broadcast_to(np.eye(4), (1, 3, 4, 4)).copy()
+    xf[0, :, :3, 3] = [[-1.1, 0.3, -2.5], [0.0, -0.2, -2.0], [1.0, 0.4, -3.0]]
+    xf[0, 2, :2, :2] = [[-1, 0], [0, -1]]  # the third turned by 180 degrees about z
+    texture = Texture("/card.png", rng.uniform(0.1, 1.0, (5, 7, 3)).astype(np.float32), "mirror", "black")
+    camera = Camera("/cam", np.eye(4)[None], 0.5, 0.01, 100.0)
+    sun = Light("/sun", "distant", np.eye(4)[None], np.full(3, 2.0))
+    return Scene("test:instances", (64, 48), 1, 24.0, camera, [], [sun], textures=[texture],
+                 prototypes=[proto], instances=[Instances("/Scatter", np.zeros(3, np.int64), xf)])
+
+
+def _native(backend: str, scene, folder):
+    interchange.write(scene, folder)
+    out = folder.parent / f"{folder.name}-out"
+    cmd = [str(require(backend).binary()), "--scene", str(folder), "--method", "reference", "--out", str(out),
+           "--spp", "1", "--frames", "1"]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    return read_exr(out / "frame_0000.exr").rgb.astype(np.float64)
+
+
+def test_textured_prototype_instances_shade_as_their_copies(tmp_path):
+    """uvs and a texture reach every instance through its prototype: Embree's instanced image
+    equals the image of the expanded copies (noise-free: equal to float rounding of the hit
+    point, 1e-5 relative; observed bit-identical), and the Vulkan binary's (it expands the table
+    itself) equals Embree's but at silhouette pixels (<= 1%), where the two traversals' hits may
+    differ (observed: none)."""
+    scene = _textured_instances()
+    instanced = _native("embree", scene, tmp_path / "instanced")
+    copied = _native("embree", expand_instances(scene), tmp_path / "copied")
+    lit = instanced.max(axis=2) > 0
+    assert 0.05 < lit.mean() < 0.9 and np.unique(instanced[lit].round(4), axis=0).shape[0] > 20  # textured
+    np.testing.assert_allclose(instanced, copied, rtol=1e-5, atol=1e-7)
+    vulkan = _native("vulkan", scene, tmp_path / "vulkan")
+    assert (np.abs(vulkan - instanced) > 1e-4).any(axis=2).mean() <= 0.01
