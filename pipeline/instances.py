@@ -41,7 +41,8 @@ def copies_note(backend: str, tables: list[tuple[str, int]], what: str | None = 
         "prims": prims,
         "count": int(sum(rows for _, rows in tables)),
         "note": True,
-        "what": what or f"{backend} does not instance: each PointInstancer row is a copy of its prototype (the same image)",
+        "what": what
+        or f"{backend} does not instance: each PointInstancer row is a copy of its prototype (the same image)",
     }
 
 

@@ -82,13 +82,23 @@ def load_point_instancer(
         _add_tables(ctx, path, rows)
     instanced = sum(r.shape[1] for _, r in rows)
     if instanced:
-        _note(ctx, "point instancer (instanced)", path, instanced,
-              "non-emissive prototype meshes stored once, placed by an instance table (exact; "
-              "backends that cannot instance expand the table to copies, the same image)")
+        _note(
+            ctx,
+            "point instancer (instanced)",
+            path,
+            instanced,
+            "non-emissive prototype meshes stored once, placed by an instance table (exact; "
+            "backends that cannot instance expand the table to copies, the same image)",
+        )
     if copied:
-        _note(ctx, "point instancer (copied)", path, copied,
-              "emissive or nested-instancer prototype meshes copied per instance (exact: every "
-              "emissive world triangle is its own emitter record)")
+        _note(
+            ctx,
+            "point instancer (copied)",
+            path,
+            copied,
+            "emissive or nested-instancer prototype meshes copied per instance (exact: every "
+            "emissive world triangle is its own emitter record)",
+        )
     return out
 
 
@@ -105,12 +115,12 @@ def _add_tables(ctx: StageContext, path: str, rows: list[tuple[Mesh, np.ndarray]
     prototypes, tables = instanced_output(ctx)
     frames = len(ctx.times)
     identity = np.broadcast_to(np.eye(4), (frames, 4, 4)).copy()
-    index, world = [], []
+    indices = []
     for mesh, xf in rows:
-        index.append(np.full(xf.shape[1], len(prototypes), np.int64))
-        world.append(xf)
+        indices.append(np.full(xf.shape[1], len(prototypes), np.int64))
         prototypes.append(replace(mesh, to_world=identity))
-    index, world = np.concatenate(index), np.concatenate(world, axis=1)  # (N,), (F, N, 4, 4)
+    index = np.concatenate(indices)  # (N,)
+    world = np.concatenate([xf for _, xf in rows], axis=1)  # (F, N, 4, 4)
     still = np.all(np.isclose(world, world[:1]).reshape(frames, len(index), 16), axis=(0, 2))
     if still.any():
         tables.append(Instances(path, index[still], world[:1, still]))

@@ -94,7 +94,15 @@ def test_the_native_reader_names_a_bad_instance_table(tmp_path):
     header["instances"][0]["to_world"] = header["prototypes"][0]["to_world"]  # (2, 4, 4): no rows axis
     (folder / "scene.json").write_text(json.dumps(header))
     p = subprocess.run(
-        [str(require("embree").binary()), "--scene", str(folder), "--method", "reference", "--out", str(tmp_path / "o")],
+        [
+            str(require("embree").binary()),
+            "--scene",
+            str(folder),
+            "--method",
+            "reference",
+            "--out",
+            str(tmp_path / "o"),
+        ],
         capture_output=True,
         text=True,
         timeout=60,
@@ -145,8 +153,12 @@ def test_a_hundred_thousand_instances_load_as_one_prototype(tmp_path):
     the interchange holds the prototype once (its scene.bin is the table plus a few KB)."""
     n = 100_000
     rng = np.random.default_rng(5)
-    path = scattered_boxes(tmp_path / "many.usda", np.c_[rng.uniform(-1, 1, n), np.zeros(n), rng.uniform(-1, 1, n)],
-                           instanced=True, half=0.002)
+    path = scattered_boxes(
+        tmp_path / "many.usda",
+        np.c_[rng.uniform(-1, 1, n), np.zeros(n), rng.uniform(-1, 1, n)],
+        instanced=True,
+        half=0.002,
+    )
     scene = load_scene(path)
     assert len(scene.prototypes) == 1 and len(scene.meshes) == 1
     (table,) = scene.instances
@@ -166,22 +178,45 @@ def _textured_instances():
     positions = np.array([[-0.5, -0.4, 0], [0.5, -0.4, 0], [0.5, 0.4, 0], [-0.5, 0.4, 0]], np.float32)
     indices = np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
     uvs = np.array([[-0.5, -0.2], [1.5, -0.2], [1.5, 1.3], [-0.5, 1.3]], np.float32)[indices]
-    proto = Mesh("/Protos/Card", positions, indices, np.eye(4)[None], np.ones(3), np.zeros(3), uvs=uvs, albedo_texture=0)
+    proto = Mesh(
+        "/Protos/Card", positions, indices, np.eye(4)[None], np.ones(3), np.zeros(3), uvs=uvs, albedo_texture=0
+    )
     xf = np.broadcast_to(np.eye(4), (1, 3, 4, 4)).copy()
     xf[0, :, :3, 3] = [[-1.1, 0.3, -2.5], [0.0, -0.2, -2.0], [1.0, 0.4, -3.0]]
     xf[0, 2, :2, :2] = [[-1, 0], [0, -1]]  # the third turned by 180 degrees about z
     texture = Texture("/card.png", rng.uniform(0.1, 1.0, (5, 7, 3)).astype(np.float32), "mirror", "black")
     camera = Camera("/cam", np.eye(4)[None], 0.5, 0.01, 100.0)
     sun = Light("/sun", "distant", np.eye(4)[None], np.full(3, 2.0))
-    return Scene("test:instances", (64, 48), 1, 24.0, camera, [], [sun], textures=[texture],
-                 prototypes=[proto], instances=[Instances("/Scatter", np.zeros(3, np.int64), xf)])
+    return Scene(
+        "test:instances",
+        (64, 48),
+        1,
+        24.0,
+        camera,
+        [],
+        [sun],
+        textures=[texture],
+        prototypes=[proto],
+        instances=[Instances("/Scatter", np.zeros(3, np.int64), xf)],
+    )
 
 
 def _native(backend: str, scene, folder):
     interchange.write(scene, folder)
     out = folder.parent / f"{folder.name}-out"
-    cmd = [str(require(backend).binary()), "--scene", str(folder), "--method", "reference", "--out", str(out),
-           "--spp", "1", "--frames", "1"]
+    cmd = [
+        str(require(backend).binary()),
+        "--scene",
+        str(folder),
+        "--method",
+        "reference",
+        "--out",
+        str(out),
+        "--spp",
+        "1",
+        "--frames",
+        "1",
+    ]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     return read_exr(out / "frame_0000.exr").rgb.astype(np.float64)

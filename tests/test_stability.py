@@ -309,6 +309,7 @@ def test_the_cone_that_just_misses_would_light_the_floor_a_little_wider(tmp_path
 # Mitsuba expands instance tables to copies in Python (100k shapes), out of this suite's time;
 # the native backends load the table as it is (Embree instances it, Vulkan copies in C++).
 NATIVE = [b for b in BACKENDS if b != "mitsuba"]
+SEEDS = 4  # restir seeds of the 100k-instance case
 
 
 @pytest.mark.parametrize("backend", NATIVE)
@@ -320,7 +321,6 @@ def test_a_hundred_thousand_instances(tmp_path, backend):
     from pipeline.analysis.significance import one_sample
     from pipeline.rec709 import REC709
 
-    SEEDS = 4  # noqa: N806
     def add(stage):
         n = 100_000
         rng = np.random.default_rng(7)
@@ -335,9 +335,18 @@ def test_a_hundred_thousand_instances(tmp_path, backend):
 
     scene = build(tmp_path, "instances", add)
     jobs = [
-        Job(scene=scene, backend=plugin(backend).name, method=m, out=str(tmp_path / f"{m}-{s}"), seed=s,
-            frames=1 if m == "reference" else 2, spp=64, resolution=(24, 18))  # small: lavapipe traverses 100k
-        for m, s in [("reference", 99)] + [(m, 0) for m in METHODS if m != "reference"]
+        Job(
+            scene=scene,
+            backend=plugin(backend).name,
+            method=m,
+            out=str(tmp_path / f"{m}-{s}"),
+            seed=s,
+            frames=1 if m == "reference" else 2,
+            spp=64,
+            resolution=(24, 18),
+        )  # small: lavapipe traverses 100k
+        for m, s in [("reference", 99)]
+        + [(m, 0) for m in METHODS if m != "reference"]
         + [("restir", s) for s in range(1, SEEDS)]
     ]
     results = {(j.method, j.seed): r for j, r in plugin(backend).render_many(jobs)}
@@ -348,10 +357,12 @@ def test_a_hundred_thousand_instances(tmp_path, backend):
     ref = read_exr(results["reference", 99].frames[0])
     total = float(luminance(ref.rgb.astype(np.float64)).sum())
     assert total > 0
-    for (method, seed), result in results.items():
+    for (method, _), result in results.items():
         mean = read_exr(result.frames[-1]).rgb.mean()
         assert 0.25 * ref.rgb.mean() < mean < 4 * ref.rgb.mean(), f"{method}: mean {mean} vs reference {ref.rgb.mean()}"
-    r = {s: float(luminance(read_exr(results["restir", s].frames[-1]).rgb.astype(np.float64)).sum()) / total - 1
-         for s in range(SEEDS)}
+    r = {
+        s: float(luminance(read_exr(results["restir", s].frames[-1]).rgb.astype(np.float64)).sum()) / total - 1
+        for s in range(SEEDS)
+    }
     d = one_sample(r).with_common_error((ref.var.astype(np.float64) @ REC709**2).sum() / total**2)
     assert d.p >= 0.01, f"restir biased on 100k instances: mean r {d.mean:+.4f} +- {d.stderr:.4f} (p {d.p:.2g})"

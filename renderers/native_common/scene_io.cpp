@@ -251,7 +251,7 @@ SceneData parseScene(const std::string& headerText, std::vector<char> bytes, con
     if (h.contains("textures"))
       for (const json& t : h.at("textures")) s.textures.push_back(readTexture(t, blob, s.textures.size()));
     for (const char* list : {"meshes", "prototypes"}) {   // prototypes: optional, the same entries
-    if (!h.contains(list)) continue;
+    if (std::string(list) == "prototypes" && !h.contains(list)) continue;
     for (const json& m : h.at(list)) {
       MeshData md;
       md.path = m.value("path", "");

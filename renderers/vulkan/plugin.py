@@ -42,6 +42,7 @@ class VulkanRenderer(NativeBinaryRenderer):
         }.get(traversal)
         note = copies_note(f"vulkan {traversal}".strip(), header_tables(header), what)
         return [note] if note else []
+
     device_env = "VISREUSE_VULKAN_DEVICE"  # optional: --device INDEX|NAME-substring
     validate_env = "VISREUSE_VULKAN_VALIDATE"  # "1": run with the Khronos validation layer
     traversal_env = "VISREUSE_VULKAN_TRAVERSAL"  # optional: auto (default), bvh-compute, ray-query

@@ -49,7 +49,9 @@ def main(out: str) -> None:
     header, blob = interchange.scene_to_header(scene)
     (folder / "textured.bin").write_bytes(pack(header, blob))
     scene = load_scene(bundled()[0], resolution=(8, 6))
-    proto = dataclasses.replace(scene.meshes[0], to_world=np.broadcast_to(np.eye(4), scene.meshes[0].to_world.shape).copy())
+    proto = dataclasses.replace(
+        scene.meshes[0], to_world=np.broadcast_to(np.eye(4), scene.meshes[0].to_world.shape).copy()
+    )
     shifted = np.broadcast_to(np.eye(4), (scene.frames, 2, 4, 4)).copy()
     shifted[:, :, 0, 3] = np.arange(scene.frames)[:, None] * 0.1 + [0.0, 0.5]
     scene.prototypes = [proto]
