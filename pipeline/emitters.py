@@ -53,8 +53,27 @@ def scene_bounds(scene: Scene, frame: int) -> tuple[np.ndarray, np.ndarray]:
         m = mesh.to_world[frame]
         world = mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
         lo, hi = np.minimum(lo, world.min(axis=0)), np.maximum(hi, world.max(axis=0))
+    if scene.instances:  # PointInstancer rows count as the copies they stand for
+        ilo, ihi = _instance_bounds(scene, frame)
+        lo, hi = np.minimum(lo, ilo), np.maximum(hi, ihi)
     if not np.all(np.isfinite(lo)):
         lo = hi = np.zeros(3)
+    return lo, hi
+
+
+def _instance_bounds(scene: Scene, frame: int, chunk_points: int = 1 << 22) -> tuple[np.ndarray, np.ndarray]:
+    """(lo, hi) of every instance's world-space vertices at `frame`: exactly the copies' bounds
+    (a transformed prototype box is looser under rotation), in chunks of ~chunk_points vertices."""
+    lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+    for table in scene.instances:
+        xf = table.to_world[0 if len(table.to_world) == 1 else frame]  # (N, 4, 4)
+        for p in np.unique(table.prototype):
+            rows, points = xf[table.prototype == p], scene.prototypes[p].positions.astype(np.float64)
+            step = max(1, chunk_points // max(1, len(points)))
+            for k in range(0, len(rows) if len(points) else 0, step):
+                m = rows[k : k + step]
+                world = np.einsum("nab,vb->nva", m[:, :3, :3], points) + m[:, None, :3, 3]
+                lo, hi = np.minimum(lo, world.min(axis=(0, 1))), np.maximum(hi, world.max(axis=(0, 1)))
     return lo, hi
 
 

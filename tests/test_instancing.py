@@ -15,6 +15,7 @@ from render_helpers import require
 from usd_builders import scattered_boxes
 
 from pipeline import interchange
+from pipeline.emitters import emitter_records, scene_bounds
 from pipeline.instances import expand_instances
 from pipeline.metrics.images import read_exr
 from pipeline.usd_loader import load_scene
@@ -66,6 +67,11 @@ def test_the_loader_stores_each_prototype_once(tmp_path):
     assert scene.prototypes[0].corner_albedo is not None  # displayColor per vertex, kept
     (table,) = scene.instances
     assert table.to_world.shape == (2, 12, 4, 4) and table.animated and scene.animated
+    # the emitter records (a distant light's power follows the scene's bounds) are the copies'
+    copied = load_scene(copies)
+    for f in range(2):
+        np.testing.assert_allclose(emitter_records(scene, f), emitter_records(copied, f), rtol=1e-6)
+        assert scene_bounds(scene, f)[1][1] > 0.2  # the boxes' tops, not just the floor
     # expanded, it is the scene of separate meshes: the same world triangles, frame by frame
     separate = sorted(load_scene(copies).meshes[1:], key=lambda m: tuple(m.to_world[0, :3, 3]))
     expanded = sorted(expand_instances(scene).meshes[1:], key=lambda m: tuple(m.to_world[0, :3, 3]))

@@ -66,13 +66,17 @@ def _box(stage, path, half: float):
 
 
 def scattered_boxes(path, positions, *, instanced: bool, half=0.1, moved=None, yaw_deg=None, resolution=(48, 36)):
-    """The minimal stage plus boxes at `positions` ((N, 3) numpy): one PointInstancer of one box
+    """The minimal stage (and a sun) plus boxes at `positions` ((N, 3) numpy): one PointInstancer of one box
     prototype (instanced) or the same boxes as separate meshes with the same transforms (not
     instanced), the reference an instancer must match. moved: positions at time code 1 (the
     stage then has frames 0 and 1); yaw_deg: (N,) turns about +Y, exact in half precision
     (multiples of 180 degrees), so both forms place the boxes to float rounding."""
     stage = minimal_stage(path, resolution=resolution)
     UsdLux.RectLight(stage.GetPrimAtPath("/World/Light")).GetIntensityAttr().Set(40.0)
+    sun = UsdLux.DistantLight.Define(stage, "/World/Sun")  # its power scales with the scene's bounds
+    sun.AddRotateXOp().Set(-60.0)
+    sun.GetIntensityAttr().Set(3.0)
+    sun.GetAngleAttr().Set(0.0)  # a delta sun, which every backend (and Mitsuba's reference) renders
     n = len(positions)
     if moved is not None:
         stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
