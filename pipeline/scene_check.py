@@ -31,7 +31,7 @@ def roundtrip_differences(scene: Scene, back: Scene) -> list[str]:
     for cam_field in fields(scene.camera):
         if not same(getattr(scene.camera, cam_field.name), getattr(back.camera, cam_field.name)):
             diffs.append(f"camera.{cam_field.name}")
-    for kind in ("meshes", "lights", "textures"):
+    for kind in ("meshes", "lights", "textures", "prototypes", "instances"):
         mine, theirs = getattr(scene, kind), getattr(back, kind)
         if len(mine) != len(theirs):
             diffs.append(f"{kind} (count {len(mine)} != {len(theirs)})")
