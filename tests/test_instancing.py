@@ -67,6 +67,7 @@ def test_the_loader_stores_each_prototype_once(tmp_path):
     assert scene.prototypes[0].corner_albedo is not None  # displayColor per vertex, kept
     (table,) = scene.instances
     assert table.to_world.shape == (2, 12, 4, 4) and table.animated and scene.animated
+    assert load_scene(instanced, strict=True).instances  # exact (a note): --strict renders it
     # the emitter records (a distant light's power follows the scene's bounds) are the copies'
     copied = load_scene(copies)
     for f in range(2):
