@@ -96,7 +96,7 @@ def emitter_chromaticities(scene: Scene) -> list[tuple[str, np.ndarray]]:
             [(l.path, l.radiance) for l in scene.lights if l.type != "distant"]
             + [(m.path, m.emission) for m in scene.meshes]
         )
-        albedos = _distinct([(m.path, m.albedo) for m in scene.meshes])
+        albedos = _distinct([(m.path, m.albedo) for m in scene.shaded_meshes])  # prototypes too
         colours += [(f"{path} via {mesh}", rgb * albedo) for path, rgb in sources for mesh, albedo in albedos]
     for path, rgb in colours:
         rgb = np.asarray(rgb, dtype=np.float64)

@@ -105,6 +105,9 @@ int main(int argc, char** argv) {
   Traversal traversal = Traversal::Auto;
   JobProgram program;
   program.name = "visreuse-vulkan";
+  // Instance tables become copies on load (recorded by the plugin; the same image); the ray-query
+  // traversal still builds one bottom level per prototype (MeshData::prototype).
+  program.instancesAsCopies = true;
   program.usage = "usage: visreuse-vulkan --scene DIR --method ID --out DIR [--frames N] [--spp N] [--seed S]"
                   " [--set key=value]... [--device INDEX|NAME] [--traversal auto|bvh-compute|ray-query]"
                   " [--validate] [--raw-ray-baseline]\n"
