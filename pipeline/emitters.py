@@ -50,8 +50,7 @@ def _xform_vector(m: np.ndarray, v) -> np.ndarray:
 def scene_bounds(scene: Scene, frame: int) -> tuple[np.ndarray, np.ndarray]:
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
     for mesh in scene.meshes:
-        m = mesh.to_world[frame]
-        world = mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+        world = mesh.world_positions(frame)
         lo, hi = np.minimum(lo, world.min(axis=0)), np.maximum(hi, world.max(axis=0))
     if not np.all(np.isfinite(lo)):
         lo = hi = np.zeros(3)
@@ -163,8 +162,7 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
     for mesh_index, mesh in enumerate(scene.meshes):
         if not np.any(mesh.emission > 0):
             continue
-        m = mesh.to_world[frame]
-        world = mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+        world = mesh.world_positions(frame)  # a deforming emitter's triangles follow its points
         tri = world[mesh.indices.astype(np.int64)]
         e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
         cross = np.cross(e1, e2)

@@ -19,7 +19,8 @@ from .environment import TEXEL_FLOATS, environment_table
 from .ir import WRAP_MODES, Camera, Light, Mesh, Scene, Shaping, Texture, VplRequest
 
 FORMAT = "visreuse-scene"
-VERSION = 2  # 2: per-mesh corner albedo, uvs and albedo texture; top-level textures; shaped lights and domes
+VERSION = 3  # 2: per-mesh corner albedo, uvs and albedo texture; top-level textures; shaped lights and domes
+#             3: top-level "deforming_meshes" (per-frame local points of deforming meshes)
 DTYPES = {"float32": "<f4", "float64": "<f8", "uint32": "<u4"}
 
 
@@ -64,6 +65,20 @@ def _albedo_fields(buf: _BufferWriter, i: int, m: Mesh, texture_count: int) -> d
         "uvs": None if m.uvs is None else buf.add(f"mesh{i}.uvs", m.uvs, "float32"),
         "albedo_texture": None if m.albedo_texture is None else int(m.albedo_texture),
     }
+
+
+def _deforming_entries(buf: _BufferWriter, scene: Scene) -> list[dict]:
+    """{"mesh": index, "points": buffer (F, N, 3) float32} for each mesh with per-frame points."""
+    out = []
+    for i, m in enumerate(scene.meshes):
+        if m.points_per_frame is None:
+            continue
+        want = (scene.frames, len(m.positions), 3)
+        if np.shape(m.points_per_frame) != want:
+            got = np.shape(m.points_per_frame)
+            raise InterchangeError(f"mesh {m.path}: points_per_frame has shape {got}, expected {want}")
+        out.append({"mesh": i, "points": buf.add(f"mesh{i}.points_per_frame", m.points_per_frame, "float32")})
+    return out
 
 
 def _texture_entry(buf: _BufferWriter, k: int, t: Texture) -> dict:
@@ -116,6 +131,7 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
                 **_albedo_fields(buf, i, m, len(scene.textures)),
             }
         )
+    header["deforming_meshes"] = _deforming_entries(buf, scene)
     header["textures"] = [_texture_entry(buf, k, t) for k, t in enumerate(scene.textures)]
     for i, l in enumerate(scene.lights):
         entry = {
@@ -222,6 +238,8 @@ def read(folder: str | Path) -> Scene:
         )
         for m in header["meshes"]
     ]
+    for d in header.get("deforming_meshes", []):
+        meshes[d["mesh"]].points_per_frame = _array(header, blob, d["points"])
     textures = [
         Texture(t["path"], _array(header, blob, t["pixels"]), t["wrap_s"], t["wrap_t"])
         for t in header.get("textures", [])

@@ -62,10 +62,28 @@ class Mesh:
     corner_albedo: np.ndarray | None = None  # (T, 3, 3) float32 linear RGB per triangle corner
     uvs: np.ndarray | None = None  # (T, 3, 2) float32 per triangle corner
     albedo_texture: int | None = None  # index into Scene.textures
+    # A deforming mesh (UsdSkel skinning and blend shapes, time-sampled points): its local-space
+    # points at every frame (F, N, 3) float32, replacing `positions` at frame f (positions is
+    # frame 0's). None for a mesh that moves only rigidly by to_world. Topology is fixed.
+    points_per_frame: np.ndarray | None = None
+
+    @property
+    def deforming(self) -> bool:
+        p = self.points_per_frame
+        return p is not None and not np.array_equal(p, np.broadcast_to(p[:1], p.shape))
 
     @property
     def animated(self) -> bool:
-        return not np.allclose(self.to_world, self.to_world[:1])
+        return self.deforming or not np.allclose(self.to_world, self.to_world[:1])
+
+    def local_positions(self, frame: int) -> np.ndarray:
+        """(N, 3) local-space points at `frame` (the frame's deformed points when it deforms)."""
+        return self.positions if self.points_per_frame is None else self.points_per_frame[frame]
+
+    def world_positions(self, frame: int) -> np.ndarray:
+        """(N, 3) float64 world-space points at `frame`."""
+        m = self.to_world[frame]
+        return self.local_positions(frame).astype(np.float64) @ m[:3, :3].T + m[:3, 3]
 
 
 @dataclass

@@ -170,6 +170,8 @@ def make_plan(scene: Scene) -> Plan:
     run("pass", "direct_lighting", "ReSTIR direct lighting from the scene's emitters")
     if moving:
         what = "camera" if not scene.animated else "meshes/lights"
+        if any(m.deforming for m in scene.meshes):
+            what += " (deforming meshes: moving occluders)"
         run("pass", "motion_vectors", f"animated {what}: temporal reuse reprojects")
         run("metric", "temporal_delay", f"animated {what}: shadows can lag behind the reference")
     else:

@@ -4,7 +4,9 @@ GeomSubsets bind materials, with primvar colours and texture coordinates per tri
 
 What is not honoured exactly is recorded on the StageContext: subdivision surfaces (rendered
 as the control cage, refine level 0, as Hydra Storm does by default), authored normals
-(geometric normals are used), non-planar polygons, time-sampled points.
+(geometric normals are used, also on deforming meshes), non-planar polygons (judged at the first
+frame), time-sampled points whose count changes. Time-sampled points of a fixed count deform the
+mesh per frame (Mesh.points_per_frame); the triangulation is the first frame's.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ class Polygons:
     indices: np.ndarray  # (I,) int64
     faces: np.ndarray  # faces to render (holeIndices removed)
     left_handed: bool = False
+    frames: np.ndarray | None = None  # (F, N, 3) float64 points per frame of a deforming mesh
 
 
 def fan_triangulate(counts: np.ndarray, indices: np.ndarray) -> np.ndarray:
@@ -44,12 +47,18 @@ def fan_triangulate(counts: np.ndarray, indices: np.ndarray) -> np.ndarray:
 
 
 def read_polygons(ctx: StageContext, prim, points=None) -> Polygons | None:
-    """The mesh's validated polygons; `points` overrides the authored ones (skinned points).
-    None when the mesh has nothing to render (recorded)."""
+    """The mesh's validated polygons; `points` (F, N, 3) overrides the authored ones (skinned
+    points per frame). None when the mesh has nothing to render (recorded)."""
     path = str(prim.GetPath())
     mesh = UsdGeom.Mesh(prim)
     if points is None:
-        points = ctx.first_frame_value(prim, mesh.GetPointsAttr(), "points")
+        points = points_per_frame(ctx, prim, mesh.GetPointsAttr())
+    frames = None
+    if points is not None and np.ndim(points) == 3:
+        frames = np.asarray(points, np.float64)
+        if not np.all(np.isfinite(frames)):
+            raise SceneError(path, "points", "contains NaN or Inf (at some frame)")
+        points, frames = frames[0], (frames if len(frames) > 1 else None)
     counts = ctx.first_frame_value(prim, mesh.GetFaceVertexCountsAttr(), "faceVertexCounts")
     indices = ctx.first_frame_value(prim, mesh.GetFaceVertexIndicesAttr(), "faceVertexIndices")
     points = np.array(points if points is not None else [], dtype=np.float64).reshape(-1, 3)
@@ -70,7 +79,25 @@ def read_polygons(ctx: StageContext, prim, points=None) -> Polygons | None:
         return None
     _record_shading(ctx, prim, mesh)
     handed = ctx.value(prim, mesh.GetOrientationAttr())
-    return Polygons(points, counts, indices, faces, handed == UsdGeom.Tokens.leftHanded)
+    return Polygons(points, counts, indices, faces, handed == UsdGeom.Tokens.leftHanded, frames)
+
+
+def points_per_frame(ctx: StageContext, prim, attr):
+    """The authored points: (N, 3) when not time-sampled (or absent: None), else (F, N, 3) at
+    every frame's time code (USD interpolates between samples as it does for any reader)."""
+    if not attr.ValueMightBeTimeVarying() or len(ctx.times) < 2:
+        return attr.Get(ctx.t0)
+    values = [attr.Get(t) for t in ctx.times]
+    frames = [np.asarray(v if v is not None else [], np.float64).reshape(-1, 3) for v in values]
+    if any(len(f) != len(frames[0]) for f in frames):
+        ctx.approximate(
+            "time-sampled point count",
+            str(prim.GetPath()),
+            "time-sampled points whose count changes between frames: the first frame's points are used for every frame",
+            "points",
+        )
+        return frames[0]
+    return np.stack(frames)
 
 
 def validate_polygons(path: str, points, counts, indices) -> None:
@@ -112,7 +139,7 @@ def _record_shading(ctx: StageContext, prim, mesh) -> None:
 
 def load_mesh(ctx: StageContext, prim, points=None, to_world=None) -> list[Mesh]:
     """A UsdGeom.Mesh -> one IR mesh per bound material (GeomSubsets), empty if nothing renders.
-    points/to_world: overrides (skinned points and their skeleton's transform)."""
+    points/to_world: overrides (skinned points (F, N, 3) and their skeleton's transform)."""
     poly = read_polygons(ctx, prim, points)
     return [] if poly is None else build_meshes(ctx, prim, poly, to_world)
 
@@ -186,6 +213,7 @@ def _assemble(ctx: StageContext, prim, path: str, poly: Polygons, tri: Triangula
     else:  # a subset's piece keeps only its own points (O(N), no sort)
         remap = np.cumsum(used) - 1
         positions, indices = poly.points[used], remap[vertices]
+    frames = None if poly.frames is None else poly.frames if used.all() else poly.frames[:, used]
     mesh = Mesh(
         path,
         positions.astype(np.float32),
@@ -194,6 +222,7 @@ def _assemble(ctx: StageContext, prim, path: str, poly: Polygons, tri: Triangula
         look.albedo.copy(),
         look.emission.copy(),
         left_handed=poly.left_handed,
+        points_per_frame=None if frames is None else frames.astype(np.float32),
     )
     if look.texture is not None:
         uvs = corner_values(ctx, prim, look.uv_primvar, poly, tri, 2)

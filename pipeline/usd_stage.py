@@ -229,12 +229,13 @@ class StageContext:
 
     def first_frame_value(self, prim: Usd.Prim, attr, name: str | None = None):
         """A geometry attribute's value at the first frame; animation of it is recorded (the IR
-        deforms nothing per frame: only transforms move)."""
+        deforms points per frame, pipeline/usd_mesh.points_per_frame, but not topology or
+        primvars)."""
         if attr.ValueMightBeTimeVarying():
             self.approximate(
                 "time-sampled geometry",
                 str(prim.GetPath()),
-                "time-sampled points/primvars: the first frame's value is used for every frame",
+                "time-sampled topology/primvars: the first frame's value is used for every frame",
                 name or attr.GetName(),
             )
         return attr.Get(self.t0)

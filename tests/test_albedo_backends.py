@@ -161,7 +161,7 @@ def test_interchange_round_trips_albedo_fields_exactly(tmp_path):
     sc.meshes.append(quad("/corners", -1, 1, -1, 1, corners=rng.uniform(0, 1, (4, 3))))
     sc.textures.append(texture_image(rng, 3, 5, "mirror", "black"))
     header = interchange.write(sc, tmp_path)
-    assert header["version"] == 2
+    assert header["version"] == interchange.VERSION
     back = interchange.read(tmp_path)
     for a, b in zip(sc.meshes, back.meshes):
         for field in ("corner_albedo", "uvs"):

@@ -132,10 +132,19 @@ def bad_vpl(stage):
     return stage.GetRootLayer().realPath, "customLayerData.visreuse.vpl"
 
 
-def animated_points(stage):
+def animated_point_count(stage):
+    """Time-sampled points deform the mesh per frame, but a count that changes cannot."""
+    stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
     attr = UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor")).GetPointsAttr()
     attr.Set([(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)], 0)
-    attr.Set([(-2, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)], 1)
+    attr.Set([(-2, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1), (0, 0, 0)], 1)
+    return "/World/Floor", "time-sampled point count"
+
+
+def animated_display_colour(stage):
+    pv = UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor")).GetDisplayColorPrimvar()
+    pv.Set([(1, 0, 0)], 0)
+    pv.Set([(0, 1, 0)], 1)
     return "/World/Floor", "time-sampled geometry"
 
 
@@ -184,7 +193,8 @@ APPROXIMATED = [
     sphere_gprim,
     hair_curves,
     texture_diffuse,
-    animated_points,
+    animated_point_count,
+    animated_display_colour,
 ]
 
 

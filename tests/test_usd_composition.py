@@ -120,8 +120,8 @@ def test_skinned_mesh_posed_by_usdskel_at_frame_zero(tmp_path):
     rest = np.array([(0, 1, 0), (1, 1, 0), (1, 1, 1)], float)
     posed = np.stack([1 - rest[:, 1], 1 + rest[:, 0], rest[:, 2]], 1) + [5, 0, 0]
     np.testing.assert_allclose(world, posed, atol=1e-5)
-    record = {a["kind"]: a for a in scene.approximations}["skinned mesh"]
-    assert record["prims"] == ["/World/Char/Arm"] and "frame 0" in record["what"]
+    # skinning is evaluated exactly (per frame: tests/test_usd_deform.py), so nothing is recorded
+    assert not {"skinned mesh", "skinning failed"} & {a["kind"] for a in scene.approximations}
 
 
 def _asset(path, *, texture=None):
@@ -244,7 +244,7 @@ def test_blend_shape_applied_before_skinning_at_frame_zero(tmp_path):
     world = arm.positions.astype(np.float64) @ arm.to_world[0][:3, :3].T + arm.to_world[0][:3, 3]
     # point 1 (1, 1, 0) + 0.5 * (0, 0, 1), then the 90-degree turn of joint b: (1 - y, 1 + x, z)
     np.testing.assert_allclose(world[1], [1 - 1 + 5, 1 + 1, 0.5], atol=1e-5)
-    assert "blend shapes" in {a["kind"] for a in scene.approximations}
+    assert "blend shapes" not in {a["kind"] for a in scene.approximations}
 
 
 def test_moving_instances_are_one_mesh_each(tmp_path):

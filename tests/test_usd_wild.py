@@ -158,15 +158,19 @@ def test_unrenderable_prims_recorded_and_the_rest_renders(tmp_path):
     assert [m.path for m in scene.meshes] == ["/World/Floor"] and len(scene.lights) == 1
 
 
-def test_time_sampled_points_take_the_first_frame(tmp_path):
+def test_time_sampled_points_deform_the_mesh_per_frame(tmp_path):
     stage = minimal_stage(tmp_path / "s.usda")
     stage.SetStartTimeCode(0), stage.SetEndTimeCode(2)
     attr = UsdGeom.Mesh(stage.GetPrimAtPath("/World/Floor")).GetPointsAttr()
     attr.Set([(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)], 0)
     attr.Set([(-5, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)], 2)
     scene = load_scene(save(stage))
-    assert scene.meshes[0].positions[:, 0].min() == -1.0
-    assert "time-sampled geometry" in {a["kind"] for a in scene.approximations}
+    (floor,) = scene.meshes
+    assert floor.positions[:, 0].min() == -1.0 and floor.deforming and scene.animated
+    # frame 1 lies between the samples: USD interpolates linearly, as every reader sees it
+    np.testing.assert_array_equal(floor.points_per_frame[:, 0, 0], [-1.0, -3.0, -5.0])
+    np.testing.assert_array_equal(floor.local_positions(0), floor.positions)
+    assert "time-sampled geometry" not in {a["kind"] for a in scene.approximations}
 
 
 def test_scene_graph_instances_load_through_instance_proxies(tmp_path):

@@ -1,7 +1,7 @@
 """The scene IR as Mitsuba 3 scenes (mi.load_dict).
 
 - Meshes: mi.Mesh from the IR's arrays with world-space vertex positions of the frame (rebuilt
-  per frame when a mesh moves), no vertex normals (flat, geometric normals as the IR), winding
+  per frame when a mesh moves or deforms: Mesh.points_per_frame), no vertex normals (flat, geometric normals as the IR), winding
   reversed for `left_handed` meshes so that Mitsuba's normal is the IR's front face; BSDF
   `twosided` + `diffuse` with the albedo; emissive meshes get an `area` emitter (one-sided, the
   front face) with the emission as radiance.
@@ -44,8 +44,7 @@ mi, dr, _variant, _ = load()
 
 
 def world_positions(mesh: Mesh, frame: int) -> np.ndarray:
-    m = mesh.to_world[frame]
-    return (mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
+    return mesh.world_positions(frame).astype(np.float32)  # the frame's points when it deforms
 
 
 def rgb(value) -> dict:

@@ -144,9 +144,41 @@ void readMeshAlbedo(const json& m, const Blob& blob, size_t textureCount, MeshDa
   }
 }
 
+// "deforming_meshes" (optional): per-frame local points, F x N x 3 with N the mesh's points.
+void readDeformingMeshes(const json& h, const Blob& blob, SceneData& s) {
+  if (!h.contains("deforming_meshes")) return;
+  for (const json& d : h.at("deforming_meshes")) {
+    size_t mesh = size_t(integer(d.at("mesh"), "deforming_meshes: mesh", 0, 1LL << 31));
+    if (mesh >= s.meshes.size()) throw InterchangeError("deforming_meshes: mesh " + std::to_string(mesh) + " out of range");
+    MeshData& md = s.meshes[mesh];
+    if (md.deforming()) throw InterchangeError("deforming_meshes: mesh " + md.path + " listed twice");
+    const std::string name = d.at("points").get<std::string>();
+    std::vector<long long> shape = blob.shape(name);
+    if (shape.size() != 3 || shape[0] != s.frames || size_t(shape[1]) != md.positions.size() || shape[2] != 3)
+      throw InterchangeError("deforming_meshes: mesh " + md.path + " points must have shape (frames, " +
+                             std::to_string(md.positions.size()) + ", 3)");
+    auto p = blob.get<float>(name, "float32", 3);
+    md.pointsPerFrame.resize(size_t(s.frames));
+    for (size_t f = 0, k = 0; f < size_t(s.frames); ++f)
+      for (size_t v = 0; v < md.positions.size(); ++v, k += 3) {
+        if (!std::isfinite(p[k] + p[k + 1] + p[k + 2]))
+          throw InterchangeError("deforming_meshes: mesh " + md.path + ": non-finite point");
+        md.pointsPerFrame[f].emplace_back(p[k], p[k + 1], p[k + 2]);
+      }
+    bool varies = false;   // points equal at every frame: a rigid mesh after all (built once)
+    for (const auto& points : md.pointsPerFrame)
+      varies = varies || std::memcmp(points.data(), md.pointsPerFrame[0].data(), points.size() * sizeof(Vec3)) != 0;
+    if (!varies) {
+      md.positions = md.pointsPerFrame[0];
+      md.pointsPerFrame.clear();
+    }
+  }
+}
+
 }  // namespace
 
 bool MeshData::animated() const {
+  if (deforming()) return true;
   for (const Mat4& m : toWorld)
     if (std::memcmp(&m, &toWorld[0], sizeof(Mat4)) != 0) return true;
   return false;
@@ -222,6 +254,7 @@ SceneData parseScene(const std::string& headerText, std::vector<char> bytes, con
       readMeshAlbedo(m, blob, s.textures.size(), md);
       s.meshes.push_back(std::move(md));
     }
+    readDeformingMeshes(h, blob, s);
 
     const json& e = h.at("emitters");
     if (integer(e.at("record_floats"), "emitters.record_floats", 0, 1 << 20) != kEmitterFloats)

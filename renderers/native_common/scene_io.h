@@ -14,7 +14,7 @@ struct InterchangeError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-constexpr int kInterchangeVersion = 2;
+constexpr int kInterchangeVersion = 3;
 constexpr int kEmitterFloats = 32;
 constexpr int kTexelFloats = 8;     // environment texels (pipeline/environment.py)
 
@@ -39,7 +39,15 @@ struct MeshData {
   std::vector<float> cornerAlbedo;        // 9 per triangle: RGB of its 3 corners
   std::vector<float> uvs;                 // 6 per triangle: uv of its 3 corners
   int albedoTexture = -1;                 // index into SceneData::textures
-  bool animated() const;
+  // A deforming mesh's local points at every frame (interchange "deforming_meshes"); empty for
+  // a rigid mesh, whose points are `positions` at every frame (the reader drops points that
+  // never change, so deforming() means they vary).
+  std::vector<std::vector<Vec3>> pointsPerFrame;
+  const std::vector<Vec3>& framePositions(int frame) const {
+    return pointsPerFrame.empty() ? positions : pointsPerFrame[size_t(frame)];
+  }
+  bool deforming() const { return !pointsPerFrame.empty(); }
+  bool animated() const;   // moves or deforms between frames
 };
 
 struct CameraData {

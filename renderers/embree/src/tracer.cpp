@@ -34,8 +34,9 @@ void Tracer::setFrame(int frame) {
     const MeshData& m = scene_.meshes[i];
     if (!first && !m.animated()) continue;   // its geometry and world positions stand
     const Mat4& xf = m.toWorld[frame];
-    world_[i].resize(m.positions.size());
-    for (size_t v = 0; v < m.positions.size(); ++v) world_[i][v] = xf.point(m.positions[v]);
+    const std::vector<Vec3>& local = m.framePositions(frame);   // a deforming mesh's points of the frame
+    world_[i].resize(local.size());
+    for (size_t v = 0; v < local.size(); ++v) world_[i][v] = xf.point(local[v]);
     RTCGeometry g;
     float* vb;
     if (first) {

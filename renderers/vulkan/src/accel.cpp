@@ -61,15 +61,9 @@ SceneAccel::SceneAccel(VulkanContext& vk, const SceneData& scene) : vk_(vk) {
     throw VulkanError("--traversal ray-query: " + std::to_string(total) + " triangles exceed the 2^24 instance index "
                       "range (--traversal bvh-compute has no such limit)");
   localTriangles_ = vk.createBuffer(std::max<VkDeviceSize>(total, 1) * kTriangleBytes, kBuildInput, true);
-  float* out = static_cast<float*>(localTriangles_.mapped);
-  for (const Bottom& b : bottoms_) {
-    const MeshData& m = scene.meshes[b.mesh];
-    for (uint32_t t = 0; t < b.triangles; ++t)
-      for (int k = 0; k < 3; ++k) {
-        const Vec3& p = m.positions[m.indices[3 * t + k]];
-        float* v = out + (size_t(b.firstTriangle + t) * 3 + k) * 4;
-        v[0] = p.x; v[1] = p.y; v[2] = p.z; v[3] = 0.0f;
-      }
+  for (Bottom& b : bottoms_) {
+    b.deforming = scene.meshes[b.mesh].deforming();
+    writeLocalTriangles(scene, b, 0);
   }
 
   auto makeStructure = [&](VkAccelerationStructureTypeKHR type, const VkAccelerationStructureGeometryKHR& geometry,
@@ -111,10 +105,23 @@ SceneAccel::~SceneAccel() {
   for (Buffer* b : {&localTriangles_, &instances_, &tlasStorage_, &scratch_}) vk_.destroy(*b);
 }
 
+void SceneAccel::writeLocalTriangles(const SceneData& scene, const Bottom& b, int frame) {
+  const MeshData& m = scene.meshes[b.mesh];
+  const std::vector<Vec3>& points = m.framePositions(frame);
+  float* out = static_cast<float*>(localTriangles_.mapped);
+  for (uint32_t t = 0; t < b.triangles; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const Vec3& p = points[m.indices[3 * t + k]];
+      float* v = out + (size_t(b.firstTriangle + t) * 3 + k) * 4;
+      v[0] = p.x; v[1] = p.y; v[2] = p.z; v[3] = 0.0f;
+    }
+}
+
 void SceneAccel::setFrame(const SceneData& scene, int frame) {
   auto* inst = static_cast<VkAccelerationStructureInstanceKHR*>(instances_.mapped);
   for (size_t i = 0; i < bottoms_.size(); ++i) {
     const Bottom& b = bottoms_[i];
+    if (b.deforming) writeLocalTriangles(scene, b, frame);   // its bottom level is rebuilt (recordBuild)
     const Mat4& xf = scene.meshes[b.mesh].toWorld[frame];
     VkAccelerationStructureInstanceKHR x{};
     for (int r = 0; r < 3; ++r)
@@ -168,19 +175,23 @@ void SceneAccel::recordBuild(VkCommandBuffer cmd) {
   const VkAccessFlags kAccelRW = VK_ACCESS_ACCELERATION_STRUCTURE_READ_BIT_KHR | VK_ACCESS_ACCELERATION_STRUCTURE_WRITE_BIT_KHR;
   // The previous frame's shaders may still read the top level being rebuilt.
   barrier(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT, kBuild, kAccelRW);
-  if (!bottomsBuilt_ && !bottoms_.empty()) {
+  // All bottom levels the first time; after that the deforming meshes' (their points change).
+  std::vector<size_t> toBuild;
+  for (size_t i = 0; i < bottoms_.size(); ++i)
+    if (!bottomsBuilt_ || bottoms_[i].deforming) toBuild.push_back(i);
+  if (!toBuild.empty()) {
     std::vector<VkAccelerationStructureGeometryKHR> geometries;
-    geometries.reserve(bottoms_.size());
+    geometries.reserve(toBuild.size());
     std::vector<VkAccelerationStructureBuildGeometryInfoKHR> infos;
     std::vector<VkAccelerationStructureBuildRangeInfoKHR> ranges;
-    for (const Bottom& b : bottoms_) geometries.push_back(bottomGeometry(b));
-    for (size_t i = 0; i < bottoms_.size(); ++i) {
-      VkAccelerationStructureBuildGeometryInfoKHR info =
-          buildInfo(VK_ACCELERATION_STRUCTURE_TYPE_BOTTOM_LEVEL_KHR, &geometries[i]);
-      info.dstAccelerationStructure = bottoms_[i].handle;
-      info.scratchData.deviceAddress = scratchAddress(bottoms_[i].scratchOffset);
+    for (size_t i : toBuild) geometries.push_back(bottomGeometry(bottoms_[i]));
+    for (size_t j = 0; j < toBuild.size(); ++j) {
+      const Bottom& b = bottoms_[toBuild[j]];
+      VkAccelerationStructureBuildGeometryInfoKHR info = buildInfo(VK_ACCELERATION_STRUCTURE_TYPE_BOTTOM_LEVEL_KHR, &geometries[j]);
+      info.dstAccelerationStructure = b.handle;
+      info.scratchData.deviceAddress = scratchAddress(b.scratchOffset);
       infos.push_back(info);
-      ranges.push_back({bottoms_[i].triangles, 0, 0, 0});
+      ranges.push_back({b.triangles, 0, 0, 0});
     }
     std::vector<const VkAccelerationStructureBuildRangeInfoKHR*> rangePointers;
     for (auto& r : ranges) rangePointers.push_back(&r);

@@ -1,7 +1,7 @@
 // The acceleration structures of the ray-query traversal (shaders/ray_query.glsl): one bottom
 // level per mesh over its local-space triangles, built once, and one top level with an instance
-// per mesh carrying the frame's transform. Motion in the interchange is rigid (a transform per
-// mesh and frame), so a moving mesh only rebuilds the top level. Each instance's custom index is
+// per mesh carrying the frame's transform. A rigidly moving mesh only rebuilds the top level; a
+// deforming one (per-frame points, interchange "deforming_meshes") also its own bottom level. Each instance's custom index is
 // the mesh's first triangle in the frame's world-space triangle array (src/bvh.h
 // triangleArray: mesh order), so custom index + primitive index is the array index the shaders
 // share with the bvh-compute traversal.
@@ -34,6 +34,7 @@ class SceneAccel {
     Buffer storage;
     VkAccelerationStructureKHR handle = VK_NULL_HANDLE;
     VkDeviceSize scratchOffset = 0;
+    bool deforming = false;   // rebuilt every frame from the frame's points
   };
   VulkanContext& vk_;
   std::vector<Bottom> bottoms_;
@@ -46,6 +47,7 @@ class SceneAccel {
   PFN_vkCmdBuildAccelerationStructuresKHR build_ = nullptr;
   PFN_vkGetAccelerationStructureDeviceAddressKHR address_ = nullptr;
 
+  void writeLocalTriangles(const SceneData& scene, const Bottom& b, int frame);
   VkAccelerationStructureGeometryKHR bottomGeometry(const Bottom& b) const;
   VkAccelerationStructureGeometryKHR topGeometry() const;
   VkDeviceAddress scratchAddress(VkDeviceSize offset) const;

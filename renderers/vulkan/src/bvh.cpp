@@ -125,8 +125,9 @@ std::vector<std::vector<Vec3>> worldPositions(const SceneData& scene, int frame)
   for (size_t i = 0; i < scene.meshes.size(); ++i) {
     const MeshData& m = scene.meshes[i];
     const Mat4& xf = m.toWorld[frame];
-    world[i].resize(m.positions.size());
-    for (size_t v = 0; v < m.positions.size(); ++v) world[i][v] = xf.point(m.positions[v]);
+    const std::vector<Vec3>& local = m.framePositions(frame);   // a deforming mesh's points of the frame
+    world[i].resize(local.size());
+    for (size_t v = 0; v < local.size(); ++v) world[i][v] = xf.point(local[v]);
   }
   return world;
 }
@@ -157,9 +158,10 @@ std::vector<Prim> collectPrimsOf(const SceneData& scene, int frame, bool movingO
     const MeshData& md = scene.meshes[m];
     if (md.animated() != movingOnes) continue;
     const Mat4& xf = md.toWorld[frame];
+    const std::vector<Vec3>& p = md.framePositions(frame);
     for (size_t t = 0; t + 2 < md.indices.size(); t += 3)
-      prims.push_back(makePrim(xf.point(md.positions[md.indices[t]]), xf.point(md.positions[md.indices[t + 1]]),
-                               xf.point(md.positions[md.indices[t + 2]]), int(m), int(t / 3)));
+      prims.push_back(makePrim(xf.point(p[md.indices[t]]), xf.point(p[md.indices[t + 1]]),
+                               xf.point(p[md.indices[t + 2]]), int(m), int(t / 3)));
   }
   return prims;
 }
@@ -251,9 +253,10 @@ std::vector<uint32_t> firstTriangles(const SceneData& scene) {
 void writeMeshTriangles(const SceneData& scene, int mesh, int frame, float* out) {
   const MeshData& m = scene.meshes[mesh];
   const Mat4& xf = m.toWorld[frame];
+  const std::vector<Vec3>& p = m.framePositions(frame);
   for (size_t t = 0; t + 2 < m.indices.size(); t += 3)   // 12 floats a triangle = 4 per index
-    packTriangle(out + 4 * t, xf.point(m.positions[m.indices[t]]), xf.point(m.positions[m.indices[t + 1]]),
-                 xf.point(m.positions[m.indices[t + 2]]), mesh, int(t / 3));
+    packTriangle(out + 4 * t, xf.point(p[m.indices[t]]), xf.point(p[m.indices[t + 1]]), xf.point(p[m.indices[t + 2]]),
+                 mesh, int(t / 3));
 }
 
 FlatBvh triangleArray(const SceneData& scene, const std::vector<std::vector<Vec3>>& world) {
