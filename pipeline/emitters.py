@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .emission_texture import footprint_means
 from .emitter_shaping import shaped_flux_fraction, shaping_fields
 from .environment import dome_offsets, dome_power_weight
 from .ir import Scene
@@ -36,6 +37,13 @@ FIELDS: dict[str, int | slice] = {
     "focus": 25,
     "focus_tint": slice(26, 29),
     "shaped": 29,
+    # Textured emitters (triangle records only; pipeline/emission_texture.py): the uvs of the
+    # corners p, p + a, p + b (in the shaping slots, which triangles leave unused), the texture
+    # index and a textured flag (0: radiance is the constant above). Radiance at barycentrics
+    # (b1, b2) of p + a, p + b: radiance x bilinear texture(uv interpolated the same way).
+    "uv": slice(20, 26),
+    "texture": 30,
+    "textured": 31,
 }
 
 
@@ -171,7 +179,6 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
         double_area = np.linalg.norm(cross, axis=1)
         keep = double_area > 0  # degenerate triangles emit nothing and are never sampled
         L = np.asarray(mesh.emission, dtype=np.float64)
-        lum = luminance(L)
         # one block of records for all of the mesh's triangles (a per-triangle loop took
         # seconds on thousands of emissive triangles)
         t = np.nonzero(keep)[0]
@@ -181,6 +188,12 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
         block[:, FIELDS["p"]], block[:, FIELDS["a"]], block[:, FIELDS["b"]] = tri[t, 0], e1[t], e2[t]
         block[:, FIELDS["n"]] = cross[t] / double_area[t, None]
         block[:, FIELDS["radiance"]] = L
+        lum = np.full(len(t), luminance(L))
+        if mesh.emission_texture is not None:  # power from the texels the triangle can emit
+            texels = footprint_means(scene.textures[mesh.emission_texture], mesh.uvs[t])
+            lum = luminance(texels * L)
+            block[:, FIELDS["uv"]] = mesh.uvs[t].reshape(-1, 6)
+            block[:, FIELDS["texture"]], block[:, FIELDS["textured"]] = mesh.emission_texture, 1.0
         block[:, 17], block[:, 18], block[:, 19] = area, lum * area * np.pi, -1 - mesh_index
         rows.append(block)
 

@@ -20,7 +20,8 @@ from .ir import WRAP_MODES, Camera, Light, Mesh, Scene, Shaping, Texture, VplReq
 
 FORMAT = "visreuse-scene"
 VERSION = 3  # 2: per-mesh corner albedo, uvs and albedo texture; top-level textures; shaped lights and domes
-#             3: top-level "deforming_meshes" (per-frame local points of deforming meshes)
+#             3: top-level "deforming_meshes" (per-frame local points of deforming meshes);
+#                per-mesh "emission_texture"; triangle emitter records' uv/texture/textured slots
 DTYPES = {"float32": "<f4", "float64": "<f8", "uint32": "<u4"}
 
 
@@ -58,12 +59,17 @@ def _albedo_fields(buf: _BufferWriter, i: int, m: Mesh, texture_count: int) -> d
             )
         if m.uvs is None:
             raise InterchangeError(f"mesh {m.path}: an albedo texture needs uvs")
+    if m.emission_texture is not None and (not 0 <= m.emission_texture < texture_count or m.uvs is None):
+        raise InterchangeError(
+            f"mesh {m.path}: emission_texture {m.emission_texture} needs uvs and one of the scene's {texture_count} textures"
+        )
     return {
         "corner_albedo": None
         if m.corner_albedo is None
         else buf.add(f"mesh{i}.corner_albedo", m.corner_albedo, "float32"),
         "uvs": None if m.uvs is None else buf.add(f"mesh{i}.uvs", m.uvs, "float32"),
         "albedo_texture": None if m.albedo_texture is None else int(m.albedo_texture),
+        "emission_texture": None if m.emission_texture is None else int(m.emission_texture),
     }
 
 
@@ -235,6 +241,7 @@ def read(folder: str | Path) -> Scene:
             optional(m.get("corner_albedo")),
             optional(m.get("uvs")),
             m.get("albedo_texture"),
+            emission_texture=m.get("emission_texture"),
         )
         for m in header["meshes"]
     ]

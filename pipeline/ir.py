@@ -62,6 +62,9 @@ class Mesh:
     corner_albedo: np.ndarray | None = None  # (T, 3, 3) float32 linear RGB per triangle corner
     uvs: np.ndarray | None = None  # (T, 3, 2) float32 per triangle corner
     albedo_texture: int | None = None  # index into Scene.textures
+    # A textured emitter: emitted radiance at a point = emission x texture(uv interpolated with
+    # the point's barycentrics). None: the constant `emission`. Needs `uvs`.
+    emission_texture: int | None = None  # index into Scene.textures
     # A deforming mesh (UsdSkel skinning and blend shapes, time-sampled points): its local-space
     # points at every frame (F, N, 3) float32, replacing `positions` at frame f (positions is
     # frame 0's). None for a mesh that moves only rigidly by to_world. Topology is fixed.

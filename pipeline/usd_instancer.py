@@ -67,6 +67,7 @@ def load_point_instancer(
                         mesh.corner_albedo,
                         mesh.uvs,
                         mesh.albedo_texture,
+                        emission_texture=mesh.emission_texture,
                     )
                 )
     visible = int(mask.sum())
@@ -103,6 +104,7 @@ def _baked_copies(mesh: Mesh, local: np.ndarray, base: np.ndarray) -> Mesh:
         tile(mesh.corner_albedo),
         tile(mesh.uvs),
         mesh.albedo_texture,
+        emission_texture=mesh.emission_texture,
     )
 
 

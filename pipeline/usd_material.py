@@ -39,6 +39,8 @@ class Look:
     texture: int | None = None  # index into StageContext.textures
     uv_primvar: str = "st"  # the texture's coordinates
     uv_from_reader: bool = True  # False: st was not wired to a primvar reader
+    emission_texture: int | None = None  # emissiveColor from this texture (x emission, 1 then)
+    emission_uv_primvar: str = "st"
 
 
 def check_colour(prim_path: str, name: str, value, default) -> np.ndarray:
@@ -80,7 +82,7 @@ def _read_material(ctx: StageContext, material: UsdShade.Material) -> Look:
         ctx.approximate("displacement ignored", mat_path, "displacement is not rendered", "outputs:displacement")
     look = Look(np.array(DEFAULT_ALBEDO), np.zeros(3))
     _diffuse(ctx, shader, look)
-    look.emission = _emission(ctx, shader)
+    _emission(ctx, shader, look)
     return look
 
 
@@ -170,27 +172,27 @@ def _diffuse(ctx: StageContext, shader, look: Look) -> None:
     look.albedo = np.array(DEFAULT_ALBEDO)
 
 
-def _emission(ctx: StageContext, shader) -> np.ndarray:
+def _emission(ctx: StageContext, shader, look: Look) -> None:
+    """look.emission, and look.emission_texture for a UsdUVTexture (a textured emitter: the
+    constant is then 1 and the texels are the radiance)."""
     path = str(shader.GetPath())
     inp = shader.GetInput("emissiveColor")
     src = _source(inp) if inp else None
     if src is None:
-        return _constant(ctx, shader, "emissiveColor", (0.0, 0.0, 0.0))
+        look.emission = _constant(ctx, shader, "emissiveColor", (0.0, 0.0, 0.0))
+        return
     node, output = src
     if node.GetIdAttr().Get() == "UsdUVTexture":
-        index, _, _ = texture_look(ctx, node, output)
-        mean = ctx.textures[index].pixels.reshape(-1, 3).mean(axis=0).astype(np.float64)
-        ctx.approximate(
-            "emissive texture",
-            path,
-            "emissiveColor from a texture: emits the texture's mean colour uniformly",
-            "inputs:emissiveColor",
-        )
-        return check_colour(path, "inputs:emissiveColor", mean, None)
+        look.emission_texture, look.emission_uv_primvar, _ = texture_look(ctx, node, output)
+        pixels = ctx.textures[look.emission_texture].pixels
+        if np.any(pixels < 0):
+            raise SceneError(path, "inputs:emissiveColor", "an emissive texture's texels must be >= 0")
+        look.emission = np.ones(3)
+        return
     ctx.approximate(
         "shader network", path, "emissiveColor wired to an unsupported node: not emissive", "inputs:emissiveColor"
     )
-    return np.zeros(3)
+    look.emission = np.zeros(3)
 
 
 def _record_ignored(ctx: StageContext, shader) -> None:

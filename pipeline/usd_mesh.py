@@ -252,7 +252,36 @@ def _assemble(ctx: StageContext, prim, path: str, poly: Polygons, tri: Triangula
             if not np.all(np.isfinite(colours)) or np.any(colours < 0):
                 raise SceneError(str(prim.GetPath()), name, "colours must be finite and >= 0")
             mesh.corner_albedo = colours.astype(np.float32)
+    if look.emission_texture is not None:
+        _emission_texture(ctx, prim, poly, tri, look, mesh)
     return mesh
+
+
+def _emission_texture(ctx: StageContext, prim, poly: Polygons, tri: Triangulation, look: Look, mesh: Mesh) -> None:
+    """A textured emitter on the mesh's uvs (one uv set a mesh: the albedo texture's if both)."""
+    path = str(prim.GetPath())
+    texture = ctx.textures[look.emission_texture]
+    if mesh.uvs is not None:
+        if look.uv_primvar != look.emission_uv_primvar:
+            ctx.approximate(
+                "emissive texture coordinates",
+                path,
+                f"the emissive texture reads primvars:{look.uv_primvar} (the albedo texture's), not its own",
+                f"primvars:{look.emission_uv_primvar}",
+            )
+        mesh.emission_texture = look.emission_texture
+        return
+    uvs = corner_values(ctx, prim, look.emission_uv_primvar, poly, tri, 2)
+    if uvs is None or uvs.ndim == 1:
+        ctx.approximate(
+            "emissive texture without coordinates",
+            path,
+            f"no per-corner primvars:{look.emission_uv_primvar}: the emissive texture's mean colour is emitted",
+            f"primvars:{look.emission_uv_primvar}",
+        )
+        mesh.emission = texture.pixels.reshape(-1, 3).mean(0).astype(np.float64)
+        return
+    mesh.uvs, mesh.emission_texture = uvs.astype(np.float32), look.emission_texture
 
 
 def corner_values(

@@ -192,16 +192,28 @@ def test_float_texture_is_raw_and_missing_file_uses_fallback(tmp_path):
     assert "missing texture" in {a["kind"] for a in scene.approximations}
 
 
-def test_emissive_texture_emits_its_mean(tmp_path):
+def test_emissive_texture_makes_a_textured_emitter(tmp_path):
     image = _write_png(tmp_path / "glow.png", IMAGE)
     stage = minimal_stage(tmp_path / "s.usda")
     mesh = _strip(stage, 1)
     tex = _texture_network(stage, mesh, "glow.png", colour_space="raw")
     surface = UsdShade.Shader(stage.GetPrimAtPath("/World/Looks/Tex/Surface"))
     surface.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(tex.GetOutput("rgb"))
-    scene = load_scene(save(stage))
+    path = save(stage)
+    # without texture coordinates: the mean colour, recorded
+    scene = load_scene(path)
     assert scene.meshes[0].emission == pytest.approx((IMAGE / 255.0).reshape(-1, 3).mean(0), abs=1e-6)
-    assert "emissive texture" in {a["kind"] for a in scene.approximations}
+    assert scene.meshes[0].emission_texture is None
+    assert "emissive texture without coordinates" in {a["kind"] for a in scene.approximations}
+    # with them: the texture is the radiance (emission 1 x texel), nothing approximated about it
+    UsdGeom.PrimvarsAPI(mesh).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.vertex).Set(
+        [(0, 0), (1, 0), (1, 1), (0, 1)]
+    )
+    scene = load_scene(save(stage))
+    (m,) = scene.meshes
+    assert m.emission.tolist() == [1, 1, 1] and m.emission_texture == m.albedo_texture == 0 and m.uvs is not None
+    assert scene.textures[0].pixels == pytest.approx((IMAGE / 255.0).astype(np.float32), abs=1e-6)
+    assert not {a["kind"] for a in scene.approximations} & {"emissive texture", "emissive texture without coordinates"}
     assert image
 
 

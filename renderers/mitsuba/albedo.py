@@ -177,6 +177,19 @@ def shading_albedo(scene: Scene, mesh, prim, position, v, constant, active):
     return surface_albedo(tables, mesh, prim, b1, b2, constant, active)
 
 
+def shading_emission(scene: Scene, mesh, prim, position, v, constant, active):
+    """The radiance a camera sees on an emissive mesh at `position`: its emission (`constant`)
+    times its emission texture at the hit's uv (surface_albedo's lookup without corner colours)."""
+    if not any(m.emission_texture is not None for m in scene.meshes):
+        return constant
+    tables = AlbedoTables.build(
+        [(None, m.uvs, m.emission_texture) for m in scene.meshes],
+        [(t.pixels, t.wrap_s, t.wrap_t) for t in scene.textures],
+    )
+    b1, b2 = barycentrics(position, v[0], v[1], v[2])
+    return surface_albedo(tables, mesh, prim, b1, b2, constant, active)
+
+
 def run_albedo_vectors(doc: dict) -> list[dict]:
     """One {"rgb"} per case of tests/vectors/albedo.json, one case per lane."""
     cases = doc["cases"]

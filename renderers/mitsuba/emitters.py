@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .albedo import AlbedoTables, texture_lookup
 from .env import load
 from .vec import HALF_PI, INV_PI, QUARTER_PI, TWO_PI, V3, dot, luminance, normalize, scale, select3
 
@@ -96,6 +97,11 @@ def shaping_factor(axis, cutoff, start, focus, tint, shaped, emit_dir):
     return select3(shaped, f, V3(1.0, 1.0, 1.0))
 
 
+def scene_textures(scene) -> list:
+    """The scene's textures as EmitterTable takes them."""
+    return [(t.pixels, t.wrap_s, t.wrap_t) for t in scene.textures]
+
+
 class Contribution:
     """f (RGB), p_hat, unit direction to the light and distance (inf for distant lights)."""
 
@@ -108,10 +114,22 @@ class EmitterTable:
     (pipeline/environment.py environment_table) when the scene has textured domes."""
 
     def __init__(
-        self, records: np.ndarray, vpl_clamp: float = 10.0, texels: np.ndarray | None = None, alias_arrays=None
+        self,
+        records: np.ndarray,
+        vpl_clamp: float = 10.0,
+        texels: np.ndarray | None = None,
+        alias_arrays=None,
+        textures: list | None = None,
     ):
-        """alias_arrays: alias_table() of these records' powers, when the caller has it."""
+        """alias_arrays: alias_table() of these records' powers, when the caller has it;
+        textures: (pixels, wrap_s, wrap_t) of the scene's textures (scene_textures), which
+        textured emitter triangles look their radiance up in."""
         records = np.asarray(records, dtype=np.float32).reshape(-1, FLOATS)
+        self.emission_textures = None
+        if np.any((records[:, 0] == TRIANGLE) & (records[:, 31] != 0)):
+            if textures is None:
+                raise ValueError("textured emitter records need the scene's textures (EmitterTable textures=)")
+            self.emission_textures = AlbedoTables.build([], textures)
         self.records = records
         self.count = len(records)
         self.vpl_clamp = float(np.float32(vpl_clamp))
@@ -139,6 +157,8 @@ class EmitterTable:
         self.param, self.measure, self.power = col(16), col(17), col(18)
         self.axis, self.cutoff, self.start, self.focus = vec(20), col(23), col(24), col(25)
         self.tint, self.shaped = vec(26), mi.Bool(records[:, 29] != 0)
+        self.uv = [col(20 + k) for k in range(6)]  # a textured triangle's corner uvs
+        self.tex_index, self.textured = mi.Int32(records[:, 30].astype(np.int32)), mi.Bool(records[:, 31] != 0)
         tex = np.zeros((1, 8), np.float32) if texels is None or len(texels) == 0 else np.asarray(texels, np.float32)
         tex = np.concatenate([tex, np.zeros((1, 8), np.float32)])  # padding (see above)
         self.tex_rgb = mi.Vector3f(mi.Float(tex[:, 0]), mi.Float(tex[:, 1]), mi.Float(tex[:, 2]))
@@ -250,6 +270,22 @@ class EmitterTable:
             total = total + self.dome_radiance(j, d)
         return total
 
+    def radiance_at(self, e, u, v, active):
+        """The emitted radiance at the points point_on(e, u, v) gives: a textured triangle's
+        bilinear texture lookup at the uv of the point's barycentrics, else the record's."""
+        radiance = self._g(self.radiance, e, active)
+        if self.emission_textures is None:
+            return radiance
+        textured = active & self._g(self.textured, e, active) & (self._g(self.type, e, active) == TRIANGLE)
+        su = dr.sqrt(u)
+        b1, b2 = su * (1.0 - v), su * v
+        b0 = 1.0 - b1 - b2
+        q = [self._g(c, e, textured) for c in self.uv]
+        tu, tv = q[0] * b0 + q[2] * b1 + q[4] * b2, q[1] * b0 + q[3] * b1 + q[5] * b2
+        index = mi.UInt32(dr.maximum(self._g(self.tex_index, e, textured), 0))
+        tex = texture_lookup(self.emission_textures, index, tu, tv, textured)
+        return select3(textured, V3(radiance.x * tex.x, radiance.y * tex.y, radiance.z * tex.z), radiance)
+
     def point_on(self, e, u, v, active):
         t = self._g(self.type, e, active)
         p, a, b = self._g(self.p, e, active), self._g(self.a, e, active), self._g(self.b, e, active)
@@ -275,7 +311,7 @@ class EmitterTable:
         brdf = scale(surface.albedo, INV_PI)
         q, t, centre = self.point_on(e, u, v, active)
         n_e = self._g(self.n, e, active)
-        radiance = self._g(self.radiance, e, active)
+        radiance = self.radiance_at(e, u, v, active)
         is_distant = t == DISTANT
         # distant: q is the unit direction to the light
         cos_d = dot(surface.normal, q)

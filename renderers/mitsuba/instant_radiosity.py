@@ -16,7 +16,7 @@ import numpy as np
 from pipeline.ir import Scene
 
 from .albedo import shading_albedo
-from .emitters import DISK, POINT, RECT, SPHERE, TRIANGLE, VPL, EmitterTable, shaping_factor
+from .emitters import DISK, POINT, RECT, SPHERE, TRIANGLE, VPL, EmitterTable, scene_textures, shaping_factor
 from .env import load
 from .passes import padded
 from .rng import Rng
@@ -52,7 +52,7 @@ def frame_records(
     if scene.vpl is None or not scene.meshes:
         return records, 0
     paths = int(scene.vpl.count)
-    E = table if table is not None else EmitterTable(records)
+    E = table if table is not None else EmitterTable(records, textures=scene_textures(scene))
     if not E.usable:
         return records, 0
     mscene, shapes = geometry
@@ -63,7 +63,7 @@ def frame_records(
     active = e >= 0
     origin, t, centre = E.point_on(e, u, v, active)
     power, measure = E._g(E.power, e, active), E._g(E.measure, e, active)
-    n_e, radiance = E._g(E.n, e, active), E._g(E.radiance, e, active)
+    n_e, radiance = E._g(E.n, e, active), E.radiance_at(e, u, v, active)
     pick = power / E._total
     area = (t == RECT) | (t == DISK) | (t == TRIANGLE) | (t == SPHERE)
     point = t == POINT
@@ -146,7 +146,7 @@ def vpl_sum(scene: Scene, sf: int, geometry, max_lanes: int = 1 << 20):
     out = np.zeros((N, 3))
     if count == 0:
         return out.reshape(H, W, 3), 0, path_rays, 0
-    E = EmitterTable(records, scene.vpl.clamp)
+    E = EmitterTable(records, scene.vpl.clamp, textures=scene_textures(scene))
     fr = Frame(scene, sf, geometry)
     S = gbuffer(scene, fr)
     tracer = Tracer()

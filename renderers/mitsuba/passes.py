@@ -20,8 +20,8 @@ from pipeline.emitters import emitter_records
 from pipeline.ir import Scene
 from renderers.method_table import methods
 
-from .albedo import shading_albedo
-from .emitters import EmitterTable
+from .albedo import shading_albedo, shading_emission
+from .emitters import EmitterTable, scene_textures
 from .env import load
 from .reservoirs import Reservoir, combine, ris_candidate, ris_W
 from .rng import Rng
@@ -205,7 +205,8 @@ class EmitterCache:
         alias = None
         if self.base is not None and np.array_equal(records[:, 18], self.records[:, 18]):
             alias = self.base.alias_arrays
-        self.records, self.base = records, EmitterTable(records, self.vpl_clamp, self.texels, alias)
+        self.records = records
+        self.base = EmitterTable(records, self.vpl_clamp, self.texels, alias, scene_textures(self.scene))
         return self.base
 
     def with_vpls(self, sf: int, base: EmitterTable, geometry) -> tuple[EmitterTable, int]:
@@ -213,7 +214,7 @@ class EmitterCache:
         from .instant_radiosity import frame_records
 
         records, rays = frame_records(self.scene, sf, self.records, geometry, base)
-        return EmitterTable(records, self.vpl_clamp, self.texels), rays
+        return EmitterTable(records, self.vpl_clamp, self.texels, textures=scene_textures(self.scene)), rays
 
 
 def gbuffer(scene: Scene, fr: Frame) -> Surface:
@@ -257,6 +258,7 @@ def gbuffer(scene: Scene, fr: Frame) -> Surface:
     A = dr.gather(mi.Vector3f, mi.Vector3f(*[mi.Float(albedo[:, c]) for c in range(3)]), safe_mesh, valid)
     A = shading_albedo(scene, safe_mesh, prim, position, v, A, valid)  # corner colours x texture (albedo.py)
     E = dr.gather(mi.Vector3f, mi.Vector3f(*[mi.Float(emission[:, c]) for c in range(3)]), safe_mesh, valid)
+    E = shading_emission(scene, safe_mesh, prim, position, v, E, valid)  # x emission texture (albedo.py)
     E = select3(facing, E, V3(0, 0, 0))
     to_local = padded(np.stack([inverse_affine(m) for m in fr.to_world]) if fr.to_world else np.eye(4)[None])
     rows = [

@@ -283,9 +283,12 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
         from pipeline.emitters import emitter_records
         from pipeline.environment import environment_table
 
-        from .emitters import EmitterTable
+        from .emitters import EmitterTable, scene_textures
 
-        sky = EmitterTable(emitter_records(scene, frame), texels=environment_table(scene)).background(direction)
+        table = EmitterTable(
+            emitter_records(scene, frame), texels=environment_table(scene), textures=scene_textures(scene)
+        )
+        sky = table.background(direction)
         sky = np.stack([sky.x.numpy(), sky.y.numpy(), sky.z.numpy()], -1).astype(np.float64)
         miss = ~valid.numpy().astype(bool)
         mean[miss] += sky[miss]

@@ -7,7 +7,8 @@
   front face) with the emission as radiance.
 - Spatially varying albedo (reference's lighting scenes only; the passes read it through
   albedo.py): a mesh with corner albedo or a texture is unwelded (three vertices a triangle,
-  the same positions); corner albedo is the per-vertex attribute `vertex_color` read by a
+  the same positions; so is a textured emitter, whose `area` emitter's radiance is the same
+  bitmap construction); corner albedo is the per-vertex attribute `vertex_color` read by a
   `mesh_attribute` texture; a texture is a `bitmap` (bilinear, raw) on per-vertex uvs whose
   `to_uv` flips v (Mitsuba's v runs down the image, the IR's up) and, for `black` wraps, maps
   into a one-texel black border under `clamp` (exact); the mesh's constant albedo is baked into
@@ -119,19 +120,21 @@ def make_mesh(mesh: Mesh, frame: int, name: str, emitter: bool, textures=None):
     """textures: the scene's, to give the mesh its spatially varying albedo (None: the constant
     albedo only, as the geometry scene needs)."""
     varying = textures is not None and varying_albedo(mesh)
+    glowing = textures is not None and emitter and mesh.emission_texture is not None
     props = mi.Properties()
     surface = reflectance(mesh, textures) if varying else rgb(mesh.albedo)
     props["bsdf"] = mi.load_dict(bsdf(surface))
-    if emitter:
-        props["emitter"] = mi.load_dict({"type": "area", "radiance": rgb(mesh.emission)})
+    if emitter:  # a textured emitter: Mitsuba's area emitter reads the bitmap itself at the uv
+        radiance = bitmap_texture(textures[mesh.emission_texture], mesh.emission) if glowing else rgb(mesh.emission)
+        props["emitter"] = mi.load_dict({"type": "area", "radiance": radiance})
     world = world_positions(mesh, frame)
     faces = mesh.indices.astype(np.uint32)
-    if varying:  # unwelded: one vertex per triangle corner, carrying that corner's attributes
+    if varying or glowing:  # unwelded: one vertex per triangle corner, carrying that corner's attributes
         world = world[faces.ravel()]
         faces = np.arange(3 * len(faces), dtype=np.uint32).reshape(-1, 3)
     if mesh.left_handed:
         faces = faces[:, [0, 2, 1]]
-    textured = varying and mesh.albedo_texture is not None
+    textured = (varying and mesh.albedo_texture is not None) or glowing
     m = mi.Mesh(name, len(world), len(faces), has_vertex_normals=False, has_vertex_texcoords=textured, props=props)
     params = mi.traverse(m)
     params["vertex_positions"] = mi.Float(world.ravel())

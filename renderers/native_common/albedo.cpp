@@ -83,4 +83,13 @@ Vec3 surfaceAlbedo(const SceneData& scene, int mesh, unsigned prim, float b1, fl
   return base * textureLookup(scene.textures[m.albedoTexture], u, v);
 }
 
+Vec3 surfaceEmission(const SceneData& scene, int mesh, unsigned prim, float b1, float b2) {
+  const MeshData& m = scene.meshes[mesh];
+  if (m.emissionTexture < 0) return m.emission;
+  const float* uv = &m.uvs[6 * size_t(prim)];
+  float b0 = 1 - b1 - b2;
+  float u = uv[0] * b0 + uv[2] * b1 + uv[4] * b2, v = uv[1] * b0 + uv[3] * b1 + uv[5] * b2;
+  return m.emission * textureLookup(scene.textures[m.emissionTexture], u, v);
+}
+
 }  // namespace vr

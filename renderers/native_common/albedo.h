@@ -19,4 +19,8 @@ void barycentrics(Vec3 p, Vec3 v0, Vec3 v1, Vec3 v2, float& b1, float& b2);
 // The albedo of triangle `prim` of mesh `mesh` at barycentrics (1 - b1 - b2, b1, b2).
 Vec3 surfaceAlbedo(const SceneData& scene, int mesh, unsigned prim, float b1, float b2);
 
+// The radiance a mesh emits at barycentrics (1 - b1 - b2, b1, b2) of triangle `prim`: its
+// emission, times its emission texture at the interpolated uv when it has one.
+Vec3 surfaceEmission(const SceneData& scene, int mesh, unsigned prim, float b1, float b2);
+
 }  // namespace vr

@@ -1,6 +1,8 @@
 #include "emitters.h"
 
 #include <cmath>
+
+#include "albedo.h"
 #include <limits>
 
 namespace vr {
@@ -113,6 +115,11 @@ Emitter Emitter::fromRecord(const float* r) {
   e.focus = r[25];
   e.focusTint = {r[26], r[27], r[28]};
   e.shaped = r[29] != 0;
+  if (e.type == EmitterType::Triangle && r[31] != 0) {
+    for (int k = 0; k < 6; ++k) e.uv[k] = r[20 + k];
+    e.texture = int(r[30]);
+    e.textured = true;
+  }
   return e;
 }
 
@@ -122,11 +129,17 @@ void Emitter::toRecord(float* r) const {
                  axis.x, axis.y, axis.z, coneCutoff, coneSmoothStart, focus,
                  focusTint.x, focusTint.y, focusTint.z, shaped ? 1.0f : 0.0f, 0, 0};
   for (int i = 0; i < 32; ++i) r[i] = v[i];
+  if (type == EmitterType::Triangle && textured) {
+    for (int k = 0; k < 6; ++k) r[20 + k] = uv[k];
+    r[30] = float(texture);
+    r[31] = 1.0f;
+  }
 }
 
-EmitterSet::EmitterSet(std::vector<Emitter> emitters, float vplClamp, const std::vector<float>* environment)
+EmitterSet::EmitterSet(std::vector<Emitter> emitters, float vplClamp, const std::vector<float>* environment,
+                       const std::vector<TextureData>* textures)
     : emitters_(std::move(emitters)), vplClamp_(vplClamp),
-      texels_(environment && !environment->empty() ? environment->data() : nullptr) {
+      texels_(environment && !environment->empty() ? environment->data() : nullptr), textures_(textures) {
   for (int i = 0; i < int(emitters_.size()); ++i)
     if (emitters_[i].type == EmitterType::Dome) domes_.push_back(i);
   // Vose's alias method: O(1) per pick whatever the light count.
@@ -203,6 +216,14 @@ Vec3 EmitterSet::pointOn(const LightSample& y) const {
   }
 }
 
+Vec3 EmitterSet::radianceAt(const LightSample& y) const {
+  const Emitter& e = emitters_[y.emitter];
+  if (!e.textured || textures_ == nullptr) return e.radiance;
+  float su = std::sqrt(y.u), b1 = su * (1 - y.v), b2 = su * y.v, b0 = 1 - b1 - b2;   // pointOn's barycentrics
+  float u = e.uv[0] * b0 + e.uv[2] * b1 + e.uv[4] * b2, v = e.uv[1] * b0 + e.uv[3] * b1 + e.uv[5] * b2;
+  return e.radiance * textureLookup((*textures_)[size_t(e.texture)], u, v);
+}
+
 Vec3 EmitterSet::background(Vec3 d) const {
   Vec3 sum;
   for (int i : domes_) sum += domeRadiance(emitters_[i], texels_, d);
@@ -260,7 +281,7 @@ LightContribution EmitterSet::evaluate(const Surface& s, const LightSample& y) c
     if (g <= 0) return c;
     c.toLight = dir;
     c.distance = d;
-    c.f = brdf * e.radiance * g;
+    c.f = brdf * (e.textured ? radianceAt(y) : e.radiance) * g;
     if (e.shaped) c.f = c.f * shapingFactor(e, -dir);
   }
   c.pHat = luminance(c.f);

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "scene_io.h"
 #include "surface.h"
 #include "vecmath.h"
 
@@ -21,6 +22,10 @@ struct Emitter {
   Vec3 axis, focusTint;
   float coneCutoff = 0, coneSmoothStart = 0, focus = 0;
   bool shaped = false;
+  // A textured emitter triangle (docs/interchange.md slots 20-25, 30, 31): corner uvs and texture.
+  float uv[6] = {0, 0, 0, 0, 0, 0};
+  int texture = -1;
+  bool textured = false;
   static Emitter fromRecord(const float* r);
   void toRecord(float* r) const;
 };
@@ -57,8 +62,10 @@ Vec3 domeRadiance(const Emitter& e, const float* texels, Vec3 d);
 class EmitterSet {
  public:
   EmitterSet() = default;
-  // environment: the interchange's dome texels (kept alive by the scene), or empty.
-  EmitterSet(std::vector<Emitter> emitters, float vplClamp, const std::vector<float>* environment = nullptr);
+  // environment: the interchange's dome texels (kept alive by the scene), or empty; textures:
+  // the scene's, which textured emitter triangles look their radiance up in.
+  EmitterSet(std::vector<Emitter> emitters, float vplClamp, const std::vector<float>* environment = nullptr,
+             const std::vector<TextureData>* textures = nullptr);
   int size() const { return int(emitters_.size()); }
   const Emitter& operator[](int i) const { return emitters_[i]; }
   float totalPower() const { return totalPower_; }
@@ -69,6 +76,8 @@ class EmitterSet {
   float sourcePdf(const LightSample& y) const;
   LightContribution evaluate(const Surface& s, const LightSample& y) const;
   Vec3 pointOn(const LightSample& y) const;   // world position (direction for distant and dome)
+  // The emitted radiance at y's point (a textured triangle's texture lookup; else `radiance`).
+  Vec3 radianceAt(const LightSample& y) const;
   // What a camera ray that leaves the scene along d sees: the sum of the domes' radiance.
   Vec3 background(Vec3 d) const;
   // The alias table itself, for backends that sample on another device (Vulkan uploads it).
@@ -82,6 +91,7 @@ class EmitterSet {
   float totalPower_ = 0;
   float vplClamp_ = 10.0f;
   const float* texels_ = nullptr;
+  const std::vector<TextureData>* textures_ = nullptr;
   std::vector<int> domes_;
 };
 

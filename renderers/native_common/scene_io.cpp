@@ -142,6 +142,12 @@ void readMeshAlbedo(const json& m, const Blob& blob, size_t textureCount, MeshDa
                              " out of range (the scene has " + std::to_string(textureCount) + " textures)");
     if (md.uvs.empty()) throw InterchangeError("mesh " + md.path + ": albedo_texture set but no uvs");
   }
+  if (m.contains("emission_texture") && !m["emission_texture"].is_null()) {
+    md.emissionTexture = int(integer(m["emission_texture"], "mesh " + md.path + " emission_texture", 0, 1 << 30));
+    if (size_t(md.emissionTexture) >= textureCount || md.uvs.empty())
+      throw InterchangeError("mesh " + md.path + ": emission_texture " + std::to_string(md.emissionTexture) +
+                             " needs uvs and one of the scene's " + std::to_string(textureCount) + " textures");
+  }
 }
 
 // "deforming_meshes" (optional): per-frame local points, F x N x 3 with N the mesh's points.
@@ -282,6 +288,12 @@ SceneData parseScene(const std::string& headerText, std::vector<char> bytes, con
         if (off < 0 || w < 0 || hh < 0 || (w == 0) != (hh == 0) ||
             off + w * hh > double(s.environment.size() / kTexelFloats))
           throw InterchangeError("emitters: dome record " + std::to_string(i) + " points outside the environment table");
+      }
+    for (const auto& frame : s.emitters)   // a textured triangle's texture must exist (type 5, slots 30, 31)
+      for (int i = 0; i < s.emitterCount; ++i) {
+        const float* r = &frame[size_t(i) * kEmitterFloats];
+        if (r[0] == 5.0f && r[31] != 0 && !(r[30] >= 0 && r[30] < float(s.textures.size()) && r[30] == std::floor(r[30])))
+          throw InterchangeError("emitters: textured triangle record " + std::to_string(i) + " names no texture of the scene");
       }
 
     if (h.contains("vpl") && !h["vpl"].is_null()) {

@@ -39,6 +39,7 @@ struct MeshData {
   std::vector<float> cornerAlbedo;        // 9 per triangle: RGB of its 3 corners
   std::vector<float> uvs;                 // 6 per triangle: uv of its 3 corners
   int albedoTexture = -1;                 // index into SceneData::textures
+  int emissionTexture = -1;               // a textured emitter: emission x this texture at the uv
   // A deforming mesh's local points at every frame (interchange "deforming_meshes"); empty for
   // a rigid mesh, whose points are `positions` at every frame (the reader drops points that
   // never change, so deforming() means they vary).

@@ -56,7 +56,7 @@ Surface surfaceAt(const SceneData& scene, const Tracer& tracer, const Camera& ca
   float b1, b2;
   barycentrics(s.position, v0, v1, v2, b1, b2);
   s.albedo = surfaceAlbedo(scene, h.mesh, h.prim, b1, b2);
-  s.emission = facing ? mesh.emission : Vec3();
+  s.emission = facing ? surfaceEmission(scene, h.mesh, h.prim, b1, b2) : Vec3();
   s.mesh = h.mesh;
   s.localPosition = toLocal[h.mesh].point(s.position);
   s.viewDepth = -camera.toCamera.point(s.position).z;

@@ -27,9 +27,9 @@ EmitterSet frameEmitters(const SceneData& scene, int frame, const Tracer& tracer
   std::vector<Emitter> emitters;
   const std::vector<float>& rec = scene.emitters[frame];
   for (int i = 0; i < scene.emitterCount; ++i) emitters.push_back(Emitter::fromRecord(&rec[size_t(i) * kEmitterFloats]));
-  if (scene.vplCount == 0) return EmitterSet(std::move(emitters), scene.vplClamp, &scene.environment);
+  if (scene.vplCount == 0) return EmitterSet(std::move(emitters), scene.vplClamp, &scene.environment, &scene.textures);
 
-  EmitterSet primary(emitters, scene.vplClamp, &scene.environment);
+  EmitterSet primary(emitters, scene.vplClamp, &scene.environment, &scene.textures);
   const int paths = scene.vplCount;
   std::vector<Emitter> vpls(paths);
   std::vector<char> made(paths, 0);
@@ -49,7 +49,7 @@ EmitterSet frameEmitters(const SceneData& scene, int frame, const Tracer& tracer
         normal = e.type == EmitterType::Sphere ? normalize(origin - e.p) : e.n;
         dir = cosineDirection(normal, u3, u4);
         // Le cos / (p_pick p_area p_dir) with p_dir = cos/pi: the cosine cancels.
-        flux = e.radiance * (kPi * e.measure / (pick * paths)) * shapingFactor(e, dir);
+        flux = primary.radianceAt(y) * (kPi * e.measure / (pick * paths)) * shapingFactor(e, dir);
         break;
       }
       case EmitterType::Point:
@@ -86,7 +86,7 @@ EmitterSet frameEmitters(const SceneData& scene, int frame, const Tracer& tracer
   raysTraced += rays;
   for (int i = 0; i < paths; ++i)
     if (made[i]) emitters.push_back(vpls[i]);
-  return EmitterSet(std::move(emitters), scene.vplClamp, &scene.environment);
+  return EmitterSet(std::move(emitters), scene.vplClamp, &scene.environment, &scene.textures);
 }
 
 }  // namespace vr

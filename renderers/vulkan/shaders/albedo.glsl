@@ -79,6 +79,19 @@ vec3 surfaceAlbedo(int mesh, int prim, float b1, float b2, vec3 constant, int me
   return base * textureLookup(texture, meshCount, u, v);
 }
 
+// The radiance mesh `mesh` emits at barycentrics (1 - b1 - b2, b1, b2) of triangle `prim`: its
+// emission `constant` times its emission texture (header word 3, -1: none) at the uv (albedo.cpp).
+vec3 surfaceEmission(int mesh, int prim, float b1, float b2, vec3 constant, int meshCount) {
+  int m = ALBEDO_MESH_WORDS * mesh;
+  int uvs = albedoInt(m + 1), texture = albedoInt(m + 3);
+  if (texture < 0) return constant;
+  float b0 = 1.0 - b1 - b2;
+  int t = uvs + 6 * prim;
+  float u = albedoData[t] * b0 + albedoData[t + 2] * b1 + albedoData[t + 4] * b2;
+  float v = albedoData[t + 1] * b0 + albedoData[t + 3] * b1 + albedoData[t + 5] * b2;
+  return constant * textureLookup(texture, meshCount, u, v);
+}
+
 // Barycentrics (b1, b2) of p on (v0, v1, v2), clamped into the triangle (albedo.cpp's).
 vec2 barycentricsOf(vec3 p, vec3 v0, vec3 v1, vec3 v2) {
   vec3 e1 = v1 - v0, e2 = v2 - v0, d = p - v0;

@@ -10,6 +10,8 @@
 #define ENV_TEXEL(k) envTexels[k]
 #endif
 
+#include "albedo.glsl"   // textured emitter triangles look their radiance up as the albedo does
+
 const int EMITTER_RECT = 0, EMITTER_DISK = 1, EMITTER_SPHERE = 2, EMITTER_DISTANT = 3,
           EMITTER_POINT = 4, EMITTER_TRIANGLE = 5, EMITTER_VPL = 6, EMITTER_DOME = 7;
 
@@ -20,6 +22,9 @@ struct Emitter {
   vec3 axis, focusTint;               // UsdLux.ShapingAPI (pipeline/emitter_shaping.py)
   float coneCutoff, coneSmoothStart, focus;
   bool shaped;
+  vec2 uv0, uv1, uv2;   // a textured emitter triangle (slots 20-25): the corners' uvs
+  int texture;          // slot 30
+  bool textured;        // slot 31
 };
 
 Emitter unpackEmitter(vec4 r0, vec4 r1, vec4 r2, vec4 r3, vec4 r4, vec4 r5, vec4 r6, vec4 r7) {
@@ -33,6 +38,9 @@ Emitter unpackEmitter(vec4 r0, vec4 r1, vec4 r2, vec4 r3, vec4 r4, vec4 r5, vec4
   e.param = r4.x; e.measure = r4.y; e.power = r4.z; e.source = r4.w;
   e.axis = r5.xyz; e.coneCutoff = r5.w; e.coneSmoothStart = r6.x; e.focus = r6.y;
   e.focusTint = vec3(r6.zw, r7.x); e.shaped = r7.y != 0.0;
+  e.uv0 = r5.xy; e.uv1 = r5.zw; e.uv2 = r6.xy;
+  e.texture = int(r7.z);
+  e.textured = e.type == EMITTER_TRIANGLE && r7.w != 0.0;
   return e;
 }
 
@@ -202,6 +210,15 @@ vec3 pointOnEmitter(Emitter e, LightSample y) {
   return e.p;
 }
 
+// The emitted radiance at y's point (pointOnEmitter's barycentrics): a textured triangle's
+// texture lookup times the record's radiance (EmitterSet::radianceAt), else the radiance.
+vec3 emitterRadianceAt(Emitter e, LightSample y) {
+  if (!e.textured) return e.radiance;
+  float su = sqrt(y.u), b1 = su * (1.0 - y.v), b2 = su * y.v, b0 = 1.0 - b1 - b2;
+  vec2 uv = e.uv0 * b0 + e.uv1 * b1 + e.uv2 * b2;
+  return e.radiance * textureLookup(e.texture, F.meshCount, uv.x, uv.y);
+}
+
 LightContribution noContribution() {
   LightContribution c;
   c.f = vec3(0.0); c.pHat = 0.0; c.toLight = vec3(0.0); c.distance = 0.0;
@@ -252,7 +269,7 @@ LightContribution evaluateEmitter(Surface s, LightSample y, bool prev) {
     if (g <= 0.0) return c;
     c.toLight = dir;
     c.distance = d;
-    c.f = brdf * e.radiance * g;
+    c.f = brdf * emitterRadianceAt(e, y) * g;
     if (e.shaped) c.f *= shapingFactor(e, -dir);
   }
   c.pHat = luminance(c.f);

@@ -36,7 +36,7 @@ void main() {
       vec2 b = barycentricsOf(pos, v0, v1, v2);
       vec3 albedo = surfaceAlbedo(h.mesh, h.prim, b.x, b.y, meshData[m + 8].xyz, F.meshCount);
       g2 = vec4(albedo, intBitsToFloat(h.mesh));
-      g3 = vec4(facing ? meshData[m + 9].xyz : vec3(0.0), 0.0);
+      g3 = vec4(facing ? surfaceEmission(h.mesh, h.prim, b.x, b.y, meshData[m + 9].xyz, F.meshCount) : vec3(0.0), 0.0);
       g4 = vec4((toLocal * vec4(pos, 1.0)).xyz, 0.0);
     }
   }

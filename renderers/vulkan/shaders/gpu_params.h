@@ -27,7 +27,7 @@ struct mat4 { float m[16]; };   // column-major, as GLSL's
 
 // Spatially varying albedo (shaders/albedo.glsl, src/albedo_upload.cpp): one float array at
 // ALBEDO_BINDING, ints stored as their bits. Mesh m at ALBEDO_MESH_WORDS * m: corner-albedo
-// offset, uv offset, texture index (each -1: none), 0. Texture t after the meshes, at
+// offset, uv offset, texture index, emission texture index (each -1: none). Texture t after the meshes, at
 // ALBEDO_MESH_WORDS * meshCount + ALBEDO_TEXTURE_WORDS * t: texel offset, width, height,
 // wrap_s + 4 wrap_t (WRAP_*). Then the arrays the offsets point at: 9 floats a triangle (corner
 // RGB), 6 a triangle (corner uv), 3 a texel (rows from the image's top).

@@ -52,7 +52,7 @@ void main() {
         origin = pointOnEmitter(e, y);
         normal = e.type == EMITTER_SPHERE ? safeNormalize(origin - e.p) : e.n;
         dir = cosineDirection(normal, u3, u4);
-        flux = e.radiance * (float(PI) * e.measure / (pick * float(P.paths))) * shapingFactor(e, dir);
+        flux = emitterRadianceAt(e, y) * (float(PI) * e.measure / (pick * float(P.paths))) * shapingFactor(e, dir);
       } else if (e.type == EMITTER_POINT) {
         origin = e.p;
         normal = vec3(0.0);

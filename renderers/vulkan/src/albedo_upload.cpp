@@ -40,6 +40,7 @@ std::vector<float> packAlbedo(const SceneData& scene) {
     header[0] = bits(corners);
     header[1] = bits(uvs);
     header[2] = bits(md.albedoTexture);
+    header[3] = bits(md.emissionTexture);   // a textured emitter (shaders/albedo.glsl surfaceEmission)
   }
   for (size_t t = 0; t < textures; ++t) {
     const TextureData& td = scene.textures[t];
