@@ -189,7 +189,7 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
         block[:, FIELDS["n"]] = cross[t] / double_area[t, None]
         block[:, FIELDS["radiance"]] = L
         lum = np.full(len(t), luminance(L))
-        if mesh.emission_texture is not None:  # power from the texels the triangle can emit
+        if mesh.emission_texture is not None and mesh.uvs is not None:  # power from the texels it can emit
             texels = footprint_means(scene.textures[mesh.emission_texture], mesh.uvs[t])
             lum = luminance(texels * L)
             block[:, FIELDS["uv"]] = mesh.uvs[t].reshape(-1, 6)

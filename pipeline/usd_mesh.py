@@ -260,6 +260,7 @@ def _assemble(ctx: StageContext, prim, path: str, poly: Polygons, tri: Triangula
 def _emission_texture(ctx: StageContext, prim, poly: Polygons, tri: Triangulation, look: Look, mesh: Mesh) -> None:
     """A textured emitter on the mesh's uvs (one uv set a mesh: the albedo texture's if both)."""
     path = str(prim.GetPath())
+    assert look.emission_texture is not None
     texture = ctx.textures[look.emission_texture]
     if mesh.uvs is not None:
         if look.uv_primvar != look.emission_uv_primvar:
