@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 import pytest
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender, UsdShade
 
 from pipeline.metrics.images import luminance, read_exr
 from renderers.base import Job
@@ -110,6 +110,53 @@ def dome_and_10k_triangles(stage):
     author.mesh(stage, "/World/Emitters", pts, [4] * len(keep), [idx[4 * q + k] for q in keep for k in range(4)], glow)
 
 
+GLOW_QUADS = 8  # the textured emitter sheet: 8 x 8 quads over a 16 x 16 texture (2 texels a quad)
+
+
+def black_texel_texture() -> np.ndarray:
+    """16 x 16 texels of radiance 3: one quadrant black (the quads inside it, whose bilinear
+    footprint sees only black texels, get zero pick weight) and scattered black texels elsewhere
+    (sample points of lit triangles whose radiance is 0)."""
+    tex = np.full((16, 16, 3), 3.0, np.float32)
+    tex[:8, :8] = 0.0
+    rng = np.random.default_rng(4)
+    tex[rng.integers(8, 16, 12), rng.integers(0, 16, 12)] = 0.0
+    return tex
+
+
+def emissive_texture_black_texels(stage):
+    """A sheet of 8 x 8 quads 1.5 m above the floor, facing down, whose emissiveColor is an EXR
+    texture (raw) with black texels (black_texel_texture), and a dim fill light."""
+    file = Path(stage.GetRootLayer().realPath).with_suffix(".glow.exr")
+    oiio.ImageBuf(black_texel_texture()).write(str(file))
+    n = GLOW_QUADS
+    xs = np.linspace(-1.5, 1.5, n + 1)
+    pts = [(x, 1.5, z) for z in xs for x in xs]
+    idx = []
+    for j in range(n):
+        for i in range(n):
+            a = j * (n + 1) + i
+            idx += [a, a + n + 1, a + n + 2, a + 1]  # normal facing down
+    mat = UsdShade.Material.Define(stage, "/World/Looks/glowtex")
+    surface = UsdShade.Shader.Define(stage, "/World/Looks/glowtex/Surface")
+    surface.CreateIdAttr("UsdPreviewSurface")
+    surface.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).Set(Gf.Vec3f(0, 0, 0))
+    image = UsdShade.Shader.Define(stage, "/World/Looks/glowtex/Image")
+    image.CreateIdAttr("UsdUVTexture")
+    image.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(file.name)
+    image.CreateInput("sourceColorSpace", Sdf.ValueTypeNames.Token).Set("raw")
+    for axis in ("wrapS", "wrapT"):
+        image.CreateInput(axis, Sdf.ValueTypeNames.Token).Set("clamp")
+    surface.CreateInput("emissiveColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
+        image.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+    )
+    mat.CreateSurfaceOutput().ConnectToSource(surface.ConnectableAPI(), "surface")
+    sheet = author.mesh(stage, "/World/Glow", pts, [4] * (n * n), idx, mat)
+    st = [((x + 1.5) / 3.0, (z + 1.5) / 3.0) for z in xs for x in xs]
+    UsdGeom.PrimvarsAPI(sheet).CreatePrimvar("st", Sdf.ValueTypeNames.TexCoord2fArray, UsdGeom.Tokens.vertex).Set(st)
+    author.rect_light(stage, "/World/Dim", (0, 2, 0), (0, -1, 0), 3, 3, 0.2)
+
+
 CASES = {
     # Every candidate's weight 0: the only light is below the floor, facing away.
     "light_behind_surface": lambda s: author.rect_light(s, "/World/L", (0, -0.5, 0), (0, -1, 0), 1, 1, 10),
@@ -134,6 +181,8 @@ CASES = {
     "spot_cone_just_misses": lambda s: spot(s, "/World/Spot", (-2.0, 1.0, 0.0), (1, 0, 0), 13.9, radius=0.0),
     # A sun dome and 10k emissive triangles in one many-light set.
     "dome_plus_10k_lights": dome_and_10k_triangles,
+    # An emissive texture with black texels: zero-power triangles, zero-radiance sample points.
+    "emissive_texture_black_texels": emissive_texture_black_texels,
 }
 
 
@@ -304,3 +353,40 @@ def test_the_cone_that_just_misses_would_light_the_floor_a_little_wider(tmp_path
         )
         means[cone] = read_exr(render("embree", scene, "reference", tmp_path / f"r{cone}", spp=4).frames[0]).rgb.max()
     assert means[13.9] == 0 and means[14.2] > 0
+
+
+def test_the_black_texel_case_has_zero_power_triangles_and_black_sample_points(tmp_path):
+    """The case does what it claims: textured triangle records, some with zero pick weight (all
+    of whose footprint is black) and lit ones that contain black texels."""
+    from pipeline.emitters import FIELDS, emitter_records
+    from pipeline.usd_loader import load_scene
+
+    scene = load_scene(build(tmp_path, "glow", emissive_texture_black_texels))
+    records = emitter_records(scene, 0)
+    textured = records[records[:, FIELDS["textured"]] == 1]
+    assert len(textured) == 2 * GLOW_QUADS**2
+    power = textured[:, FIELDS["power"]]
+    assert (power == 0).sum() >= 8 and (power > 0).sum() >= 100, power
+    assert not {"emissive texture", "emissive texture without coordinates"} & {a["kind"] for a in scene.approximations}
+
+
+def test_black_texels_leave_restir_unbiased(tmp_path):
+    """Embree restir on the black-texel case, 12 seeds, whole-image luminance against one
+    reference (tests/test_unbiasedness.py's statistic: r_s = sum lum / sum lum(ref) - 1, its
+    standard error with the reference's own error, two-sided t at 1%). A zero pick weight on a
+    triangle that emits somewhere would darken the image by that triangle's share (>= 1% here:
+    each lit quad is ~2% of the sheet's power), which the 1% minimum detectable effect catches."""
+    from pipeline.analysis.significance import minimum_detectable_effect, one_sample
+    from pipeline.rec709 import REC709
+
+    scene = build(tmp_path, "glow", emissive_texture_black_texels)
+    ref = read_exr(render("embree", scene, "reference", tmp_path / "ref", spp=1024, seed=500).frames[0])
+    total = luminance(ref.rgb.astype(np.float64)).sum()
+    ref_var = (ref.var.astype(np.float64) @ REC709**2).sum() / total**2
+    r = {}
+    for s in range(12):
+        frame = read_exr(render("embree", scene, "restir", tmp_path / f"r{s}", seed=s, frames=2).frames[-1])
+        r[s] = luminance(frame.rgb.astype(np.float64)).sum() / total - 1
+    d = one_sample(r).with_common_error(ref_var)
+    assert minimum_detectable_effect(d.stderr, d.df, 0.01) <= 0.01, d.describe()
+    assert d.p >= 0.01, f"restir on black texels: whole-image bias {d.describe()}"
