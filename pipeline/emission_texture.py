@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from renderers.albedo import texture_lookup
+
 from .ir import Texture
 
 
@@ -64,3 +66,17 @@ def footprint_means(texture: Texture, uvs: np.ndarray) -> np.ndarray:
     # a footprint with a lit texel keeps a positive weight whatever the table's rounding
     floor = 1e-6 * pixels.reshape(-1, 3).max(0)
     return np.where(nonblack[:, None], np.maximum(mean, floor), 0.0)
+
+
+def textured_radiance(record: np.ndarray, textures: list[Texture], u: float, v: float) -> np.ndarray:
+    """The readable definition of a textured triangle record's radiance at the point sampled
+    from (u, v) (docs/interchange.md: barycentrics (1 - su, su (1 - v), su v), su = sqrt(u)):
+    the record's radiance x the bilinear lookup at the uv interpolated the same way."""
+    radiance = np.asarray(record[13:16], np.float64)
+    if record[31] == 0:
+        return radiance
+    su = np.sqrt(u)
+    b = np.array([1 - su, su * (1 - v), su * v])
+    uv = b @ np.asarray(record[20:26], np.float64).reshape(3, 2)
+    t = textures[int(record[30])]
+    return radiance * texture_lookup(t.pixels, t.wrap_s, t.wrap_t, float(uv[0]), float(uv[1]))

@@ -1,7 +1,8 @@
 """The shared emitter vectors (tests/vectors/emitters.json, written by make_emitter_vectors.py
 from pipeline/emitter_shaping.py and pipeline/environment.py): UsdLux shaping factors at the
 cone's edges and beyond, dome samples through the texel alias table (a sun texel, a black row,
-u at 0 and near 1) and dome lookups; the C++ (Embree), GLSL (Vulkan, through vectors.comp) and
+u at 0 and near 1), dome lookups, and textured emitter triangles' radiance at sampled points
+(pipeline/emission_texture.py: a mirror wrap, a black texel); the C++ (Embree), GLSL (Vulkan, through vectors.comp) and
 Dr.Jit (Mitsuba) emitters compute the same values. float32 arithmetic against float64
 expectations: rel 2e-4, abs 2e-5."""
 
@@ -14,8 +15,10 @@ from pathlib import Path
 import numpy as np
 from render_helpers import embree, require
 
+from pipeline.emission_texture import textured_radiance
 from pipeline.emitter_shaping import shaping_factor
 from pipeline.environment import dome_direction, dome_radiance
+from pipeline.ir import Texture
 
 VECTORS = Path(__file__).parent / "vectors" / "emitters.json"
 
@@ -51,11 +54,18 @@ def test_the_vectors_cover_the_cases_they_claim():
     assert picked
     assert all(np.any(np.asarray(c["expected"]["radiance"]) > 0) for c in picked)  # never a black texel
     assert texels[:, 3].max() > 100 * np.median(texels[:, 3][texels[:, 3] > 0])  # the sun's pdf
+    glow = [c["expected"] for c in doc["cases"] if c["kind"] == "textured"]
+    assert len({c["emitter"] for c in doc["cases"] if c["kind"] == "textured"}) == 2  # both triangles
+    assert any(np.allclose(g, 0) for g in glow) and sum(np.all(np.asarray(g) > 0) for g in glow) > 40
 
 
 def test_python_definitions_reproduce_the_vectors_from_the_float32_records():
     doc = load()
     records, texels = np.asarray(doc["records"], float), np.asarray(doc["texels"], float)
+    textures = [
+        Texture("", np.asarray(t["pixels"], np.float32).reshape(t["height"], t["width"], 3), t["wrap_s"], t["wrap_t"])
+        for t in doc["textures"]
+    ]
     got = []
     for c in doc["cases"]:
         r = records[c["emitter"]]
@@ -64,6 +74,8 @@ def test_python_definitions_reproduce_the_vectors_from_the_float32_records():
         elif c["kind"] == "dome":
             d, rad, pdf = dome_direction(r, texels, c["u"], c["v"])
             got.append({"dir": d.tolist(), "radiance": rad.tolist(), "pdf": pdf})
+        elif c["kind"] == "textured":
+            got.append(textured_radiance(r, textures, c["u"], c["v"]).tolist())
         else:
             got.append(dome_radiance(r, texels, np.asarray(c["dir"])).tolist())
     assert_computes(got)

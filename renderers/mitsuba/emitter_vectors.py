@@ -29,7 +29,13 @@ def _rows(v) -> list:
 
 
 def run_emitter_vectors(doc: dict) -> list:
-    E = EmitterTable(np.asarray(doc["records"], np.float32), texels=np.asarray(doc["texels"], np.float32))
+    textures = [
+        (np.asarray(t["pixels"], np.float32).reshape(t["height"], t["width"], 3), t["wrap_s"], t["wrap_t"])
+        for t in doc.get("textures", [])
+    ]
+    E = EmitterTable(
+        np.asarray(doc["records"], np.float32), texels=np.asarray(doc["texels"], np.float32), textures=textures
+    )
     cases = doc["cases"]
     results: list = [None] * len(cases)
     by_kind: dict[str, list[int]] = {}
@@ -56,6 +62,12 @@ def run_emitter_vectors(doc: dict) -> list:
         dr.eval(pdf)
         for i, dd, rr, p in zip(idx, _rows(d), _rows(radiance), pdf.numpy().tolist()):
             results[i] = {"dir": dd, "radiance": rr, "pdf": p}
+    if "textured" in by_kind:
+        idx = by_kind["textured"]
+        e = mi.Int32([cases[i]["emitter"] for i in idx])
+        u, v = mi.Float([cases[i]["u"] for i in idx]), mi.Float([cases[i]["v"] for i in idx])
+        for i, r in zip(idx, _rows(E.radiance_at(e, u, v, dr.full(mi.Bool, True, len(idx))))):
+            results[i] = r
     for i in by_kind.get("background", []):
         results[i] = _rows(E.dome_radiance(cases[i]["emitter"], _v3([cases[i]["dir"]])))[0]
     return results

@@ -1,6 +1,7 @@
-"""Writes tests/vectors/emitters.json: UsdLux shaping factors and dome samples with their
-expected values from pipeline/emitter_shaping.py and pipeline/environment.py (the readable
-definitions), for the C++ (native_common/emitters.cpp), GLSL and Dr.Jit emitters to reproduce.
+"""Writes tests/vectors/emitters.json: UsdLux shaping factors, dome samples and textured emitter
+triangles' radiance with their expected values from pipeline/emitter_shaping.py,
+pipeline/environment.py and pipeline/emission_texture.py (the readable definitions), for the
+C++ (native_common/emitters.cpp), GLSL and Dr.Jit emitters to reproduce.
 The records and the texel table are real ones (pipeline/emitters.py, environment_table) of a
 small scene built here. Run: .venv/bin/python tests/vectors/make_emitter_vectors.py"""
 
@@ -14,10 +15,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
+from pipeline.emission_texture import textured_radiance  # noqa: E402
 from pipeline.emitter_shaping import shaping_factor  # noqa: E402
 from pipeline.emitters import emitter_records  # noqa: E402
 from pipeline.environment import dome_direction, dome_radiance, environment_table  # noqa: E402
-from pipeline.ir import Camera, Light, Scene, Shaping  # noqa: E402
+from pipeline.ir import Camera, Light, Mesh, Scene, Shaping, Texture  # noqa: E402
 
 
 def rotation_x(deg: float) -> np.ndarray:
@@ -55,7 +57,24 @@ def scene() -> Scene:
         Light("/Sky", "dome", np.eye(4)[None], np.array([0.3, 0.4, 0.5])),
     ]
     cam = Camera("/Cam", np.eye(4)[None], 0.5, 0.1, 100.0)
-    return Scene("vectors", (4, 4), 1, 24.0, cam, [], lights)
+    # A textured emitter quad (two triangles): a 3 x 2 mirror-wrapped texture with a black
+    # texel, uvs past [0, 1] so that the wrap shows.
+    glow = rng.uniform(0.1, 2.0, (2, 3, 3)).astype(np.float32)
+    glow[1, 0] = 0.0
+    corners = np.array([[0, 0, 1], [1, 0, 1], [1, 1, 1.2], [0, 1, 1]], np.float32)
+    indices = np.array([[0, 1, 2], [0, 2, 3]], np.uint32)
+    uv = np.array([[-0.4, -0.3], [1.3, -0.3], [1.3, 1.6], [-0.4, 1.6]], np.float32)
+    mesh = Mesh(
+        "/Glow",
+        corners,
+        indices,
+        np.eye(4)[None],
+        np.zeros(3),
+        np.array([1.5, 1.0, 0.5]),
+        uvs=uv[indices],
+        emission_texture=0,
+    )
+    return Scene("vectors", (4, 4), 1, 24.0, cam, [mesh], lights, textures=[Texture("/glow", glow, "mirror", "mirror")])
 
 
 def main() -> None:
@@ -110,10 +129,26 @@ def main() -> None:
                     "expected": dome_radiance(records[e], texels, d).tolist(),
                 }
             )
+    textured = [int(i) for i in np.nonzero(records[:, 31] != 0)[0]]
+    f32 = records.astype(np.float32).astype(np.float64)  # the records every backend reads
+    for e in textured:
+        for u, v in [(0.0, 0.0), (0.999999, 0.5), (0.25, 0.75)] + [tuple(x) for x in rng.uniform(size=(40, 2))]:
+            radiance = textured_radiance(f32[e], s.textures, u, v)
+            cases.append({"kind": "textured", "emitter": e, "u": u, "v": v, "expected": radiance.tolist()})
     doc = {
         "kind": "emitters",
         "records": records.astype(np.float32).tolist(),
         "texels": texels.astype(np.float32).tolist(),
+        "textures": [
+            {
+                "width": t.pixels.shape[1],
+                "height": t.pixels.shape[0],
+                "wrap_s": t.wrap_s,
+                "wrap_t": t.wrap_t,
+                "pixels": t.pixels.astype(np.float64).ravel().tolist(),
+            }
+            for t in s.textures
+        ],
         "cases": cases,
     }
     out = Path(__file__).with_name("emitters.json")

@@ -22,6 +22,20 @@ nlohmann::json emitterVectorResults(const nlohmann::json& doc) {
   for (const auto& t : doc.at("texels"))
     for (const auto& x : t) texels.push_back(x.get<float>());
   const float* tex = texels.empty() ? nullptr : texels.data();
+  std::vector<TextureData> textures;   // textured emitter triangles' (docs/interchange.md slots 20-25, 30, 31)
+  const std::string modes[] = {"repeat", "clamp", "mirror", "black"};
+  for (const auto& t : doc.value("textures", nlohmann::json::array())) {
+    TextureData td;
+    td.width = t.at("width").get<int>();
+    td.height = t.at("height").get<int>();
+    td.pixels = t.at("pixels").get<std::vector<float>>();
+    for (int k = 0; k < 4; ++k) {
+      if (t.at("wrap_s") == modes[k]) td.wrapS = WrapMode(k);
+      if (t.at("wrap_t") == modes[k]) td.wrapT = WrapMode(k);
+    }
+    textures.push_back(td);
+  }
+  const EmitterSet set(emitters, 10.0f, nullptr, &textures);
   nlohmann::json results = nlohmann::json::array();
   for (const auto& c : doc.at("cases")) {
     const Emitter& e = emitters.at(c.at("emitter").get<size_t>());
@@ -31,6 +45,12 @@ nlohmann::json emitterVectorResults(const nlohmann::json& doc) {
     } else if (kind == "dome") {
       DomeDirection d = domeDirection(e, tex, c.at("u").get<float>(), c.at("v").get<float>());
       results.push_back({{"dir", array(d.dir)}, {"radiance", array(d.radiance)}, {"pdf", d.pdf}});
+    } else if (kind == "textured") {
+      LightSample y;
+      y.emitter = c.at("emitter").get<int>();
+      y.u = c.at("u").get<float>();
+      y.v = c.at("v").get<float>();
+      results.push_back(array(set.radianceAt(y)));
     } else {
       results.push_back(array(domeRadiance(e, tex, vec3(c.at("dir")))));
     }

@@ -11,6 +11,10 @@
 #endif
 
 #include "albedo.glsl"   // textured emitter triangles look their radiance up as the albedo does
+// The mesh count before the textures in the albedo data (vectors.comp packs textures alone).
+#ifndef EMISSION_MESH_COUNT
+#define EMISSION_MESH_COUNT F.meshCount
+#endif
 
 const int EMITTER_RECT = 0, EMITTER_DISK = 1, EMITTER_SPHERE = 2, EMITTER_DISTANT = 3,
           EMITTER_POINT = 4, EMITTER_TRIANGLE = 5, EMITTER_VPL = 6, EMITTER_DOME = 7;
@@ -216,7 +220,7 @@ vec3 emitterRadianceAt(Emitter e, LightSample y) {
   if (!e.textured) return e.radiance;
   float su = sqrt(y.u), b1 = su * (1.0 - y.v), b2 = su * y.v, b0 = 1.0 - b1 - b2;
   vec2 uv = e.uv0 * b0 + e.uv1 * b1 + e.uv2 * b2;
-  return e.radiance * textureLookup(e.texture, F.meshCount, uv.x, uv.y);
+  return e.radiance * textureLookup(e.texture, EMISSION_MESH_COUNT, uv.x, uv.y);
 }
 
 LightContribution noContribution() {

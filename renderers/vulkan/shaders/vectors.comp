@@ -9,6 +9,7 @@ layout(local_size_x = 1) in;
 layout(std430, set = 0, binding = 18) readonly buffer VectorsIn { float vin[]; };
 // tests/vectors/emitters.json: the dome texel table sits in vin from envBase on (8 floats a texel).
 int envBase = 0;
+#define EMISSION_MESH_COUNT 0   // emitter files: the albedo data holds their textures alone
 #define ENV_TEXEL(k) vec4(vin[envBase + 4 * (k)], vin[envBase + 4 * (k) + 1], vin[envBase + 4 * (k) + 2], vin[envBase + 4 * (k) + 3])
 #include "common.glsl"
 #include "restir_common.glsl"
@@ -18,7 +19,8 @@ int envBase = 0;
 // combine, then resample: n x (sample, W, M, vbar, C.rgb), n x n targets P[i][k], n uniforms;
 // initial: n p_hat, n p_src, n uniforms. albedo (kind 2): mesh, b1, b2 in place of n, mis,
 // combine, then the constant albedo RGB and the mesh count. Emitter cases (kind 10 shaping,
-// 11 dome, 12 background): kind, envBase, the 32-float record, then dir.xyz (10, 12) or u, v (11).
+// 11 dome, 12 background, 13 textured triangle): kind, envBase, the 32-float record, then dir.xyz
+// (10, 12) or u, v (11, 13); a textured case's textures are in the albedo data (no meshes).
 // 8 per case. resample: selected, sample, W, M, vbar, C.rgb; initial: selected, weight_sum, W.
 layout(std430, set = 0, binding = 19) writeonly buffer VectorsOut { float vout[]; };
 
@@ -37,6 +39,15 @@ void main() {
                               vec4(vin[r + 24], vin[r + 25], vin[r + 26], vin[r + 27]), vec4(vin[r + 28], vin[r + 29], vin[r + 30], vin[r + 31]));
     int a = r + 32;
     vec3 out3 = vec3(0.0);
+    if (kind == 13) {   // a textured emitter triangle's radiance at the point of (u, v)
+      LightSample y;
+      y.emitter = 0;
+      y.u = vin[a];
+      y.v = vin[a + 1];
+      out3 = emitterRadianceAt(e, y);
+      vout[8 * c] = out3.x; vout[8 * c + 1] = out3.y; vout[8 * c + 2] = out3.z;
+      return;
+    }
     if (kind == 11) {
       vec3 dir, radiance;
       float pdf;

@@ -35,11 +35,12 @@ float combineMode(const std::string& s) {   // COMBINE_* of restir_common.glsl
 }
 
 // An albedo file (tests/vectors/albedo.json) as a scene: its textures, one one-triangle mesh per
-// case; packed by the frame loop's own packAlbedo.
+// case; packed by the frame loop's own packAlbedo. An emitter file: its textures alone.
 SceneData albedoScene(const json& doc) {
   SceneData scene;
+  const bool emitterFile = doc.value("kind", "") == "emitters";
   const std::string modes[] = {"repeat", "clamp", "mirror", "black"};
-  for (const json& t : doc.at("textures")) {
+  for (const json& t : doc.value("textures", json::array())) {
     TextureData td;
     td.width = t.at("width").get<int>();
     td.height = t.at("height").get<int>();
@@ -50,6 +51,7 @@ SceneData albedoScene(const json& doc) {
     }
     scene.textures.push_back(td);
   }
+  if (emitterFile) return scene;
   for (const json& c : doc.at("cases")) {
     MeshData m;
     if (!c.at("corner_albedo").is_null())
@@ -120,11 +122,11 @@ std::vector<float> packEmitters(const json& doc) {
     const json& k = cases[c];
     v[1 + c] = float(v.size());
     const std::string kind = k.at("kind");
-    v.push_back(kind == "shaping" ? 10.0f : kind == "dome" ? 11.0f : 12.0f);
+    v.push_back(kind == "shaping" ? 10.0f : kind == "dome" ? 11.0f : kind == "textured" ? 13.0f : 12.0f);
     baseSlots.push_back(v.size());
     v.push_back(0.0f);
     for (const json& x : doc.at("records").at(k.at("emitter").get<size_t>())) v.push_back(x.get<float>());
-    if (kind == "dome") {
+    if (kind == "dome" || kind == "textured") {
       v.push_back(k.at("u").get<float>());
       v.push_back(k.at("v").get<float>());
     } else {
@@ -269,7 +271,7 @@ int main(int argc, char** argv) {
     std::vector<float> out;
     {
       VulkanContext vk(device, false);
-      const bool albedo = doc.value("kind", "") == "albedo";
+      const bool albedo = doc.value("kind", "") == "albedo" || emitterFile;
       out = runOnDevice(vk, packed, albedo ? packAlbedo(albedoScene(doc)) : std::vector<float>{0.0f}, cases.size());
       vk.releaseDevice();
     }
