@@ -17,7 +17,7 @@ from test_albedo_backends import BACKENDS, TAN, Z, camera, hit_points, render
 from pipeline import interchange
 from pipeline.emission_texture import footprint_means
 from pipeline.emitters import FIELDS, emitter_records
-from pipeline.ir import Mesh, Scene, Texture
+from pipeline.ir import Mesh, Scene, Texture, VplRequest
 from pipeline.metrics.ztest import block_ztest
 from pipeline.rec709 import luminance
 from renderers.albedo import texture_lookup
@@ -201,3 +201,36 @@ def test_the_camera_sees_the_textured_emission(tmp_path, backend, method):
     sc, expected = panel_scene()
     rgb, _ = render(backend, sc, tmp_path, method=method, spp=1)
     np.testing.assert_allclose(rgb, expected, rtol=5e-4, atol=5e-5)
+
+
+def vpl_scene(textured: bool) -> Scene:
+    """The lit scene plus a wall beside the receiver (VPLs on it light the receiver), with the
+    emitter either textured by a 1 x 1 texture of 0.6 x (1, 0.8, 0.5) at emission 1, or untextured
+    at emission 0.6 x (1, 0.8, 0.5): the same radiance everywhere, the same pick weights."""
+    colour = 0.6 * np.array([1.0, 0.8, 0.5])
+    glow = emitter_quad(texture=0 if textured else None)
+    glow.emission = np.ones(3) if textured else colour
+    wall = quad_mesh(
+        "/wall",
+        [[1.5, -1, -2], [1.5, -1, -0.5], [1.5, 1, -0.5], [1.5, 1, -2]],
+        [[0, 1, 2], [0, 2, 3]],
+        albedo=(0.7, 0.7, 0.7),
+    )
+    tex = [Texture("/one.exr", colour.reshape(1, 1, 3).astype(np.float32), "clamp", "clamp")]
+    sc = Scene("test:glow-vpl", (12, 8), 1, 24.0, camera(), [receiver(), wall, glow], [], textures=tex)
+    sc.vpl = VplRequest(count=64, clamp=10.0)
+    return sc
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_vpl_flux_takes_the_textured_radiance(tmp_path, backend):
+    """Instant radiosity's light paths start on the textured emitter with its looked-up radiance:
+    the textured and the constant emitter of the same radiance deposit the same VPLs (same seed,
+    same pick weights), so the images agree to float rounding; a flux that read the record's
+    radiance (1) instead would brighten the indirect light by 1 / 0.6 and more. restir, whose
+    light sampling is this project's on every backend (Mitsuba's own area emitter samples a
+    bitmap radiance by the texture, so its reference's noise differs between the two scenes)."""
+    a, _ = render(backend, vpl_scene(True), tmp_path / "a", method="restir", seed=2)
+    b, _ = render(backend, vpl_scene(False), tmp_path / "b", method="restir", seed=2)
+    assert b.mean() > 0
+    np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-6)

@@ -121,7 +121,9 @@ void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const E
     const Emitter& e = emitters[emitter[j]];
     const Surface& s = *surface[j];
     const Vec3 brdf = s.albedo * (1.0f / kPi);
-    Vec3 q = pointOnBatched(t, e, LightSample{emitter[j], u[j], v[j]}), f = brdf * e.radiance;
+    const LightSample y{emitter[j], u[j], v[j]};
+    // a textured triangle's radiance at the point, as EmitterSet::evaluate takes it
+    Vec3 q = pointOnBatched(t, e, y), f = brdf * (e.textured ? emitters.radianceAt(y) : e.radiance);
     Vec3 axis = t == EmitterType::Sphere ? e.p : e.n;
     L.qx[k] = q.x; L.qy[k] = q.y; L.qz[k] = q.z;
     L.nx[k] = axis.x; L.ny[k] = axis.y; L.nz[k] = axis.z;
