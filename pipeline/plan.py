@@ -100,6 +100,13 @@ def _light_colour(light) -> np.ndarray:
     return np.asarray(light.radiance) * light.texture.reshape(-1, 3).mean(axis=0)
 
 
+def _mesh_colour(scene: Scene, mesh) -> np.ndarray:
+    """An emissive mesh's emitted colour: a textured emitter's is its emission times the mean texel."""
+    if mesh.emission_texture is None:
+        return np.asarray(mesh.emission, dtype=np.float64)
+    return np.asarray(mesh.emission) * scene.textures[mesh.emission_texture].pixels.reshape(-1, 3).mean(axis=0)
+
+
 def emitter_chromaticities(scene: Scene) -> list[tuple[str, np.ndarray]]:
     """rg chromaticity of every emitter with nonzero power (UsdLux lights, emissive meshes) and,
     in a scene with instant radiosity, of the VPLs they can deposit: a VPL's flux is its light's
@@ -107,12 +114,14 @@ def emitter_chromaticities(scene: Scene) -> list[tuple[str, np.ndarray]]:
     wall makes red VPLs beside white ones: colour leak (the seed's colour-leak figure is on such
     a VPL scene). Distant lights deposit no VPLs (docs/methods.md)."""
     out = []
-    colours = [(l.path, _light_colour(l)) for l in scene.lights] + [(m.path, m.emission) for m in scene.meshes]
+    colours = [(l.path, _light_colour(l)) for l in scene.lights] + [
+        (m.path, _mesh_colour(scene, m)) for m in scene.meshes
+    ]
     if scene.vpl is not None:
         # Distinct colours only (many lights share one, many meshes one albedo): the pairs stay few.
         sources = _distinct(
             [(l.path, l.radiance) for l in scene.lights if l.type != "distant"]
-            + [(m.path, m.emission) for m in scene.meshes]
+            + [(m.path, _mesh_colour(scene, m)) for m in scene.meshes]
         )
         albedos = _distinct([(m.path, m.albedo) for m in scene.meshes])
         colours += [(f"{path} via {mesh}", rgb * albedo) for path, rgb in sources for mesh, albedo in albedos]

@@ -68,6 +68,7 @@ def load_point_instancer(
                         mesh.uvs,
                         mesh.albedo_texture,
                         emission_texture=mesh.emission_texture,
+                        points_per_frame=mesh.points_per_frame,  # a deforming prototype, shared
                     )
                 )
     visible = int(mask.sum())
@@ -93,6 +94,11 @@ def _baked_copies(mesh: Mesh, local: np.ndarray, base: np.ndarray) -> Mesh:
     if len(positions.reshape(-1, 3)) > np.iinfo(np.uint32).max:
         raise SceneError(mesh.path, "positions", f"{n} instances exceed 2^32 vertices")
     tile = lambda a: None if a is None else np.tile(a, (n,) + (1,) * (a.ndim - 1))  # noqa: E731
+    frames = None
+    if mesh.points_per_frame is not None:  # a deforming prototype: every copy deforms with it
+        p = mesh.points_per_frame.astype(np.float64)
+        frames = np.einsum("nab,fvb->fnva", local[:, :3, :3], p) + local[None, :, None, :3, 3]
+        frames = frames.reshape(len(p), -1, 3).astype(np.float32)
     return Mesh(
         f"{mesh.path}#instances",
         positions.reshape(-1, 3).astype(np.float32),
@@ -105,6 +111,7 @@ def _baked_copies(mesh: Mesh, local: np.ndarray, base: np.ndarray) -> Mesh:
         tile(mesh.uvs),
         mesh.albedo_texture,
         emission_texture=mesh.emission_texture,
+        points_per_frame=frames,
     )
 
 

@@ -234,3 +234,17 @@ def test_vpl_flux_takes_the_textured_radiance(tmp_path, backend):
     b, _ = render(backend, vpl_scene(False), tmp_path / "b", method="restir", seed=2)
     assert b.mean() > 0
     np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-6)
+
+
+def test_the_plan_sees_a_textured_emitter_in_its_texture_colour():
+    """A red texture on a white (emission 1) emitter beside a white one: two chromaticities, so
+    the colour methods are planned (the emission constant alone would say white)."""
+    from pipeline.plan import distinct_chromaticity, emitter_chromaticities
+
+    red = Texture("/red.exr", np.tile(np.array([1.0, 0.05, 0.05], np.float32), (2, 2, 1)), "clamp", "clamp")
+    white = emitter_quad(texture=None)
+    white.path, white.emission = "/white", np.ones(3)
+    sc = Scene("test:red", RES, 1, 24.0, camera(), [receiver(), emitter_quad(), white], [], textures=[red])
+    chroma = dict(emitter_chromaticities(sc))
+    np.testing.assert_allclose(chroma["/glow"], EMISSION[:2] * [1.0, 0.05] / (EMISSION * [1, 0.05, 0.05]).sum())
+    assert distinct_chromaticity(sc) is not None

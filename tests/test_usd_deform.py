@@ -151,3 +151,30 @@ def test_deforming_emissive_triangles_follow_their_points(tmp_path):
         np.testing.assert_allclose(row[FIELDS["b"]], tri[2] - tri[0], atol=1e-5)
         area = 0.5 * np.linalg.norm(np.cross(tri[1] - tri[0], tri[2] - tri[0]))
         np.testing.assert_allclose(row[FIELDS["measure"]], area, rtol=1e-6)
+
+
+def test_point_instancer_copies_of_a_deforming_prototype_deform(tmp_path):
+    """A prototype with time-sampled points under a PointInstancer: the static instances (baked
+    into one mesh) and a moving one each show the frame's points, moved by their transforms."""
+    stage = minimal_stage(tmp_path / "pi.usda")
+    stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
+    pi = UsdGeom.PointInstancer.Define(stage, "/World/Scatter")
+    leaf = UsdGeom.Mesh.Define(stage, "/World/Scatter/Protos/Geo")
+    leaf.GetFaceVertexCountsAttr().Set([3])
+    leaf.GetFaceVertexIndicesAttr().Set([0, 1, 2])
+    leaf.GetPointsAttr().Set([(0, 0, 0), (0.2, 0, 0), (0, 0.2, 0)], 0)
+    leaf.GetPointsAttr().Set([(0, 0, 0), (0.4, 0, 0), (0, 0.2, 0.1)], 1)
+    pi.GetPrototypesRel().SetTargets(["/World/Scatter/Protos"])
+    pi.GetProtoIndicesAttr().Set([0, 0, 0])
+    pi.GetPositionsAttr().Set([(0, 0, 0), (1, 0, 0), (0, 0, 2)], 0)
+    pi.GetPositionsAttr().Set([(0, 0, 0), (1, 0, 0), (0, 0, 3)], 1)  # instance 2 moves
+    scene = load_scene(save(stage))
+    copies = [m for m in scene.meshes if m.path.startswith("/World/Scatter")]
+    frames = np.array([[(0, 0, 0), (0.2, 0, 0), (0, 0.2, 0)], [(0, 0, 0), (0.4, 0, 0), (0, 0.2, 0.1)]], float)
+    offsets = {0: [(0, 0, 0), (1, 0, 0), (0, 0, 2)], 1: [(0, 0, 0), (1, 0, 0), (0, 0, 3)]}
+    for k in range(2):
+        world = np.concatenate([m.world_positions(k) for m in copies])
+        expected = np.concatenate([frames[k] + np.asarray(o) for o in offsets[k]])
+        got, want = np.round(world, 5), np.round(expected, 5)
+        np.testing.assert_allclose(got[np.lexsort(got.T)], want[np.lexsort(want.T)], atol=1e-5)
+    assert all(m.deforming for m in copies)
