@@ -10,6 +10,8 @@ triangles) is the weight; its count of non-black texels (an integer table, exact
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 
 from renderers.albedo import texture_lookup
@@ -44,6 +46,25 @@ def _axis_ranges(lo: np.ndarray, hi: np.ndarray, n: int, mode: str) -> tuple[np.
 def _box_sums(table: np.ndarray, r0, r1, c0, c1) -> np.ndarray:
     """Sums of rows r0..r1, columns c0..c1 (inclusive) from a (H+1, W+1, ...) summed-area table."""
     return table[r1 + 1, c1 + 1] - table[r0, c1 + 1] - table[r1 + 1, c0] + table[r0, c0]
+
+
+_CACHE: OrderedDict[tuple[int, int], tuple[Texture, np.ndarray, np.ndarray]] = OrderedDict()
+_CACHE_SIZE = 16
+
+
+def cached_footprint_means(texture: Texture, uvs: np.ndarray) -> np.ndarray:
+    """footprint_means, remembered for the same texture and uv arrays (the emitter records of
+    every frame of a scene ask again; the weights do not change with the frame)."""
+    key = (id(texture), id(uvs))
+    hit = _CACHE.get(key)
+    if hit is not None and hit[0] is texture and hit[1] is uvs:
+        _CACHE.move_to_end(key)
+        return hit[2]
+    means = footprint_means(texture, uvs)
+    _CACHE[key] = (texture, uvs, means)
+    while len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return means
 
 
 def footprint_means(texture: Texture, uvs: np.ndarray) -> np.ndarray:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .emission_texture import footprint_means
+from .emission_texture import cached_footprint_means
 from .emitter_shaping import shaped_flux_fraction, shaping_fields
 from .environment import dome_offsets, dome_power_weight
 from .ir import Scene
@@ -190,7 +190,7 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
         block[:, FIELDS["radiance"]] = L
         lum = np.full(len(t), luminance(L))
         if mesh.emission_texture is not None and mesh.uvs is not None:  # power from the texels it can emit
-            texels = footprint_means(scene.textures[mesh.emission_texture], mesh.uvs[t])
+            texels = cached_footprint_means(scene.textures[mesh.emission_texture], mesh.uvs)[t]
             lum = luminance(texels * L)
             block[:, FIELDS["uv"]] = mesh.uvs[t].reshape(-1, 6)
             block[:, FIELDS["texture"]], block[:, FIELDS["textured"]] = mesh.emission_texture, 1.0
