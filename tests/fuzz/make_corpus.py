@@ -1,6 +1,7 @@
 """Seed corpus for the interchange fuzzer: each bundled scene as one fuzzer input
 (4-byte header length, scene.json, scene.bin), as fuzz_interchange.cpp reads it, and one of them
-with spatially varying albedo (corner colours, uvs, a texture) so the fuzzer reaches that reader."""
+with spatially varying albedo (corner colours, uvs, a texture), a textured emitter and per-frame
+points (deforming_meshes) so the fuzzer reaches those readers."""
 
 from __future__ import annotations
 
@@ -43,7 +44,15 @@ def main(out: str) -> None:
     mesh = scene.meshes[0]
     t = len(mesh.indices)
     ramp = np.linspace(0, 1, t * 9, dtype=np.float32).reshape(t, 3, 3)
-    scene.meshes[0] = dataclasses.replace(mesh, corner_albedo=ramp, uvs=ramp[..., :2] * 3 - 1, albedo_texture=0)
+    scene.meshes[0] = dataclasses.replace(
+        mesh,
+        corner_albedo=ramp,
+        uvs=ramp[..., :2] * 3 - 1,
+        albedo_texture=0,
+        emission=np.ones(3),
+        emission_texture=0,
+        points_per_frame=np.repeat(mesh.positions[None], scene.frames, 0),
+    )
     scene.textures = [Texture("fuzz.png", np.full((2, 3, 3), 0.5, np.float32), "mirror", "black")]
     header, blob = interchange.scene_to_header(scene)
     (folder / "textured.bin").write_bytes(pack(header, blob))
