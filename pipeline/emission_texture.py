@@ -14,8 +14,6 @@ from collections import OrderedDict
 
 import numpy as np
 
-from renderers.albedo import texture_lookup
-
 from .ir import Texture
 
 
@@ -92,7 +90,10 @@ def footprint_means(texture: Texture, uvs: np.ndarray) -> np.ndarray:
 def textured_radiance(record: np.ndarray, textures: list[Texture], u: float, v: float) -> np.ndarray:
     """The readable definition of a textured triangle record's radiance at the point sampled
     from (u, v) (docs/interchange.md: barycentrics (1 - su, su (1 - v), su v), su = sqrt(u)):
-    the record's radiance x the bilinear lookup at the uv interpolated the same way."""
+    the record's radiance x the bilinear lookup at the uv interpolated the same way (the albedo's
+    readable lookup; imported here so that the weights above need nothing outside the IR)."""
+    from renderers.albedo import texture_lookup
+
     radiance = np.asarray(record[13:16], np.float64)
     if record[31] == 0:
         return radiance
