@@ -246,7 +246,16 @@ def read(folder: str | Path) -> Scene:
         for m in header["meshes"]
     ]
     for d in header.get("deforming_meshes", []):
-        meshes[d["mesh"]].points_per_frame = _array(header, blob, d["points"])
+        index = d.get("mesh")
+        if not isinstance(index, int) or not 0 <= index < len(meshes):
+            raise InterchangeError(f"deforming_meshes: mesh {index!r} is not one of the {len(meshes)} meshes")
+        points = _array(header, blob, d["points"])
+        want = (header["frames"], len(meshes[index].positions), 3)
+        if points.shape != want:
+            raise InterchangeError(
+                f"deforming_meshes: mesh {meshes[index].path} points {points.shape}, expected {want}"
+            )
+        meshes[index].points_per_frame = points
     textures = [
         Texture(t["path"], _array(header, blob, t["pixels"]), t["wrap_s"], t["wrap_t"])
         for t in header.get("textures", [])

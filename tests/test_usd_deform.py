@@ -178,3 +178,18 @@ def test_point_instancer_copies_of_a_deforming_prototype_deform(tmp_path):
         got, want = np.round(world, 5), np.round(expected, 5)
         np.testing.assert_allclose(got[np.lexsort(got.T)], want[np.lexsort(want.T)], atol=1e-5)
     assert all(m.deforming for m in copies)
+
+
+def test_python_reader_refuses_bad_deforming_meshes(tmp_path):
+    import json
+
+    import pytest
+
+    scene = load_scene(save(_animated_skinned_stage(tmp_path / "walk.usda")))
+    interchange.write(scene, tmp_path / "ix")
+    header_path = tmp_path / "ix" / "scene.json"
+    header = json.loads(header_path.read_text())
+    header["deforming_meshes"][0]["mesh"] = 99
+    header_path.write_text(json.dumps(header))
+    with pytest.raises(interchange.InterchangeError, match="deforming_meshes: mesh 99"):
+        interchange.read(tmp_path / "ix")
