@@ -23,6 +23,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from core import interchange  # noqa: E402
+from pipeline.job_scene import attach_interchange  # noqa: E402
 from pipeline.usd_loader import load_scene  # noqa: E402
 from renderers.base import Job  # noqa: E402
 from renderers.registry import get  # noqa: E402
@@ -83,13 +84,15 @@ def main() -> None:
         renders = {}
         for backend in ("embree", "vulkan"):
             job = lambda b=backend: get(b).render(  # noqa: E731
-                Job(
-                    scene=str(stage),
-                    backend=b,
-                    method="restir",
-                    out=str(tmp / b),
-                    frames=1,
-                    interchange=str(tmp / "ic"),
+                attach_interchange(
+                    Job(
+                        scene=str(stage),
+                        backend=b,
+                        method="restir",
+                        out=str(tmp / b),
+                        frames=1,
+                        interchange=str(tmp / "ic"),
+                    )
                 )
             )
             renders[backend] = median_seconds(job)

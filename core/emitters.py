@@ -11,6 +11,7 @@ import functools
 
 import numpy as np
 
+from .emission_texture import cached_footprint_means
 from .emitter_shaping import shaped_flux_fraction, shaping_fields
 from .environment import dome_offsets, dome_power_weight
 from .ir import Scene
@@ -38,6 +39,13 @@ FIELDS: dict[str, int | slice] = {
     "focus": 25,
     "focus_tint": slice(26, 29),
     "shaped": 29,
+    # Textured emitters (triangle records only; core/emission_texture.py): the uvs of the
+    # corners p, p + a, p + b (in the shaping slots, which triangles leave unused), the texture
+    # index and a textured flag (0: radiance is the constant above). Radiance at barycentrics
+    # (b1, b2) of p + a, p + b: radiance x bilinear texture(uv interpolated the same way).
+    "uv": slice(20, 26),
+    "texture": 30,
+    "textured": 31,
 }
 
 
@@ -52,8 +60,7 @@ def _xform_vector(m: np.ndarray, v) -> np.ndarray:
 def scene_bounds(scene: Scene, frame: int) -> tuple[np.ndarray, np.ndarray]:
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
     for mesh in scene.meshes:
-        m = mesh.to_world[frame]
-        world = mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+        world = mesh.world_positions(frame)
         lo, hi = np.minimum(lo, world.min(axis=0)), np.maximum(hi, world.max(axis=0))
     if scene.instances:  # PointInstancer rows count as the copies they stand for
         ilo, ihi = _instance_bounds(scene, frame)
@@ -169,12 +176,12 @@ def _light_record(light, index: int, frame: int, offsets: dict, scene_radius: fl
         raise ValueError(f"{light.path}: unknown light type {light.type!r}")
 
 
-def _mesh_emitter_block(mesh, mesh_index: int, frame: int) -> np.ndarray | None:
+def _mesh_emitter_block(scene: Scene, mesh_index: int, frame: int) -> np.ndarray | None:
     """The records of an emissive mesh's triangles at `frame` (None: the mesh emits nothing)."""
+    mesh = scene.meshes[mesh_index]
     if not np.any(mesh.emission > 0):
         return None
-    m = mesh.to_world[frame]
-    world = mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+    world = mesh.world_positions(frame)  # a deforming emitter's triangles follow its points
     tri = world[mesh.indices.astype(np.int64)]
     e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
     cross = np.cross(e1, e2)
@@ -183,7 +190,6 @@ def _mesh_emitter_block(mesh, mesh_index: int, frame: int) -> np.ndarray | None:
     double_area = np.linalg.norm(cross, axis=1)
     keep = double_area > 0  # degenerate triangles emit nothing and are never sampled
     L = np.asarray(mesh.emission, dtype=np.float64)
-    lum = luminance(L)
     # one block of records for all of the mesh's triangles (a per-triangle loop took
     # seconds on thousands of emissive triangles)
     t = np.nonzero(keep)[0]
@@ -193,6 +199,12 @@ def _mesh_emitter_block(mesh, mesh_index: int, frame: int) -> np.ndarray | None:
     block[:, FIELDS["p"]], block[:, FIELDS["a"]], block[:, FIELDS["b"]] = tri[t, 0], e1[t], e2[t]
     block[:, FIELDS["n"]] = cross[t] / double_area[t, None]
     block[:, FIELDS["radiance"]] = L
+    lum = np.full(len(t), luminance(L))
+    if mesh.emission_texture is not None and mesh.uvs is not None:  # power from the texels it can emit
+        texels = cached_footprint_means(scene.textures[mesh.emission_texture], mesh.uvs)[t]
+        lum = luminance(texels * L)
+        block[:, FIELDS["uv"]] = mesh.uvs[t].reshape(-1, 6)
+        block[:, FIELDS["texture"]], block[:, FIELDS["textured"]] = mesh.emission_texture, 1.0
     block[:, 17], block[:, 18], block[:, 19] = area, lum * area * np.pi, -1 - mesh_index
     return block
 
@@ -222,7 +234,7 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
     # without walking every record (docs/interchange.md).
     order = sorted(enumerate(scene.lights), key=lambda il: il[1].type != "dome")
     rows = [_light_record(light, index, frame, offsets, scene_radius)[None] for index, light in order]
-    rows += [b for k, mesh in enumerate(scene.meshes) if (b := _mesh_emitter_block(mesh, k, frame)) is not None]
+    rows += [b for k in range(len(scene.meshes)) if (b := _mesh_emitter_block(scene, k, frame)) is not None]
     if not rows:
         return np.zeros((0, EMITTER_FLOATS), dtype=np.float32)
     return np.concatenate(rows).astype(np.float32)

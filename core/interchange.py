@@ -20,7 +20,9 @@ from .ir import WRAP_MODES, Camera, Instances, Light, Mesh, Scene, Shaping, Text
 
 FORMAT = "visreuse-scene"
 VERSION = 3  # 2: per-mesh corner albedo, uvs and albedo texture; top-level textures; shaped lights and domes
-#              3: optional `prototypes` (mesh entries) and `instances` (instance tables)
+#              3: optional `prototypes` (mesh entries) and `instances` (instance tables); top-level `deforming_meshes`
+#                (per-frame local points), per-mesh `emission_texture`, triangle emitter records'
+#                uv/texture/textured slots
 DTYPES = {"float32": "<f4", "float64": "<f8", "uint32": "<u4"}
 
 
@@ -58,13 +60,32 @@ def _albedo_fields(buf: _BufferWriter, i: int, m: Mesh, texture_count: int, pref
             )
         if m.uvs is None:
             raise InterchangeError(f"mesh {m.path}: an albedo texture needs uvs")
+    if m.emission_texture is not None and (not 0 <= m.emission_texture < texture_count or m.uvs is None):
+        raise InterchangeError(
+            f"mesh {m.path}: emission_texture {m.emission_texture} needs uvs and one of the scene's {texture_count} textures"
+        )
     return {
         "corner_albedo": None
         if m.corner_albedo is None
         else buf.add(f"{prefix}{i}.corner_albedo", m.corner_albedo, "float32"),
         "uvs": None if m.uvs is None else buf.add(f"{prefix}{i}.uvs", m.uvs, "float32"),
         "albedo_texture": None if m.albedo_texture is None else int(m.albedo_texture),
+        "emission_texture": None if m.emission_texture is None else int(m.emission_texture),
     }
+
+
+def _deforming_entries(buf: _BufferWriter, scene: Scene) -> list[dict]:
+    """{"mesh": index, "points": buffer (F, N, 3) float32} for each mesh with per-frame points."""
+    out = []
+    for i, m in enumerate(scene.meshes):
+        if m.points_per_frame is None:
+            continue
+        want = (scene.frames, len(m.positions), 3)
+        if np.shape(m.points_per_frame) != want:
+            got = np.shape(m.points_per_frame)
+            raise InterchangeError(f"mesh {m.path}: points_per_frame has shape {got}, expected {want}")
+        out.append({"mesh": i, "points": buf.add(f"mesh{i}.points_per_frame", m.points_per_frame, "float32")})
+    return out
 
 
 def _texture_entry(buf: _BufferWriter, k: int, t: Texture) -> dict:
@@ -142,6 +163,7 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
             )
     if scene.instances:
         header["instances"] = [_instance_table(buf, k, t, scene) for k, t in enumerate(scene.instances)]
+    header["deforming_meshes"] = _deforming_entries(buf, scene)
     header["textures"] = [_texture_entry(buf, k, t) for k, t in enumerate(scene.textures)]
     for i, l in enumerate(scene.lights):
         entry = {
@@ -244,6 +266,7 @@ def read(folder: str | Path) -> Scene:
         optional(m.get("corner_albedo")),
         optional(m.get("uvs")),
         m.get("albedo_texture"),
+        emission_texture=m.get("emission_texture"),
     )
     meshes = [mesh(m) for m in header["meshes"]]
     prototypes = [mesh(m) for m in header.get("prototypes", [])]
@@ -251,6 +274,17 @@ def read(folder: str | Path) -> Scene:
         Instances(t["path"], _array(header, blob, t["prototype"]).astype(np.int64), _array(header, blob, t["to_world"]))
         for t in header.get("instances", [])
     ]
+    for d in header.get("deforming_meshes", []):
+        index = d.get("mesh")
+        if not isinstance(index, int) or not 0 <= index < len(meshes):
+            raise InterchangeError(f"deforming_meshes: mesh {index!r} is not one of the {len(meshes)} meshes")
+        points = _array(header, blob, d["points"])
+        want = (header["frames"], len(meshes[index].positions), 3)
+        if points.shape != want:
+            raise InterchangeError(
+                f"deforming_meshes: mesh {meshes[index].path} points {points.shape}, expected {want}"
+            )
+        meshes[index].points_per_frame = points
     textures = [
         Texture(t["path"], _array(header, blob, t["pixels"]), t["wrap_s"], t["wrap_t"])
         for t in header.get("textures", [])

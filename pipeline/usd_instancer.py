@@ -74,7 +74,7 @@ def load_point_instancer(
         for mesh in load_subtree(ctx, proto):
             relative = root_inv @ mesh.to_world  # (F, 4, 4)
             local = np.einsum("fnbc,fcd->fnbd", instances[:, chosen], relative)
-            if instance and not np.any(mesh.emission > 0):
+            if instance and not np.any(mesh.emission > 0) and mesh.points_per_frame is None:
                 rows.append((mesh, np.einsum("fab,fnbd->fnad", base, local)))
                 continue
             copied += len(chosen)
@@ -97,14 +97,14 @@ def load_point_instancer(
             "point instancer (copied)",
             path,
             copied,
-            "emissive or nested-instancer prototype meshes copied per instance (exact: every "
+            "emissive, deforming or nested-instancer prototype meshes copied per instance (exact: every "
             "emissive world triangle is its own emitter record)",
         )
     return out
 
 
 def _copies(mesh: Mesh, local: np.ndarray, base: np.ndarray, chosen: np.ndarray) -> list[Mesh]:
-    if np.allclose(local, local[:1]):
+    if mesh.points_per_frame is None and np.allclose(local, local[:1]):
         return [_baked_copies(mesh, local[0], base)]
     world = np.einsum("fab,fnbd->fnad", base, local)
     return [replace(mesh, path=f"{mesh.path}#{i}", to_world=world[:, k]) for k, i in enumerate(chosen)]
@@ -148,6 +148,11 @@ def _baked_copies(mesh: Mesh, local: np.ndarray, base: np.ndarray) -> Mesh:
     if len(positions.reshape(-1, 3)) > np.iinfo(np.uint32).max:
         raise SceneError(mesh.path, "positions", f"{n} instances exceed 2^32 vertices")
     tile = lambda a: None if a is None else np.tile(a, (n,) + (1,) * (a.ndim - 1))  # noqa: E731
+    frames = None
+    if mesh.points_per_frame is not None:  # a deforming prototype: every copy deforms with it
+        p = mesh.points_per_frame.astype(np.float64)
+        frames = np.einsum("nab,fvb->fnva", local[:, :3, :3], p) + local[None, :, None, :3, 3]
+        frames = frames.reshape(len(p), -1, 3).astype(np.float32)
     return Mesh(
         f"{mesh.path}#instances",
         positions.reshape(-1, 3).astype(np.float32),
@@ -159,6 +164,8 @@ def _baked_copies(mesh: Mesh, local: np.ndarray, base: np.ndarray) -> Mesh:
         tile(mesh.corner_albedo),
         tile(mesh.uvs),
         mesh.albedo_texture,
+        emission_texture=mesh.emission_texture,
+        points_per_frame=frames,
     )
 
 

@@ -19,11 +19,11 @@ from closed_form import polygon_irradiance
 from render_helpers import require
 
 from core import interchange
+from core.albedo import surface_albedo, texture_lookup
 from core.exr import read_exr
 from core.ir import Camera, Light, Mesh, Scene, Texture, VplRequest
 from core.params import parse_sets
 from pipeline.metrics.ztest import block_ztest
-from renderers.albedo import surface_albedo, texture_lookup
 from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD
 
 Z = -2.0

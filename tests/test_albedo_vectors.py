@@ -1,4 +1,4 @@
-"""The shared albedo lookup vectors (tests/vectors/albedo.json): renderers/albedo.py (the readable
+"""The shared albedo lookup vectors (tests/vectors/albedo.json): core/albedo.py (the readable
 definition that wrote them), the C++ lookup (native_common/albedo.cpp, Embree), the GLSL one
 (shaders/albedo.glsl, Vulkan) and the Dr.Jit one (renderers/mitsuba/albedo.py) compute the same
 RGB for the same corner colours, uvs, barycentrics and texture."""
@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 from render_helpers import embree, require
 
-from renderers.albedo import surface_albedo, texture_lookup
+from core.albedo import surface_albedo, texture_lookup
 
 VECTORS = Path(__file__).parent / "vectors" / "albedo.json"
 # Float32 arithmetic on values <= 1 with uvs up to |2.7| x 4 texels: the bilinear fractions carry

@@ -18,6 +18,7 @@ from core import interchange
 from core.emitters import emitter_records, scene_bounds
 from core.exr import read_exr
 from core.instances import expand_instances
+from pipeline.job_scene import attach_interchange
 from pipeline.usd_loader import load_scene
 from renderers.base import Job
 from renderers.registry import get
@@ -55,7 +56,9 @@ def _boxes(tmp_path, n=12, seed=1, moving=True):
 
 def _render(name: str, scene: str, method: str, out, frames=2, spp=16, seed=3):
     frames = 1 if method == "reference" else frames
-    job = Job(scene=scene, backend=name, method=method, out=str(out), frames=frames, spp=spp, seed=seed)
+    job = attach_interchange(
+        Job(scene=scene, backend=name, method=method, out=str(out), frames=frames, spp=spp, seed=seed)
+    )
     return get(name).render(job)
 
 

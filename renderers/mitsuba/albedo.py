@@ -1,4 +1,4 @@
-"""The shading albedo at the passes' primary hits in Dr.Jit (renderers/albedo.py is the readable
+"""The shading albedo at the passes' primary hits in Dr.Jit (core/albedo.py is the readable
 definition; tests/vectors/albedo.json is shared with the C++ and GLSL lookups): corner albedo
 interpolated with the hit's barycentrics (or the mesh's constant albedo) times the bilinear
 texture lookup at the interpolated uv, every wrap mode exact. The reference does not use this:
@@ -173,6 +173,19 @@ def shading_albedo(scene: Scene, mesh, prim, position, v, constant, active):
     if not any(m.corner_albedo is not None or m.albedo_texture is not None for m in scene.meshes):
         return constant  # the common case: no tables built, the kernels unchanged
     tables = AlbedoTables.of_scene(scene)
+    b1, b2 = barycentrics(position, v[0], v[1], v[2])
+    return surface_albedo(tables, mesh, prim, b1, b2, constant, active)
+
+
+def shading_emission(scene: Scene, mesh, prim, position, v, constant, active):
+    """The radiance a camera sees on an emissive mesh at `position`: its emission (`constant`)
+    times its emission texture at the hit's uv (surface_albedo's lookup without corner colours)."""
+    if not any(m.emission_texture is not None for m in scene.meshes):
+        return constant
+    tables = AlbedoTables.build(
+        [(None, m.uvs, m.emission_texture) for m in scene.meshes],
+        [(t.pixels, t.wrap_s, t.wrap_t) for t in scene.textures],
+    )
     b1, b2 = barycentrics(position, v[0], v[1], v[2])
     return surface_albedo(tables, mesh, prim, b1, b2, constant, active)
 

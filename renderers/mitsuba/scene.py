@@ -1,13 +1,14 @@
 """The scene IR as Mitsuba 3 scenes (mi.load_dict).
 
 - Meshes: mi.Mesh from the IR's arrays with world-space vertex positions of the frame (rebuilt
-  per frame when a mesh moves), no vertex normals (flat, geometric normals as the IR), winding
+  per frame when a mesh moves or deforms: Mesh.points_per_frame), no vertex normals (flat, geometric normals as the IR), winding
   reversed for `left_handed` meshes so that Mitsuba's normal is the IR's front face; BSDF
   `twosided` + `diffuse` with the albedo; emissive meshes get an `area` emitter (one-sided, the
   front face) with the emission as radiance.
 - Spatially varying albedo (reference's lighting scenes only; the passes read it through
   albedo.py): a mesh with corner albedo or a texture is unwelded (three vertices a triangle,
-  the same positions); corner albedo is the per-vertex attribute `vertex_color` read by a
+  the same positions; so is a textured emitter, whose `area` emitter's radiance is the same
+  bitmap construction); corner albedo is the per-vertex attribute `vertex_color` read by a
   `mesh_attribute` texture; a texture is a `bitmap` (bilinear, raw) on per-vertex uvs whose
   `to_uv` flips v (Mitsuba's v runs down the image, the IR's up) and, for `black` wraps, maps
   into a one-texel black border under `clamp` (exact); the mesh's constant albedo is baked into
@@ -44,8 +45,7 @@ mi, dr, _variant, _ = load()
 
 
 def world_positions(mesh: Mesh, frame: int) -> np.ndarray:
-    m = mesh.to_world[frame]
-    return (mesh.positions.astype(np.float64) @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
+    return mesh.world_positions(frame).astype(np.float32)  # the frame's points when it deforms
 
 
 def rgb(value) -> dict:
@@ -120,19 +120,21 @@ def make_mesh(mesh: Mesh, frame: int, name: str, emitter: bool, textures=None):
     """textures: the scene's, to give the mesh its spatially varying albedo (None: the constant
     albedo only, as the geometry scene needs)."""
     varying = textures is not None and varying_albedo(mesh)
+    glowing = textures is not None and emitter and mesh.emission_texture is not None
     props = mi.Properties()
     surface = reflectance(mesh, textures) if varying else rgb(mesh.albedo)
     props["bsdf"] = mi.load_dict(bsdf(surface))
-    if emitter:
-        props["emitter"] = mi.load_dict({"type": "area", "radiance": rgb(mesh.emission)})
+    if emitter:  # a textured emitter: Mitsuba's area emitter reads the bitmap itself at the uv
+        radiance = bitmap_texture(textures[mesh.emission_texture], mesh.emission) if glowing else rgb(mesh.emission)
+        props["emitter"] = mi.load_dict({"type": "area", "radiance": radiance})
     world = world_positions(mesh, frame)
     faces = mesh.indices.astype(np.uint32)
-    if varying:  # unwelded: one vertex per triangle corner, carrying that corner's attributes
+    if varying or glowing:  # unwelded: one vertex per triangle corner, carrying that corner's attributes
         world = world[faces.ravel()]
         faces = np.arange(3 * len(faces), dtype=np.uint32).reshape(-1, 3)
     if mesh.left_handed:
         faces = faces[:, [0, 2, 1]]
-    textured = varying and mesh.albedo_texture is not None
+    textured = (varying and mesh.albedo_texture is not None) or glowing
     m = mi.Mesh(name, len(world), len(faces), has_vertex_normals=False, has_vertex_texcoords=textured, props=props)
     params = mi.traverse(m)
     params["vertex_positions"] = mi.Float(world.ravel())

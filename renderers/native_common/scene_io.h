@@ -36,12 +36,21 @@ struct MeshData {
   std::vector<Mat4> toWorld;              // per frame
   Vec3 albedo, emission;
   bool leftHanded = false;
-  // Spatially varying albedo (renderers/albedo.py): empty / -1 when the mesh has none.
+  // Spatially varying albedo (core/albedo.py): empty / -1 when the mesh has none.
   std::vector<float> cornerAlbedo;        // 9 per triangle: RGB of its 3 corners
   std::vector<float> uvs;                 // 6 per triangle: uv of its 3 corners
   int albedoTexture = -1;                 // index into SceneData::textures
   int prototype = -1;                     // a copy made by expandInstances: its prototype (shared geometry)
-  bool animated() const;
+  int emissionTexture = -1;               // a textured emitter: emission x this texture at the uv
+  // A deforming mesh's local points at every frame (interchange "deforming_meshes"); empty for
+  // a rigid mesh, whose points are `positions` at every frame (the reader drops points that
+  // never change, so deforming() means they vary).
+  std::vector<std::vector<Vec3>> pointsPerFrame;
+  const std::vector<Vec3>& framePositions(int frame) const {
+    return pointsPerFrame.empty() ? positions : pointsPerFrame[size_t(frame)];
+  }
+  bool deforming() const { return !pointsPerFrame.empty(); }
+  bool animated() const;   // moves or deforms between frames
 };
 
 // One instance table (interchange version 3): row r renders prototypes[prototype[r]] placed by

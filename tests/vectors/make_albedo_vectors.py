@@ -1,5 +1,5 @@
 """Writes tests/vectors/albedo.json: shading-albedo lookups (corner colours, uvs, barycentrics, a
-texture with each wrap mode) and their expected RGB, computed by renderers/albedo.py (the readable
+texture with each wrap mode) and their expected RGB, computed by core/albedo.py (the readable
 definition). The hand-made cases at the top say in `why` what they pin.
 Run: .venv/bin/python tests/vectors/make_albedo_vectors.py"""
 
@@ -14,7 +14,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from renderers.albedo import surface_albedo  # noqa: E402
+from core.albedo import surface_albedo  # noqa: E402
 
 # (width, height, wrap_s, wrap_t): every wrap mode on both axes, two mixed, a 1x1 image.
 TEXTURES = [
