@@ -24,8 +24,11 @@ RUN .venv/bin/pip uninstall -q -y pytest hypothesis iniconfig pluggy && .venv/bi
 
 FROM debian:12
 ENV DEBIAN_FRONTEND=noninteractive
-# Any --user can run it: caches (Dr.Jit kernels, matplotlib) go to a writable HOME.
-ENV HOME=/tmp
+# Any --user can run it: caches (Dr.Jit kernels, matplotlib) go to a writable HOME. Mesa's
+# shader cache ignores HOME: without XDG_CACHE_HOME a uid with no passwd entry gets no cache,
+# and lavapipe compiled every shader again in every Vulkan process (the default batch ran ~6x
+# slower in the container than on the host; 4-5 s of compile a process).
+ENV HOME=/tmp XDG_CACHE_HOME=/tmp/.cache
 COPY --from=build /visreuse/build/runtime-packages.txt /tmp/runtime-packages.txt
 RUN apt-get update -qq && xargs -a /tmp/runtime-packages.txt apt-get install -y -qq --no-install-recommends \
     && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages.txt

@@ -18,7 +18,7 @@ cmake --build build/vulkan --parallel "$(nproc)"
 BIN=build/vulkan/visreuse-vulkan
 "$PY" - "$OUT/scene" "$RES" <<'PYEOF'
 import sys
-from pipeline import interchange
+from core import interchange
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 w, h = map(int, sys.argv[2].split("x"))

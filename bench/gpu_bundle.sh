@@ -23,7 +23,7 @@ ldd build/vulkan/visreuse-vulkan | awk '/=> \//{print $3}' |
   grep -Ev '/(libc|libm|libdl|libpthread|librt|libgcc_s|libstdc\+\+)\.so' | xargs -I{} cp -L {} "$B/lib/"
 "$PY" - "$B/scene" "$RES" <<'PYEOF'
 import sys
-from pipeline import interchange
+from core import interchange
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 w, h = map(int, sys.argv[2].split("x"))

@@ -84,7 +84,7 @@ Vec3 surfaceAlbedo(const SceneData& scene, int mesh, unsigned prim, float b1, fl
 }
 
 Vec3 surfaceEmission(const SceneData& scene, int mesh, unsigned prim, float b1, float b2) {
-  const MeshData& m = scene.meshes[mesh];
+  const MeshData& m = scene.objectMesh(size_t(mesh));   // a mesh, or an instance row's prototype
   if (m.emissionTexture < 0) return m.emission;
   const float* uv = &m.uvs[6 * size_t(prim)];
   float b0 = 1 - b1 - b2;
