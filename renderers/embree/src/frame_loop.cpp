@@ -79,6 +79,7 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
   ReservoirBuffers reservoirs(size_t(scene.width) * scene.height);
   FrameContext prev;
   bool havePrev = false;
+  std::vector<Surface> spareSurfaces;   // the G-buffer of two frames ago, overwritten (no page faults)
 
   for (int f = 0; f < settings.frames; ++f) {
     // Past the stage's last time code the scene holds still (a static scene still runs frames
@@ -99,7 +100,7 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
     cur.camera = cameraAt(scene, sf);
     {
       PassTimer t(stats, "gbuffer");
-      cur.gbuffer = renderGBuffer(scene, tracer, cur.camera, sf);
+      cur.gbuffer = renderGBuffer(scene, tracer, cur.camera, sf, std::move(spareSurfaces));
       addBackground(cur.gbuffer, cur.camera, cur.emitters);
     }
     if (P.reference) {
@@ -121,6 +122,7 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
     }
     stats.lightPathRays = vplPathRays;
     sink(f, img, stats);
+    spareSurfaces = std::move(prev.gbuffer.surfaces);
     prev = std::move(cur);
     havePrev = true;
   }

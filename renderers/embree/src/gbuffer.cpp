@@ -65,11 +65,13 @@ Surface surfaceAt(const SceneData& scene, const Tracer& tracer, const Camera& ca
 
 }  // namespace
 
-GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera& camera, int frame) {
+GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera& camera, int frame,
+                      std::vector<Surface> storage) {
   GBuffer g;
+  g.surfaces = std::move(storage);
   g.width = camera.width;
   g.height = camera.height;
-  g.surfaces.assign(size_t(g.width) * g.height, Surface());
+  g.surfaces.resize(size_t(g.width) * g.height);   // every pixel is written below, a miss as Surface()
   Vec3 origin = camera.origin();
   std::vector<Mat4> toLocal;
   for (const MeshData& m : scene.meshes) toLocal.push_back(inverseAffine(m.toWorld[frame]));
@@ -86,7 +88,8 @@ GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera
       else
         for (int k = 0; k < n; ++k) hits[k] = tracer.intersect(origin, dirs[k], camera.nearClip, camera.farClip);
       for (int k = 0; k < n; ++k)
-        if (hits[k].valid) g.surfaces[size_t(y) * g.width + x0 + k] = surfaceAt(scene, tracer, camera, toLocal, dirs[k], hits[k]);
+        g.surfaces[size_t(y) * g.width + x0 + k] =
+            hits[k].valid ? surfaceAt(scene, tracer, camera, toLocal, dirs[k], hits[k]) : Surface();
     }
   }
   return g;

@@ -27,7 +27,10 @@ struct GBuffer {
   const Surface& at(int x, int y) const { return surfaces[size_t(y) * width + x]; }
 };
 
-GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera& camera, int frame);
+// storage: a G-buffer's surfaces from an earlier frame to overwrite (its pages already mapped:
+// a fresh 70 MB vector a frame at 1280x720 cost its page faults inside the pass), or empty.
+GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera& camera, int frame,
+                      std::vector<Surface> storage = {});
 // A camera ray that misses sees the domes (no parallax): the pixel's emission, every method alike.
 void addBackground(GBuffer& g, const Camera& camera, const EmitterSet& emitters);
 

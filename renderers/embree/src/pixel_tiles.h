@@ -26,4 +26,19 @@ uint64_t forEachPixelTiled(int width, int height, PixelFn&& fn) {
   return total;
 }
 
+// fn(x0, x1, y) for every tile's row segment [x0, x1) (at most kPixelTile pixels), in the same
+// tiles: for passes that prepare a segment's pixels before running them.
+template <class SegmentFn>
+uint64_t forEachRowSegmentTiled(int width, int height, SegmentFn&& fn) {
+  const int tilesX = (width + kPixelTile - 1) / kPixelTile, tilesY = (height + kPixelTile - 1) / kPixelTile;
+  uint64_t total = 0;
+#pragma omp parallel for schedule(dynamic, 1) reduction(+ : total)
+  for (int t = 0; t < tilesX * tilesY; ++t) {
+    const int x0 = (t % tilesX) * kPixelTile, y0 = (t / tilesX) * kPixelTile;
+    const int x1 = std::min(width, x0 + kPixelTile), y1 = std::min(height, y0 + kPixelTile);
+    for (int y = y0; y < y1; ++y) total += fn(x0, x1, y);
+  }
+  return total;
+}
+
 }  // namespace vr

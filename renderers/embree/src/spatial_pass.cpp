@@ -30,40 +30,76 @@ bool spatialNeedsRay(const VisibilityReuseParams& vis, const Reservoir& r, int p
   return true;
 }
 
-// The pixel's temporal reservoir combined with its accepted neighbours'; returns the rays traced.
-uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y,
-                      Reservoir& out) {
+// A pixel's neighbour draws, made one row segment ahead of their use so that the neighbours'
+// surfaces and reservoirs (anywhere within the radius: a cache miss each, half the pass's own
+// time when fetched where drawn) are prefetched while the segment's other pixels run.
+struct NeighbourDraws {
+  Rng rng{0, 0, 0, Stream::Spatial};   // the pixel's spatial stream after the draws (selection next)
+  bool active = false;                 // a valid surface with k > 0
+  int nx[kMaxSpatialSamples], ny[kMaxSpatialSamples];
+  bool inImage[kMaxSpatialSamples];    // not the pixel itself, inside the image
+  float uSchedule[kMaxSpatialSamples];
+};
+
+void prefetchBytes(const void* p, size_t bytes) {
+  const char* c = static_cast<const char*>(p);
+  __builtin_prefetch(c);
+  __builtin_prefetch(c + bytes - 1);
+}
+
+void drawNeighbours(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y, NeighbourDraws& d) {
   const GBuffer& G = ctx.cur.gbuffer;
   const RestirParams& P = ctx.params;
   const int W = G.width, H = G.height;
   const size_t i = size_t(y) * W + x;
+  d.active = G.surfaces[i].valid && P.spatial.numSpatialSamples > 0;
+  if (!d.active) return;
+  d.rng = Rng(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Spatial);
+  Rng schedule(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Schedule);
+  for (int k = 0; k < P.spatial.numSpatialSamples; ++k) {
+    float radius = P.spatial.samplingRadius * std::sqrt(d.rng.next()), phi = 2 * kPi * d.rng.next();
+    d.uSchedule[k] = schedule.next();
+    int nx = x + int(std::lround(radius * std::cos(phi))), ny = y + int(std::lround(radius * std::sin(phi)));
+    d.nx[k] = nx;
+    d.ny[k] = ny;
+    d.inImage[k] = !((nx == x && ny == y) || nx < 0 || ny < 0 || nx >= W || ny >= H);
+    if (!d.inImage[k]) continue;
+    const size_t n = size_t(ny) * W + nx;
+    prefetchBytes(&G.surfaces[n], sizeof(Surface));
+    prefetchBytes(&temporal[n], sizeof(Reservoir));
+  }
+}
+
+// The pixel's temporal reservoir combined with its accepted neighbours'; returns the rays traced.
+uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y,
+                      NeighbourDraws& d, Reservoir& out) {
+  const GBuffer& G = ctx.cur.gbuffer;
+  const RestirParams& P = ctx.params;
+  const int W = G.width;
+  const size_t i = size_t(y) * W + x;
   out = temporal[i];
   const Surface& s = G.surfaces[i];
-  if (!s.valid || P.spatial.numSpatialSamples == 0) return 0;
+  if (!d.active) return 0;
   const bool traceSpatial = P.visibility.combine != VisibilityCombine::None;
   uint64_t rays = 0;
-  Rng rng(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Spatial);
-  Rng schedule(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Schedule);
   CandidateSet set;
   set.reuseTargets = !scalarPasses();
   set.add(temporal[i], &s, &ctx.cur.emitters);
   for (int k = 0; k < P.spatial.numSpatialSamples; ++k) {
-    float radius = P.spatial.samplingRadius * std::sqrt(rng.next()), phi = 2 * kPi * rng.next();
-    float uSchedule = schedule.next();
-    int nx = x + int(std::lround(radius * std::cos(phi))), ny = y + int(std::lround(radius * std::sin(phi)));
-    if ((nx == x && ny == y) || nx < 0 || ny < 0 || nx >= W || ny >= H) continue;
+    if (!d.inImage[k]) continue;
+    const int nx = d.nx[k], ny = d.ny[k];
     const Surface& ns = G.at(nx, ny);
     if (!similarSurface(s, ns, P.spatial.normalThreshold, P.spatial.depthThreshold)) continue;
     Reservoir r = temporal[size_t(ny) * W + nx];
     float pHatHere = -1;   // the neighbour's sample at this pixel, once a fresh ray evaluated it
-    if (traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, uSchedule)) {
+    if (traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, d.uSchedule[k])) {
       LightContribution c = ctx.cur.emitters.evaluate(s, r.y);
       traceVisibility(r, s, c, ctx.tracer, x, y, rays);
       pHatHere = c.pHat;
     }
     set.add(r, &ns, &ctx.cur.emitters, pHatHere);
   }
-  if (set.count > 1) out = combineReservoirs(set, P.mis, P.visibility.combine, rng);
+  if (set.count > 1) out = combineReservoirs(set, P.mis, P.visibility.combine, d.rng);
   return rays;
 }
 
@@ -71,8 +107,12 @@ uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temp
 
 uint64_t spatialPass(const PassContext& ctx, const std::vector<Reservoir>& temporal, std::vector<Reservoir>& spatial) {
   const int W = ctx.cur.gbuffer.width;
-  return forEachPixelTiled(W, ctx.cur.gbuffer.height, [&](int x, int y) {
-    return spatialPixel(ctx, temporal, x, y, spatial[size_t(y) * W + x]);
+  return forEachRowSegmentTiled(W, ctx.cur.gbuffer.height, [&](int x0, int x1, int y) {
+    NeighbourDraws draws[kPixelTile];
+    uint64_t rays = 0;
+    for (int x = x0; x < x1; ++x) drawNeighbours(ctx, temporal, x, y, draws[x - x0]);
+    for (int x = x0; x < x1; ++x) rays += spatialPixel(ctx, temporal, x, y, draws[x - x0], spatial[size_t(y) * W + x]);
+    return rays;
   });
 }
 
