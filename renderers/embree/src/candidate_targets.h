@@ -29,7 +29,7 @@ struct EmitterTable {
 bool batchedType(EmitterType t);
 
 // The most candidates one call takes: a batch of pixels' candidates (a row segment).
-constexpr int kMaxLanes = 512;
+constexpr int kMaxLanes = 128;
 
 // Light picks from the alias table for n <= kMaxLanes draws u0 (EmitterSet::sample on arrays;
 // -1 = none).
