@@ -96,6 +96,7 @@ GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera
 }
 
 void addBackground(GBuffer& g, const Camera& camera, const EmitterSet& emitters) {
+#pragma omp parallel for schedule(static)
   for (int y = 0; y < g.height; ++y)
     for (int x = 0; x < g.width; ++x) {
       Surface& s = g.surfaces[size_t(y) * g.width + x];
