@@ -165,9 +165,11 @@ LightSample sampleEmitters(float u0, float u1, float u2) {
   return y;
 }
 
-float sourcePdf(LightSample y) {
-  if (sampleEmpty(y) || F.totalPower <= 0.0) return 0.0;
-  Emitter e = loadEmitter(y.emitter, false);
+// The source pdf of y on emitter record e (y.emitter's, loaded by the caller: a candidate loads
+// its record once for the pdf and the target; on lavapipe each of the record's 8 vec4 loads is a
+// gather of one scalar load a lane).
+float sourcePdfOf(Emitter e, LightSample y) {
+  if (F.totalPower <= 0.0) return 0.0;
   float pick = max(0.0, e.power) / F.totalPower;
   if (e.type == EMITTER_RECT || e.type == EMITTER_DISK || e.type == EMITTER_SPHERE || e.type == EMITTER_TRIANGLE)
     return e.measure > 0.0 ? pick / e.measure : 0.0;
@@ -179,6 +181,11 @@ float sourcePdf(LightSample y) {
     return pick * pdf;
   }
   return pick;   // point, VPL: a delta position
+}
+
+float sourcePdf(LightSample y) {
+  if (sampleEmpty(y) || F.totalPower <= 0.0) return 0.0;
+  return sourcePdfOf(loadEmitter(y.emitter, false), y);
 }
 
 vec3 pointOnEmitter(Emitter e, LightSample y) {
@@ -209,10 +216,10 @@ LightContribution noContribution() {
 }
 
 // f_q(y) and p_hat_q(y) at surface s with the current (prev = false) or previous frame's emitters.
-LightContribution evaluateEmitter(Surface s, LightSample y, bool prev) {
+// The same on y.emitter's record e, loaded by the caller.
+LightContribution evaluateEmitterOf(Surface s, Emitter e, LightSample y) {
   LightContribution c = noContribution();
-  if (sampleEmpty(y) || !s.valid) return c;
-  Emitter e = loadEmitter(y.emitter, prev);
+  if (!s.valid) return c;
   vec3 brdf = s.albedo * (1.0 / float(PI));
   if (e.type == EMITTER_DOME) {   // a distant environment: unoccluded beyond the scene
     vec3 dir, radiance;
@@ -258,6 +265,11 @@ LightContribution evaluateEmitter(Surface s, LightSample y, bool prev) {
   c.pHat = luminance(c.f);
   if (!(c.pHat > 0.0) || isinf(c.pHat) || isnan(c.pHat)) { c.pHat = 0.0; c.f = vec3(0.0); }
   return c;
+}
+
+LightContribution evaluateEmitter(Surface s, LightSample y, bool prev) {
+  if (sampleEmpty(y) || !s.valid) return noContribution();
+  return evaluateEmitterOf(s, loadEmitter(y.emitter, prev), y);
 }
 
 #endif

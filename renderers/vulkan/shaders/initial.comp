@@ -20,9 +20,10 @@ void main() {
     Reservoir r = emptyReservoir();
     if (s.valid) {
       Rng rng = makeRng(uint(F.seed), uint(F.frame), uint(i), STREAM_INITIAL);
-      r = sampleInitial(s, P.numInitialSamples, rng);
+      LightContribution selected;
+      r = sampleInitial(s, P.numInitialSamples, rng, selected);
       if (P.enableInitialVisibility != 0 && !reservoirEmpty(r)) {
-        rays += traceVisibility(r, s, x, y);
+        rays += traceVisibilityWith(r, s, selected, x, y);
         if (P.discardInvisibleInitial != 0 && r.vbar == 0.0) clearSample(r);
       }
     }

@@ -53,17 +53,23 @@ bool risCandidate(inout RisStream s, float pHat, float pdf, int numCandidates, f
 
 float risW(RisStream s) { return s.selectedPHat > 0.0 ? s.weightSum / s.selectedPHat : 0.0; }
 
-// M_init candidates from the source pdf; M = 1 after it (RTXDI's convention).
-Reservoir sampleInitial(Surface s, int numCandidates, inout Rng rng) {
+// M_init candidates from the source pdf; M = 1 after it (RTXDI's convention). `selected` is the
+// selected sample's contribution at s (what evaluateEmitter(s, r.y) gives), for its initial ray.
+Reservoir sampleInitial(Surface s, int numCandidates, inout Rng rng, out LightContribution selected) {
   Reservoir r = emptyReservoir();
   RisStream ris = risBegin();
+  selected = noContribution();
   for (int j = 0; j < numCandidates; ++j) {
     float u0 = rngNext(rng), u1 = rngNext(rng), u2 = rngNext(rng), uSelect = rngNext(rng);
     LightSample y = sampleEmitters(u0, u1, u2);
     if (sampleEmpty(y)) continue;
-    float pdf = sourcePdf(y);
-    float pHat = evaluateEmitter(s, y, false).pHat;
-    if (risCandidate(ris, pHat, pdf, numCandidates, uSelect)) r.y = y;
+    Emitter e = loadEmitter(y.emitter, false);
+    float pdf = sourcePdfOf(e, y);
+    LightContribution c = evaluateEmitterOf(s, e, y);
+    if (risCandidate(ris, c.pHat, pdf, numCandidates, uSelect)) {
+      r.y = y;
+      selected = c;
+    }
   }
   r.M = 1.0;
   r.W = risW(ris);
@@ -164,8 +170,14 @@ Reservoir combineReservoirs(int mis, int combine, inout Rng rng) {
 }
 
 // A fresh shadow ray from s to r's sample: vbar (and C) become exact at s. Returns rays traced.
+uint traceVisibilityWith(inout Reservoir r, Surface s, LightContribution c, int px, int py);
+
 uint traceVisibility(inout Reservoir r, Surface s, int px, int py) {
-  LightContribution c = evaluateEmitter(s, r.y, false);
+  return traceVisibilityWith(r, s, evaluateEmitter(s, r.y, false), px, py);
+}
+
+// The same with c = evaluateEmitter(s, r.y) already evaluated.
+uint traceVisibilityWith(inout Reservoir r, Surface s, LightContribution c, int px, int py) {
   bool v = false;
   uint rays = 0u;
   if (c.pHat > 0.0) {

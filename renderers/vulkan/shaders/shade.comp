@@ -23,7 +23,7 @@ void main() {
     if (s.valid && !reservoirEmpty(r)) {
       LightContribution c = evaluateEmitter(s, r.y, false);
       if (P.traceFinalVisibility != 0) {
-        rays += traceVisibility(r, s, x, y);
+        rays += traceVisibilityWith(r, s, c, x, y);
         color += c.f * (r.W * r.vbar);
       } else if (P.carryRgb != 0) {
         color += r.C * (c.pHat * r.W);     // p_hat(X) W_X C = sum_i w_i Vbar_i c_i
