@@ -28,15 +28,21 @@ Vec3 pointOnBatched(EmitterType t, const Emitter& e, const LightSample& y) {
   return e.p + Vec3(r * std::cos(phi), r * std::sin(phi), z) * e.param;
 }
 
-// The element-wise part of EmitterSet::evaluate: the geometry term and luminance, lane by lane.
-template <bool kSphere>
-void targetLanes(const TargetLanes& L, int n, float* out) {
+// The lanes' contributions, lane k of a type's group (scattered to candidate order after).
+struct ContributionLanes {
+  float fx[kMax], fy[kMax], fz[kMax], dx[kMax], dy[kMax], dz[kMax], distance[kMax];
+};
+
+// The element-wise part of EmitterSet::evaluate: the geometry term and luminance, lane by lane
+// (and f, direction and distance where C is given).
+template <bool kSphere, bool kContrib>
+void targetLanes(const TargetLanes& L, int n, float* out, ContributionLanes* C) {
 #pragma omp simd
   for (int k = 0; k < n; ++k) {
     const float sx = L.sx[k], sy = L.sy[k], sz = L.sz[k];
     float wx = L.qx[k] - L.px[k], wy = L.qy[k] - L.py[k], wz = L.qz[k] - L.pz[k];
     float d2 = wx * wx + wy * wy + wz * wz;
-    float inv = 1.0f / std::sqrt(d2);
+    float d = std::sqrt(d2), inv = 1.0f / d;   // evaluate's d and w * (1 / d)
     float dx = wx * inv, dy = wy * inv, dz = wz * inv;
     float cosX = sx * dx + sy * dy + sz * dz;
     float ex = L.nx[k], ey = L.ny[k], ez = L.nz[k];
@@ -56,6 +62,15 @@ void targetLanes(const TargetLanes& L, int n, float* out) {
     // & not &&: no branch in the lane loop; pHat - pHat == 0 is isfinite
     bool ok = (d2 > 0) & !(cosX <= 0) & !(g <= 0) & (pHat > 0) & (pHat - pHat == 0);
     out[k] = ok ? pHat : 0.0f;
+    if (kContrib) {   // read only where ok (p_hat > 0)
+      C->fx[k] = L.fr[k] * g;
+      C->fy[k] = L.fg[k] * g;
+      C->fz[k] = L.fb[k] * g;
+      C->dx[k] = dx;
+      C->dy[k] = dy;
+      C->dz[k] = dz;
+      C->distance[k] = d;
+    }
   }
 }
 
@@ -102,15 +117,30 @@ void risWeights(int count, int numCandidates, const int* emitter, const float* p
   }
 }
 
+LightContribution CandidateContributions::at(int j, float pHat) const {
+  LightContribution c;
+  c.f = Vec3(fx[j], fy[j], fz[j]);
+  c.pHat = pHat;
+  c.toLight = Vec3(dx[j], dy[j], dz[j]);
+  c.distance = distance[j];
+  return c;
+}
+
 void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const EmitterSet& emitters,
                            const EmitterTable& table, const int* emitter, const float* u, const float* v,
-                           const int* idx, int n, float* pHat, float* pSrc) {
+                           const int* idx, int n, float* pHat, float* pSrc, CandidateContributions* contrib) {
   if (!batchedType(t)) {
     for (int k = 0; k < n; ++k) {
       const int j = idx[k];
       LightSample y{emitter[j], u[j], v[j]};
-      pHat[j] = emitters.evaluate(*surface[j], y).pHat;
+      LightContribution c = emitters.evaluate(*surface[j], y);
+      pHat[j] = c.pHat;
       pSrc[j] = emitters.sourcePdf(y);
+      if (contrib) {
+        contrib->fx[j] = c.f.x; contrib->fy[j] = c.f.y; contrib->fz[j] = c.f.z;
+        contrib->dx[j] = c.toLight.x; contrib->dy[j] = c.toLight.y; contrib->dz[j] = c.toLight.z;
+        contrib->distance[j] = c.distance;
+      }
     }
     return;
   }
@@ -129,12 +159,26 @@ void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const E
     L.px[k] = s.position.x; L.py[k] = s.position.y; L.pz[k] = s.position.z;
     L.sx[k] = s.normal.x; L.sy[k] = s.normal.y; L.sz[k] = s.normal.z;
   }
-  if (t == EmitterType::Sphere) targetLanes<true>(L, n, lanePHat);
-  else targetLanes<false>(L, n, lanePHat);
+  ContributionLanes C;
+  ContributionLanes* lanesC = contrib ? &C : nullptr;
+  if (t == EmitterType::Sphere) {
+    if (lanesC) targetLanes<true, true>(L, n, lanePHat, lanesC);
+    else targetLanes<true, false>(L, n, lanePHat, lanesC);
+  } else {
+    if (lanesC) targetLanes<false, true>(L, n, lanePHat, lanesC);
+    else targetLanes<false, false>(L, n, lanePHat, lanesC);
+  }
   for (int k = 0; k < n; ++k) {
     pHat[idx[k]] = lanePHat[k];
     pSrc[idx[k]] = table.sourcePdf[size_t(emitter[idx[k]])];
   }
+  if (contrib)
+    for (int k = 0; k < n; ++k) {
+      const int j = idx[k];
+      contrib->fx[j] = C.fx[k]; contrib->fy[j] = C.fy[k]; contrib->fz[j] = C.fz[k];
+      contrib->dx[j] = C.dx[k]; contrib->dy[j] = C.dy[k]; contrib->dz[j] = C.dz[k];
+      contrib->distance[j] = C.distance[k];
+    }
 }
 
 }  // namespace vr

@@ -31,15 +31,25 @@ bool batchedType(EmitterType t);
 // The most candidates one call takes: a batch of pixels' candidates (a row segment).
 constexpr int kMaxLanes = 128;
 
+
 // Light picks from the alias table for n <= kMaxLanes draws u0 (EmitterSet::sample on arrays;
 // -1 = none).
 void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, int* emitter);
 
+// The rest of each candidate's LightContribution where p_hat > 0 (f, the unit direction to the
+// light and its distance, as EmitterSet::evaluate gives them): the selected candidate's initial
+// shadow ray needs them, and evaluating its sample again cost a tenth of the pass.
+struct CandidateContributions {
+  float fx[kMaxLanes], fy[kMaxLanes], fz[kMaxLanes];
+  float dx[kMaxLanes], dy[kMaxLanes], dz[kMaxLanes], distance[kMaxLanes];
+  LightContribution at(int j, float pHat) const;
+};
+
 // pHat[j] and pSrc[j] of the samples (emitter[j], u[j], v[j]) at surface[j], j = idx[k] for
-// k < n <= kMaxLanes, all of emitter type t.
+// k < n <= kMaxLanes, all of emitter type t; their contributions too where `contrib` is given.
 void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const EmitterSet& emitters,
                            const EmitterTable& table, const int* emitter, const float* u, const float* v,
-                           const int* idx, int n, float* pHat, float* pSrc);
+                           const int* idx, int n, float* pHat, float* pSrc, CandidateContributions* contrib);
 
 // RisStream::risWeight of `count` candidates on lanes, of initial RIS with numCandidates a
 // pixel (0 where emitter[j] < 0).

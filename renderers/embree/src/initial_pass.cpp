@@ -26,13 +26,15 @@ struct InitialCandidates {
   int emitter[kMaxLanes];   // the light pick; the sample is (emitter, u1, u2)
   float pHat[kMaxLanes], pSrc[kMaxLanes], w[kMaxLanes];
   const Surface* surface[kMaxLanes];
+  CandidateContributions contrib;   // filled where the method traces the initial ray
   int order[kMaxLanes];     // candidate indices grouped by emitter type
 };
 
 constexpr int kEmitterTypes = 16;   // EmitterType values are small ints; the rest share a bucket
 
 // The targets and source pdfs of `count` candidates, one emitter type at a time.
-void evaluateTargets(const EmitterSet& emitters, const EmitterTable& table, int count, InitialCandidates& c) {
+void evaluateTargets(const EmitterSet& emitters, const EmitterTable& table, int count, bool withContributions,
+                     InitialCandidates& c) {
   int perType[kEmitterTypes] = {0}, bucket[kMaxLanes];
   for (int j = 0; j < count; ++j) {
     c.pHat[j] = c.pSrc[j] = 0;
@@ -50,14 +52,16 @@ void evaluateTargets(const EmitterSet& emitters, const EmitterTable& table, int 
     const int step = t == kEmitterTypes - 1 ? 1 : perType[t];
     for (int k = start[t]; k < start[t] + perType[t]; k += step)
       evaluateTargetsOfType(EmitterType(table.type[size_t(c.emitter[c.order[k]])]), c.surface, emitters, table,
-                            c.emitter, c.u1, c.u2, c.order + k, step, c.pHat, c.pSrc);
+                            c.emitter, c.u1, c.u2, c.order + k, step, c.pHat, c.pSrc,
+                            withContributions ? &c.contrib : nullptr);
   }
 }
 
-// Initial RIS of the valid pixels `pixels[0..count)`, n candidates each, into out[0..count).
+// Initial RIS of the valid pixels `pixels[0..count)`, n candidates each, into out[0..count);
+// with `selected`, also the selected sample's contribution at the pixel (out[p] not empty).
 void sampleInitialBatched(const GBuffer& G, const EmitterSet& emitters, const EmitterTable& table, int n,
                           uint32_t seed, int frame, const int* pixels, int count, InitialCandidates& c,
-                          Reservoir* out) {
+                          Reservoir* out, LightContribution* selected) {
   // Draw order per candidate (light pick, point (2), selection): four draws, one pcg4d block;
   // candidate j's block is its pixel stream's j-th, as in the scalar Rng.
   for (int p = 0; p < count; ++p) {
@@ -68,7 +72,7 @@ void sampleInitialBatched(const GBuffer& G, const EmitterSet& emitters, const Em
   }
   const int lanes = count * n;
   sampleEmitters(emitters, lanes, c.u0, c.emitter);
-  evaluateTargets(emitters, table, lanes, c);
+  evaluateTargets(emitters, table, lanes, selected != nullptr, c);
   risWeights(lanes, n, c.emitter, c.pHat, c.pSrc, c.w);
   for (int p = 0; p < count; ++p) {
     const int o = p * n;
@@ -83,6 +87,7 @@ void sampleInitialBatched(const GBuffer& G, const EmitterSet& emitters, const Em
     r.W = ris.weightSum / c.pHat[j];
     r.pHatHere = c.pHat[j];
     if (!(r.W > 0) || !std::isfinite(r.W)) r.clearSample();
+    else if (selected) selected[p] = c.contrib.at(j, c.pHat[j]);
   }
 }
 
@@ -95,6 +100,7 @@ uint64_t initialRow(const PassContext& ctx, const EmitterTable& table, int y, In
   uint64_t rays = 0;
   int pixels[kMaxLanes];
   Reservoir results[kMaxLanes];
+  LightContribution selected[kMaxLanes];
   for (int x0 = 0; x0 < W; x0 += batch) {
     const int x1 = std::min(W, x0 + batch);
     int count = 0;
@@ -103,12 +109,13 @@ uint64_t initialRow(const PassContext& ctx, const EmitterTable& table, int y, In
       if (G.surfaces[i].valid) pixels[count++] = int(i);
       else canonical[i] = Reservoir();
     }
-    sampleInitialBatched(G, ctx.cur.emitters, table, n, ctx.seed, ctx.frame, pixels, count, c, results);
+    sampleInitialBatched(G, ctx.cur.emitters, table, n, ctx.seed, ctx.frame, pixels, count, c, results,
+                         P.enableInitialVisibility ? selected : nullptr);
     for (int p = 0; p < count; ++p) {
       Reservoir& r = results[p];
       const int i = pixels[p], x = i % W;
       if (P.enableInitialVisibility && !r.empty()) {
-        traceVisibility(r, G.surfaces[size_t(i)], ctx.cur.emitters, ctx.tracer, x, y, rays);
+        traceVisibility(r, G.surfaces[size_t(i)], selected[p], ctx.tracer, x, y, rays);
         if (P.discardInvisibleInitial && r.vbar == 0) r.clearSample();   // Bitterli 2020
       }
       canonical[size_t(i)] = r;
