@@ -6,7 +6,11 @@ time a frame, and of the host-side share (wall a frame minus the timed frame), a
 Embree per repeat, then its median.
 
     .venv/bin/python bench/vulkan_vs_embree.py [--scene petit_coin] [--resolution 320x180]
-        [--method tokuyoshi2024] [--frames 4] [--repeats 3]
+        [--method tokuyoshi2024] [--frames 4] [--repeats 3] [--before-embree OLD] [--before-vulkan OLD]
+
+--before-embree / --before-vulkan add older binaries as variants of their own in the same
+rounds ("embree (before)", "vulkan ... (before)"), so a change is measured under the same load;
+the ratios stay against the current Embree binary.
 """
 
 from __future__ import annotations
@@ -32,21 +36,31 @@ from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD  # noqa: E402
 PASSES = ("gbuffer", "initial", "temporal", "spatial", "shade", "total")
 
 
-def variants() -> list[tuple[str, list[str], dict]]:
-    embree = os.environ.get("VISREUSE_EMBREE_BIN", str(ROOT / "build/embree/visreuse-embree"))
-    vulkan = os.environ.get("VISREUSE_VULKAN_BIN", str(ROOT / "build/vulkan/visreuse-vulkan"))
+def backend_variants(embree: str, vulkan: str, suffix: str = "") -> list[tuple[str, list[str], dict]]:
     out = [
-        ("embree", [embree], {"OMP_WAIT_POLICY": "passive"}),
-        ("vulkan bvh-compute", [vulkan, "--traversal", "bvh-compute"], {}),
+        ("embree" + suffix, [embree], {"OMP_WAIT_POLICY": "passive"}),
+        ("vulkan bvh-compute" + suffix, [vulkan, "--traversal", "bvh-compute"], {}),
     ]
     if RAY_QUERY_LAVAPIPE_ICD.exists():
         out.append(
             (
-                "vulkan ray-query",
+                "vulkan ray-query" + suffix,
                 [vulkan, "--traversal", "ray-query"],
                 {"VK_ICD_FILENAMES": str(RAY_QUERY_LAVAPIPE_ICD)},
             )
         )
+    return out
+
+
+def variants(before_embree: str | None = None, before_vulkan: str | None = None) -> list[tuple[str, list[str], dict]]:
+    embree = os.environ.get("VISREUSE_EMBREE_BIN", str(ROOT / "build/embree/visreuse-embree"))
+    vulkan = os.environ.get("VISREUSE_VULKAN_BIN", str(ROOT / "build/vulkan/visreuse-vulkan"))
+    out = backend_variants(embree, vulkan)
+    before = backend_variants(before_embree or embree, before_vulkan or vulkan, " (before)")
+    if before_embree:
+        out.append(before[0])
+    if before_vulkan:
+        out.extend(before[1:])
     return out
 
 
@@ -81,6 +95,8 @@ def main() -> int:
     ap.add_argument("--method", default="tokuyoshi2024")
     ap.add_argument("--frames", type=int, default=4)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--before-embree", default=None, help="an older Embree binary, run in the same rounds")
+    ap.add_argument("--before-vulkan", default=None, help="an older Vulkan binary, run in the same rounds")
     args = ap.parse_args()
     width, height = (int(v) for v in args.resolution.split("x"))
     runs: dict[str, list[dict]] = {}
@@ -88,7 +104,7 @@ def main() -> int:
         scene_dir = Path(tmp) / "scene"
         interchange.write(load_scene(str(resolve(args.scene)), resolution=(width, height)), scene_dir)
         for r in range(args.repeats):
-            for label, cmd, env in variants():
+            for label, cmd, env in variants(args.before_embree, args.before_vulkan):
                 out = Path(tmp) / f"{label.replace(' ', '-')}-{r}"
                 runs.setdefault(label, []).append(run_once(cmd, env, scene_dir, args.method, args.frames, out))
     print(
