@@ -21,16 +21,22 @@
 Reservoir candRes[MAX_CANDIDATES];
 Surface candSurf[MAX_CANDIDATES];
 bool candPrev[MAX_CANDIDATES];
+float candAtCanonical[MAX_CANDIDATES];   // p_hat_0(y_i) where a fresh ray already evaluated it, else -1
 int candCount;
 float P_[MAX_CANDIDATES][MAX_CANDIDATES];   // P_[i][k] = p_hat_k(y_i)
 float misW[MAX_CANDIDATES];
 
-void addCandidate(Reservoir r, Surface s, bool prevEmitters) {
+// pHatAtCanonical: p_hat_0(y) of r's sample at the canonical surface where the caller evaluated
+// it (a neighbour's fresh ray: evaluateEmitter(candSurf[0], r.y, false)), else -1.
+void addCandidateKnown(Reservoir r, Surface s, bool prevEmitters, float pHatAtCanonical) {
   candRes[candCount] = r;
   candSurf[candCount] = s;
   candPrev[candCount] = prevEmitters;
+  candAtCanonical[candCount] = pHatAtCanonical;
   candCount += 1;
 }
+
+void addCandidate(Reservoir r, Surface s, bool prevEmitters) { addCandidateKnown(r, s, prevEmitters, -1.0); }
 
 // One stream of initial RIS (resampling.cpp selectInitial): w_j = p_hat_j / (M p_src_j);
 // candidate j replaces the pick when u_j * sum_{k<=j} w_k < w_j. sampleInitial evaluates the
@@ -118,7 +124,8 @@ void evaluateTargets(int mis) {
     for (int k = 0; k < n; ++k) {
       if (k != 0 && !needAll) continue;
       if (mis == MIS_PAIRWISE && k != 0 && k != i && i != 0) continue;
-      P_[i][k] = evaluateEmitter(candSurf[k], candRes[i].y, candPrev[k]).pHat;
+      if (k == 0 && candAtCanonical[i] >= 0.0) P_[i][k] = candAtCanonical[i];   // the same value, known
+      else P_[i][k] = evaluateEmitter(candSurf[k], candRes[i].y, candPrev[k]).pHat;
     }
   }
 }

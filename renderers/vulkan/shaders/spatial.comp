@@ -36,10 +36,14 @@ void main() {
         Surface ns = LOAD_SURFACE(gbuf, ni);
         if (!similarSurface(s, ns, P.normalThreshold, P.depthThreshold)) continue;
         Reservoir r = LOAD_RESERVOIR(resTemporal, ni);
+        float pHatHere = -1.0;   // the neighbour's sample at this pixel, once its fresh ray evaluated it
         if (traceSpatial && !reservoirEmpty(r) &&
-            spatialNeedsRay(P.schedule, P.spatialFraction, P.maxAge, P.maxDistance, r, x, y, uSchedule))
-          rays += traceVisibility(r, s, x, y);
-        addCandidate(r, ns, false);
+            spatialNeedsRay(P.schedule, P.spatialFraction, P.maxAge, P.maxDistance, r, x, y, uSchedule)) {
+          LightContribution c = evaluateEmitter(s, r.y, false);
+          rays += traceVisibilityWith(r, s, c, x, y);
+          pHatHere = c.pHat;
+        }
+        addCandidateKnown(r, ns, false, pHatHere);
       }
       if (candCount > 1) outR = combineReservoirs(P.mis, P.combine, rng);
     }
