@@ -36,13 +36,21 @@ Emitter unpackEmitter(vec4 r0, vec4 r1, vec4 r2, vec4 r3, vec4 r4, vec4 r5, vec4
   return e;
 }
 
-// prev: the previous frame's records (temporal reuse evaluates p_hat there).
+#define EMITTER_VEC4(prev, k) ((prev) ? prevEmitterData[k] : emitterData[k])
+
+// prev: the previous frame's records (temporal reuse evaluates p_hat there). The shaping vec4s
+// (r5, r6) are read only for a shaped emitter: nothing reads those fields of an unshaped one
+// (shapingFactor returns 1 first), and on lavapipe each vec4 of a record indexed by a candidate
+// is a gather, a scalar load a lane.
 Emitter loadEmitter(int i, bool prev) {
   int k = 8 * i;
-  if (prev) return unpackEmitter(prevEmitterData[k], prevEmitterData[k + 1], prevEmitterData[k + 2], prevEmitterData[k + 3],
-                                 prevEmitterData[k + 4], prevEmitterData[k + 5], prevEmitterData[k + 6], prevEmitterData[k + 7]);
-  return unpackEmitter(emitterData[k], emitterData[k + 1], emitterData[k + 2], emitterData[k + 3],
-                       emitterData[k + 4], emitterData[k + 5], emitterData[k + 6], emitterData[k + 7]);
+  vec4 r5 = vec4(0.0), r6 = vec4(0.0), r7 = EMITTER_VEC4(prev, k + 7);
+  if (r7.y != 0.0) {
+    r5 = EMITTER_VEC4(prev, k + 5);
+    r6 = EMITTER_VEC4(prev, k + 6);
+  }
+  return unpackEmitter(EMITTER_VEC4(prev, k), EMITTER_VEC4(prev, k + 1), EMITTER_VEC4(prev, k + 2),
+                       EMITTER_VEC4(prev, k + 3), EMITTER_VEC4(prev, k + 4), r5, r6, r7);
 }
 
 // The ShapingAPI factor of e for a unit emission direction (light -> receiver): emitters.cpp's.
