@@ -48,13 +48,21 @@ Emitter unpackEmitter(vec4 r0, vec4 r1, vec4 r2, vec4 r3, vec4 r4, vec4 r5, vec4
   return e;
 }
 
-// prev: the previous frame's records (temporal reuse evaluates p_hat there).
+#define EMITTER_VEC4(prev, k) ((prev) ? prevEmitterData[k] : emitterData[k])
+
+// prev: the previous frame's records (temporal reuse evaluates p_hat there). The vec4s r5, r6
+// (shaping fields of a light, corner uvs of a textured triangle) are read only for a shaped
+// emitter or a textured triangle: nothing reads them otherwise (shapingFactor returns 1 first),
+// and on lavapipe each vec4 of a record indexed by a candidate is a gather, a scalar load a lane.
 Emitter loadEmitter(int i, bool prev) {
   int k = EMITTER_VEC4S * i;
-  if (prev) return unpackEmitter(prevEmitterData[k], prevEmitterData[k + 1], prevEmitterData[k + 2], prevEmitterData[k + 3],
-                                 prevEmitterData[k + 4], prevEmitterData[k + 5], prevEmitterData[k + 6], prevEmitterData[k + 7]);
-  return unpackEmitter(emitterData[k], emitterData[k + 1], emitterData[k + 2], emitterData[k + 3],
-                       emitterData[k + 4], emitterData[k + 5], emitterData[k + 6], emitterData[k + 7]);
+  vec4 r5 = vec4(0.0), r6 = vec4(0.0), r7 = EMITTER_VEC4(prev, k + 7);
+  if (r7.y != 0.0 || r7.w != 0.0) {   // shaped (29), or a textured triangle (31): its uvs
+    r5 = EMITTER_VEC4(prev, k + 5);
+    r6 = EMITTER_VEC4(prev, k + 6);
+  }
+  return unpackEmitter(EMITTER_VEC4(prev, k), EMITTER_VEC4(prev, k + 1), EMITTER_VEC4(prev, k + 2),
+                       EMITTER_VEC4(prev, k + 3), EMITTER_VEC4(prev, k + 4), r5, r6, r7);
 }
 
 // The ShapingAPI factor of e for a unit emission direction (light -> receiver): emitters.cpp's.
@@ -177,9 +185,11 @@ LightSample sampleEmitters(float u0, float u1, float u2) {
   return y;
 }
 
-float sourcePdf(LightSample y) {
-  if (sampleEmpty(y) || F.totalPower <= 0.0) return 0.0;
-  Emitter e = loadEmitter(y.emitter, false);
+// The source pdf of y on emitter record e (y.emitter's, loaded by the caller: a candidate loads
+// its record once for the pdf and the target; on lavapipe each of the record's 8 vec4 loads is a
+// gather of one scalar load a lane).
+float sourcePdfOf(Emitter e, LightSample y) {
+  if (F.totalPower <= 0.0) return 0.0;
   float pick = max(0.0, e.power) / F.totalPower;
   if (e.type == EMITTER_RECT || e.type == EMITTER_DISK || e.type == EMITTER_SPHERE || e.type == EMITTER_TRIANGLE)
     return e.measure > 0.0 ? pick / e.measure : 0.0;
@@ -191,6 +201,11 @@ float sourcePdf(LightSample y) {
     return pick * pdf;
   }
   return pick;   // point, VPL: a delta position
+}
+
+float sourcePdf(LightSample y) {
+  if (sampleEmpty(y) || F.totalPower <= 0.0) return 0.0;
+  return sourcePdfOf(loadEmitter(y.emitter, false), y);
 }
 
 vec3 pointOnEmitter(Emitter e, LightSample y) {
@@ -230,10 +245,10 @@ LightContribution noContribution() {
 }
 
 // f_q(y) and p_hat_q(y) at surface s with the current (prev = false) or previous frame's emitters.
-LightContribution evaluateEmitter(Surface s, LightSample y, bool prev) {
+// The same on y.emitter's record e, loaded by the caller.
+LightContribution evaluateEmitterOf(Surface s, Emitter e, LightSample y) {
   LightContribution c = noContribution();
-  if (sampleEmpty(y) || !s.valid) return c;
-  Emitter e = loadEmitter(y.emitter, prev);
+  if (!s.valid) return c;
   vec3 brdf = s.albedo * (1.0 / float(PI));
   if (e.type == EMITTER_DOME) {   // a distant environment: unoccluded beyond the scene
     vec3 dir, radiance;
@@ -279,6 +294,11 @@ LightContribution evaluateEmitter(Surface s, LightSample y, bool prev) {
   c.pHat = luminance(c.f);
   if (!(c.pHat > 0.0) || isinf(c.pHat) || isnan(c.pHat)) { c.pHat = 0.0; c.f = vec3(0.0); }
   return c;
+}
+
+LightContribution evaluateEmitter(Surface s, LightSample y, bool prev) {
+  if (sampleEmpty(y) || !s.valid) return noContribution();
+  return evaluateEmitterOf(s, loadEmitter(y.emitter, prev), y);
 }
 
 #endif
