@@ -21,16 +21,22 @@
 Reservoir candRes[MAX_CANDIDATES];
 Surface candSurf[MAX_CANDIDATES];
 bool candPrev[MAX_CANDIDATES];
+float candAtCanonical[MAX_CANDIDATES];   // p_hat_0(y_i) where a fresh ray already evaluated it, else -1
 int candCount;
 float P_[MAX_CANDIDATES][MAX_CANDIDATES];   // P_[i][k] = p_hat_k(y_i)
 float misW[MAX_CANDIDATES];
 
-void addCandidate(Reservoir r, Surface s, bool prevEmitters) {
+// pHatAtCanonical: p_hat_0(y) of r's sample at the canonical surface where the caller evaluated
+// it (a neighbour's fresh ray: evaluateEmitter(candSurf[0], r.y, false)), else -1.
+void addCandidateKnown(Reservoir r, Surface s, bool prevEmitters, float pHatAtCanonical) {
   candRes[candCount] = r;
   candSurf[candCount] = s;
   candPrev[candCount] = prevEmitters;
+  candAtCanonical[candCount] = pHatAtCanonical;
   candCount += 1;
 }
+
+void addCandidate(Reservoir r, Surface s, bool prevEmitters) { addCandidateKnown(r, s, prevEmitters, -1.0); }
 
 // One stream of initial RIS (resampling.cpp selectInitial): w_j = p_hat_j / (M p_src_j);
 // candidate j replaces the pick when u_j * sum_{k<=j} w_k < w_j. sampleInitial evaluates the
@@ -53,17 +59,23 @@ bool risCandidate(inout RisStream s, float pHat, float pdf, int numCandidates, f
 
 float risW(RisStream s) { return s.selectedPHat > 0.0 ? s.weightSum / s.selectedPHat : 0.0; }
 
-// M_init candidates from the source pdf; M = 1 after it (RTXDI's convention).
-Reservoir sampleInitial(Surface s, int numCandidates, inout Rng rng) {
+// M_init candidates from the source pdf; M = 1 after it (RTXDI's convention). `selected` is the
+// selected sample's contribution at s (what evaluateEmitter(s, r.y) gives), for its initial ray.
+Reservoir sampleInitial(Surface s, int numCandidates, inout Rng rng, out LightContribution selected) {
   Reservoir r = emptyReservoir();
   RisStream ris = risBegin();
+  selected = noContribution();
   for (int j = 0; j < numCandidates; ++j) {
     float u0 = rngNext(rng), u1 = rngNext(rng), u2 = rngNext(rng), uSelect = rngNext(rng);
     LightSample y = sampleEmitters(u0, u1, u2);
     if (sampleEmpty(y)) continue;
-    float pdf = sourcePdf(y);
-    float pHat = evaluateEmitter(s, y, false).pHat;
-    if (risCandidate(ris, pHat, pdf, numCandidates, uSelect)) r.y = y;
+    Emitter e = loadEmitter(y.emitter, false);
+    float pdf = sourcePdfOf(e, y);
+    LightContribution c = evaluateEmitterOf(s, e, y);
+    if (risCandidate(ris, c.pHat, pdf, numCandidates, uSelect)) {
+      r.y = y;
+      selected = c;
+    }
   }
   r.M = 1.0;
   r.W = risW(ris);
@@ -112,7 +124,8 @@ void evaluateTargets(int mis) {
     for (int k = 0; k < n; ++k) {
       if (k != 0 && !needAll) continue;
       if (mis == MIS_PAIRWISE && k != 0 && k != i && i != 0) continue;
-      P_[i][k] = evaluateEmitter(candSurf[k], candRes[i].y, candPrev[k]).pHat;
+      if (k == 0 && candAtCanonical[i] >= 0.0) P_[i][k] = candAtCanonical[i];   // the same value, known
+      else P_[i][k] = evaluateEmitter(candSurf[k], candRes[i].y, candPrev[k]).pHat;
     }
   }
 }
@@ -164,8 +177,14 @@ Reservoir combineReservoirs(int mis, int combine, inout Rng rng) {
 }
 
 // A fresh shadow ray from s to r's sample: vbar (and C) become exact at s. Returns rays traced.
+uint traceVisibilityWith(inout Reservoir r, Surface s, LightContribution c, int px, int py);
+
 uint traceVisibility(inout Reservoir r, Surface s, int px, int py) {
-  LightContribution c = evaluateEmitter(s, r.y, false);
+  return traceVisibilityWith(r, s, evaluateEmitter(s, r.y, false), px, py);
+}
+
+// The same with c = evaluateEmitter(s, r.y) already evaluated.
+uint traceVisibilityWith(inout Reservoir r, Surface s, LightContribution c, int px, int py) {
   bool v = false;
   uint rays = 0u;
   if (c.pHat > 0.0) {
