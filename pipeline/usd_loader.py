@@ -59,6 +59,15 @@ def load_scene(
         meshes, lights, cameras = _traverse(ctx)
         res, _ = _resolution(stage, path, resolution)
         cam = load_camera(ctx, cameras, camera, res)
+        for m in meshes:
+            if m.points_per_frame is not None and len(ctx.times) > 1:
+                ctx.approximate(
+                    "deforming motion vectors",
+                    m.path.split("#")[0],
+                    "temporal reprojection follows the mesh's transform, not its deformation "
+                    "(the depth and normal tests reject the stale history it can reach)",
+                    "points",
+                )
         if not lights and not any(np.any(m.emission > 0) for m in meshes):
             raise SceneError(path, None, f"the stage has no light and no emissive mesh: {SHOT_HINT}")
     diagnostics.record(ctx)
