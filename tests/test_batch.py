@@ -120,7 +120,10 @@ def test_failing_job_does_not_stop_the_batch(tmp_path, wrapped_embree):
         methods = wide[wide.method != "reference"]
         assert len(methods) == JOBS - 2 - 4
         assert (methods.rmspe > 0).all() and methods.rmspe.notna().all()
-        assert methods.flip.notna().all() and methods.ms_frame.notna().all()
+        assert methods.ms_frame.notna().all()
+        # HDR-FLIP on one job a group, the lowest seed's (run.flip_jobs)
+        lowest = methods.seed == methods.seed.min()
+        assert methods[lowest].flip.notna().all() and methods[~lowest].flip.isna().all()
         moving = methods[methods.scene == "moving_occluder"]
         assert moving.temporal_delay.notna().all() and (moving.temporal_delay >= 0).all()
         assert methods["bv.bias"].notna().sum() == 2 * 4  # one per seed group
@@ -211,3 +214,14 @@ def test_seed_offset_moves_every_method_seed_and_keeps_the_reference(tmp_path):
         timeout=300,
     )
     assert p.returncode == 2 and "--seed-offset -1" in p.stderr and "negative" in p.stderr
+
+
+def test_reference_spp_by_backend():
+    """[reference] spp_by_backend: a slower backend's reference at fewer samples (its variance is
+    still in its var channels); a bad entry is a named spec error."""
+    s = spec_mod.loads("[reference]\nspp = 1024\nspp_by_backend = { vulkan = 256 }\n")
+    assert s.reference_spp_for("vulkan") == 256 and s.reference_spp_for("embree") == 1024
+    with pytest.raises(spec_mod.SpecError, match="spp_by_backend"):
+        spec_mod.loads("[reference]\nspp_by_backend = { vulkan = 0 }\n")
+    with pytest.raises(spec_mod.SpecError, match="reference: unknown keys sp"):
+        spec_mod.loads("[reference]\nsp = 3\n")

@@ -50,7 +50,8 @@ def test_run_report_and_cache(tmp_path):
         assert len(jobs) == 2 + 2 * 3 * 2 and (jobs.status == "ok").all()
         w = st.metrics_wide(run)
         m = w[w.method != "reference"]
-        assert m.rmspe.notna().all() and m.flip.notna().all() and m.ms_frame.notna().all()
+        assert m.rmspe.notna().all() and m.ms_frame.notna().all()
+        assert m[m.seed == m.seed.min()].flip.notna().all()  # FLIP on a group's lowest seed (run.flip_jobs)
         assert m.rays_per_pixel.gt(0).all()
         assert m[m.scene == "moving_occluder"].temporal_delay.notna().all()
         leak = m[m.scene == "colour_leak"]

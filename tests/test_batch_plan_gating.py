@@ -56,3 +56,18 @@ def test_cross_reference_must_name_a_backend():
 
     with pytest.raises(spec_mod.SpecError, match="cross_reference"):
         spec_mod.loads('cross_reference = ""')
+
+
+def test_flip_is_scored_on_one_seed_a_group_on_the_cross_reference(tmp_path):
+    """HDR-FLIP costs ~1500x RMSPE: the batch scores it on each (scene, backend, method, params)
+    group's lowest seed, on the cross-reference backend only (run.flip_jobs); every job keeps
+    its RMSPE."""
+    spec = spec_mod.loads(SPEC.replace("seeds = [0]", "seeds = [3, 1]").format(scene=resolve("cornell")))
+    summary = run_batch(spec, tmp_path / "s.sqlite", tmp_path / "out", progress=False)
+    assert summary.counts["ok"] == 6, summary
+    with Store(tmp_path / "s.sqlite") as st:
+        wide = st.metrics_wide(summary.run_id)
+    methods = wide[wide.method == "restir"]
+    assert methods.rmspe.notna().all()
+    flipped = methods[methods.flip.notna()]
+    assert list(zip(flipped.backend, flipped.seed)) == [("vulkan", 1)]

@@ -14,6 +14,8 @@ empty, e.g. white light and coloured walls under VPLs).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from core.exr import read_exr
@@ -92,9 +94,12 @@ def steady(frames: list) -> list:
 
 
 class Evaluator:
-    def __init__(self, store, run_id: int, cross_reference: str = CROSS_REFERENCE_BACKEND):
+    def __init__(
+        self, store, run_id: int, cross_reference: str = CROSS_REFERENCE_BACKEND, flip_job: Callable | None = None
+    ):
         self.store, self.run_id = store, run_id
         self.cross_reference = cross_reference
+        self.flip_job = flip_job or (lambda p: True)  # which method jobs get FLIP (run.flip_jobs)
         self.references: dict[str | None, Outcome] = {}  # key -> ok reference outcome
         self.cross: dict[tuple, Outcome] = {}  # (scene, resolution) -> cross-reference
         self.waiting: list[Outcome] = []  # method jobs whose reference is not done yet
@@ -161,13 +166,13 @@ class Evaluator:
                 whole["rays_per_shaded_pixel"] = [shaded]
             leak = wants(p.scene, "colour_leak")
             for f, img in enumerate(frames):
-                # FLIP (what a viewer sees) on the last, most converged frame only: it costs
-                # ~50x RMSPE and was most of a batch's evaluation time.
+                # FLIP (what a viewer sees) on the last, most converged frame only, of the jobs
+                # flip_job names: it costs ~1500x RMSPE at 320x180 (run.flip_jobs).
                 values = image_metrics(
                     img,
                     frame_of(ref_frames, f),
                     leak,
-                    with_flip=f == len(frames) - 1 and wants(p.scene, "flip"),
+                    with_flip=f == len(frames) - 1 and wants(p.scene, "flip") and self.flip_job(p),
                     with_rmspe=wants(p.scene, "rmspe"),
                 )
                 self.store.record_metrics(self.run_id, p.key, values, frame=f)

@@ -152,10 +152,11 @@ def expand(
                 p.skip = unusable or skip_reason(renderer, p)
                 return p
 
-            ref = planned("reference", parse_sets({}), spec.reference_seed, spec.reference_spp)
+            spp = spec.reference_spp_for(backend)
+            ref = planned("reference", parse_sets({}), spec.reference_seed, spp)
             refs.append(ref)
             for method in methods:
-                for params in spec.param_sets(method):
+                for params in spec.param_sets(method, backend):
                     for seed in spec.seeds_for(backend):
-                        methods_jobs.append(planned(method, params, seed, spec.reference_spp, ref.key))
+                        methods_jobs.append(planned(method, params, seed, spp, ref.key))
     return refs + methods_jobs, problems

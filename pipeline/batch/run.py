@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import platform
+from collections.abc import Callable
 from pathlib import Path
 
 from core import provenance
@@ -59,6 +60,18 @@ def run_batch(
         return _run_locked(spec, store_path, out_root, workers, executor, progress, reports_root, expand_kwargs)
 
 
+def flip_jobs(spec, jobs) -> Callable:
+    """Which method jobs get HDR-FLIP: one image a (scene, backend, method, parameters) group,
+    the lowest seed's, on the cross-reference backend (every backend when it is not in the run).
+    HDR-FLIP tone-maps at every exposure the reference's range asks for (up to ~25): ~1.5 s a
+    320x180 image, ~1500x RMSPE, which on every job was most of the default batch's time. FLIP
+    is the figure of what a person sees; the statistical claims rest on RMSPE and the bias."""
+    backends = {p.job.backend for p in jobs}
+    only = spec.cross_reference if spec.cross_reference in backends else None
+    lowest = {b: min(spec.seeds_for(b)) for b in backends}
+    return lambda p: (only is None or p.job.backend == only) and p.job.seed == lowest[p.job.backend]
+
+
 def _run_locked(spec, store_path, out_root, workers, executor, progress, reports_root, expand_kwargs) -> BatchSummary:
     jobs, problems = expand(spec, out_root, **expand_kwargs)
     get_renderer = expand_kwargs.get("get_renderer")
@@ -77,7 +90,7 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
         )
         for info in {p.scene.name: p.scene for p in jobs}.values():
             store.record_scene(run_id, info.name, info.path, info.scene_hash, info.animated, info.plan, info.plan_text)
-        evaluator = Evaluator(store, run_id, cross_reference=spec.cross_reference)
+        evaluator = Evaluator(store, run_id, cross_reference=spec.cross_reference, flip_job=flip_jobs(spec, jobs))
         outcomes: list = []
         unscored: list = []
 

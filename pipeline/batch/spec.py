@@ -33,6 +33,7 @@ class Sweep:
     name: str
     values: dict[str, list]  # key -> values
     methods: tuple[str, ...] | None  # None: every method
+    backends: tuple[str, ...] | None = None  # None: every backend
 
     def points(self) -> list[dict]:
         keys = sorted(self.values)
@@ -48,6 +49,7 @@ class Spec:
     frames: int | None = None
     resolution: tuple[int, int] | None = None
     reference_spp: int = 256
+    reference_spp_by_backend: dict[str, int] = field(default_factory=dict)  # [reference] spp_by_backend
     reference_seed: int = 1000
     params: dict = field(default_factory=dict)
     sweeps: list[Sweep] = field(default_factory=list)
@@ -60,6 +62,9 @@ class Spec:
 
     def seeds_for(self, backend: str) -> list[int]:
         return self.seeds_by_backend.get(backend, self.seeds)
+
+    def reference_spp_for(self, backend: str) -> int:
+        return self.reference_spp_by_backend.get(backend, self.reference_spp)
 
     def with_seed_offset(self, offset: int) -> Spec:
         """The same batch with every method seed moved by `offset` (both stages, every backend):
@@ -75,10 +80,16 @@ class Spec:
             sequential_seeds=move(self.sequential_seeds),
         )
 
-    def param_sets(self, method: str) -> list[dict]:
-        """The validated, full parameter dicts a method runs with (duplicates removed)."""
+    def param_sets(self, method: str, backend: str | None = None) -> list[dict]:
+        """The validated, full parameter dicts a method runs with (on `backend`: without the
+        sweeps restricted to other backends; duplicates removed)."""
         sets = []
-        applicable = [s for s in self.sweeps if s.methods is None or method in s.methods]
+        applicable = [
+            s
+            for s in self.sweeps
+            if (s.methods is None or method in s.methods)
+            and (backend is None or s.backends is None or backend in s.backends)
+        ]
         base = [s for s in applicable if s.name == ""] or [Sweep("", {}, None)]
         extra = [s for s in applicable if s.name != ""]
         for sweep in base + extra:
@@ -152,6 +163,14 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
     if frames is not None and (not isinstance(frames, int) or frames < 1):
         raise SpecError(f"{source}: frames must be an integer >= 1")
     reference = raw.get("reference", {})
+    unknown_ref = set(reference) - {"spp", "seed", "spp_by_backend"}
+    if unknown_ref:
+        raise SpecError(f"{source}: reference: unknown keys {', '.join(sorted(unknown_ref))}")
+    spp_by_backend = reference.get("spp_by_backend", {})
+    if not isinstance(spp_by_backend, dict) or not all(
+        isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in spp_by_backend.values()
+    ):
+        raise SpecError(f"{source}: reference.spp_by_backend: expected backend = spp (integers >= 1)")
     cross_reference = raw.get("cross_reference", "embree")
     if not isinstance(cross_reference, str) or not cross_reference:
         raise SpecError(f"{source}: cross_reference must be a backend name")
@@ -168,6 +187,7 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
         frames=frames,
         resolution=resolution,
         reference_spp=int(reference.get("spp", 256)),
+        reference_spp_by_backend=dict(spp_by_backend),
         reference_seed=int(reference.get("seed", 1000)),
         params=dict(raw.get("params", {})),
         sweeps=sweeps,
@@ -189,10 +209,15 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
 def _sweep(name: str, table: dict, source: str) -> Sweep:
     table = dict(table)
     methods = table.pop("methods", None)
+    backends = table.pop("backends", None)
+    if backends is not None and (not isinstance(backends, list) or not all(isinstance(b, str) for b in backends)):
+        raise SpecError(f"{source}: sweep {name or '[sweep]'} backends: expected a list of backend names")
     for k, v in table.items():
         if not isinstance(v, list) or not v:
             raise SpecError(f"{source}: sweep {name or '[sweep]'} key {k}: expected a non-empty list")
-    return Sweep(name, table, tuple(methods) if methods is not None else None)
+    return Sweep(
+        name, table, tuple(methods) if methods is not None else None, tuple(backends) if backends is not None else None
+    )
 
 
 def loads(text: str, source: str = "<string>") -> Spec:

@@ -22,6 +22,9 @@ spec's is small for speed).
 
 from __future__ import annotations
 
+import hashlib
+from collections import OrderedDict
+
 import numpy as np
 
 from core.rec709 import luminance
@@ -45,11 +48,28 @@ def delta_e_itp(image: np.ndarray, reference: np.ndarray, mean_nits: float = MEA
     mean_y = float(np.mean(luminance(reference)))
     scale = mean_nits / mean_y if mean_y > 0 else 1.0
 
-    def ictcp(rgb):
-        bt2020 = colour.RGB_to_RGB(np.clip(np.asarray(rgb, np.float64), 0, None), "ITU-R BT.709", "ITU-R BT.2020")
-        return colour.RGB_to_ICtCp(np.clip(bt2020, 0, None) * scale, method="ITU-R BT.2100-2 PQ")
+    return np.asarray(colour.difference.delta_E_ITP(_ictcp(image, scale), _reference_ictcp(reference, scale)))
 
-    return np.asarray(colour.difference.delta_E_ITP(ictcp(image), ictcp(reference)))
+
+def _ictcp(rgb: np.ndarray, scale: float) -> np.ndarray:
+    bt2020 = colour.RGB_to_RGB(np.clip(np.asarray(rgb, np.float64), 0, None), "ITU-R BT.709", "ITU-R BT.2020")
+    return colour.RGB_to_ICtCp(np.clip(bt2020, 0, None) * scale, method="ITU-R BT.2100-2 PQ")
+
+
+# A batch scores every frame of every job of a scene against the same reference frame: its
+# ICtCp (half of a colour-leak score's time) is kept for the last few references seen, keyed by
+# the pixels themselves.
+_REFERENCE_ICTCP: OrderedDict[tuple, np.ndarray] = OrderedDict()
+
+
+def _reference_ictcp(reference: np.ndarray, scale: float) -> np.ndarray:
+    ref = np.ascontiguousarray(reference, np.float64)
+    key = (hashlib.blake2b(ref.tobytes(), digest_size=16).digest(), ref.shape, scale)
+    if key not in _REFERENCE_ICTCP:
+        _REFERENCE_ICTCP[key] = _ictcp(ref, scale)
+        while len(_REFERENCE_ICTCP) > 8:
+            _REFERENCE_ICTCP.popitem(last=False)
+    return _REFERENCE_ICTCP[key]
 
 
 def colour_leak(image: np.ndarray, reference: np.ndarray, dark_fraction: float = DARK_FRACTION) -> dict[str, float]:

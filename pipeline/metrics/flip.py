@@ -4,7 +4,9 @@ HDR mode tone-maps over a range of exposures it picks from the reference, at 67 
 
 from __future__ import annotations
 
+import hashlib
 import os
+from collections import OrderedDict
 
 import numpy as np
 
@@ -26,9 +28,24 @@ def _prepare(x: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(np.clip(x, 0, None))
 
 
+# HDR-FLIP tone-maps at every exposure the reference's range asks for (~1.5 s a 320x180 image at
+# 23 exposures): a batch scores a job's FLIP and its report draws the same job's map, so the
+# maps of the last images seen are kept (keyed by the pixels), up to CACHE_BYTES.
+CACHE_BYTES = 256 << 20
+_maps: OrderedDict[bytes, tuple[np.ndarray, float]] = OrderedDict()
+
+
 def flip_map(image: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, float]:
-    error, mean, _ = flip_evaluator.evaluate(_prepare(reference), _prepare(image), "HDR", applyMagma=False)
-    return np.asarray(error)[..., 0], float(mean)
+    ref, img = _prepare(reference), _prepare(image)
+    key = hashlib.blake2b(ref.tobytes() + img.tobytes() + repr(ref.shape).encode(), digest_size=20).digest()
+    if key in _maps:
+        _maps.move_to_end(key)
+        return _maps[key]
+    error, mean, _ = flip_evaluator.evaluate(ref, img, "HDR", applyMagma=False)
+    _maps[key] = (np.asarray(error)[..., 0], float(mean))
+    while sum(m.nbytes for m, _ in _maps.values()) > CACHE_BYTES and len(_maps) > 1:
+        _maps.popitem(last=False)
+    return _maps[key]
 
 
 def flip(image: np.ndarray, reference: np.ndarray) -> float:

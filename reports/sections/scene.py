@@ -67,7 +67,12 @@ def build_scene(ctx, scene: str, row) -> dict:
         (m.get("name") if isinstance(m, dict) else m) == "colour_leak" for m in (row.plan or {}).get("metrics", [])
     )
     backends = []
-    for backend in sorted(ctx.jobs[ctx.jobs.scene == scene].backend.unique()):
+    run_backends = sorted(ctx.jobs[ctx.jobs.scene == scene].backend.unique())
+    # FLIP maps on one backend (HDR-FLIP costs ~1.5 s a 320x180 map): the spec's cross-reference
+    # where it ran, else the first; the batch scored FLIP on the same images (cached).
+    cross = (ctx.run.get("spec") or {}).get("cross_reference", "embree")
+    flip_backend = cross if cross in run_backends else (run_backends[0] if run_backends else None)
+    for backend in run_backends:
         ref_row, methods = _shown_jobs(ctx, scene, backend)
         if ref_row is None:
             backends.append({"name": backend, "missing": "no reference image (reference job not ok)"})
@@ -90,10 +95,11 @@ def build_scene(ctx, scene: str, row) -> dict:
                 rel = relative_error(luminance(img), luminance(ref))
                 path, entry["error_map"] = ctx.path("images", f"{tag}_{label}_relerr.png")
                 im.write_png(path, im.relative_error_map(rel, ERROR_LIMIT))
-                flip_values, flip_mean = flip_map(img, ref)
-                path, entry["flip_map"] = ctx.path("images", f"{tag}_{label}_flip.png")
-                im.write_png(path, im.magnitude_map(flip_values, FLIP_LIMIT))
-                entry["flip_mean"] = f"{flip_mean:.3f}"
+                if backend == flip_backend:  # the backend the batch FLIP-scores (run.flip_jobs)
+                    flip_values, flip_mean = flip_map(img, ref)
+                    path, entry["flip_map"] = ctx.path("images", f"{tag}_{label}_flip.png")
+                    im.write_png(path, im.magnitude_map(flip_values, FLIP_LIMIT))
+                    entry["flip_mean"] = f"{flip_mean:.3f}"
                 if wants_leak:
                     path, entry["leak_map"] = ctx.path("images", f"{tag}_{label}_deltaE.png")
                     im.write_png(path, im.magnitude_map(delta_e_itp(img, ref), DELTA_E_LIMIT))
