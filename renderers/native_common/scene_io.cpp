@@ -237,6 +237,16 @@ bool MeshData::animated() const {
   return false;
 }
 
+TextureData vectorTexture(const json& t) {
+  TextureData td;
+  td.width = t.at("width").get<int>();
+  td.height = t.at("height").get<int>();
+  td.pixels = t.at("pixels").get<std::vector<float>>();
+  td.wrapS = wrapMode(t.at("wrap_s"), "vector texture wrap_s");
+  td.wrapT = wrapMode(t.at("wrap_t"), "vector texture wrap_t");
+  return td;
+}
+
 SceneData readScene(const std::string& folder) {
   std::ifstream hf(folder + "/scene.json");
   if (!hf) throw InterchangeError(folder + "/scene.json: cannot open");

@@ -7,6 +7,8 @@
 #include <utility>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "vecmath.h"
 
 namespace vr {
@@ -93,6 +95,10 @@ struct SceneData {
   int vplCount = 0;                            // 0: no instant radiosity
   float vplClamp = 10.0f;
 };
+
+// A texture written inline in a test-vector file (tests/vectors/*.json: width, height, pixels,
+// wrap_s, wrap_t), as the vector binaries of both backends read it.
+TextureData vectorTexture(const nlohmann::json& t);
 
 SceneData readScene(const std::string& folder);
 // The same from memory: `where` names the source in messages (the fuzzer enters here).

@@ -82,4 +82,4 @@ add_executable(visreuse-vulkan-vectors src/vectors_main.cpp src/vk_context.cpp s
 add_dependencies(visreuse-vulkan-vectors visreuse-vulkan-vectors-shader)
 target_include_directories(visreuse-vulkan-vectors PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/spv ${VISREUSE_NATIVE_COMMON_DIR} ${SHADER_DIR})
 target_compile_options(visreuse-vulkan-vectors PRIVATE -Wall -Wextra -Wno-missing-field-initializers -O2)
-target_link_libraries(visreuse-vulkan-vectors PRIVATE Vulkan::Vulkan nlohmann_json::nlohmann_json)
+target_link_libraries(visreuse-vulkan-vectors PRIVATE native_common Vulkan::Vulkan nlohmann_json::nlohmann_json)

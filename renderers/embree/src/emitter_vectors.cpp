@@ -23,18 +23,7 @@ nlohmann::json emitterVectorResults(const nlohmann::json& doc) {
     for (const auto& x : t) texels.push_back(x.get<float>());
   const float* tex = texels.empty() ? nullptr : texels.data();
   std::vector<TextureData> textures;   // textured emitter triangles' (docs/interchange.md slots 20-25, 30, 31)
-  const std::string modes[] = {"repeat", "clamp", "mirror", "black"};
-  for (const auto& t : doc.value("textures", nlohmann::json::array())) {
-    TextureData td;
-    td.width = t.at("width").get<int>();
-    td.height = t.at("height").get<int>();
-    td.pixels = t.at("pixels").get<std::vector<float>>();
-    for (int k = 0; k < 4; ++k) {
-      if (t.at("wrap_s") == modes[k]) td.wrapS = WrapMode(k);
-      if (t.at("wrap_t") == modes[k]) td.wrapT = WrapMode(k);
-    }
-    textures.push_back(td);
-  }
+  for (const auto& t : doc.value("textures", nlohmann::json::array())) textures.push_back(vectorTexture(t));
   const EmitterSet set(emitters, 10.0f, nullptr, &textures);
   nlohmann::json results = nlohmann::json::array();
   for (const auto& c : doc.at("cases")) {

@@ -39,18 +39,7 @@ float combineMode(const std::string& s) {   // COMBINE_* of restir_common.glsl
 SceneData albedoScene(const json& doc) {
   SceneData scene;
   const bool emitterFile = doc.value("kind", "") == "emitters";
-  const std::string modes[] = {"repeat", "clamp", "mirror", "black"};
-  for (const json& t : doc.value("textures", json::array())) {
-    TextureData td;
-    td.width = t.at("width").get<int>();
-    td.height = t.at("height").get<int>();
-    td.pixels = t.at("pixels").get<std::vector<float>>();
-    for (int k = 0; k < 4; ++k) {
-      if (t.at("wrap_s") == modes[k]) td.wrapS = WrapMode(k);
-      if (t.at("wrap_t") == modes[k]) td.wrapT = WrapMode(k);
-    }
-    scene.textures.push_back(td);
-  }
+  for (const json& t : doc.value("textures", json::array())) scene.textures.push_back(vectorTexture(t));
   if (emitterFile) return scene;
   for (const json& c : doc.at("cases")) {
     MeshData m;
