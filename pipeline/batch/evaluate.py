@@ -74,6 +74,13 @@ def image_metrics(
     return out
 
 
+def flip_backends(cross_reference: str, backends) -> set[str]:
+    """The backends whose images get HDR-FLIP (~1.5 s a 320x180 image): the cross-reference
+    where it ran, else every backend. The scoring (run.flip_jobs) and the report's maps share it."""
+    backends = set(backends)
+    return {cross_reference} if cross_reference in backends else backends
+
+
 def _is_ray_count(key: str) -> bool:
     """rays_per_pixel and its kin are the plan's `rays_per_pixel` metric; ms and rays/s are `time`."""
     return key.startswith("rays_per_") and key != "rays_per_s"

@@ -13,7 +13,7 @@ from pipeline.store import Store
 
 from . import job_files
 from . import manifest as manifest_mod
-from .evaluate import Evaluator
+from .evaluate import Evaluator, flip_backends
 from .executor import Executor, LocalExecutor
 from .jobs import expand
 from .lock import results_lock
@@ -67,9 +67,9 @@ def flip_jobs(spec, jobs) -> Callable:
     320x180 image, ~1500x RMSPE, which on every job was most of the default batch's time. FLIP
     is the figure of what a person sees; the statistical claims rest on RMSPE and the bias."""
     backends = {p.job.backend for p in jobs}
-    only = spec.cross_reference if spec.cross_reference in backends else None
+    scored = flip_backends(spec.cross_reference, backends)
     lowest = {b: min(spec.seeds_for(b)) for b in backends}
-    return lambda p: (only is None or p.job.backend == only) and p.job.seed == lowest[p.job.backend]
+    return lambda p: p.job.backend in scored and p.job.seed == lowest[p.job.backend]
 
 
 def _run_locked(spec, store_path, out_root, workers, executor, progress, reports_root, expand_kwargs) -> BatchSummary:

@@ -12,6 +12,7 @@ import numpy as np
 from core.exr import read_exr
 from core.rec709 import luminance
 from pipeline.approximations import format_all
+from pipeline.batch.evaluate import CROSS_REFERENCE_BACKEND, flip_backends
 from pipeline.metrics.colour_leak import delta_e_itp
 from pipeline.metrics.flip import flip_map
 from pipeline.metrics.rmspe import relative_error
@@ -68,10 +69,9 @@ def build_scene(ctx, scene: str, row) -> dict:
     )
     backends = []
     run_backends = sorted(ctx.jobs[ctx.jobs.scene == scene].backend.unique())
-    # FLIP maps on one backend (HDR-FLIP costs ~1.5 s a 320x180 map): the spec's cross-reference
-    # where it ran, else the first; the batch scored FLIP on the same images (cached).
-    cross = (ctx.run.get("spec") or {}).get("cross_reference", "embree")
-    flip_backend = cross if cross in run_backends else (run_backends[0] if run_backends else None)
+    # FLIP maps where the batch scored FLIP (the same images: cached), not on every backend
+    cross = (ctx.run.get("spec") or {}).get("cross_reference", CROSS_REFERENCE_BACKEND)
+    mapped = flip_backends(cross, run_backends)
     for backend in run_backends:
         ref_row, methods = _shown_jobs(ctx, scene, backend)
         if ref_row is None:
@@ -95,7 +95,7 @@ def build_scene(ctx, scene: str, row) -> dict:
                 rel = relative_error(luminance(img), luminance(ref))
                 path, entry["error_map"] = ctx.path("images", f"{tag}_{label}_relerr.png")
                 im.write_png(path, im.relative_error_map(rel, ERROR_LIMIT))
-                if backend == flip_backend:  # the backend the batch FLIP-scores (run.flip_jobs)
+                if backend in mapped:
                     flip_values, flip_mean = flip_map(img, ref)
                     path, entry["flip_map"] = ctx.path("images", f"{tag}_{label}_flip.png")
                     im.write_png(path, im.magnitude_map(flip_values, FLIP_LIMIT))
