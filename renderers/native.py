@@ -89,7 +89,9 @@ class NativeBinaryRenderer(Renderer):
         checked = {}
         for i, job in enumerate(jobs):
             try:
-                checked[str(i)] = (job, self.checked_params(job))
+                params = self.checked_params(job)
+                scene_folder(job)  # a job without an interchange fails by its own name
+                checked[str(i)] = (job, params)
             except Exception as e:  # noqa: BLE001 - this job's failure, reported as such
                 yield job, e
         if not checked:
@@ -97,8 +99,8 @@ class NativeBinaryRenderer(Renderer):
         workdir = Path(tempfile.mkdtemp(prefix="visreuse-jobs-"))
         try:
             first = next(iter(checked.values()))[0]
+            scene_dir = scene_folder(first)
             try:
-                scene_dir = scene_folder(first)
                 header = interchange.read_header(scene_dir)
             except Exception as e:  # noqa: BLE001 - the scene fails every job of it
                 for job, _ in checked.values():

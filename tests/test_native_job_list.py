@@ -121,3 +121,22 @@ def test_interchange_is_written_once_per_results_folder(tmp_path):
     again, usd = ensure()
     assert again == folder and usd and interchange.read(folder).resolution == (24, 16)
     assert [p.name for p in (tmp_path / "scenes").iterdir() if p.name.startswith(".")] == []
+
+
+def test_a_job_without_an_interchange_fails_alone_naming_itself_once(tmp_path):
+    """A job the pipeline did not attach an interchange to is refused by name (once, not with the
+    backend's prefix twice) and the jobs beside it still render."""
+    from renderers.base import Job
+    from renderers.embree.plugin import EmbreeRenderer
+
+    embree()
+    scene = _scene(tmp_path)
+    common = dict(scene="cornell.usda", backend="embree", frames=1, resolution=(16, 9))
+    jobs = [
+        Job(method="restir", out=str(tmp_path / "bare"), **common),
+        Job(method="restir", out=str(tmp_path / "ok"), interchange=str(scene), **common),
+    ]
+    results = {job.out: r for job, r in EmbreeRenderer().render_many(jobs)}
+    bare = str(results[str(tmp_path / "bare")])
+    assert "carries no scene interchange" in bare and bare.count("embree restir on cornell.usda") == 1
+    assert not isinstance(results[str(tmp_path / "ok")], Exception)
