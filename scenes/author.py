@@ -199,7 +199,10 @@ def cornell():
         material(stage, "white"),
     )
     rect_light(stage, "/World/Lights/ceiling", (0, 1.98, 0), (0, -1, 0), 0.5, 0.4, 20.0)
-    camera(stage, (0, 1, 3.9), (0, 1, 0), 45.0)
+    # 13 mm off the box's axis: centred, the floor and ceiling seams project onto the image's
+    # diagonals through pixel centres, where a primary ray meets wall and floor at the same t and
+    # which one it reports is the traversal's order (Embree's differs from the others' there).
+    camera(stage, (0.013, 1, 3.9), (0.013, 1, 0), 45.0)
     return stage
 
 
