@@ -12,6 +12,8 @@ Three questions, each with its own error rate:
 - an equality ("no bias"): two one-sided tests (TOST) against a stated margin: significant means
   the mean lies inside +-margin (a 1 - 2 alpha interval inside it), which not rejecting a
   difference never shows;
+- a difference beyond a margin ("disagrees"): `beyond_p`, the p of "|mean| <= margin", so a
+  difference inside the margin is never called a disagreement;
 - how large an effect the seeds could have seen: `mde`, the true mean the two-sided test at
   ALPHA detects with POWER (the non-central t, with the measured standard error).
 
@@ -77,6 +79,18 @@ class Difference:
         above = stats.t.sf((self.mean + margin) / self.stderr, self.df)  # H0: mean <= -margin
         below = stats.t.cdf((self.mean - margin) / self.stderr, self.df)  # H0: mean >= +margin
         return float(max(above, below))
+
+    def beyond_p(self, margin: float) -> float:
+        """p of "|true mean| <= margin": below alpha, the mean lies outside +-margin (a difference
+        larger than the margin is shown). The chance of a |mean| at least this far out is largest
+        at a true mean of +-margin, so both tails are taken there."""
+        if self.seeds < 2:
+            return float("nan")
+        a = abs(self.mean)
+        if self.stderr == 0.0:
+            return 0.0 if a > margin else 1.0
+        far = stats.t.sf((a - margin) / self.stderr, self.df) + stats.t.cdf((-a - margin) / self.stderr, self.df)
+        return float(min(1.0, far))
 
     def mde(self, alpha: float = ALPHA, power: float = POWER) -> float:
         return minimum_detectable_effect(self.stderr, self.df, alpha, power)

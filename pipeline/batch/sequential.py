@@ -1,7 +1,9 @@
-"""A two-stage design for the verdicts: the spec's seeds first; then, for every (scene, backend,
-params) group with a verdict the first stage left undecided (?), the spec's `[sequential] seeds`
-as well (on `[sequential] backends`, default every backend), up to that budget; the report
-decides every verdict on all the seeds its group has.
+"""A two-stage design for the verdicts: the spec's seeds first; then, for every verdict the first
+stage left undecided (?), the spec's `[sequential] seeds` as well for the jobs that verdict reads
+(its `needs`: the methods of its claim, restir where it is the luminance baseline, both backends'
+methods of an agreement verdict), on `[sequential] backends` (default every backend; a verdict
+that reads a backend outside them gets no second stage), up to that budget; the report decides
+every verdict on all the seeds its groups have.
 
 Error rate: each verdict is looked at twice (after stage 1, which fixes the decided ones, and
 after stage 2 on all seeds), each look at ALPHA / 2 (Benjamini-Hochberg's FDR q / 2 over the
@@ -14,7 +16,7 @@ from __future__ import annotations
 import json
 
 from pipeline.analysis.significance import ALPHA
-from pipeline.analysis.verdicts import per_seed_rows, verdicts
+from pipeline.analysis.verdicts import CROSS_REFERENCE, per_seed_rows, verdicts
 
 
 def is_two_stage(spec_raw: dict) -> bool:
@@ -36,8 +38,12 @@ def design_note(spec_raw: dict) -> str:
     )
 
 
-def undecided_groups(store, run_id: int, default_params: str) -> set[tuple[str, str, str]]:
-    """(scene, backend, params JSON) of every group with a '?' verdict at the first look."""
+def undecided_needs(
+    store, run_id: int, default_params: str, cross_reference: str = CROSS_REFERENCE, backends=None
+) -> set[tuple[str, str, str, str]]:
+    """(scene, backend, params JSON, method) of every job group an undecided ('?') verdict reads
+    at the first look; a verdict that reads a backend outside `backends` (None: every backend)
+    is left out, as more seeds on one side of a pair would not reach it."""
     jobs = store.jobs(run_id).rename(columns={"key": "job_key"})
     wide = store.metrics_wide(run_id)
     if not wide.empty:
@@ -47,30 +53,33 @@ def undecided_groups(store, run_id: int, default_params: str) -> set[tuple[str, 
             how="left",
         )
     rows = per_seed_rows(jobs, store.scenes(run_id))
-    found = verdicts(rows, default_params, lambda p: p, alpha=ALPHA / 2)
-    return {(v["scene"], v["backend"], v["params"]) for v in found if v["ok"] is None}
+    found = verdicts(rows, default_params, lambda p: p, alpha=ALPHA / 2, cross_reference=cross_reference)
+    out: set[tuple[str, str, str, str]] = set()
+    for v in found:
+        needs = {tuple(n) for n in v["needs"]}
+        if v["ok"] is None and (backends is None or all(n[1] in backends for n in needs)):
+            out |= needs
+    return out
 
 
 def stage_two(spec, planned: list, store, run_id: int, expand_stage) -> list:
     """The second stage's jobs: `expand_stage(seeds)` expands the spec with other seeds (the
-    caller's jobs.expand); kept are the method jobs of undecided groups on the stage's backends.
+    caller's jobs.expand); kept are the jobs an undecided verdict reads, on the stage's backends.
     Their references are the first stage's (same key), so none is rendered again."""
     if not spec.sequential_seeds:
         return []
     from core.params import parse_sets
 
     default = json.dumps(parse_sets({}), sort_keys=True)
-    wanted = undecided_groups(store, run_id, default)
+    backends = spec.sequential_backends
+    wanted = undecided_needs(store, run_id, default, spec.cross_reference, backends)
     if not wanted:
         return []
     done = {p.key for p in planned}
-    backends = spec.sequential_backends
     out = []
     for p in expand_stage(spec.sequential_seeds):
-        group = (p.scene.name, p.job.backend, json.dumps(p.job.params, sort_keys=True))
-        if p.is_reference or p.key in done or group not in wanted:
-            continue
-        if backends is not None and p.job.backend not in backends:
+        job = (p.scene.name, p.job.backend, json.dumps(p.job.params, sort_keys=True), p.job.method)
+        if p.is_reference or p.key in done or job not in wanted:
             continue
         out.append(p)
     return out
