@@ -1,5 +1,6 @@
-"""Overview: scene x method x backend table (RMSPE, bias, FLIP, ms, rays/pixel) and the verdicts
-(pipeline/analysis/verdicts.py) as a claim x scene table."""
+"""Overview: scene x method x backend table (RMSPE, bias, FLIP, ms, rays/pixel: every backend's
+own numbers, the claims' included) and the verdicts (pipeline/analysis/verdicts.py) as a claim x
+scene table: the claims on the cross-reference backend, the other backends' agreement with it."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ import json
 import numpy as np
 import pandas as pd
 
-from pipeline.analysis.verdicts import EQUIVALENCE_MARGIN, per_seed_rows, verdict_matrix, verdicts
+from pipeline.analysis import agreement
+from pipeline.analysis.verdicts import CROSS_REFERENCE, EQUIVALENCE_MARGIN, per_seed_rows, verdict_matrix, verdicts
 from pipeline.batch.sequential import design_note, verdict_alpha
 
 from ..context import DEFAULT_PARAMS
@@ -95,13 +97,19 @@ def build(ctx) -> dict:
     counts = ctx.jobs.status.value_counts().to_dict()
     not_ok = ctx.jobs[ctx.jobs.status != "ok"][["scene", "backend", "method", "seed", "status", "reason"]]
     spec = (ctx.run or {}).get("spec") or {}
-    found = verdicts(per_seed(ctx), DEFAULT_PARAMS, params_label, alpha=verdict_alpha(spec))
+    cross = spec.get("cross_reference", CROSS_REFERENCE)
+    found = verdicts(per_seed(ctx), DEFAULT_PARAMS, params_label, alpha=verdict_alpha(spec), cross_reference=cross)
     return {
         "headers": [h for _, h, _ in COLUMNS],
         "rows": table,
         "verdicts": found,
         "verdict_matrix": verdict_matrix(found),
         "verdict_margin": fmt(EQUIVALENCE_MARGIN, "pct"),
+        "agreement_margins": {
+            "luminance": fmt(agreement.LUMINANCE_MARGIN, "pct"),
+            "rmspe": fmt(agreement.RMSPE_MARGIN, "pct"),
+        },
+        "cross_reference": cross,
         "verdict_design": design_note(spec),
         "matrices": matrices(ctx),
         "pass_bars": pass_bars(ctx),

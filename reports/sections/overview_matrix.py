@@ -1,13 +1,15 @@
 """The overview's at-a-glance parts: per metric a scene x method matrix (lower is better for
 every metric shown; the row's winner marked, a colour scale by ratio to the winner, the seed
-interval per backend on hover), and per backend x method the time per frame split by pass
-(stacked bars). Default parameters only: a sweep point is not "the method"."""
+interval on hover; accuracy on the cross-reference backend, time one matrix per backend), and
+per backend x method the time per frame split by pass (stacked bars). Default parameters only: a sweep point is not "the method"."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+
+from pipeline.batch.evaluate import CROSS_REFERENCE_BACKEND
 
 from ..context import DEFAULT_PARAMS
 from .seed_intervals import interval
@@ -41,42 +43,55 @@ def shade(ratio: float) -> str:
     return f"hsl({120 * (1 - t):.0f}, 60%, 85%)"
 
 
+def _matrix(w, metric: str, label: str, kind: str, note: str) -> dict:
+    """One scene x method matrix of `metric` over the rows `w` (one backend's)."""
+    scenes, methods = sorted(w.scene.unique()), sorted(w.method.unique())
+    rows = []
+    for scene in scenes:
+        cells = []
+        for method in methods:
+            m, h = interval(w[(w.scene == scene) & (w.method == method)][metric])
+            cells.append(
+                {
+                    "method": method,
+                    "value": m,
+                    "text": fmt(m, kind),
+                    "title": (
+                        f"{fmt(m, kind)}" + (f" ± {fmt(h, kind)}" if np.isfinite(h) else "") + f" ({note})"
+                        if np.isfinite(m)
+                        else "not run"
+                    ),
+                }
+            )
+        finite = [c["value"] for c in cells if np.isfinite(c["value"])]
+        best = min(finite) if finite else math.nan
+        for c in cells:
+            c["winner"] = bool(finite) and c["value"] == best
+            c["style"] = f"background: {shade(c['value'] / best if best > 0 else (1.0 if c['value'] == best else math.inf))}"
+        rows.append({"scene": scene, "cells": cells})
+    return {"metric": metric, "label": label, "methods": methods, "rows": rows}
+
+
 def matrices(ctx) -> list[dict]:
+    """Accuracy (RMSPE, FLIP) on the cross-reference backend, the one that decides the claims
+    and the only one FLIP is scored on (its lowest seed: evaluate.flip_backends, run.flip_jobs);
+    ms/frame on every backend, one matrix each: a CPU ray tracer's and lavapipe's milliseconds
+    are not one quantity to average."""
     w = ctx.wide[(ctx.wide.status == "ok") & (ctx.wide.params == DEFAULT_PARAMS) & (ctx.wide.method != "reference")]
+    cross = ((ctx.run or {}).get("spec") or {}).get("cross_reference", CROSS_REFERENCE_BACKEND)
+    backends = sorted(w.backend.unique())
+    accuracy = [cross] if cross in backends else backends
     out = []
     for metric, label, kind in METRICS:
-        if metric not in w or w[metric].notna().sum() == 0:
+        if metric not in w:
             continue
-        scenes, methods = sorted(w.scene.unique()), sorted(w.method.unique())
-        rows = []
-        for scene in scenes:
-            cells = []
-            for method in methods:
-                g = w[(w.scene == scene) & (w.method == method)]
-                per_backend = {b: interval(gb[metric]) for b, gb in g.groupby("backend")}
-                means = [m for m, _ in per_backend.values() if np.isfinite(m)]
-                value = float(np.mean(means)) if means else math.nan
-                hover = "; ".join(
-                    f"{b}: {fmt(m, kind)}" + (f" ± {fmt(h, kind)}" if np.isfinite(h) else "")
-                    for b, (m, h) in sorted(per_backend.items())
-                )
-                cells.append(
-                    {
-                        "method": method,
-                        "value": value,
-                        "text": fmt(value, kind),
-                        "title": hover + " (mean over seeds ± 95 % interval)" if hover else "not run",
-                    }
-                )
-            finite = [c["value"] for c in cells if np.isfinite(c["value"])]
-            best = min(finite) if finite else math.nan
-            for c in cells:
-                c["winner"] = bool(finite) and c["value"] == best
-                c["style"] = (
-                    f"background: {shade(c['value'] / best if best > 0 else (1.0 if c['value'] == best else math.inf))}"
-                )
-            rows.append({"scene": scene, "cells": cells})
-        out.append({"metric": metric, "label": label, "methods": methods, "rows": rows})
+        per = backends if metric == "ms_frame" else accuracy
+        for b in per:
+            wb = w[w.backend == b]
+            if wb[metric].notna().sum() == 0:
+                continue
+            note = "its lowest seed" if metric == "flip" else "mean over seeds ± 95 % interval"
+            out.append(_matrix(wb, metric, f"{label} ({b})", kind, f"{b}: {note}"))
     return out
 
 
