@@ -50,3 +50,29 @@ def test_undecided_verdicts_get_the_second_stage_seeds(tmp_path):
     assert first == [1000]  # the references are the first stage's
     (dark,) = [v for v in found if v["claim"] == "bitterli2020 darkens"]
     assert seeds == [0, 1, 2, 3, 4] and dark["seeds"] == 5, dark["text"]
+
+
+def test_second_stage_renders_what_an_undecided_schedule_verdict_reads(tmp_path):
+    """A `rays=fraction` group has no restir of its own: its luminance verdict pairs with the
+    defaults' restir, so the second stage renders that restir's seeds too, and the verdict uses
+    every seed of both stages (3), not the one seed of the first."""
+    text = (
+        tiny_cornell(seeds=(0,)).replace('methods = ["restir", "bitterli2020"]', 'methods = ["restir", "tokuyoshi2024"]')
+        + "[sequential]\nseeds = [1, 2]\n"
+        + '[sweeps.rays_fraction]\nmethods = ["tokuyoshi2024"]\nrays = ["fraction"]\nspatial_fraction = [0.25]\n'
+    )
+    summary = run_batch(spec_mod.loads(text, "fraction.toml"), tmp_path / "s.sqlite", tmp_path, progress=False)
+    with Store(tmp_path / "s.sqlite") as st:
+        jobs = st.jobs(summary.run_id)
+        wide = jobs.rename(columns={"key": "job_key"}).merge(
+            st.metrics_wide(summary.run_id).drop(columns=["scene", "backend", "method", "params", "seed"]),
+            on="job_key",
+            how="left",
+        )
+        rows = per_seed_rows(wide, st.scenes(summary.run_id))
+        found = verdicts(rows, DEFAULT_PARAMS, lambda p: p, alpha=0.025)
+    restir = jobs[(jobs.method == "restir") & (jobs.params == DEFAULT_PARAMS)]
+    assert sorted(restir.seed) == [0, 1, 2]
+    assert not len(jobs[(jobs.method == "restir") & (jobs.params != DEFAULT_PARAMS)])  # never under the schedule
+    (v,) = [v for v in found if '"fraction"' in v["params"] and "luminance bias" in v["claim"]]
+    assert v["seeds"] == 3 and "vs restir's" in v["text"], v["text"]
