@@ -5,7 +5,7 @@ score), and a two-sided Student t-test on the per-seed differences says whether 
 distinguishable from 0. A one-sample form tests a single method's score against 0 (e.g.
 Bitterli's darkening: the mean error below 0).
 
-Three questions, each with its own error rate:
+Four questions, each with its own error rate:
 - a difference ("below", "darkens"): the two-sided p; many of them are decided together with
   Benjamini-Hochberg (`bh_adjusted`), which bounds the expected share of false claims among
   those called significant (the false discovery rate) at ALPHA;
@@ -97,11 +97,9 @@ class Difference:
 
     def describe(self, unit: float = 100.0, suffix: str = " pp") -> str:
         """'-24.0 pp [-30.1, -17.9] (95% CI, 8 seeds, p = 0.0026)'; '... (1 seed, untested)'."""
-        head = (
-            f"{self.mean * unit:+.1f}{suffix}"
-            if abs(self.mean * unit) >= 0.05 or self.mean == 0
-            else f"{self.mean * unit:+.2g}{suffix}"
-        )
+        x = self.mean * unit
+        # as many decimals as the interval's (two) below 1, so "+0.07 [+0.05, +0.09]" not "+0.1 [...]"
+        head = f"{x:+.1f}{suffix}" if abs(x) >= 1 or x == 0 else (f"{x:+.2f}{suffix}" if abs(x) >= 0.005 else f"{x:+.2g}{suffix}")
         if self.seeds < 2:
             return f"{head} (1 seed, untested)"
         lo, hi = self.interval()
