@@ -57,7 +57,9 @@ def test_second_stage_renders_what_an_undecided_schedule_verdict_reads(tmp_path)
     defaults' restir, so the second stage renders that restir's seeds too, and the verdict uses
     every seed of both stages (3), not the one seed of the first."""
     text = (
-        tiny_cornell(seeds=(0,)).replace('methods = ["restir", "bitterli2020"]', 'methods = ["restir", "tokuyoshi2024"]')
+        tiny_cornell(seeds=(0,)).replace(
+            'methods = ["restir", "bitterli2020"]', 'methods = ["restir", "tokuyoshi2024"]'
+        )
         + "[sequential]\nseeds = [1, 2]\n"
         + '[sweeps.rays_fraction]\nmethods = ["tokuyoshi2024"]\nrays = ["fraction"]\nspatial_fraction = [0.25]\n'
     )

@@ -85,7 +85,9 @@ def table(rng, offset_mitsuba=0.02, cross_in_run=True):
 
 
 def agreement_marks(found):
-    return {(v["backend"], v["claim"].split(" in ")[1].split(" (")[0]): v["ok"] for v in found if v["role"] == "agreement"}
+    return {
+        (v["backend"], v["claim"].split(" in ")[1].split(" (")[0]): v["ok"] for v in found if v["role"] == "agreement"
+    }
 
 
 def test_agreeing_backend_passes_a_planted_offset_fails_and_two_seeds_cannot_tell():
@@ -180,7 +182,15 @@ def test_a_schedules_luminance_claim_pairs_with_restir_under_the_default_schedul
     luck = np.where(rng.random(8) < 0.15, 0.16, -0.012) + rng.normal(0, 0.005, 8)
     luck[3] = 0.16  # at least one wild seed
     rows = [
-        {"scene": "s", "backend": "embree", "method": m, "params": p, "seed": s, "animated": False, "rel_mean_error": c + n}
+        {
+            "scene": "s",
+            "backend": "embree",
+            "method": m,
+            "params": p,
+            "seed": s,
+            "animated": False,
+            "rel_mean_error": c + n,
+        }
         for s, c in enumerate(luck)
         for m, p, n in (("restir", DEFAULT_PARAMS, 0.0), ("tokuyoshi2024", fraction, rng.normal(0, 0.001)))
     ]

@@ -99,7 +99,11 @@ class Difference:
         """'-24.0 pp [-30.1, -17.9] (95% CI, 8 seeds, p = 0.0026)'; '... (1 seed, untested)'."""
         x = self.mean * unit
         # as many decimals as the interval's (two) below 1, so "+0.07 [+0.05, +0.09]" not "+0.1 [...]"
-        head = f"{x:+.1f}{suffix}" if abs(x) >= 1 or x == 0 else (f"{x:+.2f}{suffix}" if abs(x) >= 0.005 else f"{x:+.2g}{suffix}")
+        head = (
+            f"{x:+.1f}{suffix}"
+            if abs(x) >= 1 or x == 0
+            else (f"{x:+.2f}{suffix}" if abs(x) >= 0.005 else f"{x:+.2g}{suffix}")
+        )
         if self.seeds < 2:
             return f"{head} (1 seed, untested)"
         lo, hi = self.interval()

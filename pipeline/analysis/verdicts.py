@@ -349,14 +349,16 @@ def _agreements(seeds, label, cross_reference: str) -> list[Pending]:
     parameters."""
     out: list[Pending] = []
     theirs = {k: g for k, g in seeds[seeds.backend == cross_reference].groupby(["scene", "params"])}
-    for (scene, backend, params), mine in seeds[seeds.backend != cross_reference].groupby(["scene", "backend", "params"]):
+    for (scene, backend, params), mine in seeds[seeds.backend != cross_reference].groupby(
+        ["scene", "backend", "params"]
+    ):
         if (scene, params) not in theirs:
             continue
         for metric in agreement.METRICS:
             if metric.mine not in mine or metric.theirs not in theirs[(scene, params)]:
                 continue
             p = _agreement(mine, theirs[(scene, params)], metric, cross_reference)
-            if p is not None:
+            if p is not None and p.group is not None:
                 p.scene, p.params, p.raw_params = scene, label(params), json.loads(params)
                 p.needs = {(scene, b, params, m) for m in p.group.per_method for b in (backend, cross_reference)}
                 out.append(p)

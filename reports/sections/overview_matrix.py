@@ -67,7 +67,9 @@ def _matrix(w, metric: str, label: str, kind: str, note: str) -> dict:
         best = min(finite) if finite else math.nan
         for c in cells:
             c["winner"] = bool(finite) and c["value"] == best
-            c["style"] = f"background: {shade(c['value'] / best if best > 0 else (1.0 if c['value'] == best else math.inf))}"
+            c["style"] = (
+                f"background: {shade(c['value'] / best if best > 0 else (1.0 if c['value'] == best else math.inf))}"
+            )
         rows.append({"scene": scene, "cells": cells})
     return {"metric": metric, "label": label, "methods": methods, "rows": rows}
 
