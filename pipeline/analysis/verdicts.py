@@ -406,7 +406,7 @@ def _mde(v: Pending, alpha: float) -> float:
     return v.group.mde(alpha) if v.group is not None else v.d.mde(alpha)
 
 
-def _unexplained_bias(v: Pending) -> str:
+def _bias_cause(v: Pending) -> str:
     if bias_premise_holds(v.raw_params):
         return BIAS_CAUSE
     return "unexplained: the premise of docs/methods.md's cause (balance heuristic, spatial reuse, default schedule) does not hold"
@@ -432,7 +432,7 @@ def _decide(v: Pending, q: list[float], alpha: float = ALPHA) -> tuple[bool | No
     if q_equal <= alpha:
         return True, f"{v.words['holds']} ({numbers}, {test} BH q = {q_equal:.2g}", q_equal
     if q_diff <= alpha:
-        cause = "" if v.kind == "agreement" else f", {_unexplained_bias(v)}"
+        cause = "" if v.kind == "agreement" else f", {_bias_cause(v)}"
         return False, f"{v.words['opposite']}{cause} ({numbers}, BH q = {q_diff:.2g}", q_diff
     return (
         None,
