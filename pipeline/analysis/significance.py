@@ -5,13 +5,15 @@ score), and a two-sided Student t-test on the per-seed differences says whether 
 distinguishable from 0. A one-sample form tests a single method's score against 0 (e.g.
 Bitterli's darkening: the mean error below 0).
 
-Three questions, each with its own error rate:
+Four questions, each with its own error rate:
 - a difference ("below", "darkens"): the two-sided p; many of them are decided together with
   Benjamini-Hochberg (`bh_adjusted`), which bounds the expected share of false claims among
   those called significant (the false discovery rate) at ALPHA;
 - an equality ("no bias"): two one-sided tests (TOST) against a stated margin: significant means
   the mean lies inside +-margin (a 1 - 2 alpha interval inside it), which not rejecting a
   difference never shows;
+- a difference beyond a margin ("disagrees"): `beyond_p`, the p of "|mean| <= margin", so a
+  difference inside the margin is never called a disagreement;
 - how large an effect the seeds could have seen: `mde`, the true mean the two-sided test at
   ALPHA detects with POWER (the non-central t, with the measured standard error).
 
@@ -78,15 +80,29 @@ class Difference:
         below = stats.t.cdf((self.mean - margin) / self.stderr, self.df)  # H0: mean >= +margin
         return float(max(above, below))
 
+    def beyond_p(self, margin: float) -> float:
+        """p of "|true mean| <= margin": below alpha, the mean lies outside +-margin (a difference
+        larger than the margin is shown). The chance of a |mean| at least this far out is largest
+        at a true mean of +-margin, so both tails are taken there."""
+        if self.seeds < 2:
+            return float("nan")
+        a = abs(self.mean)
+        if self.stderr == 0.0:
+            return 0.0 if a > margin else 1.0
+        far = stats.t.sf((a - margin) / self.stderr, self.df) + stats.t.cdf((-a - margin) / self.stderr, self.df)
+        return float(min(1.0, far))
+
     def mde(self, alpha: float = ALPHA, power: float = POWER) -> float:
         return minimum_detectable_effect(self.stderr, self.df, alpha, power)
 
     def describe(self, unit: float = 100.0, suffix: str = " pp") -> str:
         """'-24.0 pp [-30.1, -17.9] (95% CI, 8 seeds, p = 0.0026)'; '... (1 seed, untested)'."""
+        x = self.mean * unit
+        # as many decimals as the interval's (two) below 1, so "+0.07 [+0.05, +0.09]" not "+0.1 [...]"
         head = (
-            f"{self.mean * unit:+.1f}{suffix}"
-            if abs(self.mean * unit) >= 0.05 or self.mean == 0
-            else f"{self.mean * unit:+.2g}{suffix}"
+            f"{x:+.1f}{suffix}"
+            if abs(x) >= 1 or x == 0
+            else (f"{x:+.2f}{suffix}" if abs(x) >= 0.005 else f"{x:+.2g}{suffix}")
         )
         if self.seeds < 2:
             return f"{head} (1 seed, untested)"
