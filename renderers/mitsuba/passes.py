@@ -150,6 +150,23 @@ class Frame:
         self.to_world = [m.to_world[frame] for m in scene.meshes]
 
 
+def occluded_one_ray_at_a_time(geometry, ray, active):
+    """scene.ray_test with every ray traced by Embree's single-ray code, as tracer.cpp's
+    rtcOccluded1, so a ray's answer depends on the ray alone. Mitsuba's llvm variant hands Embree
+    3 packets of the vector width (rtcOccluded4/8/16), whose hybrid traversal runs the packet
+    intersector while more than a threshold of the packet's lanes are active (14 of 16, 5 or 7 of
+    8, 3 of 4) and the single-ray one below it; the two round a hit's distance differently, so a
+    hit within an ulp of tfar (a VPL's own floor, seen from the parallel ceiling, lies there under
+    the offset rule of docs/methods.md) flipped with the neighbouring pixels' masks: measured on
+    vpl_room, the same ray occluded in the spatial pass and visible in the shade pass. Tracing the
+    even and the odd lanes apart leaves at most half of each packet active: single-ray mode from
+    the root down for every packet width."""
+    even = (dr.arange(mi.UInt32, dr.width(ray.maxt)) & 1) == 0
+    occluded_even = geometry.ray_test(ray, active & even)
+    occluded_odd = geometry.ray_test(ray, active & ~even)
+    return dr.select(even, occluded_even, occluded_odd)
+
+
 class Tracer:
     """Counted shadow rays (tracer.cpp visible) against a geometry scene."""
 
@@ -165,7 +182,7 @@ class Tracer:
         trace = active & (tfar > 0)
         ray = mi.Ray3f(mi.Point3f(o), mi.Vector3f(to_light))
         ray.maxt = dr.select(trace, tfar, 1.0)
-        occluded = geometry.ray_test(ray, trace)
+        occluded = occluded_one_ray_at_a_time(geometry, ray, trace)
         self.rays += int(dr.count(active)[0])  # measured: the active lanes of this ray_test
         return ~(occluded & trace)
 
@@ -659,8 +676,9 @@ class FrameLoop:
 def raw_ray_baseline(st: FrameState, count: int, seed: int) -> float:
     """ms of `count` bare shadow rays on the frame's geometry scene (`--raw-ray-baseline`), as
     frame_loop.cpp's rawRayBaseline builds them: ray j from valid pixel j mod (valid pixels) to a
-    light point drawn from stream RawBench. Only the ray_test kernel is timed (the rays are built
-    and evaluated first): the ray-tracing limit of the frame's shadow rays."""
+    light point drawn from stream RawBench, traced one ray at a time as the frame's are. Only the
+    ray_test kernels are timed (the rays are built and evaluated first): the ray-tracing limit of
+    the frame's shadow rays."""
     S, E = st.gbuffer, st.emitters
     valid = np.flatnonzero(S.valid.numpy())
     if count <= 0 or len(valid) == 0 or not E.usable:
@@ -684,6 +702,6 @@ def raw_ray_baseline(st: FrameState, count: int, seed: int) -> float:
     ray.maxt = dr.select(tfar > 0, tfar, 1.0)
     dr.eval(ray.o, ray.d, ray.maxt)
     t0 = time.perf_counter()
-    occluded = st.geometry.geometry.ray_test(ray)
+    occluded = occluded_one_ray_at_a_time(st.geometry.geometry, ray, mi.Bool(True))  # as the frame traces
     dr.eval(occluded)
     return (time.perf_counter() - t0) * 1e3
