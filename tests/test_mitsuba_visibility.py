@@ -29,7 +29,7 @@ DISTANCE = 4.60833740234375
 
 
 def visible_lanes(active: np.ndarray) -> np.ndarray:
-    """Tracer.visible on vpl_room with the grazing ray in every lane, `active` lanes traced."""
+    """Tracer.visible on vpl_room with the near-tie ray in every lane, the `active` lanes traced."""
     require("mitsuba")
     from renderers.mitsuba.env import load
     from renderers.mitsuba.passes import Tracer
