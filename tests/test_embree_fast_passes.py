@@ -1,8 +1,9 @@
-"""The Embree passes' batched loops (structure-of-arrays candidates, SIMD targets, packet rays)
-give the same images as the plain per-candidate loops that state the algebra
+"""The Embree passes' batched loops (structure-of-arrays candidates, SIMD targets, camera rays
+and a row's shadow rays as Embree packets) give the same images as the plain per-candidate loops that state the algebra
 (VISREUSE_EMBREE_SCALAR_PASSES=1): bit for bit, every channel, on every bundled scene (each
-emitter type the scenes hold) and methods covering initial visibility, the WIS / selected / RGB
-visibility chains and the reference.
+emitter type the scenes hold) and methods covering initial visibility, the final ray (restir),
+the WIS / selected / RGB visibility chains and the reference. The scalar loops trace one
+rtcOccluded1 a ray, the batched ones rtcOccluded16 packets: the same answers are asserted here.
 
 Why exact equality and not a tolerance: the batched code computes every float with the same
 expression in the same order (SIMD lanes round sqrt and division as the scalar instructions
@@ -18,7 +19,7 @@ from render_helpers import render
 from core.exr import read_exr
 from pipeline.scenes_index import bundled
 
-METHODS = ("bitterli2020", "tokuyoshi2024", "tokuyoshi2024-rgb", "reference")
+METHODS = ("restir", "bitterli2020", "tokuyoshi2024", "tokuyoshi2024-rgb", "reference")
 SCENES = [p.stem for p in bundled()]
 
 

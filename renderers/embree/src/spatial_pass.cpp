@@ -1,6 +1,7 @@
 // spatialPass: each pixel's temporal reservoir combined with k neighbours' within a radius,
 // tracing a neighbour's visibility afresh where the ray schedule says so (spatial.comp).
 #include <cmath>
+#include <vector>
 
 #include "passes.h"
 #include "pixel_tiles.h"
@@ -70,19 +71,30 @@ void drawNeighbours(const PassContext& ctx, const std::vector<Reservoir>& tempor
   }
 }
 
-// The pixel's temporal reservoir combined with its accepted neighbours'; returns the rays traced.
-uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y,
-                      NeighbourDraws& d, Reservoir& out) {
+// A row segment's candidate sets, built before its neighbours' fresh rays are traced together.
+struct SegmentSets {
+  CandidateSet set[kPixelTile];
+  ShadowRays rays;
+  struct Pending {   // a neighbour candidate whose visibility the queued ray gives
+    int pixel, candidate, ray;
+    LightContribution contribution;
+  };
+  std::vector<Pending> pending;
+};
+
+// The pixel's temporal reservoir and its accepted neighbours' as a candidate set, each
+// neighbour's fresh ray queued where the schedule asks for one.
+void gatherCandidates(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y,
+                      const NeighbourDraws& d, int slot, SegmentSets& seg) {
   const GBuffer& G = ctx.cur.gbuffer;
   const RestirParams& P = ctx.params;
   const int W = G.width;
   const size_t i = size_t(y) * W + x;
-  out = temporal[i];
   const Surface& s = G.surfaces[i];
-  if (!d.active) return 0;
+  CandidateSet& set = seg.set[slot];
+  set.count = 0;
+  if (!d.active) return;
   const bool traceSpatial = P.visibility.combine != VisibilityCombine::None;
-  uint64_t rays = 0;
-  CandidateSet set;
   set.reuseTargets = !scalarPasses();
   set.add(temporal[i], &s, &ctx.cur.emitters);
   for (int k = 0; k < P.spatial.numSpatialSamples; ++k) {
@@ -90,17 +102,37 @@ uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temp
     const int nx = d.nx[k], ny = d.ny[k];
     const Surface& ns = G.at(nx, ny);
     if (!similarSurface(s, ns, P.spatial.normalThreshold, P.spatial.depthThreshold)) continue;
-    Reservoir r = temporal[size_t(ny) * W + nx];
+    const Reservoir& r = temporal[size_t(ny) * W + nx];
     float pHatHere = -1;   // the neighbour's sample at this pixel, once a fresh ray evaluated it
-    if (traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, d.uSchedule[k])) {
-      LightContribution c = ctx.cur.emitters.evaluate(s, r.y);
-      traceVisibility(r, s, c, ctx.tracer, x, y, rays);
+    const bool fresh = traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, d.uSchedule[k]);
+    LightContribution c;
+    if (fresh) {
+      c = ctx.cur.emitters.evaluate(s, r.y);
       pHatHere = c.pHat;
+      seg.pending.push_back({slot, set.count, queueVisibility(seg.rays, s, c), c});
     }
     set.add(r, &ns, &ctx.cur.emitters, pHatHere);
   }
-  if (set.count > 1) out = combineReservoirs(set, P.mis, P.visibility.combine, d.rng);
-  return rays;
+}
+
+// A row segment [x0, x1): candidate sets, their fresh rays traced together, then each pixel's
+// combination. Returns the rays traced.
+uint64_t spatialSegment(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x0, int x1, int y,
+                        NeighbourDraws* draws, SegmentSets& seg, std::vector<Reservoir>& spatial) {
+  const RestirParams& P = ctx.params;
+  const int W = ctx.cur.gbuffer.width;
+  seg.rays.clear();
+  seg.pending.clear();
+  for (int x = x0; x < x1; ++x) gatherCandidates(ctx, temporal, x, y, draws[x - x0], x - x0, seg);
+  seg.rays.trace(ctx.tracer);
+  for (const SegmentSets::Pending& p : seg.pending)
+    setVisibility(seg.set[p.pixel].reservoir[p.candidate], p.contribution, answered(seg.rays, p.ray), x0 + p.pixel, y);
+  for (int x = x0; x < x1; ++x) {
+    const size_t i = size_t(y) * W + x;
+    const CandidateSet& set = seg.set[x - x0];
+    spatial[i] = set.count > 1 ? combineReservoirs(set, P.mis, P.visibility.combine, draws[x - x0].rng) : temporal[i];
+  }
+  return uint64_t(seg.rays.size());
 }
 
 }  // namespace
@@ -108,11 +140,10 @@ uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temp
 uint64_t spatialPass(const PassContext& ctx, const std::vector<Reservoir>& temporal, std::vector<Reservoir>& spatial) {
   const int W = ctx.cur.gbuffer.width;
   return forEachRowSegmentTiled(W, ctx.cur.gbuffer.height, [&](int x0, int x1, int y) {
+    thread_local SegmentSets seg;   // 40 KB of candidate sets: one per thread, not per segment
     NeighbourDraws draws[kPixelTile];
-    uint64_t rays = 0;
     for (int x = x0; x < x1; ++x) drawNeighbours(ctx, temporal, x, y, draws[x - x0]);
-    for (int x = x0; x < x1; ++x) rays += spatialPixel(ctx, temporal, x, y, draws[x - x0], spatial[size_t(y) * W + x]);
-    return rays;
+    return spatialSegment(ctx, temporal, x0, x1, y, draws, seg, spatial);
   });
 }
 
