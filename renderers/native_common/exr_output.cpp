@@ -11,7 +11,9 @@ namespace vr {
 void writeFrameExr(const std::string& path, const FrameImage& img,
                    const std::vector<std::pair<std::string, std::string>>& attributes) {
   Imf::Header header(img.width, img.height);
-  header.compression() = Imf::ZIP_COMPRESSION;
+  // RLE, not ZIP: the frames' float noise hardly deflates (a 1280x720 frame 22 -> 19-15 MB) and
+  // zlib cost more CPU than the frame's render; RLE writes 5-8x faster, lossless (bench/README.md).
+  header.compression() = Imf::RLE_COMPRESSION;
   for (auto& kv : attributes) header.insert(kv.first, Imf::StringAttribute(kv.second));
   Imf::FrameBuffer fb;
   const size_t px = sizeof(float), row = sizeof(float) * img.width;
