@@ -40,6 +40,18 @@ struct NeighbourDraws {
   int nx[kMaxSpatialSamples], ny[kMaxSpatialSamples];
   bool inImage[kMaxSpatialSamples];    // not the pixel itself, inside the image
   float uSchedule[kMaxSpatialSamples];
+  int fresh[kMaxSpatialSamples];       // the neighbour's fresh ray in the segment's FreshRays, or -1
+};
+
+// A row segment's fresh neighbour rays, queued before the segment's pixels are resampled and
+// traced together (ShadowRays); one per thread.
+struct FreshRays {
+  ShadowRays rays;
+  struct Ray {
+    int ray;                    // in `rays`; -1 where the sample contributes nothing here (not visible)
+    LightContribution contribution;   // the neighbour's sample at the pixel
+  };
+  std::vector<Ray> list;
 };
 
 void prefetchBytes(const void* p, size_t bytes) {
@@ -71,30 +83,36 @@ void drawNeighbours(const PassContext& ctx, const std::vector<Reservoir>& tempor
   }
 }
 
-// A row segment's candidate sets, built before its neighbours' fresh rays are traced together.
-struct SegmentSets {
-  CandidateSet set[kPixelTile];
-  ShadowRays rays;
-  struct Pending {   // a neighbour candidate whose visibility the queued ray gives
-    int pixel, candidate, ray;
-    LightContribution contribution;
-  };
-  std::vector<Pending> pending;
-};
+// The neighbours whose visibility the schedule traces afresh at (x, y): their rays queued.
+void queueFreshRays(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y, NeighbourDraws& d,
+                    FreshRays& fresh) {
+  const GBuffer& G = ctx.cur.gbuffer;
+  const RestirParams& P = ctx.params;
+  for (int k = 0; k < P.spatial.numSpatialSamples; ++k) d.fresh[k] = -1;
+  if (!d.active || P.visibility.combine == VisibilityCombine::None) return;
+  const Surface& s = G.at(x, y);
+  for (int k = 0; k < P.spatial.numSpatialSamples; ++k) {
+    if (!d.inImage[k]) continue;
+    if (!similarSurface(s, G.at(d.nx[k], d.ny[k]), P.spatial.normalThreshold, P.spatial.depthThreshold)) continue;
+    const Reservoir& r = temporal[size_t(d.ny[k]) * G.width + d.nx[k]];
+    if (r.empty() || !spatialNeedsRay(P.visibility, r, x, y, d.uSchedule[k])) continue;
+    const LightContribution c = ctx.cur.emitters.evaluate(s, r.y);
+    d.fresh[k] = int(fresh.list.size());
+    fresh.list.push_back({queueVisibility(fresh.rays, s, c), c});
+  }
+}
 
-// The pixel's temporal reservoir and its accepted neighbours' as a candidate set, each
-// neighbour's fresh ray queued where the schedule asks for one.
-void gatherCandidates(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y,
-                      const NeighbourDraws& d, int slot, SegmentSets& seg) {
+// The pixel's temporal reservoir combined with its accepted neighbours' (their fresh rays answered).
+void spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y, NeighbourDraws& d,
+                  const FreshRays& fresh, Reservoir& out) {
   const GBuffer& G = ctx.cur.gbuffer;
   const RestirParams& P = ctx.params;
   const int W = G.width;
   const size_t i = size_t(y) * W + x;
+  out = temporal[i];
   const Surface& s = G.surfaces[i];
-  CandidateSet& set = seg.set[slot];
-  set.count = 0;
   if (!d.active) return;
-  const bool traceSpatial = P.visibility.combine != VisibilityCombine::None;
+  CandidateSet set;
   set.reuseTargets = !scalarPasses();
   set.add(temporal[i], &s, &ctx.cur.emitters);
   for (int k = 0; k < P.spatial.numSpatialSamples; ++k) {
@@ -102,37 +120,16 @@ void gatherCandidates(const PassContext& ctx, const std::vector<Reservoir>& temp
     const int nx = d.nx[k], ny = d.ny[k];
     const Surface& ns = G.at(nx, ny);
     if (!similarSurface(s, ns, P.spatial.normalThreshold, P.spatial.depthThreshold)) continue;
-    const Reservoir& r = temporal[size_t(ny) * W + nx];
+    Reservoir r = temporal[size_t(ny) * W + nx];
     float pHatHere = -1;   // the neighbour's sample at this pixel, once a fresh ray evaluated it
-    const bool fresh = traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, d.uSchedule[k]);
-    LightContribution c;
-    if (fresh) {
-      c = ctx.cur.emitters.evaluate(s, r.y);
-      pHatHere = c.pHat;
-      seg.pending.push_back({slot, set.count, queueVisibility(seg.rays, s, c), c});
+    if (d.fresh[k] >= 0) {
+      const FreshRays::Ray& f = fresh.list[size_t(d.fresh[k])];
+      setVisibility(r, f.contribution, answered(fresh.rays, f.ray), x, y);
+      pHatHere = f.contribution.pHat;
     }
     set.add(r, &ns, &ctx.cur.emitters, pHatHere);
   }
-}
-
-// A row segment [x0, x1): candidate sets, their fresh rays traced together, then each pixel's
-// combination. Returns the rays traced.
-uint64_t spatialSegment(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x0, int x1, int y,
-                        NeighbourDraws* draws, SegmentSets& seg, std::vector<Reservoir>& spatial) {
-  const RestirParams& P = ctx.params;
-  const int W = ctx.cur.gbuffer.width;
-  seg.rays.clear();
-  seg.pending.clear();
-  for (int x = x0; x < x1; ++x) gatherCandidates(ctx, temporal, x, y, draws[x - x0], x - x0, seg);
-  seg.rays.trace(ctx.tracer);
-  for (const SegmentSets::Pending& p : seg.pending)
-    setVisibility(seg.set[p.pixel].reservoir[p.candidate], p.contribution, answered(seg.rays, p.ray), x0 + p.pixel, y);
-  for (int x = x0; x < x1; ++x) {
-    const size_t i = size_t(y) * W + x;
-    const CandidateSet& set = seg.set[x - x0];
-    spatial[i] = set.count > 1 ? combineReservoirs(set, P.mis, P.visibility.combine, draws[x - x0].rng) : temporal[i];
-  }
-  return uint64_t(seg.rays.size());
+  if (set.count > 1) out = combineReservoirs(set, P.mis, P.visibility.combine, d.rng);
 }
 
 }  // namespace
@@ -140,10 +137,15 @@ uint64_t spatialSegment(const PassContext& ctx, const std::vector<Reservoir>& te
 uint64_t spatialPass(const PassContext& ctx, const std::vector<Reservoir>& temporal, std::vector<Reservoir>& spatial) {
   const int W = ctx.cur.gbuffer.width;
   return forEachRowSegmentTiled(W, ctx.cur.gbuffer.height, [&](int x0, int x1, int y) {
-    thread_local SegmentSets seg;   // 40 KB of candidate sets: one per thread, not per segment
+    thread_local FreshRays fresh;   // storage kept from segment to segment
     NeighbourDraws draws[kPixelTile];
+    fresh.rays.clear();
+    fresh.list.clear();
     for (int x = x0; x < x1; ++x) drawNeighbours(ctx, temporal, x, y, draws[x - x0]);
-    return spatialSegment(ctx, temporal, x0, x1, y, draws, seg, spatial);
+    for (int x = x0; x < x1; ++x) queueFreshRays(ctx, temporal, x, y, draws[x - x0], fresh);
+    fresh.rays.trace(ctx.tracer);
+    for (int x = x0; x < x1; ++x) spatialPixel(ctx, temporal, x, y, draws[x - x0], fresh, spatial[size_t(y) * W + x]);
+    return uint64_t(fresh.rays.size());
   });
 }
 
