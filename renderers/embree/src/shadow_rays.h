@@ -4,7 +4,7 @@
 // interval, and Embree's packet kernels test the same triangles with the same arithmetic);
 // tests/test_embree_fast_passes.py compares the images with the one-ray-at-a-time loops.
 // Measured on this machine's AVX-512 Embree (petit_coin 1280x720, the frame's 1.6M shadow rays,
-// one thread): rtcOccluded1 a ray 92 ns, rtcOccluded16 packets 60 ns; the coherent flag (140 ns)
+// one thread): rtcOccluded1 a ray 92 ns, rtcOccluded16 packets 60 ns; the coherent flag (96 ns)
 // and the rtcOccluded1M stream (80 ns) are slower for these rays (bench/README.md).
 #pragma once
 #include <embree3/rtcore.h>

@@ -212,7 +212,7 @@ bool Tracer::unoccluded(Vec3 o, Vec3 d, float tfar) const {
 
 void Tracer::occluded16(const int* valid, RTCRay16& packet) const {
   RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);   // incoherent: the coherent flag made these rays 2.3x slower
+  rtcInitIntersectContext(&ctx);   // incoherent: the coherent flag made these rays 1.6x slower
   rtcOccluded16(valid, rtc_, &ctx, &packet);
 }
 
