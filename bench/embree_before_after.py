@@ -67,7 +67,7 @@ def run_once(binary: str, scene_dir: Path, method: str, frames: int, out: Path, 
     timings = json.loads((out / "render.json").read_text())["timings"]
     timings = timings[1:] or timings
     med = {p: statistics.median(t["ms"].get(p, 0.0) for t in timings) for p in PASSES}
-    med["process_wall_s"], med["process_cpu_s"] = wall, process_cpu   # the whole run, EXR writes included
+    med["process_wall_s"], med["process_cpu_s"] = wall, process_cpu  # the whole run, EXR writes included
     med["raw_ray_ms"] = statistics.median(t["raw_ray_ms"] for t in timings)
     med["total_over_raw"] = statistics.median(t["ms"]["total"] / t["raw_ray_ms"] for t in timings)
     med["frames_total_over_raw"] = [t["ms"]["total"] / t["raw_ray_ms"] for t in timings]
@@ -149,7 +149,9 @@ def main() -> int:
             if all("cpu_total" in x for x in runs["before"] + runs["after"]):
                 cpu = median_interval(b["cpu_total"] / a["cpu_total"] for b, a in pairs)
                 cpu_init = median_interval(b["cpu_initial"] / a["cpu_initial"] for b, a in pairs)
-                print(f"| {method} | before / after (CPU) | frame {cpu.text()}, initial {cpu_init.text()} | | | | | | | | |")
+                print(
+                    f"| {method} | before / after (CPU) | frame {cpu.text()}, initial {cpu_init.text()} | | | | | | | | |"
+                )
             for line in intervals:
                 print("  " + line)
             print(flush=True)
