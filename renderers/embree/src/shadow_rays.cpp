@@ -30,21 +30,20 @@ int ShadowRays::add(Vec3 x, Vec3 n, Vec3 toLight, float distance) {
 }
 
 void ShadowRays::trace(const Tracer& tracer) {
+  // One rtcOccluded1 a ray, never a packet query: Embree's hybrid packet traversal switches
+  // between its packet and single-ray kernels by how many lanes are active, and the two round a
+  // hit's distance differently, so a ray whose blocker lies within an ulp of tfar got an answer
+  // that depended on the other rays of its packet. Those differ between methods (which
+  // candidates a pass traces), and wyman2021 stopped equalling restir seed for seed (14 pixels of
+  // vpl_room's 4 frames at 320x180, seed 0). Packets were 60 ns a ray against 92, 3% of a frame.
   for (int base = 0; base < count_; base += kWidth) {
-    Packet& p = packets_[size_t(base / kWidth)];
+    const Packet& p = packets_[size_t(base / kWidth)];
     const int lanes = count_ - base < kWidth ? count_ - base : kWidth;
-    for (int k = lanes; k < kWidth; ++k) p.valid[k] = 0;   // lanes past the queue
-    RTCRay16& r = p.ray;
-    if (scalarPasses()) {   // the reference loops: one rtcOccluded1 a ray
-      for (int k = 0; k < lanes; ++k)
-        if (p.valid[k])
-          answer_[size_t(base + k)] = tracer.unoccluded(Vec3(r.org_x[k], r.org_y[k], r.org_z[k]),
-                                                        Vec3(r.dir_x[k], r.dir_y[k], r.dir_z[k]), r.tfar[k]);
-      continue;
-    }
-    tracer.occluded16(p.valid, r);
+    const RTCRay16& r = p.ray;
     for (int k = 0; k < lanes; ++k)
-      if (p.valid[k]) answer_[size_t(base + k)] = r.tfar[k] >= 0 ? 1 : 0;   // Embree sets tfar = -inf on a hit
+      if (p.valid[k])
+        answer_[size_t(base + k)] = tracer.unoccluded(Vec3(r.org_x[k], r.org_y[k], r.org_z[k]),
+                                                      Vec3(r.dir_x[k], r.dir_y[k], r.dir_z[k]), r.tfar[k]);
   }
 }
 

@@ -1,11 +1,10 @@
-// Shadow rays gathered as arrays (Embree's 16-wide packet layout, structure of arrays) and traced
+// Shadow rays gathered as arrays (structure of arrays in Embree's 16-wide layout) and traced
 // together: a pass queues a row's rays, traces them in one go, then reads the answers. Each answer
-// is the one Tracer::visible gives for the same arguments (the same origin, direction and
-// interval, and Embree's packet kernels test the same triangles with the same arithmetic);
-// tests/test_embree_fast_passes.py compares the images with the one-ray-at-a-time loops.
-// Measured on this machine's AVX-512 Embree (petit_coin 1280x720, the frame's 1.6M shadow rays,
-// one thread): rtcOccluded1 a ray 92 ns, rtcOccluded16 packets 60 ns; the coherent flag (96 ns)
-// and the rtcOccluded1M stream (80 ns) are slower for these rays (bench/README.md).
+// is the one Tracer::visible gives for the same arguments, a ray at a time (shadow_rays.cpp says
+// why not as packets); tests/test_embree_fast_passes.py compares the images with the
+// one-ray-at-a-time loops. Measured on this machine's AVX-512 Embree (petit_coin 1280x720, one
+// thread): rtcOccluded1 a ray 92 ns, rtcOccluded16 packets 60 ns, the rtcOccluded1M stream 80 ns
+// (bench/README.md), but packets give a ray an answer that depends on its neighbours.
 #pragma once
 #include <embree3/rtcore.h>
 
@@ -19,12 +18,11 @@ namespace vr {
 
 class ShadowRays {
  public:
-  static constexpr int kWidth = 16;   // rtcOccluded16 (native with AVX-512; Embree splits it on narrower ISAs)
+  static constexpr int kWidth = 16;   // rays a storage block holds
   // Queues the ray Tracer::visible(x, n, toLight, distance) traces; returns its index, which
   // visible(index) answers after trace(). A ray with an empty interval is answered at once (visible).
   int add(Vec3 x, Vec3 n, Vec3 toLight, float distance);
-  // Traces every queued ray: a packet query per 16 (one rtcOccluded1 a ray under
-  // VISREUSE_EMBREE_SCALAR_PASSES); then visible() answers.
+  // Traces every queued ray (one rtcOccluded1 each); then visible() answers.
   void trace(const Tracer& tracer);
   bool visible(int index) const { return answer_[size_t(index)] != 0; }
   int size() const { return count_; }
@@ -32,7 +30,6 @@ class ShadowRays {
   void clear() { count_ = 0; }
 
  private:
-  // Embree reads a packet and its valid mask with aligned 64-byte loads.
   struct Packet {
     RTCRay16 ray;
     alignas(64) int valid[kWidth];   // per lane: -1 traced, 0 not (an empty interval, or past the queue)

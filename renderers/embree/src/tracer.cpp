@@ -210,10 +210,4 @@ bool Tracer::unoccluded(Vec3 o, Vec3 d, float tfar) const {
   return r.tfar >= 0;   // Embree sets tfar = -inf on a hit
 }
 
-void Tracer::occluded16(const int* valid, RTCRay16& packet) const {
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);   // incoherent: the coherent flag made these rays 1.6x slower
-  rtcOccluded16(valid, rtc_, &ctx, &packet);
-}
-
 }  // namespace vr

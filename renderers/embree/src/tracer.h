@@ -41,9 +41,6 @@ class Tracer {
   bool visible(Vec3 x, Vec3 n, Vec3 toLight, float distance) const;
   // The prepared shadow ray [0, tfar] from o along d (shadowRay's), one rtcOccluded1.
   bool unoccluded(Vec3 o, Vec3 d, float tfar) const;
-  // The lanes of `packet` where valid[k] == -1 (both 64-byte aligned), incoherent rtcOccluded16:
-  // tfar = -inf where blocked.
-  void occluded16(const int* valid, RTCRay16& packet) const;
   // The world-space corners of the hit's triangle at the built frame (a mesh's or an instance's).
   void triangle(const Hit& h, Vec3& v0, Vec3& v1, Vec3& v2) const;
 

@@ -1,5 +1,7 @@
-"""The Mitsuba backend's shadow-ray decision is a function of the ray alone, as Embree's
-rtcOccluded1 is: Mitsuba's llvm variant hands Embree packets of the vector width, and Embree's
+"""A shadow ray's answer is a function of the ray alone, on every backend: Embree's binary traces
+each with rtcOccluded1 (its packet queries gave a near tie another answer than the same ray
+alone, and wyman2021 stopped equalling restir: renderers/embree/src/shadow_rays.cpp); Mitsuba's
+llvm variant hands Embree packets of the vector width, and Embree's
 hybrid traversal switched between its packet and single-ray intersectors with the number of
 active lanes, which round a hit's distance differently. A hit within an ulp of tfar then
 depended on the neighbouring pixels, and docs/spec.md's "wyman2021 equals restir (static
@@ -63,28 +65,30 @@ def test_a_shadow_rays_answer_does_not_depend_on_the_other_lanes():
     assert not visible_lanes(sparse)[sparse].any()
 
 
-def mitsuba_frames(tmp_path, method: str, seed: int) -> list[np.ndarray]:
+def vpl_room_frames(tmp_path, backend: str, method: str, seed: int) -> list[np.ndarray]:
     job = attach_interchange(
         Job(
             scene=str(resolve("vpl_room")),
-            backend="mitsuba",
+            backend=backend,
             method=method,
-            out=str(tmp_path / f"{method}-{seed}"),
+            out=str(tmp_path / f"{backend}-{method}-{seed}"),
             params={},
             seed=seed,
-            frames=2,
+            frames=4,  # Embree's packet rays differed from frame 0 on (14 pixels in 4 frames)
             resolution=(320, 180),
         )
     )
-    return [read_exr(p).rgb for p in require("mitsuba").render(job).frames]
+    return [read_exr(p).rgb for p in require(backend).render(job).frames]
 
 
+@pytest.mark.parametrize("backend", ["embree", "mitsuba", "vulkan"])
 @pytest.mark.parametrize("seed", [0])
-def test_wyman2021_equals_restir_on_a_static_scene(tmp_path, seed):
+def test_wyman2021_equals_restir_on_a_static_scene(tmp_path, backend, seed):
     """docs/spec.md: under the default schedule a static scene's wyman2021 shades with the
     visibility the candidates' rays found from x_q, which is restir's final ray: the same image,
     bit for bit (both are one compiled pipeline of float32 arithmetic on the same samples)."""
-    restir, wyman = mitsuba_frames(tmp_path, "restir", seed), mitsuba_frames(tmp_path, "wyman2021", seed)
+    restir = vpl_room_frames(tmp_path, backend, "restir", seed)
+    wyman = vpl_room_frames(tmp_path, backend, "wyman2021", seed)
     for f, (a, b) in enumerate(zip(restir, wyman)):
         differ = np.argwhere((a != b).any(-1))
         assert len(differ) == 0, f"frame {f}: {len(differ)} pixels differ, (y, x) {differ[:5].tolist()}"
