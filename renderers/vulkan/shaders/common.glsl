@@ -4,6 +4,9 @@
 #ifndef VR_COMMON_GLSL
 #define VR_COMMON_GLSL
 
+#extension GL_KHR_shader_subgroup_basic : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
+
 #define PI 3.14159265358979323846
 #define INF uintBitsToFloat(0x7F800000u)
 
@@ -60,16 +63,13 @@ float maxAbs(vec3 a) { return max(abs(a.x), max(abs(a.y), abs(a.z))); }
 // As vecmath.h: a / l is a * (1 / l) there.
 vec3 safeNormalize(vec3 a) { float l = length(a); return l > 0.0 ? a * (1.0 / l) : vec3(0.0); }
 
-// Per-workgroup shadow-ray count, one global atomic per workgroup and pass.
-shared uint wgRays;
-void beginRayCount() {
-  if (gl_LocalInvocationIndex == 0u) wgRays = 0u;
-  barrier();
-}
+// Shadow-ray counts: a subgroup's sum, one global atomic per subgroup and pass. No shared
+// memory and no barrier: on lavapipe a barrier is a suspension point of the coroutine each
+// invocation vector runs in, and its live state is saved and restored around it.
+void beginRayCount() {}
 void endRayCount(uint rays, uint counter) {
-  if (rays > 0u) atomicAdd(wgRays, rays);
-  barrier();
-  if (gl_LocalInvocationIndex == 0u && wgRays > 0u) atomicAdd(counters[counter], wgRays);
+  uint total = subgroupAdd(rays);
+  if (subgroupElect() && total > 0u) atomicAdd(counters[counter], total);
 }
 
 #endif
