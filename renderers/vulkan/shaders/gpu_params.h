@@ -90,6 +90,24 @@ struct mat4 { float m[16]; };   // column-major, as GLSL's
 #define COUNTER_RAW_VISIBLE 6u
 #define COUNTER_SLOTS 8u
 
+// Specialization constants (constant_id) of the passes: the method switches of each pass's block
+// below, given again at pipeline creation (src/gpu_resources.cpp specEntries) so that the shader
+// compiler drops the branches a method does not take and sizes the candidate arrays for
+// spatial_k. Ids are per pipeline; the block keeps every field for the host's one struct. m_init
+// stays a uniform: as a constant it gained nothing on lavapipe (the loop is not unrolled), and
+// each distinct value of a constant is a pipeline compiled once more (cold: ~2 s a pass there).
+#define SPEC_ENABLE_INITIAL_VISIBILITY 0  // InitialSamplingParams
+#define SPEC_DISCARD_INVISIBLE_INITIAL 1
+#define SPEC_ENABLE_TEMPORAL 0            // TemporalParams
+#define SPEC_TEMPORAL_MIS 1
+#define SPEC_TEMPORAL_COMBINE 2
+#define SPEC_NUM_SPATIAL_SAMPLES 0        // SpatialParams
+#define SPEC_SPATIAL_MIS 1
+#define SPEC_SPATIAL_COMBINE 2
+#define SPEC_SCHEDULE 3
+#define SPEC_CARRY_RGB 0                  // VisibilityReuseParams
+#define SPEC_TRACE_FINAL_VISIBILITY 1
+
 // binding 0, every pass: the frame.
 struct FrameConstants {
   mat4 cameraToWorld;        // column-vector, as the interchange

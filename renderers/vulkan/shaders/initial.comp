@@ -7,6 +7,9 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "gpu_params.h"
 layout(std140, set = 0, binding = BINDING_PASS) uniform InitialSamplingParamsBlock { InitialSamplingParams P; };
+// The block's switches as specialization constants (gpu_params.h SPEC_*).
+layout(constant_id = SPEC_ENABLE_INITIAL_VISIBILITY) const int enableInitialVisibility = 0;
+layout(constant_id = SPEC_DISCARD_INVISIBLE_INITIAL) const int discardInvisibleInitial = 0;
 #include "common.glsl"
 #include "restir_common.glsl"
 
@@ -22,9 +25,9 @@ void main() {
       Rng rng = makeRng(uint(F.seed), uint(F.frame), uint(i), STREAM_INITIAL);
       LightContribution selected;
       r = sampleInitial(s, P.numInitialSamples, rng, selected);
-      if (P.enableInitialVisibility != 0 && !reservoirEmpty(r)) {
+      if (enableInitialVisibility != 0 && !reservoirEmpty(r)) {
         rays += traceVisibilityWith(r, s, selected, x, y);
-        if (P.discardInvisibleInitial != 0 && r.vbar == 0.0) clearSample(r);
+        if (discardInvisibleInitial != 0 && r.vbar == 0.0) clearSample(r);
       }
     }
     STORE_RESERVOIR(resCanonical, i, r);

@@ -13,8 +13,11 @@
 // restir_params.h enums, as ints in the parameter blocks: MIS_*, SCHEDULE_*, COMBINE_* (gpu_params.h).
 #include "gpu_params.h"
 
-#define MAX_SPATIAL_SAMPLES 16
-#define MAX_CANDIDATES (1 + MAX_SPATIAL_SAMPLES)
+// A pass may size the candidate arrays for its own candidates before including this file
+// (spatial.comp: 1 + its spatial_k, a specialization constant; temporal.comp: 2).
+#ifndef MAX_CANDIDATES
+#define MAX_CANDIDATES 17   // 1 + spatial_k's maximum (core/method_table.json)
+#endif
 
 // The candidates of one resampling step: index 0 the canonical one at the current surface.
 // A candidate's own target p_hat_i is evaluated at its surface with its frame's emitters.

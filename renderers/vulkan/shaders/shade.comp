@@ -8,6 +8,9 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "gpu_params.h"
 layout(std140, set = 0, binding = BINDING_PASS) uniform VisibilityReuseParamsBlock { VisibilityReuseParams P; };
+// The block's switches as specialization constants (gpu_params.h SPEC_*).
+layout(constant_id = SPEC_CARRY_RGB) const int carryRgb = 0;
+layout(constant_id = SPEC_TRACE_FINAL_VISIBILITY) const int traceFinalVisibility = 0;
 #include "common.glsl"
 #include "restir_common.glsl"
 
@@ -22,10 +25,10 @@ void main() {
     vec3 color = s.emission;
     if (s.valid && !reservoirEmpty(r)) {
       LightContribution c = evaluateEmitter(s, r.y, false);
-      if (P.traceFinalVisibility != 0) {
+      if (traceFinalVisibility != 0) {
         rays += traceVisibilityWith(r, s, c, x, y);
         color += c.f * (r.W * r.vbar);
-      } else if (P.carryRgb != 0) {
+      } else if (carryRgb != 0) {
         color += r.C * (c.pHat * r.W);     // p_hat(X) W_X C = sum_i w_i Vbar_i c_i
       } else {
         color += c.f * (r.W * r.vbar);     // wyman2021: selected V; tokuyoshi2024: WIS Vbar

@@ -8,6 +8,11 @@
 layout(local_size_x = 8, local_size_y = 8) in;
 #include "gpu_params.h"
 layout(std140, set = 0, binding = BINDING_PASS) uniform TemporalParamsBlock { TemporalParams P; };
+// The block's switches as specialization constants (gpu_params.h SPEC_*).
+layout(constant_id = SPEC_ENABLE_TEMPORAL) const int enableTemporal = 1;
+layout(constant_id = SPEC_TEMPORAL_MIS) const int temporalMis = MIS_BALANCE;
+layout(constant_id = SPEC_TEMPORAL_COMBINE) const int temporalCombine = COMBINE_NONE;
+#define MAX_CANDIDATES 2   // the canonical reservoir and the previous one
 #include "common.glsl"
 #include "restir_common.glsl"
 
@@ -18,7 +23,7 @@ void main() {
   Reservoir c = LOAD_RESERVOIR(resCanonical, i);
   Reservoir outR = c;
   Surface s = LOAD_SURFACE(gbuf, i);
-  if (s.valid && F.havePrev != 0 && P.enableTemporal != 0) {
+  if (s.valid && F.havePrev != 0 && enableTemporal != 0) {
     int m = MESH_VEC4S * s.mesh;
     mat4 prevToWorld = mat4(meshData[m + 4], meshData[m + 5], meshData[m + 6], meshData[m + 7]);
     vec3 xPrev = (prevToWorld * vec4(s.localPosition, 1.0)).xyz;
@@ -44,7 +49,7 @@ void main() {
               candCount = 0;
               addCandidate(c, s, false);
               addCandidate(t, ps, true);
-              outR = combineReservoirs(P.mis, P.combine, rng);
+              outR = combineReservoirs(temporalMis, temporalCombine, rng);
             }
           }
         }

@@ -1,6 +1,7 @@
 #include "gpu_resources.h"
 
 #include <algorithm>
+#include <cstddef>
 #include <cstring>
 #include <string>
 
@@ -56,6 +57,31 @@ VkDeviceSize bindingBytes(Binding b, const SequenceShape& s) {
     case bRawPixels: return s.rawRays ? N * sizeof(int32_t) : 16;
     case bEnvironment: return std::max<size_t>(1, s.environmentFloats) * sizeof(float);
     default: return 0;   // the uniform blocks and the albedo: sized where they are made
+  }
+}
+
+// Pass p's specialization constants (gpu_params.h SPEC_*): int fields of its parameter block,
+// read from the block as written (writePassParams), so one struct feeds the uniform and the
+// pipeline. A pass without switches has none.
+std::vector<VkSpecializationMapEntry> specEntries(Pass p) {
+  auto field = [](uint32_t id, size_t offset) { return VkSpecializationMapEntry{id, uint32_t(offset), sizeof(int32_t)}; };
+  switch (p) {
+    case kInitial:
+      return {field(SPEC_ENABLE_INITIAL_VISIBILITY, offsetof(gpu::InitialSamplingParams, enableInitialVisibility)),
+              field(SPEC_DISCARD_INVISIBLE_INITIAL, offsetof(gpu::InitialSamplingParams, discardInvisibleInitial))};
+    case kTemporal:
+      return {field(SPEC_ENABLE_TEMPORAL, offsetof(gpu::TemporalParams, enableTemporal)),
+              field(SPEC_TEMPORAL_MIS, offsetof(gpu::TemporalParams, mis)),
+              field(SPEC_TEMPORAL_COMBINE, offsetof(gpu::TemporalParams, combine))};
+    case kSpatial:
+      return {field(SPEC_NUM_SPATIAL_SAMPLES, offsetof(gpu::SpatialParams, numSpatialSamples)),
+              field(SPEC_SPATIAL_MIS, offsetof(gpu::SpatialParams, mis)),
+              field(SPEC_SPATIAL_COMBINE, offsetof(gpu::SpatialParams, combine)),
+              field(SPEC_SCHEDULE, offsetof(gpu::SpatialParams, schedule))};
+    case kShade:
+      return {field(SPEC_CARRY_RGB, offsetof(gpu::VisibilityReuseParams, carryRgb)),
+              field(SPEC_TRACE_FINAL_VISIBILITY, offsetof(gpu::VisibilityReuseParams, traceFinalVisibility))};
+    default: return {};
   }
 }
 
@@ -119,9 +145,9 @@ GpuResources::GpuResources(VulkanContext& v, const SceneData& scene, const Rende
                            const SequenceShape& shape)
     : GpuObjects(v) {
   createBuffers(scene, shape);
+  writePassParams(settings, shape);   // before the pipelines: their specialization constants
   createPipelines(shape);
   createDescriptorSets(shape);
-  writePassParams(settings, shape);
   createCommands(shape);
 }
 
@@ -155,7 +181,7 @@ void GpuResources::createBuffers(const SceneData& scene, const SequenceShape& sh
 }
 
 // One descriptor set layout and push-constant range for all passes; a pipeline for each pass the
-// method runs (the VPL pass in its own submission before the frame, raw rays in one after it).
+// method runs, specialized for the method's switches (the VPL pass in its own submission before the frame, raw rays in one after it).
 void GpuResources::createPipelines(const SequenceShape& shape) {
   VkDevice dev = vk.device;
   const uint32_t bindingCount = kBindings + (shape.rayQuery ? 1 : 0);
@@ -189,6 +215,9 @@ void GpuResources::createPipelines(const SequenceShape& shape) {
     ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
     ci.stage.module = mod;
     ci.stage.pName = "main";
+    const std::vector<VkSpecializationMapEntry> entries = specEntries(p);
+    VkSpecializationInfo spec{uint32_t(entries.size()), entries.data(), passBlockBytes(p), passBlock(p)};
+    if (!entries.empty()) ci.stage.pSpecializationInfo = &spec;
     ci.layout = pipelineLayout;
     VkResult res = vkCreateComputePipelines(dev, VK_NULL_HANDLE, 1, &ci, nullptr, &pipelines[p]);
     vkDestroyShaderModule(dev, mod, nullptr);
