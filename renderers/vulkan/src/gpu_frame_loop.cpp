@@ -49,7 +49,7 @@ class GpuSequence {
   void lightPaths(int sf, gpu::FrameConstants& fc, FrameEmitters& emitters, GpuFrameStats& stats);
   void stageFrameEmitters(int f, gpu::FrameConstants& fc, const FrameEmitters& emitters, GpuFrameStats& stats);
   void runFrame(const gpu::FrameConstants& fc, GpuFrameStats& stats);
-  double timeRawRays(uint64_t rays);
+  double timeRawRays(uint64_t rays, GpuFrameStats& stats);
 };
 
 void GpuSequence::render(const GpuFrameSink& sink) {
@@ -72,7 +72,7 @@ void GpuSequence::render(const GpuFrameSink& sink) {
     stageFrameEmitters(f, fc, emitters, stats);
     runFrame(fc, stats);
     readRayCounts(R_, shape_, stats);
-    if (shape_.rawRays) stats.rawRayMs = timeRawRays(stats.totalShadowRays());
+    if (shape_.rawRays) stats.rawRayMs = timeRawRays(stats.totalShadowRays(), stats);
     sink(f, readFrameImage(R_, shape_), stats);
   }
 }
@@ -128,50 +128,65 @@ void GpuSequence::stageFrameEmitters(int f, gpu::FrameConstants& fc, const Frame
 }
 
 // One submission: upload, (ray query) the acceleration structures, the passes, the store; a
-// timestamp after each (render.json's per-pass GPU milliseconds).
+// timestamp after each (render.json's per-pass GPU milliseconds). On a CPU device each pass is a
+// submission of its own, so that the process's CPU time across it is the pass's (lavapipe runs
+// the passes one after the other on its threads anyway: the extra submissions cost a handful of
+// microseconds, not a pipeline drain).
 void GpuSequence::runFrame(const gpu::FrameConstants& fc, GpuFrameStats& stats) {
   VkCommandBuffer cmd = R_.cmd;
   beginCommands(cmd);
   GpuTimer timer(vk_, R_.queries, cmd);
   timer.start(kFrameQueries);
+  const auto started = Clock::now();
+  double cpuMark = processCpuMs();
+  auto endPass = [&](const char* name, bool last) {
+    timer.stamp(name);
+    if (!last && !shape_.cpuDevice) return;
+    endCommands(cmd);
+    submitAndWait(vk_, cmd, R_.fence, "frame");
+    const double cpuNow = processCpuMs();
+    if (shape_.cpuDevice) stats.cpuMs.emplace_back(name, cpuNow - cpuMark);
+    cpuMark = cpuNow;
+    if (!last) beginCommands(cmd);
+  };
   upload_.recordUpload(cmd, size_t(fc.emitterCount), size_t(fc.prevEmitterCount));
-  timer.stamp("upload");
+  endPass("upload", false);
   if (shape_.rayQuery) {
     upload_.recordAccelBuild(cmd);
-    timer.stamp("accel");
+    endPass("accel", false);
   }
   passes_.gbuffer(cmd);
-  timer.stamp("gbuffer");
+  endPass("gbuffer", false);
   if (shape_.reference) {
     passes_.reference(cmd);
-    timer.stamp("reference");
+    endPass("reference", false);
   } else {
     passes_.initial(cmd);
-    timer.stamp("initial");
+    endPass("initial", false);
     passes_.temporal(cmd);
-    timer.stamp("temporal");
+    endPass("temporal", false);
     passes_.spatial(cmd);
-    timer.stamp("spatial");
+    endPass("spatial", false);
     passes_.shade(cmd);
-    timer.stamp("shade");
+    endPass("shade", false);
   }
   passes_.store(cmd);
-  timer.stamp("store");
-  endCommands(cmd);
-  const auto submitted = Clock::now();
-  submitAndWait(vk_, cmd, R_.fence, "frame");
-  const double wallMs = hostMs(submitted);
+  endPass("store", true);
+  const double wallMs = hostMs(started);
   if (shape_.timestamps) {
     for (auto& interval : timer.intervals()) stats.ms.push_back(interval);
   } else {
-    stats.ms.emplace_back("gpu", wallMs);   // no timestamps on this queue: the submission's wall time
+    stats.ms.emplace_back("gpu", wallMs);   // no timestamps on this queue: the submissions' wall time
   }
 }
 
 // --raw-ray-baseline: the frame's shadow-ray count traced bare (shaders/raw_rays.comp), in a
 // submission after the frame, on its G-buffer and emitters; the traced dispatch is timed.
-double GpuSequence::timeRawRays(uint64_t rays) {
-  if (rays == 0) return 0.0;
+double GpuSequence::timeRawRays(uint64_t rays, GpuFrameStats& stats) {
+  if (rays == 0) {
+    if (shape_.cpuDevice) stats.rawRayCpuMs = 0.0;
+    return 0.0;
+  }
   VkCommandBuffer cmd = R_.cmd;
   beginCommands(cmd);
   passes_.rawRayPixels(cmd);
@@ -181,7 +196,9 @@ double GpuSequence::timeRawRays(uint64_t rays) {
   timer.stamp("raw_rays");
   endCommands(cmd);
   const auto t0 = Clock::now();
+  const double cpu0 = processCpuMs();
   submitAndWait(vk_, cmd, R_.fence, "raw rays");
+  if (shape_.cpuDevice) stats.rawRayCpuMs = processCpuMs() - cpu0;   // the pixel list's dispatch included
   if (!shape_.timestamps) return hostMs(t0);
   return timer.intervals().front().second;
 }

@@ -25,6 +25,10 @@ struct GpuFrameStats {
   uint64_t lightPathRays = 0;                            // instant radiosity paths traced (not shadow rays)
   bool gpuTimestamps = true;                             // false: the queue has none (host times)
   double rawRayMs = -1;                                  // --raw-ray-baseline: the bare rays' GPU time
+  // A CPU device (lavapipe) only: pass -> CPU ms of all the process's threads while the device ran
+  // it (render.json cpu_ms, as Embree's: what the load of a shared machine does not inflate).
+  std::vector<std::pair<std::string, double>> cpuMs;
+  double rawRayCpuMs = -1;
   uint64_t totalShadowRays() const {
     uint64_t t = 0;
     for (auto& r : rays) t += r.second;

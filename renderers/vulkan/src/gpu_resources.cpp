@@ -113,6 +113,7 @@ SequenceShape SequenceShape::of(const VulkanContext& vk, const SceneData& scene,
   s.rayQuery = vk.traversal == Traversal::RayQuery;
   s.rawRays = settings.rawRayBaseline;
   s.timestamps = vk.timestampValidBits > 0;
+  s.cpuDevice = vk.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
   s.spp = settings.spp;
   s.groupsX = uint32_t((scene.width + 7) / 8);
   s.groupsY = uint32_t((scene.height + 7) / 8);

@@ -25,6 +25,7 @@ struct SequenceShape {
   size_t emitterCapacity = 0;   // the scene's emitters and every VPL the paths may deposit
   size_t environmentFloats = 0;
   bool animated = false, reference = false, rayQuery = false, rawRays = false, timestamps = false;
+  bool cpuDevice = false;       // lavapipe: a submission per pass, each pass's CPU time recorded
   int spp = 0;
   uint32_t groupsX = 0, groupsY = 0;   // a per-pixel pass's dispatch (8 x 8 workgroups)
 

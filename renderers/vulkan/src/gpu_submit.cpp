@@ -1,5 +1,7 @@
 #include "gpu_submit.h"
 
+#include <ctime>
+
 namespace vr {
 
 void memoryBarrier(VkCommandBuffer cmd, VkPipelineStageFlags src, VkAccessFlags srcAccess, VkPipelineStageFlags dst,
@@ -36,6 +38,12 @@ void submitAndWait(const VulkanContext& vk, VkCommandBuffer cmd, VkFence fence, 
 
 double hostMs(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since).count();
+}
+
+double processCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) * 1e-6;
 }
 
 void GpuTimer::start(uint32_t queries) {

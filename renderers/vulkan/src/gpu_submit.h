@@ -26,6 +26,8 @@ void endCommands(VkCommandBuffer cmd);
 void submitAndWait(const VulkanContext& vk, VkCommandBuffer cmd, VkFence fence, const char* what);
 
 double hostMs(std::chrono::steady_clock::time_point since);
+// CPU ms of all of this process's threads so far (a CPU device's work runs on them).
+double processCpuMs();
 
 // Timestamps around a submission's passes: start() writes the first, each stamp(name) one that
 // ends the interval `name`; intervals() reads them after the submission (milliseconds). With no

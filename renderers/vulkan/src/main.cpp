@@ -83,6 +83,19 @@ void deviceRecord(const VulkanContext& vk, json& record) {
   record["threads"] = 1;
 }
 
+// A CPU device's per-pass CPU ms (timings[].cpu_ms), with their total and the raw rays' (as Embree's).
+json cpuTimings(const GpuFrameStats& stats) {
+  json cpu = json::object();
+  double total = 0;
+  for (auto& p : stats.cpuMs) {
+    cpu[p.first] = p.second;
+    total += p.second;
+  }
+  cpu["total"] = total;
+  if (stats.rawRayCpuMs >= 0) cpu["raw_rays"] = stats.rawRayCpuMs;
+  return cpu;
+}
+
 void validationRecord(const VulkanContext& vk, json& record) {
   const ValidationCounts& v = vk.validation;
   record["validation"] = {{"enabled", v.enabled}, {"errors", v.errors}, {"warnings", v.warnings},
@@ -148,6 +161,7 @@ int main(int argc, char** argv) {
       json t = frameTiming(f, stats.ms, stats.rays, img.width, img.height, stats.lightPathRays);
       t["gpu_timestamps"] = stats.gpuTimestamps;
       if (stats.rawRayMs >= 0) t["raw_ray_ms"] = stats.rawRayMs;
+      if (!stats.cpuMs.empty()) t["cpu_ms"] = cpuTimings(stats);
       record["frame_files"].push_back(name);
       record["timings"].push_back(t);
     });
