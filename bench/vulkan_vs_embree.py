@@ -3,7 +3,10 @@ on the same job, interleaved (Embree, Vulkan bvh-compute, Vulkan ray-query, repe
 load of a shared machine falls on all alike. Per backend: the medians over repeats of the
 frame's own timings (frames after the first; GPU timestamps for Vulkan), of the process's wall
 time a frame, and of the host-side share (wall a frame minus the timed frame), and the ratio to
-Embree per repeat, then its median.
+Embree per repeat, then its median. Where the binaries record CPU time (timings[].cpu_ms: Embree,
+and Vulkan on a CPU device such as lavapipe, whose passes run on the process's threads), also
+the frame's CPU ms of all threads and its ratio to Embree's: what the load of a shared machine
+does not inflate. The 1-minute load average is printed at the start and the end.
 
     .venv/bin/python bench/vulkan_vs_embree.py [--scene petit_coin] [--resolution 320x180]
         [--method tokuyoshi2024] [--frames 4] [--repeats 3] [--before-embree OLD] [--before-vulkan OLD]
@@ -85,7 +88,22 @@ def run_once(cmd: list[str], env: dict, scene_dir: Path, method: str, frames: in
     row = {p: statistics.median(t["ms"].get(p, 0.0) for t in steady) for p in PASSES}
     row["wall_per_frame"] = wall_ms
     row["host_per_frame"] = wall_ms - statistics.mean(t["ms"]["total"] for t in timings)
+    if all("cpu_ms" in t for t in steady):
+        row["cpu_total"] = statistics.median(t["cpu_ms"]["total"] for t in steady)
     return row
+
+
+def load_average() -> float:
+    return os.getloadavg()[0]
+
+
+def cpu_cells(rs: list[dict], base: list[dict]) -> str:
+    """The median frame CPU ms and its median ratio to Embree's, or dashes (no cpu_ms)."""
+    if not all("cpu_total" in x for x in rs + base):
+        return "– | –"
+    med = statistics.median(x["cpu_total"] for x in rs)
+    ratio = statistics.median(x["cpu_total"] / b["cpu_total"] for x, b in zip(rs, base))
+    return f"{med:.1f} | {ratio:.2f}"
 
 
 def main() -> int:
@@ -100,6 +118,7 @@ def main() -> int:
     args = ap.parse_args()
     width, height = (int(v) for v in args.resolution.split("x"))
     runs: dict[str, list[dict]] = {}
+    load_start = load_average()
     with tempfile.TemporaryDirectory() as tmp:
         scene_dir = Path(tmp) / "scene"
         interchange.write(load_scene(str(resolve(args.scene)), resolution=(width, height)), scene_dir)
@@ -109,10 +128,14 @@ def main() -> int:
                 runs.setdefault(label, []).append(run_once(cmd, env, scene_dir, args.method, args.frames, out))
     print(
         f"{args.scene} {args.resolution} {args.method}, {args.frames} frames, {args.repeats} interleaved repeats, "
-        "medians; ms (frame timings: frames 1..; wall and host: the process's wall time / frames)"
+        "medians; ms (frame timings: frames 1..; wall and host: the process's wall time / frames); "
+        f"1-minute load average {load_start:.1f} at the start, {load_average():.1f} at the end"
     )
-    print("| backend | " + " | ".join(PASSES) + " | wall / frame | host / frame | frame / Embree's | wall / Embree's |")
-    print("|---|" + "---|" * (len(PASSES) + 4))
+    print(
+        "| backend | " + " | ".join(PASSES) + " | wall / frame | host / frame | frame / Embree's | wall / Embree's"
+        " | frame CPU ms | CPU / Embree's |"
+    )
+    print("|---|" + "---|" * (len(PASSES) + 6))
     base = runs["embree"]
     for label, rs in runs.items():
         med = {k: statistics.median(x[k] for x in rs) for k in rs[0]}
@@ -121,7 +144,7 @@ def main() -> int:
         cells = " | ".join(f"{med[p]:.1f}" for p in PASSES)
         print(
             f"| {label} | {cells} | {med['wall_per_frame']:.1f} | {med['host_per_frame']:.1f} | {ratio:.2f} | "
-            f"{wall_ratio:.2f} |",
+            f"{wall_ratio:.2f} | {cpu_cells(rs, base)} |",
             flush=True,
         )
     return 0
