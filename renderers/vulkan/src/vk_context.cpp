@@ -240,6 +240,16 @@ VulkanContext::VulkanContext(const std::string& want, bool validate, Traversal r
     if ((q[i].queueFlags & VK_QUEUE_COMPUTE_BIT) && (family < 0 || (q[i].timestampValidBits && !q[family].timestampValidBits)))
       family = int(i);
   if (family < 0) throw VulkanError("device " + info.name + " has no compute queue");
+  {
+    // The passes count their shadow rays with subgroupAdd (shaders/common.glsl).
+    VkPhysicalDeviceSubgroupProperties sg{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_SUBGROUP_PROPERTIES};
+    VkPhysicalDeviceProperties2 p2{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    p2.pNext = &sg;
+    vkGetPhysicalDeviceProperties2(physical, &p2);
+    const VkSubgroupFeatureFlags need = VK_SUBGROUP_FEATURE_BASIC_BIT | VK_SUBGROUP_FEATURE_ARITHMETIC_BIT;
+    if (!(sg.supportedStages & VK_SHADER_STAGE_COMPUTE_BIT) || (sg.supportedOperations & need) != need)
+      throw VulkanError("device " + info.name + " lacks subgroup basic and arithmetic operations in compute shaders");
+  }
   queueFamily = uint32_t(family);
   timestampValidBits = q[family].timestampValidBits;
 

@@ -1,6 +1,7 @@
 // The Vulkan side of visreuse-vulkan: instance (optionally with the Khronos validation layer
 // and a debug messenger that counts its errors), device selection, buffers, compute pipelines,
-// timestamp queries. Vulkan 1.2 core, compute only; no extension is required. Where the device
+// timestamp queries. Vulkan 1.2 core, compute only, with subgroup basic and arithmetic operations
+// in compute (core properties: desktop GPUs and lavapipe have them); no extension is required. Where the device
 // offers VK_KHR_ray_query (with VK_KHR_acceleration_structure and buffer device addresses) and
 // the traversal asks for it, those are enabled too.
 #pragma once
