@@ -3,6 +3,8 @@ Every backend is part of the set-up: one that is not available fails the tests t
 
 from __future__ import annotations
 
+import json
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +15,37 @@ from pipeline.job_scene import attach_interchange
 from pipeline.scenes_index import resolve
 from renderers.base import Job
 from renderers.registry import get
+
+
+def flags(**options) -> list[str]:
+    """Command-line flags from keyword arguments: key=value gives --key value (`out_dir` gives
+    --out-dir), a list repeats its flag, True is a bare flag, None and False are left out."""
+    argv: list[str] = []
+    for key, value in options.items():
+        flag = "--" + key.replace("_", "-")
+        if value is None or value is False:
+            continue
+        if value is True:
+            argv.append(flag)
+            continue
+        for v in value if isinstance(value, (list, tuple)) else [value]:
+            argv += [flag, str(v)]
+    return argv
+
+
+def native_run(exe, scene: Path, method: str, out: Path, *extra: str, env=None, **options) -> tuple[dict, list]:
+    """One job through a native binary's own command line (`--scene DIR --method M --out DIR` and
+    `options` as flags, then `extra`): (its render.json, its frames read back). A failing binary
+    fails the test with its stderr."""
+    p = subprocess.run(
+        [str(exe), *flags(scene=scene, method=method, out=out, **options), *extra],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
+    assert p.returncode == 0, f"{Path(str(exe)).name} {method}: {p.stderr}"
+    record = json.loads((Path(out) / "render.json").read_text())
+    return record, [read_exr(Path(out) / f) for f in record["frame_files"]]
 
 
 def require(name: str):

@@ -14,7 +14,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from render_helpers import embree, require
+from render_helpers import embree, flags, native_run, require
 from scipy import stats
 
 from core import interchange
@@ -51,29 +51,7 @@ def run(render_cache, scenes):
         def make(out):
             exe = vulkan().binary() if backend == "vulkan" else embree().binary()
             out.mkdir()
-            p = subprocess.run(
-                [
-                    str(exe),
-                    "--scene",
-                    str(scenes(scene, res)),
-                    "--method",
-                    method,
-                    "--out",
-                    str(out),
-                    "--seed",
-                    str(seed),
-                    "--frames",
-                    str(frames),
-                    "--spp",
-                    str(spp),
-                    *extra,
-                ],
-                capture_output=True,
-                text=True,
-            )
-            assert p.returncode == 0, f"{backend} {method}: {p.stderr}"
-            record = json.loads((out / "render.json").read_text())
-            return (record, [read_exr(out / f) for f in record["frame_files"]])
+            return native_run(exe, scenes(scene, res), method, out, *extra, seed=seed, frames=frames, spp=spp)
 
         key = ("binary", backend, scene, method, seed, frames, spp, tuple(extra), res)
         return render_cache.get(key, make)
@@ -84,26 +62,16 @@ def run(render_cache, scenes):
 def test_render_through_the_cli_writes_the_contract(tmp_path, capsys):
     out = tmp_path / "o"
     code = main(
-        [
-            "render",
-            "moving_occluder",
-            "--backend",
-            "vulkan",
-            "--method",
-            "tokuyoshi2024",
-            "--out",
-            str(out),
-            "--frames",
-            "3",
-            "--seed",
-            "4",
-            "--resolution",
-            "64x48",
-            "--set",
-            "m_init=4",
-            "--set",
-            "spatial_k=2",
-        ]
+        ["render", "moving_occluder"]
+        + flags(
+            backend="vulkan",
+            method="tokuyoshi2024",
+            out=out,
+            frames=3,
+            seed=4,
+            resolution="64x48",
+            set=["m_init=4", "spatial_k=2"],
+        )
     )
     assert code == 0, capsys.readouterr().err
     record = json.loads((out / "render.json").read_text())

@@ -8,16 +8,14 @@ pass and frame, the same images to float precision."""
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 
 import numpy as np
 import pytest
-from render_helpers import require
+from render_helpers import native_run, require
 
 from core import interchange
-from core.exr import read_exr
 from pipeline.scenes_index import resolve
 from pipeline.usd_loader import load_scene
 from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD, VulkanRenderer
@@ -44,33 +42,20 @@ def run(render_cache, interchange_folder, exe, rq_env):
 
     def go(traversal, scene, method, seed=3, frames=3, spp=16, extra=(), res=RES):
         def make(out):
-            p = subprocess.run(
-                [
-                    exe,
-                    "--scene",
-                    str(interchange_folder(scene, res)),
-                    "--method",
-                    method,
-                    "--out",
-                    str(out),
-                    "--seed",
-                    str(seed),
-                    "--frames",
-                    str(frames),
-                    "--spp",
-                    str(spp),
-                    "--traversal",
-                    traversal,
-                    *extra,
-                ],
-                capture_output=True,
-                text=True,
+            record, frames_read = native_run(
+                exe,
+                interchange_folder(scene, res),
+                method,
+                out,
+                *extra,
                 env=rq_env,
+                seed=seed,
+                frames=frames,
+                spp=spp,
+                traversal=traversal,
             )
-            assert p.returncode == 0, f"{traversal} {scene} {method}: {p.stderr}"
-            record = json.loads((out / "render.json").read_text())
             assert record["traversal"] == traversal and record["traversal_requested"] == traversal
-            return (record, [read_exr(out / f) for f in record["frame_files"]])
+            return record, frames_read
 
         key = ("binary-ray-query-lavapipe", traversal, scene, method, seed, frames, spp, tuple(extra), res)
         return render_cache.get(key, make)
@@ -183,32 +168,12 @@ def test_an_empty_top_level_misses_every_ray(tmp_path, exe, rq_env):
     interchange.write(load_scene(empty_scene(tmp_path), resolution=(32, 18)), scene)
     for method in ("tokuyoshi2024", "reference"):
         out = tmp_path / method
-        p = subprocess.run(
-            [
-                exe,
-                "--scene",
-                str(scene),
-                "--method",
-                method,
-                "--out",
-                str(out),
-                "--frames",
-                "2",
-                "--spp",
-                "8",
-                "--traversal",
-                "ray-query",
-                "--validate",
-            ],
-            capture_output=True,
-            text=True,
-            env=rq_env,
+        record, frames = native_run(
+            exe, scene, method, out, env=rq_env, frames=2, spp=8, traversal="ray-query", validate=True
         )
-        assert p.returncode == 0, p.stderr
-        record = json.loads((out / "render.json").read_text())
         assert record["validation"]["errors"] == 0
         assert all(t["shadow_rays"] == 0 for t in record["timings"])
-        assert all(read_exr(out / f).rgb.max() == 0 for f in record["frame_files"])
+        assert all(f.rgb.max() == 0 for f in frames)
 
 
 def test_a_moving_box_beside_a_large_static_mesh(tmp_path, exe, rq_env):
@@ -221,53 +186,13 @@ def test_a_moving_box_beside_a_large_static_mesh(tmp_path, exe, rq_env):
     interchange.write(load_scene(triangle_scene(tmp_path, 2000, (48, 27), moving=True), resolution=(48, 27)), scene)
     got = {}
     for traversal in ("bvh-compute", "ray-query"):
-        out = tmp_path / traversal
-        p = subprocess.run(
-            [
-                exe,
-                "--scene",
-                str(scene),
-                "--method",
-                "tokuyoshi2024",
-                "--out",
-                str(out),
-                "--frames",
-                "5",
-                "--seed",
-                "2",
-                "--traversal",
-                traversal,
-            ],
-            capture_output=True,
-            text=True,
-            env=rq_env,
+        got[traversal] = native_run(
+            exe, scene, "tokuyoshi2024", tmp_path / traversal, env=rq_env, frames=5, seed=2, traversal=traversal
         )
-        assert p.returncode == 0, p.stderr
-        record = json.loads((out / "render.json").read_text())
-        got[traversal] = (record, [read_exr(out / f) for f in record["frame_files"]])
     assert_same_decisions(got["ray-query"], got["bvh-compute"], "moving box")
     # ... and with Embree's, which updates only the moving mesh's geometry each frame too.
-    out = tmp_path / "embree"
-    subprocess.run(
-        [
-            str(require("embree").binary()),
-            "--scene",
-            str(scene),
-            "--method",
-            "tokuyoshi2024",
-            "--out",
-            str(out),
-            "--frames",
-            "5",
-            "--seed",
-            "2",
-        ],
-        check=True,
-        capture_output=True,
-    )
-    record = json.loads((out / "render.json").read_text())
     assert_same_decisions(
-        (record, [read_exr(out / f) for f in record["frame_files"]]),
+        native_run(require("embree").binary(), scene, "tokuyoshi2024", tmp_path / "embree", frames=5, seed=2),
         got["bvh-compute"],
         "moving box, Embree",
         tie_share=0.005,
