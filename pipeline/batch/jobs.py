@@ -128,6 +128,7 @@ def expand(
         w, h = spec.resolution or info.resolution
         resolution = (w, h)
         methods = info.methods if spec.methods == "plan" else list(spec.methods)
+        methods = spec.methods_by_scene.get(info.name, methods)
         methods = [m for m in methods if m != "reference"]
         for backend, renderer, unusable in backends:
             version = renderer.version() if renderer is not None and unusable is None else None

@@ -65,7 +65,10 @@ def flip_jobs(spec, jobs) -> Callable:
     the lowest seed's, on the cross-reference backend (every backend when it is not in the run).
     HDR-FLIP tone-maps at every exposure the reference's range asks for (up to ~25): ~1.5 s a
     320x180 image, ~1500x RMSPE, which on every job was most of the default batch's time. FLIP
-    is the figure of what a person sees; the statistical claims rest on RMSPE and the bias."""
+    is the figure of what a person sees; the statistical claims rest on RMSPE and the bias.
+    A spec with `flip = false` scores none (a 1920x1080 image costs ~50 s)."""
+    if not spec.flip:
+        return lambda p: False
     backends = {p.job.backend for p in jobs}
     scored = flip_backends(spec.cross_reference, backends)
     lowest = {b: min(spec.seeds_for(b)) for b in backends}

@@ -8,7 +8,9 @@ methods = [...] (an extra product for those methods only), [seeds_by_backend] na
 (that backend's seeds in place of `seeds`), [sequential] seeds = [ints] plus optional
 backends = [...] (a second stage: those seeds for the verdict groups the first stage left
 undecided; pipeline/batch/sequential.py), cross_reference = backend name (whose reference
-every other backend's images are compared with; default "embree").
+every other backend's images are compared with; default "embree"), [methods_by_scene]
+scene = [ids] (that scene's methods in place of `methods`), flip (false: no HDR-FLIP scored or
+mapped, ~50 s a 1920x1080 image; default true).
 """
 
 from __future__ import annotations
@@ -55,6 +57,8 @@ class Spec:
     sweeps: list[Sweep] = field(default_factory=list)
     cross_reference: str = "embree"  # the backend whose reference the others are held to
     seeds_by_backend: dict[str, list[int]] = field(default_factory=dict)
+    methods_by_scene: dict[str, list[str]] = field(default_factory=dict)  # scene id -> its methods
+    flip: bool = True  # false: no HDR-FLIP (run.flip_jobs, the report's maps)
     sequential_seeds: list[int] = field(default_factory=list)  # empty: one stage
     sequential_backends: list[str] | None = None  # None: every backend
     source: str = "<default>"
@@ -130,6 +134,8 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
         "seeds_by_backend",
         "sequential",
         "cross_reference",
+        "methods_by_scene",
+        "flip",
     }
     unknown = set(raw) - known
     if unknown:
@@ -139,6 +145,22 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
         bad = [m for m in methods if m not in METHODS]
         if bad:
             raise SpecError(f"{source}: unknown methods {bad}; methods: {', '.join(METHODS)}")
+    by_scene = raw.get("methods_by_scene", {})
+    if not isinstance(by_scene, dict) or not all(
+        isinstance(v, list) and v and all(isinstance(m, str) for m in v) for v in by_scene.values()
+    ):
+        raise SpecError(f"{source}: methods_by_scene: expected scene = [methods] (non-empty lists of method ids)")
+    bad = sorted({m for v in by_scene.values() for m in v if m not in METHODS})
+    if bad:
+        raise SpecError(f"{source}: methods_by_scene: unknown methods {bad}; methods: {', '.join(METHODS)}")
+    listed_scenes = raw.get("scenes", "all")
+    if isinstance(listed_scenes, list):
+        stray = sorted(set(by_scene) - {Path(n).stem for n in listed_scenes})
+        if stray:
+            raise SpecError(f"{source}: methods_by_scene: scenes {stray} are not among scenes")
+    flip = raw.get("flip", True)
+    if not isinstance(flip, bool):
+        raise SpecError(f"{source}: flip must be true or false")
     seeds = raw.get("seeds", [0])
     if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) for s in seeds):
         raise SpecError(f"{source}: seeds must be a non-empty list of integers")
@@ -195,11 +217,14 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
         sequential_seeds=list(stage_two),
         sequential_backends=sequential.get("backends"),
         cross_reference=cross_reference,
+        methods_by_scene={k: list(v) for k, v in by_scene.items()},
+        flip=flip,
         source=source,
         raw=raw,
     )
     try:  # fail on a bad parameter now, not in the middle of a batch
-        for m in methods if isinstance(methods, list) else METHODS:
+        listed = set(methods) if isinstance(methods, list) else set(METHODS)
+        for m in sorted(listed | {m for v in by_scene.values() for m in v}):
             spec.param_sets(m)
     except ParameterError as e:
         raise SpecError(f"{source}: {e}") from None

@@ -71,7 +71,7 @@ def build_scene(ctx, scene: str, row) -> dict:
     run_backends = sorted(ctx.jobs[ctx.jobs.scene == scene].backend.unique())
     # FLIP maps where the batch scored FLIP (the same images: cached), not on every backend
     cross = (ctx.run.get("spec") or {}).get("cross_reference", CROSS_REFERENCE_BACKEND)
-    mapped = flip_backends(cross, run_backends)
+    mapped = flip_backends(cross, run_backends) if (ctx.run.get("spec") or {}).get("flip", True) else set()
     for backend in run_backends:
         ref_row, methods = _shown_jobs(ctx, scene, backend)
         if ref_row is None:
