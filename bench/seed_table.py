@@ -12,6 +12,13 @@ metrics take about as long again, so 32 jobs x 8 frames run well over 10 minutes
 frames runs in about 4.
 
     .venv/bin/python bench/seed_table.py [--resolution 320x180] [--frames 6] [--seeds 4] [--spp 1024]
+
+With --spec (pipeline/batch/seed_scale_spec.toml: the seed's scale, 1920x1080, 8 seeds) it runs
+that spec instead and prints the table with seed intervals (pipeline/analysis/seed_table.py
+interval_table) into its own section of bench/README.md; --run N reads run N of the --out
+folder's store (e.g. one `visreuse run` made) instead of running:
+
+    .venv/bin/python bench/seed_table.py --spec pipeline/batch/seed_scale_spec.toml [--out DIR] [--run N]
 """
 
 from __future__ import annotations
@@ -26,11 +33,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from pipeline.analysis import seed_table as st  # noqa: E402
 from pipeline.batch.run import run_batch  # noqa: E402
-from pipeline.batch.spec import loads  # noqa: E402
+from core.exr import read_exr  # noqa: E402
+from pipeline.batch.spec import load, loads  # noqa: E402
 from pipeline.scaling.readme import replace_section  # noqa: E402
 from pipeline.store import Store  # noqa: E402
 from reports.context import DEFAULT_PARAMS, ReportContext  # noqa: E402
+from renderers.base import RenderResult  # noqa: E402
 from reports.sections.overview import summary_rows  # noqa: E402
+
+SCALE_SECTION = "Seed table at the seed's scale (bench/seed_table.py --spec)"
 
 SPEC = """
 name = "seed table"
@@ -51,9 +62,14 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=6)
     ap.add_argument("--seeds", type=int, default=4)
     ap.add_argument("--spp", type=int, default=1024)
-    ap.add_argument("--out", default="results/seed_table")
+    ap.add_argument("--out", default=None, help="results folder (default results/seed_table, with --spec results/seed_scale)")
+    ap.add_argument("--spec", default=None, help="a batch spec to run instead (the table with seed intervals)")
+    ap.add_argument("--run", type=int, default=None, help="with --spec: read this run of --out's store, do not run")
     ap.add_argument("--no-readme", action="store_true")
     args = ap.parse_args()
+    if args.spec:
+        return at_scale(args)
+    args.out = args.out or "results/seed_table"
     w, h = (int(v) for v in args.resolution.split("x"))
     scenes = [st.SHADOW_SCENE, *st.LEAK_SCENES]
     spec = loads(
@@ -111,6 +127,44 @@ def main() -> int:
             "Seed table (bench/seed_table.py)",
             "`.venv/bin/python bench/seed_table.py` (a batch run; its report shows the same table).\n\n"
             f"{table}\n\n{differs}",
+        )
+    return 0
+
+
+def at_scale(args) -> int:
+    """The spec's run (or run --run of its store) -> the interval table, printed and in bench/README.md."""
+    spec, out = load(args.spec), Path(args.out or "results/seed_scale")
+    run_id = args.run
+    if run_id is None:
+        summary = run_batch(spec, out / "visreuse.sqlite", out, progress=False)
+        if summary.counts["failed"]:
+            print(f"seed_table: {summary.counts['failed']} job(s) failed: {summary.problems}", file=sys.stderr)
+            return 1
+        run_id = summary.run_id
+    with Store(out / "visreuse.sqlite") as store:
+        wide = ReportContext.open(store, run_id, out / "report").wide
+    wide = wide[(wide.params == DEFAULT_PARAMS) & (wide.backend == "embree") & (wide.status == "ok")]
+    noise = {}
+    for ref in wide[wide.method == "reference"].itertuples():
+        frame = read_exr(RenderResult.load(ref.out).frames[-1])
+        noise[ref.scene] = st.reference_noise(frame.rgb, frame.var)
+    w, h = spec.resolution or ("scene", "resolution")
+    setting = (
+        f"Embree CPU, {platform.node()} {os.cpu_count()} cores, {w}x{h}, {spec.frames} frames (frame 0 left "
+        f"out), {len(spec.seeds)} seeds, reference {spec.reference_spp} spp"
+    )
+    table = st.interval_markdown(st.interval_table(wide, noise), setting)
+    notes = "; ".join(
+        f"{scene}'s reference: {100 * n:.1f}% rms relative noise a pixel, {100 * se:.3f}% SE of its mean"
+        for scene, (n, se) in sorted(noise.items())
+    )
+    print(table)
+    print()
+    print(notes)
+    if not args.no_readme:
+        replace_section(
+            SCALE_SECTION,
+            f"`.venv/bin/python bench/seed_table.py --spec {args.spec}` (run {run_id}).\n\n{table}\n\n{notes}.",
         )
     return 0
 

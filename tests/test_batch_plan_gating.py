@@ -71,3 +71,34 @@ def test_flip_is_scored_on_one_seed_a_group_on_the_cross_reference(tmp_path):
     assert methods.rmspe.notna().all()
     flipped = methods[methods.flip.notna()]
     assert list(zip(flipped.backend, flipped.seed)) == [("vulkan", 1)]
+
+
+def test_methods_by_scene_and_flip_off(tmp_path):
+    """[methods_by_scene] gives a scene its own methods (the others keep `methods`), and
+    `flip = false` scores no HDR-FLIP at all (~50 s a 1920x1080 image: the seed-scale spec);
+    a method or scene it does not know is a named spec error."""
+    text = (
+        SPEC.replace('backends = ["embree", "vulkan"]', 'backends = ["embree"]')
+        .replace('cross_reference = "vulkan"', "flip = false")
+        .replace('scenes = ["{scene}"]', 'scenes = ["{scene}", "hard_cases"]')
+        + '[methods_by_scene]\ncornell = ["wyman2021"]\n'
+    )
+    spec = spec_mod.loads(text.format(scene="cornell"))
+    assert spec.flip is False and spec.methods_by_scene == {"cornell": ["wyman2021"]}
+    summary = run_batch(spec, tmp_path / "s.sqlite", tmp_path / "out", progress=False)
+    assert summary.counts["ok"] == 4, summary
+    with Store(tmp_path / "s.sqlite") as st:
+        wide = st.metrics_wide(summary.run_id)
+    ran = sorted(zip(wide.scene, wide.method))
+    assert ran == [("cornell", "reference"), ("cornell", "wyman2021"), ("hard_cases", "reference"), ("hard_cases", "restir")]
+    assert "flip" not in wide.columns and wide[wide.method != "reference"].rmspe.notna().all()
+    assert spec_mod.loads("").flip is True
+    import pytest
+
+    for bad, named in (
+        ('flip = "no"', "flip"),
+        ('scenes = ["cornell"]\n[methods_by_scene]\ncornell = ["nope"]', "methods_by_scene: unknown methods"),
+        ('scenes = ["cornell"]\n[methods_by_scene]\nvpl_room = ["restir"]', "vpl_room"),
+    ):
+        with pytest.raises(spec_mod.SpecError, match=named):
+            spec_mod.loads(bad)

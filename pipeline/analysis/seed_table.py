@@ -22,6 +22,7 @@ SHADOW_SCENE = "petit_coin"
 LEAK_SCENES = ("vpl_room", "colour_leak")  # the seed's kind of scene first (VPLs), then direct light
 PREVIOUS, OURS = "wyman2021", "tokuyoshi2024"
 BITTERLI, COMBINED = "bitterli2020", "tokuyoshi2024+bitterli2020"
+RESTIR = "restir"  # unbiased: the darkening is paired with it seed by seed
 SEED = {
     "ms_previous": 7.85,
     "ms_ours": 7.86,
@@ -156,6 +157,7 @@ def fmt(value, kind: str) -> str:
         "ratio": f"{value:.3f}",
         "f2": f"{value:.2f}",
         "pp": f"{100 * value:+.1f} pp",
+        "spct": f"{100 * value:+.1f}%",
     }[kind]
 
 
@@ -163,4 +165,130 @@ def markdown(table: list[dict], our_setting: str) -> str:
     lines = [f"| quantity | seed ({SEED_SETTING}) | ours ({our_setting}) |", "|---|---|---|"]
     for r in table:
         lines.append(f"| {r['row']} | {fmt(r['seed'], r['kind'])} | {fmt(r['ours'], r['kind'])} |")
+    return "\n".join(lines)
+
+
+# The table with seed intervals (bench/seed_table.py --spec): one row a job (one seed) in, the
+# ratios and differences taken seed by seed (the methods of a pair share the seed's random
+# streams, so pairing takes out what they share), a 95 % t interval over the seeds.
+def reference_noise(rgb: np.ndarray, var: np.ndarray) -> tuple[float, float]:
+    """(rms relative noise of the reference's luminance per pixel, relative SE of its
+    whole-image mean), from the variance of the per-pixel mean in its var channels, over the
+    pixels RMSPE scores (pipeline/metrics/rmspe.py's eps). The channels of one sample are
+    counted as fully correlated (sd_Y = sum w_c sd_c): exact for white light, an upper bound
+    otherwise. A method's RMSPE against this reference reads sqrt(RMSPE^2 + noise^2): the two
+    are independent, so the cross term averages out over the pixels."""
+    from core.rec709 import luminance
+    from pipeline.metrics.rmspe import default_eps
+
+    rgb, var = np.asarray(rgb, np.float64), np.maximum(np.asarray(var, np.float64), 0.0)
+    y = luminance(rgb)
+    sd = (np.sqrt(var) * np.array([0.2126, 0.7152, 0.0722])).sum(-1)
+    lit = y > default_eps(y)
+    return float(np.sqrt(np.mean((sd[lit] / y[lit]) ** 2))), float(np.sqrt((sd**2).sum()) / y.sum())
+
+
+def _per_seed(wide: pd.DataFrame, scene: str, method: str, col: str) -> dict[int, float]:
+    hit = wide[(wide.scene == scene) & (wide.method == method)]
+    return {} if col not in hit else {int(s): float(v) for s, v in zip(hit.seed, hit[col]) if np.isfinite(v)}
+
+
+def _paired(a: dict[int, float], b: dict[int, float], fn) -> dict[int, float]:
+    return {s: fn(a[s], b[s]) for s in sorted(set(a) & set(b))}
+
+
+def _group_value(wide: pd.DataFrame, scene: str, method: str, col: str) -> float:
+    values = list(_per_seed(wide, scene, method, col).values())
+    return values[0] if values else float("nan")
+
+
+def _ci(values: dict[int, float], common_variance: float = 0.0):
+    from pipeline.analysis.significance import one_sample
+
+    d = one_sample(values)
+    return d.with_common_error(common_variance) if d is not None and common_variance else d
+
+
+def interval_table(wide: pd.DataFrame, noise: dict[str, tuple[float, float]]) -> list[dict]:
+    """[{"row", "seed", "ours", "kind"}] where ours is a significance.Difference (mean and its
+    interval over seeds) or, for kind "floor", (estimate, noise floor). `noise`: scene ->
+    reference_noise(...), whose pixel noise is taken out of the RMSPE ratio's second row and
+    whose mean SE is added to the luminance biases' intervals (one reference for every seed)."""
+    s, nan = SHADOW_SCENE, float("nan")
+    ms = {m: _per_seed(wide, s, m, "ms_frame") for m in (PREVIOUS, OURS)}
+    err = {m: _per_seed(wide, s, m, "rmspe") for m in (PREVIOUS, OURS)}
+    n_pix = noise.get(s, (0.0, 0.0))[0]
+    clean = {m: {k: float(np.sqrt(max(v * v - n_pix * n_pix, 0.0))) for k, v in e.items()} for m, e in err.items()}
+    ratio = lambda a, b: a / b  # noqa: E731
+    table: list[dict] = [
+        {"row": f"{s}: rays/shaded pixel {OURS}", "kind": "f2", "seed": 2.0,
+         "ours": _ci(_per_seed(wide, s, OURS, "rays_per_shaded_pixel"))},
+        {"row": f"{s}: time ratio {OURS} / {PREVIOUS}", "kind": "ratio",
+         "seed": SEED["ms_ours"] / SEED["ms_previous"], "ours": _ci(_paired(ms[OURS], ms[PREVIOUS], ratio))},
+        {"row": f"{s}: RMSPE {PREVIOUS}", "kind": "pct", "seed": SEED["rmspe_previous"], "ours": _ci(err[PREVIOUS])},
+        {"row": f"{s}: RMSPE {OURS}", "kind": "pct", "seed": SEED["rmspe_ours"], "ours": _ci(err[OURS])},
+        {"row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}", "kind": "ratio",
+         "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"], "ours": _ci(_paired(err[OURS], err[PREVIOUS], ratio))},
+        {"row": f"{s}: RMSPE ratio, the reference's noise ({100 * n_pix:.1f}% a pixel) taken out", "kind": "ratio",
+         "seed": nan, "ours": _ci(_paired(clean[OURS], clean[PREVIOUS], ratio))},
+    ]
+    for scene in LEAK_SCENES:
+        if hit(wide, scene, BITTERLI) and hit(wide, scene, COMBINED):
+            table += _leak_interval_rows(wide, scene, noise.get(scene, (0.0, 0.0))[1])
+    return table
+
+
+def _leak_interval_rows(wide: pd.DataFrame, scene: str, mean_se: float) -> list[dict]:
+    nan = float("nan")
+    err = {m: _per_seed(wide, scene, m, "rmspe") for m in (BITTERLI, COMBINED)}
+    bias = {m: _per_seed(wide, scene, m, "rel_mean_error") for m in (RESTIR, BITTERLI, COMBINED)}
+    over_restir = lambda a, b: (1 + a) / (1 + b) - 1  # noqa: E731  (same reference: it cancels)
+    rows = [
+        {"row": f"{scene}: RMSPE {BITTERLI} (darkening)", "kind": "pct", "seed": SEED["rmspe_bitterli"],
+         "ours": _ci(err[BITTERLI])},
+        {"row": f"{scene}: RMSPE {COMBINED} (darkening + colour leak)", "kind": "pct",
+         "seed": SEED["rmspe_combined"], "ours": _ci(err[COMBINED])},
+        {"row": f"{scene}: RMSPE added by colour leak ({COMBINED} - {BITTERLI})", "kind": "pp",
+         "seed": SEED["rmspe_combined"] - SEED["rmspe_bitterli"],
+         "ours": _ci(_paired(err[COMBINED], err[BITTERLI], lambda a, b: a - b))},
+    ]
+    for m in (RESTIR, BITTERLI, COMBINED):
+        if not bias[m]:
+            continue
+        rows.append({"row": f"{scene}: luminance bias {m} (against the reference)", "kind": "spct", "seed": nan,
+                     "ours": _ci(bias[m], mean_se**2)})
+        if m != RESTIR and bias[RESTIR]:
+            rows.append({"row": f"{scene}: darkening {m} (luminance over {RESTIR}'s, seed by seed)", "kind": "spct",
+                         "seed": nan, "ours": _ci(_paired(bias[m], bias[RESTIR], over_restir))})
+    for m in (BITTERLI, COMBINED):
+        rows.append({"row": f"{scene}: colour leak {m}", "kind": "spct", "seed": nan, "ours": _ci(_per_seed(wide, scene, m, "leak"))})
+        rows.append({"row": f"{scene}: colour bias {m}", "kind": "floor", "seed": nan,
+                     "ours": (_group_value(wide, scene, m, "bv.colour_bias"), _group_value(wide, scene, m, "bv.colour_bias_floor"))})
+    return rows
+
+
+def fmt_interval(value, kind: str) -> str:
+    """A Difference as 'mean [lo, hi]' in the kind's unit; a floor pair or a plain value as fmt."""
+    if value is None:
+        return "–"
+    if kind == "floor" or not hasattr(value, "interval"):
+        return fmt(value, kind)
+    lo, hi = value.interval()
+    if not np.isfinite(lo):
+        return fmt(value.mean, kind)
+    unit, digits = {"pct": (100, 1), "spct": (100, 1), "pp": (100, 1), "ratio": (1, 3), "f2": (1, 2)}[kind]
+    if kind in ("spct", "pp") and max(abs(lo), abs(hi)) < 0.01:
+        digits = 2
+    tail = {"pct": "%", "spct": "%", "pp": " pp"}.get(kind, "")
+    sign = "+" if kind in ("pp", "spct") else ""
+    return f"{value.mean * unit:{sign}.{digits}f}{tail} [{lo * unit:.{digits}f}, {hi * unit:.{digits}f}]"
+
+
+def interval_markdown(table: list[dict], our_setting: str) -> str:
+    lines = [
+        f"| quantity | seed ({SEED_SETTING}) | ours ({our_setting}; mean [95% t interval over seeds]) |",
+        "|---|---|---|",
+    ]
+    for r in table:
+        lines.append(f"| {r['row']} | {fmt(r['seed'], r['kind'])} | {fmt_interval(r['ours'], r['kind'])} |")
     return "\n".join(lines)
