@@ -2,19 +2,26 @@
 mode (balance, pairwise, 1/M) and schedule (spatial, fraction, age) at the 1080p-equivalent
 spatial radius (the default, scaled with the width: core/params.py), on colour_leak.
 
-Bias: tokuyoshi2024's whole-image luminance of the last frame over restir's (defaults, unbiased)
-for the same seed, less 1, mean over seeds with its 95% interval and the effect 80% power finds
-(the verdicts' statistics, pipeline/analysis/significance.py). RMSPE: against a 1024-spp
-reference, mean over seeds. Prints a markdown table.
+Bias: per seed, tokuyoshi2024's whole-image luminance averaged over the steady frames (1..N-1:
+frame 0 has no temporal history) over restir's (defaults, unbiased) for the same seed and
+frames, less 1. Seeds are the unit (independent); the frames of one seed are not (temporal reuse
+correlates them), so each seed gives one number, the mean over its frames, which still varies
+less than one frame's. Mean over seeds with its 95% interval and the effect the test finds with
+80% power (pipeline/analysis/significance.py). RMSPE: against a 1024-spp reference, mean over
+seeds and steady frames. With spatial_k = 1 `pairwise` is the balance heuristic over two
+candidates: its images are checked equal to balance's on the first two seeds, and then reused.
+Prints a markdown table.
 
-    OMP_WAIT_POLICY=passive .venv/bin/python bench/mis_question.py [--res 160x90] [--seeds 16]
+    OMP_WAIT_POLICY=passive .venv/bin/python bench/mis_question.py [--res 320x180] [--seeds 32] [--frames 6]
 """
 
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -34,52 +41,87 @@ SCHEDULES = {"spatial": {}, "fraction": {"rays": "fraction", "spatial_fraction":
 MIS = ("balance", "pairwise", "1/M")
 
 
+class Renders:
+    """Embree renders of one scene at one size; each job's steady frames, then its folder removed."""
+
+    def __init__(self, scene: str, res: tuple[int, int], frames: int):
+        self.scene, self.res, self.frames = str(resolve(scene)), res, frames
+        self.embree, self.root = get("embree"), Path(tempfile.mkdtemp(prefix="mis-question-"))
+        self.count = 0
+
+    def steady(self, method: str, seed: int, sets: dict, frames: int | None = None, spp: int = 64) -> list[np.ndarray]:
+        frames = frames or self.frames
+        self.count += 1
+        out = self.root / f"job-{self.count}"
+        job = Job(
+            scene=self.scene,
+            backend="embree",
+            method=method,
+            out=str(out),
+            params=sets,
+            seed=seed,
+            frames=frames,
+            spp=spp,
+            resolution=self.res,
+        )
+        files = self.embree.render(attach_interchange(job)).frames
+        images = [read_exr(f).rgb.astype(np.float64) for f in files]
+        shutil.rmtree(out, ignore_errors=True)
+        return images[1:] if len(images) > 1 else images
+
+
+def row(mis: str, name: str, d, err: float) -> str:
+    lo, hi = d.interval()
+    return (
+        f"| {mis} | {name} | {100 * d.mean:+.3f}% | [{100 * lo:+.3f}, {100 * hi:+.3f}] | "
+        f"±{100 * d.mde():.3f}% | {100 * err:.1f}% |"
+    )
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--scene", default="colour_leak")
-    ap.add_argument("--res", default="160x90")
-    ap.add_argument("--seeds", type=int, default=16)
+    ap.add_argument("--res", default="320x180")
+    ap.add_argument("--seeds", type=int, default=32)
     ap.add_argument("--frames", type=int, default=6)
     args = ap.parse_args()
     res = tuple(int(v) for v in args.res.split("x"))
-    embree, root = get("embree"), Path(tempfile.mkdtemp(prefix="mis-question-"))
-
-    def last(method, seed, sets, frames=args.frames, spp=64):
-        out = root / f"{method}-{seed}-{len(list(root.iterdir()))}"
-        job = attach_interchange(
-            Job(
-                scene=str(resolve(args.scene)),
-                backend="embree",
-                method=method,
-                out=str(out),
-                params=sets,
-                seed=seed,
-                frames=frames,
-                spp=spp,
-                resolution=res,
-            )
-        )
-        return read_exr(embree.render(job).frames[-1]).rgb.astype(np.float64)
-
-    ref = last("reference", 1000, {}, frames=1, spp=1024)
+    renders, start = Renders(args.scene, res, args.frames), time.monotonic()
+    ref = renders.steady("reference", 1000, {}, frames=1, spp=1024)[0]
     seeds = range(args.seeds)
-    base = {s: luminance(last("restir", s, {})).sum() for s in seeds}
-    print(f"{args.scene} at {res[0]}x{res[1]}, {args.frames} frames, {args.seeds} seeds (Embree)\n")
+
+    def mean_luminance(images):
+        return float(np.mean([luminance(img).sum() for img in images]))
+
+    base = {s: mean_luminance(renders.steady("restir", s, {})) for s in seeds}
+    print(f"{args.scene} at {res[0]}x{res[1]}, {args.frames} frames (1..{args.frames - 1} scored), {args.seeds} seeds (Embree)\n")
     print("| MIS | schedule | tokuyoshi2024 - restir (luminance) | 95% CI | detectable (80%) | RMSPE |")
     print("|---|---|---|---|---|---|")
+    done: dict[tuple[str, str], tuple] = {}
     for mis in MIS:
         for name, sched in SCHEDULES.items():
             sets = {"mis": mis, **sched}
-            images = {s: last("tokuyoshi2024", s, sets) for s in seeds}
-            d = one_sample({s: luminance(img).sum() / base[s] - 1 for s, img in images.items()})
-            lo, hi = d.interval()
-            err = np.mean([rmspe(img, ref) for img in images.values()])
-            print(
-                f"| {mis} | {name} | {100 * d.mean:+.2f}% | [{100 * lo:+.2f}, {100 * hi:+.2f}] | "
-                f"±{100 * d.mde():.2f}% | {100 * err:.1f}% |",
-                flush=True,
-            )
+            if mis == "pairwise" and _same_as_balance(renders, sets, {"mis": "balance", **sched}):
+                d, err = done[("balance", name)]
+            else:
+                ratio, errs = {}, []
+                for s in seeds:
+                    images = renders.steady("tokuyoshi2024", s, sets)
+                    ratio[s] = mean_luminance(images) / base[s] - 1
+                    errs += [rmspe(img, ref) for img in images]
+                d, err = one_sample(ratio), float(np.mean(errs))
+            done[(mis, name)] = (d, err)
+            print(row(mis, name, d, err), flush=True)
+    print(f"\n{renders.count} renders, {time.monotonic() - start:.0f} s wall")
     return 0
+
+
+def _same_as_balance(renders: Renders, sets: dict, balance: dict) -> bool:
+    """pairwise with spatial_k = 1 is balance over two candidates: the same pixels, seed 0 and 1."""
+    return all(
+        all(np.array_equal(a, b) for a, b in zip(renders.steady("tokuyoshi2024", s, sets), renders.steady("tokuyoshi2024", s, balance)))
+        for s in (0, 1)
+    )
 
 
 if __name__ == "__main__":

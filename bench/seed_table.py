@@ -131,6 +131,13 @@ def main() -> int:
     return 0
 
 
+def trimmed(out: str, reference) -> float:
+    """The job's trimmed RMSPE (seed_table.trimmed_rmspe), mean over its steady frames as RMSPE is."""
+    frames = RenderResult.load(out).frames
+    frames = frames[1:] if len(frames) > 1 else frames
+    return sum(st.trimmed_rmspe(read_exr(f).rgb, reference) for f in frames) / len(frames)
+
+
 def at_scale(args) -> int:
     """The spec's run (or run --run of its store) -> the interval table, printed and in bench/README.md."""
     spec, out = load(args.spec), Path(args.out or "results/seed_scale")
@@ -144,10 +151,13 @@ def at_scale(args) -> int:
     with Store(out / "visreuse.sqlite") as store:
         wide = ReportContext.open(store, run_id, out / "report").wide
     wide = wide[(wide.params == DEFAULT_PARAMS) & (wide.backend == "embree") & (wide.status == "ok")]
-    noise = {}
+    noise, refs = {}, {}
     for ref in wide[wide.method == "reference"].itertuples():
         frame = read_exr(RenderResult.load(ref.out).frames[-1])
-        noise[ref.scene] = st.reference_noise(frame.rgb, frame.var)
+        noise[ref.scene], refs[ref.scene] = st.reference_noise(frame.rgb, frame.var), frame.rgb
+    wide = wide.copy()
+    shadow = (wide.scene == st.SHADOW_SCENE) & wide.method.isin([st.PREVIOUS, st.OURS])
+    wide.loc[shadow, "rmspe.trimmed"] = [trimmed(out, refs[st.SHADOW_SCENE]) for out in wide[shadow].out]
     w, h = spec.resolution or ("scene", "resolution")
     setting = (
         f"Embree CPU, {platform.node()} {os.cpu_count()} cores, {w}x{h}, {spec.frames} frames (frame 0 left "
@@ -158,13 +168,26 @@ def at_scale(args) -> int:
         f"{scene}'s reference: {100 * n:.1f}% rms relative noise a pixel, {100 * se:.3f}% SE of its mean"
         for scene, (n, se) in sorted(noise.items())
     )
+    notes += (
+        ". Each figure is the mean over the seeds with its 95% t interval; ratios and differences are "
+        "taken seed by seed (the two methods of a pair share the seed's random streams). RMSPE is "
+        "scored on the steady frames (frame 0, with no temporal history, left out). Against a "
+        "noisy reference a method's RMSPE reads sqrt(RMSPE^2 + n^2), n the reference's rms relative "
+        "noise a pixel (from its var channels): the row 'noise taken out' divides sqrt(RMSPE^2 - n^2) "
+        "seed by seed; the luminance biases against the reference carry its mean's SE in their "
+        "interval, the darkening over restir's luminance does not need it (one reference for both). "
+        "'top 0.01% of pixels left out': RMSPE without the pixels of largest squared relative error "
+        "(seed_table.trimmed_rmspe). Colour leak: docs/spec.md's metric, '–' where the reference has "
+        "no pixel dark in one channel (vpl_room's white light); colour bias: its part of the bias "
+        "over the seeds that changes colour, with its noise floor (pipeline/metrics/colour_bias.py)."
+    )
     print(table)
     print()
     print(notes)
     if not args.no_readme:
         replace_section(
             SCALE_SECTION,
-            f"`.venv/bin/python bench/seed_table.py --spec {args.spec}` (run {run_id}).\n\n{table}\n\n{notes}.",
+            f"`.venv/bin/python bench/seed_table.py --spec {args.spec}` (run {run_id}).\n\n{table}\n\n{notes}",
         )
     return 0
 

@@ -188,6 +188,23 @@ def reference_noise(rgb: np.ndarray, var: np.ndarray) -> tuple[float, float]:
     return float(np.sqrt(np.mean((sd[lit] / y[lit]) ** 2))), float(np.sqrt((sd**2).sum()) / y.sum())
 
 
+TRIM = 1e-4  # the share of pixels (the largest squared relative errors) trimmed_rmspe leaves out
+
+
+def trimmed_rmspe(image: np.ndarray, reference: np.ndarray, share: float = TRIM) -> float:
+    """RMSPE without the `share` of scored pixels with the largest squared relative error: at
+    1920x1080 a few hundred fireflies (both methods of a pair draw them alike: the same seed's
+    streams) rule the plain RMSPE of a single frame and hide the difference the rest shows."""
+    from pipeline.metrics.rmspe import relative_error
+
+    from core.rec709 import luminance
+
+    rel = relative_error(luminance(image), luminance(reference))
+    sq = np.sort(rel[np.isfinite(rel)] ** 2)
+    keep = len(sq) - int(share * len(sq))
+    return float(np.sqrt(sq[:keep].mean())) if keep > 0 else float("nan")
+
+
 def _per_seed(wide: pd.DataFrame, scene: str, method: str, col: str) -> dict[int, float]:
     hit = wide[(wide.scene == scene) & (wide.method == method)]
     return {} if col not in hit else {int(s): float(v) for s, v in zip(hit.seed, hit[col]) if np.isfinite(v)}
@@ -232,6 +249,13 @@ def interval_table(wide: pd.DataFrame, noise: dict[str, tuple[float, float]]) ->
         {"row": f"{s}: RMSPE ratio, the reference's noise ({100 * n_pix:.1f}% a pixel) taken out", "kind": "ratio",
          "seed": nan, "ours": _ci(_paired(clean[OURS], clean[PREVIOUS], ratio))},
     ]
+    if "rmspe.trimmed" in wide:  # bench/seed_table.py adds it from the images
+        trim = {m: _per_seed(wide, s, m, "rmspe.trimmed") for m in (PREVIOUS, OURS)}
+        share = f"the top {100 * TRIM:.2g}% of pixels left out"
+        table += [
+            {"row": f"{s}: RMSPE {m}, {share}", "kind": "pct", "seed": nan, "ours": _ci(trim[m])} for m in (PREVIOUS, OURS)
+        ] + [{"row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}, {share}", "kind": "ratio",
+              "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"], "ours": _ci(_paired(trim[OURS], trim[PREVIOUS], ratio))}]
     for scene in LEAK_SCENES:
         if hit(wide, scene, BITTERLI) and hit(wide, scene, COMBINED):
             table += _leak_interval_rows(wide, scene, noise.get(scene, (0.0, 0.0))[1])
