@@ -47,9 +47,10 @@ class Renders:
     def __init__(self, scene: str, res: tuple[int, int], frames: int):
         self.scene, self.res, self.frames = str(resolve(scene)), res, frames
         self.embree, self.root = get("embree"), Path(tempfile.mkdtemp(prefix="mis-question-"))
-        self.count = 0
+        self.count, self.rays = 0, float("nan")
 
     def steady(self, method: str, seed: int, sets: dict, frames: int | None = None, spp: int = 64) -> list[np.ndarray]:
+        """The steady frames' images (frame 0 left out); the rays a pixel they traced in self.rays."""
         frames = frames or self.frames
         self.count += 1
         out = self.root / f"job-{self.count}"
@@ -64,17 +65,19 @@ class Renders:
             spp=spp,
             resolution=self.res,
         )
-        files = self.embree.render(attach_interchange(job)).frames
-        images = [read_exr(f).rgb.astype(np.float64) for f in files]
+        result = self.embree.render(attach_interchange(job))
+        images = [read_exr(f).rgb.astype(np.float64) for f in result.frames]
+        timings = result.record.get("timings", [])
+        self.rays = float(np.mean([t["rays_per_pixel"] for t in (timings[1:] if len(timings) > 1 else timings)]))
         shutil.rmtree(out, ignore_errors=True)
         return images[1:] if len(images) > 1 else images
 
 
-def row(mis: str, name: str, d, err: float) -> str:
+def row(mis: str, name: str, d, err: float, rays: float) -> str:
     lo, hi = d.interval()
     return (
         f"| {mis} | {name} | {100 * d.mean:+.3f}% | [{100 * lo:+.3f}, {100 * hi:+.3f}] | "
-        f"±{100 * d.mde():.3f}% | {100 * err:.1f}% |"
+        f"±{100 * d.mde():.3f}% | {100 * err:.1f}% | {rays:.2f} |"
     )
 
 
@@ -84,7 +87,11 @@ def main() -> int:
     ap.add_argument("--res", default="320x180")
     ap.add_argument("--seeds", type=int, default=32)
     ap.add_argument("--frames", type=int, default=6)
+    ap.add_argument("--mis", default=",".join(MIS), help="the MIS modes to run, comma-separated")
     args = ap.parse_args()
+    modes = [m for m in args.mis.split(",") if m]
+    if not modes or any(m not in MIS for m in modes):
+        ap.error(f"--mis {args.mis}: expected some of {', '.join(MIS)}")
     res = tuple(int(v) for v in args.res.split("x"))
     renders, start = Renders(args.scene, res, args.frames), time.monotonic()
     ref = renders.steady("reference", 1000, {}, frames=1, spp=1024)[0]
@@ -95,23 +102,25 @@ def main() -> int:
 
     base = {s: mean_luminance(renders.steady("restir", s, {})) for s in seeds}
     print(f"{args.scene} at {res[0]}x{res[1]}, {args.frames} frames (1..{args.frames - 1} scored), {args.seeds} seeds (Embree)\n")
-    print("| MIS | schedule | tokuyoshi2024 - restir (luminance) | 95% CI | detectable (80%) | RMSPE |")
-    print("|---|---|---|---|---|---|")
+    print("| MIS | schedule | tokuyoshi2024 - restir (luminance) | 95% CI | detectable (80%) | RMSPE | rays/pixel |")
+    print("|---|---|---|---|---|---|---|")
     done: dict[tuple[str, str], tuple] = {}
-    for mis in MIS:
+    for mis in modes:
         for name, sched in SCHEDULES.items():
             sets = {"mis": mis, **sched}
-            if mis == "pairwise" and _same_as_balance(renders, sets, {"mis": "balance", **sched}):
-                d, err = done[("balance", name)]
+            reuse = mis == "pairwise" and ("balance", name) in done
+            if reuse and _same_as_balance(renders, sets, {"mis": "balance", **sched}):
+                d, err, rays = done[("balance", name)]
             else:
-                ratio, errs = {}, []
+                ratio, errs, rays_seen = {}, [], []
                 for s in seeds:
                     images = renders.steady("tokuyoshi2024", s, sets)
                     ratio[s] = mean_luminance(images) / base[s] - 1
                     errs += [rmspe(img, ref) for img in images]
-                d, err = one_sample(ratio), float(np.mean(errs))
-            done[(mis, name)] = (d, err)
-            print(row(mis, name, d, err), flush=True)
+                    rays_seen.append(renders.rays)
+                d, err, rays = one_sample(ratio), float(np.mean(errs)), float(np.mean(rays_seen))
+            done[(mis, name)] = (d, err, rays)
+            print(row(mis, name, d, err, rays), flush=True)
     print(f"\n{renders.count} renders, {time.monotonic() - start:.0f} s wall")
     return 0
 
