@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from pipeline.analysis import pareto, seed_table
 
@@ -100,3 +101,47 @@ def test_seed_table_ratios():
     assert first_leak.startswith("vpl_room") and sum("added by colour leak" in r for r in rows_of) == 2
     only_vpl = pd.concat([rows[rows.scene == "petit_coin"], vpl])
     assert seed_table.needed(set(zip(only_vpl.scene, only_vpl.method)))
+
+
+def test_seed_table_intervals_pair_by_seed():
+    """interval_table (bench/seed_table.py --spec): ratios and differences seed by seed, a t
+    interval over the seeds, the reference's noise out of the RMSPE ratio, and the darkening
+    over restir's luminance. Seed s: wyman 1.0 + 0.1 s, tokuyoshi 0.8 x that (ratio exactly 0.8
+    each seed, so its interval has zero width whatever the spread of the RMSPEs)."""
+    recs = []
+    for s in range(4):
+        e = 1.0 + 0.1 * s
+        recs += [
+            ("petit_coin", "wyman2021", s, e, 10.0 + s, 0.0),
+            ("petit_coin", "tokuyoshi2024", s, 0.8 * e, 10.0 + s, 0.0),
+            ("vpl_room", "restir", s, 0.5, 5.0, 0.001 * s),
+            ("vpl_room", "bitterli2020", s, 0.46, 5.0, 0.001 * s - 0.004),
+            ("vpl_room", "tokuyoshi2024+bitterli2020", s, 0.45, 5.0, 0.001 * s - 0.004),
+        ]
+    wide = pd.DataFrame(recs, columns=["scene", "method", "seed", "rmspe", "ms_frame", "rel_mean_error"])
+    table = {r["row"]: r for r in seed_table.interval_table(wide, {"petit_coin": (0.5, 0.0), "vpl_room": (0.1, 0.001)})}
+    ratio = table["petit_coin: RMSPE ratio tokuyoshi2024 / wyman2021"]["ours"]
+    assert math.isclose(ratio.mean, 0.8) and ratio.interval()[1] - ratio.interval()[0] < 1e-12
+    clean = next(r["ours"] for k, r in table.items() if "noise (50.0% a pixel) taken out" in k)
+    want = np.mean([np.sqrt((0.8 * e) ** 2 - 0.25) / np.sqrt(e**2 - 0.25) for e in (1.0, 1.1, 1.2, 1.3)])
+    assert math.isclose(clean.mean, want) and clean.mean < 0.8  # the noise floor pulls ratios to 1
+    assert math.isclose(table["petit_coin: time ratio tokuyoshi2024 / wyman2021"]["ours"].mean, 1.0)
+    dark = table["vpl_room: darkening bitterli2020 (luminance over restir's, seed by seed)"]["ours"]
+    want = np.mean([(1 + 0.001 * s - 0.004) / (1 + 0.001 * s) - 1 for s in range(4)])
+    assert math.isclose(dark.mean, want, rel_tol=1e-9) and dark.stderr < 1e-5  # restir's spread (SE 6e-4) cancels
+    against_ref = table["vpl_room: luminance bias bitterli2020 (against the reference)"]["ours"]
+    assert against_ref.stderr > 0.001  # the reference's mean SE (0.1%) is in its interval
+    added = table["vpl_room: RMSPE added by colour leak (tokuyoshi2024+bitterli2020 - bitterli2020)"]["ours"]
+    assert math.isclose(added.mean, -0.01) and "-1.0 pp" in seed_table.fmt_interval(added, "pp")
+
+
+def test_trimmed_rmspe_and_reference_noise():
+    """trimmed_rmspe leaves out the given share of worst pixels (one firefly in 10^4 here);
+    reference_noise reads the var channels (variance of the pixel mean) as rms relative noise."""
+    ref = np.ones((100, 100, 3))
+    img = ref * 1.1
+    img[0, 0] = 1000.0  # a firefly
+    assert seed_table.trimmed_rmspe(img, ref) == pytest.approx(0.1)
+    assert seed_table.trimmed_rmspe(img, ref, share=0.0) > 9.0
+    noise, mean_se = seed_table.reference_noise(ref, np.full(ref.shape, 0.04))
+    assert noise == pytest.approx(0.2) and mean_se == pytest.approx(0.2 / 100)
