@@ -12,11 +12,12 @@ from pipeline.console import progress
 from pipeline.store import Store
 
 from .context import ReportContext
-from .sections import overview, plots, preview, scene, seed_table, sweep, trends
+from .sections import findings, overview, plots, preview, scene, seed_table, sweep, trends
 
 HERE = Path(__file__).resolve().parent
 SECTIONS = {
     "overview": overview,
+    "findings": findings,
     "scenes": scene,
     "plots": plots,
     "sweep": sweep,
