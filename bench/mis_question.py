@@ -101,7 +101,9 @@ def main() -> int:
         return float(np.mean([luminance(img).sum() for img in images]))
 
     base = {s: mean_luminance(renders.steady("restir", s, {})) for s in seeds}
-    print(f"{args.scene} at {res[0]}x{res[1]}, {args.frames} frames (1..{args.frames - 1} scored), {args.seeds} seeds (Embree)\n")
+    print(
+        f"{args.scene} at {res[0]}x{res[1]}, {args.frames} frames (1..{args.frames - 1} scored), {args.seeds} seeds (Embree)\n"
+    )
     print("| MIS | schedule | tokuyoshi2024 - restir (luminance) | 95% CI | detectable (80%) | RMSPE | rays/pixel |")
     print("|---|---|---|---|---|---|---|")
     done: dict[tuple[str, str], tuple] = {}
@@ -128,7 +130,10 @@ def main() -> int:
 def _same_as_balance(renders: Renders, sets: dict, balance: dict) -> bool:
     """pairwise with spatial_k = 1 is balance over two candidates: the same pixels, seed 0 and 1."""
     return all(
-        all(np.array_equal(a, b) for a, b in zip(renders.steady("tokuyoshi2024", s, sets), renders.steady("tokuyoshi2024", s, balance)))
+        all(
+            np.array_equal(a, b)
+            for a, b in zip(renders.steady("tokuyoshi2024", s, sets), renders.steady("tokuyoshi2024", s, balance))
+        )
         for s in (0, 1)
     )
 

@@ -31,14 +31,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from core.exr import read_exr  # noqa: E402
 from pipeline.analysis import seed_table as st  # noqa: E402
 from pipeline.batch.run import run_batch  # noqa: E402
-from core.exr import read_exr  # noqa: E402
 from pipeline.batch.spec import load, loads  # noqa: E402
 from pipeline.scaling.readme import replace_section  # noqa: E402
 from pipeline.store import Store  # noqa: E402
-from reports.context import DEFAULT_PARAMS, ReportContext  # noqa: E402
 from renderers.base import RenderResult  # noqa: E402
+from reports.context import DEFAULT_PARAMS, ReportContext  # noqa: E402
 from reports.sections.overview import summary_rows  # noqa: E402
 
 SCALE_SECTION = "Seed table at the seed's scale (bench/seed_table.py --spec)"
@@ -62,7 +62,9 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=6)
     ap.add_argument("--seeds", type=int, default=4)
     ap.add_argument("--spp", type=int, default=1024)
-    ap.add_argument("--out", default=None, help="results folder (default results/seed_table, with --spec results/seed_scale)")
+    ap.add_argument(
+        "--out", default=None, help="results folder (default results/seed_table, with --spec results/seed_scale)"
+    )
     ap.add_argument("--spec", default=None, help="a batch spec to run instead (the table with seed intervals)")
     ap.add_argument("--run", type=int, default=None, help="with --spec: read this run of --out's store, do not run")
     ap.add_argument("--no-readme", action="store_true")

@@ -90,7 +90,12 @@ def test_methods_by_scene_and_flip_off(tmp_path):
     with Store(tmp_path / "s.sqlite") as st:
         wide = st.metrics_wide(summary.run_id)
     ran = sorted(zip(wide.scene, wide.method))
-    assert ran == [("cornell", "reference"), ("cornell", "wyman2021"), ("hard_cases", "reference"), ("hard_cases", "restir")]
+    assert ran == [
+        ("cornell", "reference"),
+        ("cornell", "wyman2021"),
+        ("hard_cases", "reference"),
+        ("hard_cases", "restir"),
+    ]
     assert "flip" not in wide.columns and wide[wide.method != "reference"].rmspe.notna().all()
     assert spec_mod.loads("").flip is True
     import pytest

@@ -195,9 +195,8 @@ def trimmed_rmspe(image: np.ndarray, reference: np.ndarray, share: float = TRIM)
     """RMSPE without the `share` of scored pixels with the largest squared relative error: at
     1920x1080 a few hundred fireflies (both methods of a pair draw them alike: the same seed's
     streams) rule the plain RMSPE of a single frame and hide the difference the rest shows."""
-    from pipeline.metrics.rmspe import relative_error
-
     from core.rec709 import luminance
+    from pipeline.metrics.rmspe import relative_error
 
     rel = relative_error(luminance(image), luminance(reference))
     sq = np.sort(rel[np.isfinite(rel)] ** 2)
@@ -238,24 +237,47 @@ def interval_table(wide: pd.DataFrame, noise: dict[str, tuple[float, float]]) ->
     clean = {m: {k: float(np.sqrt(max(v * v - n_pix * n_pix, 0.0))) for k, v in e.items()} for m, e in err.items()}
     ratio = lambda a, b: a / b  # noqa: E731
     table: list[dict] = [
-        {"row": f"{s}: rays/shaded pixel {OURS}", "kind": "f2", "seed": 2.0,
-         "ours": _ci(_per_seed(wide, s, OURS, "rays_per_shaded_pixel"))},
-        {"row": f"{s}: time ratio {OURS} / {PREVIOUS}", "kind": "ratio",
-         "seed": SEED["ms_ours"] / SEED["ms_previous"], "ours": _ci(_paired(ms[OURS], ms[PREVIOUS], ratio))},
+        {
+            "row": f"{s}: rays/shaded pixel {OURS}",
+            "kind": "f2",
+            "seed": 2.0,
+            "ours": _ci(_per_seed(wide, s, OURS, "rays_per_shaded_pixel")),
+        },
+        {
+            "row": f"{s}: time ratio {OURS} / {PREVIOUS}",
+            "kind": "ratio",
+            "seed": SEED["ms_ours"] / SEED["ms_previous"],
+            "ours": _ci(_paired(ms[OURS], ms[PREVIOUS], ratio)),
+        },
         {"row": f"{s}: RMSPE {PREVIOUS}", "kind": "pct", "seed": SEED["rmspe_previous"], "ours": _ci(err[PREVIOUS])},
         {"row": f"{s}: RMSPE {OURS}", "kind": "pct", "seed": SEED["rmspe_ours"], "ours": _ci(err[OURS])},
-        {"row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}", "kind": "ratio",
-         "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"], "ours": _ci(_paired(err[OURS], err[PREVIOUS], ratio))},
-        {"row": f"{s}: RMSPE ratio, the reference's noise ({100 * n_pix:.1f}% a pixel) taken out", "kind": "ratio",
-         "seed": nan, "ours": _ci(_paired(clean[OURS], clean[PREVIOUS], ratio))},
+        {
+            "row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}",
+            "kind": "ratio",
+            "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"],
+            "ours": _ci(_paired(err[OURS], err[PREVIOUS], ratio)),
+        },
+        {
+            "row": f"{s}: RMSPE ratio, the reference's noise ({100 * n_pix:.1f}% a pixel) taken out",
+            "kind": "ratio",
+            "seed": nan,
+            "ours": _ci(_paired(clean[OURS], clean[PREVIOUS], ratio)),
+        },
     ]
     if "rmspe.trimmed" in wide:  # bench/seed_table.py adds it from the images
         trim = {m: _per_seed(wide, s, m, "rmspe.trimmed") for m in (PREVIOUS, OURS)}
         share = f"the top {100 * TRIM:.2g}% of pixels left out"
         table += [
-            {"row": f"{s}: RMSPE {m}, {share}", "kind": "pct", "seed": nan, "ours": _ci(trim[m])} for m in (PREVIOUS, OURS)
-        ] + [{"row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}, {share}", "kind": "ratio",
-              "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"], "ours": _ci(_paired(trim[OURS], trim[PREVIOUS], ratio))}]
+            {"row": f"{s}: RMSPE {m}, {share}", "kind": "pct", "seed": nan, "ours": _ci(trim[m])}
+            for m in (PREVIOUS, OURS)
+        ] + [
+            {
+                "row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}, {share}",
+                "kind": "ratio",
+                "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"],
+                "ours": _ci(_paired(trim[OURS], trim[PREVIOUS], ratio)),
+            }
+        ]
     for scene in LEAK_SCENES:
         if hit(wide, scene, BITTERLI) and hit(wide, scene, COMBINED):
             table += _leak_interval_rows(wide, scene, noise.get(scene, (0.0, 0.0))[1])
@@ -268,26 +290,65 @@ def _leak_interval_rows(wide: pd.DataFrame, scene: str, mean_se: float) -> list[
     bias = {m: _per_seed(wide, scene, m, "rel_mean_error") for m in (RESTIR, BITTERLI, COMBINED)}
     over_restir = lambda a, b: (1 + a) / (1 + b) - 1  # noqa: E731  (same reference: it cancels)
     rows = [
-        {"row": f"{scene}: RMSPE {BITTERLI} (darkening)", "kind": "pct", "seed": SEED["rmspe_bitterli"],
-         "ours": _ci(err[BITTERLI])},
-        {"row": f"{scene}: RMSPE {COMBINED} (darkening + colour leak)", "kind": "pct",
-         "seed": SEED["rmspe_combined"], "ours": _ci(err[COMBINED])},
-        {"row": f"{scene}: RMSPE added by colour leak ({COMBINED} - {BITTERLI})", "kind": "pp",
-         "seed": SEED["rmspe_combined"] - SEED["rmspe_bitterli"],
-         "ours": _ci(_paired(err[COMBINED], err[BITTERLI], lambda a, b: a - b))},
+        {
+            "row": f"{scene}: RMSPE {BITTERLI} (darkening)",
+            "kind": "pct",
+            "seed": SEED["rmspe_bitterli"],
+            "ours": _ci(err[BITTERLI]),
+        },
+        {
+            "row": f"{scene}: RMSPE {COMBINED} (darkening + colour leak)",
+            "kind": "pct",
+            "seed": SEED["rmspe_combined"],
+            "ours": _ci(err[COMBINED]),
+        },
+        {
+            "row": f"{scene}: RMSPE added by colour leak ({COMBINED} - {BITTERLI})",
+            "kind": "pp",
+            "seed": SEED["rmspe_combined"] - SEED["rmspe_bitterli"],
+            "ours": _ci(_paired(err[COMBINED], err[BITTERLI], lambda a, b: a - b)),
+        },
     ]
     for m in (RESTIR, BITTERLI, COMBINED):
         if not bias[m]:
             continue
-        rows.append({"row": f"{scene}: luminance bias {m} (against the reference)", "kind": "spct", "seed": nan,
-                     "ours": _ci(bias[m], mean_se**2)})
+        rows.append(
+            {
+                "row": f"{scene}: luminance bias {m} (against the reference)",
+                "kind": "spct",
+                "seed": nan,
+                "ours": _ci(bias[m], mean_se**2),
+            }
+        )
         if m != RESTIR and bias[RESTIR]:
-            rows.append({"row": f"{scene}: darkening {m} (luminance over {RESTIR}'s, seed by seed)", "kind": "spct",
-                         "seed": nan, "ours": _ci(_paired(bias[m], bias[RESTIR], over_restir))})
+            rows.append(
+                {
+                    "row": f"{scene}: darkening {m} (luminance over {RESTIR}'s, seed by seed)",
+                    "kind": "spct",
+                    "seed": nan,
+                    "ours": _ci(_paired(bias[m], bias[RESTIR], over_restir)),
+                }
+            )
     for m in (BITTERLI, COMBINED):
-        rows.append({"row": f"{scene}: colour leak {m}", "kind": "spct", "seed": nan, "ours": _ci(_per_seed(wide, scene, m, "leak"))})
-        rows.append({"row": f"{scene}: colour bias {m}", "kind": "floor", "seed": nan,
-                     "ours": (_group_value(wide, scene, m, "bv.colour_bias"), _group_value(wide, scene, m, "bv.colour_bias_floor"))})
+        rows.append(
+            {
+                "row": f"{scene}: colour leak {m}",
+                "kind": "spct",
+                "seed": nan,
+                "ours": _ci(_per_seed(wide, scene, m, "leak")),
+            }
+        )
+        rows.append(
+            {
+                "row": f"{scene}: colour bias {m}",
+                "kind": "floor",
+                "seed": nan,
+                "ours": (
+                    _group_value(wide, scene, m, "bv.colour_bias"),
+                    _group_value(wide, scene, m, "bv.colour_bias_floor"),
+                ),
+            }
+        )
     return rows
 
 

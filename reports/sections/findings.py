@@ -19,15 +19,19 @@ SCENE, METHOD, BASELINE, BACKEND = "colour_leak", "tokuyoshi2024", "restir", "em
 MIS_QUESTION = (
     "tokuyoshi2024's luminance bias is a small-image effect: at the 1080p-equivalent spatial radius "
     "none is resolvable under any MIS mode (balance, pairwise, 1/M) or schedule (spatial, fraction, "
-    "age): bench/mis_question.py, colour_leak at 320x180, 32 seeds, every interval holds 0 and "
-    "±0.06-0.13% would have been detected with 80% power (docs/methods.md \"The MIS question\"). "
-    "The default (balance heuristic, spatial schedule) stays: 1/M's RMSPE is no lower."
+    "age): bench/mis_question.py, colour_leak (and petit_coin) at 320x180, 32 seeds, every interval holds 0 and "
+    '±0.05-0.13% would have been detected with 80% power (docs/methods.md "The MIS question"). '
+    "The default MIS mode (balance) stays: 1/M's RMSPE is no lower. The `fraction` schedule (a quarter "
+    "of the spatial rays) gives tokuyoshi2024 a lower RMSPE with fewer rays and no resolvable bias "
+    "(colour_leak 37.6% against 51.2%, petit_coin 52.9% against 60.3%)."
 )
 
 
 def _luminance_over_baseline(wide):
     """tokuyoshi2024's whole-image luminance over restir's, seed by seed (one reference: it cancels)."""
-    w = wide[(wide.status == "ok") & (wide.scene == SCENE) & (wide.backend == BACKEND) & (wide.params == DEFAULT_PARAMS)]
+    w = wide[
+        (wide.status == "ok") & (wide.scene == SCENE) & (wide.backend == BACKEND) & (wide.params == DEFAULT_PARAMS)
+    ]
     if "rel_mean_error" not in w:
         return None
     of = lambda m: dict(zip(w[w.method == m].seed, w[w.method == m].rel_mean_error))  # noqa: E731
@@ -42,7 +46,6 @@ def build(ctx) -> dict:
     if d is not None:
         run = (
             f"This run ({SCENE}, {BACKEND}, defaults): {METHOD}'s luminance over {BASELINE}'s "
-            f"{d.describe(suffix='%')}"
-            + (f", detectable at 80% power ±{100 * d.mde():.2f}%." if d.seeds >= 2 else ".")
+            f"{d.describe(suffix='%')}" + (f", detectable at 80% power ±{100 * d.mde():.2f}%." if d.seeds >= 2 else ".")
         )
     return {"entries": [{"title": "The MIS question", "text": MIS_QUESTION, "run": run}]}
