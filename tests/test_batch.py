@@ -114,6 +114,7 @@ def test_failing_job_does_not_stop_the_batch(tmp_path, wrapped_embree):
     with Store(tmp_path / "s.sqlite") as st:
         jobs = st.jobs(summary.run_id)
         failed = jobs[jobs.status == "failed"]
+        failed_keys = set(failed.key)
         assert len(jobs) == JOBS and set(failed.method) == {"bitterli2020"}
         assert failed.reason.str.contains("injected failure").all()
         wide = st.metrics_wide(summary.run_id)
@@ -129,10 +130,33 @@ def test_failing_job_does_not_stop_the_batch(tmp_path, wrapped_embree):
         assert methods["bv.bias"].notna().sum() == 2 * 4  # one per seed group
         t = st.timings(summary.run_id)
         assert set(t[t["pass"] == "initial"].job_key) >= set(methods.job_key)
+        assert st.phases(summary.run_id) == pytest.approx(summary.phases)
+    assert_phases_add_up(summary, rendered=t)
     # the rerun renders only what failed
     wrapped_embree()
     again = run_batch(s, tmp_path / "s.sqlite", tmp_path, progress=False)
     assert again.counts["cached"] == JOBS - 4 and again.counts["ok"] == JOBS
+    with Store(tmp_path / "s.sqlite") as st:
+        timings = st.timings(again.run_id)
+    assert_phases_add_up(again, rendered=timings[timings.job_key.isin(failed_keys)])
+
+
+def assert_phases_add_up(summary, rendered):
+    """Where the batch's time went (pipeline/batch/phases.py): the phases add up to its wall time,
+    the render split to the render phase, and `in the renderer` is the frame timings of the jobs
+    it rendered (`rendered`: their timings rows), not of those it reused."""
+    import json
+
+    from pipeline.batch.phases import ORDER, RENDER_SPLIT
+
+    phases = summary.phases
+    top = sum(phases.get(name, 0.0) for name in ORDER)
+    assert top == pytest.approx(phases["total"], rel=0.05, abs=0.5)  # what is outside a timer: bits
+    assert sum(phases[p] for p in RENDER_SPLIT) == pytest.approx(phases["render"], rel=1e-6)  # one worker
+    frames = rendered[rendered["pass"] == "total"]
+    assert phases["in the renderer"] == pytest.approx(frames.ms.sum() / 1000, rel=1e-6, abs=1e-9)
+    manifest = json.loads(summary.manifest.read_text())
+    assert manifest["phases"] == pytest.approx(phases)
 
 
 def test_crashing_worker_fails_its_job_only(tmp_path, wrapped_embree):

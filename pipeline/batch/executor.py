@@ -41,7 +41,8 @@ class Outcome:
     reason: str = ""
     record: dict = field(default_factory=dict)  # render.json
     cached: bool = False
-    seconds: float = 0.0
+    seconds: float = 0.0  # the worker's time on it: its share of the chunk's start-up, render, recording
+    recording_seconds: float = 0.0  # of which recording it (or verifying a reused one): job_files
 
 
 class Executor(Protocol):
@@ -102,6 +103,7 @@ def _installed(p: PlannedJob, result, staged: Path, start: float) -> Outcome:
     if isinstance(result, Exception):
         shutil.rmtree(staged, ignore_errors=True)
         return Outcome(p, "failed", reason=_failure(result), seconds=time.perf_counter() - start)
+    recording = time.perf_counter()
     try:
         record = result.record
         record["job"] = p.job.to_json()  # where it lives, not where it was rendered
@@ -111,7 +113,8 @@ def _installed(p: PlannedJob, result, staged: Path, start: float) -> Outcome:
     except Exception as e:  # noqa: BLE001 - a full disk, a missing frame: this job fails
         shutil.rmtree(staged, ignore_errors=True)
         return Outcome(p, "failed", reason=_failure(e), seconds=time.perf_counter() - start)
-    return Outcome(p, "ok", record=record, seconds=time.perf_counter() - start)
+    end = time.perf_counter()
+    return Outcome(p, "ok", record=record, seconds=end - start, recording_seconds=end - recording)
 
 
 def run_chunk(
@@ -131,8 +134,11 @@ def run_chunk(
 
     todo = []
     for p in chunk:
+        start = time.perf_counter()
         if job_files.verify(p.job.out, p.key) is None:
-            emit(Outcome(p, "ok", record=RenderResult.load(p.job.out).record, cached=True))
+            record = RenderResult.load(p.job.out).record
+            took = time.perf_counter() - start
+            emit(Outcome(p, "ok", record=record, cached=True, seconds=took, recording_seconds=took))
         else:
             todo.append(p)
     if not todo:

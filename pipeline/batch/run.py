@@ -17,6 +17,7 @@ from .evaluate import Evaluator, flip_backends
 from .executor import Executor, LocalExecutor
 from .jobs import expand
 from .lock import results_lock
+from .phases import Phases, render_seconds
 from .sequential import stage_two
 from .spec import Spec
 
@@ -32,6 +33,8 @@ class BatchSummary:
     # What the run could not write or score (the manifest, a job's metrics): a failed run even
     # when every job rendered; each is also among `problems` and in the store's problems.
     write_failures: list[str] = dataclasses.field(default_factory=list)
+    # Seconds a phase (pipeline/batch/phases.py): also in the manifest and the store.
+    phases: dict[str, float] = dataclasses.field(default_factory=dict)
 
 
 def run_folder(out_root: str | Path, run_id: int) -> Path:
@@ -72,100 +75,124 @@ def flip_jobs(spec, jobs) -> Callable:
     return lambda p: p.job.backend in scored and p.job.seed == lowest[p.job.backend]
 
 
+class _Recorder:
+    """What run_batch does with each outcome: the store at once, then the scoring (between chunks
+    where the executor says when it is idle), and the sums the phase split needs."""
+
+    def __init__(self, store, run_id: int, evaluator: Evaluator, phases: Phases, defer: bool):
+        self.store, self.run_id, self.evaluator, self.phases, self.defer = store, run_id, evaluator, phases, defer
+        self.counts = {"ok": 0, "failed": 0, "skipped": 0, "cached": 0}
+        self.outcomes: list = []
+        self.unscored: list = []
+        self.render_s = self.job_s = self.recording_s = 0.0  # the workers' sums (phases.finish)
+
+    def score_waiting(self, phase: str = "score (between chunks)") -> None:
+        with self.phases.timing(phase):
+            while self.unscored:
+                self.evaluator.add(self.unscored.pop(0))
+
+    def __call__(self, o) -> None:
+        p = o.planned
+        # Recorded the moment it finishes: a kill after this line loses nothing of it.
+        self.store.record_job(
+            self.run_id,
+            p.key,
+            scene=p.scene.name,
+            backend=p.job.backend,
+            method=p.job.method,
+            params=p.job.params,
+            seed=p.job.seed,
+            frames=p.job.frames,
+            status=o.status,
+            reason=o.reason,
+            out=p.job.out,
+            scene_hash=p.scene.scene_hash,
+            backend_version=p.backend_version,
+            cached=o.cached,
+        )
+        if o.status == "ok":
+            self.store.record_timings(self.run_id, p.key, o.record)
+            self.render_s += 0.0 if o.cached else render_seconds(o.record)
+        self.job_s += o.seconds
+        self.recording_s += o.recording_seconds
+        self.outcomes.append(o)
+        self.counts[o.status] += 1
+        self.counts["cached"] += int(o.cached)
+        if o.status == "failed":
+            log.warning(
+                "job failed: %s/%s/%s seed %s: %s", p.scene.name, p.job.backend, p.job.method, p.job.seed, o.reason
+            )
+        if self.defer:
+            self.unscored.append(o)
+        else:
+            self.evaluator.add(o)
+
+    def render(self, executor, jobs) -> None:
+        with self.phases.timing("render"):
+            for o in executor.map(jobs):
+                self(o)
+        self.score_waiting("score")
+
+
 def _run_locked(spec, store_path, out_root, workers, executor, progress, reports_root, expand_kwargs) -> BatchSummary:
-    jobs, problems = expand(spec, out_root, **expand_kwargs)
+    phases = Phases()
+    with phases.timing("plan"):
+        jobs, problems = expand(spec, out_root, **expand_kwargs)
     get_renderer = expand_kwargs.get("get_renderer")
     executor = executor or LocalExecutor(workers, get_renderer=get_renderer, progress=progress)
     versions: dict[str, str | None] = {}
     for p in jobs:
         versions.setdefault(p.job.backend, p.backend_version)
-    counts = {"ok": 0, "failed": 0, "skipped": 0, "cached": 0}
     with Store(store_path) as store:
-        run_id = store.start_run(
-            spec.raw | {"_source": spec.source},
-            versions,
-            provenance.package_versions(),
-            provenance.git_revision(),
-            platform.node(),
-        )
-        for info in {p.scene.name: p.scene for p in jobs}.values():
-            store.record_scene(run_id, info.name, info.path, info.scene_hash, info.animated, info.plan, info.plan_text)
-        evaluator = Evaluator(store, run_id, cross_reference=spec.cross_reference, flip_job=flip_jobs(spec, jobs))
-        outcomes: list = []
-        unscored: list = []
-
-        def score_waiting() -> None:
-            while unscored:
-                evaluator.add(unscored.pop(0))
-
-        # An executor that says when it is idle gets its outcomes scored then, not beside a render.
-        defer = hasattr(executor, "on_idle")
-        if defer:
-            executor.on_idle = score_waiting
-
-        def record(o):
-            p = o.planned
-            # Recorded the moment it finishes: a kill after this line loses nothing of it.
-            store.record_job(
-                run_id,
-                p.key,
-                scene=p.scene.name,
-                backend=p.job.backend,
-                method=p.job.method,
-                params=p.job.params,
-                seed=p.job.seed,
-                frames=p.job.frames,
-                status=o.status,
-                reason=o.reason,
-                out=p.job.out,
-                scene_hash=p.scene.scene_hash,
-                backend_version=p.backend_version,
-                cached=o.cached,
+        with phases.timing("plan"):
+            run_id = store.start_run(
+                spec.raw | {"_source": spec.source},
+                versions,
+                provenance.package_versions(),
+                provenance.git_revision(),
+                platform.node(),
             )
-            if o.status == "ok":
-                store.record_timings(run_id, p.key, o.record)
-            outcomes.append(o)
-            counts[o.status] += 1
-            counts["cached"] += int(o.cached)
-            if o.status == "failed":
-                log.warning(
-                    "job failed: %s/%s/%s seed %s: %s", p.scene.name, p.job.backend, p.job.method, p.job.seed, o.reason
+            for info in {p.scene.name: p.scene for p in jobs}.values():
+                store.record_scene(
+                    run_id, info.name, info.path, info.scene_hash, info.animated, info.plan, info.plan_text
                 )
-            if defer:
-                unscored.append(o)
-            else:
-                evaluator.add(o)
-
-        for o in executor.map(jobs):
-            record(o)
-        score_waiting()
+        evaluator = Evaluator(store, run_id, cross_reference=spec.cross_reference, flip_job=flip_jobs(spec, jobs))
+        # An executor that says when it is idle gets its outcomes scored then, not beside a render.
+        recorder = _Recorder(store, run_id, evaluator, phases, defer=hasattr(executor, "on_idle"))
+        if recorder.defer:
+            executor.on_idle = recorder.score_waiting
+        recorder.render(executor, jobs)
         if spec.sequential_seeds:  # a second stage for the verdicts the first left undecided
-            more = stage_two(
-                spec,
-                jobs,
-                store,
-                run_id,
-                lambda seeds: expand(
-                    dataclasses.replace(spec, seeds=seeds, seeds_by_backend={}), out_root, **expand_kwargs
-                )[0],
-            )
-            for o in executor.map(more):
-                record(o)
-            score_waiting()
-        evaluator.finish()
+            with phases.timing("stage two"):
+                more = stage_two(
+                    spec,
+                    jobs,
+                    store,
+                    run_id,
+                    lambda seeds: expand(
+                        dataclasses.replace(spec, seeds=seeds, seeds_by_backend={}), out_root, **expand_kwargs
+                    )[0],
+                )
+            recorder.render(executor, more)
+        with phases.timing("score"):
+            evaluator.finish()
         problems += evaluator.errors
         write_failures = list(evaluator.errors)
         for text in problems:
             store.record_problem(run_id, text)
+        timed = None
         try:  # a manifest that cannot be written is a problem of the run, not a lost batch
-            manifest = manifest_mod.write(
-                manifest_mod.build(run_id, spec, outcomes, versions), run_folder(reports_root or out_root, run_id)
-            )
+            with phases.timing("manifest"):
+                built = manifest_mod.build(run_id, spec, recorder.outcomes, versions)
+            timed = phases.finish(recorder.render_s, recorder.job_s, recorder.recording_s)
+            manifest = manifest_mod.write(built | {"phases": timed}, run_folder(reports_root or out_root, run_id))
             store.set_manifest(run_id, manifest)
         except Exception as e:
             manifest = None
             store.record_problem(run_id, f"manifest not written: {type(e).__name__}: {e}")
             problems.append(f"manifest not written: {type(e).__name__}: {e}")
             write_failures.append(problems[-1])
+        timed = timed or phases.finish(recorder.render_s, recorder.job_s, recorder.recording_s)
+        store.record_phases(run_id, timed)
         store.finish_run(run_id)
-    return BatchSummary(run_id, counts, problems, manifest, write_failures)
+    return BatchSummary(run_id, recorder.counts, problems, manifest, write_failures, timed)

@@ -6,6 +6,7 @@ import json
 import logging
 import sqlite3
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -151,11 +152,29 @@ def handle(args) -> int:
         c["skipped"],
         f", {len(summary.write_failures)} not written or not scored" if summary.write_failures else "",
     )
+    start = time.perf_counter()
     index = report_or_problem(args.store, summary.run_id, run_folder(args.out, summary.run_id), "run")
+    log_phases(args.store, summary, time.perf_counter() - start)
     if index is None:
         return 1
     print(json.dumps(summary_dict(summary, index), indent=1) if args.json else index)
     return 1 if c["failed"] or summary.write_failures or (args.strict and summary.problems) else 0
+
+
+def log_phases(store_path, summary, report_s: float) -> None:
+    """Where the run's wall time went, one line a phase (pipeline/batch/phases.py); the report's
+    time goes into the store beside the batch's phases."""
+    from pipeline.batch.phases import lines
+    from pipeline.store import Store
+
+    phases = summary.phases | {"report": report_s}
+    try:
+        with Store(store_path) as store:
+            store.record_phases(summary.run_id, {"report": report_s})
+    except sqlite3.Error as e:
+        log.warning("report time not recorded in %s: %s", store_path, e)
+    for line in lines(phases):
+        log.info("%s", line)
 
 
 def report_or_problem(store_path, run_id: int, folder, command: str):

@@ -21,6 +21,9 @@ MIGRATIONS: list[str] = [
     "CREATE TABLE regressions (run_id INTEGER NOT NULL REFERENCES runs(id), baseline_run_id INTEGER,"
     " job_key TEXT, scene TEXT, backend TEXT, method TEXT, params TEXT, seed INTEGER,"
     " kind TEXT NOT NULL, metric TEXT, before REAL, after REAL, message TEXT NOT NULL);",
+    # 6: where a run's wall time went, one row a phase (pipeline/batch/phases.py)
+    "CREATE TABLE run_phases (run_id INTEGER NOT NULL REFERENCES runs(id), phase TEXT NOT NULL,"
+    " seconds REAL, PRIMARY KEY (run_id, phase));",
 ]
 
 

@@ -201,6 +201,18 @@ class Store:
             "SELECT * FROM regressions WHERE run_id = ? ORDER BY kind, scene, backend, method, seed", (run_id,)
         )
 
+    def record_phases(self, run_id: int, seconds: dict[str, float]) -> None:
+        """Where the run's wall time went (pipeline/batch/phases.py); a phase given again replaces."""
+        with self.conn:
+            self.conn.executemany(
+                "INSERT OR REPLACE INTO run_phases VALUES (?, ?, ?)",
+                [(run_id, phase, _real(s)) for phase, s in seconds.items()],
+            )
+
+    def phases(self, run_id: int) -> dict[str, float]:
+        rows = self.conn.execute("SELECT phase, seconds FROM run_phases WHERE run_id = ? ORDER BY rowid", (run_id,))
+        return {phase: s for phase, s in rows}
+
     def record_problem(self, run_id: int, message: str) -> None:
         with self.conn:
             self.conn.execute("INSERT INTO problems VALUES (?, ?)", (run_id, message))
