@@ -5,13 +5,16 @@ every job's render.json frame timings) and overhead, per backend.
 
 --tree runs another checkout's pipeline (e.g. an export of the commit before a change) on the
 same spec, so before/after figures come from the same machine; with several trees the rounds
-interleave (A B A B ...). Prints one JSON line per run."""
+interleave (A B A B ...). Prints one JSON line per run, with the run's phase timings from its
+store (pipeline/batch/phases.py: plan, render and its split, score, stage two, manifest, report)
+where the tree records them."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import sqlite3
 import subprocess
 import sys
 import tempfile
@@ -32,6 +35,15 @@ def render_seconds(out: Path) -> dict:
         sums[key] = sums.get(key, 0.0) + sum(t["ms"]["total"] for t in record["timings"]) / 1000
         jobs[key] = jobs.get(key, 0) + 1
     return {"render_s": sums, "jobs": jobs}
+
+
+def phases(store: Path) -> dict:
+    """The run's phase timings (pipeline/batch/phases.py), where the tree records them."""
+    try:
+        with sqlite3.connect(store) as conn:
+            return dict(conn.execute("SELECT phase, seconds FROM run_phases ORDER BY rowid"))
+    except sqlite3.Error:  # a tree from before the phases
+        return {}
 
 
 def run_once(tree: Path, spec: Path) -> dict:
@@ -60,9 +72,11 @@ def run_once(tree: Path, spec: Path) -> dict:
             "load": os.getloadavg()[0],
             "summary": (p.stderr.strip().splitlines() or [""])[-1],
             **render_seconds(out),
+            "phases": phases(out / "s.sqlite"),
         }
         total = sum(row["render_s"].values())
         row["render_total_s"] = total
+        row["render_share"] = total / wall
         row["overhead_share"] = 1 - total / wall
         return row
 

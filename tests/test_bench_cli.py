@@ -80,4 +80,7 @@ def test_bench_batch_suite_outputs(tmp_path):
     assert row.jobs == 5 and row.repeats == 2 and row.failed == 0  # a reference, 2 methods x 2 seeds
     assert row.wall_s_lo <= row.wall_s <= row.wall_s_hi and row.render_s > 0
     assert 0 < row.overhead_share < 1 and row.jobs_per_minute > 0
-    assert "| jobs/minute |" in (tmp_path / "b" / "bench.md").read_text()
+    # the overhead's split: run_batch's phases besides the renders, none of them empty here
+    assert min(row.plan_s, row.recording_s, row.startup_s, row.score_s) > 0
+    md = (tmp_path / "b" / "bench.md").read_text()
+    assert "| jobs/minute |" in md and "| score s |" in md and "| renderer start-up and output s |" in md

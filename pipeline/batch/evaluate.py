@@ -14,7 +14,11 @@ empty, e.g. white light and coloured walls under VPLs).
 
 from __future__ import annotations
 
+import os
+import threading
+from collections import OrderedDict
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -42,13 +46,37 @@ def _frames(outcome: Outcome) -> list[np.ndarray]:
     return [f.rgb for f in _exrs(outcome)]
 
 
-def _against_cross_reference(o: Outcome, exrs: list | None, cross: Outcome) -> dict[str, float]:
+class _References:
+    """The frames of the last references (and cross-references) read, kept: every job of a
+    scene and backend is scored against the same ones, which were read again for each job.
+    Thread-safe (the scoring threads share it); a race reads a reference twice, never wrongly."""
+
+    def __init__(self, size: int = 12):
+        self.size, self._kept, self._lock = size, OrderedDict(), threading.Lock()
+
+    def exrs(self, outcome: Outcome) -> list:
+        key = outcome.planned.key
+        with self._lock:
+            if key in self._kept:
+                self._kept.move_to_end(key)
+                return self._kept[key]
+        exrs = _exrs(outcome)
+        with self._lock:
+            self._kept[key] = exrs
+            while len(self._kept) > self.size:
+                self._kept.popitem(last=False)
+        return exrs
+
+    def frames(self, outcome: Outcome) -> list[np.ndarray]:
+        return [f.rgb for f in self.exrs(outcome)]
+
+
+def _against_cross_reference(own: list, cross: list) -> dict[str, float]:
     """The last frame's whole-image mean against the cross-reference backend's reference, with a
     standard error from the images' variance (pipeline/analysis/image_difference.py): what
-    nightly's cross-backend check compares between backends, seed by seed."""
-    own = RenderResult.load(o.planned.job.out).frames
-    last = exrs[-1] if exrs else read_exr(own[-1])
-    x = read_exr(frame_of(RenderResult.load(cross.planned.job.out).frames, len(own) - 1))
+    nightly's cross-backend check compares between backends, seed by seed. own, cross: the
+    frames (core.exr.Frame) of the job and of the cross-reference."""
+    last, x = own[-1], frame_of(cross, len(own) - 1)
     d = mean_difference(last.rgb, x.rgb, last.var, x.var)
     return {"xref.rel_mean_error": d.mean, "xref.rel_mean_error_se": d.stderr, "xref.units": float(d.seeds)}
 
@@ -100,9 +128,22 @@ def steady(frames: list) -> list:
     return frames[1:] if len(frames) > 1 else frames
 
 
+Row = tuple[dict[str, float], "int | None"]  # metric values and their frame (None: the whole job)
+
+
 class Evaluator:
+    """Scores outcomes as they are added (add, add_many), seed groups at finish(). The scoring
+    of the jobs added together runs in `threads` threads (numpy, OpenImageIO and FLIP release
+    the GIL): run_batch adds them between chunks, when no render shares the cores. The values
+    do not depend on it: each job's are computed alone and written in the order added."""
+
     def __init__(
-        self, store, run_id: int, cross_reference: str = CROSS_REFERENCE_BACKEND, flip_job: Callable | None = None
+        self,
+        store,
+        run_id: int,
+        cross_reference: str = CROSS_REFERENCE_BACKEND,
+        flip_job: Callable | None = None,
+        threads: int | None = None,
     ):
         self.store, self.run_id = store, run_id
         self.cross_reference = cross_reference
@@ -112,6 +153,9 @@ class Evaluator:
         self.waiting: list[Outcome] = []  # method jobs whose reference is not done yet
         self.groups: dict[tuple, list[Outcome]] = {}
         self.errors: list[str] = []
+        self.read = _References()
+        self.threads = max(1, threads or os.cpu_count() or 1)
+        self._pool: ThreadPoolExecutor | None = None
 
     def _xkey(self, p):
         # Not the frame count: a static scene's reference has one frame, its methods several.
@@ -119,29 +163,34 @@ class Evaluator:
 
     def add(self, outcome: Outcome) -> None:
         """Take one finished job; score whatever has become scorable."""
-        if outcome.status != "ok":
-            return
-        p = outcome.planned
-        self.store.record_metrics(
-            self.run_id,
-            p.key,
-            {
-                k: v
-                for k, v in timing_summary(outcome.record).items()
-                if wants(p.scene, "rays_per_pixel" if _is_ray_count(k) else "time")
-            },
-        )
-        if p.is_reference:
-            self.references[p.key] = outcome
-            if p.job.backend == self.cross_reference:
-                self.cross[self._xkey(p)] = outcome
-        else:
-            self.groups.setdefault(p.group, []).append(outcome)
-        self.waiting.append(outcome)
+        self.add_many([outcome])
+
+    def add_many(self, outcomes: list[Outcome]) -> None:
+        """Take finished jobs; score whatever has become scorable, in threads."""
+        for outcome in outcomes:
+            if outcome.status != "ok":
+                continue
+            p = outcome.planned
+            self.store.record_metrics(
+                self.run_id,
+                p.key,
+                {
+                    k: v
+                    for k, v in timing_summary(outcome.record).items()
+                    if wants(p.scene, "rays_per_pixel" if _is_ray_count(k) else "time")
+                },
+            )
+            if p.is_reference:
+                self.references[p.key] = outcome
+                if p.job.backend == self.cross_reference:
+                    self.cross[self._xkey(p)] = outcome
+            else:
+                self.groups.setdefault(p.group, []).append(outcome)
+            self.waiting.append(outcome)
         self._drain()
 
     def _drain(self) -> None:
-        still = []
+        still, tasks = [], []
         for o in self.waiting:
             p = o.planned
             ref = self.references.get(p.reference_key) if not p.is_reference else o
@@ -149,25 +198,39 @@ class Evaluator:
             if ref is None:
                 still.append(o)
                 continue
-            self._guarded(p, self._score, o, ref, self.cross.get(self._xkey(p)) if xref_needed else None)
+            tasks.append((p, self._score, (o, ref, self.cross.get(self._xkey(p)) if xref_needed else None)))
         self.waiting = still
+        self._run(tasks)
 
-    def _guarded(self, p, fn, *args):
-        try:
-            fn(*args)
-        except Exception as e:  # a broken image fails its metrics, not the batch
-            msg = f"metrics of {p.scene.name}/{p.job.backend}/{p.job.method} seed {p.job.seed}: {type(e).__name__}: {e}"
-            self.errors.append(msg)
-            self.store.record_metrics(self.run_id, p.key, {"metrics_failed": 1.0})
+    def _run(self, tasks: list) -> None:
+        """Compute each (planned job, function, args) task's rows, in threads when there are
+        several, and write them in the tasks' order; a task that raises fails that job's metrics
+        (a broken image), not the batch."""
+        if len(tasks) > 1 and self.threads > 1:
+            self._pool = self._pool or ThreadPoolExecutor(self.threads, thread_name_prefix="score")
+            pending = [self._pool.submit(fn, *args) for _, fn, args in tasks]
+            results = (f.result for f in pending)
+        else:
+            results = (lambda fn=fn, args=args: fn(*args) for _, fn, args in tasks)
+        for (p, _, _), result in zip(tasks, results):
+            try:
+                rows = result()
+            except Exception as e:
+                msg = f"metrics of {p.scene.name}/{p.job.backend}/{p.job.method} seed {p.job.seed}: {type(e).__name__}: {e}"
+                self.errors.append(msg)
+                self.store.record_metrics(self.run_id, p.key, {"metrics_failed": 1.0})
+                continue
+            for values, frame in rows:
+                self.store.record_metrics(self.run_id, p.key, values, frame=frame)
 
-    def _score(self, o: Outcome, ref: Outcome, xref: Outcome | None) -> None:
+    def _score(self, o: Outcome, ref: Outcome, xref: Outcome | None) -> list[Row]:
         p = o.planned
-        ref_frames = _frames(ref)
+        rows: list[Row] = []
+        ref_frames = self.read.frames(ref)
         exrs = None if o is ref else _exrs(o)
         frames = ref_frames if exrs is None else [f.rgb for f in exrs]
         whole: dict[str, list[float]] = {}
-        if o is not ref:
-            assert exrs is not None
+        if exrs is not None:
             shaded = rays_per_shaded_pixel(o.record, [f.aux.get("M", np.zeros(1)) for f in exrs])
             if shaded is not None:
                 whole["rays_per_shaded_pixel"] = [shaded]
@@ -182,30 +245,33 @@ class Evaluator:
                     with_flip=f == len(frames) - 1 and wants(p.scene, "flip") and self.flip_job(p),
                     with_rmspe=wants(p.scene, "rmspe"),
                 )
-                self.store.record_metrics(self.run_id, p.key, values, frame=f)
+                rows.append((values, f))
                 if f >= 1 or len(frames) == 1:
                     for k, v in values.items():
                         whole.setdefault(k, []).append(v)
             if len(frames) >= 2 and p.scene.animated and wants(p.scene, "temporal_delay"):
                 td = temporal_delay(frames, ref_frames)
-                self.store.record_metrics(
-                    self.run_id,
-                    p.key,
-                    {
-                        "temporal_delay": td["delay"],
-                        "temporal_delay.subframe": td["delay_subframe"],
-                        **{f"temporal_delay.cost{lag}": c for lag, c in enumerate(td["cost"])},
-                    },
+                rows.append(
+                    (
+                        {
+                            "temporal_delay": td["delay"],
+                            "temporal_delay.subframe": td["delay_subframe"],
+                            **{f"temporal_delay.cost{lag}": c for lag, c in enumerate(td["cost"])},
+                        },
+                        None,
+                    )
                 )
         if xref is not None and xref is not o:
-            x = _frames(xref)
+            x = self.read.frames(xref)
             whole["xref.rmspe"] = [rmspe(a, frame_of(x, f)) for f, a in enumerate(frames)][
                 1 if len(frames) > 1 else 0 :
             ]
         cross = xref if xref is not None else (ref if p.job.backend == CROSS_REFERENCE_BACKEND else None)
         if cross is not None and cross is not o:
-            whole |= {k: [v] for k, v in _against_cross_reference(o, exrs, cross).items()}
-        self.store.record_metrics(self.run_id, p.key, {k: _finite_mean(v) for k, v in whole.items()})
+            own = exrs if exrs is not None else self.read.exrs(o)
+            whole |= {k: [v] for k, v in _against_cross_reference(own, self.read.exrs(cross)).items()}
+        rows.append(({k: _finite_mean(v) for k, v in whole.items()}, None))
+        return rows
 
     def finish(self) -> None:
         """Score what waited for a reference that never came (as failed metrics), then the seed groups."""
@@ -216,32 +282,32 @@ class Evaluator:
         for name, n in orphans.items():
             self.errors.append(f"{name}: {n} job(s) not scored: no reference (its reference job failed or was skipped)")
         self.waiting = []
-        from pipeline.console import progress
-
-        bar = progress(len(self.groups), "scoring seed groups", "group")
+        tasks = []
         for group in self.groups.values():
             p = min(group, key=lambda o: o.planned.job.seed).planned
             ref = self.references.get(p.reference_key)
             if ref is not None and wants(p.scene, "bias_variance"):
-                self._guarded(p, self._bias_variance, group, ref)
-            bar and bar.update()
-        bar and bar.close()
+                tasks.append((p, self._bias_variance, (group, ref)))
+        self._run(tasks)
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
 
-    def _bias_variance(self, group: list[Outcome], ref: Outcome) -> None:
+    def _bias_variance(self, group: list[Outcome], ref: Outcome) -> list[Row]:
         first = min(group, key=lambda o: o.planned.job.seed)
-        ref_frame = read_exr(RenderResult.load(ref.planned.job.out).frames[-1])  # rgb and its variance
+        ref_frame = self.read.exrs(ref)[-1]  # rgb and its variance
         ref_last = ref_frame.rgb
         if len(group) >= 2:  # across seeds, at the last (most converged) frame
-            samples, reference = [_frames(o)[-1] for o in group], ref_last
-            source = "seeds"
+            samples = [read_exr(RenderResult.load(o.planned.job.out).frames[-1]).rgb for o in group]
+            reference, source = ref_last, "seeds"
         elif not first.planned.scene.animated and first.planned.job.frames and first.planned.job.frames >= 3:
             samples, reference = steady(_frames(first)), ref_last  # frames of a static scene
             source = "frames"
         else:
-            return
+            return []
         bv = bias_variance(samples, reference)
         values = {f"bv.{k}": v for k, v in bv.items()} | {"bv.from_seeds": float(source == "seeds")}
         if source == "seeds" and wants(first.planned.scene, "colour_leak"):
             cb = colour_bias(samples, reference, ref_frame.var)
             values |= {"bv.colour_bias": cb["colour_bias"], "bv.colour_bias_floor": cb["noise_floor"]}
-        self.store.record_metrics(self.run_id, first.planned.key, values)
+        return [(values, None)]

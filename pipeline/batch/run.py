@@ -88,8 +88,8 @@ class _Recorder:
 
     def score_waiting(self, phase: str = "score (between chunks)") -> None:
         with self.phases.timing(phase):
-            while self.unscored:
-                self.evaluator.add(self.unscored.pop(0))
+            waiting, self.unscored = self.unscored, []
+            self.evaluator.add_many(waiting)
 
     def __call__(self, o) -> None:
         p = o.planned

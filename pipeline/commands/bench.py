@@ -85,7 +85,9 @@ def handle(args) -> int:
         for row in batch.run_batch_suite(args.batch_spec or batch.DEFAULT_SPEC, batch_backends, repeats):
             print(
                 f"     batch {row['backend']:>8} (repeat {row['repeat'] + 1}/{repeats}): {row['jobs']} jobs in "
-                f"{row['wall_s']:.1f} s, render {row['render_s']:.1f} s, overhead {row['overhead_share']:.0%}",
+                f"{row['wall_s']:.1f} s, render {row['render_s']:.1f} s, overhead {row['overhead_share']:.0%} "
+                f"(score {row['score_s']:.1f} s, job recording {row['recording_s']:.1f} s, renderer start-up and "
+                f"output {row['startup_s']:.1f} s, workers and store {row['workers_s']:.1f} s, plan {row['plan_s']:.1f} s)",
                 file=sys.stderr,
                 flush=True,
             )
@@ -119,7 +121,8 @@ def handle(args) -> int:
             "`visreuse bench --suite batch [--batch-spec FILE] [--repeats N] --readme` "
             "(pipeline/scaling/batch.py): each backend's part of the spec from an empty results "
             "folder, backends interleaved over the repeats; overhead share = 1 - render time "
-            "(sum of render.json frame timings) / run_batch wall time.\n\n" + md,
+            "(sum of render.json frame timings) / run_batch wall time, and the rest split into run_batch's "
+            "phases (pipeline/batch/phases.py).\n\n" + md,
         )
     elif args.readme:
         replace_section(

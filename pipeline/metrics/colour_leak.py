@@ -23,6 +23,7 @@ spec's is small for speed).
 from __future__ import annotations
 
 import hashlib
+import threading
 from collections import OrderedDict
 
 import numpy as np
@@ -60,16 +61,21 @@ def _ictcp(rgb: np.ndarray, scale: float) -> np.ndarray:
 # ICtCp (half of a colour-leak score's time) is kept for the last few references seen, keyed by
 # the pixels themselves.
 _REFERENCE_ICTCP: OrderedDict[tuple, np.ndarray] = OrderedDict()
+_LOCK = threading.Lock()
 
 
 def _reference_ictcp(reference: np.ndarray, scale: float) -> np.ndarray:
     ref = np.ascontiguousarray(reference, np.float64)
     key = (hashlib.blake2b(ref.tobytes(), digest_size=16).digest(), ref.shape, scale)
-    if key not in _REFERENCE_ICTCP:
-        _REFERENCE_ICTCP[key] = _ictcp(ref, scale)
+    with _LOCK:  # the batch scores in threads (pipeline/batch/evaluate.py)
+        if key in _REFERENCE_ICTCP:
+            return _REFERENCE_ICTCP[key]
+    ictcp = _ictcp(ref, scale)
+    with _LOCK:
+        _REFERENCE_ICTCP[key] = ictcp
         while len(_REFERENCE_ICTCP) > 8:
             _REFERENCE_ICTCP.popitem(last=False)
-    return _REFERENCE_ICTCP[key]
+    return ictcp
 
 
 def colour_leak(image: np.ndarray, reference: np.ndarray, dark_fraction: float = DARK_FRACTION) -> dict[str, float]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import threading
 from collections import OrderedDict
 
 import numpy as np
@@ -35,17 +36,23 @@ CACHE_BYTES = 256 << 20
 _maps: OrderedDict[bytes, tuple[np.ndarray, float]] = OrderedDict()
 
 
+_lock = threading.Lock()  # the batch scores in threads (pipeline/batch/evaluate.py)
+
+
 def flip_map(image: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, float]:
     ref, img = _prepare(reference), _prepare(image)
     key = hashlib.blake2b(ref.tobytes() + img.tobytes() + repr(ref.shape).encode(), digest_size=20).digest()
-    if key in _maps:
-        _maps.move_to_end(key)
-        return _maps[key]
+    with _lock:
+        if key in _maps:
+            _maps.move_to_end(key)
+            return _maps[key]
     error, mean, _ = flip_evaluator.evaluate(ref, img, "HDR", applyMagma=False)
-    _maps[key] = (np.asarray(error)[..., 0], float(mean))
-    while sum(m.nbytes for m, _ in _maps.values()) > CACHE_BYTES and len(_maps) > 1:
-        _maps.popitem(last=False)
-    return _maps[key]
+    entry = (np.asarray(error)[..., 0], float(mean))
+    with _lock:
+        _maps[key] = entry
+        while sum(m.nbytes for m, _ in _maps.values()) > CACHE_BYTES and len(_maps) > 1:
+            _maps.popitem(last=False)
+    return entry
 
 
 def flip(image: np.ndarray, reference: np.ndarray) -> float:

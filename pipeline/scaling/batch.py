@@ -1,9 +1,11 @@
 """The `batch` suite of `visreuse bench`: the batch runner's throughput per backend. Each
 backend's part of a batch spec (default: bench/batch_spec.toml, a fixed subset of the default
 batch) runs from an empty results folder, the backends interleaved over the repeats (A B A B ...).
-Per run: jobs a minute of wall time, and the overhead share 1 - render time / wall time, where
-render time is the sum of every job's frame timings (render.json) and wall time is run_batch's
-(planning, rendering, scoring and the manifest; not the HTML report)."""
+Per run: jobs a minute of wall time, the render share (render time / wall time) and the overhead
+share (1 - render share), where render time is the sum of every job's frame timings (render.json)
+and wall time is run_batch's (planning, rendering, scoring and the manifest; not the HTML
+report), and the rest split into run_batch's phases (pipeline/batch/phases.py): planning, job
+recording, renderer start-up and output, workers and store, scoring."""
 
 from __future__ import annotations
 
@@ -19,6 +21,16 @@ from core.provenance import ROOT
 from pipeline.analysis.timing import interleaved, median_interval
 
 DEFAULT_SPEC = ROOT / "bench" / "batch_spec.toml"
+# The overhead's parts (row column -> run_batch phase): what is left besides the renders.
+PHASE_COLUMNS = (
+    ("plan", "plan"),
+    ("recording", "job recording"),
+    ("startup", "renderer start-up and output"),
+    ("workers", "workers and store"),
+    ("score", "score"),
+    ("stage_two", "stage two"),
+    ("manifest", "manifest"),
+)
 
 
 def render_seconds(out: Path) -> float:
@@ -64,6 +76,7 @@ def run_batch_suite(
             "render_s": render,
             "jobs_per_minute": 60 * jobs / wall,
             "overhead_share": 1 - render / wall,
+            **{f"{column}_s": summary.phases.get(phase, 0.0) for column, phase in PHASE_COLUMNS},
         }
 
 
@@ -80,6 +93,8 @@ def aggregate(rows: list[dict]) -> list[dict]:
             row[name], row[f"{name}_lo"], row[f"{name}_hi"] = iv.median, iv.lo, iv.hi
             if name == "wall_s":
                 row["noisy"] = iv.noisy
+        for column, _ in PHASE_COLUMNS:
+            row[f"{column}_s"] = median_interval(g[f"{column}_s"] for g in group).median
         row.update(repeats=len(group), ms_frame=float("nan"))
         out.append(row)
     return out

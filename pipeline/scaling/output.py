@@ -75,6 +75,12 @@ TABLE = {
         ("render_s", "render s", ".1f"),
         ("jobs_per_minute", "jobs/minute", ".0f"),
         ("overhead_ci", "overhead share [95% interval]", "s"),
+        ("plan_s", "plan s", ".1f"),
+        ("recording_s", "job recording s", ".1f"),
+        ("startup_s", "renderer start-up and output s", ".1f"),
+        ("workers_s", "workers and store s", ".1f"),
+        ("score_s", "score s", ".1f"),
+        ("manifest_s", "manifest s", ".1f"),
     ],
 }
 

@@ -39,6 +39,10 @@ class Store:
         # WAL: readers (`visreuse serve`, a report) never wait for a batch that is writing, and
         # the batch never waits for them. The mode is stored in the file, so old stores convert.
         self.conn.execute("PRAGMA journal_mode = WAL")
+        # In WAL mode NORMAL loses no commit when the process is killed (only a power cut can
+        # roll back the last ones), and a commit costs ~0.1 ms instead of an fsync's ~1.5 ms:
+        # a batch commits ~10 times a job.
+        self.conn.execute("PRAGMA synchronous = NORMAL")
         self.conn.execute("PRAGMA foreign_keys = ON")
         self.version = migrate(self.conn)
 
