@@ -70,7 +70,7 @@ def run_once(tree: Path, spec: Path) -> dict:
             "rc": p.returncode,
             "wall_s": wall,
             "load": os.getloadavg()[0],
-            "summary": (p.stderr.strip().splitlines() or [""])[-1],
+            "summary": next((line for line in p.stderr.splitlines()[::-1] if " ok (" in line), ""),
             **render_seconds(out),
             "phases": phases(out / "s.sqlite"),
         }
