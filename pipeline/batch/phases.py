@@ -18,7 +18,9 @@ are indented in the printout:
   scoring are in render and score);
 - manifest: the reproducibility manifest;
 - report: the HTML report (only where `visreuse run` builds it: outside run_batch's total).
-The render share is in the renderer / total: what issue 13's overhead target counts.
+The render share is in the renderer / total: what issue 13's overhead target counts. With
+several workers (--jobs N) the workers' parts are summed over them, so they can exceed the render
+phase's wall time; workers and store is then 0.
 """
 
 from __future__ import annotations
