@@ -39,6 +39,10 @@ class Store:
         # WAL: readers (`visreuse serve`, a report) never wait for a batch that is writing, and
         # the batch never waits for them. The mode is stored in the file, so old stores convert.
         self.conn.execute("PRAGMA journal_mode = WAL")
+        # In WAL mode NORMAL loses no commit when the process is killed (only a power cut can
+        # roll back the last ones), and a commit costs ~0.1 ms instead of an fsync's ~1.5 ms:
+        # a batch commits ~10 times a job.
+        self.conn.execute("PRAGMA synchronous = NORMAL")
         self.conn.execute("PRAGMA foreign_keys = ON")
         self.version = migrate(self.conn)
 
@@ -200,6 +204,18 @@ class Store:
         return self.frame(
             "SELECT * FROM regressions WHERE run_id = ? ORDER BY kind, scene, backend, method, seed", (run_id,)
         )
+
+    def record_phases(self, run_id: int, seconds: dict[str, float]) -> None:
+        """Where the run's wall time went (pipeline/batch/phases.py); a phase given again replaces."""
+        with self.conn:
+            self.conn.executemany(
+                "INSERT OR REPLACE INTO run_phases VALUES (?, ?, ?)",
+                [(run_id, phase, _real(s)) for phase, s in seconds.items()],
+            )
+
+    def phases(self, run_id: int) -> dict[str, float]:
+        rows = self.conn.execute("SELECT phase, seconds FROM run_phases WHERE run_id = ? ORDER BY rowid", (run_id,))
+        return {phase: s for phase, s in rows}
 
     def record_problem(self, run_id: int, message: str) -> None:
         with self.conn:
