@@ -32,7 +32,7 @@ def test_the_run_s_own_figure_is_the_luminance_over_restir_seed_by_seed():
     assert "MIS" in entry["title"] and "1080p-equivalent" in entry["text"]
     d = findings._luminance_over_baseline(_wide(-0.01))
     assert math.isclose(d.mean, -0.01 + 1.5e-4, rel_tol=1e-9) and d.stderr < 1e-4 and d.seeds == 4
-    assert entry["run"].startswith("This run (colour_leak, embree, defaults)") and "-1.0%" in entry["run"]
+    assert entry["run"].startswith("This run (colour_leak, embree, defaults)") and "-0.99%" in entry["run"]
 
 
 def test_no_figure_without_the_pair():

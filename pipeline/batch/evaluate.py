@@ -17,8 +17,10 @@ from __future__ import annotations
 import os
 import threading
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor
+from functools import partial
+from typing import Any
 
 import numpy as np
 
@@ -52,7 +54,8 @@ class _References:
     Thread-safe (the scoring threads share it); a race reads a reference twice, never wrongly."""
 
     def __init__(self, size: int = 12):
-        self.size, self._kept, self._lock = size, OrderedDict(), threading.Lock()
+        self.size, self._lock = size, threading.Lock()
+        self._kept: OrderedDict[str, list] = OrderedDict()
 
     def exrs(self, outcome: Outcome) -> list:
         key = outcome.planned.key
@@ -206,12 +209,13 @@ class Evaluator:
         """Compute each (planned job, function, args) task's rows, in threads when there are
         several, and write them in the tasks' order; a task that raises fails that job's metrics
         (a broken image), not the batch."""
+        results: Iterable[Callable[[], Any]]
         if len(tasks) > 1 and self.threads > 1:
             self._pool = self._pool or ThreadPoolExecutor(self.threads, thread_name_prefix="score")
             pending = [self._pool.submit(fn, *args) for _, fn, args in tasks]
             results = (f.result for f in pending)
         else:
-            results = (lambda fn=fn, args=args: fn(*args) for _, fn, args in tasks)
+            results = (partial(fn, *args) for _, fn, args in tasks)
         for (p, _, _), result in zip(tasks, results):
             try:
                 rows = result()
