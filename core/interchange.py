@@ -201,9 +201,18 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
     }
     header["buffers"] = buf.table
     blob = b"".join(buf.chunks)
-    digest = hashlib.sha256(json.dumps(header, sort_keys=True).encode() + blob).hexdigest()
+    digest = hashlib.sha256(json.dumps(_content(header), sort_keys=True).encode() + blob).hexdigest()
     header["scene_hash"] = digest
     return header, blob
+
+
+def _content(header: dict) -> dict:
+    """What the scene hash covers: the header less where the scene was read from (its file and its
+    textures' files, whose texels are in the blob), so the same scene in another checkout or
+    folder has the same hash and its renders are reused there."""
+    kept = {k: v for k, v in header.items() if k != "source"}
+    kept["textures"] = [{k: v for k, v in t.items() if k != "path"} for t in header.get("textures", [])]
+    return kept
 
 
 def write(scene: Scene, folder: str | Path) -> dict:

@@ -33,3 +33,24 @@ def test_roundtrip_differences_sees_a_change(tmp_path):
     back = interchange.read(tmp_path)
     back.meshes[0].positions[0, 0] += 1.0
     assert roundtrip_differences(scene, back) == [f"{scene.meshes[0].path}.positions"]
+
+
+def test_the_scene_hash_is_the_content_not_where_it_was_read_from(tmp_path):
+    """The batch keys renders by the scene hash: the same scene in another checkout (a copy of
+    the bundled folder, textures and all) has the same hash, so its renders are reused there; a
+    changed scene does not."""
+    import shutil
+
+    copy = tmp_path / "elsewhere"
+    shutil.copytree(bundled()[0].parent, copy)
+    for name in ("shader_ball", "cornell"):
+        here, there = load_scene(bundled_path(name)), load_scene(copy / f"{name}.usda")
+        assert str(here.source) != str(there.source)
+        assert interchange.scene_hash(here) == interchange.scene_hash(there), name
+    moved = load_scene(copy / "cornell.usda")
+    moved.meshes[0].positions[0, 0] += 1e-3
+    assert interchange.scene_hash(moved) != interchange.scene_hash(load_scene(bundled_path("cornell")))
+
+
+def bundled_path(name: str):
+    return next(p for p in bundled() if p.stem == name)
