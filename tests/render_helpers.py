@@ -33,6 +33,10 @@ def flags(**options) -> list[str]:
     return argv
 
 
+# The job each backend's command-line contract test renders through `visreuse render`.
+CONTRACT_JOB = dict(method="tokuyoshi2024", frames=3, seed=4, resolution="64x48", set=["m_init=4", "spatial_k=2"])
+
+
 def native_run(exe, scene: Path, method: str, out: Path, *extra: str, env=None, **options) -> tuple[dict, list]:
     """One job through a native binary's own command line (`--scene DIR --method M --out DIR` and
     `options` as flags, then `extra`): (its render.json, its frames read back). A failing binary

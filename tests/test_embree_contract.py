@@ -8,7 +8,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from render_helpers import embree, flags, render
+from render_helpers import CONTRACT_JOB, embree, flags, render
 
 from core import interchange
 from core.exr import read_exr
@@ -19,18 +19,7 @@ from pipeline.usd_loader import load_scene
 
 def test_render_writes_frames_and_record(tmp_path, capsys):
     out = tmp_path / "o"
-    code = main(
-        ["render", "moving_occluder"]
-        + flags(
-            backend="embree",
-            method="tokuyoshi2024",
-            out=out,
-            frames=3,
-            seed=4,
-            resolution="64x48",
-            set=["m_init=4", "spatial_k=2"],
-        )
-    )
+    code = main(["render", "moving_occluder", *flags(backend="embree", out=out, **CONTRACT_JOB)])
     assert code == 0, capsys.readouterr().err
     record = json.loads((out / "render.json").read_text())
     assert record["frame_files"] == ["frame_0000.exr", "frame_0001.exr", "frame_0002.exr"]

@@ -14,7 +14,7 @@ import subprocess
 
 import numpy as np
 import pytest
-from render_helpers import embree, flags, native_run, require
+from render_helpers import CONTRACT_JOB, embree, flags, native_run, require
 from scipy import stats
 
 from core import interchange
@@ -61,18 +61,7 @@ def run(render_cache, scenes):
 
 def test_render_through_the_cli_writes_the_contract(tmp_path, capsys):
     out = tmp_path / "o"
-    code = main(
-        ["render", "moving_occluder"]
-        + flags(
-            backend="vulkan",
-            method="tokuyoshi2024",
-            out=out,
-            frames=3,
-            seed=4,
-            resolution="64x48",
-            set=["m_init=4", "spatial_k=2"],
-        )
-    )
+    code = main(["render", "moving_occluder", *flags(backend="vulkan", out=out, **CONTRACT_JOB)])
     assert code == 0, capsys.readouterr().err
     record = json.loads((out / "render.json").read_text())
     assert record["backend"] == "vulkan" and record["method"] == "tokuyoshi2024" and record["seed"] == 4

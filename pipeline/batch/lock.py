@@ -11,12 +11,14 @@ import json
 import os
 import platform
 import sys
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from datetime import UTC, datetime
 from pathlib import Path
 
 NAME = ".visreuse-run.lock"
+NO_DETAILS = "another run (no details)"
 
 
 class ResultsFolderBusy(RuntimeError):
@@ -30,10 +32,22 @@ def _holder(fd: int) -> str:
     except (OSError, ValueError):
         info = {}
     if not info:
-        return "another run (no details)"
+        return NO_DETAILS
     return f"pid {info.get('pid')} on {info.get('host')}, started {info.get('started')}" + (
         f" ({info['command']})" if info.get("command") else ""
     )
+
+
+def _holder_when_written(fd: int, tries: int = 20, pause: float = 0.05) -> str:
+    """The holder's details; a run that has just taken the lock writes them a moment later (the
+    lock comes first), so an empty file is read again for up to tries x pause seconds."""
+    holder = _holder(fd)
+    for _ in range(tries):
+        if holder != NO_DETAILS:
+            break
+        time.sleep(pause)
+        holder = _holder(fd)
+    return holder
 
 
 @contextmanager
@@ -48,7 +62,7 @@ def results_lock(out_root: str | Path, wait: bool = True, say=None) -> Iterator[
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            holder = _holder(fd)
+            holder = _holder_when_written(fd)
             if not wait:
                 raise ResultsFolderBusy(
                     f"results folder {out_root} is in use by {holder} "
