@@ -15,7 +15,6 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/../native_common/native_common.cmake)
 add_executable(visreuse-embree
   src/main.cpp
   src/tracer.cpp
-  src/shadow_rays.cpp
   src/gbuffer.cpp
   src/resampling.cpp
   src/frame_loop.cpp

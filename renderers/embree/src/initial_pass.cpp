@@ -3,14 +3,13 @@
 // the random numbers (one pcg4d block a candidate, a loop the compiler vectorizes), the light
 // picks, the targets p_hat grouped by emitter type (a branch that stays predicted instead of a
 // coin flip per candidate in a scene of mixed lights), then the streamed selection in candidate
-// order; a row's initial rays are traced together after its batches (ShadowRays). Every float is computed by the same expression in the same order as the scalar
+// order. Every float is computed by the same expression in the same order as the scalar
 // sampleInitial, so the images are bit-identical to it (tests/test_embree_fast_passes.py).
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include "candidate_targets.h"
 #include "passes.h"
@@ -92,26 +91,16 @@ void sampleInitialBatched(const GBuffer& G, const EmitterSet& emitters, const Em
   }
 }
 
-// The initial rays of a row, queued while its batches run and traced together after them.
-struct InitialRowRays {
-  ShadowRays rays;
-  std::vector<int> pixel, ray;   // per queued reservoir: its pixel index and ray
-  std::vector<LightContribution> contribution;
-};
-
-// Row y's pixels: initial RIS in batches of the row's valid pixels, then their initial rays.
+// The pixels [x0, x1) of row y: initial RIS in batches of the row's valid pixels.
 uint64_t initialRow(const PassContext& ctx, const EmitterTable& table, int y, InitialCandidates& c,
-                    InitialRowRays& rowRays, std::vector<Reservoir>& canonical) {
+                    std::vector<Reservoir>& canonical) {
   const GBuffer& G = ctx.cur.gbuffer;
   const InitialSamplingParams& P = ctx.params.initial;
   const int W = G.width, n = P.numInitialSamples, batch = std::max(1, kMaxLanes / std::max(1, n));
+  uint64_t rays = 0;
   int pixels[kMaxLanes];
   Reservoir results[kMaxLanes];
   LightContribution selected[kMaxLanes];
-  rowRays.rays.clear();
-  rowRays.pixel.clear();
-  rowRays.ray.clear();
-  rowRays.contribution.clear();
   for (int x0 = 0; x0 < W; x0 += batch) {
     const int x1 = std::min(W, x0 + batch);
     int count = 0;
@@ -123,22 +112,16 @@ uint64_t initialRow(const PassContext& ctx, const EmitterTable& table, int y, In
     sampleInitialBatched(G, ctx.cur.emitters, table, n, ctx.seed, ctx.frame, pixels, count, c, results,
                          P.enableInitialVisibility ? selected : nullptr);
     for (int p = 0; p < count; ++p) {
-      const int i = pixels[p];
-      canonical[size_t(i)] = results[p];
-      if (!P.enableInitialVisibility || results[p].empty()) continue;
-      rowRays.pixel.push_back(i);
-      rowRays.contribution.push_back(selected[p]);
-      rowRays.ray.push_back(queueVisibility(rowRays.rays, G.surfaces[size_t(i)], selected[p]));
+      Reservoir& r = results[p];
+      const int i = pixels[p], x = i % W;
+      if (P.enableInitialVisibility && !r.empty()) {
+        traceVisibility(r, G.surfaces[size_t(i)], selected[p], ctx.tracer, x, y, rays);
+        if (P.discardInvisibleInitial && r.vbar == 0) r.clearSample();   // Bitterli 2020
+      }
+      canonical[size_t(i)] = r;
     }
   }
-  rowRays.rays.trace(ctx.tracer);
-  for (size_t k = 0; k < rowRays.pixel.size(); ++k) {
-    const int i = rowRays.pixel[k];
-    Reservoir& r = canonical[size_t(i)];
-    setVisibility(r, rowRays.contribution[k], answered(rowRays.rays, rowRays.ray[k]), i % W, y);
-    if (P.discardInvisibleInitial && r.vbar == 0) r.clearSample();   // Bitterli 2020
-  }
-  return uint64_t(rowRays.rays.size());
+  return rays;
 }
 
 }  // namespace
@@ -161,9 +144,8 @@ uint64_t initialPass(const PassContext& ctx, std::vector<Reservoir>& canonical) 
 #pragma omp parallel reduction(+ : rays)
     {
       std::unique_ptr<InitialCandidates> candidates(new InitialCandidates);   // one per thread
-      InitialRowRays rowRays;
 #pragma omp for schedule(dynamic, 2)
-      for (int y = 0; y < H; ++y) rays += initialRow(ctx, table, y, *candidates, rowRays, canonical);
+      for (int y = 0; y < H; ++y) rays += initialRow(ctx, table, y, *candidates, canonical);
     }
     return rays;
   }

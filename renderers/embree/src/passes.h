@@ -12,7 +12,6 @@
 #include "reservoir.h"
 #include "restir_params.h"
 #include "scene_io.h"
-#include "shadow_rays.h"
 #include "tracer.h"
 
 namespace vr {
@@ -63,13 +62,6 @@ void traceVisibility(Reservoir& r, const Surface& s, const EmitterSet& emitters,
 // The same with r.y's contribution at s already evaluated.
 void traceVisibility(Reservoir& r, const Surface& s, const LightContribution& c, const Tracer& tracer, int px,
                      int py, uint64_t& rays);
-
-// traceVisibility in two halves, for a pass that traces a row's rays together (ShadowRays):
-// queueVisibility queues the ray to r.y (c its contribution at s) and returns its index, or -1
-// where c.pHat <= 0 (no ray: not visible); setVisibility then sets what traceVisibility sets.
-int queueVisibility(ShadowRays& rays, const Surface& s, const LightContribution& c);
-void setVisibility(Reservoir& r, const LightContribution& c, bool visible, int px, int py);
-inline bool answered(const ShadowRays& rays, int ray) { return ray >= 0 && rays.visible(ray); }
 
 // The bare Embree loop over `count` shadow rays from the frame's G-buffer points to sampled
 // light points: the ray-tracing limit the frame is compared with (--raw-ray-baseline).

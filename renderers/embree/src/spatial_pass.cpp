@@ -1,7 +1,6 @@
 // spatialPass: each pixel's temporal reservoir combined with k neighbours' within a radius,
 // tracing a neighbour's visibility afresh where the ray schedule says so (spatial.comp).
 #include <cmath>
-#include <vector>
 
 #include "passes.h"
 #include "pixel_tiles.h"
@@ -40,18 +39,6 @@ struct NeighbourDraws {
   int nx[kMaxSpatialSamples], ny[kMaxSpatialSamples];
   bool inImage[kMaxSpatialSamples];    // not the pixel itself, inside the image
   float uSchedule[kMaxSpatialSamples];
-  int fresh[kMaxSpatialSamples];       // the neighbour's fresh ray in the segment's FreshRays, or -1
-};
-
-// A row segment's fresh neighbour rays, queued before the segment's pixels are resampled and
-// traced together (ShadowRays); one per thread.
-struct FreshRays {
-  ShadowRays rays;
-  struct Ray {
-    int ray;                    // in `rays`; -1 where the sample contributes nothing here (not visible)
-    LightContribution contribution;   // the neighbour's sample at the pixel
-  };
-  std::vector<Ray> list;
 };
 
 void prefetchBytes(const void* p, size_t bytes) {
@@ -83,35 +70,18 @@ void drawNeighbours(const PassContext& ctx, const std::vector<Reservoir>& tempor
   }
 }
 
-// The neighbours whose visibility the schedule traces afresh at (x, y): their rays queued.
-void queueFreshRays(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y, NeighbourDraws& d,
-                    FreshRays& fresh) {
-  const GBuffer& G = ctx.cur.gbuffer;
-  const RestirParams& P = ctx.params;
-  for (int k = 0; k < P.spatial.numSpatialSamples; ++k) d.fresh[k] = -1;
-  if (!d.active || P.visibility.combine == VisibilityCombine::None) return;
-  const Surface& s = G.at(x, y);
-  for (int k = 0; k < P.spatial.numSpatialSamples; ++k) {
-    if (!d.inImage[k]) continue;
-    if (!similarSurface(s, G.at(d.nx[k], d.ny[k]), P.spatial.normalThreshold, P.spatial.depthThreshold)) continue;
-    const Reservoir& r = temporal[size_t(d.ny[k]) * G.width + d.nx[k]];
-    if (r.empty() || !spatialNeedsRay(P.visibility, r, x, y, d.uSchedule[k])) continue;
-    const LightContribution c = ctx.cur.emitters.evaluate(s, r.y);
-    d.fresh[k] = int(fresh.list.size());
-    fresh.list.push_back({queueVisibility(fresh.rays, s, c), c});
-  }
-}
-
-// The pixel's temporal reservoir combined with its accepted neighbours' (their fresh rays answered).
-void spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y, NeighbourDraws& d,
-                  const FreshRays& fresh, Reservoir& out) {
+// The pixel's temporal reservoir combined with its accepted neighbours'; returns the rays traced.
+uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y,
+                      NeighbourDraws& d, Reservoir& out) {
   const GBuffer& G = ctx.cur.gbuffer;
   const RestirParams& P = ctx.params;
   const int W = G.width;
   const size_t i = size_t(y) * W + x;
   out = temporal[i];
   const Surface& s = G.surfaces[i];
-  if (!d.active) return;
+  if (!d.active) return 0;
+  const bool traceSpatial = P.visibility.combine != VisibilityCombine::None;
+  uint64_t rays = 0;
   CandidateSet set;
   set.reuseTargets = !scalarPasses();
   set.add(temporal[i], &s, &ctx.cur.emitters);
@@ -122,14 +92,15 @@ void spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temporal
     if (!similarSurface(s, ns, P.spatial.normalThreshold, P.spatial.depthThreshold)) continue;
     Reservoir r = temporal[size_t(ny) * W + nx];
     float pHatHere = -1;   // the neighbour's sample at this pixel, once a fresh ray evaluated it
-    if (d.fresh[k] >= 0) {
-      const FreshRays::Ray& f = fresh.list[size_t(d.fresh[k])];
-      setVisibility(r, f.contribution, answered(fresh.rays, f.ray), x, y);
-      pHatHere = f.contribution.pHat;
+    if (traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, d.uSchedule[k])) {
+      LightContribution c = ctx.cur.emitters.evaluate(s, r.y);
+      traceVisibility(r, s, c, ctx.tracer, x, y, rays);
+      pHatHere = c.pHat;
     }
     set.add(r, &ns, &ctx.cur.emitters, pHatHere);
   }
   if (set.count > 1) out = combineReservoirs(set, P.mis, P.visibility.combine, d.rng);
+  return rays;
 }
 
 }  // namespace
@@ -137,15 +108,11 @@ void spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temporal
 uint64_t spatialPass(const PassContext& ctx, const std::vector<Reservoir>& temporal, std::vector<Reservoir>& spatial) {
   const int W = ctx.cur.gbuffer.width;
   return forEachRowSegmentTiled(W, ctx.cur.gbuffer.height, [&](int x0, int x1, int y) {
-    thread_local FreshRays fresh;   // storage kept from segment to segment
     NeighbourDraws draws[kPixelTile];
-    fresh.rays.clear();
-    fresh.list.clear();
+    uint64_t rays = 0;
     for (int x = x0; x < x1; ++x) drawNeighbours(ctx, temporal, x, y, draws[x - x0]);
-    for (int x = x0; x < x1; ++x) queueFreshRays(ctx, temporal, x, y, draws[x - x0], fresh);
-    fresh.rays.trace(ctx.tracer);
-    for (int x = x0; x < x1; ++x) spatialPixel(ctx, temporal, x, y, draws[x - x0], fresh, spatial[size_t(y) * W + x]);
-    return uint64_t(fresh.rays.size());
+    for (int x = x0; x < x1; ++x) rays += spatialPixel(ctx, temporal, x, y, draws[x - x0], spatial[size_t(y) * W + x]);
+    return rays;
   });
 }
 

@@ -184,26 +184,17 @@ void Tracer::intersectPacket(Vec3 o, const Vec3* dirs, int n, float tnear, float
   }
 }
 
-bool shadowRay(Vec3 x, Vec3 n, Vec3 toLight, float distance, Vec3& origin, float& tfar) {
-  float eps = rayEpsilon(x);
-  origin = x + n * eps;
-  tfar = std::isinf(distance) ? std::numeric_limits<float>::infinity()
-                              : distance - eps - rayEpsilon(x + toLight * distance);
-  return tfar > 0;
-}
-
 bool Tracer::visible(Vec3 x, Vec3 n, Vec3 toLight, float distance) const {
-  Vec3 o;
-  float tfar;
-  return !shadowRay(x, n, toLight, distance, o, tfar) || unoccluded(o, toLight, tfar);
-}
-
-bool Tracer::unoccluded(Vec3 o, Vec3 d, float tfar) const {
+  float eps = rayEpsilon(x);
+  Vec3 o = x + n * eps;
+  float tfar = std::isinf(distance) ? std::numeric_limits<float>::infinity()
+                                    : distance - eps - rayEpsilon(x + toLight * distance);
+  if (!(tfar > 0)) return true;
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRay r{};
   r.org_x = o.x; r.org_y = o.y; r.org_z = o.z;
-  r.dir_x = d.x; r.dir_y = d.y; r.dir_z = d.z;
+  r.dir_x = toLight.x; r.dir_y = toLight.y; r.dir_z = toLight.z;
   r.tnear = 0; r.tfar = tfar;
   r.mask = 0xFFFFFFFF;
   rtcOccluded1(rtc_, &ctx, &r);

@@ -39,8 +39,6 @@ class Tracer {
   void intersectPacket(Vec3 origin, const Vec3* dirs, int n, float tnear, float tfar, Hit* hits) const;
   // V(x, y): true when nothing blocks the segment from x (offset along n) towards the light.
   bool visible(Vec3 x, Vec3 n, Vec3 toLight, float distance) const;
-  // The prepared shadow ray [0, tfar] from o along d (shadowRay's), one rtcOccluded1.
-  bool unoccluded(Vec3 o, Vec3 d, float tfar) const;
   // The world-space corners of the hit's triangle at the built frame (a mesh's or an instance's).
   void triangle(const Hit& h, Vec3& v0, Vec3& v1, Vec3& v2) const;
 
@@ -58,9 +56,5 @@ class Tracer {
 // Offset of shadow-ray end points: proportional to the coordinates' magnitude (float spacing),
 // not to the scene's size, which would bias penumbrae (docs/spec.md gotcha).
 inline float rayEpsilon(Vec3 p) { return 1e-5f * (1.0f + maxAbs(p)); }
-
-// The shadow ray of visible(x, n, toLight, distance): its origin and far end (near end 0);
-// false when the interval is empty (nothing to trace: visible).
-bool shadowRay(Vec3 x, Vec3 n, Vec3 toLight, float distance, Vec3& origin, float& tfar);
 
 }  // namespace vr
