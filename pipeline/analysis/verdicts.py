@@ -40,6 +40,7 @@ import numpy as np
 import pandas as pd
 
 from . import agreement
+from .cross_reference import DEFAULT, lead_backends
 from .significance import ALPHA, POWER, Difference, bh_adjusted, one_sample, paired_difference
 
 # (better, than, metric, what it means). Not "tokuyoshi2024 below restir": in a static scene
@@ -55,7 +56,7 @@ ORDERINGS = [
 EQUIVALENCE_MARGIN = 0.005
 MARK = {True: "✓", False: "✗", None: "?"}
 BIAS_CAUSE = "as chained WIS visibility under the balance heuristic with spatial reuse is (docs/methods.md)"
-CROSS_REFERENCE = "embree"  # the spec's default cross_reference (pipeline/batch/spec.py)
+CROSS_REFERENCE = DEFAULT  # the spec's default cross_reference
 # The ray schedule's parameters: they choose which visibility is traced afresh, which restir
 # (no visibility reuse: it traces at shading) never reads, and the schedule's random numbers are
 # drawn whatever the schedule (docs/methods.md), so restir's image is the same under every
@@ -292,12 +293,6 @@ def _restir_baseline(seeds: pd.DataFrame, scene: str, backend: str, params: str,
     return None
 
 
-def claim_backends(backends, cross_reference: str) -> set[str]:
-    """Where the claims are decided: the cross-reference backend where it ran, else every one."""
-    backends = set(backends)
-    return {cross_reference} if cross_reference in backends else backends
-
-
 def _claims(seeds, default, label, on: set[str]) -> list[Pending]:
     out: list[Pending] = []
     for (scene, backend, params), g in seeds.groupby(["scene", "backend", "params"]):
@@ -373,7 +368,7 @@ def pending_verdicts(
     if seeds.empty:
         return []
     default = json.loads(default_params)
-    on = claim_backends(seeds.backend, cross_reference)
+    on = lead_backends(cross_reference, seeds.backend)
     out = _claims(seeds, default, label, on)
     if on == {cross_reference}:
         out += _agreements(seeds, label, cross_reference)

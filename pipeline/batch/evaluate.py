@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from core.exr import read_exr
+from pipeline.analysis.cross_reference import DEFAULT
 from pipeline.analysis.image_difference import mean_difference
 from pipeline.metrics.bias_variance import bias_variance
 from pipeline.metrics.colour_bias import colour_bias
@@ -37,7 +38,7 @@ from renderers.base import RenderResult
 
 from .executor import Outcome
 
-CROSS_REFERENCE_BACKEND = "embree"  # the spec's default cross_reference
+CROSS_REFERENCE_BACKEND = DEFAULT  # the spec's default cross_reference
 
 
 def _exrs(outcome: Outcome) -> list:
@@ -103,13 +104,6 @@ def image_metrics(
             name, _, channel = k.rpartition("_") if k[-2:] in ("_R", "_G", "_B") else (k, "", "")
             out[f"{name}.{channel}" if channel else k] = v
     return out
-
-
-def flip_backends(cross_reference: str, backends) -> set[str]:
-    """The backends whose images get HDR-FLIP (~1.5 s a 320x180 image): the cross-reference
-    where it ran, else every backend. The scoring (run.flip_jobs) and the report's maps share it."""
-    backends = set(backends)
-    return {cross_reference} if cross_reference in backends else backends
 
 
 def _is_ray_count(key: str) -> bool:

@@ -9,11 +9,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 from core import provenance
+from pipeline.analysis.cross_reference import lead_backends
 from pipeline.store import Store
 
 from . import job_files
 from . import manifest as manifest_mod
-from .evaluate import Evaluator, flip_backends
+from .evaluate import Evaluator
 from .executor import Executor, LocalExecutor
 from .jobs import expand
 from .lock import results_lock
@@ -73,7 +74,7 @@ def flip_jobs(spec, jobs) -> Callable:
     if not spec.flip:
         return lambda p: False
     backends = {p.job.backend for p in jobs}
-    scored = flip_backends(spec.cross_reference, backends)
+    scored = lead_backends(spec.cross_reference, backends)
     lowest = {b: min(spec.seeds_for(b)) for b in backends}
     return lambda p: p.job.backend in scored and p.job.seed == lowest[p.job.backend]
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from core.params import METHODS, ParameterError, parse_sets
+from pipeline.analysis import cross_reference as cross_reference_mod
 
 DEFAULT_SPEC = Path(__file__).with_name("default_spec.toml")
 
@@ -193,7 +194,7 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
         isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in spp_by_backend.values()
     ):
         raise SpecError(f"{source}: reference.spp_by_backend: expected backend = spp (integers >= 1)")
-    cross_reference = raw.get("cross_reference", "embree")
+    cross_reference = raw.get("cross_reference", cross_reference_mod.DEFAULT)
     if not isinstance(cross_reference, str) or not cross_reference:
         raise SpecError(f"{source}: cross_reference must be a backend name")
     sweeps = []

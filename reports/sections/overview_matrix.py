@@ -76,7 +76,7 @@ def _matrix(w, metric: str, label: str, kind: str, note: str) -> dict:
 
 def matrices(ctx) -> list[dict]:
     """Accuracy (RMSPE, FLIP) on the cross-reference backend, the one that decides the claims
-    and the only one FLIP is scored on (its lowest seed: evaluate.flip_backends, run.flip_jobs);
+    and the only one FLIP is scored on (its lowest seed: cross_reference.lead_backends, run.flip_jobs);
     ms/frame on every backend, one matrix each: a CPU ray tracer's and lavapipe's milliseconds
     are not one quantity to average."""
     w = ctx.wide[(ctx.wide.status == "ok") & (ctx.wide.params == DEFAULT_PARAMS) & (ctx.wide.method != "reference")]

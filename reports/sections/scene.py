@@ -11,8 +11,9 @@ import numpy as np
 
 from core.exr import read_exr
 from core.rec709 import luminance
+from pipeline.analysis.cross_reference import lead_backends
 from pipeline.approximations import format_all
-from pipeline.batch.evaluate import CROSS_REFERENCE_BACKEND, flip_backends
+from pipeline.batch.evaluate import CROSS_REFERENCE_BACKEND
 from pipeline.metrics.colour_leak import delta_e_itp
 from pipeline.metrics.flip import flip_map
 from pipeline.metrics.rmspe import relative_error
@@ -71,7 +72,7 @@ def build_scene(ctx, scene: str, row) -> dict:
     run_backends = sorted(ctx.jobs[ctx.jobs.scene == scene].backend.unique())
     # FLIP maps where the batch scored FLIP (the same images: cached), not on every backend
     cross = (ctx.run.get("spec") or {}).get("cross_reference", CROSS_REFERENCE_BACKEND)
-    mapped = flip_backends(cross, run_backends) if (ctx.run.get("spec") or {}).get("flip", True) else set()
+    mapped = lead_backends(cross, run_backends) if (ctx.run.get("spec") or {}).get("flip", True) else set()
     for backend in run_backends:
         ref_row, methods = _shown_jobs(ctx, scene, backend)
         if ref_row is None:
