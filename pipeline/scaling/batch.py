@@ -10,7 +10,6 @@ recording, renderer start-up and output, workers and store, scoring."""
 from __future__ import annotations
 
 import dataclasses
-import json
 import shutil
 import tempfile
 import time
@@ -33,15 +32,6 @@ PHASE_COLUMNS = (
 )
 
 
-def render_seconds(out: Path) -> float:
-    """Sum of the frame timings of every job rendered into `out`."""
-    total = 0.0
-    for record_path in out.glob("jobs/*/render.json"):
-        record = json.loads(record_path.read_text())
-        total += sum(t["ms"]["total"] for t in record["timings"]) / 1000
-    return total
-
-
 def run_batch_suite(
     spec_path: str | Path, backends: list[str], repeats: int, work: Path | None = None
 ) -> Iterator[dict]:
@@ -57,10 +47,10 @@ def run_batch_suite(
             start = time.perf_counter()
             summary = run_batch(one, out / "s.sqlite", out, progress=False)
             wall = time.perf_counter() - start
-            render = render_seconds(out)
         finally:
             shutil.rmtree(out, ignore_errors=True)
         jobs = summary.counts["ok"] - summary.counts["cached"]
+        render = summary.phases.get("in the renderer", 0.0)  # every rendered job's frame timings
         w, h = spec.resolution or (0, 0)
         yield {
             "suite": "batch",
