@@ -15,8 +15,6 @@ empty, e.g. white light and coloured walls under VPLs).
 from __future__ import annotations
 
 import os
-import threading
-from collections import OrderedDict
 from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor
 from functools import partial
@@ -31,6 +29,7 @@ from pipeline.metrics.bias_variance import bias_variance
 from pipeline.metrics.colour_bias import colour_bias
 from pipeline.metrics.colour_leak import colour_leak
 from pipeline.metrics.flip import flip
+from pipeline.metrics.kept import Kept
 from pipeline.metrics.rmspe import relative_mean_error, rmspe, rmspe_channels
 from pipeline.metrics.temporal_delay import temporal_delay
 from pipeline.metrics.timing import rays_per_shaded_pixel, timing_summary
@@ -51,25 +50,13 @@ def _frames(outcome: Outcome) -> list[np.ndarray]:
 
 class _References:
     """The frames of the last references (and cross-references) read, kept: every job of a
-    scene and backend is scored against the same ones, which were read again for each job.
-    Thread-safe (the scoring threads share it); a race reads a reference twice, never wrongly."""
+    scene and backend is scored against the same ones, which were read again for each job."""
 
     def __init__(self, size: int = 12):
-        self.size, self._lock = size, threading.Lock()
-        self._kept: OrderedDict[str, list] = OrderedDict()
+        self._kept = Kept(items=size)
 
     def exrs(self, outcome: Outcome) -> list:
-        key = outcome.planned.key
-        with self._lock:
-            if key in self._kept:
-                self._kept.move_to_end(key)
-                return self._kept[key]
-        exrs = _exrs(outcome)
-        with self._lock:
-            self._kept[key] = exrs
-            while len(self._kept) > self.size:
-                self._kept.popitem(last=False)
-        return exrs
+        return self._kept.get(outcome.planned.key, lambda: _exrs(outcome))
 
     def frames(self, outcome: Outcome) -> list[np.ndarray]:
         return [f.rgb for f in self.exrs(outcome)]

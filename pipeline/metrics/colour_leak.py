@@ -22,15 +22,12 @@ spec's is small for speed).
 
 from __future__ import annotations
 
-import hashlib
-import threading
-from collections import OrderedDict
-
 import numpy as np
 
 from core.rec709 import luminance
 
 from ._colour import colour
+from .kept import Kept, pixels_key
 from .rmspe import default_eps, relative_mean_error
 
 DARK_FRACTION = 0.05
@@ -60,22 +57,12 @@ def _ictcp(rgb: np.ndarray, scale: float) -> np.ndarray:
 # A batch scores every frame of every job of a scene against the same reference frame: its
 # ICtCp (half of a colour-leak score's time) is kept for the last few references seen, keyed by
 # the pixels themselves.
-_REFERENCE_ICTCP: OrderedDict[tuple, np.ndarray] = OrderedDict()
-_LOCK = threading.Lock()
+_REFERENCE_ICTCP = Kept(items=8)
 
 
 def _reference_ictcp(reference: np.ndarray, scale: float) -> np.ndarray:
     ref = np.ascontiguousarray(reference, np.float64)
-    key = (hashlib.blake2b(ref.tobytes(), digest_size=16).digest(), ref.shape, scale)
-    with _LOCK:  # the batch scores in threads (pipeline/batch/evaluate.py)
-        if key in _REFERENCE_ICTCP:
-            return _REFERENCE_ICTCP[key]
-    ictcp = _ictcp(ref, scale)
-    with _LOCK:
-        _REFERENCE_ICTCP[key] = ictcp
-        while len(_REFERENCE_ICTCP) > 8:
-            _REFERENCE_ICTCP.popitem(last=False)
-    return ictcp
+    return _REFERENCE_ICTCP.get((pixels_key(ref), scale), lambda: _ictcp(ref, scale))
 
 
 def colour_leak(image: np.ndarray, reference: np.ndarray, dark_fraction: float = DARK_FRACTION) -> dict[str, float]:

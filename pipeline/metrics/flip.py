@@ -4,12 +4,11 @@ HDR mode tone-maps over a range of exposures it picks from the reference, at 67 
 
 from __future__ import annotations
 
-import hashlib
 import os
-import threading
-from collections import OrderedDict
 
 import numpy as np
+
+from .kept import Kept, pixels_key
 
 # flip-evaluator's own libgomp spins its threads at every barrier by default; on a machine whose
 # cores are busy (a batch renders beside the scoring) that spinning made a 96x54 map 3-7x slower
@@ -33,26 +32,17 @@ def _prepare(x: np.ndarray) -> np.ndarray:
 # 23 exposures): a batch scores a job's FLIP and its report draws the same job's map, so the
 # maps of the last images seen are kept (keyed by the pixels), up to CACHE_BYTES.
 CACHE_BYTES = 256 << 20
-_maps: OrderedDict[bytes, tuple[np.ndarray, float]] = OrderedDict()
-
-
-_lock = threading.Lock()  # the batch scores in threads (pipeline/batch/evaluate.py)
+_maps = Kept(max_bytes=CACHE_BYTES, nbytes=lambda entry: entry[0].nbytes)
 
 
 def flip_map(image: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, float]:
     ref, img = _prepare(reference), _prepare(image)
-    key = hashlib.blake2b(ref.tobytes() + img.tobytes() + repr(ref.shape).encode(), digest_size=20).digest()
-    with _lock:
-        if key in _maps:
-            _maps.move_to_end(key)
-            return _maps[key]
-    error, mean, _ = flip_evaluator.evaluate(ref, img, "HDR", applyMagma=False)
-    entry = (np.asarray(error)[..., 0], float(mean))
-    with _lock:
-        _maps[key] = entry
-        while sum(m.nbytes for m, _ in _maps.values()) > CACHE_BYTES and len(_maps) > 1:
-            _maps.popitem(last=False)
-    return entry
+
+    def evaluate() -> tuple[np.ndarray, float]:
+        error, mean, _ = flip_evaluator.evaluate(ref, img, "HDR", applyMagma=False)
+        return np.asarray(error)[..., 0], float(mean)
+
+    return _maps.get(pixels_key(ref, img), evaluate)
 
 
 def flip(image: np.ndarray, reference: np.ndarray) -> float:
