@@ -178,12 +178,12 @@ def reference_noise(rgb: np.ndarray, var: np.ndarray) -> tuple[float, float]:
     counted as fully correlated (sd_Y = sum w_c sd_c): exact for white light, an upper bound
     otherwise. A method's RMSPE against this reference reads sqrt(RMSPE^2 + noise^2): the two
     are independent, so the cross term averages out over the pixels."""
-    from core.rec709 import luminance
+    from core.rec709 import REC709, luminance
     from pipeline.metrics.rmspe import default_eps
 
     rgb, var = np.asarray(rgb, np.float64), np.maximum(np.asarray(var, np.float64), 0.0)
     y = luminance(rgb)
-    sd = (np.sqrt(var) * np.array([0.2126, 0.7152, 0.0722])).sum(-1)
+    sd = np.sqrt(var) @ REC709
     lit = y > default_eps(y)
     return float(np.sqrt(np.mean((sd[lit] / y[lit]) ** 2))), float(np.sqrt((sd**2).sum()) / y.sum())
 
