@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "lane_clones.h"
 #include "resampling.h"
 
 namespace vr {
@@ -15,28 +16,21 @@ constexpr int kMax = kMaxLanes;
 struct TargetLanes {
   float qx[kMax], qy[kMax], qz[kMax], nx[kMax], ny[kMax], nz[kMax], fr[kMax], fg[kMax], fb[kMax];
   float px[kMax], py[kMax], pz[kMax], sx[kMax], sy[kMax], sz[kMax];
+  unsigned char sphere[kMax];   // read by the mixed lanes only: lane k's emitter is a sphere
 };
 
-// EmitterSet::pointOn for the batched types, the same expressions.
-Vec3 pointOnBatched(EmitterType t, const Emitter& e, const LightSample& y) {
-  if (t == EmitterType::Rect) return e.p + e.a * y.u + e.b * y.v;
-  if (t == EmitterType::Triangle) {
-    float su = std::sqrt(y.u);
-    return e.p + e.a * (su * (1 - y.v)) + e.b * (su * y.v);
-  }
-  float z = 1 - 2 * y.u, r = std::sqrt(std::max(0.0f, 1 - z * z)), phi = 2 * kPi * y.v;
-  return e.p + Vec3(r * std::cos(phi), r * std::sin(phi), z) * e.param;
-}
+// The lanes' contributions: lane k of a type's group (scattered to candidate order after), or
+// candidate k itself where the lanes are the candidates (mixed types).
+using ContributionLanes = CandidateContributions;
 
-// The lanes' contributions, lane k of a type's group (scattered to candidate order after).
-struct ContributionLanes {
-  float fx[kMax], fy[kMax], fz[kMax], dx[kMax], dy[kMax], dz[kMax], distance[kMax];
-};
+// Which emitter types a lane loop holds: rects and triangles (their normal is the emitter's),
+// spheres (the normal from the centre), or any of the three, told apart lane by lane.
+enum Shapes { kFlatShapes, kSphereShapes, kMixedShapes };
 
 // The element-wise part of EmitterSet::evaluate: the geometry term and luminance, lane by lane
 // (and f, direction and distance where C is given).
-template <bool kSphere, bool kContrib>
-void targetLanes(const TargetLanes& L, int n, float* out, ContributionLanes* C) {
+template <Shapes kShapes, bool kContrib>
+VR_LANE_INLINE void targetLanes(const TargetLanes& L, int n, float* out, ContributionLanes* C) {
 #pragma omp simd
   for (int k = 0; k < n; ++k) {
     const float sx = L.sx[k], sy = L.sy[k], sz = L.sz[k];
@@ -46,14 +40,15 @@ void targetLanes(const TargetLanes& L, int n, float* out, ContributionLanes* C) 
     float dx = wx * inv, dy = wy * inv, dz = wz * inv;
     float cosX = sx * dx + sy * dy + sz * dz;
     float ex = L.nx[k], ey = L.ny[k], ez = L.nz[k];
-    if (kSphere) {   // normalize(q - centre)
+    if (kShapes != kFlatShapes) {   // normalize(q - centre)
       float ax = L.qx[k] - ex, ay = L.qy[k] - ey, az = L.qz[k] - ez;
       // l = 0 only when every a^2 is 0; a * 0 then gives the same cosY (0) as normalize's 0 vector.
       float l = std::sqrt(ax * ax + ay * ay + az * az), linv = 1.0f / l;
       float il = l > 0 ? linv : 0.0f;
-      ex = ax * il;
-      ey = ay * il;
-      ez = az * il;
+      const bool sphere = kShapes == kSphereShapes || L.sphere[k];
+      ex = sphere ? ax * il : ex;
+      ey = sphere ? ay * il : ey;
+      ez = sphere ? az * il : ez;
     }
     float cosY = ex * -dx + ey * -dy + ez * -dz;
     cosY = 0.0f < cosY ? cosY : 0.0f;   // std::max(0.0f, cosY), NaN included
@@ -74,21 +69,145 @@ void targetLanes(const TargetLanes& L, int n, float* out, ContributionLanes* C) 
   }
 }
 
+// EmitterSet::pointOn for the batched types, the same expressions in the same order, on lanes:
+// the emitters' numbers gathered from the table's columns by e[k].
+VR_LANE_INLINE void rectOrTrianglePoints(bool triangle, const EmitterTable& T, const int* e, const float* u, const float* v, int n,
+                          TargetLanes& L) {
+#pragma omp simd
+  for (int k = 0; k < n; ++k) {
+    const int i = e[k];
+    const float su = triangle ? std::sqrt(u[k]) : 0.0f;
+    const float s = triangle ? su * (1 - v[k]) : u[k], r = triangle ? su * v[k] : v[k];   // e.p + e.a * s + e.b * r
+    L.qx[k] = T.px[i] + T.ax[i] * s + T.bx[i] * r;
+    L.qy[k] = T.py[i] + T.ay[i] * s + T.by[i] * r;
+    L.qz[k] = T.pz[i] + T.az[i] * s + T.bz[i] * r;
+    L.nx[k] = T.nx[i]; L.ny[k] = T.ny[i]; L.nz[k] = T.nz[i];
+  }
+}
+
+VR_LANE_INLINE void spherePoints(const EmitterTable& T, const int* e, const float* u, const float* v, int n, TargetLanes& L) {
+  float cosPhi[kMax], sinPhi[kMax];
+  for (int k = 0; k < n; ++k) {   // libm's sincosf, one lane at a time: the same value as pointOn's
+    const float phi = 2 * kPi * v[k];
+    cosPhi[k] = std::cos(phi);
+    sinPhi[k] = std::sin(phi);
+  }
+#pragma omp simd
+  for (int k = 0; k < n; ++k) {
+    const int i = e[k];
+    const float z = 1 - 2 * u[k], zz = 1 - z * z, r = std::sqrt(0.0f < zz ? zz : 0.0f);   // std::max(0, zz)
+    const float radius = T.radius[i];
+    L.qx[k] = T.px[i] + (r * cosPhi[k]) * radius;
+    L.qy[k] = T.py[i] + (r * sinPhi[k]) * radius;
+    L.qz[k] = T.pz[i] + z * radius;
+    L.nx[k] = T.px[i]; L.ny[k] = T.py[i]; L.nz[k] = T.pz[i];
+  }
+}
+
+// The lanes of one batched type: the candidates' surfaces, samples and brdf * Le, then the points.
+VR_LANE_INLINE void gatherLanes(EmitterType t, const Surface* const* surface, const EmitterSet& emitters, const EmitterTable& T,
+                 const int* emitter, const float* u, const float* v, const int* idx, int n, TargetLanes& L) {
+  int e[kMax];
+  float lu[kMax], lv[kMax];
+  for (int k = 0; k < n; ++k) {
+    const int j = idx[k], i = emitter[j];
+    const Surface& s = *surface[j];
+    e[k] = i;
+    lu[k] = u[j];
+    lv[k] = v[j];
+    const Vec3 brdf = s.albedo * (1.0f / kPi);
+    // a textured triangle's radiance at the point, as EmitterSet::evaluate takes it
+    const Vec3 Le = T.textured[size_t(i)] ? emitters.radianceAt(LightSample{i, u[j], v[j]})
+                                          : Vec3(T.Lr[size_t(i)], T.Lg[size_t(i)], T.Lb[size_t(i)]);
+    const Vec3 f = brdf * Le;
+    L.fr[k] = f.x; L.fg[k] = f.y; L.fb[k] = f.z;
+    L.px[k] = s.position.x; L.py[k] = s.position.y; L.pz[k] = s.position.z;
+    L.sx[k] = s.normal.x; L.sy[k] = s.normal.y; L.sz[k] = s.normal.z;
+  }
+  if (t == EmitterType::Sphere) spherePoints(T, e, lu, lv, n, L);
+  else rectOrTrianglePoints(t == EmitterType::Triangle, T, e, lu, lv, n, L);
+}
+
+// The mixed lanes' inputs in candidate order: surfaces, brdf * Le and each lane's shape; the
+// sphere lanes' sincos (libm, one at a time: pointOn's values) over a list of just those lanes.
+VR_LANE_INLINE void gatherMixedLanes(const Surface* const* surface, const EmitterSet& emitters, const EmitterTable& T,
+                                     const int* emitter, const float* u, const float* v, int n, TargetLanes& L,
+                                     unsigned char* triangle, float* cosPhi, float* sinPhi) {
+  int sphereLanes[kMax], spheres = 0;
+  for (int j = 0; j < n; ++j) {
+    const int i = emitter[j] < 0 ? 0 : emitter[j];   // an empty candidate's lane is computed, then zeroed
+    const Surface& s = *surface[j];
+    const EmitterType t = EmitterType(T.type[size_t(i)]);
+    const Vec3 brdf = s.albedo * (1.0f / kPi);
+    const Vec3 Le = T.textured[size_t(i)] ? emitters.radianceAt(LightSample{i, u[j], v[j]})
+                                          : Vec3(T.Lr[size_t(i)], T.Lg[size_t(i)], T.Lb[size_t(i)]);
+    const Vec3 f = brdf * Le;
+    L.fr[j] = f.x; L.fg[j] = f.y; L.fb[j] = f.z;
+    L.px[j] = s.position.x; L.py[j] = s.position.y; L.pz[j] = s.position.z;
+    L.sx[j] = s.normal.x; L.sy[j] = s.normal.y; L.sz[j] = s.normal.z;
+    L.sphere[j] = t == EmitterType::Sphere;
+    triangle[j] = t == EmitterType::Triangle;
+    cosPhi[j] = sinPhi[j] = 0;
+    sphereLanes[spheres] = j;   // a branch-free append: the next slot is taken only by a sphere
+    spheres += L.sphere[j];
+  }
+  for (int k = 0; k < spheres; ++k) {
+    const int j = sphereLanes[k];
+    const float phi = 2 * kPi * v[j];
+    cosPhi[j] = std::cos(phi);
+    sinPhi[j] = std::sin(phi);
+  }
+}
+
+// EmitterSet::pointOn of each lane's own type: all three computed, the lane's one kept.
+VR_LANE_INLINE void mixedPoints(const EmitterTable& T, const int* emitter, const float* u, const float* v, int n,
+                                const unsigned char* triangle, const float* cosPhi, const float* sinPhi,
+                                TargetLanes& L) {
+#pragma omp simd
+  for (int j = 0; j < n; ++j) {
+    const int i = emitter[j] < 0 ? 0 : emitter[j];
+    const float su = std::sqrt(u[j]);
+    const float s = triangle[j] ? su * (1 - v[j]) : u[j], r = triangle[j] ? su * v[j] : v[j];
+    const float z = 1 - 2 * u[j], zz = 1 - z * z, rz = std::sqrt(0.0f < zz ? zz : 0.0f);
+    const float radius = T.radius[i];
+    const bool sphere = L.sphere[j];
+    L.qx[j] = sphere ? T.px[i] + (rz * cosPhi[j]) * radius : T.px[i] + T.ax[i] * s + T.bx[i] * r;
+    L.qy[j] = sphere ? T.py[i] + (rz * sinPhi[j]) * radius : T.py[i] + T.ay[i] * s + T.by[i] * r;
+    L.qz[j] = sphere ? T.pz[i] + z * radius : T.pz[i] + T.az[i] * s + T.bz[i] * r;
+    L.nx[j] = sphere ? T.px[i] : T.nx[i];
+    L.ny[j] = sphere ? T.py[i] : T.ny[i];
+    L.nz[j] = sphere ? T.pz[i] : T.nz[i];
+  }
+}
+
 }  // namespace
 
-EmitterTable::EmitterTable(const EmitterSet& emitters)
-    : sourcePdf(size_t(emitters.size())), type(size_t(emitters.size())) {
-  for (int i = 0; i < emitters.size(); ++i) {
-    sourcePdf[size_t(i)] = emitters.sourcePdf(LightSample{i, 0, 0});
-    type[size_t(i)] = int(emitters[i].type) + (emitters[i].shaped ? kUnbatchedGroup : 0);
+EmitterTable::EmitterTable(const EmitterSet& emitters) {
+  const size_t count = size_t(emitters.size());
+  for (auto* column : {&sourcePdf, &px, &py, &pz, &ax, &ay, &az, &bx, &by, &bz, &nx, &ny, &nz, &radius, &Lr, &Lg, &Lb})
+    column->resize(count);
+  type.resize(count);
+  textured.resize(count);
+  for (size_t i = 0; i < count; ++i) {
+    const Emitter& e = emitters[int(i)];
+    sourcePdf[i] = emitters.sourcePdf(LightSample{int(i), 0, 0});
+    type[i] = int(e.type) + (e.shaped ? kUnbatchedGroup : 0);
+    px[i] = e.p.x; py[i] = e.p.y; pz[i] = e.p.z;
+    ax[i] = e.a.x; ay[i] = e.a.y; az[i] = e.a.z;
+    bx[i] = e.b.x; by[i] = e.b.y; bz[i] = e.b.z;
+    nx[i] = e.n.x; ny[i] = e.n.y; nz[i] = e.n.z;
+    radius[i] = e.param;
+    Lr[i] = e.radiance.x; Lg[i] = e.radiance.y; Lb[i] = e.radiance.z;
+    textured[i] = e.textured ? 1 : 0;
   }
+  allBatched = std::all_of(type.begin(), type.end(), [](int t) { return t < kUnbatchedGroup && batchedType(EmitterType(t)); });
 }
 
 bool batchedType(EmitterType t) {
   return t == EmitterType::Rect || t == EmitterType::Triangle || t == EmitterType::Sphere;
 }
 
-void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, int* emitter) {
+VR_LANE_CLONES void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, int* emitter) {
   const int count = emitters.size();
   if (count == 0 || emitters.totalPower() <= 0) {
     for (int j = 0; j < n; ++j) emitter[j] = -1;
@@ -106,10 +225,15 @@ void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, int* emi
   }
   const float* prob = emitters.aliasProbabilities().data();
   const int* alias = emitters.aliasIndices().data();
-  for (int j = 0; j < n; ++j) emitter[j] = frac[j] < prob[slot[j]] ? slot[j] : alias[slot[j]];
+  // Both table entries read, then a select: the coin is random, a branch on it mispredicted
+  // half the time (3% of a frame).
+  for (int j = 0; j < n; ++j) {
+    const int i = slot[j], other = alias[i];
+    emitter[j] = frac[j] < prob[i] ? i : other;
+  }
 }
 
-void risWeights(int count, int numCandidates, const int* emitter, const float* pHat, const float* pSrc, float* w) {
+VR_LANE_CLONES void risWeights(int count, int numCandidates, const int* emitter, const float* pHat, const float* pSrc, float* w) {
 #pragma omp simd
   for (int j = 0; j < count; ++j) {
     float wj = RisStream::risWeight(pHat[j], pSrc[j], numCandidates);
@@ -126,9 +250,10 @@ LightContribution CandidateContributions::at(int j, float pHat) const {
   return c;
 }
 
-void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const EmitterSet& emitters,
-                           const EmitterTable& table, const int* emitter, const float* u, const float* v,
-                           const int* idx, int n, float* pHat, float* pSrc, CandidateContributions* contrib) {
+VR_LANE_CLONES void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const EmitterSet& emitters,
+                                          const EmitterTable& table, const int* emitter, const float* u,
+                                          const float* v, const int* idx, int n, float* pHat, float* pSrc,
+                                          CandidateContributions* contrib) {
   if (!batchedType(t)) {
     for (int k = 0; k < n; ++k) {
       const int j = idx[k];
@@ -146,29 +271,15 @@ void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const E
   }
   TargetLanes L;
   float lanePHat[kMax];
-  for (int k = 0; k < n; ++k) {
-    const int j = idx[k];
-    const Emitter& e = emitters[emitter[j]];
-    const Surface& s = *surface[j];
-    const Vec3 brdf = s.albedo * (1.0f / kPi);
-    const LightSample y{emitter[j], u[j], v[j]};
-    // a textured triangle's radiance at the point, as EmitterSet::evaluate takes it
-    Vec3 q = pointOnBatched(t, e, y), f = brdf * (e.textured ? emitters.radianceAt(y) : e.radiance);
-    Vec3 axis = t == EmitterType::Sphere ? e.p : e.n;
-    L.qx[k] = q.x; L.qy[k] = q.y; L.qz[k] = q.z;
-    L.nx[k] = axis.x; L.ny[k] = axis.y; L.nz[k] = axis.z;
-    L.fr[k] = f.x; L.fg[k] = f.y; L.fb[k] = f.z;
-    L.px[k] = s.position.x; L.py[k] = s.position.y; L.pz[k] = s.position.z;
-    L.sx[k] = s.normal.x; L.sy[k] = s.normal.y; L.sz[k] = s.normal.z;
-  }
+  gatherLanes(t, surface, emitters, table, emitter, u, v, idx, n, L);
   ContributionLanes C;
   ContributionLanes* lanesC = contrib ? &C : nullptr;
   if (t == EmitterType::Sphere) {
-    if (lanesC) targetLanes<true, true>(L, n, lanePHat, lanesC);
-    else targetLanes<true, false>(L, n, lanePHat, lanesC);
+    if (lanesC) targetLanes<kSphereShapes, true>(L, n, lanePHat, lanesC);
+    else targetLanes<kSphereShapes, false>(L, n, lanePHat, lanesC);
   } else {
-    if (lanesC) targetLanes<false, true>(L, n, lanePHat, lanesC);
-    else targetLanes<false, false>(L, n, lanePHat, lanesC);
+    if (lanesC) targetLanes<kFlatShapes, true>(L, n, lanePHat, lanesC);
+    else targetLanes<kFlatShapes, false>(L, n, lanePHat, lanesC);
   }
   for (int k = 0; k < n; ++k) {
     pHat[idx[k]] = lanePHat[k];
@@ -181,6 +292,29 @@ void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const E
       contrib->dx[j] = C.dx[k]; contrib->dy[j] = C.dy[k]; contrib->dz[j] = C.dz[k];
       contrib->distance[j] = C.distance[k];
     }
+}
+
+VR_LANE_CLONES void evaluateMixedTargets(const Surface* const* surface, const EmitterSet& emitters,
+                                         const EmitterTable& table, const int* emitter, const float* u,
+                                         const float* v, int n, float* pHat, float* pSrc,
+                                         CandidateContributions* contrib) {
+  if (table.type.empty()) {   // no emitters: every candidate is empty
+    for (int j = 0; j < n; ++j) pHat[j] = pSrc[j] = 0;
+    return;
+  }
+  TargetLanes L;
+  unsigned char triangle[kMax];
+  float cosPhi[kMax], sinPhi[kMax], lanePHat[kMax];
+  gatherMixedLanes(surface, emitters, table, emitter, u, v, n, L, triangle, cosPhi, sinPhi);
+  mixedPoints(table, emitter, u, v, n, triangle, cosPhi, sinPhi, L);
+  if (contrib) targetLanes<kMixedShapes, true>(L, n, lanePHat, contrib);
+  else targetLanes<kMixedShapes, false>(L, n, lanePHat, nullptr);
+#pragma omp simd
+  for (int j = 0; j < n; ++j) {
+    const bool empty = emitter[j] < 0;
+    pHat[j] = empty ? 0.0f : lanePHat[j];
+    pSrc[j] = empty ? 0.0f : table.sourcePdf[size_t(emitter[j] < 0 ? 0 : emitter[j])];
+  }
 }
 
 }  // namespace vr

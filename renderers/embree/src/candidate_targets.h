@@ -23,6 +23,13 @@ constexpr int kUnbatchedGroup = 1000;
 struct EmitterTable {
   std::vector<float> sourcePdf;
   std::vector<int> type;   // int(EmitterType) (+ kUnbatchedGroup if shaped), read once a candidate to group them
+  // The batched types' geometry, one array a coordinate so that the lanes gather their emitter's
+  // numbers instead of each reading a ~150-byte Emitter: the point's origin p and edges a, b
+  // (rect, triangle), the normal n (rect, triangle) or the centre p and radius (sphere), and the
+  // radiance (a textured triangle's comes from EmitterSet::radianceAt instead).
+  std::vector<float> px, py, pz, ax, ay, az, bx, by, bz, nx, ny, nz, radius, Lr, Lg, Lb;
+  std::vector<unsigned char> textured;
+  bool allBatched = false;   // every emitter a batched type, none shaped: evaluateMixedTargets takes them all
   explicit EmitterTable(const EmitterSet& emitters);
 };
 
@@ -50,6 +57,12 @@ struct CandidateContributions {
 void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const EmitterSet& emitters,
                            const EmitterTable& table, const int* emitter, const float* u, const float* v,
                            const int* idx, int n, float* pHat, float* pSrc, CandidateContributions* contrib);
+
+// pHat[j] and pSrc[j] of the samples (emitter[j], u[j], v[j]) at surface[j] for j < n, in
+// candidate order and of any batched types (table.allBatched): no grouping by type, no scatter.
+void evaluateMixedTargets(const Surface* const* surface, const EmitterSet& emitters, const EmitterTable& table,
+                          const int* emitter, const float* u, const float* v, int n, float* pHat, float* pSrc,
+                          CandidateContributions* contrib);
 
 // RisStream::risWeight of `count` candidates on lanes, of initial RIS with numCandidates a
 // pixel (0 where emitter[j] < 0).

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "candidate_targets.h"
+#include "lane_clones.h"
 #include "passes.h"
 #include "resampling.h"
 #include "rng.h"
@@ -35,6 +36,11 @@ constexpr int kEmitterTypes = 16;   // EmitterType values are small ints; the re
 // The targets and source pdfs of `count` candidates, one emitter type at a time.
 void evaluateTargets(const EmitterSet& emitters, const EmitterTable& table, int count, bool withContributions,
                      InitialCandidates& c) {
+  if (table.allBatched) {
+    evaluateMixedTargets(c.surface, emitters, table, c.emitter, c.u1, c.u2, count, c.pHat, c.pSrc,
+                         withContributions ? &c.contrib : nullptr);
+    return;
+  }
   int perType[kEmitterTypes] = {0}, bucket[kMaxLanes];
   for (int j = 0; j < count; ++j) {
     c.pHat[j] = c.pSrc[j] = 0;
@@ -59,7 +65,7 @@ void evaluateTargets(const EmitterSet& emitters, const EmitterTable& table, int 
 
 // Initial RIS of the valid pixels `pixels[0..count)`, n candidates each, into out[0..count);
 // with `selected`, also the selected sample's contribution at the pixel (out[p] not empty).
-void sampleInitialBatched(const GBuffer& G, const EmitterSet& emitters, const EmitterTable& table, int n,
+VR_LANE_CLONES void sampleInitialBatched(const GBuffer& G, const EmitterSet& emitters, const EmitterTable& table, int n,
                           uint32_t seed, int frame, const int* pixels, int count, InitialCandidates& c,
                           Reservoir* out, LightContribution* selected) {
   // Draw order per candidate (light pick, point (2), selection): four draws, one pcg4d block;
