@@ -213,23 +213,18 @@ VR_LANE_CLONES void sampleEmitters(const EmitterSet& emitters, int n, const floa
     for (int j = 0; j < n; ++j) emitter[j] = -1;
     return;
   }
-  // Vose's alias pick, as EmitterSet::sample: the slot and its fraction on lanes, then the table.
-  float frac[kMax];
-  int slot[kMax];
+  // Vose's alias pick, as EmitterSet::sample, on lanes: the slot, its fraction, then both table
+  // entries gathered and one kept (a branch on the coin mispredicted half the time, 3% of a frame).
+  const float* prob = emitters.aliasProbabilities().data();
+  const int* alias = emitters.aliasIndices().data();
 #pragma omp simd
   for (int j = 0; j < n; ++j) {
     float scaled = u0[j] * float(count);
     int i = std::min(int(scaled), count - 1);
-    slot[j] = i;
-    frac[j] = scaled - float(i);
-  }
-  const float* prob = emitters.aliasProbabilities().data();
-  const int* alias = emitters.aliasIndices().data();
-  // Both table entries read, then a select: the coin is random, a branch on it mispredicted
-  // half the time (3% of a frame).
-  for (int j = 0; j < n; ++j) {
-    const int i = slot[j], other = alias[i];
-    emitter[j] = frac[j] < prob[i] ? i : other;
+    float frac = scaled - float(i);
+    const float p = prob[i];
+    const int other = alias[i];
+    emitter[j] = frac < p ? i : other;
   }
 }
 

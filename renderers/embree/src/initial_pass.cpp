@@ -63,6 +63,24 @@ void evaluateTargets(const EmitterSet& emitters, const EmitterTable& table, int 
   }
 }
 
+// RisStream::risAdd of candidates 0..n in order, without its branches: half the candidates have
+// w = 0 and which ones is random, so the branches mispredicted. The same sums and the same pick.
+inline RisStream selectBranchFree(int n, const float* w, const float* uSelect) {
+  RisStream ris;
+  float weightSum = 0;
+  int selected = -1;
+  for (int j = 0; j < n; ++j) {
+    const float wj = w[j];
+    const bool ok = (wj > 0) & std::isfinite(wj);
+    const float sum = weightSum + wj;
+    weightSum = ok ? sum : weightSum;
+    selected = ok & !(uSelect[j] * weightSum >= wj) ? j : selected;
+  }
+  ris.weightSum = weightSum;
+  ris.selected = selected;
+  return ris;
+}
+
 // Initial RIS of the valid pixels `pixels[0..count)`, n candidates each, into out[0..count);
 // with `selected`, also the selected sample's contribution at the pixel (out[p] not empty).
 VR_LANE_CLONES void sampleInitialBatched(const GBuffer& G, const EmitterSet& emitters, const EmitterTable& table, int n,
@@ -82,8 +100,7 @@ VR_LANE_CLONES void sampleInitialBatched(const GBuffer& G, const EmitterSet& emi
   risWeights(lanes, n, c.emitter, c.pHat, c.pSrc, c.w);
   for (int p = 0; p < count; ++p) {
     const int o = p * n;
-    RisStream ris;
-    for (int j = 0; j < n; ++j) ris.risAdd(j, c.w[o + j], c.uSelect[o + j]);
+    const RisStream ris = selectBranchFree(n, c.w + o, c.uSelect + o);
     Reservoir& r = out[p];
     r = Reservoir();
     r.M = 1;
