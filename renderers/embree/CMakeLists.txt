@@ -20,6 +20,7 @@ add_executable(visreuse-embree
   src/frame_loop.cpp
   src/initial_pass.cpp
   src/candidate_targets.cpp
+  src/sphere_sincos.cpp
   src/temporal_pass.cpp
   src/spatial_pass.cpp
   src/shade_pass.cpp
@@ -42,3 +43,9 @@ add_executable(visreuse-embree-vectors src/vectors_main.cpp src/emitter_vectors.
 target_include_directories(visreuse-embree-vectors PRIVATE ${VISREUSE_NATIVE_COMMON_DIR})
 target_compile_options(visreuse-embree-vectors PRIVATE -Wall -Wextra -O2)
 target_link_libraries(visreuse-embree-vectors PRIVATE native_common nlohmann_json::nlohmann_json)
+
+# sphere_sincos.cpp's lanes against EmitterSet::pointOn on every sphere-sample angle (tests/).
+add_executable(visreuse-embree-lane-check src/lane_check_main.cpp src/sphere_sincos.cpp)
+target_include_directories(visreuse-embree-lane-check PRIVATE ${VISREUSE_NATIVE_COMMON_DIR})
+target_compile_options(visreuse-embree-lane-check PRIVATE -Wall -Wextra -O2)
+target_link_libraries(visreuse-embree-lane-check PRIVATE native_common)

@@ -5,6 +5,7 @@
 
 #include "lane_clones.h"
 #include "resampling.h"
+#include "sphere_sincos.h"
 
 namespace vr {
 namespace {
@@ -86,12 +87,9 @@ VR_LANE_INLINE void rectOrTrianglePoints(bool triangle, const EmitterTable& T, c
 }
 
 VR_LANE_INLINE void spherePoints(const EmitterTable& T, const int* e, const float* u, const float* v, int n, TargetLanes& L) {
-  float cosPhi[kMax], sinPhi[kMax];
-  for (int k = 0; k < n; ++k) {   // libm's sincosf, one lane at a time: the same value as pointOn's
-    const float phi = 2 * kPi * v[k];
-    cosPhi[k] = std::cos(phi);
-    sinPhi[k] = std::sin(phi);
-  }
+  float phi[kMax] = {}, cosPhi[kMax], sinPhi[kMax];   // {}: GCC cannot see that n lanes are filled
+  for (int k = 0; k < n; ++k) phi[k] = 2 * kPi * v[k];
+  sphereSincos(phi, n, sinPhi, cosPhi);   // libm's sincosf values: pointOn's
 #pragma omp simd
   for (int k = 0; k < n; ++k) {
     const int i = e[k];
@@ -129,7 +127,7 @@ VR_LANE_INLINE void gatherLanes(EmitterType t, const Surface* const* surface, co
 }
 
 // The mixed lanes' inputs in candidate order: surfaces, brdf * Le and each lane's shape; the
-// sphere lanes' sincos (libm, one at a time: pointOn's values) over a list of just those lanes.
+// sphere lanes' sincos (pointOn's values, sphere_sincos.h) over a list of just those lanes.
 VR_LANE_INLINE void gatherMixedLanes(const Surface* const* surface, const EmitterSet& emitters, const EmitterTable& T,
                                      const int* emitter, const float* u, const float* v, int n, TargetLanes& L,
                                      unsigned char* triangle, float* cosPhi, float* sinPhi) {
@@ -151,11 +149,12 @@ VR_LANE_INLINE void gatherMixedLanes(const Surface* const* surface, const Emitte
     sphereLanes[spheres] = j;   // a branch-free append: the next slot is taken only by a sphere
     spheres += L.sphere[j];
   }
+  float phi[kMax] = {}, sinList[kMax], cosList[kMax];   // {}: GCC cannot see that the list is filled
+  for (int k = 0; k < spheres; ++k) phi[k] = 2 * kPi * v[sphereLanes[k]];
+  sphereSincos(phi, spheres, sinList, cosList);   // libm's sincosf values: pointOn's
   for (int k = 0; k < spheres; ++k) {
-    const int j = sphereLanes[k];
-    const float phi = 2 * kPi * v[j];
-    cosPhi[j] = std::cos(phi);
-    sinPhi[j] = std::sin(phi);
+    cosPhi[sphereLanes[k]] = cosList[k];
+    sinPhi[sphereLanes[k]] = sinList[k];
   }
 }
 
