@@ -69,6 +69,8 @@ add_executable(visreuse-vulkan
   src/pass_recorder.cpp
   src/gpu_submit.cpp
   src/gpu_readback.cpp
+  src/job_phases.cpp
+  src/pipeline_cache.cpp
   src/albedo_upload.cpp)
 add_dependencies(visreuse-vulkan visreuse-vulkan-shaders)
 target_include_directories(visreuse-vulkan PRIVATE ${VISREUSE_NATIVE_COMMON_DIR} ${CMAKE_CURRENT_BINARY_DIR}/spv ${SHADER_DIR})

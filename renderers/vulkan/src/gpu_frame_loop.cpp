@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <memory>
 
 #include "emitters.h"
 #include "gpu_readback.h"
@@ -30,9 +31,13 @@ struct FrameEmitters {
 // baseline (if asked), and the read-back.
 class GpuSequence {
  public:
-  GpuSequence(VulkanContext& vk, const SceneData& scene, const RenderSettings& settings)
+  GpuSequence(VulkanContext& vk, PipelineCache& pipelines, const SceneData& scene, const RenderSettings& settings,
+              JobPhases* phases)
       : vk_(vk), scene_(scene), settings_(settings), shape_(SequenceShape::of(vk, scene, settings)),
-        R_(vk, scene, settings, shape_), upload_(scene, R_, shape_), passes_(R_, shape_) {}
+        R_(vk, scene, settings, shape_, pipelines, phases), passes_(R_, shape_), phases_(phases) {
+    PhaseScope t(phases, "geometry");   // the host BVH's static part (SplitBvh)
+    upload_ = std::make_unique<GeometryUpload>(scene, R_, shape_);
+  }
   void render(const GpuFrameSink& sink);
 
  private:
@@ -41,8 +46,9 @@ class GpuSequence {
   const RenderSettings& settings_;
   const SequenceShape shape_;
   GpuResources R_;
-  GeometryUpload upload_;
+  std::unique_ptr<GeometryUpload> upload_;
   PassRecorder passes_;
+  JobPhases* phases_;
   std::vector<float> prevRecords_;   // the previous frame's emitter records (temporal reuse)
 
   FrameEmitters sceneEmitters(int sf) const;
@@ -61,10 +67,10 @@ void GpuSequence::render(const GpuFrameSink& sink) {
     stats.gpuTimestamps = shape_.timestamps;
     {
       const auto t0 = Clock::now();
-      upload_.stageGeometry(sf);
+      upload_->stageGeometry(sf);
       stats.ms.emplace_back("bvh", hostMs(t0));
     }
-    upload_.stageMeshes(sf, sfPrev);
+    upload_->stageMeshes(sf, sfPrev);
     gpu::FrameConstants fc = frameConstants(scene_, shape_, settings_.seed, f, sf, f > 0 ? &prevCameraToCamera : nullptr);
     prevCameraToCamera = inverseAffine(scene_.camera.toWorld[sf]);
     FrameEmitters emitters = sceneEmitters(sf);
@@ -73,7 +79,12 @@ void GpuSequence::render(const GpuFrameSink& sink) {
     runFrame(fc, stats);
     readRayCounts(R_, shape_, stats);
     if (shape_.rawRays) stats.rawRayMs = timeRawRays(stats.totalShadowRays(), stats);
-    sink(f, readFrameImage(R_, shape_), stats);
+    FrameImage image;
+    {
+      PhaseScope t(phases_, "readback");
+      image = readFrameImage(R_, shape_);
+    }
+    sink(f, image, stats);
   }
 }
 
@@ -101,8 +112,8 @@ void GpuSequence::lightPaths(int sf, gpu::FrameConstants& fc, FrameEmitters& e, 
   std::memcpy(R_.passBlock(kVpl), &vpl, sizeof vpl);
   VkCommandBuffer cmd = R_.cmd;
   beginCommands(cmd);
-  upload_.recordUpload(cmd, shape_.emitterCount, 0);
-  upload_.recordAccelBuild(cmd);
+  upload_->recordUpload(cmd, shape_.emitterCount, 0);
+  upload_->recordAccelBuild(cmd);
   passes_.vpl(cmd);
   endCommands(cmd);
   submitAndWait(vk_, cmd, R_.fence, "vpl");
@@ -149,10 +160,10 @@ void GpuSequence::runFrame(const gpu::FrameConstants& fc, GpuFrameStats& stats) 
     cpuMark = cpuNow;
     if (!last) beginCommands(cmd);
   };
-  upload_.recordUpload(cmd, size_t(fc.emitterCount), size_t(fc.prevEmitterCount));
+  upload_->recordUpload(cmd, size_t(fc.emitterCount), size_t(fc.prevEmitterCount));
   endPass("upload", false);
   if (shape_.rayQuery) {
-    upload_.recordAccelBuild(cmd);
+    upload_->recordAccelBuild(cmd);
     endPass("accel", false);
   }
   passes_.gbuffer(cmd);
@@ -205,9 +216,12 @@ double GpuSequence::timeRawRays(uint64_t rays, GpuFrameStats& stats) {
 
 }  // namespace
 
-void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const RenderSettings& settings,
-                       const GpuFrameSink& sink) {
-  GpuSequence(vk, scene, settings).render(sink);
+void renderSequenceGpu(VulkanContext& vk, PipelineCache& pipelines, const SceneData& scene,
+                       const RenderSettings& settings, const GpuFrameSink& sink, JobPhases* phases) {
+  auto sequence = std::make_unique<GpuSequence>(vk, pipelines, scene, settings, phases);
+  sequence->render(sink);
+  PhaseScope t(phases, "teardown");
+  sequence.reset();
 }
 
 }  // namespace vr

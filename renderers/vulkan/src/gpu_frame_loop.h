@@ -12,6 +12,8 @@
 #include <vector>
 
 #include "frame_image.h"
+#include "job_phases.h"
+#include "pipeline_cache.h"
 #include "job_cli.h"
 #include "restir_params.h"
 #include "scene_io.h"
@@ -38,7 +40,9 @@ struct GpuFrameStats {
 
 using GpuFrameSink = std::function<void(int frame, const FrameImage&, const GpuFrameStats&)>;
 
-void renderSequenceGpu(VulkanContext& vk, const SceneData& scene, const RenderSettings& settings,
-                       const GpuFrameSink& sink);
+// pipelines: the process's (kept across the jobs of a list); phases (may be null): the set-up
+// outside the frames timed (render.json job_ms).
+void renderSequenceGpu(VulkanContext& vk, PipelineCache& pipelines, const SceneData& scene,
+                       const RenderSettings& settings, const GpuFrameSink& sink, JobPhases* phases = nullptr);
 
 }  // namespace vr

@@ -6,31 +6,9 @@
 #include <string>
 
 #include "albedo_upload.h"
-#include "shaders_spv.h"
 
 namespace vr {
 namespace {
-
-struct Spirv {
-  const uint32_t* code;
-  size_t bytes;
-};
-
-// Each pass is compiled twice (CMakeLists.txt): <pass>_spv walks the host BVH, <pass>_rq_spv
-// uses ray query (VR_RAY_QUERY, shaders/trace.glsl).
-Spirv passSpirv(Pass p, bool rayQuery) {
-#define VR_SPIRV(pass) (rayQuery ? Spirv{pass##_rq_spv, sizeof(pass##_rq_spv)} : Spirv{pass##_spv, sizeof(pass##_spv)})
-  const Spirv spirv[kPassCount] = {VR_SPIRV(gbuffer), VR_SPIRV(initial), VR_SPIRV(temporal), VR_SPIRV(spatial),
-                                   VR_SPIRV(shade),   VR_SPIRV(reference), VR_SPIRV(vpl),      VR_SPIRV(raw_rays)};
-#undef VR_SPIRV
-  return spirv[p];
-}
-
-VkDescriptorType descriptorType(uint32_t binding) {
-  return binding <= bPass ? VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER
-         : binding == bAccel ? VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR
-                             : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-}
 
 // The bytes of a storage binding: its element count times gpu_params.h's layout (at least one
 // element, Vulkan has no empty buffers).
@@ -132,10 +110,6 @@ GpuObjects::~GpuObjects() {
   for (auto& b : buffers) vk.destroy(b);
   for (auto& b : staging) vk.destroy(b);
   for (Buffer* b : {&readColor, &readAux, &readVariance, &readCounters, &readVpl}) vk.destroy(*b);
-  for (auto p : pipelines)
-    if (p) vkDestroyPipeline(d, p, nullptr);
-  if (pipelineLayout) vkDestroyPipelineLayout(d, pipelineLayout, nullptr);
-  if (setLayout) vkDestroyDescriptorSetLayout(d, setLayout, nullptr);
   if (pool) vkDestroyDescriptorPool(d, pool, nullptr);
   if (queries) vkDestroyQueryPool(d, queries, nullptr);
   if (fence) vkDestroyFence(d, fence, nullptr);
@@ -143,11 +117,18 @@ GpuObjects::~GpuObjects() {
 }
 
 GpuResources::GpuResources(VulkanContext& v, const SceneData& scene, const RenderSettings& settings,
-                           const SequenceShape& shape)
+                           const SequenceShape& shape, PipelineCache& cache, JobPhases* phases)
     : GpuObjects(v) {
-  createBuffers(scene, shape);
+  {
+    PhaseScope t(phases, "buffers");
+    createBuffers(scene, shape);
+  }
   writePassParams(settings, shape);   // before the pipelines: their specialization constants
-  createPipelines(shape);
+  {
+    PhaseScope t(phases, "pipelines");
+    createPipelines(shape, cache);
+  }
+  PhaseScope t(phases, "descriptors");
   createDescriptorSets(shape);
   createCommands(shape);
 }
@@ -181,49 +162,15 @@ void GpuResources::createBuffers(const SceneData& scene, const SequenceShape& sh
     readVpl = vk.createBuffer(size_t(shape.vplPaths) * VPL_OUT_VEC4S * kVec4Bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
 }
 
-// One descriptor set layout and push-constant range for all passes; a pipeline for each pass the
-// method runs, specialized for the method's switches (the VPL pass in its own submission before the frame, raw rays in one after it).
-void GpuResources::createPipelines(const SequenceShape& shape) {
-  VkDevice dev = vk.device;
-  const uint32_t bindingCount = kBindings + (shape.rayQuery ? 1 : 0);
-  std::vector<VkDescriptorSetLayoutBinding> bindings(bindingCount);
-  for (uint32_t b = 0; b < bindingCount; ++b) {
-    bindings[b].binding = b;
-    bindings[b].descriptorType = descriptorType(b);
-    bindings[b].descriptorCount = 1;
-    bindings[b].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
-  }
-  VkDescriptorSetLayoutCreateInfo li{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-  li.bindingCount = bindingCount;
-  li.pBindings = bindings.data();
-  check(vkCreateDescriptorSetLayout(dev, &li, nullptr, &setLayout), "vkCreateDescriptorSetLayout");
-  VkPipelineLayoutCreateInfo pli{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
-  pli.setLayoutCount = 1;
-  pli.pSetLayouts = &setLayout;
-  VkPushConstantRange chunkRange{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(gpu::ReferenceChunk)};   // reference.comp, raw_rays.comp
-  pli.pushConstantRangeCount = 1;
-  pli.pPushConstantRanges = &chunkRange;
-  check(vkCreatePipelineLayout(dev, &pli, nullptr, &pipelineLayout), "vkCreatePipelineLayout");
-
+// A pipeline for each pass the method runs, specialized for the method's switches (the VPL pass in
+// its own submission before the frame, raw rays in one after it), from the process's cache.
+void GpuResources::createPipelines(const SequenceShape& shape, PipelineCache& cache) {
+  setLayout = cache.setLayout();
+  pipelineLayout = cache.layout();
   std::vector<Pass> compiled = shape.framePasses();
   if (shape.vplPaths > 0) compiled.push_back(kVpl);
   if (shape.rawRays) compiled.push_back(kRawRays);
-  for (Pass p : compiled) {
-    const Spirv spirv = passSpirv(p, shape.rayQuery);
-    VkShaderModule mod = vk.shaderModule(spirv.code, spirv.bytes);
-    VkComputePipelineCreateInfo ci{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-    ci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
-    ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-    ci.stage.module = mod;
-    ci.stage.pName = "main";
-    const std::vector<VkSpecializationMapEntry> entries = specEntries(p);
-    VkSpecializationInfo spec{uint32_t(entries.size()), entries.data(), passBlockBytes(p), passBlock(p)};
-    if (!entries.empty()) ci.stage.pSpecializationInfo = &spec;
-    ci.layout = pipelineLayout;
-    VkResult res = vkCreateComputePipelines(dev, VK_NULL_HANDLE, 1, &ci, nullptr, &pipelines[p]);
-    vkDestroyShaderModule(dev, mod, nullptr);
-    check(res, (std::string("vkCreateComputePipelines (") + kPassNames[p] + ")").c_str());
-  }
+  for (Pass p : compiled) pipelines[p] = cache.pipeline(p, specEntries(p), passBlock(p), passBlockBytes(p));
 }
 
 // A set per pass: every buffer whole, binding 1 the pass's own parameter block.

@@ -1,7 +1,7 @@
 // What a Vulkan sequence creates once: the buffers of every binding (device-side, their staging
-// twins and the read-back buffers), the descriptor set layout and one set per pass, the compute
-// pipelines of the passes the method runs, the passes' parameter blocks (constant over the
-// sequence), the command buffer, fence and timestamp pool. Per-frame data goes through
+// twins and the read-back buffers), one descriptor set per pass, the passes' parameter blocks
+// (constant over the sequence), the command buffer, fence and timestamp pool; the compute
+// pipelines of the passes the method runs come from the process's PipelineCache. Per-frame data goes through
 // gpu_upload.h; the passes are recorded by pass_recorder.h.
 #pragma once
 #include <memory>
@@ -9,6 +9,8 @@
 
 #include "accel.h"
 #include "gpu_bindings.h"
+#include "job_phases.h"
+#include "pipeline_cache.h"
 #include "job_cli.h"
 #include "scene_io.h"
 #include "vk_context.h"
@@ -41,6 +43,7 @@ struct GpuObjects {
   Buffer buffers[kBindings];   // device-side (frame/pass UBOs, albedo and dome texels are host-visible)
   Buffer staging[kBindings];   // uploads (nodes .. prevEmitters)
   Buffer readColor, readAux, readVariance, readCounters, readVpl;
+  // The layouts and pipelines belong to the process's PipelineCache (shared by the jobs of a list).
   VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
   VkPipelineLayout pipelineLayout = VK_NULL_HANDLE;
   VkPipeline pipelines[kPassCount] = {};
@@ -60,13 +63,16 @@ struct GpuObjects {
 };
 
 struct GpuResources : GpuObjects {
-  GpuResources(VulkanContext& vk, const SceneData& scene, const RenderSettings& settings, const SequenceShape& shape);
+  // cache: the process's pipelines (made there for this job's switches where new); phases (may
+  // be null): the set-up steps timed (render.json job_ms).
+  GpuResources(VulkanContext& vk, const SceneData& scene, const RenderSettings& settings, const SequenceShape& shape,
+               PipelineCache& cache, JobPhases* phases = nullptr);
   // Pass p's parameter block (host-visible).
   void* passBlock(Pass p) const { return static_cast<char*>(buffers[bPass].mapped) + passStride * p; }
 
  private:
   void createBuffers(const SceneData& scene, const SequenceShape& shape);
-  void createPipelines(const SequenceShape& shape);
+  void createPipelines(const SequenceShape& shape, PipelineCache& cache);
   void createDescriptorSets(const SequenceShape& shape);
   void writePassParams(const RenderSettings& settings, const SequenceShape& shape);
   void createCommands(const SequenceShape& shape);

@@ -148,15 +148,21 @@ int main(int argc, char** argv) {
   JobArgs args = parseJobArgs(argc, argv, program);
   if (selected) return printSelected(device, traversal);
 
-  // The device is made once and shared by every job of a list (lavapipe's start-up is paid once).
+  // The device and its pipelines are made once and shared by every job of a list (lavapipe's
+  // start-up and pipeline creation are paid once); the pipelines go before the device.
   std::unique_ptr<VulkanContext> vk;
-  // One job's frames and its record on the device vk (made by the caller).
-  auto renderFrames = [&](const JobArgs& job, const SceneData& scene, const RenderSettings& settings, json& record) {
+  std::unique_ptr<PipelineCache> pipelines;
+  // One job's frames and its record on the device vk (made by the caller); phases: the job's
+  // steps outside its frames, so far.
+  auto renderFrames = [&](const JobArgs& job, const SceneData& scene, const RenderSettings& settings, json& record,
+                          JobPhases& phases) {
     record = startRecord("vulkan", version, job, scene, settings.params, settings.frames);
     record["traversal_requested"] = traversalName(traversal);
     deviceRecord(*vk, record);
-    renderSequenceGpu(*vk, scene, settings, [&](int f, const FrameImage& img, const GpuFrameStats& stats) {
+    const int madeBefore = pipelines->made(), reusedBefore = pipelines->reused();
+    renderSequenceGpu(*vk, *pipelines, scene, settings, [&](int f, const FrameImage& img, const GpuFrameStats& stats) {
       const std::string name = frameName(f);
+      PhaseScope exr(&phases, "exr");
       writeFrameExr(job.out + "/" + name, img, frameAttributes("vulkan", job, f));
       json t = frameTiming(f, stats.ms, stats.rays, img.width, img.height, stats.lightPathRays);
       t["gpu_timestamps"] = stats.gpuTimestamps;
@@ -164,13 +170,20 @@ int main(int argc, char** argv) {
       if (!stats.cpuMs.empty()) t["cpu_ms"] = cpuTimings(stats);
       record["frame_files"].push_back(name);
       record["timings"].push_back(t);
-    });
+    }, &phases);
+    record["job_ms"] = phases.record();
+    record["pipelines"] = {{"made", pipelines->made() - madeBefore}, {"reused", pipelines->reused() - reusedBefore}};
   };
   auto renderJob = [&](const JobArgs& job, const SceneData& scene, const RenderSettings& settings) {
-    if (!vk) vk = std::make_unique<VulkanContext>(device, validate, traversal);
+    JobPhases phases;
+    if (!pipelines) {
+      PhaseScope t(&phases, "device");   // the list's first job makes the device
+      if (!vk) vk = std::make_unique<VulkanContext>(device, validate, traversal);
+      pipelines = std::make_unique<PipelineCache>(*vk);
+    }
     const uint64_t errorsBefore = vk->validation.errors;
     json record;
-    renderFrames(job, scene, settings, record);
+    renderFrames(job, scene, settings, record, phases);
     validationRecord(*vk, record);   // the list's running counts: the device outlives the job
     if (vk->validation.errors > errorsBefore)
       throw std::runtime_error(std::to_string(vk->validation.errors - errorsBefore) + " validation errors");
@@ -185,12 +198,17 @@ int main(int argc, char** argv) {
   json record;
   try {
     // The single job's render.json is written after the teardown, whose messages count too.
+    JobPhases phases;
+    phases.start("device");
     vk = std::make_unique<VulkanContext>(device, validate, traversal);
-    renderFrames(args, scene, settings, record);
+    pipelines = std::make_unique<PipelineCache>(*vk);
+    phases.stop();
+    renderFrames(args, scene, settings, record, phases);
   } catch (const std::exception& e) {
     std::cerr << "visreuse-vulkan: render failed: " << e.what() << "\n";
     code = 4;
   }
+  pipelines.reset();
   if (vk) {
     vk->releaseDevice();   // messages of the teardown count too
     validationRecord(*vk, record);
