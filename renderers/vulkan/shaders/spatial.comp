@@ -21,19 +21,88 @@ const int spatialCandidates = 1 + numSpatialSamples;
 #include "common.glsl"
 #include "restir_common.glsl"
 
+// The fresh rays of a workgroup, traced densely (ray query): only ~1/3 of the pixels trace a ray
+// to their neighbour's sample, and a SIMD vector of invocations (8 on lavapipe) runs the
+// traversal until its slowest lane ends, so tracing each ray where its pixel is leaves 2/3 of the
+// lanes idle. The pixels queue their rays here; after a barrier invocation j traces rays j,
+// j + 64, ..., setting its owner's bit; after a second barrier each pixel reads its bits back and
+// resamples. bvh-compute traces in place: queued, its pass was slower on lavapipe (the shader
+// BVH's walk of 8 unrelated rays a vector ends later than that of the ~3 a vector had).
+#ifdef VR_RAY_QUERY
+const bool denseRays = true;
+#else
+const bool denseRays = false;
+#endif
+const int workgroupSize = 64;
+const int rayCapacity = workgroupSize * numSpatialSamples;   // at most a ray a neighbour
+shared vec4 queuedRay[rayCapacity];    // toLight, distance
+shared uint queuedOwner[rayCapacity];  // local invocation index * 32 + candidate
+shared uint queuedCount;
+shared uint visibleBits[workgroupSize];   // of an invocation's candidates: bit c, candidate c's ray reached the light
+const bool tracesRays = spatialCombine != COMBINE_NONE && numSpatialSamples > 0;
+const bool queuesRays = denseRays && tracesRays;
+
+// traceVisibilityWith's reservoir before its ray: the ray queued (when c.pHat > 0; else it is
+// invisible at once) and the sample's C kept for a visible outcome.
+uint queueVisibility(inout Reservoir r, LightContribution c, int px, int py, int candidate, inout uint pending) {
+  r.vbar = 0.0;
+  r.C = vec3(0.0);
+  r.age = 0;
+  r.originX = float(px);
+  r.originY = float(py);
+  if (!(c.pHat > 0.0)) return 0u;
+  r.C = c.f * (1.0 / c.pHat);   // kept if the ray reaches the light
+  uint slot = atomicAdd(queuedCount, 1u);
+  queuedRay[slot] = vec4(c.toLight, c.distance);
+  queuedOwner[slot] = gl_LocalInvocationIndex * 32u + uint(candidate);
+  pending |= 1u << uint(candidate);
+  return 1u;
+}
+
+// The workgroup's queued rays, one an invocation at a time, from the owner pixel's surface.
+void traceQueued() {
+  uint count = queuedCount;
+  for (uint j = gl_LocalInvocationIndex; j < count; j += uint(workgroupSize)) {
+    uint owner = queuedOwner[j] / 32u;
+    int ox = int(gl_WorkGroupID.x) * 8 + int(owner % 8u), oy = int(gl_WorkGroupID.y) * 8 + int(owner / 8u);
+    int oi = oy * F.width + ox;
+    vec3 position = gbuf[GBUFFER_TEXEL_VEC4S * oi].xyz, normal = gbuf[GBUFFER_TEXEL_VEC4S * oi + 1].xyz;
+    vec4 ray = queuedRay[j];
+    if (visible(position, normal, ray.xyz, ray.w)) atomicOr(visibleBits[owner], 1u << (queuedOwner[j] % 32u));
+  }
+}
+
+// A candidate whose ray reached the light: vbar 1, its C as queued; else V = 0 (vbar and C 0).
+void applyVisibility(uint pending) {
+  uint seen = visibleBits[gl_LocalInvocationIndex];
+  for (int c = 1; c < candCount; ++c) {
+    if ((pending & (1u << uint(c))) == 0u) continue;
+    if ((seen & (1u << uint(c))) != 0u) candRes[c].vbar = 1.0;
+    else candRes[c].C = vec3(0.0);
+  }
+}
+
 void main() {
   beginRayCount();
   int x = int(gl_GlobalInvocationID.x), y = int(gl_GlobalInvocationID.y);
-  uint rays = 0u;
-  if (x < F.width && y < F.height) {
-    int i = y * F.width + x;
+  if (queuesRays) {
+    if (gl_LocalInvocationIndex == 0u) queuedCount = 0u;
+    visibleBits[gl_LocalInvocationIndex] = 0u;
+    memoryBarrierShared();
+    barrier();
+  }
+  uint rays = 0u, pending = 0u;
+  bool inside = x < F.width && y < F.height, resample = false;
+  int i = y * F.width + x;
+  Reservoir outR;
+  Rng rng;
+  if (inside) {
     Reservoir t = LOAD_RESERVOIR(resTemporal, i);
-    Reservoir outR = t;
+    outR = t;
     Surface s = LOAD_SURFACE(gbuf, i);
     if (s.valid && numSpatialSamples > 0) {
-      Rng rng = makeRng(uint(F.seed), uint(F.frame), uint(i), STREAM_SPATIAL);
+      rng = makeRng(uint(F.seed), uint(F.frame), uint(i), STREAM_SPATIAL);
       Rng sched = makeRng(uint(F.seed), uint(F.frame), uint(i), STREAM_SCHEDULE);
-      bool traceSpatial = spatialCombine != COMBINE_NONE;
       candCount = 0;
       addCandidate(t, s, false);
       for (int k = 0; k < numSpatialSamples; ++k) {
@@ -47,15 +116,29 @@ void main() {
         if (!similarSurface(s, ns, P.normalThreshold, P.depthThreshold)) continue;
         Reservoir r = LOAD_RESERVOIR(resTemporal, ni);
         float pHatHere = -1.0;   // the neighbour's sample at this pixel, once its fresh ray evaluated it
-        if (traceSpatial && !reservoirEmpty(r) &&
+        if (tracesRays && !reservoirEmpty(r) &&
             spatialNeedsRay(schedule, P.spatialFraction, P.maxAge, P.maxDistance, r, x, y, uSchedule)) {
           LightContribution c = evaluateEmitter(s, r.y, false);
-          rays += traceVisibilityWith(r, s, c, x, y);
+          if (queuesRays) rays += queueVisibility(r, c, x, y, candCount, pending);
+          else rays += traceVisibilityWith(r, s, c, x, y);
           pHatHere = c.pHat;
         }
         addCandidateKnown(r, ns, false, pHatHere);
       }
-      if (candCount > 1) outR = combineReservoirs(spatialMis, spatialCombine, rng);
+      resample = candCount > 1;
+    }
+  }
+  if (queuesRays) {
+    memoryBarrierShared();
+    barrier();
+    traceQueued();
+    memoryBarrierShared();
+    barrier();
+  }
+  if (inside) {
+    if (resample) {
+      if (queuesRays) applyVisibility(pending);
+      outR = combineReservoirs(spatialMis, spatialCombine, rng);
     }
     STORE_RESERVOIR(resSpatial, i, outR);
   }
