@@ -20,6 +20,7 @@ add_executable(visreuse-embree
   src/frame_loop.cpp
   src/initial_pass.cpp
   src/candidate_targets.cpp
+  src/target_batch.cpp
   src/sphere_sincos.cpp
   src/temporal_pass.cpp
   src/spatial_pass.cpp

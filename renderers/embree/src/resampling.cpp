@@ -69,11 +69,13 @@ void misWeights(const CandidateSet& set, const TargetMatrix& p, MisMode mis, flo
 }
 
 // p_hat_k(y_i) where a pass already evaluated it (-1 otherwise): a candidate's target in its
-// own domain, or a neighbour's at the canonical pixel from its fresh shadow ray.
+// own domain, a neighbour's at the canonical pixel from its fresh shadow ray, or a value that a
+// pass's TargetBatch evaluated for the set (the canonical sample in a neighbour's domain too).
 static float knownTarget(const CandidateSet& set, size_t i, size_t k) {
   if (!set.reuseTargets) return -1;
   if (k == i && set.reservoir[i].pHatHere >= 0) return set.reservoir[i].pHatHere;
   if (k == 0) return set.pHatAtCanonical[i];
+  if (i == 0) return set.canonicalPHatHere[k];
   return -1;
 }
 

@@ -33,15 +33,18 @@ struct CandidateSet {
     Reservoir reservoir[kMaxCandidates];
   };
   ResamplingDomain domain[kMaxCandidates];
-  float pHatAtCanonical[kMaxCandidates];   // p_hat_0(y_i) where already evaluated (a fresh ray), else -1
+  float pHatAtCanonical[kMaxCandidates];   // p_hat_0(y_i) where already evaluated (a fresh ray, a batch), else -1
+  float canonicalPHatHere[kMaxCandidates];  // p_hat_i(y_0) where a batch evaluated it, else -1
   int count = 0;
-  // Take p_hat_i(y_i) from reservoir[i].pHatHere and p_hat_0(y_i) from pHatAtCanonical where known.
+  // Take p_hat_i(y_i) from reservoir[i].pHatHere, p_hat_0(y_i) from pHatAtCanonical and
+  // p_hat_i(y_0) from canonicalPHatHere where known.
   bool reuseTargets = false;
   CandidateSet() {}
   void add(const Reservoir& r, const Surface* s, const EmitterSet* e, float pHatAtCanonical_ = -1) {
     new (&reservoir[count]) Reservoir(r);
     domain[count] = {s, e};
     pHatAtCanonical[count] = pHatAtCanonical_;
+    canonicalPHatHere[count] = -1;
     ++count;
   }
 };

@@ -2,9 +2,11 @@
 // tracing a neighbour's visibility afresh where the ray schedule says so (spatial.comp).
 #include <cmath>
 
+#include "candidate_targets.h"
 #include "passes.h"
 #include "pixel_tiles.h"
 #include "resampling.h"
+#include "target_batch.h"
 #include "rng.h"
 
 namespace vr {
@@ -70,9 +72,11 @@ void drawNeighbours(const PassContext& ctx, const std::vector<Reservoir>& tempor
   }
 }
 
-// The pixel's temporal reservoir combined with its accepted neighbours'; returns the rays traced.
-uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y,
-                      NeighbourDraws& d, Reservoir& out) {
+// The pixel's temporal reservoir and its accepted neighbours' (in `set`), tracing a neighbour's
+// ray where the schedule says so; returns the rays traced. The targets the combination still
+// needs go to the batch: a neighbour's sample here (no fresh ray), the pixel's at the neighbour.
+uint64_t spatialCandidates(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y,
+                           NeighbourDraws& d, TargetBatch* batch, CandidateSet& set, Reservoir& out) {
   const GBuffer& G = ctx.cur.gbuffer;
   const RestirParams& P = ctx.params;
   const int W = G.width;
@@ -81,8 +85,8 @@ uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temp
   const Surface& s = G.surfaces[i];
   if (!d.active) return 0;
   const bool traceSpatial = P.visibility.combine != VisibilityCombine::None;
+  const bool canonicalInNeighbours = batch && !temporal[i].empty() && P.mis != MisMode::OneOverM;
   uint64_t rays = 0;
-  CandidateSet set;
   set.reuseTargets = !scalarPasses();
   set.add(temporal[i], &s, &ctx.cur.emitters);
   for (int k = 0; k < P.spatial.numSpatialSamples; ++k) {
@@ -97,9 +101,13 @@ uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temp
       traceVisibility(r, s, c, ctx.tracer, x, y, rays);
       pHatHere = c.pHat;
     }
+    const int j = set.count;
     set.add(r, &ns, &ctx.cur.emitters, pHatHere);
+    if (batch == nullptr) continue;
+    // combineReservoirs' p[j][0] and (all but 1/M) p[0][j], where it would evaluate them
+    if (pHatHere < 0 && !set.reservoir[j].empty()) batch->add(&s, r.y, &set.pHatAtCanonical[j]);
+    if (canonicalInNeighbours) batch->add(&ns, temporal[i].y, &set.canonicalPHatHere[j]);
   }
-  if (set.count > 1) out = combineReservoirs(set, P.mis, P.visibility.combine, d.rng);
   return rays;
 }
 
@@ -107,11 +115,21 @@ uint64_t spatialPixel(const PassContext& ctx, const std::vector<Reservoir>& temp
 
 uint64_t spatialPass(const PassContext& ctx, const std::vector<Reservoir>& temporal, std::vector<Reservoir>& spatial) {
   const int W = ctx.cur.gbuffer.width;
+  const EmitterTable table(ctx.cur.emitters);
+  const bool batched = !scalarPasses();
   return forEachRowSegmentTiled(W, ctx.cur.gbuffer.height, [&](int x0, int x1, int y) {
     NeighbourDraws draws[kPixelTile];
+    CandidateSet sets[kPixelTile];
+    TargetBatch batch(ctx.cur.emitters, table);
     uint64_t rays = 0;
     for (int x = x0; x < x1; ++x) drawNeighbours(ctx, temporal, x, y, draws[x - x0]);
-    for (int x = x0; x < x1; ++x) rays += spatialPixel(ctx, temporal, x, y, draws[x - x0], spatial[size_t(y) * W + x]);
+    for (int x = x0; x < x1; ++x)
+      rays += spatialCandidates(ctx, temporal, x, y, draws[x - x0], batched ? &batch : nullptr, sets[x - x0],
+                                spatial[size_t(y) * W + x]);
+    batch.flush();
+    for (int x = x0; x < x1; ++x)
+      if (sets[x - x0].count > 1)
+        spatial[size_t(y) * W + x] = combineReservoirs(sets[x - x0], ctx.params.mis, ctx.params.visibility.combine, draws[x - x0].rng);
     return rays;
   });
 }

@@ -4,8 +4,10 @@
 #include <cmath>
 
 #include "passes.h"
+#include "candidate_targets.h"
 #include "pixel_tiles.h"
 #include "resampling.h"
+#include "target_batch.h"
 #include "rng.h"
 
 namespace vr {
@@ -27,28 +29,39 @@ bool reproject(const PassContext& ctx, const PreviousFrame& prev, const Surface&
          std::fabs(depth - ps.viewDepth) <= P.depthThreshold * ps.viewDepth;
 }
 
-// The pixel's canonical reservoir combined with its reprojected history.
-void temporalPixel(const PassContext& ctx, const PreviousFrame& prev, const std::vector<Reservoir>& canonical,
-                   int x, int y, Reservoir& out) {
+// The batches of one row segment's missing targets, one per frame's emitters.
+struct TemporalBatches {
+  TargetBatch current, previous;
+};
+
+// The pixel's candidates: its canonical reservoir and its reprojected history (in `set`; false
+// where there is none and out = the canonical reservoir). The targets the combination still
+// needs go to the batches: the history's sample here, the canonical sample at the history's pixel.
+bool temporalCandidates(const PassContext& ctx, const PreviousFrame& prev, const std::vector<Reservoir>& canonical,
+                        int x, int y, TemporalBatches* batches, CandidateSet& set, Reservoir& out) {
   const GBuffer& G = ctx.cur.gbuffer;
   const RestirParams& P = ctx.params;
   const size_t i = size_t(y) * G.width + x;
   out = canonical[i];
   const Surface& s = G.surfaces[i];
   int qx, qy;
-  if (!s.valid || prev.context == nullptr || !P.temporal.enableTemporal || !reproject(ctx, prev, s, qx, qy)) return;
+  if (!s.valid || prev.context == nullptr || !P.temporal.enableTemporal || !reproject(ctx, prev, s, qx, qy)) return false;
   Reservoir t = (*prev.stored)[size_t(qy) * G.width + qx];
-  if (!t.finite()) return;
+  if (!t.finite()) return false;
   t.M = std::min(t.M, P.temporal.maxHistoryLength * std::max(canonical[i].M, 1.0f));
   t.age += 1;
   t.originX += float(x - qx);
   t.originY += float(y - qy);
-  Rng rng(ctx.seed, uint32_t(ctx.frame), uint32_t(i), Stream::Temporal);
-  CandidateSet set;
-  set.reuseTargets = !scalarPasses();
+  const Surface& ps = prev.context->gbuffer.at(qx, qy);
+  set.reuseTargets = batches != nullptr;
   set.add(canonical[i], &s, &ctx.cur.emitters);
-  set.add(t, &prev.context->gbuffer.at(qx, qy), &prev.context->emitters);
-  out = combineReservoirs(set, P.mis, P.visibility.combine, rng);
+  set.add(t, &ps, &prev.context->emitters);
+  if (batches == nullptr) return true;
+  // combineReservoirs' p[1][0] and (all but 1/M) p[0][1], where it would evaluate them
+  if (!set.reservoir[1].empty()) batches->current.add(&s, t.y, &set.pHatAtCanonical[1]);
+  if (!set.reservoir[0].empty() && P.mis != MisMode::OneOverM)
+    batches->previous.add(&ps, canonical[i].y, &set.canonicalPHatHere[1]);
+  return true;
 }
 
 }  // namespace
@@ -56,8 +69,24 @@ void temporalPixel(const PassContext& ctx, const PreviousFrame& prev, const std:
 void temporalPass(const PassContext& ctx, const PreviousFrame& prev, const std::vector<Reservoir>& canonical,
                   std::vector<Reservoir>& temporal) {
   const int W = ctx.cur.gbuffer.width;
-  forEachPixelTiled(W, ctx.cur.gbuffer.height, [&](int x, int y) {
-    temporalPixel(ctx, prev, canonical, x, y, temporal[size_t(y) * W + x]);
+  const bool batched = !scalarPasses() && prev.context != nullptr;
+  const EmitterSet& previousEmitters = batched ? prev.context->emitters : ctx.cur.emitters;
+  const EmitterTable currentTable(ctx.cur.emitters), previousTable(previousEmitters);
+  forEachRowSegmentTiled(W, ctx.cur.gbuffer.height, [&](int x0, int x1, int y) {
+    CandidateSet sets[kPixelTile];
+    bool combine[kPixelTile];
+    TemporalBatches batches{{ctx.cur.emitters, currentTable}, {previousEmitters, previousTable}};
+    for (int x = x0; x < x1; ++x)
+      combine[x - x0] = temporalCandidates(ctx, prev, canonical, x, y, batched ? &batches : nullptr, sets[x - x0],
+                                           temporal[size_t(y) * W + x]);
+    batches.current.flush();
+    batches.previous.flush();
+    for (int x = x0; x < x1; ++x) {
+      if (!combine[x - x0]) continue;
+      const uint32_t i = uint32_t(size_t(y) * W + x);
+      Rng rng(ctx.seed, uint32_t(ctx.frame), i, Stream::Temporal);
+      temporal[i] = combineReservoirs(sets[x - x0], ctx.params.mis, ctx.params.visibility.combine, rng);
+    }
     return uint64_t(0);
   });
 }
