@@ -72,11 +72,32 @@ void drawNeighbours(const PassContext& ctx, const std::vector<Reservoir>& tempor
   }
 }
 
-// The pixel's temporal reservoir and its accepted neighbours' (in `set`), tracing a neighbour's
-// ray where the schedule says so; returns the rays traced. The targets the combination still
-// needs go to the batch: a neighbour's sample here (no fresh ray), the pixel's at the neighbour.
-uint64_t spatialCandidates(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y,
-                           NeighbourDraws& d, TargetBatch* batch, CandidateSet& set, Reservoir& out) {
+// A neighbour's fresh shadow ray, traced once its sample's contribution at the pixel is known.
+struct PendingRay {
+  int pixel, candidate;   // the segment's pixel and its candidate-set entry
+  // Unconstructed (as CandidateSet's reservoirs): zeroing a segment's 512 of them cost more than
+  // the rays' batch saved. The rays' batch writes it before traceSpatialRays reads it.
+  union {
+    LightContribution contribution;
+  };
+  PendingRay() {}
+};
+
+// One row segment's batched work: the targets the combinations still need, and the rays.
+struct SpatialBatches {
+  TargetBatch targets, rays;
+  PendingRay pending[kPixelTile * kMaxSpatialSamples];
+  int pendingRays = 0;
+  SpatialBatches(const EmitterSet& emitters, const EmitterTable& table)
+      : targets(emitters, table), rays(emitters, table, true) {}
+};
+
+// The pixel's temporal reservoir and its accepted neighbours' (in `set`). Unbatched (scalar
+// passes), a neighbour's ray is traced here; batched, it waits in `b` with its contribution, and
+// the targets the combination still needs go to b->targets: a neighbour's sample here (no fresh
+// ray), the pixel's at the neighbour. Returns the rays traced here.
+uint64_t spatialCandidates(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int x0, int y,
+                           NeighbourDraws& d, SpatialBatches* b, CandidateSet& set, Reservoir& out) {
   const GBuffer& G = ctx.cur.gbuffer;
   const RestirParams& P = ctx.params;
   const int W = G.width;
@@ -85,7 +106,7 @@ uint64_t spatialCandidates(const PassContext& ctx, const std::vector<Reservoir>&
   const Surface& s = G.surfaces[i];
   if (!d.active) return 0;
   const bool traceSpatial = P.visibility.combine != VisibilityCombine::None;
-  const bool canonicalInNeighbours = batch && !temporal[i].empty() && P.mis != MisMode::OneOverM;
+  const bool canonicalInNeighbours = b && !temporal[i].empty() && P.mis != MisMode::OneOverM;
   uint64_t rays = 0;
   set.reuseTargets = !scalarPasses();
   set.add(temporal[i], &s, &ctx.cur.emitters);
@@ -94,20 +115,42 @@ uint64_t spatialCandidates(const PassContext& ctx, const std::vector<Reservoir>&
     const int nx = d.nx[k], ny = d.ny[k];
     const Surface& ns = G.at(nx, ny);
     if (!similarSurface(s, ns, P.spatial.normalThreshold, P.spatial.depthThreshold)) continue;
-    Reservoir r = temporal[size_t(ny) * W + nx];
-    float pHatHere = -1;   // the neighbour's sample at this pixel, once a fresh ray evaluated it
-    if (traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, d.uSchedule[k])) {
-      LightContribution c = ctx.cur.emitters.evaluate(s, r.y);
-      traceVisibility(r, s, c, ctx.tracer, x, y, rays);
-      pHatHere = c.pHat;
-    }
+    const Reservoir& r = temporal[size_t(ny) * W + nx];
     const int j = set.count;
-    set.add(r, &ns, &ctx.cur.emitters, pHatHere);
-    if (batch == nullptr) continue;
+    set.add(r, &ns, &ctx.cur.emitters);
+    const bool traced = traceSpatial && !r.empty() && spatialNeedsRay(P.visibility, r, x, y, d.uSchedule[k]);
+    if (traced && b == nullptr) {   // the neighbour's sample at this pixel, evaluated for its fresh ray
+      LightContribution c = ctx.cur.emitters.evaluate(s, r.y);
+      traceVisibility(set.reservoir[j], s, c, ctx.tracer, x, y, rays);
+      set.pHatAtCanonical[j] = c.pHat;
+    }
+    if (b == nullptr) continue;
     // combineReservoirs' p[j][0] and (all but 1/M) p[0][j], where it would evaluate them
-    if (pHatHere < 0 && !set.reservoir[j].empty()) batch->add(&s, r.y, &set.pHatAtCanonical[j]);
-    if (canonicalInNeighbours) batch->add(&ns, temporal[i].y, &set.canonicalPHatHere[j]);
+    if (traced) {
+      PendingRay& ray = b->pending[b->pendingRays++];
+      ray.pixel = x - x0;
+      ray.candidate = j;
+      b->rays.add(&s, r.y, &set.pHatAtCanonical[j], &ray.contribution);
+    } else if (!set.reservoir[j].empty()) {
+      b->targets.add(&s, r.y, &set.pHatAtCanonical[j]);
+    }
+    if (canonicalInNeighbours) b->targets.add(&ns, temporal[i].y, &set.canonicalPHatHere[j]);
   }
+  return rays;
+}
+
+// The segment's pending rays, after their batch: each neighbour's vbar (and C) become exact here.
+uint64_t traceSpatialRays(const PassContext& ctx, int x0, int y, SpatialBatches& b, CandidateSet* sets) {
+  uint64_t rays = 0;
+  b.rays.flush();
+  const int W = ctx.cur.gbuffer.width;
+  for (int k = 0; k < b.pendingRays; ++k) {
+    const PendingRay& ray = b.pending[k];
+    const int x = x0 + ray.pixel;
+    traceVisibility(sets[ray.pixel].reservoir[ray.candidate], ctx.cur.gbuffer.surfaces[size_t(y) * W + x],
+                    ray.contribution, ctx.tracer, x, y, rays);
+  }
+  b.pendingRays = 0;
   return rays;
 }
 
@@ -120,13 +163,14 @@ uint64_t spatialPass(const PassContext& ctx, const std::vector<Reservoir>& tempo
   return forEachRowSegmentTiled(W, ctx.cur.gbuffer.height, [&](int x0, int x1, int y) {
     NeighbourDraws draws[kPixelTile];
     CandidateSet sets[kPixelTile];
-    TargetBatch batch(ctx.cur.emitters, table);
+    SpatialBatches batches(ctx.cur.emitters, table);
     uint64_t rays = 0;
     for (int x = x0; x < x1; ++x) drawNeighbours(ctx, temporal, x, y, draws[x - x0]);
     for (int x = x0; x < x1; ++x)
-      rays += spatialCandidates(ctx, temporal, x, y, draws[x - x0], batched ? &batch : nullptr, sets[x - x0],
+      rays += spatialCandidates(ctx, temporal, x, x0, y, draws[x - x0], batched ? &batches : nullptr, sets[x - x0],
                                 spatial[size_t(y) * W + x]);
-    batch.flush();
+    batches.targets.flush();
+    rays += traceSpatialRays(ctx, x0, y, batches, sets);
     for (int x = x0; x < x1; ++x)
       if (sets[x - x0].count > 1)
         spatial[size_t(y) * W + x] = combineReservoirs(sets[x - x0], ctx.params.mis, ctx.params.visibility.combine, draws[x - x0].rng);

@@ -13,15 +13,20 @@ namespace vr {
 
 class TargetBatch {
  public:
-  TargetBatch(const EmitterSet& emitters, const EmitterTable& table) : emitters_(emitters), table_(table) {}
-  // p_hat of y at s (s valid) will be written to *out by the next flush (at the latest).
-  void add(const Surface* s, const LightSample& y, float* out) {
+  // withContributions: the entries' whole LightContribution too (for the shadow rays traced after).
+  TargetBatch(const EmitterSet& emitters, const EmitterTable& table, bool withContributions = false)
+      : emitters_(emitters), table_(table), withContributions_(withContributions) {}
+  // p_hat of y at s (s valid) will be written to *out by the next flush (at the latest), and
+  // the contribution to *contribution (a batch made withContributions; its f, direction and
+  // distance as evaluate gives them where p_hat > 0, the only case traceVisibility reads them).
+  void add(const Surface* s, const LightSample& y, float* out, LightContribution* contribution = nullptr) {
     if (count_ == kMaxLanes) flush();
     surface_[count_] = s;
     emitter_[count_] = y.emitter;
     u_[count_] = y.u;
     v_[count_] = y.v;
     out_[count_] = out;
+    contribution_[count_] = contribution;
     ++count_;
   }
   // Evaluates every pending entry and writes each one's target.
@@ -30,11 +35,13 @@ class TargetBatch {
  private:
   const EmitterSet& emitters_;
   const EmitterTable& table_;
+  const bool withContributions_;
   int count_ = 0;
   const Surface* surface_[kMaxLanes];
   int emitter_[kMaxLanes];
   float u_[kMaxLanes], v_[kMaxLanes];
   float* out_[kMaxLanes];
+  LightContribution* contribution_[kMaxLanes];
 };
 
 }  // namespace vr
