@@ -2,7 +2,8 @@
 interleaved A B A B ... so that the load of a shared machine falls on both alike. Per binary:
 medians over repeats (and frames after the first) of the per-pass ms, the frame's ratio to the
 raw-ray baseline of the same frame (--raw-ray-baseline), and ns per initial candidate
-(initial ms / (pixels x m_init)). The ratios of the two are taken per repeat, then the median.
+(initial ms / (pixels x m_init)). The ratios of the two (frame; initial, temporal and spatial
+passes) are taken per repeat, then the median.
 The headline figures (total / raw, ns / candidate, before / after) also get the median's 95%
 interval (pipeline.analysis.timing: over every steady frame of every repeat, or over the
 repeats for the ratios; marked noisy when wider than 10%), and the 1-minute load average is
@@ -148,10 +149,11 @@ def main() -> int:
             )
             if all("cpu_total" in x for x in runs["before"] + runs["after"]):
                 cpu = median_interval(b["cpu_total"] / a["cpu_total"] for b, a in pairs)
-                cpu_init = median_interval(b["cpu_initial"] / a["cpu_initial"] for b, a in pairs)
-                print(
-                    f"| {method} | before / after (CPU) | frame {cpu.text()}, initial {cpu_init.text()} | | | | | | | | |"
+                ratios = ", ".join(
+                    f"{p} {median_interval(b['cpu_' + p] / a['cpu_' + p] for b, a in pairs).text()}"
+                    for p in ("initial", "temporal", "spatial")
                 )
+                print(f"| {method} | before / after (CPU) | frame {cpu.text()}, {ratios} | | | | | | | | |")
             for line in intervals:
                 print("  " + line)
             print(flush=True)
