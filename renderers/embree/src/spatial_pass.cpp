@@ -1,13 +1,15 @@
 // spatialPass: each pixel's temporal reservoir combined with k neighbours' within a radius,
-// tracing a neighbour's visibility afresh where the ray schedule says so (spatial.comp).
+// tracing a neighbour's visibility afresh where the ray schedule says so (spatial.comp). A row
+// segment at a time: neighbour draws, candidates, one batch of the targets and rays' contributions
+// they still need (target_batch.h), the rays, then the combinations.
 #include <cmath>
 
 #include "candidate_targets.h"
 #include "passes.h"
 #include "pixel_tiles.h"
 #include "resampling.h"
-#include "target_batch.h"
 #include "rng.h"
+#include "target_batch.h"
 
 namespace vr {
 namespace {

@@ -1,14 +1,16 @@
 // temporalPass: each pixel's canonical reservoir combined with the previous frame's stored
-// reservoir at its reprojected position (temporal.comp).
+// reservoir at its reprojected position (temporal.comp). A row segment at a time: the pixels'
+// candidates, then the targets they still need in one batch a frame's emitters (target_batch.h),
+// then the combinations.
 #include <algorithm>
 #include <cmath>
 
-#include "passes.h"
 #include "candidate_targets.h"
+#include "passes.h"
 #include "pixel_tiles.h"
 #include "resampling.h"
-#include "target_batch.h"
 #include "rng.h"
+#include "target_batch.h"
 
 namespace vr {
 namespace {
