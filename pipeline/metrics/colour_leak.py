@@ -27,8 +27,9 @@ import numpy as np
 from core.rec709 import luminance
 
 from ._colour import colour
+from .ictcp import rec709_to_ictcp
 from .kept import Kept, pixels_key
-from .rmspe import default_eps, relative_mean_error
+from .rmspe import default_eps, relative_mean_error_of_luminance
 
 DARK_FRACTION = 0.05
 MEAN_NITS = 100.0
@@ -37,56 +38,67 @@ MEAN_NITS = 100.0
 def dark_masks(reference: np.ndarray, dark_fraction: float = DARK_FRACTION) -> np.ndarray:
     """(H, W, 3) bool: reference dark in that channel relative to its luminance."""
     y = luminance(reference)
-    lit = y > default_eps(y)
+    return _dark_masks(reference, y, y > default_eps(y), dark_fraction)
+
+
+def _dark_masks(reference: np.ndarray, y: np.ndarray, lit: np.ndarray, dark_fraction: float) -> np.ndarray:
     return (reference < dark_fraction * y[..., None]) & lit[..., None]
 
 
 def delta_e_itp(image: np.ndarray, reference: np.ndarray, mean_nits: float = MEAN_NITS) -> np.ndarray:
     """(H, W) delta E ITP between two linear Rec.709 images."""
-    mean_y = float(np.mean(luminance(reference)))
-    scale = mean_nits / mean_y if mean_y > 0 else 1.0
+    return _delta_e_itp(image, reference, float(np.mean(luminance(reference))), mean_nits)
 
+
+def _delta_e_itp(image: np.ndarray, reference: np.ndarray, mean_y: float, mean_nits: float = MEAN_NITS) -> np.ndarray:
+    scale = mean_nits / mean_y if mean_y > 0 else 1.0
     return np.asarray(colour.difference.delta_E_ITP(_ictcp(image, scale), _reference_ictcp(reference, scale)))
 
 
 def _ictcp(rgb: np.ndarray, scale: float) -> np.ndarray:
-    bt2020 = colour.RGB_to_RGB(np.clip(np.asarray(rgb, np.float64), 0, None), "ITU-R BT.709", "ITU-R BT.2020")
-    return colour.RGB_to_ICtCp(np.clip(bt2020, 0, None) * scale, method="ITU-R BT.2100-2 PQ")
+    # colour.RGB_to_RGB (BT.709 -> BT.2020) then colour.RGB_to_ICtCp ("ITU-R BT.2100-2 PQ") of
+    # the clipped image times scale, in one matrix product (pipeline/metrics/ictcp.py)
+    return rec709_to_ictcp(rgb, scale)
 
 
 # A batch scores every frame of every job of a scene against the same reference frame: its
-# ICtCp (half of a colour-leak score's time) is kept for the last few references seen, keyed by
-# the pixels themselves.
+# ICtCp is kept for the last few references seen, keyed by the pixels themselves as given (a
+# frame's float32, half the bytes of a float64 copy to hash) and their type.
 _REFERENCE_ICTCP = Kept(items=8)
 
 
 def _reference_ictcp(reference: np.ndarray, scale: float) -> np.ndarray:
-    ref = np.ascontiguousarray(reference, np.float64)
-    return _REFERENCE_ICTCP.get((pixels_key(ref), scale), lambda: _ictcp(ref, scale))
+    ref = np.ascontiguousarray(reference)
+    return _REFERENCE_ICTCP.get((pixels_key(ref), ref.dtype.str, scale), lambda: _ictcp(ref, scale))
 
 
 def colour_leak(image: np.ndarray, reference: np.ndarray, dark_fraction: float = DARK_FRACTION) -> dict[str, float]:
+    given_reference = reference
     image, reference = np.asarray(image, np.float64), np.asarray(reference, np.float64)
-    masks = dark_masks(reference, dark_fraction)
     y = luminance(reference)
     lit = y > default_eps(y)
+    # dark_masks, and each channel as a plane of its own: the masked selections below are then
+    # of contiguous memory, each made once (the same elements in the same order: the same sums)
+    masks = np.ascontiguousarray(np.moveaxis(_dark_masks(reference, y, lit, dark_fraction), -1, 0))
+    ref_planes, img_planes = np.moveaxis(reference, -1, 0).copy(), np.moveaxis(image, -1, 0).copy()
     out: dict[str, float] = {}
     pooled: list[np.ndarray] = []
     for i, c in enumerate("RGB"):
-        m = masks[..., i]
+        m, ref_c, img_c = masks[i], ref_planes[i], img_planes[i]
         other = lit & ~m
-        ref_in, ref_out = reference[..., i][m].sum(), reference[..., i][other].sum()
-        out[f"ratio_in_{c}"] = float(image[..., i][m].sum() / ref_in) if ref_in > 0 else float("nan")
-        out[f"ratio_out_{c}"] = float(image[..., i][other].sum() / ref_out) if ref_out > 0 else float("nan")
-        leak = (image[..., i][m] - reference[..., i][m]) / y[m]
+        ref_m, img_m = ref_c[m], img_c[m]
+        ref_in, ref_out = ref_m.sum(), ref_c[other].sum()
+        out[f"ratio_in_{c}"] = float(img_m.sum() / ref_in) if ref_in > 0 else float("nan")
+        out[f"ratio_out_{c}"] = float(img_c[other].sum() / ref_out) if ref_out > 0 else float("nan")
+        leak = (img_m - ref_m) / y[m]
         out[f"leak_{c}"] = float(leak.mean()) if leak.size else float("nan")
         out[f"mask_fraction_{c}"] = float(m.mean())
         pooled.append(leak)
     leaks = np.concatenate(pooled)
     out["leak"] = float(leaks.mean()) if leaks.size else float("nan")
-    out["luminance_bias"] = relative_mean_error(image, reference)
-    de = delta_e_itp(image, reference)
+    out["luminance_bias"] = relative_mean_error_of_luminance(luminance(image), y)
+    de = _delta_e_itp(image, given_reference, float(np.mean(y)))
     out["delta_e_itp"] = float(np.mean(de))
-    any_mask = masks.any(axis=-1)
+    any_mask = masks.any(axis=0)
     out["delta_e_itp_dark"] = float(np.mean(de[any_mask])) if any_mask.any() else float("nan")
     return out

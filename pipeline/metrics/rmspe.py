@@ -53,6 +53,10 @@ def rmspe_channels(image: np.ndarray, reference: np.ndarray) -> dict[str, float]
 
 def relative_mean_error(image: np.ndarray, reference: np.ndarray) -> float:
     """Signed bias of the image's total luminance: sum(I - R) / sum(R) (-0.153 = 15.3 % darker)."""
-    li, lr = luminance(image), luminance(reference)
+    return relative_mean_error_of_luminance(luminance(image), luminance(reference))
+
+
+def relative_mean_error_of_luminance(li: np.ndarray, lr: np.ndarray) -> float:
+    """relative_mean_error of luminances already computed."""
     total = float(lr.sum())
     return float((li.sum() - total) / total) if total > 0 else float("nan")
