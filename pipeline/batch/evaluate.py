@@ -41,6 +41,9 @@ CROSS_REFERENCE_BACKEND = DEFAULT  # the spec's default cross_reference
 
 
 def _exrs(outcome: Outcome) -> list:
+    """The job's frames: those its recording or verification decoded (Outcome.frames), else read."""
+    if outcome.frames is not None:
+        return outcome.frames
     return [read_exr(f) for f in RenderResult.load(outcome.planned.job.out).frames]
 
 
@@ -110,6 +113,13 @@ def frame_of(frames: list, f: int):
 
 def steady(frames: list) -> list:
     return frames[1:] if len(frames) > 1 else frames
+
+
+def _done_with_frames(args: tuple) -> None:
+    """A scored job's own frames are not needed again (a reference's stay in _References): the
+    outcomes live on to the manifest, their frames need not."""
+    if args and isinstance(args[0], Outcome):
+        args[0].frames = None
 
 
 Row = tuple[dict[str, float], "int | None"]  # metric values and their frame (None: the whole job)
@@ -197,7 +207,7 @@ class Evaluator:
             results = (f.result for f in pending)
         else:
             results = (partial(fn, *args) for _, fn, args in tasks)
-        for (p, _, _), result in zip(tasks, results):
+        for (p, _, args), result in zip(tasks, results):
             try:
                 rows = result()
             except Exception as e:
@@ -205,10 +215,14 @@ class Evaluator:
                 self.errors.append(msg)
                 self.store.record_metrics(self.run_id, p.key, {"metrics_failed": 1.0})
                 continue
+            finally:
+                _done_with_frames(args)
             for values, frame in rows:
                 self.store.record_metrics(self.run_id, p.key, values, frame=frame)
 
     def _score(self, o: Outcome, ref: Outcome, xref: Outcome | None) -> list[Row]:
+        """The rows of one job (o): against its reference (ref, o itself for a reference) and the
+        cross-reference backend's reference (xref)."""
         p = o.planned
         rows: list[Row] = []
         ref_frames = self.read.frames(ref)
@@ -266,6 +280,8 @@ class Evaluator:
             orphans[name] = orphans.get(name, 0) + 1
         for name, n in orphans.items():
             self.errors.append(f"{name}: {n} job(s) not scored: no reference (its reference job failed or was skipped)")
+        for o in self.waiting:
+            o.frames = None
         self.waiting = []
         tasks = []
         for group in self.groups.values():

@@ -25,9 +25,9 @@ import traceback
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol
 
-from . import interchanges, job_files
+from . import frame_transfer, interchanges, job_files
 from .jobs import PlannedJob
 
 _CONTEXT = multiprocessing.get_context("spawn")
@@ -43,6 +43,10 @@ class Outcome:
     cached: bool = False
     seconds: float = 0.0  # the worker's time on it: its share of the chunk's start-up, render, recording
     recording_seconds: float = 0.0  # of which recording it (or verifying a reused one): job_files
+    # Its frames (core.exr.Frame) as recording or verifying read them back, so the scoring does
+    # not decode the same files again; None where not carried (run_chunk's keep_frames) and once
+    # the scoring is done with them; on the way from a worker, a frame_transfer.SharedFrames.
+    frames: Any = None
 
 
 class Executor(Protocol):
@@ -97,7 +101,7 @@ def _scenes_root(job) -> Path:
     return Path(job.out).parent.parent / "scenes"  # job.out is OUT/jobs/<key16>
 
 
-def _installed(p: PlannedJob, result, staged: Path, start: float) -> Outcome:
+def _installed(p: PlannedJob, result, staged: Path, start: float, keep_frames: bool) -> Outcome:
     """Record a staged render's files and move it into place: only then is it a finished job."""
     final = Path(p.job.out)
     if isinstance(result, Exception):
@@ -108,21 +112,33 @@ def _installed(p: PlannedJob, result, staged: Path, start: float) -> Outcome:
         record = result.record
         record["job"] = p.job.to_json()  # where it lives, not where it was rendered
         (staged / "render.json").write_text(json.dumps(record, indent=1))
-        job_files.record(staged, p.key)
+        _, frames = job_files.record(staged, p.key)
         job_files.install(staged, final)
     except Exception as e:  # noqa: BLE001 - a full disk, a missing frame: this job fails
         shutil.rmtree(staged, ignore_errors=True)
         return Outcome(p, "failed", reason=_failure(e), seconds=time.perf_counter() - start)
     end = time.perf_counter()
-    return Outcome(p, "ok", record=record, seconds=end - start, recording_seconds=end - recording)
+    return Outcome(
+        p,
+        "ok",
+        record=record,
+        seconds=end - start,
+        recording_seconds=end - recording,
+        frames=frames if keep_frames else None,
+    )
 
 
 def run_chunk(
-    chunk: list[PlannedJob], get_renderer: Callable, report: Callable[[Outcome], None] | None = None
+    chunk: list[PlannedJob],
+    get_renderer: Callable,
+    report: Callable[[Outcome], None] | None = None,
+    keep_frames: bool = False,
 ) -> list[Outcome]:
     """Render the jobs of one scene and backend (in a worker): a verified finished job is reused,
     the others go to the backend's render_many together, each into a staging folder moved into
-    place when it is recorded. Any exception becomes that job's failed outcome."""
+    place when it is recorded. Any exception becomes that job's failed outcome. keep_frames: the
+    ok outcomes carry the frames their recording or verification decoded (Outcome.frames), for
+    a scorer on the same machine (~6 MB a 320x180 job of 4 frames travel back with it)."""
     outcomes: list[Outcome] = []
 
     def emit(o: Outcome) -> None:
@@ -130,15 +146,23 @@ def run_chunk(
         if report:
             report(o)
 
-    from renderers.base import RenderResult
-
     todo = []
     for p in chunk:
         start = time.perf_counter()
-        if job_files.verify(p.job.out, p.key) is None:
-            record = RenderResult.load(p.job.out).record
+        problem, result, frames = job_files.verified(p.job.out, p.key)
+        if problem is None and result is not None:
             took = time.perf_counter() - start
-            emit(Outcome(p, "ok", record=record, cached=True, seconds=took, recording_seconds=took))
+            emit(
+                Outcome(
+                    p,
+                    "ok",
+                    record=result.record,
+                    cached=True,
+                    seconds=took,
+                    recording_seconds=took,
+                    frames=frames if keep_frames else None,
+                )
+            )
         else:
             todo.append(p)
     if not todo:
@@ -162,7 +186,7 @@ def run_chunk(
         jobs.append(job)
     try:
         for job, result in renderer.render_many(jobs):
-            emit(_installed(by_out.pop(job.out), result, Path(job.out), start))
+            emit(_installed(by_out.pop(job.out), result, Path(job.out), start, keep_frames))
             start = time.perf_counter()
     except Exception as e:  # noqa: BLE001 - a backend that broke off: the rest fail
         for where, p in by_out.items():
@@ -191,10 +215,17 @@ def _worker_init(reports) -> None:
     _REPORTS = reports
 
 
+def _send(o: Outcome) -> None:
+    """In a worker: one outcome back to the batch, its frames in a shared block (frame_transfer)."""
+    assert _REPORTS is not None  # the pool's initializer (_worker_init) set it
+    _REPORTS.put(dataclasses.replace(o, frames=frame_transfer.share(o.frames)) if o.frames else o)
+    o.frames = None  # sent: the chunk's outcomes need not hold them in the worker
+
+
 def _run_reported(chunk: list[PlannedJob], get_renderer: Callable) -> list[str]:
     """In a worker: run a chunk, each outcome sent back as it ends; returns the jobs' keys."""
-    assert _REPORTS is not None  # the pool's initializer (_worker_init) set it
-    return [o.planned.key for o in run_chunk(chunk, get_renderer, _REPORTS.put)]
+    outcomes = run_chunk(chunk, get_renderer, _send, keep_frames=True)
+    return [o.planned.key for o in outcomes]
 
 
 class LocalExecutor:
@@ -255,7 +286,7 @@ class LocalExecutor:
                             self.on_idle()
                         chunk = queue.pop(0)
                         flight[pool.submit(_run_reported, chunk, self.get_renderer)] = {p.key: p for p in chunk}
-                    yield from self._reported(reports, flight, block=True)
+                    yield from self._next(reports, flight)
                     for fut in [f for f in flight if f.done()]:
                         yield from self._ended(fut, reports, flight, suspects)
                     if suspects:  # the pool is unusable: every chunk still in flight is suspect
@@ -266,6 +297,18 @@ class LocalExecutor:
             for p in suspects:
                 yield self._alone(p)
 
+    @classmethod
+    def _next(cls, reports, flight: dict) -> Iterator[Outcome]:
+        """Wait for what comes next: an outcome, or the end of a chunk whose outcomes are all in
+        (waiting on the queue then only let a finished chunk's worker idle to the timeout: up to
+        0.2 s a chunk, a ~60-chunk batch's 10 s)."""
+        settled = [f for f, left in flight.items() if not left]
+        if settled:
+            cf.wait(settled, timeout=0.2)
+            yield from cls._reported(reports, flight, block=False)
+        else:
+            yield from cls._reported(reports, flight, block=True)
+
     @staticmethod
     def _reported(reports, flight: dict, block: bool) -> Iterator[Outcome]:
         """Outcomes the workers have sent: at least one (or a moment's wait) when block."""
@@ -274,6 +317,8 @@ class LocalExecutor:
             while True:
                 for left in flight.values():
                     left.pop(item.planned.key, None)
+                if isinstance(item.frames, frame_transfer.SharedFrames):
+                    item.frames = frame_transfer.take(item.frames)
                 yield item
                 item = reports.get_nowait()
         except queue_mod.Empty:

@@ -5,7 +5,11 @@ verified against that record before it is reused, so a damaged cache is rendered
 of trusted.
 
 The record is the job's marker, OUT/jobs/<key>/job.json: {"key", "status": "ok", "files":
-{name: {"bytes": size}}, "pixel_sha256": [one per frame, manifest.pixel_hash]}."""
+{name: {"bytes": size}}, "pixel_sha256": [one per frame, manifest.pixel_hash]}.
+
+Recording and verifying decode every frame to hash its pixels (~10 ms a 320x180 frame); both
+hand the frames they decoded back (core.exr.Frame), so the batch scores them without decoding
+the same files again."""
 
 from __future__ import annotations
 
@@ -15,9 +19,10 @@ import shutil
 import uuid
 from pathlib import Path
 
+from core.exr import Frame, read_exr
 from renderers.base import RenderResult
 
-from .manifest import frame_hashes
+from .manifest import pixel_hash
 
 MARKER = "job.json"
 STAGING = ".staging-"  # OUT/jobs/.staging-<key16>-<pid>-<random>: a job being rendered
@@ -29,18 +34,19 @@ def staging_folder(final: str | Path) -> Path:
     return final.parent / f"{STAGING}{final.name}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
 
 
-def record(folder: str | Path, key: str) -> dict:
-    """Write the marker of a finished render in `folder`; returns it. Raises when a frame the
-    render lists is missing or unreadable."""
+def record(folder: str | Path, key: str) -> tuple[dict, list[Frame]]:
+    """Write the marker of a finished render in `folder`; returns it and the frames read back to
+    hash them. Raises when a frame the render lists is missing or unreadable."""
     folder = Path(folder)
     result = RenderResult.load(folder)
     missing = [f.name for f in result.frames if not f.is_file()]
     if missing:
         raise RuntimeError(f"render reported frames it did not write: {', '.join(missing)}")
     files = {p.name: {"bytes": p.stat().st_size} for p in sorted(folder.iterdir()) if p.is_file() and p.name != MARKER}
-    marker = {"key": key, "status": "ok", "files": files, "pixel_sha256": frame_hashes(result.frames)}
+    frames = [read_exr(f) for f in result.frames]
+    marker = {"key": key, "status": "ok", "files": files, "pixel_sha256": [pixel_hash(f.rgb) for f in frames]}
     (folder / MARKER).write_text(json.dumps(marker, indent=1))
-    return marker
+    return marker, frames
 
 
 def install(staged: str | Path, final: str | Path) -> None:
@@ -56,12 +62,34 @@ def install(staged: str | Path, final: str | Path) -> None:
 def verify(folder: str | Path, key: str, pixels: bool = True) -> str | None:
     """None when `folder` holds a finished render of job `key` whose files match their record,
     else what is wrong (missing, damaged, another job's). pixels=False checks sizes only."""
+    return verified(folder, key, pixels)[0]
+
+
+def verified(
+    folder: str | Path, key: str, pixels: bool = True
+) -> tuple[str | None, RenderResult | None, list[Frame] | None]:
+    """verify's answer, with the render (render.json) and, where pixels were checked and match,
+    the frames read back to hash them."""
     folder = Path(folder)
     try:
         marker = json.loads((folder / MARKER).read_text())
         result = RenderResult.load(folder)
     except (OSError, ValueError, KeyError) as e:
-        return f"no finished render ({type(e).__name__})"
+        return f"no finished render ({type(e).__name__})", None, None
+    problem = _mismatch(folder, key, marker, result)
+    if problem or not pixels:
+        return problem, result, None
+    try:
+        frames = [read_exr(f) for f in result.frames]
+    except Exception as e:  # noqa: BLE001 - an unreadable frame is a damaged one
+        return f"a frame does not read back ({type(e).__name__}: {e})", result, None
+    if [pixel_hash(f.rgb) for f in frames] != marker.get("pixel_sha256"):
+        return "pixels differ from those rendered", result, None
+    return None, result, frames
+
+
+def _mismatch(folder: Path, key: str, marker: dict, result: RenderResult) -> str | None:
+    """What the marker and the files' sizes say is wrong, or None."""
     if marker.get("key") != key or marker.get("status") != "ok":
         return "marker of another job"
     if len(result.record.get("timings", [])) != len(result.frames):
@@ -79,13 +107,6 @@ def verify(folder: str | Path, key: str, pixels: bool = True) -> str | None:
             return f"{name} missing"
         if size != entry.get("bytes"):
             return f"{name} is {size} bytes, {entry.get('bytes')} when rendered"
-    if pixels:
-        try:
-            hashes = frame_hashes(result.frames)
-        except Exception as e:  # noqa: BLE001 - an unreadable frame is a damaged one
-            return f"a frame does not read back ({type(e).__name__}: {e})"
-        if hashes != marker.get("pixel_sha256"):
-            return "pixels differ from those rendered"
     return None
 
 

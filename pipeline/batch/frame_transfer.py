@@ -1,0 +1,90 @@
+"""A job's decoded frames (core.exr.Frame), handed from the worker process that recorded or
+verified the job to the batch's scorer through one shared-memory block: pickled through the
+outcome queue they cost ~20 ms of CPU a 320x180 job of 4 frames (pickle, pipe, unpickle), more
+than half of decoding its EXRs again (~35 ms); a shared block costs a copy in and a copy out, of
+what the scoring reads only.
+
+A block is unlinked by the process that takes it; one never taken (its outcome lost with a
+crashed worker) is unlinked by multiprocessing's resource tracker when the batch ends. Where a
+block cannot be made or read (no room in /dev/shm), the frames are not handed over and the
+scorer reads the files instead."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from multiprocessing import shared_memory
+
+import numpy as np
+
+from core.exr import Frame
+
+Layout = list[tuple[str, str, tuple[int, ...], str, int]]  # (field, aux name, shape, dtype, offset)
+
+
+@dataclass
+class SharedFrames:
+    """What travels on the queue in the frames' place: the block's name and where each array is."""
+
+    name: str
+    frames: list[tuple[dict, Layout]]  # per frame: its attributes, its arrays
+
+
+# The aux planes the scoring reads (evaluate: rays per shaded pixel from aux.M): the others stay
+# behind, half of a method frame's bytes (a new block's pages cost as much to fault in as to copy).
+SCORED_AUX = ("M",)
+
+
+def _arrays(frame: Frame, aux: tuple[str, ...]) -> list[tuple[str, str, np.ndarray]]:
+    out = [("rgb", "", frame.rgb)]
+    if frame.var is not None:
+        out.append(("var", "", frame.var))
+    return out + [("aux", k, v) for k, v in frame.aux.items() if k in aux]
+
+
+def share(frames: list[Frame], aux: tuple[str, ...] = SCORED_AUX) -> SharedFrames | None:
+    """Copy the frames' RGB, variance and `aux` planes into a new shared block (None where it
+    cannot be made)."""
+    arrays = [_arrays(f, aux) for f in frames]
+    size = sum(a.nbytes for per_frame in arrays for _, _, a in per_frame)
+    try:
+        block = shared_memory.SharedMemory(create=True, size=max(size, 1))
+    except OSError:
+        return None
+    try:
+        offset, layout = 0, []
+        for frame, per_frame in zip(frames, arrays):
+            places: Layout = []
+            for field, key, a in per_frame:
+                np.ndarray(a.shape, a.dtype, block.buf, offset)[...] = a
+                places.append((field, key, a.shape, a.dtype.str, offset))
+                offset += a.nbytes
+            layout.append((frame.attributes, places))
+        return SharedFrames(block.name, layout)
+    except BaseException:
+        block.unlink()
+        raise
+    finally:
+        block.close()
+
+
+def take(shared: SharedFrames) -> list[Frame] | None:
+    """The frames, copied out of their block, which is then unlinked (None where it cannot be read)."""
+    try:
+        block = shared_memory.SharedMemory(name=shared.name)
+    except OSError:
+        return None
+    try:
+        frames = []
+        for attributes, places in shared.frames:
+            frame = Frame(rgb=np.empty(0), attributes=attributes)
+            for field, key, shape, dtype, offset in places:
+                a = np.ndarray(shape, np.dtype(dtype), block.buf, offset).copy()
+                if field == "aux":
+                    frame.aux[key] = a
+                else:
+                    setattr(frame, field, a)
+            frames.append(frame)
+        return frames
+    finally:
+        block.close()
+        block.unlink()
