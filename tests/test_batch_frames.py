@@ -1,7 +1,8 @@
 """The frames a batch's worker decodes to record or verify a job travel to the scoring
-(Outcome.frames, pipeline/batch/frame_transfer.py) instead of being decoded again: the scores
-from them equal the scores from the files, on real Embree renders of a tiny spec, whether the
-jobs were rendered or reused; a shared block is gone once taken."""
+(Outcome.frames, pipeline/batch/frame_transfer.py) instead of being decoded again, and the
+scoring keeps each job's last frame for the seed groups' bias/variance: the scores from them
+equal the scores from the files, on real Embree renders of a tiny spec, whether the jobs were
+rendered or reused; a shared block is gone once taken."""
 
 import json
 from multiprocessing import shared_memory
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 
 from core.exr import read_exr
-from pipeline.batch import frame_transfer, job_files
+from pipeline.batch import evaluate, frame_transfer, job_files
 from pipeline.batch import spec as spec_mod
 from pipeline.batch.executor import LocalExecutor
 from pipeline.batch.jobs import expand
@@ -59,9 +60,14 @@ def runs(tmp_path_factory):
     out = tmp_path_factory.mktemp("frames")
     spec = spec_mod.loads(SPEC)
     stores = {}
-    for name, executor in [("rendered", None), ("reused", None), ("files", FilesOnly(progress=False))]:
+    runs = [("rendered", None, None), ("reused", None, None), ("files", FilesOnly(progress=False), None)]
+    runs.append(("files, last frames not kept", FilesOnly(progress=False), 1))
+    for name, executor, last_frames_bytes in runs:
         stores[name] = out / f"{name}.sqlite"
-        summary = run_batch(spec, stores[name], out, progress=False, executor=executor)
+        with pytest.MonkeyPatch.context() as mp:
+            if last_frames_bytes is not None:  # the bias/variance reads the seeds' last frames again
+                mp.setattr(evaluate, "LAST_FRAMES_BYTES", last_frames_bytes)
+            summary = run_batch(spec, stores[name], out, progress=False, executor=executor)
         assert summary.counts["ok"] == 5 and not summary.problems, summary.problems
         assert summary.counts["cached"] == (0 if name == "rendered" else 5)
         stores[name] = (stores[name], summary.run_id)
@@ -73,8 +79,10 @@ def test_scores_from_carried_frames_equal_scores_from_files(runs):
     files = _metrics(*stores["files"])
     assert any(name == "delta_e_itp" for _, _, name in files)  # colour leak was scored
     assert any(name == "rays_per_shaded_pixel" for _, _, name in files)  # so was aux.M
+    assert any(name == "bv.bias" for _, _, name in files)  # and the seed groups' bias/variance
     assert _same(_metrics(*stores["rendered"]), files)
     assert _same(_metrics(*stores["reused"]), files)
+    assert _same(_metrics(*stores["files, last frames not kept"]), files)
 
 
 def test_verified_frames_are_the_files_pixels(runs):

@@ -38,6 +38,7 @@ from renderers.base import RenderResult
 from .executor import Outcome
 
 CROSS_REFERENCE_BACKEND = DEFAULT  # the spec's default cross_reference
+LAST_FRAMES_BYTES = 768 << 20  # the default batch's 780 method jobs at 320x180: 540 MB
 
 
 def _exrs(outcome: Outcome) -> list:
@@ -148,6 +149,9 @@ class Evaluator:
         self.groups: dict[tuple, list[Outcome]] = {}
         self.errors: list[str] = []
         self.read = _References()
+        # Each method job's last frame, kept from its scoring for the seed groups' bias/variance
+        # at finish (which read every one again), up to LAST_FRAMES_BYTES (the oldest go first)
+        self._last = Kept(max_bytes=LAST_FRAMES_BYTES, nbytes=lambda rgb: rgb.nbytes)
         self.threads = max(1, threads or os.cpu_count() or 1)
         self._pool: ThreadPoolExecutor | None = None
 
@@ -217,8 +221,7 @@ class Evaluator:
                 continue
             finally:
                 _done_with_frames(args)
-            for values, frame in rows:
-                self.store.record_metrics(self.run_id, p.key, values, frame=frame)
+            self.store.record_metric_rows(self.run_id, p.key, rows)
 
     def _score(self, o: Outcome, ref: Outcome, xref: Outcome | None) -> list[Row]:
         """The rows of one job (o): against its reference (ref, o itself for a reference) and the
@@ -230,6 +233,8 @@ class Evaluator:
         frames = ref_frames if exrs is None else [f.rgb for f in exrs]
         whole: dict[str, list[float]] = {}
         if exrs is not None:
+            if wants(p.scene, "bias_variance"):
+                self._last.get(p.key, lambda: frames[-1])
             shaded = rays_per_shaded_pixel(o.record, [f.aux.get("M", np.zeros(1)) for f in exrs])
             if shaded is not None:
                 whole["rays_per_shaded_pixel"] = [shaded]
@@ -290,16 +295,20 @@ class Evaluator:
             if ref is not None and wants(p.scene, "bias_variance"):
                 tasks.append((p, self._bias_variance, (group, ref)))
         self._run(tasks)
+        self._last = Kept(max_bytes=LAST_FRAMES_BYTES, nbytes=lambda rgb: rgb.nbytes)  # done with them
         if self._pool is not None:
             self._pool.shutdown()
             self._pool = None
+
+    def _last_frame(self, o: Outcome) -> np.ndarray:
+        return self._last.get(o.planned.key, lambda: read_exr(RenderResult.load(o.planned.job.out).frames[-1]).rgb)
 
     def _bias_variance(self, group: list[Outcome], ref: Outcome) -> list[Row]:
         first = min(group, key=lambda o: o.planned.job.seed)
         ref_frame = self.read.exrs(ref)[-1]  # rgb and its variance
         ref_last = ref_frame.rgb
         if len(group) >= 2:  # across seeds, at the last (most converged) frame
-            samples = [read_exr(RenderResult.load(o.planned.job.out).frames[-1]).rgb for o in group]
+            samples = [self._last_frame(o) for o in group]
             reference, source = ref_last, "seeds"
         elif not first.planned.scene.animated and first.planned.job.frames and first.planned.job.frames >= 3:
             samples, reference = steady(_frames(first)), ref_last  # frames of a static scene

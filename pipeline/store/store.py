@@ -127,17 +127,22 @@ class Store:
             )
 
     def record_metrics(self, run_id: int, job_key: str, values: dict[str, float], frame: int | None = None) -> None:
+        self.record_metric_rows(run_id, job_key, [(values, frame)])
+
+    def record_metric_rows(self, run_id: int, job_key: str, rows: list[tuple[dict[str, float], int | None]]) -> None:
+        """record_metrics of several (values, frame) of one job in one transaction (one commit)."""
         with self.conn:
-            self.conn.execute(
-                "DELETE FROM metrics WHERE run_id = ? AND job_key = ? AND frame IS ? AND name IN ({})".format(
-                    ",".join("?" * len(values))
-                ),
-                (run_id, job_key, frame, *values),
-            )
-            self.conn.executemany(
-                "INSERT INTO metrics (job_key, run_id, frame, name, value) VALUES (?, ?, ?, ?, ?)",
-                [(job_key, run_id, frame, name, _real(v)) for name, v in values.items()],
-            )
+            for values, frame in rows:
+                self.conn.execute(
+                    "DELETE FROM metrics WHERE run_id = ? AND job_key = ? AND frame IS ? AND name IN ({})".format(
+                        ",".join("?" * len(values))
+                    ),
+                    (run_id, job_key, frame, *values),
+                )
+                self.conn.executemany(
+                    "INSERT INTO metrics (job_key, run_id, frame, name, value) VALUES (?, ?, ?, ?, ?)",
+                    [(job_key, run_id, frame, name, _real(v)) for name, v in values.items()],
+                )
 
     def record_timings(self, run_id: int, job_key: str, record: dict) -> None:
         """The per-frame, per-pass rows of a render.json's `timings`."""
