@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -47,14 +48,21 @@ def build_report(
         shutil.copytree(HERE / "assets", out / "assets", dirs_exist_ok=True)
         ctx = ReportContext.open(store, run_id, out)
         data: dict[str, Any] = {}
+        wanted = [name for name in SECTIONS if sections is None or name in sections]
         bar = progress(len(SECTIONS), "report", "section")
-        for name, module in SECTIONS.items():
-            bar and bar.set_postfix_str(name)
-            if sections is not None and name not in sections:
-                data[name] = {}
-            else:
-                data[name] = module.build(ctx)
-            bar and bar.update()
+        # The previews render in a subprocess of their own (pyvista): it runs beside the other
+        # sections (this process's one busy core) instead of after them.
+        with ThreadPoolExecutor(1, thread_name_prefix="preview") as pool:
+            previews = pool.submit(preview.build, ctx) if "preview" in wanted else None
+            for name, module in SECTIONS.items():
+                bar and bar.set_postfix_str(name)
+                if name not in wanted:
+                    data[name] = {}
+                elif module is preview and previews is not None:
+                    data[name] = previews.result()
+                else:
+                    data[name] = module.build(ctx)
+                bar and bar.update()
         bar and bar.close()
         env = jinja2.Environment(
             loader=jinja2.FileSystemLoader(HERE / "templates"),
