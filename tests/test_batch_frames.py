@@ -5,6 +5,10 @@ equal the scores from the files, on real Embree renders of a tiny spec, whether 
 rendered or reused; a shared block is gone once taken."""
 
 import json
+import os
+import shutil
+import subprocess
+import sys
 from multiprocessing import shared_memory
 from pathlib import Path
 
@@ -123,3 +127,59 @@ def test_shared_frames_round_trip_and_are_unlinked(runs):
     with pytest.raises(FileNotFoundError):
         shared_memory.SharedMemory(name=shared.name)
     assert frame_transfer.take(shared) is None  # taken once only: the scorer reads the files then
+
+
+def _frames_of_one_job() -> list:
+    from core.exr import Frame
+
+    return [Frame(rgb=np.full((27, 48, 3), 0.5, np.float32), attributes={}) for _ in range(3)]
+
+
+def test_a_full_dev_shm_hands_no_frames_over(monkeypatch):
+    """No room for the block: share gives None (the scorer reads the files) and leaves no block
+    behind, instead of the worker dying of SIGBUS on its first write into unbacked pages."""
+    made: list[str] = []
+    real = shared_memory.SharedMemory
+
+    def recording(*args, **kwargs):
+        block = real(*args, **kwargs)
+        made.append(block.name)
+        return block
+
+    def full(fd, offset, length):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(frame_transfer.shared_memory, "SharedMemory", recording)
+    monkeypatch.setattr(frame_transfer.os, "posix_fallocate", full)
+    assert frame_transfer.share(_frames_of_one_job()) is None
+    assert len(made) == 1
+    with pytest.raises(FileNotFoundError):
+        real(name=made[0])
+
+
+@pytest.mark.skipif(
+    os.geteuid() != 0 or shutil.which("unshare") is None, reason="needs root and unshare for a private /dev/shm"
+)
+def test_a_really_full_dev_shm_is_survived(tmp_path):
+    """The same on a 64 KB /dev/shm of its own (a mount namespace): the process lives on."""
+    script = tmp_path / "share.py"
+    script.write_text(
+        "import numpy as np\n"
+        "from core.exr import Frame\n"
+        "from pipeline.batch import frame_transfer\n"
+        "f = [Frame(rgb=np.ones((180, 320, 3), np.float32), attributes={}) for _ in range(4)]\n"
+        "print(frame_transfer.share(f))\n"
+    )
+    root = Path(__file__).resolve().parent.parent
+    shell = f"mount -t tmpfs -o size=64k tmpfs /dev/shm && exec {sys.executable} {script}"
+    p = subprocess.run(
+        ["unshare", "-m", "sh", "-c", shell],
+        cwd=root,
+        env={**os.environ, "PYTHONPATH": str(root)},
+        capture_output=True,
+        text=True,
+    )
+    if p.returncode != 0 and "mount" in p.stderr:
+        pytest.skip(f"no private tmpfs here: {p.stderr.strip()}")
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "None"

@@ -11,6 +11,7 @@ scorer reads the files instead."""
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from multiprocessing import shared_memory
 
@@ -41,6 +42,14 @@ def _arrays(frame: Frame, aux: tuple[str, ...]) -> list[tuple[str, str, np.ndarr
     return out + [("aux", k, v) for k, v in frame.aux.items() if k in aux]
 
 
+def _reserve(block: shared_memory.SharedMemory) -> None:
+    """Allocate the block's pages now: a tmpfs file is only truncated to its size, and writing a
+    page that a full /dev/shm cannot back kills the writer with SIGBUS instead of raising."""
+    fd = getattr(block, "_fd", -1)  # POSIX only; where it is missing the copy takes its chance
+    if fd >= 0:
+        os.posix_fallocate(fd, 0, block.size)
+
+
 def share(frames: list[Frame], aux: tuple[str, ...] = SCORED_AUX) -> SharedFrames | None:
     """Copy the frames' RGB, variance and `aux` planes into a new shared block (None where it
     cannot be made)."""
@@ -49,6 +58,12 @@ def share(frames: list[Frame], aux: tuple[str, ...] = SCORED_AUX) -> SharedFrame
     try:
         block = shared_memory.SharedMemory(create=True, size=max(size, 1))
     except OSError:
+        return None
+    try:
+        _reserve(block)
+    except OSError:  # /dev/shm is full (a container's is 64 MB by default)
+        block.close()
+        block.unlink()
         return None
     try:
         offset, layout = 0, []
