@@ -102,6 +102,19 @@ VR_LANE_INLINE void spherePoints(const EmitterTable& T, const int* e, const floa
   }
 }
 
+// A lane's shading point and brdf * Le (a textured triangle's radiance at the point, as
+// EmitterSet::evaluate takes it): what the grouped and the mixed lanes gather alike.
+VR_LANE_INLINE void gatherSurfaceLane(const Surface& s, const EmitterSet& emitters, const EmitterTable& T, int i, float u,
+                                      float v, int k, TargetLanes& L) {
+  const Vec3 brdf = s.albedo * (1.0f / kPi);
+  const Vec3 Le = T.textured[size_t(i)] ? emitters.radianceAt(LightSample{i, u, v})
+                                        : Vec3(T.Lr[size_t(i)], T.Lg[size_t(i)], T.Lb[size_t(i)]);
+  const Vec3 f = brdf * Le;
+  L.fr[k] = f.x; L.fg[k] = f.y; L.fb[k] = f.z;
+  L.px[k] = s.position.x; L.py[k] = s.position.y; L.pz[k] = s.position.z;
+  L.sx[k] = s.normal.x; L.sy[k] = s.normal.y; L.sz[k] = s.normal.z;
+}
+
 // The lanes of one batched type: the candidates' surfaces, samples and brdf * Le, then the points.
 VR_LANE_INLINE void gatherLanes(EmitterType t, const Surface* const* surface, const EmitterSet& emitters, const EmitterTable& T,
                  const int* emitter, const float* u, const float* v, const int* idx, int n, TargetLanes& L) {
@@ -109,18 +122,10 @@ VR_LANE_INLINE void gatherLanes(EmitterType t, const Surface* const* surface, co
   float lu[kMax], lv[kMax];
   for (int k = 0; k < n; ++k) {
     const int j = idx[k], i = emitter[j];
-    const Surface& s = *surface[j];
     e[k] = i;
     lu[k] = u[j];
     lv[k] = v[j];
-    const Vec3 brdf = s.albedo * (1.0f / kPi);
-    // a textured triangle's radiance at the point, as EmitterSet::evaluate takes it
-    const Vec3 Le = T.textured[size_t(i)] ? emitters.radianceAt(LightSample{i, u[j], v[j]})
-                                          : Vec3(T.Lr[size_t(i)], T.Lg[size_t(i)], T.Lb[size_t(i)]);
-    const Vec3 f = brdf * Le;
-    L.fr[k] = f.x; L.fg[k] = f.y; L.fb[k] = f.z;
-    L.px[k] = s.position.x; L.py[k] = s.position.y; L.pz[k] = s.position.z;
-    L.sx[k] = s.normal.x; L.sy[k] = s.normal.y; L.sz[k] = s.normal.z;
+    gatherSurfaceLane(*surface[j], emitters, T, i, u[j], v[j], k, L);
   }
   if (t == EmitterType::Sphere) spherePoints(T, e, lu, lv, n, L);
   else rectOrTrianglePoints(t == EmitterType::Triangle, T, e, lu, lv, n, L);
@@ -134,15 +139,8 @@ VR_LANE_INLINE void gatherMixedLanes(const Surface* const* surface, const Emitte
   int sphereLanes[kMax], spheres = 0;
   for (int j = 0; j < n; ++j) {
     const int i = emitter[j] < 0 ? 0 : emitter[j];   // an empty candidate's lane is computed, then zeroed
-    const Surface& s = *surface[j];
     const EmitterType t = EmitterType(T.type[size_t(i)]);
-    const Vec3 brdf = s.albedo * (1.0f / kPi);
-    const Vec3 Le = T.textured[size_t(i)] ? emitters.radianceAt(LightSample{i, u[j], v[j]})
-                                          : Vec3(T.Lr[size_t(i)], T.Lg[size_t(i)], T.Lb[size_t(i)]);
-    const Vec3 f = brdf * Le;
-    L.fr[j] = f.x; L.fg[j] = f.y; L.fb[j] = f.z;
-    L.px[j] = s.position.x; L.py[j] = s.position.y; L.pz[j] = s.position.z;
-    L.sx[j] = s.normal.x; L.sy[j] = s.normal.y; L.sz[j] = s.normal.z;
+    gatherSurfaceLane(*surface[j], emitters, T, i, u[j], v[j], j, L);
     L.sphere[j] = t == EmitterType::Sphere;
     triangle[j] = t == EmitterType::Triangle;
     cosPhi[j] = sinPhi[j] = 0;
