@@ -12,14 +12,14 @@ import numpy as np  # noqa: E402
 from pipeline.analysis import pareto  # noqa: E402
 
 from ..context import DEFAULT_PARAMS  # noqa: E402
+from ..figures import save_svg  # noqa: E402
 from . import seed_intervals  # noqa: E402
 from .overview import params_label, summary_rows  # noqa: E402
 
 
 def _save(ctx, fig, name: str) -> str:
     path, url = ctx.path("plots", name)
-    fig.savefig(path, format="svg", bbox_inches="tight")
-    plt.close(fig)
+    save_svg(fig, path)
     return url
 
 

@@ -21,6 +21,7 @@ from pipeline.analysis import pareto  # noqa: E402
 from pipeline.analysis.timing import median_interval  # noqa: E402
 
 from ..context import DEFAULT_PARAMS  # noqa: E402
+from ..figures import save_svg  # noqa: E402
 from . import seed_intervals  # noqa: E402
 from .overview import fmt, params_label, summary_rows  # noqa: E402
 
@@ -123,8 +124,7 @@ def _plot(rows: pd.DataFrame, cost: str, error: str, path) -> str | None:
     ax.set_ylabel(LABELS[error])
     ax.grid(alpha=0.3)
     ax.legend(fontsize=6)
-    fig.savefig(path, format="svg", bbox_inches="tight")
-    plt.close(fig)
+    save_svg(fig, path)
     return seed_intervals.caption(pts, error)
 
 

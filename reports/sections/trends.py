@@ -12,6 +12,7 @@ import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from ..context import DEFAULT_PARAMS  # noqa: E402
+from ..figures import save_svg  # noqa: E402
 
 METRICS = [("rmspe", "RMSPE"), ("flip", "FLIP"), ("ms_frame", "ms/frame")]
 
@@ -86,8 +87,7 @@ def small_multiples(h, label: str, path) -> int:
         frameon=False,
     )
     fig.tight_layout()
-    fig.savefig(path, format="svg", bbox_inches="tight")
-    plt.close(fig)
+    save_svg(fig, path)
     return int(np.count_nonzero([ax.get_visible() for ax in axes.flat]))
 
 
