@@ -12,6 +12,11 @@ from core.rec709 import luminance
 
 EXPOSURES = (-2, 0, 2)  # stops; the viewer's exposure slider steps through these
 
+# libpng's defaults (zlib level 6, an adaptive filter a row) cost ~7 ms a 320x180 image; these
+# renders and false-colour maps compress better unfiltered, and level 2 is ~4x faster: the
+# default batch's 825 PNGs come out ~20% smaller (bench/README.md, "Report build time").
+PNG_ATTRIBUTES = {"png:compressionLevel": 2, "png:filter": 0x08}  # PNG_FILTER_NONE
+
 
 def srgb(linear: np.ndarray) -> np.ndarray:
     x = np.clip(linear, 0.0, 1.0)
@@ -31,7 +36,10 @@ def write_png(path: str | Path, rgb01: np.ndarray) -> None:
     out = oiio.ImageOutput.create(str(path))
     if out is None:
         raise OSError(f"{path}: cannot write a PNG: {oiio.geterror()}")
-    out.open(str(path), oiio.ImageSpec(w, h, c, oiio.UINT8))
+    spec = oiio.ImageSpec(w, h, c, oiio.UINT8)
+    for name, value in PNG_ATTRIBUTES.items():
+        spec.attribute(name, value)
+    out.open(str(path), spec)
     out.write_image(data)
     out.close()
 
