@@ -39,9 +39,9 @@ def write_png(path: str | Path, rgb01: np.ndarray) -> None:
     spec = oiio.ImageSpec(w, h, c, oiio.UINT8)
     for name, value in PNG_ATTRIBUTES.items():
         spec.attribute(name, value)
-    out.open(str(path), spec)
-    out.write_image(data)
-    out.close()
+    # a failed open (a folder gone) must raise: write_image on an unopened output crashes
+    if not (out.open(str(path), spec) and out.write_image(data) and out.close()):
+        raise OSError(f"{path}: cannot write a PNG: {out.geterror() or oiio.geterror()}")
 
 
 def tonemapped(rgb: np.ndarray, scale: float, stops: float = 0.0) -> np.ndarray:

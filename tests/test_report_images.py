@@ -39,3 +39,8 @@ def test_png_decodes_to_the_pixels_written(tmp_path, name):
     im.write_png(path, rgb01)
     expected = np.round(np.clip(rgb01, 0, 1) * 255).astype(np.uint8)
     assert np.array_equal(_decoded(path), expected)
+
+
+def test_a_png_that_cannot_be_written_raises(tmp_path):
+    with pytest.raises(OSError, match="cannot write a PNG"):
+        im.write_png(tmp_path / "gone" / "x.png", np.zeros((4, 4, 3)))
