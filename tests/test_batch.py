@@ -249,3 +249,28 @@ def test_reference_spp_by_backend():
         spec_mod.loads("[reference]\nspp_by_backend = { vulkan = 0 }\n")
     with pytest.raises(spec_mod.SpecError, match="reference: unknown keys sp"):
         spec_mod.loads("[reference]\nsp = 3\n")
+
+
+def test_a_native_job_list_is_recorded_once_its_binary_is_done(tmp_path, wrapped_embree, monkeypatch):
+    """The worker records a native binary's jobs (every frame decoded and hashed) after its job
+    list has rendered, not while the binary renders the next job beside it: that shared the
+    cores with frames whose times the batch reports (executor._rendered)."""
+    from pipeline.batch import executor, job_files
+    from renderers import registry
+
+    wrapped_embree(sleep=0.3)  # each job waits first: the next is still rendering when one ends
+    jobs, _ = expand(spec_mod.loads(SPEC.replace('"cornell", "moving_occluder"', '"cornell"')), tmp_path)
+    chunk = [p for p in jobs if not p.is_reference][:3]
+    rendered_when_recording: list[int] = []
+    record = job_files.record
+
+    def counting_record(folder, key):
+        staged = Path(folder).parent.glob(f"{job_files.STAGING}*")
+        rendered_when_recording.append(sum((s / "render.json").is_file() for s in staged))
+        return record(folder, key)
+
+    monkeypatch.setattr(job_files, "record", counting_record)
+    outcomes = executor.run_chunk(chunk, registry.get)
+    assert [o.status for o in outcomes] == ["ok"] * 3
+    assert rendered_when_recording == [3, 2, 1]  # all rendered first; each leaves staging when recorded
+    assert all(is_complete(p.job.out, p.key) for p in chunk)
