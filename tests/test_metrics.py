@@ -190,3 +190,21 @@ def test_subframe_delay_under_noise_and_for_a_still_shadow():
     assert np.mean(estimates) == pytest.approx(0.5, abs=3 * 0.15 / np.sqrt(8))
     still = soft_shadow(6, speed=0.0)
     assert temporal_delay(still, still)["delay_subframe"] == 0.0
+
+
+def test_rmspe_plane_is_the_rms_of_relative_error_bit_for_bit():
+    """rmspe_plane, computed from the masked pixels alone, equals the RMS of relative_error's
+    non-NaN values exactly: with a NaN pixel (a broken image), eps given or not, float32 or 64,
+    and NaN where no pixel is left."""
+    from pipeline.metrics.rmspe import relative_error, rmspe_plane
+
+    rng = np.random.default_rng(5)
+    ref = rng.random((50, 40)) ** 3
+    img = ref * rng.uniform(0.2, 2.0, ref.shape)
+    img[3, 4] = np.nan
+    for dtype in (np.float64, np.float32):
+        for eps in (None, 0.05, 0.5):
+            rel = relative_error(img.astype(dtype), ref.astype(dtype), eps)
+            expected = np.sqrt(np.mean(rel[~np.isnan(rel)] ** 2))
+            assert rmspe_plane(img.astype(dtype), ref.astype(dtype), eps) == expected
+    assert math.isnan(rmspe_plane(img, ref, eps=2.0))

@@ -69,3 +69,26 @@ def test_delta_e_itp_equals_colour_science_on_a_render(tmp_path):
     np.testing.assert_allclose(delta_e_itp(img, ref), theirs, rtol=DELTA_E_RTOL, atol=1e-9)
     leak = colour_leak(img, ref)
     assert leak["delta_e_itp"] == pytest.approx(float(np.mean(theirs)), rel=DELTA_E_RTOL)
+
+
+def test_delta_e_itp_from_planes_is_colour_sciences_bit_for_bit():
+    """The reference's I, T, P planes kept across frames give colour.difference.delta_E_ITP's
+    values exactly (the same operations on the same values)."""
+    from pipeline.metrics.colour_leak import _delta_e_itp_planes, _itp_planes
+
+    rng = np.random.default_rng(3)
+    a, b = rng.random((40, 30, 3)) - 0.3, rng.random((40, 30, 3)) - 0.3
+    theirs = np.asarray(colour.difference.delta_E_ITP(a, b))
+    np.testing.assert_array_equal(_delta_e_itp_planes(_itp_planes(a), _itp_planes(b)), theirs)
+
+
+def test_a_reference_kept_by_array_gives_what_its_pixels_give():
+    """delta E ITP against a reference array seen before (kept by the array) equals the value
+    against a copy of it (kept by its pixels, or computed)."""
+    rng = np.random.default_rng(4)
+    ref = rng.random((24, 16, 3)).astype(np.float32)
+    img = (ref * rng.uniform(0.5, 1.5, ref.shape)).astype(np.float32)
+    first = delta_e_itp(img, ref)
+    np.testing.assert_array_equal(delta_e_itp(img, ref), first)
+    np.testing.assert_array_equal(delta_e_itp(img, ref.copy()), first)
+    np.testing.assert_array_equal(delta_e_itp(img * 2, ref), delta_e_itp(img * 2, ref.copy()))

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from core.exr import read_exr
+from core.rec709 import luminance
 from pipeline.analysis.cross_reference import DEFAULT
 from pipeline.analysis.image_difference import mean_difference
 from pipeline.metrics.bias_variance import bias_variance
@@ -30,7 +31,7 @@ from pipeline.metrics.colour_bias import colour_bias
 from pipeline.metrics.colour_leak import colour_leak
 from pipeline.metrics.flip import flip
 from pipeline.metrics.kept import Kept
-from pipeline.metrics.rmspe import relative_mean_error, rmspe, rmspe_channels
+from pipeline.metrics.rmspe import relative_mean_error_of_luminance, rmspe, rmspe_channels, rmspe_plane
 from pipeline.metrics.temporal_delay import temporal_delay
 from pipeline.metrics.timing import rays_per_shaded_pixel, timing_summary
 from renderers.base import RenderResult
@@ -84,9 +85,10 @@ def wants(scene, metric: str) -> bool:
 def image_metrics(
     image: np.ndarray, reference: np.ndarray, leak: bool, with_flip: bool = True, with_rmspe: bool = True
 ) -> dict[str, float]:
-    out = {"rel_mean_error": relative_mean_error(image, reference)}
+    li, lr = luminance(image), luminance(reference)  # rmspe's and relative_mean_error's, once
+    out = {"rel_mean_error": relative_mean_error_of_luminance(li, lr)}
     if with_rmspe:
-        out["rmspe"] = rmspe(image, reference)
+        out["rmspe"] = rmspe_plane(li, lr)
         out.update({f"rmspe.{c}": v for c, v in rmspe_channels(image, reference).items()})
     if with_flip:
         out["flip"] = flip(image, reference)

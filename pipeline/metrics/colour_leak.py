@@ -26,7 +26,6 @@ import numpy as np
 
 from core.rec709 import luminance
 
-from ._colour import colour
 from .ictcp import rec709_to_ictcp
 from .kept import Kept, pixels_key
 from .rmspe import default_eps, relative_mean_error_of_luminance
@@ -52,7 +51,7 @@ def delta_e_itp(image: np.ndarray, reference: np.ndarray, mean_nits: float = MEA
 
 def _delta_e_itp(image: np.ndarray, reference: np.ndarray, mean_y: float, mean_nits: float = MEAN_NITS) -> np.ndarray:
     scale = mean_nits / mean_y if mean_y > 0 else 1.0
-    return np.asarray(colour.difference.delta_E_ITP(_ictcp(image, scale), _reference_ictcp(reference, scale)))
+    return _delta_e_itp_planes(_itp_planes(_ictcp(image, scale)), _reference_planes(reference, scale))
 
 
 def _ictcp(rgb: np.ndarray, scale: float) -> np.ndarray:
@@ -61,15 +60,36 @@ def _ictcp(rgb: np.ndarray, scale: float) -> np.ndarray:
     return rec709_to_ictcp(rgb, scale)
 
 
+def _itp_planes(ictcp: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """I, T and P of colour.difference.delta_E_ITP (T = C_T / 2), as it splits them."""
+    return ictcp[..., 0], ictcp[..., 1] * 0.5, ictcp[..., 2]
+
+
+def _delta_e_itp_planes(image: tuple, reference: tuple) -> np.ndarray:
+    """colour.difference.delta_E_ITP(image's ICtCp, reference's) from their planes: the same
+    operations on the same values in the same order (the same bits), without splitting the
+    reference again for every frame scored against it."""
+    (i_1, t_1, p_1), (i_2, t_2, p_2) = image, reference
+    return 720 * np.sqrt(((i_2 - i_1) ** 2) + ((t_2 - t_1) ** 2) + ((p_2 - p_1) ** 2))
+
+
 # A batch scores every frame of every job of a scene against the same reference frame: its
-# ICtCp is kept for the last few references seen, keyed by the pixels themselves as given (a
-# frame's float32, half the bytes of a float64 copy to hash) and their type.
+# ICtCp planes are kept for the last few references seen, keyed by the pixels themselves as
+# given (a frame's float32, half the bytes of a float64 copy to hash) and their type; and by the
+# array itself, which a batch passes again for each job (the entry keeps it alive, so its id is
+# not another array's; a reference is never written after it is read): no hash of its pixels
+# for every frame (~1 ms a 320x180 frame, a fifth of colour leak's time).
 _REFERENCE_ICTCP = Kept(items=8)
+_REFERENCE_BY_ARRAY = Kept(items=8)
 
 
-def _reference_ictcp(reference: np.ndarray, scale: float) -> np.ndarray:
+def _reference_planes(reference: np.ndarray, scale: float) -> tuple:
     ref = np.ascontiguousarray(reference)
-    return _REFERENCE_ICTCP.get((pixels_key(ref), ref.dtype.str, scale), lambda: _ictcp(ref, scale))
+    return _REFERENCE_BY_ARRAY.get((id(ref), scale), lambda: (ref, _reference_planes_by_pixels(ref, scale)))[1]
+
+
+def _reference_planes_by_pixels(ref: np.ndarray, scale: float) -> tuple:
+    return _REFERENCE_ICTCP.get((pixels_key(ref), ref.dtype.str, scale), lambda: _itp_planes(_ictcp(ref, scale)))
 
 
 def colour_leak(image: np.ndarray, reference: np.ndarray, dark_fraction: float = DARK_FRACTION) -> dict[str, float]:

@@ -34,11 +34,17 @@ def relative_error(image: np.ndarray, reference: np.ndarray, eps: float | None =
 
 
 def rmspe_plane(image: np.ndarray, reference: np.ndarray, eps: float | None = None) -> float:
-    rel = relative_error(image, reference, eps)
-    valid = ~np.isnan(rel)
-    if not valid.any():
+    # relative_error's values where it is not NaN, in its order (the same mean, bit for bit),
+    # without the full-size NaN plane: a batch computes this four times a frame.
+    image, reference = np.asarray(image, np.float64), np.asarray(reference, np.float64)
+    eps = default_eps(reference) if eps is None else eps
+    mask = reference > eps
+    ref = reference[mask]
+    rel = (image[mask] - ref) / ref
+    rel = rel[~np.isnan(rel)]  # a NaN pixel of a broken image is left out, as relative_error's
+    if not rel.size:
         return float("nan")
-    return float(np.sqrt(np.mean(rel[valid] ** 2)))
+    return float(np.sqrt(np.mean(rel**2)))
 
 
 def rmspe(image: np.ndarray, reference: np.ndarray, eps: float | None = None) -> float:
