@@ -45,7 +45,9 @@ class Outcome:
     reason: str = ""
     record: dict = field(default_factory=dict)  # render.json
     cached: bool = False
-    seconds: float = 0.0  # the worker's time on it: its share of the chunk's start-up, render, recording
+    # The worker's time on it since the chunk's previous outcome: start-up, render, recording (a
+    # native binary's first job of a list carries the whole list's render: _rendered).
+    seconds: float = 0.0
     recording_seconds: float = 0.0  # of which recording it (or verifying a reused one): job_files
     # Its frames (core.exr.Frame) as recording or verifying read them back, so the scoring does
     # not decode the same files again; None where not carried (run_chunk's keep_frames) and once
