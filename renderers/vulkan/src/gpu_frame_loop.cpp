@@ -50,11 +50,17 @@ class GpuSequence {
   PassRecorder passes_;
   JobPhases* phases_;
   std::vector<float> prevRecords_;   // the previous frame's emitter records (temporal reuse)
+  // The scene frame whose G-buffer bGbuf holds (-1: none yet). Everything the G-buffer pass reads
+  // (camera, geometry, mesh records, the domes' records, the resolution) is a function of the
+  // scene frame alone, and the camera rays go through the pixel centres (no jitter), so a frame
+  // of the same scene frame (a static stage: every frame; past an animation's last time code)
+  // keeps it: the same bits as tracing it again.
+  int gbufferSceneFrame_ = -1;
 
   FrameEmitters sceneEmitters(int sf) const;
   void lightPaths(int sf, gpu::FrameConstants& fc, FrameEmitters& emitters, GpuFrameStats& stats);
   void stageFrameEmitters(int f, gpu::FrameConstants& fc, const FrameEmitters& emitters, GpuFrameStats& stats);
-  void runFrame(const gpu::FrameConstants& fc, GpuFrameStats& stats);
+  void runFrame(const gpu::FrameConstants& fc, bool traceGbuffer, GpuFrameStats& stats);
   double timeRawRays(uint64_t rays, GpuFrameStats& stats);
 };
 
@@ -76,7 +82,9 @@ void GpuSequence::render(const GpuFrameSink& sink) {
     FrameEmitters emitters = sceneEmitters(sf);
     if (shape_.vplPaths > 0) lightPaths(sf, fc, emitters, stats);
     stageFrameEmitters(f, fc, emitters, stats);
-    runFrame(fc, stats);
+    const bool traceGbuffer = sf != gbufferSceneFrame_;
+    gbufferSceneFrame_ = sf;
+    runFrame(fc, traceGbuffer, stats);
     readRayCounts(R_, shape_, stats);
     if (shape_.rawRays) stats.rawRayMs = timeRawRays(stats.totalShadowRays(), stats);
     FrameImage image;
@@ -143,7 +151,7 @@ void GpuSequence::stageFrameEmitters(int f, gpu::FrameConstants& fc, const Frame
 // submission of its own, so that the process's CPU time across it is the pass's (lavapipe runs
 // the passes one after the other on its threads anyway: the extra submissions cost a handful of
 // microseconds, not a pipeline drain).
-void GpuSequence::runFrame(const gpu::FrameConstants& fc, GpuFrameStats& stats) {
+void GpuSequence::runFrame(const gpu::FrameConstants& fc, bool traceGbuffer, GpuFrameStats& stats) {
   VkCommandBuffer cmd = R_.cmd;
   beginCommands(cmd);
   GpuTimer timer(vk_, R_.queries, cmd);
@@ -166,8 +174,8 @@ void GpuSequence::runFrame(const gpu::FrameConstants& fc, GpuFrameStats& stats) 
     upload_->recordAccelBuild(cmd);
     endPass("accel", false);
   }
-  passes_.gbuffer(cmd);
-  endPass("gbuffer", false);
+  if (traceGbuffer) passes_.gbuffer(cmd);
+  endPass("gbuffer", false);   // kept from the previous frame: ~0 ms, the pass's entry stays
   if (shape_.reference) {
     passes_.reference(cmd);
     endPass("reference", false);
@@ -181,7 +189,7 @@ void GpuSequence::runFrame(const gpu::FrameConstants& fc, GpuFrameStats& stats) 
     passes_.shade(cmd);
     endPass("shade", false);
   }
-  passes_.store(cmd);
+  passes_.store(cmd, traceGbuffer);
   endPass("store", true);
   const double wallMs = hostMs(started);
   if (shape_.timestamps) {

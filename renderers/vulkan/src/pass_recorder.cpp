@@ -46,10 +46,10 @@ void PassRecorder::vpl(VkCommandBuffer cmd) const {
   memoryBarrier(cmd, kTransferStage, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
 }
 
-void PassRecorder::store(VkCommandBuffer cmd) const {
+void PassRecorder::store(VkCommandBuffer cmd, bool gbufferTraced) const {
   const size_t N = shape_.pixels;
   copyBuffer(cmd, R_.buffers[bResSpatial], R_.buffers[bResStored], N * RESERVOIR_VEC4S * kVec4Bytes);
-  copyBuffer(cmd, R_.buffers[bGbuf], R_.buffers[bGbufPrev], N * GBUFFER_TEXEL_VEC4S * kVec4Bytes);
+  if (gbufferTraced) copyBuffer(cmd, R_.buffers[bGbuf], R_.buffers[bGbufPrev], N * GBUFFER_TEXEL_VEC4S * kVec4Bytes);
   copyBuffer(cmd, R_.buffers[bOutColor], R_.readColor, N * OUTPUT_TEXEL_VEC4S * kVec4Bytes);
   copyBuffer(cmd, R_.buffers[bOutAux], R_.readAux, N * OUTPUT_TEXEL_VEC4S * kVec4Bytes);
   if (shape_.reference) copyBuffer(cmd, R_.buffers[bOutVariance], R_.readVariance, N * OUTPUT_TEXEL_VEC4S * kVec4Bytes);

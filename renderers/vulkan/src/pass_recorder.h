@@ -23,9 +23,10 @@ class PassRecorder {
   // Instant radiosity: one invocation per light path, the VPL records and the counters copied to
   // their read-back buffers.
   void vpl(VkCommandBuffer cmd) const;
-  // The frame's reservoirs and G-buffer kept for the next frame, its outputs and counters copied
-  // to the read-back buffers.
-  void store(VkCommandBuffer cmd) const;
+  // The frame's reservoirs and G-buffer kept for the next frame (the G-buffer only where this
+  // frame traced one: a kept one already equals its copy), its outputs and counters copied to the
+  // read-back buffers.
+  void store(VkCommandBuffer cmd, bool gbufferTraced) const;
   // raw_rays.comp's list of the valid pixels (after the frame, on its G-buffer).
   void rawRayPixels(VkCommandBuffer cmd) const;
   // rays shadow rays traced bare from those pixels (after rawRayPixels, its pipeline bound).
