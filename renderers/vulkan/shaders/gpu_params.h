@@ -76,7 +76,7 @@ struct mat4 { float m[16]; };   // column-major, as GLSL's
 #define ALIAS_FLOATS 2          // an alias table entry: (probability, index as int bits)
 #define ENV_TEXEL_VEC4S 2       // a dome texel
 #define GBUFFER_TEXEL_VEC4S 5   // a Surface (shaders/common.glsl unpackSurface)
-#define RESERVOIR_VEC4S 3       // a reservoir (shaders/reservoir.glsl)
+#define RESERVOIR_VEC4S 4       // a reservoir (shaders/reservoir.glsl)
 #define OUTPUT_TEXEL_VEC4S 1    // outColor (rgb), outAux (vbar, W, M), outVariance (rgb)
 #define VPL_OUT_VEC4S (EMITTER_VEC4S + 1)   // a light path's VPL record, then (made, 0, 0, 0)
 

@@ -82,6 +82,7 @@ Reservoir sampleInitial(Surface s, int numCandidates, inout Rng rng, out LightCo
   }
   r.M = 1.0;
   r.W = risW(ris);
+  r.pHatHere = ris.selectedPHat;
   if (!(r.W > 0.0) || !finiteF(r.W)) clearSample(r);
   return r;
 }
@@ -128,6 +129,7 @@ void evaluateTargets(int mis) {
       if (k != 0 && !needAll) continue;
       if (mis == MIS_PAIRWISE && k != 0 && k != i && i != 0) continue;
       if (k == 0 && candAtCanonical[i] >= 0.0) P_[i][k] = candAtCanonical[i];   // the same value, known
+      else if (k == i && candRes[i].pHatHere >= 0.0) P_[i][k] = candRes[i].pHatHere;   // in its own domain
       else P_[i][k] = evaluateEmitter(candSurf[k], candRes[i].y, candPrev[k]).pHat;
     }
   }
@@ -157,6 +159,7 @@ Reservoir combineWithTargets(int mis, int combine, float uSelect[MAX_CANDIDATES]
   Reservoir s = candRes[selected];
   outR.y = s.y;
   outR.W = weightSum / P_[selected][0];
+  outR.pHatHere = P_[selected][0];
   outR.age = s.age;
   outR.originX = s.originX;
   outR.originY = s.originY;
