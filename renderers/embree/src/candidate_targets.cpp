@@ -133,17 +133,45 @@ VR_LANE_INLINE void gatherLanes(EmitterType t, const Surface* const* surface, co
 
 // The mixed lanes' inputs in candidate order: surfaces, brdf * Le and each lane's shape; the
 // sphere lanes' sincos (pointOn's values, sphere_sincos.h) over a list of just those lanes.
+// gatherSurfaceLane's values in four loops: the surfaces' numbers copied (loads through the
+// lanes' pointers), the emitters' columns and brdf * Le on lanes (no control flow: it
+// vectorizes), then the rare textured lanes' radiance, and the list of sphere lanes.
 VR_LANE_INLINE void gatherMixedLanes(const Surface* const* surface, const EmitterSet& emitters, const EmitterTable& T,
                                      const int* emitter, const float* u, const float* v, int n, TargetLanes& L,
                                      unsigned char* triangle, float* cosPhi, float* sinPhi) {
-  int sphereLanes[kMax], spheres = 0;
+  float ar[kMax], ag[kMax], ab[kMax];
+  for (int j = 0; j < n; ++j) {
+    const Surface& s = *surface[j];
+    ar[j] = s.albedo.x; ag[j] = s.albedo.y; ab[j] = s.albedo.z;
+    L.px[j] = s.position.x; L.py[j] = s.position.y; L.pz[j] = s.position.z;
+    L.sx[j] = s.normal.x; L.sy[j] = s.normal.y; L.sz[j] = s.normal.z;
+  }
+  const int* type = T.type.data();
+  const unsigned char* textured = T.textured.data();
+  const float *Lr = T.Lr.data(), *Lg = T.Lg.data(), *Lb = T.Lb.data();
+  const float invPi = 1.0f / kPi;   // gatherSurfaceLane's brdf = albedo * (1 / pi)
+  int types[kMax];   // int, not the flags' bytes: GCC found no vector type for a loop storing both
+#pragma omp simd
   for (int j = 0; j < n; ++j) {
     const int i = emitter[j] < 0 ? 0 : emitter[j];   // an empty candidate's lane is computed, then zeroed
-    const EmitterType t = EmitterType(T.type[size_t(i)]);
-    gatherSurfaceLane(*surface[j], emitters, T, i, u[j], v[j], j, L);
-    L.sphere[j] = t == EmitterType::Sphere;
-    triangle[j] = t == EmitterType::Triangle;
+    types[j] = type[i];
+    L.fr[j] = (ar[j] * invPi) * Lr[i];
+    L.fg[j] = (ag[j] * invPi) * Lg[i];
+    L.fb[j] = (ab[j] * invPi) * Lb[i];
     cosPhi[j] = sinPhi[j] = 0;
+  }
+  for (int j = 0; j < n; ++j) {
+    L.sphere[j] = types[j] == int(EmitterType::Sphere);
+    triangle[j] = types[j] == int(EmitterType::Triangle);
+  }
+  for (int j = 0; j < n; ++j) {
+    if (!textured[emitter[j] < 0 ? 0 : emitter[j]]) continue;
+    const int i = emitter[j] < 0 ? 0 : emitter[j];
+    const Vec3 f = Vec3(ar[j], ag[j], ab[j]) * invPi * emitters.radianceAt(LightSample{i, u[j], v[j]});
+    L.fr[j] = f.x; L.fg[j] = f.y; L.fb[j] = f.z;
+  }
+  int sphereLanes[kMax], spheres = 0;
+  for (int j = 0; j < n; ++j) {
     sphereLanes[spheres] = j;   // a branch-free append: the next slot is taken only by a sphere
     spheres += L.sphere[j];
   }
@@ -156,24 +184,39 @@ VR_LANE_INLINE void gatherMixedLanes(const Surface* const* surface, const Emitte
   }
 }
 
-// EmitterSet::pointOn of each lane's own type: all three computed, the lane's one kept.
+// EmitterSet::pointOn of each lane's own type: all three computed, the lane's one kept. The
+// emitters' numbers are first copied into lane arrays (a loop of loads), so the arithmetic runs
+// over contiguous arrays with no control flow and vectorizes (gathering and selecting in one
+// loop, GCC kept it scalar, with a branch on each lane's shape).
 VR_LANE_INLINE void mixedPoints(const EmitterTable& T, const int* emitter, const float* u, const float* v, int n,
                                 const unsigned char* triangle, const float* cosPhi, const float* sinPhi,
                                 TargetLanes& L) {
+  float ax[kMax], ay[kMax], az[kMax], bx[kMax], by[kMax], bz[kMax], radius[kMax];
+  float cx[kMax], cy[kMax], cz[kMax], ex[kMax], ey[kMax], ez[kMax];
+  for (int j = 0; j < n; ++j) {
+    const size_t i = size_t(emitter[j] < 0 ? 0 : emitter[j]);
+    cx[j] = T.px[i]; cy[j] = T.py[i]; cz[j] = T.pz[i];
+    ax[j] = T.ax[i]; ay[j] = T.ay[i]; az[j] = T.az[i];
+    bx[j] = T.bx[i]; by[j] = T.by[i]; bz[j] = T.bz[i];
+    ex[j] = T.nx[i]; ey[j] = T.ny[i]; ez[j] = T.nz[i];
+    radius[j] = T.radius[i];
+  }
 #pragma omp simd
   for (int j = 0; j < n; ++j) {
-    const int i = emitter[j] < 0 ? 0 : emitter[j];
-    const float su = std::sqrt(u[j]);
-    const float s = triangle[j] ? su * (1 - v[j]) : u[j], r = triangle[j] ? su * v[j] : v[j];
-    const float z = 1 - 2 * u[j], zz = 1 - z * z, rz = std::sqrt(0.0f < zz ? zz : 0.0f);
-    const float radius = T.radius[i];
-    const bool sphere = L.sphere[j];
-    L.qx[j] = sphere ? T.px[i] + (rz * cosPhi[j]) * radius : T.px[i] + T.ax[i] * s + T.bx[i] * r;
-    L.qy[j] = sphere ? T.py[i] + (rz * sinPhi[j]) * radius : T.py[i] + T.ay[i] * s + T.by[i] * r;
-    L.qz[j] = sphere ? T.pz[i] + z * radius : T.pz[i] + T.az[i] * s + T.bz[i] * r;
-    L.nx[j] = sphere ? T.px[i] : T.nx[i];
-    L.ny[j] = sphere ? T.py[i] : T.ny[i];
-    L.nz[j] = sphere ? T.pz[i] : T.nz[i];
+    const bool tri = triangle[j] != 0, sphere = L.sphere[j] != 0;
+    const float uj = u[j], vj = v[j];
+    const float su = std::sqrt(uj);
+    const float s = tri ? su * (1 - vj) : uj, r = tri ? su * vj : vj;
+    const float z = 1 - 2 * uj, zz = 1 - z * z, rz = std::sqrt(0.0f < zz ? zz : 0.0f);
+    const float flatX = cx[j] + ax[j] * s + bx[j] * r, sphereX = cx[j] + (rz * cosPhi[j]) * radius[j];
+    const float flatY = cy[j] + ay[j] * s + by[j] * r, sphereY = cy[j] + (rz * sinPhi[j]) * radius[j];
+    const float flatZ = cz[j] + az[j] * s + bz[j] * r, sphereZ = cz[j] + z * radius[j];
+    L.qx[j] = sphere ? sphereX : flatX;
+    L.qy[j] = sphere ? sphereY : flatY;
+    L.qz[j] = sphere ? sphereZ : flatZ;
+    L.nx[j] = sphere ? cx[j] : ex[j];
+    L.ny[j] = sphere ? cy[j] : ey[j];
+    L.nz[j] = sphere ? cz[j] : ez[j];
   }
 }
 
