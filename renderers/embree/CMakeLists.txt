@@ -36,7 +36,8 @@ target_compile_options(visreuse-embree PRIVATE -Wall -Wextra -O2 -fno-math-errno
 # -O3 (no value-changing flag) on the initial pass's lane loops: 1.06x on that pass, same images;
 # the other passes measured no gain from it.
 set_source_files_properties(src/candidate_targets.cpp PROPERTIES COMPILE_OPTIONS "-fno-trapping-math;-O3;-ffp-contract=off")
-set_source_files_properties(src/initial_pass.cpp PROPERTIES COMPILE_OPTIONS "-O3;-ffp-contract=off")
+# initial_pass.cpp: -fno-trapping-math too, for the selection's lane loop (its tests and selects).
+set_source_files_properties(src/initial_pass.cpp PROPERTIES COMPILE_OPTIONS "-fno-trapping-math;-O3;-ffp-contract=off")
 target_link_libraries(visreuse-embree PRIVATE native_common embree OpenEXR::OpenEXR nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 
 # The shared resampling test vectors (tests/vectors/) run through this backend's algebra.

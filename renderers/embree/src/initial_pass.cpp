@@ -63,22 +63,37 @@ void evaluateTargets(const EmitterSet& emitters, const EmitterTable& table, int 
   }
 }
 
-// RisStream::risAdd of candidates 0..n in order, without its branches: half the candidates have
-// w = 0 and which ones is random, so the branches mispredicted. The same sums and the same pick.
-inline RisStream selectBranchFree(int n, const float* w, const float* uSelect) {
-  RisStream ris;
-  float weightSum = 0;
-  int selected = -1;
-  for (int j = 0; j < n; ++j) {
-    const float wj = w[j];
-    const bool ok = (wj > 0) & std::isfinite(wj);
-    const float sum = weightSum + wj;
-    weightSum = ok ? sum : weightSum;
-    selected = ok & !(uSelect[j] * weightSum >= wj) ? j : selected;
+// RisStream::risAdd of each pixel's candidates 0..n in order, without its branches: half the
+// candidates have w = 0 and which ones is random, so branches mispredict. Each pixel's sums run
+// in its candidates' order, one lane a pixel (a pixel's steps depend on each other, the pixels'
+// do not): the same sums and the same pick as the stream. Written per pixel, GCC still branched
+// on w's tests (a tenth of the pass).
+VR_LANE_INLINE void selectBranchFree(int count, int n, const float* w, const float* uSelect, float* weightSum,
+                                     int* selected) {
+  // Candidate-major copies: GCC vectorizes no strided load of a runtime stride n.
+  float wT[kMaxLanes], uT[kMaxLanes];
+  for (int p = 0; p < count; ++p)
+    for (int j = 0; j < n; ++j) {
+      wT[j * count + p] = w[p * n + j];
+      uT[j * count + p] = uSelect[p * n + j];
+    }
+  for (int p = 0; p < count; ++p) {
+    weightSum[p] = 0;
+    selected[p] = -1;
   }
-  ris.weightSum = weightSum;
-  ris.selected = selected;
-  return ris;
+  for (int j = 0; j < n; ++j) {
+    const float *wj = wT + j * count, *uj = uT + j * count;
+#pragma omp simd
+    for (int p = 0; p < count; ++p) {
+      const float wp = wj[p], before = weightSum[p], sum = before + wp;
+      const bool ok = (wp > 0) & (wp - wp == 0);   // wp - wp == 0: std::isfinite(wp)
+      const float ws = ok ? sum : before;
+      weightSum[p] = ws;
+      const bool above = uj[p] * ws >= wp;
+      const int previous = selected[p];
+      selected[p] = ok & !above ? j : previous;
+    }
+  }
 }
 
 // Initial RIS of the valid pixels `pixels[0..count)`, n candidates each, into out[0..count);
@@ -98,16 +113,17 @@ VR_LANE_CLONES void sampleInitialBatched(const GBuffer& G, const EmitterSet& emi
   sampleEmitters(emitters, lanes, c.u0, c.emitter);
   evaluateTargets(emitters, table, lanes, selected != nullptr, c);
   risWeights(lanes, n, c.emitter, c.pHat, c.pSrc, c.w);
+  float weightSum[kMaxLanes];
+  int pick[kMaxLanes];
+  selectBranchFree(count, n, c.w, c.uSelect, weightSum, pick);
   for (int p = 0; p < count; ++p) {
-    const int o = p * n;
-    const RisStream ris = selectBranchFree(n, c.w + o, c.uSelect + o);
     Reservoir& r = out[p];
     r = Reservoir();
     r.M = 1;
-    if (ris.selected < 0) continue;
-    const int j = o + ris.selected;
+    if (pick[p] < 0) continue;
+    const int j = p * n + pick[p];
     r.y = LightSample{c.emitter[j], c.u1[j], c.u2[j]};
-    r.W = ris.weightSum / c.pHat[j];
+    r.W = weightSum[p] / c.pHat[j];
     r.pHatHere = c.pHat[j];
     if (!(r.W > 0) || !std::isfinite(r.W)) r.clearSample();
     else if (selected) selected[p] = c.contrib.at(j, c.pHat[j]);
