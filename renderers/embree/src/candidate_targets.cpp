@@ -276,15 +276,6 @@ VR_LANE_CLONES void risWeights(int count, int numCandidates, const int* emitter,
   }
 }
 
-LightContribution CandidateContributions::at(int j, float pHat) const {
-  LightContribution c;
-  c.f = Vec3(fx[j], fy[j], fz[j]);
-  c.pHat = pHat;
-  c.toLight = Vec3(dx[j], dy[j], dz[j]);
-  c.distance = distance[j];
-  return c;
-}
-
 VR_LANE_CLONES void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const EmitterSet& emitters,
                                           const EmitterTable& table, const int* emitter, const float* u,
                                           const float* v, const int* idx, int n, float* pHat, float* pSrc,

@@ -49,7 +49,16 @@ void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, int* emi
 struct CandidateContributions {
   float fx[kMaxLanes], fy[kMaxLanes], fz[kMaxLanes];
   float dx[kMaxLanes], dy[kMaxLanes], dz[kMaxLanes], distance[kMaxLanes];
-  LightContribution at(int j, float pHat) const;
+  // Inline: returned through memory from a call, the caller's vector loads of the fields just
+  // stored missed store forwarding (a tenth of the initial pass's own time).
+  LightContribution at(int j, float pHat) const {
+    LightContribution c;
+    c.f = Vec3(fx[j], fy[j], fz[j]);
+    c.pHat = pHat;
+    c.toLight = Vec3(dx[j], dy[j], dz[j]);
+    c.distance = distance[j];
+    return c;
+  }
 };
 
 // pHat[j] and pSrc[j] of the samples (emitter[j], u[j], v[j]) at surface[j], j = idx[k] for

@@ -57,27 +57,30 @@ inline void randomBlocks(uint32_t seed, uint32_t frame, uint32_t pixel, Stream s
                          float* out1, float* out2, float* out3) {
   constexpr int kLanes = 8;
   const uint32_t counter0 = uint32_t(stream) << kStreamShift;
+  // The three inputs every lane shares, as scalars, and each lane's whole pcg4d in one loop body:
+  // written as a loop a step (arrays filled lane by lane), GCC ran the rounds on scalars and
+  // the conversion's vector load waited on their stores (no store forwarding).
+  const uint32_t a0 = pixel * 1664525u + 1013904223u, b0 = frame * 1664525u + 1013904223u;
+  const uint32_t c0 = seed * 1664525u + 1013904223u;
   for (int base = 0; base < n; base += kLanes) {
-    uint32_t a[kLanes], b[kLanes], c[kLanes], d[kLanes];
+    float w0[kLanes], w1[kLanes], w2[kLanes], w3[kLanes];
+#pragma omp simd
     for (int l = 0; l < kLanes; ++l) {
-      a[l] = pixel * 1664525u + 1013904223u;
-      b[l] = frame * 1664525u + 1013904223u;
-      c[l] = seed * 1664525u + 1013904223u;
-      d[l] = (counter0 + uint32_t(base + l)) * 1664525u + 1013904223u;
-    }
-    for (int round = 0; round < 2; ++round) {
-      for (int l = 0; l < kLanes; ++l) {
-        a[l] += b[l] * d[l]; b[l] += c[l] * a[l]; c[l] += a[l] * b[l]; d[l] += b[l] * c[l];
-      }
-      if (round == 0)
-        for (int l = 0; l < kLanes; ++l) { a[l] ^= a[l] >> 16u; b[l] ^= b[l] >> 16u; c[l] ^= c[l] >> 16u; d[l] ^= d[l] >> 16u; }
+      uint32_t a = a0, b = b0, c = c0, d = (counter0 + uint32_t(base + l)) * 1664525u + 1013904223u;
+      a += b * d; b += c * a; c += a * b; d += b * c;
+      a ^= a >> 16u; b ^= b >> 16u; c ^= c >> 16u; d ^= d >> 16u;
+      a += b * d; b += c * a; c += a * b; d += b * c;
+      w0[l] = unitFloat(a);
+      w1[l] = unitFloat(b);
+      w2[l] = unitFloat(c);
+      w3[l] = unitFloat(d);
     }
     const int m = n - base < kLanes ? n - base : kLanes;
     for (int l = 0; l < m; ++l) {
-      out0[base + l] = unitFloat(a[l]);
-      out1[base + l] = unitFloat(b[l]);
-      out2[base + l] = unitFloat(c[l]);
-      out3[base + l] = unitFloat(d[l]);
+      out0[base + l] = w0[l];
+      out1[base + l] = w1[l];
+      out2[base + l] = w2[l];
+      out3[base + l] = w3[l];
     }
   }
 }
