@@ -137,14 +137,18 @@ VR_LANE_INLINE void gatherLanes(EmitterType t, const Surface* const* surface, co
 // lanes' pointers), the emitters' columns and brdf * Le on lanes (no control flow: it
 // vectorizes), then the rare textured lanes' radiance, and the list of sphere lanes.
 VR_LANE_INLINE void gatherMixedLanes(const Surface* const* surface, const EmitterSet& emitters, const EmitterTable& T,
-                                     const int* emitter, const float* u, const float* v, int n, TargetLanes& L,
-                                     unsigned char* triangle, float* cosPhi, float* sinPhi) {
+                                     const int* emitter, const float* u, const float* v, int n, int lanesPerSurface,
+                                     TargetLanes& L, unsigned char* triangle, float* cosPhi, float* sinPhi) {
   float ar[kMax], ag[kMax], ab[kMax];
-  for (int j = 0; j < n; ++j) {
-    const Surface& s = *surface[j];
-    ar[j] = s.albedo.x; ag[j] = s.albedo.y; ab[j] = s.albedo.z;
-    L.px[j] = s.position.x; L.py[j] = s.position.y; L.pz[j] = s.position.z;
-    L.sx[j] = s.normal.x; L.sy[j] = s.normal.y; L.sz[j] = s.normal.z;
+  for (int j0 = 0; j0 < n; j0 += lanesPerSurface) {
+    const Surface& s = *surface[j0];
+    const float a[3] = {s.albedo.x, s.albedo.y, s.albedo.z}, q[3] = {s.position.x, s.position.y, s.position.z};
+    const float m[3] = {s.normal.x, s.normal.y, s.normal.z};
+    for (int j = j0; j < j0 + lanesPerSurface; ++j) {
+      ar[j] = a[0]; ag[j] = a[1]; ab[j] = a[2];
+      L.px[j] = q[0]; L.py[j] = q[1]; L.pz[j] = q[2];
+      L.sx[j] = m[0]; L.sy[j] = m[1]; L.sz[j] = m[2];
+    }
   }
   const int* type = T.type.data();
   const unsigned char* textured = T.textured.data();
@@ -164,7 +168,7 @@ VR_LANE_INLINE void gatherMixedLanes(const Surface* const* surface, const Emitte
     L.sphere[j] = types[j] == int(EmitterType::Sphere);
     triangle[j] = types[j] == int(EmitterType::Triangle);
   }
-  for (int j = 0; j < n; ++j) {
+  for (int j = 0; j < n && T.anyTextured; ++j) {
     if (!textured[emitter[j] < 0 ? 0 : emitter[j]]) continue;
     const int i = emitter[j] < 0 ? 0 : emitter[j];
     const Vec3 f = Vec3(ar[j], ag[j], ab[j]) * invPi * emitters.radianceAt(LightSample{i, u[j], v[j]});
@@ -240,6 +244,7 @@ EmitterTable::EmitterTable(const EmitterSet& emitters) {
     Lr[i] = e.radiance.x; Lg[i] = e.radiance.y; Lb[i] = e.radiance.z;
     textured[i] = e.textured ? 1 : 0;
   }
+  anyTextured = std::any_of(textured.begin(), textured.end(), [](unsigned char t) { return t != 0; });
   allBatched = std::all_of(type.begin(), type.end(), [](int t) { return t < kUnbatchedGroup && batchedType(EmitterType(t)); });
 }
 
@@ -323,7 +328,7 @@ VR_LANE_CLONES void evaluateTargetsOfType(EmitterType t, const Surface* const* s
 VR_LANE_CLONES void evaluateMixedTargets(const Surface* const* surface, const EmitterSet& emitters,
                                          const EmitterTable& table, const int* emitter, const float* u,
                                          const float* v, int n, float* pHat, float* pSrc,
-                                         CandidateContributions* contrib) {
+                                         CandidateContributions* contrib, int lanesPerSurface) {
   if (table.type.empty()) {   // no emitters: every candidate is empty
     for (int j = 0; j < n; ++j) pHat[j] = pSrc[j] = 0;
     return;
@@ -331,7 +336,7 @@ VR_LANE_CLONES void evaluateMixedTargets(const Surface* const* surface, const Em
   TargetLanes L;
   unsigned char triangle[kMax];
   float cosPhi[kMax], sinPhi[kMax], lanePHat[kMax];
-  gatherMixedLanes(surface, emitters, table, emitter, u, v, n, L, triangle, cosPhi, sinPhi);
+  gatherMixedLanes(surface, emitters, table, emitter, u, v, n, lanesPerSurface, L, triangle, cosPhi, sinPhi);
   mixedPoints(table, emitter, u, v, n, triangle, cosPhi, sinPhi, L);
   if (contrib) targetLanes<kMixedShapes, true>(L, n, lanePHat, contrib);
   else targetLanes<kMixedShapes, false>(L, n, lanePHat, nullptr);

@@ -30,6 +30,7 @@ struct EmitterTable {
   std::vector<float> px, py, pz, ax, ay, az, bx, by, bz, nx, ny, nz, radius, Lr, Lg, Lb;
   std::vector<unsigned char> textured;
   bool allBatched = false;   // every emitter a batched type, none shaped: evaluateMixedTargets takes them all
+  bool anyTextured = false;  // some emitter's radiance is a texture (the lanes' radianceAt loop runs)
   explicit EmitterTable(const EmitterSet& emitters);
 };
 
@@ -69,9 +70,11 @@ void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const E
 
 // pHat[j] and pSrc[j] of the samples (emitter[j], u[j], v[j]) at surface[j] for j < n, in
 // candidate order and of any batched types (table.allBatched): no grouping by type, no scatter.
+// lanesPerSurface > 1: runs of that many lanes share one surface (a pixel's initial candidates;
+// n a multiple of it), whose numbers are then read once a run.
 void evaluateMixedTargets(const Surface* const* surface, const EmitterSet& emitters, const EmitterTable& table,
                           const int* emitter, const float* u, const float* v, int n, float* pHat, float* pSrc,
-                          CandidateContributions* contrib);
+                          CandidateContributions* contrib, int lanesPerSurface = 1);
 
 // RisStream::risWeight of `count` candidates on lanes, of initial RIS with numCandidates a
 // pixel (0 where emitter[j] < 0).

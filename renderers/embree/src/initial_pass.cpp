@@ -34,11 +34,11 @@ struct InitialCandidates {
 constexpr int kEmitterTypes = 16;   // EmitterType values are small ints; the rest share a bucket
 
 // The targets and source pdfs of `count` candidates, one emitter type at a time.
-void evaluateTargets(const EmitterSet& emitters, const EmitterTable& table, int count, bool withContributions,
-                     InitialCandidates& c) {
-  if (table.allBatched) {
+void evaluateTargets(const EmitterSet& emitters, const EmitterTable& table, int count, int perPixel,
+                     bool withContributions, InitialCandidates& c) {
+  if (table.allBatched) {   // a pixel's perPixel candidates share its surface
     evaluateMixedTargets(c.surface, emitters, table, c.emitter, c.u1, c.u2, count, c.pHat, c.pSrc,
-                         withContributions ? &c.contrib : nullptr);
+                         withContributions ? &c.contrib : nullptr, perPixel);
     return;
   }
   int perType[kEmitterTypes] = {0}, bucket[kMaxLanes];
@@ -111,7 +111,7 @@ VR_LANE_CLONES void sampleInitialBatched(const GBuffer& G, const EmitterSet& emi
   }
   const int lanes = count * n;
   sampleEmitters(emitters, lanes, c.u0, c.emitter);
-  evaluateTargets(emitters, table, lanes, selected != nullptr, c);
+  evaluateTargets(emitters, table, lanes, n, selected != nullptr, c);
   risWeights(lanes, n, c.emitter, c.pHat, c.pSrc, c.w);
   float weightSum[kMaxLanes];
   int pick[kMaxLanes];
