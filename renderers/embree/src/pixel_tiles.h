@@ -41,4 +41,15 @@ uint64_t forEachRowSegmentTiled(int width, int height, SegmentFn&& fn) {
   return total;
 }
 
+// fn(x0, x1, y) for every row's segments [x0, x1) of kPixelTile pixels, rows in order: for passes
+// that read each pixel's own (or its reprojected, nearby) data only, which then streams.
+template <class SegmentFn>
+uint64_t forEachRowSegment(int width, int height, SegmentFn&& fn) {
+  uint64_t total = 0;
+#pragma omp parallel for schedule(dynamic, 4) reduction(+ : total)
+  for (int y = 0; y < height; ++y)
+    for (int x0 = 0; x0 < width; x0 += kPixelTile) total += fn(x0, std::min(width, x0 + kPixelTile), y);
+  return total;
+}
+
 }  // namespace vr

@@ -74,7 +74,7 @@ void temporalPass(const PassContext& ctx, const PreviousFrame& prev, const std::
   const bool batched = !scalarPasses() && prev.context != nullptr;
   const EmitterSet& previousEmitters = batched ? prev.context->emitters : ctx.cur.emitters;
   const EmitterTable currentTable(ctx.cur.emitters), previousTable(previousEmitters);
-  forEachRowSegmentTiled(W, ctx.cur.gbuffer.height, [&](int x0, int x1, int y) {
+  forEachRowSegment(W, ctx.cur.gbuffer.height, [&](int x0, int x1, int y) {
     CandidateSet sets[kPixelTile];
     bool combine[kPixelTile];
     TemporalBatches batches{{ctx.cur.emitters, currentTable}, {previousEmitters, previousTable}};
