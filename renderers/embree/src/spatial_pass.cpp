@@ -51,6 +51,15 @@ void prefetchBytes(const void* p, size_t bytes) {
   __builtin_prefetch(c + bytes - 1);
 }
 
+// int(std::lround(v)), rounding half away from zero, without libm's call (two a neighbour): the
+// truncation t and v - t are exact in float for |v| < 2^31 (v - t is v's fractional part).
+inline int roundHalfAway(float v) {
+  if (!(std::fabs(v) < 2147483520.0f)) return int(std::lround(v));   // outside int: libm's
+  const int t = int(v);
+  const float f = v - float(t);
+  return t + int(f >= 0.5f) - int(f <= -0.5f);
+}
+
 void drawNeighbours(const PassContext& ctx, const std::vector<Reservoir>& temporal, int x, int y, NeighbourDraws& d) {
   const GBuffer& G = ctx.cur.gbuffer;
   const RestirParams& P = ctx.params;
@@ -63,7 +72,7 @@ void drawNeighbours(const PassContext& ctx, const std::vector<Reservoir>& tempor
   for (int k = 0; k < P.spatial.numSpatialSamples; ++k) {
     float radius = P.spatial.samplingRadius * std::sqrt(d.rng.next()), phi = 2 * kPi * d.rng.next();
     d.uSchedule[k] = schedule.next();
-    int nx = x + int(std::lround(radius * std::cos(phi))), ny = y + int(std::lround(radius * std::sin(phi)));
+    int nx = x + roundHalfAway(radius * std::cos(phi)), ny = y + roundHalfAway(radius * std::sin(phi));
     d.nx[k] = nx;
     d.ny[k] = ny;
     d.inImage[k] = !((nx == x && ny == y) || nx < 0 || ny < 0 || nx >= W || ny >= H);
