@@ -133,17 +133,49 @@ VR_LANE_INLINE void gatherLanes(EmitterType t, const Surface* const* surface, co
 
 // The mixed lanes' inputs in candidate order: surfaces, brdf * Le and each lane's shape; the
 // sphere lanes' sincos (pointOn's values, sphere_sincos.h) over a list of just those lanes.
+// gatherSurfaceLane's values in four loops: the surfaces' numbers copied (loads through the
+// lanes' pointers), the emitters' columns and brdf * Le on lanes (no control flow: it
+// vectorizes), then the rare textured lanes' radiance, and the list of sphere lanes.
 VR_LANE_INLINE void gatherMixedLanes(const Surface* const* surface, const EmitterSet& emitters, const EmitterTable& T,
-                                     const int* emitter, const float* u, const float* v, int n, TargetLanes& L,
-                                     unsigned char* triangle, float* cosPhi, float* sinPhi) {
-  int sphereLanes[kMax], spheres = 0;
+                                     const int* emitter, const float* u, const float* v, int n, int lanesPerSurface,
+                                     TargetLanes& L, unsigned char* triangle, float* cosPhi, float* sinPhi) {
+  float ar[kMax], ag[kMax], ab[kMax];
+  for (int j0 = 0; j0 < n; j0 += lanesPerSurface) {
+    const Surface& s = *surface[j0];
+    const float a[3] = {s.albedo.x, s.albedo.y, s.albedo.z}, q[3] = {s.position.x, s.position.y, s.position.z};
+    const float m[3] = {s.normal.x, s.normal.y, s.normal.z};
+    for (int j = j0; j < j0 + lanesPerSurface; ++j) {
+      ar[j] = a[0]; ag[j] = a[1]; ab[j] = a[2];
+      L.px[j] = q[0]; L.py[j] = q[1]; L.pz[j] = q[2];
+      L.sx[j] = m[0]; L.sy[j] = m[1]; L.sz[j] = m[2];
+    }
+  }
+  const int* type = T.type.data();
+  const unsigned char* textured = T.textured.data();
+  const float *Lr = T.Lr.data(), *Lg = T.Lg.data(), *Lb = T.Lb.data();
+  const float invPi = 1.0f / kPi;   // gatherSurfaceLane's brdf = albedo * (1 / pi)
+  int types[kMax];   // int, not the flags' bytes: GCC found no vector type for a loop storing both
+#pragma omp simd
   for (int j = 0; j < n; ++j) {
     const int i = emitter[j] < 0 ? 0 : emitter[j];   // an empty candidate's lane is computed, then zeroed
-    const EmitterType t = EmitterType(T.type[size_t(i)]);
-    gatherSurfaceLane(*surface[j], emitters, T, i, u[j], v[j], j, L);
-    L.sphere[j] = t == EmitterType::Sphere;
-    triangle[j] = t == EmitterType::Triangle;
+    types[j] = type[i];
+    L.fr[j] = (ar[j] * invPi) * Lr[i];
+    L.fg[j] = (ag[j] * invPi) * Lg[i];
+    L.fb[j] = (ab[j] * invPi) * Lb[i];
     cosPhi[j] = sinPhi[j] = 0;
+  }
+  for (int j = 0; j < n; ++j) {
+    L.sphere[j] = types[j] == int(EmitterType::Sphere);
+    triangle[j] = types[j] == int(EmitterType::Triangle);
+  }
+  for (int j = 0; j < n && T.anyTextured; ++j) {
+    if (!textured[emitter[j] < 0 ? 0 : emitter[j]]) continue;
+    const int i = emitter[j] < 0 ? 0 : emitter[j];
+    const Vec3 f = Vec3(ar[j], ag[j], ab[j]) * invPi * emitters.radianceAt(LightSample{i, u[j], v[j]});
+    L.fr[j] = f.x; L.fg[j] = f.y; L.fb[j] = f.z;
+  }
+  int sphereLanes[kMax], spheres = 0;
+  for (int j = 0; j < n; ++j) {
     sphereLanes[spheres] = j;   // a branch-free append: the next slot is taken only by a sphere
     spheres += L.sphere[j];
   }
@@ -156,24 +188,39 @@ VR_LANE_INLINE void gatherMixedLanes(const Surface* const* surface, const Emitte
   }
 }
 
-// EmitterSet::pointOn of each lane's own type: all three computed, the lane's one kept.
+// EmitterSet::pointOn of each lane's own type: all three computed, the lane's one kept. The
+// emitters' numbers are first copied into lane arrays (a loop of loads), so the arithmetic runs
+// over contiguous arrays with no control flow and vectorizes (gathering and selecting in one
+// loop, GCC kept it scalar, with a branch on each lane's shape).
 VR_LANE_INLINE void mixedPoints(const EmitterTable& T, const int* emitter, const float* u, const float* v, int n,
                                 const unsigned char* triangle, const float* cosPhi, const float* sinPhi,
                                 TargetLanes& L) {
+  float ax[kMax], ay[kMax], az[kMax], bx[kMax], by[kMax], bz[kMax], radius[kMax];
+  float cx[kMax], cy[kMax], cz[kMax], ex[kMax], ey[kMax], ez[kMax];
+  for (int j = 0; j < n; ++j) {
+    const size_t i = size_t(emitter[j] < 0 ? 0 : emitter[j]);
+    cx[j] = T.px[i]; cy[j] = T.py[i]; cz[j] = T.pz[i];
+    ax[j] = T.ax[i]; ay[j] = T.ay[i]; az[j] = T.az[i];
+    bx[j] = T.bx[i]; by[j] = T.by[i]; bz[j] = T.bz[i];
+    ex[j] = T.nx[i]; ey[j] = T.ny[i]; ez[j] = T.nz[i];
+    radius[j] = T.radius[i];
+  }
 #pragma omp simd
   for (int j = 0; j < n; ++j) {
-    const int i = emitter[j] < 0 ? 0 : emitter[j];
-    const float su = std::sqrt(u[j]);
-    const float s = triangle[j] ? su * (1 - v[j]) : u[j], r = triangle[j] ? su * v[j] : v[j];
-    const float z = 1 - 2 * u[j], zz = 1 - z * z, rz = std::sqrt(0.0f < zz ? zz : 0.0f);
-    const float radius = T.radius[i];
-    const bool sphere = L.sphere[j];
-    L.qx[j] = sphere ? T.px[i] + (rz * cosPhi[j]) * radius : T.px[i] + T.ax[i] * s + T.bx[i] * r;
-    L.qy[j] = sphere ? T.py[i] + (rz * sinPhi[j]) * radius : T.py[i] + T.ay[i] * s + T.by[i] * r;
-    L.qz[j] = sphere ? T.pz[i] + z * radius : T.pz[i] + T.az[i] * s + T.bz[i] * r;
-    L.nx[j] = sphere ? T.px[i] : T.nx[i];
-    L.ny[j] = sphere ? T.py[i] : T.ny[i];
-    L.nz[j] = sphere ? T.pz[i] : T.nz[i];
+    const bool tri = triangle[j] != 0, sphere = L.sphere[j] != 0;
+    const float uj = u[j], vj = v[j];
+    const float su = std::sqrt(uj);
+    const float s = tri ? su * (1 - vj) : uj, r = tri ? su * vj : vj;
+    const float z = 1 - 2 * uj, zz = 1 - z * z, rz = std::sqrt(0.0f < zz ? zz : 0.0f);
+    const float flatX = cx[j] + ax[j] * s + bx[j] * r, sphereX = cx[j] + (rz * cosPhi[j]) * radius[j];
+    const float flatY = cy[j] + ay[j] * s + by[j] * r, sphereY = cy[j] + (rz * sinPhi[j]) * radius[j];
+    const float flatZ = cz[j] + az[j] * s + bz[j] * r, sphereZ = cz[j] + z * radius[j];
+    L.qx[j] = sphere ? sphereX : flatX;
+    L.qy[j] = sphere ? sphereY : flatY;
+    L.qz[j] = sphere ? sphereZ : flatZ;
+    L.nx[j] = sphere ? cx[j] : ex[j];
+    L.ny[j] = sphere ? cy[j] : ey[j];
+    L.nz[j] = sphere ? cz[j] : ez[j];
   }
 }
 
@@ -197,6 +244,7 @@ EmitterTable::EmitterTable(const EmitterSet& emitters) {
     Lr[i] = e.radiance.x; Lg[i] = e.radiance.y; Lb[i] = e.radiance.z;
     textured[i] = e.textured ? 1 : 0;
   }
+  anyTextured = std::any_of(textured.begin(), textured.end(), [](unsigned char t) { return t != 0; });
   allBatched = std::all_of(type.begin(), type.end(), [](int t) { return t < kUnbatchedGroup && batchedType(EmitterType(t)); });
 }
 
@@ -231,15 +279,6 @@ VR_LANE_CLONES void risWeights(int count, int numCandidates, const int* emitter,
     float wj = RisStream::risWeight(pHat[j], pSrc[j], numCandidates);
     w[j] = emitter[j] >= 0 ? wj : 0.0f;
   }
-}
-
-LightContribution CandidateContributions::at(int j, float pHat) const {
-  LightContribution c;
-  c.f = Vec3(fx[j], fy[j], fz[j]);
-  c.pHat = pHat;
-  c.toLight = Vec3(dx[j], dy[j], dz[j]);
-  c.distance = distance[j];
-  return c;
 }
 
 VR_LANE_CLONES void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const EmitterSet& emitters,
@@ -289,7 +328,7 @@ VR_LANE_CLONES void evaluateTargetsOfType(EmitterType t, const Surface* const* s
 VR_LANE_CLONES void evaluateMixedTargets(const Surface* const* surface, const EmitterSet& emitters,
                                          const EmitterTable& table, const int* emitter, const float* u,
                                          const float* v, int n, float* pHat, float* pSrc,
-                                         CandidateContributions* contrib) {
+                                         CandidateContributions* contrib, int lanesPerSurface) {
   if (table.type.empty()) {   // no emitters: every candidate is empty
     for (int j = 0; j < n; ++j) pHat[j] = pSrc[j] = 0;
     return;
@@ -297,7 +336,7 @@ VR_LANE_CLONES void evaluateMixedTargets(const Surface* const* surface, const Em
   TargetLanes L;
   unsigned char triangle[kMax];
   float cosPhi[kMax], sinPhi[kMax], lanePHat[kMax];
-  gatherMixedLanes(surface, emitters, table, emitter, u, v, n, L, triangle, cosPhi, sinPhi);
+  gatherMixedLanes(surface, emitters, table, emitter, u, v, n, lanesPerSurface, L, triangle, cosPhi, sinPhi);
   mixedPoints(table, emitter, u, v, n, triangle, cosPhi, sinPhi, L);
   if (contrib) targetLanes<kMixedShapes, true>(L, n, lanePHat, contrib);
   else targetLanes<kMixedShapes, false>(L, n, lanePHat, nullptr);

@@ -30,6 +30,7 @@ struct EmitterTable {
   std::vector<float> px, py, pz, ax, ay, az, bx, by, bz, nx, ny, nz, radius, Lr, Lg, Lb;
   std::vector<unsigned char> textured;
   bool allBatched = false;   // every emitter a batched type, none shaped: evaluateMixedTargets takes them all
+  bool anyTextured = false;  // some emitter's radiance is a texture (the lanes' radianceAt loop runs)
   explicit EmitterTable(const EmitterSet& emitters);
 };
 
@@ -49,7 +50,16 @@ void sampleEmitters(const EmitterSet& emitters, int n, const float* u0, int* emi
 struct CandidateContributions {
   float fx[kMaxLanes], fy[kMaxLanes], fz[kMaxLanes];
   float dx[kMaxLanes], dy[kMaxLanes], dz[kMaxLanes], distance[kMaxLanes];
-  LightContribution at(int j, float pHat) const;
+  // Inline: returned through memory from a call, the caller's vector loads of the fields just
+  // stored missed store forwarding (a tenth of the initial pass's own time).
+  LightContribution at(int j, float pHat) const {
+    LightContribution c;
+    c.f = Vec3(fx[j], fy[j], fz[j]);
+    c.pHat = pHat;
+    c.toLight = Vec3(dx[j], dy[j], dz[j]);
+    c.distance = distance[j];
+    return c;
+  }
 };
 
 // pHat[j] and pSrc[j] of the samples (emitter[j], u[j], v[j]) at surface[j], j = idx[k] for
@@ -60,9 +70,11 @@ void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const E
 
 // pHat[j] and pSrc[j] of the samples (emitter[j], u[j], v[j]) at surface[j] for j < n, in
 // candidate order and of any batched types (table.allBatched): no grouping by type, no scatter.
+// lanesPerSurface > 1: runs of that many lanes share one surface (a pixel's initial candidates;
+// n a multiple of it), whose numbers are then read once a run.
 void evaluateMixedTargets(const Surface* const* surface, const EmitterSet& emitters, const EmitterTable& table,
                           const int* emitter, const float* u, const float* v, int n, float* pHat, float* pSrc,
-                          CandidateContributions* contrib);
+                          CandidateContributions* contrib, int lanesPerSurface = 1);
 
 // RisStream::risWeight of `count` candidates on lanes, of initial RIS with numCandidates a
 // pixel (0 where emitter[j] < 0).
