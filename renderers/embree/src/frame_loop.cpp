@@ -79,6 +79,7 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
   ReservoirBuffers reservoirs(size_t(scene.width) * scene.height);
   FrameContext prev;
   bool havePrev = false;
+  int prevSceneFrame = -1;   // the scene frame prev's G-buffer was traced for
   std::vector<Surface> spareSurfaces;   // the G-buffer of two frames ago, overwritten (no page faults)
 
   for (int f = 0; f < settings.frames; ++f) {
@@ -100,8 +101,19 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
     cur.camera = cameraAt(scene, sf);
     {
       PassTimer t(stats, "gbuffer");
-      cur.gbuffer = renderGBuffer(scene, tracer, cur.camera, sf, std::move(spareSurfaces));
-      addBackground(cur.gbuffer, cur.camera, cur.emitters);
+      // Everything the G-buffer reads (camera, geometry, the domes behind a miss) is a function
+      // of the scene frame and the camera rays go through the pixel centres, so a frame of the
+      // previous one's scene frame (a static stage: every frame after the first) keeps its
+      // surfaces, copied into the spare storage: the same bits as tracing them again.
+      if (havePrev && sf == prevSceneFrame) {
+        cur.gbuffer.width = prev.gbuffer.width;
+        cur.gbuffer.height = prev.gbuffer.height;
+        cur.gbuffer.surfaces = std::move(spareSurfaces);
+        cur.gbuffer.surfaces.assign(prev.gbuffer.surfaces.begin(), prev.gbuffer.surfaces.end());
+      } else {
+        cur.gbuffer = renderGBuffer(scene, tracer, cur.camera, sf, std::move(spareSurfaces));
+        addBackground(cur.gbuffer, cur.camera, cur.emitters);
+      }
     }
     if (P.reference) {
       uint64_t rays = 0;
@@ -124,6 +136,7 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
     sink(f, img, stats);
     spareSurfaces = std::move(prev.gbuffer.surfaces);
     prev = std::move(cur);
+    prevSceneFrame = sf;
     havePrev = true;
   }
 }
