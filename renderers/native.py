@@ -134,29 +134,50 @@ class NativeBinaryRenderer(Renderer):
         list_file = workdir / "jobs.json"
         list_file.write_text(json.dumps(entries))
         first = next(iter(pending.values()))[0]
-        cmd = [str(self.binary()), "--scene", str(scene_dir), "--jobs", str(list_file), *self.extra_arguments(first)]
+        # --paced: the binary waits for our "next" after each job, so the job's recording (every
+        # frame decoded and hashed, in the caller while this generator is suspended) runs while
+        # nothing renders: beside the next job it shared the cores with the frames being timed
+        # (their times 5-30% longer, bench/README.md session 7), and a kill still loses one job.
+        cmd = [
+            str(self.binary()),
+            "--scene",
+            str(scene_dir),
+            "--jobs",
+            str(list_file),
+            "--paced",
+            *self.extra_arguments(first),
+        ]
         # OpenMP threads that spin while waiting steal the core the batch's own Python needs
         # and inflate small frames' times ~5x on 2 cores (measured); sleep instead.
         env = {**os.environ, "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "passive")}
         running = None
         with open(workdir / "stderr.txt", "w+") as err:
-            p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True, env=env)
-            for line in p.stdout:
-                if not line.startswith(STATUS_PREFIX):
-                    continue
-                status = json.loads(line[len(STATUS_PREFIX) :])
-                key = str(status.get("id"))
-                if key not in pending:
-                    continue
-                if status["status"] == "started":
-                    running = key
-                    continue
-                job, params = pending.pop(key)
-                running = None
-                if status["status"] == "ok":
-                    yield job, self._finish(job, params, header)
-                else:
-                    yield job, RenderError(f"{self.name} {job.method} on {job.scene}: {status.get('reason', 'failed')}")
+            p = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=err, text=True, env=env)
+            assert p.stdin is not None and p.stdout is not None
+            try:
+                for line in p.stdout:
+                    if not line.startswith(STATUS_PREFIX):
+                        continue
+                    status = json.loads(line[len(STATUS_PREFIX) :])
+                    key = str(status.get("id"))
+                    if key not in pending:
+                        continue
+                    if status["status"] == "started":
+                        running = key
+                        continue
+                    job, params = pending.pop(key)
+                    running = None
+                    if status["status"] == "ok":
+                        yield job, self._finish(job, params, header)
+                    else:
+                        yield (
+                            job,
+                            RenderError(f"{self.name} {job.method} on {job.scene}: {status.get('reason', 'failed')}"),
+                        )
+                    if pending:  # the caller is done with this job: the binary may start the next
+                        _send_line(p.stdin, "next")
+            finally:
+                _send_line(p.stdin, None)  # end of input: a binary still waiting stops
             rc = p.wait()
             err.seek(0)
             message = err.read().strip()
@@ -195,3 +216,17 @@ class NativeBinaryRenderer(Renderer):
         )
         record_path.write_text(json.dumps(record, indent=1))
         return RenderResult(out, [out / f for f in record["frame_files"]], record)
+
+
+def _send_line(pipe, line: str | None) -> None:
+    """A line to a job list's --paced binary (None: close its input). A binary that has already
+    ended (crashed, or a wrapper that does not read its input) is told nothing: its exit is
+    reported from its status lines and exit code."""
+    try:
+        if line is None:
+            pipe.close()
+        else:
+            pipe.write(line + "\n")
+            pipe.flush()
+    except (BrokenPipeError, OSError, ValueError):
+        pass

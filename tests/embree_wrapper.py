@@ -24,7 +24,12 @@ if CRASH and any(j["method"] == CRASH for j in jobs):
     os.kill(os.getppid(), signal.SIGKILL)   # the batch worker that runs this render
     time.sleep(5)
 failed = 0
-for job in jobs:
+PACED = "--paced" in args
+args = [a for a in args if a != "--paced"]
+at = args.index("--jobs")
+for n, job in enumerate(jobs):
+    if PACED and n and not sys.stdin.readline():   # the caller's go-ahead for the next job
+        break
     if FAIL and job["method"] == FAIL:
         print("visreuse-job " + json.dumps({{"id": job["id"], "status": "started"}}), flush=True)
         print("visreuse-job " + json.dumps({{"id": job["id"], "status": "failed",
@@ -37,7 +42,8 @@ for job in jobs:
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as one:
         json.dump([job], one)
     # Its status lines pass on after the scaling: the batch takes "ok" to mean the files are final.
-    real = subprocess.run([REAL, *args[:at], "--jobs", one.name, *args[at + 2:]], stdout=subprocess.PIPE, text=True)
+    real = subprocess.run([REAL, *args[:at], "--jobs", one.name, *args[at + 2:]], stdin=subprocess.DEVNULL,
+                          stdout=subprocess.PIPE, text=True)
     rc = real.returncode
     os.unlink(one.name)
     if rc < 0:

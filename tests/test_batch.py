@@ -251,26 +251,27 @@ def test_reference_spp_by_backend():
         spec_mod.loads("[reference]\nsp = 3\n")
 
 
-def test_a_native_job_list_is_recorded_once_its_binary_is_done(tmp_path, wrapped_embree, monkeypatch):
-    """The worker records a native binary's jobs (every frame decoded and hashed) after its job
-    list has rendered, not while the binary renders the next job beside it: that shared the
-    cores with frames whose times the batch reports (executor._rendered)."""
+def test_nothing_renders_while_a_native_job_is_recorded(tmp_path, monkeypatch):
+    """The worker records a finished job (every frame decoded and hashed) while the binary waits
+    for its go-ahead (--paced), not while it renders the next job beside the recording: that
+    shared the cores with frames whose times the batch reports. One job at a time also keeps what
+    a kill loses to the job in flight. The real Embree binary, a list of four jobs."""
     from pipeline.batch import executor, job_files
     from renderers import registry
 
-    wrapped_embree(sleep=0.3)  # each job waits first: the next is still rendering when one ends
     jobs, _ = expand(spec_mod.loads(SPEC.replace('"cornell", "moving_occluder"', '"cornell"')), tmp_path)
-    chunk = [p for p in jobs if not p.is_reference][:3]
-    rendered_when_recording: list[int] = []
+    chunk = [p for p in jobs if not p.is_reference][:4]
+    staged_renders_when_recording: list[int] = []
     record = job_files.record
 
     def counting_record(folder, key):
+        time.sleep(0.5)  # a binary that did not wait would have rendered the next job by now
         staged = Path(folder).parent.glob(f"{job_files.STAGING}*")
-        rendered_when_recording.append(sum((s / "render.json").is_file() for s in staged))
+        staged_renders_when_recording.append(sum((s / "render.json").is_file() for s in staged))
         return record(folder, key)
 
     monkeypatch.setattr(job_files, "record", counting_record)
     outcomes = executor.run_chunk(chunk, registry.get)
-    assert [o.status for o in outcomes] == ["ok"] * 3
-    assert rendered_when_recording == [3, 2, 1]  # all rendered first; each leaves staging when recorded
+    assert [o.status for o in outcomes] == ["ok"] * 4
+    assert staged_renders_when_recording == [1, 1, 1, 1]  # only the job being recorded
     assert all(is_complete(p.job.out, p.key) for p in chunk)

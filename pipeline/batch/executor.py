@@ -4,9 +4,8 @@
 default since the native backends are multithreaded themselves) is here; a Dask executor is
 another class with the same `map`. Jobs go to workers in chunks of one scene, backend and
 resolution (`chunks`), so a backend pays its set-up (binary start, scene read, device) once for
-many jobs (Renderer.render_many); each outcome comes back the moment its job is recorded: an
-in-process backend's as each ends, a native binary's once its job list has rendered (_rendered:
-the recording would share the cores with the frames being timed). A
+many jobs (Renderer.render_many); each outcome comes back the moment its job is recorded, while
+nothing renders beside the recording (a native binary's list is paced: renderers/native.py). A
 worker is a process of its own, so a backend that crashes the interpreter takes down one chunk,
 whose unfinished jobs are then rerun each alone: only the job that kills its worker fails.
 Workers are spawned, not forked: a fork of a parent that already runs OpenImageIO's (or any
@@ -29,8 +28,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-from renderers.native import NativeBinaryRenderer
-
 from . import frame_transfer, interchanges, job_files
 from .jobs import PlannedJob
 
@@ -45,9 +42,7 @@ class Outcome:
     reason: str = ""
     record: dict = field(default_factory=dict)  # render.json
     cached: bool = False
-    # The worker's time on it since the chunk's previous outcome: start-up, render, recording (a
-    # native binary's first job of a list carries the whole list's render: _rendered).
-    seconds: float = 0.0
+    seconds: float = 0.0  # the worker's time on it: its share of the chunk's start-up, render, recording
     recording_seconds: float = 0.0  # of which recording it (or verifying a reused one): job_files
     # Its frames (core.exr.Frame) as recording or verifying read them back, so the scoring does
     # not decode the same files again; None where not carried (run_chunk's keep_frames) and once
@@ -134,28 +129,6 @@ def _installed(p: PlannedJob, result, staged: Path, start: float, keep_frames: b
     )
 
 
-def _rendered(renderer, jobs: list) -> Iterator[tuple]:
-    """render_many's results. A native binary goes on rendering the next job while its caller
-    records the last one, so recording each as it came (every frame decoded and hashed, the
-    outcome sent back) shared the 2 cores with frames whose times the batch reports: a chunk of
-    Embree jobs' frame times came out ~10-20% longer (bench/README.md, session 7). Its results are
-    taken as its list renders (each already final on disk) and recorded when the list is done; a
-    kill in between loses those renders, not their correctness: staging folders are never reused.
-    An in-process backend (Mitsuba) renders nothing while its caller records: each as it comes."""
-    results = renderer.render_many(jobs)
-    if not isinstance(renderer, NativeBinaryRenderer):
-        yield from results
-        return
-    done, broke_off = [], None
-    try:
-        done.extend(results)
-    except Exception as e:  # noqa: BLE001 - raised after the jobs it did render are recorded
-        broke_off = e
-    yield from done
-    if broke_off is not None:
-        raise broke_off
-
-
 def run_chunk(
     chunk: list[PlannedJob],
     get_renderer: Callable,
@@ -213,7 +186,7 @@ def run_chunk(
         by_out[job.out] = p
         jobs.append(job)
     try:
-        for job, result in _rendered(renderer, jobs):
+        for job, result in renderer.render_many(jobs):
             emit(_installed(by_out.pop(job.out), result, Path(job.out), start, keep_frames))
             start = time.perf_counter()
     except Exception as e:  # noqa: BLE001 - a backend that broke off: the rest fail

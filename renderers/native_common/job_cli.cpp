@@ -46,6 +46,7 @@ JobArgs parseJobArgs(int argc, char** argv, const JobProgram& program) {
     else if (k == "--seed") a.seed = integerFlag(program, k, value(), 0);
     else if (k == "--jobs") a.jobs = value();
     else if (k == "--raw-ray-baseline") a.rawRayBaseline = true;
+    else if (k == "--paced") a.paced = true;
     else if (k == "--set") {
       std::string kv = value();
       auto eq = kv.find('=');
@@ -108,6 +109,12 @@ void statusLine(const std::string& id, const std::string& status, const std::str
   std::cout << "visreuse-job " << line.dump() << std::endl;   // endl: flushed, a crash loses nothing
 }
 
+// --paced: the caller's go-ahead for the next job; false at the end of its input.
+bool nextJobWanted() {
+  std::string line;
+  return bool(std::getline(std::cin, line));
+}
+
 }  // namespace
 
 RestirParams jobParams(const JobArgs& args, const JobProgram& program) {
@@ -156,6 +163,7 @@ int runJobList(const JobArgs& common, const JobProgram& program, const JobRender
       ++failed;
       statusLine(id, "failed", e.what());
     }
+    if (common.paced && i + 1 < list.size() && !nextJobWanted()) break;
   }
   return failed ? 4 : 0;
 }

@@ -22,6 +22,10 @@ struct JobArgs {
   int frames = -1, spp = 256;
   long long seed = 0;
   bool rawRayBaseline = false;
+  // --paced (with --jobs): after each job's status line, wait for a line on stdin before the next
+  // job ("next"; end of input stops the list), so the caller can record a finished job while
+  // nothing renders beside it and times the frames of the next on idle cores.
+  bool paced = false;
   std::vector<std::pair<std::string, std::string>> sets;
 };
 
