@@ -25,22 +25,27 @@ def default_eps(reference: np.ndarray) -> float:
 
 def relative_error(image: np.ndarray, reference: np.ndarray, eps: float | None = None) -> np.ndarray:
     """(I - R) / R where R > eps, NaN elsewhere (the false-colour maps use it too)."""
+    mask, values = _masked_relative_error(image, reference, eps)
+    out = np.full(mask.shape, np.nan)
+    out[mask] = values
+    return out
+
+
+def _masked_relative_error(
+    image: np.ndarray, reference: np.ndarray, eps: float | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The mask R > eps and (I - R) / R at its pixels, in their order."""
     image, reference = np.asarray(image, np.float64), np.asarray(reference, np.float64)
     eps = default_eps(reference) if eps is None else eps
-    out = np.full(reference.shape, np.nan)
     mask = reference > eps
-    out[mask] = (image[mask] - reference[mask]) / reference[mask]
-    return out
+    ref = reference[mask]
+    return mask, (image[mask] - ref) / ref
 
 
 def rmspe_plane(image: np.ndarray, reference: np.ndarray, eps: float | None = None) -> float:
     # relative_error's values where it is not NaN, in its order (the same mean, bit for bit),
     # without the full-size NaN plane: a batch computes this four times a frame.
-    image, reference = np.asarray(image, np.float64), np.asarray(reference, np.float64)
-    eps = default_eps(reference) if eps is None else eps
-    mask = reference > eps
-    ref = reference[mask]
-    rel = (image[mask] - ref) / ref
+    rel = _masked_relative_error(image, reference, eps)[1]
     rel = rel[~np.isnan(rel)]  # a NaN pixel of a broken image is left out, as relative_error's
     if not rel.size:
         return float("nan")
