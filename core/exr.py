@@ -67,7 +67,7 @@ def write_exr(
     aux: dict[str, np.ndarray] | None = None,
     attributes: dict | None = None,
 ) -> None:
-    """Write a frame in the render-output layout (used by tests and test backends)."""
+    """Write a frame in the render-output layout (the Mitsuba backend, tests and test backends)."""
     planes, names = [rgb[..., c] for c in range(3)], ["R", "G", "B"]
     if var is not None:
         planes += [var[..., c] for c in range(3)]
@@ -79,6 +79,9 @@ def write_exr(
     h, w, n = data.shape
     spec = oiio.ImageSpec(w, h, n, oiio.FLOAT)
     spec.channelnames = tuple(names)
+    # Uncompressed, as the native binaries write (native_common/exr_output.cpp says why):
+    # OpenImageIO's default ZIP cost a Mitsuba frame ~18 ms to write at 320x180, none ~6.
+    spec.attribute("compression", "none")
     for k, v in (attributes or {}).items():
         spec.attribute(f"visreuse:{k}", json.dumps(v) if isinstance(v, (dict, list)) else v)
     out = oiio.ImageOutput.create(str(path))

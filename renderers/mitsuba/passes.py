@@ -575,7 +575,11 @@ def shade_pass(st: FrameState, r: Reservoir, switches: MethodSwitches):
 
 
 class PassTimes:
-    """ms per pass in the order they ran (pass_timer.h): `with times("initial"): ...`."""
+    """ms per pass in the order they ran (pass_timer.h): `with times("initial"): ...`. Dr.Jit's
+    LLVM backend runs an evaluated kernel asynchronously on its thread pool, so each pass waits
+    for its kernels before its clock stops: unsynchronised, a pass's work was booked to the
+    next pass that read back a result, and the shade pass's to the image read-back after the
+    frame's timings (~9 of a 320x180 petit_coin frame's ~50 ms, bench/README.md session 8)."""
 
     def __init__(self):
         self.ms: dict[str, float] = {}
@@ -584,6 +588,7 @@ class PassTimes:
     def __call__(self, name: str):
         t0 = time.perf_counter()
         yield
+        dr.sync_thread()
         self.ms[name] = self.ms.get(name, 0.0) + (time.perf_counter() - t0) * 1e3
 
 
@@ -701,7 +706,9 @@ def raw_ray_baseline(st: FrameState, count: int, seed: int) -> float:
     ray = mi.Ray3f(mi.Point3f(o), mi.Vector3f(to_light))
     ray.maxt = dr.select(tfar > 0, tfar, 1.0)
     dr.eval(ray.o, ray.d, ray.maxt)
+    dr.sync_thread()  # the rays built before the clock starts (evaluation is asynchronous)
     t0 = time.perf_counter()
     occluded = occluded_one_ray_at_a_time(st.geometry.geometry, ray, mi.Bool(True))  # as the frame traces
     dr.eval(occluded)
+    dr.sync_thread()
     return (time.perf_counter() - t0) * 1e3

@@ -11,9 +11,11 @@ namespace vr {
 void writeFrameExr(const std::string& path, const FrameImage& img,
                    const std::vector<std::pair<std::string, std::string>>& attributes) {
   Imf::Header header(img.width, img.height);
-  // RLE, not ZIP: the frames' float noise hardly deflates (a 1280x720 frame 22 -> 19-15 MB) and
-  // zlib cost more CPU than the frame's render; RLE writes 5-8x faster, lossless (bench/README.md).
-  header.compression() = Imf::RLE_COMPRESSION;
+  // Uncompressed: the frames' float noise hardly compresses (RLE: a 320x180 method frame 5%
+  // smaller, ZIP 20%), while every frame is written once and read back at least once (the job's
+  // recording hashes its pixels): none writes ~1.5x and reads ~3x faster than RLE, which wrote
+  // 3x faster than ZIP (bench/README.md, "EXR frames" and session 8). core/exr.py writes the same.
+  header.compression() = Imf::NO_COMPRESSION;
   for (auto& kv : attributes) header.insert(kv.first, Imf::StringAttribute(kv.second));
   Imf::FrameBuffer fb;
   const size_t px = sizeof(float), row = sizeof(float) * img.width;
