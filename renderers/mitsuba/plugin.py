@@ -93,7 +93,6 @@ class MitsubaRenderer(Renderer):
         """raw_ray_baseline: each method frame's timings also get `raw_ray_ms`, the frame's
         shadow-ray count traced bare on its geometry scene (benchmarks). session: what earlier
         jobs of render_many already built (the scene, its geometry scenes and emitter tables)."""
-        from core.interchange import scene_hash
         from core.provenance import git_revision
 
         session = session if session is not None else Session()
@@ -139,7 +138,7 @@ class MitsubaRenderer(Renderer):
             job=job.to_json(),
             scene=str(job.scene),
             git_revision=git_revision(),
-            scene_hash=scene_hash(session.loaded_scene(job)),
+            scene_hash=session.scene_hash(job),
             approximations=scene.approximations + _instancing_notes(session.loaded_scene(job)),
         )
         (out / "render.json").write_text(json.dumps(record, indent=1))
@@ -172,9 +171,10 @@ class Session:
     def __init__(self):
         self.scenes: dict = {}
         self.loaded: dict = {}
+        self.hashes: dict = {}
 
     def scene(self, job: Job):
-        key = (job.interchange or job.scene, tuple(job.resolution) if job.resolution else None)
+        key = self._key(job)
         if key not in self.scenes:
             from core.instances import expand_instances
 
@@ -189,7 +189,20 @@ class Session:
 
     def loaded_scene(self, job: Job) -> Scene:
         """The job's scene as loaded (instance tables not expanded): what its hash and notes name."""
-        return self.loaded[(job.interchange or job.scene, tuple(job.resolution) if job.resolution else None)]
+        return self.loaded[self._key(job)]
+
+    def scene_hash(self, job: Job) -> str:
+        """The loaded scene's hash, computed once per scene (~9 ms a 320x180 petit_coin job)."""
+        from core.interchange import scene_hash
+
+        key = self._key(job)
+        if key not in self.hashes:
+            self.hashes[key] = scene_hash(self.loaded[key])
+        return self.hashes[key]
+
+    @staticmethod
+    def _key(job: Job) -> tuple:
+        return (job.interchange or job.scene, tuple(job.resolution) if job.resolution else None)
 
 
 def load_job_scene(job: Job) -> Scene:
