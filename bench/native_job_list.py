@@ -1,12 +1,13 @@
-"""Benchmark (not a test): what a Vulkan job pays outside its frames when a batch worker renders
-many jobs of one scene in one process (`visreuse-vulkan --scene DIR --jobs FILE`, as
-renderers/native.py runs it). Binaries run in turn (A B A B ...) on the same job list, so the
+"""Benchmark (not a test): what a native binary's job (Vulkan's or Embree's) pays outside its
+frames when a batch worker renders many jobs of one scene in one process (`visreuse-vulkan
+--scene DIR --jobs FILE`, as renderers/native.py runs it; `--traversal` goes to Vulkan binaries
+only). Binaries run in turn (A B A B ...) on the same job list, so the
 load of a shared machine falls on all alike; per binary the medians over rounds of the process's
 CPU and wall seconds a job, the frames' CPU a job (render.json timings[].cpu_ms, lavapipe) and
 the rest ("outside the frames": device and pipeline creation, buffers, EXR writes, teardown),
 with the rounds' range. The 1-minute load average is printed at the start and the end.
 
-    .venv/bin/python bench/vulkan_job_list.py [--scene petit_coin] [--resolution 320x180]
+    .venv/bin/python bench/native_job_list.py [--scene petit_coin] [--resolution 320x180]
         [--frames 4] [--seeds 2] [--methods restir,...] [--rounds 3] [--traversal bvh-compute]
         BINARY [BINARY ...]
 """
@@ -43,14 +44,20 @@ def job_list(methods: list[str], seeds: int, frames: int, out: Path) -> list[dic
     ]
 
 
+def is_vulkan(binary: str) -> bool:
+    """The Vulkan binary says so in its --version (the Embree one names Embree)."""
+    return "Vulkan" in subprocess.run([binary, "--version"], capture_output=True, text=True).stdout
+
+
 def run_list(binary: str, scene: Path, jobs: list[dict], traversal: str, work: Path) -> dict:
     """One process over the list: its CPU and wall seconds, and the frames' CPU seconds."""
     list_file = work / "jobs.json"
     list_file.write_text(json.dumps(jobs))
     env = dict(os.environ)
-    if traversal == "ray-query":
+    vulkan = is_vulkan(binary)
+    if vulkan and traversal == "ray-query":
         env["VK_ICD_FILENAMES"] = str(RAY_QUERY_LAVAPIPE_ICD)
-    cmd = [binary, "--scene", str(scene), "--jobs", str(list_file), "--traversal", traversal]
+    cmd = [binary, "--scene", str(scene), "--jobs", str(list_file), *(["--traversal", traversal] if vulkan else [])]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(cmd, check=True, env=env, stdout=subprocess.DEVNULL)
@@ -78,7 +85,7 @@ def main() -> None:
     width, height = (int(v) for v in args.resolution.split("x"))
     print(f"load at start: {os.getloadavg()[0]:.2f}")
     results: dict[str, list[dict]] = {b: [] for b in args.binaries}
-    with tempfile.TemporaryDirectory(prefix="vk-job-list-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="native-job-list-") as tmp:
         work = Path(tmp)
         scene = work / "scene"
         interchange.write(load_scene(str(resolve(args.scene)), resolution=(width, height)), scene)
