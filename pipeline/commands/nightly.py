@@ -35,8 +35,9 @@ def register(subparsers) -> None:
         "--fresh",
         action="store_true",
         help="render every job again (into OUT/fresh/<UTC time>/) instead of reusing renders "
-        "whose inputs and backend version are unchanged: what catches renderer code "
-        "changes under an unchanged version string, and measures timings anew",
+        "whose inputs and backend version (with its sources' digest) are unchanged: what "
+        "catches library, compiler or driver changes under an unchanged version, and "
+        "measures timings anew",
     )
     p.add_argument("--jobs", type=int, default=1, help="parallel render processes (local executor)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -29,6 +29,8 @@ add_executable(visreuse-embree
   src/instant_radiosity.cpp)
 target_include_directories(visreuse-embree PRIVATE ${VISREUSE_NATIVE_COMMON_DIR})
 target_compile_definitions(visreuse-embree PRIVATE VISREUSE_EMBREE_VERSION="${PROJECT_VERSION}")
+# --version: "<PROJECT_VERSION>+src.<digest of src/, native_common/, the method table, the CMakeLists>".
+visreuse_source_digest(visreuse-embree SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/*)
 # No errno from sqrt: lets the SIMD loops use the lane instructions (results are the same IEEE values).
 target_compile_options(visreuse-embree PRIVATE -Wall -Wextra -O2 -fno-math-errno)
 # The lane loops select after computing (no branch); FP traps are off anyway, so let the

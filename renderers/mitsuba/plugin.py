@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import time
@@ -15,6 +16,7 @@ from core.method_table import resolved_params
 from core.params import METHODS
 
 from ..base import SCENE_FEATURES, Job, Renderer, RenderError, RenderResult, scene_folder
+from ..source_digest import source_digest, source_files
 
 # Scene features (core.features) this backend renders. "vpl": instant radiosity as the
 # Embree backend (instant_radiosity.py); the reference adds the VPLs' share as an exact sum over
@@ -32,6 +34,24 @@ REFERENCE_SHAPED = (
     "sampling with Mitsuba's shadow rays (own_reference.py)"
 )
 VERSION = "0.1.0"
+# The sources that decide this backend's pixels, digested into version() and so into the batch's cache
+# keys: the backend itself (renderers/mitsuba/*.py), the job and parameter checks it renders through
+# (renderers/base.py), the method table, and all of core/. The backend reads the scene (interchange, ir,
+# instances), the emitter and environment tables, the albedo lookup and the EXR writer from core/, whose
+# modules import one another (emitters -> emission_texture, emitter_shaping, rec709): a hand-picked list
+# would miss a transitive change and reuse stale renders, while the core modules that decide no pixel
+# (extras, features, provenance) cost only a re-render when they change. Not renderers/resampling.py (the
+# scalar statement for the test vectors, not imported here) nor pipeline/ (the scene the batch loads is in
+# the key as its hash).
+PIXEL_SOURCES = ("renderers/mitsuba/*.py", "renderers/base.py", "core/*.py", "core/method_table.json")
+SOURCE_ROOT = Path(__file__).resolve().parents[2]
+
+
+@functools.cache
+def pixel_sources_digest(root: Path) -> str:
+    """The digest of PIXEL_SOURCES under `root`, computed once per process: version() is asked for every
+    job, and the modules a process has imported do not change under it."""
+    return source_digest(root, source_files(root, PIXEL_SOURCES))
 
 
 def scene_problems(scene: Scene, method: str) -> list[str]:
@@ -71,7 +91,8 @@ class MitsubaRenderer(Renderer):
             mi, dr, variant, _ = self._env()
         except Exception as e:  # noqa: BLE001
             return f"unavailable ({e})"
-        return f"{VERSION} (Mitsuba {mi.__version__}, Dr.Jit {dr.__version__}, {variant})"
+        digest = pixel_sources_digest(SOURCE_ROOT)
+        return f"{VERSION}+src.{digest} (Mitsuba {mi.__version__}, Dr.Jit {dr.__version__}, {variant})"
 
     def availability(self) -> tuple[bool, str]:
         from core.extras import missing

@@ -22,6 +22,9 @@ configure_file(${VISREUSE_NATIVE_COMMON_DIR}/method_table.h.in
                ${CMAKE_BINARY_DIR}/native_common_generated/method_table.h @ONLY)
 include_directories(${CMAKE_BINARY_DIR}/native_common_generated)
 
+# visreuse_source_digest(): each binary's --version names the digest of the sources it was built from.
+include(${VISREUSE_NATIVE_COMMON_DIR}/source_digest.cmake)
+
 if(NOT TARGET native_common)
   add_library(native_common STATIC ${VISREUSE_NATIVE_COMMON_SOURCES})
   target_include_directories(native_common PUBLIC ${VISREUSE_NATIVE_COMMON_DIR}

@@ -75,6 +75,8 @@ add_executable(visreuse-vulkan
 add_dependencies(visreuse-vulkan visreuse-vulkan-shaders)
 target_include_directories(visreuse-vulkan PRIVATE ${VISREUSE_NATIVE_COMMON_DIR} ${CMAKE_CURRENT_BINARY_DIR}/spv ${SHADER_DIR})
 target_compile_definitions(visreuse-vulkan PRIVATE VISREUSE_VULKAN_VERSION="${PROJECT_VERSION}")
+# --version: "<PROJECT_VERSION>+src.<digest of src/, shaders/, native_common/, the method table, the CMakeLists>".
+visreuse_source_digest(visreuse-vulkan SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/* ${SHADER_DIR}/*)
 target_compile_options(visreuse-vulkan PRIVATE -Wall -Wextra -Wno-missing-field-initializers -O2)
 target_link_libraries(visreuse-vulkan PRIVATE native_common Vulkan::Vulkan OpenEXR::OpenEXR nlohmann_json::nlohmann_json)
 

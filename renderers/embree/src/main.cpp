@@ -17,11 +17,13 @@
 #include "job_cli.h"
 #include "passes.h"
 #include "scene_io.h"
+#include "source_digest.h"
 
 using namespace vr;
 
 int main(int argc, char** argv) {
-  const std::string version = std::string(VISREUSE_EMBREE_VERSION) + " (Embree " + RTC_VERSION_STRING + ")";
+  const std::string version =
+      std::string(VISREUSE_EMBREE_VERSION) + "+src." + sourceDigest() + " (Embree " + RTC_VERSION_STRING + ")";
   int threads = 0;
   JobProgram program;
   program.name = "visreuse-embree";

@@ -21,6 +21,7 @@
 #include "gpu_frame_loop.h"
 #include "job_cli.h"
 #include "scene_io.h"
+#include "source_digest.h"
 #include "vk_context.h"
 
 using namespace vr;
@@ -112,7 +113,8 @@ void writeRecord(const JobArgs& job, const json& record) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const std::string version = std::string(VISREUSE_VULKAN_VERSION) + " (Vulkan compute; bvh-compute, ray-query)";
+  const std::string version =
+      std::string(VISREUSE_VULKAN_VERSION) + "+src." + sourceDigest() + " (Vulkan compute; bvh-compute, ray-query)";
   std::string device;
   bool validate = false, selected = false;
   Traversal traversal = Traversal::Auto;
