@@ -18,7 +18,20 @@ FAILED = 1  # ran, but jobs failed, checks failed or regressions were found
 USAGE = 2  # bad usage or bad input (argparse's own code too): nothing was run
 
 # One module per command; the order is the order of `visreuse --help`.
-COMMANDS = ["scenes", "plan", "backends", "render", "run", "report", "sweep", "bench", "reproduce", "nightly", "serve"]
+COMMANDS = [
+    "scenes",
+    "plan",
+    "backends",
+    "render",
+    "run",
+    "report",
+    "sweep",
+    "bench",
+    "reproduce",
+    "nightly",
+    "serve",
+    "prune",
+]
 
 
 def version() -> str:

@@ -45,6 +45,18 @@ def _last_frame(out: str) -> np.ndarray:
     return read_exr(RenderResult.load(out).frames[-1]).rgb
 
 
+def _last_frames(outs: list[str]) -> tuple[dict[str, np.ndarray], str | None]:
+    """Each job folder's last frame, or what is missing: a run's folders can be gone since
+    (`visreuse prune` keeps only the latest runs' renders; the store keeps every run's metrics)."""
+    images = {}
+    for out in outs:
+        try:
+            images[out] = _last_frame(out)
+        except (OSError, ValueError) as e:
+            return {}, f"its frames are not on disk any more ({out}: {type(e).__name__}; removed by `visreuse prune`?)"
+    return images, None
+
+
 def _shown_jobs(ctx, scene: str, backend: str):
     """The reference and, per method, the default-parameter job of the lowest seed."""
     j = ctx.jobs[(ctx.jobs.scene == scene) & (ctx.jobs.backend == backend) & (ctx.jobs.status == "ok")]
@@ -78,14 +90,18 @@ def build_scene(ctx, scene: str, row) -> dict:
         if ref_row is None:
             backends.append({"name": backend, "missing": "no reference image (reference job not ok)"})
             continue
-        ref = _last_frame(ref_row.out)
+        images, missing = _last_frames([ref_row.out, *(m.out for m in methods.itertuples())])
+        if missing:
+            backends.append({"name": backend, "missing": missing})
+            continue
+        ref = images[ref_row.out]
         scale = im.auto_exposure(ref)
         tag = f"{scene}_{backend}".replace("/", "_")
         entries = []
         for label, out, key in [("reference", ref_row.out, ref_row.key)] + [
             (m.method, m.out, m.key) for m in methods.itertuples()
         ]:
-            img = ref if label == "reference" else _last_frame(out)
+            img = images[out]
             stops = {}
             for s in im.EXPOSURES:
                 path, url = ctx.path("images", f"{tag}_{label}_{s:+d}.png")
