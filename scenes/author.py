@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import sys
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -42,14 +43,29 @@ def new_stage(
     return stage
 
 
+def _fma(a: float, b: float, c: float) -> float:
+    """a * b + c rounded once (math.fma from Python 3.13), exactly through fractions."""
+    return float(Fraction(a) * Fraction(b) + Fraction(c))
+
+
+def _norm(v) -> float:
+    """|v| as the BLAS of the machine that authored the bundled files computed it (x0 * x0, then
+    the other squares added with fused multiply-adds), on every CPU: np.linalg.norm goes through
+    the BLAS, whose kernels differ by CPU (an AVX-512 one rounded the rect lights' frames of
+    shader_ball.usda differently in the last digit), and the bundled files must be what this
+    script writes anywhere (tests/test_scenes.py, tests/test_wild_scene.py)."""
+    x, y, z = (float(c) for c in v)
+    return math.sqrt(_fma(z, z, _fma(y, y, x * x)))
+
+
 def frame_matrix(position, forward, up=(0, 1, 0)) -> Gf.Matrix4d:
     """A Gf (row-vector) matrix whose local -Z points along `forward`, +Y close to `up`."""
     f = np.asarray(forward, float)
-    f /= np.linalg.norm(f)
+    f /= _norm(f)
     x = np.cross(f, up)
-    if np.linalg.norm(x) < 1e-9:
+    if _norm(x) < 1e-9:
         x = np.cross(f, (0, 0, 1))
-    x /= np.linalg.norm(x)
+    x /= _norm(x)
     y = np.cross(x, f)
     rows = [list(x) + [0], list(y) + [0], list(-f) + [0], list(map(float, position)) + [1]]
     return Gf.Matrix4d(*[v for row in rows for v in row])
