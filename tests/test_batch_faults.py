@@ -18,6 +18,7 @@ from render_helpers import embree
 from tiny_specs import tiny_cornell
 
 from pipeline.batch import spec as spec_mod
+from pipeline.batch.job_files import verify
 from pipeline.batch.jobs import expand, is_complete
 from pipeline.batch.lock import results_lock
 from pipeline.batch.run import run_batch
@@ -53,12 +54,15 @@ def test_damaged_cached_frame_is_rendered_again(tmp_path):
         rows = st.jobs(again.run_id).set_index("key")
         assert not rows.loc[damaged.key, "cached"] and rows.cached.sum() == JOBS - 1
     assert is_complete(damaged.job.out, damaged.key)
-    # Same-sized damage is caught by the pixel hashes: flip bytes inside the other frame.
+    # Same-sized damage is caught by the hashes: flip bits inside the other frame. The frames are
+    # uncompressed, so the file's last bytes are the last row's aux.vbar (channels in name order),
+    # outside the RGB pixel hash: the aux hash finds it.
     other = Path(damaged.job.out) / "frame_0000.exr"
     data = bytearray(other.read_bytes())
-    data[-64:-32] = bytes(32)
+    data[-64:-32] = bytes(b ^ 0xFF for b in data[-64:-32])
     other.write_bytes(bytes(data))
     assert not is_complete(damaged.job.out, damaged.key)
+    assert "beside RGB" in verify(damaged.job.out, damaged.key)
 
 
 def test_two_runs_at_once_on_one_folder(tmp_path, monkeypatch):

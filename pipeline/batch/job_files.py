@@ -5,7 +5,12 @@ verified against that record before it is reused, so a damaged cache is rendered
 of trusted.
 
 The record is the job's marker, OUT/jobs/<key>/job.json: {"key", "status": "ok", "files":
-{name: {"bytes": size}}, "pixel_sha256": [one per frame, manifest.pixel_hash]}.
+{name: {"bytes": size}}, "pixel_sha256": [one per frame, manifest.pixel_hash], "aux_sha256":
+[one per frame, channels_hash: the channels beside RGB]}. The pixel hash is the manifest's (RGB
+only, what `visreuse reproduce` compares); the scoring also reads the aux channels (aux.M), so
+they are hashed too: damage there is found as well (uncompressed frames keep aux.vbar last in
+the file, where a torn write lands). A marker without aux_sha256 (an older one) is verified on
+RGB alone.
 
 Recording and verifying decode every frame to hash its pixels (~10 ms a 320x180 frame); both
 hand the frames they decoded back (core.exr.Frame), so the batch scores them without decoding
@@ -13,11 +18,14 @@ the same files again."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
 import uuid
 from pathlib import Path
+
+import numpy as np
 
 from core.exr import Frame, read_exr
 from renderers.base import RenderResult
@@ -34,6 +42,20 @@ def staging_folder(final: str | Path) -> Path:
     return final.parent / f"{STAGING}{final.name}-{os.getpid()}-{uuid.uuid4().hex[:8]}"
 
 
+def channels_hash(frame: Frame) -> str:
+    """sha256 of a frame's channels beside RGB (var.R, var.G, var.B as `var`, and aux.*), each by
+    name and shape, as little-endian float32, in name order."""
+    planes = {f"aux.{k}": v for k, v in frame.aux.items()}
+    if frame.var is not None:
+        planes["var"] = frame.var
+    h = hashlib.sha256()
+    for name in sorted(planes):
+        data = np.ascontiguousarray(planes[name], dtype="<f4")
+        h.update(f"{name}{data.shape}".encode())
+        h.update(data.tobytes())
+    return h.hexdigest()
+
+
 def record(folder: str | Path, key: str) -> tuple[dict, list[Frame]]:
     """Write the marker of a finished render in `folder`; returns it and the frames read back to
     hash them. Raises when a frame the render lists is missing or unreadable."""
@@ -44,7 +66,13 @@ def record(folder: str | Path, key: str) -> tuple[dict, list[Frame]]:
         raise RuntimeError(f"render reported frames it did not write: {', '.join(missing)}")
     files = {p.name: {"bytes": p.stat().st_size} for p in sorted(folder.iterdir()) if p.is_file() and p.name != MARKER}
     frames = [read_exr(f) for f in result.frames]
-    marker = {"key": key, "status": "ok", "files": files, "pixel_sha256": [pixel_hash(f.rgb) for f in frames]}
+    marker = {
+        "key": key,
+        "status": "ok",
+        "files": files,
+        "pixel_sha256": [pixel_hash(f.rgb) for f in frames],
+        "aux_sha256": [channels_hash(f) for f in frames],
+    }
     (folder / MARKER).write_text(json.dumps(marker, indent=1))
     return marker, frames
 
@@ -85,6 +113,8 @@ def verified(
         return f"a frame does not read back ({type(e).__name__}: {e})", result, None
     if [pixel_hash(f.rgb) for f in frames] != marker.get("pixel_sha256"):
         return "pixels differ from those rendered", result, None
+    if "aux_sha256" in marker and [channels_hash(f) for f in frames] != marker["aux_sha256"]:
+        return "channels beside RGB (aux, var) differ from those rendered", result, None
     return None, result, frames
 
 
