@@ -1,12 +1,14 @@
 """Benchmark (not a test): a frame's CPU ms per pass (render.json timings[].cpu_ms, frames after
-the first) of Embree and of one or more Vulkan ray-query binaries on lavapipe, over several
-scenes and methods, interleaved per round (Embree, Vulkan A, Vulkan B, ..., then reversed), so
+the first) of Embree and of one or more Vulkan binaries on lavapipe (ray query on the set-up's
+Mesa 25 lavapipe; with --bvh-compute also the shader BVH on the system's driver, which is what
+the default batch runs on Debian 12), over several scenes and methods, interleaved per round (Embree, Vulkan A, Vulkan B, ..., then reversed), so
 that the load of a shared machine falls on all alike. Per scene, method and backend: the median
 over rounds of the job's per-frame median, per pass, and the median of the per-round ratios of
 the frame's total to Embree's. The 1-minute load average is printed at the start and the end.
 
     .venv/bin/python bench/vulkan_frame_scenes.py [--scenes petit_coin,cornell] [--methods tokuyoshi2024]
-        [--resolution 320x180] [--frames 4] [--rounds 3] [--embree BIN] VULKAN_BIN [VULKAN_BIN ...]
+        [--resolution 320x180] [--frames 4] [--rounds 3] [--embree BIN] [--bvh-compute]
+        VULKAN_BIN [VULKAN_BIN ...]
 """
 
 from __future__ import annotations
@@ -38,10 +40,12 @@ def frame_cpu_ms(cmd: list[str], env: dict, scene: Path, method: str, frames: in
     return {p: statistics.median(t["cpu_ms"].get(p, 0.0) for t in timings) for p in PASSES}
 
 
-def backends(embree: str, vulkans: list[str]) -> list[tuple[str, list[str], dict]]:
+def backends(embree: str, vulkans: list[str], bvh_compute: bool) -> list[tuple[str, list[str], dict]]:
     out = [("embree", [embree], {"OMP_WAIT_POLICY": "passive"})]
     rq = {"VK_ICD_FILENAMES": str(RAY_QUERY_LAVAPIPE_ICD)}
     out += [(f"vulkan rq {i}", [v, "--traversal", "ray-query"], rq) for i, v in enumerate(vulkans)]
+    if bvh_compute:  # the system's driver (Debian 12's lavapipe has no ray query): the default batch's
+        out += [(f"vulkan bvh {i}", [v, "--traversal", "bvh-compute"], {}) for i, v in enumerate(vulkans)]
     return out
 
 
@@ -54,9 +58,14 @@ def main() -> None:
     ap.add_argument("--resolution", default="320x180")
     ap.add_argument("--frames", type=int, default=4)
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument(
+        "--bvh-compute",
+        action="store_true",
+        help="also each Vulkan binary's bvh-compute traversal on the system's driver",
+    )
     args = ap.parse_args()
     width, height = (int(v) for v in args.resolution.split("x"))
-    variants = backends(args.embree, args.vulkan)
+    variants = backends(args.embree, args.vulkan, args.bvh_compute)
     print(f"load at start: {os.getloadavg()[0]:.2f}", flush=True)
     got: dict[tuple[str, str, str], list[dict[str, float]]] = {}
     with tempfile.TemporaryDirectory(prefix="vk-frame-scenes-") as tmp:
