@@ -15,6 +15,7 @@ with the rounds' range. The 1-minute load average is printed at the start and th
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import resource
@@ -44,6 +45,7 @@ def job_list(methods: list[str], seeds: int, frames: int, out: Path) -> list[dic
     ]
 
 
+@functools.cache
 def is_vulkan(binary: str) -> bool:
     """The Vulkan binary says so in its --version (the Embree one names Embree)."""
     return "Vulkan" in subprocess.run([binary, "--version"], capture_output=True, text=True).stdout

@@ -25,8 +25,6 @@ import shutil
 import uuid
 from pathlib import Path
 
-import numpy as np
-
 from core.exr import Frame, read_exr
 from renderers.base import RenderResult
 
@@ -43,17 +41,14 @@ def staging_folder(final: str | Path) -> Path:
 
 
 def channels_hash(frame: Frame) -> str:
-    """sha256 of a frame's channels beside RGB (var.R, var.G, var.B as `var`, and aux.*), each by
-    name and shape, as little-endian float32, in name order."""
+    """sha256 of a frame's channels beside RGB (var.R, var.G, var.B as `var`, and aux.*): each
+    plane's manifest.pixel_hash (its encoding: shape, little-endian float32) under its name, in
+    name order."""
     planes = {f"aux.{k}": v for k, v in frame.aux.items()}
     if frame.var is not None:
         planes["var"] = frame.var
-    h = hashlib.sha256()
-    for name in sorted(planes):
-        data = np.ascontiguousarray(planes[name], dtype="<f4")
-        h.update(f"{name}{data.shape}".encode())
-        h.update(data.tobytes())
-    return h.hexdigest()
+    listing = "".join(f"{name}\t{pixel_hash(planes[name])}\n" for name in sorted(planes))
+    return hashlib.sha256(listing.encode()).hexdigest()
 
 
 def record(folder: str | Path, key: str) -> tuple[dict, list[Frame]]:

@@ -72,8 +72,8 @@ def prune(store_path: str | Path, out_root: str | Path, keep_runs: int = 1, dry_
     store_path, out_root = Path(store_path), Path(out_root)
     runs, outs = _job_outs(store_path)
     result = Pruned(kept_runs=runs[:keep_runs])
-    kept = set().union(*(outs[r] for r in result.kept_runs)) if result.kept_runs else set()
-    known = set().union(*outs.values()) if outs else set()
+    kept = set().union(*(outs[r] for r in result.kept_runs))
+    known = set().union(*outs.values())
     with results_lock(out_root, wait=False):
         for root in _job_roots(out_root):
             if not dry_run:
