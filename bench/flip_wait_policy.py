@@ -1,5 +1,6 @@
 """HDR-FLIP's time per map with flip-evaluator's libgomp spinning (OMP_WAIT_POLICY=ACTIVE, the
-library's default) or sleeping (PASSIVE, what pipeline/metrics/flip.py sets for its import),
+library's default) or sleeping (PASSIVE, what pipeline/metrics/flip_process.py sets in its FLIP processes
+unless the environment says otherwise),
 interleaved, each in a fresh interpreter since libgomp reads the policy when it loads:
 
     .venv/bin/python bench/flip_wait_policy.py [--repeats 3]"""

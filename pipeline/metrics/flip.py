@@ -1,25 +1,14 @@
 """HDR-FLIP (NVIDIA's perceptual difference, package flip-evaluator) on linear Rec.709 images.
 flip_evaluator.evaluate(reference, test, "HDR") returns (error map (H, W, 1), mean, parameters);
-HDR mode tone-maps over a range of exposures it picks from the reference, at 67 pixels/degree."""
+HDR mode tone-maps over a range of exposures it picks from the reference, at 67 pixels/degree.
+The maps are computed in processes of their own (flip_process: the library holds the GIL)."""
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
+from .flip_process import hdr_flip
 from .kept import Kept, pixels_key
-
-# flip-evaluator's own libgomp spins its threads at every barrier by default; on a machine whose
-# cores are busy (a batch renders beside the scoring) that spinning made a 96x54 map 3-7x slower
-# (bench/README.md). Its libgomp reads the policy once, when it loads: set it for the import only,
-# so the renderers this process starts later keep their own environment.
-_given = os.environ.get("OMP_WAIT_POLICY")
-os.environ["OMP_WAIT_POLICY"] = _given or "PASSIVE"
-import flip_evaluator  # noqa: E402
-
-if _given is None:
-    del os.environ["OMP_WAIT_POLICY"]
 
 
 def _prepare(x: np.ndarray) -> np.ndarray:
@@ -37,12 +26,7 @@ _maps = Kept(max_bytes=CACHE_BYTES, nbytes=lambda entry: entry[0].nbytes)
 
 def flip_map(image: np.ndarray, reference: np.ndarray) -> tuple[np.ndarray, float]:
     ref, img = _prepare(reference), _prepare(image)
-
-    def evaluate() -> tuple[np.ndarray, float]:
-        error, mean, _ = flip_evaluator.evaluate(ref, img, "HDR", applyMagma=False)
-        return np.asarray(error)[..., 0], float(mean)
-
-    return _maps.get(pixels_key(ref, img), evaluate)
+    return _maps.get(pixels_key(ref, img), lambda: hdr_flip(ref, img))
 
 
 def flip(image: np.ndarray, reference: np.ndarray) -> float:
