@@ -12,7 +12,8 @@ they are hashed too: damage there is found as well (uncompressed frames keep aux
 the file, where a torn write lands). A marker without aux_sha256 (an older one) is verified on
 RGB alone.
 
-Recording and verifying decode every frame to hash its pixels (~10 ms a 320x180 frame); both
+Recording and verifying decode every frame to hash its pixels (~2.5 ms a 320x180 frame), a
+job's frames in two threads (OpenImageIO's read and hashlib release the GIL: 1.3-1.45x); both
 hand the frames they decoded back (core.exr.Frame), so the batch scores them without decoding
 the same files again."""
 
@@ -23,6 +24,7 @@ import json
 import os
 import shutil
 import uuid
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from core.exr import Frame, read_exr
@@ -33,6 +35,7 @@ from .manifest import pixel_hash
 MARKER = "job.json"
 STAGING = ".staging-"  # OUT/jobs/.staging-<key16>-<pid>-<random>: a job being rendered
 RETIRED = ".retired-"  # a damaged folder on its way out
+_FRAME_THREADS = ThreadPoolExecutor(2, thread_name_prefix="frames")
 
 
 def staging_folder(final: str | Path) -> Path:
@@ -51,6 +54,17 @@ def channels_hash(frame: Frame) -> str:
     return hashlib.sha256(listing.encode()).hexdigest()
 
 
+def _read_hashed(path: Path) -> tuple[Frame, str, str]:
+    frame = read_exr(path)
+    return frame, pixel_hash(frame.rgb), channels_hash(frame)
+
+
+def _frames_hashed(paths: list[Path]) -> tuple[list[Frame], list[str], list[str]]:
+    """The frames decoded, their RGB pixel hashes and their other channels' hashes, in order."""
+    read = list(_FRAME_THREADS.map(_read_hashed, paths)) if len(paths) > 1 else [_read_hashed(p) for p in paths]
+    return [r[0] for r in read], [r[1] for r in read], [r[2] for r in read]
+
+
 def record(folder: str | Path, key: str) -> tuple[dict, list[Frame]]:
     """Write the marker of a finished render in `folder`; returns it and the frames read back to
     hash them. Raises when a frame the render lists is missing or unreadable."""
@@ -60,14 +74,8 @@ def record(folder: str | Path, key: str) -> tuple[dict, list[Frame]]:
     if missing:
         raise RuntimeError(f"render reported frames it did not write: {', '.join(missing)}")
     files = {p.name: {"bytes": p.stat().st_size} for p in sorted(folder.iterdir()) if p.is_file() and p.name != MARKER}
-    frames = [read_exr(f) for f in result.frames]
-    marker = {
-        "key": key,
-        "status": "ok",
-        "files": files,
-        "pixel_sha256": [pixel_hash(f.rgb) for f in frames],
-        "aux_sha256": [channels_hash(f) for f in frames],
-    }
+    frames, rgb_hashes, aux_hashes = _frames_hashed(result.frames)
+    marker = {"key": key, "status": "ok", "files": files, "pixel_sha256": rgb_hashes, "aux_sha256": aux_hashes}
     (folder / MARKER).write_text(json.dumps(marker, indent=1))
     return marker, frames
 
@@ -103,12 +111,12 @@ def verified(
     if problem or not pixels:
         return problem, result, None
     try:
-        frames = [read_exr(f) for f in result.frames]
+        frames, rgb_hashes, aux_hashes = _frames_hashed(result.frames)
     except Exception as e:  # noqa: BLE001 - an unreadable frame is a damaged one
         return f"a frame does not read back ({type(e).__name__}: {e})", result, None
-    if [pixel_hash(f.rgb) for f in frames] != marker.get("pixel_sha256"):
+    if rgb_hashes != marker.get("pixel_sha256"):
         return "pixels differ from those rendered", result, None
-    if "aux_sha256" in marker and [channels_hash(f) for f in frames] != marker["aux_sha256"]:
+    if "aux_sha256" in marker and aux_hashes != marker["aux_sha256"]:
         return "channels beside RGB (aux, var) differ from those rendered", result, None
     return None, result, frames
 
