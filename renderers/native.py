@@ -4,7 +4,11 @@ Python side of running it, so each such plugin only says where its binary is.
 Jobs go to the binary as a job list (`--scene DIR --jobs FILE`, job_cli.h): one process, one
 scene read and one device set-up for many jobs of a scene, each job's outcome read from the
 binary's status line as it finishes. A job that carries its interchange (Job.interchange) is
-rendered from that folder; only a job without one has its USD stage loaded here."""
+rendered from that folder; only a job without one has its USD stage loaded here.
+
+A backend whose set-up outlives a list (`serves_lists`: Vulkan's device and pipelines, ~1-2 s a
+process on lavapipe) keeps its binary between lists (`--serve`, job_cli.h): the next list, of
+any scene, goes to the same process, so a batch worker pays that set-up once, not once a chunk."""
 
 from __future__ import annotations
 
@@ -14,7 +18,9 @@ import os
 import shutil
 import subprocess
 import tempfile
+import weakref
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 
 from core import interchange
@@ -26,12 +32,24 @@ from .base import Job, Renderer, RenderError, RenderResult, scene_folder
 STATUS_PREFIX = "visreuse-job "
 
 
+@dataclass
+class _ListServer:
+    """A `--serve` binary between job lists: its command (binary and backend flags), process
+    and standard error (read from where each list's part begins when the process ends)."""
+
+    command: tuple
+    process: subprocess.Popen
+    stderr: object
+
+
 class NativeBinaryRenderer(Renderer):
     binary_name: str = ""  # e.g. "visreuse-embree", built under build/<name>/
     build_folder: str = ""
     env_override: str = ""  # an environment variable that may point at the binary
     supports_raw_ray_baseline = True  # render(raw_ray_baseline=True): --raw-ray-baseline
     methods = METHODS
+    serves_lists = False  # keep the binary between job lists (--serve; see the module's text)
+    _server: _ListServer | None = None
 
     def built_binary(self) -> Path:
         """Where the set-up builds it."""
@@ -138,49 +156,45 @@ class NativeBinaryRenderer(Renderer):
         # frame decoded and hashed, in the caller while this generator is suspended) runs while
         # nothing renders: beside the next job it shared the cores with the frames being timed
         # (their times 5-30% longer, bench/README.md session 7), and a kill still loses one job.
-        cmd = [
-            str(self.binary()),
-            "--scene",
-            str(scene_dir),
-            "--jobs",
-            str(list_file),
-            "--paced",
-            *self.extra_arguments(first),
-        ]
-        # OpenMP threads that spin while waiting steal the core the batch's own Python needs
-        # and inflate small frames' times ~5x on 2 cores (measured); sleep instead.
-        env = {**os.environ, "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "passive")}
-        running = None
-        with open(workdir / "stderr.txt", "w+") as err:
-            p = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=err, text=True, env=env)
-            assert p.stdin is not None and p.stdout is not None
-            try:
-                for line in p.stdout:
-                    if not line.startswith(STATUS_PREFIX):
-                        continue
-                    status = json.loads(line[len(STATUS_PREFIX) :])
-                    key = str(status.get("id"))
-                    if key not in pending:
-                        continue
-                    if status["status"] == "started":
-                        running = key
-                        continue
-                    job, params = pending.pop(key)
-                    running = None
-                    if status["status"] == "ok":
-                        yield job, self._finish(job, params, header)
-                    else:
-                        yield (
-                            job,
-                            RenderError(f"{self.name} {job.method} on {job.scene}: {status.get('reason', 'failed')}"),
-                        )
-                    if pending:  # the caller is done with this job: the binary may start the next
-                        _send_line(p.stdin, "next")
-            finally:
-                _send_line(p.stdin, None)  # end of input: a binary still waiting stops
-            rc = p.wait()
-            err.seek(0)
-            message = err.read().strip()
+        command = (str(self.binary()), *self.extra_arguments(first))
+        p, err, err_start = self._list_process(command, scene_dir, list_file)
+        running, listed = None, False
+        assert p.stdout is not None
+        try:
+            while line := p.stdout.readline():
+                if not line.startswith(STATUS_PREFIX):
+                    continue
+                status = json.loads(line[len(STATUS_PREFIX) :])
+                if status["status"] == "listed":  # a --serve binary done with the list, waiting
+                    listed = True
+                    break
+                key = str(status.get("id"))
+                if key not in pending:
+                    continue
+                if status["status"] == "started":
+                    running = key
+                    continue
+                job, params = pending.pop(key)
+                running = None
+                if status["status"] == "ok":
+                    yield job, self._finish(job, params, header)
+                else:
+                    yield (
+                        job,
+                        RenderError(f"{self.name} {job.method} on {job.scene}: {status.get('reason', 'failed')}"),
+                    )
+                if pending:  # the caller is done with this job: the binary may start the next
+                    _send_line(p.stdin, "next")
+        finally:
+            if not listed:  # ended, or the caller stopped: the process goes (a binary still waiting stops)
+                self._drop_server(p)
+                _send_line(p.stdin, None)
+        if listed and not pending:
+            return
+        rc = p.wait() if not listed else 0
+        err.seek(err_start)
+        message = err.read().strip()
+        err.close()
         if not pending:
             return
         ended = f"exit code {rc}" if rc >= 0 else f"killed by signal {-rc}"
@@ -191,6 +205,38 @@ class NativeBinaryRenderer(Renderer):
         for key in victims:
             job, _ = pending.pop(key)
             yield job, RenderError(f"{self.name} {job.method} on {job.scene}: {why}")
+
+    def _list_process(self, command: tuple, scene_dir: Path, list_file: Path):
+        """The process that renders this list, its standard error and where the list's part of
+        it begins: the kept --serve binary of the same command, told the list on its input, or a
+        new process given it on the command line."""
+        server = self._server
+        if server is not None and (server.command != command or server.process.poll() is not None):
+            self._drop_server(server.process)
+            server = None
+        if server is not None:
+            start = server.stderr.seek(0, os.SEEK_END)  # type: ignore[attr-defined]
+            _send_line(server.process.stdin, json.dumps({"scene": str(scene_dir), "jobs": str(list_file)}))
+            return server.process, server.stderr, start
+        cmd = [command[0], "--scene", str(scene_dir), "--jobs", str(list_file), "--paced"]
+        cmd += ["--serve"] if self.serves_lists else []
+        # OpenMP threads that spin while waiting steal the core the batch's own Python needs
+        # and inflate small frames' times ~5x on 2 cores (measured); sleep instead.
+        env = {**os.environ, "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "passive")}
+        err = tempfile.TemporaryFile("w+")
+        p = subprocess.Popen(
+            [*cmd, *command[1:]], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=err, text=True, env=env
+        )
+        assert p.stdin is not None and p.stdout is not None
+        if self.serves_lists:
+            self._server = _ListServer(command, p, err)
+            weakref.finalize(self, _send_line, p.stdin, None)  # a plugin let go of ends its binary
+        return p, err, 0
+
+    def _drop_server(self, process: subprocess.Popen) -> None:
+        """Forget the kept binary if it is this process (ended, or its list broke off)."""
+        if self._server is not None and self._server.process is process:
+            self._server = None
 
     def _instancing_notes(self, header: dict, record: dict) -> list[dict]:
         """render.json's note when this backend expands the scene's instance tables."""

@@ -47,6 +47,7 @@ JobArgs parseJobArgs(int argc, char** argv, const JobProgram& program) {
     else if (k == "--jobs") a.jobs = value();
     else if (k == "--raw-ray-baseline") a.rawRayBaseline = true;
     else if (k == "--paced") a.paced = true;
+    else if (k == "--serve") a.serve = true;
     else if (k == "--set") {
       std::string kv = value();
       auto eq = kv.find('=');
@@ -125,7 +126,9 @@ RestirParams jobParams(const JobArgs& args, const JobProgram& program) {
   }
 }
 
-int runJobList(const JobArgs& common, const JobProgram& program, const JobRender& render) {
+namespace {
+
+int runOneList(const JobArgs& common, const JobProgram& program, const JobRender& render) {
   json list;
   try {
     std::ifstream in(common.jobs);
@@ -166,6 +169,35 @@ int runJobList(const JobArgs& common, const JobProgram& program, const JobRender
     if (common.paced && i + 1 < list.size() && !nextJobWanted()) break;
   }
   return failed ? 4 : 0;
+}
+
+// --serve's next list: false at the end of input or on a line that names none.
+bool nextList(const JobProgram& program, JobArgs& common) {
+  std::string line;
+  if (!std::getline(std::cin, line)) return false;
+  try {
+    json next = json::parse(line);
+    common.scene = next.at("scene").get<std::string>();
+    common.jobs = next.at("jobs").get<std::string>();
+    return true;
+  } catch (const std::exception& e) {
+    std::cerr << program.name << ": --serve: expected {\"scene\": DIR, \"jobs\": FILE}, got " << line << " ("
+              << e.what() << ")\n";
+    return false;
+  }
+}
+
+}  // namespace
+
+int runJobList(const JobArgs& first, const JobProgram& program, const JobRender& render) {
+  JobArgs common = first;
+  while (true) {
+    const int code = runOneList(common, program, render);
+    // An unreadable list or scene ends the process (2, 3): its caller fails the list's jobs.
+    if (!(common.serve && common.paced) || code == 2 || code == 3) return code;
+    statusLine("", "listed");
+    if (!nextList(program, common)) return code;
+  }
 }
 
 static json setsObject(const JobArgs& args) {

@@ -26,6 +26,11 @@ struct JobArgs {
   // job ("next"; end of input stops the list), so the caller can record a finished job while
   // nothing renders beside it and times the frames of the next on idle cores.
   bool paced = false;
+  // --serve (with --paced): after the list, a status line with id "" and status "listed", then
+  // the next list as one line on stdin, {"scene": DIR, "jobs": FILE}; end of input ends the
+  // process. What a backend keeps across jobs (Vulkan: its device and pipelines) then serves
+  // every list of a batch worker, not one.
+  bool serve = false;
   std::vector<std::pair<std::string, std::string>> sets;
 };
 

@@ -30,6 +30,9 @@ class VulkanRenderer(NativeBinaryRenderer):
     env_override = "VISREUSE_VULKAN_BIN"
     features = FEATURES
     instancing = "copies"  # both traversals (bvh-compute, ray-query) expand instance tables on load
+    # Its device and pipelines (~0.2-0.45 s a method's on lavapipe, even from Mesa's shader cache)
+    # serve every job list a batch worker gives it (renderers/native.py).
+    serves_lists = True
 
     def _instancing_notes(self, header: dict, record: dict) -> list[dict]:
         from core.instances import copies_note, header_tables

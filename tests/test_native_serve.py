@@ -1,0 +1,63 @@
+"""A backend that serves lists (renderers/native.py, `--serve` in job_cli.h; Vulkan) keeps its
+binary between job lists: the second list of a worker reuses the process and the pipelines the
+first made, and a kept binary that has died is replaced instead of failing the next list."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+from render_helpers import require
+
+from renderers.base import Job, RenderResult
+from renderers.vulkan.plugin import VulkanRenderer
+
+RES = (48, 27)
+
+
+def _jobs(folder, tmp_path, tag: str, scene: str) -> list[Job]:
+    return [
+        Job(
+            scene=scene,
+            backend="vulkan",
+            method=m,
+            out=str(tmp_path / f"{tag}-{m}"),
+            seed=1,
+            frames=2,
+            resolution=RES,
+            interchange=str(folder),
+        )
+        for m in ("restir", "tokuyoshi2024")
+    ]
+
+
+def _rendered(renderer, jobs) -> list[RenderResult]:
+    results = [r for _, r in renderer.render_many(jobs)]
+    assert all(isinstance(r, RenderResult) for r in results), results
+    return results
+
+
+def test_the_next_list_reuses_the_binary_and_its_pipelines(interchange_folder, tmp_path):
+    require("vulkan")
+    renderer = VulkanRenderer()
+    first = _rendered(renderer, _jobs(interchange_folder("cornell", RES), tmp_path, "a", "cornell"))
+    server = renderer._server.process
+    assert first[0].record["pipelines"]["made"] > 0
+    # Another scene, as the next chunk of a batch worker: the same process, no pipeline made.
+    second = _rendered(renderer, _jobs(interchange_folder("petit_coin", RES), tmp_path, "b", "petit_coin"))
+    assert renderer._server.process is server and server.poll() is None
+    assert [r.record["pipelines"]["made"] for r in second] == [0, 0]
+    assert all(r.record["scene_hash"] != first[0].record["scene_hash"] for r in second)
+
+
+def test_a_dead_kept_binary_is_replaced(interchange_folder, tmp_path):
+    require("vulkan")
+    renderer = VulkanRenderer()
+    folder = interchange_folder("cornell", RES)
+    _rendered(renderer, _jobs(folder, tmp_path, "a", "cornell"))
+    dead = renderer._server.process
+    os.kill(dead.pid, signal.SIGKILL)
+    dead.wait()
+    again = _rendered(renderer, _jobs(folder, tmp_path, "b", "cornell"))
+    assert renderer._server.process is not dead
+    assert again[0].record["pipelines"]["made"] > 0  # a fresh process made them again
