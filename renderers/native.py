@@ -18,6 +18,7 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -40,6 +41,12 @@ class _ListServer:
     command: tuple
     process: subprocess.Popen
     stderr: object
+    busy: bool = (
+        True  # rendering a list (a second caller at once, e.g. a Dask worker's other thread, gets a process of its own)
+    )
+
+
+_SERVERS = threading.Lock()  # guards each plugin's _server
 
 
 class NativeBinaryRenderer(Renderer):
@@ -167,6 +174,7 @@ class NativeBinaryRenderer(Renderer):
                 status = json.loads(line[len(STATUS_PREFIX) :])
                 if status["status"] == "listed":  # a --serve binary done with the list, waiting
                     listed = True
+                    self._release_server(p)
                     break
                 key = str(status.get("id"))
                 if key not in pending:
@@ -210,33 +218,41 @@ class NativeBinaryRenderer(Renderer):
         """The process that renders this list, its standard error and where the list's part of
         it begins: the kept --serve binary of the same command, told the list on its input, or a
         new process given it on the command line."""
-        server = self._server
-        if server is not None and (server.command != command or server.process.poll() is not None):
-            self._drop_server(server.process)
-            server = None
-        if server is not None:
-            start = server.stderr.seek(0, os.SEEK_END)  # type: ignore[attr-defined]
-            _send_line(server.process.stdin, json.dumps({"scene": str(scene_dir), "jobs": str(list_file)}))
-            return server.process, server.stderr, start
-        cmd = [command[0], "--scene", str(scene_dir), "--jobs", str(list_file), "--paced"]
-        cmd += ["--serve"] if self.serves_lists else []
-        # OpenMP threads that spin while waiting steal the core the batch's own Python needs
-        # and inflate small frames' times ~5x on 2 cores (measured); sleep instead.
-        env = {**os.environ, "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "passive")}
-        err = tempfile.TemporaryFile("w+")
-        p = subprocess.Popen(
-            [*cmd, *command[1:]], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=err, text=True, env=env
-        )
-        assert p.stdin is not None and p.stdout is not None
-        if self.serves_lists:
-            self._server = _ListServer(command, p, err)
-            weakref.finalize(self, _send_line, p.stdin, None)  # a plugin let go of ends its binary
+        with _SERVERS:
+            server = self._server
+            if server is not None and (server.command != command or server.process.poll() is not None):
+                self._server = server = None
+            if server is not None and not server.busy:
+                server.busy = True
+                start = server.stderr.seek(0, os.SEEK_END)  # type: ignore[attr-defined]
+                _send_line(server.process.stdin, json.dumps({"scene": str(scene_dir), "jobs": str(list_file)}))
+                return server.process, server.stderr, start
+            keep = self.serves_lists and server is None  # a busy one stays the kept one
+            cmd = [command[0], "--scene", str(scene_dir), "--jobs", str(list_file), "--paced"]
+            cmd += ["--serve"] if keep else []
+            # OpenMP threads that spin while waiting steal the core the batch's own Python needs
+            # and inflate small frames' times ~5x on 2 cores (measured); sleep instead.
+            env = {**os.environ, "OMP_WAIT_POLICY": os.environ.get("OMP_WAIT_POLICY", "passive")}
+            err = tempfile.TemporaryFile("w+")
+            p = subprocess.Popen(
+                [*cmd, *command[1:]], stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=err, text=True, env=env
+            )
+            if keep:
+                self._server = _ListServer(command, p, err)
+                weakref.finalize(self, _send_line, p.stdin, None)  # a plugin let go of ends its binary
         return p, err, 0
 
     def _drop_server(self, process: subprocess.Popen) -> None:
         """Forget the kept binary if it is this process (ended, or its list broke off)."""
-        if self._server is not None and self._server.process is process:
-            self._server = None
+        with _SERVERS:
+            if self._server is not None and self._server.process is process:
+                self._server = None
+
+    def _release_server(self, process: subprocess.Popen) -> None:
+        """The kept binary, if it is this process, done with its list: free for the next."""
+        with _SERVERS:
+            if self._server is not None and self._server.process is process:
+                self._server.busy = False
 
     def _instancing_notes(self, header: dict, record: dict) -> list[dict]:
         """render.json's note when this backend expands the scene's instance tables."""

@@ -61,3 +61,19 @@ def test_a_dead_kept_binary_is_replaced(interchange_folder, tmp_path):
     again = _rendered(renderer, _jobs(folder, tmp_path, "b", "cornell"))
     assert renderer._server.process is not dead
     assert again[0].record["pipelines"]["made"] > 0  # a fresh process made them again
+
+
+def test_a_second_caller_at_once_gets_a_process_of_its_own(interchange_folder, tmp_path):
+    """Two lists at the same time on one plugin (a Dask worker's threads share it): the one that
+    finds the kept binary busy renders in a process of its own; both lists come out whole."""
+    require("vulkan")
+    renderer = VulkanRenderer()
+    folder = interchange_folder("cornell", RES)
+    first = renderer.render_many(_jobs(folder, tmp_path, "a", "cornell"))
+    _, one = next(first)  # the kept binary now waits for our go-ahead in the middle of its list
+    kept = renderer._server.process
+    second = _rendered(renderer, _jobs(folder, tmp_path, "b", "cornell"))
+    rest = [r for _, r in first]
+    assert all(isinstance(r, RenderResult) for r in [one, *rest, *second])
+    assert renderer._server.process is kept and kept.poll() is None
+    assert second[0].record["pipelines"]["made"] > 0  # the other process made its own
