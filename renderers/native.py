@@ -41,9 +41,8 @@ class _ListServer:
     command: tuple
     process: subprocess.Popen
     stderr: object
-    busy: bool = (
-        True  # rendering a list (a second caller at once, e.g. a Dask worker's other thread, gets a process of its own)
-    )
+    # Rendering a list: a second caller at once (a Dask worker's other thread) gets its own process.
+    busy: bool = True
 
 
 _SERVERS = threading.Lock()  # guards each plugin's _server
@@ -174,7 +173,8 @@ class NativeBinaryRenderer(Renderer):
                 status = json.loads(line[len(STATUS_PREFIX) :])
                 if status["status"] == "listed":  # a --serve binary done with the list, waiting
                     listed = True
-                    self._release_server(p)
+                    if not self._release_server(p):  # no longer the kept one: it ends
+                        _send_line(p.stdin, None)
                     break
                 key = str(status.get("id"))
                 if key not in pending:
@@ -221,6 +221,8 @@ class NativeBinaryRenderer(Renderer):
         with _SERVERS:
             server = self._server
             if server is not None and (server.command != command or server.process.poll() is not None):
+                if not server.busy:  # another binary or flags now: the idle one ends
+                    _send_line(server.process.stdin, None)
                 self._server = server = None
             if server is not None and not server.busy:
                 server.busy = True
@@ -248,11 +250,13 @@ class NativeBinaryRenderer(Renderer):
             if self._server is not None and self._server.process is process:
                 self._server = None
 
-    def _release_server(self, process: subprocess.Popen) -> None:
+    def _release_server(self, process: subprocess.Popen) -> bool:
         """The kept binary, if it is this process, done with its list: free for the next."""
         with _SERVERS:
             if self._server is not None and self._server.process is process:
                 self._server.busy = False
+                return True
+            return False
 
     def _instancing_notes(self, header: dict, record: dict) -> list[dict]:
         """render.json's note when this backend expands the scene's instance tables."""
