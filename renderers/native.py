@@ -23,6 +23,7 @@ import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import IO
 
 from core import interchange
 from core.params import METHODS
@@ -40,7 +41,7 @@ class _ListServer:
 
     command: tuple
     process: subprocess.Popen
-    stderr: object
+    stderr: IO[str]
     # Rendering a list: a second caller at once (a Dask worker's other thread) gets its own process.
     busy: bool = True
 
@@ -173,8 +174,6 @@ class NativeBinaryRenderer(Renderer):
                 status = json.loads(line[len(STATUS_PREFIX) :])
                 if status["status"] == "listed":  # a --serve binary done with the list, waiting
                     listed = True
-                    if not self._release_server(p):  # no longer the kept one: it ends
-                        _send_line(p.stdin, None)
                     break
                 key = str(status.get("id"))
                 if key not in pending:
@@ -197,9 +196,12 @@ class NativeBinaryRenderer(Renderer):
             if not listed:  # ended, or the caller stopped: the process goes (a binary still waiting stops)
                 self._drop_server(p)
                 _send_line(p.stdin, None)
-        if listed and not pending:
-            return
-        rc = p.wait() if not listed else 0
+        if listed and not pending and self._release_server(p):
+            return  # kept for the next list
+        if listed:  # no longer the kept one, or it left jobs unreported: it ends
+            self._drop_server(p)
+            _send_line(p.stdin, None)
+        rc = p.wait()
         err.seek(err_start)
         message = err.read().strip()
         err.close()
@@ -221,12 +223,13 @@ class NativeBinaryRenderer(Renderer):
         with _SERVERS:
             server = self._server
             if server is not None and (server.command != command or server.process.poll() is not None):
-                if not server.busy:  # another binary or flags now: the idle one ends
+                if not server.busy:  # dead, or another binary or flags now: the idle one ends
                     _send_line(server.process.stdin, None)
+                    server.stderr.close()
                 self._server = server = None
             if server is not None and not server.busy:
                 server.busy = True
-                start = server.stderr.seek(0, os.SEEK_END)  # type: ignore[attr-defined]
+                start = server.stderr.seek(0, os.SEEK_END)
                 _send_line(server.process.stdin, json.dumps({"scene": str(scene_dir), "jobs": str(list_file)}))
                 return server.process, server.stderr, start
             keep = self.serves_lists and server is None  # a busy one stays the kept one

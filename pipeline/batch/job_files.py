@@ -61,7 +61,7 @@ def _read_hashed(path: Path) -> tuple[Frame, str, str]:
 
 def _frames_hashed(paths: list[Path]) -> tuple[list[Frame], list[str], list[str]]:
     """The frames decoded, their RGB pixel hashes and their other channels' hashes, in order."""
-    read = list(_FRAME_THREADS.map(_read_hashed, paths)) if len(paths) > 1 else [_read_hashed(p) for p in paths]
+    read = list(_FRAME_THREADS.map(_read_hashed, paths))
     return [r[0] for r in read], [r[1] for r in read], [r[2] for r in read]
 
 
