@@ -442,6 +442,7 @@ def sky_texture(width: int = 64, height: int = 32) -> np.ndarray:
 
 
 SUN_DIRECTION = (0.5, 0.6, 0.35)  # towards the sun, in the dome's frame (= world here)
+SKY_WRITTEN = "2026:12:15 15:41:56"  # the sky EXR's DateTime
 
 
 def sky_and_sun():
@@ -459,6 +460,9 @@ def sky_and_sun():
     out = oiio.ImageOutput.create(str(sky_file))
     spec = oiio.ImageSpec(64, 32, 3, oiio.HALF)
     spec.attribute("compression", "zip")
+    # OpenImageIO stamps the file with the time of writing unless told one: the bundled file's,
+    # so that authoring again writes the same bytes (tests/test_scenes.py)
+    spec.attribute("DateTime", SKY_WRITTEN)
     out.open(str(sky_file), spec)
     out.write_image(sky_texture())
     out.close()

@@ -75,9 +75,11 @@ def test_author_rewrites_the_same_scenes(tmp_path, monkeypatch):
     import scenes.author as author
 
     monkeypatch.setattr(author, "OUT", tmp_path)
-    author.main(["cornell", "hard_cases"])
-    for name in ("cornell", "hard_cases"):
+    author.main(["cornell", "hard_cases", "sky_and_sun"])
+    for name in ("cornell", "hard_cases", "sky_and_sun"):
         assert (tmp_path / f"{name}.usda").read_text() == (SCENES_DIR / f"{name}.usda").read_text()
+    # the dome's texture too, byte for byte: a re-authored checkout shows no changed file
+    assert (tmp_path / "sky_and_sun.sky.exr").read_bytes() == (SCENES_DIR / "sky_and_sun.sky.exr").read_bytes()
 
 
 def test_resolve(tmp_path):
