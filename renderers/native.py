@@ -192,19 +192,25 @@ class NativeBinaryRenderer(Renderer):
                     )
                 if pending:  # the caller is done with this job: the binary may start the next
                     _send_line(p.stdin, "next")
-        finally:
-            if not listed:  # ended, or the caller stopped: the process goes (a binary still waiting stops)
-                self._drop_server(p)
-                _send_line(p.stdin, None)
-        if listed and not pending and self._release_server(p):
-            return  # kept for the next list
-        if listed:  # no longer the kept one, or it left jobs unreported: it ends
+        except BaseException:
+            # The caller stopped (closed this generator) or was interrupted: the process goes now,
+            # its current job unwanted, and is reaped here rather than by the garbage collector.
             self._drop_server(p)
             _send_line(p.stdin, None)
+            if p.poll() is None:
+                p.kill()
+            _reap(p, err)
+            raise
+        if listed and not pending and self._release_server(p):
+            return  # kept for the next list
+        # Ended; or no longer the kept one, or it left jobs unreported: it goes (a binary still
+        # waiting for its input stops).
+        self._drop_server(p)
+        _send_line(p.stdin, None)
         rc = p.wait()
         err.seek(err_start)
         message = err.read().strip()
-        err.close()
+        _reap(p, err)
         if not pending:
             return
         ended = f"exit code {rc}" if rc >= 0 else f"killed by signal {-rc}"
@@ -285,6 +291,15 @@ class NativeBinaryRenderer(Renderer):
         )
         record_path.write_text(json.dumps(record, indent=1))
         return RenderResult(out, [out / f for f in record["frame_files"]], record)
+
+
+def _reap(process: subprocess.Popen, err) -> None:
+    """A list's process that has ended (or was killed): waited for, its output pipe and standard
+    error file closed."""
+    process.wait()
+    if process.stdout is not None:
+        process.stdout.close()
+    err.close()
 
 
 def _send_line(pipe, line: str | None) -> None:

@@ -77,3 +77,22 @@ def test_a_second_caller_at_once_gets_a_process_of_its_own(interchange_folder, t
     assert all(isinstance(r, RenderResult) for r in [one, *rest, *second])
     assert renderer._server.process is kept and kept.poll() is None
     assert second[0].record["pipelines"]["made"] > 0  # the other process made its own
+
+
+def test_a_caller_that_stops_ends_the_binary_at_once(interchange_folder, tmp_path):
+    """A caller that stops taking a list's results (closes the generator: an interrupted batch)
+    ends its binary there and then, reaped with its pipes and stderr file closed, instead of
+    leaving them to the garbage collector; the next list gets a fresh binary."""
+    require("vulkan")
+    renderer = VulkanRenderer()
+    folder = interchange_folder("cornell", RES)
+    results = renderer.render_many(_jobs(folder, tmp_path, "a", "cornell"))
+    next(results)  # the kept binary now waits for our go-ahead in the middle of its list
+    kept = renderer._server
+    results.close()
+    assert kept.process.returncode is not None  # waited for, not only told to stop
+    assert kept.process.stdout.closed and kept.stderr.closed
+    assert renderer._server is None
+    again = _rendered(renderer, _jobs(folder, tmp_path, "b", "cornell"))
+    assert renderer._server.process is not kept.process
+    assert len(again) == 2
