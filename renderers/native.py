@@ -199,7 +199,7 @@ class NativeBinaryRenderer(Renderer):
             _send_line(p.stdin, None)
             if p.poll() is None:
                 p.kill()
-            _reap(p, err)
+            _reap(p, err, err_start)
             raise
         if listed and not pending and self._release_server(p):
             return  # kept for the next list
@@ -207,10 +207,7 @@ class NativeBinaryRenderer(Renderer):
         # waiting for its input stops).
         self._drop_server(p)
         _send_line(p.stdin, None)
-        rc = p.wait()
-        err.seek(err_start)
-        message = err.read().strip()
-        _reap(p, err)
+        rc, message = _reap(p, err, err_start)
         if not pending:
             return
         ended = f"exit code {rc}" if rc >= 0 else f"killed by signal {-rc}"
@@ -231,7 +228,7 @@ class NativeBinaryRenderer(Renderer):
             if server is not None and (server.command != command or server.process.poll() is not None):
                 if not server.busy:  # dead, or another binary or flags now: the idle one ends
                     _send_line(server.process.stdin, None)
-                    server.stderr.close()
+                    _reap(server.process, server.stderr)
                 self._server = server = None
             if server is not None and not server.busy:
                 server.busy = True
@@ -293,13 +290,17 @@ class NativeBinaryRenderer(Renderer):
         return RenderResult(out, [out / f for f in record["frame_files"]], record)
 
 
-def _reap(process: subprocess.Popen, err) -> None:
-    """A list's process that has ended (or was killed): waited for, its output pipe and standard
-    error file closed."""
-    process.wait()
+def _reap(process: subprocess.Popen, err: IO[str], err_start: int = 0) -> tuple[int, str]:
+    """A list's process that is ending (its input closed, or killed): waited for, and its exit
+    code and its standard error from err_start (its list's part) read; its output pipe and that
+    file closed."""
+    rc = process.wait()
+    err.seek(err_start)
+    message = err.read().strip()
     if process.stdout is not None:
         process.stdout.close()
     err.close()
+    return rc, message
 
 
 def _send_line(pipe, line: str | None) -> None:
