@@ -37,7 +37,7 @@ sys.path.insert(0, str(ROOT))
 from core import interchange  # noqa: E402
 from pipeline.analysis.timing import median_interval  # noqa: E402
 from pipeline.scenes_index import resolve  # noqa: E402
-from pipeline.usd_loader import load_scene  # noqa: E402
+from pipeline.usd.loader import load_scene  # noqa: E402
 
 PASSES = ("gbuffer", "initial", "temporal", "spatial", "shade", "total")
 M_INIT = 8  # the methods' default m_init (core/params.py)

@@ -20,7 +20,7 @@ BIN=build/vulkan/visreuse-vulkan
 import sys
 from core import interchange
 from pipeline.scenes_index import resolve
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 w, h = map(int, sys.argv[2].split("x"))
 interchange.write(load_scene(resolve("petit_coin"), resolution=(w, h)), sys.argv[1])
 PYEOF

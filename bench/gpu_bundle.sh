@@ -25,7 +25,7 @@ ldd build/vulkan/visreuse-vulkan | awk '/=> \//{print $3}' |
 import sys
 from core import interchange
 from pipeline.scenes_index import resolve
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 w, h = map(int, sys.argv[2].split("x"))
 interchange.write(load_scene(resolve("petit_coin"), resolution=(w, h)), sys.argv[1])
 PYEOF

@@ -2,7 +2,7 @@
 
 Generates (once, in a temporary folder) a stage of N (default 100k) boxes of 12 triangles on a
 floor under a rect light, one PointInstancer of one prototype, then times, medians of three runs:
-pipeline.usd_loader.load_scene, the interchange write (and its scene.bin size, against the
+pipeline.usd.loader.load_scene, the interchange write (and its scene.bin size, against the
 bytes the same boxes take as copied triangles), and one 48x36 frame of `restir` through the
 Embree plugin (instanced) and the Vulkan plugin (copies on load), process start included.
 Prints one Markdown table row.
@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT))
 
 from core import interchange  # noqa: E402
 from pipeline.job_scene import attach_interchange  # noqa: E402
-from pipeline.usd_loader import load_scene  # noqa: E402
+from pipeline.usd.loader import load_scene  # noqa: E402
 from renderers.base import Job  # noqa: E402
 from renderers.registry import get  # noqa: E402
 

@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 from core import interchange  # noqa: E402
 from pipeline.scenes_index import resolve  # noqa: E402
-from pipeline.usd_loader import load_scene  # noqa: E402
+from pipeline.usd.loader import load_scene  # noqa: E402
 from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD  # noqa: E402
 
 METHODS = "restir,bitterli2020,wyman2021,tokuyoshi2024,tokuyoshi2024+bitterli2020,tokuyoshi2024-rgb"

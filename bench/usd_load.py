@@ -2,7 +2,7 @@
 
 Generates (once, in a temporary folder) a binary .usdc stage of a quad grid of TRIANGLES/2 quads
 (default 1M triangles), 20k non-planar hexagons, and an emissive mesh of 5k triangles, then
-times pipeline.usd_loader.load_scene and the emitter records (pipeline.emitters), medians of
+times pipeline.usd.loader.load_scene and the emitter records (pipeline.emitters), medians of
 three runs each. Prints one Markdown table row.
 """
 
@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from core.emitters import emitter_records  # noqa: E402
-from pipeline.usd_loader import load_scene  # noqa: E402
+from pipeline.usd.loader import load_scene  # noqa: E402
 
 
 def _mesh(stage, path, points, counts, indices):

@@ -27,7 +27,7 @@ sys.path.insert(0, str(ROOT))
 
 from core import interchange  # noqa: E402
 from pipeline.scenes_index import resolve  # noqa: E402
-from pipeline.usd_loader import load_scene  # noqa: E402
+from pipeline.usd.loader import load_scene  # noqa: E402
 from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD  # noqa: E402
 
 PASSES = ("gbuffer", "initial", "temporal", "spatial", "shade", "total")

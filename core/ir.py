@@ -173,7 +173,7 @@ class Scene:
     instances: list[Instances] = field(default_factory=list)
     # What the loader approximated or ignored, one entry per kind:
     #   {"kind": "...", "prims": [...], "count": N, "what": "human sentence"}.
-    # `--strict` turns each into an error (pipeline.usd_loader raises instead of recording).
+    # `--strict` turns each into an error (pipeline.usd.loader raises instead of recording).
     approximations: list[dict[str, Any]] = field(default_factory=list)
 
     @property

@@ -11,7 +11,7 @@ from core import interchange
 from core.ir import Scene, SceneError
 
 from .plan import make_plan
-from .usd_loader import load_scene
+from .usd.loader import load_scene
 
 
 def roundtrip_differences(scene: Scene, back: Scene) -> list[str]:

@@ -11,7 +11,7 @@ import pytest
 
 from core import interchange
 from pipeline.scenes_index import resolve
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 
 
 class RenderCache:

@@ -9,7 +9,7 @@ from usd_builders import bind_preview_surface, minimal_stage, save
 
 from core.ir import SceneError
 from pipeline.plan import make_plan
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 
 CORNELL = Path(__file__).resolve().parent.parent / "scenes" / "usd" / "cornell.usda"
 

@@ -14,7 +14,7 @@ from core import interchange
 from core.exr import read_exr
 from pipeline.cli import main
 from pipeline.scenes_index import resolve
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 
 
 def test_render_writes_frames_and_record(tmp_path, capsys):

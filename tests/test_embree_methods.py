@@ -258,7 +258,7 @@ def test_instant_radiosity_lights_the_room_for_every_method(renders, tmp_path):
 
     from core import interchange
     from pipeline.scenes_index import resolve
-    from pipeline.usd_loader import load_scene
+    from pipeline.usd.loader import load_scene
 
     with_vpl = renders("vpl_room", "reference", seed=1000, frames=1, spp=256)
     assert with_vpl.record["timings"][0]["light_path_rays"] == load_scene(resolve("vpl_room")).vpl.count

@@ -10,7 +10,7 @@ from render_helpers import render
 
 from core.exr import read_exr
 from pipeline.metrics.ztest import block_ztest
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 
 
 @pytest.mark.parametrize("name", sorted(PLACEMENTS))

@@ -19,7 +19,7 @@ from core.emitters import emitter_records, scene_bounds
 from core.exr import read_exr
 from core.instances import expand_instances
 from pipeline.job_scene import attach_interchange
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 from renderers.base import Job
 from renderers.registry import get
 

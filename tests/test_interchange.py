@@ -7,7 +7,7 @@ from core import interchange
 from core.emitters import emitter_records
 from pipeline.scene_check import roundtrip_differences
 from pipeline.scenes_index import bundled
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 
 
 @pytest.mark.parametrize("path", bundled(), ids=lambda p: p.stem)

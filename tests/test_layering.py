@@ -45,9 +45,9 @@ def test_the_scanner_sees_function_level_and_relative_imports(tmp_path):
     # a planted import inside a function, and a relative one climbing out of renderers/
     (tmp_path / "renderers").mkdir()
     (tmp_path / "renderers" / "probe.py").write_text(
-        "def f():\n    from pipeline.usd_loader import load_scene\n\nfrom ..pipeline import plan\nfrom . import base\n"
+        "def f():\n    from pipeline.usd.loader import load_scene\n\nfrom ..pipeline import plan\nfrom . import base\n"
     )
     assert _offenders("renderers", ("pipeline",), tmp_path) == [
         "renderers/probe.py imports pipeline",
-        "renderers/probe.py imports pipeline.usd_loader",
+        "renderers/probe.py imports pipeline.usd.loader",
     ]

@@ -16,7 +16,7 @@ from core.emitters import emitter_records
 from core.exr import read_exr
 from pipeline.camera_rays import primary_ray
 from pipeline.job_scene import attach_interchange
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 from renderers.base import Job
 
 ALBEDO = 0.18

@@ -16,7 +16,7 @@ from core import interchange
 from core.method_table import methods, parameters, table
 from core.params import ParameterError, parse_sets
 from pipeline.scenes_index import resolve
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 
 NATIVE = ("embree", "vulkan")
 # A non-default value of every parameter, to see each one reach its field.

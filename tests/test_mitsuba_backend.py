@@ -21,7 +21,7 @@ from pipeline.analysis.significance import one_sample
 from pipeline.job_scene import attach_interchange
 from pipeline.metrics.ztest import block_ztest
 from pipeline.scenes_index import resolve
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 from renderers.base import Job
 from renderers.registry import get
 

@@ -46,7 +46,7 @@ for job in json.load(open(args[at + 1])):
 
 def _scene(tmp_path) -> str:
     from core import interchange
-    from pipeline.usd_loader import load_scene
+    from pipeline.usd.loader import load_scene
 
     folder = tmp_path / "scene"
     interchange.write(load_scene("scenes/usd/cornell.usda", resolution=(24, 16)), folder)

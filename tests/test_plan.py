@@ -8,7 +8,7 @@ from core.features import features
 from core.ir import SceneError
 from pipeline.plan import make_plan
 from pipeline.scenes_index import resolve
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 
 
 def skipped(plan):

@@ -26,7 +26,7 @@ from pipeline.camera_rays import primary_ray
 from pipeline.job_scene import attach_interchange
 from pipeline.metrics.ztest import block_ztest
 from pipeline.scenes_index import bundled, resolve
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 from renderers.base import Job
 from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD
 

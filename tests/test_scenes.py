@@ -8,7 +8,7 @@ import pytest
 
 from pipeline import cli
 from pipeline.scenes_index import SCENES_DIR, bundled, resolve
-from pipeline.usd_loader import load_scene, resolution_source
+from pipeline.usd.loader import load_scene, resolution_source
 
 EXPECTED = {
     "cornell",

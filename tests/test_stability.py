@@ -429,7 +429,7 @@ def test_the_black_texel_case_has_zero_power_triangles_and_black_sample_points(t
     """The case does what it claims: textured triangle records, some with zero pick weight (all
     of whose footprint is black) and lit ones that contain black texels."""
     from core.emitters import FIELDS, emitter_records
-    from pipeline.usd_loader import load_scene
+    from pipeline.usd.loader import load_scene
 
     scene = load_scene(build(tmp_path, "glow", emissive_texture_black_texels))
     records = emitter_records(scene, 0)

@@ -34,7 +34,7 @@ from core.rec709 import REC709, luminance
 from pipeline.analysis.significance import minimum_detectable_effect, one_sample
 from pipeline.job_scene import attach_interchange
 from pipeline.scenes_index import resolve
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 from renderers.base import Job
 
 ALPHA = 0.01

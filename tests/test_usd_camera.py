@@ -5,7 +5,7 @@ from pxr import Gf, UsdGeom, UsdRender
 from usd_builders import minimal_stage, save
 
 from core.ir import SceneError
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 
 FOCAL = 20.0
 

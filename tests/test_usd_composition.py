@@ -11,7 +11,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
 from usd_builders import bind_preview_surface, minimal_stage, save
 
 from core.instances import instance_meshes
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 
 
 def _world_triangles(meshes) -> np.ndarray:

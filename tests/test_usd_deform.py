@@ -11,7 +11,7 @@ from usd_builders import bind_preview_surface, minimal_stage, save
 from core import interchange
 from core.emitters import FIELDS, TYPE_CODE, emitter_records
 from pipeline.plan import make_plan
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 
 ANGLES = (0.0, 45.0, 90.0)  # joint b's turn about +z at time codes 0, 1, 2
 WEIGHTS = (0.0, 0.5, 1.0)  # the blend shape's weight at the same time codes

@@ -12,8 +12,8 @@ from usd_builders import bind_preview_surface, minimal_stage, save
 from core.emitters import FIELDS, emitter_records
 from pipeline.blackbody import blackbody_rgb
 from pipeline.camera_rays import primary_ray
-from pipeline.usd_loader import DEFAULT_RESOLUTION, load_scene, resolution_source
-from pipeline.usd_mesh import fan_triangulate
+from pipeline.usd.loader import DEFAULT_RESOLUTION, load_scene, resolution_source
+from pipeline.usd.mesh import fan_triangulate
 
 
 def test_minimal_scene(tmp_path):

@@ -8,7 +8,7 @@ from pxr import Gf, Sdf, UsdGeom, UsdShade
 from usd_builders import minimal_stage, save
 
 from core.ir import SceneError
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 
 
 def _strip(stage, n=4):

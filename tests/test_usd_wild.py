@@ -9,8 +9,8 @@ from pxr import Gf, Sdf, UsdGeom
 from usd_builders import minimal_stage, save
 
 from core.ir import SceneError
-from pipeline.usd_loader import load_scene
-from pipeline.usd_triangulate import nonplanar_faces, triangulate
+from pipeline.usd.loader import load_scene
+from pipeline.usd.triangulate import nonplanar_faces, triangulate
 
 
 def _areas(points, tris):

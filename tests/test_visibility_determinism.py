@@ -17,7 +17,7 @@ from render_helpers import require
 from core.exr import read_exr
 from pipeline.job_scene import attach_interchange
 from pipeline.scenes_index import resolve
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 from renderers.base import Job
 
 # vpl_room at 320x180, seed 0, frame 0, pixel (x 72, y 16): x_q on the ceiling (normal -y), the

@@ -24,7 +24,7 @@ from pipeline.analysis.significance import one_sample
 from pipeline.cli import main
 from pipeline.metrics.ztest import block_ztest
 from pipeline.scenes_index import resolve
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 
 RES = (64, 48)
 METHODS = ["restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb"]

@@ -17,7 +17,7 @@ from render_helpers import native_run, require
 
 from core import interchange
 from pipeline.scenes_index import resolve
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 from renderers.vulkan.plugin import RAY_QUERY_LAVAPIPE_ICD, VulkanRenderer
 
 METHODS = ["restir", "bitterli2020", "wyman2021", "tokuyoshi2024", "tokuyoshi2024+bitterli2020", "tokuyoshi2024-rgb"]

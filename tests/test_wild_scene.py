@@ -6,7 +6,7 @@ import pytest
 
 from pipeline.plan import make_plan
 from pipeline.scene_check import check_scene
-from pipeline.usd_loader import load_scene
+from pipeline.usd.loader import load_scene
 from scenes import author_wild
 
 SHADER_BALL = author_wild.OUT / "shader_ball.usda"

@@ -52,7 +52,7 @@ def ensure(root: str | Path, scene_path: str, resolution, source_hash: str | Non
                 return known
         except OSError:
             pass
-    from pipeline.usd_loader import load_scene  # only when the folder is not there yet
+    from pipeline.usd.loader import load_scene  # only when the folder is not there yet
 
     scene = load_scene(scene_path, resolution=tuple(resolution) if resolution else None)
     header, blob = interchange.scene_to_header(scene)

@@ -2,7 +2,7 @@
 key: it changes when any layer the stage composes changes, which a .usda file hash would miss),
 frame range, resolution, and the effect plan's methods, metrics and features.
 
-The loader and plan live in pipeline.usd_loader / pipeline.plan / pipeline.scenes_index; this
+The loader and plan live in pipeline.usd.loader / pipeline.plan / pipeline.scenes_index; this
 module only adapts them, so batch tests can hand in a SceneInfo without USD.
 """
 
@@ -61,7 +61,7 @@ def load_scene_info(name: str, strict: bool = False) -> SceneInfo:
     """strict: a scene with any approximation is refused (SceneError), as `--strict` asks."""
     from core import interchange
     from pipeline import plan as plan_mod
-    from pipeline import usd_loader
+    from pipeline.usd import loader as usd_loader
 
     path = resolve_scene(name)
     scene = usd_loader.load_scene(path, strict=strict)

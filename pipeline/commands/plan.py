@@ -22,7 +22,7 @@ def register(subparsers) -> None:
 def _plan(args) -> int:
     from ..plan import make_plan
     from ..scenes_index import resolve
-    from ..usd_loader import load_scene
+    from ..usd.loader import load_scene
 
     try:
         plan = make_plan(load_scene(resolve(args.scene)))

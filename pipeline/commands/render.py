@@ -40,7 +40,7 @@ def run(args) -> int:
             raise ParameterError(f"--seed {args.seed}: must be >= 0")
         renderer = get(args.backend)
         if args.strict:  # the backend loads the scene again; refuse before it renders
-            from ..usd_loader import load_scene
+            from ..usd.loader import load_scene
 
             load_scene(scene, resolution=parse_resolution(args.resolution), strict=True)
         job = attach_interchange(

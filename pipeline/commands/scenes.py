@@ -32,7 +32,7 @@ def register(subparsers) -> None:
 
 def _list(args) -> int:
     from ..scenes_index import bundled
-    from ..usd_loader import load_scene, resolution_source
+    from ..usd.loader import load_scene, resolution_source
 
     status = 0
     print(f"{'scene':16s} {'frames':>6s} {'lights':>6s} {'emissive':>8s} {'resolution':>10s}  purpose")

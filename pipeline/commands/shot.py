@@ -27,7 +27,7 @@ def register_shot(sub) -> None:
 def _shot(args) -> int:
     from core.params import ParameterError
 
-    from ..usd_shot import make_shot
+    from ..usd.shot import make_shot
     from .render import parse_resolution
 
     try:

@@ -84,7 +84,7 @@ def _scene_camera(plotter, scene) -> None:
 
 
 def render(pv, scene_path: str, out: str) -> None:
-    from pipeline.usd_loader import load_scene
+    from pipeline.usd.loader import load_scene
 
     from .preview_geometry import scene_shapes
 

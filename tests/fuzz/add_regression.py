@@ -13,7 +13,7 @@ from make_corpus import pack  # noqa: E402
 
 from core import interchange  # noqa: E402
 from pipeline.scenes_index import resolve  # noqa: E402
-from pipeline.usd_loader import load_scene  # noqa: E402
+from pipeline.usd.loader import load_scene  # noqa: E402
 
 
 def main() -> None:

@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 from core import interchange  # noqa: E402
 from core.ir import Instances, Texture  # noqa: E402
 from pipeline.scenes_index import bundled  # noqa: E402
-from pipeline.usd_loader import load_scene  # noqa: E402
+from pipeline.usd.loader import load_scene  # noqa: E402
 
 
 def pack(header: dict, blob: bytes) -> bytes:

@@ -20,15 +20,15 @@ from pxr import Usd, UsdGeom, UsdLux, UsdRender, UsdShade, UsdSkel
 
 from core.ir import Scene, SceneError, UnsupportedFeature, VplRequest
 
-from .usd_camera import SHOT_HINT, load_camera, render_settings
-from .usd_implicit import is_implicit, load_implicit
-from .usd_instancer import instanced_output, load_point_instancer
-from .usd_lights import IGNORED as IGNORED_LIGHTS
-from .usd_lights import SUPPORTED as SUPPORTED_LIGHTS
-from .usd_lights import is_light, load_light
-from .usd_mesh import load_mesh
-from .usd_skel import skinned_meshes
-from .usd_stage import StageContext, open_stage, usd_diagnostics
+from .camera import SHOT_HINT, load_camera, render_settings
+from .implicit_gprims import is_implicit, load_implicit
+from .lights import IGNORED as IGNORED_LIGHTS
+from .lights import SUPPORTED as SUPPORTED_LIGHTS
+from .lights import is_light, load_light
+from .mesh import load_mesh
+from .point_instancer import instanced_output, load_point_instancer
+from .skinning import skinned_meshes
+from .stage import StageContext, open_stage, usd_diagnostics
 
 DEFAULT_RESOLUTION = (640, 360)
 _ORGANISATIONAL = ("Xform", "Scope", "SkelRoot", "")  # "" is an untyped `def` or `over`

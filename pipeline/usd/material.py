@@ -2,7 +2,7 @@
 
 UsdPreviewSurface (or MaterialX's ND_UsdPreviewSurface) diffuseColor and emissiveColor as
 constants, from a primvar (displayColor or a UsdPrimvarReader_float3), or from a UsdUVTexture
-(pipeline.usd_texture). What the BRDF cannot express (opacity, metallic, clearcoat, specular
+(pipeline.usd.texture). What the BRDF cannot express (opacity, metallic, clearcoat, specular
 workflow, normal maps, displacement) is ignored and recorded; a material with no
 UsdPreviewSurface reachable renders default grey, recorded per material.
 """
@@ -16,8 +16,8 @@ from pxr import UsdShade
 
 from core.ir import SceneError
 
-from .usd_stage import StageContext
-from .usd_texture import texture_look
+from .stage import StageContext
+from .texture import texture_look
 
 DEFAULT_ALBEDO = (0.18, 0.18, 0.18)  # UsdPreviewSurface's diffuseColor fallback
 PREVIEW_IDS = ("UsdPreviewSurface", "ND_UsdPreviewSurface_surfaceshader")

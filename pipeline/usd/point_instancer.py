@@ -27,7 +27,7 @@ from pxr import Usd, UsdGeom
 
 from core.ir import Instances, Mesh, SceneError
 
-from .usd_stage import StageContext
+from .stage import StageContext
 
 _OUTPUT = "point instancer output"  # StageContext.cache key: (prototypes, instance tables)
 

@@ -1,5 +1,5 @@
 """UsdGeom.Mesh (or a tessellated implicit gprim) -> ir.Mesh list: validated polygons,
-triangulated (pipeline.usd_triangulate), split into one IR mesh per material where
+triangulated (pipeline.usd.triangulate), split into one IR mesh per material where
 GeomSubsets bind materials, with primvar colours and texture coordinates per triangle corner.
 
 What is not honoured exactly is recorded on the StageContext: subdivision surfaces (rendered
@@ -18,9 +18,9 @@ from pxr import UsdGeom, UsdShade
 
 from core.ir import Mesh, SceneError
 
-from .usd_material import Look, check_colour, material_look, no_material_look
-from .usd_stage import StageContext
-from .usd_triangulate import Triangulation, nonplanar_faces, triangulate
+from .material import Look, check_colour, material_look, no_material_look
+from .stage import StageContext
+from .triangulate import Triangulation, nonplanar_faces, triangulate
 
 DEFAULT_ALBEDO = (0.18, 0.18, 0.18)
 

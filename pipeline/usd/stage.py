@@ -229,7 +229,7 @@ class StageContext:
 
     def first_frame_value(self, prim: Usd.Prim, attr, name: str | None = None):
         """A geometry attribute's value at the first frame; animation of it is recorded (the IR
-        deforms points per frame, pipeline/usd_mesh.points_per_frame, but not topology or
+        deforms points per frame, pipeline/usd/mesh.points_per_frame, but not topology or
         primvars)."""
         if attr.ValueMightBeTimeVarying():
             self.approximate(

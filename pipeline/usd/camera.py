@@ -14,7 +14,7 @@ from pxr import UsdGeom, UsdRender
 
 from core.ir import Camera, SceneError
 
-from .usd_stage import StageContext
+from .stage import StageContext
 
 SHOT_HINT = (
     "put the asset into a lit shot with `visreuse scenes shot ASSET --out shot.usda` "

@@ -3,7 +3,7 @@
 radiance = intensity * 2^exposure * color (* blackbody RGB when enableColorTemperature),
 divided by the world-space area at frame 0 when `normalize` is on (rect, disk, sphere).
 UsdLux.ShapingAPI on rect, disk, sphere and point lights becomes ir.Shaping (load_shaping);
-DomeLight / DomeLight_1 are read by usd_dome.py; PortalLight is ignored and recorded.
+DomeLight / DomeLight_1 are read by usd/dome.py; PortalLight is ignored and recorded.
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from pxr import Usd, UsdLux
 
 from core.ir import Light, SceneError, Shaping
 
-from .blackbody import blackbody_rgb
-from .usd_dome import load_dome
-from .usd_stage import StageContext
+from ..blackbody import blackbody_rgb
+from .dome import load_dome
+from .stage import StageContext
 
 SUPPORTED = {
     "RectLight": "rect",

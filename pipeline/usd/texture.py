@@ -18,7 +18,7 @@ from pxr import Sdf, UsdShade
 
 from core.ir import WRAP_MODES, SceneError, Texture
 
-from .usd_stage import StageContext
+from .stage import StageContext
 
 _FALLBACK = (0.0, 0.0, 0.0, 1.0)  # UsdUVTexture's fallback default
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from pxr import Usd, UsdSkel, Vt
 
-from .usd_stage import StageContext
+from .stage import StageContext
 
 
 def skinned_meshes(ctx: StageContext) -> dict[str, tuple[np.ndarray, np.ndarray]]:

@@ -13,8 +13,8 @@ from pxr import UsdGeom
 
 from core.ir import SceneError
 
-from .usd_mesh import Polygons, build_meshes
-from .usd_stage import StageContext
+from .mesh import Polygons, build_meshes
+from .stage import StageContext
 
 SEGMENTS = 32  # around the axis
 RINGS = 16  # pole to pole on a sphere (half on each capsule cap)

@@ -15,7 +15,7 @@ from pxr import UsdGeom, UsdLux
 
 from core.ir import Light, SceneError
 
-from .usd_stage import StageContext
+from .stage import StageContext
 
 MAX_WIDTH = 1024  # larger maps are filtered down (recorded): the sampling tables stay small
 # DomeLight_1 poleAxis Z (or "scene" on a Z-up stage): the dome's +Y pole turned onto local +Z.

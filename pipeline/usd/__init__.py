@@ -1,0 +1,1 @@
+"""USD stage -> scene IR: the loader (loader.py) and one module per kind of prim it reads."""
