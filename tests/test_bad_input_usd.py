@@ -50,17 +50,17 @@ def zero_scale_rect(stage):
 
 def dome_missing_texture(stage):
     UsdLux.DomeLight.Define(stage, "/World/Sky").CreateTextureFileAttr().Set(Sdf.AssetPath("no_such_sky.exr"))
-    return "/World/Sky", "inputs:texture:file"
+    return "/World/Sky", "missing dome texture"
 
 
 def cylinder_light(stage):
     UsdLux.CylinderLight.Define(stage, "/World/Tube")
-    return "/World/Tube", "unsupported: CylinderLight"
+    return "/World/Tube", "cylinder light tessellated"
 
 
 def light_filter_prim(stage):
     UsdLux.LightFilter.Define(stage, "/World/Gobo")
-    return "/World/Gobo", "unsupported: LightFilter"
+    return "/World/Gobo", "light filter"
 
 
 def light_filter_rel(stage):
@@ -68,7 +68,75 @@ def light_filter_rel(stage):
     stage.GetPrimAtPath("/Filters").SetActive(True)
     _rect(stage).GetFiltersRel().AddTarget("/Filters/Gobo")
     stage.RemovePrim("/Filters")  # the relationship alone is enough
-    return "/World/Light", "light:filters"
+    return "/World/Light", "light filter"
+
+
+def animated_intensity(stage):
+    """A parameter sweep: the light's intensity time-sampled over the frames."""
+    stage.SetStartTimeCode(0), stage.SetEndTimeCode(2)
+    for t, value in enumerate((1.0, 4.0, 9.0)):
+        _rect(stage).GetIntensityAttr().Set(value, t)
+    return "/World/Light", "animated input"
+
+
+def animated_focal_length(stage):
+    stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
+    attr = UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam")).GetFocalLengthAttr()
+    attr.Set(20.0, 0)
+    attr.Set(35.0, 1)
+    return "/World/Cam", "animated input"
+
+
+def textured_rect_light(stage):
+    import numpy as np
+    import OpenImageIO as oiio
+
+    file = Path(stage.GetRootLayer().realPath).with_suffix(".png")
+    oiio.ImageBuf(np.full((4, 4, 3), 0.5, np.float32)).write(str(file))
+    _rect(stage).CreateTextureFileAttr().Set(Sdf.AssetPath(file.name))
+    return "/World/Light", "textured area light"
+
+
+def rect_light_texture_missing(stage):
+    _rect(stage).CreateTextureFileAttr().Set(Sdf.AssetPath("no_such_gobo.png"))
+    return "/World/Light", "missing light texture"
+
+
+def stretched_sphere_light(stage):
+    sphere = UsdLux.SphereLight.Define(stage, "/World/Bulb")
+    sphere.AddTranslateOp().Set(Gf.Vec3d(0, 1, 0))
+    sphere.AddScaleOp().Set(Gf.Vec3f(2, 1, 1))
+    return "/World/Bulb", "ellipsoidal sphere light"
+
+
+def diffuse_multiplier(stage):
+    _rect(stage).GetDiffuseAttr().Set(0.5)
+    return "/World/Light", "diffuse multiplier"
+
+
+def x_up_stage(stage):
+    stage.SetMetadata("upAxis", "X")
+    return stage.GetRootLayer().realPath, "upAxis X"
+
+
+def depth_of_field(stage):
+    UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam")).GetFStopAttr().Set(2.8)
+    return "/World/Cam", "depth of field"
+
+
+def shutter_interval(stage):
+    UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam")).GetShutterCloseAttr().Set(0.5)
+    return "/World/Cam", "motion blur"
+
+
+def aperture_offset(stage):
+    UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam")).GetHorizontalApertureOffsetAttr().Set(3.0)
+    return "/World/Cam", "aperture offset"
+
+
+def stereo_camera(stage):
+    UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam")).GetStereoRoleAttr().Set("left")
+    return "/World/Cam", "stereo role"
 
 
 def non_planar_quad(stage):
@@ -173,8 +241,6 @@ CASES = [
     negative_colour,
     zero_area_rect,
     zero_scale_rect,
-    dome_missing_texture,
-    light_filter_rel,
     nan_points,
     index_out_of_range,
     two_vertex_face,
@@ -189,6 +255,19 @@ CASES = [
 APPROXIMATED = [
     cylinder_light,
     light_filter_prim,
+    light_filter_rel,
+    dome_missing_texture,
+    animated_intensity,
+    animated_focal_length,
+    textured_rect_light,
+    rect_light_texture_missing,
+    stretched_sphere_light,
+    diffuse_multiplier,
+    x_up_stage,
+    depth_of_field,
+    shutter_interval,
+    aperture_offset,
+    stereo_camera,
     non_planar_quad,
     sphere_gprim,
     hair_curves,

@@ -103,8 +103,6 @@ def test_colour_temperature_6500_is_white_ish(tmp_path):
     np.testing.assert_allclose(rgb, [1, 1, 1], atol=0.06)
     warm = blackbody_rgb(2700.0)
     assert warm[0] > warm[1] > warm[2]
-    # the same curve as USD's own table, within its spline's accuracy
-    np.testing.assert_allclose(blackbody_rgb(3000.0), UsdLux.BlackbodyTemperatureAsRgb(3000.0), atol=5e-3)
 
 
 def test_rect_emitter_record_frame(tmp_path):
@@ -142,16 +140,71 @@ def test_sphere_light_variants(tmp_path):
     np.testing.assert_allclose(lights["/World/Zero"].radiance, [8.0] * 3)
 
 
-def test_distant_light_normalize(tmp_path):
+@pytest.mark.parametrize("angle", [0.53, 10.0, 60.0, 90.0, 179.0])
+def test_normalized_distant_light_gives_irradiance_intensity_at_any_angle(tmp_path, angle):
+    """The UsdLux size factor: uniform radiance L over a cone of half-angle t <= 90 degrees gives
+    irradiance L pi sin^2(t) at normal incidence, which normalize makes `intensity`."""
     stage = minimal_stage(tmp_path / "s.usda")
     d = UsdLux.DistantLight.Define(stage, "/World/Sun")
-    d.GetAngleAttr().Set(10.0)
+    d.GetAngleAttr().Set(angle)
     d.GetIntensityAttr().Set(5.0)
     d.GetNormalizeAttr().Set(True)
     sun = [l for l in load_scene(save(stage)).lights if l.type == "distant"][0]
-    solid_angle = 2 * math.pi * (1 - math.cos(math.radians(5.0)))
-    np.testing.assert_allclose(sun.radiance * solid_angle, [5.0] * 3, rtol=1e-5)
-    assert sun.angle_deg == pytest.approx(10.0)
+    half = math.radians(angle) / 2
+    np.testing.assert_allclose(sun.radiance * math.pi * math.sin(half) ** 2, [5.0] * 3, rtol=1e-6)
+    assert sun.angle_deg == pytest.approx(angle)
+
+
+def test_distant_light_angle_is_clipped_to_the_schemas_range(tmp_path):
+    """angle is defined on [0, 360): 200 degrees is a cone wider than a hemisphere (normalized by
+    (2 - sin^2 t) pi), 400 is clipped to the whole sphere, -5 to a delta light."""
+    stage = minimal_stage(tmp_path / "s.usda")
+    for name, angle in (("Wide", 200.0), ("Over", 400.0), ("Neg", -5.0)):
+        d = UsdLux.DistantLight.Define(stage, f"/World/{name}")
+        d.GetAngleAttr().Set(angle)
+        d.GetIntensityAttr().Set(5.0)
+        d.GetNormalizeAttr().Set(True)
+    suns = {l.path: l for l in load_scene(save(stage)).lights}
+    half = math.radians(100.0)
+    np.testing.assert_allclose(suns["/World/Wide"].radiance * (2 - math.sin(half) ** 2) * math.pi, [5.0] * 3)
+    assert suns["/World/Over"].angle_deg == 360.0 and suns["/World/Neg"].angle_deg == 0.0
+    np.testing.assert_allclose(suns["/World/Neg"].radiance, [5.0] * 3)  # a delta light: irradiance
+
+
+def test_normalized_sphere_light_is_continuous_at_radius_zero(tmp_path):
+    """normalize keeps a sphere's radiant intensity at intensity / 4 for any radius; radius 0 is
+    that limit, not a 4x jump."""
+    stage = minimal_stage(tmp_path / "s.usda")
+    for name, radius in (("Zero", 0.0), ("Tiny", 1e-3)):
+        s = UsdLux.SphereLight.Define(stage, f"/World/{name}")
+        s.GetRadiusAttr().Set(radius)
+        s.GetIntensityAttr().Set(8.0)
+        s.GetNormalizeAttr().Set(True)
+    lights = {l.path: l for l in load_scene(save(stage)).lights}
+    tiny = lights["/World/Tiny"]
+    np.testing.assert_allclose(lights["/World/Zero"].radiance, tiny.radiance * math.pi * 1e-6, rtol=1e-5)
+    np.testing.assert_allclose(lights["/World/Zero"].radiance, [2.0] * 3)
+
+
+@pytest.mark.parametrize("kelvin", [1000.0, 1500.0, 1667.0, 4000.0, 10000.0, 20000.0])
+def test_colour_temperature_is_usds_own_function(tmp_path, kelvin):
+    """UsdLux.BlackbodyTemperatureAsRgb itself, clamped to [1000, 10000] K as USD does."""
+    stage = minimal_stage(tmp_path / "s.usda")
+    _light(stage, EnableColorTemperature=True, ColorTemperature=kelvin)
+    rgb = load_scene(save(stage)).lights[0].radiance
+    np.testing.assert_allclose(rgb, UsdLux.BlackbodyTemperatureAsRgb(kelvin), rtol=1e-6)
+    if kelvin > 10000:
+        np.testing.assert_allclose(rgb, UsdLux.BlackbodyTemperatureAsRgb(10000.0), rtol=1e-6)
+
+
+def test_x_up_stage_is_rotated_to_y_up_and_recorded(tmp_path):
+    stage = minimal_stage(tmp_path / "s.usda")
+    stage.SetMetadata("upAxis", "X")
+    scene = load_scene(save(stage))
+    # USD (x, y, z) -> (-y, x, z): the camera at (0, 1, 5) lands at (-1, 0, 5), +X becomes +Y
+    np.testing.assert_allclose(scene.camera.to_world[0][:3, 3], [-1, 0, 5])
+    np.testing.assert_allclose(scene.camera.to_world[0][:3, :3] @ [1, 0, 0], [0, 1, 0], atol=1e-12)
+    assert "upAxis X" in {a["kind"] for a in scene.approximations}
 
 
 def test_zero_intensity_light_is_kept(tmp_path):

@@ -66,8 +66,34 @@ def load_camera(ctx: StageContext, cameras: list, wanted: str | None, resolution
     near, far = (float(x) * ctx.meters_per_unit for x in ctx.value(prim, cam.GetClippingRangeAttr()))
     if not (np.isfinite(near) and np.isfinite(far) and 0 < near < far):
         raise SceneError(path, "clippingRange", f"({near}, {far}) m must satisfy 0 < near < far")
+    _record_unhonoured(ctx, prim, cam)
     vertical = conformed_vertical_aperture(ctx, haperture, vaperture, resolution)
     return Camera(path, ctx.to_world(prim), (vertical / 2.0) / focal, near, far)
+
+
+def _record_unhonoured(ctx: StageContext, prim, cam: UsdGeom.Camera) -> None:
+    """What a pinhole camera with an instantaneous shutter and a centred projection leaves out,
+    recorded by prim and attribute (Hydra delegates without these features render the same)."""
+    path = str(prim.GetPath())
+
+    def authored(attr):
+        return attr.HasAuthoredValue() and ctx.value(prim, attr) is not None
+
+    fstop = cam.GetFStopAttr()
+    if authored(fstop) and float(ctx.value(prim, fstop)) > 0:
+        ctx.approximate("depth of field", path, "fStop and focusDistance ignored: a pinhole camera", "fStop")
+    opened, closed = cam.GetShutterOpenAttr(), cam.GetShutterCloseAttr()
+    if (authored(opened) or authored(closed)) and float(ctx.value(prim, opened) or 0) != float(
+        ctx.value(prim, closed) or 0
+    ):
+        ctx.approximate("motion blur", path, "the shutter interval is ignored: no motion blur", "shutter:close")
+    for name in ("horizontalApertureOffset", "verticalApertureOffset"):
+        attr = prim.GetAttribute(name)
+        if attr and authored(attr) and float(ctx.value(prim, attr)) != 0.0:
+            ctx.approximate("aperture offset", path, "aperture offsets are ignored: the projection stays centred", name)
+    stereo = cam.GetStereoRoleAttr()
+    if authored(stereo) and str(ctx.value(prim, stereo)) != "mono":
+        ctx.approximate("stereo role", path, "stereoRole is ignored: the camera renders as mono", "stereoRole")
 
 
 def conformed_vertical_aperture(

@@ -31,8 +31,30 @@ def load_dome(ctx: StageContext, prim, radiance: np.ndarray) -> Light:
     asset = ctx.value(prim, attr) if attr and attr.HasAuthoredValue() else None
     if asset is not None and str(asset.path):
         file = asset.resolvedPath or str(Path(prim.GetStage().GetRootLayer().realPath).parent / asset.path)
-        texture = read_latlong(ctx, prim, file)
+        if _readable(file):
+            texture = read_latlong(ctx, prim, file)
+        else:  # as Hydra renders it: the dome's own colour, no texture
+            ctx.approximate(
+                "missing dome texture",
+                path,
+                "a DomeLight's texture file is missing or unreadable: the dome is its constant colour",
+                "inputs:texture:file",
+            )
     return Light(path, "dome", to_world, radiance, texture=texture)
+
+
+def _readable(file: str) -> bool:
+    """Whether OpenImageIO can open the file (its error retrieved, so it is not printed again)."""
+    import OpenImageIO as oiio
+
+    if not Path(file).is_file():
+        return False
+    inp = oiio.ImageInput.open(file)
+    if inp is None:
+        oiio.geterror()
+        return False
+    inp.close()
+    return True
 
 
 def _pole_rotation(ctx: StageContext, prim) -> np.ndarray:

@@ -8,14 +8,17 @@ DomeLight / DomeLight_1 are read by usd/dome.py; PortalLight is ignored and reco
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from pxr import Usd, UsdLux
 
-from core.ir import Light, SceneError, Shaping
+from core.ir import Light, Mesh, SceneError, Shaping
 
 from ..blackbody import blackbody_rgb
 from .dome import load_dome
 from .stage import StageContext
+from .texture import read_image
 
 SUPPORTED = {
     "RectLight": "rect",
@@ -29,6 +32,9 @@ IGNORED = {
     "PortalLight": "portal lights only guide a dome's sampling in UsdLux: ignored, the "
     "dome is sampled by its own texture"
 }
+
+
+LIGHT_FILTERS_IGNORED = "light filters and light blockers are ignored: the light shines unfiltered"
 
 
 def is_light(prim: Usd.Prim) -> bool:
@@ -59,7 +65,8 @@ def base_radiance(ctx: StageContext, prim) -> np.ndarray:
     colour = np.array(ctx.value(prim, api.GetColorAttr(), "inputs:color"), dtype=np.float64)
     if colour.shape != (3,) or not np.all(np.isfinite(colour)) or np.any(colour < 0):
         raise SceneError(path, "inputs:color", f"{colour.tolist()} must be 3 finite values >= 0")
-    radiance = intensity * 2.0**exposure * colour
+    diffuse = ctx.value(prim, api.GetDiffuseAttr(), "inputs:diffuse")
+    radiance = intensity * 2.0**exposure * colour * (1.0 if diffuse is None else max(float(diffuse), 0.0))
     if ctx.value(prim, api.GetEnableColorTemperatureAttr(), "inputs:enableColorTemperature"):
         kelvin = _scalar(ctx, prim, api.GetColorTemperatureAttr(), "inputs:colorTemperature", positive=True)
         radiance = radiance * blackbody_rgb(kelvin)
@@ -82,14 +89,15 @@ def _check_unsupported(ctx: StageContext, prim) -> str:
         )
     filters = UsdLux.LightAPI(prim).GetFiltersRel()
     if filters and filters.GetTargets():
-        raise SceneError(path, "light:filters", "light filters are not supported")
-    if SUPPORTED[type_name] != "dome":
-        attr = prim.GetAttribute("inputs:texture:file")
-        if attr and attr.HasAuthoredValue() and str(ctx.value(prim, attr).path):
-            raise SceneError(path, "inputs:texture:file", "textured lights other than a DomeLight are not supported")
-    diffuse = _scalar(ctx, prim, UsdLux.LightAPI(prim).GetDiffuseAttr(), "inputs:diffuse")
+        ctx.approximate("light filter", path, LIGHT_FILTERS_IGNORED, "light:filters")
+    diffuse = _scalar(ctx, prim, UsdLux.LightAPI(prim).GetDiffuseAttr(), "inputs:diffuse", nonnegative=True)
     if diffuse != 1.0:
-        raise SceneError(path, "inputs:diffuse", f"{diffuse}: only 1 is supported (diffuse-only BRDF)")
+        ctx.approximate(
+            "diffuse multiplier",
+            path,
+            "inputs:diffuse scales the light's whole emission (every surface is diffuse), also where the camera sees it",
+            "inputs:diffuse",
+        )
     return SUPPORTED[type_name]
 
 
@@ -125,6 +133,7 @@ def _load_shape(ctx: StageContext, prim, kind: str) -> Light:
         h = _scalar(ctx, prim, light.GetHeightAttr(), "inputs:height", positive=True)
         area = float(np.linalg.norm(np.cross(m0[:3, :3] @ [w, 0, 0], m0[:3, :3] @ [0, h, 0])))
         _check_area(path, area)
+        radiance = radiance * _texture_mean(ctx, prim)
         return Light(path, "rect", to_world, radiance / area if normalize else radiance, width=w, height=h)
     if kind == "disk":
         r = _scalar(ctx, prim, UsdLux.DiskLight(prim).GetRadiusAttr(), "inputs:radius", positive=True)
@@ -132,29 +141,124 @@ def _load_shape(ctx: StageContext, prim, kind: str) -> Light:
         _check_area(path, area)
         return Light(path, "disk", to_world, radiance / area if normalize else radiance, radius=r)
     if kind == "sphere":
-        sphere = UsdLux.SphereLight(prim)
-        r = _scalar(ctx, prim, sphere.GetRadiusAttr(), "inputs:radius", nonnegative=True)
-        as_point = bool(ctx.value(prim, sphere.GetTreatAsPointAttr(), "treatAsPoint"))
-        r_world = r * float(np.mean(_area_scale(m0)))  # as emitters.py measures a sphere
-        if r == 0.0:
-            # No area to emit from: read intensity * 2^exposure * color directly as W/sr.
-            return Light(path, "point", to_world, radiance)
-        area = 4.0 * np.pi * r_world**2
-        _check_area(path, area, "inputs:radius")
-        if normalize:
-            radiance = radiance / area
-        if as_point:
-            # The sphere seen from afar: intensity = radiance * projected area (pi r^2).
-            return Light(path, "point", to_world, radiance * np.pi * r_world**2)
-        return Light(path, "sphere", to_world, radiance, radius=r)
-    # distant
-    angle = _scalar(ctx, prim, UsdLux.DistantLight(prim).GetAngleAttr(), "inputs:angle", nonnegative=True)
-    if angle >= 180.0:
-        raise SceneError(path, "inputs:angle", f"{angle} degrees: must be < 180")
+        return _sphere(ctx, prim, radiance, normalize, to_world)
+    return _distant(ctx, prim, radiance, normalize, to_world)
+
+
+def distant_size_factor(angle_deg: float) -> float:
+    """UsdLux's "size factor" of a normalized DistantLight (the UsdLux clarification's
+    "Normalizing Distant Lights"): with theta = angle / 2, 1 at theta = 0, pi sin^2(theta) up to
+    pi / 2 (the cosine-weighted solid angle of the cone, so the irradiance at normal incidence
+    equals `intensity` at any angle), (2 - sin^2(theta)) pi beyond."""
+    theta = np.radians(angle_deg) / 2.0
+    if theta == 0.0:
+        return 1.0
+    s2 = float(np.sin(theta) ** 2)
+    return float(np.pi * s2) if theta <= np.pi / 2 else float(np.pi * (2.0 - s2))
+
+
+def _distant(ctx: StageContext, prim, radiance: np.ndarray, normalize: bool, to_world: np.ndarray) -> Light:
+    # The schema defines the angle on [0, 360) and clips it there (360 covers the whole sphere).
+    angle = float(np.clip(_scalar(ctx, prim, UsdLux.DistantLight(prim).GetAngleAttr(), "inputs:angle"), 0.0, 360.0))
     if angle > 0.0 and normalize:
-        solid_angle = 2.0 * np.pi * (1.0 - np.cos(np.radians(angle) / 2.0))
-        radiance = radiance / solid_angle  # so the irradiance at normal incidence is `intensity`
-    return Light(path, "distant", to_world, radiance, angle_deg=angle)
+        radiance = radiance / distant_size_factor(angle)
+    return Light(str(prim.GetPath()), "distant", to_world, radiance, angle_deg=angle)
+
+
+def _sphere(ctx: StageContext, prim, radiance: np.ndarray, normalize: bool, to_world: np.ndarray) -> Light:
+    """A SphereLight: an emitting sphere, or a point light (radius 0 or treatAsPoint).
+
+    normalize divides the radiance by the world-space area 4 pi r^2, so the sphere's radiant
+    intensity is radiance * pi r^2 = intensity / 4 whatever its radius; a point light is that
+    limit (radius -> 0), so radius 0 and a tiny radius give the same light. Without normalize a
+    radius-0 sphere reads intensity * 2^exposure * color directly as its intensity (W/sr)."""
+    path = str(prim.GetPath())
+    sphere = UsdLux.SphereLight(prim)
+    r = _scalar(ctx, prim, sphere.GetRadiusAttr(), "inputs:radius", nonnegative=True)
+    as_point = bool(ctx.value(prim, sphere.GetTreatAsPointAttr(), "treatAsPoint"))
+    axes = _area_scale(to_world[0])
+    r_world = r * float(np.mean(axes))  # as core/emitters.py measures a sphere
+    if r > 0.0 and not as_point and max(axes) > min(axes) * (1.0 + 1e-6):
+        ctx.approximate(
+            "ellipsoidal sphere light",
+            path,
+            "a SphereLight under a non-uniform scale is rendered as a sphere of the mean scaled radius",
+            "xformOp:scale",
+        )
+    if r == 0.0:
+        return Light(path, "point", to_world, radiance / 4.0 if normalize else radiance)
+    area = 4.0 * np.pi * r_world**2
+    _check_area(path, area, "inputs:radius")
+    if normalize:
+        radiance = radiance / area
+    if as_point:
+        # The sphere seen from afar: intensity = radiance * projected area (pi r^2).
+        return Light(path, "point", to_world, radiance * np.pi * r_world**2)
+    return Light(path, "sphere", to_world, radiance, radius=r)
+
+
+def _texture_mean(ctx: StageContext, prim) -> np.ndarray:
+    """A RectLight's inputs:texture:file as its mean linear colour (recorded): the IR's area
+    lights emit one radiance. Unreadable or missing: no texture (recorded), as Hydra falls back."""
+    attr = prim.GetAttribute("inputs:texture:file")
+    asset = ctx.value(prim, attr) if attr and attr.HasAuthoredValue() else None
+    if asset is None or not str(asset.path):
+        return np.ones(3)
+    path = str(prim.GetPath())
+    file = asset.resolvedPath or str(Path(prim.GetStage().GetRootLayer().realPath).parent / asset.path)
+    pixels = read_image(file) if Path(file).is_file() else None
+    if pixels is None or not np.all(np.isfinite(pixels)):
+        ctx.approximate(
+            "missing light texture",
+            path,
+            "a light's texture file is missing or unreadable: the light emits its untextured colour",
+            "inputs:texture:file",
+        )
+        return np.ones(3)
+    ctx.approximate(
+        "textured area light",
+        path,
+        "a textured RectLight emits its texture's mean colour uniformly",
+        "inputs:texture:file",
+    )
+    rgb = pixels[..., :3] if pixels.shape[-1] >= 3 else np.repeat(pixels[..., :1], 3, axis=-1)
+    if getattr(pixels, "integer", False):  # 8/16-bit images are sRGB-encoded (sourceColorSpace auto)
+        rgb = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+    return np.clip(rgb.reshape(-1, 3).mean(axis=0), 0.0, None).astype(np.float64)
+
+
+CYLINDER_SEGMENTS = 32
+
+
+def cylinder_light_meshes(ctx: StageContext, prim) -> list[Mesh]:
+    """A UsdLux CylinderLight as an emissive tube: its side surface (no end caps: the schema's
+    cylinder does not emit from them) tessellated into CYLINDER_SEGMENTS outward-facing quads
+    about local X, emitting its radiance (divided by the side's world area when normalized).
+    Recorded: the tube is a mesh, so it also occludes and the camera sees it."""
+    path = str(prim.GetPath())
+    light = UsdLux.CylinderLight(prim)
+    radius = _scalar(ctx, prim, light.GetRadiusAttr(), "inputs:radius", positive=True)
+    length = _scalar(ctx, prim, light.GetLengthAttr(), "inputs:length", positive=True)
+    radiance = base_radiance(ctx, prim)
+    to_world = ctx.to_world(prim)
+    sx, sy, sz = _area_scale(to_world[0])
+    side_area = 2.0 * np.pi * radius * (sy + sz) / 2.0 * length * sx
+    _check_area(path, side_area)
+    if bool(ctx.value(prim, UsdLux.LightAPI(prim).GetNormalizeAttr(), "inputs:normalize")):
+        radiance = radiance / side_area
+    ctx.approximate(
+        "cylinder light tessellated",
+        path,
+        f"a CylinderLight is an emissive tube of {CYLINDER_SEGMENTS} quads (it also occludes and is seen)",
+    )
+    theta = 2.0 * np.pi * np.arange(CYLINDER_SEGMENTS) / CYLINDER_SEGMENTS
+    ring = np.stack([np.zeros_like(theta), radius * np.cos(theta), radius * np.sin(theta)], 1)
+    positions = np.concatenate([ring + [-length / 2, 0, 0], ring + [length / 2, 0, 0]]).astype(np.float32)
+    a, a1 = np.arange(CYLINDER_SEGMENTS), (np.arange(CYLINDER_SEGMENTS) + 1) % CYLINDER_SEGMENTS
+    b, b1 = a + CYLINDER_SEGMENTS, a1 + CYLINDER_SEGMENTS
+    # (a, a1, b1) winds counter-clockwise seen from outside: the normal points away from the axis
+    indices = np.concatenate([np.stack([a, a1, b1], 1), np.stack([a, b1, b], 1)]).astype(np.uint32)
+    return [Mesh(path, positions, indices, to_world, np.zeros(3), np.asarray(radiance, np.float64))]
 
 
 def _check_area(path: str, area: float, attribute: str = "xformOp") -> None:

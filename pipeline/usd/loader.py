@@ -23,8 +23,8 @@ from core.ir import Scene, SceneError, UnsupportedFeature, VplRequest
 from .camera import SHOT_HINT, load_camera, render_settings
 from .implicit_gprims import is_implicit, load_implicit
 from .lights import IGNORED as IGNORED_LIGHTS
+from .lights import LIGHT_FILTERS_IGNORED, cylinder_light_meshes, is_light, load_light
 from .lights import SUPPORTED as SUPPORTED_LIGHTS
-from .lights import is_light, load_light
 from .mesh import load_mesh
 from .point_instancer import instanced_output, load_point_instancer
 from .skinning import skinned_meshes
@@ -117,6 +117,10 @@ def _traverse(ctx: StageContext):
                 f"{e.args[0].split(': ', 1)[-1]}; left out",
                 e.attribute,
             )
+        except SceneError:
+            raise
+        except Exception as e:  # a value of a shape no reader expected: one line naming the prim
+            raise SceneError(str(prim.GetPath()), None, f"cannot be read: {type(e).__name__}: {e}") from e
     return meshes, lights, cameras
 
 
@@ -142,7 +146,8 @@ def _geometry(ctx: StageContext, prim, skinned) -> list:
 def _light(ctx: StageContext, prim, lights: list, meshes: list) -> None:
     path, kind = str(prim.GetPath()), str(prim.GetTypeName())
     if prim.IsA(UsdLux.LightFilter):
-        raise UnsupportedFeature(path, None, f"light filters ({kind}) are not applied")
+        ctx.approximate("light filter", path, LIGHT_FILTERS_IGNORED)
+        return
     if prim.IsA(UsdGeom.Mesh) or prim.HasAPI(UsdLux.MeshLightAPI):
         ctx.approximate(
             "mesh light",
@@ -152,6 +157,9 @@ def _light(ctx: StageContext, prim, lights: list, meshes: list) -> None:
         )
         if prim.IsA(UsdGeom.Mesh):
             meshes += load_mesh(ctx, prim)
+        return
+    if prim.IsA(UsdLux.CylinderLight):
+        meshes += cylinder_light_meshes(ctx, prim)
         return
     if kind not in SUPPORTED_LIGHTS and kind not in IGNORED_LIGHTS:
         raise UnsupportedFeature(path, kind, f"light type {kind or 'LightAPI'!r} is not supported")

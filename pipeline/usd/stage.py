@@ -119,16 +119,25 @@ def _redirected_fd2():
                     print(f"USD: {shape[:300]} (x{n})", file=sys.stderr)
 
 
+# X-up -> Y-up: +90 degrees about +Z, (x, y, z) -> (-y, x, z); right-handed, det 1.
+X_UP_TO_Y_UP = np.array([[0.0, -1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+
+
+def authored_up_axis(stage: Usd.Stage) -> str:
+    """The layer's upAxis as authored ("X" too, which UsdGeom's API reports as its fallback)."""
+    up = stage.GetMetadata("upAxis")
+    return str(up) if up else str(UsdGeom.GetStageUpAxis(stage))
+
+
 def stage_matrix(stage: Usd.Stage) -> np.ndarray:
-    """4x4 (column-vector) taking the stage's world (its upAxis, its units) to Y-up metres."""
+    """4x4 (column-vector) taking the stage's world (its upAxis, its units) to Y-up metres.
+    upAxis "X" (outside UsdGeom's Y | Z, but exported by some DCCs) is rotated onto +Y too; the
+    loader records it."""
     path = stage.GetRootLayer().identifier
-    up = UsdGeom.GetStageUpAxis(stage)
-    if up == UsdGeom.Tokens.z:
-        rotate = Z_UP_TO_Y_UP
-    elif up == UsdGeom.Tokens.y:
-        rotate = np.eye(4)
-    else:
-        raise SceneError(path, "upAxis", f"{up!r} is neither Y nor Z")
+    up = authored_up_axis(stage)
+    rotate = {"Z": Z_UP_TO_Y_UP, "Y": np.eye(4), "X": X_UP_TO_Y_UP}.get(up)
+    if rotate is None:
+        raise SceneError(path, "upAxis", f"{up!r} is none of X, Y, Z")
     mpu = UsdGeom.GetStageMetersPerUnit(stage)
     if not np.isfinite(mpu) or mpu <= 0:
         raise SceneError(path, "metersPerUnit", f"{mpu!r} is not a positive number")
@@ -159,6 +168,16 @@ def frame_times(stage: Usd.Stage) -> tuple[list[Usd.TimeCode], float]:
     return [Usd.TimeCode(start + k * step) for k in range(count)], fps
 
 
+def _distinct(values):
+    """Hashable forms of attribute values (Gf vectors and asset paths as their text)."""
+    for v in values:
+        try:
+            hash(v)
+            yield v
+        except TypeError:
+            yield repr(v)
+
+
 def gf_to_column(matrix) -> np.ndarray:
     """Gf.Matrix4d (row-vector: p @ M, translation in the last row) -> IR column-vector 4x4."""
     return np.array(matrix, dtype=np.float64).reshape(4, 4).T
@@ -181,7 +200,7 @@ class StageContext:
     @classmethod
     def create(cls, stage: Usd.Stage, path: str, strict: bool = False) -> StageContext:
         times, fps = frame_times(stage)
-        return cls(
+        ctx = cls(
             stage,
             path,
             times,
@@ -191,6 +210,9 @@ class StageContext:
             [UsdGeom.XformCache(t) for t in times],
             strict=strict,
         )
+        if authored_up_axis(stage) == "X":
+            ctx.approximate("upAxis X", path, 'upAxis "X" (not a UsdGeom value) is rotated so that +X is up', "upAxis")
+        return ctx
 
     def approximate(self, kind: str, prim: str, what: str, attribute: str | None = None, count: int = 1) -> None:
         """Record that `prim` is not honoured exactly; `what` says how it is rendered instead
@@ -219,11 +241,16 @@ class StageContext:
         return out
 
     def value(self, prim: Usd.Prim, attr, name: str | None = None):
-        """An attribute's value at the first frame; time-varying values are not honoured."""
+        """An attribute's value at the first frame. A time-sampled light, camera or material
+        input is recorded: the IR holds one value of it for every frame (xforms and points are
+        per frame)."""
         name = name or attr.GetName()
-        if attr.ValueMightBeTimeVarying():
-            raise SceneError(
-                str(prim.GetPath()), name, "animated values are not supported (only xforms may be time-sampled)"
+        if attr.ValueMightBeTimeVarying() and len(set(_distinct(attr.Get(t) for t in self.times))) > 1:
+            self.approximate(
+                "animated input",
+                str(prim.GetPath()),
+                "a time-sampled light, camera or material input keeps its first frame's value for every frame",
+                name,
             )
         return attr.Get(self.t0)
 

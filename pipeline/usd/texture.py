@@ -91,10 +91,14 @@ def read_image(path: str) -> np.ndarray | None:
     if path.endswith("]") and "[" in path:  # package-relative: pkg.usdz[inner/tex.png]
         return _read_packaged(path)
     buf = oiio.ImageBuf(path)
+    # An error left in the buffer is printed by OpenImageIO when the buffer goes, twice a file:
+    # retrieve it (the caller records the approximation in one line instead).
     if buf.has_error:
+        buf.geterror()
         return None
     pixels = buf.get_pixels(oiio.FLOAT)
-    if pixels is None or pixels.size == 0:
+    if buf.has_error or pixels is None or pixels.size == 0:
+        buf.geterror()
         return None
     integer = buf.spec().format.basetype not in (oiio.FLOAT, oiio.HALF, oiio.DOUBLE)
     return _Image(np.asarray(pixels, np.float32).reshape(buf.spec().height, buf.spec().width, -1), integer)
