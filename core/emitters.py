@@ -99,7 +99,7 @@ def _record(
 def _light_record(light, index: int, frame: int, offsets: dict, scene_radius: float) -> np.ndarray:
     """The record of UsdLux light number `index` at `frame`."""
     m = light.to_world[frame]
-    L = np.asarray(light.radiance, dtype=np.float64)
+    L = np.asarray(light.radiance_at(frame), dtype=np.float64)
     shaping = None if light.shaping is None else shaping_fields(light.shaping, m)
     record = functools.partial(_record, shaping=shaping)
     if light.type == "dome":

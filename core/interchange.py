@@ -186,6 +186,8 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
             }
         if l.texture is not None:
             entry["texture"] = buf.add(f"light{i}.texture", l.texture, "float32")
+        if l.radiance_frames is not None:
+            entry["radiance_frames"] = buf.add(f"light{i}.radiance_frames", l.radiance_frames, "float64")
         header["lights"].append(entry)
     records = np.stack([emitter_records(scene, f) for f in range(scene.frames)])
     header["emitters"] = {
@@ -334,6 +336,7 @@ def _light(header: dict, blob: bytes, l: dict) -> Light:
         l["angle_deg"],
         shaping,
         texture,
+        _array(header, blob, l["radiance_frames"]) if "radiance_frames" in l else None,
     )
 
 

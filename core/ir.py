@@ -139,10 +139,17 @@ class Light:
     # dome: a lat-long texture (H, W, 3) float32 linear RGB, row 0 = latitude +pi/2 (the OpenEXR
     # lat-long layout); None = constant `radiance`. Emitted radiance = radiance * texel.
     texture: np.ndarray | None = None
+    # A light whose inputs are time-sampled (a parameter sweep, a flicker): its radiance at every
+    # frame (F, 3), replacing `radiance` (frame 0's) at frame f. None: constant.
+    radiance_frames: np.ndarray | None = None
+
+    def radiance_at(self, frame: int) -> np.ndarray:
+        return self.radiance if self.radiance_frames is None else self.radiance_frames[frame]
 
     @property
     def animated(self) -> bool:
-        return not np.allclose(self.to_world, self.to_world[:1])
+        varying = self.radiance_frames is not None and not np.allclose(self.radiance_frames, self.radiance_frames[:1])
+        return varying or not np.allclose(self.to_world, self.to_world[:1])
 
 
 @dataclass

@@ -71,12 +71,24 @@ def light_filter_rel(stage):
     return "/World/Light", "light filter"
 
 
-def animated_intensity(stage):
-    """A parameter sweep: the light's intensity time-sampled over the frames."""
-    stage.SetStartTimeCode(0), stage.SetEndTimeCode(2)
-    for t, value in enumerate((1.0, 4.0, 9.0)):
-        _rect(stage).GetIntensityAttr().Set(value, t)
+def animated_light_size(stage):
+    """A time-sampled shape input: the IR light has one size."""
+    stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
+    _rect(stage).GetWidthAttr().Set(1.0, 0)
+    _rect(stage).GetWidthAttr().Set(2.0, 1)
     return "/World/Light", "animated input"
+
+
+def light_linked(stage):
+    link = UsdLux.LightAPI(_rect(stage)).GetLightLinkCollectionAPI()
+    link.GetIncludeRootAttr().Set(False)
+    link.GetIncludesRel().AddTarget("/World/Floor")
+    return "/World/Light", "light linking"
+
+
+def shadow_linked(stage):
+    UsdLux.LightAPI(_rect(stage)).GetShadowLinkCollectionAPI().GetExcludesRel().AddTarget("/World/Floor")
+    return "/World/Light", "shadow linking"
 
 
 def animated_focal_length(stage):
@@ -257,8 +269,10 @@ APPROXIMATED = [
     light_filter_prim,
     light_filter_rel,
     dome_missing_texture,
-    animated_intensity,
+    animated_light_size,
     animated_focal_length,
+    light_linked,
+    shadow_linked,
     textured_rect_light,
     rect_light_texture_missing,
     stretched_sphere_light,

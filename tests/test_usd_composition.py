@@ -2,12 +2,13 @@
 packages, and `visreuse scenes shot` / `scenes check --strict` on them."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import OpenImageIO as oiio
 import pytest
 from command_line import run_command
-from pxr import Gf, Sdf, Usd, UsdGeom, UsdShade, UsdSkel, UsdUtils, Vt
+from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdShade, UsdSkel, UsdUtils, Vt
 from usd_builders import bind_preview_surface, minimal_stage, save
 
 from core.instances import instance_meshes
@@ -164,7 +165,7 @@ def test_unlit_asset_refused_then_shot_renders_it(tmp_path, capsys):
     assert scene.resolution == (64, 48) and scene.camera.path == "/Shot/Camera"
     assert sorted(l.type for l in scene.lights) == ["distant", "rect"]
     (geo,) = scene.meshes
-    assert geo.path == "/Shot/Asset/Geo"
+    assert geo.path == "/Asset/Geo"
     # the whole asset is in front of the camera and inside its frustum
     cam = np.linalg.inv(scene.camera.to_world[0])
     p = geo.positions.astype(np.float64) @ geo.to_world[0][:3, :3].T + geo.to_world[0][:3, 3]
@@ -173,6 +174,33 @@ def test_unlit_asset_refused_then_shot_renders_it(tmp_path, capsys):
     t = scene.camera.tan_half_fov_y
     assert np.all(np.abs(local[:, 1] / -local[:, 2]) < t)
     assert np.all(np.abs(local[:, 0] / -local[:, 2]) < t * 64 / 48)
+
+
+def test_shot_keeps_every_root_prim_sublayer_and_light_of_the_asset(tmp_path, capsys):
+    """A production asset: two root prims, its environment in a sublayer with a ground and a
+    light of its own. The shot keeps all of it and adds no rig; --replace-lights swaps the
+    asset's light for the rig."""
+    env = Usd.Stage.CreateNew(str(tmp_path / "env.usda"))
+    _leaf(env, "/Env/Ground")
+    UsdLux.SphereLight.Define(env, "/Env/Key").AddTranslateOp().Set(Gf.Vec3d(0, 3, 0))
+    env.GetRootLayer().Save()
+    asset = Path(_asset(tmp_path / "asset.usda"))
+    layer = Sdf.Layer.FindOrOpen(str(asset))
+    layer.subLayerPaths.append("env.usda")
+    layer.Save()
+    stage = Usd.Stage.Open(str(asset))
+    _leaf(stage, "/Props/Box")
+    stage.GetRootLayer().Save()
+    shot = tmp_path / "shot.usda"
+    assert run_command("scenes", "shot", asset, "--out", shot) == 0
+    out = capsys.readouterr().out
+    assert "3 root prim(s)" in out and "kept the asset's 1 light(s): /Env/Key" in out and "rig" not in out
+    scene = load_scene(shot)
+    assert {m.path for m in scene.meshes} == {"/Asset/Geo", "/Props/Box", "/Env/Ground"}
+    assert [l.path for l in scene.lights] == ["/Env/Key"]
+    assert run_command("scenes", "shot", asset, "--out", shot, "--replace-lights", "--lights", "distant") == 0
+    assert "deactivated the asset's 1 light(s)" in capsys.readouterr().out
+    assert [l.path for l in load_scene(shot).lights] == ["/Shot/Lights/Distant"]
 
 
 def test_usdz_package_with_its_texture(tmp_path):

@@ -76,6 +76,11 @@ def _check(args) -> int:
             args.json or print(f"FAIL {name}: {e}")
             status = 1
             continue
+        except Exception as e:  # a bug of ours, still one line: the other scenes are checked
+            rows.append({"scene": name, "ok": False, "error": f"internal error: {type(e).__name__}: {e}"})
+            args.json or print(f"FAIL {name}: internal error: {type(e).__name__}: {e}")
+            status = 2
+            continue
         rows.append(
             {
                 "scene": name,

@@ -41,8 +41,12 @@ def is_light(prim: Usd.Prim) -> bool:
     return prim.HasAPI(UsdLux.LightAPI) or prim.IsA(UsdLux.BoundableLightBase) or prim.IsA(UsdLux.NonboundableLightBase)
 
 
-def _scalar(ctx: StageContext, prim, attr, name: str, *, positive: bool = False, nonnegative: bool = False) -> float:
-    value = ctx.value(prim, attr, name)
+def _scalar(
+    ctx: StageContext, prim, attr, name: str, *, positive: bool = False, nonnegative: bool = False, time=None
+) -> float:
+    """A validated number: at `time` when given (read as authored there), else the first frame's
+    (a time-sampled one recorded, pipeline/usd/stage.py)."""
+    value = ctx.value(prim, attr, name) if time is None else attr.Get(time)
     path = str(prim.GetPath())
     if value is None:
         raise SceneError(path, name, "has no value")
@@ -56,19 +60,41 @@ def _scalar(ctx: StageContext, prim, attr, name: str, *, positive: bool = False,
     return value
 
 
-def base_radiance(ctx: StageContext, prim) -> np.ndarray:
-    """intensity * 2^exposure * color * (blackbody RGB): before any normalisation."""
+def _radiance_inputs(prim) -> list:
+    api = UsdLux.LightAPI(prim)
+    return [
+        api.GetIntensityAttr(),
+        api.GetExposureAttr(),
+        api.GetColorAttr(),
+        api.GetEnableColorTemperatureAttr(),
+        api.GetColorTemperatureAttr(),
+        api.GetDiffuseAttr(),
+    ]
+
+
+def light_radiance(ctx: StageContext, prim) -> np.ndarray:
+    """base_radiance at every frame when an input of it is time-sampled ((F, 3): a parameter
+    sweep, a flicker, exactly as xforms are), else (3,)."""
+    if not any(a and a.ValueMightBeTimeVarying() for a in _radiance_inputs(prim)):
+        return base_radiance(ctx, prim, ctx.t0)
+    frames = np.stack([base_radiance(ctx, prim, t) for t in ctx.times])
+    return frames if not np.array_equal(frames, np.broadcast_to(frames[:1], frames.shape)) else frames[0]
+
+
+def base_radiance(ctx: StageContext, prim, time) -> np.ndarray:
+    """intensity * 2^exposure * color * (blackbody RGB) * diffuse at `time`: before any
+    normalisation."""
     path = str(prim.GetPath())
     api = UsdLux.LightAPI(prim)
-    intensity = _scalar(ctx, prim, api.GetIntensityAttr(), "inputs:intensity", nonnegative=True)
-    exposure = _scalar(ctx, prim, api.GetExposureAttr(), "inputs:exposure")
-    colour = np.array(ctx.value(prim, api.GetColorAttr(), "inputs:color"), dtype=np.float64)
+    intensity = _scalar(ctx, prim, api.GetIntensityAttr(), "inputs:intensity", nonnegative=True, time=time)
+    exposure = _scalar(ctx, prim, api.GetExposureAttr(), "inputs:exposure", time=time)
+    colour = np.array(api.GetColorAttr().Get(time), dtype=np.float64)
     if colour.shape != (3,) or not np.all(np.isfinite(colour)) or np.any(colour < 0):
         raise SceneError(path, "inputs:color", f"{colour.tolist()} must be 3 finite values >= 0")
-    diffuse = ctx.value(prim, api.GetDiffuseAttr(), "inputs:diffuse")
-    radiance = intensity * 2.0**exposure * colour * (1.0 if diffuse is None else max(float(diffuse), 0.0))
-    if ctx.value(prim, api.GetEnableColorTemperatureAttr(), "inputs:enableColorTemperature"):
-        kelvin = _scalar(ctx, prim, api.GetColorTemperatureAttr(), "inputs:colorTemperature", positive=True)
+    diffuse = _scalar(ctx, prim, api.GetDiffuseAttr(), "inputs:diffuse", nonnegative=True, time=time)
+    radiance = intensity * 2.0**exposure * colour * diffuse
+    if api.GetEnableColorTemperatureAttr().Get(time):
+        kelvin = _scalar(ctx, prim, api.GetColorTemperatureAttr(), "inputs:colorTemperature", positive=True, time=time)
         radiance = radiance * blackbody_rgb(kelvin)
     if not np.all(np.isfinite(radiance)):
         raise SceneError(path, "inputs:exposure", "intensity * 2^exposure overflows")
@@ -90,8 +116,8 @@ def _check_unsupported(ctx: StageContext, prim) -> str:
     filters = UsdLux.LightAPI(prim).GetFiltersRel()
     if filters and filters.GetTargets():
         ctx.approximate("light filter", path, LIGHT_FILTERS_IGNORED, "light:filters")
-    diffuse = _scalar(ctx, prim, UsdLux.LightAPI(prim).GetDiffuseAttr(), "inputs:diffuse", nonnegative=True)
-    if diffuse != 1.0:
+    diffuse = UsdLux.LightAPI(prim).GetDiffuseAttr()
+    if diffuse.HasAuthoredValue() and any(diffuse.Get(t) != 1.0 for t in ctx.times):
         ctx.approximate(
             "diffuse multiplier",
             path,
@@ -107,12 +133,44 @@ def _area_scale(m: np.ndarray) -> tuple[float, float, float]:
     return float(sx), float(sy), float(sz)
 
 
+def linked(collection) -> bool:
+    """Whether a light's lightLink / shadowLink collection restricts anything (the schema's
+    default includes the whole stage: includeRoot true, nothing excluded)."""
+    include_root = collection.GetIncludeRootAttr().Get()
+    excludes = collection.GetExcludesRel().GetTargets()
+    expression = collection.GetMembershipExpressionAttr()
+    has_expression = bool(expression and expression.HasAuthoredValue() and str(expression.Get() or ""))
+    return include_root is False or bool(excludes) or has_expression
+
+
+def _record_linking(ctx: StageContext, prim) -> None:
+    api = UsdLux.LightAPI(prim)
+    path = str(prim.GetPath())
+    if linked(api.GetLightLinkCollectionAPI()):
+        ctx.approximate(
+            "light linking",
+            path,
+            "light linking (collection:lightLink) is not applied: the light illuminates every surface",
+            "collection:lightLink",
+        )
+    if linked(api.GetShadowLinkCollectionAPI()):
+        ctx.approximate(
+            "shadow linking",
+            path,
+            "shadow linking (collection:shadowLink) is not applied: every surface casts the light's shadows",
+            "collection:shadowLink",
+        )
+
+
 def load_light(ctx: StageContext, prim) -> Light | None:
     """The IR light of a UsdLux prim, or None for a light that is ignored (and recorded)."""
     kind = _check_unsupported(ctx, prim)
     if not kind:
         return None
+    _record_linking(ctx, prim)
     light = _load_shape(ctx, prim, kind)
+    if light.radiance.ndim == 2:  # time-sampled inputs: frame 0's radiance and every frame's
+        light.radiance_frames, light.radiance = light.radiance, light.radiance[0]
     shaping = load_shaping(ctx, prim, light.type)
     if shaping is not None:
         light.shaping = shaping
@@ -121,7 +179,7 @@ def load_light(ctx: StageContext, prim) -> Light | None:
 
 def _load_shape(ctx: StageContext, prim, kind: str) -> Light:
     path = str(prim.GetPath())
-    radiance = base_radiance(ctx, prim)
+    radiance = light_radiance(ctx, prim)
     if kind == "dome":
         return load_dome(ctx, prim, radiance)
     normalize = bool(ctx.value(prim, UsdLux.LightAPI(prim).GetNormalizeAttr(), "inputs:normalize"))
@@ -239,7 +297,15 @@ def cylinder_light_meshes(ctx: StageContext, prim) -> list[Mesh]:
     light = UsdLux.CylinderLight(prim)
     radius = _scalar(ctx, prim, light.GetRadiusAttr(), "inputs:radius", positive=True)
     length = _scalar(ctx, prim, light.GetLengthAttr(), "inputs:length", positive=True)
-    radiance = base_radiance(ctx, prim)
+    radiance = light_radiance(ctx, prim)
+    if radiance.ndim == 2:  # an IR mesh has one emission
+        ctx.approximate(
+            "animated input",
+            path,
+            "a time-sampled light, camera or material input keeps its first frame's value for every frame",
+            "inputs:intensity",
+        )
+        radiance = radiance[0]
     to_world = ctx.to_world(prim)
     sx, sy, sz = _area_scale(to_world[0])
     side_area = 2.0 * np.pi * radius * (sy + sz) / 2.0 * length * sx

@@ -20,13 +20,14 @@ from pxr import Usd, UsdGeom, UsdLux, UsdRender, UsdShade, UsdSkel
 
 from core.ir import Scene, SceneError, UnsupportedFeature, VplRequest
 
+from ..view_coverage import GRID, MIN_SHARE, surface_share
 from .camera import SHOT_HINT, load_camera, render_settings
 from .implicit_gprims import is_implicit, load_implicit
 from .lights import IGNORED as IGNORED_LIGHTS
 from .lights import LIGHT_FILTERS_IGNORED, cylinder_light_meshes, is_light, load_light
 from .lights import SUPPORTED as SUPPORTED_LIGHTS
 from .mesh import load_mesh
-from .point_instancer import instanced_output, load_point_instancer
+from .point_instancer import instanced_lights, instanced_output, load_point_instancer
 from .skinning import skinned_meshes
 from .stage import StageContext, open_stage, usd_diagnostics
 
@@ -57,6 +58,7 @@ def load_scene(
         ctx = StageContext.create(stage, path, strict=strict)
         declared = _declared(stage, path)
         meshes, lights, cameras = _traverse(ctx)
+        lights += instanced_lights(ctx)
         res, _ = _resolution(stage, path, resolution)
         cam = load_camera(ctx, cameras, camera, res)
         for m in meshes:
@@ -71,7 +73,7 @@ def load_scene(
         if not lights and not any(np.any(m.emission > 0) for m in meshes):
             raise SceneError(path, None, f"the stage has no light and no emissive mesh: {SHOT_HINT}")
     diagnostics.record(ctx)
-    return Scene(
+    scene = Scene(
         path,
         res,
         len(ctx.times),
@@ -86,6 +88,25 @@ def load_scene(
         prototypes=instanced_output(ctx)[0],
         instances=instanced_output(ctx)[1],
     )
+    _note_empty_view(scene)
+    return scene
+
+
+def _note_empty_view(scene: Scene) -> None:
+    """A note (not an approximation: --strict does not refuse it) when the camera sees almost
+    no surface: a batch would render black frames."""
+    share = surface_share(scene)
+    if share < MIN_SHARE:
+        scene.approximations.append(
+            {
+                "kind": "camera sees no geometry",
+                "prims": [scene.camera.path],
+                "count": 1,
+                "note": True,
+                "what": f"{share:.1%} of a {GRID[0]}x{GRID[1]} grid of primary rays hit a surface at the first "
+                "frame: check where the camera looks and the stage's metersPerUnit",
+            }
+        )
 
 
 def _traverse(ctx: StageContext):
@@ -105,7 +126,7 @@ def _traverse(ctx: StageContext):
                 cameras.append(prim)
             elif prim.IsA(UsdGeom.PointInstancer):
                 it.PruneChildren()  # prototypes render through their instances only
-                meshes += load_point_instancer(ctx, prim, _subtree_meshes)
+                meshes += load_point_instancer(ctx, prim, _subtree_meshes, load_lights=_subtree_lights)
             elif is_light(prim) or prim.IsA(UsdLux.LightFilter):
                 _light(ctx, prim, lights, meshes)
             else:
@@ -177,7 +198,7 @@ def _subtree_meshes(ctx: StageContext, root) -> list:
             it.PruneChildren()
         elif prim.IsA(UsdGeom.PointInstancer):
             it.PruneChildren()  # nested: copied (the outer instancer instances these copies)
-            out += load_point_instancer(ctx, prim, _subtree_meshes, instance=False)
+            out += load_point_instancer(ctx, prim, _subtree_meshes, instance=False, load_lights=_subtree_lights)
         elif not (is_light(prim) or prim.IsA(UsdGeom.Camera)):
             try:
                 out += _geometry(ctx, prim, {})
@@ -187,6 +208,20 @@ def _subtree_meshes(ctx: StageContext, root) -> list:
                     str(prim.GetPath()),
                     f"{e.args[0].split(': ', 1)[-1]}; left out",
                 )
+    return out
+
+
+def _subtree_lights(ctx: StageContext, root) -> list:
+    """The lights of a PointInstancer prototype (their instances become the scene's lights)."""
+    out: list = []
+    it = iter(Usd.PrimRange(root, Usd.TraverseInstanceProxies()))
+    for prim in it:
+        if any(prim.IsA(t) for t in _SKIP_SUBTREE) or not _rendered(ctx, prim) or prim.IsA(UsdGeom.PointInstancer):
+            it.PruneChildren()
+        elif is_light(prim) and not prim.IsA(UsdLux.CylinderLight):
+            light = load_light(ctx, prim) if str(prim.GetTypeName()) in SUPPORTED_LIGHTS else None
+            if light is not None and light.type != "dome":
+                out.append(light)
     return out
 
 

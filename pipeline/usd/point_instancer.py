@@ -25,11 +25,12 @@ from dataclasses import replace
 import numpy as np
 from pxr import Usd, UsdGeom
 
-from core.ir import Instances, Mesh, SceneError
+from core.ir import Instances, Light, Mesh, SceneError
 
 from .stage import StageContext
 
 _OUTPUT = "point instancer output"  # StageContext.cache key: (prototypes, instance tables)
+_LIGHTS = "point instancer lights"  # StageContext.cache key: the instanced lights' copies
 
 
 def instanced_output(ctx: StageContext) -> tuple[list[Mesh], list[Instances]]:
@@ -37,11 +38,17 @@ def instanced_output(ctx: StageContext) -> tuple[list[Mesh], list[Instances]]:
     return ctx.cache.setdefault(_OUTPUT, ([], []))
 
 
+def instanced_lights(ctx: StageContext) -> list[Light]:
+    """Every instance of the lights found under PointInstancer prototypes (one IR light each)."""
+    return ctx.cache.setdefault(_LIGHTS, [])
+
+
 def load_point_instancer(
     ctx: StageContext,
     prim,
     load_subtree: Callable[[StageContext, Usd.Prim], list[Mesh]],
     instance: bool = True,
+    load_lights: Callable[[StageContext, Usd.Prim], list[Light]] | None = None,
 ) -> list[Mesh]:
     """The instancer's copied meshes; with `instance`, its non-emissive prototype meshes go to
     instanced_output(ctx) instead of being copied."""
@@ -71,6 +78,8 @@ def load_point_instancer(
         if not len(chosen):
             continue
         root_inv = np.linalg.inv(ctx.to_world(proto))
+        if load_lights is not None:
+            _instance_lights(ctx, path, load_lights(ctx, proto), root_inv, instances[:, chosen], base, chosen)
         for mesh in load_subtree(ctx, proto):
             relative = root_inv @ mesh.to_world  # (F, 4, 4)
             local = np.einsum("fnbc,fcd->fnbd", instances[:, chosen], relative)
@@ -101,6 +110,24 @@ def load_point_instancer(
             "emissive world triangle is its own emitter record)",
         )
     return out
+
+
+def _instance_lights(ctx: StageContext, path: str, lights, root_inv, local, base, chosen) -> None:
+    """A copy of each prototype light per instance (`LIGHT#INDEX`), placed as meshes are."""
+    for light in lights:
+        world = np.einsum("fab,fnbc,fcd->fnad", base, local, root_inv @ light.to_world)
+        instanced_lights(ctx).extend(
+            replace(light, path=f"{light.path}#{i}", to_world=world[:, k]) for k, i in enumerate(chosen)
+        )
+    if lights:
+        _note(
+            ctx,
+            "point instancer (lights)",
+            path,
+            len(lights) * len(chosen),
+            "lights under PointInstancer prototypes: one light per instance (normalize uses the "
+            "prototype's own area, not the instance's scale)",
+        )
 
 
 def _copies(mesh: Mesh, local: np.ndarray, base: np.ndarray, chosen: np.ndarray) -> list[Mesh]:

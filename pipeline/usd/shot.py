@@ -1,9 +1,11 @@
 """`visreuse scenes shot`: put an asset (often unlit and without a camera) into a lit shot.
 
-A new stage references the asset (its defaultPrim, else its first root prim), keeps its upAxis
-and metersPerUnit (a reference does not convert them), frames its bounds (UsdGeom.BBoxCache)
-with a camera looking at it from the front and above, adds a light rig of the chosen kinds
-sized and placed from the bounds, and a UsdRender.Settings prim naming camera and resolution.
+A new stage takes the whole asset as its sublayer (every root prim, the asset's own sublayers,
+lights and ground), keeps its upAxis, metersPerUnit and time codes (layer metadata does not
+compose), frames its bounds (UsdGeom.BBoxCache) with a camera looking at it from the front and
+above, and names camera and resolution in a UsdRender.Settings prim. The asset's own lights are
+kept; a light rig of the chosen kinds, sized and placed from the bounds, is added when the asset
+has none, or replaces them (deactivated in the shot's layer) with `replace_lights`.
 The lights' intensities give an irradiance of about pi at the asset's centre (a white surface
 facing the light shows radiance about 1).
 """
@@ -12,6 +14,7 @@ from __future__ import annotations
 
 import math
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 from pxr import Gf, Usd, UsdGeom, UsdLux, UsdRender
@@ -22,9 +25,24 @@ LIGHT_KINDS = ("rect", "distant", "sphere", "disk")
 FOCAL_MM, VERTICAL_APERTURE_MM = 35.0, 20.25
 
 
+@dataclass
+class Shot:
+    """What `make_shot` wrote and kept, for the command to say."""
+
+    out: str
+    roots: list[str]  # the asset's root prims, all in the shot
+    asset_lights: list[str]  # the asset's own lights (kept, or deactivated by replace_lights)
+    rig: list[str]  # the lights the shot added
+    replaced: bool
+
+
 def make_shot(
-    asset: str | Path, out: str | Path, lights: tuple[str, ...] = ("rect",), resolution: tuple[int, int] = (640, 360)
-) -> str:
+    asset: str | Path,
+    out: str | Path,
+    lights: tuple[str, ...] = ("rect",),
+    resolution: tuple[int, int] = (640, 360),
+    replace_lights: bool = False,
+) -> Shot:
     asset, out = Path(asset), Path(out)
     unknown = [k for k in lights if k not in LIGHT_KINDS]
     if unknown or not lights:
@@ -32,31 +50,50 @@ def make_shot(
     source = Usd.Stage.Open(str(asset)) if asset.is_file() else None
     if source is None:
         raise SceneError(str(asset), None, "no such file or not a USD stage")
-    root = source.GetDefaultPrim() or next(iter(source.GetPseudoRoot().GetChildren()), None)
-    if root is None:
-        raise SceneError(str(asset), None, "the asset has no root prim to reference")
+    roots = [str(p.GetPath()) for p in source.GetPseudoRoot().GetChildren()]
+    if not roots:
+        raise SceneError(str(asset), None, "the asset has no root prim")
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Usd.Stage.CreateNew(str(out))
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.GetStageUpAxis(source))
-    UsdGeom.SetStageMetersPerUnit(stage, UsdGeom.GetStageMetersPerUnit(source))
+    stage.GetRootLayer().subLayerPaths.append(os.path.relpath(asset.resolve(), out.resolve().parent))
+    _copy_stage_metadata(source, stage)
+    centre, radius = _bounds(stage, stage.GetPseudoRoot(), asset)
+    own = [
+        str(p.GetPath())
+        for p in stage.Traverse()
+        if p.HasAPI(UsdLux.LightAPI) or p.IsA(UsdLux.BoundableLightBase) or p.IsA(UsdLux.NonboundableLightBase)
+    ]
     shot = UsdGeom.Xform.Define(stage, "/Shot")
-    stage.SetDefaultPrim(shot.GetPrim())
-    holder = stage.DefinePrim("/Shot/Asset")
-    relative = os.path.relpath(asset.resolve(), out.resolve().parent)
-    holder.GetReferences().AddReference(relative, root.GetPath())
-    centre, radius = _bounds(stage, holder, asset)
+    if not stage.HasDefaultPrim():
+        stage.SetDefaultPrim(shot.GetPrim())
     up = Gf.Vec3d(0, 0, 1) if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else Gf.Vec3d(0, 1, 0)
     front = Gf.Vec3d(0, -1, 0) if up[2] else Gf.Vec3d(0, 0, 1)
     aspect = resolution[0] / resolution[1]
     _camera(stage, centre, radius, up, front, aspect)
-    for kind in lights:
-        _light(stage, kind, centre, radius, up, front)
+    rig: list[str] = []
+    if replace_lights or not own:
+        for path in own:
+            stage.OverridePrim(path).SetActive(False)
+        rig = [_light(stage, kind, centre, radius, up, front) for kind in lights]
     settings = UsdRender.Settings.Define(stage, "/Render/Settings")
     settings.GetResolutionAttr().Set(Gf.Vec2i(*resolution))
     settings.GetCameraRel().SetTargets(["/Shot/Camera"])
     stage.SetMetadata("renderSettingsPrimPath", "/Render/Settings")
     stage.GetRootLayer().Save()
-    return str(out)
+    return Shot(str(out), roots, own, rig, bool(own) and replace_lights)
+
+
+def _copy_stage_metadata(source: Usd.Stage, stage: Usd.Stage) -> None:
+    """A sublayer's layer metadata does not compose: the shot states the asset's own."""
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.GetStageUpAxis(source))
+    UsdGeom.SetStageMetersPerUnit(stage, UsdGeom.GetStageMetersPerUnit(source))
+    if source.GetMetadata("upAxis") == "X":
+        stage.SetMetadata("upAxis", "X")
+    stage.SetFramesPerSecond(source.GetFramesPerSecond())
+    stage.SetTimeCodesPerSecond(source.GetTimeCodesPerSecond())
+    if source.HasAuthoredTimeCodeRange():
+        stage.SetStartTimeCode(source.GetStartTimeCode())
+        stage.SetEndTimeCode(source.GetEndTimeCode())
 
 
 def _bounds(stage, prim, asset) -> tuple[Gf.Vec3d, float]:
@@ -85,7 +122,7 @@ def _camera(stage, centre, radius, up, front, aspect) -> None:
     _look_at(cam.GetPrim(), centre + direction * distance, centre, up)
 
 
-def _light(stage, kind: str, centre, radius, up, front) -> None:
+def _light(stage, kind: str, centre, radius, up, front) -> str:
     side = Gf.Cross(up, front)
     place = {
         "rect": front + up + 0.5 * side,
@@ -112,3 +149,4 @@ def _light(stage, kind: str, centre, radius, up, front) -> None:
         light.GetRadiusAttr().Set(float(0.2 * radius))
         light.GetIntensityAttr().Set(distance**2 / (0.2 * radius) ** 2)
     _look_at(light.GetPrim(), centre + place.GetNormalized() * distance, centre, up)
+    return path

@@ -204,7 +204,7 @@ class EmitterCache:
 
     def __init__(self, scene: Scene, vpl_clamp: float):
         self.scene, self.vpl_clamp = scene, vpl_clamp
-        self.static = all(holds_still(l.to_world) for l in scene.lights) and all(
+        self.static = all(holds_still(l.to_world) and l.radiance_frames is None for l in scene.lights) and all(
             holds_still(m.to_world) for m in scene.meshes
         )
         self.records: np.ndarray | None = None

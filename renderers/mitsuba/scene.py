@@ -218,7 +218,7 @@ def light_dict(light: Light, frame: int, scene_radius: float = 1.0) -> dict:
             "type": "rectangle" if light.type == "rect" else "disk",
             "to_world": mi.ScalarTransform4f((m @ local).tolist()),
             "bsdf": black,
-            "emitter": {"type": "area", "radiance": rgb(light.radiance)},
+            "emitter": {"type": "area", "radiance": rgb(light.radiance_at(frame))},
         }
     if light.type == "sphere":
         scale = float(np.mean(np.linalg.norm(m[:3, :3], axis=0)))
@@ -230,26 +230,30 @@ def light_dict(light: Light, frame: int, scene_radius: float = 1.0) -> dict:
             return {
                 "type": "point",
                 "position": [float(x) for x in m[:3, 3]],
-                "intensity": rgb(np.asarray(light.radiance) * np.pi * r * r),
+                "intensity": rgb(np.asarray(light.radiance_at(frame)) * np.pi * r * r),
             }
         return {
             "type": "sphere",
             "center": [float(x) for x in m[:3, 3]],
             "radius": float(light.radius * scale),
             "bsdf": black,
-            "emitter": {"type": "area", "radiance": rgb(light.radiance)},
+            "emitter": {"type": "area", "radiance": rgb(light.radiance_at(frame))},
         }
     if light.type == "point":
-        return {"type": "point", "position": [float(x) for x in m[:3, 3]], "intensity": rgb(light.radiance)}
+        return {"type": "point", "position": [float(x) for x in m[:3, 3]], "intensity": rgb(light.radiance_at(frame))}
     if light.type == "distant":
         if light.angle_deg > 0:
             raise ValueError(f"{light.path}: a distant light with angle > 0 has no exact Mitsuba emitter")
         to_light = m[:3, :3] @ np.array([0.0, 0.0, 1.0])
         to_light /= np.linalg.norm(to_light)
-        return {"type": "directional", "direction": [float(-x) for x in to_light], "irradiance": rgb(light.radiance)}
+        return {
+            "type": "directional",
+            "direction": [float(-x) for x in to_light],
+            "irradiance": rgb(light.radiance_at(frame)),
+        }
     if light.type == "dome" and light.texture is None:
         # Mitsuba's `constant` emitter: the same radiance from every direction (exact).
-        return {"type": "constant", "radiance": rgb(light.radiance)}
+        return {"type": "constant", "radiance": rgb(light.radiance_at(frame))}
     if light.type == "dome":
         return envmap_dict(light, frame)
     raise ValueError(
@@ -277,7 +281,7 @@ def envmap_dict(light: Light, frame: int) -> dict:
     st, ct = np.sin(theta)[:, None], np.cos(theta)[:, None]
     d = np.stack([np.sin(phi)[None, :] * st, np.broadcast_to(ct, (h, w)), -np.cos(phi)[None, :] * st], -1)
     texel = latlong_texel(d.reshape(-1, 3), tex.shape[1], tex.shape[0])
-    pixels = (tex.reshape(-1, 3)[texel] * np.asarray(light.radiance, np.float64)).reshape(h, w, 3)
+    pixels = (tex.reshape(-1, 3)[texel] * np.asarray(light.radiance_at(frame), np.float64)).reshape(h, w, 3)
     m = light.to_world[frame].copy()
     m[:3, :3] = m[:3, :3] / np.linalg.norm(m[:3, :3], axis=0)  # the dome's axes, as emitters.py
     m[:3, 3] = 0.0

@@ -1,0 +1,133 @@
+"""What production stages carry and the loader honours exactly: time-sampled light inputs (a
+parameter sweep), lights under a PointInstancer, a CylinderLight as an emissive tube."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pxr import Gf, UsdGeom, UsdLux
+from render_helpers import require
+from usd_builders import minimal_stage, save
+
+from core import interchange
+from core.emitters import FIELDS, emitter_records
+from core.exr import read_exr
+from pipeline.job_scene import attach_interchange
+from pipeline.plan import make_plan
+from pipeline.scene_check import check_scene
+from pipeline.usd.loader import load_scene
+from renderers.base import Job
+
+RES = (16, 12)
+
+
+def swept_stage(tmp_path):
+    """The minimal stage's rect light with its intensity swept 1, 4, 9 over three frames."""
+    stage = minimal_stage(tmp_path / "sweep.usda", resolution=RES)
+    stage.SetStartTimeCode(0), stage.SetEndTimeCode(2)
+    intensity = UsdLux.RectLight(stage.GetPrimAtPath("/World/Light")).GetIntensityAttr()
+    for t, value in enumerate((1.0, 4.0, 9.0)):
+        intensity.Set(value, t)
+    return save(stage)
+
+
+def test_time_sampled_intensity_is_evaluated_per_frame_and_animates_the_scene(tmp_path):
+    path = swept_stage(tmp_path)
+    scene = check_scene(path)  # the round trip keeps the per-frame radiance
+    light = scene.lights[0]
+    np.testing.assert_allclose(light.radiance_frames[:, 0], [1.0, 4.0, 9.0])
+    lum = [emitter_records(scene, f)[0][FIELDS["radiance"]][0] for f in range(3)]
+    np.testing.assert_allclose(lum, [1.0, 4.0, 9.0])
+    assert "animated input" not in {a["kind"] for a in scene.approximations}
+    plan = make_plan(scene)
+    assert "temporal_delay" in plan.names("metrics") and "motion_vectors" in plan.names("passes")
+    interchange.write(scene, tmp_path / "ic")
+    back = interchange.read(tmp_path / "ic")
+    np.testing.assert_array_equal(back.lights[0].radiance_frames, light.radiance_frames)
+
+
+@pytest.mark.parametrize("backend", ["embree", "vulkan", "mitsuba"])
+def test_every_backend_renders_the_intensity_sweep_frame_by_frame(tmp_path, backend):
+    """The reference's frames scale as the intensity does: 1 : 4 : 9 (the same samples each
+    frame would give exactly that; independent ones within their noise)."""
+    job = attach_interchange(
+        Job(
+            scene=swept_stage(tmp_path),
+            backend=backend,
+            method="reference",
+            out=str(tmp_path / backend),
+            params={},
+            seed=0,
+            frames=3,
+            spp=16,
+        )
+    )
+    means = [read_exr(f).rgb.astype(np.float64).mean() for f in require(backend).render(job).frames]
+    np.testing.assert_allclose(np.array(means) / means[0], [1.0, 4.0, 9.0], rtol=0.1)
+
+
+def instanced_bulbs(tmp_path, count=10):
+    stage = minimal_stage(tmp_path / "bulbs.usda", resolution=RES)
+    stage.RemovePrim("/World/Light")
+    inst = UsdGeom.PointInstancer.Define(stage, "/World/Bulbs")
+    bulb = UsdLux.SphereLight.Define(stage, "/World/Bulbs/Protos/Bulb")
+    bulb.GetRadiusAttr().Set(0.05)
+    bulb.GetIntensityAttr().Set(20.0)
+    inst.GetPrototypesRel().AddTarget(bulb.GetPath())
+    inst.GetProtoIndicesAttr().Set([0] * count)
+    inst.GetPositionsAttr().Set([Gf.Vec3f(-0.9 + 0.2 * i, 0.5, 0) for i in range(count)])
+    return save(stage)
+
+
+def test_lights_under_a_point_instancer_are_one_light_per_instance(tmp_path):
+    scene = check_scene(instanced_bulbs(tmp_path))
+    bulbs = [l for l in scene.lights if l.type == "sphere"]
+    assert len(bulbs) == 10
+    xs = sorted(float(l.to_world[0][0, 3]) for l in bulbs)
+    np.testing.assert_allclose(xs, [-0.9 + 0.2 * i for i in range(10)], atol=1e-6)
+    assert all(l.to_world[0][1, 3] == pytest.approx(0.5) for l in bulbs)
+    assert "point instancer (lights)" in {a["kind"] for a in scene.approximations}
+
+
+def test_a_cylinder_light_is_an_emissive_tube_of_its_side_area(tmp_path):
+    stage = minimal_stage(tmp_path / "tube.usda", resolution=RES)
+    stage.RemovePrim("/World/Light")
+    tube = UsdLux.CylinderLight.Define(stage, "/World/Tube")
+    tube.GetRadiusAttr().Set(0.1)
+    tube.GetLengthAttr().Set(1.0)
+    tube.GetIntensityAttr().Set(3.0)
+    tube.GetNormalizeAttr().Set(True)
+    tube.AddTranslateOp().Set(Gf.Vec3d(0, 0.5, 0))
+    scene = load_scene(save(stage))
+    mesh = [m for m in scene.meshes if m.path == "/World/Tube"][0]
+    np.testing.assert_allclose(mesh.emission, [3.0 / (2 * np.pi * 0.1 * 1.0)] * 3)
+    records = emitter_records(scene, 0)
+    triangles = records[records[:, FIELDS["type"]] == 5]
+    # every triangle faces away from the tube's axis (local X): outward emission
+    centres = triangles[:, FIELDS["p"]] + (triangles[:, FIELDS["a"]] + triangles[:, FIELDS["b"]]) / 3
+    radial = centres - [0, 0.5, 0]
+    radial[:, 0] = 0
+    assert np.all((triangles[:, FIELDS["n"]] * radial).sum(axis=1) > 0)
+    # its side's area is the tessellated cylinder's (inscribed polygon: within 1% at 32 segments)
+    assert triangles[:, FIELDS["measure"]].sum() == pytest.approx(2 * np.pi * 0.1, rel=0.01)
+
+
+@pytest.mark.parametrize("how", ["looks away", "centimetre asset"])
+def test_a_camera_that_sees_no_geometry_is_said_by_scenes_check(tmp_path, how, capsys):
+    from command_line import run_command
+
+    stage = minimal_stage(tmp_path / "s.usda", resolution=RES)
+    cam = UsdGeom.Xformable(stage.GetPrimAtPath("/World/Cam"))
+    if how == "looks away":
+        cam.AddRotateYOp().Set(180.0)
+    else:  # the 2 m floor authored as if in centimetres: 2 cm at 5 m
+        UsdGeom.Xformable(stage.GetPrimAtPath("/World/Floor")).AddScaleOp().Set(Gf.Vec3f(0.01, 0.01, 0.01))
+    path = save(stage)
+    assert run_command("scenes", "check", path) == 0
+    assert "camera sees no geometry" in capsys.readouterr().out
+    assert run_command("scenes", "check", path, "--strict") == 0  # a note, not an approximation
+
+
+def test_a_camera_that_sees_the_floor_gets_no_note(tmp_path):
+    scene = load_scene(save(minimal_stage(tmp_path / "s.usda", resolution=RES)))
+    assert "camera sees no geometry" not in {a["kind"] for a in scene.approximations}
