@@ -15,6 +15,7 @@ from .emission_texture import cached_footprint_means
 from .emitter_shaping import shaped_flux_fraction, shaping_fields
 from .environment import dome_offsets, dome_power_weight
 from .ir import Scene
+from .light_links import light_groups
 from .rec709 import luminance
 
 EMITTER_FLOATS = 32
@@ -46,6 +47,9 @@ FIELDS: dict[str, int | slice] = {
     "uv": slice(20, 26),
     "texture": 30,
     "textured": 31,
+    # UsdLux lights (not triangles, not VPLs): the light's link group (core/light_links.py), 0
+    # when it illuminates every surface. Triangles keep slot 30 for their texture.
+    "link_group": 30,
 }
 
 
@@ -96,8 +100,14 @@ def _record(
     return r
 
 
-def _light_record(light, index: int, frame: int, offsets: dict, scene_radius: float) -> np.ndarray:
-    """The record of UsdLux light number `index` at `frame`."""
+def _light_record(light, index: int, frame: int, offsets: dict, scene_radius: float, group: int = 0) -> np.ndarray:
+    """The record of UsdLux light number `index` at `frame`, in link group `group`."""
+    row = _unlinked_light_record(light, index, frame, offsets, scene_radius)
+    row[FIELDS["link_group"]] = group
+    return row
+
+
+def _unlinked_light_record(light, index: int, frame: int, offsets: dict, scene_radius: float) -> np.ndarray:
     m = light.to_world[frame]
     L = np.asarray(light.radiance_at(frame), dtype=np.float64)
     shaping = None if light.shaping is None else shaping_fields(light.shaping, m)
@@ -233,7 +243,8 @@ def emitter_records(scene: Scene, frame: int) -> np.ndarray:
     # Domes first: a camera ray that misses looks up the domes alone, and a shader finds them
     # without walking every record (docs/interchange.md).
     order = sorted(enumerate(scene.lights), key=lambda il: il[1].type != "dome")
-    rows = [_light_record(light, index, frame, offsets, scene_radius)[None] for index, light in order]
+    groups = light_groups(scene)
+    rows = [_light_record(light, index, frame, offsets, scene_radius, groups[index])[None] for index, light in order]
     rows += [b for k in range(len(scene.meshes)) if (b := _mesh_emitter_block(scene, k, frame)) is not None]
     if not rows:
         return np.zeros((0, EMITTER_FLOATS), dtype=np.float32)

@@ -17,6 +17,8 @@ def features(scene: Scene) -> set[str]:
         found.add("varying_albedo")  # per-corner colours or a texture (docs/interchange.md)
     if scene.vpl is not None:
         found.add("vpl")
+    if any(light.light_link is not None for light in scene.lights):
+        found.add("light_linking")  # UsdLux collection:lightLink (core/light_links.py)
     if scene.animated:
         found.add("animation")
     if scene.camera_animated:

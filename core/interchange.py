@@ -17,6 +17,7 @@ import numpy as np
 from .emitters import EMITTER_FLOATS, emitter_records
 from .environment import TEXEL_FLOATS, environment_table
 from .ir import WRAP_MODES, Camera, Instances, Light, Mesh, Scene, Shaping, Texture, VplRequest
+from .light_links import light_groups, mesh_mask
 
 FORMAT = "visreuse-scene"
 VERSION = 3  # 2: per-mesh corner albedo, uvs and albedo texture; top-level textures; shaped lights and domes
@@ -137,6 +138,7 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
             "near": cam.near,
             "far": cam.far,
             "to_world": buf.add("camera.to_world", cam.to_world, "float64"),
+            **({} if cam.lens is None else {"lens": buf.add("camera.lens", cam.lens, "float64")}),
         },
         "meshes": [],
         "lights": [],
@@ -144,11 +146,13 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
         "declared": scene.declared,
         "approximations": scene.approximations,
     }
+    groups = light_groups(scene)
     for prefix, key, meshes in (("mesh", "meshes", scene.meshes), ("prototype", "prototypes", scene.prototypes)):
         if key == "prototypes" and not scene.instances:
             break  # optional (version 3): absent without instances
         header[key] = []
         for i, m in enumerate(meshes):
+            links = {"light_links": mesh_mask(scene, m, groups)} if any(groups) else {}
             header[key].append(
                 {
                     "path": m.path,
@@ -158,6 +162,7 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
                     "albedo": [float(x) for x in m.albedo],
                     "emission": [float(x) for x in m.emission],
                     "left_handed": bool(m.left_handed),
+                    **links,
                     **_albedo_fields(buf, i, m, len(scene.textures), prefix),
                 }
             )
@@ -188,6 +193,8 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
             entry["texture"] = buf.add(f"light{i}.texture", l.texture, "float32")
         if l.radiance_frames is not None:
             entry["radiance_frames"] = buf.add(f"light{i}.radiance_frames", l.radiance_frames, "float64")
+        if l.light_link is not None:
+            entry["light_link"] = list(l.light_link)
         header["lights"].append(entry)
     records = np.stack([emitter_records(scene, f) for f in range(scene.frames)])
     header["emitters"] = {
@@ -264,7 +271,8 @@ def read(folder: str | Path) -> Scene:
     header = read_header(folder)
     blob = (folder / "scene.bin").read_bytes()
     c = header["camera"]
-    camera = Camera(c["path"], _array(header, blob, c["to_world"]), c["tan_half_fov_y"], c["near"], c["far"])
+    lens = _array(header, blob, c["lens"]) if "lens" in c else None
+    camera = Camera(c["path"], _array(header, blob, c["to_world"]), c["tan_half_fov_y"], c["near"], c["far"], lens)
     optional = lambda name: None if name is None else _array(header, blob, name)  # noqa: E731
     mesh = lambda m: Mesh(  # noqa: E731
         m["path"],
@@ -337,6 +345,7 @@ def _light(header: dict, blob: bytes, l: dict) -> Light:
         shaping,
         texture,
         _array(header, blob, l["radiance_frames"]) if "radiance_frames" in l else None,
+        l.get("light_link"),
     )
 
 

@@ -24,9 +24,19 @@ LIGHT_TYPES = ("rect", "disk", "sphere", "distant", "point", "dome")
 class Camera:
     path: str
     to_world: np.ndarray  # (F, 4, 4) camera -> world per frame
-    tan_half_fov_y: float  # from verticalAperture / (2 * focalLength)
+    tan_half_fov_y: float  # from verticalAperture / (2 * focalLength), at frame 0
     near: float
     far: float
+    # Per frame (F, 3): tan_half_fov_y and the projection's shift (shift_x, shift_y) in units of
+    # the half image (aperture offsets: 2 offset / aperture, after the conform), for a zoom or an
+    # offset camera. None: (tan_half_fov_y, 0, 0) at every frame.
+    lens: np.ndarray | None = None
+
+    def lens_at(self, frame: int) -> tuple[float, float, float]:
+        if self.lens is None:
+            return self.tan_half_fov_y, 0.0, 0.0
+        t, sx, sy = (float(v) for v in self.lens[frame])
+        return t, sx, sy
 
 
 WRAP_MODES = ("repeat", "clamp", "mirror", "black")  # UsdUVTexture wrapS/wrapT (useMetadata -> repeat)
@@ -142,6 +152,9 @@ class Light:
     # A light whose inputs are time-sampled (a parameter sweep, a flicker): its radiance at every
     # frame (F, 3), replacing `radiance` (frame 0's) at frame f. None: constant.
     radiance_frames: np.ndarray | None = None
+    # UsdLux light linking (collection:lightLink): the prim paths of the meshes this light
+    # illuminates (core/light_links.py); None: every surface.
+    light_link: list[str] | None = None
 
     def radiance_at(self, frame: int) -> np.ndarray:
         return self.radiance if self.radiance_frames is None else self.radiance_frames[frame]

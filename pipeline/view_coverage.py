@@ -22,9 +22,9 @@ def grid_rays(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     gx = (np.arange(GRID[0]) + 0.5) / GRID[0] * w - 0.5
     gy = (np.arange(GRID[1]) + 0.5) / GRID[1] * h - 0.5
     px, py = np.meshgrid(gx, gy)
-    t = scene.camera.tan_half_fov_y
-    x = (2.0 * (px.ravel() + 0.5) / w - 1.0) * t * scene.aspect
-    y = (1.0 - 2.0 * (py.ravel() + 0.5) / h) * t
+    t, sx, sy = scene.camera.lens_at(0)
+    x = (2.0 * (px.ravel() + 0.5) / w - 1.0 + sx) * t * scene.aspect
+    y = (1.0 - 2.0 * (py.ravel() + 0.5) / h + sy) * t
     m = scene.camera.to_world[0]
     d = np.stack([x, y, -np.ones_like(x)], 1) @ m[:3, :3].T
     return m[:3, 3].copy(), d / np.linalg.norm(d, axis=1, keepdims=True)
@@ -57,7 +57,7 @@ def _triangle_hits(o, d, tri: np.ndarray, near: float, far: float, enough: int) 
             q = np.cross(s, e1)  # (T, 3)
             v = np.einsum("rk,tk->rt", d, q) * inv
             t = np.einsum("tk,tk->t", e2, q)[None] * inv
-        ok = (np.abs(det) > 1e-20) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= near) & (t <= far)
+            ok = (np.abs(det) > 1e-20) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= near) & (t <= far)
         hit |= ok.any(axis=1)
     return hit
 

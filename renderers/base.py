@@ -61,6 +61,7 @@ SCENE_FEATURES = frozenset(
         "varying_albedo",
         "emissive_mesh",
         "vpl",
+        "light_linking",
         "animation",
         "camera_motion",
     }

@@ -79,24 +79,17 @@ def animated_light_size(stage):
     return "/World/Light", "animated input"
 
 
-def light_linked(stage):
-    link = UsdLux.LightAPI(_rect(stage)).GetLightLinkCollectionAPI()
-    link.GetIncludeRootAttr().Set(False)
-    link.GetIncludesRel().AddTarget("/World/Floor")
-    return "/World/Light", "light linking"
-
-
 def shadow_linked(stage):
     UsdLux.LightAPI(_rect(stage)).GetShadowLinkCollectionAPI().GetExcludesRel().AddTarget("/World/Floor")
     return "/World/Light", "shadow linking"
 
 
-def animated_focal_length(stage):
+def animated_material_input(stage):
+    shader = bind_preview_surface(stage, "/World/Floor", diffuse=(0.5, 0.5, 0.5))
+    shader.GetInput("diffuseColor").Set(Gf.Vec3f(0.5, 0.5, 0.5), 0)
+    shader.GetInput("diffuseColor").Set(Gf.Vec3f(0.2, 0.2, 0.2), 1)
     stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
-    attr = UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam")).GetFocalLengthAttr()
-    attr.Set(20.0, 0)
-    attr.Set(35.0, 1)
-    return "/World/Cam", "animated input"
+    return "/World/Looks/M/Surface", "animated input"
 
 
 def textured_rect_light(stage):
@@ -139,11 +132,6 @@ def depth_of_field(stage):
 def shutter_interval(stage):
     UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam")).GetShutterCloseAttr().Set(0.5)
     return "/World/Cam", "motion blur"
-
-
-def aperture_offset(stage):
-    UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam")).GetHorizontalApertureOffsetAttr().Set(3.0)
-    return "/World/Cam", "aperture offset"
 
 
 def stereo_camera(stage):
@@ -270,8 +258,7 @@ APPROXIMATED = [
     light_filter_rel,
     dome_missing_texture,
     animated_light_size,
-    animated_focal_length,
-    light_linked,
+    animated_material_input,
     shadow_linked,
     textured_rect_light,
     rect_light_texture_missing,
@@ -280,7 +267,6 @@ APPROXIMATED = [
     x_up_stage,
     depth_of_field,
     shutter_interval,
-    aperture_offset,
     stereo_camera,
     non_planar_quad,
     sphere_gprim,

@@ -131,3 +131,85 @@ def test_a_camera_that_sees_no_geometry_is_said_by_scenes_check(tmp_path, how, c
 def test_a_camera_that_sees_the_floor_gets_no_note(tmp_path):
     scene = load_scene(save(minimal_stage(tmp_path / "s.usda", resolution=RES)))
     assert "camera sees no geometry" not in {a["kind"] for a in scene.approximations}
+
+
+def lit_floor_stage(tmp_path, name="cam.usda"):
+    """The 2 x 2 floor from 2.2 m above, under a radius-0 sphere light (no noise)."""
+    stage = minimal_stage(tmp_path / name, resolution=RES)
+    stage.RemovePrim("/World/Light")
+    cam = UsdGeom.Xformable(stage.GetPrimAtPath("/World/Cam"))
+    cam.ClearXformOpOrder()
+    cam.AddTranslateOp().Set(Gf.Vec3d(0, 2.2, 0))
+    cam.AddRotateXOp().Set(-90.0)
+    bulb = UsdLux.SphereLight.Define(stage, "/World/Bulb")
+    bulb.CreateRadiusAttr(0.0)
+    bulb.CreateIntensityAttr(2.0)
+    bulb.AddTranslateOp().Set(Gf.Vec3d(0.2, 1.0, -0.1))
+    return stage
+
+
+def point_lit_floor(scene, frame: int) -> np.ndarray:
+    """albedo / pi * I cos / d^2 at each pixel's floor point, through pipeline/camera_rays.py."""
+    from pipeline.camera_rays import primary_ray
+
+    want = np.zeros((RES[1], RES[0], 3))
+    light = np.array([0.2, 1.0, -0.1])
+    for py in range(RES[1]):
+        for px in range(RES[0]):
+            o, d = primary_ray(scene, frame, px, py)
+            x = o + (-o[1] / d[1]) * d
+            if d[1] >= 0 or abs(x[0]) > 1 or abs(x[2]) > 1:
+                continue
+            w = light - x
+            dist = np.linalg.norm(w)
+            want[py, px] = 0.18 / np.pi * 2.0 * (w[1] / dist) / dist**2
+    return want
+
+
+def test_aperture_offsets_and_a_zoom_are_the_cameras_lens_per_frame(tmp_path):
+    stage = lit_floor_stage(tmp_path)
+    stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
+    cam = UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam"))
+    cam.GetFocalLengthAttr().Set(20.0, 0)
+    cam.GetFocalLengthAttr().Set(35.0, 1)
+    aperture = cam.GetHorizontalApertureAttr().Get()
+    cam.GetHorizontalApertureOffsetAttr().Set(0.77 * aperture)  # the issue's 77% shift
+    cam.GetVerticalApertureOffsetAttr().Set(-2.0)
+    scene = check_scene(save(stage))
+    vertical = cam.GetVerticalApertureAttr().Get()
+    np.testing.assert_allclose(scene.camera.lens[:, 0], [vertical / 2 / 20.0, vertical / 2 / 35.0])
+    np.testing.assert_allclose(scene.camera.lens[:, 1], 2 * 0.77, rtol=1e-6)
+    np.testing.assert_allclose(scene.camera.lens[:, 2], 2 * -2.0 / vertical, rtol=1e-6)
+    assert not {"animated input", "aperture offset"} & {a["kind"] for a in scene.approximations}
+
+
+@pytest.mark.parametrize("backend", ["embree", "vulkan", "mitsuba"])
+def test_every_backend_renders_an_offset_zooming_camera_as_the_ray_definition_says(tmp_path, backend):
+    """A shifted lens (a quarter of the aperture sideways) that zooms between two frames: each frame of
+    the noise-free reference equals the closed form along pipeline/camera_rays.py's rays."""
+    stage = lit_floor_stage(tmp_path)
+    stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
+    cam = UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam"))
+    cam.GetFocalLengthAttr().Set(14.0, 0)
+    cam.GetFocalLengthAttr().Set(20.0, 1)
+    cam.GetHorizontalApertureOffsetAttr().Set(0.25 * cam.GetHorizontalApertureAttr().Get())
+    cam.GetVerticalApertureOffsetAttr().Set(1.5)
+    path = save(stage)
+    scene = load_scene(path)
+    job = attach_interchange(
+        Job(
+            scene=path,
+            backend=backend,
+            method="reference",
+            out=str(tmp_path / backend),
+            params={},
+            seed=0,
+            frames=2,
+            spp=4,
+        )
+    )
+    frames = [read_exr(f).rgb.astype(np.float64) for f in require(backend).render(job).frames]
+    for f, got in enumerate(frames):
+        want = point_lit_floor(scene, f)
+        assert 0.2 < (want[..., 0] > 0).mean() < 0.95  # the shift shows the floor's edge
+        np.testing.assert_allclose(got, want, rtol=2e-3, atol=1e-6)

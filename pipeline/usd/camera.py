@@ -55,24 +55,41 @@ def load_camera(ctx: StageContext, cameras: list, wanted: str | None, resolution
     projection = ctx.value(prim, cam.GetProjectionAttr())
     if projection != UsdGeom.Tokens.perspective:
         raise SceneError(path, "projection", f"{projection!r}: only perspective is supported")
-    focal = float(ctx.value(prim, cam.GetFocalLengthAttr()))
-    vaperture = float(ctx.value(prim, cam.GetVerticalApertureAttr()))
-    haperture = float(ctx.value(prim, cam.GetHorizontalApertureAttr()))
-    if not (np.isfinite(focal) and focal > 0):
-        raise SceneError(path, "focalLength", f"{focal} must be > 0")
-    for name, value in (("verticalAperture", vaperture), ("horizontalAperture", haperture)):
-        if not (np.isfinite(value) and value > 0):
-            raise SceneError(path, name, f"{value} must be > 0")
     near, far = (float(x) * ctx.meters_per_unit for x in ctx.value(prim, cam.GetClippingRangeAttr()))
     if not (np.isfinite(near) and np.isfinite(far) and 0 < near < far):
         raise SceneError(path, "clippingRange", f"({near}, {far}) m must satisfy 0 < near < far")
     _record_unhonoured(ctx, prim, cam)
+    lens = np.array([_lens(ctx, prim, cam, t, resolution) for t in ctx.times])
+    constant = np.array_equal(lens, np.broadcast_to(lens[:1], lens.shape)) and not lens[0, 1:].any()
+    return Camera(path, ctx.to_world(prim), float(lens[0, 0]), near, far, None if constant else lens)
+
+
+def _lens(
+    ctx: StageContext, prim, cam: UsdGeom.Camera, time, resolution: tuple[int, int]
+) -> tuple[float, float, float]:
+    """(tan_half_fov_y, shift_x, shift_y) at `time`: focal length, apertures and aperture offsets
+    as authored there (a zoom, a shifted lens), the aperture conformed to the image. The offsets
+    move the film window: shift = 2 offset / conformed aperture, in units of the half image."""
+    path = str(prim.GetPath())
+
+    def number(attr, name: str, positive: bool) -> float:
+        value = float(attr.Get(time) or 0.0)
+        if not np.isfinite(value) or (positive and value <= 0):
+            raise SceneError(path, name, f"{value} must be {'> 0' if positive else 'finite'}")
+        return value
+
+    focal = number(cam.GetFocalLengthAttr(), "focalLength", True)
+    vaperture = number(cam.GetVerticalApertureAttr(), "verticalAperture", True)
+    haperture = number(cam.GetHorizontalApertureAttr(), "horizontalAperture", True)
+    h_offset = number(cam.GetHorizontalApertureOffsetAttr(), "horizontalApertureOffset", False)
+    v_offset = number(cam.GetVerticalApertureOffsetAttr(), "verticalApertureOffset", False)
     vertical = conformed_vertical_aperture(ctx, haperture, vaperture, resolution)
-    return Camera(path, ctx.to_world(prim), (vertical / 2.0) / focal, near, far)
+    horizontal = vertical * resolution[0] / resolution[1]
+    return (vertical / 2.0) / focal, 2.0 * h_offset / horizontal, 2.0 * v_offset / vertical
 
 
 def _record_unhonoured(ctx: StageContext, prim, cam: UsdGeom.Camera) -> None:
-    """What a pinhole camera with an instantaneous shutter and a centred projection leaves out,
+    """What a pinhole camera with an instantaneous shutter leaves out,
     recorded by prim and attribute (Hydra delegates without these features render the same)."""
     path = str(prim.GetPath())
 
@@ -87,10 +104,6 @@ def _record_unhonoured(ctx: StageContext, prim, cam: UsdGeom.Camera) -> None:
         ctx.value(prim, closed) or 0
     ):
         ctx.approximate("motion blur", path, "the shutter interval is ignored: no motion blur", "shutter:close")
-    for name in ("horizontalApertureOffset", "verticalApertureOffset"):
-        attr = prim.GetAttribute(name)
-        if attr and authored(attr) and float(ctx.value(prim, attr)) != 0.0:
-            ctx.approximate("aperture offset", path, "aperture offsets are ignored: the projection stays centred", name)
     stereo = cam.GetStereoRoleAttr()
     if authored(stereo) and str(ctx.value(prim, stereo)) != "mono":
         ctx.approximate("stereo role", path, "stereoRole is ignored: the camera renders as mono", "stereoRole")

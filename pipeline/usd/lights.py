@@ -11,9 +11,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from pxr import Usd, UsdLux
+from pxr import Sdf, Usd, UsdLux
 
 from core.ir import Light, Mesh, SceneError, Shaping
+from core.light_links import MAX_GROUPS, mesh_key
 
 from ..blackbody import blackbody_rgb
 from .dome import load_dome
@@ -143,16 +144,16 @@ def linked(collection) -> bool:
     return include_root is False or bool(excludes) or has_expression
 
 
+LINK_QUERIES = "light link queries"  # StageContext.cache key: light prim path -> membership query
+
+
 def _record_linking(ctx: StageContext, prim) -> None:
+    """A restricted lightLink is kept as its membership query (the loader decides each mesh's
+    membership once every mesh is known, link_meshes); a restricted shadowLink is recorded."""
     api = UsdLux.LightAPI(prim)
     path = str(prim.GetPath())
     if linked(api.GetLightLinkCollectionAPI()):
-        ctx.approximate(
-            "light linking",
-            path,
-            "light linking (collection:lightLink) is not applied: the light illuminates every surface",
-            "collection:lightLink",
-        )
+        ctx.cache.setdefault(LINK_QUERIES, {})[path] = api.GetLightLinkCollectionAPI().ComputeMembershipQuery()
     if linked(api.GetShadowLinkCollectionAPI()):
         ctx.approximate(
             "shadow linking",
@@ -283,6 +284,36 @@ def _texture_mean(ctx: StageContext, prim) -> np.ndarray:
     if getattr(pixels, "integer", False):  # 8/16-bit images are sRGB-encoded (sourceColorSpace auto)
         rgb = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
     return np.clip(rgb.reshape(-1, 3).mean(axis=0), 0.0, None).astype(np.float64)
+
+
+def link_meshes(ctx: StageContext, lights: list[Light], meshes: list[Mesh], vpl: bool) -> None:
+    """Each light with a restricted lightLink gets the prim paths of the meshes it illuminates
+    (Light.light_link; core/light_links.py says how backends use it). Beyond MAX_GROUPS such
+    lights, the rest illuminate every surface (recorded)."""
+    queries = ctx.cache.get(LINK_QUERIES, {})
+    keys = list(dict.fromkeys(mesh_key(m.path) for m in meshes))
+    groups = 0
+    for light in lights:
+        query = queries.get(mesh_key(light.path))
+        if query is None:
+            continue
+        if groups == MAX_GROUPS:
+            ctx.approximate(
+                f"light linking beyond {MAX_GROUPS} lights",
+                light.path,
+                f"only {MAX_GROUPS} lights can be linked: the others illuminate every surface",
+                "collection:lightLink",
+            )
+            continue
+        groups += 1
+        light.light_link = [k for k in keys if query.IsPathIncluded(Sdf.Path(k))]
+    if groups and vpl:
+        ctx.approximate(
+            "light linking and instant radiosity",
+            ctx.path,
+            "VPLs deposited by a linked light illuminate every surface (linking applies to direct light)",
+            "collection:lightLink",
+        )
 
 
 CYLINDER_SEGMENTS = 32

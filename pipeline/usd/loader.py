@@ -24,7 +24,7 @@ from ..view_coverage import GRID, MIN_SHARE, surface_share
 from .camera import SHOT_HINT, load_camera, render_settings
 from .implicit_gprims import is_implicit, load_implicit
 from .lights import IGNORED as IGNORED_LIGHTS
-from .lights import LIGHT_FILTERS_IGNORED, cylinder_light_meshes, is_light, load_light
+from .lights import LIGHT_FILTERS_IGNORED, cylinder_light_meshes, is_light, link_meshes, load_light
 from .lights import SUPPORTED as SUPPORTED_LIGHTS
 from .mesh import load_mesh
 from .point_instancer import instanced_lights, instanced_output, load_point_instancer
@@ -59,6 +59,7 @@ def load_scene(
         declared = _declared(stage, path)
         meshes, lights, cameras = _traverse(ctx)
         lights += instanced_lights(ctx)
+        link_meshes(ctx, lights, meshes + instanced_output(ctx)[0], declared.get("vpl") not in (None, False))
         res, _ = _resolution(stage, path, resolution)
         cam = load_camera(ctx, cameras, camera, res)
         for m in meshes:

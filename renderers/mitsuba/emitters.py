@@ -102,6 +102,15 @@ def scene_textures(scene) -> list:
     return [(t.pixels, t.wrap_s, t.wrap_t) for t in scene.textures]
 
 
+def scene_link_masks(scene) -> np.ndarray:
+    """Each of the scene's meshes' light-link mask (core/light_links.py), as EmitterTable takes
+    them: Surface.mesh indexes them."""
+    from core.light_links import light_groups, mesh_mask
+
+    groups = light_groups(scene)
+    return np.array([mesh_mask(scene, m, groups) for m in scene.meshes], dtype=np.uint32)
+
+
 class Contribution:
     """f (RGB), p_hat, unit direction to the light and distance (inf for distant lights)."""
 
@@ -120,10 +129,12 @@ class EmitterTable:
         texels: np.ndarray | None = None,
         alias_arrays=None,
         textures: list | None = None,
+        link_masks: np.ndarray | None = None,
     ):
         """alias_arrays: alias_table() of these records' powers, when the caller has it;
         textures: (pixels, wrap_s, wrap_t) of the scene's textures (scene_textures), which
-        textured emitter triangles look their radiance up in."""
+        textured emitter triangles look their radiance up in; link_masks: the meshes' light-link
+        masks (scene_link_masks), which records of linked lights need."""
         records = np.asarray(records, dtype=np.float32).reshape(-1, FLOATS)
         self.emission_textures = None
         if np.any((records[:, 0] == TRIANGLE) & (records[:, 31] != 0)):
@@ -132,6 +143,11 @@ class EmitterTable:
             self.emission_textures = AlbedoTables.build([], textures)
         self.records = records
         self.count = len(records)
+        lights = (records[:, 0] != TRIANGLE) & (records[:, 0] != VPL)
+        groups = np.where(lights, records[:, 30], 0).astype(np.int32)
+        self.linked = bool(np.any(groups > 0))
+        if self.linked and link_masks is None:
+            raise ValueError("records of linked lights need the meshes' link masks (EmitterTable link_masks=)")
         self.vpl_clamp = float(np.float32(vpl_clamp))
         if alias_arrays is None:
             alias_arrays = alias_table(records[:, 18]) if self.count else (np.zeros(0), np.zeros(0), 0.0)
@@ -159,6 +175,9 @@ class EmitterTable:
         self.tint, self.shaped = vec(26), mi.Bool(records[:, 29] != 0)
         self.uv = [col(20 + k) for k in range(6)]  # a textured triangle's corner uvs
         self.tex_index, self.textured = mi.Int32(records[:, 30].astype(np.int32)), mi.Bool(records[:, 31] != 0)
+        self.link_group = mi.Int32(np.concatenate([groups, np.zeros(1, np.int32)]))
+        masks = np.zeros(0, np.uint32) if link_masks is None else np.asarray(link_masks, np.uint32)
+        self.link_masks = mi.UInt32(np.concatenate([masks, np.zeros(1, np.uint32)]))
         tex = np.zeros((1, 8), np.float32) if texels is None or len(texels) == 0 else np.asarray(texels, np.float32)
         tex = np.concatenate([tex, np.zeros((1, 8), np.float32)])  # padding (see above)
         self.tex_rgb = mi.Vector3f(mi.Float(tex[:, 0]), mi.Float(tex[:, 1]), mi.Float(tex[:, 2]))
@@ -173,6 +192,13 @@ class EmitterTable:
         self._count_f = dr.opaque(mi.Float, float(self.count))
         self._count_m1 = dr.opaque(mi.Int32, self.count - 1)
         self._total = dr.opaque(mi.Float, float(self.total_power) if self.usable else 1.0)
+
+    def lights_surface(self, surface, e, active):
+        """Light linking: a linked light (group g) lights the meshes whose mask has bit g - 1."""
+        group = self._g(self.link_group, e, active)
+        mask = dr.gather(mi.UInt32, self.link_masks, mi.UInt32(dr.maximum(surface.mesh, 0)), active)
+        bit = (mask >> mi.UInt32(dr.maximum(group - 1, 0))) & 1
+        return (group == 0) | ((bit != 0) & (surface.mesh >= 0))
 
     # --- gathers -----------------------------------------------------------------------------
     def _g(self, arr, e, active):
@@ -348,6 +374,8 @@ class EmitterTable:
             is_distant = is_distant | is_dome
         p_hat = luminance(f)
         ok &= (p_hat > 0) & dr.isfinite(p_hat)
+        if self.linked:
+            ok &= self.lights_surface(surface, e, active)
         f = select3(ok, f, V3(0, 0, 0))
         p_hat = dr.select(ok, p_hat, 0.0)
         to_light = select3(is_distant, q, dirv)

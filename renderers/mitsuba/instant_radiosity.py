@@ -16,7 +16,18 @@ import numpy as np
 from core.ir import Scene
 
 from .albedo import shading_albedo
-from .emitters import DISK, POINT, RECT, SPHERE, TRIANGLE, VPL, EmitterTable, scene_textures, shaping_factor
+from .emitters import (
+    DISK,
+    POINT,
+    RECT,
+    SPHERE,
+    TRIANGLE,
+    VPL,
+    EmitterTable,
+    scene_link_masks,
+    scene_textures,
+    shaping_factor,
+)
 from .env import load
 from .passes import padded
 from .rng import Rng
@@ -52,7 +63,11 @@ def frame_records(
     if scene.vpl is None or not scene.meshes:
         return records, 0
     paths = int(scene.vpl.count)
-    E = table if table is not None else EmitterTable(records, textures=scene_textures(scene))
+    E = (
+        table
+        if table is not None
+        else EmitterTable(records, textures=scene_textures(scene), link_masks=scene_link_masks(scene))
+    )
     if not E.usable:
         return records, 0
     mscene, shapes = geometry
@@ -146,7 +161,7 @@ def vpl_sum(scene: Scene, sf: int, geometry, max_lanes: int = 1 << 20):
     out = np.zeros((N, 3))
     if count == 0:
         return out.reshape(H, W, 3), 0, path_rays, 0
-    E = EmitterTable(records, scene.vpl.clamp, textures=scene_textures(scene))
+    E = EmitterTable(records, scene.vpl.clamp, textures=scene_textures(scene), link_masks=scene_link_masks(scene))
     fr = Frame(scene, sf, geometry)
     S = gbuffer(scene, fr)
     tracer = Tracer()

@@ -14,7 +14,7 @@ import numpy as np
 from core.emitters import emitter_records
 from core.ir import Scene
 
-from .emitters import EmitterTable, scene_textures
+from .emitters import EmitterTable, scene_link_masks, scene_textures
 from .env import load
 from .rng import Rng
 
@@ -35,7 +35,7 @@ def own_sampling_reference(
     N = W * H
     records = emitter_records(scene, frame)
     records = records[np.isin(records[:, 19].astype(np.int64), lights)]
-    E = EmitterTable(records, textures=scene_textures(scene))
+    E = EmitterTable(records, textures=scene_textures(scene), link_masks=scene_link_masks(scene))
     fr = Frame(scene, frame, geometry)
     S = gbuffer(scene, fr)
     rng = Rng(seed, image_frame, dr.arange(mi.UInt32, N), "reference")

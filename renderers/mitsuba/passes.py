@@ -21,7 +21,7 @@ from core.ir import Scene
 from core.method_table import methods
 
 from .albedo import shading_albedo, shading_emission
-from .emitters import EmitterTable, scene_textures
+from .emitters import EmitterTable, scene_link_masks, scene_textures
 from .env import load
 from .reservoirs import Reservoir, combine, ris_candidate, ris_W
 from .rng import Rng
@@ -101,14 +101,16 @@ class Camera:
     def __init__(self, scene: Scene, frame: int):
         self.to_world = scene.camera.to_world[frame]
         self.to_camera = inverse_affine(self.to_world)
-        self.tan = float(np.float32(scene.camera.tan_half_fov_y))
+        tan, shift_x, shift_y = scene.camera.lens_at(frame)
+        self.tan = float(np.float32(tan))
+        self.shift_x, self.shift_y = float(np.float32(shift_x)), float(np.float32(shift_y))
         self.W, self.H = scene.resolution
         self.aspect = float(np.float32(self.W) / np.float32(self.H))
         self.origin = V3(*[dr.opaque(mi.Float, float(np.float32(x))) for x in self.to_world[:3, 3]])
 
     def direction(self, px, py):
-        x = (2.0 * px / float(self.W) - 1.0) * self.tan * self.aspect
-        y = (1.0 - 2.0 * py / float(self.H)) * self.tan
+        x = (2.0 * px / float(self.W) - 1.0 + self.shift_x) * self.tan * self.aspect
+        y = (1.0 - 2.0 * py / float(self.H) + self.shift_y) * self.tan
         m = opaque_matrix(self.to_world)
         X, Y, Z = mi.Float64(x), mi.Float64(y), mi.Float64(-1.0)
         v = V3(*[mi.Float(X * m[r][0] + Y * m[r][1] + Z * m[r][2]) for r in range(3)])
@@ -117,8 +119,8 @@ class Camera:
     def project(self, world):
         c = affine_point(self.to_camera, world)
         depth = -c.z
-        px = (c.x / depth / (self.tan * self.aspect) + 1.0) * 0.5 * float(self.W)
-        py = (1.0 - c.y / depth / self.tan) * 0.5 * float(self.H)
+        px = (c.x / depth / (self.tan * self.aspect) - self.shift_x + 1.0) * 0.5 * float(self.W)
+        py = (1.0 - c.y / depth / self.tan + self.shift_y) * 0.5 * float(self.H)
         ok = (c.z < 0) & dr.isfinite(px) & dr.isfinite(py)
         return ok, px, py, depth
 
@@ -223,7 +225,9 @@ class EmitterCache:
         if self.base is not None and np.array_equal(records[:, 18], self.records[:, 18]):
             alias = self.base.alias_arrays
         self.records = records
-        self.base = EmitterTable(records, self.vpl_clamp, self.texels, alias, scene_textures(self.scene))
+        self.base = EmitterTable(
+            records, self.vpl_clamp, self.texels, alias, scene_textures(self.scene), scene_link_masks(self.scene)
+        )
         return self.base
 
     def with_vpls(self, sf: int, base: EmitterTable, geometry) -> tuple[EmitterTable, int]:
@@ -231,7 +235,14 @@ class EmitterCache:
         from .instant_radiosity import frame_records
 
         records, rays = frame_records(self.scene, sf, self.records, geometry, base)
-        return EmitterTable(records, self.vpl_clamp, self.texels, textures=scene_textures(self.scene)), rays
+        table = EmitterTable(
+            records,
+            self.vpl_clamp,
+            self.texels,
+            textures=scene_textures(self.scene),
+            link_masks=scene_link_masks(self.scene),
+        )
+        return table, rays
 
 
 def gbuffer(scene: Scene, fr: Frame) -> Surface:

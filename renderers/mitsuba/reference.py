@@ -91,7 +91,13 @@ def groups(scene: Scene, frame: int = 0) -> list[tuple[list[int], bool]]:
     exact, and Mitsuba's emitter sampling among them is unbiased), one for the emissive meshes."""
     emissive = bool(scene.emissive_meshes)
     shaped = set(shaped_lights(scene))  # own_reference.py estimates these
-    lights = [j for j in range(len(scene.lights)) if j not in shaped]
+    # a linked light lights some meshes only: a scene of its own, masked by them (linked_pixels)
+    alone = [j for j in range(len(scene.lights)) if j not in shaped and scene.lights[j].light_link is not None]
+    lights = [j for j in range(len(scene.lights)) if j not in shaped and j not in alone]
+    return [([j], False) for j in alone] + _unlinked_groups(scene, frame, lights, emissive)
+
+
+def _unlinked_groups(scene: Scene, frame: int, lights: list[int], emissive: bool) -> list[tuple[list[int], bool]]:
     if len(lights) <= PER_LIGHT_MAX:
         flat = shapeless(scene, frame)
         out = [([j], False) for j in lights if not flat[j]]
@@ -182,6 +188,19 @@ def allocate(spp: int, power: np.ndarray) -> list[int]:
     return n.tolist()
 
 
+def linked_pixels(scene: Scene, light, si, shapes):
+    """The pixels whose primary hit is on a mesh the linked `light` illuminates (UsdLux light
+    linking, core/light_links.py): elsewhere its direct light is 0."""
+    from core.light_links import mesh_key
+
+    links = set(light.light_link)
+    lit = mi.Bool(False)
+    for mesh, shape in zip(scene.meshes, shapes):
+        if mesh_key(mesh.path) in links:
+            lit |= si.shape == mi.ShapePtr(shape)
+    return lit & si.is_valid()
+
+
 def shaded_pixels(lit, lit_meshes, start, direction, valid):
     """The pixels whose integrator ray hits a mesh at x_q in this lighting scene.
 
@@ -262,6 +281,8 @@ def render_reference(scene: Scene, frame: int, spp: int, seed: int, image_frame:
     for g, ((lights, emissive), n_g) in enumerate(zip(scenes, allocation)):
         lit, lit_meshes = lighting.get(lights, emissive)
         shaded = shaded_pixels(lit, lit_meshes, start, direction, valid)
+        if len(lights) == 1 and scene.lights[lights[0]].light_link is not None:
+            shaded &= linked_pixels(scene, scene.lights[lights[0]], si, shapes)
         count = int(shaded.numpy().sum())
         conflicts += valid_pixels - count
         samples += count * n_g  # the integrator runs on shaded pixels only (active lanes)

@@ -170,7 +170,7 @@ def sensor(scene: Scene, frame: int) -> dict:
     return {
         "type": "perspective",
         "fov_axis": "y",
-        "fov": math.degrees(2 * math.atan(scene.camera.tan_half_fov_y)),
+        "fov": math.degrees(2 * math.atan(scene.camera.lens_at(frame)[0])),
         "near_clip": float(scene.camera.near),
         "far_clip": float(scene.camera.far),
         "to_world": mi.ScalarTransform4f(to_world.tolist()),

@@ -120,6 +120,7 @@ Emitter Emitter::fromRecord(const float* r) {
     e.texture = int(r[30]);
     e.textured = true;
   }
+  if (e.type != EmitterType::Triangle && e.type != EmitterType::Vpl) e.linkGroup = int(r[30]);
   return e;
 }
 
@@ -129,6 +130,7 @@ void Emitter::toRecord(float* r) const {
                  axis.x, axis.y, axis.z, coneCutoff, coneSmoothStart, focus,
                  focusTint.x, focusTint.y, focusTint.z, shaped ? 1.0f : 0.0f, 0, 0};
   for (int i = 0; i < 32; ++i) r[i] = v[i];
+  if (type != EmitterType::Triangle && type != EmitterType::Vpl) r[30] = float(linkGroup);
   if (type == EmitterType::Triangle && textured) {
     for (int k = 0; k < 6; ++k) r[20 + k] = uv[k];
     r[30] = float(texture);
@@ -234,6 +236,7 @@ LightContribution EmitterSet::evaluate(const Surface& s, const LightSample& y) c
   LightContribution c;
   if (y.empty() || !s.valid) return c;
   const Emitter& e = emitters_[y.emitter];
+  if (!e.lights(s.lightLinks)) return c;   // light linking: not this surface's light
   Vec3 brdf = s.albedo * (1.0f / kPi);
   if (e.type == EmitterType::Dome) {   // a distant environment: unoccluded beyond the scene
     DomeDirection dd = domeDirection(e, texels_, y.u, y.v);

@@ -26,6 +26,10 @@ struct Emitter {
   float uv[6] = {0, 0, 0, 0, 0, 0};
   int texture = -1;
   bool textured = false;
+  // UsdLux light linking (slot 30 of a light's record, core/light_links.py): 0 lights every
+  // surface, g >= 1 only surfaces whose mesh has bit g - 1.
+  int linkGroup = 0;
+  bool lights(uint32_t surfaceLinks) const { return linkGroup == 0 || ((surfaceLinks >> (linkGroup - 1)) & 1u); }
   static Emitter fromRecord(const float* r);
   void toRecord(float* r) const;
 };

@@ -209,6 +209,28 @@ void readInstances(const json& tables, const Blob& blob, SceneData& s) {
   }
 }
 
+// The interchange's camera: per-frame matrices and lens (docs/interchange.md "camera").
+CameraData readCamera(const json& c, const Blob& blob, int frames) {
+  CameraData cam;
+  cam.path = c.value("path", "");
+  cam.tanHalfFovY = real(c.at("tan_half_fov_y"), "camera.tan_half_fov_y");
+  cam.nearClip = real(c.at("near"), "camera.near");
+  cam.farClip = real(c.at("far"), "camera.far");
+  if (!(cam.tanHalfFovY > 0) || !std::isfinite(cam.tanHalfFovY)) throw InterchangeError("camera.tan_half_fov_y must be > 0");
+  cam.toWorld = blob.matrices(c.at("to_world").get<std::string>(), frames);
+  cam.lens.assign(size_t(frames), Lens{cam.tanHalfFovY, 0, 0});
+  if (!c.contains("lens")) return cam;
+  auto v = blob.get<double>(c.at("lens").get<std::string>(), "float64", 3);
+  if (v.size() != size_t(frames) * 3) throw InterchangeError("camera.lens: expected 3 numbers a frame");
+  for (int f = 0; f < frames; ++f) {
+    Lens& l = cam.lens[size_t(f)];
+    l = Lens{float(v[3 * f]), float(v[3 * f + 1]), float(v[3 * f + 2])};
+    if (!(l.tanHalfFovY > 0) || !std::isfinite(l.tanHalfFovY) || !std::isfinite(l.shiftX) || !std::isfinite(l.shiftY))
+      throw InterchangeError("camera.lens: frame " + std::to_string(f) + " needs tan_half_fov_y > 0 and finite shifts");
+  }
+  return cam;
+}
+
 }  // namespace
 
 bool InstanceTable::animated() const {
@@ -287,14 +309,7 @@ SceneData parseScene(const std::string& headerText, std::vector<char> bytes, con
       throw InterchangeError("scene.json: resolution out of range (at most 16384 a side and 7680x4320 pixels)");
     if (s.frames < 1) throw InterchangeError("scene.json: frames must be >= 1");
 
-    const json& c = h.at("camera");
-    s.camera.path = c.value("path", "");
-    s.camera.tanHalfFovY = real(c.at("tan_half_fov_y"), "camera.tan_half_fov_y");
-    s.camera.nearClip = real(c.at("near"), "camera.near");
-    s.camera.farClip = real(c.at("far"), "camera.far");
-    if (!(s.camera.tanHalfFovY > 0) || !std::isfinite(s.camera.tanHalfFovY))
-      throw InterchangeError("camera.tan_half_fov_y must be > 0");
-    s.camera.toWorld = blob.matrices(c.at("to_world").get<std::string>(), s.frames);
+    s.camera = readCamera(h.at("camera"), blob, s.frames);
 
     if (h.contains("textures"))
       for (const json& t : h.at("textures")) s.textures.push_back(readTexture(t, blob, s.textures.size()));
@@ -316,6 +331,7 @@ SceneData parseScene(const std::string& headerText, std::vector<char> bytes, con
       md.albedo = rgb(m.at("albedo"), "mesh " + md.path + " albedo");
       md.emission = rgb(m.at("emission"), "mesh " + md.path + " emission");
       md.leftHanded = m.value("left_handed", false);
+      md.lightLinks = uint32_t(integer(m.value("light_links", json(0)), "mesh light_links", 0, 0x7fffffff));
       readMeshAlbedo(m, blob, s.textures.size(), md);
       (std::string(list) == "meshes" ? s.meshes : s.prototypes).push_back(std::move(md));
     }

@@ -38,6 +38,7 @@ struct MeshData {
   std::vector<Mat4> toWorld;              // per frame
   Vec3 albedo, emission;
   bool leftHanded = false;
+  uint32_t lightLinks = 0;                // bit g - 1: link group g illuminates it (core/light_links.py)
   // Spatially varying albedo (core/albedo.py): empty / -1 when the mesh has none.
   std::vector<float> cornerAlbedo;        // 9 per triangle: RGB of its 3 corners
   std::vector<float> uvs;                 // 6 per triangle: uv of its 3 corners
@@ -68,9 +69,16 @@ struct InstanceTable {
   }
 };
 
+// A frame's projection: tan of the half vertical field of view and the shift of the film window
+// (aperture offsets) in units of the half image (docs/interchange.md "camera").
+struct Lens {
+  float tanHalfFovY = 0.5f, shiftX = 0, shiftY = 0;
+};
+
 struct CameraData {
   std::string path;
   std::vector<Mat4> toWorld;
+  std::vector<Lens> lens;   // one a frame (the interchange's `lens`, else tan_half_fov_y unshifted)
   float tanHalfFovY = 0.5f, nearClip = 0.01f, farClip = 1e6f;
 };
 

@@ -235,7 +235,8 @@ EmitterTable::EmitterTable(const EmitterSet& emitters) {
   for (size_t i = 0; i < count; ++i) {
     const Emitter& e = emitters[int(i)];
     sourcePdf[i] = emitters.sourcePdf(LightSample{int(i), 0, 0});
-    type[i] = int(e.type) + (e.shaped ? kUnbatchedGroup : 0);
+    // shaped and linked lights take EmitterSet::evaluate (the lanes know neither)
+    type[i] = int(e.type) + (e.shaped || e.linkGroup != 0 ? kUnbatchedGroup : 0);
     px[i] = e.p.x; py[i] = e.p.y; pz[i] = e.p.z;
     ax[i] = e.a.x; ay[i] = e.a.y; az[i] = e.a.z;
     bx[i] = e.b.x; by[i] = e.b.y; bz[i] = e.b.z;

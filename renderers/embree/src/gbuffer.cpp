@@ -9,8 +9,8 @@
 namespace vr {
 
 Vec3 Camera::direction(float px, float py) const {
-  float x = (2 * px / width - 1) * tanHalfFovY * aspect;
-  float y = (1 - 2 * py / height) * tanHalfFovY;
+  float x = (2 * px / width - 1 + shiftX) * tanHalfFovY * aspect;
+  float y = (1 - 2 * py / height + shiftY) * tanHalfFovY;
   return normalize(toWorld.vector(Vec3(x, y, -1)));
 }
 
@@ -18,8 +18,8 @@ bool Camera::project(Vec3 world, float& px, float& py, float& viewDepth) const {
   Vec3 c = toCamera.point(world);
   if (c.z >= 0) return false;
   viewDepth = -c.z;
-  px = (c.x / viewDepth / (tanHalfFovY * aspect) + 1) * 0.5f * width;
-  py = (1 - c.y / viewDepth / tanHalfFovY) * 0.5f * height;
+  px = (c.x / viewDepth / (tanHalfFovY * aspect) - shiftX + 1) * 0.5f * width;
+  py = (1 - c.y / viewDepth / tanHalfFovY + shiftY) * 0.5f * height;
   return std::isfinite(px) && std::isfinite(py);
 }
 
@@ -27,7 +27,10 @@ Camera cameraAt(const SceneData& scene, int frame) {
   Camera c;
   c.toWorld = scene.camera.toWorld[frame];
   c.toCamera = inverseAffine(c.toWorld);
-  c.tanHalfFovY = scene.camera.tanHalfFovY;
+  const Lens& lens = scene.camera.lens[size_t(frame)];
+  c.tanHalfFovY = lens.tanHalfFovY;
+  c.shiftX = lens.shiftX;
+  c.shiftY = lens.shiftY;
   c.aspect = float(scene.width) / float(scene.height);
   c.nearClip = scene.camera.nearClip;
   c.farClip = scene.camera.farClip;
@@ -58,6 +61,7 @@ Surface surfaceAt(const SceneData& scene, const Tracer& tracer, const Camera& ca
   s.albedo = surfaceAlbedo(scene, h.mesh, h.prim, b1, b2);
   s.emission = facing ? surfaceEmission(scene, h.mesh, h.prim, b1, b2) : Vec3();
   s.mesh = h.mesh;
+  s.lightLinks = mesh.lightLinks;
   s.localPosition = toLocal[h.mesh].point(s.position);
   s.viewDepth = -camera.toCamera.point(s.position).z;
   return s;

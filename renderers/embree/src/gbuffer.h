@@ -12,6 +12,7 @@ namespace vr {
 struct Camera {
   Mat4 toWorld, toCamera;
   float tanHalfFovY = 0.5f, aspect = 1, nearClip = 0, farClip = 1e30f;
+  float shiftX = 0, shiftY = 0;   // the film window's shift (aperture offsets), in half images
   int width = 1, height = 1;
   Vec3 origin() const { return toWorld.point(Vec3()); }
   Vec3 direction(float px, float py) const;   // px, py in pixels, (0,0) the top-left corner

@@ -29,6 +29,7 @@ struct Emitter {
   vec2 uv0, uv1, uv2;   // a textured emitter triangle (slots 20-25): the corners' uvs
   int texture;          // slot 30
   bool textured;        // slot 31
+  int linkGroup;        // slot 30 of a UsdLux light: its light-link group (core/light_links.py), 0 = all
 };
 
 Emitter unpackEmitter(vec4 r0, vec4 r1, vec4 r2, vec4 r3, vec4 r4, vec4 r5, vec4 r6, vec4 r7) {
@@ -45,6 +46,7 @@ Emitter unpackEmitter(vec4 r0, vec4 r1, vec4 r2, vec4 r3, vec4 r4, vec4 r5, vec4
   e.uv0 = r5.xy; e.uv1 = r5.zw; e.uv2 = r6.xy;
   e.texture = int(r7.z);
   e.textured = e.type == EMITTER_TRIANGLE && r7.w != 0.0;
+  e.linkGroup = e.type == EMITTER_TRIANGLE || e.type == EMITTER_VPL ? 0 : int(r7.z);
   return e;
 }
 
@@ -246,9 +248,18 @@ LightContribution noContribution() {
 
 // f_q(y) and p_hat_q(y) at surface s with the current (prev = false) or previous frame's emitters.
 // The same on y.emitter's record e, loaded by the caller.
+// Light linking: a linked light (group g) lights the meshes whose mask (the float bits of their
+// record's emission.w, src/gpu_upload.cpp) has bit g - 1.
+bool emitterLights(Emitter e, Surface s) {
+  if (e.linkGroup == 0) return true;
+  if (s.mesh < 0) return false;
+  uint links = floatBitsToUint(meshData[MESH_VEC4S * s.mesh + 9].w);
+  return ((links >> uint(e.linkGroup - 1)) & 1u) != 0u;
+}
+
 LightContribution evaluateEmitterOf(Surface s, Emitter e, LightSample y) {
   LightContribution c = noContribution();
-  if (!s.valid) return c;
+  if (!s.valid || !emitterLights(e, s)) return c;
   vec3 brdf = s.albedo * (1.0 / float(PI));
   if (e.type == EMITTER_DOME) {   // a distant environment: unoccluded beyond the scene
     vec3 dir, radiance;

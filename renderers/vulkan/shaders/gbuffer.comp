@@ -17,8 +17,8 @@ void main() {
   int i = y * F.width + x;
   vec4 g0 = vec4(0.0), g1 = vec4(0.0), g2 = vec4(0.0, 0.0, 0.0, intBitsToFloat(-1)), g3 = vec4(0.0), g4 = vec4(0.0);
   float px = float(x) + 0.5, py = float(y) + 0.5;
-  float cx = (2.0 * px / float(F.width) - 1.0) * F.tanHalfFovY * F.aspect;
-  float cy = (1.0 - 2.0 * py / float(F.height)) * F.tanHalfFovY;
+  float cx = (2.0 * px / float(F.width) - 1.0 + F.shiftX) * F.tanHalfFovY * F.aspect;
+  float cy = (1.0 - 2.0 * py / float(F.height) + F.shiftY) * F.tanHalfFovY;
   vec3 dir = safeNormalize(mat3(F.cameraToWorld) * vec3(cx, cy, -1.0));
   vec3 origin = F.cameraToWorld[3].xyz;
   Hit h = traceRay(origin, dir, F.nearClip, F.farClip, false);

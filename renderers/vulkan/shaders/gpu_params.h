@@ -118,7 +118,8 @@ struct FrameConstants {
   int emitterCount, prevEmitterCount, havePrev, meshCount;
   float totalPower, vplClamp;
   int triangleCount;         // of the frame's world-space array (0: every ray misses)
-  int pad1;
+  float shiftX;              // the film window's shift (aperture offsets), in half images
+  float shiftY, prevTanHalfFovY, prevShiftX, prevShiftY;   // the previous frame's lens: reprojection
 };
 
 // binding 1: each pass's own block.

@@ -1,5 +1,6 @@
 #include "gpu_upload.h"
 
+#include <algorithm>
 #include <cstring>
 
 #include "gpu_submit.h"
@@ -87,7 +88,9 @@ void GeometryUpload::stageMeshes(int sf, int sfPrev) {
     matrixToFloat(inverseAffine(md.toWorld[sf]), r.worldToLocal);
     matrixToFloat(md.toWorld[sfPrev], r.prevLocalToWorld);
     const float albedo[4] = {md.albedo.x, md.albedo.y, md.albedo.z, md.leftHanded ? 1.0f : 0.0f};
-    const float emission[4] = {md.emission.x, md.emission.y, md.emission.z, 0};
+    float links;   // the light-link mask as its bits (shaders/emitters.glsl emitterLights)
+    std::memcpy(&links, &md.lightLinks, sizeof links);
+    const float emission[4] = {md.emission.x, md.emission.y, md.emission.z, links};
     std::memcpy(r.albedoLeftHanded, albedo, sizeof albedo);
     std::memcpy(r.emission, emission, sizeof emission);
     std::memcpy(&records[m], &r, sizeof r);
@@ -131,7 +134,14 @@ gpu::FrameConstants frameConstants(const SceneData& scene, const SequenceShape& 
   matrixToFloat(camToWorld, fc.cameraToWorld);
   matrixToFloat(camToCamera, fc.cameraToCamera);
   matrixToFloat(prevCameraToCamera ? *prevCameraToCamera : camToCamera, fc.prevCameraToCamera);
-  fc.tanHalfFovY = scene.camera.tanHalfFovY;
+  const Lens& lens = scene.camera.lens[size_t(sf)];
+  const Lens& prevLens = scene.camera.lens[size_t(std::max(0, std::min(frame - 1, scene.frames - 1)))];
+  fc.tanHalfFovY = lens.tanHalfFovY;
+  fc.shiftX = lens.shiftX;
+  fc.shiftY = lens.shiftY;
+  fc.prevTanHalfFovY = prevLens.tanHalfFovY;
+  fc.prevShiftX = prevLens.shiftX;
+  fc.prevShiftY = prevLens.shiftY;
   fc.aspect = float(shape.width) / float(shape.height);
   fc.nearClip = scene.camera.nearClip;
   fc.farClip = scene.camera.farClip;
