@@ -176,6 +176,60 @@ def test_unlit_asset_refused_then_shot_renders_it(tmp_path, capsys):
     assert np.all(np.abs(local[:, 0] / -local[:, 2]) < t * 64 / 48)
 
 
+def test_shot_of_an_x_up_asset_keeps_x_and_frames_it_upright(tmp_path, capsys):
+    """upAxis X (outside UsdGeom's Y | Z, exported by some DCCs; usd-wg's upAxis_X.usda): the
+    shot crashed in UsdGeom.SetStageUpAxis. It restates X and frames the asset with the
+    camera's up along the stage's +X (+Y once the loader turns X-up to Y-up)."""
+    asset = _asset(tmp_path / "asset.usda")
+    layer = Sdf.Layer.FindOrOpen(asset)
+    layer.pseudoRoot.SetInfo("upAxis", "X")
+    layer.Save()
+    shot = tmp_path / "shot.usda"
+    assert run_command("scenes", "shot", asset, "--out", shot) == 0
+    assert Usd.Stage.Open(str(shot)).GetMetadata("upAxis") == "X"
+    assert run_command("scenes", "check", shot) == 0
+    assert "upAxis X" in capsys.readouterr().out
+    scene = load_scene(shot)
+    (geo,) = scene.meshes
+    cam = np.linalg.inv(scene.camera.to_world[0])
+    p = geo.positions.astype(np.float64) @ geo.to_world[0][:3, :3].T + geo.to_world[0][:3, 3]
+    local = p @ cam[:3, :3].T + cam[:3, 3]
+    assert np.all(local[:, 2] < 0)
+    up = scene.camera.to_world[0][:3, 1]
+    assert up[1] / np.linalg.norm(up) > 0.9  # the camera's up is the world's +Y: not rolled
+
+
+def test_shot_frames_the_geometry_not_the_lamp_far_above_it(tmp_path, capsys):
+    """OpenUSD's mxLights.usda: two unit spheres and a DiskLight 10 units above them. Framing
+    the lights' bounds too left the spheres a few pixels ("camera sees no geometry")."""
+    stage = Usd.Stage.CreateNew(str(tmp_path / "asset.usda"))
+    UsdGeom.SetStageMetersPerUnit(stage, 1.0)
+    for name, x in (("Left", -1.5), ("Right", 1.5)):
+        UsdGeom.Sphere.Define(stage, f"/{name}").AddTranslateOp().Set(Gf.Vec3d(x, 0, 0))
+    lamp = UsdLux.DiskLight.Define(stage, "/Lights/Disk")
+    lamp.AddTranslateOp().Set(Gf.Vec3d(0, 10, 5))
+    stage.GetRootLayer().Save()
+    shot = tmp_path / "shot.usda"
+    assert run_command("scenes", "shot", tmp_path / "asset.usda", "--out", shot) == 0
+    assert "kept the asset's 1 light(s): /Lights/Disk" in capsys.readouterr().out
+    assert run_command("scenes", "check", shot) == 0
+    assert "camera sees no geometry" not in capsys.readouterr().out
+    scene = load_scene(shot)
+    cam = np.linalg.inv(scene.camera.to_world[0])
+    centre = cam[:3, :3] @ np.array([1.5, 0.0, 0.0]) + cam[:3, 3]
+    assert 1 / -centre[2] > 0.1 * scene.camera.tan_half_fov_y  # a sphere spans > 10% of the frame
+
+
+def test_shot_answers_an_unforeseen_error_in_one_line(tmp_path, monkeypatch, capsys):
+    def refuse(*args, **kwargs):
+        raise RuntimeError("\n\tError in 'UsdGeomSetStageUpAxis':\n 'not X'")
+
+    monkeypatch.setattr("pipeline.usd.shot.make_shot", refuse)
+    assert run_command("scenes", "shot", _asset(tmp_path / "asset.usda"), "--out", tmp_path / "shot.usda") == 2
+    (line,) = capsys.readouterr().err.splitlines()
+    assert "asset.usda: internal error: RuntimeError: Error in 'UsdGeomSetStageUpAxis': 'not X'" in line
+
+
 def test_shot_keeps_every_root_prim_sublayer_and_light_of_the_asset(tmp_path, capsys):
     """A production asset: two root prims, its environment in a sublayer with a ground and a
     light of its own. The shot keeps all of it and adds no rig; --replace-lights swaps the

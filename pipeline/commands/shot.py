@@ -42,6 +42,10 @@ def _shot(args) -> int:
     except (SceneError, ParameterError) as e:
         print(f"visreuse scenes shot: {e}", file=sys.stderr)
         return 1
+    except Exception as e:  # a bug of ours (or a library's refusal we did not foresee): one line
+        said = " ".join(str(e).split())  # a pxr.Tf.ErrorException spans lines
+        print(f"visreuse scenes shot: {args.asset}: internal error: {type(e).__name__}: {said}", file=sys.stderr)
+        return 2
     print(shot.out)
     print(f"  kept the whole asset: {len(shot.roots)} root prim(s) ({', '.join(shot.roots[:6])})")
     if shot.asset_lights:

@@ -2,10 +2,11 @@
 
 A new stage takes the whole asset as its sublayer (every root prim, the asset's own sublayers,
 lights and ground), keeps its upAxis, metersPerUnit and time codes (layer metadata does not
-compose), frames its bounds (UsdGeom.BBoxCache) with a camera looking at it from the front and
-above, and names camera and resolution in a UsdRender.Settings prim. The asset's own lights are
-kept; a light rig of the chosen kinds, sized and placed from the bounds, is added when the asset
-has none, or replaces them (deactivated in the shot's layer) with `replace_lights`.
+compose), frames the bounds of its geometry (UsdGeom.BBoxCache; not of its lights) with a
+camera looking at it from the front and above, and names camera and resolution in a
+UsdRender.Settings prim. The asset's own lights are kept; a light rig of the chosen kinds,
+sized and placed from the bounds, is added when the asset has none, or replaces them
+(deactivated in the shot's layer) with `replace_lights`.
 The lights' intensities give an irradiance of about pi at the asset's centre (a white surface
 facing the light shows radiance about 1).
 """
@@ -57,7 +58,7 @@ def make_shot(
     stage = Usd.Stage.CreateNew(str(out))
     stage.GetRootLayer().subLayerPaths.append(os.path.relpath(asset.resolve(), out.resolve().parent))
     _copy_stage_metadata(source, stage)
-    centre, radius = _bounds(stage, stage.GetPseudoRoot(), asset)
+    centre, radius = _bounds(stage, asset)
     own = [
         str(p.GetPath())
         for p in stage.Traverse()
@@ -66,8 +67,7 @@ def make_shot(
     shot = UsdGeom.Xform.Define(stage, "/Shot")
     if not stage.HasDefaultPrim():
         stage.SetDefaultPrim(shot.GetPrim())
-    up = Gf.Vec3d(0, 0, 1) if UsdGeom.GetStageUpAxis(stage) == UsdGeom.Tokens.z else Gf.Vec3d(0, 1, 0)
-    front = Gf.Vec3d(0, -1, 0) if up[2] else Gf.Vec3d(0, 0, 1)
+    up, front = _up_and_front(stage.GetMetadata("upAxis"))
     aspect = resolution[0] / resolution[1]
     _camera(stage, centre, radius, up, front, aspect)
     rig: list[str] = []
@@ -85,10 +85,12 @@ def make_shot(
 
 def _copy_stage_metadata(source: Usd.Stage, stage: Usd.Stage) -> None:
     """A sublayer's layer metadata does not compose: the shot states the asset's own."""
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.GetStageUpAxis(source))
-    UsdGeom.SetStageMetersPerUnit(stage, UsdGeom.GetStageMetersPerUnit(source))
-    if source.GetMetadata("upAxis") == "X":
+    up_axis = UsdGeom.GetStageUpAxis(source)
+    if up_axis == "X":  # exported by some DCCs; UsdGeom.SetStageUpAxis refuses it (Y | Z only)
         stage.SetMetadata("upAxis", "X")
+    else:
+        UsdGeom.SetStageUpAxis(stage, up_axis)
+    UsdGeom.SetStageMetersPerUnit(stage, UsdGeom.GetStageMetersPerUnit(source))
     stage.SetFramesPerSecond(source.GetFramesPerSecond())
     stage.SetTimeCodesPerSecond(source.GetTimeCodesPerSecond())
     if source.HasAuthoredTimeCodeRange():
@@ -96,9 +98,29 @@ def _copy_stage_metadata(source: Usd.Stage, stage: Usd.Stage) -> None:
         stage.SetEndTimeCode(source.GetEndTimeCode())
 
 
-def _bounds(stage, prim, asset) -> tuple[Gf.Vec3d, float]:
+def _up_and_front(up_axis: str) -> tuple[Gf.Vec3d, Gf.Vec3d]:
+    """The stage's up direction and the side the camera looks from, in stage coordinates: the
+    loader turns each up axis to +Y and these two to +Y and +Z (docs/conventions.md)."""
+    if up_axis == "Z":
+        return Gf.Vec3d(0, 0, 1), Gf.Vec3d(0, -1, 0)
+    if up_axis == "X":
+        return Gf.Vec3d(1, 0, 0), Gf.Vec3d(0, 0, 1)
+    return Gf.Vec3d(0, 1, 0), Gf.Vec3d(0, 0, 1)
+
+
+def _bounds(stage, asset) -> tuple[Gf.Vec3d, float]:
+    """The bounds of the asset's geometry (gprims and PointInstancers, instance proxies
+    included): its lights are boundable too, and a lamp placed far above a small asset framed
+    with it leaves the asset a few pixels. An asset of lights alone is framed by their bounds."""
     cache = UsdGeom.BBoxCache(Usd.TimeCode.EarliestTime(), [UsdGeom.Tokens.default_, UsdGeom.Tokens.render])
-    box = cache.ComputeWorldBound(prim).ComputeAlignedRange()
+    box = Gf.Range3d()
+    prims = iter(Usd.PrimRange(stage.GetPseudoRoot(), Usd.TraverseInstanceProxies()))
+    for prim in prims:
+        if prim.IsA(UsdGeom.Gprim) or prim.IsA(UsdGeom.PointInstancer):
+            box.UnionWith(cache.ComputeWorldBound(prim).ComputeAlignedRange())
+            prims.PruneChildren()  # a PointInstancer's prototypes are placed by its instances
+    if box.IsEmpty():
+        box = cache.ComputeWorldBound(stage.GetPseudoRoot()).ComputeAlignedRange()
     if box.IsEmpty():
         raise SceneError(str(asset), None, "the asset has no geometry with bounds to frame")
     radius = 0.5 * (box.GetMax() - box.GetMin()).GetLength()
