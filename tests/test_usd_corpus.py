@@ -34,7 +34,6 @@ STAGES: dict[str, tuple] = {
         3,
         {
             "authored normals",
-            "light linking",
             "material without UsdPreviewSurface",
             "shadow linking",
             "unknown prim type",
@@ -65,7 +64,7 @@ STAGES: dict[str, tuple] = {
     "arnold-usd/testsuite/test_1730/data/test.usda": (
         "ok",
         2,
-        {"implicit surface tessellated", "light linking", "motion blur", "unknown prim type"},
+        {"implicit surface tessellated", "motion blur", "unknown prim type"},
     ),
     "arnold-usd/testsuite/test_1939/data/scene.usda": ("shot", 5, {"cylinder light tessellated"}),
     # PointInstancers with empty or malformed positions: refused (broken data), the prim named
@@ -98,7 +97,7 @@ STAGES: dict[str, tuple] = {
     "openusd/pxr/usd/usdLux/testenv/testUsdLuxLinkingAPI/linking_example.usda": (
         "shot",
         8,
-        {"implicit surface tessellated", "light filter", "light linking"},
+        {"implicit surface tessellated", "light filter"},
     ),
     "openusd/pxr/usdImaging/usdImagingGL/testenv/testUsdImagingGLAnimatedCamera/cameraMoving.usda": ("shot", 1, set()),
     "openusd/pxr/usdImaging/usdImagingGL/testenv/testUsdImagingGLAnimatedLights/lightMoving.usda": (
@@ -119,7 +118,7 @@ STAGES: dict[str, tuple] = {
     "openusd/pxr/usdImaging/usdImagingGL/testenv/testUsdImagingGLFraming/framing.usda": (
         "ok",
         1,
-        {"aperture offset", "depth of field", "implicit surface tessellated"},
+        {"depth of field", "implicit surface tessellated"},
     ),
     # its MaterialX reference needs the usdMtlx plugin, which usd-core lacks: a USD warning
     "openusd/pxr/usdImaging/usdImagingGL/testenv/testUsdImagingGLMaterialXBasic/mxLights.usda": (
