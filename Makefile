@@ -14,12 +14,14 @@ bench: setup
 	.venv/bin/visreuse bench
 
 # Static checks: ruff (lint, then formatting) and mypy on pipeline/ and reports/ (pyproject.toml),
-# then no function over 120 lines in pipeline/, renderers/, reports/ (Python, C++, GLSL).
+# then no function over 120 lines in pipeline/, renderers/, reports/ (Python, C++, GLSL), and no
+# repository path named in a document or a comment that does not exist.
 lint: setup
 	.venv/bin/ruff check .
 	.venv/bin/ruff format --check .
 	.venv/bin/mypy
 	.venv/bin/python scripts/check_function_length.py
+	.venv/bin/python scripts/check_repo_paths.py
 
 # Rewrites files: import order and formatting, what `lint` asks for.
 format: setup

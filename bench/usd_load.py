@@ -2,7 +2,7 @@
 
 Generates (once, in a temporary folder) a binary .usdc stage of a quad grid of TRIANGLES/2 quads
 (default 1M triangles), 20k non-planar hexagons, and an emissive mesh of 5k triangles, then
-times pipeline.usd.loader.load_scene and the emitter records (pipeline.emitters), medians of
+times pipeline.usd.loader.load_scene and the emitter records (core.emitters), medians of
 three runs each. Prints one Markdown table row.
 """
 

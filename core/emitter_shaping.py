@@ -1,6 +1,6 @@
 """UsdLux.ShapingAPI as one factor on a light's emission: the numpy definition every backend's
 shaping function (C++ native_common/emitters.cpp, GLSL emitters.glsl, Dr.Jit mitsuba/emitters.py)
-is checked against through tests/vectors/shaping.json.
+is checked against through tests/vectors/emitters.json (its shaping cases).
 
 The schema's words (docs/conventions.md "Lights" quotes them): with theta the angle between the
 light's primary axis (local -Z) and the emission direction,

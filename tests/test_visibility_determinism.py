@@ -1,6 +1,6 @@
 """A shadow ray's answer is a function of the ray alone, on every backend: Embree's binary traces
 each with rtcOccluded1 (its packet queries gave a near tie another answer than the same ray
-alone, and wyman2021 stopped equalling restir: renderers/embree/src/shadow_rays.cpp); Mitsuba's
+alone, and wyman2021 stopped equalling restir: renderers/embree/src/tracer.cpp); Mitsuba's
 llvm variant hands Embree packets of the vector width, and Embree's
 hybrid traversal switched between its packet and single-ray intersectors with the number of
 active lanes, which round a hit's distance differently. A hit within an ulp of tfar then

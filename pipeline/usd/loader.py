@@ -1,4 +1,4 @@
-"""USD stage -> validated scene IR (pipeline.ir.Scene).
+"""USD stage -> validated scene IR (core.ir.Scene).
 
     scene = load_scene("scenes/usd/cornell.usda")
 

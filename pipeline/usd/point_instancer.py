@@ -11,7 +11,7 @@ Instanced (exact, a note in Scene.approximations): non-emissive prototype meshes
 PointInstancer. Its rows go into at most two tables: one static ((1, N) transforms), one with a
 transform per frame for the instances that move.
 Copied (exact, a note): emissive prototype meshes (every emissive world triangle is its own
-emitter record, built per world triangle by pipeline.emitters) and everything under a nested
+emitter record, built per world triangle by core.emitters) and everything under a nested
 PointInstancer (the outer one instances the inner one's copies). Copies that do not move relative
 to the instancer are baked into one IR mesh per prototype mesh (path `MESH#instances`); moving
 ones are one IR mesh each (`MESH#INDEX`), sharing the prototype's arrays.
