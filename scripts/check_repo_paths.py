@@ -2,9 +2,9 @@
 
 Scans the Markdown documents and the comments and docstrings of the sources (Python, C++, GLSL,
 CMake, shell, TOML) for tokens that look like repository paths: a top-level folder of this
-repository followed by `/` and more (`pipeline/usd/loader.py`, `tests/vectors/`), or a root file
-by name (`README.md`, `Makefile`). Globs (`scenes/usd/*.usda`) must match something; `...` and
-placeholders in capitals (`OUT/jobs/KEY`) are not paths. Prints `file:line: path` for each that
+repository followed by `/` and more (`pipeline/usd/loader.py`, `tests/vectors/`), and dotted
+module names of its packages (`pipeline.usd.loader.load_scene`). Globs (`scenes/usd/*.usda`) must
+match something; `...` and placeholders in capitals (`OUT/jobs/KEY`) are not paths. Prints `file:line: path` for each that
 does not exist and exits 1 if any.
 """
 
@@ -18,9 +18,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 TOP = ("core", "pipeline", "renderers", "reports", "scenes", "tests", "docs", "bench", "scripts", "deploy", ".ci")
-ROOT_FILES = ("README.md", "Makefile", "Dockerfile", "pyproject.toml", "requirements.lock", "LICENSE")
 # a path token: a top-level folder, then path characters; it ends before punctuation that closes it
-PATH = re.compile(r"(?<![\w./-])((?:%s)/[\w./*\-+\[\]]*)" % "|".join(re.escape(t) for t in TOP))
+_TOP = "|".join(re.escape(t) for t in TOP)
+PATH = re.compile(r"(?<![\w./-])((?:" + _TOP + r")/[\w./*\-+\[\]]*)")
 # a dotted module path of the project's packages (`pipeline.usd.loader.load_scene`)
 MODULE = re.compile(r"(?<![\w./-])((?:core|pipeline|renderers|reports)(?:\.[a-z_][a-z0-9_]*)+)")
 COMMENT = {
@@ -33,7 +33,8 @@ COMMENT = {
     ".sh": re.compile(r"#(.*)$"),
     ".toml": re.compile(r"#(.*)$"),
 }
-SKIP = ("tests/corpus/",)  # third-party data, kept as published
+# third-party data kept as published, and this checker's own test (it plants missing paths)
+SKIP = ("tests/corpus/", "tests/test_repo_paths.py")
 
 
 def tracked() -> list[str]:
