@@ -1,7 +1,7 @@
 """`visreuse`: the command line. Each subcommand lives in pipeline/commands/<name>.py and
 exposes `register(subparsers)`; the handler it sets returns the exit code.
 
-Conventions (README "Command-line conventions"): the command's output on stdout, diagnostics and
+Conventions (docs/usage.md "Command-line conventions"): the command's output on stdout, diagnostics and
 progress on stderr (pipeline/console.py); exit codes below, the same for every command."""
 
 from __future__ import annotations

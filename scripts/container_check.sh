@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds the project's image and runs in it what README says a user runs there: a batch with
+# Builds the project's image and runs in it what docs/container.md says a user runs there: a batch with
 # results/ bind-mounted (owned by the invoking user) and a short test selection. `make container`
 # and CI (.ci/run) call it.
 #
@@ -96,7 +96,7 @@ build_s=$(elapsed "$t0")
 size=$("${ENGINE[@]}" image inspect --format '{{.Size}}' "$IMAGE")
 log "built in $build_s s; runtime image $((size / 1000000)) MB"
 
-# What README says a user runs: the batch, results/ bind-mounted, as the invoking user (--user).
+# What docs/container.md says a user runs: the batch, results/ bind-mounted, as the invoking user (--user).
 # Invoked as root, it runs as an unprivileged user instead: what --user must work for.
 if [ "$(id -u)" -eq 0 ]; then RUN_AS=${CONTAINER_USER:-1000:1000}; else RUN_AS="$(id -u):$(id -g)"; fi
 mkdir -p "$RESULTS"

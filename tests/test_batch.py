@@ -223,7 +223,7 @@ def test_resume_after_kill(tmp_path, wrapped_embree):
 
 
 def test_seed_offset_moves_every_method_seed_and_keeps_the_reference(tmp_path):
-    """`visreuse run --seed-offset N`: the replicate batch of README's verdicts section."""
+    """`visreuse run --seed-offset N`: the replicate batch of docs/usage.md's verdicts section."""
     s = spec_mod.load().with_seed_offset(100)
     d = spec_mod.load()
     assert s.seeds == [x + 100 for x in d.seeds] and s.sequential_seeds == [x + 100 for x in d.sequential_seeds]

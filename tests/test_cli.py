@@ -1,4 +1,4 @@
-"""The command line's conventions (README "Command-line conventions"): --version, -q / -v on
+"""The command line's conventions (docs/usage.md "Command-line conventions"): --version, -q / -v on
 stdlib logging, output on stdout and diagnostics on stderr, one set of exit codes, --json, plain
 progress lines when stderr is not a terminal, and a named pip extra for each optional part."""
 

@@ -78,8 +78,8 @@ def test_runtime_stage_has_no_build_tools_or_test_packages():
     assert copies and all(c.startswith("--from=pruned") for c in copies)
     pruned = " ".join(arg for stage in stages for op, arg in stage if op == "RUN" and "uninstall" in arg)
     assert "pytest" in pruned and "hypothesis" in pruned
-    # results owned by the invoking user: README documents --user, and results/ takes any user
-    assert '--user "$(id -u):$(id -g)"' in (ROOT / "README.md").read_text()
+    # results owned by the invoking user: docs/container.md documents --user, and results/ takes any user
+    assert '--user "$(id -u):$(id -g)"' in (ROOT / "docs" / "container.md").read_text()
     assert any("chmod 1777 results" in arg for op, arg in runtime if op == "RUN")
 
 

@@ -5,7 +5,7 @@ local jobs.
 
 Workers render into job.out and the client (run_batch) reads the EXRs back to score them, so
 the output folder must be one shared filesystem path on every worker and on the client, and
-every worker needs the same checkout and set-up (README "Scale-out on Dask").
+every worker needs the same checkout and set-up (docs/nightly.md, "Scale-out on Dask").
 """
 
 from __future__ import annotations
