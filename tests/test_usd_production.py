@@ -213,3 +213,25 @@ def test_every_backend_renders_an_offset_zooming_camera_as_the_ray_definition_sa
         want = point_lit_floor(scene, f)
         assert 0.2 < (want[..., 0] > 0).mean() < 0.95  # the shift shows the floor's edge
         np.testing.assert_allclose(got, want, rtol=2e-3, atol=1e-6)
+
+
+def test_the_render_product_names_the_camera_and_resolution(tmp_path):
+    """UsdRender: the first product's camera and resolution override the Settings'; a second
+    product is recorded (only the first is rendered)."""
+    from pxr import UsdRender
+
+    stage = minimal_stage(tmp_path / "product.usda", resolution=(64, 32))
+    side = UsdGeom.Camera.Define(stage, "/World/SideCam")
+    side.GetFocalLengthAttr().Set(20.0), side.GetVerticalApertureAttr().Set(20.0)
+    side.GetHorizontalApertureAttr().Set(40.0)
+    side.AddTranslateOp().Set(Gf.Vec3d(3, 1, 3))
+    settings = UsdRender.Settings(stage.GetPrimAtPath("/Render/Settings"))
+    settings.GetCameraRel().SetTargets(["/World/Cam"])
+    for name, res in (("Beauty", (48, 24)), ("Extra", (16, 8))):
+        product = UsdRender.Product.Define(stage, f"/Render/{name}")
+        product.GetCameraRel().SetTargets(["/World/SideCam"])
+        product.GetResolutionAttr().Set(Gf.Vec2i(*res))
+        settings.GetProductsRel().AddTarget(product.GetPath())
+    scene = load_scene(save(stage))
+    assert scene.camera.path == "/World/SideCam" and scene.resolution == (48, 24)
+    assert "render products" in {a["kind"] for a in scene.approximations}

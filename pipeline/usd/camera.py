@@ -31,12 +31,36 @@ def render_settings(stage) -> UsdRender.Settings | None:
     return next((UsdRender.Settings(p) for p in stage.Traverse() if p.IsA(UsdRender.Settings)), None)
 
 
+def render_product(stage) -> UsdRender.Product | None:
+    """The first UsdRender.Product the Settings' `products` name: its camera and resolution, where
+    authored, override the Settings' (UsdRender's own rule)."""
+    settings = render_settings(stage)
+    targets = settings.GetProductsRel().GetTargets() if settings else []
+    product = UsdRender.Product(stage.GetPrimAtPath(targets[0])) if targets else None
+    return product if product else None
+
+
+def render_camera(stage) -> str | None:
+    """The render camera's path: the first product's camera, else the Settings' (None: unnamed)."""
+    for source in (render_product(stage), render_settings(stage)):
+        targets = source.GetCameraRel().GetTargets() if source else []
+        if targets:
+            return str(targets[0])
+    return None
+
+
 def camera_prim(ctx: StageContext, cameras: list, wanted: str | None):
     if wanted is None:
+        wanted = render_camera(ctx.stage)
         settings = render_settings(ctx.stage)
-        targets = settings.GetCameraRel().GetTargets() if settings else []
-        if targets:
-            wanted = str(targets[0])
+        products = settings.GetProductsRel().GetTargets() if settings else []
+        if len(products) > 1:
+            ctx.approximate(
+                "render products",
+                str(settings.GetPath()),
+                "only the first RenderProduct is rendered (its camera and resolution)",
+                "products",
+            )
     if wanted is not None:
         prim = ctx.stage.GetPrimAtPath(wanted)
         if not prim or not prim.IsA(UsdGeom.Camera):
@@ -116,9 +140,16 @@ def conformed_vertical_aperture(
     policy, pixel_aspect = "expandAperture", 1.0
     where = ctx.path
     if settings:
-        where = str(settings.GetPath())
-        policy = str(settings.GetAspectRatioConformPolicyAttr().Get() or policy)
-        pixel_aspect = float(settings.GetPixelAspectRatioAttr().Get() or 1.0)
+        # the first product's own values where it authors them (UsdRender: a product overrides)
+        product = render_product(ctx.stage)
+        policy_attr, aspect_attr = settings.GetAspectRatioConformPolicyAttr(), settings.GetPixelAspectRatioAttr()
+        if product and product.GetAspectRatioConformPolicyAttr().HasAuthoredValue():
+            policy_attr = product.GetAspectRatioConformPolicyAttr()
+        if product and product.GetPixelAspectRatioAttr().HasAuthoredValue():
+            aspect_attr = product.GetPixelAspectRatioAttr()
+        where = str(aspect_attr.GetPrim().GetPath())
+        policy = str(policy_attr.Get() or policy)
+        pixel_aspect = float(aspect_attr.Get() or 1.0)
     if not (np.isfinite(pixel_aspect) and pixel_aspect > 0):
         raise SceneError(where, "pixelAspectRatio", f"{pixel_aspect} must be > 0")
     if pixel_aspect != 1.0:

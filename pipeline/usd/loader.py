@@ -21,7 +21,7 @@ from pxr import Usd, UsdGeom, UsdLux, UsdRender, UsdShade, UsdSkel
 from core.ir import Scene, SceneError, UnsupportedFeature, VplRequest
 
 from ..view_coverage import GRID, MIN_SHARE, surface_share
-from .camera import SHOT_HINT, load_camera, render_settings
+from .camera import SHOT_HINT, load_camera, render_product, render_settings
 from .implicit_gprims import is_implicit, load_implicit
 from .lights import IGNORED as IGNORED_LIGHTS
 from .lights import LIGHT_FILTERS_IGNORED, cylinder_light_meshes, is_light, link_meshes, load_light
@@ -261,8 +261,10 @@ def _resolution(stage, path: str, override) -> tuple[tuple[int, int], str]:
     settings = render_settings(stage)
     if not settings:
         return DEFAULT_RESOLUTION, "default"
-    value = settings.GetResolutionAttr().Get()
-    where = str(settings.GetPath())
+    product = render_product(stage)
+    source = product if product and product.GetResolutionAttr().HasAuthoredValue() else settings
+    value = source.GetResolutionAttr().Get()
+    where = str(source.GetPath())
     if value is None or value[0] < 1 or value[1] < 1:
         raise SceneError(where, "resolution", f"{value} must be two positive integers")
     return (int(value[0]), int(value[1])), where
