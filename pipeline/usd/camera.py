@@ -54,7 +54,7 @@ def camera_prim(ctx: StageContext, cameras: list, wanted: str | None):
         wanted = render_camera(ctx.stage)
         settings = render_settings(ctx.stage)
         products = settings.GetProductsRel().GetTargets() if settings else []
-        if len(products) > 1:
+        if settings and len(products) > 1:
             ctx.approximate(
                 "render products",
                 str(settings.GetPath()),
