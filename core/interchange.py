@@ -139,6 +139,7 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
             "far": cam.far,
             "to_world": buf.add("camera.to_world", cam.to_world, "float64"),
             **({} if cam.lens is None else {"lens": buf.add("camera.lens", cam.lens, "float64")}),
+            **({"projection": "orthographic"} if cam.orthographic else {}),
         },
         "meshes": [],
         "lights": [],
@@ -272,7 +273,10 @@ def read(folder: str | Path) -> Scene:
     blob = (folder / "scene.bin").read_bytes()
     c = header["camera"]
     lens = _array(header, blob, c["lens"]) if "lens" in c else None
-    camera = Camera(c["path"], _array(header, blob, c["to_world"]), c["tan_half_fov_y"], c["near"], c["far"], lens)
+    orthographic = c.get("projection", "perspective") == "orthographic"
+    camera = Camera(
+        c["path"], _array(header, blob, c["to_world"]), c["tan_half_fov_y"], c["near"], c["far"], lens, orthographic
+    )
     optional = lambda name: None if name is None else _array(header, blob, name)  # noqa: E731
     mesh = lambda m: Mesh(  # noqa: E731
         m["path"],

@@ -31,6 +31,10 @@ class Camera:
     # the half image (aperture offsets: 2 offset / aperture, after the conform), for a zoom or an
     # offset camera. None: (tan_half_fov_y, 0, 0) at every frame.
     lens: np.ndarray | None = None
+    # UsdGeom.Camera projection "orthographic": parallel rays along local -Z from the points of the
+    # view window (pipeline/camera_rays.py); tan_half_fov_y and lens[:, 0] then hold the window's
+    # half height in camera units instead of a tangent.
+    orthographic: bool = False
 
     def lens_at(self, frame: int) -> tuple[float, float, float]:
         if self.lens is None:

@@ -11,26 +11,24 @@ import numpy as np
 from core.emitters import scene_bounds
 from core.ir import Mesh, Scene
 
+from .camera_rays import primary_rays
+
 GRID = (32, 18)  # rays across and down the image
 MIN_SHARE = 0.01  # below this share of rays on a surface, the view is said to see no geometry
 _CHUNK = 512  # triangles a step (rays x chunk pairs stay a few MB)
 
 
 def grid_rays(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
-    """(origin (3,), unit directions (R, 3)) of the grid's rays at frame 0."""
+    """(origins (R, 3), unit directions (R, 3)) of the grid's rays at frame 0."""
     w, h = scene.resolution
     gx = (np.arange(GRID[0]) + 0.5) / GRID[0] * w - 0.5
     gy = (np.arange(GRID[1]) + 0.5) / GRID[1] * h - 0.5
     px, py = np.meshgrid(gx, gy)
-    t, sx, sy = scene.camera.lens_at(0)
-    x = (2.0 * (px.ravel() + 0.5) / w - 1.0 + sx) * t * scene.aspect
-    y = (1.0 - 2.0 * (py.ravel() + 0.5) / h + sy) * t
-    m = scene.camera.to_world[0]
-    d = np.stack([x, y, -np.ones_like(x)], 1) @ m[:3, :3].T
-    return m[:3, 3].copy(), d / np.linalg.norm(d, axis=1, keepdims=True)
+    return primary_rays(scene, 0, px.ravel(), py.ravel())
 
 
 def _box_hit(o: np.ndarray, d: np.ndarray, lo: np.ndarray, hi: np.ndarray, near: float, far: float) -> np.ndarray:
+    """(R,) whether each ray (origins o, directions d) meets the box within [near, far]."""
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = 1.0 / d
         t0, t1 = (lo - o) * inv, (hi - o) * inv
@@ -52,11 +50,11 @@ def _triangle_hits(o, d, tri: np.ndarray, near: float, far: float, enough: int) 
         det = np.einsum("rtk,tk->rt", p, e1)
         with np.errstate(divide="ignore", invalid="ignore"):
             inv = 1.0 / det
-            s = o - v0  # (T, 3)
-            u = np.einsum("rtk,tk->rt", p, s) * inv
-            q = np.cross(s, e1)  # (T, 3)
-            v = np.einsum("rk,tk->rt", d, q) * inv
-            t = np.einsum("tk,tk->t", e2, q)[None] * inv
+            s = o[:, None, :] - v0[None]  # (R, T, 3): every ray its own origin (orthographic)
+            u = np.einsum("rtk,rtk->rt", p, s) * inv
+            q = np.cross(s, e1[None])  # (R, T, 3)
+            v = np.einsum("rk,rtk->rt", d, q) * inv
+            t = np.einsum("tk,rtk->rt", e2, q) * inv
             ok = (np.abs(det) > 1e-20) & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= near) & (t <= far)
         hit |= ok.any(axis=1)
     return hit
@@ -82,7 +80,7 @@ def surface_share(scene: Scene) -> float:
         else:
             world = mesh.world_positions(0)
             tri = world[mesh.indices.astype(np.int64)]
-            hit[candidates] = _triangle_hits(o, d[candidates], tri, near, far, enough - int(hit.sum()))
+            hit[candidates] = _triangle_hits(o[candidates], d[candidates], tri, near, far, enough - int(hit.sum()))
         if hit.sum() >= enough:
             break
     return float(hit.mean())

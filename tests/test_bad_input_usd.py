@@ -190,11 +190,6 @@ def nan_diffuse(stage):
     return "/World/Looks/M/Surface", "inputs:diffuseColor"
 
 
-def orthographic_camera(stage):
-    UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam")).GetProjectionAttr().Set("orthographic")
-    return "/World/Cam", "projection"
-
-
 def bad_vpl(stage):
     stage.GetRootLayer().customLayerData = {"visreuse": {"vpl": {"count": 0, "clamp": 1.0}}}
     return stage.GetRootLayer().realPath, "customLayerData.visreuse.vpl"
@@ -245,7 +240,6 @@ CASES = [
     index_out_of_range,
     two_vertex_face,
     nan_diffuse,
-    orthographic_camera,
     bad_vpl,
     unlit,
     subset_out_of_range,

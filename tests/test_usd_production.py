@@ -235,3 +235,49 @@ def test_the_render_product_names_the_camera_and_resolution(tmp_path):
     scene = load_scene(save(stage))
     assert scene.camera.path == "/World/SideCam" and scene.resolution == (48, 24)
     assert "render products" in {a["kind"] for a in scene.approximations}
+
+
+@pytest.mark.parametrize("backend", ["embree", "vulkan", "mitsuba"])
+def test_every_backend_renders_an_orthographic_camera_as_the_ray_definition_says(tmp_path, backend):
+    """Parallel rays from the view window (its apertures in tenths of a scene unit), shifted by
+    an aperture offset: the noise-free reference equals the closed form along
+    pipeline/camera_rays.py's rays, and ReSTIR's frames with temporal reuse stay finite."""
+    stage = lit_floor_stage(tmp_path, "ortho.usda")
+    cam = UsdGeom.Camera(stage.GetPrimAtPath("/World/Cam"))
+    cam.GetProjectionAttr().Set("orthographic")
+    cam.GetVerticalApertureAttr().Set(18.0)  # a window 1.8 m high
+    cam.GetHorizontalApertureAttr().Set(18.0 * RES[0] / RES[1])
+    cam.GetHorizontalApertureOffsetAttr().Set(3.0)
+    path = save(stage)
+    scene = load_scene(path)
+    assert scene.camera.orthographic and scene.camera.tan_half_fov_y == pytest.approx(0.9)
+    job = attach_interchange(
+        Job(
+            scene=path,
+            backend=backend,
+            method="reference",
+            out=str(tmp_path / backend),
+            params={},
+            seed=0,
+            frames=1,
+            spp=4,
+        )
+    )
+    got = read_exr(require(backend).render(job).frames[0]).rgb.astype(np.float64)
+    want = point_lit_floor(scene, 0)
+    assert 0.3 < (want[..., 0] > 0).mean() < 0.99
+    np.testing.assert_allclose(got, want, rtol=2e-3, atol=1e-6)
+    job = attach_interchange(
+        Job(
+            scene=path,
+            backend=backend,
+            method="restir",
+            out=str(tmp_path / f"{backend}-r"),
+            params={},
+            seed=0,
+            frames=3,
+            spp=1,
+        )
+    )
+    last = read_exr(require(backend).render(job).frames[-1]).rgb.astype(np.float64)
+    np.testing.assert_allclose(last, want, rtol=2e-3, atol=1e-6)  # one point light: exact, reused or not

@@ -77,23 +77,26 @@ def load_camera(ctx: StageContext, cameras: list, wanted: str | None, resolution
     path = str(prim.GetPath())
     cam = UsdGeom.Camera(prim)
     projection = ctx.value(prim, cam.GetProjectionAttr())
-    if projection != UsdGeom.Tokens.perspective:
-        raise SceneError(path, "projection", f"{projection!r}: only perspective is supported")
+    if projection not in (UsdGeom.Tokens.perspective, UsdGeom.Tokens.orthographic):
+        raise SceneError(path, "projection", f"{projection!r}: expected perspective or orthographic")
+    orthographic = projection == UsdGeom.Tokens.orthographic
     near, far = (float(x) * ctx.meters_per_unit for x in ctx.value(prim, cam.GetClippingRangeAttr()))
     if not (np.isfinite(near) and np.isfinite(far) and 0 < near < far):
         raise SceneError(path, "clippingRange", f"({near}, {far}) m must satisfy 0 < near < far")
     _record_unhonoured(ctx, prim, cam)
-    lens = np.array([_lens(ctx, prim, cam, t, resolution) for t in ctx.times])
+    lens = np.array([_lens(ctx, prim, cam, t, resolution, orthographic) for t in ctx.times])
     constant = np.array_equal(lens, np.broadcast_to(lens[:1], lens.shape)) and not lens[0, 1:].any()
-    return Camera(path, ctx.to_world(prim), float(lens[0, 0]), near, far, None if constant else lens)
+    return Camera(path, ctx.to_world(prim), float(lens[0, 0]), near, far, None if constant else lens, orthographic)
 
 
 def _lens(
-    ctx: StageContext, prim, cam: UsdGeom.Camera, time, resolution: tuple[int, int]
+    ctx: StageContext, prim, cam: UsdGeom.Camera, time, resolution: tuple[int, int], orthographic: bool = False
 ) -> tuple[float, float, float]:
     """(tan_half_fov_y, shift_x, shift_y) at `time`: focal length, apertures and aperture offsets
     as authored there (a zoom, a shifted lens), the aperture conformed to the image. The offsets
-    move the film window: shift = 2 offset / conformed aperture, in units of the half image."""
+    move the film window: shift = 2 offset / conformed aperture, in units of the half image.
+    Orthographic: the first value is the view window's half height, the vertical aperture being
+    in tenths of a scene unit there (UsdGeom.Camera, GfCamera's aperture unit)."""
     path = str(prim.GetPath())
 
     def number(attr, name: str, positive: bool) -> float:
@@ -109,7 +112,8 @@ def _lens(
     v_offset = number(cam.GetVerticalApertureOffsetAttr(), "verticalApertureOffset", False)
     vertical = conformed_vertical_aperture(ctx, haperture, vaperture, resolution)
     horizontal = vertical * resolution[0] / resolution[1]
-    return (vertical / 2.0) / focal, 2.0 * h_offset / horizontal, 2.0 * v_offset / vertical
+    scale = 0.1 * vertical / 2.0 if orthographic else (vertical / 2.0) / focal
+    return scale, 2.0 * h_offset / horizontal, 2.0 * v_offset / vertical
 
 
 def _record_unhonoured(ctx: StageContext, prim, cam: UsdGeom.Camera) -> None:

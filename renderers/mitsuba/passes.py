@@ -104,23 +104,40 @@ class Camera:
         tan, shift_x, shift_y = scene.camera.lens_at(frame)
         self.tan = float(np.float32(tan))
         self.shift_x, self.shift_y = float(np.float32(shift_x)), float(np.float32(shift_y))
+        self.orthographic = scene.camera.orthographic  # parallel rays from the view window
         self.W, self.H = scene.resolution
         self.aspect = float(np.float32(self.W) / np.float32(self.H))
         self.origin = V3(*[dr.opaque(mi.Float, float(np.float32(x))) for x in self.to_world[:3, 3]])
 
-    def direction(self, px, py):
+    def _window(self, px, py):
         x = (2.0 * px / float(self.W) - 1.0 + self.shift_x) * self.tan * self.aspect
         y = (1.0 - 2.0 * py / float(self.H) + self.shift_y) * self.tan
+        return mi.Float64(x), mi.Float64(y)
+
+    def direction(self, px, py):
+        X, Y = self._window(px, py)
+        if self.orthographic:
+            X, Y = X * 0.0, Y * 0.0
         m = opaque_matrix(self.to_world)
-        X, Y, Z = mi.Float64(x), mi.Float64(y), mi.Float64(-1.0)
+        Z = mi.Float64(-1.0)
         v = V3(*[mi.Float(X * m[r][0] + Y * m[r][1] + Z * m[r][2]) for r in range(3)])
         return normalize(v)
+
+    def origins(self, px, py):
+        """Each pixel position's ray origin: the camera's position, or (orthographic) the view
+        window's point M (x, y, 0)."""
+        if not self.orthographic:
+            return self.origin
+        X, Y = self._window(px, py)
+        m = opaque_matrix(self.to_world)
+        return V3(*[mi.Float(X * m[r][0] + Y * m[r][1] + m[r][3]) for r in range(3)])
 
     def project(self, world):
         c = affine_point(self.to_camera, world)
         depth = -c.z
-        px = (c.x / depth / (self.tan * self.aspect) - self.shift_x + 1.0) * 0.5 * float(self.W)
-        py = (1.0 - c.y / depth / self.tan + self.shift_y) * 0.5 * float(self.H)
+        divide = 1.0 if self.orthographic else depth  # parallel rays: no perspective divide
+        px = (c.x / divide / (self.tan * self.aspect) - self.shift_x + 1.0) * 0.5 * float(self.W)
+        py = (1.0 - c.y / divide / self.tan + self.shift_y) * 0.5 * float(self.H)
         ok = (c.z < 0) & dr.isfinite(px) & dr.isfinite(py)
         return ok, px, py, depth
 
@@ -251,7 +268,8 @@ def gbuffer(scene: Scene, fr: Frame) -> Surface:
     idx = dr.arange(mi.UInt32, n)
     px, py = mi.Float(idx % W) + 0.5, mi.Float(idx // W) + 0.5
     d = fr.camera.direction(px, py)
-    ray = mi.Ray3f(mi.Point3f(fr.camera.origin), mi.Vector3f(d))
+    origins = fr.camera.origins(px, py)
+    ray = mi.Ray3f(mi.Point3f(origins), mi.Vector3f(d))
     ray.maxt = float(scene.camera.far)
     si = fr.geometry.ray_intersect(ray, ray_flags=mi.RayFlags.Minimal, coherent=True)
     valid = si.is_valid() & (si.t >= float(scene.camera.near))
@@ -279,7 +297,7 @@ def gbuffer(scene: Scene, fr: Frame) -> Surface:
     front = select3(dr.gather(mi.Bool, left, safe_mesh, valid), -front, front)
     valid &= dot(front, front) > 0
     facing = dot(front, d) < 0
-    position = fr.camera.origin + scale(d, si.t)
+    position = origins + scale(d, si.t)
     normal = select3(facing, front, -front)
     albedo = padded(np.array([m.albedo for m in scene.meshes], dtype=np.float32).reshape(-1, 3))
     emission = padded(np.array([m.emission for m in scene.meshes], dtype=np.float32).reshape(-1, 3))

@@ -67,8 +67,8 @@ def pixel_rays(scene: Scene, geometry, frame: int, use_sensor: bool = False):
         from .passes import Camera
 
         cam = Camera(scene, frame)
-        d = cam.direction(mi.Float(idx % W) + 0.5, mi.Float(idx // W) + 0.5)
-        ray = mi.Ray3f(mi.Point3f(cam.origin), mi.Vector3f(d))
+        px, py = mi.Float(idx % W) + 0.5, mi.Float(idx // W) + 0.5
+        ray = mi.Ray3f(mi.Point3f(cam.origins(px, py)), mi.Vector3f(cam.direction(px, py)))
     si = geometry.ray_intersect(ray)
     return ray, si
 

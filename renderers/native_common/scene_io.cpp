@@ -218,6 +218,10 @@ CameraData readCamera(const json& c, const Blob& blob, int frames) {
   cam.farClip = real(c.at("far"), "camera.far");
   if (!(cam.tanHalfFovY > 0) || !std::isfinite(cam.tanHalfFovY)) throw InterchangeError("camera.tan_half_fov_y must be > 0");
   cam.toWorld = blob.matrices(c.at("to_world").get<std::string>(), frames);
+  const std::string projection = c.value("projection", "perspective");
+  if (projection != "perspective" && projection != "orthographic")
+    throw InterchangeError("camera.projection: '" + projection + "' is not perspective or orthographic");
+  cam.orthographic = projection == "orthographic";
   cam.lens.assign(size_t(frames), Lens{cam.tanHalfFovY, 0, 0});
   if (!c.contains("lens")) return cam;
   auto v = blob.get<double>(c.at("lens").get<std::string>(), "float64", 3);

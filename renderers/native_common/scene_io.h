@@ -79,6 +79,7 @@ struct CameraData {
   std::string path;
   std::vector<Mat4> toWorld;
   std::vector<Lens> lens;   // one a frame (the interchange's `lens`, else tan_half_fov_y unshifted)
+  bool orthographic = false;   // parallel rays; lens.tanHalfFovY is then the view's half height
   float tanHalfFovY = 0.5f, nearClip = 0.01f, farClip = 1e6f;
 };
 

@@ -9,17 +9,26 @@
 namespace vr {
 
 Vec3 Camera::direction(float px, float py) const {
+  if (orthographic) return normalize(toWorld.vector(Vec3(0, 0, -1)));
   float x = (2 * px / width - 1 + shiftX) * tanHalfFovY * aspect;
   float y = (1 - 2 * py / height + shiftY) * tanHalfFovY;
   return normalize(toWorld.vector(Vec3(x, y, -1)));
+}
+
+Vec3 Camera::originAt(float px, float py) const {
+  if (!orthographic) return origin();
+  float x = (2 * px / width - 1 + shiftX) * tanHalfFovY * aspect;
+  float y = (1 - 2 * py / height + shiftY) * tanHalfFovY;
+  return toWorld.point(Vec3(x, y, 0));
 }
 
 bool Camera::project(Vec3 world, float& px, float& py, float& viewDepth) const {
   Vec3 c = toCamera.point(world);
   if (c.z >= 0) return false;
   viewDepth = -c.z;
-  px = (c.x / viewDepth / (tanHalfFovY * aspect) - shiftX + 1) * 0.5f * width;
-  py = (1 - c.y / viewDepth / tanHalfFovY + shiftY) * 0.5f * height;
+  const float depth = orthographic ? 1.0f : viewDepth;   // parallel rays: no perspective divide
+  px = (c.x / depth / (tanHalfFovY * aspect) - shiftX + 1) * 0.5f * width;
+  py = (1 - c.y / depth / tanHalfFovY + shiftY) * 0.5f * height;
   return std::isfinite(px) && std::isfinite(py);
 }
 
@@ -31,6 +40,7 @@ Camera cameraAt(const SceneData& scene, int frame) {
   c.tanHalfFovY = lens.tanHalfFovY;
   c.shiftX = lens.shiftX;
   c.shiftY = lens.shiftY;
+  c.orthographic = scene.camera.orthographic;
   c.aspect = float(scene.width) / float(scene.height);
   c.nearClip = scene.camera.nearClip;
   c.farClip = scene.camera.farClip;
@@ -43,7 +53,7 @@ namespace {
 
 // The G-buffer sample of a camera ray's hit (invalid on a degenerate triangle).
 Surface surfaceAt(const SceneData& scene, const Tracer& tracer, const Camera& camera, const std::vector<Mat4>& toLocal,
-                  Vec3 dir, const Hit& h) {
+                  Vec3 origin, Vec3 dir, const Hit& h) {
   Surface s;
   const MeshData& mesh = scene.objectMesh(size_t(h.mesh));
   Vec3 v0, v1, v2;
@@ -52,7 +62,6 @@ Surface surfaceAt(const SceneData& scene, const Tracer& tracer, const Camera& ca
   if (mesh.leftHanded) front = -front;
   if (length(front) == 0) return s;   // degenerate triangle: no defined normal, not shaded
   bool facing = dot(front, dir) < 0;
-  Vec3 origin = camera.origin();
   s.valid = true;
   s.position = origin + dir * h.t;
   s.normal = facing ? front : -front;
@@ -85,15 +94,18 @@ GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera
     for (int x0 = 0; x0 < g.width; x0 += Tracer::kPacket) {
       // Camera rays of kPacket neighbouring pixels: one coherent packet.
       const int n = std::min(Tracer::kPacket, g.width - x0);
-      Vec3 dirs[Tracer::kPacket];
+      Vec3 dirs[Tracer::kPacket], origins[Tracer::kPacket];
       Hit hits[Tracer::kPacket];
-      for (int k = 0; k < n; ++k) dirs[k] = camera.direction(x0 + k + 0.5f, y + 0.5f);
-      if (packets) tracer.intersectPacket(origin, dirs, n, camera.nearClip, camera.farClip, hits);
+      for (int k = 0; k < n; ++k) {
+        dirs[k] = camera.direction(x0 + k + 0.5f, y + 0.5f);
+        origins[k] = camera.orthographic ? camera.originAt(x0 + k + 0.5f, y + 0.5f) : origin;
+      }
+      if (packets && !camera.orthographic) tracer.intersectPacket(origin, dirs, n, camera.nearClip, camera.farClip, hits);
       else
-        for (int k = 0; k < n; ++k) hits[k] = tracer.intersect(origin, dirs[k], camera.nearClip, camera.farClip);
+        for (int k = 0; k < n; ++k) hits[k] = tracer.intersect(origins[k], dirs[k], camera.nearClip, camera.farClip);
       for (int k = 0; k < n; ++k)
         g.surfaces[size_t(y) * g.width + x0 + k] =
-            hits[k].valid ? surfaceAt(scene, tracer, camera, toLocal, dirs[k], hits[k]) : Surface();
+            hits[k].valid ? surfaceAt(scene, tracer, camera, toLocal, origins[k], dirs[k], hits[k]) : Surface();
     }
   }
   return g;

@@ -13,9 +13,12 @@ struct Camera {
   Mat4 toWorld, toCamera;
   float tanHalfFovY = 0.5f, aspect = 1, nearClip = 0, farClip = 1e30f;
   float shiftX = 0, shiftY = 0;   // the film window's shift (aperture offsets), in half images
+  bool orthographic = false;      // parallel rays from the view window (tanHalfFovY: its half height)
   int width = 1, height = 1;
   Vec3 origin() const { return toWorld.point(Vec3()); }
-  Vec3 direction(float px, float py) const;   // px, py in pixels, (0,0) the top-left corner
+  // A pixel position's ray (px, py in pixels, (0,0) the top-left corner): pipeline/camera_rays.py.
+  Vec3 direction(float px, float py) const;
+  Vec3 originAt(float px, float py) const;
   // Screen position (pixels) of a world point; false when behind the camera.
   bool project(Vec3 world, float& px, float& py, float& viewDepth) const;
 };

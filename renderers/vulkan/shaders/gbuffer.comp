@@ -19,8 +19,8 @@ void main() {
   float px = float(x) + 0.5, py = float(y) + 0.5;
   float cx = (2.0 * px / float(F.width) - 1.0 + F.shiftX) * F.tanHalfFovY * F.aspect;
   float cy = (1.0 - 2.0 * py / float(F.height) + F.shiftY) * F.tanHalfFovY;
-  vec3 dir = safeNormalize(mat3(F.cameraToWorld) * vec3(cx, cy, -1.0));
-  vec3 origin = F.cameraToWorld[3].xyz;
+  vec3 dir = safeNormalize(mat3(F.cameraToWorld) * (F.orthographic != 0 ? vec3(0.0, 0.0, -1.0) : vec3(cx, cy, -1.0)));
+  vec3 origin = F.orthographic != 0 ? (F.cameraToWorld * vec4(cx, cy, 0.0, 1.0)).xyz : F.cameraToWorld[3].xyz;
   Hit h = traceRay(origin, dir, F.nearClip, F.farClip, false);
   if (h.valid) {
     vec3 v0 = tris[TRIANGLE_VEC4S * h.tri].xyz, v1 = tris[TRIANGLE_VEC4S * h.tri + 1].xyz, v2 = tris[TRIANGLE_VEC4S * h.tri + 2].xyz;

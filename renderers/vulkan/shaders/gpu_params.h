@@ -120,6 +120,8 @@ struct FrameConstants {
   int triangleCount;         // of the frame's world-space array (0: every ray misses)
   float shiftX;              // the film window's shift (aperture offsets), in half images
   float shiftY, prevTanHalfFovY, prevShiftX, prevShiftY;   // the previous frame's lens: reprojection
+  int orthographic;          // parallel rays from the view window (tanHalfFovY: its half height)
+  int pad2, pad3, pad4;
 };
 
 // binding 1: each pass's own block.

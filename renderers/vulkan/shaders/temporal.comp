@@ -30,8 +30,9 @@ void main() {
     vec3 cc = (F.prevCameraToCamera * vec4(xPrev, 1.0)).xyz;
     if (cc.z < 0.0) {
       float depth = -cc.z;
-      float ppx = (cc.x / depth / (F.prevTanHalfFovY * F.aspect) - F.prevShiftX + 1.0) * 0.5 * float(F.width);
-      float ppy = (1.0 - cc.y / depth / F.prevTanHalfFovY + F.prevShiftY) * 0.5 * float(F.height);
+      float divide = F.orthographic != 0 ? 1.0 : depth;   // parallel rays: no perspective divide
+      float ppx = (cc.x / divide / (F.prevTanHalfFovY * F.aspect) - F.prevShiftX + 1.0) * 0.5 * float(F.width);
+      float ppy = (1.0 - cc.y / divide / F.prevTanHalfFovY + F.prevShiftY) * 0.5 * float(F.height);
       if (finiteF(ppx) && finiteF(ppy)) {
         int qx = int(floor(ppx)), qy = int(floor(ppy));
         if (qx >= 0 && qy >= 0 && qx < F.width && qy < F.height) {

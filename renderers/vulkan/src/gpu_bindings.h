@@ -53,7 +53,7 @@ inline constexpr uint32_t kFrameQueries = 16;  // timestamps a frame's submissio
 
 // The parameter blocks, one definition with the shaders (shaders/gpu_params.h); std140 is the
 // C++ layout for them (scalars after the matrices), which the sizes below pin.
-static_assert(sizeof(gpu::FrameConstants) == 3 * 64 + 20 * 4, "FrameConstants: std140 layout");
+static_assert(sizeof(gpu::FrameConstants) == 3 * 64 + 24 * 4, "FrameConstants: std140 layout");
 static_assert(sizeof(gpu::SpatialParams) == 40 && sizeof(gpu::TemporalParams) == 24, "pass blocks: std140 layout");
 static_assert(sizeof(gpu::ReferenceChunk) == sizeof(gpu::RawRays), "one push-constant range for both");
 static_assert(MIS_BALANCE == int(MisMode::Balance) && MIS_PAIRWISE == int(MisMode::Pairwise) &&

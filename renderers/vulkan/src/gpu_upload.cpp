@@ -142,6 +142,7 @@ gpu::FrameConstants frameConstants(const SceneData& scene, const SequenceShape& 
   fc.prevTanHalfFovY = prevLens.tanHalfFovY;
   fc.prevShiftX = prevLens.shiftX;
   fc.prevShiftY = prevLens.shiftY;
+  fc.orthographic = scene.camera.orthographic ? 1 : 0;
   fc.aspect = float(shape.width) / float(shape.height);
   fc.nearClip = scene.camera.nearClip;
   fc.farClip = scene.camera.farClip;
