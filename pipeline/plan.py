@@ -93,7 +93,7 @@ def emitter_chromaticities(scene: Scene) -> list[tuple[str, np.ndarray]]:
     """rg chromaticity of every emitter with nonzero power (UsdLux lights, emissive meshes) and,
     in a scene with instant radiosity, of the VPLs they can deposit: a VPL's flux is its light's
     colour times the albedo of the surface it lands on, so a white light in a room with a red
-    wall makes red VPLs beside white ones: colour leak (the seed's colour-leak figure is on such
+    wall makes red VPLs beside white ones: colour leak (the talk's colour-leak figure is on such
     a VPL scene). Distant lights deposit no VPLs (docs/methods.md)."""
     out = []
     colours = [(l.path, _light_colour(l)) for l in scene.lights] + [

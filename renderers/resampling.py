@@ -106,6 +106,6 @@ def resample(
 
 
 def wis_shading_factor(c: list[Reservoir], p: list[list[float]], mis: str) -> float:
-    """sum_i Vbar_i w_i: what f(X)/p_hat(X) multiplies in the seed's bias-cancellation identity."""
+    """sum_i Vbar_i w_i: what f(X)/p_hat(X) multiplies in the talk's bias-cancellation identity."""
     m = mis_weights(c, p, mis)
     return sum(m[i] * p[i][0] * r.W * r.vbar for i, r in enumerate(c) if not r.empty)

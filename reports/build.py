@@ -13,7 +13,7 @@ from pipeline.console import progress
 from pipeline.store import Store
 
 from .context import ReportContext
-from .sections import findings, overview, plots, preview, scene, seed_table, sweep, trends
+from .sections import findings, overview, plots, preview, scene, sweep, talk_table, trends
 
 HERE = Path(__file__).resolve().parent
 SECTIONS = {
@@ -22,7 +22,7 @@ SECTIONS = {
     "scenes": scene,
     "plots": plots,
     "sweep": sweep,
-    "seed_table": seed_table,
+    "talk_table": talk_table,
     "trends": trends,
     "preview": preview,
 }

@@ -75,7 +75,7 @@ def test_flip_is_scored_on_one_seed_a_group_on_the_cross_reference(tmp_path):
 
 def test_methods_by_scene_and_flip_off(tmp_path):
     """[methods_by_scene] gives a scene its own methods (the others keep `methods`), and
-    `flip = false` scores no HDR-FLIP at all (~50 s a 1920x1080 image: the seed-scale spec);
+    `flip = false` scores no HDR-FLIP at all (~50 s a 1920x1080 image: the talk-scale spec);
     a method or scene it does not know is a named spec error."""
     text = (
         SPEC.replace('backends = ["embree", "vulkan"]', 'backends = ["embree"]')

@@ -128,7 +128,7 @@ def test_colour_leak_of_tokuyoshi2024_its_reduction_and_its_removal(renders):
     reduced, _ = red_excess("tokuyoshi2024+bitterli2020")
     removed, removed_err = red_excess("tokuyoshi2024-rgb")
     unbiased, unbiased_err = red_excess("restir")
-    assert leak > 0.01 and leak > 5 * leak_err, f"the seed predicts red in the red light's shadow; got {leak:.4f}"
+    assert leak > 0.01 and leak > 5 * leak_err, f"the talk predicts red in the red light's shadow; got {leak:.4f}"
     assert reduced < 0.7 * leak, f"+bitterli2020 must reduce the leak: {reduced:.4f} vs {leak:.4f}"
     assert abs(removed) < 5 * removed_err + 1e-3, f"tokuyoshi2024-rgb must not leak: {removed:.5f}"
     assert abs(unbiased) < 5 * unbiased_err + 1e-3

@@ -1,4 +1,4 @@
-"""The overview's findings beyond the seed (reports/sections/findings.py) on a hand-made run."""
+"""The overview's findings beyond the talk (reports/sections/findings.py) on a hand-made run."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""pipeline.analysis.pareto and seed_table on hand-made frames (no renders)."""
+"""pipeline.analysis.pareto and talk_table on hand-made frames (no renders)."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pipeline.analysis import pareto, seed_table
+from pipeline.analysis import pareto, talk_table
 
 
 def frame(rows):
@@ -72,7 +72,7 @@ def test_equal_time_and_equal_error():
     assert pareto.anchor_row(SETTINGS, "nosuch", "p0") is None
 
 
-def test_seed_table_ratios():
+def test_talk_table_ratios():
     rows = pd.DataFrame(
         [
             ("petit_coin", "wyman2021", 0.80, 10.0, 2.0, -0.01, np.nan),
@@ -82,29 +82,29 @@ def test_seed_table_ratios():
         ],
         columns=["scene", "method", "rmspe", "ms_frame", "rays_per_pixel", "rel_mean_error", "leak"],
     )
-    assert seed_table.needed(set(zip(rows.scene, rows.method)))
-    assert not seed_table.needed({("petit_coin", "wyman2021")})
-    table = {r["row"]: r for r in seed_table.seed_table(rows)}
+    assert talk_table.needed(set(zip(rows.scene, rows.method)))
+    assert not talk_table.needed({("petit_coin", "wyman2021")})
+    table = {r["row"]: r for r in talk_table.talk_table(rows)}
     time_ratio = next(r for k, r in table.items() if "time ratio" in k)
-    assert math.isclose(time_ratio["ours"], 1.1) and math.isclose(time_ratio["seed"], 7.86 / 7.85)
+    assert math.isclose(time_ratio["ours"], 1.1) and math.isclose(time_ratio["talk"], 7.86 / 7.85)
     err_ratio = next(r for k, r in table.items() if "RMSPE ratio" in k)
-    assert math.isclose(err_ratio["ours"], 0.75) and math.isclose(err_ratio["seed"], 0.596 / 0.803)
+    assert math.isclose(err_ratio["ours"], 0.75) and math.isclose(err_ratio["talk"], 0.596 / 0.803)
     added = next(r for k, r in table.items() if "added by colour leak" in k)
-    assert math.isclose(added["ours"], 0.01) and math.isclose(added["seed"], 0.004)
-    md = seed_table.markdown(seed_table.seed_table(rows), "test")
+    assert math.isclose(added["ours"], 0.01) and math.isclose(added["talk"], 0.004)
+    md = talk_table.markdown(talk_table.talk_table(rows), "test")
     assert md.count("\n") == len(table) + 1 and "0.750" in md and "80.3%" in md
-    # vpl_room (the seed's kind of leak scene) comes first when the run has it; either one suffices
+    # vpl_room (the talk's kind of leak scene) comes first when the run has it; either one suffices
     vpl = rows[rows.scene == "colour_leak"].assign(scene="vpl_room")
     both = pd.concat([rows, vpl])
-    rows_of = [r["row"] for r in seed_table.seed_table(both)]
+    rows_of = [r["row"] for r in talk_table.talk_table(both)]
     first_leak = next(r for r in rows_of if "added by colour leak" in r)
     assert first_leak.startswith("vpl_room") and sum("added by colour leak" in r for r in rows_of) == 2
     only_vpl = pd.concat([rows[rows.scene == "petit_coin"], vpl])
-    assert seed_table.needed(set(zip(only_vpl.scene, only_vpl.method)))
+    assert talk_table.needed(set(zip(only_vpl.scene, only_vpl.method)))
 
 
-def test_seed_table_intervals_pair_by_seed():
-    """interval_table (bench/seed_table.py --spec): ratios and differences seed by seed, a t
+def test_talk_table_intervals_pair_by_seed():
+    """interval_table (bench/talk_table.py --spec): ratios and differences seed by seed, a t
     interval over the seeds, the reference's noise out of the RMSPE ratio, and the darkening
     over restir's luminance. Seed s: wyman 1.0 + 0.1 s, tokuyoshi 0.8 x that (ratio exactly 0.8
     each seed, so its interval has zero width whatever the spread of the RMSPEs)."""
@@ -119,7 +119,7 @@ def test_seed_table_intervals_pair_by_seed():
             ("vpl_room", "tokuyoshi2024+bitterli2020", s, 0.45, 5.0, 0.001 * s - 0.004),
         ]
     wide = pd.DataFrame(recs, columns=["scene", "method", "seed", "rmspe", "ms_frame", "rel_mean_error"])
-    table = {r["row"]: r for r in seed_table.interval_table(wide, {"petit_coin": (0.5, 0.0), "vpl_room": (0.1, 0.001)})}
+    table = {r["row"]: r for r in talk_table.interval_table(wide, {"petit_coin": (0.5, 0.0), "vpl_room": (0.1, 0.001)})}
     ratio = table["petit_coin: RMSPE ratio tokuyoshi2024 / wyman2021"]["ours"]
     assert math.isclose(ratio.mean, 0.8) and ratio.interval()[1] - ratio.interval()[0] < 1e-12
     clean = next(r["ours"] for k, r in table.items() if "noise (50.0% a pixel) taken out" in k)
@@ -132,7 +132,7 @@ def test_seed_table_intervals_pair_by_seed():
     against_ref = table["vpl_room: luminance bias bitterli2020 (against the reference)"]["ours"]
     assert against_ref.stderr > 0.001  # the reference's mean SE (0.1%) is in its interval
     added = table["vpl_room: RMSPE added by colour leak (tokuyoshi2024+bitterli2020 - bitterli2020)"]["ours"]
-    assert math.isclose(added.mean, -0.01) and "-1.0 pp" in seed_table.fmt_interval(added, "pp")
+    assert math.isclose(added.mean, -0.01) and "-1.0 pp" in talk_table.fmt_interval(added, "pp")
 
 
 def test_trimmed_rmspe_and_reference_noise():
@@ -141,7 +141,7 @@ def test_trimmed_rmspe_and_reference_noise():
     ref = np.ones((100, 100, 3))
     img = ref * 1.1
     img[0, 0] = 1000.0  # a firefly
-    assert seed_table.trimmed_rmspe(img, ref) == pytest.approx(0.1)
-    assert seed_table.trimmed_rmspe(img, ref, share=0.0) > 9.0
-    noise, mean_se = seed_table.reference_noise(ref, np.full(ref.shape, 0.04))
+    assert talk_table.trimmed_rmspe(img, ref) == pytest.approx(0.1)
+    assert talk_table.trimmed_rmspe(img, ref, share=0.0) > 9.0
+    noise, mean_se = talk_table.reference_noise(ref, np.full(ref.shape, 0.04))
     assert noise == pytest.approx(0.2) and mean_se == pytest.approx(0.2 / 100)

@@ -50,7 +50,7 @@ def test_vpl_request_adds_instant_radiosity():
 
 def test_vpls_off_a_coloured_wall_add_colour_leak(tmp_path):
     """A white light and a red floor: no colour leak in direct light, but with instant radiosity
-    the VPLs on the floor are red beside the white light (the seed's colour-leak case)."""
+    the VPLs on the floor are red beside the white light (the talk's colour-leak case)."""
     stage = minimal_stage(tmp_path / "s.usda")
     bind_preview_surface(stage, "/World/Floor", diffuse=(0.7, 0.1, 0.1))
     assert "colour_leak" not in make_plan(load_scene(save(stage))).names("metrics")

@@ -32,7 +32,7 @@ def candidate_sets(draw, min_n=1, max_n=6):
 
 @given(candidate_sets(), st.sampled_from(["balance", "pairwise", "1/M"]), st.lists(unit, min_size=6, max_size=6))
 def test_wis_normalisation_cancels(cp, mis, u):
-    """f(X) Vbar_X W_X == f(X) / p_hat(X) * sum_i Vbar_i w_i: the seed's bias cancellation."""
+    """f(X) Vbar_X W_X == f(X) / p_hat(X) * sum_i Vbar_i w_i: the talk's bias cancellation."""
     c, p = cp
     selected, out = resample(c, p, mis, "wis", u[: len(c)])
     assert selected >= 0

@@ -59,7 +59,7 @@ def _fill(store: Store, run_id: int, rows) -> None:
 
 
 def test_report_sections_from_the_store(tmp_path):
-    """Sweep and seed-table sections appear from stored numbers alone (no renders)."""
+    """Sweep and talk-table sections appear from stored numbers alone (no renders)."""
 
     def m(rmspe, ms, rays, **kw):
         return {
@@ -84,20 +84,20 @@ def test_report_sections_from_the_store(tmp_path):
         _fill(store, run_id, rows)
         store.finish_run(run_id)
     index = build_report(
-        tmp_path / "s.sqlite", run_id, tmp_path / "report", sections=("overview", "sweep", "seed_table")
+        tmp_path / "s.sqlite", run_id, tmp_path / "report", sections=("overview", "sweep", "talk_table")
     )
     html = index.read_text()
     assert 'id="sweep"' in html and "Pareto front" in html and "petit_coin / embree / 64x36" in html
-    assert 'id="seed-table"' in html and "0.750" in html and "+0.4 pp" in html
+    assert 'id="talk-table"' in html and "0.750" in html and "+0.4 pp" in html
     assert "Equal time and equal error" in html
-    # a run without a sweep or without the seed-table scenes has neither section
+    # a run without a sweep or without the talk-table scenes has neither section
     with Store(tmp_path / "t.sqlite") as store:
         run_id = store.start_run({}, {}, {})
         _fill(store, run_id, rows[:1])
     html = build_report(
-        tmp_path / "t.sqlite", run_id, tmp_path / "r2", sections=("overview", "sweep", "seed_table")
+        tmp_path / "t.sqlite", run_id, tmp_path / "r2", sections=("overview", "sweep", "talk_table")
     ).read_text()
-    assert 'id="sweep"' not in html and 'id="seed-table"' not in html
+    assert 'id="sweep"' not in html and 'id="talk-table"' not in html
 
 
 def test_sweep_command_end_to_end(tmp_path):

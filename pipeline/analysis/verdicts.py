@@ -1,4 +1,4 @@
-"""The report's verdicts: docs/spec.md's "facts worth a test" and the seed's claim, each checked on
+"""The report's verdicts: docs/spec.md's "facts worth a test" and the talk's claim, each checked on
 a run's per-seed scores (significance.py) for every (scene, backend, parameters).
 
 `verdicts` takes one row per ok job with the columns scene, backend, method, params (the JSON of

@@ -1,7 +1,7 @@
 """Colour bias: the part of a method's expected error that changes colour, not brightness.
 Colour leak (colour_leak.py) finds it where the reference is dark in one channel (a region lit
 by a subset of coloured lights); in a scene whose every region sees a mix of colours (a white
-light and coloured walls under instant radiosity, the seed's colour-leak case) that mask is
+light and coloured walls under instant radiosity, the talk's colour-leak case) that mask is
 empty, and this is the measure that still sees a leak.
 
 Leak is regional (a whole shadow takes the wrong colour), while one ReSTIR sample gives a pixel

@@ -1,5 +1,5 @@
-"""Findings beyond the seed (issue 14 item 5), shown in the overview: what this project measured
-that the seed's talk does not claim. Each states where it was measured (a bench script and
+"""Findings beyond the talk (issue 14 item 5), shown in the overview: what this project measured
+that the talk (Tokuyoshi 2024) does not claim. Each states where it was measured (a bench script and
 docs/methods.md); where this run holds the same comparison, its own numbers stand beside it.
 
 The MIS question: docs/spec.md claims tokuyoshi2024 unbiased in luminance; its algebra is so

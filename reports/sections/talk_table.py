@@ -1,10 +1,10 @@
-"""The seed's table beside this run's numbers (pipeline.analysis.seed_table), per backend, at
+"""The talk's table beside this run's numbers (pipeline.analysis.talk_table), per backend, at
 the default 2 rays/pixel schedule. Present only when the run rendered the methods it needs on
 petit_coin and on a leak scene (vpl_room, colour_leak)."""
 
 from __future__ import annotations
 
-from pipeline.analysis import seed_table as st
+from pipeline.analysis import talk_table as st
 
 from ..context import DEFAULT_PARAMS
 from .overview import summary_rows
@@ -25,10 +25,10 @@ def build(ctx) -> dict:
             {
                 "backend": backend,
                 "setting": setting,
-                "seed_setting": st.SEED_SETTING,
+                "talk_setting": st.TALK_SETTING,
                 "rows": [
-                    {"row": r["row"], "seed": st.fmt(r["seed"], r["kind"]), "ours": st.fmt(r["ours"], r["kind"])}
-                    for r in st.seed_table(g)
+                    {"row": r["row"], "talk": st.fmt(r["talk"], r["kind"]), "ours": st.fmt(r["ours"], r["kind"])}
+                    for r in st.talk_table(g)
                 ],
             }
         )

@@ -1,24 +1,24 @@
-"""Benchmark (not a test): the seed's table reproduced in ratio on the Embree backend.
+"""Benchmark (not a test): the talk's table (Tokuyoshi 2024) reproduced in ratio on the Embree backend.
 
 petit_coin (shadow noise) with wyman2021 vs tokuyoshi2024 at the default 2 rays/pixel schedule,
-and vpl_room (the seed's kind: colour leak in VPL light) and colour_leak (coloured lights, direct)
+and vpl_room (the talk's kind: colour leak in VPL light) and colour_leak (coloured lights, direct)
 with bitterli2020 vs tokuyoshi2024+bitterli2020, against a high-spp reference,
 run as an ordinary batch (pipeline.batch) so the run's report shows the same table (section
-"seed table", reports/sections/seed_table.py). Prints the markdown table and writes it into
-bench/README.md ("Seed table" section).
+"talk table", reports/sections/talk_table.py). Prints the markdown table and writes it into
+bench/README.md ("Talk table" section).
 
 320x180 by default, not 640x360: on 2 CPU cores a 640x360 frame renders in ~0.4 s and its
 metrics take about as long again, so 32 jobs x 8 frames run well over 10 minutes; 320x180 x 6
 frames runs in about 4.
 
-    .venv/bin/python bench/seed_table.py [--resolution 320x180] [--frames 6] [--seeds 4] [--spp 1024]
+    .venv/bin/python bench/talk_table.py [--resolution 320x180] [--frames 6] [--seeds 4] [--spp 1024]
 
-With --spec (pipeline/batch/seed_scale_spec.toml: the seed's scale, 1920x1080, 8 seeds) it runs
-that spec instead and prints the table with seed intervals (pipeline/analysis/seed_table.py
+With --spec (pipeline/batch/talk_scale_spec.toml: the talk's scale, 1920x1080, 8 seeds) it runs
+that spec instead and prints the table with seed intervals (pipeline/analysis/talk_table.py
 interval_table) into its own section of bench/README.md; --run N reads run N of the --out
 folder's store (e.g. one `visreuse run` made) instead of running:
 
-    .venv/bin/python bench/seed_table.py --spec pipeline/batch/seed_scale_spec.toml [--out DIR] [--run N]
+    .venv/bin/python bench/talk_table.py --spec pipeline/batch/talk_scale_spec.toml [--out DIR] [--run N]
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from core.exr import read_exr  # noqa: E402
-from pipeline.analysis import seed_table as st  # noqa: E402
+from pipeline.analysis import talk_table as st  # noqa: E402
 from pipeline.batch.run import run_batch  # noqa: E402
 from pipeline.batch.spec import load, loads  # noqa: E402
 from pipeline.scaling.readme import replace_section  # noqa: E402
@@ -41,10 +41,10 @@ from renderers.base import RenderResult  # noqa: E402
 from reports.context import DEFAULT_PARAMS, ReportContext  # noqa: E402
 from reports.sections.overview import summary_rows  # noqa: E402
 
-SCALE_SECTION = "Seed table at the seed's scale (bench/seed_table.py --spec)"
+SCALE_SECTION = "Talk table at the talk's scale (bench/talk_table.py --spec)"
 
 SPEC = """
-name = "seed table"
+name = "talk table"
 scenes = {scenes}
 backends = ["embree"]
 methods = ["{previous}", "{ours}", "{bitterli}", "{combined}"]
@@ -63,7 +63,7 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=4)
     ap.add_argument("--spp", type=int, default=1024)
     ap.add_argument(
-        "--out", default=None, help="results folder (default results/seed_table, with --spec results/seed_scale)"
+        "--out", default=None, help="results folder (default results/talk_table, with --spec results/talk_scale)"
     )
     ap.add_argument("--spec", default=None, help="a batch spec to run instead (the table with seed intervals)")
     ap.add_argument("--run", type=int, default=None, help="with --spec: read this run of --out's store, do not run")
@@ -71,7 +71,7 @@ def main() -> int:
     args = ap.parse_args()
     if args.spec:
         return at_scale(args)
-    args.out = args.out or "results/seed_table"
+    args.out = args.out or "results/talk_table"
     w, h = (int(v) for v in args.resolution.split("x"))
     scenes = [st.SHADOW_SCENE, *st.LEAK_SCENES]
     spec = loads(
@@ -87,12 +87,12 @@ def main() -> int:
             h=h,
             spp=args.spp,
         ),
-        "<seed table>",
+        "<talk table>",
     )
     out = Path(args.out)
     summary = run_batch(spec, out / "visreuse.sqlite", out, progress=False)
     if summary.counts["failed"]:
-        print(f"seed_table: {summary.counts['failed']} job(s) failed: {summary.problems}", file=sys.stderr)
+        print(f"talk_table: {summary.counts['failed']} job(s) failed: {summary.problems}", file=sys.stderr)
         return 1
     with Store(out / "visreuse.sqlite") as store:
         rows = summary_rows(ReportContext.open(store, summary.run_id, out / "report"))
@@ -102,14 +102,14 @@ def main() -> int:
         f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', 'unset')}, {w}x{h}, {args.frames} frames "
         f"(frame 0 left out), {args.seeds} seeds, reference {args.spp} spp"
     )
-    table = st.markdown(st.seed_table(rows), ours)
+    table = st.markdown(st.talk_table(rows), ours)
     differs = (
-        f"What differs from the seed's setting: CPU (Embree, {os.cpu_count()} cores) not GPU, so absolute ms "
+        f"What differs from the talk's setting: CPU (Embree, {os.cpu_count()} cores) not GPU, so absolute ms "
         f"are not comparable; {w}x{h} not 1920x1080; our scenes ({st.SHADOW_SCENE}: 40 small lights in a "
         "cluttered room; vpl_room: one white light and red/green walls, 256 VPLs, so the colour leak "
-        "is in the indirect light like the seed's VPL scene; colour_leak: three coloured lights and "
-        "blocker walls, direct light only) not the seed's; RMSPE is the mean over frames "
-        f"1..{args.frames - 1} and {args.seeds} seeds against a {args.spp} spp reference (the seed's "
+        "is in the indirect light like the talk's VPL scene; colour_leak: three coloured lights and "
+        "blocker walls, direct light only) not the talk's; RMSPE is the mean over frames "
+        f"1..{args.frames - 1} and {args.seeds} seeds against a {args.spp} spp reference (the talk's "
         "frame count and reference are not stated). Luminance bias = relative mean error of "
         "luminance; colour leak = docs/spec.md's leak metric (pipeline/metrics/colour_leak.py), measured "
         "where the reference is dark in one channel (none such in vpl_room: every region sees white "
@@ -126,15 +126,15 @@ def main() -> int:
     print(differs)
     if not args.no_readme:
         replace_section(
-            "Seed table (bench/seed_table.py)",
-            "`.venv/bin/python bench/seed_table.py` (a batch run; its report shows the same table).\n\n"
+            "Talk table (bench/talk_table.py)",
+            "`.venv/bin/python bench/talk_table.py` (a batch run; its report shows the same table).\n\n"
             f"{table}\n\n{differs}",
         )
     return 0
 
 
 def trimmed(out: str, reference) -> float:
-    """The job's trimmed RMSPE (seed_table.trimmed_rmspe), mean over its steady frames as RMSPE is."""
+    """The job's trimmed RMSPE (talk_table.trimmed_rmspe), mean over its steady frames as RMSPE is."""
     frames = RenderResult.load(out).frames
     frames = frames[1:] if len(frames) > 1 else frames
     return sum(st.trimmed_rmspe(read_exr(f).rgb, reference) for f in frames) / len(frames)
@@ -142,12 +142,12 @@ def trimmed(out: str, reference) -> float:
 
 def at_scale(args) -> int:
     """The spec's run (or run --run of its store) -> the interval table, printed and in bench/README.md."""
-    spec, out = load(args.spec), Path(args.out or "results/seed_scale")
+    spec, out = load(args.spec), Path(args.out or "results/talk_scale")
     run_id = args.run
     if run_id is None:
         summary = run_batch(spec, out / "visreuse.sqlite", out, progress=False)
         if summary.counts["failed"]:
-            print(f"seed_table: {summary.counts['failed']} job(s) failed: {summary.problems}", file=sys.stderr)
+            print(f"talk_table: {summary.counts['failed']} job(s) failed: {summary.problems}", file=sys.stderr)
             return 1
         run_id = summary.run_id
     with Store(out / "visreuse.sqlite") as store:
@@ -179,7 +179,7 @@ def at_scale(args) -> int:
         "seed by seed; the luminance biases against the reference carry its mean's SE in their "
         "interval, the darkening over restir's luminance does not need it (one reference for both). "
         "'top 0.01% of pixels left out': RMSPE without the pixels of largest squared relative error "
-        "(seed_table.trimmed_rmspe). Colour leak: docs/spec.md's metric, '–' where the reference has "
+        "(talk_table.trimmed_rmspe). Colour leak: docs/spec.md's metric, '–' where the reference has "
         "no pixel dark in one channel (vpl_room's white light); colour bias: its part of the bias "
         "over the seeds that changes colour, with its noise floor (pipeline/metrics/colour_bias.py)."
     )
@@ -189,7 +189,7 @@ def at_scale(args) -> int:
     if not args.no_readme:
         replace_section(
             SCALE_SECTION,
-            f"`.venv/bin/python bench/seed_table.py --spec {args.spec}` (run {run_id}).\n\n{table}\n\n{notes}",
+            f"`.venv/bin/python bench/talk_table.py --spec {args.spec}` (run {run_id}).\n\n{table}\n\n{notes}",
         )
     return 0
 

@@ -1,6 +1,6 @@
-"""The seed's headline figures (the seed talk (docs/spec.md), docs/spec.md "Metrics") beside ours, in ratio.
+"""The talk's headline figures (Tokuyoshi 2024, docs/spec.md "Metrics") beside ours, in ratio.
 
-Seed: "Biased visibility-reuse ReSTIR, 2 rays/pixel": previous method (wyman2021) 7.85 ms,
+Talk: "Biased visibility-reuse ReSTIR, 2 rays/pixel": previous method (wyman2021) 7.85 ms,
 RMSPE 80.3%; ours (tokuyoshi2024) 7.86 ms, RMSPE 59.6% (1920x1080, RX 7900 XTX). Colour-leak
 slide: Bitterli 2020's darkening bias RMSPE 15.3% vs tokuyoshi2024+bitterli2020 (darkening +
 colour leak) 15.7%. Absolute ms and RMSPE depend on GPU, scene and resolution; the ratios are
@@ -9,8 +9,8 @@ schedule, with columns scene, method, rmspe, ms_frame, rays_per_pixel, rel_mean_
 and bv.colour_bias (the colour part of the bias over seeds: pipeline/metrics/colour_bias.py).
 
 The colour-leak rows come for each leak scene the run has: vpl_room first, the like-for-like
-case (the seed's figure is on a VPL scene: white light, coloured walls, so the leak is in the
-indirect light), then colour_leak (coloured lights, direct light only: ours beyond the seed).
+case (the talk's figure is on a VPL scene: white light, coloured walls, so the leak is in the
+indirect light), then colour_leak (coloured lights, direct light only: ours beyond the talk).
 """
 
 from __future__ import annotations
@@ -19,11 +19,11 @@ import numpy as np
 import pandas as pd
 
 SHADOW_SCENE = "petit_coin"
-LEAK_SCENES = ("vpl_room", "colour_leak")  # the seed's kind of scene first (VPLs), then direct light
+LEAK_SCENES = ("vpl_room", "colour_leak")  # the talk's kind of scene first (VPLs), then direct light
 PREVIOUS, OURS = "wyman2021", "tokuyoshi2024"
 BITTERLI, COMBINED = "bitterli2020", "tokuyoshi2024+bitterli2020"
 RESTIR = "restir"  # unbiased: the darkening is paired with it seed by seed
-SEED = {
+TALK = {
     "ms_previous": 7.85,
     "ms_ours": 7.86,
     "rmspe_previous": 0.803,
@@ -31,7 +31,7 @@ SEED = {
     "rmspe_bitterli": 0.153,
     "rmspe_combined": 0.157,
 }
-SEED_SETTING = "1920x1080, AMD RX 7900 XTX (GPU), the seed's own scenes (colour leak: a VPL scene)"
+TALK_SETTING = "1920x1080, AMD RX 7900 XTX (GPU), the talk's own scenes (colour leak: a VPL scene)"
 
 
 def needed(scenes_methods: set[tuple[str, str]]) -> bool:
@@ -51,8 +51,8 @@ def _ratio(a: float, b: float) -> float:
     return a / b if np.isfinite(a) and np.isfinite(b) and b != 0 else float("nan")
 
 
-def seed_table(rows: pd.DataFrame) -> list[dict]:
-    """[{"row", "seed", "ours", "kind"}]; kind says how to print: pct, ratio, ms, f2, pp, pair,
+def talk_table(rows: pd.DataFrame) -> list[dict]:
+    """[{"row", "talk", "ours", "kind"}]; kind says how to print: pct, ratio, ms, f2, pp, pair,
     floor (an estimate and its noise floor)."""
     v = lambda s, m, c: _value(rows, s, m, c)  # noqa: E731
     ms_p, ms_o = v(SHADOW_SCENE, PREVIOUS, "ms_frame"), v(SHADOW_SCENE, OURS, "ms_frame")
@@ -61,27 +61,27 @@ def seed_table(rows: pd.DataFrame) -> list[dict]:
         {
             "row": f"{SHADOW_SCENE}: rays/pixel {PREVIOUS} / {OURS}",
             "kind": "pair",
-            "seed": (2.0, 2.0),
+            "talk": (2.0, 2.0),
             "ours": (v(SHADOW_SCENE, PREVIOUS, "rays_per_pixel"), v(SHADOW_SCENE, OURS, "rays_per_pixel")),
         },
         {
             "row": f"{SHADOW_SCENE}: ms/frame {PREVIOUS} / {OURS}",
             "kind": "pair",
-            "seed": (SEED["ms_previous"], SEED["ms_ours"]),
+            "talk": (TALK["ms_previous"], TALK["ms_ours"]),
             "ours": (ms_p, ms_o),
         },
         {
             "row": f"{SHADOW_SCENE}: time ratio {OURS} / {PREVIOUS}",
             "kind": "ratio",
-            "seed": SEED["ms_ours"] / SEED["ms_previous"],
+            "talk": TALK["ms_ours"] / TALK["ms_previous"],
             "ours": _ratio(ms_o, ms_p),
         },
-        {"row": f"{SHADOW_SCENE}: RMSPE {PREVIOUS}", "kind": "pct", "seed": SEED["rmspe_previous"], "ours": e_p},
-        {"row": f"{SHADOW_SCENE}: RMSPE {OURS}", "kind": "pct", "seed": SEED["rmspe_ours"], "ours": e_o},
+        {"row": f"{SHADOW_SCENE}: RMSPE {PREVIOUS}", "kind": "pct", "talk": TALK["rmspe_previous"], "ours": e_p},
+        {"row": f"{SHADOW_SCENE}: RMSPE {OURS}", "kind": "pct", "talk": TALK["rmspe_ours"], "ours": e_o},
         {
             "row": f"{SHADOW_SCENE}: RMSPE ratio {OURS} / {PREVIOUS}",
             "kind": "ratio",
-            "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"],
+            "talk": TALK["rmspe_ours"] / TALK["rmspe_previous"],
             "ours": _ratio(e_o, e_p),
         },
     ]
@@ -96,48 +96,48 @@ def hit(rows: pd.DataFrame, scene: str, method: str) -> bool:
 
 
 def leak_rows(v, scene: str) -> list[dict]:
-    """The seed's colour-leak slide on one scene: Bitterli's darkening against darkening plus
+    """The talk's colour-leak slide on one scene: Bitterli's darkening against darkening plus
     the colour leak of WIS visibility reuse, and what our metrics add (luminance bias, leak)."""
     e_b, e_c = v(scene, BITTERLI, "rmspe"), v(scene, COMBINED, "rmspe")
     nan = float("nan")
     return [
-        {"row": f"{scene}: RMSPE {BITTERLI} (darkening)", "kind": "pct", "seed": SEED["rmspe_bitterli"], "ours": e_b},
+        {"row": f"{scene}: RMSPE {BITTERLI} (darkening)", "kind": "pct", "talk": TALK["rmspe_bitterli"], "ours": e_b},
         {
             "row": f"{scene}: RMSPE {COMBINED} (darkening + colour leak)",
             "kind": "pct",
-            "seed": SEED["rmspe_combined"],
+            "talk": TALK["rmspe_combined"],
             "ours": e_c,
         },
         {
             "row": f"{scene}: RMSPE added by colour leak ({COMBINED} - {BITTERLI})",
             "kind": "pp",
-            "seed": SEED["rmspe_combined"] - SEED["rmspe_bitterli"],
+            "talk": TALK["rmspe_combined"] - TALK["rmspe_bitterli"],
             "ours": e_c - e_b,
         },
         {
             "row": f"{scene}: luminance bias {BITTERLI}",
             "kind": "pct",
-            "seed": nan,
+            "talk": nan,
             "ours": v(scene, BITTERLI, "rel_mean_error"),
         },
         {
             "row": f"{scene}: luminance bias {COMBINED}",
             "kind": "pct",
-            "seed": nan,
+            "talk": nan,
             "ours": v(scene, COMBINED, "rel_mean_error"),
         },
-        {"row": f"{scene}: colour leak {BITTERLI}", "kind": "pct", "seed": nan, "ours": v(scene, BITTERLI, "leak")},
-        {"row": f"{scene}: colour leak {COMBINED}", "kind": "pct", "seed": nan, "ours": v(scene, COMBINED, "leak")},
+        {"row": f"{scene}: colour leak {BITTERLI}", "kind": "pct", "talk": nan, "ours": v(scene, BITTERLI, "leak")},
+        {"row": f"{scene}: colour leak {COMBINED}", "kind": "pct", "talk": nan, "ours": v(scene, COMBINED, "leak")},
         {
             "row": f"{scene}: colour bias {BITTERLI}",
             "kind": "floor",
-            "seed": nan,
+            "talk": nan,
             "ours": (v(scene, BITTERLI, "bv.colour_bias"), v(scene, BITTERLI, "bv.colour_bias_floor")),
         },
         {
             "row": f"{scene}: colour bias {COMBINED}",
             "kind": "floor",
-            "seed": nan,
+            "talk": nan,
             "ours": (v(scene, COMBINED, "bv.colour_bias"), v(scene, COMBINED, "bv.colour_bias_floor")),
         },
     ]
@@ -162,13 +162,13 @@ def fmt(value, kind: str) -> str:
 
 
 def markdown(table: list[dict], our_setting: str) -> str:
-    lines = [f"| quantity | seed ({SEED_SETTING}) | ours ({our_setting}) |", "|---|---|---|"]
+    lines = [f"| quantity | talk ({TALK_SETTING}) | ours ({our_setting}) |", "|---|---|---|"]
     for r in table:
-        lines.append(f"| {r['row']} | {fmt(r['seed'], r['kind'])} | {fmt(r['ours'], r['kind'])} |")
+        lines.append(f"| {r['row']} | {fmt(r['talk'], r['kind'])} | {fmt(r['ours'], r['kind'])} |")
     return "\n".join(lines)
 
 
-# The table with seed intervals (bench/seed_table.py --spec): one row a job (one seed) in, the
+# The table with seed intervals (bench/talk_table.py --spec): one row a job (one seed) in, the
 # ratios and differences taken seed by seed (the methods of a pair share the seed's random
 # streams, so pairing takes out what they share), a 95 % t interval over the seeds.
 def reference_noise(rgb: np.ndarray, var: np.ndarray) -> tuple[float, float]:
@@ -226,7 +226,7 @@ def _ci(values: dict[int, float], common_variance: float = 0.0):
 
 
 def interval_table(wide: pd.DataFrame, noise: dict[str, tuple[float, float]]) -> list[dict]:
-    """[{"row", "seed", "ours", "kind"}] where ours is a significance.Difference (mean and its
+    """[{"row", "talk", "ours", "kind"}] where ours is a significance.Difference (mean and its
     interval over seeds) or, for kind "floor", (estimate, noise floor). `noise`: scene ->
     reference_noise(...), whose pixel noise is taken out of the RMSPE ratio's second row and
     whose mean SE is added to the luminance biases' intervals (one reference for every seed)."""
@@ -240,41 +240,41 @@ def interval_table(wide: pd.DataFrame, noise: dict[str, tuple[float, float]]) ->
         {
             "row": f"{s}: rays/shaded pixel {OURS}",
             "kind": "f2",
-            "seed": 2.0,
+            "talk": 2.0,
             "ours": _ci(_per_seed(wide, s, OURS, "rays_per_shaded_pixel")),
         },
         {
             "row": f"{s}: time ratio {OURS} / {PREVIOUS}",
             "kind": "ratio",
-            "seed": SEED["ms_ours"] / SEED["ms_previous"],
+            "talk": TALK["ms_ours"] / TALK["ms_previous"],
             "ours": _ci(_paired(ms[OURS], ms[PREVIOUS], ratio)),
         },
-        {"row": f"{s}: RMSPE {PREVIOUS}", "kind": "pct", "seed": SEED["rmspe_previous"], "ours": _ci(err[PREVIOUS])},
-        {"row": f"{s}: RMSPE {OURS}", "kind": "pct", "seed": SEED["rmspe_ours"], "ours": _ci(err[OURS])},
+        {"row": f"{s}: RMSPE {PREVIOUS}", "kind": "pct", "talk": TALK["rmspe_previous"], "ours": _ci(err[PREVIOUS])},
+        {"row": f"{s}: RMSPE {OURS}", "kind": "pct", "talk": TALK["rmspe_ours"], "ours": _ci(err[OURS])},
         {
             "row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}",
             "kind": "ratio",
-            "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"],
+            "talk": TALK["rmspe_ours"] / TALK["rmspe_previous"],
             "ours": _ci(_paired(err[OURS], err[PREVIOUS], ratio)),
         },
         {
             "row": f"{s}: RMSPE ratio, the reference's noise ({100 * n_pix:.1f}% a pixel) taken out",
             "kind": "ratio",
-            "seed": nan,
+            "talk": nan,
             "ours": _ci(_paired(clean[OURS], clean[PREVIOUS], ratio)),
         },
     ]
-    if "rmspe.trimmed" in wide:  # bench/seed_table.py adds it from the images
+    if "rmspe.trimmed" in wide:  # bench/talk_table.py adds it from the images
         trim = {m: _per_seed(wide, s, m, "rmspe.trimmed") for m in (PREVIOUS, OURS)}
         share = f"the top {100 * TRIM:.2g}% of pixels left out"
         table += [
-            {"row": f"{s}: RMSPE {m}, {share}", "kind": "pct", "seed": nan, "ours": _ci(trim[m])}
+            {"row": f"{s}: RMSPE {m}, {share}", "kind": "pct", "talk": nan, "ours": _ci(trim[m])}
             for m in (PREVIOUS, OURS)
         ] + [
             {
                 "row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}, {share}",
                 "kind": "ratio",
-                "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"],
+                "talk": TALK["rmspe_ours"] / TALK["rmspe_previous"],
                 "ours": _ci(_paired(trim[OURS], trim[PREVIOUS], ratio)),
             }
         ]
@@ -293,19 +293,19 @@ def _leak_interval_rows(wide: pd.DataFrame, scene: str, mean_se: float) -> list[
         {
             "row": f"{scene}: RMSPE {BITTERLI} (darkening)",
             "kind": "pct",
-            "seed": SEED["rmspe_bitterli"],
+            "talk": TALK["rmspe_bitterli"],
             "ours": _ci(err[BITTERLI]),
         },
         {
             "row": f"{scene}: RMSPE {COMBINED} (darkening + colour leak)",
             "kind": "pct",
-            "seed": SEED["rmspe_combined"],
+            "talk": TALK["rmspe_combined"],
             "ours": _ci(err[COMBINED]),
         },
         {
             "row": f"{scene}: RMSPE added by colour leak ({COMBINED} - {BITTERLI})",
             "kind": "pp",
-            "seed": SEED["rmspe_combined"] - SEED["rmspe_bitterli"],
+            "talk": TALK["rmspe_combined"] - TALK["rmspe_bitterli"],
             "ours": _ci(_paired(err[COMBINED], err[BITTERLI], lambda a, b: a - b)),
         },
     ]
@@ -316,7 +316,7 @@ def _leak_interval_rows(wide: pd.DataFrame, scene: str, mean_se: float) -> list[
             {
                 "row": f"{scene}: luminance bias {m} (against the reference)",
                 "kind": "spct",
-                "seed": nan,
+                "talk": nan,
                 "ours": _ci(bias[m], mean_se**2),
             }
         )
@@ -325,7 +325,7 @@ def _leak_interval_rows(wide: pd.DataFrame, scene: str, mean_se: float) -> list[
                 {
                     "row": f"{scene}: darkening {m} (luminance over {RESTIR}'s, seed by seed)",
                     "kind": "spct",
-                    "seed": nan,
+                    "talk": nan,
                     "ours": _ci(_paired(bias[m], bias[RESTIR], over_restir)),
                 }
             )
@@ -334,7 +334,7 @@ def _leak_interval_rows(wide: pd.DataFrame, scene: str, mean_se: float) -> list[
             {
                 "row": f"{scene}: colour leak {m}",
                 "kind": "spct",
-                "seed": nan,
+                "talk": nan,
                 "ours": _ci(_per_seed(wide, scene, m, "leak")),
             }
         )
@@ -342,7 +342,7 @@ def _leak_interval_rows(wide: pd.DataFrame, scene: str, mean_se: float) -> list[
             {
                 "row": f"{scene}: colour bias {m}",
                 "kind": "floor",
-                "seed": nan,
+                "talk": nan,
                 "ours": (
                     _group_value(wide, scene, m, "bv.colour_bias"),
                     _group_value(wide, scene, m, "bv.colour_bias_floor"),
@@ -371,9 +371,9 @@ def fmt_interval(value, kind: str) -> str:
 
 def interval_markdown(table: list[dict], our_setting: str) -> str:
     lines = [
-        f"| quantity | seed ({SEED_SETTING}) | ours ({our_setting}; mean [95% t interval over seeds]) |",
+        f"| quantity | talk ({TALK_SETTING}) | ours ({our_setting}; mean [95% t interval over seeds]) |",
         "|---|---|---|",
     ]
     for r in table:
-        lines.append(f"| {r['row']} | {fmt(r['seed'], r['kind'])} | {fmt_interval(r['ours'], r['kind'])} |")
+        lines.append(f"| {r['row']} | {fmt(r['talk'], r['kind'])} | {fmt_interval(r['ours'], r['kind'])} |")
     return "\n".join(lines)
