@@ -162,7 +162,7 @@ class NativeBinaryRenderer(Renderer):
         # --paced: the binary waits for our "next" after each job, so the job's recording (every
         # frame decoded and hashed, in the caller while this generator is suspended) runs while
         # nothing renders: beside the next job it shared the cores with the frames being timed
-        # (their times 5-30% longer, bench/README.md session 7), and a kill still loses one job.
+        # (their times 5-30% longer, measured 2026-12-21), and a kill still loses one job.
         command = (str(self.binary()), *self.extra_arguments(first))
         p, err, err_start = self._list_process(command, scene_dir, list_file)
         running, listed = None, False

@@ -14,7 +14,7 @@ EXPOSURES = (-2, 0, 2)  # stops; the viewer's exposure slider steps through thes
 
 # libpng's defaults (zlib level 6, an adaptive filter a row) cost ~7 ms a 320x180 image; these
 # renders and false-colour maps compress better unfiltered, and level 2 is ~4x faster: the
-# default batch's 825 PNGs come out ~20% smaller (bench/README.md, "Report build time").
+# default batch's 825 PNGs come out ~20% smaller (measured 2026-12-21).
 PNG_ATTRIBUTES = {"png:compressionLevel": 2, "png:filter": 0x08}  # PNG_FILTER_NONE
 
 
