@@ -68,13 +68,26 @@ def skip_reason(renderer, planned: PlannedJob) -> str | None:
 
 def chunks(jobs: list[PlannedJob], size: int = CHUNK_JOBS) -> list[list[PlannedJob]]:
     """Jobs grouped by (scene, backend, resolution) in their first appearance's order, each
-    group cut into chunks of at most `size`. References form chunks of their own, so with the
-    order expand gives (references first) every reference is done before its method jobs."""
+    group cut into chunks of at most `size`, a cut moved back to where the seed changes when
+    one is in the chunk: expand's seed-major order puts the jobs a time ratio compares (one
+    seed's methods) next to each other, and a cut between them would render them in two
+    processes. References form chunks of their own, so with the order expand gives (references
+    first) every reference is done before its method jobs."""
     groups: dict[tuple, list[PlannedJob]] = {}
     for p in jobs:
         j = p.job
         groups.setdefault((p.is_reference, j.scene, j.backend, tuple(j.resolution or ())), []).append(p)
-    return [g[i : i + size] for g in groups.values() for i in range(0, len(g), size)]
+    out = []
+    for g in groups.values():
+        start = 0
+        while start < len(g):
+            end = min(start + size, len(g))
+            if end < len(g):
+                seed_start = next((i for i in range(end, start, -1) if g[i].job.seed != g[i - 1].job.seed), None)
+                end = seed_start if seed_start is not None else end
+            out.append(g[start:end])
+            start = end
+    return out
 
 
 def _failure(e: BaseException) -> str:

@@ -156,8 +156,29 @@ def expand(
             spp = spec.reference_spp_for(backend)
             ref = planned("reference", parse_sets({}), spec.reference_seed, spp)
             refs.append(ref)
-            for method in methods:
-                for params in spec.param_sets(method, backend):
-                    for seed in spec.seeds_for(backend):
-                        methods_jobs.append(planned(method, params, seed, spp, ref.key))
+            sets = {m: spec.param_sets(m, backend) for m in methods}
+            for method, params, seed in seed_major(methods, sets, spec.seeds_for(backend)):
+                methods_jobs.append(planned(method, params, seed, spp, ref.key))
     return refs + methods_jobs, problems
+
+
+def seed_major(methods: list[str], param_sets: dict[str, list[dict]], seeds: list[int]) -> list[tuple[str, dict, int]]:
+    """(method, params, seed) in the order a backend renders them: for each seed, for each
+    parameter set, every method that runs it, the method order rotated by one each seed. The
+    jobs a time ratio compares (two methods, one seed and parameter set) are then adjacent, so
+    a drift of the machine over the batch falls on both alike, and no method is always first
+    after a change of parameters or seed (where a cache is cold): the order effect averages out
+    over the seeds. A method-major order put the whole drift between one method's jobs and the
+    other's (time ratios of 1.10 and 0.81 in two runs of the same code)."""
+    order: list[dict] = []
+    for m in methods:
+        for params in param_sets[m]:
+            if params not in order:
+                order.append(params)
+    out = []
+    for i, seed in enumerate(seeds):
+        turn = i % len(methods) if methods else 0
+        rotated = methods[turn:] + methods[:turn]
+        for params in order:
+            out += [(m, params, seed) for m in rotated if params in param_sets[m]]
+    return out
