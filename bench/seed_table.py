@@ -159,7 +159,8 @@ def at_scale(args) -> int:
         noise[ref.scene], refs[ref.scene] = st.reference_noise(frame.rgb, frame.var), frame.rgb
     wide = wide.copy()
     shadow = (wide.scene == st.SHADOW_SCENE) & wide.method.isin([st.PREVIOUS, st.OURS])
-    wide.loc[shadow, "rmspe.trimmed"] = [trimmed(out, refs[st.SHADOW_SCENE]) for out in wide[shadow].out]
+    if "rmspe.trimmed" not in wide or wide.loc[shadow, "rmspe.trimmed"].isna().any():  # a store scored before it
+        wide.loc[shadow, "rmspe.trimmed"] = [trimmed(out, refs[st.SHADOW_SCENE]) for out in wide[shadow].out]
     w, h = spec.resolution or ("scene", "resolution")
     setting = (
         f"Embree CPU, {platform.node()} {os.cpu_count()} cores, {w}x{h}, {spec.frames} frames (frame 0 left "

@@ -18,6 +18,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from pipeline.metrics.fireflies import TOP_SHARE, fireflies
+
 SHADOW_SCENE = "petit_coin"
 LEAK_SCENES = ("vpl_room", "colour_leak")  # the seed's kind of scene first (VPLs), then direct light
 PREVIOUS, OURS = "wyman2021", "tokuyoshi2024"
@@ -188,20 +190,17 @@ def reference_noise(rgb: np.ndarray, var: np.ndarray) -> tuple[float, float]:
     return float(np.sqrt(np.mean((sd[lit] / y[lit]) ** 2))), float(np.sqrt((sd**2).sum()) / y.sum())
 
 
-TRIM = 1e-4  # the share of pixels (the largest squared relative errors) trimmed_rmspe leaves out
+TRIM = TOP_SHARE  # the share of pixels (the largest squared relative errors) trimmed_rmspe leaves out
 
 
 def trimmed_rmspe(image: np.ndarray, reference: np.ndarray, share: float = TRIM) -> float:
-    """RMSPE without the `share` of scored pixels with the largest squared relative error: at
-    1920x1080 a few hundred fireflies (both methods of a pair draw them alike: the same seed's
-    streams) rule the plain RMSPE of a single frame and hide the difference the rest shows."""
+    """RMSPE without the `share` of scored pixels with the largest squared relative error
+    (pipeline/metrics/fireflies.py, the batch's `rmspe.trimmed`): at 1920x1080 a few hundred
+    fireflies (both methods of a pair draw them alike: the same seed's streams) rule the plain
+    RMSPE of a single frame and hide the difference the rest shows."""
     from core.rec709 import luminance
-    from pipeline.metrics.rmspe import relative_error
 
-    rel = relative_error(luminance(image), luminance(reference))
-    sq = np.sort(rel[np.isfinite(rel)] ** 2)
-    keep = len(sq) - int(share * len(sq))
-    return float(np.sqrt(sq[:keep].mean())) if keep > 0 else float("nan")
+    return fireflies(luminance(image), luminance(reference), share)["rmspe.trimmed"]
 
 
 def _per_seed(wide: pd.DataFrame, scene: str, method: str, col: str) -> dict[int, float]:

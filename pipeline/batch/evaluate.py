@@ -1,8 +1,9 @@
 """Score finished renders against the reference of the same scene, backend, resolution and
 frames, and write the numbers to the store.
 
-Per frame: RMSPE (luminance and per channel), relative mean error, FLIP, and colour leak where
-the plan asks for it. Per job (frame NULL): the mean of the per-frame values over the steady
+Per frame: RMSPE (luminance and per channel), the share of its squared error in the top 0.01%
+of pixels and the RMSPE without them (pipeline/metrics/fireflies.py), relative mean error, FLIP,
+and colour leak where the plan asks for it. Per job (frame NULL): the mean of the per-frame values over the steady
 frames (frame 0 left out when there are more: the temporal history is empty there), the
 timings, the temporal delay on animated scenes, and `xref.rmspe` against the cross-reference
 backend's reference (the spec's `cross_reference`, embree by default) for the other backends
@@ -29,6 +30,7 @@ from pipeline.analysis.image_difference import mean_difference
 from pipeline.metrics.bias_variance import bias_variance
 from pipeline.metrics.colour_bias import colour_bias
 from pipeline.metrics.colour_leak import colour_leak
+from pipeline.metrics.fireflies import fireflies
 from pipeline.metrics.flip import flip
 from pipeline.metrics.kept import Kept
 from pipeline.metrics.rmspe import relative_mean_error_of_luminance, rmspe, rmspe_channels, rmspe_plane
@@ -89,6 +91,7 @@ def image_metrics(
     out = {"rel_mean_error": relative_mean_error_of_luminance(li, lr)}
     if with_rmspe:
         out["rmspe"] = rmspe_plane(li, lr)
+        out |= fireflies(li, lr)
         out.update({f"rmspe.{c}": v for c, v in rmspe_channels(image, reference).items()})
     if with_flip:
         out["flip"] = flip(image, reference)

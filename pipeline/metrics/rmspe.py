@@ -42,11 +42,16 @@ def _masked_relative_error(
     return mask, (image[mask] - ref) / ref
 
 
-def rmspe_plane(image: np.ndarray, reference: np.ndarray, eps: float | None = None) -> float:
+def scored_relative_errors(image: np.ndarray, reference: np.ndarray, eps: float | None = None) -> np.ndarray:
+    """The relative errors of the pixels RMSPE scores (R > eps, not NaN), in raster order."""
     # relative_error's values where it is not NaN, in its order (the same mean, bit for bit),
     # without the full-size NaN plane: a batch computes this four times a frame.
     rel = _masked_relative_error(image, reference, eps)[1]
-    rel = rel[~np.isnan(rel)]  # a NaN pixel of a broken image is left out, as relative_error's
+    return rel[~np.isnan(rel)]  # a NaN pixel of a broken image is left out, as relative_error's
+
+
+def rmspe_plane(image: np.ndarray, reference: np.ndarray, eps: float | None = None) -> float:
+    rel = scored_relative_errors(image, reference, eps)
     if not rel.size:
         return float("nan")
     return float(np.sqrt(np.mean(rel**2)))
