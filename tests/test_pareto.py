@@ -125,7 +125,8 @@ def test_seed_table_intervals_pair_by_seed():
     clean = next(r["ours"] for k, r in table.items() if "noise (50.0% a pixel) taken out" in k)
     want = np.mean([np.sqrt((0.8 * e) ** 2 - 0.25) / np.sqrt(e**2 - 0.25) for e in (1.0, 1.1, 1.2, 1.3)])
     assert math.isclose(clean.mean, want) and clean.mean < 0.8  # the noise floor pulls ratios to 1
-    assert math.isclose(table["petit_coin: time ratio tokuyoshi2024 / wyman2021"]["ours"].mean, 1.0)
+    time = table["petit_coin: time ratio tokuyoshi2024 / wyman2021 (median of the seeds' ratios)"]["ours"]
+    assert (time.median, time.lo, time.hi, time.n) == (1.0, 1.0, 1.0, 4)  # the same ms each seed's pair
     dark = table["vpl_room: darkening bitterli2020 (luminance over restir's, seed by seed)"]["ours"]
     want = np.mean([(1 + 0.001 * s - 0.004) / (1 + 0.001 * s) - 1 for s in range(4)])
     assert math.isclose(dark.mean, want, rel_tol=1e-9) and dark.stderr < 1e-5  # restir's spread (SE 6e-4) cancels
@@ -145,3 +146,24 @@ def test_trimmed_rmspe_and_reference_noise():
     assert seed_table.trimmed_rmspe(img, ref, share=0.0) > 9.0
     noise, mean_se = seed_table.reference_noise(ref, np.full(ref.shape, 0.04))
     assert noise == pytest.approx(0.2) and mean_se == pytest.approx(0.2 / 100)
+
+
+def test_seed_table_shows_the_plain_ratio_first_and_the_trimmed_one_beside_it():
+    """With the batch's firefly metrics in the rows, the plain RMSPE ratio comes first and the
+    ratio without the top 0.01% of pixels right after it, both as intervals over the seeds, and
+    each method's firefly share follows."""
+    recs = []
+    for s in range(4):
+        e = 1.0 + 0.1 * s
+        recs += [
+            ("petit_coin", "wyman2021", s, 10 * e, e, 0.99, 10.0),
+            ("petit_coin", "tokuyoshi2024", s, 9.8 * e, 0.75 * e, 0.98, 10.0),
+        ]
+    cols = ["scene", "method", "seed", "rmspe", "rmspe.trimmed", "firefly_share", "ms_frame"]
+    table = seed_table.interval_table(pd.DataFrame(recs, columns=cols), {})
+    rows = [r["row"] for r in table]
+    plain = rows.index("petit_coin: RMSPE ratio tokuyoshi2024 / wyman2021")
+    assert rows[plain + 1] == "petit_coin: RMSPE ratio tokuyoshi2024 / wyman2021, the top 0.01% of pixels left out"
+    assert math.isclose(table[plain]["ours"].mean, 0.98) and math.isclose(table[plain + 1]["ours"].mean, 0.75)
+    share = next(r for r in table if r["row"].startswith("petit_coin: share of wyman2021's squared error"))
+    assert seed_table.fmt_interval(share["ours"], "pct").startswith("99.0% [99.0, 99.0]")

@@ -20,6 +20,10 @@ import pandas as pd
 
 from pipeline.metrics.fireflies import TOP_SHARE, fireflies
 
+from .time_ratios import text as interval_text
+from .time_ratios import time_ratio
+from .timing import Interval
+
 SHADOW_SCENE = "petit_coin"
 LEAK_SCENES = ("vpl_room", "colour_leak")  # the seed's kind of scene first (VPLs), then direct light
 PREVIOUS, OURS = "wyman2021", "tokuyoshi2024"
@@ -230,11 +234,11 @@ def interval_table(wide: pd.DataFrame, noise: dict[str, tuple[float, float]]) ->
     reference_noise(...), whose pixel noise is taken out of the RMSPE ratio's second row and
     whose mean SE is added to the luminance biases' intervals (one reference for every seed)."""
     s, nan = SHADOW_SCENE, float("nan")
-    ms = {m: _per_seed(wide, s, m, "ms_frame") for m in (PREVIOUS, OURS)}
     err = {m: _per_seed(wide, s, m, "rmspe") for m in (PREVIOUS, OURS)}
     n_pix = noise.get(s, (0.0, 0.0))[0]
     clean = {m: {k: float(np.sqrt(max(v * v - n_pix * n_pix, 0.0))) for k, v in e.items()} for m, e in err.items()}
     ratio = lambda a, b: a / b  # noqa: E731
+    talk_ratio = SEED["rmspe_ours"] / SEED["rmspe_previous"]
     table: list[dict] = [
         {
             "row": f"{s}: rays/shaded pixel {OURS}",
@@ -243,40 +247,58 @@ def interval_table(wide: pd.DataFrame, noise: dict[str, tuple[float, float]]) ->
             "ours": _ci(_per_seed(wide, s, OURS, "rays_per_shaded_pixel")),
         },
         {
-            "row": f"{s}: time ratio {OURS} / {PREVIOUS}",
+            # seed by seed from the pair rendered back to back: the median and its interval
+            "row": f"{s}: time ratio {OURS} / {PREVIOUS} (median of the seeds' ratios)",
             "kind": "ratio",
             "seed": SEED["ms_ours"] / SEED["ms_previous"],
-            "ours": _ci(_paired(ms[OURS], ms[PREVIOUS], ratio)),
+            "ours": time_ratio(wide[wide.scene == s], OURS, PREVIOUS),
         },
         {"row": f"{s}: RMSPE {PREVIOUS}", "kind": "pct", "seed": SEED["rmspe_previous"], "ours": _ci(err[PREVIOUS])},
         {"row": f"{s}: RMSPE {OURS}", "kind": "pct", "seed": SEED["rmspe_ours"], "ours": _ci(err[OURS])},
         {
             "row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}",
             "kind": "ratio",
-            "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"],
+            "seed": talk_ratio,
             "ours": _ci(_paired(err[OURS], err[PREVIOUS], ratio)),
         },
+    ]
+    if "rmspe.trimmed" in wide:  # the batch scores it (pipeline/metrics/fireflies.py)
+        trim = {m: _per_seed(wide, s, m, "rmspe.trimmed") for m in (PREVIOUS, OURS)}
+        table.append(
+            {
+                "row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}, the top {100 * TRIM:.2g}% of pixels left out",
+                "kind": "ratio",
+                "seed": talk_ratio,
+                "ours": _ci(_paired(trim[OURS], trim[PREVIOUS], ratio)),
+            }
+        )
+    table.append(
         {
             "row": f"{s}: RMSPE ratio, the reference's noise ({100 * n_pix:.1f}% a pixel) taken out",
             "kind": "ratio",
             "seed": nan,
             "ours": _ci(_paired(clean[OURS], clean[PREVIOUS], ratio)),
-        },
-    ]
-    if "rmspe.trimmed" in wide:  # bench/seed_table.py adds it from the images
-        trim = {m: _per_seed(wide, s, m, "rmspe.trimmed") for m in (PREVIOUS, OURS)}
-        share = f"the top {100 * TRIM:.2g}% of pixels left out"
-        table += [
-            {"row": f"{s}: RMSPE {m}, {share}", "kind": "pct", "seed": nan, "ours": _ci(trim[m])}
-            for m in (PREVIOUS, OURS)
-        ] + [
-            {
-                "row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}, {share}",
-                "kind": "ratio",
-                "seed": SEED["rmspe_ours"] / SEED["rmspe_previous"],
-                "ours": _ci(_paired(trim[OURS], trim[PREVIOUS], ratio)),
-            }
-        ]
+        }
+    )
+    for m in (PREVIOUS, OURS):
+        if "firefly_share" in wide:
+            table.append(
+                {
+                    "row": f"{s}: share of {m}'s squared error in the top {100 * TRIM:.2g}% of pixels",
+                    "kind": "pct",
+                    "seed": nan,
+                    "ours": _ci(_per_seed(wide, s, m, "firefly_share")),
+                }
+            )
+        if "rmspe.trimmed" in wide:
+            table.append(
+                {
+                    "row": f"{s}: RMSPE {m}, the top {100 * TRIM:.2g}% of pixels left out",
+                    "kind": "pct",
+                    "seed": nan,
+                    "ours": _ci(trim[m]),
+                }
+            )
     for scene in LEAK_SCENES:
         if hit(wide, scene, BITTERLI) and hit(wide, scene, COMBINED):
             table += _leak_interval_rows(wide, scene, noise.get(scene, (0.0, 0.0))[1])
@@ -355,6 +377,8 @@ def fmt_interval(value, kind: str) -> str:
     """A Difference as 'mean [lo, hi]' in the kind's unit; a floor pair or a plain value as fmt."""
     if value is None:
         return "–"
+    if isinstance(value, Interval):  # a time ratio: the median of the seeds' ratios
+        return interval_text(value)
     if kind == "floor" or not hasattr(value, "interval"):
         return fmt(value, kind)
     lo, hi = value.interval()
