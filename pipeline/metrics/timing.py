@@ -2,6 +2,9 @@
 
 Frame 0 is left out of the medians when there is more than one frame: it pays for the BVH
 build, first-touch allocations and an empty temporal history, none of which a steady frame has.
+Warm-up is not a frame: what a backend pays once a process before its first timed frames (Dr.Jit's
+kernel compilation, Vulkan's pipeline creation, Embree's first frames) is render.json's
+`warmup`, its `ms` the store's `warmup_ms` (0 on a job whose process had paid it already).
 
 Rays per pixel counts over every pixel of the image, background included; rays per shaded pixel
 over the pixels that hold a reservoir (aux.M > 0: initial RIS gives every primary hit M = 1,
@@ -22,7 +25,8 @@ def steady_timings(record: dict) -> list[dict]:
 
 
 def timing_summary(record: dict) -> dict[str, float]:
-    """{"ms_frame", "ms.<pass>", "rays_per_pixel", "rays_per_s"} from one render record."""
+    """{"ms_frame", "ms.<pass>", "warmup_ms", "kernels_compiled_in_frames" (Mitsuba), "rays_per_pixel",
+    "rays_per_s"} from one render record (those a record lacks left out)."""
     steady = steady_timings(record)
     if not steady:
         return {}
@@ -30,6 +34,11 @@ def timing_summary(record: dict) -> dict[str, float]:
     passes = sorted({p for t in steady for p in t["ms"] if p != "total"})
     for p in passes:
         out[f"ms.{p}"] = statistics.median(t["ms"].get(p, 0.0) for t in steady)
+    warmup = record.get("warmup")
+    if isinstance(warmup, dict) and "ms" in warmup:
+        out["warmup_ms"] = float(warmup["ms"])
+    if "kernels_compiled_in_frames" in record:
+        out["kernels_compiled_in_frames"] = float(record["kernels_compiled_in_frames"])
     out["rays_per_pixel"] = statistics.fmean(t.get("rays_per_pixel", 0.0) for t in steady)
     total_rays = sum(sum(t.get("rays", {}).values()) for t in steady)
     total_s = sum(t["ms"]["total"] for t in steady) / 1000.0

@@ -152,7 +152,9 @@ class MitsubaRenderer(Renderer):
             if job.method == "reference":
                 reference_frames(scene, job, frames, out, attrs, record)
             else:
-                method_frames(scene, resources, job, params, frames, out, attrs, record, raw_ray_baseline)
+                method_frames(
+                    scene, resources, job, params, frames, out, attrs, record, raw_ray_baseline, session.warmed
+                )
         except (ValueError, RuntimeError) as e:
             raise RenderError(f"{self.name} {job.method} on {job.scene}: {e}") from e
         record.update(
@@ -186,13 +188,14 @@ def _instancing_notes(scene: Scene) -> list[dict]:
 
 
 class Session:
-    """Scenes and their SceneResources by (scene file or interchange, resolution), kept across
-    the jobs of one render_many call."""
+    """Scenes and their SceneResources by (scene file or interchange, resolution), and the
+    kernels warmed up, kept across the jobs of one render_many call."""
 
     def __init__(self):
         self.scenes: dict = {}
         self.loaded: dict = {}
         self.hashes: dict = {}
+        self.warmed: set = set()  # the kernel shapes (warmup.kernel_shape) this process has compiled
 
     def scene(self, job: Job):
         key = self._key(job)
@@ -284,32 +287,51 @@ def method_frames(
     attrs: dict,
     record: dict,
     raw_ray_baseline: bool,
+    warmed: set,
 ) -> None:
-    from core.exr import write_exr
-
+    """The job's frames into `out` and `record`, after a warm-up (warmup.py) unless `warmed`
+    (the kernel shapes this process has compiled) holds the job's."""
     from .passes import FrameLoop
+    from .warmup import compiled_kernels, finish, kernel_shape, warm
 
     W, H = scene.resolution
-    loop = FrameLoop(scene, job.method, params, job.seed, resources)
-    loop.raw_ray_baseline = raw_ray_baseline
-    for f in range(frames):
-        img, ms, rays = loop.render_frame(f)
-        ms = dict(ms)
-        ms["total"] = sum(ms.values())
-        name = f"frame_{f:04d}.exr"
-        write_exr(
-            out / name, img["rgb"], None, {"vbar": img["vbar"], "W": img["W"], "M": img["M"]}, dict(attrs, frame=str(f))
-        )
-        total = int(sum(rays.values()))
-        record["frame_files"].append(name)
-        timing = {
-            "frame": f,
-            "ms": ms,
-            "rays": rays,
-            "shadow_rays": total,
-            "rays_per_pixel": total / (W * H),
-            "light_path_rays": loop.light_path_rays,
-        }
-        if loop.raw_ray_ms is not None:
-            timing["raw_ray_ms"] = loop.raw_ray_ms
-        record["timings"].append(timing)
+
+    def frame_loop():
+        loop = FrameLoop(scene, job.method, params, job.seed, resources)
+        loop.raw_ray_baseline = raw_ray_baseline
+        return loop
+
+    shape = kernel_shape(job, params, raw_ray_baseline)
+    warmup = warm(frame_loop().render_frame, frames, shape in warmed)
+    warmed.add(shape)
+    loop = frame_loop()
+    with compiled_kernels() as built:
+        for f in range(frames):
+            _method_frame(loop, f, out, attrs, record, W, H)
+    record["warmup"] = finish(warmup, record["timings"])
+    record["kernels_compiled_in_frames"] = built["count"]
+
+
+def _method_frame(loop, f: int, out: Path, attrs: dict, record: dict, W: int, H: int) -> None:
+    from core.exr import write_exr
+
+    img, ms, rays = loop.render_frame(f)
+    ms = dict(ms)
+    ms["total"] = sum(ms.values())
+    name = f"frame_{f:04d}.exr"
+    write_exr(
+        out / name, img["rgb"], None, {"vbar": img["vbar"], "W": img["W"], "M": img["M"]}, dict(attrs, frame=str(f))
+    )
+    total = int(sum(rays.values()))
+    record["frame_files"].append(name)
+    timing = {
+        "frame": f,
+        "ms": ms,
+        "rays": rays,
+        "shadow_rays": total,
+        "rays_per_pixel": total / (W * H),
+        "light_path_rays": loop.light_path_rays,
+    }
+    if loop.raw_ray_ms is not None:
+        timing["raw_ray_ms"] = loop.raw_ray_ms
+    record["timings"].append(timing)

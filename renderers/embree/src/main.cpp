@@ -7,6 +7,8 @@
 #include <embree3/rtcore.h>
 #include <omp.h>
 
+#include <algorithm>
+#include <chrono>
 #include <exception>
 #include <fstream>
 #include <iostream>
@@ -46,8 +48,27 @@ int main(int argc, char** argv) {
   };
   JobArgs args = parseJobArgs(argc, argv, program);
   if (threads > 0) omp_set_num_threads(threads);
+  // Warm-up is not a frame: the process's first job renders its first kWarmupFrames frames once,
+  // discarded, before its timed ones (the thread pool's start and first-touch pages made a list's
+  // first job's steady frames ~3x its others', issue 28); render.json `warmup` records the cost.
+  constexpr int kWarmupFrames = 2;
+  bool warmed = false;
+  // A reference's time is compared with nothing, and its frames cost the most: it is not warmed.
+  auto warmUp = [&](const JobArgs& job, const SceneData& scene, const RenderSettings& settings) {
+    RenderSettings throwaway = settings;
+    throwaway.frames = warmed || job.method == "reference" ? 0 : std::min(settings.frames, kWarmupFrames);
+    const auto t0 = std::chrono::steady_clock::now();
+    if (throwaway.frames > 0) renderSequence(scene, throwaway, [](int, const FrameImage&, const FrameStats&) {});
+    warmed = warmed || throwaway.frames > 0;
+    const double wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return json{{"wall_ms", wall}, {"frames", throwaway.frames},
+                {"what", throwaway.frames ? "the process's first frames (thread pool, first-touch memory), rendered once"
+                         : job.method == "reference" ? "none: a reference is not warmed"
+                                                     : "the process's first frames: done by an earlier job"}};
+  };
   // One job: its frames as EXRs and its render.json in its out folder; throws on a failure.
   auto renderJob = [&](const JobArgs& job, const SceneData& scene, const RenderSettings& settings) {
+    json warmup = warmUp(job, scene, settings);
     json record = startRecord("embree", version, job, scene, settings.params, settings.frames);
     record["threads"] = omp_get_max_threads();
     record["passes_loops"] = scalarPasses() ? "scalar" : "batched";   // VISREUSE_EMBREE_SCALAR_PASSES
@@ -60,6 +81,12 @@ int main(int argc, char** argv) {
       record["frame_files"].push_back(name);
       record["timings"].push_back(t);
     });
+    // `ms`: what the warm-up took out of the timed frames: its wall less the same frames' totals.
+    double same = 0;
+    for (const json& t : record["timings"])
+      if (t["frame"].get<int>() < warmup["frames"].get<int>()) same += t["ms"]["total"].get<double>();
+    warmup["ms"] = warmup["frames"].get<int>() > 0 ? std::max(0.0, warmup["wall_ms"].get<double>() - same) : 0.0;
+    record["warmup"] = warmup;
     std::ofstream file(job.out + "/render.json");
     file << record.dump(1) << "\n";
     file.close();
