@@ -13,7 +13,7 @@ from pipeline.console import progress
 from pipeline.store import Store
 
 from .context import ReportContext
-from .sections import findings, overview, plots, preview, scene, seed_table, sweep, trends
+from .sections import findings, overview, plots, preview, scene, seed_table, sweep, time_and_fireflies, trends
 
 HERE = Path(__file__).resolve().parent
 SECTIONS = {
@@ -23,6 +23,7 @@ SECTIONS = {
     "plots": plots,
     "sweep": sweep,
     "seed_table": seed_table,
+    "time_and_fireflies": time_and_fireflies,
     "trends": trends,
     "preview": preview,
 }

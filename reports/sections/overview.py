@@ -16,6 +16,7 @@ from pipeline.batch.sequential import design_note, verdict_alpha
 from ..context import DEFAULT_PARAMS
 from . import seed_intervals
 from .overview_matrix import matrices, pass_bars
+from .time_and_fireflies import flag as firefly_flag
 
 COLUMNS = [
     ("rmspe", "RMSPE", "pct"),
@@ -90,7 +91,7 @@ def build(ctx) -> dict:
                 "backend": r["backend"],
                 "method": r["method"],
                 "params": params_label(r["params"]),
-                "cells": [fmt(r.get(c), kind) for c, _, kind in COLUMNS],
+                "cells": [fmt(r.get(c), kind) + (firefly_flag(r) if c == "rmspe" else "") for c, _, kind in COLUMNS],
                 "values": [_raw(r.get(c)) for c, _, _ in COLUMNS],
             }
         )

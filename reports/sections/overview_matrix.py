@@ -13,6 +13,7 @@ from pipeline.batch.evaluate import CROSS_REFERENCE_BACKEND
 
 from ..context import DEFAULT_PARAMS
 from .seed_intervals import interval
+from .time_and_fireflies import with_time_ratios
 
 METRICS = [("rmspe", "RMSPE", "pct"), ("flip", "FLIP", "f3"), ("ms_frame", "ms/frame", "f2")]
 PASS_COLOURS = [
@@ -93,7 +94,8 @@ def matrices(ctx) -> list[dict]:
             if wb[metric].notna().sum() == 0:
                 continue
             note = "its lowest seed" if metric == "flip" else "mean over seeds ± 95 % interval"
-            out.append(_matrix(wb, metric, f"{label} ({b})", kind, f"{b}: {note}"))
+            matrix = _matrix(wb, metric, f"{label} ({b})", kind, f"{b}: {note}")
+            out.append(with_time_ratios(matrix, wb) if metric == "ms_frame" else matrix)
     return out
 
 

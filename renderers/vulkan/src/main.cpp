@@ -110,6 +110,15 @@ void writeRecord(const JobArgs& job, const json& record) {
   if (!file) throw std::runtime_error("cannot write " + job.out + "/render.json");
 }
 
+// Warm-up is not a frame: the pipelines (the driver's shader compilation: lavapipe's LLVM) are
+// made before the frames, once a process for each pass and switches; their wall time is it.
+void warmupRecord(json& record, int made) {
+  const json& wall = record["job_ms"]["wall"];
+  record["warmup"] = {{"ms", wall.contains("pipelines") ? wall["pipelines"].get<double>() : 0.0},
+                      {"pipelines_made", made},
+                      {"what", "compute pipeline creation (shader compilation) before the frames"}};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -175,12 +184,7 @@ int main(int argc, char** argv) {
     }, &phases);
     record["job_ms"] = phases.record();
     record["pipelines"] = {{"made", pipelines->made() - madeBefore}, {"reused", pipelines->reused() - reusedBefore}};
-    // Warm-up is not a frame: the pipelines (the driver's shader compilation: lavapipe's LLVM) are
-    // made before the frames, once a process for each pass and switches; their wall time is it.
-    const json& wall = record["job_ms"]["wall"];
-    record["warmup"] = {{"ms", wall.contains("pipelines") ? wall["pipelines"].get<double>() : 0.0},
-                        {"pipelines_made", pipelines->made() - madeBefore},
-                        {"what", "compute pipeline creation (shader compilation) before the frames"}};
+    warmupRecord(record, pipelines->made() - madeBefore);
   };
   auto renderJob = [&](const JobArgs& job, const SceneData& scene, const RenderSettings& settings) {
     JobPhases phases;
