@@ -85,5 +85,6 @@ def test_native_backends_record_their_warmup(tmp_path):
         if backend == "embree":
             assert first["frames"] == 2 and first["wall_ms"] > 0 and second["frames"] == 0 and second["ms"] == 0
         else:  # a kept binary may have made them for an earlier list: made once, then reused
-            assert first["pipelines_made"] >= 0 and second["pipelines_made"] == 0 and second["ms"] >= 0
+            assert first["pipelines_made"] >= 0 and second["pipelines_made"] == 0 and second["ms"] == 0
+            assert (first["ms"] > 0) == (first["pipelines_made"] > 0)
         assert timing_summary(results[0].record)["warmup_ms"] == first["ms"]

@@ -111,10 +111,12 @@ void writeRecord(const JobArgs& job, const json& record) {
 }
 
 // Warm-up is not a frame: the pipelines (the driver's shader compilation: lavapipe's LLVM) are
-// made before the frames, once a process for each pass and switches; their wall time is it.
+// made before the frames, once a process for each pass and switches; their wall time is it (0
+// where every pipeline came from the cache: the look-ups are no warm-up).
 void warmupRecord(json& record, int made) {
   const json& wall = record["job_ms"]["wall"];
-  record["warmup"] = {{"ms", wall.contains("pipelines") ? wall["pipelines"].get<double>() : 0.0},
+  const bool paid = made > 0 && wall.contains("pipelines");
+  record["warmup"] = {{"ms", paid ? wall["pipelines"].get<double>() : 0.0},
                       {"pipelines_made", made},
                       {"what", "compute pipeline creation (shader compilation) before the frames"}};
 }
