@@ -39,7 +39,6 @@ from pipeline.scaling.readme import replace_section  # noqa: E402
 from pipeline.store import Store  # noqa: E402
 from renderers.base import RenderResult  # noqa: E402
 from reports.context import DEFAULT_PARAMS, ReportContext  # noqa: E402
-from reports.sections.overview import summary_rows  # noqa: E402
 
 SCALE_SECTION = "Seed table at the seed's scale (bench/seed_table.py --spec)"
 
@@ -94,15 +93,13 @@ def main() -> int:
     if summary.counts["failed"]:
         print(f"seed_table: {summary.counts['failed']} job(s) failed: {summary.problems}", file=sys.stderr)
         return 1
-    with Store(out / "visreuse.sqlite") as store:
-        rows = summary_rows(ReportContext.open(store, summary.run_id, out / "report"))
-    rows = rows[(rows.params == DEFAULT_PARAMS) & (rows.backend == "embree")]
+    wide, noise = scored_jobs(out, summary.run_id)
     ours = (
         f"Embree CPU, {platform.node()} {os.cpu_count()} cores, "
         f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', 'unset')}, {w}x{h}, {args.frames} frames "
         f"(frame 0 left out), {args.seeds} seeds, reference {args.spp} spp"
     )
-    table = st.markdown(st.seed_table(rows), ours)
+    table = st.interval_markdown(st.interval_table(wide, noise), ours)
     differs = (
         f"What differs from the seed's setting: CPU (Embree, {os.cpu_count()} cores) not GPU, so absolute ms "
         f"are not comparable; {w}x{h} not 1920x1080; our scenes ({st.SHADOW_SCENE}: 40 small lights in a "
@@ -140,6 +137,23 @@ def trimmed(out: str, reference) -> float:
     return sum(st.trimmed_rmspe(read_exr(f).rgb, reference) for f in frames) / len(frames)
 
 
+def scored_jobs(out: Path, run_id: int):
+    """(the run's ok Embree jobs at the default parameters, one row a job; scene -> its
+    reference's noise, seed_table.reference_noise), with `rmspe.trimmed` computed from the
+    images where a store scored before the batch did (pipeline/metrics/fireflies.py)."""
+    with Store(out / "visreuse.sqlite") as store:
+        wide = ReportContext.open(store, run_id, out / "report").wide
+    wide = wide[(wide.params == DEFAULT_PARAMS) & (wide.backend == "embree") & (wide.status == "ok")].copy()
+    noise, refs = {}, {}
+    for ref in wide[wide.method == "reference"].itertuples():
+        frame = read_exr(RenderResult.load(ref.out).frames[-1])
+        noise[ref.scene], refs[ref.scene] = st.reference_noise(frame.rgb, frame.var), frame.rgb
+    shadow = (wide.scene == st.SHADOW_SCENE) & wide.method.isin([st.PREVIOUS, st.OURS])
+    if "rmspe.trimmed" not in wide or wide.loc[shadow, "rmspe.trimmed"].isna().any():
+        wide.loc[shadow, "rmspe.trimmed"] = [trimmed(o, refs[st.SHADOW_SCENE]) for o in wide[shadow].out]
+    return wide[wide.method != "reference"], noise
+
+
 def at_scale(args) -> int:
     """The spec's run (or run --run of its store) -> the interval table, printed and in bench/README.md."""
     spec, out = load(args.spec), Path(args.out or "results/seed_scale")
@@ -150,17 +164,7 @@ def at_scale(args) -> int:
             print(f"seed_table: {summary.counts['failed']} job(s) failed: {summary.problems}", file=sys.stderr)
             return 1
         run_id = summary.run_id
-    with Store(out / "visreuse.sqlite") as store:
-        wide = ReportContext.open(store, run_id, out / "report").wide
-    wide = wide[(wide.params == DEFAULT_PARAMS) & (wide.backend == "embree") & (wide.status == "ok")]
-    noise, refs = {}, {}
-    for ref in wide[wide.method == "reference"].itertuples():
-        frame = read_exr(RenderResult.load(ref.out).frames[-1])
-        noise[ref.scene], refs[ref.scene] = st.reference_noise(frame.rgb, frame.var), frame.rgb
-    wide = wide.copy()
-    shadow = (wide.scene == st.SHADOW_SCENE) & wide.method.isin([st.PREVIOUS, st.OURS])
-    if "rmspe.trimmed" not in wide or wide.loc[shadow, "rmspe.trimmed"].isna().any():  # a store scored before it
-        wide.loc[shadow, "rmspe.trimmed"] = [trimmed(out, refs[st.SHADOW_SCENE]) for out in wide[shadow].out]
+    wide, noise = scored_jobs(out, run_id)
     w, h = spec.resolution or ("scene", "resolution")
     setting = (
         f"Embree CPU, {platform.node()} {os.cpu_count()} cores, {w}x{h}, {spec.frames} frames (frame 0 left "

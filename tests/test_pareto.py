@@ -73,30 +73,33 @@ def test_equal_time_and_equal_error():
 
 
 def test_seed_table_ratios():
+    """One seed a method: each figure its own value (no interval to state), the ratios beside the
+    talk's, the leak scenes in the talk's order (vpl_room, its kind, first)."""
     rows = pd.DataFrame(
         [
-            ("petit_coin", "wyman2021", 0.80, 10.0, 2.0, -0.01, np.nan),
-            ("petit_coin", "tokuyoshi2024", 0.60, 11.0, 2.0, 0.0, np.nan),
-            ("colour_leak", "bitterli2020", 0.15, 5.0, 2.0, -0.12, 0.0),
-            ("colour_leak", "tokuyoshi2024+bitterli2020", 0.16, 5.0, 2.0, -0.10, 0.02),
+            ("petit_coin", "wyman2021", 0, 0.80, 10.0, -0.01, np.nan),
+            ("petit_coin", "tokuyoshi2024", 0, 0.60, 11.0, 0.0, np.nan),
+            ("colour_leak", "bitterli2020", 0, 0.15, 5.0, -0.12, 0.0),
+            ("colour_leak", "tokuyoshi2024+bitterli2020", 0, 0.16, 5.0, -0.10, 0.02),
         ],
-        columns=["scene", "method", "rmspe", "ms_frame", "rays_per_pixel", "rel_mean_error", "leak"],
+        columns=["scene", "method", "seed", "rmspe", "ms_frame", "rel_mean_error", "leak"],
     )
     assert seed_table.needed(set(zip(rows.scene, rows.method)))
     assert not seed_table.needed({("petit_coin", "wyman2021")})
-    table = {r["row"]: r for r in seed_table.seed_table(rows)}
+    table = {r["row"]: r for r in seed_table.interval_table(rows, {})}
     time_ratio = next(r for k, r in table.items() if "time ratio" in k)
-    assert math.isclose(time_ratio["ours"], 1.1) and math.isclose(time_ratio["seed"], 7.86 / 7.85)
+    assert math.isclose(time_ratio["ours"].median, 1.1) and math.isclose(time_ratio["seed"], 7.86 / 7.85)
+    assert seed_table.fmt_interval(time_ratio["ours"], "ratio") == "1.100 (1 seed: no interval)"
     err_ratio = next(r for k, r in table.items() if "RMSPE ratio" in k)
-    assert math.isclose(err_ratio["ours"], 0.75) and math.isclose(err_ratio["seed"], 0.596 / 0.803)
+    assert math.isclose(err_ratio["ours"].mean, 0.75) and math.isclose(err_ratio["seed"], 0.596 / 0.803)
     added = next(r for k, r in table.items() if "added by colour leak" in k)
-    assert math.isclose(added["ours"], 0.01) and math.isclose(added["seed"], 0.004)
-    md = seed_table.markdown(seed_table.seed_table(rows), "test")
+    assert math.isclose(added["ours"].mean, 0.01) and math.isclose(added["seed"], 0.004)
+    md = seed_table.interval_markdown(list(table.values()), "test")
     assert md.count("\n") == len(table) + 1 and "0.750" in md and "80.3%" in md
-    # vpl_room (the seed's kind of leak scene) comes first when the run has it; either one suffices
+    # vpl_room (the talk's kind of leak scene) comes first when the run has it; either one suffices
     vpl = rows[rows.scene == "colour_leak"].assign(scene="vpl_room")
     both = pd.concat([rows, vpl])
-    rows_of = [r["row"] for r in seed_table.seed_table(both)]
+    rows_of = [r["row"] for r in seed_table.interval_table(both, {})]
     first_leak = next(r for r in rows_of if "added by colour leak" in r)
     assert first_leak.startswith("vpl_room") and sum("added by colour leak" in r for r in rows_of) == 2
     only_vpl = pd.concat([rows[rows.scene == "petit_coin"], vpl])
