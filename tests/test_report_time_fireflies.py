@@ -61,5 +61,6 @@ def test_time_ratio_warmup_and_firefly_flag(tmp_path):
     # wyman2021's RMSPE is flagged in the overview and listed with its trimmed RMSPE
     assert "900.0% ⚑" in html and "99.0%" in html and "60.0%" in html
     assert "50.0% ⚑" not in html
+    assert "99% of its squared error in the top 0.01% of pixels" in html  # the RMSPE matrix's flag
     # the ms/frame matrix's hover names the same seed-by-seed ratio
     assert "time / restir&#39;s, seed by seed: 0.90" in html

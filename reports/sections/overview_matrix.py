@@ -13,7 +13,7 @@ from pipeline.batch.evaluate import CROSS_REFERENCE_BACKEND
 
 from ..context import DEFAULT_PARAMS
 from .seed_intervals import interval
-from .time_and_fireflies import with_time_ratios
+from .time_and_fireflies import with_firefly_flags, with_time_ratios
 
 METRICS = [("rmspe", "RMSPE", "pct"), ("flip", "FLIP", "f3"), ("ms_frame", "ms/frame", "f2")]
 PASS_COLOURS = [
@@ -75,6 +75,10 @@ def _matrix(w, metric: str, label: str, kind: str, note: str) -> dict:
     return {"metric": metric, "label": label, "methods": methods, "rows": rows}
 
 
+def _same(matrix: dict, rows) -> dict:
+    return matrix
+
+
 def matrices(ctx) -> list[dict]:
     """Accuracy (RMSPE, FLIP) on the cross-reference backend, the one that decides the claims
     and the only one FLIP is scored on (its lowest seed: cross_reference.lead_backends, run.flip_jobs);
@@ -95,7 +99,7 @@ def matrices(ctx) -> list[dict]:
                 continue
             note = "its lowest seed" if metric == "flip" else "mean over seeds ± 95 % interval"
             matrix = _matrix(wb, metric, f"{label} ({b})", kind, f"{b}: {note}")
-            out.append(with_time_ratios(matrix, wb) if metric == "ms_frame" else matrix)
+            out.append({"ms_frame": with_time_ratios, "rmspe": with_firefly_flags}.get(metric, _same)(matrix, wb))
     return out
 
 

@@ -24,6 +24,23 @@ def flag(row: dict) -> str:
     return f" {MARK}" if share is not None and ruled_by_fireflies(float(share)) else ""
 
 
+def with_firefly_flags(matrix: dict, rows) -> dict:
+    """An RMSPE matrix (overview_matrix) whose cells carry the flag where the mean firefly share
+    of that scene and method over its seeds reaches FLAG. rows: the matrix's backend's jobs."""
+    if "firefly_share" not in rows:
+        return matrix
+    shares = rows.groupby(["scene", "method"]).firefly_share.mean()
+    for row in matrix["rows"]:
+        for cell in row["cells"]:
+            share = shares.get((row["scene"], cell["method"]))
+            if share is not None and ruled_by_fireflies(float(share)):
+                cell["text"] += f" {MARK}"
+                cell["title"] += (
+                    f"; {100 * share:.0f}% of its squared error in the top {100 * TOP_SHARE:.2g}% of pixels"
+                )
+    return matrix
+
+
 def with_time_ratios(matrix: dict, rows) -> dict:
     """An ms/frame matrix (overview_matrix) whose cells' hover text adds the method's time over
     restir's on the row's scene, seed by seed from the adjacent jobs: a winner by the mean ms
