@@ -73,30 +73,33 @@ def test_equal_time_and_equal_error():
 
 
 def test_talk_table_ratios():
+    """One seed a method: each figure its own value (no interval to state), the ratios beside the
+    talk's, the leak scenes in the talk's order (vpl_room, its kind, first)."""
     rows = pd.DataFrame(
         [
-            ("petit_coin", "wyman2021", 0.80, 10.0, 2.0, -0.01, np.nan),
-            ("petit_coin", "tokuyoshi2024", 0.60, 11.0, 2.0, 0.0, np.nan),
-            ("colour_leak", "bitterli2020", 0.15, 5.0, 2.0, -0.12, 0.0),
-            ("colour_leak", "tokuyoshi2024+bitterli2020", 0.16, 5.0, 2.0, -0.10, 0.02),
+            ("petit_coin", "wyman2021", 0, 0.80, 10.0, -0.01, np.nan),
+            ("petit_coin", "tokuyoshi2024", 0, 0.60, 11.0, 0.0, np.nan),
+            ("colour_leak", "bitterli2020", 0, 0.15, 5.0, -0.12, 0.0),
+            ("colour_leak", "tokuyoshi2024+bitterli2020", 0, 0.16, 5.0, -0.10, 0.02),
         ],
-        columns=["scene", "method", "rmspe", "ms_frame", "rays_per_pixel", "rel_mean_error", "leak"],
+        columns=["scene", "method", "seed", "rmspe", "ms_frame", "rel_mean_error", "leak"],
     )
     assert talk_table.needed(set(zip(rows.scene, rows.method)))
     assert not talk_table.needed({("petit_coin", "wyman2021")})
-    table = {r["row"]: r for r in talk_table.talk_table(rows)}
+    table = {r["row"]: r for r in talk_table.interval_table(rows, {})}
     time_ratio = next(r for k, r in table.items() if "time ratio" in k)
-    assert math.isclose(time_ratio["ours"], 1.1) and math.isclose(time_ratio["talk"], 7.86 / 7.85)
+    assert math.isclose(time_ratio["ours"].median, 1.1) and math.isclose(time_ratio["talk"], 7.86 / 7.85)
+    assert talk_table.fmt_interval(time_ratio["ours"], "ratio") == "1.100 (1 seed: no interval)"
     err_ratio = next(r for k, r in table.items() if "RMSPE ratio" in k)
-    assert math.isclose(err_ratio["ours"], 0.75) and math.isclose(err_ratio["talk"], 0.596 / 0.803)
+    assert math.isclose(err_ratio["ours"].mean, 0.75) and math.isclose(err_ratio["talk"], 0.596 / 0.803)
     added = next(r for k, r in table.items() if "added by colour leak" in k)
-    assert math.isclose(added["ours"], 0.01) and math.isclose(added["talk"], 0.004)
-    md = talk_table.markdown(talk_table.talk_table(rows), "test")
+    assert math.isclose(added["ours"].mean, 0.01) and math.isclose(added["talk"], 0.004)
+    md = talk_table.interval_markdown(list(table.values()), "test")
     assert md.count("\n") == len(table) + 1 and "0.750" in md and "80.3%" in md
     # vpl_room (the talk's kind of leak scene) comes first when the run has it; either one suffices
     vpl = rows[rows.scene == "colour_leak"].assign(scene="vpl_room")
     both = pd.concat([rows, vpl])
-    rows_of = [r["row"] for r in talk_table.talk_table(both)]
+    rows_of = [r["row"] for r in talk_table.interval_table(both, {})]
     first_leak = next(r for r in rows_of if "added by colour leak" in r)
     assert first_leak.startswith("vpl_room") and sum("added by colour leak" in r for r in rows_of) == 2
     only_vpl = pd.concat([rows[rows.scene == "petit_coin"], vpl])
@@ -125,7 +128,8 @@ def test_talk_table_intervals_pair_by_seed():
     clean = next(r["ours"] for k, r in table.items() if "noise (50.0% a pixel) taken out" in k)
     want = np.mean([np.sqrt((0.8 * e) ** 2 - 0.25) / np.sqrt(e**2 - 0.25) for e in (1.0, 1.1, 1.2, 1.3)])
     assert math.isclose(clean.mean, want) and clean.mean < 0.8  # the noise floor pulls ratios to 1
-    assert math.isclose(table["petit_coin: time ratio tokuyoshi2024 / wyman2021"]["ours"].mean, 1.0)
+    time = table["petit_coin: time ratio tokuyoshi2024 / wyman2021 (median of the seeds' ratios)"]["ours"]
+    assert (time.median, time.lo, time.hi, time.n) == (1.0, 1.0, 1.0, 4)  # the same ms each seed's pair
     dark = table["vpl_room: darkening bitterli2020 (luminance over restir's, seed by seed)"]["ours"]
     want = np.mean([(1 + 0.001 * s - 0.004) / (1 + 0.001 * s) - 1 for s in range(4)])
     assert math.isclose(dark.mean, want, rel_tol=1e-9) and dark.stderr < 1e-5  # restir's spread (SE 6e-4) cancels
@@ -145,3 +149,24 @@ def test_trimmed_rmspe_and_reference_noise():
     assert talk_table.trimmed_rmspe(img, ref, share=0.0) > 9.0
     noise, mean_se = talk_table.reference_noise(ref, np.full(ref.shape, 0.04))
     assert noise == pytest.approx(0.2) and mean_se == pytest.approx(0.2 / 100)
+
+
+def test_talk_table_shows_the_plain_ratio_first_and_the_trimmed_one_beside_it():
+    """With the batch's firefly metrics in the rows, the plain RMSPE ratio comes first and the
+    ratio without the top 0.01% of pixels right after it, both as intervals over the seeds, and
+    each method's firefly share follows."""
+    recs = []
+    for s in range(4):
+        e = 1.0 + 0.1 * s
+        recs += [
+            ("petit_coin", "wyman2021", s, 10 * e, e, 0.99, 10.0),
+            ("petit_coin", "tokuyoshi2024", s, 9.8 * e, 0.75 * e, 0.98, 10.0),
+        ]
+    cols = ["scene", "method", "seed", "rmspe", "rmspe.trimmed", "firefly_share", "ms_frame"]
+    table = talk_table.interval_table(pd.DataFrame(recs, columns=cols), {})
+    rows = [r["row"] for r in table]
+    plain = rows.index("petit_coin: RMSPE ratio tokuyoshi2024 / wyman2021")
+    assert rows[plain + 1] == "petit_coin: RMSPE ratio tokuyoshi2024 / wyman2021, the top 0.01% of pixels left out"
+    assert math.isclose(table[plain]["ours"].mean, 0.98) and math.isclose(table[plain + 1]["ours"].mean, 0.75)
+    share = next(r for r in table if r["row"].startswith("petit_coin: share of wyman2021's squared error"))
+    assert talk_table.fmt_interval(share["ours"], "pct").startswith("99.0% [99.0, 99.0]")

@@ -1,12 +1,13 @@
 """The talk's headline figures (Tokuyoshi 2024, docs/spec.md "Metrics") beside ours, in ratio.
 
-Talk: "Biased visibility-reuse ReSTIR, 2 rays/pixel": previous method (wyman2021) 7.85 ms,
+Seed: "Biased visibility-reuse ReSTIR, 2 rays/pixel": previous method (wyman2021) 7.85 ms,
 RMSPE 80.3%; ours (tokuyoshi2024) 7.86 ms, RMSPE 59.6% (1920x1080, RX 7900 XTX). Colour-leak
 slide: Bitterli 2020's darkening bias RMSPE 15.3% vs tokuyoshi2024+bitterli2020 (darkening +
 colour leak) 15.7%. Absolute ms and RMSPE depend on GPU, scene and resolution; the ratios are
-what should carry over. `rows` takes one row per (scene, method) at the 2 rays/pixel default
-schedule, with columns scene, method, rmspe, ms_frame, rays_per_pixel, rel_mean_error, leak
-and bv.colour_bias (the colour part of the bias over seeds: pipeline/metrics/colour_bias.py).
+what should carry over. `interval_table` takes one row per job (one seed) at the 2 rays/pixel
+default schedule, with columns scene, method, seed and the scores (rmspe, rmspe.trimmed,
+firefly_share, ms_frame, rays_per_shaded_pixel, rel_mean_error, leak, bv.colour_bias: the
+colour part of the bias over seeds, pipeline/metrics/colour_bias.py).
 
 The colour-leak rows come for each leak scene the run has: vpl_room first, the like-for-like
 case (the talk's figure is on a VPL scene: white light, coloured walls, so the leak is in the
@@ -17,6 +18,12 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+
+from pipeline.metrics.fireflies import TOP_SHARE, fireflies
+
+from .time_ratios import text as interval_text
+from .time_ratios import time_ratio
+from .timing import Interval
 
 SHADOW_SCENE = "petit_coin"
 LEAK_SCENES = ("vpl_room", "colour_leak")  # the talk's kind of scene first (VPLs), then direct light
@@ -40,107 +47,8 @@ def needed(scenes_methods: set[tuple[str, str]]) -> bool:
     return shadow and any({(s, BITTERLI), (s, COMBINED)} <= scenes_methods for s in LEAK_SCENES)
 
 
-def _value(rows: pd.DataFrame, scene: str, method: str, col: str) -> float:
-    hit = rows[(rows.scene == scene) & (rows.method == method)]
-    if hit.empty or col not in hit:
-        return float("nan")
-    return float(hit[col].iloc[0])
-
-
-def _ratio(a: float, b: float) -> float:
-    return a / b if np.isfinite(a) and np.isfinite(b) and b != 0 else float("nan")
-
-
-def talk_table(rows: pd.DataFrame) -> list[dict]:
-    """[{"row", "talk", "ours", "kind"}]; kind says how to print: pct, ratio, ms, f2, pp, pair,
-    floor (an estimate and its noise floor)."""
-    v = lambda s, m, c: _value(rows, s, m, c)  # noqa: E731
-    ms_p, ms_o = v(SHADOW_SCENE, PREVIOUS, "ms_frame"), v(SHADOW_SCENE, OURS, "ms_frame")
-    e_p, e_o = v(SHADOW_SCENE, PREVIOUS, "rmspe"), v(SHADOW_SCENE, OURS, "rmspe")
-    table: list[dict] = [
-        {
-            "row": f"{SHADOW_SCENE}: rays/pixel {PREVIOUS} / {OURS}",
-            "kind": "pair",
-            "talk": (2.0, 2.0),
-            "ours": (v(SHADOW_SCENE, PREVIOUS, "rays_per_pixel"), v(SHADOW_SCENE, OURS, "rays_per_pixel")),
-        },
-        {
-            "row": f"{SHADOW_SCENE}: ms/frame {PREVIOUS} / {OURS}",
-            "kind": "pair",
-            "talk": (TALK["ms_previous"], TALK["ms_ours"]),
-            "ours": (ms_p, ms_o),
-        },
-        {
-            "row": f"{SHADOW_SCENE}: time ratio {OURS} / {PREVIOUS}",
-            "kind": "ratio",
-            "talk": TALK["ms_ours"] / TALK["ms_previous"],
-            "ours": _ratio(ms_o, ms_p),
-        },
-        {"row": f"{SHADOW_SCENE}: RMSPE {PREVIOUS}", "kind": "pct", "talk": TALK["rmspe_previous"], "ours": e_p},
-        {"row": f"{SHADOW_SCENE}: RMSPE {OURS}", "kind": "pct", "talk": TALK["rmspe_ours"], "ours": e_o},
-        {
-            "row": f"{SHADOW_SCENE}: RMSPE ratio {OURS} / {PREVIOUS}",
-            "kind": "ratio",
-            "talk": TALK["rmspe_ours"] / TALK["rmspe_previous"],
-            "ours": _ratio(e_o, e_p),
-        },
-    ]
-    for scene in LEAK_SCENES:
-        if hit(rows, scene, BITTERLI) and hit(rows, scene, COMBINED):
-            table += leak_rows(v, scene)
-    return table
-
-
 def hit(rows: pd.DataFrame, scene: str, method: str) -> bool:
     return bool(((rows.scene == scene) & (rows.method == method)).any())
-
-
-def leak_rows(v, scene: str) -> list[dict]:
-    """The talk's colour-leak slide on one scene: Bitterli's darkening against darkening plus
-    the colour leak of WIS visibility reuse, and what our metrics add (luminance bias, leak)."""
-    e_b, e_c = v(scene, BITTERLI, "rmspe"), v(scene, COMBINED, "rmspe")
-    nan = float("nan")
-    return [
-        {"row": f"{scene}: RMSPE {BITTERLI} (darkening)", "kind": "pct", "talk": TALK["rmspe_bitterli"], "ours": e_b},
-        {
-            "row": f"{scene}: RMSPE {COMBINED} (darkening + colour leak)",
-            "kind": "pct",
-            "talk": TALK["rmspe_combined"],
-            "ours": e_c,
-        },
-        {
-            "row": f"{scene}: RMSPE added by colour leak ({COMBINED} - {BITTERLI})",
-            "kind": "pp",
-            "talk": TALK["rmspe_combined"] - TALK["rmspe_bitterli"],
-            "ours": e_c - e_b,
-        },
-        {
-            "row": f"{scene}: luminance bias {BITTERLI}",
-            "kind": "pct",
-            "talk": nan,
-            "ours": v(scene, BITTERLI, "rel_mean_error"),
-        },
-        {
-            "row": f"{scene}: luminance bias {COMBINED}",
-            "kind": "pct",
-            "talk": nan,
-            "ours": v(scene, COMBINED, "rel_mean_error"),
-        },
-        {"row": f"{scene}: colour leak {BITTERLI}", "kind": "pct", "talk": nan, "ours": v(scene, BITTERLI, "leak")},
-        {"row": f"{scene}: colour leak {COMBINED}", "kind": "pct", "talk": nan, "ours": v(scene, COMBINED, "leak")},
-        {
-            "row": f"{scene}: colour bias {BITTERLI}",
-            "kind": "floor",
-            "talk": nan,
-            "ours": (v(scene, BITTERLI, "bv.colour_bias"), v(scene, BITTERLI, "bv.colour_bias_floor")),
-        },
-        {
-            "row": f"{scene}: colour bias {COMBINED}",
-            "kind": "floor",
-            "talk": nan,
-            "ours": (v(scene, COMBINED, "bv.colour_bias"), v(scene, COMBINED, "bv.colour_bias_floor")),
-        },
-    ]
 
 
 def fmt(value, kind: str) -> str:
@@ -161,16 +69,10 @@ def fmt(value, kind: str) -> str:
     }[kind]
 
 
-def markdown(table: list[dict], our_setting: str) -> str:
-    lines = [f"| quantity | talk ({TALK_SETTING}) | ours ({our_setting}) |", "|---|---|---|"]
-    for r in table:
-        lines.append(f"| {r['row']} | {fmt(r['talk'], r['kind'])} | {fmt(r['ours'], r['kind'])} |")
-    return "\n".join(lines)
-
-
-# The table with seed intervals (bench/talk_table.py --spec): one row a job (one seed) in, the
-# ratios and differences taken seed by seed (the methods of a pair share the seed's random
-# streams, so pairing takes out what they share), a 95 % t interval over the seeds.
+# The table with seed intervals (bench/talk_table.py, the report's section): one row a job (one
+# seed) in, the ratios and differences taken seed by seed (the methods of a pair share the seed's
+# random streams, so pairing takes out what they share), a 95 % t interval over the seeds; the
+# time ratio the median of the seeds' ratios (time_ratios.py).
 def reference_noise(rgb: np.ndarray, var: np.ndarray) -> tuple[float, float]:
     """(rms relative noise of the reference's luminance per pixel, relative SE of its
     whole-image mean), from the variance of the per-pixel mean in its var channels, over the
@@ -188,20 +90,17 @@ def reference_noise(rgb: np.ndarray, var: np.ndarray) -> tuple[float, float]:
     return float(np.sqrt(np.mean((sd[lit] / y[lit]) ** 2))), float(np.sqrt((sd**2).sum()) / y.sum())
 
 
-TRIM = 1e-4  # the share of pixels (the largest squared relative errors) trimmed_rmspe leaves out
+TRIM = TOP_SHARE  # the share of pixels (the largest squared relative errors) trimmed_rmspe leaves out
 
 
 def trimmed_rmspe(image: np.ndarray, reference: np.ndarray, share: float = TRIM) -> float:
-    """RMSPE without the `share` of scored pixels with the largest squared relative error: at
-    1920x1080 a few hundred fireflies (both methods of a pair draw them alike: the same seed's
-    streams) rule the plain RMSPE of a single frame and hide the difference the rest shows."""
+    """RMSPE without the `share` of scored pixels with the largest squared relative error
+    (pipeline/metrics/fireflies.py, the batch's `rmspe.trimmed`): at 1920x1080 a few hundred
+    fireflies (both methods of a pair draw them alike: the same seed's streams) rule the plain
+    RMSPE of a single frame and hide the difference the rest shows."""
     from core.rec709 import luminance
-    from pipeline.metrics.rmspe import relative_error
 
-    rel = relative_error(luminance(image), luminance(reference))
-    sq = np.sort(rel[np.isfinite(rel)] ** 2)
-    keep = len(sq) - int(share * len(sq))
-    return float(np.sqrt(sq[:keep].mean())) if keep > 0 else float("nan")
+    return fireflies(luminance(image), luminance(reference), share)["rmspe.trimmed"]
 
 
 def _per_seed(wide: pd.DataFrame, scene: str, method: str, col: str) -> dict[int, float]:
@@ -231,11 +130,11 @@ def interval_table(wide: pd.DataFrame, noise: dict[str, tuple[float, float]]) ->
     reference_noise(...), whose pixel noise is taken out of the RMSPE ratio's second row and
     whose mean SE is added to the luminance biases' intervals (one reference for every seed)."""
     s, nan = SHADOW_SCENE, float("nan")
-    ms = {m: _per_seed(wide, s, m, "ms_frame") for m in (PREVIOUS, OURS)}
     err = {m: _per_seed(wide, s, m, "rmspe") for m in (PREVIOUS, OURS)}
     n_pix = noise.get(s, (0.0, 0.0))[0]
     clean = {m: {k: float(np.sqrt(max(v * v - n_pix * n_pix, 0.0))) for k, v in e.items()} for m, e in err.items()}
     ratio = lambda a, b: a / b  # noqa: E731
+    talk_ratio = TALK["rmspe_ours"] / TALK["rmspe_previous"]
     table: list[dict] = [
         {
             "row": f"{s}: rays/shaded pixel {OURS}",
@@ -244,40 +143,58 @@ def interval_table(wide: pd.DataFrame, noise: dict[str, tuple[float, float]]) ->
             "ours": _ci(_per_seed(wide, s, OURS, "rays_per_shaded_pixel")),
         },
         {
-            "row": f"{s}: time ratio {OURS} / {PREVIOUS}",
+            # seed by seed from the pair rendered back to back: the median and its interval
+            "row": f"{s}: time ratio {OURS} / {PREVIOUS} (median of the seeds' ratios)",
             "kind": "ratio",
             "talk": TALK["ms_ours"] / TALK["ms_previous"],
-            "ours": _ci(_paired(ms[OURS], ms[PREVIOUS], ratio)),
+            "ours": time_ratio(wide[wide.scene == s], OURS, PREVIOUS),
         },
         {"row": f"{s}: RMSPE {PREVIOUS}", "kind": "pct", "talk": TALK["rmspe_previous"], "ours": _ci(err[PREVIOUS])},
         {"row": f"{s}: RMSPE {OURS}", "kind": "pct", "talk": TALK["rmspe_ours"], "ours": _ci(err[OURS])},
         {
             "row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}",
             "kind": "ratio",
-            "talk": TALK["rmspe_ours"] / TALK["rmspe_previous"],
+            "talk": talk_ratio,
             "ours": _ci(_paired(err[OURS], err[PREVIOUS], ratio)),
         },
+    ]
+    if "rmspe.trimmed" in wide:  # the batch scores it (pipeline/metrics/fireflies.py)
+        trim = {m: _per_seed(wide, s, m, "rmspe.trimmed") for m in (PREVIOUS, OURS)}
+        table.append(
+            {
+                "row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}, the top {100 * TRIM:.2g}% of pixels left out",
+                "kind": "ratio",
+                "talk": talk_ratio,
+                "ours": _ci(_paired(trim[OURS], trim[PREVIOUS], ratio)),
+            }
+        )
+    table.append(
         {
             "row": f"{s}: RMSPE ratio, the reference's noise ({100 * n_pix:.1f}% a pixel) taken out",
             "kind": "ratio",
             "talk": nan,
             "ours": _ci(_paired(clean[OURS], clean[PREVIOUS], ratio)),
-        },
-    ]
-    if "rmspe.trimmed" in wide:  # bench/talk_table.py adds it from the images
-        trim = {m: _per_seed(wide, s, m, "rmspe.trimmed") for m in (PREVIOUS, OURS)}
-        share = f"the top {100 * TRIM:.2g}% of pixels left out"
-        table += [
-            {"row": f"{s}: RMSPE {m}, {share}", "kind": "pct", "talk": nan, "ours": _ci(trim[m])}
-            for m in (PREVIOUS, OURS)
-        ] + [
-            {
-                "row": f"{s}: RMSPE ratio {OURS} / {PREVIOUS}, {share}",
-                "kind": "ratio",
-                "talk": TALK["rmspe_ours"] / TALK["rmspe_previous"],
-                "ours": _ci(_paired(trim[OURS], trim[PREVIOUS], ratio)),
-            }
-        ]
+        }
+    )
+    for m in (PREVIOUS, OURS):
+        if "firefly_share" in wide:
+            table.append(
+                {
+                    "row": f"{s}: share of {m}'s squared error in the top {100 * TRIM:.2g}% of pixels",
+                    "kind": "pct",
+                    "talk": nan,
+                    "ours": _ci(_per_seed(wide, s, m, "firefly_share")),
+                }
+            )
+        if "rmspe.trimmed" in wide:
+            table.append(
+                {
+                    "row": f"{s}: RMSPE {m}, the top {100 * TRIM:.2g}% of pixels left out",
+                    "kind": "pct",
+                    "talk": nan,
+                    "ours": _ci(trim[m]),
+                }
+            )
     for scene in LEAK_SCENES:
         if hit(wide, scene, BITTERLI) and hit(wide, scene, COMBINED):
             table += _leak_interval_rows(wide, scene, noise.get(scene, (0.0, 0.0))[1])
@@ -356,6 +273,8 @@ def fmt_interval(value, kind: str) -> str:
     """A Difference as 'mean [lo, hi]' in the kind's unit; a floor pair or a plain value as fmt."""
     if value is None:
         return "–"
+    if isinstance(value, Interval):  # a time ratio: the median of the seeds' ratios
+        return interval_text(value)
     if kind == "floor" or not hasattr(value, "interval"):
         return fmt(value, kind)
     lo, hi = value.interval()
