@@ -281,3 +281,31 @@ def test_every_backend_renders_an_orthographic_camera_as_the_ray_definition_says
     )
     last = read_exr(require(backend).render(job).frames[-1]).rgb.astype(np.float64)
     np.testing.assert_allclose(last, want, rtol=2e-3, atol=1e-6)  # one point light: exact, reused or not
+
+
+def test_an_unreadable_texture_is_said_once_in_our_words(tmp_path):
+    """A texture file OpenImageIO cannot open (a stub, as assets ship them) is one recorded
+    approximation; OpenImageIO's own "pending error" blocks are not printed."""
+    import subprocess
+    import sys
+
+    from pxr import Sdf, UsdShade
+    from usd_builders import bind_preview_surface
+
+    stage = minimal_stage(tmp_path / "stub.usda", resolution=RES)
+    shader = bind_preview_surface(stage, "/World/Floor")
+    tex = UsdShade.Shader.Define(stage, "/World/Looks/M/Tex")
+    tex.CreateIdAttr("UsdUVTexture")
+    (tmp_path / "stub.png").write_bytes(b"not a png")
+    tex.CreateInput("file", Sdf.ValueTypeNames.Asset).Set(Sdf.AssetPath("stub.png"))
+    shader.CreateInput("diffuseColor", Sdf.ValueTypeNames.Color3f).ConnectToSource(
+        tex.CreateOutput("rgb", Sdf.ValueTypeNames.Float3)
+    )
+    UsdLux.RectLight(stage.GetPrimAtPath("/World/Light")).CreateTextureFileAttr().Set(Sdf.AssetPath("stub.png"))
+    path = save(stage)
+    out = subprocess.run(
+        [sys.executable, "-m", "pipeline.cli", "scenes", "check", path], capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode == 0, out.stdout + out.stderr
+    assert "missing texture" in out.stdout and "missing light texture" in out.stdout
+    assert "pending error" not in out.stderr + out.stdout and "geterror" not in out.stderr + out.stdout
