@@ -102,7 +102,7 @@ def _record(
 
 def _light_record(light, index: int, frame: int, offsets: dict, scene_radius: float, group: int = 0) -> np.ndarray:
     """The record of UsdLux light number `index` at `frame`, in link group `group`."""
-    row = _unlinked_light_record(light, index, frame, offsets, scene_radius)
+    row = _unlinked_light_record(light.at(frame), index, frame, offsets, scene_radius)
     row[FIELDS["link_group"]] = group
     return row
 

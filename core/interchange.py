@@ -196,6 +196,8 @@ def scene_to_header(scene: Scene) -> tuple[dict, bytes]:
             entry["radiance_frames"] = buf.add(f"light{i}.radiance_frames", l.radiance_frames, "float64")
         if l.light_link is not None:
             entry["light_link"] = list(l.light_link)
+        if l.shape_frames is not None:
+            entry["shape_frames"] = buf.add(f"light{i}.shape_frames", l.shape_frames, "float64")
         header["lights"].append(entry)
     records = np.stack([emitter_records(scene, f) for f in range(scene.frames)])
     header["emitters"] = {
@@ -350,6 +352,7 @@ def _light(header: dict, blob: bytes, l: dict) -> Light:
         texture,
         _array(header, blob, l["radiance_frames"]) if "radiance_frames" in l else None,
         l.get("light_link"),
+        _array(header, blob, l["shape_frames"]) if "shape_frames" in l else None,
     )
 
 

@@ -12,7 +12,7 @@ Conventions (docs/conventions.md has the long form):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -159,9 +159,30 @@ class Light:
     # UsdLux light linking (collection:lightLink): the prim paths of the meshes this light
     # illuminates (core/light_links.py); None: every surface.
     light_link: list[str] | None = None
+    # Time-sampled shape inputs: (width, height, radius, angle_deg) at every frame (F, 4),
+    # replacing the fields above (frame 0's) at frame f. None: constant.
+    shape_frames: np.ndarray | None = None
 
     def radiance_at(self, frame: int) -> np.ndarray:
         return self.radiance if self.radiance_frames is None else self.radiance_frames[frame]
+
+    def at(self, frame: int) -> Light:
+        """The light as it is at `frame`: its radiance and shape inputs of that frame."""
+        if self.radiance_frames is None and self.shape_frames is None:
+            return self
+        w, h, r, a = (self.width, self.height, self.radius, self.angle_deg)
+        if self.shape_frames is not None:
+            w, h, r, a = (float(v) for v in self.shape_frames[frame])
+        return replace(
+            self,
+            radiance=self.radiance_at(frame),
+            width=w,
+            height=h,
+            radius=r,
+            angle_deg=a,
+            radiance_frames=None,
+            shape_frames=None,
+        )
 
     @property
     def animated(self) -> bool:

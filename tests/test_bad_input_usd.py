@@ -71,11 +71,12 @@ def light_filter_rel(stage):
     return "/World/Light", "light filter"
 
 
-def animated_light_size(stage):
-    """A time-sampled shape input: the IR light has one size."""
+def animated_cone_angle(stage):
+    """A time-sampled shaping input: the IR's shaping holds one cone."""
     stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
-    _rect(stage).GetWidthAttr().Set(1.0, 0)
-    _rect(stage).GetWidthAttr().Set(2.0, 1)
+    api = UsdLux.ShapingAPI.Apply(stage.GetPrimAtPath("/World/Light"))
+    api.CreateShapingConeAngleAttr().Set(30.0, 0)
+    api.GetShapingConeAngleAttr().Set(60.0, 1)
     return "/World/Light", "animated input"
 
 
@@ -251,7 +252,7 @@ APPROXIMATED = [
     light_filter_prim,
     light_filter_rel,
     dome_missing_texture,
-    animated_light_size,
+    animated_cone_angle,
     animated_material_input,
     shadow_linked,
     textured_rect_light,

@@ -309,3 +309,44 @@ def test_an_unreadable_texture_is_said_once_in_our_words(tmp_path):
     assert out.returncode == 0, out.stdout + out.stderr
     assert "missing texture" in out.stdout and "missing light texture" in out.stdout
     assert "pending error" not in out.stderr + out.stdout and "geterror" not in out.stderr + out.stdout
+
+
+@pytest.mark.parametrize("backend", ["embree", "vulkan", "mitsuba"])
+def test_a_time_sampled_light_size_is_evaluated_per_frame(tmp_path, backend):
+    """A rect light whose width doubles between two frames: each frame's record has that
+    frame's area (power doubles; normalized, the radiance halves instead), and every backend's
+    second frame is about twice as bright (a 2 m drop: the irradiance scales with the area)."""
+    stage = minimal_stage(tmp_path / "grow.usda", resolution=RES)
+    stage.SetStartTimeCode(0), stage.SetEndTimeCode(1)
+    rect = UsdLux.RectLight(stage.GetPrimAtPath("/World/Light"))
+    rect.GetWidthAttr().Set(0.5, 0)
+    rect.GetWidthAttr().Set(1.0, 1)
+    rect.GetHeightAttr().Set(0.5)
+    path = save(stage)
+    scene = check_scene(path)
+    light = scene.lights[0]
+    np.testing.assert_allclose(light.shape_frames[:, 0], [0.5, 1.0])
+    assert "animated input" not in {a["kind"] for a in scene.approximations}
+    records = [emitter_records(scene, f)[0] for f in range(2)]
+    assert records[1][FIELDS["measure"]] == pytest.approx(2 * records[0][FIELDS["measure"]])
+    assert records[1][FIELDS["power"]] == pytest.approx(2 * records[0][FIELDS["power"]], rel=1e-6)
+    rect.GetNormalizeAttr().Set(True)
+    normalized = load_scene(save(stage)).lights[0]
+    np.testing.assert_allclose(normalized.radiance_frames[:, 0], [1 / 0.25, 1 / 0.5])
+    rect.GetNormalizeAttr().Set(False)
+    save(stage)
+    job = attach_interchange(
+        Job(
+            scene=path,
+            backend=backend,
+            method="reference",
+            out=str(tmp_path / backend),
+            params={},
+            seed=0,
+            frames=2,
+            spp=64,
+        )
+    )
+    frames = [read_exr(f).rgb.astype(np.float64)[..., 1] for f in require(backend).render(job).frames]
+    ratio = frames[1].sum() / frames[0].sum()
+    assert 1.8 < ratio < 2.05, ratio

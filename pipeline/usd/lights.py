@@ -169,7 +169,7 @@ def load_light(ctx: StageContext, prim) -> Light | None:
     if not kind:
         return None
     _record_linking(ctx, prim)
-    light = _load_shape(ctx, prim, kind)
+    light = _animated_shape(ctx, prim, kind) if _shape_varies(ctx, prim, kind) else _load_shape(ctx, prim, kind)
     if light.radiance.ndim == 2:  # time-sampled inputs: frame 0's radiance and every frame's
         light.radiance_frames, light.radiance = light.radiance, light.radiance[0]
     shaping = load_shaping(ctx, prim, light.type)
@@ -178,30 +178,68 @@ def load_light(ctx: StageContext, prim) -> Light | None:
     return light
 
 
-def _load_shape(ctx: StageContext, prim, kind: str) -> Light:
+SHAPE_INPUTS = {"rect": ("inputs:width", "inputs:height"), "disk": ("inputs:radius",), "sphere": ("inputs:radius",)}
+SHAPE_INPUTS["distant"] = ("inputs:angle",)
+
+
+def _shape_varies(ctx: StageContext, prim, kind: str) -> bool:
+    """Whether a shape input (width, height, radius, angle) takes another value at some frame."""
+    for name in SHAPE_INPUTS.get(kind, ()):
+        attr = prim.GetAttribute(name)
+        if attr and attr.ValueMightBeTimeVarying() and len({attr.Get(t) for t in ctx.times}) > 1:
+            return True
+    return False
+
+
+def _animated_shape(ctx: StageContext, prim, kind: str) -> Light:
+    """A light whose shape inputs are time-sampled, evaluated at every frame as xforms are: frame
+    0's light with every frame's (width, height, radius, angle) in shape_frames and its radiance
+    (normalized by that frame's size) in radiance_frames. A light whose kind changes with the
+    frame (a sphere's radius reaching 0) keeps frame 0's shape (recorded)."""
+    frames = [_load_shape(ctx, prim, kind, f) for f in range(len(ctx.times))]
+    first = frames[0]
+    if any(l.type != first.type for l in frames):
+        ctx.approximate(
+            "animated input",
+            first.path,
+            "a time-sampled light, camera or material input keeps its first frame's value for every frame",
+            SHAPE_INPUTS[kind][0],
+        )
+        return first
+    first.shape_frames = np.array([[l.width, l.height, l.radius, l.angle_deg] for l in frames], np.float64)
+    first.radiance = np.stack([l.radiance for l in frames])
+    return first
+
+
+def _load_shape(ctx: StageContext, prim, kind: str, frame: int | None = None) -> Light:
+    """The light at `frame` (its shape inputs read at that time code), or as the first frame has
+    it with time-sampled inputs recorded (frame None)."""
     path = str(prim.GetPath())
     radiance = light_radiance(ctx, prim)
+    if frame is not None and radiance.ndim == 2:
+        radiance = radiance[frame]
     if kind == "dome":
         return load_dome(ctx, prim, radiance)
     normalize = bool(ctx.value(prim, UsdLux.LightAPI(prim).GetNormalizeAttr(), "inputs:normalize"))
     to_world = ctx.to_world(prim)
-    m0 = to_world[0]
+    m0 = to_world[frame or 0]
+    time = None if frame is None else ctx.times[frame]
     if kind == "rect":
         light = UsdLux.RectLight(prim)
-        w = _scalar(ctx, prim, light.GetWidthAttr(), "inputs:width", positive=True)
-        h = _scalar(ctx, prim, light.GetHeightAttr(), "inputs:height", positive=True)
+        w = _scalar(ctx, prim, light.GetWidthAttr(), "inputs:width", positive=True, time=time)
+        h = _scalar(ctx, prim, light.GetHeightAttr(), "inputs:height", positive=True, time=time)
         area = float(np.linalg.norm(np.cross(m0[:3, :3] @ [w, 0, 0], m0[:3, :3] @ [0, h, 0])))
         _check_area(path, area)
         radiance = radiance * _texture_mean(ctx, prim)
         return Light(path, "rect", to_world, radiance / area if normalize else radiance, width=w, height=h)
     if kind == "disk":
-        r = _scalar(ctx, prim, UsdLux.DiskLight(prim).GetRadiusAttr(), "inputs:radius", positive=True)
+        r = _scalar(ctx, prim, UsdLux.DiskLight(prim).GetRadiusAttr(), "inputs:radius", positive=True, time=time)
         area = float(np.pi * np.linalg.norm(np.cross(m0[:3, :3] @ [r, 0, 0], m0[:3, :3] @ [0, r, 0])))
         _check_area(path, area)
         return Light(path, "disk", to_world, radiance / area if normalize else radiance, radius=r)
     if kind == "sphere":
-        return _sphere(ctx, prim, radiance, normalize, to_world)
-    return _distant(ctx, prim, radiance, normalize, to_world)
+        return _sphere(ctx, prim, radiance, normalize, to_world, frame)
+    return _distant(ctx, prim, radiance, normalize, to_world, time)
 
 
 def distant_size_factor(angle_deg: float) -> float:
@@ -216,15 +254,18 @@ def distant_size_factor(angle_deg: float) -> float:
     return float(np.pi * s2) if theta <= np.pi / 2 else float(np.pi * (2.0 - s2))
 
 
-def _distant(ctx: StageContext, prim, radiance: np.ndarray, normalize: bool, to_world: np.ndarray) -> Light:
+def _distant(ctx: StageContext, prim, radiance: np.ndarray, normalize: bool, to_world: np.ndarray, time=None) -> Light:
     # The schema defines the angle on [0, 360) and clips it there (360 covers the whole sphere).
-    angle = float(np.clip(_scalar(ctx, prim, UsdLux.DistantLight(prim).GetAngleAttr(), "inputs:angle"), 0.0, 360.0))
+    attr = UsdLux.DistantLight(prim).GetAngleAttr()
+    angle = float(np.clip(_scalar(ctx, prim, attr, "inputs:angle", time=time), 0.0, 360.0))
     if angle > 0.0 and normalize:
         radiance = radiance / distant_size_factor(angle)
     return Light(str(prim.GetPath()), "distant", to_world, radiance, angle_deg=angle)
 
 
-def _sphere(ctx: StageContext, prim, radiance: np.ndarray, normalize: bool, to_world: np.ndarray) -> Light:
+def _sphere(
+    ctx: StageContext, prim, radiance: np.ndarray, normalize: bool, to_world: np.ndarray, frame: int | None = None
+) -> Light:
     """A SphereLight: an emitting sphere, or a point light (radius 0 or treatAsPoint).
 
     normalize divides the radiance by the world-space area 4 pi r^2, so the sphere's radiant
@@ -233,9 +274,10 @@ def _sphere(ctx: StageContext, prim, radiance: np.ndarray, normalize: bool, to_w
     radius-0 sphere reads intensity * 2^exposure * color directly as its intensity (W/sr)."""
     path = str(prim.GetPath())
     sphere = UsdLux.SphereLight(prim)
-    r = _scalar(ctx, prim, sphere.GetRadiusAttr(), "inputs:radius", nonnegative=True)
+    time = None if frame is None else ctx.times[frame]
+    r = _scalar(ctx, prim, sphere.GetRadiusAttr(), "inputs:radius", nonnegative=True, time=time)
     as_point = bool(ctx.value(prim, sphere.GetTreatAsPointAttr(), "treatAsPoint"))
-    axes = _area_scale(to_world[0])
+    axes = _area_scale(to_world[frame or 0])
     r_world = r * float(np.mean(axes))  # as core/emitters.py measures a sphere
     if r > 0.0 and not as_point and max(axes) > min(axes) * (1.0 + 1e-6):
         ctx.approximate(

@@ -206,6 +206,7 @@ TINY_SPHERE = 1e-3  # sphere lights smaller than this times the scene radius bec
 
 def light_dict(light: Light, frame: int, scene_radius: float = 1.0) -> dict:
     """One UsdLux light as a Mitsuba shape+area emitter or a delta emitter (world space)."""
+    light = light.at(frame)  # its radiance and shape inputs of this frame
     m = light.to_world[frame]
     black = {"type": "diffuse", "reflectance": rgb((0, 0, 0))}
     if light.type in ("rect", "disk"):
