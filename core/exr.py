@@ -14,8 +14,34 @@ import OpenImageIO as oiio
 class Frame:
     rgb: np.ndarray  # (H, W, 3) float32, linear Rec.709
     var: np.ndarray | None = None  # (H, W, 3) variance of the mean (reference)
-    aux: dict[str, np.ndarray] = field(default_factory=dict)  # "vbar", "W", "M": (H, W)
+    aux: dict[str, np.ndarray] = field(default_factory=dict)  # "vbar", "W", "M", "albedo.R", ...: (H, W)
     attributes: dict = field(default_factory=dict)  # visreuse:* header attributes
+
+    @property
+    def albedo(self) -> np.ndarray | None:
+        """(H, W, 3): the primary hit's albedo (aux.albedo.R/G/B), None where the frame has none."""
+        return _stacked(self.aux, ALBEDO)
+
+    @property
+    def normal(self) -> np.ndarray | None:
+        """(H, W, 3): the primary hit's world-space normal, facing the camera (aux.normal.X/Y/Z)."""
+        return _stacked(self.aux, NORMAL)
+
+
+# The denoiser's auxiliary images, 3 aux channels each (docs/interchange.md "Render output").
+ALBEDO = ("albedo.R", "albedo.G", "albedo.B")
+NORMAL = ("normal.X", "normal.Y", "normal.Z")
+
+
+def _stacked(aux: dict[str, np.ndarray], names: tuple[str, ...]) -> np.ndarray | None:
+    if not all(n in aux for n in names):
+        return None
+    return np.stack([aux[n] for n in names], axis=-1)
+
+
+def aux_images(albedo: np.ndarray, normal: np.ndarray) -> dict[str, np.ndarray]:
+    """(H, W, 3) albedo and normal as the aux planes write_exr takes."""
+    return {n: albedo[..., c] for c, n in enumerate(ALBEDO)} | {n: normal[..., c] for c, n in enumerate(NORMAL)}
 
 
 class ImageReadError(ValueError):

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from render_helpers import require
 
-from core.exr import read_exr
+from core.exr import ALBEDO, NORMAL, read_exr
 from core.rec709 import REC709, luminance
 from pipeline.analysis.significance import one_sample
 from pipeline.job_scene import attach_interchange
@@ -366,7 +366,7 @@ def test_command_line_and_outputs_follow_the_embree_contract(render, tmp_path):
     for t in record["timings"]:
         assert set(t["rays"]) == {"initial", "spatial", "final"} and "total" in t["ms"]
     f = read_exr(out / "frame_0001.exr")
-    assert set(f.aux) == {"vbar", "W", "M"}
+    assert set(f.aux) == {"vbar", "W", "M", *ALBEDO, *NORMAL}
     assert f.attributes["backend"] == "mitsuba" and f.attributes["method"] == "tokuyoshi2024"
     assert str(f.attributes["frame"]) == "1" and str(f.attributes["seed"]) == "5"
     ref = render("mitsuba", "cornell", "reference", seed=1001, spp=256)

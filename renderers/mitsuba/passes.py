@@ -669,13 +669,30 @@ class FrameLoop:
         self.stored = final
         self.prev = PreviousFrame(st.geometry, st.gbuffer, st.emitters)
         H, W = self.H, self.W
+        albedo, normal = aux_images(st.gbuffer, W, H)
         img = {
             "rgb": np.stack([color.x.numpy(), color.y.numpy(), color.z.numpy()], -1).reshape(H, W, 3),
             "vbar": final.vbar.numpy().reshape(H, W),
             "W": final.W.numpy().reshape(H, W),
             "M": final.M.numpy().reshape(H, W),
+            "albedo": albedo,
+            "normal": normal,
         }
         return img, times.ms, rays
+
+
+def aux_images(S: GBuffer, W: int, H: int) -> tuple[np.ndarray, np.ndarray]:
+    """The G-buffer's albedo and normal as (H, W, 3) images: the frame's denoiser aux channels
+    (0 where the camera ray misses: gbuffer() zeroes them there, as Embree's writeAuxImages)."""
+    planes = lambda v: np.stack([v.x.numpy(), v.y.numpy(), v.z.numpy()], -1).reshape(H, W, 3).astype(np.float32)  # noqa: E731
+    return planes(S.albedo), planes(S.normal)
+
+
+def primary_aux(scene: Scene, sf: int) -> tuple[np.ndarray, np.ndarray]:
+    """(albedo, normal) of scene frame sf's primary hits, for a frame rendered without a
+    G-buffer of this module (the reference)."""
+    W, H = scene.resolution
+    return aux_images(gbuffer(scene, Frame(scene, sf)), W, H)
 
 
 def raw_ray_baseline(st: FrameState, count: int, seed: int) -> float:

@@ -239,11 +239,13 @@ def load_job_scene(job: Job) -> Scene:
 
 
 def reference_frames(scene: Scene, job: Job, frames: int, out: Path, attrs: dict, record: dict) -> None:
-    from core.exr import write_exr
+    from core.exr import aux_images, write_exr
 
+    from .passes import primary_aux
     from .reference import render_reference
 
     W, H = scene.resolution
+    aux: dict[int, dict] = {}  # scene frame -> its albedo and normal planes
     for f in range(frames):
         t0 = time.perf_counter()
         rgb, var, samples, conflicts, vpl, allocation = render_reference(
@@ -252,7 +254,10 @@ def reference_frames(scene: Scene, job: Job, frames: int, out: Path, attrs: dict
         ms = (time.perf_counter() - t0) * 1e3
         name = f"frame_{f:04d}.exr"
         z = np.zeros((H, W), np.float32)
-        write_exr(out / name, rgb, var, {"vbar": z, "W": z, "M": z}, dict(attrs, frame=str(f)))
+        sf = min(f, scene.frames - 1)
+        if sf not in aux:
+            aux[sf] = aux_images(*primary_aux(scene, sf))
+        write_exr(out / name, rgb, var, {"vbar": z, "W": z, "M": z, **aux[sf]}, dict(attrs, frame=str(f)))
         record["frame_files"].append(name)
         record["timings"].append(
             {
@@ -285,7 +290,7 @@ def method_frames(
     record: dict,
     raw_ray_baseline: bool,
 ) -> None:
-    from core.exr import write_exr
+    from core.exr import aux_images, write_exr
 
     from .passes import FrameLoop
 
@@ -298,7 +303,11 @@ def method_frames(
         ms["total"] = sum(ms.values())
         name = f"frame_{f:04d}.exr"
         write_exr(
-            out / name, img["rgb"], None, {"vbar": img["vbar"], "W": img["W"], "M": img["M"]}, dict(attrs, frame=str(f))
+            out / name,
+            img["rgb"],
+            None,
+            {"vbar": img["vbar"], "W": img["W"], "M": img["M"], **aux_images(img["albedo"], img["normal"])},
+            dict(attrs, frame=str(f)),
         )
         total = int(sum(rays.values()))
         record["frame_files"].append(name)

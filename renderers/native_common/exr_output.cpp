@@ -31,6 +31,16 @@ void writeFrameExr(const std::string& path, const FrameImage& img,
   single("aux.vbar", img.vbar);
   single("aux.W", img.weight);
   single("aux.M", img.confidence);
+  auto triple = [&](const char* const names3[3], const std::vector<float>& v) {
+    for (int c = 0; c < 3; ++c) {
+      header.channels().insert(names3[c], Imf::Channel(Imf::FLOAT));
+      fb.insert(names3[c], Imf::Slice(Imf::FLOAT, (char*)(v.data() + c), 3 * px, 3 * row));
+    }
+  };
+  const char* const albedoNames[3] = {"aux.albedo.R", "aux.albedo.G", "aux.albedo.B"};
+  const char* const normalNames[3] = {"aux.normal.X", "aux.normal.Y", "aux.normal.Z"};
+  if (!img.albedo.empty()) triple(albedoNames, img.albedo);
+  if (!img.normal.empty()) triple(normalNames, img.normal);
   if (!img.variance.empty()) {
     const char* vnames[3] = {"var.R", "var.G", "var.B"};
     for (int c = 0; c < 3; ++c) {

@@ -133,6 +133,7 @@ void renderSequence(const SceneData& scene, const RenderSettings& settings, cons
       stats.rawRayCpuMs = PassTimer::processCpuMs() - cpuStart;
     }
     stats.lightPathRays = vplPathRays;
+    writeAuxImages(cur.gbuffer, img);
     sink(f, img, stats);
     spareSurfaces = std::move(prev.gbuffer.surfaces);
     prev = std::move(cur);

@@ -104,4 +104,19 @@ void addBackground(GBuffer& g, const Camera& camera, const EmitterSet& emitters)
     }
 }
 
+void writeAuxImages(const GBuffer& g, FrameImage& img) {
+  const size_t N = size_t(g.width) * g.height;
+  img.albedo.assign(3 * N, 0.0f);
+  img.normal.assign(3 * N, 0.0f);
+  for (size_t i = 0; i < N; ++i) {
+    const Surface& s = g.surfaces[i];
+    if (!s.valid) continue;
+    const float a[3] = {s.albedo.x, s.albedo.y, s.albedo.z}, n[3] = {s.normal.x, s.normal.y, s.normal.z};
+    for (int c = 0; c < 3; ++c) {
+      img.albedo[3 * i + c] = a[c];
+      img.normal[3 * i + c] = n[c];
+    }
+  }
+}
+
 }  // namespace vr

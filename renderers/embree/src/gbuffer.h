@@ -3,6 +3,7 @@
 #include <vector>
 
 #include "emitters.h"
+#include "frame_image.h"
 #include "scene_io.h"
 #include "surface.h"
 #include "tracer.h"
@@ -31,6 +32,8 @@ struct GBuffer {
 // a fresh 70 MB vector a frame at 1280x720 cost its page faults inside the pass), or empty.
 GBuffer renderGBuffer(const SceneData& scene, const Tracer& tracer, const Camera& camera, int frame,
                       std::vector<Surface> storage = {});
+// The G-buffer's albedo and normal as the frame's denoiser aux images (FrameImage::albedo, normal).
+void writeAuxImages(const GBuffer& g, FrameImage& img);
 // A camera ray that misses sees the domes (no parallax): the pixel's emission, every method alike.
 void addBackground(GBuffer& g, const Camera& camera, const EmitterSet& emitters);
 

@@ -20,6 +20,20 @@ FrameImage readFrameImage(const GpuResources& R, const SequenceShape& shape) {
     img.weight[i] = aux[texel * i + 1];
     img.confidence[i] = aux[texel * i + 2];
   }
+  // The primary hit's albedo (texel vec4 2) and normal (vec4 1), 0 on a miss (vec4 0's w == 0):
+  // shaders/gbuffer.comp, as Embree's writeAuxImages.
+  img.albedo.assign(3 * N, 0.0f);
+  img.normal.assign(3 * N, 0.0f);
+  const float* g = static_cast<const float*>(R.readGbuf.mapped);
+  constexpr size_t gtexel = 4 * GBUFFER_TEXEL_VEC4S;
+  for (size_t i = 0; i < N; ++i) {
+    const float* t = g + gtexel * i;
+    if (t[3] == 0.0f) continue;
+    for (int c = 0; c < 3; ++c) {
+      img.normal[3 * i + c] = t[4 + c];
+      img.albedo[3 * i + c] = t[8 + c];
+    }
+  }
   if (shape.reference) {
     img.variance.resize(3 * N);
     const float* var = static_cast<const float*>(R.readVariance.mapped);

@@ -109,7 +109,7 @@ GpuObjects::~GpuObjects() {
   accel.reset();
   for (auto& b : buffers) vk.destroy(b);
   for (auto& b : staging) vk.destroy(b);
-  for (Buffer* b : {&readColor, &readAux, &readVariance, &readCounters, &readVpl}) vk.destroy(*b);
+  for (Buffer* b : {&readColor, &readAux, &readVariance, &readCounters, &readVpl, &readGbuf}) vk.destroy(*b);
   if (pool) vkDestroyDescriptorPool(d, pool, nullptr);
   if (queries) vkDestroyQueryPool(d, queries, nullptr);
   if (fence) vkDestroyFence(d, fence, nullptr);
@@ -156,6 +156,7 @@ void GpuResources::createBuffers(const SceneData& scene, const SequenceShape& sh
   const VkDeviceSize outputBytes = bindingBytes(bOutColor, shape);
   readColor = vk.createBuffer(outputBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
   readAux = vk.createBuffer(outputBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  readGbuf = vk.createBuffer(bindingBytes(bGbuf, shape), VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
   if (shape.reference) readVariance = vk.createBuffer(outputBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
   readCounters = vk.createBuffer(kCounterBytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
   if (shape.vplPaths > 0)

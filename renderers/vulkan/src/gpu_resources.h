@@ -43,6 +43,7 @@ struct GpuObjects {
   Buffer buffers[kBindings];   // device-side (frame/pass UBOs, albedo and dome texels are host-visible)
   Buffer staging[kBindings];   // uploads (nodes .. prevEmitters)
   Buffer readColor, readAux, readVariance, readCounters, readVpl;
+  Buffer readGbuf;   // the G-buffer, for the frame's albedo and normal aux images
   // The layouts and pipelines belong to the process's PipelineCache (shared by the jobs of a list).
   VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
   VkPipelineLayout pipelineLayout = VK_NULL_HANDLE;

@@ -52,6 +52,8 @@ void PassRecorder::store(VkCommandBuffer cmd, bool gbufferTraced) const {
   if (gbufferTraced) copyBuffer(cmd, R_.buffers[bGbuf], R_.buffers[bGbufPrev], N * GBUFFER_TEXEL_VEC4S * kVec4Bytes);
   copyBuffer(cmd, R_.buffers[bOutColor], R_.readColor, N * OUTPUT_TEXEL_VEC4S * kVec4Bytes);
   copyBuffer(cmd, R_.buffers[bOutAux], R_.readAux, N * OUTPUT_TEXEL_VEC4S * kVec4Bytes);
+  // Every frame, traced or kept (a kept G-buffer is the frame's own: the same scene frame).
+  copyBuffer(cmd, R_.buffers[bGbuf], R_.readGbuf, N * GBUFFER_TEXEL_VEC4S * kVec4Bytes);
   if (shape_.reference) copyBuffer(cmd, R_.buffers[bOutVariance], R_.readVariance, N * OUTPUT_TEXEL_VEC4S * kVec4Bytes);
   copyBuffer(cmd, R_.buffers[bCounters], R_.readCounters, kCounterBytes);
   memoryBarrier(cmd, kTransferStage, VK_ACCESS_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
