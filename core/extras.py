@@ -6,7 +6,14 @@ from __future__ import annotations
 import importlib.util
 
 # import name -> extra
-EXTRAS = {"mitsuba": "mitsuba", "drjit": "mitsuba", "distributed": "dask", "dask": "dask", "pyvista": "preview"}
+EXTRAS = {
+    "mitsuba": "mitsuba",
+    "drjit": "mitsuba",
+    "distributed": "dask",
+    "dask": "dask",
+    "pyvista": "preview",
+    "oidn": "denoise",
+}
 
 
 def not_installed(module: str) -> str:

@@ -26,6 +26,9 @@ from core.exr import read_exr
 from core.rec709 import luminance
 from pipeline.analysis.cross_reference import DEFAULT
 from pipeline.analysis.image_difference import mean_difference
+from pipeline.denoise import oidn_filter
+from pipeline.denoise.scoring import denoised_rows
+from pipeline.denoise.settings import DenoiseSettings
 from pipeline.metrics.bias_variance import bias_variance
 from pipeline.metrics.colour_bias import colour_bias
 from pipeline.metrics.colour_leak import colour_leak
@@ -141,6 +144,7 @@ class Evaluator:
         cross_reference: str = CROSS_REFERENCE_BACKEND,
         flip_job: Callable | None = None,
         threads: int | None = None,
+        denoise: DenoiseSettings | None = None,
     ):
         self.store, self.run_id = store, run_id
         self.cross_reference = cross_reference
@@ -150,6 +154,11 @@ class Evaluator:
         self.waiting: list[Outcome] = []  # method jobs whose reference is not done yet
         self.groups: dict[tuple, list[Outcome]] = {}
         self.errors: list[str] = []
+        # [denoise]: method jobs' frames denoised and scored again (pipeline/denoise/)
+        self.denoise = denoise if denoise is not None and denoise.enabled else None
+        if self.denoise is not None and not oidn_filter.available()[0]:
+            self.errors.append(f"no frame denoised: {oidn_filter.available()[1]}")
+            self.denoise = None
         self.read = _References()
         # Each method job's last frame, kept from its scoring for the seed groups' bias/variance
         # at finish (which read every one again), up to LAST_FRAMES_BYTES (the oldest go first)
@@ -255,6 +264,8 @@ class Evaluator:
                 if f >= 1 or len(frames) == 1:
                     for k, v in values.items():
                         whole.setdefault(k, []).append(v)
+            if self.denoise is not None and self.denoise.applies(p.job.backend):
+                rows += self._denoised(p, exrs, ref_frames, leak)
             if len(frames) >= 2 and p.scene.animated and wants(p.scene, "temporal_delay"):
                 td = temporal_delay(frames, ref_frames)
                 rows.append(
@@ -277,6 +288,23 @@ class Evaluator:
             own = exrs if exrs is not None else self.read.exrs(o)
             whole |= {k: [v] for k, v in _against_cross_reference(own, self.read.exrs(cross)).items()}
         rows.append(({k: _finite_mean(v) for k, v in whole.items()}, None))
+        return rows
+
+    def _denoised(self, p, exrs: list, ref_frames: list, leak: bool) -> list[Row]:
+        """The rows of the job's denoised frames (pipeline/denoise/scoring.py), scored as its raw
+        frames are; a frame that cannot be denoised is a problem of the run, its raw rows stay."""
+        assert self.denoise is not None
+        last = len(exrs) - 1
+
+        def metrics(img: np.ndarray, f: int) -> dict[str, float]:
+            flip_it = f == last and wants(p.scene, "flip") and self.flip_job(p)
+            return image_metrics(
+                img, frame_of(ref_frames, f), leak, with_flip=flip_it, with_rmspe=wants(p.scene, "rmspe")
+            )
+
+        rows, error = denoised_rows(p.job.out, exrs, self.denoise, metrics)
+        if error is not None:
+            self.errors.append(f"denoising {p.scene.name}/{p.job.backend}/{p.job.method} seed {p.job.seed}: {error}")
         return rows
 
     def finish(self) -> None:

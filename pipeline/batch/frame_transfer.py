@@ -17,7 +17,7 @@ from multiprocessing import shared_memory
 
 import numpy as np
 
-from core.exr import Frame
+from core.exr import ALBEDO, NORMAL, Frame
 
 Layout = list[tuple[str, str, tuple[int, ...], str, int]]  # (field, aux name, shape, dtype, offset)
 
@@ -30,9 +30,10 @@ class SharedFrames:
     frames: list[tuple[dict, Layout]]  # per frame: its attributes, its arrays
 
 
-# The aux planes the scoring reads (evaluate: rays per shaded pixel from aux.M): the others stay
-# behind, half of a method frame's bytes (a new block's pages cost as much to fault in as to copy).
-SCORED_AUX = ("M",)
+# The aux planes the scoring reads (evaluate: rays per shaded pixel from aux.M; the denoiser's
+# guides, pipeline/denoise/): the others stay behind (a new block's pages cost as much to fault in
+# as to copy).
+SCORED_AUX = ("M", *ALBEDO, *NORMAL)
 
 
 def _arrays(frame: Frame, aux: tuple[str, ...]) -> list[tuple[str, str, np.ndarray]]:

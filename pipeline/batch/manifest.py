@@ -45,8 +45,9 @@ def file_sha256(path: str | Path) -> str | None:
 
 
 def _resolved_spec(spec) -> dict:
-    d = {f.name: getattr(spec, f.name) for f in dataclasses.fields(spec) if f.name not in ("raw", "sweeps")}
+    d = {f.name: getattr(spec, f.name) for f in dataclasses.fields(spec) if f.name not in ("raw", "sweeps", "denoise")}
     d["sweeps"] = [dataclasses.asdict(s) for s in spec.sweeps]
+    d["denoise"] = dataclasses.asdict(spec.denoise)
     return json.loads(json.dumps(d, default=list))
 
 

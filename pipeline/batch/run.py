@@ -160,7 +160,9 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
                 store.record_scene(
                     run_id, info.name, info.path, info.scene_hash, info.animated, info.plan, info.plan_text
                 )
-        evaluator = Evaluator(store, run_id, cross_reference=spec.cross_reference, flip_job=flip_jobs(spec, jobs))
+        evaluator = Evaluator(
+            store, run_id, cross_reference=spec.cross_reference, flip_job=flip_jobs(spec, jobs), denoise=spec.denoise
+        )
         # An executor that says when it is idle gets its outcomes scored then, not beside a render.
         recorder = _Recorder(store, run_id, evaluator, phases, defer=hasattr(executor, "on_idle"))
         if recorder.defer:

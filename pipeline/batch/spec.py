@@ -10,7 +10,8 @@ backends = [...] (a second stage: those seeds for the verdict groups the first s
 undecided; pipeline/batch/sequential.py), cross_reference = backend name (whose reference
 every other backend's images are compared with; default "embree"), [methods_by_scene]
 scene = [ids] (that scene's methods in place of `methods`), flip (false: no HDR-FLIP scored or
-mapped, ~50 s a 1920x1080 image; default true).
+mapped, ~50 s a 1920x1080 image; default true), [denoise] enabled, frames, backends (method
+jobs' frames denoised and scored again as `denoised.*`: pipeline/denoise/settings.py).
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from pathlib import Path
 
 from core.params import METHODS, ParameterError, parse_sets
 from pipeline.analysis import cross_reference as cross_reference_mod
+from pipeline.denoise import settings as denoise_settings
 
 DEFAULT_SPEC = Path(__file__).with_name("default_spec.toml")
 
@@ -62,6 +64,8 @@ class Spec:
     flip: bool = True  # false: no HDR-FLIP (run.flip_jobs, the report's maps)
     sequential_seeds: list[int] = field(default_factory=list)  # empty: one stage
     sequential_backends: list[str] | None = None  # None: every backend
+    # [denoise]: method jobs' frames denoised and scored again (pipeline/denoise/settings.py)
+    denoise: denoise_settings.DenoiseSettings = field(default_factory=denoise_settings.DenoiseSettings)
     source: str = "<default>"
     raw: dict = field(default_factory=dict)
 
@@ -137,6 +141,7 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
         "cross_reference",
         "methods_by_scene",
         "flip",
+        "denoise",
     }
     unknown = set(raw) - known
     if unknown:
@@ -162,6 +167,10 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
     flip = raw.get("flip", True)
     if not isinstance(flip, bool):
         raise SpecError(f"{source}: flip must be true or false")
+    try:
+        denoise = denoise_settings.parse(raw.get("denoise", {}), source)
+    except denoise_settings.DenoiseSpecError as e:
+        raise SpecError(str(e)) from None
     seeds = raw.get("seeds", [0])
     if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) for s in seeds):
         raise SpecError(f"{source}: seeds must be a non-empty list of integers")
@@ -220,6 +229,7 @@ def parse(raw: dict, source: str = "<string>") -> Spec:
         cross_reference=cross_reference,
         methods_by_scene={k: list(v) for k, v in by_scene.items()},
         flip=flip,
+        denoise=denoise,
         source=source,
         raw=raw,
     )
