@@ -51,6 +51,12 @@ ORDERINGS = [
     ("tokuyoshi2024-rgb", "tokuyoshi2024", "abs_leak", "in colour leak"),
     ("tokuyoshi2024+bitterli2020", "tokuyoshi2024", "abs_leak", "in colour leak"),
 ]
+# The claims that matter after the denoiser (pipeline/denoise/), decided on the denoised frames'
+# scores (`denoised.<metric>`, against the same reference) with the same tests, in the same BH
+# family: does the lower shadow noise survive denoising, is the colour leak still ordered, and is
+# bitterli2020's darkening hidden or kept.
+DENOISED = "denoised."
+AFTER_DENOISING = ", after denoising"
 # "No bias" holds when the mean luminance error (a fraction of the reference's mean) is shown to
 # lie within +-0.5% of the mean: below what a viewer sees, above the batch's noise floor.
 EQUIVALENCE_MARGIN = 0.005
@@ -138,17 +144,19 @@ def _wyman_equals_restir(g) -> Pending | None:
     return p
 
 
-def _against_restir(g, method: str, restir: pd.DataFrame | None) -> tuple[Difference | None, str]:
+def _against_restir(
+    g, method: str, restir: pd.DataFrame | None, metric: str = "rel_mean_error"
+) -> tuple[Difference | None, str]:
     """method's mean luminance error less restir's, paired by seed: both are measured against the
     same reference, so the reference's own error (common to every seed, and at 1024 spp as large
     as a small bias) cancels, and so does a seed's own luck (one seed's rare bright path lifts
     both: the errors against the reference are heavy-tailed, their differences are not); restir
     is unbiased (docs/spec.md). `restir`: its rows (of this group, or of the same parameters
     under the default schedule: SCHEDULE_KEYS). Without restir: against 0, the reference's error
-    included."""
-    mine = by_seed(g, method, "rel_mean_error")
+    included. metric: the mean error's column (`denoised.rel_mean_error` after the denoiser)."""
+    mine = by_seed(g, method, metric)
     if restir is not None and not restir.empty:
-        base = by_seed(restir, "restir", "rel_mean_error")
+        base = by_seed(restir, "restir", metric)
         a, b = (float(np.nanmean(list(x.values()))) for x in (mine, base))
         return paired_difference(mine, base), f"mean error {pct(a)} vs restir's {pct(b)}: "
     return one_sample(mine), "mean error against the reference: "
@@ -206,8 +214,8 @@ def _rgb_keeps_luminance(g) -> Pending | None:
     return p
 
 
-def _bitterli_darkens(g, restir) -> Pending | None:
-    d, what = _against_restir(g, "bitterli2020", restir)
+def _bitterli_darkens(g, restir, metric: str = "rel_mean_error", after: str = "") -> Pending | None:
+    d, what = _against_restir(g, "bitterli2020", restir, metric)
     if d is None:
         return None
     return Pending(
@@ -220,9 +228,9 @@ def _bitterli_darkens(g, restir) -> Pending | None:
         d,
         what,
         {
-            "holds": "bitterli2020 darkens",
-            "opposite": "bitterli2020 does NOT darken (it brightens)",
-            "unsure": "cannot tell whether bitterli2020 darkens",
+            "holds": f"bitterli2020 darkens{after}",
+            "opposite": f"bitterli2020 does NOT darken (it brightens){after}",
+            "unsure": f"cannot tell whether bitterli2020 darkens{after}",
         },
     )
 
@@ -273,6 +281,26 @@ def _checks(g, params: str, default: dict, restir: tuple[str, pd.DataFrame] | No
         checks.append(
             ("bitterli2020 darkens", partial(_bitterli_darkens, g, base_rows), [(params, "bitterli2020"), *base])
         )
+    return checks + _denoised_checks(g, params, methods, restir)
+
+
+def _denoised_checks(g, params: str, methods: set, restir: tuple[str, pd.DataFrame] | None) -> list[Check]:
+    """The orderings and bitterli2020's darkening again on the denoised frames' scores, where the
+    run denoised them (the spec's [denoise]); rows whose claims end in AFTER_DENOISING."""
+    checks: list[Check] = [
+        (
+            f"{better} below {than} {what}{AFTER_DENOISING}",
+            partial(_ordering, g, better, than, DENOISED + metric, what + AFTER_DENOISING),
+            [(params, better), (params, than)],
+        )
+        for better, than, metric, what in ORDERINGS
+        if {better, than} <= methods and DENOISED + metric in g and g[DENOISED + metric].notna().any()
+    ]
+    mean_error = DENOISED + "rel_mean_error"
+    if "bitterli2020" in methods and mean_error in g and g[mean_error].notna().any():
+        base = [(restir[0], "restir")] if restir else []
+        darkens = partial(_bitterli_darkens, g, restir[1] if restir else None, mean_error, AFTER_DENOISING)
+        checks.append((f"bitterli2020 darkens{AFTER_DENOISING}", darkens, [(params, "bitterli2020"), *base]))
     return checks
 
 
@@ -443,8 +471,9 @@ def per_seed_rows(wide: pd.DataFrame, scenes: pd.DataFrame | None) -> pd.DataFra
     """One row per ok job (one seed) of a run's jobs-with-metrics table, with abs_leak and the
     scene's `animated` flag (None where the store does not say) added: what the verdicts test."""
     w = wide[wide.status == "ok"].copy()
-    if "leak" in w:
-        w["abs_leak"] = w["leak"].abs()
+    for prefix in ("", DENOISED):
+        if prefix + "leak" in w:
+            w[prefix + "abs_leak"] = w[prefix + "leak"].abs()
     scenes = scenes if scenes is not None else pd.DataFrame()
     animated = dict(zip(scenes.name, scenes.animated)) if not scenes.empty else {}
     w["animated"] = [bool(animated[n]) if n in animated and animated[n] is not None else None for n in w.scene]
