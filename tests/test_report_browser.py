@@ -23,6 +23,7 @@ from reports.images import magnitude_map
 from reports.sections.preview import preview
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+DENOISE = "[denoise]\nenabled = true\n"  # each method job's last frame denoised and scored again
 
 
 def dump_dom(url: str, profile) -> str:
@@ -49,7 +50,7 @@ def dump_dom(url: str, profile) -> str:
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("report")
-    s = spec_mod.loads(SPEC)
+    s = spec_mod.loads(SPEC + DENOISE)
     mp = pytest.MonkeyPatch()
     # First run: bitterli2020 fails (a wrapper in front of the real binary); second: all ok.
     install(tmp, mp, fail="bitterli2020")
@@ -169,3 +170,39 @@ def test_overview_matrix_pass_bars_and_the_sortable_table(report):
     assert 0 < shown < html.count("<tr><td>cornell</td>")
     status = re.search(r'<div id="report-status"([^>]*)>', dom).group(1)
     assert 'data-errors="0"' in status
+
+
+@pytest.mark.skipif(not shutil.which(CHROMIUM), reason="chromium is not installed")
+def test_denoised_matrices_table_gallery_and_verdicts(report):
+    """The "after denoising" parts: win matrices, the table's column set, each method's denoised
+    image beside its raw one in the scene's viewer, and the verdict rows after denoising."""
+    index, tmp = report
+    dom = dump_dom(index.as_uri() + "?sort=RMSPE%20after%20denoising&dir=asc", tmp / "profile-denoised")
+    status = re.search(r'<div id="report-status"([^>]*)>', dom).group(1)
+    assert 'data-errors="0"' in status and 'data-broken-images="0"' in status
+    matrices = dict(re.findall(r'<table class="win-matrix" data-metric="([\w.]+)">(.*?)</table>', dom, re.S))
+    assert {"denoised.rmspe", "denoised.flip"} <= set(matrices)
+    assert matrices["denoised.rmspe"].count("★") >= 2  # a winner per scene row
+    table = re.search(r'<table class="metrics sortable" id="metrics-table"([^>]*)>(.*?)</table>', dom, re.S)
+    assert 'data-sorted="RMSPE after denoising asc"' in table.group(1)
+    heads = re.findall(r"<th[^>]*>([^<]+)</th>", table.group(2).split("</thead>")[0])
+    assert heads[-4:] == [f"{m} after denoising" for m in ("RMSPE", "mean error", "FLIP", "colour leak")]
+    col = heads.index("RMSPE after denoising")
+    cells = r"<tr>" + r"(?:<td[^>]*>[^<]*</td>\s*)" * col + r'<td class="num after-denoising" data-value="([^"]*)"'
+    values = [float(v) for v in re.findall(cells, table.group(2)) if v]
+    assert len(values) >= 6 and values == sorted(values)
+    # The gallery: every method's denoised image beside its raw one, in the scene's one viewer.
+    for scene in ("cornell", "moving_occluder"):
+        for method in ("restir", "bitterli2020", "wyman2021"):
+            raw = f"images/{scene}_embree_{method}_+0.png"
+            after = f"images/{scene}_embree_{method}_denoised_+0.png"
+            assert raw in dom and after in dom and (index.parent / after).is_file()
+            assert dom.index(raw) < dom.index(after)
+    viewers = re.findall(r"data-images='([^']+)'", index.read_text())
+    assert len(viewers) == 2 and all("restir after denoising" in v for v in viewers)
+    verdict_list = re.search(r'<ul class="verdicts">(.*?)</ul>', dom, re.S).group(1)
+    assert re.search(r"bitterli2020 (darkens|does NOT darken \(it brightens\)), after denoising", verdict_list) or (
+        "cannot tell whether bitterli2020 darkens, after denoising" in verdict_list
+    )
+    matrix = re.search(r'<table class="verdict-matrix">(.*?)</table>', dom, re.S).group(1)
+    assert "<td>bitterli2020 darkens, after denoising</td>" in matrix

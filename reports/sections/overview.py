@@ -14,7 +14,7 @@ from pipeline.analysis.verdicts import CROSS_REFERENCE, EQUIVALENCE_MARGIN, per_
 from pipeline.batch.sequential import design_note, verdict_alpha
 
 from ..context import DEFAULT_PARAMS
-from . import seed_intervals
+from . import denoised, seed_intervals
 from .overview_matrix import matrices, pass_bars
 
 COLUMNS = [
@@ -68,9 +68,10 @@ def summary_frame(wide: pd.DataFrame) -> pd.DataFrame:
         return w
     job_columns = {"key", "job_key", "run_id", "seed", "frames", "cached"}
     cols = [c for c in w.columns if c not in job_columns and w[c].dtype.kind in "fi"]
-    if "leak" in w:
-        w["abs_leak"] = w["leak"].abs()
-        cols.append("abs_leak")
+    for prefix in ("", denoised.PREFIX):
+        if prefix + "leak" in w:
+            w[prefix + "abs_leak"] = w[prefix + "leak"].abs()
+            cols.append(prefix + "abs_leak")
     means = w.groupby(SUMMARY_KEYS, as_index=False)[cols].mean(numeric_only=True)
     return means.merge(seed_intervals.half_widths(w, SUMMARY_KEYS), on=SUMMARY_KEYS, how="left")
 
@@ -82,6 +83,7 @@ def per_seed(ctx) -> pd.DataFrame:
 
 def build(ctx) -> dict:
     rows = summary_rows(ctx)
+    columns = COLUMNS + denoised.table_columns(ctx.wide)  # the "after denoising" set where scored
     table = []
     for r in rows.to_dict("records") if not rows.empty else []:
         table.append(
@@ -90,8 +92,8 @@ def build(ctx) -> dict:
                 "backend": r["backend"],
                 "method": r["method"],
                 "params": params_label(r["params"]),
-                "cells": [fmt(r.get(c), kind) for c, _, kind in COLUMNS],
-                "values": [_raw(r.get(c)) for c, _, _ in COLUMNS],
+                "cells": [fmt(r.get(c), kind) for c, _, kind in columns],
+                "values": [_raw(r.get(c)) for c, _, _ in columns],
             }
         )
     counts = ctx.jobs.status.value_counts().to_dict()
@@ -100,7 +102,8 @@ def build(ctx) -> dict:
     cross = spec.get("cross_reference", CROSS_REFERENCE)
     found = verdicts(per_seed(ctx), DEFAULT_PARAMS, params_label, alpha=verdict_alpha(spec), cross_reference=cross)
     return {
-        "headers": [h for _, h, _ in COLUMNS],
+        "headers": [h for _, h, _ in columns],
+        "denoised_from": len(COLUMNS) if len(columns) > len(COLUMNS) else None,  # its first column
         "rows": table,
         "verdicts": found,
         "verdict_matrix": verdict_matrix(found),

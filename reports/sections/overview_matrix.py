@@ -12,9 +12,10 @@ import numpy as np
 from pipeline.batch.evaluate import CROSS_REFERENCE_BACKEND
 
 from ..context import DEFAULT_PARAMS
+from . import denoised
 from .seed_intervals import interval
 
-METRICS = [("rmspe", "RMSPE", "pct"), ("flip", "FLIP", "f3"), ("ms_frame", "ms/frame", "f2")]
+METRICS = [("rmspe", "RMSPE", "pct"), ("flip", "FLIP", "f3"), ("ms_frame", "ms/frame", "f2"), *denoised.MATRIX_METRICS]
 PASS_COLOURS = [
     "#4e79a7",
     "#f28e2b",
@@ -92,7 +93,7 @@ def matrices(ctx) -> list[dict]:
             wb = w[w.backend == b]
             if wb[metric].notna().sum() == 0:
                 continue
-            note = "its lowest seed" if metric == "flip" else "mean over seeds ± 95 % interval"
+            note = "its lowest seed" if metric.endswith("flip") else "mean over seeds ± 95 % interval"
             out.append(_matrix(wb, metric, f"{label} ({b})", kind, f"{b}: {note}"))
     return out
 

@@ -1,7 +1,8 @@
 """Per scene: the effect plan, and per backend the reference and each method's image (last
 frame, one exposure for all, several stops for the viewer), its relative-error map and beside it
 its HDR-FLIP map (pipeline.metrics.flip: the per-pixel value the FLIP metric averages), and the
-colour-leak map where the plan measures leak. Each map has a colour bar."""
+colour-leak map where the plan measures leak. Each map has a colour bar. Where the run denoised
+a method's frames, its denoised image follows its raw one (denoised.py)."""
 
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from renderers.base import RenderResult
 
 from .. import images as im
 from ..context import DEFAULT_PARAMS
+from . import denoised
 
 ERROR_LIMIT = 1.0  # +-100 % relative error saturates the false colour
 DELTA_E_LIMIT = 20.0
@@ -129,6 +131,9 @@ def build_scene(ctx, scene: str, row) -> dict:
                         if col in m and np.isfinite(m[col])
                     )
             entries.append(entry)
+            after = denoised.gallery_entry(ctx, tag, label, out, key, scale) if label != "reference" else None
+            if after is not None:  # beside the raw image, in the same viewer
+                entries.append(after)
         backends.append(
             {
                 "name": backend,
