@@ -158,3 +158,16 @@ def test_batch_scores_denoised_frames_and_reuses_them(tmp_path):
         previous = st.metrics_wide(first.run_id).set_index("job_key")["denoised.rmspe"].dropna()
         np.testing.assert_array_equal(m.set_index("job_key")["denoised.rmspe"].loc[previous.index], previous)
     assert [p.stat().st_mtime_ns for p in sorted((tmp_path / "denoised").glob("*.exr"))] == mtimes
+
+
+def test_without_the_extra_the_run_says_how_to_install_it(tmp_path, monkeypatch):
+    """oidn absent (an import that finds nothing): the run's problems name the extra, and the
+    raw scoring goes on (no denoised rows are attempted)."""
+    from pipeline.batch.evaluate import Evaluator
+
+    monkeypatch.setitem(__import__("sys").modules, "oidn", None)
+    assert oidn_filter.available() == (False, "oidn not installed: pip install visreuse[denoise]")
+    with Store(tmp_path / "s.sqlite") as st:
+        ev = Evaluator(st, 1, denoise=DenoiseSettings(True))
+        assert ev.denoise is None
+        assert ev.errors == ["no frame denoised: oidn not installed: pip install visreuse[denoise]"]
