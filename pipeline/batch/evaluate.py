@@ -9,7 +9,9 @@ backend's reference (the spec's `cross_reference`, embree by default) for the ot
 (cross-backend consistency). Every metric is computed only where the scene's plan lists it. Per seed group (on the lowest seed's job):
 the bias/variance split `bv.*`, and on scenes whose plan measures colour leak the colour part of
 the bias `bv.colour_bias` (pipeline/metrics/colour_bias.py: it sees leak where the leak mask is
-empty, e.g. white light and coloured walls under VPLs).
+empty, e.g. white light and coloured walls under VPLs). Where the spec's [denoise] asks, a method
+job's chosen frames are denoised and scored the same way again as `denoised.*`
+(pipeline/denoise/scoring.py).
 """
 
 from __future__ import annotations
