@@ -4,6 +4,7 @@ the content-addressed cache, the spec's [denoise] table and the batch's denoised
 from __future__ import annotations
 
 import ctypes
+import time
 import tomllib
 from pathlib import Path
 
@@ -148,7 +149,7 @@ def test_batch_scores_denoised_frames_and_reuses_them(tmp_path):
         assert (table["denoised.rmspe"] < table["rmspe"]).all()
     stored = sorted((tmp_path / "denoised").glob("*.exr"))
     assert len(stored) == 4
-    mtimes = [p.stat().st_mtime_ns for p in stored]
+    contents = [p.read_bytes() for p in stored]
     second = run_batch(spec, store, tmp_path, progress=False)
     with Store(store) as st:
         assert st.jobs(second.run_id).cached.all()
@@ -157,7 +158,8 @@ def test_batch_scores_denoised_frames_and_reuses_them(tmp_path):
         assert (m["denoised.cached"] == 1).all() and (m["denoised.ms"] == 0).all()
         previous = st.metrics_wide(first.run_id).set_index("job_key")["denoised.rmspe"].dropna()
         np.testing.assert_array_equal(m.set_index("job_key")["denoised.rmspe"].loc[previous.index], previous)
-    assert [p.stat().st_mtime_ns for p in sorted((tmp_path / "denoised").glob("*.exr"))] == mtimes
+    again = sorted((tmp_path / "denoised").glob("*.exr"))
+    assert again == stored and [p.read_bytes() for p in again] == contents  # read back, not written
 
 
 def test_without_the_extra_the_run_says_how_to_install_it(tmp_path, monkeypatch):
@@ -171,3 +173,20 @@ def test_without_the_extra_the_run_says_how_to_install_it(tmp_path, monkeypatch)
         ev = Evaluator(st, 1, denoise=DenoiseSettings(True))
         assert ev.denoise is None
         assert ev.errors == ["no frame denoised: oidn not installed: pip install visreuse[denoise]"]
+
+
+def test_prune_removes_the_denoised_frames_no_kept_run_used(tmp_path):
+    from pipeline.batch.prune import prune
+
+    store, folder = tmp_path / "s.sqlite", tmp_path / "denoised"
+    run_batch(loads(tiny_cornell(seeds=(0,)) + "\n[denoise]\nenabled = true\n"), store, tmp_path, progress=False)
+    first = set(folder.glob("*.exr"))
+    time.sleep(1.1)  # the store's run start has whole seconds: the second run starts after every write
+    run_batch(loads(tiny_cornell(seeds=(1,)) + "\n[denoise]\nenabled = true\n"), store, tmp_path, progress=False)
+    second = set(folder.glob("*.exr")) - first
+    assert len(first) == len(second) == 2
+    assert prune(store, tmp_path, keep_runs=2).denoised == 0 and set(folder.glob("*.exr")) == first | second
+    dry = prune(store, tmp_path, keep_runs=1, dry_run=True)
+    assert dry.denoised == 2 and dry.denoised_bytes > 0 and set(folder.glob("*.exr")) == first | second
+    assert prune(store, tmp_path, keep_runs=1).denoised == 2
+    assert set(folder.glob("*.exr")) == second

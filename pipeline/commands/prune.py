@@ -47,5 +47,10 @@ def handle(args) -> int:
         f"visreuse prune: {verb} {len(result.removed)} job folders ({result.bytes / 1e9:.2f} GB); kept "
         f"{result.kept} of run(s) {runs}; left {result.unknown} this store does not know"
         + (f"; removed {result.stale} staging folders of killed runs" if result.stale else "")
+        + (
+            f"; {verb} {result.denoised} denoised frames ({result.denoised_bytes / 1e9:.2f} GB)"
+            if result.denoised
+            else ""
+        )
     )
     return 0

@@ -2,7 +2,8 @@
 OUT/jobs/, the key a hash of the denoiser's version, its guides and the exact float32 pixels it
 reads (colour, albedo, normal). A reused job's frames are the same pixels, so they are read back,
 never denoised again; a changed frame has another key and is denoised afresh. Written to a
-temporary name and moved into place, so a reader never sees half a file."""
+temporary name and moved into place, so a reader never sees half a file. Each use marks the file
+(its mtime), so `visreuse prune` removes the ones no kept run used (remove_unused)."""
 
 from __future__ import annotations
 
@@ -59,8 +60,10 @@ def denoised_frame(frame: Frame, folder: str | Path, guided: bool = True) -> Den
     path = folder / f"{frame_key(frame, guided)}.exr"
     if path.exists():
         try:
-            return Denoised(read_exr(path).rgb, path, True, 0.0)
-        except ImageReadError:
+            rgb = read_exr(path).rgb
+            os.utime(path)  # used now: `visreuse prune` keeps what the kept runs used (remove_unused)
+            return Denoised(rgb, path, True, 0.0)
+        except (ImageReadError, OSError):
             pass  # a damaged file: denoised again and replaced
     t0 = time.perf_counter()
     rgb = oidn_filter.denoise(frame.rgb, *(guides(frame) if guided else (None, None)))
@@ -70,3 +73,16 @@ def denoised_frame(frame: Frame, folder: str | Path, guided: bool = True) -> Den
     write_exr(tmp, rgb, attributes={"denoiser": oidn_filter.version(), "guided": str(guided)})
     os.replace(tmp, path)
     return Denoised(rgb, path, False, ms)
+
+
+def remove_unused(folder: str | Path, before: float, dry_run: bool = False) -> tuple[int, int]:
+    """Remove (dry_run: only count) the denoised frames not written or read since `before` (a
+    POSIX time: the start of the oldest run `visreuse prune` keeps): (files, bytes)."""
+    count = size = 0
+    for path in Path(folder).glob("*.exr"):
+        st = path.stat()
+        if st.st_mtime < before:
+            count, size = count + 1, size + st.st_size
+            if not dry_run:
+                path.unlink()
+    return count, size
