@@ -163,8 +163,8 @@ def test_batch_scores_denoised_frames_and_reuses_them(tmp_path):
 
 
 def test_without_the_extra_the_run_says_how_to_install_it(tmp_path, monkeypatch):
-    """oidn absent (an import that finds nothing): the run's problems name the extra, and the
-    raw scoring goes on (no denoised rows are attempted)."""
+    """oidn absent (an import that finds nothing): the run's problems name the extra (a note,
+    not a failure of the run), and the raw scoring goes on (no denoised rows are attempted)."""
     from pipeline.batch.evaluate import Evaluator
 
     monkeypatch.setitem(__import__("sys").modules, "oidn", None)
@@ -172,7 +172,14 @@ def test_without_the_extra_the_run_says_how_to_install_it(tmp_path, monkeypatch)
     with Store(tmp_path / "s.sqlite") as st:
         ev = Evaluator(st, 1, denoise=DenoiseSettings(True))
         assert ev.denoise is None
-        assert ev.errors == ["no frame denoised: oidn not installed: pip install visreuse[denoise]"]
+        assert ev.notes == ["no frame denoised: oidn not installed: pip install visreuse[denoise]"] and not ev.errors
+    summary = run_batch(
+        loads(tiny_cornell() + "\n[denoise]\nenabled = true\n"), tmp_path / "b.sqlite", tmp_path, progress=False
+    )
+    assert summary.problems == ev.notes and not summary.write_failures
+    with Store(tmp_path / "b.sqlite") as st:
+        w = st.metrics_wide(summary.run_id)
+        assert w[w.method != "reference"].rmspe.notna().all() and not w.filter(like="denoised.").size
 
 
 def test_prune_removes_the_denoised_frames_no_kept_run_used(tmp_path):

@@ -156,10 +156,12 @@ class Evaluator:
         self.waiting: list[Outcome] = []  # method jobs whose reference is not done yet
         self.groups: dict[tuple, list[Outcome]] = {}
         self.errors: list[str] = []
+        # What the run leaves out without failing: an optional part that is not installed.
+        self.notes: list[str] = []
         # [denoise]: method jobs' frames denoised and scored again (pipeline/denoise/)
         self.denoise = denoise if denoise is not None and denoise.enabled else None
         if self.denoise is not None and not oidn_filter.available()[0]:
-            self.errors.append(f"no frame denoised: {oidn_filter.available()[1]}")
+            self.notes.append(f"no frame denoised: {oidn_filter.available()[1]}")
             self.denoise = None
         self.read = _References()
         # Each method job's last frame, kept from its scoring for the seed groups' bias/variance

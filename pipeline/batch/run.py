@@ -182,7 +182,7 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
             recorder.render(executor, more)
         with phases.timing("score"):
             evaluator.finish()
-        problems += evaluator.errors
+        problems += evaluator.notes + evaluator.errors
         write_failures = list(evaluator.errors)
         for text in problems:
             store.record_problem(run_id, text)
