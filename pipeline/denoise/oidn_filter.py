@@ -24,7 +24,8 @@ class DenoiserError(RuntimeError):
 
 
 _STATE: dict = {}
-_LOCK = threading.Lock()
+_LOCK = threading.Lock()  # one filter at a time
+_INIT = threading.Lock()  # one device: the scoring threads' first calls race for it
 
 
 def available() -> tuple[bool, str]:
@@ -54,13 +55,14 @@ def version() -> str:
 
 
 def _state() -> dict:
-    if not _STATE:
-        binding = _binding()
-        oidn = binding[0]
-        device = oidn.NewDevice(oidn.DEVICE_TYPE_CPU)
-        oidn.CommitDevice(device)
-        _STATE.update(binding=binding, device=device, filters={})
-        _check()
+    with _INIT:
+        if not _STATE:
+            binding = _binding()
+            oidn = binding[0]
+            device = oidn.NewDevice(oidn.DEVICE_TYPE_CPU)
+            oidn.CommitDevice(device)
+            _STATE.update(binding=binding, device=device, filters={})
+            _check()
     return _STATE
 
 
