@@ -57,7 +57,7 @@ class Plan:
         s = self.summary
         lines = [
             f"effect plan for {self.scene}",
-            f"  {s['frames']} frame(s) at {s['resolution'][0]}x{s['resolution'][1]}, "
+            f"  as authored: {s['frames']} frame(s) at {s['resolution'][0]}x{s['resolution'][1]}, "
             f"{s['lights']} light(s) {s['light_types']}, {s['emissive_meshes']} emissive mesh(es) "
             f"({s['emissive_triangles']} triangles), features: {', '.join(s['features']) or 'none'}",
         ]
@@ -73,6 +73,15 @@ class Plan:
             lines.append("approximated (the scene as loaded differs from the stage):")
             lines += [f"  ~ {line}" for line in format_all(self.approximations)]
         return "\n".join(lines)
+
+
+def run_header(plan_text: str, frames: int, resolution: tuple[int, int]) -> str:
+    """Plan.format's text with its first line saying what a batch renders of the scene (the
+    spec's frames and resolution, which replace the scene's own: the second line keeps those)."""
+    if not plan_text:  # a scene recorded without its plan (batch tests' own SceneInfo)
+        return plan_text
+    head, newline, rest = plan_text.partition("\n")
+    return f"{head}: this run renders {frames} frame(s) at {resolution[0]}x{resolution[1]}{newline}{rest}"
 
 
 def _light_colour(light) -> np.ndarray:

@@ -29,6 +29,7 @@ class DaskExecutor:
         self.chunk_jobs = max(1, chunk_jobs)
         self.get_renderer = get_renderer or _default_renderer
         self.client = client  # an existing Client (tests); else one is opened per map
+        self.workers = 1  # the cluster's threads when the last map began (the phases' split is summed over them)
 
     def map(self, jobs: Iterable[PlannedJob]) -> Iterator[Outcome]:
         from pipeline.console import progress
@@ -51,6 +52,7 @@ class DaskExecutor:
         runnable = [p for p in jobs if not p.skip]
         client = self.client or Client(self.scheduler)
         try:
+            self.workers = max(1, sum(client.nthreads().values()))  # chunks that can render at once
             # References first in priority: their method jobs can only be scored after them.
             # pure=False: the same job key run twice on a long-lived cluster must render twice,
             # never return a result Dask still holds from an earlier batch.

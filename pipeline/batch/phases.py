@@ -19,8 +19,9 @@ are indented in the printout:
 - manifest: the reproducibility manifest;
 - report: the HTML report (only where `visreuse run` builds it: outside run_batch's total).
 The render share is in the renderer / total: what issue 13's overhead target counts. With
-several workers (--jobs N) the workers' parts are summed over them, so they can exceed the render
-phase's wall time; workers and store is then 0.
+several workers (--jobs N) the workers' parts are summed over them (what is stored), so the
+printout divides them by the worker count: each part and the render share are per worker (a
+worker's mean), and workers and store is the render phase less a worker's mean time on its jobs.
 """
 
 from __future__ import annotations
@@ -48,9 +49,10 @@ class Phases:
     def add(self, name: str, seconds: float) -> None:
         self.seconds[name] = self.seconds.get(name, 0.0) + seconds
 
-    def finish(self, render_s: float, job_s: float, recording_s: float) -> dict[str, float]:
+    def finish(self, render_s: float, job_s: float, recording_s: float, workers: int = 1) -> dict[str, float]:
         """The phases so far with the render split and the total; render_s: in-renderer seconds
-        (frame timings), job_s: the workers' seconds on the jobs, recording_s: of which recording."""
+        (frame timings), job_s: the workers' seconds on the jobs, recording_s: of which recording,
+        each summed over the `workers` that rendered side by side."""
         out = dict(self.seconds)
         between = out.pop("score (between chunks)", 0.0)
         out["render"] = out.get("render", 0.0) - between
@@ -58,7 +60,7 @@ class Phases:
         out["in the renderer"] = render_s
         out["job recording"] = recording_s
         out["renderer start-up and output"] = max(0.0, job_s - recording_s - render_s)
-        out["workers and store"] = max(0.0, out["render"] - job_s)
+        out["workers and store"] = max(0.0, out["render"] - job_s / max(1, workers))
         out["total"] = time.perf_counter() - self._start
         return out
 
@@ -68,28 +70,33 @@ def render_seconds(record: dict) -> float:
     return sum(t.get("ms", {}).get("total", 0.0) for t in record.get("timings", [])) / 1000
 
 
-def lines(phases: dict[str, float]) -> list[str]:
+def lines(phases: dict[str, float], workers: int = 1) -> list[str]:
     """One line a phase with its share of the batch's wall time (`total`, run_batch's), then the
-    render share; the report, outside that total, last with the total including it."""
+    render share; the report, outside that total, last with the total including it. With several
+    workers the render split and the render share are per worker (the workers' sums / workers)."""
     total = phases.get("total") or float("nan")
+    workers = max(1, workers)
+    per = {
+        part: phases[part] / (1 if part == "workers and store" else workers) for part in RENDER_SPLIT if part in phases
+    }
     out = []
     for name in ORDER[:-1]:
         if name in phases:
             out.append(f"phase {name:<32} {phases[name]:8.1f} s ({phases[name] / total:4.0%})")
         if name == "render":
-            out += [
-                f"phase   {part:<30} {phases[part]:8.1f} s ({phases[part] / total:4.0%})"
-                for part in RENDER_SPLIT
-                if part in phases
-            ]
+            if workers > 1 and per:
+                out.append(f"phase   (split per worker: the {workers} workers' sums / {workers})")
+            out += [f"phase   {part:<30} {s:8.1f} s ({s / total:4.0%})" for part, s in per.items()]
     out.append(f"phase {'total (the batch)':<32} {total:8.1f} s")
     if "report" in phases:
         out.append(f"phase {'report':<32} {phases['report']:8.1f} s")
         out.append(f"phase {'total with the report':<32} {total + phases['report']:8.1f} s")
     if "in the renderer" in phases:
         with_report = total + phases.get("report", 0.0)
+        rendered = per["in the renderer"]
+        how = "in the renderer / wall time" + (f", per worker of {workers}" if workers > 1 else "")
         out.append(
-            f"render share (in the renderer / wall time): {phases['in the renderer'] / total:.0%} of the batch"
-            + (f", {phases['in the renderer'] / with_report:.0%} with the report" if "report" in phases else "")
+            f"render share ({how}): {rendered / total:.0%} of the batch"
+            + (f", {rendered / with_report:.0%} with the report" if "report" in phases else "")
         )
     return out

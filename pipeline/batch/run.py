@@ -9,6 +9,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from core import provenance
+from pipeline import plan as plan_mod
 from pipeline.analysis.cross_reference import lead_backends
 from pipeline.store import Store
 
@@ -36,6 +37,9 @@ class BatchSummary:
     write_failures: list[str] = dataclasses.field(default_factory=list)
     # Seconds a phase (pipeline/batch/phases.py): also in the manifest and the store.
     phases: dict[str, float] = dataclasses.field(default_factory=dict)
+    # The workers that rendered side by side (the executor's; 1 where it does not say): the
+    # phases' render split is summed over them.
+    workers: int = 1
 
 
 def run_folder(out_root: str | Path, run_id: int) -> Path:
@@ -140,14 +144,16 @@ class _Recorder:
 
 def _run_locked(spec, store_path, out_root, workers, executor, progress, reports_root, expand_kwargs) -> BatchSummary:
     phases = Phases()
-    with phases.timing("plan"):
-        jobs, problems = expand(spec, out_root, **expand_kwargs)
-    get_renderer = expand_kwargs.get("get_renderer")
-    executor = executor or LocalExecutor(workers, get_renderer=get_renderer, progress=progress)
-    versions: dict[str, str | None] = {}
-    for p in jobs:
-        versions.setdefault(p.job.backend, p.backend_version)
+    # The store first: one that cannot be opened, or whose schema this visreuse cannot use
+    # (Store checks it), fails the run here, before a scene is loaded or a job rendered.
     with Store(store_path) as store:
+        with phases.timing("plan"):
+            jobs, problems = expand(spec, out_root, **expand_kwargs)
+        get_renderer = expand_kwargs.get("get_renderer")
+        executor = executor or LocalExecutor(workers, get_renderer=get_renderer, progress=progress)
+        versions: dict[str, str | None] = {}
+        for p in jobs:
+            versions.setdefault(p.job.backend, p.backend_version)
         with phases.timing("plan"):
             run_id = store.start_run(
                 spec.raw | {"_source": spec.source},
@@ -157,9 +163,10 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
                 platform.node(),
             )
             for info in {p.scene.name: p.scene for p in jobs}.values():
-                store.record_scene(
-                    run_id, info.name, info.path, info.scene_hash, info.animated, info.plan, info.plan_text
+                rendered = plan_mod.run_header(
+                    info.plan_text, spec.frames or info.frames, spec.resolution or info.resolution
                 )
+                store.record_scene(run_id, info.name, info.path, info.scene_hash, info.animated, info.plan, rendered)
         evaluator = Evaluator(store, run_id, cross_reference=spec.cross_reference, flip_job=flip_jobs(spec, jobs))
         # An executor that says when it is idle gets its outcomes scored then, not beside a render.
         recorder = _Recorder(store, run_id, evaluator, phases, defer=hasattr(executor, "on_idle"))
@@ -180,6 +187,7 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
             recorder.render(executor, more)
         with phases.timing("score"):
             evaluator.finish()
+        n_workers = max(1, int(getattr(executor, "workers", 1) or 1))
         problems += evaluator.errors
         write_failures = list(evaluator.errors)
         for text in problems:
@@ -188,7 +196,7 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
         try:  # a manifest that cannot be written is a problem of the run, not a lost batch
             with phases.timing("manifest"):
                 built = manifest_mod.build(run_id, spec, recorder.outcomes, versions)
-            timed = phases.finish(recorder.render_s, recorder.job_s, recorder.recording_s)
+            timed = phases.finish(recorder.render_s, recorder.job_s, recorder.recording_s, n_workers)
             manifest = manifest_mod.write(built | {"phases": timed}, run_folder(reports_root or out_root, run_id))
             store.set_manifest(run_id, manifest)
         except Exception as e:
@@ -196,7 +204,7 @@ def _run_locked(spec, store_path, out_root, workers, executor, progress, reports
             store.record_problem(run_id, f"manifest not written: {type(e).__name__}: {e}")
             problems.append(f"manifest not written: {type(e).__name__}: {e}")
             write_failures.append(problems[-1])
-        timed = timed or phases.finish(recorder.render_s, recorder.job_s, recorder.recording_s)
+        timed = timed or phases.finish(recorder.render_s, recorder.job_s, recorder.recording_s, n_workers)
         store.record_phases(run_id, timed)
         store.finish_run(run_id)
-    return BatchSummary(run_id, recorder.counts, problems, manifest, write_failures, timed)
+    return BatchSummary(run_id, recorder.counts, problems, manifest, write_failures, timed, n_workers)

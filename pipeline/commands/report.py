@@ -16,6 +16,7 @@ def register(subparsers) -> None:
 def handle(args) -> int:
     from pathlib import Path
 
+    from pipeline.store import STORE_ERRORS
     from reports.build import build_report
 
     if not Path(args.store).is_file():
@@ -26,4 +27,7 @@ def handle(args) -> int:
     except KeyError as e:
         print(f"visreuse report: {e.args[0]}", file=sys.stderr)
         return 2
+    except STORE_ERRORS as e:  # not a store, or a schema this visreuse cannot read
+        print(f"visreuse report: store {args.store}: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
     return 0

@@ -106,6 +106,7 @@ def make_executor(args, command: str):
 def handle(args) -> int:
     from pipeline.batch import spec as spec_mod
     from pipeline.batch.run import run_batch, run_folder
+    from pipeline.store import STORE_ERRORS
 
     try:
         spec = spec_mod.load(args.spec).with_seed_offset(args.seed_offset)
@@ -137,7 +138,7 @@ def handle(args) -> int:
     except ResultsFolderBusy as e:
         print(f"visreuse run: {e}", file=sys.stderr)
         return 1
-    except sqlite3.Error as e:  # the store could not be written: the run is not recorded
+    except STORE_ERRORS as e:  # the store could not be opened or written: the run is not recorded
         print(f"visreuse run: store {args.store} not written: {type(e).__name__}: {e}", file=sys.stderr)
         return 1
     for problem in summary.problems:
@@ -173,7 +174,7 @@ def log_phases(store_path, summary, report_s: float) -> None:
             store.record_phases(summary.run_id, {"report": report_s})
     except sqlite3.Error as e:
         log.warning("report time not recorded in %s: %s", store_path, e)
-    for line in lines(phases):
+    for line in lines(phases, summary.workers):
         log.info("%s", line)
 
 

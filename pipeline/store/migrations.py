@@ -24,7 +24,26 @@ MIGRATIONS: list[str] = [
     # 6: where a run's wall time went, one row a phase (pipeline/batch/phases.py)
     "CREATE TABLE run_phases (run_id INTEGER NOT NULL REFERENCES runs(id), phase TEXT NOT NULL,"
     " seconds REAL, PRIMARY KEY (run_id, phase));",
+    # 7: the bound a regression crossed (a relative rise, or the cross-backend margin): its triage card
+    "ALTER TABLE regressions ADD COLUMN threshold REAL;",
 ]
+# What the steps above make: table -> the columns code reads. `check_schema` holds a store to it,
+# so a file that is some other SQLite database, or a store edited by hand, is refused by name
+# when it is opened, before a batch renders anything into it.
+TABLES = {
+    "runs": {"id", "started", "finished", "git_revision", "host", "spec", "backend_versions", "package_versions"},
+    "jobs": {"key", "run_id", "scene", "backend", "method", "params", "seed", "status", "reason", "out"},
+    "metrics": {"job_key", "run_id", "frame", "name", "value"},
+    "timings": {"job_key", "run_id", "frame", "pass", "ms", "rays"},
+    "problems": {"run_id", "message"},
+    "scenes": {"run_id", "name", "plan", "plan_text"},
+    "regressions": {"run_id", "baseline_run_id", "job_key", "kind", "metric", "before", "after", "threshold"},
+    "run_phases": {"run_id", "phase", "seconds"},
+}
+
+
+class SchemaError(RuntimeError):
+    """The store's schema is not one this visreuse can use (newer, or tables or columns missing)."""
 
 
 def current_version(conn: sqlite3.Connection) -> int:
@@ -38,7 +57,7 @@ def migrate(conn: sqlite3.Connection, steps: list[str] | None = None) -> int:
     steps = MIGRATIONS if steps is None else steps
     version = current_version(conn)
     if version > len(steps):
-        raise RuntimeError(
+        raise SchemaError(
             f"results store has schema version {version}, newer than this "
             f"visreuse knows ({len(steps)}); upgrade visreuse"
         )
@@ -46,3 +65,17 @@ def migrate(conn: sqlite3.Connection, steps: list[str] | None = None) -> int:
         with conn:  # one transaction per step: a failed step leaves the previous version
             conn.executescript(f"BEGIN; {sql}; INSERT INTO schema_version VALUES ({number}); COMMIT;")
     return current_version(conn)
+
+
+def check_schema(conn: sqlite3.Connection, tables: dict[str, set[str]] | None = None) -> None:
+    """Raise SchemaError naming every table or column the store lacks."""
+    tables = TABLES if tables is None else tables
+    missing = []
+    for table, columns in tables.items():
+        have = {row[1] for row in conn.execute(f"PRAGMA table_info({table})")}
+        if not have:
+            missing.append(f"table {table}")
+        else:
+            missing += [f"column {table}.{c}" for c in sorted(columns - have)]
+    if missing:
+        raise SchemaError(f"results store schema is missing {'; '.join(missing)}")

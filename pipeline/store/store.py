@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from .migrations import migrate
+from .migrations import SchemaError, check_schema, migrate
 
 DEFAULT_PATH = Path("results/visreuse.sqlite")
 
@@ -44,7 +44,12 @@ class Store:
         # a batch commits ~10 times a job.
         self.conn.execute("PRAGMA synchronous = NORMAL")
         self.conn.execute("PRAGMA foreign_keys = ON")
-        self.version = migrate(self.conn)
+        try:
+            self.version = migrate(self.conn)
+            check_schema(self.conn)
+        except SchemaError as e:
+            self.conn.close()
+            raise SchemaError(f"{self.path}: {e}") from None
 
     def close(self) -> None:
         self.conn.close()
@@ -176,7 +181,7 @@ class Store:
 
     def record_regressions(self, run_id: int, baseline_run_id: int | None, rows: list[dict]) -> None:
         """rows: dicts with kind, message and optionally job_key, scene, backend, method, params,
-        seed, metric, before, after (pipeline.batch.nightly.Regression.to_row)."""
+        seed, metric, before, after, threshold (pipeline.batch.nightly.Regression.to_row)."""
         cols = (
             "job_key",
             "scene",
@@ -188,6 +193,7 @@ class Store:
             "metric",
             "before",
             "after",
+            "threshold",
             "message",
         )
         with self.conn:
@@ -199,7 +205,7 @@ class Store:
                     (
                         run_id,
                         baseline_run_id,
-                        *[_real(r.get(c)) if c in ("before", "after") else r.get(c) for c in cols],
+                        *[_real(r.get(c)) if c in ("before", "after", "threshold") else r.get(c) for c in cols],
                     )
                     for r in rows
                 ],
