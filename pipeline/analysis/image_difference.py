@@ -22,7 +22,7 @@ from scipy import stats
 
 from core.rec709 import REC709
 
-from .significance import Difference
+from .significance import Difference, two_sided_p
 
 BLOCK = 8
 
@@ -60,10 +60,7 @@ def mean_difference(
         residual = new_b - ratio * old_b
         se = float(math.sqrt((residual**2).sum() / (len(old_b) - 1) / len(old_b))) / float(old_b.mean())
         units = len(old_b)
-    if se == 0.0:
-        return Difference(mean, 0.0, units, 0.0 if mean != 0 else 1.0)
-    p = float(2 * stats.t.sf(abs(mean) / se, units - 1))
-    return Difference(mean, se, units, p)
+    return Difference(mean, se, units, two_sided_p(mean, se, units - 1))
 
 
 def beyond_margin_p(d: Difference, margin: float) -> float:

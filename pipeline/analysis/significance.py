@@ -95,8 +95,9 @@ class Difference:
     def mde(self, alpha: float = ALPHA, power: float = POWER) -> float:
         return minimum_detectable_effect(self.stderr, self.df, alpha, power)
 
-    def describe(self, unit: float = 100.0, suffix: str = " pp") -> str:
-        """'-24.0 pp [-30.1, -17.9] (95% CI, 8 seeds, p = 0.0026)'; '... (1 seed, untested)'."""
+    def describe(self, unit: float = 100.0, suffix: str = " pp", units: str = "seeds") -> str:
+        """'-24.0 pp [-30.1, -17.9] (95% CI, 8 seeds, p = 0.0026)'; '... (1 seed, untested)';
+        `units` names what `seeds` counts where it is not seeds (an image's pixels or blocks)."""
         x = self.mean * unit
         # as many decimals as the interval's (two) below 1, so "+0.07 [+0.05, +0.09]" not "+0.1 [...]"
         head = (
@@ -107,7 +108,9 @@ class Difference:
         if self.seeds < 2:
             return f"{head} (1 seed, untested)"
         lo, hi = self.interval()
-        return f"{head} [{lo * unit:+.2f}, {hi * unit:+.2f}] (95% CI, {self.seeds} seeds, p = {self.p:.2g})"
+        # a p that was never computed is said so, never printed as "p = nan"
+        test = f"p = {self.p:.2g}" if math.isfinite(self.p) else "untested"
+        return f"{head} [{lo * unit:+.2f}, {hi * unit:+.2f}] (95% CI, {self.seeds} {units}, {test})"
 
 
 def minimum_detectable_effect(stderr: float, df: int, alpha: float = ALPHA, power: float = POWER) -> float:
@@ -147,16 +150,21 @@ def bh_adjusted(p: Sequence[float]) -> list[float]:
     return out.tolist()
 
 
+def two_sided_p(mean: float, se: float, df: int) -> float:
+    """The two-sided t-test's p of "the true mean is 0" for a mean with standard error se on df
+    degrees of freedom; with se 0 the mean is certain: 0 unless it is 0."""
+    if se == 0.0:
+        return 0.0 if mean != 0 else 1.0
+    return float(2 * stats.t.sf(abs(mean) / se, df=df))
+
+
 def _test(d: np.ndarray) -> Difference:
     n = len(d)
     mean = float(d.mean()) if n else float("nan")
     if n < 2:
         return Difference(mean, float("nan"), n, float("nan"))
-    se = float(d.std(ddof=1) / math.sqrt(n))
-    if se == 0.0:  # every seed the same difference: certain, unless it is 0
-        return Difference(mean, 0.0, n, 0.0 if mean != 0 else 1.0)
-    p = float(2 * stats.t.sf(abs(mean) / se, df=n - 1))
-    return Difference(mean, se, n, p)
+    se = float(d.std(ddof=1) / math.sqrt(n))  # 0: every seed the same difference
+    return Difference(mean, se, n, two_sided_p(mean, se, n - 1))
 
 
 def paired_difference(a: Mapping[int, float], b: Mapping[int, float]) -> Difference | None:

@@ -40,7 +40,7 @@ from pathlib import Path
 import pandas as pd
 
 from pipeline.analysis.image_difference import beyond_margin_p
-from pipeline.analysis.significance import Difference, bh_adjusted
+from pipeline.analysis.significance import Difference, bh_adjusted, two_sided_p
 
 IDENTITY = ["scene", "backend", "method", "params", "seed"]
 
@@ -81,6 +81,9 @@ class Regression:
     metric: str | None = None
     before: float | None = None
     after: float | None = None
+    # The bound `after` crossed: a relative rise (rmspe, ms_frame) or the margin of the mean's
+    # difference (cross_backend); None where any change is one (a failed job, a new NaN).
+    threshold: float | None = None
 
     def to_row(self) -> dict:
         return asdict(self)
@@ -90,6 +93,12 @@ def _spec_content(spec_json: str) -> dict:
     spec = json.loads(spec_json)
     spec.pop("_source", None)
     return spec
+
+
+def same_spec(store, a: int, b: int) -> bool:
+    """Whether two runs ran the same spec (its content, wherever its file was)."""
+    spec = dict(store.runs()[["id", "spec"]].itertuples(index=False))
+    return _spec_content(spec[a]) == _spec_content(spec[b])
 
 
 def baseline_run(store, run_id: int) -> int | None:
@@ -132,9 +141,10 @@ def _get(row, name):
 CROSS_BACKEND = "embree"
 
 
-def _seed_differences(rows: pd.DataFrame, base: pd.DataFrame) -> Difference | None:
+def _seed_differences(rows: pd.DataFrame, base: pd.DataFrame) -> tuple[Difference, str] | None:
     """One backend's xref.rel_mean_error less the cross-reference backend's, seed by seed: the
-    mean over seeds and its standard error from each seed's (the images' variance)."""
+    mean over seeds and its standard error from each seed's (the images' variance), with what
+    the Difference's `seeds` count: "seeds" (paired), else "image units" (pixels or blocks)."""
     if "xref.rel_mean_error_se" not in rows:
         return None
     base_by_seed = {int(r["seed"]): r for _, r in base.iterrows()}
@@ -158,35 +168,46 @@ def _seed_differences(rows: pd.DataFrame, base: pd.DataFrame) -> Difference | No
         return None
     n, mean = len(d), sum(d) / len(d)
     if n >= 3:  # paired by seed: the spread of d over seeds (the backends share the random numbers)
-        se = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1) / n)
-        return Difference(mean, se, n, float("nan"))
-    units = int(min(_get(r, "xref.units") or 2 for _, r in rows.iterrows()))
-    return Difference(mean, math.sqrt(sum(var)) / n, max(units, 2), float("nan"))
+        se, units, word = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1) / n), n, "seeds"
+    else:
+        se = math.sqrt(sum(var)) / n
+        units, word = max(int(min(_get(r, "xref.units") or 2 for _, r in rows.iterrows())), 2), "image units"
+    return Difference(mean, se, units, two_sided_p(mean, se, units - 1)), word
 
 
-def cross_backend_disagreements(cur: pd.DataFrame, t: Thresholds) -> list[tuple]:
-    """(a row of the group, its Difference, BH q) for every (scene, backend, method, params)
-    whose mean differs from the cross-reference backend's significantly beyond t.xref_margin."""
+def cross_backend_differences(cur: pd.DataFrame) -> dict[tuple, tuple]:
+    """(scene, backend, method, params) -> (a row of the group, its Difference from the
+    cross-reference backend's mean, what its `seeds` count) for every group of another backend
+    that has one."""
     ok = cur[cur.status == "ok"]
     if ok.empty or "xref.rel_mean_error" not in ok:
-        return []
-    tests = []
-    for (scene, backend, method, params), g in ok.groupby(["scene", "backend", "method", "params"]):
+        return {}
+    found = {}
+    for group, g in ok.groupby(["scene", "backend", "method", "params"]):
+        scene, backend, method, params = group
         if backend == CROSS_BACKEND:
             continue
         base = ok[(ok.scene == scene) & (ok.backend == CROSS_BACKEND) & (ok.method == method) & (ok.params == params)]
         d = _seed_differences(g, base)
         if d is not None:
-            tests.append((g.iloc[0], d, beyond_margin_p(d, t.xref_margin)))
-    q = bh_adjusted([p for _, _, p in tests])
-    return [(row, d, qv) for (row, d, _), qv in zip(tests, q) if qv <= t.xref_fdr]
+            found[group] = (g.iloc[0], *d)
+    return found
+
+
+def cross_backend_disagreements(cur: pd.DataFrame, t: Thresholds) -> list[tuple]:
+    """(a row of the group, its Difference, what its `seeds` count, p of "within the margin",
+    BH q) for every (scene, backend, method, params) whose mean differs from the
+    cross-reference backend's significantly beyond t.xref_margin."""
+    tests = [(*x, beyond_margin_p(x[1], t.xref_margin)) for x in cross_backend_differences(cur).values()]
+    q = bh_adjusted([x[-1] for x in tests])
+    return [(*x, qv) for x, qv in zip(tests, q) if qv <= t.xref_fdr]
 
 
 def compare(store, run_id: int, baseline_id: int | None, t: Thresholds) -> list[Regression]:
     cur = _jobs_with_metrics(store, run_id)
     found: list[Regression] = []
 
-    def add(kind, row, message, metric=None, before=None, after=None):
+    def add(kind, row, message, metric=None, before=None, after=None, threshold=None):
         found.append(
             Regression(
                 kind,
@@ -200,25 +221,32 @@ def compare(store, run_id: int, baseline_id: int | None, t: Thresholds) -> list[
                 metric,
                 before,
                 after,
+                threshold,
             )
         )
 
     for _, row in cur.iterrows():  # no baseline needed for these two
         if row["status"] == "ok" and _finite(_get(row, "metrics_failed")):
             add("metrics_failed", row, "metrics could not be computed", "metrics_failed")
-    for row, d, q in cross_backend_disagreements(cur, t):
+    base = _jobs_with_metrics(store, baseline_id) if baseline_id is not None else None
+    # the same group's difference in the baseline: the card's "before" (None: no baseline, or
+    # the group was not there)
+    before_xref = cross_backend_differences(base) if base is not None else {}
+    for row, d, units, p, q in cross_backend_disagreements(cur, t):
+        then = before_xref.get((row["scene"], row["backend"], row["method"], row["params"]))
         add(
             "cross_backend",
             row,
-            f"whole-image mean differs from {CROSS_BACKEND}'s by {d.describe()} "
-            f"(beyond ±{t.xref_margin:.1%}, BH q = {q:.2g})",
+            f"whole-image mean differs from {CROSS_BACKEND}'s by {d.describe(units=units)} "
+            f"(beyond ±{t.xref_margin:.1%}: p = {p:.2g}, BH q = {q:.2g})"
+            + (f"; in run {baseline_id} {then[1].describe(units=then[2])}" if then is not None else ""),
             "xref.rel_mean_error",
-            0.0,
+            then[1].mean if then is not None else None,
             d.mean,
+            t.xref_margin,
         )
-    if baseline_id is None:
+    if base is None:
         return found
-    base = _jobs_with_metrics(store, baseline_id)
     skip_cols = set(store.jobs(baseline_id).columns) | {"job_key", "metrics_failed"}
     metric_names = [c for c in base.columns if c not in skip_cols]
     now_by_id = {tuple(r[c] for c in IDENTITY): r for _, r in cur.iterrows()}
@@ -244,6 +272,7 @@ def compare(store, run_id: int, baseline_id: int | None, t: Thresholds) -> list[
                 "rmspe",
                 before,
                 after,
+                t.rmspe_rel,
             )
         before, after = _get(b, "ms_frame"), _get(row, "ms_frame")
         if (
@@ -260,6 +289,7 @@ def compare(store, run_id: int, baseline_id: int | None, t: Thresholds) -> list[
                 "ms_frame",
                 before,
                 after,
+                t.ms_frame_rel,
             )
     return found
 
