@@ -29,6 +29,7 @@ COMMANDS = [
     "bench",
     "reproduce",
     "nightly",
+    "compare",
     "serve",
     "prune",
 ]

@@ -13,10 +13,11 @@ from pipeline.console import progress
 from pipeline.store import Store
 
 from .context import ReportContext
-from .sections import findings, overview, plots, preview, scene, seed_table, sweep, trends
+from .sections import findings, overview, plots, preview, scene, seed_table, sweep, trends, triage
 
 HERE = Path(__file__).resolve().parent
 SECTIONS = {
+    "triage": triage,
     "overview": overview,
     "findings": findings,
     "scenes": scene,

@@ -48,6 +48,10 @@ def test_unchanged_night_passes_and_a_broken_one_names_its_regressions(tmp_path,
         assert rm.method == "restir" and rm.after > rm.before * 1.1
     report = (tmp_path / "reports" / "run-3" / "index.html").read_text()
     assert "Regressions against run 2" in report and "was ok in run 2, now failed" in report
+    # Triage (issue 31): the failed job's card first, the baseline's frame beside tonight's reason.
+    cards = re.findall(r'<article class="triage-card sev-(\w+)" id="([^"]+)">', report)
+    assert cards == [("job_failed", "triage-cornell-embree-bitterli2020"), ("rmspe", "triage-cornell-embree-restir")]
+    assert "injected failure for bitterli2020" in report
     # Trends link each run to its predecessor, and the links lead to real reports.
     links = dict(
         re.findall(

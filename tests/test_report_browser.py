@@ -3,11 +3,11 @@ and image is there. Built from two real Embree batches (one with a failing metho
 
 import re
 import shutil
-import subprocess
 
 import numpy as np
 import OpenImageIO as oiio
 import pytest
+from chromium import CHROMIUM, dump_dom
 from embree_wrapper import install
 from test_batch import SPEC
 
@@ -21,29 +21,6 @@ from reports.build import build_report
 from reports.context import DEFAULT_PARAMS
 from reports.images import magnitude_map
 from reports.sections.preview import preview
-
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-
-
-def dump_dom(url: str, profile) -> str:
-    cmd = [
-        CHROMIUM,
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        f"--user-data-dir={profile}",
-        "--virtual-time-budget=5000",
-        "--dump-dom",
-        url,
-    ]
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=90)
-    assert r.returncode == 0, r.stderr[-2000:]
-    return r.stdout
 
 
 @pytest.fixture(scope="module")

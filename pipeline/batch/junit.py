@@ -5,7 +5,9 @@ METHOD, time the summed render seconds of its jobs. Each regression of that comb
 <failure type=KIND> (Jenkins' schema allows several per case); a failed job that is not already
 a job_failed regression (no baseline, or failed both nights) is a failure too; a combination
 whose every job was skipped is <skipped>. Regressions and run problems that belong to no
-combination go to one more case, `visreuse.run` / `problems`.
+combination go to one more case, `visreuse.run` / `problems`. Given the report's path, each
+regression's failure text ends with its triage card there (`REPORT#triage-SCENE-BACKEND-METHOD`,
+triage.anchor): the dashboard's failure leads to tonight's and the last good night's images.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import xml.etree.ElementTree as ET
 from collections import defaultdict
 from pathlib import Path
 
+from . import triage
 from .nightly import Regression
 
 
@@ -26,7 +29,14 @@ def _fail(case: ET.Element, kind: str, message: str, detail: str = "") -> None:
     ET.SubElement(case, "failure", type=kind, message=message).text = detail or message
 
 
-def build(store, run_id: int, baseline: int | None, regressions: list[Regression]) -> ET.ElementTree:
+def _card(report: str | Path | None, r: Regression) -> str:
+    return f"\ntriage card: {report}#{triage.anchor(r.scene, r.backend, r.method)}" if report else ""
+
+
+def build(
+    store, run_id: int, baseline: int | None, regressions: list[Regression], report: str | Path | None = None
+) -> ET.ElementTree:
+    """report: the run's report (index.html), whose triage cards the failures name."""
     jobs = store.jobs(run_id)
     timings = store.timings(run_id)
     if not timings.empty and (timings["pass"] == "total").any():
@@ -58,9 +68,8 @@ def build(store, run_id: int, baseline: int | None, regressions: list[Regression
         )
         found = by_combo.pop((scene, backend, method), [])
         for r in found:
-            _fail(
-                case, r.kind, r.message, f"seed {r.seed}, params {r.params}: {r.message}" if r.seed is not None else ""
-            )
+            detail = f"seed {r.seed}, params {r.params}: {r.message}" if r.seed is not None else r.message
+            _fail(case, r.kind, r.message, detail + _card(report, r))
         regressed = {(r.seed, r.params) for r in found if r.kind == "job_failed"}
         for job in group.itertuples():
             if job.status == "failed" and (job.seed, job.params) not in regressed:
@@ -72,7 +81,7 @@ def build(store, run_id: int, baseline: int | None, regressions: list[Regression
     if leftovers or problems:
         case = _case(suite, "visreuse.run", "problems", 0.0)
         for r in leftovers:
-            _fail(case, r.kind, r.message)
+            _fail(case, r.kind, r.message, r.message + _card(report, r))
         for text in problems:
             _fail(case, "problem", text)
     cases = suite.findall("testcase")
@@ -90,8 +99,15 @@ def build(store, run_id: int, baseline: int | None, regressions: list[Regression
     return ET.ElementTree(root)
 
 
-def write(path: str | Path, store, run_id: int, baseline: int | None, regressions: list[Regression]) -> Path:
+def write(
+    path: str | Path,
+    store,
+    run_id: int,
+    baseline: int | None,
+    regressions: list[Regression],
+    report: str | Path | None = None,
+) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    build(store, run_id, baseline, regressions).write(path, encoding="utf-8", xml_declaration=True)
+    build(store, run_id, baseline, regressions, report).write(path, encoding="utf-8", xml_declaration=True)
     return path

@@ -53,10 +53,11 @@ def register(subparsers) -> None:
 
 
 def handle(args) -> int:
-    from pipeline.batch import junit, nightly
+    from pipeline.batch import junit, nightly, triage
     from pipeline.batch import spec as spec_mod
+    from pipeline.batch.lock import ResultsFolderBusy
     from pipeline.batch.run import run_batch, run_folder
-    from pipeline.store import Store
+    from pipeline.store import STORE_ERRORS, Store
     from reports.build import build_report
 
     try:
@@ -67,21 +68,29 @@ def handle(args) -> int:
         return 2
     executor, out = make_executor(args, "nightly")
     jobs_root = Path(out) / "fresh" / datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ") if args.fresh else out
-    summary = run_batch(
-        spec,
-        args.store,
-        jobs_root,
-        workers=args.jobs,
-        executor=executor,
-        progress=not args.no_progress,
-        reports_root=out,
-    )
+    try:  # run_batch opens the store and checks its schema before it renders anything
+        summary = run_batch(
+            spec,
+            args.store,
+            jobs_root,
+            workers=args.jobs,
+            executor=executor,
+            progress=not args.no_progress,
+            reports_root=out,
+        )
+    except ResultsFolderBusy as e:
+        print(f"visreuse nightly: {e}", file=sys.stderr)
+        return 1
+    except STORE_ERRORS as e:
+        print(f"visreuse nightly: store {args.store}: {type(e).__name__}: {e}", file=sys.stderr)
+        return 1
     for problem in summary.problems:
         log.error("%s", problem)
+    report = run_folder(out, summary.run_id) / "index.html"
     with Store(args.store) as store:
         baseline, found = nightly.check(store, summary.run_id, thresholds)
         if args.junit:
-            junit.write(args.junit, store, summary.run_id, baseline, found)
+            junit.write(args.junit, store, summary.run_id, baseline, found, report)
     c = summary.counts
     log.info(
         "run %s: %s ok (%s cached), %s failed, %s skipped; baseline: %s",
@@ -94,7 +103,9 @@ def handle(args) -> int:
     )
     for r in found:
         log.error("REGRESSION %s: %s", r.kind, r.message)
-    index = build_report(args.store, summary.run_id, run_folder(out, summary.run_id))
+    if found:
+        log.error("triage: %s#%s (the most severe first)", report, triage.groups(found)[0].anchor)
+    index = build_report(args.store, summary.run_id, report.parent)
     if args.json:
         print(
             json.dumps(
@@ -102,7 +113,14 @@ def handle(args) -> int:
                 | {
                     "baseline_run_id": baseline,
                     "junit": args.junit,
-                    "regressions": [{"kind": r.kind, "message": r.message} for r in found],
+                    "regressions": [
+                        {
+                            "kind": r.kind,
+                            "message": r.message,
+                            "card": f"{index}#{triage.anchor(r.scene, r.backend, r.method)}",
+                        }
+                        for r in found
+                    ],
                 },
                 indent=1,
             )

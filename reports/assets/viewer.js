@@ -19,11 +19,13 @@
     var expLabel = el("label", {}, controls); expLabel.textContent = "exposure ";
     var exp = el("input", { type: "range", min: "0", max: String(stops.length - 1), step: "1",
                             value: String(stops.indexOf(0) >= 0 ? stops.indexOf(0) : 0), "class": "exposure" }, expLabel);
-    var wipeLabel = el("label", {}, controls); wipeLabel.textContent = "reference | method ";
+    // data-wipe names the two sides (default: the scene gallery's reference | method)
+    var wipeLabel = el("label", {}, controls);
+    wipeLabel.textContent = (root.getAttribute("data-wipe") || "reference | method") + " ";
     var wipe = el("input", { type: "range", min: "0", max: "100", value: "50", "class": "wipe" }, wipeLabel);
     var info = el("span", { "class": "info" }, controls);
     var frame = el("div", { "class": "frame" }, root);
-    var base = el("img", { alt: "reference" }, frame);
+    var base = el("img", { alt: images[0].label }, frame);
     var top = el("img", { alt: "method", "class": "top" }, frame);
     var zoom = 1, ox = 0, oy = 0, hover = false;
     function update() {
@@ -35,7 +37,7 @@
       var t = "translate(" + ox + "px," + oy + "px) scale(" + zoom + ")";
       base.style.transform = t; top.style.transform = t;
       top.style.width = base.clientWidth ? base.clientWidth + "px" : "100%";
-      info.textContent = "left: reference, right: " + images[Number(pick.value)].label + ", " +
+      info.textContent = "left: " + images[0].label + ", right: " + images[Number(pick.value)].label + ", " +
         (stops[Number(exp.value)] >= 0 ? "+" : "") + stops[Number(exp.value)] + " stops, zoom " + zoom.toFixed(1) + "x";
     }
     frame.addEventListener("wheel", function (ev) {
