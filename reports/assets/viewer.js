@@ -74,7 +74,26 @@
     status.setAttribute("data-broken-images", String(broken));
     status.setAttribute("data-images", String(document.images.length));
     status.setAttribute("data-loaded-images", String(loaded));
+    status.setAttribute("data-viewport-width", String(window.innerWidth));
+    status.setAttribute("data-page-width", String(document.documentElement.scrollWidth));
+    status.setAttribute("data-matrix-boxes", matrixBoxes());
     status.textContent = window.__reportErrors.length ? "script errors: " + window.__reportErrors.join("; ") : "ok";
+  }
+  // The matrices' scroll boxes, "right:visible width:content width:first column's offset" each
+  // (comma-separated): the offset is measured scrolled to the far right, where a fixed first
+  // column still sits at the box's left edge (0); only with ?layout in the URL (the browser test).
+  function matrixBoxes() {
+    if (!/[?&]layout\b/.test(window.location.search)) return "";
+    return Array.prototype.map.call(document.querySelectorAll(".matrix-scroll"), function (box) {
+      var rows = Array.prototype.filter.call(box.querySelectorAll("tbody tr"), function (tr) { return tr.cells.length > 1; });
+      var r = box.getBoundingClientRect(), first = rows.length ? rows[0].cells[0] : null, offset = 0;
+      if (first) {
+        box.scrollLeft = box.scrollWidth;
+        offset = first.getBoundingClientRect().left - box.getBoundingClientRect().left;
+        box.scrollLeft = 0;
+      }
+      return [Math.round(r.right), box.clientWidth, box.scrollWidth, Math.round(offset)].join(":");
+    }).join(",");
   }
   if (document.readyState === "complete") mark(); else window.addEventListener("load", mark);
 })();
