@@ -18,6 +18,7 @@ def test_bench_quick_outputs(tmp_path):
         timeout=300,
     )
     assert r.returncode == 0, r.stderr
+    assert "Warning" not in r.stderr, r.stderr  # no FutureWarning, DeprecationWarning, ... on a user's terminal
     data = json.loads((tmp_path / "results.json").read_text())
     assert data["meta"]["quick"] is True and "CPU cores" in data["meta"]["machine"]
     rows = pd.read_csv(tmp_path / "results.csv")

@@ -9,6 +9,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 XLABEL = {
@@ -120,7 +121,9 @@ def _yerr(g: pd.DataFrame):
     """Error bars from the median's interval (none for rows measured without one)."""
     if "ms_frame_lo" not in g:
         return None
-    return [(g.ms_frame - g.ms_frame_lo).clip(lower=0), (g.ms_frame_hi - g.ms_frame).clip(lower=0)]
+    # an array, not Series: matplotlib reads a one-row Series as a scalar through float(), which
+    # pandas deprecates (a FutureWarning on every one-backend plot)
+    return np.array([(g.ms_frame - g.ms_frame_lo).clip(lower=0), (g.ms_frame_hi - g.ms_frame).clip(lower=0)])
 
 
 def write_plots(df: pd.DataFrame, out: Path) -> list[Path]:
