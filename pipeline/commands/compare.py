@@ -26,7 +26,7 @@ def register(subparsers) -> None:
     p.add_argument("run_a", type=int, metavar="RUN_A", help="the baseline run (before)")
     p.add_argument("run_b", type=int, metavar="RUN_B", help="the run checked against it (after)")
     p.add_argument("--store", default="results/visreuse.sqlite", help="results store (SQLite)")
-    p.add_argument("--out", help="page folder (default: reports/compare-A-B/ beside the store)")
+    p.add_argument("--out", help="page folder (default: compare-A-B/ in the reports folder beside the store)")
     p.add_argument("--thresholds", help="TOML, as `visreuse nightly --thresholds`")
     p.add_argument(
         "--json", action="store_true", help="print the outcome as one JSON object on stdout instead of the page path"
