@@ -11,7 +11,7 @@ from pathlib import Path
 
 import jinja2
 
-from pipeline.batch.nightly import Regression, Thresholds, same_spec
+from pipeline.batch.nightly import Regression, Thresholds
 
 from .sections import triage
 
@@ -23,9 +23,16 @@ def default_out(store_path: str | Path, before: int, after: int) -> Path:
 
 
 def build_compare_page(
-    store, before: int, after: int, regressions: list[Regression], out: str | Path, thresholds: Thresholds
+    store,
+    before: int,
+    after: int,
+    regressions: list[Regression],
+    out: str | Path,
+    thresholds: Thresholds,
+    same_spec: bool = True,
 ) -> Path:
-    """-> the path of index.html. `store` is open; `regressions` are RUN_B's against RUN_A."""
+    """-> the path of index.html. `store` is open; `regressions` are RUN_B's against RUN_A (by
+    `thresholds`); same_spec: whether both ran one spec (else the page says only shared jobs count)."""
     out = Path(out)
     (out / "images").mkdir(parents=True, exist_ok=True)
     shutil.copytree(HERE / "assets", out / "assets", dirs_exist_ok=True)
@@ -49,7 +56,7 @@ def build_compare_page(
         before=runs[0],
         after=runs[1],
         triage=data,
-        same_spec=same_spec(store, before, after),
+        same_spec=same_spec,
         thresholds=asdict(thresholds),
     )
     index = out / "index.html"

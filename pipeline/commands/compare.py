@@ -57,7 +57,7 @@ def handle(args) -> int:
             found = nightly.compare(store, args.run_b, args.run_a, thresholds)
             same = nightly.same_spec(store, args.run_a, args.run_b)
             out = Path(args.out) if args.out else default_out(args.store, args.run_a, args.run_b)
-            index = build_compare_page(store, args.run_a, args.run_b, found, out, thresholds)
+            index = build_compare_page(store, args.run_a, args.run_b, found, out, thresholds, same)
     except STORE_ERRORS as e:
         print(f"visreuse compare: store {args.store}: {type(e).__name__}: {e}", file=sys.stderr)
         return 1

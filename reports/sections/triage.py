@@ -21,7 +21,7 @@ import numpy as np
 from core.provenance import ROOT, commits_between
 from core.rec709 import luminance
 from pipeline.batch import triage
-from pipeline.batch.nightly import CROSS_BACKEND, Regression
+from pipeline.batch.nightly import CROSS_BACKEND, IDENTITY, Regression
 from pipeline.metrics.rmspe import relative_error
 
 from .. import images as im
@@ -31,7 +31,6 @@ from .scene import _last_frame
 # The difference map saturates at the smallest of these that holds 99% of its pixels: a 3%
 # regression reads at ±5%, not as a faint tint on the galleries' ±100% scale.
 DIFF_LIMITS = (0.01, 0.02, 0.05, 0.1, 0.2, 0.5, 1.0)
-IDENTITY = ["scene", "backend", "method", "params", "seed"]
 GIT_ROOT = ROOT  # the checkout whose history lists the commits between two runs' revisions
 WORDS = {
     "job_failed": "job failed",
