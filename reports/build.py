@@ -13,10 +13,11 @@ from pipeline.console import progress
 from pipeline.store import Store
 
 from .context import ReportContext
-from .sections import findings, overview, plots, preview, scene, sweep, talk_table, time_and_fireflies, trends
+from .sections import findings, overview, plots, preview, scene, sweep, talk_table, time_and_fireflies, trends, triage
 
 HERE = Path(__file__).resolve().parent
 SECTIONS = {
+    "triage": triage,
     "overview": overview,
     "findings": findings,
     "scenes": scene,

@@ -19,11 +19,13 @@
     var expLabel = el("label", {}, controls); expLabel.textContent = "exposure ";
     var exp = el("input", { type: "range", min: "0", max: String(stops.length - 1), step: "1",
                             value: String(stops.indexOf(0) >= 0 ? stops.indexOf(0) : 0), "class": "exposure" }, expLabel);
-    var wipeLabel = el("label", {}, controls); wipeLabel.textContent = "reference | method ";
+    // data-wipe names the two sides (default: the scene gallery's reference | method)
+    var wipeLabel = el("label", {}, controls);
+    wipeLabel.textContent = (root.getAttribute("data-wipe") || "reference | method") + " ";
     var wipe = el("input", { type: "range", min: "0", max: "100", value: "50", "class": "wipe" }, wipeLabel);
     var info = el("span", { "class": "info" }, controls);
     var frame = el("div", { "class": "frame" }, root);
-    var base = el("img", { alt: "reference" }, frame);
+    var base = el("img", { alt: images[0].label }, frame);
     var top = el("img", { alt: "method", "class": "top" }, frame);
     var zoom = 1, ox = 0, oy = 0, hover = false;
     function update() {
@@ -35,7 +37,7 @@
       var t = "translate(" + ox + "px," + oy + "px) scale(" + zoom + ")";
       base.style.transform = t; top.style.transform = t;
       top.style.width = base.clientWidth ? base.clientWidth + "px" : "100%";
-      info.textContent = "left: reference, right: " + images[Number(pick.value)].label + ", " +
+      info.textContent = "left: " + images[0].label + ", right: " + images[Number(pick.value)].label + ", " +
         (stops[Number(exp.value)] >= 0 ? "+" : "") + stops[Number(exp.value)] + " stops, zoom " + zoom.toFixed(1) + "x";
     }
     frame.addEventListener("wheel", function (ev) {
@@ -72,7 +74,26 @@
     status.setAttribute("data-broken-images", String(broken));
     status.setAttribute("data-images", String(document.images.length));
     status.setAttribute("data-loaded-images", String(loaded));
+    status.setAttribute("data-viewport-width", String(window.innerWidth));
+    status.setAttribute("data-page-width", String(document.documentElement.scrollWidth));
+    status.setAttribute("data-matrix-boxes", matrixBoxes());
     status.textContent = window.__reportErrors.length ? "script errors: " + window.__reportErrors.join("; ") : "ok";
+  }
+  // The matrices' scroll boxes, "right:visible width:content width:first column's offset" each
+  // (comma-separated): the offset is measured scrolled to the far right, where a fixed first
+  // column still sits at the box's left edge (0); only with ?layout in the URL (the browser test).
+  function matrixBoxes() {
+    if (!/[?&]layout\b/.test(window.location.search)) return "";
+    return Array.prototype.map.call(document.querySelectorAll(".matrix-scroll"), function (box) {
+      var rows = Array.prototype.filter.call(box.querySelectorAll("tbody tr"), function (tr) { return tr.cells.length > 1; });
+      var r = box.getBoundingClientRect(), first = rows.length ? rows[0].cells[0] : null, offset = 0;
+      if (first) {
+        box.scrollLeft = box.scrollWidth;
+        offset = first.getBoundingClientRect().left - box.getBoundingClientRect().left;
+        box.scrollLeft = 0;
+      }
+      return [Math.round(r.right), box.clientWidth, box.scrollWidth, Math.round(offset)].join(":");
+    }).join(",");
   }
   if (document.readyState === "complete") mark(); else window.addEventListener("load", mark);
 })();
