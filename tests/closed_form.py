@@ -86,3 +86,34 @@ def expected_image(scene) -> np.ndarray:
     E = polygon_irradiance(xs, np.array([0.0, 1.0, 0.0]), quad, L)
     E[(xs - p) @ n_light <= 0] = 0.0  # behind a one-sided emitter's plane: no light
     return (ALBEDO / np.pi * E).reshape(h, w)
+
+
+def floor_under_sphere(path, height, radius, offset=0.0):
+    """The floor and camera of floor_under_rect under a sphere light of `radius` whose centre is
+    `height` above the floor (height > radius: every floor point sees the whole sphere)."""
+    floor_under_rect(path, 1.0, 0.0, (1.0, 1.0), 0.0)
+    stage = Usd.Stage.Open(str(path))
+    stage.RemovePrim("/World/Light")
+    light = UsdLux.SphereLight.Define(stage, "/World/Light")
+    light.GetRadiusAttr().Set(radius)
+    light.GetIntensityAttr().Set(10.0)
+    light.AddTranslateOp().Set(Gf.Vec3d(offset, height, 0))
+    stage.GetRootLayer().Save()
+    return path
+
+
+def expected_sphere_image(scene) -> np.ndarray:
+    """A uniform Lambertian sphere of radiance L seen whole from x is a disk of solid angle
+    pi sin^2(theta_max) around the centre's direction: E = pi L (r / d)^2 cos(beta), beta the
+    angle between the normal and the centre's direction (exact for a sphere wholly above the
+    tangent plane), so the floor's radiance is rho L r^2 h / d^3."""
+    rec = emitter_records(scene, 0)[0].astype(np.float64)
+    centre, L, r = rec[1:4], rec[13], rec[16]
+    w, h = scene.resolution
+    xs = []
+    for py in range(h):
+        for px in range(w):
+            o, d = primary_ray(scene, 0, px, py)
+            xs.append(o + d * (-o[1] / d[1]))
+    d = np.linalg.norm(centre - np.array(xs), axis=1)
+    return (ALBEDO * L * r * r * centre[1] / d**3).reshape(h, w)

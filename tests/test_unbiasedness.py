@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from closed_form import PLACEMENTS, expected_image, floor_under_rect
+from closed_form import PLACEMENTS, expected_image, expected_sphere_image, floor_under_rect, floor_under_sphere
 from render_helpers import require
 
 from core.exr import read_exr
@@ -128,3 +128,47 @@ def test_the_reference_matches_the_closed_form_with_power(tmp_path, backend, spp
         mde = minimum_detectable_effect(se, 10**6, ALPHA)  # one render of ~10^6 samples: normal
         assert mde <= BIAS, f"{name}: underpowered, se {se:.3%}"
         assert abs(rel) / se < 2.576, f"{backend} reference on {name}: {rel:+.3%} (se {se:.3%})"
+
+
+# A small sphere light just above the floor (tests/closed_form.py floor_under_sphere: radius
+# 0.05, centre 0.075 up, so the nearest shading points are 0.025 from its surface and the image's
+# mean is ruled by the pixels beside it): a candidate's point drawn in the cone the sphere
+# subtends at x_q and its pdf converted to the area measure (docs/spec.md "Sphere lights").
+# spatial_k=0: temporal reuse only, whose per-seed spread here is 0.9-1.1% at 3 frames (measured;
+# spatial reuse's is ~6%, which no seed count of a unit test resolves to 0.5%) and less at
+# SPHERE_FRAMES, where the history holds more candidates, so 40 seeds give an MDE below 0.5%; no occluder, so tokuyoshi2024's image is restir's and one method stands for both.
+SPHERE_LIGHT = dict(height=0.075, radius=0.05, offset=0.3)
+SPHERE_SEEDS = 40
+SPHERE_FRAMES = 6
+
+
+@pytest.fixture(scope="module")
+def sphere_scene(tmp_path_factory):
+    path = floor_under_sphere(tmp_path_factory.mktemp("sphere") / "sphere.usda", **SPHERE_LIGHT)
+    return path, expected_sphere_image(load_scene(path))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_restir_by_a_small_sphere_light_is_unbiased_against_the_closed_form(tmp_path, sphere_scene, backend):
+    path, expected = sphere_scene
+    frames = rendered(
+        tmp_path, backend, path, "restir", range(SPHERE_SEEDS), {"spatial_k": 0}, frames=SPHERE_FRAMES, res=None
+    )
+    r = {s: f.rgb[..., 0].astype(np.float64).mean() / expected.mean() - 1 for s, f in enumerate(frames)}
+    d = one_sample(r)
+    mde = minimum_detectable_effect(d.stderr, d.df, ALPHA)
+    assert mde <= BIAS, f"underpowered: {SPHERE_SEEDS} seeds detect only a {mde:.2%} bias (se {d.stderr:.3%})"
+    assert d.p >= ALPHA, f"{backend} restir by a small sphere light: whole-image bias {d.describe()}"
+
+
+@pytest.mark.parametrize("backend, spp", [("embree", 1024), ("vulkan", 1024), ("mitsuba", 1024)])
+def test_the_reference_by_a_small_sphere_light_matches_the_closed_form(tmp_path, sphere_scene, backend, spp):
+    """Embree's and Vulkan's references integrate by the methods' source pdf (the cone's), Mitsuba's
+    by its own integrator: the whole image's mean against rho L r^2 h / d^3, z from the var channel
+    (1024 spp: se ~0.13% of the mean, MDE ~0.45%)."""
+    path, expected = sphere_scene
+    (frame,) = rendered(tmp_path, backend, path, "reference", [1000], frames=1, spp=spp, res=None)
+    got, var = frame.rgb[..., 0].astype(np.float64), frame.var[..., 0].astype(np.float64)
+    rel, se = got.mean() / expected.mean() - 1, np.sqrt(var.sum()) / got.size / expected.mean()
+    assert minimum_detectable_effect(se, 10**6, ALPHA) <= BIAS, f"underpowered, se {se:.3%}"
+    assert abs(rel) / se < 2.576, f"{backend} reference by a small sphere light: {rel:+.3%} (se {se:.3%})"

@@ -1,5 +1,5 @@
 """tests/vectors/emitters.json through this backend's Dr.Jit emitters (emitters.py): the shaping
-factor, dome samples and dome lookups, one case per lane, printed as visreuse-embree-vectors does.
+factor, dome samples and dome lookups, sphere lights' points drawn in their cone, one case per lane, printed as visreuse-embree-vectors does.
 
     python -m renderers.mitsuba.emitter_vectors FILE.json
 """
@@ -11,7 +11,7 @@ import sys
 
 import numpy as np
 
-from .emitters import EmitterTable, shaping_factor
+from .emitters import EmitterTable, sample_visible_sphere, shaping_factor, sphere_cone
 from .env import load
 from .vec import V3
 
@@ -68,6 +68,20 @@ def run_emitter_vectors(doc: dict) -> list:
         u, v = mi.Float([cases[i]["u"] for i in idx]), mi.Float([cases[i]["v"] for i in idx])
         for i, r in zip(idx, _rows(E.radiance_at(e, u, v, dr.full(mi.Bool, True, len(idx))))):
             results[i] = r
+    if "sphere" in by_kind:
+        idx = by_kind["sphere"]
+        e = mi.Int32([cases[i]["emitter"] for i in idx])
+        on = dr.full(mi.Bool, True, len(idx))
+        x = _v3([cases[i]["x"] for i in idx])
+        u, v = mi.Float([cases[i]["u"] for i in idx]), mi.Float([cases[i]["v"] for i in idx])
+        whole, axis, sin2, one_minus_cos = sphere_cone(E._g(E.p, e, on), E._g(E.param, e, on), x)
+        cone = mi.Bool([cases[i]["sampled"] for i in idx]) & ~whole
+        su, sv = sample_visible_sphere(axis, dr.select(cone, sin2, 0.0), one_minus_cos, u, v)
+        q, _, _ = E.point_on(e, dr.select(cone, su, u), dr.select(cone, sv, v), on)
+        pdf = E.sphere_point_pdf(e, x, q, on)
+        dr.eval(pdf)
+        for i, qq, p in zip(idx, _rows(q), pdf.numpy().tolist()):
+            results[i] = {"point": qq, "pdf": p}
     for i in by_kind.get("background", []):
         results[i] = _rows(E.dome_radiance(cases[i]["emitter"], _v3([cases[i]["dir"]])))[0]
     return results

@@ -76,6 +76,36 @@ def sample_cone(axis, cos_max, u, v):
     return normalize(x + y + scale(axis, cos_t))
 
 
+def sphere_cone(centre, radius, x):
+    """(inside-or-degenerate mask, unit axis from the centre towards x, sin^2 and 1 - cos of the
+    cone's half-angle): emitters.cpp sphereCone; the mask marks where the whole area is sampled."""
+    w = x - centre
+    dc2 = dot(w, w)
+    r2 = radius * radius
+    whole = ~(radius > 0) | ~(dc2 > r2)
+    sin2 = r2 / dr.select(whole, 1.0, dc2)
+    one_minus_cos = sin2 / (1.0 + dr.sqrt(dr.maximum(0.0, 1.0 - sin2)))  # no cancellation in a small cone
+    axis = scale(w, 1.0 / dr.sqrt(dr.select(whole, 1.0, dc2)))
+    return whole, axis, sin2, one_minus_cos
+
+
+def sample_visible_sphere(axis, sin2_max, one_minus_cos_max, u1, u2):
+    """The sphere coordinates (u, v) of the point (u1, u2) draw uniformly in the cone:
+    emitters.cpp sampleVisibleSphere (pbrt-v4's Sphere::Sample)."""
+    t = u1 * one_minus_cos_max  # 1 - cos(theta), theta from the cone's axis at x
+    sin2_theta, cos_theta = t * (2.0 - t), 1.0 - t
+    safe = dr.select(sin2_max > 0, sin2_max, 1.0)
+    cos_alpha = sin2_theta / dr.sqrt(safe) + cos_theta * dr.sqrt(dr.maximum(0.0, 1.0 - sin2_theta / safe))
+    sin_alpha = dr.sqrt(dr.maximum(0.0, 1.0 - cos_alpha * cos_alpha))
+    phi = TWO_PI * u2
+    t0, t1 = orthonormal_basis(axis)
+    n = scale(axis, cos_alpha) + scale(scale(t0, dr.cos(phi)) + scale(t1, dr.sin(phi)), sin_alpha)
+    v = dr.atan2(n.y, n.x) / TWO_PI
+    v = dr.select(v < 0, v + 1.0, v)
+    v = dr.select(v >= 1.0, 0.0, v)
+    return dr.clip(0.5 * (1.0 - n.z), 0.0, 1.0), v
+
+
 def smoothstep01(t):
     t = dr.clip(t, 0.0, 1.0)
     return t * t * (3.0 - 2.0 * t)
@@ -207,6 +237,43 @@ class EmitterTable:
             _, _, dome_pdf = self.dome_direction(e, u, v, active & (t == DOME))
             pdf = dr.select(t == DOME, pick * dome_pdf, pdf)
         return dr.select(active, pdf, 0.0)
+
+    def sample_at(self, x, u0, u1, u2):
+        """sample's emitter, then a sphere light's point drawn in the cone it subtends at the
+        shading points x, its sphere coordinates as (u, v) (EmitterSet::sampleAt)."""
+        e, u, v = self.sample(u0, u1, u2)
+        if not self.usable:
+            return e, u, v
+        active = e >= 0
+        sphere = active & (self._g(self.type, e, active) == SPHERE)
+        whole, axis, sin2, one_minus_cos = sphere_cone(self._g(self.p, e, sphere), self._g(self.param, e, sphere), x)
+        cone = sphere & ~whole
+        su, sv = sample_visible_sphere(axis, dr.select(cone, sin2, 0.0), one_minus_cos, u, v)
+        return e, dr.select(cone, su, u), dr.select(cone, sv, v)
+
+    def sphere_point_pdf(self, e, x, q, active):
+        """The area pdf of points q on sphere lights e drawn from x, no pick (spherePointPdf)."""
+        centre, radius = self._g(self.p, e, active), self._g(self.param, e, active)
+        measure = self._g(self.measure, e, active)
+        whole, _, _, one_minus_cos = sphere_cone(centre, radius, x)
+        w = q - x
+        d2 = dot(w, w)
+        inv_d = 1.0 / dr.sqrt(dr.select(d2 > 0, d2, 1.0))
+        cos_y = dr.maximum(0.0, -dot(normalize(q - centre), scale(w, inv_d)))
+        cone = dr.select(d2 > 0, cos_y / (d2 * (TWO_PI * one_minus_cos)), 0.0)
+        pdf = dr.select(whole, 1.0 / dr.select(measure > 0, measure, 1.0), cone)
+        return dr.select(measure > 0, pdf, 0.0)
+
+    def source_pdf_at(self, x, e, u, v):
+        """source_pdf of the samples sample_at draws at x (EmitterSet::sourcePdfAt)."""
+        pdf = self.source_pdf(e, u, v)
+        if not self.usable:
+            return pdf
+        active = e >= 0
+        sphere = active & (self._g(self.type, e, active) == SPHERE)
+        q, _, _ = self.point_on(e, u, v, sphere)
+        pick = dr.maximum(0.0, self._g(self.power, e, sphere)) / self._total
+        return dr.select(sphere, pick * self.sphere_point_pdf(e, x, q, sphere), pdf)
 
     def dome_direction(self, e, u, v, active):
         """(direction, radiance, solid-angle pdf) of dome samples: emitters.cpp domeDirection."""

@@ -43,8 +43,8 @@ def own_sampling_reference(
     s1, s2 = np.zeros((N, 3)), np.zeros((N, 3))
     for _ in range(spp):
         u0, u1, u2 = rng.next(), rng.next(), rng.next()
-        e, u, v = E.sample(u0, u1, u2)
-        pdf = E.source_pdf(e, u, v)
+        e, u, v = E.sample_at(S.position, u0, u1, u2)
+        pdf = E.source_pdf_at(S.position, e, u, v)
         c = E.evaluate(S, e, u, v)
         active = S.valid & (c.p_hat > 0) & (pdf > 0)
         seen = tracer.visible(fr.geometry, S.position, S.normal, c.to_light, c.distance, active)

@@ -414,8 +414,8 @@ def sample_initial(S: GBuffer, E: EmitterTable, m_init: int, rng: Rng) -> Reserv
     sel_e, sel_u, sel_v, sel_p = dr.full(mi.Int32, -1, N), mi.Float(0), mi.Float(0), mi.Float(0)
     for _ in range(m_init):
         u0, u1, u2, us = rng.next(), rng.next(), rng.next(), rng.next()
-        e, u, v = E.sample(u0, u1, u2)
-        pdf = E.source_pdf(e, u, v)
+        e, u, v = E.sample_at(S.position, u0, u1, u2)
+        pdf = E.source_pdf_at(S.position, e, u, v)
         p_hat = E.evaluate(S, e, u, v).p_hat
         w_sum, take = ris_candidate(w_sum, p_hat, pdf, m_init, us, e >= 0)
         sel_e, sel_u, sel_v, sel_p = (

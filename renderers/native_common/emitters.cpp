@@ -97,6 +97,46 @@ Vec3 domeRadiance(const Emitter& e, const float* texels, Vec3 d) {
   return e.radiance * Vec3(tx[0], tx[1], tx[2]);
 }
 
+bool sphereCone(const Emitter& e, Vec3 x, SphereCone& cone) {
+  const Vec3 w = x - e.p;
+  const float dc2 = dot(w, w), r2 = e.param * e.param;
+  if (!(e.param > 0) || !(dc2 > r2)) return false;
+  cone.sin2Max = r2 / dc2;
+  cone.oneMinusCosMax = cone.sin2Max / (1 + std::sqrt(1 - cone.sin2Max));   // no cancellation in a small cone
+  cone.axis = w / std::sqrt(dc2);
+  return true;
+}
+
+void sampleVisibleSphere(const SphereCone& cone, float u1, float u2, float& u, float& v) {
+  const float t = u1 * cone.oneMinusCosMax;   // 1 - cos(theta), theta from the cone's axis at x
+  const float sin2Theta = t * (2 - t), cosTheta = 1 - t;
+  // alpha: the point's angle at the centre from the axis (pbrt-v4 Sphere::Sample)
+  const float cosAlpha = sin2Theta / std::sqrt(cone.sin2Max) +
+                         cosTheta * std::sqrt(std::max(0.0f, 1 - sin2Theta / cone.sin2Max));
+  const float sinAlpha = std::sqrt(std::max(0.0f, 1 - cosAlpha * cosAlpha));
+  const float phi = 2 * kPi * u2;
+  Vec3 t0, t1;
+  orthonormalBasis(cone.axis, t0, t1);
+  const Vec3 n = cone.axis * cosAlpha + (t0 * std::cos(phi) + t1 * std::sin(phi)) * sinAlpha;
+  u = std::min(1.0f, std::max(0.0f, 0.5f * (1 - n.z)));
+  v = atan2Poly(n.y, n.x) / (2 * kPi);
+  if (v < 0) v += 1;
+  if (v >= 1) v = 0;
+}
+
+float spherePointPdf(const Emitter& e, Vec3 x, Vec3 q) {
+  if (!(e.measure > 0)) return 0;
+  SphereCone cone;
+  if (!sphereCone(e, x, cone)) return 1 / e.measure;
+  // The cone's solid-angle pdf in the area measure: cos(theta_y) / d^2 (evaluate's expressions)
+  const Vec3 w = q - x;
+  const float d2 = dot(w, w);
+  if (!(d2 > 0)) return 0;
+  const Vec3 dir = w / std::sqrt(d2);
+  const float cosY = std::max(0.0f, dot(normalize(q - e.p), -dir));
+  return cosY / (d2 * (2 * kPi * cone.oneMinusCosMax));
+}
+
 Emitter Emitter::fromRecord(const float* r) {
   Emitter e;
   e.type = EmitterType(int(r[0]));
@@ -178,6 +218,21 @@ LightSample EmitterSet::sample(float u0, float u1, float u2) const {
   y.u = u1;
   y.v = u2;
   return y;
+}
+
+LightSample EmitterSet::sampleAt(Vec3 x, float u0, float u1, float u2) const {
+  LightSample y = sample(u0, u1, u2);
+  SphereCone cone;
+  if (!y.empty() && emitters_[y.emitter].type == EmitterType::Sphere && sphereCone(emitters_[y.emitter], x, cone))
+    sampleVisibleSphere(cone, u1, u2, y.u, y.v);
+  return y;
+}
+
+float EmitterSet::sourcePdfAt(Vec3 x, const LightSample& y) const {
+  if (y.empty() || totalPower_ <= 0) return 0;
+  const Emitter& e = emitters_[y.emitter];
+  if (e.type != EmitterType::Sphere) return sourcePdf(y);
+  return std::max(0.0f, e.power) / totalPower_ * spherePointPdf(e, x, pointOn(y));
 }
 
 float EmitterSet::sourcePdf(const LightSample& y) const {

@@ -1,6 +1,7 @@
 // Emitters of one frame: the records of docs/interchange.md, the alias table that picks one in
 // proportion to power, the point-on-emitter sampling, and the unshadowed contribution f_q(y).
 #pragma once
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -59,6 +60,37 @@ DomeDirection domeDirection(const Emitter& e, const float* texels, float u, floa
 // Radiance of a dome seen along world direction d (nearest texel).
 Vec3 domeRadiance(const Emitter& e, const float* texels, Vec3 d);
 
+// The cone sphere light e subtends at x (core/sphere_light.py sphere_cone): the unit axis from
+// the centre towards x, sin^2 and 1 - cos of its half-angle. false where x is inside or on the
+// sphere or the radius is 0: the whole area is sampled there.
+struct SphereCone {
+  Vec3 axis;
+  float sin2Max = 0, oneMinusCosMax = 0;
+};
+bool sphereCone(const Emitter& e, Vec3 x, SphereCone& cone);
+// atan2(y, x) by Cephes' atanf polynomial (a few float ulps) on |y| / |x| reduced to [0, 1], with
+// no libm call and no branch: the initial pass's lanes compute the same bits as this scalar form
+// (libm's atan2f has no vector form, and called a candidate at a time it was most of the cost).
+inline float atan2Poly(float y, float x) {
+  const float ax = std::fabs(x), ay = std::fabs(y);
+  const float mx = ax < ay ? ay : ax, mn = ax < ay ? ax : ay;
+  const float t = mx > 0 ? mn / mx : 0.0f;
+  const bool big = t > 0.414213562f;   // tan(pi / 8): atan(t) = pi / 4 + atan((t - 1) / (t + 1))
+  const float s = big ? (t - 1) / (t + 1) : t, z = s * s;
+  float r = (((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z - 3.33329491539e-1f) * z * s + s;
+  r = big ? r + 0.785398163f : r;
+  r = ay > ax ? 1.57079633f - r : r;
+  r = x < 0 ? 3.14159265f - r : r;
+  return y < 0 ? -r : r;
+}
+
+// The sphere coordinates (u, v) of the point (u1, u2) draw uniformly in the cone's solid angle.
+void sampleVisibleSphere(const SphereCone& cone, float u1, float u2, float& u, float& v);
+// The pdf of point q on sphere light e as drawn from x, in the area measure, the pick not
+// included (core/sphere_light.py sphere_area_pdf): cos(theta_y) / (d^2 Omega) outside (0 on the
+// far side), 1 / area inside or on the sphere, 0 for a radius of 0.
+float spherePointPdf(const Emitter& e, Vec3 x, Vec3 q);
+
 class EmitterSet {
  public:
   EmitterSet() = default;
@@ -70,9 +102,16 @@ class EmitterSet {
   const Emitter& operator[](int i) const { return emitters_[i]; }
   float totalPower() const { return totalPower_; }
 
-  // Source sampling: emitter by the alias table from u0, point from (u1, u2); pdf in the
-  // emitter's measure (area, solid angle, or 1 for delta emitters) times the pick probability.
+  // Emitter by the alias table from u0, point from (u1, u2) over the emitter's whole area (a
+  // light's emission: VPLs; a shading point's candidates take sampleAt).
   LightSample sample(float u0, float u1, float u2) const;
+  // The source pdf of docs/spec.md at shading point x: sample's emitter, then a sphere light's
+  // point uniformly in the cone it subtends at x (core/sphere_light.py; its sphere coordinates
+  // stored as (u, v)), any other emitter's as sample draws it.
+  LightSample sampleAt(Vec3 x, float u0, float u1, float u2) const;
+  // sampleAt's pdf of y at x in the emitter's measure (area, solid angle, or 1 for delta
+  // emitters) times the pick probability; sourcePdf is the pdf of sample (no shading point).
+  float sourcePdfAt(Vec3 x, const LightSample& y) const;
   float sourcePdf(const LightSample& y) const;
   LightContribution evaluate(const Surface& s, const LightSample& y) const;
   Vec3 pointOn(const LightSample& y) const;   // world position (direction for distant and dome)

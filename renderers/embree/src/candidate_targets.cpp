@@ -291,7 +291,7 @@ VR_LANE_CLONES void evaluateTargetsOfType(EmitterType t, const Surface* const* s
       LightSample y{emitter[j], u[j], v[j]};
       LightContribution c = emitters.evaluate(*surface[j], y);
       pHat[j] = c.pHat;
-      pSrc[j] = emitters.sourcePdf(y);
+      pSrc[j] = emitters.sourcePdfAt(surface[j]->position, y);
       if (contrib) {
         contrib->fx[j] = c.f.x; contrib->fy[j] = c.f.y; contrib->fz[j] = c.f.z;
         contrib->dx[j] = c.toLight.x; contrib->dy[j] = c.toLight.y; contrib->dz[j] = c.toLight.z;

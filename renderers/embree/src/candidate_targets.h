@@ -15,7 +15,8 @@
 namespace vr {
 
 // The per-frame constants of each emitter that the lanes read: its source pdf (pick
-// probability / measure, which for these types does not depend on the point).
+// probability / measure, which for rects and triangles does not depend on the point; a sphere
+// light's depends on the shading point: the initial pass takes it from sourcePdfAt instead).
 // Shaped emitters (UsdLux.ShapingAPI) form groups of their own, kUnbatchedGroup + their type,
 // which batchedType refuses: the batched lanes have no shaping factor, EmitterSet::evaluate has.
 constexpr int kUnbatchedGroup = 1000;
@@ -64,6 +65,7 @@ struct CandidateContributions {
 
 // pHat[j] and pSrc[j] of the samples (emitter[j], u[j], v[j]) at surface[j], j = idx[k] for
 // k < n <= kMaxLanes, all of emitter type t; their contributions too where `contrib` is given.
+// A batched sphere lane's pSrc is table.sourcePdf (the area pdf), not sourcePdfAt's.
 void evaluateTargetsOfType(EmitterType t, const Surface* const* surface, const EmitterSet& emitters,
                            const EmitterTable& table, const int* emitter, const float* u, const float* v,
                            const int* idx, int n, float* pHat, float* pSrc, CandidateContributions* contrib);

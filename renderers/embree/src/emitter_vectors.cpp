@@ -34,6 +34,13 @@ nlohmann::json emitterVectorResults(const nlohmann::json& doc) {
     } else if (kind == "dome") {
       DomeDirection d = domeDirection(e, tex, c.at("u").get<float>(), c.at("v").get<float>());
       results.push_back({{"dir", array(d.dir)}, {"radiance", array(d.radiance)}, {"pdf", d.pdf}});
+    } else if (kind == "sphere") {   // a point drawn from x (or given), and its area pdf there
+      const Vec3 x = vec3(c.at("x"));
+      LightSample y{c.at("emitter").get<int>(), c.at("u").get<float>(), c.at("v").get<float>()};
+      SphereCone cone;
+      if (c.at("sampled").get<bool>() && sphereCone(e, x, cone)) sampleVisibleSphere(cone, y.u, y.v, y.u, y.v);
+      const Vec3 q = set.pointOn(y);
+      results.push_back({{"point", array(q)}, {"pdf", spherePointPdf(e, x, q)}});
     } else if (kind == "textured") {
       LightSample y;
       y.emitter = c.at("emitter").get<int>();

@@ -16,6 +16,7 @@
 #include "passes.h"
 #include "resampling.h"
 #include "rng.h"
+#include "sphere_sincos.h"
 
 namespace vr {
 namespace {
@@ -29,6 +30,8 @@ struct InitialCandidates {
   const Surface* surface[kMaxLanes];
   CandidateContributions contrib;   // filled where the method traces the initial ray
   int order[kMaxLanes];     // candidate indices grouped by emitter type
+  int sphereLane[kMaxLanes];   // the candidates on sphere lights, and their source pdfs at x_q
+  float spherePdf[kMaxLanes];
 };
 
 constexpr int kEmitterTypes = 16;   // EmitterType values are small ints; the rest share a bucket
@@ -61,6 +64,119 @@ void evaluateTargets(const EmitterSet& emitters, const EmitterTable& table, int 
                             c.emitter, c.u1, c.u2, c.order + k, step, c.pHat, c.pSrc,
                             withContributions ? &c.contrib : nullptr);
   }
+}
+
+// The candidates on sphere lights (shaped or not): their points drawn in the cone the sphere
+// subtends at the candidate's surface (EmitterSet::sampleAt's (u, v), in place of u1, u2) and
+// their source pdfs there (sourcePdfAt), which the lanes' per-emitter pdf does not give. Lane
+// loops over the list of sphere candidates with the expressions and operation order of
+// sphereCone, sampleVisibleSphere, pointOn and spherePointPdf (sincos through sphereSincos,
+// atan2 through atan2Poly: libm's values, or the same bits), so the values are the scalar
+// sampleInitial's. Returns the count of sphere candidates (c.sphereLane, c.spherePdf).
+struct SphereLanes {
+  float x[3][kMaxLanes], c[3][kMaxLanes], radius[kMaxLanes], measure[kMaxLanes], pick[kMaxLanes];
+  float u1[kMaxLanes], u2[kMaxLanes], ax[3][kMaxLanes], sin2[kMaxLanes], omc[kMaxLanes];
+  float phi[kMaxLanes], cosPhi[kMaxLanes], sinPhi[kMaxLanes];
+  int cone[kMaxLanes];   // x outside the sphere: the cone is sampled
+};
+
+// sphereCone and sampleVisibleSphere's arithmetic up to the azimuth's sincos.
+VR_LANE_INLINE void sphereConeLanes(int n, SphereLanes& S) {
+#pragma omp simd
+  for (int k = 0; k < n; ++k) {
+    const float wx = S.x[0][k] - S.c[0][k], wy = S.x[1][k] - S.c[1][k], wz = S.x[2][k] - S.c[2][k];
+    const float dc2 = wx * wx + wy * wy + wz * wz, r2 = S.radius[k] * S.radius[k];
+    const int cone = (S.radius[k] > 0) & (dc2 > r2);
+    const float sin2 = r2 / dc2, omc = sin2 / (1 + std::sqrt(1 - sin2)), inv = 1.0f / std::sqrt(dc2);
+    S.cone[k] = cone;
+    S.sin2[k] = sin2;
+    S.omc[k] = omc;
+    S.ax[0][k] = wx * inv; S.ax[1][k] = wy * inv; S.ax[2][k] = wz * inv;
+    S.phi[k] = 2 * kPi * S.u2[k];
+  }
+}
+
+// The rest of sampleVisibleSphere: the point's normal n, then its (u, v) (atan2Poly's bits).
+VR_LANE_INLINE void sphereUvLanes(int n, SphereLanes& S, float* u, float* v) {
+#pragma omp simd
+  for (int k = 0; k < n; ++k) {
+    const float t = S.u1[k] * S.omc[k], sin2Theta = t * (2 - t), cosTheta = 1 - t, sin2 = S.sin2[k];
+    const float rest = 1 - sin2Theta / sin2;
+    const float cosAlpha = sin2Theta / std::sqrt(sin2) + cosTheta * std::sqrt(0.0f < rest ? rest : 0.0f);
+    const float sa2 = 1 - cosAlpha * cosAlpha, sinAlpha = std::sqrt(0.0f < sa2 ? sa2 : 0.0f);
+    const float nx = S.ax[0][k], ny = S.ax[1][k], nz = S.ax[2][k];   // orthonormalBasis(axis)
+    const float sign = std::copysign(1.0f, nz), a = -1.0f / (sign + nz), c = nx * ny * a;
+    const float t0x = 1 + sign * nx * nx * a, t0y = sign * c, t0z = -sign * nx;
+    const float t1x = c, t1y = sign + ny * ny * a, t1z = -ny;
+    const float cp = S.cosPhi[k], sp = S.sinPhi[k];
+    const float px = nx * cosAlpha + (t0x * cp + t1x * sp) * sinAlpha;
+    const float py = ny * cosAlpha + (t0y * cp + t1y * sp) * sinAlpha;
+    const float pz = nz * cosAlpha + (t0z * cp + t1z * sp) * sinAlpha;
+    const float half = 0.5f * (1 - pz), low = 0.0f < half ? half : 0.0f;   // std::max(0, .)
+    float vk = atan2Poly(py, px) / (2 * kPi);
+    vk = vk < 0 ? vk + 1 : vk;
+    vk = vk >= 1 ? 0.0f : vk;
+    u[k] = S.cone[k] ? (low < 1.0f ? low : 1.0f) : S.u1[k];   // std::min(1, .)
+    v[k] = S.cone[k] ? vk : S.u2[k];
+    S.phi[k] = 2 * kPi * v[k];   // pointOn's azimuth, for the pdf
+  }
+}
+
+// spherePointPdf at pointOn(u, v), times the pick probability (sourcePdfAt).
+VR_LANE_INLINE void spherePdfLanes(int n, const SphereLanes& S, const float* u, float* pdf) {
+#pragma omp simd
+  for (int k = 0; k < n; ++k) {
+    const float z = 1 - 2 * u[k], zz = 1 - z * z, rz = std::sqrt(0.0f < zz ? zz : 0.0f), r = S.radius[k];
+    const float qx = S.c[0][k] + (rz * S.cosPhi[k]) * r, qy = S.c[1][k] + (rz * S.sinPhi[k]) * r;
+    const float qz = S.c[2][k] + z * r;
+    const float wx = qx - S.x[0][k], wy = qy - S.x[1][k], wz = qz - S.x[2][k];
+    const float d2 = wx * wx + wy * wy + wz * wz, inv = 1.0f / std::sqrt(d2);
+    const float dx = wx * inv, dy = wy * inv, dz = wz * inv;
+    const float ex = qx - S.c[0][k], ey = qy - S.c[1][k], ez = qz - S.c[2][k];   // normalize(q - centre)
+    const float l = std::sqrt(ex * ex + ey * ey + ez * ez), il = 1.0f / l;
+    const float nx = l > 0 ? ex * il : 0.0f, ny = l > 0 ? ey * il : 0.0f, nz = l > 0 ? ez * il : 0.0f;
+    const float dotY = nx * -dx + ny * -dy + nz * -dz, cosY = 0.0f < dotY ? dotY : 0.0f;
+    const float conePdf = d2 > 0 ? cosY / (d2 * (2 * kPi * S.omc[k])) : 0.0f;
+    const float areaPdf = 1 / S.measure[k];
+    const float point = S.measure[k] > 0 ? (S.cone[k] ? conePdf : areaPdf) : 0.0f;
+    pdf[k] = S.pick[k] * point;
+  }
+}
+
+VR_LANE_CLONES int visibleSphereSamples(const EmitterSet& emitters, const EmitterTable& table, int count,
+                                        InitialCandidates& c) {
+  int spheres = 0;
+  for (int j = 0; j < count; ++j) {
+    c.sphereLane[spheres] = j;   // a branch-free append: the next slot is taken only by a sphere
+    const int i = c.emitter[j] < 0 ? 0 : c.emitter[j];
+    spheres += c.emitter[j] >= 0 && table.type[size_t(i)] % kUnbatchedGroup == int(EmitterType::Sphere);
+  }
+  if (spheres == 0) return 0;
+  SphereLanes S;
+  const float total = emitters.totalPower();
+  for (int k = 0; k < spheres; ++k) {
+    const int j = c.sphereLane[k];
+    const Emitter& e = emitters[c.emitter[j]];
+    const Vec3 x = c.surface[j]->position;
+    S.x[0][k] = x.x; S.x[1][k] = x.y; S.x[2][k] = x.z;
+    S.c[0][k] = e.p.x; S.c[1][k] = e.p.y; S.c[2][k] = e.p.z;
+    S.radius[k] = e.param;
+    S.measure[k] = e.measure;
+    S.pick[k] = std::max(0.0f, e.power) / total;
+    S.u1[k] = c.u1[j];
+    S.u2[k] = c.u2[j];
+  }
+  float u[kMaxLanes], v[kMaxLanes];
+  sphereConeLanes(spheres, S);
+  sphereSincos(S.phi, spheres, S.sinPhi, S.cosPhi);   // sampleVisibleSphere's azimuth
+  sphereUvLanes(spheres, S, u, v);
+  sphereSincos(S.phi, spheres, S.sinPhi, S.cosPhi);   // pointOn's
+  spherePdfLanes(spheres, S, u, c.spherePdf);
+  for (int k = 0; k < spheres; ++k) {
+    c.u1[c.sphereLane[k]] = u[k];
+    c.u2[c.sphereLane[k]] = v[k];
+  }
+  return spheres;
 }
 
 // RisStream::risAdd of each pixel's candidates 0..n in order, without its branches: half the
@@ -111,7 +227,9 @@ VR_LANE_CLONES void sampleInitialBatched(const GBuffer& G, const EmitterSet& emi
   }
   const int lanes = count * n;
   sampleEmitters(emitters, lanes, c.u0, c.emitter);
+  const int spheres = visibleSphereSamples(emitters, table, lanes, c);
   evaluateTargets(emitters, table, lanes, n, selected != nullptr, c);
+  for (int k = 0; k < spheres; ++k) c.pSrc[c.sphereLane[k]] = c.spherePdf[k];
   risWeights(lanes, n, c.emitter, c.pHat, c.pSrc, c.w);
   float weightSum[kMaxLanes];
   int pick[kMaxLanes];

@@ -20,9 +20,9 @@ void renderReference(const GBuffer& g, const EmitterSet& emitters, const Tracer&
         for (int k = 0; k < spp; ++k) {
           // Named draws: the order of a call's arguments is unspecified in C++ (GCC goes right to left).
           float u0 = rng.next(), u1 = rng.next(), u2 = rng.next();
-          LightSample ySample = emitters.sample(u0, u1, u2);
+          LightSample ySample = emitters.sampleAt(s.position, u0, u1, u2);
           if (ySample.empty()) continue;
-          float pdf = emitters.sourcePdf(ySample);
+          float pdf = emitters.sourcePdfAt(s.position, ySample);
           LightContribution c = emitters.evaluate(s, ySample);
           if (!(c.pHat > 0) || !(pdf > 0)) continue;
           ++traced;

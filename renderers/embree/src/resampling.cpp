@@ -19,10 +19,10 @@ Reservoir sampleInitial(const Surface& s, const EmitterSet& emitters, int numCan
   float selectedPHat = 0;
   for (int j = 0; j < numCandidates; ++j) {
     float u0 = rng.next(), u1 = rng.next(), u2 = rng.next(), uSelect = rng.next();
-    LightSample y = emitters.sample(u0, u1, u2);
+    LightSample y = emitters.sampleAt(s.position, u0, u1, u2);
     if (y.empty()) continue;
     float pHat = emitters.evaluate(s, y).pHat;
-    if (sel.risCandidate(j, pHat, emitters.sourcePdf(y), uSelect, numCandidates)) {
+    if (sel.risCandidate(j, pHat, emitters.sourcePdfAt(s.position, y), uSelect, numCandidates)) {
       r.y = y;
       selectedPHat = pHat;
     }

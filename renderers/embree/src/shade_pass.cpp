@@ -106,7 +106,7 @@ double timeRawRays(const GBuffer& g, const EmitterSet& emitters, const Tracer& t
     const Surface& s = g.surfaces[valid[j % valid.size()]];
     Rng rng(seed, uint32_t(frame), uint32_t(j), Stream::RawBench);
     float u0 = rng.next(), u1 = rng.next(), u2 = rng.next();   // sequenced, unlike call arguments
-    LightSample y = emitters.sample(u0, u1, u2);
+    LightSample y = emitters.sampleAt(s.position, u0, u1, u2);
     LightContribution c = emitters.evaluate(s, y);
     Vec3 dir = c.pHat > 0 ? c.toLight : s.normal;
     float dist = c.pHat > 0 ? c.distance : 1.0f;

@@ -208,6 +208,48 @@ float sourcePdf(LightSample y) {
   return sourcePdfOf(loadEmitter(y.emitter, false), y);
 }
 
+// The cone sphere light e subtends at x (emitters.cpp sphereCone): the unit axis from the centre
+// towards x, sin^2 and 1 - cos of its half-angle; false inside or on the sphere or at radius 0.
+bool sphereCone(Emitter e, vec3 x, out vec3 axis, out float sin2Max, out float oneMinusCosMax) {
+  vec3 w = x - e.p;
+  float dc2 = dot(w, w), r2 = e.param * e.param;
+  axis = vec3(0.0); sin2Max = 0.0; oneMinusCosMax = 0.0;
+  if (!(e.param > 0.0) || !(dc2 > r2)) return false;
+  sin2Max = r2 / dc2;
+  oneMinusCosMax = sin2Max / (1.0 + sqrt(1.0 - sin2Max));   // no cancellation in a small cone
+  axis = w * (1.0 / sqrt(dc2));
+  return true;
+}
+
+// The sphere coordinates of the point (u1, u2) draw uniformly in the cone (sampleVisibleSphere).
+vec2 sampleVisibleSphere(vec3 axis, float sin2Max, float oneMinusCosMax, float u1, float u2) {
+  float t = u1 * oneMinusCosMax;   // 1 - cos(theta), theta from the cone's axis at x
+  float sin2Theta = t * (2.0 - t), cosTheta = 1.0 - t;
+  float cosAlpha = sin2Theta / sqrt(sin2Max) + cosTheta * sqrt(max(0.0, 1.0 - sin2Theta / sin2Max));
+  float sinAlpha = sqrt(max(0.0, 1.0 - cosAlpha * cosAlpha));
+  float phi = 2.0 * float(PI) * u2;
+  vec3 t0, t1;
+  orthonormalBasis(axis, t0, t1);
+  vec3 n = axis * cosAlpha + (t0 * cos(phi) + t1 * sin(phi)) * sinAlpha;
+  float v = atan(n.y, n.x) / (2.0 * float(PI));
+  if (v < 0.0) v += 1.0;
+  if (v >= 1.0) v = 0.0;
+  return vec2(clamp(0.5 * (1.0 - n.z), 0.0, 1.0), v);
+}
+
+// A candidate at x: a sphere light's point drawn in the cone it subtends at x, its sphere
+// coordinates in (u, v) (EmitterSet::sampleAt); y as sampleEmitters drew it otherwise.
+LightSample sampleAtOf(Emitter e, vec3 x, LightSample y) {
+  vec3 axis;
+  float sin2Max, oneMinusCosMax;
+  if (e.type == EMITTER_SPHERE && sphereCone(e, x, axis, sin2Max, oneMinusCosMax)) {
+    vec2 uv = sampleVisibleSphere(axis, sin2Max, oneMinusCosMax, y.u, y.v);
+    y.u = uv.x;
+    y.v = uv.y;
+  }
+  return y;
+}
+
 vec3 pointOnEmitter(Emitter e, LightSample y) {
   if (e.type == EMITTER_RECT) return e.p + e.a * y.u + e.b * y.v;
   if (e.type == EMITTER_DISK) { float dx, dy; concentricDisk(y.u, y.v, dx, dy); return e.p + e.a * dx + e.b * dy; }
@@ -227,6 +269,27 @@ vec3 pointOnEmitter(Emitter e, LightSample y) {
     return dir;
   }
   return e.p;
+}
+
+// The pdf of point q on sphere light e drawn from x, area measure, no pick (spherePointPdf).
+float spherePointPdf(Emitter e, vec3 x, vec3 q) {
+  if (!(e.measure > 0.0)) return 0.0;
+  vec3 axis;
+  float sin2Max, oneMinusCosMax;
+  if (!sphereCone(e, x, axis, sin2Max, oneMinusCosMax)) return 1.0 / e.measure;
+  vec3 w = q - x;
+  float d2 = dot(w, w);
+  if (!(d2 > 0.0)) return 0.0;
+  vec3 dir = w * (1.0 / sqrt(d2));
+  float cosY = max(0.0, dot(safeNormalize(q - e.p), -dir));
+  return cosY / (d2 * (2.0 * float(PI) * oneMinusCosMax));
+}
+
+// sampleAtOf's pdf of y at x (EmitterSet::sourcePdfAt): a sphere light's in its cone, any
+// other emitter's sourcePdfOf.
+float sourcePdfAtOf(Emitter e, vec3 x, LightSample y) {
+  if (e.type != EMITTER_SPHERE || F.totalPower <= 0.0) return sourcePdfOf(e, y);
+  return max(0.0, e.power) / F.totalPower * spherePointPdf(e, x, pointOnEmitter(e, y));
 }
 
 // The emitted radiance at y's point (pointOnEmitter's barycentrics): a textured triangle's

@@ -32,7 +32,8 @@ void main() {
   vec3 dir = s.normal;
   float dist = 1.0;
   if (!sampleEmpty(ys)) {
-    LightContribution c = evaluateEmitter(s, ys, false);
+    Emitter e = loadEmitter(ys.emitter, false);
+    LightContribution c = evaluateEmitterOf(s, e, sampleAtOf(e, s.position, ys));
     if (c.pHat > 0.0) { dir = c.toLight; dist = c.distance; }
   }
   // Counted, so that no compiler drops the ray.

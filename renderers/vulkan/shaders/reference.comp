@@ -33,8 +33,10 @@ void main() {
         LightSample ys = sampleEmitters(u0, u1, u2);
         vec3 v = vec3(0.0);
         if (!sampleEmpty(ys)) {
-          float pdf = sourcePdf(ys);
-          LightContribution c = evaluateEmitter(s, ys, false);
+          Emitter e = loadEmitter(ys.emitter, false);
+          ys = sampleAtOf(e, s.position, ys);
+          float pdf = sourcePdfAtOf(e, s.position, ys);
+          LightContribution c = evaluateEmitterOf(s, e, ys);
           if (c.pHat > 0.0 && pdf > 0.0) {
             rays += 1u;
             if (visible(s.position, s.normal, c.toLight, c.distance)) v = c.f * (1.0 / pdf);

@@ -73,7 +73,8 @@ Reservoir sampleInitial(Surface s, int numCandidates, inout Rng rng, out LightCo
     LightSample y = sampleEmitters(u0, u1, u2);
     if (sampleEmpty(y)) continue;
     Emitter e = loadEmitter(y.emitter, false);
-    float pdf = sourcePdfOf(e, y);
+    y = sampleAtOf(e, s.position, y);
+    float pdf = sourcePdfAtOf(e, s.position, y);
     LightContribution c = evaluateEmitterOf(s, e, y);
     if (risCandidate(ris, c.pHat, pdf, numCandidates, uSelect)) {
       r.y = y;

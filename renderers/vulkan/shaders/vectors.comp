@@ -19,8 +19,9 @@ int envBase = 0;
 // combine, then resample: n x (sample, W, M, vbar, C.rgb), n x n targets P[i][k], n uniforms;
 // initial: n p_hat, n p_src, n uniforms. albedo (kind 2): mesh, b1, b2 in place of n, mis,
 // combine, then the constant albedo RGB and the mesh count. Emitter cases (kind 10 shaping,
-// 11 dome, 12 background, 13 textured triangle): kind, envBase, the 32-float record, then dir.xyz
-// (10, 12) or u, v (11, 13); a textured case's textures are in the albedo data (no meshes).
+// 11 dome, 12 background, 13 textured triangle, 14 sphere): kind, envBase, the 32-float record,
+// then dir.xyz (10, 12) or u, v (11, 13) or x.xyz, u, v, sampled (14); a textured case's
+// textures are in the albedo data (no meshes). A sphere case's output: the point, its pdf.
 // 8 per case. resample: selected, sample, W, M, vbar, C.rgb; initial: selected, weight_sum, W.
 layout(std430, set = 0, binding = 19) writeonly buffer VectorsOut { float vout[]; };
 
@@ -46,6 +47,18 @@ void main() {
       y.v = vin[a + 1];
       out3 = emitterRadianceAt(e, y);
       vout[8 * c] = out3.x; vout[8 * c + 1] = out3.y; vout[8 * c + 2] = out3.z;
+      return;
+    }
+    if (kind == 14) {   // a point drawn in the cone from x (or given) and its area pdf there
+      vec3 x = vec3(vin[a], vin[a + 1], vin[a + 2]);
+      LightSample y;
+      y.emitter = 0;
+      y.u = vin[a + 3];
+      y.v = vin[a + 4];
+      if (vin[a + 5] != 0.0) y = sampleAtOf(e, x, y);
+      vec3 q = pointOnEmitter(e, y);
+      vout[8 * c] = q.x; vout[8 * c + 1] = q.y; vout[8 * c + 2] = q.z;
+      vout[8 * c + 3] = spherePointPdf(e, x, q);
       return;
     }
     if (kind == 11) {

@@ -111,11 +111,20 @@ std::vector<float> packEmitters(const json& doc) {
     const json& k = cases[c];
     v[1 + c] = float(v.size());
     const std::string kind = k.at("kind");
-    v.push_back(kind == "shaping" ? 10.0f : kind == "dome" ? 11.0f : kind == "textured" ? 13.0f : 12.0f);
+    v.push_back(kind == "shaping" ? 10.0f
+                : kind == "dome"   ? 11.0f
+                : kind == "textured" ? 13.0f
+                : kind == "sphere"   ? 14.0f
+                                     : 12.0f);
     baseSlots.push_back(v.size());
     v.push_back(0.0f);
     for (const json& x : doc.at("records").at(k.at("emitter").get<size_t>())) v.push_back(x.get<float>());
-    if (kind == "dome" || kind == "textured") {
+    if (kind == "sphere") {
+      for (int j = 0; j < 3; ++j) v.push_back(k.at("x")[j].get<float>());
+      v.push_back(k.at("u").get<float>());
+      v.push_back(k.at("v").get<float>());
+      v.push_back(k.at("sampled").get<bool>() ? 1.0f : 0.0f);
+    } else if (kind == "dome" || kind == "textured") {
       v.push_back(k.at("u").get<float>());
       v.push_back(k.at("v").get<float>());
     } else {
@@ -276,6 +285,8 @@ int main(int argc, char** argv) {
       if (emitterFile) {
         if (cases[c].at("kind") == "dome")
           results.push_back({{"dir", {o[0], o[1], o[2]}}, {"radiance", {o[3], o[4], o[5]}}, {"pdf", o[6]}});
+        else if (cases[c].at("kind") == "sphere")
+          results.push_back({{"point", {o[0], o[1], o[2]}}, {"pdf", o[3]}});
         else
           results.push_back({o[0], o[1], o[2]});
         continue;
