@@ -25,7 +25,6 @@ from reports.sections.preview import preview
 DENOISE = "[denoise]\nenabled = true\n"  # each method job's last frame denoised and scored again
 
 
-
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("report")
