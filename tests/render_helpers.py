@@ -91,6 +91,18 @@ def render(
     return embree().render(job)
 
 
+def render_stage(
+    backend: str, stage: str, out: Path, method: str, *, frames: int = 1, spp: int = 1, seed: int = 0
+) -> list:
+    """A USD stage (a path, authored by the test) rendered on `backend`: its frames, read."""
+    job = attach_interchange(
+        Job(
+            scene=str(stage), backend=backend, method=method, out=str(out), params={}, seed=seed, frames=frames, spp=spp
+        )
+    )
+    return [read_exr(p) for p in require(backend).render(job).frames]
+
+
 def frames(result) -> list:
     return [read_exr(p) for p in result.frames]
 

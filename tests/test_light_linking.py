@@ -7,16 +7,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pxr import Gf, UsdGeom, UsdLux
-from render_helpers import require
+from render_helpers import render_stage
 from usd_builders import minimal_stage, save
 
 from core import interchange
 from core.emitters import FIELDS, emitter_records
-from core.exr import read_exr
 from pipeline.camera_rays import primary_ray
-from pipeline.job_scene import attach_interchange
 from pipeline.usd.loader import load_scene
-from renderers.base import Job
 
 RES = (20, 10)
 
@@ -84,10 +81,7 @@ def _key_only(scene) -> np.ndarray:
 
 
 def _render(path, backend, method, out, spp=1, frames=1):
-    job = attach_interchange(
-        Job(scene=path, backend=backend, method=method, out=str(out), params={}, seed=3, frames=frames, spp=spp)
-    )
-    return read_exr(require(backend).render(job).frames[-1])
+    return render_stage(backend, path, out, method, frames=frames, spp=spp, seed=3)[-1]
 
 
 @pytest.mark.parametrize("backend", ["embree", "vulkan", "mitsuba"])

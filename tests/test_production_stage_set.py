@@ -12,13 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdLux, UsdRender
-from render_helpers import require
+from render_helpers import render_stage
 
-from core.exr import read_exr
 from core.ir import SceneError
-from pipeline.job_scene import attach_interchange
 from pipeline.usd.loader import load_scene
-from renderers.base import Job
 
 RES = (24, 16)
 EXPECTED = {
@@ -111,20 +108,8 @@ def renders(stage_path, tmp_path_factory):
     out = tmp_path_factory.mktemp("production-renders")
     made = {}
     for backend in ("embree", "vulkan", "mitsuba"):
-        job = attach_interchange(
-            Job(
-                scene=stage_path,
-                backend=backend,
-                method="reference",
-                out=str(out / backend),
-                params={},
-                seed=1,
-                frames=2,
-                spp=32,
-            )
-        )
-        result = require(backend).render(job)
-        made[backend] = ([read_exr(f) for f in result.frames], json.loads((out / backend / "render.json").read_text()))
+        frames = render_stage(backend, stage_path, out / backend, "reference", frames=2, spp=32, seed=1)
+        made[backend] = (frames, json.loads((out / backend / "render.json").read_text()))
     return made
 
 

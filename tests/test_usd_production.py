@@ -6,17 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pxr import Gf, UsdGeom, UsdLux
-from render_helpers import require
+from render_helpers import render_stage
 from usd_builders import minimal_stage, save
 
 from core import interchange
 from core.emitters import FIELDS, emitter_records
-from core.exr import read_exr
-from pipeline.job_scene import attach_interchange
 from pipeline.plan import make_plan
 from pipeline.scene_check import check_scene
 from pipeline.usd.loader import load_scene
-from renderers.base import Job
 
 RES = (16, 12)
 
@@ -50,19 +47,10 @@ def test_time_sampled_intensity_is_evaluated_per_frame_and_animates_the_scene(tm
 def test_every_backend_renders_the_intensity_sweep_frame_by_frame(tmp_path, backend):
     """The reference's frames scale as the intensity does: 1 : 4 : 9 (the same samples each
     frame would give exactly that; independent ones within their noise)."""
-    job = attach_interchange(
-        Job(
-            scene=swept_stage(tmp_path),
-            backend=backend,
-            method="reference",
-            out=str(tmp_path / backend),
-            params={},
-            seed=0,
-            frames=3,
-            spp=16,
-        )
-    )
-    means = [read_exr(f).rgb.astype(np.float64).mean() for f in require(backend).render(job).frames]
+    means = [
+        f.rgb.astype(np.float64).mean()
+        for f in render_stage(backend, swept_stage(tmp_path), tmp_path / backend, "reference", frames=3, spp=16)
+    ]
     np.testing.assert_allclose(np.array(means) / means[0], [1.0, 4.0, 9.0], rtol=0.1)
 
 
@@ -196,19 +184,9 @@ def test_every_backend_renders_an_offset_zooming_camera_as_the_ray_definition_sa
     cam.GetVerticalApertureOffsetAttr().Set(1.5)
     path = save(stage)
     scene = load_scene(path)
-    job = attach_interchange(
-        Job(
-            scene=path,
-            backend=backend,
-            method="reference",
-            out=str(tmp_path / backend),
-            params={},
-            seed=0,
-            frames=2,
-            spp=4,
-        )
-    )
-    frames = [read_exr(f).rgb.astype(np.float64) for f in require(backend).render(job).frames]
+    frames = [
+        f.rgb.astype(np.float64) for f in render_stage(backend, path, tmp_path / backend, "reference", frames=2, spp=4)
+    ]
     for f, got in enumerate(frames):
         want = point_lit_floor(scene, f)
         assert 0.2 < (want[..., 0] > 0).mean() < 0.95  # the shift shows the floor's edge
@@ -251,35 +229,11 @@ def test_every_backend_renders_an_orthographic_camera_as_the_ray_definition_says
     path = save(stage)
     scene = load_scene(path)
     assert scene.camera.orthographic and scene.camera.tan_half_fov_y == pytest.approx(0.9)
-    job = attach_interchange(
-        Job(
-            scene=path,
-            backend=backend,
-            method="reference",
-            out=str(tmp_path / backend),
-            params={},
-            seed=0,
-            frames=1,
-            spp=4,
-        )
-    )
-    got = read_exr(require(backend).render(job).frames[0]).rgb.astype(np.float64)
+    got = render_stage(backend, path, tmp_path / backend, "reference", frames=1, spp=4)[0].rgb.astype(np.float64)
     want = point_lit_floor(scene, 0)
     assert 0.3 < (want[..., 0] > 0).mean() < 0.99
     np.testing.assert_allclose(got, want, rtol=2e-3, atol=1e-6)
-    job = attach_interchange(
-        Job(
-            scene=path,
-            backend=backend,
-            method="restir",
-            out=str(tmp_path / f"{backend}-r"),
-            params={},
-            seed=0,
-            frames=3,
-            spp=1,
-        )
-    )
-    last = read_exr(require(backend).render(job).frames[-1]).rgb.astype(np.float64)
+    last = render_stage(backend, path, tmp_path / f"{backend}-r", "restir", frames=3, spp=1)[-1].rgb.astype(np.float64)
     np.testing.assert_allclose(last, want, rtol=2e-3, atol=1e-6)  # one point light: exact, reused or not
 
 
@@ -335,18 +289,9 @@ def test_a_time_sampled_light_size_is_evaluated_per_frame(tmp_path, backend):
     np.testing.assert_allclose(normalized.radiance_frames[:, 0], [1 / 0.25, 1 / 0.5])
     rect.GetNormalizeAttr().Set(False)
     save(stage)
-    job = attach_interchange(
-        Job(
-            scene=path,
-            backend=backend,
-            method="reference",
-            out=str(tmp_path / backend),
-            params={},
-            seed=0,
-            frames=2,
-            spp=64,
-        )
-    )
-    frames = [read_exr(f).rgb.astype(np.float64)[..., 1] for f in require(backend).render(job).frames]
+    frames = [
+        f.rgb.astype(np.float64)[..., 1]
+        for f in render_stage(backend, path, tmp_path / backend, "reference", frames=2, spp=64)
+    ]
     ratio = frames[1].sum() / frames[0].sum()
     assert 1.8 < ratio < 2.05, ratio

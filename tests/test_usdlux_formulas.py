@@ -7,14 +7,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pxr import Gf, UsdGeom, UsdLux
-from render_helpers import require
+from render_helpers import render_stage
 from usd_builders import minimal_stage, save
 
-from core.exr import read_exr
 from pipeline.camera_rays import primary_ray
-from pipeline.job_scene import attach_interchange
 from pipeline.usd.loader import load_scene
-from renderers.base import Job
 
 ALBEDO = 0.18
 RES = (16, 12)
@@ -43,10 +40,7 @@ def floor_pixels(scene) -> np.ndarray:
 
 
 def render(backend, path, out, method, spp=64):
-    job = attach_interchange(
-        Job(scene=str(path), backend=backend, method=method, out=str(out), params={}, seed=0, frames=1, spp=spp)
-    )
-    return read_exr(require(backend).render(job).frames[-1])
+    return render_stage(backend, path, out, method, spp=spp)[-1]
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
