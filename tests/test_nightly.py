@@ -50,7 +50,9 @@ def test_unchanged_night_passes_and_a_broken_one_names_its_regressions(tmp_path,
     assert "Regressions against run 2" in report and "was ok in run 2, now failed" in report
     # Triage (issue 31): the failed job's card first, the baseline's frame beside tonight's reason.
     cards = re.findall(r'<article class="triage-card sev-(\w+)" id="([^"]+)">', report)
-    assert cards == [("job_failed", "triage-cornell-embree-bitterli2020"), ("rmspe", "triage-cornell-embree-restir")]
+    assert cards[0] == ("job_failed", "triage-cornell-embree-bitterli2020")
+    assert cards[1] == ("rmspe", "triage-cornell-embree-restir")  # then only time: a --fresh night's ms/frame may move
+    assert {kind for kind, _ in cards[2:]} <= {"ms_frame"}
     assert "injected failure for bitterli2020" in report
     # Trends link each run to its predecessor, and the links lead to real reports.
     links = dict(
