@@ -165,7 +165,7 @@ def test_the_junit_failure_names_its_card(nights):
 
 def test_compare_draws_the_cards_for_any_two_runs(nights):
     tmp = nights["tmp"]
-    store = ("--store", tmp / "s.sqlite")
+    store = ("--store", tmp / "s.sqlite", "--thresholds", tmp / "thresholds.toml")  # the nights' thresholds
     rc, out = _command("compare", 1, 2, *store, "--json")
     assert rc == 1
     result = json.loads(out)
