@@ -222,7 +222,7 @@ void GpuResources::createDescriptorSets(const SequenceShape& shape) {
 }
 
 // The passes' parameter blocks, constant over the sequence (the VPL pass's scene frame is set
-// each frame: src/gpu_instant_radiosity.cpp).
+// each frame: GpuSequence::lightPaths, src/gpu_frame_loop.cpp).
 void GpuResources::writePassParams(const RenderSettings& settings, const SequenceShape& shape) {
   const RestirParams& P = settings.params;
   gpu::GBufferParams g{int(shape.meshCount)};
