@@ -196,7 +196,9 @@ def _animated_shape(ctx: StageContext, prim, kind: str) -> Light:
     0's light with every frame's (width, height, radius, angle) in shape_frames and its radiance
     (normalized by that frame's size) in radiance_frames. A light whose kind changes with the
     frame (a sphere's radius reaching 0) keeps frame 0's shape (recorded)."""
-    frames = [_load_shape(ctx, prim, kind, f) for f in range(len(ctx.times))]
+    # every frame's radiance and transform read once, not once a frame
+    radiance, to_world = light_radiance(ctx, prim), ctx.to_world(prim)
+    frames = [_load_shape(ctx, prim, kind, f, radiance, to_world) for f in range(len(ctx.times))]
     first = frames[0]
     if any(l.type != first.type for l in frames):
         ctx.approximate(
@@ -211,17 +213,18 @@ def _animated_shape(ctx: StageContext, prim, kind: str) -> Light:
     return first
 
 
-def _load_shape(ctx: StageContext, prim, kind: str, frame: int | None = None) -> Light:
+def _load_shape(ctx: StageContext, prim, kind: str, frame: int | None = None, radiance=None, to_world=None) -> Light:
     """The light at `frame` (its shape inputs read at that time code), or as the first frame has
-    it with time-sampled inputs recorded (frame None)."""
+    it with time-sampled inputs recorded (frame None). radiance, to_world: light_radiance's and
+    ctx.to_world's answers where the caller has them."""
     path = str(prim.GetPath())
-    radiance = light_radiance(ctx, prim)
+    radiance = light_radiance(ctx, prim) if radiance is None else radiance
     if frame is not None and radiance.ndim == 2:
         radiance = radiance[frame]
     if kind == "dome":
         return load_dome(ctx, prim, radiance)
     normalize = bool(ctx.value(prim, UsdLux.LightAPI(prim).GetNormalizeAttr(), "inputs:normalize"))
-    to_world = ctx.to_world(prim)
+    to_world = ctx.to_world(prim) if to_world is None else to_world
     m0 = to_world[frame or 0]
     time = None if frame is None else ctx.times[frame]
     if kind == "rect":

@@ -59,7 +59,8 @@ def load_scene(
         declared = _declared(stage, path)
         meshes, lights, cameras = _traverse(ctx)
         lights += instanced_lights(ctx)
-        link_meshes(ctx, lights, meshes + instanced_output(ctx)[0], declared.get("vpl") not in (None, False))
+        vpl = _vpl(declared, path)
+        link_meshes(ctx, lights, meshes + instanced_output(ctx)[0], vpl is not None)
         res, _ = _resolution(stage, path, resolution)
         cam = load_camera(ctx, cameras, camera, res)
         for m in meshes:
@@ -82,7 +83,7 @@ def load_scene(
         cam,
         meshes,
         lights,
-        _vpl(declared, path),
+        vpl,
         declared,
         textures=ctx.textures,
         approximations=list(ctx.approximations.values()),
