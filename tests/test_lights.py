@@ -9,7 +9,7 @@ import OpenImageIO as oiio
 import pytest
 from pxr import Gf, Sdf, UsdGeom, UsdLux
 from render_helpers import require
-from usd_builders import minimal_stage, save
+from usd_builders import floor_from_above, minimal_stage, save
 
 from core.emitter_shaping import shaping_factor
 from core.emitters import emitter_records
@@ -24,13 +24,7 @@ RES = (24, 18)
 
 
 def stage_with(tmp_path, name="s.usda"):
-    st = minimal_stage(tmp_path / name, resolution=RES)
-    st.RemovePrim("/World/Light")
-    cam = UsdGeom.Xformable(st.GetPrimAtPath("/World/Cam"))
-    cam.ClearXformOpOrder()
-    cam.AddTranslateOp().Set(Gf.Vec3d(0, 2.2, 0))
-    cam.AddRotateXOp().Set(-90.0)  # straight down at the floor: every pixel sees it
-    return st
+    return floor_from_above(tmp_path / name, RES)
 
 
 def render(backend, path, out, method="reference", spp=64, seed=0):

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from pxr import Gf, UsdGeom, UsdLux
 from render_helpers import render_stage
-from usd_builders import minimal_stage, save
+from usd_builders import floor_from_above, minimal_stage, save
 
 from core import interchange
 from core.emitters import FIELDS, emitter_records
@@ -123,12 +123,7 @@ def test_a_camera_that_sees_the_floor_gets_no_note(tmp_path):
 
 def lit_floor_stage(tmp_path, name="cam.usda"):
     """The 2 x 2 floor from 2.2 m above, under a radius-0 sphere light (no noise)."""
-    stage = minimal_stage(tmp_path / name, resolution=RES)
-    stage.RemovePrim("/World/Light")
-    cam = UsdGeom.Xformable(stage.GetPrimAtPath("/World/Cam"))
-    cam.ClearXformOpOrder()
-    cam.AddTranslateOp().Set(Gf.Vec3d(0, 2.2, 0))
-    cam.AddRotateXOp().Set(-90.0)
+    stage = floor_from_above(tmp_path / name, RES)
     bulb = UsdLux.SphereLight.Define(stage, "/World/Bulb")
     bulb.CreateRadiusAttr(0.0)
     bulb.CreateIntensityAttr(2.0)

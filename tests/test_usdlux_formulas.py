@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pxr import Gf, UsdGeom, UsdLux
+from pxr import Gf, UsdLux
 from render_helpers import render_stage
-from usd_builders import minimal_stage, save
+from usd_builders import floor_from_above, save
 
 from pipeline.camera_rays import primary_ray
 from pipeline.usd.loader import load_scene
@@ -19,13 +19,7 @@ BACKENDS = ["embree", "vulkan", "mitsuba"]
 
 
 def floor_stage(tmp_path):
-    st = minimal_stage(tmp_path / "s.usda", resolution=RES)
-    st.RemovePrim("/World/Light")
-    cam = UsdGeom.Xformable(st.GetPrimAtPath("/World/Cam"))
-    cam.ClearXformOpOrder()
-    cam.AddTranslateOp().Set(Gf.Vec3d(0, 2.2, 0))
-    cam.AddRotateXOp().Set(-90.0)  # every pixel sees the floor
-    return st
+    return floor_from_above(tmp_path / "s.usda", RES)
 
 
 def floor_pixels(scene) -> np.ndarray:

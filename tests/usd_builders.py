@@ -31,6 +31,18 @@ def minimal_stage(path, *, camera=True, up="Y", mpu=1.0, resolution=(160, 120)) 
     return stage
 
 
+def floor_from_above(path, resolution) -> Usd.Stage:
+    """minimal_stage without its light, the camera 2.2 m straight above the 2 x 2 floor (y = 0):
+    the floor fills the middle of every view (a closed form's test scene)."""
+    st = minimal_stage(path, resolution=resolution)
+    st.RemovePrim("/World/Light")
+    cam = UsdGeom.Xformable(st.GetPrimAtPath("/World/Cam"))
+    cam.ClearXformOpOrder()
+    cam.AddTranslateOp().Set(Gf.Vec3d(0, 2.2, 0))
+    cam.AddRotateXOp().Set(-90.0)
+    return st
+
+
 def bind_preview_surface(stage, prim_path, diffuse=None, emissive=None) -> UsdShade.Shader:
     mat = UsdShade.Material.Define(stage, "/World/Looks/M")
     shader = UsdShade.Shader.Define(stage, "/World/Looks/M/Surface")
