@@ -21,6 +21,8 @@ TOP = ("core", "pipeline", "renderers", "reports", "scenes", "tests", "docs", "b
 # a path token: a top-level folder, then path characters; it ends before punctuation that closes it
 _TOP = "|".join(re.escape(t) for t in TOP)
 PATH = re.compile(r"(?<![\w./-])((?:" + _TOP + r")/[\w./*\-+\[\]]*)")
+# inside a backend's folder (renderers/NAME/...), its own sources named from there: src/x.cpp
+BACKEND_RELATIVE = re.compile(r"(?<![\w./-])((?:src|shaders)/[\w./*\-]+)")
 # a dotted module path of the project's packages (`pipeline.usd.loader.load_scene`)
 MODULE = re.compile(r"(?<![\w./-])((?:core|pipeline|renderers|reports)(?:\.[a-z_][a-z0-9_]*)+)")
 COMMENT = {
@@ -112,6 +114,12 @@ def dangling_in(path: str, lines: list[str]) -> list[tuple[int, str]]:
         for m in MODULE.finditer(text):
             if not module_exists(m.group(1).rstrip(".")):
                 out.append((n, m.group(1)))
+        parts = Path(path).parts
+        if len(parts) > 2 and parts[0] == "renderers":
+            base = "/".join(parts[:2])
+            for m in BACKEND_RELATIVE.finditer(text):
+                if not exists(f"{base}/{m.group(1)}"):
+                    out.append((n, m.group(1).rstrip(".,:;)]`'\"")))
     return out
 
 

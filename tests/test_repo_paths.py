@@ -47,6 +47,11 @@ def test_only_comments_and_docstrings_of_a_source_are_read():
     assert found("renderers/x.cpp", 'auto p = "core/not_read.cpp";  // core/missing.h\n') == ["core/missing.h"]
 
 
+def test_a_backends_own_sources_are_named_from_its_folder():
+    text = "// see src/gpu_frame_loop.cpp and shaders/gbuffer.comp, not src/gpu_gone.cpp\n"
+    assert found("renderers/vulkan/src/x.cpp", text) == ["src/gpu_gone.cpp"]
+
+
 def test_the_tree_names_no_missing_path():
     result = subprocess.run([sys.executable, str(SCRIPT)], cwd=ROOT, capture_output=True, text=True)
     assert result.returncode == 0, result.stdout + result.stderr

@@ -93,7 +93,7 @@ class AlbedoTables:
 
 def _wrap(i, n, mode):
     """Texel index under the wrap mode; -1: black. A non-negative multiple of both periods (n,
-    2n) is added before %, as shaders/albedo.glsl does (indices stay within +-(2^20 + 2))."""
+    2n) is added before %, as renderers/vulkan/shaders/albedo.glsl does (indices stay within +-(2^20 + 2))."""
     period = 2 * n
     k = i + period * (mi.Int32(2097152) // period + 1)
     m = k % period

@@ -21,7 +21,7 @@ constexpr int kInterchangeVersion = 3;
 constexpr int kEmitterFloats = 32;
 constexpr int kTexelFloats = 8;     // environment texels (core/environment.py)
 
-// Texture wrap modes, in the order of core/ir.py's WRAP_MODES (and shaders/albedo.glsl's).
+// Texture wrap modes, in the order of core/ir.py's WRAP_MODES (and renderers/vulkan/shaders/albedo.glsl's).
 enum class WrapMode { Repeat = 0, Clamp = 1, Mirror = 2, Black = 3 };
 
 struct TextureData {
